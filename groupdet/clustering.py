@@ -1,0 +1,149 @@
+"""Partitioning an affinity matrix into groups: spectral clustering and helpers.
+
+Spectral clustering after Ng, Jordan & Weiss (2001): the k leading eigenvectors of the
+symmetric normalized affinity ``D^-1/2 A D^-1/2``, rows normalized to unit length, then
+k-means. The number of groups is either given (the detector's cardinality head) or picked
+from the spectrum by the largest eigengap (the self-tuning idea of Zelnik-Manor & Perona
+2004, in its eigengap form).
+
+Everything is deterministic: k-means starts from farthest-point seeds chosen from row 0,
+and since both the seeding and Lloyd's iterations depend only on distances between rows,
+the result does not depend on eigenvector signs or on the basis chosen inside a repeated
+eigenvalue's eigenspace.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse.csgraph import connected_components
+
+__all__ = [
+    "spectral_clustering",
+    "eigengap_k",
+    "kmeans_deterministic",
+    "threshold_components",
+    "canonical_labels",
+]
+
+
+def canonical_labels(labels: np.ndarray) -> np.ndarray:
+    """Relabel ``int[n]`` so groups are numbered 0, 1, ... in order of first appearance."""
+    labels = np.asarray(labels)
+    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
+    order = np.argsort(np.argsort(first))
+    return order[inverse].astype(np.int64)
+
+
+def _normalized_affinity(affinity: np.ndarray) -> np.ndarray:
+    a = np.asarray(affinity, np.float64)
+    if a.ndim != 2 or a.shape[0] != a.shape[1]:
+        raise ValueError(f"affinity: expected a square matrix, got shape {a.shape}")
+    if not np.isfinite(a).all() or (a < 0).any():
+        raise ValueError("affinity: expected finite, non-negative values")
+    a = (a + a.T) / 2
+    a = a.copy()
+    np.fill_diagonal(a, 1.0)  # self-affinity: every node is its own neighbour
+    deg = a.sum(axis=1)
+    inv = 1.0 / np.sqrt(deg)
+    return a * inv[:, None] * inv[None, :]
+
+
+def eigengap_k(affinity: np.ndarray, max_k: int | None = None) -> int:
+    """Number of groups from the largest gap between eigenvalues of the normalized affinity.
+
+    Args:
+        affinity: ``float[n, n]`` symmetric, non-negative.
+        max_k: largest k considered (default n).
+
+    Returns:
+        k in [1, max_k]: the k whose gap ``lambda_k - lambda_{k+1}`` (eigenvalues in
+        decreasing order) is largest; with n <= 1, n.
+    """
+    n = affinity.shape[0]
+    if n <= 1:
+        return n
+    m = _normalized_affinity(affinity)
+    vals = np.linalg.eigvalsh(m)[::-1]
+    max_k = n if max_k is None else max(1, min(int(max_k), n))
+    ext = np.append(vals, 0.0)  # gap after the last eigenvalue: k = n possible
+    gaps = ext[:max_k] - ext[1 : max_k + 1]
+    return int(np.argmax(gaps) + 1)
+
+
+def kmeans_deterministic(x: np.ndarray, k: int, iters: int = 50) -> np.ndarray:
+    """Lloyd's k-means with farthest-point seeding from row 0.
+
+    Args:
+        x: ``float[n, d]`` points.
+        k: number of clusters, 1 <= k <= n.
+
+    Returns:
+        ``int64[n]`` labels in [0, k), canonical order (see :func:`canonical_labels`).
+    """
+    n = x.shape[0]
+    seeds = [0]
+    d2 = ((x - x[0]) ** 2).sum(axis=1)
+    for _ in range(1, k):
+        nxt = int(np.argmax(d2))
+        seeds.append(nxt)
+        d2 = np.minimum(d2, ((x - x[nxt]) ** 2).sum(axis=1))
+    centers = x[seeds].copy()
+    labels = np.full(n, -1)
+    for _ in range(iters):
+        dist = ((x[:, None, :] - centers[None, :, :]) ** 2).sum(axis=2)
+        new = np.argmin(dist, axis=1)
+        if np.array_equal(new, labels):
+            break
+        labels = new
+        for c in range(k):
+            members = labels == c
+            if members.any():
+                centers[c] = x[members].mean(axis=0)
+    return canonical_labels(labels)
+
+
+def spectral_clustering(affinity: np.ndarray, k: int | None = None, max_k: int | None = None) -> np.ndarray:
+    """Partition n people by spectral clustering of their affinity.
+
+    Args:
+        affinity: ``float[n, n]`` symmetric, non-negative (1 = surely the same group).
+        k: number of groups; clipped to [1, n]. ``None`` picks it with :func:`eigengap_k`.
+        max_k: upper bound for the eigengap choice.
+
+    Returns:
+        ``int64[n]`` group labels 0..k-1 in order of first appearance.
+    """
+    affinity = np.asarray(affinity, np.float64)
+    n = affinity.shape[0]
+    if n == 0:
+        return np.zeros(0, np.int64)
+    if n == 1:
+        return np.zeros(1, np.int64)
+    k = eigengap_k(affinity, max_k) if k is None else int(min(max(int(k), 1), n))
+    if k == 1:
+        return np.zeros(n, np.int64)
+    if k == n:
+        return np.arange(n, dtype=np.int64)
+    m = _normalized_affinity(affinity)
+    _, vecs = np.linalg.eigh(m)
+    emb = vecs[:, ::-1][:, :k]
+    emb = emb / np.maximum(np.linalg.norm(emb, axis=1, keepdims=True), 1e-12)
+    return kmeans_deterministic(emb, k)
+
+
+def threshold_components(distance: np.ndarray, threshold: float) -> np.ndarray:
+    """Connected components of the graph with an edge where ``distance < threshold``.
+
+    Args:
+        distance: ``float[n, n]`` symmetric.
+        threshold: edges strictly below it join two people.
+
+    Returns:
+        ``int64[n]`` labels in order of first appearance.
+    """
+    n = distance.shape[0]
+    if n == 0:
+        return np.zeros(0, np.int64)
+    adj = np.asarray(distance) < threshold
+    _, labels = connected_components(adj, directed=False)
+    return canonical_labels(labels)

@@ -1,0 +1,1 @@
+"""Sub-commands of the ``groupdet`` command line, one module each (see :mod:`groupdet.cli`)."""

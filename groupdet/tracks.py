@@ -1,0 +1,244 @@
+"""Track windows: the one input type shared by every loader, the simulator and the detector.
+
+A :class:`TrackWindow` holds what a group detector sees at one key frame: the people
+present at that key frame and, for each, a track of axis-aligned boxes over a short window
+of frames ending at the key frame. Tracks may have gaps; a missing box is marked absent in
+``present`` (its coordinates are meaningless and set to NaN), never silently zero.
+
+Boxes are ``x1, y1, x2, y2`` in the window's ``units``: ``"pixels"`` for camera images
+(JRDB-Act's stitched panorama, an overhead camera) or ``"meters"`` for ground-plane
+footprints (ETH/UCY world coordinates, the simulator's ground truth).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Sequence
+
+import numpy as np
+
+__all__ = ["TrackWindow", "WindowError", "UNITS", "labels_to_groups"]
+
+UNITS = ("pixels", "meters")
+
+
+class WindowError(ValueError):
+    """A track window failed validation; the message names the person and the frame."""
+
+
+def _as_array(value, dtype, name: str) -> np.ndarray:
+    try:
+        return np.ascontiguousarray(np.asarray(value, dtype=dtype))
+    except (TypeError, ValueError) as exc:
+        raise WindowError(f"{name}: cannot convert to {np.dtype(dtype).name} array: {exc}") from None
+
+
+@dataclass(frozen=True, eq=False)
+class TrackWindow:
+    """One key frame's input: n people, each with a box track over T frames.
+
+    Attributes:
+        boxes: ``float32[n, T, 4]``, ``x1, y1, x2, y2`` in ``units``; NaN where absent.
+        present: ``bool[n, T]``, whether person i has a box at frame t. Every person is
+            present at the key frame (the last column).
+        person_ids: ``int64[n]``, track ids, unique within the window.
+        frames: ``int64[T]``, strictly increasing frame indices of the source sequence;
+            ``frames[-1]`` is the key frame.
+        groups: ``int64[n]``, ground-truth group label per person, ``-1`` if unknown.
+            Labels are arbitrary non-negative ints; equal labels mean the same group.
+        scores: ``float32[n, T]``, box confidence in [0, 1] (1 for ground-truth boxes),
+            NaN where absent.
+        image_size: ``(width, height)`` in pixels for ``units="pixels"``; ``None`` for
+            meters.
+        wrap: whether x wraps around at ``image_size[0]`` (a 360-degree panorama).
+        units: ``"pixels"`` or ``"meters"``.
+        fps: frame rate of ``frames`` in frames per second (to turn frame steps into
+            seconds), or ``None`` if unknown.
+        source: provenance, e.g. ``"jrdb"``, ``"biwi"``, ``"simcrowd"``.
+        sequence: sequence or scene name.
+        key_frame: the key frame index; equals ``frames[-1]``.
+
+    Construction validates everything; an error names the person id and the frame.
+    """
+
+    boxes: np.ndarray
+    present: np.ndarray
+    person_ids: np.ndarray
+    frames: np.ndarray
+    groups: np.ndarray | None = None
+    scores: np.ndarray | None = None
+    image_size: tuple[float, float] | None = None
+    wrap: bool = False
+    units: str = "pixels"
+    fps: float | None = None
+    source: str = ""
+    sequence: str = ""
+    key_frame: int | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        boxes = _as_array(self.boxes, np.float32, "boxes")
+        present = _as_array(self.present, bool, "present")
+        ids = _as_array(self.person_ids, np.int64, "person_ids")
+        frames = _as_array(self.frames, np.int64, "frames")
+        if frames.ndim != 1:
+            raise WindowError(f"frames: expected shape [T], got {frames.shape}")
+        T = frames.shape[0]
+        if ids.ndim != 1:
+            raise WindowError(f"person_ids: expected shape [n], got {ids.shape}")
+        n = ids.shape[0]
+        if n == 0 and boxes.size == 0:
+            boxes = boxes.reshape(0, T, 4)
+            present = present.reshape(0, T)
+        if boxes.shape != (n, T, 4):
+            raise WindowError(f"boxes: expected shape [n={n}, T={T}, 4], got {boxes.shape}")
+        if present.shape != (n, T):
+            raise WindowError(f"present: expected shape [n={n}, T={T}], got {present.shape}")
+        if T == 0:
+            raise WindowError("frames: a window needs at least one frame (the key frame)")
+        if T > 1 and np.any(np.diff(frames) <= 0):
+            raise WindowError(f"frames: must be strictly increasing, got {frames.tolist()}")
+        if len(np.unique(ids)) != n:
+            uniq, counts = np.unique(ids, return_counts=True)
+            raise WindowError(f"person_ids: duplicate ids {uniq[counts > 1].tolist()}")
+        if self.units not in UNITS:
+            raise WindowError(f"units: expected one of {UNITS}, got {self.units!r}")
+
+        groups = np.full(n, -1, np.int64) if self.groups is None else _as_array(self.groups, np.int64, "groups")
+        if groups.shape != (n,):
+            raise WindowError(f"groups: expected shape [n={n}], got {groups.shape}")
+        if np.any(groups < -1):
+            bad = int(np.argmax(groups < -1))
+            raise WindowError(f"groups: person {ids[bad]}: label {groups[bad]} < -1 (use -1 for unknown)")
+
+        if self.scores is None:
+            scores = np.where(present, np.float32(1.0), np.float32(np.nan)).astype(np.float32)
+        else:
+            scores = _as_array(self.scores, np.float32, "scores")
+            if scores.shape != (n, T):
+                raise WindowError(f"scores: expected shape [n={n}, T={T}], got {scores.shape}")
+            scores = np.where(present, scores, np.float32(np.nan)).astype(np.float32)
+
+        # Per-box checks, only where present; report the first offender.
+        if n:
+            if not present[:, -1].all():
+                i = int(np.argmin(present[:, -1]))
+                raise WindowError(
+                    f"person {ids[i]}: absent at the key frame {frames[-1]}; "
+                    "a window's people are those present at its key frame"
+                )
+            finite = np.isfinite(boxes).all(axis=2)
+            positive = (boxes[..., 2] > boxes[..., 0]) & (boxes[..., 3] > boxes[..., 1])
+            sc_ok = np.isfinite(scores) & (scores >= 0) & (scores <= 1)
+            for mask, what in (
+                (finite, "non-finite box coordinates"),
+                (positive, "box with non-positive width or height"),
+                (sc_ok, "score outside [0, 1]"),
+            ):
+                bad = present & ~mask
+                if bad.any():
+                    i, t = np.argwhere(bad)[0]
+                    raise WindowError(
+                        f"person {ids[i]}, frame {frames[t]}: {what}: box {boxes[i, t].tolist()}, "
+                        f"score {float(scores[i, t])}"
+                    )
+        boxes = np.where(present[..., None], boxes, np.float32(np.nan)).astype(np.float32)
+
+        if self.image_size is not None:
+            w, h = (float(v) for v in self.image_size)
+            if not (w > 0 and h > 0):
+                raise WindowError(f"image_size: expected positive (width, height), got {self.image_size}")
+            set_(self, "image_size", (w, h))
+        elif self.units == "pixels":
+            raise WindowError("image_size: required for units='pixels'")
+        if self.wrap and self.image_size is None:
+            raise WindowError("wrap: a wrapping (panoramic) window needs image_size")
+        if self.fps is not None and not self.fps > 0:
+            raise WindowError(f"fps: expected a positive frame rate, got {self.fps}")
+        if self.key_frame is not None and int(self.key_frame) != int(frames[-1]):
+            raise WindowError(f"key_frame: {self.key_frame} differs from the last frame {frames[-1]}")
+
+        for arr in (boxes, present, ids, frames, groups, scores):
+            arr.flags.writeable = False
+        set_(self, "boxes", boxes)
+        set_(self, "present", present)
+        set_(self, "person_ids", ids)
+        set_(self, "frames", frames)
+        set_(self, "groups", groups)
+        set_(self, "scores", scores)
+        set_(self, "wrap", bool(self.wrap))
+        set_(self, "key_frame", int(frames[-1]))
+
+    # ------------------------------------------------------------------ views
+    @property
+    def n(self) -> int:
+        """Number of people (graph nodes)."""
+        return int(self.person_ids.shape[0])
+
+    @property
+    def T(self) -> int:
+        """Number of frames in the window."""
+        return int(self.frames.shape[0])
+
+    @property
+    def key_boxes(self) -> np.ndarray:
+        """``float32[n, 4]``: each person's box at the key frame (xyxy, ``units``)."""
+        return self.boxes[:, -1]
+
+    @property
+    def key_scores(self) -> np.ndarray:
+        """``float32[n]``: each person's box confidence at the key frame."""
+        return self.scores[:, -1]
+
+    @property
+    def centers(self) -> np.ndarray:
+        """``float32[n, T, 2]``: box centres (NaN where absent)."""
+        b = self.boxes
+        return np.stack([(b[..., 0] + b[..., 2]) / 2, (b[..., 1] + b[..., 3]) / 2], axis=-1)
+
+    @property
+    def labelled(self) -> bool:
+        """True if every person has a ground-truth group label."""
+        return bool(np.all(self.groups >= 0))
+
+    def group_lists(self) -> list[list[int]]:
+        """Ground-truth groups as lists of person ids (unknown labels become singletons)."""
+        return labels_to_groups(self.groups, self.person_ids)
+
+    def with_groups(self, groups: np.ndarray) -> "TrackWindow":
+        """A copy with other group labels (``int[n]``)."""
+        return replace(self, groups=np.asarray(groups))
+
+    def subset(self, index: Sequence[int] | np.ndarray) -> "TrackWindow":
+        """A window restricted to the people at ``index`` (ints or a boolean mask)."""
+        index = np.asarray(index)
+        return replace(
+            self,
+            boxes=self.boxes[index],
+            present=self.present[index],
+            person_ids=self.person_ids[index],
+            groups=self.groups[index],
+            scores=self.scores[index],
+        )
+
+    def __repr__(self) -> str:
+        where = "/".join(s for s in (self.source, self.sequence) if s)
+        return (
+            f"TrackWindow({where or '?'} key_frame={self.key_frame}, n={self.n}, T={self.T}, "
+            f"units={self.units}, wrap={self.wrap})"
+        )
+
+
+def labels_to_groups(labels: np.ndarray, ids: np.ndarray | None = None) -> list[list[int]]:
+    """Turn per-person labels ``int[n]`` into groups (lists of ids, or of indices if ``ids`` is None).
+
+    Label ``-1`` means unknown: such a person forms a group alone. Groups are ordered by
+    their first member, members in input order, so the output is deterministic.
+    """
+    labels = np.asarray(labels)
+    ids = np.arange(len(labels)) if ids is None else np.asarray(ids)
+    out: dict[object, list[int]] = {}
+    for k, (lab, pid) in enumerate(zip(labels.tolist(), ids.tolist())):
+        key = ("alone", k) if lab < 0 else lab
+        out.setdefault(key, []).append(pid)
+    return list(out.values())

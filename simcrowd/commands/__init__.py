@@ -1,0 +1,1 @@
+"""Sub-commands of the ``simcrowd`` command line, one module each (see :mod:`simcrowd.cli`)."""
