@@ -23,7 +23,7 @@ import numpy as np
 
 from .tracks import TrackWindow
 
-__all__ = ["giou", "pairwise_giou", "track_distance"]
+__all__ = ["giou", "pairwise_giou", "track_distance", "box_track_distance"]
 
 
 def giou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -73,6 +73,10 @@ def pairwise_giou(boxes: np.ndarray, wrap_width: float | None = None) -> np.ndar
     return g.astype(np.float32, copy=False)
 
 
+# Pair-frame blocks of about this many elements keep the scratch arrays in cache.
+_BLOCK_ELEMENTS = 1 << 15
+
+
 def track_distance(window: TrackWindow) -> np.ndarray:
     """Time-averaged OSPA(2)-GIoU distance between every pair of tracks in ``window``.
 
@@ -81,20 +85,121 @@ def track_distance(window: TrackWindow) -> np.ndarray:
 
     Returns:
         ``float32[n, n]`` in [0, 1]: symmetric, zero diagonal, 1 for tracks that never
-        coexist. Unitless.
+        coexist. Unitless. On a wrapping window the seam is handled (see
+        :func:`box_track_distance`).
     """
-    n = window.n
-    if n == 0:
-        return np.zeros((0, 0), np.float32)
     wrap_width = window.image_size[0] if window.wrap else None
-    g = pairwise_giou(window.boxes, wrap_width)  # [T, n, n]
-    pt = window.present.T  # [T, n]
-    both = pt[:, :, None] & pt[:, None, :]
-    either = pt[:, :, None] | pt[:, None, :]
-    cost = np.where(both, (1.0 - g) * 0.5, np.float32(1.0))
-    cost = np.where(either, cost, np.float32(0.0))
-    d = cost.sum(axis=0) / either.sum(axis=0)
-    d = np.clip(d, 0.0, 1.0).astype(np.float32)
-    d = (d + d.T) * np.float32(0.5)  # remove float asymmetry
-    np.fill_diagonal(d, 0.0)
-    return d
+    return box_track_distance(window.boxes, window.present, wrap_width)
+
+
+def box_track_distance(boxes: np.ndarray, present: np.ndarray, wrap_width: float | None = None) -> np.ndarray:
+    """The track distance of :func:`track_distance` on raw arrays.
+
+    Args:
+        boxes: ``float32[n, T, 4]`` xyxy in any unit; ignored where absent (may be NaN),
+            positive width and height where present.
+        present: ``bool[n, T]``.
+        wrap_width: the image width (boxes' units) if x wraps around, else None.
+
+    Returns:
+        ``float32[n, n]`` in [0, 1], symmetric, zero diagonal; exactly 1 for tracks that
+        share no frame (also when neither has any box).
+
+    How it is computed (no loop over pairs or frames; a loop over a few row blocks):
+    with ``S_ij = sum over t in F_i & F_j of (IoU + union / hull)`` (note
+    ``(1 - GIoU) / 2 = 1 - (IoU + union / hull) / 2``), the distance is
+    ``d_ij = 1 - S_ij / (2 |F_i | F_j|)``, and ``|F_i | F_j| = |F_i| + |F_j| - |F_i & F_j|``
+    comes from one matrix product of the presence masks. ``S`` is computed for the upper
+    triangle only, in float32 and in row blocks that fit in cache. Absent boxes get x
+    coordinates of +inf (row side) and -inf (column side), which makes their intersection 0
+    and their hull infinite, so they contribute exactly 0 without a mask multiply.
+
+    On a panorama the GIoU of two boxes depends on x only through the distance between
+    their centres, and is non-increasing in it (both the IoU and union / hull are), so the
+    best of the shifts ``{-W, 0, +W}`` is the one with the smallest ``|dx + kW|``, i.e.
+    ``min(|dx|, ||dx| - W|)``: the y terms are computed once, the x terms once.
+    """
+    boxes = np.asarray(boxes, np.float32)
+    present_nt = np.asarray(present, bool)
+    if boxes.ndim != 3 or boxes.shape[2] != 4 or present_nt.shape != boxes.shape[:2]:
+        raise ValueError(f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present_nt.shape}")
+    n, T = present_nt.shape
+    if n <= 1:
+        return np.zeros((n, n), np.float32)
+    f32 = np.float32
+    present = present_nt.T  # bool[T, n]
+    b = np.transpose(boxes, (2, 1, 0))  # [4, T, n], NaN where absent
+    x1, y1, x2, y2 = (np.where(present, b[c], f32(0.0)).astype(f32) for c in range(4))
+    # Dummy finite extents for absent boxes (they never matter: the x terms make the
+    # pair's contribution exactly 0), positive so no division by zero can occur.
+    y2 = np.where(present, y2, f32(1.0)).astype(f32)
+    area = ((np.where(present, x2, f32(1.0)) - x1) * (y2 - y1)).astype(f32)
+    inf = f32(np.inf)
+    wrap = wrap_width is not None
+    if wrap:
+        width = f32(wrap_width)
+        cx = (x1 + x2) * f32(0.5)
+        hw = np.where(present, (x2 - x1) * f32(0.5), f32(0.5)).astype(f32)
+        xa_row = np.where(present, cx, inf).astype(f32)
+        xa_col = np.where(present, cx, -inf).astype(f32)
+        xb_row = xb_col = hw
+    else:
+        xa_row = np.where(present, x1, inf).astype(f32)
+        xa_col = np.where(present, x1, -inf).astype(f32)
+        xb_row = np.where(present, x2, inf).astype(f32)
+        xb_col = np.where(present, x2, -inf).astype(f32)
+
+    S = np.zeros((n, n), f32)
+    rows = max(1, _BLOCK_ELEMENTS // (T * n))
+    for r0 in range(0, n - 1, rows):
+        r1 = min(r0 + rows, n - 1)
+        shape = (T, r1 - r0, n - r0)
+        R = (slice(None), slice(r0, r1), None)
+        C = (slice(None), None, slice(r0, None))
+        iw, hx, tmp, ih, hy = (np.empty(shape, f32) for _ in range(5))
+        if wrap:
+            # ad = circular centre distance; m = max(ad, |hw_i - hw_j|) handles nesting.
+            np.subtract(xa_row[R], xa_col[C], out=tmp)
+            np.abs(tmp, out=tmp)
+            np.subtract(tmp, width, out=hx)
+            np.abs(hx, out=hx)
+            np.minimum(tmp, hx, out=tmp)
+            np.subtract(xb_row[R], xb_col[C], out=hx)
+            np.abs(hx, out=hx)
+            np.maximum(tmp, hx, out=tmp)
+            np.add(xb_row[R], xb_col[C], out=hx)  # sum of half widths
+            np.subtract(hx, tmp, out=iw)
+            np.add(hx, tmp, out=hx)  # hull width
+        else:
+            np.minimum(xb_row[R], xb_col[C], out=iw)
+            np.maximum(xa_row[R], xa_col[C], out=tmp)
+            np.subtract(iw, tmp, out=iw)
+            np.maximum(xb_row[R], xb_col[C], out=hx)
+            np.minimum(xa_row[R], xa_col[C], out=tmp)
+            np.subtract(hx, tmp, out=hx)
+        np.maximum(iw, f32(0.0), out=iw)
+        np.minimum(y2[R], y2[C], out=ih)
+        np.maximum(y1[R], y1[C], out=tmp)
+        np.subtract(ih, tmp, out=ih)
+        np.maximum(ih, f32(0.0), out=ih)
+        np.maximum(y2[R], y2[C], out=hy)
+        np.minimum(y1[R], y1[C], out=tmp)
+        np.subtract(hy, tmp, out=hy)
+        inter = np.multiply(iw, ih, out=iw)
+        hull = np.multiply(hx, hy, out=hx)
+        union = np.add(area[R], area[C], out=ih)
+        np.subtract(union, inter, out=union)
+        np.divide(inter, union, out=inter)  # IoU
+        np.divide(union, hull, out=hull)  # union / hull
+        np.add(inter, hull, out=inter)
+        S[r0:r1, r0:] = np.add.reduce(inter, axis=0)
+
+    pf = present_nt.astype(f32)
+    both = pf @ pf.T
+    count = pf.sum(axis=1)
+    # S = 0 where the union of frames is empty, so d = 1 there (no evidence).
+    either = count[:, None] + count[None, :] - both
+    d = f32(1.0) - S / (f32(2.0) * np.maximum(either, f32(1.0)))
+    d = np.triu(np.clip(d, f32(0.0), f32(1.0)), 1)
+    d = d + d.T
+    return d.astype(f32, copy=False)

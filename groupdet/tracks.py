@@ -212,6 +212,8 @@ class TrackWindow:
     def subset(self, index: Sequence[int] | np.ndarray) -> "TrackWindow":
         """A window restricted to the people at ``index`` (ints or a boolean mask)."""
         index = np.asarray(index)
+        if index.size == 0 and index.dtype != bool:
+            index = index.astype(np.int64)  # np.asarray([]) is float64
         return replace(
             self,
             boxes=self.boxes[index],

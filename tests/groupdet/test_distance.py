@@ -1,0 +1,213 @@
+"""The OSPA(2)-GIoU track distance: hand-computed cases and properties against a
+plain-Python per-pair, per-frame reference (including the panorama seam)."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from groupdet.distance import box_track_distance, giou, pairwise_giou, track_distance
+from groupdet.tracks import TrackWindow
+
+
+# ----------------------------------------------------------------- reference
+def giou_py(a, b):
+    """GIoU of two xyxy boxes, plain Python floats."""
+    iw = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+    ih = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    inter = iw * ih
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    hull = (max(a[2], b[2]) - min(a[0], b[0])) * (max(a[3], b[3]) - min(a[1], b[1]))
+    return inter / union - (hull - union) / hull
+
+
+def distance_py(window):
+    """method.md's formula, one pair and one frame at a time."""
+    n, T = window.n, window.T
+    W = window.image_size[0] if window.wrap else None
+    boxes = window.boxes.astype(float).tolist()
+    present = window.present.tolist()
+    d = [[0.0] * n for _ in range(n)]
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                continue
+            total, frames = 0.0, 0
+            for t in range(T):
+                pi, pj = present[i][t], present[j][t]
+                if not (pi or pj):
+                    continue
+                frames += 1
+                if pi and pj:
+                    a, b = boxes[i][t], boxes[j][t]
+                    g = giou_py(a, b)
+                    if W is not None:
+                        for s in (-W, W):
+                            g = max(g, giou_py(a, [b[0] + s, b[1], b[2] + s, b[3]]))
+                    total += (1.0 - g) / 2.0
+                else:
+                    total += 1.0
+            d[i][j] = total / frames
+    return np.array(d).reshape(n, n)
+
+
+# ----------------------------------------------------------------- strategies
+@st.composite
+def raw_tracks(draw, max_n=7, max_T=6, key_frame=True):
+    """Boxes float32[n, T, 4] (NaN where absent) and presence bool[n, T] on a 64 x 64 image."""
+    n = draw(st.integers(0, max_n))
+    T = draw(st.integers(1, max_T))
+    # Coordinates on a 1/8 grid are exact in float32, so the comparison with the float64
+    # reference only sees rounding of products and quotients.
+    q = st.integers(0, 8 * 64).map(lambda v: v / 8.0)
+    size = st.integers(1, 8 * 24).map(lambda v: v / 8.0)
+    boxes = np.zeros((n, T, 4), np.float32)
+    for i in range(n):
+        for t in range(T):
+            x, y, w, h = draw(q), draw(q), draw(size), draw(size)
+            boxes[i, t] = [x, y, x + w, y + h]
+    present = np.array(
+        draw(st.lists(st.lists(st.booleans(), min_size=T, max_size=T), min_size=n, max_size=n)), bool
+    ).reshape(n, T)
+    if n and key_frame:
+        present[:, -1] = True
+    boxes[~present] = np.nan
+    return boxes, present
+
+
+@st.composite
+def windows(draw, wrap=None):
+    boxes, present = draw(raw_tracks())
+    wrap = draw(st.booleans()) if wrap is None else wrap
+    n, T = present.shape
+    return TrackWindow(boxes, present, np.arange(n), np.arange(T), image_size=(64.0, 64.0), wrap=wrap)
+
+
+SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@SETTINGS
+@given(windows())
+def test_matches_plain_python_reference(window):
+    d = track_distance(window)
+    assert d.shape == (window.n, window.n) and d.dtype == np.float32
+    np.testing.assert_allclose(d, distance_py(window), atol=2e-6, rtol=0)
+
+
+@SETTINGS
+@given(windows())
+def test_symmetric_zero_diagonal_in_unit_interval(window):
+    d = track_distance(window)
+    np.testing.assert_array_equal(d, d.T)
+    np.testing.assert_array_equal(np.diag(d), 0)
+    assert ((d >= 0) & (d <= 1)).all()
+
+
+@SETTINGS
+@given(windows(wrap=False))
+def test_wrap_never_increases_the_distance(window):
+    wrapped = TrackWindow(
+        window.boxes, window.present, window.person_ids, window.frames, image_size=window.image_size, wrap=True
+    )
+    assert (track_distance(wrapped) <= track_distance(window) + 1e-6).all()
+
+
+@SETTINGS
+@given(st.integers(1, 4), st.integers(1, 4), st.integers(0, 3), st.booleans(), st.data())
+def test_tracks_that_never_coexist_are_exactly_one_apart(ta, tb, gap, wrap, data):
+    # In a TrackWindow everyone shares the key frame, so test the raw-array function.
+    T = ta + gap + tb
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+    xy = rng.uniform(0, 30, (3, T, 2))
+    boxes = np.concatenate([xy, xy + rng.uniform(1, 10, (3, T, 2))], -1).astype(np.float32)
+    present = np.zeros((3, T), bool)
+    present[0, :ta] = True
+    present[1, ta + gap :] = True  # person 2 has no box at all
+    boxes[~present] = np.nan
+    d = box_track_distance(boxes, present, 64.0 if wrap else None)
+    assert d[0, 1] == 1.0 and d[1, 0] == 1.0
+    assert d[0, 2] == 1.0 and d[1, 2] == 1.0
+    assert (np.diag(d) == 0).all()
+
+
+@SETTINGS
+@given(raw_tracks(key_frame=False), st.booleans())
+def test_raw_function_with_arbitrary_presence_matches_reference(tracks, wrap):
+    boxes, present = tracks
+    n = present.shape[0]
+    d = box_track_distance(boxes, present, 64.0 if wrap else None)
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                assert d[i, j] == 0
+                continue
+            either = present[i] | present[j]
+            if not either.any():
+                assert d[i, j] == 1.0
+                continue
+            costs = []
+            for t in np.flatnonzero(either):
+                if present[i, t] and present[j, t]:
+                    a, b = boxes[i, t].tolist(), boxes[j, t].tolist()
+                    g = giou_py(a, b)
+                    if wrap:
+                        g = max([g] + [giou_py(a, [b[0] + s, b[1], b[2] + s, b[3]]) for s in (-64.0, 64.0)])
+                    costs.append((1 - g) / 2)
+                else:
+                    costs.append(1.0)
+            assert abs(d[i, j] - np.mean(costs)) < 2e-6
+
+
+def test_hand_computed_half_overlap_with_a_gap():
+    boxes = np.array([[[0, 0, 1, 1], [0, 0, 1, 1]], [[0, 0, 1, 1], [0.5, 0, 1.5, 1]]], np.float32)
+    present = np.array([[True, True], [False, True]])
+    w = TrackWindow(boxes, present, [7, 8], [10, 12], units="meters")
+    # frame 12: IoU = 0.5 / 1.5, hull = union = 1.5 -> GIoU = 1/3, cost = 1/3; frame 10: 1.
+    np.testing.assert_allclose(track_distance(w), [[0, 2 / 3], [2 / 3, 0]], atol=1e-6)
+
+
+def test_hand_computed_seam():
+    a = [1, 0, 11, 10]
+    b = [91, 0, 99, 10]  # shifted by -100: [-9, 0, -1, 10], a gap of 2 to a
+    boxes = np.array([[a], [b]], np.float32)
+    kw = dict(present=np.ones((2, 1), bool), person_ids=[0, 1], frames=[0], image_size=(100, 50))
+    # wrapped: inter 0, union 180, hull 20 x 10 = 200 -> GIoU -0.1 -> d = 0.55
+    np.testing.assert_allclose(track_distance(TrackWindow(boxes, wrap=True, **kw))[0, 1], 0.55, atol=1e-6)
+    # unwrapped: hull 98 x 10 = 980 -> GIoU = -800/980 -> d = (1 + 800/980) / 2
+    np.testing.assert_allclose(
+        track_distance(TrackWindow(boxes, wrap=False, **kw))[0, 1], (1 + 800 / 980) / 2, atol=1e-6
+    )
+
+
+def test_identical_tracks_zero_and_small_windows():
+    boxes = np.tile(np.array([2, 3, 4, 8], np.float32), (2, 3, 1))
+    w = TrackWindow(boxes, np.ones((2, 3), bool), [0, 1], range(3), units="meters")
+    np.testing.assert_array_equal(track_distance(w), np.zeros((2, 2)))
+    w1 = w.subset([0])
+    assert track_distance(w1).shape == (1, 1) and track_distance(w1)[0, 0] == 0
+    assert track_distance(w.subset([])).shape == (0, 0)
+
+
+@pytest.mark.parametrize("wrap", [False, True])
+def test_large_window_matches_reference_across_blocks(wrap):
+    # n large enough that the computation runs in several row blocks.
+    rng = np.random.default_rng(3)
+    n, T, W = 60, 16, 3760.0
+    xy = rng.uniform(0, W, (n, T, 2)).astype(np.float32)
+    xy[..., 1] /= 8
+    boxes = np.concatenate([xy, xy + rng.uniform(20, 600, (n, T, 2)).astype(np.float32)], -1)
+    present = rng.random((n, T)) < 0.7
+    present[:, -1] = True
+    w = TrackWindow(boxes, present, np.arange(n), np.arange(T), image_size=(W, 480), wrap=wrap)
+    np.testing.assert_allclose(track_distance(w), distance_py(w), atol=2e-5)
+
+
+def test_giou_and_pairwise_giou():
+    a = np.array([0, 0, 2, 2], np.float32)
+    np.testing.assert_allclose(giou(a, a), 1.0)
+    np.testing.assert_allclose(giou(a, np.array([3, 0, 5, 2])), -1 / 5)  # hull 10, union 8
+    boxes = np.array([[[0, 0, 2, 2]], [[3, 0, 5, 2]], [[9, 0, 10, 2]]], np.float32)
+    g = pairwise_giou(boxes, wrap_width=10.0)
+    assert g.shape == (1, 3, 3)
+    # Box 2 shifted by -10 is [-1, 0, 0, 2]: hull [-1, 2] x 2 = 6, union 6 -> GIoU 0.
+    np.testing.assert_allclose(g[0, 0, 2], 0.0, atol=1e-6)
