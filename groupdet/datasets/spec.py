@@ -1,0 +1,130 @@
+"""Data specs: one string naming a dataset, as the command line takes it (``--data SPEC``).
+
+=====================================================  ==========================================
+``jrdb:ROOT[:SPLIT]``                                   a JRDB-Act root (or a folder with
+                                                        ``labels/``); SPLIT ``all`` (default),
+                                                        ``train``, ``val`` or ``test``
+``biwi:SCENE_DIR[:world|image[=HFILE]]``                an ETH/UCY scene folder; ``world``
+                                                        (default, meters) or ``image`` boxes
+                                                        through the homography HFILE (a name in
+                                                        the folder or a path; default
+                                                        ``H-old.txt`` if present, else ``H.txt``)
+``ucy:SCENE[:world|image[=HFILE]]``                     a bundled UCY scene: ``zara01``,
+                                                        ``zara02``, ``students03``
+=====================================================  ==========================================
+
+Paths may contain ``:`` (POSIX): only a trailing ``:SPLIT`` / ``:world`` / ``:image[=HFILE]``
+that names a known choice is taken as an option, the rest is the path.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import SpecError
+from .base import Sample
+from .biwi import UCY_SCENES, load_biwi, ucy_scene_dir
+from .jrdb import SPLITS, load_jrdb
+
+__all__ = ["DataSpec", "parse_data_spec", "load_samples", "SPEC_FORMS", "BOXES"]
+
+SPEC_FORMS = (
+    "jrdb:ROOT[:all|train|val|test]",
+    "biwi:SCENE_DIR[:world|image[=HFILE]]",
+    f"ucy:SCENE[:world|image[=HFILE]] with SCENE one of {', '.join(UCY_SCENES)}",
+)
+BOXES = ("gt", "detections")
+_JRDB_SPLITS = ("all", *SPLITS)
+_SCENE_OPTION = re.compile(r"^(?P<path>.+?)(?::(?P<mode>world|image)(?:=(?P<hfile>.+))?)?$", re.DOTALL)
+
+
+@dataclass(frozen=True)
+class DataSpec:
+    """A parsed data spec.
+
+    Attributes:
+        text: the spec as given.
+        kind: ``"jrdb"``, ``"biwi"`` or ``"ucy"``.
+        path: the JRDB root or the scene folder (for ``ucy``, the bundled folder).
+        split: JRDB split (``"all"`` for the other kinds).
+        mode: ETH/UCY box mode, ``"world"`` or ``"image"`` (``"image"`` for JRDB, whose
+            boxes are pixels).
+        homography: ETH/UCY image mode: the homography file given, or None (the default rule).
+        scene: the bundled scene name for ``ucy``, else None.
+    """
+
+    text: str
+    kind: str
+    path: Path
+    split: str = "all"
+    mode: str = "world"
+    homography: str | None = None
+    scene: str | None = None
+
+    @property
+    def name(self) -> str:
+        """A short display name: ``zara01``, ``jrdb/val``, the folder name."""
+        if self.kind == "ucy":
+            return f"ucy:{self.scene}"
+        if self.kind == "jrdb":
+            return f"jrdb:{self.path.name}:{self.split}"
+        return f"biwi:{self.path.name}"
+
+
+def _choices() -> str:
+    return "; ".join(SPEC_FORMS)
+
+
+def parse_data_spec(spec: str) -> DataSpec:
+    """Parse a data spec string (see the module doc); raises :class:`SpecError` naming the
+    valid forms. Paths are not checked here; loading reports missing files."""
+    if not isinstance(spec, str) or ":" not in spec:
+        raise SpecError(f"data spec {spec!r}: expected PREFIX:..., one of: {_choices()}")
+    kind, rest = spec.split(":", 1)
+    if not rest:
+        raise SpecError(f"data spec {spec!r}: nothing after {kind!r}:; expected one of: {_choices()}")
+    if kind == "jrdb":
+        root, split = rest, "all"
+        head, sep, tail = rest.rpartition(":")
+        if sep and head and tail in _JRDB_SPLITS:
+            root, split = head, tail
+        return DataSpec(text=spec, kind="jrdb", path=Path(root), split=split, mode="image")
+    if kind in ("biwi", "ucy"):
+        m = _SCENE_OPTION.match(rest)
+        target, mode, hfile = m.group("path"), m.group("mode") or "world", m.group("hfile")
+        if mode == "world" and hfile is not None:
+            raise SpecError(f"data spec {spec!r}: a homography file (=HFILE) goes with image mode: ...:image={hfile}")
+        if kind == "biwi":
+            return DataSpec(text=spec, kind="biwi", path=Path(target), mode=mode, homography=hfile)
+        if target not in UCY_SCENES:
+            raise SpecError(f"data spec {spec!r}: unknown UCY scene {target!r}; bundled scenes: {', '.join(UCY_SCENES)}")
+        return DataSpec(text=spec, kind="ucy", path=ucy_scene_dir(target), mode=mode, homography=hfile, scene=target)
+    raise SpecError(f"data spec {spec!r}: unknown prefix {kind!r}; expected one of: {_choices()}")
+
+
+def load_samples(spec: str | DataSpec, boxes: str = "gt", progress: bool = False) -> list[Sample]:
+    """Load the samples a data spec names.
+
+    Args:
+        spec: a spec string or a parsed :class:`DataSpec`.
+        boxes: ``"gt"`` (ground-truth boxes as input) or ``"detections"`` (JRDB detection
+            files; ETH/UCY scenes have none: :class:`SpecError`).
+        progress: show progress bars.
+
+    Returns:
+        The samples of :func:`groupdet.datasets.jrdb.load_jrdb` or
+        :func:`groupdet.datasets.biwi.load_biwi`, sorted by (sequence, key frame).
+    """
+    parsed = spec if isinstance(spec, DataSpec) else parse_data_spec(spec)
+    if boxes not in BOXES:
+        raise SpecError(f"boxes: expected one of {', '.join(BOXES)}, got {boxes!r}")
+    if parsed.kind == "jrdb":
+        return load_jrdb(parsed.path, split=parsed.split, boxes=boxes, progress=progress)
+    if boxes == "detections":
+        raise SpecError(
+            f"data spec {parsed.text!r}: --boxes detections needs detection files, and ETH/UCY scenes "
+            "have none; use --boxes gt"
+        )
+    return load_biwi(parsed.path, mode=parsed.mode, homography=parsed.homography, progress=progress)
