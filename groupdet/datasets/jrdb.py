@@ -8,7 +8,8 @@ Layout (``/work/shared/docs/jrdb-act.md``): a dataset root holds
   ``labels/labels_2d_stitched/<seq>.json``: ``{"labels": {"000000.jpg": [person, ...]}}``.
   When both exist, the ``activity_social`` file is read (it carries the group fields).
 - ``detections/detections_2d_stitched/<seq>.json``:
-  ``{"detections": {"000000.jpg": [{"box", "score", "label_id": "person:<int>"}]}}``.
+  ``{"detections": {"000000.jpg": [{"box", "score", "label_id": "person:<int>"}]}}``
+  (looked up in the split folder first, then under the dataset root).
 
 A root that directly contains ``labels/`` (and ``detections/``), with any sequence names, is
 read too; the simulator writes such roots. Split ``"all"`` means every sequence found; a named
