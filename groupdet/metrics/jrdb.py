@@ -188,11 +188,11 @@ def _map_groups(pred_ids: np.ndarray, gt_ids: np.ndarray) -> tuple[np.ndarray, n
 
 def _classify_frame(
     gt: KeyFrameBoxes | None, det: KeyFrameBoxes, n_bins: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Steps 1-5 on one key frame.
 
-    Returns ``(scores float64[k'], classes int64[k'], tp bool[k'], gt_bins int64[m'], det_keep
-    bool[k])`` for the kept (non-degenerate) predictions; class -1 is "dropped".
+    Returns ``(scores float64[k'], classes int64[k'], tp bool[k'])`` for the kept
+    (non-degenerate) predictions; class -1 is "dropped".
     """
     keep = _valid_rows(det)
     boxes = det.boxes[keep]
@@ -211,7 +211,7 @@ def _classify_frame(
     classes = np.full(k, _DROPPED, np.int64)
     tp = np.zeros(k, bool)
     if k == 0:
-        return scores, classes, tp, gt_bins, keep
+        return scores, classes, tp
 
     if m > 0:
         iou = box_iou(boxes, gboxes)
@@ -253,7 +253,7 @@ def _classify_frame(
         valid = np.nonzero(ok)[0]
         _, first = np.unique(target[valid], return_index=True)
         tp[order[valid[first]]] = True
-    return scores, classes, tp, gt_bins, keep
+    return scores, classes, tp
 
 
 def jrdb_group_ap(gt: Sequence[KeyFrameBoxes], det: Sequence[KeyFrameBoxes], single_bin: bool = False) -> JRDBResult:
@@ -296,7 +296,7 @@ def jrdb_group_ap(gt: Sequence[KeyFrameBoxes], det: Sequence[KeyFrameBoxes], sin
         if frame.key in det_keys:
             raise ValueError(f"det: key frame {frame.key} appears twice")
         det_keys.add(frame.key)
-        scores, classes, tp, _, _ = _classify_frame(gt_by_key.get(frame.key), frame, n_bins)
+        scores, classes, tp = _classify_frame(gt_by_key.get(frame.key), frame, n_bins)
         all_scores.append(scores)
         all_classes.append(classes)
         all_tp.append(tp)
