@@ -14,11 +14,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
-from ..datasets.toolkit import read_toolkit_file
+from ..datasets.toolkit import atomic_write_text, read_toolkit_file
 from ..metrics.jrdb import JRDBResult, jrdb_group_ap
 
 
@@ -46,25 +44,11 @@ def format_table(result: JRDBResult) -> str:
     return "\n".join([head, ap, gt, pred, f"key frames: {result.frames}, dropped (matched, wrong group): {result.dropped}"])
 
 
-def _write_json(path: Path, payload: dict) -> None:
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(payload, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def run(args: argparse.Namespace) -> int:
     gt = read_toolkit_file(args.gt, kind="gt")
     det = read_toolkit_file(args.det, kind="det")
     result = jrdb_group_ap(gt, det, single_bin=args.single_bin)
     print(format_table(result))
     if args.json is not None:
-        _write_json(args.json, result.as_dict())
+        atomic_write_text(args.json, json.dumps(result.as_dict(), indent=2) + "\n")
     return 0

@@ -32,7 +32,7 @@ import numpy as np
 from ..errors import DataError
 from .base import KeyFrameBoxes
 
-__all__ = ["COLUMNS", "GT_FILE", "DET_FILE", "ACTION_ID", "write_toolkit_files", "read_toolkit_file", "format_rows"]
+__all__ = ["COLUMNS", "GT_FILE", "DET_FILE", "ACTION_ID", "write_toolkit_files", "read_toolkit_file", "format_rows", "atomic_write_text"]
 
 COLUMNS = ("seq_id", "keyframe", "x1", "y1", "x2", "y2", "group_id", "action_id", "score")
 GT_FILE = "gt_group.txt"
@@ -89,10 +89,13 @@ def format_rows(
     return rows
 
 
-def _atomic_write(path: Path, text: str) -> None:
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename,
+    so a failure leaves no partial file."""
+    path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", encoding="ascii", newline="\n") as f:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
             f.write(text)
         os.replace(tmp, path)
     except BaseException:
@@ -130,8 +133,8 @@ def write_toolkit_files(
     out.mkdir(parents=True, exist_ok=True)
     gt_path = out / GT_FILE
     det_path = out / DET_FILE
-    _atomic_write(gt_path, "".join(r + "\n" for r in gt_rows))
-    _atomic_write(det_path, "".join(r + "\n" for r in det_rows))
+    atomic_write_text(gt_path, "".join(r + "\n" for r in gt_rows))
+    atomic_write_text(det_path, "".join(r + "\n" for r in det_rows))
     return gt_path, det_path
 
 
