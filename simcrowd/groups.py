@@ -1,0 +1,176 @@
+"""Social groups as objects: walking units, standing F-formations, queues.
+
+- A **walking unit** is a person alone or a group spawned together: its members share a
+  route (the same waypoints, the same goal point in each) and one desired speed (groups walk
+  slower as they grow, Moussaid et al. 2010); the group forces of :mod:`simcrowd.forces`
+  keep them together.
+- A **standing group** (F-formation, Kendon 1990) keeps its members on a circle around a
+  shared o-space centre, facing it, with a small idle motion (an Ornstein-Uhlenbeck
+  wander of each member's spot). People join (a passer-by walks to a free spot) and leave
+  (a member walks off to an exit); spots are re-spaced evenly around the circle, keeping
+  the members' order.
+- A **queue** lines units up behind a head point; the unit at the head is served, then
+  leaves.
+
+Group ids (the labels every output frame carries) are unique over a run: a standing group
+that shrinks to one person loses its id, and if it grows again it gets a new one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .scenario import Formation as FormationSpec
+from .scenario import Queue as QueueSpec
+
+__all__ = [
+    "group_speed_factor",
+    "sample_unit_size",
+    "formation_radius",
+    "formation_spots",
+    "abreast_offsets",
+    "StandingGroup",
+    "QueueLine",
+]
+
+# Mean walking speed of groups relative to people alone, by size (Moussaid et al. 2010,
+# Fig. 2: 1.27, 1.12, 1.08, 0.92 m/s for 1-4 members).
+_SPEED_FACTOR = (1.0, 0.88, 0.85, 0.75, 0.72, 0.70)
+
+
+def group_speed_factor(size: int) -> float:
+    """Desired speed of a walking group of ``size`` relative to its members' mean."""
+    return _SPEED_FACTOR[min(size, len(_SPEED_FACTOR)) - 1]
+
+
+def sample_unit_size(sizes: tuple[tuple[int, float], ...], rng: np.random.Generator) -> int:
+    """Draw a unit size from ``((size, weight), ...)`` (weights sum to 1)."""
+    values = np.array([s for s, _ in sizes])
+    weights = np.array([w for _, w in sizes])
+    return int(values[rng.choice(len(values), p=weights / weights.sum())])
+
+
+def formation_radius(size: int, minimum: float | None = None) -> float:
+    """Radius (m) of the circle an F-formation of ``size`` stands on: neighbours ~0.75 m apart."""
+    r = 0.45 if size < 3 else max(0.45, 0.75 / (2 * math.sin(math.pi / size)))
+    return r if minimum is None else max(r, minimum)
+
+
+def formation_spots(center, angles: np.ndarray, radius: float) -> np.ndarray:
+    """Spots ``float64[k, 2]`` m on the circle of ``radius`` around ``center`` at ``angles`` (rad)."""
+    return np.asarray(center, float)[None, :] + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+def abreast_offsets(size: int, direction: np.ndarray, spacing: float = 0.75) -> np.ndarray:
+    """Start offsets ``float64[size, 2]`` m for a walking group: side by side across ``direction``.
+
+    Groups of more than three start in two rows (a line of 4+ abreast does not fit most paths).
+    """
+    d = np.asarray(direction, float)
+    d = d / max(float(np.hypot(*d)), 1e-9)
+    side = np.array([-d[1], d[0]])
+    per_row = size if size <= 3 else math.ceil(size / 2)
+    out = []
+    for k in range(size):
+        row, col = divmod(k, per_row)
+        n_row = min(per_row, size - row * per_row)
+        out.append(side * (col - (n_row - 1) / 2) * spacing - d * row * spacing)
+    return np.array(out)
+
+
+@dataclass
+class StandingGroup:
+    """A standing conversational group at run time.
+
+    Attributes:
+        spec: the scenario's formation.
+        members: person ids, in their order around the circle.
+        group_id: the label of the group, -1 while it has fewer than two members.
+        phase: angle (rad) of the first member's spot.
+        idle: ``{person id: float[2]}`` idle offsets of the spots, meters.
+    """
+
+    spec: FormationSpec
+    members: list[int] = field(default_factory=list)
+    group_id: int = -1
+    phase: float = 0.0
+    idle: dict[int, np.ndarray] = field(default_factory=dict)
+    incoming: set[int] = field(default_factory=set)
+
+    @property
+    def center(self) -> np.ndarray:
+        return np.asarray(self.spec.center, float)
+
+    @property
+    def radius(self) -> float:
+        return formation_radius(max(len(self.members), 1), self.spec.radius)
+
+    def spots(self) -> dict[int, np.ndarray]:
+        """Each member's spot (``float64[2]`` m), idle offset included."""
+        k = len(self.members)
+        if k == 0:
+            return {}
+        angles = self.phase + 2 * math.pi * np.arange(k) / k
+        pts = formation_spots(self.center, angles, self.radius)
+        return {pid: pts[i] + self.idle.get(pid, 0.0) for i, pid in enumerate(self.members)}
+
+    def add(self, pid: int, position: np.ndarray) -> None:
+        """Take ``pid`` in at the place of the circle nearest to ``position`` (keeps the order)."""
+        ang = math.atan2(position[1] - self.spec.center[1], position[0] - self.spec.center[0])
+        k = len(self.members)
+        if k == 0:
+            self.members = [pid]
+            self.phase = ang
+            return
+        # insert between the two members whose spots enclose the newcomer's angle
+        rel = [((self.phase + 2 * math.pi * i / k) - ang) % (2 * math.pi) for i in range(k)]
+        nxt = int(np.argmin(rel))
+        self.members.insert(nxt, pid)
+        self.phase = ang - 2 * math.pi * nxt / (k + 1)
+
+    def remove(self, pid: int) -> None:
+        i = self.members.index(pid)
+        k = len(self.members)
+        self.members.pop(i)
+        self.idle.pop(pid, None)
+        if i == 0 and k > 1:
+            self.phase += 2 * math.pi / k
+
+    def wander(self, dt: float, rng: np.random.Generator, timescale: float = 2.0) -> None:
+        """Advance the idle motion: each spot offset follows an Ornstein-Uhlenbeck process of std ``spec.idle``."""
+        if self.spec.idle <= 0:
+            return
+        a = math.exp(-dt / timescale)
+        s = self.spec.idle * math.sqrt(1 - a * a)
+        noise = rng.normal(size=(len(self.members), 2))
+        for k, pid in enumerate(self.members):
+            self.idle[pid] = a * self.idle.get(pid, np.zeros(2)) + s * noise[k]
+
+
+@dataclass
+class QueueLine:
+    """A queue at run time: units (lists of person ids) in order, the first being served.
+
+    Attributes:
+        spec: the scenario's queue.
+        units: person-id lists, head first.
+        service_left: seconds of service left for the head unit (None until it arrives).
+    """
+
+    spec: QueueSpec
+    units: list[list[int]] = field(default_factory=list)
+    service_left: float | None = None
+
+    def spots(self) -> dict[int, np.ndarray]:
+        """Where each queued person should stand (``float64[2]`` m), one spacing apart."""
+        head = np.asarray(self.spec.head, float)
+        d = np.asarray(self.spec.direction, float)
+        out, k = {}, 0
+        for unit in self.units:
+            for pid in unit:
+                out[pid] = head + d * self.spec.spacing * k
+                k += 1
+        return out

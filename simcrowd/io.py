@@ -1,0 +1,205 @@
+"""Writers (and a reader) for simulated runs. Every file is written atomically (temp + rename).
+
+A run folder (``simcrowd run``) holds:
+
+``states.csv``
+    One row per person per output frame: ``time,frame,person_id,x,y,vx,vy,heading,group_id,radius,height``
+    (seconds, frame index, id, meters, m/s, radians counter-clockwise from +x, group id or
+    -1 alone, meters, meters). Rows grouped by frame, in the world's person order.
+``robot.csv``
+    With a robot only: ``time,frame,x,y,yaw,vx,vy`` per output frame.
+``obsmat.txt``, ``groups.txt``, ``export_ids.csv``
+    The ETH/UCY ("BIWI") export, read by :func:`groupdet.datasets.biwi.load_biwi`:
+    ``obsmat.txt`` has rows ``frame id pos_x pos_z pos_y v_x v_z v_y`` every 0.4 s, the
+    frame column counting 25 fps video frames (step 10, like the real scenes), ``pos_z``
+    and ``v_z`` 0. That format has static group labels, so changing memberships are written
+    by **splitting tracks**: an export id is one person during one stretch of constant group
+    membership, and a new export id starts whenever the person's group changes (joins a
+    standing group, leaves it, the group dissolves). ``groups.txt`` then has one line per
+    group id that ever existed (with at least two export ids at the sampled times): the
+    export ids of its members; people alone are on no line. ``export_ids.csv``
+    (``export_id,person_id,group_id,first_frame,last_frame``, video frames) maps export ids
+    back to people. World mode needs no homography, so no ``H.txt`` is written.
+``scenario.yaml``, ``run.json``
+    The scenario as run and the run's parameters (seed, duration, fps, dt, frames).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .state import FrameState, RobotPose
+
+__all__ = [
+    "STATES_HEADER",
+    "ETH_UCY_STEP_S",
+    "VIDEO_FPS",
+    "atomic_write_text",
+    "AtomicFile",
+    "StatesWriter",
+    "EthUcyWriter",
+    "read_states",
+]
+
+STATES_HEADER = "time,frame,person_id,x,y,vx,vy,heading,group_id,radius,height"
+ROBOT_HEADER = "time,frame,x,y,yaw,vx,vy"
+ETH_UCY_STEP_S = 0.4  # annotation step of the ETH/UCY scenes
+VIDEO_FPS = 25  # the frame column of obsmat.txt counts frames of a 25 fps video
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temp file in the same folder and a rename."""
+    f = AtomicFile(path)
+    f.write(text)
+    f.commit()
+
+
+class AtomicFile:
+    """A text file that appears under its name only on :meth:`commit` (``abort`` deletes it)."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        self._fh = open(self._tmp, "w", encoding="utf-8", newline="\n")
+
+    def write(self, text: str) -> None:
+        self._fh.write(text)
+
+    def commit(self) -> None:
+        self._fh.close()
+        os.replace(self._tmp, self.path)
+
+    def abort(self) -> None:
+        self._fh.close()
+        self._tmp.unlink(missing_ok=True)
+
+
+class StatesWriter:
+    """Streams :class:`FrameState` s to ``states.csv`` (and ``robot.csv``) in a run folder."""
+
+    def __init__(self, folder: str | Path, robot: bool):
+        folder = Path(folder)
+        self._states = AtomicFile(folder / "states.csv")
+        self._states.write(STATES_HEADER + "\n")
+        self._robot = AtomicFile(folder / "robot.csv") if robot else None
+        if self._robot is not None:
+            self._robot.write(ROBOT_HEADER + "\n")
+
+    def write(self, s: FrameState) -> None:
+        if s.n:
+            fmt = ["%.4f", "%d", "%d", "%.4f", "%.4f", "%.4f", "%.4f", "%.4f", "%d", "%.3f", "%.3f"]
+            cols = [np.full(s.n, s.time), np.full(s.n, s.frame), s.ids, s.position[:, 0], s.position[:, 1],
+                    s.velocity[:, 0], s.velocity[:, 1], s.heading, s.group, s.radius, s.height]
+            self._states.write(_format_rows(fmt, cols))
+        if self._robot is not None and s.robot is not None:
+            r = s.robot
+            self._robot.write(f"{s.time:.4f},{s.frame},{r.x:.4f},{r.y:.4f},{r.yaw:.4f},{r.vx:.4f},{r.vy:.4f}\n")
+
+    def commit(self) -> None:
+        self._states.commit()
+        if self._robot is not None:
+            self._robot.commit()
+
+    def abort(self) -> None:
+        self._states.abort()
+        if self._robot is not None:
+            self._robot.abort()
+
+
+def _format_rows(fmt: list[str], cols: list[np.ndarray]) -> str:
+    line = ",".join(fmt) + "\n"
+    return "".join(line % row for row in zip(*[c.tolist() for c in cols]))
+
+
+class EthUcyWriter:
+    """Collects frames every 0.4 s and writes the ETH/UCY export (see the module docstring).
+
+    Args:
+        folder: the run folder.
+        fps: the output frame rate of the frames it is given (0.4 s must be whole frames).
+    """
+
+    def __init__(self, folder: str | Path, fps: int):
+        self.folder = Path(folder)
+        step = ETH_UCY_STEP_S * fps
+        if abs(step - round(step)) > 1e-9:
+            raise ValueError(f"fps {fps}: 0.4 s is not a whole number of frames")
+        self.every = int(round(step))
+        self._rows: list[tuple] = []
+        self._current: dict[int, tuple[int, int]] = {}  # person -> (export id, group)
+        self._segments: dict[int, list] = {}  # export id -> [person, group, first, last]
+        self._next = 1
+
+    def write(self, s: FrameState) -> None:
+        if s.frame % self.every:
+            return
+        video = int(round(s.time * VIDEO_FPS))
+        for k in range(s.n):
+            pid, g = int(s.ids[k]), int(s.group[k])
+            cur = self._current.get(pid)
+            if cur is None or cur[1] != g:
+                cur = (self._next, g)
+                self._next += 1
+                self._current[pid] = cur
+                self._segments[cur[0]] = [pid, g, video, video]
+            self._segments[cur[0]][3] = video
+            x, y = s.position[k]
+            vx, vy = s.velocity[k]
+            self._rows.append((video, cur[0], float(x), float(y), float(vx), float(vy)))
+
+    def commit(self) -> None:
+        lines = [f"{f:.6e} {i:.6e} {x:.6e} {0.0:.6e} {y:.6e} {vx:.6e} {0.0:.6e} {vy:.6e}\n"
+                 for f, i, x, y, vx, vy in self._rows]
+        by_group: dict[int, list[int]] = {}
+        for eid, (pid, g, first, last) in self._segments.items():
+            if g >= 0:
+                by_group.setdefault(g, []).append(eid)
+        groups = [" ".join(str(e) for e in ids) + "\n" for g, ids in sorted(by_group.items()) if len(ids) >= 2]
+        ids = ["export_id,person_id,group_id,first_frame,last_frame\n"] + [
+            f"{eid},{pid},{g},{first},{last}\n" for eid, (pid, g, first, last) in sorted(self._segments.items())]
+        atomic_write_text(self.folder / "obsmat.txt", "".join(lines))
+        atomic_write_text(self.folder / "groups.txt", "".join(groups))
+        atomic_write_text(self.folder / "export_ids.csv", "".join(ids))
+
+
+def read_states(folder: str | Path) -> list[FrameState]:
+    """Read ``states.csv`` (and ``robot.csv``) of a run folder back into frames.
+
+    Raises ValueError naming the file and line on malformed content.
+    """
+    folder = Path(folder)
+    path = folder / "states.csv"
+    with open(path, encoding="utf-8") as fh:
+        header = fh.readline().strip()
+        if header != STATES_HEADER:
+            raise ValueError(f"{path}:1: expected the header '{STATES_HEADER}', got '{header}'")
+        try:
+            data = np.loadtxt(fh, delimiter=",", ndmin=2)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+    if data.size and data.shape[1] != 11:
+        raise ValueError(f"{path}: expected 11 columns, got {data.shape[1]}")
+    robots: dict[int, RobotPose] = {}
+    rpath = folder / "robot.csv"
+    if rpath.exists():
+        r = np.loadtxt(rpath, delimiter=",", skiprows=1, ndmin=2)
+        robots = {int(row[1]): RobotPose(*map(float, row[2:7])) for row in r}
+    frames = []
+    if data.size == 0:
+        return frames
+    fidx = data[:, 1].astype(np.int64)
+    cuts = np.flatnonzero(np.diff(fidx)) + 1
+    times = {}
+    for block in np.split(data, cuts):
+        f = int(block[0, 1])
+        times[f] = float(block[0, 0])
+        frames.append(FrameState(frame=f, time=float(block[0, 0]), ids=block[:, 2].astype(np.int64),
+                                 position=block[:, 3:5].copy(), velocity=block[:, 5:7].copy(), heading=block[:, 7].copy(),
+                                 group=block[:, 8].astype(np.int64), radius=block[:, 9].copy(), height=block[:, 10].copy(),
+                                 robot=robots.get(f)))
+    return frames
