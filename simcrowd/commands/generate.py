@@ -1,0 +1,46 @@
+"""``simcrowd generate``: JRDB-Act-format datasets from scenarios and seeds (see :mod:`simcrowd.generate`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..cli import UserError
+from ..sensors.noise import PRESETS, ConfigError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenario YAML files")
+    parser.add_argument("--seeds", default="0", help="seeds, e.g. 0-99 or 0,3,10-12 (default 0)")
+    parser.add_argument("--out", required=True, help="output folder (JRDB-Act layout, MOT files, manifest.json)")
+    parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
+    parser.add_argument("--noise", choices=sorted(PRESETS), default=None, help="detector/tracker noise preset (default: the scenario's sensor.noise, else clean)")
+    parser.add_argument("--formats", default="jrdb,mot", help="comma-separated: jrdb, mot (default both)")
+    parser.add_argument("--duration", type=float, default=None, help="seconds to simulate (default: the scenario's)")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local", help="local processes (default) or a Ray cluster (pip install -e .[ray])")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..generate import GenerateError, generate, parse_seeds
+    from ..scenario import ScenarioError
+
+    try:
+        if args.duration is not None and not args.duration > 0:
+            raise GenerateError(f"--duration: expected seconds > 0, got {args.duration}")
+        result = generate(
+            args.scenarios,
+            parse_seeds(args.seeds),
+            args.out,
+            workers=args.workers,
+            noise=args.noise,
+            formats=tuple(f.strip() for f in args.formats.split(",") if f.strip()),
+            duration=args.duration,
+            backend=args.backend,
+            progress=not args.no_progress,
+        )
+    except (GenerateError, ScenarioError, ConfigError) as exc:
+        raise UserError(str(exc)) from None
+    except FileNotFoundError as exc:
+        raise UserError(f"{exc.filename}: no such file") from None
+    print(f"{len(result['made'])} sequences written, {len(result['skipped'])} already there; manifest {result['manifest']}")
+    return 0

@@ -1,0 +1,344 @@
+"""Dataset generation at scale: scenarios x seeds -> simulate, sense, write (JRDB-Act, MOT).
+
+One *job* is one sequence: a scenario file and a seed. The seed drives the world
+(``simulate(scenario, seed)``) and, through :func:`~simcrowd.sensors.pipeline.sensor_rng`, the
+sensor noise, so a sequence depends on nothing but its job: the output is byte-identical
+whatever the number of workers or the order jobs finish in. Each file is written through a
+temporary file and a rename, the JRDB label file last, so a sequence whose files all exist
+is complete and a rerun skips it (resume).
+
+The output folder holds ``manifest.json`` (the generator version, each scenario's path,
+name and SHA-256, the sensor and noise settings, the seeds and the sequence names) and the
+files of :func:`simcrowd.dataset.write_sequence`. A rerun into a folder made with other
+settings is refused rather than mixing two datasets.
+
+A scenario's optional ``sensor:`` mapping configures the camera, visibility and noise
+(:func:`~simcrowd.sensors.pipeline.sensor_config_from_dict`); ``noise`` (the command
+line's ``--noise``) replaces its preset. A scenario without a robot gets the panorama at
+the centre of its world bounds, facing +x.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import yaml
+
+from . import __version__
+from .dataset import atomic_write_text, sequence_files, write_sequence
+from .sensors.cameras import OverheadCamera
+from .sensors.pipeline import Recording, SensorConfig, sense, sensor_config_from_dict, sensor_rng
+from .state import RobotPose
+
+__all__ = [
+    "GenerateError",
+    "ScenarioSource",
+    "Job",
+    "parse_seeds",
+    "load_source",
+    "sequence_name",
+    "simulate_and_sense",
+    "run_job",
+    "generate",
+]
+
+FORMATS = ("jrdb", "mot")
+
+
+class GenerateError(ValueError):
+    """Bad generation input (a seed range, a scenario, an output folder); one-line message."""
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0-3,7,10-11"`` -> ``[0, 1, 2, 3, 7, 10, 11]`` (sorted, unique, non-negative)."""
+    seeds: set[int] = set()
+    for part in str(text).split(","):
+        part = part.strip()
+        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
+        if m is None:
+            raise GenerateError(f"--seeds: expected non-negative ints and ranges like 0-99,120; got {part!r} in {text!r}")
+        lo = int(m.group(1))
+        hi = int(m.group(2)) if m.group(2) is not None else lo
+        if hi < lo:
+            raise GenerateError(f"--seeds: range {part!r} ends before it starts")
+        seeds.update(range(lo, hi + 1))
+    return sorted(seeds)
+
+
+def _strip_sensor_section(text: str) -> tuple[str, Any]:
+    """Split a scenario's ``sensor:`` mapping off its YAML text, keeping every other line
+    where it was (so the scenario parser's line numbers stay right)."""
+    root = yaml.compose(text, Loader=yaml.SafeLoader)
+    if not isinstance(root, yaml.MappingNode):
+        return text, None
+    for key, value in root.value:
+        if isinstance(key, yaml.ScalarNode) and key.value == "sensor":
+            lines = text.splitlines(keepends=True)
+            start, end = key.start_mark.line, value.end_mark.line
+            if value.end_mark.column == 0:
+                end -= 1
+            for i in range(start, min(end, len(lines) - 1) + 1):
+                lines[i] = "\n"
+            return "".join(lines), yaml.safe_load(yaml.serialize(value))
+    return text, None
+
+
+@dataclass(frozen=True)
+class ScenarioSource:
+    """A scenario file ready for jobs: its text, hash and sensor settings.
+
+    Attributes:
+        path: the file as given.
+        name: the scenario's ``name``.
+        sha256: hex digest of the file's bytes.
+        sensor: the validated sensor configuration (scenario ``sensor:`` + ``noise``).
+    """
+
+    path: str
+    name: str
+    sha256: str
+    sensor: SensorConfig
+
+
+def _parse(path: str | Path):
+    """(Scenario, sensor mapping or None) of a scenario file."""
+    from .scenario import parse_scenario
+
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    try:
+        stripped, sensor = _strip_sensor_section(text)
+    except yaml.YAMLError:
+        stripped, sensor = text, None  # the scenario parser reports it with its line
+    scenario = parse_scenario(stripped, str(path))
+    sensor = getattr(scenario, "sensor", None) or sensor  # if the loader learns the key itself
+    return scenario, sensor
+
+
+def _default_camera_pose(sensor: SensorConfig, scenario) -> SensorConfig:
+    cam = sensor.camera
+    if isinstance(cam, OverheadCamera) or cam.pose is not None or scenario.robot is not None:
+        return sensor
+    cx, cy = scenario.bounds.center
+    return replace(sensor, camera=replace(cam, pose=RobotPose(float(cx), float(cy), 0.0)))
+
+
+def _load(path: str | Path, noise: str | None):
+    path = Path(path)
+    scenario, sensor = _parse(path)
+    cfg = sensor_config_from_dict(sensor, noise=noise, where=f"{path}: sensor")
+    cfg = _default_camera_pose(cfg, scenario)
+    source = ScenarioSource(path=str(path), name=scenario.name, sha256=hashlib.sha256(path.read_bytes()).hexdigest(), sensor=cfg)
+    return source, scenario
+
+
+def load_source(path: str | Path, noise: str | None = None) -> ScenarioSource:
+    """Read and validate a scenario file and its ``sensor:`` section.
+
+    Raises:
+        FileNotFoundError, :class:`simcrowd.scenario.ScenarioError`,
+        :class:`~simcrowd.sensors.noise.ConfigError` (naming the file and the key).
+    """
+    return _load(path, noise)[0]
+
+
+def sequence_name(scenario_name: str, seed: int) -> str:
+    """``"<scenario>_<seed, 4 digits>"``, e.g. ``campus-walkway_0003``."""
+    return f"{scenario_name}_{int(seed):04d}"
+
+
+@dataclass(frozen=True)
+class Job:
+    """One sequence to make: a scenario file, a seed, where and what to write."""
+
+    scenario: str
+    seed: int
+    sequence: str
+    out: str
+    noise: str | None
+    formats: tuple[str, ...]
+    duration: float | None
+
+
+def simulate_and_sense(path: str | Path, seed: int, noise: str | None = None, duration: float | None = None, sequence: str | None = None) -> Recording:
+    """Simulate scenario file ``path`` with ``seed`` and sense it: the :class:`Recording`."""
+    from .simulation import simulate
+
+    source, scenario = _load(path, noise)
+    states = simulate(scenario, seed=int(seed), duration=duration)
+    name = sequence_name(source.name, seed) if sequence is None else sequence
+    return sense(states, source.sensor, sensor_rng(seed), sequence=name, fps=float(scenario.fps))
+
+
+def run_job(job: Job) -> str:
+    """Make one sequence (in a worker process); returns its name."""
+    rec = simulate_and_sense(job.scenario, job.seed, job.noise, job.duration, job.sequence)
+    write_sequence(rec, job.out, job.formats)
+    return job.sequence
+
+
+def _done(job: Job) -> bool:
+    return all(p.is_file() for p in sequence_files(job.out, job.sequence, job.formats))
+
+
+def _remove_stale_temporaries(out: Path) -> None:
+    for tmp in out.rglob(".*.tmp"):
+        if tmp.is_file():
+            tmp.unlink()
+
+
+def _run_local(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) -> None:
+    if workers == 1:
+        for job in jobs:
+            on_done(run_job(job))
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method)) as pool:
+        futures = [pool.submit(run_job, job) for job in jobs]
+        try:
+            for fut in as_completed(futures):
+                on_done(fut.result())
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            raise
+
+
+def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) -> None:
+    import ray
+
+    if not ray.is_initialized():
+        ray.init(num_cpus=workers if os.environ.get("RAY_ADDRESS") is None else None, include_dashboard=False, log_to_driver=False)
+    remote = ray.remote(num_cpus=1)(run_job)
+    pending = [remote.remote(job) for job in jobs]
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        for ref in done:
+            on_done(ray.get(ref))
+
+
+def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: str | None, formats, duration, jobs: Sequence[Job]) -> dict:
+    return {
+        "generator": "simcrowd generate",
+        "version": __version__,
+        "noise": noise,
+        "formats": list(formats),
+        "duration": duration,
+        "layout": {"labels": "labels/labels_2d_stitched", "detections": "detections/detections_2d_stitched", "mot": "mot/{gt,tracks}"},
+        "scenarios": [
+            {"path": s.path, "name": s.name, "sha256": s.sha256, "sensor": s.sensor.to_dict()} for s in sources
+        ],
+        "seeds": list(seeds),
+        "sequences": [{"name": j.sequence, "scenario": Path(j.scenario).name, "seed": j.seed} for j in jobs],
+    }
+
+
+def _settings(manifest: dict) -> dict:
+    """The part of a manifest that must match for a rerun to resume (not the seeds)."""
+    keep = ("version", "noise", "formats", "duration")
+    out = {k: manifest.get(k) for k in keep}
+    out["scenarios"] = sorted((s["name"], s["sha256"], json.dumps(s["sensor"], sort_keys=True)) for s in manifest.get("scenarios", []))
+    return out
+
+
+def generate(
+    scenarios: Sequence[str | Path],
+    seeds: Sequence[int],
+    out: str | Path,
+    workers: int = 1,
+    noise: str | None = None,
+    formats: tuple[str, ...] = FORMATS,
+    duration: float | None = None,
+    backend: str = "local",
+    progress: bool = True,
+) -> dict:
+    """Make one sequence per (scenario, seed) under ``out``; see the module docstring.
+
+    Args:
+        scenarios: scenario files.
+        seeds: seeds (non-negative ints); each scenario runs with each seed.
+        out: output folder (created).
+        workers: processes (local) or Ray tasks running at once.
+        noise: a noise preset replacing each scenario's (None: the scenario's, else clean).
+        formats: ``"jrdb"`` and/or ``"mot"``.
+        duration: seconds to simulate (None: each scenario's duration).
+        backend: ``"local"`` (processes on this machine) or ``"ray"``.
+        progress: show a tqdm bar.
+
+    Returns:
+        ``{"made": [...], "skipped": [...], "manifest": path}`` (sequence names).
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise GenerateError(f"--workers: expected a positive int, got {workers!r}")
+    if backend not in ("local", "ray"):
+        raise GenerateError(f"--backend: expected 'local' or 'ray', got {backend!r}")
+    if not formats or set(formats) - set(FORMATS):
+        raise GenerateError(f"--formats: expected some of {FORMATS}, got {formats!r}")
+    if not seeds:
+        raise GenerateError("--seeds: no seeds")
+    if backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise GenerateError("--backend ray needs Ray: pip install -e .[ray]") from None
+    sources = [load_source(p, noise) for p in scenarios]
+    names = [s.name for s in sources]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise GenerateError(f"two scenario files share the name {dup[0]!r}: sequence names would collide")
+    out = Path(out)
+    jobs = [
+        Job(scenario=s.path, seed=int(seed), sequence=sequence_name(s.name, seed), out=str(out), noise=noise, formats=tuple(formats), duration=duration)
+        for s in sources
+        for seed in seeds
+    ]
+    manifest = _manifest(sources, seeds, noise, formats, duration, jobs)
+    mpath = out / "manifest.json"
+    if mpath.is_file():
+        try:
+            old = json.loads(mpath.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            raise GenerateError(f"{mpath}: not a readable manifest; remove it or choose another --out") from None
+        if _settings(old) != _settings(manifest):
+            raise GenerateError(f"{out}: holds a dataset made with other settings (scenarios, noise, formats or version); choose another --out")
+        known = {s["name"]: s for s in old.get("sequences", [])}
+        known.update({s["name"]: s for s in manifest["sequences"]})
+        manifest["sequences"] = sorted(known.values(), key=lambda s: s["name"])
+        manifest["seeds"] = sorted(set(old.get("seeds", [])) | set(seeds))
+    elif out.exists() and any(out.iterdir()):
+        raise GenerateError(f"{out}: exists, is not empty and has no manifest.json; choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    _remove_stale_temporaries(out)
+    atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True) + "\n")
+    todo = [j for j in jobs if not _done(j)]
+    skipped = [j.sequence for j in jobs if _done(j)]
+    made: list[str] = []
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(jobs), initial=len(skipped), unit="seq", desc="generate")
+
+    def on_done(name: str) -> None:
+        made.append(name)
+        if bar is not None:
+            bar.update(1)
+
+    try:
+        if backend == "ray":
+            _run_ray(todo, workers, on_done)
+        else:
+            _run_local(todo, workers, on_done)
+    finally:
+        if bar is not None:
+            bar.close()
+    return {"made": sorted(made), "skipped": skipped, "manifest": str(mpath)}

@@ -1,0 +1,137 @@
+"""``simcrowd generate``: determinism across workers, resume, manifest, errors, scenario sensor section."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from groupdet.datasets.jrdb import load_jrdb
+from simcrowd.cli import main
+from simcrowd.generate import GenerateError, _strip_sensor_section, generate, load_source, parse_seeds
+
+SCENARIO = textwrap.dedent(
+    """\
+    # A short walkway with a robot driving along it.
+    name: tiny-walkway
+    duration: 3
+    seed: 1
+    fps: 15
+    world:
+      bounds: [0, 0, 20, 8]
+    sinks:
+      east: [18.5, 0.5, 20, 7.5]
+      west: [0, 0.5, 1.5, 7.5]
+    sources:
+      - name: from_west
+        area: [0.5, 1, 4, 7]
+        rate: 0.5
+        initial: 6
+        route: [east]
+      - name: from_east
+        area: [16, 1, 19.5, 7]
+        rate: 0.5
+        initial: 6
+        route: [west]
+    robot:
+      path: [[3, 4], [17, 4]]
+      speed: 0.8
+    sensor:
+      camera: {type: panorama, mount_height: 1.2}
+      noise:
+        preset: jrdb-like
+        detector: {fp_rate: 0.3}
+    """
+)
+
+
+@pytest.fixture()
+def scenario(tmp_path: Path) -> Path:
+    p = tmp_path / "tiny.yaml"
+    p.write_text(SCENARIO)
+    return p
+
+
+def _tree(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def test_parse_seeds():
+    assert parse_seeds("0-3,7,10-11") == [0, 1, 2, 3, 7, 10, 11]
+    assert parse_seeds("5,5") == [5]
+    for bad in ("a", "3-1", "-1", "1-"):
+        with pytest.raises(GenerateError, match="--seeds"):
+            parse_seeds(bad)
+
+
+def test_sensor_section_is_read_and_lines_are_kept(scenario):
+    text = scenario.read_text()
+    stripped, sensor = _strip_sensor_section(text)
+    assert sensor == {"camera": {"type": "panorama", "mount_height": 1.2}, "noise": {"preset": "jrdb-like", "detector": {"fp_rate": 0.3}}}
+    assert stripped.count("\n") == text.count("\n") and "sensor" not in stripped
+    src = load_source(scenario)
+    assert src.sensor.camera.mount_height == 1.2 and src.sensor.noise.detector.fp_rate == 0.3
+    assert load_source(scenario, noise="harsh").sensor.noise.detector.fp_rate == 0.3  # override kept
+    assert load_source(scenario, noise="harsh").sensor.noise.detector.miss_base == 0.2
+
+
+def test_bad_sensor_key_names_file_and_key(tmp_path):
+    p = tmp_path / "bad.yaml"
+    p.write_text(SCENARIO.replace("fp_rate: 0.3", "fp_rte: 0.3"))
+    assert main(["generate", str(p), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert not (tmp_path / "o").exists()
+
+
+def test_one_and_two_workers_give_identical_files_and_rerun_resumes(scenario, tmp_path):
+    one, two = tmp_path / "one", tmp_path / "two"
+    r1 = generate([scenario], [0, 1], one, workers=1, progress=False)
+    r2 = generate([scenario], [0, 1], two, workers=2, progress=False)
+    assert r1["made"] == r2["made"] == ["tiny-walkway_0000", "tiny-walkway_0001"]
+    t1, t2 = _tree(one), _tree(two)
+    assert t1 == t2 and len(t1) == 9  # manifest + 2 x (2 JRDB + 2 MOT)
+    manifest = json.loads((one / "manifest.json").read_text())
+    assert manifest["seeds"] == [0, 1] and manifest["scenarios"][0]["sha256"]
+    assert manifest["scenarios"][0]["sensor"]["noise"]["detector"]["fp_rate"] == 0.3
+    # Different seeds make different sequences.
+    a = t1["labels/labels_2d_stitched/tiny-walkway_0000.json"]
+    assert a != t1["labels/labels_2d_stitched/tiny-walkway_0001.json"]
+    # The dataset reads back with the JRDB reader, both kinds of boxes.
+    assert len(load_jrdb(one, boxes="gt")) == len(load_jrdb(one, boxes="detections")) == 2 * 3
+    # An interrupted run: one sequence's label file missing and a stale temporary -> resume.
+    (one / "labels/labels_2d_stitched/tiny-walkway_0001.json").unlink()
+    (one / "labels/labels_2d_stitched/.x.json.abc.tmp").write_text("half")
+    r3 = generate([scenario], [0, 1, 2], one, workers=1, progress=False)
+    assert r3["made"] == ["tiny-walkway_0001", "tiny-walkway_0002"] and r3["skipped"] == ["tiny-walkway_0000"]
+    t3 = _tree(one)
+    for k, v in t1.items():
+        if k != "manifest.json":
+            assert t3[k] == v
+    assert not [k for k in t3 if k.endswith(".tmp")]
+    assert json.loads(t3["manifest.json"])["seeds"] == [0, 1, 2]
+
+
+def test_other_settings_are_refused(scenario, tmp_path):
+    out = tmp_path / "d"
+    generate([scenario], [0], out, progress=False, formats=("mot",))
+    with pytest.raises(GenerateError, match="other settings"):
+        generate([scenario], [0], out, progress=False, noise="harsh", formats=("mot",))
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "x").write_text("")
+    with pytest.raises(GenerateError, match="not empty"):
+        generate([scenario], [0], tmp_path / "full", progress=False)
+
+
+def test_ray_backend_message_or_run(scenario, tmp_path):
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        with pytest.raises(GenerateError, match=r"pip install -e \.\[ray\]"):
+            generate([scenario], [0], tmp_path / "r", backend="ray", progress=False, formats=("mot",))
+        assert not (tmp_path / "r").exists()
+        return
+    local = generate([scenario], [0], tmp_path / "l", progress=False, formats=("mot",))
+    ray_ = generate([scenario], [0], tmp_path / "r", backend="ray", workers=1, progress=False, formats=("mot",))
+    assert local["made"] == ray_["made"]
+    assert _tree(tmp_path / "l") == _tree(tmp_path / "r")
