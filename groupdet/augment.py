@@ -1,0 +1,140 @@
+"""Training augmentations for track windows, drawn from a seeded ``numpy.random.Generator``.
+
+Each returns a new :class:`~groupdet.tracks.TrackWindow`; group labels are untouched, since
+none of these changes who walks with whom:
+
+- horizontal flip (pixels: ``x -> W - x``; meters: ``x -> -x``);
+- rotation of the ground plane about the key-frame centroid (meters only: a top view has no
+  preferred direction; boxes stay axis-aligned squares of the same size);
+- circular shift of a 360-degree panorama (``wrap``) by a random offset;
+- box jitter: centres move by Gaussian noise of ``jitter`` x the box size, sizes scale by
+  ``exp(N(0, jitter))``;
+- frame dropout: every non-key-frame box is dropped with probability ``dropout`` (a track
+  gap, as a tracker would leave).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+from typing import Any, Mapping
+
+import numpy as np
+
+from .nn.config import ConfigError
+from .tracks import TrackWindow
+
+__all__ = ["AugmentConfig", "augment_window", "flip", "rotate", "circular_shift", "jitter_boxes", "drop_frames"]
+
+
+@dataclass(frozen=True)
+class AugmentConfig:
+    """Augmentation probabilities and strengths (0 switches one off).
+
+    Args:
+        flip: probability of a horizontal flip.
+        rotate: probability of a uniform random rotation (meters only).
+        shift: probability of a circular shift (panoramas only).
+        jitter: box jitter, relative to the box size.
+        dropout: per-box probability of dropping a non-key frame.
+    """
+
+    flip: float = 0.5
+    rotate: float = 1.0
+    shift: float = 1.0
+    jitter: float = 0.03
+    dropout: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
+                raise ConfigError(f"AugmentConfig.{name}: expected a number in [0, 1], got {value!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "AugmentConfig":
+        unknown = sorted(set(data) - set(cls.__dataclass_fields__))
+        if unknown:
+            raise ConfigError(f"augment: unknown AugmentConfig fields {unknown}")
+        return cls(**dict(data))
+
+
+def _with_boxes(window: TrackWindow, boxes: np.ndarray, present: np.ndarray | None = None) -> TrackWindow:
+    present = window.present if present is None else present
+    return replace(window, boxes=np.where(present[..., None], boxes, np.nan).astype(np.float32), present=present)
+
+
+def flip(window: TrackWindow) -> TrackWindow:
+    """Mirror x: about the image width for pixels, about 0 for meters."""
+    b = window.boxes.astype(np.float64)
+    ref = window.image_size[0] if window.units == "pixels" else 0.0
+    out = b.copy()
+    out[..., 0] = ref - b[..., 2]
+    out[..., 2] = ref - b[..., 0]
+    return _with_boxes(window, out)
+
+
+def rotate(window: TrackWindow, angle: float) -> TrackWindow:
+    """Rotate box centres by ``angle`` radians about the key-frame centroid (meters only)."""
+    if window.units != "meters" or window.n == 0:
+        return window
+    b = window.boxes.astype(np.float64)
+    c = (b[..., :2] + b[..., 2:]) / 2
+    half = (b[..., 2:] - b[..., :2]) / 2
+    kc = c[:, -1].mean(axis=0)
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    c = (c - kc) @ rot.T + kc
+    return _with_boxes(window, np.concatenate([c - half, c + half], axis=-1))
+
+
+def circular_shift(window: TrackWindow, offset: float) -> TrackWindow:
+    """Shift a panorama by ``offset`` pixels; boxes whose centre passes the seam wrap around."""
+    if not window.wrap:
+        return window
+    W = window.image_size[0]
+    b = window.boxes.astype(np.float64).copy()
+    b[..., [0, 2]] += offset
+    cx = (b[..., 0] + b[..., 2]) / 2
+    b[..., [0, 2]] -= (np.floor(cx / W) * W)[..., None]
+    return _with_boxes(window, b)
+
+
+def jitter_boxes(window: TrackWindow, rng: np.random.Generator, strength: float) -> TrackWindow:
+    """Gaussian centre noise (``strength`` x size) and log-normal size noise."""
+    b = window.boxes.astype(np.float64)
+    size = b[..., 2:] - b[..., :2]
+    c = (b[..., :2] + b[..., 2:]) / 2 + rng.normal(0.0, strength, size.shape) * size
+    size = size * np.exp(rng.normal(0.0, strength, size.shape))
+    return _with_boxes(window, np.concatenate([c - size / 2, c + size / 2], axis=-1))
+
+
+def drop_frames(window: TrackWindow, rng: np.random.Generator, rate: float) -> TrackWindow:
+    """Drop each non-key-frame box with probability ``rate``."""
+    keep = rng.random(window.present.shape) >= rate
+    keep[:, -1] = True
+    return _with_boxes(window, window.boxes, window.present & keep)
+
+
+def augment_window(window: TrackWindow, rng: np.random.Generator, config: AugmentConfig) -> TrackWindow:
+    """Apply the augmentations of ``config`` in a fixed order, every draw from ``rng``.
+
+    The number of draws does not depend on the window's content, only on its shape, so the
+    same seed gives the same augmentations bit for bit.
+    """
+    if window.n == 0:
+        return window
+    u = rng.random(3)
+    angle = rng.uniform(0.0, 2.0 * np.pi)
+    offset = rng.uniform(0.0, window.image_size[0]) if window.image_size is not None else 0.0
+    if u[0] < config.flip:
+        window = flip(window)
+    if u[1] < config.rotate:
+        window = rotate(window, angle)
+    if u[2] < config.shift:
+        window = circular_shift(window, offset)
+    if config.jitter > 0:
+        window = jitter_boxes(window, rng, config.jitter)
+    if config.dropout > 0:
+        window = drop_frames(window, rng, config.dropout)
+    return window

@@ -1,0 +1,156 @@
+"""Saving and loading detector checkpoints.
+
+A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
+``weights_only=True``, so opening one never runs code):
+
+- ``format`` = ``"groupdet-detector"``, ``format_version`` (this module's
+  :data:`FORMAT_VERSION`), ``groupdet_version`` (the package version that wrote it);
+- ``config``: the :class:`~groupdet.nn.DetectorConfig` fields; ``state_dict``: the weights;
+- ``inference``: how to turn the affinity into groups (``{"k": "count" | "eigengap" | "components"}``);
+- ``provenance``: how it was made (command line, data specs, seed, epochs, scores);
+- ``training`` (optional): optimizer, scheduler, epoch and generator states for
+  ``groupdet train --resume``; the shipped model leaves it out.
+
+Writing goes to a temporary file in the same folder, then a rename, so a crash never leaves
+a half-written checkpoint. A missing, corrupt or incompatible file raises
+:class:`~groupdet.errors.GroupdetError` naming the file and the problem.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from . import __version__
+from .errors import GroupdetError
+from .nn.config import ConfigError, DetectorConfig
+from .nn.model import GroupDetectorNet
+
+__all__ = ["FORMAT", "FORMAT_VERSION", "K_MODES", "Checkpoint", "save_checkpoint", "load_checkpoint"]
+
+FORMAT = "groupdet-detector"
+FORMAT_VERSION = 1
+K_MODES = ("count", "eigengap", "components")
+
+
+@dataclass(frozen=True, eq=False)
+class Checkpoint:
+    """A loaded checkpoint.
+
+    Attributes:
+        config: the architecture.
+        state_dict: the network weights.
+        k_mode: ``"count"`` (k from the cardinality head), ``"eigengap"`` or
+            ``"components"`` (see :mod:`groupdet.infer`).
+        provenance: how the checkpoint was made (free-form, JSON-like).
+        training: resume state or None.
+        groupdet_version: version of the package that wrote it.
+        path: where it was read from (None if built in memory).
+    """
+
+    config: DetectorConfig
+    state_dict: dict[str, torch.Tensor]
+    k_mode: str = "count"
+    provenance: dict[str, Any] = field(default_factory=dict)
+    training: dict[str, Any] | None = None
+    groupdet_version: str = __version__
+    path: Path | None = None
+
+    def build(self) -> GroupDetectorNet:
+        """The network with these weights, in eval mode."""
+        net = GroupDetectorNet(self.config)
+        try:
+            net.load_state_dict(self.state_dict, strict=True)
+        except RuntimeError as exc:
+            first = str(exc).strip().splitlines()
+            raise GroupdetError(
+                f"checkpoint {self.path or '<memory>'}: weights do not fit its config: {' '.join(first[:3])}"
+            ) from None
+        return net.eval()
+
+
+def save_checkpoint(
+    path: str | os.PathLike,
+    net: GroupDetectorNet,
+    *,
+    k_mode: str = "count",
+    provenance: dict[str, Any] | None = None,
+    training: dict[str, Any] | None = None,
+) -> Path:
+    """Write ``net`` (its config and weights) to ``path`` atomically; returns the path."""
+    if k_mode not in K_MODES:
+        raise GroupdetError(f"k_mode: expected one of {K_MODES}, got {k_mode!r}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "groupdet_version": __version__,
+        "config": net.config.to_dict(),
+        "state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()},
+        "inference": {"k": k_mode},
+        "provenance": dict(provenance or {}),
+    }
+    if training is not None:
+        payload["training"] = training
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        torch.save(payload, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
+    """Read a checkpoint written by :func:`save_checkpoint`.
+
+    Raises:
+        GroupdetError: the file is missing, unreadable, not a groupdet checkpoint, of a
+            newer format, or its config or weights are invalid.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise GroupdetError(f"checkpoint {path}: no such file")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for a corrupt file
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise GroupdetError(f"checkpoint {path}: cannot be read as a torch checkpoint ({msg})") from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise GroupdetError(f"checkpoint {path}: not a groupdet detector checkpoint (expected format {FORMAT!r})")
+    version = payload.get("format_version")
+    if not isinstance(version, int) or version > FORMAT_VERSION or version < 1:
+        raise GroupdetError(
+            f"checkpoint {path}: format_version {version!r} is not supported (this groupdet reads 1..{FORMAT_VERSION})"
+        )
+    for key in ("config", "state_dict"):
+        if not isinstance(payload.get(key), dict):
+            raise GroupdetError(f"checkpoint {path}: entry {key!r} missing or not a mapping")
+    try:
+        config = DetectorConfig.from_dict(payload["config"], where=f"checkpoint {path}: config")
+    except ConfigError as exc:
+        raise GroupdetError(str(exc)) from None
+    inference = payload.get("inference", {})
+    k_mode = inference.get("k", "count") if isinstance(inference, dict) else None
+    if k_mode not in K_MODES:
+        raise GroupdetError(f"checkpoint {path}: inference.k: expected one of {K_MODES}, got {k_mode!r}")
+    ckpt = Checkpoint(
+        config=config,
+        state_dict=payload["state_dict"],
+        k_mode=k_mode,
+        provenance=dict(payload.get("provenance") or {}),
+        training=payload.get("training"),
+        groupdet_version=str(payload.get("groupdet_version", "?")),
+        path=path,
+    )
+    ckpt.build()  # validates that the weights fit the config
+    return ckpt

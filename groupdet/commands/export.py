@@ -1,0 +1,26 @@
+"""``groupdet export --model M --onnx OUT``: the network as ONNX (see :mod:`groupdet.export`).
+
+Example::
+
+    groupdet export --model pretrained --onnx detector.onnx
+"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--model", required=True, help="'pretrained' or a checkpoint path")
+    parser.add_argument("--onnx", required=True, help="output .onnx file")
+    parser.add_argument("--opset", type=int, default=17)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..export import export_onnx
+    from ..infer import load_detector
+
+    det = load_detector(args.model)
+    path = export_onnx(det.net, args.onnx, opset=args.opset)
+    print(f"wrote {path} (inputs x[1,n,T,5], dist[1,n,n], mask[1,n]; outputs affinity[1,n,n], count[1])")
+    return 0

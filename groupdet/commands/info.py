@@ -1,0 +1,54 @@
+"""``groupdet info --model M``: a model's configuration, parameter count and provenance.
+
+Example::
+
+    groupdet info --model pretrained
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--model", required=True, help="'pretrained' or a checkpoint path")
+    parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..checkpoint import load_checkpoint
+    from ..infer import pretrained_path
+    from ..errors import GroupdetError
+
+    base = args.model.partition("#")[0]
+    path = pretrained_path() if base == "pretrained" else base
+    if base == "pretrained" and not pretrained_path().is_file():
+        raise GroupdetError(f"model 'pretrained': the shipped checkpoint {pretrained_path()} is missing from this install")
+    ckpt = load_checkpoint(path)
+    net = ckpt.build()
+    params = net.num_parameters()
+    info = {
+        "model": args.model,
+        "path": str(ckpt.path),
+        "parameters": params,
+        "k_mode": ckpt.k_mode,
+        "groupdet_version": ckpt.groupdet_version,
+        "config": ckpt.config.to_dict(),
+        "provenance": ckpt.provenance,
+    }
+    if args.json:
+        print(json.dumps(info, indent=1, default=str))
+        return 0
+    print(f"model       {args.model} ({ckpt.path})")
+    print(f"parameters  {params:,}")
+    print(f"k from      {ckpt.k_mode}")
+    print(f"written by  groupdet {ckpt.groupdet_version}")
+    print("config:")
+    for k, v in ckpt.config.to_dict().items():
+        print(f"  {k:<16}{v}")
+    if ckpt.provenance:
+        print("provenance:")
+        for k, v in ckpt.provenance.items():
+            print(f"  {k:<16}{json.dumps(v, default=str)}")
+    return 0

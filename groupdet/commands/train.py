@@ -1,0 +1,112 @@
+"""``groupdet train``: train the detector on one or more data specs.
+
+Example (the shipped model, see ``docs/detector.md``)::
+
+    groupdet train --data ucy:zara01 --data ucy:zara02 --val ucy:students03 \\
+        --epochs 30 --lr 2e-3 --out runs/pretrained
+
+Several ``--data`` may be mixed; ``SPEC@WEIGHT`` draws ``WEIGHT x`` that set's windows per
+epoch. ETH/UCY scenes give training windows at every annotation step
+(``--train-key-every 1``, overlapping windows); validation uses the protocol's key frames
+(every 5 steps). ``best.pt`` in ``--out`` is the checkpoint to use.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..augment import AugmentConfig
+from ..datasets.biwi import load_biwi
+from ..datasets.spec import load_samples, parse_data_spec
+from ..errors import GroupdetError, SpecError
+from ..losses import LossConfig
+from ..nn.config import ABLATIONS, DetectorConfig
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--data", action="append", required=True, metavar="SPEC[@WEIGHT]", help="training data (repeatable)")
+    parser.add_argument("--val", action="append", required=True, metavar="SPEC", help="validation data (repeatable)")
+    parser.add_argument("--epochs", type=int, default=50)
+    parser.add_argument("--out", required=True, help="output folder (best.pt, last.pt, history.json)")
+    parser.add_argument("--resume", action="store_true", help="continue from OUT/last.pt")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--ablation", choices=["none", *ABLATIONS], default="none")
+    parser.add_argument("--lr", type=float, default=1e-4, help="initial learning rate (paper: 1e-4)")
+    parser.add_argument("--batch-size", type=int, default=16)
+    parser.add_argument("--lr-patience", type=int, default=5)
+    d = DetectorConfig()
+    parser.add_argument("--dim", type=int, default=d.dim, help=f"transformer width (default {d.dim})")
+    parser.add_argument("--layers", type=int, default=d.layers)
+    parser.add_argument("--heads", type=int, default=d.heads)
+    parser.add_argument("--lstm-hidden", type=int, default=d.lstm_hidden)
+    parser.add_argument("--meter-scale", type=float, default=d.meter_scale)
+    lw = LossConfig()
+    parser.add_argument("--w-bce", type=float, default=lw.bce, help="BCE weight")
+    parser.add_argument("--w-eig", type=float, default=lw.eig, help="eig loss weight")
+    parser.add_argument("--w-count", type=float, default=lw.count, help="count MSE weight")
+    parser.add_argument("--no-augment", action="store_true", help="switch all augmentations off")
+    parser.add_argument("--train-key-every", type=int, default=1, help="ETH/UCY training windows every K steps")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def _split_weight(text: str) -> tuple[str, float]:
+    head, sep, tail = text.rpartition("@")
+    if sep and head:
+        try:
+            weight = float(tail)
+        except ValueError:
+            return text, 1.0
+        if not weight > 0:
+            raise SpecError(f"--data {text!r}: weight after '@' must be positive, got {tail}")
+        return head, weight
+    return text, 1.0
+
+
+def _train_windows(spec: str, key_every: int) -> list:
+    parsed = parse_data_spec(spec)
+    if parsed.kind in ("biwi", "ucy"):
+        samples = load_biwi(parsed.path, mode=parsed.mode, homography=parsed.homography, key_every=key_every)
+    else:
+        samples = load_samples(parsed)
+    return [s.window for s in samples]
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..train import TrainConfig, TrainingSet, train
+
+    if args.train_key_every < 1:
+        raise GroupdetError(f"--train-key-every: expected >= 1, got {args.train_key_every}")
+    model = DetectorConfig(
+        lstm_hidden=args.lstm_hidden, dim=args.dim, layers=args.layers, heads=args.heads, meter_scale=args.meter_scale
+    ).with_ablation(args.ablation)
+    cfg = TrainConfig(
+        epochs=args.epochs,
+        lr=args.lr,
+        batch_size=args.batch_size,
+        lr_patience=args.lr_patience,
+        seed=args.seed,
+        loss=LossConfig(bce=args.w_bce, eig=args.w_eig, count=args.w_count),
+        augment=AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0) if args.no_augment else AugmentConfig(),
+    )
+    sets = []
+    for text in args.data:
+        spec, weight = _split_weight(text)
+        sets.append(TrainingSet(spec, _train_windows(spec, args.train_key_every), weight))
+    val = [s.window for spec in args.val for s in load_samples(spec)]
+    result = train(
+        model,
+        sets,
+        val,
+        cfg,
+        args.out,
+        resume=args.resume,
+        progress=not args.no_progress,
+        provenance={"command": "groupdet train " + " ".join(sys.argv[2:] if sys.argv[1:2] == ["train"] else sys.argv[1:]),
+                    "data": args.data, "val": args.val, "ablation": args.ablation},
+    )
+    print(
+        f"best epoch {result.best_epoch}: val group-match F1@2/3 = {result.best_score:.3f} (k from {result.k_mode}); "
+        f"checkpoint {result.best_path}"
+    )
+    return 0

@@ -1,0 +1,79 @@
+"""Exporting the detector network to ONNX, so a robot can run it without torch.
+
+The ONNX graph is the network only (:class:`groupdet.nn.GroupDetectorNet`) for one window:
+inputs ``x`` float32 ``[1, n, T, 5]``, ``dist`` float32 ``[1, n, n]``, ``mask`` bool
+``[1, n]`` (see :mod:`groupdet.nn.features` to build them from a track window), outputs
+``affinity`` float32 ``[1, n, n]`` (the sigmoid is included) and ``count`` float32 ``[1]``;
+n and T are dynamic. Spectral clustering stays outside (numpy:
+:func:`groupdet.clustering.spectral_clustering`).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from .errors import GroupdetError
+from .nn.model import GroupDetectorNet
+
+__all__ = ["export_onnx", "INPUT_NAMES", "OUTPUT_NAMES"]
+
+INPUT_NAMES = ("x", "dist", "mask")
+OUTPUT_NAMES = ("affinity", "count")
+
+
+class _Exported(nn.Module):
+    def __init__(self, net: GroupDetectorNet) -> None:
+        super().__init__()
+        self.net = net
+
+    def forward(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor):
+        out = self.net(x, dist, mask)
+        return torch.sigmoid(out.logits), out.count
+
+
+def export_onnx(net: GroupDetectorNet, path: str | os.PathLike, n: int = 6, T: int = 15, opset: int = 17) -> Path:
+    """Write ``net`` as ONNX to ``path`` (atomically); returns the path.
+
+    Args:
+        net: the network.
+        path: output file.
+        n, T: example sizes used for tracing (the exported graph accepts any).
+        opset: ONNX opset.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    net = net.eval()
+    T = 1 if net.config.no_motion else T
+    x = torch.zeros(1, n, T, 5)
+    x[..., 4] = 1.0
+    dist = torch.full((1, n, n), 0.5)
+    mask = torch.ones(1, n, dtype=torch.bool)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            torch.onnx.export(
+                _Exported(net),
+                (x, dist, mask),
+                tmp,
+                input_names=list(INPUT_NAMES),
+                output_names=list(OUTPUT_NAMES),
+                dynamic_axes={"x": {1: "n", 2: "T"}, "dist": {1: "n", 2: "n"}, "mask": {1: "n"}, "affinity": {1: "n", 2: "n"}},
+                opset_version=opset,
+                dynamo=False,
+            )
+        os.replace(tmp, path)
+    except Exception as exc:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        if isinstance(exc, GroupdetError):
+            raise
+        raise GroupdetError(f"export to {path}: ONNX export failed: {exc}") from exc
+    return path

@@ -1,0 +1,216 @@
+"""Running the detector: track windows in, groups, affinity and confidences out.
+
+:class:`Detector` implements :class:`groupdet.predict.Grouper`. Per window:
+
+1. the track distance D (:func:`groupdet.distance.track_distance`) and the node inputs
+   (:mod:`groupdet.nn.features`);
+2. the network (:class:`groupdet.nn.GroupDetectorNet`) under ``torch.inference_mode``,
+   many windows per call, padded;
+3. spectral clustering (:func:`groupdet.clustering.spectral_clustering`) of the predicted
+   affinity Y' with k = the cardinality head's count rounded and clipped to [1, n]
+   (``k_mode="count"``), k picked by the largest eigengap (``k_mode="eigengap"``), or k =
+   the number of connected components of the graph of pairs with ``Y' > 0.5``
+   (``k_mode="components"``: the number of groups the pairwise decisions imply).
+   Deterministic: the same window always gives the same groups.
+
+**Confidence per person** (``GroupPrediction.scores``, the det file's box score): for a
+member of a predicted group of two or more, the mean predicted affinity to the other
+members of its group; for a person predicted alone, one minus the largest affinity to
+anyone else; 1 for a window of one person. It reads "how sure is the model that this
+person belongs exactly where it was put".
+"""
+
+from __future__ import annotations
+
+import os
+from contextlib import contextmanager
+from importlib import resources
+from pathlib import Path
+from typing import Iterable, Iterator, Sequence
+
+import numpy as np
+import torch
+
+from .checkpoint import K_MODES, Checkpoint, load_checkpoint
+from .clustering import eigengap_k, spectral_clustering, threshold_components
+from .distance import track_distance
+from .errors import GroupdetError
+from .nn.features import collate
+from .nn.model import GroupDetectorNet
+from .predict import GroupPrediction
+from .tracks import TrackWindow
+
+__all__ = ["Detector", "load_detector", "pretrained_path", "person_confidence", "choose_k"]
+
+#: Upper bound of B * N * N per network call (memory of the dense edge tensors).
+EDGE_BUDGET = 1 << 17
+
+
+def pretrained_path() -> Path:
+    """Path of the checkpoint shipped in ``groupdet/weights/pretrained.pt``."""
+    return Path(str(resources.files("groupdet") / "weights" / "pretrained.pt"))
+
+
+def person_confidence(affinity: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """``float32[n]`` confidence per person (definition in the module docstring).
+
+    Args:
+        affinity: ``float[n, n]`` in [0, 1].
+        labels: ``int64[n]`` predicted groups.
+    """
+    n = len(labels)
+    if n <= 1:
+        return np.ones(n, np.float32)
+    a = np.asarray(affinity, np.float64).copy()
+    np.fill_diagonal(a, 0.0)
+    same = labels[:, None] == labels[None, :]
+    np.fill_diagonal(same, False)
+    mates = same.sum(1)
+    cohesion = (a * same).sum(1) / np.maximum(mates, 1)
+    alone = 1.0 - a.max(1)
+    return np.clip(np.where(mates > 0, cohesion, alone), 0.0, 1.0).astype(np.float32)
+
+
+def choose_k(affinity: np.ndarray, count: float, k_mode: str) -> int:
+    """Number of groups for one window: the rounded count clipped to [1, n], the eigengap's
+    choice, or the number of components of ``affinity > 0.5`` (``k_mode``)."""
+    n = affinity.shape[0]
+    if n <= 1:
+        return n
+    if k_mode == "eigengap":
+        return eigengap_k(affinity)
+    if k_mode == "components":
+        return int(threshold_components(1.0 - affinity, 0.5).max()) + 1
+    return int(min(max(int(np.rint(count)), 1), n))
+
+
+@contextmanager
+def _threads(n: int | None) -> Iterator[None]:
+    if n is None:
+        yield
+        return
+    old = torch.get_num_threads()
+    if old != n:
+        torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        if old != n:
+            torch.set_num_threads(old)
+
+
+class Detector:
+    """The learned group detector as a :class:`~groupdet.predict.Grouper`.
+
+    Args:
+        net: the network (put in eval mode).
+        k_mode: ``"count"``, ``"eigengap"`` or ``"components"`` (see the module docstring).
+        batch_size: most windows per network call in :meth:`predict_many`.
+        threads: torch intra-op threads during a call (restored afterwards); None leaves
+            torch's setting. One thread is fastest for the small graphs of a key frame.
+        name: the name reported in evaluations.
+    """
+
+    def __init__(
+        self,
+        net: GroupDetectorNet,
+        k_mode: str = "count",
+        batch_size: int = 128,
+        threads: int | None = 1,
+        name: str = "detector",
+    ) -> None:
+        if k_mode not in K_MODES:
+            raise GroupdetError(f"k_mode: expected one of {K_MODES}, got {k_mode!r}")
+        if batch_size < 1:
+            raise GroupdetError(f"batch_size: expected >= 1, got {batch_size}")
+        if threads is not None and threads < 1:
+            raise GroupdetError(f"threads: expected >= 1 or None, got {threads}")
+        self.net = net.eval()
+        self.config = net.config
+        self.k_mode = k_mode
+        self.batch_size = batch_size
+        self.threads = threads
+        self.name = name
+
+    @classmethod
+    def from_checkpoint(cls, ckpt: Checkpoint, k_mode: str | None = None, **kwargs) -> "Detector":
+        name = kwargs.pop("name", None)
+        if name is None:
+            name = "detector" if ckpt.path is None else f"detector:{ckpt.path.name}"
+        return cls(ckpt.build(), k_mode=ckpt.k_mode if k_mode is None else k_mode, name=name, **kwargs)
+
+    # ------------------------------------------------------------------ inference
+    def forward_windows(self, windows: Sequence[TrackWindow]) -> list[tuple[np.ndarray, float]]:
+        """Affinity ``float32[n, n]`` (diagonal 1) and predicted count per window."""
+        windows = list(windows)
+        out: list[tuple[np.ndarray, float] | None] = [None] * len(windows)
+        distances = [None if self.config.no_motion else track_distance(w) for w in windows]
+        order = sorted(range(len(windows)), key=lambda i: windows[i].n)
+        with _threads(self.threads), torch.inference_mode():
+            start = 0
+            while start < len(order):
+                nmax = max(windows[order[start]].n, 1)
+                stop = start + 1
+                while stop < len(order) and stop - start < self.batch_size:
+                    nmax = max(nmax, windows[order[stop]].n)
+                    if (stop - start + 1) * nmax * nmax > EDGE_BUDGET:
+                        break
+                    stop += 1
+                idx = order[start:stop]
+                batch = collate([windows[i] for i in idx], self.config, distances=[distances[i] for i in idx])
+                res = self.net(batch.x, batch.dist, batch.mask)
+                aff = res.affinity.numpy()
+                count = res.count.numpy()
+                for b, i in enumerate(idx):
+                    n = windows[i].n
+                    a = aff[b, :n, :n]
+                    a = (a + a.T) * np.float32(0.5)
+                    np.fill_diagonal(a, 1.0)
+                    out[i] = (a.astype(np.float32), float(count[b]))
+                start = stop
+        return out  # type: ignore[return-value]
+
+    def _groups(self, affinity: np.ndarray, count: float) -> GroupPrediction:
+        k = choose_k(affinity, count, self.k_mode)
+        labels = spectral_clustering(affinity, k=k)
+        return GroupPrediction(labels=labels, scores=person_confidence(affinity, labels), affinity=affinity)
+
+    def predict(self, window: TrackWindow) -> GroupPrediction:
+        """Groups of one window."""
+        return self.predict_many([window])[0]
+
+    def predict_many(self, windows: Iterable[TrackWindow]) -> list[GroupPrediction]:
+        """Groups of many windows, batched through the network; same results as :meth:`predict`."""
+        return [self._groups(a, c) for a, c in self.forward_windows(list(windows))]
+
+    def __repr__(self) -> str:
+        return f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, config={self.config})"
+
+
+def load_detector(spec: str, k_mode: str | None = None, **kwargs) -> Detector:
+    """A :class:`Detector` from a model spec.
+
+    Args:
+        spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path; either may end
+            in ``#count``, ``#eigengap`` or ``#components`` to choose how k is picked (default: the
+            checkpoint's own choice, made on its validation data).
+        k_mode: overrides the spec's choice.
+        **kwargs: passed to :class:`Detector` (``batch_size``, ``threads``).
+
+    Raises:
+        GroupdetError: unknown k mode, missing or invalid checkpoint.
+    """
+    base, _, mode = str(spec).partition("#")
+    if mode and mode not in K_MODES:
+        raise GroupdetError(f"model spec {spec!r}: after '#' expected one of {K_MODES}, got {mode!r}")
+    if base == "pretrained":
+        path = pretrained_path()
+        if not path.is_file():
+            raise GroupdetError(f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install")
+        name = "pretrained"
+    else:
+        path = Path(os.path.expanduser(base))
+        name = f"detector:{path.name}"
+    ckpt = load_checkpoint(path)
+    chosen = k_mode if k_mode is not None else (mode or None)
+    return Detector.from_checkpoint(ckpt, k_mode=chosen, name=name, **kwargs)

@@ -1,0 +1,168 @@
+"""From track windows to the detector's tensors.
+
+Node input (per person, per frame): the box ``x1, y1, x2, y2`` normalized, and a presence
+flag. Normalization:
+
+- ``units="pixels"``: x divided by the image width, y by the image height (the paper's
+  choice), so coordinates lie in about [0, 1]. On a panorama (``wrap``) each box is first
+  moved by a multiple of the image width to the copy nearest the person's key-frame box,
+  so a track that crosses the seam stays continuous.
+- ``units="meters"``: the window's key-frame centroid (mean of the key-frame box centres
+  of everyone present) is subtracted and the result divided by ``config.meter_scale``
+  meters, so the network sees positions relative to the scene, independent of where the
+  world origin is.
+
+Gaps are handled with the presence channel: at a frame where a person is absent the
+coordinates repeat the last observed box (the first observed one before the person's first
+frame) and the presence flag is 0, so the LSTM is told, not fooled. With
+``config.no_motion`` only the key frame is kept.
+
+The edge input is the track distance D (:func:`groupdet.distance.track_distance`); with
+``no_motion`` it is the key-frame distance ``(1 - GIoU) / 2``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from ..clustering import canonical_labels
+from ..distance import pairwise_giou, track_distance
+from ..tracks import TrackWindow
+from .config import DetectorConfig
+
+__all__ = ["NODE_FEATURES", "GraphBatch", "window_features", "group_targets", "collate"]
+
+#: Channels of the node input, in order.
+NODE_FEATURES = ("x1", "y1", "x2", "y2", "present")
+
+
+def _filled_boxes(window: TrackWindow) -> np.ndarray:
+    """``float32[n, T, 4]``: boxes with gaps filled by the last (else next) observed box."""
+    present = window.present
+    T = window.T
+    idx = np.where(present, np.arange(T)[None, :], -1)
+    last = np.maximum.accumulate(idx, axis=1)
+    first = np.argmax(present, axis=1)  # every person is present at least at the key frame
+    src = np.where(last < 0, first[:, None], last)
+    return np.take_along_axis(window.boxes, src[..., None], axis=1)
+
+
+def window_features(window: TrackWindow, config: DetectorConfig, distance: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Node and edge inputs of one window.
+
+    Args:
+        window: n people over T frames.
+        config: the model config (normalization scale, ``no_motion``).
+        distance: ``float32[n, n]`` precomputed track distance, or None to compute it.
+
+    Returns:
+        ``(x, d)``: ``x`` is ``float32[n, T', 5]`` (``NODE_FEATURES``; T' = 1 with
+        ``no_motion``, else T), ``d`` is ``float32[n, n]`` in [0, 1].
+    """
+    n = window.n
+    boxes = _filled_boxes(window) if n else window.boxes.copy()
+    present = window.present
+    if config.no_motion:
+        boxes, present = boxes[:, -1:], present[:, -1:]
+        if n:
+            wrap_width = window.image_size[0] if window.wrap else None
+            g = pairwise_giou(window.boxes[:, -1:], wrap_width)[0]
+            d = np.clip((1.0 - g) * 0.5, 0.0, 1.0).astype(np.float32)
+            np.fill_diagonal(d, 0.0)
+        else:
+            d = np.zeros((0, 0), np.float32)
+    else:
+        d = track_distance(window) if distance is None else np.asarray(distance, np.float32)
+    boxes = boxes.astype(np.float32, copy=True)
+    if window.units == "pixels":
+        w, h = window.image_size
+        if window.wrap and n:
+            cx = (boxes[..., 0] + boxes[..., 2]) * 0.5
+            shift = np.round((cx[:, -1:] - cx) / w) * w
+            boxes[..., 0] += shift
+            boxes[..., 2] += shift
+        boxes /= np.array([w, h, w, h], np.float32)
+    else:
+        if n:
+            kb = window.key_boxes
+            c = np.array([(kb[:, 0] + kb[:, 2]).mean() / 2, (kb[:, 1] + kb[:, 3]).mean() / 2], np.float32)
+            boxes -= np.concatenate([c, c])
+        boxes /= np.float32(config.meter_scale)
+    x = np.concatenate([boxes, present[..., None].astype(np.float32)], axis=-1)
+    return np.ascontiguousarray(x, np.float32), d
+
+
+def group_targets(window: TrackWindow) -> np.ndarray:
+    """``int64[n]`` ground-truth labels 0..G-1 in order of first appearance; unknown labels
+    (-1) become singletons."""
+    groups = np.asarray(window.groups).copy()
+    unknown = groups < 0
+    groups[unknown] = groups.max(initial=-1) + 1 + np.arange(int(unknown.sum()))
+    return canonical_labels(groups) if len(groups) else groups.astype(np.int64)
+
+
+@dataclass(frozen=True, eq=False)
+class GraphBatch:
+    """B windows padded to N people and T frames.
+
+    Attributes:
+        x: ``float32[B, N, T, 5]`` node input (``NODE_FEATURES``); zeros for padding.
+            Windows shorter than T are padded at the start with absent frames.
+        dist: ``float32[B, N, N]`` track distance D; 1 off the real graph.
+        mask: ``bool[B, N]``, True for real people.
+        labels: ``int64[B, N]`` ground-truth group labels 0..G-1, -1 for padding; None when
+            not built for training.
+        sizes: number of people of each window.
+    """
+
+    x: torch.Tensor
+    dist: torch.Tensor
+    mask: torch.Tensor
+    labels: torch.Tensor | None
+    sizes: tuple[int, ...]
+
+
+def collate(
+    windows: Sequence[TrackWindow],
+    config: DetectorConfig,
+    with_labels: bool = False,
+    distances: Sequence[np.ndarray | None] | None = None,
+) -> GraphBatch:
+    """Pad ``windows`` into one :class:`GraphBatch`.
+
+    Args:
+        windows: B track windows (any n >= 0, any T).
+        config: the model config.
+        with_labels: also build ``labels`` from ``window.groups`` (see :func:`group_targets`).
+        distances: optional precomputed track distances, one per window (None entries are
+            computed).
+    """
+    feats = [window_features(w, config, None if distances is None else distances[b]) for b, w in enumerate(windows)]
+    B = len(windows)
+    N = max((w.n for w in windows), default=0)
+    N = max(N, 1)
+    T = max((f[0].shape[1] for f in feats), default=1)
+    x = np.zeros((B, N, T, len(NODE_FEATURES)), np.float32)
+    dist = np.ones((B, N, N), np.float32)
+    mask = np.zeros((B, N), bool)
+    labels = np.full((B, N), -1, np.int64) if with_labels else None
+    for b, (w, (xb, db)) in enumerate(zip(windows, feats)):
+        n, t = xb.shape[0], xb.shape[1]
+        x[b, :n, T - t :] = xb
+        if t < T:  # leading absent frames repeat the first box, like any gap
+            x[b, :n, : T - t, :4] = xb[:, :1, :4]
+        dist[b, :n, :n] = db
+        mask[b, :n] = True
+        if labels is not None:
+            labels[b, :n] = group_targets(w)
+    return GraphBatch(
+        x=torch.from_numpy(x),
+        dist=torch.from_numpy(dist),
+        mask=torch.from_numpy(mask),
+        labels=None if labels is None else torch.from_numpy(labels),
+        sizes=tuple(w.n for w in windows),
+    )

@@ -1,0 +1,126 @@
+"""The detector network: box tracks -> node features -> graph transformer -> affinity, count."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from .config import DetectorConfig
+from .features import NODE_FEATURES
+from .layers import GATLayer, GraphTransformerLayer, TrackEncoder
+
+__all__ = ["DetectorOutput", "GroupDetectorNet"]
+
+
+@dataclass(frozen=True, eq=False)
+class DetectorOutput:
+    """What the network returns for a batch of B graphs padded to N people.
+
+    Attributes:
+        logits: ``float32[B, N, N]`` symmetric same-group logits; ``sigmoid(logits)`` is
+            the predicted adjacency Y'. Entries on padding are meaningless.
+        count: ``float32[B]`` predicted number of groups (singletons included).
+    """
+
+    logits: torch.Tensor
+    count: torch.Tensor
+
+    @property
+    def affinity(self) -> torch.Tensor:
+        return torch.sigmoid(self.logits)
+
+
+class GroupDetectorNet(nn.Module):
+    r"""The social group detector of Jahangard, Hayat & Rezatofighi, "Real-time
+    Trajectory-based Social Group Detection" (IROS 2023, arXiv 2304.05678), Fig. 2.
+
+    .. math::
+        H = \mathrm{LSTM}(\text{tracks}), \quad
+        H' = \mathrm{GT}^{(L)}(H, D), \quad H_N = H + H'
+
+    .. math::
+        D_{E,ij} = 1 - \exp\big(-\lVert H_{N,i} - H_{N,j} \rVert / \sqrt{d}\big), \qquad
+        Y'_{ij} = \sigma\big(\mathrm{MLP}([D_{E,ij}, D_{ij}])\big)
+
+    .. math::
+        \hat{c} = W\,[F_{L2}(\textstyle\sum_i H_{N,i}) \,\Vert\, F_{L3}(\operatorname{mean}_{i \ne j} D_{ij})] + b
+
+    ``GT`` is a stack of :class:`~groupdet.nn.layers.GraphTransformerLayer` with edge
+    features initialised from D (or :class:`~groupdet.nn.layers.GATLayer` with
+    ``config.gat``). The paper normalizes D_E "to [0, 1]"; here the map
+    ``1 - exp(-x / sqrt(d))`` does that per pair, so a pair's affinity does not depend on
+    who else is in the window (dividing by the window's largest distance would make every
+    two-person window's D_E equal 1). Node features are summed, not averaged, before the
+    count head, so the count can grow with the number of people.
+
+    Args:
+        config (DetectorConfig): architecture and ablation switches.
+
+    Shapes:
+        - **input:** ``x`` float32 ``[B, N, T, 5]`` (see :mod:`groupdet.nn.features`),
+          ``dist`` float32 ``[B, N, N]``, ``mask`` bool ``[B, N]``
+        - **output:** :class:`DetectorOutput` with ``logits [B, N, N]``, ``count [B]``
+    """
+
+    def __init__(self, config: DetectorConfig) -> None:
+        super().__init__()
+        self.config = c = config
+        self.encoder = TrackEncoder(len(NODE_FEATURES), c.lstm_hidden)
+        self.node_in = nn.Linear(c.lstm_hidden, c.dim) if c.lstm_hidden != c.dim else nn.Identity()
+        if c.gat:
+            self.edge_in = None
+            self.layers = nn.ModuleList(GATLayer(c.dim, c.heads, c.ffn_mult, c.dropout) for _ in range(c.layers))
+        else:
+            self.edge_in = nn.Linear(1, c.dim)
+            self.layers = nn.ModuleList(
+                GraphTransformerLayer(c.dim, c.heads, c.ffn_mult, c.dropout, update_edges=i < c.layers - 1)
+                for i in range(c.layers)
+            )
+        pair_in = 2 * c.dim + 1 if c.no_euclidean else 2
+        self.affinity_mlp = nn.Sequential(nn.Linear(pair_in, c.affinity_hidden), nn.ReLU(), nn.Linear(c.affinity_hidden, 1))
+        self.count_nodes = nn.Sequential(nn.Linear(c.dim, c.count_hidden), nn.ReLU())  # F_L2
+        self.count_dist = nn.Sequential(nn.Linear(1, c.count_hidden), nn.ReLU())  # F_L3
+        self.count_out = nn.Linear(2 * c.count_hidden, 1)
+
+    def reset_parameters(self) -> None:
+        for m in self.modules():
+            if m is not self and hasattr(m, "reset_parameters"):
+                m.reset_parameters()
+
+    def forward(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor) -> DetectorOutput:
+        c = self.config
+        B, N = mask.shape
+        maskf = mask.to(x.dtype)
+        h = self.node_in(self.encoder(x)) * maskf[..., None]
+        e = None if self.edge_in is None else self.edge_in(dist.unsqueeze(-1))
+        hn = h
+        for layer in self.layers:
+            hn, e = layer(hn, e, mask)
+        hn = hn if c.no_residual else h + hn
+        hn = hn * maskf[..., None]
+
+        if c.no_euclidean:
+            # The first linear layer on the concatenation [H_N,i, H_N,j, D_ij], split by
+            # blocks so no [B, N, N, 2 dim + 1] tensor is built.
+            first, rest = self.affinity_mlp[0], self.affinity_mlp[1:]
+            w_i, w_j, w_d = first.weight.split([c.dim, c.dim, 1], dim=1)
+            pre = (hn @ w_i.T).unsqueeze(2) + (hn @ w_j.T).unsqueeze(1) + dist.unsqueeze(-1) * w_d[:, 0] + first.bias
+            logits = rest(pre)[..., 0]
+            logits = 0.5 * (logits + logits.transpose(1, 2))
+        else:
+            diff = hn.unsqueeze(2) - hn.unsqueeze(1)  # exact differences (no |a|^2 + |b|^2 - 2ab cancellation)
+            d2 = (diff * diff).sum(-1)
+            de = 1.0 - torch.exp(-torch.sqrt(d2 + 1e-8) * (1.0 / math.sqrt(c.dim)))
+            logits = self.affinity_mlp(torch.stack([de, dist], dim=-1))[..., 0]
+
+        pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1) * (1.0 - torch.eye(N, dtype=x.dtype, device=x.device))
+        mean_d = (dist * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
+        pooled = torch.cat([self.count_nodes(hn.sum(1)), self.count_dist(mean_d.unsqueeze(-1))], dim=-1)
+        count = self.count_out(pooled)[..., 0]
+        return DetectorOutput(logits=logits, count=count)
+
+    def num_parameters(self) -> int:
+        return sum(p.numel() for p in self.parameters())

@@ -1,0 +1,311 @@
+"""Training the detector (Jahangard et al. 2023, Sec. IV-A): Adam, reduce-on-plateau,
+validation every epoch, best checkpoint kept, resumable, reproducible from a seed.
+
+An epoch draws from each training set ``round(weight * len(set))`` windows (a random
+subset for weights below 1, repeats for weights above), shuffles them, augments every
+window (:mod:`groupdet.augment`) and feeds padded batches of ``batch_size`` graphs to the
+network. After each epoch the model is scored on the validation windows with group match
+F1 at T = 2/3 (:class:`groupdet.metrics.GroupingScores`) with each way of choosing k
+(:data:`groupdet.checkpoint.K_MODES`); the best score is the epoch's validation score, and
+the best k mode is stored in the checkpoint. The learning rate drops by ``lr_factor``
+when the validation score has not improved for ``lr_patience`` epochs.
+
+Files in the output folder: ``best.pt`` (best validation score), ``last.pt`` (with the
+optimizer, scheduler and generator states for ``resume``), ``history.json`` (per epoch:
+losses, validation scores, learning rate, seconds). All written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from . import __version__
+from .augment import AugmentConfig, augment_window
+from .checkpoint import K_MODES, load_checkpoint, save_checkpoint
+from .distance import track_distance
+from .errors import GroupdetError
+from .infer import Detector
+from .losses import LossConfig, detector_loss
+from .metrics import GroupingScores
+from .nn.config import ConfigError, DetectorConfig
+from .nn.features import collate
+from .nn.model import GroupDetectorNet
+from .tracks import TrackWindow
+
+__all__ = ["TrainConfig", "TrainingSet", "TrainResult", "train", "validate", "build_net"]
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Optimisation settings. Paper: Adam (0.9, 0.999, 1e-8), lr 1e-4, reduce on plateau by
+    0.1, 50 epochs, one key frame per step.
+
+    Args:
+        epochs: number of epochs.
+        lr: initial learning rate.
+        batch_size: graphs per step (padded).
+        lr_factor: learning-rate multiplier on a plateau.
+        lr_patience: epochs without improvement before the rate drops.
+        grad_clip: gradient norm clip (0 = off).
+        seed: seeds initialisation, sampling, augmentation.
+        threads: torch threads during training.
+        loss: loss weights.
+        augment: augmentations.
+    """
+
+    epochs: int = 50
+    lr: float = 1e-4
+    batch_size: int = 16
+    lr_factor: float = 0.1
+    lr_patience: int = 5
+    grad_clip: float = 5.0
+    seed: int = 0
+    threads: int = 1
+    loss: LossConfig = field(default_factory=LossConfig)
+    augment: AugmentConfig = field(default_factory=AugmentConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("epochs", "batch_size", "lr_patience", "threads"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"TrainConfig.{name}: expected an integer >= 1, got {v!r}")
+        if not (isinstance(self.lr, (int, float)) and self.lr > 0):
+            raise ConfigError(f"TrainConfig.lr: expected a positive number, got {self.lr!r}")
+        if not (isinstance(self.lr_factor, (int, float)) and 0 < self.lr_factor < 1):
+            raise ConfigError(f"TrainConfig.lr_factor: expected a number in (0, 1), got {self.lr_factor!r}")
+        if not (isinstance(self.grad_clip, (int, float)) and self.grad_clip >= 0):
+            raise ConfigError(f"TrainConfig.grad_clip: expected a number >= 0, got {self.grad_clip!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"TrainConfig.seed: expected an integer >= 0, got {self.seed!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True, eq=False)
+class TrainingSet:
+    """Windows of one training source and its sampling weight (windows per epoch / size)."""
+
+    name: str
+    windows: Sequence[TrackWindow]
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not self.weight > 0:
+            raise ConfigError(f"training set {self.name}: weight must be positive, got {self.weight}")
+        if len(self.windows) == 0:
+            raise GroupdetError(f"training set {self.name}: no windows")
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """Outcome: checkpoint paths, the best validation score and its epoch, the history."""
+
+    best_path: Path
+    last_path: Path
+    best_score: float
+    best_epoch: int
+    k_mode: str
+    history: list[dict[str, Any]]
+
+
+def build_net(config: DetectorConfig, seed: int) -> GroupDetectorNet:
+    """A freshly initialised network; the initial weights depend only on ``seed``."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return GroupDetectorNet(config)
+
+
+def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow]) -> dict[str, dict[str, Any]]:
+    """Group-match scores on ``windows`` for each k mode: ``{k_mode: GroupingScores.summary()}``."""
+    out = {}
+    det_by_mode = {m: Detector(net, k_mode=m, threads=None) for m in K_MODES}
+    raw = det_by_mode["count"].forward_windows(windows)
+    for mode, det in det_by_mode.items():
+        scores = GroupingScores()
+        for w, (aff, count) in zip(windows, raw):
+            scores.add(det._groups(aff, count).labels, w.groups)
+        out[mode] = scores.summary()
+    net.train()
+    return out
+
+
+def _val_f1(summary: dict[str, Any]) -> float:
+    f = summary["group_match"]["2/3"]["f1"]
+    return float("nan") if f is None else float(f)
+
+
+def _epoch_plan(sets: Sequence[TrainingSet], rng: np.random.Generator) -> list[tuple[int, int]]:
+    plan: list[tuple[int, int]] = []
+    for s_i, s in enumerate(sets):
+        m = len(s.windows)
+        want = max(1, int(round(s.weight * m)))
+        idx: list[int] = []
+        while len(idx) < want:
+            perm = rng.permutation(m)
+            idx.extend(perm[: want - len(idx)].tolist())
+        plan.extend((s_i, i) for i in idx)
+    order = rng.permutation(len(plan))
+    return [plan[i] for i in order]
+
+
+def _write_json(path: Path, data: Any) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        json.dump(data, fh, indent=1)
+    os.replace(tmp, path)
+
+
+def train(
+    model_config: DetectorConfig,
+    train_sets: Sequence[TrainingSet],
+    val_windows: Sequence[TrackWindow],
+    config: TrainConfig,
+    out_dir: str | os.PathLike,
+    resume: bool = False,
+    progress: bool = True,
+    provenance: dict[str, Any] | None = None,
+) -> TrainResult:
+    """Train a detector and keep its best checkpoint.
+
+    Args:
+        model_config: the architecture (ignored on ``resume``: the checkpoint's is used,
+            and a different one is an error).
+        train_sets: training windows with weights.
+        val_windows: validation windows (labelled).
+        config: optimisation settings.
+        out_dir: output folder (created).
+        resume: continue from ``out_dir/last.pt``.
+        progress: show tqdm bars.
+        provenance: extra facts to store in the checkpoints (command line, data specs).
+
+    Returns:
+        :class:`TrainResult`.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if not val_windows:
+        raise GroupdetError("validation: no windows to validate on")
+    last_path, best_path = out / "last.pt", out / "best.pt"
+    rng = np.random.default_rng(config.seed)
+    net = build_net(model_config, config.seed)
+    opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
+    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="max", factor=config.lr_factor, patience=config.lr_patience)
+    history: list[dict[str, Any]] = []
+    best_score, best_epoch, best_k = -1.0, -1, "count"
+    start_epoch = 0
+    torch_state = None
+    if resume:
+        ckpt = load_checkpoint(last_path)
+        if ckpt.training is None:
+            raise GroupdetError(f"checkpoint {last_path}: has no training state to resume from")
+        if ckpt.config != model_config:
+            raise GroupdetError(
+                f"--resume: {last_path} was trained with a different model config ({ckpt.config}); "
+                "resume with the same options or use another --out"
+            )
+        net = ckpt.build()
+        tr = ckpt.training
+        opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
+        opt.load_state_dict(tr["optimizer"])
+        sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="max", factor=config.lr_factor, patience=config.lr_patience)
+        sched.load_state_dict(tr["scheduler"])
+        rng.bit_generator.state = json.loads(tr["numpy_rng"])
+        torch_state = tr["torch_rng"]
+        start_epoch = int(tr["epoch"]) + 1
+        best_score, best_epoch, best_k = float(tr["best_score"]), int(tr["best_epoch"]), str(tr["best_k"])
+        history = json.loads(tr["history"])
+    prov = {
+        "groupdet_version": __version__,
+        "train_config": config.to_dict(),
+        "train_sets": [{"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in train_sets],
+        "val_windows": len(val_windows),
+        **(provenance or {}),
+    }
+    old_threads = torch.get_num_threads()
+    torch.set_num_threads(config.threads)
+    try:
+        with torch.random.fork_rng(devices=[]):
+            if torch_state is not None:
+                torch.set_rng_state(torch_state)
+            else:
+                torch.manual_seed(config.seed)
+            epochs = range(start_epoch, config.epochs)
+            bar = tqdm(epochs, desc="train", unit="epoch", disable=not progress, initial=start_epoch, total=config.epochs)
+            for epoch in bar:
+                t0 = time.perf_counter()
+                net.train()
+                plan = _epoch_plan(train_sets, rng)
+                sums = {"total": 0.0, "bce": 0.0, "eig": 0.0, "count": 0.0}
+                steps = 0
+                inner = tqdm(
+                    range(0, len(plan), config.batch_size), desc=f"epoch {epoch + 1}", leave=False, disable=not progress
+                )
+                for start in inner:
+                    items = plan[start : start + config.batch_size]
+                    windows = [augment_window(train_sets[s].windows[i], rng, config.augment) for s, i in items]
+                    dists = None if model_config.no_motion else [track_distance(w) for w in windows]
+                    batch = collate(windows, net.config, with_labels=True, distances=dists)
+                    res = net(batch.x, batch.dist, batch.mask)
+                    terms = detector_loss(res.logits, res.count, batch.labels, config.loss)
+                    opt.zero_grad(set_to_none=True)
+                    terms.total.backward()
+                    if config.grad_clip > 0:
+                        torch.nn.utils.clip_grad_norm_(net.parameters(), config.grad_clip)
+                    opt.step()
+                    for k in sums:
+                        sums[k] += float(getattr(terms, k).detach())
+                    steps += 1
+                    inner.set_postfix(loss=f"{sums['total'] / steps:.4f}")
+                net.eval()
+                val = validate(net, val_windows)
+                mode = max(K_MODES, key=lambda m: np.nan_to_num(_val_f1(val[m]), nan=-1.0))
+                score = _val_f1(val[mode])
+                sched.step(np.nan_to_num(score, nan=-1.0))
+                row = {
+                    "epoch": epoch + 1,
+                    "loss": {k: v / max(steps, 1) for k, v in sums.items()},
+                    "val_f1_23": {m: _val_f1(val[m]) for m in K_MODES},
+                    "val_f1_1": {m: val[m]["group_match"]["1"]["f1"] for m in K_MODES},
+                    "lr": opt.param_groups[0]["lr"],
+                    "seconds": time.perf_counter() - t0,
+                }
+                history.append(row)
+                improved = score > best_score
+                if improved:
+                    best_score, best_epoch, best_k = score, epoch + 1, mode
+                    save_checkpoint(
+                        best_path,
+                        net,
+                        k_mode=mode,
+                        provenance={**prov, "epoch": epoch + 1, "val_f1_23": score, "val_k": mode},
+                    )
+                training = {
+                    "optimizer": opt.state_dict(),
+                    "scheduler": sched.state_dict(),
+                    "numpy_rng": json.dumps(rng.bit_generator.state),
+                    "torch_rng": torch.get_rng_state(),
+                    "epoch": epoch,
+                    "best_score": best_score,
+                    "best_epoch": best_epoch,
+                    "best_k": best_k,
+                    "history": json.dumps(history),
+                }
+                save_checkpoint(last_path, net, k_mode=mode, provenance={**prov, "epoch": epoch + 1}, training=training)
+                _write_json(out / "history.json", history)
+                bar.set_postfix(loss=f"{row['loss']['total']:.4f}", val_f1=f"{score:.3f}", best=f"{best_score:.3f}")
+    finally:
+        torch.set_num_threads(old_threads)
+    if best_epoch < 0:
+        raise GroupdetError(f"training: no epoch was run (epochs={config.epochs}, resumed at {start_epoch})")
+    return TrainResult(best_path, last_path, best_score, best_epoch, best_k, history)

@@ -1,0 +1,82 @@
+"""Losses: the eig loss prefers the true block structure, padding is ignored, every
+parameter learns."""
+
+import numpy as np
+import pytest
+import torch
+
+from groupdet.losses import LossConfig, adjacency_bce, count_mse, detector_loss, eig_loss, indicator_basis
+from groupdet.nn import ABLATIONS, DetectorConfig, GroupDetectorNet, collate
+from groupdet.nn.config import ConfigError
+from groupdet.nn.synthetic import random_walk_windows
+
+
+def _block(labels, hi=0.95, lo=0.05):
+    lab = torch.tensor(labels)
+    same = lab[:, None] == lab[None, :]
+    return torch.where(same, torch.tensor(hi), torch.tensor(lo))[None]
+
+
+def test_eig_loss_is_lower_for_the_true_blocks_than_for_wrong_ones():
+    truth = torch.tensor([[0, 0, 0, 1, 1, 2]])
+    right = eig_loss(_block([0, 0, 0, 1, 1, 2]), truth)
+    wrong = eig_loss(_block([0, 1, 2, 0, 1, 2]), truth)
+    merged = eig_loss(_block([0, 0, 0, 0, 0, 0]), truth)
+    assert right < wrong and right < merged
+
+
+def test_eig_loss_hand_computed_two_people():
+    # Y' = [[., a], [a, .]], L' = [[a, -a], [-a, a]]; true: one group e = (1, 1)/sqrt(2)
+    a = 0.3
+    y = torch.tensor([[[0.0, a], [a, 0.0]]])
+    # L' e = 0 -> first term 0; ||L'||_F^2 = 4 a^2 -> second term exp(-4 a^2)
+    got = eig_loss(y, torch.tensor([[0, 0]]))
+    assert got.item() == pytest.approx(np.exp(-4 * a * a), rel=1e-6)
+    # two singletons: e_1 = (1, 0): ||L' e_1||^2 = 2 a^2, ||L'||^2 - 2 a^2 = 2 a^2
+    got = eig_loss(y, torch.tensor([[0, 1]]))
+    assert got.item() == pytest.approx(2 * a * a + np.exp(-2 * a * a), rel=1e-6)
+
+
+def test_zero_affinity_is_penalized():
+    truth = torch.tensor([[0, 0, 1, 1]])
+    assert eig_loss(torch.zeros(1, 4, 4), truth) > eig_loss(_block([0, 0, 1, 1]), truth)
+
+
+def test_padding_does_not_enter_the_losses():
+    y = _block([0, 0, 1])
+    labels = torch.tensor([[0, 0, 1]])
+    padded = torch.full((1, 5, 5), 0.77)
+    padded[:, :3, :3] = y
+    plabels = torch.tensor([[0, 0, 1, -1, -1]])
+    assert eig_loss(padded, plabels).item() == pytest.approx(eig_loss(y, labels).item(), rel=1e-6)
+    logits = torch.logit(padded)
+    assert adjacency_bce(logits, plabels).item() == pytest.approx(adjacency_bce(torch.logit(y), labels).item(), rel=1e-5)
+    e = indicator_basis(plabels)
+    np.testing.assert_allclose(e[0, :, 0].numpy(), [2**-0.5, 2**-0.5, 0, 0, 0], rtol=1e-6)
+
+
+def test_count_mse_counts_groups():
+    labels = torch.tensor([[0, 0, 1, 2, -1], [0, 1, -1, -1, -1]])
+    assert count_mse(torch.tensor([3.0, 2.0]), labels).item() == 0.0
+    assert count_mse(torch.tensor([4.0, 2.0]), labels).item() == pytest.approx(0.5)
+
+
+def test_loss_config_validation():
+    with pytest.raises(ConfigError, match="eig"):
+        LossConfig(eig=-1.0)
+
+
+@pytest.mark.parametrize("ablation", ["none", *ABLATIONS])
+def test_one_step_gives_every_parameter_a_gradient(ablation):
+    cfg = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8).with_ablation(ablation)
+    torch.manual_seed(0)
+    net = GroupDetectorNet(cfg)
+    ws = random_walk_windows(np.random.default_rng(0), 4, (3, 8))
+    b = collate(ws, cfg, with_labels=True)
+    out = net(b.x, b.dist, b.mask)
+    detector_loss(out.logits, out.count, b.labels, LossConfig()).total.backward()
+    dead = [name for name, p in net.named_parameters() if p.grad is None or not torch.any(p.grad != 0)]
+    # With the key frame only the LSTM runs one step from a zero state: its recurrent
+    # weights are unused by construction, not detached.
+    expected = ["encoder.lstm.weight_hh_l0"] if cfg.no_motion else []
+    assert dead == expected

@@ -1,0 +1,128 @@
+"""The detector network: shapes, ablations, padding and permutation invariance, features."""
+
+import numpy as np
+import pytest
+import torch
+
+from groupdet.nn import ABLATIONS, DetectorConfig, GroupDetectorNet, collate, window_features
+from groupdet.nn.config import ConfigError
+from groupdet.nn.features import group_targets
+from groupdet.nn.synthetic import random_walk_window
+from groupdet.tracks import TrackWindow
+
+TINY = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8)
+
+
+def _net(config=TINY, seed=0):
+    torch.manual_seed(seed)
+    return GroupDetectorNet(config).eval()
+
+
+@pytest.mark.parametrize("ablation", ["none", *ABLATIONS])
+def test_shapes_and_symmetry_for_every_ablation(ablation):
+    cfg = TINY.with_ablation(ablation)
+    net = _net(cfg)
+    rng = np.random.default_rng(0)
+    ws = [random_walk_window(rng, n) for n in (3, 7, 1)]
+    b = collate(ws, cfg)
+    assert b.x.shape == (3, 7, 1 if cfg.no_motion else 15, 5)
+    with torch.no_grad():
+        out = net(b.x, b.dist, b.mask)
+    assert out.logits.shape == (3, 7, 7) and out.count.shape == (3,)
+    assert torch.allclose(out.logits, out.logits.transpose(1, 2), atol=1e-5)
+    assert torch.isfinite(out.logits).all()
+
+
+@pytest.mark.parametrize("ablation", ["none", "gat"])
+def test_padding_does_not_change_a_graph(ablation):
+    cfg = TINY.with_ablation(ablation)
+    net = _net(cfg)
+    rng = np.random.default_rng(1)
+    small, big = random_walk_window(rng, 4), random_walk_window(rng, 9)
+    with torch.no_grad():
+        alone = collate([small], cfg)
+        o1 = net(alone.x, alone.dist, alone.mask)
+        both = collate([small, big], cfg)
+        o2 = net(both.x, both.dist, both.mask)
+    assert torch.allclose(o1.logits[0], o2.logits[0, :4, :4], atol=1e-5)
+    assert torch.allclose(o1.count[0], o2.count[0], atol=1e-4)
+
+
+def test_permuting_people_permutes_the_affinity():
+    net = _net()
+    w = random_walk_window(np.random.default_rng(2), 6)
+    perm = np.array([3, 0, 5, 1, 4, 2])
+    with torch.no_grad():
+        a = collate([w], TINY)
+        b = collate([w.subset(perm)], TINY)
+        la = net(a.x, a.dist, a.mask).logits[0]
+        lb = net(b.x, b.dist, b.mask).logits[0]
+    assert torch.allclose(la[perm][:, perm], lb, atol=1e-5)
+
+
+def test_paper_config_has_about_700k_parameters():
+    cfg = DetectorConfig()
+    assert (cfg.layers, cfg.heads, cfg.lstm_hidden) == (5, 8, 32)
+    n = GroupDetectorNet(cfg).num_parameters()
+    assert 6.5e5 < n < 7.5e5
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"heads": 3}, "heads"), ({"layers": 0}, "layers"), ({"dropout": 1.0}, "dropout"), ({"meter_scale": 0}, "meter_scale"), ({"gat": 1}, "gat")],
+)
+def test_config_validation_names_the_field(kwargs, field):
+    with pytest.raises(ConfigError, match=field):
+        DetectorConfig(**kwargs)
+
+
+def test_config_round_trip_and_unknown_keys():
+    cfg = TINY.with_ablation("no_motion")
+    assert DetectorConfig.from_dict(cfg.to_dict()) == cfg
+    assert cfg.ablation == "no_motion"
+    with pytest.raises(ConfigError, match="bogus"):
+        DetectorConfig.from_dict({"bogus": 1})
+    with pytest.raises(ConfigError, match="ablation"):
+        TINY.with_ablation("nope")
+
+
+def _meter_window(offset=0.0):
+    boxes = np.array(
+        [
+            [[0, 0, 1, 1], [9, 9, 9.5, 9.5], [2, 0, 3, 1]],
+            [[5, 5, 6, 6], [5, 6, 6, 7], [5, 7, 6, 8]],
+        ],
+        np.float32,
+    ) + np.float32(offset)
+    present = np.array([[True, False, True], [True, True, True]])
+    return TrackWindow(boxes=boxes, present=present, person_ids=[1, 2], frames=[0, 1, 2], units="meters", groups=[0, -1])
+
+
+def test_gaps_repeat_the_last_box_and_clear_the_presence_flag():
+    x, d = window_features(_meter_window(), DetectorConfig(meter_scale=1.0))
+    # key-frame centroid: ((2.5 + 5.5) / 2, (0.5 + 7.5) / 2) = (4, 4)
+    np.testing.assert_allclose(x[0, 1, :4], x[0, 0, :4])  # the gap repeats frame 0's box
+    np.testing.assert_allclose(x[0, 0, :4], [-4, -4, -3, -3])
+    np.testing.assert_array_equal(x[:, :, 4], [[1, 0, 1], [1, 1, 1]])
+    assert d.shape == (2, 2) and d[0, 1] == d[1, 0]
+
+
+def test_meter_features_do_not_depend_on_the_world_origin():
+    x0, _ = window_features(_meter_window(0.0), TINY)
+    x1, _ = window_features(_meter_window(100.0), TINY)
+    np.testing.assert_allclose(x0, x1, atol=1e-4)
+
+
+def test_pixels_are_divided_by_image_size_and_panorama_tracks_unwrap():
+    boxes = np.array([[[990, 10, 1010, 50], [5, 10, 25, 50]]], np.float32)  # crosses the seam
+    w = TrackWindow(boxes=boxes, present=np.ones((1, 2), bool), person_ids=[0], frames=[0, 1], image_size=(1000, 100), wrap=True)
+    x, _ = window_features(w, TINY)
+    np.testing.assert_allclose(x[0, 1, :4], [0.005, 0.1, 0.025, 0.5], atol=1e-6)
+    np.testing.assert_allclose(x[0, 0, :4], [-0.01, 0.1, 0.01, 0.5], atol=1e-6)  # moved next to the key frame
+
+
+def test_group_targets_make_unknown_people_singletons():
+    w = _meter_window()
+    np.testing.assert_array_equal(group_targets(w), [0, 1])
+    w2 = w.with_groups([-1, 7])
+    np.testing.assert_array_equal(group_targets(w2), [0, 1])
