@@ -1,0 +1,40 @@
+"""ONNX export: same affinity and count as torch (needs onnx + onnxruntime)."""
+
+import numpy as np
+import pytest
+import torch
+
+pytest.importorskip("onnx")
+ort = pytest.importorskip("onnxruntime")
+
+from groupdet.checkpoint import save_checkpoint  # noqa: E402
+from groupdet.cli import main  # noqa: E402
+from groupdet.export import export_onnx  # noqa: E402
+from groupdet.nn import DetectorConfig, GroupDetectorNet, collate  # noqa: E402
+from groupdet.nn.synthetic import random_walk_window  # noqa: E402
+
+TINY = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8)
+
+
+@pytest.mark.parametrize("ablation", ["none", "gat", "no_euclidean", "no_motion"])
+def test_onnx_matches_torch_for_other_sizes(tmp_path, ablation):
+    torch.manual_seed(0)
+    net = GroupDetectorNet(TINY.with_ablation(ablation)).eval()
+    path = export_onnx(net, tmp_path / "m.onnx", n=5, T=15)
+    sess = ort.InferenceSession(str(path))
+    for n, T in ((9, 12), (2, 15)):
+        w = random_walk_window(np.random.default_rng(n), n, T=T)
+        b = collate([w], net.config)
+        aff, count = sess.run(None, {"x": b.x.numpy(), "dist": b.dist.numpy(), "mask": b.mask.numpy()})
+        with torch.inference_mode():
+            ref = net(b.x, b.dist, b.mask)
+        np.testing.assert_allclose(aff, ref.affinity.numpy(), atol=1e-4)
+        np.testing.assert_allclose(count, ref.count.numpy(), atol=1e-4)
+
+
+def test_export_command(tmp_path, capsys):
+    ckpt = save_checkpoint(tmp_path / "m.pt", GroupDetectorNet(TINY))
+    assert main(["export", "--model", str(ckpt), "--onnx", str(tmp_path / "out.onnx")]) == 0
+    assert (tmp_path / "out.onnx").is_file()
+    assert main(["export", "--model", str(tmp_path / "missing.pt"), "--onnx", str(tmp_path / "x.onnx")]) == 1
+    assert not (tmp_path / "x.onnx").exists()

@@ -1,0 +1,91 @@
+"""Inference: deterministic groups, batched == single, confidences, k modes, specs."""
+
+import numpy as np
+import pytest
+import torch
+
+from groupdet.checkpoint import save_checkpoint
+from groupdet.errors import GroupdetError
+from groupdet.infer import Detector, choose_k, load_detector, person_confidence, pretrained_path
+from groupdet.nn import DetectorConfig, GroupDetectorNet
+from groupdet.nn.synthetic import random_walk_windows
+from groupdet.predict import Grouper
+
+TINY = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8)
+
+
+@pytest.fixture(scope="module")
+def detector():
+    torch.manual_seed(0)
+    return Detector(GroupDetectorNet(TINY))
+
+
+def test_detector_is_a_grouper_and_batched_equals_single(detector):
+    assert isinstance(detector, Grouper)
+    ws = random_walk_windows(np.random.default_rng(0), 12, (1, 14))
+    many = detector.predict_many(ws)
+    for w, p in zip(ws, many):
+        one = detector.predict(w)
+        np.testing.assert_array_equal(one.labels, p.labels)
+        np.testing.assert_allclose(one.affinity, p.affinity, atol=1e-5)
+        assert p.labels.shape == (w.n,) and p.scores.shape == (w.n,) and p.affinity.shape == (w.n, w.n)
+        assert np.all((p.scores >= 0) & (p.scores <= 1))
+        np.testing.assert_allclose(np.diag(p.affinity), 1.0)
+
+
+def test_predictions_are_deterministic(detector):
+    w = random_walk_windows(np.random.default_rng(1), 1, 9)[0]
+    a, b = detector.predict(w), detector.predict(w)
+    np.testing.assert_array_equal(a.labels, b.labels)
+    np.testing.assert_array_equal(a.affinity, b.affinity)
+
+
+def test_thread_setting_is_restored(detector):
+    before = torch.get_num_threads()
+    detector.predict(random_walk_windows(np.random.default_rng(2), 1, 5)[0])
+    assert torch.get_num_threads() == before
+
+
+def test_person_confidence_hand_computed():
+    a = np.array([[1, 0.9, 0.7, 0.1], [0.9, 1, 0.5, 0.2], [0.7, 0.5, 1, 0.3], [0.1, 0.2, 0.3, 1]])
+    labels = np.array([0, 0, 0, 1])
+    got = person_confidence(a, labels)
+    np.testing.assert_allclose(got, [(0.9 + 0.7) / 2, (0.9 + 0.5) / 2, (0.7 + 0.5) / 2, 1 - 0.3], rtol=1e-6)
+    np.testing.assert_array_equal(person_confidence(np.ones((1, 1)), np.zeros(1, np.int64)), [1.0])
+
+
+def test_choose_k_modes():
+    a = np.full((4, 4), 0.05)
+    a[:2, :2] = 0.95
+    np.fill_diagonal(a, 1.0)
+    assert choose_k(a, 2.6, "count") == 3
+    assert choose_k(a, -4.0, "count") == 1
+    assert choose_k(a, 99.0, "count") == 4
+    assert choose_k(a, 0.0, "components") == 3  # {0, 1}, {2}, {3}
+    assert choose_k(a, 0.0, "eigengap") in (1, 2, 3, 4)
+
+
+def test_load_detector_from_path_and_spec_suffix(tmp_path):
+    torch.manual_seed(0)
+    path = save_checkpoint(tmp_path / "m.pt", GroupDetectorNet(TINY), k_mode="eigengap")
+    det = load_detector(str(path))
+    assert det.k_mode == "eigengap"
+    assert load_detector(f"{path}#components").k_mode == "components"
+    with pytest.raises(GroupdetError, match="after '#'"):
+        load_detector(f"{path}#median")
+    with pytest.raises(GroupdetError, match="no such file"):
+        load_detector(str(tmp_path / "missing.pt"))
+
+
+@pytest.mark.skipif(not pretrained_path().is_file(), reason="shipped checkpoint not built yet")
+def test_pretrained_groups_a_ucy_scene():
+    from groupdet.datasets.spec import load_samples
+    from groupdet.metrics import GroupingScores
+
+    det = load_detector("pretrained")
+    samples = load_samples("ucy:zara01")[:40]
+    scores = GroupingScores()
+    for s, p in zip(samples, det.predict_many([s.window for s in samples])):
+        scores.add(p.labels, s.window.groups)
+    # trained on UCY: clearly better than putting everyone alone on windows with groups
+    assert scores.summary(labelled_groups_only=True)["group_match"]["2/3"]["f1"] > 0.5
