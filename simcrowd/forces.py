@@ -76,16 +76,16 @@ def headway(position: np.ndarray, direction: np.ndarray, radius: np.ndarray, pai
     gap = np.full(n, np.inf)
     if pairs.shape[0] == 0:
         return gap
-    i, j = pairs[:, 0], pairs[:, 1]
-    d = position[j] - position[i]
-    rsum = radius[i] + radius[j]
-    dist = np.sqrt(np.einsum("ij,ij->i", d, d))
-    edge = np.maximum(dist - rsum, 0.0)
-    for a, b, sign in ((i, j, 1.0), (j, i, -1.0)):
-        e = direction[a]
-        ahead = sign * np.einsum("ij,ij->i", d, e)
-        lateral = np.abs(sign * (d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0]))
-        along = np.einsum("ij,ij->i", velocity[b], e)
+    i0, j0 = pairs[:, 0], pairs[:, 1]
+    dx = position[j0, 0] - position[i0, 0]
+    dy = position[j0, 1] - position[i0, 1]
+    rsum = radius[i0] + radius[j0]
+    edge = np.maximum(np.sqrt(dx * dx + dy * dy) - rsum, 0.0)
+    for a, b, sgn in ((i0, j0, 1.0), (j0, i0, -1.0)):
+        ex, ey = direction[a, 0], direction[a, 1]
+        ahead = sgn * (dx * ex + dy * ey)
+        lateral = np.abs(ex * dy - ey * dx)
+        along = velocity[b, 0] * ex + velocity[b, 1] * ey
         hit = (ahead > 0) & (lateral < rsum) & (along > min_along)
         if hit.any():
             np.minimum.at(gap, a[hit], edge[hit])
@@ -147,23 +147,23 @@ def evasion(position: np.ndarray, direction: np.ndarray, velocity: np.ndarray, r
     if pairs.shape[0] == 0:
         return force
     i0, j0 = pairs[:, 0], pairs[:, 1]
-    for i, j in ((i0, j0), (j0, i0)):
-        d = position[j] - position[i]
-        dist = np.sqrt(np.einsum("ij,ij->i", d, d))
-        e = direction[i]
-        ahead = np.einsum("ij,ij->i", d, e)
-        side = e[:, 0] * d[:, 1] - e[:, 1] * d[:, 0]  # > 0: j is on i's left
-        rsum = radius[i] + radius[j]
-        slower = np.einsum("ij,ij->i", velocity[j], e) < desired_speed[i] - 0.2
+    dx = position[j0, 0] - position[i0, 0]
+    dy = position[j0, 1] - position[i0, 1]
+    dist = np.sqrt(dx * dx + dy * dy)
+    rsum = radius[i0] + radius[j0]
+    near = np.exp((rsum - dist) / range_) * strength
+    for i, j, sgn in ((i0, j0, 1.0), (j0, i0, -1.0)):
+        ex, ey = direction[i, 0], direction[i, 1]
+        ahead = sgn * (dx * ex + dy * ey)
+        side = sgn * (ex * dy - ey * dx)  # > 0: j is on i's left
+        slower = velocity[j, 0] * ex + velocity[j, 1] * ey < desired_speed[i] - 0.2
         hit = (ahead > cone * dist) & (np.abs(side) < rsum + margin) & slower
         if not hit.any():
             continue
-        i, e, side, dist, rsum = i[hit], e[hit], side[hit], dist[hit], rsum[hit]
-        mag = strength * np.exp((rsum - dist) / range_)
-        sign = np.where(side < -0.05, 1.0, -1.0)  # +1: step left, -1: step right
-        f = (mag * sign)[:, None] * np.stack([-e[:, 1], e[:, 0]], axis=1)
-        for k in range(2):
-            force[:, k] += np.bincount(i, f[:, k], n)
+        ih = i[hit]
+        mag = near[hit] * np.where(side[hit] < -0.05, 1.0, -1.0)  # +1: step left, -1: step right
+        force[:, 0] += np.bincount(ih, -mag * ey[hit], n)
+        force[:, 1] += np.bincount(ih, mag * ex[hit], n)
     return force
 
 
@@ -187,11 +187,26 @@ def wall_repulsion(position: np.ndarray, radius: np.ndarray, seg_a: np.ndarray, 
         strength: A in m/s^2. range_: B in meters.
     """
     n = position.shape[0]
+    force = np.zeros((n, 2))
     if n == 0 or seg_a.shape[0] == 0:
-        return np.zeros((n, 2))
-    diff, dist = _segment_distance(position, seg_a, seg_b)
-    mag = np.where(dist < cutoff, strength * np.exp((radius[:, None] - dist) / range_), 0.0)
-    return np.einsum("nm,nmi->ni", mag / np.maximum(dist, 1e-9), diff)
+        return force
+    px, py = position[:, 0], position[:, 1]
+    for (ax, ay), (bx, by) in zip(seg_a.tolist(), seg_b.tolist()):
+        # only people within reach of the segment's bounding box
+        near = np.flatnonzero((px > min(ax, bx) - cutoff) & (px < max(ax, bx) + cutoff)
+                              & (py > min(ay, by) - cutoff) & (py < max(ay, by) + cutoff))
+        if near.size == 0:
+            continue
+        ux, uy = bx - ax, by - ay
+        ll = max(ux * ux + uy * uy, 1e-12)
+        qx, qy = px[near] - ax, py[near] - ay
+        t = np.clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
+        dx, dy = qx - t * ux, qy - t * uy
+        dist = np.sqrt(dx * dx + dy * dy)
+        mag = np.where(dist < cutoff, strength * np.exp((radius[near] - dist) / range_), 0.0) / np.maximum(dist, 1e-9)
+        force[near, 0] += mag * dx
+        force[near, 1] += mag * dy
+    return force
 
 
 def _group_sums(values: np.ndarray, group: np.ndarray, n_groups: int) -> np.ndarray:

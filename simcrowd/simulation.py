@@ -55,13 +55,13 @@ class SteeringParams:
     """
 
     tau: float = 0.5
-    headway_time: float = 0.9
-    ped_strength: float = 2.0
-    ped_range: float = 0.3
-    anisotropy: float = 0.3
+    headway_time: float = 0.35
+    ped_strength: float = 1.0
+    ped_range: float = 0.15
+    anisotropy: float = 0.6
     neighbour_cutoff: float = 2.0
     same_group_weight: float = 0.3
-    evasion_strength: float = 1.5
+    evasion_strength: float = 1.0
     evasion_range: float = 0.6
     wall_strength: float = 5.0
     wall_range: float = 0.1
@@ -96,6 +96,7 @@ class _Unit:
 _FIELDS = {  # per-person arrays, aligned with the world's rows
     "pid": np.int64, "v0": np.float64, "radius": np.float64, "height": np.float64, "mass": np.float64,
     "unit": np.int64, "group": np.int64, "mode": np.int8, "reach": np.float64, "heading": np.float64,
+    "sink": np.int64,  # index of the sink the current leg ends in, -1 if none
 }
 
 
@@ -133,6 +134,9 @@ class Simulation:
         self.world = World(segs)
         self._seg_a = np.array([a for a, _ in segs], float).reshape(-1, 2)
         self._seg_b = np.array([b for _, b in segs], float).reshape(-1, 2)
+        self._sink_index = {name: k for k, name in enumerate(scenario.sinks)}
+        self._sink_boxes = np.array([[s.area.x0, s.area.y0, s.area.x1, s.area.y1] for s in scenario.sinks.values()],
+                                    float).reshape(-1, 4)
         self.a = {k: np.zeros(0, t) for k, t in _FIELDS.items()}
         self.position = np.zeros((0, 2))
         self.velocity = np.zeros((0, 2))
@@ -247,6 +251,9 @@ class Simulation:
         mx, my = min(0.3, (r.x1 - r.x0) / 4), min(0.3, (r.y1 - r.y0) / 4)
         return np.array([self.rng.uniform(r.x0 + mx, r.x1 - mx), self.rng.uniform(r.y0 + my, r.y1 - my)])
 
+    def _sink_of(self, leg) -> int:
+        return self._sink_index[leg[3]] if leg[2] == "sink" else -1
+
     def _place_pending(self, si: int, tries: int = 6) -> None:
         src = self.scenario.sources[si]
         still = []
@@ -256,31 +263,54 @@ class Simulation:
         self._pending[si] = still[:50]
 
     def _spawn_unit(self, src, size: int, tries: int) -> bool:
-        people = self._people(size)
+        radius = _draw(self.scenario.people.radius, size, self.rng)
         offset = self.rng.uniform(-1, 1, 2)
         legs = self._route_legs(src.route, offset)
         r = src.area
         for _ in range(tries):
             c = np.array([self.rng.uniform(r.x0, r.x1), self.rng.uniform(r.y0, r.y1)])
-            direction = legs[0][0] - c
-            pts = c + abreast_offsets(size, direction)
-            if self._is_free(pts, people["radius"], r):
+            pts = c + abreast_offsets(size, legs[0][0] - c)
+            if self._is_free(pts, radius, r):
                 break
         else:
-            self._next_pid -= size
             return False
+        self._add_unit(pts, legs, radius)
+        return True
+
+    def add_unit(self, position: np.ndarray, route: tuple[str, ...]) -> np.ndarray:
+        """Place people walking together (alone when one) at ``position`` ``float[k, 2]`` m, no overlap check.
+
+        ``route``: waypoint names ending with a sink or a queue, as in a scenario's sources.
+        Returns their person ids ``int64[k]``.
+        """
+        position = np.asarray(position, float).reshape(-1, 2)
+        sc = self.scenario
+        for name in route[:-1]:
+            if name not in sc.waypoints:
+                raise ValueError(f"route: no waypoint named '{name}'")
+        if route[-1] not in sc.sinks and route[-1] not in sc.queues:
+            raise ValueError(f"route: must end with a sink or a queue, got '{route[-1]}'")
+        legs = self._route_legs(tuple(route), self.rng.uniform(-1, 1, 2))
+        return self._add_unit(position, legs, _draw(sc.people.radius, position.shape[0], self.rng))
+
+    def _add_unit(self, pts: np.ndarray, legs, radius: np.ndarray) -> np.ndarray:
+        size = pts.shape[0]
+        people = self._people(size)
+        people["radius"] = radius
         uid = self._next_unit
         self._next_unit += 1
         gid = self._new_group() if size > 1 else -1
         v0 = np.full(size, people["v0"].mean() * group_speed_factor(size)) if size > 1 else people["v0"]
         self._units[uid] = _Unit([int(p) for p in people["pid"]], legs, 0, gid)
+        direction = legs[0][0] - pts.mean(axis=0)
         heading = math.atan2(direction[1], direction[0])
         cols = {**people, "v0": v0, "unit": np.full(size, uid), "group": np.full(size, gid),
-                "mode": np.full(size, WALK), "reach": np.full(size, legs[0][1]), "heading": np.full(size, heading)}
+                "mode": np.full(size, WALK), "reach": np.full(size, legs[0][1]), "heading": np.full(size, heading),
+                "sink": np.full(size, self._sink_of(legs[0]))}
         self._append(pts, np.repeat(legs[0][0][None], size, 0), cols)
         if legs[0][2] == "queue":
             self._enter_queue(uid, legs[0][3])
-        return True
+        return people["pid"]
 
     def _init_formation(self, spec) -> None:
         sg = StandingGroup(spec, phase=float(self.rng.uniform(0, 2 * math.pi)))
@@ -294,7 +324,7 @@ class Simulation:
         sg.group_id = self._new_group() if k > 1 else -1
         heading = np.arctan2(spec.center[1] - pts[:, 1], spec.center[0] - pts[:, 0])
         cols = {**people, "v0": np.minimum(people["v0"], 1.0), "unit": np.full(k, -1), "group": np.full(k, sg.group_id),
-                "mode": np.full(k, STAND), "reach": np.full(k, 0.3), "heading": heading}
+                "mode": np.full(k, STAND), "reach": np.full(k, 0.3), "heading": heading, "sink": np.full(k, -1)}
         self._append(pts, pts.copy(), cols)
         for pid in sg.members:
             self._standing_of[pid] = sg
@@ -378,6 +408,7 @@ class Simulation:
         self.a["mode"][row] = WALK
         self.a["v0"][row] = max(self.a["v0"][row], 0.8)
         self.a["reach"][row] = legs[0][1]
+        self.a["sink"][row] = self._sink_of(legs[0])
         self.target[row] = legs[0][0]
         self._walk_groups = None
 
@@ -428,12 +459,12 @@ class Simulation:
                         self.a["mode"][row] = WALK
                         self.target[row] = point
                         self.a["reach"][row] = 0.5
+                        self.a["sink"][row] = self._sink_index[exit_]
 
     def _advance_routes(self) -> None:
         walking = self.a["mode"] == WALK
         d = np.linalg.norm(self.position - self.target, axis=1)
         hit = np.flatnonzero(walking & (d < self.a["reach"]))
-        sinks = self.scenario.sinks
         gone = []
         for row in hit:
             uid = int(self.a["unit"][row])
@@ -452,16 +483,17 @@ class Simulation:
                 r = self._row[pid]
                 self.target[r] = nxt[0]
                 self.a["reach"][r] = nxt[1]
+                self.a["sink"][r] = self._sink_of(nxt)
             if nxt[2] == "queue":
                 self._enter_queue(uid, nxt[3])
         # people inside their sink area, or outside the map, leave
         b = self.scenario.bounds
         x, y = self.position[:, 0], self.position[:, 1]
         out = np.flatnonzero((x < b.x0) | (x > b.x1) | (y < b.y0) | (y > b.y1))
-        for row in np.flatnonzero(walking):
-            unit = self._units.get(int(self.a["unit"][row]))
-            if unit is not None and unit.legs[unit.leg][2] == "sink" and sinks[unit.legs[unit.leg][3]].area.contains(*self.position[row]):
-                gone.append(row)
+        heading_out = walking & (self.a["sink"] >= 0)
+        box = self._sink_boxes[np.maximum(self.a["sink"], 0)].reshape(-1, 4)
+        inside = heading_out & (x >= box[:, 0]) & (x <= box[:, 2]) & (y >= box[:, 1]) & (y <= box[:, 3])
+        gone += list(np.flatnonzero(inside))
         rows = np.unique(np.concatenate([np.asarray(gone, np.int64), out]))
         for row in rows:
             self._forget(int(self.a["pid"][row]))
