@@ -1,0 +1,61 @@
+import filecmp
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from simcrowd.cli import main
+from simcrowd.io import read_states
+from simcrowd.render import render
+from simcrowd.scenario import load_scenario
+
+ROOT = Path(__file__).parents[2]
+
+
+def _run(tmp, name, seed, dur="8"):
+    out = tmp / f"{name}_{seed}"
+    assert main(["run", str(ROOT / "scenarios" / f"{name}.yaml"), "--seed", str(seed), "--duration", dur,
+                 "--out", str(out), "--no-progress"]) == 0
+    return out
+
+
+def test_same_seed_same_files_bit_for_bit(tmp_path):
+    a, b = _run(tmp_path / "a", "plaza", 4), _run(tmp_path / "b", "plaza", 4)
+    names = ["states.csv", "obsmat.txt", "groups.txt", "export_ids.csv", "run.json"]
+    assert all(filecmp.cmp(a / n, b / n, shallow=False) for n in names)
+    c = _run(tmp_path / "c", "plaza", 5)
+    assert not filecmp.cmp(a / "states.csv", c / "states.csv", shallow=False)
+
+
+def test_states_read_back_and_render(tmp_path):
+    out = _run(tmp_path, "campus", 1, "4")
+    frames = read_states(out)
+    assert len(frames) == 61 and frames[-1].robot is not None
+    assert frames[10].position.shape == (frames[10].n, 2)
+    png = render(frames, load_scenario(out / "scenario.yaml"), tmp_path / "f.png", width=400)
+    from PIL import Image
+
+    img = Image.open(png)
+    assert img.size[0] == 400 and len(img.convert("RGB").getcolors(1 << 20)) > 10
+    assert main(["render", str(out), "--out", str(tmp_path / "f.gif")]) == 0
+    assert main(["render", str(out), "--out", str(tmp_path / "f.txt")]) == 2
+
+
+def test_eth_ucy_export_round_trip(tmp_path):
+    biwi = pytest.importorskip("groupdet.datasets.biwi")
+    out = _run(tmp_path, "plaza", 2, "40")
+    obs = biwi.read_obsmat(out / "obsmat.txt")
+    groups = biwi.read_groups(out / "groups.txt")
+    ids = np.loadtxt(out / "export_ids.csv", delimiter=",", skiprows=1, dtype=np.int64, ndmin=2)
+    group_of = {int(e): int(g) for e, _, g, _, _ in ids}
+    # every line is one simulated group, and every labelled segment is on its group's line
+    for line in groups:
+        assert len({group_of[i] for i in line}) == 1 and group_of[line[0]] >= 0
+    assert sum(len(line) for line in groups) == sum(1 for g in group_of.values() if g >= 0)
+    frames = read_states(out)
+    f = next(fr for fr in frames if abs(fr.time - 20.0) < 1e-6)
+    rows = np.loadtxt(out / "obsmat.txt")
+    at = rows[rows[:, 0] == 500]  # 20 s at 25 video frames per second
+    assert len(at) == f.n and np.allclose(np.sort(at[:, 2]), np.sort(f.position[:, 0]), atol=1e-5)
+    samples = biwi.load_biwi(out, mode="world")
+    assert len(samples) > 0

@@ -1,0 +1,99 @@
+import numpy as np
+
+from simcrowd.realism import abreast_fraction, corridor_speed, max_overlap, member_distances, wall_crossings, weidmann_speed
+from simcrowd.scenario import parse_scenario
+from simcrowd.simulation import STAND, Simulation
+
+OPEN = """name: open
+duration: 30
+world:
+  bounds: [0, 0, 60, 30]
+  walls:
+    - [[0, 0], [60, 0]]
+sinks:
+  east: [58, 1, 60, 29]
+sources:
+  - {name: w, area: [1, 1, 30, 29], initial: GROUPS, route: [east]}
+group_sizes: SIZES
+"""
+
+
+def _frames(text, seed, duration):
+    return list(Simulation(parse_scenario(text), seed).frames(duration))
+
+
+def test_free_walkers_speed_follows_configured_distribution():
+    fr = _frames(OPEN.replace("GROUPS", "80").replace("SIZES", "{1: 1}") + "people:\n  speed: {mean: 1.2, std: 0.2, min: 0.6, max: 1.8}\n", 0, 6)
+    v = np.linalg.norm(fr[-1].velocity, axis=1)
+    assert abs(v.mean() - 1.2) < 0.08 and 0.12 < v.std() < 0.28
+
+
+def test_pairs_walk_abreast_and_group_spacing_is_realistic():
+    fr = _frames(OPEN.replace("GROUPS", "30").replace("SIZES", "{2: 0.7, 3: 0.3}"), 1, 10)[45:]
+    d = member_distances(fr)
+    assert 0.7 <= np.median(d) <= 1.0
+    frac, n = abreast_fraction(fr)
+    assert n > 100 and frac > 0.8
+
+
+def test_corridor_speed_density_close_to_weidmann():
+    v, rho = corridor_speed(1.5, length=30.0, t0=3.0, t1=7.0)
+    assert abs(v / weidmann_speed(rho) - 1) < 0.25
+
+
+def test_dense_room_no_overlap_no_wall_crossing():
+    text = """name: dense
+duration: 10
+world:
+  bounds: [0, 0, 8, 6]
+  walls: [[[0, 0], [8, 0], [8, 6], [0, 6], [0, 0]], [[4, 0], [4, 2.5]], [[4, 3.5], [4, 6]]]
+sinks: {out: [7, 2.6, 7.9, 3.4]}
+group_sizes: {1: 1}
+"""
+    sc = parse_scenario(text)
+    sim = Simulation(sc, 0)
+    # 3 persons/m^2 on the west half, everyone pushing to the door
+    g = np.stack(np.meshgrid(np.arange(0.3, 3.8, 0.58), np.arange(0.3, 5.8, 0.58)), -1).reshape(-1, 2)
+    for p in g:
+        sim.add_unit(p[None], ("out",))
+    assert sim.n / (4 * 6) > 2.5
+    fr = list(sim.frames(6))
+    assert max(max_overlap(f) for f in fr) <= 0.05
+    assert wall_crossings(fr, sc) == 0
+
+
+def test_join_and_leave_change_membership():
+    text = """name: join
+duration: 30
+world: {bounds: [0, 0, 20, 10]}
+sinks: {east: [19, 0, 20, 10], west: [0, 0, 1, 10]}
+sources: [{name: w, area: [1.5, 4, 3, 6], rate: 0.5, initial: 1, route: [east], group_sizes: {1: 1}}]
+formations:
+  - {name: f, center: [10, 7], size: 2, join_rate: 2.0, leave_rate: 0.08, exits: [west]}
+"""
+    sim = Simulation(parse_scenario(text), 3)
+    sg = sim.standing[0]
+    initial = set(sg.members)
+    seen_sizes, left = set(), False
+    for _ in sim.frames(25):
+        seen_sizes.add(len(sg.members))
+        stood = sim.a["mode"] == STAND
+        # everyone standing in the formation carries its label (-1 once alone)
+        assert set(sim.a["group"][stood].tolist()) <= {sg.group_id}
+        left = left or not initial <= set(sg.members)
+    assert max(seen_sizes) >= 3 and left
+
+
+def test_queue_serves_and_robot_moves():
+    text = """name: q
+duration: 40
+world: {bounds: [0, 0, 20, 12]}
+sinks: {east: [19, 0.5, 20, 11.5]}
+queues: [{name: t, head: [10, 10], direction: [0, -1], service_time: 2, exit: east}]
+sources: [{name: c, area: [1, 2, 3, 6], initial: 3, route: [t], group_sizes: {1: 1}}]
+robot: {path: [[2, 1], [18, 1]], speed: 1.0}
+"""
+    sim = Simulation(parse_scenario(text), 0)
+    frames = list(sim.frames(40))
+    assert frames[0].n == 3 and frames[-1].n == 0  # all served and gone
+    assert frames[-1].robot.x > 17.5 and abs(frames[100].robot.vx - 1.0) < 1e-6
