@@ -1,0 +1,74 @@
+"""``groupdet eval``: detect groups on a dataset and score them.
+
+    groupdet eval --data ucy:zara01 --model baseline:giou [--json out.json]
+
+``--data``: ``jrdb:ROOT[:SPLIT]``, ``biwi:SCENE_DIR[:world|image[=HFILE]]`` or a bundled
+``ucy:SCENE`` (:mod:`groupdet.datasets.spec`). ``--model``: ``baseline:NAME[?KEY=VALUE&...]``,
+``pretrained`` or a checkpoint (:mod:`groupdet.models`). Prints a table of the grouping
+scores and the JRDB-Act AP (:mod:`groupdet.evaluate`); ``--json`` writes the same figures
+(written to a temporary file and renamed, so an interrupted run leaves nothing partial);
+``--toolkit-dir`` also writes the run's ``gt_group.txt`` / ``det_group.txt`` for the JRDB
+toolkit (or ``groupdet jrdb-eval``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--data", required=True, metavar="SPEC", help="jrdb:ROOT[:SPLIT], biwi:SCENE_DIR[:world|image[=HFILE]] or ucy:SCENE")
+    parser.add_argument("--model", required=True, metavar="MODEL", help="baseline:NAME[?KEY=VALUE&...], pretrained or a checkpoint path")
+    parser.add_argument("--boxes", choices=("gt", "detections"), default="gt", help="input boxes: ground truth (default) or the dataset's detection files")
+    parser.add_argument("--toolkit-dir", metavar="DIR", help="also write gt_group.txt and det_group.txt of the run here")
+    parser.add_argument("--json", metavar="OUT", help="write the figures as JSON")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _write_json_atomic(path: Path, doc: dict) -> None:
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"--json {path}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(doc, fh, indent=2, allow_nan=False)
+            fh.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..datasets.spec import load_samples, parse_data_spec
+    from ..evaluate import evaluate
+    from ..models import load_grouper
+
+    progress = not args.no_progress
+    spec = parse_data_spec(args.data)  # bad specs fail before anything is loaded
+    grouper = load_grouper(args.model)
+    json_path = Path(args.json) if args.json else None
+    if json_path is not None and not (json_path.parent if str(json_path.parent) else Path(".")).is_dir():
+        raise FileNotFoundError(f"--json {json_path}: folder {json_path.parent} does not exist")
+    samples = load_samples(spec, boxes=args.boxes, progress=progress)
+    report = evaluate(samples, grouper, progress=progress, boxes=args.boxes, data=args.data, model=args.model)
+    print(report.format_table())
+    if args.toolkit_dir:
+        from ..datasets.toolkit import write_toolkit_files
+
+        wraps = [s.window.image_size[0] for s in samples if s.window.wrap]
+        gt_path, det_path = write_toolkit_files(
+            args.toolkit_dir, report.ground_truth, report.detections, image_width=wraps[0] if wraps else None
+        )
+        print(f"wrote {gt_path} and {det_path}", file=sys.stderr)
+    if json_path is not None:
+        _write_json_atomic(json_path, report.as_dict())
+        print(f"wrote {json_path}", file=sys.stderr)
+    return 0

@@ -1,0 +1,238 @@
+"""Run a group detector over a dataset's key frames and score it.
+
+:func:`evaluate` runs a :class:`~groupdet.predict.Grouper` on every sample's window and
+scores the predictions two ways:
+
+* **Grouping scores** (:class:`groupdet.metrics.GroupingScores`: group match at T = 2/3 and
+  T = 1, G-MITRE, pairwise, ARI; P and R averaged over windows, F1 of the averages).
+  With ground-truth boxes as input (``boxes="gt"``) the window's people are the annotated
+  people: predicted labels are compared with ``window.groups``. With detector boxes
+  (``boxes="detections"``) the window's people are detections: each annotated person of
+  the key frame is matched one-to-one to a detection by the Hungarian algorithm on the
+  key-frame box IoU, pairs with IoU >= 0.5 kept, and the scores are computed on the
+  matched people only (unmatched annotated people and unmatched detections are left out;
+  missed detections are penalized by the JRDB AP, not here).
+  The same scores are also reported on the windows whose ground truth has a group of two
+  or more (``with_groups``): on windows without one, predicting "everyone alone" scores
+  P = R = 1 (real-data.md).
+* **JRDB-Act AP** (:func:`groupdet.metrics.jrdb_group_ap`): the window's key-frame boxes
+  with the predicted group ids and per-person scores as detections, against ``sample.gt``.
+
+**Timing**: ``ms_per_window`` is the median wall time of ``grouper.predict(window)`` over
+the windows (one call per window, as a robot would run it per key frame; data loading and
+scoring excluded).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from .datasets.base import KeyFrameBoxes, Sample, key_frame_boxes
+from .metrics import GroupingScores, box_iou, jrdb_group_ap
+from .predict import GroupPrediction, Grouper
+
+__all__ = ["EvalReport", "evaluate", "match_detections", "MATCH_IOU"]
+
+#: IoU a detection needs with an annotated person's key-frame box to stand for it.
+MATCH_IOU = 0.5
+
+
+def _clean(value):
+    """NaN -> None, numpy scalars -> Python, recursively (for JSON)."""
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return None if math.isnan(float(value)) else float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+@dataclass(frozen=True, eq=False)
+class EvalReport:
+    """The result of :func:`evaluate`.
+
+    Attributes:
+        data: the data spec or name evaluated.
+        model: the model spec or name.
+        windows: number of windows (key frames).
+        people: total number of window people (nodes) over the windows.
+        scores: :meth:`GroupingScores.summary` over all windows.
+        with_groups: the same over the windows whose GT has a group of >= 2 people.
+        jrdb: ``{"G1", "G2", "G3", "G4", "G5+", "mAP"}`` fractions (None for a bin without GT).
+        ms_per_window: median milliseconds of one ``predict`` call.
+        scored_people: people the grouping scores were computed on (all people for GT
+            boxes; the matched annotated people for detections).
+        ground_truth, detections: the key frames scored by the JRDB AP (for the toolkit
+            files); not part of :meth:`as_dict`.
+    """
+
+    data: str
+    model: str
+    windows: int
+    people: int
+    scores: dict
+    with_groups: dict
+    jrdb: dict
+    ms_per_window: float | None
+    scored_people: int
+    ground_truth: tuple[KeyFrameBoxes, ...] = field(default=(), repr=False)
+    detections: tuple[KeyFrameBoxes, ...] = field(default=(), repr=False)
+
+    def as_dict(self) -> dict:
+        """``{"data", "model", "windows", "people", "group_match": {"2/3": {"precision",
+        "recall", "f1"}, "1": {...}}, "gmitre": {...}, "pairwise": {...}, "ari",
+        "jrdb": {"G1", .., "G5+", "mAP"}, "ms_per_window", "with_groups": {"windows",
+        "group_match", "gmitre", "pairwise", "ari"}}``; fractions, NaN as None."""
+        s = self.scores
+        return _clean(
+            {
+                "data": self.data,
+                "model": self.model,
+                "windows": self.windows,
+                "people": self.people,
+                "group_match": s["group_match"],
+                "gmitre": s["gmitre"],
+                "pairwise": s["pairwise"],
+                "ari": s["ari"],
+                "jrdb": self.jrdb,
+                "ms_per_window": self.ms_per_window,
+                "with_groups": {
+                    "windows": self.with_groups["windows"],
+                    "group_match": self.with_groups["group_match"],
+                    "gmitre": self.with_groups["gmitre"],
+                    "pairwise": self.with_groups["pairwise"],
+                    "ari": self.with_groups["ari"],
+                },
+            }
+        )
+
+    def format_table(self) -> str:
+        """A readable multi-line table of the scores."""
+
+        def num(v) -> str:
+            return "   -  " if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:6.3f}"
+
+        d = self.as_dict()
+        wg = d["with_groups"]
+        ms = "-" if d["ms_per_window"] is None else f"{d['ms_per_window']:.3f}"
+        lines = [
+            f"data {d['data']}  model {d['model']}",
+            f"{d['windows']} windows, {d['people']} people, {ms} ms per window (median)",
+            "",
+            f"{'':22}{'all windows':^20}    {'with groups (' + str(wg['windows']) + ' windows)':^20}",
+            f"{'':22}{'P':>6} {'R':>6} {'F1':>6}    {'P':>6} {'R':>6} {'F1':>6}",
+        ]
+        rows = (
+            ("group match T=2/3", ("group_match", "2/3")),
+            ("group match T=1", ("group_match", "1")),
+            ("G-MITRE", ("gmitre",)),
+            ("pairwise", ("pairwise",)),
+        )
+        for label, path in rows:
+            a, b = d, wg
+            for key in path:
+                a, b = a[key], b[key]
+            lines.append(
+                f"{label:22}{num(a['precision'])} {num(a['recall'])} {num(a['f1'])}    "
+                f"{num(b['precision'])} {num(b['recall'])} {num(b['f1'])}"
+            )
+        lines.append(f"{'ARI':22}{'':14}{num(d['ari'])}    {'':14}{num(wg['ari'])}")
+        lines.append("")
+        j = d["jrdb"]
+        lines.append("JRDB-Act AP  " + "  ".join(f"{k} {num(v).strip()}" for k, v in j.items()))
+        return "\n".join(lines)
+
+
+def match_detections(gt: KeyFrameBoxes, det_boxes: np.ndarray, min_iou: float = MATCH_IOU) -> tuple[np.ndarray, np.ndarray]:
+    """One-to-one matching of annotated people to detections on the key frame.
+
+    Args:
+        gt: the key frame's annotated people (``boxes float32[m, 4]``).
+        det_boxes: ``float32[n, 4]`` the window's key-frame boxes, same units.
+        min_iou: a matched pair needs at least this IoU.
+
+    Returns:
+        ``(gt_index int64[k], det_index int64[k])``: the Hungarian assignment maximizing the
+        total IoU, restricted to pairs with IoU >= ``min_iou``, sorted by ``gt_index``.
+    """
+    m, n = len(gt), int(np.asarray(det_boxes).shape[0])
+    if m == 0 or n == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    iou = np.asarray(box_iou(gt.boxes, np.asarray(det_boxes, np.float32)), np.float64)
+    rows, cols = linear_sum_assignment(-iou)
+    keep = iou[rows, cols] >= min_iou
+    order = np.argsort(rows[keep], kind="stable")
+    return rows[keep][order].astype(np.int64), cols[keep][order].astype(np.int64)
+
+
+def evaluate(
+    samples: Sequence[Sample],
+    grouper: Grouper,
+    progress: bool = True,
+    boxes: str = "gt",
+    data: str = "",
+    model: str | None = None,
+) -> EvalReport:
+    """Run ``grouper`` on every sample and score it (see the module docstring).
+
+    Args:
+        samples: the dataset's key frames (:func:`groupdet.datasets.spec.load_samples`).
+        grouper: any :class:`~groupdet.predict.Grouper`.
+        progress: a tqdm progress bar on stderr.
+        boxes: ``"gt"`` (the windows hold the annotated people, scored against
+            ``window.groups``) or ``"detections"`` (matched to ``sample.gt`` first).
+        data: the name to report for the data.
+        model: the name to report for the model (default ``grouper.name``).
+
+    Returns:
+        :class:`EvalReport`.
+    """
+    if boxes not in ("gt", "detections"):
+        raise ValueError(f"boxes: expected 'gt' or 'detections', got {boxes!r}")
+    from tqdm.auto import tqdm
+
+    scores = GroupingScores()
+    times: list[float] = []
+    gts: list[KeyFrameBoxes] = []
+    dets: list[KeyFrameBoxes] = []
+    people = scored = 0
+    for sample in tqdm(samples, desc=f"eval {model or grouper.name}", unit="window", disable=not progress):
+        w = sample.window
+        t0 = time.perf_counter()
+        pred: GroupPrediction = grouper.predict(w)
+        times.append(time.perf_counter() - t0)
+        if pred.labels.shape != (w.n,):
+            raise ValueError(f"{grouper.name}: predicted {pred.labels.shape} labels for a window of {w.n} people")
+        people += w.n
+        if boxes == "gt":
+            scores.add(pred.labels, w.groups)
+            scored += w.n
+        else:
+            gi, di = match_detections(sample.gt, w.key_boxes)
+            scores.add(pred.labels[di], sample.gt.groups[gi])
+            scored += len(gi)
+        gts.append(sample.gt)
+        dets.append(key_frame_boxes(w, groups=pred.labels, scores=pred.scores))
+    jrdb = jrdb_group_ap(gts, dets).as_dict()
+    return EvalReport(
+        data=data,
+        model=grouper.name if model is None else model,
+        windows=len(samples),
+        people=people,
+        scores=scores.summary(),
+        with_groups=scores.summary(labelled_groups_only=True),
+        jrdb=jrdb,
+        ms_per_window=float(np.median(times) * 1e3) if times else None,
+        scored_people=scored,
+        ground_truth=tuple(gts),
+        detections=tuple(dets),
+    )

@@ -1,0 +1,202 @@
+"""groupdet eval, groupdet.evaluate and the model registry (groupdet.models)."""
+
+import json
+import sys
+import types
+
+import numpy as np
+import pytest
+
+from groupdet.baselines import GIoUBaseline, ProximityBaseline
+from groupdet.cli import main
+from groupdet.datasets.base import KeyFrameBoxes, Sample, key_frame_boxes
+from groupdet.errors import GroupdetError, SpecError
+from groupdet.evaluate import evaluate, match_detections
+from groupdet.models import load_grouper, parse_baseline_spec
+from groupdet.predict import GroupPrediction
+from groupdet.tracks import TrackWindow
+
+PRF = {"precision", "recall", "f1"}
+KEYS = {"data", "model", "windows", "people", "group_match", "gmitre", "pairwise", "ari", "jrdb", "ms_per_window", "with_groups"}
+
+
+def check_fraction(v):
+    assert v is None or 0.0 <= v <= 1.0, v
+
+
+def test_eval_ucy_giou_writes_complete_json(tmp_path, capsys):
+    out = tmp_path / "out.json"
+    rc = main(["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--json", str(out), "--no-progress"])
+    assert rc == 0
+    doc = json.loads(out.read_text())
+    assert set(doc) == KEYS
+    assert doc["data"] == "ucy:zara01" and doc["model"] == "baseline:giou"
+    assert doc["windows"] == 178 and doc["people"] > doc["windows"]
+    assert set(doc["group_match"]) == {"2/3", "1"}
+    for block in (doc["group_match"]["2/3"], doc["group_match"]["1"], doc["gmitre"], doc["pairwise"]):
+        assert set(block) == PRF
+        for v in block.values():
+            check_fraction(v)
+    assert set(doc["jrdb"]) == {"G1", "G2", "G3", "G4", "G5+", "mAP"}
+    for v in doc["jrdb"].values():
+        check_fraction(v)
+    assert -1 <= doc["ari"] <= 1 and doc["ms_per_window"] > 0
+    # exact match is harder than 2/3 match; a tuned baseline is far from trivial here
+    assert doc["group_match"]["1"]["f1"] <= doc["group_match"]["2/3"]["f1"]
+    assert doc["group_match"]["2/3"]["f1"] > 0.6
+    wg = doc["with_groups"]
+    assert 0 < wg["windows"] <= doc["windows"] and set(wg["group_match"]["2/3"]) == PRF
+    printed = capsys.readouterr().out
+    assert "group match T=2/3" in printed and "JRDB-Act AP" in printed
+
+
+def test_eval_toolkit_dir(tmp_path):
+    rc = main(
+        ["eval", "--data", "ucy:zara02", "--model", "baseline:proximity?threshold=1.8", "--toolkit-dir", str(tmp_path / "tk"), "--no-progress"]
+    )
+    assert rc == 0
+    gt = (tmp_path / "tk" / "gt_group.txt").read_text().splitlines()
+    det = (tmp_path / "tk" / "det_group.txt").read_text().splitlines()
+    assert len(gt) == len(det) > 100  # one row per person and key frame, on both sides
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--data", "ucy:nowhere", "--model", "baseline:giou"], "unknown UCY scene"),
+        (["--data", "ucy:zara01", "--model", "baseline:nope"], "valid baselines: giou, proximity, coherent, threshold"),
+        (["--data", "ucy:zara01", "--model", "no/such/model.pt"], "not a baseline, 'pretrained' or an existing checkpoint"),
+        (["--data", "ucy:zara01", "--model", "baseline:giou?slope=-1"], "slope"),
+        (["--data", "ucy:zara01", "--model", "baseline:giou", "--boxes", "detections"], "detection"),
+        (["--data", "biwi:/no/such/scene", "--model", "baseline:giou"], "scene"),
+    ],
+)
+def test_bad_input_one_line_nonzero_no_json(tmp_path, capsys, args, needle):
+    out = tmp_path / "out.json"
+    rc = main(["eval", *args, "--json", str(out), "--no-progress"])
+    err = capsys.readouterr().err.strip()
+    assert rc != 0
+    assert len(err.splitlines()) == 1 and err.startswith("groupdet eval: error:"), err
+    assert needle in err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_json_into_missing_folder_fails_before_work(tmp_path, capsys):
+    rc = main(["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--json", str(tmp_path / "no" / "o.json"), "--no-progress"])
+    assert rc == 1 and "does not exist" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------- evaluate()
+def pixel_window(boxes_key, groups, sequence="s", key_frame=30, offset=0.0):
+    """A one-frame pixel window with the given key-frame boxes."""
+    b = np.asarray(boxes_key, np.float32)[:, None, :] + np.float32(offset)
+    n = len(b)
+    return TrackWindow(b, np.ones((n, 1), bool), np.arange(n), [key_frame], groups=groups, image_size=(1000, 500),
+                       sequence=sequence)
+
+
+class Oracle:
+    """Predicts the labels stored in a lookup (by key frame)."""
+
+    name = "oracle"
+
+    def __init__(self, labels):
+        self.labels = labels
+
+    def predict(self, window):
+        lab = np.asarray(self.labels[window.key_frame], np.int64)
+        return GroupPrediction(lab, np.linspace(1, 0.5, len(lab)).astype(np.float32), None)
+
+    def predict_many(self, windows):
+        return [self.predict(w) for w in windows]
+
+
+BOXES = [[0, 0, 10, 20], [12, 0, 22, 20], [100, 0, 110, 20], [200, 0, 210, 20], [213, 0, 223, 20]]
+GROUPS = [0, 0, 1, 2, 2]
+
+
+def test_evaluate_perfect_prediction_on_gt_boxes():
+    w = pixel_window(BOXES, GROUPS)
+    rep = evaluate([Sample(w, key_frame_boxes(w))], Oracle({30: GROUPS}), progress=False, data="toy")
+    d = rep.as_dict()
+    assert d["group_match"]["2/3"]["f1"] == 1.0 and d["group_match"]["1"]["f1"] == 1.0
+    assert d["pairwise"]["f1"] == 1.0 and d["ari"] == 1.0
+    assert d["jrdb"]["mAP"] == 1.0 and d["jrdb"]["G1"] == 1.0 and d["jrdb"]["G2"] == 1.0
+    assert d["jrdb"]["G3"] is None  # no GT group of 3: NaN -> null
+    assert d["windows"] == 1 and d["people"] == 5 and rep.scored_people == 5
+    assert rep.model == "oracle" and d["data"] == "toy"
+
+
+def test_evaluate_wrong_prediction_scores_lower():
+    w = pixel_window(BOXES, GROUPS)
+    rep = evaluate([Sample(w, key_frame_boxes(w))], Oracle({30: [0, 1, 2, 3, 3]}), progress=False)
+    d = rep.as_dict()
+    # GT groups {0,1}, {3,4}; predicted {3,4} only: P = 1, R = 1/2
+    assert d["group_match"]["2/3"] == {"precision": 1.0, "recall": 0.5, "f1": pytest.approx(2 / 3)}
+    assert d["jrdb"]["G2"] < 1.0
+
+
+def test_evaluate_detections_matches_people_first():
+    gt_w = pixel_window(BOXES, GROUPS)
+    gt = key_frame_boxes(gt_w)
+    # detections: shifted by 1 px (IoU > 0.5), person 2 missed, one false positive, order shuffled
+    det_boxes = [BOXES[4], BOXES[0], [500, 0, 510, 20], BOXES[1], BOXES[3]]
+    det_w = pixel_window(det_boxes, [-1] * 5, offset=1.0)
+    # predicted: the two true pairs grouped, FP alone
+    rep = evaluate([Sample(det_w, gt)], Oracle({30: [0, 1, 2, 1, 0]}), progress=False, boxes="detections")
+    assert rep.scored_people == 4  # the false positive and the missed person are left out
+    d = rep.as_dict()
+    assert d["group_match"]["1"]["f1"] == 1.0 and d["pairwise"]["f1"] == 1.0
+    assert d["jrdb"]["G1"] < 1.0  # the missed singleton costs recall
+
+
+def test_match_detections_hungarian_and_iou_threshold():
+    gt = KeyFrameBoxes("s", 0, np.array([[0, 0, 10, 10], [5, 0, 15, 10]]), [0, 1], [1, 1], [0, 1])
+    # det 0 overlaps both GT boxes, best with GT 1; det 1 is exactly GT 0
+    det = np.array([[4, 0, 14, 10], [0, 0, 10, 10], [50, 50, 60, 60]], np.float32)
+    gi, di = match_detections(gt, det)
+    assert gi.tolist() == [0, 1] and di.tolist() == [1, 0]
+    gi, di = match_detections(gt, det[[2]])
+    assert gi.size == 0 and di.size == 0
+
+
+def test_evaluate_rejects_wrong_label_count():
+    w = pixel_window(BOXES, GROUPS)
+    with pytest.raises(ValueError, match="labels"):
+        evaluate([Sample(w, key_frame_boxes(w))], Oracle({30: [0, 0]}), progress=False)
+
+
+# ----------------------------------------------------------------- models
+def test_load_grouper_baselines():
+    assert isinstance(load_grouper("baseline:giou"), GIoUBaseline)
+    g = load_grouper("baseline:proximity?threshold=1.5&linkage=single")
+    assert g == ProximityBaseline(threshold=1.5, linkage="single")
+    assert parse_baseline_spec("baseline:giou?slope=0.1") == ("giou", {"slope": "0.1"})
+    for bad, match in [
+        ("baseline:proximity?threshold", "expected KEY=VALUE"),
+        ("baseline:proximity?threshold=1&threshold=2", "given twice"),
+        ("baseline:kmeans", "valid baselines: giou, proximity, coherent, threshold"),
+        ("baseline:giou?depth=3", "unknown parameter 'depth'"),
+        ("surely-not-a-file.pt", "baseline:NAME"),
+    ]:
+        with pytest.raises(SpecError, match=match):
+            load_grouper(bad)
+
+
+def test_load_grouper_delegates_other_specs_to_infer(monkeypatch, tmp_path):
+    calls = []
+    fake = types.ModuleType("groupdet.infer")
+    fake.load_detector = lambda spec: calls.append(spec) or "detector"
+    monkeypatch.setitem(sys.modules, "groupdet.infer", fake)
+    assert load_grouper("pretrained") == "detector"
+    ckpt = tmp_path / "m.pt"
+    ckpt.write_bytes(b"x")
+    assert load_grouper(f"{ckpt}#eigengap") == "detector"
+    assert calls == ["pretrained", f"{ckpt}#eigengap"]
+
+
+def test_bad_checkpoint_is_a_groupdet_error(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_text("not a checkpoint")
+    with pytest.raises(GroupdetError):
+        load_grouper(str(bad))
