@@ -32,7 +32,7 @@ import numpy as np
 import torch
 
 from .checkpoint import K_MODES, Checkpoint, load_checkpoint
-from .clustering import eigengap_k, spectral_clustering, threshold_components
+from .clustering import eigengap_k, spectral_clustering
 from .distance import track_distance
 from .errors import GroupdetError
 from .nn.features import collate
@@ -40,7 +40,7 @@ from .nn.model import GroupDetectorNet
 from .predict import GroupPrediction
 from .tracks import TrackWindow
 
-__all__ = ["Detector", "load_detector", "pretrained_path", "person_confidence", "choose_k"]
+__all__ = ["Detector", "load_detector", "pretrained_path", "person_confidence", "choose_k", "count_components"]
 
 #: Upper bound of B * N * N per network call (memory of the dense edge tensors).
 EDGE_BUDGET = 1 << 17
@@ -80,8 +80,25 @@ def choose_k(affinity: np.ndarray, count: float, k_mode: str) -> int:
     if k_mode == "eigengap":
         return eigengap_k(affinity)
     if k_mode == "components":
-        return int(threshold_components(1.0 - affinity, 0.5).max()) + 1
+        return count_components(affinity > 0.5)
     return int(min(max(int(np.rint(count)), 1), n))
+
+
+def count_components(adjacency: np.ndarray) -> int:
+    """Number of connected components of the undirected graph ``bool[n, n]``.
+
+    Min-label propagation in numpy (a few vectorised passes for the small graphs of a key
+    frame; scipy's ``connected_components`` spends most of its time validating input here).
+    """
+    n = adjacency.shape[0]
+    adj = np.asarray(adjacency, bool) | np.asarray(adjacency, bool).T | np.eye(n, dtype=bool)
+    labels = np.arange(n)
+    while True:
+        new = np.where(adj, labels[None, :], n).min(axis=1)
+        new = new[new]  # pointer jumping: follow the labels' own labels
+        if np.array_equal(new, labels):
+            return int(np.unique(labels).size)
+        labels = new
 
 
 @contextmanager

@@ -6,7 +6,8 @@ import torch
 
 from groupdet.checkpoint import save_checkpoint
 from groupdet.errors import GroupdetError
-from groupdet.infer import Detector, choose_k, load_detector, person_confidence, pretrained_path
+from groupdet.clustering import threshold_components
+from groupdet.infer import Detector, choose_k, count_components, load_detector, person_confidence, pretrained_path
 from groupdet.nn import DetectorConfig, GroupDetectorNet
 from groupdet.nn.synthetic import random_walk_windows
 from groupdet.predict import Grouper
@@ -89,3 +90,15 @@ def test_pretrained_groups_a_ucy_scene():
         scores.add(p.labels, s.window.groups)
     # trained on UCY: clearly better than putting everyone alone on windows with groups
     assert scores.summary(labelled_groups_only=True)["group_match"]["2/3"]["f1"] > 0.5
+
+
+def test_count_components_matches_scipy():
+    rng = np.random.default_rng(0)
+    for n in (1, 2, 7, 30):
+        for p in (0.02, 0.1, 0.3):
+            a = rng.random((n, n)) < p
+            a = a | a.T
+            want = int(threshold_components(np.where(a, 0.0, 1.0), 0.5).max()) + 1
+            assert count_components(a) == want
+    chain = np.eye(6, k=1, dtype=bool)  # 0-1-2-3-4-5, labels must travel the whole chain
+    assert count_components(chain) == 1

@@ -1,0 +1,122 @@
+"""Detector latency per key frame, end to end, next to the authors' inference style.
+
+For n = 5, 20, 50, 200 people (synthetic groups walking, 15-frame windows in meters):
+
+- ours: ``Detector.predict(window)``: track distance + network (``torch.inference_mode``,
+  1 thread) + spectral clustering with k from the model;
+- reference: scikit-learn ``SpectralClustering(k, affinity="precomputed", n_init=100)`` on
+  the same affinity and k (at least 2, which scikit-learn requires) (what the authors' released inference runs per key frame, on top
+  of the network);
+- ratio = reference / ours (how many times faster ours is).
+
+Then batched throughput (``predict_many`` over 1,000 windows of ~20 people) and, unless
+``--no-train``, one training epoch over 1,400 windows of ~20 people.
+
+Run: ``python benchmarks/detector_latency.py [--model pretrained] [--json OUT]``. BLAS and
+OpenMP are limited to one thread before numpy loads (on a shared 2-core machine several
+BLAS threads make a 200 x 200 eigendecomposition slower, not faster).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from groupdet.infer import Detector, choose_k, load_detector, pretrained_path  # noqa: E402
+from groupdet.nn import DetectorConfig, GroupDetectorNet  # noqa: E402
+from groupdet.nn.synthetic import random_walk_window, random_walk_windows  # noqa: E402
+
+SIZES = (5, 20, 50, 200)
+
+
+def _median_ms(fn, repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1000.0 * statistics.median(times)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--model", default="pretrained", help="'pretrained' or a checkpoint path")
+    ap.add_argument("--repeats", type=int, default=30)
+    ap.add_argument("--json", default=None, metavar="OUT")
+    ap.add_argument("--no-train", action="store_true", help="skip the training-epoch check")
+    args = ap.parse_args(argv)
+    torch.set_num_threads(1)
+
+    if args.model == "pretrained" and not pretrained_path().is_file():
+        print("note: no shipped checkpoint; timing an untrained network of the shipped size", file=sys.stderr)
+        torch.manual_seed(0)
+        det = Detector(GroupDetectorNet(DetectorConfig(dim=32, heads=4, layers=2)), k_mode="count")
+    else:
+        det = load_detector(args.model)
+    try:
+        from sklearn.cluster import SpectralClustering
+    except ImportError:
+        SpectralClustering = None
+        print("note: scikit-learn is missing (pip install '.[bench]'); reference column left empty", file=sys.stderr)
+
+    rng = np.random.default_rng(0)
+    rows = []
+    print(f"model: {args.model} ({det.net.num_parameters():,} parameters, k from {det.k_mode})")
+    print(f"{'n':>5} {'ours ms':>10} {'sklearn ms':>11} {'ratio':>7}")
+    for n in SIZES:
+        window = random_walk_window(rng, n, area=max(20.0, 2.0 * np.sqrt(n)))
+        ours = _median_ms(lambda: det.predict(window), args.repeats if n < 200 else max(5, args.repeats // 3))
+        ref = None
+        if SpectralClustering is not None:
+            (aff, count), = det.forward_windows([window])
+            # the model's k; scikit-learn needs k >= 2
+            k = max(2, choose_k(aff, count, det.k_mode))
+            sc = SpectralClustering(n_clusters=k, affinity="precomputed", n_init=100, random_state=0)
+            ref = _median_ms(lambda: sc.fit(aff.astype(np.float64)), max(3, args.repeats // 5))
+        ratio = None if ref is None else ref / ours
+        rows.append({"n": n, "ms_median": ours, "ref_ms_median": ref, "ratio": ratio})
+        print(f"{n:>5} {ours:>10.2f} {'-' if ref is None else f'{ref:.2f}':>11} {'-' if ratio is None else f'{ratio:.1f}x':>7}")
+
+    windows = random_walk_windows(np.random.default_rng(1), 1000, (15, 25))
+    det.predict_many(windows[:50])
+    t0 = time.perf_counter()
+    det.predict_many(windows)
+    wps = len(windows) / (time.perf_counter() - t0)
+    rows.append({"batched_windows_per_s": wps})
+    print(f"batched: {wps:,.0f} windows/s (1,000 windows of 15-25 people)")
+
+    if not args.no_train:
+        from groupdet.losses import LossConfig
+        from groupdet.train import TrainConfig, TrainingSet, train
+
+        tr = random_walk_windows(np.random.default_rng(2), 1400, (15, 25))
+        va = random_walk_windows(np.random.default_rng(3), 20, (15, 25))
+        cfg = TrainConfig(epochs=1, lr=5e-3, batch_size=8, loss=LossConfig(bce=1.0, eig=0.01, count=0.01))
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            train(det.config, [TrainingSet("synthetic", tr)], va, cfg, tmp, progress=False)
+            epoch_s = time.perf_counter() - t0
+        rows.append({"train_epoch_s": epoch_s, "train_windows": len(tr)})
+        print(f"training: one epoch over {len(tr)} windows of 15-25 people in {epoch_s:.1f} s (target < 60 s)")
+
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(rows, fh, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

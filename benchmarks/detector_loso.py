@@ -1,0 +1,94 @@
+"""Leave-one-scene-out on the three bundled UCY scenes: the learned detector, its four
+ablations and the baselines, scored on the held-out scene.
+
+Train first (one run per variant and held-out scene; see ``docs/detector.md`` for the
+exact command), with the layout ``RUNS/VARIANT/SCENE/best.pt`` (VARIANT = ``none`` for
+the full model, or an ablation name). Then::
+
+    python benchmarks/detector_loso.py --runs RUNS [--json OUT] [--markdown]
+
+prints, per scene and model, group-match F1 at T = 2/3 and T = 1, G-MITRE F1 and pairwise
+F1 over all windows and over the windows with a labelled group. Baselines run with their
+default parameters.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import torch  # noqa: E402
+
+from groupdet.datasets.spec import load_samples  # noqa: E402
+from groupdet.evaluate import evaluate  # noqa: E402
+from groupdet.models import load_grouper  # noqa: E402
+from groupdet.nn.config import ABLATIONS  # noqa: E402
+
+SCENES = ("zara01", "zara02", "students03")
+BASELINES = ("baseline:threshold", "baseline:proximity", "baseline:coherent", "baseline:giou")
+
+
+def _row(report) -> dict:
+    d = report.as_dict()
+    out = {}
+    for tag, src in (("all", d), ("groups", d["with_groups"])):
+        out[tag] = {
+            "f1_23": src["group_match"]["2/3"]["f1"],
+            "f1_1": src["group_match"]["1"]["f1"],
+            "gmitre_f1": src["gmitre"]["f1"],
+            "pairwise_f1": src["pairwise"]["f1"],
+        }
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", required=True, type=Path, help="RUNS/VARIANT/SCENE/best.pt")
+    ap.add_argument("--json", default=None, metavar="OUT")
+    ap.add_argument("--markdown", action="store_true", help="print markdown tables")
+    args = ap.parse_args(argv)
+    torch.set_num_threads(1)
+    variants = ["none", *ABLATIONS]
+    results: dict[str, dict[str, dict]] = {}
+    for scene in SCENES:
+        samples = load_samples(f"ucy:{scene}")
+        models = []
+        for v in variants:
+            for suffix in ("", "#count", "#eigengap", "#components"):
+                ckpt = args.runs / v / scene / "best.pt"
+                if ckpt.is_file():
+                    models.append((f"detector{'' if v == 'none' else '-' + v}{suffix}", f"{ckpt}{suffix}"))
+                if v != "none":
+                    break
+        models += [(b, b) for b in BASELINES]
+        for name, spec in models:
+            rep = evaluate(samples, load_grouper(spec), progress=False, data=f"ucy:{scene}", model=name)
+            results.setdefault(name, {})[scene] = _row(rep)
+            r = results[name][scene]
+            print(f"{scene:11} {name:34} F1@2/3 {r['all']['f1_23']:.3f} (groups {r['groups']['f1_23']:.3f})", file=sys.stderr)
+    if args.markdown:
+        for tag, title in (("all", "all windows"), ("groups", "windows with a labelled group")):
+            print(f"\n### {title}\n")
+            print("| model | " + " | ".join(f"{s} F1@2/3 | {s} F1@1 | {s} G-MITRE | {s} pairwise" for s in SCENES) + " |")
+            print("|---|" + "---|" * (4 * len(SCENES)))
+            for name, per in results.items():
+                cells = []
+                for s in SCENES:
+                    r = per.get(s, {}).get(tag)
+                    cells += ["-"] * 4 if r is None else [f"{r[k]:.3f}" for k in ("f1_23", "f1_1", "gmitre_f1", "pairwise_f1")]
+                print(f"| {name} | " + " | ".join(cells) + " |")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(results, fh, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
