@@ -1,4 +1,4 @@
-# Bottleneck: 80 people leave a room through a 1.2 m door.
+# Bottleneck: 40 people leave a room through a 1.2 m door.
 name: bottleneck
 description: A crowd evacuates a 10 x 10 m room through a 1.2 m wide door into a corridor.
 duration: 90

@@ -140,5 +140,5 @@ def wall_crossings(frames: list[FrameState], scenario: Scenario) -> int:
         for k, p in enumerate(b.ids):
             if int(p) in pa:
                 p0, p1 = tuple(pa[int(p)]), tuple(b.position[k])
-                count += sum(_segments_intersect(p0, p1, s0, s1) for s0, s1 in segs)
+                count += sum(bool(_segments_intersect(p0, p1, s0, s1)) for s0, s1 in segs)
     return count

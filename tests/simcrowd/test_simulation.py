@@ -53,10 +53,10 @@ group_sizes: {1: 1}
     sc = parse_scenario(text)
     sim = Simulation(sc, 0)
     # 3 persons/m^2 on the west half, everyone pushing to the door
-    g = np.stack(np.meshgrid(np.arange(0.3, 3.8, 0.58), np.arange(0.3, 5.8, 0.58)), -1).reshape(-1, 2)
+    g = np.stack(np.meshgrid(np.arange(0.3, 3.8, 0.53), np.arange(0.3, 5.8, 0.53)), -1).reshape(-1, 2)
     for p in g:
         sim.add_unit(p[None], ("out",))
-    assert sim.n / (4 * 6) > 2.5
+    assert sim.n / (4 * 6) >= 3.0
     fr = list(sim.frames(6))
     assert max(max_overlap(f) for f in fr) <= 0.05
     assert wall_crossings(fr, sc) == 0
