@@ -42,6 +42,7 @@ __all__ = [
     "Job",
     "parse_seeds",
     "load_source",
+    "open_scenario",
     "sequence_name",
     "simulate_and_sense",
     "run_job",
@@ -129,7 +130,8 @@ def _default_camera_pose(sensor: SensorConfig, scenario) -> SensorConfig:
     return replace(sensor, camera=replace(cam, pose=RobotPose(float(cx), float(cy), 0.0)))
 
 
-def _load(path: str | Path, noise: str | None):
+def open_scenario(path: str | Path, noise: str | None = None):
+    """``(ScenarioSource, Scenario)`` of a scenario file (see :func:`load_source`)."""
     path = Path(path)
     scenario, sensor = _parse(path)
     cfg = sensor_config_from_dict(sensor, noise=noise, where=f"{path}: sensor")
@@ -145,7 +147,7 @@ def load_source(path: str | Path, noise: str | None = None) -> ScenarioSource:
         FileNotFoundError, :class:`simcrowd.scenario.ScenarioError`,
         :class:`~simcrowd.sensors.noise.ConfigError` (naming the file and the key).
     """
-    return _load(path, noise)[0]
+    return open_scenario(path, noise)[0]
 
 
 def sequence_name(scenario_name: str, seed: int) -> str:
@@ -170,7 +172,7 @@ def simulate_and_sense(path: str | Path, seed: int, noise: str | None = None, du
     """Simulate scenario file ``path`` with ``seed`` and sense it: the :class:`Recording`."""
     from .simulation import simulate
 
-    source, scenario = _load(path, noise)
+    source, scenario = open_scenario(path, noise)
     states = simulate(scenario, seed=int(seed), duration=duration)
     name = sequence_name(source.name, seed) if sequence is None else sequence
     return sense(states, source.sensor, sensor_rng(seed), sequence=name, fps=float(scenario.fps))
@@ -202,7 +204,11 @@ def _run_local(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method)) as pool:
+    ctx = mp.get_context(method)
+    if method == "forkserver":
+        # Workers fork from a server that has imported the simulator and sensors once.
+        ctx.set_forkserver_preload(["simcrowd.generate", "simcrowd.simulation"])
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         futures = [pool.submit(run_job, job) for job in jobs]
         try:
             for fut in as_completed(futures):

@@ -143,9 +143,16 @@ class PanoramaCamera:
         """Pixels per radian, ``W / (2 pi)``."""
         return self.width / (2 * math.pi)
 
+    def pose_of(self, robot: RobotPose | None) -> tuple[float, float, float]:
+        """The camera's ground pose ``(x, y, yaw)`` (m, m, rad) at a frame with ``robot``."""
+        return _camera_pose(self.mount, self.pose, robot, "PanoramaCamera")
+
     def project(self, position: np.ndarray, radius: np.ndarray, height: np.ndarray, robot: RobotPose | None = None) -> Projection:
         """Project bodies at ``position`` (``float[n, 2]`` m) with ``radius``, ``height`` (``float[n]`` m)."""
-        px, py, yaw = _camera_pose(self.mount, self.pose, robot, "PanoramaCamera")
+        return self.project_rows(position, radius, height, *self.pose_of(robot))
+
+    def project_rows(self, position, radius, height, px, py, yaw) -> Projection:
+        """As :meth:`project`, with the camera pose per body (``px, py, yaw``: ``float[n]`` or scalars)."""
         position = np.asarray(position, np.float64).reshape(-1, 2)
         radius = np.asarray(radius, np.float64)
         height = np.asarray(height, np.float64)
@@ -212,10 +219,17 @@ class PinholeCamera:
     def image_size(self) -> tuple[int, int]:
         return (int(self.width), int(self.height))
 
+    def pose_of(self, robot: RobotPose | None) -> tuple[float, float, float]:
+        """The camera's ground pose ``(x, y, yaw)`` (m, m, rad) at a frame with ``robot`` (before ``yaw_offset``)."""
+        return _camera_pose(self.mount, self.pose, robot, "PinholeCamera")
+
     def project(self, position: np.ndarray, radius: np.ndarray, height: np.ndarray, robot: RobotPose | None = None) -> Projection:
         """Project bodies at ``position`` (``float[n, 2]`` m) with ``radius``, ``height`` (``float[n]`` m)."""
-        px, py, yaw = _camera_pose(self.mount, self.pose, robot, "PinholeCamera")
-        yaw = yaw + self.yaw_offset
+        return self.project_rows(position, radius, height, *self.pose_of(robot))
+
+    def project_rows(self, position, radius, height, px, py, yaw) -> Projection:
+        """As :meth:`project`, with the camera pose per body (``px, py, yaw``: ``float[n]`` or scalars)."""
+        yaw = np.asarray(yaw, np.float64) + self.yaw_offset
         position = np.asarray(position, np.float64).reshape(-1, 2)
         radius = np.asarray(radius, np.float64)
         height = np.asarray(height, np.float64)
@@ -233,7 +247,8 @@ class PinholeCamera:
         Y = dy[:, None] + side * (radius[:, None] * uy[:, None])
         Z = up * height[:, None] - self.mount_height
         # World -> camera: forward axis (cos yaw, sin yaw) tilted down by pitch.
-        c, s = math.cos(yaw), math.sin(yaw)
+        c = np.broadcast_to(np.cos(yaw), rho.shape)[:, None]
+        s = np.broadcast_to(np.sin(yaw), rho.shape)[:, None]
         fwd = X * c + Y * s
         left = -X * s + Y * c
         cp, sp = math.cos(self.pitch), math.sin(self.pitch)
@@ -245,7 +260,7 @@ class PinholeCamera:
         u = cx + self.fx * xc / zs
         v = cy + self.fy * yc / zs
         boxes = np.stack([u.min(axis=1), v.min(axis=1), u.max(axis=1), v.max(axis=1)], axis=1)
-        depth = dx * c * cp + dy * s * cp - (0.5 * height - self.mount_height) * sp
+        depth = (dx * c[:, 0] + dy * s[:, 0]) * cp - (0.5 * height - self.mount_height) * sp
         return Projection(boxes=boxes, depth=depth, range=rho, valid=valid)
 
     def project_state(self, state: FrameState) -> Projection:
@@ -307,8 +322,16 @@ class OverheadCamera:
             out = hom[..., :2] / w
         return np.where(w > 0, out, np.nan)
 
+    def pose_of(self, robot: RobotPose | None) -> tuple[float, float, float]:
+        """A fixed camera: the pose is irrelevant (zeros)."""
+        return (0.0, 0.0, 0.0)
+
     def project(self, position: np.ndarray, radius: np.ndarray, height: np.ndarray, robot: RobotPose | None = None) -> Projection:
         """Project footprints at ``position`` (``float[n, 2]`` m) of ``radius`` (``float[n]`` m)."""
+        return self.project_rows(position, radius, height, 0.0, 0.0, 0.0)
+
+    def project_rows(self, position, radius, height, px=0.0, py=0.0, yaw=0.0) -> Projection:
+        """As :meth:`project` (the pose arguments are ignored: the camera is fixed)."""
         position = np.asarray(position, np.float64).reshape(-1, 2)
         radius = np.asarray(radius, np.float64)
         a = np.linspace(0, 2 * np.pi, self.samples, endpoint=False)

@@ -17,7 +17,7 @@
   number of frames (mean ``fp_length``); they are projected, jittered like people and
   scored ``Uniform(0.05, fp_score_max)``.
 
-**Tracker** (turns detections of true people and ghosts into track ids):
+**Tracker** (:func:`track_rows`; turns detections of true people and ghosts into track ids):
 
 * *Delayed birth.* The first ``birth_delay`` detections of a track are not reported.
 * *Fragmentation.* A track unseen for more than ``max_gap`` frames dies; when its person is
@@ -49,7 +49,9 @@ __all__ = [
     "ConfigError",
     "box_iou",
     "jitter_boxes",
-    "Tracker",
+    "miss_probability",
+    "detection_scores",
+    "track_rows",
 ]
 
 
@@ -275,70 +277,82 @@ def detection_scores(noisy: np.ndarray, true: np.ndarray, visible: np.ndarray, d
 # ----------------------------------------------------------------------------- tracker
 
 
-class Tracker:
-    """Assigns track ids to detections of known identities, with the errors of :class:`TrackerNoise`.
+def track_rows(frame: np.ndarray, key: np.ndarray, boxes: np.ndarray, config: TrackerNoise, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Track ids for a sequence's detections of known identities, with tracker errors.
 
-    Identities are dense non-negative ints (``key``): true people and false-positive ghosts.
-    Call :meth:`step` once per frame in increasing frame order. Track ids start at 1.
+    Args:
+        frame: ``int64[m]`` frame per detection, sorted (non-decreasing).
+        key: ``int64[m]`` the identity behind each detection (a person or a ghost), unique
+            within a frame.
+        boxes: ``float64[m, 4]`` xyxy pixels (for identity switches).
+        config: the tracker model.
+        rng: random source for identity switches (draws one uniform per candidate pair).
+
+    Returns:
+        ``(report bool[m], track_id int64[m])``: the detections the tracker reports
+        (confirmed: past ``birth_delay`` detections of their track) and their ids (>= 1),
+        numbered in order of track birth (frame, then row order).
+
+    A *segment* is a run of one identity's detections without a gap longer than
+    ``max_gap`` frames; each segment is one track (fragmentation). Identity switches at
+    frame ``f`` exchange the ids two segments carry from ``f`` on.
     """
+    frame = np.asarray(frame, np.int64)
+    key = np.asarray(key, np.int64)
+    m = frame.size
+    if m == 0:
+        return np.zeros(0, bool), np.zeros(0, np.int64)
+    o = np.lexsort((frame, key))
+    fk, kk = frame[o], key[o]
+    new = np.r_[True, kk[1:] != kk[:-1]]
+    if config.max_gap is not None:
+        new |= np.r_[True, np.diff(fk) - 1 > config.max_gap]
+    seg_sorted = np.cumsum(new) - 1
+    seg_start = np.flatnonzero(new)
+    hits = np.arange(m) - seg_start[seg_sorted] + 1
+    seg = np.empty(m, np.int64)
+    seg[o] = seg_sorted
+    confirmed = np.empty(m, bool)
+    confirmed[o] = hits > config.birth_delay
+    # Number tracks by birth: the first row of each segment in the input (frame) order.
+    first_row = o[seg_start]
+    rank = np.empty(seg_start.size, np.int64)
+    rank[np.argsort(first_row, kind="stable")] = np.arange(seg_start.size)
+    track = rank[seg] + 1
+    if config.switch_prob > 0:
+        from .visibility import frame_blocks
 
-    def __init__(self, config: TrackerNoise, capacity: int = 64):
-        self.config = config
-        self._track = np.full(capacity, -1, np.int64)
-        self._hits = np.zeros(capacity, np.int64)
-        self._last = np.full(capacity, -(10**9), np.int64)
-        self._next = 1
-
-    def _grow(self, size: int) -> None:
-        if size <= self._track.shape[0]:
-            return
-        cap = max(size, 2 * self._track.shape[0])
-        extra = cap - self._track.shape[0]
-        self._track = np.r_[self._track, np.full(extra, -1, np.int64)]
-        self._hits = np.r_[self._hits, np.zeros(extra, np.int64)]
-        self._last = np.r_[self._last, np.full(extra, -(10**9), np.int64)]
-
-    def step(self, frame: int, keys: np.ndarray, boxes: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """Track the detections of one frame.
-
-        Args:
-            frame: frame index (increasing over calls).
-            keys: ``int64[m]`` distinct identities of this frame's detections.
-            boxes: ``float64[m, 4]`` their (noisy) boxes, for identity switches.
-            rng: random source for identity switches.
-
-        Returns:
-            ``(report bool[m], track_ids int64[m])``: which detections the tracker reports
-            (confirmed tracks) and their track ids (valid where reported).
-        """
-        cfg = self.config
-        keys = np.asarray(keys, np.int64)
-        if keys.size:
-            self._grow(int(keys.max()) + 1)
-        gap = frame - self._last[keys] - 1
-        alive = self._track[keys] >= 0
-        if cfg.max_gap is not None:
-            alive &= gap <= cfg.max_gap
-        born = keys[~alive]
-        self._track[born] = self._next + np.arange(born.size)
-        self._next += born.size
-        self._hits[born] = 0
-        self._hits[keys] += 1
-        self._last[keys] = frame
-        confirmed = self._hits[keys] > cfg.birth_delay
-        if cfg.switch_prob > 0 and confirmed.sum() > 1:
-            idx = np.flatnonzero(confirmed)
-            b = boxes[idx]
-            iou = box_iou(b[:, None, :], b[None, :, :])
-            ii, jj = np.nonzero(np.triu(iou > cfg.switch_iou, 1))
-            if ii.size:
-                draws = rng.random(ii.size) < cfg.switch_prob
-                used: set[int] = set()
-                for a, c in zip(ii[draws].tolist(), jj[draws].tolist()):
-                    if a in used or c in used:
-                        continue
-                    used.update((a, c))
-                    ka, kc = keys[idx[a]], keys[idx[c]]
-                    self._track[[ka, kc]] = self._track[[kc, ka]]
-                    self._hits[[ka, kc]] = self._hits[[kc, ka]]
-        return confirmed, self._track[keys].copy()
+        conf_rows = np.flatnonzero(confirmed)
+        pairs_i, pairs_j = [], []
+        for idx in frame_blocks(frame[conf_rows]):
+            if idx.shape[1] < 2:
+                continue
+            ok = idx >= 0
+            rows = conf_rows[np.where(ok, idx, 0)]
+            b = boxes[rows]
+            iou = box_iou(b[:, :, None, :], b[:, None, :, :])
+            cand = (iou > config.switch_iou) & ok[:, :, None] & ok[:, None, :]
+            cand &= np.triu(np.ones(cand.shape[1:], bool), 1)[None]
+            g, a, c = np.nonzero(cand)
+            pairs_i.append(rows[g, a])
+            pairs_j.append(rows[g, c])
+        if pairs_i:
+            ii, jj = np.concatenate(pairs_i), np.concatenate(pairs_j)
+            take = rng.random(ii.size) < config.switch_prob
+            seg_end = np.r_[seg_start[1:], m]
+            used: set[int] = set()
+            last_frame = None
+            for i, j in zip(ii[take].tolist(), jj[take].tolist()):
+                f = int(frame[i])
+                if f != last_frame:
+                    used, last_frame = set(), f
+                if i in used or j in used:
+                    continue
+                used.update((i, j))
+                ti, tj = track[i], track[j]
+                for r, t_new in ((i, tj), (j, ti)):
+                    s_ = seg[r]
+                    a0, a1 = seg_start[s_], seg_end[s_]
+                    later = o[a0 + np.searchsorted(fk[a0:a1], f):a1]
+                    track[later] = t_new
+    return confirmed, track

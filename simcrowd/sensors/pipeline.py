@@ -28,11 +28,11 @@ from .cameras import Camera, OverheadCamera, PanoramaCamera, PinholeCamera
 from .noise import (
     ConfigError,
     NoiseConfig,
-    Tracker,
     detection_scores,
     jitter_boxes,
     miss_probability,
     noise_from_dict,
+    track_rows,
 )
 from .visibility import VisibilityConfig, visibility
 
@@ -249,56 +249,66 @@ def _normalize_x(boxes: np.ndarray, width: float, wrap: bool, height: float) -> 
     return out
 
 
-class _Ghosts:
-    """False-positive phantoms: static person-sized bodies that live a few frames."""
+def _ghost_rows(frames: np.ndarray, poses: np.ndarray, cam: Camera, vcfg: VisibilityConfig, det, rng: np.random.Generator):
+    """False-positive phantoms: static person-sized bodies on the ground that live a few frames.
 
-    def __init__(self) -> None:
-        self.position = np.zeros((0, 2))
-        self.radius = np.zeros(0)
-        self.height = np.zeros(0)
-        self.until = np.zeros(0, np.int64)
-        self.key = np.zeros(0, np.int64)
-        self.count = 0
+    Ghosts are born at ``det.fp_rate`` per frame (Poisson) within the camera's view and
+    range, live ``Geometric(1 / fp_length)`` frames and are projected like people (but
+    occlude nothing and are not occluded).
 
-    def spawn(self, frame: int, camera: Camera, robot: RobotPose | None, max_range: float, cfg, rng: np.random.Generator) -> None:
-        k = int(rng.poisson(cfg.fp_rate)) if cfg.fp_rate > 0 else 0
-        if k == 0:
-            return
-        u = rng.random((k, 2))
-        if isinstance(camera, OverheadCamera):
-            W, H = camera.image_size
-            pix = np.stack([u[:, 0] * W, u[:, 1] * H, np.ones(k)], axis=1)
-            world = pix @ np.linalg.inv(camera.homography).T
-            pos = world[:, :2] / world[:, 2:3]
+    Returns:
+        ``(frame int64[g], ghost int64[g], boxes float64[g, 4])``: one row per ghost and
+        frame in which it is in view (boxes clipped and normalized, sorted by frame).
+    """
+    F = frames.size
+    empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 4)))
+    if det.fp_rate <= 0 or F == 0:
+        return empty
+    births = rng.poisson(det.fp_rate, size=F)
+    K = int(births.sum())
+    if K == 0:
+        return empty
+    born = np.repeat(np.arange(F), births)  # frame index of birth
+    u = rng.random((K, 4))
+    life = rng.geometric(1.0 / det.fp_length, size=K)
+    if isinstance(cam, OverheadCamera):
+        W, H = cam.image_size
+        pix = np.stack([u[:, 0] * W, u[:, 1] * H, np.ones(K)], axis=1)
+        world = pix @ np.linalg.inv(cam.homography).T
+        pos = world[:, :2] / world[:, 2:3]
+    else:
+        px, py, yaw = poses[born].T
+        if isinstance(cam, PinholeCamera):
+            half = math.atan2(cam.width / 2, cam.fx)
+            az = yaw + cam.yaw_offset + (2 * u[:, 0] - 1) * half
         else:
-            pose = robot if (camera.mount == "robot" and robot is not None) else camera.pose
-            if pose is None:
-                raise ValueError("sensor: camera has neither a robot nor a pose to place false positives around")
-            if isinstance(camera, PinholeCamera):
-                half = math.atan2(camera.width / 2, camera.fx)
-                az = pose.yaw + camera.yaw_offset + (2 * u[:, 0] - 1) * half
-            else:
-                az = pose.yaw + (2 * u[:, 0] - 1) * math.pi
-            rho = 2.0 + u[:, 1] * max(max_range - 2.0, 0.5)
-            pos = np.stack([pose.x + rho * np.cos(az), pose.y + rho * np.sin(az)], axis=1)
-        size = rng.random((k, 3))
-        life = rng.geometric(1.0 / cfg.fp_length, size=k)
-        self.position = np.concatenate([self.position, pos])
-        self.radius = np.concatenate([self.radius, 0.2 + 0.1 * size[:, 0]])
-        self.height = np.concatenate([self.height, 1.5 + 0.4 * size[:, 1]])
-        self.until = np.concatenate([self.until, frame + life - 1])
-        self.key = np.concatenate([self.key, 2 * (self.count + np.arange(k)) + 1])
-        self.count += k
-
-    def expire(self, frame: int) -> None:
-        live = self.until >= frame
-        if not live.all():
-            self.position, self.radius, self.height = self.position[live], self.radius[live], self.height[live]
-            self.until, self.key = self.until[live], self.key[live]
+            az = yaw + (2 * u[:, 0] - 1) * math.pi
+        rho = 2.0 + u[:, 1] * max(vcfg.max_range - 2.0, 0.5)
+        pos = np.stack([px + rho * np.cos(az), py + rho * np.sin(az)], axis=1)
+    radius = 0.2 + 0.1 * u[:, 2]
+    height = 1.5 + 0.4 * u[:, 3]
+    # Expand to (ghost, frame) rows.
+    span = np.minimum(life, F - born)
+    ghost = np.repeat(np.arange(K), span)
+    fi = born[ghost] + (np.arange(ghost.size) - np.repeat(np.cumsum(span) - span, span))
+    order = np.lexsort((ghost, fi))
+    ghost, fi = ghost[order], fi[order]
+    proj = cam.project_rows(pos[ghost], radius[ghost], height[ghost], *poses[fi].T)
+    vis = visibility(proj, cam.image_size, cam.wrap, False, vcfg)
+    keep = vis.keep
+    if cam.occludes:
+        keep &= np.asarray(proj.range) <= vcfg.max_range
+    W, H = cam.image_size
+    boxes = _normalize_x(np.round(vis.boxes[keep], BOX_DECIMALS), W, cam.wrap, H)
+    return frames[fi[keep]], ghost[keep], boxes
 
 
 def sense(states: Iterable[FrameState], config: SensorConfig, rng: np.random.Generator, sequence: str = "", fps: float | None = None) -> Recording:
     """Run the sensor over a sequence of world states.
+
+    All frames are processed at once (vectorized over people and frames). Random draws,
+    in order: misses, box noise and scores of the people, false-positive births, sizes and
+    lifetimes, their box noise and scores, identity switches.
 
     Args:
         states: the world's frames in increasing frame order.
@@ -310,118 +320,89 @@ def sense(states: Iterable[FrameState], config: SensorConfig, rng: np.random.Gen
     Returns:
         A :class:`Recording` with the ground truth and the tracker output of every frame.
     """
+    states = list(states)
+    if not states:
+        raise ValueError("sense: no frames")
     cam = config.camera
     vcfg = config.visibility
     det = config.noise.detector
     W, H = cam.image_size
-    tracker = Tracker(config.noise.tracker)
-    ghosts = _Ghosts()
-    dense: dict[int, int] = {}
-    gt_parts: list[tuple] = []
-    det_parts: list[tuple] = []
-    frames: list[int] = []
-    times: list[float] = []
-    for st in states:
-        frames.append(int(st.frame))
-        times.append(float(st.time))
-        proj = cam.project_state(st)
-        vis = visibility(proj, cam.image_size, cam.wrap, cam.occludes, vcfg)
-        keep = np.flatnonzero(vis.keep)
-        ids = np.asarray(st.ids, np.int64)[keep]
-        order = np.argsort(ids, kind="stable")
-        keep, ids = keep[order], ids[order]
-        boxes = _normalize_x(np.round(vis.boxes[keep], BOX_DECIMALS), W, cam.wrap, H)
-        vel = np.asarray(st.velocity, np.float64)[keep]
-        gt_parts.append(
-            (
-                np.full(keep.size, st.frame, np.int64),
-                ids,
-                boxes,
-                np.asarray(st.group, np.int64)[keep],
-                vis.visible[keep],
-                vis.in_image[keep],
-                vis.occlusion[keep],
-                vis.truncated[keep],
-                np.asarray(proj.range)[keep],
-                np.hypot(vel[:, 0], vel[:, 1]),
-            )
-        )
-        # Detector: misses, then box noise and scores for the hits.
-        p_miss = miss_probability(vis.visible[keep], vis.in_image[keep], np.asarray(proj.range)[keep], det)
-        hit = rng.random(keep.size) >= p_miss
-        true = boxes[hit]
-        noisy = jitter_boxes(true, det, rng)
-        score = detection_scores(noisy, true, vis.visible[keep][hit], det, rng)
-        for pid in ids[hit].tolist():
-            if pid not in dense:
-                dense[pid] = len(dense)
-        keys = np.fromiter((2 * dense[p] for p in ids[hit].tolist()), np.int64, count=int(hit.sum()))
-        pids = ids[hit]
-        # False positives: ghosts born this frame and still alive.
-        ghosts.spawn(int(st.frame), cam, st.robot, vcfg.max_range, det, rng)
-        ghosts.expire(int(st.frame))
-        if ghosts.key.size:
-            gp = cam.project(ghosts.position, ghosts.radius, ghosts.height, st.robot)
-            gv = visibility(gp, cam.image_size, cam.wrap, False, vcfg)
-            if cam.occludes:
-                gv_keep = gv.keep & (np.asarray(gp.range) <= vcfg.max_range)
-            else:
-                gv_keep = gv.keep
-            g = np.flatnonzero(gv_keep)
-            gb = _normalize_x(np.round(gv.boxes[g], BOX_DECIMALS), W, cam.wrap, H)
-            gnoisy = jitter_boxes(gb, det, rng)
-            gscore = 0.05 + (det.fp_score_max - 0.05) * rng.random(g.size)
-            noisy = np.concatenate([noisy, gnoisy])
-            score = np.concatenate([score, gscore])
-            keys = np.concatenate([keys, ghosts.key[g]])
-            pids = np.concatenate([pids, np.full(g.size, -1, np.int64)])
-        noisy = _normalize_x(np.round(noisy, BOX_DECIMALS), W, cam.wrap, H)
-        ok = (noisy[:, 2] - noisy[:, 0] > 1.0) & (noisy[:, 3] - noisy[:, 1] > 1.0)
-        noisy, score, keys, pids = noisy[ok], score[ok], keys[ok], pids[ok]
-        report, track = tracker.step(int(st.frame), keys, noisy, rng)
-        rep = np.flatnonzero(report)
-        rep = rep[np.argsort(track[rep], kind="stable")]
-        det_parts.append(
-            (
-                np.full(rep.size, st.frame, np.int64),
-                track[rep],
-                noisy[rep],
-                np.round(score[rep], SCORE_DECIMALS),
-                pids[rep],
-            )
-        )
-    if not frames:
-        raise ValueError("sense: no frames")
+    frames = np.array([st.frame for st in states], np.int64)
+    if np.any(np.diff(frames) <= 0):
+        raise ValueError("sense: frames must be strictly increasing")
+    times = np.array([st.time for st in states], np.float64)
     if fps is None:
         fps = 15.0 if len(times) < 2 else round(1.0 / float(np.median(np.diff(times))), 6)
+    poses = np.array([cam.pose_of(st.robot) for st in states], np.float64).reshape(-1, 3)
+    counts = np.array([st.n for st in states], np.int64)
+    fi = np.repeat(np.arange(frames.size), counts)  # frame index per row
 
-    def cat(parts: list[tuple], i: int, dtype, shape=()) -> np.ndarray:
-        if not parts:
-            return np.zeros((0, *shape), dtype)
-        return np.concatenate([p[i] for p in parts]).astype(dtype, copy=False).reshape(-1, *shape)
+    def cat(name: str, shape=()) -> np.ndarray:
+        parts = [np.asarray(getattr(st, name)) for st in states]
+        return np.concatenate(parts).reshape(-1, *shape) if parts else np.zeros((0, *shape))
 
+    ids = cat("ids").astype(np.int64)
+    order = np.lexsort((ids, fi))
+    fi, ids = fi[order], ids[order]
+    pos, vel = cat("position", (2,))[order], cat("velocity", (2,))[order]
+    radius, height, group = cat("radius")[order], cat("height")[order], cat("group").astype(np.int64)[order]
+
+    # Camera and visibility: every person of every frame at once.
+    proj = cam.project_rows(pos, radius, height, *poses[fi].T)
+    vis = visibility(proj, cam.image_size, cam.wrap, cam.occludes, vcfg, frame=fi)
+    k = np.flatnonzero(vis.keep)
+    boxes = _normalize_x(np.round(vis.boxes[k], BOX_DECIMALS), W, cam.wrap, H)
+    rng_m = np.asarray(proj.range)[k]
     gt = GroundTruthBoxes(
-        frame=cat(gt_parts, 0, np.int64),
-        person_id=cat(gt_parts, 1, np.int64),
-        boxes=cat(gt_parts, 2, np.float64, (4,)),
-        group=cat(gt_parts, 3, np.int64),
-        visible=cat(gt_parts, 4, np.float64),
-        in_image=cat(gt_parts, 5, np.float64),
-        occlusion=cat(gt_parts, 6, np.int8),
-        truncated=cat(gt_parts, 7, bool),
-        range=cat(gt_parts, 8, np.float64),
-        speed=cat(gt_parts, 9, np.float64),
+        frame=frames[fi[k]],
+        person_id=ids[k],
+        boxes=boxes,
+        group=group[k],
+        visible=vis.visible[k],
+        in_image=vis.in_image[k],
+        occlusion=vis.occlusion[k],
+        truncated=vis.truncated[k],
+        range=rng_m,
+        speed=np.hypot(vel[k, 0], vel[k, 1]),
     )
+
+    # Detector: misses, then box noise and scores for the hits.
+    p_miss = miss_probability(gt.visible, gt.in_image, rng_m, det)
+    hit = np.flatnonzero(rng.random(k.size) >= p_miss)
+    true = boxes[hit]
+    noisy = jitter_boxes(true, det, rng)
+    score = detection_scores(noisy, true, gt.visible[hit], det, rng)
+    _, person_key = np.unique(gt.person_id, return_inverse=True)
+    d_frame, d_key, d_pid = gt.frame[hit], 2 * person_key.reshape(-1)[hit], gt.person_id[hit]
+    # False positives.
+    g_frame, g_ghost, g_boxes = _ghost_rows(frames, poses, cam, vcfg, det, rng)
+    if g_frame.size:
+        g_noisy = jitter_boxes(g_boxes, det, rng)
+        g_score = 0.05 + (det.fp_score_max - 0.05) * rng.random(g_frame.size)
+        d_frame = np.concatenate([d_frame, g_frame])
+        d_key = np.concatenate([d_key, 2 * g_ghost + 1])
+        d_pid = np.concatenate([d_pid, np.full(g_frame.size, -1, np.int64)])
+        noisy = np.concatenate([noisy, g_noisy])
+        score = np.concatenate([score, g_score])
+    o = np.lexsort((d_key, d_frame))
+    d_frame, d_key, d_pid, noisy, score = d_frame[o], d_key[o], d_pid[o], noisy[o], score[o]
+    noisy = _normalize_x(np.round(noisy, BOX_DECIMALS), W, cam.wrap, H)
+    ok = (noisy[:, 2] - noisy[:, 0] > 1.0) & (noisy[:, 3] - noisy[:, 1] > 1.0)
+    d_frame, d_key, d_pid, noisy, score = d_frame[ok], d_key[ok], d_pid[ok], noisy[ok], score[ok]
+    # Tracker.
+    report, track = track_rows(d_frame, d_key, noisy, config.noise.tracker, rng)
+    r = np.flatnonzero(report)
+    r = r[np.lexsort((track[r], d_frame[r]))]
     dets = DetectionBoxes(
-        frame=cat(det_parts, 0, np.int64),
-        track_id=cat(det_parts, 1, np.int64),
-        boxes=cat(det_parts, 2, np.float64, (4,)),
-        score=cat(det_parts, 3, np.float64),
-        person_id=cat(det_parts, 4, np.int64),
+        frame=d_frame[r],
+        track_id=track[r],
+        boxes=noisy[r],
+        score=np.round(score[r], SCORE_DECIMALS),
+        person_id=d_pid[r],
     )
     return Recording(
         sequence=sequence,
-        frames=np.asarray(frames, np.int64),
+        frames=frames,
         fps=float(fps),
         image_size=(int(W), int(H)),
         wrap=bool(cam.wrap),

@@ -27,7 +27,7 @@ import numpy as np
 
 from .cameras import Projection
 
-__all__ = ["OCCLUSION_TAGS", "VisibilityConfig", "Visibility", "visibility", "occlusion_tags"]
+__all__ = ["OCCLUSION_TAGS", "VisibilityConfig", "Visibility", "visibility", "occlusion_tags", "frame_blocks"]
 
 #: JRDB occlusion attribute values, indexed by the ``occlusion`` code (0 = least occluded).
 OCCLUSION_TAGS = ("Fully_visible", "Mostly_visible", "Severely_occluded", "Fully_occluded")
@@ -99,49 +99,93 @@ def occlusion_tags(visible: np.ndarray, config: VisibilityConfig) -> np.ndarray:
     return (3 - np.searchsorted(bounds, v, side="right")).astype(np.int8)
 
 
-def _covered_fraction(boxes: np.ndarray, depth: np.ndarray, width: float, wrap: bool, grid: int) -> np.ndarray:
-    """Fraction of each box ``float[m, 4]`` covered by the boxes of nearer people."""
+def frame_blocks(frame: np.ndarray, max_elements: int = 1 << 20):
+    """Padded index blocks of rows that share a frame, for all-pairs work within frames.
+
+    Args:
+        frame: ``int64[m]`` frame per row, sorted (non-decreasing).
+        max_elements: bound on ``G * N * N`` per block (memory).
+
+    Yields:
+        ``int64[G, N]`` row indices, ``-1`` as padding: row ``g`` lists one frame's rows.
+    """
+    frame = np.asarray(frame)
+    if frame.size == 0:
+        return
+    starts = np.flatnonzero(np.r_[True, frame[1:] != frame[:-1]])
+    counts = np.diff(np.r_[starts, frame.size])
+    g0 = 0
+    while g0 < starts.size:
+        n_max = int(counts[g0])
+        g1 = g0 + 1
+        while g1 < starts.size:
+            n_next = max(n_max, int(counts[g1]))
+            if (g1 + 1 - g0) * n_next * n_next > max_elements:
+                break
+            n_max, g1 = n_next, g1 + 1
+        k = np.arange(n_max)
+        idx = starts[g0:g1, None] + k[None, :]
+        yield np.where(k[None, :] < counts[g0:g1, None], idx, -1)
+        g0 = g1
+
+
+def _covered_fraction(boxes: np.ndarray, depth: np.ndarray, frame: np.ndarray, width: float, wrap: bool, grid: int) -> np.ndarray:
+    """Fraction of each box ``float[m, 4]`` covered by the boxes of nearer people of its frame.
+
+    ``frame`` (``int64[m]``, sorted) says which rows can occlude each other."""
     m = boxes.shape[0]
     out = np.zeros(m)
     if m < 2:
         return out
     x1, y1, x2, y2 = boxes.T
-    # Candidate occluders: j nearer than i and boxes overlapping (also across the seam).
-    yo = (y1[None, :] < y2[:, None]) & (y1[:, None] < y2[None, :])
-    xo = (x1[None, :] < x2[:, None]) & (x1[:, None] < x2[None, :])
-    if wrap:
-        xo |= (x1[None, :] + width < x2[:, None]) | (x1[:, None] + width < x2[None, :])
-    cand = yo & xo & (depth[None, :] < depth[:, None])
-    ii, jj = np.nonzero(cand)  # row-major: ii sorted
-    if ii.size == 0:
-        return out
     t = (np.arange(grid) + 0.5) / grid
-    w = x2 - x1
-    h = y2 - y1
-    px = (x1[ii, None] + t[None, :] * w[ii, None])[:, :, None]  # [P, g, 1]
-    py = (y1[ii, None] + t[None, :] * h[ii, None])[:, None, :]  # [P, 1, g]
-    ox1, ox2 = x1[jj, None, None], x2[jj, None, None]
-    inx = (px >= ox1) & (px < ox2)
-    if wrap:
-        pxm = np.mod(px, width)
-        inx = ((pxm >= ox1) & (pxm < ox2)) | ((pxm + width >= ox1) & (pxm + width < ox2))
-    iny = (py >= y1[jj, None, None]) & (py < y2[jj, None, None])
-    cov = (inx & iny).reshape(ii.size, grid * grid)
-    starts = np.flatnonzero(np.r_[True, ii[1:] != ii[:-1]])
-    per_i = np.logical_or.reduceat(cov, starts, axis=0)
-    out[ii[starts]] = per_i.mean(axis=1)
+    for idx in frame_blocks(frame):
+        if idx.shape[1] < 2:
+            continue
+        ok = idx >= 0
+        j = np.where(ok, idx, 0)
+        a1, b1, a2, b2, dd = x1[j], y1[j], x2[j], y2[j], depth[j]
+        # Candidate occluders: j nearer than i and boxes overlapping (also across the seam).
+        yo = (b1[:, None, :] < b2[:, :, None]) & (b1[:, :, None] < b2[:, None, :])
+        xo = (a1[:, None, :] < a2[:, :, None]) & (a1[:, :, None] < a2[:, None, :])
+        if wrap:
+            xo |= (a1[:, None, :] + width < a2[:, :, None]) | (a1[:, :, None] + width < a2[:, None, :])
+        cand = yo & xo & (dd[:, None, :] < dd[:, :, None]) & ok[:, :, None] & ok[:, None, :]
+        g, a, b = np.nonzero(cand)  # row-major: the occluded row idx[g, a] is non-decreasing
+        if g.size == 0:
+            continue
+        ii, jj = idx[g, a], idx[g, b]
+        w = x2 - x1
+        h = y2 - y1
+        px = (x1[ii, None] + t[None, :] * w[ii, None])[:, :, None]  # [P, g, 1]
+        py = (y1[ii, None] + t[None, :] * h[ii, None])[:, None, :]  # [P, 1, g]
+        ox1, ox2 = x1[jj, None, None], x2[jj, None, None]
+        if wrap:
+            pxm = np.mod(px, width)
+            inx = ((pxm >= ox1) & (pxm < ox2)) | ((pxm + width >= ox1) & (pxm + width < ox2))
+        else:
+            inx = (px >= ox1) & (px < ox2)
+        iny = (py >= y1[jj, None, None]) & (py < y2[jj, None, None])
+        cov = (inx & iny).reshape(ii.size, grid * grid)
+        starts = np.flatnonzero(np.r_[True, ii[1:] != ii[:-1]])
+        per_i = np.logical_or.reduceat(cov, starts, axis=0)
+        out[ii[starts]] = per_i.mean(axis=1)
     return out
 
 
-def visibility(proj: Projection, image_size: tuple[int, int], wrap: bool, occludes: bool, config: VisibilityConfig) -> Visibility:
-    """Range, truncation and occlusion of one frame's projected people (see the module docstring).
+def visibility(
+    proj: Projection, image_size: tuple[int, int], wrap: bool, occludes: bool, config: VisibilityConfig, frame: np.ndarray | None = None
+) -> Visibility:
+    """Range, truncation and occlusion of projected people (see the module docstring).
 
     Args:
-        proj: the camera's projection of n people.
+        proj: the camera's projection of n people (of one frame, or of many with ``frame``).
         image_size: ``(W, H)`` pixels.
         wrap: whether x wraps around at ``W`` (panorama).
         occludes: whether the camera has a depth order (False: nobody occludes anybody).
         config: thresholds.
+        frame: ``int64[n]`` sorted frame per person when ``proj`` holds several frames
+            (people occlude only people of their own frame); None: one frame.
 
     Returns:
         A :class:`Visibility` over the same n people (``keep`` marks the reported ones).
@@ -170,7 +214,8 @@ def visibility(proj: Projection, image_size: tuple[int, int], wrap: bool, occlud
     visible = np.ones(n)
     if occludes and keep.sum() > 1:
         idx = np.flatnonzero(keep)
-        visible[idx] = 1.0 - _covered_fraction(clipped[idx], np.asarray(proj.depth)[idx], W, wrap, config.grid)
+        fr = np.zeros(idx.size, np.int64) if frame is None else np.asarray(frame)[idx]
+        visible[idx] = 1.0 - _covered_fraction(clipped[idx], np.asarray(proj.depth)[idx], fr, W, wrap, config.grid)
     return Visibility(
         keep=keep,
         boxes=clipped,

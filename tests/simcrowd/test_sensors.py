@@ -25,7 +25,7 @@ from simcrowd.sensors import (
     sensor_rng,
     visibility,
 )
-from simcrowd.sensors.noise import TrackerNoise, Tracker, jitter_boxes, miss_probability, DetectorNoise
+from simcrowd.sensors.noise import DetectorNoise, TrackerNoise, jitter_boxes, miss_probability, track_rows
 from simcrowd.sensors.visibility import occlusion_tags
 from simcrowd.state import FrameState, RobotPose
 
@@ -216,21 +216,20 @@ def test_miss_probability_rises_with_occlusion_and_distance():
 
 def test_tracker_birth_delay_fragmentation_and_switches():
     rng = np.random.default_rng(0)
-    t = Tracker(TrackerNoise(birth_delay=2, max_gap=3))
-    box = np.array([[0, 0, 10, 10.0]])
-    out = [t.step(f, np.array([0]), box, rng) for f in range(4)]
-    assert [bool(r[0]) for r, _ in out] == [False, False, True, True]
-    first = out[0][1][0]
-    assert {int(i[0]) for _, i in out} == {first}
-    _, same = t.step(7, np.array([0]), box, rng)  # gap of 3 frames: same track
-    assert same[0] == first
-    rep, new = t.step(12, np.array([0]), box, rng)  # gap of 4 > max_gap: new track, reborn
-    assert new[0] != first and not rep[0]
-    sw = Tracker(TrackerNoise(switch_prob=1.0, switch_iou=0.3))
-    boxes = np.array([[0, 0, 10, 10.0], [1, 0, 11, 10.0], [50, 0, 60, 10.0]])
-    _, a = sw.step(0, np.array([0, 2, 4]), boxes, rng)
-    _, b = sw.step(1, np.array([0, 2, 4]), boxes, rng)
-    assert b.tolist() == [a[1], a[0], a[2]]  # the overlapping pair swapped, the far one kept
+    box = np.array([0, 0, 10, 10.0])
+    frames = np.array([0, 1, 2, 3, 7, 12])  # gap of 3 frames (kept), then of 4 (> max_gap)
+    rep, ids = track_rows(frames, np.zeros(6, np.int64), np.tile(box, (6, 1)), TrackerNoise(birth_delay=2, max_gap=3), rng)
+    assert rep.tolist() == [False, False, True, True, True, False]
+    assert ids.tolist() == [1, 1, 1, 1, 1, 2]
+    # Two people side by side (keys 0, 2) and one far away (4); switches certain for the pair.
+    f = np.repeat(np.arange(3), 3)
+    keys = np.tile([0, 2, 4], 3)
+    boxes = np.tile([[0, 0, 10, 10.0], [1, 0, 11, 10.0], [50, 0, 60, 10.0]], (3, 1))
+    rep, ids = track_rows(f, keys, boxes, TrackerNoise(switch_prob=1.0, switch_iou=0.3), rng)
+    assert rep.all()
+    assert ids.reshape(3, 3).tolist() == [[2, 1, 3], [1, 2, 3], [2, 1, 3]]  # swapped at every frame
+    _, plain = track_rows(f, keys, boxes, TrackerNoise(), rng)
+    assert plain.reshape(3, 3).tolist() == [[1, 2, 3]] * 3
 
 
 # ----------------------------------------------------------------------------- pipeline
@@ -288,3 +287,30 @@ def test_recording_samples_shapes_and_labels():
     assert all(not s.window.labelled for s in det)
     lab = recording_samples(rec, "detections", label_detections=True)
     assert all(s.window.labelled for s in lab)
+
+
+def test_camera_render_draws_group_colours_and_the_seam():
+    from simcrowd.render import group_colour
+    from simcrowd.sensors.render import render_camera_frames
+
+    rec = sense(walking_crowd(16), sensor_config_from_dict({}), sensor_rng(0), "s")
+    f = 15
+    rows = np.flatnonzero(rec.gt.frame == f)
+    tid = {int(t): 1 for t in rec.detections.track_id[rec.detections.frame == f]}
+    [img] = render_camera_frames(rec, [f], predicted={f: tid}, scale=0.5)
+    assert img.size == (1880, 240)
+    px = np.asarray(img)
+    colours = {tuple(c) for c in px.reshape(-1, 3).tolist()}
+    grouped = [int(g) for g in rec.gt.group[rows] if g >= 0 and rec.gt.occlusion[rows][list(rec.gt.group[rows]).index(g)] < 2]
+    assert grouped and all(group_colour(g) in colours for g in grouped)
+    # A box across the seam is drawn on both edges of the panorama.
+    one_id = np.array([7], np.int64)
+    z = np.zeros((1, 2))
+    st = FrameState(0, 0.0, one_id, np.array([[-4.0, 0.0]]), z, np.zeros(1), np.array([0.25]), np.array([1.7]), np.array([3]), RobotPose(0, 0, 0))
+    seam_rec = sense([st], sensor_config_from_dict({}), sensor_rng(0))
+    assert seam_rec.gt.boxes[0, 2] > 3760
+    [img] = render_camera_frames(seam_rec, [0], scale=0.5, show_detections=False)
+    px = np.asarray(img)
+    c = np.array(group_colour(3))
+    hit = np.all(px == c, axis=2).any(axis=0)  # columns with the group colour
+    assert hit[:20].any() and hit[-20:].any() and not hit[100:-100].any()
