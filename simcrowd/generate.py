@@ -99,12 +99,14 @@ class ScenarioSource:
         name: the scenario's ``name``.
         sha256: hex digest of the file's bytes.
         sensor: the validated sensor configuration (scenario ``sensor:`` + ``noise``).
+        fps: the scenario's output frame rate.
     """
 
     path: str
     name: str
     sha256: str
     sensor: SensorConfig
+    fps: float
 
 
 def _parse(path: str | Path):
@@ -136,7 +138,7 @@ def open_scenario(path: str | Path, noise: str | None = None):
     scenario, sensor = _parse(path)
     cfg = sensor_config_from_dict(sensor, noise=noise, where=f"{path}: sensor")
     cfg = _default_camera_pose(cfg, scenario)
-    source = ScenarioSource(path=str(path), name=scenario.name, sha256=hashlib.sha256(path.read_bytes()).hexdigest(), sensor=cfg)
+    source = ScenarioSource(path=str(path), name=scenario.name, sha256=hashlib.sha256(path.read_bytes()).hexdigest(), sensor=cfg, fps=float(scenario.fps))
     return source, scenario
 
 
@@ -301,6 +303,10 @@ def generate(
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise GenerateError(f"two scenario files share the name {dup[0]!r}: sequence names would collide")
+    if "jrdb" in formats:
+        for s in sources:
+            if s.fps != 15:
+                raise GenerateError(f"{s.path}: fps {s.fps:g}: JRDB-Act files are 15 fps (key frames every 15 frames); set fps: 15 or use --formats mot")
     out = Path(out)
     jobs = [
         Job(scenario=s.path, seed=int(seed), sequence=sequence_name(s.name, seed), out=str(out), noise=noise, formats=tuple(formats), duration=duration)

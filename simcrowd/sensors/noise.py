@@ -25,8 +25,8 @@
 * *Identity switches.* Two confirmed tracks whose boxes overlap with IoU above
   ``switch_iou`` swap ids with probability ``switch_prob`` per frame.
 
-Presets (:data:`PRESETS`): ``clean`` (the true boxes of everyone visible, scores 1, no
-tracker errors), ``jrdb-like`` (roughly a modern detector and tracker on JRDB), ``harsh``.
+Presets (:data:`PRESETS`): ``clean`` (the true boxes of everyone not fully occluded,
+scores 1, no tracker errors), ``jrdb-like`` (roughly a modern detector and tracker on JRDB), ``harsh``.
 :func:`noise_from_dict` overrides any parameter from a plain mapping (a scenario's
 ``sensor:`` section) and names the offending key on error.
 """
