@@ -102,6 +102,9 @@ def save_checkpoint(
     os.close(fd)
     try:
         torch.save(payload, tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a checkpoint is ordinary data
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
