@@ -318,11 +318,11 @@ class CoherentBaseline(_Base):
     neighbours within ``max_distance``, else 0.
     """
 
-    k: int = 4
-    persistence: float = 0.8
-    min_correlation: float = 0.7
+    k: int = 1
+    persistence: float = 0.6
+    min_correlation: float = 0.0
     min_speed: float = 0.3
-    max_distance: float = 4.0
+    max_distance: float = 2.25
     name: ClassVar[str] = "baseline:coherent"
 
     def __post_init__(self) -> None:

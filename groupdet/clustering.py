@@ -63,7 +63,13 @@ def eigengap_k(affinity: np.ndarray, max_k: int | None = None) -> int:
     if n <= 1:
         return n
     m = _normalized_affinity(affinity)
-    vals = np.linalg.eigvalsh(m)[::-1]
+    return _eigengap_from_values(np.linalg.eigvalsh(m), max_k)
+
+
+def _eigengap_from_values(ascending: np.ndarray, max_k: int | None) -> int:
+    """:func:`eigengap_k` from the eigenvalues of the normalized affinity (ascending)."""
+    n = ascending.shape[0]
+    vals = ascending[::-1]
     max_k = n if max_k is None else max(1, min(int(max_k), n))
     ext = np.append(vals, 0.0)  # gap after the last eigenvalue: k = n possible
     gaps = ext[:max_k] - ext[1 : max_k + 1]
@@ -119,13 +125,20 @@ def spectral_clustering(affinity: np.ndarray, k: int | None = None, max_k: int |
         return np.zeros(0, np.int64)
     if n == 1:
         return np.zeros(1, np.int64)
-    k = eigengap_k(affinity, max_k) if k is None else int(min(max(int(k), 1), n))
+    m = _normalized_affinity(affinity)
+    if k is None:
+        # One eigendecomposition serves both the choice of k and the embedding.
+        vals, vecs = np.linalg.eigh(m)
+        k = _eigengap_from_values(vals, max_k)
+    else:
+        k = int(min(max(int(k), 1), n))
+        vecs = None
     if k == 1:
         return np.zeros(n, np.int64)
     if k == n:
         return np.arange(n, dtype=np.int64)
-    m = _normalized_affinity(affinity)
-    _, vecs = np.linalg.eigh(m)
+    if vecs is None:
+        _, vecs = np.linalg.eigh(m)
     emb = vecs[:, ::-1][:, :k]
     emb = emb / np.maximum(np.linalg.norm(emb, axis=1, keepdims=True), 1e-12)
     return kmeans_deterministic(emb, k)
