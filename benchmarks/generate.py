@@ -46,12 +46,12 @@ sinks:
 sources:
   - name: from_west
     area: [0.3, 0.5, 3, 9.5]
-    rate: 0.36
+    rate: 0.5
     initial: 22
     route: [east]
   - name: from_east
     area: [37, 0.5, 39.7, 9.5]
-    rate: 0.36
+    rate: 0.5
     initial: 22
     route: [west]
 robot:
