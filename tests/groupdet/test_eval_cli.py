@@ -200,3 +200,57 @@ def test_bad_checkpoint_is_a_groupdet_error(tmp_path):
     bad.write_text("not a checkpoint")
     with pytest.raises(GroupdetError):
         load_grouper(str(bad))
+
+
+# ----------------------------------------------------------------- JRDB end to end
+def _jrdb_root(root):
+    """One sequence, 46 frames: 1 and 2 walk together, 3 alone, 8 and 9 stand together on
+    either side of the panorama seam; detections = the same boxes 1 px off."""
+    from groupdet.datasets.jrdb import detection_path, label_path
+
+    def entry(pid, box, cluster):
+        return {
+            "label_id": f"pedestrian:{pid}",
+            "box": list(box),
+            "attributes": {"occlusion": "Fully_visible", "truncated": "false", "no_eval": False},
+            "social_group": {"cluster_ID": cluster, "cluster_stat": 1},
+        }
+
+    people = {
+        1: (lambda f: (100 + 2 * f, 200, 40, 100), 5),
+        2: (lambda f: (150 + 2 * f, 200, 40, 100), 5),
+        3: (lambda f: (1500, 210, 40, 100), 9),
+        8: (lambda f: (3700, 200, 40, 100), 6),
+        9: (lambda f: (10, 200, 40, 100), 6),
+    }
+    labels, dets = {}, {}
+    for f in range(46):
+        name = f"{f:06d}.jpg"
+        labels[name] = [entry(pid, fn(f), c) for pid, (fn, c) in people.items()]
+        dets[name] = [
+            {"box": [fn(f)[0] + 1, 201, 40, 100], "score": 0.9, "label_id": f"person:{40 + pid}"}
+            for pid, (fn, _) in people.items()
+        ]
+    for path, doc in ((label_path(root, "toy-0"), {"labels": labels}), (detection_path(root, "toy-0"), {"detections": dets})):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(doc))
+    return root
+
+
+@pytest.mark.parametrize("boxes", ["gt", "detections"])
+def test_eval_jrdb_root_with_seam_group(tmp_path, boxes):
+    root = _jrdb_root(tmp_path / "jrdb")
+    out = tmp_path / "o.json"
+    tk = tmp_path / "tk"
+    rc = main(
+        ["eval", "--data", f"jrdb:{root}", "--model", "baseline:proximity", "--boxes", boxes,
+         "--json", str(out), "--toolkit-dir", str(tk), "--no-progress"]
+    )
+    assert rc == 0
+    doc = json.loads(out.read_text())
+    assert doc["windows"] == 3 and doc["people"] == 15
+    # the pair across the seam is found only because x wraps around
+    assert doc["group_match"]["1"]["f1"] == 1.0 and doc["pairwise"]["f1"] == 1.0
+    assert doc["jrdb"]["G1"] == 1.0 and doc["jrdb"]["G2"] == 1.0 and doc["jrdb"]["mAP"] == 1.0
+    assert len((tk / "gt_group.txt").read_text().splitlines()) == 15
+    assert len((tk / "det_group.txt").read_text().splitlines()) == 15
