@@ -29,17 +29,16 @@ for identical recordings.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .io import atomic_write_text
 from .sensors.pipeline import Recording
 from .sensors.visibility import OCCLUSION_TAGS
 from .sensors.windows import cluster_ids, cluster_offset, no_eval
 
-__all__ = ["WALKING_SPEED", "sequence_files", "write_sequence", "jrdb_labels_json", "jrdb_detections_json", "mot_rows", "atomic_write_text"]
+__all__ = ["WALKING_SPEED", "sequence_files", "write_sequence", "jrdb_labels_json", "jrdb_detections_json", "mot_rows"]
 
 WALKING_SPEED = 0.3
 """m/s above which a person's ``action_label`` is ``walking`` (else ``standing``)."""
@@ -57,21 +56,6 @@ def sequence_files(root: str | Path, sequence: str, formats: tuple[str, ...] = (
     if "jrdb" in formats:
         out += [root / DETECTION_DIR / f"{sequence}.json", root / LABEL_DIR / f"{sequence}.json"]
     return out
-
-
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _frames_json(top_key: str, frames: np.ndarray, row_frame: np.ndarray, entries: list[str]) -> str:

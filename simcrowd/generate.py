@@ -31,7 +31,8 @@ from typing import Any, Callable, Sequence
 import yaml
 
 from . import __version__
-from .dataset import atomic_write_text, sequence_files, write_sequence
+from .dataset import sequence_files, write_sequence
+from .io import atomic_write_text
 from .sensors.cameras import OverheadCamera
 from .sensors.pipeline import Recording, SensorConfig, sense, sensor_config_from_dict, sensor_rng
 from .state import RobotPose

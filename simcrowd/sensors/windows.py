@@ -1,12 +1,13 @@
 """Track windows straight from a :class:`~simcrowd.sensors.pipeline.Recording` (no files).
 
-Windows follow JRDB-Act (``/work/shared/docs/jrdb-act.md``): key frames every 15 frames
-starting at frame 15, each window the frames ``k - 30, k - 28, ..., k`` (16 frames, every
-other frame). The people of a window are those with a box at the key frame: true people
-(``boxes="gt"``, the annotated ones with ``no_eval`` false) or tracks (``boxes="detections"``).
-
-Group labels are JRDB ``cluster_ID`` s (:func:`cluster_ids`): the same numbers the label
-files carry, so a window built here equals the one read back from the written files.
+Windows follow JRDB-Act (``/work/shared/docs/jrdb-act.md``) exactly as
+:func:`groupdet.datasets.jrdb.load_jrdb` builds them from the written files: key frames every
+15 frames starting at frame 15, each window the frames ``k - 30, k - 28, ..., k`` (16
+frames, every other frame). The ground truth of a key frame is its people with ``no_eval``
+false and a box fully inside the image; with ``boxes="gt"`` they are the window's people
+(with all their labelled boxes), with ``boxes="detections"`` the window's people are the
+tracks present at the key frame. Group labels are the JRDB ``cluster_ID`` s
+(:func:`cluster_ids`, as written to the label files) renumbered 0, 1, ... per key frame.
 """
 
 from __future__ import annotations
