@@ -18,7 +18,7 @@ mapping with :func:`sensor_config_from_dict`::
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from typing import Any, Iterable, Mapping
 
 import numpy as np
