@@ -151,12 +151,14 @@ def box_track_distance(boxes: np.ndarray, present: np.ndarray, wrap_width: float
 
     S = np.zeros((n, n), f32)
     rows = max(1, _BLOCK_ELEMENTS // (T * n))
+    scratch = np.empty((5, T * min(rows, n - 1) * n), f32)  # reused by every block
     for r0 in range(0, n - 1, rows):
         r1 = min(r0 + rows, n - 1)
         shape = (T, r1 - r0, n - r0)
+        size = shape[0] * shape[1] * shape[2]
         R = (slice(None), slice(r0, r1), None)
         C = (slice(None), None, slice(r0, None))
-        iw, hx, tmp, ih, hy = (np.empty(shape, f32) for _ in range(5))
+        iw, hx, tmp, ih, hy = (scratch[q, :size].reshape(shape) for q in range(5))
         if wrap:
             # ad = circular centre distance; m = max(ad, |hw_i - hw_j|) handles nesting.
             np.subtract(xa_row[R], xa_col[C], out=tmp)
@@ -192,7 +194,7 @@ def box_track_distance(boxes: np.ndarray, present: np.ndarray, wrap_width: float
         np.divide(inter, union, out=inter)  # IoU
         np.divide(union, hull, out=hull)  # union / hull
         np.add(inter, hull, out=inter)
-        S[r0:r1, r0:] = np.add.reduce(inter, axis=0)
+        np.add.reduce(inter, axis=0, out=S[r0:r1, r0:])
 
     pf = present_nt.astype(f32)
     both = pf @ pf.T
