@@ -205,7 +205,7 @@ def evaluate(
     gts: list[KeyFrameBoxes] = []
     dets: list[KeyFrameBoxes] = []
     people = scored = 0
-    for sample in tqdm(samples, desc=f"eval {model or grouper.name}", unit="window", disable=not progress):
+    for sample in tqdm(samples, desc=f"eval {model or grouper.name}", unit="window", disable=None if progress else True):
         w = sample.window
         t0 = time.perf_counter()
         pred: GroupPrediction = grouper.predict(w)

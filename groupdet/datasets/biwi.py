@@ -393,7 +393,7 @@ def load_biwi(
     if progress:
         from tqdm.auto import tqdm
 
-        iterator = tqdm(key_steps, desc=f"biwi {scene_dir.name}", unit="window")
+        iterator = tqdm(key_steps, desc=f"biwi {scene_dir.name}", unit="window", disable=None)
     samples: list[Sample] = []
     T = window_steps
     for ks in iterator:

@@ -578,7 +578,7 @@ def load_jrdb(
     if progress:
         from tqdm.auto import tqdm
 
-        iterator = tqdm(sequences, desc="jrdb", unit="seq")
+        iterator = tqdm(sequences, desc="jrdb", unit="seq", disable=None)
     offsets = stride * np.arange(-(window_frames - 1), 1, dtype=np.int64)
     samples: list[Sample] = []
     for name, lpath, d in iterator:
