@@ -17,8 +17,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import statistics
 import sys
+import tempfile
 import time
 import warnings
 
@@ -73,7 +75,14 @@ def time_peer(sim: Simulation, steps: int) -> float | None:
             import logging
 
             logging.disable(logging.CRITICAL)  # pysocialforce installs a logger on import
-            import pysocialforce as psf
+            # ... and creates ./file.log on import: import it from a scratch directory.
+            cwd = os.getcwd()
+            with tempfile.TemporaryDirectory() as scratch:
+                os.chdir(scratch)
+                try:
+                    import pysocialforce as psf
+                finally:
+                    os.chdir(cwd)
     except ImportError:
         return None
     state = np.concatenate([sim.position, sim.velocity, sim.target], axis=1)
