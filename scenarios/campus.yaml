@@ -29,3 +29,11 @@ robot:
   speed: 0.8
   radius: 0.4
   loop: true
+# What the robot sees: JRDB's stitched 360-degree panorama (3760 x 480) on the robot,
+# people annotated to 25 m, and a detector and tracker about as good as those run on JRDB
+# (misses under occlusion and at range, jitter, false alarms, id switches, broken tracks;
+# docs/sensors.md). `--noise clean|harsh` on the command line replaces the preset.
+sensor:
+  camera: {type: panorama, mount_height: 1.1}
+  visibility: {max_range: 25}
+  noise: jrdb-like

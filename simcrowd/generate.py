@@ -12,10 +12,9 @@ name and SHA-256, the sensor and noise settings, the seeds and the sequence name
 files of :func:`simcrowd.dataset.write_sequence`. A rerun into a folder made with other
 settings is refused rather than mixing two datasets.
 
-A scenario's optional ``sensor:`` mapping configures the camera, visibility and noise
-(:func:`~simcrowd.sensors.pipeline.sensor_config_from_dict`); ``noise`` (the command
-line's ``--noise``) replaces its preset. A scenario without a robot gets the panorama at
-the centre of its world bounds, facing +x.
+A scenario's ``sensor:`` section (validated with the scenario, ``Scenario.sensor``)
+configures the camera, visibility and noise; ``noise`` (the command line's ``--noise``)
+replaces its preset (:meth:`simcrowd.scenario.Scenario.sensor_config`).
 """
 
 from __future__ import annotations
@@ -24,18 +23,15 @@ import hashlib
 import json
 import os
 import re
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
-
-import yaml
+from typing import Callable, Sequence
 
 from . import __version__
 from .dataset import sequence_files, write_sequence
 from .io import atomic_write_text
-from .sensors.cameras import OverheadCamera
-from .sensors.pipeline import Recording, SensorConfig, sense, sensor_config_from_dict, sensor_rng
-from .state import RobotPose
+from .sensors.noise import ConfigError
+from .sensors.pipeline import Recording, SensorConfig, sense, sensor_rng
 
 __all__ = [
     "GenerateError",
@@ -73,24 +69,6 @@ def parse_seeds(text: str) -> list[int]:
     return sorted(seeds)
 
 
-def _strip_sensor_section(text: str) -> tuple[str, Any]:
-    """Split a scenario's ``sensor:`` mapping off its YAML text, keeping every other line
-    where it was (so the scenario parser's line numbers stay right)."""
-    root = yaml.compose(text, Loader=yaml.SafeLoader)
-    if not isinstance(root, yaml.MappingNode):
-        return text, None
-    for key, value in root.value:
-        if isinstance(key, yaml.ScalarNode) and key.value == "sensor":
-            lines = text.splitlines(keepends=True)
-            start, end = key.start_mark.line, value.end_mark.line
-            if value.end_mark.column == 0:
-                end -= 1
-            for i in range(start, min(end, len(lines) - 1) + 1):
-                lines[i] = "\n"
-            return "".join(lines), yaml.safe_load(yaml.serialize(value))
-    return text, None
-
-
 @dataclass(frozen=True)
 class ScenarioSource:
     """A scenario file ready for jobs: its text, hash and sensor settings.
@@ -110,35 +88,16 @@ class ScenarioSource:
     fps: float
 
 
-def _parse(path: str | Path):
-    """(Scenario, sensor mapping or None) of a scenario file."""
-    from .scenario import parse_scenario
-
-    path = Path(path)
-    text = path.read_text(encoding="utf-8")
-    try:
-        stripped, sensor = _strip_sensor_section(text)
-    except yaml.YAMLError:
-        stripped, sensor = text, None  # the scenario parser reports it with its line
-    scenario = parse_scenario(stripped, str(path))
-    sensor = getattr(scenario, "sensor", None) or sensor  # if the loader learns the key itself
-    return scenario, sensor
-
-
-def _default_camera_pose(sensor: SensorConfig, scenario) -> SensorConfig:
-    cam = sensor.camera
-    if isinstance(cam, OverheadCamera) or cam.pose is not None or scenario.robot is not None:
-        return sensor
-    cx, cy = scenario.bounds.center
-    return replace(sensor, camera=replace(cam, pose=RobotPose(float(cx), float(cy), 0.0)))
-
-
 def open_scenario(path: str | Path, noise: str | None = None):
     """``(ScenarioSource, Scenario)`` of a scenario file (see :func:`load_source`)."""
+    from .scenario import load_scenario
+
     path = Path(path)
-    scenario, sensor = _parse(path)
-    cfg = sensor_config_from_dict(sensor, noise=noise, where=f"{path}: sensor")
-    cfg = _default_camera_pose(cfg, scenario)
+    scenario = load_scenario(path)
+    try:
+        cfg = scenario.sensor_config(noise)
+    except ConfigError as exc:
+        raise GenerateError(f"--noise: {exc.message}") from None
     source = ScenarioSource(path=str(path), name=scenario.name, sha256=hashlib.sha256(path.read_bytes()).hexdigest(), sensor=cfg, fps=float(scenario.fps))
     return source, scenario
 
@@ -147,8 +106,9 @@ def load_source(path: str | Path, noise: str | None = None) -> ScenarioSource:
     """Read and validate a scenario file and its ``sensor:`` section.
 
     Raises:
-        FileNotFoundError, :class:`simcrowd.scenario.ScenarioError`,
-        :class:`~simcrowd.sensors.noise.ConfigError` (naming the file and the key).
+        FileNotFoundError, :class:`simcrowd.scenario.ScenarioError` (naming the file, the
+        line and the key path, the ``sensor:`` section's included), :class:`GenerateError`
+        (``noise`` is not a preset name).
     """
     return open_scenario(path, noise)[0]
 

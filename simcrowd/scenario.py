@@ -3,8 +3,9 @@
 A scenario describes a map (bounds, walls, obstacles), where people come from and go to
 (sources with rates and routes, waypoints, sinks, queues), the social groups (group-size
 distribution, standing conversational groups with join/leave rates), person attributes,
-an optional robot, duration, frame rate and seed. ``docs/scenarios.md`` is the annotated
-schema.
+an optional robot, the sensor (camera, visibility, detector and tracker noise), duration,
+frame rate and seed. ``docs/scenarios.md`` is the annotated schema, ``docs/sensors.md`` the
+``sensor:`` section's.
 
 Validation is strict: an unknown key, a wrong type or an impossible value (a negative
 speed, a spawn area crossing a wall, a route naming no waypoint) raises
@@ -24,6 +25,10 @@ from pathlib import Path
 from typing import Any, Callable
 
 import yaml
+
+from .sensors.noise import ConfigError
+from .sensors.pipeline import SensorConfig, sensor_config_from_dict
+from .state import RobotPose
 
 __all__ = [
     "ScenarioError",
@@ -215,6 +220,11 @@ class Scenario:
         people, group_sizes: attribute and group-size distributions.
         waypoints, sinks, sources, formations, queues: by name / in file order.
         robot: the robot, or None.
+        sensor: the validated ``sensor:`` section (defaults: the JRDB panorama, clean
+            noise); a camera without a pose in a scenario without a robot stands at the
+            centre of ``bounds``, facing +x.
+        sensor_spec: the ``sensor:`` mapping as written (None if absent), kept so that
+            :meth:`sensor_config` can apply another noise preset over it.
         path: the file it came from ("<string>" if parsed from text).
     """
 
@@ -235,12 +245,26 @@ class Scenario:
     formations: tuple[Formation, ...]
     queues: dict[str, Queue] = field(hash=False)
     robot: RobotSpec | None
+    sensor: SensorConfig = field(hash=False)
+    sensor_spec: dict | None = field(hash=False, compare=False, repr=False)
     path: str
 
     @property
     def dt(self) -> float:
         """Simulation step in seconds."""
         return 1.0 / (self.fps * self.steps_per_frame)
+
+    def sensor_config(self, noise: str | None = None) -> SensorConfig:
+        """The sensor, with the noise preset ``noise`` (a command line's ``--noise``) in place
+        of the section's own; the section's single-parameter overrides still apply.
+
+        Raises:
+            ConfigError: ``noise`` is not a preset name.
+        """
+        if noise is None:
+            return self.sensor
+        cfg = sensor_config_from_dict(self.sensor_spec, noise=noise, where="sensor")
+        return _place_camera(cfg, self.bounds, self.robot)
 
     def wall_segments(self) -> list[tuple[tuple[float, float], tuple[float, float]]]:
         """Every wall and obstacle edge as a segment ``((x0, y0), (x1, y1))``."""
@@ -437,8 +461,55 @@ _TOP_KEYS = {
     "name": True, "description": False, "duration": True, "seed": False, "fps": False,
     "steps_per_frame": False, "world": True, "people": False, "group_sizes": False,
     "waypoints": False, "sinks": False, "sources": False, "formations": False,
-    "queues": False, "robot": False,
+    "queues": False, "robot": False, "sensor": False,
 }
+
+
+def _plain(p: "_Parser", node, path: str, marks: dict) -> Any:
+    """The Python value of a YAML node (mappings with string keys, no duplicates), recording
+    ``marks[key path] = (key node, value node)`` for every mapping entry."""
+    if isinstance(node, yaml.MappingNode):
+        out: dict[str, Any] = {}
+        for knode, vnode in node.value:
+            key = _SC.construct_object(knode)
+            sub = f"{path}.{key}"
+            if not isinstance(key, str):
+                raise p.fail(knode, sub, "keys must be strings")
+            if key in out:
+                raise p.fail(knode, sub, "duplicate key")
+            marks[sub] = (knode, vnode)
+            out[key] = _plain(p, vnode, sub, marks)
+        return out
+    if isinstance(node, yaml.SequenceNode):
+        return [_plain(p, n, f"{path}[{i}]", marks) for i, n in enumerate(node.value)]
+    return _SC.construct_object(node)
+
+
+def _sensor_error(p: "_Parser", exc: ConfigError, marks: dict, section) -> ScenarioError:
+    """A :class:`ScenarioError` at the line of the entry ``exc.key`` names (its key's line for
+    an unknown key, its value's otherwise; the nearest enclosing entry for a default)."""
+    key = exc.key
+    probe = key
+    while probe and probe not in marks:
+        probe = probe.rpartition(".")[0]
+    if probe:
+        knode, vnode = marks[probe]
+        node = knode if (exc.unknown_key and probe == key) else vnode
+    else:
+        node = section
+    return p.fail(node, key, exc.message)
+
+
+def _place_camera(sensor: SensorConfig, bounds: Rect, robot: RobotSpec | None) -> SensorConfig:
+    """A camera with a ``pose`` field but no pose, in a world without a robot, stands at the
+    centre of the world bounds, facing +x."""
+    from dataclasses import fields as dc_fields, replace
+
+    cam = sensor.camera
+    if robot is not None or "pose" not in {f.name for f in dc_fields(cam)} or cam.pose is not None:
+        return sensor
+    cx, cy = bounds.center
+    return replace(sensor, camera=replace(cam, pose=RobotPose(float(cx), float(cy), 0.0)))
 
 
 def parse_scenario(text: str, file: str = "<string>") -> Scenario:
@@ -611,8 +682,17 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
                           _get(m, "radius", lambda n, q: p.number(n, q, 0.05, 2.0, lo_open=True), 0.35, "robot"),
                           _get(m, "loop", p.boolean, False, "robot"))
 
+    # sensor: validated by simcrowd.sensors; its errors come back with the entry's line.
+    marks: dict = {}
+    sensor_spec = _plain(p, top["sensor"][1], "sensor", marks) if "sensor" in top else None
+    try:
+        sensor = sensor_config_from_dict(sensor_spec, where="sensor")
+    except ConfigError as exc:
+        raise _sensor_error(p, exc, marks, top["sensor"][1] if "sensor" in top else root) from None
+    sensor = _place_camera(sensor, bounds, robot)
+
     return Scenario(name, description, duration, seed, fps, spf, bounds, walls, obstacles, people, group_sizes,
-                    waypoints, sinks, tuple(sources), tuple(formations), queues, robot, file)
+                    waypoints, sinks, tuple(sources), tuple(formations), queues, robot, sensor, sensor_spec, file)
 
 
 def _unknown_name(name: str, known: dict, what: str) -> str:

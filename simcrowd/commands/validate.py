@@ -1,4 +1,5 @@
-"""``simcrowd validate SCENARIO``: check a scenario file (exit code 2 with the first error)."""
+"""``simcrowd validate SCENARIO``: check a scenario file, its ``sensor:`` section included
+(exit code 2 with the first error: ``FILE:LINE: KEY.PATH: message``)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ def run(args) -> int:
 
     for path in args.scenario:
         sc = load_or_fail(path)
+        camera = type(sc.sensor.camera).__name__.removesuffix("Camera").lower()
         print(f"{path}: ok ({sc.name}: {sc.duration:g} s, {len(sc.sources)} sources, "
-              f"{len(sc.formations)} standing groups, {len(sc.queues)} queues{', robot' if sc.robot else ''})")
+              f"{len(sc.formations)} standing groups, {len(sc.queues)} queues{', robot' if sc.robot else ''}; "
+              f"sensor: {camera} camera, {sc.sensor.noise.name} noise)")
     return 0

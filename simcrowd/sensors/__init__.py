@@ -11,7 +11,16 @@ from .cameras import OverheadCamera, PanoramaCamera, PinholeCamera, Projection
 from .noise import PRESETS, ConfigError, DetectorNoise, NoiseConfig, TrackerNoise, noise_from_dict, preset
 from .pipeline import DetectionBoxes, GroundTruthBoxes, Recording, SensorConfig, sense, sensor_config_from_dict, sensor_rng
 from .visibility import OCCLUSION_TAGS, VisibilityConfig, visibility
-from .windows import recording_samples
+
+
+def __getattr__(name: str):
+    # The window builder needs groupdet (and scipy); import it only when asked for, so that
+    # loading a scenario (which validates its sensor section) stays light.
+    if name == "recording_samples":
+        from .windows import recording_samples
+
+        return recording_samples
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "PanoramaCamera",

@@ -47,6 +47,7 @@ __all__ = [
     "preset",
     "noise_from_dict",
     "ConfigError",
+    "unknown_key_error",
     "box_iou",
     "jitter_boxes",
     "miss_probability",
@@ -56,7 +57,36 @@ __all__ = [
 
 
 class ConfigError(ValueError):
-    """A sensor configuration value is invalid; the message names the key."""
+    """A sensor configuration value is invalid.
+
+    Attributes:
+        key: the dotted key path of the offending entry, e.g.
+            ``"sensor.noise.detector.miss_base"`` (what a scenario file calls it).
+        message: what was wrong and what was expected.
+        unknown_key: True when ``key`` names a key that is not allowed (so a scenario
+            loader points at the key, not at its value).
+
+    ``str()`` is ``"<key>: <message>"``.
+    """
+
+    def __init__(self, key: str, message: str, unknown_key: bool = False):
+        self.key, self.message, self.unknown_key = key, message, unknown_key
+        super().__init__(f"{key}: {message}" if key else message)
+
+    def within(self, where: str) -> "ConfigError":
+        """The same error with ``where`` prefixed to its key path."""
+        key = f"{where}.{self.key}" if where and self.key else (where or self.key)
+        return ConfigError(key, self.message, self.unknown_key)
+
+
+def unknown_key_error(where: str, key: Any, allowed) -> ConfigError:
+    """An unknown-key :class:`ConfigError` at ``<where>.<key>`` with a did-you-mean hint."""
+    import difflib
+
+    allowed = sorted(allowed)
+    close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
+    hint = f"did you mean '{close[0]}'?" if close else f"expected one of {allowed}"
+    return ConfigError(f"{where}.{key}" if where else str(key), f"unknown key '{key}'; {hint}", unknown_key=True)
 
 
 def _check(obj: Any, name: str, lo: float, hi: float, integer: bool = False) -> None:
@@ -64,7 +94,7 @@ def _check(obj: Any, name: str, lo: float, hi: float, integer: bool = False) -> 
     ok_type = isinstance(value, int) if integer else isinstance(value, (int, float))
     if isinstance(value, bool) or not ok_type or not (lo <= value <= hi):
         kind = "an integer" if integer else "a number"
-        raise ConfigError(f"{name}: expected {kind} in [{lo}, {hi}], got {value!r}")
+        raise ConfigError(name, f"expected {kind} in [{lo}, {hi}], got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -180,23 +210,22 @@ PRESETS: dict[str, NoiseConfig] = {
 
 def preset(name: str) -> NoiseConfig:
     """The named preset (``clean``, ``jrdb-like``, ``harsh``)."""
-    try:
+    if isinstance(name, str) and name in PRESETS:
         return PRESETS[name]
-    except KeyError:
-        raise ConfigError(f"noise preset: expected one of {sorted(PRESETS)}, got {name!r}") from None
+    raise ConfigError("preset", f"expected one of the noise presets {sorted(PRESETS)}, got {name!r}")
 
 
 def _override(base: Any, values: Mapping[str, Any], where: str) -> Any:
     if not isinstance(values, Mapping):
-        raise ConfigError(f"{where}: expected a mapping, got {type(values).__name__}")
+        raise ConfigError(where, f"expected a mapping, got {type(values).__name__}")
     names = {f.name for f in fields(base)}
     for key in values:
         if key not in names:
-            raise ConfigError(f"{where}.{key}: unknown key; expected one of {sorted(names)}")
+            raise unknown_key_error(where, key, names)
     try:
         return replace(base, **dict(values))
     except ConfigError as exc:
-        raise ConfigError(f"{where}.{exc}") from None
+        raise exc.within(where) from None
 
 
 def noise_from_dict(values: Mapping[str, Any] | None, base: NoiseConfig | str = "clean", where: str = "noise") -> NoiseConfig:
@@ -210,15 +239,15 @@ def noise_from_dict(values: Mapping[str, Any] | None, base: NoiseConfig | str = 
     if values is None:
         return cfg
     if not isinstance(values, Mapping):
-        raise ConfigError(f"{where}: expected a mapping, got {type(values).__name__}")
-    unknown = set(values) - {"preset", "detector", "tracker"}
-    if unknown:
-        raise ConfigError(f"{where}.{sorted(unknown)[0]}: unknown key; expected preset, detector or tracker")
+        raise ConfigError(where, f"expected a preset name or a mapping {{preset, detector, tracker}}, got {type(values).__name__}")
+    for key in values:
+        if key not in ("preset", "detector", "tracker"):
+            raise unknown_key_error(where, key, ("preset", "detector", "tracker"))
     if "preset" in values:
         try:
             cfg = preset(values["preset"])
         except ConfigError as exc:
-            raise ConfigError(f"{where}.preset: {exc}") from None
+            raise ConfigError(f"{where}.preset", exc.message) from None
     name = cfg.name if set(values) <= {"preset"} else f"{cfg.name}+custom"
     det = _override(cfg.detector, values.get("detector", {}), f"{where}.detector")
     trk = _override(cfg.tracker, values.get("tracker", {}), f"{where}.tracker")

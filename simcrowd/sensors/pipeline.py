@@ -18,6 +18,7 @@ mapping with :func:`sensor_config_from_dict`::
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, fields
 from typing import Any, Iterable, Mapping
 
@@ -33,6 +34,7 @@ from .noise import (
     miss_probability,
     noise_from_dict,
     track_rows,
+    unknown_key_error,
 )
 from .visibility import VisibilityConfig, visibility
 
@@ -82,31 +84,71 @@ class SensorConfig:
 def _pose(value: Any, where: str) -> RobotPose:
     if isinstance(value, RobotPose):
         return value
-    if isinstance(value, (list, tuple)) and len(value) == 3 and all(isinstance(v, (int, float)) for v in value):
+    if (
+        isinstance(value, (list, tuple))
+        and len(value) == 3
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    ):
         return RobotPose(float(value[0]), float(value[1]), float(value[2]))
-    raise ConfigError(f"{where}: expected [x, y, yaw] (meters, meters, radians), got {value!r}")
+    raise ConfigError(where, f"expected [x, y, yaw] (meters, meters, radians), got {value!r}")
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _check_field(annotation: str, value: Any, where: str) -> Any:
+    """Type-check one camera field (``annotation`` is the dataclass field's, as text)."""
+    optional = annotation.replace(" ", "").endswith("|None")
+    base = annotation.split("|")[0].strip()
+    if value is None and optional:
+        return None
+    if base == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(where, f"expected an integer, got {value!r}")
+    elif base == "float":
+        if not _is_number(value):
+            raise ConfigError(where, f"expected a finite number, got {value!r}")
+        value = float(value)
+    elif base == "str":
+        if not isinstance(value, str):
+            raise ConfigError(where, f"expected a string, got {value!r}")
+    elif base == "RobotPose":
+        value = _pose(value, where)
+    elif base == "np.ndarray":
+        ok = isinstance(value, (list, tuple, np.ndarray)) and len(value) == 3 and all(
+            isinstance(row, (list, tuple, np.ndarray)) and len(row) == 3 and all(_is_number(v) for v in row) for row in value
+        )
+        if not ok:
+            raise ConfigError(where, f"expected a 3 x 3 matrix of numbers [[..], [..], [..]], got {value!r}")
+        value = np.asarray(value, np.float64)
+    return value
 
 
 def _camera_from_dict(values: Mapping[str, Any], where: str) -> Camera:
     if not isinstance(values, Mapping):
-        raise ConfigError(f"{where}: expected a mapping, got {type(values).__name__}")
+        raise ConfigError(where, f"expected a mapping, got {type(values).__name__}")
     values = dict(values)
     kind = values.pop("type", "panorama")
-    if kind not in CAMERA_TYPES:
-        raise ConfigError(f"{where}.type: expected one of {sorted(CAMERA_TYPES)}, got {kind!r}")
+    if not isinstance(kind, str) or kind not in CAMERA_TYPES:
+        raise ConfigError(f"{where}.type", f"expected one of {sorted(CAMERA_TYPES)}, got {kind!r}")
     cls = CAMERA_TYPES[kind]
-    allowed = {f.name for f in fields(cls) if f.init}
+    init_fields = {f.name: str(f.type) for f in fields(cls) if f.init}
     for key in values:
-        if key not in allowed:
-            raise ConfigError(f"{where}.{key}: unknown key for a {kind} camera; expected one of {sorted(allowed)}")
-    if "pose" in values and values["pose"] is not None:
-        values["pose"] = _pose(values["pose"], f"{where}.pose")
+        if key not in init_fields:
+            raise unknown_key_error(where, key, [*init_fields, "type"])
+    for key, value in values.items():
+        values[key] = _check_field(init_fields[key], value, f"{where}.{key}")
     if kind == "overhead" and "homography" not in values:
-        raise ConfigError(f"{where}.homography: required for an overhead camera (3x3 world -> image)")
+        raise ConfigError(f"{where}.homography", "required for an overhead camera (3x3 world -> image)")
     try:
         return cls(**values)
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{where}: {exc}") from None
+        # The cameras say "PanoramaCamera.mount_height: expected ..." or "PanoramaCamera.mount: ...".
+        m = re.match(r"^\w+Camera\.(\w+): (.*)$", str(exc))
+        if m is not None and m.group(1) in values:
+            raise ConfigError(f"{where}.{m.group(1)}", m.group(2)) from None
+        raise ConfigError(where, str(exc)) from None
 
 
 def sensor_config_from_dict(values: Mapping[str, Any] | None, noise: str | None = None, where: str = "sensor") -> SensorConfig:
@@ -117,34 +159,43 @@ def sensor_config_from_dict(values: Mapping[str, Any] | None, noise: str | None 
             detector?, tracker?}}`` or None (all defaults: JRDB panorama, clean noise).
         noise: a preset name that replaces the mapping's preset (the command line's
             ``--noise``); the mapping's single-parameter overrides still apply.
-        where: prefix of error messages (e.g. ``"campus.yaml: sensor"``).
+        where: the key path of ``values`` in error messages (``"sensor"`` in a scenario).
 
     Raises:
-        ConfigError: naming the key, what was expected and the value received.
+        ConfigError: its ``key`` the dotted path of the offending entry (``sensor.noise.
+            detector.miss_bse``), its message what was expected (with a did-you-mean
+            suggestion for a misspelt key).
     """
     values = {} if values is None else values
     if not isinstance(values, Mapping):
-        raise ConfigError(f"{where}: expected a mapping, got {type(values).__name__}")
-    unknown = set(values) - {"camera", "visibility", "noise"}
-    if unknown:
-        raise ConfigError(f"{where}.{sorted(unknown)[0]}: unknown key; expected camera, visibility or noise")
+        raise ConfigError(where, f"expected a mapping, got {type(values).__name__}")
+    for key in values:
+        if key not in ("camera", "visibility", "noise"):
+            raise unknown_key_error(where, key, ("camera", "visibility", "noise"))
     camera = _camera_from_dict(values.get("camera", {}), f"{where}.camera")
     vis_values = values.get("visibility", {})
     if not isinstance(vis_values, Mapping):
-        raise ConfigError(f"{where}.visibility: expected a mapping, got {type(vis_values).__name__}")
-    allowed = {f.name for f in fields(VisibilityConfig)}
-    for key in vis_values:
-        if key not in allowed:
-            raise ConfigError(f"{where}.visibility.{key}: unknown key; expected one of {sorted(allowed)}")
+        raise ConfigError(f"{where}.visibility", f"expected a mapping, got {type(vis_values).__name__}")
+    vis_fields = {f.name: str(f.type) for f in fields(VisibilityConfig)}
+    vis_checked = {}
+    for key, value in vis_values.items():
+        if key not in vis_fields:
+            raise unknown_key_error(f"{where}.visibility", key, vis_fields)
+        vis_checked[key] = _check_field(vis_fields[key], value, f"{where}.visibility.{key}")
     try:
-        vis = VisibilityConfig(**dict(vis_values))
+        vis = VisibilityConfig(**vis_checked)
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{where}.visibility.{exc}") from None
+        # VisibilityConfig says "max_range: expected ..." (a field name first) or names several.
+        head, sep, rest = str(exc).partition(": ")
+        if sep and head in vis_checked:
+            raise ConfigError(f"{where}.visibility.{head}", rest) from None
+        raise ConfigError(f"{where}.visibility", str(exc)) from None
     noise_values = values.get("noise", None)
     if isinstance(noise_values, str):
         noise_values = {"preset": noise_values}
     if noise is not None:
-        noise_values = {**(noise_values or {}), "preset": noise}
+        if isinstance(noise_values, Mapping) or noise_values is None:
+            noise_values = {**(noise_values or {}), "preset": noise}
     cfg = noise_from_dict(noise_values, where=f"{where}.noise")
     return SensorConfig(camera=camera, visibility=vis, noise=cfg)
 

@@ -10,7 +10,8 @@ import pytest
 
 from groupdet.datasets.jrdb import load_jrdb
 from simcrowd.cli import main
-from simcrowd.generate import GenerateError, _strip_sensor_section, generate, load_source, parse_seeds
+from simcrowd.generate import GenerateError, generate, load_source, parse_seeds
+from simcrowd.scenario import load_scenario
 
 SCENARIO = textwrap.dedent(
     """\
@@ -66,21 +67,25 @@ def test_parse_seeds():
             parse_seeds(bad)
 
 
-def test_sensor_section_is_read_and_lines_are_kept(scenario):
-    text = scenario.read_text()
-    stripped, sensor = _strip_sensor_section(text)
-    assert sensor == {"camera": {"type": "panorama", "mount_height": 1.2}, "noise": {"preset": "jrdb-like", "detector": {"fp_rate": 0.3}}}
-    assert stripped.count("\n") == text.count("\n") and "sensor" not in stripped
+def test_sensor_section_is_part_of_the_scenario_and_noise_replaces_its_preset(scenario):
+    sc = load_scenario(scenario)
+    assert sc.sensor.camera.mount_height == 1.2 and sc.sensor.noise.detector.fp_rate == 0.3
+    assert sc.sensor.noise.name == "jrdb-like+custom"
     src = load_source(scenario)
-    assert src.sensor.camera.mount_height == 1.2 and src.sensor.noise.detector.fp_rate == 0.3
-    assert load_source(scenario, noise="harsh").sensor.noise.detector.fp_rate == 0.3  # override kept
-    assert load_source(scenario, noise="harsh").sensor.noise.detector.miss_base == 0.2
+    assert src.sensor == sc.sensor
+    harsh = load_source(scenario, noise="harsh").sensor
+    assert harsh.noise.detector.fp_rate == 0.3  # the section's override is kept
+    assert harsh.noise.detector.miss_base == 0.2 and harsh.camera.mount_height == 1.2
+    with pytest.raises(GenerateError, match=r"--noise: expected one of the noise presets"):
+        load_source(scenario, noise="nope")
 
 
-def test_bad_sensor_key_names_file_and_key(tmp_path):
+def test_bad_sensor_key_names_file_and_key(tmp_path, capsys):
     p = tmp_path / "bad.yaml"
     p.write_text(SCENARIO.replace("fp_rate: 0.3", "fp_rte: 0.3"))
     assert main(["generate", str(p), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and f"{p}:29: sensor.noise.detector.fp_rte: unknown key 'fp_rte'; did you mean 'fp_rate'?" in err
     assert not (tmp_path / "o").exists()
 
 

@@ -64,3 +64,72 @@ def test_cli_validate_and_run_exit_2_and_write_nothing(tmp_path, capsys):
     assert main(["run", str(bad), "--out", str(out), "--no-progress"]) == 2
     assert not out.exists()
     assert main(["validate", str(SCENARIOS[0])]) == 0
+
+
+SENSOR = """sensor:
+  camera:
+    type: panorama
+    mount_height: 1.2
+  visibility: {max_range: 20}
+  noise:
+    preset: jrdb-like
+    detector:
+      miss_base: 0.1
+"""
+
+
+def test_sensor_section_is_validated_at_load_time():
+    sc = parse_scenario(BASE + SENSOR, "s.yaml")
+    assert sc.sensor.camera.mount_height == 1.2 and sc.sensor.visibility.max_range == 20.0
+    assert sc.sensor.noise.detector.miss_base == 0.1 and sc.sensor.noise.detector.fp_rate == 0.1  # jrdb-like
+    # No robot: the camera stands at the centre of the world, facing +x.
+    assert (sc.sensor.camera.pose.x, sc.sensor.camera.pose.y, sc.sensor.camera.pose.yaw) == (5.0, 5.0, 0.0)
+    # --noise replaces the preset, the single override stays.
+    harsh = sc.sensor_config("harsh")
+    assert harsh.noise.detector.miss_base == 0.1 and harsh.noise.detector.fp_rate == 0.5
+    assert harsh.camera.mount_height == 1.2 and sc.sensor_config() is sc.sensor
+    # Without a section: the JRDB panorama and clean noise.
+    plain = parse_scenario(BASE, "s.yaml").sensor
+    assert plain.camera.width == 3760 and plain.noise.name == "clean"
+
+
+def test_sensor_errors_name_file_line_key_path_and_suggest():
+    text = BASE + SENSOR  # BASE has 13 lines: sensor: is line 14
+    e = _err(text.replace("      miss_base: 0.1", "      miss_bse: 0.1"))
+    assert (e.line, e.path) == (22, "sensor.noise.detector.miss_bse")
+    assert str(e) == "s.yaml:22: sensor.noise.detector.miss_bse: unknown key 'miss_bse'; did you mean 'miss_base'?"
+    e = _err(text.replace("    mount_height: 1.2", "    mount_hieght: 1.2"))
+    assert (e.line, e.path) == (17, "sensor.camera.mount_hieght") and "did you mean 'mount_height'" in e.message
+    e = _err(text.replace("  visibility:", "  visibilty:"))
+    assert (e.line, e.path) == (18, "sensor.visibilty") and "did you mean 'visibility'" in e.message
+    # Wrong values point at the value's line.
+    e = _err(text.replace("miss_base: 0.1", "miss_base: 2"))
+    assert (e.line, e.path) == (22, "sensor.noise.detector.miss_base") and "expected a number in [0, 1], got 2" in e.message
+    e = _err(text.replace("mount_height: 1.2", "mount_height: high"))
+    assert (e.line, e.path) == (17, "sensor.camera.mount_height") and "expected a finite number" in e.message
+    e = _err(text.replace("mount_height: 1.2", "mount_height: -1"))
+    assert (e.line, e.path) == (17, "sensor.camera.mount_height") and "expected >= 0" in e.message
+    e = _err(text.replace("{max_range: 20}", "{max_range: 0}"))
+    assert (e.line, e.path) == (18, "sensor.visibility.max_range") and "expected > 0" in e.message
+    e = _err(text.replace("preset: jrdb-like", "preset: jrdb"))
+    assert (e.line, e.path) == (20, "sensor.noise.preset") and "expected one of the noise presets" in e.message
+    e = _err(text.replace("type: panorama", "type: fisheye"))
+    assert (e.line, e.path) == (16, "sensor.camera.type")
+    # A required entry that is missing points at its mapping.
+    e = _err(text.replace("type: panorama", "type: overhead").replace("    mount_height: 1.2\n", ""))
+    assert (e.line, e.path) == (16, "sensor.camera.homography") and "required" in e.message
+    e = _err(BASE + "sensor: [1, 2]\n")
+    assert (e.line, e.path) == (14, "sensor") and "expected a mapping" in e.message
+
+
+def test_cli_rejects_a_sensor_typo_with_exit_2_and_writes_nothing(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(BASE + SENSOR.replace("miss_base: 0.1", "miss_bse: 0.1"))
+    for argv in (["validate", str(bad)], ["run", str(bad), "--out", str(tmp_path / "run"), "--no-progress"],
+                 ["generate", str(bad), "--out", str(tmp_path / "gen"), "--no-progress"],
+                 ["render", str(bad), "--out", str(tmp_path / "view.png")]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0, err
+        assert f"{bad}:22: sensor.noise.detector.miss_bse: unknown key 'miss_bse'; did you mean 'miss_base'?" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
