@@ -60,4 +60,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    # Run the imported module's main, so that ``python -m simcrowd.cli`` raises and catches
+    # the same UserError class the commands import (not a second copy in ``__main__``).
+    from simcrowd.cli import main as _main
+
+    sys.exit(_main())

@@ -44,6 +44,10 @@ __all__ = [
     "Scenario",
     "load_scenario",
     "parse_scenario",
+    "SCENARIOS_DIR",
+    "ScenarioNotFoundError",
+    "available_scenarios",
+    "resolve_scenario",
     "DEFAULT_GROUP_SIZES",
 ]
 
@@ -699,6 +703,57 @@ def _unknown_name(name: str, known: dict, what: str) -> str:
     close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
     hint = f"; did you mean '{close[0]}'?" if close else (f"; defined: {', '.join(known)}" if known else "; none is defined")
     return f"no {what} named '{name}'{hint}"
+
+
+#: The shipped scenarios: the repository's ``scenarios/`` folder (the project is installed
+#: editable, ``pip install -e .``, so it sits next to the package).
+SCENARIOS_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+class ScenarioNotFoundError(FileNotFoundError):
+    """Neither a scenario file nor the name of a shipped scenario; ``str()`` is one line
+    that lists the shipped ones."""
+
+    def __init__(self, message: str, filename: str):
+        super().__init__(message)
+        self.filename = filename
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+def available_scenarios(folder: str | Path | None = None) -> dict[str, Path]:
+    """``{name: file}`` of the shipped scenarios (``folder``, default :data:`SCENARIOS_DIR`),
+    named by file stem (``campus`` for ``scenarios/campus.yaml``), sorted by name."""
+    folder = SCENARIOS_DIR if folder is None else Path(folder)
+    if not folder.is_dir():
+        return {}
+    return {p.stem: p for p in sorted(folder.glob("*.yaml")) if p.is_file()}
+
+
+def resolve_scenario(spec: str | Path, folder: str | Path | None = None) -> Path:
+    """The scenario file ``spec`` names: an existing path as given, else a shipped
+    scenario by name (``"campus"`` or ``"campus.yaml"``, see :func:`available_scenarios`).
+
+    Raises:
+        ScenarioNotFoundError: neither; the message suggests a close name and lists the
+            shipped scenarios.
+    """
+    path = Path(spec)
+    if path.exists():
+        return path
+    known = available_scenarios(folder)
+    text = str(spec)
+    bare = path.parent == Path(".") and path.suffix in ("", ".yaml", ".yml")
+    if not bare:
+        raise ScenarioNotFoundError(f"{text}: no such file", text)
+    stem = path.stem if path.suffix else text
+    if stem in known:
+        return known[stem]
+    names = ", ".join(known) if known else "none found"
+    close = difflib.get_close_matches(Path(text).stem, list(known), n=1, cutoff=0.6)
+    hint = f"did you mean '{close[0]}'? " if close else ""
+    raise ScenarioNotFoundError(f"{text}: no such file or shipped scenario; {hint}shipped scenarios: {names}", text)
 
 
 def load_scenario(path: str | Path) -> Scenario:

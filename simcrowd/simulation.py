@@ -490,10 +490,11 @@ class Simulation:
         b = self.scenario.bounds
         x, y = self.position[:, 0], self.position[:, 1]
         out = np.flatnonzero((x < b.x0) | (x > b.x1) | (y < b.y0) | (y > b.y1))
-        heading_out = walking & (self.a["sink"] >= 0)
-        box = self._sink_boxes[np.maximum(self.a["sink"], 0)].reshape(-1, 4)
-        inside = heading_out & (x >= box[:, 0]) & (x <= box[:, 2]) & (y >= box[:, 1]) & (y <= box[:, 3])
-        gone += list(np.flatnonzero(inside))
+        if len(self._sink_boxes):  # a scenario may have no sinks (standing groups only)
+            heading_out = walking & (self.a["sink"] >= 0)
+            box = self._sink_boxes[np.maximum(self.a["sink"], 0)].reshape(-1, 4)
+            inside = heading_out & (x >= box[:, 0]) & (x <= box[:, 2]) & (y >= box[:, 1]) & (y <= box[:, 3])
+            gone += list(np.flatnonzero(inside))
         rows = np.unique(np.concatenate([np.asarray(gone, np.int64), out]))
         for row in rows:
             self._forget(int(self.a["pid"][row]))

@@ -1,7 +1,7 @@
 """``simcrowd demo``: simulate, sense, detect groups and score, in one command.
 
 Simulates the campus walkway scenario (a robot driving among students walking alone and in
-groups; ``--scenario`` for another), senses it with the JRDB-like panorama and noise,
+groups; ``simcrowd demo SCENARIO`` for another, a file or a shipped scenario's name), senses it with the JRDB-like panorama and noise,
 detects groups with the shipped model (``pretrained``) and the ``baseline:giou`` baseline,
 prints their JRDB-Act scores side by side (ground-truth boxes and the noisy tracker's
 boxes as input) and writes the camera view with the predicted groups as a GIF
@@ -17,23 +17,19 @@ from pathlib import Path
 
 from ..cli import UserError
 
+from ..sensors.noise import PRESETS
+
 BASELINE = "baseline:giou"
 MODEL = "pretrained"
-
-
-def _default_scenario() -> Path | None:
-    here = Path(__file__).resolve().parents[1]
-    for candidate in (here / "scenarios" / "campus.yaml", here.parent / "scenarios" / "campus.yaml"):
-        if candidate.is_file():
-            return candidate
-    return None
+DEFAULT_SCENARIO = "campus"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", default=None, help="scenario file (default: the campus walkway scenario)")
+    parser.add_argument("scenario", nargs="?", default=None, help=f"scenario file or shipped scenario name (default {DEFAULT_SCENARIO}, the campus walkway)")
+    parser.add_argument("--scenario", dest="scenario_option", default=None, metavar="SCENARIO", help="the same, as an option")
     parser.add_argument("--seed", type=int, default=0, help="seed of the world and the sensor noise (default 0)")
     parser.add_argument("--duration", type=float, default=40.0, help="seconds to simulate (default 40)")
-    parser.add_argument("--noise", default="jrdb-like", help="noise preset: clean, jrdb-like (default), harsh")
+    parser.add_argument("--noise", choices=sorted(PRESETS), default="jrdb-like", help="noise preset (default jrdb-like)")
     parser.add_argument("--out", default="simcrowd-demo.gif", help="camera view with predicted groups (.gif or .png)")
     parser.add_argument("--model", default=MODEL, help=f"the learned model to compare with {BASELINE} (default {MODEL})")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -64,9 +60,9 @@ def run(args: argparse.Namespace) -> int:
     from ..generate import GenerateError, open_scenario, sequence_name
     from ..scenario import ScenarioError
     from ..sensors import recording_samples, sense, sensor_rng
-    from ..sensors.noise import ConfigError
     from ..sensors.render import render_camera_frames, save_frames
     from ..simulation import simulate
+    from .run import scenario_path_or_fail
 
     t0 = time.perf_counter()
     out = Path(args.out)
@@ -74,12 +70,13 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--out {out}: expected a .gif or .png file name")
     if not args.duration >= 3:
         raise UserError(f"--duration: expected at least 3 seconds (one key frame needs 2 s of tracks), got {args.duration}")
-    path = Path(args.scenario) if args.scenario is not None else _default_scenario()
-    if path is None:
-        raise UserError("no default scenario found (scenarios/campus.yaml); pass --scenario FILE")
+    if args.scenario is not None and args.scenario_option is not None:
+        raise UserError(f"two scenarios given ({args.scenario} and --scenario {args.scenario_option}); give one")
+    spec = next((s for s in (args.scenario, args.scenario_option) if s is not None), DEFAULT_SCENARIO)
+    path = scenario_path_or_fail(spec)
     try:
         source, scenario = open_scenario(path, noise=args.noise)
-    except (ScenarioError, ConfigError, GenerateError) as exc:
+    except (ScenarioError, GenerateError) as exc:
         raise UserError(str(exc)) from None
     except FileNotFoundError:
         raise UserError(f"{path}: no such file") from None

@@ -9,7 +9,7 @@ from ..sensors.noise import PRESETS, ConfigError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenario YAML files")
+    parser.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenario YAML files or shipped scenario names (campus, ...)")
     parser.add_argument("--seeds", default="0", help="seeds, e.g. 0-99 or 0,3,10-12 (default 0)")
     parser.add_argument("--out", required=True, help="output folder (JRDB-Act layout, MOT files, manifest.json)")
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
@@ -23,12 +23,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..generate import GenerateError, generate, parse_seeds
     from ..scenario import ScenarioError
+    from .run import scenario_path_or_fail
 
+    paths = [scenario_path_or_fail(s) for s in args.scenarios]
     try:
         if args.duration is not None and not args.duration > 0:
             raise GenerateError(f"--duration: expected seconds > 0, got {args.duration}")
         result = generate(
-            args.scenarios,
+            paths,
             parse_seeds(args.seeds),
             args.out,
             workers=args.workers,

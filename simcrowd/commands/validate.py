@@ -5,7 +5,7 @@ from __future__ import annotations
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("scenario", nargs="+", help="scenario YAML file(s)")
+    parser.add_argument("scenario", nargs="+", help="scenario YAML file(s) or shipped scenario name(s)")
 
 
 def run(args) -> int:

@@ -2,10 +2,11 @@
 
 Each frame of a :class:`~simcrowd.sensors.pipeline.Recording` becomes an image of the
 camera (scaled by ``scale``): a plain background (sky above the horizon row, ground below),
-every ground-truth person's box outlined in the colour of their group (people alone
-grey-blue, the colours of the top-down renderer :func:`simcrowd.render.group_colour`),
-occluded people dashed, and the noisy detections as thin white boxes with their track
-ids. With ``predicted`` (a detector's groups at some frames), each predicted box gets a
+every ground-truth person's box outlined in the colour of their group (the colours of the
+top-down renderer :func:`simcrowd.render.group_colour`; people alone in a neutral grey here,
+so that they do not look like the white detections), severely occluded people dashed, fully
+occluded ones (no camera sees them) dotted and dimmed, and the noisy detections as thin
+white boxes with their track ids. The title sits on a dark strip. With ``predicted`` (a detector's groups at some frames), each predicted box gets a
 solid band in the colour of its predicted group, so right and wrong groupings can be
 told apart at a glance. Boxes across the panorama seam are drawn on both edges.
 """
@@ -22,7 +23,9 @@ __all__ = ["render_camera_frames", "save_frames"]
 
 _SKY = (46, 52, 64)
 _GROUND = (70, 66, 60)
-_DET = (235, 235, 235)
+_DET = (255, 255, 255)
+_ALONE = (125, 125, 125)  # people alone (the top-down view's grey-blue is too close to white)
+_TITLE_BG = (20, 22, 28)
 _PRED_PALETTE = [
     (255, 225, 25), (0, 200, 255), (255, 80, 200), (120, 255, 120), (255, 150, 40), (180, 130, 255),
     (255, 255, 255), (0, 255, 190), (255, 100, 100), (160, 220, 40),
@@ -43,14 +46,19 @@ def _copies(box: np.ndarray, width: float, wrap: bool) -> list[np.ndarray]:
     return [box]
 
 
-def _dashed_rect(draw, xy, fill, dash: int = 4) -> None:
+def _dashed_rect(draw, xy, fill, dash: int = 4, gap: int | None = None) -> None:
     x1, y1, x2, y2 = xy
+    gap = dash if gap is None else gap
     for a, b, horizontal, at in ((x1, x2, True, y1), (x1, x2, True, y2), (y1, y2, False, x1), (y1, y2, False, x2)):
         t = a
         while t < b:
             e = min(t + dash, b)
             draw.line([(t, at), (e, at)] if horizontal else [(at, t), (at, e)], fill=fill)
-            t += 2 * dash
+            t += dash + gap
+
+
+def _dim(colour, background, amount: float = 0.55):
+    return tuple(int(round(c * (1 - amount) + b * amount)) for c, b in zip(colour, background))
 
 
 def render_camera_frames(
@@ -99,10 +107,13 @@ def render_camera_frames(
         pred = predicted.get(f) if predicted is not None else None
         # Farthest first, so nearer people are drawn on top.
         for r in sorted(range(ga, gb), key=lambda r: -gt.range[r]):
-            colour = group_colour(int(gt.group[r]))
+            group = int(gt.group[r])
+            colour = group_colour(group) if group >= 0 else _ALONE
             for b in _copies(gt.boxes[r], W, rec.wrap):
                 xy = (b * scale).tolist()
-                if gt.occlusion[r] >= 2:
+                if gt.occlusion[r] >= 3:
+                    _dashed_rect(draw, xy, _dim(colour, _SKY if xy[1] < horizon else _GROUND), dash=1, gap=3)
+                elif gt.occlusion[r] == 2:
                     _dashed_rect(draw, xy, colour)
                 else:
                     draw.rectangle(xy, outline=colour, width=2)
@@ -119,7 +130,9 @@ def render_camera_frames(
                 if pred is not None and predicted_on == "detections" and tid in pred:
                     lab = pred[tid]
                     draw.rectangle([xy[0], xy[1] - 5, xy[2], xy[1] - 1], fill=_PRED_PALETTE[lab % len(_PRED_PALETTE)])
-        label = f"frame {f}" if title is None else f"{title}  frame {f}"
+        label = f"frame {f}" if title is None else f"{title}  |  frame {f}"
+        box = draw.textbbox((4, 3), label)
+        draw.rectangle([0, 0, box[2] + 4, box[3] + 3], fill=_TITLE_BG)
         draw.text((4, 3), label, fill=(255, 255, 255))
         images.append(img)
     return images
@@ -140,6 +153,9 @@ def save_frames(images: list, path, fps: float = 3.0) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a picture is an ordinary file
     try:
         if suffix == ".gif":
             images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
