@@ -96,12 +96,13 @@ def run(args: argparse.Namespace) -> int:
         for b, ss in samples.items():
             reports[spec, b] = evaluate(ss, grouper, progress=False, boxes=b, data=name, model=spec)
     print()
-    print("JRDB-Act AP (%)                 G1    G2    G3    G4   G5+   mAP")
-    for b, what in (("gt", "ground-truth boxes"), ("detections", "noisy tracks")):
-        for spec, _ in models:
-            j = reports[spec, b].jrdb
-            cells = " ".join(_fmt(j[k]) for k in ("G1", "G2", "G3", "G4", "G5+", "mAP"))
-            print(f"{spec:>15} / {what:<18}{cells}")
+    keys = ("G1", "G2", "G3", "G4", "G5+", "mAP")
+    width = max(len(spec) for spec, _ in models)
+    rows = [(f"{spec:>{width}} / {what:<18}", reports[spec, b].jrdb)
+            for b, what in (("gt", "ground-truth boxes"), ("detections", "noisy tracks")) for spec, _ in models]
+    print(f"{'JRDB-Act AP (%)':<{len(rows[0][0])}} " + " ".join(f"{k:>5}" for k in keys))
+    for head, j in rows:
+        print(head + " " + " ".join(_fmt(j[k]) for k in keys))
     # The camera view at the key frames, with the first model's groups on the noisy tracks.
     spec = models[0][0]
     predicted = {kf.key_frame: dict(zip(kf.person_ids.tolist(), kf.groups.tolist())) for kf in reports[spec, "detections"].detections}

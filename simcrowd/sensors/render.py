@@ -6,13 +6,15 @@ every ground-truth person's box outlined in the colour of their group (the colou
 top-down renderer :func:`simcrowd.render.group_colour`; people alone in a neutral grey here,
 so that they do not look like the white detections), severely occluded people dashed, fully
 occluded ones (no camera sees them) dotted and dimmed, and the noisy detections as thin
-white boxes with their track ids. The title sits on a dark strip. With ``predicted`` (a detector's groups at some frames), each predicted box gets a
-solid band in the colour of its predicted group, so right and wrong groupings can be
-told apart at a glance. Boxes across the panorama seam are drawn on both edges.
+white boxes with their track ids. The title sits on a dark strip. With ``predicted`` (a
+detector's groups at some frames), each predicted box gets a solid band in the colour of
+its predicted group (grey when predicted alone), so right and wrong groupings can be told
+apart at a glance. Boxes across the panorama seam are drawn on both edges.
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -105,6 +107,11 @@ def render_camera_frames(
         draw = ImageDraw.Draw(img)
         draw.rectangle([0, 0, size[0], horizon], fill=_SKY)
         pred = predicted.get(f) if predicted is not None else None
+        band = {}
+        if pred is not None:
+            sizes = Counter(pred.values())
+            # A predicted group of one (a person alone) gets the grey of people alone.
+            band = {i: (_ALONE if sizes[lab] == 1 else _PRED_PALETTE[lab % len(_PRED_PALETTE)]) for i, lab in pred.items()}
         # Farthest first, so nearer people are drawn on top.
         for r in sorted(range(ga, gb), key=lambda r: -gt.range[r]):
             group = int(gt.group[r])
@@ -117,9 +124,8 @@ def render_camera_frames(
                     _dashed_rect(draw, xy, colour)
                 else:
                     draw.rectangle(xy, outline=colour, width=2)
-                if pred is not None and predicted_on == "gt" and int(gt.person_id[r]) in pred:
-                    lab = pred[int(gt.person_id[r])]
-                    draw.rectangle([xy[0], xy[1], xy[2], xy[1] + 4], fill=_PRED_PALETTE[lab % len(_PRED_PALETTE)])
+                if predicted_on == "gt" and int(gt.person_id[r]) in band:
+                    draw.rectangle([xy[0], xy[1], xy[2], xy[1] + 4], fill=band[int(gt.person_id[r])])
         for r in range(da, db):
             tid = int(det.track_id[r])
             for b in _copies(det.boxes[r], W, rec.wrap):
@@ -127,9 +133,8 @@ def render_camera_frames(
                 if show_detections:
                     draw.rectangle(xy, outline=_DET, width=1)
                     draw.text((xy[0] + 1, xy[3] - 11), str(tid), fill=_DET)
-                if pred is not None and predicted_on == "detections" and tid in pred:
-                    lab = pred[tid]
-                    draw.rectangle([xy[0], xy[1] - 5, xy[2], xy[1] - 1], fill=_PRED_PALETTE[lab % len(_PRED_PALETTE)])
+                if predicted_on == "detections" and tid in band:
+                    draw.rectangle([xy[0], xy[1] - 5, xy[2], xy[1] - 1], fill=band[tid])
         label = f"frame {f}" if title is None else f"{title}  |  frame {f}"
         box = draw.textbbox((4, 3), label)
         draw.rectangle([0, 0, box[2] + 4, box[3] + 3], fill=_TITLE_BG)
