@@ -126,8 +126,12 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises many types for a corrupt file
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise GroupdetError(f"checkpoint {path}: cannot be read as a torch checkpoint ({msg})") from None
+        text = str(exc).strip()
+        if "Weights only load failed" in text:
+            msg = "not a torch file of plain data and tensors"
+        else:
+            msg = f"{type(exc).__name__}: {text.splitlines()[0][:160]}" if text else type(exc).__name__
+        raise GroupdetError(f"checkpoint {path}: cannot be read as a groupdet checkpoint ({msg})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise GroupdetError(f"checkpoint {path}: not a groupdet detector checkpoint (expected format {FORMAT!r})")
     version = payload.get("format_version")
