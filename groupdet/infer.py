@@ -187,7 +187,8 @@ class Detector:
                 start = stop
         return out  # type: ignore[return-value]
 
-    def _groups(self, affinity: np.ndarray, count: float) -> GroupPrediction:
+    def groups_from(self, affinity: np.ndarray, count: float) -> GroupPrediction:
+        """Groups from one window's affinity ``float32[n, n]`` and predicted count."""
         k = choose_k(affinity, count, self.k_mode)
         labels = spectral_clustering(affinity, k=k)
         return GroupPrediction(labels=labels, scores=person_confidence(affinity, labels), affinity=affinity)
@@ -198,7 +199,7 @@ class Detector:
 
     def predict_many(self, windows: Iterable[TrackWindow]) -> list[GroupPrediction]:
         """Groups of many windows, batched through the network; same results as :meth:`predict`."""
-        return [self._groups(a, c) for a, c in self.forward_windows(list(windows))]
+        return [self.groups_from(a, c) for a, c in self.forward_windows(list(windows))]
 
     def __repr__(self) -> str:
         return f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, config={self.config})"

@@ -134,7 +134,7 @@ def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow]) -> dict[str,
     for mode, det in det_by_mode.items():
         scores = GroupingScores()
         for w, (aff, count) in zip(windows, raw):
-            scores.add(det._groups(aff, count).labels, w.groups)
+            scores.add(det.groups_from(aff, count).labels, w.groups)
         out[mode] = scores.summary()
     net.train()
     return out
