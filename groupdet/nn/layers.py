@@ -15,6 +15,11 @@ import torch.nn.functional as F
 __all__ = ["TrackEncoder", "GraphTransformerLayer", "GATLayer"]
 
 
+def _dropout(x: torch.Tensor, p: float, training: bool) -> torch.Tensor:
+    """``F.dropout`` that costs nothing when it does nothing (inference, p = 0)."""
+    return F.dropout(x, p, True) if training and p > 0 else x
+
+
 class TrackEncoder(nn.Module):
     r"""Encodes each person's box track into a node feature with an LSTM
     (Hochreiter & Schmidhuber 1997), as in Jahangard et al. 2023, Sec. III-B.
@@ -125,13 +130,16 @@ class GraphTransformerLayer(nn.Module):
         w = w * mask[:, None, :, None].to(w.dtype)
         num = torch.einsum("bijh,bjhd->bihd", w, v.reshape(B, N, H, dk))
         h_att = (num / w.sum(2).unsqueeze(-1).clamp_min(1e-6)).reshape(B, N, D)
-        h = self.norm_h1(h + F.dropout(self.out_h(h_att), self.dropout, self.training))
-        h = self.norm_h2(h + F.dropout(self.ffn_h(h), self.dropout, self.training))
+        h = self.norm_h1(h + self._drop(self.out_h(h_att)))
+        h = self.norm_h2(h + self._drop(self.ffn_h(h)))
         if not self.update_edges:
             return h, None
-        e = self.norm_e1(e + F.dropout(self.out_e(score), self.dropout, self.training))
-        e = self.norm_e2(e + F.dropout(self.ffn_e(e), self.dropout, self.training))
+        e = self.norm_e1(e + self._drop(self.out_e(score)))
+        e = self.norm_e2(e + self._drop(self.ffn_e(e)))
         return h, e
+
+    def _drop(self, x: torch.Tensor) -> torch.Tensor:
+        return _dropout(x, self.dropout, self.training)
 
     def __repr__(self) -> str:
         return (
@@ -196,9 +204,12 @@ class GATLayer(nn.Module):
         alpha = torch.softmax(logits, dim=2)
         alpha = torch.nan_to_num(alpha)  # fully padded rows
         h_att = torch.einsum("bijh,bjhd->bihd", alpha, wh).reshape(B, N, D)
-        h = self.norm1(h + F.dropout(self.out(h_att), self.dropout, self.training))
-        h = self.norm2(h + F.dropout(self.ffn(h), self.dropout, self.training))
+        h = self.norm1(h + self._drop(self.out(h_att)))
+        h = self.norm2(h + self._drop(self.ffn(h)))
         return h, None
+
+    def _drop(self, x: torch.Tensor) -> torch.Tensor:
+        return _dropout(x, self.dropout, self.training)
 
     def __repr__(self) -> str:
         return f"{self.__class__.__name__}(dim={self.dim}, heads={self.heads}, ffn_mult={self.ffn_mult}, dropout={self.dropout})"
