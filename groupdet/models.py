@@ -9,7 +9,7 @@
 ``PATH``                                    a detector checkpoint file
 ==========================================  =================================================
 
-``pretrained`` and checkpoint paths may end in ``#count`` or ``#eigengap`` (how the learned
+``pretrained`` and checkpoint paths may end in ``#count``, ``#eigengap`` or ``#components`` (how the learned
 detector picks k, see :func:`groupdet.infer.load_detector`).
 """
 
@@ -27,8 +27,8 @@ __all__ = ["load_grouper", "parse_baseline_spec", "MODEL_FORMS"]
 
 MODEL_FORMS = (
     f"baseline:NAME[?KEY=VALUE&...] with NAME one of {', '.join(BASELINES)}",
-    "pretrained[#count|#eigengap]",
-    "a checkpoint path[#count|#eigengap]",
+    "pretrained[#count|#eigengap|#components]",
+    "a checkpoint path[#count|#eigengap|#components]",
 )
 
 
