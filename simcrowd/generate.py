@@ -299,7 +299,7 @@ def generate(
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=len(jobs), initial=len(skipped), unit="seq", desc="generate")
+        bar = tqdm(total=len(jobs), initial=len(skipped), unit="seq", desc="generate", disable=None)
 
     def on_done(name: str) -> None:
         made.append(name)

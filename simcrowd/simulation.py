@@ -669,7 +669,7 @@ class Simulation:
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=n_frames, unit="frame", desc=self.scenario.name, leave=False)
+            bar = tqdm(total=n_frames, unit="frame", desc=self.scenario.name, leave=False, disable=None)
         yield self.frame_state(0)
         for f in range(1, n_frames + 1):
             for _ in range(spf):
