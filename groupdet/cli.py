@@ -2,17 +2,15 @@
 
 Each sub-command lives in its own module ``groupdet.commands.<name>`` with two functions,
 ``add_arguments(parser)`` and ``run(args) -> int``; modules are imported only when their
-command runs, so ``groupdet --help`` stays fast.
+command runs (the dispatcher is :mod:`groupdet.commandline`, shared with ``simcrowd``).
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import logging
 import sys
 
 from . import __version__
+from .commandline import dispatch
 from .errors import GroupdetError
 from .tracks import WindowError
 
@@ -26,37 +24,13 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, object | None]:
-    parser = argparse.ArgumentParser(prog="groupdet", description=__doc__.splitlines()[0])
-    parser.add_argument("--version", action="version", version=f"groupdet {__version__}")
-    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    chosen = next((a for a in argv if not a.startswith("-")), None)
-    module = None
-    for name, (modname, help_) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_, description=help_)
-        if name == chosen:
-            module = importlib.import_module(modname)
-            module.add_arguments(p)
-    return parser, module
+def _error_code(exc: BaseException) -> int | None:
+    user_errors = (GroupdetError, WindowError, FileNotFoundError, IsADirectoryError, PermissionError)
+    return 1 if isinstance(exc, user_errors) else None
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser, module = build_parser(argv)
-    args = parser.parse_args(argv)
-    if module is None:
-        parser.print_help()
-        return 2
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
-    try:
-        return int(module.run(args) or 0)
-    except (GroupdetError, WindowError, FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        print(f"groupdet {args.command}: error: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print(f"groupdet {args.command}: interrupted", file=sys.stderr)
-        return 130
+    return dispatch("groupdet", __doc__.splitlines()[0], __version__, COMMANDS, argv, _error_code)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -6,10 +6,9 @@ Each sub-command lives in ``simcrowd.commands.<name>`` with ``add_arguments(pars
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import logging
 import sys
+
+from groupdet.commandline import dispatch
 
 from . import __version__
 
@@ -31,32 +30,12 @@ class UserError(Exception):
         self.code = code
 
 
+def _error_code(exc: BaseException) -> int | None:
+    return exc.code if isinstance(exc, UserError) else None
+
+
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(prog="simcrowd", description=__doc__.splitlines()[0])
-    parser.add_argument("--version", action="version", version=f"simcrowd {__version__}")
-    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    chosen = next((a for a in argv if not a.startswith("-")), None)
-    module = None
-    for name, (modname, help_) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_, description=help_)
-        if name == chosen:
-            module = importlib.import_module(modname)
-            module.add_arguments(p)
-    args = parser.parse_args(argv)
-    if module is None:
-        parser.print_help()
-        return 2
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
-    try:
-        return int(module.run(args) or 0)
-    except UserError as exc:
-        print(f"simcrowd {args.command}: error: {exc}", file=sys.stderr)
-        return exc.code
-    except KeyboardInterrupt:
-        print(f"simcrowd {args.command}: interrupted", file=sys.stderr)
-        return 130
+    return dispatch("simcrowd", __doc__.splitlines()[0], __version__, COMMANDS, argv, _error_code)
 
 
 if __name__ == "__main__":  # pragma: no cover

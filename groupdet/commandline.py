@@ -1,0 +1,66 @@
+"""The sub-command dispatcher shared by the ``groupdet`` and ``simcrowd`` command lines.
+
+Each sub-command lives in its own module with two functions, ``add_arguments(parser)`` and
+``run(args) -> int``. Modules are imported only when their command runs, so ``--help``
+stays fast. A user error is printed as one line ``PROG COMMAND: error: MESSAGE`` (no
+traceback) and turned into the exit code the caller's ``error_code`` gives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from typing import Callable, Mapping, Sequence
+
+__all__ = ["dispatch"]
+
+
+def dispatch(
+    prog: str,
+    description: str,
+    version: str,
+    commands: Mapping[str, tuple[str, str]],
+    argv: Sequence[str] | None,
+    error_code: Callable[[BaseException], int | None],
+) -> int:
+    """Parse ``argv``, run the chosen sub-command and return its exit code.
+
+    Args:
+        prog: program name, e.g. ``"groupdet"``.
+        description: one line for ``--help``.
+        version: printed by ``--version``.
+        commands: sub-command name -> (module path, one-line help).
+        argv: arguments without the program name (default ``sys.argv[1:]``).
+        error_code: maps an exception raised by a command to its exit code, or returns
+            None for exceptions that are bugs (re-raised with their traceback).
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser.add_argument("--version", action="version", version=f"{prog} {version}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    chosen = next((a for a in argv if not a.startswith("-")), None)
+    module = None
+    for name, (modname, help_) in commands.items():
+        p = sub.add_parser(name, help=help_, description=help_)
+        if name == chosen:
+            module = importlib.import_module(modname)
+            module.add_arguments(p)
+    args = parser.parse_args(argv)
+    if module is None:
+        parser.print_help()
+        return 2
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
+    try:
+        return int(module.run(args) or 0)
+    except KeyboardInterrupt:
+        print(f"{prog} {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        code = error_code(exc)
+        if code is None:
+            raise
+        print(f"{prog} {args.command}: error: {exc}", file=sys.stderr)
+        return code
