@@ -82,30 +82,79 @@ def kmeans_deterministic(x: np.ndarray, k: int, iters: int = 50) -> np.ndarray:
     Args:
         x: ``float[n, d]`` points.
         k: number of clusters, 1 <= k <= n.
+        iters: most Lloyd iterations (it stops earlier when no label changes).
 
     Returns:
         ``int64[n]`` labels in [0, k), canonical order (see :func:`canonical_labels`).
+
+    Vectorised: each step scores all points against all centres with one matrix product
+    (``|x|^2 + |c|^2 - 2 x.c``) and recomputes, from the exact differences
+    ``sum((x - c)^2)``, only the rows whose best and second-best scores lie within a
+    rounding margin of each other, so every decision (nearest centre, farthest point,
+    first index on ties) is the one the exact distances give. Centres are updated with one
+    sorted segment sum.
     """
+    x = np.asarray(x, np.float64)
     n = x.shape[0]
-    seeds = [0]
-    d2 = ((x - x[0]) ** 2).sum(axis=1)
-    for _ in range(1, k):
-        nxt = int(np.argmax(d2))
-        seeds.append(nxt)
-        d2 = np.minimum(d2, ((x - x[nxt]) ** 2).sum(axis=1))
+    k = int(k)
+    if n == 0:
+        return np.zeros(0, np.int64)
+    if not 1 <= k <= n:
+        raise ValueError(f"kmeans_deterministic: expected 1 <= k <= n={n}, got k={k}")
+    xx = np.einsum("ij,ij->i", x, x)
+    # Error of the matrix-product distances is about d * eps * (|x|^2 + |c|^2); this
+    # margin is orders of magnitude above it.
+    tol = 1e-8 * max(float(xx.max()), 1e-300)
+    seeds = _farthest_point_seeds(x, xx, k, tol)
     centers = x[seeds].copy()
     labels = np.full(n, -1)
     for _ in range(iters):
-        dist = ((x[:, None, :] - centers[None, :, :]) ** 2).sum(axis=2)
-        new = np.argmin(dist, axis=1)
+        new = _nearest_center(x, xx, centers, tol)
         if np.array_equal(new, labels):
             break
         labels = new
-        for c in range(k):
-            members = labels == c
-            if members.any():
-                centers[c] = x[members].mean(axis=0)
+        order = np.argsort(labels, kind="stable")  # members of a cluster in index order
+        present, starts, counts = np.unique(labels[order], return_index=True, return_counts=True)
+        sums = np.add.reduceat(x[order], starts, axis=0)
+        centers[present] = sums / counts[:, None]  # = x[members].mean(axis=0); empty keep theirs
     return canonical_labels(labels)
+
+
+def _exact_sq_dist(x: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``float64[m, p]``: ``sum((x_i - c_j)^2)`` from exact differences."""
+    return ((x[:, None, :] - c[None, :, :]) ** 2).sum(axis=2)
+
+
+def _nearest_center(x: np.ndarray, xx: np.ndarray, centers: np.ndarray, tol: float) -> np.ndarray:
+    """``int64[n]`` index of the nearest centre by exact squared distance (first on ties)."""
+    g = xx[:, None] + np.einsum("ij,ij->i", centers, centers)[None, :] - 2.0 * (x @ centers.T)
+    best = np.argmin(g, axis=1)
+    near = g <= g[np.arange(len(best)), best][:, None] + tol
+    unsure = np.flatnonzero(near.sum(axis=1) > 1)
+    if unsure.size:
+        best[unsure] = np.argmin(_exact_sq_dist(x[unsure], centers), axis=1)
+    return best
+
+
+def _farthest_point_seeds(x: np.ndarray, xx: np.ndarray, k: int, tol: float) -> list[int]:
+    """k seeds: row 0, then repeatedly the point farthest (exact squared distance) from the
+    seeds so far, the first such point on ties."""
+    seeds = [0]
+    if k == 1:
+        return seeds
+    g = xx[:, None] + xx[None, :] - 2.0 * (x @ x.T)  # approximate, refined below
+    dmin = g[0].copy()
+    for _ in range(1, k):
+        top = float(dmin.max())
+        cand = np.flatnonzero(dmin >= top - tol)
+        if cand.size == 1:
+            nxt = int(cand[0])
+        else:
+            exact = _exact_sq_dist(x[cand], x[seeds]).min(axis=1)
+            nxt = int(cand[np.argmax(exact)])
+        seeds.append(nxt)
+        np.minimum(dmin, g[nxt], out=dmin)
+    return seeds
 
 
 def spectral_clustering(affinity: np.ndarray, k: int | None = None, max_k: int | None = None) -> np.ndarray:

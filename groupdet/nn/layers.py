@@ -6,18 +6,47 @@ contribute to a real node's update, so a graph's output does not depend on the p
 
 from __future__ import annotations
 
+import functools
 import math
+from typing import Sequence
 
 import torch
 from torch import nn
 import torch.nn.functional as F
 
-__all__ = ["TrackEncoder", "GraphTransformerLayer", "GATLayer"]
+__all__ = ["TrackEncoder", "GraphTransformerLayer", "GATLayer", "EdgeBlock", "edge_blocks"]
+
+#: One block of the edge stream: graphs ``b0:b1``, rows (people i) ``i0:i1``, all columns j.
+EdgeBlock = tuple[int, int, int, int]
+
+#: Edges per block in the inference path: a block's widest intermediate (the edge FFN's
+#: hidden layer, ``ffn_mult * dim`` channels) then stays within a core's cache.
+EDGE_BLOCK = 8192
+
+
+def edge_blocks(B: int, N: int, edges: int = EDGE_BLOCK) -> list[EdgeBlock]:
+    """Split the ``B * N * N`` edges of a padded batch into blocks of about ``edges`` edges:
+    several whole graphs per block for small graphs, row ranges of one graph for large ones
+    (each block is a contiguous slice of a ``[B, N, N, ...]`` tensor)."""
+    if B == 0 or N == 0:
+        return []
+    if N * N <= edges:
+        g = max(1, edges // (N * N))
+        return [(b0, min(b0 + g, B), 0, N) for b0 in range(0, B, g)]
+    rows = max(1, edges // N)
+    return [(b, b + 1, i0, min(i0 + rows, N)) for b in range(B) for i0 in range(0, N, rows)]
 
 
 def _dropout(x: torch.Tensor, p: float, training: bool) -> torch.Tensor:
     """``F.dropout`` that costs nothing when it does nothing (inference, p = 0)."""
     return F.dropout(x, p, True) if training and p > 0 else x
+
+
+@functools.lru_cache(maxsize=16)
+def _head_indicator(heads: int, dk: int, dtype: torch.dtype) -> torch.Tensor:
+    """``[heads * dk, heads]``: 1 where channel c belongs to head h (c // dk == h)."""
+    with torch.inference_mode(False), torch.no_grad():
+        return torch.repeat_interleave(torch.eye(heads, dtype=dtype), dk, dim=0)
 
 
 class TrackEncoder(nn.Module):
@@ -140,6 +169,94 @@ class GraphTransformerLayer(nn.Module):
 
     def _drop(self, x: torch.Tensor) -> torch.Tensor:
         return _dropout(x, self.dropout, self.training)
+
+    def forward_blocks(
+        self,
+        h: torch.Tensor,
+        mask: torch.Tensor,
+        blocks: Sequence[EdgeBlock],
+        e_blocks: Sequence[torch.Tensor] | None = None,
+        affine: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None,
+    ) -> tuple[torch.Tensor, list[torch.Tensor] | None]:
+        r""":meth:`forward` for inference (eval mode, no autograd): the same math, with the
+        edge stream processed block by block so each block's intermediates stay in cache,
+        in place where possible, and without ever building the full ``[B, N, N, dim]``
+        edge tensor.
+
+        Args:
+            h: nodes ``float32[B, N, dim]``.
+            mask: ``bool[B, N]``.
+            blocks: the edge blocks (:func:`edge_blocks`) covering all ``B * N`` rows.
+            e_blocks: the edge input, one ``float32[(b1 - b0) * (i1 - i0) * N, dim]`` tensor
+                per block (rows in ``[b, i, j]`` order) (what the previous layer's ``forward_blocks`` returned), or None with
+                ``affine``.
+            affine: ``(dist float32[B, N, N], a float32[dim], c float32[dim])``: edge input
+                ``e_ij = dist_ij * a + c`` (the first layer, whose edges are a linear map of
+                the track distance); then ``E e_ij = dist_ij * (E a) + (E c + b_E)`` needs
+                no matrix product.
+
+        Returns:
+            ``(h', e')``: nodes ``float32[B, N, dim]`` and the edge output as blocks (None
+            when ``update_edges=False``).
+        """
+        if (e_blocks is None) == (affine is None):
+            raise ValueError("GraphTransformerLayer.forward_blocks: give exactly one of e_blocks and affine")
+        B, N, D = h.shape
+        H, dk = self.heads, D // self.heads
+        scale = 1.0 / math.sqrt(dk)
+        q, k, v = F.linear(h, self.qkv.weight, self.qkv.bias).split(D, dim=-1)
+        q = (q * scale).unsqueeze(2)  # [B, N, 1, D]
+        k = k.unsqueeze(1)  # [B, 1, N, D]
+        # Values with a column of ones (the attention's denominator comes out of the same
+        # product), zeroed on padded people (the mask), laid out [B, H, N, dk + 1].
+        va = F.pad(v.reshape(B, N, H, dk), (0, 1), value=1.0).mul_(mask.to(h.dtype)[:, :, None, None]).transpose(1, 2)
+        heads = _head_indicator(H, dk, h.dtype)  # [D, H]: sums channels per head
+        wE, bE = self.edge_proj.weight, self.edge_proj.bias
+        if affine is not None:
+            dist, a, c = affine
+            ea, ec = wE @ a, torch.addmv(bE, wE, c)
+        num = torch.empty(B, N, H, dk + 1, dtype=h.dtype)
+        out: list[torch.Tensor] | None = [] if self.update_edges else None
+        # Scratch reused by every block (fresh memory for each block costs page faults).
+        most = max(((b1 - b0) * (i1 - i0) * N for b0, b1, i0, i1 in blocks), default=0)
+        score_buf = torch.empty(most, D, dtype=h.dtype)
+        w_buf = torch.empty(most, H, dtype=h.dtype)
+        if out is not None:
+            t_buf = torch.empty(most, D, dtype=h.dtype)
+            f_buf = torch.empty(most, self.ffn_e[0].out_features, dtype=h.dtype)
+            w_oe, b_oe = self.out_e.weight.t(), self.out_e.bias if affine is None else self.out_e.bias + c
+            w_f1, b_f1 = self.ffn_e[0].weight.t(), self.ffn_e[0].bias
+            w_f2, b_f2 = self.ffn_e[3].weight.t(), self.ffn_e[3].bias
+        for idx, (b0, b1, i0, i1) in enumerate(blocks):
+            nb, r = b1 - b0, i1 - i0
+            m = nb * r * N
+            score = score_buf[:m]
+            if affine is not None:
+                d = dist[b0:b1, i0:i1].reshape(m, 1)
+                torch.addcmul(ec, d, ea, out=score)
+            else:
+                eb = e_blocks[idx]  # type: ignore[index]
+                torch.addmm(bE, eb, wE.t(), out=score)
+            # (Q_i K_j / sqrt(dk)) E_ij
+            score.view(nb, r, N, D).mul_(q[b0:b1, i0:i1]).mul_(k[b0:b1])
+            w = torch.mm(score, heads, out=w_buf[:m]).clamp_(-5.0, 5.0).exp_()
+            num[b0:b1, i0:i1] = torch.matmul(w.view(nb, r, N, H).permute(0, 3, 1, 2), va[b0:b1]).transpose(1, 2)
+            if out is not None:
+                t = torch.addmm(b_oe, score, w_oe, out=t_buf[:m])
+                if affine is not None:
+                    t.addcmul_(d, a)
+                else:
+                    t.add_(eb)
+                e1 = F.layer_norm(t, (D,), self.norm_e1.weight, self.norm_e1.bias, self.norm_e1.eps)
+                f = torch.addmm(b_f1, e1, w_f1, out=f_buf[:m]).relu_()
+                t = torch.addmm(b_f2, f, w_f2, out=t_buf[:m]).add_(e1)
+                out.append(F.layer_norm(t, (D,), self.norm_e2.weight, self.norm_e2.bias, self.norm_e2.eps))
+        h_att = (num[..., :dk] / num[..., dk:].clamp_min(1e-6)).reshape(B, N, D)
+        h = F.layer_norm(F.linear(h_att, self.out_h.weight, self.out_h.bias).add_(h), (D,), self.norm_h1.weight, self.norm_h1.bias, self.norm_h1.eps)
+        f = F.linear(h, self.ffn_h[0].weight, self.ffn_h[0].bias).relu_()
+        t = F.linear(f, self.ffn_h[3].weight, self.ffn_h[3].bias).add_(h)
+        h = F.layer_norm(t, (D,), self.norm_h2.weight, self.norm_h2.bias, self.norm_h2.eps)
+        return h, out
 
     def __repr__(self) -> str:
         return (

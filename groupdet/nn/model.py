@@ -7,10 +7,11 @@ from dataclasses import dataclass
 
 import torch
 from torch import nn
+import torch.nn.functional as F
 
 from .config import DetectorConfig
 from .features import NODE_FEATURES
-from .layers import GATLayer, GraphTransformerLayer, TrackEncoder
+from .layers import EDGE_BLOCK, GATLayer, GraphTransformerLayer, TrackEncoder, edge_blocks
 
 __all__ = ["DetectorOutput", "GroupDetectorNet"]
 
@@ -91,6 +92,12 @@ class GroupDetectorNet(nn.Module):
                 m.reset_parameters()
 
     def forward(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor) -> DetectorOutput:
+        if not (self.training or torch.is_grad_enabled() or torch.jit.is_tracing() or torch.jit.is_scripting()):
+            return self.forward_inference(x, dist, mask)
+        return self.forward_reference(x, dist, mask)
+
+    def forward_reference(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor) -> DetectorOutput:
+        """The straightforward dense implementation (training, autograd, ONNX export)."""
         c = self.config
         B, N = mask.shape
         maskf = mask.to(x.dtype)
@@ -117,6 +124,57 @@ class GroupDetectorNet(nn.Module):
             logits = self.affinity_mlp(torch.stack([de, dist], dim=-1))[..., 0]
 
         pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1) * (1.0 - torch.eye(N, dtype=x.dtype, device=x.device))
+        mean_d = (dist * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
+        pooled = torch.cat([self.count_nodes(hn.sum(1)), self.count_dist(mean_d.unsqueeze(-1))], dim=-1)
+        count = self.count_out(pooled)[..., 0]
+        return DetectorOutput(logits=logits, count=count)
+
+    def forward_inference(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor) -> DetectorOutput:
+        """:meth:`forward_reference` without autograd (``torch.no_grad`` or
+        ``torch.inference_mode``, eval mode): the same math and outputs up to float
+        rounding, faster. :meth:`forward` picks it by itself when no gradient is recorded.
+
+        The edge stream of the graph transformer runs in blocks of rows
+        (:meth:`~groupdet.nn.layers.GraphTransformerLayer.forward_blocks`): the first layer
+        reads its edges as the affine map ``edge_in(D)`` of the track distance, later layers
+        read the previous layer's blocks, and no ``[B, N, N, dim]`` tensor is built whole.
+        The feature distance comes from ``torch.cdist`` on exact differences.
+        """
+        if self.training or torch.is_grad_enabled():
+            raise RuntimeError("GroupDetectorNet.forward_inference: call it in eval mode under torch.no_grad or torch.inference_mode")
+        c = self.config
+        B, N = mask.shape
+        maskf = mask.to(x.dtype)
+        h = self.node_in(self.encoder(x)).mul_(maskf[..., None])
+        hn = h
+        if self.edge_in is None:
+            for layer in self.layers:
+                hn, _ = layer(hn, None, mask)
+        else:
+            blocks = edge_blocks(B, N, max(1, EDGE_BLOCK // c.ffn_mult * 2))
+            affine = (dist, self.edge_in.weight[:, 0], self.edge_in.bias)
+            e_blocks = None
+            for i, layer in enumerate(self.layers):
+                hn, e_blocks = layer.forward_blocks(hn, mask, blocks, e_blocks, affine if i == 0 else None)
+        hn = hn if c.no_residual else h + hn
+        hn = hn * maskf[..., None]
+
+        if c.no_euclidean:
+            first, rest = self.affinity_mlp[0], self.affinity_mlp[1:]
+            w_i, w_j, w_d = first.weight.split([c.dim, c.dim, 1], dim=1)
+            pre = (hn @ w_i.T).unsqueeze(2) + (hn @ w_j.T).unsqueeze(1) + dist.unsqueeze(-1) * w_d[:, 0] + first.bias
+            logits = rest(pre)[..., 0]
+            logits = 0.5 * (logits + logits.transpose(1, 2))
+        else:
+            dn = torch.cdist(hn, hn, compute_mode="donot_use_mm_for_euclid_dist")  # exact differences
+            de = torch.exp(-torch.sqrt(dn.square_().add_(1e-8)) * (1.0 / math.sqrt(c.dim))).neg_().add_(1.0)
+            first, second = self.affinity_mlp[0], self.affinity_mlp[2]
+            pre = torch.addcmul(first.bias, de.unsqueeze(-1), first.weight[:, 0])
+            pre.addcmul_(dist.unsqueeze(-1), first.weight[:, 1]).relu_()
+            logits = F.linear(pre, second.weight, second.bias)[..., 0]
+
+        pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1)
+        pair_mask.diagonal(dim1=1, dim2=2).zero_()
         mean_d = (dist * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
         pooled = torch.cat([self.count_nodes(hn.sum(1)), self.count_dist(mean_d.unsqueeze(-1))], dim=-1)
         count = self.count_out(pooled)[..., 0]

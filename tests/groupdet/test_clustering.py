@@ -104,3 +104,76 @@ def test_threshold_components_and_canonical_labels():
     assert threshold_components(d, 0.2).tolist() == [0, 1, 2, 3]  # strictly below
     assert threshold_components(np.zeros((0, 0)), 1).shape == (0,)
     assert canonical_labels(np.array([7, 3, 7, 9, 3])).tolist() == [0, 1, 0, 2, 1]
+
+
+# --- the vectorised k-means against the straightforward implementation it replaced ---------
+
+
+def reference_kmeans(x, k, iters=50):
+    """Lloyd's k-means with farthest-point seeding from row 0, written out plainly."""
+    n = x.shape[0]
+    seeds = [0]
+    d2 = ((x - x[0]) ** 2).sum(axis=1)
+    for _ in range(1, k):
+        nxt = int(np.argmax(d2))
+        seeds.append(nxt)
+        d2 = np.minimum(d2, ((x - x[nxt]) ** 2).sum(axis=1))
+    centers = x[seeds].copy()
+    labels = np.full(n, -1)
+    for _ in range(iters):
+        dist = ((x[:, None, :] - centers[None, :, :]) ** 2).sum(axis=2)
+        new = np.argmin(dist, axis=1)
+        if np.array_equal(new, labels):
+            break
+        labels = new
+        for c in range(k):
+            members = labels == c
+            if members.any():
+                centers[c] = x[members].mean(axis=0)
+    return canonical_labels(labels)
+
+
+def reference_spectral(affinity, k):
+    a = (affinity + affinity.T) / 2
+    np.fill_diagonal(a, 1.0)
+    inv = 1.0 / np.sqrt(a.sum(axis=1))
+    _, vecs = np.linalg.eigh(a * inv[:, None] * inv[None, :])
+    emb = vecs[:, ::-1][:, :k]
+    emb = emb / np.maximum(np.linalg.norm(emb, axis=1, keepdims=True), 1e-12)
+    return reference_kmeans(emb, k)
+
+
+@pytest.mark.parametrize("kind", ["normal", "lattice_ties", "unit_rows", "near_duplicates"])
+def test_kmeans_matches_the_reference_exactly(kind):
+    rng = np.random.default_rng({"normal": 0, "lattice_ties": 1, "unit_rows": 2, "near_duplicates": 3}[kind])
+    for _ in range(150):
+        n = int(rng.integers(2, 60))
+        k = int(rng.integers(1, n + 1))
+        d = int(rng.integers(1, 10))
+        if kind == "normal":
+            x = rng.normal(size=(n, d))
+        elif kind == "lattice_ties":  # many exactly equal distances: first-index tie rules matter
+            x = rng.integers(0, 3, size=(n, d)).astype(float)
+        elif kind == "unit_rows":
+            x = rng.normal(size=(n, d))
+            x /= np.linalg.norm(x, axis=1, keepdims=True)
+        else:
+            c = rng.normal(size=(max(1, k // 2), d))
+            x = c[rng.integers(0, len(c), n)] + rng.normal(0, 1e-9, (n, d))
+        np.testing.assert_array_equal(kmeans_deterministic(x, k), reference_kmeans(x, k))
+
+
+def test_spectral_clustering_matches_the_reference_on_random_affinities():
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        n = int(rng.integers(3, 90))
+        a = rng.random((n, n)) ** int(rng.integers(1, 10))
+        a = (a + a.T) / 2
+        k = int(rng.integers(2, n))
+        np.testing.assert_array_equal(spectral_clustering(a, k=k), reference_spectral(a, k))
+
+
+def test_kmeans_rejects_k_out_of_range():
+    with pytest.raises(ValueError, match="k"):
+        kmeans_deterministic(np.zeros((3, 2)), 4)
+    assert kmeans_deterministic(np.zeros((0, 2)), 1).shape == (0,)

@@ -6,9 +6,9 @@ import torch
 
 from groupdet.checkpoint import save_checkpoint
 from groupdet.errors import GroupdetError
-from groupdet.clustering import threshold_components
+from groupdet.clustering import spectral_clustering, threshold_components
 from groupdet.infer import Detector, choose_k, count_components, load_detector, person_confidence, pretrained_path
-from groupdet.nn import DetectorConfig, GroupDetectorNet
+from groupdet.nn import DetectorConfig, GroupDetectorNet, collate
 from groupdet.nn.synthetic import random_walk_windows
 from groupdet.predict import Grouper
 
@@ -102,3 +102,32 @@ def test_count_components_matches_scipy():
             assert count_components(a) == want
     chain = np.eye(6, k=1, dtype=bool)  # 0-1-2-3-4-5, labels must travel the whole chain
     assert count_components(chain) == 1
+
+
+@pytest.fixture
+def one_thread():
+    """The reference network at one torch thread, like the detector (restored afterwards)."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(old)
+
+
+@pytest.mark.parametrize("k_mode", ["count", "components", "eigengap"])
+def test_detector_matches_the_reference_network(k_mode, one_thread):
+    """The inference path (blocked edge stream, fused ops) gives the reference network's
+    affinities within float rounding and the same groups."""
+    torch.manual_seed(1)
+    net = GroupDetectorNet(DetectorConfig(dim=32, heads=4, layers=2))
+    det = Detector(net, k_mode=k_mode)
+    ws = random_walk_windows(np.random.default_rng(3), 10, (2, 25)) + random_walk_windows(np.random.default_rng(4), 1, 120)
+    for w, p in zip(ws, det.predict_many(ws)):
+        b = collate([w], net.config)
+        with torch.no_grad():
+            ref = net.forward_reference(b.x, b.dist, b.mask)
+        a = ref.affinity[0].numpy()
+        a = (a + a.T) * np.float32(0.5)
+        np.fill_diagonal(a, 1.0)
+        np.testing.assert_allclose(p.affinity, a, atol=1e-5, rtol=0)
+        k = choose_k(a, float(ref.count[0]), k_mode)
+        np.testing.assert_array_equal(p.labels, spectral_clustering(a, k=k))

@@ -126,3 +126,55 @@ def test_group_targets_make_unknown_people_singletons():
     np.testing.assert_array_equal(group_targets(w), [0, 1])
     w2 = w.with_groups([-1, 7])
     np.testing.assert_array_equal(group_targets(w2), [0, 1])
+
+
+# --- the inference path against the reference implementation --------------------------------
+
+SHIPPED_SIZE = DetectorConfig(dim=32, heads=4, layers=2)
+
+
+@pytest.mark.parametrize(
+    "cfg",
+    [SHIPPED_SIZE, DetectorConfig(dim=16, heads=4, layers=3, lstm_hidden=8, ffn_mult=3)]
+    + [TINY.with_ablation(a) for a in ABLATIONS],
+    ids=lambda c: f"dim{c.dim}-L{c.layers}-{c.ablation or 'full'}",
+)
+def test_inference_path_equals_reference(cfg):
+    net = _net(cfg, seed=3)
+    rng = np.random.default_rng(4)
+    # a batch of small padded graphs (several graphs per edge block) and one graph large
+    # enough to be split into row blocks
+    batches = [[random_walk_window(rng, n) for n in (5, 1, 23, 12, 2, 30)], [random_walk_window(rng, 130, area=25.0)]]
+    for ws in batches:
+        b = collate(ws, cfg)
+        with torch.no_grad():
+            ref = net.forward_reference(b.x, b.dist, b.mask)
+            fast = net(b.x, b.dist, b.mask)
+        with torch.inference_mode():
+            fast2 = net(b.x, b.dist, b.mask)
+        real = b.mask[:, :, None] & b.mask[:, None, :]
+        for out in (fast, fast2):
+            assert torch.allclose(out.affinity[real], ref.affinity[real], atol=1e-5, rtol=0)
+            assert torch.allclose(out.count, ref.count, atol=1e-4, rtol=0)
+
+
+def test_forward_uses_the_reference_when_recording_gradients():
+    net = _net()
+    b = collate([random_walk_window(np.random.default_rng(5), 6)], TINY)
+    out = net(b.x, b.dist, b.mask)
+    assert out.logits.requires_grad  # training still gets the differentiable path
+    out.logits.sum().backward()
+    assert net.layers[0].qkv.weight.grad is not None
+    with pytest.raises(RuntimeError, match="no_grad"):
+        net.forward_inference(b.x, b.dist, b.mask)
+
+
+@pytest.mark.parametrize("B, N, edges", [(1, 1, 8), (3, 4, 40), (2, 50, 400), (5, 7, 10), (0, 3, 10)])
+def test_edge_blocks_cover_every_row_once(B, N, edges):
+    from groupdet.nn.layers import edge_blocks
+
+    seen = np.zeros((B, N), int)
+    for b0, b1, i0, i1 in edge_blocks(B, N, edges):
+        assert (b1 - b0 == 1) or (i0, i1) == (0, N)  # contiguous in a [B, N, N, ...] tensor
+        seen[b0:b1, i0:i1] += 1
+    assert (seen == 1).all()
