@@ -10,7 +10,12 @@ none of these changes who walks with whom:
 - box jitter: centres move by Gaussian noise of ``jitter`` x the box size, sizes scale by
   ``exp(N(0, jitter))``;
 - frame dropout: every non-key-frame box is dropped with probability ``dropout`` (a track
-  gap, as a tracker would leave).
+  gap, as a tracker would leave);
+- crop (``crop`` = m > 0): a window of more than m people keeps the m people whose
+  key-frame centres are nearest to a randomly chosen person's (around the panorama for
+  ``wrap``), i.e. a local view of a dense crowd. A subset of a group is still a group, so
+  the labels stay exact; it matches dense simulated crowds to the few people in view of a
+  real scene and bounds the cost of a training step (dense ``m x m`` edges).
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ import numpy as np
 from .nn.config import ConfigError
 from .tracks import TrackWindow
 
-__all__ = ["AugmentConfig", "augment_window", "flip", "rotate", "circular_shift", "jitter_boxes", "drop_frames"]
+__all__ = ["AugmentConfig", "augment_window", "flip", "rotate", "circular_shift", "jitter_boxes", "drop_frames", "crop_nearest"]
 
 
 @dataclass(frozen=True)
@@ -36,6 +41,8 @@ class AugmentConfig:
         shift: probability of a circular shift (panoramas only).
         jitter: box jitter, relative to the box size.
         dropout: per-box probability of dropping a non-key frame.
+        crop: most people per window (0 = no crop): larger windows keep the ``crop`` people
+            nearest to a random one at the key frame.
     """
 
     flip: float = 0.5
@@ -43,9 +50,14 @@ class AugmentConfig:
     shift: float = 1.0
     jitter: float = 0.03
     dropout: float = 0.1
+    crop: int = 0
 
     def __post_init__(self) -> None:
+        if isinstance(self.crop, bool) or not isinstance(self.crop, int) or self.crop < 0:
+            raise ConfigError(f"AugmentConfig.crop: expected an integer >= 0, got {self.crop!r}")
         for name, value in asdict(self).items():
+            if name == "crop":
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
                 raise ConfigError(f"AugmentConfig.{name}: expected a number in [0, 1], got {value!r}")
 
@@ -116,14 +128,42 @@ def drop_frames(window: TrackWindow, rng: np.random.Generator, rate: float) -> T
     return _with_boxes(window, window.boxes, window.present & keep)
 
 
+def _key_centres(window: TrackWindow) -> np.ndarray:
+    """``float64[n, 2]``: each person's centre at their last present frame."""
+    c = window.centers.astype(np.float64)
+    last = np.where(window.present.any(axis=1), window.T - 1 - np.argmax(window.present[:, ::-1], axis=1), window.T - 1)
+    out = c[np.arange(window.n), last]
+    return np.nan_to_num(out, nan=0.0)
+
+
+def crop_nearest(window: TrackWindow, anchor: int, size: int) -> TrackWindow:
+    """Keep the ``size`` people nearest to person ``anchor`` (key-frame centres; along the
+    panorama's circle for ``wrap``, the anchor first among ties); unchanged if ``n <= size``.
+    People keep their original order."""
+    if window.n <= size:
+        return window
+    c = _key_centres(window)
+    d = c - c[anchor]
+    if window.wrap:
+        W = float(window.image_size[0])
+        d[:, 0] = (d[:, 0] + W / 2) % W - W / 2
+    dist = np.hypot(d[:, 0], d[:, 1])
+    dist[anchor] = -1.0
+    keep = np.sort(np.argsort(dist, kind="stable")[:size])
+    return window.subset(keep)
+
+
 def augment_window(window: TrackWindow, rng: np.random.Generator, config: AugmentConfig) -> TrackWindow:
     """Apply the augmentations of ``config`` in a fixed order, every draw from ``rng``.
 
-    The number of draws does not depend on the window's content, only on its shape, so the
-    same seed gives the same augmentations bit for bit.
+    The number of draws does not depend on the window's content, only on its shape and the
+    config, so the same seed gives the same augmentations bit for bit. The crop (if any)
+    comes first, so the other augmentations draw for the cropped window only.
     """
     if window.n == 0:
         return window
+    if config.crop > 0:
+        window = crop_nearest(window, min(int(rng.random() * window.n), window.n - 1), config.crop)
     u = rng.random(3)
     angle = rng.uniform(0.0, 2.0 * np.pi)
     offset = rng.uniform(0.0, window.image_size[0]) if window.image_size is not None else 0.0

@@ -46,6 +46,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--w-eig", type=float, default=lw.eig, help="eig loss weight")
     parser.add_argument("--w-count", type=float, default=lw.count, help="count MSE weight")
     parser.add_argument("--no-augment", action="store_true", help="switch all augmentations off")
+    parser.add_argument("--crop", type=int, default=0, metavar="M",
+                        help="training windows of more than M people keep the M nearest to a random one (0 = off)")
     parser.add_argument("--train-key-every", type=int, default=1, help="ETH/UCY training windows every K steps")
     parser.add_argument("--no-progress", action="store_true")
 
@@ -75,6 +77,8 @@ def _train_windows(spec: str, key_every: int) -> list:
 def run(args: argparse.Namespace) -> int:
     from ..train import TrainConfig, TrainingSet, train
 
+    if args.crop < 0:
+        raise GroupdetError(f"--crop: expected an integer >= 0, got {args.crop}")
     if args.train_key_every < 1:
         raise GroupdetError(f"--train-key-every: expected >= 1, got {args.train_key_every}")
     model = DetectorConfig(
@@ -87,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
         lr_patience=args.lr_patience,
         seed=args.seed,
         loss=LossConfig(bce=args.w_bce, eig=args.w_eig, count=args.w_count),
-        augment=AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0) if args.no_augment else AugmentConfig(),
+        augment=(AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=args.crop) if args.no_augment
+                 else AugmentConfig(crop=args.crop)),
     )
     sets = []
     for text in args.data:
