@@ -21,7 +21,7 @@ EdgeBlock = tuple[int, int, int, int]
 
 #: Edges per block in the inference path: a block's widest intermediate (the edge FFN's
 #: hidden layer, ``ffn_mult * dim`` channels) then stays within a core's cache.
-EDGE_BLOCK = 8192
+EDGE_BLOCK = 16384
 
 
 def edge_blocks(B: int, N: int, edges: int = EDGE_BLOCK) -> list[EdgeBlock]:
@@ -47,6 +47,11 @@ def _head_indicator(heads: int, dk: int, dtype: torch.dtype) -> torch.Tensor:
     """``[heads * dk, heads]``: 1 where channel c belongs to head h (c // dk == h)."""
     with torch.inference_mode(False), torch.no_grad():
         return torch.repeat_interleave(torch.eye(heads, dtype=dtype), dk, dim=0)
+
+
+def _head(buf: torch.Tensor | None, m: int) -> torch.Tensor | None:
+    """The first m rows of a scratch buffer (None: let the op allocate)."""
+    return None if buf is None else buf[:m]
 
 
 class TrackEncoder(nn.Module):
@@ -215,41 +220,52 @@ class GraphTransformerLayer(nn.Module):
         if affine is not None:
             dist, a, c = affine
             ea, ec = wE @ a, torch.addmv(bE, wE, c)
-        num = torch.empty(B, N, H, dk + 1, dtype=h.dtype)
         out: list[torch.Tensor] | None = [] if self.update_edges else None
-        # Scratch reused by every block (fresh memory for each block costs page faults).
-        most = max(((b1 - b0) * (i1 - i0) * N for b0, b1, i0, i1 in blocks), default=0)
-        score_buf = torch.empty(most, D, dtype=h.dtype)
-        w_buf = torch.empty(most, H, dtype=h.dtype)
         if out is not None:
-            t_buf = torch.empty(most, D, dtype=h.dtype)
-            f_buf = torch.empty(most, self.ffn_e[0].out_features, dtype=h.dtype)
             w_oe, b_oe = self.out_e.weight.t(), self.out_e.bias if affine is None else self.out_e.bias + c
             w_f1, b_f1 = self.ffn_e[0].weight.t(), self.ffn_e[0].bias
             w_f2, b_f2 = self.ffn_e[3].weight.t(), self.ffn_e[3].bias
+        single = len(blocks) == 1
+        if single:  # one block: no scratch, no slicing (small graphs: few ops matter most)
+            score_buf = w_buf = t_buf = f_buf = None
+        else:
+            # Scratch reused by every block (fresh memory for each block costs page faults).
+            num = torch.empty(B, N, H, dk + 1, dtype=h.dtype)
+            most = max((b1 - b0) * (i1 - i0) * N for b0, b1, i0, i1 in blocks)
+            score_buf = torch.empty(most, D, dtype=h.dtype)
+            w_buf = torch.empty(most, H, dtype=h.dtype)
+            if out is not None:
+                t_buf = torch.empty(most, D, dtype=h.dtype)
+                f_buf = torch.empty(most, self.ffn_e[0].out_features, dtype=h.dtype)
         for idx, (b0, b1, i0, i1) in enumerate(blocks):
             nb, r = b1 - b0, i1 - i0
             m = nb * r * N
-            score = score_buf[:m]
             if affine is not None:
-                d = dist[b0:b1, i0:i1].reshape(m, 1)
-                torch.addcmul(ec, d, ea, out=score)
+                d = (dist if single else dist[b0:b1, i0:i1]).reshape(m, 1)
+                score = torch.addcmul(ec, d, ea, out=_head(score_buf, m))
             else:
                 eb = e_blocks[idx]  # type: ignore[index]
-                torch.addmm(bE, eb, wE.t(), out=score)
+                score = torch.addmm(bE, eb, wE.t(), out=_head(score_buf, m))
             # (Q_i K_j / sqrt(dk)) E_ij
-            score.view(nb, r, N, D).mul_(q[b0:b1, i0:i1]).mul_(k[b0:b1])
-            w = torch.mm(score, heads, out=w_buf[:m]).clamp_(-5.0, 5.0).exp_()
-            num[b0:b1, i0:i1] = torch.matmul(w.view(nb, r, N, H).permute(0, 3, 1, 2), va[b0:b1]).transpose(1, 2)
+            if single:
+                score.view(nb, r, N, D).mul_(q).mul_(k)
+            else:
+                score.view(nb, r, N, D).mul_(q[b0:b1, i0:i1]).mul_(k[b0:b1])
+            w = torch.mm(score, heads, out=_head(w_buf, m)).clamp_(-5.0, 5.0).exp_()
+            att = torch.matmul(w.view(nb, r, N, H).permute(0, 3, 1, 2), va if single else va[b0:b1]).transpose(1, 2)
+            if single:
+                num = att
+            else:
+                num[b0:b1, i0:i1] = att
             if out is not None:
-                t = torch.addmm(b_oe, score, w_oe, out=t_buf[:m])
+                t = torch.addmm(b_oe, score, w_oe, out=_head(t_buf, m))
                 if affine is not None:
                     t.addcmul_(d, a)
                 else:
                     t.add_(eb)
                 e1 = F.layer_norm(t, (D,), self.norm_e1.weight, self.norm_e1.bias, self.norm_e1.eps)
-                f = torch.addmm(b_f1, e1, w_f1, out=f_buf[:m]).relu_()
-                t = torch.addmm(b_f2, f, w_f2, out=t_buf[:m]).add_(e1)
+                f = torch.addmm(b_f1, e1, w_f1, out=_head(f_buf, m)).relu_()
+                t = torch.addmm(b_f2, f, w_f2, out=_head(t_buf, m)).add_(e1)
                 out.append(F.layer_norm(t, (D,), self.norm_e2.weight, self.norm_e2.bias, self.norm_e2.eps))
         h_att = (num[..., :dk] / num[..., dk:].clamp_min(1e-6)).reshape(B, N, D)
         h = F.layer_norm(F.linear(h_att, self.out_h.weight, self.out_h.bias).add_(h), (D,), self.norm_h1.weight, self.norm_h1.bias, self.norm_h1.eps)

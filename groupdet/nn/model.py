@@ -167,7 +167,8 @@ class GroupDetectorNet(nn.Module):
             logits = 0.5 * (logits + logits.transpose(1, 2))
         else:
             dn = torch.cdist(hn, hn, compute_mode="donot_use_mm_for_euclid_dist")  # exact differences
-            de = torch.exp(-torch.sqrt(dn.square_().add_(1e-8)) * (1.0 / math.sqrt(c.dim))).neg_().add_(1.0)
+            # D_E = 1 - exp(-sqrt(d^2 + 1e-8) / sqrt(dim)), in place
+            de = dn.square_().add_(1e-8).sqrt_().mul_(-1.0 / math.sqrt(c.dim)).exp_().neg_().add_(1.0)
             first, second = self.affinity_mlp[0], self.affinity_mlp[2]
             pre = torch.addcmul(first.bias, de.unsqueeze(-1), first.weight[:, 0])
             pre.addcmul_(dist.unsqueeze(-1), first.weight[:, 1]).relu_()
