@@ -114,10 +114,16 @@ def kmeans_deterministic(x: np.ndarray, k: int, iters: int = 50) -> np.ndarray:
             break
         labels = new
         order = np.argsort(labels, kind="stable")  # members of a cluster in index order
-        present, starts, counts = np.unique(labels[order], return_index=True, return_counts=True)
+        counts = np.bincount(labels, minlength=k)
+        present = np.flatnonzero(counts)
+        starts = (np.cumsum(counts) - counts)[present]
         sums = np.add.reduceat(x[order], starts, axis=0)
-        centers[present] = sums / counts[:, None]  # = x[members].mean(axis=0); empty keep theirs
+        centers[present] = sums / counts[present, None]  # = x[members].mean(axis=0); empty keep theirs
     return canonical_labels(labels)
+
+
+#: Below this many point-centre pairs the exact distances are cheaper than the matrix product.
+_SMALL = 64
 
 
 def _exact_sq_dist(x: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -127,6 +133,8 @@ def _exact_sq_dist(x: np.ndarray, c: np.ndarray) -> np.ndarray:
 
 def _nearest_center(x: np.ndarray, xx: np.ndarray, centers: np.ndarray, tol: float) -> np.ndarray:
     """``int64[n]`` index of the nearest centre by exact squared distance (first on ties)."""
+    if x.shape[0] * centers.shape[0] <= _SMALL:
+        return np.argmin(_exact_sq_dist(x, centers), axis=1)
     g = xx[:, None] + np.einsum("ij,ij->i", centers, centers)[None, :] - 2.0 * (x @ centers.T)
     best = np.argmin(g, axis=1)
     near = g <= g[np.arange(len(best)), best][:, None] + tol
@@ -141,6 +149,13 @@ def _farthest_point_seeds(x: np.ndarray, xx: np.ndarray, k: int, tol: float) -> 
     seeds so far, the first such point on ties."""
     seeds = [0]
     if k == 1:
+        return seeds
+    if x.shape[0] * k <= _SMALL:  # few points: the exact distances directly
+        d2 = ((x - x[0]) ** 2).sum(axis=1)
+        for _ in range(1, k):
+            nxt = int(np.argmax(d2))
+            seeds.append(nxt)
+            d2 = np.minimum(d2, ((x - x[nxt]) ** 2).sum(axis=1))
         return seeds
     g = xx[:, None] + xx[None, :] - 2.0 * (x @ x.T)  # approximate, refined below
     dmin = g[0].copy()

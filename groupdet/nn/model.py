@@ -15,6 +15,10 @@ from .layers import EDGE_BLOCK, GATLayer, GraphTransformerLayer, TrackEncoder, e
 
 __all__ = ["DetectorOutput", "GroupDetectorNet"]
 
+#: Up to this many edges (B * N * N) the plain dense forward is as fast as the blocked
+#: inference path (per-op overhead dominates), so ``forward`` keeps it.
+SMALL_EDGES = 64
+
 
 @dataclass(frozen=True, eq=False)
 class DetectorOutput:
@@ -92,7 +96,12 @@ class GroupDetectorNet(nn.Module):
                 m.reset_parameters()
 
     def forward(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor) -> DetectorOutput:
-        if not (self.training or torch.is_grad_enabled() or torch.jit.is_tracing() or torch.jit.is_scripting()):
+        """:meth:`forward_inference` when no gradient is recorded (eval mode, ``torch.no_grad``
+        or ``torch.inference_mode``, not tracing) and the batch has more than
+        :data:`SMALL_EDGES` edges, else :meth:`forward_reference`; both give the same
+        outputs up to float rounding."""
+        fast = not (self.training or torch.is_grad_enabled() or torch.jit.is_tracing() or torch.jit.is_scripting())
+        if fast and mask.shape[0] * mask.shape[1] ** 2 > SMALL_EDGES:
             return self.forward_inference(x, dist, mask)
         return self.forward_reference(x, dist, mask)
 
