@@ -46,7 +46,7 @@ from scipy.sparse.csgraph import connected_components
 from .clustering import canonical_labels, spectral_clustering
 from .distance import track_distance
 from .errors import SpecError
-from .predict import GroupPrediction
+from .predict import GroupPrediction, person_confidence
 from .tracks import TrackWindow
 
 __all__ = [
@@ -63,26 +63,6 @@ __all__ = [
 
 
 # ----------------------------------------------------------------------------- helpers
-def person_confidence(affinity: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """``float32[n]`` grouping confidence in [0, 1] (definition in the module docstring).
-
-    Args:
-        affinity: ``float[n, n]`` in [0, 1].
-        labels: ``int64[n]`` predicted groups.
-    """
-    n = len(labels)
-    if n <= 1:
-        return np.ones(n, np.float32)
-    a = np.asarray(affinity, np.float64).copy()
-    np.fill_diagonal(a, 0.0)
-    same = labels[:, None] == labels[None, :]
-    np.fill_diagonal(same, False)
-    mates = same.sum(1)
-    cohesion = (a * same).sum(1) / np.maximum(mates, 1)
-    alone = 1.0 - a.max(1)
-    return np.clip(np.where(mates > 0, cohesion, alone), 0.0, 1.0).astype(np.float32)
-
-
 def _times(window: TrackWindow) -> np.ndarray:
     """``float64[T]``: frame times in seconds (frame steps when fps is unknown)."""
     t = window.frames.astype(np.float64)

@@ -37,7 +37,7 @@ from .distance import track_distance
 from .errors import GroupdetError
 from .nn.features import collate
 from .nn.model import GroupDetectorNet
-from .predict import GroupPrediction
+from .predict import GroupPrediction, person_confidence
 from .tracks import TrackWindow
 
 __all__ = ["Detector", "load_detector", "pretrained_path", "person_confidence", "choose_k", "count_components"]
@@ -49,26 +49,6 @@ EDGE_BUDGET = 1 << 17
 def pretrained_path() -> Path:
     """Path of the checkpoint shipped in ``groupdet/weights/pretrained.pt``."""
     return Path(str(resources.files("groupdet") / "weights" / "pretrained.pt"))
-
-
-def person_confidence(affinity: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """``float32[n]`` confidence per person (definition in the module docstring).
-
-    Args:
-        affinity: ``float[n, n]`` in [0, 1].
-        labels: ``int64[n]`` predicted groups.
-    """
-    n = len(labels)
-    if n <= 1:
-        return np.ones(n, np.float32)
-    a = np.asarray(affinity, np.float64).copy()
-    np.fill_diagonal(a, 0.0)
-    same = labels[:, None] == labels[None, :]
-    np.fill_diagonal(same, False)
-    mates = same.sum(1)
-    cohesion = (a * same).sum(1) / np.maximum(mates, 1)
-    alone = 1.0 - a.max(1)
-    return np.clip(np.where(mates > 0, cohesion, alone), 0.0, 1.0).astype(np.float32)
 
 
 def choose_k(affinity: np.ndarray, count: float, k_mode: str) -> int:
