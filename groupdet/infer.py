@@ -13,11 +13,11 @@
    (``k_mode="components"``: the number of groups the pairwise decisions imply).
    Deterministic: the same window always gives the same groups.
 
-**Confidence per person** (``GroupPrediction.scores``, the det file's box score): for a
-member of a predicted group of two or more, the mean predicted affinity to the other
-members of its group; for a person predicted alone, one minus the largest affinity to
-anyone else; 1 for a window of one person. It reads "how sure is the model that this
-person belongs exactly where it was put".
+**Confidence per person** (``GroupPrediction.scores``, the det file's box score): the
+key-frame box score times :func:`groupdet.predict.person_confidence` of the predicted
+affinity (the baselines' definition too): for a member of a predicted group of two or
+more, the mean affinity to the other members of its group; for a person predicted alone,
+one minus the largest affinity to anyone else; 1 for a window of one person.
 """
 
 from __future__ import annotations
@@ -167,11 +167,20 @@ class Detector:
                 start = stop
         return out  # type: ignore[return-value]
 
-    def groups_from(self, affinity: np.ndarray, count: float) -> GroupPrediction:
-        """Groups from one window's affinity ``float32[n, n]`` and predicted count."""
+    def groups_from(
+        self, affinity: np.ndarray, count: float, box_scores: np.ndarray | None = None
+    ) -> GroupPrediction:
+        """Groups from one window's affinity ``float32[n, n]`` and predicted count.
+
+        ``box_scores`` (``float32[n]``, the key-frame detection confidences) multiply the
+        grouping confidence, so that in the toolkit's det file a doubtful box ranks low.
+        """
         k = choose_k(affinity, count, self.k_mode)
         labels = spectral_clustering(affinity, k=k)
-        return GroupPrediction(labels=labels, scores=person_confidence(affinity, labels), affinity=affinity)
+        scores = person_confidence(affinity, labels)
+        if box_scores is not None:
+            scores = scores * np.asarray(box_scores, np.float32)
+        return GroupPrediction(labels=labels, scores=scores, affinity=affinity)
 
     def predict(self, window: TrackWindow) -> GroupPrediction:
         """Groups of one window."""
@@ -179,7 +188,10 @@ class Detector:
 
     def predict_many(self, windows: Iterable[TrackWindow]) -> list[GroupPrediction]:
         """Groups of many windows, batched through the network; same results as :meth:`predict`."""
-        return [self.groups_from(a, c) for a, c in self.forward_windows(list(windows))]
+        windows = list(windows)
+        return [
+            self.groups_from(a, c, w.key_scores) for w, (a, c) in zip(windows, self.forward_windows(windows))
+        ]
 
     def __repr__(self) -> str:
         return f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, config={self.config})"
