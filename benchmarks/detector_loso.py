@@ -10,6 +10,14 @@ the full model, or an ablation name). Then::
 prints, per scene and model, group-match F1 at T = 2/3 and T = 1, G-MITRE F1 and pairwise
 F1 over all windows and over the windows with a labelled group. Baselines run with their
 default parameters.
+
+Several training protocols side by side: ``--runs LABEL=RUNS`` (repeatable; the label
+goes into the model names, e.g. ``detector[sim+ucy]``), and ``--checkpoint LABEL=CKPT``
+(repeatable) for one checkpoint scored on every scene, e.g. a model trained on simulated
+crowds only (zero-shot on each UCY scene) or the shipped one (in-sample)::
+
+    python benchmarks/detector_loso.py --runs ucy=runs/loso --runs sim+ucy=runs/loso_mix \
+        --checkpoint sim-only=runs/sim_only/best.pt --markdown
 """
 
 from __future__ import annotations
@@ -48,26 +56,50 @@ def _row(report) -> dict:
     return out
 
 
+def _labelled(text: str, what: str, optional: bool) -> tuple[str | None, Path]:
+    label, sep, path = text.partition("=")
+    if not sep:
+        if not optional:
+            raise SystemExit(f"detector_loso.py: error: {what}: expected LABEL=PATH")
+        return None, Path(text)
+    if not label or not path:
+        raise SystemExit(f"detector_loso.py: error: {what}: expected LABEL=PATH")
+    return label, Path(path)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", required=True, type=Path, help="RUNS/VARIANT/SCENE/best.pt")
+    ap.add_argument("--runs", action="append", default=[], metavar="[LABEL=]RUNS", help="RUNS/VARIANT/SCENE/best.pt (repeatable)")
+    ap.add_argument("--checkpoint", action="append", default=[], metavar="LABEL=CKPT",
+                    help="one checkpoint scored on every scene (repeatable)")
+    ap.add_argument("--no-baselines", action="store_true", help="skip the baseline rows")
     ap.add_argument("--json", default=None, metavar="OUT")
     ap.add_argument("--markdown", action="store_true", help="print markdown tables")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     variants = ["none", *ABLATIONS]
+    runs = [_labelled(text, f"--runs {text!r}", optional=True) for text in args.runs]
+    checkpoints = [_labelled(text, f"--checkpoint {text!r}", optional=False) for text in args.checkpoint]
+    if not runs and not checkpoints:
+        ap.error("give at least one --runs or --checkpoint")
     results: dict[str, dict[str, dict]] = {}
     for scene in SCENES:
         samples = load_samples(f"ucy:{scene}")
         models = []
-        for v in variants:
+        for label, root in runs:
+            tag = "" if label is None else f"[{label}]"
+            for v in variants:
+                for suffix in ("", "#count", "#eigengap", "#components"):
+                    ckpt = root / v / scene / "best.pt"
+                    if ckpt.is_file():
+                        models.append((f"detector{tag}{'' if v == 'none' else '-' + v}{suffix}", f"{ckpt}{suffix}"))
+                    if v != "none":
+                        break
+        for label, ckpt in checkpoints:
             for suffix in ("", "#count", "#eigengap", "#components"):
-                ckpt = args.runs / v / scene / "best.pt"
-                if ckpt.is_file():
-                    models.append((f"detector{'' if v == 'none' else '-' + v}{suffix}", f"{ckpt}{suffix}"))
-                if v != "none":
-                    break
-        models += [(b, b) for b in BASELINES]
+                models.append((f"detector[{label}]{suffix}", f"{ckpt}{suffix}"))
+        if not args.no_baselines:
+            models += [(b, b) for b in BASELINES]
         for name, spec in models:
             rep = evaluate(samples, load_grouper(spec), progress=False, data=f"ucy:{scene}", model=name)
             results.setdefault(name, {})[scene] = _row(rep)
@@ -84,6 +116,13 @@ def main(argv: list[str] | None = None) -> int:
                     r = per.get(s, {}).get(tag)
                     cells += ["-"] * 4 if r is None else [f"{r[k]:.3f}" for k in ("f1_23", "f1_1", "gmitre_f1", "pairwise_f1")]
                 print(f"| {name} | " + " | ".join(cells) + " |")
+        print("\n### group match F1 at T = 2/3, all windows\n")
+        print("| model | " + " | ".join(SCENES) + " | mean |")
+        print("|---|" + "---|" * (len(SCENES) + 1))
+        for name, per in results.items():
+            vals = [per.get(s, {}).get("all", {}).get("f1_23") for s in SCENES]
+            mean = "-" if any(v is None for v in vals) else f"{sum(vals) / len(vals):.3f}"
+            print(f"| {name} | " + " | ".join("-" if v is None else f"{v:.3f}" for v in vals) + f" | {mean} |")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(results, fh, indent=1)
