@@ -46,9 +46,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"written by  groupdet {ckpt.groupdet_version}")
     print("config:")
     for k, v in ckpt.config.to_dict().items():
-        print(f"  {k:<16}{v}")
+        print(f"  {k:<17} {v}")
     if ckpt.provenance:
         print("provenance:")
         for k, v in ckpt.provenance.items():
-            print(f"  {k:<16}{json.dumps(v, default=str)}")
+            print(f"  {k:<17} {json.dumps(v, default=str)}")
     return 0
