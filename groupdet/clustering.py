@@ -125,6 +125,11 @@ def kmeans_deterministic(x: np.ndarray, k: int, iters: int = 50) -> np.ndarray:
 #: Below this many point-centre pairs the exact distances are cheaper than the matrix product.
 _SMALL = 64
 
+#: Up to this many elements (points x centres x dimensions) the exact differences are
+#: computed directly, for the seeds and every Lloyd step: for the graphs of a key frame
+#: (n ~ 20, k ~ 10) a few large numpy calls cost less than the matrix product's refinements.
+_EXACT_ELEMENTS = 1 << 15
+
 
 def _exact_sq_dist(x: np.ndarray, c: np.ndarray) -> np.ndarray:
     """``float64[m, p]``: ``sum((x_i - c_j)^2)`` from exact differences."""
@@ -133,7 +138,7 @@ def _exact_sq_dist(x: np.ndarray, c: np.ndarray) -> np.ndarray:
 
 def _nearest_center(x: np.ndarray, xx: np.ndarray, centers: np.ndarray, tol: float) -> np.ndarray:
     """``int64[n]`` index of the nearest centre by exact squared distance (first on ties)."""
-    if x.shape[0] * centers.shape[0] <= _SMALL:
+    if x.shape[0] * centers.shape[0] <= _SMALL or x.size * centers.shape[0] <= _EXACT_ELEMENTS:
         return np.argmin(_exact_sq_dist(x, centers), axis=1)
     g = xx[:, None] + np.einsum("ij,ij->i", centers, centers)[None, :] - 2.0 * (x @ centers.T)
     best = np.argmin(g, axis=1)
@@ -156,6 +161,14 @@ def _farthest_point_seeds(x: np.ndarray, xx: np.ndarray, k: int, tol: float) -> 
             nxt = int(np.argmax(d2))
             seeds.append(nxt)
             d2 = np.minimum(d2, ((x - x[nxt]) ** 2).sum(axis=1))
+        return seeds
+    if x.size * x.shape[0] <= _EXACT_ELEMENTS:  # all exact pairwise distances at once
+        pair = _exact_sq_dist(x, x)
+        dmin = pair[0].copy()
+        for _ in range(1, k):
+            nxt = int(dmin.argmax())
+            seeds.append(nxt)
+            np.minimum(dmin, pair[nxt], out=dmin)
         return seeds
     g = xx[:, None] + xx[None, :] - 2.0 * (x @ x.T)  # approximate, refined below
     dmin = g[0].copy()

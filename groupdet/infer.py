@@ -35,7 +35,7 @@ from .checkpoint import K_MODES, Checkpoint, load_checkpoint
 from .clustering import eigengap_k, spectral_clustering
 from .distance import track_distance
 from .errors import GroupdetError
-from .nn.features import collate
+from .nn.features import collate, window_features
 from .nn.model import GroupDetectorNet
 from .predict import GroupPrediction, person_confidence
 from .tracks import TrackWindow
@@ -140,6 +140,8 @@ class Detector:
     def forward_windows(self, windows: Sequence[TrackWindow]) -> list[tuple[np.ndarray, float]]:
         """Affinity ``float32[n, n]`` (diagonal 1) and predicted count per window."""
         windows = list(windows)
+        if len(windows) == 1 and windows[0].n > 0:
+            return [self._forward_one(windows[0])]
         out: list[tuple[np.ndarray, float] | None] = [None] * len(windows)
         distances = [None if self.config.no_motion else track_distance(w) for w in windows]
         order = sorted(range(len(windows)), key=lambda i: windows[i].n)
@@ -166,6 +168,19 @@ class Detector:
                     out[i] = (a.astype(np.float32), float(count[b]))
                 start = stop
         return out  # type: ignore[return-value]
+
+    def _forward_one(self, window: TrackWindow) -> tuple[np.ndarray, float]:
+        """:meth:`forward_windows` of one window with n >= 1 people: the batch of one is the
+        window itself (no padding, no collate), everything else as in the batched path."""
+        n = window.n
+        x, d = window_features(window, self.config)
+        with _threads(self.threads), torch.inference_mode():
+            res = self.net(torch.from_numpy(x)[None], torch.from_numpy(d)[None], torch.ones(1, n, dtype=torch.bool))
+            a = torch.sigmoid(res.logits[0]).numpy()
+            count = float(res.count[0])
+        a = (a + a.T) * np.float32(0.5)
+        np.fill_diagonal(a, 1.0)
+        return a, count
 
     def groups_from(
         self, affinity: np.ndarray, count: float, box_scores: np.ndarray | None = None

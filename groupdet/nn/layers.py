@@ -89,6 +89,18 @@ class TrackEncoder(nn.Module):
         _, (h, _) = self.lstm(x.reshape(B * N, T, C))
         return h[-1].reshape(B, N, self.hidden)
 
+    def forward_inference(self, x: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward` for inference (no autograd, eval mode): the same LSTM kernel with
+        its weights, called directly (without ``nn.LSTM``'s per-call argument handling,
+        which costs as much as the kernel on the small graphs of a key frame)."""
+        B, N, T, C = x.shape
+        lstm = self.lstm
+        h0 = x.new_zeros(lstm.num_layers, B * N, self.hidden)
+        _, h, _ = torch.lstm(
+            x.reshape(B * N, T, C), (h0, h0), lstm._flat_weights, lstm.bias, lstm.num_layers, 0.0, False, False, True
+        )
+        return h[-1].reshape(B, N, self.hidden)
+
     def __repr__(self) -> str:
         return f"{self.__class__.__name__}({self.in_features}, hidden={self.hidden})"
 
@@ -147,7 +159,14 @@ class GraphTransformerLayer(nn.Module):
             self.norm_e1 = nn.LayerNorm(dim)
             self.ffn_e = nn.Sequential(nn.Linear(dim, ffn_mult * dim), nn.ReLU(), nn.Dropout(dropout), nn.Linear(ffn_mult * dim, dim))
             self.norm_e2 = nn.LayerNorm(dim)
+        self._set_linears()
         self.reset_parameters()
+
+    def _set_linears(self) -> None:
+        # The FFNs' linear layers as a plain tuple (not registered again: the state dict is
+        # unchanged), so the inference path reaches them without Sequential indexing.
+        ffn = (self.ffn_h[0], self.ffn_h[3]) + ((self.ffn_e[0], self.ffn_e[3]) if self.update_edges else ())
+        object.__setattr__(self, "_linears", ffn)
 
     def reset_parameters(self) -> None:
         for m in self.modules():
@@ -223,8 +242,9 @@ class GraphTransformerLayer(nn.Module):
         out: list[torch.Tensor] | None = [] if self.update_edges else None
         if out is not None:
             w_oe, b_oe = self.out_e.weight.t(), self.out_e.bias if affine is None else self.out_e.bias + c
-            w_f1, b_f1 = self.ffn_e[0].weight.t(), self.ffn_e[0].bias
-            w_f2, b_f2 = self.ffn_e[3].weight.t(), self.ffn_e[3].bias
+            fe1, fe2 = self._linears[2:]
+            w_f1, b_f1 = fe1.weight.t(), fe1.bias
+            w_f2, b_f2 = fe2.weight.t(), fe2.bias
         single = len(blocks) == 1
         if single:  # one block: no scratch, no slicing (small graphs: few ops matter most)
             score_buf = w_buf = t_buf = f_buf = None
@@ -236,7 +256,7 @@ class GraphTransformerLayer(nn.Module):
             w_buf = torch.empty(most, H, dtype=h.dtype)
             if out is not None:
                 t_buf = torch.empty(most, D, dtype=h.dtype)
-                f_buf = torch.empty(most, self.ffn_e[0].out_features, dtype=h.dtype)
+                f_buf = torch.empty(most, fe1.out_features, dtype=h.dtype)
         for idx, (b0, b1, i0, i1) in enumerate(blocks):
             nb, r = b1 - b0, i1 - i0
             m = nb * r * N
@@ -269,8 +289,9 @@ class GraphTransformerLayer(nn.Module):
                 out.append(F.layer_norm(t, (D,), self.norm_e2.weight, self.norm_e2.bias, self.norm_e2.eps))
         h_att = (num[..., :dk] / num[..., dk:].clamp_min(1e-6)).reshape(B, N, D)
         h = F.layer_norm(F.linear(h_att, self.out_h.weight, self.out_h.bias).add_(h), (D,), self.norm_h1.weight, self.norm_h1.bias, self.norm_h1.eps)
-        f = F.linear(h, self.ffn_h[0].weight, self.ffn_h[0].bias).relu_()
-        t = F.linear(f, self.ffn_h[3].weight, self.ffn_h[3].bias).add_(h)
+        fh1, fh2 = self._linears[:2]
+        f = F.linear(h, fh1.weight, fh1.bias).relu_()
+        t = F.linear(f, fh2.weight, fh2.bias).add_(h)
         h = F.layer_norm(t, (D,), self.norm_h2.weight, self.norm_h2.bias, self.norm_h2.eps)
         return h, out
 

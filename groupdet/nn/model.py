@@ -154,7 +154,11 @@ class GroupDetectorNet(nn.Module):
         c = self.config
         B, N = mask.shape
         maskf = mask.to(x.dtype)
-        h = self.node_in(self.encoder(x)).mul_(maskf[..., None])
+        h = self.encoder.forward_inference(x)
+        node_in = self.node_in
+        if not isinstance(node_in, nn.Identity):
+            h = F.linear(h, node_in.weight, node_in.bias)
+        h = h.mul_(maskf[..., None])
         hn = h
         if self.edge_in is None:
             for layer in self.layers:
@@ -186,8 +190,11 @@ class GroupDetectorNet(nn.Module):
         pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1)
         pair_mask.diagonal(dim1=1, dim2=2).zero_()
         mean_d = (dist * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
-        pooled = torch.cat([self.count_nodes(hn.sum(1)), self.count_dist(mean_d.unsqueeze(-1))], dim=-1)
-        count = self.count_out(pooled)[..., 0]
+        cn, cd, co = self.count_nodes[0], self.count_dist[0], self.count_out
+        pooled = torch.cat(
+            [F.linear(hn.sum(1), cn.weight, cn.bias).relu_(), F.linear(mean_d.unsqueeze(-1), cd.weight, cd.bias).relu_()], dim=-1
+        )
+        count = F.linear(pooled, co.weight, co.bias)[..., 0]
         return DetectorOutput(logits=logits, count=count)
 
     def num_parameters(self) -> int:

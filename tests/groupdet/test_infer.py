@@ -131,3 +131,23 @@ def test_detector_matches_the_reference_network(k_mode, one_thread):
         np.testing.assert_allclose(p.affinity, a, atol=1e-5, rtol=0)
         k = choose_k(a, float(ref.count[0]), k_mode)
         np.testing.assert_array_equal(p.labels, spectral_clustering(a, k=k))
+
+
+def test_single_window_path_matches_the_reference_network(one_thread):
+    """``predict`` of one window (no padding, no collate) gives the reference network's
+    affinities and count within float rounding and the same groups."""
+    torch.manual_seed(2)
+    net = GroupDetectorNet(DetectorConfig(dim=32, heads=4, layers=2))
+    det = Detector(net, k_mode="count")
+    for w in random_walk_windows(np.random.default_rng(5), 8, (1, 30)):
+        (aff, count), = det.forward_windows([w])
+        b = collate([w], net.config)
+        with torch.no_grad():
+            ref = net.forward_reference(b.x, b.dist, b.mask)
+        a = ref.affinity[0].numpy()
+        a = (a + a.T) * np.float32(0.5)
+        np.fill_diagonal(a, 1.0)
+        assert aff.dtype == np.float32
+        np.testing.assert_allclose(aff, a, atol=1e-5, rtol=0)
+        assert abs(count - float(ref.count[0])) < 1e-4
+        np.testing.assert_array_equal(det.predict(w).labels, spectral_clustering(a, k=choose_k(a, float(ref.count[0]), "count")))

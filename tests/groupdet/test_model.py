@@ -178,3 +178,18 @@ def test_edge_blocks_cover_every_row_once(B, N, edges):
         assert (b1 - b0 == 1) or (i0, i1) == (0, N)  # contiguous in a [B, N, N, ...] tensor
         seen[b0:b1, i0:i1] += 1
     assert (seen == 1).all()
+
+
+def test_inference_shortcuts_leave_the_state_dict_and_copies_intact():
+    """The inference path's cached layer tuples are not parameters: the state dict keys are
+    the registered ones, and a deep copy's cache points at the copy's own layers."""
+    import copy
+
+    torch.manual_seed(0)
+    net = GroupDetectorNet(DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8))
+    keys = list(net.state_dict())
+    assert not any("_linears" in k for k in keys)
+    twin = copy.deepcopy(net)
+    for layer, orig in zip(twin.layers, net.layers):
+        assert layer._linears[0] is layer.ffn_h[0] and layer._linears[0] is not orig.ffn_h[0]
+    assert list(twin.state_dict()) == keys
