@@ -18,6 +18,11 @@ crowds only (zero-shot on each UCY scene) or the shipped one (in-sample)::
 
     python benchmarks/detector_loso.py --runs ucy=runs/loso --runs sim+ucy=runs/loso_mix \
         --checkpoint sim-only=runs/sim_only/best.pt --markdown
+
+``--k-val SPEC`` (repeatable) adds, for every checkpoint, a row ``...#k-val`` whose way of
+choosing k is the one that scores best (group match F1 at T = 2/3) on those validation
+windows, e.g. held-out simulated runs: k picked on data that is neither the test scene
+nor the training scenes.
 """
 
 from __future__ import annotations
@@ -37,7 +42,9 @@ import torch  # noqa: E402
 from groupdet.datasets.spec import load_samples  # noqa: E402
 from groupdet.evaluate import evaluate  # noqa: E402
 from groupdet.models import load_grouper  # noqa: E402
+from groupdet.checkpoint import K_MODES, load_checkpoint  # noqa: E402
 from groupdet.nn.config import ABLATIONS  # noqa: E402
+from groupdet.train import validate  # noqa: E402
 
 SCENES = ("zara01", "zara02", "students03")
 BASELINES = ("baseline:threshold", "baseline:proximity", "baseline:coherent", "baseline:giou")
@@ -73,6 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint", action="append", default=[], metavar="LABEL=CKPT",
                     help="one checkpoint scored on every scene (repeatable)")
     ap.add_argument("--no-baselines", action="store_true", help="skip the baseline rows")
+    ap.add_argument("--k-val", action="append", default=[], metavar="SPEC",
+                    help="validation data for a '#k-val' row per checkpoint: k mode chosen there (repeatable)")
     ap.add_argument("--json", default=None, metavar="OUT")
     ap.add_argument("--markdown", action="store_true", help="print markdown tables")
     args = ap.parse_args(argv)
@@ -83,6 +92,19 @@ def main(argv: list[str] | None = None) -> int:
     if not runs and not checkpoints:
         ap.error("give at least one --runs or --checkpoint")
     results: dict[str, dict[str, dict]] = {}
+    k_val_windows = [s.window for spec in args.k_val for s in load_samples(spec)]
+    k_choice: dict[str, dict[str, dict]] = {}
+
+    def k_val_mode(ckpt: Path) -> str:
+        """The k mode that scores best on the --k-val windows (ties: K_MODES order)."""
+        key = str(ckpt)
+        if key not in k_choice:
+            net = load_checkpoint(ckpt).build()
+            net.eval()
+            val = validate(net, k_val_windows)
+            f1 = {m: val[m]["group_match"]["2/3"]["f1"] for m in K_MODES}
+            k_choice[key] = {"mode": max(K_MODES, key=lambda m: -1.0 if f1[m] is None else f1[m]), "f1": f1}
+        return k_choice[key]["mode"]
     for scene in SCENES:
         samples = load_samples(f"ucy:{scene}")
         models = []
@@ -95,9 +117,14 @@ def main(argv: list[str] | None = None) -> int:
                         models.append((f"detector{tag}{'' if v == 'none' else '-' + v}{suffix}", f"{ckpt}{suffix}"))
                     if v != "none":
                         break
+                ckpt = root / v / scene / "best.pt"
+                if k_val_windows and v == "none" and ckpt.is_file():
+                    models.append((f"detector{tag}#k-val", f"{ckpt}#{k_val_mode(ckpt)}"))
         for label, ckpt in checkpoints:
             for suffix in ("", "#count", "#eigengap", "#components"):
                 models.append((f"detector[{label}]{suffix}", f"{ckpt}{suffix}"))
+            if k_val_windows:
+                models.append((f"detector[{label}]#k-val", f"{ckpt}#{k_val_mode(ckpt)}"))
         if not args.no_baselines:
             models += [(b, b) for b in BASELINES]
         for name, spec in models:
@@ -123,9 +150,13 @@ def main(argv: list[str] | None = None) -> int:
             vals = [per.get(s, {}).get("all", {}).get("f1_23") for s in SCENES]
             mean = "-" if any(v is None for v in vals) else f"{sum(vals) / len(vals):.3f}"
             print(f"| {name} | " + " | ".join("-" if v is None else f"{v:.3f}" for v in vals) + f" | {mean} |")
+    if k_choice:
+        print("\n### k mode chosen on --k-val (validation F1@2/3 per mode)\n")
+        for key, c in k_choice.items():
+            print(f"- `{key}`: {c['mode']} (" + ", ".join(f"{m} {c['f1'][m]:.3f}" for m in K_MODES) + ")")
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump(results, fh, indent=1)
+            json.dump({"results": results, "k_val": k_choice} if k_choice else results, fh, indent=1)
     return 0
 
 

@@ -27,6 +27,10 @@ class LossConfig:
 
     The defaults are the released code's weights (BCE 0.1, eig 5e-4, MSE 5e-4); the paper's
     text gives 5e-4 / 0.1 / 5e-4. Both are just configurations.
+
+    ``pos_weight`` multiplies the BCE of the same-group pairs (positives): 1 (the default)
+    is the plain mean BCE; values above 1 counter dense windows, where only a few percent
+    of the pairs share a group and the loss otherwise starts at "everyone alone".
     """
 
     bce: float = 0.1
@@ -34,11 +38,14 @@ class LossConfig:
     count: float = 5e-4
     alpha: float = 1.0
     beta: float = 1.0
+    pos_weight: float = 1.0
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
                 raise ConfigError(f"LossConfig.{name}: expected a number >= 0, got {value!r}")
+        if not self.pos_weight > 0:
+            raise ConfigError(f"LossConfig.pos_weight: expected a number > 0, got {self.pos_weight!r}")
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -73,17 +80,25 @@ def same_group(labels: torch.Tensor) -> torch.Tensor:
     return ((labels.unsqueeze(2) == labels.unsqueeze(1)) & (labels.unsqueeze(2) >= 0)).to(torch.float32)
 
 
-def adjacency_bce(logits: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
+def adjacency_bce(logits: torch.Tensor, labels: torch.Tensor, pos_weight: float = 1.0) -> torch.Tensor:
     """Mean binary cross-entropy of the adjacency over the real off-diagonal pairs.
+
+    .. math::
+        -\\operatorname{mean}_{ij} \\big[ w\\, y_{ij} \\log \\sigma(z_{ij})
+            + (1 - y_{ij}) \\log (1 - \\sigma(z_{ij})) \\big]
 
     Args:
         logits: ``float[B, N, N]``.
         labels: ``int64[B, N]`` group labels, -1 for padding.
+        pos_weight: w, the weight of the same-group pairs (1 = plain BCE).
     """
     m = _pair_mask(labels)
     if not bool(m.any()):  # only one-person graphs: nothing to classify
         return logits.sum() * 0.0
-    return F.binary_cross_entropy_with_logits(logits[m], same_group(labels)[m])
+    if pos_weight == 1.0:
+        return F.binary_cross_entropy_with_logits(logits[m], same_group(labels)[m])
+    w = torch.tensor(pos_weight, dtype=logits.dtype, device=logits.device)
+    return F.binary_cross_entropy_with_logits(logits[m], same_group(labels)[m], pos_weight=w)
 
 
 def indicator_basis(labels: torch.Tensor) -> torch.Tensor:
@@ -142,7 +157,7 @@ def count_mse(count: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
 
 def detector_loss(logits: torch.Tensor, count: torch.Tensor, labels: torch.Tensor, config: LossConfig) -> LossTerms:
     """The weighted sum of the three losses for one padded batch."""
-    bce = adjacency_bce(logits, labels)
+    bce = adjacency_bce(logits, labels, config.pos_weight)
     eig = eig_loss(torch.sigmoid(logits), labels, config.alpha, config.beta)
     mse = count_mse(count, labels)
     total = config.bce * bce + config.eig * eig + config.count * mse

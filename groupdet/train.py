@@ -7,7 +7,8 @@ window (:mod:`groupdet.augment`) and feeds padded batches of ``batch_size`` grap
 network. After each epoch the model is scored on the validation windows with group match
 F1 at T = 2/3 (:class:`groupdet.metrics.GroupingScores`) with each way of choosing k
 (:data:`groupdet.checkpoint.K_MODES`); the best score is the epoch's validation score, and
-the best k mode is stored in the checkpoint. The learning rate drops by ``lr_factor``
+the best k mode is stored in the checkpoint (or, with ``TrainConfig.k_mode``, one fixed
+mode scores every epoch and is stored). The learning rate drops by ``lr_factor``
 when the validation score has not improved for ``lr_patience`` epochs.
 
 Files in the output folder: ``best.pt`` (best validation score), ``last.pt`` (with the
@@ -61,6 +62,9 @@ class TrainConfig:
         threads: torch threads during training.
         loss: loss weights.
         augment: augmentations.
+        k_mode: a fixed way of choosing k (one of :data:`groupdet.checkpoint.K_MODES`): the
+            best epoch is the best validation score with that mode and the checkpoint
+            stores it. ``None`` (the default): each epoch's best mode on validation.
     """
 
     epochs: int = 50
@@ -73,8 +77,11 @@ class TrainConfig:
     threads: int = 1
     loss: LossConfig = field(default_factory=LossConfig)
     augment: AugmentConfig = field(default_factory=AugmentConfig)
+    k_mode: str | None = None
 
     def __post_init__(self) -> None:
+        if self.k_mode is not None and self.k_mode not in K_MODES:
+            raise ConfigError(f"TrainConfig.k_mode: expected None or one of {K_MODES}, got {self.k_mode!r}")
         for name in ("epochs", "batch_size", "lr_patience", "threads"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -269,7 +276,10 @@ def train(
                     inner.set_postfix(loss=f"{sums['total'] / steps:.4f}")
                 net.eval()
                 val = validate(net, val_windows)
-                mode = max(K_MODES, key=lambda m: np.nan_to_num(_val_f1(val[m]), nan=-1.0))
+                if config.k_mode is None:
+                    mode = max(K_MODES, key=lambda m: np.nan_to_num(_val_f1(val[m]), nan=-1.0))
+                else:
+                    mode = config.k_mode
                 score = _val_f1(val[mode])
                 sched.step(np.nan_to_num(score, nan=-1.0))
                 row = {

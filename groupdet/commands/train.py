@@ -45,6 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--w-bce", type=float, default=lw.bce, help="BCE weight")
     parser.add_argument("--w-eig", type=float, default=lw.eig, help="eig loss weight")
     parser.add_argument("--w-count", type=float, default=lw.count, help="count MSE weight")
+    parser.add_argument("--pos-weight", type=float, default=lw.pos_weight,
+                        help="BCE weight of same-group pairs (default 1 = plain BCE; > 1 for dense windows)")
+    parser.add_argument("--k-mode", choices=["count", "eigengap", "components"], default=None,
+                        help="fix how k is chosen (scores validation and is stored); default: best on validation")
     parser.add_argument("--no-augment", action="store_true", help="switch all augmentations off")
     parser.add_argument("--crop", type=int, default=0, metavar="M",
                         help="training windows of more than M people keep the M nearest to a random one (0 = off)")
@@ -90,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
         batch_size=args.batch_size,
         lr_patience=args.lr_patience,
         seed=args.seed,
-        loss=LossConfig(bce=args.w_bce, eig=args.w_eig, count=args.w_count),
+        loss=LossConfig(bce=args.w_bce, eig=args.w_eig, count=args.w_count, pos_weight=args.pos_weight),
+        k_mode=args.k_mode,
         augment=(AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=args.crop) if args.no_augment
                  else AugmentConfig(crop=args.crop)),
     )
