@@ -105,6 +105,20 @@ class GroupDetectorNet(nn.Module):
             return self.forward_inference(x, dist, mask)
         return self.forward_reference(x, dist, mask)
 
+    def _concat_affinity_logits(self, hn: torch.Tensor, dist: torch.Tensor) -> torch.Tensor:
+        """Affinity logits of the ``no_euclidean`` ablation: the MLP on ``[H_N,i, H_N,j, D_ij]``.
+
+        The first linear layer is split by blocks so that no ``[B, N, N, 2 dim + 1]`` tensor
+        is built; the result is symmetrized. Shapes: ``hn`` ``[B, N, dim]``, ``dist``
+        ``[B, N, N]`` -> ``[B, N, N]``.
+        """
+        dim = self.config.dim
+        first, rest = self.affinity_mlp[0], self.affinity_mlp[1:]
+        w_i, w_j, w_d = first.weight.split([dim, dim, 1], dim=1)
+        pre = (hn @ w_i.T).unsqueeze(2) + (hn @ w_j.T).unsqueeze(1) + dist.unsqueeze(-1) * w_d[:, 0] + first.bias
+        logits = rest(pre)[..., 0]
+        return 0.5 * (logits + logits.transpose(1, 2))
+
     def forward_reference(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor) -> DetectorOutput:
         """The straightforward dense implementation (training, autograd, ONNX export)."""
         c = self.config
@@ -119,13 +133,7 @@ class GroupDetectorNet(nn.Module):
         hn = hn * maskf[..., None]
 
         if c.no_euclidean:
-            # The first linear layer on the concatenation [H_N,i, H_N,j, D_ij], split by
-            # blocks so no [B, N, N, 2 dim + 1] tensor is built.
-            first, rest = self.affinity_mlp[0], self.affinity_mlp[1:]
-            w_i, w_j, w_d = first.weight.split([c.dim, c.dim, 1], dim=1)
-            pre = (hn @ w_i.T).unsqueeze(2) + (hn @ w_j.T).unsqueeze(1) + dist.unsqueeze(-1) * w_d[:, 0] + first.bias
-            logits = rest(pre)[..., 0]
-            logits = 0.5 * (logits + logits.transpose(1, 2))
+            logits = self._concat_affinity_logits(hn, dist)
         else:
             diff = hn.unsqueeze(2) - hn.unsqueeze(1)  # exact differences (no |a|^2 + |b|^2 - 2ab cancellation)
             d2 = (diff * diff).sum(-1)
@@ -173,11 +181,7 @@ class GroupDetectorNet(nn.Module):
         hn = hn * maskf[..., None]
 
         if c.no_euclidean:
-            first, rest = self.affinity_mlp[0], self.affinity_mlp[1:]
-            w_i, w_j, w_d = first.weight.split([c.dim, c.dim, 1], dim=1)
-            pre = (hn @ w_i.T).unsqueeze(2) + (hn @ w_j.T).unsqueeze(1) + dist.unsqueeze(-1) * w_d[:, 0] + first.bias
-            logits = rest(pre)[..., 0]
-            logits = 0.5 * (logits + logits.transpose(1, 2))
+            logits = self._concat_affinity_logits(hn, dist)
         else:
             dn = torch.cdist(hn, hn, compute_mode="donot_use_mm_for_euclid_dist")  # exact differences
             # D_E = 1 - exp(-sqrt(d^2 + 1e-8) / sqrt(dim)), in place
