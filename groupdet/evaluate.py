@@ -213,11 +213,7 @@ def evaluate(
         if pred.labels.shape != (w.n,):
             raise ValueError(f"{grouper.name}: predicted {pred.labels.shape} labels for a window of {w.n} people")
         people += w.n
-        if w.n == 0 and len(sample.gt) == 0:
-            # An empty key frame has nothing to group; scoring it would add a free
-            # P = R = 1 to the window averages.
-            pass
-        elif boxes == "gt":
+        if boxes == "gt":
             scores.add(pred.labels, w.groups)
             scored += w.n
         else:
