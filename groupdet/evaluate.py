@@ -184,6 +184,10 @@ def evaluate(
 ) -> EvalReport:
     """Run ``grouper`` on every sample and score it (see the module docstring).
 
+    Every key frame is a window, empty ones included (zara01 has 7 of 178): with nothing on
+    either side, group match scores P = R = 1 there, the edge case of method.md. Such
+    windows, like all windows without a labelled group, are left out of ``with_groups``.
+
     Args:
         samples: the dataset's key frames (:func:`groupdet.datasets.spec.load_samples`).
         grouper: any :class:`~groupdet.predict.Grouper`.
