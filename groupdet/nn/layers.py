@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 from typing import Sequence
 
 import torch
@@ -47,6 +48,26 @@ def _head_indicator(heads: int, dk: int, dtype: torch.dtype) -> torch.Tensor:
     """``[heads * dk, heads]``: 1 where channel c belongs to head h (c // dk == h)."""
     with torch.inference_mode(False), torch.no_grad():
         return torch.repeat_interleave(torch.eye(heads, dtype=dtype), dk, dim=0)
+
+
+_SCRATCH = threading.local()
+
+
+def _scratch(name: str, rows: int, cols: int, dtype: torch.dtype) -> torch.Tensor:
+    """A ``[rows, cols]`` scratch tensor of the inference path, kept between calls (one set
+    per thread, so concurrent calls never share one; it only grows, to the largest block
+    seen: a few MiB with the default :data:`EDGE_BLOCK`). Its contents are garbage and
+    nothing returned to a caller aliases it."""
+    buffers = _SCRATCH.__dict__.setdefault("buffers", {})
+    key = (name, cols, dtype)
+    buf = buffers.get(key)
+    if buf is None or buf.shape[0] < rows:
+        # A normal tensor (not an inference tensor), so in-place use works under
+        # torch.no_grad as well as torch.inference_mode.
+        with torch.inference_mode(False), torch.no_grad():
+            buf = torch.empty(rows, cols, dtype=dtype)
+        buffers[key] = buf
+    return buf[:rows]
 
 
 def _head(buf: torch.Tensor | None, m: int) -> torch.Tensor | None:
@@ -243,20 +264,24 @@ class GraphTransformerLayer(nn.Module):
         if out is not None:
             w_oe, b_oe = self.out_e.weight.t(), self.out_e.bias if affine is None else self.out_e.bias + c
             fe1, fe2 = self._linears[2:]
-            w_f1, b_f1 = fe1.weight.t(), fe1.bias
-            w_f2, b_f2 = fe2.weight.t(), fe2.bias
+            w_f1, w_f2 = fe1.weight.t(), fe2.weight.t()
+            # FFN(e1) = W2 relu(W1 e1 + b1) + b2 with e1 + b2 in hand:
+            # W1 e1 + b1 = W1 (e1 + b2) + (b1 - W1 b2).
+            b_n1 = self.norm_e1.bias + fe2.bias
+            b_f1 = fe1.bias - fe1.weight @ fe2.bias
         single = len(blocks) == 1
         if single:  # one block: no scratch, no slicing (small graphs: few ops matter most)
             score_buf = w_buf = t_buf = f_buf = None
         else:
-            # Scratch reused by every block (fresh memory for each block costs page faults).
+            # Scratch reused by every block and kept between calls (fresh memory costs
+            # page faults: for n = 200 people about a quarter of the edge stream's time).
             num = torch.empty(B, N, H, dk + 1, dtype=h.dtype)
             most = max((b1 - b0) * (i1 - i0) * N for b0, b1, i0, i1 in blocks)
-            score_buf = torch.empty(most, D, dtype=h.dtype)
-            w_buf = torch.empty(most, H, dtype=h.dtype)
+            score_buf = _scratch("score", most, D, h.dtype)
+            w_buf = _scratch("w", most, H, h.dtype)
             if out is not None:
-                t_buf = torch.empty(most, D, dtype=h.dtype)
-                f_buf = torch.empty(most, fe1.out_features, dtype=h.dtype)
+                t_buf = _scratch("t", most, D, h.dtype)
+                f_buf = _scratch("f", most, fe1.out_features, h.dtype)
         for idx, (b0, b1, i0, i1) in enumerate(blocks):
             nb, r = b1 - b0, i1 - i0
             m = nb * r * N
@@ -278,14 +303,18 @@ class GraphTransformerLayer(nn.Module):
             else:
                 num[b0:b1, i0:i1] = att
             if out is not None:
-                t = torch.addmm(b_oe, score, w_oe, out=_head(t_buf, m))
+                # The residual (with the bias) is written first and the product accumulated
+                # onto it in place: one pass less than a bias-broadcasting addmm plus an add.
                 if affine is not None:
-                    t.addcmul_(d, a)
+                    t = torch.addcmul(b_oe, d, a, out=_head(t_buf, m))
                 else:
-                    t.add_(eb)
-                e1 = F.layer_norm(t, (D,), self.norm_e1.weight, self.norm_e1.bias, self.norm_e1.eps)
+                    t = torch.add(eb, b_oe, out=_head(t_buf, m))
+                t.addmm_(score, w_oe)
+                # e1 + b_f2 (the second FFN layer's bias, folded into the norm's shift; the
+                # first FFN layer's bias is corrected for it), then e1 + b_f2 + FFN(e1) in place.
+                e1 = F.layer_norm(t, (D,), self.norm_e1.weight, b_n1, self.norm_e1.eps)
                 f = torch.addmm(b_f1, e1, w_f1, out=_head(f_buf, m)).relu_()
-                t = torch.addmm(b_f2, f, w_f2, out=_head(t_buf, m)).add_(e1)
+                t = e1.addmm_(f, w_f2)
                 out.append(F.layer_norm(t, (D,), self.norm_e2.weight, self.norm_e2.bias, self.norm_e2.eps))
         h_att = (num[..., :dk] / num[..., dk:].clamp_min(1e-6)).reshape(B, N, D)
         h = F.layer_norm(F.linear(h_att, self.out_h.weight, self.out_h.bias).add_(h), (D,), self.norm_h1.weight, self.norm_h1.bias, self.norm_h1.eps)

@@ -11,7 +11,7 @@ import torch.nn.functional as F
 
 from .config import DetectorConfig
 from .features import NODE_FEATURES
-from .layers import EDGE_BLOCK, GATLayer, GraphTransformerLayer, TrackEncoder, edge_blocks
+from .layers import EDGE_BLOCK, GATLayer, GraphTransformerLayer, TrackEncoder, _scratch, edge_blocks
 
 __all__ = ["DetectorOutput", "GroupDetectorNet"]
 
@@ -187,9 +187,12 @@ class GroupDetectorNet(nn.Module):
             # D_E = 1 - exp(-sqrt(d^2 + 1e-8) / sqrt(dim)), in place
             de = dn.square_().add_(1e-8).sqrt_().mul_(-1.0 / math.sqrt(c.dim)).exp_().neg_().add_(1.0)
             first, second = self.affinity_mlp[0], self.affinity_mlp[2]
-            pre = torch.addcmul(first.bias, de.unsqueeze(-1), first.weight[:, 0])
-            pre.addcmul_(dist.unsqueeze(-1), first.weight[:, 1]).relu_()
-            logits = F.linear(pre, second.weight, second.bias)[..., 0]
+            # The pair MLP as two matrix products on [B * N * N, 2] (broadcasting
+            # multiply-adds over the narrow hidden layer are slower), in kept scratch memory.
+            pairs = torch.stack([de, dist], dim=-1, out=_scratch("pairs", B * N * N, 2, de.dtype).view(B, N, N, 2))
+            hidden = _scratch("pair_hidden", B * N * N, first.out_features, de.dtype)
+            pre = torch.addmm(first.bias, pairs.view(B * N * N, 2), first.weight.t(), out=hidden).relu_()
+            logits = torch.addmm(second.bias, pre, second.weight.t()).view(B, N, N)
 
         pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1)
         pair_mask.diagonal(dim1=1, dim2=2).zero_()
