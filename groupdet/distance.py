@@ -74,7 +74,7 @@ def pairwise_giou(boxes: np.ndarray, wrap_width: float | None = None) -> np.ndar
 
 
 # Pair-frame blocks of about this many elements keep the scratch arrays in cache.
-_BLOCK_ELEMENTS = 1 << 15
+_BLOCK_ELEMENTS = 1 << 16
 
 
 def track_distance(window: TrackWindow) -> np.ndarray:

@@ -193,3 +193,36 @@ def test_inference_shortcuts_leave_the_state_dict_and_copies_intact():
     for layer, orig in zip(twin.layers, net.layers):
         assert layer._linears[0] is layer.ffn_h[0] and layer._linears[0] is not orig.ffn_h[0]
     assert list(twin.state_dict()) == keys
+
+
+def test_kept_scratch_works_across_grad_modes_and_threads():
+    # The edge stream's scratch memory outlives a call: created under inference_mode it
+    # must still serve a later torch.no_grad call, and each thread gets its own.
+    import threading
+
+    from groupdet.nn import layers
+
+    layers._SCRATCH.__dict__.clear()
+    net = _net(SHIPPED_SIZE, seed=5)
+    b = collate([random_walk_window(np.random.default_rng(6), 140, area=25.0)], SHIPPED_SIZE)
+    with torch.no_grad():
+        ref = net.forward_reference(b.x, b.dist, b.mask).affinity
+    with torch.inference_mode():
+        first = net(b.x, b.dist, b.mask).affinity
+    assert layers._SCRATCH.buffers  # the call kept its scratch
+    with torch.no_grad():
+        second = net(b.x, b.dist, b.mask).affinity
+    other = {}
+
+    def run() -> None:
+        with torch.inference_mode():
+            other["aff"] = net(b.x, b.dist, b.mask).affinity
+        other["buffers"] = dict(layers._SCRATCH.buffers)
+
+    t = threading.Thread(target=run)
+    t.start()
+    t.join()
+    for out in (first, second, other["aff"]):
+        assert torch.allclose(out, ref, atol=1e-5, rtol=0)
+    mine = layers._SCRATCH.buffers
+    assert all(other["buffers"][key].data_ptr() != buf.data_ptr() for key, buf in mine.items())
