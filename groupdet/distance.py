@@ -23,7 +23,27 @@ import numpy as np
 
 from .tracks import TrackWindow
 
-__all__ = ["giou", "pairwise_giou", "track_distance", "box_track_distance"]
+__all__ = ["iou", "giou", "pairwise_giou", "track_distance", "box_track_distance"]
+
+
+def iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Intersection over union of boxes ``a`` and ``b`` (xyxy), broadcast over leading dims.
+
+    Args:
+        a, b: ``float[..., 4]`` boxes.
+
+    Returns:
+        ``float[...]`` in [0, 1] (the inputs' float type, at least float32); 0 where the
+        union is empty (degenerate boxes).
+    """
+    dtype = np.result_type(np.asarray(a).dtype, np.asarray(b).dtype, np.float32)
+    a, b = np.asarray(a, dtype), np.asarray(b, dtype)
+    iw = np.minimum(a[..., 2], b[..., 2]) - np.maximum(a[..., 0], b[..., 0])
+    ih = np.minimum(a[..., 3], b[..., 3]) - np.maximum(a[..., 1], b[..., 1])
+    inter = np.clip(iw, 0, None) * np.clip(ih, 0, None)
+    union = (a[..., 2] - a[..., 0]) * (a[..., 3] - a[..., 1]) + (b[..., 2] - b[..., 0]) * (b[..., 3] - b[..., 1]) - inter
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(union > 0, inter / union, dtype.type(0))
 
 
 def giou(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -60,6 +60,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from ..datasets.base import KeyFrameBoxes
+from ..distance import iou
 
 __all__ = ["BINS", "SINGLE_BIN", "IOU_THRESHOLD", "RAW_ID_LIMIT", "JRDBResult", "jrdb_group_ap", "box_iou", "voc_ap"]
 
@@ -117,15 +118,7 @@ def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ``float64[k, m]``. Areas without the VOC "+1"; boxes of zero area give IoU 0."""
     a = np.asarray(a, np.float64).reshape(-1, 4)
     b = np.asarray(b, np.float64).reshape(-1, 4)
-    iw = np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0])
-    ih = np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1])
-    inter = np.clip(iw, 0.0, None) * np.clip(ih, 0.0, None)
-    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
-    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
-    union = area_a[:, None] + area_b[None, :] - inter
-    with np.errstate(divide="ignore", invalid="ignore"):
-        iou = np.where(union > 0, inter / union, 0.0)
-    return iou
+    return iou(a[:, None, :], b[None, :, :])
 
 
 def voc_ap(scores: np.ndarray, tp: np.ndarray, positives: int) -> float:

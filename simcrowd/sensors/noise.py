@@ -39,6 +39,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from groupdet.distance import iou
+
 __all__ = [
     "DetectorNoise",
     "TrackerNoise",
@@ -48,7 +50,6 @@ __all__ = [
     "noise_from_dict",
     "ConfigError",
     "unknown_key_error",
-    "box_iou",
     "jitter_boxes",
     "miss_probability",
     "detection_scores",
@@ -257,16 +258,6 @@ def noise_from_dict(values: Mapping[str, Any] | None, base: NoiseConfig | str = 
 # ----------------------------------------------------------------------------- detector
 
 
-def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU of boxes ``a`` and ``b`` (``float[..., 4]`` xyxy), broadcast; 0 where the union is empty."""
-    ix = np.clip(np.minimum(a[..., 2], b[..., 2]) - np.maximum(a[..., 0], b[..., 0]), 0, None)
-    iy = np.clip(np.minimum(a[..., 3], b[..., 3]) - np.maximum(a[..., 1], b[..., 1]), 0, None)
-    inter = ix * iy
-    union = (a[..., 2] - a[..., 0]) * (a[..., 3] - a[..., 1]) + (b[..., 2] - b[..., 0]) * (b[..., 3] - b[..., 1]) - inter
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(union > 0, inter / union, 0.0)
-
-
 def jitter_boxes(boxes: np.ndarray, det: DetectorNoise, rng: np.random.Generator) -> np.ndarray:
     """Noisy copies of ``boxes`` (``float64[m, 4]`` xyxy px): centre jitter, scale and aspect noise.
 
@@ -299,7 +290,7 @@ def miss_probability(visible: np.ndarray, in_image: np.ndarray, range_m: np.ndar
 
 def detection_scores(noisy: np.ndarray, true: np.ndarray, visible: np.ndarray, det: DetectorNoise, rng: np.random.Generator) -> np.ndarray:
     """Confidence ``float64[m]`` in [0.01, 1] from IoU with the true box and visibility."""
-    q = box_iou(noisy, true) * (det.score_floor + (1 - det.score_floor) * visible)
+    q = iou(noisy, true) * (det.score_floor + (1 - det.score_floor) * visible)
     return np.clip(q + det.score_sigma * rng.standard_normal(q.shape[0]), 0.01, 1.0)
 
 
@@ -359,8 +350,8 @@ def track_rows(frame: np.ndarray, key: np.ndarray, boxes: np.ndarray, config: Tr
             ok = idx >= 0
             rows = conf_rows[np.where(ok, idx, 0)]
             b = boxes[rows]
-            iou = box_iou(b[:, :, None, :], b[:, None, :, :])
-            cand = (iou > config.switch_iou) & ok[:, :, None] & ok[:, None, :]
+            overlap = iou(b[:, :, None, :], b[:, None, :, :])
+            cand = (overlap > config.switch_iou) & ok[:, :, None] & ok[:, None, :]
             cand &= np.triu(np.ones(cand.shape[1:], bool), 1)[None]
             g, a, c = np.nonzero(cand)
             pairs_i.append(rows[g, a])
