@@ -209,10 +209,17 @@ def wall_repulsion(position: np.ndarray, radius: np.ndarray, seg_a: np.ndarray, 
     return force
 
 
-def _group_sums(values: np.ndarray, group: np.ndarray, n_groups: int) -> np.ndarray:
+def _group_totals(position: np.ndarray, group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Members per group ``float64[G]`` and the sum of their positions ``float64[G, 2]``.
+
+    ``group``: ``int[n]`` dense group index, -1 for none; requires at least one member.
+    """
     member = group >= 0
     g = group[member]
-    return np.stack([np.bincount(g, values[member, k], n_groups) for k in range(values.shape[1])], axis=1)
+    n_groups = int(group.max()) + 1
+    count = np.bincount(g, minlength=n_groups).astype(float)
+    total = np.stack([np.bincount(g, position[member, k], n_groups) for k in range(position.shape[1])], axis=1)
+    return count, total
 
 
 def group_gaze(position: np.ndarray, velocity: np.ndarray, direction: np.ndarray, group: np.ndarray,
@@ -228,9 +235,7 @@ def group_gaze(position: np.ndarray, velocity: np.ndarray, direction: np.ndarray
     member = group >= 0
     if not member.any():
         return force
-    n_groups = int(group.max()) + 1
-    count = np.bincount(group[member], minlength=n_groups).astype(float)
-    total = _group_sums(position, group, n_groups)
+    count, total = _group_totals(position, group)
     gi = group[member]
     others = count[gi] - 1
     ok = others > 0
@@ -254,9 +259,8 @@ def group_attraction(position: np.ndarray, group: np.ndarray, strength: float) -
     member = group >= 0
     if not member.any():
         return force
-    n_groups = int(group.max()) + 1
-    count = np.bincount(group[member], minlength=n_groups).astype(float)
-    centre = _group_sums(position, group, n_groups) / np.maximum(count, 1)[:, None]
+    count, total = _group_totals(position, group)
+    centre = total / np.maximum(count, 1)[:, None]
     idx = np.flatnonzero(member)
     gi = group[idx]
     u, dist = unit(centre[gi] - position[idx])
