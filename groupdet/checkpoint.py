@@ -19,7 +19,6 @@ a half-written checkpoint. A missing, corrupt or incompatible file raises
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ import torch
 
 from . import __version__
 from .errors import GroupdetError
+from .fileio import atomic_path
 from .nn.config import ConfigError, DetectorConfig
 from .nn.model import GroupDetectorNet
 
@@ -98,18 +98,8 @@ def save_checkpoint(
     }
     if training is not None:
         payload["training"] = training
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         torch.save(payload, tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a checkpoint is ordinary data
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

@@ -11,7 +11,6 @@ n and T are dynamic. Spectral clustering stays outside (numpy:
 from __future__ import annotations
 
 import os
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -19,6 +18,7 @@ import torch
 from torch import nn
 
 from .errors import GroupdetError
+from .fileio import atomic_path
 from .nn.model import GroupDetectorNet
 
 __all__ = ["export_onnx", "INPUT_NAMES", "OUTPUT_NAMES"]
@@ -54,10 +54,8 @@ def export_onnx(net: GroupDetectorNet, path: str | os.PathLike, n: int = 6, T: i
     x[..., 4] = 1.0
     dist = torch.full((1, n, n), 0.5)
     mask = torch.ones(1, n, dtype=torch.bool)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
     try:
-        with warnings.catch_warnings():
+        with atomic_path(path) as tmp, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             torch.onnx.export(
                 _Exported(net),
@@ -69,10 +67,7 @@ def export_onnx(net: GroupDetectorNet, path: str | os.PathLike, n: int = 6, T: i
                 opset_version=opset,
                 dynamo=False,
             )
-        os.replace(tmp, path)
     except Exception as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
         if isinstance(exc, GroupdetError):
             raise
         raise GroupdetError(f"export to {path}: ONNX export failed: {exc}") from exc

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -35,6 +34,7 @@ from .augment import AugmentConfig, augment_window
 from .checkpoint import K_MODES, load_checkpoint, save_checkpoint
 from .distance import track_distance
 from .errors import GroupdetError
+from .fileio import atomic_write_text
 from .infer import Detector
 from .losses import LossConfig, detector_loss
 from .metrics import GroupingScores
@@ -167,10 +167,7 @@ def _epoch_plan(sets: Sequence[TrainingSet], rng: np.random.Generator) -> list[t
 
 
 def _write_json(path: Path, data: Any) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=1)
-    os.replace(tmp, path)
+    atomic_write_text(path, json.dumps(data, indent=1))
 
 
 def train(

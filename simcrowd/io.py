@@ -26,11 +26,12 @@ A run folder (``simcrowd run``) holds:
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 import numpy as np
+
+from groupdet.fileio import atomic_write_text as _atomic_write_text
 
 from .state import FrameState, RobotPose
 
@@ -52,10 +53,10 @@ VIDEO_FPS = 25  # the frame column of obsmat.txt counts frames of a 25 fps video
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temp file in the same folder and a rename."""
-    f = AtomicFile(path)
-    f.write(text)
-    f.commit()
+    """Write ``text`` to ``path`` atomically (:func:`groupdet.fileio.atomic_write_text`),
+    creating its folder if needed."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    _atomic_write_text(path, text)
 
 
 class AtomicFile:

@@ -17,6 +17,8 @@ from typing import Sequence
 
 import numpy as np
 
+from groupdet.fileio import atomic_path
+
 from .scenario import Scenario
 from .state import FrameState
 
@@ -136,11 +138,10 @@ def render(frames: Sequence[FrameState], scenario: Scenario, out: str | Path, fp
     lag = max(1, int(round(1.0 / max(dt_frames, 1e-9)))) if len(times) > 1 else lag
     imgs = [draw_frame(f, scenario, width, frames[max(0, i - lag)]) for i, f in enumerate(frames)] \
         if suffix == ".gif" else [draw_frame(frames[-1], scenario, width, frames[max(0, len(frames) - 1 - lag)])]
-    tmp = out.with_name(f".{out.name}.tmp")
     out.parent.mkdir(parents=True, exist_ok=True)
-    if suffix == ".png":
-        imgs[0].save(tmp, format="PNG")
-    else:
-        imgs[0].save(tmp, format="GIF", save_all=True, append_images=imgs[1:], duration=int(round(1000 / rate)), loop=0)
-    tmp.replace(out)
+    with atomic_path(out) as tmp:
+        if suffix == ".png":
+            imgs[0].save(tmp, format="PNG")
+        else:
+            imgs[0].save(tmp, format="GIF", save_all=True, append_images=imgs[1:], duration=int(round(1000 / rate)), loop=0)
     return out

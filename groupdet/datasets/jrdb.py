@@ -46,9 +46,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,6 +54,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError
+from ..fileio import atomic_write_text
 from ..tracks import TrackWindow
 from .base import KeyFrameBoxes, Sample
 
@@ -342,15 +341,7 @@ def read_jrdb_detections(path: str | Path) -> dict[int, list[JRDBDetection]]:
 # ----------------------------------------------------------------------------- writing
 def _atomic_write_json(path: Path, doc: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(doc, fh, allow_nan=False)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write_text(path, json.dumps(doc, allow_nan=False))
 
 
 def _frames_doc(path: Path, frames: Mapping[int, Sequence], record_type, parse, top_key: str) -> dict:

@@ -23,13 +23,13 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from ..errors import DataError
+from ..fileio import atomic_write_text
 from .base import KeyFrameBoxes
 
 __all__ = ["COLUMNS", "GT_FILE", "DET_FILE", "ACTION_ID", "write_toolkit_files", "read_toolkit_file", "format_rows", "atomic_write_text"]
@@ -87,21 +87,6 @@ def format_rows(
                 f"{sid} {kf} {_num(x1)} {_num(y1)} {_num(x2)} {_num(y2)} {int(frame.groups[i]) + 1} {ACTION_ID} {last}"
             )
     return rows
-
-
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename,
-    so a failure leaves no partial file."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def write_toolkit_files(

@@ -145,9 +145,9 @@ def render_camera_frames(
 
 def save_frames(images: list, path, fps: float = 3.0) -> None:
     """Write images as a PNG (the first) or an animated GIF (``.gif``), atomically."""
-    import os
-    import tempfile
     from pathlib import Path
+
+    from groupdet.fileio import atomic_path
 
     path = Path(path)
     if not images:
@@ -156,18 +156,8 @@ def save_frames(images: list, path, fps: float = 3.0) -> None:
     if suffix not in (".gif", ".png"):
         raise ValueError(f"{path}: expected a .gif or .png file name")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a picture is an ordinary file
-    try:
+    with atomic_path(path) as tmp:
         if suffix == ".gif":
             images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
         else:
             images[0].save(tmp, format="PNG")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
