@@ -317,7 +317,7 @@ class CoherentBaseline(_Base):
         _positive("max_distance", self.max_distance, allow_inf=True)
 
     def predict(self, window: TrackWindow) -> GroupPrediction:
-        n, T = window.n, window.T
+        n = window.n
         if n <= 1:
             return _prediction(window, np.zeros(n, np.int64), np.ones((n, n)))
         st = pair_stats(window)

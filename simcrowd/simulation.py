@@ -18,7 +18,7 @@ All randomness comes from one ``numpy.random.Generator`` seeded from the run's s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Iterator
 
 import numpy as np
