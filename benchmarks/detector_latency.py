@@ -34,6 +34,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from groupdet.fileio import atomic_write_text
 from groupdet.infer import Detector, choose_k, load_detector, pretrained_path  # noqa: E402
 from groupdet.nn import DetectorConfig, GroupDetectorNet  # noqa: E402
 from groupdet.nn.synthetic import random_walk_window, random_walk_windows  # noqa: E402
@@ -113,8 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"training: one epoch over {len(tr)} windows of 15-25 people in {epoch_s:.1f} s (target < 60 s)")
 
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+        atomic_write_text(args.json, json.dumps(rows, indent=1))
     return 0
 
 

@@ -39,10 +39,11 @@ from pathlib import Path  # noqa: E402
 
 import torch  # noqa: E402
 
+from groupdet.checkpoint import K_MODES, load_checkpoint  # noqa: E402
 from groupdet.datasets.spec import load_samples  # noqa: E402
 from groupdet.evaluate import evaluate  # noqa: E402
+from groupdet.fileio import atomic_write_text
 from groupdet.models import load_grouper  # noqa: E402
-from groupdet.checkpoint import K_MODES, load_checkpoint  # noqa: E402
 from groupdet.nn.config import ABLATIONS  # noqa: E402
 from groupdet.train import validate  # noqa: E402
 
@@ -155,8 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         for key, c in k_choice.items():
             print(f"- `{key}`: {c['mode']} (" + ", ".join(f"{m} {c['f1'][m]:.3f}" for m in K_MODES) + ")")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"results": results, "k_val": k_choice} if k_choice else results, fh, indent=1)
+        atomic_write_text(args.json, json.dumps({"results": results, "k_val": k_choice} if k_choice else results, indent=1))
     return 0
 
 

@@ -29,6 +29,8 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from groupdet.fileio import atomic_write_text
+
 SCENARIO = """\
 name: bench-walkway
 description: A 40 m x 10 m walkway with two opposing flows (about 60 people) and a robot driving up and down.
@@ -133,7 +135,7 @@ def main() -> int:
     print(f"| {'2-worker speed-up (x)':<44} | {sc['speedup']:8.2f} | {1.6:8.2f} | {sc['speedup'] / 1.6:6.2f} |")
     print("(time ratio < 1 and speed-up ratio >= 1 meet the targets)")
     if args.json:
-        Path(args.json).write_text(json.dumps({"sequence": seq, "target_s": target_s, "scaling": sc}, indent=1) + "\n")
+        atomic_write_text(args.json, json.dumps({"sequence": seq, "target_s": target_s, "scaling": sc}, indent=1) + "\n")
     return 0
 
 

@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import tempfile
 import time
 
 import numpy as np
 
 from groupdet.datasets.base import KeyFrameBoxes
+from groupdet.fileio import atomic_write_text
 from groupdet.metrics.jrdb import jrdb_group_ap
 
 TARGET_S = 1.0
@@ -70,11 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'frames':>7} {'people':>7} {'ours s':>9} {'target s':>9} {'ratio':>7} {'mAP':>7}")
     print(f"{args.frames:>7} {args.people:>7} {s:9.3f} {TARGET_S:9.3f} {TARGET_S / s:7.1f} {100 * result.mAP:7.1f}")
     if args.json:
-        folder = os.path.dirname(os.path.abspath(args.json))
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            json.dump([row], fh, indent=1)
-        os.replace(tmp, args.json)
+        atomic_write_text(args.json, json.dumps([row], indent=1))
     return 0
 
 

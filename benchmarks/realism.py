@@ -18,8 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
-from simcrowd.realism import (abreast_fraction, corridor_speed, max_overlap, member_distances, wall_crossings,
-                              weidmann_speed)
+from groupdet.fileio import atomic_write_text
+from simcrowd.realism import (
+    abreast_fraction,
+    corridor_speed,
+    max_overlap,
+    member_distances,
+    wall_crossings,
+    weidmann_speed,
+)
 from simcrowd.scenario import load_scenario, parse_scenario
 from simcrowd.simulation import Simulation
 
@@ -91,7 +98,7 @@ group_sizes: {1: 1}
     report["dense"] = {"density": density, "max_overlap_m": ov, "wall_crossings": int(cr)}
     print(f"4. {density:.1f} persons/m^2 through a door: max overlap {ov * 100:.1f} cm (limit 5), wall crossings {cr}")
     if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+        atomic_write_text(args.json, json.dumps(report, indent=2) + "\n")
     return 0
 
 

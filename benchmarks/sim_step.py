@@ -26,6 +26,7 @@ import warnings
 
 import numpy as np
 
+from groupdet.fileio import atomic_write_text
 from simcrowd.scenario import parse_scenario
 from simcrowd.simulation import Simulation
 
@@ -125,8 +126,7 @@ def main(argv=None) -> int:
     if peer_missing:
         print("PySocialForce is not installed (pip install pysocialforce==1.1.2): peer figures missing", file=sys.stderr)
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=2)
+        atomic_write_text(args.json, json.dumps(rows, indent=2))
     return 0
 
 

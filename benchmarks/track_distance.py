@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import tempfile
 import time
 
 import numpy as np
 
 from groupdet.distance import pairwise_giou, track_distance
+from groupdet.fileio import atomic_write_text
 from groupdet.tracks import TrackWindow
 
 
@@ -87,11 +86,7 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(row)
             print(f"{n:>5} {args.T:>3} {str(wrap):>5} {ours:9.3f} {ref:9.3f} {ref / ours:7.1f}  {diff:.1e}")
     if args.json:
-        folder = os.path.dirname(os.path.abspath(args.json))
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            json.dump(rows, fh, indent=1)
-        os.replace(tmp, args.json)
+        atomic_write_text(args.json, json.dumps(rows, indent=1))
     return 0
 
 

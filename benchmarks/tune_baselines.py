@@ -18,14 +18,13 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import os
-import tempfile
 
 import numpy as np
 from tqdm.auto import tqdm
 
 from groupdet.baselines import BASELINES
 from groupdet.datasets.spec import load_samples
+from groupdet.fileio import atomic_write_text
 from groupdet.metrics import GroupingScores
 
 SCENES = ("zara01", "zara02", "students03")
@@ -81,10 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         print("   leave-one-scene-out: " + "  ".join(f"{s} {loso[s]['f1']:.3f} {loso[s]['params']}" for s in SCENES))
         out.append({"baseline": name, "best": best, "leave_one_scene_out": loso, "grid": rows})
     if args.json:
-        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(args.json)), suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            json.dump(out, fh, indent=1, default=str)
-        os.replace(tmp, args.json)
+        atomic_write_text(args.json, json.dumps(out, indent=1, default=str))
     return 0
 
 
