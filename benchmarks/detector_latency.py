@@ -35,7 +35,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from groupdet.fileio import atomic_write_text
-from groupdet.infer import Detector, choose_k, load_detector, pretrained_path  # noqa: E402
+from groupdet.detector import Detector, choose_k, load_detector, pretrained_path  # noqa: E402
 from groupdet.nn import DetectorConfig, GroupDetectorNet  # noqa: E402
 from groupdet.nn.synthetic import random_walk_window, random_walk_windows  # noqa: E402
 

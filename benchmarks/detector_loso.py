@@ -43,7 +43,7 @@ from groupdet.checkpoint import K_MODES, load_checkpoint  # noqa: E402
 from groupdet.datasets.spec import load_samples  # noqa: E402
 from groupdet.evaluate import evaluate  # noqa: E402
 from groupdet.fileio import atomic_write_text
-from groupdet.models import load_grouper  # noqa: E402
+from groupdet.registry import load_grouper  # noqa: E402
 from groupdet.nn.config import ABLATIONS  # noqa: E402
 from groupdet.train import validate  # noqa: E402
 

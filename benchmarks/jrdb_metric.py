@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from groupdet.datasets.base import KeyFrameBoxes
+from groupdet.tracks import KeyFrameBoxes
 from groupdet.fileio import atomic_write_text
 from groupdet.metrics.jrdb import jrdb_group_ap
 

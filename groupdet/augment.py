@@ -25,7 +25,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .nn.config import ConfigError
+from .errors import ConfigError
 from .tracks import TrackWindow
 
 __all__ = ["AugmentConfig", "augment_window", "flip", "rotate", "circular_shift", "jitter_boxes", "drop_frames", "crop_nearest"]

@@ -1,6 +1,6 @@
 """Deterministic baselines every learned group detector must beat.
 
-All four implement :class:`groupdet.predict.Grouper` and work on any
+All four implement :class:`groupdet.grouper.Grouper` and work on any
 :class:`~groupdet.tracks.TrackWindow`: pixels (including the wrapping JRDB panorama, where
 x differences are taken around the seam) or meters. Distances are measured in **body
 widths** (bw): a centre distance at frame t is divided by the mean width of the two boxes
@@ -43,10 +43,11 @@ import numpy as np
 from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.sparse.csgraph import connected_components
 
-from .clustering import canonical_labels, spectral_clustering
+from .clustering import spectral_clustering
+from .tracks import canonical_labels
 from .distance import track_distance
 from .errors import SpecError
-from .predict import GroupPrediction, person_confidence
+from .grouper import GroupPrediction, person_confidence
 from .tracks import TrackWindow
 
 __all__ = [

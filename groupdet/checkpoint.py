@@ -28,7 +28,8 @@ import torch
 from . import __version__
 from .errors import GroupdetError
 from .fileio import atomic_path
-from .nn.config import ConfigError, DetectorConfig
+from .errors import ConfigError
+from .nn.config import DetectorConfig
 from .nn.model import GroupDetectorNet
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "K_MODES", "Checkpoint", "save_checkpoint", "load_checkpoint"]
@@ -46,7 +47,7 @@ class Checkpoint:
         config: the architecture.
         state_dict: the network weights.
         k_mode: ``"count"`` (k from the cardinality head), ``"eigengap"`` or
-            ``"components"`` (see :mod:`groupdet.infer`).
+            ``"components"`` (see :mod:`groupdet.detector`).
         provenance: how the checkpoint was made (free-form, JSON-like).
         training: resume state or None.
         groupdet_version: version of the package that wrote it.

@@ -17,21 +17,14 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.csgraph import connected_components
 
+from .tracks import canonical_labels
+
 __all__ = [
     "spectral_clustering",
     "eigengap_k",
     "kmeans_deterministic",
     "threshold_components",
-    "canonical_labels",
 ]
-
-
-def canonical_labels(labels: np.ndarray) -> np.ndarray:
-    """Relabel ``int[n]`` so groups are numbered 0, 1, ... in order of first appearance."""
-    labels = np.asarray(labels)
-    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
-    order = np.argsort(np.argsort(first))
-    return order[inverse].astype(np.int64)
 
 
 def _normalized_affinity(affinity: np.ndarray) -> np.ndarray:

@@ -1,13 +1,13 @@
 """Run a group detector over a dataset's key frames and score it.
 
-:func:`evaluate` runs a :class:`~groupdet.predict.Grouper` on every sample's window and
+:func:`evaluate` runs a :class:`~groupdet.grouper.Grouper` on every sample's window and
 scores the predictions two ways:
 
 * **Grouping scores** (:class:`groupdet.metrics.GroupingScores`: group match at T = 2/3 and
   T = 1, G-MITRE, pairwise, ARI; P and R averaged over windows, F1 of the averages).
-  With ground-truth boxes as input (``boxes="gt"``) the window's people are the annotated
+  With ground-truth boxes as input (``box_source="gt"``) the window's people are the annotated
   people: predicted labels are compared with ``window.groups``. With detector boxes
-  (``boxes="detections"``) the window's people are detections: each annotated person of
+  (``box_source="detections"``) the window's people are detections: each annotated person of
   the key frame is matched one-to-one to a detection by the Hungarian algorithm on the
   key-frame box IoU, pairs with IoU >= 0.5 kept, and the scores are computed on the
   matched people only (unmatched annotated people and unmatched detections are left out;
@@ -33,9 +33,9 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .datasets.base import KeyFrameBoxes, Sample, key_frame_boxes
+from .tracks import BOX_SOURCES, KeyFrameBoxes, Sample, key_frame_boxes
 from .metrics import GroupingScores, box_iou, jrdb_group_ap
-from .predict import GroupPrediction, Grouper
+from .grouper import GroupPrediction, Grouper
 
 __all__ = ["EvalReport", "evaluate", "match_detections", "MATCH_IOU"]
 
@@ -178,7 +178,7 @@ def evaluate(
     samples: Sequence[Sample],
     grouper: Grouper,
     progress: bool = True,
-    boxes: str = "gt",
+    box_source: str = "gt",
     data: str = "",
     model: str | None = None,
 ) -> EvalReport:
@@ -190,9 +190,9 @@ def evaluate(
 
     Args:
         samples: the dataset's key frames (:func:`groupdet.datasets.spec.load_samples`).
-        grouper: any :class:`~groupdet.predict.Grouper`.
+        grouper: any :class:`~groupdet.grouper.Grouper`.
         progress: a tqdm progress bar on stderr.
-        boxes: ``"gt"`` (the windows hold the annotated people, scored against
+        box_source: ``"gt"`` (the windows hold the annotated people, scored against
             ``window.groups``) or ``"detections"`` (matched to ``sample.gt`` first).
         data: the name to report for the data.
         model: the name to report for the model (default ``grouper.name``).
@@ -200,8 +200,8 @@ def evaluate(
     Returns:
         :class:`EvalReport`.
     """
-    if boxes not in ("gt", "detections"):
-        raise ValueError(f"boxes: expected 'gt' or 'detections', got {boxes!r}")
+    if box_source not in BOX_SOURCES:
+        raise ValueError(f"box_source: expected one of {BOX_SOURCES}, got {box_source!r}")
     from tqdm.auto import tqdm
 
     scores = GroupingScores()
@@ -217,7 +217,7 @@ def evaluate(
         if pred.labels.shape != (w.n,):
             raise ValueError(f"{grouper.name}: predicted {pred.labels.shape} labels for a window of {w.n} people")
         people += w.n
-        if boxes == "gt":
+        if box_source == "gt":
             scores.add(pred.labels, w.groups)
             scored += w.n
         else:

@@ -16,7 +16,7 @@ from typing import Any, Mapping
 import torch
 import torch.nn.functional as F
 
-from .nn.config import ConfigError
+from .errors import ConfigError
 
 __all__ = ["LossConfig", "LossTerms", "adjacency_bce", "eig_loss", "count_mse", "detector_loss", "indicator_basis"]
 

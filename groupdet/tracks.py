@@ -17,9 +17,23 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["TrackWindow", "WindowError", "UNITS", "labels_to_groups"]
+__all__ = [
+    "TrackWindow",
+    "WindowError",
+    "UNITS",
+    "labels_to_groups",
+    "canonical_labels",
+    "KeyFrameBoxes",
+    "key_frame_boxes",
+    "Sample",
+    "BOX_SOURCES",
+]
 
 UNITS = ("pixels", "meters")
+
+#: Where a window's boxes come from: the annotated people (``"gt"``) or a detector and
+#: tracker (``"detections"``; groups unknown, scored after matching to the annotation).
+BOX_SOURCES = ("gt", "detections")
 
 
 class WindowError(ValueError):
@@ -244,3 +258,83 @@ def labels_to_groups(labels: np.ndarray, ids: np.ndarray | None = None) -> list[
         key = ("alone", k) if lab < 0 else lab
         out.setdefault(key, []).append(pid)
     return list(out.values())
+
+
+def canonical_labels(labels: np.ndarray) -> np.ndarray:
+    """Relabel ``int[n]`` so groups are numbered 0, 1, ... in order of first appearance."""
+    labels = np.asarray(labels)
+    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
+    order = np.argsort(np.argsort(first))
+    return order[inverse].astype(np.int64)
+
+
+# ------------------------------------------------------------ key frames and samples
+
+
+@dataclass(frozen=True, eq=False)
+class KeyFrameBoxes:
+    """The boxes of one key frame with their group ids: a ground truth or a prediction.
+
+    Attributes:
+        sequence: sequence (scene) name.
+        key_frame: frame index of the key frame.
+        boxes: ``float32[m, 4]`` xyxy, in the units of the source (pixels or meters).
+        groups: ``int64[m]`` group id per box, non-negative.
+        scores: ``float32[m]``: box confidence for predictions, 1 for ground truth.
+        person_ids: ``int64[m]`` track ids where known (else -1).
+    """
+
+    sequence: str
+    key_frame: int
+    boxes: np.ndarray
+    groups: np.ndarray
+    scores: np.ndarray
+    person_ids: np.ndarray
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        boxes = np.asarray(self.boxes, np.float32).reshape(-1, 4)
+        m = boxes.shape[0]
+        groups = np.asarray(self.groups, np.int64).reshape(-1)
+        scores = np.asarray(self.scores, np.float32).reshape(-1)
+        ids = np.asarray(self.person_ids, np.int64).reshape(-1)
+        for name, arr in (("groups", groups), ("scores", scores), ("person_ids", ids)):
+            if arr.shape[0] != m:
+                raise ValueError(f"KeyFrameBoxes.{name}: expected {m} entries, got {arr.shape[0]}")
+        set_(self, "boxes", boxes)
+        set_(self, "groups", groups)
+        set_(self, "scores", scores)
+        set_(self, "person_ids", ids)
+        set_(self, "key_frame", int(self.key_frame))
+
+    @property
+    def key(self) -> tuple[str, int]:
+        return (self.sequence, self.key_frame)
+
+    def __len__(self) -> int:
+        return int(self.boxes.shape[0])
+
+
+def key_frame_boxes(window: TrackWindow, groups: np.ndarray | None = None, scores: np.ndarray | None = None) -> KeyFrameBoxes:
+    """The key-frame boxes of ``window`` with ``groups`` (default: the window's labels, with
+    unknown labels turned into singletons) and ``scores`` (default: the key-frame box scores)."""
+    if groups is None:
+        groups = np.asarray(window.groups).copy()
+        unknown = groups < 0
+        groups[unknown] = groups.max(initial=-1) + 1 + np.arange(int(unknown.sum()))
+    return KeyFrameBoxes(
+        sequence=window.sequence,
+        key_frame=window.key_frame,
+        boxes=window.key_boxes,
+        groups=groups,
+        scores=window.key_scores if scores is None else scores,
+        person_ids=window.person_ids,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Sample:
+    """One key frame of a dataset: the detector's input and the ground truth."""
+
+    window: TrackWindow
+    gt: KeyFrameBoxes

@@ -35,10 +35,11 @@ from .checkpoint import K_MODES, load_checkpoint, save_checkpoint
 from .distance import track_distance
 from .errors import GroupdetError
 from .fileio import atomic_write_text
-from .infer import Detector
+from .detector import Detector
 from .losses import LossConfig, detector_loss
 from .metrics import GroupingScores
-from .nn.config import ConfigError, DetectorConfig
+from .errors import ConfigError
+from .nn.config import DetectorConfig
 from .nn.features import collate
 from .nn.model import GroupDetectorNet
 from .tracks import TrackWindow

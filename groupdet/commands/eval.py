@@ -4,7 +4,7 @@
 
 ``--data``: ``jrdb:ROOT[:SPLIT]``, ``biwi:SCENE_DIR[:world|image[=HFILE]]`` or a bundled
 ``ucy:SCENE`` (:mod:`groupdet.datasets.spec`). ``--model``: ``baseline:NAME[?KEY=VALUE&...]``,
-``pretrained`` or a checkpoint (:mod:`groupdet.models`). Prints a table of the grouping
+``pretrained`` or a checkpoint (:mod:`groupdet.registry`). Prints a table of the grouping
 scores and the JRDB-Act AP (:mod:`groupdet.evaluate`); ``--json`` writes the same figures
 (written to a temporary file and renamed, so an interrupted run leaves nothing partial);
 ``--toolkit-dir`` also writes the run's ``gt_group.txt`` / ``det_group.txt`` for the JRDB
@@ -39,7 +39,7 @@ def _write_json_atomic(path: Path, doc: dict) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..datasets.spec import load_samples, parse_data_spec
     from ..evaluate import evaluate
-    from ..models import load_grouper
+    from ..registry import load_grouper
 
     progress = not args.no_progress
     spec = parse_data_spec(args.data)  # bad specs fail before anything is loaded
@@ -47,8 +47,8 @@ def run(args: argparse.Namespace) -> int:
     json_path = Path(args.json) if args.json else None
     if json_path is not None and not (json_path.parent if str(json_path.parent) else Path(".")).is_dir():
         raise FileNotFoundError(f"--json {json_path}: folder {json_path.parent} does not exist")
-    samples = load_samples(spec, boxes=args.boxes, progress=progress)
-    report = evaluate(samples, grouper, progress=progress, boxes=args.boxes, data=args.data, model=args.model)
+    samples = load_samples(spec, box_source=args.boxes, progress=progress)
+    report = evaluate(samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model)
     print(report.format_table())
     if args.toolkit_dir:
         from ..datasets.toolkit import write_toolkit_files

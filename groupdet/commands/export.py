@@ -18,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..export import export_onnx
-    from ..infer import load_detector
+    from ..detector import load_detector
 
     det = load_detector(args.model)
     path = export_onnx(det.net, args.onnx, opset=args.opset)

@@ -18,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..checkpoint import load_checkpoint
-    from ..infer import pretrained_path
+    from ..detector import pretrained_path
     from ..errors import GroupdetError
 
     base = args.model.partition("#")[0]

@@ -46,7 +46,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..tracks import TrackWindow
-from .base import Sample, key_frame_boxes
+from ..tracks import Sample, key_frame_boxes
 
 __all__ = [
     "ANNOTATION_HZ",

@@ -29,9 +29,9 @@ Their groups are their ``social_group.cluster_ID`` at the key frame.
 
 Input boxes:
 
-- ``boxes="gt"``: the nodes are the ground-truth people of the key frame; their tracks are
+- ``box_source="gt"``: the nodes are the ground-truth people of the key frame; their tracks are
   all their labelled boxes in the window (by ``label_id``; other frames are not filtered).
-- ``boxes="detections"``: the nodes are the detections at the key frame, tracks by the
+- ``box_source="detections"``: the nodes are the detections at the key frame, tracks by the
   detection ``label_id`` (``"person:<int>"``), ``groups`` -1, ``scores`` the detection scores;
   the sample's ``gt`` is the ground truth of the key frame.
 
@@ -56,7 +56,7 @@ import numpy as np
 from ..errors import DataError
 from ..fileio import atomic_write_text
 from ..tracks import TrackWindow
-from .base import KeyFrameBoxes, Sample
+from ..tracks import BOX_SOURCES, KeyFrameBoxes, Sample
 
 __all__ = [
     "IMAGE_SIZE",
@@ -524,7 +524,7 @@ def _track_window(
 def load_jrdb(
     root: str | Path,
     split: str = "all",
-    boxes: str = "gt",
+    box_source: str = "gt",
     max_cluster_stat: int | None = None,
     window_frames: int = 16,
     stride: int = 2,
@@ -536,7 +536,7 @@ def load_jrdb(
     Args:
         root: a JRDB-Act root or a folder that directly contains ``labels/``.
         split: ``"all"``, ``"train"``, ``"val"`` or ``"test"``.
-        boxes: ``"gt"`` (labelled boxes as input) or ``"detections"`` (the detection files).
+        box_source: ``"gt"`` (labelled boxes as input) or ``"detections"`` (the detection files).
         max_cluster_stat: keep GT people with ``cluster_stat <= max_cluster_stat``; None
             keeps all (the authors' code uses 2).
         window_frames: frames per window, key frame included (16).
@@ -549,8 +549,8 @@ def load_jrdb(
         panorama with ``wrap=True``, ``fps`` 15, ``source="jrdb"``; ``gt`` the filtered
         ground-truth boxes of the key frame (xyxy pixels, groups from ``cluster_ID``, scores 1).
     """
-    if boxes not in ("gt", "detections"):
-        raise ValueError(f"boxes: expected 'gt' or 'detections', got {boxes!r}")
+    if box_source not in BOX_SOURCES:
+        raise ValueError(f"box_source: expected one of {BOX_SOURCES}, got {box_source!r}")
     for name, v in (("window_frames", window_frames), ("stride", stride), ("key_every", key_every)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise ValueError(f"{name}: expected a positive int, got {v!r}")
@@ -558,12 +558,12 @@ def load_jrdb(
         raise ValueError(f"max_cluster_stat: expected an int or None, got {max_cluster_stat!r}")
     sequences = jrdb_sequences(root, split)
     det_files: dict[str, Path] = {}
-    if boxes == "detections":
+    if box_source == "detections":
         for name, _, d in sequences:
             candidates = [detection_path(d, name), detection_path(root, name)]
             hit = [c for c in candidates if c.is_file()]
             if not hit:
-                raise DataError(f"{candidates[0]}: detection file not found (needed for boxes='detections')")
+                raise DataError(f"{candidates[0]}: detection file not found (needed for box_source='detections')")
             det_files[name] = hit[0]
     iterator = sequences
     if progress:
@@ -574,7 +574,7 @@ def load_jrdb(
     samples: list[Sample] = []
     for name, lpath, d in iterator:
         labels = read_jrdb_labels(lpath)
-        if boxes == "detections":
+        if box_source == "detections":
             dets = read_jrdb_detections(det_files[name])
             table = {f: _frame_arrays(recs) for f, recs in dets.items()}
         else:
@@ -586,7 +586,7 @@ def load_jrdb(
             gt_groups = _canonical([p.cluster_id for p in gt_people])
             gt_boxes = np.array([p.box_xywh for p in gt_people], np.float64).reshape(-1, 4)
             gt_boxes = np.concatenate([gt_boxes[:, :2], gt_boxes[:, :2] + gt_boxes[:, 2:]], axis=1)
-            if boxes == "gt":
+            if box_source == "gt":
                 order = np.argsort(gt_ids, kind="stable")
                 gt_boxes, gt_groups, gt_ids = gt_boxes[order], _canonical(gt_groups[order]), gt_ids[order]
                 window = _track_window(gt_ids, k + offsets, table, gt_groups, name)

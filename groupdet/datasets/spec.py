@@ -24,18 +24,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import SpecError
-from .base import Sample
+from ..tracks import BOX_SOURCES, Sample
 from .biwi import UCY_SCENES, load_biwi, ucy_scene_dir
 from .jrdb import SPLITS, load_jrdb
 
-__all__ = ["DataSpec", "parse_data_spec", "load_samples", "SPEC_FORMS", "BOXES"]
+__all__ = ["DataSpec", "parse_data_spec", "load_samples", "SPEC_FORMS"]
 
 SPEC_FORMS = (
     "jrdb:ROOT[:all|train|val|test]",
     "biwi:SCENE_DIR[:world|image[=HFILE]]",
     f"ucy:SCENE[:world|image[=HFILE]] with SCENE one of {', '.join(UCY_SCENES)}",
 )
-BOXES = ("gt", "detections")
 _JRDB_SPLITS = ("all", *SPLITS)
 _SCENE_OPTION = re.compile(r"^(?P<path>.+?)(?::(?P<mode>world|image)(?:=(?P<hfile>.+))?)?$", re.DOTALL)
 
@@ -104,12 +103,12 @@ def parse_data_spec(spec: str) -> DataSpec:
     raise SpecError(f"data spec {spec!r}: unknown prefix {kind!r}; expected one of: {_choices()}")
 
 
-def load_samples(spec: str | DataSpec, boxes: str = "gt", progress: bool = False) -> list[Sample]:
+def load_samples(spec: str | DataSpec, box_source: str = "gt", progress: bool = False) -> list[Sample]:
     """Load the samples a data spec names.
 
     Args:
         spec: a spec string or a parsed :class:`DataSpec`.
-        boxes: ``"gt"`` (ground-truth boxes as input) or ``"detections"`` (JRDB detection
+        box_source: ``"gt"`` (ground-truth boxes as input) or ``"detections"`` (JRDB detection
             files; ETH/UCY scenes have none: :class:`SpecError`).
         progress: show progress bars.
 
@@ -118,11 +117,11 @@ def load_samples(spec: str | DataSpec, boxes: str = "gt", progress: bool = False
         :func:`groupdet.datasets.biwi.load_biwi`, sorted by (sequence, key frame).
     """
     parsed = spec if isinstance(spec, DataSpec) else parse_data_spec(spec)
-    if boxes not in BOXES:
-        raise SpecError(f"boxes: expected one of {', '.join(BOXES)}, got {boxes!r}")
+    if box_source not in BOX_SOURCES:
+        raise SpecError(f"box_source: expected one of {', '.join(BOX_SOURCES)}, got {box_source!r}")
     if parsed.kind == "jrdb":
-        return load_jrdb(parsed.path, split=parsed.split, boxes=boxes, progress=progress)
-    if boxes == "detections":
+        return load_jrdb(parsed.path, split=parsed.split, box_source=box_source, progress=progress)
+    if box_source == "detections":
         raise SpecError(
             f"data spec {parsed.text!r}: --boxes detections needs detection files, and ETH/UCY scenes "
             "have none; use --boxes gt"

@@ -14,7 +14,7 @@ One row per box, 9 space-separated columns::
   confidence.
 
 :func:`write_toolkit_files` writes both files atomically; :func:`read_toolkit_file` reads
-either back into :class:`~groupdet.datasets.base.KeyFrameBoxes` records and reports
+either back into :class:`~groupdet.tracks.KeyFrameBoxes` records and reports
 malformed input as :class:`~groupdet.errors.DataError` naming the file, the line and the
 column.
 """
@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..fileio import atomic_write_text
-from .base import KeyFrameBoxes
+from ..tracks import KeyFrameBoxes
 
 __all__ = ["COLUMNS", "GT_FILE", "DET_FILE", "ACTION_ID", "write_toolkit_files", "read_toolkit_file", "format_rows", "atomic_write_text"]
 

@@ -59,7 +59,7 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..datasets.base import KeyFrameBoxes
+from ..tracks import KeyFrameBoxes
 from ..distance import iou
 
 __all__ = ["BINS", "SINGLE_BIN", "IOU_THRESHOLD", "RAW_ID_LIMIT", "JRDBResult", "jrdb_group_ap", "box_iou", "voc_ap"]

@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, Mapping
 
-from ..errors import GroupdetError
+from ..errors import ConfigError
 
-__all__ = ["DetectorConfig", "ABLATIONS", "ConfigError"]
+__all__ = ["DetectorConfig", "ABLATIONS"]
 
 #: Ablation name -> the config field it switches on (method.md, "Ablations the paper reports").
 ABLATIONS: dict[str, str] = {
@@ -16,11 +16,6 @@ ABLATIONS: dict[str, str] = {
     "no_motion": "no_motion",  # key-frame box only ("Det" instead of "Track")
     "no_residual": "no_residual",  # H_N = H' instead of H + H'
 }
-
-
-class ConfigError(GroupdetError, ValueError):
-    """A configuration value is out of range; the message names the field, the allowed
-    values and the value received."""
 
 
 @dataclass(frozen=True)

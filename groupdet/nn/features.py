@@ -29,7 +29,7 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from ..clustering import canonical_labels
+from ..tracks import canonical_labels
 from ..distance import pairwise_giou, track_distance
 from ..tracks import TrackWindow
 from .config import DetectorConfig

@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _load_models(spec: str) -> list[tuple[str, object]]:
     from groupdet.errors import GroupdetError
-    from groupdet.models import load_grouper
+    from groupdet.registry import load_grouper
 
     models = []
     try:
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     reports = {}
     for spec, grouper in models:
         for b, ss in samples.items():
-            reports[spec, b] = evaluate(ss, grouper, progress=False, boxes=b, data=name, model=spec)
+            reports[spec, b] = evaluate(ss, grouper, progress=False, box_source=b, data=name, model=spec)
     print()
     keys = ("G1", "G2", "G3", "G4", "G5+", "mAP")
     width = max(len(spec) for spec, _ in models)

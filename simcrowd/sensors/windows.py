@@ -4,8 +4,8 @@ Windows follow JRDB-Act (``/work/shared/docs/jrdb-act.md``) exactly as
 :func:`groupdet.datasets.jrdb.load_jrdb` builds them from the written files: key frames every
 15 frames starting at frame 15, each window the frames ``k - 30, k - 28, ..., k`` (16
 frames, every other frame). The ground truth of a key frame is its people with ``no_eval``
-false and a box fully inside the image; with ``boxes="gt"`` they are the window's people
-(with all their labelled boxes), with ``boxes="detections"`` the window's people are the
+false and a box fully inside the image; with ``box_source="gt"`` they are the window's people
+(with all their labelled boxes), with ``box_source="detections"`` the window's people are the
 tracks present at the key frame. Group labels are the JRDB ``cluster_ID`` s
 (:func:`cluster_ids`, as written to the label files) renumbered 0, 1, ... per key frame.
 """
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from groupdet.datasets.base import KeyFrameBoxes, Sample
-from groupdet.clustering import canonical_labels
+from groupdet.tracks import BOX_SOURCES, KeyFrameBoxes, Sample
+from groupdet.tracks import canonical_labels
 from groupdet.tracks import TrackWindow
 
 from .pipeline import GroundTruthBoxes, Recording
@@ -82,20 +82,20 @@ def inside_image(boxes: np.ndarray, image_size: tuple[int, int]) -> np.ndarray:
 
 def recording_samples(
     rec: Recording,
-    boxes: str = "gt",
+    box_source: str = "gt",
     label_detections: bool = False,
     length: int = WINDOW_LENGTH,
     stride: int = WINDOW_STRIDE,
     step: int = KEY_FRAME_STEP,
 ) -> list[Sample]:
-    """One :class:`~groupdet.datasets.base.Sample` per key frame of ``rec``, exactly as
+    """One :class:`~groupdet.tracks.Sample` per key frame of ``rec``, exactly as
     :func:`groupdet.datasets.jrdb.load_jrdb` reads them back from the written files.
 
     Args:
         rec: a sensed sequence.
-        boxes: ``"gt"`` (true boxes, scores 1, groups known) or ``"detections"`` (the
+        box_source: ``"gt"`` (true boxes, scores 1, groups known) or ``"detections"`` (the
             tracker's boxes and scores; groups unknown, -1).
-        label_detections: with ``boxes="detections"``, label each track with the group of
+        label_detections: with ``box_source="detections"``, label each track with the group of
             the true person behind its key-frame box (false positives and people outside
             the ground truth get their own singleton labels): training data on noisy tracks.
         length, stride, step: window frames and key-frame spacing (JRDB-Act: 16, 2, 15).
@@ -104,10 +104,10 @@ def recording_samples(
         Samples in key-frame order (key frames ``step, 2 step, ...`` up to the last frame,
         empty ones included). ``gt``: the key frame's people with ``no_eval`` false and a
         box fully inside the image, groups numbered 0, 1, ... in person-id order. With
-        ``boxes="gt"`` the window's people are exactly those, with all their boxes.
+        ``box_source="gt"`` the window's people are exactly those, with all their boxes.
     """
-    if boxes not in ("gt", "detections"):
-        raise ValueError(f"boxes: expected 'gt' or 'detections', got {boxes!r}")
+    if box_source not in BOX_SOURCES:
+        raise ValueError(f"box_source: expected one of {BOX_SOURCES}, got {box_source!r}")
     gt = rec.gt
     cid = cluster_ids(gt.group, gt.person_id, cluster_offset(gt))
     evaluated = ~no_eval(gt) & inside_image(gt.boxes, rec.image_size)
@@ -122,7 +122,7 @@ def recording_samples(
     det = rec.detections
     det_windows = None
     det_cid = np.full(len(det), -1, np.int64)
-    if boxes == "detections":
+    if box_source == "detections":
         det_windows = _windows(det.frame, det.track_id, det.boxes.astype(np.float32), det.score.astype(np.float32), keys, length, stride)
         if label_detections and len(det):
             real = det.person_id >= 0

@@ -14,7 +14,7 @@ from groupdet.baselines import (
     person_confidence,
 )
 from groupdet.errors import SpecError
-from groupdet.predict import Grouper
+from groupdet.grouper import Grouper
 from groupdet.tracks import TrackWindow
 
 BOX = 0.6  # meters, as the ETH/UCY world mode

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from groupdet.tracks import canonical_labels
 from groupdet.clustering import (
-    canonical_labels,
     eigengap_k,
     kmeans_deterministic,
     spectral_clustering,

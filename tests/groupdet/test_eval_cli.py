@@ -1,4 +1,4 @@
-"""groupdet eval, groupdet.evaluate and the model registry (groupdet.models)."""
+"""groupdet eval, groupdet.evaluate and the model registry (groupdet.registry)."""
 
 import json
 import sys
@@ -9,11 +9,11 @@ import pytest
 
 from groupdet.baselines import GIoUBaseline, ProximityBaseline
 from groupdet.cli import main
-from groupdet.datasets.base import KeyFrameBoxes, Sample, key_frame_boxes
+from groupdet.tracks import KeyFrameBoxes, Sample, key_frame_boxes
 from groupdet.errors import GroupdetError, SpecError
 from groupdet.evaluate import evaluate, match_detections
-from groupdet.models import load_grouper, parse_baseline_spec
-from groupdet.predict import GroupPrediction
+from groupdet.registry import load_grouper, parse_baseline_spec
+from groupdet.grouper import GroupPrediction
 from groupdet.tracks import TrackWindow
 
 PRF = {"precision", "recall", "f1"}
@@ -143,7 +143,7 @@ def test_evaluate_detections_matches_people_first():
     det_boxes = [BOXES[4], BOXES[0], [500, 0, 510, 20], BOXES[1], BOXES[3]]
     det_w = pixel_window(det_boxes, [-1] * 5, offset=1.0)
     # predicted: the two true pairs grouped, FP alone
-    rep = evaluate([Sample(det_w, gt)], Oracle({30: [0, 1, 2, 1, 0]}), progress=False, boxes="detections")
+    rep = evaluate([Sample(det_w, gt)], Oracle({30: [0, 1, 2, 1, 0]}), progress=False, box_source="detections")
     assert rep.scored_people == 4  # the false positive and the missed person are left out
     d = rep.as_dict()
     assert d["group_match"]["1"]["f1"] == 1.0 and d["pairwise"]["f1"] == 1.0
@@ -185,9 +185,9 @@ def test_load_grouper_baselines():
 
 def test_load_grouper_delegates_other_specs_to_infer(monkeypatch, tmp_path):
     calls = []
-    fake = types.ModuleType("groupdet.infer")
+    fake = types.ModuleType("groupdet.detector")
     fake.load_detector = lambda spec: calls.append(spec) or "detector"
-    monkeypatch.setitem(sys.modules, "groupdet.infer", fake)
+    monkeypatch.setitem(sys.modules, "groupdet.detector", fake)
     assert load_grouper("pretrained") == "detector"
     ckpt = tmp_path / "m.pt"
     ckpt.write_bytes(b"x")

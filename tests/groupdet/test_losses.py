@@ -7,7 +7,7 @@ import torch
 
 from groupdet.losses import LossConfig, adjacency_bce, count_mse, detector_loss, eig_loss, indicator_basis
 from groupdet.nn import ABLATIONS, DetectorConfig, GroupDetectorNet, collate
-from groupdet.nn.config import ConfigError
+from groupdet.errors import ConfigError
 from groupdet.nn.synthetic import random_walk_windows
 
 

@@ -9,7 +9,7 @@ import pytest
 from groupdet.checkpoint import load_checkpoint
 from groupdet.losses import LossConfig
 from groupdet.nn import DetectorConfig
-from groupdet.nn.config import ConfigError
+from groupdet.errors import ConfigError
 from groupdet.nn.synthetic import random_walk_windows
 from groupdet.train import TrainConfig, TrainingSet, train
 

@@ -103,7 +103,7 @@ def test_one_and_two_workers_give_identical_files_and_rerun_resumes(scenario, tm
     a = t1["labels/labels_2d_stitched/tiny-walkway_0000.json"]
     assert a != t1["labels/labels_2d_stitched/tiny-walkway_0001.json"]
     # The dataset reads back with the JRDB reader, both kinds of boxes.
-    assert len(load_jrdb(one, boxes="gt")) == len(load_jrdb(one, boxes="detections")) == 2 * 3
+    assert len(load_jrdb(one, box_source="gt")) == len(load_jrdb(one, box_source="detections")) == 2 * 3
     # An interrupted run: one sequence's label file missing and a stale temporary -> resume.
     (one / "labels/labels_2d_stitched/tiny-walkway_0001.json").unlink()
     (one / "labels/labels_2d_stitched/.x.json.abc.tmp").write_text("half")

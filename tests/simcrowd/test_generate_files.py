@@ -38,7 +38,7 @@ def _same_samples(a, b):
 @pytest.mark.parametrize("boxes", ["gt", "detections"])
 def test_jrdb_files_read_back_unchanged(recording, tmp_path, boxes):
     write_sequence(recording, tmp_path)
-    back = load_jrdb(tmp_path, boxes=boxes)
+    back = load_jrdb(tmp_path, box_source=boxes)
     mine = recording_samples(recording, boxes)
     assert sum(s.window.n for s in mine) > 20
     _same_samples(mine, back)

@@ -153,7 +153,7 @@ def test_detections_as_input(tmp_path):
         if f % 2:
             dets[f"{f:06d}.jpg"].append({"box": [500, 200, 40, 100], "score": 0.5, "label_id": "person:42"})
     write_json(detection_path(tmp_path, "hand-0"), {"detections": dets})
-    (s,) = load_jrdb(tmp_path, boxes="detections")
+    (s,) = load_jrdb(tmp_path, box_source="detections")
     w = s.window
     assert w.person_ids.tolist() == [40, 41, 42]
     np.testing.assert_array_equal(w.groups, -1)
@@ -165,7 +165,7 @@ def test_detections_as_input(tmp_path):
     assert s.gt.groups[0] == s.gt.groups[1] == s.gt.groups[3] != s.gt.groups[2]
     with pytest.raises(DataError, match="detection file not found"):
         write_json(label_path(tmp_path, "hand-1"), hand_sequence(16))
-        load_jrdb(tmp_path, boxes="detections")
+        load_jrdb(tmp_path, box_source="detections")
 
 
 def test_both_label_layouts(tmp_path):

@@ -60,9 +60,9 @@ def test_load_bundled_ucy():
     np.testing.assert_array_equal(image[7].window.boxes, ref[7].window.boxes)
     assert image[7].window.image_size == (720.0, 576.0)
     with pytest.raises(SpecError, match="ETH/UCY scenes have none"):
-        load_samples("ucy:zara01", boxes="detections")
-    with pytest.raises(SpecError, match="boxes: expected one of gt, detections"):
-        load_samples("ucy:zara01", boxes="tracker")
+        load_samples("ucy:zara01", box_source="detections")
+    with pytest.raises(SpecError, match="box_source: expected one of gt, detections"):
+        load_samples("ucy:zara01", box_source="tracker")
 
 
 def test_load_jrdb_root_with_colon_in_path(tmp_path):

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from groupdet.nn import ABLATIONS, DetectorConfig, GroupDetectorNet, collate, window_features
-from groupdet.nn.config import ConfigError
+from groupdet.errors import ConfigError
 from groupdet.nn.features import group_targets
 from groupdet.nn.synthetic import random_walk_window
 from groupdet.tracks import TrackWindow

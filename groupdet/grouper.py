@@ -1,7 +1,7 @@
 """What every group detector returns, and the interface it implements.
 
 Baselines (:mod:`groupdet.baselines`) and the learned model both implement
-:class:`Grouper`; :func:`groupdet.models.load_grouper` turns a spec string such as
+:class:`Grouper`; :func:`groupdet.registry.load_grouper` turns a spec string such as
 ``baseline:giou`` or ``pretrained`` into one.
 """
 

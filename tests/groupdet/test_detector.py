@@ -7,10 +7,10 @@ import torch
 from groupdet.checkpoint import save_checkpoint
 from groupdet.errors import GroupdetError
 from groupdet.clustering import spectral_clustering, threshold_components
-from groupdet.infer import Detector, choose_k, count_components, load_detector, person_confidence, pretrained_path
+from groupdet.detector import Detector, choose_k, count_components, load_detector, person_confidence, pretrained_path
 from groupdet.nn import DetectorConfig, GroupDetectorNet, collate
 from groupdet.nn.synthetic import random_walk_windows
-from groupdet.predict import Grouper
+from groupdet.grouper import Grouper
 
 TINY = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8)
 

@@ -1,6 +1,6 @@
 """Running the detector: track windows in, groups, affinity and confidences out.
 
-:class:`Detector` implements :class:`groupdet.predict.Grouper`. Per window:
+:class:`Detector` implements :class:`groupdet.grouper.Grouper`. Per window:
 
 1. the track distance D (:func:`groupdet.distance.track_distance`) and the node inputs
    (:mod:`groupdet.nn.features`);
@@ -14,7 +14,7 @@
    Deterministic: the same window always gives the same groups.
 
 **Confidence per person** (``GroupPrediction.scores``, the det file's box score): the
-key-frame box score times :func:`groupdet.predict.person_confidence` of the predicted
+key-frame box score times :func:`groupdet.grouper.person_confidence` of the predicted
 affinity (the baselines' definition too): for a member of a predicted group of two or
 more, the mean affinity to the other members of its group; for a person predicted alone,
 one minus the largest affinity to anyone else; 1 for a window of one person.
@@ -37,7 +37,7 @@ from .distance import track_distance
 from .errors import GroupdetError
 from .nn.features import collate, window_features
 from .nn.model import GroupDetectorNet
-from .predict import GroupPrediction, person_confidence
+from .grouper import GroupPrediction, person_confidence
 from .tracks import TrackWindow
 
 __all__ = ["Detector", "load_detector", "pretrained_path", "person_confidence", "choose_k", "count_components"]
@@ -97,7 +97,7 @@ def _threads(n: int | None) -> Iterator[None]:
 
 
 class Detector:
-    """The learned group detector as a :class:`~groupdet.predict.Grouper`.
+    """The learned group detector as a :class:`~groupdet.grouper.Grouper`.
 
     Args:
         net: the network (put in eval mode).

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from groupdet.datasets.base import KeyFrameBoxes
+from groupdet.tracks import KeyFrameBoxes
 from groupdet.metrics.jrdb import BINS, box_iou, jrdb_group_ap, voc_ap
 
 

@@ -10,7 +10,7 @@
 ==========================================  =================================================
 
 ``pretrained`` and checkpoint paths may end in ``#count``, ``#eigengap`` or ``#components`` (how the learned
-detector picks k, see :func:`groupdet.infer.load_detector`).
+detector picks k, see :func:`groupdet.detector.load_detector`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from pathlib import Path
 
 from .baselines import BASELINES, make_baseline
 from .errors import SpecError
-from .predict import Grouper
+from .grouper import Grouper
 
 __all__ = ["load_grouper", "parse_baseline_spec", "MODEL_FORMS"]
 
@@ -62,13 +62,13 @@ def load_grouper(spec: str) -> Grouper:
     baselines work without loading torch.
 
     Returns:
-        A :class:`~groupdet.predict.Grouper` (a baseline's ``name`` is ``baseline:NAME``;
+        A :class:`~groupdet.grouper.Grouper` (a baseline's ``name`` is ``baseline:NAME``;
         its parameters are the dataclass fields).
 
     Raises:
         SpecError: unknown baseline or parameter, or a spec that is neither a baseline,
             ``pretrained`` nor an existing file (the message lists the valid forms).
-        GroupdetError: an invalid checkpoint (from :mod:`groupdet.infer`).
+        GroupdetError: an invalid checkpoint (from :mod:`groupdet.detector`).
     """
     spec = str(spec).strip()
     if spec.startswith("baseline:"):
@@ -81,10 +81,10 @@ def load_grouper(spec: str) -> Grouper:
             f"expected one of: {'; '.join(MODEL_FORMS)}"
         )
     try:
-        infer = importlib.import_module("groupdet.infer")
+        detector = importlib.import_module("groupdet.detector")
     except ImportError as exc:  # pragma: no cover - depends on the install
         raise SpecError(
             f"model spec {spec!r}: the learned detector is not available ({exc}); "
             f"valid baselines: {', '.join(BASELINES)}"
         ) from None
-    return infer.load_detector(spec)
+    return detector.load_detector(spec)

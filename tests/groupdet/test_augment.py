@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from groupdet.augment import AugmentConfig, augment_window, crop_nearest
-from groupdet.nn.config import ConfigError
+from groupdet.errors import ConfigError
 from groupdet.tracks import TrackWindow
 
 
