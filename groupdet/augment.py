@@ -21,18 +21,18 @@ none of these changes who walks with whom:
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
-from typing import Any, Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
-from .errors import ConfigError
+from .params import Interval, Validated
 from .tracks import TrackWindow
 
 __all__ = ["AugmentConfig", "augment_window", "flip", "rotate", "circular_shift", "jitter_boxes", "drop_frames", "crop_nearest"]
 
 
 @dataclass(frozen=True)
-class AugmentConfig:
+class AugmentConfig(Validated):
     """Augmentation probabilities and strengths (0 switches one off).
 
     Args:
@@ -52,24 +52,23 @@ class AugmentConfig:
     dropout: float = 0.1
     crop: int = 0
 
-    def __post_init__(self) -> None:
-        if isinstance(self.crop, bool) or not isinstance(self.crop, int) or self.crop < 0:
-            raise ConfigError(f"AugmentConfig.crop: expected an integer >= 0, got {self.crop!r}")
-        for name, value in asdict(self).items():
-            if name == "crop":
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
-                raise ConfigError(f"AugmentConfig.{name}: expected a number in [0, 1], got {value!r}")
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+    constraints: ClassVar = {
+        "flip": [Interval(float, 0, 1)],
+        "rotate": [Interval(float, 0, 1)],
+        "shift": [Interval(float, 0, 1)],
+        "jitter": [Interval(float, 0, 1)],
+        "dropout": [Interval(float, 0, 1)],
+        "crop": [Interval(int, 0, None)],
+    }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "AugmentConfig":
-        unknown = sorted(set(data) - set(cls.__dataclass_fields__))
-        if unknown:
-            raise ConfigError(f"augment: unknown AugmentConfig fields {unknown}")
-        return cls(**dict(data))
+    def disabled(cls, crop: int = 0) -> "AugmentConfig":
+        """Every augmentation off; ``crop`` (most people per window, 0 = no crop) kept."""
+        return cls(flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=crop)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a plain mapping (read back with :func:`groupdet.params.from_mapping`)."""
+        return asdict(self)
 
 
 def _with_boxes(window: TrackWindow, boxes: np.ndarray, present: np.ndarray | None = None) -> TrackWindow:

@@ -37,18 +37,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import ClassVar, Iterable
+from typing import Any, ClassVar, Iterable
 
 import numpy as np
 from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.sparse.csgraph import connected_components
 
 from .clustering import spectral_clustering
-from .tracks import canonical_labels
 from .distance import track_distance
-from .errors import SpecError
+from .errors import ConfigError, SpecError, did_you_mean
 from .grouper import GroupPrediction, person_confidence
-from .tracks import TrackWindow
+from .params import Interval, Options, Validated, check_keys, value_from_text
+from .tracks import TrackWindow, canonical_labels
 
 __all__ = [
     "BASELINES",
@@ -173,14 +173,16 @@ def _prediction(window: TrackWindow, labels: np.ndarray, affinity: np.ndarray) -
     return GroupPrediction(labels=labels.astype(np.int64), scores=scores.astype(np.float32), affinity=affinity.astype(np.float32))
 
 
-def _positive(name: str, value: float, allow_inf: bool = False) -> None:
-    ok = value > 0 and (allow_inf or math.isfinite(value))
-    if not ok:
-        raise ValueError(f"{name}: expected a positive number, got {value!r}")
+#: A finite number > 0 (``math.inf`` is outside the open interval).
+_POSITIVE = [Interval(float, 0, math.inf, closed="neither")]
+#: A finite number >= 0.
+_NON_NEGATIVE = [Interval(float, 0, math.inf, closed="left")]
 
 
-class _Base:
-    """predict_many for the per-window baselines."""
+class _Base(Validated):
+    """predict_many for the per-window baselines; parameters checked by ``constraints``
+    (:mod:`groupdet.params`): an invalid one raises :class:`~groupdet.errors.ConfigError`
+    naming the class and field."""
 
     name: ClassVar[str]
 
@@ -208,12 +210,11 @@ class GIoUBaseline(_Base):
     max_k: int | None = None
     name: ClassVar[str] = "baseline:giou"
 
-    def __post_init__(self) -> None:
-        if not 0 <= self.threshold <= 1:
-            raise ValueError(f"threshold: expected a track distance in [0, 1], got {self.threshold!r}")
-        _positive("slope", self.slope)
-        if self.max_k is not None and not (isinstance(self.max_k, int) and self.max_k >= 1):
-            raise ValueError(f"max_k: expected a positive int or None, got {self.max_k!r}")
+    constraints: ClassVar = {
+        "threshold": [Interval(float, 0, 1)],
+        "slope": _POSITIVE,
+        "max_k": [None, Interval(int, 1, None)],
+    }
 
     def affinity(self, window: TrackWindow) -> np.ndarray:
         """``float64[n, n]`` in (0, 1): the logistic of the track distance."""
@@ -248,10 +249,10 @@ class ProximityBaseline(_Base):
     linkage: str = "average"
     name: ClassVar[str] = "baseline:proximity"
 
-    def __post_init__(self) -> None:
-        _positive("threshold", self.threshold)
-        if self.linkage not in ("average", "single", "complete"):
-            raise ValueError(f"linkage: expected 'average', 'single' or 'complete', got {self.linkage!r}")
+    constraints: ClassVar = {
+        "threshold": _POSITIVE,
+        "linkage": [Options("average", "single", "complete")],
+    }
 
     def predict(self, window: TrackWindow) -> GroupPrediction:
         n = window.n
@@ -306,16 +307,13 @@ class CoherentBaseline(_Base):
     max_distance: float = 2.25
     name: ClassVar[str] = "baseline:coherent"
 
-    def __post_init__(self) -> None:
-        if not (isinstance(self.k, int) and self.k >= 1):
-            raise ValueError(f"k: expected a positive int, got {self.k!r}")
-        if not 0 < self.persistence <= 1:
-            raise ValueError(f"persistence: expected a fraction in (0, 1], got {self.persistence!r}")
-        if not -1 <= self.min_correlation < 1:
-            raise ValueError(f"min_correlation: expected a value in [-1, 1), got {self.min_correlation!r}")
-        if not (self.min_speed >= 0 and math.isfinite(self.min_speed)):
-            raise ValueError(f"min_speed: expected a non-negative number, got {self.min_speed!r}")
-        _positive("max_distance", self.max_distance, allow_inf=True)
+    constraints: ClassVar = {
+        "k": [Interval(int, 1, None)],
+        "persistence": [Interval(float, 0, 1, closed="right")],
+        "min_correlation": [Interval(float, -1, 1, closed="left")],
+        "min_speed": _NON_NEGATIVE,
+        "max_distance": [Interval(float, 0, None, closed="neither")],  # inf: no gate
+    }
 
     def predict(self, window: TrackWindow) -> GroupPrediction:
         n = window.n
@@ -387,10 +385,10 @@ class ThresholdBaseline(_Base):
     velocity_weight: float = 1.0
     name: ClassVar[str] = "baseline:threshold"
 
-    def __post_init__(self) -> None:
-        _positive("threshold", self.threshold)
-        if not (self.velocity_weight >= 0 and math.isfinite(self.velocity_weight)):
-            raise ValueError(f"velocity_weight: expected a non-negative number of seconds, got {self.velocity_weight!r}")
+    constraints: ClassVar = {
+        "threshold": _POSITIVE,
+        "velocity_weight": _NON_NEGATIVE,
+    }
 
     def cost(self, window: TrackWindow) -> np.ndarray:
         """``float64[n, n]`` pair cost in body widths (inf for pairs never present together)."""
@@ -418,40 +416,21 @@ BASELINES: dict[str, type] = {
 }
 
 
-def _convert(cls: type, key: str, text: str):
-    field = {f.name: f for f in fields(cls)}.get(key)
-    if field is None or key == "name":
-        valid = ", ".join(f.name for f in fields(cls))
-        raise SpecError(f"baseline {cls.name!r}: unknown parameter {key!r}; parameters: {valid}")
-    default = field.default
-    try:
-        if isinstance(default, bool):
-            if text.lower() not in ("true", "false", "1", "0"):
-                raise ValueError(text)
-            return text.lower() in ("true", "1")
-        if isinstance(default, int) or (default is None and key == "max_k"):
-            if default is None and text.lower() == "none":
-                return None
-            return int(text)
-        if isinstance(default, float):
-            return float(text)
-        return text
-    except ValueError:
-        raise SpecError(f"baseline {cls.name!r}: parameter {key}={text!r} is not a valid {type(default).__name__}") from None
-
-
 def make_baseline(name: str, params: dict[str, str] | None = None):
-    """A baseline by name, with parameters given as strings (``{"threshold": "1.5"}``).
+    """A baseline by name, with parameters given as text (``{"threshold": "1.5"}``), each
+    read the way the field's constraints say (:func:`groupdet.params.value_from_text`).
 
     Raises:
-        SpecError: unknown name or parameter, or an invalid value (the message lists the
-            valid names / parameters).
+        SpecError: unknown name or parameter (with a "did you mean" hint), or an invalid
+            value (the message names the parameter and the expected values).
     """
     cls = BASELINES.get(name)
     if cls is None:
-        raise SpecError(f"unknown baseline {name!r}; valid baselines: {', '.join(BASELINES)}")
-    kwargs = {k: _convert(cls, k, v) for k, v in (params or {}).items()}
+        raise SpecError(f"unknown baseline {name!r}; {did_you_mean(name, BASELINES, 'valid baselines:')}")
+    params = params or {}
     try:
+        check_keys(params, [f.name for f in fields(cls)], where=cls.name)
+        kwargs: dict[str, Any] = {k: value_from_text(v, cls.constraints[k], f"{cls.name}.{k}") for k, v in params.items()}
         return cls(**kwargs)
-    except ValueError as exc:
-        raise SpecError(f"baseline {name!r}: {exc}") from None
+    except ConfigError as exc:
+        raise SpecError(str(exc)) from None

@@ -26,17 +26,20 @@ from typing import Any
 import torch
 
 from . import __version__
-from .errors import GroupdetError
+from .errors import ConfigError, GroupdetError
 from .fileio import atomic_path
-from .errors import ConfigError
 from .nn.config import DetectorConfig
 from .nn.model import GroupDetectorNet
+from .params import Options, check_value, from_mapping
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "K_MODES", "Checkpoint", "save_checkpoint", "load_checkpoint"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "K_MODES", "K_MODE", "Checkpoint", "save_checkpoint", "load_checkpoint"]
 
 FORMAT = "groupdet-detector"
 FORMAT_VERSION = 1
+#: How the learned detector turns its affinity into groups (see :mod:`groupdet.detector`).
 K_MODES = ("count", "eigengap", "components")
+#: The constraint of a k mode value.
+K_MODE = Options(*K_MODES)
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,8 +87,7 @@ def save_checkpoint(
     training: dict[str, Any] | None = None,
 ) -> Path:
     """Write ``net`` (its config and weights) to ``path`` atomically; returns the path."""
-    if k_mode not in K_MODES:
-        raise GroupdetError(f"k_mode: expected one of {K_MODES}, got {k_mode!r}")
+    check_value(k_mode, [K_MODE], "k_mode")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {
@@ -133,14 +135,13 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     for key in ("config", "state_dict"):
         if not isinstance(payload.get(key), dict):
             raise GroupdetError(f"checkpoint {path}: entry {key!r} missing or not a mapping")
-    try:
-        config = DetectorConfig.from_dict(payload["config"], where=f"checkpoint {path}: config")
-    except ConfigError as exc:
-        raise GroupdetError(str(exc)) from None
     inference = payload.get("inference", {})
     k_mode = inference.get("k", "count") if isinstance(inference, dict) else None
-    if k_mode not in K_MODES:
-        raise GroupdetError(f"checkpoint {path}: inference.k: expected one of {K_MODES}, got {k_mode!r}")
+    try:
+        config = from_mapping(DetectorConfig, payload["config"], where="config")
+        check_value(k_mode, [K_MODE], "inference.k")
+    except ConfigError as exc:
+        raise GroupdetError(f"checkpoint {path}: {exc}") from None
     ckpt = Checkpoint(
         config=config,
         state_dict=payload["state_dict"],

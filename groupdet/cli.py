@@ -12,7 +12,6 @@ import sys
 from . import __version__
 from .commandline import dispatch
 from .errors import GroupdetError
-from .tracks import WindowError
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -25,7 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 
 def _error_code(exc: BaseException) -> int | None:
-    user_errors = (GroupdetError, WindowError, FileNotFoundError, IsADirectoryError, PermissionError)
+    user_errors = (GroupdetError, FileNotFoundError, IsADirectoryError, PermissionError)
     return 1 if isinstance(exc, user_errors) else None
 
 

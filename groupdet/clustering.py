@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.csgraph import connected_components
 
+from .params import Interval, check_value
 from .tracks import canonical_labels
 
 __all__ = [
@@ -113,8 +114,7 @@ def kmeans_deterministic(x: np.ndarray, k: int, iters: int = 50) -> np.ndarray:
     k = int(k)
     if n == 0:
         return np.zeros(0, np.int64)
-    if not 1 <= k <= n:
-        raise ValueError(f"kmeans_deterministic: expected 1 <= k <= n={n}, got k={k}")
+    check_value(k, [Interval(int, 1, n)], "kmeans_deterministic.k")
     xx = np.einsum("ij,ij->i", x, x)
     # Error of the matrix-product distances is about d * eps * (|x|^2 + |c|^2); this
     # margin is orders of magnitude above it.

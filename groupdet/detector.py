@@ -26,21 +26,22 @@ import os
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
-from typing import Iterable, Iterator, Sequence
+from typing import ClassVar, Iterable, Iterator, Sequence
 
 import numpy as np
 import torch
 
-from .checkpoint import K_MODES, Checkpoint, load_checkpoint
+from .checkpoint import K_MODE, Checkpoint, load_checkpoint
 from .clustering import eigengap_k, spectral_clustering
 from .distance import track_distance
-from .errors import GroupdetError
+from .errors import ConfigError, GroupdetError
 from .nn.features import collate, window_features
 from .nn.model import GroupDetectorNet
 from .grouper import GroupPrediction, person_confidence
+from .params import Interval, check_params, check_value
 from .tracks import TrackWindow
 
-__all__ = ["Detector", "load_detector", "pretrained_path", "person_confidence", "choose_k", "count_components"]
+__all__ = ["Detector", "load_detector", "checkpoint_for", "pretrained_path", "person_confidence", "choose_k", "count_components"]
 
 #: Upper bound of B * N * N per network call (memory of the dense edge tensors).
 EDGE_BUDGET = 1 << 17
@@ -106,7 +107,17 @@ class Detector:
         threads: torch intra-op threads during a call (restored afterwards); None leaves
             torch's setting. One thread is fastest for the small graphs of a key frame.
         name: the name reported in evaluations.
+
+    Raises:
+        ConfigError: an option outside :attr:`constraints` (``"Detector.k_mode: ..."``).
     """
+
+    #: The inference options' accepted values (:mod:`groupdet.params`).
+    constraints: ClassVar = {
+        "k_mode": [K_MODE],
+        "batch_size": [Interval(int, 1, None)],
+        "threads": [None, Interval(int, 1, None)],
+    }
 
     def __init__(
         self,
@@ -116,12 +127,7 @@ class Detector:
         threads: int | None = 1,
         name: str = "detector",
     ) -> None:
-        if k_mode not in K_MODES:
-            raise GroupdetError(f"k_mode: expected one of {K_MODES}, got {k_mode!r}")
-        if batch_size < 1:
-            raise GroupdetError(f"batch_size: expected >= 1, got {batch_size}")
-        if threads is not None and threads < 1:
-            raise GroupdetError(f"threads: expected >= 1 or None, got {threads}")
+        check_params({"k_mode": k_mode, "batch_size": batch_size, "threads": threads}, self.constraints, "Detector")
         self.net = net.eval()
         self.config = net.config
         self.k_mode = k_mode
@@ -212,30 +218,50 @@ class Detector:
         return f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, config={self.config})"
 
 
+def checkpoint_for(spec: str) -> tuple[Path, str, str | None]:
+    """The checkpoint file a model spec names, its display name and its ``#MODE`` suffix.
+
+    Args:
+        spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path (``~`` expanded),
+            either optionally ending in ``#count``, ``#eigengap`` or ``#components``.
+
+    Returns:
+        ``(path, name, k_mode)``: ``name`` is ``"pretrained"`` or ``"detector:FILE"``;
+        ``k_mode`` is None without a suffix. The path is not checked to exist, except the
+        shipped one.
+
+    Raises:
+        GroupdetError: an unknown ``#MODE``, or the shipped checkpoint is missing.
+    """
+    base, _, mode = str(spec).partition("#")
+    if mode:
+        try:
+            check_value(mode, [K_MODE], "k mode")
+        except ConfigError as exc:
+            raise GroupdetError(f"model spec {spec!r}: after '#': {exc.message}") from None
+    if base == "pretrained":
+        path = pretrained_path()
+        if not path.is_file():
+            raise GroupdetError(f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install")
+        return path, "pretrained", mode or None
+    path = Path(os.path.expanduser(base))
+    return path, f"detector:{path.name}", mode or None
+
+
 def load_detector(spec: str, k_mode: str | None = None, **kwargs) -> Detector:
     """A :class:`Detector` from a model spec.
 
     Args:
         spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path; either may end
             in ``#count``, ``#eigengap`` or ``#components`` to choose how k is picked (default: the
-            checkpoint's own choice, made on its validation data).
+            checkpoint's own choice, made on its validation data); see :func:`checkpoint_for`.
         k_mode: overrides the spec's choice.
         **kwargs: passed to :class:`Detector` (``batch_size``, ``threads``).
 
     Raises:
         GroupdetError: unknown k mode, missing or invalid checkpoint.
     """
-    base, _, mode = str(spec).partition("#")
-    if mode and mode not in K_MODES:
-        raise GroupdetError(f"model spec {spec!r}: after '#' expected one of {K_MODES}, got {mode!r}")
-    if base == "pretrained":
-        path = pretrained_path()
-        if not path.is_file():
-            raise GroupdetError(f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install")
-        name = "pretrained"
-    else:
-        path = Path(os.path.expanduser(base))
-        name = f"detector:{path.name}"
+    path, name, mode = checkpoint_for(spec)
     ckpt = load_checkpoint(path)
-    chosen = k_mode if k_mode is not None else (mode or None)
+    chosen = k_mode if k_mode is not None else mode
     return Detector.from_checkpoint(ckpt, k_mode=chosen, name=name, **kwargs)

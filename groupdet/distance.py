@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tracks import TrackWindow
+from .tracks import TrackWindow, WindowError
 
 __all__ = ["iou", "giou", "pairwise_giou", "track_distance", "box_track_distance"]
 
@@ -142,7 +142,7 @@ def box_track_distance(boxes: np.ndarray, present: np.ndarray, wrap_width: float
     boxes = np.asarray(boxes, np.float32)
     present_nt = np.asarray(present, bool)
     if boxes.ndim != 3 or boxes.shape[2] != 4 or present_nt.shape != boxes.shape[:2]:
-        raise ValueError(f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present_nt.shape}")
+        raise WindowError(f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present_nt.shape}")
     n, T = present_nt.shape
     if n <= 1:
         return np.zeros((n, n), np.float32)

@@ -36,6 +36,7 @@ from scipy.optimize import linear_sum_assignment
 from .tracks import BOX_SOURCES, KeyFrameBoxes, Sample, key_frame_boxes
 from .metrics import GroupingScores, box_iou, jrdb_group_ap
 from .grouper import GroupPrediction, Grouper
+from .params import Options, check_value
 
 __all__ = ["EvalReport", "evaluate", "match_detections", "MATCH_IOU"]
 
@@ -200,8 +201,7 @@ def evaluate(
     Returns:
         :class:`EvalReport`.
     """
-    if box_source not in BOX_SOURCES:
-        raise ValueError(f"box_source: expected one of {BOX_SOURCES}, got {box_source!r}")
+    check_value(box_source, [Options(*BOX_SOURCES)], "box_source")
     from tqdm.auto import tqdm
 
     scores = GroupingScores()

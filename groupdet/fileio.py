@@ -15,7 +15,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["atomic_path", "atomic_write_text"]
+from .errors import GroupdetError
+
+__all__ = ["atomic_path", "atomic_write_text", "require_folder"]
 
 
 def _umask() -> int:
@@ -42,6 +44,21 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def require_folder(path: str | os.PathLike, what: str = "") -> Path:
+    """The folder ``path`` will be written in (``.`` for a bare file name), checked to exist
+    before any work is done.
+
+    Raises:
+        GroupdetError: ``"<what> <path>: folder <folder> does not exist"``.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        label = f"{what} {path}" if what else str(path)
+        raise GroupdetError(f"{label}: folder {folder} does not exist")
+    return folder
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:

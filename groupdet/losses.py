@@ -11,18 +11,18 @@ the diagonal never enter a loss.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any, Mapping
+from typing import Any, ClassVar
 
 import torch
 import torch.nn.functional as F
 
-from .errors import ConfigError
+from .params import Interval, Validated
 
 __all__ = ["LossConfig", "LossTerms", "adjacency_bce", "eig_loss", "count_mse", "detector_loss", "indicator_basis"]
 
 
 @dataclass(frozen=True)
-class LossConfig:
+class LossConfig(Validated):
     """Weights of the three loss terms and the constants of :func:`eig_loss`.
 
     The defaults are the released code's weights (BCE 0.1, eig 5e-4, MSE 5e-4); the paper's
@@ -40,22 +40,18 @@ class LossConfig:
     beta: float = 1.0
     pos_weight: float = 1.0
 
-    def __post_init__(self) -> None:
-        for name, value in asdict(self).items():
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
-                raise ConfigError(f"LossConfig.{name}: expected a number >= 0, got {value!r}")
-        if not self.pos_weight > 0:
-            raise ConfigError(f"LossConfig.pos_weight: expected a number > 0, got {self.pos_weight!r}")
+    constraints: ClassVar = {
+        "bce": [Interval(float, 0, None)],
+        "eig": [Interval(float, 0, None)],
+        "count": [Interval(float, 0, None)],
+        "alpha": [Interval(float, 0, None)],
+        "beta": [Interval(float, 0, None)],
+        "pos_weight": [Interval(float, 0, None, closed="neither")],
+    }
 
     def to_dict(self) -> dict[str, Any]:
+        """The weights as a plain mapping (read back with :func:`groupdet.params.from_mapping`)."""
         return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any], where: str = "loss") -> "LossConfig":
-        unknown = sorted(set(data) - set(cls.__dataclass_fields__))
-        if unknown:
-            raise ConfigError(f"{where}: unknown LossConfig fields {unknown}")
-        return cls(**dict(data))
 
 
 @dataclass(frozen=True, eq=False)

@@ -16,7 +16,9 @@ field accepts, once, next to the fields::
 and :class:`Validated` checks them after construction, raising :class:`ConfigError`
 (``"LossConfig.pos_weight: expected a number > 0, got -1"``). :func:`check_keys` rejects
 unknown keys of a mapping with a "did you mean" hint, and :func:`from_mapping` builds a
-record from a mapping (a scenario section, a checkpoint's stored config) with both checks.
+record from a mapping (a scenario section, a checkpoint's stored config) with both checks;
+:func:`value_from_text` reads a value written as text (``baseline:proximity?threshold=1.8``)
+the way a field's constraints say.
 This module imports nothing beyond the standard library.
 """
 
@@ -35,6 +37,7 @@ __all__ = [
     "BOOLEAN",
     "STRING",
     "check_value",
+    "value_from_text",
     "check_params",
     "check_keys",
     "from_mapping",
@@ -147,6 +150,50 @@ def check_value(value: Any, constraints: Sequence[Constraint], key: str) -> None
         elif c.is_satisfied_by(value):
             return
     raise ConfigError(key, f"expected {_describe(constraints)}, got {value!r}")
+
+
+def _from_text(text: str, constraint: Constraint) -> tuple[bool, Any]:
+    """``(True, value)`` if ``text`` reads as a value of the kind ``constraint`` takes."""
+    low = text.strip().lower()
+    if constraint is None:
+        return (low == "none", None)
+    if constraint is BOOLEAN:
+        return (low in ("true", "false", "1", "0"), low in ("true", "1"))
+    if constraint is STRING:
+        return (True, text)
+    if isinstance(constraint, Interval):
+        try:
+            return (True, constraint.kind(text))
+        except ValueError:
+            return (False, None)
+    if isinstance(constraint, Options):
+        for v in constraint.values:
+            if str(v) == text:
+                return (True, v)
+        return (False, None)
+    return (False, None)
+
+
+def value_from_text(text: str, constraints: Sequence[Constraint], key: str) -> Any:
+    """Read ``text`` as the value that ``constraints`` (a field's list) describe, and check it.
+
+    Each constraint in order says how to read text: ``None`` is the word ``none``,
+    :data:`BOOLEAN` ``true``/``false``/``1``/``0``, an :class:`Interval` its ``int`` or
+    ``float``, :class:`Options` one of its values as written; the first reading that
+    satisfies its constraint is returned (``"2"`` for ``Interval(float, ...)`` is ``2.0``).
+
+    Raises:
+        ConfigError: at ``key``: no constraint reads ``text``, or the value read satisfies
+            none of them (the message names the expected values, as :func:`check_value`).
+    """
+    readings = [v for ok, v in (_from_text(text, c) for c in constraints) if ok]
+    for value in readings:
+        for c in constraints:
+            if (value is None and c is None) or (c is not None and c.is_satisfied_by(value)):
+                return value
+    if readings:
+        check_value(readings[0], constraints, key)
+    raise ConfigError(key, f"expected {_describe(constraints)}, got {text!r}")
 
 
 def check_params(obj: Any, constraints: Mapping[str, Sequence[Constraint]], where: str = "") -> None:

@@ -17,6 +17,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .errors import GroupdetError
+
 __all__ = [
     "TrackWindow",
     "WindowError",
@@ -36,8 +38,9 @@ UNITS = ("pixels", "meters")
 BOX_SOURCES = ("gt", "detections")
 
 
-class WindowError(ValueError):
-    """A track window failed validation; the message names the person and the frame."""
+class WindowError(GroupdetError, ValueError):
+    """A track window (or key-frame record) failed validation; the message names the
+    person and the frame."""
 
 
 def _as_array(value, dtype, name: str) -> np.ndarray:
@@ -300,7 +303,7 @@ class KeyFrameBoxes:
         ids = np.asarray(self.person_ids, np.int64).reshape(-1)
         for name, arr in (("groups", groups), ("scores", scores), ("person_ids", ids)):
             if arr.shape[0] != m:
-                raise ValueError(f"KeyFrameBoxes.{name}: expected {m} entries, got {arr.shape[0]}")
+                raise WindowError(f"KeyFrameBoxes.{name}: expected {m} entries, got {arr.shape[0]}")
         set_(self, "boxes", boxes)
         set_(self, "groups", groups)
         set_(self, "scores", scores)

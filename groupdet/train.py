@@ -23,7 +23,7 @@ import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, ClassVar, Sequence
 
 import numpy as np
 import torch
@@ -31,24 +31,24 @@ from tqdm.auto import tqdm
 
 from . import __version__
 from .augment import AugmentConfig, augment_window
-from .checkpoint import K_MODES, load_checkpoint, save_checkpoint
+from .checkpoint import K_MODE, K_MODES, load_checkpoint, save_checkpoint
 from .distance import track_distance
-from .errors import GroupdetError
+from .errors import ConfigError, GroupdetError
 from .fileio import atomic_write_text
 from .detector import Detector
 from .losses import LossConfig, detector_loss
 from .metrics import GroupingScores
-from .errors import ConfigError
 from .nn.config import DetectorConfig
 from .nn.features import collate
 from .nn.model import GroupDetectorNet
+from .params import Interval, Satisfies, Validated
 from .tracks import TrackWindow
 
 __all__ = ["TrainConfig", "TrainingSet", "TrainResult", "train", "validate", "build_net"]
 
 
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(Validated):
     """Optimisation settings. Paper: Adam (0.9, 0.999, 1e-8), lr 1e-4, reduce on plateau by
     0.1, 50 epochs, one key frame per step.
 
@@ -80,37 +80,45 @@ class TrainConfig:
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     k_mode: str | None = None
 
-    def __post_init__(self) -> None:
-        if self.k_mode is not None and self.k_mode not in K_MODES:
-            raise ConfigError(f"TrainConfig.k_mode: expected None or one of {K_MODES}, got {self.k_mode!r}")
-        for name in ("epochs", "batch_size", "lr_patience", "threads"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(f"TrainConfig.{name}: expected an integer >= 1, got {v!r}")
-        if not (isinstance(self.lr, (int, float)) and self.lr > 0):
-            raise ConfigError(f"TrainConfig.lr: expected a positive number, got {self.lr!r}")
-        if not (isinstance(self.lr_factor, (int, float)) and 0 < self.lr_factor < 1):
-            raise ConfigError(f"TrainConfig.lr_factor: expected a number in (0, 1), got {self.lr_factor!r}")
-        if not (isinstance(self.grad_clip, (int, float)) and self.grad_clip >= 0):
-            raise ConfigError(f"TrainConfig.grad_clip: expected a number >= 0, got {self.grad_clip!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"TrainConfig.seed: expected an integer >= 0, got {self.seed!r}")
+    constraints: ClassVar = {
+        "epochs": [Interval(int, 1, None)],
+        "lr": [Interval(float, 0, None, closed="neither")],
+        "batch_size": [Interval(int, 1, None)],
+        "lr_factor": [Interval(float, 0, 1, closed="neither")],
+        "lr_patience": [Interval(int, 1, None)],
+        "grad_clip": [Interval(float, 0, None)],
+        "seed": [Interval(int, 0, None)],
+        "threads": [Interval(int, 1, None)],
+        "loss": [Satisfies(lambda v: isinstance(v, LossConfig), "a LossConfig")],
+        "augment": [Satisfies(lambda v: isinstance(v, AugmentConfig), "an AugmentConfig")],
+        "k_mode": [None, K_MODE],
+    }
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
 @dataclass(frozen=True, eq=False)
-class TrainingSet:
-    """Windows of one training source and its sampling weight (windows per epoch / size)."""
+class TrainingSet(Validated):
+    """Windows of one training source and its sampling weight (windows per epoch / size).
+
+    Attributes:
+        name: the source's name in messages and the history (its data spec).
+        windows: the training windows (at least one).
+        weight: windows drawn per epoch as a multiple of ``len(windows)`` (> 0).
+    """
 
     name: str
     windows: Sequence[TrackWindow]
     weight: float = 1.0
 
-    def __post_init__(self) -> None:
-        if not self.weight > 0:
-            raise ConfigError(f"training set {self.name}: weight must be positive, got {self.weight}")
+    constraints: ClassVar = {"weight": [Interval(float, 0, None, closed="neither")]}
+
+    def check(self) -> None:
+        try:
+            super().check()
+        except ConfigError as exc:
+            raise ConfigError(exc.key, f"{exc.message} (training set {self.name})") from None
         if len(self.windows) == 0:
             raise GroupdetError(f"training set {self.name}: no windows")
 

@@ -18,7 +18,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, require_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,12 +30,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
-def _write_json_atomic(path: Path, doc: dict) -> None:
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise FileNotFoundError(f"--json {path}: folder {folder} does not exist")
-    atomic_write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
-
 def run(args: argparse.Namespace) -> int:
     from ..datasets.spec import load_samples, parse_data_spec
     from ..evaluate import evaluate
@@ -45,20 +39,19 @@ def run(args: argparse.Namespace) -> int:
     spec = parse_data_spec(args.data)  # bad specs fail before anything is loaded
     grouper = load_grouper(args.model)
     json_path = Path(args.json) if args.json else None
-    if json_path is not None and not (json_path.parent if str(json_path.parent) else Path(".")).is_dir():
-        raise FileNotFoundError(f"--json {json_path}: folder {json_path.parent} does not exist")
+    if json_path is not None:
+        require_folder(json_path, "--json")
     samples = load_samples(spec, box_source=args.boxes, progress=progress)
     report = evaluate(samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model)
     print(report.format_table())
     if args.toolkit_dir:
-        from ..datasets.toolkit import write_toolkit_files
+        from ..datasets.toolkit import panorama_width, write_toolkit_files
 
-        wraps = [s.window.image_size[0] for s in samples if s.window.wrap]
-        gt_path, det_path = write_toolkit_files(
-            args.toolkit_dir, report.ground_truth, report.detections, image_width=wraps[0] if wraps else None
-        )
+        width = panorama_width(s.window for s in samples)
+        gt_path, det_path = write_toolkit_files(args.toolkit_dir, report.ground_truth, report.detections, image_width=width)
         print(f"wrote {gt_path} and {det_path}", file=sys.stderr)
     if json_path is not None:
-        _write_json_atomic(json_path, report.as_dict())
+        require_folder(json_path, "--json")
+        atomic_write_text(json_path, json.dumps(report.as_dict(), indent=2, allow_nan=False) + "\n")
         print(f"wrote {json_path}", file=sys.stderr)
     return 0

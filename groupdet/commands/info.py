@@ -18,13 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..checkpoint import load_checkpoint
-    from ..detector import pretrained_path
-    from ..errors import GroupdetError
+    from ..detector import checkpoint_for
 
-    base = args.model.partition("#")[0]
-    path = pretrained_path() if base == "pretrained" else base
-    if base == "pretrained" and not pretrained_path().is_file():
-        raise GroupdetError(f"model 'pretrained': the shipped checkpoint {pretrained_path()} is missing from this install")
+    path, _, _ = checkpoint_for(args.model)
     ckpt = load_checkpoint(path)
     net = ckpt.build()
     params = net.num_parameters()

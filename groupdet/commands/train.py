@@ -17,9 +17,7 @@ import argparse
 import sys
 
 from ..augment import AugmentConfig
-from ..datasets.biwi import load_biwi
-from ..datasets.spec import load_samples, parse_data_spec
-from ..errors import GroupdetError, SpecError
+from ..datasets.spec import load_samples, parse_weighted_spec
 from ..losses import LossConfig
 from ..nn.config import ABLATIONS, DetectorConfig
 
@@ -56,35 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true")
 
 
-def _split_weight(text: str) -> tuple[str, float]:
-    head, sep, tail = text.rpartition("@")
-    if sep and head:
-        try:
-            weight = float(tail)
-        except ValueError:
-            return text, 1.0
-        if not weight > 0:
-            raise SpecError(f"--data {text!r}: weight after '@' must be positive, got {tail}")
-        return head, weight
-    return text, 1.0
-
-
-def _train_windows(spec: str, key_every: int) -> list:
-    parsed = parse_data_spec(spec)
-    if parsed.kind in ("biwi", "ucy"):
-        samples = load_biwi(parsed.path, mode=parsed.mode, homography=parsed.homography, key_every=key_every)
-    else:
-        samples = load_samples(parsed)
-    return [s.window for s in samples]
-
-
 def run(args: argparse.Namespace) -> int:
     from ..train import TrainConfig, TrainingSet, train
 
-    if args.crop < 0:
-        raise GroupdetError(f"--crop: expected an integer >= 0, got {args.crop}")
-    if args.train_key_every < 1:
-        raise GroupdetError(f"--train-key-every: expected >= 1, got {args.train_key_every}")
     model = DetectorConfig(
         lstm_hidden=args.lstm_hidden, dim=args.dim, layers=args.layers, heads=args.heads, meter_scale=args.meter_scale
     ).with_ablation(args.ablation)
@@ -96,13 +68,13 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         loss=LossConfig(bce=args.w_bce, eig=args.w_eig, count=args.w_count, pos_weight=args.pos_weight),
         k_mode=args.k_mode,
-        augment=(AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=args.crop) if args.no_augment
-                 else AugmentConfig(crop=args.crop)),
+        augment=AugmentConfig.disabled(crop=args.crop) if args.no_augment else AugmentConfig(crop=args.crop),
     )
     sets = []
     for text in args.data:
-        spec, weight = _split_weight(text)
-        sets.append(TrainingSet(spec, _train_windows(spec, args.train_key_every), weight))
+        source = parse_weighted_spec(text)
+        windows = [s.window for s in load_samples(source.spec, key_every=args.train_key_every)]
+        sets.append(TrainingSet(source.spec, windows, source.weight))
     val = [s.window for spec in args.val for s in load_samples(spec)]
     result = train(
         model,

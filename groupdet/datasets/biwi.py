@@ -44,9 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError
-from ..tracks import TrackWindow
-from ..tracks import Sample, key_frame_boxes
+from ..errors import ConfigError, DataError, SpecError, did_you_mean
+from ..params import Interval, Options, check_params
+from ..tracks import Sample, TrackWindow, key_frame_boxes
 
 __all__ = [
     "ANNOTATION_HZ",
@@ -80,7 +80,7 @@ UCY_SCENES = ("zara01", "zara02", "students03")
 def ucy_scene_dir(scene: str) -> Path:
     """The folder of a bundled UCY scene (one of :data:`UCY_SCENES`)."""
     if scene not in UCY_SCENES:
-        raise ValueError(f"unknown UCY scene {scene!r}: expected one of {', '.join(UCY_SCENES)}")
+        raise SpecError(f"unknown UCY scene {scene!r}; {did_you_mean(scene, UCY_SCENES, 'bundled scenes:')}")
     path = UCY_DIR / scene
     if not (path / "obsmat.txt").is_file():
         raise DataError(f"{path}: bundled UCY scene missing (is the package data installed?)")
@@ -321,6 +321,15 @@ def _scene_files(scene_dir: Path) -> tuple[Path, Path]:
     return obsmat, groups
 
 
+#: Accepted values of :func:`load_biwi`'s options (:mod:`groupdet.params`).
+LOAD_CONSTRAINTS = {
+    "mode": [Options("world", "image")],
+    "window_steps": [Interval(int, 1, None)],
+    "key_every": [Interval(int, 1, None)],
+    "body_height": [None, Interval(float, 0, math.inf, closed="neither")],
+}
+
+
 def load_biwi(
     scene_dir: str | Path,
     mode: str = "world",
@@ -352,15 +361,12 @@ def load_biwi(
         video frames per second, 25 for UCY), ``source="biwi"``, ``sequence`` = the folder
         name; ``gt`` = the key-frame boxes with the group labels.
     """
-    if mode not in ("world", "image"):
-        raise ValueError(f"mode: expected 'world' or 'image', got {mode!r}")
-    for name, v in (("window_steps", window_steps), ("key_every", key_every)):
-        if not (isinstance(v, int) and v >= 1):
-            raise ValueError(f"{name}: expected a positive int, got {v!r}")
-    if body_height is not None and not (math.isfinite(body_height) and body_height > 0):
-        raise ValueError(f"body_height: expected a positive number of meters or None, got {body_height!r}")
+    check_params(
+        {"mode": mode, "window_steps": window_steps, "key_every": key_every, "body_height": body_height},
+        LOAD_CONSTRAINTS,
+    )
     if mode == "world" and (homography is not None or body_height is not None):
-        raise ValueError("homography and body_height apply to mode='image' only")
+        raise ConfigError("mode", "homography and body_height apply to mode='image' only")
     scene_dir = Path(scene_dir)
     obsmat_path, groups_path = _scene_files(scene_dir)
     obs = read_obsmat(obsmat_path)

@@ -15,6 +15,9 @@
 
 Paths may contain ``:`` (POSIX): only a trailing ``:SPLIT`` / ``:world`` / ``:image[=HFILE]``
 that names a known choice is taken as an option, the rest is the path.
+
+A training source may carry a sampling weight, ``SPEC@WEIGHT`` (``groupdet train --data``):
+:func:`parse_weighted_spec` splits it into a :class:`WeightedSpec`.
 """
 
 from __future__ import annotations
@@ -23,12 +26,13 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import SpecError
+from ..errors import ConfigError, SpecError
+from ..params import Interval, Options, check_value
 from ..tracks import BOX_SOURCES, Sample
 from .biwi import UCY_SCENES, load_biwi, ucy_scene_dir
 from .jrdb import SPLITS, load_jrdb
 
-__all__ = ["DataSpec", "parse_data_spec", "load_samples", "SPEC_FORMS"]
+__all__ = ["DataSpec", "WeightedSpec", "parse_data_spec", "parse_weighted_spec", "load_samples", "SPEC_FORMS"]
 
 SPEC_FORMS = (
     "jrdb:ROOT[:all|train|val|test]",
@@ -103,7 +107,46 @@ def parse_data_spec(spec: str) -> DataSpec:
     raise SpecError(f"data spec {spec!r}: unknown prefix {kind!r}; expected one of: {_choices()}")
 
 
-def load_samples(spec: str | DataSpec, box_source: str = "gt", progress: bool = False) -> list[Sample]:
+@dataclass(frozen=True)
+class WeightedSpec:
+    """A data spec with a sampling weight (``SPEC@WEIGHT``).
+
+    Attributes:
+        spec: the data spec (not parsed here; see :func:`parse_data_spec`).
+        weight: windows drawn per epoch as a multiple of the set's size (> 0; 1 without ``@``).
+    """
+
+    spec: str
+    weight: float = 1.0
+
+
+def parse_weighted_spec(text: str) -> WeightedSpec:
+    """Split ``SPEC@WEIGHT`` at its last ``@``.
+
+    Text after the last ``@`` that does not read as a number belongs to the spec (a path may
+    contain ``@``): ``ucy:zara01@2`` -> ``("ucy:zara01", 2.0)``, ``jrdb:/data/a@b`` ->
+    ``("jrdb:/data/a@b", 1.0)``.
+
+    Raises:
+        SpecError: the weight is a number but not > 0.
+    """
+    head, sep, tail = text.rpartition("@")
+    if not (sep and head):
+        return WeightedSpec(text)
+    try:
+        weight = float(tail)
+    except ValueError:
+        return WeightedSpec(text)
+    try:
+        check_value(weight, [Interval(float, 0, None, closed="neither")], "weight")
+    except ConfigError as exc:
+        raise SpecError(f"data spec {text!r}: weight after '@': {exc.message}") from None
+    return WeightedSpec(head, weight)
+
+
+def load_samples(
+    spec: str | DataSpec, box_source: str = "gt", progress: bool = False, key_every: int | None = None
+) -> list[Sample]:
     """Load the samples a data spec names.
 
     Args:
@@ -111,14 +154,18 @@ def load_samples(spec: str | DataSpec, box_source: str = "gt", progress: bool = 
         box_source: ``"gt"`` (ground-truth boxes as input) or ``"detections"`` (JRDB detection
             files; ETH/UCY scenes have none: :class:`SpecError`).
         progress: show progress bars.
+        key_every: ETH/UCY only: annotation steps between key frames (None: the evaluation
+            protocol's 5; training uses 1, overlapping windows). JRDB key frames are the
+            annotated ones, whatever it says.
 
     Returns:
         The samples of :func:`groupdet.datasets.jrdb.load_jrdb` or
         :func:`groupdet.datasets.biwi.load_biwi`, sorted by (sequence, key frame).
     """
     parsed = spec if isinstance(spec, DataSpec) else parse_data_spec(spec)
-    if box_source not in BOX_SOURCES:
-        raise SpecError(f"box_source: expected one of {', '.join(BOX_SOURCES)}, got {box_source!r}")
+    check_value(box_source, [Options(*BOX_SOURCES)], "box_source")
+    if key_every is not None:
+        check_value(key_every, [Interval(int, 1, None)], "key_every")
     if parsed.kind == "jrdb":
         return load_jrdb(parsed.path, split=parsed.split, box_source=box_source, progress=progress)
     if box_source == "detections":
@@ -126,4 +173,5 @@ def load_samples(spec: str | DataSpec, box_source: str = "gt", progress: bool = 
             f"data spec {parsed.text!r}: --boxes detections needs detection files, and ETH/UCY scenes "
             "have none; use --boxes gt"
         )
-    return load_biwi(parsed.path, mode=parsed.mode, homography=parsed.homography, progress=progress)
+    step = {} if key_every is None else {"key_every": key_every}
+    return load_biwi(parsed.path, mode=parsed.mode, homography=parsed.homography, progress=progress, **step)

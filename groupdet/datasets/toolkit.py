@@ -24,15 +24,16 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 
 from ..errors import DataError
 from ..fileio import atomic_write_text
-from ..tracks import KeyFrameBoxes
+from ..params import Options, check_value
+from ..tracks import KeyFrameBoxes, TrackWindow
 
-__all__ = ["COLUMNS", "GT_FILE", "DET_FILE", "ACTION_ID", "write_toolkit_files", "read_toolkit_file", "format_rows", "atomic_write_text"]
+__all__ = ["COLUMNS", "GT_FILE", "DET_FILE", "ACTION_ID", "write_toolkit_files", "read_toolkit_file", "format_rows", "FILE_KIND", "panorama_width"]
 
 COLUMNS = ("seq_id", "keyframe", "x1", "y1", "x2", "y2", "group_id", "action_id", "score")
 GT_FILE = "gt_group.txt"
@@ -40,6 +41,17 @@ DET_FILE = "det_group.txt"
 ACTION_ID = 1
 """The ``action_id`` written in every row (ignored by the grouping tasks)."""
 _INT_COLUMNS = {0, 1, 6, 7}
+#: The two kinds of toolkit file: ``"gt"`` (last column the difficulty) or ``"det"`` (the score).
+FILE_KIND = Options("gt", "det")
+
+
+def panorama_width(windows: Iterable[TrackWindow]) -> float | None:
+    """The image width in pixels of the first wrapping (360-degree) window, None if no
+    window wraps: the ``image_width`` that :func:`write_toolkit_files` clips x to."""
+    for w in windows:
+        if w.wrap:
+            return w.image_size[0]
+    return None
 
 
 def _num(value: float) -> str:
@@ -62,12 +74,11 @@ def format_rows(
             panorama seam keeps its part inside the image). Rows with ``x2 <= x1`` or
             ``y2 <= y1`` (after clipping) are left out, as the evaluator would drop them.
     """
-    if kind not in ("gt", "det"):
-        raise ValueError(f"kind: expected 'gt' or 'det', got {kind!r}")
+    check_value(kind, [FILE_KIND], "kind")
     keyed = []
     for frame in frames:
         if frame.sequence not in seq_ids:
-            raise ValueError(f"{kind}: sequence {frame.sequence!r} is not in the sequence list")
+            raise DataError(f"{kind}: sequence {frame.sequence!r} is not in the sequence list")
         keyed.append(((seq_ids[frame.sequence], frame.key_frame), frame))
     keyed.sort(key=lambda kv: kv[0])
     rows: list[str] = []
@@ -76,9 +87,9 @@ def format_rows(
         if image_width is not None:
             boxes[:, [0, 2]] = np.clip(boxes[:, [0, 2]], 0.0, float(image_width))
         if frame.groups.size and int(frame.groups.min()) < 0:
-            raise ValueError(f"{kind}: key frame {frame.key}: group ids must be non-negative")
+            raise DataError(f"{kind}: key frame {frame.key}: group ids must be non-negative")
         if kind == "det" and not np.all(np.isfinite(frame.scores)):
-            raise ValueError(f"det: key frame {frame.key}: scores must be finite")
+            raise DataError(f"det: key frame {frame.key}: scores must be finite")
         keep = (boxes[:, 2] > boxes[:, 0]) & (boxes[:, 3] > boxes[:, 1])
         for i in np.nonzero(keep)[0]:
             x1, y1, x2, y2 = boxes[i]
@@ -141,8 +152,7 @@ def read_toolkit_file(path: str | os.PathLike, kind: str = "gt") -> list[KeyFram
             non-integer id, or a negative ``seq_id``/``keyframe``/``group_id``; the message
             names the file, the line, the column and what was expected.
     """
-    if kind not in ("gt", "det"):
-        raise ValueError(f"kind: expected 'gt' or 'det', got {kind!r}")
+    check_value(kind, [FILE_KIND], "kind")
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")

@@ -17,6 +17,9 @@ from itertools import combinations
 
 import numpy as np
 
+from ..errors import DataError
+from ..params import Interval, check_value
+
 __all__ = [
     "group_match",
     "gmitre",
@@ -43,7 +46,7 @@ def _clean(groups: Grouping, side: str) -> list[frozenset]:
         s = frozenset(members)
         if len(s) != len(members) or seen & s:
             dup = next(x for x in members if x in seen or members.count(x) > 1)
-            raise ValueError(f"{side}: person {dup!r} appears more than once")
+            raise DataError(f"{side}: person {dup!r} appears more than once")
         seen |= s
         if s:
             out.append(s)
@@ -72,8 +75,7 @@ def group_match(pred: Grouping, gt: Grouping, threshold: float) -> tuple[float, 
         pred, gt: groupings (lists of groups of person ids).
         threshold: T in (0, 1]; the usual values are 2/3 and 1 (exact match).
     """
-    if not (0.0 < threshold <= 1.0):
-        raise ValueError(f"threshold: expected a value in (0, 1], got {threshold!r}")
+    check_value(threshold, [Interval(float, 0, 1, closed="right")], "threshold")
     p = [s for s in _clean(pred, "pred") if len(s) >= 2]
     g = [s for s in _clean(gt, "gt") if len(s) >= 2]
     if not p and not g:
@@ -160,7 +162,7 @@ def adjusted_rand_index(pred_labels: Sequence[int] | np.ndarray, gt_labels: Sequ
     a = np.asarray(pred_labels).reshape(-1)
     b = np.asarray(gt_labels).reshape(-1)
     if a.shape != b.shape:
-        raise ValueError(f"labels: expected equal lengths, got {a.shape[0]} and {b.shape[0]}")
+        raise DataError(f"labels: expected equal lengths, got {a.shape[0]} and {b.shape[0]}")
     n = a.shape[0]
     if n <= 1:
         return 1.0
@@ -238,7 +240,7 @@ class GroupingScores:
         pred = labels_to_partition(pred_labels)
         gt = labels_to_partition(gt_labels)
         if pred.shape != gt.shape:
-            raise ValueError(f"labels: expected equal lengths, got {pred.shape[0]} predicted and {gt.shape[0]} GT")
+            raise DataError(f"labels: expected equal lengths, got {pred.shape[0]} predicted and {gt.shape[0]} GT")
         pg = _label_groups(pred)
         gg = _label_groups(gt)
         self._rows["gm_23"].append(group_match(pg, gg, 2.0 / 3.0))

@@ -59,8 +59,9 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ..tracks import KeyFrameBoxes
 from ..distance import iou
+from ..errors import DataError
+from ..tracks import KeyFrameBoxes
 
 __all__ = ["BINS", "SINGLE_BIN", "IOU_THRESHOLD", "RAW_ID_LIMIT", "JRDBResult", "jrdb_group_ap", "box_iou", "voc_ap"]
 
@@ -107,6 +108,21 @@ class JRDBResult:
         out: dict[str, float | None] = {k: _none_if_nan(v) for k, v in self.ap.items()}
         out["mAP"] = _none_if_nan(self.mAP)
         return out
+
+    def format_table(self) -> str:
+        """A text table: AP in percent per bin and the mAP, GT people and predictions per
+        bin, the number of key frames and of dropped predictions."""
+        names = list(self.ap)
+        width = 7
+
+        def pct(v: float) -> str:
+            return "-" if math.isnan(v) else f"{100.0 * v:.1f}"
+
+        head = " " * 10 + "".join(f"{n:>{width}}" for n in names + ["mAP"])
+        ap = f"{'AP (%)':<10}" + "".join(f"{pct(self.ap[n]):>{width}}" for n in names) + f"{pct(self.mAP):>{width}}"
+        gt = f"{'GT people':<10}" + "".join(f"{self.positives[n]:>{width}}" for n in names)
+        pred = f"{'predicted':<10}" + "".join(f"{self.predictions[n]:>{width}}" for n in names)
+        return "\n".join([head, ap, gt, pred, f"key frames: {self.frames}, dropped (matched, wrong group): {self.dropped}"])
 
 
 def _none_if_nan(value: float) -> float | None:
@@ -266,7 +282,7 @@ def jrdb_group_ap(gt: Sequence[KeyFrameBoxes], det: Sequence[KeyFrameBoxes], sin
         :class:`JRDBResult`, APs as fractions in [0, 1].
 
     Raises:
-        ValueError: a key frame appears twice on one side, a group id is negative, or a
+        DataError: a key frame appears twice on one side, a group id is negative, or a
             score is not finite.
     """
     names = SINGLE_BIN if single_bin else BINS
@@ -275,7 +291,7 @@ def jrdb_group_ap(gt: Sequence[KeyFrameBoxes], det: Sequence[KeyFrameBoxes], sin
     for frame in gt:
         _check_frame(frame, "gt")
         if frame.key in gt_by_key:
-            raise ValueError(f"gt: key frame {frame.key} appears twice")
+            raise DataError(f"gt: key frame {frame.key} appears twice")
         gt_by_key[frame.key] = frame
     det_keys: set[tuple[str, int]] = set()
     all_scores: list[np.ndarray] = []
@@ -285,9 +301,9 @@ def jrdb_group_ap(gt: Sequence[KeyFrameBoxes], det: Sequence[KeyFrameBoxes], sin
     for frame in det:
         _check_frame(frame, "det")
         if not np.all(np.isfinite(frame.scores)):
-            raise ValueError(f"det: key frame {frame.key}: scores must be finite")
+            raise DataError(f"det: key frame {frame.key}: scores must be finite")
         if frame.key in det_keys:
-            raise ValueError(f"det: key frame {frame.key} appears twice")
+            raise DataError(f"det: key frame {frame.key} appears twice")
         det_keys.add(frame.key)
         scores, classes, tp = _classify_frame(gt_by_key.get(frame.key), frame, n_bins)
         all_scores.append(scores)
@@ -329,4 +345,4 @@ def jrdb_group_ap(gt: Sequence[KeyFrameBoxes], det: Sequence[KeyFrameBoxes], sin
 
 def _check_frame(frame: KeyFrameBoxes, side: str) -> None:
     if frame.groups.size and int(frame.groups.min()) < 0:
-        raise ValueError(f"{side}: key frame {frame.key}: group ids must be non-negative, got {int(frame.groups.min())}")
+        raise DataError(f"{side}: key frame {frame.key}: group ids must be non-negative, got {int(frame.groups.min())}")

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
-from typing import Any, Mapping
+from dataclasses import asdict, dataclass, replace
+from typing import Any, ClassVar
 
 from ..errors import ConfigError
+from ..params import BOOLEAN, Interval, Options, Validated, check_value
 
 __all__ = ["DetectorConfig", "ABLATIONS"]
 
-#: Ablation name -> the config field it switches on (method.md, "Ablations the paper reports").
+#: Ablation name -> the config field it switches on (the ablations the paper reports;
+#: ``docs/detector.md``, "Ablations").
 ABLATIONS: dict[str, str] = {
     "gat": "gat",  # GAT instead of the graph transformer
     "no_euclidean": "no_euclidean",  # affinity MLP on [H_N,i, H_N,j, D_ij] instead of [D_E, D]
@@ -17,9 +19,11 @@ ABLATIONS: dict[str, str] = {
     "no_residual": "no_residual",  # H_N = H' instead of H + H'
 }
 
+_POSITIVE_INT = [Interval(int, 1, None)]
+
 
 @dataclass(frozen=True)
-class DetectorConfig:
+class DetectorConfig(Validated):
     """The detector's architecture.
 
     Defaults follow the paper where it states a value (LSTM hidden size 32, 5 graph
@@ -60,20 +64,23 @@ class DetectorConfig:
     no_motion: bool = False
     no_residual: bool = False
 
-    def __post_init__(self) -> None:
-        for name in ("lstm_hidden", "dim", "layers", "heads", "ffn_mult", "affinity_hidden", "count_hidden"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"DetectorConfig.{name}: expected an integer >= 1, got {value!r}")
+    constraints: ClassVar = {
+        "lstm_hidden": _POSITIVE_INT,
+        "dim": _POSITIVE_INT,
+        "layers": _POSITIVE_INT,
+        "heads": _POSITIVE_INT,
+        "ffn_mult": _POSITIVE_INT,
+        "affinity_hidden": _POSITIVE_INT,
+        "count_hidden": _POSITIVE_INT,
+        "dropout": [Interval(float, 0, 1, closed="left")],
+        "meter_scale": [Interval(float, 0, None, closed="neither")],
+        **{name: [BOOLEAN] for name in ABLATIONS.values()},
+    }
+
+    def check(self) -> None:
+        super().check()
         if self.dim % self.heads:
-            raise ConfigError(f"DetectorConfig.heads: must divide dim={self.dim}, got {self.heads}")
-        if not (isinstance(self.dropout, (int, float)) and 0.0 <= self.dropout < 1.0):
-            raise ConfigError(f"DetectorConfig.dropout: expected a number in [0, 1), got {self.dropout!r}")
-        if not (isinstance(self.meter_scale, (int, float)) and self.meter_scale > 0):
-            raise ConfigError(f"DetectorConfig.meter_scale: expected a positive number of meters, got {self.meter_scale!r}")
-        for name in ABLATIONS.values():
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(f"DetectorConfig.{name}: expected true or false, got {getattr(self, name)!r}")
+            raise ConfigError("DetectorConfig.heads", f"expected a divisor of dim={self.dim}, got {self.heads}")
 
     @property
     def ablation(self) -> str | None:
@@ -85,23 +92,10 @@ class DetectorConfig:
         """A copy with ablation ``name`` (one of :data:`ABLATIONS`, or None/"none") on."""
         if name is None or name == "none":
             return self
-        if name not in ABLATIONS:
-            raise ConfigError(f"ablation: expected one of {sorted(ABLATIONS)} or 'none', got {name!r}")
+        check_value(name, [Options(*ABLATIONS, "none")], "ablation")
         return replace(self, **{ABLATIONS[name]: True})
 
     def to_dict(self) -> dict[str, Any]:
+        """The fields as a plain mapping (what a checkpoint stores; read back with
+        :func:`groupdet.params.from_mapping`)."""
         return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any], where: str = "config") -> "DetectorConfig":
-        """Build from a mapping; unknown keys are an error naming ``where``."""
-        if not isinstance(data, Mapping):
-            raise ConfigError(f"{where}: expected a mapping of DetectorConfig fields, got {type(data).__name__}")
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"{where}: unknown DetectorConfig fields {unknown}; known: {sorted(known)}")
-        try:
-            return cls(**dict(data))
-        except ConfigError as exc:
-            raise ConfigError(f"{where}: {exc}") from None

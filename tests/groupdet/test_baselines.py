@@ -212,13 +212,26 @@ def test_make_baseline_parses_parameters_and_rejects_bad_ones():
     assert make_baseline("coherent", {"k": "3", "max_distance": "inf"}).k == 3
     assert make_baseline("giou", {"max_k": "4"}).max_k == 4
     assert set(BASELINES) == {"giou", "proximity", "coherent", "threshold"}
-    with pytest.raises(SpecError, match="unknown baseline 'nope'; valid baselines: giou, proximity, coherent, threshold"):
+    with pytest.raises(SpecError, match="unknown baseline 'nope'; valid baselines: 'coherent', 'giou', 'proximity', 'threshold'"):
         make_baseline("nope")
-    with pytest.raises(SpecError, match="unknown parameter 'radius'; parameters: threshold, linkage"):
+    with pytest.raises(SpecError, match="unknown baseline 'proximty'; did you mean 'proximity'"):
+        make_baseline("proximty")
+    with pytest.raises(SpecError, match="baseline:proximity.radius: unknown key 'radius'; expected one of 'linkage', 'threshold'"):
         make_baseline("proximity", {"radius": "2"})
-    with pytest.raises(SpecError, match="not a valid int"):
+    with pytest.raises(SpecError, match="baseline:proximity.treshold: unknown key 'treshold'; did you mean 'threshold'"):
+        make_baseline("proximity", {"treshold": "2"})
+    with pytest.raises(SpecError, match=r"baseline:coherent.k: expected an integer >= 1, got '2.5'"):
         make_baseline("coherent", {"k": "2.5"})
-    with pytest.raises(SpecError, match="threshold: expected a positive number"):
+    with pytest.raises(SpecError, match=r"baseline:coherent.k: expected an integer >= 1, got 0"):
+        make_baseline("coherent", {"k": "0"})
+    with pytest.raises(SpecError, match=r"baseline:threshold.threshold: expected a number in \(0, inf\), got -1.0"):
         make_baseline("threshold", {"threshold": "-1"})
-    with pytest.raises(SpecError, match="linkage"):
+    with pytest.raises(SpecError, match=r"baseline:threshold.threshold: expected a number in \(0, inf\), got inf"):
+        make_baseline("threshold", {"threshold": "inf"})
+    with pytest.raises(SpecError, match=r"baseline:giou.max_k: expected None or an integer >= 1, got 0"):
+        make_baseline("giou", {"max_k": "0"})
+    assert make_baseline("giou", {"max_k": "none"}).max_k is None
+    assert make_baseline("threshold", {"threshold": "2"}).threshold == 2.0
+    assert isinstance(make_baseline("threshold", {"threshold": "2"}).threshold, float)
+    with pytest.raises(SpecError, match="baseline:proximity.linkage: expected one of 'average', 'single', 'complete', got 'ward'"):
         make_baseline("proximity", {"linkage": "ward"})

@@ -64,7 +64,7 @@ def test_eval_toolkit_dir(tmp_path):
     "args, needle",
     [
         (["--data", "ucy:nowhere", "--model", "baseline:giou"], "unknown UCY scene"),
-        (["--data", "ucy:zara01", "--model", "baseline:nope"], "valid baselines: giou, proximity, coherent, threshold"),
+        (["--data", "ucy:zara01", "--model", "baseline:nope"], "valid baselines: 'coherent', 'giou', 'proximity', 'threshold'"),
         (["--data", "ucy:zara01", "--model", "no/such/model.pt"], "not a baseline, 'pretrained' or an existing checkpoint"),
         (["--data", "ucy:zara01", "--model", "baseline:giou?slope=-1"], "slope"),
         (["--data", "ucy:zara01", "--model", "baseline:giou", "--boxes", "detections"], "detection"),
@@ -175,8 +175,8 @@ def test_load_grouper_baselines():
     for bad, match in [
         ("baseline:proximity?threshold", "expected KEY=VALUE"),
         ("baseline:proximity?threshold=1&threshold=2", "given twice"),
-        ("baseline:kmeans", "valid baselines: giou, proximity, coherent, threshold"),
-        ("baseline:giou?depth=3", "unknown parameter 'depth'"),
+        ("baseline:kmeans", "valid baselines: 'coherent', 'giou', 'proximity', 'threshold'"),
+        ("baseline:giou?depth=3", "baseline:giou.depth: unknown key 'depth'"),
         ("surely-not-a-file.pt", "baseline:NAME"),
     ]:
         with pytest.raises(SpecError, match=match):

@@ -8,8 +8,8 @@ import pytest
 
 from groupdet.datasets.biwi import UCY_DIR, load_biwi
 from groupdet.datasets.jrdb import label_path
-from groupdet.datasets.spec import DataSpec, load_samples, parse_data_spec
-from groupdet.errors import SpecError
+from groupdet.datasets.spec import DataSpec, WeightedSpec, load_samples, parse_data_spec, parse_weighted_spec
+from groupdet.errors import ConfigError, SpecError
 
 
 @pytest.mark.parametrize(
@@ -61,8 +61,35 @@ def test_load_bundled_ucy():
     assert image[7].window.image_size == (720.0, 576.0)
     with pytest.raises(SpecError, match="ETH/UCY scenes have none"):
         load_samples("ucy:zara01", box_source="detections")
-    with pytest.raises(SpecError, match="box_source: expected one of gt, detections"):
+    with pytest.raises(ConfigError, match="box_source: expected one of 'gt', 'detections', got 'tracker'"):
         load_samples("ucy:zara01", box_source="tracker")
+    with pytest.raises(ConfigError, match="key_every: expected an integer >= 1, got 0"):
+        load_samples("ucy:zara01", key_every=0)
+    dense = load_samples("ucy:zara01", key_every=1)
+    ref = load_biwi(UCY_DIR / "zara01", key_every=1)
+    assert len(dense) == len(ref) > 4 * len(samples)
+    assert [s.window.key_frame for s in dense] == [s.window.key_frame for s in ref]
+
+
+@pytest.mark.parametrize(
+    "text, spec, weight",
+    [
+        ("ucy:zara01", "ucy:zara01", 1.0),
+        ("ucy:zara01@2", "ucy:zara01", 2.0),
+        ("ucy:zara01@0.5", "ucy:zara01", 0.5),
+        ("jrdb:/data/a@b", "jrdb:/data/a@b", 1.0),
+        ("jrdb:/data/a@b@3", "jrdb:/data/a@b", 3.0),
+        ("@2", "@2", 1.0),
+    ],
+)
+def test_parse_weighted_spec(text, spec, weight):
+    assert parse_weighted_spec(text) == WeightedSpec(spec, weight)
+
+
+@pytest.mark.parametrize("text", ["ucy:zara01@0", "ucy:zara01@-1", "ucy:zara01@nan"])
+def test_parse_weighted_spec_rejects_non_positive_weights(text):
+    with pytest.raises(SpecError, match=r"weight after '@': expected a number > 0"):
+        parse_weighted_spec(text)
 
 
 def test_load_jrdb_root_with_colon_in_path(tmp_path):

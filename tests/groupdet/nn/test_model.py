@@ -7,6 +7,7 @@ import torch
 from groupdet.nn import ABLATIONS, DetectorConfig, GroupDetectorNet, collate, window_features
 from groupdet.errors import ConfigError
 from groupdet.nn.features import group_targets
+from groupdet.params import from_mapping
 from groupdet.nn.synthetic import random_walk_window
 from groupdet.tracks import TrackWindow
 
@@ -78,11 +79,15 @@ def test_config_validation_names_the_field(kwargs, field):
 
 def test_config_round_trip_and_unknown_keys():
     cfg = TINY.with_ablation("no_motion")
-    assert DetectorConfig.from_dict(cfg.to_dict()) == cfg
+    assert from_mapping(DetectorConfig, cfg.to_dict()) == cfg
     assert cfg.ablation == "no_motion"
-    with pytest.raises(ConfigError, match="bogus"):
-        DetectorConfig.from_dict({"bogus": 1})
-    with pytest.raises(ConfigError, match="ablation"):
+    with pytest.raises(ConfigError, match="config.bogus: unknown key 'bogus'"):
+        from_mapping(DetectorConfig, {"bogus": 1}, where="config")
+    with pytest.raises(ConfigError, match="config.layers: expected an integer >= 1, got 0"):
+        from_mapping(DetectorConfig, {"layers": 0}, where="config")
+    with pytest.raises(ConfigError, match="DetectorConfig.heads: expected a divisor of dim=16, got 3"):
+        DetectorConfig(dim=16, heads=3)
+    with pytest.raises(ConfigError, match="ablation: expected one of 'gat', .*'none', got 'nope'"):
         TINY.with_ablation("nope")
 
 
