@@ -15,13 +15,13 @@ name       method                                                               
 ========== ======================================================================= =========
 giou       time-averaged OSPA(2)-GIoU track distance d (the paper's graph edges),   spectral,
            affinity ``sigmoid((threshold - d) / slope)`` - what the authors'        eigengap k
-           released model effectively computes (method.md)
+           released model effectively computes (``docs/detector.md``)
 proximity  mean centre distance over the frames both are present (bw)              average
                                                                                    linkage
 coherent   coherent filtering (Zhou, Tang & Wang, ECCV 2012): invariant K nearest  connected
            neighbours whose velocities correlate                                   components
 threshold  mean centre distance + lambda x mean velocity difference (bw), the      connected
-           strong threshold baseline of real-data.md                               components
+           strong threshold baseline of the ETH/UCY protocol (``docs/metrics.md``) components
 ========== ======================================================================= =========
 
 Defaults were tuned on the bundled UCY scenes (``docs/baselines.md`` has the procedure and
@@ -369,7 +369,7 @@ class ThresholdBaseline(_Base):
     """Connected components of the pairs whose ``mean distance + velocity_weight x mean
     velocity difference`` (body widths) is below ``threshold``.
 
-    The threshold baseline of ``real-data.md`` (which reports it strong on ETH/UCY): the
+    The threshold baseline of the ETH/UCY protocol (``docs/metrics.md``: strong there): the
     mean centre distance over the frames both people are present, plus lambda (seconds)
     times the mean velocity difference over the frames both velocities are known (0 where
     none is).

@@ -14,7 +14,7 @@ scores the predictions two ways:
   missed detections are penalized by the JRDB AP, not here).
   The same scores are also reported on the windows whose ground truth has a group of two
   or more (``with_groups``): on windows without one, predicting "everyone alone" scores
-  P = R = 1 (real-data.md).
+  P = R = 1 (``docs/metrics.md``).
 * **JRDB-Act AP** (:func:`groupdet.metrics.jrdb_group_ap`): the window's key-frame boxes
   with the predicted group ids and per-person scores as detections, against ``sample.gt``.
 
@@ -186,7 +186,7 @@ def evaluate(
     """Run ``grouper`` on every sample and score it (see the module docstring).
 
     Every key frame is a window, empty ones included (zara01 has 7 of 178): with nothing on
-    either side, group match scores P = R = 1 there, the edge case of method.md. Such
+    either side, group match scores P = R = 1 there, the edge case of ``docs/metrics.md``. Such
     windows, like all windows without a labelled group, are left out of ``with_groups``.
 
     Args:

@@ -15,7 +15,7 @@ A scene folder holds (see ``groupdet/data/ucy/README.md``):
   else ``H.txt`` (zara02's ``H.txt`` is a copy of zara01's and wrong; students03's ``H-old.txt``
   is the one matching its ``obsmat.txt``; zara01 only has ``H.txt``).
 
-Windows follow the BIWI/UCY protocol of ``real-data.md``: ``window_steps`` = 15 annotation
+Windows follow the ETH/UCY evaluation protocol (``docs/metrics.md``): ``window_steps`` = 15 annotation
 steps (6 s) ending at a key frame, a key frame every ``key_every`` = 5 steps (2 s). The step
 grid is regular in time, ``first_frame + frame_step * i``; the first key frame is the step
 ``window_steps - 1`` (the first one with a full window behind it) and every grid step

@@ -22,7 +22,7 @@ def giou_py(a, b):
 
 
 def distance_py(window):
-    """method.md's formula, one pair and one frame at a time."""
+    """The OSPA(2)-GIoU formula of docs/detector.md, one pair and one frame at a time."""
     n, T = window.n, window.T
     W = window.image_size[0] if window.wrap else None
     boxes = window.boxes.astype(float).tolist()
