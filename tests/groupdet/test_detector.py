@@ -151,3 +151,20 @@ def test_single_window_path_matches_the_reference_network(one_thread):
         np.testing.assert_allclose(aff, a, atol=1e-5, rtol=0)
         assert abs(count - float(ref.count[0])) < 1e-4
         np.testing.assert_array_equal(det.predict(w).labels, spectral_clustering(a, k=choose_k(a, float(ref.count[0]), "count")))
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"k_mode": "spectral"}, "Detector.k_mode: expected one of 'count', 'eigengap', 'components', got 'spectral'"),
+        ({"batch_size": 0}, "Detector.batch_size: expected an integer >= 1, got 0"),
+        ({"threads": 0}, "Detector.threads: expected None or an integer >= 1, got 0"),
+    ],
+)
+def test_detector_options_are_checked(kwargs, match):
+    from groupdet.errors import ConfigError
+
+    net = GroupDetectorNet(DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=4))
+    with pytest.raises(ConfigError, match=match):
+        Detector(net, **kwargs)
+    assert Detector(net, threads=None).threads is None

@@ -147,3 +147,10 @@ def test_subset_with_groups_and_group_lists():
 def test_labels_to_groups_orders_by_first_member():
     assert labels_to_groups(np.array([5, -1, 2, 5, -1, 2])) == [[0, 3], [1], [2, 5], [4]]
     assert labels_to_groups(np.array([1, 1]), np.array([7, 9])) == [[7, 9]]
+
+
+def test_window_error_is_a_groupdet_error_and_a_value_error():
+    from groupdet.errors import GroupdetError
+    from groupdet.tracks import WindowError
+
+    assert issubclass(WindowError, GroupdetError) and issubclass(WindowError, ValueError)
