@@ -1,7 +1,10 @@
 """The ``simcrowd`` command line.
 
 Each sub-command lives in ``simcrowd.commands.<name>`` with ``add_arguments(parser)`` and
-``run(args) -> int``; modules are imported only when their command runs.
+``run(args) -> int``; modules are imported only when their command runs. A command parses
+its arguments, calls the library and prints; a :class:`~simcrowd.errors.SimcrowdError`
+(or an invalid configuration value, :class:`groupdet.errors.ConfigError`) it raises is
+printed on one line and exits with code 2.
 """
 
 from __future__ import annotations
@@ -9,8 +12,10 @@ from __future__ import annotations
 import sys
 
 from groupdet.commandline import dispatch
+from groupdet.errors import ConfigError
 
 from . import __version__
+from .errors import SimcrowdError
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -22,16 +27,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-class UserError(Exception):
-    """An error a user can act on; printed on one line, exit code ``code``."""
-
-    def __init__(self, message: str, code: int = 2):
-        super().__init__(message)
-        self.code = code
-
-
 def _error_code(exc: BaseException) -> int | None:
-    return exc.code if isinstance(exc, UserError) else None
+    return 2 if isinstance(exc, (SimcrowdError, ConfigError)) else None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,8 +36,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    # Run the imported module's main, so that ``python -m simcrowd.cli`` raises and catches
-    # the same UserError class the commands import (not a second copy in ``__main__``).
+    # Run the imported module's main, so that ``python -m simcrowd.cli`` catches the same
+    # error classes the library raises (not a second copy in ``__main__``).
     from simcrowd.cli import main as _main
 
     sys.exit(_main())

@@ -33,7 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import atomic_write_text
+from groupdet.fileio import atomic_write_text
+
 from .sensors.pipeline import Recording
 from .sensors.visibility import OCCLUSION_TAGS
 from .sensors.windows import cluster_ids, cluster_offset, no_eval
@@ -128,5 +129,6 @@ def write_sequence(rec: Recording, root: str | Path, formats: tuple[str, ...] = 
     if "jrdb" in formats:
         texts += [jrdb_detections_json(rec), jrdb_labels_json(rec)]
     for path, text in zip(paths, texts):
+        path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_text(path, text)
     return paths

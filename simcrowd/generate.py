@@ -12,9 +12,12 @@ name and SHA-256, the sensor and noise settings, the seeds and the sequence name
 files of :func:`simcrowd.dataset.write_sequence`. A rerun into a folder made with other
 settings is refused rather than mixing two datasets.
 
-A scenario's ``sensor:`` section (validated with the scenario, ``Scenario.sensor``)
+A scenario's ``sensor:`` section (parsed with the scenario, ``Scenario.sensor``)
 configures the camera, visibility and noise; ``noise`` (the command line's ``--noise``)
-replaces its preset (:meth:`simcrowd.scenario.Scenario.sensor_config`).
+replaces its preset (:meth:`simcrowd.sensors.config.SensorConfig.with_noise`). Each
+scenario is read and parsed once; the jobs carry the parsed scenario and sensor
+configuration to the workers, which simulate and sense
+(:func:`simcrowd.record.simulate_and_sense`) and write.
 """
 
 from __future__ import annotations
@@ -27,30 +30,26 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
 
+from groupdet.errors import ConfigError
+from groupdet.fileio import atomic_write_text
+
 from . import __version__
 from .dataset import sequence_files, write_sequence
-from .io import atomic_write_text
-from .sensors.noise import ConfigError
-from .sensors.pipeline import Recording, SensorConfig, sense, sensor_rng
+from .errors import GenerateError
+from .record import sequence_name, simulate_and_sense
+from .scenario import Scenario, open_scenario
+from .sensors.config import SensorConfig
 
 __all__ = [
-    "GenerateError",
     "ScenarioSource",
     "Job",
     "parse_seeds",
     "load_source",
-    "open_scenario",
-    "sequence_name",
-    "simulate_and_sense",
     "run_job",
     "generate",
 ]
 
 FORMATS = ("jrdb", "mot")
-
-
-class GenerateError(ValueError):
-    """Bad generation input (a seed range, a scenario, an output folder); one-line message."""
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -71,80 +70,61 @@ def parse_seeds(text: str) -> list[int]:
 
 @dataclass(frozen=True)
 class ScenarioSource:
-    """A scenario file ready for jobs: its text, hash and sensor settings.
+    """A scenario file ready for jobs: the parsed scenario, its hash and sensor settings.
 
     Attributes:
         path: the file as given.
         name: the scenario's ``name``.
         sha256: hex digest of the file's bytes.
-        sensor: the validated sensor configuration (scenario ``sensor:`` + ``noise``).
+        scenario: the parsed scenario.
+        sensor: the sensor configuration (scenario ``sensor:``, ``noise`` in place of its preset).
         fps: the scenario's output frame rate.
     """
 
     path: str
     name: str
     sha256: str
+    scenario: Scenario
     sensor: SensorConfig
     fps: float
 
 
-def open_scenario(path: str | Path, noise: str | None = None):
-    """``(ScenarioSource, Scenario)`` of a scenario file (see :func:`load_source`)."""
-    from .scenario import load_scenario
-
-    path = Path(path)
-    scenario = load_scenario(path)
-    try:
-        cfg = scenario.sensor_config(noise)
-    except ConfigError as exc:
-        raise GenerateError(f"--noise: {exc.message}") from None
-    source = ScenarioSource(path=str(path), name=scenario.name, sha256=hashlib.sha256(path.read_bytes()).hexdigest(), sensor=cfg, fps=float(scenario.fps))
-    return source, scenario
-
-
 def load_source(path: str | Path, noise: str | None = None) -> ScenarioSource:
-    """Read and validate a scenario file and its ``sensor:`` section.
+    """Read and validate a scenario file (or a shipped scenario by name, ``campus``) and
+    its ``sensor:`` section, once.
 
     Raises:
-        FileNotFoundError, :class:`simcrowd.scenario.ScenarioError` (naming the file, the
+        :class:`simcrowd.errors.ScenarioNotFoundError`, :class:`simcrowd.errors.ScenarioError` (naming the file, the
         line and the key path, the ``sensor:`` section's included), :class:`GenerateError`
         (``noise`` is not a preset name).
     """
-    return open_scenario(path, noise)[0]
-
-
-def sequence_name(scenario_name: str, seed: int) -> str:
-    """``"<scenario>_<seed, 4 digits>"``, e.g. ``campus-walkway_0003``."""
-    return f"{scenario_name}_{int(seed):04d}"
+    scenario = open_scenario(path)
+    path = Path(scenario.path)
+    try:
+        sensor = scenario.sensor.with_noise(noise)
+    except ConfigError as exc:
+        raise GenerateError(f"--noise: {exc.message}") from None
+    sha = hashlib.sha256(path.read_bytes()).hexdigest()
+    return ScenarioSource(path=str(path), name=scenario.name, sha256=sha, scenario=scenario, sensor=sensor, fps=float(scenario.fps))
 
 
 @dataclass(frozen=True)
 class Job:
-    """One sequence to make: a scenario file, a seed, where and what to write."""
+    """One sequence to make: a parsed scenario and sensor, a seed, where and what to write."""
 
-    scenario: str
+    scenario: Scenario
+    sensor: SensorConfig
     seed: int
     sequence: str
     out: str
-    noise: str | None
     formats: tuple[str, ...]
     duration: float | None
 
 
-def simulate_and_sense(path: str | Path, seed: int, noise: str | None = None, duration: float | None = None, sequence: str | None = None) -> Recording:
-    """Simulate scenario file ``path`` with ``seed`` and sense it: the :class:`Recording`."""
-    from .simulation import simulate
-
-    source, scenario = open_scenario(path, noise)
-    states = simulate(scenario, seed=int(seed), duration=duration)
-    name = sequence_name(source.name, seed) if sequence is None else sequence
-    return sense(states, source.sensor, sensor_rng(seed), sequence=name, fps=float(scenario.fps))
-
-
 def run_job(job: Job) -> str:
     """Make one sequence (in a worker process); returns its name."""
-    rec = simulate_and_sense(job.scenario, job.seed, job.noise, job.duration, job.sequence)
-    write_sequence(rec, job.out, job.formats)
+    run = simulate_and_sense(job.scenario, job.seed, job.duration, sensor=job.sensor)
+    write_sequence(run.recording, job.out, job.formats)
     return job.sequence
 
 
@@ -207,7 +187,7 @@ def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: st
             {"path": s.path, "name": s.name, "sha256": s.sha256, "sensor": s.sensor.to_dict()} for s in sources
         ],
         "seeds": list(seeds),
-        "sequences": [{"name": j.sequence, "scenario": Path(j.scenario).name, "seed": j.seed} for j in jobs],
+        "sequences": [{"name": j.sequence, "scenario": Path(j.scenario.path).name, "seed": j.seed} for j in jobs],
     }
 
 
@@ -233,7 +213,7 @@ def generate(
     """Make one sequence per (scenario, seed) under ``out``; see the module docstring.
 
     Args:
-        scenarios: scenario files.
+        scenarios: scenario files or shipped scenario names.
         seeds: seeds (non-negative ints); each scenario runs with each seed.
         out: output folder (created).
         workers: processes (local) or Ray tasks running at once.
@@ -270,7 +250,7 @@ def generate(
                 raise GenerateError(f"{s.path}: fps {s.fps:g}: JRDB-Act files are 15 fps (key frames every 15 frames); set fps: 15 or use --formats mot")
     out = Path(out)
     jobs = [
-        Job(scenario=s.path, seed=int(seed), sequence=sequence_name(s.name, seed), out=str(out), noise=noise, formats=tuple(formats), duration=duration)
+        Job(scenario=s.scenario, sensor=s.sensor, seed=int(seed), sequence=sequence_name(s.name, seed), out=str(out), formats=tuple(formats), duration=duration)
         for s in sources
         for seed in seeds
     ]

@@ -1,4 +1,6 @@
-"""Writers (and a reader) for simulated runs. Every file is written atomically (temp + rename).
+"""Run folders: :func:`write_run` simulates a scenario into one, :func:`read_run` reads it
+back. Every file is written atomically (:mod:`groupdet.fileio`: a temporary file renamed
+when complete).
 
 A run folder (``simcrowd run``) holds:
 
@@ -21,28 +23,39 @@ A run folder (``simcrowd run``) holds:
     (``export_id,person_id,group_id,first_frame,last_frame``, video frames) maps export ids
     back to people. World mode needs no homography, so no ``H.txt`` is written.
 ``scenario.yaml``, ``run.json``
-    The scenario as run and the run's parameters (seed, duration, fps, dt, frames).
+    The scenario as run (a copy of its file) and the run's parameters: ``scenario``
+    (name), ``seed``, ``duration`` (simulated seconds), ``fps``, ``dt`` (seconds),
+    ``frames``, ``people`` (people spawned).
 """
 
 from __future__ import annotations
 
-import os
+import json
+import shutil
+from contextlib import ExitStack
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TextIO
 
 import numpy as np
 
-from groupdet.fileio import atomic_write_text as _atomic_write_text
+from groupdet.fileio import atomic_path, atomic_write_text
 
+from .errors import RunFolderError
+from .scenario import Scenario, load_scenario
 from .state import FrameState, RobotPose
 
 __all__ = [
     "STATES_HEADER",
+    "ROBOT_HEADER",
     "ETH_UCY_STEP_S",
     "VIDEO_FPS",
-    "atomic_write_text",
-    "AtomicFile",
     "StatesWriter",
     "EthUcyWriter",
+    "write_run",
+    "Run",
+    "is_run_folder",
+    "read_run",
     "read_states",
 ]
 
@@ -52,42 +65,14 @@ ETH_UCY_STEP_S = 0.4  # annotation step of the ETH/UCY scenes
 VIDEO_FPS = 25  # the frame column of obsmat.txt counts frames of a 25 fps video
 
 
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (:func:`groupdet.fileio.atomic_write_text`),
-    creating its folder if needed."""
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write_text(path, text)
-
-
-class AtomicFile:
-    """A text file that appears under its name only on :meth:`commit` (``abort`` deletes it)."""
-
-    def __init__(self, path: str | Path):
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        self._fh = open(self._tmp, "w", encoding="utf-8", newline="\n")
-
-    def write(self, text: str) -> None:
-        self._fh.write(text)
-
-    def commit(self) -> None:
-        self._fh.close()
-        os.replace(self._tmp, self.path)
-
-    def abort(self) -> None:
-        self._fh.close()
-        self._tmp.unlink(missing_ok=True)
-
-
 class StatesWriter:
-    """Streams :class:`FrameState` s to ``states.csv`` (and ``robot.csv``) in a run folder."""
+    """Streams :class:`FrameState` s as ``states.csv`` rows to ``states`` (and ``robot.csv``
+    rows to ``robot``), open text files; the headers are written first."""
 
-    def __init__(self, folder: str | Path, robot: bool):
-        folder = Path(folder)
-        self._states = AtomicFile(folder / "states.csv")
+    def __init__(self, states: TextIO, robot: TextIO | None = None):
+        self._states = states
         self._states.write(STATES_HEADER + "\n")
-        self._robot = AtomicFile(folder / "robot.csv") if robot else None
+        self._robot = robot
         if self._robot is not None:
             self._robot.write(ROBOT_HEADER + "\n")
 
@@ -101,15 +86,6 @@ class StatesWriter:
             r = s.robot
             self._robot.write(f"{s.time:.4f},{s.frame},{r.x:.4f},{r.y:.4f},{r.yaw:.4f},{r.vx:.4f},{r.vy:.4f}\n")
 
-    def commit(self) -> None:
-        self._states.commit()
-        if self._robot is not None:
-            self._robot.commit()
-
-    def abort(self) -> None:
-        self._states.abort()
-        if self._robot is not None:
-            self._robot.abort()
 
 
 def _format_rows(fmt: list[str], cols: list[np.ndarray]) -> str:
@@ -168,27 +144,123 @@ class EthUcyWriter:
         atomic_write_text(self.folder / "export_ids.csv", "".join(ids))
 
 
+def _open_atomic(stack: ExitStack, path: Path) -> TextIO:
+    """A text file that appears at ``path`` when ``stack`` closes without an error."""
+    tmp = stack.enter_context(atomic_path(path))
+    return stack.enter_context(open(tmp, "w", encoding="utf-8", newline="\n"))
+
+
+def write_run(folder: str | Path, scenario: Scenario, seed: int | None = None, duration: float | None = None,
+              progress: bool = False) -> dict[str, Any]:
+    """Simulate ``scenario`` and write the run folder ``folder`` (created if missing; see
+    the module docstring). Each file appears only when complete.
+
+    Args:
+        seed: the world's seed (default: the scenario's).
+        duration: seconds to simulate (default: the scenario's).
+        progress: show the simulator's progress bar.
+
+    Returns:
+        The content of ``run.json``.
+    """
+    from .simulation import Simulation
+
+    folder = Path(folder)
+    sim = Simulation(scenario, seed)
+    folder.mkdir(parents=True, exist_ok=True)
+    eth = EthUcyWriter(folder, scenario.fps)
+    n_frames = 0
+    with ExitStack() as stack:
+        states = _open_atomic(stack, folder / "states.csv")
+        robot = _open_atomic(stack, folder / "robot.csv") if scenario.robot is not None else None
+        writer = StatesWriter(states, robot)
+        for frame in sim.frames(duration, progress=progress):
+            writer.write(frame)
+            eth.write(frame)
+            n_frames += 1
+    eth.commit()
+    with atomic_path(folder / "scenario.yaml") as tmp:
+        shutil.copyfile(scenario.path, tmp)
+    meta = {"scenario": scenario.name, "seed": sim.seed, "duration": sim.time, "fps": scenario.fps,
+            "dt": scenario.dt, "frames": n_frames, "people": sim._next_pid}
+    atomic_write_text(folder / "run.json", json.dumps(meta, indent=2) + "\n")
+    return meta
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """A run folder read back.
+
+    Attributes:
+        folder: where it lies.
+        scenario: its ``scenario.yaml``, validated.
+        seed: the run's seed (``run.json``; the scenario's when that is missing or unreadable).
+        frames: the world's frames from ``states.csv`` (and ``robot.csv``).
+    """
+
+    folder: Path
+    scenario: Scenario
+    seed: int
+    frames: list[FrameState]
+
+
+def is_run_folder(folder: str | Path) -> bool:
+    """Whether ``folder`` holds a run (``states.csv`` and ``scenario.yaml``)."""
+    folder = Path(folder)
+    return (folder / "states.csv").is_file() and (folder / "scenario.yaml").is_file()
+
+
+def read_run(folder: str | Path) -> Run:
+    """Read a run folder written by :func:`write_run`.
+
+    Raises:
+        RunFolderError: not a run folder, or a malformed ``states.csv`` / ``robot.csv``.
+        ScenarioError: its ``scenario.yaml`` is not a valid scenario.
+    """
+    folder = Path(folder)
+    if not is_run_folder(folder):
+        raise RunFolderError(f"{folder}: not a run folder (expected states.csv and scenario.yaml from 'simcrowd run')")
+    scenario = load_scenario(folder / "scenario.yaml")
+    frames = read_states(folder)
+    return Run(folder=folder, scenario=scenario, seed=_run_seed(folder, scenario.seed), frames=frames)
+
+
+def _run_seed(folder: Path, default: int) -> int:
+    try:
+        meta = json.loads((folder / "run.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return default
+    seed = meta.get("seed") if isinstance(meta, dict) else None
+    return seed if isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0 else default
+
+
 def read_states(folder: str | Path) -> list[FrameState]:
     """Read ``states.csv`` (and ``robot.csv``) of a run folder back into frames.
 
-    Raises ValueError naming the file and line on malformed content.
+    Raises:
+        RunFolderError: malformed content, naming the file (and the line where known).
     """
     folder = Path(folder)
     path = folder / "states.csv"
     with open(path, encoding="utf-8") as fh:
         header = fh.readline().strip()
         if header != STATES_HEADER:
-            raise ValueError(f"{path}:1: expected the header '{STATES_HEADER}', got '{header}'")
+            raise RunFolderError(f"{path}:1: expected the header '{STATES_HEADER}', got '{header}'")
         try:
             data = np.loadtxt(fh, delimiter=",", ndmin=2)
         except ValueError as exc:
-            raise ValueError(f"{path}: {exc}") from None
+            raise RunFolderError(f"{path}: {exc}") from None
     if data.size and data.shape[1] != 11:
-        raise ValueError(f"{path}: expected 11 columns, got {data.shape[1]}")
+        raise RunFolderError(f"{path}: expected 11 columns, got {data.shape[1]}")
     robots: dict[int, RobotPose] = {}
     rpath = folder / "robot.csv"
     if rpath.exists():
-        r = np.loadtxt(rpath, delimiter=",", skiprows=1, ndmin=2)
+        try:
+            r = np.loadtxt(rpath, delimiter=",", skiprows=1, ndmin=2)
+        except ValueError as exc:
+            raise RunFolderError(f"{rpath}: {exc}") from None
+        if r.size and r.shape[1] != 7:
+            raise RunFolderError(f"{rpath}: expected 7 columns, got {r.shape[1]}")
         robots = {int(row[1]): RobotPose(*map(float, row[2:7])) for row in r}
     frames = []
     if data.size == 0:

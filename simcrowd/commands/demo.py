@@ -15,9 +15,8 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli import UserError
-
-from ..sensors.noise import PRESETS
+from ..errors import SimcrowdError
+from ..sensors.config import PRESETS
 
 BASELINE = "baseline:giou"
 MODEL = "pretrained"
@@ -57,39 +56,31 @@ def run(args: argparse.Namespace) -> int:
 
     from groupdet.evaluate import evaluate
 
-    from ..generate import GenerateError, open_scenario, sequence_name
-    from ..scenario import ScenarioError
-    from ..sensors import recording_samples, sense, sensor_rng
-    from ..sensors.render import render_camera_frames, save_frames
-    from ..simulation import simulate
-    from .run import scenario_path_or_fail
+    from ..record import simulate_and_sense
+    from ..render.camera import render_camera_frames, save_frames
+    from ..scenario import open_scenario
+    from ..sensors import recording_samples
 
     t0 = time.perf_counter()
     out = Path(args.out)
     if out.suffix.lower() not in (".gif", ".png"):
-        raise UserError(f"--out {out}: expected a .gif or .png file name")
+        raise SimcrowdError(f"--out {out}: expected a .gif or .png file name")
     if not args.duration >= 3:
-        raise UserError(f"--duration: expected at least 3 seconds (one key frame needs 2 s of tracks), got {args.duration}")
+        raise SimcrowdError(f"--duration: expected at least 3 seconds (one key frame needs 2 s of tracks), got {args.duration}")
     if args.scenario is not None and args.scenario_option is not None:
-        raise UserError(f"two scenarios given ({args.scenario} and --scenario {args.scenario_option}); give one")
+        raise SimcrowdError(f"two scenarios given ({args.scenario} and --scenario {args.scenario_option}); give one")
     spec = next((s for s in (args.scenario, args.scenario_option) if s is not None), DEFAULT_SCENARIO)
-    path = scenario_path_or_fail(spec)
-    try:
-        source, scenario = open_scenario(path, noise=args.noise)
-    except (ScenarioError, GenerateError) as exc:
-        raise UserError(str(exc)) from None
-    except FileNotFoundError:
-        raise UserError(f"{path}: no such file") from None
+    scenario = open_scenario(spec)
     progress = not args.no_progress
     models = _load_models(args.model)
 
-    states = list(simulate(scenario, seed=args.seed, duration=args.duration, progress=progress))
-    name = sequence_name(source.name, args.seed)
-    rec = sense(states, source.sensor, sensor_rng(args.seed), sequence=name, fps=float(scenario.fps))
+    sensed = simulate_and_sense(scenario, args.seed, args.duration, noise=args.noise, progress=progress)
+    states, rec = sensed.states, sensed.recording
+    name = rec.sequence
     samples = {b: recording_samples(rec, b) for b in ("gt", "detections")}
     print(
-        f"{source.name} (seed {args.seed}): {len(states)} frames, {sum(s.n for s in states) / len(states):.1f} people on average, "
-        f"{len(samples['gt'])} key frames; sensor noise {source.sensor.noise.name}"
+        f"{scenario.name} (seed {args.seed}): {len(states)} frames, {sum(s.n for s in states) / len(states):.1f} people on average, "
+        f"{len(samples['gt'])} key frames; sensor noise {rec.config.noise.name}"
     )
     reports = {}
     for spec, grouper in models:
@@ -109,10 +100,10 @@ def run(args: argparse.Namespace) -> int:
     frames = sorted(predicted)
     if out.suffix.lower() == ".png":
         frames = frames[len(frames) // 2 : len(frames) // 2 + 1]
-    images = render_camera_frames(rec, frames, predicted=predicted, title=f"{source.name}: {spec} groups (bands), GT groups (outlines)")
+    images = render_camera_frames(rec, frames, predicted=predicted, title=f"{scenario.name}: {spec} groups (bands), GT groups (outlines)")
     try:
         save_frames(images, out, fps=3.0)
     except OSError as exc:
-        raise UserError(f"--out {out}: {exc.strerror or exc}") from None
+        raise SimcrowdError(f"--out {out}: {exc.strerror or exc}") from None
     print(f"\nwrote {out} ({len(images)} frames) in {time.perf_counter() - t0:.1f} s")
     return 0

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..cli import UserError
-from ..sensors.noise import PRESETS, ConfigError
+from ..sensors.config import PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -21,28 +20,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..generate import GenerateError, generate, parse_seeds
-    from ..scenario import ScenarioError
-    from .run import scenario_path_or_fail
+    from ..errors import GenerateError
+    from ..generate import generate, parse_seeds
 
-    paths = [scenario_path_or_fail(s) for s in args.scenarios]
-    try:
-        if args.duration is not None and not args.duration > 0:
-            raise GenerateError(f"--duration: expected seconds > 0, got {args.duration}")
-        result = generate(
-            paths,
-            parse_seeds(args.seeds),
-            args.out,
-            workers=args.workers,
-            noise=args.noise,
-            formats=tuple(f.strip() for f in args.formats.split(",") if f.strip()),
-            duration=args.duration,
-            backend=args.backend,
-            progress=not args.no_progress,
-        )
-    except (GenerateError, ScenarioError, ConfigError) as exc:
-        raise UserError(str(exc)) from None
-    except FileNotFoundError as exc:
-        raise UserError(f"{exc.filename}: no such file") from None
+    if args.duration is not None and not args.duration > 0:
+        raise GenerateError(f"--duration: expected seconds > 0, got {args.duration}")
+    result = generate(
+        args.scenarios,
+        parse_seeds(args.seeds),
+        args.out,
+        workers=args.workers,
+        noise=args.noise,
+        formats=tuple(f.strip() for f in args.formats.split(",") if f.strip()),
+        duration=args.duration,
+        backend=args.backend,
+        progress=not args.no_progress,
+    )
     print(f"{len(result['made'])} sequences written, {len(result['skipped'])} already there; manifest {result['manifest']}")
     return 0

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..cli import UserError
-from ..sensors.noise import PRESETS
+from ..errors import SimcrowdError
+from ..sensors.config import PRESETS
 
 
 def add_arguments(parser) -> None:
@@ -43,54 +43,61 @@ def _pick(frames: list, args, fps: float) -> tuple[list[int], float]:
     step = max(1, int(round(fps / args.gif_fps)))
     chosen = [i for i, f in enumerate(frames) if f.time >= args.start - 1e-9][::step]
     if not chosen:
-        raise UserError(f"--start {args.start:g}: after the last frame ({frames[-1].time:g} s)")
+        raise SimcrowdError(f"--start {args.start:g}: after the last frame ({frames[-1].time:g} s)")
     return chosen, fps / step
 
 
 def run(args) -> int:
-    from ..io import read_states
-    from ..render import render
-    from .run import load_or_fail
+    from ..io import read_run
+    from ..record import sense_frames, simulate_and_sense
+    from ..render.camera import render_camera_frames, save_frames
+    from ..render.topdown import render
+    from ..scenario import open_scenario
 
     out = Path(args.out)
     if out.suffix.lower() not in (".gif", ".png"):
-        raise UserError(f"--out {out}: expected a .gif or .png file name")
+        raise SimcrowdError(f"--out {out}: expected a .gif or .png file name")
     if args.width < 100:
-        raise UserError(f"--width: expected at least 100 pixels, got {args.width}")
+        raise SimcrowdError(f"--width: expected at least 100 pixels, got {args.width}")
     if not args.gif_fps > 0:
-        raise UserError(f"--gif-fps: expected a positive number, got {args.gif_fps}")
+        raise SimcrowdError(f"--gif-fps: expected a positive number, got {args.gif_fps}")
     if not 0.05 <= args.scale <= 2:
-        raise UserError(f"--scale: expected a number in [0.05, 2], got {args.scale}")
+        raise SimcrowdError(f"--scale: expected a number in [0.05, 2], got {args.scale}")
     if args.seed is not None and args.seed < 0:
-        raise UserError(f"--seed: expected a non-negative integer, got {args.seed}")
+        raise SimcrowdError(f"--seed: expected a non-negative integer, got {args.seed}")
     if not args.camera and (args.noise is not None or args.scale != 0.4):
-        raise UserError("--noise and --scale draw the camera view: add --camera")
+        raise SimcrowdError("--noise and --scale draw the camera view: add --camera")
     src = Path(args.source)
-    seed = args.seed
+    rec = None
     if src.is_dir():
-        if not (src / "states.csv").exists() or not (src / "scenario.yaml").exists():
-            raise UserError(f"{src}: not a run folder (expected states.csv and scenario.yaml from 'simcrowd run')")
-        scenario = load_or_fail(str(src / "scenario.yaml"))
-        try:
-            frames = read_states(src)
-        except ValueError as exc:
-            raise UserError(str(exc)) from None
-        if seed is None:
-            seed = _run_seed(src, scenario.seed)
+        run_folder = read_run(src)
+        scenario, frames = run_folder.scenario, run_folder.frames
+        seed = run_folder.seed if args.seed is None else args.seed
+        if args.camera and frames:
+            rec = sense_frames(frames, scenario, seed, scenario.sensor.with_noise(args.noise))
     else:
         from ..simulation import Simulation
 
-        scenario = load_or_fail(args.source)
+        scenario = open_scenario(args.source)
         if not args.duration > 0:
-            raise UserError(f"--duration: expected a positive number of seconds, got {args.duration}")
-        sim = Simulation(scenario, seed)
-        seed = sim.seed
-        frames = list(sim.frames(args.duration))
+            raise SimcrowdError(f"--duration: expected a positive number of seconds, got {args.duration}")
+        if args.camera:
+            # Sense every frame (the tracker's ids and gaps depend on the history), draw the chosen.
+            sensed = simulate_and_sense(scenario, args.seed, args.duration, noise=args.noise)
+            seed, frames, rec = sensed.seed, sensed.states, sensed.recording
+        else:
+            sim = Simulation(scenario, args.seed)
+            seed, frames = sim.seed, list(sim.frames(args.duration))
     if not frames:
-        raise UserError(f"{src}: no frames to draw")
+        raise SimcrowdError(f"{src}: no frames to draw")
     chosen, gif_fps = _pick(frames, args, float(scenario.fps))
-    if args.camera:
-        _render_camera(frames, chosen, scenario, seed, args, out, gif_fps)
+    if rec is not None:
+        title = f"{scenario.name}, seed {seed}, {rec.config.noise.name} noise: ground-truth boxes by group (dashed: occluded), tracks white"
+        images = render_camera_frames(rec, [frames[i].frame for i in chosen], scale=args.scale, title=title)
+        try:
+            save_frames(images, out, fps=gif_fps)
+        except OSError as exc:
+            raise SimcrowdError(f"--out {out}: {exc.strerror or exc}") from None
     elif out.suffix.lower() == ".png":
         # The top-down PNG draws the last frame given (earlier ones give the walkers' tails).
         render(frames[: chosen[0] + 1], scenario, out, width=args.width)
@@ -98,36 +105,3 @@ def run(args) -> int:
         render([frames[i] for i in chosen], scenario, out, fps=gif_fps, width=args.width)
     print(f"simcrowd render: {out}")
     return 0
-
-
-def _run_seed(folder: Path, default: int) -> int:
-    import json
-
-    try:
-        meta = json.loads((folder / "run.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return default
-    seed = meta.get("seed") if isinstance(meta, dict) else None
-    return seed if isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0 else default
-
-
-def _render_camera(frames: list, chosen: list[int], scenario, seed: int, args, out: Path, gif_fps: float) -> None:
-    from ..sensors import sense, sensor_rng
-    from ..sensors.noise import ConfigError
-    from ..sensors.render import render_camera_frames, save_frames
-
-    try:
-        config = scenario.sensor_config(args.noise)
-    except ConfigError as exc:
-        raise UserError(f"--noise: {exc.message}") from None
-    try:
-        # Sense every frame (the tracker's ids and gaps depend on the history), draw the chosen.
-        rec = sense(frames, config, sensor_rng(seed), sequence=f"{scenario.name}_{seed:04d}", fps=float(scenario.fps))
-    except ValueError as exc:  # e.g. a camera mounted on a robot the scenario does not have
-        raise UserError(f"{scenario.path}: sensor: {exc}") from None
-    title = f"{scenario.name}, seed {seed}, {config.noise.name} noise: ground-truth boxes by group (dashed: occluded), tracks white"
-    images = render_camera_frames(rec, [frames[i].frame for i in chosen], scale=args.scale, title=title)
-    try:
-        save_frames(images, out, fps=gif_fps)
-    except OSError as exc:
-        raise UserError(f"--out {out}: {exc.strerror or exc}") from None

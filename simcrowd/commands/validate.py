@@ -9,10 +9,10 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from .run import load_or_fail
+    from ..scenario import open_scenario
 
     for path in args.scenario:
-        sc = load_or_fail(path)
+        sc = open_scenario(path)
         camera = type(sc.sensor.camera).__name__.removesuffix("Camera").lower()
         print(f"{path}: ok ({sc.name}: {sc.duration:g} s, {len(sc.sources)} sources, "
               f"{len(sc.formations)} standing groups, {len(sc.queues)} queues{', robot' if sc.robot else ''}; "

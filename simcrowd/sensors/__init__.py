@@ -2,31 +2,70 @@
 
 The data flow: world states (:class:`~simcrowd.state.FrameState`) -> a camera
 (:mod:`.cameras`) -> visibility (:mod:`.visibility`) -> detector and tracker models
-(:mod:`.noise`), run together by :func:`sense` into a :class:`Recording`; from there
-:func:`recording_samples` gives detector windows in-process and :mod:`simcrowd.dataset`
-writes JRDB-Act and MOTChallenge files. See ``docs/sensors.md``.
+(:mod:`.noise`), run together by :func:`sense` (:mod:`.pipeline`) into a
+:class:`Recording` (:mod:`.records`); from there :func:`recording_samples` gives detector
+windows in-process and :mod:`simcrowd.dataset` writes JRDB-Act and MOTChallenge files.
+Every setting is a record of :mod:`.config`, the bottom of the package (a scenario holds
+a parsed :class:`SensorConfig`). See ``docs/sensors.md``.
 """
 
-from .cameras import OverheadCamera, PanoramaCamera, PinholeCamera, Projection
-from .noise import PRESETS, ConfigError, DetectorNoise, NoiseConfig, TrackerNoise, noise_from_dict, preset
-from .pipeline import DetectionBoxes, GroundTruthBoxes, Recording, SensorConfig, sense, sensor_config_from_dict, sensor_rng
-from .visibility import OCCLUSION_TAGS, VisibilityConfig, visibility
+from .config import (
+    PRESETS,
+    DetectorNoise,
+    NoiseConfig,
+    OverheadCamera,
+    PanoramaCamera,
+    PinholeCamera,
+    SensorConfig,
+    TrackerNoise,
+    VisibilityConfig,
+    noise_from_dict,
+    preset,
+    sensor_config_from_dict,
+)
+
+# The models are imported when first asked for, so that loading a scenario (which holds a
+# parsed SensorConfig) loads only the configuration records.
+_LAZY = {
+    "Projection": "cameras",
+    "camera_pose": "cameras",
+    "project": "cameras",
+    "project_rows": "cameras",
+    "project_state": "cameras",
+    "to_image": "cameras",
+    "OCCLUSION_TAGS": "visibility",
+    "visibility": "visibility",
+    "sense": "pipeline",
+    "sensor_rng": "pipeline",
+    "Recording": "records",
+    "GroundTruthBoxes": "records",
+    "DetectionBoxes": "records",
+    "recording_samples": "windows",
+}
 
 
 def __getattr__(name: str):
-    # The window builder needs groupdet (and scipy); import it only when asked for, so that
-    # loading a scenario (which validates its sensor section) stays light.
-    if name == "recording_samples":
-        from .windows import recording_samples
+    if name in _LAZY:
+        import importlib
 
-        return recording_samples
+        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
 
 __all__ = [
     "PanoramaCamera",
     "PinholeCamera",
     "OverheadCamera",
     "Projection",
+    "camera_pose",
+    "project",
+    "project_rows",
+    "project_state",
+    "to_image",
     "VisibilityConfig",
     "visibility",
     "OCCLUSION_TAGS",
@@ -36,7 +75,6 @@ __all__ = [
     "PRESETS",
     "preset",
     "noise_from_dict",
-    "ConfigError",
     "SensorConfig",
     "sensor_config_from_dict",
     "sensor_rng",

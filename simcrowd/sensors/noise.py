@@ -25,234 +25,28 @@
 * *Identity switches.* Two confirmed tracks whose boxes overlap with IoU above
   ``switch_iou`` swap ids with probability ``switch_prob`` per frame.
 
-Presets (:data:`PRESETS`): ``clean`` (the true boxes of everyone not fully occluded,
-scores 1, no tracker errors), ``jrdb-like`` (roughly a modern detector and tracker on JRDB), ``harsh``.
-:func:`noise_from_dict` overrides any parameter from a plain mapping (a scenario's
-``sensor:`` section) and names the offending key on error.
+The parameters are the records :class:`~simcrowd.sensors.config.DetectorNoise` and
+:class:`~simcrowd.sensors.config.TrackerNoise`; the presets
+(:data:`~simcrowd.sensors.config.PRESETS`): ``clean`` (the true boxes of everyone not fully
+occluded, scores 1, no tracker errors), ``jrdb-like`` (roughly a modern detector and
+tracker on JRDB), ``harsh``; :func:`~simcrowd.sensors.config.noise_from_dict` overrides any
+parameter from a plain mapping (a scenario's ``sensor:`` section).
 """
 
 from __future__ import annotations
-
-import math
-from dataclasses import dataclass, field, fields, replace
-from typing import Any, Mapping
 
 import numpy as np
 
 from groupdet.distance import iou
 
+from .config import DetectorNoise, TrackerNoise
+
 __all__ = [
-    "DetectorNoise",
-    "TrackerNoise",
-    "NoiseConfig",
-    "PRESETS",
-    "preset",
-    "noise_from_dict",
-    "ConfigError",
-    "unknown_key_error",
     "jitter_boxes",
     "miss_probability",
     "detection_scores",
     "track_rows",
 ]
-
-
-class ConfigError(ValueError):
-    """A sensor configuration value is invalid.
-
-    Attributes:
-        key: the dotted key path of the offending entry, e.g.
-            ``"sensor.noise.detector.miss_base"`` (what a scenario file calls it).
-        message: what was wrong and what was expected.
-        unknown_key: True when ``key`` names a key that is not allowed (so a scenario
-            loader points at the key, not at its value).
-
-    ``str()`` is ``"<key>: <message>"``.
-    """
-
-    def __init__(self, key: str, message: str, unknown_key: bool = False):
-        self.key, self.message, self.unknown_key = key, message, unknown_key
-        super().__init__(f"{key}: {message}" if key else message)
-
-    def within(self, where: str) -> "ConfigError":
-        """The same error with ``where`` prefixed to its key path."""
-        key = f"{where}.{self.key}" if where and self.key else (where or self.key)
-        return ConfigError(key, self.message, self.unknown_key)
-
-
-def unknown_key_error(where: str, key: Any, allowed) -> ConfigError:
-    """An unknown-key :class:`ConfigError` at ``<where>.<key>`` with a did-you-mean hint."""
-    import difflib
-
-    allowed = sorted(allowed)
-    close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
-    hint = f"did you mean '{close[0]}'?" if close else f"expected one of {allowed}"
-    return ConfigError(f"{where}.{key}" if where else str(key), f"unknown key '{key}'; {hint}", unknown_key=True)
-
-
-def _check(obj: Any, name: str, lo: float, hi: float, integer: bool = False) -> None:
-    value = getattr(obj, name)
-    ok_type = isinstance(value, int) if integer else isinstance(value, (int, float))
-    if isinstance(value, bool) or not ok_type or not (lo <= value <= hi):
-        kind = "an integer" if integer else "a number"
-        raise ConfigError(name, f"expected {kind} in [{lo}, {hi}], got {value!r}")
-
-
-@dataclass(frozen=True)
-class DetectorNoise:
-    """Detector error model (see the module docstring). Fractions are unitless."""
-
-    center_sigma: float = 0.0
-    scale_sigma: float = 0.0
-    aspect_sigma: float = 0.0
-    miss_base: float = 0.0
-    miss_occlusion: float = 0.0
-    miss_truncation: float = 0.0
-    miss_distance: float = 0.0  # per meter beyond miss_distance_start
-    miss_distance_start: float = 10.0  # meters
-    min_visible: float = 0.0
-    fp_rate: float = 0.0  # new ghosts per frame
-    fp_length: float = 1.0  # mean ghost lifetime, frames
-    fp_score_max: float = 0.6
-    score_sigma: float = 0.0
-    score_floor: float = 1.0
-
-    def __post_init__(self) -> None:
-        _check(self, "center_sigma", 0, 1)
-        _check(self, "scale_sigma", 0, 1)
-        _check(self, "aspect_sigma", 0, 1)
-        for name in ("miss_base", "miss_occlusion", "miss_truncation", "min_visible", "score_floor"):
-            _check(self, name, 0, 1)
-        _check(self, "miss_distance", 0, 1)
-        _check(self, "miss_distance_start", 0, math.inf)
-        _check(self, "fp_rate", 0, 100)
-        _check(self, "fp_length", 1, math.inf)
-        _check(self, "fp_score_max", 0.05, 1)
-        _check(self, "score_sigma", 0, 1)
-
-
-@dataclass(frozen=True)
-class TrackerNoise:
-    """Tracker error model (see the module docstring). ``max_gap`` and ``birth_delay`` in frames."""
-
-    switch_prob: float = 0.0
-    switch_iou: float = 0.3
-    max_gap: int | None = None
-    birth_delay: int = 0
-
-    def __post_init__(self) -> None:
-        _check(self, "switch_prob", 0, 1)
-        _check(self, "switch_iou", 0, 1)
-        if self.max_gap is not None:
-            _check(self, "max_gap", 0, math.inf, integer=True)
-        _check(self, "birth_delay", 0, math.inf, integer=True)
-
-
-@dataclass(frozen=True)
-class NoiseConfig:
-    """A detector and a tracker model; ``name`` records the preset it started from."""
-
-    name: str = "clean"
-    detector: DetectorNoise = field(default_factory=DetectorNoise)
-    tracker: TrackerNoise = field(default_factory=TrackerNoise)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "name": self.name,
-            "detector": {f.name: getattr(self.detector, f.name) for f in fields(DetectorNoise)},
-            "tracker": {f.name: getattr(self.tracker, f.name) for f in fields(TrackerNoise)},
-        }
-
-
-PRESETS: dict[str, NoiseConfig] = {
-    "clean": NoiseConfig(name="clean", detector=DetectorNoise(min_visible=0.1)),
-    "jrdb-like": NoiseConfig(
-        name="jrdb-like",
-        detector=DetectorNoise(
-            center_sigma=0.04,
-            scale_sigma=0.06,
-            aspect_sigma=0.05,
-            miss_base=0.05,
-            miss_occlusion=0.6,
-            miss_truncation=0.3,
-            miss_distance=0.015,
-            miss_distance_start=8.0,
-            min_visible=0.1,
-            fp_rate=0.1,
-            fp_length=6.0,
-            fp_score_max=0.6,
-            score_sigma=0.08,
-            score_floor=0.5,
-        ),
-        tracker=TrackerNoise(switch_prob=0.01, switch_iou=0.3, max_gap=15, birth_delay=3),
-    ),
-    "harsh": NoiseConfig(
-        name="harsh",
-        detector=DetectorNoise(
-            center_sigma=0.1,
-            scale_sigma=0.15,
-            aspect_sigma=0.12,
-            miss_base=0.2,
-            miss_occlusion=0.8,
-            miss_truncation=0.5,
-            miss_distance=0.03,
-            miss_distance_start=5.0,
-            min_visible=0.25,
-            fp_rate=0.5,
-            fp_length=10.0,
-            fp_score_max=0.8,
-            score_sigma=0.15,
-            score_floor=0.3,
-        ),
-        tracker=TrackerNoise(switch_prob=0.05, switch_iou=0.2, max_gap=4, birth_delay=5),
-    ),
-}
-
-
-def preset(name: str) -> NoiseConfig:
-    """The named preset (``clean``, ``jrdb-like``, ``harsh``)."""
-    if isinstance(name, str) and name in PRESETS:
-        return PRESETS[name]
-    raise ConfigError("preset", f"expected one of the noise presets {sorted(PRESETS)}, got {name!r}")
-
-
-def _override(base: Any, values: Mapping[str, Any], where: str) -> Any:
-    if not isinstance(values, Mapping):
-        raise ConfigError(where, f"expected a mapping, got {type(values).__name__}")
-    names = {f.name for f in fields(base)}
-    for key in values:
-        if key not in names:
-            raise unknown_key_error(where, key, names)
-    try:
-        return replace(base, **dict(values))
-    except ConfigError as exc:
-        raise exc.within(where) from None
-
-
-def noise_from_dict(values: Mapping[str, Any] | None, base: NoiseConfig | str = "clean", where: str = "noise") -> NoiseConfig:
-    """A :class:`NoiseConfig` from a mapping ``{preset?, detector?: {...}, tracker?: {...}}``.
-
-    ``preset`` (a name from :data:`PRESETS`) replaces ``base``; the ``detector`` and
-    ``tracker`` mappings override single parameters. Errors name the key as
-    ``<where>.detector.miss_base`` and say what was expected.
-    """
-    cfg = preset(base) if isinstance(base, str) else base
-    if values is None:
-        return cfg
-    if not isinstance(values, Mapping):
-        raise ConfigError(where, f"expected a preset name or a mapping {{preset, detector, tracker}}, got {type(values).__name__}")
-    for key in values:
-        if key not in ("preset", "detector", "tracker"):
-            raise unknown_key_error(where, key, ("preset", "detector", "tracker"))
-    if "preset" in values:
-        try:
-            cfg = preset(values["preset"])
-        except ConfigError as exc:
-            raise ConfigError(f"{where}.preset", exc.message) from None
-    name = cfg.name if set(values) <= {"preset"} else f"{cfg.name}+custom"
-    det = _override(cfg.detector, values.get("detector", {}), f"{where}.detector")
-    trk = _override(cfg.tracker, values.get("tracker", {}), f"{where}.tracker")
-    return NoiseConfig(name=name, detector=det, tracker=trk)
 
 
 # ----------------------------------------------------------------------------- detector

@@ -3,52 +3,27 @@
 :func:`sense` runs a camera (:mod:`~simcrowd.sensors.cameras`), the visibility model
 (:mod:`~simcrowd.sensors.visibility`), the detector and the tracker
 (:mod:`~simcrowd.sensors.noise`) over a sequence of :class:`~simcrowd.state.FrameState` s
-and returns a :class:`Recording`: two long tables (one row per box) that the writers
-(:mod:`simcrowd.dataset`) and the window builder (:mod:`~simcrowd.sensors.windows`) use.
-
-A sensor is configured by a :class:`SensorConfig`, built from a scenario's ``sensor:``
-mapping with :func:`sensor_config_from_dict`::
-
-    sensor:
-      camera: {type: panorama, mount_height: 1.1}    # or pinhole / overhead
-      visibility: {max_range: 20}
-      noise: jrdb-like                                # or {preset: harsh, detector: {miss_base: 0.1}}
+and returns a :class:`~simcrowd.sensors.records.Recording`: two long tables (one row per
+box) that the writers (:mod:`simcrowd.dataset`) and the window builder
+(:mod:`~simcrowd.sensors.windows`) use. The sensor is configured by a
+:class:`~simcrowd.sensors.config.SensorConfig` (a scenario's ``sensor:`` section).
 """
 
 from __future__ import annotations
 
 import math
-import re
-from dataclasses import dataclass, field, fields
-from typing import Any, Iterable, Mapping
+from typing import Iterable
 
 import numpy as np
 
-from ..state import FrameState, RobotPose
-from .cameras import Camera, OverheadCamera, PanoramaCamera, PinholeCamera
-from .noise import (
-    ConfigError,
-    NoiseConfig,
-    detection_scores,
-    jitter_boxes,
-    miss_probability,
-    noise_from_dict,
-    track_rows,
-    unknown_key_error,
-)
-from .visibility import VisibilityConfig, visibility
+from ..state import FrameState
+from .cameras import camera_pose, project_rows
+from .config import Camera, OverheadCamera, PinholeCamera, SensorConfig, VisibilityConfig
+from .noise import detection_scores, jitter_boxes, miss_probability, track_rows
+from .records import DetectionBoxes, GroundTruthBoxes, Recording
+from .visibility import visibility
 
-__all__ = [
-    "SensorConfig",
-    "sensor_config_from_dict",
-    "GroundTruthBoxes",
-    "DetectionBoxes",
-    "Recording",
-    "sense",
-    "sensor_rng",
-]
-
-CAMERA_TYPES = {"panorama": PanoramaCamera, "pinhole": PinholeCamera, "overhead": OverheadCamera}
+__all__ = ["sense", "sensor_rng", "BOX_DECIMALS", "SCORE_DECIMALS"]
 
 #: Decimals kept for box coordinates (pixels) and scores, so in-process windows equal
 #: the ones read back from the written files.
@@ -56,233 +31,9 @@ BOX_DECIMALS = 2
 SCORE_DECIMALS = 4
 
 
-@dataclass(frozen=True)
-class SensorConfig:
-    """A camera, its visibility thresholds and its detector/tracker noise."""
-
-    camera: Camera = field(default_factory=PanoramaCamera)
-    visibility: VisibilityConfig = field(default_factory=VisibilityConfig)
-    noise: NoiseConfig = field(default_factory=NoiseConfig)
-
-    def to_dict(self) -> dict[str, Any]:
-        cam = {"type": next(k for k, v in CAMERA_TYPES.items() if isinstance(self.camera, v))}
-        for f in fields(self.camera):
-            if f.init:
-                v = getattr(self.camera, f.name)
-                if isinstance(v, RobotPose):
-                    v = [v.x, v.y, v.yaw]
-                elif isinstance(v, np.ndarray):
-                    v = v.tolist()
-                cam[f.name] = v
-        return {
-            "camera": cam,
-            "visibility": {f.name: getattr(self.visibility, f.name) for f in fields(VisibilityConfig)},
-            "noise": self.noise.to_dict(),
-        }
-
-
-def _pose(value: Any, where: str) -> RobotPose:
-    if isinstance(value, RobotPose):
-        return value
-    if (
-        isinstance(value, (list, tuple))
-        and len(value) == 3
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
-    ):
-        return RobotPose(float(value[0]), float(value[1]), float(value[2]))
-    raise ConfigError(where, f"expected [x, y, yaw] (meters, meters, radians), got {value!r}")
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _check_field(annotation: str, value: Any, where: str) -> Any:
-    """Type-check one camera field (``annotation`` is the dataclass field's, as text)."""
-    optional = annotation.replace(" ", "").endswith("|None")
-    base = annotation.split("|")[0].strip()
-    if value is None and optional:
-        return None
-    if base == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(where, f"expected an integer, got {value!r}")
-    elif base == "float":
-        if not _is_number(value):
-            raise ConfigError(where, f"expected a finite number, got {value!r}")
-        value = float(value)
-    elif base == "str":
-        if not isinstance(value, str):
-            raise ConfigError(where, f"expected a string, got {value!r}")
-    elif base == "RobotPose":
-        value = _pose(value, where)
-    elif base == "np.ndarray":
-        ok = isinstance(value, (list, tuple, np.ndarray)) and len(value) == 3 and all(
-            isinstance(row, (list, tuple, np.ndarray)) and len(row) == 3 and all(_is_number(v) for v in row) for row in value
-        )
-        if not ok:
-            raise ConfigError(where, f"expected a 3 x 3 matrix of numbers [[..], [..], [..]], got {value!r}")
-        value = np.asarray(value, np.float64)
-    return value
-
-
-def _camera_from_dict(values: Mapping[str, Any], where: str) -> Camera:
-    if not isinstance(values, Mapping):
-        raise ConfigError(where, f"expected a mapping, got {type(values).__name__}")
-    values = dict(values)
-    kind = values.pop("type", "panorama")
-    if not isinstance(kind, str) or kind not in CAMERA_TYPES:
-        raise ConfigError(f"{where}.type", f"expected one of {sorted(CAMERA_TYPES)}, got {kind!r}")
-    cls = CAMERA_TYPES[kind]
-    init_fields = {f.name: str(f.type) for f in fields(cls) if f.init}
-    for key in values:
-        if key not in init_fields:
-            raise unknown_key_error(where, key, [*init_fields, "type"])
-    for key, value in values.items():
-        values[key] = _check_field(init_fields[key], value, f"{where}.{key}")
-    if kind == "overhead" and "homography" not in values:
-        raise ConfigError(f"{where}.homography", "required for an overhead camera (3x3 world -> image)")
-    try:
-        return cls(**values)
-    except (TypeError, ValueError) as exc:
-        # The cameras say "PanoramaCamera.mount_height: expected ..." or "PanoramaCamera.mount: ...".
-        m = re.match(r"^\w+Camera\.(\w+): (.*)$", str(exc))
-        if m is not None and m.group(1) in values:
-            raise ConfigError(f"{where}.{m.group(1)}", m.group(2)) from None
-        raise ConfigError(where, str(exc)) from None
-
-
-def sensor_config_from_dict(values: Mapping[str, Any] | None, noise: str | None = None, where: str = "sensor") -> SensorConfig:
-    """Validate a scenario's ``sensor:`` mapping into a :class:`SensorConfig`.
-
-    Args:
-        values: ``{camera?: {type, ...}, visibility?: {...}, noise?: PRESET | {preset?,
-            detector?, tracker?}}`` or None (all defaults: JRDB panorama, clean noise).
-        noise: a preset name that replaces the mapping's preset (the command line's
-            ``--noise``); the mapping's single-parameter overrides still apply.
-        where: the key path of ``values`` in error messages (``"sensor"`` in a scenario).
-
-    Raises:
-        ConfigError: its ``key`` the dotted path of the offending entry (``sensor.noise.
-            detector.miss_bse``), its message what was expected (with a did-you-mean
-            suggestion for a misspelt key).
-    """
-    values = {} if values is None else values
-    if not isinstance(values, Mapping):
-        raise ConfigError(where, f"expected a mapping, got {type(values).__name__}")
-    for key in values:
-        if key not in ("camera", "visibility", "noise"):
-            raise unknown_key_error(where, key, ("camera", "visibility", "noise"))
-    camera = _camera_from_dict(values.get("camera", {}), f"{where}.camera")
-    vis_values = values.get("visibility", {})
-    if not isinstance(vis_values, Mapping):
-        raise ConfigError(f"{where}.visibility", f"expected a mapping, got {type(vis_values).__name__}")
-    vis_fields = {f.name: str(f.type) for f in fields(VisibilityConfig)}
-    vis_checked = {}
-    for key, value in vis_values.items():
-        if key not in vis_fields:
-            raise unknown_key_error(f"{where}.visibility", key, vis_fields)
-        vis_checked[key] = _check_field(vis_fields[key], value, f"{where}.visibility.{key}")
-    try:
-        vis = VisibilityConfig(**vis_checked)
-    except (TypeError, ValueError) as exc:
-        # VisibilityConfig says "max_range: expected ..." (a field name first) or names several.
-        head, sep, rest = str(exc).partition(": ")
-        if sep and head in vis_checked:
-            raise ConfigError(f"{where}.visibility.{head}", rest) from None
-        raise ConfigError(f"{where}.visibility", str(exc)) from None
-    noise_values = values.get("noise", None)
-    if isinstance(noise_values, str):
-        noise_values = {"preset": noise_values}
-    if noise is not None:
-        if isinstance(noise_values, Mapping) or noise_values is None:
-            noise_values = {**(noise_values or {}), "preset": noise}
-    cfg = noise_from_dict(noise_values, where=f"{where}.noise")
-    return SensorConfig(camera=camera, visibility=vis, noise=cfg)
-
-
 def sensor_rng(seed: int) -> np.random.Generator:
     """The sensor's random stream for a scenario seed (independent of the world's stream)."""
     return np.random.default_rng(np.random.SeedSequence([int(seed), 0x5E4502]))
-
-
-@dataclass(frozen=True, eq=False)
-class GroundTruthBoxes:
-    """Every reported person at every frame: one row per box (m rows, sorted by frame, person).
-
-    Attributes:
-        frame: ``int64[m]`` frame index.
-        person_id: ``int64[m]`` the simulated person's id.
-        boxes: ``float64[m, 4]`` xyxy pixels, clipped to the image (panorama: ``x1`` in
-            ``[0, W)``, ``x2`` may exceed ``W`` across the seam).
-        group: ``int64[m]`` social group id, -1 for a person alone.
-        visible: ``float64[m]`` fraction of the in-image box not occluded.
-        in_image: ``float64[m]`` fraction of the full box inside the image.
-        occlusion: ``int8[m]`` index into :data:`~simcrowd.sensors.visibility.OCCLUSION_TAGS`.
-        truncated: ``bool[m]``.
-        range: ``float64[m]`` meters from the camera (0 for an overhead camera).
-        speed: ``float64[m]`` m/s.
-    """
-
-    frame: np.ndarray
-    person_id: np.ndarray
-    boxes: np.ndarray
-    group: np.ndarray
-    visible: np.ndarray
-    in_image: np.ndarray
-    occlusion: np.ndarray
-    truncated: np.ndarray
-    range: np.ndarray
-    speed: np.ndarray
-
-    def __len__(self) -> int:
-        return int(self.frame.shape[0])
-
-
-@dataclass(frozen=True, eq=False)
-class DetectionBoxes:
-    """The tracker's output: one row per reported box (m rows, sorted by frame).
-
-    Attributes:
-        frame: ``int64[m]`` frame index.
-        track_id: ``int64[m]`` the tracker's id (>= 1).
-        boxes: ``float64[m, 4]`` xyxy pixels (same conventions as the ground truth).
-        score: ``float64[m]`` confidence in [0.01, 1].
-        person_id: ``int64[m]`` the true person behind the box, -1 for a false positive.
-    """
-
-    frame: np.ndarray
-    track_id: np.ndarray
-    boxes: np.ndarray
-    score: np.ndarray
-    person_id: np.ndarray
-
-    def __len__(self) -> int:
-        return int(self.frame.shape[0])
-
-
-@dataclass(frozen=True, eq=False)
-class Recording:
-    """A sensed sequence.
-
-    Attributes:
-        sequence: sequence name.
-        frames: ``int64[F]`` every frame index of the sequence, increasing.
-        fps: output frame rate (frames per second).
-        image_size: ``(W, H)`` pixels.
-        wrap: whether x wraps around at ``W``.
-        gt: ground-truth boxes of the people the camera reports.
-        detections: the noisy tracker output.
-        config: the sensor configuration that made it.
-    """
-
-    sequence: str
-    frames: np.ndarray
-    fps: float
-    image_size: tuple[int, int]
-    wrap: bool
-    gt: GroundTruthBoxes
-    detections: DetectionBoxes
-    config: SensorConfig
 
 
 def _normalize_x(boxes: np.ndarray, width: float, wrap: bool, height: float) -> np.ndarray:
@@ -344,7 +95,7 @@ def _ghost_rows(frames: np.ndarray, poses: np.ndarray, cam: Camera, vcfg: Visibi
     fi = born[ghost] + (np.arange(ghost.size) - np.repeat(np.cumsum(span) - span, span))
     order = np.lexsort((ghost, fi))
     ghost, fi = ghost[order], fi[order]
-    proj = cam.project_rows(pos[ghost], radius[ghost], height[ghost], *poses[fi].T)
+    proj = project_rows(cam, pos[ghost], radius[ghost], height[ghost], *poses[fi].T)
     vis = visibility(proj, cam.image_size, cam.wrap, False, vcfg)
     keep = vis.keep
     if cam.occludes:
@@ -384,7 +135,7 @@ def sense(states: Iterable[FrameState], config: SensorConfig, rng: np.random.Gen
     times = np.array([st.time for st in states], np.float64)
     if fps is None:
         fps = 15.0 if len(times) < 2 else round(1.0 / float(np.median(np.diff(times))), 6)
-    poses = np.array([cam.pose_of(st.robot) for st in states], np.float64).reshape(-1, 3)
+    poses = np.array([camera_pose(cam, st.robot) for st in states], np.float64).reshape(-1, 3)
     counts = np.array([st.n for st in states], np.int64)
     fi = np.repeat(np.arange(frames.size), counts)  # frame index per row
 
@@ -399,7 +150,7 @@ def sense(states: Iterable[FrameState], config: SensorConfig, rng: np.random.Gen
     radius, height, group = cat("radius")[order], cat("height")[order], cat("group").astype(np.int64)[order]
 
     # Camera and visibility: every person of every frame at once.
-    proj = cam.project_rows(pos, radius, height, *poses[fi].T)
+    proj = project_rows(cam, pos, radius, height, *poses[fi].T)
     vis = visibility(proj, cam.image_size, cam.wrap, cam.occludes, vcfg, frame=fi)
     k = np.flatnonzero(vis.keep)
     boxes = _normalize_x(np.round(vis.boxes[k], BOX_DECIMALS), W, cam.wrap, H)

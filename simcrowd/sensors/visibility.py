@@ -14,7 +14,7 @@ Given a camera's :class:`~simcrowd.sensors.cameras.Projection` of one frame:
    panorama the test wraps around the seam). Cameras without depth order (an overhead
    homography) see everyone fully.
 4. **Tag.** JRDB's occlusion attribute from ``visible`` with the thresholds of
-   :class:`VisibilityConfig` (defaults): ``Fully_visible`` if ``visible >= 0.9``,
+   :class:`~simcrowd.sensors.config.VisibilityConfig` (defaults): ``Fully_visible`` if ``visible >= 0.9``,
    ``Mostly_visible`` if ``>= 0.5``, ``Severely_occluded`` if ``>= 0.1``, else
    ``Fully_occluded``.
 """
@@ -26,48 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cameras import Projection
+from .config import VisibilityConfig
 
-__all__ = ["OCCLUSION_TAGS", "VisibilityConfig", "Visibility", "visibility", "occlusion_tags", "frame_blocks"]
+__all__ = ["OCCLUSION_TAGS", "Visibility", "visibility", "occlusion_tags", "frame_blocks"]
 
 #: JRDB occlusion attribute values, indexed by the ``occlusion`` code (0 = least occluded).
 OCCLUSION_TAGS = ("Fully_visible", "Mostly_visible", "Severely_occluded", "Fully_occluded")
-
-
-@dataclass(frozen=True)
-class VisibilityConfig:
-    """Which people a camera reports and how their occlusion is tagged.
-
-    Attributes:
-        max_range: meters; farther people are dropped (JRDB annotates to about 25 m).
-        min_box_height: pixels; shorter boxes are dropped.
-        min_in_image: fraction of the box inside the image below which a person is dropped.
-        fully_visible, mostly_visible, severely_occluded: lower bounds of the visible
-            fraction for the first three tags (decreasing); below the last: Fully_occluded.
-        grid: lattice size per box side for the occlusion estimate (``grid**2`` points).
-    """
-
-    max_range: float = 25.0
-    min_box_height: float = 10.0
-    min_in_image: float = 0.25
-    fully_visible: float = 0.9
-    mostly_visible: float = 0.5
-    severely_occluded: float = 0.1
-    grid: int = 8
-
-    def __post_init__(self) -> None:
-        if not self.max_range > 0:
-            raise ValueError(f"max_range: expected > 0 meters, got {self.max_range}")
-        if not self.min_box_height >= 0:
-            raise ValueError(f"min_box_height: expected >= 0 pixels, got {self.min_box_height}")
-        if not 0 < self.min_in_image <= 1:
-            raise ValueError(f"min_in_image: expected a fraction in (0, 1], got {self.min_in_image}")
-        if not 1 >= self.fully_visible > self.mostly_visible > self.severely_occluded > 0:
-            raise ValueError(
-                "fully_visible > mostly_visible > severely_occluded > 0 (fractions) expected, got "
-                f"{self.fully_visible}, {self.mostly_visible}, {self.severely_occluded}"
-            )
-        if not (isinstance(self.grid, int) and 2 <= self.grid <= 32):
-            raise ValueError(f"grid: expected an int in [2, 32], got {self.grid!r}")
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,7 +10,9 @@ import pytest
 
 from groupdet.datasets.jrdb import load_jrdb
 from simcrowd.cli import main
-from simcrowd.generate import GenerateError, generate, load_source, parse_seeds
+from simcrowd.errors import GenerateError
+from simcrowd.generate import Job, generate, load_source, parse_seeds, run_job
+from simcrowd.record import simulate_and_sense
 from simcrowd.scenario import load_scenario
 
 SCENARIO = textwrap.dedent(
@@ -76,7 +78,7 @@ def test_sensor_section_is_part_of_the_scenario_and_noise_replaces_its_preset(sc
     harsh = load_source(scenario, noise="harsh").sensor
     assert harsh.noise.detector.fp_rate == 0.3  # the section's override is kept
     assert harsh.noise.detector.miss_base == 0.2 and harsh.camera.mount_height == 1.2
-    with pytest.raises(GenerateError, match=r"--noise: expected one of the noise presets"):
+    with pytest.raises(GenerateError, match=r"--noise: unknown noise preset .nope.; expected one of .clean., .harsh., .jrdb-like."):
         load_source(scenario, noise="nope")
 
 
@@ -140,3 +142,17 @@ def test_ray_backend_message_or_run(scenario, tmp_path):
     ray_ = generate([scenario], [0], tmp_path / "r", backend="ray", workers=1, progress=False, formats=("mot",))
     assert local["made"] == ray_["made"]
     assert _tree(tmp_path / "l") == _tree(tmp_path / "r")
+
+
+def test_jobs_carry_the_parsed_scenario_and_sensor_to_the_workers(scenario, tmp_path):
+    import pickle
+
+    src = load_source(scenario, noise="harsh")
+    job = Job(scenario=src.scenario, sensor=src.sensor, seed=2, sequence="tiny-walkway_0002", out=str(tmp_path / "o"),
+              formats=("mot",), duration=2.0)
+    scenario.unlink()  # a worker neither reads nor parses the scenario file
+    assert run_job(pickle.loads(pickle.dumps(job))) == "tiny-walkway_0002"
+    tracks = (tmp_path / "o" / "mot" / "tracks" / "tiny-walkway_0002.txt")
+    rec = simulate_and_sense(src.scenario, 2, 2.0, sensor=src.sensor).recording
+    assert rec.config.noise.name == "harsh+custom" and rec.config.noise.detector.fp_rate == 0.3
+    assert tracks.is_file() and len(tracks.read_text().splitlines()) == len(rec.detections)

@@ -5,9 +5,11 @@ import numpy as np
 import pytest
 
 from simcrowd.cli import main
-from simcrowd.io import read_states
+from simcrowd.errors import RunFolderError
+from simcrowd.io import read_run, read_states, write_run
 from simcrowd.render import render
-from simcrowd.scenario import load_scenario
+from simcrowd.scenario import load_scenario, open_scenario
+from simcrowd.simulation import simulate
 
 ROOT = Path(__file__).parents[2]
 
@@ -59,3 +61,27 @@ def test_eth_ucy_export_round_trip(tmp_path):
     assert len(at) == f.n and np.allclose(np.sort(at[:, 2]), np.sort(f.position[:, 0]), atol=1e-5)
     samples = biwi.load_biwi(out, mode="world")
     assert len(samples) > 0
+
+
+def test_run_folder_write_and_read_round_trip(tmp_path):
+    sc = open_scenario("campus")
+    meta = write_run(tmp_path / "r", sc, seed=7, duration=2.0)
+    assert meta["seed"] == 7 and meta["frames"] == 31 and meta["scenario"] == sc.name
+    assert sorted(p.name for p in (tmp_path / "r").iterdir()) == [
+        "export_ids.csv", "groups.txt", "obsmat.txt", "robot.csv", "run.json", "scenario.yaml", "states.csv"]
+    run = read_run(tmp_path / "r")
+    assert run.seed == 7 and run.scenario.name == sc.name and len(run.frames) == 31
+    want = list(simulate(sc, seed=7, duration=2.0))
+    for got, ref in zip(run.frames, want):
+        assert got.frame == ref.frame and got.ids.tolist() == ref.ids.tolist() and got.group.tolist() == ref.group.tolist()
+        np.testing.assert_allclose(got.position, ref.position, atol=5e-5)
+        assert got.robot is not None and abs(got.robot.x - ref.robot.x) < 5e-5
+
+
+def test_read_run_names_what_is_wrong(tmp_path):
+    with pytest.raises(RunFolderError, match="not a run folder"):
+        read_run(tmp_path)
+    write_run(tmp_path / "r", open_scenario("plaza"), seed=1, duration=0.5)
+    (tmp_path / "r" / "states.csv").write_text("time,frame\n")
+    with pytest.raises(RunFolderError, match=r"states\.csv:1: expected the header"):
+        read_run(tmp_path / "r")

@@ -1,3 +1,5 @@
+"""Scenario files: YAML -> records, and the FILE:LINE: key.path errors."""
+
 from pathlib import Path
 
 import pytest
@@ -50,6 +52,10 @@ def test_wrong_type_and_impossible_values():
     assert "crosses the wall" in e.message and e.line == 11
     e = _err(BASE.replace("route: [out]", "route: [ot]"))
     assert "did you mean 'out'" in e.message
+    e = _err(BASE.replace("route: [out]", "route: [zzz]"))
+    assert e.message.endswith("no sink or queue named 'zzz'; defined: 'out'")
+    e = _err(BASE.replace("name: t\n", "name: t\nzzzz: 1\n"))
+    assert e.path == "zzzz" and "allowed keys: 'description', 'duration'" in e.message
     e = _err(BASE.replace("fps", "x") + "fps: 12\n")
     assert e.path == "fps"
 
@@ -84,10 +90,10 @@ def test_sensor_section_is_validated_at_load_time():
     assert sc.sensor.noise.detector.miss_base == 0.1 and sc.sensor.noise.detector.fp_rate == 0.1  # jrdb-like
     # No robot: the camera stands at the centre of the world, facing +x.
     assert (sc.sensor.camera.pose.x, sc.sensor.camera.pose.y, sc.sensor.camera.pose.yaw) == (5.0, 5.0, 0.0)
-    # --noise replaces the preset, the single override stays.
-    harsh = sc.sensor_config("harsh")
+    # --noise replaces the preset, the single override stays, the placed camera too.
+    harsh = sc.sensor.with_noise("harsh")
     assert harsh.noise.detector.miss_base == 0.1 and harsh.noise.detector.fp_rate == 0.5
-    assert harsh.camera.mount_height == 1.2 and sc.sensor_config() is sc.sensor
+    assert harsh.camera is sc.sensor.camera and harsh.noise.name == "harsh+custom"
     # Without a section: the JRDB panorama and clean noise.
     plain = parse_scenario(BASE, "s.yaml").sensor
     assert plain.camera.width == 3760 and plain.noise.name == "clean"
@@ -106,13 +112,13 @@ def test_sensor_errors_name_file_line_key_path_and_suggest():
     e = _err(text.replace("miss_base: 0.1", "miss_base: 2"))
     assert (e.line, e.path) == (22, "sensor.noise.detector.miss_base") and "expected a number in [0, 1], got 2" in e.message
     e = _err(text.replace("mount_height: 1.2", "mount_height: high"))
-    assert (e.line, e.path) == (17, "sensor.camera.mount_height") and "expected a finite number" in e.message
+    assert (e.line, e.path) == (17, "sensor.camera.mount_height") and "expected a number >= 0, got 'high'" in e.message
     e = _err(text.replace("mount_height: 1.2", "mount_height: -1"))
-    assert (e.line, e.path) == (17, "sensor.camera.mount_height") and "expected >= 0" in e.message
+    assert (e.line, e.path) == (17, "sensor.camera.mount_height") and "expected a number >= 0, got -1" in e.message
     e = _err(text.replace("{max_range: 20}", "{max_range: 0}"))
-    assert (e.line, e.path) == (18, "sensor.visibility.max_range") and "expected > 0" in e.message
+    assert (e.line, e.path) == (18, "sensor.visibility.max_range") and "expected a number > 0, got 0" in e.message
     e = _err(text.replace("preset: jrdb-like", "preset: jrdb"))
-    assert (e.line, e.path) == (20, "sensor.noise.preset") and "expected one of the noise presets" in e.message
+    assert (e.line, e.path) == (20, "sensor.noise.preset") and "unknown noise preset 'jrdb'; did you mean 'jrdb-like'?" in e.message
     e = _err(text.replace("type: panorama", "type: fisheye"))
     assert (e.line, e.path) == (16, "sensor.camera.type")
     # A required entry that is missing points at its mapping.

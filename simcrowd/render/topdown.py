@@ -19,10 +19,10 @@ import numpy as np
 
 from groupdet.fileio import atomic_path
 
-from .scenario import Scenario
-from .state import FrameState
+from ..scenario import Scenario
+from ..state import FrameState
 
-__all__ = ["draw_frame", "render"]
+__all__ = ["group_colour", "draw_frame", "render"]
 
 _PALETTE = [
     (230, 25, 75), (60, 180, 75), (0, 130, 200), (245, 130, 48), (145, 30, 180), (70, 200, 200),

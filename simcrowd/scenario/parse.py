@@ -1,286 +1,46 @@
-"""Scenario files: YAML -> validated, frozen dataclasses.
-
-A scenario describes a map (bounds, walls, obstacles), where people come from and go to
-(sources with rates and routes, waypoints, sinks, queues), the social groups (group-size
-distribution, standing conversational groups with join/leave rates), person attributes,
-an optional robot, the sensor (camera, visibility, detector and tracker noise), duration,
-frame rate and seed. ``docs/scenarios.md`` is the annotated schema, ``docs/sensors.md`` the
-``sensor:`` section's.
+"""Scenario files: the YAML node tree -> validated :mod:`.spec` records.
 
 Validation is strict: an unknown key, a wrong type or an impossible value (a negative
 speed, a spawn area crossing a wall, a route naming no waypoint) raises
-:class:`ScenarioError` naming the file, the line and the key path, with a "did you mean"
-suggestion for misspelt keys. Lines come from the YAML node tree (``yaml.compose``), so
-every value keeps its position in the file.
+:class:`~simcrowd.errors.ScenarioError` naming the file, the line and the key path
+(``FILE:LINE: sources[0].rate: message``), with a "did you mean" suggestion for misspelt
+keys and names. Lines come from the YAML node tree (``yaml.compose``), so every value
+keeps its position in the file. The ``sensor:`` section is parsed by
+:func:`simcrowd.sensors.config.sensor_config_from_dict`; its
+:class:`~groupdet.errors.ConfigError` key path is turned into the line of that entry.
 
 All lengths are meters, times seconds, rates per second.
 """
 
 from __future__ import annotations
 
-import difflib
 import math
-from dataclasses import dataclass, field
+from dataclasses import fields, replace
 from pathlib import Path
 from typing import Any, Callable
 
 import yaml
 
-from .sensors.noise import ConfigError
-from .sensors.pipeline import SensorConfig, sensor_config_from_dict
-from .state import RobotPose
+from groupdet.errors import ConfigError, did_you_mean
 
-__all__ = [
-    "ScenarioError",
-    "Distribution",
-    "Rect",
-    "Waypoint",
-    "Sink",
-    "Source",
-    "Formation",
-    "Queue",
-    "RobotSpec",
-    "PeopleSpec",
-    "Scenario",
-    "load_scenario",
-    "parse_scenario",
-    "SCENARIOS_DIR",
-    "ScenarioNotFoundError",
-    "available_scenarios",
-    "resolve_scenario",
-    "DEFAULT_GROUP_SIZES",
-]
-
-# Weights of spawned units by size (1 = a person alone). About 40 % of people walk alone,
-# most groups are pairs, a few have 3-6 members: like the UCY scenes (31-45 % alone).
-DEFAULT_GROUP_SIZES: tuple[tuple[int, float], ...] = (
-    (1, 0.60), (2, 0.30), (3, 0.07), (4, 0.02), (5, 0.007), (6, 0.003),
+from ..errors import ScenarioError
+from ..sensors.config import SensorConfig, sensor_config_from_dict
+from ..state import RobotPose
+from .spec import (
+    DEFAULT_GROUP_SIZES,
+    Distribution,
+    Formation,
+    PeopleSpec,
+    Queue,
+    Rect,
+    RobotSpec,
+    Scenario,
+    Sink,
+    Source,
+    Waypoint,
 )
 
-
-class ScenarioError(ValueError):
-    """A scenario file is invalid. ``str()`` is one line: ``FILE:LINE: PATH: message``."""
-
-    def __init__(self, file: str, line: int | None, path: str, message: str):
-        self.file, self.line, self.path, self.message = file, line, path, message
-        where = f"{file}:{line}" if line is not None else file
-        super().__init__(f"{where}: {path}: {message}" if path else f"{where}: {message}")
-
-
-# --------------------------------------------------------------------------- records
-
-
-@dataclass(frozen=True)
-class Distribution:
-    """A normal distribution clipped to ``[min, max]`` (``std`` 0 gives a constant)."""
-
-    mean: float
-    std: float
-    min: float
-    max: float
-
-
-@dataclass(frozen=True)
-class Rect:
-    """An axis-aligned rectangle ``[x0, y0, x1, y1]`` in meters, ``x0 < x1``, ``y0 < y1``."""
-
-    x0: float
-    y0: float
-    x1: float
-    y1: float
-
-    @property
-    def center(self) -> tuple[float, float]:
-        return ((self.x0 + self.x1) / 2, (self.y0 + self.y1) / 2)
-
-    @property
-    def area(self) -> float:
-        return (self.x1 - self.x0) * (self.y1 - self.y0)
-
-    def contains(self, x: float, y: float) -> bool:
-        return self.x0 <= x <= self.x1 and self.y0 <= y <= self.y1
-
-
-@dataclass(frozen=True)
-class Waypoint:
-    """A point people walk through; reached within ``radius`` m."""
-
-    name: str
-    x: float
-    y: float
-    radius: float
-
-
-@dataclass(frozen=True)
-class Sink:
-    """An area where people leave the scene."""
-
-    name: str
-    area: Rect
-
-
-@dataclass(frozen=True)
-class Source:
-    """Where walking units (people alone or groups) enter.
-
-    Attributes:
-        name: source name.
-        area: spawn rectangle.
-        rate: units per second (Poisson arrivals); 0 for none after the start.
-        initial: units placed at time 0.
-        route: waypoint names, ending with a sink or a queue name.
-        group_sizes: ``((size, weight), ...)``, weights summing to 1.
-        start, stop: arrivals only within ``[start, stop)`` seconds.
-    """
-
-    name: str
-    area: Rect
-    rate: float
-    initial: int
-    route: tuple[str, ...]
-    group_sizes: tuple[tuple[int, float], ...]
-    start: float
-    stop: float
-
-
-@dataclass(frozen=True)
-class Formation:
-    """A standing (or seated) conversational group in F-formation.
-
-    Members stand on a circle of ``radius`` m around the o-space centre, facing it.
-
-    Attributes:
-        name: formation name.
-        center: o-space centre ``(x, y)``.
-        size: members at the start (>= 1).
-        radius: circle radius in meters; None = chosen from the size (0.55 m for 2 ... ).
-        join_rate: passers-by (people walking alone) who stop to join, per second.
-        leave_rate: per member, per second (a member leaves for one of ``exits``).
-        max_size: joining stops at this size.
-        exits: sink names leavers walk to.
-        idle: amplitude of the idle motion in meters (0 when seated).
-    """
-
-    name: str
-    center: tuple[float, float]
-    size: int
-    radius: float | None
-    join_rate: float
-    leave_rate: float
-    max_size: int
-    exits: tuple[str, ...]
-    idle: float
-
-
-@dataclass(frozen=True)
-class Queue:
-    """A line of people waiting to be served at ``head``, growing along ``direction``.
-
-    A unit (person or group) at the head is served for an exponentially distributed time
-    of mean ``service_time`` s, then walks to the sink ``exit``.
-    """
-
-    name: str
-    head: tuple[float, float]
-    direction: tuple[float, float]
-    spacing: float
-    service_time: float
-    exit: str
-
-
-@dataclass(frozen=True)
-class RobotSpec:
-    """A robot (sensor platform) driving along ``path`` at ``speed`` m/s (a kinematic body)."""
-
-    path: tuple[tuple[float, float], ...]
-    speed: float
-    radius: float
-    loop: bool
-
-
-@dataclass(frozen=True)
-class PeopleSpec:
-    """Person attribute distributions (per person, drawn at spawn)."""
-
-    speed: Distribution
-    radius: Distribution
-    height: Distribution
-    mass: Distribution
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A validated scenario. Times in seconds, lengths in meters.
-
-    Attributes:
-        name, description: free text.
-        duration: simulated seconds.
-        seed: default seed.
-        fps: output frames per second (0.4 s must be a whole number of frames).
-        steps_per_frame: simulation steps per output frame (dt = 1 / (fps * steps_per_frame)).
-        bounds: the walkable area; people outside it are removed.
-        walls: polylines ``((x, y), ...)``.
-        obstacles: closed polygons ``((x, y), ...)``.
-        people, group_sizes: attribute and group-size distributions.
-        waypoints, sinks, sources, formations, queues: by name / in file order.
-        robot: the robot, or None.
-        sensor: the validated ``sensor:`` section (defaults: the JRDB panorama, clean
-            noise); a camera without a pose in a scenario without a robot stands at the
-            centre of ``bounds``, facing +x.
-        sensor_spec: the ``sensor:`` mapping as written (None if absent), kept so that
-            :meth:`sensor_config` can apply another noise preset over it.
-        path: the file it came from ("<string>" if parsed from text).
-    """
-
-    name: str
-    description: str
-    duration: float
-    seed: int
-    fps: int
-    steps_per_frame: int
-    bounds: Rect
-    walls: tuple[tuple[tuple[float, float], ...], ...]
-    obstacles: tuple[tuple[tuple[float, float], ...], ...]
-    people: PeopleSpec
-    group_sizes: tuple[tuple[int, float], ...]
-    waypoints: dict[str, Waypoint] = field(hash=False)
-    sinks: dict[str, Sink] = field(hash=False)
-    sources: tuple[Source, ...]
-    formations: tuple[Formation, ...]
-    queues: dict[str, Queue] = field(hash=False)
-    robot: RobotSpec | None
-    sensor: SensorConfig = field(hash=False)
-    sensor_spec: dict | None = field(hash=False, compare=False, repr=False)
-    path: str
-
-    @property
-    def dt(self) -> float:
-        """Simulation step in seconds."""
-        return 1.0 / (self.fps * self.steps_per_frame)
-
-    def sensor_config(self, noise: str | None = None) -> SensorConfig:
-        """The sensor, with the noise preset ``noise`` (a command line's ``--noise``) in place
-        of the section's own; the section's single-parameter overrides still apply.
-
-        Raises:
-            ConfigError: ``noise`` is not a preset name.
-        """
-        if noise is None:
-            return self.sensor
-        cfg = sensor_config_from_dict(self.sensor_spec, noise=noise, where="sensor")
-        return _place_camera(cfg, self.bounds, self.robot)
-
-    def wall_segments(self) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-        """Every wall and obstacle edge as a segment ``((x0, y0), (x1, y1))``."""
-        segs = []
-        for line in self.walls:
-            segs += list(zip(line[:-1], line[1:]))
-        for poly in self.obstacles:
-            segs += list(zip(poly, poly[1:] + poly[:1]))
-        return segs
-
-
-# --------------------------------------------------------------------------- parsing
+__all__ = ["parse_scenario", "load_scenario"]
 
 _SC = yaml.constructor.SafeConstructor()
 
@@ -311,9 +71,7 @@ class _Parser:
             if key in out:
                 raise self.fail(knode, sub, "duplicate key")
             if key not in keys:
-                close = difflib.get_close_matches(key, list(keys), n=1, cutoff=0.6)
-                hint = f"; did you mean '{close[0]}'?" if close else f"; allowed keys: {', '.join(sorted(keys))}"
-                raise self.fail(knode, sub, f"unknown key '{key}'{hint}")
+                raise self.fail(knode, sub, f"unknown key '{key}'; {did_you_mean(key, keys, 'allowed keys:')}")
             out[key] = (knode, vnode)
         for key, required in keys.items():
             if required and key not in out:
@@ -507,10 +265,8 @@ def _sensor_error(p: "_Parser", exc: ConfigError, marks: dict, section) -> Scena
 def _place_camera(sensor: SensorConfig, bounds: Rect, robot: RobotSpec | None) -> SensorConfig:
     """A camera with a ``pose`` field but no pose, in a world without a robot, stands at the
     centre of the world bounds, facing +x."""
-    from dataclasses import fields as dc_fields, replace
-
     cam = sensor.camera
-    if robot is not None or "pose" not in {f.name for f in dc_fields(cam)} or cam.pose is not None:
+    if robot is not None or "pose" not in {f.name for f in fields(cam)} or cam.pose is not None:
         return sensor
     cx, cy = bounds.center
     return replace(sensor, camera=replace(cam, pose=RobotPose(float(cx), float(cy), 0.0)))
@@ -686,78 +442,30 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
                           _get(m, "radius", lambda n, q: p.number(n, q, 0.05, 2.0, lo_open=True), 0.35, "robot"),
                           _get(m, "loop", p.boolean, False, "robot"))
 
-    # sensor: validated by simcrowd.sensors; its errors come back with the entry's line.
+    # sensor: validated by simcrowd.sensors.config; its errors come back with the entry's line.
     marks: dict = {}
-    sensor_spec = _plain(p, top["sensor"][1], "sensor", marks) if "sensor" in top else None
+    sensor_values = _plain(p, top["sensor"][1], "sensor", marks) if "sensor" in top else None
     try:
-        sensor = sensor_config_from_dict(sensor_spec, where="sensor")
+        sensor = sensor_config_from_dict(sensor_values, where="sensor")
     except ConfigError as exc:
         raise _sensor_error(p, exc, marks, top["sensor"][1] if "sensor" in top else root) from None
     sensor = _place_camera(sensor, bounds, robot)
 
     return Scenario(name, description, duration, seed, fps, spf, bounds, walls, obstacles, people, group_sizes,
-                    waypoints, sinks, tuple(sources), tuple(formations), queues, robot, sensor, sensor_spec, file)
+                    waypoints, sinks, tuple(sources), tuple(formations), queues, robot, sensor, file)
 
 
 def _unknown_name(name: str, known: dict, what: str) -> str:
-    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
-    hint = f"; did you mean '{close[0]}'?" if close else (f"; defined: {', '.join(known)}" if known else "; none is defined")
-    return f"no {what} named '{name}'{hint}"
-
-
-#: The shipped scenarios: the repository's ``scenarios/`` folder (the project is installed
-#: editable, ``pip install -e .``, so it sits next to the package).
-SCENARIOS_DIR = Path(__file__).resolve().parents[1] / "scenarios"
-
-
-class ScenarioNotFoundError(FileNotFoundError):
-    """Neither a scenario file nor the name of a shipped scenario; ``str()`` is one line
-    that lists the shipped ones."""
-
-    def __init__(self, message: str, filename: str):
-        super().__init__(message)
-        self.filename = filename
-
-    def __str__(self) -> str:
-        return self.args[0]
-
-
-def available_scenarios(folder: str | Path | None = None) -> dict[str, Path]:
-    """``{name: file}`` of the shipped scenarios (``folder``, default :data:`SCENARIOS_DIR`),
-    named by file stem (``campus`` for ``scenarios/campus.yaml``), sorted by name."""
-    folder = SCENARIOS_DIR if folder is None else Path(folder)
-    if not folder.is_dir():
-        return {}
-    return {p.stem: p for p in sorted(folder.glob("*.yaml")) if p.is_file()}
-
-
-def resolve_scenario(spec: str | Path, folder: str | Path | None = None) -> Path:
-    """The scenario file ``spec`` names: an existing path as given, else a shipped
-    scenario by name (``"campus"`` or ``"campus.yaml"``, see :func:`available_scenarios`).
-
-    Raises:
-        ScenarioNotFoundError: neither; the message suggests a close name and lists the
-            shipped scenarios.
-    """
-    path = Path(spec)
-    if path.exists():
-        return path
-    known = available_scenarios(folder)
-    text = str(spec)
-    bare = path.parent == Path(".") and path.suffix in ("", ".yaml", ".yml")
-    if not bare:
-        raise ScenarioNotFoundError(f"{text}: no such file", text)
-    stem = path.stem if path.suffix else text
-    if stem in known:
-        return known[stem]
-    names = ", ".join(known) if known else "none found"
-    close = difflib.get_close_matches(Path(text).stem, list(known), n=1, cutoff=0.6)
-    hint = f"did you mean '{close[0]}'? " if close else ""
-    raise ScenarioNotFoundError(f"{text}: no such file or shipped scenario; {hint}shipped scenarios: {names}", text)
+    return f"no {what} named '{name}'; {did_you_mean(name, known, 'defined:')}"
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file. Raises FileNotFoundError or :class:`ScenarioError`."""
+    """Read and validate a scenario file.
+
+    Raises:
+        FileNotFoundError: no such file; :class:`~simcrowd.errors.ScenarioError`: not
+            UTF-8 text, not valid YAML, or not a valid scenario.
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")

@@ -1,9 +1,9 @@
 """The camera view: what the detector sees, drawn with Pillow.
 
-Each frame of a :class:`~simcrowd.sensors.pipeline.Recording` becomes an image of the
+Each frame of a :class:`~simcrowd.sensors.records.Recording` becomes an image of the
 camera (scaled by ``scale``): a plain background (sky above the horizon row, ground below),
 every ground-truth person's box outlined in the colour of their group (the colours of the
-top-down renderer :func:`simcrowd.render.group_colour`; people alone in a neutral grey here,
+top-down renderer :func:`simcrowd.render.topdown.group_colour`; people alone in a neutral grey here,
 so that they do not look like the white detections), severely occluded people dashed, fully
 occluded ones (no camera sees them) dotted and dimmed, and the noisy detections as thin
 white boxes with their track ids. The title sits on a dark strip. With ``predicted`` (a
@@ -19,7 +19,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .pipeline import Recording
+from ..sensors.records import Recording
+from .topdown import group_colour
 
 __all__ = ["render_camera_frames", "save_frames"]
 
@@ -92,7 +93,6 @@ def render_camera_frames(
     if not scale > 0:
         raise ValueError(f"scale: expected > 0, got {scale}")
     Image, ImageDraw = _pil()
-    from ..render import group_colour
 
     W, H = rec.image_size
     size = (max(1, int(round(W * scale))), max(1, int(round(H * scale))))
