@@ -2,8 +2,8 @@
 
 Part 1: one 10-minute, 15 fps scene with about 60 people (a walkway with two opposing flows
 and a robot driving up and down), simulated, sensed (JRDB panorama, ``jrdb-like`` noise)
-and written in the JRDB-Act layout, on one core; the target is <= 30 s
-(``/work/shared/docs/performance.md``).
+and written in the JRDB-Act layout, on one core; the target is <= 30 s (a dataset of a
+few hundred such sequences then takes hours, not days, on a workstation).
 
 Part 2: ``simcrowd generate`` with 1 and with 2 worker processes on the same jobs (2
 sequences); the target is >= 1.6x the throughput with 2 workers.
@@ -67,15 +67,15 @@ sensor:
 
 def one_sequence(path: Path, out: Path, duration: float) -> dict:
     from simcrowd.dataset import write_sequence
-    from simcrowd.generate import open_scenario
-    from simcrowd.sensors import sense, sensor_rng
+    from simcrowd.record import sense_frames
+    from simcrowd.scenario import load_scenario
     from simcrowd.simulation import simulate
 
     t0 = time.perf_counter()
-    source, scenario = open_scenario(path)
+    scenario = load_scenario(path)
     states = list(simulate(scenario, seed=0, duration=duration))
     t1 = time.perf_counter()
-    rec = sense(states, source.sensor, sensor_rng(0), sequence="bench-walkway_0000", fps=float(scenario.fps))
+    rec = sense_frames(states, scenario, seed=0)  # the sequence bench-walkway_0000
     t2 = time.perf_counter()
     write_sequence(rec, out, formats=("jrdb",))
     t3 = time.perf_counter()
