@@ -67,14 +67,14 @@ def test_camera_fields_are_checked_and_whole_numbers_become_floats():
 
 
 def test_with_noise_is_a_replace_that_keeps_camera_and_overrides():
-    cfg = sensor_config_from_dict({"camera": {"mount_height": 1.3}, "noise": {"preset": "jrdb-like", "detector": {"miss_base": 0.2}}})
+    cfg = sensor_config_from_dict({"camera": {"mount_height": 1.3}, "noise": {"preset": "jrdb-like", "detector": {"miss_base": 0.15}}})
     harsh = cfg.with_noise("harsh")
     assert harsh.camera is cfg.camera and harsh.visibility is cfg.visibility
-    assert harsh.noise.name == "harsh+custom" and harsh.noise.detector.miss_base == 0.2
+    assert harsh.noise.name == "harsh+custom" and harsh.noise.detector.miss_base == 0.15
     assert harsh.noise.detector.fp_rate == preset("harsh").detector.fp_rate
     assert harsh.noise.tracker == preset("harsh").tracker
     # the same as writing the preset into the section
-    written = sensor_config_from_dict({"camera": {"mount_height": 1.3}, "noise": {"preset": "harsh", "detector": {"miss_base": 0.2}}})
+    written = sensor_config_from_dict({"camera": {"mount_height": 1.3}, "noise": {"preset": "harsh", "detector": {"miss_base": 0.15}}})
     assert harsh.to_dict() == written.to_dict()
     plain = sensor_config_from_dict({"noise": "jrdb-like"}).with_noise("clean")
     assert plain.noise == preset("clean") and plain.noise.name == "clean"
