@@ -86,9 +86,9 @@ def time_peer(sim: Simulation, steps: int) -> float | None:
                     os.chdir(cwd)
     except ImportError:
         return None
-    state = np.concatenate([sim.position, sim.velocity, sim.target], axis=1)
+    state = np.concatenate([sim.people.position, sim.people.velocity, sim.people.target], axis=1)
     groups = {}
-    for row, g in enumerate(sim.a["group"]):
+    for row, g in enumerate(sim.groups):
         groups.setdefault(int(g), []).append(row)
     obstacles = [(a[0], b[0], a[1], b[1]) for a, b in sim.scenario.wall_segments()]
     peer = psf.Simulator(state, groups=list(groups.values()), obstacles=obstacles)

@@ -32,6 +32,7 @@ __all__ = [
     "headway",
     "pair_repulsion",
     "evasion",
+    "segment_distance",
     "wall_repulsion",
     "group_gaze",
     "group_attraction",
@@ -167,7 +168,7 @@ def evasion(position: np.ndarray, direction: np.ndarray, velocity: np.ndarray, r
     return force
 
 
-def _segment_distance(position: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def segment_distance(position: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Vectors ``float[n, m, 2]`` from the nearest point of each segment to each position, and their norms."""
     ab = b - a  # [m, 2]
     ll = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12)

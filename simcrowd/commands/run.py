@@ -82,7 +82,7 @@ def run(args) -> int:
     shutil.copyfile(scenario.path, out / ".scenario.yaml.tmp")
     (out / ".scenario.yaml.tmp").replace(out / "scenario.yaml")
     meta = {"scenario": scenario.name, "seed": sim.seed, "duration": sim.time, "fps": scenario.fps,
-            "dt": scenario.dt, "frames": n_frames, "people": sim._next_pid}
+            "dt": scenario.dt, "frames": n_frames, "people": sim.people.issued}
     atomic_write_text(out / "run.json", json.dumps(meta, indent=2) + "\n")
-    print(f"simcrowd run: {scenario.name}, seed {sim.seed}: {n_frames} frames, {sim._next_pid} people -> {out}")
+    print(f"simcrowd run: {scenario.name}, seed {sim.seed}: {n_frames} frames, {sim.people.issued} people -> {out}")
     return 0

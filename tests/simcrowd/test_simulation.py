@@ -77,9 +77,9 @@ formations:
     seen_sizes, left = set(), False
     for _ in sim.frames(25):
         seen_sizes.add(len(sg.members))
-        stood = sim.a["mode"] == STAND
+        stood = sim.modes == STAND
         # everyone standing in the formation carries its label (-1 once alone)
-        assert set(sim.a["group"][stood].tolist()) <= {sg.group_id}
+        assert set(sim.groups[stood].tolist()) <= {sg.group_id}
         left = left or not initial <= set(sg.members)
     assert max(seen_sizes) >= 3 and left
 
