@@ -97,3 +97,19 @@ robot: {path: [[2, 1], [18, 1]], speed: 1.0}
     frames = list(sim.frames(40))
     assert frames[0].n == 3 and frames[-1].n == 0  # all served and gone
     assert frames[-1].robot.x > 17.5 and abs(frames[100].robot.vx - 1.0) < 1e-6
+    assert sim.people.issued == 3 and sim.n == 0 and sim.queues["t"].units == []
+
+
+def test_robot_driven_from_outside_leaves_its_path():
+    text = """name: nav
+duration: 10
+world: {bounds: [0, 0, 20, 12]}
+sinks: {east: [19, 0.5, 20, 11.5]}
+robot: {path: [[5, 5], [18, 5]], speed: 1.0}
+"""
+    sim = Simulation(parse_scenario(text), 0)
+    for _ in range(30):
+        sim.set_robot_velocity(0.0, 0.5, yaw=1.0)
+        sim.step()
+    pose = sim.robot_pose()
+    assert (pose.x, pose.vy, pose.yaw) == (5.0, 0.5, 1.0) and abs(pose.y - 5.5) < 1e-9
