@@ -182,7 +182,7 @@ def write_run(folder: str | Path, scenario: Scenario, seed: int | None = None, d
     with atomic_path(folder / "scenario.yaml") as tmp:
         shutil.copyfile(scenario.path, tmp)
     meta = {"scenario": scenario.name, "seed": sim.seed, "duration": sim.time, "fps": scenario.fps,
-            "dt": scenario.dt, "frames": n_frames, "people": sim._next_pid}
+            "dt": scenario.dt, "frames": n_frames, "people": sim.people.issued}
     atomic_write_text(folder / "run.json", json.dumps(meta, indent=2) + "\n")
     return meta
 
