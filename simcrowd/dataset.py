@@ -9,14 +9,17 @@ directly contains ``labels/`` and ``detections/``)::
     ROOT/mot/gt/<seq>.txt                                MOTChallenge rows, ground truth
     ROOT/mot/tracks/<seq>.txt                            MOTChallenge rows, tracker output
 
-Label entries (``/work/shared/docs/jrdb-act.md``): ``label_id`` ``"pedestrian:<person id>"``,
-``box`` ``[x, y, w, h]`` (a box across the panorama seam keeps ``x + w > W``, as JRDB does),
-``attributes.occlusion`` the JRDB tag, ``truncated`` ``"true"``/``"false"``, ``no_eval`` true
-for fully occluded people, ``social_group.cluster_ID`` the group (people alone get a cluster
-of their own, see :func:`simcrowd.sensors.windows.cluster_ids`) with ``cluster_stat`` 0,
-``action_label`` ``{"walking": 0}`` or ``{"standing": 0}`` (speed above / below
-:data:`WALKING_SPEED`), ``social_activity`` ``{}``. Every frame of the sequence has a key
-(``"000000.jpg"``), empty or not.
+The JRDB-Act files are written by :func:`groupdet.datasets.jrdb.write_jrdb_labels` and
+:func:`~groupdet.datasets.jrdb.write_jrdb_detections` (the format: ``docs/jrdb-act.md``);
+this module says what a simulated person's entry holds (:func:`jrdb_label_table`):
+``label_id`` ``"pedestrian:<person id>"``, ``box`` ``[x, y, w, h]`` (a box across the
+panorama seam keeps ``x + w > W``, as JRDB does), ``attributes.occlusion`` the JRDB tag,
+``truncated``, ``no_eval`` true for fully occluded people, ``social_group.cluster_ID`` the
+group (people alone get a cluster of their own, see
+:func:`simcrowd.sensors.windows.cluster_ids`) with ``cluster_stat`` 0, ``action_label``
+``{"walking": 0}`` or ``{"standing": 0}`` (speed above / below :data:`WALKING_SPEED`),
+``social_activity`` ``{}``. Every frame of the sequence has a key (``"000000.jpg"``), empty
+or not.
 
 MOTChallenge rows: ``frame,id,bb_left,bb_top,bb_width,bb_height,conf,-1,-1,-1`` with 1-based
 frames (MOT's convention: file frame = sequence frame + 1), conf 1 for the ground truth.
@@ -33,18 +36,27 @@ from pathlib import Path
 
 import numpy as np
 
+from groupdet.datasets.jrdb import (
+    DetectionTable,
+    LabelTable,
+    detection_path,
+    label_path,
+    write_jrdb_detections,
+    write_jrdb_labels,
+)
+
 from .io import atomic_write_text
 from .sensors.pipeline import Recording
-from .sensors.visibility import OCCLUSION_TAGS
 from .sensors.windows import cluster_ids, cluster_offset, no_eval
 
-__all__ = ["WALKING_SPEED", "sequence_files", "write_sequence", "jrdb_labels_json", "jrdb_detections_json", "mot_rows"]
+__all__ = ["WALKING_SPEED", "BOX_DECIMALS", "SCORE_DECIMALS", "sequence_files", "write_sequence", "jrdb_label_table", "jrdb_detection_table", "mot_rows"]
 
 WALKING_SPEED = 0.3
 """m/s above which a person's ``action_label`` is ``walking`` (else ``standing``)."""
-
-LABEL_DIR = "labels/labels_2d_stitched"
-DETECTION_DIR = "detections/detections_2d_stitched"
+BOX_DECIMALS = 2
+"""Decimals of box numbers (pixels) in every written file."""
+SCORE_DECIMALS = 4
+"""Decimals of detection scores in every written file."""
 
 
 def sequence_files(root: str | Path, sequence: str, formats: tuple[str, ...] = ("jrdb", "mot")) -> list[Path]:
@@ -54,58 +66,50 @@ def sequence_files(root: str | Path, sequence: str, formats: tuple[str, ...] = (
     if "mot" in formats:
         out += [root / "mot" / "gt" / f"{sequence}.txt", root / "mot" / "tracks" / f"{sequence}.txt"]
     if "jrdb" in formats:
-        out += [root / DETECTION_DIR / f"{sequence}.json", root / LABEL_DIR / f"{sequence}.json"]
+        out += [detection_path(root, sequence), label_path(root, sequence)]
     return out
 
 
-def _frames_json(top_key: str, frames: np.ndarray, row_frame: np.ndarray, entries: list[str]) -> str:
-    """``{"<top_key>": {"000000.jpg": [entries of that frame], ...}}`` with one frame per line."""
-    starts = np.searchsorted(row_frame, frames, side="left").tolist()
-    ends = np.searchsorted(row_frame, frames, side="right").tolist()
-    parts = []
-    for f, a, b in zip(frames.tolist(), starts, ends):
-        parts.append(f'"{f:06d}.jpg": [' + ", ".join(entries[a:b]) + "]")
-    return '{"' + top_key + '": {\n' + ",\n".join(parts) + "\n}}\n"
+def _xywh(boxes: np.ndarray) -> np.ndarray:
+    """``float64[m, 4]`` ``(x, y, w, h)`` of xyxy pixel boxes, ``w`` and ``h`` rounded to
+    :data:`BOX_DECIMALS`."""
+    b = np.asarray(boxes, np.float64).reshape(-1, 4)
+    return np.stack([b[:, 0], b[:, 1], np.round(b[:, 2] - b[:, 0], BOX_DECIMALS), np.round(b[:, 3] - b[:, 1], BOX_DECIMALS)], axis=1)
 
 
-def _xywh(boxes: np.ndarray) -> tuple[list, list, list, list]:
-    b = np.asarray(boxes, np.float64)
-    return b[:, 0].tolist(), b[:, 1].tolist(), np.round(b[:, 2] - b[:, 0], 2).tolist(), np.round(b[:, 3] - b[:, 1], 2).tolist()
+_WALKING, _STANDING = {"walking": 0}, {"standing": 0}
 
 
-def jrdb_labels_json(rec: Recording) -> str:
-    """The JRDB-Act label file of ``rec`` (see the module docstring)."""
+def jrdb_label_table(rec: Recording) -> LabelTable:
+    """The JRDB-Act label file of ``rec`` as a table (see the module docstring)."""
     gt = rec.gt
-    cid = cluster_ids(gt.group, gt.person_id, cluster_offset(gt)).tolist()
-    occ = [OCCLUSION_TAGS[c] for c in gt.occlusion.tolist()]
-    trunc = ["true" if t else "false" for t in gt.truncated.tolist()]
-    ne = ["true" if t else "false" for t in no_eval(gt).tolist()]
-    act = ["walking" if s > WALKING_SPEED else "standing" for s in gt.speed.tolist()]
-    x, y, w, h = _xywh(gt.boxes)
-    fmt = (
-        '{"label_id": "pedestrian:%d", "box": [%.2f, %.2f, %.2f, %.2f], '
-        '"attributes": {"occlusion": "%s", "truncated": "%s", "no_eval": %s}, '
-        '"social_group": {"cluster_ID": %d, "cluster_stat": 0}, "action_label": {"%s": 0}, "social_activity": {}}'
+    return LabelTable(
+        frames=rec.frames,
+        frame=gt.frame,
+        person_id=gt.person_id,
+        box_xywh=_xywh(gt.boxes),
+        occlusion=gt.occlusion,
+        truncated=gt.truncated,
+        no_eval=no_eval(gt),
+        cluster_id=cluster_ids(gt.group, gt.person_id, cluster_offset(gt)),
+        cluster_stat=np.zeros(len(gt), np.int64),
+        action_label=[_WALKING if s > WALKING_SPEED else _STANDING for s in gt.speed.tolist()],
     )
-    entries = [fmt % row for row in zip(gt.person_id.tolist(), x, y, w, h, occ, trunc, ne, cid, act)]
-    return _frames_json("labels", rec.frames, gt.frame, entries)
 
 
-def jrdb_detections_json(rec: Recording) -> str:
-    """The JRDB detection file of ``rec``: the tracker's boxes, scores and track ids."""
+def jrdb_detection_table(rec: Recording) -> DetectionTable:
+    """The JRDB detection file of ``rec`` as a table: the tracker's boxes, scores and track ids."""
     d = rec.detections
-    x, y, w, h = _xywh(d.boxes)
-    fmt = '{"box": [%.2f, %.2f, %.2f, %.2f], "score": %.4f, "label_id": "person:%d"}'
-    entries = [fmt % row for row in zip(x, y, w, h, d.score.tolist(), d.track_id.tolist())]
-    return _frames_json("detections", rec.frames, d.frame, entries)
+    return DetectionTable(frames=rec.frames, frame=d.frame, track_id=d.track_id, box_xywh=_xywh(d.boxes), score=d.score)
 
 
 def mot_rows(frame: np.ndarray, ident: np.ndarray, boxes: np.ndarray, conf: np.ndarray) -> str:
     """MOTChallenge text: ``frame,id,bb_left,bb_top,bb_width,bb_height,conf,-1,-1,-1`` per box,
     frames 1-based (``frame + 1``)."""
-    x, y, w, h = _xywh(boxes)
-    fmt = "%d,%d,%.2f,%.2f,%.2f,%.2f,%.4f,-1,-1,-1\n"
-    return "".join(fmt % row for row in zip((np.asarray(frame) + 1).tolist(), np.asarray(ident).tolist(), x, y, w, h, np.asarray(conf).tolist()))
+    b = _xywh(boxes)
+    fmt = f"%d,%d,%.{BOX_DECIMALS}f,%.{BOX_DECIMALS}f,%.{BOX_DECIMALS}f,%.{BOX_DECIMALS}f,%.{SCORE_DECIMALS}f,-1,-1,-1\n"
+    rows = zip((np.asarray(frame) + 1).tolist(), np.asarray(ident).tolist(), *(b[:, j].tolist() for j in range(4)), np.asarray(conf).tolist())
+    return "".join(fmt % row for row in rows)
 
 
 def write_sequence(rec: Recording, root: str | Path, formats: tuple[str, ...] = ("jrdb", "mot")) -> list[Path]:
@@ -118,15 +122,15 @@ def write_sequence(rec: Recording, root: str | Path, formats: tuple[str, ...] = 
     if bad or not formats:
         raise ValueError(f"formats: expected 'jrdb' and/or 'mot', got {formats!r}")
     paths = sequence_files(root, rec.sequence, formats)
-    texts: list[str] = []
+    writers = []
     if "mot" in formats:
         gt, d = rec.gt, rec.detections
-        texts += [
-            mot_rows(gt.frame, gt.person_id, gt.boxes, np.ones(len(gt))),
-            mot_rows(d.frame, d.track_id, d.boxes, d.score),
-        ]
+        for text in (mot_rows(gt.frame, gt.person_id, gt.boxes, np.ones(len(gt))), mot_rows(d.frame, d.track_id, d.boxes, d.score)):
+            writers.append(lambda path, text=text: atomic_write_text(path, text))
     if "jrdb" in formats:
-        texts += [jrdb_detections_json(rec), jrdb_labels_json(rec)]
-    for path, text in zip(paths, texts):
-        atomic_write_text(path, text)
+        dets, labels = jrdb_detection_table(rec), jrdb_label_table(rec)
+        writers.append(lambda path: write_jrdb_detections(path, dets, BOX_DECIMALS, SCORE_DECIMALS))
+        writers.append(lambda path: write_jrdb_labels(path, labels, BOX_DECIMALS))
+    for path, write in zip(paths, writers):
+        write(path)
     return paths

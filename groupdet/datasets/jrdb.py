@@ -1,8 +1,13 @@
-"""JRDB-Act: label and detection files of the stitched panorama, as detector windows.
+"""JRDB-Act: label and detection files of the stitched panorama, and detector windows.
 
-Layout (``/work/shared/docs/jrdb-act.md``): a dataset root holds
-``train_dataset_with_activity/`` (train and val sequences) and ``test_dataset_without_labels/``
-(test sequences); each of these holds, per sequence,
+The one implementation of the format in the project (``docs/jrdb-act.md`` describes it):
+folder names, occlusion tags, the reader, the writer, the ground-truth filter and the
+window builder. :func:`load_jrdb` reads a dataset root; the simulator writes its sequences
+with :func:`write_jrdb_labels` / :func:`write_jrdb_detections` and builds the same windows
+in memory with :func:`window_samples`.
+
+Layout: a dataset root holds ``train_dataset_with_activity/`` (train and val sequences) and
+``test_dataset_without_labels/`` (test sequences); each of these holds, per sequence,
 
 - ``labels/labels_2d_activity_social_stitched/<seq>.json`` (newer releases) or
   ``labels/labels_2d_stitched/<seq>.json``: ``{"labels": {"000000.jpg": [person, ...]}}``.
@@ -16,16 +21,17 @@ read too; the simulator writes such roots. Split ``"all"`` means every sequence 
 split (``train``, ``val``, ``test``) selects the sequences of :data:`SPLITS` (the official
 20 / 7 / 27), which must all be there.
 
-Windows (as in the paper): key frames every ``key_every`` = 15 frames from frame 15 up to the
-last frame of the label file; a window has the ``window_frames`` = 16 frames
-``k - 30, k - 28, ..., k`` (``stride`` = 2); frames before 0 are part of ``frames`` but
+Windows (as in the paper): key frames every :data:`KEY_EVERY` = 15 frames from frame 15 up
+to the last frame of the label file; a window has the :data:`WINDOW_FRAMES` = 16 frames
+``k - 30, k - 28, ..., k`` (:data:`STRIDE` = 2); frames before 0 are part of ``frames`` but
 nobody is present there. The panorama is 3760 x 480 pixels, wraps around in x, 15 fps.
 
-Ground truth of a key frame: the people with ``no_eval`` false, a box fully inside the image
-(``x >= 0, x + w <= 3760, y >= 0, y + h <= 480, w > 0, h > 0``) and, if ``max_cluster_stat``
-is set, ``cluster_stat <= max_cluster_stat`` (the authors' code drops value 3, i.e.
-``max_cluster_stat=2``; the toolkit calls values > 2 difficult; default ``None`` keeps all).
-Their groups are their ``social_group.cluster_ID`` at the key frame.
+Ground truth of a key frame (:func:`gt_mask`): the people with ``no_eval`` false, a box fully
+inside the image (``x >= 0, x + w <= 3760, y >= 0, y + h <= 480, w > 0, h > 0``) and, if
+``max_cluster_stat`` is set, ``cluster_stat <= max_cluster_stat`` (the authors' code drops
+value 3, i.e. ``max_cluster_stat=2``; the toolkit calls values > 2 difficult; default
+``None`` keeps all). Their groups are their ``social_group.cluster_ID`` at the key frame,
+renumbered 0, 1, ... in person-id order.
 
 Input boxes:
 
@@ -39,7 +45,8 @@ Boxes with ``w <= 0`` or ``h <= 0`` are read (they are not a format error) but t
 absent in tracks. A box across the panorama seam (``x + w > 3760`` or ``x < 0``) is kept in
 the input tracks as one unclipped box ``[x, y, x + w, y + h]`` (valid xyxy, x2 > x1): the
 window has ``wrap=True`` and the wrap-aware track distance compares circular centres, so the
-box keeps its true extent. Files in the toolkit format must clip such boxes (jrdb-act.md).
+box keeps its true extent. The toolkit's exchange files need such boxes clipped
+(:mod:`groupdet.datasets.toolkit`).
 """
 
 from __future__ import annotations
@@ -55,21 +62,27 @@ import numpy as np
 
 from ..errors import DataError
 from ..fileio import atomic_write_text
-from ..tracks import TrackWindow
-from ..tracks import BOX_SOURCES, KeyFrameBoxes, Sample
+from ..tracks import BOX_SOURCES, KeyFrameBoxes, Sample, TrackWindow, canonical_labels
 
 __all__ = [
     "IMAGE_SIZE",
     "FPS",
-    "OCCLUSIONS",
+    "OCCLUSION_TAGS",
+    "KEY_EVERY",
+    "WINDOW_FRAMES",
+    "STRIDE",
     "TRAIN_SEQUENCES",
     "VAL_SEQUENCES",
     "TEST_SEQUENCES",
     "SPLITS",
+    "SPLIT_DIRS",
     "LABEL_DIRS",
     "DETECTION_DIR",
     "JRDBPerson",
     "JRDBDetection",
+    "LabelTable",
+    "DetectionTable",
+    "BoxRows",
     "read_jrdb_labels",
     "read_jrdb_detections",
     "write_jrdb_labels",
@@ -77,6 +90,9 @@ __all__ = [
     "label_path",
     "detection_path",
     "jrdb_sequences",
+    "inside_image",
+    "gt_mask",
+    "window_samples",
     "load_jrdb",
     "frame_name",
 ]
@@ -85,7 +101,16 @@ IMAGE_SIZE = (3760, 480)
 """(width, height) of the stitched 360-degree panorama, pixels."""
 FPS = 15.0
 """Frame rate of JRDB sequences, frames per second."""
-OCCLUSIONS = ("Fully_visible", "Mostly_visible", "Severely_occluded", "Fully_occluded")
+OCCLUSION_TAGS = ("Fully_visible", "Mostly_visible", "Severely_occluded", "Fully_occluded")
+"""The ``attributes.occlusion`` values, least occluded first; an occlusion code is an index
+into this tuple."""
+
+KEY_EVERY = 15
+"""Frames between key frames; the first key frame is frame 15."""
+WINDOW_FRAMES = 16
+"""Frames per window, the key frame included (2 s at 15 fps with :data:`STRIDE` 2)."""
+STRIDE = 2
+"""Frames between consecutive window frames."""
 
 TRAIN_SEQUENCES = (
     "bytes-cafe-2019-02-07_0", "clark-center-2019-02-28_0", "clark-center-intersection-2019-02-28_0",
@@ -110,11 +135,13 @@ TEST_SEQUENCES = (
 )  # fmt: skip
 SPLITS: dict[str, tuple[str, ...]] = {"train": TRAIN_SEQUENCES, "val": VAL_SEQUENCES, "test": TEST_SEQUENCES}
 """Official sequence names per split; ``"all"`` (every sequence of a root) is also accepted."""
-_SPLIT_DIR = {"train": "train_dataset_with_activity", "val": "train_dataset_with_activity", "test": "test_dataset_without_labels"}
+SPLIT_DIRS = {"train": "train_dataset_with_activity", "val": "train_dataset_with_activity", "test": "test_dataset_without_labels"}
+"""The folder of a dataset root that holds each split's sequences."""
 
 LABEL_DIRS = ("labels/labels_2d_activity_social_stitched", "labels/labels_2d_stitched")
-"""Label folders under a split folder, in order of preference."""
+"""Label folders under a split folder, in order of preference (the simulator writes the last)."""
 DETECTION_DIR = "detections/detections_2d_stitched"
+"""The detection folder under a split folder."""
 
 _FRAME_KEY = re.compile(r"^(\d+)\.jpg$")
 _LABEL_ID = re.compile(r"^[A-Za-z_]+:(\d+)$")
@@ -133,7 +160,7 @@ class JRDBPerson:
     Attributes:
         label_id: track id (``"pedestrian:<label_id>"`` in the file), stable over frames.
         box_xywh: ``(x, y, w, h)`` in panorama pixels.
-        occlusion: one of :data:`OCCLUSIONS`.
+        occlusion: one of :data:`OCCLUSION_TAGS`.
         truncated: whether the box is truncated (``"true"``/``"false"`` in the file).
         no_eval: excluded from evaluation.
         cluster_id: social group id (``social_group.cluster_ID``); equal ids in a frame are
@@ -153,26 +180,6 @@ class JRDBPerson:
     action_label: Mapping[str, int] = field(default_factory=dict)
     social_activity: Mapping[str, int] = field(default_factory=dict)
 
-    def inside_image(self, image_size: tuple[float, float] = IMAGE_SIZE) -> bool:
-        """Whether the box lies fully inside the panorama with positive size (the GT filter)."""
-        x, y, w, h = self.box_xywh
-        return w > 0 and h > 0 and x >= 0 and y >= 0 and x + w <= image_size[0] and y + h <= image_size[1]
-
-    def to_json(self) -> dict:
-        """The person as a label-file entry (the JSON layout of jrdb-act.md)."""
-        return {
-            "label_id": f"pedestrian:{int(self.label_id)}",
-            "box": [float(v) for v in self.box_xywh],
-            "attributes": {
-                "occlusion": self.occlusion,
-                "truncated": "true" if self.truncated else "false",
-                "no_eval": bool(self.no_eval),
-            },
-            "social_group": {"cluster_ID": int(self.cluster_id), "cluster_stat": int(self.cluster_stat)},
-            "action_label": {str(k): int(v) for k, v in self.action_label.items()},
-            "social_activity": {str(k): int(v) for k, v in self.social_activity.items()},
-        }
-
 
 @dataclass(frozen=True)
 class JRDBDetection:
@@ -187,9 +194,6 @@ class JRDBDetection:
     label_id: int
     box_xywh: tuple[float, float, float, float]
     score: float
-
-    def to_json(self) -> dict:
-        return {"box": [float(v) for v in self.box_xywh], "score": float(self.score), "label_id": f"person:{int(self.label_id)}"}
 
 
 # ----------------------------------------------------------------------------- reading
@@ -257,7 +261,7 @@ def _parse_person(entry: _Entry, raw) -> JRDBPerson:
         raise entry.error("attributes", "an object with no_eval (and occlusion, truncated)", attrs)
     occlusion = attrs.get("occlusion", "Fully_visible")
     if not isinstance(occlusion, str):
-        raise entry.error("attributes.occlusion", f"one of {OCCLUSIONS}", occlusion)
+        raise entry.error("attributes.occlusion", f"one of {OCCLUSION_TAGS}", occlusion)
     group = raw["social_group"]
     if not isinstance(group, dict) or "cluster_ID" not in group:
         raise entry.error("social_group", 'an object {"cluster_ID": int, "cluster_stat": int}', group)
@@ -339,48 +343,261 @@ def read_jrdb_detections(path: str | Path) -> dict[int, list[JRDBDetection]]:
 
 
 # ----------------------------------------------------------------------------- writing
-def _atomic_write_json(path: Path, doc: dict) -> None:
+def _column(owner: str, name: str, value, dtype, m: int | None, tail: tuple[int, ...] = ()) -> np.ndarray:
+    """``value`` as a contiguous ``dtype`` array of shape ``[m, *tail]`` (``m`` None: any)."""
+    arr = np.ascontiguousarray(np.asarray(value, dtype=dtype))
+    if arr.size == 0:
+        arr = arr.reshape((0, *tail))
+    if arr.ndim != 1 + len(tail) or arr.shape[1:] != tail or (m is not None and arr.shape[0] != m):
+        want = ", ".join(["m" if m is None else str(m), *map(str, tail)])
+        raise ValueError(f"{owner}.{name}: expected shape [{want}], got {arr.shape}")
+    return arr
+
+
+def _check_rows(owner: str, frames: np.ndarray, frame: np.ndarray, ids: np.ndarray, boxes: np.ndarray) -> None:
+    """The checks a file's rows share: frames increasing, rows in frame order within
+    ``frames``, ids non-negative and unique per frame, finite boxes."""
+    if frames.size and (frames[0] < 0 or np.any(np.diff(frames) <= 0)):
+        raise ValueError(f"{owner}.frames: expected non-negative, strictly increasing frame indices")
+    if np.any(np.diff(frame) < 0):
+        raise ValueError(f"{owner}.frame: rows must be sorted by frame")
+    outside = ~np.isin(frame, frames)
+    if outside.any():
+        raise ValueError(f"{owner}.frame: row {int(np.argmax(outside))} has frame {int(frame[outside][0])}, not in frames")
+    if np.any(ids < 0):
+        raise ValueError(f"{owner}: row {int(np.argmax(ids < 0))}: track id {int(ids[ids < 0][0])} < 0")
+    bad = ~np.isfinite(boxes).all(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"{owner}.box_xywh: row {i} (frame {frame_name(frame[i])}): non-finite box {boxes[i].tolist()}")
+    order = np.lexsort((ids, frame))
+    dup = (np.diff(frame[order]) == 0) & (np.diff(ids[order]) == 0)
+    if dup.any():
+        i = order[int(np.argmax(dup))]
+        raise ValueError(f"{owner}: frame {frame_name(frame[i])}: track id {int(ids[i])} appears twice")
+
+
+@dataclass(frozen=True, eq=False)
+class LabelTable:
+    """The content of one label file as columns: m rows, one per (frame, person).
+
+    Attributes:
+        frames: ``int64[F]`` every frame the file has a key for, strictly increasing (a
+            frame without people is written as an empty list).
+        frame: ``int64[m]`` the frame of each row; rows sorted by frame, written in row order.
+        person_id: ``int64[m]`` track id (``"pedestrian:<id>"``), non-negative, unique per frame.
+        box_xywh: ``float64[m, 4]`` ``(x, y, w, h)`` panorama pixels, finite.
+        occlusion: ``int8[m]`` index into :data:`OCCLUSION_TAGS`.
+        truncated: ``bool[m]``.
+        no_eval: ``bool[m]``.
+        cluster_id: ``int64[m]`` ``social_group.cluster_ID``.
+        cluster_stat: ``int64[m]`` ``social_group.cluster_stat``.
+        action_label: m mappings from action name to difficulty int; None: ``{}`` for all.
+        social_activity: m mappings from activity name to difficulty int; None: ``{}`` for all.
+    """
+
+    frames: np.ndarray
+    frame: np.ndarray
+    person_id: np.ndarray
+    box_xywh: np.ndarray
+    occlusion: np.ndarray
+    truncated: np.ndarray
+    no_eval: np.ndarray
+    cluster_id: np.ndarray
+    cluster_stat: np.ndarray
+    action_label: Sequence[Mapping[str, int]] | None = None
+    social_activity: Sequence[Mapping[str, int]] | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        frame = _column("LabelTable", "frame", self.frame, np.int64, None)
+        m = frame.shape[0]
+        set_(self, "frames", _column("LabelTable", "frames", self.frames, np.int64, None))
+        set_(self, "frame", frame)
+        for name, dtype, tail in (
+            ("person_id", np.int64, ()),
+            ("box_xywh", np.float64, (4,)),
+            ("occlusion", np.int8, ()),
+            ("truncated", bool, ()),
+            ("no_eval", bool, ()),
+            ("cluster_id", np.int64, ()),
+            ("cluster_stat", np.int64, ()),
+        ):
+            set_(self, name, _column("LabelTable", name, getattr(self, name), dtype, m, tail))
+        for name in ("action_label", "social_activity"):
+            value = getattr(self, name)
+            if value is not None and len(value) != m:
+                raise ValueError(f"LabelTable.{name}: expected {m} mappings, got {len(value)}")
+        _check_rows("LabelTable", self.frames, frame, self.person_id, self.box_xywh)
+        bad = (self.occlusion < 0) | (self.occlusion >= len(OCCLUSION_TAGS))
+        if bad.any():
+            raise ValueError(f"LabelTable.occlusion: row {int(np.argmax(bad))}: expected an index into {OCCLUSION_TAGS}")
+
+    def __len__(self) -> int:
+        return int(self.frame.shape[0])
+
+    @classmethod
+    def from_people(cls, frames: Mapping[int, Sequence[JRDBPerson]]) -> "LabelTable":
+        """The table of ``frames`` (frame index -> its people, in file order)."""
+        keys = sorted(frames)
+        people = [(f, p) for f in keys for p in frames[f]]
+        tags = {t: i for i, t in enumerate(OCCLUSION_TAGS)}
+        for f, p in people:
+            if p.occlusion not in tags:
+                raise ValueError(f"frame {frame_name(f)}, person {p.label_id}: occlusion {p.occlusion!r}: expected one of {OCCLUSION_TAGS}")
+        return cls(
+            frames=keys,
+            frame=[f for f, _ in people],
+            person_id=[p.label_id for _, p in people],
+            box_xywh=[p.box_xywh for _, p in people],
+            occlusion=[tags[p.occlusion] for _, p in people],
+            truncated=[p.truncated for _, p in people],
+            no_eval=[p.no_eval for _, p in people],
+            cluster_id=[p.cluster_id for _, p in people],
+            cluster_stat=[p.cluster_stat for _, p in people],
+            action_label=[p.action_label for _, p in people],
+            social_activity=[p.social_activity for _, p in people],
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class DetectionTable:
+    """The content of one detection file as columns: m rows, one per (frame, track).
+
+    Attributes:
+        frames: ``int64[F]`` every frame the file has a key for, strictly increasing.
+        frame: ``int64[m]`` the frame of each row; rows sorted by frame, written in row order.
+        track_id: ``int64[m]`` track id (``"person:<id>"``), non-negative, unique per frame.
+        box_xywh: ``float64[m, 4]`` ``(x, y, w, h)`` panorama pixels, finite.
+        score: ``float64[m]`` confidence in [0, 1].
+    """
+
+    frames: np.ndarray
+    frame: np.ndarray
+    track_id: np.ndarray
+    box_xywh: np.ndarray
+    score: np.ndarray
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        frame = _column("DetectionTable", "frame", self.frame, np.int64, None)
+        m = frame.shape[0]
+        set_(self, "frames", _column("DetectionTable", "frames", self.frames, np.int64, None))
+        set_(self, "frame", frame)
+        set_(self, "track_id", _column("DetectionTable", "track_id", self.track_id, np.int64, m))
+        set_(self, "box_xywh", _column("DetectionTable", "box_xywh", self.box_xywh, np.float64, m, (4,)))
+        set_(self, "score", _column("DetectionTable", "score", self.score, np.float64, m))
+        _check_rows("DetectionTable", self.frames, frame, self.track_id, self.box_xywh)
+        bad = ~((self.score >= 0) & (self.score <= 1))
+        if bad.any():
+            raise ValueError(f"DetectionTable.score: row {int(np.argmax(bad))}: {float(self.score[bad][0])} is not in [0, 1]")
+
+    def __len__(self) -> int:
+        return int(self.frame.shape[0])
+
+    @classmethod
+    def from_detections(cls, frames: Mapping[int, Sequence[JRDBDetection]]) -> "DetectionTable":
+        """The table of ``frames`` (frame index -> its detections, in file order)."""
+        keys = sorted(frames)
+        dets = [(f, d) for f in keys for d in frames[f]]
+        return cls(
+            frames=keys,
+            frame=[f for f, _ in dets],
+            track_id=[d.label_id for _, d in dets],
+            box_xywh=[d.box_xywh for _, d in dets],
+            score=[d.score for _, d in dets],
+        )
+
+
+def _number_format(decimals: int | None) -> str:
+    """``%``-format of one number: fixed ``decimals``, or None for the shortest text that
+    reads back as the same float (what ``json.dumps`` writes)."""
+    if decimals is None:
+        return "%r"
+    if isinstance(decimals, bool) or not isinstance(decimals, int) or decimals < 0:
+        raise ValueError(f"decimals: expected a non-negative int or None, got {decimals!r}")
+    return f"%.{decimals}f"
+
+
+def _json_objects(mappings: Sequence[Mapping[str, int]] | None, m: int) -> list[str]:
+    """JSON text of each mapping (name -> int); each distinct content is encoded once."""
+    if mappings is None:
+        return ["{}"] * m
+    memo: dict[tuple, str] = {}
+    out = []
+    for d in mappings:
+        key = tuple(d.items())
+        text = memo.get(key)
+        if text is None:
+            text = memo[key] = json.dumps({str(k): int(v) for k, v in key})
+        out.append(text)
+    return out
+
+
+def _frames_json(top_key: str, frames: np.ndarray, row_frame: np.ndarray, entries: list[str]) -> str:
+    """``{"<top_key>": {"000000.jpg": [entries of that frame], ...}}``, one frame per line."""
+    starts = np.searchsorted(row_frame, frames, side="left").tolist()
+    ends = np.searchsorted(row_frame, frames, side="right").tolist()
+    parts = [f'"{frame_name(f)}": [' + ", ".join(entries[a:b]) + "]" for f, a, b in zip(frames.tolist(), starts, ends)]
+    return '{"' + top_key + '": {\n' + ",\n".join(parts) + "\n}}\n"
+
+
+def _write(path: str | Path, text: str) -> None:
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(path, json.dumps(doc, allow_nan=False))
+    atomic_write_text(path, text)
 
 
-def _frames_doc(path: Path, frames: Mapping[int, Sequence], record_type, parse, top_key: str) -> dict:
-    doc: dict[str, list] = {}
-    for frame in sorted(frames):
-        if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)) or frame < 0:
-            raise ValueError(f"{path}: frame keys must be non-negative ints, got {frame!r}")
-        key = frame_name(frame)
-        items = []
-        for index, item in enumerate(frames[frame]):
-            if isinstance(item, record_type):
-                raw = item.to_json()
-            elif isinstance(item, dict):
-                raw = item
-            else:
-                raise ValueError(f"{path}: frame {key}, entry {index}: expected a {record_type.__name__} or a dict, got {type(item).__name__}")
-            parse(_Entry(path, key, index), raw)  # validate what is written
-            items.append(raw)
-        doc[key] = items
-    return {top_key: doc}
-
-
-def write_jrdb_labels(path: str | Path, frames: Mapping[int, Sequence[JRDBPerson | dict]]) -> None:
+def write_jrdb_labels(path: str | Path, labels: LabelTable, box_decimals: int | None = None) -> None:
     """Write a JRDB-Act label file ``{"labels": {"000000.jpg": [...]}}`` atomically.
 
     Args:
         path: the file (parents are created), e.g. :func:`label_path` of a root.
-        frames: frame index -> people, as :class:`JRDBPerson` records or entry dicts in the
-            file layout (validated like the reader does). Frames are written in order.
+        labels: the rows; every frame of ``labels.frames`` gets a key, one per line, its
+            people in row order.
+        box_decimals: box numbers with this many decimals (``"%.2f"`` for 2); None writes
+            the shortest text that reads back as the same float.
     """
-    path = Path(path)
-    _atomic_write_json(path, _frames_doc(path, frames, JRDBPerson, _parse_person, "labels"))
+    b = _number_format(box_decimals)
+    fmt = (
+        '{"label_id": "pedestrian:%d", "box": [' + ", ".join([b] * 4) + '], '
+        '"attributes": {"occlusion": "%s", "truncated": "%s", "no_eval": %s}, '
+        '"social_group": {"cluster_ID": %d, "cluster_stat": %d}, "action_label": %s, "social_activity": %s}'
+    )
+    xywh = labels.box_xywh
+    m = len(labels)
+    rows = zip(
+        labels.person_id.tolist(),
+        xywh[:, 0].tolist(),
+        xywh[:, 1].tolist(),
+        xywh[:, 2].tolist(),
+        xywh[:, 3].tolist(),
+        [OCCLUSION_TAGS[c] for c in labels.occlusion.tolist()],
+        ["true" if t else "false" for t in labels.truncated.tolist()],
+        ["true" if t else "false" for t in labels.no_eval.tolist()],
+        labels.cluster_id.tolist(),
+        labels.cluster_stat.tolist(),
+        _json_objects(labels.action_label, m),
+        _json_objects(labels.social_activity, m),
+    )
+    entries = [fmt % row for row in rows]
+    _write(path, _frames_json("labels", labels.frames, labels.frame, entries))
 
 
-def write_jrdb_detections(path: str | Path, frames: Mapping[int, Sequence[JRDBDetection | dict]]) -> None:
+def write_jrdb_detections(
+    path: str | Path, detections: DetectionTable, box_decimals: int | None = None, score_decimals: int | None = None
+) -> None:
     """Write a JRDB detection file ``{"detections": {"000000.jpg": [...]}}`` atomically
-    (arguments as :func:`write_jrdb_labels`, with :class:`JRDBDetection` records)."""
-    path = Path(path)
-    _atomic_write_json(path, _frames_doc(path, frames, JRDBDetection, _parse_detection, "detections"))
+    (arguments as :func:`write_jrdb_labels`; ``score_decimals`` for the scores)."""
+    b = _number_format(box_decimals)
+    fmt = '{"box": [' + ", ".join([b] * 4) + '], "score": ' + _number_format(score_decimals) + ', "label_id": "person:%d"}'
+    xywh = detections.box_xywh
+    rows = zip(
+        xywh[:, 0].tolist(), xywh[:, 1].tolist(), xywh[:, 2].tolist(), xywh[:, 3].tolist(),
+        detections.score.tolist(), detections.track_id.tolist(),
+    )  # fmt: skip
+    entries = [fmt % row for row in rows]
+    _write(path, _frames_json("detections", detections.frames, detections.frame, entries))
 
 
 def label_path(root: str | Path, sequence: str, layout: str = "labels_2d_stitched") -> Path:
@@ -423,7 +640,7 @@ def jrdb_sequences(root: str | Path, split: str = "all") -> list[tuple[str, Path
     if (root / "labels").is_dir():
         dirs = [root]
     else:
-        names = sorted({_SPLIT_DIR[split]} if split != "all" else set(_SPLIT_DIR.values()))
+        names = sorted({SPLIT_DIRS[split]} if split != "all" else set(SPLIT_DIRS.values()))
         dirs = [root / n for n in names if (root / n).is_dir()]
         if not dirs:
             raise DataError(
@@ -451,73 +668,232 @@ def jrdb_sequences(root: str | Path, split: str = "all") -> list[tuple[str, Path
 
 
 # ----------------------------------------------------------------------------- windows
-class _Frame:
-    """One frame's boxes as arrays sorted by track id."""
+@dataclass(frozen=True, eq=False)
+class BoxRows:
+    """The boxes of one sequence the windows are built from: m rows, one per (frame, id),
+    in any order (labelled people or tracked detections).
 
-    __slots__ = ("ids", "boxes", "scores")
+    Attributes:
+        frame: ``int64[m]`` frame index.
+        ids: ``int64[m]`` person or track id, unique per frame.
+        boxes: ``float64[m, 4]`` xyxy pixels; rows with ``x2 <= x1`` or ``y2 <= y1`` are
+            treated as absent.
+        scores: ``float32[m]`` box confidence in [0, 1]; None: 1 (labelled boxes).
+        groups: ``int64[m]`` group id: for people their ``cluster_ID``, for detections the
+            group of the person behind the box (used with ``label_detections``); -1
+            unknown; None: all -1.
+        no_eval: ``bool[m]`` excluded from the ground truth; None: all false.
+        cluster_stat: ``int64[m]`` group difficulty tag; None: all 0.
+    """
 
-    def __init__(self, ids: np.ndarray, boxes_xywh: np.ndarray, scores: np.ndarray):
-        order = np.argsort(ids, kind="stable")
-        self.ids = ids[order]
-        b = boxes_xywh[order]
-        self.boxes = np.concatenate([b[:, :2], b[:, :2] + b[:, 2:]], axis=1).astype(np.float32)
-        self.scores = scores[order].astype(np.float32)
+    frame: np.ndarray
+    ids: np.ndarray
+    boxes: np.ndarray
+    scores: np.ndarray | None = None
+    groups: np.ndarray | None = None
+    no_eval: np.ndarray | None = None
+    cluster_stat: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        frame = _column("BoxRows", "frame", self.frame, np.int64, None)
+        m = frame.shape[0]
+        set_(self, "frame", frame)
+        set_(self, "ids", _column("BoxRows", "ids", self.ids, np.int64, m))
+        set_(self, "boxes", _column("BoxRows", "boxes", self.boxes, np.float64, m, (4,)))
+        for name, dtype, default in (
+            ("scores", np.float32, 1),
+            ("groups", np.int64, -1),
+            ("no_eval", bool, False),
+            ("cluster_stat", np.int64, 0),
+        ):
+            value = getattr(self, name)
+            set_(self, name, np.full(m, default, dtype) if value is None else _column("BoxRows", name, value, dtype, m))
+
+    def __len__(self) -> int:
+        return int(self.frame.shape[0])
+
+    def take(self, index: np.ndarray) -> "BoxRows":
+        """The rows at ``index`` (ints or a boolean mask), in that order."""
+        return BoxRows(
+            self.frame[index], self.ids[index], self.boxes[index], self.scores[index],
+            self.groups[index], self.no_eval[index], self.cluster_stat[index],
+        )  # fmt: skip
 
 
-def _frame_arrays(records: Sequence[JRDBPerson | JRDBDetection]) -> _Frame:
-    """Arrays of a frame's valid boxes (positive width and height)."""
-    keep = [r for r in records if r.box_xywh[2] > 0 and r.box_xywh[3] > 0]
-    ids = np.array([r.label_id for r in keep], np.int64)
-    boxes = np.array([r.box_xywh for r in keep], np.float64).reshape(-1, 4)
-    scores = np.array([getattr(r, "score", 1.0) for r in keep], np.float32)
-    return _Frame(ids, boxes, scores)
+def inside_image(boxes: np.ndarray, image_size: tuple[float, float] = IMAGE_SIZE) -> np.ndarray:
+    """``bool[m]``: xyxy pixel boxes ``float[m, 4]`` fully inside the ``(W, H)`` image with
+    positive width and height (``x1 >= 0, y1 >= 0, x2 <= W, y2 <= H``)."""
+    W, H = image_size
+    b = np.asarray(boxes, np.float64).reshape(-1, 4)
+    return (b[:, 2] > b[:, 0]) & (b[:, 3] > b[:, 1]) & (b[:, 0] >= 0) & (b[:, 1] >= 0) & (b[:, 2] <= W) & (b[:, 3] <= H)
 
 
-def _gt_people(people: Sequence[JRDBPerson], max_cluster_stat: int | None) -> list[JRDBPerson]:
-    return [
-        p
-        for p in people
-        if not p.no_eval and p.inside_image() and (max_cluster_stat is None or p.cluster_stat <= max_cluster_stat)
-    ]
+def gt_mask(labels: BoxRows, image_size: tuple[float, float] = IMAGE_SIZE, max_cluster_stat: int | None = None) -> np.ndarray:
+    """``bool[m]``: the labelled boxes that are ground truth: ``no_eval`` false, fully inside
+    the image (:func:`inside_image`) and, unless ``max_cluster_stat`` is None,
+    ``cluster_stat <= max_cluster_stat``."""
+    keep = ~labels.no_eval & inside_image(labels.boxes, image_size)
+    if max_cluster_stat is not None:
+        keep &= labels.cluster_stat <= max_cluster_stat
+    return keep
 
 
-def _canonical(values: Sequence[int]) -> np.ndarray:
-    """Relabel arbitrary ints as 0, 1, ... in order of first appearance: ``int64[n]``."""
-    seen: dict[int, int] = {}
-    return np.array([seen.setdefault(int(v), len(seen)) for v in values], np.int64)
+def _valid_sorted(rows: BoxRows, what: str) -> BoxRows:
+    """The rows with a positive-size box, sorted by (frame, id); duplicates are an error."""
+    b = rows.boxes
+    rows = rows.take(np.flatnonzero((b[:, 2] > b[:, 0]) & (b[:, 3] > b[:, 1])))
+    rows = rows.take(np.lexsort((rows.ids, rows.frame)))
+    dup = (np.diff(rows.frame) == 0) & (np.diff(rows.ids) == 0)
+    if dup.any():
+        i = int(np.argmax(dup))
+        raise ValueError(f"{what}: id {int(rows.ids[i])} has two boxes in frame {int(rows.frame[i])}")
+    return rows
 
 
-def _track_window(
-    nodes: np.ndarray, frames: np.ndarray, table: dict[int, _Frame], groups, sequence: str
-) -> TrackWindow:
-    n, T = nodes.shape[0], frames.shape[0]
-    boxes = np.full((n, T, 4), np.nan, np.float32)
-    scores = np.full((n, T), np.nan, np.float32)
-    present = np.zeros((n, T), bool)
-    if n:
-        for t, f in enumerate(frames.tolist()):
-            fr = table.get(f)
-            if fr is None or fr.ids.size == 0:
-                continue
-            pos = np.searchsorted(fr.ids, nodes)
-            pos_c = np.minimum(pos, fr.ids.size - 1)
-            hit = fr.ids[pos_c] == nodes
-            boxes[hit, t] = fr.boxes[pos_c[hit]]
-            scores[hit, t] = fr.scores[pos_c[hit]]
-            present[hit, t] = True
-    return TrackWindow(
-        boxes=boxes,
-        present=present,
-        person_ids=nodes,
-        frames=frames,
-        groups=groups,
-        scores=scores,
-        image_size=IMAGE_SIZE,
-        wrap=True,
-        units="pixels",
-        fps=FPS,
-        source="jrdb",
-        sequence=sequence,
+def _windows(rows: BoxRows, keys: np.ndarray, offsets: np.ndarray):
+    """Per key frame k, the tracks of the ids present at k over the frames ``k + offsets``.
+
+    ``rows`` sorted by (frame, id). Yields ``(frames int64[T], ids int64[n] sorted,
+    boxes float32[n, T, 4], present bool[n, T], scores float32[n, T], key_rows int64[n])``,
+    ``key_rows`` the rows of the ids at k."""
+    T = offsets.size
+    starts = np.searchsorted(rows.frame, keys + offsets[0], side="left")
+    ends = np.searchsorted(rows.frame, keys, side="right")
+    for k, a, b in zip(keys.tolist(), starts.tolist(), ends.tolist()):
+        fr, ident = rows.frame[a:b], rows.ids[a:b]
+        at_key = np.flatnonzero(fr == k)
+        ids = ident[at_key]
+        wf = k + offsets
+        sel = np.flatnonzero(np.isin(fr, wf) & np.isin(ident, ids))
+        t = np.searchsorted(wf, fr[sel])
+        i = np.searchsorted(ids, ident[sel])
+        B = np.full((ids.size, T, 4), np.nan, np.float32)
+        P = np.zeros((ids.size, T), bool)
+        S = np.full((ids.size, T), np.nan, np.float32)
+        B[i, t] = rows.boxes[a:b][sel]
+        P[i, t] = True
+        S[i, t] = rows.scores[a:b][sel]
+        yield wf, ids, B, P, S, a + at_key
+
+
+def _check_window_params(**values) -> None:
+    for name, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise ValueError(f"{name}: expected a positive int, got {v!r}")
+
+
+def window_samples(
+    sequence: str,
+    labels: BoxRows,
+    detections: BoxRows | None = None,
+    *,
+    last_frame: int,
+    box_source: str = "gt",
+    label_detections: bool = False,
+    image_size: tuple[float, float] = IMAGE_SIZE,
+    wrap: bool = True,
+    fps: float | None = FPS,
+    source: str = "jrdb",
+    max_cluster_stat: int | None = None,
+    window_frames: int = WINDOW_FRAMES,
+    stride: int = STRIDE,
+    key_every: int = KEY_EVERY,
+) -> list[Sample]:
+    """The samples of one sequence, one per key frame (see the module doc), from its boxes
+    in memory; :func:`load_jrdb` calls it after reading the files.
+
+    Args:
+        sequence: the sequence name.
+        labels: the labelled people (``groups`` their ``cluster_ID``, ``no_eval``,
+            ``cluster_stat``).
+        detections: the tracked detections; needed for ``box_source="detections"``.
+        last_frame: the last frame of the sequence; key frames are ``key_every,
+            2 key_every, ...`` up to it, empty ones included.
+        box_source: ``"gt"`` (the ground-truth people and their labelled boxes) or
+            ``"detections"`` (the tracks present at the key frame, groups -1).
+        label_detections: with ``box_source="detections"``, label each track with its
+            ``detections.groups`` at the key frame (-1s become singletons), renumbered 0, 1, ...
+        image_size, wrap, fps, source: of the windows (pixels; the GT filter uses
+            ``image_size``).
+        max_cluster_stat: the GT filter's ``cluster_stat`` bound (:func:`gt_mask`).
+        window_frames, stride, key_every: window frames ``k - stride (window_frames - 1),
+            ..., k`` and key-frame spacing.
+
+    Returns:
+        Samples in key-frame order; ``gt`` the key frame's ground truth sorted by person id
+        (xyxy pixels, groups numbered 0, 1, ... in that order, scores 1). With
+        ``box_source="gt"`` the window's people are exactly those.
+    """
+    if box_source not in BOX_SOURCES:
+        raise ValueError(f"box_source: expected one of {BOX_SOURCES}, got {box_source!r}")
+    _check_window_params(window_frames=window_frames, stride=stride, key_every=key_every)
+    if max_cluster_stat is not None and (isinstance(max_cluster_stat, bool) or not isinstance(max_cluster_stat, int)):
+        raise ValueError(f"max_cluster_stat: expected an int or None, got {max_cluster_stat!r}")
+    if box_source == "detections" and detections is None:
+        raise ValueError("detections: needed for box_source='detections'")
+    labels = _valid_sorted(labels, f"{sequence}: labels")
+    is_gt = gt_mask(labels, image_size, max_cluster_stat)
+    keys = np.arange(key_every, int(last_frame) + 1, key_every, dtype=np.int64)
+    offsets = stride * (np.arange(window_frames, dtype=np.int64) - (window_frames - 1))
+    common = dict(image_size=image_size, wrap=wrap, units="pixels", fps=fps, source=source, sequence=sequence)
+    det_windows = None
+    if box_source == "detections":
+        detections = _valid_sorted(detections, f"{sequence}: detections")
+        det_windows = _windows(detections, keys, offsets)
+    out: list[Sample] = []
+    for wf, ids, B, P, S, rows in _windows(labels, keys, offsets):
+        sel = is_gt[rows]
+        gids = ids[sel]
+        groups = canonical_labels(labels.groups[rows][sel]) if sel.any() else np.zeros(0, np.int64)
+        gt = KeyFrameBoxes(
+            sequence=sequence,
+            key_frame=int(wf[-1]),
+            boxes=labels.boxes[rows][sel].astype(np.float32),
+            groups=groups,
+            scores=np.ones(gids.size, np.float32),
+            person_ids=gids,
+        )
+        if det_windows is None:
+            window = TrackWindow(boxes=B[sel], present=P[sel], person_ids=gids, frames=wf, groups=groups, scores=S[sel], **common)
+        else:
+            wf, ids, B, P, S, drows = next(det_windows)
+            track_groups = None
+            if label_detections:
+                track_groups = detections.groups[drows]
+                lone = track_groups < 0
+                track_groups[lone] = track_groups.max(initial=0) + 1 + np.arange(int(lone.sum()))
+                track_groups = canonical_labels(track_groups) if track_groups.size else track_groups
+            window = TrackWindow(boxes=B, present=P, person_ids=ids, frames=wf, groups=track_groups, scores=S, **common)
+        out.append(Sample(window=window, gt=gt))
+    return out
+
+
+def _xyxy(xywh: np.ndarray) -> np.ndarray:
+    """``float64[m, 4]`` xyxy of ``(x, y, w, h)`` boxes ``float[m, 4]``."""
+    b = np.asarray(xywh, np.float64).reshape(-1, 4)
+    return np.concatenate([b[:, :2], b[:, :2] + b[:, 2:]], axis=1)
+
+
+def _label_rows(frames: Mapping[int, Sequence[JRDBPerson]]) -> BoxRows:
+    people = [(f, p) for f in sorted(frames) for p in frames[f]]
+    return BoxRows(
+        frame=np.array([f for f, _ in people], np.int64),
+        ids=np.array([p.label_id for _, p in people], np.int64),
+        boxes=_xyxy([p.box_xywh for _, p in people]),
+        groups=np.array([p.cluster_id for _, p in people], np.int64),
+        no_eval=np.array([p.no_eval for _, p in people], bool),
+        cluster_stat=np.array([p.cluster_stat for _, p in people], np.int64),
+    )
+
+
+def _detection_rows(frames: Mapping[int, Sequence[JRDBDetection]]) -> BoxRows:
+    dets = [(f, d) for f in sorted(frames) for d in frames[f]]
+    return BoxRows(
+        frame=np.array([f for f, _ in dets], np.int64),
+        ids=np.array([d.label_id for _, d in dets], np.int64),
+        boxes=_xyxy([d.box_xywh for _, d in dets]),
+        scores=np.array([d.score for _, d in dets], np.float32),
     )
 
 
@@ -526,9 +902,9 @@ def load_jrdb(
     split: str = "all",
     box_source: str = "gt",
     max_cluster_stat: int | None = None,
-    window_frames: int = 16,
-    stride: int = 2,
-    key_every: int = 15,
+    window_frames: int = WINDOW_FRAMES,
+    stride: int = STRIDE,
+    key_every: int = KEY_EVERY,
     progress: bool = False,
 ) -> list[Sample]:
     """Load JRDB-Act (or a root in its format) as detector windows; see the module doc.
@@ -545,15 +921,14 @@ def load_jrdb(
         progress: show a tqdm progress bar over sequences.
 
     Returns:
-        Samples sorted by (sequence, key frame): ``window`` ``pixels`` on the 3760 x 480
-        panorama with ``wrap=True``, ``fps`` 15, ``source="jrdb"``; ``gt`` the filtered
-        ground-truth boxes of the key frame (xyxy pixels, groups from ``cluster_ID``, scores 1).
+        Samples sorted by (sequence, key frame) (:func:`window_samples`): ``window``
+        ``pixels`` on the 3760 x 480 panorama with ``wrap=True``, ``fps`` 15,
+        ``source="jrdb"``; ``gt`` the filtered ground-truth boxes of the key frame (xyxy
+        pixels, groups from ``cluster_ID``, scores 1).
     """
     if box_source not in BOX_SOURCES:
         raise ValueError(f"box_source: expected one of {BOX_SOURCES}, got {box_source!r}")
-    for name, v in (("window_frames", window_frames), ("stride", stride), ("key_every", key_every)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise ValueError(f"{name}: expected a positive int, got {v!r}")
+    _check_window_params(window_frames=window_frames, stride=stride, key_every=key_every)
     if max_cluster_stat is not None and (isinstance(max_cluster_stat, bool) or not isinstance(max_cluster_stat, int)):
         raise ValueError(f"max_cluster_stat: expected an int or None, got {max_cluster_stat!r}")
     sequences = jrdb_sequences(root, split)
@@ -570,37 +945,19 @@ def load_jrdb(
         from tqdm.auto import tqdm
 
         iterator = tqdm(sequences, desc="jrdb", unit="seq", disable=None)
-    offsets = stride * np.arange(-(window_frames - 1), 1, dtype=np.int64)
     samples: list[Sample] = []
-    for name, lpath, d in iterator:
+    for name, lpath, _ in iterator:
         labels = read_jrdb_labels(lpath)
-        if box_source == "detections":
-            dets = read_jrdb_detections(det_files[name])
-            table = {f: _frame_arrays(recs) for f, recs in dets.items()}
-        else:
-            table = {f: _frame_arrays(recs) for f, recs in labels.items()}
-        last = max(labels, default=-1)
-        for k in range(key_every, last + 1, key_every):
-            gt_people = _gt_people(labels.get(k, []), max_cluster_stat)
-            gt_ids = np.array([p.label_id for p in gt_people], np.int64)
-            gt_groups = _canonical([p.cluster_id for p in gt_people])
-            gt_boxes = np.array([p.box_xywh for p in gt_people], np.float64).reshape(-1, 4)
-            gt_boxes = np.concatenate([gt_boxes[:, :2], gt_boxes[:, :2] + gt_boxes[:, 2:]], axis=1)
-            if box_source == "gt":
-                order = np.argsort(gt_ids, kind="stable")
-                gt_boxes, gt_groups, gt_ids = gt_boxes[order], _canonical(gt_groups[order]), gt_ids[order]
-                window = _track_window(gt_ids, k + offsets, table, gt_groups, name)
-            else:
-                key = table.get(k)
-                nodes = key.ids if key is not None else np.zeros(0, np.int64)
-                window = _track_window(nodes, k + offsets, table, None, name)
-            gt = KeyFrameBoxes(
-                sequence=name,
-                key_frame=k,
-                boxes=gt_boxes,
-                groups=gt_groups,
-                scores=np.ones(len(gt_people), np.float32),
-                person_ids=gt_ids,
-            )
-            samples.append(Sample(window=window, gt=gt))
+        detections = _detection_rows(read_jrdb_detections(det_files[name])) if box_source == "detections" else None
+        samples += window_samples(
+            name,
+            _label_rows(labels),
+            detections,
+            last_frame=max(labels, default=-1),
+            box_source=box_source,
+            max_cluster_stat=max_cluster_stat,
+            window_frames=window_frames,
+            stride=stride,
+            key_every=key_every,
+        )
     return samples

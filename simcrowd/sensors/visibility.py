@@ -25,12 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from groupdet.datasets.jrdb import OCCLUSION_TAGS  # indexed by the ``occlusion`` code (0 = least occluded)
+
 from .cameras import Projection
 
 __all__ = ["OCCLUSION_TAGS", "VisibilityConfig", "Visibility", "visibility", "occlusion_tags", "frame_blocks"]
-
-#: JRDB occlusion attribute values, indexed by the ``occlusion`` code (0 = least occluded).
-OCCLUSION_TAGS = ("Fully_visible", "Mostly_visible", "Severely_occluded", "Fully_occluded")
 
 
 @dataclass(frozen=True)

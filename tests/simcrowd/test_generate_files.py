@@ -1,4 +1,4 @@
-"""Dataset files from sensed sequences: JRDB-Act round trip, MOTChallenge rows."""
+"""Dataset files from sensed sequences: JRDB-Act label content, MOTChallenge rows, determinism."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from sensor_crowd import walking_crowd
 
-from groupdet.datasets.jrdb import load_jrdb, read_jrdb_labels
+from groupdet.datasets.jrdb import label_path, read_jrdb_labels
 from simcrowd.dataset import mot_rows, sequence_files, write_sequence
-from simcrowd.sensors import recording_samples, sense, sensor_config_from_dict, sensor_rng
+from simcrowd.sensors import sense, sensor_config_from_dict, sensor_rng
 
 
 @pytest.fixture(scope="module")
@@ -18,35 +18,10 @@ def recording():
     return sense(walking_crowd(91, seed=0, units=8), sensor_config_from_dict({"noise": "jrdb-like"}), sensor_rng(4), "walk_0001")
 
 
-def _same_samples(a, b):
-    assert len(a) == len(b)
-    for x, y in zip(a, b):
-        wa, wb = x.window, y.window
-        assert wa.key_frame == wb.key_frame
-        np.testing.assert_array_equal(wa.person_ids, wb.person_ids)
-        np.testing.assert_array_equal(wa.frames, wb.frames)
-        np.testing.assert_array_equal(wa.present, wb.present)
-        np.testing.assert_array_equal(wa.boxes, wb.boxes)
-        np.testing.assert_array_equal(wa.scores, wb.scores)
-        np.testing.assert_array_equal(wa.groups, wb.groups)
-        assert wa.wrap == wb.wrap and wa.image_size == wb.image_size and wa.fps == wb.fps
-        np.testing.assert_array_equal(x.gt.boxes, y.gt.boxes)
-        np.testing.assert_array_equal(x.gt.groups, y.gt.groups)
-        np.testing.assert_array_equal(x.gt.person_ids, y.gt.person_ids)
-
-
-@pytest.mark.parametrize("boxes", ["gt", "detections"])
-def test_jrdb_files_read_back_unchanged(recording, tmp_path, boxes):
-    write_sequence(recording, tmp_path)
-    back = load_jrdb(tmp_path, box_source=boxes)
-    mine = recording_samples(recording, boxes)
-    assert sum(s.window.n for s in mine) > 20
-    _same_samples(mine, back)
-
-
 def test_label_file_content(recording, tmp_path):
     write_sequence(recording, tmp_path, formats=("jrdb",))
-    path = tmp_path / "labels" / "labels_2d_stitched" / "walk_0001.json"
+    path = label_path(tmp_path, "walk_0001")
+    assert path == tmp_path / "labels" / "labels_2d_stitched" / "walk_0001.json"
     doc = json.loads(path.read_text())
     assert sorted(doc["labels"]) == [f"{f:06d}.jpg" for f in range(91)]  # every frame, 15 fps
     labels = read_jrdb_labels(path)

@@ -1,4 +1,4 @@
-"""JRDB-Act label/detection files: writers, reader, windows, filters, splits and errors."""
+"""JRDB-Act label/detection files: reader, windows, GT filters, the in-memory builder, splits and errors."""
 
 import json
 from pathlib import Path
@@ -11,21 +11,21 @@ from groupdet.datasets.jrdb import (
     TEST_SEQUENCES,
     TRAIN_SEQUENCES,
     VAL_SEQUENCES,
-    JRDBDetection,
-    JRDBPerson,
+    BoxRows,
     detection_path,
+    gt_mask,
+    inside_image,
     label_path,
     load_jrdb,
     read_jrdb_detections,
     read_jrdb_labels,
-    write_jrdb_detections,
-    write_jrdb_labels,
+    window_samples,
 )
 from groupdet.errors import DataError
 
 
 def person(pid, box, cluster, no_eval=False, stat=1):
-    """A label entry written by hand in the layout of jrdb-act.md."""
+    """A label entry written by hand in the layout of docs/jrdb-act.md."""
     return {
         "label_id": f"pedestrian:{pid}",
         "box": list(box),
@@ -59,37 +59,6 @@ def hand_sequence(n_frames=46):
         ppl.append(person(7, (60 + f, 200, 40, 100), 5, stat=3))
         labels[f"{f:06d}.jpg"] = ppl
     return {"labels": labels}
-
-
-def test_writer_writes_the_documented_layout(tmp_path):
-    p = tmp_path / "seq.json"
-    rec = JRDBPerson(
-        label_id=3, box_xywh=(1.5, 2, 30, 60), occlusion="Mostly_visible", truncated=False, no_eval=False,
-        cluster_id=5, cluster_stat=1, action_label={"walking": 1}, social_activity={"walking": 1},
-    )  # fmt: skip
-    write_jrdb_labels(p, {7: [rec], 0: [person(4, (10, 20, 30, 40), 2, no_eval=True)]})
-    doc = json.loads(p.read_text())
-    assert list(doc["labels"]) == ["000000.jpg", "000007.jpg"]
-    assert doc["labels"]["000007.jpg"] == [person(3, (1.5, 2, 30, 60), 5)]
-    assert doc["labels"]["000000.jpg"] == [person(4, (10, 20, 30, 40), 2, no_eval=True)]
-    assert read_jrdb_labels(p) == {0: [JRDBPerson(4, (10, 20, 30, 40), "Mostly_visible", False, True, 2, 1,
-                                                  {"walking": 1}, {"walking": 1})], 7: [rec]}  # fmt: skip
-    d = tmp_path / "det.json"
-    write_jrdb_detections(d, {15: [JRDBDetection(8, (1, 2, 3, 4), 0.75)]})
-    assert json.loads(d.read_text()) == {
-        "detections": {"000015.jpg": [{"box": [1, 2, 3, 4], "score": 0.75, "label_id": "person:8"}]}
-    }
-    assert read_jrdb_detections(d) == {15: [JRDBDetection(8, (1.0, 2.0, 3.0, 4.0), 0.75)]}
-    assert not list(tmp_path.glob(".*tmp"))  # atomic: no temp files left
-
-
-def test_writer_rejects_bad_entries_and_keeps_the_old_file(tmp_path):
-    p = tmp_path / "seq.json"
-    write_jrdb_labels(p, {0: []})
-    before = p.read_text()
-    with pytest.raises(DataError, match="field 'box'"):
-        write_jrdb_labels(p, {0: [JRDBPerson(1, (0, 0, float("nan"), 1))]})
-    assert p.read_text() == before
 
 
 def test_windows_filters_and_gaps(tmp_path):
@@ -255,25 +224,115 @@ def test_malformed_files(tmp_path):
         read_jrdb_detections(d)
 
 
-def test_round_trip_of_records(tmp_path):
-    rng = np.random.default_rng(3)
-    frames = {}
-    for f in range(0, 31):
-        frames[f] = [
-            JRDBPerson(
-                label_id=int(i), box_xywh=tuple(float(v) for v in rng.uniform(1, 400, 4)),
-                occlusion=["Fully_visible", "Severely_occluded"][i % 2], truncated=bool(i % 3 == 0),
-                no_eval=bool(i == 4), cluster_id=int(i // 2), cluster_stat=int(rng.integers(0, 4)),
-            )
-            for i in range(6)
-        ]  # fmt: skip
-    p = label_path(tmp_path, "rt")
-    write_jrdb_labels(p, frames)
-    assert read_jrdb_labels(p) == frames
-    samples = load_jrdb(tmp_path)
-    assert [s.window.key_frame for s in samples] == [15, 30]
-    assert samples[0].window.person_ids.tolist() == [0, 1, 2, 3, 5]
-    np.testing.assert_array_equal(samples[0].window.groups, [0, 0, 1, 1, 2])
-    x, y, w, h = frames[15][5].box_xywh
-    np.testing.assert_allclose(samples[0].window.boxes[4, -1], [x, y, x + w, y + h], rtol=1e-6)
-    assert IMAGE_SIZE == (3760, 480)
+# ----------------------------------------------------------------------------- in memory
+def _rows_of(doc, top_key, shuffle_seed):
+    """BoxRows straight from a JSON document (not through the reader), rows shuffled."""
+    rows = []
+    for key, entries in doc[top_key].items():
+        for e in entries:
+            x, y, w, h = e["box"]
+            rows.append((int(key[:6]), int(e["label_id"].split(":")[1]), [x, y, x + w, y + h], e.get("score", 1.0),
+                         e.get("social_group", {}).get("cluster_ID", -1), e.get("attributes", {}).get("no_eval", False),
+                         e.get("social_group", {}).get("cluster_stat", 0)))  # fmt: skip
+    rows = [rows[i] for i in np.random.default_rng(shuffle_seed).permutation(len(rows))]
+    f, i, b, s, g, ne, cs = zip(*rows)
+    return BoxRows(frame=f, ids=i, boxes=np.array(b, np.float64), scores=s, groups=g, no_eval=ne, cluster_stat=cs)
+
+
+def _same_samples(a, b):
+    assert [s.window.key_frame for s in a] == [s.window.key_frame for s in b] and a
+    for x, y in zip(a, b):
+        for name in ("person_ids", "frames", "present", "boxes", "scores", "groups"):
+            np.testing.assert_array_equal(getattr(x.window, name), getattr(y.window, name), err_msg=name)
+        for name in ("boxes", "groups", "person_ids", "scores"):
+            np.testing.assert_array_equal(getattr(x.gt, name), getattr(y.gt, name), err_msg=f"gt.{name}")
+        assert (x.window.image_size, x.window.wrap, x.window.fps, x.window.source, x.window.sequence) == (
+            y.window.image_size, y.window.wrap, y.window.fps, y.window.source, y.window.sequence)  # fmt: skip
+
+
+@pytest.mark.parametrize("box_source", ["gt", "detections"])
+@pytest.mark.parametrize("max_cluster_stat", [None, 2])
+def test_in_memory_builder_gives_the_file_readers_samples(tmp_path, box_source, max_cluster_stat):
+    doc = hand_sequence()
+    dets = {
+        f"{f:06d}.jpg": [{"box": [101 + f, 201, 40, 100], "score": 0.9, "label_id": "person:40"}]
+        + ([{"box": [3745, 200, 40, 100], "score": 0.5, "label_id": "person:41"}] if f % 4 else [])
+        for f in range(46)
+    }
+    write_json(label_path(tmp_path, "hand-0"), doc)
+    write_json(detection_path(tmp_path, "hand-0"), {"detections": dets})
+    from_files = load_jrdb(tmp_path, box_source=box_source, max_cluster_stat=max_cluster_stat)
+    in_memory = window_samples(
+        "hand-0", _rows_of(doc, "labels", 0), _rows_of({"detections": dets}, "detections", 1), last_frame=45,
+        box_source=box_source, max_cluster_stat=max_cluster_stat,
+    )  # fmt: skip
+    _same_samples(in_memory, from_files)
+    assert sum(s.window.n for s in in_memory) >= 6
+
+
+def _filter_rows():
+    """Key frame 15: people 1..9, each dropped by one filter or kept."""
+    W, H = IMAGE_SIZE
+    boxes = {
+        1: [100, 100, 140, 200],  # kept
+        2: [200, 100, 240, 200],  # no_eval
+        3: [-1, 100, 39, 200],  # x1 < 0
+        4: [3740, 100, 3780, 200],  # x2 > W (across the seam)
+        5: [300, -1, 340, 99],  # y1 < 0
+        6: [400, 400, 440, H + 0.5],  # y2 > H
+        7: [500, 100, 600, 200],  # cluster_stat 3
+        8: [0, 0, W, H],  # kept: exactly the image
+        9: [700, 100, 740, 200],  # kept: cluster_stat 2
+    }
+    ids = list(boxes)
+    return BoxRows(
+        frame=[15] * len(ids),
+        ids=ids,
+        boxes=np.array([boxes[i] for i in ids], np.float64),
+        groups=[1, 1, 2, 2, 3, 3, 1, 4, 1],
+        no_eval=[i == 2 for i in ids],
+        cluster_stat=[3 if i == 7 else 2 if i == 9 else 0 for i in ids],
+    )
+
+
+def test_gt_filters_each_drop_their_people():
+    rows = _filter_rows()
+    assert rows.ids[gt_mask(rows)].tolist() == [1, 7, 8, 9]
+    assert rows.ids[gt_mask(rows, max_cluster_stat=2)].tolist() == [1, 8, 9]
+    assert rows.ids[gt_mask(rows, max_cluster_stat=3)].tolist() == [1, 7, 8, 9]
+    assert rows.ids[inside_image(rows.boxes)].tolist() == [1, 2, 7, 8, 9]
+    # A smaller image: only what fits in 450 x 480 stays inside.
+    assert rows.ids[inside_image(rows.boxes, (450, 480))].tolist() == [1, 2]
+    # Zero width or height is never inside.
+    assert not inside_image(np.array([[10, 10, 10, 20], [10, 10, 20, 10]], float)).any()
+    (s,) = window_samples("f", rows, last_frame=15, max_cluster_stat=2)
+    assert s.gt.person_ids.tolist() == s.window.person_ids.tolist() == [1, 8, 9]
+    np.testing.assert_array_equal(s.gt.groups, [0, 1, 0])
+    # With detections as input, the gt is filtered the same way.
+    dets = BoxRows(frame=[15, 15], ids=[30, 31], boxes=np.array([[5, 5, 50, 50], [3700, 5, 3800, 50]], float), scores=[0.5, 0.25])
+    (d,) = window_samples("f", rows, dets, last_frame=15, box_source="detections")
+    assert d.gt.person_ids.tolist() == [1, 7, 8, 9]
+    assert d.window.person_ids.tolist() == [30, 31] and d.window.key_scores.tolist() == [0.5, 0.25]
+    np.testing.assert_array_equal(d.window.groups, -1)
+
+
+def test_label_detections_and_builder_errors():
+    rows = _filter_rows()
+    dets = BoxRows(
+        frame=[14, 15, 15, 15, 15, 15], ids=[30, 30, 31, 32, 33, 34], boxes=np.array([[5, 5, 50, 50]] * 6, float),
+        groups=[7, 7, -1, 4, -1, 4],
+    )  # fmt: skip
+    (d,) = window_samples("f", rows, dets, last_frame=16, box_source="detections", label_detections=True)
+    # Tracks 31 and 33 have no person behind them: a group each; the others keep theirs, renumbered.
+    assert d.window.groups.tolist() == [0, 1, 2, 3, 2]
+    (u,) = window_samples("f", rows, dets, last_frame=16, box_source="detections")
+    assert u.window.groups.tolist() == [-1] * 5
+    assert u.window.present[0, -2:].tolist() == [False, True]  # frame 14 is not a window frame
+    with pytest.raises(ValueError, match="detections: needed"):
+        window_samples("f", rows, last_frame=15, box_source="detections")
+    twice = BoxRows(frame=[15, 15], ids=[1, 1], boxes=np.array([[0, 0, 1, 1]] * 2, float))
+    with pytest.raises(ValueError, match="f: labels: id 1 has two boxes in frame 15"):
+        window_samples("f", twice, last_frame=15)
+    # Boxes without area are absent, not an error.
+    flat = BoxRows(frame=[15, 15], ids=[1, 2], boxes=np.array([[0, 0, 0, 1], [0, 0, 1, 1]], float))
+    assert window_samples("f", flat, last_frame=15)[0].window.person_ids.tolist() == [2]

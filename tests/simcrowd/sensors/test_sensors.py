@@ -19,7 +19,6 @@ from simcrowd.sensors import (
     VisibilityConfig,
     noise_from_dict,
     preset,
-    recording_samples,
     sense,
     sensor_config_from_dict,
     sensor_rng,
@@ -274,19 +273,6 @@ def test_false_positives_without_people():
     assert len(rec.gt) == 0 and len(d) > 50
     assert np.all(d.person_id == -1) and np.all(d.score <= 0.4)
     assert np.all(d.boxes[:, 3] <= 480) and np.all(d.boxes[:, 0] < 3760)
-
-
-def test_recording_samples_shapes_and_labels():
-    rec = sense(walking_crowd(61), sensor_config_from_dict({"noise": "jrdb-like"}), sensor_rng(0), "s")
-    gt = recording_samples(rec, "gt")
-    assert [s.window.key_frame for s in gt] == [15, 30, 45, 60]
-    w = gt[-1].window
-    assert w.T == 16 and w.frames.tolist() == list(range(30, 61, 2)) and w.labelled and w.wrap
-    np.testing.assert_array_equal(w.key_boxes, gt[-1].gt.boxes)
-    det = recording_samples(rec, "detections")
-    assert all(not s.window.labelled for s in det)
-    lab = recording_samples(rec, "detections", label_detections=True)
-    assert all(s.window.labelled for s in lab)
 
 
 def test_camera_render_draws_group_colours_and_the_seam():
