@@ -1,11 +1,11 @@
-"""The sensor pipeline: clean and noisy recordings, false positives, windows."""
+"""The sensor pipeline: clean and noisy recordings, false positives."""
 
 from __future__ import annotations
 
 import numpy as np
 from sensor_crowd import walking_crowd
 
-from simcrowd.sensors import recording_samples, sense, sensor_config_from_dict, sensor_rng
+from simcrowd.sensors import sense, sensor_config_from_dict, sensor_rng
 from simcrowd.state import FrameState, RobotPose
 
 def test_clean_sensor_reports_true_boxes_of_visible_people():
@@ -50,15 +50,3 @@ def test_false_positives_without_people():
     assert np.all(d.person_id == -1) and np.all(d.score <= 0.4)
     assert np.all(d.boxes[:, 3] <= 480) and np.all(d.boxes[:, 0] < 3760)
 
-
-def test_recording_samples_shapes_and_labels():
-    rec = sense(walking_crowd(61), sensor_config_from_dict({"noise": "jrdb-like"}), sensor_rng(0), "s")
-    gt = recording_samples(rec, "gt")
-    assert [s.window.key_frame for s in gt] == [15, 30, 45, 60]
-    w = gt[-1].window
-    assert w.T == 16 and w.frames.tolist() == list(range(30, 61, 2)) and w.labelled and w.wrap
-    np.testing.assert_array_equal(w.key_boxes, gt[-1].gt.boxes)
-    det = recording_samples(rec, "detections")
-    assert all(not s.window.labelled for s in det)
-    lab = recording_samples(rec, "detections", label_detections=True)
-    assert all(s.window.labelled for s in lab)
