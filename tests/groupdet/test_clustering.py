@@ -77,9 +77,24 @@ def test_tiny_inputs():
 
 
 def test_eigengap_respects_max_k():
-    a = np.eye(6)  # six singletons: eigengap says 6
+    # Four blocks of three in two pairs (0.9 within a block, 0.1 within a pair, 0 across):
+    # normalized eigenvalues 1, 1, 0.806, 0.806, 0.032 x 8. The largest gap is after the
+    # fourth (k = 4); with k capped below 4 the largest gap left is after the second.
+    lab = np.repeat(np.arange(4), 3)
+    a = np.where(lab[:, None] == lab[None], 0.9, np.where(lab[:, None] // 2 == lab[None] // 2, 0.1, 0.0))
+    np.fill_diagonal(a, 1.0)
+    assert eigengap_k(a) == 4
+    assert [eigengap_k(a, max_k=m) for m in range(1, 13)] == [1, 2, 2] + [4] * 9
+    assert eigengap_k(a, max_k=0) == 1 and eigengap_k(a, max_k=99) == 4  # clipped to [1, n]
+    assert spectral_clustering(a, k=eigengap_k(a, max_k=3)).tolist() == [0] * 6 + [1] * 6
+
+
+def test_eigengap_on_singletons_and_its_tie_rule():
+    # Six singletons: every normalized eigenvalue is 1, the only gap is after the sixth.
+    a = np.eye(6)
     assert eigengap_k(a) == 6
-    assert eigengap_k(a, max_k=3) <= 3
+    # Capped below 6 every gap considered is 0: among equal gaps the smallest k wins.
+    assert [eigengap_k(a, max_k=m) for m in range(1, 8)] == [1, 1, 1, 1, 1, 6, 6]
 
 
 def test_bad_affinity_is_rejected():

@@ -63,7 +63,11 @@ def test_choose_k_modes():
     assert choose_k(a, -4.0, "count") == 1
     assert choose_k(a, 99.0, "count") == 4
     assert choose_k(a, 0.0, "components") == 3  # {0, 1}, {2}, {3}
-    assert choose_k(a, 0.0, "eigengap") in (1, 2, 3, 4)
+    # Normalized eigenvalues 1, 0.864, 0.826, 0.024: the largest gap is after the third.
+    assert choose_k(a, 0.0, "eigengap") == 3
+    assert choose_k(a, 99.0, "eigengap") == 3  # the count is not read
+    assert choose_k(np.eye(5), 1.0, "eigengap") == 5 and choose_k(np.ones((5, 5)), 5.0, "eigengap") == 1
+    assert choose_k(np.ones((1, 1)), 3.0, "eigengap") == 1 and choose_k(np.ones((0, 0)), 3.0, "count") == 0
 
 
 def test_load_detector_from_path_and_spec_suffix(tmp_path):

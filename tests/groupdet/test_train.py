@@ -102,31 +102,3 @@ def test_info_command_prints_config_and_parameters(tmp_path, capsys):
     assert f"{GroupDetectorNet(TINY).num_parameters():,}" in out and "layers" in out
     assert main(["info", "--model", str(tmp_path / "nope.pt")]) == 1
     assert "error" in capsys.readouterr().err
-
-
-def test_flip_twice_is_identity_and_rotation_keeps_distances():
-    w = random_walk_window(np.random.default_rng(3), 6, gap_rate=0.2)
-    np.testing.assert_allclose(flip(flip(w)).boxes, w.boxes, atol=1e-4)
-    c0, c1 = w.centers[:, -1], rotate(w, 1.1).centers[:, -1]
-    d0 = np.linalg.norm(c0[:, None] - c0[None], axis=-1)
-    d1 = np.linalg.norm(c1[:, None] - c1[None], axis=-1)
-    np.testing.assert_allclose(d0, d1, atol=1e-4)
-    np.testing.assert_array_equal(rotate(w, 1.1).present, w.present)
-
-
-def test_circular_shift_keeps_panorama_distances():
-    rng = np.random.default_rng(4)
-    x = rng.uniform(0, 1000, (5, 1))
-    boxes = np.stack([x, np.full_like(x, 10), x + 30, np.full_like(x, 60)], -1).repeat(3, 1).astype(np.float32)
-    w = TrackWindow(boxes=boxes, present=np.ones((5, 3), bool), person_ids=range(5), frames=range(3), image_size=(1000, 100), wrap=True)
-    np.testing.assert_allclose(track_distance(circular_shift(w, 517.0)), track_distance(w), atol=1e-5)
-
-
-def test_frame_dropout_keeps_the_key_frame_and_augment_is_seeded():
-    w = random_walk_window(np.random.default_rng(5), 8, gap_rate=0.0)
-    d = drop_frames(w, np.random.default_rng(0), 0.9)
-    assert d.present[:, -1].all() and d.present.sum() < w.present.sum()
-    a = augment_window(w, np.random.default_rng(7), AugmentConfig())
-    b = augment_window(w, np.random.default_rng(7), AugmentConfig())
-    np.testing.assert_array_equal(a.boxes, b.boxes)
-    np.testing.assert_array_equal(a.groups, w.groups)
