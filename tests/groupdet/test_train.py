@@ -1,5 +1,6 @@
-"""Training: runs, keeps the best checkpoint, is reproducible and resumable; checkpoints
-fail loudly; augmentations keep what they must."""
+"""Training: runs, keeps the best checkpoint, is reproducible and resumable; the loss falls
+on a fixed batch and a trained net groups held-out windows far better than the untrained one;
+checkpoints fail loudly."""
 
 import json
 
@@ -7,16 +8,16 @@ import numpy as np
 import pytest
 import torch
 
-from groupdet.augment import AugmentConfig, augment_window, circular_shift, drop_frames, flip, rotate
+from groupdet.augment import AugmentConfig
 from groupdet.checkpoint import load_checkpoint, save_checkpoint
 from groupdet.cli import main
 from groupdet.distance import track_distance
 from groupdet.errors import GroupdetError
-from groupdet.losses import LossConfig
+from groupdet.losses import LossConfig, detector_loss
 from groupdet.nn import DetectorConfig, GroupDetectorNet
-from groupdet.nn.synthetic import random_walk_window, random_walk_windows
-from groupdet.train import TrainConfig, TrainingSet, train
-from groupdet.tracks import TrackWindow
+from groupdet.nn.features import collate
+from groupdet.nn.synthetic import random_walk_windows
+from groupdet.train import TrainConfig, TrainingSet, build_net, train, validate
 
 TINY = DetectorConfig(dim=8, heads=2, layers=2, lstm_hidden=8)
 FAST = TrainConfig(epochs=2, lr=3e-3, batch_size=8, loss=LossConfig(bce=1.0, eig=0.01, count=0.01))
@@ -45,9 +46,49 @@ def test_training_writes_checkpoints_and_is_reproducible(tmp_path, data):
     ck = load_checkpoint(r1.best_path)
     assert ck.provenance["note"] == "t" and ck.provenance["train_config"]["lr"] == FAST.lr
     assert ck.training is None and load_checkpoint(r1.last_path).training is not None
-    # training changed the weights
-    fresh = GroupDetectorNet(TINY).state_dict()
-    assert any(not torch.equal(fresh[k], w1[k]) for k in ("affinity_mlp.0.weight", "encoder.lstm.weight_ih_l0"))
+
+
+NO_AUGMENT = AugmentConfig(flip=0.0, rotate=0.0, shift=0.0, jitter=0.0, dropout=0.0)
+
+
+def test_the_loss_falls_on_a_fixed_batch(tmp_path):
+    # Eight windows, batch size 8, no augmentation: every epoch is one step on the same
+    # batch, and the epoch's loss is the loss before that step.
+    rng = np.random.default_rng(0)
+    tr, va = random_walk_windows(rng, 8, (3, 8)), random_walk_windows(rng, 2, (3, 8))
+    cfg = TrainConfig(epochs=6, lr=1e-2, batch_size=8, augment=NO_AUGMENT, loss=FAST.loss)
+    res = train(TINY, [TrainingSet("syn", tr)], va, cfg, tmp_path, progress=False)
+    total = [h["loss"]["total"] for h in res.history]
+    bce = [h["loss"]["bce"] for h in res.history]
+    assert all(b < a for a, b in zip(total, total[1:])), total
+    assert all(b < a for a, b in zip(bce, bce[1:])), bce
+    assert total[-1] < 0.9 * total[0], total
+
+
+def _group_f1(net, windows, k_mode):
+    return validate(net.eval(), windows)[k_mode]["group_match"]["2/3"]["f1"]
+
+
+def test_training_learns_to_group_held_out_windows(tmp_path):
+    # Separable synthetic windows (groups walk together, singletons alone): a few seconds of
+    # training take held-out group F1 at T = 2/3 from near 0 (the same net untrained) to
+    # above 0.8, and lower the held-out loss.
+    rng = np.random.default_rng(0)
+    tr, va = random_walk_windows(rng, 48, (4, 10)), random_walk_windows(rng, 8, (4, 10))
+    held_out = random_walk_windows(np.random.default_rng(99), 30, (4, 10))
+    cfg = TrainConfig(epochs=6, lr=1e-2, batch_size=8, loss=FAST.loss, k_mode="count")
+    res = train(TINY, [TrainingSet("syn", tr)], va, cfg, tmp_path, progress=False)
+    trained, untrained = load_checkpoint(res.best_path).build(), build_net(TINY, cfg.seed)
+    f1_trained, f1_untrained = _group_f1(trained, held_out, "count"), _group_f1(untrained, held_out, "count")
+    assert f1_untrained < 0.2 and f1_trained > 0.8 and f1_trained > f1_untrained + 0.6, (f1_trained, f1_untrained)
+
+    def held_out_loss(net):
+        batch = collate(held_out, net.config, with_labels=True, distances=[track_distance(w) for w in held_out])
+        with torch.no_grad():
+            out = net.eval()(batch.x, batch.dist, batch.mask)
+            return float(detector_loss(out.logits, out.count, batch.labels, cfg.loss).total)
+
+    assert held_out_loss(trained) < 0.75 * held_out_loss(untrained)
 
 
 def test_resume_continues_bit_for_bit(tmp_path, data):
