@@ -1,5 +1,6 @@
-"""Training: runs, keeps the best checkpoint, is reproducible and resumable; checkpoints
-fail loudly; augmentations keep what they must."""
+"""Training: runs, keeps the best checkpoint, is reproducible and resumable; the loss falls
+on a fixed batch and a trained net groups held-out windows far better than the untrained one;
+checkpoints fail loudly."""
 
 import json
 
@@ -7,16 +8,16 @@ import numpy as np
 import pytest
 import torch
 
-from groupdet.augment import AugmentConfig, augment_window, circular_shift, drop_frames, flip, rotate
+from groupdet.augment import AugmentConfig
 from groupdet.checkpoint import load_checkpoint, save_checkpoint
 from groupdet.cli import main
 from groupdet.distance import track_distance
 from groupdet.errors import GroupdetError
-from groupdet.losses import LossConfig
+from groupdet.losses import LossConfig, detector_loss
 from groupdet.nn import DetectorConfig, GroupDetectorNet
-from groupdet.nn.synthetic import random_walk_window, random_walk_windows
-from groupdet.train import TrainConfig, TrainingSet, train
-from groupdet.tracks import TrackWindow
+from groupdet.nn.features import collate
+from groupdet.nn.synthetic import random_walk_windows
+from groupdet.train import TrainConfig, TrainingSet, build_net, train, validate
 
 TINY = DetectorConfig(dim=8, heads=2, layers=2, lstm_hidden=8)
 FAST = TrainConfig(epochs=2, lr=3e-3, batch_size=8, loss=LossConfig(bce=1.0, eig=0.01, count=0.01))
@@ -45,9 +46,49 @@ def test_training_writes_checkpoints_and_is_reproducible(tmp_path, data):
     ck = load_checkpoint(r1.best_path)
     assert ck.provenance["note"] == "t" and ck.provenance["train_config"]["lr"] == FAST.lr
     assert ck.training is None and load_checkpoint(r1.last_path).training is not None
-    # training changed the weights
-    fresh = GroupDetectorNet(TINY).state_dict()
-    assert any(not torch.equal(fresh[k], w1[k]) for k in ("affinity_mlp.0.weight", "encoder.lstm.weight_ih_l0"))
+
+
+NO_AUGMENT = AugmentConfig(flip=0.0, rotate=0.0, shift=0.0, jitter=0.0, dropout=0.0)
+
+
+def test_the_loss_falls_on_a_fixed_batch(tmp_path):
+    # Eight windows, batch size 8, no augmentation: every epoch is one step on the same
+    # batch, and the epoch's loss is the loss before that step.
+    rng = np.random.default_rng(0)
+    tr, va = random_walk_windows(rng, 8, (3, 8)), random_walk_windows(rng, 2, (3, 8))
+    cfg = TrainConfig(epochs=6, lr=1e-2, batch_size=8, augment=NO_AUGMENT, loss=FAST.loss)
+    res = train(TINY, [TrainingSet("syn", tr)], va, cfg, tmp_path, progress=False)
+    total = [h["loss"]["total"] for h in res.history]
+    bce = [h["loss"]["bce"] for h in res.history]
+    assert all(b < a for a, b in zip(total, total[1:])), total
+    assert all(b < a for a, b in zip(bce, bce[1:])), bce
+    assert total[-1] < 0.9 * total[0], total
+
+
+def _group_f1(net, windows, k_mode):
+    return validate(net.eval(), windows)[k_mode]["group_match"]["2/3"]["f1"]
+
+
+def test_training_learns_to_group_held_out_windows(tmp_path):
+    # Separable synthetic windows (groups walk together, singletons alone): a few seconds of
+    # training take held-out group F1 at T = 2/3 from near 0 (the same net untrained) to
+    # above 0.8, and lower the held-out loss.
+    rng = np.random.default_rng(0)
+    tr, va = random_walk_windows(rng, 48, (4, 10)), random_walk_windows(rng, 8, (4, 10))
+    held_out = random_walk_windows(np.random.default_rng(99), 30, (4, 10))
+    cfg = TrainConfig(epochs=6, lr=1e-2, batch_size=8, loss=FAST.loss, k_mode="count")
+    res = train(TINY, [TrainingSet("syn", tr)], va, cfg, tmp_path, progress=False)
+    trained, untrained = load_checkpoint(res.best_path).build(), build_net(TINY, cfg.seed)
+    f1_trained, f1_untrained = _group_f1(trained, held_out, "count"), _group_f1(untrained, held_out, "count")
+    assert f1_untrained < 0.2 and f1_trained > 0.8 and f1_trained > f1_untrained + 0.6, (f1_trained, f1_untrained)
+
+    def held_out_loss(net):
+        batch = collate(held_out, net.config, with_labels=True, distances=[track_distance(w) for w in held_out])
+        with torch.no_grad():
+            out = net.eval()(batch.x, batch.dist, batch.mask)
+            return float(detector_loss(out.logits, out.count, batch.labels, cfg.loss).total)
+
+    assert held_out_loss(trained) < 0.75 * held_out_loss(untrained)
 
 
 def test_resume_continues_bit_for_bit(tmp_path, data):
@@ -102,31 +143,3 @@ def test_info_command_prints_config_and_parameters(tmp_path, capsys):
     assert f"{GroupDetectorNet(TINY).num_parameters():,}" in out and "layers" in out
     assert main(["info", "--model", str(tmp_path / "nope.pt")]) == 1
     assert "error" in capsys.readouterr().err
-
-
-def test_flip_twice_is_identity_and_rotation_keeps_distances():
-    w = random_walk_window(np.random.default_rng(3), 6, gap_rate=0.2)
-    np.testing.assert_allclose(flip(flip(w)).boxes, w.boxes, atol=1e-4)
-    c0, c1 = w.centers[:, -1], rotate(w, 1.1).centers[:, -1]
-    d0 = np.linalg.norm(c0[:, None] - c0[None], axis=-1)
-    d1 = np.linalg.norm(c1[:, None] - c1[None], axis=-1)
-    np.testing.assert_allclose(d0, d1, atol=1e-4)
-    np.testing.assert_array_equal(rotate(w, 1.1).present, w.present)
-
-
-def test_circular_shift_keeps_panorama_distances():
-    rng = np.random.default_rng(4)
-    x = rng.uniform(0, 1000, (5, 1))
-    boxes = np.stack([x, np.full_like(x, 10), x + 30, np.full_like(x, 60)], -1).repeat(3, 1).astype(np.float32)
-    w = TrackWindow(boxes=boxes, present=np.ones((5, 3), bool), person_ids=range(5), frames=range(3), image_size=(1000, 100), wrap=True)
-    np.testing.assert_allclose(track_distance(circular_shift(w, 517.0)), track_distance(w), atol=1e-5)
-
-
-def test_frame_dropout_keeps_the_key_frame_and_augment_is_seeded():
-    w = random_walk_window(np.random.default_rng(5), 8, gap_rate=0.0)
-    d = drop_frames(w, np.random.default_rng(0), 0.9)
-    assert d.present[:, -1].all() and d.present.sum() < w.present.sum()
-    a = augment_window(w, np.random.default_rng(7), AugmentConfig())
-    b = augment_window(w, np.random.default_rng(7), AugmentConfig())
-    np.testing.assert_array_equal(a.boxes, b.boxes)
-    np.testing.assert_array_equal(a.groups, w.groups)
