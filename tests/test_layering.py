@@ -44,17 +44,19 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("commands", ["commands", "commands.*"]),
     ],
     "simcrowd": [
-        ("base", ["", "errors", "geometry", "state"]),
-        ("sensor configuration", ["sensors.config"]),
+        ("base", ["", "errors", "state"]),
+        # The sensors package's __init__ loads only the configuration records (the models
+        # are imported when first asked for), so it sits with them.
+        ("sensor configuration", ["sensors.config", "sensors"]),
         ("scenario", ["scenario", "scenario.spec", "scenario.parse", "scenario.catalog"]),
         ("world", ["world", "forces", "groups", "agents", "steering", "robot", "behaviour"]),
         ("simulation", ["simulation"]),
-        ("sensors", ["sensors", "sensors.cameras", "sensors.visibility", "sensors.noise", "sensors.records",
+        ("sensors", ["sensors.cameras", "sensors.visibility", "sensors.noise", "sensors.records",
                      "sensors.pipeline", "sensors.windows"]),
+        ("simulate and sense", ["record"]),
         # Outputs: run folders, datasets, pictures (the camera view draws sensor records).
-        ("outputs", ["io", "dataset", "render", "sensors.render"]),
+        ("outputs", ["io", "dataset", "render", "render.topdown", "render.camera"]),
         ("pipelines", ["generate", "realism"]),
-        # The dispatcher holds UserError, which the commands raise.
         ("command line", ["cli"]),
         ("commands", ["commands", "commands.*"]),
     ],
@@ -62,9 +64,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
 
 #: Modules that fail their layering check today, each with the reason (strict: the mark must
 #: go when the module is fixed).
-KNOWN_UPSTREAM = {
-    "simcrowd.scenario": "until the scenario package lands (it imports the sensor pipeline and noise model)",
-}
+KNOWN_UPSTREAM: dict[str, str] = {}
 
 
 def _modules() -> dict[str, tuple[Path, bool]]:
@@ -164,8 +164,6 @@ def test_the_stage_table_names_no_module_twice():
         assert len(names) == len(set(names)), sorted({m for m in names if names.count(m) > 1})
 
 
-@pytest.mark.xfail(strict=True, reason="the table names modules other branches are adding "
-                   "(scenario package, agents/steering/robot/behaviour, sensors.config, ...)")
 def test_the_stage_table_names_only_existing_modules():
     stale = [f"{pkg}.{m}" if m else pkg for pkg, stages in STAGES.items() for _, members in stages
              for m in members if not m.endswith(".*") and (f"{pkg}.{m}" if m else pkg) not in MODULES]
@@ -239,7 +237,7 @@ def test_the_graph_sees_lazy_and_relative_imports():
     # The parser itself: a lazy import inside a function, ``from ..x import y``, ``from . import
     # x`` and an ``importlib.import_module`` literal are all edges.
     assert "groupdet.detector" in GRAPH["groupdet.registry"]  # import_module("groupdet.detector")
-    assert "simcrowd.simulation" in GRAPH["simcrowd.commands.demo"]  # lazy, inside run()
+    assert "simcrowd.record" in GRAPH["simcrowd.commands.demo"]  # lazy, inside run()
     assert "groupdet.nn.model" in GRAPH["groupdet.checkpoint"]
     assert "groupdet" in GRAPH["groupdet.checkpoint"]  # from . import __version__
     assert "groupdet.nn" in GRAPH["groupdet.checkpoint"]  # ..nn.config runs nn/__init__ first
@@ -257,10 +255,10 @@ def _fresh(code: str) -> str:
 
 #: Modules of the sensor model that configuration must not need.
 SENSOR_MODULES = ("simcrowd.sensors.pipeline", "simcrowd.sensors.noise", "simcrowd.sensors.cameras",
-                  "simcrowd.sensors.visibility", "simcrowd.sensors.windows", "simcrowd.sensors.render")
+                  "simcrowd.sensors.visibility", "simcrowd.sensors.windows", "simcrowd.sensors.records",
+                  "simcrowd.render.camera")
 
 
-@pytest.mark.xfail(strict=True, reason="until the scenario package lands (simcrowd.scenario imports the sensor pipeline)")
 def test_importing_the_scenario_loads_no_sensor_module():
     code = ("import sys, json, simcrowd.scenario, simcrowd.groups\n"
             f"print(json.dumps(sorted(m for m in sys.modules if m in {SENSOR_MODULES!r})))")

@@ -16,7 +16,7 @@ import numpy as np
 from groupdet.datasets.jrdb import KEY_EVERY, OCCLUSION_TAGS, STRIDE, WINDOW_FRAMES, BoxRows, window_samples
 from groupdet.tracks import Sample
 
-from .pipeline import GroundTruthBoxes, Recording
+from .records import GroundTruthBoxes, Recording
 
 __all__ = ["cluster_ids", "cluster_offset", "no_eval", "recording_samples"]
 
