@@ -6,6 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from jrdb_entries import label_entry as person
+
 from groupdet.datasets.jrdb import (
     IMAGE_SIZE,
     TEST_SEQUENCES,
@@ -23,17 +25,6 @@ from groupdet.datasets.jrdb import (
 )
 from groupdet.errors import DataError
 
-
-def person(pid, box, cluster, no_eval=False, stat=1):
-    """A label entry written by hand in the layout of docs/jrdb-act.md."""
-    return {
-        "label_id": f"pedestrian:{pid}",
-        "box": list(box),
-        "attributes": {"occlusion": "Mostly_visible", "truncated": "false", "no_eval": no_eval},
-        "social_group": {"cluster_ID": cluster, "cluster_stat": stat},
-        "action_label": {"walking": 1},
-        "social_activity": {"walking": 1},
-    }
 
 
 def write_json(path: Path, doc) -> Path:

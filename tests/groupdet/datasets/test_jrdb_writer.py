@@ -5,6 +5,8 @@ import json
 import numpy as np
 import pytest
 
+from jrdb_entries import label_entry as entry
+
 from groupdet.datasets.jrdb import (
     OCCLUSION_TAGS,
     DetectionTable,
@@ -18,18 +20,6 @@ from groupdet.datasets.jrdb import (
     write_jrdb_detections,
     write_jrdb_labels,
 )
-
-
-def entry(pid, box, cluster, no_eval=False, stat=1):
-    """A label entry as the JSON layout of docs/jrdb-act.md has it."""
-    return {
-        "label_id": f"pedestrian:{pid}",
-        "box": list(box),
-        "attributes": {"occlusion": "Mostly_visible", "truncated": "false", "no_eval": no_eval},
-        "social_group": {"cluster_ID": cluster, "cluster_stat": stat},
-        "action_label": {"walking": 1},
-        "social_activity": {"walking": 1},
-    }
 
 
 def test_writer_writes_the_documented_layout(tmp_path):
