@@ -12,9 +12,12 @@ scores the predictions two ways:
   key-frame box IoU, pairs with IoU >= 0.5 kept, and the scores are computed on the
   matched people only (unmatched annotated people and unmatched detections are left out;
   missed detections are penalized by the JRDB AP, not here).
-  The same scores are also reported on the windows whose ground truth has a group of two
-  or more (``with_groups``): on windows without one, predicting "everyone alone" scores
-  P = R = 1 (real-data.md).
+  A key frame at which nobody is annotated is not a window (there is nothing to group): it
+  is left out of these scores (its predictions still count for the JRDB AP, where false
+  positives cost precision). The headline is the score on the windows whose ground truth
+  has a group of two or more (``with_groups``): on windows without one, predicting
+  "everyone alone" scores P = R = 1, so they dilute differences between methods; the score
+  on all windows comes second.
 * **JRDB-Act AP** (:func:`groupdet.metrics.jrdb_group_ap`): the window's key-frame boxes
   with the predicted group ids and per-person scores as detections, against ``sample.gt``.
 
@@ -63,10 +66,12 @@ class EvalReport:
     Attributes:
         data: the data spec or name evaluated.
         model: the model spec or name.
-        windows: number of windows (key frames).
+        key_frames: number of key frames (samples) run.
+        windows: number of windows scored: key frames with at least one annotated person.
         people: total number of window people (nodes) over the windows.
-        scores: :meth:`GroupingScores.summary` over all windows.
-        with_groups: the same over the windows whose GT has a group of >= 2 people.
+        with_groups: :meth:`GroupingScores.summary` over the windows whose GT has a group of
+            >= 2 people (the headline).
+        scores: the same over all windows.
         jrdb: ``{"G1", "G2", "G3", "G4", "G5+", "mAP"}`` fractions (None for a bin without GT).
         ms_per_window: median milliseconds of one ``predict`` call.
         scored_people: people the grouping scores were computed on (all people for GT
@@ -77,10 +82,11 @@ class EvalReport:
 
     data: str
     model: str
+    key_frames: int
     windows: int
     people: int
-    scores: dict
     with_groups: dict
+    scores: dict
     jrdb: dict
     ms_per_window: float | None
     scored_people: int
@@ -88,23 +94,19 @@ class EvalReport:
     detections: tuple[KeyFrameBoxes, ...] = field(default=(), repr=False)
 
     def as_dict(self) -> dict:
-        """``{"data", "model", "windows", "people", "group_match": {"2/3": {"precision",
-        "recall", "f1"}, "1": {...}}, "gmitre": {...}, "pairwise": {...}, "ari",
-        "jrdb": {"G1", .., "G5+", "mAP"}, "ms_per_window", "with_groups": {"windows",
-        "group_match", "gmitre", "pairwise", "ari"}}``; fractions, NaN as None."""
+        """``{"data", "model", "key_frames", "windows", "people", "with_groups": {"windows",
+        "group_match", "gmitre", "pairwise", "ari"}, "group_match": {"2/3": {"precision",
+        "recall", "f1"}, "1": {...}}, "gmitre": {...}, "pairwise": {...}, "ari", "jrdb":
+        {"G1", .., "G5+", "mAP"}, "ms_per_window"}``: the windows with a labelled group first,
+        then all windows at the top level; fractions, NaN as None."""
         s = self.scores
         return _clean(
             {
                 "data": self.data,
                 "model": self.model,
+                "key_frames": self.key_frames,
                 "windows": self.windows,
                 "people": self.people,
-                "group_match": s["group_match"],
-                "gmitre": s["gmitre"],
-                "pairwise": s["pairwise"],
-                "ari": s["ari"],
-                "jrdb": self.jrdb,
-                "ms_per_window": self.ms_per_window,
                 "with_groups": {
                     "windows": self.with_groups["windows"],
                     "group_match": self.with_groups["group_match"],
@@ -112,6 +114,12 @@ class EvalReport:
                     "pairwise": self.with_groups["pairwise"],
                     "ari": self.with_groups["ari"],
                 },
+                "group_match": s["group_match"],
+                "gmitre": s["gmitre"],
+                "pairwise": s["pairwise"],
+                "ari": s["ari"],
+                "jrdb": self.jrdb,
+                "ms_per_window": self.ms_per_window,
             }
         )
 
@@ -126,9 +134,11 @@ class EvalReport:
         ms = "-" if d["ms_per_window"] is None else f"{d['ms_per_window']:.3f}"
         lines = [
             f"data {d['data']}  model {d['model']}",
-            f"{d['windows']} windows, {d['people']} people, {ms} ms per window (median)",
+            f"{d['key_frames']} key frames, {d['windows']} windows with people, {d['people']} people, "
+            f"{ms} ms per window (median)",
             "",
-            f"{'':22}{'all windows':^20}    {'with groups (' + str(wg['windows']) + ' windows)':^20}",
+            f"{'':22}{'with a labelled group':^20}    {'all windows':^20}",
+            f"{'':22}{'(' + str(wg['windows']) + ' windows)':^20}    {'(' + str(d['windows']) + ' windows)':^20}",
             f"{'':22}{'P':>6} {'R':>6} {'F1':>6}    {'P':>6} {'R':>6} {'F1':>6}",
         ]
         rows = (
@@ -138,14 +148,14 @@ class EvalReport:
             ("pairwise", ("pairwise",)),
         )
         for label, path in rows:
-            a, b = d, wg
+            a, b = wg, d
             for key in path:
                 a, b = a[key], b[key]
             lines.append(
                 f"{label:22}{num(a['precision'])} {num(a['recall'])} {num(a['f1'])}    "
                 f"{num(b['precision'])} {num(b['recall'])} {num(b['f1'])}"
             )
-        lines.append(f"{'ARI':22}{'':14}{num(d['ari'])}    {'':14}{num(wg['ari'])}")
+        lines.append(f"{'ARI':22}{'':14}{num(wg['ari'])}    {'':14}{num(d['ari'])}")
         lines.append("")
         j = d["jrdb"]
         lines.append("JRDB-Act AP  " + "  ".join(f"{k} {num(v).strip()}" for k, v in j.items()))
@@ -184,9 +194,9 @@ def evaluate(
 ) -> EvalReport:
     """Run ``grouper`` on every sample and score it (see the module docstring).
 
-    Every key frame is a window, empty ones included (zara01 has 7 of 178): with nothing on
-    either side, group match scores P = R = 1 there, the edge case of method.md. Such
-    windows, like all windows without a labelled group, are left out of ``with_groups``.
+    Every key frame is run and enters the JRDB AP; key frames with no annotated person are
+    not windows for the grouping scores (with nothing to group, they would score a free
+    P = R = 1); windows without a labelled group are left out of ``with_groups``.
 
     Args:
         samples: the dataset's key frames (:func:`groupdet.datasets.spec.load_samples`).
@@ -208,7 +218,7 @@ def evaluate(
     times: list[float] = []
     gts: list[KeyFrameBoxes] = []
     dets: list[KeyFrameBoxes] = []
-    people = scored = 0
+    people = scored = windows = 0
     for sample in tqdm(samples, desc=f"eval {model or grouper.name}", unit="window", disable=None if progress else True):
         w = sample.window
         t0 = time.perf_counter()
@@ -217,6 +227,11 @@ def evaluate(
         if pred.labels.shape != (w.n,):
             raise ValueError(f"{grouper.name}: predicted {pred.labels.shape} labels for a window of {w.n} people")
         people += w.n
+        gts.append(sample.gt)
+        dets.append(key_frame_boxes(w, groups=pred.labels, scores=pred.scores))
+        if len(sample.gt) == 0:
+            continue  # nobody annotated: not a window
+        windows += 1
         if box_source == "gt":
             scores.add(pred.labels, w.groups)
             scored += w.n
@@ -224,16 +239,15 @@ def evaluate(
             gi, di = match_detections(sample.gt, w.key_boxes)
             scores.add(pred.labels[di], sample.gt.groups[gi])
             scored += len(gi)
-        gts.append(sample.gt)
-        dets.append(key_frame_boxes(w, groups=pred.labels, scores=pred.scores))
     jrdb = jrdb_group_ap(gts, dets).as_dict()
     return EvalReport(
         data=data,
         model=grouper.name if model is None else model,
-        windows=len(samples),
+        key_frames=len(samples),
+        windows=windows,
         people=people,
-        scores=scores.summary(),
         with_groups=scores.summary(labelled_groups_only=True),
+        scores=scores.summary(),
         jrdb=jrdb,
         ms_per_window=float(np.median(times) * 1e3) if times else None,
         scored_people=scored,

@@ -6,6 +6,8 @@ A scene folder holds (see ``groupdet/data/ucy/README.md``):
   ``frame id pos_x pos_z pos_y v_x v_z v_y``; positions in meters on the ground plane,
   velocities in m/s (``pos_z``, ``v_z`` unused). ``frame`` is a video frame index; rows come
   every ``frame_step`` video frames (10 for UCY), i.e. at 2.5 Hz (0.4 s per annotation step).
+  The step is the most common gap between annotated frames (real files have a few irregular
+  gaps); a frame off the grid goes to the nearest step.
 - ``groups.txt``: one group per line, whitespace-separated person ids; people on no line walk
   alone. Overlapping lines are merged (union-find), blank lines and repeated ids ignored, and a
   single-token *first* line is a count header (students03 starts with ``103``, the number of
@@ -19,8 +21,8 @@ Windows follow the BIWI/UCY protocol of ``real-data.md``: ``window_steps`` = 15 
 steps (6 s) ending at a key frame, a key frame every ``key_every`` = 5 steps (2 s). The step
 grid is regular in time, ``first_frame + frame_step * i``; the first key frame is the step
 ``window_steps - 1`` (the first one with a full window behind it) and every grid step
-``key_every`` later up to the last annotated frame. Key frames nobody is annotated at give
-empty windows (``n = 0``). The nodes are the people present at the key frame, their tracks
+``key_every`` later up to the last annotated frame. A key frame nobody is annotated at is not
+a window (there is nothing to group) and is skipped. The nodes are the people present at the key frame, their tracks
 their boxes in the window (gaps allowed); ground truth: the labelled groups restricted to the
 people present, everyone else a singleton.
 
@@ -100,8 +102,14 @@ class ObsMat:
         person_ids: ``int64[N]`` person id per row.
         positions: ``float64[N, 2]`` ground-plane position ``(pos_x, pos_y)``, meters.
         velocities: ``float64[N, 2]`` ground-plane velocity ``(v_x, v_y)``, m/s.
-        frame_step: video frames between annotation steps (gcd of the gaps between the
-            distinct annotated frames; 10 for UCY, 1 if the file has a single frame).
+        frame_step: video frames between annotation steps: the most common gap between
+            consecutive distinct annotated frames (the smallest of equally common ones; 10
+            for UCY, 1 if the file has a single frame). Real files have irregular gaps (a
+            scene annotated every 6 frames with a few gaps of 395, 112 or 54 frames), so
+            neither their gcd nor their minimum is the annotation rate.
+        steps: ``int64[N]`` annotation step of each row, ``(frame - first_frame) /
+            frame_step`` rounded to the nearest integer (halves up): a frame off the grid
+            goes to the nearest step.
     """
 
     path: str
@@ -110,6 +118,7 @@ class ObsMat:
     positions: np.ndarray
     velocities: np.ndarray
     frame_step: int
+    steps: np.ndarray
 
     def __len__(self) -> int:
         return int(self.frames.shape[0])
@@ -194,17 +203,43 @@ def read_obsmat(path: str | Path) -> ObsMat:
             linenos[rows[1]],
             f"person {i_sorted[k]} appears twice at frame {f_sorted[k]} (also on line {linenos[rows[0]]})",
         )
-    distinct = np.unique(frames)
-    step = int(np.gcd.reduce(np.diff(distinct))) if distinct.size > 1 else 1
+    step = annotation_step(f_sorted)
+    steps = (2 * (f_sorted - f_sorted[0]) + step) // (2 * step)  # nearest step, halves up
     values = values[order]
+    # Two rows of one person snapped onto one step: keep the one nearer the grid.
+    keep = _nearest_per_step(i_sorted, steps, np.abs(f_sorted - (f_sorted[0] + steps * step)))
+    order2 = np.lexsort((i_sorted[keep], steps[keep]))
+    keep = keep[order2]
     return ObsMat(
         path=str(path),
-        frames=f_sorted,
-        person_ids=i_sorted,
-        positions=np.ascontiguousarray(values[:, [2, 4]]),
-        velocities=np.ascontiguousarray(values[:, [5, 7]]),
+        frames=f_sorted[keep],
+        person_ids=i_sorted[keep],
+        positions=np.ascontiguousarray(values[keep][:, [2, 4]]),
+        velocities=np.ascontiguousarray(values[keep][:, [5, 7]]),
         frame_step=step,
+        steps=steps[keep],
     )
+
+
+def annotation_step(frames: np.ndarray) -> int:
+    """The annotation step of ``int[N]`` frame indices, in video frames: the most common gap
+    between consecutive distinct frames (the smallest of equally common ones), 1 for fewer
+    than two distinct frames."""
+    distinct = np.unique(np.asarray(frames, np.int64))
+    if distinct.size < 2:
+        return 1
+    gaps, counts = np.unique(np.diff(distinct), return_counts=True)
+    return int(gaps[np.argmax(counts)])  # np.unique sorts: argmax takes the smallest of ties
+
+
+def _nearest_per_step(ids: np.ndarray, steps: np.ndarray, off_grid: np.ndarray) -> np.ndarray:
+    """``int64[M]`` row indices keeping, for each (person, step), the row nearest the grid
+    (the earlier row on a tie)."""
+    order = np.lexsort((np.arange(ids.size), off_grid, steps, ids))
+    a, b = ids[order], steps[order]
+    first = np.ones(order.size, bool)
+    first[1:] = (a[1:] != a[:-1]) | (b[1:] != b[:-1])
+    return np.sort(order[first])
 
 
 def read_groups(path: str | Path, known_ids=None) -> list[list[int]]:
@@ -381,7 +416,7 @@ def load_biwi(
     boxes_all = _footprint_boxes(obs.positions, mode, H, body_height).astype(np.float32)
     step = obs.frame_step
     first = int(obs.frames[0])
-    step_idx = (obs.frames - first) // step  # int64[N], the annotation step of each row
+    step_idx = obs.steps  # int64[N], the annotation step of each row (off-grid frames snapped)
     n_steps = int(step_idx[-1]) + 1
     # Row lookup per step: rows are sorted by frame, so each step is a contiguous slice.
     starts = np.searchsorted(step_idx, np.arange(n_steps + 1))
@@ -400,6 +435,8 @@ def load_biwi(
         lo, hi = starts[ks], starts[ks + 1]
         people = obs.person_ids[lo:hi]  # sorted ids present at the key frame
         n = people.shape[0]
+        if n == 0:
+            continue  # nobody annotated: nothing to group, not a window
         boxes = np.full((n, T, 4), np.nan, np.float32)
         present = np.zeros((n, T), bool)
         w0 = ks - T + 1
@@ -464,7 +501,7 @@ def scene_statistics(scene_dir: str | Path) -> dict:
     ids = obs.ids
     groups = read_groups(groups_path, known_ids=ids)
     # Position table [person, step] for the pair distances.
-    step_idx = (obs.frames - obs.frames[0]) // obs.frame_step
+    step_idx = obs.steps
     col = np.searchsorted(ids, obs.person_ids)
     table = np.full((ids.size, int(step_idx[-1]) + 1, 2), np.nan)
     table[col, step_idx] = obs.positions

@@ -17,7 +17,7 @@ from groupdet.grouper import GroupPrediction
 from groupdet.tracks import TrackWindow
 
 PRF = {"precision", "recall", "f1"}
-KEYS = {"data", "model", "windows", "people", "group_match", "gmitre", "pairwise", "ari", "jrdb", "ms_per_window", "with_groups"}
+KEYS = {"data", "model", "key_frames", "windows", "people", "group_match", "gmitre", "pairwise", "ari", "jrdb", "ms_per_window", "with_groups"}
 
 
 def check_fraction(v):
@@ -31,7 +31,7 @@ def test_eval_ucy_giou_writes_complete_json(tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert set(doc) == KEYS
     assert doc["data"] == "ucy:zara01" and doc["model"] == "baseline:giou"
-    assert doc["windows"] == 178 and doc["people"] > doc["windows"]
+    assert doc["windows"] == 171 and doc["people"] > doc["windows"]
     assert set(doc["group_match"]) == {"2/3", "1"}
     for block in (doc["group_match"]["2/3"], doc["group_match"]["1"], doc["gmitre"], doc["pairwise"]):
         assert set(block) == PRF
@@ -134,6 +134,41 @@ def test_evaluate_wrong_prediction_scores_lower():
     # GT groups {0,1}, {3,4}; predicted {3,4} only: P = 1, R = 1/2
     assert d["group_match"]["2/3"] == {"precision": 1.0, "recall": 0.5, "f1": pytest.approx(2 / 3)}
     assert d["jrdb"]["G2"] < 1.0
+
+
+def test_empty_key_frames_are_not_windows():
+    w = pixel_window(BOXES, GROUPS)
+    empty = pixel_window(np.zeros((0, 4)), np.zeros(0, np.int64), key_frame=45)
+    ghost = pixel_window([[500, 0, 510, 20]], [0], key_frame=60)  # a detection, nobody annotated
+    no_gt = KeyFrameBoxes("s", 60, np.zeros((0, 4)), np.zeros(0), np.zeros(0), np.zeros(0))
+    wrong = Oracle({30: [0, 1, 2, 3, 3], 45: [], 60: [0]})
+    rep = evaluate([Sample(w, key_frame_boxes(w)), Sample(empty, key_frame_boxes(empty))], wrong, progress=False)
+    alone = evaluate([Sample(w, key_frame_boxes(w))], wrong, progress=False)
+    d, a = rep.as_dict(), alone.as_dict()
+    assert d["key_frames"] == 2 and d["windows"] == 1
+    # An empty key frame adds no free P = R = 1 window.
+    assert d["group_match"] == a["group_match"] and d["with_groups"] == a["with_groups"]
+    det = evaluate([Sample(w, key_frame_boxes(w)), Sample(ghost, no_gt)], wrong, progress=False, box_source="detections")
+    assert det.windows == 1 and det.key_frames == 2
+    assert det.as_dict()["group_match"] == a["group_match"]
+    # ... but its predictions still count for the JRDB AP (a false positive).
+    assert det.jrdb["G1"] < alone.jrdb["G1"]
+
+
+def test_table_puts_windows_with_a_labelled_group_first():
+    w = pixel_window(BOXES, GROUPS)
+    single = pixel_window(BOXES[:2], [0, 1], key_frame=45)
+    rep = evaluate([Sample(w, key_frame_boxes(w)), Sample(single, key_frame_boxes(single))],
+                   Oracle({30: [0, 1, 2, 3, 3], 45: [0, 1]}), progress=False)
+    header, counts, _, row = rep.format_table().splitlines()[3:7]
+    assert header.index("with a labelled group") < header.index("all windows")
+    assert counts.index("(1 windows)") < counts.index("(2 windows)")
+    d = rep.as_dict()
+    _, first_r, _, _, all_r, _ = (float(v) for v in row.split()[-6:])
+    assert d["with_groups"]["group_match"]["2/3"]["recall"] == 0.5  # the window with a group
+    assert d["group_match"]["2/3"]["recall"] == 0.75  # the lone pair adds a free R = 1
+    assert (first_r, all_r) == (0.5, 0.75)
+    assert list(d)[:6] == ["data", "model", "key_frames", "windows", "people", "with_groups"]
 
 
 def test_evaluate_detections_matches_people_first():

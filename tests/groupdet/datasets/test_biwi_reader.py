@@ -11,6 +11,7 @@ from groupdet.datasets.biwi import (
     default_homography,
     load_biwi,
     read_groups,
+    annotation_step,
     read_obsmat,
     scene_statistics,
     ucy_scene_dir,
@@ -119,12 +120,67 @@ def test_windows_of_a_hand_built_scene(tmp_path):
     assert all(s.window.T == 3 for s in short)
 
 
+def _irregular_scene(tmp_path):
+    """Annotated every 6 video frames, with three irregular gaps (395, 112 and 54 frames, the
+    first an empty stretch of the scene) and one frame off the grid (+2)."""
+    frames, f = [], 0
+    for k in range(60):
+        frames.append(f)
+        f += {20: 395, 35: 112, 50: 54}.get(k, 6)
+    frames[10] += 2  # off the grid: snaps to its step
+    rows = []
+    for f in frames:
+        rows.append((f, 1, 0.01 * f, 1.0))
+        rows.append((f, 2, 0.01 * f, 1.7))
+        rows.append((f, 3, 5.0, 0.01 * f))
+    return _write_scene(tmp_path / "irregular", rows, "1 2\n"), frames
+
+
+def test_irregular_gaps_keep_the_annotation_step(tmp_path):
+    scene, frames = _irregular_scene(tmp_path)
+    obs = read_obsmat(scene / "obsmat.txt")
+    # The gcd of the gaps is 1 (6, 8, 4, 395, ...); the annotation step is the common gap.
+    assert int(np.gcd.reduce(np.diff(frames))) == 1
+    assert obs.frame_step == 6 and obs.fps == 15.0
+    assert obs.steps[obs.frames == frames[10]].tolist() == [10, 10, 10]  # 62 -> step 10 (60)
+    samples = load_biwi(scene)
+    span = (15 - 1) * 6  # every window spans 15 annotation steps = 84 video frames = 5.6 s
+    assert all(int(s.window.frames[-1] - s.window.frames[0]) == span for s in samples)
+    # Windows lie on the grid from the first frame; key frames inside the empty stretch of
+    # the 395-frame gap (and its neighbours) have nobody annotated and are not windows.
+    grid_keys = range(14, (frames[-1] - frames[0]) // 6 + 1, 5)
+    annotated = {(f - frames[0] + 3) // 6 for f in frames}
+    expected = [frames[0] + 6 * k for k in grid_keys if k in annotated]
+    assert [s.window.key_frame for s in samples] == expected
+    assert len(expected) < len(grid_keys) and all(s.window.n == 3 for s in samples)
+    # The off-grid row sits at its snapped step of the window grid.
+    w = next(s.window for s in samples if s.window.frames[0] <= 60 <= s.window.frames[-1])
+    t = int(np.flatnonzero(w.frames == 60)[0])
+    assert w.present[:, t].all()
+    np.testing.assert_allclose(w.boxes[0, t, [0, 2]], [0.62 - 0.3, 0.62 + 0.3], atol=1e-5)
+
+
+def test_annotation_step_rule():
+    assert annotation_step([0, 10, 20, 30, 433]) == 10
+    assert annotation_step([5]) == 1
+    assert annotation_step([0, 4, 8, 14, 20]) == 4  # 4 and 6 twice each: the smaller
+    assert annotation_step([0, 0, 7, 7, 14]) == 7  # repeated frames count once
+
+
+def test_two_rows_snapped_onto_one_step_keep_the_nearer(tmp_path):
+    rows = [(f, 1, float(f), 0.0) for f in range(0, 100, 10)] + [(53, 1, 99.0, 0.0)]
+    obs = read_obsmat(_write_scene(tmp_path / "snap", rows, "").joinpath("obsmat.txt"))
+    assert obs.frame_step == 10 and obs.frames.tolist() == list(range(0, 100, 10))
+    assert obs.positions[5, 0] == 50.0  # frame 50 is on the grid; 53 (also step 5) is dropped
+
+
 def test_window_groups_match_the_group_file():
     scene = ucy_scene_dir("zara01")
     groups = read_groups(scene / "groups.txt")
     group_of = {p: k for k, g in enumerate(groups) for p in g}
     samples = load_biwi(scene)
-    assert len(samples) == (901 - 14 + 4) // 5
+    # 178 key frames (901 steps, the first key frame at step 14, one every 5); 7 have nobody.
+    assert len(samples) == (901 - 14 + 4) // 5 - 7 and all(s.window.n > 0 for s in samples)
     checked = 0
     for s in samples:
         ids, labels = s.window.person_ids.tolist(), s.window.groups.tolist()

@@ -53,7 +53,7 @@ def test_parse_errors(spec, match):
 
 def test_load_bundled_ucy():
     samples = load_samples("ucy:zara01")
-    assert len(samples) == 178 and all(s.window.units == "meters" for s in samples)
+    assert len(samples) == 171 and all(s.window.units == "meters" for s in samples)
     assert samples[0].window.sequence == "zara01"
     image = load_samples("ucy:students03:image")
     ref = load_biwi(UCY_DIR / "students03", mode="image", homography="H-old.txt")
