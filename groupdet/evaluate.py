@@ -17,7 +17,7 @@ scores the predictions two ways:
   positives cost precision). The headline is the score on the windows whose ground truth
   has a group of two or more (``with_groups``): on windows without one, predicting
   "everyone alone" scores P = R = 1, so they dilute differences between methods; the score
-  on all windows comes second.
+  on all windows comes second (``docs/metrics.md``).
 * **JRDB-Act AP** (:func:`groupdet.metrics.jrdb_group_ap`): the window's key-frame boxes
   with the predicted group ids and per-person scores as detections, against ``sample.gt``.
 
@@ -39,6 +39,7 @@ from scipy.optimize import linear_sum_assignment
 from .tracks import BOX_SOURCES, KeyFrameBoxes, Sample, key_frame_boxes
 from .metrics import GroupingScores, box_iou, jrdb_group_ap
 from .grouper import GroupPrediction, Grouper
+from .params import Options, check_value
 
 __all__ = ["EvalReport", "evaluate", "match_detections", "MATCH_IOU"]
 
@@ -210,8 +211,7 @@ def evaluate(
     Returns:
         :class:`EvalReport`.
     """
-    if box_source not in BOX_SOURCES:
-        raise ValueError(f"box_source: expected one of {BOX_SOURCES}, got {box_source!r}")
+    check_value(box_source, [Options(*BOX_SOURCES)], "box_source")
     from tqdm.auto import tqdm
 
     scores = GroupingScores()
