@@ -37,7 +37,7 @@ __all__ = ["FORMAT", "FORMAT_VERSION", "K_MODES", "K_MODE", "Checkpoint", "save_
 FORMAT = "groupdet-detector"
 FORMAT_VERSION = 1
 #: How the learned detector turns its affinity into groups (see :mod:`groupdet.detector`).
-K_MODES = ("count", "eigengap", "components")
+K_MODES = ("count", "eigengap", "components", "linkage")
 #: The constraint of a k mode value.
 K_MODE = Options(*K_MODES)
 

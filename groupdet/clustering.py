@@ -15,6 +15,7 @@ eigenvalue's eigenspace.
 from __future__ import annotations
 
 import numpy as np
+from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.sparse.csgraph import connected_components
 
 from .params import Interval, check_value
@@ -25,6 +26,7 @@ __all__ = [
     "eigengap_k",
     "kmeans_deterministic",
     "threshold_components",
+    "average_linkage",
 ]
 
 
@@ -250,4 +252,34 @@ def threshold_components(distance: np.ndarray, threshold: float) -> np.ndarray:
         return np.zeros(0, np.int64)
     adj = np.asarray(distance) < threshold
     _, labels = connected_components(adj, directed=False)
+    return canonical_labels(labels)
+
+
+def average_linkage(affinity: np.ndarray, threshold: float = 0.5) -> np.ndarray:
+    """Groups by average-linkage agglomerative clustering of ``1 - affinity``.
+
+    Two clusters merge while the mean of ``1 - affinity`` over their cross pairs is at most
+    ``1 - threshold``: a group is kept together when its members are, on average, more
+    likely than ``threshold`` to belong with each other. Unlike spectral clustering no
+    number of groups is chosen, so it does not collapse on dense windows where the
+    eigengap finds one large cluster. Deterministic (scipy's linkage on the condensed
+    matrix, ties in input order).
+
+    Args:
+        affinity: ``float[n, n]`` pairwise same-group probabilities in [0, 1] (symmetrized).
+        threshold: the affinity a merge needs on average.
+
+    Returns:
+        ``int64[n]`` labels in order of first appearance.
+    """
+    a = np.asarray(affinity, np.float64)
+    n = a.shape[0] if a.ndim == 2 else -1
+    if a.ndim != 2 or a.shape[1] != n:
+        raise ValueError(f"affinity: expected a square matrix, got shape {a.shape}")
+    if n <= 1:
+        return np.zeros(n, np.int64)
+    d = 1.0 - np.clip((a + a.T) * 0.5, 0.0, 1.0)
+    iu = np.triu_indices(n, 1)
+    z = linkage(d[iu], method="average")
+    labels = fcluster(z, t=1.0 - threshold, criterion="distance") - 1
     return canonical_labels(labels)

@@ -10,7 +10,9 @@
    affinity Y' with k = the cardinality head's count rounded and clipped to [1, n]
    (``k_mode="count"``), k picked by the largest eigengap (``k_mode="eigengap"``), or k =
    the number of connected components of the graph of pairs with ``Y' > 0.5``
-   (``k_mode="components"``: the number of groups the pairwise decisions imply).
+   (``k_mode="components"``: the number of groups the pairwise decisions imply); or,
+   instead of spectral clustering, average-linkage clustering of ``1 - Y'`` cut at 0.5
+   (``k_mode="linkage"``, :func:`groupdet.clustering.average_linkage`: no k to choose).
    Deterministic: the same window always gives the same groups.
 
 **Confidence per person** (``GroupPrediction.scores``, the det file's box score): the
@@ -32,7 +34,7 @@ import numpy as np
 import torch
 
 from .checkpoint import K_MODE, Checkpoint, load_checkpoint
-from .clustering import eigengap_k, spectral_clustering
+from .clustering import average_linkage, eigengap_k, spectral_clustering
 from .distance import track_distance
 from .errors import ConfigError, GroupdetError
 from .nn.features import collate, window_features
@@ -102,7 +104,8 @@ class Detector:
 
     Args:
         net: the network (put in eval mode).
-        k_mode: ``"count"``, ``"eigengap"`` or ``"components"`` (see the module docstring).
+        k_mode: ``"count"``, ``"eigengap"``, ``"components"`` or ``"linkage"`` (see the
+            module docstring).
         batch_size: most windows per network call in :meth:`predict_many`.
         threads: torch intra-op threads during a call (restored afterwards); None leaves
             torch's setting. One thread is fastest for the small graphs of a key frame.
@@ -196,8 +199,10 @@ class Detector:
         ``box_scores`` (``float32[n]``, the key-frame detection confidences) multiply the
         grouping confidence, so that in the toolkit's det file a doubtful box ranks low.
         """
-        k = choose_k(affinity, count, self.k_mode)
-        labels = spectral_clustering(affinity, k=k)
+        if self.k_mode == "linkage":
+            labels = average_linkage(affinity, 0.5)
+        else:
+            labels = spectral_clustering(affinity, k=choose_k(affinity, count, self.k_mode))
         scores = person_confidence(affinity, labels)
         if box_scores is not None:
             scores = scores * np.asarray(box_scores, np.float32)

@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 import torch
 import torch.nn.functional as F
 
-from .params import Interval, Validated
+from .params import BOOLEAN, Interval, Validated
 
 __all__ = ["LossConfig", "LossTerms", "adjacency_bce", "eig_loss", "count_mse", "detector_loss", "indicator_basis"]
 
@@ -31,6 +31,10 @@ class LossConfig(Validated):
     ``pos_weight`` multiplies the BCE of the same-group pairs (positives): 1 (the default)
     is the plain mean BCE; values above 1 counter dense windows, where only a few percent
     of the pairs share a group and the loss otherwise starts at "everyone alone".
+
+    ``per_window``: average the BCE over each window's pairs first, then over the windows,
+    so that every window weighs the same (the plain mean over all pairs of a batch lets a
+    dense window of 40 people outweigh twenty windows of 5).
     """
 
     bce: float = 0.1
@@ -39,6 +43,7 @@ class LossConfig(Validated):
     alpha: float = 1.0
     beta: float = 1.0
     pos_weight: float = 1.0
+    per_window: bool = False
 
     constraints: ClassVar = {
         "bce": [Interval(float, 0, None)],
@@ -47,6 +52,7 @@ class LossConfig(Validated):
         "alpha": [Interval(float, 0, None)],
         "beta": [Interval(float, 0, None)],
         "pos_weight": [Interval(float, 0, None, closed="neither")],
+        "per_window": [BOOLEAN],
     }
 
     def to_dict(self) -> dict[str, Any]:
@@ -76,7 +82,9 @@ def same_group(labels: torch.Tensor) -> torch.Tensor:
     return ((labels.unsqueeze(2) == labels.unsqueeze(1)) & (labels.unsqueeze(2) >= 0)).to(torch.float32)
 
 
-def adjacency_bce(logits: torch.Tensor, labels: torch.Tensor, pos_weight: float = 1.0) -> torch.Tensor:
+def adjacency_bce(
+    logits: torch.Tensor, labels: torch.Tensor, pos_weight: float = 1.0, per_window: bool = False
+) -> torch.Tensor:
     """Mean binary cross-entropy of the adjacency over the real off-diagonal pairs.
 
     .. math::
@@ -87,10 +95,19 @@ def adjacency_bce(logits: torch.Tensor, labels: torch.Tensor, pos_weight: float 
         logits: ``float[B, N, N]``.
         labels: ``int64[B, N]`` group labels, -1 for padding.
         pos_weight: w, the weight of the same-group pairs (1 = plain BCE).
+        per_window: the mean over each window's pairs, then over the windows that have a
+            pair (every window weighs the same), instead of the mean over all pairs.
     """
     m = _pair_mask(labels)
     if not bool(m.any()):  # only one-person graphs: nothing to classify
         return logits.sum() * 0.0
+    if per_window:
+        w = None if pos_weight == 1.0 else torch.tensor(pos_weight, dtype=logits.dtype, device=logits.device)
+        each = F.binary_cross_entropy_with_logits(logits, same_group(labels), pos_weight=w, reduction="none")
+        mf = m.to(logits.dtype)
+        pairs = mf.sum((1, 2))
+        has = pairs > 0
+        return ((each * mf).sum((1, 2))[has] / pairs[has]).mean()
     if pos_weight == 1.0:
         return F.binary_cross_entropy_with_logits(logits[m], same_group(labels)[m])
     w = torch.tensor(pos_weight, dtype=logits.dtype, device=logits.device)
@@ -153,7 +170,7 @@ def count_mse(count: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
 
 def detector_loss(logits: torch.Tensor, count: torch.Tensor, labels: torch.Tensor, config: LossConfig) -> LossTerms:
     """The weighted sum of the three losses for one padded batch."""
-    bce = adjacency_bce(logits, labels, config.pos_weight)
+    bce = adjacency_bce(logits, labels, config.pos_weight, config.per_window)
     eig = eig_loss(torch.sigmoid(logits), labels, config.alpha, config.beta)
     mse = count_mse(count, labels)
     total = config.bce * bce + config.eig * eig + config.count * mse

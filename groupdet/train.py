@@ -59,6 +59,7 @@ class TrainConfig(Validated):
         lr_factor: learning-rate multiplier on a plateau.
         lr_patience: epochs without improvement before the rate drops.
         grad_clip: gradient norm clip (0 = off).
+        weight_decay: L2 penalty of Adam on every parameter (0 = off, the paper's).
         seed: seeds initialisation, sampling, augmentation.
         threads: torch threads during training.
         loss: loss weights.
@@ -74,6 +75,7 @@ class TrainConfig(Validated):
     lr_factor: float = 0.1
     lr_patience: int = 5
     grad_clip: float = 5.0
+    weight_decay: float = 0.0
     seed: int = 0
     threads: int = 1
     loss: LossConfig = field(default_factory=LossConfig)
@@ -87,6 +89,7 @@ class TrainConfig(Validated):
         "lr_factor": [Interval(float, 0, 1, closed="neither")],
         "lr_patience": [Interval(int, 1, None)],
         "grad_clip": [Interval(float, 0, None)],
+        "weight_decay": [Interval(float, 0, None)],
         "seed": [Interval(int, 0, None)],
         "threads": [Interval(int, 1, None)],
         "loss": [Satisfies(lambda v: isinstance(v, LossConfig), "a LossConfig")],
@@ -212,7 +215,7 @@ def train(
     last_path, best_path = out / "last.pt", out / "best.pt"
     rng = np.random.default_rng(config.seed)
     net = build_net(model_config, config.seed)
-    opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
+    opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8, weight_decay=config.weight_decay)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="max", factor=config.lr_factor, patience=config.lr_patience)
     history: list[dict[str, Any]] = []
     best_score, best_epoch, best_k = -1.0, -1, "count"
@@ -229,7 +232,7 @@ def train(
             )
         net = ckpt.build()
         tr = ckpt.training
-        opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
+        opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8, weight_decay=config.weight_decay)
         opt.load_state_dict(tr["optimizer"])
         sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="max", factor=config.lr_factor, patience=config.lr_patience)
         sched.load_state_dict(tr["scheduler"])

@@ -19,7 +19,8 @@ import sys
 from ..augment import AugmentConfig
 from ..datasets.spec import load_samples, parse_weighted_spec
 from ..losses import LossConfig
-from ..nn.config import ABLATIONS, DetectorConfig
+from ..checkpoint import K_MODES
+from ..nn.config import ABLATIONS, NODE_INPUTS, DetectorConfig
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,13 +40,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--heads", type=int, default=d.heads)
     parser.add_argument("--lstm-hidden", type=int, default=d.lstm_hidden)
     parser.add_argument("--meter-scale", type=float, default=d.meter_scale)
+    parser.add_argument("--dropout", type=float, default=d.dropout, help=f"dropout inside the layers (default {d.dropout})")
+    parser.add_argument("--node-input", choices=NODE_INPUTS, default=d.node_input,
+                        help="what the LSTM reads: the paper's boxes, or each person's own motion "
+                             "(speed, offset, size: unchanged by moving or turning a scene) (default %(default)s)")
+    parser.add_argument("--pair-features", action="store_true",
+                        help="join the track distance with per-pair distance, velocity difference and time together")
     lw = LossConfig()
     parser.add_argument("--w-bce", type=float, default=lw.bce, help="BCE weight")
     parser.add_argument("--w-eig", type=float, default=lw.eig, help="eig loss weight")
     parser.add_argument("--w-count", type=float, default=lw.count, help="count MSE weight")
     parser.add_argument("--pos-weight", type=float, default=lw.pos_weight,
                         help="BCE weight of same-group pairs (default 1 = plain BCE; > 1 for dense windows)")
-    parser.add_argument("--k-mode", choices=["count", "eigengap", "components"], default=None,
+    parser.add_argument("--per-window-bce", action="store_true",
+                        help="average the BCE per window, then over windows (every window weighs the same)")
+    parser.add_argument("--weight-decay", type=float, default=0.0, help="Adam L2 penalty (default 0)")
+    parser.add_argument("--k-mode", choices=K_MODES, default=None,
                         help="fix how k is chosen (scores validation and is stored); default: best on validation")
     parser.add_argument("--no-augment", action="store_true", help="switch all augmentations off")
     parser.add_argument("--crop", type=int, default=0, metavar="M",
@@ -58,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
     from ..train import TrainConfig, TrainingSet, train
 
     model = DetectorConfig(
-        lstm_hidden=args.lstm_hidden, dim=args.dim, layers=args.layers, heads=args.heads, meter_scale=args.meter_scale
+        lstm_hidden=args.lstm_hidden, dim=args.dim, layers=args.layers, heads=args.heads, meter_scale=args.meter_scale,
+        dropout=args.dropout, node_input=args.node_input, pair_features=args.pair_features,
     ).with_ablation(args.ablation)
     cfg = TrainConfig(
         epochs=args.epochs,
@@ -66,7 +77,9 @@ def run(args: argparse.Namespace) -> int:
         batch_size=args.batch_size,
         lr_patience=args.lr_patience,
         seed=args.seed,
-        loss=LossConfig(bce=args.w_bce, eig=args.w_eig, count=args.w_count, pos_weight=args.pos_weight),
+        loss=LossConfig(bce=args.w_bce, eig=args.w_eig, count=args.w_count, pos_weight=args.pos_weight,
+                        per_window=args.per_window_bce),
+        weight_decay=args.weight_decay,
         k_mode=args.k_mode,
         augment=AugmentConfig.disabled(crop=args.crop) if args.no_augment else AugmentConfig(crop=args.crop),
     )

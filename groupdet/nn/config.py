@@ -8,7 +8,7 @@ from typing import Any, ClassVar
 from ..errors import ConfigError
 from ..params import BOOLEAN, Interval, Options, Validated, check_value
 
-__all__ = ["DetectorConfig", "ABLATIONS"]
+__all__ = ["DetectorConfig", "ABLATIONS", "NODE_INPUTS"]
 
 #: Ablation name -> the config field it switches on (the ablations the paper reports;
 #: ``docs/detector.md``, "Ablations").
@@ -20,6 +20,9 @@ ABLATIONS: dict[str, str] = {
 }
 
 _POSITIVE_INT = [Interval(int, 1, None)]
+
+#: What the LSTM reads per person and frame (``DetectorConfig.node_input``).
+NODE_INPUTS = ("boxes", "motion")
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,13 @@ class DetectorConfig(Validated):
         no_motion: ablation, only the key-frame box: the LSTM sees one step and D is the
             key-frame GIoU distance.
         no_residual: ablation, ``H_N = H'`` instead of ``H + H'``.
+        node_input: ``"boxes"`` (the paper's: normalized boxes and presence) or ``"motion"``
+            (each person's speed, distance from their own key-frame position and relative
+            size, in box sizes and seconds: unchanged by translating, turning or mirroring a
+            scene; :mod:`groupdet.nn.features`).
+        pair_features: join the track distance D with per-pair mean and key-frame centre
+            distance, velocity difference and time together (in box sizes and seconds) as
+            the edge input and the affinity MLP's input.
     """
 
     lstm_hidden: int = 32
@@ -63,6 +73,8 @@ class DetectorConfig(Validated):
     no_euclidean: bool = False
     no_motion: bool = False
     no_residual: bool = False
+    node_input: str = "boxes"
+    pair_features: bool = False
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -75,6 +87,8 @@ class DetectorConfig(Validated):
         "dropout": [Interval(float, 0, 1, closed="left")],
         "meter_scale": [Interval(float, 0, None, closed="neither")],
         **{name: [BOOLEAN] for name in ABLATIONS.values()},
+        "node_input": [Options(*NODE_INPUTS)],
+        "pair_features": [BOOLEAN],
     }
 
     def check(self) -> None:

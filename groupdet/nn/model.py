@@ -10,7 +10,7 @@ from torch import nn
 import torch.nn.functional as F
 
 from .config import DetectorConfig
-from .features import NODE_FEATURES
+from .features import edge_channels, node_channels
 from .layers import EDGE_BLOCK, GATLayer, GraphTransformerLayer, TrackEncoder, _scratch, edge_blocks
 
 __all__ = ["DetectorOutput", "GroupDetectorNet"]
@@ -65,26 +65,28 @@ class GroupDetectorNet(nn.Module):
         config (DetectorConfig): architecture and ablation switches.
 
     Shapes:
-        - **input:** ``x`` float32 ``[B, N, T, 5]`` (see :mod:`groupdet.nn.features`),
-          ``dist`` float32 ``[B, N, N]``, ``mask`` bool ``[B, N]``
+        - **input:** ``x`` float32 ``[B, N, T, C]`` (C = 5, or 4 with
+          ``node_input="motion"``; see :mod:`groupdet.nn.features`), ``dist`` float32
+          ``[B, N, N]`` (``[B, N, N, 5]`` with ``pair_features``: D first), ``mask`` bool ``[B, N]``
         - **output:** :class:`DetectorOutput` with ``logits [B, N, N]``, ``count [B]``
     """
 
     def __init__(self, config: DetectorConfig) -> None:
         super().__init__()
         self.config = c = config
-        self.encoder = TrackEncoder(len(NODE_FEATURES), c.lstm_hidden)
+        self.encoder = TrackEncoder(node_channels(c), c.lstm_hidden)
+        self.edge_channels = C = edge_channels(c)
         self.node_in = nn.Linear(c.lstm_hidden, c.dim) if c.lstm_hidden != c.dim else nn.Identity()
         if c.gat:
             self.edge_in = None
             self.layers = nn.ModuleList(GATLayer(c.dim, c.heads, c.ffn_mult, c.dropout) for _ in range(c.layers))
         else:
-            self.edge_in = nn.Linear(1, c.dim)
+            self.edge_in = nn.Linear(C, c.dim)
             self.layers = nn.ModuleList(
                 GraphTransformerLayer(c.dim, c.heads, c.ffn_mult, c.dropout, update_edges=i < c.layers - 1)
                 for i in range(c.layers)
             )
-        pair_in = 2 * c.dim + 1 if c.no_euclidean else 2
+        pair_in = 2 * c.dim + C if c.no_euclidean else 1 + C
         self.affinity_mlp = nn.Sequential(nn.Linear(pair_in, c.affinity_hidden), nn.ReLU(), nn.Linear(c.affinity_hidden, 1))
         self.count_nodes = nn.Sequential(nn.Linear(c.dim, c.count_hidden), nn.ReLU())  # F_L2
         self.count_dist = nn.Sequential(nn.Linear(1, c.count_hidden), nn.ReLU())  # F_L3
@@ -108,14 +110,15 @@ class GroupDetectorNet(nn.Module):
     def _concat_affinity_logits(self, hn: torch.Tensor, dist: torch.Tensor) -> torch.Tensor:
         """Affinity logits of the ``no_euclidean`` ablation: the MLP on ``[H_N,i, H_N,j, D_ij]``.
 
-        The first linear layer is split by blocks so that no ``[B, N, N, 2 dim + 1]`` tensor
+        The first linear layer is split by blocks so that no ``[B, N, N, 2 dim + C]`` tensor
         is built; the result is symmetrized. Shapes: ``hn`` ``[B, N, dim]``, ``dist``
-        ``[B, N, N]`` -> ``[B, N, N]``.
+        ``[B, N, N]`` (or ``[B, N, N, C]`` with pair features) -> ``[B, N, N]``.
         """
         dim = self.config.dim
         first, rest = self.affinity_mlp[0], self.affinity_mlp[1:]
-        w_i, w_j, w_d = first.weight.split([dim, dim, 1], dim=1)
-        pre = (hn @ w_i.T).unsqueeze(2) + (hn @ w_j.T).unsqueeze(1) + dist.unsqueeze(-1) * w_d[:, 0] + first.bias
+        w_i, w_j, w_d = first.weight.split([dim, dim, self.edge_channels], dim=1)
+        edge_term = dist.unsqueeze(-1) * w_d[:, 0] if dist.dim() == 3 else dist @ w_d.T
+        pre = (hn @ w_i.T).unsqueeze(2) + (hn @ w_j.T).unsqueeze(1) + edge_term + first.bias
         logits = rest(pre)[..., 0]
         return 0.5 * (logits + logits.transpose(1, 2))
 
@@ -124,8 +127,10 @@ class GroupDetectorNet(nn.Module):
         c = self.config
         B, N = mask.shape
         maskf = mask.to(x.dtype)
+        edges = dist.unsqueeze(-1) if dist.dim() == 3 else dist  # [B, N, N, C]
+        d0 = edges[..., 0]  # the track distance D
         h = self.node_in(self.encoder(x)) * maskf[..., None]
-        e = None if self.edge_in is None else self.edge_in(dist.unsqueeze(-1))
+        e = None if self.edge_in is None else self.edge_in(edges)
         hn = h
         for layer in self.layers:
             hn, e = layer(hn, e, mask)
@@ -138,10 +143,10 @@ class GroupDetectorNet(nn.Module):
             diff = hn.unsqueeze(2) - hn.unsqueeze(1)  # exact differences (no |a|^2 + |b|^2 - 2ab cancellation)
             d2 = (diff * diff).sum(-1)
             de = 1.0 - torch.exp(-torch.sqrt(d2 + 1e-8) * (1.0 / math.sqrt(c.dim)))
-            logits = self.affinity_mlp(torch.stack([de, dist], dim=-1))[..., 0]
+            logits = self.affinity_mlp(torch.cat([de.unsqueeze(-1), edges], dim=-1))[..., 0]
 
         pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1) * (1.0 - torch.eye(N, dtype=x.dtype, device=x.device))
-        mean_d = (dist * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
+        mean_d = (d0 * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
         pooled = torch.cat([self.count_nodes(hn.sum(1)), self.count_dist(mean_d.unsqueeze(-1))], dim=-1)
         count = self.count_out(pooled)[..., 0]
         return DetectorOutput(logits=logits, count=count)
@@ -162,6 +167,8 @@ class GroupDetectorNet(nn.Module):
         c = self.config
         B, N = mask.shape
         maskf = mask.to(x.dtype)
+        multi = dist.dim() == 4  # pair features: [B, N, N, C]
+        edges, dist = (dist, dist[..., 0]) if multi else (None, dist)
         h = self.encoder.forward_inference(x)
         node_in = self.node_in
         if not isinstance(node_in, nn.Identity):
@@ -173,15 +180,21 @@ class GroupDetectorNet(nn.Module):
                 hn, _ = layer(hn, None, mask)
         else:
             blocks = edge_blocks(B, N, max(1, EDGE_BLOCK // c.ffn_mult * 2))
-            affine = (dist, self.edge_in.weight[:, 0], self.edge_in.bias)
-            e_blocks = None
+            if multi:
+                # Several edge channels: the first layer reads edge_in(edges) block by block.
+                e0 = F.linear(edges, self.edge_in.weight, self.edge_in.bias)
+                e_blocks = [e0[b0:b1, i0:i1].reshape(-1, c.dim) for b0, b1, i0, i1 in blocks]
+                affine = None
+            else:
+                affine = (dist, self.edge_in.weight[:, 0], self.edge_in.bias)
+                e_blocks = None
             for i, layer in enumerate(self.layers):
                 hn, e_blocks = layer.forward_blocks(hn, mask, blocks, e_blocks, affine if i == 0 else None)
         hn = hn if c.no_residual else h + hn
         hn = hn * maskf[..., None]
 
         if c.no_euclidean:
-            logits = self._concat_affinity_logits(hn, dist)
+            logits = self._concat_affinity_logits(hn, edges if multi else dist)
         else:
             dn = torch.cdist(hn, hn, compute_mode="donot_use_mm_for_euclid_dist")  # exact differences
             # D_E = 1 - exp(-sqrt(d^2 + 1e-8) / sqrt(dim)), in place
@@ -189,9 +202,14 @@ class GroupDetectorNet(nn.Module):
             first, second = self.affinity_mlp[0], self.affinity_mlp[2]
             # The pair MLP as two matrix products on [B * N * N, 2] (broadcasting
             # multiply-adds over the narrow hidden layer are slower), in kept scratch memory.
-            pairs = torch.stack([de, dist], dim=-1, out=_scratch("pairs", B * N * N, 2, de.dtype).view(B, N, N, 2))
+            width = 1 + self.edge_channels
+            pairs = _scratch("pairs", B * N * N, width, de.dtype).view(B, N, N, width)
+            if multi:
+                torch.cat([de.unsqueeze(-1), edges], dim=-1, out=pairs)
+            else:
+                torch.stack([de, dist], dim=-1, out=pairs)
             hidden = _scratch("pair_hidden", B * N * N, first.out_features, de.dtype)
-            pre = torch.addmm(first.bias, pairs.view(B * N * N, 2), first.weight.t(), out=hidden).relu_()
+            pre = torch.addmm(first.bias, pairs.view(B * N * N, width), first.weight.t(), out=hidden).relu_()
             logits = torch.addmm(second.bias, pre, second.weight.t()).view(B, N, N)
 
         pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1)

@@ -192,3 +192,30 @@ def test_kmeans_rejects_k_out_of_range():
     with pytest.raises(ValueError, match="k"):
         kmeans_deterministic(np.zeros((3, 2)), 4)
     assert kmeans_deterministic(np.zeros((0, 2)), 1).shape == (0,)
+
+
+def test_average_linkage_cuts_at_the_mean_affinity():
+    from groupdet.clustering import average_linkage
+
+    a = np.eye(5)
+    a[0, 1] = a[1, 0] = 0.9
+    # 2 joins {0, 1} on average (0.7 + 0.2) / 2 = 0.45 < 0.5: stays apart; 3-4 at exactly 0.5 joins
+    a[0, 2] = a[2, 0] = 0.7
+    a[1, 2] = a[2, 1] = 0.2
+    a[3, 4] = a[4, 3] = 0.5
+    np.testing.assert_array_equal(average_linkage(a), [0, 0, 1, 2, 2])
+    a[1, 2] = a[2, 1] = 0.4  # now (0.7 + 0.4) / 2 = 0.55: joins
+    np.testing.assert_array_equal(average_linkage(a), [0, 0, 0, 1, 1])
+    np.testing.assert_array_equal(average_linkage(a, threshold=0.6), [0, 0, 1, 2, 3])
+    assert average_linkage(np.ones((1, 1))).tolist() == [0] and average_linkage(np.zeros((0, 0))).shape == (0,)
+
+
+def test_average_linkage_does_not_collapse_a_dense_window():
+    # a dense window: 60 people in 20 triples, every triple found without choosing k
+    sizes = [3] * 20
+    a, labels = block_affinity(sizes, within=0.9, across=0.1, noise=0.05, seed=3)
+    from groupdet.clustering import average_linkage
+
+    got = average_linkage(a)
+    assert len(set(got.tolist())) == 20
+    assert all(len(set(got[labels == g].tolist())) == 1 for g in range(20))

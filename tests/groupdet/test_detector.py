@@ -160,7 +160,7 @@ def test_single_window_path_matches_the_reference_network(one_thread):
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"k_mode": "spectral"}, "Detector.k_mode: expected one of 'count', 'eigengap', 'components', got 'spectral'"),
+        ({"k_mode": "spectral"}, "Detector.k_mode: expected one of 'count', 'eigengap', 'components', 'linkage', got 'spectral'"),
         ({"batch_size": 0}, "Detector.batch_size: expected an integer >= 1, got 0"),
         ({"threads": 0}, "Detector.threads: expected None or an integer >= 1, got 0"),
     ],

@@ -110,3 +110,24 @@ def test_pos_weight_must_be_positive():
         LossConfig(pos_weight=0.0)
     with pytest.raises(ConfigError, match="pos_weight"):
         LossConfig(pos_weight=-2.0)
+
+
+def test_per_window_bce_weighs_every_window_the_same():
+    from groupdet.losses import adjacency_bce
+
+    # window 0: 2 people (1 pair, wrong); window 1: 5 people (10 pairs, right), padded to 5
+    labels = torch.tensor([[0, 1, -1, -1, -1], [0, 0, 1, 1, 2]])
+    logits = torch.full((2, 5, 5), -4.0)
+    logits[0] = 4.0  # the pair of window 0 is predicted together although apart
+    same = (labels[1][:, None] == labels[1][None, :]).float()
+    logits[1] = torch.where(same > 0, 4.0, -4.0)
+    bad, good = torch.nn.functional.softplus(torch.tensor(4.0)), torch.nn.functional.softplus(torch.tensor(-4.0))
+    pooled = adjacency_bce(logits, labels)
+    per_window = adjacency_bce(logits, labels, per_window=True)
+    # 2 ordered pairs of window 0 (wrong) and 20 of window 1 (right)
+    assert torch.allclose(pooled, (2 * bad + 20 * good) / 22, atol=1e-6)
+    assert torch.allclose(per_window, (bad + good) / 2, atol=1e-6)
+    # one-person windows have no pair and do not count
+    labels3 = torch.cat([labels, torch.tensor([[0, -1, -1, -1, -1]])])
+    logits3 = torch.cat([logits, torch.zeros(1, 5, 5)])
+    assert torch.allclose(adjacency_bce(logits3, labels3, per_window=True), per_window, atol=1e-6)

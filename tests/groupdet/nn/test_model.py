@@ -231,3 +231,108 @@ def test_kept_scratch_works_across_grad_modes_and_threads():
         assert torch.allclose(out, ref, atol=1e-5, rtol=0)
     mine = layers._SCRATCH.buffers
     assert all(other["buffers"][key].data_ptr() != buf.data_ptr() for key, buf in mine.items())
+
+
+# --- the scene-invariant options (node_input="motion", pair_features) ----------------------
+
+INVARIANT = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, node_input="motion", pair_features=True)
+
+
+def _turned(window, k: int, mirror: bool, shift=(0.0, 0.0)):
+    """The window turned by k * 90 degrees about the origin, optionally mirrored (x -> -x)
+    first, then shifted: symmetries that map axis-aligned square footprints onto themselves."""
+    b = window.boxes.astype(np.float64)
+    c = np.stack([(b[..., 0] + b[..., 2]) / 2, (b[..., 1] + b[..., 3]) / 2], -1)
+    half = np.stack([(b[..., 2] - b[..., 0]) / 2, (b[..., 3] - b[..., 1]) / 2], -1)
+    if mirror:
+        c[..., 0] = -c[..., 0]
+    for _ in range(k % 4):
+        c = np.stack([-c[..., 1], c[..., 0]], -1)
+        half = half[..., ::-1]
+    c = c + np.asarray(shift)
+    boxes = np.concatenate([c - half, c + half], -1).astype(np.float32)
+    from dataclasses import replace
+
+    return replace(window, boxes=np.where(window.present[..., None], boxes, np.nan).astype(np.float32))
+
+
+@pytest.mark.parametrize("k,mirror", [(1, False), (2, False), (3, True), (0, True)])
+def test_invariant_inputs_do_not_change_when_a_scene_is_turned_mirrored_or_moved(k, mirror):
+    w = random_walk_window(np.random.default_rng(11), 9)
+    x0, d0 = window_features(w, INVARIANT)
+    x1, d1 = window_features(_turned(w, k, mirror, shift=(37.0, -12.5)), INVARIANT)
+    np.testing.assert_allclose(x1, x0, atol=2e-4)
+    np.testing.assert_allclose(d1, d0, atol=2e-4)
+    # the paper's box input does change (the model could learn where groups stand)
+    xb0, _ = window_features(w, TINY)
+    xb1, _ = window_features(_turned(w, k, mirror), TINY)
+    assert not np.allclose(xb0, xb1, atol=1e-3)
+
+
+def test_motion_features_by_hand():
+    # one person walking 1 m/s along x for three frames at 2 fps, 0.5 m boxes, absent in frame 1
+    boxes = np.array([[[0, 0, 0.5, 0.5], [0.5, 0, 1.0, 0.5], [1.0, 0, 1.5, 0.5]]], np.float32)
+    present = np.array([[True, False, True]])
+    w = TrackWindow(boxes=boxes, present=present, person_ids=[1], frames=[0, 1, 2], units="meters", fps=2.0)
+    x, _ = window_features(w, DetectorConfig(node_input="motion"))
+    # gaps repeat the last box: frame 1 = frame 0, then 1 m in 0.5 s = 2 m/s = 4 body widths/s
+    np.testing.assert_allclose(x[0, :, 0], [0.0, 0.0, 4.0], atol=1e-6)
+    np.testing.assert_allclose(x[0, :, 1], [0.2, 0.2, 0.0], atol=1e-6)  # 2 bw from the key position / 10
+    np.testing.assert_allclose(x[0, :, 2], 1.0)
+    np.testing.assert_array_equal(x[0, :, 3], [1, 0, 1])
+
+
+def test_pair_features_by_hand():
+    # two people 1.2 m apart (2 body widths of 0.6 m) walking side by side, a third standing 6 m off
+    T = 3
+    boxes = np.zeros((3, T, 4), np.float32)
+    for t in range(T):
+        for i, (x, y) in enumerate([(t * 0.4, 0.0), (t * 0.4, 1.2), (6.0, 0.0)]):
+            boxes[i, t] = [x - 0.3, y - 0.3, x + 0.3, y + 0.3]
+    present = np.ones((3, T), bool)
+    present[2, 0] = False
+    w = TrackWindow(boxes=boxes, present=present, person_ids=[1, 2, 3], frames=[0, 1, 2], units="meters", fps=1.0)
+    _, d = window_features(w, DetectorConfig(pair_features=True))
+    assert d.shape == (3, 3, 5)
+    np.testing.assert_allclose(d[0, 1, 1:], [1 - np.exp(-2 / 4), 1 - np.exp(-2 / 4), 0.0, 1.0], atol=1e-5)
+    # person 3: mean distance over the two frames both are present; velocity difference 0.4 m/s
+    mean_d = np.mean([np.hypot(6.0 - 0.4, 0.0), np.hypot(6.0 - 0.8, 0.0)]) / 0.6
+    np.testing.assert_allclose(d[0, 2, 1], 1 - np.exp(-mean_d / 4), atol=1e-5)
+    np.testing.assert_allclose(d[0, 2, 3], 1 - np.exp(-(0.4 / 0.6) / 2), atol=1e-5)
+    np.testing.assert_allclose(d[0, 2, 4], 2 / 3, atol=1e-6)
+    np.testing.assert_array_equal(np.diagonal(d[..., 1:], axis1=0, axis2=1), 0.0)
+    np.testing.assert_allclose(d, d.transpose(1, 0, 2), atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "cfg",
+    [INVARIANT, DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, pair_features=True),
+     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, node_input="motion"),
+     INVARIANT.with_ablation("no_euclidean"), INVARIANT.with_ablation("gat"), INVARIANT.with_ablation("no_motion")],
+    ids=["motion+pairs", "pairs", "motion", "pairs-no_euclidean", "pairs-gat", "pairs-no_motion"],
+)
+def test_options_inference_path_equals_reference(cfg):
+    net = _net(cfg, seed=3)
+    rng = np.random.default_rng(4)
+    for ws in ([random_walk_window(rng, n) for n in (5, 1, 23, 12)], [random_walk_window(rng, 130, area=25.0)]):
+        b = collate(ws, cfg)
+        assert b.x.shape[-1] == (4 if cfg.node_input == "motion" else 5)
+        assert b.dist.dim() == (4 if cfg.pair_features else 3)
+        with torch.no_grad():
+            ref = net.forward_reference(b.x, b.dist, b.mask)
+            fast = net(b.x, b.dist, b.mask)
+        real = b.mask[:, :, None] & b.mask[:, None, :]
+        assert torch.allclose(fast.affinity[real], ref.affinity[real], atol=1e-5, rtol=0)
+        assert torch.allclose(fast.count, ref.count, atol=1e-4, rtol=0)
+
+
+def test_invariant_model_groups_a_turned_scene_exactly_the_same():
+    from groupdet.detector import Detector
+
+    det = Detector(_net(INVARIANT, seed=7), k_mode="linkage")
+    rng = np.random.default_rng(12)
+    for w in (random_walk_window(rng, n) for n in (4, 11, 25)):
+        a0, _ = det.forward_windows([w])[0]
+        for k, mirror in ((1, False), (2, True), (3, False)):
+            a1, _ = det.forward_windows([_turned(w, k, mirror, shift=(5.0, 8.0))])[0]
+            np.testing.assert_allclose(a1, a0, atol=1e-4)
