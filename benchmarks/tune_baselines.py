@@ -1,11 +1,12 @@
 """Tune the baselines' parameters on the bundled UCY scenes (world mode).
 
-For every baseline, a grid of parameters is scored on ``ucy:zara01``, ``ucy:zara02`` and
-``ucy:students03`` (ground-truth boxes, all windows) by group-match F1 at T = 2/3; the
-defaults of :mod:`groupdet.baselines` are the grid point with the best mean F1 over the
-three scenes. The script also reports the leave-one-scene-out figure (for each scene, the
-grid point best on the other two, scored on it), an estimate free of tuning on the test
-scene.
+For every baseline, its grid of parameters (``groupdet.baselines.TUNING_GRIDS``) is scored
+on ``ucy:zara01``, ``ucy:zara02`` and ``ucy:students03`` (ground-truth boxes, all windows)
+by group-match F1 at T = 2/3; the defaults of :mod:`groupdet.baselines` are the grid point
+with the best mean F1 over the three scenes. The script also reports the
+leave-one-scene-out figure (for each scene, the grid point best on the other two, scored
+on it), an estimate free of tuning on the test scene. ``benchmarks/sim_to_real.py`` tunes
+the same grids leave-one-scene-out on the windows with a labelled group (the headline).
 
     python benchmarks/tune_baselines.py [--baselines giou,proximity,...] [--json OUT]
 
@@ -22,29 +23,12 @@ import json
 import numpy as np
 from tqdm.auto import tqdm
 
-from groupdet.baselines import BASELINES
+from groupdet.baselines import BASELINES, TUNING_GRIDS
 from groupdet.datasets.spec import load_samples
 from groupdet.fileio import atomic_write_text
 from groupdet.metrics import GroupingScores
 
 SCENES = ("zara01", "zara02", "students03")
-
-GRIDS: dict[str, dict[str, list]] = {
-    "giou": {"threshold": [round(float(x), 3) for x in np.arange(0.50, 0.905, 0.025)], "slope": [0.003, 0.01, 0.03, 0.1]},
-    "proximity": {"threshold": [round(float(x), 2) for x in np.arange(1.0, 5.01, 0.25)], "linkage": ["average", "single"]},
-    "threshold": {
-        "threshold": [round(float(x), 2) for x in np.arange(1.0, 5.01, 0.25)],
-        "velocity_weight": [0.0, 0.25, 0.5, 1.0, 1.5, 2.0],
-    },
-    "coherent": {
-        "k": [1, 2, 3],
-        "persistence": [0.6, 0.7, 0.8, 1.0],
-        "min_correlation": [-0.5, 0.0, 0.5],
-        "min_speed": [0.3],
-        "max_distance": [1.75, 2.0, 2.25, 3.0],
-    },
-}
-
 
 def f1_at_two_thirds(grouper, samples) -> float:
     scores = GroupingScores()
@@ -55,13 +39,13 @@ def f1_at_two_thirds(grouper, samples) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baselines", default=",".join(GRIDS), help="comma-separated names")
+    parser.add_argument("--baselines", default=",".join(TUNING_GRIDS), help="comma-separated names")
     parser.add_argument("--json", metavar="OUT")
     args = parser.parse_args(argv)
     data = {scene: load_samples(f"ucy:{scene}") for scene in SCENES}
     out = []
     for name in args.baselines.split(","):
-        grid = GRIDS[name]
+        grid = TUNING_GRIDS[name]
         keys = list(grid)
         points = [dict(zip(keys, vals)) for vals in itertools.product(*grid.values())]
         rows = []

@@ -52,6 +52,7 @@ from .tracks import TrackWindow, canonical_labels
 
 __all__ = [
     "BASELINES",
+    "TUNING_GRIDS",
     "GIoUBaseline",
     "ProximityBaseline",
     "CoherentBaseline",
@@ -413,6 +414,28 @@ BASELINES: dict[str, type] = {
     "proximity": ProximityBaseline,
     "coherent": CoherentBaseline,
     "threshold": ThresholdBaseline,
+}
+
+
+def _steps(start: float, stop: float, step: float, digits: int) -> list[float]:
+    """``start, start + step, ..., stop`` (inclusive), rounded to ``digits``."""
+    return [round(start + i * step, digits) for i in range(int(round((stop - start) / step)) + 1)]
+
+
+#: The parameter grid each baseline is tuned over (``docs/baselines.md``, "Tuning"): the
+#: grid points are the product of the values. Used by ``benchmarks/tune_baselines.py`` and
+#: ``benchmarks/sim_to_real.py``; a baseline added to :data:`BASELINES` needs an entry.
+TUNING_GRIDS: dict[str, dict[str, list]] = {
+    "giou": {"threshold": _steps(0.5, 0.9, 0.025, 3), "slope": [0.003, 0.01, 0.03, 0.1]},
+    "proximity": {"threshold": _steps(1.0, 5.0, 0.25, 2), "linkage": ["average", "single"]},
+    "threshold": {"threshold": _steps(1.0, 5.0, 0.25, 2), "velocity_weight": [0.0, 0.25, 0.5, 1.0, 1.5, 2.0]},
+    "coherent": {
+        "k": [1, 2, 3],
+        "persistence": [0.6, 0.7, 0.8, 1.0],
+        "min_correlation": [-0.5, 0.0, 0.5],
+        "min_speed": [0.3],
+        "max_distance": [1.75, 2.0, 2.25, 3.0],
+    },
 }
 
 

@@ -11,6 +11,9 @@ the best k mode is stored in the checkpoint (or, with ``TrainConfig.k_mode``, on
 mode scores every epoch and is stored). The learning rate drops by ``lr_factor``
 when the validation score has not improved for ``lr_patience`` epochs.
 
+Without validation windows (and with a fixed ``TrainConfig.k_mode``) nothing is chosen on
+data: the learning rate stays constant and the last epoch is the best checkpoint.
+
 Files in the output folder: ``best.pt`` (best validation score), ``last.pt`` (with the
 optimizer, scheduler and generator states for ``resume``), ``history.json`` (per epoch:
 losses, validation scores, learning rate, seconds). All written atomically.
@@ -195,7 +198,8 @@ def train(
         model_config: the architecture (ignored on ``resume``: the checkpoint's is used,
             and a different one is an error).
         train_sets: training windows with weights.
-        val_windows: validation windows (labelled).
+        val_windows: validation windows (labelled); empty: no validation, the last epoch is
+            kept (``config.k_mode`` must then be set, the k rule being fixed a priori).
         config: optimisation settings.
         out_dir: output folder (created).
         resume: continue from ``out_dir/last.pt``.
@@ -207,8 +211,11 @@ def train(
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if not val_windows:
-        raise GroupdetError("validation: no windows to validate on")
+    if not val_windows and config.k_mode is None:
+        raise GroupdetError(
+            "validation: no windows to validate on; without validation data fix the k rule "
+            "(TrainConfig.k_mode, groupdet train --k-mode) and the last epoch is kept"
+        )
     last_path, best_path = out / "last.pt", out / "best.pt"
     rng = np.random.default_rng(config.seed)
     net = build_net(model_config, config.seed)
@@ -280,24 +287,27 @@ def train(
                         sums[k] += float(getattr(terms, k).detach())
                     steps += 1
                     inner.set_postfix(loss=f"{sums['total'] / steps:.4f}")
-                net.eval()
-                val = validate(net, val_windows)
-                if config.k_mode is None:
-                    mode = max(K_MODES, key=lambda m: np.nan_to_num(_val_f1(val[m]), nan=-1.0))
-                else:
-                    mode = config.k_mode
-                score = _val_f1(val[mode])
-                sched.step(np.nan_to_num(score, nan=-1.0))
+                if val_windows:
+                    net.eval()
+                    val = validate(net, val_windows)
+                    if config.k_mode is None:
+                        mode = max(K_MODES, key=lambda m: np.nan_to_num(_val_f1(val[m]), nan=-1.0))
+                    else:
+                        mode = config.k_mode
+                    score = _val_f1(val[mode])
+                    sched.step(np.nan_to_num(score, nan=-1.0))
+                else:  # no validation: constant learning rate, the last epoch is kept
+                    val, mode, score = {}, config.k_mode, float("nan")
                 row = {
                     "epoch": epoch + 1,
                     "loss": {k: v / max(steps, 1) for k, v in sums.items()},
-                    "val_f1_23": {m: _val_f1(val[m]) for m in K_MODES},
-                    "val_f1_1": {m: val[m]["group_match"]["1"]["f1"] for m in K_MODES},
+                    "val_f1_23": {m: _val_f1(v) for m, v in val.items()},
+                    "val_f1_1": {m: v["group_match"]["1"]["f1"] for m, v in val.items()},
                     "lr": opt.param_groups[0]["lr"],
                     "seconds": time.perf_counter() - t0,
                 }
                 history.append(row)
-                improved = score > best_score
+                improved = score > best_score or not val_windows
                 if improved:
                     best_score, best_epoch, best_k = score, epoch + 1, mode
                     save_checkpoint(

@@ -104,6 +104,19 @@ def test_resume_continues_bit_for_bit(tmp_path, data):
         train(DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8), [TrainingSet("syn", tr)], va, FAST, tmp_path / "part", resume=True, progress=False)
 
 
+def test_without_validation_the_last_epoch_is_kept_at_a_fixed_k_rule(tmp_path, data):
+    tr, _ = data
+    with pytest.raises(GroupdetError, match="k_mode"):
+        train(TINY, [TrainingSet("syn", tr)], [], FAST, tmp_path / "a", progress=False)
+    cfg = TrainConfig(**{**FAST.__dict__, "k_mode": "eigengap", "lr_patience": 1})
+    res = train(TINY, [TrainingSet("syn", tr)], [], cfg, tmp_path / "b", progress=False)
+    assert res.best_epoch == 2 and res.k_mode == "eigengap" and np.isnan(res.best_score)
+    assert _weights(res.best_path).keys() == _weights(res.last_path).keys()
+    assert all(torch.equal(_weights(res.best_path)[k], _weights(res.last_path)[k]) for k in _weights(res.last_path))
+    assert [h["lr"] for h in res.history] == [cfg.lr, cfg.lr] and res.history[0]["val_f1_23"] == {}
+    assert load_checkpoint(res.best_path).k_mode == "eigengap"
+
+
 def test_weights_mix_the_sets(data):
     from groupdet.train import _epoch_plan
 

@@ -1,0 +1,831 @@
+"""Sim-to-real, leave-one-scene-out: does training on simulated crowds make the learned
+detector the best group detector on real scenes? (issue 9, item 5 and "Done when")
+
+    python benchmarks/sim_to_real.py --json OUT [--workers N] [--seeds 0,1,2] [--rows NAME,...]
+        [--sim SPEC[@WEIGHT] ...] [--val SPEC ...] [--runs DIR] [--quick]
+
+Protocol. The three bundled UCY scenes (``ucy:zara01``, ``ucy:zara02``, ``ucy:students03``),
+world mode (meters), ground-truth boxes, the evaluation protocol of ``docs/metrics.md``
+(15-step windows, a key frame every 5 steps, empty key frames are not windows). For each
+row of :data:`ROWS`, held-out scene and seed, a detector is trained (``groupdet.train.train``)
+and scored on the held-out scene with ``groupdet.evaluate.evaluate``: group match F1 at
+T = 2/3 and T = 1, G-MITRE F1, pairwise F1 and ARI, on the windows with a labelled group
+(the headline) and on all windows. "real" training data = the two UCY scenes other than the
+held-out one; "sim" = the ``--sim`` specs (simulated sequences, ``SPEC@WEIGHT`` draws
+``WEIGHT x`` that set's windows per epoch).
+
+What is chosen where (nothing is chosen on the held-out scene, nor on windows cut from the
+training scenes, which overlap the training windows by 10 of 15 steps):
+
+* **Epoch** (the best checkpoint), **k rule** (how k is picked: each of
+  ``groupdet.checkpoint.K_MODES``) and the learning-rate drops (reduce on plateau): on the
+  ``--val`` windows, held-out simulated sequences; per epoch the best k mode on validation,
+  the best (epoch, k mode) pair kept (``groupdet.train``). A ``--val`` spec naming a UCY scene
+  (or a copy of one) is refused. Without ``--val``: no validation at all, a constant learning
+  rate, the last epoch, and the k rule fixed before any run (the row's ``k_mode``, else
+  :data:`A_PRIORI_K_MODE`).
+* **Model size, loss weights, learning rate, epochs, every other setting**: fixed in this
+  file (:data:`BASE` and the rows) before the runs; one row per setting, all reported.
+* **Baseline parameters**: for each held-out scene, the point of the baseline's grid
+  (``groupdet.baselines.TUNING_GRIDS``) with the best mean F1@2/3 on the windows with a
+  labelled group of the *two training scenes*; then scored once on the held-out scene.
+* **Reference threshold baseline**: the published leave-one-scene-out figures of
+  ``docs/metrics.md`` (tuned there over five ETH/UCY scenes), quoted, not recomputed; the
+  recomputed counterpart is ``baseline:threshold``.
+* **The "Done when" checks** use fixed rows: ``sim+real`` is the learned detector (the
+  default recipe, fixed before the runs, not the best row afterwards), ``real`` and ``sim``.
+
+Runs: ``RUNS/ROW/SCENE/seedS/`` holds ``best.pt``, ``last.pt``, ``history.json``,
+``run.json`` (the run's settings, written first) and ``done.json`` (the marker, with the
+scores). A run with ``best.pt`` and ``done.json`` is skipped on rerun; one with only
+``last.pt`` resumes; a run folder made with other settings is an error (delete it or use
+another ``--runs``). ``--workers N`` runs N cells in parallel processes, each with one
+torch / BLAS thread.
+
+Output: ``--json OUT`` (every run's scores, choices, settings and timings; per row and
+scene the mean, std (ddof 1), min and max over seeds; the baselines' chosen parameters;
+the checks), and on stdout the markdown tables (rows x scenes, F1@2/3 mean +- std, windows
+with a labelled group first, then all windows) and the three checks as PASS / FAIL lines.
+``--quick``: plumbing only (1 seed, 1 epoch, a tiny model, a few windows, 2 values per grid
+axis); its numbers mean nothing.
+
+Adding a row is one line in :data:`ROWS`: a name, the data (``sim``, ``real``,
+``sim+real``), overrides of :data:`BASE` (any field of ``DetectorConfig``, ``TrainConfig``,
+``LossConfig``, ``AugmentConfig`` or :class:`DataSettings`, bare when the name is unique,
+else ``model.X`` / ``train.X`` / ``loss.X`` / ``augment.X`` / ``data.X``; CLI spellings
+such as ``pos-weight`` or ``w-bce`` work too) and a description.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import concurrent.futures as cf  # noqa: E402
+import functools  # noqa: E402
+import hashlib  # noqa: E402
+import itertools  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import multiprocessing  # noqa: E402
+import shlex  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from dataclasses import asdict, dataclass, fields, replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, ClassVar, Mapping, Sequence  # noqa: E402
+
+import numpy as np  # noqa: E402
+from tqdm.auto import tqdm  # noqa: E402
+
+from groupdet import __version__  # noqa: E402
+from groupdet.augment import AugmentConfig  # noqa: E402
+from groupdet.baselines import BASELINES, TUNING_GRIDS  # noqa: E402
+from groupdet.checkpoint import K_MODES  # noqa: E402
+from groupdet.datasets.biwi import UCY_SCENES, ucy_scene_dir  # noqa: E402
+from groupdet.datasets.spec import load_samples, parse_data_spec, parse_weighted_spec  # noqa: E402
+from groupdet.errors import GroupdetError, did_you_mean  # noqa: E402
+from groupdet.fileio import atomic_write_text, require_folder  # noqa: E402
+from groupdet.losses import LossConfig  # noqa: E402
+from groupdet.metrics import GroupingScores  # noqa: E402
+from groupdet.nn.config import ABLATIONS, DetectorConfig  # noqa: E402
+from groupdet.params import Interval, Validated  # noqa: E402
+
+SCENES = ("zara01", "zara02", "students03")
+DATA_KINDS = ("sim", "real", "sim+real")
+
+
+@dataclass(frozen=True)
+class DataSettings(Validated):
+    """How training windows are cut (the script's own settings, ``data.X`` in a row).
+
+    Args:
+        train_key_every: ETH/UCY training windows every K annotation steps (overlapping;
+            evaluation and validation always use the protocol's 5).
+        max_windows: most training windows per set (evenly spaced; 0 = all). ``--quick``.
+        max_eval_windows: most key frames of the held-out scene, of each baseline tuning
+            scene and of the validation data (evenly spaced; 0 = all). ``--quick`` only.
+    """
+
+    train_key_every: int = 3
+    max_windows: int = 0
+    max_eval_windows: int = 0
+
+    constraints: ClassVar = {
+        "train_key_every": [Interval(int, 1, None)],
+        "max_windows": [Interval(int, 0, None)],
+        "max_eval_windows": [Interval(int, 0, None)],
+    }
+
+
+#: The default recipe every row starts from: the shipped model's settings
+#: (``docs/detector.md``, "The shipped model"). k_mode None = chosen on --val.
+BASE: dict[str, Any] = {
+    "epochs": 25, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
+    "loss.bce": 1.0, "loss.eig": 0.01, "loss.count": 0.01, "crop": 24, "train_key_every": 3, "k_mode": None,
+}
+
+#: The k rule without --val (fixed before any run): the number of connected components of
+#: the affinity above 0.5, the shipped model's rule.
+A_PRIORI_K_MODE = "components"
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of the table: ``data`` one of :data:`DATA_KINDS`, ``overrides`` of :data:`BASE`."""
+
+    name: str
+    data: str
+    overrides: Mapping[str, Any]
+    description: str
+
+
+_ABLATION_TEXT = {
+    "gat": "GAT layers instead of the graph transformer",
+    "no_euclidean": "no feature distance D_E (affinity MLP on [H_i, H_j, D])",
+    "no_motion": "key-frame box only, no track",
+    "no_residual": "H_N = H' instead of H + H'",
+}
+
+ROWS: tuple[Row, ...] = (
+    Row("sim+real", "sim+real", {}, "the default recipe: simulated crowds + the two training scenes"),
+    Row("real", "real", {}, "the two training scenes only"),
+    Row("sim", "sim", {}, "simulated crowds only (zero-shot on every real scene)"),
+    Row("paper-size", "sim+real", {"layers": 5, "heads": 8, "dim": 104}, "the paper's size: 5 layers x 8 heads, width 104"),
+    *(Row(a, "sim+real", {f: True}, f"ablation: {_ABLATION_TEXT.get(a, a)}") for a, f in ABLATIONS.items()),
+)
+
+#: Which rows the "Done when" checks read (fixed before the runs).
+CHECK_ROWS = {"detector": "sim+real", "sim+real": "sim+real", "real": "real", "sim": "sim"}
+SIM_RATIO = 0.95
+
+#: Published reference threshold baselines (docs/metrics.md): F1@2/3, leave-one-scene-out
+#: over five ETH/UCY scenes. Quoted, not recomputed.
+REFERENCE = {
+    "reference threshold (published, distance + velocity)": {
+        "with_groups": {"zara01": 0.870, "zara02": 0.733, "students03": 0.821},
+        "all": {"zara01": 0.882, "zara02": 0.754, "students03": 0.821},
+    },
+}
+
+#: --quick: what replaces the recipe (a tiny model, one epoch, a few windows).
+QUICK = {"epochs": 1, "lstm_hidden": 8, "dim": 8, "heads": 2, "layers": 1, "max_windows": 16, "max_eval_windows": 12}
+QUICK_GRID_VALUES = 2
+
+METRICS = ("f1_23", "f1_1", "gmitre_f1", "pairwise_f1", "ari")
+WINDOW_SETS = ("with_groups", "all")
+
+
+# ----------------------------------------------------------------------------- settings
+_SECTIONS = {"model": DetectorConfig, "train": None, "loss": LossConfig, "augment": AugmentConfig, "data": DataSettings}
+_ALIASES = {"w_bce": "loss.bce", "w_eig": "loss.eig", "w_count": "loss.count"}
+_NOT_SETTABLE = {"seed": "runs take their seeds from --seeds", "threads": "runs use one thread each"}
+
+
+def _train_fields() -> list[str]:
+    from groupdet.train import TrainConfig
+
+    return [f.name for f in fields(TrainConfig) if f.name not in ("loss", "augment")]
+
+
+def _section_fields() -> dict[str, list[str]]:
+    return {
+        name: (_train_fields() if cls is None else [f.name for f in fields(cls)]) for name, cls in _SECTIONS.items()
+    }
+
+
+def resolve_key(key: str) -> tuple[str, str]:
+    """A row's override key -> ``(section, field)``; raises ``ValueError`` with a hint."""
+    text = key.strip().lstrip("-").replace("-", "_")
+    text = _ALIASES.get(text, text)
+    table = _section_fields()
+    section, dot, name = text.rpartition(".")
+    if dot:
+        if section not in table:
+            raise ValueError(f"setting {key!r}: unknown section {section!r}; {did_you_mean(section, table)}")
+        if name not in table[section]:
+            raise ValueError(f"setting {key!r}: {did_you_mean(name, table[section], f'{section} fields:')}")
+        hits = [section]
+    else:
+        hits = [s for s, names in table.items() if name in names]
+        if not hits:
+            everything = {n for names in table.values() for n in names} | set(_ALIASES)
+            raise ValueError(f"setting {key!r}: unknown; {did_you_mean(name, everything)}")
+        if len(hits) > 1:
+            raise ValueError(f"setting {key!r}: ambiguous, write one of " + ", ".join(f"{s}.{name}" for s in hits))
+    if name in _NOT_SETTABLE and hits[0] == "train":
+        raise ValueError(f"setting {key!r}: not settable in a row ({_NOT_SETTABLE[name]})")
+    return hits[0], name
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """A row's resolved settings (the seed is set per run)."""
+
+    model: Any
+    train: Any
+    data: DataSettings
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"model": self.model.to_dict(), "train": self.train.to_dict(), "data": asdict(self.data)}
+
+
+def make_recipe(overrides: Sequence[Mapping[str, Any]], val: bool) -> Recipe:
+    """Layer ``overrides`` (first to last) and build validated configs.
+
+    Raises:
+        ValueError: an unknown or ambiguous key, or a value a config rejects.
+    """
+    from groupdet.train import TrainConfig
+
+    by_section: dict[str, dict[str, Any]] = {s: {} for s in _SECTIONS}
+    for layer in overrides:
+        for key, value in layer.items():
+            section, name = resolve_key(key)
+            by_section[section][name] = value
+    try:
+        model = DetectorConfig(**by_section["model"])
+        loss = LossConfig(**by_section["loss"])
+        augment = AugmentConfig(**by_section["augment"])
+        train = dict(by_section["train"])
+        if not val and train.get("k_mode") is None:
+            train["k_mode"] = A_PRIORI_K_MODE
+        cfg = TrainConfig(**train, loss=loss, augment=augment, threads=1)
+        data = DataSettings(**by_section["data"])
+    except (GroupdetError, TypeError) as exc:
+        raise ValueError(str(exc)) from None
+    return Recipe(model, cfg, data)
+
+
+def _fingerprint(settings: Mapping[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+# ----------------------------------------------------------------------------- data (per process)
+def _spaced(items: Sequence, limit: int) -> list:
+    """``limit`` evenly spaced items (all when ``limit`` is 0 or larger than ``len``)."""
+    if not limit or len(items) <= limit:
+        return list(items)
+    idx = np.linspace(0, len(items) - 1, limit).round().astype(int)
+    return [items[i] for i in idx]
+
+
+@functools.lru_cache(maxsize=None)
+def _samples(spec: str, key_every: int | None, limit: int) -> tuple:
+    return tuple(_spaced(load_samples(spec, key_every=key_every), limit))
+
+
+def _windows(spec: str, key_every: int | None, limit: int) -> list:
+    return [s.window for s in _samples(spec, key_every, limit)]
+
+
+def _init_worker() -> None:
+    import torch
+
+    torch.set_num_threads(1)
+
+
+# ----------------------------------------------------------------------------- learned runs
+def _scores(report) -> dict[str, dict[str, Any]]:
+    """``{"with_groups": {...}, "all": {...}}`` of :data:`METRICS` plus window counts."""
+    d = report.as_dict()
+    out = {}
+    for tag, src in (("with_groups", d["with_groups"]), ("all", d)):
+        out[tag] = {
+            "windows": src["windows"],
+            "f1_23": src["group_match"]["2/3"]["f1"],
+            "f1_1": src["group_match"]["1"]["f1"],
+            "gmitre_f1": src["gmitre"]["f1"],
+            "pairwise_f1": src["pairwise"]["f1"],
+            "ari": src["ari"],
+        }
+    return out
+
+
+def _k_rule(val: bool, k_mode: str | None) -> str:
+    if not val:
+        return f"fixed a priori (no --val): {k_mode}"
+    return f"fixed by the row: {k_mode}" if k_mode else "best on --val"
+
+
+def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
+    """Train (or resume, or skip) one row x scene x seed and score it on the held-out scene."""
+    from groupdet.checkpoint import load_checkpoint
+    from groupdet.evaluate import evaluate
+    from groupdet.registry import load_grouper
+    from groupdet.train import TrainingSet, train
+
+    t_start = time.perf_counter()
+    recipe: Recipe = cell["recipe"]
+    data = recipe.data
+    out = Path(cell["run_dir"])
+    done, best = out / "done.json", out / "best.pt"
+    if done.is_file() and best.is_file():
+        record = json.loads(done.read_text())
+        record["status"] = "skipped (done)"
+        return record
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "run.json", json.dumps(cell["settings"], indent=1, sort_keys=True))
+    sets = [
+        TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), weight)
+        for spec, weight in cell["train_sets"]
+    ]
+    val = [w for spec in cell["val"] for w in _windows(spec, None, data.max_eval_windows)]
+    resume = (out / "last.pt").is_file()
+    t0 = time.perf_counter()
+    result = train(
+        recipe.model,
+        sets,
+        val,
+        replace(recipe.train, seed=cell["seed"]),
+        out,
+        resume=resume,
+        progress=False,
+        provenance={"benchmark": "sim_to_real", "row": cell["row"], "held_out": cell["scene"], "val": cell["val"]},
+    )
+    train_s = time.perf_counter() - t0
+    ckpt = load_checkpoint(result.best_path)
+    epoch = int(ckpt.provenance["epoch"])
+    by_k = result.history[epoch - 1]["val_f1_23"] if result.history else {}
+    t0 = time.perf_counter()
+    samples = _samples(f"ucy:{cell['scene']}", None, data.max_eval_windows)
+    report = evaluate(samples, load_grouper(str(result.best_path)), progress=False, data=f"ucy:{cell['scene']}")
+    eval_s = time.perf_counter() - t0
+    record = {
+        "row": cell["row"],
+        "scene": cell["scene"],
+        "seed": cell["seed"],
+        "run_dir": str(out),
+        "fingerprint": cell["fingerprint"],
+        "train_sets": [{"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in sets],
+        "val": {"specs": list(cell["val"]), "windows": len(val)},
+        "chosen": {
+            "epoch": epoch,
+            "epochs": recipe.train.epochs,
+            "k_mode": ckpt.k_mode,
+            "k_rule": _k_rule(bool(val), recipe.train.k_mode),
+            "epoch_rule": "best on --val" if val else "last epoch (no --val)",
+            "val_f1_23": None if not val else result.best_score,
+            "val_f1_23_by_k": by_k,
+        },
+        "scores": _scores(report),
+        "jrdb_map": report.as_dict()["jrdb"]["mAP"],
+        "timings": {
+            "train_s": train_s,
+            "eval_s": eval_s,
+            "epoch_s_median": float(np.median([h["seconds"] for h in result.history])) if result.history else None,
+            "cell_s": time.perf_counter() - t_start,
+        },
+        "status": "resumed" if resume else "trained",
+    }
+    atomic_write_text(done, json.dumps(record, indent=1))
+    return record
+
+
+# ----------------------------------------------------------------------------- baselines
+def grid_points(name: str, quick: bool) -> list[dict[str, Any]]:
+    """The baseline's tuning grid as a list of parameter dicts (``--quick``: 2 values per axis)."""
+    grid = TUNING_GRIDS.get(name, {})
+    if quick:
+        grid = {k: _spaced(v, QUICK_GRID_VALUES) for k, v in grid.items()}
+    keys = list(grid)
+    return [dict(zip(keys, vals)) for vals in itertools.product(*grid.values())]
+
+
+def _f1_with_groups(grouper, samples) -> float | None:
+    scores = GroupingScores()
+    for s in samples:
+        if len(s.gt) == 0:
+            continue  # not a window (docs/metrics.md)
+        scores.add(grouper.predict(s.window).labels, s.window.groups)
+    f = scores.summary(labelled_groups_only=True)["group_match"]["2/3"]["f1"]
+    return None if f is None or (isinstance(f, float) and math.isnan(f)) else float(f)
+
+
+def pick_params(grid: Sequence[Mapping[str, Any]], held_out: str, scenes: Sequence[str] = SCENES) -> int:
+    """Index of the grid row with the best mean F1 on the scenes other than ``held_out``
+    (first best on ties; ``grid[i]["f1"][scene]``). The held-out scene is never read."""
+    others = [s for s in scenes if s != held_out]
+
+    def score(row) -> float:
+        vals = [row["f1"][s] for s in others]
+        return -1.0 if any(v is None for v in vals) else float(np.mean(vals))
+
+    return max(range(len(grid)), key=lambda i: (score(grid[i]), -i))
+
+
+def run_baseline(task: dict[str, Any]) -> dict[str, Any]:
+    """Tune one baseline leave-one-scene-out and score each fold's choice on its held-out scene."""
+    from groupdet.evaluate import evaluate
+
+    t0 = time.perf_counter()
+    name, limit = task["baseline"], task["max_eval_windows"]
+    cls = BASELINES[name]
+    samples = {s: _samples(f"ucy:{s}", None, limit) for s in SCENES}
+    grid = []
+    for params in grid_points(name, task["quick"]):
+        g = cls(**params)
+        grid.append({"params": params, "f1": {s: _f1_with_groups(g, samples[s]) for s in SCENES}})
+    tune_s = time.perf_counter() - t0
+    folds = {}
+    for scene in task["scenes"]:
+        i = pick_params(grid, scene)
+        params = grid[i]["params"]
+        report = evaluate(samples[scene], cls(**params), progress=False, data=f"ucy:{scene}", model=f"baseline:{name}")
+        others = [s for s in SCENES if s != scene]
+        folds[scene] = {
+            "params": params,
+            "tuned_on": others,
+            "tuning_f1_23_with_groups": {s: grid[i]["f1"][s] for s in others},
+            "scores": _scores(report),
+            "jrdb_map": report.as_dict()["jrdb"]["mAP"],
+        }
+    return {
+        "baseline": name,
+        "grid_points": len(grid),
+        "folds": folds,
+        "grid": grid,
+        "timings": {"tune_s": tune_s, "total_s": time.perf_counter() - t0},
+    }
+
+
+# ----------------------------------------------------------------------------- tables and checks
+def spread(values: Sequence[float | None]) -> dict[str, Any]:
+    """``{"mean", "std", "min", "max", "n"}`` of the non-missing values (std with ddof 1;
+    0 for one value; all None for none)."""
+    v = [float(x) for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))]
+    if not v:
+        return {"mean": None, "std": None, "min": None, "max": None, "n": 0}
+    return {
+        "mean": float(np.mean(v)),
+        "std": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
+        "min": min(v),
+        "max": max(v),
+        "n": len(v),
+    }
+
+
+def summarize(runs: Sequence[Mapping[str, Any]], baselines: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """``{window_set: {row: {scene: {metric: spread}}}}`` over the seeds; baselines as
+    ``baseline:NAME`` rows (one value each)."""
+    out: dict[str, Any] = {ws: {} for ws in WINDOW_SETS}
+    groups: dict[tuple[str, str], list] = {}
+    for r in runs:
+        groups.setdefault((r["row"], r["scene"]), []).append(r["scores"])
+    for b in baselines:
+        for scene, fold in b["folds"].items():
+            groups.setdefault((f"baseline:{b['baseline']}", scene), []).append(fold["scores"])
+    for (row, scene), scores in groups.items():
+        for ws in WINDOW_SETS:
+            out[ws].setdefault(row, {})[scene] = {m: spread([s[ws][m] for s in scores]) for m in METRICS}
+    return out
+
+
+def mean_table(summary: Mapping[str, Any], window_set: str = "with_groups", metric: str = "f1_23") -> dict[str, dict[str, float]]:
+    """``{row: {scene: mean}}`` for one metric (missing cells left out), references added."""
+    table = {
+        row: {s: c[metric]["mean"] for s, c in per.items() if c[metric]["mean"] is not None}
+        for row, per in summary[window_set].items()
+    }
+    if metric == "f1_23":
+        for name, ref in REFERENCE.items():
+            table[name] = dict(ref[window_set])
+    return table
+
+
+def done_checks(
+    table: Mapping[str, Mapping[str, float]],
+    baselines: Sequence[str],
+    scenes: Sequence[str] = SCENES,
+    rows: Mapping[str, str] = CHECK_ROWS,
+    ratio: float = SIM_RATIO,
+) -> list[dict[str, Any]]:
+    """The three "Done when" checks of issue 9 on a ``{row: {scene: mean F1}}`` table.
+
+    1. the learned detector's mean beats every baseline (``baselines``, each present on the
+       scene) on every scene (strictly);
+    2. sim + real beats real only on every scene (strictly);
+    3. sim only reaches ``ratio`` x real only on every scene.
+
+    Returns:
+        ``[{"name", "passed": True | False | None, "detail"}]``; ``None`` when a row or scene
+        the check needs is missing.
+    """
+
+    def cell(row: str, scene: str) -> float | None:
+        v = table.get(row, {}).get(scene)
+        return None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)
+
+    out = []
+    det = rows["detector"]
+    parts, verdict = [], True
+    for s in scenes:
+        d = cell(det, s)
+        rivals = {b: cell(b, s) for b in baselines if cell(b, s) is not None}
+        if d is None or not rivals:
+            verdict = None
+            parts.append(f"{s} missing")
+            continue
+        best = max(rivals, key=rivals.get)
+        ok = d > rivals[best]
+        verdict = verdict and ok if verdict is not None else None
+        parts.append(f"{s} {d:.3f} vs {rivals[best]:.3f} ({best})")
+    out.append({"name": f"learned detector ({det}) beats every baseline on every scene", "passed": verdict,
+                "detail": "; ".join(parts)})
+
+    def pairwise(name: str, a: str, b: str, factor: float, strict: bool) -> dict[str, Any]:
+        parts, verdict = [], True
+        for s in scenes:
+            x, y = cell(a, s), cell(b, s)
+            if x is None or y is None:
+                verdict = None
+                parts.append(f"{s} missing")
+                continue
+            ok = x > factor * y if strict else x >= factor * y
+            verdict = verdict and ok if verdict is not None else None
+            ratio_text = f", {x / y:.1%}" if y else ""
+            parts.append(f"{s} {x:.3f} vs {y:.3f}{ratio_text}")
+        return {"name": name, "passed": verdict, "detail": "; ".join(parts)}
+
+    out.append(pairwise(f"{rows['sim+real']} beats {rows['real']} on every scene", rows["sim+real"], rows["real"], 1.0, True))
+    out.append(pairwise(f"{rows['sim']} reaches {ratio:.0%} of {rows['real']} on every scene", rows["sim"], rows["real"],
+                        ratio, False))
+    return out
+
+
+def _fmt(v: float | None) -> str:
+    return "-" if v is None else f"{v:.3f}".lstrip("0") if v >= 0 else f"{v:.3f}"
+
+
+def markdown_table(summary: Mapping[str, Any], window_set: str, rows: Sequence[str], metric: str = "f1_23") -> str:
+    """Rows x scenes, ``mean +- std`` over seeds, and the mean over scenes."""
+    per_row = summary[window_set]
+    lines = ["| model | " + " | ".join(SCENES) + " | mean |", "|---|" + "---|" * (len(SCENES) + 1)]
+    for row in rows:
+        cells, means = [], []
+        for s in SCENES:
+            c = per_row.get(row, {}).get(s, {}).get(metric)
+            if c is None or c["mean"] is None:
+                cells.append("-")
+                continue
+            means.append(c["mean"])
+            cells.append(_fmt(c["mean"]) if c["n"] <= 1 else f"{_fmt(c['mean'])} ± {_fmt(c['std'])}")
+        mean = _fmt(float(np.mean(means))) if len(means) == len(SCENES) else "-"
+        lines.append(f"| {row} | " + " | ".join(cells) + f" | {mean} |")
+    if metric == "f1_23":
+        for name, ref in REFERENCE.items():
+            vals = [ref[window_set].get(s) for s in SCENES]
+            mean = _fmt(float(np.mean(vals))) if None not in vals else "-"
+            lines.append(f"| {name} | " + " | ".join(_fmt(v) for v in vals) + f" | {mean} |")
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- arguments
+def _fail(msg: str) -> None:
+    print(f"sim_to_real.py: error: {msg}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def _bundled_obsmat_hashes() -> dict[str, str]:
+    return {hashlib.sha256((ucy_scene_dir(s) / "obsmat.txt").read_bytes()).hexdigest(): s for s in UCY_SCENES}
+
+
+def check_spec(text: str, option: str, weighted: bool) -> tuple[str, float]:
+    """A --sim / --val spec, checked: parses, exists, and is not (a copy of) a UCY scene."""
+    if weighted:
+        ws = parse_weighted_spec(text)
+        spec, weight = ws.spec, ws.weight
+    else:
+        spec, weight = text, 1.0
+    parsed = parse_data_spec(spec)
+    if parsed.kind == "ucy":
+        raise ValueError(f"{option} {text!r}: the UCY scenes are this benchmark's test scenes; give simulated data")
+    if parsed.kind in ("biwi", "jrdb"):
+        if not parsed.path.exists():
+            raise ValueError(f"{option} {text!r}: {parsed.path} does not exist")
+        obsmat = parsed.path / "obsmat.txt"
+        hashes = _bundled_obsmat_hashes()
+        ucy_dirs = {ucy_scene_dir(s).resolve() for s in UCY_SCENES}
+        if parsed.path.resolve() in ucy_dirs or (
+            obsmat.is_file() and hashlib.sha256(obsmat.read_bytes()).hexdigest() in hashes
+        ):
+            raise ValueError(f"{option} {text!r}: is (a copy of) a bundled UCY scene, a test scene of this benchmark")
+    return spec, weight
+
+
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--json", required=True, metavar="OUT", help="write every run, the summary and the checks here")
+    ap.add_argument("--workers", type=int, default=1, help="runs in parallel processes (one thread each)")
+    ap.add_argument("--seeds", default="0,1,2", help="training seeds, comma-separated (default 0,1,2)")
+    ap.add_argument("--rows", default=None, metavar="NAME,...", help="rows to run (default all: " + ",".join(r.name for r in ROWS) + ")")
+    ap.add_argument("--sim", action="append", default=[], metavar="SPEC[@WEIGHT]", help="simulated training data (repeatable)")
+    ap.add_argument("--val", action="append", default=[], metavar="SPEC",
+                    help="held-out simulated validation data (repeatable): epoch and k rule chosen there; default none: "
+                    f"last epoch, k rule fixed a priori ({A_PRIORI_K_MODE})")
+    ap.add_argument("--runs", default=None, metavar="DIR", help="run folders (default runs/sim_to_real, --quick: runs/sim_to_real_quick)")
+    ap.add_argument("--scenes", default=",".join(SCENES), metavar="NAME,...",
+                    help="held-out scenes to run (default all three; the checks need all three)")
+    ap.add_argument("--no-baselines", action="store_true", help="skip the baseline rows")
+    ap.add_argument("--quick", action="store_true", help="smoke mode: 1 seed, 1 epoch, a tiny model, a few windows")
+    return ap.parse_args(argv)
+
+
+def plan(args: argparse.Namespace) -> dict[str, Any]:
+    """Check every argument and path and build the work list, before any work (exit 2)."""
+    out = Path(args.json)
+    try:
+        require_folder(out, "--json")
+    except GroupdetError as exc:
+        _fail(str(exc))
+    if out.is_dir():
+        _fail(f"--json {out}: is a folder")
+    if args.workers < 1:
+        _fail(f"--workers: expected an integer >= 1, got {args.workers}")
+    try:
+        seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
+    except ValueError:
+        _fail(f"--seeds {args.seeds!r}: expected comma-separated integers >= 0, e.g. 0,1,2")
+    if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
+        _fail(f"--seeds {args.seeds!r}: expected distinct comma-separated integers >= 0, e.g. 0,1,2")
+    if args.quick:
+        seeds = seeds[:1]
+    by_name = {r.name: r for r in ROWS}
+    names = [n.strip() for n in args.rows.split(",") if n.strip()] if args.rows is not None else list(by_name)
+    if not names:
+        _fail("--rows: no row named")
+    for n in names:
+        if n not in by_name:
+            _fail(f"--rows: unknown row {n!r}; {did_you_mean(n, by_name, 'rows:')}")
+    if len(set(names)) != len(names):
+        _fail(f"--rows {args.rows!r}: a row is named twice")
+    rows = [by_name[n] for n in names]
+    scenes = [n.strip() for n in args.scenes.split(",") if n.strip()]
+    if not scenes or len(set(scenes)) != len(scenes):
+        _fail(f"--scenes {args.scenes!r}: expected distinct names among {', '.join(SCENES)}")
+    for n in scenes:
+        if n not in SCENES:
+            _fail(f"--scenes: unknown scene {n!r}; {did_you_mean(n, SCENES, 'scenes:')}")
+    try:
+        sim = [check_spec(t, "--sim", weighted=True) for t in args.sim]
+        val = [check_spec(t, "--val", weighted=False)[0] for t in args.val]
+    except (ValueError, GroupdetError) as exc:
+        _fail(str(exc))
+    needs_sim = [r.name for r in rows if "sim" in r.data.split("+")]
+    if needs_sim and not sim:
+        _fail(f"rows {', '.join(needs_sim)} train on simulated data: give --sim SPEC (or --rows without them)")
+    runs = Path(args.runs if args.runs is not None else ("runs/sim_to_real_quick" if args.quick else "runs/sim_to_real"))
+    if runs.exists() and not runs.is_dir():
+        _fail(f"--runs {runs}: not a folder")
+    recipes = {}
+    for r in rows:
+        if r.data not in DATA_KINDS:
+            _fail(f"row {r.name!r}: data {r.data!r}; expected one of {', '.join(DATA_KINDS)}")
+        try:
+            recipes[r.name] = make_recipe([BASE, r.overrides, QUICK if args.quick else {}], val=bool(val))
+        except ValueError as exc:
+            _fail(f"row {r.name!r}: {exc}")
+    cells = []
+    for r, scene, seed in itertools.product(rows, scenes, seeds):
+        recipe = recipes[r.name]
+        train_sets = []
+        if "real" in r.data.split("+"):
+            train_sets += [(f"ucy:{s}", 1.0) for s in SCENES if s != scene]
+        if "sim" in r.data.split("+"):
+            train_sets += list(sim)
+        settings = {"row": r.name, "held_out": scene, "seed": seed, "recipe": recipe.as_dict(),
+                    "train_sets": train_sets, "val": val, "quick": args.quick}
+        fp = _fingerprint(settings)
+        run_dir = runs / r.name / scene / f"seed{seed}"
+        for marker in ("run.json", "done.json"):
+            f = run_dir / marker
+            if f.is_file():
+                try:
+                    old = json.loads(f.read_text())
+                except ValueError:
+                    _fail(f"{f}: unreadable; delete {run_dir}")
+                old_fp = old.get("fingerprint", _fingerprint(old) if marker == "run.json" else None)
+                if old_fp != fp:
+                    _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
+        cells.append({"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
+                      "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp})
+    try:
+        runs.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _fail(f"--runs {runs}: {exc}")
+    limit = QUICK["max_eval_windows"] if args.quick else 0
+    base_tasks = [] if args.no_baselines else [
+        {"baseline": b, "quick": args.quick, "max_eval_windows": limit, "scenes": scenes} for b in BASELINES
+    ]
+    return {"out": out, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim, "val": val, "runs": runs,
+            "cells": cells, "base_tasks": base_tasks}
+
+
+# ----------------------------------------------------------------------------- main
+def _print_checks(checks: Sequence[Mapping[str, Any]]) -> None:
+    for c in checks:
+        word = {True: "PASS", False: "FAIL", None: "SKIP"}[c["passed"]]
+        print(f"{word}  {c['name']}: {c['detail']}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(argv)
+    p = plan(args)
+    t_start = time.perf_counter()
+    cost = {"paper-size": 10}
+    cells = sorted(p["cells"], key=lambda c: -cost.get(c["row"], 1))
+    runs: list[dict] = []
+    baselines: list[dict] = []
+    total = len(cells) + len(p["base_tasks"])
+    bar = tqdm(total=total, desc="sim_to_real", unit="run")
+
+    def collect(kind: str, result: dict) -> None:
+        (runs if kind == "run" else baselines).append(result)
+        if kind == "run":
+            bar.set_postfix_str(f"{result['row']}/{result['scene']}/seed{result['seed']} "
+                                f"F1 {_fmt(result['scores']['with_groups']['f1_23'])}")
+        bar.update(1)
+
+    jobs = [("run", run_cell, c) for c in cells] + [("baseline", run_baseline, t) for t in p["base_tasks"]]
+    if args.workers == 1:
+        _init_worker()
+        for kind, fn, arg in jobs:
+            collect(kind, fn(arg))
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with cf.ProcessPoolExecutor(max_workers=args.workers, mp_context=ctx, initializer=_init_worker) as pool:
+            futures = {pool.submit(fn, arg): kind for kind, fn, arg in jobs}
+            for fut in cf.as_completed(futures):
+                collect(futures[fut], fut.result())
+    bar.close()
+    order = {(c["row"], c["scene"], c["seed"]): i for i, c in enumerate(p["cells"])}
+    runs.sort(key=lambda r: order[(r["row"], r["scene"], r["seed"])])
+    baselines.sort(key=lambda b: list(BASELINES).index(b["baseline"]))
+    summary = summarize(runs, baselines)
+    base_rows = [f"baseline:{b['baseline']}" for b in baselines]
+    table_rows = [r.name for r in p["rows"]] + base_rows
+    checks = done_checks(mean_table(summary), base_rows + list(REFERENCE))
+    report = {
+        "benchmark": "sim_to_real",
+        "groupdet_version": __version__,
+        "command": "python benchmarks/sim_to_real.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)),
+        "quick": args.quick,
+        "protocol": {
+            "scenes": p["scenes"],
+            "mode": "world",
+            "boxes": "gt",
+            "headline": "windows with a labelled group (with_groups), group match F1 at T = 2/3",
+            "chosen_where": {
+                "epoch": "best on --val" if p["val"] else "last epoch (no --val)",
+                "k_rule": "best on --val per epoch (unless a row fixes k_mode)" if p["val"]
+                else f"fixed a priori: the row's k_mode, else {A_PRIORI_K_MODE}",
+                "learning_rate_drops": "plateau of the --val score" if p["val"] else "none (constant)",
+                "baseline_params": "best mean with-groups F1@2/3 on the two training scenes",
+                "settings": "fixed in benchmarks/sim_to_real.py (BASE, ROWS) before the runs",
+                "check_rows": CHECK_ROWS,
+            },
+            "sim": [{"spec": s, "weight": w} for s, w in p["sim"]],
+            "val": p["val"],
+            "seeds": p["seeds"],
+        },
+        "rows": [
+            {"name": r.name, "data": r.data, "overrides": dict(r.overrides), "description": r.description,
+             "recipe": p["recipes"][r.name].as_dict()}
+            for r in p["rows"]
+        ],
+        "base": BASE,
+        "runs": runs,
+        "baselines": baselines,
+        "reference": REFERENCE,
+        "summary": summary,
+        "checks": checks,
+        "timings": {
+            "total_s": time.perf_counter() - t_start,
+            "train_s": sum(r["timings"]["train_s"] for r in runs if r["status"] != "skipped (done)"),
+            "baselines_s": sum(b["timings"]["total_s"] for b in baselines),
+            "workers": args.workers,
+        },
+    }
+    atomic_write_text(p["out"], json.dumps(report, indent=1, default=str))
+    n = len(p["seeds"])
+    print(f"\n### Group match F1 at T = 2/3, windows with a labelled group (leave-one-scene-out, mean ± std over {n} seed(s))\n")
+    print(markdown_table(summary, "with_groups", table_rows))
+    print(f"\n### Group match F1 at T = 2/3, all windows\n")
+    print(markdown_table(summary, "all", table_rows))
+    if baselines:
+        print("\nBaseline parameters (tuned on the two training scenes):")
+        for b in baselines:
+            print(f"- {b['baseline']}: " + "; ".join(f"{s} {f['params']}" for s, f in b["folds"].items()))
+    print()
+    _print_checks(checks)
+    if args.quick:
+        print("(--quick: plumbing only, these numbers mean nothing)")
+    print(f"\nwrote {p['out']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,191 @@
+"""benchmarks/sim_to_real.py: the "Done when" checks on hand-made tables, the baselines'
+tuning never reading the held-out scene, argument checks, and a --quick run end to end
+(JSON structure, resumption)."""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def bench():
+    spec = importlib.util.spec_from_file_location("sim_to_real", ROOT / "benchmarks" / "sim_to_real.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["sim_to_real"] = mod  # dataclasses look their module up
+    spec.loader.exec_module(mod)
+    yield mod
+    del sys.modules["sim_to_real"]
+
+
+def _toy_sim_scene(d: Path, seed: int = 0) -> Path:
+    """An ETH/UCY-format scene: 6 pairs walking abreast 0.8 m apart and 5 people alone,
+    40 annotation steps (10 video frames each)."""
+    rng = np.random.default_rng(seed)
+    rows, groups, pid = [], [], 1
+    for _ in range(6):
+        start, v = rng.uniform(-8, 8, 2), rng.normal(0, 1, 2)
+        v = 1.2 * v / np.linalg.norm(v)
+        side = np.array([-v[1], v[0]]) / 1.2 * 0.4
+        groups.append([pid, pid + 1])
+        for offset in (side, -side):
+            for s in range(40):
+                x, y = start + offset + v * s * 0.4 + rng.normal(0, 0.03, 2)
+                rows.append((10 * s, pid, x, y))
+            pid += 1
+    for _ in range(5):
+        start, v = rng.uniform(-8, 8, 2), rng.normal(0, 1, 2)
+        for s in range(40):
+            x, y = start + v * s * 0.4
+            rows.append((10 * s, pid, x, y))
+        pid += 1
+    d.mkdir(parents=True)
+    rows.sort()
+    (d / "obsmat.txt").write_text("\n".join(" ".join(f"{v:.6e}" for v in (f, i, x, 0.0, y, 0.0, 0.0, 0.0)) for f, i, x, y in rows) + "\n")
+    (d / "groups.txt").write_text("\n".join(" ".join(map(str, g)) for g in groups) + "\n")
+    return d
+
+
+SCENES = ("zara01", "zara02", "students03")
+
+
+def _table(**rows):
+    return {name.replace("_", "+"): dict(zip(SCENES, vals)) for name, vals in rows.items()}
+
+
+def test_checks_pass_on_a_table_that_meets_them(bench):
+    t = _table(sim_real=(0.91, 0.85, 0.88), real=(0.90, 0.84, 0.87), sim=(0.86, 0.80, 0.83))
+    t["baseline:a"] = dict(zip(SCENES, (0.90, 0.84, 0.87)))
+    t["baseline:b"] = dict(zip(SCENES, (0.85, 0.849, 0.80)))
+    checks = bench.done_checks(t, ["baseline:a", "baseline:b"])
+    assert [c["passed"] for c in checks] == [True, True, True]
+    assert "0.850 vs 0.849 (baseline:b)" in checks[0]["detail"]
+
+
+def test_checks_fail_on_one_scene_and_on_ties(bench):
+    t = _table(sim_real=(0.91, 0.85, 0.88), real=(0.90, 0.85, 0.87), sim=(0.86, 0.80, 0.82))
+    t["baseline:a"] = dict(zip(SCENES, (0.90, 0.86, 0.87)))
+    checks = bench.done_checks(t, ["baseline:a"])
+    # zara02: .85 < .86 (baseline) and .85 == .85 (real: a tie is not a win);
+    # students03: .82 < .95 x .87 = .8265.
+    assert [c["passed"] for c in checks] == [False, False, False]
+    # Exactly 95 % passes the third check.
+    t = _table(sim_real=(1, 1, 1), real=(0.8, 0.8, 0.8), sim=(0.76, 0.76, 0.76))
+    assert bench.done_checks(t, [])[2]["passed"] is True
+
+
+def test_checks_say_skip_when_a_row_or_scene_is_missing(bench):
+    t = _table(sim_real=(0.91, 0.85, 0.88), real=(0.90, 0.84, 0.87))
+    del t["real"]["zara02"]
+    checks = bench.done_checks(t, [])
+    assert [c["passed"] for c in checks] == [None, None, None]
+    assert "zara02 missing" in checks[1]["detail"]
+
+
+def test_spread_and_summary(bench):
+    s = bench.spread([0.8, 0.9, None, 1.0])
+    assert s["n"] == 3 and s["min"] == 0.8 and s["max"] == 1.0
+    assert s["mean"] == pytest.approx(0.9) and s["std"] == pytest.approx(0.1)
+    assert bench.spread([0.5])["std"] == 0.0 and bench.spread([])["mean"] is None
+
+
+def test_baseline_choice_never_reads_the_held_out_scene(bench):
+    grid = [
+        {"params": {"t": 1}, "f1": {"zara01": 0.99, "zara02": 0.50, "students03": 0.50}},
+        {"params": {"t": 2}, "f1": {"zara01": 0.10, "zara02": 0.70, "students03": 0.70}},
+        {"params": {"t": 3}, "f1": {"zara01": 0.10, "zara02": 0.70, "students03": 0.70}},
+    ]
+    assert bench.pick_params(grid, "zara01") == 1  # first of the tie, zara01's .99 unseen
+    assert bench.pick_params(grid, "zara02") == 0
+
+
+def test_settings_resolve_bare_qualified_and_cli_keys(bench):
+    assert bench.resolve_key("dim") == ("model", "dim")
+    assert bench.resolve_key("--pos-weight") == ("loss", "pos_weight")
+    assert bench.resolve_key("w_bce") == ("loss", "bce")
+    assert bench.resolve_key("crop") == ("augment", "crop")
+    assert bench.resolve_key("train_key_every") == ("data", "train_key_every")
+    for bad, hint in (("dimm", "did you mean 'dim'"), ("seed", "--seeds"), ("model.lr", "model fields")):
+        with pytest.raises(ValueError, match=hint):
+            bench.resolve_key(bad)
+    r = bench.make_recipe([bench.BASE, {"gat": True}], val=False)
+    assert r.model.gat and r.train.k_mode == bench.A_PRIORI_K_MODE and r.train.threads == 1
+    assert bench.make_recipe([bench.BASE], val=True).train.k_mode is None
+    with pytest.raises(ValueError, match="heads"):
+        bench.make_recipe([bench.BASE, {"dim": 30, "heads": 4}], val=True)
+    names = [row.name for row in bench.ROWS]
+    assert names[:4] == ["sim+real", "real", "sim", "paper-size"]
+    assert {"gat", "no_euclidean", "no_motion", "no_residual"} <= set(names)
+
+
+def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
+    sim = _toy_sim_scene(tmp_path / "sim")
+    cases = [
+        (["--json", str(tmp_path / "nope" / "o.json")], "does not exist"),
+        (["--json", str(tmp_path / "o.json"), "--rows", "real,reel"], "did you mean 'real'"),
+        (["--json", str(tmp_path / "o.json"), "--seeds", "0,x"], "--seeds"),
+        (["--json", str(tmp_path / "o.json"), "--workers", "0"], "--workers"),
+        (["--json", str(tmp_path / "o.json")], "--sim SPEC"),
+        (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{sim}", "--val", "ucy:zara01"], "test scenes"),
+        (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path / 'missing'}"], "does not exist"),
+    ]
+    for argv, msg in cases:
+        with pytest.raises(SystemExit) as exc:
+            bench.main(argv + ["--runs", str(tmp_path / "runs")])
+        assert exc.value.code == 2
+        assert msg in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "o.json").exists()
+
+
+def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
+    sim = _toy_sim_scene(tmp_path / "sim")
+    val = _toy_sim_scene(tmp_path / "val", seed=1)
+    out = tmp_path / "out.json"
+    argv = ["--json", str(out), "--quick", "--rows", "sim+real,real,sim", "--sim", f"biwi:{sim}@0.5",
+            "--val", f"biwi:{val}", "--runs", str(tmp_path / "runs")]
+    assert bench.main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "windows with a labelled group" in printed and "| sim+real |" in printed
+    assert sum(line[:4] in ("PASS", "FAIL") for line in printed.splitlines()) == 3
+    d = json.loads(out.read_text())
+    assert d["quick"] and d["protocol"]["val"] == [f"biwi:{val}"]
+    assert len(d["runs"]) == 9  # 3 rows x 3 scenes x 1 seed
+    for r in d["runs"]:
+        assert set(r["scores"]) == {"with_groups", "all"}
+        assert set(r["scores"]["with_groups"]) >= set(bench.METRICS)
+        assert r["chosen"]["epoch"] == 1 and r["chosen"]["k_mode"] in bench.K_MODES
+        assert r["chosen"]["k_rule"] == "best on --val"
+        names = [s["name"] for s in r["train_sets"]]
+        assert f"ucy:{r['scene']}" not in names  # never trained on the held-out scene
+        assert (f"biwi:{sim}" in names) == (r["row"] != "real")
+    assert {b["baseline"] for b in d["baselines"]} == {"giou", "proximity", "coherent", "threshold"}
+    for b in d["baselines"]:
+        for scene, fold in b["folds"].items():
+            assert scene not in fold["tuned_on"] and set(fold["scores"]) == {"with_groups", "all"}
+    cell = d["summary"]["with_groups"]["sim+real"]["zara01"]["f1_23"]
+    assert set(cell) == {"mean", "std", "min", "max", "n"} and cell["n"] == 1
+    assert [c["passed"] in (True, False) for c in d["checks"]] == [True] * 3
+    # Rerun: every finished run is skipped, same scores.
+    assert bench.main(argv + ["--no-baselines"]) == 0
+    again = json.loads(out.read_text())
+    assert all(r["status"] == "skipped (done)" for r in again["runs"]) and again["baselines"] == []
+    assert [r["scores"] for r in again["runs"]] == [r["scores"] for r in d["runs"]]
+    # A run folder made with other settings is refused, before any work.
+    with pytest.raises(SystemExit) as exc:
+        bench.main([f"biwi:{sim}@0.25" if a == f"biwi:{sim}@0.5" else a for a in argv])
+    assert exc.value.code == 2 and "other settings" in capsys.readouterr().err
+
+
+def test_every_baseline_has_a_tuning_grid(bench):
+    from groupdet.baselines import BASELINES, TUNING_GRIDS
+
+    assert set(TUNING_GRIDS) == set(BASELINES)
+    for name, cls in BASELINES.items():
+        for params in bench.grid_points(name, quick=True):
+            cls(**params)  # every point is a valid parameter set
+        assert len(bench.grid_points(name, quick=False)) == int(np.prod([len(v) for v in TUNING_GRIDS[name].values()]))
