@@ -156,6 +156,13 @@ ROWS: tuple[Row, ...] = (
     Row("sim", "sim", {}, "simulated crowds only (zero-shot on every real scene)"),
     Row("paper-size", "sim+real", {"layers": 5, "heads": 8, "dim": 104}, "the paper's size: 5 layers x 8 heads, width 104"),
     *(Row(a, "sim+real", {f: True}, f"ablation: {_ABLATION_TEXT.get(a, a)}") for a, f in ABLATIONS.items()),
+    # The options beyond the paper (docs/detector.md, "Options beyond the paper"), one each.
+    Row("motion", "sim+real", {"node_input": "motion"}, "option: scene-invariant motion input instead of boxes"),
+    Row("pairs", "sim+real", {"pair_features": True}, "option: the baselines' pair statistics next to D"),
+    Row("motion+pairs", "sim+real", {"node_input": "motion", "pair_features": True}, "options: motion input and pair statistics"),
+    Row("per-window", "sim+real", {"loss.per_window": True}, "option: BCE averaged per window, then over windows"),
+    Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
+    Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
 
 #: Which rows the "Done when" checks read (fixed before the runs).
