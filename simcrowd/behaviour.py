@@ -203,7 +203,7 @@ class Behaviour:
         r = src.area
         for _ in range(tries):
             c = np.array([self.rng.uniform(r.x0, r.x1), self.rng.uniform(r.y0, r.y1)])
-            pts = c + abreast_offsets(size, legs[0].point - c)
+            pts = c + abreast_offsets(size, legs[0].point - c, 0.75 * self.scenario.group_spacing)
             if self._is_free(pts, radius, r):
                 break
         else:
@@ -248,12 +248,12 @@ class Behaviour:
         return people["pid"]
 
     def _init_formation(self, spec) -> None:
-        sg = StandingGroup(spec, phase=float(self.rng.uniform(0, 2 * math.pi)))
+        sg = StandingGroup(spec, phase=float(self.rng.uniform(0, 2 * math.pi)), scale=self.scenario.group_spacing)
         self.standing.append(sg)
         k = spec.size
         people = self._new_people(k)
         angles = sg.phase + 2 * math.pi * np.arange(k) / k
-        radius = formation_radius(k, spec.radius)
+        radius = formation_radius(k, spec.radius, self.scenario.group_spacing)
         pts = np.asarray(spec.center)[None] + radius * np.stack([np.cos(angles), np.sin(angles)], 1)
         sg.members = [int(p) for p in people["pid"]]
         sg.group_id = self._new_group() if k > 1 else -1
@@ -317,7 +317,7 @@ class Behaviour:
                 row = people.row(pid)
                 to = people.position[row] - sg.center
                 to /= max(np.linalg.norm(to), 1e-9)
-                people.target[row] = sg.center + to * formation_radius(len(sg.members) + 1, sg.spec.radius)
+                people.target[row] = sg.center + to * formation_radius(len(sg.members) + 1, sg.spec.radius, sg.scale)
 
     def _detach_from_unit(self, row: int) -> None:
         people = self.people

@@ -9,6 +9,13 @@ directly contains ``labels/`` and ``detections/``)::
     ROOT/mot/gt/<seq>.txt                                MOTChallenge rows, ground truth
     ROOT/mot/tracks/<seq>.txt                            MOTChallenge rows, tracker output
 
+``simcrowd generate --formats windows`` also writes, per sequence and kind
+(:data:`WINDOWS_KINDS`), the cut windows as one ``.npz``
+(:mod:`groupdet.datasets.windows`, read with ``--data windows:ROOT/windows/<kind>``)::
+
+    ROOT/windows/world/<seq>.npz                         ETH/UCY-protocol windows, meters
+    ROOT/windows/camera/<seq>.npz                        JRDB-protocol windows, noisy tracks
+
 The JRDB-Act files are written by :func:`groupdet.datasets.jrdb.write_jrdb_labels` and
 :func:`~groupdet.datasets.jrdb.write_jrdb_detections` (the format: ``docs/jrdb-act.md``);
 this module says what a simulated person's entry holds (:func:`jrdb_label_table`):
@@ -49,7 +56,7 @@ from groupdet.fileio import atomic_write_text
 from .sensors.records import Recording
 from .sensors.windows import cluster_ids, cluster_offset, no_eval
 
-__all__ = ["WALKING_SPEED", "BOX_DECIMALS", "SCORE_DECIMALS", "sequence_files", "write_sequence", "jrdb_label_table", "jrdb_detection_table", "mot_rows"]
+__all__ = ["WALKING_SPEED", "BOX_DECIMALS", "SCORE_DECIMALS", "WINDOWS_KINDS", "windows_path", "sequence_files", "write_sequence", "jrdb_label_table", "jrdb_detection_table", "mot_rows"]
 
 WALKING_SPEED = 0.3
 """m/s above which a person's ``action_label`` is ``walking`` (else ``standing``)."""
@@ -59,10 +66,30 @@ SCORE_DECIMALS = 4
 """Decimals of detection scores in every written file."""
 
 
-def sequence_files(root: str | Path, sequence: str, formats: tuple[str, ...] = ("jrdb", "mot")) -> list[Path]:
-    """The files :func:`write_sequence` writes for ``sequence`` (the labels file last)."""
+WINDOWS_KINDS = ("world", "camera")
+"""Kinds of windows files (``simcrowd generate --formats windows --windows world|camera|both``):
+``world``, the ETH/UCY protocol's windows in meters from the simulated ground truth
+(:func:`simcrowd.io.world_samples`); ``camera``, the JRDB protocol's windows on the noisy
+tracks with the group of the person behind each track
+(:func:`simcrowd.sensors.windows.recording_samples` with ``box_source="detections"``,
+``label_detections=True``)."""
+
+
+def windows_path(root: str | Path, kind: str, sequence: str) -> Path:
+    """``ROOT/windows/<kind>/<sequence>.npz``, the windows file of one sequence and kind."""
+    if kind not in WINDOWS_KINDS:
+        raise ValueError(f"windows kind: expected one of {WINDOWS_KINDS}, got {kind!r}")
+    return Path(root) / "windows" / kind / f"{sequence}.npz"
+
+
+def sequence_files(root: str | Path, sequence: str, formats: tuple[str, ...] = ("jrdb", "mot"), windows: tuple[str, ...] = ()) -> list[Path]:
+    """The files ``simcrowd generate`` writes for ``sequence``: the windows files of the
+    ``windows`` kinds (with ``"windows"`` in ``formats``), then those of
+    :func:`write_sequence` (the labels file last)."""
     root = Path(root)
     out: list[Path] = []
+    if "windows" in formats:
+        out += [windows_path(root, kind, sequence) for kind in windows]
     if "mot" in formats:
         out += [root / "mot" / "gt" / f"{sequence}.txt", root / "mot" / "tracks" / f"{sequence}.txt"]
     if "jrdb" in formats:

@@ -249,11 +249,12 @@ def group_gaze(position: np.ndarray, velocity: np.ndarray, direction: np.ndarray
     return force
 
 
-def group_attraction(position: np.ndarray, group: np.ndarray, strength: float) -> np.ndarray:
+def group_attraction(position: np.ndarray, group: np.ndarray, strength: float, reach: float = 0.5) -> np.ndarray:
     """Attraction ``beta2 U_i`` to the group's centre of mass, ``float64[n, 2]`` m/s^2.
 
-    Acts when ``i`` is farther than ``(N - 1) / 2`` m from the centre of its group of ``N``
-    (``group``: ``int[n]`` dense index, -1 none). ``U_i`` is the unit vector to the centre.
+    Acts when ``i`` is farther than ``(N - 1) reach`` m (Moussaid et al.: ``(N - 1) / 2``) from
+    the centre of its group of ``N`` (``group``: ``int[n]`` dense index, -1 none). ``U_i`` is
+    the unit vector to the centre.
     """
     n = position.shape[0]
     force = np.zeros((n, 2))
@@ -265,7 +266,7 @@ def group_attraction(position: np.ndarray, group: np.ndarray, strength: float) -
     idx = np.flatnonzero(member)
     gi = group[idx]
     u, dist = unit(centre[gi] - position[idx])
-    on = dist > (count[gi] - 1) / 2
+    on = dist > (count[gi] - 1) * reach
     force[idx] = strength * on[:, None] * u
     return force
 

@@ -1,4 +1,5 @@
-"""Dataset generation at scale: scenarios x seeds -> simulate, sense, write (JRDB-Act, MOT).
+"""Dataset generation at scale: scenarios x seeds -> simulate, sense, write (JRDB-Act, MOT,
+windows files).
 
 One *job* is one sequence: a scenario file and a seed. The seed drives the world
 (``simulate(scenario, seed)``) and, through :func:`~simcrowd.sensors.pipeline.sensor_rng`, the
@@ -11,6 +12,17 @@ The output folder holds ``manifest.json`` (the generator version, each scenario'
 name and SHA-256, the sensor and noise settings, the seeds and the sequence names) and the
 files of :func:`simcrowd.dataset.write_sequence`. A rerun into a folder made with other
 settings is refused rather than mixing two datasets.
+
+``formats`` may add ``"windows"``: each sequence's cut windows as one ``.npz``
+(:mod:`groupdet.datasets.windows`), of the kinds ``windows`` names
+(:data:`simcrowd.dataset.WINDOWS_KINDS`): ``world`` windows are made from the world alone
+(no sensing when no other output needs it), ``camera`` windows from the sensed tracks.
+
+With ``randomize`` (a strength in [0, 1]) every job runs a variation of its scenario
+(:func:`simcrowd.randomize.randomize_scenario`, drawn in the main process from
+:func:`simcrowd.randomize.randomize_rng` of the job's seed and scenario name, so a job still
+depends on nothing but its scenario, seed and settings); the manifest records each
+sequence's drawn values under ``randomize``.
 
 A scenario's ``sensor:`` section (parsed with the scenario, ``Scenario.sensor``)
 configures the camera, visibility and noise; ``noise`` (the command line's ``--noise``)
@@ -26,16 +38,17 @@ import hashlib
 import json
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Sequence
 
+from groupdet.datasets.windows import save_windows
 from groupdet.errors import ConfigError
 from groupdet.fileio import atomic_write_text
 
 from . import __version__
-from .dataset import sequence_files, write_sequence
-from .errors import GenerateError
+from .dataset import WINDOWS_KINDS, sequence_files, windows_path, write_sequence
+from .errors import GenerateError, ScenarioError
 from .record import sequence_name, simulate_and_sense
 from .scenario import Scenario, open_scenario
 from .sensors.config import SensorConfig
@@ -50,6 +63,11 @@ __all__ = [
 ]
 
 FORMATS = ("jrdb", "mot")
+"""The default formats."""
+ALL_FORMATS = ("jrdb", "mot", "windows")
+"""Every format ``--formats`` accepts."""
+WINDOWS_CHOICES = {"world": ("world",), "camera": ("camera",), "both": ("world", "camera")}
+"""``--windows`` values and the kinds of windows files each writes."""
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -110,7 +128,9 @@ def load_source(path: str | Path, noise: str | None = None) -> ScenarioSource:
 
 @dataclass(frozen=True)
 class Job:
-    """One sequence to make: a parsed scenario and sensor, a seed, where and what to write."""
+    """One sequence to make: a parsed (possibly randomized) scenario and sensor, a seed,
+    where and what to write (``windows``: the kinds of windows files, with ``"windows"`` in
+    ``formats``)."""
 
     scenario: Scenario
     sensor: SensorConfig
@@ -119,17 +139,42 @@ class Job:
     out: str
     formats: tuple[str, ...]
     duration: float | None
+    windows: tuple[str, ...] = ()
 
 
 def run_job(job: Job) -> str:
-    """Make one sequence (in a worker process); returns its name."""
-    run = simulate_and_sense(job.scenario, job.seed, job.duration, sensor=job.sensor)
-    write_sequence(run.recording, job.out, job.formats)
+    """Make one sequence (in a worker process); returns its name.
+
+    The windows files are written first, then the MOT and JRDB files (the labels file
+    last). Without JRDB, MOT or camera windows the world is simulated but not sensed.
+    """
+    from .io import world_samples
+    from .sensors.windows import recording_samples
+
+    kinds = job.windows if "windows" in job.formats else ()
+    files = tuple(f for f in job.formats if f != "windows")
+    if files or "camera" in kinds:
+        run = simulate_and_sense(job.scenario, job.seed, job.duration, sensor=job.sensor)
+        states, rec = run.states, run.recording
+    else:
+        from .simulation import Simulation
+
+        states, rec = list(Simulation(job.scenario, job.seed).frames(job.duration)), None
+    for kind in kinds:
+        if kind == "world":
+            samples = world_samples(states, job.scenario.fps, job.sequence)
+        else:
+            samples = recording_samples(rec, box_source="detections", label_detections=True)
+        path = windows_path(job.out, kind, job.sequence)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_windows(path, samples)
+    if files:
+        write_sequence(rec, job.out, files)
     return job.sequence
 
 
 def _done(job: Job) -> bool:
-    return all(p.is_file() for p in sequence_files(job.out, job.sequence, job.formats))
+    return all(p.is_file() for p in sequence_files(job.out, job.sequence, job.formats, job.windows))
 
 
 def _remove_stale_temporaries(out: Path) -> None:
@@ -175,8 +220,11 @@ def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) 
             on_done(ray.get(ref))
 
 
-def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: str | None, formats, duration, jobs: Sequence[Job]) -> dict:
-    return {
+def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: str | None, formats, duration, jobs: Sequence[Job],
+              windows: tuple[str, ...] = (), randomize: float | None = None, variations: dict | None = None) -> dict:
+    """The manifest; the ``windows`` and ``randomize`` entries appear only when used (a
+    dataset made without them has the manifest it always had)."""
+    out = {
         "generator": "simcrowd generate",
         "version": __version__,
         "noise": noise,
@@ -189,11 +237,32 @@ def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: st
         "seeds": list(seeds),
         "sequences": [{"name": j.sequence, "scenario": Path(j.scenario.path).name, "seed": j.seed} for j in jobs],
     }
+    if "windows" in formats:
+        out["windows"] = list(windows)
+        out["layout"]["windows"] = "windows/{" + ",".join(windows) + "}/<sequence>.npz"
+    if randomize is not None:
+        out["randomize"] = randomize
+        for entry in out["sequences"]:
+            entry["randomize"] = variations[entry["name"]]
+    return out
+
+
+def _randomized(source: ScenarioSource, seed: int, strength: float) -> tuple[Scenario, dict]:
+    """The job's variation of ``source`` (its sensor, ``--noise`` applied, randomized too)
+    and the drawn values for the manifest."""
+    from .randomize import apply_variation, draw_variation, randomize_rng
+
+    base = replace(source.scenario, sensor=source.sensor)
+    try:
+        v = draw_variation(base, randomize_rng(seed, source.name), strength)
+        return apply_variation(base, v), v.to_dict()
+    except ScenarioError as exc:
+        raise GenerateError(f"--randomize: {exc}") from None
 
 
 def _settings(manifest: dict) -> dict:
     """The part of a manifest that must match for a rerun to resume (not the seeds)."""
-    keep = ("version", "noise", "formats", "duration")
+    keep = ("version", "noise", "formats", "duration", "windows", "randomize")
     out = {k: manifest.get(k) for k in keep}
     out["scenarios"] = sorted((s["name"], s["sha256"], json.dumps(s["sensor"], sort_keys=True)) for s in manifest.get("scenarios", []))
     return out
@@ -209,6 +278,8 @@ def generate(
     duration: float | None = None,
     backend: str = "local",
     progress: bool = True,
+    windows: str = "world",
+    randomize: float | None = None,
 ) -> dict:
     """Make one sequence per (scenario, seed) under ``out``; see the module docstring.
 
@@ -218,10 +289,14 @@ def generate(
         out: output folder (created).
         workers: processes (local) or Ray tasks running at once.
         noise: a noise preset replacing each scenario's (None: the scenario's, else clean).
-        formats: ``"jrdb"`` and/or ``"mot"``.
+        formats: some of ``"jrdb"``, ``"mot"``, ``"windows"``.
         duration: seconds to simulate (None: each scenario's duration).
         backend: ``"local"`` (processes on this machine) or ``"ray"``.
         progress: show a tqdm bar.
+        windows: with ``"windows"`` in ``formats``, which windows files to write:
+            ``"world"`` (default), ``"camera"`` or ``"both"`` (:data:`WINDOWS_CHOICES`).
+        randomize: None (each scenario as it is) or a strength in [0, 1] of the domain
+            randomisation (:mod:`simcrowd.randomize`), drawn per sequence.
 
     Returns:
         ``{"made": [...], "skipped": [...], "manifest": path}`` (sequence names).
@@ -230,8 +305,13 @@ def generate(
         raise GenerateError(f"--workers: expected a positive int, got {workers!r}")
     if backend not in ("local", "ray"):
         raise GenerateError(f"--backend: expected 'local' or 'ray', got {backend!r}")
-    if not formats or set(formats) - set(FORMATS):
-        raise GenerateError(f"--formats: expected some of {FORMATS}, got {formats!r}")
+    if not formats or set(formats) - set(ALL_FORMATS):
+        raise GenerateError(f"--formats: expected some of {ALL_FORMATS}, got {formats!r}")
+    if windows not in WINDOWS_CHOICES:
+        raise GenerateError(f"--windows: expected one of {', '.join(WINDOWS_CHOICES)}, got {windows!r}")
+    kinds = WINDOWS_CHOICES[windows] if "windows" in formats else ()
+    if randomize is not None and (isinstance(randomize, bool) or not isinstance(randomize, (int, float)) or not 0 <= randomize <= 1):
+        raise GenerateError(f"--randomize: expected a strength in [0, 1], got {randomize!r}")
     if not seeds:
         raise GenerateError("--seeds: no seeds")
     if backend == "ray":
@@ -244,17 +324,22 @@ def generate(
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise GenerateError(f"two scenario files share the name {dup[0]!r}: sequence names would collide")
-    if "jrdb" in formats:
+    if "jrdb" in formats or "camera" in kinds:
         for s in sources:
             if s.fps != 15:
                 raise GenerateError(f"{s.path}: fps {s.fps:g}: JRDB-Act files are 15 fps (key frames every 15 frames); set fps: 15 or use --formats mot")
     out = Path(out)
-    jobs = [
-        Job(scenario=s.scenario, sensor=s.sensor, seed=int(seed), sequence=sequence_name(s.name, seed), out=str(out), formats=tuple(formats), duration=duration)
-        for s in sources
-        for seed in seeds
-    ]
-    manifest = _manifest(sources, seeds, noise, formats, duration, jobs)
+    jobs, variations = [], {}
+    for s in sources:
+        for seed in seeds:
+            name = sequence_name(s.name, seed)
+            scenario, sensor = s.scenario, s.sensor
+            if randomize is not None:
+                scenario, variations[name] = _randomized(s, int(seed), float(randomize))
+                sensor = scenario.sensor
+            jobs.append(Job(scenario=scenario, sensor=sensor, seed=int(seed), sequence=name, out=str(out),
+                            formats=tuple(formats), duration=duration, windows=kinds))
+    manifest = _manifest(sources, seeds, noise, formats, duration, jobs, kinds, None if randomize is None else float(randomize), variations)
     mpath = out / "manifest.json"
     if mpath.is_file():
         try:

@@ -53,9 +53,11 @@ def sample_unit_size(sizes: tuple[tuple[int, float], ...], rng: np.random.Genera
     return int(values[rng.choice(len(values), p=weights / weights.sum())])
 
 
-def formation_radius(size: int, minimum: float | None = None) -> float:
-    """Radius (m) of the circle an F-formation of ``size`` stands on: neighbours ~0.75 m apart."""
+def formation_radius(size: int, minimum: float | None = None, scale: float = 1.0) -> float:
+    """Radius (m) of the circle an F-formation of ``size`` stands on: neighbours ~0.75 m apart
+    times ``scale`` (a scenario's ``group_spacing``), at least ``minimum`` m."""
     r = 0.45 if size < 3 else max(0.45, 0.75 / (2 * math.sin(math.pi / size)))
+    r = r * scale
     return r if minimum is None else max(r, minimum)
 
 
@@ -91,6 +93,7 @@ class StandingGroup:
         group_id: the label of the group, -1 while it has fewer than two members.
         phase: angle (rad) of the first member's spot.
         idle: ``{person id: float[2]}`` idle offsets of the spots, meters.
+        scale: factor on the circle's radius (the scenario's ``group_spacing``).
     """
 
     spec: FormationSpec
@@ -99,6 +102,7 @@ class StandingGroup:
     phase: float = 0.0
     idle: dict[int, np.ndarray] = field(default_factory=dict)
     incoming: set[int] = field(default_factory=set)
+    scale: float = 1.0
 
     @property
     def center(self) -> np.ndarray:
@@ -106,7 +110,7 @@ class StandingGroup:
 
     @property
     def radius(self) -> float:
-        return formation_radius(max(len(self.members), 1), self.spec.radius)
+        return formation_radius(max(len(self.members), 1), self.spec.radius, self.scale)
 
     def spots(self) -> dict[int, np.ndarray]:
         """Each member's spot (``float64[2]`` m), idle offset included."""

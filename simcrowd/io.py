@@ -35,11 +35,12 @@ import shutil
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, Iterable, TextIO
 
 import numpy as np
 
 from groupdet.fileio import atomic_path, atomic_write_text
+from groupdet.tracks import Sample
 
 from .errors import RunFolderError
 from .scenario import Scenario, load_scenario
@@ -52,6 +53,7 @@ __all__ = [
     "VIDEO_FPS",
     "StatesWriter",
     "EthUcyWriter",
+    "world_samples",
     "write_run",
     "Run",
     "is_run_folder",
@@ -97,12 +99,12 @@ class EthUcyWriter:
     """Collects frames every 0.4 s and writes the ETH/UCY export (see the module docstring).
 
     Args:
-        folder: the run folder.
+        folder: the run folder (None: kept in memory, :func:`world_samples`).
         fps: the output frame rate of the frames it is given (0.4 s must be whole frames).
     """
 
-    def __init__(self, folder: str | Path, fps: int):
-        self.folder = Path(folder)
+    def __init__(self, folder: str | Path | None, fps: int):
+        self.folder = None if folder is None else Path(folder)
         step = ETH_UCY_STEP_S * fps
         if abs(step - round(step)) > 1e-9:
             raise ValueError(f"fps {fps}: 0.4 s is not a whole number of frames")
@@ -129,19 +131,68 @@ class EthUcyWriter:
             vx, vy = s.velocity[k]
             self._rows.append((video, cur[0], float(x), float(y), float(vx), float(vy)))
 
-    def commit(self) -> None:
-        lines = [f"{f:.6e} {i:.6e} {x:.6e} {0.0:.6e} {y:.6e} {vx:.6e} {0.0:.6e} {vy:.6e}\n"
-                 for f, i, x, y, vx, vy in self._rows]
+    def obsmat_lines(self) -> list[str]:
+        """The lines of ``obsmat.txt`` so far (``frame id pos_x pos_z pos_y v_x v_z v_y``)."""
+        return [f"{f:.6e} {i:.6e} {x:.6e} {0.0:.6e} {y:.6e} {vx:.6e} {0.0:.6e} {vy:.6e}\n"
+                for f, i, x, y, vx, vy in self._rows]
+
+    def groups(self) -> list[list[int]]:
+        """The lines of ``groups.txt`` so far: per group id that ever existed with at least two
+        export ids, its export ids (in the order they started)."""
         by_group: dict[int, list[int]] = {}
         for eid, (pid, g, first, last) in self._segments.items():
             if g >= 0:
                 by_group.setdefault(g, []).append(eid)
-        groups = [" ".join(str(e) for e in ids) + "\n" for g, ids in sorted(by_group.items()) if len(ids) >= 2]
+        return [ids for g, ids in sorted(by_group.items()) if len(ids) >= 2]
+
+    def obsmat_rows(self) -> np.ndarray:
+        """``float64[N, 8]``: the rows of ``obsmat.txt`` as reading the file back gives them
+        (the numbers parsed from their 7-digit text, so not the simulator's full precision)."""
+        text = "".join(self.obsmat_lines())
+        return np.array(text.split(), dtype=np.float64).reshape(-1, 8)
+
+    def commit(self) -> None:
+        """Write ``obsmat.txt``, ``groups.txt`` and ``export_ids.csv`` into the folder."""
+        if self.folder is None:
+            raise ValueError("EthUcyWriter(folder=None) keeps the export in memory; it has no folder to write")
+        groups = [" ".join(str(e) for e in ids) + "\n" for ids in self.groups()]
         ids = ["export_id,person_id,group_id,first_frame,last_frame\n"] + [
             f"{eid},{pid},{g},{first},{last}\n" for eid, (pid, g, first, last) in sorted(self._segments.items())]
-        atomic_write_text(self.folder / "obsmat.txt", "".join(lines))
+        atomic_write_text(self.folder / "obsmat.txt", "".join(self.obsmat_lines()))
         atomic_write_text(self.folder / "groups.txt", "".join(groups))
         atomic_write_text(self.folder / "export_ids.csv", "".join(ids))
+
+
+def world_samples(states: Iterable[FrameState], fps: int, sequence: str, key_every: int = 5) -> list[Sample]:
+    """The ETH/UCY-protocol windows of a run's world, in meters, without writing files.
+
+    Exactly the samples :func:`groupdet.datasets.biwi.load_biwi` (``mode="world"``) reads from
+    the ETH/UCY export :func:`write_run` writes for the same frames, when the run folder is
+    named ``sequence``: the export is built in memory (:class:`EthUcyWriter`, track
+    splitting included), its rows parsed as the file would be, and cut into windows by
+    :func:`groupdet.datasets.biwi.scene_samples` (0.6 m footprints, 2.5 Hz steps, 15-step
+    windows, a key frame every ``key_every`` steps, key frames with nobody skipped).
+
+    Args:
+        states: the run's frames in order (``fps`` per second, frame 0 first).
+        fps: their frame rate (0.4 s must be a whole number of frames).
+        sequence: the windows' sequence name (``simcrowd generate``: ``<scenario>_<seed>``).
+        key_every: annotation steps between key frames (5 = 2 s, the protocol's).
+
+    Returns:
+        ``list[Sample]`` in key-frame order (empty for a run nobody was ever in); window
+        frames count 25 fps video frames, person ids are export ids (``export_ids.csv``).
+    """
+    from groupdet.datasets.biwi import merge_groups, obsmat_from_rows, scene_samples
+
+    writer = EthUcyWriter(None, fps)
+    for s in states:
+        writer.write(s)
+    rows = writer.obsmat_rows()
+    if rows.shape[0] == 0:
+        return []
+    obs = obsmat_from_rows(rows, f"{sequence} (ETH/UCY export in memory)")
+    return scene_samples(obs, merge_groups(writer.groups(), obs.ids), sequence, mode="world", key_every=key_every)
 
 
 def _open_atomic(stack: ExitStack, path: Path) -> TextIO:

@@ -23,6 +23,7 @@ All randomness comes from one ``numpy.random.Generator`` seeded from the run's s
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Iterator
 
 import numpy as np
@@ -45,7 +46,8 @@ class Simulation:
     Args:
         scenario: the validated scenario.
         seed: seed of the run (``scenario.seed`` when None).
-        params: steering model parameters.
+        params: steering model parameters (with a scenario ``group_spacing`` s other than 1,
+            ``member_margin`` and ``attraction_reach`` are taken times s).
 
     Attributes:
         scenario, params, seed, dt (s): as given / derived.
@@ -64,6 +66,10 @@ class Simulation:
 
     def __init__(self, scenario: Scenario, seed: int | None = None, params: SteeringParams = SteeringParams()):
         self.scenario = scenario
+        if scenario.group_spacing != 1.0:
+            # Walking groups keep d0 and the attraction's reach in proportion to the spacing.
+            params = replace(params, member_margin=params.member_margin * scenario.group_spacing,
+                             attraction_reach=params.attraction_reach * scenario.group_spacing)
         self.params = params
         self.seed = scenario.seed if seed is None else int(seed)
         self.rng = np.random.default_rng(self.seed)

@@ -56,7 +56,9 @@ class SteeringParams(Validated):
         evasion_strength, evasion_range: sidestep oncoming or slower people in one's path.
         wall_strength, wall_range, wall_cutoff: wall repulsion.
         gaze, gaze_half_angle: Moussaid's beta1 and the vision field's half width (rad).
-        attraction: beta2. member_repulsion, member_margin: beta3 and d0 (beyond r_i + r_k).
+        attraction: beta2. attraction_reach: the attraction acts beyond (N - 1) times this
+            from the centre of a group of N. member_repulsion, member_margin: beta3 and d0
+            (beyond r_i + r_k).
         arrive_time: people slow down to reach a standing spot in about this time.
         max_speed_factor: speeds are capped at this factor times the desired speed.
     """
@@ -76,6 +78,7 @@ class SteeringParams(Validated):
     gaze: float = 4.0
     gaze_half_angle: float = math.pi / 2
     attraction: float = 3.0
+    attraction_reach: float = 0.5
     member_repulsion: float = 1.0
     member_margin: float = 0.35
     arrive_time: float = 0.6
@@ -90,6 +93,7 @@ class SteeringParams(Validated):
         "wall_range": _POSITIVE,
         "wall_cutoff": _POSITIVE,
         "arrive_time": _POSITIVE,
+        "attraction_reach": _POSITIVE,
         "max_speed_factor": _POSITIVE,
     }
 
@@ -167,7 +171,7 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
     wg = people.walking_groups()
     if (wg >= 0).any():
         acc += forces.group_gaze(pos, vel, e, wg, p.gaze, p.gaze_half_angle)
-        acc += forces.group_attraction(pos, wg, p.attraction)
+        acc += forces.group_attraction(pos, wg, p.attraction, p.attraction_reach)
         wg_x = np.append(wg, -1) if robot is not None else wg
         acc += forces.group_repulsion(pos_x, rad_x, wg_x, pairs, p.member_repulsion, p.member_margin)[:n]
     return acc

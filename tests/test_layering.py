@@ -33,7 +33,8 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("base", ["errors", "params", "fileio"]),
         ("tracks", ["tracks", ""]),
         ("geometry and scores", ["distance", "clustering", "metrics", "metrics.grouping", "metrics.jrdb"]),
-        ("datasets", ["datasets", "datasets.biwi", "datasets.jrdb", "datasets.toolkit", "datasets.spec", "nn.synthetic"]),
+        ("datasets", ["datasets", "datasets.biwi", "datasets.jrdb", "datasets.toolkit", "datasets.windows", "datasets.spec",
+                      "nn.synthetic"]),
         ("groupers", ["grouper", "baselines"]),
         ("network", ["nn", "nn.config", "nn.features", "nn.layers", "nn.model"]),
         ("training parts", ["losses", "augment"]),
@@ -49,6 +50,8 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         # are imported when first asked for), so it sits with them.
         ("sensor configuration", ["sensors.config", "sensors"]),
         ("scenario", ["scenario", "scenario.spec", "scenario.parse", "scenario.catalog"]),
+        # Variations of a parsed scenario (domain randomisation): records in, records out.
+        ("scenario variations", ["randomize"]),
         ("world", ["world", "forces", "groups", "agents", "steering", "robot", "behaviour"]),
         ("simulation", ["simulation"]),
         ("sensors", ["sensors.cameras", "sensors.visibility", "sensors.noise", "sensors.records",

@@ -56,11 +56,14 @@ __all__ = [
     "IMAGE_SIZE",
     "ObsMat",
     "read_obsmat",
+    "obsmat_from_rows",
     "read_groups",
+    "merge_groups",
     "read_homography",
     "default_homography",
     "world_to_image",
     "load_biwi",
+    "scene_samples",
     "scene_statistics",
     "UCY_DIR",
     "UCY_SCENES",
@@ -134,8 +137,8 @@ class ObsMat:
         return self.frame_step * ANNOTATION_HZ
 
 
-def _obsmat_error(path: Path, lineno: int, msg: str) -> DataError:
-    return DataError(f"{path}: line {lineno}: {msg}")
+def _obsmat_error(path: Path | str, lineno: int, msg: str, unit: str = "line") -> DataError:
+    return DataError(f"{path}: {unit} {lineno}: {msg}")
 
 
 def read_obsmat(path: str | Path) -> ObsMat:
@@ -176,11 +179,38 @@ def read_obsmat(path: str | Path) -> ObsMat:
                     path, linenos[row], f"column {col + 1} ({_COLUMNS[col]}): expected a number, got {tok!r}"
                 ) from None
         raise  # pragma: no cover - every token converted one by one
+    return obsmat_from_rows(values, path, linenos)
+
+
+def obsmat_from_rows(values: np.ndarray, path: str | Path = "<memory>", linenos: list[int] | None = None) -> ObsMat:
+    """An :class:`ObsMat` from the rows of an ``obsmat.txt`` already in memory.
+
+    :func:`read_obsmat` parses the file and calls this; a writer that holds the rows (the
+    simulator's ETH/UCY export) calls it directly and gets what reading its file back gives.
+
+    Args:
+        values: ``float64[N, 8]``, the columns ``frame id pos_x pos_z pos_y v_x v_z v_y``
+            (meters, m/s), any row order, N >= 1.
+        path: the file (or a name of the in-memory source) errors name.
+        linenos: the file line of each row, for the errors; None: errors name the row index.
+
+    Raises:
+        DataError: a value that is not a finite number, a frame or id that is not a
+            non-negative integer, a person twice in one frame, no rows or not 8 columns.
+    """
+    values = np.asarray(values, np.float64)
+    if values.ndim != 2 or values.shape[1] != 8:
+        raise DataError(f"{path}: expected rows of 8 columns ({' '.join(_COLUMNS)}), got an array of shape {values.shape}")
+    if values.shape[0] == 0:
+        raise DataError(f"{path}: no rows; expected lines of 8 columns ({' '.join(_COLUMNS)})")
+    unit = "line" if linenos is not None else "row"
+    if linenos is None:
+        linenos = list(range(values.shape[0]))
     finite = np.isfinite(values)
     if not finite.all():
         row, col = np.argwhere(~finite)[0]
         raise _obsmat_error(
-            path, linenos[row], f"column {col + 1} ({_COLUMNS[col]}): expected a finite number, got {values[row, col]}"
+            path, linenos[row], f"column {col + 1} ({_COLUMNS[col]}): expected a finite number, got {values[row, col]}", unit
         )
     for col in (0, 1):
         v = values[:, col]
@@ -188,7 +218,7 @@ def read_obsmat(path: str | Path) -> ObsMat:
         if bad.any():
             row = int(np.argmax(bad))
             raise _obsmat_error(
-                path, linenos[row], f"column {col + 1} ({_COLUMNS[col]}): expected a non-negative integer, got {v[row]}"
+                path, linenos[row], f"column {col + 1} ({_COLUMNS[col]}): expected a non-negative integer, got {v[row]}", unit
             )
     frames = values[:, 0].astype(np.int64)
     ids = values[:, 1].astype(np.int64)
@@ -201,7 +231,8 @@ def read_obsmat(path: str | Path) -> ObsMat:
         raise _obsmat_error(
             path,
             linenos[rows[1]],
-            f"person {i_sorted[k]} appears twice at frame {f_sorted[k]} (also on line {linenos[rows[0]]})",
+            f"person {i_sorted[k]} appears twice at frame {f_sorted[k]} (also on {unit} {linenos[rows[0]]})",
+            unit,
         )
     step = annotation_step(f_sorted)
     steps = (2 * (f_sorted - f_sorted[0]) + step) // (2 * step)  # nearest step, halves up
@@ -266,6 +297,17 @@ def read_groups(path: str | Path, known_ids=None) -> list[list[int]]:
         lines.append((lineno, ids))
     if lines and len(lines[0][1]) == 1:
         lines = lines[1:]  # count header (students03: "103")
+    return merge_groups([ids for _, ids in lines], known_ids)
+
+
+def merge_groups(lines, known_ids=None) -> list[list[int]]:
+    """The social groups of >= 2 people from lines of person ids (the lines of a
+    ``groups.txt`` without its count header, or a writer's groups in memory).
+
+    Lines that share an id are merged (union-find), repeated ids ignored, single-id lines
+    add nobody to a group; with ``known_ids`` (``int[P]``) ids outside it are dropped.
+    Returns groups sorted by their smallest id, members ascending.
+    """
     known = None if known_ids is None else {int(i) for i in np.asarray(known_ids).reshape(-1).tolist()}
 
     parent: dict[int, int] = {}
@@ -278,7 +320,8 @@ def read_groups(path: str | Path, known_ids=None) -> list[list[int]]:
             parent[x], x = root, parent[x]
         return root
 
-    for _, ids in lines:
+    for ids in lines:
+        ids = [int(i) for i in ids]
         if known is not None:
             ids = [i for i in ids if i in known]
         for i in ids:
@@ -417,6 +460,57 @@ def load_biwi(
             raise DataError(f"{hpath}: homography file not found")
         H = read_homography(hpath)
     groups = read_groups(groups_path, known_ids=obs.ids)
+    return scene_samples(
+        obs,
+        groups,
+        scene_dir.name,
+        mode=mode,
+        homography=H,
+        body_height=body_height,
+        window_steps=window_steps,
+        key_every=key_every,
+        progress=progress,
+        image_size=image_size,
+    )
+
+
+def scene_samples(
+    obs: ObsMat,
+    groups: list[list[int]],
+    sequence: str,
+    mode: str = "world",
+    homography: np.ndarray | None = None,
+    body_height: float | None = None,
+    window_steps: int = 15,
+    key_every: int = 5,
+    progress: bool = False,
+    image_size: tuple[int, int] = IMAGE_SIZE,
+) -> list[Sample]:
+    """The protocol's windows of a scene already in memory: the one implementation behind
+    :func:`load_biwi` (which reads the files first) and the simulator's in-memory ETH/UCY
+    export (``simcrowd generate --formats windows``).
+
+    Args:
+        obs: the rows (:func:`read_obsmat` or :func:`obsmat_from_rows`).
+        groups: the groups, lists of person ids (:func:`read_groups` or :func:`merge_groups`,
+            restricted to ``obs.ids``).
+        sequence: the windows' ``sequence`` name (``load_biwi``: the folder's name).
+        mode, body_height, window_steps, key_every, progress, image_size: as
+            :func:`load_biwi`.
+        homography: image mode: the ``float64[3, 3]`` image -> world matrix; None in world mode.
+
+    Returns:
+        Samples sorted by key frame (see :func:`load_biwi`), ``source="biwi"``.
+    """
+    check_params(
+        {"mode": mode, "window_steps": window_steps, "key_every": key_every, "body_height": body_height},
+        LOAD_CONSTRAINTS,
+    )
+    if mode == "image" and homography is None:
+        raise ConfigError("homography", "mode='image' needs the image -> world homography")
+    if mode == "world" and (homography is not None or body_height is not None):
+        raise ConfigError("mode", "homography and body_height apply to mode='image' only")
+    H = homography
     label_of = {pid: g for g, members in enumerate(groups) for pid in members}
 
     boxes_all = _footprint_boxes(obs.positions, mode, H, body_height).astype(np.float32)
@@ -434,7 +528,7 @@ def load_biwi(
     if progress:
         from tqdm.auto import tqdm
 
-        iterator = tqdm(key_steps, desc=f"biwi {scene_dir.name}", unit="window", disable=None)
+        iterator = tqdm(key_steps, desc=f"biwi {sequence}", unit="window", disable=None)
     samples: list[Sample] = []
     T = window_steps
     for ks in iterator:
@@ -467,7 +561,7 @@ def load_biwi(
             units=unit,
             fps=obs.fps,
             source="biwi",
-            sequence=scene_dir.name,
+            sequence=sequence,
         )
         samples.append(Sample(window=window, gt=key_frame_boxes(window)))
     return samples

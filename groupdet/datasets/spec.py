@@ -11,6 +11,12 @@
                                                         ``H-old.txt`` if present, else ``H.txt``)
 ``ucy:SCENE[:world|image[=HFILE]]``                     a bundled UCY scene: ``zara01``,
                                                         ``zara02``, ``students03``
+``windows:PATH``                                        a windows file (``.npz``,
+                                                        :mod:`groupdet.datasets.windows`) or a
+                                                        folder whose ``*.npz`` files are read in
+                                                        sorted name order; the windows are
+                                                        already cut (``simcrowd generate
+                                                        --formats windows`` writes them)
 =====================================================  ==========================================
 
 Paths may contain ``:`` (POSIX): only a trailing ``:SPLIT`` / ``:world`` / ``:image[=HFILE]``
@@ -31,6 +37,7 @@ from ..params import Interval, Options, check_value
 from ..tracks import BOX_SOURCES, Sample
 from .biwi import UCY_SCENES, load_biwi, ucy_scene_dir
 from .jrdb import SPLITS, load_jrdb
+from .windows import load_windows_path
 
 __all__ = ["DataSpec", "WeightedSpec", "parse_data_spec", "parse_weighted_spec", "load_samples", "SPEC_FORMS"]
 
@@ -38,6 +45,7 @@ SPEC_FORMS = (
     "jrdb:ROOT[:all|train|val|test]",
     "biwi:SCENE_DIR[:world|image[=HFILE]]",
     f"ucy:SCENE[:world|image[=HFILE]] with SCENE one of {', '.join(UCY_SCENES)}",
+    "windows:FILE.npz or windows:FOLDER (its *.npz files)",
 )
 _JRDB_SPLITS = ("all", *SPLITS)
 _SCENE_OPTION = re.compile(r"^(?P<path>.+?)(?::(?P<mode>world|image)(?:=(?P<hfile>.+))?)?$", re.DOTALL)
@@ -49,10 +57,12 @@ class DataSpec:
 
     Attributes:
         text: the spec as given.
-        kind: ``"jrdb"``, ``"biwi"`` or ``"ucy"``.
-        path: the JRDB root or the scene folder (for ``ucy``, the bundled folder).
+        kind: ``"jrdb"``, ``"biwi"``, ``"ucy"`` or ``"windows"``.
+        path: the JRDB root, the scene folder (for ``ucy``, the bundled folder), or the
+            windows file or folder.
         split: JRDB split (``"all"`` for the other kinds).
-        mode: ETH/UCY box mode, ``"world"`` or ``"image"`` (``"image"`` for JRDB, whose
+        mode: ETH/UCY box mode, ``"world"`` or ``"image"`` (``"as written"`` for windows
+            files, whose windows carry their units; ``"image"`` for JRDB, whose
             boxes are pixels).
         homography: ETH/UCY image mode: the homography file given, or None (the default rule).
         scene: the bundled scene name for ``ucy``, else None.
@@ -73,6 +83,8 @@ class DataSpec:
             return f"ucy:{self.scene}"
         if self.kind == "jrdb":
             return f"jrdb:{self.path.name}:{self.split}"
+        if self.kind == "windows":
+            return f"windows:{self.path.name}"
         return f"biwi:{self.path.name}"
 
 
@@ -104,6 +116,8 @@ def parse_data_spec(spec: str) -> DataSpec:
         if target not in UCY_SCENES:
             raise SpecError(f"data spec {spec!r}: unknown UCY scene {target!r}; bundled scenes: {', '.join(UCY_SCENES)}")
         return DataSpec(text=spec, kind="ucy", path=ucy_scene_dir(target), mode=mode, homography=hfile, scene=target)
+    if kind == "windows":
+        return DataSpec(text=spec, kind="windows", path=Path(rest), mode="as written")
     raise SpecError(f"data spec {spec!r}: unknown prefix {kind!r}; expected one of: {_choices()}")
 
 
@@ -152,15 +166,19 @@ def load_samples(
     Args:
         spec: a spec string or a parsed :class:`DataSpec`.
         box_source: ``"gt"`` (ground-truth boxes as input) or ``"detections"`` (JRDB detection
-            files; ETH/UCY scenes have none: :class:`SpecError`).
+            files; ETH/UCY scenes have none: :class:`SpecError`). Windows files hold the
+            boxes they were written with (ground truth or noisy tracks): ``"gt"`` reads
+            them as they are, ``"detections"`` is a :class:`SpecError`.
         progress: show progress bars.
         key_every: ETH/UCY only: annotation steps between key frames (None: the evaluation
             protocol's 5; training uses 1, overlapping windows). JRDB key frames are the
-            annotated ones, whatever it says.
+            annotated ones, and windows files hold the key frames they were cut at,
+            whatever it says.
 
     Returns:
-        The samples of :func:`groupdet.datasets.jrdb.load_jrdb` or
-        :func:`groupdet.datasets.biwi.load_biwi`, sorted by (sequence, key frame).
+        The samples of :func:`groupdet.datasets.jrdb.load_jrdb`,
+        :func:`groupdet.datasets.biwi.load_biwi` (sorted by (sequence, key frame)) or
+        :func:`groupdet.datasets.windows.load_windows` (in file order, file after file).
     """
     parsed = spec if isinstance(spec, DataSpec) else parse_data_spec(spec)
     check_value(box_source, [Options(*BOX_SOURCES)], "box_source")
@@ -168,6 +186,13 @@ def load_samples(
         check_value(key_every, [Interval(int, 1, None)], "key_every")
     if parsed.kind == "jrdb":
         return load_jrdb(parsed.path, split=parsed.split, box_source=box_source, progress=progress)
+    if parsed.kind == "windows":
+        if box_source == "detections":
+            raise SpecError(
+                f"data spec {parsed.text!r}: windows files hold the boxes they were written with "
+                "(simcrowd generate --windows camera: noisy tracks); use --boxes gt to read them as they are"
+            )
+        return load_windows_path(parsed.path)
     if box_source == "detections":
         raise SpecError(
             f"data spec {parsed.text!r}: --boxes detections needs detection files, and ETH/UCY scenes "

@@ -13,7 +13,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="output folder (JRDB-Act layout, MOT files, manifest.json)")
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     parser.add_argument("--noise", choices=sorted(PRESETS), default=None, help="detector/tracker noise preset (default: the scenario's sensor.noise, else clean)")
-    parser.add_argument("--formats", default="jrdb,mot", help="comma-separated: jrdb, mot (default both)")
+    parser.add_argument("--formats", default="jrdb,mot", help="comma-separated: jrdb, mot, windows (default jrdb,mot)")
+    parser.add_argument("--windows", choices=("world", "camera", "both"), default="world",
+                        help="with --formats windows: world (ETH/UCY-protocol windows in meters, OUT/windows/world/), "
+                             "camera (JRDB-protocol windows on the noisy tracks, OUT/windows/camera/) or both (default world)")
+    parser.add_argument("--randomize", nargs="?", type=float, const=1.0, default=None, metavar="STRENGTH",
+                        help="domain randomisation of every sequence's scenario, strength in [0, 1] (1 without a value; "
+                             "docs/training-data.md)")
     parser.add_argument("--duration", type=float, default=None, help="seconds to simulate (default: the scenario's)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="local processes (default) or a Ray cluster (pip install -e .[ray])")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -35,6 +41,8 @@ def run(args: argparse.Namespace) -> int:
         duration=args.duration,
         backend=args.backend,
         progress=not args.no_progress,
+        windows=args.windows,
+        randomize=args.randomize,
     )
     print(f"{len(result['made'])} sequences written, {len(result['skipped'])} already there; manifest {result['manifest']}")
     return 0

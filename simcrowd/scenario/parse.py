@@ -223,7 +223,7 @@ _TOP_KEYS = {
     "name": True, "description": False, "duration": True, "seed": False, "fps": False,
     "steps_per_frame": False, "world": True, "people": False, "group_sizes": False,
     "waypoints": False, "sinks": False, "sources": False, "formations": False,
-    "queues": False, "robot": False, "sensor": False,
+    "queues": False, "robot": False, "sensor": False, "group_spacing": False,
 }
 
 
@@ -452,7 +452,8 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
     sensor = _place_camera(sensor, bounds, robot)
 
     return Scenario(name, description, duration, seed, fps, spf, bounds, walls, obstacles, people, group_sizes,
-                    waypoints, sinks, tuple(sources), tuple(formations), queues, robot, sensor, file)
+                    waypoints, sinks, tuple(sources), tuple(formations), queues, robot, sensor, file,
+                    _get(top, "group_spacing", lambda n, q: p.number(n, q, 0.5, 2.0), 1.0, ""))
 
 
 def _unknown_name(name: str, known: dict, what: str) -> str:

@@ -197,6 +197,9 @@ class Scenario:
             centre of ``bounds``, facing +x. Another noise preset (a command line's
             ``--noise``) is ``scenario.sensor.with_noise("harsh")``.
         path: the file it came from ("<string>" if parsed from text).
+        group_spacing: scale of the distances within groups (> 0, default 1): walking
+            groups' start spacing (0.75 m), member margin d0 and attraction reach, standing
+            groups' circle radius. ``simcrowd.randomize`` varies it.
     """
 
     name: str
@@ -218,6 +221,7 @@ class Scenario:
     robot: RobotSpec | None
     sensor: SensorConfig = field(hash=False)
     path: str
+    group_spacing: float = 1.0
 
     @property
     def dt(self) -> float:
