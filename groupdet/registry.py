@@ -7,29 +7,69 @@
                                             ``baseline:proximity?threshold=1.5``
 ``pretrained``                              the learned detector shipped with the package
 ``PATH``                                    a detector checkpoint file
+``MODULE:CLASS[?KEY=VALUE&...]``            a user's own class: ``MODULE`` an importable
+                                            module path (installed, on ``PYTHONPATH`` or in
+                                            the working directory), ``CLASS`` constructed
+                                            with no arguments, or with the given keyword
+                                            parameters, e.g. ``mylab.groups:Radius?r=1.2``
 ==========================================  =================================================
 
 ``pretrained`` and checkpoint paths may end in ``#count``, ``#eigengap`` or ``#components`` (how the learned
 detector picks k, see :func:`groupdet.detector.load_detector`).
+
+A user's class must build an object with a ``name`` (a string) and a ``predict(window) ->
+GroupPrediction`` method (the :class:`~groupdet.grouper.Grouper` protocol; ``predict_many``
+is supplied when missing). Parameters are read from text by the class's ``constraints``
+(a :class:`groupdet.params.Validated` record, as the baselines are) where it states them,
+else by the type of the parameter's annotation or default (``int``, ``float``, ``bool``,
+``str``), else as a number or ``true``/``false`` where the text reads as one, else as text.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
+import re
+import sys
+import typing
 from pathlib import Path
+from typing import Any, Iterable
 
 from .baselines import BASELINES, make_baseline
-from .errors import SpecError
-from .grouper import Grouper
+from .errors import ConfigError, SpecError, did_you_mean
+from .grouper import GroupPrediction, Grouper
+from .params import BOOLEAN, STRING, Interval, check_keys, value_from_text
 
-__all__ = ["load_grouper", "parse_baseline_spec", "MODEL_FORMS"]
+__all__ = ["load_grouper", "load_user_grouper", "parse_baseline_spec", "parse_params", "MODEL_FORMS"]
+
+#: ``module.path:ClassName`` with an optional ``?KEY=VALUE&...``.
+_USER_SPEC = re.compile(r"^(?P<module>[A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)*):(?P<cls>[A-Za-z_][\w]*)(?:\?(?P<query>.*))?$")
 
 MODEL_FORMS = (
     f"baseline:NAME[?KEY=VALUE&...] with NAME one of {', '.join(BASELINES)}",
     "pretrained[#count|#eigengap|#components]",
     "a checkpoint path[#count|#eigengap|#components]",
+    "MODULE:CLASS[?KEY=VALUE&...], a class of your own (importable module path)",
 )
+
+
+def parse_params(spec: str, query: str) -> dict[str, str]:
+    """``"k=v&k2=v2"`` -> ``{"k": "v", "k2": "v2"}`` (the part of ``spec`` after ``?``).
+
+    Raises:
+        SpecError: an item without ``=``, an empty key or value, or a key given twice.
+    """
+    params: dict[str, str] = {}
+    for item in query.split("&"):
+        key, eq, value = item.partition("=")
+        key, value = key.strip(), value.strip()
+        if not eq or not key or not value:
+            raise SpecError(f"model spec {spec!r}: parameter {item!r}: expected KEY=VALUE")
+        if key in params:
+            raise SpecError(f"model spec {spec!r}: parameter {key!r} given twice")
+        params[key] = value
+    return params
 
 
 def parse_baseline_spec(spec: str) -> tuple[str, dict[str, str]]:
@@ -42,17 +82,150 @@ def parse_baseline_spec(spec: str) -> tuple[str, dict[str, str]]:
         raise SpecError(f"model spec {spec!r}: expected 'baseline:NAME'")
     body = spec[len("baseline:") :]
     name, sep, query = body.partition("?")
-    params: dict[str, str] = {}
-    if sep:
-        for item in query.split("&"):
-            key, eq, value = item.partition("=")
-            key, value = key.strip(), value.strip()
-            if not eq or not key or not value:
-                raise SpecError(f"model spec {spec!r}: parameter {item!r}: expected KEY=VALUE")
-            if key in params:
-                raise SpecError(f"model spec {spec!r}: parameter {key!r} given twice")
-            params[key] = value
-    return name.strip(), params
+    return name.strip(), (parse_params(spec, query) if sep else {})
+
+
+class _WithPredictMany:
+    """A user's grouper without ``predict_many``: the same object, with one added that
+    calls ``predict`` per window. Every other attribute is the wrapped object's."""
+
+    def __init__(self, inner: Any):
+        self.inner = inner
+
+    @property
+    def name(self) -> str:
+        return self.inner.name
+
+    def predict(self, window) -> GroupPrediction:
+        return self.inner.predict(window)
+
+    def predict_many(self, windows: Iterable) -> list[GroupPrediction]:
+        return [self.inner.predict(w) for w in windows]
+
+    def __getattr__(self, attr: str) -> Any:
+        return getattr(self.inner, attr)
+
+    def __repr__(self) -> str:
+        return repr(self.inner)
+
+
+def _import_module(spec: str, module: str):
+    """Import ``module``; the working directory is tried too when it is not on ``sys.path``
+    (as for an installed console script), so ``mygroups:Mine`` finds ``./mygroups.py``."""
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        missing = exc.name or ""
+        if not (module == missing or module.startswith(missing + ".")):
+            raise SpecError(f"model spec {spec!r}: importing module {module!r} failed: {exc}") from None
+    cwd = os.getcwd()
+    if cwd not in sys.path and "" not in sys.path:
+        sys.path.append(cwd)
+        try:
+            return importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            missing = exc.name or ""
+            if not (module == missing or module.startswith(missing + ".")):
+                raise SpecError(f"model spec {spec!r}: importing module {module!r} failed: {exc}") from None
+        finally:
+            sys.path.remove(cwd)
+    raise SpecError(
+        f"model spec {spec!r}: no module named {module!r} (a MODULE:CLASS spec needs a module that Python can "
+        f"import: installed, on PYTHONPATH or in the working directory)"
+    )
+
+
+def _text_constraints(cls: type, param: inspect.Parameter) -> list | None:
+    """How to read a parameter of ``cls`` from text: the class's own ``constraints`` where
+    it states them, else from the annotation's or the default's type; None: no rule."""
+    own = getattr(cls, "constraints", None)
+    if isinstance(own, dict) and param.name in own:
+        return list(own[param.name])
+    try:
+        hint = typing.get_type_hints(cls.__init__).get(param.name, param.annotation)
+    except Exception:  # unresolvable annotations: fall back to the raw one
+        hint = param.annotation
+    kind = hint if isinstance(hint, type) else (type(param.default) if param.default is not inspect.Parameter.empty else None)
+    if kind is bool:
+        return [BOOLEAN]
+    if kind is int:
+        return [Interval(int, None, None)]
+    if kind is float:
+        return [Interval(float, None, None)]
+    if kind is str:
+        return [STRING]
+    return None
+
+
+def _read_plain(text: str) -> Any:
+    """A value without a stated type: an int, a float, true/false, none, or the text."""
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low == "none":
+        return None
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def load_user_grouper(spec: str) -> Grouper:
+    """The grouper a ``MODULE:CLASS[?KEY=VALUE&...]`` spec names (see the module docstring).
+
+    Raises:
+        SpecError: not of that form; no such module (or the module fails to import: the
+            message carries its error); no such class (with a "did you mean" among the
+            module's classes); an unknown or unreadable parameter; the constructor
+            raised; or the object built is not a Grouper (no string ``name``, no callable
+            ``predict``).
+    """
+    spec = str(spec).strip()
+    m = _USER_SPEC.match(spec)
+    if m is None:
+        raise SpecError(f"model spec {spec!r}: expected MODULE:CLASS[?KEY=VALUE&...], e.g. mypackage.groups:MyGrouper")
+    module_name, cls_name, query = m.group("module"), m.group("cls"), m.group("query")
+    module = _import_module(spec, module_name)
+    cls = getattr(module, cls_name, None)
+    if cls is None:
+        classes = [k for k, v in vars(module).items() if inspect.isclass(v) and not k.startswith("_")]
+        raise SpecError(f"model spec {spec!r}: module {module_name!r} has no class {cls_name!r}; "
+                        f"{did_you_mean(cls_name, classes, 'its classes:')}")
+    if not inspect.isclass(cls):
+        raise SpecError(f"model spec {spec!r}: {module_name}.{cls_name} is a {type(cls).__name__}, expected a class")
+    params = parse_params(spec, query) if query is not None else {}
+    kwargs: dict[str, Any] = {}
+    if params:
+        try:
+            signature = inspect.signature(cls)
+        except (TypeError, ValueError):
+            raise SpecError(f"model spec {spec!r}: cannot read the parameters of {module_name}.{cls_name}") from None
+        accepted = {k: p for k, p in signature.parameters.items()
+                    if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)}
+        try:
+            check_keys(params, accepted, where=cls_name)
+            for key, text in params.items():
+                cs = _text_constraints(cls, accepted[key])
+                kwargs[key] = _read_plain(text) if cs is None else value_from_text(text, cs, f"{cls_name}.{key}")
+        except ConfigError as exc:
+            raise SpecError(f"model spec {spec!r}: {exc}") from None
+    try:
+        obj = cls(**kwargs)
+    except Exception as exc:  # the user's constructor: report what it said
+        raise SpecError(f"model spec {spec!r}: {module_name}.{cls_name}({', '.join(f'{k}={v!r}' for k, v in kwargs.items())}) "
+                        f"raised {type(exc).__name__}: {exc}") from None
+    name = getattr(obj, "name", None)
+    if not callable(getattr(obj, "predict", None)):
+        raise SpecError(f"model spec {spec!r}: {module_name}.{cls_name} is not a Grouper: it has no predict(window) method "
+                        f"(groupdet.grouper.Grouper: a 'name' string and predict(window) -> GroupPrediction)")
+    if not isinstance(name, str) or not name:
+        raise SpecError(f"model spec {spec!r}: {module_name}.{cls_name} is not a Grouper: its 'name' is {name!r}, expected "
+                        f"a non-empty string (groupdet.grouper.Grouper: a 'name' string and predict(window) -> GroupPrediction)")
+    if not callable(getattr(obj, "predict_many", None)):
+        obj = _WithPredictMany(obj)
+    return obj
 
 
 def load_grouper(spec: str) -> Grouper:
@@ -66,8 +239,9 @@ def load_grouper(spec: str) -> Grouper:
         its parameters are the dataclass fields).
 
     Raises:
-        SpecError: unknown baseline or parameter, or a spec that is neither a baseline,
-            ``pretrained`` nor an existing file (the message lists the valid forms).
+        SpecError: unknown baseline or parameter, a bad ``MODULE:CLASS`` spec
+            (:func:`load_user_grouper`), or a spec that is none of the forms (the message
+            lists the valid forms).
         GroupdetError: an invalid checkpoint (from :mod:`groupdet.detector`).
     """
     spec = str(spec).strip()
@@ -76,6 +250,8 @@ def load_grouper(spec: str) -> Grouper:
         return make_baseline(name, params)
     base = spec.partition("#")[0]
     if base != "pretrained" and not Path(os.path.expanduser(base)).is_file():
+        if _USER_SPEC.match(spec):
+            return load_user_grouper(spec)
         raise SpecError(
             f"model spec {spec!r}: not a baseline, 'pretrained' or an existing checkpoint file; "
             f"expected one of: {'; '.join(MODEL_FORMS)}"

@@ -23,7 +23,7 @@ from ..fileio import atomic_write_text, require_folder
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, metavar="SPEC", help="jrdb:ROOT[:SPLIT], biwi:SCENE_DIR[:world|image[=HFILE]] or ucy:SCENE")
-    parser.add_argument("--model", required=True, metavar="MODEL", help="baseline:NAME[?KEY=VALUE&...], pretrained or a checkpoint path")
+    parser.add_argument("--model", required=True, metavar="MODEL", help="baseline:NAME[?KEY=VALUE&...], pretrained, a checkpoint path or MODULE:CLASS[?KEY=VALUE&...] (your own class)")
     parser.add_argument("--boxes", choices=("gt", "detections"), default="gt", help="input boxes: ground truth (default) or the dataset's detection files")
     parser.add_argument("--toolkit-dir", metavar="DIR", help="also write gt_group.txt and det_group.txt of the run here")
     parser.add_argument("--json", metavar="OUT", help="write the figures as JSON")

@@ -30,7 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=40.0, help="seconds to simulate (default 40)")
     parser.add_argument("--noise", choices=sorted(PRESETS), default="jrdb-like", help="noise preset (default jrdb-like)")
     parser.add_argument("--out", default="simcrowd-demo.gif", help="camera view with predicted groups (.gif or .png)")
-    parser.add_argument("--model", default=MODEL, help=f"the learned model to compare with {BASELINE} (default {MODEL})")
+    parser.add_argument("--model", default=MODEL, help=f"the model to compare with {BASELINE}: pretrained, a checkpoint, baseline:NAME or MODULE:CLASS of your own (default {MODEL})")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -42,6 +42,9 @@ def _load_models(spec: str) -> list[tuple[str, object]]:
     try:
         models.append((spec, load_grouper(spec)))
     except (GroupdetError, FileNotFoundError, ImportError) as exc:
+        if spec.startswith("baseline:") or (":" in spec and not Path(spec.partition("#")[0]).is_file()):
+            # a baseline or a MODULE:CLASS of the user's own: a mistake to report, not a model to skip
+            raise SimcrowdError(f"--model: {exc}") from None
         print(f"simcrowd demo: note: model {spec!r} is not available ({exc}); showing the baseline only", file=sys.stderr)
     models.append((BASELINE, load_grouper(BASELINE)))
     return models
