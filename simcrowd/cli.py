@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "validate": ("simcrowd.commands.validate", "check a scenario file"),
     "generate": ("simcrowd.commands.generate", "generate JRDB-Act-format datasets from scenarios and seeds"),
     "demo": ("simcrowd.commands.demo", "simulate, sense, detect groups and score, in one command"),
+    "check": ("simcrowd.commands.check", "run scenario checks (situations with pass criteria) on group detectors"),
 }
 
 

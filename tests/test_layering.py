@@ -59,7 +59,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("simulate and sense", ["record"]),
         # Outputs: run folders, datasets, pictures (the camera view draws sensor records).
         ("outputs", ["io", "dataset", "render", "render.topdown", "render.camera"]),
-        ("pipelines", ["generate", "realism"]),
+        ("pipelines", ["generate", "realism", "checks"]),
         ("command line", ["cli"]),
         ("commands", ["commands", "commands.*"]),
     ],

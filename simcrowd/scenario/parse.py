@@ -40,7 +40,7 @@ from .spec import (
     Waypoint,
 )
 
-__all__ = ["parse_scenario", "load_scenario"]
+__all__ = ["parse_scenario", "load_scenario", "NodeParser", "plain_value", "SCENARIO_KEYS"]
 
 _SC = yaml.constructor.SafeConstructor()
 
@@ -454,6 +454,15 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
     return Scenario(name, description, duration, seed, fps, spf, bounds, walls, obstacles, people, group_sizes,
                     waypoints, sinks, tuple(sources), tuple(formations), queues, robot, sensor, file,
                     _get(top, "group_spacing", lambda n, q: p.number(n, q, 0.5, 2.0), 1.0, ""))
+
+
+#: The YAML-node helpers, for other strictly validated files (check suites,
+#: :mod:`simcrowd.checks`): a parser whose errors name file, line and key path, and the
+#: plain value of a node with the position of every entry.
+NodeParser = _Parser
+plain_value = _plain
+#: The top-level keys of a scenario file.
+SCENARIO_KEYS = tuple(_TOP_KEYS)
 
 
 def _unknown_name(name: str, known: dict, what: str) -> str:
