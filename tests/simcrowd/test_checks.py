@@ -170,3 +170,10 @@ def test_check_command_exit_codes(tmp_path, capsys):
     ]:
         assert main(argv) == 2, argv
         assert message in capsys.readouterr().err, argv
+
+
+def test_demo_reports_a_bad_user_class_instead_of_skipping_it(tmp_path, capsys):
+    out = tmp_path / "demo.gif"
+    assert main(["demo", "--model", "toy_groupers:Nope", "--out", str(out), "--no-progress"]) == 2
+    assert "--model: model spec 'toy_groupers:Nope': module 'toy_groupers' has no class 'Nope'" in capsys.readouterr().err
+    assert not out.exists()
