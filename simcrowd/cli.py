@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "validate": ("simcrowd.commands.validate", "check a scenario file"),
     "generate": ("simcrowd.commands.generate", "generate JRDB-Act-format datasets from scenarios and seeds"),
     "demo": ("simcrowd.commands.demo", "simulate, sense, detect groups and score, in one command"),
+    "stress": ("simcrowd.commands.stress", "degradation curves of group detectors over a stress plan's axes"),
 }
 
 

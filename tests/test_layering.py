@@ -60,6 +60,8 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         # Outputs: run folders, datasets, pictures (the camera view draws sensor records).
         ("outputs", ["io", "dataset", "render", "render.topdown", "render.camera"]),
         ("pipelines", ["generate", "realism"]),
+        # Stress tests: plans (scenario + sensor knobs), cells, scores, summaries, plots.
+        ("stress", ["stress", "stress.plan", "stress.run", "stress.summary", "stress.plot"]),
         ("command line", ["cli"]),
         ("commands", ["commands", "commands.*"]),
     ],

@@ -1,0 +1,93 @@
+"""``simcrowd stress PLAN --model M [--model M2 ...] --out DIR``: degradation curves of group detectors.
+
+``PLAN`` is a stress plan file or a shipped plan's name (``default`` is
+``scenarios/stress/default.yaml``; format: :mod:`simcrowd.stress.plan`). Every (axis, level,
+seed) cell is simulated and sensed in process and cached under ``DIR/cells`` (a second run
+resumes; a second model reuses the simulation), every model is scored on the same windows
+(:mod:`simcrowd.stress.run`), and ``DIR`` gets ``results.csv`` / ``results.json`` (long
+format), ``summary.json`` / ``summary.md`` (:mod:`simcrowd.stress.summary`, the first
+``--model`` the reference) and ``plots/<metric>.png`` (:mod:`simcrowd.stress.plot`).
+Every argument, the plan and the output folder are checked before any work (exit 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("plan", help="stress plan YAML file, or a shipped plan's name (default)")
+    parser.add_argument("--model", action="append", required=True, metavar="M",
+                        help="a model spec (pretrained, baseline:giou, a checkpoint, ...); repeat for more; the first is the reference")
+    parser.add_argument("--seeds", default=None, help="seeds in place of the plan's, e.g. 0-2 or 0,5")
+    parser.add_argument("--duration", type=float, default=None, help="seconds per cell in place of the plan's")
+    parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
+    parser.add_argument("--out", required=True, help="output folder (the cache, results, summary and plots)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNGs")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from groupdet.errors import GroupdetError
+    from groupdet.fileio import atomic_write_text
+    from groupdet.registry import load_grouper
+
+    from ..errors import GenerateError
+    from ..generate import parse_seeds
+    from ..stress.plan import MIN_DURATION, StressError, open_plan
+    from ..stress.run import METRIC_LABELS, run_stress, write_results
+    from ..stress.summary import markdown_tables, summarize
+
+    # Everything is checked before any work.
+    if args.workers < 1:
+        raise StressError(f"--workers: expected an integer >= 1, got {args.workers}")
+    if args.duration is not None and not args.duration >= MIN_DURATION:
+        raise StressError(f"--duration: expected at least {MIN_DURATION:g} seconds (one key frame needs 2 s of tracks), got {args.duration:g}")
+    seeds = None
+    if args.seeds is not None:
+        try:
+            seeds = parse_seeds(args.seeds)
+        except GenerateError as exc:
+            raise StressError(str(exc)) from None
+    dupes = sorted({m for m in args.model if args.model.count(m) > 1})
+    if dupes:
+        raise StressError(f"--model {dupes[0]} given twice")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise StressError(f"--out {out}: exists and is not a folder")
+    if not out.exists() and not (out.parent if str(out.parent) else Path(".")).is_dir():
+        raise StressError(f"--out {out}: folder {out.parent} does not exist")
+    plan = open_plan(args.plan).with_overrides(seeds, args.duration)
+    groupers = {}
+    for spec in args.model:
+        try:
+            groupers[spec] = load_grouper(spec)
+        except (GroupdetError, FileNotFoundError) as exc:
+            raise StressError(f"--model {spec}: {exc}") from None
+
+    cells = len(plan.cells())
+    print(f"simcrowd stress: plan {plan.name} ({plan.path}): {len(plan.axes)} axes, {cells} cells "
+          f"({plan.scenario.name}, {plan.duration:g} s, seeds {','.join(map(str, plan.seeds))}), "
+          f"{len(args.model)} model{'s' if len(args.model) != 1 else ''}, {args.workers} worker{'s' if args.workers != 1 else ''}",
+          file=sys.stderr)
+    try:
+        result = run_stress(plan, args.model, out, workers=args.workers, progress=not args.no_progress, groupers=groupers)
+    except KeyboardInterrupt:
+        print(f"simcrowd stress: finished cells are kept in {out}/cells; run the same command again to resume", file=sys.stderr)
+        raise
+    csv_path, _ = write_results(out, plan, args.model, result.rows)
+    summary = summarize(result.rows, args.model, [a.name for a in plan.axes], list(METRIC_LABELS))
+    summary["plan"] = plan.to_dict()
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    table = markdown_tables(summary, labels=METRIC_LABELS)
+    atomic_write_text(out / "summary.md", table + "\n")
+    if not args.no_plots:
+        from ..stress.plot import plot_all
+
+        plot_all(result.rows, plan.to_dict(), args.model, METRIC_LABELS, out / "plots")
+    print(table)
+    print(f"\n{result.made} cells made, {result.reused} reused, {result.wall:.1f} s; results {csv_path}", file=sys.stderr)
+    return 0
