@@ -129,8 +129,8 @@ def _pct(v: Any) -> str:
 
 
 def markdown_tables(summary: dict, metrics: Sequence[str] = HEADLINE, labels: dict[str, str] | None = None) -> str:
-    """Two markdown tables: per model the clean score, the mean AUC and the relative error
-    score of each headline metric; then per axis each model's relative drop of the first."""
+    """Markdown tables: per model the clean score, the mean AUC and the relative error
+    score of each headline metric; then, per headline metric, each model's relative drop per axis."""
     labels = labels or {}
     metrics = [m for m in metrics if m in summary["metrics"]]
     if not metrics:
@@ -150,10 +150,10 @@ def markdown_tables(summary: dict, metrics: Sequence[str] = HEADLINE, labels: di
         worst = summary["metrics"][metrics[0]][model]["worst_axis"]
         cells.append(worst or "-")
         lines.append("| " + " | ".join(cells) + " |")
-    first = metrics[0]
-    lines += ["", f"Relative drop of {labels.get(first, first)} at the harshest level (% of the clean score lost):", ""]
-    lines.append("| axis | " + " | ".join(f"`{m}`" for m in models) + " |")
-    lines.append("|---|" + "|".join("---:" for _ in models) + "|")
-    for axis in summary["axes"]:
-        lines.append(f"| {axis} | " + " | ".join(_pct(summary["metrics"][first][m]["drop"][axis]) for m in models) + " |")
+    for metric in metrics:
+        lines += ["", f"Relative drop of {labels.get(metric, metric)} at the harshest level (% of the clean score lost):", ""]
+        lines.append("| axis | " + " | ".join(f"`{m}`" for m in models) + " |")
+        lines.append("|---|" + "|".join("---:" for _ in models) + "|")
+        for axis in summary["axes"]:
+            lines.append(f"| {axis} | " + " | ".join(_pct(summary["metrics"][metric][m]["drop"][axis]) for m in models) + " |")
     return "\n".join(lines)
