@@ -25,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "generate": ("simcrowd.commands.generate", "generate JRDB-Act-format datasets from scenarios and seeds"),
     "demo": ("simcrowd.commands.demo", "simulate, sense, detect groups and score, in one command"),
     "check": ("simcrowd.commands.check", "run scenario checks (situations with pass criteria) on group detectors"),
+    "stress": ("simcrowd.commands.stress", "degradation curves of group detectors over a stress plan's axes"),
 }
 
 
