@@ -45,7 +45,7 @@ __all__ = ["parse_scenario", "load_scenario", "NodeParser", "plain_value", "SCEN
 _SC = yaml.constructor.SafeConstructor()
 
 
-class _Parser:
+class NodeParser:
     """Walks the YAML node tree; every error names file, line and key path."""
 
     def __init__(self, file: str):
@@ -168,7 +168,7 @@ _DIST_DEFAULTS = {
 }
 
 
-def _distribution(p: _Parser, node, path, default: Distribution, positive: bool = True) -> Distribution:
+def _distribution(p: NodeParser, node, path, default: Distribution, positive: bool = True) -> Distribution:
     m = p.mapping(node, path, {"mean": False, "std": False, "min": False, "max": False})
     lo = 0.0 if positive else None
     mean = _get(m, "mean", lambda n, q: p.number(n, q, lo, lo_open=True), default.mean, path)
@@ -180,7 +180,7 @@ def _distribution(p: _Parser, node, path, default: Distribution, positive: bool 
     return Distribution(mean, std, mn, mx)
 
 
-def _group_sizes(p: _Parser, node, path) -> tuple[tuple[int, float], ...]:
+def _group_sizes(p: NodeParser, node, path) -> tuple[tuple[int, float], ...]:
     if not isinstance(node, yaml.MappingNode):
         raise p.fail(node, path, f"expected a mapping size: weight, got {_kind(node)}")
     out = []
@@ -227,7 +227,7 @@ _TOP_KEYS = {
 }
 
 
-def _plain(p: "_Parser", node, path: str, marks: dict) -> Any:
+def _plain(p: "NodeParser", node, path: str, marks: dict) -> Any:
     """The Python value of a YAML node (mappings with string keys, no duplicates), recording
     ``marks[key path] = (key node, value node)`` for every mapping entry."""
     if isinstance(node, yaml.MappingNode):
@@ -247,7 +247,7 @@ def _plain(p: "_Parser", node, path: str, marks: dict) -> Any:
     return _SC.construct_object(node)
 
 
-def _sensor_error(p: "_Parser", exc: ConfigError, marks: dict, section) -> ScenarioError:
+def _sensor_error(p: "NodeParser", exc: ConfigError, marks: dict, section) -> ScenarioError:
     """A :class:`ScenarioError` at the line of the entry ``exc.key`` names (its key's line for
     an unknown key, its value's otherwise; the nearest enclosing entry for a default)."""
     key = exc.key
@@ -280,7 +280,7 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
         raise ScenarioError(file, line, "", f"not valid YAML: {getattr(exc, 'problem', exc)}") from None
-    p = _Parser(file)
+    p = NodeParser(file)
     if root is None:
         raise ScenarioError(file, 1, "", "empty file; expected a scenario mapping")
     top = p.mapping(root, "", _TOP_KEYS)
@@ -456,10 +456,8 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
                     _get(top, "group_spacing", lambda n, q: p.number(n, q, 0.5, 2.0), 1.0, ""))
 
 
-#: The YAML-node helpers, for other strictly validated files (check suites,
-#: :mod:`simcrowd.checks`): a parser whose errors name file, line and key path, and the
-#: plain value of a node with the position of every entry.
-NodeParser = _Parser
+#: The plain value of a node with the position of every entry (for other strictly validated
+#: files: check suites, stress plans).
 plain_value = _plain
 #: The top-level keys of a scenario file.
 SCENARIO_KEYS = tuple(_TOP_KEYS)

@@ -1,7 +1,7 @@
 """Stress plans: a base scenario, a duration, seeds and axes of fixed severity levels.
 
 A plan is a YAML file, validated as strictly as a scenario (the same YAML-node walker,
-:class:`simcrowd.scenario.parse._Parser`): an unknown key, a wrong type, an impossible level
+:class:`simcrowd.scenario.parse.NodeParser`): an unknown key, a wrong type, an impossible level
 raises :class:`PlanError` ``FILE:LINE: key.path: message`` with a "did you mean" hint::
 
     name: default
@@ -68,7 +68,7 @@ from ..errors import GenerateError, ScenarioError, ScenarioNotFoundError, Simcro
 from ..generate import parse_seeds
 from ..randomize import SPACING_LIMITS, Variation, apply_variation
 from ..scenario import Scenario, open_scenario
-from ..scenario.parse import _Parser
+from ..scenario.parse import NodeParser
 from ..sensors.config import PRESETS, DetectorNoise, SensorConfig, TrackerNoise, VisibilityConfig
 
 __all__ = [
@@ -391,7 +391,7 @@ _AXIS_KEYS = {"name": True, "description": True, "unit": True, "parameter": True
 _AXIS_NAME = re.compile(r"[A-Za-z0-9_-]+")
 
 
-class _PlanParser(_Parser):
+class _PlanParser(NodeParser):
     def fail(self, node: yaml.Node | None, path: str, msg: str) -> PlanError:
         line = node.start_mark.line + 1 if node is not None else None
         return PlanError(self.file, line, path, msg)
