@@ -23,13 +23,20 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+#: One line for ``groupdet --help``.
+DESCRIPTION = "groupdet: trajectory-based social group detection (train, evaluate, export)"
+
+#: Errors of the user's input or environment (not bugs): one line and exit code 2, as for
+#: argparse's own usage errors and as ``simcrowd`` does.
+USER_ERRORS = (GroupdetError, FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
+
+
 def _error_code(exc: BaseException) -> int | None:
-    user_errors = (GroupdetError, FileNotFoundError, IsADirectoryError, PermissionError)
-    return 1 if isinstance(exc, user_errors) else None
+    return 2 if isinstance(exc, USER_ERRORS) else None
 
 
 def main(argv: list[str] | None = None) -> int:
-    return dispatch("groupdet", __doc__.splitlines()[0], __version__, COMMANDS, argv, _error_code)
+    return dispatch("groupdet", DESCRIPTION, __version__, COMMANDS, argv, _error_code)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -48,8 +48,8 @@ _USER_SPEC = re.compile(r"^(?P<module>[A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)*):(?P<c
 
 MODEL_FORMS = (
     f"baseline:NAME[?KEY=VALUE&...] with NAME one of {', '.join(BASELINES)}",
-    "pretrained[#count|#eigengap|#components]",
-    "a checkpoint path[#count|#eigengap|#components]",
+    "pretrained[#count|#eigengap|#components|#linkage]",
+    "a checkpoint path[#count|#eigengap|#components|#linkage]",
     "MODULE:CLASS[?KEY=VALUE&...], a class of your own (importable module path)",
 )
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 
 from groupdet.commandline import dispatch
-from groupdet.errors import ConfigError
+from groupdet.errors import ConfigError, GroupdetError
 
 from . import __version__
 from .errors import SimcrowdError
@@ -29,12 +29,20 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+#: One line for ``simcrowd --help``.
+DESCRIPTION = "simcrowd: crowds with social groups, what a robot's sensors see of them, and tests of group detectors"
+
+#: Errors of the user's input or environment (not bugs): one line and exit code 2.
+USER_ERRORS = (SimcrowdError, ConfigError, GroupdetError, FileNotFoundError, FileExistsError, IsADirectoryError,
+               NotADirectoryError, PermissionError)
+
+
 def _error_code(exc: BaseException) -> int | None:
-    return 2 if isinstance(exc, (SimcrowdError, ConfigError)) else None
+    return 2 if isinstance(exc, USER_ERRORS) else None
 
 
 def main(argv: list[str] | None = None) -> int:
-    return dispatch("simcrowd", __doc__.splitlines()[0], __version__, COMMANDS, argv, _error_code)
+    return dispatch("simcrowd", DESCRIPTION, __version__, COMMANDS, argv, _error_code)
 
 
 if __name__ == "__main__":  # pragma: no cover

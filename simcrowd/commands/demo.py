@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 
 from ..errors import SimcrowdError
@@ -38,14 +37,11 @@ def _load_models(spec: str) -> list[tuple[str, object]]:
     from groupdet.errors import GroupdetError
     from groupdet.registry import load_grouper
 
-    models = []
     try:
-        models.append((spec, load_grouper(spec)))
+        models = [(spec, load_grouper(spec))]
     except (GroupdetError, FileNotFoundError, ImportError) as exc:
-        if spec.startswith("baseline:") or (":" in spec and not Path(spec.partition("#")[0]).is_file()):
-            # a baseline or a MODULE:CLASS of the user's own: a mistake to report, not a model to skip
-            raise SimcrowdError(f"--model: {exc}") from None
-        print(f"simcrowd demo: note: model {spec!r} is not available ({exc}); showing the baseline only", file=sys.stderr)
+        # a model that cannot be loaded is an input error, as for groupdet eval (before any work)
+        raise SimcrowdError(f"--model: {exc}") from None
     models.append((BASELINE, load_grouper(BASELINE)))
     return models
 

@@ -75,7 +75,7 @@ def test_bad_input_one_line_nonzero_no_json(tmp_path, capsys, args, needle):
     out = tmp_path / "out.json"
     rc = main(["eval", *args, "--json", str(out), "--no-progress"])
     err = capsys.readouterr().err.strip()
-    assert rc != 0
+    assert rc == 2
     assert len(err.splitlines()) == 1 and err.startswith("groupdet eval: error:"), err
     assert needle in err
     assert not out.exists() and list(tmp_path.iterdir()) == []
@@ -83,7 +83,7 @@ def test_bad_input_one_line_nonzero_no_json(tmp_path, capsys, args, needle):
 
 def test_json_into_missing_folder_fails_before_work(tmp_path, capsys):
     rc = main(["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--json", str(tmp_path / "no" / "o.json"), "--no-progress"])
-    assert rc == 1 and "does not exist" in capsys.readouterr().err
+    assert rc == 2 and "does not exist" in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------- evaluate()

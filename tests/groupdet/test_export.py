@@ -36,5 +36,5 @@ def test_export_command(tmp_path, capsys):
     ckpt = save_checkpoint(tmp_path / "m.pt", GroupDetectorNet(TINY))
     assert main(["export", "--model", str(ckpt), "--onnx", str(tmp_path / "out.onnx")]) == 0
     assert (tmp_path / "out.onnx").is_file()
-    assert main(["export", "--model", str(tmp_path / "missing.pt"), "--onnx", str(tmp_path / "x.onnx")]) == 1
+    assert main(["export", "--model", str(tmp_path / "missing.pt"), "--onnx", str(tmp_path / "x.onnx")]) == 2
     assert not (tmp_path / "x.onnx").exists()

@@ -154,5 +154,5 @@ def test_info_command_prints_config_and_parameters(tmp_path, capsys):
     assert main(["info", "--model", str(path)]) == 0
     out = capsys.readouterr().out
     assert f"{GroupDetectorNet(TINY).num_parameters():,}" in out and "layers" in out
-    assert main(["info", "--model", str(tmp_path / "nope.pt")]) == 1
+    assert main(["info", "--model", str(tmp_path / "nope.pt")]) == 2
     assert "error" in capsys.readouterr().err

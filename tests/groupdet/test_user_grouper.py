@@ -85,5 +85,5 @@ def test_groupdet_eval_takes_a_user_class(tmp_path, capsys):
     assert groupdet_main(["eval", "--data", "ucy:zara01", "--model", "toy_groupers:EveryoneAlone", "--json", str(out)]) == 0
     report = json.loads(out.read_text())
     assert report["model"] == "toy_groupers:EveryoneAlone"
-    assert groupdet_main(["eval", "--data", "ucy:zara01", "--model", "toy_groupers:Nope"]) == 1  # groupdet reports user errors with 1
+    assert groupdet_main(["eval", "--data", "ucy:zara01", "--model", "toy_groupers:Nope"]) == 2  # input errors exit 2, as in simcrowd
     assert "has no class 'Nope'" in capsys.readouterr().err

@@ -116,7 +116,7 @@ def test_cli_malformed_file_writes_nothing(tmp_path, capsys):
     det_path.write_text(det_path.read_text() + "0 30 1 2 3\n")
     out_json = tmp_path / "scores.json"
     code, _, err = run_cli(["--gt", str(gt_path), "--det", str(det_path), "--json", str(out_json)], capsys)
-    assert code != 0
+    assert code == 2
     assert "line 6, column" not in err and "line 6: expected 9" in err
     assert len(err.strip().splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["det_group.txt", "gt_group.txt"]  # no JSON, no temp file
