@@ -114,6 +114,10 @@ def parse_data_spec(spec: str) -> DataSpec:
         if kind == "biwi":
             return DataSpec(text=spec, kind="biwi", path=Path(target), mode=mode, homography=hfile)
         if target not in UCY_SCENES:
+            scene, sep, option = target.partition(":")
+            if sep and scene in UCY_SCENES:
+                raise SpecError(f"data spec {spec!r}: unknown mode {option!r}; expected ucy:{scene} (world, meters) "
+                                f"or ucy:{scene}:image[=HFILE] (pixels)")
             raise SpecError(f"data spec {spec!r}: unknown UCY scene {target!r}; bundled scenes: {', '.join(UCY_SCENES)}")
         return DataSpec(text=spec, kind="ucy", path=ucy_scene_dir(target), mode=mode, homography=hfile, scene=target)
     if kind == "windows":

@@ -72,6 +72,18 @@ def test_cli_validate_and_run_exit_2_and_write_nothing(tmp_path, capsys):
     assert main(["validate", str(SCENARIOS[0])]) == 0
 
 
+def test_cli_validate_reports_every_file(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(BASE.replace("    rate: 0.5", "    rtae: 0.5"))
+    assert main(["validate", "plaza", str(bad), "queue", "nope"]) == 2
+    cap = capsys.readouterr()
+    assert [line.split(":")[0] for line in cap.out.splitlines()] == ["plaza", "queue"]
+    assert "1 queue;" in cap.out and "3 sources" in cap.out  # singular and plural
+    err = cap.err.strip().splitlines()
+    assert len(err) == 3 and "bad.yaml:12" in err[0] and err[1].startswith("simcrowd validate: error: nope")
+    assert err[2] == "simcrowd validate: 2 of 4 files invalid"
+
+
 SENSOR = """sensor:
   camera:
     type: panorama
