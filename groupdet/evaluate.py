@@ -130,6 +130,9 @@ class EvalReport:
         def num(v) -> str:
             return "   -  " if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:6.3f}"
 
+        def pct(v) -> str:  # AP in percent, as in simcrowd demo and groupdet jrdb-eval
+            return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{100 * v:.1f}"
+
         d = self.as_dict()
         wg = d["with_groups"]
         ms = "-" if d["ms_per_window"] is None else f"{d['ms_per_window']:.3f}"
@@ -159,7 +162,9 @@ class EvalReport:
         lines.append(f"{'ARI':22}{'':14}{num(wg['ari'])}    {'':14}{num(d['ari'])}")
         lines.append("")
         j = d["jrdb"]
-        lines.append("JRDB-Act AP  " + "  ".join(f"{k} {num(v).strip()}" for k, v in j.items()))
+        lines.append("JRDB-Act AP (%)  " + "  ".join(f"{k} {pct(v)}" for k, v in j.items()))
+        if any(v is None for v in j.values()):
+            lines.append("-: no ground-truth person in a group of that size (the bin is left out of the mAP)")
         return "\n".join(lines)
 
 

@@ -122,7 +122,10 @@ class JRDBResult:
         ap = f"{'AP (%)':<10}" + "".join(f"{pct(self.ap[n]):>{width}}" for n in names) + f"{pct(self.mAP):>{width}}"
         gt = f"{'GT people':<10}" + "".join(f"{self.positives[n]:>{width}}" for n in names)
         pred = f"{'predicted':<10}" + "".join(f"{self.predictions[n]:>{width}}" for n in names)
-        return "\n".join([head, ap, gt, pred, f"key frames: {self.frames}, dropped (matched, wrong group): {self.dropped}"])
+        lines = [head, ap, gt, pred, f"key frames: {self.frames}, dropped (matched, wrong group): {self.dropped}"]
+        if any(math.isnan(v) for v in self.ap.values()):
+            lines.append("-: no ground-truth person in a group of that size (the bin is left out of the mAP)")
+        return "\n".join(lines)
 
 
 def _none_if_nan(value: float) -> float | None:

@@ -93,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'JRDB-Act AP (%)':<{len(rows[0][0])}} " + " ".join(f"{k:>5}" for k in keys))
     for head, j in rows:
         print(head + " " + " ".join(_fmt(j[k]) for k in keys))
+    if any(j[k] is None or (isinstance(j[k], float) and math.isnan(j[k])) for _, j in rows for k in keys):
+        print("-: no ground-truth person in a group of that size (the bin is left out of the mAP)")
     # The camera view at the key frames, with the first model's groups on the noisy tracks.
     spec = models[0][0]
     predicted = {kf.key_frame: dict(zip(kf.person_ids.tolist(), kf.groups.tolist())) for kf in reports[spec, "detections"].detections}
