@@ -18,6 +18,19 @@ from typing import Callable, Mapping, Sequence
 __all__ = ["dispatch"]
 
 
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Help that shows an option's default when it has one worth saying (not None, not a
+    switch's False, not already in the help text)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (default is None or default is False or default is argparse.SUPPRESS or "%(default)" in text
+                or "default" in text or action.option_strings == [] and action.nargs in ("+", "*")):
+            return text
+        return f"{text} (default: %(default)s)" if text else "(default: %(default)s)"
+
+
 def dispatch(
     prog: str,
     description: str,
@@ -45,7 +58,7 @@ def dispatch(
     chosen = next((a for a in argv if not a.startswith("-")), None)
     module = None
     for name, (modname, help_) in commands.items():
-        p = sub.add_parser(name, help=help_, description=help_)
+        p = sub.add_parser(name, help=help_, description=help_, formatter_class=_DefaultsFormatter)
         if name == chosen:
             module = importlib.import_module(modname)
             module.add_arguments(p)

@@ -26,24 +26,24 @@ from ..nn.config import ABLATIONS, NODE_INPUTS, DetectorConfig
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", action="append", required=True, metavar="SPEC[@WEIGHT]", help="training data (repeatable)")
     parser.add_argument("--val", action="append", required=True, metavar="SPEC", help="validation data (repeatable)")
-    parser.add_argument("--epochs", type=int, default=50)
+    parser.add_argument("--epochs", type=int, default=50, help="training epochs")
     parser.add_argument("--out", required=True, help="output folder (best.pt, last.pt, history.json)")
     parser.add_argument("--resume", action="store_true", help="continue from OUT/last.pt")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--ablation", choices=["none", *ABLATIONS], default="none")
+    parser.add_argument("--seed", type=int, default=0, help="seed of initialisation, sampling and augmentation")
+    parser.add_argument("--ablation", choices=["none", *ABLATIONS], default="none", help="switch one of the paper's ablations on")
     parser.add_argument("--lr", type=float, default=1e-4, help="initial learning rate (paper: 1e-4)")
-    parser.add_argument("--batch-size", type=int, default=16)
-    parser.add_argument("--lr-patience", type=int, default=5)
+    parser.add_argument("--batch-size", type=int, default=16, help="graphs per optimisation step")
+    parser.add_argument("--lr-patience", type=int, default=5, help="epochs without validation gain before the learning rate drops x0.1")
     d = DetectorConfig()
-    parser.add_argument("--dim", type=int, default=d.dim, help=f"transformer width (default {d.dim})")
-    parser.add_argument("--layers", type=int, default=d.layers)
-    parser.add_argument("--heads", type=int, default=d.heads)
-    parser.add_argument("--lstm-hidden", type=int, default=d.lstm_hidden)
-    parser.add_argument("--meter-scale", type=float, default=d.meter_scale)
-    parser.add_argument("--dropout", type=float, default=d.dropout, help=f"dropout inside the layers (default {d.dropout})")
+    parser.add_argument("--dim", type=int, default=d.dim, help="transformer width")
+    parser.add_argument("--layers", type=int, default=d.layers, help="graph transformer layers")
+    parser.add_argument("--heads", type=int, default=d.heads, help="attention heads (divides --dim)")
+    parser.add_argument("--lstm-hidden", type=int, default=d.lstm_hidden, help="LSTM hidden size")
+    parser.add_argument("--meter-scale", type=float, default=d.meter_scale, help="meters per unit of normalized metric coordinates")
+    parser.add_argument("--dropout", type=float, default=d.dropout, help="dropout inside the layers")
     parser.add_argument("--node-input", choices=NODE_INPUTS, default=d.node_input,
                         help="what the LSTM reads: the paper's boxes, or each person's own motion "
-                             "(speed, offset, size: unchanged by moving or turning a scene) (default %(default)s)")
+                             "(speed, offset, size: unchanged by moving or turning a scene)")
     parser.add_argument("--pair-features", action="store_true",
                         help="join the track distance with per-pair distance, velocity difference and time together")
     lw = LossConfig()
@@ -51,17 +51,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--w-eig", type=float, default=lw.eig, help="eig loss weight")
     parser.add_argument("--w-count", type=float, default=lw.count, help="count MSE weight")
     parser.add_argument("--pos-weight", type=float, default=lw.pos_weight,
-                        help="BCE weight of same-group pairs (default 1 = plain BCE; > 1 for dense windows)")
+                        help="BCE weight of same-group pairs (1 = plain BCE; > 1 for dense windows)")
     parser.add_argument("--per-window-bce", action="store_true",
                         help="average the BCE per window, then over windows (every window weighs the same)")
-    parser.add_argument("--weight-decay", type=float, default=0.0, help="Adam L2 penalty (default 0)")
+    parser.add_argument("--weight-decay", type=float, default=0.0, help="Adam L2 penalty")
     parser.add_argument("--k-mode", choices=K_MODES, default=None,
                         help="fix how k is chosen (scores validation and is stored); default: best on validation")
     parser.add_argument("--no-augment", action="store_true", help="switch all augmentations off")
     parser.add_argument("--crop", type=int, default=0, metavar="M",
                         help="training windows of more than M people keep the M nearest to a random one (0 = off)")
     parser.add_argument("--train-key-every", type=int, default=1, help="ETH/UCY training windows every K steps")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
