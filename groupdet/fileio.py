@@ -17,7 +17,7 @@ from typing import Iterator
 
 from .errors import GroupdetError
 
-__all__ = ["atomic_path", "atomic_write_text", "require_folder"]
+__all__ = ["atomic_path", "atomic_write_text", "require_folder", "check_output_file", "check_output_folder"]
 
 
 def _umask() -> int:
@@ -57,8 +57,46 @@ def require_folder(path: str | os.PathLike, what: str = "") -> Path:
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         label = f"{what} {path}" if what else str(path)
+        if folder.exists():
+            raise GroupdetError(f"{label}: {folder} is a file, not a folder")
         raise GroupdetError(f"{label}: folder {folder} does not exist")
     return folder
+
+
+def check_output_file(path: str | os.PathLike, what: str = "") -> Path:
+    """Check, before any work, that a file can be written at ``path``: it is not a folder and
+    its folder exists.
+
+    Raises:
+        GroupdetError: ``"<what> <path>: ..."`` saying what is in the way.
+    """
+    path = Path(path)
+    label = f"{what} {path}" if what else str(path)
+    if path.is_dir():
+        raise GroupdetError(f"{label}: is a folder, expected a file name")
+    require_folder(path, what)
+    return path
+
+
+def check_output_folder(path: str | os.PathLike, what: str = "") -> Path:
+    """Check, before any work, that ``path`` is a folder or can be made one: it is not a file,
+    and the nearest existing folder above it is a folder (not a file) that can be written.
+
+    Raises:
+        GroupdetError: ``"<what> <path>: ..."`` saying what is in the way.
+    """
+    path = Path(path)
+    label = f"{what} {path}" if what else str(path)
+    if path.exists() and not path.is_dir():
+        raise GroupdetError(f"{label}: exists and is not a folder")
+    up = path
+    while not up.exists() and up != up.parent:
+        up = up.parent
+    if up.exists() and not up.is_dir():
+        raise GroupdetError(f"{label}: {up} is a file, not a folder")
+    if up.exists() and not os.access(up, os.W_OK):
+        raise GroupdetError(f"{label}: folder {up} is not writable")
+    return path
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:

@@ -18,7 +18,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..fileio import atomic_write_text, require_folder
+from ..fileio import atomic_write_text, check_output_file, check_output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,7 +40,9 @@ def run(args: argparse.Namespace) -> int:
     grouper = load_grouper(args.model)
     json_path = Path(args.json) if args.json else None
     if json_path is not None:
-        require_folder(json_path, "--json")
+        check_output_file(json_path, "--json")
+    if args.toolkit_dir:
+        check_output_folder(args.toolkit_dir, "--toolkit-dir")
     samples = load_samples(spec, box_source=args.boxes, progress=progress)
     report = evaluate(samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model)
     print(report.format_table())
@@ -51,7 +53,6 @@ def run(args: argparse.Namespace) -> int:
         gt_path, det_path = write_toolkit_files(args.toolkit_dir, report.ground_truth, report.detections, image_width=width)
         print(f"wrote {gt_path} and {det_path}", file=sys.stderr)
     if json_path is not None:
-        require_folder(json_path, "--json")
         atomic_write_text(json_path, json.dumps(report.as_dict(), indent=2, allow_nan=False) + "\n")
         print(f"wrote {json_path}", file=sys.stderr)
     return 0

@@ -18,8 +18,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..export import export_onnx
+    from ..fileio import check_output_file
     from ..detector import load_detector
 
+    check_output_file(args.onnx, "--onnx")
     det = load_detector(args.model)
     path = export_onnx(det.net, args.onnx, opset=args.opset)
     print(f"wrote {path} (inputs x[1,n,T,5], dist[1,n,n], mask[1,n]; outputs affinity[1,n,n], count[1])")

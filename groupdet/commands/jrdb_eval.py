@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 
 from ..datasets.toolkit import read_toolkit_file
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, check_output_file
 from ..metrics.jrdb import jrdb_group_ap
 
 
@@ -30,6 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.json is not None:
+        check_output_file(args.json, "--json")
     gt = read_toolkit_file(args.gt, kind="gt")
     det = read_toolkit_file(args.det, kind="det")
     result = jrdb_group_ap(gt, det, single_bin=args.single_bin)

@@ -65,7 +65,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..fileio import check_output_folder
     from ..train import TrainConfig, TrainingSet, train
+
+    check_output_folder(args.out, "--out")
 
     model = DetectorConfig(
         lstm_hidden=args.lstm_hidden, dim=args.dim, layers=args.layers, heads=args.heads, meter_scale=args.meter_scale,

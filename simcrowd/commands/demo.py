@@ -54,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
     import time
 
     from groupdet.evaluate import evaluate
+    from groupdet.fileio import check_output_file
 
     from ..record import simulate_and_sense
     from ..render.camera import render_camera_frames, save_frames
@@ -64,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".gif", ".png"):
         raise SimcrowdError(f"--out {out}: expected a .gif or .png file name")
+    check_output_file(out, "--out")
     if not args.duration >= 3:
         raise SimcrowdError(f"--duration: expected at least 3 seconds (one key frame needs 2 s of tracks), got {args.duration}")
     if args.scenario is not None and args.scenario_option is not None:

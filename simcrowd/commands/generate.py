@@ -26,11 +26,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from groupdet.fileio import check_output_folder
+
     from ..errors import GenerateError
     from ..generate import generate, parse_seeds
 
     if args.duration is not None and not args.duration > 0:
         raise GenerateError(f"--duration: expected seconds > 0, got {args.duration}")
+    check_output_folder(args.out, "--out")
     result = generate(
         args.scenarios,
         parse_seeds(args.seeds),

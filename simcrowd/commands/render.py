@@ -48,6 +48,8 @@ def _pick(frames: list, args, fps: float) -> tuple[list[int], float]:
 
 
 def run(args) -> int:
+    from groupdet.fileio import check_output_file
+
     from ..io import read_run
     from ..record import sense_frames, simulate_and_sense
     from ..render.camera import render_camera_frames, save_frames
@@ -57,6 +59,7 @@ def run(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".gif", ".png"):
         raise SimcrowdError(f"--out {out}: expected a .gif or .png file name")
+    check_output_file(out, "--out")
     if args.width < 100:
         raise SimcrowdError(f"--width: expected at least 100 pixels, got {args.width}")
     if not args.gif_fps > 0:

@@ -10,8 +10,6 @@ scenario is validated before anything is written; every file appears only when c
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from ..errors import SimcrowdError
 
 
@@ -24,6 +22,8 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    from groupdet.fileio import check_output_folder
+
     from ..io import write_run
     from ..scenario import open_scenario
 
@@ -32,9 +32,7 @@ def run(args) -> int:
         raise SimcrowdError(f"--seed: expected a non-negative integer, got {args.seed}")
     if args.duration is not None and not args.duration > 0:
         raise SimcrowdError(f"--duration: expected a positive number of seconds, got {args.duration}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise SimcrowdError(f"--out {out}: exists and is not a folder")
+    out = check_output_folder(args.out, "--out")
     meta = write_run(out, scenario, args.seed, args.duration, progress=not args.no_progress)
     print(f"simcrowd run: {scenario.name}, seed {meta['seed']}: {meta['frames']} frames, {meta['people']} people -> {out}")
     return 0

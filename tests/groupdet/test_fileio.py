@@ -99,3 +99,58 @@ def test_results_get_ordinary_file_permissions(tmp_path, mask, expected):
             tmp.write_bytes(b"x")
         (tmp_path / "c.txt").write_text("x")  # what a plain write gives
     assert _mode(tmp_path / "a.txt") == _mode(tmp_path / "b.bin") == _mode(tmp_path / "c.txt") == expected
+
+
+def test_output_checks_say_what_is_in_the_way(tmp_path):
+    from groupdet.errors import GroupdetError
+    from groupdet.fileio import check_output_file, check_output_folder
+
+    a_file = tmp_path / "afile"
+    a_file.write_text("x")
+    assert check_output_file(tmp_path / "out.json") == tmp_path / "out.json"
+    assert check_output_folder(tmp_path / "new" / "deeper") == tmp_path / "new" / "deeper"
+    with pytest.raises(GroupdetError, match="is a folder, expected a file name"):
+        check_output_file(tmp_path, "--json")
+    with pytest.raises(GroupdetError, match="is a file, not a folder"):
+        check_output_file(a_file / "x.gif", "--out")
+    with pytest.raises(GroupdetError, match="folder .* does not exist"):
+        check_output_file(tmp_path / "no" / "x.gif")
+    with pytest.raises(GroupdetError, match="exists and is not a folder"):
+        check_output_folder(a_file, "--out")
+    with pytest.raises(GroupdetError, match="afile is a file, not a folder"):
+        check_output_folder(a_file / "sub" / "deeper", "--out")
+    assert not (tmp_path / "new").exists()  # checks create nothing
+
+
+@pytest.mark.parametrize(
+    "prog,argv",
+    [
+        ("simcrowd", ["generate", "campus", "--seeds", "0", "--duration", "2", "--out", "{file}/x"]),
+        ("simcrowd", ["run", "plaza", "--duration", "2", "--out", "{file}"]),
+        ("simcrowd", ["render", "plaza", "--out", "{file}/x.gif"]),
+        ("simcrowd", ["demo", "--out", "{file}/demo.gif"]),
+        ("groupdet", ["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--toolkit-dir", "{file}"]),
+        ("groupdet", ["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--json", "{dir}"]),
+    ],
+)
+def test_commands_check_output_paths_before_any_work(tmp_path, capsys, monkeypatch, prog, argv):
+    import groupdet.evaluate
+    import simcrowd.record
+
+    def no_work(*a, **k):
+        raise AssertionError("work started before the output path was checked")
+
+    monkeypatch.setattr(groupdet.evaluate, "evaluate", no_work)
+    monkeypatch.setattr(simcrowd.record, "simulate_and_sense", no_work)
+    a_file = tmp_path / "afile"
+    a_file.write_text("x")
+    argv = [a.format(file=a_file, dir=tmp_path) for a in argv]
+    if prog == "simcrowd":
+        from simcrowd.cli import main
+    else:
+        from groupdet.cli import main
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert f"{prog} {argv[0]}: error: --" in err and ("afile" in err or "is a folder" in err), err
+    assert a_file.read_text() == "x" and sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
