@@ -62,6 +62,8 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("pipelines", ["generate", "realism", "checks"]),
         # Stress tests: plans (scenario + sensor knobs), cells, scores, summaries, plots.
         ("stress", ["stress", "stress.plan", "stress.run", "stress.summary", "stress.plot"]),
+        # Navigation: policies read observations only; the evaluation runs them on the env.
+        ("navigation", ["nav", "nav.policies", "nav.evaluate"]),
         ("command line", ["cli"]),
         ("commands", ["commands", "commands.*"]),
     ],

@@ -1,0 +1,298 @@
+"""Evaluating navigation policies on ``simcrowd/GroupNav-v0`` (``simcrowd nav-eval``).
+
+Every policy runs the same episodes: episode ``i`` resets the environment with seed
+``seed + i`` and reseeds the policy with the same seed, so policies meet the same crowds
+and the same start and goal. Each episode's ``info["episode_metrics"]`` (from ground
+truth, see the environment) is kept with its seed, steps and return.
+
+Pure functions condense them (:func:`aggregate`, :func:`summary_table`): rates for the
+outcome metrics (success, collision, timeout: the share of episodes, and their count), mean
+and standard deviation over episodes for the others, leaving out undefined values (None or
+NaN: e.g. ``time_to_goal`` of an episode that did not reach the goal) and saying how many
+episodes a figure rests on.
+
+Policy specs (:func:`load_policy`): a shipped name (``straight``, ``social-force``,
+``group-sf``, ``mpc``: :data:`simcrowd.nav.policies.POLICIES`); ``MODULE:CLASS`` for a
+user's class (built with ``CLASS.from_env(env, seed=seed)`` when it has one, else
+``CLASS()``; it needs ``act(obs)``, and ``reset(seed)`` is called when present); or
+``sb3:PATH.zip`` for a stable-baselines3 model (PPO; ``sb3:ALGO:PATH.zip`` for another
+algorithm, e.g. ``sb3:sac:model.zip``), acting deterministically.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import math
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .policies import POLICIES, PolicyError
+
+__all__ = ["ENV_ID", "METRICS", "RATES", "check_policy_spec", "load_policy", "run_episodes", "evaluate",
+           "aggregate", "summary_table", "to_jsonable"]
+
+ENV_ID = "simcrowd/GroupNav-v0"
+
+METRICS = ("success", "collision", "timeout", "time_to_goal", "path_length", "path_ratio", "min_distance",
+           "discomfort_rate", "intrusion_rate", "cut_throughs", "jerk", "angular_jerk", "people_slowdown")
+"""The episode metrics in table order (the environment's ``info["episode_metrics"]``)."""
+
+RATES = ("success", "collision", "timeout")
+"""Outcome metrics (booleans): reported as the share of episodes."""
+
+UNITS = {"time_to_goal": "s", "path_length": "m", "min_distance": "m", "jerk": "m/s^3", "angular_jerk": "rad/s^3"}
+
+SB3_ALGOS = ("ppo", "a2c", "sac", "td3", "ddpg", "dqn")
+
+
+# --- policies by spec ---------------------------------------------------------------------
+
+
+def _sb3_parts(spec: str) -> tuple[str, Path]:
+    rest = spec[len("sb3:"):]
+    algo, sep, path = rest.partition(":")
+    if sep and algo.lower() in SB3_ALGOS:
+        return algo.lower(), Path(path)
+    return "ppo", Path(rest)
+
+
+def check_policy_spec(spec: str) -> None:
+    """Check a policy spec without building anything that needs an environment.
+
+    Raises:
+        PolicyError: an unknown name, a module or class that cannot be imported, a class
+            without ``act``, a missing model file, or stable-baselines3 not installed.
+    """
+    if spec in POLICIES:
+        return
+    if spec.startswith("sb3:"):
+        algo, path = _sb3_parts(spec)
+        if not path.is_file():
+            raise PolicyError(f"--policy {spec}: no model file {path}")
+        if importlib.util.find_spec("stable_baselines3") is None:
+            raise PolicyError(f"--policy {spec}: stable-baselines3 is not installed (pip install 'simcrowd-groupdet[rl]')")
+        return
+    module, sep, name = spec.partition(":")
+    if not sep or not module or not name:
+        raise PolicyError(f"--policy {spec}: unknown policy; expected one of {', '.join(POLICIES)}, MODULE:CLASS or sb3:PATH.zip")
+    try:
+        obj = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as exc:
+        raise PolicyError(f"--policy {spec}: cannot import {name} from {module}: {exc}") from None
+    if not callable(getattr(obj, "act", None)):
+        raise PolicyError(f"--policy {spec}: {module}.{name} has no act(obs) method")
+
+
+class _SB3Policy:
+    """A stable-baselines3 model as a policy (deterministic actions)."""
+
+    def __init__(self, model: Any, discrete: bool):
+        self.model, self.discrete = model, discrete
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, obs: Mapping[str, Any]) -> Any:
+        action, _ = self.model.predict(obs, deterministic=True)
+        return int(action) if self.discrete else np.asarray(action, dtype=np.float32)
+
+
+def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
+    """The policy ``spec`` names (see the module docstring), built for ``env``: an object with
+    ``act(obs)`` and ``reset(seed)``.
+
+    Raises:
+        PolicyError: see :func:`check_policy_spec`.
+    """
+    check_policy_spec(spec)
+    if spec in POLICIES:
+        return POLICIES[spec].from_env(env, seed=seed)
+    if spec.startswith("sb3:"):
+        import stable_baselines3
+        from gymnasium import spaces
+
+        algo, path = _sb3_parts(spec)
+        cls = getattr(stable_baselines3, algo.upper())
+        return _SB3Policy(cls.load(str(path), device="cpu"), isinstance(env.action_space, spaces.Discrete))
+    module, _, name = spec.partition(":")
+    cls = getattr(importlib.import_module(module), name)
+    policy = cls.from_env(env, seed=seed) if hasattr(cls, "from_env") else cls()
+    if not hasattr(policy, "reset"):
+        policy.reset = lambda seed=None: None
+    return policy
+
+
+# --- episodes -----------------------------------------------------------------------------
+
+
+def make_env(env_kwargs: Mapping[str, Any]) -> Any:
+    """``gymnasium.make(ENV_ID, **env_kwargs)`` (importing simcrowd registers the id)."""
+    import gymnasium
+
+    import simcrowd  # noqa: F401  (registers the environment)
+
+    return gymnasium.make(ENV_ID, **env_kwargs)
+
+
+def run_episodes(spec: str, env_kwargs: Mapping[str, Any], seeds: Sequence[int], env: Any = None,
+                 max_steps: int = 100_000) -> list[dict[str, Any]]:
+    """Run policy ``spec`` for one episode per seed; one record per episode:
+    ``{"seed", "steps", "return", **episode_metrics}``.
+
+    ``env`` is made from ``env_kwargs`` when not given (and closed again).
+
+    Raises:
+        PolicyError: the environment ended an episode without ``info["episode_metrics"]``,
+            or an episode ran past ``max_steps`` steps.
+    """
+    own = env is None
+    env = make_env(env_kwargs) if own else env
+    try:
+        policy = load_policy(spec, env, seed=int(seeds[0]) if len(seeds) else None)
+        out = []
+        for seed in seeds:
+            obs, info = env.reset(seed=int(seed))
+            policy.reset(int(seed))
+            total, steps = 0.0, 0
+            while True:
+                obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+                total += float(reward)
+                steps += 1
+                if terminated or truncated:
+                    break
+                if steps >= max_steps:
+                    raise PolicyError(f"policy {spec}, seed {seed}: the episode did not end in {max_steps} steps")
+            if "episode_metrics" not in info:
+                raise PolicyError(f"policy {spec}, seed {seed}: the episode ended without info['episode_metrics']")
+            out.append({"seed": int(seed), "steps": steps, "return": total, **{k: _plain(v) for k, v in info["episode_metrics"].items()}})
+        return out
+    finally:
+        if own:
+            env.close()
+
+
+def _job(args: tuple[str, dict, list[int]]) -> list[dict[str, Any]]:
+    spec, env_kwargs, seeds = args
+    return run_episodes(spec, env_kwargs, seeds)
+
+
+def _chunks(seeds: Sequence[int], n: int) -> list[list[int]]:
+    n = max(1, min(n, len(seeds)))
+    size = math.ceil(len(seeds) / n)
+    return [list(seeds[i:i + size]) for i in range(0, len(seeds), size)]
+
+
+def evaluate(specs: Sequence[str], env_kwargs: Mapping[str, Any], episodes: int, seed: int, workers: int = 1,
+             progress: Callable[[str, list[dict]], None] | None = None) -> dict[str, list[dict[str, Any]]]:
+    """``{spec: episode records}`` for every policy over seeds ``seed .. seed + episodes - 1``
+    (records in seed order). With ``workers > 1`` the (policy, block of seeds) jobs run in
+    that many processes, each making its own environment; results do not depend on it.
+    ``progress(spec, records)`` is called as each policy completes."""
+    seeds = list(range(seed, seed + episodes))
+    results: dict[str, list[dict[str, Any]]] = {}
+    if workers <= 1:
+        for spec in specs:
+            results[spec] = run_episodes(spec, env_kwargs, seeds)
+            if progress:
+                progress(spec, results[spec])
+        return results
+    import multiprocessing
+
+    jobs = [(spec, dict(env_kwargs), chunk) for spec in specs for chunk in _chunks(seeds, workers)]
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        done = list(pool.map(_job, jobs))
+    for (spec, _, _), records in zip(jobs, done):
+        results.setdefault(spec, []).extend(records)
+    for spec in specs:
+        results[spec].sort(key=lambda r: r["seed"])
+        if progress:
+            progress(spec, results[spec])
+    return results
+
+
+# --- condensing ---------------------------------------------------------------------------
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v)
+    return v
+
+
+def _defined(v: Any) -> bool:
+    if v is None or isinstance(v, str):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except (TypeError, ValueError):
+        return False
+
+
+def aggregate(records: Iterable[Mapping[str, Any]], metrics: Sequence[str] = METRICS) -> dict[str, dict[str, Any]]:
+    """Condense episode records: per metric, for an outcome (:data:`RATES`)
+    ``{"rate", "count", "n"}`` (the share and number of episodes where it is true), for the
+    others ``{"mean", "std", "n"}`` (population std over the ``n`` episodes where the value
+    is defined; NaN and n = 0 when none is). Also ``"episodes"``: ``{"n": episode count}``.
+    A metric absent from every record is left out."""
+    records = list(records)
+    out: dict[str, dict[str, Any]] = {"episodes": {"n": len(records)}}
+    for m in metrics:
+        if not any(m in r for r in records):
+            continue
+        vals = [float(r[m]) for r in records if m in r and _defined(r[m])]
+        if m in RATES:
+            count = int(sum(v > 0.5 for v in vals))
+            out[m] = {"rate": count / len(vals) if vals else math.nan, "count": count, "n": len(vals)}
+        else:
+            a = np.asarray(vals, dtype=np.float64)
+            out[m] = {"mean": float(a.mean()) if a.size else math.nan, "std": float(a.std()) if a.size else math.nan,
+                      "n": int(a.size)}
+    return out
+
+
+def _cell(entry: Mapping[str, Any] | None, episodes: int) -> str:
+    if entry is None:
+        return "-"
+    if "rate" in entry:
+        if not entry["n"]:
+            return "-"
+        return f"{100 * entry['rate']:.0f}% ({entry['count']}/{entry['n']})"
+    if not entry["n"]:
+        return "-"
+    text = f"{entry['mean']:.3g} ± {entry['std']:.2g}"
+    return text if entry["n"] == episodes else f"{text} (n={entry['n']})"
+
+
+def summary_table(summaries: Mapping[str, Mapping[str, Mapping[str, Any]]], metrics: Sequence[str] = METRICS) -> str:
+    """A Markdown table, one row per metric and one column per policy: rates as
+    ``share (count/n)``, the others as ``mean ± std`` over episodes, with ``(n=k)`` where
+    only k of the episodes define the value; ``-`` where none does."""
+    names = list(summaries)
+    lines = ["| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    present = [m for m in metrics if any(m in s for s in summaries.values())]
+    for m in present:
+        label = f"{m} ({UNITS[m]})" if m in UNITS else m
+        cells = [_cell(summaries[p].get(m), summaries[p]["episodes"]["n"]) for p in names]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines.append("| episodes | " + " | ".join(str(summaries[p]["episodes"]["n"]) for p in names) + " |")
+    return "\n".join(lines)
+
+
+def to_jsonable(obj: Any) -> Any:
+    """``obj`` with NaN and infinities as None and numpy scalars as Python ones (strict JSON)."""
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    obj = _plain(obj)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj

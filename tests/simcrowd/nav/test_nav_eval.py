@@ -1,0 +1,89 @@
+"""``simcrowd nav-eval``: aggregation and table as pure functions on hand-made metric records,
+argument checks, and (with the environment) a short end-to-end run."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from simcrowd.cli import main
+from simcrowd.nav.evaluate import _chunks, aggregate, check_policy_spec, summary_table, to_jsonable
+from simcrowd.nav.policies import PolicyError
+
+
+def rec(success, collision, ttg, cut, **kw):
+    return {"success": success, "collision": collision, "timeout": not (success or collision), "time_to_goal": ttg,
+            "cut_throughs": cut, "path_length": 8.0, **kw}
+
+
+RECORDS = [rec(True, False, 10.0, 0), rec(True, False, 12.0, 2), rec(False, True, math.nan, 1), rec(False, False, None, 1)]
+
+
+def test_aggregate_gives_rates_for_outcomes_and_mean_std_for_the_rest():
+    s = aggregate(RECORDS)
+    assert s["episodes"] == {"n": 4}
+    assert s["success"] == {"rate": 0.5, "count": 2, "n": 4}
+    assert s["collision"] == {"rate": 0.25, "count": 1, "n": 4}
+    assert s["timeout"]["count"] == 1
+    # time to goal only where defined (NaN and None left out)
+    assert s["time_to_goal"] == {"mean": 11.0, "std": 1.0, "n": 2}
+    assert s["cut_throughs"]["mean"] == 1.0 and s["cut_throughs"]["std"] == pytest.approx(math.sqrt(0.5))
+    assert "jerk" not in s  # absent from every record
+
+
+def test_aggregate_of_nothing_defined_is_nan_with_n_0():
+    s = aggregate([{"time_to_goal": None, "success": False}])
+    assert s["time_to_goal"]["n"] == 0 and math.isnan(s["time_to_goal"]["mean"])
+
+
+def test_the_table_has_a_row_per_metric_and_a_column_per_policy():
+    t = summary_table({"straight": aggregate(RECORDS), "mpc": aggregate(RECORDS[:2])})
+    lines = t.splitlines()
+    assert lines[0] == "| metric | straight | mpc |"
+    row = {l.split("|")[1].strip(): [c.strip() for c in l.split("|")[2:-1]] for l in lines[2:]}
+    assert row["success"] == ["50% (2/4)", "100% (2/2)"]
+    assert row["time_to_goal (s)"] == ["11 ± 1 (n=2)", "11 ± 1"]
+    assert row["episodes"] == ["4", "2"]
+    assert list(row)[:3] == ["success", "collision", "timeout"]
+
+
+def test_json_has_no_nan():
+    assert json.dumps(to_jsonable(aggregate(RECORDS)), allow_nan=False)
+
+
+def test_seed_chunks_cover_every_seed_once_in_order():
+    assert _chunks(list(range(7)), 3) == [[0, 1, 2], [3, 4, 5], [6]]
+    assert _chunks([0, 1], 8) == [[0], [1]]
+
+
+def test_policy_specs_are_checked():
+    for good in ("straight", "social-force", "group-sf", "mpc", "simcrowd.nav.policies:SamplingMPC"):
+        check_policy_spec(good)
+    with pytest.raises(PolicyError, match="unknown policy; expected one of straight"):
+        check_policy_spec("greedy")
+    with pytest.raises(PolicyError, match="cannot import Nope"):
+        check_policy_spec("simcrowd.nav.policies:Nope")
+    with pytest.raises(PolicyError, match="has no act"):
+        check_policy_spec("simcrowd.nav.policies:NavObservation")
+    with pytest.raises(PolicyError, match="no model file"):
+        check_policy_spec("sb3:/nonexistent/model.zip")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--policy", "greedy"], "unknown policy"),
+    (["--policy", "mpc", "--policy", "mpc"], "--policy mpc given twice"),
+    (["--policy", "mpc", "--episodes", "0"], "--episodes: expected an integer >= 1"),
+    (["--policy", "mpc", "--workers", "0"], "--workers: expected an integer >= 1"),
+    (["--policy", "mpc", "--seed", "-1"], "--seed: expected an integer >= 0"),
+    (["--policy", "mpc", "--json", "/nonexistent/x.json"], "folder /nonexistent does not exist"),
+])
+def test_bad_arguments_exit_2_before_any_work(argv, message, tmp_path, capsys):
+    base = {"--scenario": "nav-plaza", "--episodes": "1", "--json": str(tmp_path / "r.json")}
+    for i in range(0, len(argv), 2):
+        base.pop(argv[i], None) if argv[i] != "--policy" else None
+    args = ["nav-eval", *argv] + [x for k, v in base.items() for x in (k, v)]
+    assert main(args) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "r.json").exists()

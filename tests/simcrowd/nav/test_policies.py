@@ -1,0 +1,203 @@
+"""Navigation policies on hand-made GroupNav-v0 observations (the toy world of
+``tests/helpers/nav_world.py``): each drives a robot from (0, 0) to a goal at (8, 0)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from nav_world import Person, ToyWorld, drive
+
+from simcrowd.nav.policies import (
+    POLICIES, GroupAwareSocialForce, PolicyError, SamplingMPC, SocialForce, StraightToGoal, discrete_actions,
+    parse_observation, to_discrete,
+)
+
+KINDS = ("holonomic", "unicycle")
+
+
+def standing_pair():
+    """A standing pair straddling the line to the goal, members 0.8 m either side: the gap
+    between the bodies (1.0 m) lets a 0.3 m robot through, the group space (extent 1.4 m)
+    does not."""
+    return [Person((4, 0.8), group=0), Person((4, -0.8), group=0)]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_straight_goes_to_the_goal_in_a_straight_line_at_full_speed(kind):
+    w = ToyWorld(robot=(0, 0), goal=(8, 0), heading=0.0 if kind == "holonomic" else 0.5, kind=kind)
+    r = drive(w, StraightToGoal(robot=kind), steps=60)
+    assert r["reached"]
+    if kind == "holonomic":
+        assert np.allclose(r["path"][:, 1], 0, atol=1e-6)
+        assert len(r["actions"]) == 32  # 8 m at 1 m/s in 0.25 s steps
+    else:
+        assert len(r["actions"]) <= 36
+
+
+def test_straight_slows_down_in_the_last_step_instead_of_overshooting():
+    a = StraightToGoal().act(ToyWorld(robot=(0, 0), goal=(0.1, 0)).obs())
+    assert a == pytest.approx([0.4, 0.0])  # 0.1 m in 0.25 s
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_social_force_steers_around_a_person_in_the_way(kind):
+    people = [Person((3, 0.05))]
+    straight = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=people, kind=kind), StraightToGoal(robot=kind))
+    assert straight["min_gap"] < 0  # the floor walks into them
+    r = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=people, kind=kind), SocialForce(robot=kind))
+    assert r["reached"] and r["min_gap"] > 0.1
+    assert np.abs(r["path"][:, 1]).max() > 0.3  # it went round, not through
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_social_force_passes_a_person_walking_head_on(kind):
+    people = [Person((6, 0.0), vel=(-0.8, 0))]
+    r = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=people, kind=kind), SocialForce(robot=kind))
+    assert r["reached"] and r["min_gap"] > 0.05
+
+
+def test_social_force_is_stable_at_dt_025_in_free_space():
+    # No oscillation: from standing, the speed rises monotonically to v_max and stays there.
+    r = drive(ToyWorld(robot=(0, 0), goal=(20, 0)), SocialForce(), steps=30, tol=0)
+    speed = np.hypot(*r["actions"].T)
+    assert np.all(np.diff(speed) >= -1e-9) and speed[-1] == pytest.approx(1.0)
+    assert np.allclose(r["actions"][:, 1], 0, atol=1e-9)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_group_aware_goes_around_a_standing_group_the_plain_one_cuts_through(kind):
+    plain = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair(), kind=kind), SocialForce(robot=kind))
+    aware = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair(), kind=kind), GroupAwareSocialForce(robot=kind))
+    assert plain["reached"] and plain["disc_gap"][0] < -1.0  # straight through the middle
+    assert aware["reached"] and aware["disc_gap"][0] > 0.2
+    assert len(aware["actions"]) < 1.5 * len(plain["actions"])  # a detour, not a wander
+
+
+def test_group_aware_pushes_harder_from_a_standing_group_than_from_a_walking_one():
+    def lateral(vel):
+        people = [Person((2.5, 1.2), vel=vel, group=0), Person((2.5, 2.0), vel=vel, group=0)]
+        o = ToyWorld(robot=(0, 0), goal=(8, 0), people=people, velocity=np.array([1.0, 0])).obs()
+        o["humans_mask"][:] = 0  # group-space force only
+        return GroupAwareSocialForce().act(o)[1]
+    # Both push right (the group is on the left); the standing one more. (The walking one
+    # moves along +x, so its anticipated centre is as far as the standing one's.)
+    standing, walking = lateral((0, 0)), lateral((0.0001, 0.2))
+    assert standing < walking < 0
+
+
+def test_a_group_around_the_goal_does_not_keep_the_robot_out():
+    people = [Person((7, 0.7), group=0), Person((7, -0.7), group=0)]
+    for policy in (GroupAwareSocialForce(), SamplingMPC(seed=0)):
+        r = drive(ToyWorld(robot=(0, 0), goal=(7.2, 0), people=people), policy, steps=60)
+        assert r["reached"], type(policy).__name__
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_mpc_avoids_a_group_between_robot_and_goal(kind):
+    r = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair(), kind=kind), SamplingMPC(robot=kind, seed=0))
+    assert r["reached"] and r["disc_gap"][0] > 0.2 and r["min_gap"] > 0.5
+
+
+def test_mpc_avoids_a_walking_group_crossing_its_path():
+    people = [Person((4, -3), vel=(0, 0.9), group=0), Person((4.6, -3), vel=(0, 0.9), group=0)]
+    straight = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=people), StraightToGoal())
+    mpc = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=people), SamplingMPC(seed=0))
+    assert straight["disc_gap"][0] < 0
+    assert mpc["reached"] and mpc["disc_gap"][0] > 0
+
+
+def test_mpc_is_seeded_and_fast():
+    o = ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair() + [Person((2, -2), vel=(0.3, 0.5))] * 18).obs()
+    a, b, c = SamplingMPC(seed=1), SamplingMPC(seed=1), SamplingMPC(seed=2)
+    assert np.array_equal(a.candidates(1.0), b.candidates(1.0)) and not np.array_equal(a.candidates(1.0), c.candidates(1.0))
+    a.reset(5), b.reset(5)
+    assert np.array_equal(a.act(o), b.act(o))
+    start = time.perf_counter()
+    for _ in range(20):
+        a.act(o)
+    assert (time.perf_counter() - start) / 20 < 0.02  # a few ms with 20 people
+
+
+@pytest.mark.parametrize("name", list(POLICIES))
+def test_unicycle_actions_stay_in_range(name):
+    rng = np.random.default_rng(0)
+    policy = POLICIES[name](robot="unicycle", v_max=1.2, w_max=0.8, seed=0)
+    for _ in range(30):
+        people = [Person(tuple(rng.uniform(-3, 3, 2)), vel=tuple(rng.uniform(-1, 1, 2)), group=int(rng.integers(-1, 3)))
+                  for _ in range(int(rng.integers(0, 8)))]
+        w = ToyWorld(robot=(0, 0), goal=tuple(rng.uniform(-8, 8, 2)), heading=float(rng.uniform(-3, 3)), people=people,
+                     velocity=rng.uniform(-1, 1, 2), v_max=1.2)
+        a = policy.act(w.obs())
+        assert a.dtype == np.float32 and a.shape == (2,)
+        assert 0 <= a[0] <= 1.2 + 1e-6 and -0.8 - 1e-6 <= a[1] <= 0.8 + 1e-6
+
+
+@pytest.mark.parametrize("name", list(POLICIES))
+def test_holonomic_actions_stay_within_the_speed_limit(name):
+    rng = np.random.default_rng(1)
+    policy = POLICIES[name](robot="holonomic", seed=0)
+    for _ in range(30):
+        people = [Person(tuple(rng.uniform(-2, 2, 2)), group=int(rng.integers(-1, 2))) for _ in range(5)]
+        w = ToyWorld(robot=(0, 0), goal=tuple(rng.uniform(-8, 8, 2)), people=people, velocity=rng.uniform(-1, 1, 2), v_max=0.7)
+        a = policy.act(w.obs())
+        assert a.dtype == np.float32 and np.hypot(*a) <= 0.7 + 1e-5
+
+
+def test_the_discrete_table_has_81_actions_stop_first_speeds_up_to_v_max():
+    t = discrete_actions("holonomic", 1.5, 1.0)
+    assert t.shape == (81, 2) and np.all(t[0] == 0)
+    speeds = np.hypot(*t[1:].T).reshape(5, 16)
+    assert np.allclose(speeds, speeds[:, :1]) and speeds[-1, 0] == pytest.approx(1.5)
+    assert np.all(np.diff(speeds[:, 0]) > 0)
+    u = discrete_actions("unicycle", 1.0, 0.5)
+    assert np.all(u[1:, 0] > 0) and u[1:, 1].min() == pytest.approx(-0.5) and u[1:, 1].max() == pytest.approx(0.5)
+
+
+def test_to_discrete_picks_the_nearest_entry():
+    assert to_discrete([0, 0], "holonomic", 1.0, 1.0) == 0
+    i = to_discrete([0, 1.0], "holonomic", 1.0, 1.0)  # full speed to the left
+    assert discrete_actions("holonomic", 1.0, 1.0)[i] == pytest.approx([0, 1.0], abs=1e-9)
+    j = to_discrete([1.0, -0.5], "unicycle", 1.0, 0.5)
+    assert discrete_actions("unicycle", 1.0, 0.5)[j] == pytest.approx([1.0, -0.5])
+
+
+@pytest.mark.parametrize("name", list(POLICIES))
+def test_discrete_policies_return_an_index(name):
+    o = ToyWorld(robot=(0, 0), goal=(0, 5), people=standing_pair()).obs()
+    a = POLICIES[name](discrete=True, seed=0).act(o)
+    assert isinstance(a, int) and 0 <= a < 81
+
+
+def test_padding_rows_and_masked_groups_are_ignored():
+    o = ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair()).obs()
+    p = parse_observation(o)
+    assert p.human_pos.shape == (2, 2) and p.group_centre.shape == (1, 2) and list(p.human_group) == [0, 0]
+    o["groups_mask"][:] = 0
+    p = parse_observation(o)
+    assert p.group_centre.shape == (0, 2) and list(p.human_group) == [-1, -1]
+    # Without its group row, the group-aware policy acts like the plain one.
+    assert np.allclose(GroupAwareSocialForce().act(o), SocialForce().act(o))
+
+
+def test_bad_observations_and_arguments_are_clear_errors():
+    o = ToyWorld(robot=(0, 0), goal=(8, 0)).obs()
+    del o["groups"]
+    with pytest.raises(PolicyError, match="observation has no 'groups'"):
+        StraightToGoal().act(o)
+    o = ToyWorld(robot=(0, 0), goal=(8, 0)).obs()
+    o["humans"] = o["humans"][:, :5]
+    with pytest.raises(PolicyError, match=r"observation\['humans'\]: expected shape"):
+        StraightToGoal().act(o)
+    with pytest.raises(PolicyError, match="robot: expected one of holonomic, unicycle"):
+        StraightToGoal(robot="diff")
+    with pytest.raises(PolicyError, match="v_max"):
+        SocialForce(v_max=0)
+
+
+def test_a_unicycle_facing_away_from_the_goal_turns_on_the_spot_first():
+    o = ToyWorld(robot=(0, 0), goal=(8, 0), heading=math.pi - 0.1, kind="unicycle").obs()
+    v, omega = StraightToGoal(robot="unicycle", w_max=1.0).act(o)
+    assert v == 0 and abs(omega) == pytest.approx(1.0)
