@@ -62,6 +62,8 @@ class Simulation:
 
     Robot hook: with ``scenario.robot`` the robot follows its path; call
     :meth:`set_robot_velocity` to drive it yourself instead (a navigation policy).
+    :meth:`set_robot_visible` (False) makes the robot invisible to people: their steering
+    ignores it and its body passes through them (as CrowdNav's invisible robot).
     """
 
     def __init__(self, scenario: Scenario, seed: int | None = None, params: SteeringParams = SteeringParams()):
@@ -82,6 +84,7 @@ class Simulation:
         self.people = People()
         self.behaviour = Behaviour(scenario, self.people, self.world, self.walls, self.rng)
         self.robot = Robot(scenario.robot, self.world) if scenario.robot is not None else None
+        self.robot_visible = True
         self.behaviour.populate()
 
     # ------------------------------------------------------------------ read-only views
@@ -134,9 +137,17 @@ class Simulation:
             raise ValueError("the scenario has no robot")
         self.robot.set_velocity(vx, vy, yaw)
 
+    def set_robot_visible(self, visible: bool) -> None:
+        """Whether people see and avoid the robot (default True); invisible, it is neither
+        in their steering nor a body they bump into."""
+        if self.robot is None:
+            raise ValueError("the scenario has no robot")
+        self.robot_visible = bool(visible)
+        self.world.set_robot_solid(self.robot_visible)
+
     def steering(self) -> np.ndarray:
         """Accelerations ``float64[n, 2]`` m/s^2 of everybody at the current state."""
-        robot = self.world.robot_pose()
+        robot = self.world.robot_pose() if self.robot_visible else None
         return accelerations(self.people, self.walls, self.params, robot,
                              self.world.robot_radius if robot is not None else 0.0)
 

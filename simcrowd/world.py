@@ -136,9 +136,17 @@ class World:
         shape.friction = 0.0
         self.space.add(body, shape)
         self._robot = body
+        self._robot_shape = shape
         self._robot_yaw = float(yaw)
         self._robot_radius = float(radius)
         self._dirty = True
+
+    def set_robot_solid(self, solid: bool) -> None:
+        """Whether the robot's disc collides with people (True, the default) or passes
+        through them (a pymunk sensor shape: contacts are detected, never resolved)."""
+        if self._robot is None:
+            raise ValueError("the world has no robot (add_robot first)")
+        self._robot_shape.sensor = not solid
 
     @property
     def has_robot(self) -> bool:

@@ -22,7 +22,7 @@ from groupdet.fileio import atomic_path
 from ..scenario import Scenario
 from ..state import FrameState
 
-__all__ = ["group_colour", "draw_frame", "render"]
+__all__ = ["group_colour", "draw_frame", "render", "view_transform"]
 
 _PALETTE = [
     (230, 25, 75), (60, 180, 75), (0, 130, 200), (245, 130, 48), (145, 30, 180), (70, 200, 200),
@@ -55,6 +55,14 @@ class _View:
 
     def __call__(self, x: float, y: float) -> tuple[float, float]:
         return (10 + (x - self.x0) * self.scale, 10 + (self.y1 - y) * self.scale)
+
+
+def view_transform(scenario: Scenario, width: int = 900):
+    """``(to_pixels, scale, size)`` of :func:`draw_frame`'s picture: ``to_pixels(x, y)`` maps
+    meters to pixel coordinates, ``scale`` is pixels per meter, ``size`` the image's ``(W, H)``
+    (to draw more on a frame, e.g. a navigation environment's group spaces and goal)."""
+    view = _View(scenario, width)
+    return view, view.scale, view.size
 
 
 def draw_frame(state: FrameState, scenario: Scenario, width: int = 900,

@@ -30,6 +30,7 @@ from .spec import (
     DEFAULT_GROUP_SIZES,
     Distribution,
     Formation,
+    NavSpec,
     PeopleSpec,
     Queue,
     Rect,
@@ -224,6 +225,7 @@ _TOP_KEYS = {
     "steps_per_frame": False, "world": True, "people": False, "group_sizes": False,
     "waypoints": False, "sinks": False, "sources": False, "formations": False,
     "queues": False, "robot": False, "sensor": False, "group_spacing": False,
+    "nav": False,
 }
 
 
@@ -451,9 +453,32 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
         raise _sensor_error(p, exc, marks, top["sensor"][1] if "sensor" in top else root) from None
     sensor = _place_camera(sensor, bounds, robot)
 
+    nav = None
+    if "nav" in top:
+        m = p.mapping(top["nav"][1], "nav", {"start": True, "goal": True, "min_distance": False, "time_limit": False,
+                                            "robot_radius": False, "v_max": False, "w_max": False, "clearance": False})
+        regions = {}
+        for key in ("start", "goal"):
+            r = p.rect(m[key][1], f"nav.{key}")
+            check_area(r, m[key][1], f"nav.{key}", f"{key} region")
+            regions[key] = r
+        min_distance = _get(m, "min_distance", lambda n, q: p.number(n, q, 0.0), 0.0, "nav")
+        s_, g_ = regions["start"], regions["goal"]
+        # the farthest pair of points of the two rectangles
+        far = math.hypot(max(abs(g_.x1 - s_.x0), abs(s_.x1 - g_.x0)), max(abs(g_.y1 - s_.y0), abs(s_.y1 - g_.y0)))
+        if min_distance > far:
+            raise p.fail(m["min_distance"][1], "nav.min_distance",
+                         f"no start and goal in the regions are {min_distance:g} m apart (at most {far:.3g} m)")
+        nav = NavSpec(s_, g_, min_distance,
+                      _get(m, "time_limit", lambda n, q: p.number(n, q, 0.0, 3600.0, lo_open=True), 30.0, "nav"),
+                      _get(m, "robot_radius", lambda n, q: p.number(n, q, 0.05, 2.0, lo_open=True), 0.3, "nav"),
+                      _get(m, "v_max", lambda n, q: p.number(n, q, 0.0, 5.0, lo_open=True), 1.0, "nav"),
+                      _get(m, "w_max", lambda n, q: p.number(n, q, 0.0, 10.0, lo_open=True), 1.0, "nav"),
+                      _get(m, "clearance", lambda n, q: p.number(n, q, 0.0, 5.0), 0.5, "nav"))
+
     return Scenario(name, description, duration, seed, fps, spf, bounds, walls, obstacles, people, group_sizes,
                     waypoints, sinks, tuple(sources), tuple(formations), queues, robot, sensor, file,
-                    _get(top, "group_spacing", lambda n, q: p.number(n, q, 0.5, 2.0), 1.0, ""))
+                    _get(top, "group_spacing", lambda n, q: p.number(n, q, 0.5, 2.0), 1.0, ""), nav)
 
 
 #: The YAML-node helpers, for other strictly validated files (check suites,

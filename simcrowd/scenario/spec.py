@@ -25,6 +25,7 @@ __all__ = [
     "Formation",
     "Queue",
     "RobotSpec",
+    "NavSpec",
     "PeopleSpec",
     "Scenario",
     "DEFAULT_GROUP_SIZES",
@@ -167,6 +168,28 @@ class RobotSpec:
 
 
 @dataclass(frozen=True)
+class NavSpec:
+    """A navigation task (the ``nav:`` section): where the robot starts and where it must go.
+
+    Attributes:
+        start, goal: rectangles the robot's start and goal are drawn from, each episode.
+        min_distance: start and goal at least this far apart (m).
+        time_limit: episode length in seconds (the episode is truncated after it).
+        robot_radius, v_max, w_max: robot defaults (m, m/s, rad/s) an environment may override.
+        clearance: the robot starts at least this far (m, surface to surface) from everybody.
+    """
+
+    start: Rect
+    goal: Rect
+    min_distance: float = 0.0
+    time_limit: float = 30.0
+    robot_radius: float = 0.3
+    v_max: float = 1.0
+    w_max: float = 1.0
+    clearance: float = 0.5
+
+
+@dataclass(frozen=True)
 class PeopleSpec:
     """Person attribute distributions (per person, drawn at spawn)."""
 
@@ -200,6 +223,8 @@ class Scenario:
         group_spacing: scale of the distances within groups (> 0, default 1): walking
             groups' start spacing (0.75 m), member margin d0 and attraction reach, standing
             groups' circle radius. ``simcrowd.randomize`` varies it.
+        nav: the navigation task (``nav:`` section) or None; see
+            :class:`~simcrowd.nav.env.GroupNavEnv`.
     """
 
     name: str
@@ -222,6 +247,7 @@ class Scenario:
     sensor: SensorConfig = field(hash=False)
     path: str
     group_spacing: float = 1.0
+    nav: NavSpec | None = None
 
     @property
     def dt(self) -> float:

@@ -1,0 +1,41 @@
+"""Group-aware robot navigation: the ``simcrowd/GroupNav-v0`` gymnasium environment.
+
+:mod:`.env` (the environment), :mod:`.groupspace` (group spaces, intrusion and
+cut-through tests), :mod:`.rewards` (:class:`RewardConfig`), :mod:`.metrics` (episode
+metrics). Importing this package loads none of them; the names below load on first use.
+"""
+
+_LAZY = {
+    "GroupNavEnv": "env",
+    "load_nav_scenario": "env",
+    "discrete_actions": "env",
+    "NAV_SCENARIOS_DIR": "env",
+    "GroupSpace": "groupspace",
+    "group_spaces": "groupspace",
+    "RewardConfig": "rewards",
+    "REWARD_TERMS": "rewards",
+    "EpisodeRecorder": "metrics",
+    "METRIC_NAMES": "metrics",
+}
+
+#: The registered environment id.
+ENV_ID = "simcrowd/GroupNav-v0"
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def register() -> None:
+    """Register :data:`ENV_ID` with gymnasium (string entry point: nothing heavy is imported)."""
+    import gymnasium
+
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="simcrowd.nav.env:GroupNavEnv")
+
+
+__all__ = ["ENV_ID", "register", *_LAZY]

@@ -1,0 +1,199 @@
+"""Group spaces: the ground a social group claims, and the tests a robot's motion is judged by.
+
+- A **walking** group's space is the convex hull of its members' positions inflated by
+  ``inflate`` = the largest member body radius + ``margin`` (a pair is a capsule, one
+  member a disc).
+- A **standing** group (an F-formation) claims its **o-space**: the disc around the
+  members' mean position whose radius is the members' mean distance from it (the ring
+  they stand on; entering it means standing between them).
+
+Two tests per robot step, from ``a`` (the robot's position before the step) to ``b``
+(after it):
+
+- *intrusion*: ``b`` lies in the group space (a per-step inside test);
+- *cut-through*: the step segment ``a``-``b`` crosses a member-to-member segment (the robot
+  passed between two members) or meets the group space anywhere along it. Segment tests
+  catch a fast crossing that falls between two steps, which inside tests miss.
+
+Everything is numpy on ``float64`` arrays; lengths in meters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["GroupSpace", "group_spaces", "convex_hull", "point_segment_distance", "segments_intersect",
+           "segment_segment_distance", "DEFAULT_MARGIN"]
+
+#: Margin (m) added to the body radius around a walking group's hull.
+DEFAULT_MARGIN = 0.3
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """The convex hull of ``points`` ``float[k, 2]``: vertices ``float64[h, 2]`` counter-clockwise
+    (Andrew's monotone chain; 1 or 2 points, or collinear points, give their extreme points)."""
+    pts = np.unique(np.asarray(points, np.float64).reshape(-1, 2), axis=0)  # sorted by x, then y
+    if len(pts) <= 2:
+        return pts
+
+    def half(seq):
+        out: list = []
+        for p in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1], np.float64)
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from points ``p`` ``[..., 2]`` to segments ``a``-``b`` ``[..., 2]`` (broadcast)."""
+    ab = b - a
+    denom = np.maximum(np.einsum("...i,...i->...", ab, ab), 1e-18)
+    t = np.clip(np.einsum("...i,...i->...", p - a, ab) / denom, 0.0, 1.0)
+    d = p - (a + t[..., None] * ab)
+    return np.sqrt(np.einsum("...i,...i->...", d, d))
+
+
+def _cross(o, p, q):
+    return (p[..., 0] - o[..., 0]) * (q[..., 1] - o[..., 1]) - (p[..., 1] - o[..., 1]) * (q[..., 0] - o[..., 0])
+
+
+def segments_intersect(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Whether segments ``a``-``b`` and ``c``-``d`` (``[..., 2]``, broadcast) cross or touch."""
+    d1, d2 = _cross(c, d, a), _cross(c, d, b)
+    d3, d4 = _cross(a, b, c), _cross(a, b, d)
+    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
+    if proper.all():
+        return proper
+    # touching / collinear overlaps: an end point lies on the other segment
+    eps = 1e-12
+    touch = ((np.abs(d1) <= eps) & (point_segment_distance(a, c, d) <= 1e-9)) | \
+            ((np.abs(d2) <= eps) & (point_segment_distance(b, c, d) <= 1e-9)) | \
+            ((np.abs(d3) <= eps) & (point_segment_distance(c, a, b) <= 1e-9)) | \
+            ((np.abs(d4) <= eps) & (point_segment_distance(d, a, b) <= 1e-9))
+    return proper | touch
+
+
+def segment_segment_distance(a, b, c, d) -> np.ndarray:
+    """Distance between segments ``a``-``b`` and ``c``-``d`` (``[..., 2]``, broadcast)."""
+    a, b, c, d = (np.asarray(x, np.float64) for x in (a, b, c, d))
+    dist = np.minimum(np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
+                      np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)))
+    return np.where(segments_intersect(a, b, c, d), 0.0, dist)
+
+
+def _inside_convex(points: np.ndarray, hull: np.ndarray) -> np.ndarray:
+    """``bool[m]``: points ``[m, 2]`` inside the counter-clockwise convex polygon ``hull`` (>= 3 vertices)."""
+    nxt = np.roll(hull, -1, axis=0)
+    c = _cross(hull[None, :, :], nxt[None, :, :], points[:, None, :])
+    return (c >= 0).all(axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class GroupSpace:
+    """The space of one group (see the module doc).
+
+    Attributes:
+        label: the group's label. members: ``float64[k, 2]`` member positions.
+        standing: an F-formation (o-space disc) or a walking group (inflated hull).
+        centre: ``float64[2]`` the members' mean position.
+        hull: ``float64[h, 2]`` convex hull of the members (counter-clockwise).
+        inflate: walking: the hull's inflation (largest body radius + margin), m.
+        radius: standing: the o-space disc's radius, m.
+    """
+
+    label: int
+    members: np.ndarray
+    standing: bool
+    centre: np.ndarray
+    hull: np.ndarray
+    inflate: float
+    radius: float
+
+    @classmethod
+    def of(cls, label: int, members: np.ndarray, body_radius: np.ndarray, standing: bool,
+           margin: float = DEFAULT_MARGIN) -> "GroupSpace":
+        """The space of a group with members at ``members`` ``float[k, 2]`` and body radii ``body_radius``."""
+        members = np.asarray(members, np.float64).reshape(-1, 2)
+        centre = members.mean(axis=0)
+        radius = float(np.linalg.norm(members - centre, axis=1).mean()) if standing else 0.0
+        inflate = float(np.max(body_radius, initial=0.0)) + float(margin)
+        return cls(int(label), members, bool(standing), centre, convex_hull(members), inflate, radius)
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """Distance ``float64[m]`` from ``points`` ``float[m, 2]`` to the group space (0 inside)."""
+        p = np.asarray(points, np.float64).reshape(-1, 2)
+        if self.standing:
+            return np.maximum(np.linalg.norm(p - self.centre, axis=1) - self.radius, 0.0)
+        return np.maximum(self._hull_distance(p) - self.inflate, 0.0)
+
+    def _hull_distance(self, p: np.ndarray) -> np.ndarray:
+        h = self.hull
+        if len(h) == 1:
+            return np.linalg.norm(p - h[0], axis=1)
+        a, b = h, np.roll(h, -1, axis=0)
+        d = point_segment_distance(p[:, None, :], a[None], b[None]).min(axis=1)
+        if len(h) >= 3:
+            d = np.where(_inside_convex(p, h), 0.0, d)
+        return d
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """``bool[m]``: which of ``points`` ``float[m, 2]`` lie in the group space."""
+        p = np.asarray(points, np.float64).reshape(-1, 2)
+        if self.standing:
+            return np.linalg.norm(p - self.centre, axis=1) <= self.radius
+        return self._hull_distance(p) <= self.inflate
+
+    def segment_meets(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether the segment ``a``-``b`` meets the group space anywhere along it."""
+        a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+        if self.standing:
+            return bool(point_segment_distance(self.centre, a, b) <= self.radius)
+        h = self.hull
+        if len(h) == 1:
+            return bool(point_segment_distance(h[0], a, b) <= self.inflate)
+        if len(h) >= 3 and _inside_convex(a[None], h)[0]:
+            return True
+        d = segment_segment_distance(a[None], b[None], h, np.roll(h, -1, axis=0)).min()
+        return bool(d <= self.inflate)
+
+    def crosses_members(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether the segment ``a``-``b`` crosses a segment between two members."""
+        k = len(self.members)
+        if k < 2:
+            return False
+        i, j = np.triu_indices(k, 1)
+        return bool(segments_intersect(np.asarray(a, np.float64), np.asarray(b, np.float64),
+                                       self.members[i], self.members[j]).any())
+
+    def cut_through(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """The robot's step from ``a`` to ``b`` cuts through the group (see the module doc)."""
+        return self.crosses_members(a, b) or self.segment_meets(a, b)
+
+
+def group_spaces(position: np.ndarray, radius: np.ndarray, group: np.ndarray, standing: np.ndarray,
+                 margin: float = DEFAULT_MARGIN) -> list[GroupSpace]:
+    """The spaces of every group of two or more in a scene.
+
+    Args:
+        position: ``float[n, 2]`` everybody's position, m. radius: ``float[n]`` body radii, m.
+        group: ``int[n]`` group labels, -1 alone. standing: ``bool[n]`` who stands (a group is
+            a standing one when most of its members stand).
+        margin: added to the body radius around walking groups, m.
+
+    Returns:
+        One :class:`GroupSpace` per label with two or more members, in label order.
+    """
+    group = np.asarray(group)
+    labels, counts = np.unique(group[group >= 0], return_counts=True)
+    out = []
+    for g in labels[counts >= 2]:
+        idx = np.flatnonzero(group == g)
+        out.append(GroupSpace.of(int(g), position[idx], radius[idx], bool(np.mean(standing[idx]) > 0.5), margin))
+    return out
