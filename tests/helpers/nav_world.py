@@ -1,7 +1,7 @@
 """A toy world for navigation-policy tests: GroupNav-v0 observation dicts built by hand.
 
 People move at constant velocity (or stand); the robot integrates the policy's actions
-exactly as the spec says (holonomic: robot-frame velocity; unicycle: turn by omega dt, then
+as the environment does (holonomic: robot-frame velocity, the heading turning to the motion; unicycle: turn by omega dt, then
 move v dt along the new heading). Observations follow ``NAV_SPEC``: robot frame, rows sorted
 by distance, padding rows 0 with masks, groups of >= 2 members with extent = max member
 distance from the centre + body radius + 0.3 m.
@@ -96,6 +96,8 @@ class ToyWorld:
         if self.kind == "holonomic":
             c, s = math.cos(self.heading), math.sin(self.heading)
             self.velocity = np.array([c * a[0] - s * a[1], s * a[0] + c * a[1]])
+            if np.hypot(*self.velocity) > 1e-6:  # the heading follows the motion, as in the env
+                self.heading = math.atan2(self.velocity[1], self.velocity[0])
         else:
             self.heading += a[1] * self.dt
             self.velocity = a[0] * np.array([math.cos(self.heading), math.sin(self.heading)])

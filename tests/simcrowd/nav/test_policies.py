@@ -201,3 +201,10 @@ def test_a_unicycle_facing_away_from_the_goal_turns_on_the_spot_first():
     o = ToyWorld(robot=(0, 0), goal=(8, 0), heading=math.pi - 0.1, kind="unicycle").obs()
     v, omega = StraightToGoal(robot="unicycle", w_max=1.0).act(o)
     assert v == 0 and abs(omega) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_discrete_table_is_the_environments(kind):
+    from simcrowd.nav.env import discrete_actions as env_table
+
+    assert np.allclose(discrete_actions(kind, 1.3, 0.9), env_table(kind, 1.3, 0.9))
