@@ -420,7 +420,7 @@ class SamplingMPC(Policy):
       cost-to-go that makes the robot start going around a group before it is near it.
 
     The cheapest candidate is returned. Everything is vectorised over candidates, rollout
-    points, people and groups (about 100 x 8 x 20: a few milliseconds).
+    points, people and groups (about 100 x 8 x 20: about 2 ms).
     """
 
     name = "mpc"

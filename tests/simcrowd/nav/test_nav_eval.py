@@ -87,3 +87,33 @@ def test_bad_arguments_exit_2_before_any_work(argv, message, tmp_path, capsys):
     assert main(args) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "r.json").exists()
+
+
+# --- end to end, on the environment (short episodes) --------------------------------------
+
+
+def test_nav_eval_runs_the_policies_on_the_same_seeds_and_writes_json(tmp_path, capsys):
+    out = tmp_path / "r.json"
+    assert main(["nav-eval", "--policy", "straight", "--policy", "group-sf", "--policy", "simcrowd.nav.policies:SamplingMPC",
+                 "--scenario", "plaza", "--episodes", "2", "--seed", "3", "--robot", "unicycle", "--json", str(out)]) == 0
+    table = capsys.readouterr().out
+    assert table.startswith("| metric | straight | group-sf | simcrowd.nav.policies:SamplingMPC |")
+    doc = json.loads(out.read_text())
+    assert doc["seeds"] == [3, 4] and doc["options"]["robot"] == "unicycle"
+    for p in doc["policies"].values():
+        assert [e["seed"] for e in p["episodes"]] == [3, 4]
+        assert p["summary"]["episodes"]["n"] == 2 and "cut_throughs" in p["summary"]
+
+
+def test_workers_do_not_change_the_results():
+    from simcrowd.nav.evaluate import evaluate
+
+    kw = {"scenario": "plaza", "observation": "ground_truth", "robot": "holonomic", "discrete": True}
+    one = evaluate(["social-force"], kw, 2, 0, workers=1)
+    two = evaluate(["social-force"], kw, 2, 0, workers=2)
+    assert one == two
+
+
+def test_an_unknown_scenario_exits_2(tmp_path, capsys):
+    assert main(["nav-eval", "--policy", "straight", "--scenario", "nowhere", "--episodes", "1", "--json", str(tmp_path / "r.json")]) == 2
+    assert "nowhere" in capsys.readouterr().err
