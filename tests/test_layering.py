@@ -62,6 +62,9 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("pipelines", ["generate", "realism", "checks"]),
         # Stress tests: plans (scenario + sensor knobs), cells, scores, summaries, plots.
         ("stress", ["stress", "stress.plan", "stress.run", "stress.summary", "stress.plot"]),
+        # Navigation: the environment (group spaces, rewards, metrics); policies read its
+        # observations only; the evaluation runs them on it.
+        ("navigation", ["nav", "nav.groupspace", "nav.rewards", "nav.metrics", "nav.env", "nav.policies", "nav.evaluate"]),
         ("command line", ["cli"]),
         ("commands", ["commands", "commands.*"]),
     ],
