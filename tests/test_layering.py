@@ -62,6 +62,8 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("pipelines", ["generate", "realism", "checks"]),
         # Stress tests: plans (scenario + sensor knobs), cells, scores, summaries, plots.
         ("stress", ["stress", "stress.plan", "stress.run", "stress.summary", "stress.plot"]),
+        # Navigation: the gymnasium environment (simulation, sensors, a grouper, pictures).
+        ("navigation", ["nav", "nav.groupspace", "nav.rewards", "nav.metrics", "nav.env"]),
         ("command line", ["cli"]),
         ("commands", ["commands", "commands.*"]),
     ],

@@ -40,7 +40,7 @@ from ..scenario import SCENARIOS_DIR, RobotSpec, Scenario, open_scenario
 from ..simulation import Simulation
 from ..state import FrameState, RobotPose
 from ..steering import Walls
-from .groupspace import DEFAULT_MARGIN, group_spaces
+from .groupspace import DEFAULT_MARGIN, group_spaces, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
 from .rewards import REWARD_TERMS, RewardConfig, reward_terms
 
@@ -292,7 +292,7 @@ class GroupNavEnv(gym.Env):
         timeout = (not collision) and (not success) and self.steps >= self._max_steps
         # group spaces (ground truth)
         standing = (p.mode == STAND) | (p.mode == QUEUE)
-        gspaces = group_spaces(pos, rad, p.group, standing, self.margin)
+        gspaces = nearby_group_spaces(pos, rad, p.group, standing, before, after, self.margin)
         inside = 0
         cutting = set()
         for gs in gspaces:

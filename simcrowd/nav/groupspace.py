@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["GroupSpace", "group_spaces", "convex_hull", "point_segment_distance", "segments_intersect",
+__all__ = ["GroupSpace", "group_spaces", "nearby_group_spaces", "convex_hull", "point_segment_distance", "segments_intersect",
            "segment_segment_distance", "DEFAULT_MARGIN"]
 
 #: Margin (m) added to the body radius around a walking group's hull.
@@ -194,6 +194,30 @@ def group_spaces(position: np.ndarray, radius: np.ndarray, group: np.ndarray, st
     labels, counts = np.unique(group[group >= 0], return_counts=True)
     out = []
     for g in labels[counts >= 2]:
+        idx = np.flatnonzero(group == g)
+        out.append(GroupSpace.of(int(g), position[idx], radius[idx], bool(np.mean(standing[idx]) > 0.5), margin))
+    return out
+
+
+def nearby_group_spaces(position: np.ndarray, radius: np.ndarray, group: np.ndarray, standing: np.ndarray,
+                        a: np.ndarray, b: np.ndarray, margin: float = DEFAULT_MARGIN) -> list[GroupSpace]:
+    """:func:`group_spaces`, only of the groups whose space may reach the segment ``a``-``b``
+    (a cheap vectorised cull: a group's space lies in the disc around its members' mean of
+    radius farthest member + largest body radius + margin)."""
+    group = np.asarray(group)
+    sel = group >= 0
+    if not sel.any():
+        return []
+    labels, inv, counts = np.unique(group[sel], return_inverse=True, return_counts=True)
+    L = len(labels)
+    pos = position[sel]
+    cen = np.stack([np.bincount(inv, pos[:, 0], L), np.bincount(inv, pos[:, 1], L)], 1) / counts[:, None]
+    reach = np.zeros(L)
+    np.maximum.at(reach, inv, np.hypot(*(pos - cen[inv]).T) + radius[sel])
+    d = point_segment_distance(cen, np.asarray(a, np.float64)[None], np.asarray(b, np.float64)[None])
+    near = (counts >= 2) & (d <= reach + margin + 1e-9)
+    out = []
+    for g in labels[near]:
         idx = np.flatnonzero(group == g)
         out.append(GroupSpace.of(int(g), position[idx], radius[idx], bool(np.mean(standing[idx]) > 0.5), margin))
     return out
