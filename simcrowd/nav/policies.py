@@ -44,7 +44,7 @@ from ..errors import SimcrowdError
 __all__ = [
     "PolicyError", "NavObservation", "parse_observation", "discrete_actions", "to_discrete",
     "Policy", "StraightToGoal", "SocialForce", "GroupAwareSocialForce", "SamplingMPC",
-    "POLICIES", "make_policy",
+    "POLICIES", "make_policy", "RandomPolicy",
 ]
 
 ROBOT_KINDS = ("holonomic", "unicycle")
@@ -300,6 +300,18 @@ class StraightToGoal(Policy):
         return _goal_velocity(o, v_max, self.dt)
 
 
+class RandomPolicy(Policy):
+    """A velocity drawn uniformly from the disc of radius ``v_max`` at every step (seeded by
+    :meth:`~Policy.reset`): the floor a learned policy must clear."""
+
+    name = "random"
+
+    def velocity(self, o: NavObservation, v_max: float) -> np.ndarray:
+        r = v_max * math.sqrt(float(self.rng.uniform()))
+        a = float(self.rng.uniform(-math.pi, math.pi))
+        return np.array([r * math.cos(a), r * math.sin(a)])
+
+
 class SocialForce(Policy):
     """A social-force robot (Helbing & Molnar 1995): goal attraction plus repulsion from people.
 
@@ -510,6 +522,7 @@ class SamplingMPC(Policy):
 
 
 POLICIES: dict[str, type[Policy]] = {
+    "random": RandomPolicy,
     "straight": StraightToGoal,
     "social-force": SocialForce,
     "group-sf": GroupAwareSocialForce,
