@@ -59,9 +59,9 @@ def test_seed_chunks_cover_every_seed_once_in_order():
 
 
 def test_policy_specs_are_checked():
-    for good in ("straight", "social-force", "group-sf", "mpc", "simcrowd.nav.policies:SamplingMPC"):
+    for good in ("random", "straight", "social-force", "group-sf", "mpc", "simcrowd.nav.policies:SamplingMPC"):
         check_policy_spec(good)
-    with pytest.raises(PolicyError, match="unknown policy; expected one of straight"):
+    with pytest.raises(PolicyError, match="unknown policy; expected one of random, straight"):
         check_policy_spec("greedy")
     with pytest.raises(PolicyError, match="cannot import Nope"):
         check_policy_spec("simcrowd.nav.policies:Nope")
