@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -109,16 +108,26 @@ def test_mpc_avoids_a_walking_group_crossing_its_path():
     assert mpc["reached"] and mpc["disc_gap"][0] > 0
 
 
-def test_mpc_is_seeded_and_fast():
+def test_mpc_is_seeded():
+    # (its speed, a few ms a step with 20 people, is measured by benchmarks/nav_env.py)
     o = ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair() + [Person((2, -2), vel=(0.3, 0.5))] * 18).obs()
     a, b, c = SamplingMPC(seed=1), SamplingMPC(seed=1), SamplingMPC(seed=2)
     assert np.array_equal(a.candidates(1.0), b.candidates(1.0)) and not np.array_equal(a.candidates(1.0), c.candidates(1.0))
     a.reset(5), b.reset(5)
     assert np.array_equal(a.act(o), b.act(o))
-    start = time.perf_counter()
-    for _ in range(20):
-        a.act(o)
-    assert (time.perf_counter() - start) / 20 < 0.02  # a few ms with 20 people
+
+
+def test_random_policy_is_seeded_and_within_the_speed_limit():
+    from simcrowd.nav.policies import RandomPolicy
+
+    o = ToyWorld(robot=(0, 0), goal=(8, 0), people=[]).obs()
+    a, b, c = RandomPolicy(seed=3), RandomPolicy(seed=3), RandomPolicy(seed=4)
+    xs = np.array([a.act(o) for _ in range(200)])
+    assert np.array_equal(xs, np.array([b.act(o) for _ in range(200)]))
+    assert not np.array_equal(xs, np.array([c.act(o) for _ in range(200)]))
+    speed = np.hypot(xs[:, 0], xs[:, 1])
+    assert speed.max() <= 1.0 + 1e-6 and speed.mean() > 0.5  # uniform on the disc: mean 2/3 v_max
+    assert (xs[:, 0] < 0).mean() > 0.3  # not biased toward the goal
 
 
 @pytest.mark.parametrize("name", list(POLICIES))
