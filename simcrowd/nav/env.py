@@ -8,7 +8,9 @@ whose people walk and stand in labelled social groups. Interface (``docs/navigat
   simulation's seed, the start and the goal, the sensor noise are drawn from it.
 - Observations: a ``Dict`` of ``robot`` (9), ``humans`` (max_humans x 7) with
   ``humans_mask``, ``groups`` (max_groups x 8) with ``groups_mask`` and ``human_group``, all
-  in the robot frame (x forward, y left). ``ground_truth`` fills them from the world;
+  in the robot frame (x forward, y left), and ``walls`` (max_walls x 4: the nearest wall and
+  obstacle segments clipped to ``wall_range`` m, as end points) with ``walls_mask``; the
+  walls come from the scenario's map in both observation kinds. ``ground_truth`` fills them from the world;
   ``perceived`` from the sensor model's tracks at the current step (a robot-mounted
   panorama: positions back-projected from the boxes) grouped by a
   :class:`groupdet.grouper.Grouper`; what is true is then in ``info["truth"]``.
@@ -45,13 +47,14 @@ from .metrics import EpisodeRecorder, people_slowdown
 from .rewards import REWARD_TERMS, RewardConfig, reward_terms
 
 __all__ = ["GroupNavEnv", "NAV_SCENARIOS_DIR", "load_nav_scenario", "discrete_actions", "HUMAN_FEATURES",
-           "GROUP_FEATURES", "ROBOT_FEATURES"]
+           "GROUP_FEATURES", "ROBOT_FEATURES", "WALL_FEATURES", "wall_features"]
 
 #: Folder of the shipped navigation scenarios.
 NAV_SCENARIOS_DIR = SCENARIOS_DIR / "nav"
 ROBOT_FEATURES = ("goal_x", "goal_y", "goal_distance", "vx", "vy", "cos_heading", "sin_heading", "radius", "v_max")
 HUMAN_FEATURES = ("px", "py", "vx", "vy", "radius", "distance", "group_size")
 GROUP_FEATURES = ("cx", "cy", "vx", "vy", "size", "extent", "walking", "confidence")
+WALL_FEATURES = ("ax", "ay", "bx", "by")
 #: Group extent margin (m) beyond the farthest member's body, and the body radius assumed
 #: for perceived people.
 EXTENT_MARGIN = 0.3
@@ -92,6 +95,59 @@ def discrete_actions(kind: str, v_max: float, w_max: float) -> np.ndarray:
     return np.array(out, np.float64)
 
 
+def wall_features(a: np.ndarray, b: np.ndarray, robot_xy, yaw: float, max_walls: int,
+                  wall_range: float) -> tuple[np.ndarray, np.ndarray]:
+    """The ``walls`` rows of an observation: the nearest wall segments, clipped to range.
+
+    Each segment ``a[i] -> b[i]`` (world frame, m) is cut to its part within ``wall_range`` m
+    of the robot (the chord of the disc of that radius around ``robot_xy``), so that a long
+    wall is represented by the sub-segment next to the robot; segments farther than
+    ``wall_range`` m (closest point) are left out. The kept parts are sorted by the distance
+    of their closest point to the robot (stable), the nearest ``max_walls`` listed.
+
+    Args:
+        a, b: ``float[m, 2]`` segment end points, world frame, m (a :class:`Walls`' arrays).
+        robot_xy: the robot's position, world frame, m. yaw: its heading, rad.
+        max_walls: rows. wall_range: m.
+
+    Returns:
+        ``float32[max_walls, 4]`` rows ``[ax, ay, bx, by]``: the clipped part's end points in
+        the robot frame (x forward, y left, m; each coordinate within ``±wall_range``), padding
+        rows 0; and ``int8[max_walls]`` the mask (1 = a real row).
+    """
+    rows = np.zeros((max_walls, 4), np.float32)
+    mask = np.zeros(max_walls, np.int8)
+    if not len(a):
+        return rows, mask
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot_t = np.array([[c, -s], [s, c]])  # row vectors: world -> robot frame is v @ rot_t
+    ra = (a - robot_xy) @ rot_t
+    rb = (b - robot_xy) @ rot_t
+    d = rb - ra
+    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-12)
+    ad = np.einsum("ij,ij->i", ra, d)
+    # closest point of each segment to the robot (the origin)
+    t_close = np.clip(-ad / dd, 0.0, 1.0)
+    close = ra + t_close[:, None] * d
+    dist = np.hypot(close[:, 0], close[:, 1])
+    keep = np.flatnonzero(dist <= wall_range)
+    if not keep.size:
+        return rows, mask
+    keep = keep[np.argsort(dist[keep], kind="stable")][:max_walls]
+    ra, d, dd, ad = ra[keep], d[keep], dd[keep], ad[keep]
+    # |ra + t d|^2 = R^2: t = (-ad +- sqrt(ad^2 - dd (|ra|^2 - R^2))) / dd
+    disc = np.maximum(ad * ad - dd * (np.einsum("ij,ij->i", ra, ra) - wall_range ** 2), 0.0)
+    root = np.sqrt(disc)
+    t0 = np.clip((-ad - root) / dd, 0.0, 1.0)
+    t1 = np.clip((-ad + root) / dd, 0.0, 1.0)
+    k = len(keep)
+    rows[:k, 0:2] = ra + t0[:, None] * d
+    rows[:k, 2:4] = ra + t1[:, None] * d
+    np.clip(rows, -wall_range, wall_range, out=rows)
+    mask[:k] = 1
+    return rows, mask
+
+
 class GroupNavEnv(gym.Env):
     """Group-aware navigation in a simulated crowd (see the module doc).
 
@@ -111,6 +167,9 @@ class GroupNavEnv(gym.Env):
         substeps: simulation steps per environment step (2: a 0.125 s simulation step).
         near: m, radius around the robot in which the people's slowdown is measured.
         margin: m, the group-space margin around walking groups.
+        max_walls: rows of ``walls`` (the nearest wall segments, rest masked); 8.
+        wall_range: m, walls farther than this from the robot are not listed and the listed
+            ones are clipped to their part within it; 5.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -120,15 +179,17 @@ class GroupNavEnv(gym.Env):
                  discrete: bool = False, robot_visible: bool = True, reward: RewardConfig | None = None,
                  grouper="pretrained", time_limit: float | None = None, radius: float | None = None,
                  v_max: float | None = None, w_max: float | None = None, substeps: int = 2, near: float = 3.0,
-                 margin: float = DEFAULT_MARGIN):
+                 margin: float = DEFAULT_MARGIN, max_walls: int = 8, wall_range: float = 5.0):
         if observation not in ("ground_truth", "perceived"):
             raise ValueError(f"observation: expected 'ground_truth' or 'perceived', got {observation!r}")
         if robot not in ("holonomic", "unicycle"):
             raise ValueError(f"robot: expected 'holonomic' or 'unicycle', got {robot!r}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
-        if int(max_humans) < 1 or int(max_groups) < 1:
-            raise ValueError("max_humans and max_groups must be >= 1")
+        if int(max_humans) < 1 or int(max_groups) < 1 or int(max_walls) < 1:
+            raise ValueError("max_humans, max_groups and max_walls must be >= 1")
+        if not wall_range > 0:
+            raise ValueError(f"wall_range: expected a distance > 0 m, got {wall_range}")
         if not (dt > 0 and int(substeps) >= 1):
             raise ValueError("dt must be > 0 and substeps >= 1")
         rate = substeps / dt
@@ -143,6 +204,7 @@ class GroupNavEnv(gym.Env):
         self.observation_kind = observation
         self.robot_kind = robot
         self.max_humans, self.max_groups = int(max_humans), int(max_groups)
+        self.max_walls, self.wall_range = int(max_walls), float(wall_range)
         self.render_mode = render_mode
         self.dt = float(dt)
         self.substeps = int(substeps)
@@ -182,6 +244,8 @@ class GroupNavEnv(gym.Env):
             "groups": spaces.Box(-big, big, (g, 8), np.float32),
             "groups_mask": spaces.MultiBinary(g),
             "human_group": spaces.Box(-1, g - 1, (m,), np.int64),
+            "walls": spaces.Box(np.float32(-self.wall_range), np.float32(self.wall_range), (self.max_walls, 4), np.float32),
+            "walls_mask": spaces.MultiBinary(self.max_walls),
         })
         if self.discrete:
             self.action_space = spaces.Discrete(81)
@@ -475,8 +539,9 @@ class GroupNavEnv(gym.Env):
                 hgroup[:k] = row_of_label[inv[order]]
         np.clip(humans, -_BIG, _BIG, out=humans)
         np.clip(groups, -_BIG, _BIG, out=groups)
+        walls, wmask = wall_features(self._walls.a, self._walls.b, rxy, self.yaw, self.max_walls, self.wall_range)
         return {"robot": np.clip(robot, -_BIG, _BIG), "humans": humans, "humans_mask": hmask, "groups": groups,
-                "groups_mask": gmask, "human_group": hgroup}
+                "groups_mask": gmask, "human_group": hgroup, "walls": walls, "walls_mask": wmask}
 
     # ------------------------------------------------------------------ pictures
     def render(self):

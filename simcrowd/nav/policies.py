@@ -34,7 +34,7 @@ discrete), or by name with :func:`make_policy`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
@@ -71,6 +71,8 @@ class NavObservation:
         human_group: (M,) row index in the group arrays, -1 for none.
         group_centre, group_vel: (G, 2); group_size: (G,); group_extent: (G,) radius of the
         group-space disc, m; group_walking: (G,) bool; group_confidence: (G,) in [0, 1].
+        wall_a, wall_b: (W, 2) end points of the listed wall segments (the parts within the
+        environment's ``wall_range``), m; empty for an observation without ``walls``.
     """
 
     goal: np.ndarray
@@ -89,6 +91,25 @@ class NavObservation:
     group_extent: np.ndarray
     group_walking: np.ndarray
     group_confidence: np.ndarray
+    wall_a: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    wall_b: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+
+    def wall_closest(self) -> tuple[np.ndarray, np.ndarray]:
+        """The closest point ``(W, 2)`` m of each wall segment to the robot (robot frame) and
+        its distance ``(W,)`` m from the robot's centre."""
+        return closest_points(self.wall_a, self.wall_b, np.zeros(2))
+
+
+def closest_points(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closest points of segments ``a -> b`` (``(W, 2)``, m) to points ``p`` (``(..., 2)``).
+
+    Returns ``(..., W, 2)`` closest points and ``(..., W)`` distances (m), any frame."""
+    d = b - a
+    dd = np.maximum((d * d).sum(-1), 1e-12)
+    ap = p[..., None, :] - a
+    t = np.clip((ap * d).sum(-1) / dd, 0.0, 1.0)
+    q = a + t[..., None] * d
+    return q, np.linalg.norm(p[..., None, :] - q, axis=-1)
 
 
 def _array(obs: Mapping[str, Any], key: str, shape_tail: tuple[int, ...], ndim: int) -> np.ndarray:
@@ -121,12 +142,21 @@ def parse_observation(obs: Mapping[str, Any]) -> NavObservation:
     hg = hgroup[hmask]
     hg = np.where((hg >= 0) & (hg < groups.shape[0]), new_index[np.clip(hg, 0, groups.shape[0])], -1)
     h, g = humans[hmask], groups[gmask]
+    if "walls" in obs or "walls_mask" in obs:
+        walls = _array(obs, "walls", (4,), 2).astype(np.float64)
+        wmask = _array(obs, "walls_mask", (), 1).astype(bool)
+        if wmask.shape[0] != walls.shape[0]:
+            raise PolicyError(f"observation: walls_mask {wmask.shape} does not match walls {walls.shape}")
+        w = walls[wmask]
+    else:  # an observation of an older environment: no walls known
+        w = np.zeros((0, 4))
     return NavObservation(
         goal=robot[0:2].copy(), goal_distance=float(robot[2]), velocity=robot[3:5].copy(),
         heading=math.atan2(robot[6], robot[5]), radius=float(robot[7]), v_max=float(robot[8]),
         human_pos=h[:, 0:2], human_vel=h[:, 2:4], human_radius=h[:, 4], human_group=hg,
         group_centre=g[:, 0:2], group_vel=g[:, 2:4], group_size=g[:, 4], group_extent=g[:, 5],
         group_walking=g[:, 6] > 0.5, group_confidence=np.clip(g[:, 7], 0.0, 1.0),
+        wall_a=w[:, 0:2], wall_b=w[:, 2:4],
     )
 
 
@@ -314,17 +344,101 @@ class SocialForce(Policy):
     (stable at dt 0.25 s: the goal term relaxes, never overshoots) and its speed clipped to
     ``v_max``.
 
+    Walls (the observation's ``walls``, robot frame): each listed segment within
+    ``wall_cutoff`` m of the body pushes with ``A_w exp(-gap / B_w) (n + side_w f t)`` from its
+    closest point, ``gap`` the distance in m from the robot's body to it, ``n`` the unit
+    vector from that point to the robot, ``t`` the wall's direction on the goal's side (left
+    when the wall is square to the goal) and ``f = clip(-n . e_goal, 0, 1)`` (sideways only
+    while the goal lies beyond the wall), so that a wall across the way is slid along to its
+    end. Near a wall the other pushes (people, groups) lose their part toward it, scaled by
+    ``clip(gap / wall_cutoff, 0, 1)``, and the final velocity's part toward each wall is cut
+    so that one step of ``dt`` keeps ``wall_safety`` m of clearance (holonomic: that part is
+    removed, the robot slides; unicycle: the speed is reduced).
+
     Args (beyond :class:`Policy`'s): A (m/s^2), B (m), tau (s), lam, side, anticipation (s),
-    a_max (m/s^2).
+    a_max (m/s^2), A_w (m/s^2), B_w (m), side_w, wall_cutoff (m), wall_safety (m).
     """
 
     name = "social-force"
 
     def __init__(self, *args: Any, A: float = 3.0, B: float = 0.5, tau: float = 0.5, lam: float = 0.35,
-                 side: float = 0.5, anticipation: float = 1.0, a_max: float = 8.0, **kwargs: Any):
+                 side: float = 0.5, anticipation: float = 1.0, a_max: float = 8.0, A_w: float = 4.0,
+                 B_w: float = 0.25, side_w: float = 1.0, wall_cutoff: float = 1.0, wall_safety: float = 0.08,
+                 **kwargs: Any):
         super().__init__(*args, **kwargs)
         self.A, self.B, self.tau, self.lam, self.side = A, B, max(tau, self.dt), lam, side
         self.anticipation, self.a_max = anticipation, a_max
+        self.A_w, self.B_w, self.side_w, self.wall_cutoff, self.wall_safety = A_w, B_w, side_w, wall_cutoff, wall_safety
+
+    def _wall_geometry(self, o: NavObservation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Closest points (W, 2) m, unit vectors from them to the robot (W, 2) and body gaps (W,) m."""
+        q, d = o.wall_closest()
+        n = np.where(d[:, None] > 1e-9, -q / np.maximum(d, 1e-9)[:, None], 0.0)
+        return q, n, d - o.radius
+
+    def _wall_force(self, o: NavObservation, e_goal: np.ndarray) -> np.ndarray:
+        """Repulsion (2,) m/s^2 from the walls within ``wall_cutoff`` (see the class doc)."""
+        if not len(o.wall_a):
+            return np.zeros(2)
+        _, n, gap = self._wall_geometry(o)
+        near = gap < self.wall_cutoff
+        if not near.any():
+            return np.zeros(2)
+        n, gap = n[near], gap[near]
+        t = _unit(o.wall_b[near] - o.wall_a[near])
+        # The wall's direction on the goal's side, the current motion breaking near-ties (so the
+        # robot keeps sliding the way it goes instead of dithering in front of the middle of a
+        # wall square to the goal); an exact tie: the direction to the left of the goal's.
+        v_ref = max(float(o.v_max), 1e-9)
+        along = t @ (e_goal + o.velocity / v_ref)
+        sign = np.where(np.abs(along) > 1e-3, np.sign(along), np.sign(t @ _rot90(e_goal) + 1e-12))
+        t = t * sign[:, None]
+        facing = np.clip(-(n @ e_goal), 0.0, 1.0)[:, None]
+        mag = self.A_w * np.exp(np.minimum(-gap / self.B_w, 10.0))
+        return (mag[:, None] * (n + self.side_w * facing * t)).sum(axis=0)
+
+    def _soften_toward_walls(self, o: NavObservation, f: np.ndarray) -> np.ndarray:
+        """``f`` (2,) with its part toward each wall within ``wall_cutoff`` scaled by
+        ``clip(gap / wall_cutoff, 0, 1)`` (pushes from people and groups cannot drive the robot
+        into a wall)."""
+        if not len(o.wall_a):
+            return f
+        _, n, gap = self._wall_geometry(o)
+        for k in np.flatnonzero(gap < self.wall_cutoff):
+            toward = -float(f @ n[k])  # > 0: pushing toward wall k
+            if toward > 0:
+                f = f + n[k] * toward * (1.0 - max(0.0, float(gap[k])) / self.wall_cutoff)
+        return f
+
+    def wall_guard(self, o: NavObservation, vel: np.ndarray) -> np.ndarray:
+        """A robot-frame velocity (2,) m/s whose part toward each wall lets one step of ``dt``
+        keep ``wall_safety`` m of clearance (that part removed where it would not)."""
+        if not len(o.wall_a):
+            return vel
+        _, n, gap = self._wall_geometry(o)
+        vel = np.array(vel, dtype=np.float64)
+        for k in np.argsort(gap):
+            allowed = max(0.0, float(gap[k]) - self.wall_safety) / self.dt
+            toward = -float(vel @ n[k])
+            if toward > allowed:
+                vel = vel + n[k] * (toward - allowed)
+        return vel
+
+    def _continuous(self, o: NavObservation, v_max: float) -> np.ndarray:
+        vel = self.wall_guard(o, np.asarray(self.velocity(o, v_max), dtype=np.float64))
+        action = self.velocity_to_action(vel, v_max)
+        if self.robot == "unicycle" and len(o.wall_a) and action[0] > 0:
+            # the motion after the turn, not the wanted velocity, must keep clear
+            h = action[1] * self.dt
+            move = action[0] * np.array([math.cos(h), math.sin(h)])
+            guarded = self.wall_guard(o, move)
+            if not np.allclose(guarded, move):
+                _, n, gap = self._wall_geometry(o)
+                toward = -(n @ move)
+                allowed = np.maximum(gap - self.wall_safety, 0.0) / self.dt
+                scale = np.where(toward > allowed, allowed / np.maximum(toward, 1e-12), 1.0)
+                action = np.array([action[0] * float(np.clip(scale.min(), 0.0, 1.0)), action[1]])
+        return action
 
     def _people_force(self, o: NavObservation, e_goal: np.ndarray) -> np.ndarray:
         if not len(o.human_pos):
@@ -348,7 +462,8 @@ class SocialForce(Policy):
     def velocity(self, o: NavObservation, v_max: float) -> np.ndarray:
         v_goal = _goal_velocity(o, v_max, self.dt)
         e_goal = _unit(o.goal)
-        f_rep = self._people_force(o, e_goal) + self._extra_force(o, e_goal)
+        f_rep = self._soften_toward_walls(o, self._people_force(o, e_goal) + self._extra_force(o, e_goal))
+        f_rep = f_rep + self._wall_force(o, e_goal)
         norm = float(np.hypot(*f_rep))
         if norm > self.a_max:
             f_rep = f_rep * (self.a_max / norm)
@@ -417,7 +532,15 @@ class SamplingMPC(Policy):
     * ``w_collision`` if the bodies touch at any point of the rollout;
     * ``w_goal * min_t |goal - p(t)|`` plus ``w_sight`` times, for every group disc that the
       line from the rollout's end to the goal crosses, how deep it crosses (m), a cheap
-      cost-to-go that makes the robot start going around a group before it is near it.
+      cost-to-go that makes the robot start going around a group before it is near it;
+    * walls (the observation's segments): ``w_wall * sum_w mean_t exp(-gap_w(t) / sigma_wall)``
+      with ``gap_w`` the distance in m from the robot's body to segment ``w``,
+      ``w_wall_collision`` if a rollout point touches a wall (``gap_w < 0``; larger than
+      ``w_collision``: when every candidate meets someone, hitting a wall is not the way
+      out, and stopping never hits one), and
+      ``w_wall_sight`` times, for each wall the line from the rollout's end to the goal
+      crosses, the shorter way (m) from the crossing to an end of the listed segment plus
+      the robot's radius (a detour cost-to-go: a wall across the way is gone round).
 
     The cheapest candidate is returned. Everything is vectorised over candidates, rollout
     points, people and groups (about 100 x 8 x 20: about 2 ms).
@@ -428,7 +551,9 @@ class SamplingMPC(Policy):
     def __init__(self, *args: Any, horizon: float = 1.0, substeps: int = 2, n_speeds: int = 4, n_headings: int = 16,
                  n_random: int = 32, w_goal: float = 1.0, w_sight: float = 2.0, w_group: float = 2.0,
                  w_personal: float = 0.5, w_collision: float = 100.0, sigma_group: float = 0.3,
-                 sigma_personal: float = 0.2, standing_weight: float = 2.0, **kwargs: Any):
+                 sigma_personal: float = 0.2, standing_weight: float = 2.0, w_wall: float = 2.0,
+                 sigma_wall: float = 0.25, w_wall_sight: float = 1.0, w_wall_collision: float = 1000.0,
+                 **kwargs: Any):
         super().__init__(*args, **kwargs)
         if not horizon > 0 or substeps < 1 or n_speeds < 1 or n_headings < 1 or n_random < 0:
             raise PolicyError("SamplingMPC: expected horizon > 0 s, substeps, n_speeds, n_headings >= 1 and n_random >= 0")
@@ -436,6 +561,8 @@ class SamplingMPC(Policy):
         self.n_speeds, self.n_headings, self.n_random = int(n_speeds), int(n_headings), int(n_random)
         self.w_goal, self.w_sight, self.w_group, self.w_personal, self.w_collision = w_goal, w_sight, w_group, w_personal, w_collision
         self.sigma_group, self.sigma_personal, self.standing_weight = sigma_group, sigma_personal, standing_weight
+        self.w_wall, self.sigma_wall, self.w_wall_sight = w_wall, sigma_wall, w_wall_sight
+        self.w_wall_collision = w_wall_collision
 
     def candidates(self, v_max: float) -> np.ndarray:
         """(K, 2) candidate actions (the discrete table when discrete)."""
@@ -478,6 +605,8 @@ class SamplingMPC(Policy):
             gap = np.linalg.norm(p[:, :, None, :] - q[None], axis=-1) - (o.radius + o.human_radius)[None, None]
             cost += self.w_personal * np.exp(np.minimum(-gap / self.sigma_personal, 20.0)).mean(axis=1).sum(axis=1)
             cost += self.w_collision * (gap < 0).any(axis=(1, 2))
+        if len(o.wall_a):
+            cost += self._wall_costs(o, p)
         goal_d = np.linalg.norm(p - o.goal[None, None], axis=-1)  # (K, T)
         cost += self.w_goal * np.minimum(goal_d.min(axis=1), float(np.hypot(*o.goal)))
         if len(o.group_centre):
@@ -497,6 +626,28 @@ class SamplingMPC(Policy):
                 closest = a[:, None] + s[..., None] * ab[:, None]
                 depth = np.maximum(ext[None] + o.radius - np.linalg.norm(closest - ce[None], axis=-1), 0.0)
                 cost += self.w_sight * (depth * weight[None]).sum(axis=1)
+        return cost
+
+    def _wall_costs(self, o: NavObservation, p: np.ndarray) -> np.ndarray:
+        """(K,) wall proximity, collision and detour costs of rollouts ``p`` (K, T, 2) m."""
+        a, b = o.wall_a, o.wall_b
+        _, d = closest_points(a, b, p)  # (K, T, W)
+        gap = d - o.radius
+        cost = self.w_wall * np.exp(np.minimum(-gap / self.sigma_wall, 20.0)).mean(axis=1).sum(axis=1)
+        cost += self.w_wall_collision * (gap < 0).any(axis=(1, 2))
+        # detour: the line end -> goal crossing a wall (segment-segment intersection)
+        e = p[:, -1, :]  # (K, 2)
+        r = o.goal[None] - e  # (K, 2)
+        sw = b - a  # (W, 2)
+        denom = r[:, None, 0] * sw[None, :, 1] - r[:, None, 1] * sw[None, :, 0]  # (K, W)
+        ae = a[None] - e[:, None]  # (K, W, 2)
+        safe = np.where(np.abs(denom) > 1e-12, denom, 1.0)
+        u = (ae[..., 0] * sw[None, :, 1] - ae[..., 1] * sw[None, :, 0]) / safe  # along end -> goal
+        v = (ae[..., 0] * r[:, None, 1] - ae[..., 1] * r[:, None, 0]) / safe  # along the wall
+        crosses = (np.abs(denom) > 1e-12) & (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
+        length = np.linalg.norm(sw, axis=1)[None]  # (1, W)
+        detour = np.minimum(v, 1 - v) * length + o.radius
+        cost += self.w_wall_sight * np.where(crosses, detour, 0.0).sum(axis=1)
         return cost
 
     def act(self, obs: Mapping[str, Any]) -> np.ndarray | int:

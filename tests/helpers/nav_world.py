@@ -4,7 +4,10 @@ People move at constant velocity (or stand); the robot integrates the policy's a
 as the environment does (holonomic: robot-frame velocity, the heading turning to the motion; unicycle: turn by omega dt, then
 move v dt along the new heading). Observations follow ``NAV_SPEC``: robot frame, rows sorted
 by distance, padding rows 0 with masks, groups of >= 2 members with extent = max member
-distance from the centre + body radius + 0.3 m.
+distance from the centre + body radius + 0.3 m. Walls (``ToyWorld.walls``, world segments)
+are listed as ``NAV_SPEC``'s ``walls`` rows: each segment's part within ``WALL_RANGE`` m of the
+robot, as its two end points in the robot frame, nearest first (a plain per-segment loop,
+written apart from the environment's vectorised code so that the two can be compared).
 """
 
 from __future__ import annotations
@@ -14,7 +17,41 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-MAX_HUMANS, MAX_GROUPS = 20, 8
+MAX_HUMANS, MAX_GROUPS, MAX_WALLS, WALL_RANGE = 20, 8, 8, 5.0
+
+
+def clipped_walls(walls, robot, heading, max_walls=MAX_WALLS, wall_range=WALL_RANGE):
+    """(rows float32[max_walls, 4], mask int8[max_walls]) for world segments ``walls``."""
+    c, s = math.cos(heading), math.sin(heading)
+    found = []
+    for a, b in walls:
+        a, b = np.asarray(a, float) - robot, np.asarray(b, float) - robot
+        a = np.array([c * a[0] + s * a[1], -s * a[0] + c * a[1]])
+        b = np.array([c * b[0] + s * b[1], -s * b[0] + c * b[1]])
+        ts = np.linspace(0.0, 1.0, 20001)  # dense sampling: slow but obviously right
+        pts = a[None] + ts[:, None] * (b - a)[None]
+        d = np.hypot(pts[:, 0], pts[:, 1])
+        inside = np.flatnonzero(d <= wall_range)
+        if not inside.size:
+            continue
+        found.append((float(d.min()), pts[inside[0]], pts[inside[-1]]))
+    found.sort(key=lambda f: f[0])
+    rows = np.zeros((max_walls, 4), np.float32)
+    mask = np.zeros(max_walls, np.int8)
+    for k, (_, p0, p1) in enumerate(found[:max_walls]):
+        rows[k] = [*p0, *p1]
+        mask[k] = 1
+    return rows, mask
+
+
+def wall_gap(walls, point, radius):
+    """Smallest distance (m) from a body of ``radius`` at ``point`` to the segments (inf without)."""
+    best = math.inf
+    for a, b in walls:
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        t = np.clip(np.dot(point - a, b - a) / max(np.dot(b - a, b - a), 1e-12), 0, 1)
+        best = min(best, float(np.linalg.norm(point - (a + t * (b - a)))) - radius)
+    return best
 
 
 @dataclass
@@ -37,6 +74,7 @@ class ToyWorld:
     w_max: float = 1.0
     dt: float = 0.25
     kind: str = "holonomic"
+    walls: list = field(default_factory=list)  # [((x0, y0), (x1, y1)), ...] world frame, m
 
     def __post_init__(self):
         self.robot = np.asarray(self.robot, float)
@@ -89,7 +127,9 @@ class ToyWorld:
         gl = self._to_robot(self.goal - self.robot)
         robot = np.array([gl[0], gl[1], np.hypot(*gl), *self._to_robot(self.velocity), math.cos(self.heading),
                           math.sin(self.heading), self.radius, self.v_max], np.float32)
-        return {"robot": robot, "humans": humans, "humans_mask": hmask, "groups": grows, "groups_mask": gmask, "human_group": hgroup}
+        walls, wmask = clipped_walls(self.walls, self.robot, self.heading)
+        return {"robot": robot, "humans": humans, "humans_mask": hmask, "groups": grows, "groups_mask": gmask,
+                "human_group": hgroup, "walls": walls, "walls_mask": wmask}
 
     def step(self, action) -> None:
         a = np.asarray(action, float)
@@ -107,16 +147,18 @@ class ToyWorld:
 
 def drive(world: ToyWorld, policy, steps: int = 80, tol: float = 0.2) -> dict:
     """Run ``policy`` in ``world`` until the goal (``tol`` m) or ``steps``; the path, the
-    actions, the closest body gap to any person (m) and each group's closest approach of the
-    robot's body to its disc (m, negative = inside)."""
+    actions, the closest body gap to any person (m), to any wall (m, negative = through it)
+    and each group's closest approach of the robot's body to its disc (m, negative = inside)."""
     path, actions = [world.robot.copy()], []
     min_gap = math.inf
+    min_wall = wall_gap(world.walls, world.robot, world.radius)
     disc_gap = {g["id"]: math.inf for g in world.groups()}
     for _ in range(steps):
         a = policy.act(world.obs())
         actions.append(np.asarray(a, float))
         world.step(a)
         path.append(world.robot.copy())
+        min_wall = min(min_wall, wall_gap(world.walls, world.robot, world.radius))
         if len(world.pos):
             min_gap = min(min_gap, float((np.linalg.norm(world.pos - world.robot, axis=1) - world.radius - 0.3).min()))
         for g in world.groups():
@@ -124,4 +166,4 @@ def drive(world: ToyWorld, policy, steps: int = 80, tol: float = 0.2) -> dict:
         if np.linalg.norm(world.goal - world.robot) < tol:
             break
     return {"path": np.array(path), "actions": np.array(actions), "reached": bool(np.linalg.norm(world.goal - world.robot) < tol),
-            "min_gap": min_gap, "disc_gap": disc_gap}
+            "min_gap": min_gap, "disc_gap": disc_gap, "min_wall": min_wall}
