@@ -74,7 +74,7 @@ from groupdet.errors import did_you_mean
 from .errors import ScenarioError, SimcrowdError
 from .scenario import Scenario, open_scenario, parse_scenario
 from .scenario.catalog import SCENARIOS_DIR
-from .scenario.parse import NodeParser, plain_value
+from .scenario.parse import NodeParser, compose_yaml, plain_value
 from .sensors.config import PRESETS
 
 __all__ = [
@@ -406,13 +406,7 @@ def parse_suite(text: str, file: str = "<string>", name: str | None = None) -> C
             (unknown keys with a "did you mean", bad values, an invalid inline scenario at
             its own line, duplicate check names, people the scenario does not define).
     """
-    try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise CheckSuiteError(file, mark.line + 1 if mark is not None else None, "", f"not valid YAML: {getattr(exc, 'problem', exc)}") from None
-    if root is None:
-        raise CheckSuiteError(file, 1, "", "empty file; expected a mapping with 'checks: [...]'")
+    root = compose_yaml(text, file, "a mapping with 'checks: [...]'", CheckSuiteError)
     p = _SuiteParser(file)
     top = p.mapping(root, "", {"description": False, "checks": True})
     nodes = p.seq(top["checks"][1], "checks", 1)

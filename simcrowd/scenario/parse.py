@@ -274,17 +274,29 @@ def _place_camera(sensor: SensorConfig, bounds: Rect, robot: RobotSpec | None) -
     return replace(sensor, camera=replace(cam, pose=RobotPose(float(cx), float(cy), 0.0)))
 
 
-def parse_scenario(text: str, file: str = "<string>") -> Scenario:
-    """Parse and validate scenario YAML ``text``; ``file`` names it in error messages."""
+def compose_yaml(text: str, file: str, expected: str, error: type[ScenarioError] = ScenarioError) -> yaml.Node:
+    """The YAML node tree of ``text`` (every value keeps its line), for the strictly validated
+    files (scenarios, check suites, stress plans).
+
+    Raises:
+        ScenarioError: (or ``error``, a subclass) ``FILE:LINE: not valid YAML: ...``, or
+            ``FILE:1: empty file; expected <expected>``.
+    """
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
-        raise ScenarioError(file, line, "", f"not valid YAML: {getattr(exc, 'problem', exc)}") from None
-    p = NodeParser(file)
+        raise error(file, line, "", f"not valid YAML: {getattr(exc, 'problem', exc)}") from None
     if root is None:
-        raise ScenarioError(file, 1, "", "empty file; expected a scenario mapping")
+        raise error(file, 1, "", f"empty file; expected {expected}")
+    return root
+
+
+def parse_scenario(text: str, file: str = "<string>") -> Scenario:
+    """Parse and validate scenario YAML ``text``; ``file`` names it in error messages."""
+    root = compose_yaml(text, file, "a scenario mapping")
+    p = NodeParser(file)
     top = p.mapping(root, "", _TOP_KEYS)
 
     name = p.string(top["name"][1], "name")

@@ -68,7 +68,7 @@ from ..errors import GenerateError, ScenarioError, ScenarioNotFoundError, Simcro
 from ..generate import parse_seeds
 from ..randomize import SPACING_LIMITS, Variation, apply_variation
 from ..scenario import Scenario, open_scenario
-from ..scenario.parse import NodeParser
+from ..scenario.parse import NodeParser, compose_yaml
 from ..sensors.config import PRESETS, DetectorNoise, SensorConfig, TrackerNoise, VisibilityConfig
 
 __all__ = [
@@ -471,13 +471,7 @@ def parse_plan(text: str, file: str = "<string>") -> StressPlan:
     Raises:
         PlanError: ``FILE:LINE: key.path: message`` (see the module docstring).
     """
-    try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise PlanError(file, mark.line + 1 if mark is not None else None, "", f"not valid YAML: {getattr(exc, 'problem', exc)}") from None
-    if root is None:
-        raise PlanError(file, 1, "", "empty file; expected a stress plan mapping")
+    root = compose_yaml(text, file, "a stress plan mapping", PlanError)
     p = _PlanParser(file)
     top = p.mapping(root, "", _TOP_KEYS)
     name = p.string(top["name"][1], "name")
