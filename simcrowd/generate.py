@@ -70,9 +70,21 @@ WINDOWS_CHOICES = {"world": ("world",), "camera": ("camera",), "both": ("world",
 """``--windows`` values and the kinds of windows files each writes."""
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``"0-3,7,10-11"`` -> ``[0, 1, 2, 3, 7, 10, 11]`` (sorted, unique, non-negative)."""
-    seeds: set[int] = set()
+#: The most sequences one ``--seeds`` may name: 10^5 sequences of 120 s take weeks on one
+#: machine, and a range of 10^11 (a typo) used to fill 24 GB with its job list before any
+#: message; a larger request belongs to several runs.
+MAX_SEEDS = 100_000
+
+
+def parse_seeds(text: str, limit: int = MAX_SEEDS) -> list[int]:
+    """``"0-3,7,10-11"`` -> ``[0, 1, 2, 3, 7, 10, 11]`` (sorted, unique, non-negative).
+
+    Raises:
+        GenerateError: a malformed part, a range ending before it starts, or more than
+            ``limit`` seeds in all (counted before any list is built).
+    """
+    ranges: list[tuple[int, int]] = []
+    total = 0
     for part in str(text).split(","):
         part = part.strip()
         m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
@@ -82,8 +94,12 @@ def parse_seeds(text: str) -> list[int]:
         hi = int(m.group(2)) if m.group(2) is not None else lo
         if hi < lo:
             raise GenerateError(f"--seeds: range {part!r} ends before it starts")
-        seeds.update(range(lo, hi + 1))
-    return sorted(seeds)
+        total += hi - lo + 1
+        if total > limit:
+            raise GenerateError(f"--seeds {text}: names more than {limit:,} sequences; generate at most {limit:,} "
+                                "per run (split the range over several runs)")
+        ranges.append((lo, hi))
+    return sorted({s for lo, hi in ranges for s in range(lo, hi + 1)})
 
 
 @dataclass(frozen=True)

@@ -67,6 +67,19 @@ def test_parse_seeds():
     for bad in ("a", "3-1", "-1", "1-"):
         with pytest.raises(GenerateError, match="--seeds"):
             parse_seeds(bad)
+    assert len(parse_seeds("0-99999")) == 100_000
+    # a range of 10^11 seeds is refused at once, before any list is built
+    with pytest.raises(GenerateError, match="more than 100,000 sequences"):
+        parse_seeds("0-99999999999")
+    with pytest.raises(GenerateError, match="more than 10 sequences"):
+        parse_seeds("0-5,10-14", limit=10)
+
+
+def test_generate_refuses_a_huge_seed_range_with_exit_2(capsys):
+    from simcrowd.cli import main
+
+    assert main(["generate", "campus", "--seeds", "0-99999999999", "--duration", "2", "--out", "/nonexistent-never-made"]) == 2
+    assert "more than 100,000 sequences" in capsys.readouterr().err
 
 
 def test_sensor_section_is_part_of_the_scenario_and_noise_replaces_its_preset(scenario):
