@@ -39,6 +39,9 @@ def _pick(frames: list, args, fps: float) -> tuple[list[int], float]:
     if args.out.lower().endswith(".png"):
         if args.time is None:
             return [len(frames) - 1], fps
+        first, last = frames[0].time, frames[-1].time
+        if not first - 0.5 / fps <= args.time <= last + 0.5 / fps:
+            raise SimcrowdError(f"--time {args.time:g}: outside the frames drawn ({first:g} to {last:g} s)")
         return [min(range(len(frames)), key=lambda i: abs(frames[i].time - args.time))], fps
     step = max(1, int(round(fps / args.gif_fps)))
     chosen = [i for i, f in enumerate(frames) if f.time >= args.start - 1e-9][::step]
@@ -84,6 +87,9 @@ def run(args) -> int:
         scenario = open_scenario(args.source)
         if not args.duration > 0:
             raise SimcrowdError(f"--duration: expected a positive number of seconds, got {args.duration}")
+        for name, t in (("--time", args.time), ("--start", args.start)):
+            if t is not None and not 0 <= t <= args.duration:
+                raise SimcrowdError(f"{name} {t:g}: outside the {args.duration:g} s simulated (--duration)")
         if args.camera:
             # Sense every frame (the tracker's ids and gaps depend on the history), draw the chosen.
             sensed = simulate_and_sense(scenario, args.seed, args.duration, noise=args.noise)

@@ -97,3 +97,17 @@ def test_commands_take_a_scenario_name_and_list_the_shipped_ones_for_an_unknown_
         err = capsys.readouterr().err.strip()
         assert err.count("\n") == 0 and "did you mean 'campus'?" in err and "shipped scenarios: bottleneck, cafe, campus" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_render_time_outside_the_frames_is_an_error_before_drawing(tmp_path, capsys):
+    out = tmp_path / "view.png"
+    # a scenario: checked against --duration before anything is simulated
+    assert main(["render", "plaza", "--duration", "4", "--time", "500", "--out", str(out)]) == 2
+    assert "--time 500: outside the 4 s simulated" in capsys.readouterr().err
+    run = tmp_path / "run"
+    assert main(["run", "plaza", "--duration", "3", "--out", str(run), "--no-progress"]) == 0
+    # a run folder: checked against its frames (it used to draw the last frame silently)
+    assert main(["render", str(run), "--time", "50", "--out", str(out)]) == 2
+    assert "outside the frames drawn (0 to 3 s)" in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["render", str(run), "--time", "2", "--out", str(out)]) == 0 and out.is_file()
