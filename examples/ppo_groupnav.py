@@ -29,6 +29,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=50_000, help="training environment steps (default 50000)")
     parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     parser.add_argument("--n-steps", type=int, default=512, help="PPO rollout length per update (default 512)")
+    parser.add_argument("--progress", type=float, default=1.0,
+                        help="reward per meter of progress toward the goal (potential-based shaping, as CrowdNav++; "
+                             "0 = CrowdNav's sparse reward) (default 1)")
     parser.add_argument("--out", required=True, help="output folder (model.zip, eval.json)")
     parser.add_argument("--eval-episodes", type=int, default=20, help="nav-eval episodes per policy (default 20)")
     parser.add_argument("--no-eval", action="store_true", help="train and save only")
@@ -46,7 +49,10 @@ def main(argv: list[str] | None = None) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    env = gymnasium.make("simcrowd/GroupNav-v0", scenario=args.scenario, observation="ground_truth", robot="holonomic")
+    from simcrowd.nav.rewards import RewardConfig
+
+    env = gymnasium.make("simcrowd/GroupNav-v0", scenario=args.scenario, observation="ground_truth", robot="holonomic",
+                         reward=RewardConfig(progress=args.progress))
     env.reset(seed=args.seed)
     model = PPO("MultiInputPolicy", env, n_steps=min(args.n_steps, max(args.steps, 2)),
                 batch_size=min(64, args.n_steps),
@@ -61,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from simcrowd.cli import main as simcrowd_main
 
-    return simcrowd_main(["nav-eval", "--policy", "straight", "--policy", "group-sf", "--policy", "mpc",
+    return simcrowd_main(["nav-eval", "--policy", "random", "--policy", "straight", "--policy", "group-sf", "--policy", "mpc",
                           "--policy", f"sb3:{path}", "--scenario", args.scenario, "--episodes", str(args.eval_episodes),
                           "--seed", "1000", "--json", str(out / "eval.json")])
 
