@@ -43,6 +43,15 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(json_path, "--json")
     if args.toolkit_dir:
         check_output_folder(args.toolkit_dir, "--toolkit-dir")
+    if spec.kind == "jrdb":
+        from ..datasets.jrdb import missing_sequences
+
+        missing, listed = missing_sequences(spec.path)
+        if missing:
+            shown = ", ".join(missing[:3]) + (", ..." if len(missing) > 3 else "")
+            print(f"groupdet eval: warning: {spec.path} holds {listed - len(missing)} of the {listed} sequences its "
+                  f"manifest.json lists (missing: {shown}); an interrupted generation? Rerun it to finish, or the "
+                  "scores cover only what is there", file=sys.stderr)
     samples = load_samples(spec, box_source=args.boxes, progress=progress)
     report = evaluate(samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model)
     print(report.format_table())

@@ -65,6 +65,7 @@ from ..fileio import atomic_write_text
 from ..tracks import BOX_SOURCES, KeyFrameBoxes, Sample, TrackWindow, canonical_labels
 
 __all__ = [
+    "missing_sequences",
     "IMAGE_SIZE",
     "FPS",
     "OCCLUSION_TAGS",
@@ -623,6 +624,35 @@ def _label_files(split_dir: Path) -> dict[str, Path]:
             for f in d.glob("*.json"):
                 found[f.stem] = f
     return found
+
+
+def missing_sequences(root: str | Path) -> tuple[list[str], int]:
+    """The sequences a dataset's ``manifest.json`` lists (``{"sequences": [{"name": ...}]}``,
+    what ``simcrowd generate`` writes before it starts) that have no label file in ``root``:
+    an interrupted generation. ``([], 0)`` when there is no such manifest.
+
+    Returns:
+        ``(missing names in the manifest's order, number of sequences it lists)``.
+
+    Raises:
+        DataError: the manifest is not valid JSON or its ``sequences`` entry is malformed.
+    """
+    root = Path(root)
+    path = root / "manifest.json"
+    if not path.is_file():
+        return [], 0
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DataError(f"{path}: not valid JSON ({exc})") from None
+    listed = manifest.get("sequences") if isinstance(manifest, dict) else None
+    if listed is None:
+        return [], 0
+    if not isinstance(listed, list) or not all(isinstance(e, dict) and isinstance(e.get("name"), str) for e in listed):
+        raise DataError(f"{path}: sequences: expected a list of {{\"name\": ...}} entries")
+    have = {name for d in ([root] if (root / "labels").is_dir() else [root / n for n in SPLIT_DIRS.values()])
+            if d.is_dir() for name in _label_files(d)}
+    return [e["name"] for e in listed if e["name"] not in have], len(listed)
 
 
 def jrdb_sequences(root: str | Path, split: str = "all") -> list[tuple[str, Path, Path]]:

@@ -327,3 +327,23 @@ def test_label_detections_and_builder_errors():
     # Boxes without area are absent, not an error.
     flat = BoxRows(frame=[15, 15], ids=[1, 2], boxes=np.array([[0, 0, 0, 1], [0, 0, 1, 1]], float))
     assert window_samples("f", flat, last_frame=15)[0].window.person_ids.tolist() == [2]
+
+
+def test_missing_sequences_of_an_interrupted_generation(tmp_path, capsys):
+    from groupdet.cli import main
+    from groupdet.datasets.jrdb import missing_sequences
+
+    labels = tmp_path / "labels" / "labels_2d_stitched"
+    labels.mkdir(parents=True)
+    frames = {f"{f:06d}.jpg": [person(1, [10, 10, 20, 40], 1), person(2, [30, 10, 20, 40], 1)] for f in range(0, 31)}
+    for name in ("a", "c"):
+        (labels / f"{name}.json").write_text(json.dumps({"labels": frames}))
+    assert missing_sequences(tmp_path) == ([], 0)  # no manifest: nothing to compare with
+    (tmp_path / "manifest.json").write_text(json.dumps({"sequences": [{"name": n} for n in ("a", "b", "c", "d")]}))
+    assert missing_sequences(tmp_path) == (["b", "d"], 4)
+    assert main(["eval", "--data", f"jrdb:{tmp_path}", "--model", "baseline:giou", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "holds 2 of the 4 sequences its manifest.json lists (missing: b, d)" in err
+    (tmp_path / "manifest.json").write_text(json.dumps({"sequences": "a"}))
+    with pytest.raises(DataError, match="manifest.json: sequences: expected a list"):
+        missing_sequences(tmp_path)
