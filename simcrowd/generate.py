@@ -212,15 +212,22 @@ def _run_local(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]
     if method == "forkserver":
         # Workers fork from a server that has imported the simulator and sensors once.
         ctx.set_forkserver_preload(["simcrowd.generate", "simcrowd.simulation"])
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = [pool.submit(run_job, job) for job in jobs]
-        try:
-            for fut in as_completed(futures):
-                on_done(fut.result())
-        except BaseException:
-            for fut in futures:
-                fut.cancel()
-            raise
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    futures = [pool.submit(run_job, job) for job in jobs]
+    try:
+        for fut in as_completed(futures):
+            on_done(fut.result())
+    except BaseException:
+        # Ctrl-C (or a failed job): stop now. Finished sequences are on disk (each file is
+        # written atomically); the ones running are abandoned (their temporary files are
+        # removed by the next run, which redoes them); nothing else starts.
+        for fut in futures:
+            fut.cancel()
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
 
 
 def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) -> None:
