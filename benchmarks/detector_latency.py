@@ -1,13 +1,17 @@
-"""Detector latency per key frame, end to end, next to the authors' inference style.
+"""Detector latency per key frame, whole pipeline against whole pipeline.
 
-For n = 5, 20, 50, 200 people (synthetic groups walking, 15-frame windows in meters):
+For n = 5, 20, 50, 200 people (synthetic groups walking, 15-frame windows in meters), the
+median time from a track window to its groups:
 
 - ours: ``Detector.predict(window)``: track distance + network (``torch.inference_mode``,
-  1 thread) + spectral clustering with k from the model;
-- reference: scikit-learn ``SpectralClustering(k, affinity="precomputed", n_init=100)`` on
-  the same affinity and k (at least 2, which scikit-learn requires) (what the authors' released inference runs per key frame, on top
-  of the network);
-- ratio = reference / ours (how many times faster ours is).
+  1 thread, the fast inference path) + our spectral clustering with k from the model;
+- ref, the authors' pipeline as released: track distance + the paper-size network (5 layers
+  x 8 heads, width 104, the plain dense forward under ``torch.no_grad``) + scikit-learn
+  ``SpectralClustering(k, affinity="precomputed", n_init=100)`` on its affinity (their
+  clustering call; k at least 2, which scikit-learn requires);
+- alt, a fast off-the-shelf alternative: our pipeline with scikit-learn's spectral clustering
+  (``n_init=1``) in place of ours, on the same affinity and k;
+- ratio = ref / ours (how many times faster ours is), alt_ratio = alt / ours.
 
 Then batched throughput (``predict_many`` over 1,000 windows of ~20 people) and, unless
 ``--no-train``, one training epoch over 1,400 windows of ~20 people.
@@ -36,7 +40,7 @@ import torch  # noqa: E402
 
 from groupdet.fileio import atomic_write_text
 from groupdet.detector import Detector, choose_k, load_detector, pretrained_path  # noqa: E402
-from groupdet.nn import DetectorConfig, GroupDetectorNet  # noqa: E402
+from groupdet.nn import DetectorConfig, GroupDetectorNet, window_features  # noqa: E402
 from groupdet.nn.synthetic import random_walk_window, random_walk_windows  # noqa: E402
 
 SIZES = (5, 20, 50, 200)
@@ -75,22 +79,40 @@ def main(argv: list[str] | None = None) -> int:
 
     rng = np.random.default_rng(0)
     rows = []
-    print(f"model: {args.model} ({det.net.num_parameters():,} parameters, k from {det.k_mode})")
-    print(f"{'n':>5} {'ours ms':>10} {'sklearn ms':>11} {'ratio':>7}")
+    torch.manual_seed(0)
+    paper = GroupDetectorNet(DetectorConfig()).eval()  # the paper's size, as released (timing only)
+    print(f"model: {args.model} ({det.net.num_parameters():,} parameters, k from {det.k_mode}); "
+          f"authors' pipeline: paper-size network ({paper.num_parameters():,} parameters) + scikit-learn n_init=100")
+    print(f"{'n':>5} {'ours ms':>10} {'authors ms':>11} {'ratio':>7} {'sklearn n_init=1 ms':>20} {'ratio':>7}")
     for n in SIZES:
         window = random_walk_window(rng, n, area=max(20.0, 2.0 * np.sqrt(n)))
-        ours = _median_ms(lambda: det.predict(window), args.repeats if n < 200 else max(5, args.repeats // 3))
-        ref = None
+        reps = args.repeats if n < 200 else max(5, args.repeats // 3)
+        ours = _median_ms(lambda: det.predict(window), reps)
+        ref = alt = None
         if SpectralClustering is not None:
-            (aff, count), = det.forward_windows([window])
-            # the model's k; scikit-learn needs k >= 2
-            k = max(2, choose_k(aff, count, det.k_mode))
-            sc = SpectralClustering(n_clusters=k, affinity="precomputed", n_init=100, random_state=0)
-            ref = _median_ms(lambda: sc.fit(aff.astype(np.float64)), max(3, args.repeats // 5))
-        ratio = None if ref is None else ref / ours
-        rows.append({"n": n, "ms_median": ours, "ref_ms_median": ref, "ratio": ratio})
-        print(f"{n:>5} {ours:>10.2f} {'-' if ref is None else f'{ref:.2f}':>11} {'-' if ratio is None else f'{ratio:.1f}x':>7}")
+            def authors() -> None:
+                x, d = window_features(window, paper.config)
+                with torch.no_grad():
+                    out = paper.forward_reference(torch.from_numpy(x)[None], torch.from_numpy(d)[None],
+                                                  torch.ones(1, window.n, dtype=torch.bool))
+                aff = torch.sigmoid(out.logits[0]).numpy().astype(np.float64)
+                aff = (aff + aff.T) / 2
+                k = max(2, min(window.n, int(round(float(out.count[0])))))
+                SpectralClustering(n_clusters=k, affinity="precomputed", n_init=100, random_state=0).fit(aff)
 
+            def off_the_shelf() -> None:
+                (aff, count), = det.forward_windows([window])
+                k = max(2, choose_k(aff, count, det.k_mode) if det.k_mode != "linkage" else 2)
+                SpectralClustering(n_clusters=k, affinity="precomputed", n_init=1, random_state=0).fit(aff.astype(np.float64))
+
+            ref = _median_ms(authors, max(3, reps // 5))
+            alt = _median_ms(off_the_shelf, reps)
+        ratio = None if ref is None else ref / ours
+        alt_ratio = None if alt is None else alt / ours
+        rows.append({"n": n, "ms_median": ours, "ref_ms_median": ref, "ratio": ratio,
+                     "alt_ms_median": alt, "alt_ratio": alt_ratio})
+        fmt = lambda v, suffix="": "-" if v is None else f"{v:.2f}{suffix}"  # noqa: E731
+        print(f"{n:>5} {ours:>10.2f} {fmt(ref):>11} {fmt(ratio, 'x'):>7} {fmt(alt):>20} {fmt(alt_ratio, 'x'):>7}")
     windows = random_walk_windows(np.random.default_rng(1), 1000, (15, 25))
     det.predict_many(windows[:50])
     t0 = time.perf_counter()
