@@ -182,20 +182,39 @@ def window_features(window: TrackWindow, config: DetectorConfig, distance: np.nd
     n = window.n
     boxes = _filled_boxes(window) if n else window.boxes.copy()
     present = window.present
-    if config.node_input == "motion" or config.pair_features:
-        x, d = _invariant_features(window, config, boxes, distance)
-        return x, d
-    if config.no_motion:
+    d = _distance_input(window, config, distance)
+    view = window
+    if config.no_motion:  # the key frame only
         boxes, present = boxes[:, -1:], present[:, -1:]
-        if n:
-            wrap_width = window.image_size[0] if window.wrap else None
-            g = pairwise_giou(window.boxes[:, -1:], wrap_width)[0]
-            d = np.clip((1.0 - g) * 0.5, 0.0, 1.0).astype(np.float32)
-            np.fill_diagonal(d, 0.0)
-        else:
-            d = np.zeros((0, 0), np.float32)
+        view = replace(window, boxes=window.boxes[:, -1:], present=present, scores=window.scores[:, -1:],
+                       frames=window.frames[-1:])
+    if config.node_input == "motion":
+        x = motion_features(view, boxes)
     else:
-        d = track_distance(window) if distance is None else np.asarray(distance, np.float32)
+        x = _box_input(window, config, boxes, present)
+    if config.pair_features:
+        d = np.ascontiguousarray(np.concatenate([d[..., None], pair_features(view)], axis=-1), np.float32)
+    return np.ascontiguousarray(x, np.float32), d
+
+
+def _distance_input(window: TrackWindow, config: DetectorConfig, distance: np.ndarray | None) -> np.ndarray:
+    """``float32[n, n]``: the track distance D, or with ``no_motion`` the key-frame distance
+    ``(1 - GIoU) / 2``."""
+    if not config.no_motion:
+        return track_distance(window) if distance is None else np.asarray(distance, np.float32)
+    if not window.n:
+        return np.zeros((0, 0), np.float32)
+    wrap_width = window.image_size[0] if window.wrap else None
+    g = pairwise_giou(window.boxes[:, -1:], wrap_width)[0]
+    d = np.clip((1.0 - g) * 0.5, 0.0, 1.0).astype(np.float32)
+    np.fill_diagonal(d, 0.0)
+    return d
+
+
+def _box_input(window: TrackWindow, config: DetectorConfig, boxes: np.ndarray, present: np.ndarray) -> np.ndarray:
+    """``float32[n, T', 5]`` (:data:`NODE_FEATURES`): the filled ``boxes`` normalized (see the
+    module docstring) and the presence flag."""
+    n = window.n
     boxes = boxes.astype(np.float32, copy=True)
     if window.units == "pixels":
         w, h = window.image_size
@@ -211,27 +230,7 @@ def window_features(window: TrackWindow, config: DetectorConfig, distance: np.nd
             c = np.array([(kb[:, 0] + kb[:, 2]).mean() / 2, (kb[:, 1] + kb[:, 3]).mean() / 2], np.float32)
             boxes -= np.concatenate([c, c])
         boxes /= np.float32(config.meter_scale)
-    x = np.concatenate([boxes, present[..., None].astype(np.float32)], axis=-1)
-    return np.ascontiguousarray(x, np.float32), d
-
-
-def _invariant_features(
-    window: TrackWindow, config: DetectorConfig, boxes: np.ndarray, distance: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`window_features` with either option of the module docstring on: the paper's
-    input is built first (boxes, D; the key frame only with ``no_motion``), then the
-    options replace the node input and extend the edge input."""
-    x, d = window_features(window, replace(config, node_input="boxes", pair_features=False), distance)
-    view, view_boxes = window, boxes
-    if config.no_motion:
-        view = replace(window, boxes=window.boxes[:, -1:], present=window.present[:, -1:],
-                       scores=window.scores[:, -1:], frames=window.frames[-1:])
-        view_boxes = boxes[:, -1:]
-    if config.node_input == "motion":
-        x = motion_features(view, view_boxes)
-    if config.pair_features:
-        d = np.concatenate([d[..., None], pair_features(view)], axis=-1)
-    return np.ascontiguousarray(x, np.float32), np.ascontiguousarray(d, np.float32)
+    return np.concatenate([boxes, present[..., None].astype(np.float32)], axis=-1)
 
 
 def group_targets(window: TrackWindow) -> np.ndarray:
