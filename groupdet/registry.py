@@ -112,23 +112,27 @@ class _WithPredictMany:
 def _import_module(spec: str, module: str):
     """Import ``module``; the working directory is tried too when it is not on ``sys.path``
     (as for an installed console script), so ``mygroups:Mine`` finds ``./mygroups.py``."""
-    try:
-        return importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        missing = exc.name or ""
-        if not (module == missing or module.startswith(missing + ".")):
-            raise SpecError(f"model spec {spec!r}: importing module {module!r} failed: {exc}") from None
-    cwd = os.getcwd()
-    if cwd not in sys.path and "" not in sys.path:
-        sys.path.append(cwd)
+    def attempt():
+        """The module, or None when it is the module itself that is not found (a module it
+        imports that is missing is the user's import error, reported as such)."""
         try:
             return importlib.import_module(module)
         except ModuleNotFoundError as exc:
             missing = exc.name or ""
             if not (module == missing or module.startswith(missing + ".")):
                 raise SpecError(f"model spec {spec!r}: importing module {module!r} failed: {exc}") from None
+            return None
+
+    found = attempt()
+    cwd = os.getcwd()
+    if found is None and cwd not in sys.path and "" not in sys.path:
+        sys.path.append(cwd)
+        try:
+            found = attempt()
         finally:
             sys.path.remove(cwd)
+    if found is not None:
+        return found
     raise SpecError(
         f"model spec {spec!r}: no module named {module!r} (a MODULE:CLASS spec needs a module that Python can "
         f"import: installed, on PYTHONPATH or in the working directory)"
