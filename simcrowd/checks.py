@@ -74,7 +74,7 @@ from groupdet.errors import did_you_mean
 from .errors import ScenarioError, SimcrowdError
 from .scenario import Scenario, open_scenario, parse_scenario
 from .scenario.catalog import SCENARIOS_DIR
-from .scenario.parse import NodeParser, compose_yaml, plain_value
+from .scenario.parse import NodeParser, compose_yaml, plain_value, read_text
 from .sensors.config import PRESETS
 
 __all__ = [
@@ -456,11 +456,7 @@ def load_suite(spec: str | Path) -> CheckSuite:
         CheckSuiteError: not UTF-8, not YAML, or not a valid suite.
     """
     path = resolve_suite(spec)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise CheckSuiteError(str(path), None, "", f"not UTF-8 text ({exc.reason})") from None
-    return parse_suite(text, str(path))
+    return parse_suite(read_text(path, CheckSuiteError), str(path))
 
 
 # ----------------------------------------------------------------------------- running

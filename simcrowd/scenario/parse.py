@@ -293,6 +293,18 @@ def compose_yaml(text: str, file: str, expected: str, error: type[ScenarioError]
     return root
 
 
+def read_text(path: str | Path, error: type[ScenarioError] = ScenarioError) -> str:
+    """The UTF-8 text of a strictly validated file (scenario, check suite, stress plan).
+
+    Raises:
+        FileNotFoundError: no such file; ``error`` (a :class:`ScenarioError`): not UTF-8.
+    """
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(str(path), None, "", f"not UTF-8 text ({exc.reason})") from None
+
+
 def parse_scenario(text: str, file: str = "<string>") -> Scenario:
     """Parse and validate scenario YAML ``text``; ``file`` names it in error messages."""
     root = compose_yaml(text, file, "a scenario mapping")
@@ -511,9 +523,4 @@ def load_scenario(path: str | Path) -> Scenario:
         FileNotFoundError: no such file; :class:`~simcrowd.errors.ScenarioError`: not
             UTF-8 text, not valid YAML, or not a valid scenario.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(str(path), None, "", f"not UTF-8 text ({exc.reason})") from None
-    return parse_scenario(text, str(path))
+    return parse_scenario(read_text(path), str(path))

@@ -68,7 +68,7 @@ from ..errors import GenerateError, ScenarioError, ScenarioNotFoundError, Simcro
 from ..generate import parse_seeds
 from ..randomize import SPACING_LIMITS, Variation, apply_variation
 from ..scenario import Scenario, open_scenario
-from ..scenario.parse import NodeParser, compose_yaml
+from ..scenario.parse import NodeParser, compose_yaml, read_text
 from ..sensors.config import PRESETS, DetectorNoise, SensorConfig, TrackerNoise, VisibilityConfig
 
 __all__ = [
@@ -500,12 +500,7 @@ def load_plan(path: str | Path) -> StressPlan:
     Raises:
         FileNotFoundError: no such file; :class:`PlanError`: not UTF-8, not YAML, not a plan.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise PlanError(str(path), None, "", f"not UTF-8 text ({exc.reason})") from None
-    return parse_plan(text, str(path))
+    return parse_plan(read_text(path, PlanError), str(path))
 
 
 def available_plans(folder: str | Path | None = None) -> dict[str, Path]:
