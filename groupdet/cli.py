@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 
 from . import __version__
-from .commandline import dispatch
+from .commandline import PATH_ERRORS, dispatch
 from .errors import GroupdetError
 
 # name -> (module, one-line help)
@@ -28,7 +28,7 @@ DESCRIPTION = "groupdet: trajectory-based social group detection (train, evaluat
 
 #: Errors of the user's input or environment (not bugs): one line and exit code 2, as for
 #: argparse's own usage errors and as ``simcrowd`` does.
-USER_ERRORS = (GroupdetError, FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
+USER_ERRORS = (GroupdetError, *PATH_ERRORS)
 
 
 def _error_code(exc: BaseException) -> int | None:

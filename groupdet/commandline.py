@@ -15,7 +15,11 @@ import os
 import sys
 from typing import Callable, Mapping, Sequence
 
-__all__ = ["dispatch"]
+__all__ = ["dispatch", "PATH_ERRORS"]
+
+#: Errors about the user's files and folders (a missing input, an output path in the way):
+#: input errors like any other, reported on one line by both command lines.
+PATH_ERRORS = (FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
 
 
 class _DefaultsFormatter(argparse.HelpFormatter):

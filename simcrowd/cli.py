@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sys
 
-from groupdet.commandline import dispatch
+from groupdet.commandline import PATH_ERRORS, dispatch
 from groupdet.errors import ConfigError, GroupdetError
 
 from . import __version__
@@ -34,8 +34,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
 DESCRIPTION = "simcrowd: crowds with social groups, what a robot's sensors see of them, and tests of group detectors"
 
 #: Errors of the user's input or environment (not bugs): one line and exit code 2.
-USER_ERRORS = (SimcrowdError, ConfigError, GroupdetError, FileNotFoundError, FileExistsError, IsADirectoryError,
-               NotADirectoryError, PermissionError)
+USER_ERRORS = (SimcrowdError, ConfigError, GroupdetError, *PATH_ERRORS)
 
 
 def _error_code(exc: BaseException) -> int | None:
