@@ -169,6 +169,10 @@ def test_table_puts_windows_with_a_labelled_group_first():
     assert d["group_match"]["2/3"]["recall"] == 0.75  # the lone pair adds a free R = 1
     assert (first_r, all_r) == (0.5, 0.75)
     assert list(d)[:6] == ["data", "model", "key_frames", "windows", "people", "with_groups"]
+    # AP in percent as in every command, and the empty bins' dash explained
+    ap_line = next(line for line in rep.format_table().splitlines() if line.startswith("JRDB-Act AP (%)"))
+    assert f"mAP {100 * d['jrdb']['mAP']:.1f}" in ap_line and "G3 -" in ap_line
+    assert rep.format_table().splitlines()[-1].startswith("-: no ground-truth person in a group of that size")
 
 
 def test_evaluate_detections_matches_people_first():
