@@ -19,7 +19,14 @@ scores the predictions two ways:
   "everyone alone" scores P = R = 1, so they dilute differences between methods; the score
   on all windows comes second (``docs/metrics.md``).
 * **JRDB-Act AP** (:func:`groupdet.metrics.jrdb_group_ap`): the window's key-frame boxes
-  with the predicted group ids and per-person scores as detections, against ``sample.gt``.
+  with the predicted group ids and per-person scores as detections, against ``sample.gt``,
+  scored on the JRDB toolkit's files of the run (:mod:`groupdet.datasets.toolkit`): both
+  sides are formatted as ``gt_group.txt`` / ``det_group.txt`` rows and read back, and the
+  AP is computed on what was read. It therefore sees what the toolkit sees: the labels'
+  own group ids (``cluster_ids``, JRDB ``cluster_ID``; the group assignment breaks ties by
+  id), boxes and scores with the digits written, x clipped to the panorama, degenerate
+  rows dropped; ``--toolkit-dir`` writes that same text, so ``groupdet jrdb-eval`` on the
+  files gives the same figures, digit for digit.
 
 **Timing**: ``ms_per_window`` is the median wall time of ``grouper.predict(window)`` over
 the windows (one call per window, as a robot would run it per key frame; data loading and
@@ -36,6 +43,7 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from .datasets.toolkit import ToolkitFiles, format_rows, panorama_width, sequence_ids
 from .tracks import BOX_SOURCES, KeyFrameBoxes, Sample, key_frame_boxes
 from .metrics import GroupingScores, box_iou, jrdb_group_ap
 from .grouper import GroupPrediction, Grouper
@@ -77,8 +85,11 @@ class EvalReport:
         ms_per_window: median milliseconds of one ``predict`` call.
         scored_people: people the grouping scores were computed on (all people for GT
             boxes; the matched annotated people for detections).
-        ground_truth, detections: the key frames scored by the JRDB AP (for the toolkit
-            files); not part of :meth:`as_dict`.
+        ground_truth, detections: the key frames the JRDB AP's files were made from;
+            not part of :meth:`as_dict`.
+        toolkit: the text of the JRDB toolkit's ``gt_group.txt`` and ``det_group.txt`` of
+            the run, the files ``jrdb`` was computed on (``groupdet eval --toolkit-dir``
+            writes them); not part of :meth:`as_dict`.
     """
 
     data: str
@@ -93,6 +104,7 @@ class EvalReport:
     scored_people: int
     ground_truth: tuple[KeyFrameBoxes, ...] = field(default=(), repr=False)
     detections: tuple[KeyFrameBoxes, ...] = field(default=(), repr=False)
+    toolkit: ToolkitFiles = field(default=ToolkitFiles("", ""), repr=False)
 
     def as_dict(self) -> dict:
         """``{"data", "model", "key_frames", "windows", "people", "with_groups": {"windows",
@@ -202,7 +214,10 @@ def evaluate(
 
     Every key frame is run and enters the JRDB AP; key frames with no annotated person are
     not windows for the grouping scores (with nothing to group, they would score a free
-    P = R = 1); windows without a labelled group are left out of ``with_groups``.
+    P = R = 1); windows without a labelled group are left out of ``with_groups``. The JRDB
+    AP is computed on the toolkit files of the run (``EvalReport.toolkit``): ``seq_id`` the
+    index of the sequence in the sorted names of ``samples``, x clipped to the panorama
+    width of wrapping windows.
 
     Args:
         samples: the dataset's key frames (:func:`groupdet.datasets.spec.load_samples`).
@@ -215,9 +230,17 @@ def evaluate(
 
     Returns:
         :class:`EvalReport`.
+
+    Raises:
+        DataError: a ground-truth group id the toolkit files cannot hold (negative), before
+            anything is run.
     """
     check_value(box_source, [Options(*BOX_SOURCES)], "box_source")
     from tqdm.auto import tqdm
+
+    seq_ids = sequence_ids([s.gt.sequence for s in samples] + [s.window.sequence for s in samples])
+    width = panorama_width(s.window for s in samples)
+    gt_rows = format_rows([s.gt for s in samples], seq_ids, "gt", width)  # bad GT ids fail here, before the runs
 
     scores = GroupingScores()
     times: list[float] = []
@@ -244,7 +267,11 @@ def evaluate(
             gi, di = match_detections(sample.gt, w.key_boxes)
             scores.add(pred.labels[di], sample.gt.groups[gi])
             scored += len(gi)
-    jrdb = jrdb_group_ap(gts, dets).as_dict()
+    toolkit = ToolkitFiles(
+        gt="".join(r + "\n" for r in gt_rows),
+        det="".join(r + "\n" for r in format_rows(dets, seq_ids, "det", width)),
+    )
+    jrdb = jrdb_group_ap(*toolkit.frames()).as_dict()
     return EvalReport(
         data=data,
         model=grouper.name if model is None else model,
@@ -258,4 +285,5 @@ def evaluate(
         scored_people=scored,
         ground_truth=tuple(gts),
         detections=tuple(dets),
+        toolkit=toolkit,
     )

@@ -285,6 +285,10 @@ class KeyFrameBoxes:
         groups: ``int64[m]`` group id per box, non-negative.
         scores: ``float32[m]``: box confidence for predictions, 1 for ground truth.
         person_ids: ``int64[m]`` track ids where known (else -1).
+        cluster_ids: ``int64[m]`` the group ids as the dataset's label files hold them
+            (JRDB ``social_group.cluster_ID``), or None where there are none (predictions,
+            datasets without such ids). The JRDB toolkit's files and AP use these ids when
+            given (:mod:`groupdet.datasets.toolkit`), ``groups + 1`` otherwise.
     """
 
     sequence: str
@@ -293,6 +297,7 @@ class KeyFrameBoxes:
     groups: np.ndarray
     scores: np.ndarray
     person_ids: np.ndarray
+    cluster_ids: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -301,13 +306,15 @@ class KeyFrameBoxes:
         groups = np.asarray(self.groups, np.int64).reshape(-1)
         scores = np.asarray(self.scores, np.float32).reshape(-1)
         ids = np.asarray(self.person_ids, np.int64).reshape(-1)
-        for name, arr in (("groups", groups), ("scores", scores), ("person_ids", ids)):
-            if arr.shape[0] != m:
+        cluster = None if self.cluster_ids is None else np.asarray(self.cluster_ids, np.int64).reshape(-1)
+        for name, arr in (("groups", groups), ("scores", scores), ("person_ids", ids), ("cluster_ids", cluster)):
+            if arr is not None and arr.shape[0] != m:
                 raise WindowError(f"KeyFrameBoxes.{name}: expected {m} entries, got {arr.shape[0]}")
         set_(self, "boxes", boxes)
         set_(self, "groups", groups)
         set_(self, "scores", scores)
         set_(self, "person_ids", ids)
+        set_(self, "cluster_ids", cluster)
         set_(self, "key_frame", int(self.key_frame))
 
     @property

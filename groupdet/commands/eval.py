@@ -8,7 +8,8 @@
 scores and the JRDB-Act AP (:mod:`groupdet.evaluate`); ``--json`` writes the same figures
 (written to a temporary file and renamed, so an interrupted run leaves nothing partial);
 ``--toolkit-dir`` also writes the run's ``gt_group.txt`` / ``det_group.txt`` for the JRDB
-toolkit (or ``groupdet jrdb-eval``).
+toolkit (or ``groupdet jrdb-eval``): the files the printed JRDB AP was computed on, so
+scoring them gives the same figures.
 """
 
 from __future__ import annotations
@@ -56,10 +57,7 @@ def run(args: argparse.Namespace) -> int:
     report = evaluate(samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model)
     print(report.format_table())
     if args.toolkit_dir:
-        from ..datasets.toolkit import panorama_width, write_toolkit_files
-
-        width = panorama_width(s.window for s in samples)
-        gt_path, det_path = write_toolkit_files(args.toolkit_dir, report.ground_truth, report.detections, image_width=width)
+        gt_path, det_path = report.toolkit.write(args.toolkit_dir)  # the files the printed AP was computed on
         print(f"wrote {gt_path} and {det_path}", file=sys.stderr)
     if json_path is not None:
         atomic_write_text(json_path, json.dumps(report.as_dict(), indent=2, allow_nan=False) + "\n")

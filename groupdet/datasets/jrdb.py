@@ -852,7 +852,8 @@ def window_samples(
 
     Returns:
         Samples in key-frame order; ``gt`` the key frame's ground truth sorted by person id
-        (xyxy pixels, groups numbered 0, 1, ... in that order, scores 1). With
+        (xyxy pixels, groups numbered 0, 1, ... in that order, scores 1, ``cluster_ids`` the
+        labels' ``groups`` (``cluster_ID``) unchanged). With
         ``box_source="gt"`` the window's people are exactly those.
     """
     if box_source not in BOX_SOURCES:
@@ -883,6 +884,9 @@ def window_samples(
             groups=groups,
             scores=np.ones(gids.size, np.float32),
             person_ids=gids,
+            # The labels' own group ids (cluster_ID) as they are: the official toolkit's
+            # files and AP use them (groupdet.datasets.toolkit).
+            cluster_ids=labels.groups[rows][sel],
         )
         if det_windows is None:
             window = TrackWindow(boxes=B[sel], present=P[sel], person_ids=gids, frames=wf, groups=groups, scores=S[sel], **common)
