@@ -6,6 +6,10 @@ inputs ``x`` float32 ``[1, n, T, 5]``, ``dist`` float32 ``[1, n, n]``, ``mask`` 
 ``affinity`` float32 ``[1, n, n]`` (the sigmoid is included) and ``count`` float32 ``[1]``;
 n and T are dynamic. Spectral clustering stays outside (numpy:
 :func:`groupdet.clustering.spectral_clustering`).
+
+Exporting needs the ``onnx`` package, an optional dependency: ``pip install -e ".[onnx]"``
+(the ``onnx`` extra, which also brings ``onnxruntime`` to run the graph).
+:func:`require_onnx` checks for it, and :func:`export_onnx` calls it first.
 """
 
 from __future__ import annotations
@@ -21,7 +25,10 @@ from .errors import GroupdetError
 from .fileio import atomic_path
 from .nn.model import GroupDetectorNet
 
-__all__ = ["export_onnx", "INPUT_NAMES", "OUTPUT_NAMES"]
+__all__ = ["export_onnx", "require_onnx", "ONNX_INSTALL", "INPUT_NAMES", "OUTPUT_NAMES"]
+
+ONNX_INSTALL = 'pip install -e ".[onnx]"'
+"""The command that installs the ``onnx`` extra (run in the project's folder)."""
 
 INPUT_NAMES = ("x", "dist", "mask")
 OUTPUT_NAMES = ("affinity", "count")
@@ -37,6 +44,17 @@ class _Exported(nn.Module):
         return torch.sigmoid(out.logits), out.count
 
 
+def require_onnx() -> None:
+    """Raise :class:`~groupdet.errors.GroupdetError` naming the ``onnx`` extra if the
+    ``onnx`` package cannot be imported."""
+    try:
+        import onnx  # noqa: F401
+    except ImportError:
+        raise GroupdetError(
+            f"ONNX export needs the onnx package, which is not installed; install the onnx extra: {ONNX_INSTALL} (in the project folder)"
+        ) from None
+
+
 def export_onnx(net: GroupDetectorNet, path: str | os.PathLike, n: int = 6, T: int = 15, opset: int = 17) -> Path:
     """Write ``net`` as ONNX to ``path`` (atomically); returns the path.
 
@@ -45,7 +63,12 @@ def export_onnx(net: GroupDetectorNet, path: str | os.PathLike, n: int = 6, T: i
         path: output file.
         n, T: example sizes used for tracing (the exported graph accepts any).
         opset: ONNX opset.
+
+    Raises:
+        GroupdetError: the ``onnx`` package is missing (:func:`require_onnx`; nothing is
+            written), or the export fails.
     """
+    require_onnx()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     net = net.eval()

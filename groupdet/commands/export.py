@@ -3,6 +3,9 @@
 Example::
 
     groupdet export --model pretrained --onnx detector.onnx
+
+Needs the ``onnx`` extra (``pip install -e ".[onnx]"``); without it the command says so and
+exits with status 2 before loading the model.
 """
 
 from __future__ import annotations
@@ -17,10 +20,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..export import export_onnx
+    from ..export import export_onnx, require_onnx
     from ..fileio import check_output_file
     from ..detector import load_detector
 
+    require_onnx()
     check_output_file(args.onnx, "--onnx")
     det = load_detector(args.model)
     path = export_onnx(det.net, args.onnx, opset=args.opset)
