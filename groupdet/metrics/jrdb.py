@@ -34,10 +34,15 @@ Conventions where the toolkit is silent or accidental (documented choices):
 - **Score ties** keep their input order (stable sorts everywhere): key frames in the
   order of ``det``, boxes in the order of each :class:`KeyFrameBoxes`. The toolkit's order
   among equal scores depends on a heap and an unstable ``argsort``; give real confidences.
-- **Assignment ties.** As in the toolkit, the assignment is solved on a square matrix
-  indexed by the raw group ids (size ``max id + 1``), so the same of several equally good
-  assignments is chosen. For ids >= ``RAW_ID_LIMIT`` the ids are first compressed
-  (order-preserving), which can only change the choice among equally good assignments.
+- **Assignment ties.** As in the toolkit, the assignment is solved on the matrix indexed
+  by the raw group ids (the toolkit's is square, side ``max id + 1``; its all-zero rows
+  above the largest predicted id are left out, which provably changes nothing), so the
+  same of several equally good assignments is chosen. A smaller matrix of the same ids
+  does not choose the same: with the ids compressed, the classes of 2 of 240 key frames
+  of a simulated JRDB-layout set (ids up to about 1200) changed. Only a matrix of more
+  than ``RAW_MATRIX_LIMIT`` entries is solved on compressed (order-preserving) ids, which
+  can change the choice among equally good assignments; with predictions numbered 1..k
+  that takes GT ids in the hundreds of thousands.
 - **Ids of predicted groups without matched members** stay their raw ids, and an FP in
   such a group whose raw id equals a GT group id of the frame takes that GT group's bin
   (the toolkit does this; with ids numbered 1..k on both sides it happens often).
@@ -63,15 +68,16 @@ from ..distance import iou
 from ..errors import DataError
 from ..tracks import KeyFrameBoxes
 
-__all__ = ["BINS", "SINGLE_BIN", "IOU_THRESHOLD", "RAW_ID_LIMIT", "JRDBResult", "jrdb_group_ap", "box_iou", "voc_ap"]
+__all__ = ["BINS", "SINGLE_BIN", "IOU_THRESHOLD", "RAW_MATRIX_LIMIT", "JRDBResult", "jrdb_group_ap", "box_iou", "voc_ap"]
 
 BINS: tuple[str, ...] = ("G1", "G2", "G3", "G4", "G5+")
 """The size bins of toolkit task_3: GT group sizes 1, 2, 3, 4 and 5 or more."""
 SINGLE_BIN: tuple[str, ...] = ("all",)
 """The one bin of toolkit task_2."""
 IOU_THRESHOLD = 0.5
-RAW_ID_LIMIT = 1024
-"""Group ids below this are used as matrix indices directly, as the toolkit does."""
+RAW_MATRIX_LIMIT = 1 << 24
+"""Largest assignment matrix (entries) indexed by the raw group ids, as the toolkit does:
+``(max predicted id + 1) * (max id + 1)`` in a key frame (see ``_map_groups``)."""
 
 _DROPPED = -1
 
@@ -179,14 +185,23 @@ def _valid_rows(frame: KeyFrameBoxes) -> np.ndarray:
 
 def _map_groups(pred_ids: np.ndarray, gt_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Maximum-weight one-to-one assignment of predicted to GT group ids over matched pairs
-    (``int64[k]`` each). Returns the distinct predicted ids and the GT id each maps to."""
+    (``int64[k]`` each). Returns the distinct predicted ids and the GT id each maps to.
+
+    The toolkit solves the square matrix ``w[pred id, gt id]`` of side ``max id + 1``. Its
+    rows above the largest predicted id are all zero, and the solver
+    (:func:`scipy.optimize.linear_sum_assignment`, rows in order) gives such a row the
+    lowest free column without moving any earlier row: a fresh row's reduced costs are
+    ``max(w) - v[j]`` with every dual ``v[j] <= 0`` and ``v[j] = 0`` on the free columns, so
+    a free column is its shortest path at once. Dropping those rows therefore leaves the
+    assignment of the others as the toolkit's (checked against the square matrix in the
+    tests), at a cost of ``(max pred id + 1) (max id + 1)`` entries instead of ``(max id + 1)**2``.
+    """
     upred = np.unique(pred_ids)
     top = int(max(pred_ids.max(), gt_ids.max()))
-    if top < RAW_ID_LIMIT:
-        # The toolkit's square matrix indexed by raw ids: same choice among equal optima.
-        size = top + 1
-        w = np.zeros((size, size), np.int64)
-        np.add.at(w, (pred_ids, gt_ids), 1)
+    rows = int(pred_ids.max()) + 1
+    if rows * (top + 1) <= RAW_MATRIX_LIMIT:
+        w = np.zeros((rows, top + 1), np.float64)  # counts, exact in float64: the solver's own type
+        np.add.at(w, (pred_ids, gt_ids), 1.0)
         _, col = linear_sum_assignment(w.max() - w)
         return upred, col[upred].astype(np.int64)
     union = np.union1d(pred_ids, gt_ids)
