@@ -128,7 +128,8 @@ def format_rows(
         if ids.size and int(ids.min()) < 0:
             what = "cluster_ID" if frame.cluster_ids is not None else "group"
             raise DataError(
-                f"{kind}: key frame {frame.key}: {what} {int(ids.min())}: the toolkit needs non-negative group ids"
+                f"{kind}: sequence {frame.sequence!r}, key frame {frame.key_frame}: {what} {int(ids.min())}: "
+                "the JRDB toolkit needs non-negative group ids"
             )
         if kind == "det" and not np.all(np.isfinite(frame.scores)):
             raise DataError(f"det: key frame {frame.key}: scores must be finite")

@@ -235,3 +235,34 @@ def test_toolkit_files_read_back_the_written_scores_and_boxes(run_eval):
     (frame,) = [f for f in read_toolkit_file(tk / "det_group.txt", "det") if f.key == ("1", 30)]
     np.testing.assert_array_equal(frame.scores, np.float32([0.91244, 0.3, 0.4]))
     np.testing.assert_array_equal(frame.boxes[0], np.float32([3712, 100, 3760, 250]))
+
+
+def test_negative_cluster_id_fails_before_the_run(tmp_path, capsys):
+    root = tmp_path / "root"
+    (root / "labels/labels_2d_stitched").mkdir(parents=True)
+    labels = {"000015.jpg": [label_entry(1, (100, 100, 50, 150), -4), label_entry(2, (300, 100, 50, 150), 1)]}
+    (root / "labels/labels_2d_stitched/s.json").write_text(json.dumps({"labels": labels}))
+    out, tk = tmp_path / "out.json", tmp_path / "tk"
+    args = ["eval", "--data", f"jrdb:{root}", "--model", MODEL, "--json", str(out), "--toolkit-dir", str(tk), "--no-progress"]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "sequence 's', key frame 15: cluster_ID -4" in err, err
+    assert not out.exists() and not tk.exists()
+
+
+def test_negative_cluster_id_is_found_before_any_prediction(tmp_path):
+    from groupdet.errors import DataError
+    from groupdet.evaluate import evaluate
+
+    class MustNotRun:
+        name = "must-not-run"
+
+        def predict(self, window):
+            raise AssertionError("the grouper ran before the ground truth was checked")
+
+    root = tmp_path / "root"
+    (root / "labels/labels_2d_stitched").mkdir(parents=True)
+    labels = {"000015.jpg": [label_entry(1, (100, 100, 50, 150), -4)]}
+    (root / "labels/labels_2d_stitched/s.json").write_text(json.dumps({"labels": labels}))
+    with pytest.raises(DataError, match="cluster_ID -4"):
+        evaluate(load_jrdb(root), MustNotRun(), progress=False)
