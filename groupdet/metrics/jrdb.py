@@ -36,13 +36,13 @@ Conventions where the toolkit is silent or accidental (documented choices):
   among equal scores depends on a heap and an unstable ``argsort``; give real confidences.
 - **Assignment ties.** As in the toolkit, the assignment is solved on the matrix indexed
   by the raw group ids (the toolkit's is square, side ``max id + 1``; its all-zero rows
-  above the largest predicted id are left out, which provably changes nothing), so the
-  same of several equally good assignments is chosen. A smaller matrix of the same ids
+  above the largest predicted id are left out, which changes no choice of the solver: see
+  ``_map_groups``), so the same of several equally good assignments is chosen. A smaller matrix of the same ids
   does not choose the same: with the ids compressed, the classes of 2 of 240 key frames
   of a simulated JRDB-layout set (ids up to about 1200) changed. Only a matrix of more
   than ``RAW_MATRIX_LIMIT`` entries is solved on compressed (order-preserving) ids, which
-  can change the choice among equally good assignments; with predictions numbered 1..k
-  that takes GT ids in the hundreds of thousands.
+  can change the choice among equally good assignments; with ten predicted groups that
+  takes GT ids above 1.5 million.
 - **Ids of predicted groups without matched members** stay their raw ids, and an FP in
   such a group whose raw id equals a GT group id of the frame takes that GT group's bin
   (the toolkit does this; with ids numbered 1..k on both sides it happens often).
