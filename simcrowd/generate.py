@@ -230,17 +230,97 @@ def _run_local(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]
     pool.shutdown(wait=True)
 
 
-def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) -> None:
-    import ray
+def _ray_sequence(job: Job, version: str) -> tuple[str, list[tuple[str, bytes]]]:
+    """One Ray task: make ``job``'s sequence in a temporary folder of the worker's node and
+    return its name and its files as ``(path relative to the output folder, bytes)``, in the
+    order the driver writes them (any file :func:`~simcrowd.dataset.sequence_files` does not
+    list first, then those it lists, the labels file last).
 
-    if not ray.is_initialized():
-        ray.init(num_cpus=workers if os.environ.get("RAY_ADDRESS") is None else None, include_dashboard=False, log_to_driver=False)
-    remote = ray.remote(num_cpus=1)(run_job)
-    pending = [remote.remote(job) for job in jobs]
-    while pending:
-        done, pending = ray.wait(pending, num_returns=1)
-        for ref in done:
-            on_done(ray.get(ref))
+    Raises:
+        GenerateError: the worker's simcrowd is not ``version``, the driver's (the files
+            would not be those of the driver's version).
+    """
+    import tempfile
+
+    if __version__ != version:
+        raise GenerateError(f"a Ray worker has simcrowd {__version__}, the driver {version}: install the same version on every node")
+    with tempfile.TemporaryDirectory(prefix="simcrowd-generate-") as tmp:
+        run_job(replace(job, out=tmp))
+        listed = [p.relative_to(tmp) for p in sequence_files(tmp, job.sequence, job.formats, job.windows)]
+        found = sorted(p.relative_to(tmp) for p in Path(tmp).rglob("*") if p.is_file())
+        order = [p for p in found if p not in listed] + listed
+        return job.sequence, [(p.as_posix(), (Path(tmp) / p).read_bytes()) for p in order]
+
+
+def _write_files(out: str | Path, files: Sequence[tuple[str, bytes]]) -> None:
+    """Write a sequence's files (:func:`_ray_sequence`'s list) under ``out``, one by one,
+    each atomically, in the list's order."""
+    from groupdet.fileio import atomic_path
+
+    for rel, data in files:
+        path = Path(out) / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(path) as tmp:
+            tmp.write_bytes(data)
+
+
+def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) -> None:
+    """The jobs as Ray tasks, at most ``workers`` at once; the driver writes the files.
+
+    Connects to the running Ray of this process, else to the cluster ``RAY_ADDRESS``
+    names, else starts a local one of ``workers`` CPUs (no dashboard, no log lines) and
+    shuts down what it started on the way out. A task returns its sequence's files as
+    bytes (:func:`_ray_sequence`), so the nodes need no shared file system: only the
+    driver's machine sees ``out``. A failed task, or Ctrl-C, cancels the tasks in flight
+    and re-raises at once; the sequences written so far are complete (every file is
+    written atomically, the labels file last) and a rerun makes the rest.
+
+    Raises:
+        the exception a task raised (its worker's traceback chained), as
+        :func:`_run_local` does.
+    """
+    import logging
+
+    import ray
+    from ray.exceptions import RayTaskError
+
+    started = not ray.is_initialized()
+    if started:
+        local = os.environ.get("RAY_ADDRESS") is None
+        ray.init(num_cpus=workers if local else None, include_dashboard=False, log_to_driver=False,
+                 logging_level=logging.WARNING)
+    try:
+        task = ray.remote(num_cpus=1)(_ray_sequence)
+        queue = list(reversed(jobs))
+        out = {}
+        running: list = []
+        try:
+            while queue or running:
+                while queue and len(running) < workers:
+                    job = queue.pop()
+                    ref = task.remote(job, __version__)
+                    out[ref] = job.out
+                    running.append(ref)
+                done, running = ray.wait(running, num_returns=1)
+                for ref in done:
+                    try:
+                        name, files = ray.get(ref)
+                    except RayTaskError as exc:
+                        cause = getattr(exc, "cause", None)
+                        if isinstance(cause, BaseException):
+                            raise cause from exc
+                        raise
+                    _write_files(out.pop(ref), files)
+                    on_done(name)
+        except BaseException:
+            # Ctrl-C or a failed task: nothing more starts; the tasks in flight are told to
+            # stop (their temporary folders go with them) and nothing of theirs is written.
+            for ref in running:
+                ray.cancel(ref)
+            raise
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: str | None, formats, duration, jobs: Sequence[Job],
