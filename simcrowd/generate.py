@@ -271,9 +271,9 @@ def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) 
     names, else starts a local one of ``workers`` CPUs (no dashboard, no log lines) and
     shuts down what it started on the way out. A task returns its sequence's files as
     bytes (:func:`_ray_sequence`), so the nodes need no shared file system: only the
-    driver's machine sees ``out``. A failed task, or Ctrl-C, cancels the tasks in flight
-    and re-raises at once; the sequences written so far are complete (every file is
-    written atomically, the labels file last) and a rerun makes the rest.
+    driver's machine sees ``out``. A failed task, or Ctrl-C, stops the tasks in flight and
+    re-raises at once; the sequences written so far are complete (every file is written
+    atomically, the labels file last) and a rerun makes the rest.
 
     Raises:
         the exception a task raised (its worker's traceback chained), as
@@ -313,10 +313,14 @@ def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) 
                     _write_files(out.pop(ref), files)
                     on_done(name)
         except BaseException:
-            # Ctrl-C or a failed task: nothing more starts; the tasks in flight are told to
-            # stop (their temporary folders go with them) and nothing of theirs is written.
-            for ref in running:
-                ray.cancel(ref)
+            # Ctrl-C or a failed task: nothing more starts and nothing of the tasks in flight
+            # is written. They are stopped: by ray.shutdown below where this call began the
+            # Ray session (ending the job stops its tasks), else cancelled, those not yet
+            # finished only (ray.cancel racing a task's completion can abort the driver).
+            if not started and running:
+                _, unfinished = ray.wait(running, num_returns=len(running), timeout=0)
+                for ref in unfinished:
+                    ray.cancel(ref)
             raise
     finally:
         if started:
