@@ -230,11 +230,36 @@ def _run_local(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]
     pool.shutdown(wait=True)
 
 
+#: The prefix of a Ray task's temporary folder, ``<prefix><pid of the worker>-<random>``.
+_TASK_FOLDER = "simcrowd-generate-"
+
+
+def _remove_folders_of_dead_tasks(tmp: Path) -> None:
+    """Remove the task folders under ``tmp`` whose worker process has gone (a task stopped
+    by Ctrl-C or a failure is killed and leaves its folder behind). POSIX only (elsewhere
+    ``os.kill`` would end the process it asks about)."""
+    import shutil
+
+    if os.name != "posix":
+        return
+    for folder in tmp.glob(f"{_TASK_FOLDER}*-*"):
+        pid = folder.name[len(_TASK_FOLDER):].split("-", 1)[0]
+        if not pid.isdigit() or not folder.is_dir():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(folder, ignore_errors=True)
+        except OSError:
+            pass  # a live process of another user
+
+
 def _ray_sequence(job: Job, version: str) -> tuple[str, list[tuple[str, bytes]]]:
-    """One Ray task: make ``job``'s sequence in a temporary folder of the worker's node and
-    return its name and its files as ``(path relative to the output folder, bytes)``, in the
-    order the driver writes them (any file :func:`~simcrowd.dataset.sequence_files` does not
-    list first, then those it lists, the labels file last).
+    """One Ray task: make ``job``'s sequence in a temporary folder of the worker's node
+    (after removing those of dead tasks) and return its name and its files as ``(path
+    relative to the output folder, bytes)``, in the order the driver writes them (any file
+    :func:`~simcrowd.dataset.sequence_files` does not list first, then those it lists, the
+    labels file last).
 
     Raises:
         GenerateError: the worker's simcrowd is not ``version``, the driver's (the files
@@ -244,7 +269,8 @@ def _ray_sequence(job: Job, version: str) -> tuple[str, list[tuple[str, bytes]]]
 
     if __version__ != version:
         raise GenerateError(f"a Ray worker has simcrowd {__version__}, the driver {version}: install the same version on every node")
-    with tempfile.TemporaryDirectory(prefix="simcrowd-generate-") as tmp:
+    _remove_folders_of_dead_tasks(Path(tempfile.gettempdir()))
+    with tempfile.TemporaryDirectory(prefix=f"{_TASK_FOLDER}{os.getpid()}-") as tmp:
         run_job(replace(job, out=tmp))
         listed = [p.relative_to(tmp) for p in sequence_files(tmp, job.sequence, job.formats, job.windows)]
         found = sorted(p.relative_to(tmp) for p in Path(tmp).rglob("*") if p.is_file())

@@ -163,6 +163,24 @@ def test_a_task_returns_the_files_in_write_order_and_writes_nothing_under_out(tm
         _ray_sequence(job, "0.0.0-other")
 
 
+@pytest.mark.skipif(os.name != "posix", reason="the folders of dead tasks are found by their process ids")
+def test_a_task_removes_the_folders_that_killed_tasks_left_behind(tmp_path, monkeypatch):
+    from simcrowd import __version__
+    from simcrowd.generate import _ray_sequence
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the node's temporary folder
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    dead = tmp_path / f"simcrowd-generate-{int(gone.stdout)}-abc"  # a task killed mid-way
+    (dead / "mot" / "gt").mkdir(parents=True)
+    (dead / "mot" / "gt" / ".campus_0000.txt.x.tmp").write_text("half")
+    live = tmp_path / f"simcrowd-generate-{os.getpid()}-def"  # a task still running
+    live.mkdir()
+    other = tmp_path / "simcrowd-generate-notapid"
+    other.mkdir()
+    _ray_sequence(_jobs(tmp_path / "o", [("mot",)])[0], __version__)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, other.name])  # its own folder removed too
+
+
 def test_a_failed_task_raises_its_error_at_once_and_keeps_the_finished_sequences(ray, tmp_path):
     # The second job fails inside its task (write_sequence refuses the format); with one
     # task at a time the first has finished, the third never starts.
@@ -205,8 +223,10 @@ def _cli(out: Path, seeds: str, env: dict[str, str]) -> subprocess.Popen:
     code = "import sys; from simcrowd.cli import main; sys.exit(main(sys.argv[1:]))"
     args = ["generate", "campus", "--seeds", seeds, "--duration", "4", "--formats", "jrdb", "--backend", "ray",
             "--workers", "2", "--no-progress", "--out", str(out)]
+    # SIGINT as by default in the child even where this process was started ignoring it
+    # (a background job of a shell): Python then raises KeyboardInterrupt on it.
     return subprocess.Popen([sys.executable, "-c", code, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            env=env)
+                            env=env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def _ctrl_c_after_the_first(out: Path, proc: subprocess.Popen) -> list[str]:
