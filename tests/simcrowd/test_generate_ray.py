@@ -122,9 +122,10 @@ def test_ray_gives_the_files_of_the_local_backend_byte_for_byte(ray, tmp_path, r
     assert ray.is_initialized() and _idle(ray)  # a cluster it did not start is left running, idle
 
 
-def test_ray_rerun_skips_finished_sequences_and_completes_the_rest(ray, tmp_path, reference):
+def test_a_ray_rerun_skips_the_finished_sequences_and_completes_the_rest(ray, tmp_path, reference):
+    # Begun with the local backend, completed with Ray: the two write the same files.
     out = tmp_path / "r"
-    assert _generate(out, SEEDS[:2], "ray")["made"] == ["campus_0000", "campus_0001"]
+    assert _generate(out, SEEDS[:2], "local", workers=1)["made"] == ["campus_0000", "campus_0001"]
     (out / "labels/labels_2d_stitched/campus_0001.json").unlink()  # an interrupted sequence
     (out / "mot/gt/.campus_0001.txt.x.tmp").write_text("half")  # and its stale temporary
     before = (out / "mot/gt/campus_0000.txt").stat().st_mtime_ns
