@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import textwrap
+import sys
 from pathlib import Path
 
 import pytest
@@ -143,18 +144,12 @@ def test_other_settings_are_refused(scenario, tmp_path):
         generate([scenario], [0], tmp_path / "full", progress=False)
 
 
-def test_ray_backend_message_or_run(scenario, tmp_path):
-    try:
-        import ray  # noqa: F401
-    except ImportError:
-        with pytest.raises(GenerateError, match=r"pip install -e \.\[ray\]"):
-            generate([scenario], [0], tmp_path / "r", backend="ray", progress=False, formats=("mot",))
-        assert not (tmp_path / "r").exists()
-        return
-    local = generate([scenario], [0], tmp_path / "l", progress=False, formats=("mot",))
-    ray_ = generate([scenario], [0], tmp_path / "r", backend="ray", workers=1, progress=False, formats=("mot",))
-    assert local["made"] == ray_["made"]
-    assert _tree(tmp_path / "l") == _tree(tmp_path / "r")
+def test_ray_backend_without_ray_names_the_extra(scenario, tmp_path, monkeypatch):
+    # Ray itself is tested on a real local cluster in test_generate_ray.py; here it is hidden.
+    monkeypatch.setitem(sys.modules, "ray", None)
+    with pytest.raises(GenerateError, match=r"pip install -e \.\[ray\]"):
+        generate([scenario], [0], tmp_path / "r", backend="ray", progress=False, formats=("mot",))
+    assert not (tmp_path / "r").exists()
 
 
 def test_jobs_carry_the_parsed_scenario_and_sensor_to_the_workers(scenario, tmp_path):
