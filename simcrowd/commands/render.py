@@ -3,7 +3,9 @@
 ``SCENARIO`` is a YAML file or a shipped scenario's name (``campus``); it is simulated first
 (``--seed``, ``--duration``, default 20 s). A run folder (from ``simcrowd run``) has its
 ``states.csv`` drawn. A ``.png`` gets one frame (``--time``, default the last), a ``.gif``
-the frames between ``--start`` and the end, subsampled to ``--gif-fps``.
+the frames between ``--start`` and the end, subsampled to ``--gif-fps``: drawn and written
+one at a time (memory does not grow with their number), with a progress bar on stderr when
+it is a terminal (``--no-progress``: none).
 
 Top-down by default: walls grey, groups in colours. With ``--camera`` the scenario's sensor
 (its ``sensor:`` section; ``--noise PRESET`` replaces the noise preset) senses the frames
@@ -32,6 +34,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--camera", action="store_true", help="draw the camera view with ground-truth and noisy boxes instead of the top-down view")
     parser.add_argument("--noise", choices=sorted(PRESETS), default=None, help="--camera: noise preset (default: the scenario's sensor.noise, else clean)")
     parser.add_argument("--scale", type=float, default=0.4, help="--camera: image scale (default 0.4: the 3760 x 480 panorama at 1504 x 192)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def _pick(frames: list, args, fps: float) -> tuple[list[int], float]:
@@ -55,7 +58,7 @@ def run(args) -> int:
 
     from ..io import read_run
     from ..record import sense_frames, simulate_and_sense
-    from ..render.camera import render_camera_frames, save_frames
+    from ..render.camera import iter_camera_frames, save_frames
     from ..render.topdown import render
     from ..scenario import open_scenario
 
@@ -73,6 +76,7 @@ def run(args) -> int:
         raise SimcrowdError(f"--seed: expected a non-negative integer, got {args.seed}")
     if not args.camera and (args.noise is not None or args.scale != 0.4):
         raise SimcrowdError("--noise and --scale draw the camera view: add --camera")
+    progress = not args.no_progress
     src = Path(args.source)
     rec = None
     if src.is_dir():
@@ -92,25 +96,25 @@ def run(args) -> int:
                 raise SimcrowdError(f"{name} {t:g}: outside the {args.duration:g} s simulated (--duration)")
         if args.camera:
             # Sense every frame (the tracker's ids and gaps depend on the history), draw the chosen.
-            sensed = simulate_and_sense(scenario, args.seed, args.duration, noise=args.noise)
+            sensed = simulate_and_sense(scenario, args.seed, args.duration, noise=args.noise, progress=progress)
             seed, frames, rec = sensed.seed, sensed.states, sensed.recording
         else:
             sim = Simulation(scenario, args.seed)
-            seed, frames = sim.seed, list(sim.frames(args.duration))
+            seed, frames = sim.seed, list(sim.frames(args.duration, progress))
     if not frames:
         raise SimcrowdError(f"{src}: no frames to draw")
     chosen, gif_fps = _pick(frames, args, float(scenario.fps))
     if rec is not None:
         title = f"{scenario.name}, seed {seed}, {rec.config.noise.name} noise: ground-truth boxes by group (dashed: occluded), tracks white"
-        images = render_camera_frames(rec, [frames[i].frame for i in chosen], scale=args.scale, title=title)
+        images = iter_camera_frames(rec, [frames[i].frame for i in chosen], scale=args.scale, title=title)
         try:
-            save_frames(images, out, fps=gif_fps)
+            save_frames(images, out, fps=gif_fps, progress=progress, total=len(chosen))
         except OSError as exc:
             raise SimcrowdError(f"--out {out}: {exc.strerror or exc}") from None
     elif out.suffix.lower() == ".png":
         # The top-down PNG draws the last frame given (earlier ones give the walkers' tails).
         render(frames[: chosen[0] + 1], scenario, out, width=args.width)
     else:
-        render([frames[i] for i in chosen], scenario, out, fps=gif_fps, width=args.width)
+        render([frames[i] for i in chosen], scenario, out, fps=gif_fps, width=args.width, progress=progress)
     print(f"simcrowd render: {out}")
     return 0

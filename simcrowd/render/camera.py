@@ -14,15 +14,16 @@ apart at a glance. Boxes across the panorama seam are drawn on both edges.
 
 from __future__ import annotations
 
+import itertools
 from collections import Counter
-from typing import Mapping, Sequence
+from typing import Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
 from ..sensors.records import Recording
 from .topdown import group_colour
 
-__all__ = ["render_camera_frames", "save_frames"]
+__all__ = ["iter_camera_frames", "render_camera_frames", "save_frames"]
 
 _SKY = (46, 52, 64)
 _GROUND = (70, 66, 60)
@@ -64,7 +65,7 @@ def _dim(colour, background, amount: float = 0.55):
     return tuple(int(round(c * (1 - amount) + b * amount)) for c, b in zip(colour, background))
 
 
-def render_camera_frames(
+def iter_camera_frames(
     rec: Recording,
     frames: Sequence[int] | None = None,
     predicted: Mapping[int, Mapping[int, int]] | None = None,
@@ -72,8 +73,8 @@ def render_camera_frames(
     scale: float = 0.4,
     show_detections: bool = True,
     title: str | None = None,
-) -> list:
-    """Draw camera frames of ``rec``.
+) -> Iterator:
+    """Draw camera frames of ``rec``, one at a time (each is drawn when asked for).
 
     Args:
         rec: a sensed sequence.
@@ -86,12 +87,19 @@ def render_camera_frames(
         title: text in the top-left corner (the frame index is appended).
 
     Returns:
-        ``PIL.Image`` s (RGB), one per frame.
+        An iterator of ``PIL.Image`` s (RGB), one per frame.
+
+    Raises:
+        ValueError: a bad ``predicted_on`` or ``scale`` (at once, before the first frame).
     """
     if predicted_on not in ("detections", "gt"):
         raise ValueError(f"predicted_on: expected 'detections' or 'gt', got {predicted_on!r}")
     if not scale > 0:
         raise ValueError(f"scale: expected > 0, got {scale}")
+    return _camera_frames(rec, frames, predicted, predicted_on, scale, show_detections, title)
+
+
+def _camera_frames(rec, frames, predicted, predicted_on, scale, show_detections, title) -> Iterator:
     Image, ImageDraw = _pil()
 
     W, H = rec.image_size
@@ -101,7 +109,6 @@ def render_camera_frames(
     gt, det = rec.gt, rec.detections
     g0, g1 = np.searchsorted(gt.frame, frames, "left"), np.searchsorted(gt.frame, frames, "right")
     d0, d1 = np.searchsorted(det.frame, frames, "left"), np.searchsorted(det.frame, frames, "right")
-    images = []
     for f, ga, gb, da, db in zip(frames, g0.tolist(), g1.tolist(), d0.tolist(), d1.tolist()):
         img = Image.new("RGB", size, _GROUND)
         draw = ImageDraw.Draw(img)
@@ -139,25 +146,47 @@ def render_camera_frames(
         box = draw.textbbox((4, 3), label)
         draw.rectangle([0, 0, box[2] + 4, box[3] + 3], fill=_TITLE_BG)
         draw.text((4, 3), label, fill=(255, 255, 255))
-        images.append(img)
-    return images
+        yield img
 
 
-def save_frames(images: list, path, fps: float = 3.0) -> None:
-    """Write images as a PNG (the first) or an animated GIF (``.gif``), atomically."""
+def render_camera_frames(
+    rec: Recording,
+    frames: Sequence[int] | None = None,
+    predicted: Mapping[int, Mapping[int, int]] | None = None,
+    predicted_on: str = "detections",
+    scale: float = 0.4,
+    show_detections: bool = True,
+    title: str | None = None,
+) -> list:
+    """:func:`iter_camera_frames` as a list of ``PIL.Image`` s (RGB), one per frame."""
+    return list(iter_camera_frames(rec, frames, predicted, predicted_on, scale, show_detections, title))
+
+
+def save_frames(images: Iterable, path, fps: float = 3.0, progress: bool = False, total: int | None = None) -> None:
+    """Write images as a PNG (the first) or an animated GIF (``.gif``), atomically.
+
+    ``images`` may be any iterable (e.g. :func:`iter_camera_frames`): a GIF's frames are
+    written one at a time as they are drawn (:func:`simcrowd.render.gif.write_gif`), with a
+    progress bar on stderr when ``progress`` (on a terminal only; ``total``: the number of images).
+    """
     from pathlib import Path
 
     from groupdet.fileio import atomic_path
 
+    from .gif import write_gif
+
     path = Path(path)
-    if not images:
-        raise ValueError("save_frames: no images")
     suffix = path.suffix.lower()
     if suffix not in (".gif", ".png"):
         raise ValueError(f"{path}: expected a .gif or .png file name")
+    images = iter(images)
+    first = next(images, None)
+    if first is None:
+        raise ValueError("save_frames: no images")
     path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        if suffix == ".gif":
-            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
-        else:
-            images[0].save(tmp, format="PNG")
+    if suffix == ".gif":
+        write_gif(path, itertools.chain([first], images), duration=int(1000 / fps), total=total, progress=progress,
+                  desc="render camera")
+    else:
+        with atomic_path(path) as tmp:
+            first.save(tmp, format="PNG")
