@@ -6,6 +6,9 @@ per 900 x 620 frame, on top of the frames the caller keeps to hand it a list). A
 :class:`GifWriter` takes one RGB frame at a time and writes each frame as soon as the next
 distinct one arrives (a frame identical to the one before only lengthens that one's
 duration), so at most three frames are held whatever the length of the animation.
+:func:`write_gif` converts the next few frames to their palettes in threads while one is
+written (the conversion is most of the time spent, and Pillow runs it without holding the
+interpreter lock).
 
 The bytes are those of Pillow's ``save_all``: every step is Pillow's own (the adaptive
 palette of each frame, the bounding box of what changed since the frame before, the
@@ -20,10 +23,12 @@ from __future__ import annotations
 
 import functools
 import io
+import os
+from collections import deque
 from pathlib import Path
-from typing import Any, BinaryIO, Iterable, NamedTuple
+from typing import Any, BinaryIO, Iterable, Iterator, NamedTuple
 
-__all__ = ["GifWriter", "write_gif", "streams"]
+__all__ = ["GifWriter", "write_gif", "streams", "default_threads"]
 
 
 def _pil():
@@ -69,8 +74,17 @@ class GifWriter:
         self.frames = 0  #: frames appended so far
         self._closed = False
 
-    def append(self, image) -> None:
-        """Add one frame: a ``PIL.Image`` in mode ``"RGB"`` of the animation's size."""
+    @staticmethod
+    def convert(image):
+        """``image`` in the palette mode Pillow writes (its adaptive palette of at most 256
+        colours): the slow step of writing a frame, which Pillow runs without holding the
+        interpreter lock, so threads can convert the next frames while one is written."""
+        _, G = _pil()
+        return G._normalize_mode(image)
+
+    def append(self, image, converted=None) -> None:
+        """Add one frame: a ``PIL.Image`` in mode ``"RGB"`` of the animation's size;
+        ``converted``: :meth:`convert` of it, if already done."""
         if self._closed:
             raise ValueError("GifWriter: append after close")
         if image.mode != "RGB":
@@ -85,7 +99,7 @@ class GifWriter:
                 self._first = image
             return
         _, G = _pil()
-        im_frame = G._normalize_mode(image)  # the adaptive palette (a new image)
+        im_frame = self.convert(image) if converted is None else converted  # a new image
         if self._first is None:
             self._first = image
             for k, v in im_frame.info.items():
@@ -208,8 +222,39 @@ def streams() -> bool:
     return ours.getvalue() == ref.getvalue()
 
 
+def default_threads() -> int:
+    """Threads converting frames ahead of the writer: the usable CPU cores, at most 4."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(4, cores))
+
+
+def _with_conversions(images: Iterable, threads: int) -> Iterator[tuple[Any, Any]]:
+    """``(image, GifWriter.convert(image) or None)`` in the order of ``images``: with
+    ``threads`` > 1 the conversions run in that many threads, at most ``threads`` frames ahead
+    of the one handed out (so at most ``threads + 1`` frames are alive here)."""
+    if threads <= 1 or not streams():
+        for image in images:
+            yield image, None
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(threads, thread_name_prefix="gif-convert") as pool:
+        ahead: deque = deque()
+        for image in images:
+            ahead.append((image, pool.submit(GifWriter.convert, image)))
+            if len(ahead) > threads:
+                image, job = ahead.popleft()
+                yield image, job.result()
+        while ahead:
+            image, job = ahead.popleft()
+            yield image, job.result()
+
+
 def write_gif(path: str | Path, images: Iterable, duration: int, loop: int = 0, total: int | None = None,
-              progress: bool = False, desc: str = "render") -> Path:
+              progress: bool = False, desc: str = "render", threads: int | None = None) -> Path:
     """Write the RGB ``images`` (any iterable: each is drawn when asked for) as an animated GIF
     at ``path``, atomically: nothing is left at ``path`` when drawing fails part-way.
 
@@ -219,6 +264,8 @@ def write_gif(path: str | Path, images: Iterable, duration: int, loop: int = 0, 
         total: the number of images, for the progress bar.
         progress: a progress bar (frames written) on stderr, shown on a terminal only.
         desc: the progress bar's label.
+        threads: threads converting frames to their palettes ahead of the writer (default
+            :func:`default_threads`; the bytes do not depend on it).
 
     Raises:
         ValueError: no images.
@@ -227,11 +274,12 @@ def write_gif(path: str | Path, images: Iterable, duration: int, loop: int = 0, 
     from tqdm import tqdm
 
     path = Path(path)
+    threads = default_threads() if threads is None else int(threads)
     with atomic_path(path) as tmp, open(tmp, "wb") as fp:
         writer = GifWriter(fp, duration, loop)
-        with tqdm(total=total, unit="frame", desc=desc, leave=False, disable=None if progress else True) as bar:
-            for image in images:
-                writer.append(image)
+        with tqdm(total=total, unit="frame", desc=desc, disable=None if progress else True) as bar:
+            for image, converted in _with_conversions(images, threads):
+                writer.append(image, converted)
                 bar.update(1)
         writer.close()
     return path
