@@ -34,6 +34,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--camera", action="store_true", help="draw the camera view with ground-truth and noisy boxes instead of the top-down view")
     parser.add_argument("--noise", choices=sorted(PRESETS), default=None, help="--camera: noise preset (default: the scenario's sensor.noise, else clean)")
     parser.add_argument("--scale", type=float, default=0.4, help="--camera: image scale (default 0.4: the 3760 x 480 panorama at 1504 x 192)")
+    parser.add_argument("--threads", type=int, default=None, help="GIF: threads computing the frames' palettes ahead of the writer (default: the CPU cores, at most 4; the file does not depend on it)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -72,6 +73,8 @@ def run(args) -> int:
         raise SimcrowdError(f"--gif-fps: expected a positive number, got {args.gif_fps}")
     if not 0.05 <= args.scale <= 2:
         raise SimcrowdError(f"--scale: expected a number in [0.05, 2], got {args.scale}")
+    if args.threads is not None and args.threads < 1:
+        raise SimcrowdError(f"--threads: expected a positive integer, got {args.threads}")
     if args.seed is not None and args.seed < 0:
         raise SimcrowdError(f"--seed: expected a non-negative integer, got {args.seed}")
     if not args.camera and (args.noise is not None or args.scale != 0.4):
@@ -108,13 +111,13 @@ def run(args) -> int:
         title = f"{scenario.name}, seed {seed}, {rec.config.noise.name} noise: ground-truth boxes by group (dashed: occluded), tracks white"
         images = iter_camera_frames(rec, [frames[i].frame for i in chosen], scale=args.scale, title=title)
         try:
-            save_frames(images, out, fps=gif_fps, progress=progress, total=len(chosen))
+            save_frames(images, out, fps=gif_fps, progress=progress, total=len(chosen), threads=args.threads)
         except OSError as exc:
             raise SimcrowdError(f"--out {out}: {exc.strerror or exc}") from None
     elif out.suffix.lower() == ".png":
         # The top-down PNG draws the last frame given (earlier ones give the walkers' tails).
         render(frames[: chosen[0] + 1], scenario, out, width=args.width)
     else:
-        render([frames[i] for i in chosen], scenario, out, fps=gif_fps, width=args.width, progress=progress)
+        render([frames[i] for i in chosen], scenario, out, fps=gif_fps, width=args.width, progress=progress, threads=args.threads)
     print(f"simcrowd render: {out}")
     return 0

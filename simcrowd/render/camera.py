@@ -162,12 +162,14 @@ def render_camera_frames(
     return list(iter_camera_frames(rec, frames, predicted, predicted_on, scale, show_detections, title))
 
 
-def save_frames(images: Iterable, path, fps: float = 3.0, progress: bool = False, total: int | None = None) -> None:
+def save_frames(images: Iterable, path, fps: float = 3.0, progress: bool = False, total: int | None = None,
+                threads: int | None = None) -> None:
     """Write images as a PNG (the first) or an animated GIF (``.gif``), atomically.
 
     ``images`` may be any iterable (e.g. :func:`iter_camera_frames`): a GIF's frames are
     written one at a time as they are drawn (:func:`simcrowd.render.gif.write_gif`), with a
-    progress bar on stderr when ``progress`` (on a terminal only; ``total``: the number of images).
+    progress bar on stderr when ``progress`` (on a terminal only; ``total``: the number of images);
+    ``threads``: see :func:`~simcrowd.render.gif.write_gif`.
     """
     from pathlib import Path
 
@@ -186,7 +188,7 @@ def save_frames(images: Iterable, path, fps: float = 3.0, progress: bool = False
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".gif":
         write_gif(path, itertools.chain([first], images), duration=int(1000 / fps), total=total, progress=progress,
-                  desc="render camera")
+                  desc="render camera", threads=threads)
     else:
         with atomic_path(path) as tmp:
             first.save(tmp, format="PNG")

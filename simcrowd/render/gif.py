@@ -5,7 +5,8 @@ before it writes the first one, so its memory grows with the number of frames (a
 per 900 x 620 frame, on top of the frames the caller keeps to hand it a list). A
 :class:`GifWriter` takes one RGB frame at a time and writes each frame as soon as the next
 distinct one arrives (a frame identical to the one before only lengthens that one's
-duration), so at most three frames are held whatever the length of the animation.
+duration), so it holds a few frames whatever the length of the animation (the last distinct
+one converted, the one not yet written, and the first while it is the only distinct one).
 :func:`write_gif` converts the next few frames to their palettes in threads while one is
 written (the conversion is most of the time spent, and Pillow runs it without holding the
 interpreter lock).
@@ -71,6 +72,7 @@ class GifWriter:
         self._previous = None  # the last distinct frame, converted (what the next is compared to)
         self._pending: _Frame | None = None  # converted, not yet written (its duration may grow)
         self._written = 0
+        self._size: tuple[int, int] | None = None  # (W, H) pixels of every frame
         self.frames = 0  #: frames appended so far
         self._closed = False
 
@@ -89,9 +91,11 @@ class GifWriter:
             raise ValueError("GifWriter: append after close")
         if image.mode != "RGB":
             raise ValueError(f"GifWriter: expected an RGB image, got mode {image.mode!r}")
-        if self._first is not None and image.size != self._first.size:
+        if self._size is None:
+            self._size = image.size
+        elif image.size != self._size:
             raise ValueError(f"GifWriter: frame of {image.size[0]} x {image.size[1]} pixels after frames of "
-                             f"{self._first.size[0]} x {self._first.size[1]}")
+                             f"{self._size[0]} x {self._size[1]}")
         self.frames += 1
         if not self._stream:
             self._kept.append(image)

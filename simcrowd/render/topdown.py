@@ -147,12 +147,13 @@ def draw_frame(state: FrameState, scenario: Scenario, width: int = 900,
 
 
 def render(frames: Sequence[FrameState], scenario: Scenario, out: str | Path, fps: float | None = None,
-           width: int = 900, progress: bool = False) -> Path:
+           width: int = 900, progress: bool = False, threads: int | None = None) -> Path:
     """Draw ``frames`` to ``out``: a ``.png`` gets the last frame, a ``.gif`` all of them.
 
     ``fps`` of the GIF (default: the frames' own rate). The GIF's frames are drawn and written
     one at a time (:func:`simcrowd.render.gif.write_gif`: memory does not grow with their
-    number); ``progress`` shows a bar of frames written on stderr (on a terminal only).
+    number); ``progress`` shows a bar of frames written on stderr (on a terminal only);
+    ``threads``: see :func:`~simcrowd.render.gif.write_gif`.
     Written atomically.
     """
     from .gif import write_gif
@@ -178,4 +179,4 @@ def render(frames: Sequence[FrameState], scenario: Scenario, out: str | Path, fp
         return out
     images = (painter.draw(f, frames[max(0, i - lag)]) for i, f in enumerate(frames))
     return write_gif(out, images, duration=int(round(1000 / rate)), total=len(frames), progress=progress,
-                     desc=f"render {scenario.name}")
+                     desc=f"render {scenario.name}", threads=threads)

@@ -117,3 +117,16 @@ def test_render_shows_frames_written_on_a_terminal_and_not_with_no_progress(tiny
     monkeypatch.setattr("sys.stderr", err)
     assert main(["render", str(run), "--camera", "--out", str(tmp_path / "c.gif")]) == 0
     assert "render camera" in err.getvalue()
+
+
+def test_threads_do_not_change_the_file_and_must_be_positive(tiny, tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(["run", str(tiny), "--out", str(run), "--no-progress"]) == 0
+    assert main(["render", str(run), "--out", str(tmp_path / "one.gif"), "--threads", "1"]) == 0
+    assert main(["render", str(run), "--out", str(tmp_path / "three.gif"), "--threads", "3"]) == 0
+    assert (tmp_path / "one.gif").read_bytes() == (tmp_path / "three.gif").read_bytes()
+    capsys.readouterr()
+    assert main(["render", str(run), "--out", str(tmp_path / "zero.gif"), "--threads", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--threads: expected a positive integer, got 0" in err[0]
+    assert not (tmp_path / "zero.gif").exists()
