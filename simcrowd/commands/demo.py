@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     from groupdet.fileio import check_output_file
 
     from ..record import simulate_and_sense
-    from ..render.camera import render_camera_frames, save_frames
+    from ..render.camera import iter_camera_frames, save_frames
     from ..scenario import open_scenario
     from ..sensors import recording_samples
 
@@ -103,10 +103,10 @@ def run(args: argparse.Namespace) -> int:
     frames = sorted(predicted)
     if out.suffix.lower() == ".png":
         frames = frames[len(frames) // 2 : len(frames) // 2 + 1]
-    images = render_camera_frames(rec, frames, predicted=predicted, title=f"{scenario.name}: {spec} groups (bands), GT groups (outlines)")
+    images = iter_camera_frames(rec, frames, predicted=predicted, title=f"{scenario.name}: {spec} groups (bands), GT groups (outlines)")
     try:
         save_frames(images, out, fps=3.0)
     except OSError as exc:
         raise SimcrowdError(f"--out {out}: {exc.strerror or exc}") from None
-    print(f"\nwrote {out} ({len(images)} frames) in {time.perf_counter() - t0:.1f} s")
+    print(f"\nwrote {out} ({len(frames)} frames) in {time.perf_counter() - t0:.1f} s")
     return 0
