@@ -77,6 +77,7 @@ class People:
         self._row: dict[int, int] = {}
         self._issued = 0
         self._walking_groups: np.ndarray | None = None
+        self._walking_members: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
     def n(self) -> int:
@@ -122,6 +123,7 @@ class People:
     def _reindex(self) -> None:
         self._row = {int(p): k for k, p in enumerate(self.pid)}
         self._walking_groups = None
+        self._walking_members = None
 
     def row(self, pid: int) -> int:
         """The row of person ``pid`` (KeyError when not in the world)."""
@@ -147,6 +149,19 @@ class People:
             self._walking_groups = out
         return self._walking_groups
 
+    def walking_group_members(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The members of the walking groups: their rows ``int64[k]`` (ascending), their
+        :meth:`walking_groups` index ``int64[k]`` and the member count of each group
+        ``float64[G]``; cached like :meth:`walking_groups`."""
+        if self._walking_members is None:
+            wg = self.walking_groups()
+            rows = np.flatnonzero(wg >= 0)
+            gi = wg[rows]
+            count = np.bincount(gi, minlength=int(wg.max()) + 1 if rows.size else 0).astype(float)
+            self._walking_members = (rows, gi, count)
+        return self._walking_members
+
     def walking_groups_changed(self) -> None:
         """Recompute :meth:`walking_groups` at its next call."""
         self._walking_groups = None
+        self._walking_members = None

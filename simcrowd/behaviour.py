@@ -310,9 +310,10 @@ class Behaviour:
                         sg.incoming.add(pid)
                         self._standing_of[pid] = sg
         # spots -> targets
+        row = people.row
         for sg in self.standing:
-            for pid, spot in sg.spots().items():
-                people.target[people.row(pid)] = spot
+            if sg.members:
+                people.target[[row(pid) for pid in sg.members]] = sg.spot_array()
             for pid in sg.incoming:
                 row = people.row(pid)
                 to = people.position[row] - sg.center
@@ -415,7 +416,8 @@ class Behaviour:
     def _advance_routes(self) -> None:
         people = self.people
         walking = people.mode == WALK
-        d = np.linalg.norm(people.position - people.target, axis=1)
+        to = people.position - people.target
+        d = np.sqrt(to[:, 0] * to[:, 0] + to[:, 1] * to[:, 1])
         hit = np.flatnonzero(walking & (d < people.reach))
         gone = []
         for row in hit:
@@ -447,6 +449,8 @@ class Behaviour:
             box = self._sink_boxes[np.maximum(people.sink, 0)].reshape(-1, 4)
             inside = heading_out & (x >= box[:, 0]) & (x <= box[:, 2]) & (y >= box[:, 1]) & (y <= box[:, 3])
             gone += list(np.flatnonzero(inside))
+        if not gone and not out.size:
+            return
         rows = np.unique(np.concatenate([np.asarray(gone, np.int64), out]))
         for row in rows:
             self._forget(int(people.pid[row]))
@@ -479,10 +483,10 @@ class Behaviour:
         people = self.people
         face = np.full(people.n, np.nan)
         for sg in self.standing:
-            for pid in sg.members:
-                r = people.row(pid)
-                d = sg.center - people.position[r]
-                face[r] = math.atan2(d[1], d[0])
+            if sg.members:
+                rows = [people.row(pid) for pid in sg.members]
+                d = sg.center - people.position[rows]
+                face[rows] = [math.atan2(dy, dx) for dx, dy in d.tolist()]
         for q in self.queues.values():
             for unit in q.units:
                 for pid in unit:

@@ -114,12 +114,17 @@ class StandingGroup:
 
     def spots(self) -> dict[int, np.ndarray]:
         """Each member's spot (``float64[2]`` m), idle offset included."""
+        return dict(zip(self.members, self.spot_array()))
+
+    def spot_array(self) -> np.ndarray:
+        """The spots of :attr:`members`, in that order, ``float64[k, 2]`` m, idle offsets included."""
         k = len(self.members)
         if k == 0:
-            return {}
+            return np.zeros((0, 2))
         angles = self.phase + 2 * math.pi * np.arange(k) / k
         pts = formation_spots(self.center, angles, self.radius)
-        return {pid: pts[i] + self.idle.get(pid, 0.0) for i, pid in enumerate(self.members)}
+        idle = self.idle
+        return pts + np.array([idle.get(pid, (0.0, 0.0)) for pid in self.members], float)
 
     def add(self, pid: int, position: np.ndarray) -> None:
         """Take ``pid`` in at the place of the circle nearest to ``position`` (keeps the order)."""
@@ -150,8 +155,9 @@ class StandingGroup:
         a = math.exp(-dt / timescale)
         s = self.spec.idle * math.sqrt(1 - a * a)
         noise = rng.normal(size=(len(self.members), 2))
-        for k, pid in enumerate(self.members):
-            self.idle[pid] = a * self.idle.get(pid, np.zeros(2)) + s * noise[k]
+        idle = self.idle
+        before = np.array([idle.get(pid, (0.0, 0.0)) for pid in self.members], float).reshape(-1, 2)
+        idle.update(zip(self.members, a * before + s * noise))
 
 
 @dataclass

@@ -124,6 +124,15 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
                   robot_radius: float = 0.0) -> np.ndarray:
     """Accelerations ``float64[n, 2]`` m/s^2 of everybody in ``people`` at their current state.
 
+    The sum, in this order, of :func:`forces.driving` (desired speed capped by
+    :func:`forces.headway`), :func:`forces.pair_repulsion`, :func:`forces.evasion`,
+    :func:`forces.wall_repulsion` and, for walking groups, :func:`forces.group_gaze`,
+    :func:`forces.group_attraction` and :func:`forces.group_repulsion`. The pair forces are
+    computed here in one pass over the neighbour pairs (their shared differences, distances
+    and gathers once), with the same floating-point operations in the same order as those
+    functions, so the result is bit for bit what composing them gives
+    (``tests/simcrowd/test_steering_fast.py`` checks it on random crowds).
+
     Args:
         people: positions, velocities, targets, headings, modes, radii, desired speeds, group
             labels (and the walking groups) of everybody.
@@ -134,47 +143,171 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         robot_radius: the robot's radius, meters.
     """
     p = params
+    n = people.n
     pos, vel = people.position, people.velocity
     mode, radius = people.mode, people.radius
     e, dist = forces.unit(people.target - pos)
-    facing = np.stack([np.cos(people.heading), np.sin(people.heading)], axis=1)
+    heading = people.heading
     moving = (mode == WALK) | (mode == APPROACH)
-    look = np.where(moving[:, None], e, facing)
-    # the robot is one more body to keep clear of
-    if robot is not None:
-        pos_x = np.vstack([pos, [[robot.x, robot.y]]])
-        rad_x = np.append(radius, robot_radius)
-        look_x = np.vstack([look, [[math.cos(robot.yaw), math.sin(robot.yaw)]]])
-    else:
-        pos_x, rad_x, look_x = pos, radius, look
-    pairs = forces.neighbour_pairs(pos_x, p.neighbour_cutoff)
-    n = people.n
-    # desired speed: free speed, slowing down to stop on a spot; capped by the space ahead
+    look = np.empty((n, 2))
+    look[:, 0] = np.cos(heading)
+    look[:, 1] = np.sin(heading)
+    np.copyto(look, e, where=moving[:, None])
     v0 = people.v0
-    speed = np.where(mode == WALK, v0, np.minimum(v0, np.maximum(dist - 0.03, 0.0) / p.arrive_time))
-    vel_x = np.vstack([vel, [[robot.vx, robot.vy]]]) if robot is not None else vel
-    gap = forces.headway(pos_x, look_x, rad_x, pairs, vel_x)[:n]
-    speed = np.minimum(speed, gap / p.headway_time)
-    acc = forces.driving(vel, e * speed[:, None], p.tau)
-    # pedestrian repulsion: weaker among friends, none inside a standing group
-    group_x = np.append(people.group, -2) if robot is not None else people.group
-    gi, gj = group_x[pairs[:, 0]], group_x[pairs[:, 1]]
-    weight = np.where((gi >= 0) & (gi == gj), p.same_group_weight, 1.0)
+    walk_v0 = np.where(moving, v0, 0.0)
+    stand = mode == STAND
+    group = people.group
+    # the robot is one more body (row n) to keep clear of
     if robot is not None:
-        weight = np.where((pairs[:, 1] == n), 2.0, weight)  # keep a wider berth from the robot
-    stand_x = np.append(mode == STAND, False) if robot is not None else mode == STAND
-    weight = np.where(stand_x[pairs[:, 0]] & stand_x[pairs[:, 1]] & (gi == gj), 0.0, weight)
-    acc += forces.pair_repulsion(pos_x, look_x, rad_x, pairs, p.ped_strength, p.ped_range, p.anisotropy, weight)[:n]
-    acc += forces.evasion(pos_x, look_x, vel_x, rad_x, pairs, np.where(moving, v0, 0.0) if robot is None
-                          else np.append(np.where(moving, v0, 0.0), 0.0), p.evasion_strength, p.evasion_range)[:n]
-    acc += forces.wall_repulsion(pos, radius, walls.a, walls.b, p.wall_strength, p.wall_range, p.wall_cutoff)
+        m = n + 1
+        pos_x = np.empty((m, 2))
+        pos_x[:n] = pos
+        pos_x[n] = robot.x, robot.y
+        rad_x = np.empty(m)
+        rad_x[:n] = radius
+        rad_x[n] = robot_radius
+        look_x = np.empty((m, 2))
+        look_x[:n] = look
+        look_x[n] = math.cos(robot.yaw), math.sin(robot.yaw)
+        vel_x = np.empty((m, 2))
+        vel_x[:n] = vel
+        vel_x[n] = robot.vx, robot.vy
+        group_x = np.empty(m, np.int64)
+        group_x[:n] = group
+        group_x[n] = -2
+        stand_x = np.empty(m, bool)
+        stand_x[:n] = stand
+        stand_x[n] = False
+        walk_v0_x = np.empty(m)
+        walk_v0_x[:n] = walk_v0
+        walk_v0_x[n] = 0.0
+    else:
+        m = n
+        pos_x, rad_x, look_x, vel_x, group_x, stand_x, walk_v0_x = pos, radius, look, vel, group, stand, walk_v0
+    pairs = forces.neighbour_pairs(pos_x, p.neighbour_cutoff)
+    # desired speed: free speed, slowing down to stop on a spot; capped by the space ahead
+    speed = np.where(mode == WALK, v0, np.minimum(v0, np.maximum(dist - 0.03, 0.0) / p.arrive_time))
     wg = people.walking_groups()
-    if (wg >= 0).any():
-        acc += forces.group_gaze(pos, vel, e, wg, p.gaze, p.gaze_half_angle)
-        acc += forces.group_attraction(pos, wg, p.attraction, p.attraction_reach)
-        wg_x = np.append(wg, -1) if robot is not None else wg
-        acc += forces.group_repulsion(pos_x, rad_x, wg_x, pairs, p.member_repulsion, p.member_margin)[:n]
+    grouped = bool((wg >= 0).any())
+    rep = np.zeros((m, 2))
+    eva = np.zeros((m, 2))
+    grep = np.zeros((m, 2)) if grouped else None
+    k = pairs.shape[0]
+    if k:
+        i0, j0 = pairs[:, 0], pairs[:, 1]
+        # both directions of every pair: rows a look at rows b ([i0, j0] then [j0, i0]);
+        # the second half's differences are the first's negated (exactly)
+        a = np.concatenate([i0, j0])
+        b = np.concatenate([j0, i0])
+        px, py = pos_x[:, 0], pos_x[:, 1]
+        dx = px[j0] - px[i0]
+        dy = py[j0] - py[i0]
+        dx2 = np.concatenate([dx, -dx])
+        dy2 = np.concatenate([dy, -dy])
+        ri, rj = rad_x[i0], rad_x[j0]
+        rsum = ri + rj
+        dpair = np.sqrt(dx * dx + dy * dy)
+        ex = look_x[a, 0]
+        ey = look_x[a, 1]
+        ahead = dx2 * ex + dy2 * ey          # forces.headway / evasion: sgn * (dx ex + dy ey)
+        cross = ex * dy2 - ey * dx2          # their sgn * (ex dy - ey dx)
+        along = vel_x[b, 0] * ex + vel_x[b, 1] * ey
+        rsum2 = np.concatenate([rsum, rsum])
+        # headway: free distance ahead (inf when clear)
+        gap = np.full(m, np.inf)
+        edge = np.maximum(dpair - rsum, 0.0)
+        hit = (ahead > 0) & (np.abs(cross) < rsum2) & (along > 0.1)
+        if hit.any():
+            np.minimum.at(gap, a[hit], np.concatenate([edge, edge])[hit])
+        speed = np.minimum(speed, gap[:n] / p.headway_time)
+        # pedestrian repulsion, weaker among friends, none inside a standing group, stronger from the robot
+        gi, gj = group_x[i0], group_x[j0]
+        same = gi == gj
+        weight = np.where((gi >= 0) & same, p.same_group_weight, 1.0)
+        if robot is not None:
+            weight = np.where((j0 == n), 2.0, weight)
+        weight = np.where(stand_x[i0] & stand_x[j0] & same, 0.0, weight)
+        den = np.maximum(dpair, 1e-9)
+        nx = -dx / den                       # unit vector from j to i (forces.unit(pos[i] - pos[j]))
+        ny = -dy / den
+        mag = p.ped_strength * np.exp((rsum - dpair) / p.ped_range)
+        mag = mag * weight
+        lam = p.anisotropy
+        cos_i = -(look_x[i0, 0] * nx + look_x[i0, 1] * ny)
+        cos_j = look_x[j0, 0] * nx + look_x[j0, 1] * ny
+        w_i = lam + (1 - lam) * 0.5 * (1 + cos_i)
+        w_j = lam + (1 - lam) * 0.5 * (1 + cos_j)
+        mi = mag * w_i
+        mj = -(mag * w_j)
+        rep[:, 0] = np.bincount(i0, mi * nx, m) + np.bincount(j0, mj * nx, m)
+        rep[:, 1] = np.bincount(i0, mi * ny, m) + np.bincount(j0, mj * ny, m)
+        # evasion: sidestep oncoming or slower people ahead
+        near = np.exp((rsum - dpair) / p.evasion_range) * p.evasion_strength
+        dist2 = np.concatenate([dpair, dpair])
+        hit = (ahead > 0.5 * dist2) & (np.abs(cross) < rsum2 + 0.2) & (along < walk_v0_x[a] - 0.2)
+        near2 = np.concatenate([near, near])
+        for half in (slice(0, k), slice(k, 2 * k)):
+            h = hit[half]
+            if not h.any():
+                continue
+            ih = a[half][h]
+            emag = near2[half][h] * np.where(cross[half][h] < -0.05, 1.0, -1.0)
+            eva[:, 0] += np.bincount(ih, -emag * ey[half][h], m)
+            eva[:, 1] += np.bincount(ih, emag * ex[half][h], m)
+        if grouped:
+            wg_x = wg if robot is None else np.append(wg, -1)
+            gsame = np.flatnonzero((wg_x[i0] >= 0) & (wg_x[i0] == wg_x[j0]))
+            if gsame.size:
+                gi_, gj_ = i0[gsame], j0[gsame]
+                on = (dpair[gsame] < rsum[gsame] + p.member_margin)
+                fx = p.member_repulsion * on * nx[gsame]
+                fy = p.member_repulsion * on * ny[gsame]
+                grep[:, 0] = np.bincount(gi_, fx, m) - np.bincount(gj_, fx, m)
+                grep[:, 1] = np.bincount(gi_, fy, m) - np.bincount(gj_, fy, m)
+    acc = forces.driving(vel, e * speed[:, None], p.tau)
+    acc += rep[:n]
+    acc += eva[:n]
+    acc += forces.wall_repulsion(pos, radius, walls.a, walls.b, p.wall_strength, p.wall_range, p.wall_cutoff)
+    if grouped:
+        gaze, attraction = _group_gaze_attraction(people, pos, vel, e, p)
+        acc += gaze
+        acc += attraction
+        acc += grep[:n]
     return acc
+
+
+def _group_gaze_attraction(people: People, pos: np.ndarray, vel: np.ndarray, e: np.ndarray,
+                           p: SteeringParams) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`forces.group_gaze` and :func:`forces.group_attraction` (``float64[n, 2]`` m/s^2
+    each, the same operations) from one set of group totals; the members' rows come from
+    the store's cache (:meth:`People.walking_group_members`)."""
+    n = pos.shape[0]
+    rows, gi, count = people.walking_group_members()
+    G = count.shape[0]
+    mpos = pos[rows]
+    total = np.empty((G, 2))
+    total[:, 0] = np.bincount(gi, mpos[:, 0], G)
+    total[:, 1] = np.bincount(gi, mpos[:, 1], G)
+    # gaze: the centre of the other members must be within the vision field
+    gaze = np.zeros((n, 2))
+    others = count[gi] - 1
+    ok = others > 0
+    if ok.all():
+        idx, gk, pk, ok_others = rows, gi, mpos, others
+    else:
+        idx, gk, pk, ok_others = rows[ok], gi[ok], mpos[ok], others[ok]
+    centre = (total[gk] - pk) / ok_others[:, None]
+    to_c, _ = forces.unit(centre - pk)
+    look = e[idx]
+    cosang = np.clip(to_c[:, 0] * look[:, 0] + to_c[:, 1] * look[:, 1], -1.0, 1.0)
+    alpha = np.maximum(np.arccos(cosang) - p.gaze_half_angle, 0.0)
+    gaze[idx] = -p.gaze * alpha[:, None] * vel[idx]
+    # attraction to the group's centre of mass beyond (N - 1) reach
+    attraction = np.zeros((n, 2))
+    u, dist = forces.unit((total / np.maximum(count, 1)[:, None])[gi] - mpos)
+    on = dist > (count[gi] - 1) * p.attraction_reach
+    attraction[rows] = p.attraction * on[:, None] * u
+    return gaze, attraction
 
 
 def capped_velocity(velocity: np.ndarray, v0: np.ndarray, params: SteeringParams) -> np.ndarray:
@@ -196,12 +329,13 @@ def update_heading(people: People, face: np.ndarray, dt: float) -> None:
     """
     people.heading_velocity += (people.velocity - people.heading_velocity) * min(1.0, dt / HEADING_SMOOTHING_TIME)
     hv = people.heading_velocity
-    _, hs = forces.unit(hv)
-    walk_h = np.arctan2(hv[:, 1], hv[:, 0])
-    h = people.heading
-    h = np.where(hs > HEADING_MIN_SPEED, walk_h, h)
-    fixed = ~np.isnan(face) & (hs < HEADING_MIN_SPEED)
-    h = np.where(fixed, h + wrap_angle(np.nan_to_num(face) - h) * min(1.0, dt / TURN_TIME), h)
+    hx, hy = hv[:, 0], hv[:, 1]
+    hs = np.sqrt(hx * hx + hy * hy)
+    h = np.where(hs > HEADING_MIN_SPEED, np.arctan2(hy, hx), people.heading)
+    fixed = np.flatnonzero(~np.isnan(face) & (hs < HEADING_MIN_SPEED))
+    if fixed.size:
+        hf = h[fixed]
+        h[fixed] = hf + wrap_angle(face[fixed] - hf) * min(1.0, dt / TURN_TIME)
     people.heading = wrap_angle(h)
 
 

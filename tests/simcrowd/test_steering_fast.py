@@ -1,0 +1,100 @@
+"""The one-pass :func:`simcrowd.steering.accelerations` equals, bit for bit, the composition of
+the :mod:`simcrowd.forces` functions it replaces (the reference below), on random crowds."""
+
+import math
+
+import numpy as np
+import pytest
+
+from simcrowd import forces
+from simcrowd.agents import APPROACH, QUEUE, STAND, WALK, People
+from simcrowd.state import RobotPose
+from simcrowd.steering import SteeringParams, Walls, accelerations
+
+
+def reference_accelerations(people, walls, p, robot=None, robot_radius=0.0):
+    """The force model composed from :mod:`simcrowd.forces`, one function per force."""
+    pos, vel = people.position, people.velocity
+    mode, radius = people.mode, people.radius
+    e, dist = forces.unit(people.target - pos)
+    facing = np.stack([np.cos(people.heading), np.sin(people.heading)], axis=1)
+    moving = (mode == WALK) | (mode == APPROACH)
+    look = np.where(moving[:, None], e, facing)
+    if robot is not None:
+        pos_x = np.vstack([pos, [[robot.x, robot.y]]])
+        rad_x = np.append(radius, robot_radius)
+        look_x = np.vstack([look, [[math.cos(robot.yaw), math.sin(robot.yaw)]]])
+    else:
+        pos_x, rad_x, look_x = pos, radius, look
+    pairs = forces.neighbour_pairs(pos_x, p.neighbour_cutoff)
+    n = people.n
+    v0 = people.v0
+    speed = np.where(mode == WALK, v0, np.minimum(v0, np.maximum(dist - 0.03, 0.0) / p.arrive_time))
+    vel_x = np.vstack([vel, [[robot.vx, robot.vy]]]) if robot is not None else vel
+    gap = forces.headway(pos_x, look_x, rad_x, pairs, vel_x)[:n]
+    speed = np.minimum(speed, gap / p.headway_time)
+    acc = forces.driving(vel, e * speed[:, None], p.tau)
+    group_x = np.append(people.group, -2) if robot is not None else people.group
+    gi, gj = group_x[pairs[:, 0]], group_x[pairs[:, 1]]
+    weight = np.where((gi >= 0) & (gi == gj), p.same_group_weight, 1.0)
+    if robot is not None:
+        weight = np.where((pairs[:, 1] == n), 2.0, weight)
+    stand_x = np.append(mode == STAND, False) if robot is not None else mode == STAND
+    weight = np.where(stand_x[pairs[:, 0]] & stand_x[pairs[:, 1]] & (gi == gj), 0.0, weight)
+    acc += forces.pair_repulsion(pos_x, look_x, rad_x, pairs, p.ped_strength, p.ped_range, p.anisotropy, weight)[:n]
+    acc += forces.evasion(pos_x, look_x, vel_x, rad_x, pairs, np.where(moving, v0, 0.0) if robot is None
+                          else np.append(np.where(moving, v0, 0.0), 0.0), p.evasion_strength, p.evasion_range)[:n]
+    acc += forces.wall_repulsion(pos, radius, walls.a, walls.b, p.wall_strength, p.wall_range, p.wall_cutoff)
+    wg = people.walking_groups()
+    if (wg >= 0).any():
+        acc += forces.group_gaze(pos, vel, e, wg, p.gaze, p.gaze_half_angle)
+        acc += forces.group_attraction(pos, wg, p.attraction, p.attraction_reach)
+        wg_x = np.append(wg, -1) if robot is not None else wg
+        acc += forces.group_repulsion(pos_x, rad_x, wg_x, pairs, p.member_repulsion, p.member_margin)[:n]
+    return acc
+
+
+def random_crowd(rng, n, size=6.0):
+    """``n`` people in a ``size`` m square: random modes, groups (some shared), headings,
+    targets (some on the person: zero vectors), velocities (some zero)."""
+    store = People()
+    pos = rng.uniform(0, size, (n, 2))
+    target = np.where(rng.random((n, 1)) < 0.1, pos, rng.uniform(0, size, (n, 2)))
+    vel = rng.normal(0, 0.8, (n, 2)) * (rng.random((n, 1)) < 0.8)
+    store.append({"pid": store.new_ids(n), "v0": rng.uniform(0.5, 1.6, n), "radius": rng.uniform(0.15, 0.3, n),
+                  "height": np.full(n, 1.7), "mass": np.full(n, 70.0), "unit": np.full(n, -1),
+                  "group": rng.integers(-1, max(1, n // 3), n), "mode": rng.choice([WALK, APPROACH, STAND, QUEUE], n),
+                  "reach": np.full(n, 0.5), "heading": rng.uniform(-math.pi, math.pi, n), "sink": np.full(n, -1),
+                  "position": pos, "target": target, "velocity": vel})
+    return store
+
+
+WALLS = Walls([((0, 0), (6, 0)), ((0, 6), (6, 6)), ((3, 2), (3, 4)), ((1, 1), (1, 1.5))])
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_one_pass_accelerations_equal_the_composed_forces_bit_for_bit(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(0, 40)) if seed % 4 else int(rng.integers(0, 4))  # include tiny crowds
+    people = random_crowd(rng, n, size=float(rng.uniform(2, 10)))
+    params = SteeringParams() if seed % 3 else SteeringParams(anisotropy=float(rng.uniform(0, 1)),
+                                                                member_margin=0.8, neighbour_cutoff=3.0)
+    walls = WALLS if seed % 2 else Walls([])
+    robots = [None, RobotPose(*rng.uniform(0, 6, 2), float(rng.uniform(-3, 3)), *rng.normal(0, 1, 2))]
+    for robot in robots:
+        got = accelerations(people, walls, params, robot, 0.3 if robot is not None else 0.0)
+        want = reference_accelerations(people, walls, params, robot, 0.3 if robot is not None else 0.0)
+        assert got.shape == want.shape == (n, 2)
+        assert got.tobytes() == want.tobytes(), np.abs(got - want).max()
+
+
+def test_a_crowd_with_pairs_groups_and_a_robot_is_exercised():
+    """The random crowds above do reach every branch: pairs, sidesteps, walking groups."""
+    rng = np.random.default_rng(3)
+    people = random_crowd(rng, 30, 4.0)
+    assert (people.walking_groups() >= 0).sum() >= 4
+    assert forces.neighbour_pairs(people.position, 2.0).shape[0] > 50
+    robot = RobotPose(2.0, 2.0, 0.5, 0.3, 0.1)
+    acc = accelerations(people, WALLS, SteeringParams(), robot, 0.3)
+    assert acc.tobytes() == reference_accelerations(people, WALLS, SteeringParams(), robot, 0.3).tobytes()
+    assert not np.allclose(acc, accelerations(people, WALLS, SteeringParams(), None))
