@@ -76,6 +76,7 @@ class People:
             setattr(self, name, np.zeros((0, *shape), dtype))
         self._row: dict[int, int] = {}
         self._issued = 0
+        self._layout = 0
         self._walking_groups: np.ndarray | None = None
         self._walking_members: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
@@ -120,7 +121,14 @@ class People:
             setattr(self, name, getattr(self, name)[keep])
         self._reindex()
 
+    @property
+    def layout(self) -> int:
+        """A counter of the changes of rows (appends and deletes): a person's row stays the same
+        while it does."""
+        return self._layout
+
     def _reindex(self) -> None:
+        self._layout += 1
         self._row = {int(p): k for k, p in enumerate(self.pid)}
         self._walking_groups = None
         self._walking_members = None

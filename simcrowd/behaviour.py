@@ -108,6 +108,7 @@ class Behaviour:
         self.queues = {name: QueueLine(q) for name, q in scenario.queues.items()}
         self._standing_of: dict[int, StandingGroup] = {}
         self._queue_of: dict[int, QueueLine] = {}
+        self._rows_of: dict[int, tuple] = {}
 
     # ------------------------------------------------------------------ bookkeeping
     def _new_group(self) -> int:
@@ -310,15 +311,24 @@ class Behaviour:
                         sg.incoming.add(pid)
                         self._standing_of[pid] = sg
         # spots -> targets
-        row = people.row
         for sg in self.standing:
             if sg.members:
-                people.target[[row(pid) for pid in sg.members]] = sg.spot_array()
+                people.target[self._member_rows(sg)] = sg.spot_array()
             for pid in sg.incoming:
                 row = people.row(pid)
                 to = people.position[row] - sg.center
                 to /= max(np.linalg.norm(to), 1e-9)
                 people.target[row] = sg.center + to * formation_radius(len(sg.members) + 1, sg.spec.radius, sg.scale)
+
+    def _member_rows(self, sg: StandingGroup) -> np.ndarray:
+        """The rows ``int64[k]`` of ``sg``'s members, in their order (kept while neither the
+        members nor the store's rows change)."""
+        key = (self.people.layout, tuple(sg.members))
+        hit = self._rows_of.get(id(sg))
+        if hit is None or hit[0] != key:
+            hit = (key, np.array([self.people.row(pid) for pid in sg.members], np.int64))
+            self._rows_of[id(sg)] = hit
+        return hit[1]
 
     def _detach_from_unit(self, row: int) -> None:
         people = self.people
@@ -484,7 +494,7 @@ class Behaviour:
         face = np.full(people.n, np.nan)
         for sg in self.standing:
             if sg.members:
-                rows = [people.row(pid) for pid in sg.members]
+                rows = self._member_rows(sg)
                 d = sg.center - people.position[rows]
                 face[rows] = [math.atan2(dy, dx) for dx, dy in d.tolist()]
         for q in self.queues.values():

@@ -103,6 +103,7 @@ class StandingGroup:
     idle: dict[int, np.ndarray] = field(default_factory=dict)
     incoming: set[int] = field(default_factory=set)
     scale: float = 1.0
+    _ring: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def center(self) -> np.ndarray:
@@ -121,8 +122,12 @@ class StandingGroup:
         k = len(self.members)
         if k == 0:
             return np.zeros((0, 2))
-        angles = self.phase + 2 * math.pi * np.arange(k) / k
-        pts = formation_spots(self.center, angles, self.radius)
+        # the circle's spots change only with the phase, the size and the scale
+        key = (self.phase, k, self.scale, self.spec.center, self.spec.radius)
+        if self._ring is None or self._ring[0] != key:
+            angles = self.phase + 2 * math.pi * np.arange(k) / k
+            self._ring = (key, formation_spots(self.center, angles, self.radius))
+        pts = self._ring[1]
         idle = self.idle
         return pts + np.array([idle.get(pid, (0.0, 0.0)) for pid in self.members], float)
 

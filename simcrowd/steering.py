@@ -111,6 +111,7 @@ class Walls:
     def __init__(self, segments: Sequence) -> None:
         self.a = np.array([a for a, _ in segments], float).reshape(-1, 2)
         self.b = np.array([b for _, b in segments], float).reshape(-1, 2)
+        self._ab: tuple | None = None
 
     def __len__(self) -> int:
         return int(self.a.shape[0])
@@ -118,6 +119,23 @@ class Walls:
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Distance ``float64[k, m]`` m from each of ``points`` ``float[k, 2]`` to each segment."""
         return forces.segment_distance(points, self.a, self.b)[1]
+
+    def nearest(self, x: float, y: float) -> float:
+        """Distance (m) from the point ``(x, y)`` m to the nearest segment (inf without any):
+        ``distance([[x, y]]).min()``, the same operations written out for one point."""
+        if self._ab is None:
+            ab = self.b - self.a
+            self._ab = (ab[:, 0].copy(), ab[:, 1].copy(), np.maximum(ab[:, 0] * ab[:, 0] + ab[:, 1] * ab[:, 1], 1e-12),
+                        self.a[:, 0].copy(), self.a[:, 1].copy())
+        if not len(self):
+            return math.inf
+        ux, uy, ll, ax, ay = self._ab
+        qx = x - ax
+        qy = y - ay
+        t = np.clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
+        dx = qx - t * ux
+        dy = qy - t * uy
+        return float(np.sqrt(dx * dx + dy * dy).min())
 
 
 def accelerations(people: People, walls: Walls, params: SteeringParams, robot: RobotPose | None = None,

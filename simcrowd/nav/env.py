@@ -42,7 +42,7 @@ from ..scenario import SCENARIOS_DIR, RobotSpec, Scenario, open_scenario
 from ..simulation import Simulation
 from ..state import FrameState, RobotPose
 from ..steering import Walls
-from .groupspace import DEFAULT_MARGIN, group_spaces, nearby_group_spaces
+from .groupspace import DEFAULT_MARGIN, group_spaces, label_index, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
 from .rewards import REWARD_TERMS, RewardConfig, reward_terms
 
@@ -317,7 +317,9 @@ class GroupNavEnv(gym.Env):
         else:
             a = np.asarray(action, np.float64).reshape(2)
         if self.robot_kind == "holonomic":
-            vf, vl = (float(np.clip(x, -self.v_max, self.v_max)) for x in a)
+            # min(max(x, lo), hi) is np.clip's value for floats (NaN passes through, as there)
+            vm = self.v_max
+            vf, vl = (min(max(float(x), -vm), vm) for x in a)
             sp = math.hypot(vf, vl)
             if sp > self.v_max:
                 vf, vl = vf * self.v_max / sp, vl * self.v_max / sp
@@ -326,8 +328,8 @@ class GroupNavEnv(gym.Env):
             if math.hypot(vx, vy) > 1e-6:  # the heading follows the motion (CrowdNav's holonomic robot)
                 self.yaw = math.atan2(vy, vx)
         else:
-            v = float(np.clip(a[0], 0.0, self.v_max))
-            w = float(np.clip(a[1], -self.w_max, self.w_max))
+            v = min(max(float(a[0]), 0.0), self.v_max)
+            w = min(max(float(a[1]), -self.w_max), self.w_max)
             self.yaw = float((self.yaw + w * self.dt + math.pi) % (2 * math.pi) - math.pi)
             vx, vy = v * math.cos(self.yaw), v * math.sin(self.yaw)
         return vx, vy
@@ -374,8 +376,8 @@ class GroupNavEnv(gym.Env):
         self.recorder.add_step(moved=float(np.hypot(*(after - before))), velocity=self.velocity, heading=self.yaw,
                                d_min=d_min, intruding=inside > 0, new_cut_throughs=new_cuts,
                                slowdown=people_slowdown(after, pos, p.velocity, p.v0, walking, self.near))
-        self._record_frame()
-        obs, truth = self._observe()
+        self._record_frame(after)
+        obs, truth = self._observe(after)
         terminated = bool(collision or success)
         truncated = bool(timeout)
         info = {"time": round(self.steps * self.dt, 9), "reward_terms": terms,
@@ -389,29 +391,33 @@ class GroupNavEnv(gym.Env):
         return obs, reward, terminated, truncated, info
 
     def _wall_clear_strict(self, p) -> bool:
-        return not len(self._walls) or float(self._walls.distance(np.asarray(p)[None])[0].min()) >= self.radius
+        return not len(self._walls) or self._walls.nearest(float(p[0]), float(p[1])) >= self.radius
 
     def _robot_xy(self) -> np.ndarray:
         x, y = self.sim.world._robot.position
         return np.array([x, y], np.float64)
 
     # ------------------------------------------------------------------ observations
-    def _record_frame(self) -> None:
+    def _record_frame(self, rxy: np.ndarray | None = None) -> None:
         if self.observation_kind != "perceived":
             return
         sim = self.sim
         st = sim.frame_state(self._frame_index)
-        self._frames.append(replace(st, robot=RobotPose(*self._robot_xy(), self.yaw, *self.velocity)))
+        rxy = self._robot_xy() if rxy is None else rxy
+        self._frames.append(replace(st, robot=RobotPose(*rxy, self.yaw, *self.velocity)))
         self._frame_index += 1
 
-    def _observe(self):
+    def _observe(self, rxy: np.ndarray | None = None):
+        """The observation (and the truth, perceived only); ``rxy`` the robot's position now
+        when the caller has it."""
         sim = self.sim
         p = sim.people
+        rxy = self._robot_xy() if rxy is None else rxy
         if self.observation_kind == "ground_truth":
             standing = (p.mode == STAND) | (p.mode == QUEUE)
-            return self._build(p.position, p.velocity, p.radius, p.group, standing, None), None
+            return self._build(p.position, p.velocity, p.radius, p.group, standing, None, rxy), None
         truth = {"n_humans": int(sim.n), "n_groups": int(len(np.unique(p.group[p.group >= 0])))}
-        return self._build(*self._perceive()), truth
+        return self._build(*self._perceive(), rxy), truth
 
     def _perceive(self):
         """Tracks at the current step: world positions, velocities, radii, predicted groups,
@@ -485,10 +491,10 @@ class GroupNavEnv(gym.Env):
         standing = np.hypot(*vel.T) < 0.3
         return pos, vel, np.full(len(tid), PERCEIVED_RADIUS), group, standing, np.asarray(pred.scores, np.float64)
 
-    def _build(self, pos, vel, radius, group, standing, confidence):
-        """The observation dict from people arrays in the world frame (vectorised)."""
+    def _build(self, pos, vel, radius, group, standing, confidence, rxy):
+        """The observation dict from people arrays in the world frame (vectorised); ``rxy``
+        the robot's position ``float64[2]`` m."""
         m, G = self.max_humans, self.max_groups
-        rxy = self._robot_xy()
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         rot = np.array([[c, s], [-s, c]])  # world -> robot frame
         gvec = rot @ (self.goal - rxy)
@@ -506,7 +512,7 @@ class GroupNavEnv(gym.Env):
             dist = np.hypot(rel[:, 0], rel[:, 1])
             order = np.argsort(dist, kind="stable")[:m]
             k = len(order)
-            labels, inv, counts = np.unique(group, return_inverse=True, return_counts=True)
+            labels, inv, counts = label_index(group)
             gsize = np.where(group >= 0, counts[inv], 1)
             humans[:k, 0:2] = rel[order]
             humans[:k, 2:4] = vrel[order]
@@ -517,8 +523,14 @@ class GroupNavEnv(gym.Env):
             real = (labels >= 0) & (counts >= 2)
             if real.any():
                 L = len(labels)
-                cen = np.stack([np.bincount(inv, rel[:, 0], L), np.bincount(inv, rel[:, 1], L)], 1) / counts[:, None]
-                gv = np.stack([np.bincount(inv, vrel[:, 0], L), np.bincount(inv, vrel[:, 1], L)], 1) / counts[:, None]
+                cen = np.empty((L, 2))
+                cen[:, 0] = np.bincount(inv, rel[:, 0], L)
+                cen[:, 1] = np.bincount(inv, rel[:, 1], L)
+                cen /= counts[:, None]
+                gv = np.empty((L, 2))
+                gv[:, 0] = np.bincount(inv, vrel[:, 0], L)
+                gv[:, 1] = np.bincount(inv, vrel[:, 1], L)
+                gv /= counts[:, None]
                 reach = np.hypot(*(rel - cen[inv]).T) + radius
                 ext = np.zeros(L)
                 np.maximum.at(ext, inv, reach)

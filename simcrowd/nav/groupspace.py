@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["GroupSpace", "group_spaces", "nearby_group_spaces", "convex_hull", "point_segment_distance", "segments_intersect",
-           "segment_segment_distance", "DEFAULT_MARGIN"]
+           "segment_segment_distance", "label_index", "DEFAULT_MARGIN"]
 
 #: Margin (m) added to the body radius around a walking group's hull.
 DEFAULT_MARGIN = 0.3
@@ -58,6 +58,25 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     t = np.clip(np.einsum("...i,...i->...", p - a, ab) / denom, 0.0, 1.0)
     d = p - (a + t[..., None] * ab)
     return np.sqrt(np.einsum("...i,...i->...", d, d))
+
+
+def label_index(labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``np.unique(labels, return_inverse=True, return_counts=True)`` for integer labels
+    ``int[n]`` (group labels, -1 alone): the sorted distinct labels, each entry's index
+    into them ``int64[n]`` and their counts ``int64[L]``; by counting when the labels are
+    small (>= -1 and below ``4 n + 1024``), as np.unique otherwise."""
+    labels = np.asarray(labels)
+    if labels.size == 0 or labels.dtype.kind not in "iu":
+        return np.unique(labels, return_inverse=True, return_counts=True)
+    lo, hi = int(labels.min()), int(labels.max())
+    if lo < -1 or hi >= 4 * labels.size + 1024:
+        return np.unique(labels, return_inverse=True, return_counts=True)
+    shifted = labels.astype(np.int64) + 1
+    c = np.bincount(shifted)
+    present = np.flatnonzero(c)
+    slot = np.empty(c.shape[0], np.int64)
+    slot[present] = np.arange(present.shape[0])
+    return (present - 1).astype(labels.dtype, copy=False), slot[shifted], c[present]
 
 
 def _cross(o, p, q):
@@ -205,16 +224,29 @@ def nearby_group_spaces(position: np.ndarray, radius: np.ndarray, group: np.ndar
     (a cheap vectorised cull: a group's space lies in the disc around its members' mean of
     radius farthest member + largest body radius + margin)."""
     group = np.asarray(group)
-    sel = group >= 0
-    if not sel.any():
+    sel = np.flatnonzero(group >= 0)
+    if not sel.size:
         return []
-    labels, inv, counts = np.unique(group[sel], return_inverse=True, return_counts=True)
+    labels, inv, counts = label_index(group[sel])
+    if not (counts >= 2).any():
+        return []
     L = len(labels)
     pos = position[sel]
-    cen = np.stack([np.bincount(inv, pos[:, 0], L), np.bincount(inv, pos[:, 1], L)], 1) / counts[:, None]
+    cen = np.empty((L, 2))
+    cen[:, 0] = np.bincount(inv, pos[:, 0], L)
+    cen[:, 1] = np.bincount(inv, pos[:, 1], L)
+    cen /= counts[:, None]
     reach = np.zeros(L)
     np.maximum.at(reach, inv, np.hypot(*(pos - cen[inv]).T) + radius[sel])
-    d = point_segment_distance(cen, np.asarray(a, np.float64)[None], np.asarray(b, np.float64)[None])
+    # point_segment_distance(cen, a, b), written out for one segment
+    a = np.asarray(a, np.float64)
+    ab = np.asarray(b, np.float64) - a
+    denom = max(float(ab[0] * ab[0] + ab[1] * ab[1]), 1e-18)
+    ap = cen - a
+    t = np.clip((ap[:, 0] * ab[0] + ap[:, 1] * ab[1]) / denom, 0.0, 1.0)
+    dx = cen[:, 0] - (a[0] + t * ab[0])
+    dy = cen[:, 1] - (a[1] + t * ab[1])
+    d = np.sqrt(dx * dx + dy * dy)
     near = (counts >= 2) & (d <= reach + margin + 1e-9)
     out = []
     for g in labels[near]:

@@ -1,6 +1,7 @@
 """The one-pass :func:`simcrowd.steering.accelerations` equals, bit for bit, the composition of
 the :mod:`simcrowd.forces` functions it replaces (the reference below), on random crowds."""
 
+import copy
 import math
 
 import numpy as np
@@ -98,3 +99,62 @@ def test_a_crowd_with_pairs_groups_and_a_robot_is_exercised():
     acc = accelerations(people, WALLS, SteeringParams(), robot, 0.3)
     assert acc.tobytes() == reference_accelerations(people, WALLS, SteeringParams(), robot, 0.3).tobytes()
     assert not np.allclose(acc, accelerations(people, WALLS, SteeringParams(), None))
+
+
+def reference_update_heading(people, face, dt):
+    """update_heading as computed for everybody, then selected."""
+    from simcrowd.steering import HEADING_MIN_SPEED, HEADING_SMOOTHING_TIME, TURN_TIME, wrap_angle
+
+    people.heading_velocity += (people.velocity - people.heading_velocity) * min(1.0, dt / HEADING_SMOOTHING_TIME)
+    hv = people.heading_velocity
+    _, hs = forces.unit(hv)
+    walk_h = np.arctan2(hv[:, 1], hv[:, 0])
+    h = np.where(hs > HEADING_MIN_SPEED, walk_h, people.heading)
+    fixed = ~np.isnan(face) & (hs < HEADING_MIN_SPEED)
+    h = np.where(fixed, h + wrap_angle(np.nan_to_num(face) - h) * min(1.0, dt / TURN_TIME), h)
+    people.heading = wrap_angle(h)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_update_heading_equals_the_reference(seed):
+    from simcrowd.steering import update_heading
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(0, 30))
+    a = random_crowd(rng, n)
+    a.heading_velocity = rng.normal(0, 0.4, (n, 2))
+    b = copy.deepcopy(a)
+    face = np.where(rng.random(n) < 0.5, rng.uniform(-4, 4, n), np.nan)
+    for _ in range(3):
+        update_heading(a, face, 1 / 30)
+        reference_update_heading(b, face, 1 / 30)
+        assert a.heading.tobytes() == b.heading.tobytes()
+        assert a.heading_velocity.tobytes() == b.heading_velocity.tobytes()
+
+
+def test_standing_spots_and_wander_equal_the_per_member_loop():
+    from simcrowd.groups import StandingGroup, formation_spots
+    from simcrowd.scenario import Formation
+
+    spec = Formation(name="f", center=(3.0, -1.5), size=4, radius=None, idle=0.05, leave_rate=0.0, join_rate=0.0,
+                     max_size=6, exits=())
+    sg = StandingGroup(spec, members=[4, 9, 2, 7], phase=0.7)
+    ref_idle: dict = {}
+    r1, r2 = np.random.default_rng(5), np.random.default_rng(5)
+    a = math.exp(-0.1 / 2.0)
+    s = spec.idle * math.sqrt(1 - a * a)
+    for step in range(4):
+        sg.wander(0.1, r1)
+        noise = r2.normal(size=(len(sg.members), 2))
+        for k, pid in enumerate(sg.members):
+            ref_idle[pid] = a * ref_idle.get(pid, np.zeros(2)) + s * noise[k]
+        k = len(sg.members)
+        pts = formation_spots(sg.center, sg.phase + 2 * math.pi * np.arange(k) / k, sg.radius)
+        want = np.array([pts[i] + ref_idle.get(pid, 0.0) for i, pid in enumerate(sg.members)])
+        assert sg.spot_array().tobytes() == want.tobytes()
+        assert {p: v.tobytes() for p, v in sg.idle.items()} == {p: v.tobytes() for p, v in ref_idle.items()}
+        if step == 1:  # the ring is recomputed when the group changes
+            sg.remove(9)
+            ref_idle.pop(9)
+            sg.add(11, np.array([3.0, 0.0]))
+    assert len(sg.members) == 4 and 11 in sg.members
