@@ -31,7 +31,8 @@ from . import forces
 from .agents import APPROACH, STAND, WALK, People
 from .state import RobotPose
 
-__all__ = ["SteeringParams", "Walls", "accelerations", "capped_velocity", "update_heading", "wrap_angle"]
+__all__ = ["SteeringParams", "Walls", "accelerations", "wall_repulsion", "capped_velocity", "update_heading",
+           "wrap_angle"]
 
 _POSITIVE = [Interval(float, 0, None, closed="neither")]
 
@@ -112,6 +113,7 @@ class Walls:
         self.a = np.array([a for a, _ in segments], float).reshape(-1, 2)
         self.b = np.array([b for _, b in segments], float).reshape(-1, 2)
         self._ab: tuple | None = None
+        self._rep: tuple | None = None
 
     def __len__(self) -> int:
         return int(self.a.shape[0])
@@ -119,6 +121,20 @@ class Walls:
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Distance ``float64[k, m]`` m from each of ``points`` ``float[k, 2]`` to each segment."""
         return forces.segment_distance(points, self.a, self.b)[1]
+
+    def repulsion_terms(self, cutoff: float) -> tuple[np.ndarray, ...]:
+        """Per-segment rows ``float64[1, m]`` for :func:`wall_repulsion`: first end point
+        ``ax, ay``, direction ``ux, uy``, squared length ``ll`` (at least 1e-12) and the
+        bounding box grown by ``cutoff`` m (``x0, x1, y0, y1``); cached per ``cutoff``."""
+        if self._rep is None or self._rep[0] != cutoff:
+            rows = []
+            for (ax, ay), (bx, by) in zip(self.a.tolist(), self.b.tolist()):
+                ux, uy = bx - ax, by - ay
+                rows.append((ax, ay, ux, uy, max(ux * ux + uy * uy, 1e-12), min(ax, bx) - cutoff, max(ax, bx) + cutoff,
+                             min(ay, by) - cutoff, max(ay, by) + cutoff))
+            cols = np.array(rows, float).reshape(-1, 9).T
+            self._rep = (cutoff, tuple(np.ascontiguousarray(c)[None, :] for c in cols))
+        return self._rep[1]
 
     def nearest(self, x: float, y: float) -> float:
         """Distance (m) from the point ``(x, y)`` m to the nearest segment (inf without any):
@@ -136,6 +152,47 @@ class Walls:
         dx = qx - t * ux
         dy = qy - t * uy
         return float(np.sqrt(dx * dx + dy * dy).min())
+
+
+def _unit(v: np.ndarray, eps: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`forces.unit` for ``float[n, 2]`` vectors (the norm written out: the same values)."""
+    x, y = v[:, 0], v[:, 1]
+    norm = np.sqrt(x * x + y * y)
+    return v / np.maximum(norm, eps)[:, None], norm
+
+
+def wall_repulsion(position: np.ndarray, radius: np.ndarray, walls: Walls, strength: float, range_: float,
+                   cutoff: float) -> np.ndarray:
+    """:func:`forces.wall_repulsion` ``float64[n, 2]`` m/s^2 for all segments of ``walls`` at
+    once (``[n, m]`` arrays instead of a loop over the segments); each person's terms are
+    summed in segment order, as there, so the values are the same."""
+    n, m = position.shape[0], len(walls)
+    force = np.zeros((n, 2))
+    if n == 0 or m == 0:
+        return force
+    ax, ay, ux, uy, ll, x0, x1, y0, y1 = walls.repulsion_terms(cutoff)
+    px, py = position[:, 0:1], position[:, 1:2]
+    near = (px > x0) & (px < x1) & (py > y0) & (py < y1)
+    if not near.any():
+        return force
+    qx = px - ax
+    qy = py - ay
+    t = np.clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
+    dx = qx - t * ux
+    dy = qy - t * uy
+    dist = np.sqrt(dx * dx + dy * dy)
+    mag = np.where(dist < cutoff, strength * np.exp((radius[:, None] - dist) / range_), 0.0) / np.maximum(dist, 1e-9)
+    fx = np.where(near, mag * dx, 0.0)
+    fy = np.where(near, mag * dy, 0.0)
+    if m == 1:
+        force[:, 0] = fx[:, 0]
+        force[:, 1] = fy[:, 0]
+    else:
+        # sequential sums over the segments (+ 0.0: a sum from 0, as the loop's, has no -0.0)
+        force[:, 0] = np.cumsum(fx, axis=1)[:, -1]
+        force[:, 1] = np.cumsum(fy, axis=1)[:, -1]
+    force += 0.0
+    return force
 
 
 def accelerations(people: People, walls: Walls, params: SteeringParams, robot: RobotPose | None = None,
@@ -164,7 +221,7 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
     n = people.n
     pos, vel = people.position, people.velocity
     mode, radius = people.mode, people.radius
-    e, dist = forces.unit(people.target - pos)
+    e, dist = _unit(people.target - pos)
     heading = people.heading
     moving = (mode == WALK) | (mode == APPROACH)
     look = np.empty((n, 2))
@@ -285,7 +342,7 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
     acc = forces.driving(vel, e * speed[:, None], p.tau)
     acc += rep[:n]
     acc += eva[:n]
-    acc += forces.wall_repulsion(pos, radius, walls.a, walls.b, p.wall_strength, p.wall_range, p.wall_cutoff)
+    acc += wall_repulsion(pos, radius, walls, p.wall_strength, p.wall_range, p.wall_cutoff)
     if grouped:
         gaze, attraction = _group_gaze_attraction(people, pos, vel, e, p)
         acc += gaze
@@ -315,14 +372,14 @@ def _group_gaze_attraction(people: People, pos: np.ndarray, vel: np.ndarray, e: 
     else:
         idx, gk, pk, ok_others = rows[ok], gi[ok], mpos[ok], others[ok]
     centre = (total[gk] - pk) / ok_others[:, None]
-    to_c, _ = forces.unit(centre - pk)
+    to_c, _ = _unit(centre - pk)
     look = e[idx]
     cosang = np.clip(to_c[:, 0] * look[:, 0] + to_c[:, 1] * look[:, 1], -1.0, 1.0)
     alpha = np.maximum(np.arccos(cosang) - p.gaze_half_angle, 0.0)
     gaze[idx] = -p.gaze * alpha[:, None] * vel[idx]
     # attraction to the group's centre of mass beyond (N - 1) reach
     attraction = np.zeros((n, 2))
-    u, dist = forces.unit((total / np.maximum(count, 1)[:, None])[gi] - mpos)
+    u, dist = _unit((total / np.maximum(count, 1)[:, None])[gi] - mpos)
     on = dist > (count[gi] - 1) * p.attraction_reach
     attraction[rows] = p.attraction * on[:, None] * u
     return gaze, attraction
@@ -333,7 +390,8 @@ def capped_velocity(velocity: np.ndarray, v0: np.ndarray, params: SteeringParams
     times the desired speed ``v0`` ``float[n]`` m/s (at least 0.3 m/s); scaled in place and
     returned."""
     cap = params.max_speed_factor * np.maximum(v0, 0.3)
-    _, speed = forces.unit(velocity)
+    vx, vy = velocity[:, 0], velocity[:, 1]
+    speed = np.sqrt(vx * vx + vy * vy)
     velocity *= np.minimum(1.0, cap / np.maximum(speed, 1e-9))[:, None]
     return velocity
 

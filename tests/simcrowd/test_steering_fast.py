@@ -158,3 +158,23 @@ def test_standing_spots_and_wander_equal_the_per_member_loop():
             ref_idle.pop(9)
             sg.add(11, np.array([3.0, 0.0]))
     assert len(sg.members) == 4 and 11 in sg.members
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_wall_repulsion_over_all_segments_equals_the_loop(seed):
+    from simcrowd.steering import wall_repulsion
+
+    rng = np.random.default_rng(seed)
+    m = int(rng.integers(1, 15)) if seed else 1
+    ends = rng.uniform(0, 8, (m, 2, 2))
+    ends[: m // 3, 1] = ends[: m // 3, 0] + rng.choice([0.0, 1.0], (m // 3, 1)) * [0.0, 2.0]  # points, verticals
+    walls = Walls([(tuple(a), tuple(b)) for a, b in ends])
+    n = int(rng.integers(0, 40))
+    pos = rng.uniform(-1, 9, (n, 2))
+    pos[: n // 4, 0] = ends[0, 0, 0] - 1.0  # on a bounding box edge grown by the cut-off
+    radius = rng.uniform(0.15, 0.3, n)
+    for cutoff in (1.0, 0.4):
+        got = wall_repulsion(pos, radius, walls, 5.0, 0.1, cutoff)
+        want = forces.wall_repulsion(pos, radius, walls.a, walls.b, 5.0, 0.1, cutoff)
+        assert got.tobytes() == want.tobytes()
+    assert wall_repulsion(pos, radius, Walls([]), 5.0, 0.1, 1.0).tobytes() == np.zeros((n, 2)).tobytes()
