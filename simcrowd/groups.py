@@ -104,6 +104,7 @@ class StandingGroup:
     incoming: set[int] = field(default_factory=set)
     scale: float = 1.0
     _ring: tuple | None = field(default=None, init=False, repr=False, compare=False)
+    _idle_cache: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def center(self) -> np.ndarray:
@@ -127,9 +128,17 @@ class StandingGroup:
         if self._ring is None or self._ring[0] != key:
             angles = self.phase + 2 * math.pi * np.arange(k) / k
             self._ring = (key, formation_spots(self.center, angles, self.radius))
-        pts = self._ring[1]
-        idle = self.idle
-        return pts + np.array([idle.get(pid, (0.0, 0.0)) for pid in self.members], float)
+        return self._ring[1] + self._idle_rows()
+
+    def _idle_rows(self) -> np.ndarray:
+        """The idle offsets of :attr:`members` as rows ``float64[k, 2]`` (0 where none yet);
+        kept from :meth:`wander` while the members stay the same."""
+        key = tuple(self.members)
+        if self._idle_cache is None or self._idle_cache[0] != key:
+            idle = self.idle
+            rows = np.array([idle.get(pid, (0.0, 0.0)) for pid in self.members], float).reshape(-1, 2)
+            self._idle_cache = (key, rows)
+        return self._idle_cache[1]
 
     def add(self, pid: int, position: np.ndarray) -> None:
         """Take ``pid`` in at the place of the circle nearest to ``position`` (keeps the order)."""
@@ -160,9 +169,9 @@ class StandingGroup:
         a = math.exp(-dt / timescale)
         s = self.spec.idle * math.sqrt(1 - a * a)
         noise = rng.normal(size=(len(self.members), 2))
-        idle = self.idle
-        before = np.array([idle.get(pid, (0.0, 0.0)) for pid in self.members], float).reshape(-1, 2)
-        idle.update(zip(self.members, a * before + s * noise))
+        after = a * self._idle_rows() + s * noise
+        self.idle.update(zip(self.members, after))
+        self._idle_cache = (tuple(self.members), after)
 
 
 @dataclass
