@@ -279,8 +279,7 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         dy = py[j0] - py[i0]
         dx2 = np.concatenate([dx, -dx])
         dy2 = np.concatenate([dy, -dy])
-        ri, rj = rad_x[i0], rad_x[j0]
-        rsum = ri + rj
+        rsum = rad_x[i0] + rad_x[j0]
         dpair = np.sqrt(dx * dx + dy * dy)
         ex = look_x[a, 0]
         ey = look_x[a, 1]
