@@ -108,6 +108,7 @@ class Behaviour:
         self.queues = {name: QueueLine(q) for name, q in scenario.queues.items()}
         self._standing_of: dict[int, StandingGroup] = {}
         self._queue_of: dict[int, QueueLine] = {}
+        self._rows_of: dict[int, tuple] = {}
 
     # ------------------------------------------------------------------ bookkeeping
     def _new_group(self) -> int:
@@ -311,13 +312,23 @@ class Behaviour:
                         self._standing_of[pid] = sg
         # spots -> targets
         for sg in self.standing:
-            for pid, spot in sg.spots().items():
-                people.target[people.row(pid)] = spot
+            if sg.members:
+                people.target[self._member_rows(sg)] = sg.spot_array()
             for pid in sg.incoming:
                 row = people.row(pid)
                 to = people.position[row] - sg.center
                 to /= max(np.linalg.norm(to), 1e-9)
                 people.target[row] = sg.center + to * formation_radius(len(sg.members) + 1, sg.spec.radius, sg.scale)
+
+    def _member_rows(self, sg: StandingGroup) -> np.ndarray:
+        """The rows ``int64[k]`` of ``sg``'s members, in their order (kept while neither the
+        members nor the store's rows change)."""
+        key = (self.people.layout, tuple(sg.members))
+        hit = self._rows_of.get(id(sg))
+        if hit is None or hit[0] != key:
+            hit = (key, np.array([self.people.row(pid) for pid in sg.members], np.int64))
+            self._rows_of[id(sg)] = hit
+        return hit[1]
 
     def _detach_from_unit(self, row: int) -> None:
         people = self.people
@@ -415,7 +426,8 @@ class Behaviour:
     def _advance_routes(self) -> None:
         people = self.people
         walking = people.mode == WALK
-        d = np.linalg.norm(people.position - people.target, axis=1)
+        to = people.position - people.target
+        d = np.sqrt(to[:, 0] * to[:, 0] + to[:, 1] * to[:, 1])
         hit = np.flatnonzero(walking & (d < people.reach))
         gone = []
         for row in hit:
@@ -447,6 +459,8 @@ class Behaviour:
             box = self._sink_boxes[np.maximum(people.sink, 0)].reshape(-1, 4)
             inside = heading_out & (x >= box[:, 0]) & (x <= box[:, 2]) & (y >= box[:, 1]) & (y <= box[:, 3])
             gone += list(np.flatnonzero(inside))
+        if not gone and not out.size:
+            return
         rows = np.unique(np.concatenate([np.asarray(gone, np.int64), out]))
         for row in rows:
             self._forget(int(people.pid[row]))
@@ -479,10 +493,10 @@ class Behaviour:
         people = self.people
         face = np.full(people.n, np.nan)
         for sg in self.standing:
-            for pid in sg.members:
-                r = people.row(pid)
-                d = sg.center - people.position[r]
-                face[r] = math.atan2(d[1], d[0])
+            if sg.members:
+                rows = self._member_rows(sg)
+                d = sg.center - people.position[rows]
+                face[rows] = [math.atan2(dy, dx) for dx, dy in d.tolist()]
         for q in self.queues.values():
             for unit in q.units:
                 for pid in unit:

@@ -103,6 +103,8 @@ class StandingGroup:
     idle: dict[int, np.ndarray] = field(default_factory=dict)
     incoming: set[int] = field(default_factory=set)
     scale: float = 1.0
+    _ring: tuple | None = field(default=None, init=False, repr=False, compare=False)
+    _idle_cache: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def center(self) -> np.ndarray:
@@ -114,12 +116,29 @@ class StandingGroup:
 
     def spots(self) -> dict[int, np.ndarray]:
         """Each member's spot (``float64[2]`` m), idle offset included."""
+        return dict(zip(self.members, self.spot_array()))
+
+    def spot_array(self) -> np.ndarray:
+        """The spots of :attr:`members`, in that order, ``float64[k, 2]`` m, idle offsets included."""
         k = len(self.members)
         if k == 0:
-            return {}
-        angles = self.phase + 2 * math.pi * np.arange(k) / k
-        pts = formation_spots(self.center, angles, self.radius)
-        return {pid: pts[i] + self.idle.get(pid, 0.0) for i, pid in enumerate(self.members)}
+            return np.zeros((0, 2))
+        # the circle's spots change only with the phase, the size and the scale
+        key = (self.phase, k, self.scale, self.spec.center, self.spec.radius)
+        if self._ring is None or self._ring[0] != key:
+            angles = self.phase + 2 * math.pi * np.arange(k) / k
+            self._ring = (key, formation_spots(self.center, angles, self.radius))
+        return self._ring[1] + self._idle_rows()
+
+    def _idle_rows(self) -> np.ndarray:
+        """The idle offsets of :attr:`members` as rows ``float64[k, 2]`` (0 where none yet);
+        kept from :meth:`wander` while the members stay the same."""
+        key = tuple(self.members)
+        if self._idle_cache is None or self._idle_cache[0] != key:
+            idle = self.idle
+            rows = np.array([idle.get(pid, (0.0, 0.0)) for pid in self.members], float).reshape(-1, 2)
+            self._idle_cache = (key, rows)
+        return self._idle_cache[1]
 
     def add(self, pid: int, position: np.ndarray) -> None:
         """Take ``pid`` in at the place of the circle nearest to ``position`` (keeps the order)."""
@@ -150,8 +169,9 @@ class StandingGroup:
         a = math.exp(-dt / timescale)
         s = self.spec.idle * math.sqrt(1 - a * a)
         noise = rng.normal(size=(len(self.members), 2))
-        for k, pid in enumerate(self.members):
-            self.idle[pid] = a * self.idle.get(pid, np.zeros(2)) + s * noise[k]
+        after = a * self._idle_rows() + s * noise
+        self.idle.update(zip(self.members, after))
+        self._idle_cache = (tuple(self.members), after)
 
 
 @dataclass
