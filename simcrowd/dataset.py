@@ -1,13 +1,24 @@
-"""Datasets from sensed sequences: JRDB-Act and MOTChallenge files.
+"""Datasets from sensed sequences: JRDB-Act, columns and MOTChallenge files.
 
 :func:`write_sequence` writes one :class:`~simcrowd.sensors.pipeline.Recording` under a
 dataset root, in the layout :func:`groupdet.datasets.jrdb.load_jrdb` reads (a root that
-directly contains ``labels/`` and ``detections/``)::
+directly contains ``labels/`` and ``detections/``), in the formats of :data:`FORMATS`::
 
-    ROOT/labels/labels_2d_stitched/<seq>.json            ground truth, every frame
-    ROOT/detections/detections_2d_stitched/<seq>.json    the tracker's boxes and scores
+    ROOT/labels/labels_2d_stitched/<seq>.json            ground truth (jrdb: every frame;
+                                                         jrdb-keyframes: the key frames)
+    ROOT/detections/detections_2d_stitched/<seq>.json    the tracker's boxes and scores (same frames)
+    ROOT/columns/<seq>.npz                               columns: every frame of both, compact
     ROOT/mot/gt/<seq>.txt                                MOTChallenge rows, ground truth
     ROOT/mot/tracks/<seq>.txt                            MOTChallenge rows, tracker output
+
+A 120 s, 15 fps campus sequence (seed 0, 96,862 labelled boxes) takes 26.0 MB of label
+JSON and 3.4 MB of detection JSON for every frame (``jrdb``), 6.9 MB of MOT rows, and
+1.7 MB + 0.2 MB of JSON for the key frames plus a 1.5 MB columns file
+(``jrdb-keyframes,columns``, the default of ``simcrowd generate``). The columns file
+(:func:`groupdet.datasets.jrdb.write_jrdb_columns`) holds every frame of the labels and
+detections with the numbers the JSON files have, and the SHA-256 of the JSON files next to
+it; :func:`~groupdet.datasets.jrdb.load_jrdb` reads it instead of the JSON, with the same
+samples.
 
 ``simcrowd generate --formats windows`` also writes, per sequence and kind
 (:data:`WINDOWS_KINDS`), the cut windows as one ``.npz``
@@ -16,8 +27,9 @@ directly contains ``labels/`` and ``detections/``)::
     ROOT/windows/world/<seq>.npz                         ETH/UCY-protocol windows, meters
     ROOT/windows/camera/<seq>.npz                        JRDB-protocol windows, noisy tracks
 
-The JRDB-Act files are written by :func:`groupdet.datasets.jrdb.write_jrdb_labels` and
-:func:`~groupdet.datasets.jrdb.write_jrdb_detections` (the format: ``docs/jrdb-act.md``);
+The JRDB-Act files hold the text of :func:`groupdet.datasets.jrdb.jrdb_labels_text` and
+:func:`~groupdet.datasets.jrdb.jrdb_detections_text` (what ``write_jrdb_labels`` /
+``write_jrdb_detections`` write; the format: ``docs/jrdb-act.md``);
 this module says what a simulated person's entry holds (:func:`jrdb_label_table`):
 ``label_id`` ``"pedestrian:<person id>"``, ``box`` ``[x, y, w, h]`` (a box across the
 panorama seam keeps ``x + w > W``, as JRDB does), ``attributes.occlusion`` the JRDB tag,
@@ -44,19 +56,24 @@ from pathlib import Path
 import numpy as np
 
 from groupdet.datasets.jrdb import (
+    KEY_EVERY,
     DetectionTable,
     LabelTable,
+    columns_path,
     detection_path,
+    jrdb_detections_text,
+    jrdb_labels_text,
     label_path,
-    write_jrdb_detections,
-    write_jrdb_labels,
+    text_sha256,
+    write_jrdb_columns,
 )
 from groupdet.fileio import atomic_write_text
 
 from .sensors.records import Recording
 from .sensors.windows import cluster_ids, cluster_offset, no_eval
 
-__all__ = ["WALKING_SPEED", "BOX_DECIMALS", "SCORE_DECIMALS", "WINDOWS_KINDS", "windows_path", "sequence_files", "write_sequence", "jrdb_label_table", "jrdb_detection_table", "mot_rows"]
+__all__ = ["WALKING_SPEED", "BOX_DECIMALS", "SCORE_DECIMALS", "FORMATS", "WINDOWS_KINDS", "windows_path", "sequence_files", "check_formats",
+           "key_frames", "write_sequence", "jrdb_label_table", "jrdb_detection_table", "mot_rows"]
 
 WALKING_SPEED = 0.3
 """m/s above which a person's ``action_label`` is ``walking`` (else ``standing``)."""
@@ -64,6 +81,36 @@ BOX_DECIMALS = 2
 """Decimals of box numbers (pixels) in every written file."""
 SCORE_DECIMALS = 4
 """Decimals of detection scores in every written file."""
+
+
+FORMATS = ("jrdb", "jrdb-keyframes", "columns", "mot")
+"""The file formats :func:`write_sequence` writes: ``jrdb`` the JRDB-Act label and
+detection JSON of every frame; ``jrdb-keyframes`` the same files with the key frames only
+(every :data:`~groupdet.datasets.jrdb.KEY_EVERY` frames from 15: what the JRDB-Act
+grouping evaluation reads), which needs ``columns``; ``columns`` the compact columns file of
+every frame, next to ``jrdb`` or ``jrdb-keyframes``; ``mot`` the MOTChallenge rows."""
+
+
+def check_formats(formats: tuple[str, ...]) -> str | None:
+    """Why ``formats`` (some of :data:`FORMATS`) cannot be written together, or None."""
+    bad = [f for f in formats if f not in FORMATS]
+    if bad or not formats:
+        return f"expected some of {FORMATS}, got {tuple(formats)!r}"
+    if "jrdb" in formats and "jrdb-keyframes" in formats:
+        return "jrdb and jrdb-keyframes write the same files (every frame or the key frames): choose one"
+    if "jrdb-keyframes" in formats and "columns" not in formats:
+        return "jrdb-keyframes needs columns (windows cannot be cut from the key frames alone): add columns"
+    if "columns" in formats and not {"jrdb", "jrdb-keyframes"} & set(formats):
+        return "columns are written next to the JRDB files: add jrdb-keyframes (or jrdb)"
+    return None
+
+
+def key_frames(frames: np.ndarray) -> np.ndarray:
+    """``int64[K]``: the key frames among ``frames`` (multiples of
+    :data:`~groupdet.datasets.jrdb.KEY_EVERY` from 15 on), the frames a ``jrdb-keyframes``
+    file keeps."""
+    f = np.asarray(frames, np.int64)
+    return f[(f >= KEY_EVERY) & (f % KEY_EVERY == 0)]
 
 
 WINDOWS_KINDS = ("world", "camera")
@@ -83,17 +130,22 @@ def windows_path(root: str | Path, kind: str, sequence: str) -> Path:
 
 
 def sequence_files(root: str | Path, sequence: str, formats: tuple[str, ...] = ("jrdb", "mot"), windows: tuple[str, ...] = ()) -> list[Path]:
-    """The files ``simcrowd generate`` writes for ``sequence``: the windows files of the
-    ``windows`` kinds (with ``"windows"`` in ``formats``), then those of
-    :func:`write_sequence` (the labels file last)."""
+    """The files ``simcrowd generate`` writes for ``sequence``, in writing order: the
+    windows files of the ``windows`` kinds (with ``"windows"`` in ``formats``), then those
+    of :func:`write_sequence` (MOT, detections, columns, the labels file last)."""
     root = Path(root)
     out: list[Path] = []
     if "windows" in formats:
         out += [windows_path(root, kind, sequence) for kind in windows]
     if "mot" in formats:
         out += [root / "mot" / "gt" / f"{sequence}.txt", root / "mot" / "tracks" / f"{sequence}.txt"]
-    if "jrdb" in formats:
-        out += [detection_path(root, sequence), label_path(root, sequence)]
+    json = "jrdb" in formats or "jrdb-keyframes" in formats
+    if json:
+        out.append(detection_path(root, sequence))
+    if "columns" in formats:
+        out.append(columns_path(root, sequence))
+    if json:
+        out.append(label_path(root, sequence))
     return out
 
 
@@ -140,24 +192,32 @@ def mot_rows(frame: np.ndarray, ident: np.ndarray, boxes: np.ndarray, conf: np.n
 
 
 def write_sequence(rec: Recording, root: str | Path, formats: tuple[str, ...] = ("jrdb", "mot")) -> list[Path]:
-    """Write ``rec`` under ``root`` (``formats``: ``"jrdb"`` and/or ``"mot"``); returns the paths.
+    """Write ``rec`` under ``root`` in ``formats`` (some of :data:`FORMATS`, as
+    :func:`check_formats` allows); returns the paths (:func:`sequence_files`).
 
     Files are written one by one, atomically, the JRDB label file last: a sequence whose
-    label file exists is complete.
+    label file exists is complete. The columns file stores the SHA-256 of the JSON texts
+    written next to it.
     """
-    bad = set(formats) - {"jrdb", "mot"}
-    if bad or not formats:
-        raise ValueError(f"formats: expected 'jrdb' and/or 'mot', got {formats!r}")
+    why = check_formats(tuple(formats))
+    if why is not None:
+        raise ValueError(f"formats: {why}")
     paths = sequence_files(root, rec.sequence, formats)
     writers = []
     if "mot" in formats:
         gt, d = rec.gt, rec.detections
         for text in (mot_rows(gt.frame, gt.person_id, gt.boxes, np.ones(len(gt))), mot_rows(d.frame, d.track_id, d.boxes, d.score)):
             writers.append(lambda path, text=text: atomic_write_text(path, text))
-    if "jrdb" in formats:
+    if "jrdb" in formats or "jrdb-keyframes" in formats or "columns" in formats:
         dets, labels = jrdb_detection_table(rec), jrdb_label_table(rec)
-        writers.append(lambda path: write_jrdb_detections(path, dets, BOX_DECIMALS, SCORE_DECIMALS))
-        writers.append(lambda path: write_jrdb_labels(path, labels, BOX_DECIMALS))
+        frames = key_frames(labels.frames) if "jrdb-keyframes" in formats else None
+        det_text = jrdb_detections_text(dets, BOX_DECIMALS, SCORE_DECIMALS, frames)
+        label_text = jrdb_labels_text(labels, BOX_DECIMALS, frames)
+        writers.append(lambda path: atomic_write_text(path, det_text))
+        if "columns" in formats:
+            writers.append(lambda path: write_jrdb_columns(path, labels, dets, box_decimals=BOX_DECIMALS, score_decimals=SCORE_DECIMALS,
+                                                           label_sha256=text_sha256(label_text), detection_sha256=text_sha256(det_text)))
+        writers.append(lambda path: atomic_write_text(path, label_text))
     for path, write in zip(paths, writers):
         path.parent.mkdir(parents=True, exist_ok=True)
         write(path)

@@ -13,7 +13,10 @@ name and SHA-256, the sensor and noise settings, the seeds and the sequence name
 files of :func:`simcrowd.dataset.write_sequence`. A rerun into a folder made with other
 settings is refused rather than mixing two datasets.
 
-``formats`` may add ``"windows"``: each sequence's cut windows as one ``.npz``
+``formats`` are those of :data:`simcrowd.dataset.FORMATS` (default :data:`FORMATS`: the
+JRDB JSON files of the key frames and the columns file of every frame, about 3.5 MB per
+120 s campus sequence; ``jrdb`` writes the JSON of every frame instead, about 29 MB, and
+``mot`` adds 7 MB of MOTChallenge rows) and may add ``"windows"``: each sequence's cut windows as one ``.npz``
 (:mod:`groupdet.datasets.windows`), of the kinds ``windows`` names
 (:data:`simcrowd.dataset.WINDOWS_KINDS`): ``world`` windows are made from the world alone
 (no sensing when no other output needs it), ``camera`` windows from the sensed tracks.
@@ -47,7 +50,8 @@ from groupdet.errors import ConfigError
 from groupdet.fileio import atomic_write_text
 
 from . import __version__
-from .dataset import WINDOWS_KINDS, sequence_files, windows_path, write_sequence
+from .dataset import FORMATS as FILE_FORMATS
+from .dataset import WINDOWS_KINDS, check_formats, sequence_files, windows_path, write_sequence
 from .errors import GenerateError, ScenarioError
 from .record import sequence_name, simulate_and_sense
 from .scenario import Scenario, open_scenario
@@ -62,9 +66,11 @@ __all__ = [
     "generate",
 ]
 
-FORMATS = ("jrdb", "mot")
-"""The default formats."""
-ALL_FORMATS = ("jrdb", "mot", "windows")
+FORMATS = ("jrdb-keyframes", "columns")
+"""The default formats: the JRDB-Act JSON files of the key frames, and the columns file of
+every frame that ``groupdet`` reads the windows from (``--formats jrdb`` for the JSON of
+every frame, ``jrdb,columns`` for both)."""
+ALL_FORMATS = (*FILE_FORMATS, "windows")
 """Every format ``--formats`` accepts."""
 WINDOWS_CHOICES = {"world": ("world",), "camera": ("camera",), "both": ("world", "camera")}
 """``--windows`` values and the kinds of windows files each writes."""
@@ -260,6 +266,8 @@ def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: st
         "seeds": list(seeds),
         "sequences": [{"name": j.sequence, "scenario": Path(j.scenario.path).name, "seed": j.seed} for j in jobs],
     }
+    if "columns" in formats:
+        out["layout"]["columns"] = "columns/<sequence>.npz"
     if "windows" in formats:
         out["windows"] = list(windows)
         out["layout"]["windows"] = "windows/{" + ",".join(windows) + "}/<sequence>.npz"
@@ -312,7 +320,9 @@ def generate(
         out: output folder (created).
         workers: processes (local) or Ray tasks running at once.
         noise: a noise preset replacing each scenario's (None: the scenario's, else clean).
-        formats: some of ``"jrdb"``, ``"mot"``, ``"windows"``.
+        formats: some of :data:`ALL_FORMATS` (``"jrdb"``, ``"jrdb-keyframes"``,
+            ``"columns"``, ``"mot"``, ``"windows"``; :func:`simcrowd.dataset.check_formats`
+            says which go together).
         duration: seconds to simulate (None: each scenario's duration).
         backend: ``"local"`` (processes on this machine) or ``"ray"``.
         progress: show a tqdm bar.
@@ -330,6 +340,10 @@ def generate(
         raise GenerateError(f"--backend: expected 'local' or 'ray', got {backend!r}")
     if not formats or set(formats) - set(ALL_FORMATS):
         raise GenerateError(f"--formats: expected some of {ALL_FORMATS}, got {formats!r}")
+    files = tuple(f for f in formats if f != "windows")
+    why = check_formats(files) if files else None
+    if why is not None:
+        raise GenerateError(f"--formats {','.join(formats)}: {why}")
     if windows not in WINDOWS_CHOICES:
         raise GenerateError(f"--windows: expected one of {', '.join(WINDOWS_CHOICES)}, got {windows!r}")
     kinds = WINDOWS_CHOICES[windows] if "windows" in formats else ()
@@ -347,7 +361,7 @@ def generate(
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise GenerateError(f"two scenario files share the name {dup[0]!r}: sequence names would collide")
-    if "jrdb" in formats or "camera" in kinds:
+    if {"jrdb", "jrdb-keyframes", "columns"} & set(formats) or "camera" in kinds:
         for s in sources:
             if s.fps != 15:
                 raise GenerateError(f"{s.path}: fps {s.fps:g}: JRDB-Act files are 15 fps (key frames every 15 frames); set fps: 15 or use --formats mot")

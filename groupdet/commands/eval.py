@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -28,6 +29,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--toolkit-dir", metavar="DIR", help="also write gt_group.txt and det_group.txt of the run here")
     parser.add_argument("--json", metavar="OUT", help="write the figures as JSON")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _one_thread_per_window() -> None:
+    """Run the per-window linear algebra on one thread, unless ``OMP_NUM_THREADS`` says
+    otherwise. A window's matrices are tens of people across: threaded LAPACK (torch's
+    eigendecomposition from 16 people on) only adds hand-offs, and on a busy 2-core machine
+    made ``baseline:giou`` 5x slower per window (4 vs 20 ms over a 120-window campus
+    sequence)."""
+    if "OMP_NUM_THREADS" in os.environ:
+        return
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
+    else:
+        os.environ["OMP_NUM_THREADS"] = "1"  # read when torch is imported
 
 
 def run(args: argparse.Namespace) -> int:
@@ -53,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
                   f"manifest.json lists (missing: {shown}); an interrupted generation? Rerun it to finish, or the "
                   "scores cover only what is there", file=sys.stderr)
     samples = load_samples(spec, box_source=args.boxes, progress=progress)
+    _one_thread_per_window()
     report = evaluate(samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model)
     print(report.format_table())
     if args.toolkit_dir:

@@ -51,6 +51,7 @@ box keeps its true extent. The toolkit's exchange files need such boxes clipped
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import re
@@ -63,6 +64,7 @@ import numpy as np
 from ..errors import DataError
 from ..fileio import atomic_write_text
 from ..tracks import BOX_SOURCES, KeyFrameBoxes, Sample, TrackWindow, canonical_labels
+from .windows import read_npz, write_npz
 
 __all__ = [
     "missing_sequences",
@@ -88,6 +90,17 @@ __all__ = [
     "read_jrdb_detections",
     "write_jrdb_labels",
     "write_jrdb_detections",
+    "jrdb_labels_text",
+    "jrdb_detections_text",
+    "COLUMNS_DIR",
+    "COLUMNS_FORMAT",
+    "COLUMNS_VERSION",
+    "JRDBColumns",
+    "columns_path",
+    "write_jrdb_columns",
+    "read_jrdb_columns",
+    "file_sha256",
+    "text_sha256",
     "label_path",
     "detection_path",
     "jrdb_sequences",
@@ -543,62 +556,394 @@ def _frames_json(top_key: str, frames: np.ndarray, row_frame: np.ndarray, entrie
     return '{"' + top_key + '": {\n' + ",\n".join(parts) + "\n}}\n"
 
 
+def _frame_subset(owner: str, all_frames: np.ndarray, row_frame: np.ndarray, frames) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(the frames to write, the rows in them)``: ``frames`` None is every frame of the
+    table (rows None: all); else a strictly increasing subset of ``all_frames``."""
+    if frames is None:
+        return all_frames, None
+    f = _column(owner, "frames", frames, np.int64, None)
+    if f.size and np.any(np.diff(f) <= 0):
+        raise ValueError(f"{owner}: frames to write: expected strictly increasing frame indices")
+    outside = ~np.isin(f, all_frames)
+    if outside.any():
+        raise ValueError(f"{owner}: frames to write: frame {int(f[outside][0])} is not a frame of the table")
+    return f, np.flatnonzero(np.isin(row_frame, f))
+
+
+def _take(values: Sequence | None, rows: np.ndarray | None) -> Sequence | None:
+    """``values`` at ``rows`` (None: all); None stays None."""
+    return values if values is None or rows is None else [values[i] for i in rows.tolist()]
+
+
+def jrdb_labels_text(labels: LabelTable, box_decimals: int | None = None, frames=None) -> str:
+    """The text of a JRDB-Act label file ``{"labels": {"000000.jpg": [...]}}`` (what
+    :func:`write_jrdb_labels` writes).
+
+    Args:
+        labels: the rows; every frame of ``frames`` gets a key, one per line, its people in
+            row order.
+        box_decimals: box numbers with this many decimals (``"%.2f"`` for 2); None writes
+            the shortest text that reads back as the same float.
+        frames: ``int[F']`` the frames to write, a strictly increasing subset of
+            ``labels.frames`` (e.g. the key frames only); None: all of them. A frame's
+            line is the same whichever other frames are written.
+    """
+    b = _number_format(box_decimals)
+    keys, rows = _frame_subset("LabelTable", labels.frames, labels.frame, frames)
+    fmt = (
+        '{"label_id": "pedestrian:%d", "box": [' + ", ".join([b] * 4) + '], '
+        '"attributes": {"occlusion": "%s", "truncated": "%s", "no_eval": %s}, '
+        '"social_group": {"cluster_ID": %d, "cluster_stat": %d}, "action_label": %s, "social_activity": %s}'
+    )
+    take = (lambda a: a) if rows is None else (lambda a: a[rows])
+    xywh = take(labels.box_xywh)
+    m = xywh.shape[0]
+    rows_ = zip(
+        take(labels.person_id).tolist(),
+        xywh[:, 0].tolist(),
+        xywh[:, 1].tolist(),
+        xywh[:, 2].tolist(),
+        xywh[:, 3].tolist(),
+        [OCCLUSION_TAGS[c] for c in take(labels.occlusion).tolist()],
+        ["true" if t else "false" for t in take(labels.truncated).tolist()],
+        ["true" if t else "false" for t in take(labels.no_eval).tolist()],
+        take(labels.cluster_id).tolist(),
+        take(labels.cluster_stat).tolist(),
+        _json_objects(_take(labels.action_label, rows), m),
+        _json_objects(_take(labels.social_activity, rows), m),
+    )
+    entries = [fmt % row for row in rows_]
+    return _frames_json("labels", keys, take(labels.frame), entries)
+
+
+def jrdb_detections_text(
+    detections: DetectionTable, box_decimals: int | None = None, score_decimals: int | None = None, frames=None
+) -> str:
+    """The text of a JRDB detection file ``{"detections": {"000000.jpg": [...]}}`` (what
+    :func:`write_jrdb_detections` writes; arguments as :func:`jrdb_labels_text`,
+    ``score_decimals`` for the scores)."""
+    b = _number_format(box_decimals)
+    keys, rows = _frame_subset("DetectionTable", detections.frames, detections.frame, frames)
+    take = (lambda a: a) if rows is None else (lambda a: a[rows])
+    fmt = '{"box": [' + ", ".join([b] * 4) + '], "score": ' + _number_format(score_decimals) + ', "label_id": "person:%d"}'
+    xywh = take(detections.box_xywh)
+    rows_ = zip(
+        xywh[:, 0].tolist(), xywh[:, 1].tolist(), xywh[:, 2].tolist(), xywh[:, 3].tolist(),
+        take(detections.score).tolist(), take(detections.track_id).tolist(),
+    )  # fmt: skip
+    entries = [fmt % row for row in rows_]
+    return _frames_json("detections", keys, take(detections.frame), entries)
+
+
 def _write(path: str | Path, text: str) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, text)
 
 
-def write_jrdb_labels(path: str | Path, labels: LabelTable, box_decimals: int | None = None) -> None:
+def write_jrdb_labels(path: str | Path, labels: LabelTable, box_decimals: int | None = None, frames=None) -> None:
     """Write a JRDB-Act label file ``{"labels": {"000000.jpg": [...]}}`` atomically.
 
     Args:
         path: the file (parents are created), e.g. :func:`label_path` of a root.
-        labels: the rows; every frame of ``labels.frames`` gets a key, one per line, its
-            people in row order.
-        box_decimals: box numbers with this many decimals (``"%.2f"`` for 2); None writes
-            the shortest text that reads back as the same float.
+        labels, box_decimals, frames: as :func:`jrdb_labels_text`.
     """
-    b = _number_format(box_decimals)
-    fmt = (
-        '{"label_id": "pedestrian:%d", "box": [' + ", ".join([b] * 4) + '], '
-        '"attributes": {"occlusion": "%s", "truncated": "%s", "no_eval": %s}, '
-        '"social_group": {"cluster_ID": %d, "cluster_stat": %d}, "action_label": %s, "social_activity": %s}'
-    )
-    xywh = labels.box_xywh
-    m = len(labels)
-    rows = zip(
-        labels.person_id.tolist(),
-        xywh[:, 0].tolist(),
-        xywh[:, 1].tolist(),
-        xywh[:, 2].tolist(),
-        xywh[:, 3].tolist(),
-        [OCCLUSION_TAGS[c] for c in labels.occlusion.tolist()],
-        ["true" if t else "false" for t in labels.truncated.tolist()],
-        ["true" if t else "false" for t in labels.no_eval.tolist()],
-        labels.cluster_id.tolist(),
-        labels.cluster_stat.tolist(),
-        _json_objects(labels.action_label, m),
-        _json_objects(labels.social_activity, m),
-    )
-    entries = [fmt % row for row in rows]
-    _write(path, _frames_json("labels", labels.frames, labels.frame, entries))
+    _write(path, jrdb_labels_text(labels, box_decimals, frames))
 
 
 def write_jrdb_detections(
-    path: str | Path, detections: DetectionTable, box_decimals: int | None = None, score_decimals: int | None = None
+    path: str | Path, detections: DetectionTable, box_decimals: int | None = None, score_decimals: int | None = None, frames=None
 ) -> None:
     """Write a JRDB detection file ``{"detections": {"000000.jpg": [...]}}`` atomically
-    (arguments as :func:`write_jrdb_labels`; ``score_decimals`` for the scores)."""
-    b = _number_format(box_decimals)
-    fmt = '{"box": [' + ", ".join([b] * 4) + '], "score": ' + _number_format(score_decimals) + ', "label_id": "person:%d"}'
-    xywh = detections.box_xywh
-    rows = zip(
-        xywh[:, 0].tolist(), xywh[:, 1].tolist(), xywh[:, 2].tolist(), xywh[:, 3].tolist(),
-        detections.score.tolist(), detections.track_id.tolist(),
-    )  # fmt: skip
-    entries = [fmt % row for row in rows]
-    _write(path, _frames_json("detections", detections.frames, detections.frame, entries))
+    (arguments as :func:`jrdb_detections_text`)."""
+    _write(path, jrdb_detections_text(detections, box_decimals, score_decimals, frames))
+
+
+# ----------------------------------------------------------------------------- columns files
+COLUMNS_DIR = "columns"
+"""The folder of a split folder (or a root with ``labels/``) that holds the columns files."""
+COLUMNS_FORMAT = "groupdet-jrdb-columns"
+"""The ``format`` key of every columns file."""
+COLUMNS_VERSION = 1
+"""The ``version`` key this code writes and reads."""
+
+_COLUMNS_WHAT = f"JRDB columns file (format {COLUMNS_FORMAT!r})"
+
+
+def columns_path(root: str | Path, sequence: str) -> Path:
+    """``root/columns/<sequence>.npz``, the columns file of a sequence."""
+    return Path(root) / COLUMNS_DIR / f"{sequence}.npz"
+
+
+def file_sha256(path: str | Path) -> str:
+    """Hex SHA-256 of the bytes of ``path``."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def text_sha256(text: str) -> str:
+    """Hex SHA-256 of ``text`` as the writers store it (UTF-8): equal to
+    :func:`file_sha256` of the written file."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _fixed_point(values: np.ndarray, decimals: int) -> tuple[np.ndarray, np.ndarray]:
+    """The numbers a file with ``decimals`` fixed decimals holds, as integers.
+
+    Returns ``(n int64[...], neg_zero int64[k])``: ``n`` the digits of ``"%.{decimals}f" % v``
+    for each ``v`` (so ``n / 10**decimals`` is exactly the float that text reads back
+    as), ``neg_zero`` the flat indices whose text is a negative zero (``"-0.00"``)."""
+    v = np.asarray(values, np.float64)
+    flat = v.reshape(-1)
+    s = flat * 10.0**decimals
+    if not np.isfinite(s).all() or np.any(np.abs(s) >= 2.0**62):
+        raise ValueError(f"columns: numbers must be finite and below {2.0**62 / 10**decimals:g}")
+    n = np.rint(s).astype(np.int64)
+    # Away from a tie (and below 2**31 scaled) the float product cannot round the wrong
+    # way; the few others are read from the text itself.
+    unsure = np.flatnonzero((np.abs(s - np.floor(s) - 0.5) < 1e-6) | (np.abs(s) >= 2.0**31))
+    if unsure.size:
+        fmt = f"%.{decimals}f"
+        n[unsure] = [int((fmt % x).replace(".", "")) for x in flat[unsure].tolist()]
+    neg_zero = np.flatnonzero((n == 0) & np.signbit(flat))
+    return n.reshape(v.shape), neg_zero.astype(np.int64)
+
+
+def _from_fixed(n: np.ndarray, neg_zero: np.ndarray, decimals: int) -> np.ndarray:
+    """Inverse of :func:`_fixed_point`: ``float64`` of the same shape as ``n``."""
+    out = np.asarray(n, np.int64) / 10.0**decimals  # correctly rounded: float("123.45") exactly
+    out.reshape(-1)[neg_zero] = -0.0
+    return out
+
+
+def _small_int(values: np.ndarray) -> np.ndarray:
+    """``values`` in the smallest signed int dtype that holds them (the reader widens)."""
+    v = np.asarray(values, np.int64)
+    lo, hi = (int(v.min()), int(v.max())) if v.size else (0, 0)
+    for dt in (np.int8, np.int16, np.int32):
+        info = np.iinfo(dt)
+        if info.min <= lo and hi <= info.max:
+            return v.astype(dt)
+    return v
+
+
+def _numbers(prefix: str, values: np.ndarray, decimals: int | None) -> dict[str, np.ndarray]:
+    """The arrays of a column of numbers: fixed-point digits (``decimals`` an int) or the
+    float64 values themselves (None)."""
+    if decimals is None:
+        return {f"{prefix}": np.asarray(values, np.float64), f"{prefix}_decimals": np.array(-1, np.int64)}
+    digits, neg_zero = _fixed_point(values, _check_decimals(decimals))
+    return {f"{prefix}": _small_int(digits), f"{prefix}_neg_zero": neg_zero, f"{prefix}_decimals": np.array(decimals, np.int64)}
+
+
+def _check_decimals(decimals: int) -> int:
+    _number_format(decimals)  # the same check as the writers'
+    return decimals
+
+
+def _vocabulary(mappings: Sequence[Mapping[str, int]] | None, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(texts str[V], index int[m])``: the distinct JSON texts of ``mappings`` (as the
+    label writer writes them) and each row's."""
+    texts = _json_objects(mappings, m)
+    vocab: dict[str, int] = {}
+    index = np.array([vocab.setdefault(t, len(vocab)) for t in texts], np.int64)
+    return np.array(list(vocab) or ["{}"], dtype=str), _small_int(index)
+
+
+def write_jrdb_columns(
+    path: str | Path,
+    labels: LabelTable,
+    detections: DetectionTable | None = None,
+    *,
+    box_decimals: int | None = None,
+    score_decimals: int | None = None,
+    label_sha256: str = "",
+    detection_sha256: str = "",
+) -> None:
+    """Write a columns file: a label table (and a detection table) as a compressed ``.npz``
+    of columns, atomically and deterministically (see ``docs/jrdb-act.md``).
+
+    The numbers are those the JSON writers write with the same ``box_decimals`` /
+    ``score_decimals`` (fixed-point digits, or the float64 values for None), so
+    :func:`read_jrdb_columns` gives back exactly the values that reading those JSON files
+    gives. ``label_sha256`` / ``detection_sha256`` are the hex SHA-256 of the JSON files
+    the columns stand next to (:func:`text_sha256` of their text; "" for none):
+    :func:`load_jrdb` refuses a columns file whose JSON files have other bytes.
+
+    Args:
+        path: the file (parents are created), e.g. :func:`columns_path` of a root.
+        labels: every frame and row of the sequence's labels.
+        detections: the sequence's detections, or None.
+    """
+    for name, digest in (("label_sha256", label_sha256), ("detection_sha256", detection_sha256)):
+        if not (isinstance(digest, str) and re.fullmatch(r"(|[0-9a-f]{64})", digest)):
+            raise ValueError(f"{name}: expected a hex SHA-256 or '', got {digest!r}")
+    action, action_index = _vocabulary(labels.action_label, len(labels))
+    activity, activity_index = _vocabulary(labels.social_activity, len(labels))
+    arrays: dict[str, np.ndarray] = {
+        "format": np.array(COLUMNS_FORMAT),
+        "version": np.array(COLUMNS_VERSION, np.int64),
+        "label_sha256": np.array(label_sha256),
+        "detection_sha256": np.array(detection_sha256),
+        "frames": _small_int(labels.frames),
+        "count": _small_int(np.searchsorted(labels.frame, labels.frames, "right") - np.searchsorted(labels.frame, labels.frames, "left")),
+        "person_id": _small_int(labels.person_id),
+        **_numbers("box", labels.box_xywh, box_decimals),
+        "occlusion": labels.occlusion,
+        "truncated": labels.truncated,
+        "no_eval": labels.no_eval,
+        "cluster_id": _small_int(labels.cluster_id),
+        "cluster_stat": _small_int(labels.cluster_stat),
+        "action_label": action,
+        "action_index": action_index,
+        "social_activity": activity,
+        "social_activity_index": activity_index,
+        "has_detections": np.array(detections is not None),
+    }
+    if detections is not None:
+        d = detections
+        arrays.update({
+            "det_frames": _small_int(d.frames),
+            "det_count": _small_int(np.searchsorted(d.frame, d.frames, "right") - np.searchsorted(d.frame, d.frames, "left")),
+            "det_track_id": _small_int(d.track_id),
+            **_numbers("det_box", d.box_xywh, box_decimals),
+            **_numbers("det_score", d.score, score_decimals),
+        })  # fmt: skip
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_npz(path, arrays)
+
+
+@dataclass(frozen=True, eq=False)
+class JRDBColumns:
+    """The content of a columns file (:func:`read_jrdb_columns`).
+
+    Attributes:
+        labels: the label table, every frame.
+        detections: the detection table, or None (written without).
+        label_sha256: hex SHA-256 of the label JSON file written with it ("" none).
+        detection_sha256: hex SHA-256 of the detection JSON file written with it ("" none).
+    """
+
+    labels: LabelTable
+    detections: DetectionTable | None
+    label_sha256: str
+    detection_sha256: str
+
+
+class _ColumnsReader:
+    """Checked access to the arrays of one columns file: errors name the file and key."""
+
+    def __init__(self, path: Path, arrays: dict[str, np.ndarray]):
+        self.path, self.arrays = path, arrays
+
+    def error(self, key: str, expected: str, got) -> DataError:
+        return DataError(f"{self.path}: key {key!r}: expected {expected}, got {got}")
+
+    def get(self, key: str, kind: str, shape: tuple) -> np.ndarray:
+        """The array ``key`` of dtype kind ``kind`` (``"i"`` int, ``"b"`` bool, ``"f"``
+        float, ``"U"`` str) and ``shape`` (None entries: any length)."""
+        if key not in self.arrays:
+            raise DataError(f"{self.path}: key {key!r} missing (a {_COLUMNS_WHAT} of version {COLUMNS_VERSION})")
+        a = self.arrays[key]
+        if a.dtype.kind != kind or a.ndim != len(shape) or any(w is not None and w != g for w, g in zip(shape, a.shape)):
+            want = _KIND_NAMES[kind] + "[" + ", ".join("*" if w is None else str(w) for w in shape) + "]"
+            raise self.error(key, want, f"{a.dtype}{list(a.shape)}")
+        return a
+
+    def scalar(self, key: str, kind: str):
+        return self.get(key, kind, ()).item()
+
+    def numbers(self, prefix: str, shape: tuple) -> np.ndarray:
+        decimals = int(self.scalar(f"{prefix}_decimals", "i"))
+        if decimals < 0:
+            return self.get(prefix, "f", shape).astype(np.float64)
+        digits = self.get(prefix, "i", shape)
+        neg_zero = self.get(f"{prefix}_neg_zero", "i", (None,))
+        if neg_zero.size and (neg_zero.min() < 0 or neg_zero.max() >= digits.size):
+            raise self.error(f"{prefix}_neg_zero", f"indices into {prefix}", "an index out of range")
+        return _from_fixed(digits, neg_zero, decimals)
+
+    def rows(self, frames_key: str, count_key: str) -> tuple[np.ndarray, np.ndarray]:
+        """``(frames int64[F], frame int64[m])`` from the per-frame row counts."""
+        frames = self.get(frames_key, "i", (None,)).astype(np.int64)
+        count = self.get(count_key, "i", (frames.size,)).astype(np.int64)
+        if (count < 0).any():
+            raise self.error(count_key, "row counts >= 0", int(count.min()))
+        return frames, np.repeat(frames, count)
+
+
+_KIND_NAMES = {"i": "int", "b": "bool", "f": "float", "U": "str"}
+_COLUMNS_HEADER = ("format", "version", "label_sha256", "detection_sha256", "has_detections")
+
+
+def _columns_reader(path: Path, header_only: bool = False) -> _ColumnsReader:
+    """The arrays of a columns file (only its header keys with ``header_only``), its
+    format and version checked."""
+    r = _ColumnsReader(path, read_npz(path, _COLUMNS_WHAT, _COLUMNS_HEADER if header_only else None))
+    fmt = r.arrays.get("format")
+    if fmt is None or fmt.shape != () or str(fmt) != COLUMNS_FORMAT:
+        got = "no 'format' key" if fmt is None else f"format {str(fmt)!r}"
+        raise DataError(f"{path}: key 'format': expected {COLUMNS_FORMAT!r} (a JRDB columns file), got {got}")
+    version = int(r.scalar("version", "i"))
+    if version != COLUMNS_VERSION:
+        raise DataError(f"{path}: key 'version': this groupdet reads columns files of version {COLUMNS_VERSION}, got {version}")
+    return r
+
+
+def read_jrdb_columns(path: str | Path) -> JRDBColumns:
+    """Read a columns file written by :func:`write_jrdb_columns`.
+
+    Raises:
+        DataError: the file is missing, not a ``.npz`` archive, not a columns file, of
+            another version, or its arrays are malformed or do not fit together (the
+            message names the file and the key).
+    """
+    path = Path(path)
+    r = _columns_reader(path)
+    frames, frame = r.rows("frames", "count")
+    m = frame.size
+    action, activity = r.get("action_label", "U", (None,)), r.get("social_activity", "U", (None,))
+    action_index = r.get("action_index", "i", (m,))
+    activity_index = r.get("social_activity_index", "i", (m,))
+    try:
+        action_maps = [json.loads(t) for t in action.tolist()]
+        activity_maps = [json.loads(t) for t in activity.tolist()]
+        for key, idx, vocab in (("action_index", action_index, action_maps), ("social_activity_index", activity_index, activity_maps)):
+            if idx.size and (idx.min() < 0 or idx.max() >= len(vocab)):
+                raise r.error(key, f"indices into its {len(vocab)} texts", "an index out of range")
+        labels = LabelTable(
+            frames=frames,
+            frame=frame,
+            person_id=r.get("person_id", "i", (m,)),
+            box_xywh=r.numbers("box", (m, 4)),
+            occlusion=r.get("occlusion", "i", (m,)),
+            truncated=r.get("truncated", "b", (m,)),
+            no_eval=r.get("no_eval", "b", (m,)),
+            cluster_id=r.get("cluster_id", "i", (m,)),
+            cluster_stat=r.get("cluster_stat", "i", (m,)),
+            action_label=[action_maps[i] for i in action_index.tolist()],
+            social_activity=[activity_maps[i] for i in activity_index.tolist()],
+        )
+        detections = None
+        if bool(r.scalar("has_detections", "b")):
+            dframes, dframe = r.rows("det_frames", "det_count")
+            k = dframe.size
+            detections = DetectionTable(
+                frames=dframes,
+                frame=dframe,
+                track_id=r.get("det_track_id", "i", (k,)),
+                box_xywh=r.numbers("det_box", (k, 4)),
+                score=r.numbers("det_score", (k,)),
+            )
+    except json.JSONDecodeError as exc:
+        raise DataError(f"{path}: action_label / social_activity: invalid JSON text ({exc})") from None
+    except ValueError as exc:  # a table's own checks (frame order, duplicate ids, ...)
+        raise DataError(f"{path}: {exc}") from None
+    return JRDBColumns(labels, detections, str(r.scalar("label_sha256", "U")), str(r.scalar("detection_sha256", "U")))
 
 
 def label_path(root: str | Path, sequence: str, layout: str = "labels_2d_stitched") -> Path:
@@ -927,6 +1272,103 @@ def _detection_rows(frames: Mapping[int, Sequence[JRDBDetection]]) -> BoxRows:
     )
 
 
+def _table_label_rows(t: LabelTable) -> BoxRows:
+    return BoxRows(frame=t.frame, ids=t.person_id, boxes=_xyxy(t.box_xywh), groups=t.cluster_id, no_eval=t.no_eval, cluster_stat=t.cluster_stat)
+
+
+def _table_detection_rows(t: DetectionTable) -> BoxRows:
+    return BoxRows(frame=t.frame, ids=t.track_id, boxes=_xyxy(t.box_xywh), scores=t.score)
+
+
+def _keyframe_json_root(root: Path) -> bool:
+    """Whether ``root/manifest.json`` (``simcrowd generate``'s) lists the ``jrdb-keyframes``
+    format: its JSON files hold the key frames only, every frame is in the columns files."""
+    path = root / "manifest.json"
+    if not path.is_file():
+        return False
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DataError(f"{path}: not valid JSON ({exc})") from None
+    formats = manifest.get("formats") if isinstance(manifest, dict) else None
+    return isinstance(formats, list) and "jrdb-keyframes" in formats
+
+
+@dataclass(frozen=True)
+class _SequenceSource:
+    """Where one sequence's boxes come from: its columns file (checked to match its JSON
+    files) or its JSON files."""
+
+    name: str
+    label_json: Path
+    columns: Path | None
+    detection_json: Path | None
+    folder: Path
+
+    def read(self, box_source: str) -> tuple[BoxRows, BoxRows | None, int]:
+        """``(label rows, detection rows or None, last frame)``."""
+        want_det = box_source == "detections"
+        if self.columns is not None:
+            cols = read_jrdb_columns(self.columns)
+            frames = cols.labels.frames
+            detections = None
+            if want_det:
+                if cols.detections is not None:
+                    detections = _table_detection_rows(cols.detections)
+                else:
+                    detections = _detection_rows(read_jrdb_detections(self.detection_json))
+            return _table_label_rows(cols.labels), detections, int(frames[-1]) if frames.size else -1
+        labels = read_jrdb_labels(self.label_json)
+        detections = _detection_rows(read_jrdb_detections(self.detection_json)) if want_det else None
+        return _label_rows(labels), detections, max(labels, default=-1)
+
+
+def _sources(root: str | Path, sequences: list[tuple[str, Path, Path]], box_source: str) -> list[_SequenceSource]:
+    """Each sequence's :class:`_SequenceSource`. A columns file next to the JSON files
+    (``<split folder>/columns/<seq>.npz``) is read instead of them when the SHA-256 it
+    stores of the label file (and, for ``box_source="detections"``, of the detection file)
+    matches the file's bytes; a mismatch is an error, as are a missing detection file that
+    is needed and a missing columns file where the root's ``manifest.json`` lists the
+    ``jrdb-keyframes`` format (JSON of the key frames only)."""
+    out = []
+    keyframes_only = _keyframe_json_root(Path(root))
+    for name, lpath, d in sequences:
+        cpath = columns_path(d, name)
+        det_candidates = [detection_path(d, name), detection_path(root, name)]
+        det_hits = [c for c in det_candidates if c.is_file()]
+        det_json = det_hits[0] if det_hits else None
+        if not cpath.is_file():
+            if keyframes_only:
+                raise DataError(
+                    f"{cpath}: columns file not found: {Path(root) / 'manifest.json'} says the JSON files hold the key frames "
+                    f"only (--formats jrdb-keyframes), and the windows need every frame, which {cpath.name} holds; "
+                    "regenerate the sequence (simcrowd generate resumes an interrupted run)"
+                )
+            if box_source == "detections" and det_json is None:
+                raise DataError(f"{det_candidates[0]}: detection file not found (needed for box_source='detections')")
+            out.append(_SequenceSource(name, lpath, None, det_json, d))
+            continue
+        head = _columns_reader(cpath, header_only=True)
+        checks = [("label_sha256", lpath)]
+        has_det = bool(head.scalar("has_detections", "b"))
+        if box_source == "detections":
+            if not has_det and det_json is None:
+                raise DataError(f"{det_candidates[0]}: detection file not found (needed for box_source='detections'; "
+                                f"the columns file {cpath} holds no detections)")
+            if det_json is not None:
+                checks.append(("detection_sha256", det_json))
+        for key, json_path in checks:
+            stored = str(head.scalar(key, "U"))
+            if stored != file_sha256(json_path):
+                raise DataError(
+                    f"{cpath}: does not match {json_path} (the SHA-256 of that file differs from the one the columns file "
+                    f"was written with{'' if stored else ' (none)'}: one of them was changed or replaced); regenerate the "
+                    "sequence, or, if the JSON file holds every frame, delete the columns file to read the JSON"
+                )
+        out.append(_SequenceSource(name, lpath, cpath, det_json, d))
+    return out
+
+
 def load_jrdb(
     root: str | Path,
     split: str = "all",
@@ -961,29 +1403,20 @@ def load_jrdb(
     _check_window_params(window_frames=window_frames, stride=stride, key_every=key_every)
     if max_cluster_stat is not None and (isinstance(max_cluster_stat, bool) or not isinstance(max_cluster_stat, int)):
         raise ValueError(f"max_cluster_stat: expected an int or None, got {max_cluster_stat!r}")
-    sequences = jrdb_sequences(root, split)
-    det_files: dict[str, Path] = {}
-    if box_source == "detections":
-        for name, _, d in sequences:
-            candidates = [detection_path(d, name), detection_path(root, name)]
-            hit = [c for c in candidates if c.is_file()]
-            if not hit:
-                raise DataError(f"{candidates[0]}: detection file not found (needed for box_source='detections')")
-            det_files[name] = hit[0]
-    iterator = sequences
+    sources = _sources(root, jrdb_sequences(root, split), box_source)  # every file checked before any is read
+    iterator = sources
     if progress:
         from tqdm.auto import tqdm
 
-        iterator = tqdm(sequences, desc="jrdb", unit="seq", disable=None)
+        iterator = tqdm(sources, desc="jrdb", unit="seq", disable=None)
     samples: list[Sample] = []
-    for name, lpath, _ in iterator:
-        labels = read_jrdb_labels(lpath)
-        detections = _detection_rows(read_jrdb_detections(det_files[name])) if box_source == "detections" else None
+    for src in iterator:
+        labels, detections, last_frame = src.read(box_source)
         samples += window_samples(
-            name,
-            _label_rows(labels),
+            src.name,
+            labels,
             detections,
-            last_frame=max(labels, default=-1),
+            last_frame=last_frame,
             box_source=box_source,
             max_cluster_stat=max_cluster_stat,
             window_frames=window_frames,

@@ -60,7 +60,7 @@ from ..errors import DataError
 from ..fileio import atomic_path, require_folder
 from ..tracks import KeyFrameBoxes, Sample, TrackWindow, WindowError
 
-__all__ = ["WINDOWS_FORMAT", "WINDOWS_VERSION", "save_windows", "load_windows", "windows_files", "load_windows_path"]
+__all__ = ["WINDOWS_FORMAT", "WINDOWS_VERSION", "save_windows", "load_windows", "windows_files", "load_windows_path", "write_npz", "read_npz"]
 
 WINDOWS_FORMAT = "groupdet-windows"
 """The ``format`` key of every windows file."""
@@ -156,32 +156,53 @@ def save_windows(path: str | os.PathLike, samples: list[Sample], compress: bool 
     for k, s in enumerate(samples):
         if not isinstance(s, Sample):
             raise TypeError(f"samples[{k}]: expected a groupdet.tracks.Sample, got {type(s).__name__}")
-    arrays = _arrays(samples)
+    write_npz(path, _arrays(samples), compress)
+    return path
+
+
+def write_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray], compress: bool = True) -> None:
+    """Write ``arrays`` as a NumPy ``.npz`` archive (one ``KEY.npy`` per entry, in the
+    dict's order), atomically and deterministically: fixed zip timestamps and modes, so
+    the same arrays give the same bytes. ``compress``: deflate (default) or store.
+    No pickled objects: every array must have a plain dtype."""
     method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh, zipfile.ZipFile(fh, "w", compression=method, allowZip64=True) as zf:
             for key, arr in arrays.items():
                 buf = io.BytesIO()
-                np.lib.format.write_array(buf, arr, allow_pickle=False)
+                np.lib.format.write_array(buf, np.asarray(arr), allow_pickle=False)
                 info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_TIME)
                 info.compress_type = method
                 info.external_attr = 0o644 << 16
                 zf.writestr(info, buf.getvalue())
-    return path
+
+
+def read_npz(path: str | os.PathLike, what: str, keys: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+    """Every array of the ``.npz`` archive ``path`` (no pickled objects); with ``keys``,
+    only those of them that it has (the others are not decompressed).
+
+    Raises:
+        DataError: the file is missing or is not a ``.npz`` archive; the message names the
+            file and ``what`` it should be (e.g. ``"windows file (format 'groupdet-windows')"``).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"{path}: {what} not found")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            if not hasattr(npz, "files"):
+                raise DataError(f"{path}: a single .npy array, expected a {what} (.npz archive)")
+            return {k: npz[k] for k in npz.files if keys is None or k in keys}
+    except DataError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+        raise DataError(f"{path}: not a readable {what} (expected a .npz archive): {exc}") from None
 
 
 def _read_arrays(path: Path) -> dict[str, np.ndarray]:
     if not path.is_file():
         raise DataError(f"{path}: windows file not found")
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            if not hasattr(npz, "files"):
-                raise DataError(f"{path}: a single .npy array, expected a windows archive (.npz, format {WINDOWS_FORMAT!r})")
-            arrays = {k: npz[k] for k in npz.files}
-    except DataError:
-        raise
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-        raise DataError(f"{path}: not a readable windows file (expected a .npz archive, format {WINDOWS_FORMAT!r}): {exc}") from None
+    arrays = read_npz(path, f"windows file (format {WINDOWS_FORMAT!r})")
     fmt = arrays.get("format")
     if fmt is None or fmt.shape != () or str(fmt) != WINDOWS_FORMAT:
         got = "no 'format' key" if fmt is None else f"format {str(fmt)!r}"

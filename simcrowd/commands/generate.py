@@ -13,7 +13,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="output folder (JRDB-Act layout, MOT files, manifest.json)")
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     parser.add_argument("--noise", choices=sorted(PRESETS), default=None, help="detector/tracker noise preset (default: the scenario's sensor.noise, else clean)")
-    parser.add_argument("--formats", default="jrdb,mot", help="comma-separated: jrdb, mot, windows (default jrdb,mot)")
+    parser.add_argument("--formats", default="jrdb-keyframes,columns",
+                        help="comma-separated: jrdb-keyframes (JRDB JSON of the key frames), jrdb (of every frame: 8x the bytes), "
+                             "columns (every frame, compact, read by groupdet), mot, windows (default jrdb-keyframes,columns)")
     parser.add_argument("--windows", choices=("world", "camera", "both"), default="world",
                         help="with --formats windows: world (ETH/UCY-protocol windows in meters, OUT/windows/world/), "
                              "camera (JRDB-protocol windows on the noisy tracks, OUT/windows/camera/) or both (default world)")

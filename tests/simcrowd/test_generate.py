@@ -110,7 +110,7 @@ def test_one_and_two_workers_give_identical_files_and_rerun_resumes(scenario, tm
     r2 = generate([scenario], [0, 1], two, workers=2, progress=False)
     assert r1["made"] == r2["made"] == ["tiny-walkway_0000", "tiny-walkway_0001"]
     t1, t2 = _tree(one), _tree(two)
-    assert t1 == t2 and len(t1) == 9  # manifest + 2 x (2 JRDB + 2 MOT)
+    assert t1 == t2 and len(t1) == 7  # manifest + 2 x (2 JRDB key-frame files + 1 columns file)
     manifest = json.loads((one / "manifest.json").read_text())
     assert manifest["seeds"] == [0, 1] and manifest["scenarios"][0]["sha256"]
     assert manifest["scenarios"][0]["sensor"]["noise"]["detector"]["fp_rate"] == 0.3

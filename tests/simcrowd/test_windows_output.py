@@ -104,7 +104,7 @@ def test_command_line_options_and_errors(tmp_path, capsys):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["randomize"] == 1.0 and (out / "windows/world/queue_0001.npz").is_file()
     assert main(["generate", "queue", "--formats", "windows,json", "--out", str(tmp_path / "x"), "--no-progress"]) == 2
-    assert "--formats: expected some of ('jrdb', 'mot', 'windows')" in capsys.readouterr().err
+    assert "--formats: expected some of ('jrdb', 'jrdb-keyframes', 'columns', 'mot', 'windows')" in capsys.readouterr().err
     assert main(["generate", "queue", "--formats", "windows", "--randomize", "1.5", "--out", str(tmp_path / "y"), "--no-progress"]) == 2
     assert "--randomize: expected a strength in [0, 1], got 1.5" in capsys.readouterr().err
     shutil.rmtree(out)
