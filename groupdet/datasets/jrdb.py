@@ -880,10 +880,10 @@ _KIND_NAMES = {"i": "int", "b": "bool", "f": "float", "U": "str"}
 _COLUMNS_HEADER = ("format", "version", "label_sha256", "detection_sha256", "has_detections")
 
 
-def _columns_reader(path: Path, header_only: bool = False) -> _ColumnsReader:
-    """The arrays of a columns file (only its header keys with ``header_only``), its
-    format and version checked."""
-    r = _ColumnsReader(path, read_npz(path, _COLUMNS_WHAT, _COLUMNS_HEADER if header_only else None))
+def _columns_reader(path: Path, header_only: bool = False, keys: tuple[str, ...] | None = None) -> _ColumnsReader:
+    """The arrays of a columns file (only its header keys with ``header_only``, only
+    ``keys`` if given), its format and version checked."""
+    r = _ColumnsReader(path, read_npz(path, _COLUMNS_WHAT, _COLUMNS_HEADER if header_only else keys))
     fmt = r.arrays.get("format")
     if fmt is None or fmt.shape != () or str(fmt) != COLUMNS_FORMAT:
         got = "no 'format' key" if fmt is None else f"format {str(fmt)!r}"
@@ -944,6 +944,43 @@ def read_jrdb_columns(path: str | Path) -> JRDBColumns:
     except ValueError as exc:  # a table's own checks (frame order, duplicate ids, ...)
         raise DataError(f"{path}: {exc}") from None
     return JRDBColumns(labels, detections, str(r.scalar("label_sha256", "U")), str(r.scalar("detection_sha256", "U")))
+
+
+_ROWS_KEYS = ("format", "version", "frames", "count", "person_id", "box", "box_neg_zero", "box_decimals", "no_eval",
+              "cluster_id", "cluster_stat", "has_detections")
+_DET_ROWS_KEYS = ("det_frames", "det_count", "det_track_id", "det_box", "det_box_neg_zero", "det_box_decimals",
+                  "det_score", "det_score_neg_zero", "det_score_decimals")
+
+
+def _read_columns_rows(path: Path, detections: bool) -> tuple[BoxRows, BoxRows | None, int]:
+    """What the windows need of a columns file, without building its tables: ``(label
+    rows, detection rows or None, last frame)``. Only those columns are decompressed;
+    their shapes and dtypes are checked (ids unique per frame: by :func:`window_samples`)."""
+    r = _columns_reader(path, keys=_ROWS_KEYS + (_DET_ROWS_KEYS if detections else ()))
+    frames, frame = r.rows("frames", "count")
+    m = frame.size
+    labels = BoxRows(
+        frame=frame,
+        ids=r.get("person_id", "i", (m,)),
+        boxes=_xyxy(r.numbers("box", (m, 4))),
+        groups=r.get("cluster_id", "i", (m,)),
+        no_eval=r.get("no_eval", "b", (m,)),
+        cluster_stat=r.get("cluster_stat", "i", (m,)),
+    )
+    dets = None
+    if detections:
+        if not bool(r.scalar("has_detections", "b")):
+            raise DataError(f"{path}: holds no detections (key 'has_detections' false)")
+        _, dframe = r.rows("det_frames", "det_count")
+        k = dframe.size
+        score = r.numbers("det_score", (k,))
+        if not ((score >= 0) & (score <= 1)).all():
+            raise r.error("det_score", "scores in [0, 1]", float(score[~((score >= 0) & (score <= 1))][0]))
+        dets = BoxRows(frame=dframe, ids=r.get("det_track_id", "i", (k,)), boxes=_xyxy(r.numbers("det_box", (k, 4))), scores=score)
+    for rows, key in ((labels, "box"), (dets, "det_box")):
+        if rows is not None and not np.isfinite(rows.boxes).all():
+            raise r.error(key, "finite numbers", "a non-finite box")
+    return labels, dets, int(frames[-1]) if frames.size else -1
 
 
 def label_path(root: str | Path, sequence: str, layout: str = "labels_2d_stitched") -> Path:
@@ -1309,15 +1346,11 @@ class _SequenceSource:
         """``(label rows, detection rows or None, last frame)``."""
         want_det = box_source == "detections"
         if self.columns is not None:
-            cols = read_jrdb_columns(self.columns)
-            frames = cols.labels.frames
-            detections = None
-            if want_det:
-                if cols.detections is not None:
-                    detections = _table_detection_rows(cols.detections)
-                else:
-                    detections = _detection_rows(read_jrdb_detections(self.detection_json))
-            return _table_label_rows(cols.labels), detections, int(frames[-1]) if frames.size else -1
+            has_det = bool(_columns_reader(self.columns, header_only=True).scalar("has_detections", "b"))
+            labels, detections, last = _read_columns_rows(self.columns, want_det and has_det)
+            if want_det and not has_det:
+                detections = _detection_rows(read_jrdb_detections(self.detection_json))
+            return labels, detections, last
         labels = read_jrdb_labels(self.label_json)
         detections = _detection_rows(read_jrdb_detections(self.detection_json)) if want_det else None
         return _label_rows(labels), detections, max(labels, default=-1)
@@ -1412,15 +1445,18 @@ def load_jrdb(
     samples: list[Sample] = []
     for src in iterator:
         labels, detections, last_frame = src.read(box_source)
-        samples += window_samples(
-            src.name,
-            labels,
-            detections,
-            last_frame=last_frame,
-            box_source=box_source,
-            max_cluster_stat=max_cluster_stat,
-            window_frames=window_frames,
-            stride=stride,
-            key_every=key_every,
-        )
+        try:
+            samples += window_samples(
+                src.name,
+                labels,
+                detections,
+                last_frame=last_frame,
+                box_source=box_source,
+                max_cluster_stat=max_cluster_stat,
+                window_frames=window_frames,
+                stride=stride,
+                key_every=key_every,
+            )
+        except ValueError as exc:  # rows a columns file should not have (the JSON reader catches them itself)
+            raise DataError(f"{src.columns or src.label_json}: {exc}") from None
     return samples

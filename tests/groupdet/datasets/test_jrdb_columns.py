@@ -235,3 +235,15 @@ def test_not_a_columns_file(tmp_path):
         pass
     with pytest.raises(DataError, match=r"key 'format'"):
         read_jrdb_columns(p)
+
+
+def test_load_names_the_columns_file_of_a_duplicated_id(tmp_path):
+    root = _root(tmp_path)
+    path = columns_path(root, "seq")
+    arrays = _arrays(path)
+    first = int(np.flatnonzero(arrays["count"] >= 2)[0])
+    start = int(arrays["count"][:first].sum())
+    arrays["person_id"][start + 1] = arrays["person_id"][start]
+    write_npz(path, arrays)
+    with pytest.raises(DataError, match=rf"{path}: seq: labels: id \d+ has two boxes in frame {int(arrays['frames'][first])}"):
+        load_jrdb(root)
