@@ -10,7 +10,7 @@ from ..sensors.config import PRESETS
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenario YAML files or shipped scenario names (campus, ...)")
     parser.add_argument("--seeds", default="0", help="seeds, e.g. 0-99 or 0,3,10-12 (default 0)")
-    parser.add_argument("--out", required=True, help="output folder (JRDB-Act layout, MOT files, manifest.json)")
+    parser.add_argument("--out", required=True, help="output folder (JRDB-Act layout, columns or MOT files, manifest.json)")
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     parser.add_argument("--noise", choices=sorted(PRESETS), default=None, help="detector/tracker noise preset (default: the scenario's sensor.noise, else clean)")
     parser.add_argument("--formats", default="jrdb-keyframes,columns",
