@@ -1154,7 +1154,12 @@ def gt_mask(labels: BoxRows, image_size: tuple[float, float] = IMAGE_SIZE, max_c
 def _valid_sorted(rows: BoxRows, what: str) -> BoxRows:
     """The rows with a positive-size box, sorted by (frame, id); duplicates are an error."""
     b = rows.boxes
-    rows = rows.take(np.flatnonzero((b[:, 2] > b[:, 0]) & (b[:, 3] > b[:, 1])))
+    valid = (b[:, 2] > b[:, 0]) & (b[:, 3] > b[:, 1])
+    if not valid.all():
+        rows = rows.take(np.flatnonzero(valid))
+    df, di = np.diff(rows.frame), np.diff(rows.ids)
+    if np.all((df > 0) | ((df == 0) & (di > 0))):
+        return rows  # already in order, no duplicates (a file's usual order)
     rows = rows.take(np.lexsort((rows.ids, rows.frame)))
     dup = (np.diff(rows.frame) == 0) & (np.diff(rows.ids) == 0)
     if dup.any():
@@ -1172,14 +1177,19 @@ def _windows(rows: BoxRows, keys: np.ndarray, offsets: np.ndarray):
     T = offsets.size
     starts = np.searchsorted(rows.frame, keys + offsets[0], side="left")
     ends = np.searchsorted(rows.frame, keys, side="right")
+    step = int(offsets[1] - offsets[0]) if T > 1 else 1
     for k, a, b in zip(keys.tolist(), starts.tolist(), ends.tolist()):
         fr, ident = rows.frame[a:b], rows.ids[a:b]
         at_key = np.flatnonzero(fr == k)
-        ids = ident[at_key]
+        ids = ident[at_key]  # sorted: rows are sorted by (frame, id)
         wf = k + offsets
-        sel = np.flatnonzero(np.isin(fr, wf) & np.isin(ident, ids))
-        t = np.searchsorted(wf, fr[sel])
-        i = np.searchsorted(ids, ident[sel])
+        # Window frames are wf[0], wf[0] + step, ...: membership by arithmetic, ids by search.
+        t_all, off = np.divmod(fr - wf[0], step)
+        pos = np.minimum(np.searchsorted(ids, ident), max(ids.size - 1, 0))
+        keep = (off == 0) & (ids[pos] == ident) if ids.size else np.zeros(fr.size, bool)
+        sel = np.flatnonzero(keep)
+        t = t_all[sel]
+        i = pos[sel]
         B = np.full((ids.size, T, 4), np.nan, np.float32)
         P = np.zeros((ids.size, T), bool)
         S = np.full((ids.size, T), np.nan, np.float32)
