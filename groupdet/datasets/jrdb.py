@@ -16,6 +16,12 @@ Layout: a dataset root holds ``train_dataset_with_activity/`` (train and val seq
   ``{"detections": {"000000.jpg": [{"box", "score", "label_id": "person:<int>"}]}}``
   (looked up in the split folder first, then under the dataset root).
 
+- ``columns/<seq>.npz`` (optional, :func:`write_jrdb_columns`): every frame of the labels and
+  detections as compact columns with the exact numbers of the JSON files and their SHA-256;
+  read instead of the JSON when the hashes match the JSON files' bytes (a mismatch is an
+  error), with the same samples. ``simcrowd generate`` writes it by default, next to JSON
+  files of the key frames only (its ``manifest.json`` lists ``jrdb-keyframes``).
+
 A root that directly contains ``labels/`` (and ``detections/``), with any sequence names, is
 read too; the simulator writes such roots. Split ``"all"`` means every sequence found; a named
 split (``train``, ``val``, ``test``) selects the sequences of :data:`SPLITS` (the official
