@@ -213,8 +213,7 @@ def _arrays(path):
     (lambda a: a.update(person_id=a["person_id"][:-1]), r"key 'person_id': expected int\[\d+\]"),
     (lambda a: a.update(box=a["box"].astype(np.float32)), r"key 'box': expected int\[\d+, 4\], got float32"),
     (lambda a: a.update(action_index=a["action_index"] + 50), r"key 'action_index': expected indices"),
-    (lambda a: a.update(count=a["count"][::-1].copy()), r"LabelTable: frame \d+\.jpg: track id \d+ appears twice|"
-                                                         r"LabelTable"),
+    (lambda a: a.update(count=a["count"][::-1].copy()), r"LabelTable"),  # rows no longer fit their frames
 ])  # fmt: skip
 def test_malformed_columns_files_name_the_file_and_key(tmp_path, change, match):
     root = _root(tmp_path)
@@ -222,7 +221,7 @@ def test_malformed_columns_files_name_the_file_and_key(tmp_path, change, match):
     arrays = _arrays(path)
     change(arrays)
     write_npz(path, arrays)
-    with pytest.raises(DataError, match=rf"{path}: .*{match}" if "LabelTable" not in match else match):
+    with pytest.raises(DataError, match=rf"{path}: .*{match}"):
         read_jrdb_columns(path)
 
 
