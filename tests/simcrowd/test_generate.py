@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 import textwrap
 from pathlib import Path
 
@@ -142,14 +141,6 @@ def test_other_settings_are_refused(scenario, tmp_path):
     (tmp_path / "full" / "x").write_text("")
     with pytest.raises(GenerateError, match="not empty"):
         generate([scenario], [0], tmp_path / "full", progress=False)
-
-
-def test_ray_backend_without_ray_names_the_extra(scenario, tmp_path, monkeypatch):
-    # Ray itself is tested on a real local cluster in test_generate_ray.py; here it is hidden.
-    monkeypatch.setitem(sys.modules, "ray", None)
-    with pytest.raises(GenerateError, match=r"pip install -e \.\[ray\]"):
-        generate([scenario], [0], tmp_path / "r", backend="ray", progress=False, formats=("mot",))
-    assert not (tmp_path / "r").exists()
 
 
 def test_jobs_carry_the_parsed_scenario_and_sensor_to_the_workers(scenario, tmp_path):

@@ -17,13 +17,14 @@ from pathlib import Path
 
 import pytest
 
+from simcrowd.dataset import check_formats
 from simcrowd.errors import GenerateError
 from simcrowd.generate import Job, _run_ray, generate, load_source
 
 #: campus, 3 s: a small scene whose sequences take about a second each.
 SEEDS, DURATION = [0, 1, 2], 3.0
 #: every format and both kinds of windows: each file the backend ships.
-FORMATS, WINDOWS = ("jrdb", "mot", "windows"), "both"
+FORMATS, WINDOWS = ("jrdb", "columns", "mot", "windows"), "both"
 
 
 def _tree(root: Path) -> dict[str, bytes]:
@@ -116,8 +117,8 @@ def test_ray_gives_the_files_of_the_local_backend_byte_for_byte(ray, tmp_path, r
     out = tmp_path / "r"
     result = _generate(out, SEEDS, "ray")
     assert result["made"] == ["campus_0000", "campus_0001", "campus_0002"] and result["skipped"] == []
-    # manifest + 3 x (2 windows + 2 MOT + 2 JRDB); the manifest records no backend, so it too is equal
-    assert len(reference) == 19
+    # manifest + 3 x (2 windows + 2 MOT + 2 JRDB + columns); the manifest records no backend, so it too is equal
+    assert len(reference) == 22
     assert _tree(out) == reference
     assert ray.is_initialized() and _idle(ray)  # a cluster it did not start is left running, idle
 
@@ -191,7 +192,7 @@ def test_a_failed_task_raises_its_error_at_once_and_keeps_the_finished_sequences
     with pytest.raises(ValueError) as info:
         _run_ray(_jobs(out, [("mot",), ("bogus",), ("mot",)]), 1, done.append)
     assert time.monotonic() - t0 < 60
-    assert str(info.value) == "formats: expected 'jrdb' and/or 'mot', got ('bogus',)"  # its own one line
+    assert str(info.value) == f"formats: {check_formats(('bogus',))}"  # its own one line
     assert isinstance(info.value.__cause__, ray.exceptions.RayTaskError)  # the worker's traceback
     assert done == ["campus_0000"]
     assert sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()) == [
