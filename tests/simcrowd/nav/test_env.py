@@ -127,6 +127,26 @@ def test_discrete_actions_follow_crowdnav():
     assert u[:, 1].min() == -0.5 and u[:, 1].max() == 0.5
 
 
+#: The shipped navigation scenarios (scenarios/nav/); courtyard is the learning scenario.
+NAV_SCENARIOS = ("campus", "corridor", "courtyard", "crossing", "plaza")
+
+
+def test_the_shipped_nav_scenarios_are_the_listed_ones():
+    assert tuple(sorted(p.stem for p in (ROOT / "scenarios/nav").glob("*.yaml"))) == NAV_SCENARIOS
+
+
+@pytest.mark.parametrize("name", NAV_SCENARIOS)
+def test_check_env_passes_on_every_shipped_nav_scenario(name):
+    env = GroupNavEnv(scenario=name, max_humans=10, max_groups=4)
+    check_env(env, skip_render_check=True)
+    nav = env.nav
+    for seed in range(3):
+        env.reset(seed=seed)
+        assert nav.start.x0 <= env.start[0] <= nav.start.x1 and nav.start.y0 <= env.start[1] <= nav.start.y1
+        assert nav.goal.x0 <= env.goal[0] <= nav.goal.x1 and nav.goal.y0 <= env.goal[1] <= nav.goal.y1
+        assert np.hypot(*(env.goal - env.start)) >= nav.min_distance
+
+
 def test_invisible_robot_is_ignored_by_people():
     env = _make(robot_visible=False)
     env.reset(seed=0)
