@@ -21,7 +21,9 @@ is a ``Dict``) on the CPU for ``--steps`` environment steps, and writes to ``--o
 - ``model.zip``: the model (``sb3:OUT/model.zip`` for ``simcrowd nav-eval``);
 - ``model.vecnormalize.pkl``: the observation statistics, which nav-eval loads with the
   model (the file beside ``STEM.zip`` named ``STEM.vecnormalize.pkl``);
-- ``train.json``: the options, seeds, stable-baselines3 version and training time (s);
+- ``train.json``: the options, seeds, stable-baselines3 version, training time (s) and the
+  learning curve (success and collision rates of the last 100 training episodes, printed
+  every twentieth of ``--steps``);
 - ``eval.json``: ``simcrowd nav-eval`` of the model and the baselines on ``--eval-episodes``
   episodes, seeds ``--eval-seed`` (1000) on (unless ``--no-eval``).
 
@@ -46,26 +48,33 @@ NORM_KEYS = ("robot", "humans", "groups", "walls")
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenario", default="courtyard", help="navigation scenario (default courtyard, the learning scenario)")
-    p.add_argument("--steps", type=int, default=150_000, help="training environment steps, all workers together (default 150000)")
+    p.add_argument("--steps", type=int, default=40_000,
+                   help="training environment steps, all workers together, rounded up to whole rollouts (default 40000)")
     p.add_argument("--seed", type=int, default=0, help="training seed: PPO's and the workers' first resets (default 0)")
     p.add_argument("--envs", type=int, default=2, help="environment copies (default 2)")
     p.add_argument("--subproc", action="store_true", help="run the copies in subprocesses (SubprocVecEnv) instead of in turn")
     p.add_argument("--discrete", action="store_true", help="CrowdNav's 81 discrete actions instead of continuous ones")
     p.add_argument("--goal", type=float, default=10.0, help="reward on reaching the goal (default 10)")
-    p.add_argument("--collision", type=float, default=-20.0, help="reward on a collision (default -20)")
+    p.add_argument("--collision", type=float, default=-5.0,
+                   help="reward on a collision (default -5; CrowdNav++'s -20 taught the robot to stay put)")
     p.add_argument("--progress", type=float, default=2.0,
                    help="reward per meter of progress toward the goal (potential-based; default 2, as CrowdNav++)")
+    p.add_argument("--discomfort-distance", type=float, default=0.2,
+                   help="m from people under which discomfort is charged (default 0.2, CrowdNav's)")
     p.add_argument("--discomfort-scale", type=float, default=5.0,
-                   help="discomfort reward per m under 0.2 m per s (default 5)")
+                   help="discomfort reward per m under --discomfort-distance per s (default 5)")
     p.add_argument("--intrusion", type=float, default=-2.5, help="reward per second in a group space (default -2.5)")
     p.add_argument("--cut-through", type=float, default=-2.5, help="reward per group cut through (default -2.5)")
     p.add_argument("--no-normalize", action="store_true", help="train without VecNormalize")
-    p.add_argument("--n-steps", type=int, default=512, help="PPO rollout length per environment copy (default 512)")
-    p.add_argument("--batch-size", type=int, default=256, help="PPO minibatch (default 256)")
-    p.add_argument("--epochs", type=int, default=5, help="PPO epochs per rollout (default 5)")
+    p.add_argument("--n-steps", type=int, default=256, help="PPO rollout length per environment copy (default 256)")
+    p.add_argument("--batch-size", type=int, default=128, help="PPO minibatch (default 128)")
+    p.add_argument("--epochs", type=int, default=10, help="PPO epochs per rollout (default 10)")
     p.add_argument("--lr", type=float, default=3e-4, help="learning rate (default 3e-4)")
     p.add_argument("--gamma", type=float, default=0.99, help="discount (default 0.99)")
     p.add_argument("--ent-coef", type=float, default=0.0, help="entropy bonus (default 0)")
+    p.add_argument("--log-std-init", type=float, default=-1.0,
+                   help="continuous actions: initial log standard deviation of the Gaussian policy (default -1: "
+                        "0.37 m/s of exploration noise on a 1 m/s robot)")
     p.add_argument("--net", type=int, nargs="+", default=[128, 128], metavar="UNITS",
                    help="hidden layers of the policy and value networks (default 128 128)")
     p.add_argument("--out", required=True, help="output folder (model.zip, model.vecnormalize.pkl, train.json, eval.json)")
@@ -90,6 +99,7 @@ def reward_config(args: argparse.Namespace):
     from simcrowd.nav.rewards import RewardConfig
 
     return RewardConfig(goal=args.goal, collision=args.collision, progress=args.progress,
+                        discomfort_distance=args.discomfort_distance,
                         discomfort_scale=args.discomfort_scale, intrusion=args.intrusion, cut_through=args.cut_through)
 
 
@@ -108,6 +118,42 @@ def _maker(kwargs: dict):
         return gymnasium.make("simcrowd/GroupNav-v0", **kwargs)
 
     return make
+
+
+def progress_callback(every: int, start: float):
+    """A stable-baselines3 callback that keeps the training episodes' outcomes and, every
+    ``every`` environment steps, prints and records the last 100 episodes' success and
+    collision rates (``.curve``: ``[{"steps", "seconds", "episodes", "success", "collision"}]``)."""
+    from collections import deque
+
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Progress(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.recent: deque = deque(maxlen=100)
+            self.episodes = 0
+            self.curve: list[dict] = []
+            self.next = every
+
+        def _on_step(self) -> bool:
+            for info in self.locals["infos"]:
+                m = info.get("episode_metrics")
+                if m is not None:
+                    self.recent.append((bool(m["success"]), bool(m["collision"])))
+                    self.episodes += 1
+            if self.num_timesteps >= self.next and self.recent:
+                self.next += every
+                n = len(self.recent)
+                row = {"steps": int(self.num_timesteps), "seconds": round(time.perf_counter() - start, 1),
+                       "episodes": self.episodes, "success": sum(s for s, _ in self.recent) / n,
+                       "collision": sum(c for _, c in self.recent) / n}
+                self.curve.append(row)
+                print(f"ppo_groupnav: {row['steps']} steps, {row['seconds']:.0f} s, {row['episodes']} episodes; last {n}: "
+                      f"success {100 * row['success']:.0f} %, collision {100 * row['collision']:.0f} %", file=sys.stderr)
+            return True
+
+    return Progress()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -141,12 +187,15 @@ def main(argv: list[str] | None = None) -> int:
     venv.seed(args.seed)
     if not args.no_normalize:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, norm_obs_keys=list(NORM_KEYS), gamma=args.gamma)
+    policy_kwargs = {"net_arch": list(args.net)} if args.discrete else {"net_arch": list(args.net),
+                                                                        "log_std_init": args.log_std_init}
     n_steps = min(args.n_steps, max(2, -(-args.steps // args.envs)))
     model = PPO("MultiInputPolicy", venv, n_steps=n_steps, batch_size=min(args.batch_size, n_steps * args.envs),
                 n_epochs=args.epochs, learning_rate=args.lr, gamma=args.gamma, gae_lambda=0.95, ent_coef=args.ent_coef,
-                policy_kwargs={"net_arch": list(args.net)}, seed=args.seed, device="cpu", verbose=0)
+                policy_kwargs=policy_kwargs, seed=args.seed, device="cpu", verbose=0)
     start = time.perf_counter()
-    model.learn(total_timesteps=args.steps)
+    callback = progress_callback(max(args.steps // 20, 1), start)
+    model.learn(total_timesteps=args.steps, callback=callback)
     seconds = time.perf_counter() - start
     path = out / "model.zip"
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
@@ -163,7 +212,8 @@ def main(argv: list[str] | None = None) -> int:
            "options": {k: v for k, v in vars(args).items() if k != "out"},
            "reward": {k: getattr(kwargs["reward"], k) for k in ("goal", "collision", "discomfort_distance",
                                                                   "discomfort_scale", "timeout", "intrusion",
-                                                                  "cut_through", "progress")}}
+                                                                  "cut_through", "progress")},
+           "curve": callback.curve}
     atomic_write_text(out / "train.json", json.dumps(doc, indent=1) + "\n")
     print(f"ppo_groupnav: trained {model.num_timesteps} steps on {args.scenario} in {seconds:.1f} s; model {path}",
           file=sys.stderr)

@@ -122,6 +122,11 @@ def _load_sb3(spec: str, env: Any) -> _SB3Policy:
     import stable_baselines3
     from gymnasium import spaces
 
+    import torch
+
+    # One thread for the small networks of these models: on a busy CPU more threads mostly wait
+    # for each other (here 30-55 ms an action with 2 threads against 1.5 ms with one).
+    torch.set_num_threads(1)
     algo, path = _sb3_parts(spec)
     model = getattr(stable_baselines3, algo.upper()).load(str(path), device="cpu")
     if model.action_space != env.action_space:

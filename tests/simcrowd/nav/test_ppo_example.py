@@ -35,7 +35,7 @@ def test_the_ppo_example_trains_a_few_steps_and_evaluates_the_model(tmp_path):
     assert (tmp_path / "model.zip").is_file() and (tmp_path / "model.vecnormalize.pkl").is_file()
     train = json.loads((tmp_path / "train.json").read_text())
     assert train["scenario"] == "courtyard" and train["steps"] == 64 and train["seeds"] == [0, 1]
-    assert train["reward"]["goal"] == 10 and train["reward"]["collision"] == -20 and train["reward"]["progress"] == 2
+    assert train["reward"]["goal"] == 10 and train["reward"]["collision"] == -5 and train["reward"]["progress"] == 2
     doc = json.loads((tmp_path / "eval.json").read_text())
     assert list(doc["policies"]) == ["random", "straight", "social-force", "group-sf", "mpc", f"sb3:{tmp_path / 'model.zip'}"]
     assert doc["seeds"] == [1000] and doc["options"]["scenario"] == "courtyard"
