@@ -2,7 +2,7 @@
 
 Needs the ``rl`` extra (``pip install 'simcrowd-groupdet[rl]'``: stable-baselines3).
 
-    python examples/ppo_groupnav.py --steps 150000 --out runs/ppo_courtyard
+    python examples/ppo_groupnav.py --out runs/ppo_courtyard
     # then, on evaluation seeds the training never used (done at the end unless --no-eval):
     simcrowd nav-eval --policy random --policy straight --policy social-force --policy group-sf \\
         --policy mpc --policy sb3:runs/ppo_courtyard/model.zip --scenario courtyard \\

@@ -120,12 +120,11 @@ def _load_sb3(spec: str, env: Any) -> _SB3Policy:
     import pickle
 
     import stable_baselines3
+    import torch
     from gymnasium import spaces
 
-    import torch
-
     # One thread for the small networks of these models: on a busy CPU more threads mostly wait
-    # for each other (here 30-55 ms an action with 2 threads against 1.5 ms with one).
+    # for each other (on the shared 2-core machine: 30-55 ms an action with 2 threads, 1.5 ms with 1).
     torch.set_num_threads(1)
     algo, path = _sb3_parts(spec)
     model = getattr(stable_baselines3, algo.upper()).load(str(path), device="cpu")
