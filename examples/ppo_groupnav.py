@@ -63,6 +63,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="m from people under which discomfort is charged (default 0.2, CrowdNav's)")
     p.add_argument("--discomfort-scale", type=float, default=5.0,
                    help="discomfort reward per m under --discomfort-distance per s (default 5)")
+    p.add_argument("--timeout", type=float, default=0.0, help="reward at the time limit (default 0, as CrowdNav)")
     p.add_argument("--intrusion", type=float, default=-2.5, help="reward per second in a group space (default -2.5)")
     p.add_argument("--cut-through", type=float, default=-2.5, help="reward per group cut through (default -2.5)")
     p.add_argument("--no-normalize", action="store_true", help="train without VecNormalize")
@@ -100,7 +101,7 @@ def reward_config(args: argparse.Namespace):
 
     return RewardConfig(goal=args.goal, collision=args.collision, progress=args.progress,
                         discomfort_distance=args.discomfort_distance,
-                        discomfort_scale=args.discomfort_scale, intrusion=args.intrusion, cut_through=args.cut_through)
+                        discomfort_scale=args.discomfort_scale, timeout=args.timeout, intrusion=args.intrusion, cut_through=args.cut_through)
 
 
 def env_kwargs(args: argparse.Namespace) -> dict:
