@@ -124,7 +124,7 @@ class DataSettings(Validated):
 #: The default recipe every row starts from: the shipped model's settings
 #: (``docs/detector.md``, "The shipped model"). k_mode None = chosen on --val.
 BASE: dict[str, Any] = {
-    "epochs": 25, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
+    "epochs": 15, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
     "loss.bce": 1.0, "loss.eig": 0.01, "loss.count": 0.01, "crop": 24, "train_key_every": 3, "k_mode": None,
 }
 
@@ -312,10 +312,101 @@ def _scores(report) -> dict[str, dict[str, Any]]:
     return out
 
 
-def _k_rule(val: bool, k_mode: str | None) -> str:
+def _k_rule(val: bool, k_mode: str | None, select: str = "sim-val") -> str:
+    if select == "inner":
+        return f"fixed by the row: {k_mode}" if k_mode else "best mean F1@2/3 of the inner folds"
     if not val:
         return f"fixed a priori (no --val): {k_mode}"
     return f"fixed by the row: {k_mode}" if k_mode else "best on --val"
+
+
+SELECTIONS = ("inner", "sim-val")
+#: The default selection (``--select``): chosen on the inner folds' scores, see
+#: benchmarks/results/sim_to_real_log.md.
+DEFAULT_SELECTION = "inner"
+SIM_VAL = "sim-val"
+
+
+def inner_folds(train_sets: Sequence[tuple[str, float]], held_out: str) -> list[dict[str, Any]]:
+    """The inner leave-one-scene-out folds of a cell's training data.
+
+    With real training scenes: one fold per real scene V, trained on everything else and
+    scored on V (``{"name": V, "train": [...], "scored_on": [V]}``). Simulated data only: one
+    run on it, scored on each real training scene (there is nothing to leave out; the real
+    training scenes are never trained on). The held-out test scene is in neither.
+    """
+    real = [spec for spec, _ in train_sets if spec.startswith("ucy:")]
+    if not real:
+        others = [f"ucy:{s}" for s in SCENES if s != held_out]
+        return [{"name": "sim", "train": list(train_sets), "scored_on": others}]
+    return [{"name": v.split(":", 1)[1], "train": [t for t in train_sets if t[0] != v], "scored_on": [v]} for v in real]
+
+
+def inner_curve(histories: Sequence[Sequence[Mapping[str, Any]]], folds: Sequence[Mapping[str, Any]],
+                k_modes: Sequence[str]) -> dict[str, list[float]]:
+    """``{k_mode: [score per epoch]}``: the mean over folds (and over each fold's scored
+    scenes) of the monitored F1@2/3 (NaN counts as 0)."""
+    out = {}
+    for m in k_modes:
+        per_epoch = []
+        for e in range(min(len(h) for h in histories)):
+            vals = [np.nan_to_num(h[e]["monitor"][v][m], nan=0.0) for h, f in zip(histories, folds) for v in f["scored_on"]]
+            per_epoch.append(float(np.mean(vals)))
+        out[m] = per_epoch
+    return out
+
+
+def pick_epoch_k(curve: Mapping[str, Sequence[float]]) -> tuple[int, str, float]:
+    """``(epoch (1-based), k_mode, score)`` with the best score of ``curve``; ties: the
+    earliest epoch, then the first k mode."""
+    best = None
+    for m, vals in curve.items():
+        for e, v in enumerate(vals):
+            if best is None or v > best[2] or (v == best[2] and e + 1 < best[0]):
+                best = (e + 1, m, float(v))
+    assert best is not None
+    return best
+
+
+def selection_comparison(histories: Sequence[Sequence[Mapping[str, Any]]], folds: Sequence[Mapping[str, Any]],
+                         k_modes: Sequence[str]) -> dict[str, Any] | None:
+    """How well each selection rule does on the inner folds, judged on real scenes it did
+    not choose on (the test scene never enters): for fold i, the (epoch, k) picked by
+    (a) the other inner fold's real scene ("inner") and (b) the held-out simulated
+    sequences ``--val`` ("sim-val"), each scored on fold i's real scene. ``None`` without
+    two folds or without ``--val``."""
+    if len(folds) != 2 or any(SIM_VAL not in h[0]["monitor"] for h in histories):
+        return None
+    out: dict[str, Any] = {"inner": [], "sim-val": []}
+    for i in range(2):
+        h_i, h_j = histories[i], histories[1 - i]
+        v_i = folds[i]["scored_on"][0]
+        own = {m: [np.nan_to_num(r["monitor"][v_i][m], nan=0.0) for r in h_i] for m in k_modes}
+        cross = {m: [np.nan_to_num(r["monitor"][folds[1 - i]["scored_on"][0]][m], nan=0.0) for r in h_j] for m in k_modes}
+        sim = {m: [np.nan_to_num(r["monitor"][SIM_VAL][m], nan=0.0) for r in h_i] for m in k_modes}
+        for rule, curve in (("inner", cross), ("sim-val", sim)):
+            e, m, _ = pick_epoch_k(curve)
+            out[rule].append({"fold": folds[i]["name"], "epoch": e, "k_mode": m, "f1_23": float(own[m][e - 1])})
+    for rule in ("inner", "sim-val"):
+        out[f"{rule}_mean"] = float(np.mean([x["f1_23"] for x in out[rule]]))
+    return out
+
+
+def _train_inner(cell: dict[str, Any], fold: Mapping[str, Any], recipe: "Recipe", val: list) -> list[dict[str, Any]]:
+    """One inner fold's run (resumable): its per-epoch history with the monitored scores."""
+    from groupdet.train import TrainingSet, train
+
+    data = recipe.data
+    out = Path(cell["run_dir"]) / f"inner-{fold['name']}"
+    sets = [TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), w) for spec, w in fold["train"]]
+    monitor = {v: _windows(v, None, data.max_eval_windows) for v in fold["scored_on"]}
+    if val:
+        monitor[SIM_VAL] = val
+    cfg = replace(recipe.train, seed=cell["seed"], k_mode=recipe.train.k_mode or A_PRIORI_K_MODE)
+    result = train(recipe.model, sets, [], cfg, out, resume=(out / "last.pt").is_file(), progress=False,
+                   provenance={"benchmark": "sim_to_real", "row": cell["row"], "held_out": cell["scene"],
+                               "inner_fold": fold["name"]}, monitor=monitor)
+    return result.history
 
 
 def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
@@ -343,11 +434,25 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     val = [w for spec in cell["val"] for w in _windows(spec, None, data.max_eval_windows)]
     resume = (out / "last.pt").is_file()
     t0 = time.perf_counter()
+    inner = None
+    train_cfg = replace(recipe.train, seed=cell["seed"])
+    if cell["select"] == "inner":
+        folds = inner_folds(cell["train_sets"], cell["scene"])
+        k_modes = [recipe.train.k_mode] if recipe.train.k_mode else list(K_MODES)
+        histories = [_train_inner(cell, f, recipe, val) for f in folds]
+        curve = inner_curve(histories, folds, k_modes)
+        epoch_, k_, score_ = pick_epoch_k(curve)
+        inner = {"folds": [{"name": f["name"], "train": [t[0] for t in f["train"]], "scored_on": f["scored_on"]} for f in folds],
+                 "curve": curve, "epoch": epoch_, "k_mode": k_, "f1_23": score_,
+                 "comparison": selection_comparison(histories, folds, k_modes),
+                 "train_s": time.perf_counter() - t0}
+        train_cfg = replace(train_cfg, epochs=epoch_, k_mode=k_)
+        val = []  # the final run: all training data, the chosen epochs and k rule, constant rate
     result = train(
         recipe.model,
         sets,
         val,
-        replace(recipe.train, seed=cell["seed"]),
+        train_cfg,
         out,
         resume=resume,
         progress=False,
@@ -357,6 +462,8 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     ckpt = load_checkpoint(result.best_path)
     epoch = int(ckpt.provenance["epoch"])
     by_k = result.history[epoch - 1]["val_f1_23"] if result.history else {}
+    if inner is not None:
+        by_k = {m: c[epoch - 1] for m, c in inner["curve"].items()}
     t0 = time.perf_counter()
     samples = _samples(f"ucy:{cell['scene']}", None, data.max_eval_windows)
     report = evaluate(samples, load_grouper(str(result.best_path)), progress=False, data=f"ucy:{cell['scene']}")
@@ -373,10 +480,13 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
             "epoch": epoch,
             "epochs": recipe.train.epochs,
             "k_mode": ckpt.k_mode,
-            "k_rule": _k_rule(bool(val), recipe.train.k_mode),
-            "epoch_rule": "best on --val" if val else "last epoch (no --val)",
-            "val_f1_23": None if not val else result.best_score,
+            "selection": cell["select"],
+            "k_rule": _k_rule(bool(val), recipe.train.k_mode, cell["select"]),
+            "epoch_rule": ("best mean F1@2/3 of the inner folds" if inner else
+                           "best on --val" if val else "last epoch (no --val)"),
+            "val_f1_23": inner["f1_23"] if inner else (None if not val else result.best_score),
             "val_f1_23_by_k": by_k,
+            "inner": inner,
         },
         "scores": _scores(report),
         "jrdb_map": report.as_dict()["jrdb"]["mAP"],
@@ -633,6 +743,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--val", action="append", default=[], metavar="SPEC",
                     help="held-out simulated validation data (repeatable): epoch and k rule chosen there; default none: "
                     f"last epoch, k rule fixed a priori ({A_PRIORI_K_MODE})")
+    ap.add_argument("--select", choices=SELECTIONS, default=DEFAULT_SELECTION,
+                    help="how the epoch count and k rule are chosen: 'inner' (default): inner leave-one-scene-out over "
+                    "the two training scenes, then one run on all training data; 'sim-val': best epoch and k rule on --val")
     ap.add_argument("--runs", default=None, metavar="DIR", help="run folders (default runs/sim_to_real, --quick: runs/sim_to_real_quick)")
     ap.add_argument("--scenes", default=",".join(SCENES), metavar="NAME,...",
                     help="held-out scenes to run (default all three; the checks need all three)")
@@ -692,7 +805,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         if r.data not in DATA_KINDS:
             _fail(f"row {r.name!r}: data {r.data!r}; expected one of {', '.join(DATA_KINDS)}")
         try:
-            recipes[r.name] = make_recipe([BASE, r.overrides, QUICK if args.quick else {}], val=bool(val))
+            recipes[r.name] = make_recipe([BASE, r.overrides, QUICK if args.quick else {}],
+                                          val=bool(val) or args.select == "inner")
         except ValueError as exc:
             _fail(f"row {r.name!r}: {exc}")
     cells = []
@@ -704,7 +818,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         if "sim" in r.data.split("+"):
             train_sets += list(sim)
         settings = {"row": r.name, "held_out": scene, "seed": seed, "recipe": recipe.as_dict(),
-                    "train_sets": train_sets, "val": val, "quick": args.quick}
+                    "train_sets": train_sets, "val": val, "quick": args.quick, "select": args.select}
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
         for marker in ("run.json", "done.json"):
@@ -718,7 +832,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
                 if old_fp != fp:
                     _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
         cells.append({"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
-                      "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp})
+                      "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp,
+                      "select": args.select})
     try:
         runs.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -727,7 +842,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
     base_tasks = [] if args.no_baselines else [
         {"baseline": b, "quick": args.quick, "max_eval_windows": limit, "scenes": scenes} for b in BASELINES
     ]
-    return {"out": out, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim, "val": val, "runs": runs,
+    return {"out": out, "select": args.select, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim, "val": val, "runs": runs,
             "cells": cells, "base_tasks": base_tasks}
 
 
@@ -786,10 +901,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             "boxes": "gt",
             "headline": "windows with a labelled group (with_groups), group match F1 at T = 2/3",
             "chosen_where": {
-                "epoch": "best on --val" if p["val"] else "last epoch (no --val)",
-                "k_rule": "best on --val per epoch (unless a row fixes k_mode)" if p["val"]
+                "selection": p["select"],
+                "epoch": "best mean F1@2/3 of the inner folds (leave one training scene out; sim only: scored on "
+                "both training scenes), then trained on all training data for that many epochs"
+                if p["select"] == "inner" else "best on --val" if p["val"] else "last epoch (no --val)",
+                "k_rule": "with the epoch, on the inner folds (unless a row fixes k_mode)" if p["select"] == "inner"
+                else "best on --val per epoch (unless a row fixes k_mode)" if p["val"]
                 else f"fixed a priori: the row's k_mode, else {A_PRIORI_K_MODE}",
-                "learning_rate_drops": "plateau of the --val score" if p["val"] else "none (constant)",
+                "learning_rate_drops": "none (constant)" if p["select"] == "inner" or not p["val"]
+                else "plateau of the --val score",
                 "baseline_params": "best mean with-groups F1@2/3 on the two training scenes",
                 "settings": "fixed in benchmarks/sim_to_real.py (BASE, ROWS) before the runs",
                 "check_rows": CHECK_ROWS,

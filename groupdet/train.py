@@ -26,7 +26,7 @@ import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 import torch
@@ -194,6 +194,7 @@ def train(
     resume: bool = False,
     progress: bool = True,
     provenance: dict[str, Any] | None = None,
+    monitor: Mapping[str, Sequence[TrackWindow]] | None = None,
 ) -> TrainResult:
     """Train a detector and keep its best checkpoint.
 
@@ -208,6 +209,11 @@ def train(
         resume: continue from ``out_dir/last.pt``.
         progress: show tqdm bars.
         provenance: extra facts to store in the checkpoints (command line, data specs).
+        monitor: named window sets scored after every epoch with each k mode and recorded
+            in the history (``history[e]["monitor"][name][k_mode]``, F1@2/3) without
+            influencing training, the learning rate or the kept checkpoints: model
+            selection outside this function (e.g. an inner leave-one-scene-out) reads
+            them. Labelled windows; empty sets are skipped.
 
     Returns:
         :class:`TrainResult`.
@@ -307,8 +313,13 @@ def train(
                     "val_f1_23": {m: _val_f1(v) for m, v in val.items()},
                     "val_f1_1": {m: v["group_match"]["1"]["f1"] for m, v in val.items()},
                     "lr": opt.param_groups[0]["lr"],
-                    "seconds": time.perf_counter() - t0,
                 }
+                if monitor:
+                    net.eval()
+                    row["monitor"] = {
+                        name: {m: _val_f1(v) for m, v in validate(net, ws).items()} for name, ws in monitor.items() if ws
+                    }
+                row["seconds"] = time.perf_counter() - t0
                 history.append(row)
                 improved = score > best_score or not val_windows
                 if improved:
