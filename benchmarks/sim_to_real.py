@@ -342,6 +342,27 @@ def inner_folds(train_sets: Sequence[tuple[str, float]], held_out: str) -> list[
     return [{"name": v.split(":", 1)[1], "train": [t for t in train_sets if t[0] != v], "scored_on": [v]} for v in real]
 
 
+def inner_k_modes(fixed: str | None) -> list[str]:
+    """The ways of grouping the inner folds choose among: the k modes, with plain linkage
+    (cut at 0.5) replaced by linkage at each of ``groupdet.train.LINKAGE_CUTS``
+    (``"linkage@CUT"``); a row that fixes ``k_mode`` keeps it (linkage: its cut is still
+    chosen)."""
+    from groupdet.train import LINKAGE_CUTS
+
+    cuts = [f"linkage@{c:g}" for c in LINKAGE_CUTS]
+    if fixed == "linkage":
+        return cuts
+    if fixed:
+        return [fixed]
+    return [m for m in K_MODES if m != "linkage"] + cuts
+
+
+def split_k_mode(mode: str) -> tuple[str, float | None]:
+    """``"linkage@0.4"`` -> ``("linkage", 0.4)``; a plain k mode -> ``(mode, None)``."""
+    name, at, cut = mode.partition("@")
+    return (name, float(cut)) if at else (name, None)
+
+
 def inner_curve(histories: Sequence[Sequence[Mapping[str, Any]]], folds: Sequence[Mapping[str, Any]],
                 k_modes: Sequence[str]) -> dict[str, list[float]]:
     """``{k_mode: [score per epoch]}``: the mean over folds (and over each fold's scored
@@ -438,7 +459,7 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     train_cfg = replace(recipe.train, seed=cell["seed"])
     if cell["select"] == "inner":
         folds = inner_folds(cell["train_sets"], cell["scene"])
-        k_modes = [recipe.train.k_mode] if recipe.train.k_mode else list(K_MODES)
+        k_modes = inner_k_modes(recipe.train.k_mode)
         histories = [_train_inner(cell, f, recipe, val) for f in folds]
         curve = inner_curve(histories, folds, k_modes)
         epoch_, k_, score_ = pick_epoch_k(curve)
@@ -446,7 +467,10 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
                  "curve": curve, "epoch": epoch_, "k_mode": k_, "f1_23": score_,
                  "comparison": selection_comparison(histories, folds, k_modes),
                  "train_s": time.perf_counter() - t0}
-        train_cfg = replace(train_cfg, epochs=epoch_, k_mode=k_)
+        final_k, cut = split_k_mode(k_)
+        train_cfg = replace(train_cfg, epochs=epoch_, k_mode=final_k)
+        if cut is not None:
+            recipe = replace(recipe, model=replace(recipe.model, linkage_cut=cut))
         val = []  # the final run: all training data, the chosen epochs and k rule, constant rate
     result = train(
         recipe.model,
@@ -480,6 +504,7 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
             "epoch": epoch,
             "epochs": recipe.train.epochs,
             "k_mode": ckpt.k_mode,
+            "linkage_cut": ckpt.config.linkage_cut if ckpt.k_mode == "linkage" else None,
             "selection": cell["select"],
             "k_rule": _k_rule(bool(val), recipe.train.k_mode, cell["select"]),
             "epoch_rule": ("best mean F1@2/3 of the inner folds" if inner else

@@ -11,7 +11,7 @@
    (``k_mode="count"``), k picked by the largest eigengap (``k_mode="eigengap"``), or k =
    the number of connected components of the graph of pairs with ``Y' > 0.5``
    (``k_mode="components"``: the number of groups the pairwise decisions imply); or,
-   instead of spectral clustering, average-linkage clustering of ``1 - Y'`` cut at 0.5
+   instead of spectral clustering, average-linkage clustering of ``1 - Y'`` cut at ``1 - DetectorConfig.linkage_cut`` (0.5)
    (``k_mode="linkage"``, :func:`groupdet.clustering.average_linkage`: no k to choose).
    Deterministic: the same window always gives the same groups.
 
@@ -200,7 +200,7 @@ class Detector:
         grouping confidence, so that in the toolkit's det file a doubtful box ranks low.
         """
         if self.k_mode == "linkage":
-            labels = average_linkage(affinity, 0.5)
+            labels = average_linkage(affinity, self.config.linkage_cut)
         else:
             labels = spectral_clustering(affinity, k=choose_k(affinity, count, self.k_mode))
         scores = person_confidence(affinity, labels)

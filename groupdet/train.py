@@ -34,6 +34,7 @@ from tqdm.auto import tqdm
 
 from . import __version__
 from .augment import AugmentConfig, augment_window
+from .clustering import average_linkage
 from .checkpoint import K_MODE, K_MODES, load_checkpoint, save_checkpoint
 from .distance import track_distance
 from .errors import ConfigError, GroupdetError
@@ -47,7 +48,7 @@ from .nn.model import GroupDetectorNet
 from .params import Interval, Satisfies, Validated
 from .tracks import TrackWindow
 
-__all__ = ["TrainConfig", "TrainingSet", "TrainResult", "train", "validate", "build_net"]
+__all__ = ["TrainConfig", "TrainingSet", "TrainResult", "train", "validate", "build_net", "LINKAGE_CUTS"]
 
 
 @dataclass(frozen=True)
@@ -148,8 +149,10 @@ def build_net(config: DetectorConfig, seed: int) -> GroupDetectorNet:
         return GroupDetectorNet(config)
 
 
-def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow]) -> dict[str, dict[str, Any]]:
-    """Group-match scores on ``windows`` for each k mode: ``{k_mode: GroupingScores.summary()}``."""
+def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequence[float] = ()) -> dict[str, dict[str, Any]]:
+    """Group-match scores on ``windows`` for each k mode: ``{k_mode: GroupingScores.summary()}``,
+    and for each of ``cuts`` average linkage cut there (``"linkage@CUT"``, the
+    ``DetectorConfig.linkage_cut`` it stands for); one network pass."""
     out = {}
     det_by_mode = {m: Detector(net, k_mode=m, threads=None) for m in K_MODES}
     raw = det_by_mode["count"].forward_windows(windows)
@@ -158,8 +161,18 @@ def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow]) -> dict[str,
         for w, (aff, count) in zip(windows, raw):
             scores.add(det.groups_from(aff, count).labels, w.groups)
         out[mode] = scores.summary()
+    for cut in cuts:
+        scores = GroupingScores()
+        for w, (aff, _count) in zip(windows, raw):
+            scores.add(average_linkage(aff, cut), w.groups)
+        out[f"linkage@{cut:g}"] = scores.summary()
     net.train()
     return out
+
+
+#: The linkage cuts (``DetectorConfig.linkage_cut``) a monitored set is also scored with,
+#: as k modes ``"linkage@CUT"`` (:func:`train`'s ``monitor``).
+LINKAGE_CUTS = (0.3, 0.4, 0.5, 0.6, 0.7)
 
 
 def _val_f1(summary: dict[str, Any]) -> float:
@@ -210,7 +223,8 @@ def train(
         progress: show tqdm bars.
         provenance: extra facts to store in the checkpoints (command line, data specs).
         monitor: named window sets scored after every epoch with each k mode and recorded
-            in the history (``history[e]["monitor"][name][k_mode]``, F1@2/3) without
+            in the history (``history[e]["monitor"][name][k_mode]``, F1@2/3; the k modes
+            and ``"linkage@CUT"`` for each of :data:`LINKAGE_CUTS`) without
             influencing training, the learning rate or the kept checkpoints: model
             selection outside this function (e.g. an inner leave-one-scene-out) reads
             them. Labelled windows; empty sets are skipped.
@@ -317,7 +331,7 @@ def train(
                 if monitor:
                     net.eval()
                     row["monitor"] = {
-                        name: {m: _val_f1(v) for m, v in validate(net, ws).items()} for name, ws in monitor.items() if ws
+                        name: {m: _val_f1(v) for m, v in validate(net, ws, LINKAGE_CUTS).items()} for name, ws in monitor.items() if ws
                     }
                 row["seconds"] = time.perf_counter() - t0
                 history.append(row)

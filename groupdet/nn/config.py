@@ -58,6 +58,9 @@ class DetectorConfig(Validated):
         pair_features: join the track distance D with per-pair mean and key-frame centre
             distance, velocity difference and time together (in box sizes and seconds) as
             the edge input and the affinity MLP's input.
+        linkage_cut: with ``k_mode="linkage"``, the mean affinity a merge of average
+            linkage needs (the cut of ``1 - Y'`` is ``1 - linkage_cut``); an inference
+            setting, no effect on the network or its training (default 0.5).
     """
 
     lstm_hidden: int = 32
@@ -75,6 +78,7 @@ class DetectorConfig(Validated):
     no_residual: bool = False
     node_input: str = "boxes"
     pair_features: bool = False
+    linkage_cut: float = 0.5
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -89,6 +93,7 @@ class DetectorConfig(Validated):
         **{name: [BOOLEAN] for name in ABLATIONS.values()},
         "node_input": [Options(*NODE_INPUTS)],
         "pair_features": [BOOLEAN],
+        "linkage_cut": [Interval(float, 0, 1, closed="neither")],
     }
 
     def check(self) -> None:
