@@ -159,7 +159,17 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
         assert set(r["scores"]) == {"with_groups", "all"}
         assert set(r["scores"]["with_groups"]) >= set(bench.METRICS)
         assert r["chosen"]["epoch"] == 1 and r["chosen"]["k_mode"] in bench.K_MODES
-        assert r["chosen"]["k_rule"] == "best on --val"
+        assert r["chosen"]["k_rule"] == "best mean F1@2/3 of the inner folds" and r["chosen"]["selection"] == "inner"
+        inner = r["chosen"]["inner"]
+        scored = {v for f in inner["folds"] for v in f["scored_on"]}
+        trained = {t for f in inner["folds"] for t in f["train"]}
+        # The inner folds never see the held-out scene; each fold is scored on a training scene
+        # it was not trained on.
+        assert f"ucy:{r['scene']}" not in scored | trained
+        assert scored == {f"ucy:{s}" for s in SCENES if s != r["scene"]}
+        assert all(not set(f["scored_on"]) & set(f["train"]) for f in inner["folds"])
+        assert (inner["comparison"] is None) == (r["row"] == "sim")
+        assert (Path(r["run_dir"]) / f"inner-{inner['folds'][0]['name']}" / "history.json").is_file()
         names = [s["name"] for s in r["train_sets"]]
         assert f"ucy:{r['scene']}" not in names  # never trained on the held-out scene
         assert (f"biwi:{sim}" in names) == (r["row"] != "real")
@@ -179,6 +189,35 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         bench.main([f"biwi:{sim}@0.25" if a == f"biwi:{sim}@0.5" else a for a in argv])
     assert exc.value.code == 2 and "other settings" in capsys.readouterr().err
+
+
+def test_inner_selection_picks_the_best_epoch_and_rule_of_the_fold_mean(bench):
+    folds = [{"name": "zara02", "scored_on": ["ucy:zara02"]}, {"name": "students03", "scored_on": ["ucy:students03"]}]
+
+    def hist(own, vals, sim):
+        return [{"monitor": {own: {"count": a, "linkage@0.4": b}, "sim-val": {"count": c, "linkage@0.4": d}}}
+                for (a, b), (c, d) in zip(vals, sim)]
+
+    h0 = hist("ucy:zara02", [(0.5, 0.6), (0.7, 0.9)], [(0.9, 0.1), (0.1, 0.1)])
+    h1 = hist("ucy:students03", [(0.6, float("nan")), (0.8, 0.6)], [(0.1, 0.1), (0.1, 0.2)])
+    curve = bench.inner_curve([h0, h1], folds, ["count", "linkage@0.4"])
+    assert curve["count"] == pytest.approx([0.55, 0.75]) and curve["linkage@0.4"] == pytest.approx([0.3, 0.75])
+    assert bench.pick_epoch_k(curve) == (2, "count", pytest.approx(0.75))  # a tie: the first rule
+    assert bench.pick_epoch_k({"a": [0.5, 0.7, 0.7]}) == (2, "a", 0.7)  # a tie: the earliest epoch
+    cmp = bench.selection_comparison([h0, h1], folds, ["count", "linkage@0.4"])
+    # fold zara02 judged by students03's pick (epoch 2, count) and by sim-val's (epoch 1, count);
+    # fold students03 by zara02's pick (epoch 2, linkage@0.4) and by sim-val's (the same)
+    assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["inner"]] == [(2, "count", 0.7), (2, "linkage@0.4", 0.6)]
+    assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["sim-val"]] == [(1, "count", 0.5), (2, "linkage@0.4", 0.6)]
+    assert cmp["inner_mean"] == pytest.approx(0.65) and cmp["sim-val_mean"] == pytest.approx(0.55)
+    assert bench.split_k_mode("linkage@0.4") == ("linkage", 0.4) and bench.split_k_mode("count") == ("count", None)
+    assert "linkage" not in bench.inner_k_modes(None) and "linkage@0.5" in bench.inner_k_modes(None)
+    assert bench.inner_k_modes("eigengap") == ["eigengap"]
+    assert all(m.startswith("linkage@") for m in bench.inner_k_modes("linkage"))
+    for held_out in SCENES:
+        sets = [(f"ucy:{s}", 1.0) for s in SCENES if s != held_out] + [("biwi:/sim", 0.25)]
+        for f in bench.inner_folds(sets, held_out) + bench.inner_folds(sets[-1:], held_out):
+            assert f"ucy:{held_out}" not in f["scored_on"] and (f"ucy:{held_out}", 1.0) not in f["train"]
 
 
 def test_every_baseline_has_a_tuning_grid(bench):

@@ -11,7 +11,7 @@ from groupdet.losses import LossConfig
 from groupdet.nn import DetectorConfig
 from groupdet.errors import ConfigError
 from groupdet.nn.synthetic import random_walk_windows
-from groupdet.train import TrainConfig, TrainingSet, train
+from groupdet.train import LINKAGE_CUTS, TrainConfig, TrainingSet, train
 
 TINY = DetectorConfig(dim=8, heads=2, layers=2, lstm_hidden=8)
 
@@ -46,7 +46,7 @@ def test_monitor_sets_are_scored_per_epoch_and_leave_training_unchanged(tmp_path
     seen = train(TINY, [TrainingSet("syn", tr)], [], cfg, tmp_path / "b", progress=False,
                  monitor={"m": mon, "v": va, "none": []})
     for h in seen.history:
-        assert set(h["monitor"]) == {"m", "v"} and set(h["monitor"]["m"]) == set(K_MODES)
+        assert set(h["monitor"]) == {"m", "v"} and set(h["monitor"]["m"]) == set(K_MODES) | {f"linkage@{c:g}" for c in LINKAGE_CUTS}
     assert "monitor" not in plain.history[0]
     # Monitoring reads the model only: same weights, bit for bit.
     a, b = load_checkpoint(plain.last_path).build(), load_checkpoint(seen.last_path).build()
@@ -57,3 +57,23 @@ def test_monitor_sets_are_scored_per_epoch_and_leave_training_unchanged(tmp_path
 
     final = validate(load_checkpoint(seen.last_path).build().eval(), mon)
     assert seen.history[-1]["monitor"]["m"]["count"] == pytest.approx(final["count"]["group_match"]["2/3"]["f1"] or float("nan"), nan_ok=True)
+
+
+def test_linkage_cut_is_the_detectors_and_validates_like_it():
+    from dataclasses import replace
+
+    from groupdet.clustering import average_linkage
+    from groupdet.detector import Detector
+    from groupdet.train import build_net, validate
+
+    rng = np.random.default_rng(3)
+    windows = random_walk_windows(rng, 6, (3, 9))
+    net = build_net(TINY, 0).eval()
+    out = validate(net, windows, cuts=(0.5, 0.2))
+    assert out["linkage@0.5"] == out["linkage"]
+    det = Detector(build_net(replace(TINY, linkage_cut=0.45), 0).eval(), k_mode="linkage", threads=None)
+    aff = np.array([[1, 0.48, 0.1], [0.48, 1, 0.1], [0.1, 0.1, 1]], np.float32)
+    assert det.groups_from(aff, 0.0).labels.tolist() == [0, 0, 1]  # 0.48 > 0.45: together
+    assert average_linkage(aff, 0.5).tolist() == [0, 1, 2]  # apart at the default cut
+    with pytest.raises(ConfigError, match="linkage_cut"):
+        DetectorConfig(linkage_cut=1.0)
