@@ -124,7 +124,7 @@ class DataSettings(Validated):
 #: The default recipe every row starts from: the shipped model's settings
 #: (``docs/detector.md``, "The shipped model"). k_mode None = chosen on --val.
 BASE: dict[str, Any] = {
-    "epochs": 15, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
+    "epochs": 10, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
     "loss.bce": 1.0, "loss.eig": 0.01, "loss.count": 0.01, "crop": 24, "train_key_every": 3, "k_mode": None,
 }
 
@@ -328,18 +328,48 @@ SIM_VAL = "sim-val"
 
 
 def inner_folds(train_sets: Sequence[tuple[str, float]], held_out: str) -> list[dict[str, Any]]:
-    """The inner leave-one-scene-out folds of a cell's training data.
+    """The inner leave-one-scene-out folds of a cell (held-out test scene ``held_out``).
 
-    With real training scenes: one fold per real scene V, trained on everything else and
-    scored on V (``{"name": V, "train": [...], "scored_on": [V]}``). Simulated data only: one
-    run on it, scored on each real training scene (there is nothing to leave out; the real
-    training scenes are never trained on). The held-out test scene is in neither.
+    With real training scenes A and B: fold "score on B" reads the run trained on
+    everything but B (the simulated data + A, run name ``A``), fold "score on A" the run
+    trained on the simulated data + B (run name ``B``). Simulated data only: both folds read
+    the one run on it (run name ``sim``), scored on A and on B. Each fold is
+    ``{"run": NAME, "train": [(spec, weight)], "scored_on": "ucy:V"}``; the test scene is
+    neither trained on nor read. Runs depend on the training data only, so the three cells
+    of a row share them (:func:`inner_runs`).
     """
     real = [spec for spec, _ in train_sets if spec.startswith("ucy:")]
     if not real:
-        others = [f"ucy:{s}" for s in SCENES if s != held_out]
-        return [{"name": "sim", "train": list(train_sets), "scored_on": others}]
-    return [{"name": v.split(":", 1)[1], "train": [t for t in train_sets if t[0] != v], "scored_on": [v]} for v in real]
+        return [{"run": "sim", "train": list(train_sets), "scored_on": f"ucy:{s}"} for s in SCENES if s != held_out]
+    out = []
+    for v in real:
+        train = [t for t in train_sets if t[0] != v]
+        name = "+".join(spec.split(":", 1)[1] for spec, _ in train if spec.startswith("ucy:"))
+        out.append({"run": name, "train": train, "scored_on": v})
+    return out
+
+
+def inner_runs(cells: Sequence[Mapping[str, Any]], runs: Path) -> list[dict[str, Any]]:
+    """The inner runs the ``select == "inner"`` cells need, each once (a row's cells share
+    them): ``{"row", "seed", "name", "train", "monitor", "recipe", "run_dir"}``. A run is
+    scored (``monitor``) on every UCY scene it is not trained on; which of those scores a
+    cell reads is :func:`inner_folds`' business (never its own test scene)."""
+    out: dict[tuple, dict[str, Any]] = {}
+    for c in cells:
+        if c["select"] != "inner":
+            continue
+        for f in inner_folds(c["train_sets"], c["scene"]):
+            key = (c["row"], c["seed"], f["run"])
+            trained = {spec for spec, _ in f["train"]}
+            job = {"row": c["row"], "seed": c["seed"], "name": f["run"], "train": f["train"],
+                   "monitor": [f"ucy:{s}" for s in SCENES if f"ucy:{s}" not in trained], "val": c["val"],
+                   "recipe": c["recipe"], "run_dir": str(runs / c["row"] / "inner" / f"seed{c['seed']}" / f"train-{f['run']}")}
+            out.setdefault(key, job)
+    return list(out.values())
+
+
+def inner_history(run_dir: str | Path) -> list[dict[str, Any]]:
+    return json.loads((Path(run_dir) / "history.json").read_text())
 
 
 def inner_k_modes(fixed: str | None) -> list[str]:
@@ -365,13 +395,13 @@ def split_k_mode(mode: str) -> tuple[str, float | None]:
 
 def inner_curve(histories: Sequence[Sequence[Mapping[str, Any]]], folds: Sequence[Mapping[str, Any]],
                 k_modes: Sequence[str]) -> dict[str, list[float]]:
-    """``{k_mode: [score per epoch]}``: the mean over folds (and over each fold's scored
-    scenes) of the monitored F1@2/3 (NaN counts as 0)."""
+    """``{k_mode: [score per epoch]}``: the mean over folds of the monitored F1@2/3 of each
+    fold's run on the fold's scene (NaN counts as 0); ``histories[i]`` is fold i's run's."""
     out = {}
     for m in k_modes:
         per_epoch = []
         for e in range(min(len(h) for h in histories)):
-            vals = [np.nan_to_num(h[e]["monitor"][v][m], nan=0.0) for h, f in zip(histories, folds) for v in f["scored_on"]]
+            vals = [np.nan_to_num(h[e]["monitor"][f["scored_on"]][m], nan=0.0) for h, f in zip(histories, folds)]
             per_epoch.append(float(np.mean(vals)))
         out[m] = per_epoch
     return out
@@ -394,40 +424,51 @@ def selection_comparison(histories: Sequence[Sequence[Mapping[str, Any]]], folds
     """How well each selection rule does on the inner folds, judged on real scenes it did
     not choose on (the test scene never enters): for fold i, the (epoch, k) picked by
     (a) the other inner fold's real scene ("inner") and (b) the held-out simulated
-    sequences ``--val`` ("sim-val"), each scored on fold i's real scene. ``None`` without
-    two folds or without ``--val``."""
+    sequences ``--val`` scored by fold i's run ("sim-val"), each scored on fold i's real
+    scene. ``None`` without two folds or without ``--val``."""
     if len(folds) != 2 or any(SIM_VAL not in h[0]["monitor"] for h in histories):
         return None
     out: dict[str, Any] = {"inner": [], "sim-val": []}
     for i in range(2):
         h_i, h_j = histories[i], histories[1 - i]
-        v_i = folds[i]["scored_on"][0]
+        v_i, v_j = folds[i]["scored_on"], folds[1 - i]["scored_on"]
         own = {m: [np.nan_to_num(r["monitor"][v_i][m], nan=0.0) for r in h_i] for m in k_modes}
-        cross = {m: [np.nan_to_num(r["monitor"][folds[1 - i]["scored_on"][0]][m], nan=0.0) for r in h_j] for m in k_modes}
+        cross = {m: [np.nan_to_num(r["monitor"][v_j][m], nan=0.0) for r in h_j] for m in k_modes}
         sim = {m: [np.nan_to_num(r["monitor"][SIM_VAL][m], nan=0.0) for r in h_i] for m in k_modes}
         for rule, curve in (("inner", cross), ("sim-val", sim)):
             e, m, _ = pick_epoch_k(curve)
-            out[rule].append({"fold": folds[i]["name"], "epoch": e, "k_mode": m, "f1_23": float(own[m][e - 1])})
+            out[rule].append({"fold": v_i, "epoch": e, "k_mode": m, "f1_23": float(own[m][e - 1])})
     for rule in ("inner", "sim-val"):
         out[f"{rule}_mean"] = float(np.mean([x["f1_23"] for x in out[rule]]))
     return out
 
 
-def _train_inner(cell: dict[str, Any], fold: Mapping[str, Any], recipe: "Recipe", val: list) -> list[dict[str, Any]]:
-    """One inner fold's run (resumable): its per-epoch history with the monitored scores."""
+def run_inner(job: dict[str, Any]) -> dict[str, Any]:
+    """Train (or resume, or skip) one inner run: ``job["recipe"]``'s epochs on ``job["train"]``,
+    scored after every epoch on its ``monitor`` scenes (and ``--val`` as ``"sim-val"``); a
+    constant learning rate (no validation drives it), as in the final runs."""
     from groupdet.train import TrainingSet, train
 
+    t0 = time.perf_counter()
+    recipe: Recipe = job["recipe"]
     data = recipe.data
-    out = Path(cell["run_dir"]) / f"inner-{fold['name']}"
-    sets = [TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), w) for spec, w in fold["train"]]
-    monitor = {v: _windows(v, None, data.max_eval_windows) for v in fold["scored_on"]}
+    out = Path(job["run_dir"])
+    settings = {"row": job["row"], "seed": job["seed"], "recipe": recipe.as_dict(), "train": job["train"],
+                "monitor": job["monitor"], "val": job["val"]}
+    hist = out / "history.json"
+    if hist.is_file() and len(inner_history(out)) >= recipe.train.epochs:
+        return {"kind": "inner", "run_dir": str(out), "status": "skipped (done)", "train_s": 0.0}
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "run.json", json.dumps({**settings, "fingerprint": _fingerprint(settings)}, indent=1, default=str))
+    sets = [TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), w) for spec, w in job["train"]]
+    monitor = {v: _windows(v, None, data.max_eval_windows) for v in job["monitor"]}
+    val = [w for spec in job["val"] for w in _windows(spec, None, data.max_eval_windows)]
     if val:
         monitor[SIM_VAL] = val
-    cfg = replace(recipe.train, seed=cell["seed"], k_mode=recipe.train.k_mode or A_PRIORI_K_MODE)
-    result = train(recipe.model, sets, [], cfg, out, resume=(out / "last.pt").is_file(), progress=False,
-                   provenance={"benchmark": "sim_to_real", "row": cell["row"], "held_out": cell["scene"],
-                               "inner_fold": fold["name"]}, monitor=monitor)
-    return result.history
+    cfg = replace(recipe.train, seed=job["seed"], k_mode=recipe.train.k_mode or A_PRIORI_K_MODE)
+    train(recipe.model, sets, [], cfg, out, resume=(out / "last.pt").is_file(), progress=False,
+          provenance={"benchmark": "sim_to_real", "row": job["row"], "inner_run": job["name"]}, monitor=monitor)
+    return {"kind": "inner", "run_dir": str(out), "status": "trained", "train_s": time.perf_counter() - t0}
 
 
 def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
@@ -460,13 +501,14 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     if cell["select"] == "inner":
         folds = inner_folds(cell["train_sets"], cell["scene"])
         k_modes = inner_k_modes(recipe.train.k_mode)
-        histories = [_train_inner(cell, f, recipe, val) for f in folds]
+        inner_dir = Path(cell["inner_dir"])
+        histories = [inner_history(inner_dir / f"train-{f['run']}")[: recipe.train.epochs] for f in folds]
         curve = inner_curve(histories, folds, k_modes)
         epoch_, k_, score_ = pick_epoch_k(curve)
-        inner = {"folds": [{"name": f["name"], "train": [t[0] for t in f["train"]], "scored_on": f["scored_on"]} for f in folds],
+        inner = {"folds": [{"run": str(inner_dir / f"train-{f['run']}"), "train": [t[0] for t in f["train"]],
+                            "scored_on": f["scored_on"]} for f in folds],
                  "curve": curve, "epoch": epoch_, "k_mode": k_, "f1_23": score_,
-                 "comparison": selection_comparison(histories, folds, k_modes),
-                 "train_s": time.perf_counter() - t0}
+                 "comparison": selection_comparison(histories, folds, k_modes)}
         final_k, cut = split_k_mode(k_)
         train_cfg = replace(train_cfg, epochs=epoch_, k_mode=final_k)
         if cut is not None:
@@ -858,7 +900,20 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
                     _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
         cells.append({"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
                       "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp,
+                      "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
                       "select": args.select})
+    inner = inner_runs(cells, runs)
+    for job in inner:
+        f = Path(job["run_dir"]) / "run.json"
+        if f.is_file():
+            settings = {"row": job["row"], "seed": job["seed"], "recipe": job["recipe"].as_dict(), "train": job["train"],
+                        "monitor": job["monitor"], "val": job["val"]}
+            try:
+                old = json.loads(f.read_text()).get("fingerprint")
+            except ValueError:
+                _fail(f"{f}: unreadable; delete {f.parent}")
+            if old != _fingerprint(settings):
+                _fail(f"{f.parent}: made with other settings than row {job['row']!r} now has; delete it or use another --runs")
     try:
         runs.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -868,7 +923,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         {"baseline": b, "quick": args.quick, "max_eval_windows": limit, "scenes": scenes} for b in BASELINES
     ]
     return {"out": out, "select": args.select, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim, "val": val, "runs": runs,
-            "cells": cells, "base_tasks": base_tasks}
+            "cells": cells, "inner": inner, "base_tasks": base_tasks}
 
 
 # ----------------------------------------------------------------------------- main
@@ -886,27 +941,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     cells = sorted(p["cells"], key=lambda c: -cost.get(c["row"], 1))
     runs: list[dict] = []
     baselines: list[dict] = []
-    total = len(cells) + len(p["base_tasks"])
+    total = len(p["inner"]) + len(cells) + len(p["base_tasks"])
     bar = tqdm(total=total, desc="sim_to_real", unit="run")
 
+    inner_done: list[dict] = []
+
     def collect(kind: str, result: dict) -> None:
-        (runs if kind == "run" else baselines).append(result)
+        {"run": runs, "baseline": baselines, "inner": inner_done}[kind].append(result)
         if kind == "run":
             bar.set_postfix_str(f"{result['row']}/{result['scene']}/seed{result['seed']} "
                                 f"F1 {_fmt(result['scores']['with_groups']['f1_23'])}")
         bar.update(1)
 
-    jobs = [("run", run_cell, c) for c in cells] + [("baseline", run_baseline, t) for t in p["base_tasks"]]
+    # Two phases: the inner runs first (the cells read their histories), then the cells
+    # and the baselines.
+    phases = [[("inner", run_inner, j) for j in p["inner"]],
+              [("run", run_cell, c) for c in cells] + [("baseline", run_baseline, t) for t in p["base_tasks"]]]
     if args.workers == 1:
         _init_worker()
-        for kind, fn, arg in jobs:
-            collect(kind, fn(arg))
+        for jobs in phases:
+            for kind, fn, arg in jobs:
+                collect(kind, fn(arg))
     else:
         ctx = multiprocessing.get_context("spawn")
         with cf.ProcessPoolExecutor(max_workers=args.workers, mp_context=ctx, initializer=_init_worker) as pool:
-            futures = {pool.submit(fn, arg): kind for kind, fn, arg in jobs}
-            for fut in cf.as_completed(futures):
-                collect(futures[fut], fut.result())
+            for jobs in phases:
+                futures = {pool.submit(fn, arg): kind for kind, fn, arg in jobs}
+                for fut in cf.as_completed(futures):
+                    collect(futures[fut], fut.result())
     bar.close()
     order = {(c["row"], c["scene"], c["seed"]): i for i, c in enumerate(p["cells"])}
     runs.sort(key=lambda r: order[(r["row"], r["scene"], r["seed"])])
@@ -957,6 +1019,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "timings": {
             "total_s": time.perf_counter() - t_start,
             "train_s": sum(r["timings"]["train_s"] for r in runs if r["status"] != "skipped (done)"),
+            "inner_train_s": sum(j["train_s"] for j in inner_done),
             "baselines_s": sum(b["timings"]["total_s"] for b in baselines),
             "workers": args.workers,
         },

@@ -172,7 +172,7 @@ def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequen
 
 #: The linkage cuts (``DetectorConfig.linkage_cut``) a monitored set is also scored with,
 #: as k modes ``"linkage@CUT"`` (:func:`train`'s ``monitor``).
-LINKAGE_CUTS = (0.3, 0.4, 0.5, 0.6, 0.7)
+LINKAGE_CUTS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 
 
 def _val_f1(summary: dict[str, Any]) -> float:

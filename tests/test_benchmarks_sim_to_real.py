@@ -161,18 +161,22 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
         assert r["chosen"]["epoch"] == 1 and r["chosen"]["k_mode"] in bench.K_MODES
         assert r["chosen"]["k_rule"] == "best mean F1@2/3 of the inner folds" and r["chosen"]["selection"] == "inner"
         inner = r["chosen"]["inner"]
-        scored = {v for f in inner["folds"] for v in f["scored_on"]}
+        scored = {f["scored_on"] for f in inner["folds"]}
         trained = {t for f in inner["folds"] for t in f["train"]}
         # The inner folds never see the held-out scene; each fold is scored on a training scene
         # it was not trained on.
         assert f"ucy:{r['scene']}" not in scored | trained
         assert scored == {f"ucy:{s}" for s in SCENES if s != r["scene"]}
-        assert all(not set(f["scored_on"]) & set(f["train"]) for f in inner["folds"])
-        assert (inner["comparison"] is None) == (r["row"] == "sim")
-        assert (Path(r["run_dir"]) / f"inner-{inner['folds'][0]['name']}" / "history.json").is_file()
+        assert all(f["scored_on"] not in f["train"] for f in inner["folds"])
+        assert inner["comparison"] is not None
+        for f in inner["folds"]:
+            assert (Path(f["run"]) / "history.json").is_file()
         names = [s["name"] for s in r["train_sets"]]
         assert f"ucy:{r['scene']}" not in names  # never trained on the held-out scene
         assert (f"biwi:{sim}" in names) == (r["row"] != "real")
+    # The cells of a row share the inner runs: 3 per row with real data, 1 for sim only.
+    assert len(list((tmp_path / "runs" / "real" / "inner" / "seed0").iterdir())) == 3
+    assert len(list((tmp_path / "runs" / "sim" / "inner" / "seed0").iterdir())) == 1
     assert {b["baseline"] for b in d["baselines"]} == {"giou", "proximity", "coherent", "threshold"}
     for b in d["baselines"]:
         for scene, fold in b["folds"].items():
@@ -180,6 +184,19 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     cell = d["summary"]["with_groups"]["sim+real"]["zara01"]["f1_23"]
     assert set(cell) == {"mean", "std", "min", "max", "n"} and cell["n"] == 1
     assert [c["passed"] in (True, False) for c in d["checks"]] == [True] * 3
+    # The README block comes from the JSON: every row and the checks, between the markers only.
+    spec = importlib.util.spec_from_file_location("render_table", ROOT / "benchmarks" / "results" / "render_table.py")
+    render = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(render)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{render.BEGIN}\nold table\n{render.END}\nrest\n")
+    assert render.main([str(out), "--write", str(readme)]) == 0
+    text = readme.read_text()
+    assert "old table" not in text and text.startswith("intro\n") and text.endswith(f"{render.END}\nrest\n")
+    cell = d["summary"]["with_groups"]["real"]["students03"]["f1_23"]["mean"]
+    assert f"| real | " in text and bench._fmt(cell) in text and text.count("**PASS**") + text.count("**FAIL**") == 3
+    readme.write_text("no markers\n")
+    assert render.main([str(out), "--write", str(readme)]) == 2 and readme.read_text() == "no markers\n"
     # Rerun: every finished run is skipped, same scores.
     assert bench.main(argv + ["--no-baselines"]) == 0
     again = json.loads(out.read_text())
@@ -192,7 +209,7 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
 
 
 def test_inner_selection_picks_the_best_epoch_and_rule_of_the_fold_mean(bench):
-    folds = [{"name": "zara02", "scored_on": ["ucy:zara02"]}, {"name": "students03", "scored_on": ["ucy:students03"]}]
+    folds = [{"run": "students03", "scored_on": "ucy:zara02"}, {"run": "zara02", "scored_on": "ucy:students03"}]
 
     def hist(own, vals, sim):
         return [{"monitor": {own: {"count": a, "linkage@0.4": b}, "sim-val": {"count": c, "linkage@0.4": d}}}
@@ -208,16 +225,30 @@ def test_inner_selection_picks_the_best_epoch_and_rule_of_the_fold_mean(bench):
     # fold zara02 judged by students03's pick (epoch 2, count) and by sim-val's (epoch 1, count);
     # fold students03 by zara02's pick (epoch 2, linkage@0.4) and by sim-val's (the same)
     assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["inner"]] == [(2, "count", 0.7), (2, "linkage@0.4", 0.6)]
+    assert [x["fold"] for x in cmp["inner"]] == ["ucy:zara02", "ucy:students03"]
+    # A run's scores on other scenes (e.g. the test scene, monitored by a shared run) are never read.
+    for h in (h0, h1):
+        for row in h:
+            row["monitor"]["ucy:zara01"] = {"count": 1.0, "linkage@0.4": 1.0}
+    assert bench.inner_curve([h0, h1], folds, ["count", "linkage@0.4"]) == curve
     assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["sim-val"]] == [(1, "count", 0.5), (2, "linkage@0.4", 0.6)]
     assert cmp["inner_mean"] == pytest.approx(0.65) and cmp["sim-val_mean"] == pytest.approx(0.55)
     assert bench.split_k_mode("linkage@0.4") == ("linkage", 0.4) and bench.split_k_mode("count") == ("count", None)
     assert "linkage" not in bench.inner_k_modes(None) and "linkage@0.5" in bench.inner_k_modes(None)
     assert bench.inner_k_modes("eigengap") == ["eigengap"]
     assert all(m.startswith("linkage@") for m in bench.inner_k_modes("linkage"))
+    runs = {}
     for held_out in SCENES:
         sets = [(f"ucy:{s}", 1.0) for s in SCENES if s != held_out] + [("biwi:/sim", 0.25)]
-        for f in bench.inner_folds(sets, held_out) + bench.inner_folds(sets[-1:], held_out):
-            assert f"ucy:{held_out}" not in f["scored_on"] and (f"ucy:{held_out}", 1.0) not in f["train"]
+        folds = bench.inner_folds(sets, held_out)
+        assert sorted(f["scored_on"] for f in folds) == sorted(f"ucy:{s}" for s in SCENES if s != held_out)
+        for f in folds + bench.inner_folds(sets[-1:], held_out):
+            assert f["scored_on"] != f"ucy:{held_out}" and (f"ucy:{held_out}", 1.0) not in f["train"]
+            assert f["scored_on"] not in [t[0] for t in f["train"]]
+        for f in folds:
+            runs.setdefault(f["run"], f["train"])
+            assert runs[f["run"]] == f["train"]  # a run's name says its training data
+    assert sorted(runs) == sorted(SCENES)
 
 
 def test_every_baseline_has_a_tuning_grid(bench):

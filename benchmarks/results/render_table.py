@@ -1,0 +1,90 @@
+"""The README's sim-to-real results table, rendered from a ``benchmarks/sim_to_real.py --json``
+output (nothing typed by hand).
+
+    python benchmarks/results/render_table.py JSON            # print the table
+    python benchmarks/results/render_table.py JSON --write README.md
+
+``--write`` replaces the text between the lines ``<!-- sim_to_real table: begin -->`` and
+``<!-- sim_to_real table: end -->`` of the file (atomically; both markers must be there).
+The table: group match F1 at T = 2/3 on the windows with a labelled group, leave-one-scene-out,
+one line per row of the JSON (mean ± std over its seeds) and per baseline, then the
+published reference, then the JSON's three "Done when" checks as PASS / FAIL / SKIP lines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import sys
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+ROOT = Path(__file__).resolve().parents[2]
+BEGIN, END = "<!-- sim_to_real table: begin -->", "<!-- sim_to_real table: end -->"
+
+
+def _bench():
+    spec = importlib.util.spec_from_file_location("sim_to_real", ROOT / "benchmarks" / "sim_to_real.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("sim_to_real", mod)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def render(report: Mapping[str, Any]) -> str:
+    """The markdown block (table, provenance line and checks) of one sim_to_real report."""
+    bench = _bench()
+    rows = [r["name"] for r in report["rows"]] + [f"baseline:{b['baseline']}" for b in report["baselines"]]
+    seeds = report["protocol"]["seeds"]
+    select = report["protocol"]["chosen_where"].get("selection", "sim-val")
+    head = (f"Group match F1 at T = 2/3 on the windows with a labelled group, leave-one-scene-out, "
+            f"mean ± std over {len(seeds)} training seed(s) ({', '.join(map(str, seeds))}); "
+            f"epochs and grouping rule chosen by `--select {select}`; baselines tuned on the two "
+            f"training scenes. From `{report['command']}`"
+            + (" (--quick: plumbing only, the numbers mean nothing)" if report.get("quick") else "") + ".")
+    lines = [head, "", bench.markdown_table(report["summary"], "with_groups", rows), ""]
+    for c in report["checks"]:
+        word = {True: "PASS", False: "FAIL", None: "SKIP"}[c["passed"]]
+        lines.append(f"- **{word}** {c['name']}: {c['detail']}")
+    return "\n".join(lines)
+
+
+def replace_block(text: str, block: str, where: str) -> str:
+    """``text`` with the lines between the markers replaced by ``block``."""
+    if text.count(BEGIN) != 1 or text.count(END) != 1 or text.index(BEGIN) > text.index(END):
+        raise ValueError(f"{where}: expected one line {BEGIN!r} followed by one line {END!r}")
+    a = text.index(BEGIN) + len(BEGIN)
+    b = text.index(END)
+    return text[:a] + "\n" + block + "\n" + text[b:]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("json", help="a benchmarks/sim_to_real.py --json output")
+    ap.add_argument("--write", metavar="FILE", help="replace the marked block of FILE (e.g. README.md)")
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    from groupdet.fileio import atomic_write_text
+
+    try:
+        report = json.loads(Path(args.json).read_text())
+        block = render(report)
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"render_table.py: error: {args.json}: {exc}", file=sys.stderr)
+        return 2
+    if not args.write:
+        print(block)
+        return 0
+    try:
+        text = replace_block(Path(args.write).read_text(), block, args.write)
+    except (OSError, ValueError) as exc:
+        print(f"render_table.py: error: --write {exc}", file=sys.stderr)
+        return 2
+    atomic_write_text(Path(args.write), text)
+    print(f"wrote the table into {args.write}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
