@@ -124,7 +124,7 @@ class DataSettings(Validated):
 #: The default recipe every row starts from: the shipped model's settings
 #: (``docs/detector.md``, "The shipped model"). k_mode None = chosen on --val.
 BASE: dict[str, Any] = {
-    "epochs": 10, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
+    "epochs": 6, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
     "loss.bce": 1.0, "loss.eig": 0.01, "loss.count": 0.01, "crop": 24, "train_key_every": 3, "k_mode": None,
 }
 
@@ -443,6 +443,17 @@ def selection_comparison(histories: Sequence[Sequence[Mapping[str, Any]]], folds
     return out
 
 
+def inner_settings(job: Mapping[str, Any]) -> dict[str, Any]:
+    """What an inner run's folder is made with (its fingerprint). The epoch count is left
+    out: at a constant learning rate the first E epochs of a run do not depend on it, so a
+    longer or shorter run of the same settings resumes or is cut (the cells read the first
+    ``epochs`` of its history)."""
+    recipe = job["recipe"].as_dict()
+    recipe["train"] = {k: v for k, v in recipe["train"].items() if k != "epochs"}
+    return {"row": job["row"], "seed": job["seed"], "recipe": recipe, "train": job["train"],
+            "monitor": job["monitor"], "val": job["val"]}
+
+
 def run_inner(job: dict[str, Any]) -> dict[str, Any]:
     """Train (or resume, or skip) one inner run: ``job["recipe"]``'s epochs on ``job["train"]``,
     scored after every epoch on its ``monitor`` scenes (and ``--val`` as ``"sim-val"``); a
@@ -453,8 +464,7 @@ def run_inner(job: dict[str, Any]) -> dict[str, Any]:
     recipe: Recipe = job["recipe"]
     data = recipe.data
     out = Path(job["run_dir"])
-    settings = {"row": job["row"], "seed": job["seed"], "recipe": recipe.as_dict(), "train": job["train"],
-                "monitor": job["monitor"], "val": job["val"]}
+    settings = inner_settings(job)
     hist = out / "history.json"
     if hist.is_file() and len(inner_history(out)) >= recipe.train.epochs:
         return {"kind": "inner", "run_dir": str(out), "status": "skipped (done)", "train_s": 0.0}
@@ -906,8 +916,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
     for job in inner:
         f = Path(job["run_dir"]) / "run.json"
         if f.is_file():
-            settings = {"row": job["row"], "seed": job["seed"], "recipe": job["recipe"].as_dict(), "train": job["train"],
-                        "monitor": job["monitor"], "val": job["val"]}
+            settings = inner_settings(job)
             try:
                 old = json.loads(f.read_text()).get("fingerprint")
             except ValueError:
