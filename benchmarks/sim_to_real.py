@@ -2,7 +2,7 @@
 detector the best group detector on real scenes? (issue 9, item 5 and "Done when")
 
     python benchmarks/sim_to_real.py --json OUT [--workers N] [--seeds 0,1,2] [--rows NAME,...]
-        [--sim SPEC[@WEIGHT] ...] [--val SPEC ...] [--runs DIR] [--quick]
+        [--sim SPEC[@WEIGHT] ...] [--val SPEC ...] [--select inner|sim-val] [--runs DIR] [--quick]
 
 Protocol. The three bundled UCY scenes (``ucy:zara01``, ``ucy:zara02``, ``ucy:students03``),
 world mode (meters), ground-truth boxes, the evaluation protocol of ``docs/metrics.md``
@@ -15,9 +15,24 @@ held-out one; "sim" = the ``--sim`` specs (simulated sequences, ``SPEC@WEIGHT`` 
 ``WEIGHT x`` that set's windows per epoch).
 
 What is chosen where (nothing is chosen on the held-out scene, nor on windows cut from the
-training scenes, which overlap the training windows by 10 of 15 steps):
+scenes a model trains on, which overlap its training windows by 10 of 15 steps):
 
-* **Epoch** (the best checkpoint), **k rule** (how k is picked: each of
+* **Epoch count** and **grouping rule** with ``--select inner``: an inner
+  leave-one-scene-out over the two training scenes A and B. One run trains on the
+  simulated data + A and is scored after every epoch on B; another on the simulated data
+  + B, scored on A (``groupdet.train.train(monitor=...)``; constant learning rate); the
+  (epoch count, rule) with the best mean F1@2/3 of the two is chosen, the rule among
+  ``groupdet.checkpoint.K_MODES`` with linkage at each cut of
+  ``groupdet.train.LINKAGE_CUTS`` (``DetectorConfig.linkage_cut``); then one run trains on
+  all training data for that many epochs with that rule (constant rate, last epoch kept)
+  and is scored once on the held-out scene. An inner run depends on its training data
+  only, so a row's three cells share three of them (``RUNS/ROW/inner/seedS/train-X``, X
+  the real scene trained on); each run is scored on the UCY scenes it is not trained on,
+  and a cell reads only the scores of its own training scenes. ``sim`` rows: one run on
+  the simulated data, scored on A and on B. With ``--val``, the inner runs also score the
+  simulated validation sequences, and each cell's ``chosen.inner.comparison`` tells how
+  the ``sim-val`` rule would have done on the inner folds.
+* ``--select sim-val`` (the default, see :data:`DEFAULT_SELECTION`): **epoch** (the best checkpoint), **k rule** (each of
   ``groupdet.checkpoint.K_MODES``) and the learning-rate drops (reduce on plateau): on the
   ``--val`` windows, held-out simulated sequences; per epoch the best k mode on validation,
   the best (epoch, k mode) pair kept (``groupdet.train``). A ``--val`` spec naming a UCY scene
@@ -124,7 +139,7 @@ class DataSettings(Validated):
 #: The default recipe every row starts from: the shipped model's settings
 #: (``docs/detector.md``, "The shipped model"). k_mode None = chosen on --val.
 BASE: dict[str, Any] = {
-    "epochs": 6, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
+    "epochs": 25, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
     "loss.bce": 1.0, "loss.eig": 0.01, "loss.count": 0.01, "crop": 24, "train_key_every": 3, "k_mode": None,
 }
 
@@ -321,9 +336,11 @@ def _k_rule(val: bool, k_mode: str | None, select: str = "sim-val") -> str:
 
 
 SELECTIONS = ("inner", "sim-val")
-#: The default selection (``--select``): chosen on the inner folds' scores, see
-#: benchmarks/results/sim_to_real_log.md.
-DEFAULT_SELECTION = "inner"
+#: The default selection (``--select``), decided on the inner folds' scores (not on a test
+#: scene): judged on real training scenes they did not choose on, the (epoch, rule) picked
+#: on held-out simulated sequences scored higher than the one picked on the other training
+#: scene in every cell measured (benchmarks/results/sim_to_real_log.md, E3).
+DEFAULT_SELECTION = "sim-val"
 SIM_VAL = "sim-val"
 
 
@@ -821,8 +838,11 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                     help="held-out simulated validation data (repeatable): epoch and k rule chosen there; default none: "
                     f"last epoch, k rule fixed a priori ({A_PRIORI_K_MODE})")
     ap.add_argument("--select", choices=SELECTIONS, default=DEFAULT_SELECTION,
-                    help="how the epoch count and k rule are chosen: 'inner' (default): inner leave-one-scene-out over "
-                    "the two training scenes, then one run on all training data; 'sim-val': best epoch and k rule on --val")
+                    help="how the epoch count and k rule are chosen: 'inner': inner leave-one-scene-out over the two "
+                    "training scenes, then one run on all training data; 'sim-val' (default): best epoch and k rule on --val")
+    ap.add_argument("--epochs", type=int, default=None, metavar="N",
+                    help=f"epochs of every run (default BASE's, {BASE['epochs']}); with --select inner, the most epochs "
+                    "the inner folds choose from")
     ap.add_argument("--runs", default=None, metavar="DIR", help="run folders (default runs/sim_to_real, --quick: runs/sim_to_real_quick)")
     ap.add_argument("--scenes", default=",".join(SCENES), metavar="NAME,...",
                     help="held-out scenes to run (default all three; the checks need all three)")
@@ -842,6 +862,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         _fail(f"--json {out}: is a folder")
     if args.workers < 1:
         _fail(f"--workers: expected an integer >= 1, got {args.workers}")
+    if args.epochs is not None and args.epochs < 1:
+        _fail(f"--epochs: expected an integer >= 1, got {args.epochs}")
     try:
         seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
     except ValueError:
@@ -882,7 +904,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         if r.data not in DATA_KINDS:
             _fail(f"row {r.name!r}: data {r.data!r}; expected one of {', '.join(DATA_KINDS)}")
         try:
-            recipes[r.name] = make_recipe([BASE, r.overrides, QUICK if args.quick else {}],
+            recipes[r.name] = make_recipe([BASE, r.overrides, {} if args.epochs is None else {"epochs": args.epochs},
+                                           QUICK if args.quick else {}],
                                           val=bool(val) or args.select == "inner")
         except ValueError as exc:
             _fail(f"row {r.name!r}: {exc}")

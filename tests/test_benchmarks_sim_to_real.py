@@ -130,6 +130,8 @@ def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
         (["--json", str(tmp_path / "o.json"), "--rows", "real,reel"], "did you mean 'real'"),
         (["--json", str(tmp_path / "o.json"), "--seeds", "0,x"], "--seeds"),
         (["--json", str(tmp_path / "o.json"), "--workers", "0"], "--workers"),
+        (["--json", str(tmp_path / "o.json"), "--epochs", "0"], "--epochs"),
+        (["--json", str(tmp_path / "o.json"), "--select", "outer"], "invalid choice"),
         (["--json", str(tmp_path / "o.json")], "--sim SPEC"),
         (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{sim}", "--val", "ucy:zara01"], "test scenes"),
         (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path / 'missing'}"], "does not exist"),
@@ -146,7 +148,7 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     sim = _toy_sim_scene(tmp_path / "sim")
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out = tmp_path / "out.json"
-    argv = ["--json", str(out), "--quick", "--rows", "sim+real,real,sim", "--sim", f"biwi:{sim}@0.5",
+    argv = ["--json", str(out), "--quick", "--select", "inner", "--rows", "sim+real,real,sim", "--sim", f"biwi:{sim}@0.5",
             "--val", f"biwi:{val}", "--runs", str(tmp_path / "runs")]
     assert bench.main(argv) == 0
     printed = capsys.readouterr().out
