@@ -339,7 +339,7 @@ SELECTIONS = ("inner", "sim-val")
 #: The default selection (``--select``), decided on the inner folds' scores (not on a test
 #: scene): judged on real training scenes they did not choose on, the (epoch, rule) picked
 #: on held-out simulated sequences scored higher than the one picked on the other training
-#: scene in every cell measured (benchmarks/results/sim_to_real_log.md, E3).
+#: scene in 8 of the 9 cells measured, the same in the ninth (benchmarks/results/sim_to_real_log.md, E3).
 DEFAULT_SELECTION = "sim-val"
 SIM_VAL = "sim-val"
 

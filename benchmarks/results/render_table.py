@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import shlex
 import sys
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -32,6 +33,22 @@ def _bench():
     return mod
 
 
+def short_command(command: str) -> str:
+    """The command with its ``--sim`` / ``--val`` arguments counted instead of listed (the
+    JSON's ``protocol`` lists them)."""
+    words = shlex.split(command)
+    out, counts, i = [], {"--sim": 0, "--val": 0}, 0
+    while i < len(words):
+        if words[i] in counts and i + 1 < len(words):
+            counts[words[i]] += 1
+            i += 2
+            continue
+        out.append(words[i])
+        i += 1
+    tail = [f"{n} x {opt} SPEC" for opt, n in counts.items() if n]
+    return " ".join(shlex.quote(w) for w in out) + ("" if not tail else " " + " ".join(tail))
+
+
 def render(report: Mapping[str, Any]) -> str:
     """The markdown block (table, provenance line and checks) of one sim_to_real report."""
     bench = _bench()
@@ -41,7 +58,7 @@ def render(report: Mapping[str, Any]) -> str:
     head = (f"Group match F1 at T = 2/3 on the windows with a labelled group, leave-one-scene-out, "
             f"mean ± std over {len(seeds)} training seed(s) ({', '.join(map(str, seeds))}); "
             f"epochs and grouping rule chosen by `--select {select}`; baselines tuned on the two "
-            f"training scenes. From `{report['command']}`"
+            f"training scenes. From `{short_command(report['command'])}`"
             + (" (--quick: plumbing only, the numbers mean nothing)" if report.get("quick") else "") + ".")
     lines = [head, "", bench.markdown_table(report["summary"], "with_groups", rows), ""]
     for c in report["checks"]:
