@@ -2,7 +2,7 @@
 detector the best group detector on real scenes? (issue 9, item 5 and "Done when")
 
     python benchmarks/sim_to_real.py --json OUT [--workers N] [--seeds 0,1,2] [--rows NAME,...]
-        [--sim SPEC[@WEIGHT] ...] [--val SPEC ...] [--runs DIR] [--quick]
+        [--sim SPEC[@WEIGHT] ...] [--val SPEC ...] [--select inner|sim-val] [--runs DIR] [--quick]
 
 Protocol. The three bundled UCY scenes (``ucy:zara01``, ``ucy:zara02``, ``ucy:students03``),
 world mode (meters), ground-truth boxes, the evaluation protocol of ``docs/metrics.md``
@@ -15,9 +15,24 @@ held-out one; "sim" = the ``--sim`` specs (simulated sequences, ``SPEC@WEIGHT`` 
 ``WEIGHT x`` that set's windows per epoch).
 
 What is chosen where (nothing is chosen on the held-out scene, nor on windows cut from the
-training scenes, which overlap the training windows by 10 of 15 steps):
+scenes a model trains on, which overlap its training windows by 10 of 15 steps):
 
-* **Epoch** (the best checkpoint), **k rule** (how k is picked: each of
+* **Epoch count** and **grouping rule** with ``--select inner``: an inner
+  leave-one-scene-out over the two training scenes A and B. One run trains on the
+  simulated data + A and is scored after every epoch on B; another on the simulated data
+  + B, scored on A (``groupdet.train.train(monitor=...)``; constant learning rate); the
+  (epoch count, rule) with the best mean F1@2/3 of the two is chosen, the rule among
+  ``groupdet.checkpoint.K_MODES`` with linkage at each cut of
+  ``groupdet.train.LINKAGE_CUTS`` (``DetectorConfig.linkage_cut``); then one run trains on
+  all training data for that many epochs with that rule (constant rate, last epoch kept)
+  and is scored once on the held-out scene. An inner run depends on its training data
+  only, so a row's three cells share three of them (``RUNS/ROW/inner/seedS/train-X``, X
+  the real scene trained on); each run is scored on the UCY scenes it is not trained on,
+  and a cell reads only the scores of its own training scenes. ``sim`` rows: one run on
+  the simulated data, scored on A and on B. With ``--val``, the inner runs also score the
+  simulated validation sequences, and each cell's ``chosen.inner.comparison`` tells how
+  the ``sim-val`` rule would have done on the inner folds.
+* ``--select sim-val`` (the default, see :data:`DEFAULT_SELECTION`): **epoch** (the best checkpoint), **k rule** (each of
   ``groupdet.checkpoint.K_MODES``) and the learning-rate drops (reduce on plateau): on the
   ``--val`` windows, held-out simulated sequences; per epoch the best k mode on validation,
   the best (epoch, k mode) pair kept (``groupdet.train``). A ``--val`` spec naming a UCY scene
@@ -312,10 +327,175 @@ def _scores(report) -> dict[str, dict[str, Any]]:
     return out
 
 
-def _k_rule(val: bool, k_mode: str | None) -> str:
+def _k_rule(val: bool, k_mode: str | None, select: str = "sim-val") -> str:
+    if select == "inner":
+        return f"fixed by the row: {k_mode}" if k_mode else "best mean F1@2/3 of the inner folds"
     if not val:
         return f"fixed a priori (no --val): {k_mode}"
     return f"fixed by the row: {k_mode}" if k_mode else "best on --val"
+
+
+SELECTIONS = ("inner", "sim-val")
+#: The default selection (``--select``), decided on the inner folds' scores (not on a test
+#: scene): judged on real training scenes they did not choose on, the (epoch, rule) picked
+#: on held-out simulated sequences scored higher than the one picked on the other training
+#: scene in 8 of the 9 cells measured, the same in the ninth (benchmarks/results/sim_to_real_log.md, E3).
+DEFAULT_SELECTION = "sim-val"
+SIM_VAL = "sim-val"
+
+
+def inner_folds(train_sets: Sequence[tuple[str, float]], held_out: str) -> list[dict[str, Any]]:
+    """The inner leave-one-scene-out folds of a cell (held-out test scene ``held_out``).
+
+    With real training scenes A and B: fold "score on B" reads the run trained on
+    everything but B (the simulated data + A, run name ``A``), fold "score on A" the run
+    trained on the simulated data + B (run name ``B``). Simulated data only: both folds read
+    the one run on it (run name ``sim``), scored on A and on B. Each fold is
+    ``{"run": NAME, "train": [(spec, weight)], "scored_on": "ucy:V"}``; the test scene is
+    neither trained on nor read. Runs depend on the training data only, so the three cells
+    of a row share them (:func:`inner_runs`).
+    """
+    real = [spec for spec, _ in train_sets if spec.startswith("ucy:")]
+    if not real:
+        return [{"run": "sim", "train": list(train_sets), "scored_on": f"ucy:{s}"} for s in SCENES if s != held_out]
+    out = []
+    for v in real:
+        train = [t for t in train_sets if t[0] != v]
+        name = "+".join(spec.split(":", 1)[1] for spec, _ in train if spec.startswith("ucy:"))
+        out.append({"run": name, "train": train, "scored_on": v})
+    return out
+
+
+def inner_runs(cells: Sequence[Mapping[str, Any]], runs: Path) -> list[dict[str, Any]]:
+    """The inner runs the ``select == "inner"`` cells need, each once (a row's cells share
+    them): ``{"row", "seed", "name", "train", "monitor", "recipe", "run_dir"}``. A run is
+    scored (``monitor``) on every UCY scene it is not trained on; which of those scores a
+    cell reads is :func:`inner_folds`' business (never its own test scene)."""
+    out: dict[tuple, dict[str, Any]] = {}
+    for c in cells:
+        if c["select"] != "inner":
+            continue
+        for f in inner_folds(c["train_sets"], c["scene"]):
+            key = (c["row"], c["seed"], f["run"])
+            trained = {spec for spec, _ in f["train"]}
+            job = {"row": c["row"], "seed": c["seed"], "name": f["run"], "train": f["train"],
+                   "monitor": [f"ucy:{s}" for s in SCENES if f"ucy:{s}" not in trained], "val": c["val"],
+                   "recipe": c["recipe"], "run_dir": str(runs / c["row"] / "inner" / f"seed{c['seed']}" / f"train-{f['run']}")}
+            out.setdefault(key, job)
+    return list(out.values())
+
+
+def inner_history(run_dir: str | Path) -> list[dict[str, Any]]:
+    return json.loads((Path(run_dir) / "history.json").read_text())
+
+
+def inner_k_modes(fixed: str | None) -> list[str]:
+    """The ways of grouping the inner folds choose among: the k modes, with plain linkage
+    (cut at 0.5) replaced by linkage at each of ``groupdet.train.LINKAGE_CUTS``
+    (``"linkage@CUT"``); a row that fixes ``k_mode`` keeps it (linkage: its cut is still
+    chosen)."""
+    from groupdet.train import LINKAGE_CUTS
+
+    cuts = [f"linkage@{c:g}" for c in LINKAGE_CUTS]
+    if fixed == "linkage":
+        return cuts
+    if fixed:
+        return [fixed]
+    return [m for m in K_MODES if m != "linkage"] + cuts
+
+
+def split_k_mode(mode: str) -> tuple[str, float | None]:
+    """``"linkage@0.4"`` -> ``("linkage", 0.4)``; a plain k mode -> ``(mode, None)``."""
+    name, at, cut = mode.partition("@")
+    return (name, float(cut)) if at else (name, None)
+
+
+def inner_curve(histories: Sequence[Sequence[Mapping[str, Any]]], folds: Sequence[Mapping[str, Any]],
+                k_modes: Sequence[str]) -> dict[str, list[float]]:
+    """``{k_mode: [score per epoch]}``: the mean over folds of the monitored F1@2/3 of each
+    fold's run on the fold's scene (NaN counts as 0); ``histories[i]`` is fold i's run's."""
+    out = {}
+    for m in k_modes:
+        per_epoch = []
+        for e in range(min(len(h) for h in histories)):
+            vals = [np.nan_to_num(h[e]["monitor"][f["scored_on"]][m], nan=0.0) for h, f in zip(histories, folds)]
+            per_epoch.append(float(np.mean(vals)))
+        out[m] = per_epoch
+    return out
+
+
+def pick_epoch_k(curve: Mapping[str, Sequence[float]]) -> tuple[int, str, float]:
+    """``(epoch (1-based), k_mode, score)`` with the best score of ``curve``; ties: the
+    earliest epoch, then the first k mode."""
+    best = None
+    for m, vals in curve.items():
+        for e, v in enumerate(vals):
+            if best is None or v > best[2] or (v == best[2] and e + 1 < best[0]):
+                best = (e + 1, m, float(v))
+    assert best is not None
+    return best
+
+
+def selection_comparison(histories: Sequence[Sequence[Mapping[str, Any]]], folds: Sequence[Mapping[str, Any]],
+                         k_modes: Sequence[str]) -> dict[str, Any] | None:
+    """How well each selection rule does on the inner folds, judged on real scenes it did
+    not choose on (the test scene never enters): for fold i, the (epoch, k) picked by
+    (a) the other inner fold's real scene ("inner") and (b) the held-out simulated
+    sequences ``--val`` scored by fold i's run ("sim-val"), each scored on fold i's real
+    scene. ``None`` without two folds or without ``--val``."""
+    if len(folds) != 2 or any(SIM_VAL not in h[0]["monitor"] for h in histories):
+        return None
+    out: dict[str, Any] = {"inner": [], "sim-val": []}
+    for i in range(2):
+        h_i, h_j = histories[i], histories[1 - i]
+        v_i, v_j = folds[i]["scored_on"], folds[1 - i]["scored_on"]
+        own = {m: [np.nan_to_num(r["monitor"][v_i][m], nan=0.0) for r in h_i] for m in k_modes}
+        cross = {m: [np.nan_to_num(r["monitor"][v_j][m], nan=0.0) for r in h_j] for m in k_modes}
+        sim = {m: [np.nan_to_num(r["monitor"][SIM_VAL][m], nan=0.0) for r in h_i] for m in k_modes}
+        for rule, curve in (("inner", cross), ("sim-val", sim)):
+            e, m, _ = pick_epoch_k(curve)
+            out[rule].append({"fold": v_i, "epoch": e, "k_mode": m, "f1_23": float(own[m][e - 1])})
+    for rule in ("inner", "sim-val"):
+        out[f"{rule}_mean"] = float(np.mean([x["f1_23"] for x in out[rule]]))
+    return out
+
+
+def inner_settings(job: Mapping[str, Any]) -> dict[str, Any]:
+    """What an inner run's folder is made with (its fingerprint). The epoch count is left
+    out: at a constant learning rate the first E epochs of a run do not depend on it, so a
+    longer or shorter run of the same settings resumes or is cut (the cells read the first
+    ``epochs`` of its history)."""
+    recipe = job["recipe"].as_dict()
+    recipe["train"] = {k: v for k, v in recipe["train"].items() if k != "epochs"}
+    return {"row": job["row"], "seed": job["seed"], "recipe": recipe, "train": job["train"],
+            "monitor": job["monitor"], "val": job["val"]}
+
+
+def run_inner(job: dict[str, Any]) -> dict[str, Any]:
+    """Train (or resume, or skip) one inner run: ``job["recipe"]``'s epochs on ``job["train"]``,
+    scored after every epoch on its ``monitor`` scenes (and ``--val`` as ``"sim-val"``); a
+    constant learning rate (no validation drives it), as in the final runs."""
+    from groupdet.train import TrainingSet, train
+
+    t0 = time.perf_counter()
+    recipe: Recipe = job["recipe"]
+    data = recipe.data
+    out = Path(job["run_dir"])
+    settings = inner_settings(job)
+    hist = out / "history.json"
+    if hist.is_file() and len(inner_history(out)) >= recipe.train.epochs:
+        return {"kind": "inner", "run_dir": str(out), "status": "skipped (done)", "train_s": 0.0}
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "run.json", json.dumps({**settings, "fingerprint": _fingerprint(settings)}, indent=1, default=str))
+    sets = [TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), w) for spec, w in job["train"]]
+    monitor = {v: _windows(v, None, data.max_eval_windows) for v in job["monitor"]}
+    val = [w for spec in job["val"] for w in _windows(spec, None, data.max_eval_windows)]
+    if val:
+        monitor[SIM_VAL] = val
+    cfg = replace(recipe.train, seed=job["seed"], k_mode=recipe.train.k_mode or A_PRIORI_K_MODE)
+    train(recipe.model, sets, [], cfg, out, resume=(out / "last.pt").is_file(), progress=False,
+          provenance={"benchmark": "sim_to_real", "row": job["row"], "inner_run": job["name"]}, monitor=monitor)
+    return {"kind": "inner", "run_dir": str(out), "status": "trained", "train_s": time.perf_counter() - t0}
 
 
 def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
@@ -343,11 +523,29 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     val = [w for spec in cell["val"] for w in _windows(spec, None, data.max_eval_windows)]
     resume = (out / "last.pt").is_file()
     t0 = time.perf_counter()
+    inner = None
+    train_cfg = replace(recipe.train, seed=cell["seed"])
+    if cell["select"] == "inner":
+        folds = inner_folds(cell["train_sets"], cell["scene"])
+        k_modes = inner_k_modes(recipe.train.k_mode)
+        inner_dir = Path(cell["inner_dir"])
+        histories = [inner_history(inner_dir / f"train-{f['run']}")[: recipe.train.epochs] for f in folds]
+        curve = inner_curve(histories, folds, k_modes)
+        epoch_, k_, score_ = pick_epoch_k(curve)
+        inner = {"folds": [{"run": str(inner_dir / f"train-{f['run']}"), "train": [t[0] for t in f["train"]],
+                            "scored_on": f["scored_on"]} for f in folds],
+                 "curve": curve, "epoch": epoch_, "k_mode": k_, "f1_23": score_,
+                 "comparison": selection_comparison(histories, folds, k_modes)}
+        final_k, cut = split_k_mode(k_)
+        train_cfg = replace(train_cfg, epochs=epoch_, k_mode=final_k)
+        if cut is not None:
+            recipe = replace(recipe, model=replace(recipe.model, linkage_cut=cut))
+        val = []  # the final run: all training data, the chosen epochs and k rule, constant rate
     result = train(
         recipe.model,
         sets,
         val,
-        replace(recipe.train, seed=cell["seed"]),
+        train_cfg,
         out,
         resume=resume,
         progress=False,
@@ -357,6 +555,8 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     ckpt = load_checkpoint(result.best_path)
     epoch = int(ckpt.provenance["epoch"])
     by_k = result.history[epoch - 1]["val_f1_23"] if result.history else {}
+    if inner is not None:
+        by_k = {m: c[epoch - 1] for m, c in inner["curve"].items()}
     t0 = time.perf_counter()
     samples = _samples(f"ucy:{cell['scene']}", None, data.max_eval_windows)
     report = evaluate(samples, load_grouper(str(result.best_path)), progress=False, data=f"ucy:{cell['scene']}")
@@ -373,10 +573,14 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
             "epoch": epoch,
             "epochs": recipe.train.epochs,
             "k_mode": ckpt.k_mode,
-            "k_rule": _k_rule(bool(val), recipe.train.k_mode),
-            "epoch_rule": "best on --val" if val else "last epoch (no --val)",
-            "val_f1_23": None if not val else result.best_score,
+            "linkage_cut": ckpt.config.linkage_cut if ckpt.k_mode == "linkage" else None,
+            "selection": cell["select"],
+            "k_rule": _k_rule(bool(val), recipe.train.k_mode, cell["select"]),
+            "epoch_rule": ("best mean F1@2/3 of the inner folds" if inner else
+                           "best on --val" if val else "last epoch (no --val)"),
+            "val_f1_23": inner["f1_23"] if inner else (None if not val else result.best_score),
             "val_f1_23_by_k": by_k,
+            "inner": inner,
         },
         "scores": _scores(report),
         "jrdb_map": report.as_dict()["jrdb"]["mAP"],
@@ -633,6 +837,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--val", action="append", default=[], metavar="SPEC",
                     help="held-out simulated validation data (repeatable): epoch and k rule chosen there; default none: "
                     f"last epoch, k rule fixed a priori ({A_PRIORI_K_MODE})")
+    ap.add_argument("--select", choices=SELECTIONS, default=DEFAULT_SELECTION,
+                    help="how the epoch count and k rule are chosen: 'inner': inner leave-one-scene-out over the two "
+                    "training scenes, then one run on all training data; 'sim-val' (default): best epoch and k rule on --val")
+    ap.add_argument("--epochs", type=int, default=None, metavar="N",
+                    help=f"epochs of every run (default BASE's, {BASE['epochs']}); with --select inner, the most epochs "
+                    "the inner folds choose from")
     ap.add_argument("--runs", default=None, metavar="DIR", help="run folders (default runs/sim_to_real, --quick: runs/sim_to_real_quick)")
     ap.add_argument("--scenes", default=",".join(SCENES), metavar="NAME,...",
                     help="held-out scenes to run (default all three; the checks need all three)")
@@ -652,6 +862,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         _fail(f"--json {out}: is a folder")
     if args.workers < 1:
         _fail(f"--workers: expected an integer >= 1, got {args.workers}")
+    if args.epochs is not None and args.epochs < 1:
+        _fail(f"--epochs: expected an integer >= 1, got {args.epochs}")
     try:
         seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
     except ValueError:
@@ -692,7 +904,9 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         if r.data not in DATA_KINDS:
             _fail(f"row {r.name!r}: data {r.data!r}; expected one of {', '.join(DATA_KINDS)}")
         try:
-            recipes[r.name] = make_recipe([BASE, r.overrides, QUICK if args.quick else {}], val=bool(val))
+            recipes[r.name] = make_recipe([BASE, r.overrides, {} if args.epochs is None else {"epochs": args.epochs},
+                                           QUICK if args.quick else {}],
+                                          val=bool(val) or args.select == "inner")
         except ValueError as exc:
             _fail(f"row {r.name!r}: {exc}")
     cells = []
@@ -704,7 +918,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         if "sim" in r.data.split("+"):
             train_sets += list(sim)
         settings = {"row": r.name, "held_out": scene, "seed": seed, "recipe": recipe.as_dict(),
-                    "train_sets": train_sets, "val": val, "quick": args.quick}
+                    "train_sets": train_sets, "val": val, "quick": args.quick, "select": args.select}
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
         for marker in ("run.json", "done.json"):
@@ -718,7 +932,20 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
                 if old_fp != fp:
                     _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
         cells.append({"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
-                      "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp})
+                      "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp,
+                      "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
+                      "select": args.select})
+    inner = inner_runs(cells, runs)
+    for job in inner:
+        f = Path(job["run_dir"]) / "run.json"
+        if f.is_file():
+            settings = inner_settings(job)
+            try:
+                old = json.loads(f.read_text()).get("fingerprint")
+            except ValueError:
+                _fail(f"{f}: unreadable; delete {f.parent}")
+            if old != _fingerprint(settings):
+                _fail(f"{f.parent}: made with other settings than row {job['row']!r} now has; delete it or use another --runs")
     try:
         runs.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -727,8 +954,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
     base_tasks = [] if args.no_baselines else [
         {"baseline": b, "quick": args.quick, "max_eval_windows": limit, "scenes": scenes} for b in BASELINES
     ]
-    return {"out": out, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim, "val": val, "runs": runs,
-            "cells": cells, "base_tasks": base_tasks}
+    return {"out": out, "select": args.select, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim, "val": val, "runs": runs,
+            "cells": cells, "inner": inner, "base_tasks": base_tasks}
 
 
 # ----------------------------------------------------------------------------- main
@@ -746,27 +973,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     cells = sorted(p["cells"], key=lambda c: -cost.get(c["row"], 1))
     runs: list[dict] = []
     baselines: list[dict] = []
-    total = len(cells) + len(p["base_tasks"])
+    total = len(p["inner"]) + len(cells) + len(p["base_tasks"])
     bar = tqdm(total=total, desc="sim_to_real", unit="run")
 
+    inner_done: list[dict] = []
+
     def collect(kind: str, result: dict) -> None:
-        (runs if kind == "run" else baselines).append(result)
+        {"run": runs, "baseline": baselines, "inner": inner_done}[kind].append(result)
         if kind == "run":
             bar.set_postfix_str(f"{result['row']}/{result['scene']}/seed{result['seed']} "
                                 f"F1 {_fmt(result['scores']['with_groups']['f1_23'])}")
         bar.update(1)
 
-    jobs = [("run", run_cell, c) for c in cells] + [("baseline", run_baseline, t) for t in p["base_tasks"]]
+    # Two phases: the inner runs first (the cells read their histories), then the cells
+    # and the baselines.
+    phases = [[("inner", run_inner, j) for j in p["inner"]],
+              [("run", run_cell, c) for c in cells] + [("baseline", run_baseline, t) for t in p["base_tasks"]]]
     if args.workers == 1:
         _init_worker()
-        for kind, fn, arg in jobs:
-            collect(kind, fn(arg))
+        for jobs in phases:
+            for kind, fn, arg in jobs:
+                collect(kind, fn(arg))
     else:
         ctx = multiprocessing.get_context("spawn")
         with cf.ProcessPoolExecutor(max_workers=args.workers, mp_context=ctx, initializer=_init_worker) as pool:
-            futures = {pool.submit(fn, arg): kind for kind, fn, arg in jobs}
-            for fut in cf.as_completed(futures):
-                collect(futures[fut], fut.result())
+            for jobs in phases:
+                futures = {pool.submit(fn, arg): kind for kind, fn, arg in jobs}
+                for fut in cf.as_completed(futures):
+                    collect(futures[fut], fut.result())
     bar.close()
     order = {(c["row"], c["scene"], c["seed"]): i for i, c in enumerate(p["cells"])}
     runs.sort(key=lambda r: order[(r["row"], r["scene"], r["seed"])])
@@ -786,10 +1020,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             "boxes": "gt",
             "headline": "windows with a labelled group (with_groups), group match F1 at T = 2/3",
             "chosen_where": {
-                "epoch": "best on --val" if p["val"] else "last epoch (no --val)",
-                "k_rule": "best on --val per epoch (unless a row fixes k_mode)" if p["val"]
+                "selection": p["select"],
+                "epoch": "best mean F1@2/3 of the inner folds (leave one training scene out; sim only: scored on "
+                "both training scenes), then trained on all training data for that many epochs"
+                if p["select"] == "inner" else "best on --val" if p["val"] else "last epoch (no --val)",
+                "k_rule": "with the epoch, on the inner folds (unless a row fixes k_mode)" if p["select"] == "inner"
+                else "best on --val per epoch (unless a row fixes k_mode)" if p["val"]
                 else f"fixed a priori: the row's k_mode, else {A_PRIORI_K_MODE}",
-                "learning_rate_drops": "plateau of the --val score" if p["val"] else "none (constant)",
+                "learning_rate_drops": "none (constant)" if p["select"] == "inner" or not p["val"]
+                else "plateau of the --val score",
                 "baseline_params": "best mean with-groups F1@2/3 on the two training scenes",
                 "settings": "fixed in benchmarks/sim_to_real.py (BASE, ROWS) before the runs",
                 "check_rows": CHECK_ROWS,
@@ -812,6 +1051,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "timings": {
             "total_s": time.perf_counter() - t_start,
             "train_s": sum(r["timings"]["train_s"] for r in runs if r["status"] != "skipped (done)"),
+            "inner_train_s": sum(j["train_s"] for j in inner_done),
             "baselines_s": sum(b["timings"]["total_s"] for b in baselines),
             "workers": args.workers,
         },
