@@ -35,12 +35,18 @@ def _bench():
 
 def short_command(command: str) -> str:
     """The command with its ``--sim`` / ``--val`` arguments counted instead of listed (the
-    JSON's ``protocol`` lists them)."""
+    JSON's ``protocol`` lists them) and the output paths of this machine (``--json``,
+    ``--runs``) written as ``OUT`` and ``DIR``."""
     words = shlex.split(command)
     out, counts, i = [], {"--sim": 0, "--val": 0}, 0
+    placeholders = {"--json": "OUT", "--runs": "DIR"}
     while i < len(words):
         if words[i] in counts and i + 1 < len(words):
             counts[words[i]] += 1
+            i += 2
+            continue
+        if words[i] in placeholders and i + 1 < len(words):
+            out += [words[i], placeholders[words[i]]]
             i += 2
             continue
         out.append(words[i])
