@@ -428,7 +428,7 @@ class Behaviour:
         walking = people.mode == WALK
         to = people.position - people.target
         d = np.sqrt(to[:, 0] * to[:, 0] + to[:, 1] * to[:, 1])
-        hit = np.flatnonzero(walking & (d < people.reach))
+        hit = (walking & (d < people.reach)).nonzero()[0]
         gone = []
         for row in hit:
             uid = int(people.unit[row])
@@ -453,12 +453,12 @@ class Behaviour:
         # people inside their sink area, or outside the map, leave
         b = self.scenario.bounds
         x, y = people.position[:, 0], people.position[:, 1]
-        out = np.flatnonzero((x < b.x0) | (x > b.x1) | (y < b.y0) | (y > b.y1))
+        out = ((x < b.x0) | (x > b.x1) | (y < b.y0) | (y > b.y1)).nonzero()[0]
         if len(self._sink_boxes):  # a scenario may have no sinks (standing groups only)
             heading_out = walking & (people.sink >= 0)
             box = self._sink_boxes[np.maximum(people.sink, 0)].reshape(-1, 4)
             inside = heading_out & (x >= box[:, 0]) & (x <= box[:, 2]) & (y >= box[:, 1]) & (y <= box[:, 3])
-            gone += list(np.flatnonzero(inside))
+            gone += list(inside.nonzero()[0])
         if not gone and not out.size:
             return
         rows = np.unique(np.concatenate([np.asarray(gone, np.int64), out]))

@@ -41,6 +41,12 @@ __all__ = [
 ]
 
 
+try:  # the ufunc np.clip applies (no argument checks around it): the same values
+    from numpy._core.umath import clip as clip_ufunc
+except ImportError:  # numpy < 2
+    from numpy.core.umath import clip as clip_ufunc
+
+
 def unit(v: np.ndarray, eps: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors and norms of ``float[..., 2]`` vectors (zero vectors stay zero)."""
     norm = np.sqrt(np.einsum("...i,...i->...", v, v))

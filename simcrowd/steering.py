@@ -43,6 +43,8 @@ HEADING_SMOOTHING_TIME = 0.3
 HEADING_MIN_SPEED = 0.3
 TURN_TIME = 0.5
 
+_clip = forces.clip_ufunc
+
 
 @dataclass(frozen=True)
 class SteeringParams(Validated):
@@ -148,7 +150,7 @@ class Walls:
         ux, uy, ll, ax, ay = self._ab
         qx = x - ax
         qy = y - ay
-        t = np.clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
+        t = _clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
         dx = qx - t * ux
         dy = qy - t * uy
         return float(np.sqrt(dx * dx + dy * dy).min())
@@ -177,7 +179,7 @@ def wall_repulsion(position: np.ndarray, radius: np.ndarray, walls: Walls, stren
         return force
     qx = px - ax
     qy = py - ay
-    t = np.clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
+    t = _clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
     dx = qx - t * ux
     dy = qy - t * uy
     dist = np.sqrt(dx * dx + dy * dy)
@@ -235,27 +237,14 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
     # the robot is one more body (row n) to keep clear of
     if robot is not None:
         m = n + 1
-        pos_x = np.empty((m, 2))
-        pos_x[:n] = pos
-        pos_x[n] = robot.x, robot.y
-        rad_x = np.empty(m)
-        rad_x[:n] = radius
-        rad_x[n] = robot_radius
-        look_x = np.empty((m, 2))
-        look_x[:n] = look
-        look_x[n] = math.cos(robot.yaw), math.sin(robot.yaw)
-        vel_x = np.empty((m, 2))
-        vel_x[:n] = vel
-        vel_x[n] = robot.vx, robot.vy
-        group_x = np.empty(m, np.int64)
-        group_x[:n] = group
-        group_x[n] = -2
-        stand_x = np.empty(m, bool)
-        stand_x[:n] = stand
-        stand_x[n] = False
-        walk_v0_x = np.empty(m)
-        walk_v0_x[:n] = walk_v0
-        walk_v0_x[n] = 0.0
+        cat = np.concatenate
+        pos_x = cat((pos, ((robot.x, robot.y),)))
+        rad_x = cat((radius, (robot_radius,)), dtype=np.float64)
+        look_x = cat((look, ((math.cos(robot.yaw), math.sin(robot.yaw)),)))
+        vel_x = cat((vel, ((robot.vx, robot.vy),)))
+        group_x = cat((group, (-2,)), dtype=np.int64)
+        stand_x = cat((stand, (False,)))
+        walk_v0_x = cat((walk_v0, (0.0,)))
     else:
         m = n
         pos_x, rad_x, look_x, vel_x, group_x, stand_x, walk_v0_x = pos, radius, look, vel, group, stand, walk_v0
@@ -319,18 +308,19 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         near = np.exp((rsum - dpair) / p.evasion_range) * p.evasion_strength
         dist2 = np.concatenate([dpair, dpair])
         hit = (ahead > 0.5 * dist2) & (np.abs(cross) < rsum2 + 0.2) & (along < walk_v0_x[a] - 0.2)
-        near2 = np.concatenate([near, near])
-        for half in (slice(0, k), slice(k, 2 * k)):
-            h = hit[half]
-            if not h.any():
-                continue
-            ih = a[half][h]
-            emag = near2[half][h] * np.where(cross[half][h] < -0.05, 1.0, -1.0)
-            eva[:, 0] += np.bincount(ih, -emag * ey[half][h], m)
-            eva[:, 1] += np.bincount(ih, emag * ex[half][h], m)
+        hits = hit.nonzero()[0]
+        if hits.size:
+            split = int(np.searchsorted(hits, k))
+            for h in (hits[:split], hits[split:]):  # the first direction's pairs, then the second's
+                if not h.size:
+                    continue
+                ih = a[h]
+                emag = near[h % k] * np.where(cross[h] < -0.05, 1.0, -1.0)
+                eva[:, 0] += np.bincount(ih, -emag * ey[h], m)
+                eva[:, 1] += np.bincount(ih, emag * ex[h], m)
         if grouped:
-            wg_x = wg if robot is None else np.append(wg, -1)
-            gsame = np.flatnonzero((wg_x[i0] >= 0) & (wg_x[i0] == wg_x[j0]))
+            wg_x = wg if robot is None else np.concatenate((wg, (-1,)))
+            gsame = ((wg_x[i0] >= 0) & (wg_x[i0] == wg_x[j0])).nonzero()[0]
             if gsame.size:
                 gi_, gj_ = i0[gsame], j0[gsame]
                 on = (dpair[gsame] < rsum[gsame] + p.member_margin)
@@ -373,7 +363,7 @@ def _group_gaze_attraction(people: People, pos: np.ndarray, vel: np.ndarray, e: 
     centre = (total[gk] - pk) / ok_others[:, None]
     to_c, _ = _unit(centre - pk)
     look = e[idx]
-    cosang = np.clip(to_c[:, 0] * look[:, 0] + to_c[:, 1] * look[:, 1], -1.0, 1.0)
+    cosang = _clip(to_c[:, 0] * look[:, 0] + to_c[:, 1] * look[:, 1], -1.0, 1.0)
     alpha = np.maximum(np.arccos(cosang) - p.gaze_half_angle, 0.0)
     gaze[idx] = -p.gaze * alpha[:, None] * vel[idx]
     # attraction to the group's centre of mass beyond (N - 1) reach
@@ -407,7 +397,7 @@ def update_heading(people: People, face: np.ndarray, dt: float) -> None:
     hx, hy = hv[:, 0], hv[:, 1]
     hs = np.sqrt(hx * hx + hy * hy)
     h = np.where(hs > HEADING_MIN_SPEED, np.arctan2(hy, hx), people.heading)
-    fixed = np.flatnonzero(~np.isnan(face) & (hs < HEADING_MIN_SPEED))
+    fixed = (~np.isnan(face) & (hs < HEADING_MIN_SPEED)).nonzero()[0]
     if fixed.size:
         hf = h[fixed]
         h[fixed] = hf + wrap_angle(face[fixed] - hf) * min(1.0, dt / TURN_TIME)

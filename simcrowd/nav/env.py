@@ -41,6 +41,7 @@ from ..errors import ScenarioError
 from ..scenario import SCENARIOS_DIR, RobotSpec, Scenario, open_scenario
 from ..simulation import Simulation
 from ..state import FrameState, RobotPose
+from ..forces import clip_ufunc as _clip
 from ..steering import Walls
 from .groupspace import DEFAULT_MARGIN, group_spaces, label_index, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
@@ -127,23 +128,23 @@ def wall_features(a: np.ndarray, b: np.ndarray, robot_xy, yaw: float, max_walls:
     dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-12)
     ad = np.einsum("ij,ij->i", ra, d)
     # closest point of each segment to the robot (the origin)
-    t_close = np.clip(-ad / dd, 0.0, 1.0)
+    t_close = _clip(-ad / dd, 0.0, 1.0)
     close = ra + t_close[:, None] * d
     dist = np.hypot(close[:, 0], close[:, 1])
-    keep = np.flatnonzero(dist <= wall_range)
+    keep = (dist <= wall_range).nonzero()[0]
     if not keep.size:
         return rows, mask
-    keep = keep[np.argsort(dist[keep], kind="stable")][:max_walls]
+    keep = keep[dist[keep].argsort(kind="stable")][:max_walls]
     ra, d, dd, ad = ra[keep], d[keep], dd[keep], ad[keep]
     # |ra + t d|^2 = R^2: t = (-ad +- sqrt(ad^2 - dd (|ra|^2 - R^2))) / dd
     disc = np.maximum(ad * ad - dd * (np.einsum("ij,ij->i", ra, ra) - wall_range ** 2), 0.0)
     root = np.sqrt(disc)
-    t0 = np.clip((-ad - root) / dd, 0.0, 1.0)
-    t1 = np.clip((-ad + root) / dd, 0.0, 1.0)
+    t0 = _clip((-ad - root) / dd, 0.0, 1.0)
+    t1 = _clip((-ad + root) / dd, 0.0, 1.0)
     k = len(keep)
     rows[:k, 0:2] = ra + t0[:, None] * d
     rows[:k, 2:4] = ra + t1[:, None] * d
-    np.clip(rows, -wall_range, wall_range, out=rows)
+    _clip(rows, -wall_range, wall_range, out=rows)
     mask[:k] = 1
     return rows, mask
 
@@ -510,7 +511,7 @@ class GroupNavEnv(gym.Env):
             rel = (pos - rxy) @ rot.T
             vrel = vel @ rot.T
             dist = np.hypot(rel[:, 0], rel[:, 1])
-            order = np.argsort(dist, kind="stable")[:m]
+            order = dist.argsort(kind="stable")[:m]
             k = len(order)
             labels, inv, counts = label_index(group)
             gsize = np.where(group >= 0, counts[inv], 1)
@@ -536,8 +537,8 @@ class GroupNavEnv(gym.Env):
                 np.maximum.at(ext, inv, reach)
                 stand = np.bincount(inv, standing.astype(np.float64), L) / counts > 0.5
                 conf = (np.bincount(inv, confidence, L) / counts) if confidence is not None else np.ones(L)
-                idx = np.flatnonzero(real)
-                idx = idx[np.argsort(np.hypot(*cen[idx].T), kind="stable")][:G]
+                idx = real.nonzero()[0]
+                idx = idx[np.hypot(*cen[idx].T).argsort(kind="stable")][:G]
                 j = len(idx)
                 groups[:j, 0:2] = cen[idx]
                 groups[:j, 2:4] = gv[idx]
@@ -549,10 +550,10 @@ class GroupNavEnv(gym.Env):
                 row_of_label = np.full(L, -1, np.int64)
                 row_of_label[idx] = np.arange(j)
                 hgroup[:k] = row_of_label[inv[order]]
-        np.clip(humans, -_BIG, _BIG, out=humans)
-        np.clip(groups, -_BIG, _BIG, out=groups)
+        _clip(humans, -_BIG, _BIG, out=humans)
+        _clip(groups, -_BIG, _BIG, out=groups)
         walls, wmask = wall_features(self._walls.a, self._walls.b, rxy, self.yaw, self.max_walls, self.wall_range)
-        return {"robot": np.clip(robot, -_BIG, _BIG), "humans": humans, "humans_mask": hmask, "groups": groups,
+        return {"robot": _clip(robot, -_BIG, _BIG), "humans": humans, "humans_mask": hmask, "groups": groups,
                 "groups_mask": gmask, "human_group": hgroup, "walls": walls, "walls_mask": wmask}
 
     # ------------------------------------------------------------------ pictures
