@@ -109,6 +109,7 @@ class Behaviour:
         self._standing_of: dict[int, StandingGroup] = {}
         self._queue_of: dict[int, QueueLine] = {}
         self._rows_of: dict[int, tuple] = {}
+        self._standing_cache: tuple | None = None
 
     # ------------------------------------------------------------------ bookkeeping
     def _new_group(self) -> int:
@@ -330,6 +331,22 @@ class Behaviour:
             self._rows_of[id(sg)] = hit
         return hit[1]
 
+    def _standing_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows ``int64[k]`` of all standing groups' members (group after group, each in
+        its members' order) and their group's centre ``float64[k, 2]`` m; kept while neither
+        the members nor the store's rows change."""
+        key = (self.people.layout, tuple(tuple(sg.members) for sg in self.standing))
+        hit = self._standing_cache
+        if hit is None or hit[0] != key:
+            with_members = [sg for sg in self.standing if sg.members]
+            if with_members:
+                rows = np.concatenate([self._member_rows(sg) for sg in with_members])
+                centre = np.concatenate([np.repeat(sg.center[None], len(sg.members), 0) for sg in with_members])
+            else:
+                rows, centre = np.zeros(0, np.int64), np.zeros((0, 2))
+            hit = self._standing_cache = (key, rows, centre)
+        return hit[1], hit[2]
+
     def _detach_from_unit(self, row: int) -> None:
         people = self.people
         pid = int(people.pid[row])
@@ -491,12 +508,12 @@ class Behaviour:
         """Where people with a fixed direction face, ``float64[n]`` rad (NaN for the others):
         standing people their group's centre, queueing people the queue's head."""
         people = self.people
-        face = np.full(people.n, np.nan)
-        for sg in self.standing:
-            if sg.members:
-                rows = self._member_rows(sg)
-                d = sg.center - people.position[rows]
-                face[rows] = [math.atan2(dy, dx) for dx, dy in d.tolist()]
+        face = np.empty(people.n)
+        face.fill(np.nan)
+        rows, centre = self._standing_rows()
+        if rows.size:
+            d = centre - people.position[rows]
+            face[rows] = [math.atan2(dy, dx) for dx, dy in d.tolist()]
         for q in self.queues.values():
             for unit in q.units:
                 for pid in unit:

@@ -310,7 +310,7 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         hit = (ahead > 0.5 * dist2) & (np.abs(cross) < rsum2 + 0.2) & (along < walk_v0_x[a] - 0.2)
         hits = hit.nonzero()[0]
         if hits.size:
-            split = int(np.searchsorted(hits, k))
+            split = int(hits.searchsorted(k))
             for h in (hits[:split], hits[split:]):  # the first direction's pairs, then the second's
                 if not h.size:
                     continue

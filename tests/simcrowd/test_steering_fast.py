@@ -178,3 +178,61 @@ def test_wall_repulsion_over_all_segments_equals_the_loop(seed):
         want = forces.wall_repulsion(pos, radius, walls.a, walls.b, 5.0, 0.1, cutoff)
         assert got.tobytes() == want.tobytes()
     assert wall_repulsion(pos, radius, Walls([]), 5.0, 0.1, 1.0).tobytes() == np.zeros((n, 2)).tobytes()
+
+
+def reference_facing(behaviour):
+    """:meth:`Behaviour.facing` as one loop over the standing groups and one over the queues."""
+    people = behaviour.people
+    face = np.full(people.n, np.nan)
+    for sg in behaviour.standing:
+        for pid in sg.members:
+            row = people.row(pid)
+            d = sg.center - people.position[row]
+            face[row] = math.atan2(d[1], d[0])
+    for q in behaviour.queues.values():
+        for unit in q.units:
+            for pid in unit:
+                face[people.row(pid)] = math.atan2(-q.spec.direction[1], -q.spec.direction[0])
+    return face
+
+
+def test_facing_over_all_standing_groups_at_once_equals_the_per_group_loop():
+    from simcrowd.scenario import parse_scenario
+    from simcrowd.simulation import Simulation
+
+    sc = parse_scenario("""name: busy
+duration: 60
+world: {bounds: [0, 0, 20, 12]}
+sinks: {west: [0, 0.5, 1, 11.5], east: [19, 0.5, 20, 11.5]}
+queues:
+  - {name: tickets, head: [10, 10.3], direction: [0, -1], spacing: 0.75, service_time: 2, exit: east}
+formations:
+  - {name: a, center: [5, 6], size: 4, join_rate: 0.8, leave_rate: 0.3, max_size: 6, exits: [west, east]}
+  - {name: b, center: [15, 6], size: 3, join_rate: 0.8, leave_rate: 0.3, max_size: 6, exits: [east]}
+sources:
+  - {name: customers, area: [1.2, 2, 3, 6], rate: 0.3, initial: 3, route: [tickets], group_sizes: {1: 0.7, 2: 0.3}}
+  - {name: past_w, area: [1.2, 1, 3, 3], rate: 0.6, route: [east]}
+  - {name: past_e, area: [17, 1, 18.8, 3], rate: 0.6, route: [west]}
+""")
+    sim = Simulation(sc, 3)
+    memberships, queued = set(), 0
+    for _ in range(600):
+        sim.step()
+        b = sim.behaviour
+        assert b.facing().tobytes() == reference_facing(b).tobytes()
+        memberships.add(tuple(tuple(sg.members) for sg in b.standing))
+        queued += sum(len(u) for q in b.queues.values() for u in q.units)
+    assert len(memberships) > 5 and queued > 0  # members came and went; people queued
+
+
+def test_the_clip_ufunc_gives_np_clip_values_and_dtypes():
+    rng = np.random.default_rng(0)
+    x = rng.normal(0, 2, 200)
+    x[::17] = np.nan
+    x[::19] = -0.0
+    for arr, lo, hi in ((x, -1.0, 1.0), (x.astype(np.float32), -1e3, 1e3), (x, 0.0, 1.0)):
+        got, want = forces.clip_ufunc(arr, lo, hi), np.clip(arr, lo, hi)
+        assert got.dtype == want.dtype and got.tobytes() == want.tobytes()
+        out = arr.copy()
+        forces.clip_ufunc(out, lo, hi, out=out)
+        assert out.tobytes() == want.tobytes()
