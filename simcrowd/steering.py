@@ -225,7 +225,8 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
     mode, radius = people.mode, people.radius
     e, dist = _unit(people.target - pos)
     heading = people.heading
-    moving = (mode == WALK) | (mode == APPROACH)
+    walk = mode == WALK
+    moving = walk | (mode == APPROACH)
     look = np.empty((n, 2))
     look[:, 0] = np.cos(heading)
     look[:, 1] = np.sin(heading)
@@ -250,7 +251,7 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         pos_x, rad_x, look_x, vel_x, group_x, stand_x, walk_v0_x = pos, radius, look, vel, group, stand, walk_v0
     pairs = forces.neighbour_pairs(pos_x, p.neighbour_cutoff)
     # desired speed: free speed, slowing down to stop on a spot; capped by the space ahead
-    speed = np.where(mode == WALK, v0, np.minimum(v0, np.maximum(dist - 0.03, 0.0) / p.arrive_time))
+    speed = np.where(walk, v0, np.minimum(v0, np.maximum(dist - 0.03, 0.0) / p.arrive_time))
     wg = people.walking_groups()
     grouped = bool((wg >= 0).any())
     rep = np.zeros((m, 2))
@@ -277,12 +278,12 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         along = vel_x[b, 0] * ex + vel_x[b, 1] * ey
         rsum2 = np.concatenate([rsum, rsum])
         # headway: free distance ahead (inf when clear)
-        gap = np.full(m, np.inf)
-        edge = np.maximum(dpair - rsum, 0.0)
         hit = (ahead > 0) & (np.abs(cross) < rsum2) & (along > 0.1)
-        if hit.any():
+        if hit.any():  # (without any, every gap is inf and min(speed, inf) is speed)
+            gap = np.full(m, np.inf)
+            edge = np.maximum(dpair - rsum, 0.0)
             np.minimum.at(gap, a[hit], np.concatenate([edge, edge])[hit])
-        speed = np.minimum(speed, gap[:n] / p.headway_time)
+            speed = np.minimum(speed, gap[:n] / p.headway_time)
         # pedestrian repulsion, weaker among friends, none inside a standing group, stronger from the robot
         gi, gj = group_x[i0], group_x[j0]
         same = gi == gj
@@ -296,8 +297,8 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         mag = p.ped_strength * np.exp((rsum - dpair) / p.ped_range)
         mag = mag * weight
         lam = p.anisotropy
-        cos_i = -(look_x[i0, 0] * nx + look_x[i0, 1] * ny)
-        cos_j = look_x[j0, 0] * nx + look_x[j0, 1] * ny
+        cos_i = -(ex[:k] * nx + ey[:k] * ny)  # ex, ey of rows a: those of i0, then of j0
+        cos_j = ex[k:] * nx + ey[k:] * ny
         w_i = lam + (1 - lam) * 0.5 * (1 + cos_i)
         w_j = lam + (1 - lam) * 0.5 * (1 + cos_j)
         mi = mag * w_i
