@@ -168,10 +168,13 @@ class StandingGroup:
             return
         a = math.exp(-dt / timescale)
         s = self.spec.idle * math.sqrt(1 - a * a)
-        noise = rng.normal(size=(len(self.members), 2))
-        after = a * self._idle_rows() + s * noise
-        self.idle.update(zip(self.members, after))
-        self._idle_cache = (tuple(self.members), after)
+        key = tuple(self.members)
+        hit = self._idle_cache
+        rows = hit[1] if hit is not None and hit[0] == key else self._idle_rows()
+        noise = rng.normal(size=(len(key), 2))
+        after = a * rows + s * noise
+        self.idle.update(zip(key, after))
+        self._idle_cache = (key, after)
 
 
 @dataclass
