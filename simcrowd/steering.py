@@ -370,7 +370,7 @@ def _group_gaze_attraction(people: People, pos: np.ndarray, vel: np.ndarray, e: 
     # attraction to the group's centre of mass beyond (N - 1) reach
     attraction = np.zeros((n, 2))
     u, dist = _unit((total / np.maximum(count, 1)[:, None])[gi] - mpos)
-    on = dist > (count[gi] - 1) * p.attraction_reach
+    on = dist > others * p.attraction_reach  # others: count[gi] - 1
     attraction[rows] = p.attraction * on[:, None] * u
     return gaze, attraction
 
