@@ -5,7 +5,9 @@ perceived, one process and 2 vector workers; peers in the same run.
                                  [--no-peers]
 
 Rows ``{"observation", "humans", "workers", "steps_per_s"}`` (workers: 1 = the env in this
-process; 2 = ``gymnasium.vector.AsyncVectorEnv``, steps/s counts env steps of all workers).
+process; 2 = ``gymnasium.vector.AsyncVectorEnv``, steps/s counts env steps of all workers);
+one-process rows also carry ``"cpu_steps_per_s"``, env steps per second of the process's CPU
+time (``time.process_time``), less disturbed by other jobs on a busy machine.
 Our rows step ``scenario="nav-plaza"`` (the plaza's people: five standing groups and passers-by;
 ``humans`` is the observation's ``max_humans``) with a fixed random holonomic policy.
 
@@ -58,19 +60,21 @@ def _kwargs(observation: str, grouper: str) -> dict:
     return kw
 
 
-def one_process(observation: str, steps: int, grouper: str) -> float:
+def one_process(observation: str, steps: int, grouper: str) -> tuple[float, float]:
+    """Env steps per second of wall-clock time and per second of this process's CPU time
+    (``time.process_time``, which other jobs on a busy machine disturb less)."""
     env = gym.make("simcrowd/GroupNav-v0", **_kwargs(observation, grouper)).unwrapped
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     acts = rng.uniform(-0.5, 1.0, (steps, 2)).astype(np.float32)
     for a in acts[:10]:
         env.step(a)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     for a in acts:
         _, _, te, tr, _ = env.step(a)
         if te or tr:
             env.reset()
-    return steps / (time.perf_counter() - t)
+    return steps / (time.perf_counter() - t), steps / (time.process_time() - c)
 
 
 def vector(observation: str, steps: int, grouper: str, workers: int = 2) -> float:
@@ -403,9 +407,11 @@ def main(argv=None) -> int:
 
     for obs in ("ground_truth", "perceived"):
         steps = args.steps if obs == "ground_truth" else max(50, args.steps // 4)
-        for workers, fn in ((1, one_process), (2, vector)):
-            sps = fn(obs, steps, args.grouper)
-            emit({"observation": obs, "humans": HUMANS, "workers": workers, "steps_per_s": round(sps, 1)})
+        sps, cpu = one_process(obs, steps, args.grouper)
+        emit({"observation": obs, "humans": HUMANS, "workers": 1, "steps_per_s": round(sps, 1),
+              "cpu_steps_per_s": round(cpu, 1)})
+        emit({"observation": obs, "humans": HUMANS, "workers": 2,
+              "steps_per_s": round(vector(obs, steps, args.grouper), 1)})
     if not args.no_peers:
         peer_steps = max(50, args.steps // 4)
         try:
