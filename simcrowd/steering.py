@@ -264,18 +264,19 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         # the second half's differences are the first's negated (exactly)
         a = np.concatenate([i0, j0])
         b = np.concatenate([j0, i0])
-        px, py = pos_x[:, 0], pos_x[:, 1]
-        dx = px[j0] - px[i0]
-        dy = py[j0] - py[i0]
-        dx2 = np.concatenate([dx, -dx])
-        dy2 = np.concatenate([dy, -dy])
+        # (x and y columns gathered and subtracted together: the same values as one by one)
+        d = pos_x[j0] - pos_x[i0]
+        dx, dy = d[:, 0], d[:, 1]
+        d2 = np.concatenate([d, -d])
+        dx2, dy2 = d2[:, 0], d2[:, 1]
         rsum = rad_x[i0] + rad_x[j0]
         dpair = np.sqrt(dx * dx + dy * dy)
-        ex = look_x[a, 0]
-        ey = look_x[a, 1]
+        look_a = look_x[a]
+        ex, ey = look_a[:, 0], look_a[:, 1]
         ahead = dx2 * ex + dy2 * ey          # forces.headway / evasion: sgn * (dx ex + dy ey)
         cross = ex * dy2 - ey * dx2          # their sgn * (ex dy - ey dx)
-        along = vel_x[b, 0] * ex + vel_x[b, 1] * ey
+        vel_b = vel_x[b]
+        along = vel_b[:, 0] * ex + vel_b[:, 1] * ey
         rsum2 = np.concatenate([rsum, rsum])
         # headway: free distance ahead (inf when clear)
         hit = (ahead > 0) & (np.abs(cross) < rsum2) & (along > 0.1)
