@@ -311,10 +311,12 @@ class Behaviour:
                         people.mode[row] = APPROACH
                         sg.incoming.add(pid)
                         self._standing_of[pid] = sg
-        # spots -> targets
+        # spots -> targets (the members' rows of all groups at once; those walking up to a
+        # group are no member of any)
+        rows, _ = self._standing_rows()
+        if rows.size:
+            people.target[rows] = np.concatenate([sg.spot_array() for sg in self.standing if sg.members])
         for sg in self.standing:
-            if sg.members:
-                people.target[self._member_rows(sg)] = sg.spot_array()
             for pid in sg.incoming:
                 row = people.row(pid)
                 to = people.position[row] - sg.center

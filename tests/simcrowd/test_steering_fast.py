@@ -196,7 +196,7 @@ def reference_facing(behaviour):
     return face
 
 
-def test_facing_over_all_standing_groups_at_once_equals_the_per_group_loop():
+def test_facing_and_spots_over_all_standing_groups_at_once_equal_the_per_group_loop():
     from simcrowd.scenario import parse_scenario
     from simcrowd.simulation import Simulation
 
@@ -215,6 +215,16 @@ sources:
   - {name: past_e, area: [17, 1, 18.8, 3], rate: 0.6, route: [west]}
 """)
     sim = Simulation(sc, 3)
+    b = sim.behaviour
+    standing_events = b._standing_events
+
+    def checked_standing_events():  # every member's target is its spot, group by group
+        standing_events()
+        for sg in b.standing:
+            for pid, spot in zip(sg.members, sg.spot_array()):
+                assert b.people.target[b.people.row(pid)].tobytes() == spot.tobytes()
+
+    b._standing_events = checked_standing_events
     memberships, queued = set(), 0
     for _ in range(600):
         sim.step()
