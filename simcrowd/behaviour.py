@@ -109,6 +109,7 @@ class Behaviour:
         self._standing_of: dict[int, StandingGroup] = {}
         self._queue_of: dict[int, QueueLine] = {}
         self._rows_of: dict[int, tuple] = {}
+        self._standing_cache: tuple | None = None
 
     # ------------------------------------------------------------------ bookkeeping
     def _new_group(self) -> int:
@@ -310,10 +311,12 @@ class Behaviour:
                         people.mode[row] = APPROACH
                         sg.incoming.add(pid)
                         self._standing_of[pid] = sg
-        # spots -> targets
+        # spots -> targets (the members' rows of all groups at once; those walking up to a
+        # group are no member of any)
+        rows, _ = self._standing_rows()
+        if rows.size:
+            people.target[rows] = np.concatenate([sg.spot_array() for sg in self.standing if sg.members])
         for sg in self.standing:
-            if sg.members:
-                people.target[self._member_rows(sg)] = sg.spot_array()
             for pid in sg.incoming:
                 row = people.row(pid)
                 to = people.position[row] - sg.center
@@ -329,6 +332,22 @@ class Behaviour:
             hit = (key, np.array([self.people.row(pid) for pid in sg.members], np.int64))
             self._rows_of[id(sg)] = hit
         return hit[1]
+
+    def _standing_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows ``int64[k]`` of all standing groups' members (group after group, each in
+        its members' order) and their group's centre ``float64[k, 2]`` m; kept while neither
+        the members nor the store's rows change."""
+        key = (self.people.layout, tuple(tuple(sg.members) for sg in self.standing))
+        hit = self._standing_cache
+        if hit is None or hit[0] != key:
+            with_members = [sg for sg in self.standing if sg.members]
+            if with_members:
+                rows = np.concatenate([self._member_rows(sg) for sg in with_members])
+                centre = np.concatenate([np.repeat(sg.center[None], len(sg.members), 0) for sg in with_members])
+            else:
+                rows, centre = np.zeros(0, np.int64), np.zeros((0, 2))
+            hit = self._standing_cache = (key, rows, centre)
+        return hit[1], hit[2]
 
     def _detach_from_unit(self, row: int) -> None:
         people = self.people
@@ -428,7 +447,7 @@ class Behaviour:
         walking = people.mode == WALK
         to = people.position - people.target
         d = np.sqrt(to[:, 0] * to[:, 0] + to[:, 1] * to[:, 1])
-        hit = np.flatnonzero(walking & (d < people.reach))
+        hit = (walking & (d < people.reach)).nonzero()[0]
         gone = []
         for row in hit:
             uid = int(people.unit[row])
@@ -453,12 +472,12 @@ class Behaviour:
         # people inside their sink area, or outside the map, leave
         b = self.scenario.bounds
         x, y = people.position[:, 0], people.position[:, 1]
-        out = np.flatnonzero((x < b.x0) | (x > b.x1) | (y < b.y0) | (y > b.y1))
+        out = ((x < b.x0) | (x > b.x1) | (y < b.y0) | (y > b.y1)).nonzero()[0]
         if len(self._sink_boxes):  # a scenario may have no sinks (standing groups only)
             heading_out = walking & (people.sink >= 0)
             box = self._sink_boxes[np.maximum(people.sink, 0)].reshape(-1, 4)
             inside = heading_out & (x >= box[:, 0]) & (x <= box[:, 2]) & (y >= box[:, 1]) & (y <= box[:, 3])
-            gone += list(np.flatnonzero(inside))
+            gone += list(inside.nonzero()[0])
         if not gone and not out.size:
             return
         rows = np.unique(np.concatenate([np.asarray(gone, np.int64), out]))
@@ -491,12 +510,12 @@ class Behaviour:
         """Where people with a fixed direction face, ``float64[n]`` rad (NaN for the others):
         standing people their group's centre, queueing people the queue's head."""
         people = self.people
-        face = np.full(people.n, np.nan)
-        for sg in self.standing:
-            if sg.members:
-                rows = self._member_rows(sg)
-                d = sg.center - people.position[rows]
-                face[rows] = [math.atan2(dy, dx) for dx, dy in d.tolist()]
+        face = np.empty(people.n)
+        face.fill(np.nan)
+        rows, centre = self._standing_rows()
+        if rows.size:
+            d = centre - people.position[rows]
+            face[rows] = [math.atan2(dy, dx) for dx, dy in d.tolist()]
         for q in self.queues.values():
             for unit in q.units:
                 for pid in unit:

@@ -43,6 +43,8 @@ HEADING_SMOOTHING_TIME = 0.3
 HEADING_MIN_SPEED = 0.3
 TURN_TIME = 0.5
 
+_clip = forces.clip_ufunc
+
 
 @dataclass(frozen=True)
 class SteeringParams(Validated):
@@ -148,7 +150,7 @@ class Walls:
         ux, uy, ll, ax, ay = self._ab
         qx = x - ax
         qy = y - ay
-        t = np.clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
+        t = _clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
         dx = qx - t * ux
         dy = qy - t * uy
         return float(np.sqrt(dx * dx + dy * dy).min())
@@ -177,7 +179,7 @@ def wall_repulsion(position: np.ndarray, radius: np.ndarray, walls: Walls, stren
         return force
     qx = px - ax
     qy = py - ay
-    t = np.clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
+    t = _clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
     dx = qx - t * ux
     dy = qy - t * uy
     dist = np.sqrt(dx * dx + dy * dy)
@@ -223,7 +225,8 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
     mode, radius = people.mode, people.radius
     e, dist = _unit(people.target - pos)
     heading = people.heading
-    moving = (mode == WALK) | (mode == APPROACH)
+    walk = mode == WALK
+    moving = walk | (mode == APPROACH)
     look = np.empty((n, 2))
     look[:, 0] = np.cos(heading)
     look[:, 1] = np.sin(heading)
@@ -235,33 +238,20 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
     # the robot is one more body (row n) to keep clear of
     if robot is not None:
         m = n + 1
-        pos_x = np.empty((m, 2))
-        pos_x[:n] = pos
-        pos_x[n] = robot.x, robot.y
-        rad_x = np.empty(m)
-        rad_x[:n] = radius
-        rad_x[n] = robot_radius
-        look_x = np.empty((m, 2))
-        look_x[:n] = look
-        look_x[n] = math.cos(robot.yaw), math.sin(robot.yaw)
-        vel_x = np.empty((m, 2))
-        vel_x[:n] = vel
-        vel_x[n] = robot.vx, robot.vy
-        group_x = np.empty(m, np.int64)
-        group_x[:n] = group
-        group_x[n] = -2
-        stand_x = np.empty(m, bool)
-        stand_x[:n] = stand
-        stand_x[n] = False
-        walk_v0_x = np.empty(m)
-        walk_v0_x[:n] = walk_v0
-        walk_v0_x[n] = 0.0
+        cat = np.concatenate
+        pos_x = cat((pos, ((robot.x, robot.y),)))
+        rad_x = cat((radius, (robot_radius,)), dtype=np.float64)
+        look_x = cat((look, ((math.cos(robot.yaw), math.sin(robot.yaw)),)))
+        vel_x = cat((vel, ((robot.vx, robot.vy),)))
+        group_x = cat((group, (-2,)), dtype=np.int64)
+        stand_x = cat((stand, (False,)))
+        walk_v0_x = cat((walk_v0, (0.0,)))
     else:
         m = n
         pos_x, rad_x, look_x, vel_x, group_x, stand_x, walk_v0_x = pos, radius, look, vel, group, stand, walk_v0
     pairs = forces.neighbour_pairs(pos_x, p.neighbour_cutoff)
     # desired speed: free speed, slowing down to stop on a spot; capped by the space ahead
-    speed = np.where(mode == WALK, v0, np.minimum(v0, np.maximum(dist - 0.03, 0.0) / p.arrive_time))
+    speed = np.where(walk, v0, np.minimum(v0, np.maximum(dist - 0.03, 0.0) / p.arrive_time))
     wg = people.walking_groups()
     grouped = bool((wg >= 0).any())
     rep = np.zeros((m, 2))
@@ -274,26 +264,27 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         # the second half's differences are the first's negated (exactly)
         a = np.concatenate([i0, j0])
         b = np.concatenate([j0, i0])
-        px, py = pos_x[:, 0], pos_x[:, 1]
-        dx = px[j0] - px[i0]
-        dy = py[j0] - py[i0]
-        dx2 = np.concatenate([dx, -dx])
-        dy2 = np.concatenate([dy, -dy])
+        # (x and y columns gathered and subtracted together: the same values as one by one)
+        d = pos_x[j0] - pos_x[i0]
+        dx, dy = d[:, 0], d[:, 1]
+        d2 = np.concatenate([d, -d])
+        dx2, dy2 = d2[:, 0], d2[:, 1]
         rsum = rad_x[i0] + rad_x[j0]
         dpair = np.sqrt(dx * dx + dy * dy)
-        ex = look_x[a, 0]
-        ey = look_x[a, 1]
+        look_a = look_x[a]
+        ex, ey = look_a[:, 0], look_a[:, 1]
         ahead = dx2 * ex + dy2 * ey          # forces.headway / evasion: sgn * (dx ex + dy ey)
         cross = ex * dy2 - ey * dx2          # their sgn * (ex dy - ey dx)
-        along = vel_x[b, 0] * ex + vel_x[b, 1] * ey
+        vel_b = vel_x[b]
+        along = vel_b[:, 0] * ex + vel_b[:, 1] * ey
         rsum2 = np.concatenate([rsum, rsum])
         # headway: free distance ahead (inf when clear)
-        gap = np.full(m, np.inf)
-        edge = np.maximum(dpair - rsum, 0.0)
         hit = (ahead > 0) & (np.abs(cross) < rsum2) & (along > 0.1)
-        if hit.any():
+        if hit.any():  # (without any, every gap is inf and min(speed, inf) is speed)
+            gap = np.full(m, np.inf)
+            edge = np.maximum(dpair - rsum, 0.0)
             np.minimum.at(gap, a[hit], np.concatenate([edge, edge])[hit])
-        speed = np.minimum(speed, gap[:n] / p.headway_time)
+            speed = np.minimum(speed, gap[:n] / p.headway_time)
         # pedestrian repulsion, weaker among friends, none inside a standing group, stronger from the robot
         gi, gj = group_x[i0], group_x[j0]
         same = gi == gj
@@ -307,8 +298,8 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         mag = p.ped_strength * np.exp((rsum - dpair) / p.ped_range)
         mag = mag * weight
         lam = p.anisotropy
-        cos_i = -(look_x[i0, 0] * nx + look_x[i0, 1] * ny)
-        cos_j = look_x[j0, 0] * nx + look_x[j0, 1] * ny
+        cos_i = -(ex[:k] * nx + ey[:k] * ny)  # ex, ey of rows a: those of i0, then of j0
+        cos_j = ex[k:] * nx + ey[k:] * ny
         w_i = lam + (1 - lam) * 0.5 * (1 + cos_i)
         w_j = lam + (1 - lam) * 0.5 * (1 + cos_j)
         mi = mag * w_i
@@ -319,18 +310,19 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         near = np.exp((rsum - dpair) / p.evasion_range) * p.evasion_strength
         dist2 = np.concatenate([dpair, dpair])
         hit = (ahead > 0.5 * dist2) & (np.abs(cross) < rsum2 + 0.2) & (along < walk_v0_x[a] - 0.2)
-        near2 = np.concatenate([near, near])
-        for half in (slice(0, k), slice(k, 2 * k)):
-            h = hit[half]
-            if not h.any():
-                continue
-            ih = a[half][h]
-            emag = near2[half][h] * np.where(cross[half][h] < -0.05, 1.0, -1.0)
-            eva[:, 0] += np.bincount(ih, -emag * ey[half][h], m)
-            eva[:, 1] += np.bincount(ih, emag * ex[half][h], m)
+        hits = hit.nonzero()[0]
+        if hits.size:
+            split = int(hits.searchsorted(k))
+            for h in (hits[:split], hits[split:]):  # the first direction's pairs, then the second's
+                if not h.size:
+                    continue
+                ih = a[h]
+                emag = near[h % k] * np.where(cross[h] < -0.05, 1.0, -1.0)
+                eva[:, 0] += np.bincount(ih, -emag * ey[h], m)
+                eva[:, 1] += np.bincount(ih, emag * ex[h], m)
         if grouped:
-            wg_x = wg if robot is None else np.append(wg, -1)
-            gsame = np.flatnonzero((wg_x[i0] >= 0) & (wg_x[i0] == wg_x[j0]))
+            wg_x = wg if robot is None else np.concatenate((wg, (-1,)))
+            gsame = ((wg_x[i0] >= 0) & (wg_x[i0] == wg_x[j0])).nonzero()[0]
             if gsame.size:
                 gi_, gj_ = i0[gsame], j0[gsame]
                 on = (dpair[gsame] < rsum[gsame] + p.member_margin)
@@ -373,13 +365,13 @@ def _group_gaze_attraction(people: People, pos: np.ndarray, vel: np.ndarray, e: 
     centre = (total[gk] - pk) / ok_others[:, None]
     to_c, _ = _unit(centre - pk)
     look = e[idx]
-    cosang = np.clip(to_c[:, 0] * look[:, 0] + to_c[:, 1] * look[:, 1], -1.0, 1.0)
+    cosang = _clip(to_c[:, 0] * look[:, 0] + to_c[:, 1] * look[:, 1], -1.0, 1.0)
     alpha = np.maximum(np.arccos(cosang) - p.gaze_half_angle, 0.0)
     gaze[idx] = -p.gaze * alpha[:, None] * vel[idx]
     # attraction to the group's centre of mass beyond (N - 1) reach
     attraction = np.zeros((n, 2))
     u, dist = _unit((total / np.maximum(count, 1)[:, None])[gi] - mpos)
-    on = dist > (count[gi] - 1) * p.attraction_reach
+    on = dist > others * p.attraction_reach  # others: count[gi] - 1
     attraction[rows] = p.attraction * on[:, None] * u
     return gaze, attraction
 
@@ -407,7 +399,7 @@ def update_heading(people: People, face: np.ndarray, dt: float) -> None:
     hx, hy = hv[:, 0], hv[:, 1]
     hs = np.sqrt(hx * hx + hy * hy)
     h = np.where(hs > HEADING_MIN_SPEED, np.arctan2(hy, hx), people.heading)
-    fixed = np.flatnonzero(~np.isnan(face) & (hs < HEADING_MIN_SPEED))
+    fixed = (~np.isnan(face) & (hs < HEADING_MIN_SPEED)).nonzero()[0]
     if fixed.size:
         hf = h[fixed]
         h[fixed] = hf + wrap_angle(face[fixed] - hf) * min(1.0, dt / TURN_TIME)
