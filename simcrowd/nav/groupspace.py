@@ -60,23 +60,74 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     return np.sqrt(np.einsum("...i,...i->...", d, d))
 
 
-def label_index(labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``np.unique(labels, return_inverse=True, return_counts=True)`` for integer labels
-    ``int[n]`` (group labels, -1 alone): the sorted distinct labels, each entry's index
-    into them ``int64[n]`` and their counts ``int64[L]``; by counting when the labels are
-    small (>= -1 and below ``4 n + 1024``), as np.unique otherwise."""
-    labels = np.asarray(labels)
-    if labels.size == 0 or labels.dtype.kind not in "iu":
-        return np.unique(labels, return_inverse=True, return_counts=True)
+#: Label indexes of the last few label arrays seen, by (dtype, shape, bytes): a scene's
+#: group labels change only when somebody joins or leaves a group, so most steps find theirs.
+_LABEL_CACHE: dict = {}
+_LABEL_CACHE_SIZE = 8
+
+
+def _label_entry(labels: np.ndarray) -> dict:
+    """The cache entry of integer ``labels`` (non-empty), made on first sight: ``"all"`` the
+    label index of every entry (see :func:`label_index`); ``"grouped"`` filled in by
+    :func:`_grouped_index`. Its arrays are read-only (they are shared)."""
+    key = (labels.dtype.str, labels.shape, labels.tobytes())
+    entry = _LABEL_CACHE.get(key)
+    if entry is None:
+        entry = {"all": _count_labels(labels)}
+        for arr in entry["all"]:
+            arr.setflags(write=False)
+        if len(_LABEL_CACHE) >= _LABEL_CACHE_SIZE:
+            del _LABEL_CACHE[next(iter(_LABEL_CACHE))]
+        _LABEL_CACHE[key] = entry
+    return entry
+
+
+def _count_labels(labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     lo, hi = int(labels.min()), int(labels.max())
     if lo < -1 or hi >= 4 * labels.size + 1024:
         return np.unique(labels, return_inverse=True, return_counts=True)
-    shifted = labels.astype(np.int64) + 1
+    shifted = labels.astype(np.int64).ravel() + 1
     c = np.bincount(shifted)
     present = np.flatnonzero(c)
     slot = np.empty(c.shape[0], np.int64)
     slot[present] = np.arange(present.shape[0])
-    return (present - 1).astype(labels.dtype, copy=False), slot[shifted], c[present]
+    return (present - 1).astype(labels.dtype, copy=False), slot[shifted].reshape(labels.shape), c[present]
+
+
+def label_index(labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``np.unique(labels, return_inverse=True, return_counts=True)`` for integer labels
+    ``int[n]`` (group labels, -1 alone): the sorted distinct labels, each entry's index
+    into them ``int64[n]`` and their counts ``int64[L]``; by counting when the labels are
+    small (>= -1 and below ``4 n + 1024``), as np.unique otherwise. Integer labels' results
+    are kept for the next call with equal labels and are read-only arrays."""
+    labels = np.asarray(labels)
+    if labels.size == 0 or labels.dtype.kind not in "iu":
+        return np.unique(labels, return_inverse=True, return_counts=True)
+    return _label_entry(labels)["all"]
+
+
+def _grouped_index(group: np.ndarray):
+    """For group labels ``int[n]`` (-1 alone): ``(sel, labels, inv, counts, any_pair)`` with
+    ``sel`` the indices of the grouped people ``int64[s]`` and ``labels, inv, counts`` the
+    label index of ``group[sel]`` (as :func:`label_index`); ``None`` when nobody is grouped
+    or the labels are not integers (callers fall back to the plain computation)."""
+    if group.ndim != 1 or group.size == 0 or group.dtype.kind not in "iu":
+        return None
+    entry = _label_entry(group)
+    got = entry.get("grouped")
+    if got is None:
+        labels, inv, counts = entry["all"]
+        k = int(np.searchsorted(labels, 0))  # negative labels (-1: alone) come first
+        if k:
+            sel = np.flatnonzero(inv >= k)
+            labels, inv, counts = labels[k:], inv[sel] - k, counts[k:]
+        else:
+            sel = np.arange(group.size)
+        got = (sel, labels, inv, counts, bool((counts >= 2).any()))
+        for arr in got[:4]:
+            arr.setflags(write=False)
+        entry["grouped"] = got
+    return got
 
 
 def _cross(o, p, q):
@@ -224,11 +275,18 @@ def nearby_group_spaces(position: np.ndarray, radius: np.ndarray, group: np.ndar
     (a cheap vectorised cull: a group's space lies in the disc around its members' mean of
     radius farthest member + largest body radius + margin)."""
     group = np.asarray(group)
-    sel = np.flatnonzero(group >= 0)
-    if not sel.size:
-        return []
-    labels, inv, counts = label_index(group[sel])
-    if not (counts >= 2).any():
+    got = _grouped_index(group)
+    if got is None:
+        sel = np.flatnonzero(group >= 0)
+        if not sel.size:
+            return []
+        labels, inv, counts = label_index(group[sel])
+        any_pair = bool((counts >= 2).any())
+    else:
+        sel, labels, inv, counts, any_pair = got
+        if not sel.size:
+            return []
+    if not any_pair:
         return []
     L = len(labels)
     pos = position[sel]

@@ -215,3 +215,34 @@ def reference_command(env, action):
         vx, vy = v * math.cos(env.yaw), v * math.sin(env.yaw)
     return vx, vy
 
+
+
+def test_label_index_kept_results_follow_the_labels():
+    """A kept label index is only reused for equal labels (dtype, shape and values)."""
+    labels = np.array([3, -1, 3, 0, 0, -1, 7])
+    first = label_index(labels)
+    labels[0] = 5  # the same array, changed in place
+    for arr in (labels, labels.astype(np.int32), labels[::-1].copy()):
+        got, want = label_index(arr), np.unique(arr, return_inverse=True, return_counts=True)
+        for g, w in zip(got, want):
+            assert g.dtype == w.dtype and np.array_equal(g, w)
+    again = label_index(np.array([3, -1, 3, 0, 0, -1, 7]))
+    assert all(np.array_equal(g, w) for g, w in zip(again, first))
+    with pytest.raises(ValueError):
+        again[1][0] = 9  # shared results are read-only
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_nearby_group_spaces_with_any_negative_labels(seed):
+    """Labels below -1 count as alone too, as in the reference (``group >= 0``)."""
+    rng = np.random.default_rng(100 + seed)
+    pos, _, rad, _, standing = random_people(rng, int(rng.integers(1, 40)))
+    for group in (rng.integers(-4, 5, len(pos)), rng.integers(0, 5, len(pos)).astype(np.uint8),
+                  np.full(len(pos), -1)):
+        for _ in range(3):
+            a, b = rng.uniform(0, 20, 2), rng.uniform(0, 20, 2)
+            got = nearby_group_spaces(pos, rad, group, standing, a, b, 3.0)
+            want = reference_nearby_group_spaces(pos, rad, group, standing, a, b, 3.0)
+            assert [g.label for g in got] == [w.label for w in want]
+            for g, w in zip(got, want):
+                assert g.members.tobytes() == w.members.tobytes() and g.standing == w.standing
