@@ -43,7 +43,7 @@ from ..simulation import Simulation
 from ..state import FrameState, RobotPose
 from ..forces import clip_ufunc as _clip
 from ..steering import Walls
-from .groupspace import DEFAULT_MARGIN, group_spaces, label_index, nearby_group_spaces
+from .groupspace import DEFAULT_MARGIN, group_spaces, label_sizes, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
 from .rewards import REWARD_TERMS, RewardConfig, reward_terms
 
@@ -351,7 +351,8 @@ class GroupNavEnv(gym.Env):
         goal_after = float(np.hypot(*(self.goal - after)))
         p = sim.people
         pos, rad = p.position, p.radius
-        d_people = np.hypot(*(pos - after).T) - rad - self.radius if sim.n else np.zeros(0)
+        centre_dist = np.hypot(*(pos - after).T) if sim.n else None
+        d_people = centre_dist - rad - self.radius if sim.n else np.zeros(0)
         d_min = float(d_people.min()) if sim.n else math.inf
         hit_wall = not self._wall_clear_strict(after)
         collision = (d_min < 0.0) or hit_wall
@@ -376,9 +377,10 @@ class GroupNavEnv(gym.Env):
         walking = (p.mode == WALK) | (p.mode == APPROACH)
         self.recorder.add_step(moved=float(np.hypot(*(after - before))), velocity=self.velocity, heading=self.yaw,
                                d_min=d_min, intruding=inside > 0, new_cut_throughs=new_cuts,
-                               slowdown=people_slowdown(after, pos, p.velocity, p.v0, walking, self.near))
+                               slowdown=people_slowdown(after, pos, p.velocity, p.v0, walking, self.near,
+                                                      centre_dist))
         self._record_frame(after)
-        obs, truth = self._observe(after)
+        obs, truth = self._observe(after, standing)
         terminated = bool(collision or success)
         truncated = bool(timeout)
         info = {"time": round(self.steps * self.dt, 9), "reward_terms": terms,
@@ -408,14 +410,15 @@ class GroupNavEnv(gym.Env):
         self._frames.append(replace(st, robot=RobotPose(*rxy, self.yaw, *self.velocity)))
         self._frame_index += 1
 
-    def _observe(self, rxy: np.ndarray | None = None):
+    def _observe(self, rxy: np.ndarray | None = None, standing: np.ndarray | None = None):
         """The observation (and the truth, perceived only); ``rxy`` the robot's position now
-        when the caller has it."""
+        and ``standing`` ``bool[n]`` who stands or queues now, when the caller has them."""
         sim = self.sim
         p = sim.people
         rxy = self._robot_xy() if rxy is None else rxy
         if self.observation_kind == "ground_truth":
-            standing = (p.mode == STAND) | (p.mode == QUEUE)
+            if standing is None:
+                standing = (p.mode == STAND) | (p.mode == QUEUE)
             return self._build(p.position, p.velocity, p.radius, p.group, standing, None, rxy), None
         truth = {"n_humans": int(sim.n), "n_groups": int(len(np.unique(p.group[p.group >= 0])))}
         return self._build(*self._perceive(), rxy), truth
@@ -513,16 +516,14 @@ class GroupNavEnv(gym.Env):
             dist = np.hypot(rel[:, 0], rel[:, 1])
             order = dist.argsort(kind="stable")[:m]
             k = len(order)
-            labels, inv, counts = label_index(group)
-            gsize = np.where(group >= 0, counts[inv], 1)
+            labels, inv, counts, gsize, real_idx = label_sizes(group)
             humans[:k, 0:2] = rel[order]
             humans[:k, 2:4] = vrel[order]
             humans[:k, 4] = radius[order]
             humans[:k, 5] = dist[order]
             humans[:k, 6] = gsize[order]
             hmask[:k] = 1
-            real = (labels >= 0) & (counts >= 2)
-            if real.any():
+            if real_idx.size:
                 L = len(labels)
                 cen = np.empty((L, 2))
                 cen[:, 0] = np.bincount(inv, rel[:, 0], L)
@@ -537,8 +538,7 @@ class GroupNavEnv(gym.Env):
                 np.maximum.at(ext, inv, reach)
                 stand = np.bincount(inv, standing.astype(np.float64), L) / counts > 0.5
                 conf = (np.bincount(inv, confidence, L) / counts) if confidence is not None else np.ones(L)
-                idx = real.nonzero()[0]
-                idx = idx[np.hypot(*cen[idx].T).argsort(kind="stable")][:G]
+                idx = real_idx[np.hypot(*cen[real_idx].T).argsort(kind="stable")][:G]
                 j = len(idx)
                 groups[:j, 0:2] = cen[idx]
                 groups[:j, 2:4] = gv[idx]

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["GroupSpace", "group_spaces", "nearby_group_spaces", "convex_hull", "point_segment_distance", "segments_intersect",
-           "segment_segment_distance", "label_index", "DEFAULT_MARGIN"]
+           "segment_segment_distance", "label_index", "label_sizes", "DEFAULT_MARGIN"]
 
 #: Margin (m) added to the body radius around a walking group's hull.
 DEFAULT_MARGIN = 0.3
@@ -127,6 +127,28 @@ def _grouped_index(group: np.ndarray):
         for arr in got[:4]:
             arr.setflags(write=False)
         entry["grouped"] = got
+    return got
+
+
+def label_sizes(labels: np.ndarray):
+    """:func:`label_index` of group labels ``int[n]`` (-1 alone) with two more things:
+    ``(labels, inv, counts, size, real)``, ``size`` ``int64[n]`` each entry's group size
+    (1 for the alone, negative labels) and ``real`` ``int64[r]`` the indices into ``labels``
+    of the groups of two or more (non-negative labels), ascending. Kept with the label
+    index for equal labels (read-only arrays)."""
+    labels = np.asarray(labels)
+    if labels.size == 0 or labels.dtype.kind not in "iu":
+        lab, inv, counts = np.unique(labels, return_inverse=True, return_counts=True)
+        return (lab, inv, counts, np.where(labels >= 0, counts[inv], 1),
+                ((lab >= 0) & (counts >= 2)).nonzero()[0])
+    entry = _label_entry(labels)
+    got = entry.get("sizes")
+    if got is None:
+        lab, inv, counts = entry["all"]
+        got = (lab, inv, counts, np.where(labels >= 0, counts[inv], 1), ((lab >= 0) & (counts >= 2)).nonzero()[0])
+        for arr in got[3:]:
+            arr.setflags(write=False)
+        entry["sizes"] = got
     return got
 
 

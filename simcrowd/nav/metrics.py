@@ -34,11 +34,15 @@ METRIC_NAMES = ("success", "collision", "timeout", "time_to_goal", "path_length"
 
 
 def people_slowdown(robot_xy: np.ndarray, position: np.ndarray, velocity: np.ndarray, v0: np.ndarray,
-                    walking: np.ndarray, near: float) -> tuple[float, int]:
-    """``(sum of max(0, 1 - speed / v0), count)`` over the walking people within ``near`` m of ``robot_xy``."""
+                    walking: np.ndarray, near: float, dist: np.ndarray | None = None) -> tuple[float, int]:
+    """``(sum of max(0, 1 - speed / v0), count)`` over the walking people within ``near`` m of ``robot_xy``;
+    ``dist`` ``float64[n]`` their centre distances from ``robot_xy`` (m,
+    ``np.hypot(*(position - robot_xy).T)``) when the caller has them."""
     if not len(position):
         return 0.0, 0
-    sel = walking & (np.hypot(*(position - robot_xy).T) <= near)
+    if dist is None:
+        dist = np.hypot(*(position - robot_xy).T)
+    sel = walking & (dist <= near)
     if not sel.any():
         return 0.0, 0
     speed = np.hypot(*velocity[sel].T)

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from simcrowd.nav.env import EXTENT_MARGIN, GroupNavEnv, wall_features
-from simcrowd.nav.groupspace import GroupSpace, label_index, nearby_group_spaces, point_segment_distance
+from simcrowd.nav.groupspace import GroupSpace, label_index, label_sizes, nearby_group_spaces, point_segment_distance
+from simcrowd.nav.metrics import people_slowdown
 from simcrowd.steering import Walls
 
 _BIG = 1e3
@@ -246,3 +247,31 @@ def test_nearby_group_spaces_with_any_negative_labels(seed):
             assert [g.label for g in got] == [w.label for w in want]
             for g, w in zip(got, want):
                 assert g.members.tobytes() == w.members.tobytes() and g.standing == w.standing
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_label_sizes_are_the_unique_counts(seed):
+    rng = np.random.default_rng(200 + seed)
+    n = int(rng.integers(0, 50))
+    for labels in (rng.integers(-1, 9, n), rng.integers(-3, 4, n), rng.integers(0, 3, n).astype(np.uint16),
+                   np.full(n, -1)):
+        lab, inv, counts, size, real = label_sizes(labels)
+        want = np.unique(labels, return_inverse=True, return_counts=True)
+        assert all(np.array_equal(g, w) for g, w in zip((lab, inv, counts), want))
+        assert size.dtype == np.int64 and size.tolist() == [
+            int((labels == v).sum()) if v >= 0 else 1 for v in labels.tolist()]
+        assert real.tolist() == [i for i, (v, c) in enumerate(zip(want[0].tolist(), want[2].tolist()))
+                                 if v >= 0 and c >= 2]
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_people_slowdown_with_given_distances(seed):
+    rng = np.random.default_rng(300 + seed)
+    n = int(rng.integers(0, 30))
+    pos, vel = rng.uniform(0, 10, (n, 2)), rng.normal(0, 1, (n, 2))
+    v0, walking, robot = rng.uniform(0.5, 1.5, n), rng.random(n) < 0.7, rng.uniform(0, 10, 2)
+    dist = np.hypot(*(pos - robot).T)
+    want = people_slowdown(robot, pos, vel, v0, walking, 3.0)
+    assert people_slowdown(robot, pos, vel, v0, walking, 3.0, dist) == want
+    if n:
+        assert want[1] > 0 or not (walking & (dist <= 3.0)).any()
