@@ -1329,14 +1329,6 @@ def _detection_rows(frames: Mapping[int, Sequence[JRDBDetection]]) -> BoxRows:
     )
 
 
-def _table_label_rows(t: LabelTable) -> BoxRows:
-    return BoxRows(frame=t.frame, ids=t.person_id, boxes=_xyxy(t.box_xywh), groups=t.cluster_id, no_eval=t.no_eval, cluster_stat=t.cluster_stat)
-
-
-def _table_detection_rows(t: DetectionTable) -> BoxRows:
-    return BoxRows(frame=t.frame, ids=t.track_id, boxes=_xyxy(t.box_xywh), scores=t.score)
-
-
 def _keyframe_json_root(root: Path) -> bool:
     """Whether ``root/manifest.json`` (``simcrowd generate``'s) lists the ``jrdb-keyframes``
     format: its JSON files hold the key frames only, every frame is in the columns files."""
@@ -1360,13 +1352,13 @@ class _SequenceSource:
     label_json: Path
     columns: Path | None
     detection_json: Path | None
-    folder: Path
+    columns_have_detections: bool = False  # the columns file's 'has_detections'
 
     def read(self, box_source: str) -> tuple[BoxRows, BoxRows | None, int]:
         """``(label rows, detection rows or None, last frame)``."""
         want_det = box_source == "detections"
         if self.columns is not None:
-            has_det = bool(_columns_reader(self.columns, header_only=True).scalar("has_detections", "b"))
+            has_det = self.columns_have_detections
             labels, detections, last = _read_columns_rows(self.columns, want_det and has_det)
             if want_det and not has_det:
                 detections = _detection_rows(read_jrdb_detections(self.detection_json))
@@ -1399,7 +1391,7 @@ def _sources(root: str | Path, sequences: list[tuple[str, Path, Path]], box_sour
                 )
             if box_source == "detections" and det_json is None:
                 raise DataError(f"{det_candidates[0]}: detection file not found (needed for box_source='detections')")
-            out.append(_SequenceSource(name, lpath, None, det_json, d))
+            out.append(_SequenceSource(name, lpath, None, det_json))
             continue
         head = _columns_reader(cpath, header_only=True)
         checks = [("label_sha256", lpath)]
@@ -1418,7 +1410,7 @@ def _sources(root: str | Path, sequences: list[tuple[str, Path, Path]], box_sour
                     f"was written with{'' if stored else ' (none)'}: one of them was changed or replaced); regenerate the "
                     "sequence, or, if the JSON file holds every frame, delete the columns file to read the JSON"
                 )
-        out.append(_SequenceSource(name, lpath, cpath, det_json, d))
+        out.append(_SequenceSource(name, lpath, cpath, det_json, has_det))
     return out
 
 
