@@ -267,10 +267,7 @@ def evaluate(
             gi, di = match_detections(sample.gt, w.key_boxes)
             scores.add(pred.labels[di], sample.gt.groups[gi])
             scored += len(gi)
-    toolkit = ToolkitFiles(
-        gt="".join(r + "\n" for r in gt_rows),
-        det="".join(r + "\n" for r in format_rows(dets, seq_ids, "det", width)),
-    )
+    toolkit = ToolkitFiles.from_rows(gt_rows, format_rows(dets, seq_ids, "det", width))
     jrdb = jrdb_group_ap(*toolkit.frames()).as_dict()
     return EvalReport(
         data=data,

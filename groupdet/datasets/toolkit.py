@@ -150,6 +150,11 @@ class ToolkitFiles:
     gt: str
     det: str
 
+    @classmethod
+    def from_rows(cls, gt_rows: Sequence[str], det_rows: Sequence[str]) -> "ToolkitFiles":
+        """The files of :func:`format_rows` rows, one per line."""
+        return cls(gt="".join(r + "\n" for r in gt_rows), det="".join(r + "\n" for r in det_rows))
+
     def frames(self) -> tuple[list[KeyFrameBoxes], list[KeyFrameBoxes]]:
         """Both texts read back as :func:`read_toolkit_file` reads the written files:
         ``(gt, det)``; an empty text gives no key frames."""
@@ -183,9 +188,7 @@ def toolkit_files(
         image_width: panorama width in pixels (3760 for JRDB) to clip x to, or None.
     """
     seq_ids = sequence_ids(sequences if sequences is not None else (f.sequence for f in (*gt, *det)))
-    gt_rows = format_rows(gt, seq_ids, "gt", image_width)
-    det_rows = format_rows(det, seq_ids, "det", image_width)
-    return ToolkitFiles(gt="".join(r + "\n" for r in gt_rows), det="".join(r + "\n" for r in det_rows))
+    return ToolkitFiles.from_rows(format_rows(gt, seq_ids, "gt", image_width), format_rows(det, seq_ids, "det", image_width))
 
 
 def write_toolkit_files(
