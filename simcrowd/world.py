@@ -20,42 +20,6 @@ import pymunk.batch as pb
 
 from .state import RobotPose
 
-try:  # the chipmunk step itself, for :func:`space_step`
-    from pymunk._chipmunk_cffi import lib as _cp
-except ImportError:  # pragma: no cover - another pymunk layout: Space.step throughout
-    _cp = None
-_SPACE_STATE = ("_bodies_to_check", "_add_later", "_remove_later", "_post_step_callbacks", "_removed_shapes",
-                "_locked", "_space", "threaded")
-if _cp is not None and not all(hasattr(pymunk.Space(), a) for a in _SPACE_STATE):  # pragma: no cover
-    _cp = None
-
-
-def space_step(space: pymunk.Space, dt: float) -> None:
-    """``space.step(dt)`` (``dt`` s), without its Python bookkeeping when there is none to do:
-    no new bodies to check, no objects added or removed and no post-step callbacks queued
-    during the step (the chipmunk step is the same call); ``space.step`` otherwise."""
-    if _cp is None or space._bodies_to_check or space.threaded:
-        space.step(dt)
-        return
-    try:
-        space._locked = True
-        _cp.cpSpaceStep(space._space, dt)
-        space._removed_shapes.clear()
-    finally:
-        space._locked = False
-    if space._add_later or space._remove_later or space._post_step_callbacks:  # as Space.step finishes
-        space.add(*space._add_later)
-        space._add_later.clear()
-        removed = set()
-        while space._remove_later:
-            to_remove, _ = space._remove_later.popitem()
-            if to_remove not in removed:
-                removed.add(to_remove)
-                space._remove(to_remove)
-        for key in space._post_step_callbacks:
-            space._post_step_callbacks[key](space)
-        space._post_step_callbacks.clear()
-
 __all__ = ["World"]
 
 _PV = pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
@@ -158,7 +122,7 @@ class World:
         buf = pb.Buffer()
         buf.set_float_buf(flat)
         pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, buf)
-        space_step(self.space, dt)
+        self.space.step(dt)
         return self.state()
 
     # ------------------------------------------------------------------ robot

@@ -1,9 +1,7 @@
 import numpy as np
 import pytest
 
-import pymunk
-
-from simcrowd.world import World, space_step
+from simcrowd.world import World
 
 DT = 1 / 30
 
@@ -79,65 +77,3 @@ def test_kinematic_robot_moves_as_commanded_and_is_not_pushed():
     with pytest.raises(ValueError):
         World([]).set_robot(vx=1.0)
     assert World([]).robot_pose() is None
-
-
-def _crowd_space(seed: int):
-    rng = np.random.default_rng(seed)
-    space = pymunk.Space()
-    space.add(pymunk.Segment(space.static_body, (0, 0), (10, 0), 0.1))
-    bodies = []
-    for x, y in rng.uniform(0.5, 3.0, (25, 2)):
-        body = pymunk.Body(70.0, float("inf"))
-        body.position = (float(x), float(y))
-        body.velocity = tuple(rng.normal(0, 1.5, 2))
-        space.add(body, pymunk.Circle(body, 0.25))
-        bodies.append(body)
-    return space, bodies
-
-
-def _bodies_bytes(bodies) -> bytes:
-    return np.array([(*b.position, *b.velocity) for b in bodies]).tobytes()
-
-
-@pytest.mark.parametrize("seed", range(3))
-def test_space_step_is_space_step(seed):
-    """space_step moves a crowded space bit for bit as Space.step, also when bodies are added
-    and removed between steps and post-step callbacks (removing bodies) are queued during one."""
-    (s1, b1), (s2, b2) = _crowd_space(seed), _crowd_space(seed)
-    calls = {1: [], 2: []}
-
-    def remover(tag, space, bodies):
-        def post_solve(arb, sp, data):
-            body = arb.shapes[0].body
-            if body in bodies and len(calls[tag]) < 3:
-                calls[tag].append(bodies.index(body))
-                bodies.remove(body)
-                space.add_post_step_callback(lambda sp_, key: sp_.remove(key, *key.shapes), body)
-        return post_solve
-
-    for k in range(40):
-        if k == 10:  # new bodies (Space.step's mass check) and one removed
-            for s, bs in ((s1, b1), (s2, b2)):
-                body = pymunk.Body(60.0, float("inf"))
-                body.position = (1.5, 1.5)
-                s.add(body, pymunk.Circle(body, 0.3))
-                bs.append(body)
-                s.remove(bs[0], *bs[0].shapes)
-                del bs[0]
-        if k == 20:
-            s1.on_collision(post_solve=remover(1, s1, b1))
-            s2.on_collision(post_solve=remover(2, s2, b2))
-        s1.step(0.125)
-        space_step(s2, 0.125)
-        assert _bodies_bytes(b1) == _bodies_bytes(b2), k
-        assert len(s1.bodies) == len(s2.bodies) and len(s1._post_step_callbacks) == len(s2._post_step_callbacks) == 0
-    assert calls[1] == calls[2] and len(calls[1]) == 3
-
-
-def test_space_step_checks_new_bodies_as_space_step():
-    space, _ = _crowd_space(0)
-    space.step(0.125)
-    bad = pymunk.Body(0.0, float("inf"))
-    space.add(bad, pymunk.Circle(bad, 0.2))
-    with pytest.raises(AssertionError, match="mass"):
-        space_step(space, 0.125)
