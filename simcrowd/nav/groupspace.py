@@ -137,15 +137,16 @@ def label_sizes(labels: np.ndarray):
     of the groups of two or more (non-negative labels), ascending. Kept with the label
     index for equal labels (read-only arrays)."""
     labels = np.asarray(labels)
+
+    def sizes(lab, inv, counts):
+        return lab, inv, counts, np.where(labels >= 0, counts[inv], 1), ((lab >= 0) & (counts >= 2)).nonzero()[0]
+
     if labels.size == 0 or labels.dtype.kind not in "iu":
-        lab, inv, counts = np.unique(labels, return_inverse=True, return_counts=True)
-        return (lab, inv, counts, np.where(labels >= 0, counts[inv], 1),
-                ((lab >= 0) & (counts >= 2)).nonzero()[0])
+        return sizes(*np.unique(labels, return_inverse=True, return_counts=True))
     entry = _label_entry(labels)
     got = entry.get("sizes")
     if got is None:
-        lab, inv, counts = entry["all"]
-        got = (lab, inv, counts, np.where(labels >= 0, counts[inv], 1), ((lab >= 0) & (counts >= 2)).nonzero()[0])
+        got = sizes(*entry["all"])
         for arr in got[3:]:
             arr.setflags(write=False)
         entry["sizes"] = got
