@@ -171,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     from groupdet.fileio import atomic_path, atomic_write_text, check_output_folder
     from simcrowd.errors import SimcrowdError
     from simcrowd.nav.env import load_nav_scenario
+    from simcrowd.nav.evaluate import vecnormalize_path
 
     # everything checked before any work: the scenario, the reward, the output folder
     try:
@@ -201,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     path = out / "model.zip"
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         model.save(fh)
-    stats = out / "model.vecnormalize.pkl"
+    stats = vecnormalize_path(path)  # where nav-eval looks for them
     if isinstance(venv, VecNormalize):
         with atomic_path(stats) as tmp:
             venv.save(str(tmp))
