@@ -6,7 +6,9 @@ A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
 - ``format`` = ``"groupdet-detector"``, ``format_version`` (this module's
   :data:`FORMAT_VERSION`), ``groupdet_version`` (the package version that wrote it);
 - ``config``: the :class:`~groupdet.nn.DetectorConfig` fields; ``state_dict``: the weights;
-- ``inference``: how to turn the affinity into groups (``{"k": "count" | "eigengap" | "components"}``);
+- ``inference``: how to turn the affinity into groups (``{"k": "count" | "eigengap" |
+  "components" | "linkage", "symmetry": "none" | "ground"}``; a missing ``symmetry`` reads
+  as ``"none"``, as checkpoints written before it existed behave);
 - ``provenance``: how it was made (command line, data specs, seed, epochs, scores);
 - ``training`` (optional): optimizer, scheduler, epoch and generator states for
   ``groupdet train --resume``; the shipped model leaves it out.
@@ -31,6 +33,7 @@ from .fileio import atomic_path
 from .nn.config import DetectorConfig
 from .nn.model import GroupDetectorNet
 from .params import Options, check_value, from_mapping
+from .symmetry import SYMMETRIES
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "K_MODES", "K_MODE", "Checkpoint", "save_checkpoint", "load_checkpoint"]
 
@@ -49,8 +52,10 @@ class Checkpoint:
     Attributes:
         config: the architecture.
         state_dict: the network weights.
-        k_mode: ``"count"`` (k from the cardinality head), ``"eigengap"`` or
-            ``"components"`` (see :mod:`groupdet.detector`).
+        k_mode: ``"count"`` (k from the cardinality head), ``"eigengap"``,
+            ``"components"`` or ``"linkage"`` (see :mod:`groupdet.detector`).
+        symmetry: ``"none"`` or ``"ground"`` (metric windows averaged over their eight
+            images under turns by 90 degrees and mirrors; :mod:`groupdet.symmetry`).
         provenance: how the checkpoint was made (free-form, JSON-like).
         training: resume state or None.
         groupdet_version: version of the package that wrote it.
@@ -64,6 +69,7 @@ class Checkpoint:
     training: dict[str, Any] | None = None
     groupdet_version: str = __version__
     path: Path | None = None
+    symmetry: str = "none"
 
     def build(self) -> GroupDetectorNet:
         """The network with these weights, in eval mode."""
@@ -85,9 +91,11 @@ def save_checkpoint(
     k_mode: str = "count",
     provenance: dict[str, Any] | None = None,
     training: dict[str, Any] | None = None,
+    symmetry: str = "none",
 ) -> Path:
     """Write ``net`` (its config and weights) to ``path`` atomically; returns the path."""
     check_value(k_mode, [K_MODE], "k_mode")
+    check_value(symmetry, [Options(*SYMMETRIES)], "symmetry")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {
@@ -96,7 +104,7 @@ def save_checkpoint(
         "groupdet_version": __version__,
         "config": net.config.to_dict(),
         "state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()},
-        "inference": {"k": k_mode},
+        "inference": {"k": k_mode, "symmetry": symmetry},
         "provenance": dict(provenance or {}),
     }
     if training is not None:
@@ -137,9 +145,11 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
             raise GroupdetError(f"checkpoint {path}: entry {key!r} missing or not a mapping")
     inference = payload.get("inference", {})
     k_mode = inference.get("k", "count") if isinstance(inference, dict) else None
+    symmetry = inference.get("symmetry", "none") if isinstance(inference, dict) else None
     try:
         config = from_mapping(DetectorConfig, payload["config"], where="config")
         check_value(k_mode, [K_MODE], "inference.k")
+        check_value(symmetry, [Options(*SYMMETRIES)], "inference.symmetry")
     except ConfigError as exc:
         raise GroupdetError(f"checkpoint {path}: {exc}") from None
     ckpt = Checkpoint(
@@ -150,6 +160,7 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         training=payload.get("training"),
         groupdet_version=str(payload.get("groupdet_version", "?")),
         path=path,
+        symmetry=symmetry,
     )
     ckpt.build()  # validates that the weights fit the config
     return ckpt

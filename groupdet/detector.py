@@ -15,6 +15,11 @@
    (``k_mode="linkage"``, :func:`groupdet.clustering.average_linkage`: no k to choose).
    Deterministic: the same window always gives the same groups.
 
+With ``symmetry="ground"`` a metric window goes through the network as its eight images
+under the exact symmetries of the ground plane (:mod:`groupdet.symmetry`: turns by 90
+degrees and mirrors) and their affinities and counts are averaged, so that turning or
+mirroring a scene cannot change its groups; pixel windows keep their single view.
+
 **Confidence per person** (``GroupPrediction.scores``, the det file's box score): the
 key-frame box score times :func:`groupdet.grouper.person_confidence` of the predicted
 affinity (the baselines' definition too): for a member of a predicted group of two or
@@ -28,7 +33,7 @@ import os
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
-from typing import ClassVar, Iterable, Iterator, Sequence
+from typing import ClassVar, Iterable, Iterator, NamedTuple, Sequence
 
 import numpy as np
 import torch
@@ -40,10 +45,11 @@ from .errors import ConfigError, GroupdetError
 from .nn.features import collate, window_features
 from .nn.model import GroupDetectorNet
 from .grouper import GroupPrediction, person_confidence
-from .params import Interval, check_params, check_value
+from .params import Interval, Options, check_params, check_value
+from .symmetry import SYMMETRIES, combine, ground_views
 from .tracks import TrackWindow
 
-__all__ = ["Detector", "load_detector", "checkpoint_for", "pretrained_path", "person_confidence", "choose_k", "count_components"]
+__all__ = ["Detector", "ModelSpec", "load_detector", "checkpoint_for", "pretrained_path", "person_confidence", "choose_k", "count_components"]
 
 #: Upper bound of B * N * N per network call (memory of the dense edge tensors).
 EDGE_BUDGET = 1 << 17
@@ -110,6 +116,9 @@ class Detector:
         threads: torch intra-op threads during a call (restored afterwards); None leaves
             torch's setting. One thread is fastest for the small graphs of a key frame.
         name: the name reported in evaluations.
+        symmetry: ``"none"`` or ``"ground"``: metric windows are read as the mean over their
+            eight images under turns by 90 degrees and mirrors (:mod:`groupdet.symmetry`;
+            eight times the network's work for them), so those maps cannot change the groups.
 
     Raises:
         ConfigError: an option outside :attr:`constraints` (``"Detector.k_mode: ..."``).
@@ -120,6 +129,7 @@ class Detector:
         "k_mode": [K_MODE],
         "batch_size": [Interval(int, 1, None)],
         "threads": [None, Interval(int, 1, None)],
+        "symmetry": [Options(*SYMMETRIES)],
     }
 
     def __init__(
@@ -129,30 +139,57 @@ class Detector:
         batch_size: int = 128,
         threads: int | None = 1,
         name: str = "detector",
+        symmetry: str = "none",
     ) -> None:
-        check_params({"k_mode": k_mode, "batch_size": batch_size, "threads": threads}, self.constraints, "Detector")
+        check_params({"k_mode": k_mode, "batch_size": batch_size, "threads": threads, "symmetry": symmetry},
+                     self.constraints, "Detector")
         self.net = net.eval()
         self.config = net.config
         self.k_mode = k_mode
         self.batch_size = batch_size
         self.threads = threads
         self.name = name
+        self.symmetry = symmetry
 
     @classmethod
-    def from_checkpoint(cls, ckpt: Checkpoint, k_mode: str | None = None, **kwargs) -> "Detector":
+    def from_checkpoint(cls, ckpt: Checkpoint, k_mode: str | None = None, symmetry: str | None = None,
+                        **kwargs) -> "Detector":
+        """The detector of a checkpoint, with its own k rule and symmetry unless overridden."""
         name = kwargs.pop("name", None)
         if name is None:
             name = "detector" if ckpt.path is None else f"detector:{ckpt.path.name}"
-        return cls(ckpt.build(), k_mode=ckpt.k_mode if k_mode is None else k_mode, name=name, **kwargs)
+        return cls(ckpt.build(), k_mode=ckpt.k_mode if k_mode is None else k_mode, name=name,
+                   symmetry=ckpt.symmetry if symmetry is None else symmetry, **kwargs)
 
     # ------------------------------------------------------------------ inference
     def forward_windows(self, windows: Sequence[TrackWindow]) -> list[tuple[np.ndarray, float]]:
-        """Affinity ``float32[n, n]`` (diagonal 1) and predicted count per window."""
+        """Affinity ``float32[n, n]`` (diagonal 1) and predicted count per window (with
+        ``symmetry="ground"``, of a metric window: the mean over its eight images)."""
         windows = list(windows)
+        if self.symmetry == "none" or all(w.units != "meters" or w.n == 0 for w in windows):
+            return self._forward(windows)
+        views, owner, distances = [], [], []
+        for i, w in enumerate(windows):
+            vs = ground_views(w)
+            # D depends on the boxes' sizes and overlaps only, the same for all eight images.
+            d = None if self.config.no_motion or w.n == 0 else track_distance(w)
+            views += vs
+            owner += [i] * len(vs)
+            distances += [d] * len(vs)
+        raw = self._forward(views, distances)
+        parts: list[list[tuple[np.ndarray, float]]] = [[] for _ in windows]
+        for i, r in zip(owner, raw):
+            parts[i].append(r)
+        return [p[0] if len(p) == 1 else combine([a for a, _ in p], [c for _, c in p]) for p in parts]
+
+    def _forward(self, windows: list[TrackWindow], distances: list | None = None) -> list[tuple[np.ndarray, float]]:
+        """One view per window: the network's affinity and count (``distances``: the windows'
+        precomputed track distances, or None to compute them)."""
         if len(windows) == 1 and windows[0].n > 0:
-            return [self._forward_one(windows[0])]
+            return [self._forward_one(windows[0], None if distances is None else distances[0])]
         out: list[tuple[np.ndarray, float] | None] = [None] * len(windows)
-        distances = [None if self.config.no_motion else track_distance(w) for w in windows]
+        if distances is None:
+            distances = [None if self.config.no_motion else track_distance(w) for w in windows]
         order = sorted(range(len(windows)), key=lambda i: windows[i].n)
         with _threads(self.threads), torch.inference_mode():
             start = 0
@@ -178,11 +215,11 @@ class Detector:
                 start = stop
         return out  # type: ignore[return-value]
 
-    def _forward_one(self, window: TrackWindow) -> tuple[np.ndarray, float]:
-        """:meth:`forward_windows` of one window with n >= 1 people: the batch of one is the
+    def _forward_one(self, window: TrackWindow, distance: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+        """:meth:`_forward` of one window with n >= 1 people: the batch of one is the
         window itself (no padding, no collate), everything else as in the batched path."""
         n = window.n
-        x, d = window_features(window, self.config)
+        x, d = window_features(window, self.config, distance)
         with _threads(self.threads), torch.inference_mode():
             res = self.net(torch.from_numpy(x)[None], torch.from_numpy(d)[None], torch.ones(1, n, dtype=torch.bool))
             a = torch.sigmoid(res.logits[0]).numpy()
@@ -220,53 +257,81 @@ class Detector:
         ]
 
     def __repr__(self) -> str:
-        return f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, config={self.config})"
+        return f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, symmetry={self.symmetry!r}, config={self.config})"
 
 
-def checkpoint_for(spec: str) -> tuple[Path, str, str | None]:
-    """The checkpoint file a model spec names, its display name and its ``#MODE`` suffix.
+class ModelSpec(NamedTuple):
+    """A learned detector's model spec, parsed (:func:`checkpoint_for`)."""
+
+    path: Path
+    name: str
+    k_mode: str | None
+    symmetry: str | None
+
+
+def checkpoint_for(spec: str) -> ModelSpec:
+    """The checkpoint file a model spec names, its display name and its inference options.
 
     Args:
         spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path (``~`` expanded),
-            either optionally ending in ``#count``, ``#eigengap`` or ``#components``.
+            either optionally followed by inference options, each after a ``#``: a k mode
+            (``#count``, ``#eigengap``, ``#components``, ``#linkage``) and
+            ``#symmetry=none`` or ``#symmetry=ground`` (:mod:`groupdet.symmetry`), e.g.
+            ``pretrained#linkage#symmetry=none``.
 
     Returns:
-        ``(path, name, k_mode)``: ``name`` is ``"pretrained"`` or ``"detector:FILE"``;
-        ``k_mode`` is None without a suffix. The path is not checked to exist, except the
+        ``(path, name, k_mode, symmetry)``: ``name`` is ``"pretrained"`` or
+        ``"detector:FILE"``; ``k_mode`` and ``symmetry`` are None where the spec does not
+        set them (the checkpoint's own choice). The path is not checked to exist, except the
         shipped one.
 
     Raises:
-        GroupdetError: an unknown ``#MODE``, or the shipped checkpoint is missing.
+        GroupdetError: an unknown option, or one given twice, or the shipped checkpoint is missing.
     """
-    base, _, mode = str(spec).partition("#")
-    if mode:
+    base, *options = str(spec).split("#")
+    mode = symmetry = None
+    for opt in options:
+        key, eq, value = opt.partition("=")
         try:
-            check_value(mode, [K_MODE], "k mode")
+            if eq and key == "symmetry":
+                check_value(value, [Options(*SYMMETRIES)], "symmetry")
+                if symmetry is not None:
+                    raise ConfigError("symmetry", "given twice")
+                symmetry = value
+            elif eq:
+                raise ConfigError(f"'#{opt}'", f"expected a k mode ({', '.join(K_MODE.values)}) or symmetry=VALUE")
+            else:
+                check_value(opt, [K_MODE], "k mode")
+                if mode is not None:
+                    raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
+                mode = opt
         except ConfigError as exc:
             raise GroupdetError(f"model spec {spec!r}: after '#': {exc.message}") from None
     if base == "pretrained":
         path = pretrained_path()
         if not path.is_file():
             raise GroupdetError(f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install")
-        return path, "pretrained", mode or None
+        return ModelSpec(path, "pretrained", mode, symmetry)
     path = Path(os.path.expanduser(base))
-    return path, f"detector:{path.name}", mode or None
+    return ModelSpec(path, f"detector:{path.name}", mode, symmetry)
 
 
-def load_detector(spec: str, k_mode: str | None = None, **kwargs) -> Detector:
+def load_detector(spec: str, k_mode: str | None = None, symmetry: str | None = None, **kwargs) -> Detector:
     """A :class:`Detector` from a model spec.
 
     Args:
         spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path; either may end
-            in ``#count``, ``#eigengap`` or ``#components`` to choose how k is picked (default: the
-            checkpoint's own choice, made on its validation data); see :func:`checkpoint_for`.
+            in ``#count``, ``#eigengap``, ``#components`` or ``#linkage`` to choose how k is
+            picked and ``#symmetry=none|ground`` (default: the checkpoint's own choices, made
+            when it was written); see :func:`checkpoint_for`.
         k_mode: overrides the spec's choice.
+        symmetry: overrides the spec's choice.
         **kwargs: passed to :class:`Detector` (``batch_size``, ``threads``).
 
     Raises:
-        GroupdetError: unknown k mode, missing or invalid checkpoint.
+        GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
-    path, name, mode = checkpoint_for(spec)
+    path, name, mode, sym = checkpoint_for(spec)
     ckpt = load_checkpoint(path)
-    chosen = k_mode if k_mode is not None else mode
-    return Detector.from_checkpoint(ckpt, k_mode=chosen, name=name, **kwargs)
+    return Detector.from_checkpoint(ckpt, k_mode=k_mode if k_mode is not None else mode,
+                                    symmetry=symmetry if symmetry is not None else sym, name=name, **kwargs)

@@ -14,8 +14,9 @@
                                             parameters, e.g. ``mylab.groups:Radius?r=1.2``
 ==========================================  =================================================
 
-``pretrained`` and checkpoint paths may end in ``#count``, ``#eigengap`` or ``#components`` (how the learned
-detector picks k, see :func:`groupdet.detector.load_detector`).
+``pretrained`` and checkpoint paths may end in ``#count``, ``#eigengap``, ``#components`` or ``#linkage`` (how the learned
+detector picks k) and in ``#symmetry=none`` or ``#symmetry=ground`` (whether metric windows are read as
+the mean over their turned and mirrored images); see :func:`groupdet.detector.load_detector`.
 
 A user's class must build an object with a ``name`` (a string) and a ``predict(window) ->
 GroupPrediction`` method (the :class:`~groupdet.grouper.Grouper` protocol; ``predict_many``
@@ -48,8 +49,8 @@ _USER_SPEC = re.compile(r"^(?P<module>[A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)*):(?P<c
 
 MODEL_FORMS = (
     f"baseline:NAME[?KEY=VALUE&...] with NAME one of {', '.join(BASELINES)}",
-    "pretrained[#count|#eigengap|#components|#linkage]",
-    "a checkpoint path[#count|#eigengap|#components|#linkage]",
+    "pretrained[#count|#eigengap|#components|#linkage][#symmetry=none|ground]",
+    "a checkpoint path[#count|#eigengap|#components|#linkage][#symmetry=none|ground]",
     "MODULE:CLASS[?KEY=VALUE&...], a class of your own (importable module path)",
 )
 

@@ -55,7 +55,12 @@ SCENES = ("zara01", "zara02", "students03")
 
 
 def _table(**rows):
-    return {name.replace("_", "+"): dict(zip(SCENES, vals)) for name, vals in rows.items()}
+    """``{row: {scene: F1}}``; the ``sim+real`` values are the learned detector's row too
+    (``sim+real +ground``: the same checkpoints read with the ground-plane symmetry)."""
+    t = {name.replace("_", "+"): dict(zip(SCENES, vals)) for name, vals in rows.items()}
+    if "sim+real" in t:
+        t["sim+real +ground"] = dict(t["sim+real"])
+    return t
 
 
 def test_checks_pass_on_a_table_that_meets_them(bench):
@@ -160,6 +165,7 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     for r in d["runs"]:
         assert set(r["scores"]) == {"with_groups", "all"}
         assert set(r["scores"]["with_groups"]) >= set(bench.METRICS)
+        assert set(r["scores_ground"]) == {"with_groups", "all"}  # the same checkpoint, symmetric reading
         assert r["chosen"]["epoch"] == 1 and r["chosen"]["k_mode"] in bench.K_MODES
         assert r["chosen"]["k_rule"] == "best mean F1@2/3 of the inner folds" and r["chosen"]["selection"] == "inner"
         inner = r["chosen"]["inner"]
@@ -185,6 +191,9 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
             assert scene not in fold["tuned_on"] and set(fold["scores"]) == {"with_groups", "all"}
     cell = d["summary"]["with_groups"]["sim+real"]["zara01"]["f1_23"]
     assert set(cell) == {"mean", "std", "min", "max", "n"} and cell["n"] == 1
+    ground = d["summary"]["with_groups"]["sim+real" + bench.GROUND_SUFFIX]["zara01"]["f1_23"]
+    assert ground["mean"] == d["runs"][0]["scores_ground"]["with_groups"]["f1_23"]
+    assert "| sim+real +ground |" in printed
     assert [c["passed"] in (True, False) for c in d["checks"]] == [True] * 3
     # The README block comes from the JSON: every row and the checks, between the markers only.
     spec = importlib.util.spec_from_file_location("render_table", ROOT / "benchmarks" / "results" / "render_table.py")
@@ -204,6 +213,13 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     again = json.loads(out.read_text())
     assert all(r["status"] == "skipped (done)" for r in again["runs"]) and again["baselines"] == []
     assert [r["scores"] for r in again["runs"]] == [r["scores"] for r in d["runs"]]
+    # A cell finished before the symmetric scoring existed gets it on the rerun, from its checkpoint.
+    done = Path(d["runs"][0]["run_dir"]) / "done.json"
+    record = json.loads(done.read_text())
+    del record["scores_ground"]
+    done.write_text(json.dumps(record))
+    assert bench.main(argv + ["--no-baselines"]) == 0
+    assert json.loads(done.read_text())["scores_ground"] == d["runs"][0]["scores_ground"]
     # A run folder made with other settings is refused, before any work.
     with pytest.raises(SystemExit) as exc:
         bench.main([f"biwi:{sim}@0.25" if a == f"biwi:{sim}@0.5" else a for a in argv])

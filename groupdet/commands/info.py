@@ -20,7 +20,7 @@ def run(args: argparse.Namespace) -> int:
     from ..checkpoint import load_checkpoint
     from ..detector import checkpoint_for
 
-    path, _, _ = checkpoint_for(args.model)
+    path = checkpoint_for(args.model).path
     ckpt = load_checkpoint(path)
     net = ckpt.build()
     params = net.num_parameters()
@@ -29,6 +29,7 @@ def run(args: argparse.Namespace) -> int:
         "path": str(ckpt.path),
         "parameters": params,
         "k_mode": ckpt.k_mode,
+        "symmetry": ckpt.symmetry,
         "groupdet_version": ckpt.groupdet_version,
         "config": ckpt.config.to_dict(),
         "provenance": ckpt.provenance,
@@ -39,6 +40,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"model       {args.model} ({ckpt.path})")
     print(f"parameters  {params:,}")
     print(f"k from      {ckpt.k_mode}")
+    print(f"symmetry    {ckpt.symmetry}" + ("  (metric windows: mean over turns by 90 degrees and mirrors)"
+                                            if ckpt.symmetry == "ground" else ""))
     print(f"written by  groupdet {ckpt.groupdet_version}")
     print("config:")
     for k, v in ckpt.config.to_dict().items():
