@@ -7,7 +7,8 @@ output (nothing typed by hand).
 ``--write`` replaces the text between the lines ``<!-- sim_to_real table: begin -->`` and
 ``<!-- sim_to_real table: end -->`` of the file (atomically; both markers must be there).
 The table: group match F1 at T = 2/3 on the windows with a labelled group, leave-one-scene-out,
-one line per row of the JSON (mean ± std over its seeds) and per baseline, then the
+one line per row of the JSON (mean ± std over its seeds), and its ``+ground`` line (the same
+checkpoints read with the ground-plane symmetry) where the JSON has one, and per baseline, then the
 published reference, then the JSON's three "Done when" checks as PASS / FAIL / SKIP lines.
 """
 
@@ -58,7 +59,9 @@ def short_command(command: str) -> str:
 def render(report: Mapping[str, Any]) -> str:
     """The markdown block (table, provenance line and checks) of one sim_to_real report."""
     bench = _bench()
-    rows = [r["name"] for r in report["rows"]] + [f"baseline:{b['baseline']}" for b in report["baselines"]]
+    scored = report["summary"]["with_groups"]
+    rows = [name for r in report["rows"] for name in (r["name"], r["name"] + bench.GROUND_SUFFIX) if name in scored]
+    rows += [f"baseline:{b['baseline']}" for b in report["baselines"]]
     seeds = report["protocol"]["seeds"]
     select = report["protocol"]["chosen_where"].get("selection", "sim-val")
     head = (f"Group match F1 at T = 2/3 on the windows with a labelled group, leave-one-scene-out, "
