@@ -47,6 +47,40 @@ def _one_thread_per_window() -> None:
         os.environ["OMP_NUM_THREADS"] = "1"  # read when torch is imported
 
 
+def trained_on(model: str, data) -> list[str]:
+    """The training and validation data specs of a checkpoint model that name the same data
+    as ``data`` (a parsed :class:`~groupdet.datasets.spec.DataSpec`), from the checkpoint's
+    provenance; ``[]`` for a baseline, a user's class or a checkpoint that does not say.
+
+    Two specs name the same data when they have the same kind and folder (relative folders
+    resolved from the current directory; the provenance keeps them as they were given)."""
+    from ..datasets.spec import parse_data_spec, parse_weighted_spec
+    from ..errors import GroupdetError
+
+    if model.startswith("baseline:"):
+        return []
+    try:
+        from ..checkpoint import load_checkpoint
+        from ..detector import checkpoint_for
+
+        path = checkpoint_for(model).path
+        if not path.is_file():
+            return []
+        prov = load_checkpoint(path).provenance
+    except (GroupdetError, ImportError):
+        return []
+    found = []
+    for key in ("data", "val"):
+        for text in prov.get(key) or []:
+            try:
+                other = parse_data_spec(parse_weighted_spec(str(text)).spec)
+            except GroupdetError:
+                continue
+            if other.kind == data.kind and other.path.resolve() == data.path.resolve() and text not in found:
+                found.append(str(text))
+    return found
+
+
 def run(args: argparse.Namespace) -> int:
     from ..datasets.spec import load_samples, parse_data_spec
     from ..evaluate import evaluate
@@ -73,10 +107,17 @@ def run(args: argparse.Namespace) -> int:
     _one_thread_per_window()
     report = evaluate(samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model)
     print(report.format_table())
+    seen = trained_on(args.model, spec)
+    if seen:
+        print(f"in-sample: {args.model} was trained or validated on {', '.join(seen)} (its checkpoint's provenance); "
+              "figures on scenes a model never saw: docs/detector.md, benchmarks/sim_to_real.py")
     if args.toolkit_dir:
         gt_path, det_path = report.toolkit.write(args.toolkit_dir)  # the files the printed AP was computed on
         print(f"wrote {gt_path} and {det_path}", file=sys.stderr)
     if json_path is not None:
-        atomic_write_text(json_path, json.dumps(report.as_dict(), indent=2, allow_nan=False) + "\n")
+        record = report.as_dict()
+        if seen:
+            record["in_sample"] = seen
+        atomic_write_text(json_path, json.dumps(record, indent=2, allow_nan=False) + "\n")
         print(f"wrote {json_path}", file=sys.stderr)
     return 0

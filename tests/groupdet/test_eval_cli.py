@@ -293,3 +293,32 @@ def test_eval_jrdb_root_with_seam_group(tmp_path, boxes):
     assert doc["jrdb"]["G1"] == 1.0 and doc["jrdb"]["G2"] == 1.0 and doc["jrdb"]["mAP"] == 1.0
     assert len((tk / "gt_group.txt").read_text().splitlines()) == 15
     assert len((tk / "det_group.txt").read_text().splitlines()) == 15
+
+
+def test_in_sample_scores_are_labelled(tmp_path, capsys, monkeypatch):
+    """A checkpoint whose provenance lists the evaluated data says so (stdout and JSON); a
+    baseline, or a checkpoint trained elsewhere, says nothing."""
+    import torch
+
+    from groupdet.checkpoint import save_checkpoint
+    from groupdet.commands.eval import trained_on
+    from groupdet.datasets.spec import parse_data_spec
+    from groupdet.nn import DetectorConfig, GroupDetectorNet
+
+    torch.manual_seed(0)
+    net = GroupDetectorNet(DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8))
+    seen = save_checkpoint(tmp_path / "seen.pt", net, provenance={"data": ["ucy:zara01@0.5", "biwi:sim/a"], "val": ["ucy:zara02"]})
+    other = save_checkpoint(tmp_path / "other.pt", net, provenance={"data": ["ucy:students03"]})
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sim" / "a").mkdir(parents=True)
+    assert trained_on(str(seen), parse_data_spec("ucy:zara01")) == ["ucy:zara01@0.5"]
+    assert trained_on(str(seen), parse_data_spec("ucy:zara02")) == ["ucy:zara02"]
+    assert trained_on(str(seen), parse_data_spec(f"biwi:{tmp_path}/sim/a")) == ["biwi:sim/a"]  # same folder
+    assert trained_on(str(other), parse_data_spec("ucy:zara01")) == []
+    assert trained_on("baseline:giou", parse_data_spec("ucy:zara01")) == []
+    out = tmp_path / "out.json"
+    assert main(["eval", "--data", "ucy:zara01", "--model", str(seen), "--json", str(out), "--no-progress"]) == 0
+    assert "in-sample: " in capsys.readouterr().out
+    assert json.loads(out.read_text())["in_sample"] == ["ucy:zara01@0.5"]
+    assert main(["eval", "--data", "ucy:zara01", "--model", str(other), "--json", str(out), "--no-progress"]) == 0
+    assert "in-sample" not in capsys.readouterr().out and "in_sample" not in json.loads(out.read_text())
