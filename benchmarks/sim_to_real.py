@@ -176,6 +176,9 @@ ROWS: tuple[Row, ...] = (
     Row("pairs", "sim+real", {"pair_features": True}, "option: the baselines' pair statistics next to D"),
     Row("motion+pairs", "sim+real", {"node_input": "motion", "pair_features": True}, "options: motion input and pair statistics"),
     Row("per-window", "sim+real", {"loss.per_window": True}, "option: BCE averaged per window, then over windows"),
+    Row("prior", "sim+real", {"affinity_prior": 0.05}, "option: affinity output bias initialised at the prior 0.05"),
+    Row("real prior", "real", {"affinity_prior": 0.05}, "the two training scenes only, affinity prior 0.05"),
+    Row("sim prior", "sim", {"affinity_prior": 0.05}, "simulated crowds only, affinity prior 0.05"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -286,7 +289,20 @@ def make_recipe(overrides: Sequence[Mapping[str, Any]], val: bool) -> Recipe:
     return Recipe(model, cfg, data)
 
 
+#: Recipe fields added after runs were made, at the value that behaves as before: a recipe
+#: with such a field at this value has the fingerprint it had before the field existed.
+LATER_DEFAULTS: dict[str, dict[str, Any]] = {"train": {"affinity_prior": 0.0}}
+
+
 def _fingerprint(settings: Mapping[str, Any]) -> str:
+    settings = dict(settings)
+    recipe = settings.get("recipe")
+    if isinstance(recipe, Mapping):
+        recipe = dict(recipe)
+        for part, later in LATER_DEFAULTS.items():
+            if isinstance(recipe.get(part), Mapping):
+                recipe[part] = {k: v for k, v in recipe[part].items() if k not in later or later[k] != v}
+        settings["recipe"] = recipe
     return hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 

@@ -22,6 +22,7 @@ losses, validation scores, learning rate, seconds). All written atomically.
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from dataclasses import asdict, dataclass, field
@@ -64,6 +65,13 @@ class TrainConfig(Validated):
         lr_patience: epochs without improvement before the rate drops.
         grad_clip: gradient norm clip (0 = off).
         weight_decay: L2 penalty of Adam on every parameter (0 = off, the paper's).
+        affinity_prior: the affinity every pair starts at: the affinity MLP's output bias
+            is initialised to ``log(p / (1 - p))`` (the prior initialisation of Lin et al.
+            2017, "Focal loss for dense object detection"); 0 = off (PyTorch's default
+            initialisation, the paper's). Same-group pairs are a few percent of all pairs, so
+            at the default initialisation the first updates' quickest way down the BCE is to
+            push every logit down, which switches off the hidden units that would have
+            carried "these two are close" for good.
         seed: seeds initialisation, sampling, augmentation.
         threads: torch threads during training.
         loss: loss weights.
@@ -80,6 +88,7 @@ class TrainConfig(Validated):
     lr_patience: int = 5
     grad_clip: float = 5.0
     weight_decay: float = 0.0
+    affinity_prior: float = 0.0
     seed: int = 0
     threads: int = 1
     loss: LossConfig = field(default_factory=LossConfig)
@@ -92,6 +101,7 @@ class TrainConfig(Validated):
         "batch_size": [Interval(int, 1, None)],
         "lr_factor": [Interval(float, 0, 1, closed="neither")],
         "lr_patience": [Interval(int, 1, None)],
+        "affinity_prior": [Interval(float, 0, 1, closed="left")],
         "grad_clip": [Interval(float, 0, None)],
         "weight_decay": [Interval(float, 0, None)],
         "seed": [Interval(int, 0, None)],
@@ -142,11 +152,17 @@ class TrainResult:
     history: list[dict[str, Any]]
 
 
-def build_net(config: DetectorConfig, seed: int) -> GroupDetectorNet:
-    """A freshly initialised network; the initial weights depend only on ``seed``."""
+def build_net(config: DetectorConfig, seed: int, affinity_prior: float = 0.0) -> GroupDetectorNet:
+    """A freshly initialised network; the initial weights depend only on ``seed``. With
+    ``affinity_prior`` p > 0 the affinity MLP's output bias starts at ``log(p / (1 - p))``
+    (:attr:`TrainConfig.affinity_prior`); the other weights are the same as without it."""
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
-        return GroupDetectorNet(config)
+        net = GroupDetectorNet(config)
+    if affinity_prior > 0:
+        with torch.no_grad():
+            net.affinity_mlp[-1].bias.fill_(math.log(affinity_prior / (1.0 - affinity_prior)))
+    return net
 
 
 def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequence[float] = ()) -> dict[str, dict[str, Any]]:
@@ -241,7 +257,7 @@ def train(
         )
     last_path, best_path = out / "last.pt", out / "best.pt"
     rng = np.random.default_rng(config.seed)
-    net = build_net(model_config, config.seed)
+    net = build_net(model_config, config.seed, config.affinity_prior)
     opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8, weight_decay=config.weight_decay)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="max", factor=config.lr_factor, patience=config.lr_patience)
     history: list[dict[str, Any]] = []

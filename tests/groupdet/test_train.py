@@ -156,3 +156,19 @@ def test_info_command_prints_config_and_parameters(tmp_path, capsys):
     assert f"{GroupDetectorNet(TINY).num_parameters():,}" in out and "layers" in out
     assert main(["info", "--model", str(tmp_path / "nope.pt")]) == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_affinity_prior_sets_only_the_output_bias(tmp_path, data):
+    """``affinity_prior`` p: the affinity MLP's output bias starts at log(p / (1 - p)); every
+    other initial weight is the default one; the training run records it."""
+    plain, prior = build_net(TINY, 3), build_net(TINY, 3, affinity_prior=0.05)
+    a, b = plain.state_dict(), prior.state_dict()
+    changed = [k for k in a if not torch.equal(a[k], b[k])]
+    assert changed == ["affinity_mlp.2.bias"]
+    assert b["affinity_mlp.2.bias"].item() == pytest.approx(np.log(0.05 / 0.95))
+    tr, va = data
+    cfg = TrainConfig(**{**FAST.__dict__, "epochs": 1, "affinity_prior": 0.05})
+    r = train(TINY, [TrainingSet("syn", tr)], va, cfg, tmp_path / "p", progress=False)
+    assert load_checkpoint(r.best_path).provenance["train_config"]["affinity_prior"] == 0.05
+    with pytest.raises(Exception, match="affinity_prior"):
+        TrainConfig(affinity_prior=1.0)
