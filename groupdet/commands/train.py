@@ -55,6 +55,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--per-window-bce", action="store_true",
                         help="average the BCE per window, then over windows (every window weighs the same)")
     parser.add_argument("--weight-decay", type=float, default=0.0, help="Adam L2 penalty")
+    parser.add_argument("--affinity-prior", type=float, default=0.0, metavar="P",
+                        help="start every pair's affinity at P (the output bias at log(P / (1 - P)); 0 = off, "
+                             "the default initialisation): keeps the first updates from switching off the "
+                             "affinity MLP's units on a few-percent positive rate")
     parser.add_argument("--k-mode", choices=K_MODES, default=None,
                         help="fix how k is chosen (scores validation and is stored); default: best on validation")
     parser.add_argument("--no-augment", action="store_true", help="switch all augmentations off")
@@ -83,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         loss=LossConfig(bce=args.w_bce, eig=args.w_eig, count=args.w_count, pos_weight=args.pos_weight,
                         per_window=args.per_window_bce),
         weight_decay=args.weight_decay,
+        affinity_prior=args.affinity_prior,
         k_mode=args.k_mode,
         augment=AugmentConfig.disabled(crop=args.crop) if args.no_augment else AugmentConfig(crop=args.crop),
     )
