@@ -32,7 +32,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
     "groupdet": [
         ("base", ["errors", "params", "fileio"]),
         ("tracks", ["tracks", ""]),
-        ("geometry and scores", ["distance", "clustering", "metrics", "metrics.grouping", "metrics.jrdb"]),
+        ("geometry and scores", ["distance", "symmetry", "clustering", "metrics", "metrics.grouping", "metrics.jrdb"]),
         ("datasets", ["datasets", "datasets.biwi", "datasets.jrdb", "datasets.toolkit", "datasets.windows", "datasets.spec",
                       "nn.synthetic"]),
         ("groupers", ["grouper", "baselines"]),
