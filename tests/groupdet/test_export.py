@@ -36,5 +36,10 @@ def test_export_command(tmp_path, capsys):
     ckpt = save_checkpoint(tmp_path / "m.pt", GroupDetectorNet(TINY))
     assert main(["export", "--model", str(ckpt), "--onnx", str(tmp_path / "out.onnx")]) == 0
     assert (tmp_path / "out.onnx").is_file()
+    assert "symmetry" not in capsys.readouterr().out
+    # a checkpoint read with the ground-plane symmetry says that the graph is one pass
+    sym = save_checkpoint(tmp_path / "s.pt", GroupDetectorNet(TINY), symmetry="ground")
+    assert main(["export", "--model", str(sym), "--onnx", str(tmp_path / "s.onnx")]) == 0
+    assert "symmetry 'ground'" in capsys.readouterr().out
     assert main(["export", "--model", str(tmp_path / "missing.pt"), "--onnx", str(tmp_path / "x.onnx")]) == 2
     assert not (tmp_path / "x.onnx").exists()
