@@ -521,8 +521,6 @@ def run_inner(job: dict[str, Any]) -> dict[str, Any]:
 def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     """Train (or resume, or skip) one row x scene x seed and score it on the held-out scene."""
     from groupdet.checkpoint import load_checkpoint
-    from groupdet.evaluate import evaluate
-    from groupdet.registry import load_grouper
     from groupdet.train import TrainingSet, train
 
     t_start = time.perf_counter()
@@ -581,8 +579,7 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     if inner is not None:
         by_k = {m: c[epoch - 1] for m, c in inner["curve"].items()}
     t0 = time.perf_counter()
-    samples = _samples(f"ucy:{cell['scene']}", None, data.max_eval_windows)
-    report = evaluate(samples, load_grouper(str(result.best_path)), progress=False, data=f"ucy:{cell['scene']}")
+    report = _held_out_report(str(result.best_path), cell)
     eval_s = time.perf_counter() - t0
     record = {
         "row": cell["row"],
@@ -620,16 +617,21 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     return record
 
 
+def _held_out_report(model: str, cell: Mapping[str, Any]):
+    """``groupdet.evaluate.evaluate`` of model spec ``model`` on the cell's held-out scene."""
+    from groupdet.evaluate import evaluate
+    from groupdet.registry import load_grouper
+
+    spec = f"ucy:{cell['scene']}"
+    samples = _samples(spec, None, cell["recipe"].data.max_eval_windows)
+    return evaluate(samples, load_grouper(model), progress=False, data=spec)
+
+
 def _ground_scores(best: Path, cell: Mapping[str, Any]) -> dict[str, Any]:
     """The held-out scores of the same checkpoint read with ``symmetry="ground"`` (each
     window as the mean over its eight images under turns by 90 degrees and mirrors; an
     inference setting: same weights, epoch and k rule)."""
-    from groupdet.evaluate import evaluate
-    from groupdet.registry import load_grouper
-
-    scene = cell["scene"]
-    samples = _samples(f"ucy:{scene}", None, cell["recipe"].data.max_eval_windows)
-    return _scores(evaluate(samples, load_grouper(f"{best}#symmetry=ground"), progress=False, data=f"ucy:{scene}"))
+    return _scores(_held_out_report(f"{best}#symmetry=ground", cell))
 
 
 # ----------------------------------------------------------------------------- baselines
@@ -732,6 +734,12 @@ def summarize(runs: Sequence[Mapping[str, Any]], baselines: Sequence[Mapping[str
         for ws in WINDOW_SETS:
             out[ws].setdefault(row, {})[scene] = {m: spread([s[ws][m] for s in scores]) for m in METRICS}
     return out
+
+
+def learned_rows(names: Sequence[str], summary: Mapping[str, Any]) -> list[str]:
+    """The table's learned rows: each row of ``names`` followed by its ``+ground`` reading,
+    those the summary scores."""
+    return [n for name in names for n in (name, name + GROUND_SUFFIX) if n in summary["with_groups"]]
 
 
 def mean_table(summary: Mapping[str, Any], window_set: str = "with_groups", metric: str = "f1_23") -> dict[str, dict[str, float]]:
@@ -1046,8 +1054,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     baselines.sort(key=lambda b: list(BASELINES).index(b["baseline"]))
     summary = summarize(runs, baselines)
     base_rows = [f"baseline:{b['baseline']}" for b in baselines]
-    table_rows = [name for r in p["rows"] for name in (r.name, r.name + GROUND_SUFFIX)
-                  if name in summary["with_groups"]] + base_rows
+    table_rows = learned_rows([r.name for r in p["rows"]], summary) + base_rows
     checks = done_checks(mean_table(summary), base_rows + list(REFERENCE))
     report = {
         "benchmark": "sim_to_real",

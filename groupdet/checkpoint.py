@@ -33,7 +33,7 @@ from .fileio import atomic_path
 from .nn.config import DetectorConfig
 from .nn.model import GroupDetectorNet
 from .params import Options, check_value, from_mapping
-from .symmetry import SYMMETRIES
+from .symmetry import SYMMETRY
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "K_MODES", "K_MODE", "Checkpoint", "save_checkpoint", "load_checkpoint"]
 
@@ -95,7 +95,7 @@ def save_checkpoint(
 ) -> Path:
     """Write ``net`` (its config and weights) to ``path`` atomically; returns the path."""
     check_value(k_mode, [K_MODE], "k_mode")
-    check_value(symmetry, [Options(*SYMMETRIES)], "symmetry")
+    check_value(symmetry, [SYMMETRY], "symmetry")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {
@@ -149,7 +149,7 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     try:
         config = from_mapping(DetectorConfig, payload["config"], where="config")
         check_value(k_mode, [K_MODE], "inference.k")
-        check_value(symmetry, [Options(*SYMMETRIES)], "inference.symmetry")
+        check_value(symmetry, [SYMMETRY], "inference.symmetry")
     except ConfigError as exc:
         raise GroupdetError(f"checkpoint {path}: {exc}") from None
     ckpt = Checkpoint(

@@ -45,8 +45,8 @@ from .errors import ConfigError, GroupdetError
 from .nn.features import collate, window_features
 from .nn.model import GroupDetectorNet
 from .grouper import GroupPrediction, person_confidence
-from .params import Interval, Options, check_params, check_value
-from .symmetry import SYMMETRIES, combine, ground_views
+from .params import Interval, check_params, check_value
+from .symmetry import SYMMETRY, combine, ground_views
 from .tracks import TrackWindow
 
 __all__ = ["Detector", "ModelSpec", "load_detector", "checkpoint_for", "pretrained_path", "person_confidence", "choose_k", "count_components"]
@@ -129,7 +129,7 @@ class Detector:
         "k_mode": [K_MODE],
         "batch_size": [Interval(int, 1, None)],
         "threads": [None, Interval(int, 1, None)],
-        "symmetry": [Options(*SYMMETRIES)],
+        "symmetry": [SYMMETRY],
     }
 
     def __init__(
@@ -294,7 +294,7 @@ def checkpoint_for(spec: str) -> ModelSpec:
         key, eq, value = opt.partition("=")
         try:
             if eq and key == "symmetry":
-                check_value(value, [Options(*SYMMETRIES)], "symmetry")
+                check_value(value, [SYMMETRY], "symmetry")
                 if symmetry is not None:
                     raise ConfigError("symmetry", "given twice")
                 symmetry = value

@@ -23,13 +23,16 @@ from typing import Sequence
 
 import numpy as np
 
+from .params import Options
 from .tracks import TrackWindow
 
-__all__ = ["SYMMETRIES", "GROUND_ORDER", "ground_views", "transform_boxes", "combine"]
+__all__ = ["SYMMETRIES", "SYMMETRY", "GROUND_ORDER", "ground_views", "transform_boxes", "combine"]
 
 #: ``Detector.symmetry`` values: ``"none"`` (one view) or ``"ground"`` (the eight exact
 #: symmetries of a metric window; one view for pixel windows).
 SYMMETRIES = ("none", "ground")
+#: The constraint of a symmetry value.
+SYMMETRY = Options(*SYMMETRIES)
 #: Number of views of a metric window under ``"ground"``.
 GROUND_ORDER = 8
 

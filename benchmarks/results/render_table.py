@@ -59,8 +59,7 @@ def short_command(command: str) -> str:
 def render(report: Mapping[str, Any]) -> str:
     """The markdown block (table, provenance line and checks) of one sim_to_real report."""
     bench = _bench()
-    scored = report["summary"]["with_groups"]
-    rows = [name for r in report["rows"] for name in (r["name"], r["name"] + bench.GROUND_SUFFIX) if name in scored]
+    rows = bench.learned_rows([r["name"] for r in report["rows"]], report["summary"])
     rows += [f"baseline:{b['baseline']}" for b in report["baselines"]]
     seeds = report["protocol"]["seeds"]
     select = report["protocol"]["chosen_where"].get("selection", "sim-val")
