@@ -2,7 +2,7 @@
 detector the best group detector on real scenes? (issue 9, item 5 and "Done when")
 
     python benchmarks/sim_to_real.py --json OUT [--workers N] [--seeds 0,1,2] [--rows NAME,...]
-        [--sim SPEC[@WEIGHT] ...] [--val SPEC ...] [--select inner|sim-val] [--runs DIR] [--quick]
+        [--sim SPEC[@WEIGHT] ...] [--sim-dr SPEC[@WEIGHT] ...] [--val SPEC ...] [--select inner|sim-val] [--runs DIR] [--quick]
 
 Protocol. The three bundled UCY scenes (``ucy:zara01``, ``ucy:zara02``, ``ucy:students03``),
 world mode (meters), ground-truth boxes, the evaluation protocol of ``docs/metrics.md``
@@ -12,7 +12,8 @@ and scored on the held-out scene with ``groupdet.evaluate.evaluate``: group matc
 T = 2/3 and T = 1, G-MITRE F1, pairwise F1 and ARI, on the windows with a labelled group
 (the headline) and on all windows. "real" training data = the two UCY scenes other than the
 held-out one; "sim" = the ``--sim`` specs (simulated sequences, ``SPEC@WEIGHT`` draws
-``WEIGHT x`` that set's windows per epoch).
+``WEIGHT x`` that set's windows per epoch); "dr" = the ``--sim-dr`` specs (domain-randomised
+simulated sequences, ``simcrowd generate --randomize``).
 
 What is chosen where (nothing is chosen on the held-out scene, nor on windows cut from the
 scenes a model trains on, which overlap its training windows by 10 of 15 steps):
@@ -47,15 +48,20 @@ scenes a model trains on, which overlap its training windows by 10 of 15 steps):
 * **Reference threshold baseline**: the published leave-one-scene-out figures of
   ``docs/metrics.md`` (tuned there over five ETH/UCY scenes), quoted, not recomputed; the
   recomputed counterpart is ``baseline:threshold``.
-* **The "Done when" checks** use fixed rows: ``sim+real`` is the learned detector (the
-  default recipe, fixed before the runs, not the best row afterwards), ``real`` and ``sim``.
+* **The "Done when" checks** use fixed rows, per recipe family (:data:`CHECK_FAMILIES`,
+  each fixed before its runs, not the best row afterwards): the family's sim + real row read
+  with the ground-plane symmetry is its learned detector, and its sim + real, real-only and
+  sim-only rows are compared. The default recipe (``sim+real``, ``real``, ``sim``) is always
+  checked; another family when the run has all of its rows.
 
 Runs: ``RUNS/ROW/SCENE/seedS/`` holds ``best.pt``, ``last.pt``, ``history.json``,
 ``run.json`` (the run's settings, written first) and ``done.json`` (the marker, with the
 scores). A run with ``best.pt`` and ``done.json`` is skipped on rerun; one with only
 ``last.pt`` resumes; a run folder made with other settings is an error (delete it or use
-another ``--runs``). ``--workers N`` runs N cells in parallel processes, each with one
-torch / BLAS thread.
+another ``--runs``). A row without real data (``sim``, ``dr``) trains one run per seed with
+``--select sim-val``: its cells of the other held-out scenes score that run's checkpoint
+(their ``done.json`` names it, ``"trained_in"``). ``--workers N`` runs N cells in parallel
+processes, each with one torch / BLAS thread.
 
 Output: ``--json OUT`` (every run's scores, choices, settings and timings; per row and
 scene the mean, std (ddof 1), min and max over seeds; the baselines' chosen parameters;
@@ -64,8 +70,7 @@ with a labelled group first, then all windows) and the three checks as PASS / FA
 ``--quick``: plumbing only (1 seed, 1 epoch, a tiny model, a few windows, 2 values per grid
 axis); its numbers mean nothing.
 
-Adding a row is one line in :data:`ROWS`: a name, the data (``sim``, ``real``,
-``sim+real``), overrides of :data:`BASE` (any field of ``DetectorConfig``, ``TrainConfig``,
+Adding a row is one line in :data:`ROWS`: a name, the data (one of :data:`DATA_KINDS`), overrides of :data:`BASE` (any field of ``DetectorConfig``, ``TrainConfig``,
 ``LossConfig``, ``AugmentConfig`` or :class:`DataSettings`, bare when the name is unique,
 else ``model.X`` / ``train.X`` / ``loss.X`` / ``augment.X`` / ``data.X``; CLI spellings
 such as ``pos-weight`` or ``w-bce`` work too) and a description.
@@ -110,7 +115,10 @@ from groupdet.nn.config import ABLATIONS, DetectorConfig  # noqa: E402
 from groupdet.params import Interval, Validated  # noqa: E402
 
 SCENES = ("zara01", "zara02", "students03")
-DATA_KINDS = ("sim", "real", "sim+real")
+#: What a row trains on: "real" = the two training scenes, "sim" = the ``--sim`` specs, "dr" =
+#: the ``--sim-dr`` specs (domain-randomised simulated crowds, ``simcrowd generate
+#: --randomize``), alone or with the real scenes.
+DATA_KINDS = ("sim", "real", "sim+real", "dr", "dr+real")
 
 
 @dataclass(frozen=True)
@@ -165,6 +173,8 @@ _ABLATION_TEXT = {
     "no_residual": "H_N = H' instead of H + H'",
 }
 
+_PRIOR_PER_WINDOW = {"affinity_prior": 0.05, "loss.per_window": True}
+
 ROWS: tuple[Row, ...] = (
     Row("sim+real", "sim+real", {}, "the default recipe: simulated crowds + the two training scenes"),
     Row("real", "real", {}, "the two training scenes only"),
@@ -179,6 +189,15 @@ ROWS: tuple[Row, ...] = (
     Row("prior", "sim+real", {"affinity_prior": 0.05}, "option: affinity output bias initialised at the prior 0.05"),
     Row("real prior", "real", {"affinity_prior": 0.05}, "the two training scenes only, affinity prior 0.05"),
     Row("sim prior", "sim", {"affinity_prior": 0.05}, "simulated crowds only, affinity prior 0.05"),
+    # The two options that made training reliable and balanced (log E6, E8), together; with
+    # the fixed simulated sequences, with domain-randomised ones (--sim-dr), and without.
+    Row("prior per-window", "sim+real", _PRIOR_PER_WINDOW, "options: affinity prior 0.05 and per-window BCE"),
+    Row("real prior per-window", "real", _PRIOR_PER_WINDOW, "the two training scenes only, affinity prior 0.05, per-window BCE"),
+    Row("sim prior per-window", "sim", _PRIOR_PER_WINDOW, "simulated crowds only, affinity prior 0.05, per-window BCE"),
+    Row("dr+real prior per-window", "dr+real", _PRIOR_PER_WINDOW,
+        "domain-randomised simulated crowds (--sim-dr) + the two training scenes, affinity prior 0.05, per-window BCE"),
+    Row("dr prior per-window", "dr", _PRIOR_PER_WINDOW,
+        "domain-randomised simulated crowds only (--sim-dr), affinity prior 0.05, per-window BCE"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -189,6 +208,21 @@ GROUND_SUFFIX = " +ground"
 
 #: Which rows the "Done when" checks read (fixed before the runs).
 CHECK_ROWS = {"detector": "sim+real" + GROUND_SUFFIX, "sim+real": "sim+real", "real": "real", "sim": "sim"}
+
+
+def _family(name: str, sim: str = "sim", real: str = "real") -> dict[str, str]:
+    return {"detector": name + GROUND_SUFFIX, "sim+real": name, "real": real, "sim": sim}
+
+
+#: The checks of each recipe family (fixed before its runs): the same three checks on the
+#: family's own sim + real, real-only and sim-only rows. A family is checked when a run
+#: has all of its rows; the default recipe's comes first.
+CHECK_FAMILIES: dict[str, dict[str, str]] = {
+    "default recipe": CHECK_ROWS,
+    "prior": _family("prior", "sim prior", "real prior"),
+    "prior per-window": _family("prior per-window", "sim prior per-window", "real prior per-window"),
+    "prior per-window, randomised sim": _family("dr+real prior per-window", "dr prior per-window", "real prior per-window"),
+}
 SIM_RATIO = 0.95
 
 #: Published reference threshold baselines (docs/metrics.md): F1@2/3, leave-one-scene-out
@@ -405,6 +439,24 @@ def inner_runs(cells: Sequence[Mapping[str, Any]], runs: Path) -> list[dict[str,
     return list(out.values())
 
 
+def share_simulated_runs(cells: Sequence[dict[str, Any]]) -> None:
+    """Mark the cells that can reuse another cell's training run, in place.
+
+    A row without real training data trains on the same data for every held-out scene; with
+    ``--select sim-val`` (or no selection) nothing it chooses depends on that scene either, so
+    its cells of one seed are one run. The first such cell (in scene order) trains it; each
+    other one gets ``"trained_in"``, the first one's folder, and only scores its checkpoint on
+    its own scene (:func:`run_cell`). With ``--select inner`` the epoch and rule depend on the
+    held-out scene (the inner folds are the other two), so nothing is shared."""
+    owners: dict[tuple[str, int], str] = {}
+    for c in cells:
+        if "real" in c["recipe_data"].split("+") or c["select"] == "inner":
+            continue
+        owner = owners.setdefault((c["row"], c["seed"]), c["run_dir"])
+        if owner != c["run_dir"]:
+            c["trained_in"] = owner
+
+
 def inner_history(run_dir: str | Path) -> list[dict[str, Any]]:
     return json.loads((Path(run_dir) / "history.json").read_text())
 
@@ -537,6 +589,8 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
         return record
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "run.json", json.dumps(cell["settings"], indent=1, sort_keys=True))
+    if cell.get("trained_in"):
+        return _score_shared_run(cell, t_start)
     sets = [
         TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), weight)
         for spec, weight in cell["train_sets"]
@@ -614,6 +668,32 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
         "status": "resumed" if resume else "trained",
     }
     atomic_write_text(done, json.dumps(record, indent=1))
+    return record
+
+
+def _score_shared_run(cell: Mapping[str, Any], t_start: float) -> dict[str, Any]:
+    """A cell whose training run is another cell's (:func:`share_simulated_runs`): that
+    run's checkpoint, epoch and k rule, scored on this cell's held-out scene."""
+    owner = Path(cell["trained_in"])
+    done, best = owner / "done.json", owner / "best.pt"
+    if not (done.is_file() and best.is_file()):
+        raise RuntimeError(f"{cell['run_dir']}: its training run {owner} has not finished")
+    trained = json.loads(done.read_text())
+    t0 = time.perf_counter()
+    report = _held_out_report(str(best), cell)
+    eval_s = time.perf_counter() - t0
+    record = {
+        "row": cell["row"], "scene": cell["scene"], "seed": cell["seed"], "run_dir": cell["run_dir"],
+        "trained_in": str(owner), "fingerprint": cell["fingerprint"],
+        "train_sets": trained["train_sets"], "val": trained["val"], "chosen": trained["chosen"],
+        "scores": _scores(report),
+        "scores_ground": _ground_scores(best, cell),
+        "jrdb_map": report.as_dict()["jrdb"]["mAP"],
+        "timings": {"train_s": 0.0, "eval_s": eval_s, "epoch_s_median": trained["timings"]["epoch_s_median"],
+                    "cell_s": time.perf_counter() - t_start},
+        "status": "shared",
+    }
+    atomic_write_text(Path(cell["run_dir"]) / "done.json", json.dumps(record, indent=1))
     return record
 
 
@@ -814,6 +894,20 @@ def done_checks(
     return out
 
 
+def family_checks(table: Mapping[str, Mapping[str, float]], baselines: Sequence[str],
+                  row_names: Sequence[str]) -> list[dict[str, Any]]:
+    """:func:`done_checks` of every family of :data:`CHECK_FAMILIES` whose rows were all run
+    (``row_names``; the default recipe's always, SKIP where its rows are missing), each
+    check with its ``"family"``."""
+    out = []
+    for family, rows in CHECK_FAMILIES.items():
+        needed = {rows["sim+real"], rows["real"], rows["sim"]}
+        if family != "default recipe" and not needed <= set(row_names):
+            continue
+        out += [{"family": family, **c} for c in done_checks(table, baselines, rows=rows)]
+    return out
+
+
 def _fmt(v: float | None) -> str:
     return "-" if v is None else f"{v:.3f}".lstrip("0") if v >= 0 else f"{v:.3f}"
 
@@ -881,6 +975,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--seeds", default="0,1,2", help="training seeds, comma-separated (default 0,1,2)")
     ap.add_argument("--rows", default=None, metavar="NAME,...", help="rows to run (default all: " + ",".join(r.name for r in ROWS) + ")")
     ap.add_argument("--sim", action="append", default=[], metavar="SPEC[@WEIGHT]", help="simulated training data (repeatable)")
+    ap.add_argument("--sim-dr", action="append", default=[], metavar="SPEC[@WEIGHT]",
+                    help="domain-randomised simulated training data of the dr rows (repeatable; simcrowd generate --randomize)")
     ap.add_argument("--val", action="append", default=[], metavar="SPEC",
                     help="held-out simulated validation data (repeatable): epoch and k rule chosen there; default none: "
                     f"last epoch, k rule fixed a priori ({A_PRIORI_K_MODE})")
@@ -937,12 +1033,14 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             _fail(f"--scenes: unknown scene {n!r}; {did_you_mean(n, SCENES, 'scenes:')}")
     try:
         sim = [check_spec(t, "--sim", weighted=True) for t in args.sim]
+        sim_dr = [check_spec(t, "--sim-dr", weighted=True) for t in args.sim_dr]
         val = [check_spec(t, "--val", weighted=False)[0] for t in args.val]
     except (ValueError, GroupdetError) as exc:
         _fail(str(exc))
-    needs_sim = [r.name for r in rows if "sim" in r.data.split("+")]
-    if needs_sim and not sim:
-        _fail(f"rows {', '.join(needs_sim)} train on simulated data: give --sim SPEC (or --rows without them)")
+    for kind, option, given in (("sim", "--sim", sim), ("dr", "--sim-dr", sim_dr)):
+        needs = [r.name for r in rows if kind in r.data.split("+")]
+        if needs and not given:
+            _fail(f"rows {', '.join(needs)} train on {option} data: give {option} SPEC (or --rows without them)")
     runs = Path(args.runs if args.runs is not None else ("runs/sim_to_real_quick" if args.quick else "runs/sim_to_real"))
     if runs.exists() and not runs.is_dir():
         _fail(f"--runs {runs}: not a folder")
@@ -964,6 +1062,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             train_sets += [(f"ucy:{s}", 1.0) for s in SCENES if s != scene]
         if "sim" in r.data.split("+"):
             train_sets += list(sim)
+        if "dr" in r.data.split("+"):
+            train_sets += list(sim_dr)
         settings = {"row": r.name, "held_out": scene, "seed": seed, "recipe": recipe.as_dict(),
                     "train_sets": train_sets, "val": val, "quick": args.quick, "select": args.select}
         fp = _fingerprint(settings)
@@ -978,10 +1078,11 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
                 old_fp = old.get("fingerprint", _fingerprint(old) if marker == "run.json" else None)
                 if old_fp != fp:
                     _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
-        cells.append({"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
+        cells.append({"row": r.name, "recipe_data": r.data, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
                       "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp,
                       "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
                       "select": args.select})
+    share_simulated_runs(cells)
     inner = inner_runs(cells, runs)
     for job in inner:
         f = Path(job["run_dir"]) / "run.json"
@@ -1001,7 +1102,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
     base_tasks = [] if args.no_baselines else [
         {"baseline": b, "quick": args.quick, "max_eval_windows": limit, "scenes": scenes} for b in BASELINES
     ]
-    return {"out": out, "select": args.select, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim, "val": val, "runs": runs,
+    return {"out": out, "select": args.select, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim,
+            "sim_dr": sim_dr, "val": val, "runs": runs,
             "cells": cells, "inner": inner, "base_tasks": base_tasks}
 
 
@@ -1009,7 +1111,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
 def _print_checks(checks: Sequence[Mapping[str, Any]]) -> None:
     for c in checks:
         word = {True: "PASS", False: "FAIL", None: "SKIP"}[c["passed"]]
-        print(f"{word}  {c['name']}: {c['detail']}")
+        family = f"[{c['family']}] " if c.get("family") else ""
+        print(f"{word}  {family}{c['name']}: {c['detail']}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -1033,21 +1136,38 @@ def main(argv: Sequence[str] | None = None) -> int:
         bar.update(1)
 
     # Two phases: the inner runs first (the cells read their histories), then the cells
-    # and the baselines.
+    # and the baselines. A cell that scores another cell's run waits for that one.
+    waiting: dict[str, list[dict]] = {}
+    for c in cells:
+        if c.get("trained_in"):
+            waiting.setdefault(c["trained_in"], []).append(c)
     phases = [[("inner", run_inner, j) for j in p["inner"]],
-              [("run", run_cell, c) for c in cells] + [("baseline", run_baseline, t) for t in p["base_tasks"]]]
+              [("run", run_cell, c) for c in cells if not c.get("trained_in")]
+              + [("baseline", run_baseline, t) for t in p["base_tasks"]]]
+
+    def released(kind: str, arg: Mapping[str, Any]) -> list[tuple]:
+        return [("run", run_cell, c) for c in waiting.pop(arg["run_dir"], [])] if kind == "run" else []
+
     if args.workers == 1:
         _init_worker()
         for jobs in phases:
-            for kind, fn, arg in jobs:
+            queue = list(jobs)
+            while queue:
+                kind, fn, arg = queue.pop(0)
                 collect(kind, fn(arg))
+                queue += released(kind, arg)
     else:
         ctx = multiprocessing.get_context("spawn")
         with cf.ProcessPoolExecutor(max_workers=args.workers, mp_context=ctx, initializer=_init_worker) as pool:
             for jobs in phases:
-                futures = {pool.submit(fn, arg): kind for kind, fn, arg in jobs}
-                for fut in cf.as_completed(futures):
-                    collect(futures[fut], fut.result())
+                pending = {pool.submit(fn, arg): (kind, arg) for kind, fn, arg in jobs}
+                while pending:
+                    finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                    for fut in finished:
+                        kind, arg = pending.pop(fut)
+                        collect(kind, fut.result())
+                        for kind2, fn2, arg2 in released(kind, arg):
+                            pending[pool.submit(fn2, arg2)] = (kind2, arg2)
     bar.close()
     order = {(c["row"], c["scene"], c["seed"]): i for i, c in enumerate(p["cells"])}
     runs.sort(key=lambda r: order[(r["row"], r["scene"], r["seed"])])
@@ -1055,7 +1175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     summary = summarize(runs, baselines)
     base_rows = [f"baseline:{b['baseline']}" for b in baselines]
     table_rows = learned_rows([r.name for r in p["rows"]], summary) + base_rows
-    checks = done_checks(mean_table(summary), base_rows + list(REFERENCE))
+    checks = family_checks(mean_table(summary), base_rows + list(REFERENCE), [r.name for r in p["rows"]])
     report = {
         "benchmark": "sim_to_real",
         "groupdet_version": __version__,
@@ -1079,8 +1199,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "baseline_params": "best mean with-groups F1@2/3 on the two training scenes",
                 "settings": "fixed in benchmarks/sim_to_real.py (BASE, ROWS) before the runs",
                 "check_rows": CHECK_ROWS,
+                "check_families": CHECK_FAMILIES,
             },
             "sim": [{"spec": s, "weight": w} for s, w in p["sim"]],
+            "sim_dr": [{"spec": s, "weight": w} for s, w in p["sim_dr"]],
             "val": p["val"],
             "seeds": p["seeds"],
         },

@@ -71,7 +71,8 @@ def render(report: Mapping[str, Any]) -> str:
     lines = [head, "", bench.markdown_table(report["summary"], "with_groups", rows), ""]
     for c in report["checks"]:
         word = {True: "PASS", False: "FAIL", None: "SKIP"}[c["passed"]]
-        lines.append(f"- **{word}** {c['name']}: {c['detail']}")
+        family = f"[{c['family']}] " if c.get("family") else ""
+        lines.append(f"- **{word}** {family}{c['name']}: {c['detail']}")
     return "\n".join(lines)
 
 
