@@ -579,7 +579,7 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     recipe: Recipe = cell["recipe"]
     data = recipe.data
     out = Path(cell["run_dir"])
-    done, best = out / "done.json", out / "best.pt"
+    done, best = out / "done.json", Path(cell.get("trained_in") or out) / "best.pt"
     if done.is_file() and best.is_file():
         record = json.loads(done.read_text())
         if "scores_ground" not in record:  # a cell finished before the symmetric scoring existed

@@ -140,6 +140,8 @@ def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
         (["--json", str(tmp_path / "o.json")], "--sim SPEC"),
         (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{sim}", "--val", "ucy:zara01"], "test scenes"),
         (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path / 'missing'}"], "does not exist"),
+        (["--json", str(tmp_path / "o.json"), "--rows", "dr prior per-window", "--sim", f"biwi:{sim}"], "--sim-dr SPEC"),
+        (["--json", str(tmp_path / "o.json"), "--rows", "dr prior per-window", "--sim-dr", "ucy:zara02"], "test scenes"),
     ]
     for argv, msg in cases:
         with pytest.raises(SystemExit) as exc:
@@ -224,6 +226,61 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         bench.main([f"biwi:{sim}@0.25" if a == f"biwi:{sim}@0.5" else a for a in argv])
     assert exc.value.code == 2 and "other settings" in capsys.readouterr().err
+
+
+def test_family_checks_read_each_familys_own_rows(bench):
+    fam = bench.CHECK_FAMILIES["prior per-window, randomised sim"]
+    t = {fam["detector"]: dict(zip(SCENES, (0.95, 0.95, 0.95))), fam["sim+real"]: dict(zip(SCENES, (0.9, 0.9, 0.9))),
+         fam["real"]: dict(zip(SCENES, (0.8, 0.8, 0.8))), fam["sim"]: dict(zip(SCENES, (0.7, 0.8, 0.8))),
+         "baseline:a": dict(zip(SCENES, (0.9, 0.9, 0.9)))}
+    checks = bench.family_checks(t, ["baseline:a"], [fam["sim+real"], fam["real"], fam["sim"]])
+    # The default recipe's checks always (SKIP: its rows are missing), then the family's.
+    assert [(c["family"], c["passed"]) for c in checks] == [("default recipe", None)] * 3 + [
+        ("prior per-window, randomised sim", True), ("prior per-window, randomised sim", True),
+        ("prior per-window, randomised sim", False)]  # zara01: .7 < .95 x .8
+    assert "dr prior per-window reaches 95%" in checks[5]["name"]
+    # A family with a row not run is left out.
+    assert len(bench.family_checks(t, ["baseline:a"], [fam["sim+real"], fam["real"]])) == 3
+
+
+def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
+    sim = _toy_sim_scene(tmp_path / "sim")
+    dr = _toy_sim_scene(tmp_path / "dr", seed=2)
+    val = _toy_sim_scene(tmp_path / "val", seed=1)
+    out = tmp_path / "out.json"
+    argv = ["--json", str(out), "--quick", "--rows", "dr+real prior per-window,real prior per-window,dr prior per-window",
+            "--sim", f"biwi:{sim}", "--sim-dr", f"biwi:{dr}@0.5", "--val", f"biwi:{val}", "--runs", str(tmp_path / "runs"),
+            "--no-baselines"]
+    assert bench.main(argv) == 0
+    printed = capsys.readouterr().out
+    d = json.loads(out.read_text())
+    assert d["protocol"]["sim_dr"] == [{"spec": f"biwi:{dr}", "weight": 0.5}]
+    by = {(r["row"], r["scene"]): r for r in d["runs"]}
+    for (row, scene), r in by.items():
+        names = [s["name"] for s in r["train_sets"]]
+        assert f"biwi:{dr}" in names if row.startswith("dr") else f"biwi:{dr}" not in names
+        assert f"biwi:{sim}" not in names  # the dr rows train on --sim-dr, not --sim
+        assert (f"ucy:{scene}" not in names) and (("ucy:zara01" in names or "ucy:zara02" in names) == ("real" in row))
+    # dr only: one run (the first scene's), scored by the other cells on their own scenes.
+    owner = by[("dr prior per-window", "zara01")]
+    assert owner["status"] == "trained" and "trained_in" not in owner
+    for scene in ("zara02", "students03"):
+        r = by[("dr prior per-window", scene)]
+        assert r["status"] == "shared" and r["trained_in"] == owner["run_dir"] and r["timings"]["train_s"] == 0.0
+        assert r["chosen"] == owner["chosen"] and set(r["scores_ground"]) == {"with_groups", "all"}
+        assert not (Path(r["run_dir"]) / "best.pt").exists() and (Path(r["run_dir"]) / "done.json").is_file()
+    # ... and the scores are its own scene's: the same checkpoint scored directly.
+    from groupdet.evaluate import evaluate
+    from groupdet.registry import load_grouper
+    r = by[("dr prior per-window", "zara02")]
+    cell = {"scene": "zara02", "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True)}
+    again = bench._scores(bench._held_out_report(str(Path(owner["run_dir"]) / "best.pt"), cell))
+    assert again == r["scores"]
+    assert sum(line.startswith(("PASS  [prior per-window, randomised sim]", "FAIL  [prior per-window, randomised sim]"))
+               for line in printed.splitlines()) == 3
+    # Rerun: all skipped.
+    assert bench.main(argv) == 0
+    assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
 
 
 def test_inner_selection_picks_the_best_epoch_and_rule_of_the_fold_mean(bench):
