@@ -11,6 +11,10 @@
 # OUT/windows_val/windows/world/
 #                           the same for seeds 200-209 (validation, never trained on):
 #                           --val windows:OUT/windows_val/windows/world
+# OUT/windows_dr/windows/world/
+#                           the same for seeds 110-117 (64 sequences, randomised): the
+#                           sim-to-real benchmark's --sim-dr data and the shipped model's
+#                           simulated crowds: --data windows:OUT/windows_dr/windows/world@0.1
 # OUT/world/SCENARIO_SEED/  ETH/UCY exports (obsmat.txt at 2.5 Hz + groups.txt), seeds
 #                           100-102, unrandomised (the shipped model's recipe): --data biwi:DIR
 # OUT/campus/               JRDB-Act layout, campus panorama with jrdb-like noise, seeds
@@ -27,6 +31,7 @@ SCENARIOS="plaza crossing corridor campus station cafe queue bottleneck"
 SEEDS="100 101 102"
 TRAIN_SEEDS="100-139"
 VAL_SEEDS="200-209"
+DR_SEEDS="110-117"
 CAMPUS_SEEDS="100-107"
 CAMPUS_VAL_SEEDS="108-109"
 # shellcheck disable=SC2086
@@ -35,6 +40,9 @@ simcrowd generate $SCENARIOS --seeds "$TRAIN_SEEDS" --formats windows --windows 
 # shellcheck disable=SC2086
 simcrowd generate $SCENARIOS --seeds "$VAL_SEEDS" --formats windows --windows world --randomize 1 \
   --out "$OUT/windows_val" --workers "$WORKERS" --no-progress
+# shellcheck disable=SC2086
+simcrowd generate $SCENARIOS --seeds "$DR_SEEDS" --formats windows --windows world --randomize 1 \
+  --out "$OUT/windows_dr" --workers "$WORKERS" --no-progress
 mkdir -p "$OUT/world"
 for scenario in $SCENARIOS; do
   for seed in $SEEDS; do

@@ -198,6 +198,13 @@ ROWS: tuple[Row, ...] = (
         "domain-randomised simulated crowds (--sim-dr) + the two training scenes, affinity prior 0.05, per-window BCE"),
     Row("dr prior per-window", "dr", _PRIOR_PER_WINDOW,
         "domain-randomised simulated crowds only (--sim-dr), affinity prior 0.05, per-window BCE"),
+    Row("prior per-window pairs", "sim+real", {**_PRIOR_PER_WINDOW, "pair_features": True},
+        "options: prior per-window with the baselines' pair statistics next to D"),
+    Row("prior per-window motion", "sim+real", {**_PRIOR_PER_WINDOW, "node_input": "motion"},
+        "options: prior per-window with the scene-invariant motion input"),
+    # The paper's ablation flags on that recipe (where training no longer gets stuck).
+    *(Row(f"prior per-window {a}", "sim+real", {**_PRIOR_PER_WINDOW, f: True},
+          f"ablation of prior per-window: {_ABLATION_TEXT.get(a, a)}") for a, f in ABLATIONS.items()),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )

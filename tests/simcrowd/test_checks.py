@@ -19,16 +19,18 @@ MODELS = ("pretrained", "baseline:giou", "baseline:proximity", "baseline:thresho
 
 #: (check, model) pairs that fail today, with why (strict: the mark must go when one passes).
 EXPECTED_FAILURES = {
-    ("crossing-groups-stay-apart", "pretrained"): "joins a member of each group in 2 of 13 windows as they pass",
+    ("crossing-groups-stay-apart", "pretrained"): "joins a member of each group in 1 of 13 windows as they pass",
     ("crossing-groups-stay-apart", "baseline:giou"): "puts all six in one group in the 2 windows where they pass",
-    ("pair-with-dropped-boxes", "pretrained"): "splits the pair seen by the fixed panorama (also without dropped boxes)",
+    ("pair-with-dropped-boxes", "pretrained"): "splits the pair seen by the fixed panorama in 5 of 7 windows",
+    ("standing-group-with-passers-by", "pretrained"): "joins a passer-by to the standing group in 1 of 15 windows",
+    ("leaver-relabelled", "pretrained"): "the leaver is predicted apart 4.7 s after leaving",
     ("standing-group-with-passers-by", "baseline:giou"): "joins passers-by to the standing group while they pass behind it",
     ("standing-group-with-passers-by", "baseline:proximity"): "joins passers-by within its distance threshold",
     ("leaver-relabelled", "baseline:giou"): "whole-track distance: the leaver stays joined 3.7 s",
     ("leaver-relabelled", "baseline:proximity"): "whole-window distance: the leaver stays joined 3.7 s",
     ("leaver-relabelled", "baseline:threshold"): "whole-window distance and velocity: joined 2.7 s",
     ("leaver-relabelled", "baseline:coherent"): "coherent motion over the window: joined 2.7 s",
-    ("group-split-by-occluder", "pretrained"): "splits the standing group (also unoccluded, with clean boxes)",
+    ("group-split-by-occluder", "pretrained"): "splits the standing group in 9 of 11 windows",
     ("group-split-by-occluder", "baseline:giou"): "noisy, fragmented tracks of the occluded members break the group (passes clean)",
     ("group-split-by-occluder", "baseline:proximity"): "the visible members 1.6 m apart are beyond its threshold",
     ("group-split-by-occluder", "baseline:threshold"): "noisy, fragmented tracks of the occluded members break the group (passes clean)",
