@@ -35,11 +35,11 @@ def _bench():
 
 
 def short_command(command: str) -> str:
-    """The command with its ``--sim`` / ``--val`` arguments counted instead of listed (the
+    """The command with its ``--sim`` / ``--sim-dr`` / ``--val`` arguments counted instead of listed (the
     JSON's ``protocol`` lists them) and the output paths of this machine (``--json``,
     ``--runs``) written as ``OUT`` and ``DIR``."""
     words = shlex.split(command)
-    out, counts, i = [], {"--sim": 0, "--val": 0}, 0
+    out, counts, i = [], {"--sim": 0, "--sim-dr": 0, "--val": 0}, 0
     placeholders = {"--json": "OUT", "--runs": "DIR"}
     while i < len(words):
         if words[i] in counts and i + 1 < len(words):
