@@ -278,6 +278,12 @@ def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
     assert again == r["scores"]
     assert sum(line.startswith(("PASS  [prior per-window, randomised sim]", "FAIL  [prior per-window, randomised sim]"))
                for line in printed.splitlines()) == 3
+    # The README's provenance line counts the data arguments and hides this machine's paths.
+    spec = importlib.util.spec_from_file_location("render_table", ROOT / "benchmarks" / "results" / "render_table.py")
+    render = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(render)
+    short = render.short_command(d["command"])
+    assert "1 x --sim SPEC 1 x --sim-dr SPEC 1 x --val SPEC" in short and str(tmp_path) not in short
     # Rerun: all skipped.
     assert bench.main(argv) == 0
     assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
