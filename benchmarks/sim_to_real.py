@@ -457,7 +457,7 @@ def share_simulated_runs(cells: Sequence[dict[str, Any]]) -> None:
     held-out scene (the inner folds are the other two), so nothing is shared."""
     owners: dict[tuple[str, int], str] = {}
     for c in cells:
-        if "real" in c["recipe_data"].split("+") or c["select"] == "inner":
+        if any(spec.startswith("ucy:") for spec, _ in c["train_sets"]) or c["select"] == "inner":
             continue
         owner = owners.setdefault((c["row"], c["seed"]), c["run_dir"])
         if owner != c["run_dir"]:
@@ -639,9 +639,7 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     by_k = result.history[epoch - 1]["val_f1_23"] if result.history else {}
     if inner is not None:
         by_k = {m: c[epoch - 1] for m, c in inner["curve"].items()}
-    t0 = time.perf_counter()
-    report = _held_out_report(str(result.best_path), cell)
-    eval_s = time.perf_counter() - t0
+    held_out, eval_s = _held_out_scores(result.best_path, cell)
     record = {
         "row": cell["row"],
         "scene": cell["scene"],
@@ -663,9 +661,7 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
             "val_f1_23_by_k": by_k,
             "inner": inner,
         },
-        "scores": _scores(report),
-        "scores_ground": _ground_scores(result.best_path, cell),
-        "jrdb_map": report.as_dict()["jrdb"]["mAP"],
+        **held_out,
         "timings": {
             "train_s": train_s,
             "eval_s": eval_s,
@@ -686,22 +682,29 @@ def _score_shared_run(cell: Mapping[str, Any], t_start: float) -> dict[str, Any]
     if not (done.is_file() and best.is_file()):
         raise RuntimeError(f"{cell['run_dir']}: its training run {owner} has not finished")
     trained = json.loads(done.read_text())
-    t0 = time.perf_counter()
-    report = _held_out_report(str(best), cell)
-    eval_s = time.perf_counter() - t0
+    held_out, eval_s = _held_out_scores(best, cell)
     record = {
         "row": cell["row"], "scene": cell["scene"], "seed": cell["seed"], "run_dir": cell["run_dir"],
         "trained_in": str(owner), "fingerprint": cell["fingerprint"],
         "train_sets": trained["train_sets"], "val": trained["val"], "chosen": trained["chosen"],
-        "scores": _scores(report),
-        "scores_ground": _ground_scores(best, cell),
-        "jrdb_map": report.as_dict()["jrdb"]["mAP"],
+        **held_out,
         "timings": {"train_s": 0.0, "eval_s": eval_s, "epoch_s_median": trained["timings"]["epoch_s_median"],
                     "cell_s": time.perf_counter() - t_start},
         "status": "shared",
     }
     atomic_write_text(Path(cell["run_dir"]) / "done.json", json.dumps(record, indent=1))
     return record
+
+
+def _held_out_scores(best: str | Path, cell: Mapping[str, Any]) -> tuple[dict[str, Any], float]:
+    """A cell's record entries for checkpoint ``best`` on its held-out scene (``scores`` as
+    trained, ``scores_ground`` read with the symmetry, ``jrdb_map``) and the seconds of the
+    as-trained evaluation."""
+    t0 = time.perf_counter()
+    report = _held_out_report(str(best), cell)
+    eval_s = time.perf_counter() - t0
+    return {"scores": _scores(report), "scores_ground": _ground_scores(best, cell),
+            "jrdb_map": report.as_dict()["jrdb"]["mAP"]}, eval_s
 
 
 def _held_out_report(model: str, cell: Mapping[str, Any]):
@@ -1085,7 +1088,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
                 old_fp = old.get("fingerprint", _fingerprint(old) if marker == "run.json" else None)
                 if old_fp != fp:
                     _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
-        cells.append({"row": r.name, "recipe_data": r.data, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
+        cells.append({"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
                       "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp,
                       "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
                       "select": args.select})

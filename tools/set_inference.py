@@ -15,12 +15,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Sequence
 
 from groupdet.checkpoint import K_MODES, load_checkpoint, save_checkpoint
 from groupdet.errors import GroupdetError
-from groupdet.fileio import require_folder
+from groupdet.fileio import check_output_file
 from groupdet.symmetry import SYMMETRIES
 
 
@@ -34,10 +33,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         ckpt = load_checkpoint(args.src)
-        dst = Path(args.dst)
-        require_folder(dst, "DST")
-        if dst.is_dir():
-            raise GroupdetError(f"DST {dst}: is a folder")
+        dst = check_output_file(args.dst, "DST")
     except GroupdetError as exc:
         print(f"set_inference.py: error: {exc}", file=sys.stderr)
         return 2
