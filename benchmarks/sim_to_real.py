@@ -205,6 +205,16 @@ ROWS: tuple[Row, ...] = (
     # The paper's ablation flags on that recipe (where training no longer gets stuck).
     *(Row(f"prior per-window {a}", "sim+real", {**_PRIOR_PER_WINDOW, f: True},
           f"ablation of prior per-window: {_ABLATION_TEXT.get(a, a)}") for a, f in ABLATIONS.items()),
+    # The paper's epoch count (50) on that recipe: at 25 epochs a third of its runs were still
+    # improving on --val at the last epoch, at the first learning rate (log E14).
+    Row("prior per-window 50", "sim+real", {**_PRIOR_PER_WINDOW, "epochs": 50},
+        "prior per-window trained for the paper's 50 epochs instead of 25"),
+    Row("real prior per-window 50", "real", {**_PRIOR_PER_WINDOW, "epochs": 50},
+        "the two training scenes only, prior per-window, 50 epochs"),
+    Row("sim prior per-window 50", "sim", {**_PRIOR_PER_WINDOW, "epochs": 50},
+        "simulated crowds only, prior per-window, 50 epochs"),
+    Row("prior per-window pairs 50", "sim+real", {**_PRIOR_PER_WINDOW, "pair_features": True, "epochs": 50},
+        "prior per-window with the baselines' pair statistics next to D, 50 epochs"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -229,6 +239,7 @@ CHECK_FAMILIES: dict[str, dict[str, str]] = {
     "prior": _family("prior", "sim prior", "real prior"),
     "prior per-window": _family("prior per-window", "sim prior per-window", "real prior per-window"),
     "prior per-window, randomised sim": _family("dr+real prior per-window", "dr prior per-window", "real prior per-window"),
+    "prior per-window, 50 epochs": _family("prior per-window 50", "sim prior per-window 50", "real prior per-window 50"),
 }
 SIM_RATIO = 0.95
 
