@@ -213,8 +213,8 @@ ROWS: tuple[Row, ...] = (
         "the two training scenes only, prior per-window, 50 epochs"),
     Row("sim prior per-window 50", "sim", {**_PRIOR_PER_WINDOW, "epochs": 50},
         "simulated crowds only, prior per-window, 50 epochs"),
-    Row("prior per-window pairs 50", "sim+real", {**_PRIOR_PER_WINDOW, "pair_features": True, "epochs": 50},
-        "prior per-window with the baselines' pair statistics next to D, 50 epochs"),
+    Row("prior per-window paper-size", "sim+real", {**_PRIOR_PER_WINDOW, "layers": 5, "heads": 8, "dim": 104},
+        "prior per-window at the paper's size: 5 layers x 8 heads, width 104"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -1140,7 +1140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     p = plan(args)
     t_start = time.perf_counter()
-    cost = {"paper-size": 10}
+    cost = {"paper-size": 10, "prior per-window paper-size": 10}
     cells = sorted(p["cells"], key=lambda c: -cost.get(c["row"], 1))
     runs: list[dict] = []
     baselines: list[dict] = []
