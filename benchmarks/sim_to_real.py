@@ -108,7 +108,7 @@ from groupdet.checkpoint import K_MODES  # noqa: E402
 from groupdet.datasets.biwi import UCY_SCENES, ucy_scene_dir  # noqa: E402
 from groupdet.datasets.spec import load_samples, parse_data_spec, parse_weighted_spec  # noqa: E402
 from groupdet.errors import GroupdetError, did_you_mean  # noqa: E402
-from groupdet.fileio import atomic_write_text, require_folder  # noqa: E402
+from groupdet.fileio import atomic_write_text, check_output_file  # noqa: E402
 from groupdet.losses import LossConfig  # noqa: E402
 from groupdet.metrics import GroupingScores  # noqa: E402
 from groupdet.nn.config import ABLATIONS, DetectorConfig  # noqa: E402
@@ -1017,13 +1017,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 
 def plan(args: argparse.Namespace) -> dict[str, Any]:
     """Check every argument and path and build the work list, before any work (exit 2)."""
-    out = Path(args.json)
     try:
-        require_folder(out, "--json")
+        out = check_output_file(args.json, "--json")
     except GroupdetError as exc:
         _fail(str(exc))
-    if out.is_dir():
-        _fail(f"--json {out}: is a folder")
     if args.workers < 1:
         _fail(f"--workers: expected an integer >= 1, got {args.workers}")
     if args.epochs is not None and args.epochs < 1:

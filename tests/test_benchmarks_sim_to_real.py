@@ -132,6 +132,7 @@ def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
     sim = _toy_sim_scene(tmp_path / "sim")
     cases = [
         (["--json", str(tmp_path / "nope" / "o.json")], "does not exist"),
+        (["--json", str(tmp_path)], "is a folder"),
         (["--json", str(tmp_path / "o.json"), "--rows", "real,reel"], "did you mean 'real'"),
         (["--json", str(tmp_path / "o.json"), "--seeds", "0,x"], "--seeds"),
         (["--json", str(tmp_path / "o.json"), "--workers", "0"], "--workers"),
