@@ -3,6 +3,7 @@ kill -9 at any moment, a rerun gives the bytes of an uninterrupted run."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -17,7 +18,7 @@ ARGS = ["campus", "--seeds", "0-3", "--duration", "6", "--formats", "jrdb", "--n
 def _generate(out: Path, workers: int) -> subprocess.Popen:
     code = "import sys; from simcrowd.cli import main; sys.exit(main(sys.argv[1:]))"
     return subprocess.Popen([sys.executable, "-c", code, "generate", *ARGS, "--workers", str(workers), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
 
 
 def _labels(out: Path) -> list[str]:
@@ -70,5 +71,9 @@ def test_kill_9_then_rerun_gives_the_bytes_of_an_uninterrupted_run(tmp_path, ref
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     time.sleep(0.5)  # orphaned workers may still finish a file: the rerun must cope either way
+    try:  # then stop them (kill -9 of the parent leaves its worker processes behind)
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
     assert _generate(out, 2).wait() == 0
     assert _tree(out) == reference
