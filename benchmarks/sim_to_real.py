@@ -61,7 +61,8 @@ scores). A run with ``best.pt`` and ``done.json`` is skipped on rerun; one with 
 another ``--runs``). A row without real data (``sim``, ``dr``) trains one run per seed with
 ``--select sim-val``: its cells of the other held-out scenes score that run's checkpoint
 (their ``done.json`` names it, ``"trained_in"``). ``--workers N`` runs N cells in parallel
-processes, each with one torch / BLAS thread.
+processes, each with one torch / BLAS thread; they watch the script and exit when it is
+killed (every file a run writes is written atomically, so a rerun resumes from what is there).
 
 Output: ``--json OUT`` (every run's scores, choices, settings and timings; per row and
 scene the mean, std (ddof 1), min and max over seeds; the baselines' chosen parameters;
@@ -376,10 +377,25 @@ def _windows(spec: str, key_every: int | None, limit: int) -> list:
     return [s.window for s in _samples(spec, key_every, limit)]
 
 
-def _init_worker() -> None:
+def _init_worker(parent: int | None = None) -> None:
+    """A worker process's set-up: one torch thread, and a watch on the parent process
+    ``parent`` (its pid): if the parent dies (``kill`` or ``kill -9`` of the script, which
+    unlike Ctrl-C does not reach the workers), the worker exits within ``every_s`` of
+    :func:`_exit_with_parent` instead of training on into the run folders a rerun would then
+    share with it."""
+    import threading
+
     import torch
 
     torch.set_num_threads(1)
+    if parent is not None:
+        threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+
+
+def _exit_with_parent(parent: int, every_s: float = 0.5) -> None:
+    while os.getppid() == parent:
+        time.sleep(every_s)
+    os._exit(1)
 
 
 # ----------------------------------------------------------------------------- learned runs
@@ -1176,7 +1192,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 queue += released(kind, arg)
     else:
         ctx = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=args.workers, mp_context=ctx, initializer=_init_worker) as pool:
+        with cf.ProcessPoolExecutor(max_workers=args.workers, mp_context=ctx, initializer=_init_worker,
+                                    initargs=(os.getpid(),)) as pool:
             for jobs in phases:
                 pending = {pool.submit(fn, arg): (kind, arg) for kind, fn, arg in jobs}
                 while pending:

@@ -4,7 +4,11 @@ tuning never reading the held-out scene, argument checks, and a --quick run end 
 
 import importlib.util
 import json
+import os
+import signal
+import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -341,3 +345,43 @@ def test_every_baseline_has_a_tuning_grid(bench):
         for params in bench.grid_points(name, quick=True):
             cls(**params)  # every point is a valid parameter set
         assert len(bench.grid_points(name, quick=False)) == int(np.prod([len(v) for v in TUNING_GRIDS[name].values()]))
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, dead but not yet reaped, does not)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError, IndexError):
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process states from /proc")
+def test_a_worker_exits_when_the_script_is_killed():
+    # kill (or kill -9) of the script does not reach its workers as Ctrl-C does; a worker
+    # left training would share its run folder with the rerun.
+    code = (
+        "import concurrent.futures as cf, multiprocessing, os, sys, time\n"
+        f"sys.path.insert(0, {str(ROOT / 'benchmarks')!r})\n"
+        "import sim_to_real as bench\n"
+        "pool = cf.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context('spawn'),\n"
+        "                              initializer=bench._init_worker, initargs=(os.getpid(),))\n"
+        "print(pool.submit(os.getpid).result(), flush=True)\n"
+        "pool.submit(time.sleep, 120)\n"
+        "time.sleep(120)\n"
+    )
+    script = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        worker = int(script.stdout.readline())
+        assert _alive(worker)
+        script.send_signal(signal.SIGKILL)
+        script.wait()
+        deadline = time.monotonic() + 20
+        while _alive(worker) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not _alive(worker), "the worker outlived the killed script"
+    finally:
+        try:
+            os.killpg(script.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
