@@ -432,6 +432,11 @@ DEFAULT_SELECTION = "sim-val"
 SIM_VAL = "sim-val"
 
 
+def real_specs(train_sets: Sequence[tuple[str, float]]) -> list[str]:
+    """The UCY scenes (``ucy:NAME`` specs) among a cell's ``(spec, weight)`` training sets."""
+    return [spec for spec, _ in train_sets if spec.startswith("ucy:")]
+
+
 def inner_folds(train_sets: Sequence[tuple[str, float]], held_out: str) -> list[dict[str, Any]]:
     """The inner leave-one-scene-out folds of a cell (held-out test scene ``held_out``).
 
@@ -443,13 +448,13 @@ def inner_folds(train_sets: Sequence[tuple[str, float]], held_out: str) -> list[
     neither trained on nor read. Runs depend on the training data only, so the three cells
     of a row share them (:func:`inner_runs`).
     """
-    real = [spec for spec, _ in train_sets if spec.startswith("ucy:")]
+    real = real_specs(train_sets)
     if not real:
         return [{"run": "sim", "train": list(train_sets), "scored_on": f"ucy:{s}"} for s in SCENES if s != held_out]
     out = []
     for v in real:
         train = [t for t in train_sets if t[0] != v]
-        name = "+".join(spec.split(":", 1)[1] for spec, _ in train if spec.startswith("ucy:"))
+        name = "+".join(spec.split(":", 1)[1] for spec in real_specs(train))
         out.append({"run": name, "train": train, "scored_on": v})
     return out
 
@@ -484,7 +489,7 @@ def share_simulated_runs(cells: Sequence[dict[str, Any]]) -> None:
     held-out scene (the inner folds are the other two), so nothing is shared."""
     owners: dict[tuple[str, int], str] = {}
     for c in cells:
-        if any(spec.startswith("ucy:") for spec, _ in c["train_sets"]) or c["select"] == "inner":
+        if real_specs(c["train_sets"]) or c["select"] == "inner":
             continue
         owner = owners.setdefault((c["row"], c["seed"]), c["run_dir"])
         if owner != c["run_dir"]:
