@@ -1154,12 +1154,17 @@ def _print_checks(checks: Sequence[Mapping[str, Any]]) -> None:
         print(f"{word}  {family}{c['name']}: {c['detail']}")
 
 
+def cell_cost(recipe: Recipe) -> int:
+    """A cell's relative training cost, for scheduling the longest cells first: epochs x
+    graph layers x width squared (the transformer's share of an epoch)."""
+    return recipe.train.epochs * recipe.model.layers * recipe.model.dim ** 2
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     p = plan(args)
     t_start = time.perf_counter()
-    cost = {"paper-size": 10, "prior per-window paper-size": 10}
-    cells = sorted(p["cells"], key=lambda c: -cost.get(c["row"], 1))
+    cells = sorted(p["cells"], key=lambda c: -cell_cost(c["recipe"]))
     runs: list[dict] = []
     baselines: list[dict] = []
     total = len(p["inner"]) + len(cells) + len(p["base_tasks"])
