@@ -132,16 +132,24 @@ class DataSettings(Validated):
         max_windows: most training windows per set (evenly spaced; 0 = all). ``--quick``.
         max_eval_windows: most key frames of the held-out scene, of each baseline tuning
             scene and of the validation data (evenly spaced; 0 = all). ``--quick`` only.
+        val_block: real validation blocks (:func:`block_split`): the last ``val_block``
+            share of each real training scene's key frames validates the run in place of
+            ``--val`` (the best epoch, the k rule and the learning-rate drops are chosen
+            on them) and is not trained on; no frame is in both a training and a
+            validation window. 0 = off (``--val``). A row without real training data
+            keeps ``--val``: it may not see a real scene.
     """
 
     train_key_every: int = 3
     max_windows: int = 0
     max_eval_windows: int = 0
+    val_block: float = 0.0
 
     constraints: ClassVar = {
         "train_key_every": [Interval(int, 1, None)],
         "max_windows": [Interval(int, 0, None)],
         "max_eval_windows": [Interval(int, 0, None)],
+        "val_block": [Interval(float, 0, 0.5, closed="left")],
     }
 
 
@@ -216,6 +224,15 @@ ROWS: tuple[Row, ...] = (
         "simulated crowds only, prior per-window, 50 epochs"),
     Row("prior per-window paper-size", "sim+real", {**_PRIOR_PER_WINDOW, "layers": 5, "heads": 8, "dim": 104},
         "prior per-window at the paper's size: 5 layers x 8 heads, width 104"),
+    # Model selection on real data the run is not trained on (log E16): the last fifth of
+    # each real training scene chooses the epoch and the k rule, not --val's simulated
+    # sequences (their F1 is .6-.7 for checkpoints that score .8-.9 on the real scenes).
+    Row("prior per-window real-val", "sim+real", {**_PRIOR_PER_WINDOW, "val_block": 0.2},
+        "prior per-window, validated on the last fifth of each real training scene instead of --val"),
+    Row("real prior per-window real-val", "real", {**_PRIOR_PER_WINDOW, "val_block": 0.2},
+        "the two training scenes only, prior per-window, validated on the last fifth of each"),
+    Row("prior per-window pairs real-val", "sim+real", {**_PRIOR_PER_WINDOW, "pair_features": True, "val_block": 0.2},
+        "prior per-window with the pair statistics, validated on the last fifth of each real training scene"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -241,6 +258,10 @@ CHECK_FAMILIES: dict[str, dict[str, str]] = {
     "prior per-window": _family("prior per-window", "sim prior per-window", "real prior per-window"),
     "prior per-window, randomised sim": _family("dr+real prior per-window", "dr prior per-window", "real prior per-window"),
     "prior per-window, 50 epochs": _family("prior per-window 50", "sim prior per-window 50", "real prior per-window 50"),
+    # The simulated-only row cannot validate on real blocks; it keeps --val (the same runs
+    # as family "prior per-window").
+    "prior per-window, real validation blocks": _family("prior per-window real-val", "sim prior per-window",
+                                                        "real prior per-window real-val"),
 }
 SIM_RATIO = 0.95
 
@@ -344,7 +365,7 @@ def make_recipe(overrides: Sequence[Mapping[str, Any]], val: bool) -> Recipe:
 
 #: Recipe fields added after runs were made, at the value that behaves as before: a recipe
 #: with such a field at this value has the fingerprint it had before the field existed.
-LATER_DEFAULTS: dict[str, dict[str, Any]] = {"train": {"affinity_prior": 0.0}}
+LATER_DEFAULTS: dict[str, dict[str, Any]] = {"train": {"affinity_prior": 0.0}, "data": {"val_block": 0.0}}
 
 
 def _fingerprint(settings: Mapping[str, Any]) -> str:
@@ -375,6 +396,55 @@ def _samples(spec: str, key_every: int | None, limit: int) -> tuple:
 
 def _windows(spec: str, key_every: int | None, limit: int) -> list:
     return [s.window for s in _samples(spec, key_every, limit)]
+
+
+def block_split(train: Sequence, protocol: Sequence, share: float) -> tuple[list, list, int]:
+    """Split one real scene into a training part and a later validation block.
+
+    Args:
+        train: the scene's training windows (``TrackWindow``, cut every
+            ``train_key_every`` annotation steps).
+        protocol: the same scene's windows as the protocol cuts them (every 5 steps).
+        share: the share of the protocol key frames, the last ones, that the block covers.
+
+    Returns:
+        ``(train windows, validation windows, first frame of the block)``: the block starts
+        at the key frame ``cut`` below which ``1 - share`` of the protocol key frames lie; a
+        training window is kept when its key frame (its last frame) is before ``cut``, a
+        protocol window joins the block when its first frame is at or after ``cut``. So no
+        frame is in both, and the windows that would straddle ``cut`` are in neither.
+    """
+    keys = sorted(int(w.key_frame) for w in protocol)
+    if not keys:
+        return list(train), [], 0
+    cut = keys[min(len(keys) - 1, int(round((1.0 - share) * len(keys))))]
+    return ([w for w in train if int(w.key_frame) < cut],
+            [w for w in protocol if int(w.frames[0]) >= cut], cut)
+
+
+def cell_data(cell: Mapping[str, Any]) -> tuple[list, list, list[dict[str, Any]]]:
+    """A cell's training sets, validation windows and, with ``data.val_block``, where each
+    real scene was split: ``(TrainingSet list, windows, [{"scene", "cut_frame",
+    "train_windows", "val_windows"}])``. Without real validation blocks the validation
+    windows are ``--val``'s."""
+    from groupdet.train import TrainingSet
+
+    data = cell["recipe"].data
+    blocks = data.val_block > 0 and bool(real_specs(cell["train_sets"]))
+    sets, val, split = [], [], []
+    for spec, weight in cell["train_sets"]:
+        windows = _windows(spec, data.train_key_every, 0 if blocks else data.max_windows)
+        if blocks and spec.startswith("ucy:"):
+            windows, block, cut = block_split(windows, _windows(spec, None, 0), data.val_block)
+            windows, block = _spaced(windows, data.max_windows), _spaced(block, data.max_eval_windows)
+            split.append({"scene": spec, "cut_frame": cut, "train_windows": len(windows), "val_windows": len(block)})
+            val += block
+        elif blocks:
+            windows = _spaced(windows, data.max_windows)
+        sets.append(TrainingSet(spec, windows, weight))
+    if not blocks:
+        val = [w for spec in cell["val"] for w in _windows(spec, None, data.max_eval_windows)]
+    return sets, val, split
 
 
 def _init_worker(parent: int | None = None) -> None:
@@ -415,12 +485,12 @@ def _scores(report) -> dict[str, dict[str, Any]]:
     return out
 
 
-def _k_rule(val: bool, k_mode: str | None, select: str = "sim-val") -> str:
+def _k_rule(val: bool, k_mode: str | None, select: str = "sim-val", on: str = "--val") -> str:
     if select == "inner":
         return f"fixed by the row: {k_mode}" if k_mode else "best mean F1@2/3 of the inner folds"
     if not val:
         return f"fixed a priori (no --val): {k_mode}"
-    return f"fixed by the row: {k_mode}" if k_mode else "best on --val"
+    return f"fixed by the row: {k_mode}" if k_mode else f"best on {on}"
 
 
 SELECTIONS = ("inner", "sim-val")
@@ -612,11 +682,10 @@ def run_inner(job: dict[str, Any]) -> dict[str, Any]:
 def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     """Train (or resume, or skip) one row x scene x seed and score it on the held-out scene."""
     from groupdet.checkpoint import load_checkpoint
-    from groupdet.train import TrainingSet, train
+    from groupdet.train import train
 
     t_start = time.perf_counter()
     recipe: Recipe = cell["recipe"]
-    data = recipe.data
     out = Path(cell["run_dir"])
     done, best = out / "done.json", Path(cell.get("trained_in") or out) / "best.pt"
     if done.is_file() and best.is_file():
@@ -630,11 +699,7 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     atomic_write_text(out / "run.json", json.dumps(cell["settings"], indent=1, sort_keys=True))
     if cell.get("trained_in"):
         return _score_shared_run(cell, t_start)
-    sets = [
-        TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), weight)
-        for spec, weight in cell["train_sets"]
-    ]
-    val = [w for spec in cell["val"] for w in _windows(spec, None, data.max_eval_windows)]
+    sets, val, blocks = cell_data(cell)
     resume = (out / "last.pt").is_file()
     t0 = time.perf_counter()
     inner = None
@@ -679,15 +744,18 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
         "run_dir": str(out),
         "fingerprint": cell["fingerprint"],
         "train_sets": [{"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in sets],
-        "val": {"specs": list(cell["val"]), "windows": len(val)},
+        "val": ({"specs": [], "windows": len(val), "real_blocks": blocks} if blocks
+                else {"specs": list(cell["val"]), "windows": len(val)}),
         "chosen": {
             "epoch": epoch,
             "epochs": recipe.train.epochs,
             "k_mode": ckpt.k_mode,
             "linkage_cut": ckpt.config.linkage_cut if ckpt.k_mode == "linkage" else None,
             "selection": cell["select"],
-            "k_rule": _k_rule(bool(val), recipe.train.k_mode, cell["select"]),
+            "k_rule": _k_rule(bool(val), recipe.train.k_mode, cell["select"],
+                              "the real validation blocks" if blocks else "--val"),
             "epoch_rule": ("best mean F1@2/3 of the inner folds" if inner else
+                           "best on the real validation blocks" if blocks else
                            "best on --val" if val else "last epoch (no --val)"),
             "val_f1_23": inner["f1_23"] if inner else (None if not val else result.best_score),
             "val_f1_23_by_k": by_k,
@@ -1093,6 +1161,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
                                           val=bool(val) or args.select == "inner")
         except ValueError as exc:
             _fail(f"row {r.name!r}: {exc}")
+        if args.select == "inner" and recipes[r.name].data.val_block > 0:
+            _fail(f"row {r.name!r}: validates on real blocks (val_block); --select inner chooses on the inner folds")
     cells = []
     for r, scene, seed in itertools.product(rows, scenes, seeds):
         recipe = recipes[r.name]
@@ -1274,7 +1344,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     n = len(p["seeds"])
     print(f"\n### Group match F1 at T = 2/3, windows with a labelled group (leave-one-scene-out, mean ± std over {n} seed(s))\n")
     print(markdown_table(summary, "with_groups", table_rows))
-    print(f"\n### Group match F1 at T = 2/3, all windows\n")
+    print("\n### Group match F1 at T = 2/3, all windows\n")
     print(markdown_table(summary, "all", table_rows))
     if baselines:
         print("\nBaseline parameters (tuned on the two training scenes):")

@@ -337,6 +337,52 @@ def test_inner_selection_picks_the_best_epoch_and_rule_of_the_fold_mean(bench):
     assert sorted(runs) == sorted(SCENES)
 
 
+def test_real_validation_blocks_share_no_frame_with_training(bench):
+    train = bench._windows("ucy:students03", 3, 0)
+    protocol = bench._windows("ucy:students03", None, 0)
+    kept, block, cut = bench.block_split(train, protocol, 0.2)
+    assert kept and block
+    assert max(int(w.frames[-1]) for w in kept) < cut <= min(int(w.frames[0]) for w in block)
+    keys = sorted(int(w.key_frame) for w in protocol)
+    assert sum(k >= cut for k in keys) == pytest.approx(0.2 * len(keys), abs=1)  # the last fifth of the key frames
+    # Everything before the block is trained on; only the windows straddling it are dropped.
+    assert kept == [w for w in train if int(w.key_frame) < cut]
+    assert set(int(w.key_frame) for w in block) == {k for k in keys if k >= cut} - {
+        int(w.key_frame) for w in protocol if int(w.frames[0]) < cut}
+    assert bench.block_split(train, [], 0.2) == (train, [], 0)
+
+
+def test_real_validation_rows_validate_on_their_training_scenes_only(bench, tmp_path):
+    sim = _toy_sim_scene(tmp_path / "sim")
+    val = _toy_sim_scene(tmp_path / "val", seed=1)
+    out = tmp_path / "out.json"
+    argv = ["--json", str(out), "--quick", "--rows", "prior per-window real-val,real prior per-window real-val,sim prior per-window",
+            "--sim", f"biwi:{sim}", "--val", f"biwi:{val}", "--runs", str(tmp_path / "runs"), "--no-baselines", "--scenes", "zara01"]
+    assert bench.main(argv) == 0
+    d = json.loads(out.read_text())
+    by = {r["row"]: r for r in d["runs"]}
+    for row in ("prior per-window real-val", "real prior per-window real-val"):
+        r = by[row]
+        blocks = r["val"]["real_blocks"]
+        assert [b["scene"] for b in blocks] == ["ucy:zara02", "ucy:students03"]  # never the held-out zara01
+        assert r["val"]["specs"] == [] and r["val"]["windows"] == sum(b["val_windows"] for b in blocks) > 0
+        assert r["chosen"]["epoch_rule"] == "best on the real validation blocks"
+        assert r["chosen"]["k_rule"] == "best on the real validation blocks"
+    # The simulated-only row may not see a real scene: it keeps --val, even with val_block.
+    assert by["sim prior per-window"]["val"]["specs"] == [f"biwi:{val}"]
+    recipe = bench.make_recipe([bench.BASE, bench.QUICK, {"val_block": 0.2}], val=True)
+    sets, windows, blocks = bench.cell_data({"recipe": recipe, "train_sets": [(f"biwi:{sim}", 1.0)], "val": [f"biwi:{val}"]})
+    assert blocks == [] and windows == bench._windows(f"biwi:{val}", None, bench.QUICK["max_eval_windows"])
+    sets, windows, blocks = bench.cell_data({"recipe": recipe, "train_sets": [("ucy:zara02", 1.0), (f"biwi:{sim}", 1.0)],
+                                             "val": [f"biwi:{val}"]})
+    assert [b["scene"] for b in blocks] == ["ucy:zara02"] and all(w.sequence != "sim" for w in windows)
+    assert len(sets[0].windows) == bench.QUICK["max_windows"] and len(windows) == bench.QUICK["max_eval_windows"]
+    assert "prior per-window, real validation blocks" in {c.get("family") for c in d["checks"]}
+    with pytest.raises(SystemExit) as exc:
+        bench.main(argv + ["--select", "inner"])
+    assert exc.value.code == 2
+
+
 def test_every_baseline_has_a_tuning_grid(bench):
     from groupdet.baselines import BASELINES, TUNING_GRIDS
 
