@@ -16,7 +16,7 @@ held-out one; "sim" = the ``--sim`` specs (simulated sequences, ``SPEC@WEIGHT`` 
 simulated sequences, ``simcrowd generate --randomize``).
 
 What is chosen where (nothing is chosen on the held-out scene, nor on windows cut from the
-scenes a model trains on, which overlap its training windows by 10 of 15 steps):
+frames a model trains on, which would overlap its training windows by 10 of 15 steps):
 
 * **Epoch count** and **grouping rule** with ``--select inner``: an inner
   leave-one-scene-out over the two training scenes A and B. One run trains on the
@@ -40,6 +40,10 @@ scenes a model trains on, which overlap its training windows by 10 of 15 steps):
   (or a copy of one) is refused. Without ``--val``: no validation at all, a constant learning
   rate, the last epoch, and the k rule fixed before any run (the row's ``k_mode``, else
   :data:`A_PRIORI_K_MODE`).
+* A row with ``data.val_block`` (the ``real-val`` rows) validates, in place of ``--val``,
+  on the last ``val_block`` share of each of its real training scenes (:func:`block_split`):
+  the same three choices as ``sim-val``, on real windows that are not trained on and share
+  no frame with a training window. Rows without real data keep ``--val``.
 * **Model size, loss weights, learning rate, epochs, every other setting**: fixed in this
   file (:data:`BASE` and the rows) before the runs; one row per setting, all reported.
 * **Baseline parameters**: for each held-out scene, the point of the baseline's grid
