@@ -171,12 +171,27 @@ A_PRIORI_K_MODE = "components"
 
 @dataclass(frozen=True)
 class Row:
-    """One row of the table: ``data`` one of :data:`DATA_KINDS`, ``overrides`` of :data:`BASE`."""
+    """One row of the table: ``data`` one of :data:`DATA_KINDS`, ``overrides`` of :data:`BASE`.
+
+    ``ensemble_of``: the row is a deep ensemble of ``members`` runs of that row (with its
+    data and overrides): the cell of seed s averages the affinities of that row's runs of
+    seeds s, s + :data:`ENSEMBLE_SEED_STEP`, s + 2 x :data:`ENSEMBLE_SEED_STEP`, ...
+    (``groupdet.detector.load_ensemble``), trained where that row's cells are
+    (``RUNS/ROW/SCENE/seedS``; finished ones are read, not trained again).
+    """
 
     name: str
     data: str
     overrides: Mapping[str, Any]
     description: str
+    ensemble_of: str | None = None
+    members: int = 1
+
+
+#: An ensemble cell of seed s has members of seeds s, s + 3, s + 6, ...: with ``--seeds
+#: 0,1,2`` the three ensembles share no member and their first members are the base row's
+#: own cells.
+ENSEMBLE_SEED_STEP = 3
 
 
 _ABLATION_TEXT = {
@@ -237,6 +252,11 @@ ROWS: tuple[Row, ...] = (
         "the two training scenes only, prior per-window, validated on the last fifth of each"),
     Row("prior per-window pairs real-val", "sim+real", {**_PRIOR_PER_WINDOW, "pair_features": True, "val_block": 0.2},
         "prior per-window with the pair statistics, validated on the last fifth of each real training scene"),
+    # A deep ensemble of the shipped recipe (log E17): the affinities of three runs of
+    # different seeds averaged before grouping.
+    Row("prior per-window x3", "sim+real", _PRIOR_PER_WINDOW,
+        "deep ensemble: three prior per-window runs (seeds s, s+3, s+6), their affinities averaged",
+        ensemble_of="prior per-window", members=3),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -800,6 +820,43 @@ def _score_shared_run(cell: Mapping[str, Any], t_start: float) -> dict[str, Any]
     return record
 
 
+def run_ensemble(cell: dict[str, Any]) -> dict[str, Any]:
+    """Train (or read) an ensemble cell's member runs (:func:`run_cell` of each, in turn) and
+    score the ensemble of their checkpoints on the held-out scene, as trained and read with
+    the ground symmetry; the k rule is the one most members chose (a tie: the first's)."""
+    from groupdet.detector import ENSEMBLE_PREFIX, load_ensemble
+
+    t_start = time.perf_counter()
+    out = Path(cell["run_dir"])
+    done = out / "done.json"
+    if done.is_file():
+        record = json.loads(done.read_text())
+        record["status"] = "skipped (done)"
+        return record
+    members = [run_cell(m) for m in cell["members"]]
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "run.json", json.dumps({**cell["settings"], "fingerprint": cell["fingerprint"]}, indent=1))
+    spec = ENSEMBLE_PREFIX + ",".join(str(Path(m.get("trained_in") or m["run_dir"]) / "best.pt") for m in members)
+    k_mode = load_ensemble(spec).k_mode
+    held_out, eval_s = _held_out_scores(spec, cell)
+    record = {
+        "row": cell["row"], "scene": cell["scene"], "seed": cell["seed"], "run_dir": str(out),
+        "fingerprint": cell["fingerprint"], "train_sets": members[0]["train_sets"], "val": members[0]["val"],
+        "members": [{"run_dir": m["run_dir"], "seed": m["seed"], "epoch": m["chosen"]["epoch"],
+                     "k_mode": m["chosen"]["k_mode"], "f1_23": m["scores"]["with_groups"]["f1_23"]} for m in members],
+        "chosen": {"epoch": [m["chosen"]["epoch"] for m in members], "k_mode": k_mode,
+                   "linkage_cut": members[0]["chosen"].get("linkage_cut"), "selection": cell["select"],
+                   "k_rule": "the k rule most members chose (a tie: the first member's)",
+                   "epoch_rule": "each member's own (best on --val)"},
+        **held_out,
+        "timings": {"train_s": sum(m["timings"]["train_s"] for m in members if m["status"] != "skipped (done)"),
+                    "eval_s": eval_s, "epoch_s_median": None, "cell_s": time.perf_counter() - t_start},
+        "status": "trained" if any(m["status"] != "skipped (done)" for m in members) else "scored",
+    }
+    atomic_write_text(done, json.dumps(record, indent=1))
+    return record
+
+
 def _held_out_scores(best: str | Path, cell: Mapping[str, Any]) -> tuple[dict[str, Any], float]:
     """A cell's record entries for checkpoint ``best`` on its held-out scene (``scores`` as
     trained, ``scores_ground`` read with the symmetry, ``jrdb_map``) and the seconds of the
@@ -1167,8 +1224,14 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             _fail(f"row {r.name!r}: {exc}")
         if args.select == "inner" and recipes[r.name].data.val_block > 0:
             _fail(f"row {r.name!r}: validates on real blocks (val_block); --select inner chooses on the inner folds")
-    cells = []
-    for r, scene, seed in itertools.product(rows, scenes, seeds):
+        if r.ensemble_of is not None:
+            base = by_name.get(r.ensemble_of)
+            if base is None or base.ensemble_of is not None or (base.data, dict(base.overrides)) != (r.data, dict(r.overrides)):
+                _fail(f"row {r.name!r}: ensemble_of {r.ensemble_of!r} must name a plain row with the same data and overrides")
+            if args.select == "inner" or "real" not in r.data.split("+") or r.members < 2:
+                _fail(f"row {r.name!r}: an ensemble needs two or more members, real training data and --select sim-val")
+            recipes[base.name] = recipes[r.name]
+    def make_cell(r: Row, scene: str, seed: int) -> dict[str, Any]:
         recipe = recipes[r.name]
         train_sets = []
         if "real" in r.data.split("+"):
@@ -1191,10 +1254,32 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
                 old_fp = old.get("fingerprint", _fingerprint(old) if marker == "run.json" else None)
                 if old_fp != fp:
                     _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
-        cells.append({"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
-                      "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp,
-                      "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
-                      "select": args.select})
+        return {"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
+                "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp,
+                "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
+                "select": args.select}
+
+    cells, ensembles = [], []
+    for r, scene, seed in itertools.product(rows, scenes, seeds):
+        if r.ensemble_of is None:
+            cells.append(make_cell(r, scene, seed))
+            continue
+        base = by_name[r.ensemble_of]
+        members = [make_cell(base, scene, seed + j * ENSEMBLE_SEED_STEP) for j in range(r.members)]
+        settings = {"row": r.name, "held_out": scene, "seed": seed, "members": [m["fingerprint"] for m in members]}
+        fp = _fingerprint(settings)
+        run_dir = runs / r.name / scene / f"seed{seed}"
+        for marker in ("run.json", "done.json"):
+            f = run_dir / marker
+            if f.is_file():
+                try:
+                    old_fp = json.loads(f.read_text()).get("fingerprint")
+                except ValueError:
+                    _fail(f"{f}: unreadable; delete {run_dir}")
+                if old_fp != fp:
+                    _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
+        ensembles.append({**members[0], "row": r.name, "seed": seed, "run_dir": str(run_dir), "settings": settings,
+                          "fingerprint": fp, "members": members})
     share_simulated_runs(cells)
     inner = inner_runs(cells, runs)
     for job in inner:
@@ -1217,7 +1302,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
     ]
     return {"out": out, "select": args.select, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim,
             "sim_dr": sim_dr, "val": val, "runs": runs,
-            "cells": cells, "inner": inner, "base_tasks": base_tasks}
+            "cells": cells, "ensembles": ensembles, "inner": inner, "base_tasks": base_tasks}
 
 
 # ----------------------------------------------------------------------------- main
@@ -1241,7 +1326,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     cells = sorted(p["cells"], key=lambda c: -cell_cost(c["recipe"]))
     runs: list[dict] = []
     baselines: list[dict] = []
-    total = len(p["inner"]) + len(cells) + len(p["base_tasks"])
+    total = len(p["inner"]) + len(cells) + len(p["ensembles"]) + len(p["base_tasks"])
     bar = tqdm(total=total, desc="sim_to_real", unit="run")
 
     inner_done: list[dict] = []
@@ -1253,15 +1338,17 @@ def main(argv: Sequence[str] | None = None) -> int:
                                 f"F1 {_fmt(result['scores']['with_groups']['f1_23'])}")
         bar.update(1)
 
-    # Two phases: the inner runs first (the cells read their histories), then the cells
-    # and the baselines. A cell that scores another cell's run waits for that one.
+    # Three phases: the inner runs first (the cells read their histories), then the cells
+    # and the baselines, then the ensembles (their members may be cells of this run). A
+    # cell that scores another cell's run waits for that one.
     waiting: dict[str, list[dict]] = {}
     for c in cells:
         if c.get("trained_in"):
             waiting.setdefault(c["trained_in"], []).append(c)
     phases = [[("inner", run_inner, j) for j in p["inner"]],
               [("run", run_cell, c) for c in cells if not c.get("trained_in")]
-              + [("baseline", run_baseline, t) for t in p["base_tasks"]]]
+              + [("baseline", run_baseline, t) for t in p["base_tasks"]],
+              [("run", run_ensemble, c) for c in sorted(p["ensembles"], key=lambda c: -len(c["members"]))]]
 
     def released(kind: str, arg: Mapping[str, Any]) -> list[tuple]:
         return [("run", run_cell, c) for c in waiting.pop(arg["run_dir"], [])] if kind == "run" else []
@@ -1288,7 +1375,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         for kind2, fn2, arg2 in released(kind, arg):
                             pending[pool.submit(fn2, arg2)] = (kind2, arg2)
     bar.close()
-    order = {(c["row"], c["scene"], c["seed"]): i for i, c in enumerate(p["cells"])}
+    order = {(c["row"], c["scene"], c["seed"]): i for i, c in enumerate(p["cells"] + p["ensembles"])}
     runs.sort(key=lambda r: order[(r["row"], r["scene"], r["seed"])])
     baselines.sort(key=lambda b: list(BASELINES).index(b["baseline"]))
     summary = summarize(runs, baselines)

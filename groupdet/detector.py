@@ -20,6 +20,13 @@ under the exact symmetries of the ground plane (:mod:`groupdet.symmetry`: turns 
 degrees and mirrors) and their affinities and counts are averaged, so that turning or
 mirroring a scene cannot change its groups; pixel windows keep their single view.
 
+**Ensembles.** A detector may hold several networks of one architecture (``Detector(nets)``,
+model spec ``ensemble:A.pt,B.pt,...``, :func:`load_ensemble`): each window's affinity and
+count are the mean of theirs (with ``symmetry="ground"``, over every network and every
+image), then grouped once. Networks trained from different seeds make different mistakes,
+and averaging their affinities removes part of them (a deep ensemble, Lakshminarayanan et
+al. 2017); it costs one network pass per member.
+
 **Confidence per person** (``GroupPrediction.scores``, the det file's box score): the
 key-frame box score times :func:`groupdet.grouper.person_confidence` of the predicted
 affinity (the baselines' definition too): for a member of a predicted group of two or
@@ -49,7 +56,11 @@ from .params import Interval, check_params, check_value
 from .symmetry import SYMMETRY, combine, ground_views
 from .tracks import TrackWindow
 
-__all__ = ["Detector", "ModelSpec", "load_detector", "checkpoint_for", "pretrained_path", "person_confidence", "choose_k", "count_components"]
+__all__ = ["Detector", "ModelSpec", "load_detector", "load_ensemble", "checkpoint_for", "pretrained_path", "person_confidence",
+           "choose_k", "count_components", "ENSEMBLE_PREFIX"]
+
+#: Model spec prefix of an ensemble of checkpoints: ``ensemble:A.pt,B.pt[,...][#OPTION...]``.
+ENSEMBLE_PREFIX = "ensemble:"
 
 #: Upper bound of B * N * N per network call (memory of the dense edge tensors).
 EDGE_BUDGET = 1 << 17
@@ -109,7 +120,9 @@ class Detector:
     """The learned group detector as a :class:`~groupdet.grouper.Grouper`.
 
     Args:
-        net: the network (put in eval mode).
+        net: the network (put in eval mode), or a sequence of networks with the same
+            :class:`~groupdet.nn.DetectorConfig` (an ensemble: their affinities and counts
+            are averaged before grouping; ``self.net`` is the first).
         k_mode: ``"count"``, ``"eigengap"``, ``"components"`` or ``"linkage"`` (see the
             module docstring).
         batch_size: most windows per network call in :meth:`predict_many`.
@@ -134,7 +147,7 @@ class Detector:
 
     def __init__(
         self,
-        net: GroupDetectorNet,
+        net: GroupDetectorNet | Sequence[GroupDetectorNet],
         k_mode: str = "count",
         batch_size: int = 128,
         threads: int | None = 1,
@@ -143,8 +156,16 @@ class Detector:
     ) -> None:
         check_params({"k_mode": k_mode, "batch_size": batch_size, "threads": threads, "symmetry": symmetry},
                      self.constraints, "Detector")
-        self.net = net.eval()
-        self.config = net.config
+        nets = [net] if isinstance(net, GroupDetectorNet) else list(net)
+        if not nets:
+            raise ConfigError("Detector.net", "an empty ensemble; expected at least one network")
+        for i, other in enumerate(nets[1:], start=1):
+            if other.config != nets[0].config:
+                raise ConfigError(f"Detector.net[{i}]", f"config {other.config} differs from the first network's "
+                                  f"{nets[0].config}; an ensemble's networks must share one architecture and input")
+        self.nets = [n.eval() for n in nets]
+        self.net = self.nets[0]
+        self.config = self.net.config
         self.k_mode = k_mode
         self.batch_size = batch_size
         self.threads = threads
@@ -203,15 +224,19 @@ class Detector:
                     stop += 1
                 idx = order[start:stop]
                 batch = collate([windows[i] for i in idx], self.config, distances=[distances[i] for i in idx])
-                res = self.net(batch.x, batch.dist, batch.mask)
-                aff = res.affinity.numpy()
-                count = res.count.numpy()
+                per_net = []
+                for net in self.nets:
+                    res = net(batch.x, batch.dist, batch.mask)
+                    per_net.append((res.affinity.numpy(), res.count.numpy()))
                 for b, i in enumerate(idx):
                     n = windows[i].n
-                    a = aff[b, :n, :n]
-                    a = (a + a.T) * np.float32(0.5)
-                    np.fill_diagonal(a, 1.0)
-                    out[i] = (a.astype(np.float32), float(count[b]))
+                    members = []
+                    for aff, count in per_net:
+                        a = aff[b, :n, :n]
+                        a = (a + a.T) * np.float32(0.5)
+                        np.fill_diagonal(a, 1.0)
+                        members.append((a.astype(np.float32), float(count[b])))
+                    out[i] = members[0] if len(members) == 1 else combine([a for a, _ in members], [c for _, c in members])
                 start = stop
         return out  # type: ignore[return-value]
 
@@ -220,13 +245,15 @@ class Detector:
         window itself (no padding, no collate), everything else as in the batched path."""
         n = window.n
         x, d = window_features(window, self.config, distance)
+        members = []
         with _threads(self.threads), torch.inference_mode():
-            res = self.net(torch.from_numpy(x)[None], torch.from_numpy(d)[None], torch.ones(1, n, dtype=torch.bool))
-            a = torch.sigmoid(res.logits[0]).numpy()
-            count = float(res.count[0])
-        a = (a + a.T) * np.float32(0.5)
-        np.fill_diagonal(a, 1.0)
-        return a, count
+            for net in self.nets:
+                res = net(torch.from_numpy(x)[None], torch.from_numpy(d)[None], torch.ones(1, n, dtype=torch.bool))
+                a = torch.sigmoid(res.logits[0]).numpy()
+                a = (a + a.T) * np.float32(0.5)
+                np.fill_diagonal(a, 1.0)
+                members.append((a, float(res.count[0])))
+        return members[0] if len(members) == 1 else combine([a for a, _ in members], [c for _, c in members])
 
     def groups_from(
         self, affinity: np.ndarray, count: float, box_scores: np.ndarray | None = None
@@ -257,7 +284,9 @@ class Detector:
         ]
 
     def __repr__(self) -> str:
-        return f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, symmetry={self.symmetry!r}, config={self.config})"
+        members = f", members={len(self.nets)}" if len(self.nets) > 1 else ""
+        return (f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, symmetry={self.symmetry!r}{members}, "
+                f"config={self.config})")
 
 
 class ModelSpec(NamedTuple):
@@ -335,3 +364,49 @@ def load_detector(spec: str, k_mode: str | None = None, symmetry: str | None = N
     ckpt = load_checkpoint(path)
     return Detector.from_checkpoint(ckpt, k_mode=k_mode if k_mode is not None else mode,
                                     symmetry=symmetry if symmetry is not None else sym, name=name, **kwargs)
+
+
+def load_ensemble(spec: str, k_mode: str | None = None, symmetry: str | None = None, **kwargs) -> Detector:
+    """A :class:`Detector` averaging several checkpoints of one architecture.
+
+    Args:
+        spec: ``ensemble:A.pt,B.pt[,...]``, checkpoint paths (``~`` expanded; ``pretrained``
+            names the shipped one) separated by commas, optionally followed by the inference
+            options of :func:`checkpoint_for` (``#linkage``, ``#symmetry=ground``, ...), which
+            apply to the ensemble.
+        k_mode: overrides the spec's choice. Default: the k rule most members' checkpoints
+            store (a tie: the first member's among the tied).
+        symmetry: overrides the spec's choice. Default: the first member's.
+        **kwargs: passed to :class:`Detector` (``batch_size``, ``threads``).
+
+    The ensemble groups with the first member's ``linkage_cut``; every member must have
+    the same :class:`~groupdet.nn.DetectorConfig`.
+
+    Raises:
+        GroupdetError: fewer than two paths, an unknown option, a missing or invalid
+            checkpoint, or members of different configs (the message names the member).
+    """
+    text = str(spec)
+    if not text.startswith(ENSEMBLE_PREFIX):
+        raise GroupdetError(f"model spec {spec!r}: an ensemble spec starts with {ENSEMBLE_PREFIX!r}")
+    body, hash_, options = text[len(ENSEMBLE_PREFIX):].partition("#")
+    paths = [p.strip() for p in body.split(",")]
+    if len(paths) < 2 or not all(paths):
+        raise GroupdetError(f"model spec {spec!r}: expected {ENSEMBLE_PREFIX}A.pt,B.pt[,...] (two or more checkpoint paths)")
+    mode = sym = None
+    ckpts = []
+    for i, p in enumerate(paths):
+        path, _, m, s = checkpoint_for(p + (hash_ + options if i == 0 else ""))
+        if i == 0:
+            mode, sym = m, s
+        ckpts.append(load_checkpoint(path))
+    for i, c in enumerate(ckpts[1:], start=1):
+        if c.config != ckpts[0].config:
+            raise GroupdetError(f"model spec {spec!r}: member {paths[i]!r} has another config than {paths[0]!r} "
+                                f"({c.config} against {ckpts[0].config}); an ensemble's members must share one")
+    votes = [c.k_mode for c in ckpts]
+    majority = max(votes, key=lambda v: (votes.count(v), -votes.index(v)))
+    k = k_mode if k_mode is not None else mode if mode is not None else majority
+    sy = symmetry if symmetry is not None else sym if sym is not None else ckpts[0].symmetry
+    name = kwargs.pop("name", f"ensemble:{len(ckpts)}x{ckpts[0].path.name}")
+    return Detector([c.build() for c in ckpts], k_mode=k, symmetry=sy, name=name, **kwargs)

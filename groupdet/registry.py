@@ -7,6 +7,8 @@
                                             ``baseline:proximity?threshold=1.5``
 ``pretrained``                              the learned detector shipped with the package
 ``PATH``                                    a detector checkpoint file
+``ensemble:PATH,PATH[,...]``                 checkpoints of one architecture, their
+                                            affinities averaged (a deep ensemble)
 ``MODULE:CLASS[?KEY=VALUE&...]``            a user's own class: ``MODULE`` an importable
                                             module path (installed, on ``PYTHONPATH`` or in
                                             the working directory), ``CLASS`` constructed
@@ -14,7 +16,7 @@
                                             parameters, e.g. ``mylab.groups:Radius?r=1.2``
 ==========================================  =================================================
 
-``pretrained`` and checkpoint paths may end in ``#count``, ``#eigengap``, ``#components`` or ``#linkage`` (how the learned
+``pretrained``, checkpoint paths and ensembles may end in ``#count``, ``#eigengap``, ``#components`` or ``#linkage`` (how the learned
 detector picks k) and in ``#symmetry=none`` or ``#symmetry=ground`` (whether metric windows are read as
 the mean over their turned and mirrored images); see :func:`groupdet.detector.load_detector`.
 
@@ -51,6 +53,7 @@ MODEL_FORMS = (
     f"baseline:NAME[?KEY=VALUE&...] with NAME one of {', '.join(BASELINES)}",
     "pretrained[#count|#eigengap|#components|#linkage][#symmetry=none|ground]",
     "a checkpoint path[#count|#eigengap|#components|#linkage][#symmetry=none|ground]",
+    "ensemble:PATH,PATH[,...][#OPTION...], checkpoints of one architecture averaged",
     "MODULE:CLASS[?KEY=VALUE&...], a class of your own (importable module path)",
 )
 
@@ -254,7 +257,8 @@ def load_grouper(spec: str) -> Grouper:
         name, params = parse_baseline_spec(spec)
         return make_baseline(name, params)
     base = spec.partition("#")[0]
-    if base != "pretrained" and not Path(os.path.expanduser(base)).is_file():
+    ensemble = spec.startswith("ensemble:")  # its members are checked by groupdet.detector.load_ensemble
+    if not ensemble and base != "pretrained" and not Path(os.path.expanduser(base)).is_file():
         if _USER_SPEC.match(spec):
             return load_user_grouper(spec)
         raise SpecError(
@@ -268,4 +272,4 @@ def load_grouper(spec: str) -> Grouper:
             f"model spec {spec!r}: the learned detector is not available ({exc}); "
             f"valid baselines: {', '.join(BASELINES)}"
         ) from None
-    return detector.load_detector(spec)
+    return detector.load_ensemble(spec) if ensemble else detector.load_detector(spec)

@@ -383,6 +383,37 @@ def test_real_validation_rows_validate_on_their_training_scenes_only(bench, tmp_
     assert exc.value.code == 2
 
 
+def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_path):
+    sim = _toy_sim_scene(tmp_path / "sim")
+    val = _toy_sim_scene(tmp_path / "val", seed=1)
+    out, runs = tmp_path / "out.json", tmp_path / "runs"
+    argv = ["--json", str(out), "--quick", "--rows", "prior per-window,prior per-window x3", "--seeds", "1",
+            "--sim", f"biwi:{sim}", "--val", f"biwi:{val}", "--runs", str(runs), "--no-baselines", "--scenes", "zara02"]
+    assert bench.main(argv) == 0
+    d = json.loads(out.read_text())
+    by = {r["row"]: r for r in d["runs"]}
+    ens, base = by["prior per-window x3"], by["prior per-window"]
+    # Members: the base row's runs of seeds 1, 4, 7, in its own folders; seed 1 is the base row's cell.
+    assert [m["seed"] for m in ens["members"]] == [1, 4, 7]
+    assert [m["run_dir"] for m in ens["members"]] == [str(runs / "prior per-window" / "zara02" / f"seed{s}") for s in (1, 4, 7)]
+    assert ens["members"][0]["f1_23"] == base["scores"]["with_groups"]["f1_23"]
+    # Its scores are those of the ensemble of the three checkpoints, as trained and with the symmetry.
+    from groupdet.detector import load_ensemble
+
+    spec = "ensemble:" + ",".join(str(Path(m["run_dir"]) / "best.pt") for m in ens["members"])
+    cell = {"scene": "zara02", "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True)}
+    assert bench._scores(bench._held_out_report(spec, cell)) == ens["scores"]
+    assert bench._scores(bench._held_out_report(spec + "#symmetry=ground", cell)) == ens["scores_ground"]
+    assert ens["chosen"]["k_mode"] == load_ensemble(spec).k_mode
+    assert "prior per-window x3 +ground" in d["summary"]["with_groups"]
+    # Rerun: nothing trained again; a member trained earlier is read, not retrained.
+    assert bench.main(argv) == 0
+    assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
+    with pytest.raises(SystemExit) as exc:
+        bench.main(argv + ["--select", "inner"])
+    assert exc.value.code == 2
+
+
 def test_every_baseline_has_a_tuning_grid(bench):
     from groupdet.baselines import BASELINES, TUNING_GRIDS
 

@@ -172,3 +172,77 @@ def test_detector_options_are_checked(kwargs, match):
     with pytest.raises(ConfigError, match=match):
         Detector(net, **kwargs)
     assert Detector(net, threads=None).threads is None
+
+
+def _nets(*seeds, config=TINY):
+    out = []
+    for s in seeds:
+        torch.manual_seed(s)
+        out.append(GroupDetectorNet(config))
+    return out
+
+
+def test_an_ensemble_averages_its_members_affinities_and_counts():
+    a, b = _nets(0, 1)
+    ws = random_walk_windows(np.random.default_rng(3), 10, (1, 12))
+    ens, da, db = Detector([a, b], k_mode="linkage"), Detector(a), Detector(b)
+    raw, ra, rb = ens.forward_windows(ws), da.forward_windows(ws), db.forward_windows(ws)
+    for w, (aff, count), (aa, ca), (ab, cb) in zip(ws, raw, ra, rb):
+        np.testing.assert_allclose(aff, (aa + ab) / 2, atol=1e-6)
+        assert count == pytest.approx((ca + cb) / 2, abs=1e-6)
+        assert w.n == 1 or not np.allclose(aa, ab)  # the members differ, so the mean says something of both
+    # Batched and one-window paths agree; the members' order does not matter, bit for bit.
+    for w, p in zip(ws, ens.predict_many(ws)):
+        one = ens.predict(w)
+        np.testing.assert_array_equal(one.labels, p.labels)
+        np.testing.assert_allclose(one.affinity, p.affinity, atol=1e-5)
+    swapped = Detector([b, a], k_mode="linkage")
+    for (x, cx), (y, cy) in zip(raw, swapped.forward_windows(ws)):
+        np.testing.assert_array_equal(x, y)
+        assert cx == cy
+    # An ensemble of one network is that network, bit for bit.
+    for (x, cx), (y, cy) in zip(Detector([a]).forward_windows(ws), ra):
+        np.testing.assert_array_equal(x, y)
+        assert cx == cy
+
+
+def test_an_ensemble_with_the_ground_symmetry_averages_every_member_and_image():
+    a, b = _nets(0, 1)
+    from groupdet.symmetry import ground_views
+
+    w = random_walk_windows(np.random.default_rng(4), 1, 7)[0]
+    w = type(w)(**{**w.__dict__, "units": "meters", "image_size": None})
+    got, _ = Detector([a, b], symmetry="ground").forward_windows([w])[0]
+    views = ground_views(w)
+    parts = [aff for d in (Detector(a), Detector(b)) for aff, _ in d.forward_windows(views)]
+    np.testing.assert_allclose(got, np.mean(parts, axis=0), atol=1e-6)
+
+
+def test_ensemble_spec_loads_members_and_picks_the_majority_k_rule(tmp_path):
+    from groupdet.detector import load_ensemble
+    from groupdet.registry import load_grouper
+
+    a, b, c = _nets(0, 1, 2)
+    pa = save_checkpoint(tmp_path / "a.pt", a, k_mode="count")
+    pb = save_checkpoint(tmp_path / "b.pt", b, k_mode="linkage", symmetry="ground")
+    pc = save_checkpoint(tmp_path / "c.pt", c, k_mode="linkage")
+    det = load_grouper(f"ensemble:{pa},{pb},{pc}")
+    assert len(det.nets) == 3 and det.k_mode == "linkage" and det.symmetry == "none"  # 2 of 3 votes; the first's symmetry
+    assert load_ensemble(f"ensemble:{pa},{pb}").k_mode == "count"  # a tie: the first member's
+    opt = load_grouper(f"ensemble:{pb},{pa}#components#symmetry=none")
+    assert opt.k_mode == "components" and opt.symmetry == "none"
+    w = random_walk_windows(np.random.default_rng(5), 1, 6)[0]
+    want = Detector([a, b, c], k_mode="linkage").predict(w)
+    np.testing.assert_array_equal(det.predict(w).labels, want.labels)
+    np.testing.assert_array_equal(det.predict(w).affinity, want.affinity)
+    with pytest.raises(GroupdetError, match="two or more"):
+        load_ensemble(f"ensemble:{pa}")
+    with pytest.raises(GroupdetError, match="no such file"):
+        load_ensemble(f"ensemble:{pa},{tmp_path / 'missing.pt'}")
+    with pytest.raises(GroupdetError, match="after '#'"):
+        load_ensemble(f"ensemble:{pa},{pb}#median")
+    other = save_checkpoint(tmp_path / "wide.pt", _nets(3, config=DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8))[0])
+    with pytest.raises(GroupdetError, match="wide.pt.*another config"):
+        load_ensemble(f"ensemble:{pa},{other}")
+    with pytest.raises(Exception, match="share one architecture"):
+        Detector([a, _nets(3, config=DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8))[0]])
