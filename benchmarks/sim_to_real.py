@@ -471,25 +471,18 @@ def cell_data(cell: Mapping[str, Any]) -> tuple[list, list, list[dict[str, Any]]
     return sets, val, split
 
 
-def _init_worker(parent: int | None = None) -> None:
-    """A worker process's set-up: one torch thread, and a watch on the parent process
-    ``parent`` (its pid): if the parent dies (``kill`` or ``kill -9`` of the script, which
-    unlike Ctrl-C does not reach the workers), the worker exits within ``every_s`` of
-    :func:`_exit_with_parent` instead of training on into the run folders a rerun would then
-    share with it."""
-    import threading
-
+def _init_worker(watch: bool = False) -> None:
+    """A worker process's set-up: one torch thread and, in a pool (``watch``), an exit
+    within 0.5 s of the script's death (``groupdet.workers.exit_with_parent``: ``kill`` or
+    ``kill -9`` of the script, which unlike Ctrl-C does not reach the workers), instead of
+    training on into the run folders a rerun would then share with it."""
     import torch
 
+    from groupdet.workers import exit_with_parent
+
     torch.set_num_threads(1)
-    if parent is not None:
-        threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
-
-
-def _exit_with_parent(parent: int, every_s: float = 0.5) -> None:
-    while os.getppid() == parent:
-        time.sleep(every_s)
-    os._exit(1)
+    if watch:
+        exit_with_parent(os.getppid())
 
 
 # ----------------------------------------------------------------------------- learned runs
@@ -1364,7 +1357,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         ctx = multiprocessing.get_context("spawn")
         with cf.ProcessPoolExecutor(max_workers=args.workers, mp_context=ctx, initializer=_init_worker,
-                                    initargs=(os.getpid(),)) as pool:
+                                    initargs=(True,)) as pool:
             for jobs in phases:
                 pending = {pool.submit(fn, arg): (kind, arg) for kind, fn, arg in jobs}
                 while pending:

@@ -213,12 +213,16 @@ def _run_local(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
+    from groupdet.workers import exit_with_parent
+
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
     ctx = mp.get_context(method)
     if method == "forkserver":
         # Workers fork from a server that has imported the simulator and sensors once.
         ctx.set_forkserver_preload(["simcrowd.generate", "simcrowd.simulation"])
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    # The workers exit when the command is killed (groupdet.workers), not only on Ctrl-C.
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent,
+                               initargs=(os.getpid(),))
     futures = [pool.submit(run_job, job) for job in jobs]
     try:
         for fut in as_completed(futures):

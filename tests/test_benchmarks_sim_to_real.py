@@ -442,7 +442,7 @@ def test_a_worker_exits_when_the_script_is_killed():
         f"sys.path.insert(0, {str(ROOT / 'benchmarks')!r})\n"
         "import sim_to_real as bench\n"
         "pool = cf.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context('spawn'),\n"
-        "                              initializer=bench._init_worker, initargs=(os.getpid(),))\n"
+        "                              initializer=bench._init_worker, initargs=(True,))\n"
         "print(pool.submit(os.getpid).result(), flush=True)\n"
         "pool.submit(time.sleep, 120)\n"
         "time.sleep(120)\n"

@@ -28,6 +28,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import math
+import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -241,8 +242,11 @@ def evaluate(specs: Sequence[str], env_kwargs: Mapping[str, Any], episodes: int,
         return results
     import multiprocessing
 
+    from groupdet.workers import exit_with_parent
+
     jobs = [(spec, dict(env_kwargs), chunk) for spec in specs for chunk in _chunks(seeds, workers)]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=exit_with_parent, initargs=(os.getpid(),)) as pool:
         done = list(pool.map(_job, jobs))
     for (spec, _, _), records in zip(jobs, done):
         results.setdefault(spec, []).extend(records)

@@ -272,14 +272,17 @@ class StressResult:
 
 
 def _pool(workers: int):
+    """A pool of ``workers`` processes that exit when the command is killed (groupdet.workers)."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
+
+    from groupdet.workers import exit_with_parent
 
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
     ctx = mp.get_context(method)
     if method == "forkserver":
         ctx.set_forkserver_preload(["simcrowd.stress.run", "simcrowd.simulation", "groupdet.evaluate"])
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),))
 
 
 def run_stress(

@@ -21,6 +21,20 @@ def _generate(out: Path, workers: int) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
 
 
+def _session(sid: int) -> list[str]:
+    """The running (not zombie) processes of session ``sid``, as ``"pid command"``."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            text = stat.read_text()
+        except OSError:
+            continue
+        fields = text.rsplit(")", 1)[1].split()
+        if int(fields[3]) == sid and fields[0] != "Z":
+            out.append(f"{stat.parent.name} {text.split('(', 1)[1].split(')', 1)[0]}")
+    return out
+
+
 def _labels(out: Path) -> list[str]:
     d = out / "labels" / "labels_2d_stitched"
     return sorted(p.name for p in d.glob("*.json")) if d.is_dir() else []
@@ -70,10 +84,15 @@ def test_kill_9_then_rerun_gives_the_bytes_of_an_uninterrupted_run(tmp_path, ref
     time.sleep(0.3)  # somewhere in the middle of the next sequences
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    time.sleep(0.5)  # orphaned workers may still finish a file: the rerun must cope either way
-    try:  # then stop them (kill -9 of the parent leaves its worker processes behind)
+    # The workers and their fork server exit on their own (idle ones when the command's
+    # pipes close, busy ones within 0.5 s by groupdet.workers' watch): none goes on
+    # writing beside the rerun.
+    deadline = time.monotonic() + 20
+    while _session(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = _session(proc.pid)
+    if left:
         os.killpg(proc.pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
+    assert not left, f"processes of the killed command still running: {left}"
     assert _generate(out, 2).wait() == 0
     assert _tree(out) == reference
