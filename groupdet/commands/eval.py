@@ -25,7 +25,7 @@ from ..fileio import atomic_write_text, check_output_file, check_output_folder
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, metavar="SPEC", help="jrdb:ROOT[:SPLIT], biwi:SCENE_DIR[:world|image[=HFILE]] or ucy:SCENE")
-    parser.add_argument("--model", required=True, metavar="MODEL", help="baseline:NAME[?KEY=VALUE&...], pretrained, a checkpoint path or MODULE:CLASS[?KEY=VALUE&...] (your own class)")
+    parser.add_argument("--model", required=True, metavar="MODEL", help="baseline:NAME[?KEY=VALUE&...], pretrained, a checkpoint path, ensemble:A.pt,B.pt[,...] (checkpoints averaged) or MODULE:CLASS[?KEY=VALUE&...] (your own class)")
     parser.add_argument("--boxes", choices=("gt", "detections"), default="gt", help="input boxes: ground truth (default) or the dataset's detection files")
     parser.add_argument("--toolkit-dir", metavar="DIR", help="also write gt_group.txt and det_group.txt of the run here")
     parser.add_argument("--json", metavar="OUT", help="write the figures as JSON")
@@ -50,7 +50,8 @@ def _one_thread_per_window() -> None:
 def trained_on(model: str, data) -> list[str]:
     """The training and validation data specs of a checkpoint model that name the same data
     as ``data`` (a parsed :class:`~groupdet.datasets.spec.DataSpec`), from the checkpoint's
-    provenance; ``[]`` for a baseline, a user's class or a checkpoint that does not say.
+    provenance (of an ensemble: every member's); ``[]`` for a baseline, a user's class or a
+    checkpoint that does not say.
 
     Two specs name the same data when they have the same kind and folder (relative folders
     resolved from the current directory; the provenance keeps them as they were given)."""
@@ -61,17 +62,22 @@ def trained_on(model: str, data) -> list[str]:
         return []
     try:
         from ..checkpoint import load_checkpoint
-        from ..detector import checkpoint_for
+        from ..detector import ENSEMBLE_PREFIX, checkpoint_for
 
-        path = checkpoint_for(model).path
-        if not path.is_file():
-            return []
-        prov = load_checkpoint(path).provenance
+        if model.startswith(ENSEMBLE_PREFIX):
+            members = model[len(ENSEMBLE_PREFIX):].partition("#")[0].split(",")
+        else:
+            members = [model]
+        provs = []
+        for m in members:
+            path = checkpoint_for(m.strip()).path
+            if path.is_file():
+                provs.append(load_checkpoint(path).provenance)
     except (GroupdetError, ImportError):
         return []
     found = []
     for key in ("data", "val"):
-        for text in prov.get(key) or []:
+        for text in [t for prov in provs for t in prov.get(key) or []]:
             try:
                 other = parse_data_spec(parse_weighted_spec(str(text)).spec)
             except GroupdetError:

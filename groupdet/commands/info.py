@@ -18,8 +18,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..checkpoint import load_checkpoint
-    from ..detector import checkpoint_for
+    from ..detector import ENSEMBLE_PREFIX, checkpoint_for
+    from ..errors import GroupdetError
 
+    if args.model.startswith(ENSEMBLE_PREFIX):
+        raise GroupdetError(f"--model {args.model!r}: an ensemble; groupdet info reads one checkpoint, "
+                            "give it each member in turn")
     path = checkpoint_for(args.model).path
     ckpt = load_checkpoint(path)
     net = ckpt.build()

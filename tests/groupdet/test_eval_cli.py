@@ -316,6 +316,9 @@ def test_in_sample_scores_are_labelled(tmp_path, capsys, monkeypatch):
     assert trained_on(str(seen), parse_data_spec(f"biwi:{tmp_path}/sim/a")) == ["biwi:sim/a"]  # same folder
     assert trained_on(str(other), parse_data_spec("ucy:zara01")) == []
     assert trained_on("baseline:giou", parse_data_spec("ucy:zara01")) == []
+    # An ensemble is in-sample where any member is.
+    assert trained_on(f"ensemble:{other},{seen}#linkage", parse_data_spec("ucy:zara01")) == ["ucy:zara01@0.5"]
+    assert trained_on(f"ensemble:{other},{other}", parse_data_spec("ucy:zara01")) == []
     out = tmp_path / "out.json"
     assert main(["eval", "--data", "ucy:zara01", "--model", str(seen), "--json", str(out), "--no-progress"]) == 0
     assert "in-sample: " in capsys.readouterr().out

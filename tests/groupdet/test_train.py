@@ -156,6 +156,8 @@ def test_info_command_prints_config_and_parameters(tmp_path, capsys):
     assert f"{GroupDetectorNet(TINY).num_parameters():,}" in out and "layers" in out
     assert main(["info", "--model", str(tmp_path / "nope.pt")]) == 2
     assert "error" in capsys.readouterr().err
+    assert main(["info", "--model", f"ensemble:{path},{path}"]) == 2
+    assert "each member in turn" in capsys.readouterr().err
 
 
 def test_affinity_prior_sets_only_the_output_bias(tmp_path, data):
