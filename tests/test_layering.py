@@ -30,7 +30,7 @@ PACKAGES = ("groupdet", "simcrowd")
 #: ``__init__``); a name ending in ``.*`` covers every module below that package.
 STAGES: dict[str, list[tuple[str, list[str]]]] = {
     "groupdet": [
-        ("base", ["errors", "params", "fileio"]),
+        ("base", ["errors", "params", "fileio", "workers"]),
         ("tracks", ["tracks", ""]),
         ("geometry and scores", ["distance", "symmetry", "clustering", "metrics", "metrics.grouping", "metrics.jrdb"]),
         ("datasets", ["datasets", "datasets.biwi", "datasets.jrdb", "datasets.toolkit", "datasets.windows", "datasets.spec",
