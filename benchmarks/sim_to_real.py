@@ -1158,6 +1158,21 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
+def check_run_folder(run_dir: Path, fingerprint: str, row: str) -> None:
+    """Exit 2 when ``run_dir`` holds a run made with other settings than ``fingerprint``
+    (its ``run.json`` or ``done.json`` says which), or an unreadable marker."""
+    for marker in ("run.json", "done.json"):
+        f = run_dir / marker
+        if f.is_file():
+            try:
+                old = json.loads(f.read_text())
+            except ValueError:
+                _fail(f"{f}: unreadable; delete {run_dir}")
+            old_fp = old.get("fingerprint", _fingerprint(old) if marker == "run.json" else None)
+            if old_fp != fingerprint:
+                _fail(f"{run_dir}: made with other settings than row {row!r} now has; delete it or use another --runs")
+
+
 def plan(args: argparse.Namespace) -> dict[str, Any]:
     """Check every argument and path and build the work list, before any work (exit 2)."""
     try:
@@ -1224,6 +1239,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             if args.select == "inner" or "real" not in r.data.split("+") or r.members < 2:
                 _fail(f"row {r.name!r}: an ensemble needs two or more members, real training data and --select sim-val")
             recipes[base.name] = recipes[r.name]
+
     def make_cell(r: Row, scene: str, seed: int) -> dict[str, Any]:
         recipe = recipes[r.name]
         train_sets = []
@@ -1237,16 +1253,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
                     "train_sets": train_sets, "val": val, "quick": args.quick, "select": args.select}
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
-        for marker in ("run.json", "done.json"):
-            f = run_dir / marker
-            if f.is_file():
-                try:
-                    old = json.loads(f.read_text())
-                except ValueError:
-                    _fail(f"{f}: unreadable; delete {run_dir}")
-                old_fp = old.get("fingerprint", _fingerprint(old) if marker == "run.json" else None)
-                if old_fp != fp:
-                    _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
+        check_run_folder(run_dir, fp, r.name)
         return {"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
                 "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp,
                 "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
@@ -1262,15 +1269,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         settings = {"row": r.name, "held_out": scene, "seed": seed, "members": [m["fingerprint"] for m in members]}
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
-        for marker in ("run.json", "done.json"):
-            f = run_dir / marker
-            if f.is_file():
-                try:
-                    old_fp = json.loads(f.read_text()).get("fingerprint")
-                except ValueError:
-                    _fail(f"{f}: unreadable; delete {run_dir}")
-                if old_fp != fp:
-                    _fail(f"{run_dir}: made with other settings than row {r.name!r} now has; delete it or use another --runs")
+        check_run_folder(run_dir, fp, r.name)
         ensembles.append({**members[0], "row": r.name, "seed": seed, "run_dir": str(run_dir), "settings": settings,
                           "fingerprint": fp, "members": members})
     share_simulated_runs(cells)
