@@ -173,19 +173,23 @@ A_PRIORI_K_MODE = "components"
 class Row:
     """One row of the table: ``data`` one of :data:`DATA_KINDS`, ``overrides`` of :data:`BASE`.
 
-    ``ensemble_of``: the row is a deep ensemble of ``members`` runs of that row (with its
-    data and overrides): the cell of seed s averages the affinities of that row's runs of
-    seeds s, s + :data:`ENSEMBLE_SEED_STEP`, s + 2 x :data:`ENSEMBLE_SEED_STEP`, ...
-    (``groupdet.detector.load_ensemble``), trained where that row's cells are
-    (``RUNS/ROW/SCENE/seedS``; finished ones are read, not trained again).
+    ``runs_of``: the row trains nothing of its own but reads runs of that row (with its
+    data and overrides), trained where that row's cells are (``RUNS/ROW/SCENE/seedS``;
+    finished ones are read, not trained again). With ``members`` > 1 it is a deep
+    ensemble: the cell of seed s averages the affinities of that row's runs of seeds s,
+    s + :data:`ENSEMBLE_SEED_STEP`, s + 2 x :data:`ENSEMBLE_SEED_STEP`, ...
+    (``groupdet.detector.load_ensemble``). With ``cut_on_val`` (one member) it reads the
+    run of seed s with average linkage at the cut of ``groupdet.train.LINKAGE_CUTS`` that
+    scores best on ``--val`` (:func:`choose_cut`).
     """
 
     name: str
     data: str
     overrides: Mapping[str, Any]
     description: str
-    ensemble_of: str | None = None
+    runs_of: str | None = None
     members: int = 1
+    cut_on_val: bool = False
 
 
 #: An ensemble cell of seed s has members of seeds s, s + 3, s + 6, ...: with ``--seeds
@@ -256,7 +260,12 @@ ROWS: tuple[Row, ...] = (
     # different seeds averaged before grouping.
     Row("prior per-window x3", "sim+real", _PRIOR_PER_WINDOW,
         "deep ensemble: three prior per-window runs (seeds s, s+3, s+6), their affinities averaged",
-        ensemble_of="prior per-window", members=3),
+        runs_of="prior per-window", members=3),
+    # The same runs grouped by average linkage at the cut that scores best on --val, not at
+    # 0.5 (log E18): the affinities are not calibrated across scenes.
+    Row("prior per-window cut", "sim+real", _PRIOR_PER_WINDOW,
+        "prior per-window's runs, average linkage at the cut chosen on --val among LINKAGE_CUTS",
+        runs_of="prior per-window", cut_on_val=True),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -829,8 +838,14 @@ def run_ensemble(cell: dict[str, Any]) -> dict[str, Any]:
     members = [run_cell(m) for m in cell["members"]]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "run.json", json.dumps({**cell["settings"], "fingerprint": cell["fingerprint"]}, indent=1))
-    spec = ENSEMBLE_PREFIX + ",".join(str(Path(m.get("trained_in") or m["run_dir"]) / "best.pt") for m in members)
-    k_mode = load_ensemble(spec).k_mode
+    bests = [Path(m.get("trained_in") or m["run_dir"]) / "best.pt" for m in members]
+    cut = by_cut = None
+    if cell.get("cut_on_val"):
+        cut, by_cut = choose_cut(bests[0], cell)
+        spec, k_mode = f"{bests[0]}#linkage@{cut:g}", "linkage"
+    else:
+        spec = ENSEMBLE_PREFIX + ",".join(str(b) for b in bests)
+        k_mode = load_ensemble(spec).k_mode
     held_out, eval_s = _held_out_scores(spec, cell)
     record = {
         "row": cell["row"], "scene": cell["scene"], "seed": cell["seed"], "run_dir": str(out),
@@ -838,8 +853,11 @@ def run_ensemble(cell: dict[str, Any]) -> dict[str, Any]:
         "members": [{"run_dir": m["run_dir"], "seed": m["seed"], "epoch": m["chosen"]["epoch"],
                      "k_mode": m["chosen"]["k_mode"], "f1_23": m["scores"]["with_groups"]["f1_23"]} for m in members],
         "chosen": {"epoch": [m["chosen"]["epoch"] for m in members], "k_mode": k_mode,
-                   "linkage_cut": members[0]["chosen"].get("linkage_cut"), "selection": cell["select"],
-                   "k_rule": "the k rule most members chose (a tie: the first member's)",
+                   "linkage_cut": cut if cut is not None else members[0]["chosen"].get("linkage_cut"),
+                   "selection": cell["select"],
+                   "k_rule": ("average linkage at the cut of LINKAGE_CUTS best on --val (a tie: the nearest 0.5)"
+                              if cut is not None else "the k rule most members chose (a tie: the first member's)"),
+                   "val_f1_23_by_cut": by_cut,
                    "epoch_rule": "each member's own (best on --val)"},
         **held_out,
         "timings": {"train_s": sum(m["timings"]["train_s"] for m in members if m["status"] != "skipped (done)"),
@@ -848,6 +866,21 @@ def run_ensemble(cell: dict[str, Any]) -> dict[str, Any]:
     }
     atomic_write_text(done, json.dumps(record, indent=1))
     return record
+
+
+def choose_cut(best: Path, cell: Mapping[str, Any]) -> tuple[float, dict[str, float]]:
+    """The average-linkage cut of ``groupdet.train.LINKAGE_CUTS`` with the best F1@2/3 of
+    checkpoint ``best`` on the cell's ``--val`` windows (a tie: the cut nearest 0.5, then
+    the lower), and every cut's score (``{"0.5": F1, ...}``). One network pass."""
+    from groupdet.checkpoint import load_checkpoint
+    from groupdet.train import LINKAGE_CUTS, validate
+
+    windows = [w for spec in cell["val"] for w in _windows(spec, None, cell["recipe"].data.max_eval_windows)]
+    scores = validate(load_checkpoint(best).build(), windows, LINKAGE_CUTS)
+    f1 = {c: scores[f"linkage@{c:g}"]["group_match"]["2/3"]["f1"] for c in LINKAGE_CUTS}
+    f1 = {c: -1.0 if v is None else float(v) for c, v in f1.items()}
+    cut = max(LINKAGE_CUTS, key=lambda c: (f1[c], -abs(c - 0.5), -c))
+    return cut, {f"{c:g}": f1[c] for c in LINKAGE_CUTS}
 
 
 def _held_out_scores(best: str | Path, cell: Mapping[str, Any]) -> tuple[dict[str, Any], float]:
@@ -1232,12 +1265,15 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             _fail(f"row {r.name!r}: {exc}")
         if args.select == "inner" and recipes[r.name].data.val_block > 0:
             _fail(f"row {r.name!r}: validates on real blocks (val_block); --select inner chooses on the inner folds")
-        if r.ensemble_of is not None:
-            base = by_name.get(r.ensemble_of)
-            if base is None or base.ensemble_of is not None or (base.data, dict(base.overrides)) != (r.data, dict(r.overrides)):
-                _fail(f"row {r.name!r}: ensemble_of {r.ensemble_of!r} must name a plain row with the same data and overrides")
-            if args.select == "inner" or "real" not in r.data.split("+") or r.members < 2:
-                _fail(f"row {r.name!r}: an ensemble needs two or more members, real training data and --select sim-val")
+        if r.runs_of is not None:
+            base = by_name.get(r.runs_of)
+            if base is None or base.runs_of is not None or (base.data, dict(base.overrides)) != (r.data, dict(r.overrides)):
+                _fail(f"row {r.name!r}: runs_of {r.runs_of!r} must name a plain row with the same data and overrides")
+            if args.select == "inner" or "real" not in r.data.split("+") or (r.members < 2) == (not r.cut_on_val):
+                _fail(f"row {r.name!r}: a row reading another's runs is an ensemble (two or more members) or one run "
+                      "with its cut chosen on --val, with real training data and --select sim-val")
+            if r.cut_on_val and not val:
+                _fail(f"row {r.name!r}: chooses its linkage cut on --val: give --val SPEC")
             recipes[base.name] = recipes[r.name]
 
     def make_cell(r: Row, scene: str, seed: int) -> dict[str, Any]:
@@ -1261,17 +1297,21 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
 
     cells, ensembles = [], []
     for r, scene, seed in itertools.product(rows, scenes, seeds):
-        if r.ensemble_of is None:
+        if r.runs_of is None:
             cells.append(make_cell(r, scene, seed))
             continue
-        base = by_name[r.ensemble_of]
+        base = by_name[r.runs_of]
         members = [make_cell(base, scene, seed + j * ENSEMBLE_SEED_STEP) for j in range(r.members)]
         settings = {"row": r.name, "held_out": scene, "seed": seed, "members": [m["fingerprint"] for m in members]}
+        if r.cut_on_val:
+            from groupdet.train import LINKAGE_CUTS
+
+            settings["cut_on_val"] = list(LINKAGE_CUTS)
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
         check_run_folder(run_dir, fp, r.name)
         ensembles.append({**members[0], "row": r.name, "seed": seed, "run_dir": str(run_dir), "settings": settings,
-                          "fingerprint": fp, "members": members})
+                          "fingerprint": fp, "members": members, "cut_on_val": r.cut_on_val})
     share_simulated_runs(cells)
     inner = inner_runs(cells, runs)
     for job in inner:

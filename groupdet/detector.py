@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import os
 from contextlib import contextmanager
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import ClassVar, Iterable, Iterator, NamedTuple, Sequence
@@ -296,6 +297,7 @@ class ModelSpec(NamedTuple):
     name: str
     k_mode: str | None
     symmetry: str | None
+    linkage_cut: float | None = None
 
 
 def checkpoint_for(spec: str) -> ModelSpec:
@@ -304,25 +306,36 @@ def checkpoint_for(spec: str) -> ModelSpec:
     Args:
         spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path (``~`` expanded),
             either optionally followed by inference options, each after a ``#``: a k mode
-            (``#count``, ``#eigengap``, ``#components``, ``#linkage``) and
+            (``#count``, ``#eigengap``, ``#components``, ``#linkage``, or ``#linkage@CUT``:
+            average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1)) and
             ``#symmetry=none`` or ``#symmetry=ground`` (:mod:`groupdet.symmetry`), e.g.
-            ``pretrained#linkage#symmetry=none``.
+            ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:
-        ``(path, name, k_mode, symmetry)``: ``name`` is ``"pretrained"`` or
-        ``"detector:FILE"``; ``k_mode`` and ``symmetry`` are None where the spec does not
-        set them (the checkpoint's own choice). The path is not checked to exist, except the
-        shipped one.
+        ``(path, name, k_mode, symmetry, linkage_cut)``: ``name`` is ``"pretrained"`` or
+        ``"detector:FILE"``; ``k_mode``, ``symmetry`` and ``linkage_cut`` are None where the
+        spec does not set them (the checkpoint's own choice). The path is not checked to
+        exist, except the shipped one.
 
     Raises:
         GroupdetError: an unknown option, or one given twice, or the shipped checkpoint is missing.
     """
     base, *options = str(spec).split("#")
-    mode = symmetry = None
+    mode = symmetry = cut = None
     for opt in options:
         key, eq, value = opt.partition("=")
         try:
-            if eq and key == "symmetry":
+            if opt.startswith("linkage@"):
+                try:
+                    cut = float(opt[len("linkage@"):])
+                except ValueError:
+                    cut = float("nan")
+                if not 0.0 < cut < 1.0:
+                    raise ConfigError(f"'#{opt}'", "expected linkage@CUT with CUT a number in (0, 1)")
+                if mode is not None:
+                    raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
+                mode = "linkage"
+            elif eq and key == "symmetry":
                 check_value(value, [SYMMETRY], "symmetry")
                 if symmetry is not None:
                     raise ConfigError("symmetry", "given twice")
@@ -340,9 +353,9 @@ def checkpoint_for(spec: str) -> ModelSpec:
         path = pretrained_path()
         if not path.is_file():
             raise GroupdetError(f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install")
-        return ModelSpec(path, "pretrained", mode, symmetry)
+        return ModelSpec(path, "pretrained", mode, symmetry, cut)
     path = Path(os.path.expanduser(base))
-    return ModelSpec(path, f"detector:{path.name}", mode, symmetry)
+    return ModelSpec(path, f"detector:{path.name}", mode, symmetry, cut)
 
 
 def load_detector(spec: str, k_mode: str | None = None, symmetry: str | None = None, **kwargs) -> Detector:
@@ -360,10 +373,16 @@ def load_detector(spec: str, k_mode: str | None = None, symmetry: str | None = N
     Raises:
         GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
-    path, name, mode, sym = checkpoint_for(spec)
-    ckpt = load_checkpoint(path)
+    path, name, mode, sym, cut = checkpoint_for(spec)
+    ckpt = _with_cut(load_checkpoint(path), cut)
     return Detector.from_checkpoint(ckpt, k_mode=k_mode if k_mode is not None else mode,
                                     symmetry=symmetry if symmetry is not None else sym, name=name, **kwargs)
+
+
+def _with_cut(ckpt: Checkpoint, cut: float | None) -> Checkpoint:
+    """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut`` (an inference setting:
+    the network is the same); unchanged for None."""
+    return ckpt if cut is None else replace(ckpt, config=replace(ckpt.config, linkage_cut=cut))
 
 
 def load_ensemble(spec: str, k_mode: str | None = None, symmetry: str | None = None, **kwargs) -> Detector:
@@ -395,11 +414,12 @@ def load_ensemble(spec: str, k_mode: str | None = None, symmetry: str | None = N
         raise GroupdetError(f"model spec {spec!r}: expected {ENSEMBLE_PREFIX}A.pt,B.pt[,...] (two or more checkpoint paths)")
     mode = sym = None
     ckpts = []
+    cut = None
     for i, p in enumerate(paths):
-        path, _, m, s = checkpoint_for(p + (hash_ + options if i == 0 else ""))
+        path, _, m, s, c = checkpoint_for(p + (hash_ + options if i == 0 else ""))
         if i == 0:
-            mode, sym = m, s
-        ckpts.append(load_checkpoint(path))
+            mode, sym, cut = m, s, c
+        ckpts.append(_with_cut(load_checkpoint(path), cut))
     for i, c in enumerate(ckpts[1:], start=1):
         if c.config != ckpts[0].config:
             raise GroupdetError(f"model spec {spec!r}: member {paths[i]!r} has another config than {paths[0]!r} "

@@ -16,8 +16,8 @@
                                             parameters, e.g. ``mylab.groups:Radius?r=1.2``
 ==========================================  =================================================
 
-``pretrained``, checkpoint paths and ensembles may end in ``#count``, ``#eigengap``, ``#components`` or ``#linkage`` (how the learned
-detector picks k) and in ``#symmetry=none`` or ``#symmetry=ground`` (whether metric windows are read as
+``pretrained``, checkpoint paths and ensembles may end in ``#count``, ``#eigengap``, ``#components``, ``#linkage`` or
+``#linkage@CUT`` (how the learned detector picks k; CUT in (0, 1) replaces the checkpoint's linkage cut) and in ``#symmetry=none`` or ``#symmetry=ground`` (whether metric windows are read as
 the mean over their turned and mirrored images); see :func:`groupdet.detector.load_detector`.
 
 A user's class must build an object with a ``name`` (a string) and a ``predict(window) ->
@@ -51,8 +51,8 @@ _USER_SPEC = re.compile(r"^(?P<module>[A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)*):(?P<c
 
 MODEL_FORMS = (
     f"baseline:NAME[?KEY=VALUE&...] with NAME one of {', '.join(BASELINES)}",
-    "pretrained[#count|#eigengap|#components|#linkage][#symmetry=none|ground]",
-    "a checkpoint path[#count|#eigengap|#components|#linkage][#symmetry=none|ground]",
+    "pretrained[#count|#eigengap|#components|#linkage[@CUT]][#symmetry=none|ground]",
+    "a checkpoint path[#count|#eigengap|#components|#linkage[@CUT]][#symmetry=none|ground]",
     "ensemble:PATH,PATH[,...][#OPTION...], checkpoints of one architecture averaged",
     "MODULE:CLASS[?KEY=VALUE&...], a class of your own (importable module path)",
 )

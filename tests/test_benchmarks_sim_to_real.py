@@ -412,6 +412,20 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     with pytest.raises(SystemExit) as exc:
         bench.main(argv + ["--select", "inner"])
     assert exc.value.code == 2
+    # The cut row: the base row's run of the same seed, read by linkage at the cut best on --val.
+    argv_cut = [a if a != "prior per-window,prior per-window x3" else "prior per-window cut" for a in argv]
+    assert bench.main(argv_cut) == 0
+    r = json.loads(out.read_text())["runs"][0]
+    by_cut = r["chosen"]["val_f1_23_by_cut"]
+    cut = r["chosen"]["linkage_cut"]
+    assert r["members"][0]["seed"] == 1 and by_cut[f"{cut:g}"] == max(by_cut.values())
+    cell = {"scene": "zara02", "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True), "val": [f"biwi:{val}"]}
+    best = Path(r["members"][0]["run_dir"]) / "best.pt"
+    assert bench.choose_cut(best, cell) == (cut, by_cut)
+    assert bench._scores(bench._held_out_report(f"{best}#linkage@{cut:g}", cell)) == r["scores"]
+    with pytest.raises(SystemExit) as exc:  # the cut is chosen on --val: without it, refused
+        bench.main([a for a in argv_cut if a not in ("--val", f"biwi:{val}")])
+    assert exc.value.code == 2
 
 
 def test_every_baseline_has_a_tuning_grid(bench):

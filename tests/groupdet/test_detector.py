@@ -78,6 +78,18 @@ def test_load_detector_from_path_and_spec_suffix(tmp_path):
     assert load_detector(f"{path}#components").k_mode == "components"
     with pytest.raises(GroupdetError, match="after '#'"):
         load_detector(f"{path}#median")
+    # #linkage@CUT: average linkage at that cut, the network unchanged.
+    cut = load_detector(f"{path}#linkage@0.7")
+    assert cut.k_mode == "linkage" and cut.config.linkage_cut == 0.7 and det.config.linkage_cut == 0.5
+    w = random_walk_windows(np.random.default_rng(6), 1, 9)[0]
+    aff = det.predict(w).affinity
+    np.testing.assert_array_equal(cut.predict(w).affinity, aff)
+    from groupdet.clustering import average_linkage
+
+    np.testing.assert_array_equal(cut.predict(w).labels, average_linkage(aff, 0.7))
+    for bad in ("linkage@1.5", "linkage@0", "linkage@x", "linkage@0.6#count"):
+        with pytest.raises(GroupdetError, match="after '#'"):
+            load_detector(f"{path}#{bad}")
     with pytest.raises(GroupdetError, match="no such file"):
         load_detector(str(tmp_path / "missing.pt"))
 
