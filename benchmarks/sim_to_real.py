@@ -1338,6 +1338,22 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------- main
+def stuck_runs(runs: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The training runs (``ROW/SCENE/seedS``, each once) whose best validation epoch was
+    their first of several: they never improved on ``--val`` after one epoch, the mark of a
+    run left on the base-rate plateau (log E6-E7), whose scores say more about its seed
+    than about its row. Shared cells name the run they read; ensembles are left out (their
+    members are runs of their own)."""
+    out = []
+    for r in runs:
+        chosen = r.get("chosen") or {}
+        if r.get("members") is not None or r.get("trained_in") or chosen.get("selection") == "inner":
+            continue
+        if chosen.get("epoch") == 1 and (chosen.get("epochs") or 0) > 1:
+            out.append(f"{r['row']}/{r['scene']}/seed{r['seed']}")
+    return out
+
+
 def _print_checks(checks: Sequence[Mapping[str, Any]]) -> None:
     for c in checks:
         word = {True: "PASS", False: "FAIL", None: "SKIP"}[c["passed"]]
@@ -1455,6 +1471,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "reference": REFERENCE,
         "summary": summary,
         "checks": checks,
+        "stuck_runs": stuck_runs(runs),
         "timings": {
             "total_s": time.perf_counter() - t_start,
             "train_s": sum(r["timings"]["train_s"] for r in runs if r["status"] != "skipped (done)"),
@@ -1473,6 +1490,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("\nBaseline parameters (tuned on the two training scenes):")
         for b in baselines:
             print(f"- {b['baseline']}: " + "; ".join(f"{s} {f['params']}" for s, f in b["folds"].items()))
+    stuck = report["stuck_runs"]
+    if stuck and not args.quick:
+        print(f"\nRuns best on --val at their first epoch, probably stuck on the base-rate plateau ({len(stuck)}): "
+              + ", ".join(stuck))
     print()
     _print_checks(checks)
     if args.quick:

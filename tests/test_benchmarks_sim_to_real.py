@@ -428,6 +428,18 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     assert exc.value.code == 2
 
 
+def test_runs_best_at_their_first_epoch_are_flagged(bench):
+    def run(row, seed, epoch, epochs=25, **extra):
+        return {"row": row, "scene": "zara01", "seed": seed, "chosen": {"epoch": epoch, "epochs": epochs, "selection": "sim-val"},
+                **extra}
+
+    runs = [run("sim", 0, 17), run("sim", 1, 1), run("sim", 1, 1, trained_in="x"),  # a shared cell: its owner is listed
+            run("sim", 2, 1, epochs=1),  # one epoch only: nothing to say
+            {**run("x3", 0, 1), "members": []},  # an ensemble: its members are runs of their own
+            {**run("inner", 0, 1), "chosen": {"epoch": 1, "epochs": 25, "selection": "inner"}}]
+    assert bench.stuck_runs(runs) == ["sim/zara01/seed1"]
+
+
 def test_every_baseline_has_a_tuning_grid(bench):
     from groupdet.baselines import BASELINES, TUNING_GRIDS
 
