@@ -431,6 +431,12 @@ def _windows(spec: str, key_every: int | None, limit: int) -> list:
     return [s.window for s in _samples(spec, key_every, limit)]
 
 
+def _val_windows(specs: Sequence[str], data: DataSettings) -> list:
+    """The ``--val`` windows of ``specs``, as the protocol cuts them (``data.max_eval_windows``
+    of each at most)."""
+    return [w for spec in specs for w in _windows(spec, None, data.max_eval_windows)]
+
+
 def block_split(train: Sequence, protocol: Sequence, share: float) -> tuple[list, list, int]:
     """Split one real scene into a training part and a later validation block.
 
@@ -476,7 +482,7 @@ def cell_data(cell: Mapping[str, Any]) -> tuple[list, list, list[dict[str, Any]]
             windows = _spaced(windows, data.max_windows)
         sets.append(TrainingSet(spec, windows, weight))
     if not blocks:
-        val = [w for spec in cell["val"] for w in _windows(spec, None, data.max_eval_windows)]
+        val = _val_windows(cell["val"], data)
     return sets, val, split
 
 
@@ -696,7 +702,7 @@ def run_inner(job: dict[str, Any]) -> dict[str, Any]:
     atomic_write_text(out / "run.json", json.dumps({**settings, "fingerprint": _fingerprint(settings)}, indent=1, default=str))
     sets = [TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), w) for spec, w in job["train"]]
     monitor = {v: _windows(v, None, data.max_eval_windows) for v in job["monitor"]}
-    val = [w for spec in job["val"] for w in _windows(spec, None, data.max_eval_windows)]
+    val = _val_windows(job["val"], data)
     if val:
         monitor[SIM_VAL] = val
     cfg = replace(recipe.train, seed=job["seed"], k_mode=recipe.train.k_mode or A_PRIORI_K_MODE)
@@ -822,10 +828,12 @@ def _score_shared_run(cell: Mapping[str, Any], t_start: float) -> dict[str, Any]
     return record
 
 
-def run_ensemble(cell: dict[str, Any]) -> dict[str, Any]:
-    """Train (or read) an ensemble cell's member runs (:func:`run_cell` of each, in turn) and
-    score the ensemble of their checkpoints on the held-out scene, as trained and read with
-    the ground symmetry; the k rule is the one most members chose (a tie: the first's)."""
+def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
+    """A cell of a row that reads another row's runs (``Row.runs_of``): train (or read) its
+    member runs (:func:`run_cell` of each, in turn), then score on the held-out scene, as
+    trained and read with the ground symmetry, either the ensemble of their checkpoints
+    (the k rule most members chose; a tie: the first's) or, with ``cut_on_val``, the one
+    member grouped by linkage at the cut :func:`choose_cut` picks."""
     from groupdet.detector import ENSEMBLE_PREFIX, load_ensemble
 
     t_start = time.perf_counter()
@@ -875,8 +883,7 @@ def choose_cut(best: Path, cell: Mapping[str, Any]) -> tuple[float, dict[str, fl
     from groupdet.checkpoint import load_checkpoint
     from groupdet.train import LINKAGE_CUTS, validate
 
-    windows = [w for spec in cell["val"] for w in _windows(spec, None, cell["recipe"].data.max_eval_windows)]
-    scores = validate(load_checkpoint(best).build(), windows, LINKAGE_CUTS)
+    scores = validate(load_checkpoint(best).build(), _val_windows(cell["val"], cell["recipe"].data), LINKAGE_CUTS)
     f1 = {c: scores[f"linkage@{c:g}"]["group_match"]["2/3"]["f1"] for c in LINKAGE_CUTS}
     f1 = {c: -1.0 if v is None else float(v) for c, v in f1.items()}
     cut = max(LINKAGE_CUTS, key=lambda c: (f1[c], -abs(c - 0.5), -c))
@@ -1295,7 +1302,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
                 "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
                 "select": args.select}
 
-    cells, ensembles = [], []
+    cells, readings = [], []
     for r, scene, seed in itertools.product(rows, scenes, seeds):
         if r.runs_of is None:
             cells.append(make_cell(r, scene, seed))
@@ -1310,8 +1317,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
         check_run_folder(run_dir, fp, r.name)
-        ensembles.append({**members[0], "row": r.name, "seed": seed, "run_dir": str(run_dir), "settings": settings,
-                          "fingerprint": fp, "members": members, "cut_on_val": r.cut_on_val})
+        readings.append({**members[0], "row": r.name, "seed": seed, "run_dir": str(run_dir), "settings": settings,
+                         "fingerprint": fp, "members": members, "cut_on_val": r.cut_on_val})
     share_simulated_runs(cells)
     inner = inner_runs(cells, runs)
     for job in inner:
@@ -1334,7 +1341,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
     ]
     return {"out": out, "select": args.select, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim,
             "sim_dr": sim_dr, "val": val, "runs": runs,
-            "cells": cells, "ensembles": ensembles, "inner": inner, "base_tasks": base_tasks}
+            "cells": cells, "readings": readings, "inner": inner, "base_tasks": base_tasks}
 
 
 # ----------------------------------------------------------------------------- main
@@ -1342,8 +1349,8 @@ def stuck_runs(runs: Sequence[Mapping[str, Any]]) -> list[str]:
     """The training runs (``ROW/SCENE/seedS``, each once) whose best validation epoch was
     their first of several: they never improved on ``--val`` after one epoch, the mark of a
     run left on the base-rate plateau (log E6-E7), whose scores say more about its seed
-    than about its row. Shared cells name the run they read; ensembles are left out (their
-    members are runs of their own)."""
+    than about its row. Shared cells name the run they read; cells of rows that read other
+    rows' runs are left out (their members are runs of their own)."""
     out = []
     for r in runs:
         chosen = r.get("chosen") or {}
@@ -1374,7 +1381,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     cells = sorted(p["cells"], key=lambda c: -cell_cost(c["recipe"]))
     runs: list[dict] = []
     baselines: list[dict] = []
-    total = len(p["inner"]) + len(cells) + len(p["ensembles"]) + len(p["base_tasks"])
+    total = len(p["inner"]) + len(cells) + len(p["readings"]) + len(p["base_tasks"])
     bar = tqdm(total=total, desc="sim_to_real", unit="run")
 
     inner_done: list[dict] = []
@@ -1387,8 +1394,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         bar.update(1)
 
     # Three phases: the inner runs first (the cells read their histories), then the cells
-    # and the baselines, then the ensembles (their members may be cells of this run). A
-    # cell that scores another cell's run waits for that one.
+    # and the baselines, then the rows that read other rows' runs (ensembles, cut readings:
+    # their members may be cells of this run). A cell that scores another cell's run waits
+    # for that one.
     waiting: dict[str, list[dict]] = {}
     for c in cells:
         if c.get("trained_in"):
@@ -1396,7 +1404,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     phases = [[("inner", run_inner, j) for j in p["inner"]],
               [("run", run_cell, c) for c in cells if not c.get("trained_in")]
               + [("baseline", run_baseline, t) for t in p["base_tasks"]],
-              [("run", run_ensemble, c) for c in sorted(p["ensembles"], key=lambda c: -len(c["members"]))]]
+              [("run", run_reading, c) for c in sorted(p["readings"], key=lambda c: -len(c["members"]))]]
 
     def released(kind: str, arg: Mapping[str, Any]) -> list[tuple]:
         return [("run", run_cell, c) for c in waiting.pop(arg["run_dir"], [])] if kind == "run" else []
@@ -1423,7 +1431,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         for kind2, fn2, arg2 in released(kind, arg):
                             pending[pool.submit(fn2, arg2)] = (kind2, arg2)
     bar.close()
-    order = {(c["row"], c["scene"], c["seed"]): i for i, c in enumerate(p["cells"] + p["ensembles"])}
+    order = {(c["row"], c["scene"], c["seed"]): i for i, c in enumerate(p["cells"] + p["readings"])}
     runs.sort(key=lambda r: order[(r["row"], r["scene"], r["seed"])])
     baselines.sort(key=lambda b: list(BASELINES).index(b["baseline"]))
     summary = summarize(runs, baselines)

@@ -57,8 +57,8 @@ from .params import Interval, check_params, check_value
 from .symmetry import SYMMETRY, combine, ground_views
 from .tracks import TrackWindow
 
-__all__ = ["Detector", "ModelSpec", "load_detector", "load_ensemble", "checkpoint_for", "pretrained_path", "person_confidence",
-           "choose_k", "count_components", "ENSEMBLE_PREFIX"]
+__all__ = ["Detector", "ModelSpec", "load_detector", "load_ensemble", "ensemble_members", "checkpoint_for",
+           "pretrained_path", "person_confidence", "choose_k", "count_components", "ENSEMBLE_PREFIX"]
 
 #: Model spec prefix of an ensemble of checkpoints: ``ensemble:A.pt,B.pt[,...][#OPTION...]``.
 ENSEMBLE_PREFIX = "ensemble:"
@@ -100,6 +100,12 @@ def count_components(adjacency: np.ndarray) -> int:
         if np.array_equal(new, labels):
             return int(np.unique(labels).size)
         labels = new
+
+
+def _mean_of(parts: Sequence[tuple[np.ndarray, float]]) -> tuple[np.ndarray, float]:
+    """The one ``(affinity, count)`` of ``parts`` (one network, one view) as it is, or their
+    order-independent mean (:func:`groupdet.symmetry.combine`)."""
+    return parts[0] if len(parts) == 1 else combine([a for a, _ in parts], [c for _, c in parts])
 
 
 @contextmanager
@@ -202,7 +208,7 @@ class Detector:
         parts: list[list[tuple[np.ndarray, float]]] = [[] for _ in windows]
         for i, r in zip(owner, raw):
             parts[i].append(r)
-        return [p[0] if len(p) == 1 else combine([a for a, _ in p], [c for _, c in p]) for p in parts]
+        return [_mean_of(p) for p in parts]
 
     def _forward(self, windows: list[TrackWindow], distances: list | None = None) -> list[tuple[np.ndarray, float]]:
         """One view per window: the network's affinity and count (``distances``: the windows'
@@ -237,7 +243,7 @@ class Detector:
                         a = (a + a.T) * np.float32(0.5)
                         np.fill_diagonal(a, 1.0)
                         members.append((a.astype(np.float32), float(count[b])))
-                    out[i] = members[0] if len(members) == 1 else combine([a for a, _ in members], [c for _, c in members])
+                    out[i] = _mean_of(members)
                 start = stop
         return out  # type: ignore[return-value]
 
@@ -254,7 +260,7 @@ class Detector:
                 a = (a + a.T) * np.float32(0.5)
                 np.fill_diagonal(a, 1.0)
                 members.append((a, float(res.count[0])))
-        return members[0] if len(members) == 1 else combine([a for a, _ in members], [c for _, c in members])
+        return _mean_of(members)
 
     def groups_from(
         self, affinity: np.ndarray, count: float, box_scores: np.ndarray | None = None
@@ -385,6 +391,21 @@ def _with_cut(ckpt: Checkpoint, cut: float | None) -> Checkpoint:
     return ckpt if cut is None else replace(ckpt, config=replace(ckpt.config, linkage_cut=cut))
 
 
+def ensemble_members(spec: str) -> tuple[list[str], str]:
+    """``"ensemble:A.pt,B.pt#linkage"`` -> ``(["A.pt", "B.pt"], "#linkage")``: the member
+    specs (stripped; an empty one stays empty) and the inference options, ``#`` included
+    (``""`` when none).
+
+    Raises:
+        GroupdetError: ``spec`` does not start with :data:`ENSEMBLE_PREFIX`.
+    """
+    text = str(spec)
+    if not text.startswith(ENSEMBLE_PREFIX):
+        raise GroupdetError(f"model spec {spec!r}: an ensemble spec starts with {ENSEMBLE_PREFIX!r}")
+    body, hash_, options = text[len(ENSEMBLE_PREFIX):].partition("#")
+    return [p.strip() for p in body.split(",")], hash_ + options
+
+
 def load_ensemble(spec: str, k_mode: str | None = None, symmetry: str | None = None, **kwargs) -> Detector:
     """A :class:`Detector` averaging several checkpoints of one architecture.
 
@@ -405,18 +426,14 @@ def load_ensemble(spec: str, k_mode: str | None = None, symmetry: str | None = N
         GroupdetError: fewer than two paths, an unknown option, a missing or invalid
             checkpoint, or members of different configs (the message names the member).
     """
-    text = str(spec)
-    if not text.startswith(ENSEMBLE_PREFIX):
-        raise GroupdetError(f"model spec {spec!r}: an ensemble spec starts with {ENSEMBLE_PREFIX!r}")
-    body, hash_, options = text[len(ENSEMBLE_PREFIX):].partition("#")
-    paths = [p.strip() for p in body.split(",")]
+    paths, options = ensemble_members(spec)
     if len(paths) < 2 or not all(paths):
         raise GroupdetError(f"model spec {spec!r}: expected {ENSEMBLE_PREFIX}A.pt,B.pt[,...] (two or more checkpoint paths)")
     mode = sym = None
     ckpts = []
     cut = None
     for i, p in enumerate(paths):
-        path, _, m, s, c = checkpoint_for(p + (hash_ + options if i == 0 else ""))
+        path, _, m, s, c = checkpoint_for(p + (options if i == 0 else ""))
         if i == 0:
             mode, sym, cut = m, s, c
         ckpts.append(_with_cut(load_checkpoint(path), cut))

@@ -62,15 +62,12 @@ def trained_on(model: str, data) -> list[str]:
         return []
     try:
         from ..checkpoint import load_checkpoint
-        from ..detector import ENSEMBLE_PREFIX, checkpoint_for
+        from ..detector import ENSEMBLE_PREFIX, checkpoint_for, ensemble_members
 
-        if model.startswith(ENSEMBLE_PREFIX):
-            members = model[len(ENSEMBLE_PREFIX):].partition("#")[0].split(",")
-        else:
-            members = [model]
+        members = ensemble_members(model)[0] if model.startswith(ENSEMBLE_PREFIX) else [model]
         provs = []
         for m in members:
-            path = checkpoint_for(m.strip()).path
+            path = checkpoint_for(m).path
             if path.is_file():
                 provs.append(load_checkpoint(path).provenance)
     except (GroupdetError, ImportError):
