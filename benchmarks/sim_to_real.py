@@ -266,6 +266,18 @@ ROWS: tuple[Row, ...] = (
     Row("prior per-window cut", "sim+real", _PRIOR_PER_WINDOW,
         "prior per-window's runs, average linkage at the cut chosen on --val among LINKAGE_CUTS",
         runs_of="prior per-window", cut_on_val=True),
+    # Weight averaging along the training trajectory (log E19): every epoch validates and
+    # keeps an exponential moving average of the weights (decay 0.998 a step, about five
+    # epochs), the flatter-minimum remedy of domain generalisation (SWA, SWAD).
+    Row("prior per-window ema", "sim+real", {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
+        "prior per-window, an exponential moving average of the weights validated and kept (decay 0.998)"),
+    Row("real prior per-window ema", "real", {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
+        "the two training scenes only, prior per-window, weight average (decay 0.998)"),
+    Row("sim prior per-window ema", "sim", {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
+        "simulated crowds only, prior per-window, weight average (decay 0.998)"),
+    Row("prior per-window ema cut", "sim+real", {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
+        "prior per-window ema's runs, average linkage at the cut chosen on --val among LINKAGE_CUTS",
+        runs_of="prior per-window ema", cut_on_val=True),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -295,6 +307,8 @@ CHECK_FAMILIES: dict[str, dict[str, str]] = {
     # as family "prior per-window").
     "prior per-window, real validation blocks": _family("prior per-window real-val", "sim prior per-window",
                                                         "real prior per-window real-val"),
+    "prior per-window, weight averaging": _family("prior per-window ema", "sim prior per-window ema",
+                                                  "real prior per-window ema"),
 }
 SIM_RATIO = 0.95
 
@@ -398,7 +412,7 @@ def make_recipe(overrides: Sequence[Mapping[str, Any]], val: bool) -> Recipe:
 
 #: Recipe fields added after runs were made, at the value that behaves as before: a recipe
 #: with such a field at this value has the fingerprint it had before the field existed.
-LATER_DEFAULTS: dict[str, dict[str, Any]] = {"train": {"affinity_prior": 0.0}, "data": {"val_block": 0.0}}
+LATER_DEFAULTS: dict[str, dict[str, Any]] = {"train": {"affinity_prior": 0.0, "weight_ema": 0.0}, "data": {"val_block": 0.0}}
 
 
 def _fingerprint(settings: Mapping[str, Any]) -> str:

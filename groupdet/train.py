@@ -14,6 +14,10 @@ when the validation score has not improved for ``lr_patience`` epochs.
 Without validation windows (and with a fixed ``TrainConfig.k_mode``) nothing is chosen on
 data: the learning rate stays constant and the last epoch is the best checkpoint.
 
+With ``TrainConfig.weight_ema`` (an option beyond the paper) the network that is validated,
+kept and written to ``best.pt`` is an exponential moving average of the trained weights
+(:class:`WeightAverage`); training itself is unchanged.
+
 Files in the output folder: ``best.pt`` (best validation score), ``last.pt`` (with the
 optimizer, scheduler and generator states for ``resume``), ``history.json`` (per epoch:
 losses, validation scores, learning rate, seconds). All written atomically.
@@ -79,6 +83,12 @@ class TrainConfig(Validated):
         k_mode: a fixed way of choosing k (one of :data:`groupdet.checkpoint.K_MODES`): the
             best epoch is the best validation score with that mode and the checkpoint
             stores it. ``None`` (the default): each epoch's best mode on validation.
+        weight_ema: decay per optimizer step of an exponential moving average of the
+            weights (:class:`WeightAverage`), in [0, 1); 0 = off (the paper's). When on, the
+            average is what is validated, selected and kept in ``best.pt``, so an epoch's
+            network is the mean of the last ``1 / (1 - weight_ema)`` steps or so rather than
+            the last step's weights (weight averaging along the trajectory, as in SWA and
+            SWAD, which find flatter minima that transfer better to unseen domains).
     """
 
     epochs: int = 50
@@ -94,6 +104,7 @@ class TrainConfig(Validated):
     loss: LossConfig = field(default_factory=LossConfig)
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     k_mode: str | None = None
+    weight_ema: float = 0.0
 
     constraints: ClassVar = {
         "epochs": [Interval(int, 1, None)],
@@ -109,6 +120,7 @@ class TrainConfig(Validated):
         "loss": [Satisfies(lambda v: isinstance(v, LossConfig), "a LossConfig")],
         "augment": [Satisfies(lambda v: isinstance(v, AugmentConfig), "an AugmentConfig")],
         "k_mode": [None, K_MODE],
+        "weight_ema": [Interval(float, 0, 1, closed="left")],
     }
 
     def to_dict(self) -> dict[str, Any]:
@@ -214,6 +226,47 @@ def _write_json(path: Path, data: Any) -> None:
     atomic_write_text(path, json.dumps(data, indent=1))
 
 
+class WeightAverage:
+    """An exponential moving average of a network's parameters and buffers.
+
+    After optimizer step t (counted from 1) every averaged tensor moves by
+    ``a <- d_t a + (1 - d_t) w`` with ``d_t = min(decay, (1 + t) / (10 + t))``: the warm-up
+    keeps the first epochs' average from being dominated by the initial weights (at
+    ``decay=0.998`` and about 100 steps an epoch, the plain decay would still give the
+    initialisation 80 % of the weight after one epoch). Deterministic: no random numbers.
+
+    Args:
+        net: the trained network; the average starts as a copy of it.
+        decay: the largest per-step decay, in (0, 1).
+    """
+
+    def __init__(self, net: GroupDetectorNet, decay: float) -> None:
+        self.decay = float(decay)
+        self.steps = 0
+        self.net = GroupDetectorNet(net.config)
+        self.net.load_state_dict(net.state_dict())
+        self.net.requires_grad_(False)
+
+    @torch.no_grad()
+    def update(self, net: GroupDetectorNet) -> None:
+        """Fold in ``net``'s current weights (call after each optimizer step)."""
+        self.steps += 1
+        d = min(self.decay, (1.0 + self.steps) / (10.0 + self.steps))
+        for a, w in zip(self.net.state_dict().values(), net.state_dict().values()):
+            if a.dtype.is_floating_point:
+                a.mul_(d).add_(w, alpha=1.0 - d)
+            else:
+                a.copy_(w)
+
+    def state(self) -> dict[str, Any]:
+        """What :meth:`restore` needs to continue the average (for ``last.pt``)."""
+        return {"steps": self.steps, "weights": {k: v.clone() for k, v in self.net.state_dict().items()}}
+
+    def restore(self, state: Mapping[str, Any]) -> None:
+        self.steps = int(state["steps"])
+        self.net.load_state_dict(state["weights"])
+
+
 def train(
     model_config: DetectorConfig,
     train_sets: Sequence[TrainingSet],
@@ -284,6 +337,12 @@ def train(
         start_epoch = int(tr["epoch"]) + 1
         best_score, best_epoch, best_k = float(tr["best_score"]), int(tr["best_epoch"]), str(tr["best_k"])
         history = json.loads(tr["history"])
+    average = WeightAverage(net, config.weight_ema) if config.weight_ema > 0 else None
+    if average is not None and resume:
+        if "weight_average" not in ckpt.training:
+            raise GroupdetError(f"checkpoint {last_path}: has no weight average to resume (trained without weight_ema)")
+        average.restore(ckpt.training["weight_average"])
+    kept = net if average is None else average.net  # what is validated and saved as best
     prov = {
         "groupdet_version": __version__,
         "train_config": config.to_dict(),
@@ -322,13 +381,15 @@ def train(
                     if config.grad_clip > 0:
                         torch.nn.utils.clip_grad_norm_(net.parameters(), config.grad_clip)
                     opt.step()
+                    if average is not None:
+                        average.update(net)
                     for k in sums:
                         sums[k] += float(getattr(terms, k).detach())
                     steps += 1
                     inner.set_postfix(loss=f"{sums['total'] / steps:.4f}")
                 if val_windows:
-                    net.eval()
-                    val = validate(net, val_windows)
+                    kept.eval()
+                    val = validate(kept, val_windows)
                     if config.k_mode is None:
                         mode = max(K_MODES, key=lambda m: np.nan_to_num(_val_f1(val[m]), nan=-1.0))
                     else:
@@ -345,9 +406,9 @@ def train(
                     "lr": opt.param_groups[0]["lr"],
                 }
                 if monitor:
-                    net.eval()
+                    kept.eval()
                     row["monitor"] = {
-                        name: {m: _val_f1(v) for m, v in validate(net, ws, LINKAGE_CUTS).items()} for name, ws in monitor.items() if ws
+                        name: {m: _val_f1(v) for m, v in validate(kept, ws, LINKAGE_CUTS).items()} for name, ws in monitor.items() if ws
                     }
                 row["seconds"] = time.perf_counter() - t0
                 history.append(row)
@@ -356,7 +417,7 @@ def train(
                     best_score, best_epoch, best_k = score, epoch + 1, mode
                     save_checkpoint(
                         best_path,
-                        net,
+                        kept,
                         k_mode=mode,
                         provenance={**prov, "epoch": epoch + 1, "val_f1_23": score, "val_k": mode},
                     )
@@ -371,6 +432,8 @@ def train(
                     "best_k": best_k,
                     "history": json.dumps(history),
                 }
+                if average is not None:
+                    training["weight_average"] = average.state()
                 save_checkpoint(last_path, net, k_mode=mode, provenance={**prov, "epoch": epoch + 1}, training=training)
                 _write_json(out / "history.json", history)
                 bar.set_postfix(loss=f"{row['loss']['total']:.4f}", val_f1=f"{score:.3f}", best=f"{best_score:.3f}")

@@ -59,6 +59,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="start every pair's affinity at P (the output bias at log(P / (1 - P)); 0 = off, "
                              "the default initialisation): keeps the first updates from switching off the "
                              "affinity MLP's units on a few-percent positive rate")
+    parser.add_argument("--weight-ema", type=float, default=0.0, metavar="D",
+                        help="validate and keep an exponential moving average of the weights, decay D per step "
+                             "(0 = off; e.g. 0.998)")
     parser.add_argument("--k-mode", choices=K_MODES, default=None,
                         help="fix how k is chosen (scores validation and is stored); default: best on validation")
     parser.add_argument("--no-augment", action="store_true", help="switch all augmentations off")
@@ -88,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
                         per_window=args.per_window_bce),
         weight_decay=args.weight_decay,
         affinity_prior=args.affinity_prior,
+        weight_ema=args.weight_ema,
         k_mode=args.k_mode,
         augment=AugmentConfig.disabled(crop=args.crop) if args.no_augment else AugmentConfig(crop=args.crop),
     )

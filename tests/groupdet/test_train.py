@@ -3,6 +3,7 @@ on a fixed batch and a trained net groups held-out windows far better than the u
 checkpoints fail loudly."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -174,3 +175,53 @@ def test_affinity_prior_sets_only_the_output_bias(tmp_path, data):
     assert load_checkpoint(r.best_path).provenance["train_config"]["affinity_prior"] == 0.05
     with pytest.raises(Exception, match="affinity_prior"):
         TrainConfig(affinity_prior=1.0)
+
+
+def test_weight_average_is_the_warmed_up_moving_mean_of_the_steps():
+    from groupdet.train import WeightAverage
+
+    net = build_net(TINY, 0)
+    avg = WeightAverage(net, 0.9)
+    first = {k: v.clone() for k, v in net.state_dict().items()}
+    expected = {k: v.clone() for k, v in first.items()}
+    for step in range(1, 31):
+        with torch.no_grad():
+            for p in net.parameters():
+                p.add_(0.01 * step)
+        avg.update(net)
+        d = min(0.9, (1 + step) / (10 + step))
+        for k, w in net.state_dict().items():
+            expected[k] = d * expected[k] + (1 - d) * w
+    for k, a in avg.net.state_dict().items():
+        torch.testing.assert_close(a, expected[k])
+    # It is not the last step's weights, and the trained network is untouched by it.
+    assert not torch.allclose(next(avg.net.parameters()), next(net.parameters()))
+    assert not any(p.requires_grad for p in avg.net.parameters())
+
+
+def test_weight_ema_keeps_the_average_and_resumes_bit_for_bit(tmp_path, data):
+    tr, va = data
+    cfg = TrainConfig(epochs=1, lr=3e-3, batch_size=8, loss=FAST.loss, weight_ema=0.95)
+    ema = train(TINY, [TrainingSet("syn", tr)], va, cfg, tmp_path / "ema", progress=False)
+    plain = train(TINY, [TrainingSet("syn", tr)], va, replace(cfg, weight_ema=0.0), tmp_path / "plain", progress=False)
+    # The same training steps (last.pt holds the trained weights) ...
+    w_ema, w_plain = _weights(ema.last_path), _weights(plain.last_path)
+    assert all(torch.equal(w_ema[k], w_plain[k]) for k in w_ema)
+    # ... but the one epoch's kept network is the average, not the trained weights.
+    b_ema, b_plain = _weights(ema.best_path), _weights(plain.best_path)
+    assert all(torch.equal(b_plain[k], w_plain[k]) for k in b_plain)
+    assert any(not torch.equal(b_ema[k], w_ema[k]) for k in b_ema)
+
+    three = replace(cfg, epochs=3)
+    full = train(TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "full", progress=False)
+    resumed = train(TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "ema", resume=True, progress=False)
+
+    def scores(result):
+        return [{k: v for k, v in row.items() if k != "seconds"} for row in result.history]
+
+    assert scores(resumed) == scores(full)
+    b1, b2 = _weights(full.best_path), _weights(resumed.best_path)
+    assert all(torch.equal(b1[k], b2[k]) for k in b1)
+    # A run trained without an average cannot resume with one.
+    with pytest.raises(GroupdetError, match="weight average"):
+        train(TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "plain", resume=True, progress=False)
