@@ -22,9 +22,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..export import export_onnx, require_onnx
     from ..fileio import check_output_file
-    from ..detector import load_detector
+    from ..detector import ENSEMBLE_PREFIX, ensemble_members, load_detector
+    from ..errors import GroupdetError
 
     require_onnx()
+    if str(args.model).startswith(ENSEMBLE_PREFIX):
+        members, _ = ensemble_members(args.model)
+        raise GroupdetError(
+            f"--model {args.model!r}: an ensemble is {len(members)} networks whose affinities are averaged "
+            "outside any one graph; export each member checkpoint on its own and average their affinity outputs"
+        )
     check_output_file(args.onnx, "--onnx")
     det = load_detector(args.model)
     path = export_onnx(det.net, args.onnx, opset=args.opset)

@@ -43,3 +43,9 @@ def test_export_command(tmp_path, capsys):
     assert "symmetry 'ground'" in capsys.readouterr().out
     assert main(["export", "--model", str(tmp_path / "missing.pt"), "--onnx", str(tmp_path / "x.onnx")]) == 2
     assert not (tmp_path / "x.onnx").exists()
+    capsys.readouterr()
+    # an ensemble is several networks: refused with a message that says so, nothing written
+    assert main(["export", "--model", f"ensemble:{ckpt},{sym}", "--onnx", str(tmp_path / "e.onnx")]) == 2
+    err = capsys.readouterr().err
+    assert "ensemble is 2 networks" in err and "export each member" in err
+    assert not (tmp_path / "e.onnx").exists()
