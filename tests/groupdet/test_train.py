@@ -225,3 +225,10 @@ def test_weight_ema_keeps_the_average_and_resumes_bit_for_bit(tmp_path, data):
     # A run trained without an average cannot resume with one.
     with pytest.raises(GroupdetError, match="weight average"):
         train(TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "plain", resume=True, progress=False)
+
+
+def test_train_command_checks_weight_ema_before_any_work(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--weight-ema", "1.0", "--out", str(out)]) == 2
+    assert "TrainConfig.weight_ema: expected a number in [0, 1), got 1.0" in capsys.readouterr().err
+    assert not out.exists()
