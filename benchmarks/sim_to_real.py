@@ -895,13 +895,12 @@ def choose_cut(best: Path, cell: Mapping[str, Any]) -> tuple[float, dict[str, fl
     checkpoint ``best`` on the cell's ``--val`` windows (a tie: the cut nearest 0.5, then
     the lower), and every cut's score (``{"0.5": F1, ...}``). One network pass."""
     from groupdet.checkpoint import load_checkpoint
-    from groupdet.train import LINKAGE_CUTS, validate
+    from groupdet.train import LINKAGE_CUTS, best_linkage_cut, validate
 
     scores = validate(load_checkpoint(best).build(), _val_windows(cell["val"], cell["recipe"].data), LINKAGE_CUTS)
     f1 = {c: scores[f"linkage@{c:g}"]["group_match"]["2/3"]["f1"] for c in LINKAGE_CUTS}
     f1 = {c: -1.0 if v is None else float(v) for c, v in f1.items()}
-    cut = max(LINKAGE_CUTS, key=lambda c: (f1[c], -abs(c - 0.5), -c))
-    return cut, {f"{c:g}": f1[c] for c in LINKAGE_CUTS}
+    return best_linkage_cut(f1), {f"{c:g}": f1[c] for c in LINKAGE_CUTS}
 
 
 def _held_out_scores(best: str | Path, cell: Mapping[str, Any]) -> tuple[dict[str, Any], float]:

@@ -53,7 +53,7 @@ from .nn.model import GroupDetectorNet
 from .params import Interval, Satisfies, Validated
 from .tracks import TrackWindow
 
-__all__ = ["TrainConfig", "TrainingSet", "TrainResult", "train", "validate", "build_net", "LINKAGE_CUTS"]
+__all__ = ["TrainConfig", "TrainingSet", "TrainResult", "train", "validate", "build_net", "LINKAGE_CUTS", "best_linkage_cut", "WeightAverage"]
 
 
 @dataclass(frozen=True)
@@ -201,6 +201,15 @@ def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequen
 #: The linkage cuts (``DetectorConfig.linkage_cut``) a monitored set is also scored with,
 #: as k modes ``"linkage@CUT"`` (:func:`train`'s ``monitor``).
 LINKAGE_CUTS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
+
+
+def best_linkage_cut(f1_by_cut: Mapping[float, float | None]) -> float:
+    """The cut with the highest F1 (``None`` counts as -1); a tie goes to the cut nearest 0.5
+    (``DetectorConfig``'s default), then to the lower one."""
+    if not f1_by_cut:
+        raise ValueError("best_linkage_cut: no cuts")
+    score = {c: -1.0 if f is None else float(f) for c, f in f1_by_cut.items()}
+    return max(score, key=lambda c: (score[c], -abs(c - 0.5), -c))
 
 
 def _val_f1(summary: dict[str, Any]) -> float:
