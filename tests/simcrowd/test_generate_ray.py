@@ -79,7 +79,11 @@ def test_the_cluster_the_backend_starts_is_quiet_and_shut_down(tmp_path, monkeyp
     monkeypatch.setenv("RAY_TMPDIR", ray_tmp)
     try:
         assert _generate(tmp_path / "x", [0], "ray")["made"] == ["campus_0000"]
-        assert capfd.readouterr() == ("", "")
+        out, err = capfd.readouterr()
+        # The one line Ray's core may print is its one-time notice, on a machine where Ray
+        # never ran, that it generated the cluster's authentication token (~/.ray/auth_token):
+        # it comes before any log level applies, and it says a secret file was written.
+        assert out == "" and [ln for ln in err.splitlines() if "Generated new authentication token" not in ln] == []
         assert not ray.is_initialized()
         assert list(Path(ray_tmp).glob("ray/session_2*"))  # it did start its own cluster there
         assert _processes_naming(ray_tmp) == []
