@@ -2,7 +2,6 @@
 tuning never reading the held-out scene, argument checks, and a --quick run end to end
 (JSON structure, resumption)."""
 
-import importlib.util
 import json
 import os
 import signal
@@ -14,15 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from project_scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def bench():
-    spec = importlib.util.spec_from_file_location("sim_to_real", ROOT / "benchmarks" / "sim_to_real.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["sim_to_real"] = mod  # dataclasses look their module up
-    spec.loader.exec_module(mod)
+    mod = load_script("benchmarks/sim_to_real.py", register=True)  # dataclasses look their module up
     yield mod
     del sys.modules["sim_to_real"]
 
@@ -203,9 +201,7 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     assert "| sim+real +ground |" in printed
     assert [c["passed"] in (True, False) for c in d["checks"]] == [True] * 3
     # The README block comes from the JSON: every row and the checks, between the markers only.
-    spec = importlib.util.spec_from_file_location("render_table", ROOT / "benchmarks" / "results" / "render_table.py")
-    render = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(render)
+    render = load_script("benchmarks/results/render_table.py")
     readme = tmp_path / "README.md"
     readme.write_text(f"intro\n{render.BEGIN}\nold table\n{render.END}\nrest\n")
     assert render.main([str(out), "--write", str(readme)]) == 0
@@ -284,9 +280,7 @@ def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
     assert sum(line.startswith(("PASS  [prior per-window, randomised sim]", "FAIL  [prior per-window, randomised sim]"))
                for line in printed.splitlines()) == 3
     # The README's provenance line counts the data arguments and hides this machine's paths.
-    spec = importlib.util.spec_from_file_location("render_table", ROOT / "benchmarks" / "results" / "render_table.py")
-    render = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(render)
+    render = load_script("benchmarks/results/render_table.py")
     short = render.short_command(d["command"])
     assert "1 x --sim SPEC 1 x --sim-dr SPEC 1 x --val SPEC" in short and str(tmp_path) not in short
     # Rerun: all skipped.

@@ -1,17 +1,14 @@
 """tools/choose_cut.py and groupdet.train.best_linkage_cut: the cut a checkpoint's validation
 data choose, by the rule of benchmarks/sim_to_real.py's cut rows; bad arguments exit 2."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
 from groupdet.checkpoint import save_checkpoint
 from groupdet.nn.config import DetectorConfig
 from groupdet.train import LINKAGE_CUTS, best_linkage_cut, build_net
-
-ROOT = Path(__file__).resolve().parents[1]
+from project_scripts import load_script
 
 
 def test_best_cut_takes_the_highest_then_the_nearest_to_one_half_then_the_lower():
@@ -25,10 +22,7 @@ def test_best_cut_takes_the_highest_then_the_nearest_to_one_half_then_the_lower(
 
 @pytest.fixture(scope="module")
 def tool():
-    spec = importlib.util.spec_from_file_location("choose_cut", ROOT / "tools" / "choose_cut.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("tools/choose_cut.py")
 
 
 def test_prints_every_cut_and_chooses_by_the_rule(tool, tmp_path, capsys):

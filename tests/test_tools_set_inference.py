@@ -1,8 +1,6 @@
 """tools/set_inference.py: a copy with other inference settings, the same weights, the change
 in the provenance; bad arguments exit 2 and write nothing."""
 
-import importlib.util
-from pathlib import Path
 
 import pytest
 import torch
@@ -10,16 +8,12 @@ import torch
 from groupdet.checkpoint import load_checkpoint, save_checkpoint
 from groupdet.nn.config import DetectorConfig
 from groupdet.train import build_net
-
-ROOT = Path(__file__).resolve().parents[1]
+from project_scripts import load_script
 
 
 @pytest.fixture(scope="module")
 def tool():
-    spec = importlib.util.spec_from_file_location("set_inference", ROOT / "tools" / "set_inference.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("tools/set_inference.py")
 
 
 @pytest.fixture()

@@ -4,7 +4,6 @@ statistics beside an ``sb3:`` model (skipped without stable-baselines3)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -18,15 +17,12 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: 
 
 from simcrowd.nav.evaluate import load_policy, make_env, vecnormalize_path  # noqa: E402
 from simcrowd.nav.policies import PolicyError  # noqa: E402
+from project_scripts import load_script  # noqa: E402
 
-EXAMPLE = Path(__file__).resolve().parents[3] / "examples" / "ppo_groupnav.py"
 
 
 def _example():
-    spec = importlib.util.spec_from_file_location("ppo_groupnav", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("examples/ppo_groupnav.py")
 
 
 def test_the_ppo_example_trains_a_few_steps_and_evaluates_the_model(tmp_path):
