@@ -895,10 +895,9 @@ def choose_cut(best: Path, cell: Mapping[str, Any]) -> tuple[float, dict[str, fl
     checkpoint ``best`` on the cell's ``--val`` windows (a tie: the cut nearest 0.5, then
     the lower), and every cut's score (``{"0.5": F1, ...}``). One network pass."""
     from groupdet.checkpoint import load_checkpoint
-    from groupdet.train import LINKAGE_CUTS, best_linkage_cut, validate
+    from groupdet.train import LINKAGE_CUTS, best_linkage_cut, linkage_cut_f1
 
-    scores = validate(load_checkpoint(best).build(), _val_windows(cell["val"], cell["recipe"].data), LINKAGE_CUTS)
-    f1 = {c: scores[f"linkage@{c:g}"]["group_match"]["2/3"]["f1"] for c in LINKAGE_CUTS}
+    f1 = linkage_cut_f1(load_checkpoint(best).build(), _val_windows(cell["val"], cell["recipe"].data))
     f1 = {c: -1.0 if v is None else float(v) for c, v in f1.items()}
     return best_linkage_cut(f1), {f"{c:g}": f1[c] for c in LINKAGE_CUTS}
 

@@ -53,7 +53,7 @@ from .nn.model import GroupDetectorNet
 from .params import Interval, Satisfies, Validated
 from .tracks import TrackWindow
 
-__all__ = ["TrainConfig", "TrainingSet", "TrainResult", "train", "validate", "build_net", "LINKAGE_CUTS", "best_linkage_cut", "WeightAverage"]
+__all__ = ["TrainConfig", "TrainingSet", "TrainResult", "train", "validate", "build_net", "LINKAGE_CUTS", "linkage_cut_f1", "best_linkage_cut", "WeightAverage"]
 
 
 @dataclass(frozen=True)
@@ -201,6 +201,13 @@ def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequen
 #: The linkage cuts (``DetectorConfig.linkage_cut``) a monitored set is also scored with,
 #: as k modes ``"linkage@CUT"`` (:func:`train`'s ``monitor``).
 LINKAGE_CUTS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
+
+
+def linkage_cut_f1(net: GroupDetectorNet, windows: Sequence[TrackWindow]) -> dict[float, float | None]:
+    """Group match F1@2/3 on ``windows`` of average linkage at each cut of
+    :data:`LINKAGE_CUTS` (``None`` where undefined); one network pass (:func:`validate`)."""
+    scores = validate(net, windows, LINKAGE_CUTS)
+    return {c: scores[f"linkage@{c:g}"]["group_match"]["2/3"]["f1"] for c in LINKAGE_CUTS}
 
 
 def best_linkage_cut(f1_by_cut: Mapping[float, float | None]) -> float:

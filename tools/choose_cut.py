@@ -23,7 +23,7 @@ from groupdet.detector import checkpoint_for
 from groupdet.datasets.spec import load_samples, parse_data_spec
 from groupdet.errors import GroupdetError
 from groupdet.fileio import atomic_write_text, check_output_file
-from groupdet.train import LINKAGE_CUTS, best_linkage_cut, validate
+from groupdet.train import LINKAGE_CUTS, best_linkage_cut, linkage_cut_f1
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -45,8 +45,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except GroupdetError as exc:
         print(f"choose_cut.py: error: {exc}", file=sys.stderr)
         return 2
-    scores = validate(ckpt.build(), windows, LINKAGE_CUTS)
-    f1 = {c: scores[f"linkage@{c:g}"]["group_match"]["2/3"]["f1"] for c in LINKAGE_CUTS}
+    f1 = linkage_cut_f1(ckpt.build(), windows)
     cut = best_linkage_cut(f1)
     print(f"{len(windows)} validation windows of {len(specs)} spec(s); F1@2/3 by cut (average linkage, one view):")
     for c in LINKAGE_CUTS:
