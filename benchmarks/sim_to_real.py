@@ -181,6 +181,13 @@ class Row:
     (``groupdet.detector.load_ensemble``). With ``cut_on_val`` (one member) it reads the
     run of seed s with average linkage at the cut of ``groupdet.train.LINKAGE_CUTS`` that
     scores best on ``--val`` (:func:`choose_cut`).
+
+    ``init_from``: fine-tuning. Each run starts from the ``best.pt`` of that row's run of the
+    same seed (a row without real data, so one run per seed; name both rows in ``--rows``:
+    the runs this row starts from are trained first, in the same invocation), with the same
+    architecture (``groupdet.train.train(init=...)``). ``validate=False``: no validation
+    while the row trains (a constant learning rate, the last epoch kept, the k rule the
+    row's ``k_mode``).
     """
 
     name: str
@@ -190,6 +197,8 @@ class Row:
     runs_of: str | None = None
     members: int = 1
     cut_on_val: bool = False
+    init_from: str | None = None
+    validate: bool = True
 
 
 #: An ensemble cell of seed s has members of seeds s, s + 3, s + 6, ...: with ``--seeds
@@ -278,6 +287,19 @@ ROWS: tuple[Row, ...] = (
     Row("prior per-window ema cut", "sim+real", {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
         "prior per-window ema's runs, average linkage at the cut chosen on --val among LINKAGE_CUTS",
         runs_of="prior per-window ema", cut_on_val=True),
+    # Simulated pretraining, then real fine-tuning (log E20): the sim-only run of the seed,
+    # trained further on the two training scenes alone at a tenth of the learning rate for a
+    # fixed 10 epochs (no validation: the simulated sequences would reward staying simulated),
+    # the last epoch kept, grouped by linkage at 0.5 (the rule every prior per-window run chose);
+    # and the same with the simulated crowds kept in the fine-tuning data.
+    Row("prior per-window finetune", "real", {"loss.per_window": True, "epochs": 10, "lr": 5e-4, "k_mode": "linkage"},
+        "sim prior per-window's run of the seed, fine-tuned on the two training scenes: 10 epochs at lr 5e-4, "
+        "no validation, last epoch, average linkage at 0.5",
+        init_from="sim prior per-window", validate=False),
+    Row("prior per-window finetune+sim", "sim+real", {"loss.per_window": True, "epochs": 10, "lr": 5e-4, "k_mode": "linkage"},
+        "sim prior per-window's run of the seed, fine-tuned on the simulated crowds and the two training scenes: "
+        "10 epochs at lr 5e-4, no validation, last epoch, average linkage at 0.5",
+        init_from="sim prior per-window", validate=False),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -309,6 +331,9 @@ CHECK_FAMILIES: dict[str, dict[str, str]] = {
                                                         "real prior per-window real-val"),
     "prior per-window, weight averaging": _family("prior per-window ema", "sim prior per-window ema",
                                                   "real prior per-window ema"),
+    "prior per-window, simulated pretraining + real fine-tuning": _family("prior per-window finetune",
+                                                                          "sim prior per-window",
+                                                                          "real prior per-window"),
 }
 SIM_RATIO = 0.95
 
@@ -612,6 +637,17 @@ def share_simulated_runs(cells: Sequence[dict[str, Any]]) -> None:
             c["trained_in"] = owner
 
 
+def link_initial_runs(cells: Sequence[dict[str, Any]]) -> None:
+    """Give every cell of a fine-tuned row (``Row.init_from``) ``"init_run"``, the folder of
+    the run it starts from (that row's cell of the same scene and seed, or the run that cell
+    shares), in place; call after :func:`share_simulated_runs`. The cell waits for it."""
+    by_key = {(c["row"], c["scene"], c["seed"]): c for c in cells}
+    for c in cells:
+        if c.get("init_from"):
+            init = by_key[(c["init_from"], c["scene"], c["seed"])]
+            c["init_run"] = init.get("trained_in") or init["run_dir"]
+
+
 def inner_history(run_dir: str | Path) -> list[dict[str, Any]]:
     return json.loads((Path(run_dir) / "history.json").read_text())
 
@@ -746,6 +782,11 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     if cell.get("trained_in"):
         return _score_shared_run(cell, t_start)
     sets, val, blocks = cell_data(cell)
+    init = None
+    if cell.get("init_run"):
+        init = Path(cell["init_run"]) / "best.pt"
+        if not (init.is_file() and (Path(cell["init_run"]) / "done.json").is_file()):
+            raise RuntimeError(f"{cell['run_dir']}: the run it starts from, {cell['init_run']}, has not finished")
     resume = (out / "last.pt").is_file()
     t0 = time.perf_counter()
     inner = None
@@ -775,6 +816,7 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
         resume=resume,
         progress=False,
         provenance={"benchmark": "sim_to_real", "row": cell["row"], "held_out": cell["scene"], "val": cell["val"]},
+        init=init,
     )
     train_s = time.perf_counter() - t0
     ckpt = load_checkpoint(result.best_path)
@@ -792,6 +834,7 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
         "train_sets": [{"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in sets],
         "val": ({"specs": [], "windows": len(val), "real_blocks": blocks} if blocks
                 else {"specs": list(cell["val"]), "windows": len(val)}),
+        **({"init": ckpt.provenance.get("init")} if init is not None else {}),
         "chosen": {
             "epoch": epoch,
             "epochs": recipe.train.epochs,
@@ -1279,9 +1322,11 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         try:
             recipes[r.name] = make_recipe([BASE, r.overrides, {} if args.epochs is None else {"epochs": args.epochs},
                                            QUICK if args.quick else {}],
-                                          val=bool(val) or args.select == "inner")
+                                          val=(bool(val) or args.select == "inner") and r.validate)
         except ValueError as exc:
             _fail(f"row {r.name!r}: {exc}")
+        if not r.validate and recipes[r.name].train.k_mode is None:
+            _fail(f"row {r.name!r}: trains without validation, so it must fix k_mode")
         if args.select == "inner" and recipes[r.name].data.val_block > 0:
             _fail(f"row {r.name!r}: validates on real blocks (val_block); --select inner chooses on the inner folds")
         if r.runs_of is not None:
@@ -1294,6 +1339,19 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             if r.cut_on_val and not val:
                 _fail(f"row {r.name!r}: chooses its linkage cut on --val: give --val SPEC")
             recipes[base.name] = recipes[r.name]
+    for r in rows:
+        if r.init_from is None:
+            continue
+        init = by_name.get(r.init_from)
+        if init is None or init.name not in recipes:
+            _fail(f"row {r.name!r}: starts from the runs of row {r.init_from!r}; name that row in --rows too")
+        if "real" in init.data.split("+") or init.runs_of is not None or init.init_from is not None:
+            _fail(f"row {r.name!r}: init_from {r.init_from!r} must name a plain row without real data")
+        if args.select == "inner" or r.runs_of is not None:
+            _fail(f"row {r.name!r}: a fine-tuned row needs --select sim-val and trains runs of its own")
+        ours, theirs = recipes[r.name].model, recipes[init.name].model
+        if replace(theirs, linkage_cut=ours.linkage_cut) != ours:
+            _fail(f"row {r.name!r}: its architecture differs from that of row {r.init_from!r}, which it starts from")
 
     def make_cell(r: Row, scene: str, seed: int) -> dict[str, Any]:
         recipe = recipes[r.name]
@@ -1304,13 +1362,16 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             train_sets += list(sim)
         if "dr" in r.data.split("+"):
             train_sets += list(sim_dr)
+        cell_val = val if r.validate else []
         settings = {"row": r.name, "held_out": scene, "seed": seed, "recipe": recipe.as_dict(),
-                    "train_sets": train_sets, "val": val, "quick": args.quick, "select": args.select}
+                    "train_sets": train_sets, "val": cell_val, "quick": args.quick, "select": args.select}
+        if r.init_from is not None:
+            settings["init"] = make_cell(by_name[r.init_from], scene, seed)["fingerprint"]
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
         check_run_folder(run_dir, fp, r.name)
         return {"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
-                "val": val, "run_dir": str(run_dir), "settings": settings, "fingerprint": fp,
+                "val": cell_val, "run_dir": str(run_dir), "init_from": r.init_from, "settings": settings, "fingerprint": fp,
                 "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
                 "select": args.select}
 
@@ -1332,6 +1393,7 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         readings.append({**members[0], "row": r.name, "seed": seed, "run_dir": str(run_dir), "settings": settings,
                          "fingerprint": fp, "members": members, "cut_on_val": r.cut_on_val})
     share_simulated_runs(cells)
+    link_initial_runs(cells)
     inner = inner_runs(cells, runs)
     for job in inner:
         f = Path(job["run_dir"]) / "run.json"
@@ -1411,10 +1473,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     # for that one.
     waiting: dict[str, list[dict]] = {}
     for c in cells:
-        if c.get("trained_in"):
-            waiting.setdefault(c["trained_in"], []).append(c)
+        after = c.get("trained_in") or c.get("init_run")
+        if after:
+            waiting.setdefault(after, []).append(c)
     phases = [[("inner", run_inner, j) for j in p["inner"]],
-              [("run", run_cell, c) for c in cells if not c.get("trained_in")]
+              [("run", run_cell, c) for c in cells if not (c.get("trained_in") or c.get("init_run"))]
               + [("baseline", run_baseline, t) for t in p["base_tasks"]],
               [("run", run_reading, c) for c in sorted(p["readings"], key=lambda c: -len(c["members"]))]]
 

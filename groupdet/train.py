@@ -25,6 +25,8 @@ losses, validation scores, learning rate, seconds). All written atomically.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
 import math
 import os
@@ -177,6 +179,26 @@ def build_net(config: DetectorConfig, seed: int, affinity_prior: float = 0.0) ->
     return net
 
 
+def _initial_weights(path: str | os.PathLike, model_config: DetectorConfig,
+                     config: TrainConfig) -> tuple[GroupDetectorNet, dict[str, Any]]:
+    """The network of ``train(init=path)`` and the provenance entry that names it."""
+    if config.affinity_prior > 0:
+        raise GroupdetError(
+            f"init {path}: affinity_prior {config.affinity_prior:g} initialises fresh weights only; "
+            "with init the weights are the checkpoint's (set affinity_prior to 0)"
+        )
+    ckpt = load_checkpoint(path)
+    if dataclasses.replace(ckpt.config, linkage_cut=model_config.linkage_cut) != model_config:
+        ours, theirs = model_config.to_dict(), ckpt.config.to_dict()
+        diff = ", ".join(f"{k}: {theirs[k]!r} there, {ours[k]!r} here" for k in ours
+                         if k != "linkage_cut" and ours[k] != theirs.get(k))
+        raise GroupdetError(f"init {path}: the checkpoint's architecture differs from the one to train ({diff})")
+    net = dataclasses.replace(ckpt, config=model_config).build()  # the cut asked for, the checkpoint's weights
+    net.train()
+    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return net, {"checkpoint": str(path), "sha256": digest, "epoch": ckpt.provenance.get("epoch")}
+
+
 def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequence[float] = ()) -> dict[str, dict[str, Any]]:
     """Group-match scores on ``windows`` for each k mode: ``{k_mode: GroupingScores.summary()}``,
     and for each of ``cuts`` average linkage cut there (``"linkage@CUT"``, the
@@ -293,6 +315,7 @@ def train(
     progress: bool = True,
     provenance: dict[str, Any] | None = None,
     monitor: Mapping[str, Sequence[TrackWindow]] | None = None,
+    init: str | os.PathLike | None = None,
 ) -> TrainResult:
     """Train a detector and keep its best checkpoint.
 
@@ -313,6 +336,15 @@ def train(
             influencing training, the learning rate or the kept checkpoints: model
             selection outside this function (e.g. an inner leave-one-scene-out) reads
             them. Labelled windows; empty sets are skipped.
+        init: fine-tuning: a checkpoint whose weights the network starts from instead of a
+            fresh initialisation (e.g. a run on simulated crowds, then trained here on real
+            scenes). Its architecture must be ``model_config``'s (``linkage_cut``, an
+            inference setting, may differ); the optimiser, the learning-rate schedule, the
+            sampling and the augmentations start afresh from ``config``, and
+            ``config.affinity_prior`` must be 0 (the weights replace any initialisation).
+            On ``resume`` the weights come from ``last.pt``; the checkpoint is still read
+            and recorded. The provenance of every checkpoint written names it
+            (``"init"``: path, SHA-256 of the file, its recorded epoch).
 
     Returns:
         :class:`TrainResult`.
@@ -327,6 +359,9 @@ def train(
     last_path, best_path = out / "last.pt", out / "best.pt"
     rng = np.random.default_rng(config.seed)
     net = build_net(model_config, config.seed, config.affinity_prior)
+    init_record = None
+    if init is not None:
+        net, init_record = _initial_weights(init, model_config, config)
     opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8, weight_decay=config.weight_decay)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="max", factor=config.lr_factor, patience=config.lr_patience)
     history: list[dict[str, Any]] = []
@@ -364,6 +399,7 @@ def train(
         "train_config": config.to_dict(),
         "train_sets": [{"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in train_sets],
         "val_windows": len(val_windows),
+        **({"init": init_record} if init_record is not None else {}),
         **(provenance or {}),
     }
     old_threads = torch.get_num_threads()

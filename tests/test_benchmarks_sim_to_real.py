@@ -422,6 +422,39 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     assert exc.value.code == 2
 
 
+def test_a_fine_tuned_row_starts_from_the_simulated_run_of_its_seed(bench, tmp_path):
+    import hashlib
+
+    sim = _toy_sim_scene(tmp_path / "sim")
+    val = _toy_sim_scene(tmp_path / "val", seed=1)
+    out, runs = tmp_path / "out.json", tmp_path / "runs"
+    argv = ["--json", str(out), "--quick", "--rows", "prior per-window finetune,sim prior per-window", "--seeds", "2",
+            "--sim", f"biwi:{sim}", "--val", f"biwi:{val}", "--runs", str(runs), "--no-baselines",
+            "--scenes", "zara02,students03"]
+    assert bench.main(argv) == 0
+    d = json.loads(out.read_text())
+    by = {(r["row"], r["scene"]): r for r in d["runs"]}
+    owner = by[("sim prior per-window", "zara02")]  # the one simulated run of seed 2
+    start = Path(owner["run_dir"]) / "best.pt"
+    for scene in ("zara02", "students03"):
+        r = by[("prior per-window finetune", scene)]
+        assert r["init"]["checkpoint"] == str(start)
+        assert r["init"]["sha256"] == hashlib.sha256(start.read_bytes()).hexdigest()
+        # Trained on the two real training scenes only, without validation: the last epoch, linkage.
+        assert sorted(t["name"] for t in r["train_sets"]) == sorted(f"ucy:{s}" for s in SCENES if s != scene)
+        assert r["val"]["windows"] == 0 and r["chosen"]["epoch"] == r["chosen"]["epochs"]
+        assert r["chosen"]["k_mode"] == "linkage" and r["chosen"]["linkage_cut"] == 0.5
+    assert "prior per-window finetune +ground" in d["summary"]["with_groups"]
+    # Rerun: nothing trained again.
+    assert bench.main(argv) == 0
+    assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
+    # The row it starts from must be in the run.
+    with pytest.raises(SystemExit) as exc:
+        bench.main([a if a != "prior per-window finetune,sim prior per-window" else "prior per-window finetune"
+                    for a in argv])
+    assert exc.value.code == 2
+
+
 def test_runs_best_at_their_first_epoch_are_flagged(bench):
     def run(row, seed, epoch, epochs=25, **extra):
         return {"row": row, "scene": "zara01", "seed": seed, "chosen": {"epoch": epoch, "epochs": epochs, "selection": "sim-val"},

@@ -29,6 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--epochs", type=int, default=50, help="training epochs")
     parser.add_argument("--out", required=True, help="output folder (best.pt, last.pt, history.json)")
     parser.add_argument("--resume", action="store_true", help="continue from OUT/last.pt")
+    parser.add_argument("--init", default=None, metavar="CKPT",
+                        help="fine-tune: start from CKPT's weights and architecture (e.g. a run on simulated crowds); "
+                             "the optimiser and learning-rate schedule start afresh")
     parser.add_argument("--seed", type=int, default=0, help="seed of initialisation, sampling and augmentation")
     parser.add_argument("--ablation", choices=["none", *ABLATIONS], default="none", help="switch one of the paper's ablations on")
     parser.add_argument("--lr", type=float, default=1e-4, help="initial learning rate (paper: 1e-4)")
@@ -81,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
         lstm_hidden=args.lstm_hidden, dim=args.dim, layers=args.layers, heads=args.heads, meter_scale=args.meter_scale,
         dropout=args.dropout, node_input=args.node_input, pair_features=args.pair_features,
     ).with_ablation(args.ablation)
+    if args.init is not None:
+        model = _init_architecture(args.init, model)
     cfg = TrainConfig(
         epochs=args.epochs,
         lr=args.lr,
@@ -108,6 +113,7 @@ def run(args: argparse.Namespace) -> int:
         cfg,
         args.out,
         resume=args.resume,
+        init=args.init,
         progress=not args.no_progress,
         provenance={"command": "groupdet train " + " ".join(sys.argv[2:] if sys.argv[1:2] == ["train"] else sys.argv[1:]),
                     "data": args.data, "val": args.val, "ablation": args.ablation},
@@ -117,3 +123,24 @@ def run(args: argparse.Namespace) -> int:
         f"checkpoint {result.best_path}"
     )
     return 0
+
+
+def _init_architecture(path: str, given: DetectorConfig) -> DetectorConfig:
+    """The architecture of ``--init CKPT``: the checkpoint's. Architecture options left at
+    their defaults take it; options set to something else are an error (a fine-tuned
+    network has the architecture of the one it starts from)."""
+    from ..checkpoint import load_checkpoint
+    from ..errors import GroupdetError
+
+    ckpt = load_checkpoint(path)
+    default = DetectorConfig()
+    theirs = ckpt.config.to_dict()
+    clash = [k for k, v in given.to_dict().items()
+             if k != "linkage_cut" and v != default.to_dict()[k] and v != theirs[k]]
+    if clash:
+        raise GroupdetError(
+            f"--init {path}: the architecture comes from the checkpoint; "
+            + ", ".join(f"{k} is {theirs[k]!r} there, {given.to_dict()[k]!r} asked" for k in clash)
+            + " (drop those options)"
+        )
+    return ckpt.config

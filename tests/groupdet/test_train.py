@@ -232,3 +232,61 @@ def test_train_command_checks_weight_ema_before_any_work(tmp_path, capsys):
     assert main(["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--weight-ema", "1.0", "--out", str(out)]) == 2
     assert "TrainConfig.weight_ema: expected a number in [0, 1), got 1.0" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_init_starts_from_the_checkpoints_weights_and_records_it(tmp_path, data):
+    import hashlib
+
+    tr, va = data
+    first = train(TINY, [TrainingSet("syn", tr)], va, replace(FAST, seed=3), tmp_path / "first", progress=False)
+    start = _weights(first.best_path)
+    # A learning rate too small to move a float32 weight: what is kept is where it started.
+    still = replace(FAST, epochs=1, lr=1e-20)
+    tuned = train(TINY, [TrainingSet("syn", tr)], va, still, tmp_path / "tuned", progress=False, init=first.best_path)
+    fresh = train(TINY, [TrainingSet("syn", tr)], va, still, tmp_path / "fresh", progress=False)
+    w_tuned, w_fresh = _weights(tuned.best_path), _weights(fresh.best_path)
+    assert all(torch.equal(w_tuned[k], start[k]) for k in start)
+    assert any(not torch.equal(w_fresh[k], start[k]) for k in start)
+    rec = load_checkpoint(tuned.best_path).provenance["init"]
+    assert rec == {"checkpoint": str(first.best_path),
+                   "sha256": hashlib.sha256(first.best_path.read_bytes()).hexdigest(),
+                   "epoch": load_checkpoint(first.best_path).provenance["epoch"]}
+    assert "init" not in load_checkpoint(fresh.best_path).provenance
+    # Fine-tuning resumes bit for bit like any run.
+    two = replace(FAST, seed=5)
+    full = train(TINY, [TrainingSet("syn", tr)], va, two, tmp_path / "ft-full", progress=False, init=first.best_path)
+    train(TINY, [TrainingSet("syn", tr)], va, replace(two, epochs=1), tmp_path / "ft-part", progress=False, init=first.best_path)
+    resumed = train(TINY, [TrainingSet("syn", tr)], va, two, tmp_path / "ft-part", resume=True, progress=False,
+                    init=first.best_path)
+    wf, wr = _weights(full.last_path), _weights(resumed.last_path)
+    assert all(torch.equal(wf[k], wr[k]) for k in wf)
+
+
+def test_init_refuses_another_architecture_and_an_affinity_prior(tmp_path, data):
+    tr, va = data
+    first = train(TINY, [TrainingSet("syn", tr)], va, replace(FAST, epochs=1), tmp_path / "first", progress=False)
+    other = replace(TINY, layers=1)
+    with pytest.raises(GroupdetError, match=r"init .*best\.pt: the checkpoint's architecture differs .*layers: 2 there, 1 here"):
+        train(other, [TrainingSet("syn", tr)], va, FAST, tmp_path / "a", progress=False, init=first.best_path)
+    with pytest.raises(GroupdetError, match="affinity_prior 0.05 initialises fresh weights only"):
+        train(TINY, [TrainingSet("syn", tr)], va, replace(FAST, affinity_prior=0.05), tmp_path / "b", progress=False,
+              init=first.best_path)
+    with pytest.raises(GroupdetError, match="no such file"):
+        train(TINY, [TrainingSet("syn", tr)], va, FAST, tmp_path / "c", progress=False, init=tmp_path / "missing.pt")
+    # The linkage cut is an inference setting: a checkpoint with another one fine-tunes.
+    cut = train(replace(TINY, linkage_cut=0.4), [TrainingSet("syn", tr)], va, replace(FAST, epochs=1), tmp_path / "d",
+                progress=False, init=first.best_path)
+    assert load_checkpoint(cut.best_path).config.linkage_cut == 0.4
+
+
+def test_train_command_init_takes_the_checkpoints_architecture(tmp_path, capsys):
+    ckpt = tmp_path / "start.pt"
+    save_checkpoint(ckpt, build_net(TINY, 0), k_mode="linkage", provenance={"epoch": 4})
+    out = tmp_path / "run"
+    args = ["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--init", str(ckpt), "--out", str(out)]
+    assert main(args + ["--dim", "16"]) == 2
+    err = capsys.readouterr().err
+    assert "--init" in err and "dim is 8 there, 16 asked" in err and not out.exists()
+    assert main(args + ["--dim", "8", "--epochs", "1", "--train-key-every", "40", "--no-progress"]) == 0
+    best = load_checkpoint(out / "best.pt")
+    assert best.config == TINY and best.provenance["init"]["checkpoint"] == str(ckpt)
