@@ -112,6 +112,7 @@ from groupdet.baselines import BASELINES, TUNING_GRIDS  # noqa: E402
 from groupdet.checkpoint import K_MODES  # noqa: E402
 from groupdet.datasets.biwi import UCY_SCENES, ucy_scene_dir  # noqa: E402
 from groupdet.datasets.spec import load_samples, parse_data_spec, parse_weighted_spec  # noqa: E402
+from groupdet.environment import software  # noqa: E402
 from groupdet.errors import GroupdetError, did_you_mean  # noqa: E402
 from groupdet.fileio import atomic_write_text, check_output_file  # noqa: E402
 from groupdet.losses import LossConfig  # noqa: E402
@@ -1516,6 +1517,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     report = {
         "benchmark": "sim_to_real",
         "groupdet_version": __version__,
+        "software": software("torch", "pymunk"),
         "command": "python benchmarks/sim_to_real.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)),
         "quick": args.quick,
         "protocol": {

@@ -44,6 +44,7 @@ from .augment import AugmentConfig, augment_window
 from .clustering import average_linkage
 from .checkpoint import K_MODE, K_MODES, load_checkpoint, save_checkpoint
 from .distance import track_distance
+from .environment import software
 from .errors import ConfigError, GroupdetError
 from .fileio import atomic_write_text
 from .detector import Detector
@@ -396,6 +397,7 @@ def train(
     kept = net if average is None else average.net  # what is validated and saved as best
     prov = {
         "groupdet_version": __version__,
+        "software": software("torch"),
         "train_config": config.to_dict(),
         "train_sets": [{"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in train_sets],
         "val_windows": len(val_windows),

@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from groupdet.datasets.windows import save_windows
+from groupdet.environment import software
 from groupdet.errors import ConfigError
 from groupdet.fileio import atomic_write_text
 
@@ -370,6 +371,7 @@ def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: st
     out = {
         "generator": "simcrowd generate",
         "version": __version__,
+        "software": software("pymunk", "pyyaml"),
         "noise": noise,
         "formats": list(formats),
         "duration": duration,

@@ -25,7 +25,9 @@ A run folder (``simcrowd run``) holds:
 ``scenario.yaml``, ``run.json``
     The scenario as run (a copy of its file) and the run's parameters: ``scenario``
     (name), ``seed``, ``duration`` (simulated seconds), ``fps``, ``dt`` (seconds),
-    ``frames``, ``people`` (people spawned).
+    ``frames``, ``people`` (people spawned), and ``software``, the versions that made it
+    (:func:`groupdet.environment.software`: the same seed gives the same folder bit for bit
+    with the same versions on one machine).
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from typing import Any, Iterable, TextIO
 
 import numpy as np
 
+from groupdet.environment import software
 from groupdet.fileio import atomic_path, atomic_write_text
 from groupdet.tracks import Sample
 
@@ -233,7 +236,8 @@ def write_run(folder: str | Path, scenario: Scenario, seed: int | None = None, d
     with atomic_path(folder / "scenario.yaml") as tmp:
         shutil.copyfile(scenario.path, tmp)
     meta = {"scenario": scenario.name, "seed": sim.seed, "duration": sim.time, "fps": scenario.fps,
-            "dt": scenario.dt, "frames": n_frames, "people": sim.people.issued}
+            "dt": scenario.dt, "frames": n_frames, "people": sim.people.issued,
+            "software": software("pymunk", "pyyaml")}
     atomic_write_text(folder / "run.json", json.dumps(meta, indent=2) + "\n")
     return meta
 

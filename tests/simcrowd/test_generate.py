@@ -113,6 +113,9 @@ def test_one_and_two_workers_give_identical_files_and_rerun_resumes(scenario, tm
     assert t1 == t2 and len(t1) == 7  # manifest + 2 x (2 JRDB key-frame files + 1 columns file)
     manifest = json.loads((one / "manifest.json").read_text())
     assert manifest["seeds"] == [0, 1] and manifest["scenarios"][0]["sha256"]
+    import pymunk
+
+    assert manifest["software"]["pymunk"] == pymunk.version  # what made the bits
     assert manifest["scenarios"][0]["sensor"]["noise"]["detector"]["fp_rate"] == 0.3
     # Different seeds make different sequences.
     a = t1["labels/labels_2d_stitched/tiny-walkway_0000.json"]

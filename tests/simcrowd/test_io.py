@@ -27,6 +27,13 @@ def test_same_seed_same_files_bit_for_bit(tmp_path):
     assert all(filecmp.cmp(a / n, b / n, shallow=False) for n in names)
     c = _run(tmp_path / "c", "plaza", 5)
     assert not filecmp.cmp(a / "states.csv", c / "states.csv", shallow=False)
+    # run.json names the versions that made the folder.
+    import json
+
+    import pymunk
+
+    software = json.loads((a / "run.json").read_text())["software"]
+    assert software["pymunk"] == pymunk.version and software["numpy"] == np.__version__
 
 
 def test_states_read_back_and_render(tmp_path):
