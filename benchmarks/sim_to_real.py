@@ -109,6 +109,7 @@ from tqdm.auto import tqdm  # noqa: E402
 from groupdet import __version__  # noqa: E402
 from groupdet.augment import AugmentConfig  # noqa: E402
 from groupdet.baselines import BASELINES, TUNING_GRIDS  # noqa: E402
+from groupdet.blend import BLEND_PREFIX  # noqa: E402
 from groupdet.checkpoint import K_MODES  # noqa: E402
 from groupdet.datasets.biwi import UCY_SCENES, ucy_scene_dir  # noqa: E402
 from groupdet.datasets.spec import load_samples, parse_data_spec, parse_weighted_spec  # noqa: E402
@@ -189,6 +190,11 @@ class Row:
     architecture (``groupdet.train.train(init=...)``). ``validate=False``: no validation
     while the row trains (a constant learning rate, the last epoch kept, the k rule the
     row's ``k_mode``).
+
+    ``blend``: a baseline's name (one of ``groupdet.baselines.BASELINES``): the row reads the
+    run of seed s blended with that baseline (``groupdet.blend.Blend``: the two affinities
+    averaged with equal weights, average linkage at 0.5), the baseline's parameters tuned on
+    the two training scenes exactly as its own row's (:func:`pick_params`).
     """
 
     name: str
@@ -200,6 +206,7 @@ class Row:
     cut_on_val: bool = False
     init_from: str | None = None
     validate: bool = True
+    blend: str | None = None
 
 
 #: An ensemble cell of seed s has members of seeds s, s + 3, s + 6, ...: with ``--seeds
@@ -301,6 +308,15 @@ ROWS: tuple[Row, ...] = (
         "sim prior per-window's run of the seed, fine-tuned on the simulated crowds and the two training scenes: "
         "10 epochs at lr 5e-4, no validation, last epoch, average linkage at 0.5",
         init_from="sim prior per-window", validate=False),
+    # The learned detector blended with a hand-made rule (log E21): each prior per-window run's
+    # affinity averaged with that of a baseline tuned on the same two training scenes, both
+    # calibrated to 0.5 at their cut, grouped by average linkage at 0.5. Nothing trained.
+    Row("prior per-window + proximity", "sim+real", _PRIOR_PER_WINDOW,
+        "prior per-window's runs, affinity averaged with baseline:proximity's (tuned on the training scenes), linkage at 0.5",
+        runs_of="prior per-window", blend="proximity"),
+    Row("prior per-window + threshold", "sim+real", _PRIOR_PER_WINDOW,
+        "prior per-window's runs, affinity averaged with baseline:threshold's (tuned on the training scenes), linkage at 0.5",
+        runs_of="prior per-window", blend="threshold"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -905,14 +921,25 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "run.json", json.dumps({**cell["settings"], "fingerprint": cell["fingerprint"]}, indent=1))
     bests = [Path(m.get("trained_in") or m["run_dir"]) / "best.pt" for m in members]
-    cut = by_cut = None
-    if cell.get("cut_on_val"):
+    cut = by_cut = blend = None
+    if cell.get("blend"):
+        blend = tuned_params(cell["blend"], cell["scene"], bool(cell.get("quick")), cell["recipe"].data.max_eval_windows)
+        partner = f"baseline:{cell['blend']}?" + "&".join(f"{k}={v}" for k, v in blend.items())
+        spec, k_mode, cut = f"{BLEND_PREFIX}{bests[0]};{partner}", "linkage", 0.5
+        t0 = time.perf_counter()
+        report = _held_out_report(spec, cell)
+        eval_s = time.perf_counter() - t0
+        ground = f"{BLEND_PREFIX}{bests[0]}#symmetry=ground;{partner}"  # the symmetry is the learned member's
+        held_out = {"scores": _scores(report), "scores_ground": _scores(_held_out_report(ground, cell)),
+                    "jrdb_map": report.as_dict()["jrdb"]["mAP"]}
+    elif cell.get("cut_on_val"):
         cut, by_cut = choose_cut(bests[0], cell)
         spec, k_mode = f"{bests[0]}#linkage@{cut:g}", "linkage"
     else:
         spec = ENSEMBLE_PREFIX + ",".join(str(b) for b in bests)
         k_mode = load_ensemble(spec).k_mode
-    held_out, eval_s = _held_out_scores(spec, cell)
+    if not cell.get("blend"):
+        held_out, eval_s = _held_out_scores(spec, cell)
     record = {
         "row": cell["row"], "scene": cell["scene"], "seed": cell["seed"], "run_dir": str(out),
         "fingerprint": cell["fingerprint"], "train_sets": members[0]["train_sets"], "val": members[0]["val"],
@@ -921,8 +948,12 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
         "chosen": {"epoch": [m["chosen"]["epoch"] for m in members], "k_mode": k_mode,
                    "linkage_cut": cut if cut is not None else members[0]["chosen"].get("linkage_cut"),
                    "selection": cell["select"],
-                   "k_rule": ("average linkage at the cut of LINKAGE_CUTS best on --val (a tie: the nearest 0.5)"
+                   "k_rule": ("average linkage at 0.5 of the mean of the run's and the baseline's affinities"
+                              if blend is not None else
+                              "average linkage at the cut of LINKAGE_CUTS best on --val (a tie: the nearest 0.5)"
                               if cut is not None else "the k rule most members chose (a tie: the first member's)"),
+                   **({"blend": {"baseline": cell["blend"], "params": blend,
+                                 "params_rule": "best mean F1@2/3 of the two training scenes"}} if blend is not None else {}),
                    "val_f1_23_by_cut": by_cut,
                    "epoch_rule": "each member's own (best on --val)"},
         **held_out,
@@ -1006,6 +1037,23 @@ def pick_params(grid: Sequence[Mapping[str, Any]], held_out: str, scenes: Sequen
     return max(range(len(grid)), key=lambda i: (score(grid[i]), -i))
 
 
+@functools.lru_cache(maxsize=None)
+def _tuning_grid(name: str, quick: bool, limit: int) -> tuple:
+    """Every point of a baseline's grid with its with-groups F1@2/3 on each UCY scene."""
+    cls = BASELINES[name]
+    samples = {s: _samples(f"ucy:{s}", None, limit) for s in SCENES}
+    return tuple({"params": p, "f1": {s: _f1_with_groups(cls(**p), samples[s]) for s in SCENES}}
+                 for p in grid_points(name, quick))
+
+
+def tuned_params(name: str, held_out: str, quick: bool = False, limit: int = 0) -> dict[str, Any]:
+    """The parameters of baseline ``name`` for held-out scene ``held_out``: the grid point
+    with the best mean F1@2/3 on the two other scenes (:func:`pick_params`), as its own row
+    of the table chooses them."""
+    grid = _tuning_grid(name, quick, limit)
+    return dict(grid[pick_params(grid, held_out)]["params"])
+
+
 def run_baseline(task: dict[str, Any]) -> dict[str, Any]:
     """Tune one baseline leave-one-scene-out and score each fold's choice on its held-out scene."""
     from groupdet.evaluate import evaluate
@@ -1014,10 +1062,7 @@ def run_baseline(task: dict[str, Any]) -> dict[str, Any]:
     name, limit = task["baseline"], task["max_eval_windows"]
     cls = BASELINES[name]
     samples = {s: _samples(f"ucy:{s}", None, limit) for s in SCENES}
-    grid = []
-    for params in grid_points(name, task["quick"]):
-        g = cls(**params)
-        grid.append({"params": params, "f1": {s: _f1_with_groups(g, samples[s]) for s in SCENES}})
+    grid = [dict(g) for g in _tuning_grid(name, task["quick"], limit)]
     tune_s = time.perf_counter() - t0
     folds = {}
     for scene in task["scenes"]:
@@ -1334,9 +1379,13 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             base = by_name.get(r.runs_of)
             if base is None or base.runs_of is not None or (base.data, dict(base.overrides)) != (r.data, dict(r.overrides)):
                 _fail(f"row {r.name!r}: runs_of {r.runs_of!r} must name a plain row with the same data and overrides")
-            if args.select == "inner" or "real" not in r.data.split("+") or (r.members < 2) == (not r.cut_on_val):
-                _fail(f"row {r.name!r}: a row reading another's runs is an ensemble (two or more members) or one run "
-                      "with its cut chosen on --val, with real training data and --select sim-val")
+            kinds = (r.members >= 2) + bool(r.cut_on_val) + (r.blend is not None)
+            if args.select == "inner" or "real" not in r.data.split("+") or kinds != 1:
+                _fail(f"row {r.name!r}: a row reading another's runs is an ensemble (two or more members), one run "
+                      "with its cut chosen on --val or one run blended with a baseline, with real training data "
+                      "and --select sim-val")
+            if r.blend is not None and r.blend not in BASELINES:
+                _fail(f"row {r.name!r}: blend {r.blend!r}: {did_you_mean(r.blend, BASELINES, 'baselines:')}")
             if r.cut_on_val and not val:
                 _fail(f"row {r.name!r}: chooses its linkage cut on --val: give --val SPEC")
             recipes[base.name] = recipes[r.name]
@@ -1388,11 +1437,14 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             from groupdet.train import LINKAGE_CUTS
 
             settings["cut_on_val"] = list(LINKAGE_CUTS)
+        if r.blend is not None:
+            settings["blend"] = {"baseline": r.blend, "weights": [0.5, 0.5], "cut": 0.5}
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
         check_run_folder(run_dir, fp, r.name)
         readings.append({**members[0], "row": r.name, "seed": seed, "run_dir": str(run_dir), "settings": settings,
-                         "fingerprint": fp, "members": members, "cut_on_val": r.cut_on_val})
+                         "fingerprint": fp, "members": members, "cut_on_val": r.cut_on_val, "blend": r.blend,
+                         "quick": args.quick})
     share_simulated_runs(cells)
     link_initial_runs(cells)
     inner = inner_runs(cells, runs)

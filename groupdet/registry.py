@@ -9,6 +9,10 @@
 ``PATH``                                    a detector checkpoint file
 ``ensemble:PATH,PATH[,...]``                 checkpoints of one architecture, their
                                             affinities averaged (a deep ensemble)
+``blend:SPEC;SPEC[;...]``                    detectors of any of these forms, their
+                                            affinities averaged with equal weights and
+                                            grouped by average linkage at 0.5
+                                            (:mod:`groupdet.blend`)
 ``MODULE:CLASS[?KEY=VALUE&...]``            a user's own class: ``MODULE`` an importable
                                             module path (installed, on ``PYTHONPATH`` or in
                                             the working directory), ``CLASS`` constructed
@@ -40,6 +44,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from .baselines import BASELINES, make_baseline
+from .blend import BLEND_PREFIX, Blend
 from .errors import ConfigError, SpecError, did_you_mean
 from .grouper import GroupPrediction, Grouper
 from .params import BOOLEAN, STRING, Interval, check_keys, value_from_text
@@ -55,6 +60,7 @@ MODEL_FORMS = (
     "a checkpoint path[#count|#eigengap|#components|#linkage[@CUT]][#symmetry=none|ground]",
     "ensemble:PATH,PATH[,...][#OPTION...], checkpoints of one architecture averaged",
     "MODULE:CLASS[?KEY=VALUE&...], a class of your own (importable module path)",
+    "blend:SPEC;SPEC[;...], detectors whose affinities are averaged and grouped at 0.5",
 )
 
 
@@ -256,6 +262,13 @@ def load_grouper(spec: str) -> Grouper:
     if spec.startswith("baseline:"):
         name, params = parse_baseline_spec(spec)
         return make_baseline(name, params)
+    if spec.startswith(BLEND_PREFIX):
+        parts = [p.strip() for p in spec[len(BLEND_PREFIX):].split(";")]
+        if len(parts) < 2 or not all(parts):
+            raise SpecError(f"model spec {spec!r}: expected blend:SPEC;SPEC[;...], two or more non-empty model specs")
+        if any(p.startswith(BLEND_PREFIX) for p in parts):
+            raise SpecError(f"model spec {spec!r}: a blend's members cannot be blends")
+        return Blend([load_grouper(p) for p in parts])
     base = spec.partition("#")[0]
     ensemble = spec.startswith("ensemble:")  # its members are checked by groupdet.detector.load_ensemble
     if not ensemble and base != "pretrained" and not Path(os.path.expanduser(base)).is_file():
