@@ -953,7 +953,8 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
                               "average linkage at the cut of LINKAGE_CUTS best on --val (a tie: the nearest 0.5)"
                               if cut is not None else "the k rule most members chose (a tie: the first member's)"),
                    **({"blend": {"baseline": cell["blend"], "params": blend,
-                                 "params_rule": "best mean F1@2/3 of the two training scenes"}} if blend is not None else {}),
+                                 "params_rule": "best mean F1@2/3 of the two training scenes",
+                                 "models": {"as_trained": spec, "ground": ground}}} if blend is not None else {}),
                    "val_f1_23_by_cut": by_cut,
                    "epoch_rule": "each member's own (best on --val)"},
         **held_out,

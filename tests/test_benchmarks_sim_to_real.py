@@ -377,7 +377,7 @@ def test_real_validation_rows_validate_on_their_training_scenes_only(bench, tmp_
     assert exc.value.code == 2
 
 
-def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_path):
+def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_path, monkeypatch):
     sim = _toy_sim_scene(tmp_path / "sim")
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out, runs = tmp_path / "out.json", tmp_path / "runs"
@@ -420,6 +420,23 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     with pytest.raises(SystemExit) as exc:  # the cut is chosen on --val: without it, refused
         bench.main([a for a in argv_cut if a not in ("--val", f"biwi:{val}")])
     assert exc.value.code == 2
+    # The blend row: the same run's affinity averaged with the baseline's, at the parameters
+    # best on the two training scenes. A grid whose best point differs with the held-out scene:
+    f1 = {"zara01": 0.9, "zara02": 0.1, "students03": 0.1}
+    grid = ({"params": {"threshold": 1.5, "linkage": "average"}, "f1": f1},
+            {"params": {"threshold": 3.0, "linkage": "single"}, "f1": {**f1, "zara01": 0.1, "zara02": 0.9}})
+    monkeypatch.setattr(bench, "_tuning_grid", lambda name, quick, limit: grid)
+    assert bench.tuned_params("proximity", "zara01")["threshold"] == 3.0  # the zara02 + students03 best
+    assert bench.tuned_params("proximity", "zara02")["threshold"] == 1.5
+    argv_blend = [a if a != "prior per-window,prior per-window x3" else "prior per-window + proximity" for a in argv]
+    assert bench.main(argv_blend) == 0
+    r = json.loads(out.read_text())["runs"][0]
+    assert r["chosen"]["blend"]["params"] == {"threshold": 1.5, "linkage": "average"} and r["chosen"]["k_mode"] == "linkage"
+    partner = "baseline:proximity?threshold=1.5&linkage=average"
+    models = r["chosen"]["blend"]["models"]
+    assert models == {"as_trained": f"blend:{best};{partner}", "ground": f"blend:{best}#symmetry=ground;{partner}"}
+    assert bench._scores(bench._held_out_report(models["as_trained"], cell)) == r["scores"]
+    assert bench._scores(bench._held_out_report(models["ground"], cell)) == r["scores_ground"]
 
 
 def test_a_fine_tuned_row_starts_from_the_simulated_run_of_its_seed(bench, tmp_path):
