@@ -50,8 +50,8 @@ def _one_thread_per_window() -> None:
 def trained_on(model: str, data) -> list[str]:
     """The training and validation data specs of a checkpoint model that name the same data
     as ``data`` (a parsed :class:`~groupdet.datasets.spec.DataSpec`), from the checkpoint's
-    provenance (of an ensemble: every member's); ``[]`` for a baseline, a user's class or a
-    checkpoint that does not say.
+    provenance (of an ensemble or a blend: every member's); ``[]`` for a baseline, a user's
+    class or a checkpoint that does not say.
 
     Two specs name the same data when they have the same kind and folder (relative folders
     resolved from the current directory; the provenance keeps them as they were given)."""
@@ -60,6 +60,13 @@ def trained_on(model: str, data) -> list[str]:
 
     if model.startswith("baseline:"):
         return []
+    from ..blend import BLEND_PREFIX
+
+    if model.startswith(BLEND_PREFIX):
+        found: list[str] = []
+        for member in model[len(BLEND_PREFIX):].split(";"):
+            found += [t for t in trained_on(member.strip(), data) if t not in found]
+        return found
     try:
         from ..checkpoint import load_checkpoint
         from ..detector import ENSEMBLE_PREFIX, checkpoint_for, ensemble_members

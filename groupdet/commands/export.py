@@ -32,6 +32,13 @@ def run(args: argparse.Namespace) -> int:
             f"--model {args.model!r}: an ensemble is {len(members)} networks whose affinities are averaged "
             "outside any one graph; export each member checkpoint on its own and average their affinity outputs"
         )
+    from ..blend import BLEND_PREFIX
+
+    if str(args.model).startswith(BLEND_PREFIX):
+        raise GroupdetError(
+            f"--model {args.model!r}: a blend averages the affinities of several detectors outside any one graph; "
+            "export its network member on its own and average its affinity output with the others'"
+        )
     check_output_file(args.onnx, "--onnx")
     det = load_detector(args.model)
     path = export_onnx(det.net, args.onnx, opset=args.opset)

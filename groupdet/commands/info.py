@@ -21,8 +21,11 @@ def run(args: argparse.Namespace) -> int:
     from ..detector import ENSEMBLE_PREFIX, checkpoint_for
     from ..errors import GroupdetError
 
-    if args.model.startswith(ENSEMBLE_PREFIX):
-        raise GroupdetError(f"--model {args.model!r}: an ensemble; groupdet info reads one checkpoint, "
+    from ..blend import BLEND_PREFIX
+
+    if args.model.startswith((ENSEMBLE_PREFIX, BLEND_PREFIX)):
+        kind = "an ensemble" if args.model.startswith(ENSEMBLE_PREFIX) else "a blend"
+        raise GroupdetError(f"--model {args.model!r}: {kind}; groupdet info reads one checkpoint, "
                             "give it each member in turn")
     path = checkpoint_for(args.model).path
     ckpt = load_checkpoint(path)

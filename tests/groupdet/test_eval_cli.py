@@ -319,6 +319,9 @@ def test_in_sample_scores_are_labelled(tmp_path, capsys, monkeypatch):
     # An ensemble is in-sample where any member is.
     assert trained_on(f"ensemble:{other},{seen}#linkage", parse_data_spec("ucy:zara01")) == ["ucy:zara01@0.5"]
     assert trained_on(f"ensemble:{other},{other}", parse_data_spec("ucy:zara01")) == []
+    # So is a blend.
+    assert trained_on(f"blend:baseline:proximity;{seen}#symmetry=ground", parse_data_spec("ucy:zara01")) == ["ucy:zara01@0.5"]
+    assert trained_on(f"blend:{other};baseline:proximity", parse_data_spec("ucy:zara01")) == []
     out = tmp_path / "out.json"
     assert main(["eval", "--data", "ucy:zara01", "--model", str(seen), "--json", str(out), "--no-progress"]) == 0
     assert "in-sample: " in capsys.readouterr().out

@@ -49,3 +49,6 @@ def test_export_command(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "ensemble is 2 networks" in err and "export each member" in err
     assert not (tmp_path / "e.onnx").exists()
+    # so is a blend (a network and a baseline)
+    assert main(["export", "--model", f"blend:{ckpt};baseline:proximity", "--onnx", str(tmp_path / "b.onnx")]) == 2
+    assert "a blend averages the affinities" in capsys.readouterr().err and not (tmp_path / "b.onnx").exists()

@@ -159,6 +159,8 @@ def test_info_command_prints_config_and_parameters(tmp_path, capsys):
     assert "error" in capsys.readouterr().err
     assert main(["info", "--model", f"ensemble:{path},{path}"]) == 2
     assert "each member in turn" in capsys.readouterr().err
+    assert main(["info", "--model", f"blend:{path};baseline:proximity"]) == 2
+    assert "a blend; groupdet info reads one checkpoint" in capsys.readouterr().err
 
 
 def test_affinity_prior_sets_only_the_output_bias(tmp_path, data):
