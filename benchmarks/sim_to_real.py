@@ -317,6 +317,14 @@ ROWS: tuple[Row, ...] = (
     Row("prior per-window + threshold", "sim+real", _PRIOR_PER_WINDOW,
         "prior per-window's runs, affinity averaged with baseline:threshold's (tuned on the training scenes), linkage at 0.5",
         runs_of="prior per-window", blend="threshold"),
+    # The pair statistics with the k rule fixed to average linkage (log E22): with them --val
+    # chose the count or components rule on zara01 (E13), where every box-only run chose linkage.
+    Row("prior per-window pairs linkage", "sim+real", {**_PRIOR_PER_WINDOW, "pair_features": True, "k_mode": "linkage"},
+        "prior per-window with the pair statistics, average linkage at 0.5 (the epoch chosen on --val)"),
+    Row("prior per-window pairs linkage + proximity", "sim+real",
+        {**_PRIOR_PER_WINDOW, "pair_features": True, "k_mode": "linkage"},
+        "prior per-window pairs linkage's runs, affinity averaged with baseline:proximity's, linkage at 0.5",
+        runs_of="prior per-window pairs linkage", blend="proximity"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
