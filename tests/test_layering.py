@@ -30,12 +30,12 @@ PACKAGES = ("groupdet", "simcrowd")
 #: ``__init__``); a name ending in ``.*`` covers every module below that package.
 STAGES: dict[str, list[tuple[str, list[str]]]] = {
     "groupdet": [
-        ("base", ["errors", "params", "fileio", "workers"]),
+        ("base", ["errors", "params", "fileio", "workers", "environment"]),
         ("tracks", ["tracks", ""]),
         ("geometry and scores", ["distance", "symmetry", "clustering", "metrics", "metrics.grouping", "metrics.jrdb"]),
         ("datasets", ["datasets", "datasets.biwi", "datasets.jrdb", "datasets.toolkit", "datasets.windows", "datasets.spec",
                       "nn.synthetic"]),
-        ("groupers", ["grouper", "baselines"]),
+        ("groupers", ["grouper", "baselines", "blend"]),
         ("network", ["nn", "nn.config", "nn.features", "nn.layers", "nn.model"]),
         ("training parts", ["losses", "augment"]),
         ("detector", ["checkpoint", "detector"]),
