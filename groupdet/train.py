@@ -343,8 +343,8 @@ def train(
             inference setting, may differ); the optimiser, the learning-rate schedule, the
             sampling and the augmentations start afresh from ``config``, and
             ``config.affinity_prior`` must be 0 (the weights replace any initialisation).
-            On ``resume`` the weights come from ``last.pt``; the checkpoint is still read
-            and recorded. The provenance of every checkpoint written names it
+            On ``resume`` the weights come from ``last.pt``; the checkpoint is still read,
+            and must be the file the run started from (same SHA-256). The provenance of every checkpoint written names it
             (``"init"``: path, SHA-256 of the file, its recorded epoch).
 
     Returns:
@@ -377,6 +377,13 @@ def train(
             raise GroupdetError(
                 f"--resume: {last_path} was trained with a different model config ({ckpt.config}); "
                 "resume with the same options or use another --out"
+            )
+        started = ckpt.provenance.get("init")
+        if init_record is not None and started is not None and started.get("sha256") != init_record["sha256"]:
+            raise GroupdetError(
+                f"--resume: {last_path} started from {started.get('checkpoint')} (SHA-256 {started.get('sha256', '?')[:12]}...), "
+                f"but {init} is now another file (SHA-256 {init_record['sha256'][:12]}...); resume with the checkpoint "
+                "it started from or use another --out"
             )
         net = ckpt.build()
         tr = ckpt.training

@@ -262,6 +262,11 @@ def test_init_starts_from_the_checkpoints_weights_and_records_it(tmp_path, data)
                     init=first.best_path)
     wf, wr = _weights(full.last_path), _weights(resumed.last_path)
     assert all(torch.equal(wf[k], wr[k]) for k in wf)
+    # Resuming from another starting checkpoint than the run's is refused.
+    three = replace(two, epochs=3)
+    with pytest.raises(GroupdetError, match="started from .* is now another file"):
+        train(TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "ft-part", resume=True, progress=False,
+              init=fresh.best_path)
 
 
 def test_init_refuses_another_architecture_and_an_affinity_prior(tmp_path, data):
