@@ -929,25 +929,19 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "run.json", json.dumps({**cell["settings"], "fingerprint": cell["fingerprint"]}, indent=1))
     bests = [Path(m.get("trained_in") or m["run_dir"]) / "best.pt" for m in members]
-    cut = by_cut = blend = None
+    cut = by_cut = blend = ground = None  # ground: the model spec read with the symmetry, when not spec#symmetry=ground
     if cell.get("blend"):
         blend = tuned_params(cell["blend"], cell["scene"], bool(cell.get("quick")), cell["recipe"].data.max_eval_windows)
         partner = f"baseline:{cell['blend']}?" + "&".join(f"{k}={v}" for k, v in blend.items())
         spec, k_mode, cut = f"{BLEND_PREFIX}{bests[0]};{partner}", "linkage", 0.5
-        t0 = time.perf_counter()
-        report = _held_out_report(spec, cell)
-        eval_s = time.perf_counter() - t0
         ground = f"{BLEND_PREFIX}{bests[0]}#symmetry=ground;{partner}"  # the symmetry is the learned member's
-        held_out = {"scores": _scores(report), "scores_ground": _scores(_held_out_report(ground, cell)),
-                    "jrdb_map": report.as_dict()["jrdb"]["mAP"]}
     elif cell.get("cut_on_val"):
         cut, by_cut = choose_cut(bests[0], cell)
         spec, k_mode = f"{bests[0]}#linkage@{cut:g}", "linkage"
     else:
         spec = ENSEMBLE_PREFIX + ",".join(str(b) for b in bests)
         k_mode = load_ensemble(spec).k_mode
-    if not cell.get("blend"):
-        held_out, eval_s = _held_out_scores(spec, cell)
+    held_out, eval_s = _held_out_scores(spec, cell, ground)
     record = {
         "row": cell["row"], "scene": cell["scene"], "seed": cell["seed"], "run_dir": str(out),
         "fingerprint": cell["fingerprint"], "train_sets": members[0]["train_sets"], "val": members[0]["val"],
@@ -986,14 +980,17 @@ def choose_cut(best: Path, cell: Mapping[str, Any]) -> tuple[float, dict[str, fl
     return best_linkage_cut(f1), {f"{c:g}": f1[c] for c in LINKAGE_CUTS}
 
 
-def _held_out_scores(best: str | Path, cell: Mapping[str, Any]) -> tuple[dict[str, Any], float]:
-    """A cell's record entries for checkpoint ``best`` on its held-out scene (``scores`` as
-    trained, ``scores_ground`` read with the symmetry, ``jrdb_map``) and the seconds of the
-    as-trained evaluation."""
+def _held_out_scores(best: str | Path, cell: Mapping[str, Any],
+                     ground: str | None = None) -> tuple[dict[str, Any], float]:
+    """A cell's record entries for model ``best`` (a checkpoint or any model spec) on its
+    held-out scene (``scores`` as trained, ``scores_ground`` read with the symmetry: the
+    model spec ``ground``, by default ``best`` with ``#symmetry=ground``; ``jrdb_map``) and
+    the seconds of the as-trained evaluation."""
     t0 = time.perf_counter()
     report = _held_out_report(str(best), cell)
     eval_s = time.perf_counter() - t0
-    return {"scores": _scores(report), "scores_ground": _ground_scores(best, cell),
+    scores_ground = _ground_scores(best, cell) if ground is None else _scores(_held_out_report(ground, cell))
+    return {"scores": _scores(report), "scores_ground": scores_ground,
             "jrdb_map": report.as_dict()["jrdb"]["mAP"]}, eval_s
 
 

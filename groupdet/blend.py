@@ -22,13 +22,31 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .clustering import average_linkage
-from .errors import ConfigError
+from .errors import ConfigError, SpecError
 from .grouper import GroupPrediction, Grouper, person_confidence
 from .tracks import TrackWindow
 
-__all__ = ["Blend", "BLEND_PREFIX"]
+__all__ = ["Blend", "BLEND_PREFIX", "blend_members"]
 
 BLEND_PREFIX = "blend:"
+
+
+def blend_members(spec: str) -> list[str]:
+    """``"blend:A;B"`` -> ``["A", "B"]``: the member model specs (stripped).
+
+    Raises:
+        SpecError: ``spec`` is not a blend, has fewer than two members, an empty one, or a
+            member that is itself a blend.
+    """
+    text = str(spec).strip()
+    if not text.startswith(BLEND_PREFIX):
+        raise SpecError(f"model spec {spec!r}: a blend spec starts with {BLEND_PREFIX!r}")
+    parts = [p.strip() for p in text[len(BLEND_PREFIX):].split(";")]
+    if len(parts) < 2 or not all(parts):
+        raise SpecError(f"model spec {spec!r}: expected blend:SPEC;SPEC[;...], two or more non-empty model specs")
+    if any(p.startswith(BLEND_PREFIX) for p in parts):
+        raise SpecError(f"model spec {spec!r}: a blend's members cannot be blends")
+    return parts
 
 
 class Blend:
@@ -71,12 +89,7 @@ class Blend:
                 raise ConfigError(f"Blend: member {member.name} returned an affinity of shape {a.shape} for {n} people")
             total += w * a
         total = np.clip((total + total.T) / 2.0, 0.0, 1.0)
-        if n == 0:
-            labels = np.zeros(0, np.int64)
-        elif n == 1:
-            labels = np.zeros(1, np.int64)
-        else:
-            labels = average_linkage(total, self.cut)
+        labels = average_linkage(total, self.cut)  # one label per person; none for an empty window
         return GroupPrediction(labels, person_confidence(total, labels), total.astype(np.float32))
 
     def predict(self, window: TrackWindow) -> GroupPrediction:

@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from .baselines import BASELINES, make_baseline
-from .blend import BLEND_PREFIX, Blend
+from .blend import BLEND_PREFIX, Blend, blend_members
 from .errors import ConfigError, SpecError, did_you_mean
 from .grouper import GroupPrediction, Grouper
 from .params import BOOLEAN, STRING, Interval, check_keys, value_from_text
@@ -263,12 +263,7 @@ def load_grouper(spec: str) -> Grouper:
         name, params = parse_baseline_spec(spec)
         return make_baseline(name, params)
     if spec.startswith(BLEND_PREFIX):
-        parts = [p.strip() for p in spec[len(BLEND_PREFIX):].split(";")]
-        if len(parts) < 2 or not all(parts):
-            raise SpecError(f"model spec {spec!r}: expected blend:SPEC;SPEC[;...], two or more non-empty model specs")
-        if any(p.startswith(BLEND_PREFIX) for p in parts):
-            raise SpecError(f"model spec {spec!r}: a blend's members cannot be blends")
-        return Blend([load_grouper(p) for p in parts])
+        return Blend([load_grouper(p) for p in blend_members(spec)])
     base = spec.partition("#")[0]
     ensemble = spec.startswith("ensemble:")  # its members are checked by groupdet.detector.load_ensemble
     if not ensemble and base != "pretrained" and not Path(os.path.expanduser(base)).is_file():

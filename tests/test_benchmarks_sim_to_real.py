@@ -437,6 +437,11 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     assert models == {"as_trained": f"blend:{best};{partner}", "ground": f"blend:{best}#symmetry=ground;{partner}"}
     assert bench._scores(bench._held_out_report(models["as_trained"], cell)) == r["scores"]
     assert bench._scores(bench._held_out_report(models["ground"], cell)) == r["scores_ground"]
+    # The symmetric reading is the ground spec's, not the as-trained spec's (two baselines that differ).
+    tight, loose = "baseline:proximity?threshold=1.0", "baseline:proximity?threshold=5.0"
+    held, _ = bench._held_out_scores(tight, cell, loose)
+    assert held["scores"] == bench._scores(bench._held_out_report(tight, cell))
+    assert held["scores_ground"] == bench._scores(bench._held_out_report(loose, cell)) != held["scores"]
 
 
 def test_a_fine_tuned_row_starts_from_the_simulated_run_of_its_seed(bench, tmp_path):

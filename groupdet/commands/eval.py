@@ -60,12 +60,12 @@ def trained_on(model: str, data) -> list[str]:
 
     if model.startswith("baseline:"):
         return []
-    from ..blend import BLEND_PREFIX
+    from ..blend import BLEND_PREFIX, blend_members
 
     if model.startswith(BLEND_PREFIX):
         found: list[str] = []
-        for member in model[len(BLEND_PREFIX):].split(";"):
-            found += [t for t in trained_on(member.strip(), data) if t not in found]
+        for member in blend_members(model):
+            found += [t for t in trained_on(member, data) if t not in found]
         return found
     try:
         from ..checkpoint import load_checkpoint
