@@ -325,6 +325,16 @@ ROWS: tuple[Row, ...] = (
         {**_PRIOR_PER_WINDOW, "pair_features": True, "k_mode": "linkage"},
         "prior per-window pairs linkage's runs, affinity averaged with baseline:proximity's, linkage at 0.5",
         runs_of="prior per-window pairs linkage", blend="proximity"),
+    # The track distance over the frames both people are seen (log E23): OSPA's cut-off
+    # counts a frame where only one of the two is tracked as maximal distance, and the
+    # network's misses concentrate on pairs present together for part of the window (E21).
+    Row("prior per-window shared", "sim+real", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
+        "prior per-window with the track distance D averaged over the frames both are seen"),
+    Row("sim prior per-window shared", "sim", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
+        "simulated crowds only, prior per-window, D over the frames both are seen"),
+    Row("prior per-window shared + proximity", "sim+real", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
+        "prior per-window shared's runs, affinity averaged with baseline:proximity's, linkage at 0.5",
+        runs_of="prior per-window shared", blend="proximity"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -359,6 +369,10 @@ CHECK_FAMILIES: dict[str, dict[str, str]] = {
     "prior per-window, simulated pretraining + real fine-tuning": _family("prior per-window finetune",
                                                                           "sim prior per-window",
                                                                           "real prior per-window"),
+    # Its real-only row is the union-frame one (E20's runs, not trained again): a lower bound
+    # on what sim + real and sim only are checked against, said so where it is reported.
+    "prior per-window, D over shared frames": _family("prior per-window shared", "sim prior per-window shared",
+                                                      "real prior per-window"),
 }
 SIM_RATIO = 0.95
 
@@ -462,7 +476,11 @@ def make_recipe(overrides: Sequence[Mapping[str, Any]], val: bool) -> Recipe:
 
 #: Recipe fields added after runs were made, at the value that behaves as before: a recipe
 #: with such a field at this value has the fingerprint it had before the field existed.
-LATER_DEFAULTS: dict[str, dict[str, Any]] = {"train": {"affinity_prior": 0.0, "weight_ema": 0.0}, "data": {"val_block": 0.0}}
+LATER_DEFAULTS: dict[str, dict[str, Any]] = {
+    "model": {"distance_frames": "union"},
+    "train": {"affinity_prior": 0.0, "weight_ema": 0.0},
+    "data": {"val_block": 0.0},
+}
 
 
 def _fingerprint(settings: Mapping[str, Any]) -> str:

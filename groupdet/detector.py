@@ -48,9 +48,8 @@ import torch
 
 from .checkpoint import K_MODE, Checkpoint, load_checkpoint
 from .clustering import average_linkage, eigengap_k, spectral_clustering
-from .distance import track_distance
 from .errors import ConfigError, GroupdetError
-from .nn.features import collate, window_features
+from .nn.features import collate, edge_distance, window_features
 from .nn.model import GroupDetectorNet
 from .grouper import GroupPrediction, person_confidence
 from .params import Interval, check_params, check_value
@@ -200,7 +199,7 @@ class Detector:
         for i, w in enumerate(windows):
             vs = ground_views(w)
             # D depends on the boxes' sizes and overlaps only, the same for all eight images.
-            d = None if self.config.no_motion or w.n == 0 else track_distance(w)
+            d = None if self.config.no_motion or w.n == 0 else edge_distance(w, self.config)
             views += vs
             owner += [i] * len(vs)
             distances += [d] * len(vs)
@@ -217,7 +216,7 @@ class Detector:
             return [self._forward_one(windows[0], None if distances is None else distances[0])]
         out: list[tuple[np.ndarray, float] | None] = [None] * len(windows)
         if distances is None:
-            distances = [None if self.config.no_motion else track_distance(w) for w in windows]
+            distances = [None if self.config.no_motion else edge_distance(w, self.config) for w in windows]
         order = sorted(range(len(windows)), key=lambda i: windows[i].n)
         with _threads(self.threads), torch.inference_mode():
             start = 0

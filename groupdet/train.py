@@ -43,7 +43,6 @@ from . import __version__
 from .augment import AugmentConfig, augment_window
 from .clustering import average_linkage
 from .checkpoint import K_MODE, K_MODES, load_checkpoint, save_checkpoint
-from .distance import track_distance
 from .environment import software
 from .errors import ConfigError, GroupdetError
 from .fileio import atomic_write_text
@@ -51,7 +50,7 @@ from .detector import Detector
 from .losses import LossConfig, detector_loss
 from .metrics import GroupingScores
 from .nn.config import DetectorConfig
-from .nn.features import collate
+from .nn.features import collate, edge_distance
 from .nn.model import GroupDetectorNet
 from .params import Interval, Satisfies, Validated
 from .tracks import TrackWindow
@@ -433,7 +432,7 @@ def train(
                 for start in inner:
                     items = plan[start : start + config.batch_size]
                     windows = [augment_window(train_sets[s].windows[i], rng, config.augment) for s, i in items]
-                    dists = None if model_config.no_motion else [track_distance(w) for w in windows]
+                    dists = None if model_config.no_motion else [edge_distance(w, model_config) for w in windows]
                     batch = collate(windows, net.config, with_labels=True, distances=dists)
                     res = net(batch.x, batch.dist, batch.mask)
                     terms = detector_loss(res.logits, res.count, batch.labels, config.loss)

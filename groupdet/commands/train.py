@@ -20,6 +20,7 @@ from ..augment import AugmentConfig
 from ..datasets.spec import load_samples, parse_weighted_spec
 from ..losses import LossConfig
 from ..checkpoint import K_MODES
+from ..distance import FRAMES
 from ..nn.config import ABLATIONS, NODE_INPUTS, DetectorConfig
 
 
@@ -49,6 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(speed, offset, size: unchanged by moving or turning a scene)")
     parser.add_argument("--pair-features", action="store_true",
                         help="join the track distance with per-pair distance, velocity difference and time together")
+    parser.add_argument("--distance-frames", choices=FRAMES, default=d.distance_frames,
+                        help="the frames the track distance averages over: either person seen (the paper's "
+                             "OSPA) or both seen (a frame with one of the two missing is no evidence)")
     lw = LossConfig()
     parser.add_argument("--w-bce", type=float, default=lw.bce, help="BCE weight")
     parser.add_argument("--w-eig", type=float, default=lw.eig, help="eig loss weight")
@@ -83,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
     model = DetectorConfig(
         lstm_hidden=args.lstm_hidden, dim=args.dim, layers=args.layers, heads=args.heads, meter_scale=args.meter_scale,
         dropout=args.dropout, node_input=args.node_input, pair_features=args.pair_features,
+        distance_frames=args.distance_frames,
     ).with_ablation(args.ablation)
     if args.init is not None:
         model = _init_architecture(args.init, model)

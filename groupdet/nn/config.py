@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
 
+from ..distance import FRAMES
 from ..errors import ConfigError
 from ..params import BOOLEAN, Interval, Options, Validated, check_value
 
@@ -58,6 +59,10 @@ class DetectorConfig(Validated):
         pair_features: join the track distance D with per-pair mean and key-frame centre
             distance, velocity difference and time together (in box sizes and seconds) as
             the edge input and the affinity MLP's input.
+        distance_frames: the frames the track distance D averages over (one of
+            ``groupdet.distance.FRAMES``): ``"union"`` (the paper's OSPA(2): a frame in which
+            only one of the two is seen counts as maximal distance) or ``"shared"`` (only
+            the frames both are seen; no effect with ``no_motion``).
         linkage_cut: with ``k_mode="linkage"``, the mean affinity a merge of average
             linkage needs (the cut of ``1 - Y'`` is ``1 - linkage_cut``); an inference
             setting, no effect on the network or its training (default 0.5).
@@ -78,6 +83,7 @@ class DetectorConfig(Validated):
     no_residual: bool = False
     node_input: str = "boxes"
     pair_features: bool = False
+    distance_frames: str = "union"
     linkage_cut: float = 0.5
 
     constraints: ClassVar = {
@@ -93,6 +99,7 @@ class DetectorConfig(Validated):
         **{name: [BOOLEAN] for name in ABLATIONS.values()},
         "node_input": [Options(*NODE_INPUTS)],
         "pair_features": [BOOLEAN],
+        "distance_frames": [Options(*FRAMES)],
         "linkage_cut": [Interval(float, 0, 1, closed="neither")],
     }
 

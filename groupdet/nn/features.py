@@ -17,8 +17,10 @@ coordinates repeat the last observed box (the first observed one before the pers
 frame) and the presence flag is 0, so the LSTM is told, not fooled. With
 ``config.no_motion`` only the key frame is kept.
 
-The edge input is the track distance D (:func:`groupdet.distance.track_distance`); with
-``no_motion`` it is the key-frame distance ``(1 - GIoU) / 2``.
+The edge input is the track distance D (:func:`groupdet.distance.track_distance`, averaged
+over the frames either person is seen, or with ``config.distance_frames="shared"`` over
+those both are: :func:`edge_distance`); with ``no_motion`` it is the key-frame distance
+``(1 - GIoU) / 2``.
 
 Two options make the input independent of where a scene lies and how it is turned
 (``docs/detector.md``, "Options"):
@@ -56,6 +58,7 @@ __all__ = [
     "edge_channels",
     "GraphBatch",
     "window_features",
+    "edge_distance",
     "motion_features",
     "pair_features",
     "group_targets",
@@ -197,11 +200,17 @@ def window_features(window: TrackWindow, config: DetectorConfig, distance: np.nd
     return np.ascontiguousarray(x, np.float32), d
 
 
+def edge_distance(window: TrackWindow, config: DetectorConfig) -> np.ndarray:
+    """``float32[n, n]`` in [0, 1]: the track distance D the network of ``config`` reads
+    (:func:`groupdet.distance.track_distance` over ``config.distance_frames``)."""
+    return track_distance(window, config.distance_frames)
+
+
 def _distance_input(window: TrackWindow, config: DetectorConfig, distance: np.ndarray | None) -> np.ndarray:
     """``float32[n, n]``: the track distance D, or with ``no_motion`` the key-frame distance
     ``(1 - GIoU) / 2``."""
     if not config.no_motion:
-        return track_distance(window) if distance is None else np.asarray(distance, np.float32)
+        return edge_distance(window, config) if distance is None else np.asarray(distance, np.float32)
     if not window.n:
         return np.zeros((0, 0), np.float32)
     wrap_width = window.image_size[0] if window.wrap else None

@@ -336,3 +336,53 @@ def test_invariant_model_groups_a_turned_scene_exactly_the_same():
         for k, mirror in ((1, False), (2, True), (3, False)):
             a1, _ = det.forward_windows([_turned(w, k, mirror, shift=(5.0, 8.0))])[0]
             np.testing.assert_allclose(a1, a0, atol=1e-4)
+
+
+# --- distance_frames: the track distance over the frames both people are seen ---------------
+
+SHARED = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, distance_frames="shared")
+
+
+def test_shared_distance_frames_reach_the_network_in_every_path():
+    from dataclasses import replace
+
+    from groupdet.detector import Detector
+    from groupdet.distance import track_distance
+
+    rng = np.random.default_rng(5)
+    ws = []
+    for n in (6, 9):
+        w = random_walk_window(rng, n)
+        present = w.present.copy()
+        present[0, :6] = False  # person 0 is tracked from frame 6 on: the two D differ
+        ws.append(replace(w, present=present, boxes=np.where(present[..., None], w.boxes, np.nan).astype(np.float32)))
+    for w in ws:
+        _, d = window_features(w, SHARED)
+        np.testing.assert_array_equal(d, track_distance(w, "shared"))
+        assert not np.allclose(d, window_features(w, TINY)[1])
+    net = _net(SHARED, seed=2)
+    union_net = _net(replace(SHARED, distance_frames="union"), seed=2)  # the same weights
+    for mode in ("none", "ground"):
+        det = Detector(net, k_mode="linkage", symmetry=mode)
+        one = det.forward_windows(ws[:1])[0][0]
+        both = det.forward_windows(ws)  # the batched path
+        np.testing.assert_allclose(both[0][0], one, atol=1e-5)
+        b = collate(ws[:1], SHARED)
+        with torch.no_grad():
+            ref = net(b.x, b.dist, b.mask).affinity[0].numpy()
+        if mode == "none":  # the detector's affinity is the network's off the diagonal
+            off = ~np.eye(len(one), dtype=bool)
+            np.testing.assert_allclose(one[off], ref[off], atol=1e-5)
+        other = Detector(union_net, k_mode="linkage", symmetry=mode).forward_windows(ws[:1])[0][0]
+        assert np.abs(other - one).max() > 1e-4
+
+
+def test_distance_frames_is_checked_and_kept_by_a_checkpoint(tmp_path):
+    from groupdet.checkpoint import load_checkpoint, save_checkpoint
+
+    with pytest.raises(ConfigError, match="distance_frames"):
+        DetectorConfig(distance_frames="intersection")
+    net = _net(SHARED)
+    path = tmp_path / "shared.pt"
+    save_checkpoint(path, net)
+    assert load_checkpoint(path).config.distance_frames == "shared"
