@@ -297,3 +297,15 @@ def test_train_command_init_takes_the_checkpoints_architecture(tmp_path, capsys)
     assert main(args + ["--dim", "8", "--epochs", "1", "--train-key-every", "40", "--no-progress"]) == 0
     best = load_checkpoint(out / "best.pt")
     assert best.config == TINY and best.provenance["init"]["checkpoint"] == str(ckpt)
+
+
+def test_train_command_distance_frames_reaches_the_checkpoint(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--out", str(out)]
+    with pytest.raises(SystemExit) as exc:
+        main(args + ["--distance-frames", "both"])
+    assert exc.value.code == 2 and "--distance-frames" in capsys.readouterr().err and not out.exists()
+    tiny = ["--dim", "8", "--heads", "2", "--layers", "1", "--lstm-hidden", "8", "--epochs", "1",
+            "--train-key-every", "40", "--no-progress"]
+    assert main(args + tiny + ["--distance-frames", "shared"]) == 0
+    assert load_checkpoint(out / "best.pt").config.distance_frames == "shared"
