@@ -330,6 +330,8 @@ ROWS: tuple[Row, ...] = (
     # network's misses concentrate on pairs present together for part of the window (E21).
     Row("prior per-window shared", "sim+real", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
         "prior per-window with the track distance D averaged over the frames both are seen"),
+    Row("real prior per-window shared", "real", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
+        "the two training scenes only, prior per-window, D over the frames both are seen"),
     Row("sim prior per-window shared", "sim", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
         "simulated crowds only, prior per-window, D over the frames both are seen"),
     Row("prior per-window shared + proximity", "sim+real", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
@@ -369,10 +371,8 @@ CHECK_FAMILIES: dict[str, dict[str, str]] = {
     "prior per-window, simulated pretraining + real fine-tuning": _family("prior per-window finetune",
                                                                           "sim prior per-window",
                                                                           "real prior per-window"),
-    # Its real-only row is the union-frame one (E20's runs, not trained again): a lower bound
-    # on what sim + real and sim only are checked against, said so where it is reported.
     "prior per-window, D over shared frames": _family("prior per-window shared", "sim prior per-window shared",
-                                                      "real prior per-window"),
+                                                      "real prior per-window shared"),
 }
 SIM_RATIO = 0.95
 
