@@ -337,6 +337,11 @@ ROWS: tuple[Row, ...] = (
     Row("prior per-window shared + proximity", "sim+real", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
         "prior per-window shared's runs, affinity averaged with baseline:proximity's, linkage at 0.5",
         runs_of="prior per-window shared", blend="proximity"),
+    # A linear path beside the affinity MLP (log E24): in the simulated-only run of seed 1,
+    # stuck on the base-rate plateau in every recipe, the ReLU units that would raise a close
+    # pair's affinity are switched off.
+    Row("sim prior per-window skip", "sim", {**_PRIOR_PER_WINDOW, "affinity_skip": True},
+        "simulated crowds only, prior per-window, a linear path beside the affinity MLP"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -477,7 +482,7 @@ def make_recipe(overrides: Sequence[Mapping[str, Any]], val: bool) -> Recipe:
 #: Recipe fields added after runs were made, at the value that behaves as before: a recipe
 #: with such a field at this value has the fingerprint it had before the field existed.
 LATER_DEFAULTS: dict[str, dict[str, Any]] = {
-    "model": {"distance_frames": "union"},
+    "model": {"distance_frames": "union", "affinity_skip": False},
     "train": {"affinity_prior": 0.0, "weight_ema": 0.0},
     "data": {"val_block": 0.0},
 }

@@ -53,6 +53,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--distance-frames", choices=FRAMES, default=d.distance_frames,
                         help="the frames the track distance averages over: either person seen (the paper's "
                              "OSPA) or both seen (a frame with one of the two missing is no evidence)")
+    parser.add_argument("--affinity-skip", action="store_true",
+                        help="add a linear map of the affinity MLP's input to its logit (starts at zero; "
+                             "cannot switch off the way the MLP's ReLU units can)")
     lw = LossConfig()
     parser.add_argument("--w-bce", type=float, default=lw.bce, help="BCE weight")
     parser.add_argument("--w-eig", type=float, default=lw.eig, help="eig loss weight")
@@ -87,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     model = DetectorConfig(
         lstm_hidden=args.lstm_hidden, dim=args.dim, layers=args.layers, heads=args.heads, meter_scale=args.meter_scale,
         dropout=args.dropout, node_input=args.node_input, pair_features=args.pair_features,
-        distance_frames=args.distance_frames,
+        distance_frames=args.distance_frames, affinity_skip=args.affinity_skip,
     ).with_ablation(args.ablation)
     if args.init is not None:
         model = _init_architecture(args.init, model)

@@ -63,6 +63,10 @@ class DetectorConfig(Validated):
             ``groupdet.distance.FRAMES``): ``"union"`` (the paper's OSPA(2): a frame in which
             only one of the two is seen counts as maximal distance) or ``"shared"`` (only
             the frames both are seen; no effect with ``no_motion``).
+        affinity_skip: add a linear map of the affinity MLP's input (``[D_E, D]`` and the pair
+            channels) to its output logit, starting at zero. The MLP's ReLU units see
+            non-negative inputs, so a unit whose weights and bias turn negative never fires
+            again; a linear path cannot switch off.
         linkage_cut: with ``k_mode="linkage"``, the mean affinity a merge of average
             linkage needs (the cut of ``1 - Y'`` is ``1 - linkage_cut``); an inference
             setting, no effect on the network or its training (default 0.5).
@@ -84,6 +88,7 @@ class DetectorConfig(Validated):
     node_input: str = "boxes"
     pair_features: bool = False
     distance_frames: str = "union"
+    affinity_skip: bool = False
     linkage_cut: float = 0.5
 
     constraints: ClassVar = {
@@ -100,6 +105,7 @@ class DetectorConfig(Validated):
         "node_input": [Options(*NODE_INPUTS)],
         "pair_features": [BOOLEAN],
         "distance_frames": [Options(*FRAMES)],
+        "affinity_skip": [BOOLEAN],
         "linkage_cut": [Interval(float, 0, 1, closed="neither")],
     }
 

@@ -53,6 +53,9 @@ class GroupDetectorNet(nn.Module):
     .. math::
         \hat{c} = W\,[F_{L2}(\textstyle\sum_i H_{N,i}) \,\Vert\, F_{L3}(\operatorname{mean}_{i \ne j} D_{ij})] + b
 
+    With ``config.affinity_skip`` the logit is ``MLP(p) + w . p`` for the MLP's input
+    ``p = [D_E, D, ...]`` (a linear path with no bias, starting at zero).
+
     ``GT`` is a stack of :class:`~groupdet.nn.layers.GraphTransformerLayer` with edge
     features initialised from D (or :class:`~groupdet.nn.layers.GATLayer` with
     ``config.gat``). The paper normalizes D_E "to [0, 1]"; here the map
@@ -88,6 +91,12 @@ class GroupDetectorNet(nn.Module):
             )
         pair_in = 2 * c.dim + C if c.no_euclidean else 1 + C
         self.affinity_mlp = nn.Sequential(nn.Linear(pair_in, c.affinity_hidden), nn.ReLU(), nn.Linear(c.affinity_hidden, 1))
+        # A linear path from the pair inputs straight to the logit, added to the MLP's; it
+        # starts at zero (the initial output is the MLP's alone) and, having no ReLU, cannot
+        # switch off: ``[D_E, D, ...]`` (``[D, ...]`` with ``no_euclidean``), no bias.
+        self.affinity_skip = nn.Linear(C if c.no_euclidean else 1 + C, 1, bias=False) if c.affinity_skip else None
+        if self.affinity_skip is not None:
+            nn.init.zeros_(self.affinity_skip.weight)
         self.count_nodes = nn.Sequential(nn.Linear(c.dim, c.count_hidden), nn.ReLU())  # F_L2
         self.count_dist = nn.Sequential(nn.Linear(1, c.count_hidden), nn.ReLU())  # F_L3
         self.count_out = nn.Linear(2 * c.count_hidden, 1)
@@ -120,6 +129,9 @@ class GroupDetectorNet(nn.Module):
         edge_term = dist.unsqueeze(-1) * w_d[:, 0] if dist.dim() == 3 else dist @ w_d.T
         pre = (hn @ w_i.T).unsqueeze(2) + (hn @ w_j.T).unsqueeze(1) + edge_term + first.bias
         logits = rest(pre)[..., 0]
+        if self.affinity_skip is not None:  # symmetric already: D is
+            w = self.affinity_skip.weight
+            logits = logits + (dist * w[0, 0] if dist.dim() == 3 else dist @ w[0])
         return 0.5 * (logits + logits.transpose(1, 2))
 
     def forward_reference(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor) -> DetectorOutput:
@@ -143,7 +155,10 @@ class GroupDetectorNet(nn.Module):
             diff = hn.unsqueeze(2) - hn.unsqueeze(1)  # exact differences (no |a|^2 + |b|^2 - 2ab cancellation)
             d2 = (diff * diff).sum(-1)
             de = 1.0 - torch.exp(-torch.sqrt(d2 + 1e-8) * (1.0 / math.sqrt(c.dim)))
-            logits = self.affinity_mlp(torch.cat([de.unsqueeze(-1), edges], dim=-1))[..., 0]
+            pairs = torch.cat([de.unsqueeze(-1), edges], dim=-1)
+            logits = self.affinity_mlp(pairs)[..., 0]
+            if self.affinity_skip is not None:
+                logits = logits + self.affinity_skip(pairs)[..., 0]
 
         pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1) * (1.0 - torch.eye(N, dtype=x.dtype, device=x.device))
         mean_d = (d0 * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
@@ -210,7 +225,10 @@ class GroupDetectorNet(nn.Module):
                 torch.stack([de, dist], dim=-1, out=pairs)
             hidden = _scratch("pair_hidden", B * N * N, first.out_features, de.dtype)
             pre = torch.addmm(first.bias, pairs.view(B * N * N, width), first.weight.t(), out=hidden).relu_()
-            logits = torch.addmm(second.bias, pre, second.weight.t()).view(B, N, N)
+            flat = torch.addmm(second.bias, pre, second.weight.t())
+            if self.affinity_skip is not None:
+                flat = flat.addmm_(pairs.view(B * N * N, width), self.affinity_skip.weight.t())
+            logits = flat.view(B, N, N)
 
         pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1)
         pair_mask.diagonal(dim1=1, dim2=2).zero_()

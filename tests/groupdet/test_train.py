@@ -299,7 +299,7 @@ def test_train_command_init_takes_the_checkpoints_architecture(tmp_path, capsys)
     assert best.config == TINY and best.provenance["init"]["checkpoint"] == str(ckpt)
 
 
-def test_train_command_distance_frames_reaches_the_checkpoint(tmp_path, capsys):
+def test_train_command_distance_frames_and_affinity_skip_reach_the_checkpoint(tmp_path, capsys):
     out = tmp_path / "run"
     args = ["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--out", str(out)]
     with pytest.raises(SystemExit) as exc:
@@ -307,5 +307,6 @@ def test_train_command_distance_frames_reaches_the_checkpoint(tmp_path, capsys):
     assert exc.value.code == 2 and "--distance-frames" in capsys.readouterr().err and not out.exists()
     tiny = ["--dim", "8", "--heads", "2", "--layers", "1", "--lstm-hidden", "8", "--epochs", "1",
             "--train-key-every", "40", "--no-progress"]
-    assert main(args + tiny + ["--distance-frames", "shared"]) == 0
-    assert load_checkpoint(out / "best.pt").config.distance_frames == "shared"
+    assert main(args + tiny + ["--distance-frames", "shared", "--affinity-skip"]) == 0
+    config = load_checkpoint(out / "best.pt").config
+    assert config.distance_frames == "shared" and config.affinity_skip

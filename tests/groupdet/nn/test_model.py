@@ -308,11 +308,19 @@ def test_pair_features_by_hand():
     "cfg",
     [INVARIANT, DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, pair_features=True),
      DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, node_input="motion"),
-     INVARIANT.with_ablation("no_euclidean"), INVARIANT.with_ablation("gat"), INVARIANT.with_ablation("no_motion")],
-    ids=["motion+pairs", "pairs", "motion", "pairs-no_euclidean", "pairs-gat", "pairs-no_motion"],
+     INVARIANT.with_ablation("no_euclidean"), INVARIANT.with_ablation("gat"), INVARIANT.with_ablation("no_motion"),
+     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True),
+     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, pair_features=True),
+     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, no_euclidean=True),
+     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, no_euclidean=True, pair_features=True)],
+    ids=["motion+pairs", "pairs", "motion", "pairs-no_euclidean", "pairs-gat", "pairs-no_motion",
+         "skip", "skip-pairs", "skip-no_euclidean", "skip-pairs-no_euclidean"],
 )
 def test_options_inference_path_equals_reference(cfg):
     net = _net(cfg, seed=3)
+    if net.affinity_skip is not None:  # a trained skip, not the zero it starts at
+        with torch.no_grad():
+            net.affinity_skip.weight.normal_(0.0, 1.0, generator=torch.Generator().manual_seed(1))
     rng = np.random.default_rng(4)
     for ws in ([random_walk_window(rng, n) for n in (5, 1, 23, 12)], [random_walk_window(rng, 130, area=25.0)]):
         b = collate(ws, cfg)
@@ -386,3 +394,37 @@ def test_distance_frames_is_checked_and_kept_by_a_checkpoint(tmp_path):
     path = tmp_path / "shared.pt"
     save_checkpoint(path, net)
     assert load_checkpoint(path).config.distance_frames == "shared"
+
+
+# --- affinity_skip: a linear path that cannot switch off ------------------------------------
+
+
+@pytest.mark.parametrize("no_euclidean", [False, True])
+def test_affinity_skip_starts_at_zero_and_keeps_learning_where_the_mlp_is_dead(no_euclidean):
+    plain_cfg = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, no_euclidean=no_euclidean)
+    skip_cfg = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, no_euclidean=no_euclidean, affinity_skip=True)
+    plain, skip = _net(plain_cfg, seed=4), _net(skip_cfg, seed=4)
+    assert not skip.affinity_skip.weight.any()
+    missing, unexpected = skip.load_state_dict(plain.state_dict(), strict=False)
+    assert missing == ["affinity_skip.weight"] and not unexpected
+    rng = np.random.default_rng(6)
+    ws = [random_walk_window(rng, n) for n in (5, 8)]
+    b = collate(ws, plain_cfg, with_labels=True)
+    with torch.no_grad():
+        np.testing.assert_array_equal(skip(b.x, b.dist, b.mask).logits.numpy(), plain(b.x, b.dist, b.mask).logits.numpy())
+    # Every hidden unit of the affinity MLP switched off (the state of a run stuck on the
+    # base-rate plateau): no gradient reaches the MLP, so without the skip nothing below the
+    # output bias moves the affinity; the skip's weights still get a gradient.
+    for net in (plain, skip):
+        with torch.no_grad():
+            net.affinity_mlp[0].weight.clamp_(max=0.0)
+            net.affinity_mlp[0].bias.fill_(-1.0)
+        net.train()
+        out = net(b.x, b.dist, b.mask)
+        real = (b.mask[:, :, None] & b.mask[:, None, :]).float()
+        same = (b.labels[:, :, None] == b.labels[:, None, :]).float()
+        loss = torch.nn.functional.binary_cross_entropy_with_logits(out.logits, same, weight=real)
+        net.zero_grad()
+        loss.backward()
+        assert net.affinity_mlp[0].weight.grad.abs().max() == 0
+    assert skip.affinity_skip.weight.grad.abs().max() > 0
