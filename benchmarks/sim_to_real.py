@@ -342,6 +342,11 @@ ROWS: tuple[Row, ...] = (
     # pair's affinity are switched off.
     Row("sim prior per-window skip", "sim", {**_PRIOR_PER_WINDOW, "affinity_skip": True},
         "simulated crowds only, prior per-window, a linear path beside the affinity MLP"),
+    # The rate drops that lock a stuck run in (log E25): no drop in 25 epochs.
+    Row("sim prior per-window constant", "sim", {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
+        "simulated crowds only, prior per-window, a constant learning rate"),
+    Row("sim prior per-window skip constant", "sim", {**_PRIOR_PER_WINDOW, "affinity_skip": True, "lr_patience": 1000},
+        "simulated crowds only, prior per-window, the linear affinity path and a constant learning rate"),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
