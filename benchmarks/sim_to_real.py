@@ -345,6 +345,8 @@ ROWS: tuple[Row, ...] = (
     # The rate drops that lock a stuck run in (log E25): no drop in 25 epochs.
     Row("sim prior per-window constant", "sim", {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
         "simulated crowds only, prior per-window, a constant learning rate"),
+    Row("prior per-window constant", "sim+real", {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
+        "prior per-window, a constant learning rate"),
     Row("real prior per-window constant", "real", {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
         "the two training scenes only, prior per-window, a constant learning rate"),
     Row("sim prior per-window skip constant", "sim", {**_PRIOR_PER_WINDOW, "affinity_skip": True, "lr_patience": 1000},
@@ -383,7 +385,6 @@ CHECK_FAMILIES: dict[str, dict[str, str]] = {
     "prior per-window, simulated pretraining + real fine-tuning": _family("prior per-window finetune",
                                                                           "sim prior per-window",
                                                                           "real prior per-window"),
-    # Only sim only against real only (check 3) is measured for this family (log E26).
     "prior per-window, constant rate": _family("prior per-window constant", "sim prior per-window constant",
                                                "real prior per-window constant"),
     "prior per-window, D over shared frames": _family("prior per-window shared", "sim prior per-window shared",
