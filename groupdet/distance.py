@@ -17,8 +17,9 @@ symmetric and 0 on identical tracks; it is exactly 1 for tracks that never coexi
 ``F_i \\cap F_j``, instead of their union: a frame in which only one of the two has a box is
 no evidence either way, rather than maximal distance (OSPA's cut-off). Two people who walk
 in together but whose tracks start a few frames apart are then as close as their boxes are.
-Tracks that never coexist stay at exactly 1. On a
-360-degree panorama (``window.wrap``) the GIoU is also computed with one box shifted by
+Tracks that never coexist stay at exactly 1.
+
+On a 360-degree panorama (``window.wrap``) the GIoU is also computed with one box shifted by
 one image width and the larger GIoU (smaller distance) is kept, so people on either side
 of the seam are neighbours.
 """
