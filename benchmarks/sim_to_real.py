@@ -13,7 +13,9 @@ T = 2/3 and T = 1, G-MITRE F1, pairwise F1 and ARI, on the windows with a labell
 (the headline) and on all windows. "real" training data = the two UCY scenes other than the
 held-out one; "sim" = the ``--sim`` specs (simulated sequences, ``SPEC@WEIGHT`` draws
 ``WEIGHT x`` that set's windows per epoch); "dr" = the ``--sim-dr`` specs (domain-randomised
-simulated sequences, ``simcrowd generate --randomize``).
+simulated sequences, ``simcrowd generate --randomize``). A ``--sim`` or ``--sim-dr`` spec with
+``{held_out}`` in it names data made for each fold, the held-out scene in its place (log E27:
+the simulated group spacing fitted to the fold's two training scenes, ``simcrowd calibrate``).
 
 What is chosen where (nothing is chosen on the held-out scene, nor on windows cut from the
 frames a model trains on, which would overlap its training windows by 10 of 15 steps):
@@ -681,17 +683,20 @@ def inner_runs(cells: Sequence[Mapping[str, Any]], runs: Path) -> list[dict[str,
 def share_simulated_runs(cells: Sequence[dict[str, Any]]) -> None:
     """Mark the cells that can reuse another cell's training run, in place.
 
-    A row without real training data trains on the same data for every held-out scene; with
+    A row without real training data trains on the same data for every held-out scene
+    (unless its simulated specs name :data:`HELD_OUT`, data made per fold); with
     ``--select sim-val`` (or no selection) nothing it chooses depends on that scene either, so
     its cells of one seed are one run. The first such cell (in scene order) trains it; each
     other one gets ``"trained_in"``, the first one's folder, and only scores its checkpoint on
     its own scene (:func:`run_cell`). With ``--select inner`` the epoch and rule depend on the
     held-out scene (the inner folds are the other two), so nothing is shared."""
-    owners: dict[tuple[str, int], str] = {}
+    owners: dict[tuple[str, int, str], str] = {}
     for c in cells:
         if real_specs(c["train_sets"]) or c["select"] == "inner":
             continue
-        owner = owners.setdefault((c["row"], c["seed"]), c["run_dir"])
+        # Simulated data made per fold ({held_out} specs) differs between scenes: not shared.
+        key = (c["row"], c["seed"], json.dumps([list(t) for t in c["train_sets"]]))
+        owner = owners.setdefault(key, c["run_dir"])
         if owner != c["run_dir"]:
             c["trained_in"] = owner
 
@@ -1290,13 +1295,32 @@ def _bundled_obsmat_hashes() -> dict[str, str]:
     return {hashlib.sha256((ucy_scene_dir(s) / "obsmat.txt").read_bytes()).hexdigest(): s for s in UCY_SCENES}
 
 
-def check_spec(text: str, option: str, weighted: bool) -> tuple[str, float]:
-    """A --sim / --val spec, checked: parses, exists, and is not (a copy of) a UCY scene."""
+#: In a ``--sim`` / ``--sim-dr`` spec, replaced by the held-out scene of each cell: simulated
+#: data made for that fold (``simcrowd calibrate`` on its two training scenes).
+HELD_OUT = "{held_out}"
+
+
+def for_scene(spec: str, scene: str) -> str:
+    """``spec`` with :data:`HELD_OUT` replaced by ``scene``."""
+    return spec.replace(HELD_OUT, scene)
+
+
+def check_spec(text: str, option: str, weighted: bool, scenes: Sequence[str] = ()) -> tuple[str, float]:
+    """A --sim / --val spec, checked: parses, exists, and is not (a copy of) a UCY scene.
+
+    A spec with :data:`HELD_OUT` (``--sim``, ``--sim-dr`` only) is checked once per scene of
+    ``scenes``, with the scene in its place; it is returned as given."""
     if weighted:
         ws = parse_weighted_spec(text)
         spec, weight = ws.spec, ws.weight
     else:
         spec, weight = text, 1.0
+    if HELD_OUT in spec:
+        if not weighted:
+            raise ValueError(f"{option} {text!r}: {HELD_OUT} is for --sim and --sim-dr only")
+        for scene in scenes:
+            check_spec(for_scene(text, scene), option, weighted)
+        return spec, weight
     parsed = parse_data_spec(spec)
     if parsed.kind == "ucy":
         raise ValueError(f"{option} {text!r}: the UCY scenes are this benchmark's test scenes; give simulated data")
@@ -1319,7 +1343,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--workers", type=int, default=1, help="runs in parallel processes (one thread each)")
     ap.add_argument("--seeds", default="0,1,2", help="training seeds, comma-separated (default 0,1,2)")
     ap.add_argument("--rows", default=None, metavar="NAME,...", help="rows to run (default all: " + ",".join(r.name for r in ROWS) + ")")
-    ap.add_argument("--sim", action="append", default=[], metavar="SPEC[@WEIGHT]", help="simulated training data (repeatable)")
+    ap.add_argument("--sim", action="append", default=[], metavar="SPEC[@WEIGHT]", help="simulated training data (repeatable; {held_out} in SPEC: the held-out scene, data made per fold)")
     ap.add_argument("--sim-dr", action="append", default=[], metavar="SPEC[@WEIGHT]",
                     help="domain-randomised simulated training data of the dr rows (repeatable; simcrowd generate --randomize)")
     ap.add_argument("--val", action="append", default=[], metavar="SPEC",
@@ -1389,8 +1413,8 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         if n not in SCENES:
             _fail(f"--scenes: unknown scene {n!r}; {did_you_mean(n, SCENES, 'scenes:')}")
     try:
-        sim = [check_spec(t, "--sim", weighted=True) for t in args.sim]
-        sim_dr = [check_spec(t, "--sim-dr", weighted=True) for t in args.sim_dr]
+        sim = [check_spec(t, "--sim", weighted=True, scenes=scenes) for t in args.sim]
+        sim_dr = [check_spec(t, "--sim-dr", weighted=True, scenes=scenes) for t in args.sim_dr]
         val = [check_spec(t, "--val", weighted=False)[0] for t in args.val]
     except (ValueError, GroupdetError) as exc:
         _fail(str(exc))
@@ -1449,9 +1473,9 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         if "real" in r.data.split("+"):
             train_sets += [(f"ucy:{s}", 1.0) for s in SCENES if s != scene]
         if "sim" in r.data.split("+"):
-            train_sets += list(sim)
+            train_sets += [(for_scene(t, scene), w) for t, w in sim]
         if "dr" in r.data.split("+"):
-            train_sets += list(sim_dr)
+            train_sets += [(for_scene(t, scene), w) for t, w in sim_dr]
         cell_val = val if r.validate else []
         settings = {"row": r.name, "held_out": scene, "seed": seed, "recipe": recipe.as_dict(),
                     "train_sets": train_sets, "val": cell_val, "quick": args.quick, "select": args.select}

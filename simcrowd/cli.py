@@ -26,6 +26,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("simcrowd.commands.demo", "simulate, sense, detect groups and score, in one command"),
     "check": ("simcrowd.commands.check", "run scenario checks (situations with pass criteria) on group detectors"),
     "stress": ("simcrowd.commands.stress", "degradation curves of group detectors over a stress plan's axes"),
+    "calibrate": ("simcrowd.commands.calibrate", "fit the scenarios' group spacing to the groups of real tracks"),
     "nav-eval": ("simcrowd.commands.nav_eval", "evaluate navigation policies on simcrowd/GroupNav-v0 episodes"),
 }
 

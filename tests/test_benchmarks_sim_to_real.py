@@ -145,6 +145,8 @@ def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
         (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path / 'missing'}"], "does not exist"),
         (["--json", str(tmp_path / "o.json"), "--rows", "dr prior per-window", "--sim", f"biwi:{sim}"], "--sim-dr SPEC"),
         (["--json", str(tmp_path / "o.json"), "--rows", "dr prior per-window", "--sim-dr", "ucy:zara02"], "test scenes"),
+        (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path}/{{held_out}}"], f"{tmp_path}/zara01 does not exist"),
+        (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{sim}", "--val", f"biwi:{tmp_path}/{{held_out}}"], "--sim and --sim-dr only"),
     ]
     for argv, msg in cases:
         with pytest.raises(SystemExit) as exc:
@@ -286,6 +288,28 @@ def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
     # Rerun: all skipped.
     assert bench.main(argv) == 0
     assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
+
+
+def test_simulated_data_made_per_fold_trains_per_fold(bench, tmp_path):
+    """A --sim spec with {held_out}: each cell trains on its own fold's sequence, and the
+    simulated-only row, whose data now differ between folds, trains one run per fold."""
+    for i, scene in enumerate(("zara01", "zara02")):
+        _toy_sim_scene(tmp_path / "fit" / scene, seed=10 + i)
+    val = _toy_sim_scene(tmp_path / "val", seed=1)
+    out = tmp_path / "out.json"
+    argv = ["--json", str(out), "--quick", "--seeds", "0", "--scenes", "zara01,zara02",
+            "--rows", "prior per-window,sim prior per-window", "--sim", f"biwi:{tmp_path}/fit/{{held_out}}@0.5",
+            "--val", f"biwi:{val}", "--runs", str(tmp_path / "runs"), "--no-baselines"]
+    assert bench.main(argv) == 0
+    d = json.loads(out.read_text())
+    assert d["protocol"]["sim"] == [{"spec": f"biwi:{tmp_path}/fit/{{held_out}}", "weight": 0.5}]
+    by = {(r["row"], r["scene"]): r for r in d["runs"]}
+    for (row, scene), r in by.items():
+        sims = [s for s in r["train_sets"] if s["name"].startswith("biwi:")]
+        assert [s["name"] for s in sims] == [f"biwi:{tmp_path}/fit/{scene}"]
+    for scene in ("zara01", "zara02"):
+        r = by[("sim prior per-window", scene)]
+        assert r["status"] == "trained" and "trained_in" not in r and (Path(r["run_dir"]) / "best.pt").is_file()
 
 
 def test_inner_selection_picks_the_best_epoch_and_rule_of_the_fold_mean(bench):

@@ -4,7 +4,8 @@
 ``scenarios/campus.yaml``).
 
 Writes ``states.csv`` (+ ``robot.csv``), the ETH/UCY export (``obsmat.txt``, ``groups.txt``,
-``export_ids.csv``), ``scenario.yaml`` and ``run.json`` (:func:`simcrowd.io.write_run`). The
+``export_ids.csv``), ``scenario.yaml`` (with ``--group-spacing-scale X`` its
+``group_spacing`` is the scaled one) and ``run.json`` (:func:`simcrowd.io.write_run`). The
 scenario is validated before anything is written; every file appears only when complete.
 """
 
@@ -18,6 +19,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=None, help="random seed (default: the scenario's)")
     parser.add_argument("--duration", type=float, default=None, help="seconds to simulate (default: the scenario's)")
     parser.add_argument("--out", required=True, help="output folder (created if missing)")
+    parser.add_argument("--group-spacing-scale", type=float, default=1.0, metavar="X",
+                        help="multiply the scenario's group_spacing by X (simcrowd calibrate fits it; default 1)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -27,7 +30,9 @@ def run(args) -> int:
     from ..io import write_run
     from ..scenario import open_scenario
 
-    scenario = open_scenario(args.scenario)
+    from ..calibrate import scale_group_spacing
+
+    scenario = scale_group_spacing(open_scenario(args.scenario), args.group_spacing_scale)
     if args.seed is not None and args.seed < 0:
         raise SimcrowdError(f"--seed: expected a non-negative integer, got {args.seed}")
     if args.duration is not None and not args.duration > 0:
