@@ -53,7 +53,7 @@ from groupdet.fileio import atomic_write_text
 from . import __version__
 from .dataset import FORMATS as FILE_FORMATS
 from .dataset import WINDOWS_KINDS, check_formats, sequence_files, windows_path, write_sequence
-from .errors import GenerateError, ScenarioError
+from .errors import GenerateError, ScenarioError, SimcrowdError
 from .record import sequence_name, simulate_and_sense
 from .scenario import Scenario, open_scenario
 from .sensors.config import SensorConfig
@@ -365,9 +365,10 @@ def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) 
 
 
 def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: str | None, formats, duration, jobs: Sequence[Job],
-              windows: tuple[str, ...] = (), randomize: float | None = None, variations: dict | None = None) -> dict:
-    """The manifest; the ``windows`` and ``randomize`` entries appear only when used (a
-    dataset made without them has the manifest it always had)."""
+              windows: tuple[str, ...] = (), randomize: float | None = None, variations: dict | None = None,
+              group_spacing_scale: float = 1.0) -> dict:
+    """The manifest; the ``windows``, ``randomize`` and ``group_spacing_scale`` entries appear
+    only when used (a dataset made without them has the manifest it always had)."""
     out = {
         "generator": "simcrowd generate",
         "version": __version__,
@@ -387,6 +388,8 @@ def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: st
     if "windows" in formats:
         out["windows"] = list(windows)
         out["layout"]["windows"] = "windows/{" + ",".join(windows) + "}/<sequence>.npz"
+    if group_spacing_scale != 1.0:
+        out["group_spacing_scale"] = group_spacing_scale
     if randomize is not None:
         out["randomize"] = randomize
         for entry in out["sequences"]:
@@ -409,7 +412,7 @@ def _randomized(source: ScenarioSource, seed: int, strength: float) -> tuple[Sce
 
 def _settings(manifest: dict) -> dict:
     """The part of a manifest that must match for a rerun to resume (not the seeds)."""
-    keep = ("version", "noise", "formats", "duration", "windows", "randomize")
+    keep = ("version", "noise", "formats", "duration", "windows", "randomize", "group_spacing_scale")
     out = {k: manifest.get(k) for k in keep}
     out["scenarios"] = sorted((s["name"], s["sha256"], json.dumps(s["sensor"], sort_keys=True)) for s in manifest.get("scenarios", []))
     return out
@@ -427,6 +430,7 @@ def generate(
     progress: bool = True,
     windows: str = "world",
     randomize: float | None = None,
+    group_spacing_scale: float = 1.0,
 ) -> dict:
     """Make one sequence per (scenario, seed) under ``out``; see the module docstring.
 
@@ -446,6 +450,9 @@ def generate(
             ``"world"`` (default), ``"camera"`` or ``"both"`` (:data:`WINDOWS_CHOICES`).
         randomize: None (each scenario as it is) or a strength in [0, 1] of the domain
             randomisation (:mod:`simcrowd.randomize`), drawn per sequence.
+        group_spacing_scale: factor on every scenario's ``group_spacing`` (before any
+            randomisation; ``simcrowd calibrate`` fits it), the product within the range a
+            scenario accepts.
 
     Returns:
         ``{"made": [...], "skipped": [...], "manifest": path}`` (sequence names).
@@ -473,6 +480,13 @@ def generate(
         except ImportError:
             raise GenerateError("--backend ray needs Ray: pip install -e .[ray]") from None
     sources = [load_source(p, noise) for p in scenarios]
+    if group_spacing_scale != 1.0:
+        from .calibrate import scale_group_spacing
+
+        try:
+            sources = [replace(s, scenario=scale_group_spacing(s.scenario, group_spacing_scale)) for s in sources]
+        except SimcrowdError as exc:
+            raise GenerateError(f"--group-spacing-scale: {exc}") from None
     names = [s.name for s in sources]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -492,7 +506,8 @@ def generate(
                 sensor = scenario.sensor
             jobs.append(Job(scenario=scenario, sensor=sensor, seed=int(seed), sequence=name, out=str(out),
                             formats=tuple(formats), duration=duration, windows=kinds))
-    manifest = _manifest(sources, seeds, noise, formats, duration, jobs, kinds, None if randomize is None else float(randomize), variations)
+    manifest = _manifest(sources, seeds, noise, formats, duration, jobs, kinds, None if randomize is None else float(randomize), variations,
+                         float(group_spacing_scale))
     mpath = out / "manifest.json"
     if mpath.is_file():
         try:

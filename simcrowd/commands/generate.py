@@ -22,6 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--randomize", nargs="?", type=float, const=1.0, default=None, metavar="STRENGTH",
                         help="domain randomisation of every sequence's scenario, strength in [0, 1] (1 without a value; "
                              "docs/training-data.md)")
+    parser.add_argument("--group-spacing-scale", type=float, default=1.0, metavar="X",
+                        help="multiply every scenario's group_spacing by X (simcrowd calibrate fits it; default 1)")
     parser.add_argument("--duration", type=float, default=None, help="seconds to simulate (default: the scenario's)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="local processes (default) or a Ray cluster (pip install -e .[ray])")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -48,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         windows=args.windows,
         randomize=args.randomize,
+        group_spacing_scale=args.group_spacing_scale,
     )
     print(f"{len(result['made'])} sequences written, {len(result['skipped'])} already there; manifest {result['manifest']}")
     return 0

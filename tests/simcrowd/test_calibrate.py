@@ -136,3 +136,27 @@ def test_calibrate_arguments_are_checked_before_any_work(argv, msg, tmp_path, ca
     assert main(["calibrate", str(tmp_path / "s.yaml"), *argv]) == 2
     assert msg in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == [tmp_path / "s.yaml"]
+
+
+def test_generate_with_a_scale_simulates_the_scaled_scenario(tmp_path, capsys):
+    from groupdet.datasets.spec import load_samples
+    from simcrowd.errors import GenerateError
+    from simcrowd.generate import generate
+
+    (tmp_path / "s.yaml").write_text(PAIRS)
+    out = tmp_path / "d"
+    common = dict(formats=("windows",), windows="world", duration=8.0, progress=False)
+    generate([tmp_path / "s.yaml"], [3], out, group_spacing_scale=0.7, **common)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["group_spacing_scale"] == 0.7
+    got = member_distances(s.window for s in load_samples(f"windows:{out}/windows/world"))
+    sc = scale_group_spacing(open_scenario(tmp_path / "s.yaml"), 0.7)
+    assert got.tolist() == simulated_member_distances([sc], [3], duration=8.0).tolist()
+    assert got.size and not np.array_equal(got, simulated_member_distances([sc], [3], 1 / 0.7, duration=8.0))
+    # Another scale is another dataset: refused in the same folder.
+    with pytest.raises(GenerateError, match="other settings"):
+        generate([tmp_path / "s.yaml"], [3], out, group_spacing_scale=0.8, **common)
+    # Out of range: exit 2 before anything is written.
+    assert main(["generate", str(tmp_path / "s.yaml"), "--formats", "windows", "--group-spacing-scale", "9",
+                 "--out", str(tmp_path / "e"), "--no-progress"]) == 2
+    assert "--group-spacing-scale" in capsys.readouterr().err and not (tmp_path / "e").exists()
