@@ -59,7 +59,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("simulate and sense", ["record"]),
         # Outputs: run folders, datasets, pictures (the camera view draws sensor records).
         ("outputs", ["io", "dataset", "render", "render.gif", "render.topdown", "render.camera"]),
-        ("pipelines", ["generate", "realism", "checks"]),
+        ("pipelines", ["calibrate", "generate", "realism", "checks"]),
         # Stress tests: plans (scenario + sensor knobs), cells, scores, summaries, plots.
         ("stress", ["stress", "stress.plan", "stress.run", "stress.summary", "stress.plot"]),
         # Navigation: the environment (group spaces, rewards, metrics); policies read its
