@@ -24,6 +24,7 @@ its scale goes to ``simcrowd run --group-spacing-scale`` and ``simcrowd generate
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Callable, Iterable, Sequence
 
@@ -152,6 +153,9 @@ def fit_group_spacing(target: float, scenarios: Sequence[Scenario], seeds: Seque
         raise SimcrowdError(f"steps: expected at least 1, got {steps}")
     lo, hi = SPACING_LIMITS
     base = [sc.group_spacing for sc in scenarios]
+    # Scales (4 decimals, as printed and passed on) at which every scenario's spacing is accepted.
+    lowest = math.ceil(max(lo / b for b in base) * 1e4) / 1e4
+    highest = math.floor(min(hi / b for b in base) * 1e4) / 1e4
     scale, history = 1.0, []
     for _ in range(steps):
         d = simulated_member_distances(scenarios, seeds, scale, duration)
@@ -163,11 +167,9 @@ def fit_group_spacing(target: float, scenarios: Sequence[Scenario], seeds: Seque
             on_step(scale, median, int(d.size))
         if abs(median - target) <= tolerance:
             break
-        new = scale * target / median
-        # Stay where every scenario's spacing is accepted.
-        new = min(max(new, max(lo / b for b in base)), min(hi / b for b in base))
-        if abs(new - scale) < 1e-6:
+        new = min(max(round(scale * target / median, 4), lowest), highest)
+        if new == scale:
             break
-        scale = round(new, 4)
+        scale = new
     best = min(history, key=lambda h: abs(h[1] - target))
     return SpacingFit(target=float(target), scale=best[0], median=best[1], history=tuple(history))

@@ -91,6 +91,14 @@ def test_a_fit_moves_the_simulated_median_to_the_target():
         fit_group_spacing(0.0, [sc], [0])
 
 
+def test_a_fit_to_an_unreachable_target_stops_at_the_smallest_accepted_scale():
+    sc = parse_scenario(PAIRS + "group_spacing: 1.5\n", "pairs.yaml")
+    fit = fit_group_spacing(0.2, [sc], [0], steps=4)
+    # 0.5 / 1.5 rounded up to 4 decimals: 1.5 x 0.3334 is still accepted, and it is not tried twice.
+    assert [h[0] for h in fit.history] == [1.0, 0.3334] and fit.scale == 0.3334
+    assert scale_group_spacing(sc, fit.scale).group_spacing >= 0.5
+
+
 def test_run_with_a_scale_records_the_scaled_spacing(tmp_path):
     (tmp_path / "s.yaml").write_text(PAIRS)
     (tmp_path / "t.yaml").write_text(PAIRS + "group_spacing: 1.2\n")
