@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
@@ -204,15 +205,16 @@ def _open_atomic(stack: ExitStack, path: Path) -> TextIO:
     return stack.enter_context(open(tmp, "w", encoding="utf-8", newline="\n"))
 
 
-def scenario_text(scenario: Scenario) -> str:
-    """The text of ``scenario``'s file, with its top-level ``group_spacing`` set to the
-    scenario's when that differs from the file's (``simcrowd run --group-spacing-scale``), so
-    that the ``scenario.yaml`` of a run parses to the scenario that ran."""
+def scaled_scenario_text(scenario: Scenario) -> str | None:
+    """The text of ``scenario``'s file with its top-level ``group_spacing`` set to the
+    scenario's, when that differs from the file's (``simcrowd run --group-spacing-scale``), so
+    that the ``scenario.yaml`` of a run parses to the scenario that ran; None when the file
+    already says so (the run keeps a byte-for-byte copy)."""
     from .scenario.parse import parse_scenario, read_text
 
     text = read_text(scenario.path)
     if parse_scenario(text, str(scenario.path)).group_spacing == scenario.group_spacing:
-        return text
+        return None
     line = f"group_spacing: {scenario.group_spacing!r}"
     new, n = re.subn(r"^group_spacing:[^\n]*$", line, text, count=1, flags=re.M)
     if n == 0:
@@ -249,7 +251,12 @@ def write_run(folder: str | Path, scenario: Scenario, seed: int | None = None, d
             eth.write(frame)
             n_frames += 1
     eth.commit()
-    atomic_write_text(folder / "scenario.yaml", scenario_text(scenario))
+    scaled = scaled_scenario_text(scenario)
+    if scaled is None:
+        with atomic_path(folder / "scenario.yaml") as tmp:
+            shutil.copyfile(scenario.path, tmp)
+    else:
+        atomic_write_text(folder / "scenario.yaml", scaled)
     meta = {"scenario": scenario.name, "seed": sim.seed, "duration": sim.time, "fps": scenario.fps,
             "dt": scenario.dt, "frames": n_frames, "people": sim.people.issued,
             "software": software("pymunk", "pyyaml")}

@@ -109,10 +109,11 @@ def test_run_with_a_scale_records_the_scaled_spacing(tmp_path):
                  "--out", str(tmp_path / "b"), "--no-progress"]) == 0
     text = (tmp_path / "b" / "scenario.yaml").read_text()
     assert text.count("group_spacing:") == 1 and read_run(tmp_path / "b").scenario.group_spacing == pytest.approx(0.6)
-    # Unscaled: the file as it is.
-    assert main(["run", str(tmp_path / "t.yaml"), "--seed", "1", "--duration", "4", "--out", str(tmp_path / "c"),
+    # Unscaled: the file as it is, byte for byte (Windows line ends included).
+    (tmp_path / "u.yaml").write_bytes(PAIRS.replace("\n", "\r\n").encode())
+    assert main(["run", str(tmp_path / "u.yaml"), "--seed", "1", "--duration", "4", "--out", str(tmp_path / "c"),
                  "--no-progress"]) == 0
-    assert (tmp_path / "c" / "scenario.yaml").read_text() == (tmp_path / "t.yaml").read_text()
+    assert (tmp_path / "c" / "scenario.yaml").read_bytes() == (tmp_path / "u.yaml").read_bytes()
     # Out of range: exit 2, nothing written.
     assert main(["run", str(tmp_path / "s.yaml"), "--group-spacing-scale", "3", "--out", str(tmp_path / "d")]) == 2
     assert not (tmp_path / "d").exists()
