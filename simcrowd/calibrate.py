@@ -31,7 +31,7 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 
 from .errors import SimcrowdError
-from .randomize import SPACING_LIMITS
+from .randomize import SPACING_LIMITS, scaled_spacing
 from .scenario import Scenario
 
 __all__ = ["member_distances", "scale_group_spacing", "simulated_member_distances", "SpacingFit", "fit_group_spacing"]
@@ -80,11 +80,10 @@ def scale_group_spacing(scenario: Scenario, scale: float) -> Scenario:
     """
     if not (isinstance(scale, (int, float)) and np.isfinite(scale) and scale > 0):
         raise SimcrowdError(f"group spacing scale: expected a positive number, got {scale!r}")
-    lo, hi = SPACING_LIMITS
-    spacing = scenario.group_spacing * float(scale)
-    if not lo <= spacing <= hi:
-        raise SimcrowdError(f"{scenario.path}: group_spacing {scenario.group_spacing:g} x {scale:g} = {spacing:g} "
-                            f"lies outside [{lo:g}, {hi:g}], the range a scenario accepts")
+    try:
+        spacing = scaled_spacing(scenario, float(scale))
+    except ValueError as exc:
+        raise SimcrowdError(f"{scenario.path}: {exc}, the range a scenario accepts") from None
     return replace(scenario, group_spacing=spacing) if scale != 1.0 else scenario
 
 

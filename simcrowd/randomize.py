@@ -55,6 +55,7 @@ from .sensors.config import PRESETS
 
 __all__ = [
     "RANGES",
+    "scaled_spacing",
     "Variation",
     "randomize_rng",
     "draw_variation",
@@ -84,6 +85,19 @@ SPACING_LIMITS = (0.5, 2.0)
 """``Scenario.group_spacing`` stays within these (the scenario file's accepted range)."""
 MAX_RATE, MAX_EVENT_RATE = 50.0, 10.0
 """Caps of source rates and of formation join / leave rates (per second), as the parser's."""
+
+
+def scaled_spacing(scenario: Scenario, factor: float) -> float:
+    """``scenario.group_spacing x factor``, checked against :data:`SPACING_LIMITS`.
+
+    Raises:
+        ValueError: ``"group_spacing G x F = S lies outside [0.5, 2.0]"``.
+    """
+    lo, hi = SPACING_LIMITS
+    spacing = scenario.group_spacing * factor
+    if not lo <= spacing <= hi:
+        raise ValueError(f"group_spacing {scenario.group_spacing:g} x {factor:g} = {spacing:g} lies outside [{lo}, {hi}]")
+    return spacing
 
 
 def randomize_rng(seed: int, scenario_name: str = "") -> np.random.Generator:

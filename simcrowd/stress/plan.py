@@ -66,7 +66,7 @@ from groupdet.errors import ConfigError, did_you_mean
 from .. import __version__
 from ..errors import GenerateError, ScenarioError, ScenarioNotFoundError, SimcrowdError
 from ..generate import parse_seeds
-from ..randomize import SPACING_LIMITS, Variation, apply_variation
+from ..randomize import Variation, apply_variation, scaled_spacing
 from ..scenario import Scenario, open_scenario
 from ..scenario.parse import NodeParser, compose_yaml, read_text
 from ..sensors.config import PRESETS, DetectorNoise, SensorConfig, TrackerNoise, VisibilityConfig
@@ -330,10 +330,7 @@ def cell_setup(plan_scenario: Scenario, sensor: SensorConfig, parameter: str, va
     if name == "standing_scale":
         changes["dropped"] = tuple(f.name for f in plan_scenario.formations if round(f.size * value) < 1)
     if name == "group_spacing":
-        lo, hi = SPACING_LIMITS
-        spacing = plan_scenario.group_spacing * value
-        if not lo <= spacing <= hi:
-            raise ValueError(f"group_spacing {plan_scenario.group_spacing:g} x {value:g} = {spacing:g} lies outside [{lo}, {hi}]")
+        scaled_spacing(plan_scenario, value)
     variation = replace(base, **changes)
     apply_variation(plan_scenario, variation)  # checks every changed value against the scenario file's ranges
     return CellSetup(variation, sensor)

@@ -61,7 +61,7 @@ def test_scale_keeps_to_the_accepted_range_and_names_the_file():
     sc = parse_scenario(PAIRS, "pairs.yaml")
     assert scale_group_spacing(sc, 1.0) is sc
     assert scale_group_spacing(sc, 0.8).group_spacing == pytest.approx(0.8)
-    for bad, msg in ((0.3, "lies outside [0.5, 2]"), (-1.0, "positive"), (float("nan"), "positive")):
+    for bad, msg in ((0.3, "lies outside [0.5, 2.0]"), (-1.0, "positive"), (float("nan"), "positive")):
         with pytest.raises(SimcrowdError, match=msg.replace("[", r"\[").replace("]", r"\]")) as exc:
             scale_group_spacing(sc, bad)
         if bad == 0.3:
