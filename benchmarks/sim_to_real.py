@@ -690,12 +690,12 @@ def share_simulated_runs(cells: Sequence[dict[str, Any]]) -> None:
     other one gets ``"trained_in"``, the first one's folder, and only scores its checkpoint on
     its own scene (:func:`run_cell`). With ``--select inner`` the epoch and rule depend on the
     held-out scene (the inner folds are the other two), so nothing is shared."""
-    owners: dict[tuple[str, int, str], str] = {}
+    owners: dict[tuple, str] = {}
     for c in cells:
         if real_specs(c["train_sets"]) or c["select"] == "inner":
             continue
         # Simulated data made per fold ({held_out} specs) differs between scenes: not shared.
-        key = (c["row"], c["seed"], json.dumps([list(t) for t in c["train_sets"]]))
+        key = (c["row"], c["seed"], tuple(map(tuple, c["train_sets"])))
         owner = owners.setdefault(key, c["run_dir"])
         if owner != c["run_dir"]:
             c["trained_in"] = owner
