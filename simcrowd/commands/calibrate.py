@@ -1,7 +1,8 @@
 """``simcrowd calibrate SCENARIO... --real SPEC [--real SPEC ...] --seeds S``: fit the group spacing.
 
-Measures the median distance between members of a group on the real windows (any
-``groupdet`` data spec with group labels: ``ucy:zara02``, ``biwi:DIR``, ``jrdb:ROOT``) and
+Measures the median distance between members of a group on the real windows (a
+``groupdet`` data spec with group labels and metric windows, as the simulated side is in
+meters: ``ucy:zara02``, ``biwi:DIR``, ``windows:DIR`` of world windows) and
 finds the factor on every scenario's ``group_spacing`` that gives the simulated windows of
 the scenarios at those seeds the same median (:mod:`simcrowd.calibrate`). Prints each step
 and the fitted scale, to pass to ``simcrowd run`` / ``simcrowd generate``
@@ -20,7 +21,7 @@ from ..errors import SimcrowdError
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenario YAML files or shipped scenario names")
     parser.add_argument("--real", action="append", required=True, metavar="SPEC",
-                        help="real data with group labels (groupdet data spec, repeatable; pooled)")
+                        help="real data with group labels, in meters (groupdet data spec, repeatable; pooled)")
     parser.add_argument("--seeds", default="0", help="world seeds simulated at each step, e.g. 100 or 100-101 (default 0)")
     parser.add_argument("--steps", type=int, default=4, help="at most this many simulated steps (default 4)")
     parser.add_argument("--tolerance", type=float, default=0.01, help="stop within this many meters of the target (default 0.01)")
@@ -51,7 +52,12 @@ def run(args: argparse.Namespace) -> int:
 
     parts = []
     for spec in args.real:
-        d = member_distances(s.window for s in load_samples(spec))
+        windows = [s.window for s in load_samples(spec)]
+        units = sorted({w.units for w in windows} - {"meters"})
+        if units:
+            raise SimcrowdError(f"--real {spec}: windows in {', '.join(units)}; the simulated spacing is measured "
+                                "in meters, so give metric data (ucy:SCENE, biwi:DIR in world mode, world windows)")
+        d = member_distances(windows)
         print(f"real {spec}: {d.size} group pairs, median {np.median(d) if d.size else float('nan'):.3f} m")
         parts.append(d)
     real = np.concatenate(parts)

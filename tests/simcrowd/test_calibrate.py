@@ -139,6 +139,7 @@ def test_calibrate_command_fits_and_writes_json(tmp_path, capsys):
     (["--real", "ucy:zara02", "--tolerance", "0"], "--tolerance"),
     (["--real", "ucy:zara02", "--seeds", "x"], "seeds"),
     (["--real", "ucy:zara02", "--json", "/nonexistent/dir/fit.json"], "--json"),
+    (["--real", "ucy:zara02:image"], "windows in pixels"),
 ])
 def test_calibrate_arguments_are_checked_before_any_work(argv, msg, tmp_path, capsys):
     (tmp_path / "s.yaml").write_text(PAIRS)
