@@ -197,6 +197,13 @@ class Row:
     run of seed s blended with that baseline (``groupdet.blend.Blend``: the two affinities
     averaged with equal weights, average linkage at 0.5), the baseline's parameters tuned on
     the two training scenes exactly as its own row's (:func:`pick_params`).
+
+    ``adapt_spacing``: the row reads the run of seed s on the held-out scene with its spacing
+    adapted at test time (``groupdet.spacing.adapt_spacing``, log E28): every box centre of
+    the scene multiplied by one factor, box sizes kept, so that its median nearest-neighbour
+    distance at the key frames equals that of the run's training windows
+    (:func:`training_spacing`). No label of the held-out scene is read. The base row may be
+    simulated-only; it must then be in ``--rows`` too (its runs are shared across scenes).
     """
 
     name: str
@@ -209,6 +216,7 @@ class Row:
     init_from: str | None = None
     validate: bool = True
     blend: str | None = None
+    adapt_spacing: bool = False
 
 
 #: An ensemble cell of seed s has members of seeds s, s + 3, s + 6, ...: with ``--seeds
@@ -353,6 +361,13 @@ ROWS: tuple[Row, ...] = (
         "the two training scenes only, prior per-window, a constant learning rate"),
     Row("sim prior per-window skip constant", "sim", {**_PRIOR_PER_WINDOW, "affinity_skip": True, "lr_patience": 1000},
         "simulated crowds only, prior per-window, the linear affinity path and a constant learning rate"),
+    # Test-time spacing adaptation (log E28): the held-out scene stretched or shrunk about the
+    # origin so that its median nearest-neighbour distance (no label read) equals that of the
+    # run's training windows; the same runs, nothing trained.
+    *(Row(f"{prefix}prior per-window spacing", data, _PRIOR_PER_WINDOW,
+          f"{prefix}prior per-window's runs, the held-out scene's spacing adapted to the training windows' at test time",
+          runs_of=f"{prefix}prior per-window", adapt_spacing=True)
+      for prefix, data in (("", "sim+real"), ("real ", "real"), ("sim ", "sim"))),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
     Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
 )
@@ -391,8 +406,19 @@ CHECK_FAMILIES: dict[str, dict[str, str]] = {
                                                "real prior per-window constant"),
     "prior per-window, D over shared frames": _family("prior per-window shared", "sim prior per-window shared",
                                                       "real prior per-window shared"),
+    "prior per-window, spacing adapted at test time": _family("prior per-window spacing", "sim prior per-window spacing",
+                                                              "real prior per-window spacing"),
 }
 SIM_RATIO = 0.95
+
+#: How a row with ``adapt_spacing`` and the baselines' ``spacing`` readings adapt the held-out
+#: scene (fixed before log E28's runs; recorded in the runs' settings).
+SPACING_RULE = ("every box centre of the held-out scene times one factor, box sizes kept, so that its median "
+                "nearest-neighbour key-frame distance equals the median over the training windows (learned rows: "
+                "every window of every training set, unweighted; baselines: the protocol windows of the two "
+                "training scenes); groupdet.spacing.adapt_spacing")
+#: The suffix of a baseline's row read with the held-out scene's spacing adapted.
+SPACING_SUFFIX = " spacing"
 
 #: Published reference threshold baselines (docs/metrics.md): F1@2/3, leave-one-scene-out
 #: over five ETH/UCY scenes. Quoted, not recomputed.
@@ -968,8 +994,13 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "run.json", json.dumps({**cell["settings"], "fingerprint": cell["fingerprint"]}, indent=1))
     bests = [Path(m.get("trained_in") or m["run_dir"]) / "best.pt" for m in members]
-    cut = by_cut = blend = ground = None  # ground: the model spec read with the symmetry, when not spec#symmetry=ground
-    if cell.get("blend"):
+    cut = by_cut = blend = ground = spacing = None  # ground: the model spec read with the symmetry, when not spec#symmetry=ground
+    if cell.get("adapt_spacing"):
+        from groupdet.checkpoint import load_checkpoint
+
+        spacing = training_spacing(cell["members"][0])
+        spec, k_mode = str(bests[0]), load_checkpoint(bests[0]).k_mode
+    elif cell.get("blend"):
         blend = tuned_params(cell["blend"], cell["scene"], bool(cell.get("quick")), cell["recipe"].data.max_eval_windows)
         partner = f"baseline:{cell['blend']}?" + "&".join(f"{k}={v}" for k, v in blend.items())
         spec, k_mode, cut = f"{BLEND_PREFIX}{bests[0]};{partner}", "linkage", 0.5
@@ -980,7 +1011,7 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
     else:
         spec = ENSEMBLE_PREFIX + ",".join(str(b) for b in bests)
         k_mode = load_ensemble(spec).k_mode
-    held_out, eval_s = _held_out_scores(spec, cell, ground)
+    held_out, eval_s = _held_out_scores(spec, cell, ground, spacing)
     record = {
         "row": cell["row"], "scene": cell["scene"], "seed": cell["seed"], "run_dir": str(out),
         "fingerprint": cell["fingerprint"], "train_sets": members[0]["train_sets"], "val": members[0]["val"],
@@ -992,7 +1023,8 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
                    "k_rule": ("average linkage at 0.5 of the mean of the run's and the baseline's affinities"
                               if blend is not None else
                               "average linkage at the cut of LINKAGE_CUTS best on --val (a tie: the nearest 0.5)"
-                              if cut is not None else "the k rule most members chose (a tie: the first member's)"),
+                              if cut is not None else "the run's own" if spacing is not None
+                              else "the k rule most members chose (a tie: the first member's)"),
                    **({"blend": {"baseline": cell["blend"], "params": blend,
                                  "params_rule": "best mean F1@2/3 of the two training scenes",
                                  "models": {"as_trained": spec, "ground": ground}}} if blend is not None else {}),
@@ -1019,28 +1051,57 @@ def choose_cut(best: Path, cell: Mapping[str, Any]) -> tuple[float, dict[str, fl
     return best_linkage_cut(f1), {f"{c:g}": f1[c] for c in LINKAGE_CUTS}
 
 
-def _held_out_scores(best: str | Path, cell: Mapping[str, Any],
-                     ground: str | None = None) -> tuple[dict[str, Any], float]:
+def _held_out_scores(best: str | Path, cell: Mapping[str, Any], ground: str | None = None,
+                     spacing: float | None = None) -> tuple[dict[str, Any], float]:
     """A cell's record entries for model ``best`` (a checkpoint or any model spec) on its
     held-out scene (``scores`` as trained, ``scores_ground`` read with the symmetry: the
-    model spec ``ground``, by default ``best`` with ``#symmetry=ground``; ``jrdb_map``) and
-    the seconds of the as-trained evaluation."""
+    model spec ``ground``, by default ``best`` with ``#symmetry=ground``; ``jrdb_map``; with
+    ``spacing`` (meters) the scene adapted to it, ``"spacing"`` saying how) and the seconds
+    of the as-trained evaluation."""
     t0 = time.perf_counter()
-    report = _held_out_report(str(best), cell)
+    samples, adapted = held_out_samples(cell["scene"], cell["recipe"].data.max_eval_windows, spacing)
+    report = _evaluate_on(str(best), cell["scene"], samples)
     eval_s = time.perf_counter() - t0
-    scores_ground = _ground_scores(best, cell) if ground is None else _scores(_held_out_report(ground, cell))
-    return {"scores": _scores(report), "scores_ground": scores_ground,
-            "jrdb_map": report.as_dict()["jrdb"]["mAP"]}, eval_s
+    ground = f"{best}#symmetry=ground" if ground is None else ground
+    return {"scores": _scores(report), "scores_ground": _scores(_evaluate_on(ground, cell["scene"], samples)),
+            "jrdb_map": report.as_dict()["jrdb"]["mAP"],
+            **({"spacing": adapted} if adapted is not None else {})}, eval_s
+
+
+def held_out_samples(scene: str, limit: int, spacing: float | None = None) -> tuple[Sequence, dict[str, float] | None]:
+    """The protocol samples of UCY scene ``scene`` (``limit`` at most, 0 = all) and, with
+    ``spacing`` (meters), adapted to it (``groupdet.spacing.adapt_spacing``): ``(samples,
+    None)`` or ``(adapted samples, {"measured_m", "target_m", "factor"})``."""
+    from groupdet.spacing import adapt_spacing
+
+    samples = _samples(f"ucy:{scene}", None, limit)
+    if spacing is None:
+        return samples, None
+    out = adapt_spacing(samples, spacing)
+    return out.samples, out.as_dict()
+
+
+def training_spacing(cell: Mapping[str, Any]) -> float:
+    """Meters: the median nearest-neighbour key-frame distance over every window of every
+    training set of ``cell`` (as :func:`cell_data` cuts them, the sets' weights ignored);
+    what a row with ``adapt_spacing`` adapts its held-out scene to. No held-out window is read."""
+    from groupdet.spacing import median_spacing
+
+    sets, _, _ = cell_data(cell)
+    return median_spacing(w for s in sets for w in s.windows)
+
+
+def _evaluate_on(model: str, scene: str, samples: Sequence):
+    """``groupdet.evaluate.evaluate`` of model spec ``model`` on held-out ``samples`` of ``scene``."""
+    from groupdet.evaluate import evaluate
+    from groupdet.registry import load_grouper
+
+    return evaluate(samples, load_grouper(model), progress=False, data=f"ucy:{scene}")
 
 
 def _held_out_report(model: str, cell: Mapping[str, Any]):
     """``groupdet.evaluate.evaluate`` of model spec ``model`` on the cell's held-out scene."""
-    from groupdet.evaluate import evaluate
-    from groupdet.registry import load_grouper
-
-    spec = f"ucy:{cell['scene']}"
-    samples = _samples(spec, None, cell["recipe"].data.max_eval_windows)
-    return evaluate(samples, load_grouper(model), progress=False, data=spec)
+    return _evaluate_on(model, cell["scene"], held_out_samples(cell["scene"], cell["recipe"].data.max_eval_windows)[0])
 
 
 def _ground_scores(best: Path, cell: Mapping[str, Any]) -> dict[str, Any]:
@@ -1122,6 +1183,13 @@ def run_baseline(task: dict[str, Any]) -> dict[str, Any]:
             "scores": _scores(report),
             "jrdb_map": report.as_dict()["jrdb"]["mAP"],
         }
+        if task.get("adapt_spacing"):  # the same parameters, the held-out scene adapted to the training scenes' spacing
+            from groupdet.spacing import median_spacing
+
+            target = median_spacing(s.window for o in others for s in samples[o])
+            adapted, how = held_out_samples(scene, limit, target)
+            report = evaluate(adapted, cls(**params), progress=False, data=f"ucy:{scene}", model=f"baseline:{name}")
+            folds[scene]["spacing"] = {**how, "scores": _scores(report)}
     return {
         "baseline": name,
         "grid_points": len(grid),
@@ -1160,6 +1228,8 @@ def summarize(runs: Sequence[Mapping[str, Any]], baselines: Sequence[Mapping[str
     for b in baselines:
         for scene, fold in b["folds"].items():
             groups.setdefault((f"baseline:{b['baseline']}", scene), []).append(fold["scores"])
+            if "spacing" in fold:
+                groups.setdefault((f"baseline:{b['baseline']}{SPACING_SUFFIX}", scene), []).append(fold["spacing"]["scores"])
     for (row, scene), scores in groups.items():
         for ws in WINDOW_SETS:
             out[ws].setdefault(row, {})[scene] = {m: spread([s[ws][m] for s in scores]) for m in METRICS}
@@ -1443,11 +1513,14 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             base = by_name.get(r.runs_of)
             if base is None or base.runs_of is not None or (base.data, dict(base.overrides)) != (r.data, dict(r.overrides)):
                 _fail(f"row {r.name!r}: runs_of {r.runs_of!r} must name a plain row with the same data and overrides")
-            kinds = (r.members >= 2) + bool(r.cut_on_val) + (r.blend is not None)
-            if args.select == "inner" or "real" not in r.data.split("+") or kinds != 1:
+            kinds = (r.members >= 2) + bool(r.cut_on_val) + (r.blend is not None) + r.adapt_spacing
+            if args.select == "inner" or kinds != 1 or ("real" not in r.data.split("+") and not r.adapt_spacing):
                 _fail(f"row {r.name!r}: a row reading another's runs is an ensemble (two or more members), one run "
-                      "with its cut chosen on --val or one run blended with a baseline, with real training data "
-                      "and --select sim-val")
+                      "with its cut chosen on --val, one run blended with a baseline (these with real training data) "
+                      "or one run read with the held-out scene's spacing adapted, with --select sim-val")
+            if r.adapt_spacing and "real" not in r.data.split("+") and base.name not in {x.name for x in rows}:
+                _fail(f"row {r.name!r}: reads the simulated-only runs of row {base.name!r}, shared across scenes; "
+                      "name that row in --rows too")
             if r.blend is not None and r.blend not in BASELINES:
                 _fail(f"row {r.name!r}: blend {r.blend!r}: {did_you_mean(r.blend, BASELINES, 'baselines:')}")
             if r.cut_on_val and not val:
@@ -1503,13 +1576,17 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             settings["cut_on_val"] = list(LINKAGE_CUTS)
         if r.blend is not None:
             settings["blend"] = {"baseline": r.blend, "weights": [0.5, 0.5], "cut": 0.5}
+        if r.adapt_spacing:
+            settings["adapt_spacing"] = SPACING_RULE
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
         check_run_folder(run_dir, fp, r.name)
         readings.append({**members[0], "row": r.name, "seed": seed, "run_dir": str(run_dir), "settings": settings,
                          "fingerprint": fp, "members": members, "cut_on_val": r.cut_on_val, "blend": r.blend,
-                         "quick": args.quick})
-    share_simulated_runs(cells)
+                         "adapt_spacing": r.adapt_spacing, "quick": args.quick})
+    # Reading rows' members after the cells: a simulated-only member shares its row's run
+    # (the base row's cell, trained in the phase before the readings).
+    share_simulated_runs(cells + [m for r in readings for m in r["members"]])
     link_initial_runs(cells)
     inner = inner_runs(cells, runs)
     for job in inner:
@@ -1527,8 +1604,10 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
     except OSError as exc:
         _fail(f"--runs {runs}: {exc}")
     limit = QUICK["max_eval_windows"] if args.quick else 0
+    adapt = any(r.adapt_spacing for r in rows)  # then every baseline is read adapted too
     base_tasks = [] if args.no_baselines else [
-        {"baseline": b, "quick": args.quick, "max_eval_windows": limit, "scenes": scenes} for b in BASELINES
+        {"baseline": b, "quick": args.quick, "max_eval_windows": limit, "scenes": scenes, "adapt_spacing": adapt}
+        for b in BASELINES
     ]
     return {"out": out, "select": args.select, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim,
             "sim_dr": sim_dr, "val": val, "runs": runs,
@@ -1627,7 +1706,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     runs.sort(key=lambda r: order[(r["row"], r["scene"], r["seed"])])
     baselines.sort(key=lambda b: list(BASELINES).index(b["baseline"]))
     summary = summarize(runs, baselines)
-    base_rows = [f"baseline:{b['baseline']}" for b in baselines]
+    base_rows = [f"baseline:{b['baseline']}{suffix}" for b in baselines
+                 for suffix in ("", SPACING_SUFFIX) if f"baseline:{b['baseline']}{suffix}" in summary["with_groups"]]
     table_rows = learned_rows([r.name for r in p["rows"]], summary) + base_rows
     checks = family_checks(mean_table(summary), base_rows + list(REFERENCE), [r.name for r in p["rows"]])
     report = {

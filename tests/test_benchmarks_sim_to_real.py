@@ -561,3 +561,61 @@ def test_a_worker_exits_when_the_script_is_killed():
             os.killpg(script.pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
+
+
+def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_path):
+    """A row with adapt_spacing reads its base row's run of the seed (simulated-only ones
+    shared across scenes) on the held-out scene scaled to the training windows' spacing; the
+    baselines are read adapted too, with the parameters tuned on the unadapted scenes."""
+    from groupdet.spacing import median_spacing
+
+    sim = _toy_sim_scene(tmp_path / "sim")
+    val = _toy_sim_scene(tmp_path / "val", seed=1)
+    out, runs = tmp_path / "out.json", tmp_path / "runs"
+    rows = ("prior per-window,prior per-window spacing,real prior per-window,real prior per-window spacing,"
+            "sim prior per-window,sim prior per-window spacing")
+    argv = ["--json", str(out), "--quick", "--rows", rows, "--seeds", "0", "--scenes", "zara01,zara02",
+            "--sim", f"biwi:{sim}", "--val", f"biwi:{val}", "--runs", str(runs)]
+    assert bench.main(argv) == 0
+    d = json.loads(out.read_text())
+    by = {(r["row"], r["scene"]): r for r in d["runs"]}
+    limit = bench.QUICK["max_eval_windows"]
+    for base in ("prior per-window", "real prior per-window", "sim prior per-window"):
+        for scene in ("zara01", "zara02"):
+            plain, adapted = by[(base, scene)], by[(base + " spacing", scene)]
+            trained = Path(plain.get("trained_in") or plain["run_dir"])
+            assert adapted["members"][0]["run_dir"] == plain["run_dir"] and adapted["status"] == "scored"
+            # The target is the training windows' spacing; the held-out scene's own is measured unlabelled.
+            cell = {"recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True),
+                    "train_sets": [(s["name"], s["weight"]) for s in plain["train_sets"]], "val": [f"biwi:{val}"]}
+            target = bench.training_spacing(cell)
+            samples = bench._samples(f"ucy:{scene}", None, limit)
+            how = adapted["spacing"]
+            assert how["target_m"] == target and how["measured_m"] == median_spacing(s.window for s in samples)
+            assert how["factor"] == pytest.approx(target / how["measured_m"])
+            scaled, _ = bench.held_out_samples(scene, limit, target)
+            again = bench._scores(bench._evaluate_on(str(trained / "best.pt"), scene, scaled))
+            assert again == adapted["scores"]
+    # Simulated-only: the base run trained once (zara01's), the spacing rows read that run.
+    assert by[("sim prior per-window", "zara02")]["trained_in"] == by[("sim prior per-window", "zara01")]["run_dir"]
+    assert not (runs / "sim prior per-window spacing" / "zara02" / "seed0" / "best.pt").exists()
+    # Baselines: an adapted reading per fold, target the two training scenes' spacing.
+    prox = next(b for b in d["baselines"] if b["baseline"] == "proximity")
+    fold = prox["folds"]["zara01"]
+    others = [bench._samples(f"ucy:{s}", None, limit) for s in ("zara02", "students03")]
+    assert fold["spacing"]["target_m"] == median_spacing(s.window for o in others for s in o)
+    assert "baseline:proximity spacing" in d["summary"]["with_groups"]
+    family = [c for c in d["checks"] if c["family"] == "prior per-window, spacing adapted at test time"]
+    assert [c["name"].split(" ")[0] for c in family] == ["learned", "prior", "sim"]
+    # Check 1 holds the detector against the adapted baselines too.
+    table = bench.mean_table(d["summary"])
+    for scene in ("zara01", "zara02"):
+        rivals = {k: v[scene] for k, v in table.items() if (k.startswith("baseline:") or k in bench.REFERENCE) and scene in v}
+        assert any(k.endswith(" spacing") for k in rivals)
+        assert f"({max(rivals, key=rivals.get)})" in family[0]["detail"]
+    # Rerun: nothing trained or scored again. A simulated-only spacing row without its base row is refused.
+    assert bench.main(argv) == 0
+    assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
+    with pytest.raises(SystemExit) as exc:
+        bench.main([a if a != rows else "sim prior per-window spacing" for a in argv])
+    assert exc.value.code == 2

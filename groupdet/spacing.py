@@ -1,0 +1,137 @@
+"""How far apart a scene's people stand, and test-time adaptation of that spacing.
+
+Scenes differ in how much room their groups keep: on the bundled UCY scenes the median
+distance between members of a group is about 0.97 m on zara01 and 0.75 m on zara02 and
+students03 (``docs/training-data.md``). A detector, learned or hand-made, carries the spacing
+of the data it was trained or tuned on. :func:`adapt_spacing` is the test-time remedy that
+needs no label: every box centre of a metric scene is multiplied by one factor, box sizes
+kept, so that the scene's :func:`median_spacing` (the median distance from each person to
+the nearest other at the key frame) becomes a target, for example the training data's.
+
+The statistic reads no group label, so it can be computed on the scene a detector is run
+on; it is close to the members' distance in crowds where most people walk with someone (a
+group member is usually the nearest person) and larger in sparse crowds of people alone.
+
+Positions are scaled about the world origin, the same factor for every window of the scene,
+so tracks stay continuous from one window to the next; every detector of the project reads
+positions relative to the window (translation does not matter). Ground-truth boxes of the
+samples are moved the same way, so the JRDB AP matches them as before.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .errors import DataError
+from .tracks import KeyFrameBoxes, Sample, TrackWindow
+
+__all__ = ["nearest_distances", "median_spacing", "scale_window", "scale_sample", "adapt_spacing", "SpacingAdaptation"]
+
+
+def _metric(window: TrackWindow) -> None:
+    if window.units != "meters":
+        raise DataError(
+            f"sequence {window.sequence!r}, key frame {window.key_frame}: spacing needs windows in meters, got "
+            f"{window.units!r} (read ETH/UCY scenes in world mode, e.g. ucy:zara01 or biwi:DIR:world)")
+
+
+def _centres(boxes: np.ndarray) -> np.ndarray:
+    b = np.asarray(boxes, np.float64)
+    return (b[..., :2] + b[..., 2:]) * 0.5
+
+
+def nearest_distances(windows: Iterable[TrackWindow]) -> np.ndarray:
+    """``float64[m]``, meters: for every window and every person at its key frame, the
+    distance from their box centre to the nearest other person's; windows of fewer than two
+    people add nothing.
+
+    Raises:
+        DataError: a window not in meters (names the sequence and key frame).
+    """
+    out = []
+    for w in windows:
+        _metric(w)
+        if w.n < 2:
+            continue
+        c = _centres(w.key_boxes)
+        d = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
+        np.fill_diagonal(d, np.inf)
+        out.append(d.min(axis=1))
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def median_spacing(windows: Iterable[TrackWindow]) -> float:
+    """Meters: the median of :func:`nearest_distances` over ``windows``.
+
+    Raises:
+        DataError: no window with two people or more (nothing to measure), or a window not
+            in meters.
+    """
+    d = nearest_distances(windows)
+    if d.size == 0:
+        raise DataError("spacing: no key frame with two people or more; nothing to measure")
+    return float(np.median(d))
+
+
+def _scaled_boxes(boxes: np.ndarray, factor: float) -> np.ndarray:
+    b = np.asarray(boxes, np.float64)
+    c = _centres(b) * factor
+    half = (b[..., 2:] - b[..., :2]) * 0.5
+    return np.concatenate([c - half, c + half], axis=-1).astype(np.float32)
+
+
+def scale_window(window: TrackWindow, factor: float) -> TrackWindow:
+    """``window`` with every box centre multiplied by ``factor`` (about the world origin),
+    box widths and heights unchanged; absent frames stay NaN.
+
+    Raises:
+        DataError: the window is not in meters.
+        ValueError: ``factor`` is not a positive finite number.
+    """
+    _metric(window)
+    if not (np.isfinite(factor) and factor > 0):
+        raise ValueError(f"spacing factor: expected a positive finite number, got {factor!r}")
+    return replace(window, boxes=_scaled_boxes(window.boxes, factor))
+
+
+def scale_sample(sample: Sample, factor: float) -> Sample:
+    """``sample`` with its window and its ground-truth boxes scaled by ``factor``
+    (:func:`scale_window`)."""
+    gt: KeyFrameBoxes = replace(sample.gt, boxes=_scaled_boxes(sample.gt.boxes, factor))
+    return replace(sample, window=scale_window(sample.window, factor), gt=gt)
+
+
+class SpacingAdaptation(tuple):
+    """``(samples, measured, target, factor)``: what :func:`adapt_spacing` returns."""
+
+    __slots__ = ()
+
+    def __new__(cls, samples: list[Sample], measured: float, target: float, factor: float):
+        return super().__new__(cls, (samples, measured, target, factor))
+
+    samples = property(lambda self: self[0], doc="the scaled samples")
+    measured = property(lambda self: self[1], doc="meters: the input's median spacing")
+    target = property(lambda self: self[2], doc="meters: the spacing asked for")
+    factor = property(lambda self: self[3], doc="target / measured, the factor applied")
+
+    def as_dict(self) -> dict[str, float]:
+        return {"measured_m": self.measured, "target_m": self.target, "factor": self.factor}
+
+
+def adapt_spacing(samples: Sequence[Sample], target: float) -> SpacingAdaptation:
+    """Scale every sample of a scene by one factor so that its :func:`median_spacing` becomes
+    ``target`` meters (:func:`scale_sample`; the median of the scaled scene equals ``target``
+    up to rounding to float32).
+
+    Raises:
+        ValueError: ``target`` is not a positive finite number of meters.
+        DataError: the samples hold no key frame with two people, or are not in meters.
+    """
+    if not (isinstance(target, (int, float)) and np.isfinite(target) and target > 0):
+        raise ValueError(f"spacing target: expected a positive number of meters, got {target!r}")
+    measured = median_spacing(s.window for s in samples)
+    factor = float(target) / measured
+    return SpacingAdaptation([scale_sample(s, factor) for s in samples], measured, float(target), factor)
