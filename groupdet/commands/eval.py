@@ -10,6 +10,12 @@ scores and the JRDB-Act AP (:mod:`groupdet.evaluate`); ``--json`` writes the sam
 ``--toolkit-dir`` also writes the run's ``gt_group.txt`` / ``det_group.txt`` for the JRDB
 toolkit (or ``groupdet jrdb-eval``): the files the printed JRDB AP was computed on, so
 scoring them gives the same figures.
+
+``--spacing METERS``: test-time adaptation for a scene whose people keep more (or less)
+room than a detector's training data: every box centre is multiplied by one factor, box
+sizes kept, so that the scene's median nearest-neighbour distance at the key frames becomes
+METERS (:mod:`groupdet.spacing`; no label is read). Metric data only (ETH/UCY world mode).
+The table's header line and the JSON (``"spacing"``) say what was measured and applied.
 """
 
 from __future__ import annotations
@@ -29,7 +35,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--boxes", choices=("gt", "detections"), default="gt", help="input boxes: ground truth (default) or the dataset's detection files")
     parser.add_argument("--toolkit-dir", metavar="DIR", help="also write gt_group.txt and det_group.txt of the run here")
     parser.add_argument("--json", metavar="OUT", help="write the figures as JSON")
+    parser.add_argument("--spacing", type=_meters, metavar="METERS",
+                        help="scale the scene so its median nearest-neighbour distance is METERS (metric data; box sizes kept)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _meters(text: str) -> float:
+    """``--spacing``: a positive, finite number of meters."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of meters, got {text!r}")
+    return value
 
 
 def _one_thread_per_window() -> None:
@@ -98,6 +119,11 @@ def run(args: argparse.Namespace) -> int:
 
     progress = not args.no_progress
     spec = parse_data_spec(args.data)  # bad specs fail before anything is loaded
+    if args.spacing is not None and (spec.kind == "jrdb" or spec.mode == "image"):
+        from ..errors import SpecError
+
+        raise SpecError(f"--spacing: --data {args.data!r} holds pixel boxes; the spacing is measured in meters "
+                        "(read an ETH/UCY scene in world mode)")
     grouper = load_grouper(args.model)
     json_path = Path(args.json) if args.json else None
     if json_path is not None:
@@ -114,6 +140,14 @@ def run(args: argparse.Namespace) -> int:
                   f"manifest.json lists (missing: {shown}); an interrupted generation? Rerun it to finish, or the "
                   "scores cover only what is there", file=sys.stderr)
     samples = load_samples(spec, box_source=args.boxes, progress=progress)
+    adapted = None
+    if args.spacing is not None:
+        from ..spacing import adapt_spacing
+
+        adapted = adapt_spacing(samples, args.spacing)  # a windows file in pixels fails here, before any run
+        samples = adapted.samples
+        print(f"spacing: median nearest-neighbour distance {adapted.measured:.3f} m, scaled by {adapted.factor:.4f} "
+              f"to {adapted.target:.3f} m")
     _one_thread_per_window()
     report = evaluate(samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model)
     print(report.format_table())
@@ -126,6 +160,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {gt_path} and {det_path}", file=sys.stderr)
     if json_path is not None:
         record = report.as_dict()
+        if adapted is not None:
+            record["spacing"] = adapted.as_dict()
         if seen:
             record["in_sample"] = seen
         atomic_write_text(json_path, json.dumps(record, indent=2, allow_nan=False) + "\n")

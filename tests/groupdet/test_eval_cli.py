@@ -328,3 +328,48 @@ def test_in_sample_scores_are_labelled(tmp_path, capsys, monkeypatch):
     assert json.loads(out.read_text())["in_sample"] == ["ucy:zara01@0.5"]
     assert main(["eval", "--data", "ucy:zara01", "--model", str(other), "--json", str(out), "--no-progress"]) == 0
     assert "in-sample" not in capsys.readouterr().out and "in_sample" not in json.loads(out.read_text())
+
+
+def _pairs_scene(d, gap=1.0):
+    """An ETH/UCY-format scene: 4 pairs walking side by side ``gap`` m apart, 6 m between
+    pairs, 20 annotation steps of 10 frames."""
+    rows, groups, pid = [], [], 1
+    for k in range(4):
+        groups.append(f"{pid} {pid + 1}")
+        for side in (0.0, gap):
+            rows += [(10 * s, pid, 6.0 * k + side, 0.4 * s) for s in range(20)]
+            pid += 1
+    d.mkdir()
+    rows.sort()
+    (d / "obsmat.txt").write_text("".join(f"{f} {i} {x} 0 {y} 0 0 0\n" for f, i, x, y in rows))
+    (d / "groups.txt").write_text("\n".join(groups) + "\n")
+    return d
+
+
+def test_eval_spacing_adapts_the_scene_before_the_detector_reads_it(tmp_path, capsys):
+    scene = _pairs_scene(tmp_path / "pairs", gap=1.0)
+    model = "baseline:proximity?threshold=1.5"  # 0.9 m reach at 0.6 m footprints: misses 1.0 m pairs
+    plain, adapted = tmp_path / "plain.json", tmp_path / "adapted.json"
+    assert main(["eval", "--data", f"biwi:{scene}", "--model", model, "--json", str(plain), "--no-progress"]) == 0
+    assert main(["eval", "--data", f"biwi:{scene}", "--model", model, "--json", str(adapted), "--no-progress",
+                 "--spacing", "0.7"]) == 0
+    printed = capsys.readouterr().out
+    assert "spacing: median nearest-neighbour distance 1.000 m, scaled by 0.7000 to 0.700 m" in printed
+    a, p = json.loads(adapted.read_text()), json.loads(plain.read_text())
+    assert a["spacing"] == {"measured_m": pytest.approx(1.0), "target_m": 0.7, "factor": pytest.approx(0.7)}
+    assert "spacing" not in p
+    assert p["with_groups"]["group_match"]["2/3"]["f1"] == 0.0 and a["with_groups"]["group_match"]["2/3"]["f1"] == 1.0
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--data", "ucy:zara02", "--spacing", "0"], "expected a positive number of meters, got '0'"),
+    (["--data", "ucy:zara02", "--spacing", "nan"], "expected a positive number of meters"),
+    (["--data", "ucy:zara02:image", "--spacing", "0.8"], "holds pixel boxes; the spacing is measured in meters"),
+])
+def test_eval_spacing_refuses_bad_input_before_any_work(tmp_path, capsys, extra, message):
+    out = tmp_path / "out.json"
+    with pytest.raises(SystemExit) as exc:
+        rc = main(["eval", "--model", "baseline:giou", "--json", str(out), "--no-progress", *extra])
+        raise SystemExit(rc)
+    assert exc.value.code == 2 and not out.exists()
+    assert message in capsys.readouterr().err
