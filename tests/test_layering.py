@@ -32,7 +32,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
     "groupdet": [
         ("base", ["errors", "params", "fileio", "workers", "environment"]),
         ("tracks", ["tracks", ""]),
-        ("geometry and scores", ["distance", "symmetry", "clustering", "metrics", "metrics.grouping", "metrics.jrdb"]),
+        ("geometry and scores", ["distance", "symmetry", "spacing", "clustering", "metrics", "metrics.grouping", "metrics.jrdb"]),
         ("datasets", ["datasets", "datasets.biwi", "datasets.jrdb", "datasets.toolkit", "datasets.windows", "datasets.spec",
                       "nn.synthetic"]),
         ("groupers", ["grouper", "baselines", "blend"]),
@@ -274,7 +274,7 @@ def test_importing_the_scenario_loads_no_sensor_module():
 
 
 #: groupdet's modules that need numpy and scipy only.
-NUMPY_ONLY = ("groupdet.tracks", "groupdet.distance", "groupdet.clustering", "groupdet.metrics",
+NUMPY_ONLY = ("groupdet.tracks", "groupdet.distance", "groupdet.spacing", "groupdet.clustering", "groupdet.metrics",
               "groupdet.datasets.jrdb", "groupdet.datasets.biwi", "groupdet.datasets.toolkit", "groupdet.datasets.spec",
               "groupdet.baselines", "groupdet.augment", "groupdet.evaluate", "groupdet.registry",
               "groupdet.grouper", "groupdet.errors", "groupdet.params", "groupdet.fileio")
