@@ -166,6 +166,17 @@ class TrainResult:
     history: list[dict[str, Any]]
 
 
+def training_spacing(sets: Sequence[TrainingSet]) -> float | None:
+    """Meters: the median nearest-neighbour key-frame distance over every metric window of
+    ``sets`` (their weights ignored; :func:`groupdet.spacing.median_spacing`), or None when
+    no metric window holds two people. Checkpoints record it (``provenance["spacing_m"]``)
+    for ``groupdet eval --spacing model``."""
+    from .spacing import median_spacing
+
+    windows = [w for s in sets for w in s.windows if w.units == "meters" and w.n >= 2]
+    return median_spacing(windows) if windows else None
+
+
 def build_net(config: DetectorConfig, seed: int, affinity_prior: float = 0.0) -> GroupDetectorNet:
     """A freshly initialised network; the initial weights depend only on ``seed``. With
     ``affinity_prior`` p > 0 the affinity MLP's output bias starts at ``log(p / (1 - p))``
@@ -407,6 +418,7 @@ def train(
         "train_config": config.to_dict(),
         "train_sets": [{"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in train_sets],
         "val_windows": len(val_windows),
+        **({"spacing_m": spacing} if (spacing := training_spacing(train_sets)) is not None else {}),
         **({"init": init_record} if init_record is not None else {}),
         **(provenance or {}),
     }

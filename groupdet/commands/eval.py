@@ -15,7 +15,9 @@ scoring them gives the same figures.
 room than a detector's training data: every box centre is multiplied by one factor, box
 sizes kept, so that the scene's median nearest-neighbour distance at the key frames becomes
 METERS (:mod:`groupdet.spacing`; no label is read). Metric data only (ETH/UCY world mode).
-The table's header line and the JSON (``"spacing"``) say what was measured and applied.
+``--spacing model`` takes the spacing the checkpoint's training data had (its
+``provenance["spacing_m"]``, which ``groupdet train`` records; an ensemble: its members'
+mean). The printed line and the JSON (``"spacing"``) say what was measured and applied.
 """
 
 from __future__ import annotations
@@ -35,22 +37,56 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--boxes", choices=("gt", "detections"), default="gt", help="input boxes: ground truth (default) or the dataset's detection files")
     parser.add_argument("--toolkit-dir", metavar="DIR", help="also write gt_group.txt and det_group.txt of the run here")
     parser.add_argument("--json", metavar="OUT", help="write the figures as JSON")
-    parser.add_argument("--spacing", type=_meters, metavar="METERS",
-                        help="scale the scene so its median nearest-neighbour distance is METERS (metric data; box sizes kept)")
+    parser.add_argument("--spacing", type=_meters, metavar="METERS|model",
+                        help="scale the scene so its median nearest-neighbour distance is METERS, or the one the "
+                             "checkpoint's training data had ('model'); metric data, box sizes kept")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
-def _meters(text: str) -> float:
-    """``--spacing``: a positive, finite number of meters."""
+def _meters(text: str) -> float | str:
+    """``--spacing``: a positive, finite number of meters, or ``"model"``."""
     import math
 
+    if text == "model":
+        return text
     try:
         value = float(text)
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number of meters, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a positive number of meters or 'model', got {text!r}")
     return value
+
+
+def model_spacing(model: str) -> float:
+    """Meters: the training spacing a checkpoint model spec records (``provenance["spacing_m"]``;
+    an ensemble's: its members' mean).
+
+    Raises:
+        SpecError: the model is not a checkpoint or an ensemble of them, or a checkpoint does
+            not record it (trained before groupdet recorded it, or on pixel data only).
+    """
+    from ..checkpoint import load_checkpoint
+    from ..detector import ENSEMBLE_PREFIX, checkpoint_for, ensemble_members
+    from ..errors import SpecError
+    from ..blend import BLEND_PREFIX
+
+    not_one = SpecError(f"--spacing model: --model {model!r} is not a checkpoint and records no training spacing; "
+                        "give METERS")
+    if model.startswith(("baseline:", BLEND_PREFIX)):
+        raise not_one
+    members = ensemble_members(model)[0] if model.startswith(ENSEMBLE_PREFIX) else [model]
+    values = []
+    for m in members:
+        path = checkpoint_for(m).path
+        if not path.is_file():  # a user's MODULE:CLASS
+            raise not_one
+        value = load_checkpoint(path).provenance.get("spacing_m")
+        if not isinstance(value, (int, float)) or not value > 0:
+            raise SpecError(f"--spacing model: checkpoint {path} records no training spacing (provenance 'spacing_m'; "
+                            "trained before groupdet recorded it, or on pixel data only); give METERS")
+        values.append(float(value))
+    return sum(values) / len(values)
 
 
 def _one_thread_per_window() -> None:
@@ -125,6 +161,7 @@ def run(args: argparse.Namespace) -> int:
         raise SpecError(f"--spacing: --data {args.data!r} holds pixel boxes; the spacing is measured in meters "
                         "(read an ETH/UCY scene in world mode)")
     grouper = load_grouper(args.model)
+    target = model_spacing(args.model) if args.spacing == "model" else args.spacing
     json_path = Path(args.json) if args.json else None
     if json_path is not None:
         check_output_file(json_path, "--json")
@@ -144,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
     if args.spacing is not None:
         from ..spacing import adapt_spacing
 
-        adapted = adapt_spacing(samples, args.spacing)  # a windows file in pixels fails here, before any run
+        adapted = adapt_spacing(samples, target)  # a windows file in pixels fails here, before any run
         samples = adapted.samples
         print(f"spacing: median nearest-neighbour distance {adapted.measured:.3f} m, scaled by {adapted.factor:.4f} "
               f"to {adapted.target:.3f} m")

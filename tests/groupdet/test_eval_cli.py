@@ -362,7 +362,7 @@ def test_eval_spacing_adapts_the_scene_before_the_detector_reads_it(tmp_path, ca
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--data", "ucy:zara02", "--spacing", "0"], "expected a positive number of meters, got '0'"),
+    (["--data", "ucy:zara02", "--spacing", "0"], "expected a positive number of meters or 'model', got '0'"),
     (["--data", "ucy:zara02", "--spacing", "nan"], "expected a positive number of meters"),
     (["--data", "ucy:zara02:image", "--spacing", "0.8"], "holds pixel boxes; the spacing is measured in meters"),
 ])
@@ -373,3 +373,37 @@ def test_eval_spacing_refuses_bad_input_before_any_work(tmp_path, capsys, extra,
         raise SystemExit(rc)
     assert exc.value.code == 2 and not out.exists()
     assert message in capsys.readouterr().err
+
+
+def test_eval_spacing_model_reads_the_spacing_the_checkpoint_was_trained_at(tmp_path, capsys):
+    from groupdet.datasets.spec import load_samples
+    from groupdet.nn import DetectorConfig
+    from groupdet.spacing import median_spacing
+    from groupdet.train import TrainConfig, TrainingSet, train
+
+    train_scene, test_scene = _pairs_scene(tmp_path / "train", gap=0.8), _pairs_scene(tmp_path / "test", gap=1.2)
+    windows = [s.window for s in load_samples(f"biwi:{train_scene}")]
+    cfg = DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8)
+    run = train(cfg, [TrainingSet("pairs", windows)], [], TrainConfig(epochs=1, k_mode="linkage"), tmp_path / "run",
+                progress=False)
+    from groupdet.checkpoint import load_checkpoint
+
+    recorded = load_checkpoint(run.best_path).provenance["spacing_m"]
+    assert recorded == median_spacing(windows) == pytest.approx(0.8, rel=1e-5)
+    out = tmp_path / "out.json"
+    assert main(["eval", "--data", f"biwi:{test_scene}", "--model", str(run.best_path), "--spacing", "model",
+                 "--json", str(out), "--no-progress"]) == 0
+    how = json.loads(out.read_text())["spacing"]
+    assert how["target_m"] == recorded and how["measured_m"] == pytest.approx(1.2, rel=1e-5)
+    ens = tmp_path / "ens.json"
+    assert main(["eval", "--data", f"biwi:{test_scene}", "--model", f"ensemble:{run.best_path},{run.last_path}",
+                 "--spacing", "model", "--json", str(ens), "--no-progress"]) == 0
+    assert json.loads(ens.read_text())["spacing"]["target_m"] == pytest.approx(recorded)
+    capsys.readouterr()
+    for model, message in (("baseline:giou", "is not a checkpoint and records no training spacing"),
+                           ("pretrained", "records no training spacing (provenance 'spacing_m'")):
+        with pytest.raises(SystemExit) as exc:
+            raise SystemExit(main(["eval", "--data", f"biwi:{test_scene}", "--model", model, "--spacing", "model",
+                                   "--json", str(tmp_path / "no.json"), "--no-progress"]))
+        assert exc.value.code == 2 and not (tmp_path / "no.json").exists()
+        assert message in capsys.readouterr().err
