@@ -58,6 +58,12 @@ def _meters(text: str) -> float | str:
     return value
 
 
+#: Meters: the median nearest-neighbour spacing of the shipped checkpoint's metric training
+#: windows (``groupdet.train.training_spacing`` over the three UCY scenes and the 16 simulated
+#: sequences of its provenance, cut every 3 steps); the checkpoint predates the record.
+PRETRAINED_SPACING = 0.792
+
+
 def model_spacing(model: str) -> float:
     """Meters: the training spacing a checkpoint model spec records (``provenance["spacing_m"]``;
     an ensemble's: its members' mean).
@@ -84,7 +90,9 @@ def model_spacing(model: str) -> float:
         value = load_checkpoint(path).provenance.get("spacing_m")
         if not isinstance(value, (int, float)) or not value > 0:
             raise SpecError(f"--spacing model: checkpoint {path} records no training spacing (provenance 'spacing_m'; "
-                            "trained before groupdet recorded it, or on pixel data only); give METERS")
+                            "trained before groupdet recorded it, or on pixel data only); give METERS"
+                            + (f" (the shipped model's metric training windows: {PRETRAINED_SPACING} m, docs/detector.md)"
+                               if m.split("#")[0] == "pretrained" else ""))
         values.append(float(value))
     return sum(values) / len(values)
 

@@ -401,7 +401,8 @@ def test_eval_spacing_model_reads_the_spacing_the_checkpoint_was_trained_at(tmp_
     assert json.loads(ens.read_text())["spacing"]["target_m"] == pytest.approx(recorded)
     capsys.readouterr()
     for model, message in (("baseline:giou", "is not a checkpoint and records no training spacing"),
-                           ("pretrained", "records no training spacing (provenance 'spacing_m'")):
+                           ("pretrained", "records no training spacing (provenance 'spacing_m'"),
+                           ("pretrained", "give METERS (the shipped model's metric training windows: 0.792 m")):
         with pytest.raises(SystemExit) as exc:
             raise SystemExit(main(["eval", "--data", f"biwi:{test_scene}", "--model", model, "--spacing", "model",
                                    "--json", str(tmp_path / "no.json"), "--no-progress"]))
