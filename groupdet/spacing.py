@@ -21,7 +21,7 @@ samples are moved the same way, so the JRDB AP matches them as before.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Iterable, Sequence
+from typing import Iterable, NamedTuple, Sequence
 
 import numpy as np
 
@@ -104,18 +104,13 @@ def scale_sample(sample: Sample, factor: float) -> Sample:
     return replace(sample, window=scale_window(sample.window, factor), gt=gt)
 
 
-class SpacingAdaptation(tuple):
-    """``(samples, measured, target, factor)``: what :func:`adapt_spacing` returns."""
+class SpacingAdaptation(NamedTuple):
+    """What :func:`adapt_spacing` returns."""
 
-    __slots__ = ()
-
-    def __new__(cls, samples: list[Sample], measured: float, target: float, factor: float):
-        return super().__new__(cls, (samples, measured, target, factor))
-
-    samples = property(lambda self: self[0], doc="the scaled samples")
-    measured = property(lambda self: self[1], doc="meters: the input's median spacing")
-    target = property(lambda self: self[2], doc="meters: the spacing asked for")
-    factor = property(lambda self: self[3], doc="target / measured, the factor applied")
+    samples: list[Sample]  #: the scaled samples
+    measured: float  #: meters: the input's median spacing
+    target: float  #: meters: the spacing asked for
+    factor: float  #: target / measured, the factor applied
 
     def as_dict(self) -> dict[str, float]:
         return {"measured_m": self.measured, "target_m": self.target, "factor": self.factor}
