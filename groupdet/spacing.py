@@ -28,7 +28,7 @@ import numpy as np
 from .errors import DataError
 from .tracks import KeyFrameBoxes, Sample, TrackWindow
 
-__all__ = ["nearest_distances", "median_spacing", "scale_window", "scale_sample", "adapt_spacing", "SpacingAdaptation"]
+__all__ = ["nearest_distances", "co_moving_distances", "median_spacing", "scale_window", "scale_sample", "adapt_spacing", "SpacingAdaptation"]
 
 
 def _metric(window: TrackWindow) -> None:
@@ -60,6 +60,51 @@ def nearest_distances(windows: Iterable[TrackWindow]) -> np.ndarray:
         d = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
         np.fill_diagonal(d, np.inf)
         out.append(d.min(axis=1))
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def _velocities(window: TrackWindow) -> np.ndarray:
+    """``float64[n, 2]``, meters per second: each person's mean velocity over the window, from
+    their first to their last observed frame; NaN for one observed frame or no frame rate."""
+    c = _centres(window.boxes)
+    present = window.present
+    T = window.T
+    first = np.argmax(present, axis=1)
+    last = T - 1 - np.argmax(present[:, ::-1], axis=1)
+    idx = np.arange(window.n)
+    dt = (np.asarray(window.frames, np.float64)[last] - np.asarray(window.frames, np.float64)[first]) / (window.fps or np.nan)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v = (c[idx, last] - c[idx, first]) / dt[:, None]
+    v[last <= first] = np.nan
+    return v
+
+
+def co_moving_distances(windows: Iterable[TrackWindow], max_speed_difference: float) -> np.ndarray:
+    """``float64[m]``, meters: for every window and every person at its key frame, the
+    distance to the nearest other person whose mean velocity over the window differs from
+    theirs by at most ``max_speed_difference`` m/s (:func:`nearest_distances` restricted to
+    people who move together, a label-free stand-in for the distance between group members;
+    standing people count as moving together). People without such a neighbour, or seen at
+    one frame only, add nothing. On simulated crowds it follows the members' distance no
+    better than :func:`nearest_distances` does (``benchmarks/spacing_statistics.py``, log
+    E29), so :func:`adapt_spacing` uses the plain nearest neighbour.
+
+    Raises:
+        DataError: a window not in meters.
+    """
+    out = []
+    for w in windows:
+        _metric(w)
+        if w.n < 2:
+            continue
+        c = _centres(w.key_boxes)
+        d = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
+        v = _velocities(w)
+        dv = np.hypot(v[:, None, 0] - v[None, :, 0], v[:, None, 1] - v[None, :, 1])
+        d = np.where(dv <= max_speed_difference, d, np.inf)  # NaN velocities compare False
+        np.fill_diagonal(d, np.inf)
+        near = d.min(axis=1)
+        out.append(near[np.isfinite(near)])
     return np.concatenate(out) if out else np.zeros(0)
 
 

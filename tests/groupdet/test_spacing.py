@@ -5,7 +5,7 @@ import pytest
 
 from groupdet.baselines import make_baseline
 from groupdet.errors import DataError
-from groupdet.spacing import adapt_spacing, median_spacing, nearest_distances, scale_sample, scale_window
+from groupdet.spacing import adapt_spacing, co_moving_distances, median_spacing, nearest_distances, scale_sample, scale_window
 from groupdet.tracks import Sample, TrackWindow, key_frame_boxes
 
 NAN4 = [np.nan] * 4
@@ -86,3 +86,18 @@ def test_bad_input_is_refused_with_what_was_expected():
         adapt_spacing([Sample(window=w, gt=key_frame_boxes(w))], 0.0)
     with pytest.raises(ValueError, match="positive finite"):
         scale_window(w, float("nan"))
+
+
+def test_co_moving_distances_skip_a_nearer_person_walking_the_other_way():
+    # Two people walk together 1.0 m apart (both +0.5 m per 0.4 s frame); a third, 0.6 m from
+    # the first at the key frame, walks the other way; a fourth is seen once (no velocity).
+    def person(x, y, dx):
+        return [_box(x - dx, y), _box(x, y)]
+
+    boxes = [person(0, 0, 0.5), person(1.0, 0, 0.5), person(0, 0.6, -0.5), [NAN4, _box(20, 20)]]
+    present = np.array([[True, True], [True, True], [True, True], [False, True]])
+    w = TrackWindow(boxes=np.array(boxes, np.float32), present=present, person_ids=range(4), frames=[0, 1],
+                    groups=[0, 0, 1, 2], units="meters", fps=2.5)
+    np.testing.assert_allclose(co_moving_distances([w], 0.3), [1.0, 1.0], rtol=1e-6)  # the third has no partner
+    np.testing.assert_allclose(nearest_distances([w]), [0.6, 1.0, 0.6, np.hypot(19, 20)], rtol=1e-6)
+    np.testing.assert_allclose(sorted(co_moving_distances([w], 5.0)), [0.6, 0.6, 1.0], rtol=1e-6)
