@@ -43,6 +43,14 @@ def _centres(boxes: np.ndarray) -> np.ndarray:
     return (b[..., :2] + b[..., 2:]) * 0.5
 
 
+def _key_distances(window: TrackWindow) -> np.ndarray:
+    """``float64[n, n]``, meters: key-frame centre distances, the diagonal infinite."""
+    c = _centres(window.key_boxes)
+    d = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
+    np.fill_diagonal(d, np.inf)
+    return d
+
+
 def nearest_distances(windows: Iterable[TrackWindow]) -> np.ndarray:
     """``float64[m]``, meters: for every window and every person at its key frame, the
     distance from their box centre to the nearest other person's; windows of fewer than two
@@ -56,10 +64,7 @@ def nearest_distances(windows: Iterable[TrackWindow]) -> np.ndarray:
         _metric(w)
         if w.n < 2:
             continue
-        c = _centres(w.key_boxes)
-        d = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
-        np.fill_diagonal(d, np.inf)
-        out.append(d.min(axis=1))
+        out.append(_key_distances(w).min(axis=1))
     return np.concatenate(out) if out else np.zeros(0)
 
 
@@ -97,13 +102,9 @@ def co_moving_distances(windows: Iterable[TrackWindow], max_speed_difference: fl
         _metric(w)
         if w.n < 2:
             continue
-        c = _centres(w.key_boxes)
-        d = np.hypot(c[:, None, 0] - c[None, :, 0], c[:, None, 1] - c[None, :, 1])
         v = _velocities(w)
         dv = np.hypot(v[:, None, 0] - v[None, :, 0], v[:, None, 1] - v[None, :, 1])
-        d = np.where(dv <= max_speed_difference, d, np.inf)  # NaN velocities compare False
-        np.fill_diagonal(d, np.inf)
-        near = d.min(axis=1)
+        near = np.where(dv <= max_speed_difference, _key_distances(w), np.inf).min(axis=1)  # NaN velocities compare False
         out.append(near[np.isfinite(near)])
     return np.concatenate(out) if out else np.zeros(0)
 

@@ -2,34 +2,17 @@
 distance, on ETH/UCY-format sequences with group labels."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from pairs_scene import pairs_scene
 from project_scripts import load_script
-
-
-def _scene(d: Path, gap: float, density: float) -> Path:
-    """4 pairs walking side by side ``gap`` m apart, pairs ``density`` m apart, and one
-    person alone walking the other way through them; 20 annotation steps of 10 frames."""
-    rows, groups, pid = [], [], 1
-    for k in range(4):
-        groups.append(f"{pid} {pid + 1}")
-        for side in (0.0, gap):
-            rows += [(10 * s, pid, density * k + side, 0.4 * s) for s in range(20)]
-            pid += 1
-    rows += [(10 * s, pid, 0.5 * density, 8.0 - 0.4 * s) for s in range(20)]
-    d.mkdir()
-    rows.sort()
-    (d / "obsmat.txt").write_text("".join(f"{f} {i} {x} 0 {y} 0 0 0\n" for f, i, x, y in rows))
-    (d / "groups.txt").write_text("\n".join(groups) + "\n")
-    return d
 
 
 def test_statistics_against_the_members_distance(tmp_path, capsys):
     bench = load_script("benchmarks/spacing_statistics.py")
-    scenes = [_scene(tmp_path / f"s{i}", gap, density) for i, (gap, density) in enumerate([(0.8, 6.0), (1.2, 6.0), (0.8, 3.0)])]
+    scenes = [pairs_scene(tmp_path / f"s{i}", gap, density, stranger=True) for i, (gap, density) in enumerate([(0.8, 6.0), (1.2, 6.0), (0.8, 3.0)])]
     out = tmp_path / "stats.json"
     assert bench.main([*map(str, scenes), "--speeds", "0.2,1", "--json", str(out)]) == 0
     d = json.loads(out.read_text())
@@ -42,7 +25,7 @@ def test_statistics_against_the_members_distance(tmp_path, capsys):
 
 def test_bad_arguments_exit_2_and_write_nothing(tmp_path):
     bench = load_script("benchmarks/spacing_statistics.py")
-    good = _scene(tmp_path / "s", 0.8, 6.0)
+    good = pairs_scene(tmp_path / "s", 0.8)
     for argv in ([str(tmp_path / "nowhere")], [str(good), "--speeds", "0,1"], [str(good), "--speeds", "x"],
                  [str(good), "--json", str(tmp_path / "no" / "dir" / "out.json")]):
         with pytest.raises(SystemExit) as exc:

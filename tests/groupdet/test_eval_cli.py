@@ -15,6 +15,7 @@ from groupdet.evaluate import evaluate, match_detections
 from groupdet.registry import load_grouper, parse_baseline_spec
 from groupdet.grouper import GroupPrediction
 from groupdet.tracks import TrackWindow
+from pairs_scene import pairs_scene
 
 PRF = {"precision", "recall", "f1"}
 KEYS = {"data", "model", "key_frames", "windows", "people", "group_match", "gmitre", "pairwise", "ari", "jrdb", "ms_per_window", "with_groups"}
@@ -330,24 +331,8 @@ def test_in_sample_scores_are_labelled(tmp_path, capsys, monkeypatch):
     assert "in-sample" not in capsys.readouterr().out and "in_sample" not in json.loads(out.read_text())
 
 
-def _pairs_scene(d, gap=1.0):
-    """An ETH/UCY-format scene: 4 pairs walking side by side ``gap`` m apart, 6 m between
-    pairs, 20 annotation steps of 10 frames."""
-    rows, groups, pid = [], [], 1
-    for k in range(4):
-        groups.append(f"{pid} {pid + 1}")
-        for side in (0.0, gap):
-            rows += [(10 * s, pid, 6.0 * k + side, 0.4 * s) for s in range(20)]
-            pid += 1
-    d.mkdir()
-    rows.sort()
-    (d / "obsmat.txt").write_text("".join(f"{f} {i} {x} 0 {y} 0 0 0\n" for f, i, x, y in rows))
-    (d / "groups.txt").write_text("\n".join(groups) + "\n")
-    return d
-
-
 def test_eval_spacing_adapts_the_scene_before_the_detector_reads_it(tmp_path, capsys):
-    scene = _pairs_scene(tmp_path / "pairs", gap=1.0)
+    scene = pairs_scene(tmp_path / "pairs", gap=1.0)
     model = "baseline:proximity?threshold=1.5"  # 0.9 m reach at 0.6 m footprints: misses 1.0 m pairs
     plain, adapted = tmp_path / "plain.json", tmp_path / "adapted.json"
     assert main(["eval", "--data", f"biwi:{scene}", "--model", model, "--json", str(plain), "--no-progress"]) == 0
@@ -381,7 +366,7 @@ def test_eval_spacing_model_reads_the_spacing_the_checkpoint_was_trained_at(tmp_
     from groupdet.spacing import median_spacing
     from groupdet.train import TrainConfig, TrainingSet, train
 
-    train_scene, test_scene = _pairs_scene(tmp_path / "train", gap=0.8), _pairs_scene(tmp_path / "test", gap=1.2)
+    train_scene, test_scene = pairs_scene(tmp_path / "train", gap=0.8), pairs_scene(tmp_path / "test", gap=1.2)
     windows = [s.window for s in load_samples(f"biwi:{train_scene}")]
     cfg = DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8)
     run = train(cfg, [TrainingSet("pairs", windows)], [], TrainConfig(epochs=1, k_mode="linkage"), tmp_path / "run",
