@@ -361,6 +361,12 @@ ROWS: tuple[Row, ...] = (
         "the two training scenes only, prior per-window, a constant learning rate"),
     Row("sim prior per-window skip constant", "sim", {**_PRIOR_PER_WINDOW, "affinity_skip": True, "lr_patience": 1000},
         "simulated crowds only, prior per-window, the linear affinity path and a constant learning rate"),
+    # Training with the distances between people scaled (log E30): each window's centres
+    # scaled about the key-frame centroid by up to 1.3x either way (augment.scale 0.3, the
+    # range of the simulated group spacing's domain randomisation, docs/training-data.md).
+    *(Row(f"{prefix}prior per-window scaled", data, {**_PRIOR_PER_WINDOW, "augment.scale": 0.3},
+          f"{prefix}prior per-window, distances between people scaled by up to 1.3x either way in training")
+      for prefix, data in (("", "sim+real"), ("real ", "real"), ("sim ", "sim"))),
     # Test-time spacing adaptation (log E28): the held-out scene stretched or shrunk about the
     # origin so that its median nearest-neighbour distance (no label read) equals that of the
     # run's training windows; the same runs, nothing trained.
@@ -406,6 +412,8 @@ CHECK_FAMILIES: dict[str, dict[str, str]] = {
                                                "real prior per-window constant"),
     "prior per-window, D over shared frames": _family("prior per-window shared", "sim prior per-window shared",
                                                       "real prior per-window shared"),
+    "prior per-window, distances scaled in training": _family("prior per-window scaled", "sim prior per-window scaled",
+                                                              "real prior per-window scaled"),
     "prior per-window, spacing adapted at test time": _family("prior per-window spacing", "sim prior per-window spacing",
                                                               "real prior per-window spacing"),
 }
@@ -523,6 +531,7 @@ def make_recipe(overrides: Sequence[Mapping[str, Any]], val: bool) -> Recipe:
 LATER_DEFAULTS: dict[str, dict[str, Any]] = {
     "model": {"distance_frames": "union", "affinity_skip": False},
     "train": {"affinity_prior": 0.0, "weight_ema": 0.0},
+    "train.augment": {"scale": 0.0},
     "data": {"val_block": 0.0},
 }
 
@@ -531,10 +540,14 @@ def _fingerprint(settings: Mapping[str, Any]) -> str:
     settings = dict(settings)
     recipe = settings.get("recipe")
     if isinstance(recipe, Mapping):
-        recipe = dict(recipe)
-        for part, later in LATER_DEFAULTS.items():
-            if isinstance(recipe.get(part), Mapping):
-                recipe[part] = {k: v for k, v in recipe[part].items() if k not in later or later[k] != v}
+        recipe = {k: dict(v) if isinstance(v, Mapping) else v for k, v in recipe.items()}
+        for path, later in LATER_DEFAULTS.items():
+            *outer, part = path.split(".")
+            holder = recipe
+            for key in outer:  # "train.augment": the augment section inside train
+                holder = holder.get(key) if isinstance(holder, Mapping) else None
+            if isinstance(holder, dict) and isinstance(holder.get(part), Mapping):
+                holder[part] = {k: v for k, v in holder[part].items() if k not in later or later[k] != v}
         settings["recipe"] = recipe
     return hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode()).hexdigest()[:16]
 

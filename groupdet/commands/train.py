@@ -75,6 +75,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--k-mode", choices=K_MODES, default=None,
                         help="fix how k is chosen (scores validation and is stored); default: best on validation")
     parser.add_argument("--no-augment", action="store_true", help="switch all augmentations off")
+    parser.add_argument("--augment-scale", type=float, default=0.0, metavar="S",
+                        help="scale the distances between people by up to 1 + S either way (metric windows; 0 = off)")
     parser.add_argument("--crop", type=int, default=0, metavar="M",
                         help="training windows of more than M people keep the M nearest to a random one (0 = off)")
     parser.add_argument("--train-key-every", type=int, default=1, help="ETH/UCY training windows every K steps")
@@ -106,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         affinity_prior=args.affinity_prior,
         weight_ema=args.weight_ema,
         k_mode=args.k_mode,
-        augment=AugmentConfig.disabled(crop=args.crop) if args.no_augment else AugmentConfig(crop=args.crop),
+        augment=AugmentConfig.disabled(crop=args.crop) if args.no_augment else AugmentConfig(crop=args.crop, scale=args.augment_scale),
     )
     sets = []
     for text in args.data:

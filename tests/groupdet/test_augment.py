@@ -229,3 +229,40 @@ def test_frame_dropout_keeps_the_key_frame_and_augment_is_seeded():
     b = augment_window(w, np.random.default_rng(7), AugmentConfig())
     np.testing.assert_array_equal(a.boxes, b.boxes)
     np.testing.assert_array_equal(a.groups, w.groups)
+
+
+def test_scale_moves_people_apart_by_one_factor_and_keeps_sizes():
+    from groupdet.augment import scale_positions
+
+    w = _meters_window()
+    s = scale_positions(w, 1.25)
+    c0 = (w.boxes[..., :2] + w.boxes[..., 2:]) / 2
+    c1 = (s.boxes[..., :2] + s.boxes[..., 2:]) / 2
+    kc = np.nanmean(c0[:, -1], axis=0)
+    np.testing.assert_allclose(c1[w.present], (kc + 1.25 * (c0 - kc))[w.present], rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose((s.boxes[..., 2:] - s.boxes[..., :2])[w.present],
+                               (w.boxes[..., 2:] - w.boxes[..., :2])[w.present], rtol=1e-5)
+    assert scale_positions(_panorama_window(), 2.0) is not None
+    np.testing.assert_array_equal(scale_positions(_panorama_window(), 2.0).boxes, _panorama_window().boxes)
+
+
+def test_scale_augmentation_draws_a_factor_in_range_and_leaves_other_configs_alone():
+    from groupdet.augment import AugmentConfig, augment_window
+
+    w = _meters_window()
+    off = AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0)
+    on = AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0, scale=0.3)
+    key = lambda x: (x.boxes[:, -1, :2] + x.boxes[:, -1, 2:]) / 2  # noqa: E731
+    d = lambda x: np.linalg.norm(key(x)[0] - key(x)[1])  # noqa: E731
+    ratios = [d(augment_window(w, np.random.default_rng(i), on)) / d(w) for i in range(40)]
+    assert min(ratios) >= 1 / 1.3 - 1e-6 and max(ratios) <= 1.3 + 1e-6 and min(ratios) < 0.9 and max(ratios) > 1.1
+    # Off: no draw is taken for it, so the generator ends where it did before the option existed.
+    a, b = np.random.default_rng(5), np.random.default_rng(5)
+    augment_window(w, a, off)
+    augment_window(w, b, AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0, scale=0.0))
+    assert a.random() == b.random()
+    r = np.random.default_rng(5)
+    augment_window(w, r, on)
+    assert r.random() != np.random.default_rng(5).random()
+    with pytest.raises(Exception, match="scale"):
+        AugmentConfig(scale=1.5)
