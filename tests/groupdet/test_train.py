@@ -310,3 +310,15 @@ def test_train_command_distance_frames_and_affinity_skip_reach_the_checkpoint(tm
     assert main(args + tiny + ["--distance-frames", "shared", "--affinity-skip"]) == 0
     config = load_checkpoint(out / "best.pt").config
     assert config.distance_frames == "shared" and config.affinity_skip
+
+
+def test_train_command_augment_scale_is_checked_and_reaches_the_checkpoint(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--out", str(out)]
+    assert main(args + ["--augment-scale", "1.5"]) == 2
+    assert "scale" in capsys.readouterr().err and not out.exists()
+    tiny = ["--dim", "8", "--heads", "2", "--layers", "1", "--lstm-hidden", "8", "--epochs", "1",
+            "--train-key-every", "40", "--no-progress"]
+    assert main(args + tiny + ["--augment-scale", "0.3"]) == 0
+    prov = load_checkpoint(out / "best.pt").provenance
+    assert prov["train_config"]["augment"]["scale"] == 0.3 and prov["spacing_m"] > 0
