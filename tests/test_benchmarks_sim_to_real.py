@@ -619,3 +619,19 @@ def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_
     with pytest.raises(SystemExit) as exc:
         bench.main([a if a != rows else "sim prior per-window spacing" for a in argv])
     assert exc.value.code == 2
+
+
+def test_settings_added_later_keep_earlier_runs_fingerprints_at_their_defaults(bench):
+    """A run folder made before a setting existed stays valid while that setting is at its
+    default; a run with it switched on gets a fingerprint of its own."""
+    recipe = bench.make_recipe([bench.BASE, bench._PRIOR_PER_WINDOW], val=True).as_dict()
+    assert recipe["train"]["augment"]["scale"] == 0.0 and recipe["model"]["affinity_skip"] is False
+    before = json.loads(json.dumps(recipe))  # as an earlier version wrote it: without the later keys
+    del before["train"]["augment"]["scale"], before["model"]["affinity_skip"], before["train"]["weight_ema"]
+    settings = {"row": "r", "seed": 0}
+    fp = bench._fingerprint({**settings, "recipe": recipe})
+    assert fp == bench._fingerprint({**settings, "recipe": before})
+    scaled = json.loads(json.dumps(recipe))
+    scaled["train"]["augment"]["scale"] = 0.3
+    assert bench._fingerprint({**settings, "recipe": scaled}) != fp
+    assert recipe["train"]["augment"]["scale"] == 0.0  # the caller's dict is not changed
