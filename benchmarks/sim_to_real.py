@@ -1096,12 +1096,16 @@ def held_out_samples(scene: str, limit: int, spacing: float | None = None) -> tu
 
 def training_spacing(cell: Mapping[str, Any]) -> float:
     """Meters: the median nearest-neighbour key-frame distance over every window of every
-    training set of ``cell`` (as :func:`cell_data` cuts them, the sets' weights ignored);
-    what a row with ``adapt_spacing`` adapts its held-out scene to. No held-out window is read."""
-    from groupdet.spacing import median_spacing
+    training set of ``cell`` (as :func:`cell_data` cuts them, the sets' weights ignored;
+    ``groupdet.train.training_spacing``, what the run's checkpoint records); what a row with
+    ``adapt_spacing`` adapts its held-out scene to. No held-out window is read."""
+    from groupdet.train import training_spacing as of_sets
 
     sets, _, _ = cell_data(cell)
-    return median_spacing(w for s in sets for w in s.windows)
+    spacing = of_sets(sets)
+    if spacing is None:
+        raise GroupdetError(f"row {cell['row']!r}: no metric training window of two people or more; nothing to adapt to")
+    return spacing
 
 
 def _evaluate_on(model: str, scene: str, samples: Sequence):
