@@ -64,6 +64,16 @@ def _meters(text: str) -> float | str:
 PRETRAINED_SPACING = 0.792
 
 
+def _checkpoint_paths(model: str) -> list[Path]:
+    """The checkpoint files behind a learned model spec: the one of a checkpoint or
+    ``pretrained`` spec, each member's of an ensemble (the paths are not checked to exist;
+    a user's ``MODULE:CLASS`` gives one that does not)."""
+    from ..detector import ENSEMBLE_PREFIX, checkpoint_for, ensemble_members
+
+    members = ensemble_members(model)[0] if model.startswith(ENSEMBLE_PREFIX) else [model]
+    return [checkpoint_for(m).path for m in members]
+
+
 def model_spacing(model: str) -> float:
     """Meters: the training spacing a checkpoint model spec records (``provenance["spacing_m"]``;
     an ensemble's: its members' mean).
@@ -72,19 +82,17 @@ def model_spacing(model: str) -> float:
         SpecError: the model is not a checkpoint or an ensemble of them, or a checkpoint does
             not record it (trained before groupdet recorded it, or on pixel data only).
     """
-    from ..checkpoint import load_checkpoint
-    from ..detector import ENSEMBLE_PREFIX, checkpoint_for, ensemble_members
-    from ..errors import SpecError
     from ..blend import BLEND_PREFIX
+    from ..checkpoint import load_checkpoint
+    from ..detector import pretrained_path
+    from ..errors import SpecError
 
     not_one = SpecError(f"--spacing model: --model {model!r} is not a checkpoint and records no training spacing; "
                         "give METERS")
     if model.startswith(("baseline:", BLEND_PREFIX)):
         raise not_one
-    members = ensemble_members(model)[0] if model.startswith(ENSEMBLE_PREFIX) else [model]
     values = []
-    for m in members:
-        path = checkpoint_for(m).path
+    for path in _checkpoint_paths(model):
         if not path.is_file():  # a user's MODULE:CLASS
             raise not_one
         value = load_checkpoint(path).provenance.get("spacing_m")
@@ -92,7 +100,7 @@ def model_spacing(model: str) -> float:
             raise SpecError(f"--spacing model: checkpoint {path} records no training spacing (provenance 'spacing_m'; "
                             "trained before groupdet recorded it, or on pixel data only); give METERS"
                             + (f" (the shipped model's metric training windows: {PRETRAINED_SPACING} m, docs/detector.md)"
-                               if m.split("#")[0] == "pretrained" else ""))
+                               if path == pretrained_path() else ""))
         values.append(float(value))
     return sum(values) / len(values)
 
@@ -134,14 +142,8 @@ def trained_on(model: str, data) -> list[str]:
         return found
     try:
         from ..checkpoint import load_checkpoint
-        from ..detector import ENSEMBLE_PREFIX, checkpoint_for, ensemble_members
 
-        members = ensemble_members(model)[0] if model.startswith(ENSEMBLE_PREFIX) else [model]
-        provs = []
-        for m in members:
-            path = checkpoint_for(m).path
-            if path.is_file():
-                provs.append(load_checkpoint(path).provenance)
+        provs = [load_checkpoint(path).provenance for path in _checkpoint_paths(model) if path.is_file()]
     except (GroupdetError, ImportError):
         return []
     found = []
