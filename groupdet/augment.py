@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from .params import Interval, Validated
+from .spacing import scale_window
 from .tracks import TrackWindow
 
 __all__ = ["AugmentConfig", "augment_window", "flip", "rotate", "scale_positions", "circular_shift", "jitter_boxes",
@@ -98,30 +99,26 @@ def flip(window: TrackWindow) -> TrackWindow:
     return _with_boxes(window, out)
 
 
-def _move_about_centroid(window: TrackWindow, move) -> TrackWindow:
-    """Box centres ``c`` replaced by ``move(c - kc) + kc`` (``kc`` the key-frame centroid,
-    ``float64[n, T, 2]`` in and out), sizes kept; meters only (a pixel window is returned as
-    it is)."""
+def rotate(window: TrackWindow, angle: float) -> TrackWindow:
+    """Rotate box centres by ``angle`` radians about the key-frame centroid (meters only)."""
     if window.units != "meters" or window.n == 0:
         return window
     b = window.boxes.astype(np.float64)
     c = (b[..., :2] + b[..., 2:]) / 2
     half = (b[..., 2:] - b[..., :2]) / 2
     kc = c[:, -1].mean(axis=0)
-    c = move(c - kc) + kc
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    c = (c - kc) @ rot.T + kc
     return _with_boxes(window, np.concatenate([c - half, c + half], axis=-1))
 
 
-def rotate(window: TrackWindow, angle: float) -> TrackWindow:
-    """Rotate box centres by ``angle`` radians about the key-frame centroid (meters only)."""
-    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
-    return _move_about_centroid(window, lambda d: d @ rot.T)
-
-
 def scale_positions(window: TrackWindow, factor: float) -> TrackWindow:
-    """Box centres scaled by ``factor`` about the key-frame centroid, sizes kept (meters only:
-    a pixel window is returned as it is)."""
-    return _move_about_centroid(window, lambda d: d * factor)
+    """Box centres scaled by ``factor`` about the key-frame centroid, sizes kept
+    (:func:`groupdet.spacing.scale_window`; meters only: a pixel window is returned as it is)."""
+    if window.units != "meters" or window.n == 0:
+        return window
+    kb = window.key_boxes.astype(np.float64)
+    return scale_window(window, factor, about=((kb[:, :2] + kb[:, 2:]) / 2).mean(axis=0))
 
 
 def circular_shift(window: TrackWindow, offset: float) -> TrackWindow:

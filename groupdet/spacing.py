@@ -122,16 +122,17 @@ def median_spacing(windows: Iterable[TrackWindow]) -> float:
     return float(np.median(d))
 
 
-def _scaled_boxes(boxes: np.ndarray, factor: float) -> np.ndarray:
+def _scaled_boxes(boxes: np.ndarray, factor: float, about: np.ndarray | None = None) -> np.ndarray:
     b = np.asarray(boxes, np.float64)
-    c = _centres(b) * factor
+    c = _centres(b) * factor if about is None else (_centres(b) - about) * factor + about
     half = (b[..., 2:] - b[..., :2]) * 0.5
     return np.concatenate([c - half, c + half], axis=-1).astype(np.float32)
 
 
-def scale_window(window: TrackWindow, factor: float) -> TrackWindow:
-    """``window`` with every box centre multiplied by ``factor`` (about the world origin),
-    box widths and heights unchanged; absent frames stay NaN.
+def scale_window(window: TrackWindow, factor: float, about: np.ndarray | None = None) -> TrackWindow:
+    """``window`` with every box centre multiplied by ``factor`` about the world origin, or
+    about the point ``about`` (``float64[2]``, meters), box widths and heights unchanged;
+    absent frames stay NaN.
 
     Raises:
         DataError: the window is not in meters.
@@ -140,7 +141,7 @@ def scale_window(window: TrackWindow, factor: float) -> TrackWindow:
     _metric(window)
     if not (np.isfinite(factor) and factor > 0):
         raise ValueError(f"spacing factor: expected a positive finite number, got {factor!r}")
-    return replace(window, boxes=_scaled_boxes(window.boxes, factor))
+    return replace(window, boxes=_scaled_boxes(window.boxes, factor, about))
 
 
 def scale_sample(sample: Sample, factor: float) -> Sample:
