@@ -1,8 +1,8 @@
-"""The README's sim-to-real results table, rendered from a ``benchmarks/sim_to_real.py --json``
+"""The full sim-to-real results table (``docs/results.md``), rendered from a ``benchmarks/sim_to_real.py --json``
 output (nothing typed by hand).
 
     python benchmarks/results/render_table.py JSON            # print the table
-    python benchmarks/results/render_table.py JSON --write README.md
+    python benchmarks/results/render_table.py JSON --write docs/results.md
 
 ``--write`` replaces the text between the lines ``<!-- sim_to_real table: begin -->`` and
 ``<!-- sim_to_real table: end -->`` of the file (atomically; both markers must be there).
@@ -76,19 +76,23 @@ def render(report: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def replace_block(text: str, block: str, where: str) -> str:
-    """``text`` with the lines between the markers replaced by ``block``."""
-    if text.count(BEGIN) != 1 or text.count(END) != 1 or text.index(BEGIN) > text.index(END):
-        raise ValueError(f"{where}: expected one line {BEGIN!r} followed by one line {END!r}")
-    a = text.index(BEGIN) + len(BEGIN)
-    b = text.index(END)
+def replace_block(text: str, block: str, where: str, begin: str = BEGIN, end: str = END) -> str:
+    """``text`` with the lines between the markers ``begin`` and ``end`` replaced by ``block``.
+
+    Raises:
+        ValueError: the markers are not there once each, in that order (``where`` named).
+    """
+    if text.count(begin) != 1 or text.count(end) != 1 or text.index(begin) > text.index(end):
+        raise ValueError(f"{where}: expected one line {begin!r} followed by one line {end!r}")
+    a = text.index(begin) + len(begin)
+    b = text.index(end)
     return text[:a] + "\n" + block + "\n" + text[b:]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("json", help="a benchmarks/sim_to_real.py --json output")
-    ap.add_argument("--write", metavar="FILE", help="replace the marked block of FILE (e.g. README.md)")
+    ap.add_argument("--write", metavar="FILE", help="replace the marked block of FILE (e.g. docs/results.md)")
     args = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     from groupdet.fileio import atomic_write_text

@@ -1,0 +1,399 @@
+"""The README's sim-to-real summary: where the detector stands, what each change contributed
+and the "Done when" checks of every recipe family, rendered from the ``benchmarks/sim_to_real.py
+--json`` outputs kept in this folder (nothing typed by hand).
+
+    python benchmarks/results/render_summary.py                    # print the three tables
+    python benchmarks/results/render_summary.py --write README.md
+
+``--write`` replaces the text between the lines ``<!-- sim_to_real summary: begin -->`` and
+``<!-- sim_to_real summary: end -->`` of the file (atomically; both markers must be there).
+
+Every figure is group match F1 at T = 2/3 on the windows with a labelled group,
+leave-one-scene-out over the three UCY scenes, the mean over a row's training seeds. Which
+JSON and row each line reads is fixed in :data:`STANDING`, :data:`CHANGES` and
+:data:`FAMILIES` below; a change is always set against a reference measured on the same
+machine and simulated data (the JSONs of log E1-E17 were made on an earlier machine, those of
+E18 on with the simulated sequences generated again; the same recipe scores .850 there and
+.834 here, ``sim_to_real_ppw_rerun.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parent
+BEGIN, END = "<!-- sim_to_real summary: begin -->", "<!-- sim_to_real summary: end -->"
+SCENES = ("zara01", "zara02", "students03")
+GROUND = " +ground"
+
+
+def _script(path: str, name: str):
+    """The project script ``benchmarks/results/PATH`` (or ``benchmarks/PATH``) as module ``name``,
+    loaded once."""
+    if name not in sys.modules:
+        where = HERE / path if (HERE / path).is_file() else ROOT / "benchmarks" / path
+        spec = importlib.util.spec_from_file_location(name, where)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[name]
+
+
+def _bench():
+    return _script("sim_to_real.py", "sim_to_real")
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One row of one JSON: ``file`` (a name in this folder), ``row`` (a name of its summary,
+    ``... +ground`` for the checkpoints read with the ground-plane symmetry) and, optionally,
+    ``seeds``, the training seeds to average (from the JSON's runs; default: every seed the
+    JSON has, its summary)."""
+
+    file: str
+    row: str
+    seeds: tuple[int, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Pool:
+    """Several readings of one recipe pooled: per scene, the mean over all their seeds (each
+    reading weighted by its number of seeds), e.g. seeds 0-2 of one JSON and 3-8 of another."""
+
+    readings: tuple[Reading, ...]
+
+
+@dataclass(frozen=True)
+class Line:
+    """A line of the standing table: ``label`` in words, ``log`` the experiment."""
+
+    label: str
+    log: str
+    reading: Reading
+
+
+@dataclass(frozen=True)
+class Change:
+    """A line of the contributions table: ``reading`` set against ``reference`` (same machine
+    and data), ``status`` what became of the change."""
+
+    label: str
+    log: str
+    reading: Reading
+    reference: Reading | Pool
+    status: str
+
+
+@dataclass(frozen=True)
+class Family:
+    """A recipe family's three checks (``benchmarks/sim_to_real.py``'s ``CHECK_FAMILIES``) read
+    from one JSON; check 1 against the tuned baselines of :data:`BASELINES_FROM` (and their
+    spacing-adapted readings when ``adapted``) and the published reference."""
+
+    family: str
+    log: str
+    file: str
+    adapted: bool = False
+
+
+#: The tuned baselines of every table (deterministic: they score the same in every run).
+BASELINES_FROM = "sim_to_real_spacing.json"
+BASELINES = ("proximity", "coherent", "threshold", "giou")
+SPACING = " spacing"
+
+E19 = Reading("sim_to_real_ppw_rerun.json", "prior per-window" + GROUND)
+E6 = "sim_to_real_3seeds.json"
+
+#: Where the detector stands (this machine, the shipped recipe and its best readings).
+STANDING: tuple[Line, ...] = (
+    Line("shipped recipe `prior per-window`, seeds 0-2", "E19", E19),
+    Line("shipped recipe, fresh seeds 3-8", "E31", Reading("sim_to_real_fresh_seeds_e31.json", "prior per-window" + GROUND)),
+    Line("blend with `baseline:proximity`, seeds 0-2", "E21", Reading("sim_to_real_blend.json", "prior per-window + proximity" + GROUND)),
+    Line("blend with `baseline:proximity`, fresh seeds 3-8", "E31",
+         Reading("sim_to_real_fresh_seeds_e31.json", "prior per-window + proximity" + GROUND)),
+    Line("spacing adapted at test time (`--spacing`), seeds 0-2", "E28a",
+         Reading("sim_to_real_spacing.json", "prior per-window spacing" + GROUND)),
+    Line("spacing adapted at test time, fresh seeds 3-8", "E31",
+         Reading("sim_to_real_fresh_seeds_e31.json", "prior per-window spacing" + GROUND)),
+    Line("fitted simulated spacing + spacing adapted", "E28b",
+         Reading("sim_to_real_spacing_fitted.json", "prior per-window spacing" + GROUND)),
+    Line("distances scaled in training (`--augment-scale 0.3`)", "E30",
+         Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND)),
+    *(Line(f"`baseline:{b}`, tuned on the training scenes", "E21", Reading(BASELINES_FROM, f"baseline:{b}"))
+      for b in BASELINES),
+    *(Line(f"`baseline:{b}`, tuned, spacing adapted", "E28a", Reading(BASELINES_FROM, f"baseline:{b}{SPACING}"))
+      for b in BASELINES[:3]),
+)
+
+_PPW6 = Reading(E6, "prior per-window" + GROUND)
+_DEFAULT6 = Reading(E6, "sim+real" + GROUND)
+_KEPT, _OPTION, _ABLATION, _NOT = "in the shipped recipe", "option, off by default", "paper's ablation", "not kept"
+
+#: What each change contributed: the change's row against the row it changes, both read with
+#: the ground-plane symmetry (the way the shipped model reads metric scenes) unless said.
+CHANGES: tuple[Change, ...] = (
+    Change("affinity prior 0.05 (`--affinity-prior`)", "E8", Reading(E6, "prior" + GROUND), _DEFAULT6, _KEPT),
+    Change("per-window BCE (`--per-window-bce`)", "E6", Reading(E6, "per-window" + GROUND), _DEFAULT6, _KEPT),
+    Change("both: the shipped recipe `prior per-window`", "E10", _PPW6, _DEFAULT6, _KEPT),
+    Change("ground-plane symmetry at inference (against as trained)", "E10", _PPW6, Reading(E6, "prior per-window"), _KEPT),
+    Change("simulated crowds added to the real scenes", "E10", _PPW6, Reading(E6, "real prior per-window" + GROUND), _KEPT),
+    Change("no track: key-frame box only (`no_motion`)", "E12", Reading(E6, "prior per-window no_motion" + GROUND), _PPW6,
+           _ABLATION),
+    Change("no feature distance D_E (`no_euclidean`)", "E12", Reading(E6, "prior per-window no_euclidean" + GROUND), _PPW6,
+           _ABLATION),
+    Change("GAT instead of the graph transformer (`gat`)", "E12", Reading(E6, "prior per-window gat" + GROUND), _PPW6,
+           _ABLATION),
+    Change("no residual (`no_residual`)", "E12", Reading(E6, "prior per-window no_residual" + GROUND), _PPW6, _ABLATION),
+    Change("pair statistics as edge inputs (`--pair-features`)", "E13", Reading(E6, "prior per-window pairs" + GROUND),
+           _PPW6, _OPTION),
+    Change("scene-invariant motion node input (`--node-input motion`)", "E13", Reading(E6, "prior per-window motion" + GROUND), _PPW6, _OPTION),
+    Change("64 domain-randomised simulated sequences instead of 16", "E10",
+           Reading(E6, "dr+real prior per-window" + GROUND), _PPW6, _OPTION),
+    Change("the paper's 50 epochs instead of 25", "E14", Reading(E6, "prior per-window 50" + GROUND), _PPW6, _NOT),
+    Change("the paper's size, 5 layers x 8 heads (seeds 0-1)", "E15",
+           Reading("sim_to_real_paper_size.json", "prior per-window paper-size" + GROUND),
+           Reading(E6, "prior per-window" + GROUND, seeds=(0, 1)), _NOT),
+    Change("validation on real blocks instead of simulated sequences", "E16",
+           Reading(E6, "prior per-window real-val" + GROUND), _PPW6, _NOT),
+    Change("deep ensemble of three seeds (against its nine members)", "E17", Reading(E6, "prior per-window x3" + GROUND),
+           Pool((_PPW6, Reading("sim_to_real_fresh_seeds.json", "prior per-window" + GROUND))), _OPTION),
+    Change("linkage cut chosen on `--val` (seeds 0-8)", "E18", Reading("sim_to_real_cut.json", "prior per-window cut" + GROUND),
+           Reading("sim_to_real_cut.json", "prior per-window" + GROUND), _OPTION),
+    Change("weight averaging (`--weight-ema 0.998`)", "E19", Reading("sim_to_real_ema.json", "prior per-window ema" + GROUND),
+           E19, _OPTION),
+    Change("simulated pretraining, then real fine-tuning (`--init`)", "E20",
+           Reading("sim_to_real_finetune.json", "prior per-window finetune" + GROUND), E19, _OPTION),
+    Change("blend with `baseline:proximity`", "E21", Reading("sim_to_real_blend.json", "prior per-window + proximity" + GROUND),
+           Reading("sim_to_real_blend.json", "prior per-window" + GROUND), _OPTION),
+    Change("blend with `baseline:threshold`", "E21", Reading("sim_to_real_blend.json", "prior per-window + threshold" + GROUND),
+           Reading("sim_to_real_blend.json", "prior per-window" + GROUND), _OPTION),
+    Change("pair statistics with the linkage rule", "E22",
+           Reading("sim_to_real_pairs_linkage.json", "prior per-window pairs linkage" + GROUND), E19, _OPTION),
+    Change("track distance over shared frames (`--distance-frames shared`)", "E23",
+           Reading("sim_to_real_shared_frames.json", "prior per-window shared" + GROUND), E19, _OPTION),
+    Change("constant learning rate (`--lr-patience 1000`)", "E26",
+           Reading("sim_to_real_constant_rate.json", "prior per-window constant" + GROUND), E19, _OPTION),
+    Change("simulated group spacing fitted per fold (`simcrowd calibrate`)", "E27",
+           Reading("sim_to_real_fitted_spacing.json", "prior per-window" + GROUND), E19, _OPTION),
+    Change("spacing adapted at test time (`groupdet eval --spacing`)", "E28a",
+           Reading("sim_to_real_spacing.json", "prior per-window spacing" + GROUND),
+           Reading("sim_to_real_spacing.json", "prior per-window" + GROUND), _OPTION),
+    Change("fitted spacing and spacing adapted at test time", "E28b",
+           Reading("sim_to_real_spacing_fitted.json", "prior per-window spacing" + GROUND), E19, _OPTION),
+    Change("distances scaled in training (`--augment-scale 0.3`)", "E30",
+           Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND), E19, _OPTION),
+)
+
+#: Every family whose three rows were run, and the JSON that has them.
+FAMILIES: tuple[Family, ...] = (
+    Family("default recipe", "E6", E6),
+    Family("prior", "E8", E6),
+    Family("prior per-window", "E10", E6),
+    Family("prior per-window, randomised sim", "E10", E6),
+    Family("prior per-window, 50 epochs", "E14", E6),
+    Family("prior per-window, real validation blocks", "E16", E6),
+    Family("prior per-window, weight averaging", "E19", "sim_to_real_ema.json"),
+    Family("prior per-window, simulated pretraining + real fine-tuning", "E20", "sim_to_real_finetune.json"),
+    Family("prior per-window, D over shared frames", "E23", "sim_to_real_shared_frames.json"),
+    Family("prior per-window, constant rate", "E26", "sim_to_real_constant_rate.json"),
+    Family("prior per-window", "E27 (fitted spacing)", "sim_to_real_fitted_spacing.json"),
+    Family("prior per-window", "E28a (rerun here)", "sim_to_real_spacing.json"),
+    Family("prior per-window, spacing adapted at test time", "E28a", "sim_to_real_spacing.json", adapted=True),
+    Family("prior per-window, spacing adapted at test time", "E28b (fitted)", "sim_to_real_spacing_fitted.json",
+           adapted=True),
+    Family("prior per-window, distances scaled in training", "E30", "sim_to_real_scale_augment.json"),
+)
+
+
+class Results:
+    """The JSONs of a folder, loaded once each; :meth:`means` reads a :class:`Reading`."""
+
+    def __init__(self, folder: Path = HERE):
+        self.folder = Path(folder)
+        self._cache: dict[str, dict[str, Any]] = {}
+
+    def report(self, name: str) -> dict[str, Any]:
+        if name not in self._cache:
+            path = self.folder / name
+            try:
+                self._cache[name] = json.loads(path.read_text())
+            except (OSError, ValueError) as exc:
+                raise ValueError(f"{path}: {exc}") from exc
+        return self._cache[name]
+
+    def seeds(self, r: Reading) -> tuple[int, ...]:
+        return tuple(r.seeds) if r.seeds is not None else tuple(self.report(r.file)["protocol"]["seeds"])
+
+    def means(self, r: Reading | Pool) -> dict[str, float]:
+        """``{scene: mean F1@2/3}`` over the reading's seeds (windows with a labelled group).
+
+        Raises:
+            ValueError: the file or row is missing, or a scene has no cell (named).
+        """
+        if isinstance(r, Pool):
+            parts = [(len(self.seeds(x)), self.means(x)) for x in r.readings]
+            total = sum(n for n, _ in parts)
+            return {s: sum(n * m[s] for n, m in parts) / total for s in SCENES}
+        report = self.report(r.file)
+        if r.seeds is None:
+            per = report["summary"]["with_groups"].get(r.row)
+            if per is None:
+                raise ValueError(f"{self.folder / r.file}: no row {r.row!r} in its summary")
+            out = {s: per[s]["f1_23"]["mean"] for s in SCENES if s in per and per[s]["f1_23"]["mean"] is not None}
+        else:
+            base, key = (r.row[: -len(GROUND)], "scores_ground") if r.row.endswith(GROUND) else (r.row, "scores")
+            out = {}
+            for s in SCENES:
+                vals = [run[key]["with_groups"]["f1_23"] for run in report["runs"]
+                        if run["row"] == base and run["scene"] == s and run["seed"] in r.seeds and key in run]
+                if len(vals) == len(r.seeds):
+                    out[s] = float(np.mean(vals))
+        missing = [s for s in SCENES if s not in out]
+        if missing:
+            raise ValueError(f"{self.folder / r.file}: row {r.row!r}"
+                             + (f" seeds {list(r.seeds)}" if r.seeds is not None else "")
+                             + f" has no score on {', '.join(missing)}")
+        return out
+
+
+def _f(v: float) -> str:
+    return f"{v:.3f}".lstrip("0") if v >= 0 else "-" + f"{-v:.3f}".lstrip("0")
+
+
+def _d(v: float) -> str:
+    return ("+" if v >= 0 else "-") + f"{abs(v):.3f}".lstrip("0")
+
+
+def standing_table(res: Results, lines: Sequence[Line] = STANDING) -> str:
+    """Rows x scenes and mean; the best figure of each column in bold."""
+    rows = [(ln, res.means(ln.reading)) for ln in lines]
+    best = {s: max(m[s] for _, m in rows) for s in SCENES}
+    best_mean = max(float(np.mean(list(m.values()))) for _, m in rows)
+    out = ["| detector | log | seeds | " + " | ".join(SCENES) + " | mean |", "|---|---|---|" + "---|" * (len(SCENES) + 1)]
+    for ln, m in rows:
+        mean = float(np.mean([m[s] for s in SCENES]))
+        cells = [f"**{_f(m[s])}**" if m[s] == best[s] else _f(m[s]) for s in SCENES]
+        seeds = res.seeds(ln.reading) if not ln.reading.row.startswith("baseline:") else ()
+        seed_text = f"{min(seeds)}-{max(seeds)}" if seeds else "-"
+        out.append(f"| {ln.label} | {ln.log} | {seed_text} | " + " | ".join(cells)
+                   + f" | {'**' + _f(mean) + '**' if mean == best_mean else _f(mean)} |")
+    return "\n".join(out)
+
+
+def changes_table(res: Results, changes: Sequence[Change] = CHANGES) -> str:
+    """Per change: the difference from its reference per scene and on the mean, and the mean."""
+    out = ["| change | log | Δ " + " | Δ ".join(SCENES) + " | Δ mean | mean | became |",
+           "|---|---|" + "---|" * (len(SCENES) + 3)]
+    for c in changes:
+        a, b = res.means(c.reading), res.means(c.reference)
+        deltas = [a[s] - b[s] for s in SCENES]
+        mean = float(np.mean([a[s] for s in SCENES]))
+        out.append(f"| {c.label} | {c.log} | " + " | ".join(_d(d) for d in deltas)
+                   + f" | {_d(float(np.mean(deltas)))} | {_f(mean)} | {c.status} |")
+    return "\n".join(out)
+
+
+def family_table(res: Results, families: Sequence[Family] = FAMILIES) -> str:
+    """Each family's three checks (``sim_to_real.done_checks``), with the figures they turn on."""
+    bench = _bench()
+    base_report = res.report(BASELINES_FROM)
+    base_table = bench.mean_table(base_report["summary"])
+    out = ["| family | log | 1. beats every baseline (+ground) | 2. sim + real > real only | 3. sim only ≥ 95 % of real only |",
+           "|---|---|---|---|---|"]
+    for fam in families:
+        rows = bench.CHECK_FAMILIES[fam.family]
+        table = dict(bench.mean_table(res.report(fam.file)["summary"]))
+        names = [f"baseline:{b}" for b in BASELINES] + ([f"baseline:{b}{SPACING}" for b in BASELINES] if fam.adapted else [])
+        for name in names:
+            table[name] = base_table[name]
+        rivals = names + list(bench.REFERENCE)
+        missing = [r for r in (rows["detector"], rows["sim+real"], rows["real"], rows["sim"])
+                   if not all(s in table.get(r, {}) for s in SCENES)]
+        if missing:
+            raise ValueError(f"{res.folder / fam.file}: family {fam.family!r} lacks rows {missing}")
+        checks = bench.done_checks(table, rivals, rows=rows)
+        word = ["PASS" if c["passed"] else "FAIL" for c in checks]
+        det = table[rows["detector"]]
+        worst = []
+        for s in SCENES:
+            rival = max(rivals, key=lambda n: table[n].get(s, -1.0))
+            if det[s] <= table[rival][s]:
+                worst.append(f"{s} {_f(det[s])} < {_f(table[rival][s])} {rival.removeprefix('baseline:')}")
+        ratio = lambda a, b: " / ".join(f"{100 * table[a][s] / table[b][s]:.1f}" for s in SCENES) + " %"
+        first = word[0] + (": " + "; ".join(worst) if worst else "")
+        out.append(f"| {fam.family} | {fam.log} | {first} | {word[1]}: {ratio(rows['sim+real'], rows['real'])} | "
+                   f"{word[2]}: {ratio(rows['sim'], rows['real'])} |")
+    return "\n".join(out)
+
+
+def render(res: Results) -> str:
+    """The markdown block: the three tables, each with the line that says what it reads."""
+    return "\n".join([
+        "Where the detector stands (this machine's runs; the best figure of each column in bold):",
+        "",
+        standing_table(res),
+        "",
+        "What each change contributed: its figure minus its reference's, measured on the same machine and "
+        "simulated data, both read with the ground-plane symmetry unless the line says otherwise "
+        "(references: E1-E17 the earlier machine's `prior per-window` or default recipe, E18 on "
+        "this machine's; `became`: what the project did with it):",
+        "",
+        changes_table(res),
+        "",
+        "The \"Done when\" checks of issue 9 for every recipe family run (check 1 against the four tuned "
+        "baselines, their spacing-adapted readings for the adapted families, and the published threshold "
+        "reference; checks 2 and 3 as trained, per scene zara01 / zara02 / students03):",
+        "",
+        family_table(res),
+    ])
+
+
+def replace_block(text: str, block: str, where: str) -> str:
+    """``text`` with the lines between this block's markers replaced by ``block``
+    (``render_table.replace_block``)."""
+    return _script("render_table.py", "render_table").replace_block(text, block, where, BEGIN, END)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--results", metavar="DIR", default=str(HERE),
+                    help="the folder of sim_to_real JSONs (default: this script's)")
+    ap.add_argument("--write", metavar="FILE", help="replace the marked block of FILE (e.g. README.md)")
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    from groupdet.fileio import atomic_write_text
+
+    if not Path(args.results).is_dir():
+        print(f"render_summary.py: error: --results {args.results}: not a folder", file=sys.stderr)
+        return 2
+    if args.write:
+        try:
+            text = Path(args.write).read_text()
+            replace_block(text, "", args.write)
+        except (OSError, ValueError) as exc:
+            print(f"render_summary.py: error: --write {exc}", file=sys.stderr)
+            return 2
+    try:
+        block = render(Results(Path(args.results)))
+    except (KeyError, ValueError) as exc:
+        print(f"render_summary.py: error: {exc}", file=sys.stderr)
+        return 2
+    if not args.write:
+        print(block)
+        return 0
+    atomic_write_text(Path(args.write), replace_block(text, block, args.write))
+    print(f"wrote the summary into {args.write}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
