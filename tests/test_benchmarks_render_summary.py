@@ -118,3 +118,23 @@ def test_cli_refuses_a_file_without_markers_and_a_missing_folder(summ, tmp_path,
     _write(tmp_path, "a.json", _report({"net": (0.8, 0.7, 0.6)}))
     assert summ.main(["--results", str(tmp_path), "--write", str(target)]) == 2  # the kept rows are not there
     assert "old" in target.read_text()
+
+
+def test_plot_draws_the_standing_table_and_refuses_a_bad_path_first(summ, tmp_path, capsys):
+    from PIL import Image
+
+    _write(tmp_path, "a.json", _report({"net +ground": (0.82, 0.75, 0.66), "baseline:x": (0.90, 0.60, 0.65),
+                                        "baseline:x spacing": (0.91, 0.58, 0.70)}))
+    R = summ.Reading
+    lines = [summ.Line("net", "E1", R("a.json", "net +ground")), summ.Line("x", "E1", R("a.json", "baseline:x")),
+             summ.Line("x adapted", "E1", R("a.json", "baseline:x spacing"))]
+    png = summ.plot_standing(summ.Results(tmp_path), tmp_path / "s.png", lines)
+    with Image.open(png) as im:
+        assert im.format == "PNG" and im.size[0] > im.size[1] > 200
+    with pytest.raises(ValueError, match="picked seeds"):
+        summ.spreads(summ.Results(tmp_path), R("a.json", "net +ground", seeds=(0,)))
+    target = tmp_path / "README.md"
+    target.write_text(f"{summ.BEGIN}\nold\n{summ.END}\n")
+    for bad in (str(tmp_path / "nowhere" / "s.png"), str(tmp_path / "s.jpg")):
+        assert summ.main(["--write", str(target), "--plot", bad]) == 2
+        assert "expected a .png path" in capsys.readouterr().err and "old" in target.read_text()

@@ -3,10 +3,11 @@ and the "Done when" checks of every recipe family, rendered from the ``benchmark
 --json`` outputs kept in this folder (nothing typed by hand).
 
     python benchmarks/results/render_summary.py                    # print the three tables
-    python benchmarks/results/render_summary.py --write README.md
+    python benchmarks/results/render_summary.py --write README.md --plot docs/images/sim_to_real.png
 
 ``--write`` replaces the text between the lines ``<!-- sim_to_real summary: begin -->`` and
-``<!-- sim_to_real summary: end -->`` of the file (atomically; both markers must be there).
+``<!-- sim_to_real summary: end -->`` of the file (atomically; both markers must be there);
+``--plot`` also draws the first table as a picture (:func:`plot_standing`).
 
 Every figure is group match F1 at T = 2/3 on the windows with a labelled group,
 leave-one-scene-out over the three UCY scenes, the mean over a row's training seeds. Which
@@ -265,6 +266,78 @@ class Results:
         return out
 
 
+def spreads(res: Results, r: Reading) -> dict[str, float]:
+    """``{scene: std over seeds}`` of a summary reading (0 for a baseline, one value per scene)."""
+    if r.seeds is not None:
+        raise ValueError(f"{r.file}: row {r.row!r}: spreads are read from the summary, not from picked seeds")
+    per = res.report(r.file)["summary"]["with_groups"][r.row]
+    return {s: float(per[s]["f1_23"]["std"] or 0.0) for s in SCENES}
+
+
+def plot_standing(res: Results, path: str | Path, lines: Sequence[Line] = STANDING, dpi: int = 110) -> Path:
+    """The standing table as a picture: per scene and for the mean, one bar per learned reading
+    (its mean over seeds, the whisker one standard deviation), a solid line at the best tuned
+    baseline and a dotted one at the best spacing-adapted baseline. PNG, written atomically.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from groupdet.fileio import atomic_path
+
+    learned = [ln for ln in lines if not ln.reading.row.startswith("baseline:")]
+    plain = [ln for ln in lines if ln.reading.row.startswith("baseline:") and not ln.reading.row.endswith(SPACING)]
+    adapted = [ln for ln in lines if ln.reading.row.startswith("baseline:") and ln.reading.row.endswith(SPACING)]
+    columns = [*SCENES, "mean"]
+
+    def with_mean(m: Mapping[str, float]) -> list[float]:
+        return [m[s] for s in SCENES] + [float(np.mean([m[s] for s in SCENES]))]
+
+    fig, ax = plt.subplots(figsize=(10, 6.2))
+    width = 0.8 / max(1, len(learned))
+    colours = plt.get_cmap("tab10").colors
+    for j, ln in enumerate(learned):
+        m = with_mean(res.means(ln.reading))
+        sd = spreads(res, ln.reading)
+        err = [sd[s] for s in SCENES] + [0.0]
+        x = np.arange(len(columns)) - 0.4 + width * (j + 0.5)
+        ax.bar(x, m, width * 0.92, yerr=err, capsize=2, color=colours[j % len(colours)],
+               label=f"{ln.label.replace('`', '')} ({ln.log})")
+    bests = {}
+    for group, style, what in ((plain, "-", "best tuned baseline"), (adapted, ":", "best tuned baseline, spacing adapted")):
+        if not group:
+            continue
+        rows = [(ln.reading.row.removeprefix("baseline:").removesuffix(SPACING), with_mean(res.means(ln.reading)))
+                for ln in group]
+        bests[style] = [max(rows, key=lambda r: r[1][i]) for i in range(len(columns))]
+        for i, (name, vals) in enumerate(bests[style]):
+            ax.hlines(vals[i], i - 0.45, i + 0.45, colors="black", linestyles=style, lw=1.6, zorder=3,
+                      label=what if i == 0 else None)
+    for i in range(len(columns)):
+        # The two lines' names, the upper one above its line and the lower one below.
+        marks = sorted(((b[i][1][i], b[i][0], style) for style, b in bests.items()), reverse=True)
+        for rank, (v, name, style) in enumerate(marks):
+            ax.annotate(name + (" (adapted)" if style == ":" else ""), (i + 0.45, v),
+                        xytext=(2, 2 if rank == 0 else -2), textcoords="offset points", fontsize=7,
+                        va="bottom" if rank == 0 else "top")
+    ax.set_xticks(np.arange(len(columns)), columns)
+    drawn = [v for ln in lines for v in with_mean(res.means(ln.reading))]
+    ax.set_ylim(max(0.0, np.floor((min(drawn) - 0.05) * 20) / 20), min(1.0, max(drawn) + 0.03))
+    ax.set_ylabel("group match F1 at T = 2/3")
+    ax.grid(axis="y", alpha=0.3)
+    ax.set_title("Leave-one-scene-out on the UCY scenes, windows with a labelled group\n"
+                 "bars: mean over training seeds, whisker: one standard deviation", fontsize=10)
+    ax.set_xlim(-0.5, len(columns) - 0.5 + 0.45)  # room for the last column's line names
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, frameon=False)
+    fig.tight_layout()
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi, metadata={"Software": None})
+    plt.close(fig)
+    return path
+
+
 def _f(v: float) -> str:
     return f"{v:.3f}".lstrip("0") if v >= 0 else "-" + f"{-v:.3f}".lstrip("0")
 
@@ -368,12 +441,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--results", metavar="DIR", default=str(HERE),
                     help="the folder of sim_to_real JSONs (default: this script's)")
     ap.add_argument("--write", metavar="FILE", help="replace the marked block of FILE (e.g. README.md)")
+    ap.add_argument("--plot", metavar="PNG", help="also draw the standing table (e.g. docs/images/sim_to_real.png)")
     args = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     from groupdet.fileio import atomic_write_text
 
     if not Path(args.results).is_dir():
         print(f"render_summary.py: error: --results {args.results}: not a folder", file=sys.stderr)
+        return 2
+    if args.plot and (not args.plot.endswith(".png") or not Path(args.plot).resolve().parent.is_dir()):
+        print(f"render_summary.py: error: --plot {args.plot}: expected a .png path in an existing folder", file=sys.stderr)
         return 2
     if args.write:
         try:
@@ -382,16 +459,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         except (OSError, ValueError) as exc:
             print(f"render_summary.py: error: --write {exc}", file=sys.stderr)
             return 2
+    res = Results(Path(args.results))
     try:
-        block = render(Results(Path(args.results)))
+        block = render(res)
+        if args.plot:
+            for ln in STANDING:
+                if not ln.reading.row.startswith("baseline:"):
+                    spreads(res, ln.reading)
     except (KeyError, ValueError) as exc:
         print(f"render_summary.py: error: {exc}", file=sys.stderr)
         return 2
-    if not args.write:
+    if args.write:
+        atomic_write_text(Path(args.write), replace_block(text, block, args.write))
+        print(f"wrote the summary into {args.write}")
+    else:
         print(block)
-        return 0
-    atomic_write_text(Path(args.write), replace_block(text, block, args.write))
-    print(f"wrote the summary into {args.write}")
+    if args.plot:
+        print(f"drew {plot_standing(res, args.plot)}")
     return 0
 
 
