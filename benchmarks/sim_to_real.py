@@ -1271,6 +1271,33 @@ def mean_table(summary: Mapping[str, Any], window_set: str = "with_groups", metr
     return table
 
 
+def _cell(table: Mapping[str, Mapping[str, float]], row: str, scene: str) -> float | None:
+    v = table.get(row, {}).get(scene)
+    return None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)
+
+
+def beats_every_baseline(table: Mapping[str, Mapping[str, float]], baselines: Sequence[str], detector: str,
+                         scenes: Sequence[str] = SCENES) -> dict[str, Any]:
+    """Check 1 of :func:`done_checks`: row ``detector`` of a ``{row: {scene: mean F1}}`` table
+    beats every row of ``baselines`` present on the scene, strictly, on every scene of
+    ``scenes``; ``{"name", "passed": True | False | None, "detail"}``, ``None`` when the
+    detector or every baseline is missing on a scene."""
+    parts, verdict = [], True
+    for s in scenes:
+        d = _cell(table, detector, s)
+        rivals = {b: _cell(table, b, s) for b in baselines if _cell(table, b, s) is not None}
+        if d is None or not rivals:
+            verdict = None
+            parts.append(f"{s} missing")
+            continue
+        best = max(rivals, key=rivals.get)
+        ok = d > rivals[best]
+        verdict = verdict and ok if verdict is not None else None
+        parts.append(f"{s} {d:.3f} vs {rivals[best]:.3f} ({best})")
+    return {"name": f"learned detector ({detector}) beats every baseline on every scene", "passed": verdict,
+            "detail": "; ".join(parts)}
+
+
 def done_checks(
     table: Mapping[str, Mapping[str, float]],
     baselines: Sequence[str],
@@ -1290,26 +1317,8 @@ def done_checks(
         the check needs is missing.
     """
 
-    def cell(row: str, scene: str) -> float | None:
-        v = table.get(row, {}).get(scene)
-        return None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)
-
-    out = []
-    det = rows["detector"]
-    parts, verdict = [], True
-    for s in scenes:
-        d = cell(det, s)
-        rivals = {b: cell(b, s) for b in baselines if cell(b, s) is not None}
-        if d is None or not rivals:
-            verdict = None
-            parts.append(f"{s} missing")
-            continue
-        best = max(rivals, key=rivals.get)
-        ok = d > rivals[best]
-        verdict = verdict and ok if verdict is not None else None
-        parts.append(f"{s} {d:.3f} vs {rivals[best]:.3f} ({best})")
-    out.append({"name": f"learned detector ({det}) beats every baseline on every scene", "passed": verdict,
-                "detail": "; ".join(parts)})
+    cell = functools.partial(_cell, table)
+    out = [beats_every_baseline(table, baselines, rows["detector"], scenes)]
 
     def pairwise(name: str, a: str, b: str, factor: float, strict: bool) -> dict[str, Any]:
         parts, verdict = [], True

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -44,6 +45,16 @@ from groupdet.registry import load_grouper
 DETECTOR = "pretrained"
 MODELS: tuple[str, ...] = (DETECTOR, "pretrained#symmetry=none", "blend:pretrained;baseline:proximity",
                            *(f"baseline:{b}" for b in BASELINES))
+
+
+def _sim_to_real():
+    """``benchmarks/sim_to_real.py`` as a module (loaded once), for its checks."""
+    if "sim_to_real" not in sys.modules:
+        spec = importlib.util.spec_from_file_location("sim_to_real", Path(__file__).resolve().parent / "sim_to_real.py")
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules["sim_to_real"] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules["sim_to_real"]
 
 
 def _fail(msg: str) -> None:
@@ -101,22 +112,12 @@ def score(scenes: Sequence[str], models: Sequence[str] = MODELS, progress: bool 
 
 def check(table: dict[str, dict[str, Any]], models: Sequence[str] = MODELS) -> dict[str, Any]:
     """The learned detector beats every baseline (strictly) on every scene, windows with a
-    labelled group; ``passed`` None where a scene has no such window."""
+    labelled group (``sim_to_real.beats_every_baseline``, the benchmark's check 1); ``passed``
+    None where a scene has no such window."""
+    means = {m: {scene: row[m]["with_groups"]["f1_23"] for scene, row in table.items()
+                 if row[m]["with_groups"]["f1_23"] is not None} for m in models}
     rivals = [m for m in models if m.startswith("baseline:")]
-    parts, verdict = [], True
-    for scene, row in table.items():
-        d = row[DETECTOR]["with_groups"]["f1_23"]
-        scored = {m: row[m]["with_groups"]["f1_23"] for m in rivals if row[m]["with_groups"]["f1_23"] is not None}
-        if d is None or not scored:
-            verdict = None
-            parts.append(f"{scene}: no window with a labelled group")
-            continue
-        best = max(scored, key=scored.get)
-        if verdict is not None:
-            verdict = verdict and d > scored[best]
-        parts.append(f"{scene} {d:.3f} vs {scored[best]:.3f} ({best})")
-    return {"name": f"learned detector ({DETECTOR}) beats every baseline on every scene", "passed": verdict,
-            "detail": "; ".join(parts)}
+    return _sim_to_real().beats_every_baseline(means, rivals, DETECTOR, list(table))
 
 
 def markdown(result: dict[str, Any], models: Sequence[str] = MODELS) -> str:

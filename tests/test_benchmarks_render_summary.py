@@ -32,13 +32,16 @@ def _write(folder: Path, name: str, report: dict) -> None:
     (folder / name).write_text(json.dumps(report))
 
 
-def _run(row: str, scene: str, seed: int, f1: float, ground: float) -> dict:
-    return {"row": row, "scene": scene, "seed": seed, "scores": {"with_groups": {"f1_23": f1}},
-            "scores_ground": {"with_groups": {"f1_23": ground}}}
+def _run(summ, row: str, scene: str, seed: int, f1: float, ground: float) -> dict:
+    """A run record as sim_to_real writes it: every metric of both window sets (the value ``f1``
+    as trained, ``ground`` read with the symmetry)."""
+    bench = summ._bench()
+    scores = lambda v: {ws: {m: v for m in bench.METRICS} for ws in bench.WINDOW_SETS}  # noqa: E731
+    return {"row": row, "scene": scene, "seed": seed, "scores": scores(f1), "scores_ground": scores(ground)}
 
 
 def test_tables_read_their_rows_and_set_changes_against_their_references(summ, tmp_path):
-    runs = [_run("net", s, seed, 0.5 + 0.1 * seed, 0.6 + 0.1 * seed) for s in SCENES for seed in (0, 1, 2)]
+    runs = [_run(summ, "net", s, seed, 0.5 + 0.1 * seed, 0.6 + 0.1 * seed) for s in SCENES for seed in (0, 1, 2)]
     _write(tmp_path, "a.json", _report({"net": (0.80, 0.70, 0.60), "net +ground": (0.82, 0.75, 0.66),
                                         "baseline:x": (0.90, 0.60, 0.65)}, runs=runs))
     _write(tmp_path, "b.json", _report({"net +ground": (0.70, 0.70, 0.70)}, seeds=(3, 4, 5, 6, 7, 8)))
@@ -64,12 +67,15 @@ def test_tables_read_their_rows_and_set_changes_against_their_references(summ, t
 
 
 def test_a_missing_row_file_or_scene_is_named(summ, tmp_path):
-    _write(tmp_path, "a.json", _report({"net": (0.8, 0.7, 0.6)}, runs=[_run("net", "zara01", 0, 0.5, 0.5)]))
+    _write(tmp_path, "a.json", _report({"net": (0.8, 0.7, 0.6)}, runs=[_run(summ, "net", "zara01", 0, 0.5, 0.5)]))
     res = summ.Results(tmp_path)
     with pytest.raises(ValueError, match=r"a\.json: no row 'other'"):
         res.means(summ.Reading("a.json", "other"))
     with pytest.raises(ValueError, match=r"a\.json: row 'net' seeds \[0\] has no score on zara02, students03"):
         res.means(summ.Reading("a.json", "net", seeds=(0,)))
+    # A scene where one of the picked seeds has no run is missing too, not averaged over the others.
+    with pytest.raises(ValueError, match=r"seeds \[0, 1\] has no score on zara01, zara02, students03"):
+        res.means(summ.Reading("a.json", "net", seeds=(0, 1)))
     with pytest.raises(ValueError, match=r"gone\.json"):
         res.means(summ.Reading("gone.json", "net"))
 

@@ -246,18 +246,15 @@ class Results:
             return {s: sum(n * m[s] for n, m in parts) / total for s in SCENES}
         report = self.report(r.file)
         if r.seeds is None:
-            per = report["summary"]["with_groups"].get(r.row)
-            if per is None:
-                raise ValueError(f"{self.folder / r.file}: no row {r.row!r} in its summary")
-            out = {s: per[s]["f1_23"]["mean"] for s in SCENES if s in per and per[s]["f1_23"]["mean"] is not None}
-        else:
-            base, key = (r.row[: -len(GROUND)], "scores_ground") if r.row.endswith(GROUND) else (r.row, "scores")
-            out = {}
-            for s in SCENES:
-                vals = [run[key]["with_groups"]["f1_23"] for run in report["runs"]
-                        if run["row"] == base and run["scene"] == s and run["seed"] in r.seeds and key in run]
-                if len(vals) == len(r.seeds):
-                    out[s] = float(np.mean(vals))
+            summary, n = report["summary"], None
+        else:  # the benchmark's own summary of the picked seeds' runs; every seed must be there
+            summary = _bench().summarize([run for run in report["runs"] if run["seed"] in r.seeds], [])
+            n = len(r.seeds)
+        per = summary["with_groups"].get(r.row)
+        if per is None and r.seeds is None:
+            raise ValueError(f"{self.folder / r.file}: no row {r.row!r} in its summary")
+        out = {s: c["f1_23"]["mean"] for s, c in (per or {}).items()
+               if c["f1_23"]["mean"] is not None and (n is None or c["f1_23"]["n"] == n)}
         missing = [s for s in SCENES if s not in out]
         if missing:
             raise ValueError(f"{self.folder / r.file}: row {r.row!r}"
@@ -339,7 +336,7 @@ def plot_standing(res: Results, path: str | Path, lines: Sequence[Line] = STANDI
 
 
 def _f(v: float) -> str:
-    return f"{v:.3f}".lstrip("0") if v >= 0 else "-" + f"{-v:.3f}".lstrip("0")
+    return _bench()._fmt(v)
 
 
 def _d(v: float) -> str:
@@ -460,12 +457,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"render_summary.py: error: --write {exc}", file=sys.stderr)
             return 2
     res = Results(Path(args.results))
-    try:
+    try:  # the picture first: if it cannot be drawn, nothing is written
         block = render(res)
-        if args.plot:
-            for ln in STANDING:
-                if not ln.reading.row.startswith("baseline:"):
-                    spreads(res, ln.reading)
+        drawn = plot_standing(res, args.plot) if args.plot else None
     except (KeyError, ValueError) as exc:
         print(f"render_summary.py: error: {exc}", file=sys.stderr)
         return 2
@@ -474,8 +468,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"wrote the summary into {args.write}")
     else:
         print(block)
-    if args.plot:
-        print(f"drew {plot_standing(res, args.plot)}")
+    if drawn is not None:
+        print(f"drew {drawn}")
     return 0
 
 
