@@ -122,7 +122,7 @@ def check(table: dict[str, dict[str, Any]], models: Sequence[str] = MODELS) -> d
 
 def markdown(result: dict[str, Any], models: Sequence[str] = MODELS) -> str:
     scenes = list(result["scenes"])
-    fmt = lambda v: "-" if v is None else f"{v:.3f}".lstrip("0")  # noqa: E731
+    fmt = _sim_to_real()._fmt
     lines = ["| model | " + " | ".join(f"{s} (labelled groups / all)" for s in scenes) + " |",
              "|---|" + "---|" * len(scenes)]
     for m in models:
