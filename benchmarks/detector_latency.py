@@ -38,8 +38,8 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from groupdet.fileio import atomic_write_text
 from groupdet.detector import Detector, choose_k, load_detector, pretrained_path  # noqa: E402
+from groupdet.fileio import atomic_write_text  # noqa: E402
 from groupdet.nn import DetectorConfig, GroupDetectorNet, window_features  # noqa: E402
 from groupdet.nn.synthetic import random_walk_window, random_walk_windows  # noqa: E402
 
@@ -66,7 +66,10 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
 
     if args.model == "pretrained" and not pretrained_path().is_file():
-        print("note: no shipped checkpoint; timing an untrained network of the shipped size", file=sys.stderr)
+        print(
+            "note: no shipped checkpoint; timing an untrained network of the shipped size",
+            file=sys.stderr,
+        )
         torch.manual_seed(0)
         det = Detector(GroupDetectorNet(DetectorConfig(dim=32, heads=4, layers=2)), k_mode="count")
     else:
@@ -75,44 +78,69 @@ def main(argv: list[str] | None = None) -> int:
         from sklearn.cluster import SpectralClustering
     except ImportError:
         SpectralClustering = None
-        print("note: scikit-learn is missing (pip install '.[bench]'); reference column left empty", file=sys.stderr)
+        print(
+            "note: scikit-learn is missing (pip install '.[bench]'); reference column left empty",
+            file=sys.stderr,
+        )
 
     rng = np.random.default_rng(0)
     rows = []
     torch.manual_seed(0)
     paper = GroupDetectorNet(DetectorConfig()).eval()  # the paper's size, as released (timing only)
-    print(f"model: {args.model} ({det.net.num_parameters():,} parameters, k from {det.k_mode}); "
-          f"authors' pipeline: paper-size network ({paper.num_parameters():,} parameters) + scikit-learn n_init=100")
-    print(f"{'n':>5} {'ours ms':>10} {'authors ms':>11} {'ratio':>7} {'sklearn n_init=1 ms':>20} {'ratio':>7}")
+    print(
+        f"model: {args.model} ({det.net.num_parameters():,} parameters, k from {det.k_mode}); "
+        f"authors' pipeline: paper-size network ({paper.num_parameters():,} parameters) + scikit-learn n_init=100"
+    )
+    print(
+        f"{'n':>5} {'ours ms':>10} {'authors ms':>11} {'ratio':>7} {'sklearn n_init=1 ms':>20} {'ratio':>7}"
+    )
     for n in SIZES:
         window = random_walk_window(rng, n, area=max(20.0, 2.0 * np.sqrt(n)))
         reps = args.repeats if n < 200 else max(5, args.repeats // 3)
         ours = _median_ms(lambda: det.predict(window), reps)
         ref = alt = None
         if SpectralClustering is not None:
+
             def authors() -> None:
                 x, d = window_features(window, paper.config)
                 with torch.no_grad():
-                    out = paper.forward_reference(torch.from_numpy(x)[None], torch.from_numpy(d)[None],
-                                                  torch.ones(1, window.n, dtype=torch.bool))
+                    out = paper.forward_reference(
+                        torch.from_numpy(x)[None],
+                        torch.from_numpy(d)[None],
+                        torch.ones(1, window.n, dtype=torch.bool),
+                    )
                 aff = torch.sigmoid(out.logits[0]).numpy().astype(np.float64)
                 aff = (aff + aff.T) / 2
                 k = max(2, min(window.n, int(round(float(out.count[0])))))
-                SpectralClustering(n_clusters=k, affinity="precomputed", n_init=100, random_state=0).fit(aff)
+                SpectralClustering(
+                    n_clusters=k, affinity="precomputed", n_init=100, random_state=0
+                ).fit(aff)
 
             def off_the_shelf() -> None:
-                (aff, count), = det.forward_windows([window])
+                ((aff, count),) = det.forward_windows([window])
                 k = max(2, choose_k(aff, count, det.k_mode) if det.k_mode != "linkage" else 2)
-                SpectralClustering(n_clusters=k, affinity="precomputed", n_init=1, random_state=0).fit(aff.astype(np.float64))
+                SpectralClustering(
+                    n_clusters=k, affinity="precomputed", n_init=1, random_state=0
+                ).fit(aff.astype(np.float64))
 
             ref = _median_ms(authors, max(3, reps // 5))
             alt = _median_ms(off_the_shelf, reps)
         ratio = None if ref is None else ref / ours
         alt_ratio = None if alt is None else alt / ours
-        rows.append({"n": n, "ms_median": ours, "ref_ms_median": ref, "ratio": ratio,
-                     "alt_ms_median": alt, "alt_ratio": alt_ratio})
-        fmt = lambda v, suffix="": "-" if v is None else f"{v:.2f}{suffix}"  # noqa: E731
-        print(f"{n:>5} {ours:>10.2f} {fmt(ref):>11} {fmt(ratio, 'x'):>7} {fmt(alt):>20} {fmt(alt_ratio, 'x'):>7}")
+        rows.append(
+            {
+                "n": n,
+                "ms_median": ours,
+                "ref_ms_median": ref,
+                "ratio": ratio,
+                "alt_ms_median": alt,
+                "alt_ratio": alt_ratio,
+            }
+        )
+        fmt = lambda v, suffix="": "-" if v is None else f"{v:.2f}{suffix}"
+        print(
+            f"{n:>5} {ours:>10.2f} {fmt(ref):>11} {fmt(ratio, 'x'):>7} {fmt(alt):>20} {fmt(alt_ratio, 'x'):>7}"
+        )
     windows = random_walk_windows(np.random.default_rng(1), 1000, (15, 25))
     det.predict_many(windows[:50])
     t0 = time.perf_counter()
@@ -127,13 +155,17 @@ def main(argv: list[str] | None = None) -> int:
 
         tr = random_walk_windows(np.random.default_rng(2), 1400, (15, 25))
         va = random_walk_windows(np.random.default_rng(3), 20, (15, 25))
-        cfg = TrainConfig(epochs=1, lr=5e-3, batch_size=8, loss=LossConfig(bce=1.0, eig=0.01, count=0.01))
+        cfg = TrainConfig(
+            epochs=1, lr=5e-3, batch_size=8, loss=LossConfig(bce=1.0, eig=0.01, count=0.01)
+        )
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             train(det.config, [TrainingSet("synthetic", tr)], va, cfg, tmp, progress=False)
             epoch_s = time.perf_counter() - t0
         rows.append({"train_epoch_s": epoch_s, "train_windows": len(tr)})
-        print(f"training: one epoch over {len(tr)} windows of 15-25 people in {epoch_s:.1f} s (target < 60 s)")
+        print(
+            f"training: one epoch over {len(tr)} windows of 15-25 people in {epoch_s:.1f} s (target < 60 s)"
+        )
 
     if args.json:
         atomic_write_text(args.json, json.dumps(rows, indent=1))

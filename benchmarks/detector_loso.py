@@ -42,9 +42,9 @@ import torch  # noqa: E402
 from groupdet.checkpoint import K_MODES, load_checkpoint  # noqa: E402
 from groupdet.datasets.spec import load_samples  # noqa: E402
 from groupdet.evaluate import evaluate  # noqa: E402
-from groupdet.fileio import atomic_write_text
-from groupdet.registry import load_grouper  # noqa: E402
+from groupdet.fileio import atomic_write_text  # noqa: E402
 from groupdet.nn.config import ABLATIONS  # noqa: E402
+from groupdet.registry import load_grouper  # noqa: E402
 from groupdet.train import validate  # noqa: E402
 
 SCENES = ("zara01", "zara02", "students03")
@@ -77,19 +77,37 @@ def _labelled(text: str, what: str, optional: bool) -> tuple[str | None, Path]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", action="append", default=[], metavar="[LABEL=]RUNS", help="RUNS/VARIANT/SCENE/best.pt (repeatable)")
-    ap.add_argument("--checkpoint", action="append", default=[], metavar="LABEL=CKPT",
-                    help="one checkpoint scored on every scene (repeatable)")
+    ap.add_argument(
+        "--runs",
+        action="append",
+        default=[],
+        metavar="[LABEL=]RUNS",
+        help="RUNS/VARIANT/SCENE/best.pt (repeatable)",
+    )
+    ap.add_argument(
+        "--checkpoint",
+        action="append",
+        default=[],
+        metavar="LABEL=CKPT",
+        help="one checkpoint scored on every scene (repeatable)",
+    )
     ap.add_argument("--no-baselines", action="store_true", help="skip the baseline rows")
-    ap.add_argument("--k-val", action="append", default=[], metavar="SPEC",
-                    help="validation data for a '#k-val' row per checkpoint: k mode chosen there (repeatable)")
+    ap.add_argument(
+        "--k-val",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help="validation data for a '#k-val' row per checkpoint: k mode chosen there (repeatable)",
+    )
     ap.add_argument("--json", default=None, metavar="OUT")
     ap.add_argument("--markdown", action="store_true", help="print markdown tables")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     variants = ["none", *ABLATIONS]
     runs = [_labelled(text, f"--runs {text!r}", optional=True) for text in args.runs]
-    checkpoints = [_labelled(text, f"--checkpoint {text!r}", optional=False) for text in args.checkpoint]
+    checkpoints = [
+        _labelled(text, f"--checkpoint {text!r}", optional=False) for text in args.checkpoint
+    ]
     if not runs and not checkpoints:
         ap.error("give at least one --runs or --checkpoint")
     results: dict[str, dict[str, dict]] = {}
@@ -104,8 +122,12 @@ def main(argv: list[str] | None = None) -> int:
             net.eval()
             val = validate(net, k_val_windows)
             f1 = {m: val[m]["group_match"]["2/3"]["f1"] for m in K_MODES}
-            k_choice[key] = {"mode": max(K_MODES, key=lambda m: -1.0 if f1[m] is None else f1[m]), "f1": f1}
+            k_choice[key] = {
+                "mode": max(K_MODES, key=lambda m: -1.0 if f1[m] is None else f1[m]),
+                "f1": f1,
+            }
         return k_choice[key]["mode"]
+
     for scene in SCENES:
         samples = load_samples(f"ucy:{scene}")
         models = []
@@ -115,7 +137,12 @@ def main(argv: list[str] | None = None) -> int:
                 for suffix in ("", "#count", "#eigengap", "#components"):
                     ckpt = root / v / scene / "best.pt"
                     if ckpt.is_file():
-                        models.append((f"detector{tag}{'' if v == 'none' else '-' + v}{suffix}", f"{ckpt}{suffix}"))
+                        models.append(
+                            (
+                                f"detector{tag}{'' if v == 'none' else '-' + v}{suffix}",
+                                f"{ckpt}{suffix}",
+                            )
+                        )
                     if v != "none":
                         break
                 ckpt = root / v / scene / "best.pt"
@@ -129,20 +156,33 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_baselines:
             models += [(b, b) for b in BASELINES]
         for name, spec in models:
-            rep = evaluate(samples, load_grouper(spec), progress=False, data=f"ucy:{scene}", model=name)
+            rep = evaluate(
+                samples, load_grouper(spec), progress=False, data=f"ucy:{scene}", model=name
+            )
             results.setdefault(name, {})[scene] = _row(rep)
             r = results[name][scene]
-            print(f"{scene:11} {name:34} F1@2/3 {r['all']['f1_23']:.3f} (groups {r['groups']['f1_23']:.3f})", file=sys.stderr)
+            print(
+                f"{scene:11} {name:34} F1@2/3 {r['all']['f1_23']:.3f} (groups {r['groups']['f1_23']:.3f})",
+                file=sys.stderr,
+            )
     if args.markdown:
         for tag, title in (("all", "all windows"), ("groups", "windows with a labelled group")):
             print(f"\n### {title}\n")
-            print("| model | " + " | ".join(f"{s} F1@2/3 | {s} F1@1 | {s} G-MITRE | {s} pairwise" for s in SCENES) + " |")
+            print(
+                "| model | "
+                + " | ".join(f"{s} F1@2/3 | {s} F1@1 | {s} G-MITRE | {s} pairwise" for s in SCENES)
+                + " |"
+            )
             print("|---|" + "---|" * (4 * len(SCENES)))
             for name, per in results.items():
                 cells = []
                 for s in SCENES:
                     r = per.get(s, {}).get(tag)
-                    cells += ["-"] * 4 if r is None else [f"{r[k]:.3f}" for k in ("f1_23", "f1_1", "gmitre_f1", "pairwise_f1")]
+                    cells += (
+                        ["-"] * 4
+                        if r is None
+                        else [f"{r[k]:.3f}" for k in ("f1_23", "f1_1", "gmitre_f1", "pairwise_f1")]
+                    )
                 print(f"| {name} | " + " | ".join(cells) + " |")
         print("\n### group match F1 at T = 2/3, all windows\n")
         print("| model | " + " | ".join(SCENES) + " | mean |")
@@ -150,13 +190,24 @@ def main(argv: list[str] | None = None) -> int:
         for name, per in results.items():
             vals = [per.get(s, {}).get("all", {}).get("f1_23") for s in SCENES]
             mean = "-" if any(v is None for v in vals) else f"{sum(vals) / len(vals):.3f}"
-            print(f"| {name} | " + " | ".join("-" if v is None else f"{v:.3f}" for v in vals) + f" | {mean} |")
+            print(
+                f"| {name} | "
+                + " | ".join("-" if v is None else f"{v:.3f}" for v in vals)
+                + f" | {mean} |"
+            )
     if k_choice:
         print("\n### k mode chosen on --k-val (validation F1@2/3 per mode)\n")
         for key, c in k_choice.items():
-            print(f"- `{key}`: {c['mode']} (" + ", ".join(f"{m} {c['f1'][m]:.3f}" for m in K_MODES) + ")")
+            print(
+                f"- `{key}`: {c['mode']} ("
+                + ", ".join(f"{m} {c['f1'][m]:.3f}" for m in K_MODES)
+                + ")"
+            )
     if args.json:
-        atomic_write_text(args.json, json.dumps({"results": results, "k_val": k_choice} if k_choice else results, indent=1))
+        atomic_write_text(
+            args.json,
+            json.dumps({"results": results, "k_val": k_choice} if k_choice else results, indent=1),
+        )
     return 0
 
 

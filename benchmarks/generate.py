@@ -29,7 +29,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from groupdet.fileio import atomic_write_text
+from groupdet.fileio import atomic_write_text  # noqa: E402
 
 SCENARIO = """\
 name: bench-walkway
@@ -98,20 +98,42 @@ def scaling(path: Path, work: Path, duration: float, jobs: int = 2) -> dict:
     for workers in (1, 2):
         target = work / f"w{workers}"
         t0 = time.perf_counter()
-        generate([path], list(range(jobs)), target, workers=workers, formats=("jrdb",), duration=duration, progress=False)
+        generate(
+            [path],
+            list(range(jobs)),
+            target,
+            workers=workers,
+            formats=("jrdb",),
+            duration=duration,
+            progress=False,
+        )
         out[workers] = time.perf_counter() - t0
     same = all(
         (work / "w1" / p.relative_to(work / "w2")).read_bytes() == p.read_bytes()
         for p in (work / "w2").rglob("*.json")
     )
-    return {"jobs": jobs, "duration_s": duration, "one_worker_s": out[1], "two_workers_s": out[2], "speedup": out[1] / out[2], "identical": same}
+    return {
+        "jobs": jobs,
+        "duration_s": duration,
+        "one_worker_s": out[1],
+        "two_workers_s": out[2],
+        "speedup": out[1] / out[2],
+        "identical": same,
+    }
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", help="write the figures to this JSON file")
-    ap.add_argument("--duration", type=float, default=600.0, help="seconds simulated in part 1 (default 600)")
-    ap.add_argument("--scaling-duration", type=float, default=120.0, help="seconds per sequence in part 2 (default 120)")
+    ap.add_argument(
+        "--duration", type=float, default=600.0, help="seconds simulated in part 1 (default 600)"
+    )
+    ap.add_argument(
+        "--scaling-duration",
+        type=float,
+        default=120.0,
+        help="seconds per sequence in part 2 (default 120)",
+    )
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="simcrowd-bench-"))
     try:
@@ -122,20 +144,35 @@ def main() -> int:
     finally:
         shutil.rmtree(work, ignore_errors=True)
     target_s = 30.0 * args.duration / 600.0
-    print(f"Part 1: {seq['frames']} frames, {seq['mean_people']:.1f} people on average, "
-          f"{seq['gt_boxes']} GT boxes, {seq['detections']} detections")
-    print(f"  simulate {seq['simulate_s']:.2f} s, sense {seq['sense_s']:.2f} s, write {seq['write_s']:.2f} s")
-    print(f"Part 2: {sc['jobs']} sequences of {sc['duration_s']:.0f} s: 1 worker {sc['one_worker_s']:.2f} s, "
-          f"2 workers {sc['two_workers_s']:.2f} s, identical output: {sc['identical']}")
+    print(
+        f"Part 1: {seq['frames']} frames, {seq['mean_people']:.1f} people on average, "
+        f"{seq['gt_boxes']} GT boxes, {seq['detections']} detections"
+    )
+    print(
+        f"  simulate {seq['simulate_s']:.2f} s, sense {seq['sense_s']:.2f} s, write {seq['write_s']:.2f} s"
+    )
+    print(
+        f"Part 2: {sc['jobs']} sequences of {sc['duration_s']:.0f} s: 1 worker {sc['one_worker_s']:.2f} s, "
+        f"2 workers {sc['two_workers_s']:.2f} s, identical output: {sc['identical']}"
+    )
     print()
     print(f"| {'figure':<44} | {'ours':>8} | {'target':>8} | {'ratio':>6} |")
     print(f"|{'-' * 46}|{'-' * 10}|{'-' * 10}|{'-' * 8}|")
-    print(f"| {'sequence (%.0f s, 15 fps), simulate+sense+write, s' % args.duration:<44} | {seq['total_s']:8.2f} | {target_s:8.2f} | {seq['total_s'] / target_s:6.2f} |")
-    print(f"| {'sense + write only, s':<44} | {seq['sense_s'] + seq['write_s']:8.2f} | {'':>8} | {'':>6} |")
-    print(f"| {'2-worker speed-up (x)':<44} | {sc['speedup']:8.2f} | {1.6:8.2f} | {sc['speedup'] / 1.6:6.2f} |")
+    print(
+        f"| {f'sequence ({args.duration:.0f} s, 15 fps), simulate+sense+write, s':<44} | {seq['total_s']:8.2f} | {target_s:8.2f} | {seq['total_s'] / target_s:6.2f} |"
+    )
+    print(
+        f"| {'sense + write only, s':<44} | {seq['sense_s'] + seq['write_s']:8.2f} | {'':>8} | {'':>6} |"
+    )
+    print(
+        f"| {'2-worker speed-up (x)':<44} | {sc['speedup']:8.2f} | {1.6:8.2f} | {sc['speedup'] / 1.6:6.2f} |"
+    )
     print("(time ratio < 1 and speed-up ratio >= 1 meet the targets)")
     if args.json:
-        atomic_write_text(args.json, json.dumps({"sequence": seq, "target_s": target_s, "scaling": sc}, indent=1) + "\n")
+        atomic_write_text(
+            args.json,
+            json.dumps({"sequence": seq, "target_s": target_s, "scaling": sc}, indent=1) + "\n",
+        )
     return 0
 
 

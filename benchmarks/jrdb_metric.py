@@ -19,14 +19,16 @@ import time
 
 import numpy as np
 
-from groupdet.tracks import KeyFrameBoxes
 from groupdet.fileio import atomic_write_text
 from groupdet.metrics.jrdb import jrdb_group_ap
+from groupdet.tracks import KeyFrameBoxes
 
 TARGET_S = 1.0
 
 
-def random_split(frames: int, people: int, rng: np.random.Generator) -> tuple[list[KeyFrameBoxes], list[KeyFrameBoxes]]:
+def random_split(
+    frames: int, people: int, rng: np.random.Generator
+) -> tuple[list[KeyFrameBoxes], list[KeyFrameBoxes]]:
     gt, det = [], []
     for k in range(frames):
         sizes = []
@@ -44,7 +46,9 @@ def random_split(frames: int, people: int, rng: np.random.Generator) -> tuple[li
         jitter = boxes + rng.normal(0, 2, boxes.shape).astype(np.float32)
         ids = np.arange(people)
         gt.append(KeyFrameBoxes("val", 15 * (k + 1), boxes, groups, np.ones(people), ids))
-        det.append(KeyFrameBoxes("val", 15 * (k + 1), jitter, pred, rng.uniform(0.3, 1.0, people), ids))
+        det.append(
+            KeyFrameBoxes("val", 15 * (k + 1), jitter, pred, rng.uniform(0.3, 1.0, people), ids)
+        )
     return gt, det
 
 
@@ -65,9 +69,18 @@ def main(argv: list[str] | None = None) -> int:
         jrdb_group_ap(gt, det)
         times.append(time.perf_counter() - t0)
     s = float(np.median(times))
-    row = {"frames": args.frames, "people": args.people, "s_median": s, "target_s": TARGET_S, "ratio": TARGET_S / s, "mAP": result.mAP}
+    row = {
+        "frames": args.frames,
+        "people": args.people,
+        "s_median": s,
+        "target_s": TARGET_S,
+        "ratio": TARGET_S / s,
+        "mAP": result.mAP,
+    }
     print(f"{'frames':>7} {'people':>7} {'ours s':>9} {'target s':>9} {'ratio':>7} {'mAP':>7}")
-    print(f"{args.frames:>7} {args.people:>7} {s:9.3f} {TARGET_S:9.3f} {TARGET_S / s:7.1f} {100 * result.mAP:7.1f}")
+    print(
+        f"{args.frames:>7} {args.people:>7} {s:9.3f} {TARGET_S:9.3f} {TARGET_S / s:7.1f} {100 * result.mAP:7.1f}"
+    )
     if args.json:
         atomic_write_text(args.json, json.dumps([row], indent=1))
     return 0

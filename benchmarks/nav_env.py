@@ -79,7 +79,9 @@ def one_process(observation: str, steps: int, grouper: str) -> tuple[float, floa
 
 def vector(observation: str, steps: int, grouper: str, workers: int = 2) -> float:
     kw = _kwargs(observation, grouper)
-    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("simcrowd/GroupNav-v0", **kw) for _ in range(workers)])
+    envs = gym.vector.AsyncVectorEnv(
+        [lambda: gym.make("simcrowd/GroupNav-v0", **kw) for _ in range(workers)]
+    )
     try:
         envs.reset(seed=list(range(workers)))
         envs.action_space.seed(0)
@@ -117,12 +119,19 @@ class _CrowdNavAgent:
 
     def orca(self, others: list, pyrvo, dt: float) -> tuple[float, float]:
         """CrowdNav's ``ORCA.predict``: one RVO2 simulator per agent, kept between steps."""
-        params = (10.0, 10, 5.0, 5.0)  # neighbor_dist, max_neighbors, time_horizon, time_horizon_obst
+        params = (
+            10.0,
+            10,
+            5.0,
+            5.0,
+        )  # neighbor_dist, max_neighbors, time_horizon, time_horizon_obst
         if self.sim is not None and self.sim.get_num_agents() != len(others) + 1:
             self.sim = None
         if self.sim is None:
             self.sim = pyrvo.RVOSimulator(dt, *params, 0.3, 1.0)
-            self.sim.add_agent((self.px, self.py), *params, self.radius + 0.01, self.v_pref, (self.vx, self.vy))
+            self.sim.add_agent(
+                (self.px, self.py), *params, self.radius + 0.01, self.v_pref, (self.vx, self.vy)
+            )
             for o in others:
                 self.sim.add_agent((o.px, o.py), *params, o.radius + 0.01, 1.0, (o.vx, o.vy))
         else:
@@ -161,10 +170,28 @@ def _sarl_rows(robot: _CrowdNavAgent, obs: list) -> np.ndarray:
     rows = []
     for h in obs:
         vx1, vy1 = h.vx * c + h.vy * s, h.vy * c - h.vx * s
-        px1, py1 = (h.px - robot.px) * c + (h.py - robot.py) * s, (h.py - robot.py) * c - (h.px - robot.px) * s
+        px1, py1 = (
+            (h.px - robot.px) * c + (h.py - robot.py) * s,
+            (h.py - robot.py) * c - (h.px - robot.px) * s,
+        )
         da = math.hypot(robot.px - h.px, robot.py - h.py)
-        rows.append((dg, robot.v_pref, 0.0, robot.radius, vx, vy, px1, py1, vx1, vy1, h.radius, da,
-                     robot.radius + h.radius))
+        rows.append(
+            (
+                dg,
+                robot.v_pref,
+                0.0,
+                robot.radius,
+                vx,
+                vy,
+                px1,
+                py1,
+                vx1,
+                vy1,
+                h.radius,
+                da,
+                robot.radius + h.radius,
+            )
+        )
     return np.array(rows, np.float32)
 
 
@@ -179,7 +206,10 @@ def crowdnav_orca(steps: int, humans: int = HUMANS, dt: float = DT) -> float:
         for k in range(humans):
             ang = 2 * math.pi * k / humans + rng.uniform(-0.1, 0.1)
             r = 6.0
-            px, py = r * math.cos(ang) + rng.uniform(-0.3, 0.3), r * math.sin(ang) + rng.uniform(-0.3, 0.3)
+            px, py = (
+                r * math.cos(ang) + rng.uniform(-0.3, 0.3),
+                r * math.sin(ang) + rng.uniform(-0.3, 0.3),
+            )
             out.append(_CrowdNavAgent(px, py, -px, -py))
         return out, _CrowdNavAgent(0.0, -7.0, 0.0, 7.0)
 
@@ -198,15 +228,22 @@ def crowdnav_orca(steps: int, humans: int = HUMANS, dt: float = DT) -> float:
         for h in people:
             px, py = h.px - robot.px, h.py - robot.py
             vx, vy = h.vx - ax, h.vy - ay
-            d = _point_to_segment_dist(px, py, px + vx * dt, py + vy * dt, 0, 0) - h.radius - robot.radius
+            d = (
+                _point_to_segment_dist(px, py, px + vx * dt, py + vy * dt, 0, 0)
+                - h.radius
+                - robot.radius
+            )
             if d < 0:
                 collision = True
                 break
             dmin = min(dmin, d)
         for i in range(humans):
             for j in range(i + 1, humans):
-                _ = math.hypot(people[i].px - people[j].px, people[i].py - people[j].py) \
-                    - people[i].radius - people[j].radius
+                _ = (
+                    math.hypot(people[i].px - people[j].px, people[i].py - people[j].py)
+                    - people[i].radius
+                    - people[j].radius
+                )
         end = np.array((robot.px + ax * dt, robot.py + ay * dt))
         reached = np.linalg.norm(end - np.array((robot.gx, robot.gy))) < robot.radius
         robot.step(ax, ay, dt)
@@ -372,8 +409,12 @@ def socnavgym(python: str, steps: int) -> tuple[float | None, str]:
         return None, "no --socnavgym-python given"
     if not os.path.exists(python):
         return None, f"--socnavgym-python: no such interpreter: {python}"
-    r = subprocess.run([python, "-c", SOCNAVGYM_SCRIPT, str(HUMANS), str(DT), str(steps)], capture_output=True,
-                       text=True, timeout=3600)
+    r = subprocess.run(
+        [python, "-c", SOCNAVGYM_SCRIPT, str(HUMANS), str(DT), str(steps)],
+        capture_output=True,
+        text=True,
+        timeout=3600,
+    )
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith("{")]
     if r.returncode != 0 or not lines:
         tail = (r.stderr.strip().splitlines() or ["(no output)"])[-1]
@@ -386,18 +427,26 @@ def main(argv=None) -> int:
     ap.add_argument("--json", required=True)
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--grouper", default="pretrained")
-    ap.add_argument("--socnavgym-python", default="", help="an interpreter with socnavgym 0.1.1 installed")
+    ap.add_argument(
+        "--socnavgym-python", default="", help="an interpreter with socnavgym 0.1.1 installed"
+    )
     ap.add_argument("--no-peers", action="store_true", help="only our rows")
     args = ap.parse_args(argv)
     if args.steps < 1:
-        print(f"error: --steps: expected a positive number of steps, got {args.steps}", file=sys.stderr)
+        print(
+            f"error: --steps: expected a positive number of steps, got {args.steps}",
+            file=sys.stderr,
+        )
         return 2
     out_dir = os.path.dirname(os.path.abspath(args.json))
     if not os.path.isdir(out_dir):
         print(f"error: --json: no such folder: {out_dir}", file=sys.stderr)
         return 2
     if args.socnavgym_python and not os.path.exists(args.socnavgym_python):
-        print(f"error: --socnavgym-python: no such interpreter: {args.socnavgym_python}", file=sys.stderr)
+        print(
+            f"error: --socnavgym-python: no such interpreter: {args.socnavgym_python}",
+            file=sys.stderr,
+        )
         return 2
     rows = []
 
@@ -408,22 +457,55 @@ def main(argv=None) -> int:
     for obs in ("ground_truth", "perceived"):
         steps = args.steps if obs == "ground_truth" else max(50, args.steps // 4)
         sps, cpu = one_process(obs, steps, args.grouper)
-        emit({"observation": obs, "humans": HUMANS, "workers": 1, "steps_per_s": round(sps, 1),
-              "cpu_steps_per_s": round(cpu, 1)})
-        emit({"observation": obs, "humans": HUMANS, "workers": 2,
-              "steps_per_s": round(vector(obs, steps, args.grouper), 1)})
+        emit(
+            {
+                "observation": obs,
+                "humans": HUMANS,
+                "workers": 1,
+                "steps_per_s": round(sps, 1),
+                "cpu_steps_per_s": round(cpu, 1),
+            }
+        )
+        emit(
+            {
+                "observation": obs,
+                "humans": HUMANS,
+                "workers": 2,
+                "steps_per_s": round(vector(obs, steps, args.grouper), 1),
+            }
+        )
     if not args.no_peers:
         peer_steps = max(50, args.steps // 4)
         try:
             import pyrvo  # noqa: F401
-            emit({"peer": "crowdnav-orca", "observation": "ground_truth", "humans": HUMANS, "workers": 1,
-                  "steps_per_s": round(crowdnav_orca(peer_steps), 1)})
+
+            emit(
+                {
+                    "peer": "crowdnav-orca",
+                    "observation": "ground_truth",
+                    "humans": HUMANS,
+                    "workers": 1,
+                    "steps_per_s": round(crowdnav_orca(peer_steps), 1),
+                }
+            )
         except ImportError:
-            emit({"peer": "crowdnav-orca", "humans": HUMANS, "workers": 1, "steps_per_s": None,
-                  "note": "pyrvo not installed (pip install .[bench])"})
+            emit(
+                {
+                    "peer": "crowdnav-orca",
+                    "humans": HUMANS,
+                    "workers": 1,
+                    "steps_per_s": None,
+                    "note": "pyrvo not installed (pip install .[bench])",
+                }
+            )
         sps, why = socnavgym(args.socnavgym_python, max(20, args.steps // 20))
-        row = {"peer": "socnavgym", "observation": "ground_truth", "humans": HUMANS, "workers": 1,
-               "steps_per_s": None if sps is None else round(sps, 1)}
+        row = {
+            "peer": "socnavgym",
+            "observation": "ground_truth",
+            "humans": HUMANS,
+            "workers": 1,
+            "steps_per_s": None if sps is None else round(sps, 1),
+        }
         if why:
             row["note"] = why
         emit(row)

@@ -104,7 +104,9 @@ def time_peer(sim: Simulation, steps: int) -> float | None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 400, 1000, 10000])
-    ap.add_argument("--steps", type=int, default=60, help="timed steps per size (fewer for large sizes)")
+    ap.add_argument(
+        "--steps", type=int, default=60, help="timed steps per size (fewer for large sizes)"
+    )
     ap.add_argument("--json", default=None, help="write the rows as JSON here")
     args = ap.parse_args(argv)
     rows = []
@@ -119,12 +121,24 @@ def main(argv=None) -> int:
             peer_missing = peer_missing or peer is None
         ours = time_ours(sim, steps)
         ratio = peer / ours if peer is not None else None
-        rows.append({"n": sim.n, "ms_per_step": round(ours, 3), "peer_ms_per_step": None if peer is None else round(peer, 3),
-                     "ratio": None if ratio is None else round(ratio, 1)})
-        print(f"{sim.n:>6} {ours:>17.3f} {('-' if peer is None else f'{peer:.2f}'):>22} "
-              f"{('-' if ratio is None else f'{ratio:.1f}x'):>7}", flush=True)
+        rows.append(
+            {
+                "n": sim.n,
+                "ms_per_step": round(ours, 3),
+                "peer_ms_per_step": None if peer is None else round(peer, 3),
+                "ratio": None if ratio is None else round(ratio, 1),
+            }
+        )
+        print(
+            f"{sim.n:>6} {ours:>17.3f} {('-' if peer is None else f'{peer:.2f}'):>22} "
+            f"{('-' if ratio is None else f'{ratio:.1f}x'):>7}",
+            flush=True,
+        )
     if peer_missing:
-        print("PySocialForce is not installed (pip install pysocialforce==1.1.2): peer figures missing", file=sys.stderr)
+        print(
+            "PySocialForce is not installed (pip install pysocialforce==1.1.2): peer figures missing",
+            file=sys.stderr,
+        )
     if args.json:
         atomic_write_text(args.json, json.dumps(rows, indent=2))
     return 0

@@ -101,9 +101,10 @@ import multiprocessing  # noqa: E402
 import shlex  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Mapping, Sequence  # noqa: E402
 from dataclasses import asdict, dataclass, fields, replace  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Any, ClassVar, Mapping, Sequence  # noqa: E402
+from typing import Any, ClassVar  # noqa: E402
 
 import numpy as np  # noqa: E402
 from tqdm.auto import tqdm  # noqa: E402
@@ -164,8 +165,19 @@ class DataSettings(Validated):
 #: The default recipe every row starts from: the shipped model's settings
 #: (``docs/detector.md``, "The shipped model"). k_mode None = chosen on --val.
 BASE: dict[str, Any] = {
-    "epochs": 25, "lr": 5e-3, "batch_size": 8, "lstm_hidden": 32, "dim": 32, "heads": 4, "layers": 2,
-    "loss.bce": 1.0, "loss.eig": 0.01, "loss.count": 0.01, "crop": 24, "train_key_every": 3, "k_mode": None,
+    "epochs": 25,
+    "lr": 5e-3,
+    "batch_size": 8,
+    "lstm_hidden": 32,
+    "dim": 32,
+    "heads": 4,
+    "layers": 2,
+    "loss.bce": 1.0,
+    "loss.eig": 0.01,
+    "loss.count": 0.01,
+    "crop": 24,
+    "train_key_every": 3,
+    "k_mode": None,
 }
 
 #: The k rule without --val (fixed before any run): the number of connected components of
@@ -235,147 +247,363 @@ _ABLATION_TEXT = {
 _PRIOR_PER_WINDOW = {"affinity_prior": 0.05, "loss.per_window": True}
 
 ROWS: tuple[Row, ...] = (
-    Row("sim+real", "sim+real", {}, "the default recipe: simulated crowds + the two training scenes"),
+    Row(
+        "sim+real", "sim+real", {}, "the default recipe: simulated crowds + the two training scenes"
+    ),
     Row("real", "real", {}, "the two training scenes only"),
     Row("sim", "sim", {}, "simulated crowds only (zero-shot on every real scene)"),
-    Row("paper-size", "sim+real", {"layers": 5, "heads": 8, "dim": 104}, "the paper's size: 5 layers x 8 heads, width 104"),
-    *(Row(a, "sim+real", {f: True}, f"ablation: {_ABLATION_TEXT.get(a, a)}") for a, f in ABLATIONS.items()),
+    Row(
+        "paper-size",
+        "sim+real",
+        {"layers": 5, "heads": 8, "dim": 104},
+        "the paper's size: 5 layers x 8 heads, width 104",
+    ),
+    *(
+        Row(a, "sim+real", {f: True}, f"ablation: {_ABLATION_TEXT.get(a, a)}")
+        for a, f in ABLATIONS.items()
+    ),
     # The options beyond the paper (docs/detector.md, "Options beyond the paper"), one each.
-    Row("motion", "sim+real", {"node_input": "motion"}, "option: scene-invariant motion input instead of boxes"),
-    Row("pairs", "sim+real", {"pair_features": True}, "option: the baselines' pair statistics next to D"),
-    Row("motion+pairs", "sim+real", {"node_input": "motion", "pair_features": True}, "options: motion input and pair statistics"),
-    Row("per-window", "sim+real", {"loss.per_window": True}, "option: BCE averaged per window, then over windows"),
-    Row("prior", "sim+real", {"affinity_prior": 0.05}, "option: affinity output bias initialised at the prior 0.05"),
-    Row("real prior", "real", {"affinity_prior": 0.05}, "the two training scenes only, affinity prior 0.05"),
+    Row(
+        "motion",
+        "sim+real",
+        {"node_input": "motion"},
+        "option: scene-invariant motion input instead of boxes",
+    ),
+    Row(
+        "pairs",
+        "sim+real",
+        {"pair_features": True},
+        "option: the baselines' pair statistics next to D",
+    ),
+    Row(
+        "motion+pairs",
+        "sim+real",
+        {"node_input": "motion", "pair_features": True},
+        "options: motion input and pair statistics",
+    ),
+    Row(
+        "per-window",
+        "sim+real",
+        {"loss.per_window": True},
+        "option: BCE averaged per window, then over windows",
+    ),
+    Row(
+        "prior",
+        "sim+real",
+        {"affinity_prior": 0.05},
+        "option: affinity output bias initialised at the prior 0.05",
+    ),
+    Row(
+        "real prior",
+        "real",
+        {"affinity_prior": 0.05},
+        "the two training scenes only, affinity prior 0.05",
+    ),
     Row("sim prior", "sim", {"affinity_prior": 0.05}, "simulated crowds only, affinity prior 0.05"),
     # The two options that made training reliable and balanced (log E6, E8), together; with
     # the fixed simulated sequences, with domain-randomised ones (--sim-dr), and without.
-    Row("prior per-window", "sim+real", _PRIOR_PER_WINDOW, "options: affinity prior 0.05 and per-window BCE"),
-    Row("real prior per-window", "real", _PRIOR_PER_WINDOW, "the two training scenes only, affinity prior 0.05, per-window BCE"),
-    Row("sim prior per-window", "sim", _PRIOR_PER_WINDOW, "simulated crowds only, affinity prior 0.05, per-window BCE"),
-    Row("dr+real prior per-window", "dr+real", _PRIOR_PER_WINDOW,
-        "domain-randomised simulated crowds (--sim-dr) + the two training scenes, affinity prior 0.05, per-window BCE"),
-    Row("dr prior per-window", "dr", _PRIOR_PER_WINDOW,
-        "domain-randomised simulated crowds only (--sim-dr), affinity prior 0.05, per-window BCE"),
-    Row("prior per-window pairs", "sim+real", {**_PRIOR_PER_WINDOW, "pair_features": True},
-        "options: prior per-window with the baselines' pair statistics next to D"),
-    Row("prior per-window motion", "sim+real", {**_PRIOR_PER_WINDOW, "node_input": "motion"},
-        "options: prior per-window with the scene-invariant motion input"),
+    Row(
+        "prior per-window",
+        "sim+real",
+        _PRIOR_PER_WINDOW,
+        "options: affinity prior 0.05 and per-window BCE",
+    ),
+    Row(
+        "real prior per-window",
+        "real",
+        _PRIOR_PER_WINDOW,
+        "the two training scenes only, affinity prior 0.05, per-window BCE",
+    ),
+    Row(
+        "sim prior per-window",
+        "sim",
+        _PRIOR_PER_WINDOW,
+        "simulated crowds only, affinity prior 0.05, per-window BCE",
+    ),
+    Row(
+        "dr+real prior per-window",
+        "dr+real",
+        _PRIOR_PER_WINDOW,
+        "domain-randomised simulated crowds (--sim-dr) + the two training scenes, affinity prior 0.05, per-window BCE",
+    ),
+    Row(
+        "dr prior per-window",
+        "dr",
+        _PRIOR_PER_WINDOW,
+        "domain-randomised simulated crowds only (--sim-dr), affinity prior 0.05, per-window BCE",
+    ),
+    Row(
+        "prior per-window pairs",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "pair_features": True},
+        "options: prior per-window with the baselines' pair statistics next to D",
+    ),
+    Row(
+        "prior per-window motion",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "node_input": "motion"},
+        "options: prior per-window with the scene-invariant motion input",
+    ),
     # The paper's ablation flags on that recipe (where training no longer gets stuck).
-    *(Row(f"prior per-window {a}", "sim+real", {**_PRIOR_PER_WINDOW, f: True},
-          f"ablation of prior per-window: {_ABLATION_TEXT.get(a, a)}") for a, f in ABLATIONS.items()),
+    *(
+        Row(
+            f"prior per-window {a}",
+            "sim+real",
+            {**_PRIOR_PER_WINDOW, f: True},
+            f"ablation of prior per-window: {_ABLATION_TEXT.get(a, a)}",
+        )
+        for a, f in ABLATIONS.items()
+    ),
     # The paper's epoch count (50) on that recipe: at 25 epochs a third of its runs were still
     # improving on --val at the last epoch, at the first learning rate (log E14).
-    Row("prior per-window 50", "sim+real", {**_PRIOR_PER_WINDOW, "epochs": 50},
-        "prior per-window trained for the paper's 50 epochs instead of 25"),
-    Row("real prior per-window 50", "real", {**_PRIOR_PER_WINDOW, "epochs": 50},
-        "the two training scenes only, prior per-window, 50 epochs"),
-    Row("sim prior per-window 50", "sim", {**_PRIOR_PER_WINDOW, "epochs": 50},
-        "simulated crowds only, prior per-window, 50 epochs"),
-    Row("prior per-window paper-size", "sim+real", {**_PRIOR_PER_WINDOW, "layers": 5, "heads": 8, "dim": 104},
-        "prior per-window at the paper's size: 5 layers x 8 heads, width 104"),
+    Row(
+        "prior per-window 50",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "epochs": 50},
+        "prior per-window trained for the paper's 50 epochs instead of 25",
+    ),
+    Row(
+        "real prior per-window 50",
+        "real",
+        {**_PRIOR_PER_WINDOW, "epochs": 50},
+        "the two training scenes only, prior per-window, 50 epochs",
+    ),
+    Row(
+        "sim prior per-window 50",
+        "sim",
+        {**_PRIOR_PER_WINDOW, "epochs": 50},
+        "simulated crowds only, prior per-window, 50 epochs",
+    ),
+    Row(
+        "prior per-window paper-size",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "layers": 5, "heads": 8, "dim": 104},
+        "prior per-window at the paper's size: 5 layers x 8 heads, width 104",
+    ),
     # Model selection on real data the run is not trained on (log E16): the last fifth of
     # each real training scene chooses the epoch and the k rule, not --val's simulated
     # sequences (their F1 is .6-.7 for checkpoints that score .8-.9 on the real scenes).
-    Row("prior per-window real-val", "sim+real", {**_PRIOR_PER_WINDOW, "val_block": 0.2},
-        "prior per-window, validated on the last fifth of each real training scene instead of --val"),
-    Row("real prior per-window real-val", "real", {**_PRIOR_PER_WINDOW, "val_block": 0.2},
-        "the two training scenes only, prior per-window, validated on the last fifth of each"),
-    Row("prior per-window pairs real-val", "sim+real", {**_PRIOR_PER_WINDOW, "pair_features": True, "val_block": 0.2},
-        "prior per-window with the pair statistics, validated on the last fifth of each real training scene"),
+    Row(
+        "prior per-window real-val",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "val_block": 0.2},
+        "prior per-window, validated on the last fifth of each real training scene instead of --val",
+    ),
+    Row(
+        "real prior per-window real-val",
+        "real",
+        {**_PRIOR_PER_WINDOW, "val_block": 0.2},
+        "the two training scenes only, prior per-window, validated on the last fifth of each",
+    ),
+    Row(
+        "prior per-window pairs real-val",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "pair_features": True, "val_block": 0.2},
+        "prior per-window with the pair statistics, validated on the last fifth of each real training scene",
+    ),
     # A deep ensemble of the shipped recipe (log E17): the affinities of three runs of
     # different seeds averaged before grouping.
-    Row("prior per-window x3", "sim+real", _PRIOR_PER_WINDOW,
+    Row(
+        "prior per-window x3",
+        "sim+real",
+        _PRIOR_PER_WINDOW,
         "deep ensemble: three prior per-window runs (seeds s, s+3, s+6), their affinities averaged",
-        runs_of="prior per-window", members=3),
+        runs_of="prior per-window",
+        members=3,
+    ),
     # The same runs grouped by average linkage at the cut that scores best on --val, not at
     # 0.5 (log E18): the affinities are not calibrated across scenes.
-    Row("prior per-window cut", "sim+real", _PRIOR_PER_WINDOW,
+    Row(
+        "prior per-window cut",
+        "sim+real",
+        _PRIOR_PER_WINDOW,
         "prior per-window's runs, average linkage at the cut chosen on --val among LINKAGE_CUTS",
-        runs_of="prior per-window", cut_on_val=True),
+        runs_of="prior per-window",
+        cut_on_val=True,
+    ),
     # Weight averaging along the training trajectory (log E19): every epoch validates and
     # keeps an exponential moving average of the weights (decay 0.998 a step, about five
     # epochs), the flatter-minimum remedy of domain generalisation (SWA, SWAD).
-    Row("prior per-window ema", "sim+real", {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
-        "prior per-window, an exponential moving average of the weights validated and kept (decay 0.998)"),
-    Row("real prior per-window ema", "real", {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
-        "the two training scenes only, prior per-window, weight average (decay 0.998)"),
-    Row("sim prior per-window ema", "sim", {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
-        "simulated crowds only, prior per-window, weight average (decay 0.998)"),
-    Row("prior per-window ema cut", "sim+real", {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
+    Row(
+        "prior per-window ema",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
+        "prior per-window, an exponential moving average of the weights validated and kept (decay 0.998)",
+    ),
+    Row(
+        "real prior per-window ema",
+        "real",
+        {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
+        "the two training scenes only, prior per-window, weight average (decay 0.998)",
+    ),
+    Row(
+        "sim prior per-window ema",
+        "sim",
+        {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
+        "simulated crowds only, prior per-window, weight average (decay 0.998)",
+    ),
+    Row(
+        "prior per-window ema cut",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "weight_ema": 0.998},
         "prior per-window ema's runs, average linkage at the cut chosen on --val among LINKAGE_CUTS",
-        runs_of="prior per-window ema", cut_on_val=True),
+        runs_of="prior per-window ema",
+        cut_on_val=True,
+    ),
     # Simulated pretraining, then real fine-tuning (log E20): the sim-only run of the seed,
     # trained further on the two training scenes alone at a tenth of the learning rate for a
     # fixed 10 epochs (no validation: the simulated sequences would reward staying simulated),
     # the last epoch kept, grouped by linkage at 0.5 (the rule every prior per-window run chose);
     # and the same with the simulated crowds kept in the fine-tuning data.
-    Row("prior per-window finetune", "real", {"loss.per_window": True, "epochs": 10, "lr": 5e-4, "k_mode": "linkage"},
+    Row(
+        "prior per-window finetune",
+        "real",
+        {"loss.per_window": True, "epochs": 10, "lr": 5e-4, "k_mode": "linkage"},
         "sim prior per-window's run of the seed, fine-tuned on the two training scenes: 10 epochs at lr 5e-4, "
         "no validation, last epoch, average linkage at 0.5",
-        init_from="sim prior per-window", validate=False),
-    Row("prior per-window finetune+sim", "sim+real", {"loss.per_window": True, "epochs": 10, "lr": 5e-4, "k_mode": "linkage"},
+        init_from="sim prior per-window",
+        validate=False,
+    ),
+    Row(
+        "prior per-window finetune+sim",
+        "sim+real",
+        {"loss.per_window": True, "epochs": 10, "lr": 5e-4, "k_mode": "linkage"},
         "sim prior per-window's run of the seed, fine-tuned on the simulated crowds and the two training scenes: "
         "10 epochs at lr 5e-4, no validation, last epoch, average linkage at 0.5",
-        init_from="sim prior per-window", validate=False),
+        init_from="sim prior per-window",
+        validate=False,
+    ),
     # The learned detector blended with a hand-made rule (log E21): each prior per-window run's
     # affinity averaged with that of a baseline tuned on the same two training scenes, both
     # calibrated to 0.5 at their cut, grouped by average linkage at 0.5. Nothing trained.
-    Row("prior per-window + proximity", "sim+real", _PRIOR_PER_WINDOW,
+    Row(
+        "prior per-window + proximity",
+        "sim+real",
+        _PRIOR_PER_WINDOW,
         "prior per-window's runs, affinity averaged with baseline:proximity's (tuned on the training scenes), linkage at 0.5",
-        runs_of="prior per-window", blend="proximity"),
-    Row("prior per-window + threshold", "sim+real", _PRIOR_PER_WINDOW,
+        runs_of="prior per-window",
+        blend="proximity",
+    ),
+    Row(
+        "prior per-window + threshold",
+        "sim+real",
+        _PRIOR_PER_WINDOW,
         "prior per-window's runs, affinity averaged with baseline:threshold's (tuned on the training scenes), linkage at 0.5",
-        runs_of="prior per-window", blend="threshold"),
+        runs_of="prior per-window",
+        blend="threshold",
+    ),
     # The pair statistics with the k rule fixed to average linkage (log E22): with them --val
     # chose the count or components rule on zara01 (E13), where every box-only run chose linkage.
-    Row("prior per-window pairs linkage", "sim+real", {**_PRIOR_PER_WINDOW, "pair_features": True, "k_mode": "linkage"},
-        "prior per-window with the pair statistics, average linkage at 0.5 (the epoch chosen on --val)"),
-    Row("prior per-window pairs linkage + proximity", "sim+real",
+    Row(
+        "prior per-window pairs linkage",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "pair_features": True, "k_mode": "linkage"},
+        "prior per-window with the pair statistics, average linkage at 0.5 (the epoch chosen on --val)",
+    ),
+    Row(
+        "prior per-window pairs linkage + proximity",
+        "sim+real",
         {**_PRIOR_PER_WINDOW, "pair_features": True, "k_mode": "linkage"},
         "prior per-window pairs linkage's runs, affinity averaged with baseline:proximity's, linkage at 0.5",
-        runs_of="prior per-window pairs linkage", blend="proximity"),
+        runs_of="prior per-window pairs linkage",
+        blend="proximity",
+    ),
     # The track distance over the frames both people are seen (log E23): OSPA's cut-off
     # counts a frame where only one of the two is tracked as maximal distance, and the
     # network's misses concentrate on pairs present together for part of the window (E21).
-    Row("prior per-window shared", "sim+real", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
-        "prior per-window with the track distance D averaged over the frames both are seen"),
-    Row("real prior per-window shared", "real", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
-        "the two training scenes only, prior per-window, D over the frames both are seen"),
-    Row("sim prior per-window shared", "sim", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
-        "simulated crowds only, prior per-window, D over the frames both are seen"),
-    Row("prior per-window shared + proximity", "sim+real", {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
+    Row(
+        "prior per-window shared",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
+        "prior per-window with the track distance D averaged over the frames both are seen",
+    ),
+    Row(
+        "real prior per-window shared",
+        "real",
+        {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
+        "the two training scenes only, prior per-window, D over the frames both are seen",
+    ),
+    Row(
+        "sim prior per-window shared",
+        "sim",
+        {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
+        "simulated crowds only, prior per-window, D over the frames both are seen",
+    ),
+    Row(
+        "prior per-window shared + proximity",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "distance_frames": "shared"},
         "prior per-window shared's runs, affinity averaged with baseline:proximity's, linkage at 0.5",
-        runs_of="prior per-window shared", blend="proximity"),
+        runs_of="prior per-window shared",
+        blend="proximity",
+    ),
     # A linear path beside the affinity MLP (log E24): in the simulated-only run of seed 1,
     # stuck on the base-rate plateau in every recipe, the ReLU units that would raise a close
     # pair's affinity are switched off.
-    Row("sim prior per-window skip", "sim", {**_PRIOR_PER_WINDOW, "affinity_skip": True},
-        "simulated crowds only, prior per-window, a linear path beside the affinity MLP"),
+    Row(
+        "sim prior per-window skip",
+        "sim",
+        {**_PRIOR_PER_WINDOW, "affinity_skip": True},
+        "simulated crowds only, prior per-window, a linear path beside the affinity MLP",
+    ),
     # The rate drops that lock a stuck run in (log E25): no drop in 25 epochs.
-    Row("sim prior per-window constant", "sim", {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
-        "simulated crowds only, prior per-window, a constant learning rate"),
-    Row("prior per-window constant", "sim+real", {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
-        "prior per-window, a constant learning rate"),
-    Row("real prior per-window constant", "real", {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
-        "the two training scenes only, prior per-window, a constant learning rate"),
-    Row("sim prior per-window skip constant", "sim", {**_PRIOR_PER_WINDOW, "affinity_skip": True, "lr_patience": 1000},
-        "simulated crowds only, prior per-window, the linear affinity path and a constant learning rate"),
+    Row(
+        "sim prior per-window constant",
+        "sim",
+        {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
+        "simulated crowds only, prior per-window, a constant learning rate",
+    ),
+    Row(
+        "prior per-window constant",
+        "sim+real",
+        {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
+        "prior per-window, a constant learning rate",
+    ),
+    Row(
+        "real prior per-window constant",
+        "real",
+        {**_PRIOR_PER_WINDOW, "lr_patience": 1000},
+        "the two training scenes only, prior per-window, a constant learning rate",
+    ),
+    Row(
+        "sim prior per-window skip constant",
+        "sim",
+        {**_PRIOR_PER_WINDOW, "affinity_skip": True, "lr_patience": 1000},
+        "simulated crowds only, prior per-window, the linear affinity path and a constant learning rate",
+    ),
     # Training with the distances between people scaled (log E30): each window's centres
     # scaled about the key-frame centroid by up to 1.3x either way (augment.scale 0.3, the
     # range of the simulated group spacing's domain randomisation, docs/training-data.md).
-    *(Row(f"{prefix}prior per-window scaled", data, {**_PRIOR_PER_WINDOW, "augment.scale": 0.3},
-          f"{prefix}prior per-window, distances between people scaled by up to 1.3x either way in training")
-      for prefix, data in (("", "sim+real"), ("real ", "real"), ("sim ", "sim"))),
+    *(
+        Row(
+            f"{prefix}prior per-window scaled",
+            data,
+            {**_PRIOR_PER_WINDOW, "augment.scale": 0.3},
+            f"{prefix}prior per-window, distances between people scaled by up to 1.3x either way in training",
+        )
+        for prefix, data in (("", "sim+real"), ("real ", "real"), ("sim ", "sim"))
+    ),
     # Test-time spacing adaptation (log E28): the held-out scene stretched or shrunk about the
     # origin so that its median nearest-neighbour distance (no label read) equals that of the
     # run's training windows; the same runs, nothing trained.
-    *(Row(f"{prefix}prior per-window spacing", data, _PRIOR_PER_WINDOW,
-          f"{prefix}prior per-window's runs, the held-out scene's spacing adapted to the training windows' at test time",
-          runs_of=f"{prefix}prior per-window", adapt_spacing=True)
-      for prefix, data in (("", "sim+real"), ("real ", "real"), ("sim ", "sim"))),
+    *(
+        Row(
+            f"{prefix}prior per-window spacing",
+            data,
+            _PRIOR_PER_WINDOW,
+            f"{prefix}prior per-window's runs, the held-out scene's spacing adapted to the training windows' at test time",
+            runs_of=f"{prefix}prior per-window",
+            adapt_spacing=True,
+        )
+        for prefix, data in (("", "sim+real"), ("real ", "real"), ("sim ", "sim"))
+    ),
     Row("weight-decay", "sim+real", {"weight_decay": 1e-4}, "option: Adam L2 penalty 1e-4"),
-    Row("linkage", "sim+real", {"k_mode": "linkage"}, "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering"),
+    Row(
+        "linkage",
+        "sim+real",
+        {"k_mode": "linkage"},
+        "option: average linkage on 1 - Y' cut at 0.5 instead of spectral clustering",
+    ),
 )
 
 #: Every learned cell is scored twice: as trained (the row) and read with
@@ -383,7 +611,12 @@ ROWS: tuple[Row, ...] = (
 GROUND_SUFFIX = " +ground"
 
 #: Which rows the "Done when" checks read (fixed before the runs).
-CHECK_ROWS = {"detector": "sim+real" + GROUND_SUFFIX, "sim+real": "sim+real", "real": "real", "sim": "sim"}
+CHECK_ROWS = {
+    "detector": "sim+real" + GROUND_SUFFIX,
+    "sim+real": "sim+real",
+    "real": "real",
+    "sim": "sim",
+}
 
 
 def _family(name: str, sim: str = "sim", real: str = "real") -> dict[str, str]:
@@ -396,35 +629,51 @@ def _family(name: str, sim: str = "sim", real: str = "real") -> dict[str, str]:
 CHECK_FAMILIES: dict[str, dict[str, str]] = {
     "default recipe": CHECK_ROWS,
     "prior": _family("prior", "sim prior", "real prior"),
-    "prior per-window": _family("prior per-window", "sim prior per-window", "real prior per-window"),
-    "prior per-window, randomised sim": _family("dr+real prior per-window", "dr prior per-window", "real prior per-window"),
-    "prior per-window, 50 epochs": _family("prior per-window 50", "sim prior per-window 50", "real prior per-window 50"),
+    "prior per-window": _family(
+        "prior per-window", "sim prior per-window", "real prior per-window"
+    ),
+    "prior per-window, randomised sim": _family(
+        "dr+real prior per-window", "dr prior per-window", "real prior per-window"
+    ),
+    "prior per-window, 50 epochs": _family(
+        "prior per-window 50", "sim prior per-window 50", "real prior per-window 50"
+    ),
     # The simulated-only row cannot validate on real blocks; it keeps --val (the same runs
     # as family "prior per-window").
-    "prior per-window, real validation blocks": _family("prior per-window real-val", "sim prior per-window",
-                                                        "real prior per-window real-val"),
-    "prior per-window, weight averaging": _family("prior per-window ema", "sim prior per-window ema",
-                                                  "real prior per-window ema"),
-    "prior per-window, simulated pretraining + real fine-tuning": _family("prior per-window finetune",
-                                                                          "sim prior per-window",
-                                                                          "real prior per-window"),
-    "prior per-window, constant rate": _family("prior per-window constant", "sim prior per-window constant",
-                                               "real prior per-window constant"),
-    "prior per-window, D over shared frames": _family("prior per-window shared", "sim prior per-window shared",
-                                                      "real prior per-window shared"),
-    "prior per-window, distances scaled in training": _family("prior per-window scaled", "sim prior per-window scaled",
-                                                              "real prior per-window scaled"),
-    "prior per-window, spacing adapted at test time": _family("prior per-window spacing", "sim prior per-window spacing",
-                                                              "real prior per-window spacing"),
+    "prior per-window, real validation blocks": _family(
+        "prior per-window real-val", "sim prior per-window", "real prior per-window real-val"
+    ),
+    "prior per-window, weight averaging": _family(
+        "prior per-window ema", "sim prior per-window ema", "real prior per-window ema"
+    ),
+    "prior per-window, simulated pretraining + real fine-tuning": _family(
+        "prior per-window finetune", "sim prior per-window", "real prior per-window"
+    ),
+    "prior per-window, constant rate": _family(
+        "prior per-window constant",
+        "sim prior per-window constant",
+        "real prior per-window constant",
+    ),
+    "prior per-window, D over shared frames": _family(
+        "prior per-window shared", "sim prior per-window shared", "real prior per-window shared"
+    ),
+    "prior per-window, distances scaled in training": _family(
+        "prior per-window scaled", "sim prior per-window scaled", "real prior per-window scaled"
+    ),
+    "prior per-window, spacing adapted at test time": _family(
+        "prior per-window spacing", "sim prior per-window spacing", "real prior per-window spacing"
+    ),
 }
 SIM_RATIO = 0.95
 
 #: How a row with ``adapt_spacing`` and the baselines' ``spacing`` readings adapt the held-out
 #: scene (fixed before log E28's runs; recorded in the runs' settings).
-SPACING_RULE = ("every box centre of the held-out scene times one factor, box sizes kept, so that its median "
-                "nearest-neighbour key-frame distance equals the median over the training windows (learned rows: "
-                "every window of every training set, unweighted; baselines: the protocol windows of the two "
-                "training scenes); groupdet.spacing.adapt_spacing")
+SPACING_RULE = (
+    "every box centre of the held-out scene times one factor, box sizes kept, so that its median "
+    "nearest-neighbour key-frame distance equals the median over the training windows (learned rows: "
+    "every window of every training set, unweighted; baselines: the protocol windows of the two "
+    "training scenes); groupdet.spacing.adapt_spacing"
+)
 #: The suffix of a baseline's row read with the held-out scene's spacing adapted.
 SPACING_SUFFIX = " spacing"
 
@@ -438,7 +687,15 @@ REFERENCE = {
 }
 
 #: --quick: what replaces the recipe (a tiny model, one epoch, a few windows).
-QUICK = {"epochs": 1, "lstm_hidden": 8, "dim": 8, "heads": 2, "layers": 1, "max_windows": 16, "max_eval_windows": 12}
+QUICK = {
+    "epochs": 1,
+    "lstm_hidden": 8,
+    "dim": 8,
+    "heads": 2,
+    "layers": 1,
+    "max_windows": 16,
+    "max_eval_windows": 12,
+}
 QUICK_GRID_VALUES = 2
 
 METRICS = ("f1_23", "f1_1", "gmitre_f1", "pairwise_f1", "ari")
@@ -446,9 +703,18 @@ WINDOW_SETS = ("with_groups", "all")
 
 
 # ----------------------------------------------------------------------------- settings
-_SECTIONS = {"model": DetectorConfig, "train": None, "loss": LossConfig, "augment": AugmentConfig, "data": DataSettings}
+_SECTIONS = {
+    "model": DetectorConfig,
+    "train": None,
+    "loss": LossConfig,
+    "augment": AugmentConfig,
+    "data": DataSettings,
+}
 _ALIASES = {"w_bce": "loss.bce", "w_eig": "loss.eig", "w_count": "loss.count"}
-_NOT_SETTABLE = {"seed": "runs take their seeds from --seeds", "threads": "runs use one thread each"}
+_NOT_SETTABLE = {
+    "seed": "runs take their seeds from --seeds",
+    "threads": "runs use one thread each",
+}
 
 
 def _train_fields() -> list[str]:
@@ -459,7 +725,8 @@ def _train_fields() -> list[str]:
 
 def _section_fields() -> dict[str, list[str]]:
     return {
-        name: (_train_fields() if cls is None else [f.name for f in fields(cls)]) for name, cls in _SECTIONS.items()
+        name: (_train_fields() if cls is None else [f.name for f in fields(cls)])
+        for name, cls in _SECTIONS.items()
     }
 
 
@@ -471,9 +738,13 @@ def resolve_key(key: str) -> tuple[str, str]:
     section, dot, name = text.rpartition(".")
     if dot:
         if section not in table:
-            raise ValueError(f"setting {key!r}: unknown section {section!r}; {did_you_mean(section, table)}")
+            raise ValueError(
+                f"setting {key!r}: unknown section {section!r}; {did_you_mean(section, table)}"
+            )
         if name not in table[section]:
-            raise ValueError(f"setting {key!r}: {did_you_mean(name, table[section], f'{section} fields:')}")
+            raise ValueError(
+                f"setting {key!r}: {did_you_mean(name, table[section], f'{section} fields:')}"
+            )
         hits = [section]
     else:
         hits = [s for s, names in table.items() if name in names]
@@ -481,7 +752,10 @@ def resolve_key(key: str) -> tuple[str, str]:
             everything = {n for names in table.values() for n in names} | set(_ALIASES)
             raise ValueError(f"setting {key!r}: unknown; {did_you_mean(name, everything)}")
         if len(hits) > 1:
-            raise ValueError(f"setting {key!r}: ambiguous, write one of " + ", ".join(f"{s}.{name}" for s in hits))
+            raise ValueError(
+                f"setting {key!r}: ambiguous, write one of "
+                + ", ".join(f"{s}.{name}" for s in hits)
+            )
     if name in _NOT_SETTABLE and hits[0] == "train":
         raise ValueError(f"setting {key!r}: not settable in a row ({_NOT_SETTABLE[name]})")
     return hits[0], name
@@ -496,7 +770,11 @@ class Recipe:
     data: DataSettings
 
     def as_dict(self) -> dict[str, Any]:
-        return {"model": self.model.to_dict(), "train": self.train.to_dict(), "data": asdict(self.data)}
+        return {
+            "model": self.model.to_dict(),
+            "train": self.train.to_dict(),
+            "data": asdict(self.data),
+        }
 
 
 def make_recipe(overrides: Sequence[Mapping[str, Any]], val: bool) -> Recipe:
@@ -547,9 +825,13 @@ def _fingerprint(settings: Mapping[str, Any]) -> str:
             for key in outer:  # "train.augment": the augment section inside train
                 holder = holder.get(key) if isinstance(holder, Mapping) else None
             if isinstance(holder, dict) and isinstance(holder.get(part), Mapping):
-                holder[part] = {k: v for k, v in holder[part].items() if k not in later or later[k] != v}
+                holder[part] = {
+                    k: v for k, v in holder[part].items() if k not in later or later[k] != v
+                }
         settings["recipe"] = recipe
-    return hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    return hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode()).hexdigest()[
+        :16
+    ]
 
 
 # ----------------------------------------------------------------------------- data (per process)
@@ -561,7 +843,7 @@ def _spaced(items: Sequence, limit: int) -> list:
     return [items[i] for i in idx]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _samples(spec: str, key_every: int | None, limit: int) -> tuple:
     return tuple(_spaced(load_samples(spec, key_every=key_every), limit))
 
@@ -596,8 +878,11 @@ def block_split(train: Sequence, protocol: Sequence, share: float) -> tuple[list
     if not keys:
         return list(train), [], 0
     cut = keys[min(len(keys) - 1, int(round((1.0 - share) * len(keys))))]
-    return ([w for w in train if int(w.key_frame) < cut],
-            [w for w in protocol if int(w.frames[0]) >= cut], cut)
+    return (
+        [w for w in train if int(w.key_frame) < cut],
+        [w for w in protocol if int(w.frames[0]) >= cut],
+        cut,
+    )
 
 
 def cell_data(cell: Mapping[str, Any]) -> tuple[list, list, list[dict[str, Any]]]:
@@ -614,8 +899,18 @@ def cell_data(cell: Mapping[str, Any]) -> tuple[list, list, list[dict[str, Any]]
         windows = _windows(spec, data.train_key_every, 0 if blocks else data.max_windows)
         if blocks and spec.startswith("ucy:"):
             windows, block, cut = block_split(windows, _windows(spec, None, 0), data.val_block)
-            windows, block = _spaced(windows, data.max_windows), _spaced(block, data.max_eval_windows)
-            split.append({"scene": spec, "cut_frame": cut, "train_windows": len(windows), "val_windows": len(block)})
+            windows, block = (
+                _spaced(windows, data.max_windows),
+                _spaced(block, data.max_eval_windows),
+            )
+            split.append(
+                {
+                    "scene": spec,
+                    "cut_frame": cut,
+                    "train_windows": len(windows),
+                    "val_windows": len(block),
+                }
+            )
             val += block
         elif blocks:
             windows = _spaced(windows, data.max_windows)
@@ -691,7 +986,11 @@ def inner_folds(train_sets: Sequence[tuple[str, float]], held_out: str) -> list[
     """
     real = real_specs(train_sets)
     if not real:
-        return [{"run": "sim", "train": list(train_sets), "scored_on": f"ucy:{s}"} for s in SCENES if s != held_out]
+        return [
+            {"run": "sim", "train": list(train_sets), "scored_on": f"ucy:{s}"}
+            for s in SCENES
+            if s != held_out
+        ]
     out = []
     for v in real:
         train = [t for t in train_sets if t[0] != v]
@@ -712,9 +1011,18 @@ def inner_runs(cells: Sequence[Mapping[str, Any]], runs: Path) -> list[dict[str,
         for f in inner_folds(c["train_sets"], c["scene"]):
             key = (c["row"], c["seed"], f["run"])
             trained = {spec for spec, _ in f["train"]}
-            job = {"row": c["row"], "seed": c["seed"], "name": f["run"], "train": f["train"],
-                   "monitor": [f"ucy:{s}" for s in SCENES if f"ucy:{s}" not in trained], "val": c["val"],
-                   "recipe": c["recipe"], "run_dir": str(runs / c["row"] / "inner" / f"seed{c['seed']}" / f"train-{f['run']}")}
+            job = {
+                "row": c["row"],
+                "seed": c["seed"],
+                "name": f["run"],
+                "train": f["train"],
+                "monitor": [f"ucy:{s}" for s in SCENES if f"ucy:{s}" not in trained],
+                "val": c["val"],
+                "recipe": c["recipe"],
+                "run_dir": str(
+                    runs / c["row"] / "inner" / f"seed{c['seed']}" / f"train-{f['run']}"
+                ),
+            }
             out.setdefault(key, job)
     return list(out.values())
 
@@ -776,15 +1084,21 @@ def split_k_mode(mode: str) -> tuple[str, float | None]:
     return (name, float(cut)) if at else (name, None)
 
 
-def inner_curve(histories: Sequence[Sequence[Mapping[str, Any]]], folds: Sequence[Mapping[str, Any]],
-                k_modes: Sequence[str]) -> dict[str, list[float]]:
+def inner_curve(
+    histories: Sequence[Sequence[Mapping[str, Any]]],
+    folds: Sequence[Mapping[str, Any]],
+    k_modes: Sequence[str],
+) -> dict[str, list[float]]:
     """``{k_mode: [score per epoch]}``: the mean over folds of the monitored F1@2/3 of each
     fold's run on the fold's scene (NaN counts as 0); ``histories[i]`` is fold i's run's."""
     out = {}
     for m in k_modes:
         per_epoch = []
         for e in range(min(len(h) for h in histories)):
-            vals = [np.nan_to_num(h[e]["monitor"][f["scored_on"]][m], nan=0.0) for h, f in zip(histories, folds)]
+            vals = [
+                np.nan_to_num(h[e]["monitor"][f["scored_on"]][m], nan=0.0)
+                for h, f in zip(histories, folds)
+            ]
             per_epoch.append(float(np.mean(vals)))
         out[m] = per_epoch
     return out
@@ -802,8 +1116,11 @@ def pick_epoch_k(curve: Mapping[str, Sequence[float]]) -> tuple[int, str, float]
     return best
 
 
-def selection_comparison(histories: Sequence[Sequence[Mapping[str, Any]]], folds: Sequence[Mapping[str, Any]],
-                         k_modes: Sequence[str]) -> dict[str, Any] | None:
+def selection_comparison(
+    histories: Sequence[Sequence[Mapping[str, Any]]],
+    folds: Sequence[Mapping[str, Any]],
+    k_modes: Sequence[str],
+) -> dict[str, Any] | None:
     """How well each selection rule does on the inner folds, judged on real scenes it did
     not choose on (the test scene never enters): for fold i, the (epoch, k) picked by
     (a) the other inner fold's real scene ("inner") and (b) the held-out simulated
@@ -833,8 +1150,14 @@ def inner_settings(job: Mapping[str, Any]) -> dict[str, Any]:
     ``epochs`` of its history)."""
     recipe = job["recipe"].as_dict()
     recipe["train"] = {k: v for k, v in recipe["train"].items() if k != "epochs"}
-    return {"row": job["row"], "seed": job["seed"], "recipe": recipe, "train": job["train"],
-            "monitor": job["monitor"], "val": job["val"]}
+    return {
+        "row": job["row"],
+        "seed": job["seed"],
+        "recipe": recipe,
+        "train": job["train"],
+        "monitor": job["monitor"],
+        "val": job["val"],
+    }
 
 
 def run_inner(job: dict[str, Any]) -> dict[str, Any]:
@@ -852,16 +1175,36 @@ def run_inner(job: dict[str, Any]) -> dict[str, Any]:
     if hist.is_file() and len(inner_history(out)) >= recipe.train.epochs:
         return {"kind": "inner", "run_dir": str(out), "status": "skipped (done)", "train_s": 0.0}
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "run.json", json.dumps({**settings, "fingerprint": _fingerprint(settings)}, indent=1, default=str))
-    sets = [TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), w) for spec, w in job["train"]]
+    atomic_write_text(
+        out / "run.json",
+        json.dumps({**settings, "fingerprint": _fingerprint(settings)}, indent=1, default=str),
+    )
+    sets = [
+        TrainingSet(spec, _windows(spec, data.train_key_every, data.max_windows), w)
+        for spec, w in job["train"]
+    ]
     monitor = {v: _windows(v, None, data.max_eval_windows) for v in job["monitor"]}
     val = _val_windows(job["val"], data)
     if val:
         monitor[SIM_VAL] = val
     cfg = replace(recipe.train, seed=job["seed"], k_mode=recipe.train.k_mode or A_PRIORI_K_MODE)
-    train(recipe.model, sets, [], cfg, out, resume=(out / "last.pt").is_file(), progress=False,
-          provenance={"benchmark": "sim_to_real", "row": job["row"], "inner_run": job["name"]}, monitor=monitor)
-    return {"kind": "inner", "run_dir": str(out), "status": "trained", "train_s": time.perf_counter() - t0}
+    train(
+        recipe.model,
+        sets,
+        [],
+        cfg,
+        out,
+        resume=(out / "last.pt").is_file(),
+        progress=False,
+        provenance={"benchmark": "sim_to_real", "row": job["row"], "inner_run": job["name"]},
+        monitor=monitor,
+    )
+    return {
+        "kind": "inner",
+        "run_dir": str(out),
+        "status": "trained",
+        "train_s": time.perf_counter() - t0,
+    }
 
 
 def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
@@ -889,7 +1232,9 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
     if cell.get("init_run"):
         init = Path(cell["init_run"]) / "best.pt"
         if not (init.is_file() and (Path(cell["init_run"]) / "done.json").is_file()):
-            raise RuntimeError(f"{cell['run_dir']}: the run it starts from, {cell['init_run']}, has not finished")
+            raise RuntimeError(
+                f"{cell['run_dir']}: the run it starts from, {cell['init_run']}, has not finished"
+            )
     resume = (out / "last.pt").is_file()
     t0 = time.perf_counter()
     inner = None
@@ -898,13 +1243,26 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
         folds = inner_folds(cell["train_sets"], cell["scene"])
         k_modes = inner_k_modes(recipe.train.k_mode)
         inner_dir = Path(cell["inner_dir"])
-        histories = [inner_history(inner_dir / f"train-{f['run']}")[: recipe.train.epochs] for f in folds]
+        histories = [
+            inner_history(inner_dir / f"train-{f['run']}")[: recipe.train.epochs] for f in folds
+        ]
         curve = inner_curve(histories, folds, k_modes)
         epoch_, k_, score_ = pick_epoch_k(curve)
-        inner = {"folds": [{"run": str(inner_dir / f"train-{f['run']}"), "train": [t[0] for t in f["train"]],
-                            "scored_on": f["scored_on"]} for f in folds],
-                 "curve": curve, "epoch": epoch_, "k_mode": k_, "f1_23": score_,
-                 "comparison": selection_comparison(histories, folds, k_modes)}
+        inner = {
+            "folds": [
+                {
+                    "run": str(inner_dir / f"train-{f['run']}"),
+                    "train": [t[0] for t in f["train"]],
+                    "scored_on": f["scored_on"],
+                }
+                for f in folds
+            ],
+            "curve": curve,
+            "epoch": epoch_,
+            "k_mode": k_,
+            "f1_23": score_,
+            "comparison": selection_comparison(histories, folds, k_modes),
+        }
         final_k, cut = split_k_mode(k_)
         train_cfg = replace(train_cfg, epochs=epoch_, k_mode=final_k)
         if cut is not None:
@@ -918,7 +1276,12 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
         out,
         resume=resume,
         progress=False,
-        provenance={"benchmark": "sim_to_real", "row": cell["row"], "held_out": cell["scene"], "val": cell["val"]},
+        provenance={
+            "benchmark": "sim_to_real",
+            "row": cell["row"],
+            "held_out": cell["scene"],
+            "val": cell["val"],
+        },
         init=init,
     )
     train_s = time.perf_counter() - t0
@@ -934,9 +1297,14 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
         "seed": cell["seed"],
         "run_dir": str(out),
         "fingerprint": cell["fingerprint"],
-        "train_sets": [{"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in sets],
-        "val": ({"specs": [], "windows": len(val), "real_blocks": blocks} if blocks
-                else {"specs": list(cell["val"]), "windows": len(val)}),
+        "train_sets": [
+            {"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in sets
+        ],
+        "val": (
+            {"specs": [], "windows": len(val), "real_blocks": blocks}
+            if blocks
+            else {"specs": list(cell["val"]), "windows": len(val)}
+        ),
         **({"init": ckpt.provenance.get("init")} if init is not None else {}),
         "chosen": {
             "epoch": epoch,
@@ -944,11 +1312,21 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
             "k_mode": ckpt.k_mode,
             "linkage_cut": ckpt.config.linkage_cut if ckpt.k_mode == "linkage" else None,
             "selection": cell["select"],
-            "k_rule": _k_rule(bool(val), recipe.train.k_mode, cell["select"],
-                              "the real validation blocks" if blocks else "--val"),
-            "epoch_rule": ("best mean F1@2/3 of the inner folds" if inner else
-                           "best on the real validation blocks" if blocks else
-                           "best on --val" if val else "last epoch (no --val)"),
+            "k_rule": _k_rule(
+                bool(val),
+                recipe.train.k_mode,
+                cell["select"],
+                "the real validation blocks" if blocks else "--val",
+            ),
+            "epoch_rule": (
+                "best mean F1@2/3 of the inner folds"
+                if inner
+                else "best on the real validation blocks"
+                if blocks
+                else "best on --val"
+                if val
+                else "last epoch (no --val)"
+            ),
             "val_f1_23": inner["f1_23"] if inner else (None if not val else result.best_score),
             "val_f1_23_by_k": by_k,
             "inner": inner,
@@ -957,7 +1335,9 @@ def run_cell(cell: dict[str, Any]) -> dict[str, Any]:
         "timings": {
             "train_s": train_s,
             "eval_s": eval_s,
-            "epoch_s_median": float(np.median([h["seconds"] for h in result.history])) if result.history else None,
+            "epoch_s_median": float(np.median([h["seconds"] for h in result.history]))
+            if result.history
+            else None,
             "cell_s": time.perf_counter() - t_start,
         },
         "status": "resumed" if resume else "trained",
@@ -976,12 +1356,22 @@ def _score_shared_run(cell: Mapping[str, Any], t_start: float) -> dict[str, Any]
     trained = json.loads(done.read_text())
     held_out, eval_s = _held_out_scores(best, cell)
     record = {
-        "row": cell["row"], "scene": cell["scene"], "seed": cell["seed"], "run_dir": cell["run_dir"],
-        "trained_in": str(owner), "fingerprint": cell["fingerprint"],
-        "train_sets": trained["train_sets"], "val": trained["val"], "chosen": trained["chosen"],
+        "row": cell["row"],
+        "scene": cell["scene"],
+        "seed": cell["seed"],
+        "run_dir": cell["run_dir"],
+        "trained_in": str(owner),
+        "fingerprint": cell["fingerprint"],
+        "train_sets": trained["train_sets"],
+        "val": trained["val"],
+        "chosen": trained["chosen"],
         **held_out,
-        "timings": {"train_s": 0.0, "eval_s": eval_s, "epoch_s_median": trained["timings"]["epoch_s_median"],
-                    "cell_s": time.perf_counter() - t_start},
+        "timings": {
+            "train_s": 0.0,
+            "eval_s": eval_s,
+            "epoch_s_median": trained["timings"]["epoch_s_median"],
+            "cell_s": time.perf_counter() - t_start,
+        },
         "status": "shared",
     }
     atomic_write_text(Path(cell["run_dir"]) / "done.json", json.dumps(record, indent=1))
@@ -1005,16 +1395,26 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
         return record
     members = [run_cell(m) for m in cell["members"]]
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "run.json", json.dumps({**cell["settings"], "fingerprint": cell["fingerprint"]}, indent=1))
+    atomic_write_text(
+        out / "run.json",
+        json.dumps({**cell["settings"], "fingerprint": cell["fingerprint"]}, indent=1),
+    )
     bests = [Path(m.get("trained_in") or m["run_dir"]) / "best.pt" for m in members]
-    cut = by_cut = blend = ground = spacing = None  # ground: the model spec read with the symmetry, when not spec#symmetry=ground
+    cut = by_cut = blend = ground = spacing = (
+        None  # ground: the model spec read with the symmetry, when not spec#symmetry=ground
+    )
     if cell.get("adapt_spacing"):
         from groupdet.checkpoint import load_checkpoint
 
         spacing = training_spacing(cell["members"][0])
         spec, k_mode = str(bests[0]), load_checkpoint(bests[0]).k_mode
     elif cell.get("blend"):
-        blend = tuned_params(cell["blend"], cell["scene"], bool(cell.get("quick")), cell["recipe"].data.max_eval_windows)
+        blend = tuned_params(
+            cell["blend"],
+            cell["scene"],
+            bool(cell.get("quick")),
+            cell["recipe"].data.max_eval_windows,
+        )
         partner = f"baseline:{cell['blend']}?" + "&".join(f"{k}={v}" for k, v in blend.items())
         spec, k_mode, cut = f"{BLEND_PREFIX}{bests[0]};{partner}", "linkage", 0.5
         ground = f"{BLEND_PREFIX}{bests[0]}#symmetry=ground;{partner}"  # the symmetry is the learned member's
@@ -1026,26 +1426,61 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
         k_mode = load_ensemble(spec).k_mode
     held_out, eval_s = _held_out_scores(spec, cell, ground, spacing)
     record = {
-        "row": cell["row"], "scene": cell["scene"], "seed": cell["seed"], "run_dir": str(out),
-        "fingerprint": cell["fingerprint"], "train_sets": members[0]["train_sets"], "val": members[0]["val"],
-        "members": [{"run_dir": m["run_dir"], "seed": m["seed"], "epoch": m["chosen"]["epoch"],
-                     "k_mode": m["chosen"]["k_mode"], "f1_23": m["scores"]["with_groups"]["f1_23"]} for m in members],
-        "chosen": {"epoch": [m["chosen"]["epoch"] for m in members], "k_mode": k_mode,
-                   "linkage_cut": cut if cut is not None else members[0]["chosen"].get("linkage_cut"),
-                   "selection": cell["select"],
-                   "k_rule": ("average linkage at 0.5 of the mean of the run's and the baseline's affinities"
-                              if blend is not None else
-                              "average linkage at the cut of LINKAGE_CUTS best on --val (a tie: the nearest 0.5)"
-                              if cut is not None else "the run's own" if spacing is not None
-                              else "the k rule most members chose (a tie: the first member's)"),
-                   **({"blend": {"baseline": cell["blend"], "params": blend,
-                                 "params_rule": "best mean F1@2/3 of the two training scenes",
-                                 "models": {"as_trained": spec, "ground": ground}}} if blend is not None else {}),
-                   "val_f1_23_by_cut": by_cut,
-                   "epoch_rule": "each member's own (best on --val)"},
+        "row": cell["row"],
+        "scene": cell["scene"],
+        "seed": cell["seed"],
+        "run_dir": str(out),
+        "fingerprint": cell["fingerprint"],
+        "train_sets": members[0]["train_sets"],
+        "val": members[0]["val"],
+        "members": [
+            {
+                "run_dir": m["run_dir"],
+                "seed": m["seed"],
+                "epoch": m["chosen"]["epoch"],
+                "k_mode": m["chosen"]["k_mode"],
+                "f1_23": m["scores"]["with_groups"]["f1_23"],
+            }
+            for m in members
+        ],
+        "chosen": {
+            "epoch": [m["chosen"]["epoch"] for m in members],
+            "k_mode": k_mode,
+            "linkage_cut": cut if cut is not None else members[0]["chosen"].get("linkage_cut"),
+            "selection": cell["select"],
+            "k_rule": (
+                "average linkage at 0.5 of the mean of the run's and the baseline's affinities"
+                if blend is not None
+                else "average linkage at the cut of LINKAGE_CUTS best on --val (a tie: the nearest 0.5)"
+                if cut is not None
+                else "the run's own"
+                if spacing is not None
+                else "the k rule most members chose (a tie: the first member's)"
+            ),
+            **(
+                {
+                    "blend": {
+                        "baseline": cell["blend"],
+                        "params": blend,
+                        "params_rule": "best mean F1@2/3 of the two training scenes",
+                        "models": {"as_trained": spec, "ground": ground},
+                    }
+                }
+                if blend is not None
+                else {}
+            ),
+            "val_f1_23_by_cut": by_cut,
+            "epoch_rule": "each member's own (best on --val)",
+        },
         **held_out,
-        "timings": {"train_s": sum(m["timings"]["train_s"] for m in members if m["status"] != "skipped (done)"),
-                    "eval_s": eval_s, "epoch_s_median": None, "cell_s": time.perf_counter() - t_start},
+        "timings": {
+            "train_s": sum(
+                m["timings"]["train_s"] for m in members if m["status"] != "skipped (done)"
+            ),
+            "eval_s": eval_s,
+            "epoch_s_median": None,
+            "cell_s": time.perf_counter() - t_start,
+        },
         "status": "trained" if any(m["status"] != "skipped (done)" for m in members) else "scored",
     }
     atomic_write_text(done, json.dumps(record, indent=1))
@@ -1059,29 +1494,42 @@ def choose_cut(best: Path, cell: Mapping[str, Any]) -> tuple[float, dict[str, fl
     from groupdet.checkpoint import load_checkpoint
     from groupdet.train import LINKAGE_CUTS, best_linkage_cut, linkage_cut_f1
 
-    f1 = linkage_cut_f1(load_checkpoint(best).build(), _val_windows(cell["val"], cell["recipe"].data))
+    f1 = linkage_cut_f1(
+        load_checkpoint(best).build(), _val_windows(cell["val"], cell["recipe"].data)
+    )
     f1 = {c: -1.0 if v is None else float(v) for c, v in f1.items()}
     return best_linkage_cut(f1), {f"{c:g}": f1[c] for c in LINKAGE_CUTS}
 
 
-def _held_out_scores(best: str | Path, cell: Mapping[str, Any], ground: str | None = None,
-                     spacing: float | None = None) -> tuple[dict[str, Any], float]:
+def _held_out_scores(
+    best: str | Path,
+    cell: Mapping[str, Any],
+    ground: str | None = None,
+    spacing: float | None = None,
+) -> tuple[dict[str, Any], float]:
     """A cell's record entries for model ``best`` (a checkpoint or any model spec) on its
     held-out scene (``scores`` as trained, ``scores_ground`` read with the symmetry: the
     model spec ``ground``, by default ``best`` with ``#symmetry=ground``; ``jrdb_map``; with
     ``spacing`` (meters) the scene adapted to it, ``"spacing"`` saying how) and the seconds
     of the as-trained evaluation."""
     t0 = time.perf_counter()
-    samples, adapted = held_out_samples(cell["scene"], cell["recipe"].data.max_eval_windows, spacing)
+    samples, adapted = held_out_samples(
+        cell["scene"], cell["recipe"].data.max_eval_windows, spacing
+    )
     report = _evaluate_on(str(best), cell["scene"], samples)
     eval_s = time.perf_counter() - t0
     ground = f"{best}#symmetry=ground" if ground is None else ground
-    return {"scores": _scores(report), "scores_ground": _scores(_evaluate_on(ground, cell["scene"], samples)),
-            "jrdb_map": report.as_dict()["jrdb"]["mAP"],
-            **({"spacing": adapted} if adapted is not None else {})}, eval_s
+    return {
+        "scores": _scores(report),
+        "scores_ground": _scores(_evaluate_on(ground, cell["scene"], samples)),
+        "jrdb_map": report.as_dict()["jrdb"]["mAP"],
+        **({"spacing": adapted} if adapted is not None else {}),
+    }, eval_s
 
 
-def held_out_samples(scene: str, limit: int, spacing: float | None = None) -> tuple[Sequence, dict[str, float] | None]:
+def held_out_samples(
+    scene: str, limit: int, spacing: float | None = None
+) -> tuple[Sequence, dict[str, float] | None]:
     """The protocol samples of UCY scene ``scene`` (``limit`` at most, 0 = all) and, with
     ``spacing`` (meters), adapted to it (``groupdet.spacing.adapt_spacing``): ``(samples,
     None)`` or ``(adapted samples, {"measured_m", "target_m", "factor"})``."""
@@ -1104,7 +1552,9 @@ def training_spacing(cell: Mapping[str, Any]) -> float:
     sets, _, _ = cell_data(cell)
     spacing = of_sets(sets)
     if spacing is None:
-        raise GroupdetError(f"row {cell['row']!r}: no metric training window of two people or more; nothing to adapt to")
+        raise GroupdetError(
+            f"row {cell['row']!r}: no metric training window of two people or more; nothing to adapt to"
+        )
     return spacing
 
 
@@ -1118,7 +1568,11 @@ def _evaluate_on(model: str, scene: str, samples: Sequence):
 
 def _held_out_report(model: str, cell: Mapping[str, Any]):
     """``groupdet.evaluate.evaluate`` of model spec ``model`` on the cell's held-out scene."""
-    return _evaluate_on(model, cell["scene"], held_out_samples(cell["scene"], cell["recipe"].data.max_eval_windows)[0])
+    return _evaluate_on(
+        model,
+        cell["scene"],
+        held_out_samples(cell["scene"], cell["recipe"].data.max_eval_windows)[0],
+    )
 
 
 def _ground_scores(best: Path, cell: Mapping[str, Any]) -> dict[str, Any]:
@@ -1148,7 +1602,9 @@ def _f1_with_groups(grouper, samples) -> float | None:
     return None if f is None or (isinstance(f, float) and math.isnan(f)) else float(f)
 
 
-def pick_params(grid: Sequence[Mapping[str, Any]], held_out: str, scenes: Sequence[str] = SCENES) -> int:
+def pick_params(
+    grid: Sequence[Mapping[str, Any]], held_out: str, scenes: Sequence[str] = SCENES
+) -> int:
     """Index of the grid row with the best mean F1 on the scenes other than ``held_out``
     (first best on ties; ``grid[i]["f1"][scene]``). The held-out scene is never read."""
     others = [s for s in scenes if s != held_out]
@@ -1160,13 +1616,15 @@ def pick_params(grid: Sequence[Mapping[str, Any]], held_out: str, scenes: Sequen
     return max(range(len(grid)), key=lambda i: (score(grid[i]), -i))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _tuning_grid(name: str, quick: bool, limit: int) -> tuple:
     """Every point of a baseline's grid with its with-groups F1@2/3 on each UCY scene."""
     cls = BASELINES[name]
     samples = {s: _samples(f"ucy:{s}", None, limit) for s in SCENES}
-    return tuple({"params": p, "f1": {s: _f1_with_groups(cls(**p), samples[s]) for s in SCENES}}
-                 for p in grid_points(name, quick))
+    return tuple(
+        {"params": p, "f1": {s: _f1_with_groups(cls(**p), samples[s]) for s in SCENES}}
+        for p in grid_points(name, quick)
+    )
 
 
 def tuned_params(name: str, held_out: str, quick: bool = False, limit: int = 0) -> dict[str, Any]:
@@ -1191,7 +1649,13 @@ def run_baseline(task: dict[str, Any]) -> dict[str, Any]:
     for scene in task["scenes"]:
         i = pick_params(grid, scene)
         params = grid[i]["params"]
-        report = evaluate(samples[scene], cls(**params), progress=False, data=f"ucy:{scene}", model=f"baseline:{name}")
+        report = evaluate(
+            samples[scene],
+            cls(**params),
+            progress=False,
+            data=f"ucy:{scene}",
+            model=f"baseline:{name}",
+        )
         others = [s for s in SCENES if s != scene]
         folds[scene] = {
             "params": params,
@@ -1200,12 +1664,20 @@ def run_baseline(task: dict[str, Any]) -> dict[str, Any]:
             "scores": _scores(report),
             "jrdb_map": report.as_dict()["jrdb"]["mAP"],
         }
-        if task.get("adapt_spacing"):  # the same parameters, the held-out scene adapted to the training scenes' spacing
+        if task.get(
+            "adapt_spacing"
+        ):  # the same parameters, the held-out scene adapted to the training scenes' spacing
             from groupdet.spacing import median_spacing
 
             target = median_spacing(s.window for o in others for s in samples[o])
             adapted, how = held_out_samples(scene, limit, target)
-            report = evaluate(adapted, cls(**params), progress=False, data=f"ucy:{scene}", model=f"baseline:{name}")
+            report = evaluate(
+                adapted,
+                cls(**params),
+                progress=False,
+                data=f"ucy:{scene}",
+                model=f"baseline:{name}",
+            )
             folds[scene]["spacing"] = {**how, "scores": _scores(report)}
     return {
         "baseline": name,
@@ -1232,7 +1704,9 @@ def spread(values: Sequence[float | None]) -> dict[str, Any]:
     }
 
 
-def summarize(runs: Sequence[Mapping[str, Any]], baselines: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+def summarize(
+    runs: Sequence[Mapping[str, Any]], baselines: Sequence[Mapping[str, Any]]
+) -> dict[str, Any]:
     """``{window_set: {row: {scene: {metric: spread}}}}`` over the seeds; baselines as
     ``baseline:NAME`` rows (one value each)."""
     out: dict[str, Any] = {ws: {} for ws in WINDOW_SETS}
@@ -1246,20 +1720,28 @@ def summarize(runs: Sequence[Mapping[str, Any]], baselines: Sequence[Mapping[str
         for scene, fold in b["folds"].items():
             groups.setdefault((f"baseline:{b['baseline']}", scene), []).append(fold["scores"])
             if "spacing" in fold:
-                groups.setdefault((f"baseline:{b['baseline']}{SPACING_SUFFIX}", scene), []).append(fold["spacing"]["scores"])
+                groups.setdefault((f"baseline:{b['baseline']}{SPACING_SUFFIX}", scene), []).append(
+                    fold["spacing"]["scores"]
+                )
     for (row, scene), scores in groups.items():
         for ws in WINDOW_SETS:
-            out[ws].setdefault(row, {})[scene] = {m: spread([s[ws][m] for s in scores]) for m in METRICS}
+            out[ws].setdefault(row, {})[scene] = {
+                m: spread([s[ws][m] for s in scores]) for m in METRICS
+            }
     return out
 
 
 def learned_rows(names: Sequence[str], summary: Mapping[str, Any]) -> list[str]:
     """The table's learned rows: each row of ``names`` followed by its ``+ground`` reading,
     those the summary scores."""
-    return [n for name in names for n in (name, name + GROUND_SUFFIX) if n in summary["with_groups"]]
+    return [
+        n for name in names for n in (name, name + GROUND_SUFFIX) if n in summary["with_groups"]
+    ]
 
 
-def mean_table(summary: Mapping[str, Any], window_set: str = "with_groups", metric: str = "f1_23") -> dict[str, dict[str, float]]:
+def mean_table(
+    summary: Mapping[str, Any], window_set: str = "with_groups", metric: str = "f1_23"
+) -> dict[str, dict[str, float]]:
     """``{row: {scene: mean}}`` for one metric (missing cells left out), references added."""
     table = {
         row: {s: c[metric]["mean"] for s, c in per.items() if c[metric]["mean"] is not None}
@@ -1276,8 +1758,12 @@ def _cell(table: Mapping[str, Mapping[str, float]], row: str, scene: str) -> flo
     return None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)
 
 
-def beats_every_baseline(table: Mapping[str, Mapping[str, float]], baselines: Sequence[str], detector: str,
-                         scenes: Sequence[str] = SCENES) -> dict[str, Any]:
+def beats_every_baseline(
+    table: Mapping[str, Mapping[str, float]],
+    baselines: Sequence[str],
+    detector: str,
+    scenes: Sequence[str] = SCENES,
+) -> dict[str, Any]:
     """Check 1 of :func:`done_checks`: row ``detector`` of a ``{row: {scene: mean F1}}`` table
     beats every row of ``baselines`` present on the scene, strictly, on every scene of
     ``scenes``; ``{"name", "passed": True | False | None, "detail"}``, ``None`` when the
@@ -1294,8 +1780,11 @@ def beats_every_baseline(table: Mapping[str, Mapping[str, float]], baselines: Se
         ok = d > rivals[best]
         verdict = verdict and ok if verdict is not None else None
         parts.append(f"{s} {d:.3f} vs {rivals[best]:.3f} ({best})")
-    return {"name": f"learned detector ({detector}) beats every baseline on every scene", "passed": verdict,
-            "detail": "; ".join(parts)}
+    return {
+        "name": f"learned detector ({detector}) beats every baseline on every scene",
+        "passed": verdict,
+        "detail": "; ".join(parts),
+    }
 
 
 def done_checks(
@@ -1334,14 +1823,30 @@ def done_checks(
             parts.append(f"{s} {x:.3f} vs {y:.3f}{ratio_text}")
         return {"name": name, "passed": verdict, "detail": "; ".join(parts)}
 
-    out.append(pairwise(f"{rows['sim+real']} beats {rows['real']} on every scene", rows["sim+real"], rows["real"], 1.0, True))
-    out.append(pairwise(f"{rows['sim']} reaches {ratio:.0%} of {rows['real']} on every scene", rows["sim"], rows["real"],
-                        ratio, False))
+    out.append(
+        pairwise(
+            f"{rows['sim+real']} beats {rows['real']} on every scene",
+            rows["sim+real"],
+            rows["real"],
+            1.0,
+            True,
+        )
+    )
+    out.append(
+        pairwise(
+            f"{rows['sim']} reaches {ratio:.0%} of {rows['real']} on every scene",
+            rows["sim"],
+            rows["real"],
+            ratio,
+            False,
+        )
+    )
     return out
 
 
-def family_checks(table: Mapping[str, Mapping[str, float]], baselines: Sequence[str],
-                  row_names: Sequence[str]) -> list[dict[str, Any]]:
+def family_checks(
+    table: Mapping[str, Mapping[str, float]], baselines: Sequence[str], row_names: Sequence[str]
+) -> list[dict[str, Any]]:
     """:func:`done_checks` of every family of :data:`CHECK_FAMILIES` whose rows were all run
     (``row_names``; the default recipe's always, SKIP where its rows are missing), each
     check with its ``"family"``."""
@@ -1358,7 +1863,9 @@ def _fmt(v: float | None) -> str:
     return "-" if v is None else f"{v:.3f}".lstrip("0") if v >= 0 else f"{v:.3f}"
 
 
-def markdown_table(summary: Mapping[str, Any], window_set: str, rows: Sequence[str], metric: str = "f1_23") -> str:
+def markdown_table(
+    summary: Mapping[str, Any], window_set: str, rows: Sequence[str], metric: str = "f1_23"
+) -> str:
     """Rows x scenes, ``mean +- std`` over seeds, and the mean over scenes."""
     per_row = summary[window_set]
     lines = ["| model | " + " | ".join(SCENES) + " | mean |", "|---|" + "---|" * (len(SCENES) + 1)]
@@ -1370,7 +1877,9 @@ def markdown_table(summary: Mapping[str, Any], window_set: str, rows: Sequence[s
                 cells.append("-")
                 continue
             means.append(c["mean"])
-            cells.append(_fmt(c["mean"]) if c["n"] <= 1 else f"{_fmt(c['mean'])} ± {_fmt(c['std'])}")
+            cells.append(
+                _fmt(c["mean"]) if c["n"] <= 1 else f"{_fmt(c['mean'])} ± {_fmt(c['std'])}"
+            )
         mean = _fmt(float(np.mean(means))) if len(means) == len(SCENES) else "-"
         lines.append(f"| {row} | " + " | ".join(cells) + f" | {mean} |")
     if metric == "f1_23":
@@ -1388,7 +1897,10 @@ def _fail(msg: str) -> None:
 
 
 def _bundled_obsmat_hashes() -> dict[str, str]:
-    return {hashlib.sha256((ucy_scene_dir(s) / "obsmat.txt").read_bytes()).hexdigest(): s for s in UCY_SCENES}
+    return {
+        hashlib.sha256((ucy_scene_dir(s) / "obsmat.txt").read_bytes()).hexdigest(): s
+        for s in UCY_SCENES
+    }
 
 
 #: In a ``--sim`` / ``--sim-dr`` spec, replaced by the held-out scene of each cell: simulated
@@ -1401,7 +1913,9 @@ def for_scene(spec: str, scene: str) -> str:
     return spec.replace(HELD_OUT, scene)
 
 
-def check_spec(text: str, option: str, weighted: bool, scenes: Sequence[str] = ()) -> tuple[str, float]:
+def check_spec(
+    text: str, option: str, weighted: bool, scenes: Sequence[str] = ()
+) -> tuple[str, float]:
     """A --sim / --val spec, checked: parses, exists, and is not (a copy of) a UCY scene.
 
     A spec with :data:`HELD_OUT` (``--sim``, ``--sim-dr`` only) is checked once per scene of
@@ -1419,7 +1933,9 @@ def check_spec(text: str, option: str, weighted: bool, scenes: Sequence[str] = (
         return spec, weight
     parsed = parse_data_spec(spec)
     if parsed.kind == "ucy":
-        raise ValueError(f"{option} {text!r}: the UCY scenes are this benchmark's test scenes; give simulated data")
+        raise ValueError(
+            f"{option} {text!r}: the UCY scenes are this benchmark's test scenes; give simulated data"
+        )
     if parsed.kind in ("biwi", "jrdb"):
         if not parsed.path.exists():
             raise ValueError(f"{option} {text!r}: {parsed.path} does not exist")
@@ -1429,33 +1945,89 @@ def check_spec(text: str, option: str, weighted: bool, scenes: Sequence[str] = (
         if parsed.path.resolve() in ucy_dirs or (
             obsmat.is_file() and hashlib.sha256(obsmat.read_bytes()).hexdigest() in hashes
         ):
-            raise ValueError(f"{option} {text!r}: is (a copy of) a bundled UCY scene, a test scene of this benchmark")
+            raise ValueError(
+                f"{option} {text!r}: is (a copy of) a bundled UCY scene, a test scene of this benchmark"
+            )
     return spec, weight
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--json", required=True, metavar="OUT", help="write every run, the summary and the checks here")
-    ap.add_argument("--workers", type=int, default=1, help="runs in parallel processes (one thread each)")
-    ap.add_argument("--seeds", default="0,1,2", help="training seeds, comma-separated (default 0,1,2)")
-    ap.add_argument("--rows", default=None, metavar="NAME,...", help="rows to run (default all: " + ",".join(r.name for r in ROWS) + ")")
-    ap.add_argument("--sim", action="append", default=[], metavar="SPEC[@WEIGHT]", help="simulated training data (repeatable; {held_out} in SPEC: the held-out scene, data made per fold)")
-    ap.add_argument("--sim-dr", action="append", default=[], metavar="SPEC[@WEIGHT]",
-                    help="domain-randomised simulated training data of the dr rows (repeatable; simcrowd generate --randomize)")
-    ap.add_argument("--val", action="append", default=[], metavar="SPEC",
-                    help="held-out simulated validation data (repeatable): epoch and k rule chosen there; default none: "
-                    f"last epoch, k rule fixed a priori ({A_PRIORI_K_MODE})")
-    ap.add_argument("--select", choices=SELECTIONS, default=DEFAULT_SELECTION,
-                    help="how the epoch count and k rule are chosen: 'inner': inner leave-one-scene-out over the two "
-                    "training scenes, then one run on all training data; 'sim-val' (default): best epoch and k rule on --val")
-    ap.add_argument("--epochs", type=int, default=None, metavar="N",
-                    help=f"epochs of every run (default BASE's, {BASE['epochs']}); with --select inner, the most epochs "
-                    "the inner folds choose from")
-    ap.add_argument("--runs", default=None, metavar="DIR", help="run folders (default runs/sim_to_real, --quick: runs/sim_to_real_quick)")
-    ap.add_argument("--scenes", default=",".join(SCENES), metavar="NAME,...",
-                    help="held-out scenes to run (default all three; the checks need all three)")
+    ap = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--json",
+        required=True,
+        metavar="OUT",
+        help="write every run, the summary and the checks here",
+    )
+    ap.add_argument(
+        "--workers", type=int, default=1, help="runs in parallel processes (one thread each)"
+    )
+    ap.add_argument(
+        "--seeds", default="0,1,2", help="training seeds, comma-separated (default 0,1,2)"
+    )
+    ap.add_argument(
+        "--rows",
+        default=None,
+        metavar="NAME,...",
+        help="rows to run (default all: " + ",".join(r.name for r in ROWS) + ")",
+    )
+    ap.add_argument(
+        "--sim",
+        action="append",
+        default=[],
+        metavar="SPEC[@WEIGHT]",
+        help="simulated training data (repeatable; {held_out} in SPEC: the held-out scene, data made per fold)",
+    )
+    ap.add_argument(
+        "--sim-dr",
+        action="append",
+        default=[],
+        metavar="SPEC[@WEIGHT]",
+        help="domain-randomised simulated training data of the dr rows (repeatable; simcrowd generate --randomize)",
+    )
+    ap.add_argument(
+        "--val",
+        action="append",
+        default=[],
+        metavar="SPEC",
+        help="held-out simulated validation data (repeatable): epoch and k rule chosen there; default none: "
+        f"last epoch, k rule fixed a priori ({A_PRIORI_K_MODE})",
+    )
+    ap.add_argument(
+        "--select",
+        choices=SELECTIONS,
+        default=DEFAULT_SELECTION,
+        help="how the epoch count and k rule are chosen: 'inner': inner leave-one-scene-out over the two "
+        "training scenes, then one run on all training data; 'sim-val' (default): best epoch and k rule on --val",
+    )
+    ap.add_argument(
+        "--epochs",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"epochs of every run (default BASE's, {BASE['epochs']}); with --select inner, the most epochs "
+        "the inner folds choose from",
+    )
+    ap.add_argument(
+        "--runs",
+        default=None,
+        metavar="DIR",
+        help="run folders (default runs/sim_to_real, --quick: runs/sim_to_real_quick)",
+    )
+    ap.add_argument(
+        "--scenes",
+        default=",".join(SCENES),
+        metavar="NAME,...",
+        help="held-out scenes to run (default all three; the checks need all three)",
+    )
     ap.add_argument("--no-baselines", action="store_true", help="skip the baseline rows")
-    ap.add_argument("--quick", action="store_true", help="smoke mode: 1 seed, 1 epoch, a tiny model, a few windows")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="smoke mode: 1 seed, 1 epoch, a tiny model, a few windows",
+    )
     return ap.parse_args(argv)
 
 
@@ -1471,7 +2043,9 @@ def check_run_folder(run_dir: Path, fingerprint: str, row: str) -> None:
                 _fail(f"{f}: unreadable; delete {run_dir}")
             old_fp = old.get("fingerprint", _fingerprint(old) if marker == "run.json" else None)
             if old_fp != fingerprint:
-                _fail(f"{run_dir}: made with other settings than row {row!r} now has; delete it or use another --runs")
+                _fail(
+                    f"{run_dir}: made with other settings than row {row!r} now has; delete it or use another --runs"
+                )
 
 
 def plan(args: argparse.Namespace) -> dict[str, Any]:
@@ -1489,11 +2063,17 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
     except ValueError:
         _fail(f"--seeds {args.seeds!r}: expected comma-separated integers >= 0, e.g. 0,1,2")
     if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
-        _fail(f"--seeds {args.seeds!r}: expected distinct comma-separated integers >= 0, e.g. 0,1,2")
+        _fail(
+            f"--seeds {args.seeds!r}: expected distinct comma-separated integers >= 0, e.g. 0,1,2"
+        )
     if args.quick:
         seeds = seeds[:1]
     by_name = {r.name: r for r in ROWS}
-    names = [n.strip() for n in args.rows.split(",") if n.strip()] if args.rows is not None else list(by_name)
+    names = (
+        [n.strip() for n in args.rows.split(",") if n.strip()]
+        if args.rows is not None
+        else list(by_name)
+    )
     if not names:
         _fail("--rows: no row named")
     for n in names:
@@ -1517,8 +2097,14 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
     for kind, option, given in (("sim", "--sim", sim), ("dr", "--sim-dr", sim_dr)):
         needs = [r.name for r in rows if kind in r.data.split("+")]
         if needs and not given:
-            _fail(f"rows {', '.join(needs)} train on {option} data: give {option} SPEC (or --rows without them)")
-    runs = Path(args.runs if args.runs is not None else ("runs/sim_to_real_quick" if args.quick else "runs/sim_to_real"))
+            _fail(
+                f"rows {', '.join(needs)} train on {option} data: give {option} SPEC (or --rows without them)"
+            )
+    runs = Path(
+        args.runs
+        if args.runs is not None
+        else ("runs/sim_to_real_quick" if args.quick else "runs/sim_to_real")
+    )
     if runs.exists() and not runs.is_dir():
         _fail(f"--runs {runs}: not a folder")
     recipes = {}
@@ -1526,29 +2112,57 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         if r.data not in DATA_KINDS:
             _fail(f"row {r.name!r}: data {r.data!r}; expected one of {', '.join(DATA_KINDS)}")
         try:
-            recipes[r.name] = make_recipe([BASE, r.overrides, {} if args.epochs is None else {"epochs": args.epochs},
-                                           QUICK if args.quick else {}],
-                                          val=(bool(val) or args.select == "inner") and r.validate)
+            recipes[r.name] = make_recipe(
+                [
+                    BASE,
+                    r.overrides,
+                    {} if args.epochs is None else {"epochs": args.epochs},
+                    QUICK if args.quick else {},
+                ],
+                val=(bool(val) or args.select == "inner") and r.validate,
+            )
         except ValueError as exc:
             _fail(f"row {r.name!r}: {exc}")
         if not r.validate and recipes[r.name].train.k_mode is None:
             _fail(f"row {r.name!r}: trains without validation, so it must fix k_mode")
         if args.select == "inner" and recipes[r.name].data.val_block > 0:
-            _fail(f"row {r.name!r}: validates on real blocks (val_block); --select inner chooses on the inner folds")
+            _fail(
+                f"row {r.name!r}: validates on real blocks (val_block); --select inner chooses on the inner folds"
+            )
         if r.runs_of is not None:
             base = by_name.get(r.runs_of)
-            if base is None or base.runs_of is not None or (base.data, dict(base.overrides)) != (r.data, dict(r.overrides)):
-                _fail(f"row {r.name!r}: runs_of {r.runs_of!r} must name a plain row with the same data and overrides")
+            if (
+                base is None
+                or base.runs_of is not None
+                or (base.data, dict(base.overrides)) != (r.data, dict(r.overrides))
+            ):
+                _fail(
+                    f"row {r.name!r}: runs_of {r.runs_of!r} must name a plain row with the same data and overrides"
+                )
             kinds = (r.members >= 2) + bool(r.cut_on_val) + (r.blend is not None) + r.adapt_spacing
-            if args.select == "inner" or kinds != 1 or ("real" not in r.data.split("+") and not r.adapt_spacing):
-                _fail(f"row {r.name!r}: a row reading another's runs is an ensemble (two or more members), one run "
-                      "with its cut chosen on --val, one run blended with a baseline (these with real training data) "
-                      "or one run read with the held-out scene's spacing adapted, with --select sim-val")
-            if r.adapt_spacing and "real" not in r.data.split("+") and base.name not in {x.name for x in rows}:
-                _fail(f"row {r.name!r}: reads the simulated-only runs of row {base.name!r}, shared across scenes; "
-                      "name that row in --rows too")
+            if (
+                args.select == "inner"
+                or kinds != 1
+                or ("real" not in r.data.split("+") and not r.adapt_spacing)
+            ):
+                _fail(
+                    f"row {r.name!r}: a row reading another's runs is an ensemble (two or more members), one run "
+                    "with its cut chosen on --val, one run blended with a baseline (these with real training data) "
+                    "or one run read with the held-out scene's spacing adapted, with --select sim-val"
+                )
+            if (
+                r.adapt_spacing
+                and "real" not in r.data.split("+")
+                and base.name not in {x.name for x in rows}
+            ):
+                _fail(
+                    f"row {r.name!r}: reads the simulated-only runs of row {base.name!r}, shared across scenes; "
+                    "name that row in --rows too"
+                )
             if r.blend is not None and r.blend not in BASELINES:
-                _fail(f"row {r.name!r}: blend {r.blend!r}: {did_you_mean(r.blend, BASELINES, 'baselines:')}")
+                _fail(
+                    f"row {r.name!r}: blend {r.blend!r}: {did_you_mean(r.blend, BASELINES, 'baselines:')}"
+                )
             if r.cut_on_val and not val:
                 _fail(f"row {r.name!r}: chooses its linkage cut on --val: give --val SPEC")
             recipes[base.name] = recipes[r.name]
@@ -1557,14 +2171,22 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             continue
         init = by_name.get(r.init_from)
         if init is None or init.name not in recipes:
-            _fail(f"row {r.name!r}: starts from the runs of row {r.init_from!r}; name that row in --rows too")
+            _fail(
+                f"row {r.name!r}: starts from the runs of row {r.init_from!r}; name that row in --rows too"
+            )
         if "real" in init.data.split("+") or init.runs_of is not None or init.init_from is not None:
-            _fail(f"row {r.name!r}: init_from {r.init_from!r} must name a plain row without real data")
+            _fail(
+                f"row {r.name!r}: init_from {r.init_from!r} must name a plain row without real data"
+            )
         if args.select == "inner" or r.runs_of is not None:
-            _fail(f"row {r.name!r}: a fine-tuned row needs --select sim-val and trains runs of its own")
+            _fail(
+                f"row {r.name!r}: a fine-tuned row needs --select sim-val and trains runs of its own"
+            )
         ours, theirs = recipes[r.name].model, recipes[init.name].model
         if replace(theirs, linkage_cut=ours.linkage_cut) != ours:
-            _fail(f"row {r.name!r}: its architecture differs from that of row {r.init_from!r}, which it starts from")
+            _fail(
+                f"row {r.name!r}: its architecture differs from that of row {r.init_from!r}, which it starts from"
+            )
 
     def make_cell(r: Row, scene: str, seed: int) -> dict[str, Any]:
         recipe = recipes[r.name]
@@ -1576,17 +2198,35 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         if "dr" in r.data.split("+"):
             train_sets += [(for_scene(t, scene), w) for t, w in sim_dr]
         cell_val = val if r.validate else []
-        settings = {"row": r.name, "held_out": scene, "seed": seed, "recipe": recipe.as_dict(),
-                    "train_sets": train_sets, "val": cell_val, "quick": args.quick, "select": args.select}
+        settings = {
+            "row": r.name,
+            "held_out": scene,
+            "seed": seed,
+            "recipe": recipe.as_dict(),
+            "train_sets": train_sets,
+            "val": cell_val,
+            "quick": args.quick,
+            "select": args.select,
+        }
         if r.init_from is not None:
             settings["init"] = make_cell(by_name[r.init_from], scene, seed)["fingerprint"]
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
         check_run_folder(run_dir, fp, r.name)
-        return {"row": r.name, "scene": scene, "seed": seed, "recipe": recipe, "train_sets": train_sets,
-                "val": cell_val, "run_dir": str(run_dir), "init_from": r.init_from, "settings": settings, "fingerprint": fp,
-                "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
-                "select": args.select}
+        return {
+            "row": r.name,
+            "scene": scene,
+            "seed": seed,
+            "recipe": recipe,
+            "train_sets": train_sets,
+            "val": cell_val,
+            "run_dir": str(run_dir),
+            "init_from": r.init_from,
+            "settings": settings,
+            "fingerprint": fp,
+            "inner_dir": str(runs / r.name / "inner" / f"seed{seed}"),
+            "select": args.select,
+        }
 
     cells, readings = [], []
     for r, scene, seed in itertools.product(rows, scenes, seeds):
@@ -1595,7 +2235,12 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             continue
         base = by_name[r.runs_of]
         members = [make_cell(base, scene, seed + j * ENSEMBLE_SEED_STEP) for j in range(r.members)]
-        settings = {"row": r.name, "held_out": scene, "seed": seed, "members": [m["fingerprint"] for m in members]}
+        settings = {
+            "row": r.name,
+            "held_out": scene,
+            "seed": seed,
+            "members": [m["fingerprint"] for m in members],
+        }
         if r.cut_on_val:
             from groupdet.train import LINKAGE_CUTS
 
@@ -1607,9 +2252,21 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
         fp = _fingerprint(settings)
         run_dir = runs / r.name / scene / f"seed{seed}"
         check_run_folder(run_dir, fp, r.name)
-        readings.append({**members[0], "row": r.name, "seed": seed, "run_dir": str(run_dir), "settings": settings,
-                         "fingerprint": fp, "members": members, "cut_on_val": r.cut_on_val, "blend": r.blend,
-                         "adapt_spacing": r.adapt_spacing, "quick": args.quick})
+        readings.append(
+            {
+                **members[0],
+                "row": r.name,
+                "seed": seed,
+                "run_dir": str(run_dir),
+                "settings": settings,
+                "fingerprint": fp,
+                "members": members,
+                "cut_on_val": r.cut_on_val,
+                "blend": r.blend,
+                "adapt_spacing": r.adapt_spacing,
+                "quick": args.quick,
+            }
+        )
     # Reading rows' members after the cells: a simulated-only member shares its row's run
     # (the base row's cell, trained in the phase before the readings).
     share_simulated_runs(cells + [m for r in readings for m in r["members"]])
@@ -1624,20 +2281,45 @@ def plan(args: argparse.Namespace) -> dict[str, Any]:
             except ValueError:
                 _fail(f"{f}: unreadable; delete {f.parent}")
             if old != _fingerprint(settings):
-                _fail(f"{f.parent}: made with other settings than row {job['row']!r} now has; delete it or use another --runs")
+                _fail(
+                    f"{f.parent}: made with other settings than row {job['row']!r} now has; delete it or use another --runs"
+                )
     try:
         runs.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         _fail(f"--runs {runs}: {exc}")
     limit = QUICK["max_eval_windows"] if args.quick else 0
     adapt = any(r.adapt_spacing for r in rows)  # then every baseline is read adapted too
-    base_tasks = [] if args.no_baselines else [
-        {"baseline": b, "quick": args.quick, "max_eval_windows": limit, "scenes": scenes, "adapt_spacing": adapt}
-        for b in BASELINES
-    ]
-    return {"out": out, "select": args.select, "seeds": seeds, "scenes": scenes, "rows": rows, "recipes": recipes, "sim": sim,
-            "sim_dr": sim_dr, "val": val, "runs": runs,
-            "cells": cells, "readings": readings, "inner": inner, "base_tasks": base_tasks}
+    base_tasks = (
+        []
+        if args.no_baselines
+        else [
+            {
+                "baseline": b,
+                "quick": args.quick,
+                "max_eval_windows": limit,
+                "scenes": scenes,
+                "adapt_spacing": adapt,
+            }
+            for b in BASELINES
+        ]
+    )
+    return {
+        "out": out,
+        "select": args.select,
+        "seeds": seeds,
+        "scenes": scenes,
+        "rows": rows,
+        "recipes": recipes,
+        "sim": sim,
+        "sim_dr": sim_dr,
+        "val": val,
+        "runs": runs,
+        "cells": cells,
+        "readings": readings,
+        "inner": inner,
+        "base_tasks": base_tasks,
+    }
 
 
 # ----------------------------------------------------------------------------- main
@@ -1650,7 +2332,11 @@ def stuck_runs(runs: Sequence[Mapping[str, Any]]) -> list[str]:
     out = []
     for r in runs:
         chosen = r.get("chosen") or {}
-        if r.get("members") is not None or r.get("trained_in") or chosen.get("selection") == "inner":
+        if (
+            r.get("members") is not None
+            or r.get("trained_in")
+            or chosen.get("selection") == "inner"
+        ):
             continue
         if chosen.get("epoch") == 1 and (chosen.get("epochs") or 0) > 1:
             out.append(f"{r['row']}/{r['scene']}/seed{r['seed']}")
@@ -1667,7 +2353,7 @@ def _print_checks(checks: Sequence[Mapping[str, Any]]) -> None:
 def cell_cost(recipe: Recipe) -> int:
     """A cell's relative training cost, for scheduling the longest cells first: epochs x
     graph layers x width squared (the transformer's share of an epoch)."""
-    return recipe.train.epochs * recipe.model.layers * recipe.model.dim ** 2
+    return recipe.train.epochs * recipe.model.layers * recipe.model.dim**2
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -1685,8 +2371,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     def collect(kind: str, result: dict) -> None:
         {"run": runs, "baseline": baselines, "inner": inner_done}[kind].append(result)
         if kind == "run":
-            bar.set_postfix_str(f"{result['row']}/{result['scene']}/seed{result['seed']} "
-                                f"F1 {_fmt(result['scores']['with_groups']['f1_23'])}")
+            bar.set_postfix_str(
+                f"{result['row']}/{result['scene']}/seed{result['seed']} "
+                f"F1 {_fmt(result['scores']['with_groups']['f1_23'])}"
+            )
         bar.update(1)
 
     # Three phases: the inner runs first (the cells read their histories), then the cells
@@ -1698,13 +2386,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         after = c.get("trained_in") or c.get("init_run")
         if after:
             waiting.setdefault(after, []).append(c)
-    phases = [[("inner", run_inner, j) for j in p["inner"]],
-              [("run", run_cell, c) for c in cells if not (c.get("trained_in") or c.get("init_run"))]
-              + [("baseline", run_baseline, t) for t in p["base_tasks"]],
-              [("run", run_reading, c) for c in sorted(p["readings"], key=lambda c: -len(c["members"]))]]
+    phases = [
+        [("inner", run_inner, j) for j in p["inner"]],
+        [("run", run_cell, c) for c in cells if not (c.get("trained_in") or c.get("init_run"))]
+        + [("baseline", run_baseline, t) for t in p["base_tasks"]],
+        [("run", run_reading, c) for c in sorted(p["readings"], key=lambda c: -len(c["members"]))],
+    ]
 
     def released(kind: str, arg: Mapping[str, Any]) -> list[tuple]:
-        return [("run", run_cell, c) for c in waiting.pop(arg["run_dir"], [])] if kind == "run" else []
+        return (
+            [("run", run_cell, c) for c in waiting.pop(arg["run_dir"], [])] if kind == "run" else []
+        )
 
     if args.workers == 1:
         _init_worker()
@@ -1716,8 +2408,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 queue += released(kind, arg)
     else:
         ctx = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=args.workers, mp_context=ctx, initializer=_init_worker,
-                                    initargs=(True,)) as pool:
+        with cf.ProcessPoolExecutor(
+            max_workers=args.workers, mp_context=ctx, initializer=_init_worker, initargs=(True,)
+        ) as pool:
             for jobs in phases:
                 pending = {pool.submit(fn, arg): (kind, arg) for kind, fn, arg in jobs}
                 while pending:
@@ -1732,15 +2425,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     runs.sort(key=lambda r: order[(r["row"], r["scene"], r["seed"])])
     baselines.sort(key=lambda b: list(BASELINES).index(b["baseline"]))
     summary = summarize(runs, baselines)
-    base_rows = [f"baseline:{b['baseline']}{suffix}" for b in baselines
-                 for suffix in ("", SPACING_SUFFIX) if f"baseline:{b['baseline']}{suffix}" in summary["with_groups"]]
+    base_rows = [
+        f"baseline:{b['baseline']}{suffix}"
+        for b in baselines
+        for suffix in ("", SPACING_SUFFIX)
+        if f"baseline:{b['baseline']}{suffix}" in summary["with_groups"]
+    ]
     table_rows = learned_rows([r.name for r in p["rows"]], summary) + base_rows
-    checks = family_checks(mean_table(summary), base_rows + list(REFERENCE), [r.name for r in p["rows"]])
+    checks = family_checks(
+        mean_table(summary), base_rows + list(REFERENCE), [r.name for r in p["rows"]]
+    )
     report = {
         "benchmark": "sim_to_real",
         "groupdet_version": __version__,
         "software": software("torch", "pymunk"),
-        "command": "python benchmarks/sim_to_real.py " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)),
+        "command": "python benchmarks/sim_to_real.py "
+        + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)),
         "quick": args.quick,
         "protocol": {
             "scenes": p["scenes"],
@@ -1751,11 +2451,17 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "selection": p["select"],
                 "epoch": "best mean F1@2/3 of the inner folds (leave one training scene out; sim only: scored on "
                 "both training scenes), then trained on all training data for that many epochs"
-                if p["select"] == "inner" else "best on --val" if p["val"] else "last epoch (no --val)",
-                "k_rule": "with the epoch, on the inner folds (unless a row fixes k_mode)" if p["select"] == "inner"
-                else "best on --val per epoch (unless a row fixes k_mode)" if p["val"]
+                if p["select"] == "inner"
+                else "best on --val"
+                if p["val"]
+                else "last epoch (no --val)",
+                "k_rule": "with the epoch, on the inner folds (unless a row fixes k_mode)"
+                if p["select"] == "inner"
+                else "best on --val per epoch (unless a row fixes k_mode)"
+                if p["val"]
                 else f"fixed a priori: the row's k_mode, else {A_PRIORI_K_MODE}",
-                "learning_rate_drops": "none (constant)" if p["select"] == "inner" or not p["val"]
+                "learning_rate_drops": "none (constant)"
+                if p["select"] == "inner" or not p["val"]
                 else "plateau of the --val score",
                 "baseline_params": "best mean with-groups F1@2/3 on the two training scenes",
                 "settings": "fixed in benchmarks/sim_to_real.py (BASE, ROWS) before the runs",
@@ -1768,8 +2474,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             "seeds": p["seeds"],
         },
         "rows": [
-            {"name": r.name, "data": r.data, "overrides": dict(r.overrides), "description": r.description,
-             "recipe": p["recipes"][r.name].as_dict()}
+            {
+                "name": r.name,
+                "data": r.data,
+                "overrides": dict(r.overrides),
+                "description": r.description,
+                "recipe": p["recipes"][r.name].as_dict(),
+            }
             for r in p["rows"]
         ],
         "base": BASE,
@@ -1781,7 +2492,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "stuck_runs": stuck_runs(runs),
         "timings": {
             "total_s": time.perf_counter() - t_start,
-            "train_s": sum(r["timings"]["train_s"] for r in runs if r["status"] != "skipped (done)"),
+            "train_s": sum(
+                r["timings"]["train_s"] for r in runs if r["status"] != "skipped (done)"
+            ),
             "inner_train_s": sum(j["train_s"] for j in inner_done),
             "baselines_s": sum(b["timings"]["total_s"] for b in baselines),
             "workers": args.workers,
@@ -1789,18 +2502,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     atomic_write_text(p["out"], json.dumps(report, indent=1, default=str))
     n = len(p["seeds"])
-    print(f"\n### Group match F1 at T = 2/3, windows with a labelled group (leave-one-scene-out, mean ± std over {n} seed(s))\n")
+    print(
+        f"\n### Group match F1 at T = 2/3, windows with a labelled group (leave-one-scene-out, mean ± std over {n} seed(s))\n"
+    )
     print(markdown_table(summary, "with_groups", table_rows))
     print("\n### Group match F1 at T = 2/3, all windows\n")
     print(markdown_table(summary, "all", table_rows))
     if baselines:
         print("\nBaseline parameters (tuned on the two training scenes):")
         for b in baselines:
-            print(f"- {b['baseline']}: " + "; ".join(f"{s} {f['params']}" for s, f in b["folds"].items()))
+            print(
+                f"- {b['baseline']}: "
+                + "; ".join(f"{s} {f['params']}" for s, f in b["folds"].items())
+            )
     stuck = report["stuck_runs"]
     if stuck and not args.quick:
-        print(f"\nRuns best on --val at their first epoch, probably stuck on the base-rate plateau ({len(stuck)}): "
-              + ", ".join(stuck))
+        print(
+            f"\nRuns best on --val at their first epoch, probably stuck on the base-rate plateau ({len(stuck)}): "
+            + ", ".join(stuck)
+        )
     print()
     _print_checks(checks)
     if args.quick:

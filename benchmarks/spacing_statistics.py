@@ -36,15 +36,29 @@ def _speeds(text: str) -> list[float]:
     except ValueError:
         values = []
     if not values or any(not (v > 0 and np.isfinite(v)) for v in values):
-        raise argparse.ArgumentTypeError(f"expected positive speeds in m/s separated by commas, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected positive speeds in m/s separated by commas, got {text!r}"
+        )
     return values
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("sims", nargs="+", metavar="SIM_DIR", help="simulated sequences (simcrowd run --out folders)")
-    parser.add_argument("--speeds", type=_speeds, default=[0.1, 0.2, 0.3, 0.5, 0.8], help="co-moving speed differences, m/s")
-    parser.add_argument("--json", metavar="OUT", help="write the per-sequence figures and the spreads as JSON")
+    parser.add_argument(
+        "sims",
+        nargs="+",
+        metavar="SIM_DIR",
+        help="simulated sequences (simcrowd run --out folders)",
+    )
+    parser.add_argument(
+        "--speeds",
+        type=_speeds,
+        default=[0.1, 0.2, 0.3, 0.5, 0.8],
+        help="co-moving speed differences, m/s",
+    )
+    parser.add_argument(
+        "--json", metavar="OUT", help="write the per-sequence figures and the spreads as JSON"
+    )
     args = parser.parse_args(argv)
     for d in args.sims:
         if not (Path(d) / "obsmat.txt").is_file():
@@ -64,7 +78,10 @@ def main(argv: list[str] | None = None) -> int:
             c = co_moving_distances(windows, v)
             stats[f"co-moving@{v:g}"] = float(np.median(c)) if c.size else float("nan")
         rows.append({"sequence": str(d), "member_m": member, **stats})
-        print(f"{d}: member {member:.3f} m, " + ", ".join(f"{k} {stats[k]:.3f}" for k in names), file=sys.stderr)
+        print(
+            f"{d}: member {member:.3f} m, " + ", ".join(f"{k} {stats[k]:.3f}" for k in names),
+            file=sys.stderr,
+        )
     spread = {k: float(np.std([np.log(r[k] / r["member_m"]) for r in rows], ddof=1)) for k in names}
     print("\n| statistic | std of log(statistic / member distance) | median ratio |\n|---|---|---|")
     for k in names:
@@ -73,7 +90,10 @@ def main(argv: list[str] | None = None) -> int:
     best = min(names, key=lambda k: spread[k])
     print(f"\nsmallest spread: {best} ({len(rows)} sequences)")
     if args.json:
-        atomic_write_text(Path(args.json), json.dumps({"sequences": rows, "spread": spread, "best": best}, indent=1) + "\n")
+        atomic_write_text(
+            Path(args.json),
+            json.dumps({"sequences": rows, "spread": spread, "best": best}, indent=1) + "\n",
+        )
     return 0
 
 

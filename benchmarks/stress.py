@@ -40,8 +40,18 @@ axes:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=60.0, help="seconds per cell (default 60, as the default plan)")
-    ap.add_argument("--model", action="append", default=None, help="model specs (default: pretrained and baseline:giou)")
+    ap.add_argument(
+        "--duration",
+        type=float,
+        default=60.0,
+        help="seconds per cell (default 60, as the default plan)",
+    )
+    ap.add_argument(
+        "--model",
+        action="append",
+        default=None,
+        help="model specs (default: pretrained and baseline:giou)",
+    )
     ap.add_argument("--json", default=None, metavar="OUT", help="write the figures as JSON")
     args = ap.parse_args(argv)
     if args.json:

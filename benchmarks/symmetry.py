@@ -53,10 +53,21 @@ def f1_with_groups(grouper, windows) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--model", default="pretrained", help="a learned detector's spec (default pretrained)")
-    ap.add_argument("--baseline", default="baseline:proximity", help="an invariant reference (default baseline:proximity)")
-    ap.add_argument("--data", action="append", default=None, metavar="SPEC",
-                    help="metric data specs (default ucy:zara01, ucy:zara02, ucy:students03)")
+    ap.add_argument(
+        "--model", default="pretrained", help="a learned detector's spec (default pretrained)"
+    )
+    ap.add_argument(
+        "--baseline",
+        default="baseline:proximity",
+        help="an invariant reference (default baseline:proximity)",
+    )
+    ap.add_argument(
+        "--data",
+        action="append",
+        default=None,
+        metavar="SPEC",
+        help="metric data specs (default ucy:zara01, ucy:zara02, ucy:students03)",
+    )
     ap.add_argument("--json", default=None, metavar="OUT", help="also write the figures here")
     args = ap.parse_args(argv)
     data = args.data or ["ucy:zara01", "ucy:zara02", "ucy:students03"]
@@ -64,24 +75,34 @@ def main(argv=None) -> int:
         if args.json:
             require_folder(Path(args.json), "--json")
         base = args.model.split("#")[0]
-        models = {"none": load_grouper(f"{base}#symmetry=none"), "ground": load_grouper(f"{base}#symmetry=ground"),
-                  "baseline": load_grouper(args.baseline)}
+        models = {
+            "none": load_grouper(f"{base}#symmetry=none"),
+            "ground": load_grouper(f"{base}#symmetry=ground"),
+            "baseline": load_grouper(args.baseline),
+        }
         sets = {}
         for spec in data:
             windows = [s.window for s in load_samples(spec) if len(s.gt)]
             if windows and windows[0].units != "meters":
-                raise GroupdetError(f"--data {spec}: pixel windows; the ground-plane symmetries need a metric scene")
+                raise GroupdetError(
+                    f"--data {spec}: pixel windows; the ground-plane symmetries need a metric scene"
+                )
             sets[spec] = windows
     except GroupdetError as exc:
         print(f"symmetry.py: error: {exc}", file=sys.stderr)
         return 2
     out = {"model": args.model, "baseline": args.baseline, "data": {}}
     print(f"model {base}; F1@2/3 on windows with a labelled group; eight images per scene\n")
-    print("| data | reading | F1 untouched | F1 min-max over the 8 images | largest change | ms / window |")
+    print(
+        "| data | reading | F1 untouched | F1 min-max over the 8 images | largest change | ms / window |"
+    )
     print("|---|---|---|---|---|---|")
     for spec, windows in sets.items():
         rec = out["data"][spec] = {"windows": len(windows)}
-        images = {_name(t, m): [replace(w, boxes=transform_boxes(w.boxes, t, m)) for w in windows] for t, m in MAPS}
+        images = {
+            _name(t, m): [replace(w, boxes=transform_boxes(w.boxes, t, m)) for w in windows]
+            for t, m in MAPS
+        }
         for reading, model in models.items():
             t0 = time.perf_counter()
             f1 = {k: f1_with_groups(model, ws) for k, ws in images.items()}
@@ -89,8 +110,12 @@ def main(argv=None) -> int:
             vals = list(f1.values())
             change = max(abs(v - f1["turn0"]) for v in vals)
             rec[reading] = {"f1": f1, "largest_change": change, "ms_per_window": ms}
-            label = {"none": "as trained", "ground": "#symmetry=ground", "baseline": args.baseline}[reading]
-            print(f"| {spec} | {label} | {f1['turn0']:.3f} | {min(vals):.3f}-{max(vals):.3f} | {change:.4f} | {ms:.2f} |")
+            label = {"none": "as trained", "ground": "#symmetry=ground", "baseline": args.baseline}[
+                reading
+            ]
+            print(
+                f"| {spec} | {label} | {f1['turn0']:.3f} | {min(vals):.3f}-{max(vals):.3f} | {change:.4f} | {ms:.2f} |"
+            )
     if args.json:
         atomic_write_text(Path(args.json), json.dumps(out, indent=1))
         print(f"\nwrote {args.json}")

@@ -52,7 +52,9 @@ def random_window(n: int, T: int, wrap: bool, rng: np.random.Generator) -> Track
     boxes = np.stack([cx - w / 2, y2 - h, cx + w / 2, y2], axis=-1).astype(np.float32)
     present = rng.random((n, T)) < 0.8
     present[:, -1] = True
-    return TrackWindow(boxes, present, np.arange(n), np.arange(0, 2 * T, 2), image_size=(W, H), wrap=wrap)
+    return TrackWindow(
+        boxes, present, np.arange(n), np.arange(0, 2 * T, 2), image_size=(W, H), wrap=wrap
+    )
 
 
 def median_ms(fn, arg, repeats: int) -> float:
@@ -82,9 +84,18 @@ def main(argv: list[str] | None = None) -> int:
             diff = float(np.abs(track_distance(w) - reference_track_distance(w)).max())
             ours = median_ms(track_distance, w, args.repeats)
             ref = median_ms(reference_track_distance, w, max(5, args.repeats // 3))
-            row = {"n": n, "T": args.T, "wrap": wrap, "ms_median": ours, "ref_ms_median": ref, "ratio": ref / ours}
+            row = {
+                "n": n,
+                "T": args.T,
+                "wrap": wrap,
+                "ms_median": ours,
+                "ref_ms_median": ref,
+                "ratio": ref / ours,
+            }
             rows.append(row)
-            print(f"{n:>5} {args.T:>3} {str(wrap):>5} {ours:9.3f} {ref:9.3f} {ref / ours:7.1f}  {diff:.1e}")
+            print(
+                f"{n:>5} {args.T:>3} {str(wrap):>5} {ours:9.3f} {ref:9.3f} {ref / ours:7.1f}  {diff:.1e}"
+            )
     if args.json:
         atomic_write_text(args.json, json.dumps(rows, indent=1))
     return 0

@@ -30,6 +30,7 @@ from groupdet.metrics import GroupingScores
 
 SCENES = ("zara01", "zara02", "students03")
 
+
 def f1_at_two_thirds(grouper, samples) -> float:
     scores = GroupingScores()
     for s in samples:
@@ -52,7 +53,14 @@ def main(argv: list[str] | None = None) -> int:
         for params in tqdm(points, desc=name, unit="point"):
             g = BASELINES[name](**params)
             f = {scene: f1_at_two_thirds(g, data[scene]) for scene in SCENES}
-            rows.append({"baseline": name, "params": params, "f1_2/3": f, "mean": float(np.mean(list(f.values())))})
+            rows.append(
+                {
+                    "baseline": name,
+                    "params": params,
+                    "f1_2/3": f,
+                    "mean": float(np.mean(list(f.values()))),
+                }
+            )
         best = max(rows, key=lambda r: r["mean"])
         loso = {}
         for scene in SCENES:
@@ -60,8 +68,15 @@ def main(argv: list[str] | None = None) -> int:
             pick = max(rows, key=lambda r: np.mean([r["f1_2/3"][s] for s in others]))
             loso[scene] = {"params": pick["params"], "f1": pick["f1_2/3"][scene]}
         print(f"{name}: best {best['params']}")
-        print("   " + "  ".join(f"{s} {best['f1_2/3'][s]:.3f}" for s in SCENES) + f"  mean {best['mean']:.3f}")
-        print("   leave-one-scene-out: " + "  ".join(f"{s} {loso[s]['f1']:.3f} {loso[s]['params']}" for s in SCENES))
+        print(
+            "   "
+            + "  ".join(f"{s} {best['f1_2/3'][s]:.3f}" for s in SCENES)
+            + f"  mean {best['mean']:.3f}"
+        )
+        print(
+            "   leave-one-scene-out: "
+            + "  ".join(f"{s} {loso[s]['f1']:.3f} {loso[s]['params']}" for s in SCENES)
+        )
         out.append({"baseline": name, "best": best, "leave_one_scene_out": loso, "grid": rows})
     if args.json:
         atomic_write_text(args.json, json.dumps(out, indent=1, default=str))

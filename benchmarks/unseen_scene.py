@@ -30,12 +30,13 @@ import hashlib
 import importlib.util
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from groupdet.baselines import BASELINES
-from groupdet.datasets.spec import SpecError, load_samples, parse_data_spec
 from groupdet.datasets.biwi import UCY_SCENES, ucy_scene_dir
+from groupdet.datasets.spec import SpecError, load_samples, parse_data_spec
 from groupdet.evaluate import evaluate
 from groupdet.fileio import atomic_write_text
 from groupdet.registry import load_grouper
@@ -43,14 +44,20 @@ from groupdet.registry import load_grouper
 #: The models scored, fixed before any scene is read; the first is the learned detector the
 #: check reads, the ``baseline:`` ones are its rivals.
 DETECTOR = "pretrained"
-MODELS: tuple[str, ...] = (DETECTOR, "pretrained#symmetry=none", "blend:pretrained;baseline:proximity",
-                           *(f"baseline:{b}" for b in BASELINES))
+MODELS: tuple[str, ...] = (
+    DETECTOR,
+    "pretrained#symmetry=none",
+    "blend:pretrained;baseline:proximity",
+    *(f"baseline:{b}" for b in BASELINES),
+)
 
 
 def _sim_to_real():
     """``benchmarks/sim_to_real.py`` as a module (loaded once), for its checks."""
     if "sim_to_real" not in sys.modules:
-        spec = importlib.util.spec_from_file_location("sim_to_real", Path(__file__).resolve().parent / "sim_to_real.py")
+        spec = importlib.util.spec_from_file_location(
+            "sim_to_real", Path(__file__).resolve().parent / "sim_to_real.py"
+        )
         mod = importlib.util.module_from_spec(spec)
         sys.modules["sim_to_real"] = mod
         spec.loader.exec_module(mod)
@@ -74,20 +81,31 @@ def check_scene(text: str) -> str:
     except SpecError as exc:
         raise ValueError(str(exc)) from exc
     if spec.kind == "ucy":
-        raise ValueError(f"{text!r}: the shipped model trained on the bundled UCY scenes; "
-                         f"`groupdet eval --data {text} --model pretrained` prints its in-sample scores")
+        raise ValueError(
+            f"{text!r}: the shipped model trained on the bundled UCY scenes; "
+            f"`groupdet eval --data {text} --model pretrained` prints its in-sample scores"
+        )
     if spec.kind != "biwi" or spec.mode != "world":
-        raise ValueError(f"{text!r}: expected biwi:SCENE_DIR (an ETH/UCY scene folder, world mode: meters)")
+        raise ValueError(
+            f"{text!r}: expected biwi:SCENE_DIR (an ETH/UCY scene folder, world mode: meters)"
+        )
     obsmat = spec.path / "obsmat.txt"
     if not obsmat.is_file():
         raise ValueError(f"{text!r}: {obsmat} does not exist")
     if not (spec.path / "groups.txt").is_file():
-        raise ValueError(f"{text!r}: {spec.path / 'groups.txt'} does not exist: the scene needs group labels")
+        raise ValueError(
+            f"{text!r}: {spec.path / 'groups.txt'} does not exist: the scene needs group labels"
+        )
     digest = hashlib.sha256(obsmat.read_bytes()).hexdigest()
     for scene in UCY_SCENES:
         bundled = ucy_scene_dir(scene)
-        if spec.path.resolve() == bundled.resolve() or digest == hashlib.sha256((bundled / "obsmat.txt").read_bytes()).hexdigest():
-            raise ValueError(f"{text!r}: is (a copy of) the bundled UCY scene {scene}, one the shipped model trained on")
+        if (
+            spec.path.resolve() == bundled.resolve()
+            or digest == hashlib.sha256((bundled / "obsmat.txt").read_bytes()).hexdigest()
+        ):
+            raise ValueError(
+                f"{text!r}: is (a copy of) the bundled UCY scene {scene}, one the shipped model trained on"
+            )
     return text
 
 
@@ -96,7 +114,9 @@ def _f1(report: dict[str, Any]) -> float | None:
     return None if v is None or v != v else float(v)
 
 
-def score(scenes: Sequence[str], models: Sequence[str] = MODELS, progress: bool = True) -> dict[str, Any]:
+def score(
+    scenes: Sequence[str], models: Sequence[str] = MODELS, progress: bool = True
+) -> dict[str, Any]:
     """``{"scenes": {scene: {model: {"with_groups": {"f1_23", "windows"}, "all": {...}}}}, "check": {...}}``."""
     out: dict[str, Any] = {}
     groupers = {m: load_grouper(m) for m in models}
@@ -105,8 +125,13 @@ def score(scenes: Sequence[str], models: Sequence[str] = MODELS, progress: bool 
         out[scene] = {}
         for m in models:
             d = evaluate(samples, groupers[m], progress=progress, data=scene, model=m).as_dict()
-            out[scene][m] = {"with_groups": {"f1_23": _f1(d["with_groups"]), "windows": d["with_groups"]["windows"]},
-                             "all": {"f1_23": _f1(d), "windows": d["windows"]}}
+            out[scene][m] = {
+                "with_groups": {
+                    "f1_23": _f1(d["with_groups"]),
+                    "windows": d["with_groups"]["windows"],
+                },
+                "all": {"f1_23": _f1(d), "windows": d["windows"]},
+            }
     return {"scenes": out, "check": check(out, models)}
 
 
@@ -114,8 +139,14 @@ def check(table: dict[str, dict[str, Any]], models: Sequence[str] = MODELS) -> d
     """The learned detector beats every baseline (strictly) on every scene, windows with a
     labelled group (``sim_to_real.beats_every_baseline``, the benchmark's check 1); ``passed``
     None where a scene has no such window."""
-    means = {m: {scene: row[m]["with_groups"]["f1_23"] for scene, row in table.items()
-                 if row[m]["with_groups"]["f1_23"] is not None} for m in models}
+    means = {
+        m: {
+            scene: row[m]["with_groups"]["f1_23"]
+            for scene, row in table.items()
+            if row[m]["with_groups"]["f1_23"] is not None
+        }
+        for m in models
+    }
     rivals = [m for m in models if m.startswith("baseline:")]
     return _sim_to_real().beats_every_baseline(means, rivals, DETECTOR, list(table))
 
@@ -123,14 +154,21 @@ def check(table: dict[str, dict[str, Any]], models: Sequence[str] = MODELS) -> d
 def markdown(result: dict[str, Any], models: Sequence[str] = MODELS) -> str:
     scenes = list(result["scenes"])
     fmt = _sim_to_real()._fmt
-    lines = ["| model | " + " | ".join(f"{s} (labelled groups / all)" for s in scenes) + " |",
-             "|---|" + "---|" * len(scenes)]
+    lines = [
+        "| model | " + " | ".join(f"{s} (labelled groups / all)" for s in scenes) + " |",
+        "|---|" + "---|" * len(scenes),
+    ]
     for m in models:
-        cells = [f"{fmt(result['scenes'][s][m]['with_groups']['f1_23'])} / {fmt(result['scenes'][s][m]['all']['f1_23'])}"
-                 for s in scenes]
+        cells = [
+            f"{fmt(result['scenes'][s][m]['with_groups']['f1_23'])} / {fmt(result['scenes'][s][m]['all']['f1_23'])}"
+            for s in scenes
+        ]
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
-    windows = [f"{s}: {result['scenes'][s][DETECTOR]['with_groups']['windows']} windows with a labelled group of "
-               f"{result['scenes'][s][DETECTOR]['all']['windows']}" for s in scenes]
+    windows = [
+        f"{s}: {result['scenes'][s][DETECTOR]['with_groups']['windows']} windows with a labelled group of "
+        f"{result['scenes'][s][DETECTOR]['all']['windows']}"
+        for s in scenes
+    ]
     c = result["check"]
     word = {True: "PASS", False: "FAIL", None: "SKIP"}[c["passed"]]
     return "\n".join(lines + ["", "; ".join(windows), "", f"{word}  {c['name']}: {c['detail']}"])
@@ -138,7 +176,12 @@ def markdown(result: dict[str, Any], models: Sequence[str] = MODELS) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("scenes", nargs="+", metavar="SCENE", help="biwi:SCENE_DIR of a labelled scene never trained on")
+    ap.add_argument(
+        "scenes",
+        nargs="+",
+        metavar="SCENE",
+        help="biwi:SCENE_DIR of a labelled scene never trained on",
+    )
     ap.add_argument("--json", metavar="OUT", help="write the figures as JSON")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = ap.parse_args(argv)
@@ -155,7 +198,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     result = score(scenes, progress=not args.no_progress)
     print(markdown(result))
     if args.json:
-        payload = {"benchmark": "unseen_scene", "command": " ".join(sys.argv), "models": list(MODELS), **result}
+        payload = {
+            "benchmark": "unseen_scene",
+            "command": " ".join(sys.argv),
+            "models": list(MODELS),
+            **result,
+        }
         atomic_write_text(Path(args.json), json.dumps(payload, indent=1))
         print(f"wrote {args.json}")
     return 0

@@ -24,10 +24,9 @@ none of these changes who walks with whom:
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
-
-import math
 
 import numpy as np
 
@@ -35,8 +34,17 @@ from .params import Interval, Validated
 from .spacing import scale_window
 from .tracks import TrackWindow
 
-__all__ = ["AugmentConfig", "augment_window", "flip", "rotate", "scale_positions", "circular_shift", "jitter_boxes",
-           "drop_frames", "crop_nearest"]
+__all__ = [
+    "AugmentConfig",
+    "augment_window",
+    "flip",
+    "rotate",
+    "scale_positions",
+    "circular_shift",
+    "jitter_boxes",
+    "drop_frames",
+    "crop_nearest",
+]
 
 
 @dataclass(frozen=True)
@@ -75,7 +83,7 @@ class AugmentConfig(Validated):
     }
 
     @classmethod
-    def disabled(cls, crop: int = 0) -> "AugmentConfig":
+    def disabled(cls, crop: int = 0) -> AugmentConfig:
         """Every augmentation off; ``crop`` (most people per window, 0 = no crop) kept."""
         return cls(flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=crop)
 
@@ -84,9 +92,15 @@ class AugmentConfig(Validated):
         return asdict(self)
 
 
-def _with_boxes(window: TrackWindow, boxes: np.ndarray, present: np.ndarray | None = None) -> TrackWindow:
+def _with_boxes(
+    window: TrackWindow, boxes: np.ndarray, present: np.ndarray | None = None
+) -> TrackWindow:
     present = window.present if present is None else present
-    return replace(window, boxes=np.where(present[..., None], boxes, np.nan).astype(np.float32), present=present)
+    return replace(
+        window,
+        boxes=np.where(present[..., None], boxes, np.nan).astype(np.float32),
+        present=present,
+    )
 
 
 def flip(window: TrackWindow) -> TrackWindow:
@@ -152,7 +166,11 @@ def drop_frames(window: TrackWindow, rng: np.random.Generator, rate: float) -> T
 def _key_centres(window: TrackWindow) -> np.ndarray:
     """``float64[n, 2]``: each person's centre at their last present frame."""
     c = window.centers.astype(np.float64)
-    last = np.where(window.present.any(axis=1), window.T - 1 - np.argmax(window.present[:, ::-1], axis=1), window.T - 1)
+    last = np.where(
+        window.present.any(axis=1),
+        window.T - 1 - np.argmax(window.present[:, ::-1], axis=1),
+        window.T - 1,
+    )
     out = c[np.arange(window.n), last]
     return np.nan_to_num(out, nan=0.0)
 
@@ -174,7 +192,9 @@ def crop_nearest(window: TrackWindow, anchor: int, size: int) -> TrackWindow:
     return window.subset(keep)
 
 
-def augment_window(window: TrackWindow, rng: np.random.Generator, config: AugmentConfig) -> TrackWindow:
+def augment_window(
+    window: TrackWindow, rng: np.random.Generator, config: AugmentConfig
+) -> TrackWindow:
     """Apply the augmentations of ``config`` in a fixed order, every draw from ``rng``.
 
     The number of draws does not depend on the window's content, only on its shape and the
@@ -195,7 +215,9 @@ def augment_window(window: TrackWindow, rng: np.random.Generator, config: Augmen
     if u[2] < config.shift:
         window = circular_shift(window, offset)
     if config.scale > 0:  # drawn only when on, so every other config keeps its stream
-        window = scale_positions(window, math.exp(rng.uniform(-1.0, 1.0) * math.log1p(config.scale)))
+        window = scale_positions(
+            window, math.exp(rng.uniform(-1.0, 1.0) * math.log1p(config.scale))
+        )
     if config.jitter > 0:
         window = jitter_boxes(window, rng, config.jitter)
     if config.dropout > 0:

@@ -36,8 +36,9 @@ to anyone else (the same definition as the learned detector's).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, fields
-from typing import Any, ClassVar, Iterable
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.cluster.hierarchy import fcluster, linkage
@@ -146,7 +147,11 @@ def pair_stats(window: TrackWindow) -> PairStats:
 
     vt = np.transpose(v, (1, 0, 2))  # [T, n, 2]
     vboth = has_v.T[:, :, None] & has_v.T[:, None, :]
-    dv = np.where(vboth, np.hypot(vt[:, :, None, 0] - vt[:, None, :, 0], vt[:, :, None, 1] - vt[:, None, :, 1]), 0.0)
+    dv = np.where(
+        vboth,
+        np.hypot(vt[:, :, None, 0] - vt[:, None, :, 0], vt[:, :, None, 1] - vt[:, None, :, 1]),
+        0.0,
+    )
     vco = vboth.sum(axis=0)
     mean_w = np.nanmean(np.where(present, width, np.nan), axis=1) if n else np.zeros(0)
     pair_w = (mean_w[:, None] + mean_w[None, :]) / 2
@@ -171,7 +176,11 @@ def _prediction(window: TrackWindow, labels: np.ndarray, affinity: np.ndarray) -
     if affinity.size:
         np.fill_diagonal(affinity, 1.0)
     scores = person_confidence(affinity, labels) * window.key_scores.astype(np.float32)
-    return GroupPrediction(labels=labels.astype(np.int64), scores=scores.astype(np.float32), affinity=affinity.astype(np.float32))
+    return GroupPrediction(
+        labels=labels.astype(np.int64),
+        scores=scores.astype(np.float32),
+        affinity=affinity.astype(np.float32),
+    )
 
 
 #: A finite number > 0 (``math.inf`` is outside the open interval).
@@ -428,7 +437,10 @@ def _steps(start: float, stop: float, step: float, digits: int) -> list[float]:
 TUNING_GRIDS: dict[str, dict[str, list]] = {
     "giou": {"threshold": _steps(0.5, 0.9, 0.025, 3), "slope": [0.003, 0.01, 0.03, 0.1]},
     "proximity": {"threshold": _steps(1.0, 5.0, 0.25, 2), "linkage": ["average", "single"]},
-    "threshold": {"threshold": _steps(1.0, 5.0, 0.25, 2), "velocity_weight": [0.0, 0.25, 0.5, 1.0, 1.5, 2.0]},
+    "threshold": {
+        "threshold": _steps(1.0, 5.0, 0.25, 2),
+        "velocity_weight": [0.0, 0.25, 0.5, 1.0, 1.5, 2.0],
+    },
     "coherent": {
         "k": [1, 2, 3],
         "persistence": [0.6, 0.7, 0.8, 1.0],
@@ -449,11 +461,15 @@ def make_baseline(name: str, params: dict[str, str] | None = None):
     """
     cls = BASELINES.get(name)
     if cls is None:
-        raise SpecError(f"unknown baseline {name!r}; {did_you_mean(name, BASELINES, 'valid baselines:')}")
+        raise SpecError(
+            f"unknown baseline {name!r}; {did_you_mean(name, BASELINES, 'valid baselines:')}"
+        )
     params = params or {}
     try:
         check_keys(params, [f.name for f in fields(cls)], where=cls.name)
-        kwargs: dict[str, Any] = {k: value_from_text(v, cls.constraints[k], f"{cls.name}.{k}") for k, v in params.items()}
+        kwargs: dict[str, Any] = {
+            k: value_from_text(v, cls.constraints[k], f"{cls.name}.{k}") for k, v in params.items()
+        }
         return cls(**kwargs)
     except ConfigError as exc:
         raise SpecError(str(exc)) from None

@@ -17,13 +17,13 @@ equal weights, grouped at 0.5, e.g.
 
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
 from .clustering import average_linkage
 from .errors import ConfigError, SpecError
-from .grouper import GroupPrediction, Grouper, person_confidence
+from .grouper import Grouper, GroupPrediction, person_confidence
 from .tracks import TrackWindow
 
 __all__ = ["Blend", "BLEND_PREFIX", "blend_members"]
@@ -41,9 +41,11 @@ def blend_members(spec: str) -> list[str]:
     text = str(spec).strip()
     if not text.startswith(BLEND_PREFIX):
         raise SpecError(f"model spec {spec!r}: a blend spec starts with {BLEND_PREFIX!r}")
-    parts = [p.strip() for p in text[len(BLEND_PREFIX):].split(";")]
+    parts = [p.strip() for p in text[len(BLEND_PREFIX) :].split(";")]
     if len(parts) < 2 or not all(parts):
-        raise SpecError(f"model spec {spec!r}: expected blend:SPEC;SPEC[;...], two or more non-empty model specs")
+        raise SpecError(
+            f"model spec {spec!r}: expected blend:SPEC;SPEC[;...], two or more non-empty model specs"
+        )
     if any(p.startswith(BLEND_PREFIX) for p in parts):
         raise SpecError(f"model spec {spec!r}: a blend's members cannot be blends")
     return parts
@@ -64,29 +66,41 @@ class Blend:
     are.
     """
 
-    def __init__(self, members: Sequence[Grouper], weights: Sequence[float] | None = None, cut: float = 0.5):
+    def __init__(
+        self, members: Sequence[Grouper], weights: Sequence[float] | None = None, cut: float = 0.5
+    ):
         members = list(members)
         if len(members) < 2:
             raise ConfigError(f"Blend: expected two or more members, got {len(members)}")
         w = np.ones(len(members)) if weights is None else np.asarray(list(weights), np.float64)
         if w.shape != (len(members),) or not np.all(np.isfinite(w)) or np.any(w <= 0):
-            raise ConfigError(f"Blend: expected one positive weight per member ({len(members)}), got {list(weights or [])}")
+            raise ConfigError(
+                f"Blend: expected one positive weight per member ({len(members)}), got {list(weights or [])}"
+            )
         if not 0.0 < float(cut) < 1.0:
             raise ConfigError(f"Blend: cut: expected a number in (0, 1), got {cut}")
         self.members = members
         self.weights = w / w.sum()
         self.cut = float(cut)
-        self.name = "blend(" + ", ".join(f"{m.name} x {wi:.3g}" for m, wi in zip(members, self.weights)) + f"; cut {self.cut:g})"
+        self.name = (
+            "blend("
+            + ", ".join(f"{m.name} x {wi:.3g}" for m, wi in zip(members, self.weights))
+            + f"; cut {self.cut:g})"
+        )
 
     def _combine(self, window: TrackWindow, preds: Sequence[GroupPrediction]) -> GroupPrediction:
         n = window.n
         total = np.zeros((n, n), np.float64)
         for member, w, p in zip(self.members, self.weights, preds):
             if p.affinity is None:
-                raise ConfigError(f"Blend: member {member.name} returns no affinity; only detectors with one can be blended")
+                raise ConfigError(
+                    f"Blend: member {member.name} returns no affinity; only detectors with one can be blended"
+                )
             a = np.asarray(p.affinity, np.float64)
             if a.shape != (n, n):
-                raise ConfigError(f"Blend: member {member.name} returned an affinity of shape {a.shape} for {n} people")
+                raise ConfigError(
+                    f"Blend: member {member.name} returned an affinity of shape {a.shape} for {n} people"
+                )
             total += w * a
         total = np.clip((total + total.T) / 2.0, 0.0, 1.0)
         labels = average_linkage(total, self.cut)  # one label per person; none for an empty window

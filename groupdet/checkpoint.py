@@ -35,7 +35,15 @@ from .nn.model import GroupDetectorNet
 from .params import Options, check_value, from_mapping
 from .symmetry import SYMMETRY
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "K_MODES", "K_MODE", "Checkpoint", "save_checkpoint", "load_checkpoint"]
+__all__ = [
+    "FORMAT",
+    "FORMAT_VERSION",
+    "K_MODES",
+    "K_MODE",
+    "Checkpoint",
+    "save_checkpoint",
+    "load_checkpoint",
+]
 
 FORMAT = "groupdet-detector"
 FORMAT_VERSION = 1
@@ -131,10 +139,18 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         if "Weights only load failed" in text:
             msg = "not a torch file of plain data and tensors"
         else:
-            msg = f"{type(exc).__name__}: {text.splitlines()[0][:160]}" if text else type(exc).__name__
-        raise GroupdetError(f"checkpoint {path}: cannot be read as a groupdet checkpoint ({msg})") from None
+            msg = (
+                f"{type(exc).__name__}: {text.splitlines()[0][:160]}"
+                if text
+                else type(exc).__name__
+            )
+        raise GroupdetError(
+            f"checkpoint {path}: cannot be read as a groupdet checkpoint ({msg})"
+        ) from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise GroupdetError(f"checkpoint {path}: not a groupdet detector checkpoint (expected format {FORMAT!r})")
+        raise GroupdetError(
+            f"checkpoint {path}: not a groupdet detector checkpoint (expected format {FORMAT!r})"
+        )
     version = payload.get("format_version")
     if not isinstance(version, int) or version > FORMAT_VERSION or version < 1:
         raise GroupdetError(

@@ -16,7 +16,10 @@ from .errors import GroupdetError
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "eval": ("groupdet.commands.eval", "detect groups on a dataset and score them"),
-    "jrdb-eval": ("groupdet.commands.jrdb_eval", "score JRDB-Act toolkit files (gt_group.txt, det_group.txt)"),
+    "jrdb-eval": (
+        "groupdet.commands.jrdb_eval",
+        "score JRDB-Act toolkit files (gt_group.txt, det_group.txt)",
+    ),
     "train": ("groupdet.commands.train", "train the detector"),
     "info": ("groupdet.commands.info", "print a model's configuration and parameter count"),
     "export": ("groupdet.commands.export", "export a model to ONNX"),

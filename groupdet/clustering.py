@@ -59,7 +59,7 @@ def _eigh(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     if m.shape[0] < _TORCH_EIGH_MIN:
         return np.linalg.eigh(m)
-    import torch  # noqa: PLC0415 (torch is a dependency; imported lazily for numpy-only users)
+    import torch
 
     vals, vecs = torch.linalg.eigh(torch.from_numpy(np.ascontiguousarray(m, np.float64)))
     return vals.numpy(), vecs.numpy()
@@ -134,7 +134,9 @@ def kmeans_deterministic(x: np.ndarray, k: int, iters: int = 50) -> np.ndarray:
         present = np.flatnonzero(counts)
         starts = (np.cumsum(counts) - counts)[present]
         sums = np.add.reduceat(x[order], starts, axis=0)
-        centers[present] = sums / counts[present, None]  # = x[members].mean(axis=0); empty keep theirs
+        centers[present] = (
+            sums / counts[present, None]
+        )  # = x[members].mean(axis=0); empty keep theirs
     return canonical_labels(labels)
 
 
@@ -201,7 +203,9 @@ def _farthest_point_seeds(x: np.ndarray, xx: np.ndarray, k: int, tol: float) -> 
     return seeds
 
 
-def spectral_clustering(affinity: np.ndarray, k: int | None = None, max_k: int | None = None) -> np.ndarray:
+def spectral_clustering(
+    affinity: np.ndarray, k: int | None = None, max_k: int | None = None
+) -> np.ndarray:
     """Partition n people by spectral clustering of their affinity.
 
     Args:

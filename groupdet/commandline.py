@@ -13,13 +13,19 @@ import importlib
 import logging
 import os
 import sys
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 __all__ = ["dispatch", "PATH_ERRORS"]
 
 #: Errors about the user's files and folders (a missing input, an output path in the way):
 #: input errors like any other, reported on one line by both command lines.
-PATH_ERRORS = (FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
+PATH_ERRORS = (
+    FileNotFoundError,
+    FileExistsError,
+    IsADirectoryError,
+    NotADirectoryError,
+    PermissionError,
+)
 
 
 class _DefaultsFormatter(argparse.HelpFormatter):
@@ -29,8 +35,15 @@ class _DefaultsFormatter(argparse.HelpFormatter):
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
         default = action.default
-        if (default is None or default is False or default is argparse.SUPPRESS or "%(default)" in text
-                or "default" in text or action.option_strings == [] and action.nargs in ("+", "*")):
+        if (
+            default is None
+            or default is False
+            or default is argparse.SUPPRESS
+            or "%(default)" in text
+            or "default" in text
+            or action.option_strings == []
+            and action.nargs in ("+", "*")
+        ):
             return text
         return f"{text} (default: %(default)s)" if text else "(default: %(default)s)"
 

@@ -37,11 +37,12 @@ one minus the largest affinity to anyone else; 1 for a window of one person.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
 from importlib import resources
 from pathlib import Path
-from typing import ClassVar, Iterable, Iterator, NamedTuple, Sequence
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 import torch
@@ -49,15 +50,26 @@ import torch
 from .checkpoint import K_MODE, Checkpoint, load_checkpoint
 from .clustering import average_linkage, eigengap_k, spectral_clustering
 from .errors import ConfigError, GroupdetError
+from .grouper import GroupPrediction, person_confidence
 from .nn.features import collate, edge_distance, window_features
 from .nn.model import GroupDetectorNet
-from .grouper import GroupPrediction, person_confidence
 from .params import Interval, check_params, check_value
 from .symmetry import SYMMETRY, combine, ground_views
 from .tracks import TrackWindow
 
-__all__ = ["Detector", "ModelSpec", "load_detector", "load_ensemble", "ensemble_members", "checkpoint_for",
-           "pretrained_path", "person_confidence", "choose_k", "count_components", "ENSEMBLE_PREFIX"]
+__all__ = [
+    "Detector",
+    "ModelSpec",
+    "load_detector",
+    "load_ensemble",
+    "ensemble_members",
+    "checkpoint_for",
+    "pretrained_path",
+    "person_confidence",
+    "choose_k",
+    "count_components",
+    "ENSEMBLE_PREFIX",
+]
 
 #: Model spec prefix of an ensemble of checkpoints: ``ensemble:A.pt,B.pt[,...][#OPTION...]``.
 ENSEMBLE_PREFIX = "ensemble:"
@@ -160,15 +172,21 @@ class Detector:
         name: str = "detector",
         symmetry: str = "none",
     ) -> None:
-        check_params({"k_mode": k_mode, "batch_size": batch_size, "threads": threads, "symmetry": symmetry},
-                     self.constraints, "Detector")
+        check_params(
+            {"k_mode": k_mode, "batch_size": batch_size, "threads": threads, "symmetry": symmetry},
+            self.constraints,
+            "Detector",
+        )
         nets = [net] if isinstance(net, GroupDetectorNet) else list(net)
         if not nets:
             raise ConfigError("Detector.net", "an empty ensemble; expected at least one network")
         for i, other in enumerate(nets[1:], start=1):
             if other.config != nets[0].config:
-                raise ConfigError(f"Detector.net[{i}]", f"config {other.config} differs from the first network's "
-                                  f"{nets[0].config}; an ensemble's networks must share one architecture and input")
+                raise ConfigError(
+                    f"Detector.net[{i}]",
+                    f"config {other.config} differs from the first network's "
+                    f"{nets[0].config}; an ensemble's networks must share one architecture and input",
+                )
         self.nets = [n.eval() for n in nets]
         self.net = self.nets[0]
         self.config = self.net.config
@@ -179,14 +197,20 @@ class Detector:
         self.symmetry = symmetry
 
     @classmethod
-    def from_checkpoint(cls, ckpt: Checkpoint, k_mode: str | None = None, symmetry: str | None = None,
-                        **kwargs) -> "Detector":
+    def from_checkpoint(
+        cls, ckpt: Checkpoint, k_mode: str | None = None, symmetry: str | None = None, **kwargs
+    ) -> Detector:
         """The detector of a checkpoint, with its own k rule and symmetry unless overridden."""
         name = kwargs.pop("name", None)
         if name is None:
             name = "detector" if ckpt.path is None else f"detector:{ckpt.path.name}"
-        return cls(ckpt.build(), k_mode=ckpt.k_mode if k_mode is None else k_mode, name=name,
-                   symmetry=ckpt.symmetry if symmetry is None else symmetry, **kwargs)
+        return cls(
+            ckpt.build(),
+            k_mode=ckpt.k_mode if k_mode is None else k_mode,
+            name=name,
+            symmetry=ckpt.symmetry if symmetry is None else symmetry,
+            **kwargs,
+        )
 
     # ------------------------------------------------------------------ inference
     def forward_windows(self, windows: Sequence[TrackWindow]) -> list[tuple[np.ndarray, float]]:
@@ -209,14 +233,18 @@ class Detector:
             parts[i].append(r)
         return [_mean_of(p) for p in parts]
 
-    def _forward(self, windows: list[TrackWindow], distances: list | None = None) -> list[tuple[np.ndarray, float]]:
+    def _forward(
+        self, windows: list[TrackWindow], distances: list | None = None
+    ) -> list[tuple[np.ndarray, float]]:
         """One view per window: the network's affinity and count (``distances``: the windows'
         precomputed track distances, or None to compute them)."""
         if len(windows) == 1 and windows[0].n > 0:
             return [self._forward_one(windows[0], None if distances is None else distances[0])]
         out: list[tuple[np.ndarray, float] | None] = [None] * len(windows)
         if distances is None:
-            distances = [None if self.config.no_motion else edge_distance(w, self.config) for w in windows]
+            distances = [
+                None if self.config.no_motion else edge_distance(w, self.config) for w in windows
+            ]
         order = sorted(range(len(windows)), key=lambda i: windows[i].n)
         with _threads(self.threads), torch.inference_mode():
             start = 0
@@ -229,7 +257,9 @@ class Detector:
                         break
                     stop += 1
                 idx = order[start:stop]
-                batch = collate([windows[i] for i in idx], self.config, distances=[distances[i] for i in idx])
+                batch = collate(
+                    [windows[i] for i in idx], self.config, distances=[distances[i] for i in idx]
+                )
                 per_net = []
                 for net in self.nets:
                     res = net(batch.x, batch.dist, batch.mask)
@@ -246,7 +276,9 @@ class Detector:
                 start = stop
         return out  # type: ignore[return-value]
 
-    def _forward_one(self, window: TrackWindow, distance: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    def _forward_one(
+        self, window: TrackWindow, distance: np.ndarray | None = None
+    ) -> tuple[np.ndarray, float]:
         """:meth:`_forward` of one window with n >= 1 people: the batch of one is the
         window itself (no padding, no collate), everything else as in the batched path."""
         n = window.n
@@ -254,7 +286,11 @@ class Detector:
         members = []
         with _threads(self.threads), torch.inference_mode():
             for net in self.nets:
-                res = net(torch.from_numpy(x)[None], torch.from_numpy(d)[None], torch.ones(1, n, dtype=torch.bool))
+                res = net(
+                    torch.from_numpy(x)[None],
+                    torch.from_numpy(d)[None],
+                    torch.ones(1, n, dtype=torch.bool),
+                )
                 a = torch.sigmoid(res.logits[0]).numpy()
                 a = (a + a.T) * np.float32(0.5)
                 np.fill_diagonal(a, 1.0)
@@ -286,13 +322,16 @@ class Detector:
         """Groups of many windows, batched through the network; same results as :meth:`predict`."""
         windows = list(windows)
         return [
-            self.groups_from(a, c, w.key_scores) for w, (a, c) in zip(windows, self.forward_windows(windows))
+            self.groups_from(a, c, w.key_scores)
+            for w, (a, c) in zip(windows, self.forward_windows(windows))
         ]
 
     def __repr__(self) -> str:
         members = f", members={len(self.nets)}" if len(self.nets) > 1 else ""
-        return (f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, symmetry={self.symmetry!r}{members}, "
-                f"config={self.config})")
+        return (
+            f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, symmetry={self.symmetry!r}{members}, "
+            f"config={self.config})"
+        )
 
 
 class ModelSpec(NamedTuple):
@@ -332,11 +371,13 @@ def checkpoint_for(spec: str) -> ModelSpec:
         try:
             if opt.startswith("linkage@"):
                 try:
-                    cut = float(opt[len("linkage@"):])
+                    cut = float(opt[len("linkage@") :])
                 except ValueError:
                     cut = float("nan")
                 if not 0.0 < cut < 1.0:
-                    raise ConfigError(f"'#{opt}'", "expected linkage@CUT with CUT a number in (0, 1)")
+                    raise ConfigError(
+                        f"'#{opt}'", "expected linkage@CUT with CUT a number in (0, 1)"
+                    )
                 if mode is not None:
                     raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
                 mode = "linkage"
@@ -346,7 +387,9 @@ def checkpoint_for(spec: str) -> ModelSpec:
                     raise ConfigError("symmetry", "given twice")
                 symmetry = value
             elif eq:
-                raise ConfigError(f"'#{opt}'", f"expected a k mode ({', '.join(K_MODE.values)}) or symmetry=VALUE")
+                raise ConfigError(
+                    f"'#{opt}'", f"expected a k mode ({', '.join(K_MODE.values)}) or symmetry=VALUE"
+                )
             else:
                 check_value(opt, [K_MODE], "k mode")
                 if mode is not None:
@@ -357,13 +400,17 @@ def checkpoint_for(spec: str) -> ModelSpec:
     if base == "pretrained":
         path = pretrained_path()
         if not path.is_file():
-            raise GroupdetError(f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install")
+            raise GroupdetError(
+                f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install"
+            )
         return ModelSpec(path, "pretrained", mode, symmetry, cut)
     path = Path(os.path.expanduser(base))
     return ModelSpec(path, f"detector:{path.name}", mode, symmetry, cut)
 
 
-def load_detector(spec: str, k_mode: str | None = None, symmetry: str | None = None, **kwargs) -> Detector:
+def load_detector(
+    spec: str, k_mode: str | None = None, symmetry: str | None = None, **kwargs
+) -> Detector:
     """A :class:`Detector` from a model spec.
 
     Args:
@@ -380,8 +427,13 @@ def load_detector(spec: str, k_mode: str | None = None, symmetry: str | None = N
     """
     path, name, mode, sym, cut = checkpoint_for(spec)
     ckpt = _with_cut(load_checkpoint(path), cut)
-    return Detector.from_checkpoint(ckpt, k_mode=k_mode if k_mode is not None else mode,
-                                    symmetry=symmetry if symmetry is not None else sym, name=name, **kwargs)
+    return Detector.from_checkpoint(
+        ckpt,
+        k_mode=k_mode if k_mode is not None else mode,
+        symmetry=symmetry if symmetry is not None else sym,
+        name=name,
+        **kwargs,
+    )
 
 
 def _with_cut(ckpt: Checkpoint, cut: float | None) -> Checkpoint:
@@ -400,12 +452,16 @@ def ensemble_members(spec: str) -> tuple[list[str], str]:
     """
     text = str(spec)
     if not text.startswith(ENSEMBLE_PREFIX):
-        raise GroupdetError(f"model spec {spec!r}: an ensemble spec starts with {ENSEMBLE_PREFIX!r}")
-    body, hash_, options = text[len(ENSEMBLE_PREFIX):].partition("#")
+        raise GroupdetError(
+            f"model spec {spec!r}: an ensemble spec starts with {ENSEMBLE_PREFIX!r}"
+        )
+    body, hash_, options = text[len(ENSEMBLE_PREFIX) :].partition("#")
     return [p.strip() for p in body.split(",")], hash_ + options
 
 
-def load_ensemble(spec: str, k_mode: str | None = None, symmetry: str | None = None, **kwargs) -> Detector:
+def load_ensemble(
+    spec: str, k_mode: str | None = None, symmetry: str | None = None, **kwargs
+) -> Detector:
     """A :class:`Detector` averaging several checkpoints of one architecture.
 
     Args:
@@ -427,7 +483,9 @@ def load_ensemble(spec: str, k_mode: str | None = None, symmetry: str | None = N
     """
     paths, options = ensemble_members(spec)
     if len(paths) < 2 or not all(paths):
-        raise GroupdetError(f"model spec {spec!r}: expected {ENSEMBLE_PREFIX}A.pt,B.pt[,...] (two or more checkpoint paths)")
+        raise GroupdetError(
+            f"model spec {spec!r}: expected {ENSEMBLE_PREFIX}A.pt,B.pt[,...] (two or more checkpoint paths)"
+        )
     mode = sym = None
     ckpts = []
     cut = None
@@ -438,8 +496,10 @@ def load_ensemble(spec: str, k_mode: str | None = None, symmetry: str | None = N
         ckpts.append(_with_cut(load_checkpoint(path), cut))
     for i, c in enumerate(ckpts[1:], start=1):
         if c.config != ckpts[0].config:
-            raise GroupdetError(f"model spec {spec!r}: member {paths[i]!r} has another config than {paths[0]!r} "
-                                f"({c.config} against {ckpts[0].config}); an ensemble's members must share one")
+            raise GroupdetError(
+                f"model spec {spec!r}: member {paths[i]!r} has another config than {paths[0]!r} "
+                f"({c.config} against {ckpts[0].config}); an ensemble's members must share one"
+            )
     votes = [c.k_mode for c in ckpts]
     majority = max(votes, key=lambda v: (votes.count(v), -votes.index(v)))
     k = k_mode if k_mode is not None else mode if mode is not None else majority

@@ -53,7 +53,11 @@ def iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     iw = np.minimum(a[..., 2], b[..., 2]) - np.maximum(a[..., 0], b[..., 0])
     ih = np.minimum(a[..., 3], b[..., 3]) - np.maximum(a[..., 1], b[..., 1])
     inter = np.clip(iw, 0, None) * np.clip(ih, 0, None)
-    union = (a[..., 2] - a[..., 0]) * (a[..., 3] - a[..., 1]) + (b[..., 2] - b[..., 0]) * (b[..., 3] - b[..., 1]) - inter
+    union = (
+        (a[..., 2] - a[..., 0]) * (a[..., 3] - a[..., 1])
+        + (b[..., 2] - b[..., 0]) * (b[..., 3] - b[..., 1])
+        - inter
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(union > 0, inter / union, dtype.type(0))
 
@@ -162,7 +166,9 @@ def box_track_distance(
     boxes = np.asarray(boxes, np.float32)
     present_nt = np.asarray(present, bool)
     if boxes.ndim != 3 or boxes.shape[2] != 4 or present_nt.shape != boxes.shape[:2]:
-        raise WindowError(f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present_nt.shape}")
+        raise WindowError(
+            f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present_nt.shape}"
+        )
     n, T = present_nt.shape
     if n <= 1:
         return np.zeros((n, n), np.float32)

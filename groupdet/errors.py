@@ -9,7 +9,7 @@ scenario errors use it too).
 from __future__ import annotations
 
 import difflib
-from typing import Iterable
+from collections.abc import Iterable
 
 __all__ = ["GroupdetError", "DataError", "SpecError", "ConfigError", "did_you_mean"]
 
@@ -46,7 +46,7 @@ class ConfigError(GroupdetError, ValueError):
         self.key, self.message, self.unknown_key = key, message, unknown_key
         super().__init__(f"{key}: {message}" if key else message)
 
-    def within(self, where: str) -> "ConfigError":
+    def within(self, where: str) -> ConfigError:
         """The same error with ``where`` prefixed to its key path."""
         key = f"{where}.{self.key}" if where and self.key else (where or self.key)
         return ConfigError(key, self.message, self.unknown_key)

@@ -37,17 +37,17 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .datasets.toolkit import ToolkitFiles, format_rows, panorama_width, sequence_ids
-from .tracks import BOX_SOURCES, KeyFrameBoxes, Sample, key_frame_boxes
+from .grouper import Grouper, GroupPrediction
 from .metrics import GroupingScores, box_iou, jrdb_group_ap
-from .grouper import GroupPrediction, Grouper
 from .params import Options, check_value
+from .tracks import BOX_SOURCES, KeyFrameBoxes, Sample, key_frame_boxes
 
 __all__ = ["EvalReport", "evaluate", "match_detections", "MATCH_IOU"]
 
@@ -140,10 +140,14 @@ class EvalReport:
         """A readable multi-line table of the scores."""
 
         def num(v) -> str:
-            return "   -  " if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:6.3f}"
+            return (
+                "   -  " if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:6.3f}"
+            )
 
         def pct(v) -> str:  # AP in percent, as in simcrowd demo and groupdet jrdb-eval
-            return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{100 * v:.1f}"
+            return (
+                "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{100 * v:.1f}"
+            )
 
         d = self.as_dict()
         wg = d["with_groups"]
@@ -176,11 +180,15 @@ class EvalReport:
         j = d["jrdb"]
         lines.append("JRDB-Act AP (%)  " + "  ".join(f"{k} {pct(v)}" for k, v in j.items()))
         if any(v is None for v in j.values()):
-            lines.append("-: no ground-truth person in a group of that size (the bin is left out of the mAP)")
+            lines.append(
+                "-: no ground-truth person in a group of that size (the bin is left out of the mAP)"
+            )
         return "\n".join(lines)
 
 
-def match_detections(gt: KeyFrameBoxes, det_boxes: np.ndarray, min_iou: float = MATCH_IOU) -> tuple[np.ndarray, np.ndarray]:
+def match_detections(
+    gt: KeyFrameBoxes, det_boxes: np.ndarray, min_iou: float = MATCH_IOU
+) -> tuple[np.ndarray, np.ndarray]:
     """One-to-one matching of annotated people to detections on the key frame.
 
     Args:
@@ -240,20 +248,29 @@ def evaluate(
 
     seq_ids = sequence_ids([s.gt.sequence for s in samples] + [s.window.sequence for s in samples])
     width = panorama_width(s.window for s in samples)
-    gt_rows = format_rows([s.gt for s in samples], seq_ids, "gt", width)  # bad GT ids fail here, before the runs
+    gt_rows = format_rows(
+        [s.gt for s in samples], seq_ids, "gt", width
+    )  # bad GT ids fail here, before the runs
 
     scores = GroupingScores()
     times: list[float] = []
     gts: list[KeyFrameBoxes] = []
     dets: list[KeyFrameBoxes] = []
     people = scored = windows = 0
-    for sample in tqdm(samples, desc=f"eval {model or grouper.name}", unit="window", disable=None if progress else True):
+    for sample in tqdm(
+        samples,
+        desc=f"eval {model or grouper.name}",
+        unit="window",
+        disable=None if progress else True,
+    ):
         w = sample.window
         t0 = time.perf_counter()
         pred: GroupPrediction = grouper.predict(w)
         times.append(time.perf_counter() - t0)
         if pred.labels.shape != (w.n,):
-            raise ValueError(f"{grouper.name}: predicted {pred.labels.shape} labels for a window of {w.n} people")
+            raise ValueError(
+                f"{grouper.name}: predicted {pred.labels.shape} labels for a window of {w.n} people"
+            )
         people += w.n
         gts.append(sample.gt)
         dets.append(key_frame_boxes(w, groups=pred.labels, scores=pred.scores))

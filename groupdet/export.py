@@ -55,7 +55,9 @@ def require_onnx() -> None:
         ) from None
 
 
-def export_onnx(net: GroupDetectorNet, path: str | os.PathLike, n: int = 6, T: int = 15, opset: int = 17) -> Path:
+def export_onnx(
+    net: GroupDetectorNet, path: str | os.PathLike, n: int = 6, T: int = 15, opset: int = 17
+) -> Path:
     """Write ``net`` as ONNX to ``path`` (atomically); returns the path.
 
     Args:
@@ -86,7 +88,12 @@ def export_onnx(net: GroupDetectorNet, path: str | os.PathLike, n: int = 6, T: i
                 tmp,
                 input_names=list(INPUT_NAMES),
                 output_names=list(OUTPUT_NAMES),
-                dynamic_axes={"x": {1: "n", 2: "T"}, "dist": {1: "n", 2: "n"}, "mask": {1: "n"}, "affinity": {1: "n", 2: "n"}},
+                dynamic_axes={
+                    "x": {1: "n", 2: "T"},
+                    "dist": {1: "n", 2: "n"},
+                    "mask": {1: "n"},
+                    "affinity": {1: "n", 2: "n"},
+                },
                 opset_version=opset,
                 dynamo=False,
             )

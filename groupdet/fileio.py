@@ -11,13 +11,19 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 from .errors import GroupdetError
 
-__all__ = ["atomic_path", "atomic_write_text", "require_folder", "check_output_file", "check_output_folder"]
+__all__ = [
+    "atomic_path",
+    "atomic_write_text",
+    "require_folder",
+    "check_output_file",
+    "check_output_folder",
+]
 
 
 def _umask() -> int:

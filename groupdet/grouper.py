@@ -7,8 +7,9 @@ Baselines (:mod:`groupdet.baselines`) and the learned model both implement
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 

@@ -18,7 +18,15 @@ import torch.nn.functional as F
 
 from .params import BOOLEAN, Interval, Validated
 
-__all__ = ["LossConfig", "LossTerms", "adjacency_bce", "eig_loss", "count_mse", "detector_loss", "indicator_basis"]
+__all__ = [
+    "LossConfig",
+    "LossTerms",
+    "adjacency_bce",
+    "eig_loss",
+    "count_mse",
+    "detector_loss",
+    "indicator_basis",
+]
 
 
 @dataclass(frozen=True)
@@ -79,7 +87,9 @@ def _pair_mask(labels: torch.Tensor) -> torch.Tensor:
 
 def same_group(labels: torch.Tensor) -> torch.Tensor:
     """``float[B, N, N]``: 1 where i and j share a label (padding -1 never matches)."""
-    return ((labels.unsqueeze(2) == labels.unsqueeze(1)) & (labels.unsqueeze(2) >= 0)).to(torch.float32)
+    return ((labels.unsqueeze(2) == labels.unsqueeze(1)) & (labels.unsqueeze(2) >= 0)).to(
+        torch.float32
+    )
 
 
 def adjacency_bce(
@@ -102,8 +112,14 @@ def adjacency_bce(
     if not bool(m.any()):  # only one-person graphs: nothing to classify
         return logits.sum() * 0.0
     if per_window:
-        w = None if pos_weight == 1.0 else torch.tensor(pos_weight, dtype=logits.dtype, device=logits.device)
-        each = F.binary_cross_entropy_with_logits(logits, same_group(labels), pos_weight=w, reduction="none")
+        w = (
+            None
+            if pos_weight == 1.0
+            else torch.tensor(pos_weight, dtype=logits.dtype, device=logits.device)
+        )
+        each = F.binary_cross_entropy_with_logits(
+            logits, same_group(labels), pos_weight=w, reduction="none"
+        )
         mf = m.to(logits.dtype)
         pairs = mf.sum((1, 2))
         has = pairs > 0
@@ -124,7 +140,9 @@ def indicator_basis(labels: torch.Tensor) -> torch.Tensor:
     return onehot / size.clamp_min(1.0).sqrt()
 
 
-def eig_loss(affinity: torch.Tensor, labels: torch.Tensor, alpha: float = 1.0, beta: float = 1.0) -> torch.Tensor:
+def eig_loss(
+    affinity: torch.Tensor, labels: torch.Tensor, alpha: float = 1.0, beta: float = 1.0
+) -> torch.Tensor:
     r"""The eigendecomposition-free loss of Dang et al. 2018 on the predicted Laplacian.
 
     .. math::
@@ -168,7 +186,9 @@ def count_mse(count: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
     return F.mse_loss(count, target)
 
 
-def detector_loss(logits: torch.Tensor, count: torch.Tensor, labels: torch.Tensor, config: LossConfig) -> LossTerms:
+def detector_loss(
+    logits: torch.Tensor, count: torch.Tensor, labels: torch.Tensor, config: LossConfig
+) -> LossTerms:
     """The weighted sum of the three losses for one padded batch."""
     bce = adjacency_bce(logits, labels, config.pos_weight, config.per_window)
     eig = eig_loss(torch.sigmoid(logits), labels, config.alpha, config.beta)

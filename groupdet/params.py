@@ -25,8 +25,9 @@ This module imports nothing beyond the standard library.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import fields, is_dataclass
-from typing import Any, Callable, ClassVar, Iterable, Mapping, Sequence, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 from .errors import ConfigError, did_you_mean
 
@@ -70,7 +71,9 @@ class Interval:
         if kind not in (int, float):
             raise TypeError(f"Interval kind: expected int or float, got {kind!r}")
         if closed not in ("both", "left", "right", "neither"):
-            raise ValueError(f"Interval closed: expected both, left, right or neither, got {closed!r}")
+            raise ValueError(
+                f"Interval closed: expected both, left, right or neither, got {closed!r}"
+            )
         self.kind, self.low, self.high, self.closed = kind, low, high, closed
 
     def is_satisfied_by(self, value: Any) -> bool:
@@ -91,7 +94,9 @@ class Interval:
         lo_in = self.closed in ("both", "left")
         hi_in = self.closed in ("both", "right")
         if self.low is not None and self.high is not None:
-            return f"{what} in {'[' if lo_in else '('}{self.low}, {self.high}{']' if hi_in else ')'}"
+            return (
+                f"{what} in {'[' if lo_in else '('}{self.low}, {self.high}{']' if hi_in else ')'}"
+            )
         if self.low is not None:
             return f"{what} {'>=' if lo_in else '>'} {self.low}"
         if self.high is not None:
@@ -196,7 +201,9 @@ def value_from_text(text: str, constraints: Sequence[Constraint], key: str) -> A
     raise ConfigError(key, f"expected {_describe(constraints)}, got {text!r}")
 
 
-def check_params(obj: Any, constraints: Mapping[str, Sequence[Constraint]], where: str = "") -> None:
+def check_params(
+    obj: Any, constraints: Mapping[str, Sequence[Constraint]], where: str = ""
+) -> None:
     """Check every constrained field of ``obj`` (a dataclass instance or a mapping).
 
     Raises:
@@ -215,7 +222,11 @@ def check_keys(data: Mapping[str, Any], allowed: Iterable[str], where: str = "")
     for key in data:
         if key not in allowed:
             hint = did_you_mean(key, allowed)
-            raise ConfigError(f"{where}.{key}" if where else str(key), f"unknown key '{key}'; {hint}", unknown_key=True)
+            raise ConfigError(
+                f"{where}.{key}" if where else str(key),
+                f"unknown key '{key}'; {hint}",
+                unknown_key=True,
+            )
 
 
 def from_mapping(cls: type[T], data: Any, where: str = "") -> T:
@@ -228,7 +239,9 @@ def from_mapping(cls: type[T], data: Any, where: str = "") -> T:
     if not is_dataclass(cls):
         raise TypeError(f"from_mapping: {cls!r} is not a dataclass")
     if not isinstance(data, Mapping):
-        raise ConfigError(where, f"expected a mapping of {cls.__name__} fields, got {type(data).__name__}")
+        raise ConfigError(
+            where, f"expected a mapping of {cls.__name__} fields, got {type(data).__name__}"
+        )
     check_keys(data, [f.name for f in fields(cls) if f.init], where)
     try:
         return cls(**dict(data))

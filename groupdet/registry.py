@@ -40,19 +40,28 @@ import os
 import re
 import sys
 import typing
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from .baselines import BASELINES, make_baseline
 from .blend import BLEND_PREFIX, Blend, blend_members
 from .errors import ConfigError, SpecError, did_you_mean
-from .grouper import GroupPrediction, Grouper
+from .grouper import Grouper, GroupPrediction
 from .params import BOOLEAN, STRING, Interval, check_keys, value_from_text
 
-__all__ = ["load_grouper", "load_user_grouper", "parse_baseline_spec", "parse_params", "MODEL_FORMS"]
+__all__ = [
+    "load_grouper",
+    "load_user_grouper",
+    "parse_baseline_spec",
+    "parse_params",
+    "MODEL_FORMS",
+]
 
 #: ``module.path:ClassName`` with an optional ``?KEY=VALUE&...``.
-_USER_SPEC = re.compile(r"^(?P<module>[A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)*):(?P<cls>[A-Za-z_][\w]*)(?:\?(?P<query>.*))?$")
+_USER_SPEC = re.compile(
+    r"^(?P<module>[A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)*):(?P<cls>[A-Za-z_][\w]*)(?:\?(?P<query>.*))?$"
+)
 
 MODEL_FORMS = (
     f"baseline:NAME[?KEY=VALUE&...] with NAME one of {', '.join(BASELINES)}",
@@ -122,6 +131,7 @@ class _WithPredictMany:
 def _import_module(spec: str, module: str):
     """Import ``module``; the working directory is tried too when it is not on ``sys.path``
     (as for an installed console script), so ``mygroups:Mine`` finds ``./mygroups.py``."""
+
     def attempt():
         """The module, or None when it is the module itself that is not found (a module it
         imports that is missing is the user's import error, reported as such)."""
@@ -130,7 +140,9 @@ def _import_module(spec: str, module: str):
         except ModuleNotFoundError as exc:
             missing = exc.name or ""
             if not (module == missing or module.startswith(missing + ".")):
-                raise SpecError(f"model spec {spec!r}: importing module {module!r} failed: {exc}") from None
+                raise SpecError(
+                    f"model spec {spec!r}: importing module {module!r} failed: {exc}"
+                ) from None
             return None
 
     found = attempt()
@@ -159,7 +171,11 @@ def _text_constraints(cls: type, param: inspect.Parameter) -> list | None:
         hint = typing.get_type_hints(cls.__init__).get(param.name, param.annotation)
     except Exception:  # unresolvable annotations: fall back to the raw one
         hint = param.annotation
-    kind = hint if isinstance(hint, type) else (type(param.default) if param.default is not inspect.Parameter.empty else None)
+    kind = (
+        hint
+        if isinstance(hint, type)
+        else (type(param.default) if param.default is not inspect.Parameter.empty else None)
+    )
     if kind is bool:
         return [BOOLEAN]
     if kind is int:
@@ -199,44 +215,67 @@ def load_user_grouper(spec: str) -> Grouper:
     spec = str(spec).strip()
     m = _USER_SPEC.match(spec)
     if m is None:
-        raise SpecError(f"model spec {spec!r}: expected MODULE:CLASS[?KEY=VALUE&...], e.g. mypackage.groups:MyGrouper")
+        raise SpecError(
+            f"model spec {spec!r}: expected MODULE:CLASS[?KEY=VALUE&...], e.g. mypackage.groups:MyGrouper"
+        )
     module_name, cls_name, query = m.group("module"), m.group("cls"), m.group("query")
     module = _import_module(spec, module_name)
     cls = getattr(module, cls_name, None)
     if cls is None:
-        classes = [k for k, v in vars(module).items() if inspect.isclass(v) and not k.startswith("_")]
-        raise SpecError(f"model spec {spec!r}: module {module_name!r} has no class {cls_name!r}; "
-                        f"{did_you_mean(cls_name, classes, 'its classes:')}")
+        classes = [
+            k for k, v in vars(module).items() if inspect.isclass(v) and not k.startswith("_")
+        ]
+        raise SpecError(
+            f"model spec {spec!r}: module {module_name!r} has no class {cls_name!r}; "
+            f"{did_you_mean(cls_name, classes, 'its classes:')}"
+        )
     if not inspect.isclass(cls):
-        raise SpecError(f"model spec {spec!r}: {module_name}.{cls_name} is a {type(cls).__name__}, expected a class")
+        raise SpecError(
+            f"model spec {spec!r}: {module_name}.{cls_name} is a {type(cls).__name__}, expected a class"
+        )
     params = parse_params(spec, query) if query is not None else {}
     kwargs: dict[str, Any] = {}
     if params:
         try:
             signature = inspect.signature(cls)
         except (TypeError, ValueError):
-            raise SpecError(f"model spec {spec!r}: cannot read the parameters of {module_name}.{cls_name}") from None
-        accepted = {k: p for k, p in signature.parameters.items()
-                    if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)}
+            raise SpecError(
+                f"model spec {spec!r}: cannot read the parameters of {module_name}.{cls_name}"
+            ) from None
+        accepted = {
+            k: p
+            for k, p in signature.parameters.items()
+            if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+        }
         try:
             check_keys(params, accepted, where=cls_name)
             for key, text in params.items():
                 cs = _text_constraints(cls, accepted[key])
-                kwargs[key] = _read_plain(text) if cs is None else value_from_text(text, cs, f"{cls_name}.{key}")
+                kwargs[key] = (
+                    _read_plain(text)
+                    if cs is None
+                    else value_from_text(text, cs, f"{cls_name}.{key}")
+                )
         except ConfigError as exc:
             raise SpecError(f"model spec {spec!r}: {exc}") from None
     try:
         obj = cls(**kwargs)
     except Exception as exc:  # the user's constructor: report what it said
-        raise SpecError(f"model spec {spec!r}: {module_name}.{cls_name}({', '.join(f'{k}={v!r}' for k, v in kwargs.items())}) "
-                        f"raised {type(exc).__name__}: {exc}") from None
+        raise SpecError(
+            f"model spec {spec!r}: {module_name}.{cls_name}({', '.join(f'{k}={v!r}' for k, v in kwargs.items())}) "
+            f"raised {type(exc).__name__}: {exc}"
+        ) from None
     name = getattr(obj, "name", None)
     if not callable(getattr(obj, "predict", None)):
-        raise SpecError(f"model spec {spec!r}: {module_name}.{cls_name} is not a Grouper: it has no predict(window) method "
-                        f"(groupdet.grouper.Grouper: a 'name' string and predict(window) -> GroupPrediction)")
+        raise SpecError(
+            f"model spec {spec!r}: {module_name}.{cls_name} is not a Grouper: it has no predict(window) method "
+            f"(groupdet.grouper.Grouper: a 'name' string and predict(window) -> GroupPrediction)"
+        )
     if not isinstance(name, str) or not name:
-        raise SpecError(f"model spec {spec!r}: {module_name}.{cls_name} is not a Grouper: its 'name' is {name!r}, expected "
-                        f"a non-empty string (groupdet.grouper.Grouper: a 'name' string and predict(window) -> GroupPrediction)")
+        raise SpecError(
+            f"model spec {spec!r}: {module_name}.{cls_name} is not a Grouper: its 'name' is {name!r}, expected "
+            f"a non-empty string (groupdet.grouper.Grouper: a 'name' string and predict(window) -> GroupPrediction)"
+        )
     if not callable(getattr(obj, "predict_many", None)):
         obj = _WithPredictMany(obj)
     return obj
@@ -265,7 +304,9 @@ def load_grouper(spec: str) -> Grouper:
     if spec.startswith(BLEND_PREFIX):
         return Blend([load_grouper(p) for p in blend_members(spec)])
     base = spec.partition("#")[0]
-    ensemble = spec.startswith("ensemble:")  # its members are checked by groupdet.detector.load_ensemble
+    ensemble = spec.startswith(
+        "ensemble:"
+    )  # its members are checked by groupdet.detector.load_ensemble
     if not ensemble and base != "pretrained" and not Path(os.path.expanduser(base)).is_file():
         if _USER_SPEC.match(spec):
             return load_user_grouper(spec)

@@ -20,22 +20,32 @@ samples are moved the same way, so the JRDB AP matches them as before.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import replace
-from typing import Iterable, NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
 from .errors import DataError
 from .tracks import KeyFrameBoxes, Sample, TrackWindow
 
-__all__ = ["nearest_distances", "co_moving_distances", "median_spacing", "scale_window", "scale_sample", "adapt_spacing", "SpacingAdaptation"]
+__all__ = [
+    "nearest_distances",
+    "co_moving_distances",
+    "median_spacing",
+    "scale_window",
+    "scale_sample",
+    "adapt_spacing",
+    "SpacingAdaptation",
+]
 
 
 def _metric(window: TrackWindow) -> None:
     if window.units != "meters":
         raise DataError(
             f"sequence {window.sequence!r}, key frame {window.key_frame}: spacing needs windows in meters, got "
-            f"{window.units!r} (read ETH/UCY scenes in world mode, e.g. ucy:zara01 or biwi:DIR:world)")
+            f"{window.units!r} (read ETH/UCY scenes in world mode, e.g. ucy:zara01 or biwi:DIR:world)"
+        )
 
 
 def _centres(boxes: np.ndarray) -> np.ndarray:
@@ -77,7 +87,9 @@ def _velocities(window: TrackWindow) -> np.ndarray:
     first = np.argmax(present, axis=1)
     last = T - 1 - np.argmax(present[:, ::-1], axis=1)
     idx = np.arange(window.n)
-    dt = (np.asarray(window.frames, np.float64)[last] - np.asarray(window.frames, np.float64)[first]) / (window.fps or np.nan)
+    dt = (
+        np.asarray(window.frames, np.float64)[last] - np.asarray(window.frames, np.float64)[first]
+    ) / (window.fps or np.nan)
     with np.errstate(invalid="ignore", divide="ignore"):
         v = (c[idx, last] - c[idx, first]) / dt[:, None]
     v[last <= first] = np.nan
@@ -104,7 +116,9 @@ def co_moving_distances(windows: Iterable[TrackWindow], max_speed_difference: fl
             continue
         v = _velocities(w)
         dv = np.hypot(v[:, None, 0] - v[None, :, 0], v[:, None, 1] - v[None, :, 1])
-        near = np.where(dv <= max_speed_difference, _key_distances(w), np.inf).min(axis=1)  # NaN velocities compare False
+        near = np.where(dv <= max_speed_difference, _key_distances(w), np.inf).min(
+            axis=1
+        )  # NaN velocities compare False
         out.append(near[np.isfinite(near)])
     return np.concatenate(out) if out else np.zeros(0)
 
@@ -129,7 +143,9 @@ def _scaled_boxes(boxes: np.ndarray, factor: float, about: np.ndarray | None = N
     return np.concatenate([c - half, c + half], axis=-1).astype(np.float32)
 
 
-def scale_window(window: TrackWindow, factor: float, about: np.ndarray | None = None) -> TrackWindow:
+def scale_window(
+    window: TrackWindow, factor: float, about: np.ndarray | None = None
+) -> TrackWindow:
     """``window`` with every box centre multiplied by ``factor`` about the world origin, or
     about the point ``about`` (``float64[2]``, meters), box widths and heights unchanged;
     absent frames stay NaN.
@@ -176,4 +192,6 @@ def adapt_spacing(samples: Sequence[Sample], target: float) -> SpacingAdaptation
         raise ValueError(f"spacing target: expected a positive number of meters, got {target!r}")
     measured = median_spacing(s.window for s in samples)
     factor = float(target) / measured
-    return SpacingAdaptation([scale_sample(s, factor) for s in samples], measured, float(target), factor)
+    return SpacingAdaptation(
+        [scale_sample(s, factor) for s in samples], measured, float(target), factor
+    )

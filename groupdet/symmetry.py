@@ -18,8 +18,8 @@ An image (``units="pixels"``) has an up and a down, so it keeps its single view.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
-from typing import Sequence
 
 import numpy as np
 

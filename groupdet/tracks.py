@@ -12,8 +12,8 @@ footprints (ETH/UCY world coordinates, the simulator's ground truth).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Sequence
 
 import numpy as np
 
@@ -47,7 +47,9 @@ def _as_array(value, dtype, name: str) -> np.ndarray:
     try:
         return np.ascontiguousarray(np.asarray(value, dtype=dtype))
     except (TypeError, ValueError) as exc:
-        raise WindowError(f"{name}: cannot convert to {np.dtype(dtype).name} array: {exc}") from None
+        raise WindowError(
+            f"{name}: cannot convert to {np.dtype(dtype).name} array: {exc}"
+        ) from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,12 +123,18 @@ class TrackWindow:
         if self.units not in UNITS:
             raise WindowError(f"units: expected one of {UNITS}, got {self.units!r}")
 
-        groups = np.full(n, -1, np.int64) if self.groups is None else _as_array(self.groups, np.int64, "groups")
+        groups = (
+            np.full(n, -1, np.int64)
+            if self.groups is None
+            else _as_array(self.groups, np.int64, "groups")
+        )
         if groups.shape != (n,):
             raise WindowError(f"groups: expected shape [n={n}], got {groups.shape}")
         if np.any(groups < -1):
             bad = int(np.argmax(groups < -1))
-            raise WindowError(f"groups: person {ids[bad]}: label {groups[bad]} < -1 (use -1 for unknown)")
+            raise WindowError(
+                f"groups: person {ids[bad]}: label {groups[bad]} < -1 (use -1 for unknown)"
+            )
 
         if self.scores is None:
             scores = np.where(present, np.float32(1.0), np.float32(np.nan)).astype(np.float32)
@@ -164,7 +172,9 @@ class TrackWindow:
         if self.image_size is not None:
             w, h = (float(v) for v in self.image_size)
             if not (w > 0 and h > 0):
-                raise WindowError(f"image_size: expected positive (width, height), got {self.image_size}")
+                raise WindowError(
+                    f"image_size: expected positive (width, height), got {self.image_size}"
+                )
             set_(self, "image_size", (w, h))
         elif self.units == "pixels":
             raise WindowError("image_size: required for units='pixels'")
@@ -173,7 +183,9 @@ class TrackWindow:
         if self.fps is not None and not self.fps > 0:
             raise WindowError(f"fps: expected a positive frame rate, got {self.fps}")
         if self.key_frame is not None and int(self.key_frame) != int(frames[-1]):
-            raise WindowError(f"key_frame: {self.key_frame} differs from the last frame {frames[-1]}")
+            raise WindowError(
+                f"key_frame: {self.key_frame} differs from the last frame {frames[-1]}"
+            )
 
         for arr in (boxes, present, ids, frames, groups, scores):
             arr.flags.writeable = False
@@ -222,11 +234,11 @@ class TrackWindow:
         """Ground-truth groups as lists of person ids (unknown labels become singletons)."""
         return labels_to_groups(self.groups, self.person_ids)
 
-    def with_groups(self, groups: np.ndarray) -> "TrackWindow":
+    def with_groups(self, groups: np.ndarray) -> TrackWindow:
         """A copy with other group labels (``int[n]``)."""
         return replace(self, groups=np.asarray(groups))
 
-    def subset(self, index: Sequence[int] | np.ndarray) -> "TrackWindow":
+    def subset(self, index: Sequence[int] | np.ndarray) -> TrackWindow:
         """A window restricted to the people at ``index`` (ints or a boolean mask)."""
         index = np.asarray(index)
         if index.size == 0 and index.dtype != bool:
@@ -306,8 +318,15 @@ class KeyFrameBoxes:
         groups = np.asarray(self.groups, np.int64).reshape(-1)
         scores = np.asarray(self.scores, np.float32).reshape(-1)
         ids = np.asarray(self.person_ids, np.int64).reshape(-1)
-        cluster = None if self.cluster_ids is None else np.asarray(self.cluster_ids, np.int64).reshape(-1)
-        for name, arr in (("groups", groups), ("scores", scores), ("person_ids", ids), ("cluster_ids", cluster)):
+        cluster = (
+            None if self.cluster_ids is None else np.asarray(self.cluster_ids, np.int64).reshape(-1)
+        )
+        for name, arr in (
+            ("groups", groups),
+            ("scores", scores),
+            ("person_ids", ids),
+            ("cluster_ids", cluster),
+        ):
             if arr is not None and arr.shape[0] != m:
                 raise WindowError(f"KeyFrameBoxes.{name}: expected {m} entries, got {arr.shape[0]}")
         set_(self, "boxes", boxes)
@@ -325,7 +344,9 @@ class KeyFrameBoxes:
         return int(self.boxes.shape[0])
 
 
-def key_frame_boxes(window: TrackWindow, groups: np.ndarray | None = None, scores: np.ndarray | None = None) -> KeyFrameBoxes:
+def key_frame_boxes(
+    window: TrackWindow, groups: np.ndarray | None = None, scores: np.ndarray | None = None
+) -> KeyFrameBoxes:
     """The key-frame boxes of ``window`` with ``groups`` (default: the window's labels, with
     unknown labels turned into singletons) and ``scores`` (default: the key-frame box scores)."""
     if groups is None:

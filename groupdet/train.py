@@ -31,9 +31,10 @@ import json
 import math
 import os
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Mapping, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -41,12 +42,12 @@ from tqdm.auto import tqdm
 
 from . import __version__
 from .augment import AugmentConfig, augment_window
-from .clustering import average_linkage
 from .checkpoint import K_MODE, K_MODES, load_checkpoint, save_checkpoint
+from .clustering import average_linkage
+from .detector import Detector
 from .environment import software
 from .errors import ConfigError, GroupdetError
 from .fileio import atomic_write_text
-from .detector import Detector
 from .losses import LossConfig, detector_loss
 from .metrics import GroupingScores
 from .nn.config import DetectorConfig
@@ -55,7 +56,18 @@ from .nn.model import GroupDetectorNet
 from .params import Interval, Satisfies, Validated
 from .tracks import TrackWindow
 
-__all__ = ["TrainConfig", "TrainingSet", "TrainResult", "train", "validate", "build_net", "LINKAGE_CUTS", "linkage_cut_f1", "best_linkage_cut", "WeightAverage"]
+__all__ = [
+    "TrainConfig",
+    "TrainingSet",
+    "TrainResult",
+    "train",
+    "validate",
+    "build_net",
+    "LINKAGE_CUTS",
+    "linkage_cut_f1",
+    "best_linkage_cut",
+    "WeightAverage",
+]
 
 
 @dataclass(frozen=True)
@@ -190,8 +202,9 @@ def build_net(config: DetectorConfig, seed: int, affinity_prior: float = 0.0) ->
     return net
 
 
-def _initial_weights(path: str | os.PathLike, model_config: DetectorConfig,
-                     config: TrainConfig) -> tuple[GroupDetectorNet, dict[str, Any]]:
+def _initial_weights(
+    path: str | os.PathLike, model_config: DetectorConfig, config: TrainConfig
+) -> tuple[GroupDetectorNet, dict[str, Any]]:
     """The network of ``train(init=path)`` and the provenance entry that names it."""
     if config.affinity_prior > 0:
         raise GroupdetError(
@@ -201,16 +214,25 @@ def _initial_weights(path: str | os.PathLike, model_config: DetectorConfig,
     ckpt = load_checkpoint(path)
     if dataclasses.replace(ckpt.config, linkage_cut=model_config.linkage_cut) != model_config:
         ours, theirs = model_config.to_dict(), ckpt.config.to_dict()
-        diff = ", ".join(f"{k}: {theirs[k]!r} there, {ours[k]!r} here" for k in ours
-                         if k != "linkage_cut" and ours[k] != theirs.get(k))
-        raise GroupdetError(f"init {path}: the checkpoint's architecture differs from the one to train ({diff})")
-    net = dataclasses.replace(ckpt, config=model_config).build()  # the cut asked for, the checkpoint's weights
+        diff = ", ".join(
+            f"{k}: {theirs[k]!r} there, {ours[k]!r} here"
+            for k in ours
+            if k != "linkage_cut" and ours[k] != theirs.get(k)
+        )
+        raise GroupdetError(
+            f"init {path}: the checkpoint's architecture differs from the one to train ({diff})"
+        )
+    net = dataclasses.replace(
+        ckpt, config=model_config
+    ).build()  # the cut asked for, the checkpoint's weights
     net.train()
     digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
     return net, {"checkpoint": str(path), "sha256": digest, "epoch": ckpt.provenance.get("epoch")}
 
 
-def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequence[float] = ()) -> dict[str, dict[str, Any]]:
+def validate(
+    net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequence[float] = ()
+) -> dict[str, dict[str, Any]]:
     """Group-match scores on ``windows`` for each k mode: ``{k_mode: GroupingScores.summary()}``,
     and for each of ``cuts`` average linkage cut there (``"linkage@CUT"``, the
     ``DetectorConfig.linkage_cut`` it stands for); one network pass."""
@@ -236,7 +258,9 @@ def validate(net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequen
 LINKAGE_CUTS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 
 
-def linkage_cut_f1(net: GroupDetectorNet, windows: Sequence[TrackWindow]) -> dict[float, float | None]:
+def linkage_cut_f1(
+    net: GroupDetectorNet, windows: Sequence[TrackWindow]
+) -> dict[float, float | None]:
     """Group match F1@2/3 on ``windows`` of average linkage at each cut of
     :data:`LINKAGE_CUTS` (``None`` where undefined); one network pass (:func:`validate`)."""
     scores = validate(net, windows, LINKAGE_CUTS)
@@ -309,7 +333,10 @@ class WeightAverage:
 
     def state(self) -> dict[str, Any]:
         """What :meth:`restore` needs to continue the average (for ``last.pt``)."""
-        return {"steps": self.steps, "weights": {k: v.clone() for k, v in self.net.state_dict().items()}}
+        return {
+            "steps": self.steps,
+            "weights": {k: v.clone() for k, v in self.net.state_dict().items()},
+        }
 
     def restore(self, state: Mapping[str, Any]) -> None:
         self.steps = int(state["steps"])
@@ -373,8 +400,16 @@ def train(
     init_record = None
     if init is not None:
         net, init_record = _initial_weights(init, model_config, config)
-    opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8, weight_decay=config.weight_decay)
-    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="max", factor=config.lr_factor, patience=config.lr_patience)
+    opt = torch.optim.Adam(
+        net.parameters(),
+        lr=config.lr,
+        betas=(0.9, 0.999),
+        eps=1e-8,
+        weight_decay=config.weight_decay,
+    )
+    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
+        opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
+    )
     history: list[dict[str, Any]] = []
     best_score, best_epoch, best_k = -1.0, -1, "count"
     start_epoch = 0
@@ -389,7 +424,11 @@ def train(
                 "resume with the same options or use another --out"
             )
         started = ckpt.provenance.get("init")
-        if init_record is not None and started is not None and started.get("sha256") != init_record["sha256"]:
+        if (
+            init_record is not None
+            and started is not None
+            and started.get("sha256") != init_record["sha256"]
+        ):
             raise GroupdetError(
                 f"--resume: {last_path} started from {started.get('checkpoint')} (SHA-256 {started.get('sha256', '?')[:12]}...), "
                 f"but {init} is now another file (SHA-256 {init_record['sha256'][:12]}...); resume with the checkpoint "
@@ -397,26 +436,42 @@ def train(
             )
         net = ckpt.build()
         tr = ckpt.training
-        opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8, weight_decay=config.weight_decay)
+        opt = torch.optim.Adam(
+            net.parameters(),
+            lr=config.lr,
+            betas=(0.9, 0.999),
+            eps=1e-8,
+            weight_decay=config.weight_decay,
+        )
         opt.load_state_dict(tr["optimizer"])
-        sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="max", factor=config.lr_factor, patience=config.lr_patience)
+        sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
+            opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
+        )
         sched.load_state_dict(tr["scheduler"])
         rng.bit_generator.state = json.loads(tr["numpy_rng"])
         torch_state = tr["torch_rng"]
         start_epoch = int(tr["epoch"]) + 1
-        best_score, best_epoch, best_k = float(tr["best_score"]), int(tr["best_epoch"]), str(tr["best_k"])
+        best_score, best_epoch, best_k = (
+            float(tr["best_score"]),
+            int(tr["best_epoch"]),
+            str(tr["best_k"]),
+        )
         history = json.loads(tr["history"])
     average = WeightAverage(net, config.weight_ema) if config.weight_ema > 0 else None
     if average is not None and resume:
         if "weight_average" not in ckpt.training:
-            raise GroupdetError(f"checkpoint {last_path}: has no weight average to resume (trained without weight_ema)")
+            raise GroupdetError(
+                f"checkpoint {last_path}: has no weight average to resume (trained without weight_ema)"
+            )
         average.restore(ckpt.training["weight_average"])
     kept = net if average is None else average.net  # what is validated and saved as best
     prov = {
         "groupdet_version": __version__,
         "software": software("torch"),
         "train_config": config.to_dict(),
-        "train_sets": [{"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in train_sets],
+        "train_sets": [
+            {"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in train_sets
+        ],
         "val_windows": len(val_windows),
         **({"spacing_m": spacing} if (spacing := training_spacing(train_sets)) is not None else {}),
         **({"init": init_record} if init_record is not None else {}),
@@ -431,7 +486,14 @@ def train(
             else:
                 torch.manual_seed(config.seed)
             epochs = range(start_epoch, config.epochs)
-            bar = tqdm(epochs, desc="train", unit="epoch", disable=not progress, initial=start_epoch, total=config.epochs)
+            bar = tqdm(
+                epochs,
+                desc="train",
+                unit="epoch",
+                disable=not progress,
+                initial=start_epoch,
+                total=config.epochs,
+            )
             for epoch in bar:
                 t0 = time.perf_counter()
                 net.train()
@@ -439,12 +501,22 @@ def train(
                 sums = {"total": 0.0, "bce": 0.0, "eig": 0.0, "count": 0.0}
                 steps = 0
                 inner = tqdm(
-                    range(0, len(plan), config.batch_size), desc=f"epoch {epoch + 1}", leave=False, disable=not progress
+                    range(0, len(plan), config.batch_size),
+                    desc=f"epoch {epoch + 1}",
+                    leave=False,
+                    disable=not progress,
                 )
                 for start in inner:
                     items = plan[start : start + config.batch_size]
-                    windows = [augment_window(train_sets[s].windows[i], rng, config.augment) for s, i in items]
-                    dists = None if model_config.no_motion else [edge_distance(w, model_config) for w in windows]
+                    windows = [
+                        augment_window(train_sets[s].windows[i], rng, config.augment)
+                        for s, i in items
+                    ]
+                    dists = (
+                        None
+                        if model_config.no_motion
+                        else [edge_distance(w, model_config) for w in windows]
+                    )
                     batch = collate(windows, net.config, with_labels=True, distances=dists)
                     res = net(batch.x, batch.dist, batch.mask)
                     terms = detector_loss(res.logits, res.count, batch.labels, config.loss)
@@ -480,7 +552,9 @@ def train(
                 if monitor:
                     kept.eval()
                     row["monitor"] = {
-                        name: {m: _val_f1(v) for m, v in validate(kept, ws, LINKAGE_CUTS).items()} for name, ws in monitor.items() if ws
+                        name: {m: _val_f1(v) for m, v in validate(kept, ws, LINKAGE_CUTS).items()}
+                        for name, ws in monitor.items()
+                        if ws
                     }
                 row["seconds"] = time.perf_counter() - t0
                 history.append(row)
@@ -506,11 +580,23 @@ def train(
                 }
                 if average is not None:
                     training["weight_average"] = average.state()
-                save_checkpoint(last_path, net, k_mode=mode, provenance={**prov, "epoch": epoch + 1}, training=training)
+                save_checkpoint(
+                    last_path,
+                    net,
+                    k_mode=mode,
+                    provenance={**prov, "epoch": epoch + 1},
+                    training=training,
+                )
                 _write_json(out / "history.json", history)
-                bar.set_postfix(loss=f"{row['loss']['total']:.4f}", val_f1=f"{score:.3f}", best=f"{best_score:.3f}")
+                bar.set_postfix(
+                    loss=f"{row['loss']['total']:.4f}",
+                    val_f1=f"{score:.3f}",
+                    best=f"{best_score:.3f}",
+                )
     finally:
         torch.set_num_threads(old_threads)
     if best_epoch < 0:
-        raise GroupdetError(f"training: no epoch was run (epochs={config.epochs}, resumed at {start_epoch})")
+        raise GroupdetError(
+            f"training: no epoch was run (epochs={config.epochs}, resumed at {start_epoch})"
+        )
     return TrainResult(best_path, last_path, best_score, best_epoch, best_k, history)

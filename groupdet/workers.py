@@ -46,7 +46,9 @@ def exit_with_parent(command: int | None = None, every_s: float = 0.5) -> None:
     clean-up runs, as after a kill, so an unfinished job leaves only its temporary files.
     """
     parent = os.getppid()
-    threading.Thread(target=_watch, args=(parent, command, every_s), daemon=True, name="exit-with-parent").start()
+    threading.Thread(
+        target=_watch, args=(parent, command, every_s), daemon=True, name="exit-with-parent"
+    ).start()
 
 
 def _watch(parent: int, command: int | None, every_s: float) -> None:

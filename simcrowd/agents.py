@@ -12,7 +12,7 @@ group), :data:`QUEUE` (in a queue).
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 

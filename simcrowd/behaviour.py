@@ -27,7 +27,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .agents import APPROACH, QUEUE, STAND, WALK, People
-from .groups import QueueLine, StandingGroup, abreast_offsets, formation_radius, group_speed_factor, sample_unit_size
+from .groups import (
+    QueueLine,
+    StandingGroup,
+    abreast_offsets,
+    formation_radius,
+    group_speed_factor,
+    sample_unit_size,
+)
 from .scenario import Distribution, Rect, Scenario
 from .steering import Walls
 from .world import World
@@ -90,7 +97,14 @@ class Behaviour:
         units: ``{unit id: WalkingUnit}`` of everybody following a route.
     """
 
-    def __init__(self, scenario: Scenario, people: People, world: World, walls: Walls, rng: np.random.Generator):
+    def __init__(
+        self,
+        scenario: Scenario,
+        people: People,
+        world: World,
+        walls: Walls,
+        rng: np.random.Generator,
+    ):
         self.scenario = scenario
         self.people = people
         self.world = world
@@ -98,8 +112,9 @@ class Behaviour:
         self.rng = rng
         self.dt = scenario.dt
         self._sink_index = {name: k for k, name in enumerate(scenario.sinks)}
-        self._sink_boxes = np.array([[s.area.x0, s.area.y0, s.area.x1, s.area.y1] for s in scenario.sinks.values()],
-                                    float).reshape(-1, 4)
+        self._sink_boxes = np.array(
+            [[s.area.x0, s.area.y0, s.area.x1, s.area.y1] for s in scenario.sinks.values()], float
+        ).reshape(-1, 4)
         self.units: dict[int, WalkingUnit] = {}
         self._next_unit = 0
         self._next_group = 0
@@ -117,7 +132,9 @@ class Behaviour:
         self._next_group += 1
         return g
 
-    def _append(self, position: np.ndarray, target: np.ndarray, cols: dict[str, np.ndarray]) -> None:
+    def _append(
+        self, position: np.ndarray, target: np.ndarray, cols: dict[str, np.ndarray]
+    ) -> None:
         self.world.add(position, cols["radius"], cols["mass"])
         self.people.append({**cols, "position": position, "target": target})
 
@@ -139,8 +156,13 @@ class Behaviour:
     def _new_people(self, k: int) -> dict[str, np.ndarray]:
         spec = self.scenario.people
         pids = self.people.new_ids(k)
-        return {"pid": pids, "v0": draw(spec.speed, k, self.rng), "radius": draw(spec.radius, k, self.rng),
-                "height": draw(spec.height, k, self.rng), "mass": draw(spec.mass, k, self.rng)}
+        return {
+            "pid": pids,
+            "v0": draw(spec.speed, k, self.rng),
+            "radius": draw(spec.radius, k, self.rng),
+            "height": draw(spec.height, k, self.rng),
+            "mass": draw(spec.mass, k, self.rng),
+        }
 
     def _is_free(self, pts: np.ndarray, radius: np.ndarray, area: Rect | None) -> bool:
         """Whether discs at ``pts`` fit: inside ``area`` (if given), clear of walls and people."""
@@ -175,7 +197,9 @@ class Behaviour:
         for name in route:
             if name in sc.waypoints:
                 w = sc.waypoints[name]
-                legs.append(Leg(np.array([w.x, w.y]) + offset * w.radius * 0.6, w.radius, "waypoint", name))
+                legs.append(
+                    Leg(np.array([w.x, w.y]) + offset * w.radius * 0.6, w.radius, "waypoint", name)
+                )
             elif name in sc.sinks:
                 legs.append(Leg(self._sink_point(name), 0.5, "sink", name))
             else:
@@ -185,7 +209,9 @@ class Behaviour:
     def _sink_point(self, name: str) -> np.ndarray:
         r = self.scenario.sinks[name].area
         mx, my = min(0.3, (r.x1 - r.x0) / 4), min(0.3, (r.y1 - r.y0) / 4)
-        return np.array([self.rng.uniform(r.x0 + mx, r.x1 - mx), self.rng.uniform(r.y0 + my, r.y1 - my)])
+        return np.array(
+            [self.rng.uniform(r.x0 + mx, r.x1 - mx), self.rng.uniform(r.y0 + my, r.y1 - my)]
+        )
 
     def _sink_of(self, leg: Leg) -> int:
         return self._sink_index[leg.name] if leg.kind == "sink" else -1
@@ -236,21 +262,34 @@ class Behaviour:
         uid = self._next_unit
         self._next_unit += 1
         gid = self._new_group() if size > 1 else -1
-        v0 = np.full(size, people["v0"].mean() * group_speed_factor(size)) if size > 1 else people["v0"]
+        v0 = (
+            np.full(size, people["v0"].mean() * group_speed_factor(size))
+            if size > 1
+            else people["v0"]
+        )
         self.units[uid] = WalkingUnit([int(p) for p in people["pid"]], legs, 0, gid)
         first = legs[0]
         direction = first.point - pts.mean(axis=0)
         heading = math.atan2(direction[1], direction[0])
-        cols = {**people, "v0": v0, "unit": np.full(size, uid), "group": np.full(size, gid),
-                "mode": np.full(size, WALK), "reach": np.full(size, first.reach), "heading": np.full(size, heading),
-                "sink": np.full(size, self._sink_of(first))}
+        cols = {
+            **people,
+            "v0": v0,
+            "unit": np.full(size, uid),
+            "group": np.full(size, gid),
+            "mode": np.full(size, WALK),
+            "reach": np.full(size, first.reach),
+            "heading": np.full(size, heading),
+            "sink": np.full(size, self._sink_of(first)),
+        }
         self._append(pts, np.repeat(first.point[None], size, 0), cols)
         if first.kind == "queue":
             self._enter_queue(uid, first.name)
         return people["pid"]
 
     def _init_formation(self, spec) -> None:
-        sg = StandingGroup(spec, phase=float(self.rng.uniform(0, 2 * math.pi)), scale=self.scenario.group_spacing)
+        sg = StandingGroup(
+            spec, phase=float(self.rng.uniform(0, 2 * math.pi)), scale=self.scenario.group_spacing
+        )
         self.standing.append(sg)
         k = spec.size
         people = self._new_people(k)
@@ -260,8 +299,16 @@ class Behaviour:
         sg.members = [int(p) for p in people["pid"]]
         sg.group_id = self._new_group() if k > 1 else -1
         heading = np.arctan2(spec.center[1] - pts[:, 1], spec.center[0] - pts[:, 0])
-        cols = {**people, "v0": np.minimum(people["v0"], 1.0), "unit": np.full(k, -1), "group": np.full(k, sg.group_id),
-                "mode": np.full(k, STAND), "reach": np.full(k, 0.3), "heading": heading, "sink": np.full(k, -1)}
+        cols = {
+            **people,
+            "v0": np.minimum(people["v0"], 1.0),
+            "unit": np.full(k, -1),
+            "group": np.full(k, sg.group_id),
+            "mode": np.full(k, STAND),
+            "reach": np.full(k, 0.3),
+            "heading": heading,
+            "sink": np.full(k, -1),
+        }
         self._append(pts, pts.copy(), cols)
         for pid in sg.members:
             self._standing_of[pid] = sg
@@ -298,8 +345,12 @@ class Behaviour:
                 for pid in [p for p, lv in zip(sg.members, leave) if lv]:
                     self._leave_standing(sg, pid)
             # a passer-by (walking alone) stops to join
-            if spec.join_rate > 0 and sg.members and len(sg.members) + len(sg.incoming) < spec.max_size \
-                    and self.rng.random() < spec.join_rate * self.dt:
+            if (
+                spec.join_rate > 0
+                and sg.members
+                and len(sg.members) + len(sg.incoming) < spec.max_size
+                and self.rng.random() < spec.join_rate * self.dt
+            ):
                 alone = np.flatnonzero((mode == WALK) & (group == -1))
                 if alone.size:
                     d = np.linalg.norm(people.position[alone] - sg.center, axis=1)
@@ -315,13 +366,17 @@ class Behaviour:
         # group are no member of any)
         rows, _ = self._standing_rows()
         if rows.size:
-            people.target[rows] = np.concatenate([sg.spot_array() for sg in self.standing if sg.members])
+            people.target[rows] = np.concatenate(
+                [sg.spot_array() for sg in self.standing if sg.members]
+            )
         for sg in self.standing:
             for pid in sg.incoming:
                 row = people.row(pid)
                 to = people.position[row] - sg.center
                 to /= max(np.linalg.norm(to), 1e-9)
-                people.target[row] = sg.center + to * formation_radius(len(sg.members) + 1, sg.spec.radius, sg.scale)
+                people.target[row] = sg.center + to * formation_radius(
+                    len(sg.members) + 1, sg.spec.radius, sg.scale
+                )
 
     def _member_rows(self, sg: StandingGroup) -> np.ndarray:
         """The rows ``int64[k]`` of ``sg``'s members, in their order (kept while neither the
@@ -343,7 +398,9 @@ class Behaviour:
             with_members = [sg for sg in self.standing if sg.members]
             if with_members:
                 rows = np.concatenate([self._member_rows(sg) for sg in with_members])
-                centre = np.concatenate([np.repeat(sg.center[None], len(sg.members), 0) for sg in with_members])
+                centre = np.concatenate(
+                    [np.repeat(sg.center[None], len(sg.members), 0) for sg in with_members]
+                )
             else:
                 rows, centre = np.zeros(0, np.int64), np.zeros((0, 2))
             hit = self._standing_cache = (key, rows, centre)
@@ -476,7 +533,13 @@ class Behaviour:
         if len(self._sink_boxes):  # a scenario may have no sinks (standing groups only)
             heading_out = walking & (people.sink >= 0)
             box = self._sink_boxes[np.maximum(people.sink, 0)].reshape(-1, 4)
-            inside = heading_out & (x >= box[:, 0]) & (x <= box[:, 2]) & (y >= box[:, 1]) & (y <= box[:, 3])
+            inside = (
+                heading_out
+                & (x >= box[:, 0])
+                & (x <= box[:, 2])
+                & (y >= box[:, 1])
+                & (y <= box[:, 3])
+            )
             gone += list(inside.nonzero()[0])
         if not gone and not out.size:
             return

@@ -25,8 +25,8 @@ its scale goes to ``simcrowd run --group-spacing-scale`` and ``simcrowd generate
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
-from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -34,7 +34,13 @@ from .errors import SimcrowdError
 from .randomize import SPACING_LIMITS, scaled_spacing
 from .scenario import Scenario
 
-__all__ = ["member_distances", "scale_group_spacing", "simulated_member_distances", "SpacingFit", "fit_group_spacing"]
+__all__ = [
+    "member_distances",
+    "scale_group_spacing",
+    "simulated_member_distances",
+    "SpacingFit",
+    "fit_group_spacing",
+]
 
 
 def member_distances(windows: Iterable) -> np.ndarray:
@@ -61,7 +67,9 @@ def member_distances(windows: Iterable) -> np.ndarray:
             continue
         i, j = iu[0][pick], iu[1][pick]
         b = w.boxes.astype(np.float64)
-        c = np.stack([(b[..., 0] + b[..., 2]) / 2, (b[..., 1] + b[..., 3]) / 2], axis=-1)  # [n, T, 2]
+        c = np.stack(
+            [(b[..., 0] + b[..., 2]) / 2, (b[..., 1] + b[..., 3]) / 2], axis=-1
+        )  # [n, T, 2]
         both = w.present[i] & w.present[j]  # [m, T]
         d = np.linalg.norm(c[i] - c[j], axis=-1)  # [m, T], NaN where either is absent
         co = both.sum(axis=1)
@@ -87,8 +95,12 @@ def scale_group_spacing(scenario: Scenario, scale: float) -> Scenario:
     return replace(scenario, group_spacing=spacing) if scale != 1.0 else scenario
 
 
-def simulated_member_distances(scenarios: Sequence[Scenario], seeds: Sequence[int], scale: float = 1.0,
-                               duration: float | None = None) -> np.ndarray:
+def simulated_member_distances(
+    scenarios: Sequence[Scenario],
+    seeds: Sequence[int],
+    scale: float = 1.0,
+    duration: float | None = None,
+) -> np.ndarray:
     """:func:`member_distances` of the ETH/UCY world windows of every scenario x seed run at
     ``scale`` (``float64[m]`` meters; nothing is written)."""
     from .io import world_samples
@@ -121,13 +133,24 @@ class SpacingFit:
     history: tuple[tuple[float, float, int], ...]
 
     def to_dict(self) -> dict:
-        return {"target_m": self.target, "scale": self.scale, "median_m": self.median,
-                "history": [{"scale": s, "median_m": m, "pairs": n} for s, m, n in self.history]}
+        return {
+            "target_m": self.target,
+            "scale": self.scale,
+            "median_m": self.median,
+            "history": [{"scale": s, "median_m": m, "pairs": n} for s, m, n in self.history],
+        }
 
 
-def fit_group_spacing(target: float, scenarios: Sequence[Scenario], seeds: Sequence[int], *, steps: int = 4,
-                      tolerance: float = 0.01, duration: float | None = None,
-                      on_step: Callable[[float, float, int], None] | None = None) -> SpacingFit:
+def fit_group_spacing(
+    target: float,
+    scenarios: Sequence[Scenario],
+    seeds: Sequence[int],
+    *,
+    steps: int = 4,
+    tolerance: float = 0.01,
+    duration: float | None = None,
+    on_step: Callable[[float, float, int], None] | None = None,
+) -> SpacingFit:
     """The factor on ``group_spacing`` that makes the simulated median member distance ``target``.
 
     Args:
@@ -159,7 +182,9 @@ def fit_group_spacing(target: float, scenarios: Sequence[Scenario], seeds: Seque
     for _ in range(steps):
         d = simulated_member_distances(scenarios, seeds, scale, duration)
         if d.size == 0:
-            raise SimcrowdError("no group pair in the simulated windows: the scenarios spawn no groups")
+            raise SimcrowdError(
+                "no group pair in the simulated windows: the scenarios spawn no groups"
+            )
         median = float(np.median(d))
         history.append((scale, median, int(d.size)))
         if on_step is not None:

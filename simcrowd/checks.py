@@ -62,9 +62,10 @@ every run.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import yaml
@@ -207,7 +208,12 @@ class CheckSuite:
         out = []
         for n in names:
             if n not in by_name:
-                raise CheckSuiteError(self.path, None, "", f"no check named '{n}'; {did_you_mean(n, by_name, 'the suite holds')}")
+                raise CheckSuiteError(
+                    self.path,
+                    None,
+                    "",
+                    f"no check named '{n}'; {did_you_mean(n, by_name, 'the suite holds')}",
+                )
             out.append(by_name[n])
         return out
 
@@ -248,8 +254,17 @@ class _SuiteParser(NodeParser):
 
 
 _CHECK_KEYS = {
-    "name": True, "description": False, "scenario": True, "overrides": False, "duration": False, "seed": False,
-    "noise": False, "boxes": False, "drop": False, "windows": False, "criterion": True,
+    "name": True,
+    "description": False,
+    "scenario": True,
+    "overrides": False,
+    "duration": False,
+    "seed": False,
+    "noise": False,
+    "boxes": False,
+    "drop": False,
+    "windows": False,
+    "criterion": True,
 }
 
 
@@ -257,13 +272,21 @@ def _people(p: _SuiteParser, node, path: str) -> People:
     if isinstance(node, yaml.ScalarNode):
         word = p.string(node, path)
         if word not in _ROLE_WORDS:
-            raise p.fail(node, path, f"unknown people '{word}'; {did_you_mean(word, _ROLE_WORDS)} "
-                                     f"(or {{source: NAME}}, {{formation: NAME}})")
+            raise p.fail(
+                node,
+                path,
+                f"unknown people '{word}'; {did_you_mean(word, _ROLE_WORDS)} "
+                f"(or {{source: NAME}}, {{formation: NAME}})",
+            )
         return People(word)
     m = p.mapping(node, path, {k: False for k in _ROLE_KEYS})
     if len(m) != 1:
-        raise p.fail(node, path, f"expected one of {{source: NAME}} or {{formation: NAME}}, got {len(m)} keys")
-    (role, (_, vnode)), = m.items()
+        raise p.fail(
+            node,
+            path,
+            f"expected one of {{source: NAME}} or {{formation: NAME}}, got {len(m)} keys",
+        )
+    ((role, (_, vnode)),) = m.items()
     return People(role, p.string(vnode, f"{path}.{role}"))
 
 
@@ -276,7 +299,11 @@ def _check_people(p: _SuiteParser, node, path: str, who: People, sc: Scenario) -
     else:
         return
     if who.name not in names:
-        raise p.fail(node, path, f"the scenario has no {who.role} named '{who.name}'; {did_you_mean(who.name, names, 'defined:')}")
+        raise p.fail(
+            node,
+            path,
+            f"the scenario has no {who.role} named '{who.name}'; {did_you_mean(who.name, names, 'defined:')}",
+        )
 
 
 def _inline_scenario(p: _SuiteParser, text: str, node, path: str) -> Scenario:
@@ -284,11 +311,13 @@ def _inline_scenario(p: _SuiteParser, text: str, node, path: str) -> Scenario:
     lines those of the suite file and its key paths prefixed with ``path``."""
     start, end = node.start_mark, node.end_mark
     # the mapping's own text, indented as in the suite, after as many empty lines as precede it
-    body = " " * start.column + text[start.index:end.index]
+    body = " " * start.column + text[start.index : end.index]
     try:
         return parse_scenario("\n" * start.line + body, p.file)
     except ScenarioError as exc:
-        raise CheckSuiteError(exc.file, exc.line, f"{path}.{exc.path}" if exc.path else path, exc.message) from None
+        raise CheckSuiteError(
+            exc.file, exc.line, f"{path}.{exc.path}" if exc.path else path, exc.message
+        ) from None
 
 
 def _shipped_scenario(p: _SuiteParser, node, path: str, overrides) -> Scenario:
@@ -310,7 +339,9 @@ def _shipped_scenario(p: _SuiteParser, node, path: str, overrides) -> Scenario:
         marks[f"{opath}.{key}"] = (knode, vnode)
         data[key] = plain_value(p, vnode, f"{opath}.{key}", marks)
     try:
-        return parse_scenario(yaml.safe_dump(data, sort_keys=False), f"{sc.path} with {p.file} {opath}")
+        return parse_scenario(
+            yaml.safe_dump(data, sort_keys=False), f"{sc.path} with {p.file} {opath}"
+        )
     except ScenarioError as exc:
         probe = f"{opath}.{exc.path}"
         while probe not in marks and probe != opath:  # the nearest entry written in the suite
@@ -321,13 +352,23 @@ def _shipped_scenario(p: _SuiteParser, node, path: str, overrides) -> Scenario:
 
 def _criterion(p: _SuiteParser, node, path: str, sc: Scenario) -> Criterion:
     if not isinstance(node, yaml.MappingNode):
-        raise p.fail(node, path, f"expected a mapping with a 'kind' ({', '.join(CRITERIA)}), got a single value or list")
-    kind_node = next((v for k, v in node.value if isinstance(k, yaml.ScalarNode) and k.value == "kind"), None)
+        raise p.fail(
+            node,
+            path,
+            f"expected a mapping with a 'kind' ({', '.join(CRITERIA)}), got a single value or list",
+        )
+    kind_node = next(
+        (v for k, v in node.value if isinstance(k, yaml.ScalarNode) and k.value == "kind"), None
+    )
     if kind_node is None:
-        raise p.fail(node, f"{path}.kind", f"required key missing; expected one of {', '.join(CRITERIA)}")
+        raise p.fail(
+            node, f"{path}.kind", f"required key missing; expected one of {', '.join(CRITERIA)}"
+        )
     kind = p.string(kind_node, f"{path}.kind")
     if kind not in CRITERIA:
-        raise p.fail(kind_node, f"{path}.kind", f"unknown criterion '{kind}'; {did_you_mean(kind, CRITERIA)}")
+        raise p.fail(
+            kind_node, f"{path}.kind", f"unknown criterion '{kind}'; {did_you_mean(kind, CRITERIA)}"
+        )
     m = p.mapping(node, path, CRITERIA[kind])
     if kind == "relabel":
         threshold = p.number(m["max_delay"][1], f"{path}.max_delay", 0.0)
@@ -337,7 +378,11 @@ def _criterion(p: _SuiteParser, node, path: str, sc: Scenario) -> Criterion:
         bnode = m["between"][1]
         items = p.seq(bnode, f"{path}.between")
         if len(items) != 2:
-            raise p.fail(bnode, f"{path}.between", f"expected two selections [PEOPLE, PEOPLE], got {len(items)}")
+            raise p.fail(
+                bnode,
+                f"{path}.between",
+                f"expected two selections [PEOPLE, PEOPLE], got {len(items)}",
+            )
         sides = tuple(_people(p, n, f"{path}.between[{i}]") for i, n in enumerate(items))
         for i, (n, who) in enumerate(zip(items, sides)):
             _check_people(p, n, f"{path}.between[{i}]", who, sc)
@@ -354,7 +399,11 @@ def _check(p: _SuiteParser, text: str, node, path: str) -> Check:
     overrides = (m["overrides"][1], f"{path}.overrides") if "overrides" in m else None
     if isinstance(snode, yaml.MappingNode):
         if overrides is not None:
-            raise p.fail(overrides[0], overrides[1], "overrides go with a shipped scenario or a file (scenario: NAME); edit the inline scenario instead")
+            raise p.fail(
+                overrides[0],
+                overrides[1],
+                "overrides go with a shipped scenario or a file (scenario: NAME); edit the inline scenario instead",
+            )
         sc = _inline_scenario(p, text, snode, f"{path}.scenario")
     else:
         sc = _shipped_scenario(p, snode, f"{path}.scenario", overrides)
@@ -366,17 +415,25 @@ def _check(p: _SuiteParser, text: str, node, path: str) -> Check:
     seed = get("seed", lambda n, q: p.integer(n, q, 0), 0)
     noise = get("noise", p.string, "clean")
     if noise not in PRESETS:
-        raise p.fail(m["noise"][1], f"{path}.noise", f"unknown noise preset '{noise}'; {did_you_mean(noise, PRESETS)}")
+        raise p.fail(
+            m["noise"][1],
+            f"{path}.noise",
+            f"unknown noise preset '{noise}'; {did_you_mean(noise, PRESETS)}",
+        )
     boxes = get("boxes", p.string, "gt" if noise == "clean" else "detections")
     if boxes not in ("gt", "detections"):
-        raise p.fail(m["boxes"][1], f"{path}.boxes", f"expected 'gt' or 'detections', got '{boxes}'")
+        raise p.fail(
+            m["boxes"][1], f"{path}.boxes", f"expected 'gt' or 'detections', got '{boxes}'"
+        )
     drop = None
     if "drop" in m:
         dnode = m["drop"][1]
         d = p.mapping(dnode, f"{path}.drop", {"fraction": True, "people": False})
         frac = p.number(d["fraction"][1], f"{path}.drop.fraction", 0.0, 1.0)
         if frac >= 1.0:
-            raise p.fail(d["fraction"][1], f"{path}.drop.fraction", f"expected a number < 1, got {frac:g}")
+            raise p.fail(
+                d["fraction"][1], f"{path}.drop.fraction", f"expected a number < 1, got {frac:g}"
+            )
         who = _people(p, d["people"][1], f"{path}.drop.people") if "people" in d else People("all")
         if "people" in d:
             _check_people(p, d["people"][1], f"{path}.drop.people", who, sc)
@@ -387,10 +444,25 @@ def _check(p: _SuiteParser, text: str, node, path: str) -> Check:
         w_from = _get_in(w, "from", lambda n, q: p.number(n, q, 0.0), 0.0, f"{path}.windows")
         w_to = _get_in(w, "to", lambda n, q: p.number(n, q, 0.0), duration, f"{path}.windows")
         if w_to < w_from:
-            raise p.fail(w["to"][1], f"{path}.windows.to", f"expected to >= from ({w_from:g}), got {w_to:g}")
+            raise p.fail(
+                w["to"][1], f"{path}.windows.to", f"expected to >= from ({w_from:g}), got {w_to:g}"
+            )
     crit = _criterion(p, m["criterion"][1], f"{path}.criterion", sc)
-    return Check(name, get("description", p.string, ""), sc, duration, seed, noise, boxes, drop, w_from, w_to, crit,
-                 p.file, node.start_mark.line + 1)
+    return Check(
+        name,
+        get("description", p.string, ""),
+        sc,
+        duration,
+        seed,
+        noise,
+        boxes,
+        drop,
+        w_from,
+        w_to,
+        crit,
+        p.file,
+        node.start_mark.line + 1,
+    )
 
 
 def _get_in(m: dict, key: str, conv, default, path: str):
@@ -415,8 +487,11 @@ def parse_suite(text: str, file: str = "<string>", name: str | None = None) -> C
     for i, n in enumerate(nodes):
         c = _check(p, text, n, f"checks[{i}]")
         if c.name in seen:
-            raise p.fail(p.mapping(n, f"checks[{i}]", _CHECK_KEYS)["name"][1], f"checks[{i}].name",
-                         f"duplicate check name '{c.name}' (also checks[{seen[c.name]}])")
+            raise p.fail(
+                p.mapping(n, f"checks[{i}]", _CHECK_KEYS)["name"][1],
+                f"checks[{i}].name",
+                f"duplicate check name '{c.name}' (also checks[{seen[c.name]}])",
+            )
         seen[c.name] = i
         checks.append(c)
     return CheckSuite(name or Path(file).stem, file, tuple(checks))
@@ -425,7 +500,9 @@ def parse_suite(text: str, file: str = "<string>", name: str | None = None) -> C
 def available_suites(folder: str | Path | None = None) -> dict[str, Path]:
     """``{name: file}`` of the shipped suites (``folder``, default :data:`CHECKS_DIR`)."""
     folder = CHECKS_DIR if folder is None else Path(folder)
-    return {q.stem: q for q in sorted(folder.glob("*.yaml")) if q.is_file()} if folder.is_dir() else {}
+    return (
+        {q.stem: q for q in sorted(folder.glob("*.yaml")) if q.is_file()} if folder.is_dir() else {}
+    )
 
 
 def resolve_suite(spec: str | Path) -> Path:
@@ -445,7 +522,9 @@ def resolve_suite(spec: str | Path) -> Path:
         return known[stem]
     hint = did_you_mean(stem, known)
     hint = f"{hint} " if hint.startswith("did you mean") else ""
-    raise CheckNotFoundError(f"{spec}: no such file or shipped check suite; {hint}shipped suites: {', '.join(known) or 'none'}")
+    raise CheckNotFoundError(
+        f"{spec}: no such file or shipped check suite; {hint}shipped suites: {', '.join(known) or 'none'}"
+    )
 
 
 def load_suite(spec: str | Path) -> CheckSuite:
@@ -515,9 +594,18 @@ def _situation(check: Check) -> _Situation:
     if check.drop is not None and check.drop.fraction > 0:
         rec = _drop_boxes(rec, check.drop, roles, check.seed)
     samples = recording_samples(rec, check.boxes)
-    gt_group = {(f, q): g for f, q, g in zip(rec.gt.frame.tolist(), rec.gt.person_id.tolist(), rec.gt.group.tolist())}
-    det_person = {(f, t): q for f, t, q in zip(rec.detections.frame.tolist(), rec.detections.track_id.tolist(),
-                                               rec.detections.person_id.tolist())}
+    gt_group = {
+        (f, q): g
+        for f, q, g in zip(rec.gt.frame.tolist(), rec.gt.person_id.tolist(), rec.gt.group.tolist())
+    }
+    det_person = {
+        (f, t): q
+        for f, t, q in zip(
+            rec.detections.frame.tolist(),
+            rec.detections.track_id.tolist(),
+            rec.detections.person_id.tolist(),
+        )
+    }
     fps = float(rec.fps)
     kept, persons, truth, times = [], [], [], []
     for s in samples:
@@ -529,7 +617,11 @@ def _situation(check: Check) -> _Situation:
         pid = ids if check.boxes == "gt" else [det_person.get((w.key_frame, i), -1) for i in ids]
         kept.append(s)
         persons.append(np.asarray(pid, np.int64))
-        truth.append(np.asarray([gt_group.get((w.key_frame, q), -1) if q >= 0 else -1 for q in pid], np.int64))
+        truth.append(
+            np.asarray(
+                [gt_group.get((w.key_frame, q), -1) if q >= 0 else -1 for q in pid], np.int64
+            )
+        )
         times.append(t)
     sit = _Situation(kept, persons, truth, times, roles, run.states, fps)
     _CACHE.clear()  # one situation at a time: checks are run one after another
@@ -543,8 +635,16 @@ def _drop_boxes(rec, drop: Drop, roles: dict[int, set[str]], seed: int):
     from dataclasses import fields, replace
 
     gt = rec.gt
-    rng = np.random.default_rng([int(seed), 0x0D50])  # a stream of its own, apart from the world's and the sensor's
-    who = np.array([_selected(drop.people, q, g, roles) for q, g in zip(gt.person_id.tolist(), gt.group.tolist())], bool)
+    rng = np.random.default_rng(
+        [int(seed), 0x0D50]
+    )  # a stream of its own, apart from the world's and the sensor's
+    who = np.array(
+        [
+            _selected(drop.people, q, g, roles)
+            for q, g in zip(gt.person_id.tolist(), gt.group.tolist())
+        ],
+        bool,
+    )
     gone = who & (rng.random(len(gt)) < drop.fraction)
     lost = set(zip(gt.frame[gone].tolist(), gt.person_id[gone].tolist()))
     keep_gt = ~gone
@@ -553,8 +653,13 @@ def _drop_boxes(rec, drop: Drop, roles: dict[int, set[str]], seed: int):
         return replace(table, **{f.name: getattr(table, f.name)[keep] for f in fields(table)})
 
     det = rec.detections
-    keep_det = np.array([(f, q) not in lost for f, q in zip(det.frame.tolist(), det.person_id.tolist())], bool) \
-        if len(det) else np.ones(0, bool)
+    keep_det = (
+        np.array(
+            [(f, q) not in lost for f, q in zip(det.frame.tolist(), det.person_id.tolist())], bool
+        )
+        if len(det)
+        else np.ones(0, bool)
+    )
     return replace(rec, gt=subset(gt, keep_gt), detections=subset(det, keep_det))
 
 
@@ -571,7 +676,9 @@ def _selected(who: People, person: int, group: int, roles: dict[int, set[str]]) 
 
 
 def _mask(who: People, persons: np.ndarray, truth: np.ndarray, roles) -> np.ndarray:
-    return np.array([_selected(who, q, g, roles) for q, g in zip(persons.tolist(), truth.tolist())], bool)
+    return np.array(
+        [_selected(who, q, g, roles) for q, g in zip(persons.tolist(), truth.tolist())], bool
+    )
 
 
 def _units(persons: np.ndarray, truth: np.ndarray) -> np.ndarray:
@@ -587,7 +694,9 @@ def _predict(grouper, samples) -> list[np.ndarray]:
     for w, pr in zip(windows, preds):
         labels = np.asarray(pr.labels)
         if labels.shape != (w.n,):
-            raise ValueError(f"{getattr(grouper, 'name', grouper)}: predicted {labels.shape} labels for a window of {w.n} people")
+            raise ValueError(
+                f"{getattr(grouper, 'name', grouper)}: predicted {labels.shape} labels for a window of {w.n} people"
+            )
         out.append(labels)
     return out
 
@@ -616,8 +725,16 @@ def run_check(check: Check, grouper) -> CheckResult:
     else:
         value, judged, msg = _relabel(sit, labels, crit.people)
         passed = judged > 0 and value <= crit.threshold
-    return CheckResult(bool(passed), float(value), float(crit.threshold), msg, check.name,
-                       str(getattr(grouper, "name", type(grouper).__name__)), crit.describe(), judged)
+    return CheckResult(
+        bool(passed),
+        float(value),
+        float(crit.threshold),
+        msg,
+        check.name,
+        str(getattr(grouper, "name", type(grouper).__name__)),
+        crit.describe(),
+        judged,
+    )
 
 
 def run_suite(suite: CheckSuite | Sequence[Check], groupers: dict[str, Any]) -> list[CheckResult]:
@@ -628,7 +745,11 @@ def run_suite(suite: CheckSuite | Sequence[Check], groupers: dict[str, Any]) -> 
     for c in checks:
         for name, g in groupers.items():
             r = run_check(c, g)
-            out.append(CheckResult(r.passed, r.value, r.threshold, r.message, r.check, name, r.criterion, r.windows))
+            out.append(
+                CheckResult(
+                    r.passed, r.value, r.threshold, r.message, r.check, name, r.criterion, r.windows
+                )
+            )
     return out
 
 
@@ -693,12 +814,24 @@ def _relabel(sit: _Situation, labels, who: People) -> tuple[float, int, str]:
             continue
         verdicts.append((t, all(lab[j] != lab[i] for j in others)))
     if not verdicts:
-        return math.nan, 0, f"no window after the leave (t = {t0:.1f} s) shows person {pid} with an old mate"
+        return (
+            math.nan,
+            0,
+            f"no window after the leave (t = {t0:.1f} s) shows person {pid} with an old mate",
+        )
     settle = None
     for t, apart in reversed(verdicts):
         if not apart:
             break
         settle = t
     if settle is None:
-        return math.inf, len(verdicts), f"person {pid} leaves at {t0:.1f} s and is still predicted with an old mate at {verdicts[-1][0]:.1f} s"
-    return settle - t0, len(verdicts), f"person {pid} leaves at {t0:.1f} s, predicted apart from {settle:.1f} s on"
+        return (
+            math.inf,
+            len(verdicts),
+            f"person {pid} leaves at {t0:.1f} s and is still predicted with an old mate at {verdicts[-1][0]:.1f} s",
+        )
+    return (
+        settle - t0,
+        len(verdicts),
+        f"person {pid} leaves at {t0:.1f} s, predicted apart from {settle:.1f} s on",
+    )

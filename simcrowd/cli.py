@@ -19,15 +19,36 @@ from .errors import SimcrowdError
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
-    "run": ("simcrowd.commands.run", "simulate a scenario and write world states and an ETH/UCY export"),
-    "render": ("simcrowd.commands.render", "draw a scenario or a run top-down (or the camera view) to GIF/PNG"),
+    "run": (
+        "simcrowd.commands.run",
+        "simulate a scenario and write world states and an ETH/UCY export",
+    ),
+    "render": (
+        "simcrowd.commands.render",
+        "draw a scenario or a run top-down (or the camera view) to GIF/PNG",
+    ),
     "validate": ("simcrowd.commands.validate", "check a scenario file"),
-    "generate": ("simcrowd.commands.generate", "generate JRDB-Act-format datasets from scenarios and seeds"),
+    "generate": (
+        "simcrowd.commands.generate",
+        "generate JRDB-Act-format datasets from scenarios and seeds",
+    ),
     "demo": ("simcrowd.commands.demo", "simulate, sense, detect groups and score, in one command"),
-    "check": ("simcrowd.commands.check", "run scenario checks (situations with pass criteria) on group detectors"),
-    "stress": ("simcrowd.commands.stress", "degradation curves of group detectors over a stress plan's axes"),
-    "calibrate": ("simcrowd.commands.calibrate", "fit the scenarios' group spacing to the groups of real tracks"),
-    "nav-eval": ("simcrowd.commands.nav_eval", "evaluate navigation policies on simcrowd/GroupNav-v0 episodes"),
+    "check": (
+        "simcrowd.commands.check",
+        "run scenario checks (situations with pass criteria) on group detectors",
+    ),
+    "stress": (
+        "simcrowd.commands.stress",
+        "degradation curves of group detectors over a stress plan's axes",
+    ),
+    "calibrate": (
+        "simcrowd.commands.calibrate",
+        "fit the scenarios' group spacing to the groups of real tracks",
+    ),
+    "nav-eval": (
+        "simcrowd.commands.nav_eval",
+        "evaluate navigation policies on simcrowd/GroupNav-v0 episodes",
+    ),
 }
 
 

@@ -72,8 +72,21 @@ from groupdet.fileio import atomic_write_text
 from .sensors.records import Recording
 from .sensors.windows import cluster_ids, cluster_offset, no_eval
 
-__all__ = ["WALKING_SPEED", "BOX_DECIMALS", "SCORE_DECIMALS", "FORMATS", "WINDOWS_KINDS", "windows_path", "sequence_files", "check_formats",
-           "key_frames", "write_sequence", "jrdb_label_table", "jrdb_detection_table", "mot_rows"]
+__all__ = [
+    "WALKING_SPEED",
+    "BOX_DECIMALS",
+    "SCORE_DECIMALS",
+    "FORMATS",
+    "WINDOWS_KINDS",
+    "windows_path",
+    "sequence_files",
+    "check_formats",
+    "key_frames",
+    "write_sequence",
+    "jrdb_label_table",
+    "jrdb_detection_table",
+    "mot_rows",
+]
 
 WALKING_SPEED = 0.3
 """m/s above which a person's ``action_label`` is ``walking`` (else ``standing``)."""
@@ -129,7 +142,12 @@ def windows_path(root: str | Path, kind: str, sequence: str) -> Path:
     return Path(root) / "windows" / kind / f"{sequence}.npz"
 
 
-def sequence_files(root: str | Path, sequence: str, formats: tuple[str, ...] = ("jrdb", "mot"), windows: tuple[str, ...] = ()) -> list[Path]:
+def sequence_files(
+    root: str | Path,
+    sequence: str,
+    formats: tuple[str, ...] = ("jrdb", "mot"),
+    windows: tuple[str, ...] = (),
+) -> list[Path]:
     """The files ``simcrowd generate`` writes for ``sequence``, in writing order: the
     windows files of the ``windows`` kinds (with ``"windows"`` in ``formats``), then those
     of :func:`write_sequence` (MOT, detections, columns, the labels file last)."""
@@ -138,7 +156,10 @@ def sequence_files(root: str | Path, sequence: str, formats: tuple[str, ...] = (
     if "windows" in formats:
         out += [windows_path(root, kind, sequence) for kind in windows]
     if "mot" in formats:
-        out += [root / "mot" / "gt" / f"{sequence}.txt", root / "mot" / "tracks" / f"{sequence}.txt"]
+        out += [
+            root / "mot" / "gt" / f"{sequence}.txt",
+            root / "mot" / "tracks" / f"{sequence}.txt",
+        ]
     json = "jrdb" in formats or "jrdb-keyframes" in formats
     if json:
         out.append(detection_path(root, sequence))
@@ -153,7 +174,15 @@ def _xywh(boxes: np.ndarray) -> np.ndarray:
     """``float64[m, 4]`` ``(x, y, w, h)`` of xyxy pixel boxes, ``w`` and ``h`` rounded to
     :data:`BOX_DECIMALS`."""
     b = np.asarray(boxes, np.float64).reshape(-1, 4)
-    return np.stack([b[:, 0], b[:, 1], np.round(b[:, 2] - b[:, 0], BOX_DECIMALS), np.round(b[:, 3] - b[:, 1], BOX_DECIMALS)], axis=1)
+    return np.stack(
+        [
+            b[:, 0],
+            b[:, 1],
+            np.round(b[:, 2] - b[:, 0], BOX_DECIMALS),
+            np.round(b[:, 3] - b[:, 1], BOX_DECIMALS),
+        ],
+        axis=1,
+    )
 
 
 _WALKING, _STANDING = {"walking": 0}, {"standing": 0}
@@ -179,7 +208,13 @@ def jrdb_label_table(rec: Recording) -> LabelTable:
 def jrdb_detection_table(rec: Recording) -> DetectionTable:
     """The JRDB detection file of ``rec`` as a table: the tracker's boxes, scores and track ids."""
     d = rec.detections
-    return DetectionTable(frames=rec.frames, frame=d.frame, track_id=d.track_id, box_xywh=_xywh(d.boxes), score=d.score)
+    return DetectionTable(
+        frames=rec.frames,
+        frame=d.frame,
+        track_id=d.track_id,
+        box_xywh=_xywh(d.boxes),
+        score=d.score,
+    )
 
 
 def mot_rows(frame: np.ndarray, ident: np.ndarray, boxes: np.ndarray, conf: np.ndarray) -> str:
@@ -187,11 +222,18 @@ def mot_rows(frame: np.ndarray, ident: np.ndarray, boxes: np.ndarray, conf: np.n
     frames 1-based (``frame + 1``)."""
     b = _xywh(boxes)
     fmt = f"%d,%d,%.{BOX_DECIMALS}f,%.{BOX_DECIMALS}f,%.{BOX_DECIMALS}f,%.{BOX_DECIMALS}f,%.{SCORE_DECIMALS}f,-1,-1,-1\n"
-    rows = zip((np.asarray(frame) + 1).tolist(), np.asarray(ident).tolist(), *(b[:, j].tolist() for j in range(4)), np.asarray(conf).tolist())
+    rows = zip(
+        (np.asarray(frame) + 1).tolist(),
+        np.asarray(ident).tolist(),
+        *(b[:, j].tolist() for j in range(4)),
+        np.asarray(conf).tolist(),
+    )
     return "".join(fmt % row for row in rows)
 
 
-def write_sequence(rec: Recording, root: str | Path, formats: tuple[str, ...] = ("jrdb", "mot")) -> list[Path]:
+def write_sequence(
+    rec: Recording, root: str | Path, formats: tuple[str, ...] = ("jrdb", "mot")
+) -> list[Path]:
     """Write ``rec`` under ``root`` in ``formats`` (some of :data:`FORMATS`, as
     :func:`check_formats` allows); returns the paths (:func:`sequence_files`).
 
@@ -206,7 +248,10 @@ def write_sequence(rec: Recording, root: str | Path, formats: tuple[str, ...] = 
     writers = []
     if "mot" in formats:
         gt, d = rec.gt, rec.detections
-        for text in (mot_rows(gt.frame, gt.person_id, gt.boxes, np.ones(len(gt))), mot_rows(d.frame, d.track_id, d.boxes, d.score)):
+        for text in (
+            mot_rows(gt.frame, gt.person_id, gt.boxes, np.ones(len(gt))),
+            mot_rows(d.frame, d.track_id, d.boxes, d.score),
+        ):
             writers.append(lambda path, text=text: atomic_write_text(path, text))
     if "jrdb" in formats or "jrdb-keyframes" in formats or "columns" in formats:
         dets, labels = jrdb_detection_table(rec), jrdb_label_table(rec)
@@ -215,8 +260,17 @@ def write_sequence(rec: Recording, root: str | Path, formats: tuple[str, ...] = 
         label_text = jrdb_labels_text(labels, BOX_DECIMALS, frames)
         writers.append(lambda path: atomic_write_text(path, det_text))
         if "columns" in formats:
-            writers.append(lambda path: write_jrdb_columns(path, labels, dets, box_decimals=BOX_DECIMALS, score_decimals=SCORE_DECIMALS,
-                                                           label_sha256=text_sha256(label_text), detection_sha256=text_sha256(det_text)))
+            writers.append(
+                lambda path: write_jrdb_columns(
+                    path,
+                    labels,
+                    dets,
+                    box_decimals=BOX_DECIMALS,
+                    score_decimals=SCORE_DECIMALS,
+                    label_sha256=text_sha256(label_text),
+                    detection_sha256=text_sha256(det_text),
+                )
+            )
         writers.append(lambda path: atomic_write_text(path, label_text))
     for path, write in zip(paths, writers):
         path.parent.mkdir(parents=True, exist_ok=True)

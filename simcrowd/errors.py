@@ -10,7 +10,13 @@ error; the scenario loader turns those into a :class:`ScenarioError` with the fi
 
 from __future__ import annotations
 
-__all__ = ["SimcrowdError", "ScenarioError", "ScenarioNotFoundError", "GenerateError", "RunFolderError"]
+__all__ = [
+    "SimcrowdError",
+    "ScenarioError",
+    "ScenarioNotFoundError",
+    "GenerateError",
+    "RunFolderError",
+]
 
 
 class SimcrowdError(Exception):

@@ -38,13 +38,14 @@ __all__ = [
     "group_attraction",
     "group_repulsion",
     "unit",
+    "clip_ufunc",
 ]
 
 
-try:  # the ufunc np.clip applies (no argument checks around it): the same values
+try:  # the ufunc np.clip applies (no argument checks around it): the same values, faster
     from numpy._core.umath import clip as clip_ufunc
 except ImportError:  # numpy < 2
-    from numpy.core.umath import clip as clip_ufunc
+    clip_ufunc = np.clip
 
 
 def unit(v: np.ndarray, eps: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
@@ -68,8 +69,14 @@ def driving(velocity: np.ndarray, desired_velocity: np.ndarray, tau: float) -> n
     return (desired_velocity - velocity) / tau
 
 
-def headway(position: np.ndarray, direction: np.ndarray, radius: np.ndarray, pairs: np.ndarray,
-            velocity: np.ndarray, min_along: float = 0.1) -> np.ndarray:
+def headway(
+    position: np.ndarray,
+    direction: np.ndarray,
+    radius: np.ndarray,
+    pairs: np.ndarray,
+    velocity: np.ndarray,
+    min_along: float = 0.1,
+) -> np.ndarray:
     """Free distance ahead of each person, ``float64[n]`` meters (inf when the path is clear).
 
     The gap to the nearest neighbour ``j`` in the person's path who walks the same way: ahead
@@ -99,9 +106,16 @@ def headway(position: np.ndarray, direction: np.ndarray, radius: np.ndarray, pai
     return gap
 
 
-def pair_repulsion(position: np.ndarray, direction: np.ndarray, radius: np.ndarray, pairs: np.ndarray,
-                   strength: float, range_: float, anisotropy: float,
-                   pair_weight: np.ndarray | None = None) -> np.ndarray:
+def pair_repulsion(
+    position: np.ndarray,
+    direction: np.ndarray,
+    radius: np.ndarray,
+    pairs: np.ndarray,
+    strength: float,
+    range_: float,
+    anisotropy: float,
+    pair_weight: np.ndarray | None = None,
+) -> np.ndarray:
     """Pedestrian repulsion ``float64[n, 2]`` m/s^2.
 
     ``f_i += A w_i exp((r_i + r_j - d_ij) / B) n_ij`` for each pair, ``n_ij`` the unit vector
@@ -136,9 +150,18 @@ def pair_repulsion(position: np.ndarray, direction: np.ndarray, radius: np.ndarr
     return force
 
 
-def evasion(position: np.ndarray, direction: np.ndarray, velocity: np.ndarray, radius: np.ndarray,
-            pairs: np.ndarray, desired_speed: np.ndarray, strength: float, range_: float,
-            cone: float = 0.5, margin: float = 0.2) -> np.ndarray:
+def evasion(
+    position: np.ndarray,
+    direction: np.ndarray,
+    velocity: np.ndarray,
+    radius: np.ndarray,
+    pairs: np.ndarray,
+    desired_speed: np.ndarray,
+    strength: float,
+    range_: float,
+    cone: float = 0.5,
+    margin: float = 0.2,
+) -> np.ndarray:
     """Sidestep people in one's path who are oncoming or slower, ``float64[n, 2]`` m/s^2.
 
     For person ``i`` walking along the unit ``direction[i]``, a neighbour ``j`` is in the
@@ -174,7 +197,9 @@ def evasion(position: np.ndarray, direction: np.ndarray, velocity: np.ndarray, r
     return force
 
 
-def segment_distance(position: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def segment_distance(
+    position: np.ndarray, a: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Vectors ``float[n, m, 2]`` from the nearest point of each segment to each position, and their norms."""
     ab = b - a  # [m, 2]
     ll = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12)
@@ -184,8 +209,15 @@ def segment_distance(position: np.ndarray, a: np.ndarray, b: np.ndarray) -> tupl
     return diff, np.sqrt(np.einsum("nmi,nmi->nm", diff, diff))
 
 
-def wall_repulsion(position: np.ndarray, radius: np.ndarray, seg_a: np.ndarray, seg_b: np.ndarray,
-                   strength: float, range_: float, cutoff: float) -> np.ndarray:
+def wall_repulsion(
+    position: np.ndarray,
+    radius: np.ndarray,
+    seg_a: np.ndarray,
+    seg_b: np.ndarray,
+    strength: float,
+    range_: float,
+    cutoff: float,
+) -> np.ndarray:
     """Wall repulsion ``float64[n, 2]`` m/s^2: ``A exp((r_i - d_iw) / B)`` away from each segment within ``cutoff`` m.
 
     Args:
@@ -200,8 +232,12 @@ def wall_repulsion(position: np.ndarray, radius: np.ndarray, seg_a: np.ndarray, 
     px, py = position[:, 0], position[:, 1]
     for (ax, ay), (bx, by) in zip(seg_a.tolist(), seg_b.tolist()):
         # only people within reach of the segment's bounding box
-        near = np.flatnonzero((px > min(ax, bx) - cutoff) & (px < max(ax, bx) + cutoff)
-                              & (py > min(ay, by) - cutoff) & (py < max(ay, by) + cutoff))
+        near = np.flatnonzero(
+            (px > min(ax, bx) - cutoff)
+            & (px < max(ax, bx) + cutoff)
+            & (py > min(ay, by) - cutoff)
+            & (py < max(ay, by) + cutoff)
+        )
         if near.size == 0:
             continue
         ux, uy = bx - ax, by - ay
@@ -210,7 +246,9 @@ def wall_repulsion(position: np.ndarray, radius: np.ndarray, seg_a: np.ndarray, 
         t = np.clip((qx * ux + qy * uy) / ll, 0.0, 1.0)
         dx, dy = qx - t * ux, qy - t * uy
         dist = np.sqrt(dx * dx + dy * dy)
-        mag = np.where(dist < cutoff, strength * np.exp((radius[near] - dist) / range_), 0.0) / np.maximum(dist, 1e-9)
+        mag = np.where(
+            dist < cutoff, strength * np.exp((radius[near] - dist) / range_), 0.0
+        ) / np.maximum(dist, 1e-9)
         force[near, 0] += mag * dx
         force[near, 1] += mag * dy
     return force
@@ -225,12 +263,20 @@ def _group_totals(position: np.ndarray, group: np.ndarray) -> tuple[np.ndarray, 
     g = group[member]
     n_groups = int(group.max()) + 1
     count = np.bincount(g, minlength=n_groups).astype(float)
-    total = np.stack([np.bincount(g, position[member, k], n_groups) for k in range(position.shape[1])], axis=1)
+    total = np.stack(
+        [np.bincount(g, position[member, k], n_groups) for k in range(position.shape[1])], axis=1
+    )
     return count, total
 
 
-def group_gaze(position: np.ndarray, velocity: np.ndarray, direction: np.ndarray, group: np.ndarray,
-               strength: float, half_angle: float) -> np.ndarray:
+def group_gaze(
+    position: np.ndarray,
+    velocity: np.ndarray,
+    direction: np.ndarray,
+    group: np.ndarray,
+    strength: float,
+    half_angle: float,
+) -> np.ndarray:
     """Moussaid's gaze force ``-beta1 alpha_i v_i``, ``float64[n, 2]`` m/s^2.
 
     ``alpha_i`` (radians) is how far the head must turn beyond ``half_angle`` (the vision
@@ -255,7 +301,9 @@ def group_gaze(position: np.ndarray, velocity: np.ndarray, direction: np.ndarray
     return force
 
 
-def group_attraction(position: np.ndarray, group: np.ndarray, strength: float, reach: float = 0.5) -> np.ndarray:
+def group_attraction(
+    position: np.ndarray, group: np.ndarray, strength: float, reach: float = 0.5
+) -> np.ndarray:
     """Attraction ``beta2 U_i`` to the group's centre of mass, ``float64[n, 2]`` m/s^2.
 
     Acts when ``i`` is farther than ``(N - 1) reach`` m (Moussaid et al.: ``(N - 1) / 2``) from
@@ -277,8 +325,14 @@ def group_attraction(position: np.ndarray, group: np.ndarray, strength: float, r
     return force
 
 
-def group_repulsion(position: np.ndarray, radius: np.ndarray, group: np.ndarray, pairs: np.ndarray,
-                    strength: float, margin: float) -> np.ndarray:
+def group_repulsion(
+    position: np.ndarray,
+    radius: np.ndarray,
+    group: np.ndarray,
+    pairs: np.ndarray,
+    strength: float,
+    margin: float,
+) -> np.ndarray:
     """Repulsion ``beta3 W_ik`` between members of one group closer than ``r_i + r_k + margin``.
 
     ``W_ik`` is the unit vector from ``k`` to ``i``; equal and opposite per pair.

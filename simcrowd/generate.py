@@ -41,9 +41,9 @@ import hashlib
 import json
 import os
 import re
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable, Sequence
 
 from groupdet.datasets.windows import save_windows
 from groupdet.environment import software
@@ -52,7 +52,7 @@ from groupdet.fileio import atomic_write_text
 
 from . import __version__
 from .dataset import FORMATS as FILE_FORMATS
-from .dataset import WINDOWS_KINDS, check_formats, sequence_files, windows_path, write_sequence
+from .dataset import check_formats, sequence_files, windows_path, write_sequence
 from .errors import GenerateError, ScenarioError, SimcrowdError
 from .record import sequence_name, simulate_and_sense
 from .scenario import Scenario, open_scenario
@@ -96,15 +96,19 @@ def parse_seeds(text: str, limit: int = MAX_SEEDS) -> list[int]:
         part = part.strip()
         m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
         if m is None:
-            raise GenerateError(f"--seeds: expected non-negative ints and ranges like 0-99,120; got {part!r} in {text!r}")
+            raise GenerateError(
+                f"--seeds: expected non-negative ints and ranges like 0-99,120; got {part!r} in {text!r}"
+            )
         lo = int(m.group(1))
         hi = int(m.group(2)) if m.group(2) is not None else lo
         if hi < lo:
             raise GenerateError(f"--seeds: range {part!r} ends before it starts")
         total += hi - lo + 1
         if total > limit:
-            raise GenerateError(f"--seeds {text}: names more than {limit:,} sequences; generate at most {limit:,} "
-                                "per run (split the range over several runs)")
+            raise GenerateError(
+                f"--seeds {text}: names more than {limit:,} sequences; generate at most {limit:,} "
+                "per run (split the range over several runs)"
+            )
         ranges.append((lo, hi))
     return sorted({s for lo, hi in ranges for s in range(lo, hi + 1)})
 
@@ -146,7 +150,14 @@ def load_source(path: str | Path, noise: str | None = None) -> ScenarioSource:
     except ConfigError as exc:
         raise GenerateError(f"--noise: {exc.message}") from None
     sha = hashlib.sha256(path.read_bytes()).hexdigest()
-    return ScenarioSource(path=str(path), name=scenario.name, sha256=sha, scenario=scenario, sensor=sensor, fps=float(scenario.fps))
+    return ScenarioSource(
+        path=str(path),
+        name=scenario.name,
+        sha256=sha,
+        scenario=scenario,
+        sensor=sensor,
+        fps=float(scenario.fps),
+    )
 
 
 @dataclass(frozen=True)
@@ -222,8 +233,9 @@ def _run_local(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]
         # Workers fork from a server that has imported the simulator and sensors once.
         ctx.set_forkserver_preload(["simcrowd.generate", "simcrowd.simulation"])
     # The workers exit when the command is killed (groupdet.workers), not only on Ctrl-C.
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent,
-                               initargs=(os.getpid(),))
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),)
+    )
     futures = [pool.submit(run_job, job) for job in jobs]
     try:
         for fut in as_completed(futures):
@@ -254,7 +266,7 @@ def _remove_folders_of_dead_tasks(tmp: Path) -> None:
     if os.name != "posix":
         return
     for folder in tmp.glob(f"{_TASK_FOLDER}*-*"):
-        pid = folder.name[len(_TASK_FOLDER):].split("-", 1)[0]
+        pid = folder.name[len(_TASK_FOLDER) :].split("-", 1)[0]
         if not pid.isdigit() or not folder.is_dir():
             continue
         try:
@@ -279,11 +291,15 @@ def _ray_sequence(job: Job, version: str) -> tuple[str, list[tuple[str, bytes]]]
     import tempfile
 
     if __version__ != version:
-        raise GenerateError(f"a Ray worker has simcrowd {__version__}, the driver {version}: install the same version on every node")
+        raise GenerateError(
+            f"a Ray worker has simcrowd {__version__}, the driver {version}: install the same version on every node"
+        )
     _remove_folders_of_dead_tasks(Path(tempfile.gettempdir()))
     with tempfile.TemporaryDirectory(prefix=f"{_TASK_FOLDER}{os.getpid()}-") as tmp:
         run_job(replace(job, out=tmp))
-        listed = [p.relative_to(tmp) for p in sequence_files(tmp, job.sequence, job.formats, job.windows)]
+        listed = [
+            p.relative_to(tmp) for p in sequence_files(tmp, job.sequence, job.formats, job.windows)
+        ]
         found = sorted(p.relative_to(tmp) for p in Path(tmp).rglob("*") if p.is_file())
         order = [p for p in found if p not in listed] + listed
         return job.sequence, [(p.as_posix(), (Path(tmp) / p).read_bytes()) for p in order]
@@ -324,8 +340,12 @@ def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) 
     started = not ray.is_initialized()
     if started:
         local = os.environ.get("RAY_ADDRESS") is None
-        ray.init(num_cpus=workers if local else None, include_dashboard=False, log_to_driver=False,
-                 logging_level=logging.WARNING)
+        ray.init(
+            num_cpus=workers if local else None,
+            include_dashboard=False,
+            log_to_driver=False,
+            logging_level=logging.WARNING,
+        )
     try:
         task = ray.remote(num_cpus=1)(_ray_sequence)
         queue = list(reversed(jobs))
@@ -364,9 +384,18 @@ def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) 
             ray.shutdown()
 
 
-def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: str | None, formats, duration, jobs: Sequence[Job],
-              windows: tuple[str, ...] = (), randomize: float | None = None, variations: dict | None = None,
-              group_spacing_scale: float = 1.0) -> dict:
+def _manifest(
+    sources: Sequence[ScenarioSource],
+    seeds: Sequence[int],
+    noise: str | None,
+    formats,
+    duration,
+    jobs: Sequence[Job],
+    windows: tuple[str, ...] = (),
+    randomize: float | None = None,
+    variations: dict | None = None,
+    group_spacing_scale: float = 1.0,
+) -> dict:
     """The manifest; the ``windows``, ``randomize`` and ``group_spacing_scale`` entries appear
     only when used (a dataset made without them has the manifest it always had)."""
     out = {
@@ -376,12 +405,20 @@ def _manifest(sources: Sequence[ScenarioSource], seeds: Sequence[int], noise: st
         "noise": noise,
         "formats": list(formats),
         "duration": duration,
-        "layout": {"labels": "labels/labels_2d_stitched", "detections": "detections/detections_2d_stitched", "mot": "mot/{gt,tracks}"},
+        "layout": {
+            "labels": "labels/labels_2d_stitched",
+            "detections": "detections/detections_2d_stitched",
+            "mot": "mot/{gt,tracks}",
+        },
         "scenarios": [
-            {"path": s.path, "name": s.name, "sha256": s.sha256, "sensor": s.sensor.to_dict()} for s in sources
+            {"path": s.path, "name": s.name, "sha256": s.sha256, "sensor": s.sensor.to_dict()}
+            for s in sources
         ],
         "seeds": list(seeds),
-        "sequences": [{"name": j.sequence, "scenario": Path(j.scenario.path).name, "seed": j.seed} for j in jobs],
+        "sequences": [
+            {"name": j.sequence, "scenario": Path(j.scenario.path).name, "seed": j.seed}
+            for j in jobs
+        ],
     }
     if "columns" in formats:
         out["layout"]["columns"] = "columns/<sequence>.npz"
@@ -412,9 +449,20 @@ def _randomized(source: ScenarioSource, seed: int, strength: float) -> tuple[Sce
 
 def _settings(manifest: dict) -> dict:
     """The part of a manifest that must match for a rerun to resume (not the seeds)."""
-    keep = ("version", "noise", "formats", "duration", "windows", "randomize", "group_spacing_scale")
+    keep = (
+        "version",
+        "noise",
+        "formats",
+        "duration",
+        "windows",
+        "randomize",
+        "group_spacing_scale",
+    )
     out = {k: manifest.get(k) for k in keep}
-    out["scenarios"] = sorted((s["name"], s["sha256"], json.dumps(s["sensor"], sort_keys=True)) for s in manifest.get("scenarios", []))
+    out["scenarios"] = sorted(
+        (s["name"], s["sha256"], json.dumps(s["sensor"], sort_keys=True))
+        for s in manifest.get("scenarios", [])
+    )
     return out
 
 
@@ -468,9 +516,15 @@ def generate(
     if why is not None:
         raise GenerateError(f"--formats {','.join(formats)}: {why}")
     if windows not in WINDOWS_CHOICES:
-        raise GenerateError(f"--windows: expected one of {', '.join(WINDOWS_CHOICES)}, got {windows!r}")
+        raise GenerateError(
+            f"--windows: expected one of {', '.join(WINDOWS_CHOICES)}, got {windows!r}"
+        )
     kinds = WINDOWS_CHOICES[windows] if "windows" in formats else ()
-    if randomize is not None and (isinstance(randomize, bool) or not isinstance(randomize, (int, float)) or not 0 <= randomize <= 1):
+    if randomize is not None and (
+        isinstance(randomize, bool)
+        or not isinstance(randomize, (int, float))
+        or not 0 <= randomize <= 1
+    ):
         raise GenerateError(f"--randomize: expected a strength in [0, 1], got {randomize!r}")
     if not seeds:
         raise GenerateError("--seeds: no seeds")
@@ -484,17 +538,24 @@ def generate(
         from .calibrate import scale_group_spacing
 
         try:
-            sources = [replace(s, scenario=scale_group_spacing(s.scenario, group_spacing_scale)) for s in sources]
+            sources = [
+                replace(s, scenario=scale_group_spacing(s.scenario, group_spacing_scale))
+                for s in sources
+            ]
         except SimcrowdError as exc:
             raise GenerateError(f"--group-spacing-scale: {exc}") from None
     names = [s.name for s in sources]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
-        raise GenerateError(f"two scenario files share the name {dup[0]!r}: sequence names would collide")
+        raise GenerateError(
+            f"two scenario files share the name {dup[0]!r}: sequence names would collide"
+        )
     if {"jrdb", "jrdb-keyframes", "columns"} & set(formats) or "camera" in kinds:
         for s in sources:
             if s.fps != 15:
-                raise GenerateError(f"{s.path}: fps {s.fps:g}: JRDB-Act files are 15 fps (key frames every 15 frames); set fps: 15 or use --formats mot")
+                raise GenerateError(
+                    f"{s.path}: fps {s.fps:g}: JRDB-Act files are 15 fps (key frames every 15 frames); set fps: 15 or use --formats mot"
+                )
     out = Path(out)
     jobs, variations = [], {}
     for s in sources:
@@ -504,24 +565,50 @@ def generate(
             if randomize is not None:
                 scenario, variations[name] = _randomized(s, int(seed), float(randomize))
                 sensor = scenario.sensor
-            jobs.append(Job(scenario=scenario, sensor=sensor, seed=int(seed), sequence=name, out=str(out),
-                            formats=tuple(formats), duration=duration, windows=kinds))
-    manifest = _manifest(sources, seeds, noise, formats, duration, jobs, kinds, None if randomize is None else float(randomize), variations,
-                         float(group_spacing_scale))
+            jobs.append(
+                Job(
+                    scenario=scenario,
+                    sensor=sensor,
+                    seed=int(seed),
+                    sequence=name,
+                    out=str(out),
+                    formats=tuple(formats),
+                    duration=duration,
+                    windows=kinds,
+                )
+            )
+    manifest = _manifest(
+        sources,
+        seeds,
+        noise,
+        formats,
+        duration,
+        jobs,
+        kinds,
+        None if randomize is None else float(randomize),
+        variations,
+        float(group_spacing_scale),
+    )
     mpath = out / "manifest.json"
     if mpath.is_file():
         try:
             old = json.loads(mpath.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError):
-            raise GenerateError(f"{mpath}: not a readable manifest; remove it or choose another --out") from None
+            raise GenerateError(
+                f"{mpath}: not a readable manifest; remove it or choose another --out"
+            ) from None
         if _settings(old) != _settings(manifest):
-            raise GenerateError(f"{out}: holds a dataset made with other settings (scenarios, noise, formats or version); choose another --out")
+            raise GenerateError(
+                f"{out}: holds a dataset made with other settings (scenarios, noise, formats or version); choose another --out"
+            )
         known = {s["name"]: s for s in old.get("sequences", [])}
         known.update({s["name"]: s for s in manifest["sequences"]})
         manifest["sequences"] = sorted(known.values(), key=lambda s: s["name"])
         manifest["seeds"] = sorted(set(old.get("seeds", [])) | set(seeds))
     elif out.exists() and any(out.iterdir()):
-        raise GenerateError(f"{out}: exists, is not empty and has no manifest.json; choose another --out")
+        raise GenerateError(
+            f"{out}: exists, is not empty and has no manifest.json; choose another --out"
+        )
     out.mkdir(parents=True, exist_ok=True)
     _remove_stale_temporaries(out)
     atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True) + "\n")

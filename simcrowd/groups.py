@@ -63,7 +63,9 @@ def formation_radius(size: int, minimum: float | None = None, scale: float = 1.0
 
 def formation_spots(center, angles: np.ndarray, radius: float) -> np.ndarray:
     """Spots ``float64[k, 2]`` m on the circle of ``radius`` around ``center`` at ``angles`` (rad)."""
-    return np.asarray(center, float)[None, :] + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return np.asarray(center, float)[None, :] + radius * np.stack(
+        [np.cos(angles), np.sin(angles)], axis=1
+    )
 
 
 def abreast_offsets(size: int, direction: np.ndarray, spacing: float = 0.75) -> np.ndarray:
@@ -136,7 +138,9 @@ class StandingGroup:
         key = tuple(self.members)
         if self._idle_cache is None or self._idle_cache[0] != key:
             idle = self.idle
-            rows = np.array([idle.get(pid, (0.0, 0.0)) for pid in self.members], float).reshape(-1, 2)
+            rows = np.array([idle.get(pid, (0.0, 0.0)) for pid in self.members], float).reshape(
+                -1, 2
+            )
             self._idle_cache = (key, rows)
         return self._idle_cache[1]
 

@@ -35,10 +35,11 @@ from __future__ import annotations
 import json
 import re
 import shutil
+from collections.abc import Iterable
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, TextIO
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -85,13 +86,25 @@ class StatesWriter:
     def write(self, s: FrameState) -> None:
         if s.n:
             fmt = ["%.4f", "%d", "%d", "%.4f", "%.4f", "%.4f", "%.4f", "%.4f", "%d", "%.3f", "%.3f"]
-            cols = [np.full(s.n, s.time), np.full(s.n, s.frame), s.ids, s.position[:, 0], s.position[:, 1],
-                    s.velocity[:, 0], s.velocity[:, 1], s.heading, s.group, s.radius, s.height]
+            cols = [
+                np.full(s.n, s.time),
+                np.full(s.n, s.frame),
+                s.ids,
+                s.position[:, 0],
+                s.position[:, 1],
+                s.velocity[:, 0],
+                s.velocity[:, 1],
+                s.heading,
+                s.group,
+                s.radius,
+                s.height,
+            ]
             self._states.write(_format_rows(fmt, cols))
         if self._robot is not None and s.robot is not None:
             r = s.robot
-            self._robot.write(f"{s.time:.4f},{s.frame},{r.x:.4f},{r.y:.4f},{r.yaw:.4f},{r.vx:.4f},{r.vy:.4f}\n")
-
+            self._robot.write(
+                f"{s.time:.4f},{s.frame},{r.x:.4f},{r.y:.4f},{r.yaw:.4f},{r.vx:.4f},{r.vy:.4f}\n"
+            )
 
 
 def _format_rows(fmt: list[str], cols: list[np.ndarray]) -> str:
@@ -137,14 +150,16 @@ class EthUcyWriter:
 
     def obsmat_lines(self) -> list[str]:
         """The lines of ``obsmat.txt`` so far (``frame id pos_x pos_z pos_y v_x v_z v_y``)."""
-        return [f"{f:.6e} {i:.6e} {x:.6e} {0.0:.6e} {y:.6e} {vx:.6e} {0.0:.6e} {vy:.6e}\n"
-                for f, i, x, y, vx, vy in self._rows]
+        return [
+            f"{f:.6e} {i:.6e} {x:.6e} {0.0:.6e} {y:.6e} {vx:.6e} {0.0:.6e} {vy:.6e}\n"
+            for f, i, x, y, vx, vy in self._rows
+        ]
 
     def groups(self) -> list[list[int]]:
         """The lines of ``groups.txt`` so far: per group id that ever existed with at least two
         export ids, its export ids (in the order they started)."""
         by_group: dict[int, list[int]] = {}
-        for eid, (pid, g, first, last) in self._segments.items():
+        for eid, (_pid, g, _first, _last) in self._segments.items():
             if g >= 0:
                 by_group.setdefault(g, []).append(eid)
         return [ids for g, ids in sorted(by_group.items()) if len(ids) >= 2]
@@ -158,16 +173,22 @@ class EthUcyWriter:
     def commit(self) -> None:
         """Write ``obsmat.txt``, ``groups.txt`` and ``export_ids.csv`` into the folder."""
         if self.folder is None:
-            raise ValueError("EthUcyWriter(folder=None) keeps the export in memory; it has no folder to write")
+            raise ValueError(
+                "EthUcyWriter(folder=None) keeps the export in memory; it has no folder to write"
+            )
         groups = [" ".join(str(e) for e in ids) + "\n" for ids in self.groups()]
         ids = ["export_id,person_id,group_id,first_frame,last_frame\n"] + [
-            f"{eid},{pid},{g},{first},{last}\n" for eid, (pid, g, first, last) in sorted(self._segments.items())]
+            f"{eid},{pid},{g},{first},{last}\n"
+            for eid, (pid, g, first, last) in sorted(self._segments.items())
+        ]
         atomic_write_text(self.folder / "obsmat.txt", "".join(self.obsmat_lines()))
         atomic_write_text(self.folder / "groups.txt", "".join(groups))
         atomic_write_text(self.folder / "export_ids.csv", "".join(ids))
 
 
-def world_samples(states: Iterable[FrameState], fps: int, sequence: str, key_every: int = 5) -> list[Sample]:
+def world_samples(
+    states: Iterable[FrameState], fps: int, sequence: str, key_every: int = 5
+) -> list[Sample]:
     """The ETH/UCY-protocol windows of a run's world, in meters, without writing files.
 
     Exactly the samples :func:`groupdet.datasets.biwi.load_biwi` (``mode="world"``) reads from
@@ -196,7 +217,9 @@ def world_samples(states: Iterable[FrameState], fps: int, sequence: str, key_eve
     if rows.shape[0] == 0:
         return []
     obs = obsmat_from_rows(rows, f"{sequence} (ETH/UCY export in memory)")
-    return scene_samples(obs, merge_groups(writer.groups(), obs.ids), sequence, mode="world", key_every=key_every)
+    return scene_samples(
+        obs, merge_groups(writer.groups(), obs.ids), sequence, mode="world", key_every=key_every
+    )
 
 
 def _open_atomic(stack: ExitStack, path: Path) -> TextIO:
@@ -222,8 +245,13 @@ def scaled_scenario_text(scenario: Scenario) -> str | None:
     return new
 
 
-def write_run(folder: str | Path, scenario: Scenario, seed: int | None = None, duration: float | None = None,
-              progress: bool = False) -> dict[str, Any]:
+def write_run(
+    folder: str | Path,
+    scenario: Scenario,
+    seed: int | None = None,
+    duration: float | None = None,
+    progress: bool = False,
+) -> dict[str, Any]:
     """Simulate ``scenario`` and write the run folder ``folder`` (created if missing; see
     the module docstring). Each file appears only when complete.
 
@@ -257,9 +285,16 @@ def write_run(folder: str | Path, scenario: Scenario, seed: int | None = None, d
             shutil.copyfile(scenario.path, tmp)
     else:
         atomic_write_text(folder / "scenario.yaml", scaled)
-    meta = {"scenario": scenario.name, "seed": sim.seed, "duration": sim.time, "fps": scenario.fps,
-            "dt": scenario.dt, "frames": n_frames, "people": sim.people.issued,
-            "software": software("pymunk", "pyyaml")}
+    meta = {
+        "scenario": scenario.name,
+        "seed": sim.seed,
+        "duration": sim.time,
+        "fps": scenario.fps,
+        "dt": scenario.dt,
+        "frames": n_frames,
+        "people": sim.people.issued,
+        "software": software("pymunk", "pyyaml"),
+    }
     atomic_write_text(folder / "run.json", json.dumps(meta, indent=2) + "\n")
     return meta
 
@@ -296,10 +331,14 @@ def read_run(folder: str | Path) -> Run:
     """
     folder = Path(folder)
     if not is_run_folder(folder):
-        raise RunFolderError(f"{folder}: not a run folder (expected states.csv and scenario.yaml from 'simcrowd run')")
+        raise RunFolderError(
+            f"{folder}: not a run folder (expected states.csv and scenario.yaml from 'simcrowd run')"
+        )
     scenario = load_scenario(folder / "scenario.yaml")
     frames = read_states(folder)
-    return Run(folder=folder, scenario=scenario, seed=_run_seed(folder, scenario.seed), frames=frames)
+    return Run(
+        folder=folder, scenario=scenario, seed=_run_seed(folder, scenario.seed), frames=frames
+    )
 
 
 def _run_seed(folder: Path, default: int) -> int:
@@ -348,8 +387,18 @@ def read_states(folder: str | Path) -> list[FrameState]:
     for block in np.split(data, cuts):
         f = int(block[0, 1])
         times[f] = float(block[0, 0])
-        frames.append(FrameState(frame=f, time=float(block[0, 0]), ids=block[:, 2].astype(np.int64),
-                                 position=block[:, 3:5].copy(), velocity=block[:, 5:7].copy(), heading=block[:, 7].copy(),
-                                 group=block[:, 8].astype(np.int64), radius=block[:, 9].copy(), height=block[:, 10].copy(),
-                                 robot=robots.get(f)))
+        frames.append(
+            FrameState(
+                frame=f,
+                time=float(block[0, 0]),
+                ids=block[:, 2].astype(np.int64),
+                position=block[:, 3:5].copy(),
+                velocity=block[:, 5:7].copy(),
+                heading=block[:, 7].copy(),
+                group=block[:, 8].astype(np.int64),
+                radius=block[:, 9].copy(),
+                height=block[:, 10].copy(),
+                robot=robots.get(f),
+            )
+        )
     return frames

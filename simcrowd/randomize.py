@@ -96,7 +96,9 @@ def scaled_spacing(scenario: Scenario, factor: float) -> float:
     lo, hi = SPACING_LIMITS
     spacing = scenario.group_spacing * factor
     if not lo <= spacing <= hi:
-        raise ValueError(f"group_spacing {scenario.group_spacing:g} x {factor:g} = {spacing:g} lies outside [{lo}, {hi}]")
+        raise ValueError(
+            f"group_spacing {scenario.group_spacing:g} x {factor:g} = {spacing:g} lies outside [{lo}, {hi}]"
+        )
     return spacing
 
 
@@ -104,7 +106,9 @@ def randomize_rng(seed: int, scenario_name: str = "") -> np.random.Generator:
     """The randomisation's stream for a sequence: its seed and its scenario's name (so that
     two scenarios run with one seed vary independently), independent of the world's
     ``default_rng(seed)`` and the sensor's :func:`~simcrowd.sensors.pipeline.sensor_rng`."""
-    return np.random.default_rng(np.random.SeedSequence([int(seed), 0x4A2D07, zlib.crc32(scenario_name.encode("utf-8"))]))
+    return np.random.default_rng(
+        np.random.SeedSequence([int(seed), 0x4A2D07, zlib.crc32(scenario_name.encode("utf-8"))])
+    )
 
 
 @dataclass(frozen=True)
@@ -142,8 +146,17 @@ class Variation:
 
 
 def _check_strength(strength: float) -> float:
-    if isinstance(strength, bool) or not isinstance(strength, (int, float)) or not 0.0 <= strength <= 1.0:
-        raise ScenarioError("<randomize>", None, "randomize.strength", f"expected a number in [0, 1], got {strength!r}")
+    if (
+        isinstance(strength, bool)
+        or not isinstance(strength, (int, float))
+        or not 0.0 <= strength <= 1.0
+    ):
+        raise ScenarioError(
+            "<randomize>",
+            None,
+            "randomize.strength",
+            f"expected a number in [0, 1], got {strength!r}",
+        )
     return float(strength)
 
 
@@ -172,7 +185,9 @@ def draw_variation(scenario: Scenario, rng: np.random.Generator, strength: float
     )
 
 
-def _sizes(sizes: tuple[tuple[int, float], ...], share: float, growth: float) -> tuple[tuple[int, float], ...]:
+def _sizes(
+    sizes: tuple[tuple[int, float], ...], share: float, growth: float
+) -> tuple[tuple[int, float], ...]:
     if share == 1.0 and growth == 1.0:
         return sizes
     w = [wt * (share * growth ** (k - 2) if k >= 2 else 1.0) for k, wt in sizes]
@@ -187,8 +202,14 @@ def _scaled(d: Distribution, mean: float, std: float) -> Distribution:
 def apply_variation(scenario: Scenario, v: Variation) -> Scenario:
     """``scenario`` with the variation ``v`` applied, checked by :func:`check_scenario`."""
     lo, hi = SPACING_LIMITS
-    spacing = min(max(scenario.group_spacing * v.group_spacing, lo), hi) if v.group_spacing != 1.0 else scenario.group_spacing
-    people = replace(scenario.people, speed=_scaled(scenario.people.speed, v.speed_mean, v.speed_std))
+    spacing = (
+        min(max(scenario.group_spacing * v.group_spacing, lo), hi)
+        if v.group_spacing != 1.0
+        else scenario.group_spacing
+    )
+    people = replace(
+        scenario.people, speed=_scaled(scenario.people.speed, v.speed_mean, v.speed_std)
+    )
     sources = tuple(
         replace(
             src,
@@ -254,29 +275,61 @@ def check_scenario(scenario: Scenario) -> None:
     """
     lo, hi = SPACING_LIMITS
     if not lo <= scenario.group_spacing <= hi:
-        raise _fail(scenario, "group_spacing", f"{scenario.group_spacing}: expected a number in [{lo}, {hi}]")
+        raise _fail(
+            scenario,
+            "group_spacing",
+            f"{scenario.group_spacing}: expected a number in [{lo}, {hi}]",
+        )
     d = scenario.people.speed
-    if not (d.min > 0 and d.min <= d.mean <= d.max and d.std >= 0 and all(map(math.isfinite, (d.mean, d.std, d.min, d.max)))):
+    if not (
+        d.min > 0
+        and d.min <= d.mean <= d.max
+        and d.std >= 0
+        and all(map(math.isfinite, (d.mean, d.std, d.min, d.max)))
+    ):
         raise _fail(scenario, "people.speed", f"{d}: expected 0 < min <= mean <= max and std >= 0")
 
     def sizes_ok(sizes, key):
         ws = [w for _, w in sizes]
-        if not sizes or any(not (isinstance(k, int) and 1 <= k <= 12) for k, _ in sizes) or min(ws) < 0 or abs(sum(ws) - 1) > 1e-9:
-            raise _fail(scenario, key, f"{sizes}: expected sizes 1-12 with weights >= 0 summing to 1")
+        if (
+            not sizes
+            or any(not (isinstance(k, int) and 1 <= k <= 12) for k, _ in sizes)
+            or min(ws) < 0
+            or abs(sum(ws) - 1) > 1e-9
+        ):
+            raise _fail(
+                scenario, key, f"{sizes}: expected sizes 1-12 with weights >= 0 summing to 1"
+            )
 
     sizes_ok(scenario.group_sizes, "group_sizes")
     for i, src in enumerate(scenario.sources):
         if not 0 <= src.rate <= MAX_RATE:
-            raise _fail(scenario, f"sources[{i}].rate", f"{src.rate}: expected a number in [0, {MAX_RATE}]")
+            raise _fail(
+                scenario, f"sources[{i}].rate", f"{src.rate}: expected a number in [0, {MAX_RATE}]"
+            )
         if not (isinstance(src.initial, int) and src.initial >= 0):
-            raise _fail(scenario, f"sources[{i}].initial", f"{src.initial!r}: expected an integer >= 0")
+            raise _fail(
+                scenario, f"sources[{i}].initial", f"{src.initial!r}: expected an integer >= 0"
+            )
         sizes_ok(src.group_sizes, f"sources[{i}].group_sizes")
     for i, f in enumerate(scenario.formations):
         if not (isinstance(f.size, int) and 1 <= f.size <= f.max_size):
-            raise _fail(scenario, f"formations[{i}].size", f"{f.size!r}: expected an integer in [1, max_size = {f.max_size}]")
+            raise _fail(
+                scenario,
+                f"formations[{i}].size",
+                f"{f.size!r}: expected an integer in [1, max_size = {f.max_size}]",
+            )
         for key in ("join_rate", "leave_rate"):
             v = getattr(f, key)
             if not 0 <= v <= MAX_EVENT_RATE:
-                raise _fail(scenario, f"formations[{i}].{key}", f"{v}: expected a number in [0, {MAX_EVENT_RATE}]")
+                raise _fail(
+                    scenario,
+                    f"formations[{i}].{key}",
+                    f"{v}: expected a number in [0, {MAX_EVENT_RATE}]",
+                )
     if scenario.sensor.noise.name.removesuffix("+custom") not in PRESETS:
-        raise _fail(scenario, "sensor.noise", f"{scenario.sensor.noise.name!r}: expected one of {sorted(PRESETS)}")
+        raise _fail(
+            scenario,
+            "sensor.noise",
+            f"{scenario.sensor.noise.name!r}: expected one of {sorted(PRESETS)}",
+        )

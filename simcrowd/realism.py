@@ -20,18 +20,28 @@ from .scenario import Scenario, parse_scenario
 from .simulation import Simulation
 from .state import FrameState
 
-__all__ = ["weidmann_speed", "corridor_scenario", "corridor_speed", "member_distances", "abreast_fraction",
-           "max_overlap", "wall_crossings"]
+__all__ = [
+    "weidmann_speed",
+    "corridor_scenario",
+    "corridor_speed",
+    "member_distances",
+    "abreast_fraction",
+    "max_overlap",
+    "wall_crossings",
+]
 
 
-def weidmann_speed(density: float, v0: float = 1.34, gamma: float = 1.913, rho_max: float = 5.4) -> float:
+def weidmann_speed(
+    density: float, v0: float = 1.34, gamma: float = 1.913, rho_max: float = 5.4
+) -> float:
     """Weidmann's speed (m/s) at ``density`` persons/m^2: ``v0 (1 - exp(-gamma (1/rho - 1/rho_max)))``."""
     return v0 * (1.0 - math.exp(-gamma * (1.0 / density - 1.0 / rho_max)))
 
 
 def corridor_scenario(length: float = 60.0, width: float = 3.0) -> Scenario:
     """A straight corridor (walls on both long sides) with a sink at its east end."""
-    return parse_scenario(f"""
+    return parse_scenario(
+        f"""
 name: fd_corridor
 duration: 60
 group_sizes: {{1: 1}}
@@ -42,11 +52,19 @@ world:
     - [[0, {width}], [{length + 20}, {width}]]
 sinks:
   east: [{length + 19}, 0.1, {length + 20}, {width - 0.1}]
-""", "<fd corridor>")
+""",
+        "<fd corridor>",
+    )
 
 
-def corridor_speed(density: float, seed: int = 0, length: float = 60.0, width: float = 3.0,
-                   t0: float = 4.0, t1: float = 12.0) -> tuple[float, float]:
+def corridor_speed(
+    density: float,
+    seed: int = 0,
+    length: float = 60.0,
+    width: float = 3.0,
+    t0: float = 4.0,
+    t1: float = 12.0,
+) -> tuple[float, float]:
     """Mean speed (m/s) and measured density (persons/m^2) in a uniform corridor.
 
     People alone fill ``[0, length] x [0, width]`` at ``density`` (a jittered hexagonal
@@ -93,7 +111,9 @@ def member_distances(frames: list[FrameState], min_speed: float = 0.5) -> np.nda
     return np.asarray(out)
 
 
-def abreast_fraction(frames: list[FrameState], min_speed: float = 0.5, angle_deg: float = 60.0) -> tuple[float, int]:
+def abreast_fraction(
+    frames: list[FrameState], min_speed: float = 0.5, angle_deg: float = 60.0
+) -> tuple[float, int]:
     """Fraction of walking pairs (groups of exactly two) side by side, and the number of samples.
 
     Side by side: the line joining them makes at least ``angle_deg`` with their mean walking direction.
@@ -122,7 +142,9 @@ def max_overlap(frame: FrameState) -> float:
 
     if frame.n < 2:
         return 0.0
-    pairs = cKDTree(frame.position).query_pairs(2 * float(frame.radius.max()), output_type="ndarray")
+    pairs = cKDTree(frame.position).query_pairs(
+        2 * float(frame.radius.max()), output_type="ndarray"
+    )
     if pairs.size == 0:
         return 0.0
     d = np.linalg.norm(frame.position[pairs[:, 0]] - frame.position[pairs[:, 1]], axis=1)

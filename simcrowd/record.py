@@ -11,8 +11,8 @@ nothing but the scenario, the seed, the duration and the sensor configuration.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 from .errors import ScenarioError
 from .scenario import Scenario
@@ -44,7 +44,9 @@ def sequence_name(scenario_name: str, seed: int) -> str:
     return f"{scenario_name}_{int(seed):04d}"
 
 
-def sense_frames(states: Sequence[FrameState], scenario: Scenario, seed: int, sensor: SensorConfig | None = None) -> Recording:
+def sense_frames(
+    states: Sequence[FrameState], scenario: Scenario, seed: int, sensor: SensorConfig | None = None
+) -> Recording:
     """Sense the world frames ``states`` of a run of ``scenario`` with ``seed``.
 
     Args:
@@ -60,7 +62,13 @@ def sense_frames(states: Sequence[FrameState], scenario: Scenario, seed: int, se
     """
     sensor = scenario.sensor if sensor is None else sensor
     try:
-        return sense(states, sensor, sensor_rng(seed), sequence=sequence_name(scenario.name, seed), fps=float(scenario.fps))
+        return sense(
+            states,
+            sensor,
+            sensor_rng(seed),
+            sequence=sequence_name(scenario.name, seed),
+            fps=float(scenario.fps),
+        )
     except ValueError as exc:
         raise ScenarioError(scenario.path, None, "sensor", str(exc)) from None
 
@@ -94,4 +102,6 @@ def simulate_and_sense(
     sensor = (scenario.sensor if sensor is None else sensor).with_noise(noise)
     sim = Simulation(scenario, seed)
     states = list(sim.frames(duration, progress))
-    return SensedRun(seed=sim.seed, states=states, recording=sense_frames(states, scenario, sim.seed, sensor))
+    return SensedRun(
+        seed=sim.seed, states=states, recording=sense_frames(states, scenario, sim.seed, sensor)
+    )

@@ -13,7 +13,8 @@ Units: meters, seconds, radians (yaw counter-clockwise from +x).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 from .scenario import RobotSpec
 from .state import RobotPose
@@ -70,8 +71,11 @@ class PathFollower:
             dx, dy = tx - x, ty - y
             dist = math.hypot(dx, dy)
         speed = min(self.speed, dist / dt)
-        return VelocityCommand(speed * dx / max(dist, 1e-9), speed * dy / max(dist, 1e-9),
-                               math.atan2(dy, dx) if dist > 1e-6 else None)
+        return VelocityCommand(
+            speed * dx / max(dist, 1e-9),
+            speed * dy / max(dist, 1e-9),
+            math.atan2(dy, dx) if dist > 1e-6 else None,
+        )
 
 
 class Robot:

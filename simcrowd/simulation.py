@@ -23,8 +23,8 @@ All randomness comes from one ``numpy.random.Generator`` seeded from the run's s
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import replace
-from typing import Iterator
 
 import numpy as np
 
@@ -66,12 +66,17 @@ class Simulation:
     ignores it and its body passes through them (as CrowdNav's invisible robot).
     """
 
-    def __init__(self, scenario: Scenario, seed: int | None = None, params: SteeringParams = SteeringParams()):
+    def __init__(
+        self, scenario: Scenario, seed: int | None = None, params: SteeringParams = SteeringParams()
+    ):
         self.scenario = scenario
         if scenario.group_spacing != 1.0:
             # Walking groups keep d0 and the attraction's reach in proportion to the spacing.
-            params = replace(params, member_margin=params.member_margin * scenario.group_spacing,
-                             attraction_reach=params.attraction_reach * scenario.group_spacing)
+            params = replace(
+                params,
+                member_margin=params.member_margin * scenario.group_spacing,
+                attraction_reach=params.attraction_reach * scenario.group_spacing,
+            )
         self.params = params
         self.seed = scenario.seed if seed is None else int(seed)
         self.rng = np.random.default_rng(self.seed)
@@ -148,8 +153,13 @@ class Simulation:
     def steering(self) -> np.ndarray:
         """Accelerations ``float64[n, 2]`` m/s^2 of everybody at the current state."""
         robot = self.world.robot_pose() if self.robot_visible else None
-        return accelerations(self.people, self.walls, self.params, robot,
-                             self.world.robot_radius if robot is not None else 0.0)
+        return accelerations(
+            self.people,
+            self.walls,
+            self.params,
+            robot,
+            self.world.robot_radius if robot is not None else 0.0,
+        )
 
     def step(self) -> None:
         """Advance the simulation by one step of ``dt`` seconds."""
@@ -171,9 +181,18 @@ class Simulation:
     def frame_state(self, frame: int) -> FrameState:
         """The current state as output frame ``frame`` (copies; safe to keep)."""
         p = self.people
-        return FrameState(frame=frame, time=round(self.time, 9), ids=p.pid.copy(), position=p.position.copy(),
-                          velocity=p.velocity.copy(), heading=p.heading.copy(), radius=p.radius.copy(),
-                          height=p.height.copy(), group=p.group.copy(), robot=self.world.robot_pose())
+        return FrameState(
+            frame=frame,
+            time=round(self.time, 9),
+            ids=p.pid.copy(),
+            position=p.position.copy(),
+            velocity=p.velocity.copy(),
+            heading=p.heading.copy(),
+            radius=p.radius.copy(),
+            height=p.height.copy(),
+            group=p.group.copy(),
+            robot=self.world.robot_pose(),
+        )
 
     def frames(self, duration: float | None = None, progress: bool = False) -> Iterator[FrameState]:
         """Run for ``duration`` s (the scenario's when None), yielding frame 0 (now) and every output frame after."""
@@ -184,7 +203,9 @@ class Simulation:
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=n_frames, unit="frame", desc=self.scenario.name, leave=False, disable=None)
+            bar = tqdm(
+                total=n_frames, unit="frame", desc=self.scenario.name, leave=False, disable=None
+            )
         yield self.frame_state(0)
         for f in range(1, n_frames + 1):
             for _ in range(spf):
@@ -196,7 +217,11 @@ class Simulation:
             bar.close()
 
 
-def simulate(scenario: Scenario, seed: int | None = None, duration: float | None = None,
-             progress: bool = False) -> Iterator[FrameState]:
+def simulate(
+    scenario: Scenario,
+    seed: int | None = None,
+    duration: float | None = None,
+    progress: bool = False,
+) -> Iterator[FrameState]:
     """Frames of a fresh run of ``scenario`` (see :meth:`Simulation.frames`)."""
     return Simulation(scenario, seed).frames(duration, progress)

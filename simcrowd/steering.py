@@ -20,8 +20,9 @@ Units: meters, seconds, radians; accelerations in m/s^2.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar, Sequence
+from typing import ClassVar
 
 import numpy as np
 
@@ -31,8 +32,15 @@ from . import forces
 from .agents import APPROACH, STAND, WALK, People
 from .state import RobotPose
 
-__all__ = ["SteeringParams", "Walls", "accelerations", "wall_repulsion", "capped_velocity", "update_heading",
-           "wrap_angle"]
+__all__ = [
+    "SteeringParams",
+    "Walls",
+    "accelerations",
+    "wall_repulsion",
+    "capped_velocity",
+    "update_heading",
+    "wrap_angle",
+]
 
 _POSITIVE = [Interval(float, 0, None, closed="neither")]
 
@@ -132,8 +140,19 @@ class Walls:
             rows = []
             for (ax, ay), (bx, by) in zip(self.a.tolist(), self.b.tolist()):
                 ux, uy = bx - ax, by - ay
-                rows.append((ax, ay, ux, uy, max(ux * ux + uy * uy, 1e-12), min(ax, bx) - cutoff, max(ax, bx) + cutoff,
-                             min(ay, by) - cutoff, max(ay, by) + cutoff))
+                rows.append(
+                    (
+                        ax,
+                        ay,
+                        ux,
+                        uy,
+                        max(ux * ux + uy * uy, 1e-12),
+                        min(ax, bx) - cutoff,
+                        max(ax, bx) + cutoff,
+                        min(ay, by) - cutoff,
+                        max(ay, by) + cutoff,
+                    )
+                )
             cols = np.array(rows, float).reshape(-1, 9).T
             self._rep = (cutoff, tuple(np.ascontiguousarray(c)[None, :] for c in cols))
         return self._rep[1]
@@ -143,8 +162,13 @@ class Walls:
         ``distance([[x, y]]).min()``, the same operations written out for one point."""
         if self._ab is None:
             ab = self.b - self.a
-            self._ab = (ab[:, 0].copy(), ab[:, 1].copy(), np.maximum(ab[:, 0] * ab[:, 0] + ab[:, 1] * ab[:, 1], 1e-12),
-                        self.a[:, 0].copy(), self.a[:, 1].copy())
+            self._ab = (
+                ab[:, 0].copy(),
+                ab[:, 1].copy(),
+                np.maximum(ab[:, 0] * ab[:, 0] + ab[:, 1] * ab[:, 1], 1e-12),
+                self.a[:, 0].copy(),
+                self.a[:, 1].copy(),
+            )
         if not len(self):
             return math.inf
         ux, uy, ll, ax, ay = self._ab
@@ -163,8 +187,14 @@ def _unit(v: np.ndarray, eps: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
     return v / np.maximum(norm, eps)[:, None], norm
 
 
-def wall_repulsion(position: np.ndarray, radius: np.ndarray, walls: Walls, strength: float, range_: float,
-                   cutoff: float) -> np.ndarray:
+def wall_repulsion(
+    position: np.ndarray,
+    radius: np.ndarray,
+    walls: Walls,
+    strength: float,
+    range_: float,
+    cutoff: float,
+) -> np.ndarray:
     """:func:`forces.wall_repulsion` ``float64[n, 2]`` m/s^2 for all segments of ``walls`` at
     once (``[n, m]`` arrays instead of a loop over the segments); each person's terms are
     summed in segment order, as there, so the values are the same."""
@@ -183,7 +213,9 @@ def wall_repulsion(position: np.ndarray, radius: np.ndarray, walls: Walls, stren
     dx = qx - t * ux
     dy = qy - t * uy
     dist = np.sqrt(dx * dx + dy * dy)
-    mag = np.where(dist < cutoff, strength * np.exp((radius[:, None] - dist) / range_), 0.0) / np.maximum(dist, 1e-9)
+    mag = np.where(
+        dist < cutoff, strength * np.exp((radius[:, None] - dist) / range_), 0.0
+    ) / np.maximum(dist, 1e-9)
     fx = np.where(near, mag * dx, 0.0)
     fy = np.where(near, mag * dy, 0.0)
     if m == 1:
@@ -197,8 +229,13 @@ def wall_repulsion(position: np.ndarray, radius: np.ndarray, walls: Walls, stren
     return force
 
 
-def accelerations(people: People, walls: Walls, params: SteeringParams, robot: RobotPose | None = None,
-                  robot_radius: float = 0.0) -> np.ndarray:
+def accelerations(
+    people: People,
+    walls: Walls,
+    params: SteeringParams,
+    robot: RobotPose | None = None,
+    robot_radius: float = 0.0,
+) -> np.ndarray:
     """Accelerations ``float64[n, 2]`` m/s^2 of everybody in ``people`` at their current state.
 
     The sum, in this order, of :func:`forces.driving` (desired speed capped by
@@ -248,7 +285,15 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         walk_v0_x = cat((walk_v0, (0.0,)))
     else:
         m = n
-        pos_x, rad_x, look_x, vel_x, group_x, stand_x, walk_v0_x = pos, radius, look, vel, group, stand, walk_v0
+        pos_x, rad_x, look_x, vel_x, group_x, stand_x, walk_v0_x = (
+            pos,
+            radius,
+            look,
+            vel,
+            group,
+            stand,
+            walk_v0,
+        )
     pairs = forces.neighbour_pairs(pos_x, p.neighbour_cutoff)
     # desired speed: free speed, slowing down to stop on a spot; capped by the space ahead
     speed = np.where(walk, v0, np.minimum(v0, np.maximum(dist - 0.03, 0.0) / p.arrive_time))
@@ -273,8 +318,8 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
         dpair = np.sqrt(dx * dx + dy * dy)
         look_a = look_x[a]
         ex, ey = look_a[:, 0], look_a[:, 1]
-        ahead = dx2 * ex + dy2 * ey          # forces.headway / evasion: sgn * (dx ex + dy ey)
-        cross = ex * dy2 - ey * dx2          # their sgn * (ex dy - ey dx)
+        ahead = dx2 * ex + dy2 * ey  # forces.headway / evasion: sgn * (dx ex + dy ey)
+        cross = ex * dy2 - ey * dx2  # their sgn * (ex dy - ey dx)
         vel_b = vel_x[b]
         along = vel_b[:, 0] * ex + vel_b[:, 1] * ey
         rsum2 = np.concatenate([rsum, rsum])
@@ -293,7 +338,7 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
             weight = np.where((j0 == n), 2.0, weight)
         weight = np.where(stand_x[i0] & stand_x[j0] & same, 0.0, weight)
         den = np.maximum(dpair, 1e-9)
-        nx = -dx / den                       # unit vector from j to i (forces.unit(pos[i] - pos[j]))
+        nx = -dx / den  # unit vector from j to i (forces.unit(pos[i] - pos[j]))
         ny = -dy / den
         mag = p.ped_strength * np.exp((rsum - dpair) / p.ped_range)
         mag = mag * weight
@@ -325,7 +370,7 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
             gsame = ((wg_x[i0] >= 0) & (wg_x[i0] == wg_x[j0])).nonzero()[0]
             if gsame.size:
                 gi_, gj_ = i0[gsame], j0[gsame]
-                on = (dpair[gsame] < rsum[gsame] + p.member_margin)
+                on = dpair[gsame] < rsum[gsame] + p.member_margin
                 fx = p.member_repulsion * on * nx[gsame]
                 fy = p.member_repulsion * on * ny[gsame]
                 grep[:, 0] = np.bincount(gi_, fx, m) - np.bincount(gj_, fx, m)
@@ -342,8 +387,9 @@ def accelerations(people: People, walls: Walls, params: SteeringParams, robot: R
     return acc
 
 
-def _group_gaze_attraction(people: People, pos: np.ndarray, vel: np.ndarray, e: np.ndarray,
-                           p: SteeringParams) -> tuple[np.ndarray, np.ndarray]:
+def _group_gaze_attraction(
+    people: People, pos: np.ndarray, vel: np.ndarray, e: np.ndarray, p: SteeringParams
+) -> tuple[np.ndarray, np.ndarray]:
     """:func:`forces.group_gaze` and :func:`forces.group_attraction` (``float64[n, 2]`` m/s^2
     each, the same operations) from one set of group totals; the members' rows come from
     the store's cache (:meth:`People.walking_group_members`)."""
@@ -394,7 +440,9 @@ def update_heading(people: People, face: np.ndarray, dt: float) -> None:
     0.3 s; above 0.3 m/s the heading is its direction. Slower people with a fixed direction,
     ``face`` ``float64[n]`` rad (NaN for none), turn towards it within about 0.5 s.
     """
-    people.heading_velocity += (people.velocity - people.heading_velocity) * min(1.0, dt / HEADING_SMOOTHING_TIME)
+    people.heading_velocity += (people.velocity - people.heading_velocity) * min(
+        1.0, dt / HEADING_SMOOTHING_TIME
+    )
     hv = people.heading_velocity
     hx, hy = hv[:, 0], hv[:, 1]
     hs = np.sqrt(hx * hx + hy * hy)

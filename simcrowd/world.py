@@ -67,7 +67,9 @@ class World:
 
     def add(self, position: np.ndarray, radius: np.ndarray, mass: np.ndarray) -> None:
         """Append pedestrians: ``position`` ``float[k, 2]`` m, ``radius`` ``float[k]`` m, ``mass`` ``float[k]`` kg."""
-        for (x, y), r, m in zip(np.asarray(position, float), np.asarray(radius, float), np.asarray(mass, float)):
+        for (x, y), r, m in zip(
+            np.asarray(position, float), np.asarray(radius, float), np.asarray(mass, float)
+        ):
             body = pymunk.Body(float(m), float("inf"))
             body.position = (float(x), float(y))
             shape = pymunk.Circle(body, float(r))
@@ -156,8 +158,14 @@ class World:
     def robot_radius(self) -> float:
         return self._robot_radius
 
-    def set_robot(self, x: float | None = None, y: float | None = None, yaw: float | None = None,
-                  vx: float | None = None, vy: float | None = None) -> None:
+    def set_robot(
+        self,
+        x: float | None = None,
+        y: float | None = None,
+        yaw: float | None = None,
+        vx: float | None = None,
+        vy: float | None = None,
+    ) -> None:
         """Set any of the robot's pose (m, rad) and velocity (m/s); unset values are kept.
 
         A velocity moves the robot during the following steps; a position teleports it.
@@ -169,7 +177,10 @@ class World:
             self._robot.position = (px if x is None else float(x), py if y is None else float(y))
         if vx is not None or vy is not None:
             cvx, cvy = self._robot.velocity
-            self._robot.velocity = (cvx if vx is None else float(vx), cvy if vy is None else float(vy))
+            self._robot.velocity = (
+                cvx if vx is None else float(vx),
+                cvy if vy is None else float(vy),
+            )
         if yaw is not None:
             self._robot_yaw = float(yaw)
         self.space.reindex_shapes_for_body(self._robot)

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from project_scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,7 +19,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def bench():
-    mod = load_script("benchmarks/sim_to_real.py", register=True)  # dataclasses look their module up
+    mod = load_script(
+        "benchmarks/sim_to_real.py", register=True
+    )  # dataclasses look their module up
     yield mod
     del sys.modules["sim_to_real"]
 
@@ -48,7 +49,12 @@ def _toy_sim_scene(d: Path, seed: int = 0) -> Path:
         pid += 1
     d.mkdir(parents=True)
     rows.sort()
-    (d / "obsmat.txt").write_text("\n".join(" ".join(f"{v:.6e}" for v in (f, i, x, 0.0, y, 0.0, 0.0, 0.0)) for f, i, x, y in rows) + "\n")
+    (d / "obsmat.txt").write_text(
+        "\n".join(
+            " ".join(f"{v:.6e}" for v in (f, i, x, 0.0, y, 0.0, 0.0, 0.0)) for f, i, x, y in rows
+        )
+        + "\n"
+    )
     (d / "groups.txt").write_text("\n".join(" ".join(map(str, g)) for g in groups) + "\n")
     return d
 
@@ -117,7 +123,11 @@ def test_settings_resolve_bare_qualified_and_cli_keys(bench):
     assert bench.resolve_key("w_bce") == ("loss", "bce")
     assert bench.resolve_key("crop") == ("augment", "crop")
     assert bench.resolve_key("train_key_every") == ("data", "train_key_every")
-    for bad, hint in (("dimm", "did you mean 'dim'"), ("seed", "--seeds"), ("model.lr", "model fields")):
+    for bad, hint in (
+        ("dimm", "did you mean 'dim'"),
+        ("seed", "--seeds"),
+        ("model.lr", "model fields"),
+    ):
         with pytest.raises(ValueError, match=hint):
             bench.resolve_key(bad)
     r = bench.make_recipe([bench.BASE, {"gat": True}], val=False)
@@ -141,12 +151,51 @@ def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
         (["--json", str(tmp_path / "o.json"), "--epochs", "0"], "--epochs"),
         (["--json", str(tmp_path / "o.json"), "--select", "outer"], "invalid choice"),
         (["--json", str(tmp_path / "o.json")], "--sim SPEC"),
-        (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{sim}", "--val", "ucy:zara01"], "test scenes"),
-        (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path / 'missing'}"], "does not exist"),
-        (["--json", str(tmp_path / "o.json"), "--rows", "dr prior per-window", "--sim", f"biwi:{sim}"], "--sim-dr SPEC"),
-        (["--json", str(tmp_path / "o.json"), "--rows", "dr prior per-window", "--sim-dr", "ucy:zara02"], "test scenes"),
-        (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path}/{{held_out}}"], f"{tmp_path}/zara01 does not exist"),
-        (["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{sim}", "--val", f"biwi:{tmp_path}/{{held_out}}"], "--sim and --sim-dr only"),
+        (
+            ["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{sim}", "--val", "ucy:zara01"],
+            "test scenes",
+        ),
+        (
+            ["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path / 'missing'}"],
+            "does not exist",
+        ),
+        (
+            [
+                "--json",
+                str(tmp_path / "o.json"),
+                "--rows",
+                "dr prior per-window",
+                "--sim",
+                f"biwi:{sim}",
+            ],
+            "--sim-dr SPEC",
+        ),
+        (
+            [
+                "--json",
+                str(tmp_path / "o.json"),
+                "--rows",
+                "dr prior per-window",
+                "--sim-dr",
+                "ucy:zara02",
+            ],
+            "test scenes",
+        ),
+        (
+            ["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path}/{{held_out}}"],
+            f"{tmp_path}/zara01 does not exist",
+        ),
+        (
+            [
+                "--json",
+                str(tmp_path / "o.json"),
+                "--sim",
+                f"biwi:{sim}",
+                "--val",
+                f"biwi:{tmp_path}/{{held_out}}",
+            ],
+            "--sim and --sim-dr only",
+        ),
     ]
     for argv, msg in cases:
         with pytest.raises(SystemExit) as exc:
@@ -160,8 +209,21 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     sim = _toy_sim_scene(tmp_path / "sim")
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out = tmp_path / "out.json"
-    argv = ["--json", str(out), "--quick", "--select", "inner", "--rows", "sim+real,real,sim", "--sim", f"biwi:{sim}@0.5",
-            "--val", f"biwi:{val}", "--runs", str(tmp_path / "runs")]
+    argv = [
+        "--json",
+        str(out),
+        "--quick",
+        "--select",
+        "inner",
+        "--rows",
+        "sim+real,real,sim",
+        "--sim",
+        f"biwi:{sim}@0.5",
+        "--val",
+        f"biwi:{val}",
+        "--runs",
+        str(tmp_path / "runs"),
+    ]
     assert bench.main(argv) == 0
     printed = capsys.readouterr().out
     assert "windows with a labelled group" in printed and "| sim+real |" in printed
@@ -172,9 +234,15 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     for r in d["runs"]:
         assert set(r["scores"]) == {"with_groups", "all"}
         assert set(r["scores"]["with_groups"]) >= set(bench.METRICS)
-        assert set(r["scores_ground"]) == {"with_groups", "all"}  # the same checkpoint, symmetric reading
+        assert set(r["scores_ground"]) == {
+            "with_groups",
+            "all",
+        }  # the same checkpoint, symmetric reading
         assert r["chosen"]["epoch"] == 1 and r["chosen"]["k_mode"] in bench.K_MODES
-        assert r["chosen"]["k_rule"] == "best mean F1@2/3 of the inner folds" and r["chosen"]["selection"] == "inner"
+        assert (
+            r["chosen"]["k_rule"] == "best mean F1@2/3 of the inner folds"
+            and r["chosen"]["selection"] == "inner"
+        )
         inner = r["chosen"]["inner"]
         scored = {f["scored_on"] for f in inner["folds"]}
         trained = {t for f in inner["folds"] for t in f["train"]}
@@ -208,11 +276,22 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     readme.write_text(f"intro\n{render.BEGIN}\nold table\n{render.END}\nrest\n")
     assert render.main([str(out), "--write", str(readme)]) == 0
     text = readme.read_text()
-    assert "old table" not in text and text.startswith("intro\n") and text.endswith(f"{render.END}\nrest\n")
+    assert (
+        "old table" not in text
+        and text.startswith("intro\n")
+        and text.endswith(f"{render.END}\nrest\n")
+    )
     cell = d["summary"]["with_groups"]["real"]["students03"]["f1_23"]["mean"]
-    assert f"| real | " in text and bench._fmt(cell) in text and text.count("**PASS**") + text.count("**FAIL**") == 3
+    assert (
+        "| real | " in text
+        and bench._fmt(cell) in text
+        and text.count("**PASS**") + text.count("**FAIL**") == 3
+    )
     readme.write_text("no markers\n")
-    assert render.main([str(out), "--write", str(readme)]) == 2 and readme.read_text() == "no markers\n"
+    assert (
+        render.main([str(out), "--write", str(readme)]) == 2
+        and readme.read_text() == "no markers\n"
+    )
     # Rerun: every finished run is skipped, same scores.
     assert bench.main(argv + ["--no-baselines"]) == 0
     again = json.loads(out.read_text())
@@ -233,14 +312,20 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
 
 def test_family_checks_read_each_familys_own_rows(bench):
     fam = bench.CHECK_FAMILIES["prior per-window, randomised sim"]
-    t = {fam["detector"]: dict(zip(SCENES, (0.95, 0.95, 0.95))), fam["sim+real"]: dict(zip(SCENES, (0.9, 0.9, 0.9))),
-         fam["real"]: dict(zip(SCENES, (0.8, 0.8, 0.8))), fam["sim"]: dict(zip(SCENES, (0.7, 0.8, 0.8))),
-         "baseline:a": dict(zip(SCENES, (0.9, 0.9, 0.9)))}
+    t = {
+        fam["detector"]: dict(zip(SCENES, (0.95, 0.95, 0.95))),
+        fam["sim+real"]: dict(zip(SCENES, (0.9, 0.9, 0.9))),
+        fam["real"]: dict(zip(SCENES, (0.8, 0.8, 0.8))),
+        fam["sim"]: dict(zip(SCENES, (0.7, 0.8, 0.8))),
+        "baseline:a": dict(zip(SCENES, (0.9, 0.9, 0.9))),
+    }
     checks = bench.family_checks(t, ["baseline:a"], [fam["sim+real"], fam["real"], fam["sim"]])
     # The default recipe's checks always (SKIP: its rows are missing), then the family's.
     assert [(c["family"], c["passed"]) for c in checks] == [("default recipe", None)] * 3 + [
-        ("prior per-window, randomised sim", True), ("prior per-window, randomised sim", True),
-        ("prior per-window, randomised sim", False)]  # zara01: .7 < .95 x .8
+        ("prior per-window, randomised sim", True),
+        ("prior per-window, randomised sim", True),
+        ("prior per-window, randomised sim", False),
+    ]  # zara01: .7 < .95 x .8
     assert "dr prior per-window reaches 95%" in checks[5]["name"]
     # A family with a row not run is left out.
     assert len(bench.family_checks(t, ["baseline:a"], [fam["sim+real"], fam["real"]])) == 3
@@ -251,9 +336,22 @@ def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
     dr = _toy_sim_scene(tmp_path / "dr", seed=2)
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out = tmp_path / "out.json"
-    argv = ["--json", str(out), "--quick", "--rows", "dr+real prior per-window,real prior per-window,dr prior per-window",
-            "--sim", f"biwi:{sim}", "--sim-dr", f"biwi:{dr}@0.5", "--val", f"biwi:{val}", "--runs", str(tmp_path / "runs"),
-            "--no-baselines"]
+    argv = [
+        "--json",
+        str(out),
+        "--quick",
+        "--rows",
+        "dr+real prior per-window,real prior per-window,dr prior per-window",
+        "--sim",
+        f"biwi:{sim}",
+        "--sim-dr",
+        f"biwi:{dr}@0.5",
+        "--val",
+        f"biwi:{val}",
+        "--runs",
+        str(tmp_path / "runs"),
+        "--no-baselines",
+    ]
     assert bench.main(argv) == 0
     printed = capsys.readouterr().out
     d = json.loads(out.read_text())
@@ -263,24 +361,41 @@ def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
         names = [s["name"] for s in r["train_sets"]]
         assert f"biwi:{dr}" in names if row.startswith("dr") else f"biwi:{dr}" not in names
         assert f"biwi:{sim}" not in names  # the dr rows train on --sim-dr, not --sim
-        assert (f"ucy:{scene}" not in names) and (("ucy:zara01" in names or "ucy:zara02" in names) == ("real" in row))
+        assert (f"ucy:{scene}" not in names) and (
+            ("ucy:zara01" in names or "ucy:zara02" in names) == ("real" in row)
+        )
     # dr only: one run (the first scene's), scored by the other cells on their own scenes.
     owner = by[("dr prior per-window", "zara01")]
     assert owner["status"] == "trained" and "trained_in" not in owner
     for scene in ("zara02", "students03"):
         r = by[("dr prior per-window", scene)]
-        assert r["status"] == "shared" and r["trained_in"] == owner["run_dir"] and r["timings"]["train_s"] == 0.0
+        assert (
+            r["status"] == "shared"
+            and r["trained_in"] == owner["run_dir"]
+            and r["timings"]["train_s"] == 0.0
+        )
         assert r["chosen"] == owner["chosen"] and set(r["scores_ground"]) == {"with_groups", "all"}
-        assert not (Path(r["run_dir"]) / "best.pt").exists() and (Path(r["run_dir"]) / "done.json").is_file()
+        assert (
+            not (Path(r["run_dir"]) / "best.pt").exists()
+            and (Path(r["run_dir"]) / "done.json").is_file()
+        )
     # ... and the scores are its own scene's: the same checkpoint scored directly.
-    from groupdet.evaluate import evaluate
-    from groupdet.registry import load_grouper
     r = by[("dr prior per-window", "zara02")]
     cell = {"scene": "zara02", "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True)}
     again = bench._scores(bench._held_out_report(str(Path(owner["run_dir"]) / "best.pt"), cell))
     assert again == r["scores"]
-    assert sum(line.startswith(("PASS  [prior per-window, randomised sim]", "FAIL  [prior per-window, randomised sim]"))
-               for line in printed.splitlines()) == 3
+    assert (
+        sum(
+            line.startswith(
+                (
+                    "PASS  [prior per-window, randomised sim]",
+                    "FAIL  [prior per-window, randomised sim]",
+                )
+            )
+            for line in printed.splitlines()
+        )
+        == 3
+    )
     # The README's provenance line counts the data arguments and hides this machine's paths.
     render = load_script("benchmarks/results/render_table.py")
     short = render.short_command(d["command"])
@@ -297,47 +412,86 @@ def test_simulated_data_made_per_fold_trains_per_fold(bench, tmp_path):
         _toy_sim_scene(tmp_path / "fit" / scene, seed=10 + i)
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out = tmp_path / "out.json"
-    argv = ["--json", str(out), "--quick", "--seeds", "0", "--scenes", "zara01,zara02",
-            "--rows", "prior per-window,sim prior per-window", "--sim", f"biwi:{tmp_path}/fit/{{held_out}}@0.5",
-            "--val", f"biwi:{val}", "--runs", str(tmp_path / "runs"), "--no-baselines"]
+    argv = [
+        "--json",
+        str(out),
+        "--quick",
+        "--seeds",
+        "0",
+        "--scenes",
+        "zara01,zara02",
+        "--rows",
+        "prior per-window,sim prior per-window",
+        "--sim",
+        f"biwi:{tmp_path}/fit/{{held_out}}@0.5",
+        "--val",
+        f"biwi:{val}",
+        "--runs",
+        str(tmp_path / "runs"),
+        "--no-baselines",
+    ]
     assert bench.main(argv) == 0
     d = json.loads(out.read_text())
     assert d["protocol"]["sim"] == [{"spec": f"biwi:{tmp_path}/fit/{{held_out}}", "weight": 0.5}]
     by = {(r["row"], r["scene"]): r for r in d["runs"]}
-    for (row, scene), r in by.items():
+    for (_row, scene), r in by.items():
         sims = [s for s in r["train_sets"] if s["name"].startswith("biwi:")]
         assert [s["name"] for s in sims] == [f"biwi:{tmp_path}/fit/{scene}"]
     for scene in ("zara01", "zara02"):
         r = by[("sim prior per-window", scene)]
-        assert r["status"] == "trained" and "trained_in" not in r and (Path(r["run_dir"]) / "best.pt").is_file()
+        assert (
+            r["status"] == "trained"
+            and "trained_in" not in r
+            and (Path(r["run_dir"]) / "best.pt").is_file()
+        )
 
 
 def test_inner_selection_picks_the_best_epoch_and_rule_of_the_fold_mean(bench):
-    folds = [{"run": "students03", "scored_on": "ucy:zara02"}, {"run": "zara02", "scored_on": "ucy:students03"}]
+    folds = [
+        {"run": "students03", "scored_on": "ucy:zara02"},
+        {"run": "zara02", "scored_on": "ucy:students03"},
+    ]
 
     def hist(own, vals, sim):
-        return [{"monitor": {own: {"count": a, "linkage@0.4": b}, "sim-val": {"count": c, "linkage@0.4": d}}}
-                for (a, b), (c, d) in zip(vals, sim)]
+        return [
+            {
+                "monitor": {
+                    own: {"count": a, "linkage@0.4": b},
+                    "sim-val": {"count": c, "linkage@0.4": d},
+                }
+            }
+            for (a, b), (c, d) in zip(vals, sim)
+        ]
 
     h0 = hist("ucy:zara02", [(0.5, 0.6), (0.7, 0.9)], [(0.9, 0.1), (0.1, 0.1)])
     h1 = hist("ucy:students03", [(0.6, float("nan")), (0.8, 0.6)], [(0.1, 0.1), (0.1, 0.2)])
     curve = bench.inner_curve([h0, h1], folds, ["count", "linkage@0.4"])
-    assert curve["count"] == pytest.approx([0.55, 0.75]) and curve["linkage@0.4"] == pytest.approx([0.3, 0.75])
+    assert curve["count"] == pytest.approx([0.55, 0.75]) and curve["linkage@0.4"] == pytest.approx(
+        [0.3, 0.75]
+    )
     assert bench.pick_epoch_k(curve) == (2, "count", pytest.approx(0.75))  # a tie: the first rule
     assert bench.pick_epoch_k({"a": [0.5, 0.7, 0.7]}) == (2, "a", 0.7)  # a tie: the earliest epoch
     cmp = bench.selection_comparison([h0, h1], folds, ["count", "linkage@0.4"])
     # fold zara02 judged by students03's pick (epoch 2, count) and by sim-val's (epoch 1, count);
     # fold students03 by zara02's pick (epoch 2, linkage@0.4) and by sim-val's (the same)
-    assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["inner"]] == [(2, "count", 0.7), (2, "linkage@0.4", 0.6)]
+    assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["inner"]] == [
+        (2, "count", 0.7),
+        (2, "linkage@0.4", 0.6),
+    ]
     assert [x["fold"] for x in cmp["inner"]] == ["ucy:zara02", "ucy:students03"]
     # A run's scores on other scenes (e.g. the test scene, monitored by a shared run) are never read.
     for h in (h0, h1):
         for row in h:
             row["monitor"]["ucy:zara01"] = {"count": 1.0, "linkage@0.4": 1.0}
     assert bench.inner_curve([h0, h1], folds, ["count", "linkage@0.4"]) == curve
-    assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["sim-val"]] == [(1, "count", 0.5), (2, "linkage@0.4", 0.6)]
+    assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["sim-val"]] == [
+        (1, "count", 0.5),
+        (2, "linkage@0.4", 0.6),
+    ]
     assert cmp["inner_mean"] == pytest.approx(0.65) and cmp["sim-val_mean"] == pytest.approx(0.55)
-    assert bench.split_k_mode("linkage@0.4") == ("linkage", 0.4) and bench.split_k_mode("count") == ("count", None)
+    assert bench.split_k_mode("linkage@0.4") == ("linkage", 0.4) and bench.split_k_mode(
+        "count"
+    ) == ("count", None)
     assert "linkage" not in bench.inner_k_modes(None) and "linkage@0.5" in bench.inner_k_modes(None)
     assert bench.inner_k_modes("eigengap") == ["eigengap"]
     assert all(m.startswith("linkage@") for m in bench.inner_k_modes("linkage"))
@@ -345,9 +499,13 @@ def test_inner_selection_picks_the_best_epoch_and_rule_of_the_fold_mean(bench):
     for held_out in SCENES:
         sets = [(f"ucy:{s}", 1.0) for s in SCENES if s != held_out] + [("biwi:/sim", 0.25)]
         folds = bench.inner_folds(sets, held_out)
-        assert sorted(f["scored_on"] for f in folds) == sorted(f"ucy:{s}" for s in SCENES if s != held_out)
+        assert sorted(f["scored_on"] for f in folds) == sorted(
+            f"ucy:{s}" for s in SCENES if s != held_out
+        )
         for f in folds + bench.inner_folds(sets[-1:], held_out):
-            assert f["scored_on"] != f"ucy:{held_out}" and (f"ucy:{held_out}", 1.0) not in f["train"]
+            assert (
+                f["scored_on"] != f"ucy:{held_out}" and (f"ucy:{held_out}", 1.0) not in f["train"]
+            )
             assert f["scored_on"] not in [t[0] for t in f["train"]]
         for f in folds:
             runs.setdefault(f["run"], f["train"])
@@ -362,11 +520,14 @@ def test_real_validation_blocks_share_no_frame_with_training(bench):
     assert kept and block
     assert max(int(w.frames[-1]) for w in kept) < cut <= min(int(w.frames[0]) for w in block)
     keys = sorted(int(w.key_frame) for w in protocol)
-    assert sum(k >= cut for k in keys) == pytest.approx(0.2 * len(keys), abs=1)  # the last fifth of the key frames
+    assert sum(k >= cut for k in keys) == pytest.approx(
+        0.2 * len(keys), abs=1
+    )  # the last fifth of the key frames
     # Everything before the block is trained on; only the windows straddling it are dropped.
     assert kept == [w for w in train if int(w.key_frame) < cut]
     assert set(int(w.key_frame) for w in block) == {k for k in keys if k >= cut} - {
-        int(w.key_frame) for w in protocol if int(w.frames[0]) < cut}
+        int(w.key_frame) for w in protocol if int(w.frames[0]) < cut
+    }
     assert bench.block_split(train, [], 0.2) == (train, [], 0)
 
 
@@ -374,27 +535,61 @@ def test_real_validation_rows_validate_on_their_training_scenes_only(bench, tmp_
     sim = _toy_sim_scene(tmp_path / "sim")
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out = tmp_path / "out.json"
-    argv = ["--json", str(out), "--quick", "--rows", "prior per-window real-val,real prior per-window real-val,sim prior per-window",
-            "--sim", f"biwi:{sim}", "--val", f"biwi:{val}", "--runs", str(tmp_path / "runs"), "--no-baselines", "--scenes", "zara01"]
+    argv = [
+        "--json",
+        str(out),
+        "--quick",
+        "--rows",
+        "prior per-window real-val,real prior per-window real-val,sim prior per-window",
+        "--sim",
+        f"biwi:{sim}",
+        "--val",
+        f"biwi:{val}",
+        "--runs",
+        str(tmp_path / "runs"),
+        "--no-baselines",
+        "--scenes",
+        "zara01",
+    ]
     assert bench.main(argv) == 0
     d = json.loads(out.read_text())
     by = {r["row"]: r for r in d["runs"]}
     for row in ("prior per-window real-val", "real prior per-window real-val"):
         r = by[row]
         blocks = r["val"]["real_blocks"]
-        assert [b["scene"] for b in blocks] == ["ucy:zara02", "ucy:students03"]  # never the held-out zara01
-        assert r["val"]["specs"] == [] and r["val"]["windows"] == sum(b["val_windows"] for b in blocks) > 0
+        assert [b["scene"] for b in blocks] == [
+            "ucy:zara02",
+            "ucy:students03",
+        ]  # never the held-out zara01
+        assert (
+            r["val"]["specs"] == []
+            and r["val"]["windows"] == sum(b["val_windows"] for b in blocks) > 0
+        )
         assert r["chosen"]["epoch_rule"] == "best on the real validation blocks"
         assert r["chosen"]["k_rule"] == "best on the real validation blocks"
     # The simulated-only row may not see a real scene: it keeps --val, even with val_block.
     assert by["sim prior per-window"]["val"]["specs"] == [f"biwi:{val}"]
     recipe = bench.make_recipe([bench.BASE, bench.QUICK, {"val_block": 0.2}], val=True)
-    sets, windows, blocks = bench.cell_data({"recipe": recipe, "train_sets": [(f"biwi:{sim}", 1.0)], "val": [f"biwi:{val}"]})
-    assert blocks == [] and windows == bench._windows(f"biwi:{val}", None, bench.QUICK["max_eval_windows"])
-    sets, windows, blocks = bench.cell_data({"recipe": recipe, "train_sets": [("ucy:zara02", 1.0), (f"biwi:{sim}", 1.0)],
-                                             "val": [f"biwi:{val}"]})
-    assert [b["scene"] for b in blocks] == ["ucy:zara02"] and all(w.sequence != "sim" for w in windows)
-    assert len(sets[0].windows) == bench.QUICK["max_windows"] and len(windows) == bench.QUICK["max_eval_windows"]
+    sets, windows, blocks = bench.cell_data(
+        {"recipe": recipe, "train_sets": [(f"biwi:{sim}", 1.0)], "val": [f"biwi:{val}"]}
+    )
+    assert blocks == [] and windows == bench._windows(
+        f"biwi:{val}", None, bench.QUICK["max_eval_windows"]
+    )
+    sets, windows, blocks = bench.cell_data(
+        {
+            "recipe": recipe,
+            "train_sets": [("ucy:zara02", 1.0), (f"biwi:{sim}", 1.0)],
+            "val": [f"biwi:{val}"],
+        }
+    )
+    assert [b["scene"] for b in blocks] == ["ucy:zara02"] and all(
+        w.sequence != "sim" for w in windows
+    )
+    assert (
+        len(sets[0].windows) == bench.QUICK["max_windows"]
+        and len(windows) == bench.QUICK["max_eval_windows"]
+    )
     assert "prior per-window, real validation blocks" in {c.get("family") for c in d["checks"]}
     with pytest.raises(SystemExit) as exc:
         bench.main(argv + ["--select", "inner"])
@@ -405,15 +600,33 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     sim = _toy_sim_scene(tmp_path / "sim")
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out, runs = tmp_path / "out.json", tmp_path / "runs"
-    argv = ["--json", str(out), "--quick", "--rows", "prior per-window,prior per-window x3", "--seeds", "1",
-            "--sim", f"biwi:{sim}", "--val", f"biwi:{val}", "--runs", str(runs), "--no-baselines", "--scenes", "zara02"]
+    argv = [
+        "--json",
+        str(out),
+        "--quick",
+        "--rows",
+        "prior per-window,prior per-window x3",
+        "--seeds",
+        "1",
+        "--sim",
+        f"biwi:{sim}",
+        "--val",
+        f"biwi:{val}",
+        "--runs",
+        str(runs),
+        "--no-baselines",
+        "--scenes",
+        "zara02",
+    ]
     assert bench.main(argv) == 0
     d = json.loads(out.read_text())
     by = {r["row"]: r for r in d["runs"]}
     ens, base = by["prior per-window x3"], by["prior per-window"]
     # Members: the base row's runs of seeds 1, 4, 7, in its own folders; seed 1 is the base row's cell.
     assert [m["seed"] for m in ens["members"]] == [1, 4, 7]
-    assert [m["run_dir"] for m in ens["members"]] == [str(runs / "prior per-window" / "zara02" / f"seed{s}") for s in (1, 4, 7)]
+    assert [m["run_dir"] for m in ens["members"]] == [
+        str(runs / "prior per-window" / "zara02" / f"seed{s}") for s in (1, 4, 7)
+    ]
     assert ens["members"][0]["f1_23"] == base["scores"]["with_groups"]["f1_23"]
     # Its scores are those of the ensemble of the three checkpoints, as trained and with the symmetry.
     from groupdet.detector import load_ensemble
@@ -421,7 +634,10 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     spec = "ensemble:" + ",".join(str(Path(m["run_dir"]) / "best.pt") for m in ens["members"])
     cell = {"scene": "zara02", "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True)}
     assert bench._scores(bench._held_out_report(spec, cell)) == ens["scores"]
-    assert bench._scores(bench._held_out_report(spec + "#symmetry=ground", cell)) == ens["scores_ground"]
+    assert (
+        bench._scores(bench._held_out_report(spec + "#symmetry=ground", cell))
+        == ens["scores_ground"]
+    )
     assert ens["chosen"]["k_mode"] == load_ensemble(spec).k_mode
     assert "prior per-window x3 +ground" in d["summary"]["with_groups"]
     # Rerun: nothing trained again; a member trained earlier is read, not retrained.
@@ -431,13 +647,19 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
         bench.main(argv + ["--select", "inner"])
     assert exc.value.code == 2
     # The cut row: the base row's run of the same seed, read by linkage at the cut best on --val.
-    argv_cut = [a if a != "prior per-window,prior per-window x3" else "prior per-window cut" for a in argv]
+    argv_cut = [
+        a if a != "prior per-window,prior per-window x3" else "prior per-window cut" for a in argv
+    ]
     assert bench.main(argv_cut) == 0
     r = json.loads(out.read_text())["runs"][0]
     by_cut = r["chosen"]["val_f1_23_by_cut"]
     cut = r["chosen"]["linkage_cut"]
     assert r["members"][0]["seed"] == 1 and by_cut[f"{cut:g}"] == max(by_cut.values())
-    cell = {"scene": "zara02", "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True), "val": [f"biwi:{val}"]}
+    cell = {
+        "scene": "zara02",
+        "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True),
+        "val": [f"biwi:{val}"],
+    }
     best = Path(r["members"][0]["run_dir"]) / "best.pt"
     assert bench.choose_cut(best, cell) == (cut, by_cut)
     assert bench._scores(bench._held_out_report(f"{best}#linkage@{cut:g}", cell)) == r["scores"]
@@ -447,25 +669,45 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     # The blend row: the same run's affinity averaged with the baseline's, at the parameters
     # best on the two training scenes. A grid whose best point differs with the held-out scene:
     f1 = {"zara01": 0.9, "zara02": 0.1, "students03": 0.1}
-    grid = ({"params": {"threshold": 1.5, "linkage": "average"}, "f1": f1},
-            {"params": {"threshold": 3.0, "linkage": "single"}, "f1": {**f1, "zara01": 0.1, "zara02": 0.9}})
+    grid = (
+        {"params": {"threshold": 1.5, "linkage": "average"}, "f1": f1},
+        {
+            "params": {"threshold": 3.0, "linkage": "single"},
+            "f1": {**f1, "zara01": 0.1, "zara02": 0.9},
+        },
+    )
     monkeypatch.setattr(bench, "_tuning_grid", lambda name, quick, limit: grid)
-    assert bench.tuned_params("proximity", "zara01")["threshold"] == 3.0  # the zara02 + students03 best
+    assert (
+        bench.tuned_params("proximity", "zara01")["threshold"] == 3.0
+    )  # the zara02 + students03 best
     assert bench.tuned_params("proximity", "zara02")["threshold"] == 1.5
-    argv_blend = [a if a != "prior per-window,prior per-window x3" else "prior per-window + proximity" for a in argv]
+    argv_blend = [
+        a if a != "prior per-window,prior per-window x3" else "prior per-window + proximity"
+        for a in argv
+    ]
     assert bench.main(argv_blend) == 0
     r = json.loads(out.read_text())["runs"][0]
-    assert r["chosen"]["blend"]["params"] == {"threshold": 1.5, "linkage": "average"} and r["chosen"]["k_mode"] == "linkage"
+    assert (
+        r["chosen"]["blend"]["params"] == {"threshold": 1.5, "linkage": "average"}
+        and r["chosen"]["k_mode"] == "linkage"
+    )
     partner = "baseline:proximity?threshold=1.5&linkage=average"
     models = r["chosen"]["blend"]["models"]
-    assert models == {"as_trained": f"blend:{best};{partner}", "ground": f"blend:{best}#symmetry=ground;{partner}"}
+    assert models == {
+        "as_trained": f"blend:{best};{partner}",
+        "ground": f"blend:{best}#symmetry=ground;{partner}",
+    }
     assert bench._scores(bench._held_out_report(models["as_trained"], cell)) == r["scores"]
     assert bench._scores(bench._held_out_report(models["ground"], cell)) == r["scores_ground"]
     # The symmetric reading is the ground spec's, not the as-trained spec's (two baselines that differ).
     tight, loose = "baseline:proximity?threshold=1.0", "baseline:proximity?threshold=5.0"
     held, _ = bench._held_out_scores(tight, cell, loose)
     assert held["scores"] == bench._scores(bench._held_out_report(tight, cell))
-    assert held["scores_ground"] == bench._scores(bench._held_out_report(loose, cell)) != held["scores"]
+    assert (
+        held["scores_ground"]
+        == bench._scores(bench._held_out_report(loose, cell))
+        != held["scores"]
+    )
 
 
 def test_a_fine_tuned_row_starts_from_the_simulated_run_of_its_seed(bench, tmp_path):
@@ -474,9 +716,24 @@ def test_a_fine_tuned_row_starts_from_the_simulated_run_of_its_seed(bench, tmp_p
     sim = _toy_sim_scene(tmp_path / "sim")
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out, runs = tmp_path / "out.json", tmp_path / "runs"
-    argv = ["--json", str(out), "--quick", "--rows", "prior per-window finetune,sim prior per-window", "--seeds", "2",
-            "--sim", f"biwi:{sim}", "--val", f"biwi:{val}", "--runs", str(runs), "--no-baselines",
-            "--scenes", "zara02,students03"]
+    argv = [
+        "--json",
+        str(out),
+        "--quick",
+        "--rows",
+        "prior per-window finetune,sim prior per-window",
+        "--seeds",
+        "2",
+        "--sim",
+        f"biwi:{sim}",
+        "--val",
+        f"biwi:{val}",
+        "--runs",
+        str(runs),
+        "--no-baselines",
+        "--scenes",
+        "zara02,students03",
+    ]
     assert bench.main(argv) == 0
     d = json.loads(out.read_text())
     by = {(r["row"], r["scene"]): r for r in d["runs"]}
@@ -487,7 +744,9 @@ def test_a_fine_tuned_row_starts_from_the_simulated_run_of_its_seed(bench, tmp_p
         assert r["init"]["checkpoint"] == str(start)
         assert r["init"]["sha256"] == hashlib.sha256(start.read_bytes()).hexdigest()
         # Trained on the two real training scenes only, without validation: the last epoch, linkage.
-        assert sorted(t["name"] for t in r["train_sets"]) == sorted(f"ucy:{s}" for s in SCENES if s != scene)
+        assert sorted(t["name"] for t in r["train_sets"]) == sorted(
+            f"ucy:{s}" for s in SCENES if s != scene
+        )
         assert r["val"]["windows"] == 0 and r["chosen"]["epoch"] == r["chosen"]["epochs"]
         assert r["chosen"]["k_mode"] == "linkage" and r["chosen"]["linkage_cut"] == 0.5
     assert "prior per-window finetune +ground" in d["summary"]["with_groups"]
@@ -496,20 +755,35 @@ def test_a_fine_tuned_row_starts_from_the_simulated_run_of_its_seed(bench, tmp_p
     assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
     # The row it starts from must be in the run.
     with pytest.raises(SystemExit) as exc:
-        bench.main([a if a != "prior per-window finetune,sim prior per-window" else "prior per-window finetune"
-                    for a in argv])
+        bench.main(
+            [
+                a
+                if a != "prior per-window finetune,sim prior per-window"
+                else "prior per-window finetune"
+                for a in argv
+            ]
+        )
     assert exc.value.code == 2
 
 
 def test_runs_best_at_their_first_epoch_are_flagged(bench):
     def run(row, seed, epoch, epochs=25, **extra):
-        return {"row": row, "scene": "zara01", "seed": seed, "chosen": {"epoch": epoch, "epochs": epochs, "selection": "sim-val"},
-                **extra}
+        return {
+            "row": row,
+            "scene": "zara01",
+            "seed": seed,
+            "chosen": {"epoch": epoch, "epochs": epochs, "selection": "sim-val"},
+            **extra,
+        }
 
-    runs = [run("sim", 0, 17), run("sim", 1, 1), run("sim", 1, 1, trained_in="x"),  # a shared cell: its owner is listed
-            run("sim", 2, 1, epochs=1),  # one epoch only: nothing to say
-            {**run("x3", 0, 1), "members": []},  # an ensemble: its members are runs of their own
-            {**run("inner", 0, 1), "chosen": {"epoch": 1, "epochs": 25, "selection": "inner"}}]
+    runs = [
+        run("sim", 0, 17),
+        run("sim", 1, 1),
+        run("sim", 1, 1, trained_in="x"),  # a shared cell: its owner is listed
+        run("sim", 2, 1, epochs=1),  # one epoch only: nothing to say
+        {**run("x3", 0, 1), "members": []},  # an ensemble: its members are runs of their own
+        {**run("inner", 0, 1), "chosen": {"epoch": 1, "epochs": 25, "selection": "inner"}},
+    ]
     assert bench.stuck_runs(runs) == ["sim/zara01/seed1"]
 
 
@@ -520,7 +794,9 @@ def test_every_baseline_has_a_tuning_grid(bench):
     for name, cls in BASELINES.items():
         for params in bench.grid_points(name, quick=True):
             cls(**params)  # every point is a valid parameter set
-        assert len(bench.grid_points(name, quick=False)) == int(np.prod([len(v) for v in TUNING_GRIDS[name].values()]))
+        assert len(bench.grid_points(name, quick=False)) == int(
+            np.prod([len(v) for v in TUNING_GRIDS[name].values()])
+        )
 
 
 def _alive(pid: int) -> bool:
@@ -546,7 +822,9 @@ def test_a_worker_exits_when_the_script_is_killed():
         "pool.submit(time.sleep, 120)\n"
         "time.sleep(120)\n"
     )
-    script = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, start_new_session=True)
+    script = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, start_new_session=True
+    )
     try:
         worker = int(script.stdout.readline())
         assert _alive(worker)
@@ -572,10 +850,27 @@ def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_
     sim = _toy_sim_scene(tmp_path / "sim")
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out, runs = tmp_path / "out.json", tmp_path / "runs"
-    rows = ("prior per-window,prior per-window spacing,real prior per-window,real prior per-window spacing,"
-            "sim prior per-window,sim prior per-window spacing")
-    argv = ["--json", str(out), "--quick", "--rows", rows, "--seeds", "0", "--scenes", "zara01,zara02",
-            "--sim", f"biwi:{sim}", "--val", f"biwi:{val}", "--runs", str(runs)]
+    rows = (
+        "prior per-window,prior per-window spacing,real prior per-window,real prior per-window spacing,"
+        "sim prior per-window,sim prior per-window spacing"
+    )
+    argv = [
+        "--json",
+        str(out),
+        "--quick",
+        "--rows",
+        rows,
+        "--seeds",
+        "0",
+        "--scenes",
+        "zara01,zara02",
+        "--sim",
+        f"biwi:{sim}",
+        "--val",
+        f"biwi:{val}",
+        "--runs",
+        str(runs),
+    ]
     assert bench.main(argv) == 0
     d = json.loads(out.read_text())
     by = {(r["row"], r["scene"]): r for r in d["runs"]}
@@ -584,20 +879,31 @@ def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_
         for scene in ("zara01", "zara02"):
             plain, adapted = by[(base, scene)], by[(base + " spacing", scene)]
             trained = Path(plain.get("trained_in") or plain["run_dir"])
-            assert adapted["members"][0]["run_dir"] == plain["run_dir"] and adapted["status"] == "scored"
+            assert (
+                adapted["members"][0]["run_dir"] == plain["run_dir"]
+                and adapted["status"] == "scored"
+            )
             # The target is the training windows' spacing; the held-out scene's own is measured unlabelled.
-            cell = {"recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True),
-                    "train_sets": [(s["name"], s["weight"]) for s in plain["train_sets"]], "val": [f"biwi:{val}"]}
+            cell = {
+                "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True),
+                "train_sets": [(s["name"], s["weight"]) for s in plain["train_sets"]],
+                "val": [f"biwi:{val}"],
+            }
             target = bench.training_spacing(cell)
             samples = bench._samples(f"ucy:{scene}", None, limit)
             how = adapted["spacing"]
-            assert how["target_m"] == target and how["measured_m"] == median_spacing(s.window for s in samples)
+            assert how["target_m"] == target and how["measured_m"] == median_spacing(
+                s.window for s in samples
+            )
             assert how["factor"] == pytest.approx(target / how["measured_m"])
             scaled, _ = bench.held_out_samples(scene, limit, target)
             again = bench._scores(bench._evaluate_on(str(trained / "best.pt"), scene, scaled))
             assert again == adapted["scores"]
     # Simulated-only: the base run trained once (zara01's), the spacing rows read that run.
-    assert by[("sim prior per-window", "zara02")]["trained_in"] == by[("sim prior per-window", "zara01")]["run_dir"]
+    assert (
+        by[("sim prior per-window", "zara02")]["trained_in"]
+        == by[("sim prior per-window", "zara01")]["run_dir"]
+    )
     assert not (runs / "sim prior per-window spacing" / "zara02" / "seed0" / "best.pt").exists()
     # Baselines: an adapted reading per fold, target the two training scenes' spacing.
     prox = next(b for b in d["baselines"] if b["baseline"] == "proximity")
@@ -605,12 +911,18 @@ def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_
     others = [bench._samples(f"ucy:{s}", None, limit) for s in ("zara02", "students03")]
     assert fold["spacing"]["target_m"] == median_spacing(s.window for o in others for s in o)
     assert "baseline:proximity spacing" in d["summary"]["with_groups"]
-    family = [c for c in d["checks"] if c["family"] == "prior per-window, spacing adapted at test time"]
+    family = [
+        c for c in d["checks"] if c["family"] == "prior per-window, spacing adapted at test time"
+    ]
     assert [c["name"].split(" ")[0] for c in family] == ["learned", "prior", "sim"]
     # Check 1 holds the detector against the adapted baselines too.
     table = bench.mean_table(d["summary"])
     for scene in ("zara01", "zara02"):
-        rivals = {k: v[scene] for k, v in table.items() if (k.startswith("baseline:") or k in bench.REFERENCE) and scene in v}
+        rivals = {
+            k: v[scene]
+            for k, v in table.items()
+            if (k.startswith("baseline:") or k in bench.REFERENCE) and scene in v
+        }
         assert any(k.endswith(" spacing") for k in rivals)
         assert f"({max(rivals, key=rivals.get)})" in family[0]["detail"]
     # Rerun: nothing trained or scored again. A simulated-only spacing row without its base row is refused.
@@ -626,8 +938,14 @@ def test_settings_added_later_keep_earlier_runs_fingerprints_at_their_defaults(b
     default; a run with it switched on gets a fingerprint of its own."""
     recipe = bench.make_recipe([bench.BASE, bench._PRIOR_PER_WINDOW], val=True).as_dict()
     assert recipe["train"]["augment"]["scale"] == 0.0 and recipe["model"]["affinity_skip"] is False
-    before = json.loads(json.dumps(recipe))  # as an earlier version wrote it: without the later keys
-    del before["train"]["augment"]["scale"], before["model"]["affinity_skip"], before["train"]["weight_ema"]
+    before = json.loads(
+        json.dumps(recipe)
+    )  # as an earlier version wrote it: without the later keys
+    del (
+        before["train"]["augment"]["scale"],
+        before["model"]["affinity_skip"],
+        before["train"]["weight_ema"],
+    )
     settings = {"row": "r", "seed": 0}
     fp = bench._fingerprint({**settings, "recipe": recipe})
     assert fp == bench._fingerprint({**settings, "recipe": before})

@@ -26,8 +26,13 @@ def test_every_model_is_scored_on_every_scene_and_the_json_says_so(unseen, tmp_p
     assert d["models"] == list(unseen.MODELS) and list(d["scenes"]) == [f"biwi:{a}", f"biwi:{b}"]
     for scene in d["scenes"].values():
         assert set(scene) == set(unseen.MODELS)
-        for m in scene.values():  # 20 steps of 0.4 s: windows at the evaluation key frames, all with a pair
-            assert m["with_groups"]["windows"] == m["all"]["windows"] > 0 and 0.0 <= m["with_groups"]["f1_23"] <= 1.0
+        for m in (
+            scene.values()
+        ):  # 20 steps of 0.4 s: windows at the evaluation key frames, all with a pair
+            assert (
+                m["with_groups"]["windows"] == m["all"]["windows"] > 0
+                and 0.0 <= m["with_groups"]["f1_23"] <= 1.0
+            )
     # Pairs 1 m apart and a stranger far from both: the proximity baseline groups them all right.
     assert d["scenes"][f"biwi:{a}"]["baseline:proximity"]["with_groups"]["f1_23"] == 1.0
     assert d["check"] == unseen.check(d["scenes"])
@@ -48,13 +53,19 @@ def test_the_check_is_strict_and_skips_a_scene_without_labelled_groups(unseen):
     assert unseen.check({"s": row(None, 0.9)})["passed"] is None
 
 
-@pytest.mark.parametrize("make, expected", [
-    (lambda p: "ucy:zara01", "trained on the bundled UCY scenes"),
-    (lambda p: f"biwi:{shutil.copytree(ucy_scene_dir('zara02'), p / 'copy')}", "the bundled UCY scene zara02"),
-    (lambda p: f"biwi:{pairs_scene(p / 's')}:image", "world mode"),
-    (lambda p: f"biwi:{p / 'nowhere'}", "does not exist"),
-    (lambda p: f"jrdb:{p}", "expected biwi:SCENE_DIR"),
-])
+@pytest.mark.parametrize(
+    "make, expected",
+    [
+        (lambda p: "ucy:zara01", "trained on the bundled UCY scenes"),
+        (
+            lambda p: f"biwi:{shutil.copytree(ucy_scene_dir('zara02'), p / 'copy')}",
+            "the bundled UCY scene zara02",
+        ),
+        (lambda p: f"biwi:{pairs_scene(p / 's')}:image", "world mode"),
+        (lambda p: f"biwi:{p / 'nowhere'}", "does not exist"),
+        (lambda p: f"jrdb:{p}", "expected biwi:SCENE_DIR"),
+    ],
+)
 def test_bad_scenes_are_refused_before_any_work(unseen, tmp_path, capsys, make, expected):
     out = tmp_path / "out.json"
     with pytest.raises(SystemExit) as exc:
@@ -62,13 +73,17 @@ def test_bad_scenes_are_refused_before_any_work(unseen, tmp_path, capsys, make, 
     assert exc.value.code == 2 and expected in capsys.readouterr().err and not out.exists()
 
 
-def test_unlabelled_scene_twice_given_and_missing_output_folder_are_refused(unseen, tmp_path, capsys):
+def test_unlabelled_scene_twice_given_and_missing_output_folder_are_refused(
+    unseen, tmp_path, capsys
+):
     s = pairs_scene(tmp_path / "s")
     bare = pairs_scene(tmp_path / "bare")
     (bare / "groups.txt").unlink()
-    for argv, expected in (([f"biwi:{bare}"], "needs group labels"),
-                           ([f"biwi:{s}", f"biwi:{s}"], "given twice"),
-                           ([f"biwi:{s}", "--json", str(tmp_path / "no" / "o.json")], "folder does not exist")):
+    for argv, expected in (
+        ([f"biwi:{bare}"], "needs group labels"),
+        ([f"biwi:{s}", f"biwi:{s}"], "given twice"),
+        ([f"biwi:{s}", "--json", str(tmp_path / "no" / "o.json")], "folder does not exist"),
+    ):
         with pytest.raises(SystemExit) as exc:
             unseen.main(argv)
         assert exc.value.code == 2 and expected in capsys.readouterr().err

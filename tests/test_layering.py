@@ -32,9 +32,30 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
     "groupdet": [
         ("base", ["errors", "params", "fileio", "workers", "environment"]),
         ("tracks", ["tracks", ""]),
-        ("geometry and scores", ["distance", "symmetry", "spacing", "clustering", "metrics", "metrics.grouping", "metrics.jrdb"]),
-        ("datasets", ["datasets", "datasets.biwi", "datasets.jrdb", "datasets.toolkit", "datasets.windows", "datasets.spec",
-                      "nn.synthetic"]),
+        (
+            "geometry and scores",
+            [
+                "distance",
+                "symmetry",
+                "spacing",
+                "clustering",
+                "metrics",
+                "metrics.grouping",
+                "metrics.jrdb",
+            ],
+        ),
+        (
+            "datasets",
+            [
+                "datasets",
+                "datasets.biwi",
+                "datasets.jrdb",
+                "datasets.toolkit",
+                "datasets.windows",
+                "datasets.spec",
+                "nn.synthetic",
+            ],
+        ),
         ("groupers", ["grouper", "baselines", "blend"]),
         ("network", ["nn", "nn.config", "nn.features", "nn.layers", "nn.model"]),
         ("training parts", ["losses", "augment"]),
@@ -54,8 +75,17 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("scenario variations", ["randomize"]),
         ("world", ["world", "forces", "groups", "agents", "steering", "robot", "behaviour"]),
         ("simulation", ["simulation"]),
-        ("sensors", ["sensors.cameras", "sensors.visibility", "sensors.noise", "sensors.records",
-                     "sensors.pipeline", "sensors.windows"]),
+        (
+            "sensors",
+            [
+                "sensors.cameras",
+                "sensors.visibility",
+                "sensors.noise",
+                "sensors.records",
+                "sensors.pipeline",
+                "sensors.windows",
+            ],
+        ),
         ("simulate and sense", ["record"]),
         # Outputs: run folders, datasets, pictures (the camera view draws sensor records).
         ("outputs", ["io", "dataset", "render", "render.gif", "render.topdown", "render.camera"]),
@@ -64,7 +94,18 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("stress", ["stress", "stress.plan", "stress.run", "stress.summary", "stress.plot"]),
         # Navigation: the environment (group spaces, rewards, metrics); policies read its
         # observations only; the evaluation runs them on it.
-        ("navigation", ["nav", "nav.groupspace", "nav.rewards", "nav.metrics", "nav.env", "nav.policies", "nav.evaluate"]),
+        (
+            "navigation",
+            [
+                "nav",
+                "nav.groupspace",
+                "nav.rewards",
+                "nav.metrics",
+                "nav.env",
+                "nav.policies",
+                "nav.evaluate",
+            ],
+        ),
         ("command line", ["cli"]),
         ("commands", ["commands", "commands.*"]),
     ],
@@ -132,9 +173,14 @@ def _imports(module: str) -> dict[str, int]:
                 # ``from . import x`` / ``from .pkg import sub`` import a module when x is one.
                 sub = f"{source}.{alias.name}"
                 add(sub if sub in MODULES else _known(source), node.lineno)
-        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
-              and node.func.attr == "import_module" and node.args
-              and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)):
+        elif (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute)
+            and node.func.attr == "import_module"
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+            and isinstance(node.args[0].value, str)
+        ):
             add(_known(node.args[0].value), node.lineno)
     return found
 
@@ -167,14 +213,19 @@ def test_every_module_has_a_stage(module):
 
 
 def test_the_stage_table_names_no_module_twice():
-    for pkg, stages in STAGES.items():
+    for _pkg, stages in STAGES.items():
         names = [m for _, members in stages for m in members]
         assert len(names) == len(set(names)), sorted({m for m in names if names.count(m) > 1})
 
 
 def test_the_stage_table_names_only_existing_modules():
-    stale = [f"{pkg}.{m}" if m else pkg for pkg, stages in STAGES.items() for _, members in stages
-             for m in members if not m.endswith(".*") and (f"{pkg}.{m}" if m else pkg) not in MODULES]
+    stale = [
+        f"{pkg}.{m}" if m else pkg
+        for pkg, stages in STAGES.items()
+        for _, members in stages
+        for m in members
+        if not m.endswith(".*") and (f"{pkg}.{m}" if m else pkg) not in MODULES
+    ]
     assert not stale, f"STAGES names modules that do not exist: {stale}"
 
 
@@ -196,13 +247,20 @@ def test_no_module_imports_from_a_later_stage(module):
             continue  # across packages: see test_groupdet_never_imports_simcrowd
         theirs = _stage(target)
         if theirs is not None and theirs[0] > own[0]:
-            bad.append(f"{_where(module, line)}: {module} (stage {own[1]!r}) imports {target} (stage {theirs[1]!r})")
+            bad.append(
+                f"{_where(module, line)}: {module} (stage {own[1]!r}) imports {target} (stage {theirs[1]!r})"
+            )
     assert not bad, "imports from a later stage:\n" + "\n".join(bad)
 
 
 def test_groupdet_never_imports_simcrowd():
-    bad = [f"{_where(m, line)}: {m} imports {t}" for m in MODULES if m.partition(".")[0] == "groupdet"
-           for t, line in GRAPH[m].items() if t.partition(".")[0] == "simcrowd"]
+    bad = [
+        f"{_where(m, line)}: {m} imports {t}"
+        for m in MODULES
+        if m.partition(".")[0] == "groupdet"
+        for t, line in GRAPH[m].items()
+        if t.partition(".")[0] == "simcrowd"
+    ]
     assert not bad, "\n".join(bad)
 
 
@@ -262,22 +320,45 @@ def _fresh(code: str) -> str:
 
 
 #: Modules of the sensor model that configuration must not need.
-SENSOR_MODULES = ("simcrowd.sensors.pipeline", "simcrowd.sensors.noise", "simcrowd.sensors.cameras",
-                  "simcrowd.sensors.visibility", "simcrowd.sensors.windows", "simcrowd.sensors.records",
-                  "simcrowd.render.camera")
+SENSOR_MODULES = (
+    "simcrowd.sensors.pipeline",
+    "simcrowd.sensors.noise",
+    "simcrowd.sensors.cameras",
+    "simcrowd.sensors.visibility",
+    "simcrowd.sensors.windows",
+    "simcrowd.sensors.records",
+    "simcrowd.render.camera",
+)
 
 
 def test_importing_the_scenario_loads_no_sensor_module():
-    code = ("import sys, json, simcrowd.scenario, simcrowd.groups\n"
-            f"print(json.dumps(sorted(m for m in sys.modules if m in {SENSOR_MODULES!r})))")
+    code = (
+        "import sys, json, simcrowd.scenario, simcrowd.groups\n"
+        f"print(json.dumps(sorted(m for m in sys.modules if m in {SENSOR_MODULES!r})))"
+    )
     assert json.loads(_fresh(code)) == []
 
 
 #: groupdet's modules that need numpy and scipy only.
-NUMPY_ONLY = ("groupdet.tracks", "groupdet.distance", "groupdet.spacing", "groupdet.clustering", "groupdet.metrics",
-              "groupdet.datasets.jrdb", "groupdet.datasets.biwi", "groupdet.datasets.toolkit", "groupdet.datasets.spec",
-              "groupdet.baselines", "groupdet.augment", "groupdet.evaluate", "groupdet.registry",
-              "groupdet.grouper", "groupdet.errors", "groupdet.params", "groupdet.fileio")
+NUMPY_ONLY = (
+    "groupdet.tracks",
+    "groupdet.distance",
+    "groupdet.spacing",
+    "groupdet.clustering",
+    "groupdet.metrics",
+    "groupdet.datasets.jrdb",
+    "groupdet.datasets.biwi",
+    "groupdet.datasets.toolkit",
+    "groupdet.datasets.spec",
+    "groupdet.baselines",
+    "groupdet.augment",
+    "groupdet.evaluate",
+    "groupdet.registry",
+    "groupdet.grouper",
+    "groupdet.errors",
+    "groupdet.params",
+    "groupdet.fileio",
+)
 
 _BLOCK_TORCH = """
 import importlib, json, sys, traceback

@@ -23,7 +23,7 @@ def test_groupdet_never_imports_simcrowd():
 
 
 def test_cli_help_lists_commands():
-    for prog, mod in (("groupdet", "groupdet.cli"), ("simcrowd", "simcrowd.cli")):
+    for _prog, mod in (("groupdet", "groupdet.cli"), ("simcrowd", "simcrowd.cli")):
         out = subprocess.run([sys.executable, "-m", mod, "--help"], capture_output=True, text=True)
         assert out.returncode == 0, out.stderr
         assert "COMMAND" in out.stdout

@@ -4,11 +4,11 @@ data choose, by the rule of benchmarks/sim_to_real.py's cut rows; bad arguments 
 import json
 
 import pytest
+from project_scripts import load_script
 
 from groupdet.checkpoint import save_checkpoint
 from groupdet.nn.config import DetectorConfig
 from groupdet.train import LINKAGE_CUTS, best_linkage_cut, build_net
-from project_scripts import load_script
 
 
 def test_best_cut_takes_the_highest_then_the_nearest_to_one_half_then_the_lower():
@@ -26,8 +26,12 @@ def tool():
 
 
 def test_prints_every_cut_and_chooses_by_the_rule(tool, tmp_path, capsys):
-    net = build_net(DetectorConfig(lstm_hidden=8, dim=8, heads=2, layers=1), seed=3, affinity_prior=0.3)
-    ckpt = save_checkpoint(tmp_path / "m.pt", net, k_mode="linkage", provenance={"val": ["ucy:zara02"]})
+    net = build_net(
+        DetectorConfig(lstm_hidden=8, dim=8, heads=2, layers=1), seed=3, affinity_prior=0.3
+    )
+    ckpt = save_checkpoint(
+        tmp_path / "m.pt", net, k_mode="linkage", provenance={"val": ["ucy:zara02"]}
+    )
     assert tool.main([str(ckpt), "--json", str(tmp_path / "cut.json")]) == 0
     out = capsys.readouterr().out
     record = json.loads((tmp_path / "cut.json").read_text())
@@ -45,7 +49,10 @@ def test_bad_arguments_exit_2_before_any_work(tool, tmp_path, capsys):
     assert "lists no validation data; give --val SPEC" in capsys.readouterr().err
     assert tool.main([str(bare), "--val", "nosuch:x"]) == 2
     assert "unknown prefix 'nosuch'" in capsys.readouterr().err
-    assert tool.main([str(bare), "--val", "ucy:zara01", "--json", str(tmp_path / "no" / "x.json")]) == 2
+    assert (
+        tool.main([str(bare), "--val", "ucy:zara01", "--json", str(tmp_path / "no" / "x.json")])
+        == 2
+    )
     assert "does not exist" in capsys.readouterr().err
     assert tool.main([str(tmp_path / "missing.pt")]) == 2
     assert "no such file" in capsys.readouterr().err

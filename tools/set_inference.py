@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 from groupdet.checkpoint import K_MODES, load_checkpoint, save_checkpoint
 from groupdet.errors import GroupdetError
@@ -28,7 +28,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("src", help="checkpoint to read")
     ap.add_argument("dst", help="checkpoint to write (may be SRC)")
     ap.add_argument("--k", choices=K_MODES, default=None, help="k rule (default: SRC's)")
-    ap.add_argument("--symmetry", choices=SYMMETRIES, default=None, help="ground-plane symmetry (default: SRC's)")
+    ap.add_argument(
+        "--symmetry",
+        choices=SYMMETRIES,
+        default=None,
+        help="ground-plane symmetry (default: SRC's)",
+    )
     ap.add_argument("--why", default=None, help="a sentence for the provenance")
     args = ap.parse_args(argv)
     try:
@@ -40,8 +45,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     k = args.k or ckpt.k_mode
     symmetry = args.symmetry or ckpt.symmetry
     provenance = dict(ckpt.provenance)
-    change = {"from": {"k": ckpt.k_mode, "symmetry": ckpt.symmetry}, "to": {"k": k, "symmetry": symmetry},
-              "by": "tools/set_inference.py", "weights": "unchanged"}
+    change = {
+        "from": {"k": ckpt.k_mode, "symmetry": ckpt.symmetry},
+        "to": {"k": k, "symmetry": symmetry},
+        "by": "tools/set_inference.py",
+        "weights": "unchanged",
+    }
     if args.why:
         change["why"] = args.why
     provenance["inference_set"] = [*provenance.get("inference_set", []), change]

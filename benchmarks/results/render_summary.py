@@ -24,9 +24,10 @@ import argparse
 import importlib.util
 import json
 import sys
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -117,81 +118,261 @@ E6 = "sim_to_real_3seeds.json"
 #: Where the detector stands (this machine, the shipped recipe and its best readings).
 STANDING: tuple[Line, ...] = (
     Line("shipped recipe `prior per-window`, seeds 0-2", "E19", E19),
-    Line("shipped recipe, fresh seeds 3-8", "E31", Reading("sim_to_real_fresh_seeds_e31.json", "prior per-window" + GROUND)),
-    Line("blend with `baseline:proximity`, seeds 0-2", "E21", Reading("sim_to_real_blend.json", "prior per-window + proximity" + GROUND)),
-    Line("blend with `baseline:proximity`, fresh seeds 3-8", "E31",
-         Reading("sim_to_real_fresh_seeds_e31.json", "prior per-window + proximity" + GROUND)),
-    Line("spacing adapted at test time (`--spacing`), seeds 0-2", "E28a",
-         Reading("sim_to_real_spacing.json", "prior per-window spacing" + GROUND)),
-    Line("spacing adapted at test time, fresh seeds 3-8", "E31",
-         Reading("sim_to_real_fresh_seeds_e31.json", "prior per-window spacing" + GROUND)),
-    Line("fitted simulated spacing + spacing adapted", "E28b",
-         Reading("sim_to_real_spacing_fitted.json", "prior per-window spacing" + GROUND)),
-    Line("distances scaled in training (`--augment-scale 0.3`)", "E30",
-         Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND)),
-    *(Line(f"`baseline:{b}`, tuned on the training scenes", "E21", Reading(BASELINES_FROM, f"baseline:{b}"))
-      for b in BASELINES),
-    *(Line(f"`baseline:{b}`, tuned, spacing adapted", "E28a", Reading(BASELINES_FROM, f"baseline:{b}{SPACING}"))
-      for b in BASELINES[:3]),
+    Line(
+        "shipped recipe, fresh seeds 3-8",
+        "E31",
+        Reading("sim_to_real_fresh_seeds_e31.json", "prior per-window" + GROUND),
+    ),
+    Line(
+        "blend with `baseline:proximity`, seeds 0-2",
+        "E21",
+        Reading("sim_to_real_blend.json", "prior per-window + proximity" + GROUND),
+    ),
+    Line(
+        "blend with `baseline:proximity`, fresh seeds 3-8",
+        "E31",
+        Reading("sim_to_real_fresh_seeds_e31.json", "prior per-window + proximity" + GROUND),
+    ),
+    Line(
+        "spacing adapted at test time (`--spacing`), seeds 0-2",
+        "E28a",
+        Reading("sim_to_real_spacing.json", "prior per-window spacing" + GROUND),
+    ),
+    Line(
+        "spacing adapted at test time, fresh seeds 3-8",
+        "E31",
+        Reading("sim_to_real_fresh_seeds_e31.json", "prior per-window spacing" + GROUND),
+    ),
+    Line(
+        "fitted simulated spacing + spacing adapted",
+        "E28b",
+        Reading("sim_to_real_spacing_fitted.json", "prior per-window spacing" + GROUND),
+    ),
+    Line(
+        "distances scaled in training (`--augment-scale 0.3`)",
+        "E30",
+        Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND),
+    ),
+    *(
+        Line(
+            f"`baseline:{b}`, tuned on the training scenes",
+            "E21",
+            Reading(BASELINES_FROM, f"baseline:{b}"),
+        )
+        for b in BASELINES
+    ),
+    *(
+        Line(
+            f"`baseline:{b}`, tuned, spacing adapted",
+            "E28a",
+            Reading(BASELINES_FROM, f"baseline:{b}{SPACING}"),
+        )
+        for b in BASELINES[:3]
+    ),
 )
 
 _PPW6 = Reading(E6, "prior per-window" + GROUND)
 _DEFAULT6 = Reading(E6, "sim+real" + GROUND)
-_KEPT, _OPTION, _ABLATION, _NOT = "in the shipped recipe", "option, off by default", "paper's ablation", "not kept"
+_KEPT, _OPTION, _ABLATION, _NOT = (
+    "in the shipped recipe",
+    "option, off by default",
+    "paper's ablation",
+    "not kept",
+)
 
 #: What each change contributed: the change's row against the row it changes, both read with
 #: the ground-plane symmetry (the way the shipped model reads metric scenes) unless said.
 CHANGES: tuple[Change, ...] = (
-    Change("affinity prior 0.05 (`--affinity-prior`)", "E8", Reading(E6, "prior" + GROUND), _DEFAULT6, _KEPT),
-    Change("per-window BCE (`--per-window-bce`)", "E6", Reading(E6, "per-window" + GROUND), _DEFAULT6, _KEPT),
+    Change(
+        "affinity prior 0.05 (`--affinity-prior`)",
+        "E8",
+        Reading(E6, "prior" + GROUND),
+        _DEFAULT6,
+        _KEPT,
+    ),
+    Change(
+        "per-window BCE (`--per-window-bce`)",
+        "E6",
+        Reading(E6, "per-window" + GROUND),
+        _DEFAULT6,
+        _KEPT,
+    ),
     Change("both: the shipped recipe `prior per-window`", "E10", _PPW6, _DEFAULT6, _KEPT),
-    Change("ground-plane symmetry at inference (against as trained)", "E10", _PPW6, Reading(E6, "prior per-window"), _KEPT),
-    Change("simulated crowds added to the real scenes", "E10", _PPW6, Reading(E6, "real prior per-window" + GROUND), _KEPT),
-    Change("no track: key-frame box only (`no_motion`)", "E12", Reading(E6, "prior per-window no_motion" + GROUND), _PPW6,
-           _ABLATION),
-    Change("no feature distance D_E (`no_euclidean`)", "E12", Reading(E6, "prior per-window no_euclidean" + GROUND), _PPW6,
-           _ABLATION),
-    Change("GAT instead of the graph transformer (`gat`)", "E12", Reading(E6, "prior per-window gat" + GROUND), _PPW6,
-           _ABLATION),
-    Change("no residual (`no_residual`)", "E12", Reading(E6, "prior per-window no_residual" + GROUND), _PPW6, _ABLATION),
-    Change("pair statistics as edge inputs (`--pair-features`)", "E13", Reading(E6, "prior per-window pairs" + GROUND),
-           _PPW6, _OPTION),
-    Change("scene-invariant motion node input (`--node-input motion`)", "E13", Reading(E6, "prior per-window motion" + GROUND), _PPW6, _OPTION),
-    Change("64 domain-randomised simulated sequences instead of 16", "E10",
-           Reading(E6, "dr+real prior per-window" + GROUND), _PPW6, _OPTION),
-    Change("the paper's 50 epochs instead of 25", "E14", Reading(E6, "prior per-window 50" + GROUND), _PPW6, _NOT),
-    Change("the paper's size, 5 layers x 8 heads (seeds 0-1)", "E15",
-           Reading("sim_to_real_paper_size.json", "prior per-window paper-size" + GROUND),
-           Reading(E6, "prior per-window" + GROUND, seeds=(0, 1)), _NOT),
-    Change("validation on real blocks instead of simulated sequences", "E16",
-           Reading(E6, "prior per-window real-val" + GROUND), _PPW6, _NOT),
-    Change("deep ensemble of three seeds (against its nine members)", "E17", Reading(E6, "prior per-window x3" + GROUND),
-           Pool((_PPW6, Reading("sim_to_real_fresh_seeds.json", "prior per-window" + GROUND))), _OPTION),
-    Change("linkage cut chosen on `--val` (seeds 0-8)", "E18", Reading("sim_to_real_cut.json", "prior per-window cut" + GROUND),
-           Reading("sim_to_real_cut.json", "prior per-window" + GROUND), _OPTION),
-    Change("weight averaging (`--weight-ema 0.998`)", "E19", Reading("sim_to_real_ema.json", "prior per-window ema" + GROUND),
-           E19, _OPTION),
-    Change("simulated pretraining, then real fine-tuning (`--init`)", "E20",
-           Reading("sim_to_real_finetune.json", "prior per-window finetune" + GROUND), E19, _OPTION),
-    Change("blend with `baseline:proximity`", "E21", Reading("sim_to_real_blend.json", "prior per-window + proximity" + GROUND),
-           Reading("sim_to_real_blend.json", "prior per-window" + GROUND), _OPTION),
-    Change("blend with `baseline:threshold`", "E21", Reading("sim_to_real_blend.json", "prior per-window + threshold" + GROUND),
-           Reading("sim_to_real_blend.json", "prior per-window" + GROUND), _OPTION),
-    Change("pair statistics with the linkage rule", "E22",
-           Reading("sim_to_real_pairs_linkage.json", "prior per-window pairs linkage" + GROUND), E19, _OPTION),
-    Change("track distance over shared frames (`--distance-frames shared`)", "E23",
-           Reading("sim_to_real_shared_frames.json", "prior per-window shared" + GROUND), E19, _OPTION),
-    Change("constant learning rate (`--lr-patience 1000`)", "E26",
-           Reading("sim_to_real_constant_rate.json", "prior per-window constant" + GROUND), E19, _OPTION),
-    Change("simulated group spacing fitted per fold (`simcrowd calibrate`)", "E27",
-           Reading("sim_to_real_fitted_spacing.json", "prior per-window" + GROUND), E19, _OPTION),
-    Change("spacing adapted at test time (`groupdet eval --spacing`)", "E28a",
-           Reading("sim_to_real_spacing.json", "prior per-window spacing" + GROUND),
-           Reading("sim_to_real_spacing.json", "prior per-window" + GROUND), _OPTION),
-    Change("fitted spacing and spacing adapted at test time", "E28b",
-           Reading("sim_to_real_spacing_fitted.json", "prior per-window spacing" + GROUND), E19, _OPTION),
-    Change("distances scaled in training (`--augment-scale 0.3`)", "E30",
-           Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND), E19, _OPTION),
+    Change(
+        "ground-plane symmetry at inference (against as trained)",
+        "E10",
+        _PPW6,
+        Reading(E6, "prior per-window"),
+        _KEPT,
+    ),
+    Change(
+        "simulated crowds added to the real scenes",
+        "E10",
+        _PPW6,
+        Reading(E6, "real prior per-window" + GROUND),
+        _KEPT,
+    ),
+    Change(
+        "no track: key-frame box only (`no_motion`)",
+        "E12",
+        Reading(E6, "prior per-window no_motion" + GROUND),
+        _PPW6,
+        _ABLATION,
+    ),
+    Change(
+        "no feature distance D_E (`no_euclidean`)",
+        "E12",
+        Reading(E6, "prior per-window no_euclidean" + GROUND),
+        _PPW6,
+        _ABLATION,
+    ),
+    Change(
+        "GAT instead of the graph transformer (`gat`)",
+        "E12",
+        Reading(E6, "prior per-window gat" + GROUND),
+        _PPW6,
+        _ABLATION,
+    ),
+    Change(
+        "no residual (`no_residual`)",
+        "E12",
+        Reading(E6, "prior per-window no_residual" + GROUND),
+        _PPW6,
+        _ABLATION,
+    ),
+    Change(
+        "pair statistics as edge inputs (`--pair-features`)",
+        "E13",
+        Reading(E6, "prior per-window pairs" + GROUND),
+        _PPW6,
+        _OPTION,
+    ),
+    Change(
+        "scene-invariant motion node input (`--node-input motion`)",
+        "E13",
+        Reading(E6, "prior per-window motion" + GROUND),
+        _PPW6,
+        _OPTION,
+    ),
+    Change(
+        "64 domain-randomised simulated sequences instead of 16",
+        "E10",
+        Reading(E6, "dr+real prior per-window" + GROUND),
+        _PPW6,
+        _OPTION,
+    ),
+    Change(
+        "the paper's 50 epochs instead of 25",
+        "E14",
+        Reading(E6, "prior per-window 50" + GROUND),
+        _PPW6,
+        _NOT,
+    ),
+    Change(
+        "the paper's size, 5 layers x 8 heads (seeds 0-1)",
+        "E15",
+        Reading("sim_to_real_paper_size.json", "prior per-window paper-size" + GROUND),
+        Reading(E6, "prior per-window" + GROUND, seeds=(0, 1)),
+        _NOT,
+    ),
+    Change(
+        "validation on real blocks instead of simulated sequences",
+        "E16",
+        Reading(E6, "prior per-window real-val" + GROUND),
+        _PPW6,
+        _NOT,
+    ),
+    Change(
+        "deep ensemble of three seeds (against its nine members)",
+        "E17",
+        Reading(E6, "prior per-window x3" + GROUND),
+        Pool((_PPW6, Reading("sim_to_real_fresh_seeds.json", "prior per-window" + GROUND))),
+        _OPTION,
+    ),
+    Change(
+        "linkage cut chosen on `--val` (seeds 0-8)",
+        "E18",
+        Reading("sim_to_real_cut.json", "prior per-window cut" + GROUND),
+        Reading("sim_to_real_cut.json", "prior per-window" + GROUND),
+        _OPTION,
+    ),
+    Change(
+        "weight averaging (`--weight-ema 0.998`)",
+        "E19",
+        Reading("sim_to_real_ema.json", "prior per-window ema" + GROUND),
+        E19,
+        _OPTION,
+    ),
+    Change(
+        "simulated pretraining, then real fine-tuning (`--init`)",
+        "E20",
+        Reading("sim_to_real_finetune.json", "prior per-window finetune" + GROUND),
+        E19,
+        _OPTION,
+    ),
+    Change(
+        "blend with `baseline:proximity`",
+        "E21",
+        Reading("sim_to_real_blend.json", "prior per-window + proximity" + GROUND),
+        Reading("sim_to_real_blend.json", "prior per-window" + GROUND),
+        _OPTION,
+    ),
+    Change(
+        "blend with `baseline:threshold`",
+        "E21",
+        Reading("sim_to_real_blend.json", "prior per-window + threshold" + GROUND),
+        Reading("sim_to_real_blend.json", "prior per-window" + GROUND),
+        _OPTION,
+    ),
+    Change(
+        "pair statistics with the linkage rule",
+        "E22",
+        Reading("sim_to_real_pairs_linkage.json", "prior per-window pairs linkage" + GROUND),
+        E19,
+        _OPTION,
+    ),
+    Change(
+        "track distance over shared frames (`--distance-frames shared`)",
+        "E23",
+        Reading("sim_to_real_shared_frames.json", "prior per-window shared" + GROUND),
+        E19,
+        _OPTION,
+    ),
+    Change(
+        "constant learning rate (`--lr-patience 1000`)",
+        "E26",
+        Reading("sim_to_real_constant_rate.json", "prior per-window constant" + GROUND),
+        E19,
+        _OPTION,
+    ),
+    Change(
+        "simulated group spacing fitted per fold (`simcrowd calibrate`)",
+        "E27",
+        Reading("sim_to_real_fitted_spacing.json", "prior per-window" + GROUND),
+        E19,
+        _OPTION,
+    ),
+    Change(
+        "spacing adapted at test time (`groupdet eval --spacing`)",
+        "E28a",
+        Reading("sim_to_real_spacing.json", "prior per-window spacing" + GROUND),
+        Reading("sim_to_real_spacing.json", "prior per-window" + GROUND),
+        _OPTION,
+    ),
+    Change(
+        "fitted spacing and spacing adapted at test time",
+        "E28b",
+        Reading("sim_to_real_spacing_fitted.json", "prior per-window spacing" + GROUND),
+        E19,
+        _OPTION,
+    ),
+    Change(
+        "distances scaled in training (`--augment-scale 0.3`)",
+        "E30",
+        Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND),
+        E19,
+        _OPTION,
+    ),
 )
 
 #: Every family whose three rows were run, and the JSON that has them.
@@ -203,15 +384,30 @@ FAMILIES: tuple[Family, ...] = (
     Family("prior per-window, 50 epochs", "E14", E6),
     Family("prior per-window, real validation blocks", "E16", E6),
     Family("prior per-window, weight averaging", "E19", "sim_to_real_ema.json"),
-    Family("prior per-window, simulated pretraining + real fine-tuning", "E20", "sim_to_real_finetune.json"),
+    Family(
+        "prior per-window, simulated pretraining + real fine-tuning",
+        "E20",
+        "sim_to_real_finetune.json",
+    ),
     Family("prior per-window, D over shared frames", "E23", "sim_to_real_shared_frames.json"),
     Family("prior per-window, constant rate", "E26", "sim_to_real_constant_rate.json"),
     Family("prior per-window", "E27 (fitted spacing)", "sim_to_real_fitted_spacing.json"),
     Family("prior per-window", "E28a (rerun here)", "sim_to_real_spacing.json"),
-    Family("prior per-window, spacing adapted at test time", "E28a", "sim_to_real_spacing.json", adapted=True),
-    Family("prior per-window, spacing adapted at test time", "E28b (fitted)", "sim_to_real_spacing_fitted.json",
-           adapted=True),
-    Family("prior per-window, distances scaled in training", "E30", "sim_to_real_scale_augment.json"),
+    Family(
+        "prior per-window, spacing adapted at test time",
+        "E28a",
+        "sim_to_real_spacing.json",
+        adapted=True,
+    ),
+    Family(
+        "prior per-window, spacing adapted at test time",
+        "E28b (fitted)",
+        "sim_to_real_spacing_fitted.json",
+        adapted=True,
+    ),
+    Family(
+        "prior per-window, distances scaled in training", "E30", "sim_to_real_scale_augment.json"
+    ),
 )
 
 
@@ -232,7 +428,11 @@ class Results:
         return self._cache[name]
 
     def seeds(self, r: Reading) -> tuple[int, ...]:
-        return tuple(r.seeds) if r.seeds is not None else tuple(self.report(r.file)["protocol"]["seeds"])
+        return (
+            tuple(r.seeds)
+            if r.seeds is not None
+            else tuple(self.report(r.file)["protocol"]["seeds"])
+        )
 
     def means(self, r: Reading | Pool) -> dict[str, float]:
         """``{scene: mean F1@2/3}`` over the reading's seeds (windows with a labelled group).
@@ -248,30 +448,41 @@ class Results:
         if r.seeds is None:
             summary, n = report["summary"], None
         else:  # the benchmark's own summary of the picked seeds' runs; every seed must be there
-            summary = _bench().summarize([run for run in report["runs"] if run["seed"] in r.seeds], [])
+            summary = _bench().summarize(
+                [run for run in report["runs"] if run["seed"] in r.seeds], []
+            )
             n = len(r.seeds)
         per = summary["with_groups"].get(r.row)
         if per is None and r.seeds is None:
             raise ValueError(f"{self.folder / r.file}: no row {r.row!r} in its summary")
-        out = {s: c["f1_23"]["mean"] for s, c in (per or {}).items()
-               if c["f1_23"]["mean"] is not None and (n is None or c["f1_23"]["n"] == n)}
+        out = {
+            s: c["f1_23"]["mean"]
+            for s, c in (per or {}).items()
+            if c["f1_23"]["mean"] is not None and (n is None or c["f1_23"]["n"] == n)
+        }
         missing = [s for s in SCENES if s not in out]
         if missing:
-            raise ValueError(f"{self.folder / r.file}: row {r.row!r}"
-                             + (f" seeds {list(r.seeds)}" if r.seeds is not None else "")
-                             + f" has no score on {', '.join(missing)}")
+            raise ValueError(
+                f"{self.folder / r.file}: row {r.row!r}"
+                + (f" seeds {list(r.seeds)}" if r.seeds is not None else "")
+                + f" has no score on {', '.join(missing)}"
+            )
         return out
 
 
 def spreads(res: Results, r: Reading) -> dict[str, float]:
     """``{scene: std over seeds}`` of a summary reading (0 for a baseline, one value per scene)."""
     if r.seeds is not None:
-        raise ValueError(f"{r.file}: row {r.row!r}: spreads are read from the summary, not from picked seeds")
+        raise ValueError(
+            f"{r.file}: row {r.row!r}: spreads are read from the summary, not from picked seeds"
+        )
     per = res.report(r.file)["summary"]["with_groups"][r.row]
     return {s: float(per[s]["f1_23"]["std"] or 0.0) for s in SCENES}
 
 
-def plot_standing(res: Results, path: str | Path, lines: Sequence[Line] = STANDING, dpi: int = 110) -> Path:
+def plot_standing(
+    res: Results, path: str | Path, lines: Sequence[Line] = STANDING, dpi: int = 110
+) -> Path:
     """The standing table as a picture: per scene and for the mean, one bar per learned reading
     (its mean over seeds, the whisker one standard deviation), a solid line at the best tuned
     baseline and a dotted one at the best spacing-adapted baseline. PNG, written atomically.
@@ -284,8 +495,16 @@ def plot_standing(res: Results, path: str | Path, lines: Sequence[Line] = STANDI
     from groupdet.fileio import atomic_path
 
     learned = [ln for ln in lines if not ln.reading.row.startswith("baseline:")]
-    plain = [ln for ln in lines if ln.reading.row.startswith("baseline:") and not ln.reading.row.endswith(SPACING)]
-    adapted = [ln for ln in lines if ln.reading.row.startswith("baseline:") and ln.reading.row.endswith(SPACING)]
+    plain = [
+        ln
+        for ln in lines
+        if ln.reading.row.startswith("baseline:") and not ln.reading.row.endswith(SPACING)
+    ]
+    adapted = [
+        ln
+        for ln in lines
+        if ln.reading.row.startswith("baseline:") and ln.reading.row.endswith(SPACING)
+    ]
     columns = [*SCENES, "mean"]
 
     def with_mean(m: Mapping[str, float]) -> list[float]:
@@ -299,32 +518,63 @@ def plot_standing(res: Results, path: str | Path, lines: Sequence[Line] = STANDI
         sd = spreads(res, ln.reading)
         err = [sd[s] for s in SCENES] + [0.0]
         x = np.arange(len(columns)) - 0.4 + width * (j + 0.5)
-        ax.bar(x, m, width * 0.92, yerr=err, capsize=2, color=colours[j % len(colours)],
-               label=f"{ln.label.replace('`', '')} ({ln.log})")
+        ax.bar(
+            x,
+            m,
+            width * 0.92,
+            yerr=err,
+            capsize=2,
+            color=colours[j % len(colours)],
+            label=f"{ln.label.replace('`', '')} ({ln.log})",
+        )
     bests = {}
-    for group, style, what in ((plain, "-", "best tuned baseline"), (adapted, ":", "best tuned baseline, spacing adapted")):
+    for group, style, what in (
+        (plain, "-", "best tuned baseline"),
+        (adapted, ":", "best tuned baseline, spacing adapted"),
+    ):
         if not group:
             continue
-        rows = [(ln.reading.row.removeprefix("baseline:").removesuffix(SPACING), with_mean(res.means(ln.reading)))
-                for ln in group]
+        rows = [
+            (
+                ln.reading.row.removeprefix("baseline:").removesuffix(SPACING),
+                with_mean(res.means(ln.reading)),
+            )
+            for ln in group
+        ]
         bests[style] = [max(rows, key=lambda r: r[1][i]) for i in range(len(columns))]
-        for i, (name, vals) in enumerate(bests[style]):
-            ax.hlines(vals[i], i - 0.45, i + 0.45, colors="black", linestyles=style, lw=1.6, zorder=3,
-                      label=what if i == 0 else None)
+        for i, (_name, vals) in enumerate(bests[style]):
+            ax.hlines(
+                vals[i],
+                i - 0.45,
+                i + 0.45,
+                colors="black",
+                linestyles=style,
+                lw=1.6,
+                zorder=3,
+                label=what if i == 0 else None,
+            )
     for i in range(len(columns)):
         # The two lines' names, the upper one above its line and the lower one below.
         marks = sorted(((b[i][1][i], b[i][0], style) for style, b in bests.items()), reverse=True)
         for rank, (v, name, style) in enumerate(marks):
-            ax.annotate(name + (" (adapted)" if style == ":" else ""), (i + 0.45, v),
-                        xytext=(2, 2 if rank == 0 else -2), textcoords="offset points", fontsize=7,
-                        va="bottom" if rank == 0 else "top")
+            ax.annotate(
+                name + (" (adapted)" if style == ":" else ""),
+                (i + 0.45, v),
+                xytext=(2, 2 if rank == 0 else -2),
+                textcoords="offset points",
+                fontsize=7,
+                va="bottom" if rank == 0 else "top",
+            )
     ax.set_xticks(np.arange(len(columns)), columns)
     drawn = [v for ln in lines for v in with_mean(res.means(ln.reading))]
     ax.set_ylim(max(0.0, np.floor((min(drawn) - 0.05) * 20) / 20), min(1.0, max(drawn) + 0.03))
     ax.set_ylabel("group match F1 at T = 2/3")
     ax.grid(axis="y", alpha=0.3)
-    ax.set_title("Leave-one-scene-out on the UCY scenes, windows with a labelled group\n"
-                 "bars: mean over training seeds, whisker: one standard deviation", fontsize=10)
+    ax.set_title(
+        "Leave-one-scene-out on the UCY scenes, windows with a labelled group\n"
+        "bars: mean over training seeds, whisker: one standard deviation",
+        fontsize=10,
+    )
     ax.set_xlim(-0.5, len(columns) - 0.5 + 0.45)  # room for the last column's line names
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, frameon=False)
     fig.tight_layout()
@@ -348,27 +598,38 @@ def standing_table(res: Results, lines: Sequence[Line] = STANDING) -> str:
     rows = [(ln, res.means(ln.reading)) for ln in lines]
     best = {s: max(m[s] for _, m in rows) for s in SCENES}
     best_mean = max(float(np.mean(list(m.values()))) for _, m in rows)
-    out = ["| detector | log | seeds | " + " | ".join(SCENES) + " | mean |", "|---|---|---|" + "---|" * (len(SCENES) + 1)]
+    out = [
+        "| detector | log | seeds | " + " | ".join(SCENES) + " | mean |",
+        "|---|---|---|" + "---|" * (len(SCENES) + 1),
+    ]
     for ln, m in rows:
         mean = float(np.mean([m[s] for s in SCENES]))
         cells = [f"**{_f(m[s])}**" if m[s] == best[s] else _f(m[s]) for s in SCENES]
         seeds = res.seeds(ln.reading) if not ln.reading.row.startswith("baseline:") else ()
         seed_text = f"{min(seeds)}-{max(seeds)}" if seeds else "-"
-        out.append(f"| {ln.label} | {ln.log} | {seed_text} | " + " | ".join(cells)
-                   + f" | {'**' + _f(mean) + '**' if mean == best_mean else _f(mean)} |")
+        out.append(
+            f"| {ln.label} | {ln.log} | {seed_text} | "
+            + " | ".join(cells)
+            + f" | {'**' + _f(mean) + '**' if mean == best_mean else _f(mean)} |"
+        )
     return "\n".join(out)
 
 
 def changes_table(res: Results, changes: Sequence[Change] = CHANGES) -> str:
     """Per change: the difference from its reference per scene and on the mean, and the mean."""
-    out = ["| change | log | Δ " + " | Δ ".join(SCENES) + " | Δ mean | mean | became |",
-           "|---|---|" + "---|" * (len(SCENES) + 3)]
+    out = [
+        "| change | log | Δ " + " | Δ ".join(SCENES) + " | Δ mean | mean | became |",
+        "|---|---|" + "---|" * (len(SCENES) + 3),
+    ]
     for c in changes:
         a, b = res.means(c.reading), res.means(c.reference)
         deltas = [a[s] - b[s] for s in SCENES]
         mean = float(np.mean([a[s] for s in SCENES]))
-        out.append(f"| {c.label} | {c.log} | " + " | ".join(_d(d) for d in deltas)
-                   + f" | {_d(float(np.mean(deltas)))} | {_f(mean)} | {c.status} |")
+        out.append(
+            f"| {c.label} | {c.log} | "
+            + " | ".join(_d(d) for d in deltas)
+            + f" | {_d(float(np.mean(deltas)))} | {_f(mean)} | {c.status} |"
+        )
     return "\n".join(out)
 
 
@@ -377,17 +638,24 @@ def family_table(res: Results, families: Sequence[Family] = FAMILIES) -> str:
     bench = _bench()
     base_report = res.report(BASELINES_FROM)
     base_table = bench.mean_table(base_report["summary"])
-    out = ["| family | log | 1. beats every baseline (+ground) | 2. sim + real > real only | 3. sim only ≥ 95 % of real only |",
-           "|---|---|---|---|---|"]
+    out = [
+        "| family | log | 1. beats every baseline (+ground) | 2. sim + real > real only | 3. sim only ≥ 95 % of real only |",
+        "|---|---|---|---|---|",
+    ]
     for fam in families:
         rows = bench.CHECK_FAMILIES[fam.family]
         table = dict(bench.mean_table(res.report(fam.file)["summary"]))
-        names = [f"baseline:{b}" for b in BASELINES] + ([f"baseline:{b}{SPACING}" for b in BASELINES] if fam.adapted else [])
+        names = [f"baseline:{b}" for b in BASELINES] + (
+            [f"baseline:{b}{SPACING}" for b in BASELINES] if fam.adapted else []
+        )
         for name in names:
             table[name] = base_table[name]
         rivals = names + list(bench.REFERENCE)
-        missing = [r for r in (rows["detector"], rows["sim+real"], rows["real"], rows["sim"])
-                   if not all(s in table.get(r, {}) for s in SCENES)]
+        missing = [
+            r
+            for r in (rows["detector"], rows["sim+real"], rows["real"], rows["sim"])
+            if not all(s in table.get(r, {}) for s in SCENES)
+        ]
         if missing:
             raise ValueError(f"{res.folder / fam.file}: family {fam.family!r} lacks rows {missing}")
         checks = bench.done_checks(table, rivals, rows=rows)
@@ -397,34 +665,42 @@ def family_table(res: Results, families: Sequence[Family] = FAMILIES) -> str:
         for s in SCENES:
             rival = max(rivals, key=lambda n: table[n].get(s, -1.0))
             if det[s] <= table[rival][s]:
-                worst.append(f"{s} {_f(det[s])} < {_f(table[rival][s])} {rival.removeprefix('baseline:')}")
-        ratio = lambda a, b: " / ".join(f"{100 * table[a][s] / table[b][s]:.1f}" for s in SCENES) + " %"
+                worst.append(
+                    f"{s} {_f(det[s])} < {_f(table[rival][s])} {rival.removeprefix('baseline:')}"
+                )
+        ratio = lambda a, b: (
+            " / ".join(f"{100 * table[a][s] / table[b][s]:.1f}" for s in SCENES) + " %"
+        )
         first = word[0] + (": " + "; ".join(worst) if worst else "")
-        out.append(f"| {fam.family} | {fam.log} | {first} | {word[1]}: {ratio(rows['sim+real'], rows['real'])} | "
-                   f"{word[2]}: {ratio(rows['sim'], rows['real'])} |")
+        out.append(
+            f"| {fam.family} | {fam.log} | {first} | {word[1]}: {ratio(rows['sim+real'], rows['real'])} | "
+            f"{word[2]}: {ratio(rows['sim'], rows['real'])} |"
+        )
     return "\n".join(out)
 
 
 def render(res: Results) -> str:
     """The markdown block: the three tables, each with the line that says what it reads."""
-    return "\n".join([
-        "Where the detector stands (this machine's runs; the best figure of each column in bold):",
-        "",
-        standing_table(res),
-        "",
-        "What each change contributed: its figure minus its reference's, measured on the same machine and "
-        "simulated data, both read with the ground-plane symmetry unless the line says otherwise "
-        "(references: E1-E17 the earlier machine's `prior per-window` or default recipe, E18 on "
-        "this machine's; `became`: what the project did with it):",
-        "",
-        changes_table(res),
-        "",
-        "The \"Done when\" checks of issue 9 for every recipe family run (check 1 against the four tuned "
-        "baselines, their spacing-adapted readings for the adapted families, and the published threshold "
-        "reference; checks 2 and 3 as trained, per scene zara01 / zara02 / students03):",
-        "",
-        family_table(res),
-    ])
+    return "\n".join(
+        [
+            "Where the detector stands (this machine's runs; the best figure of each column in bold):",
+            "",
+            standing_table(res),
+            "",
+            "What each change contributed: its figure minus its reference's, measured on the same machine and "
+            "simulated data, both read with the ground-plane symmetry unless the line says otherwise "
+            "(references: E1-E17 the earlier machine's `prior per-window` or default recipe, E18 on "
+            "this machine's; `became`: what the project did with it):",
+            "",
+            changes_table(res),
+            "",
+            'The "Done when" checks of issue 9 for every recipe family run (check 1 against the four tuned '
+            "baselines, their spacing-adapted readings for the adapted families, and the published threshold "
+            "reference; checks 2 and 3 as trained, per scene zara01 / zara02 / students03):",
+            "",
+            family_table(res),
+        ]
+    )
 
 
 def replace_block(text: str, block: str, where: str) -> str:
@@ -435,10 +711,20 @@ def replace_block(text: str, block: str, where: str) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--results", metavar="DIR", default=str(HERE),
-                    help="the folder of sim_to_real JSONs (default: this script's)")
-    ap.add_argument("--write", metavar="FILE", help="replace the marked block of FILE (e.g. README.md)")
-    ap.add_argument("--plot", metavar="PNG", help="also draw the standing table (e.g. docs/images/sim_to_real.png)")
+    ap.add_argument(
+        "--results",
+        metavar="DIR",
+        default=str(HERE),
+        help="the folder of sim_to_real JSONs (default: this script's)",
+    )
+    ap.add_argument(
+        "--write", metavar="FILE", help="replace the marked block of FILE (e.g. README.md)"
+    )
+    ap.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="also draw the standing table (e.g. docs/images/sim_to_real.png)",
+    )
     args = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     from groupdet.fileio import atomic_write_text
@@ -446,8 +732,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not Path(args.results).is_dir():
         print(f"render_summary.py: error: --results {args.results}: not a folder", file=sys.stderr)
         return 2
-    if args.plot and (not args.plot.endswith(".png") or not Path(args.plot).resolve().parent.is_dir()):
-        print(f"render_summary.py: error: --plot {args.plot}: expected a .png path in an existing folder", file=sys.stderr)
+    if args.plot and (
+        not args.plot.endswith(".png") or not Path(args.plot).resolve().parent.is_dir()
+    ):
+        print(
+            f"render_summary.py: error: --plot {args.plot}: expected a .png path in an existing folder",
+            file=sys.stderr,
+        )
         return 2
     if args.write:
         try:

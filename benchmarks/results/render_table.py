@@ -19,15 +19,18 @@ import importlib.util
 import json
 import shlex
 import sys
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
 BEGIN, END = "<!-- sim_to_real table: begin -->", "<!-- sim_to_real table: end -->"
 
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("sim_to_real", ROOT / "benchmarks" / "sim_to_real.py")
+    spec = importlib.util.spec_from_file_location(
+        "sim_to_real", ROOT / "benchmarks" / "sim_to_real.py"
+    )
     mod = importlib.util.module_from_spec(spec)
     sys.modules.setdefault("sim_to_real", mod)
     spec.loader.exec_module(mod)
@@ -63,11 +66,14 @@ def render(report: Mapping[str, Any]) -> str:
     rows += [f"baseline:{b['baseline']}" for b in report["baselines"]]
     seeds = report["protocol"]["seeds"]
     select = report["protocol"]["chosen_where"].get("selection", "sim-val")
-    head = (f"Group match F1 at T = 2/3 on the windows with a labelled group, leave-one-scene-out, "
-            f"mean ± std over {len(seeds)} training seed(s) ({', '.join(map(str, seeds))}); "
-            f"epochs and grouping rule chosen by `--select {select}`; baselines tuned on the two "
-            f"training scenes. From `{short_command(report['command'])}`"
-            + (" (--quick: plumbing only, the numbers mean nothing)" if report.get("quick") else "") + ".")
+    head = (
+        f"Group match F1 at T = 2/3 on the windows with a labelled group, leave-one-scene-out, "
+        f"mean ± std over {len(seeds)} training seed(s) ({', '.join(map(str, seeds))}); "
+        f"epochs and grouping rule chosen by `--select {select}`; baselines tuned on the two "
+        f"training scenes. From `{short_command(report['command'])}`"
+        + (" (--quick: plumbing only, the numbers mean nothing)" if report.get("quick") else "")
+        + "."
+    )
     lines = [head, "", bench.markdown_table(report["summary"], "with_groups", rows), ""]
     for c in report["checks"]:
         word = {True: "PASS", False: "FAIL", None: "SKIP"}[c["passed"]]
@@ -92,7 +98,9 @@ def replace_block(text: str, block: str, where: str, begin: str = BEGIN, end: st
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("json", help="a benchmarks/sim_to_real.py --json output")
-    ap.add_argument("--write", metavar="FILE", help="replace the marked block of FILE (e.g. docs/results.md)")
+    ap.add_argument(
+        "--write", metavar="FILE", help="replace the marked block of FILE (e.g. docs/results.md)"
+    )
     args = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     from groupdet.fileio import atomic_write_text

@@ -32,14 +32,37 @@ from ..fileio import atomic_write_text, check_output_file, check_output_folder
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--data", required=True, metavar="SPEC", help="jrdb:ROOT[:SPLIT], biwi:SCENE_DIR[:world|image[=HFILE]] or ucy:SCENE")
-    parser.add_argument("--model", required=True, metavar="MODEL", help="baseline:NAME[?KEY=VALUE&...], pretrained, a checkpoint path, ensemble:A.pt,B.pt[,...] (checkpoints averaged) or MODULE:CLASS[?KEY=VALUE&...] (your own class)")
-    parser.add_argument("--boxes", choices=("gt", "detections"), default="gt", help="input boxes: ground truth (default) or the dataset's detection files")
-    parser.add_argument("--toolkit-dir", metavar="DIR", help="also write gt_group.txt and det_group.txt of the run here")
+    parser.add_argument(
+        "--data",
+        required=True,
+        metavar="SPEC",
+        help="jrdb:ROOT[:SPLIT], biwi:SCENE_DIR[:world|image[=HFILE]] or ucy:SCENE",
+    )
+    parser.add_argument(
+        "--model",
+        required=True,
+        metavar="MODEL",
+        help="baseline:NAME[?KEY=VALUE&...], pretrained, a checkpoint path, ensemble:A.pt,B.pt[,...] (checkpoints averaged) or MODULE:CLASS[?KEY=VALUE&...] (your own class)",
+    )
+    parser.add_argument(
+        "--boxes",
+        choices=("gt", "detections"),
+        default="gt",
+        help="input boxes: ground truth (default) or the dataset's detection files",
+    )
+    parser.add_argument(
+        "--toolkit-dir",
+        metavar="DIR",
+        help="also write gt_group.txt and det_group.txt of the run here",
+    )
     parser.add_argument("--json", metavar="OUT", help="write the figures as JSON")
-    parser.add_argument("--spacing", type=_meters, metavar="METERS|model",
-                        help="scale the scene so its median nearest-neighbour distance is METERS, or the one the "
-                             "checkpoint's training data had ('model'); metric data, box sizes kept")
+    parser.add_argument(
+        "--spacing",
+        type=_meters,
+        metavar="METERS|model",
+        help="scale the scene so its median nearest-neighbour distance is METERS, or the one the "
+        "checkpoint's training data had ('model'); metric data, box sizes kept",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -54,7 +77,9 @@ def _meters(text: str) -> float | str:
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number of meters or 'model', got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected a positive number of meters or 'model', got {text!r}"
+        )
     return value
 
 
@@ -87,8 +112,10 @@ def model_spacing(model: str) -> float:
     from ..detector import pretrained_path
     from ..errors import SpecError
 
-    not_one = SpecError(f"--spacing model: --model {model!r} is not a checkpoint and records no training spacing; "
-                        "give METERS")
+    not_one = SpecError(
+        f"--spacing model: --model {model!r} is not a checkpoint and records no training spacing; "
+        "give METERS"
+    )
     if model.startswith(("baseline:", BLEND_PREFIX)):
         raise not_one
     values = []
@@ -97,10 +124,15 @@ def model_spacing(model: str) -> float:
             raise not_one
         value = load_checkpoint(path).provenance.get("spacing_m")
         if not isinstance(value, (int, float)) or not value > 0:
-            raise SpecError(f"--spacing model: checkpoint {path} records no training spacing (provenance 'spacing_m'; "
-                            "trained before groupdet recorded it, or on pixel data only); give METERS"
-                            + (f" (the shipped model's metric training windows: {PRETRAINED_SPACING} m, docs/detector.md)"
-                               if path == pretrained_path() else ""))
+            raise SpecError(
+                f"--spacing model: checkpoint {path} records no training spacing (provenance 'spacing_m'; "
+                "trained before groupdet recorded it, or on pixel data only); give METERS"
+                + (
+                    f" (the shipped model's metric training windows: {PRETRAINED_SPACING} m, docs/detector.md)"
+                    if path == pretrained_path()
+                    else ""
+                )
+            )
         values.append(float(value))
     return sum(values) / len(values)
 
@@ -143,7 +175,9 @@ def trained_on(model: str, data) -> list[str]:
     try:
         from ..checkpoint import load_checkpoint
 
-        provs = [load_checkpoint(path).provenance for path in _checkpoint_paths(model) if path.is_file()]
+        provs = [
+            load_checkpoint(path).provenance for path in _checkpoint_paths(model) if path.is_file()
+        ]
     except (GroupdetError, ImportError):
         return []
     found = []
@@ -153,7 +187,11 @@ def trained_on(model: str, data) -> list[str]:
                 other = parse_data_spec(parse_weighted_spec(str(text)).spec)
             except GroupdetError:
                 continue
-            if other.kind == data.kind and other.path.resolve() == data.path.resolve() and text not in found:
+            if (
+                other.kind == data.kind
+                and other.path.resolve() == data.path.resolve()
+                and text not in found
+            ):
                 found.append(str(text))
     return found
 
@@ -168,8 +206,10 @@ def run(args: argparse.Namespace) -> int:
     if args.spacing is not None and (spec.kind == "jrdb" or spec.mode == "image"):
         from ..errors import SpecError
 
-        raise SpecError(f"--spacing: --data {args.data!r} holds pixel boxes; the spacing is measured in meters "
-                        "(read an ETH/UCY scene in world mode)")
+        raise SpecError(
+            f"--spacing: --data {args.data!r} holds pixel boxes; the spacing is measured in meters "
+            "(read an ETH/UCY scene in world mode)"
+        )
     grouper = load_grouper(args.model)
     target = model_spacing(args.model) if args.spacing == "model" else args.spacing
     json_path = Path(args.json) if args.json else None
@@ -183,27 +223,40 @@ def run(args: argparse.Namespace) -> int:
         missing, listed = missing_sequences(spec.path)
         if missing:
             shown = ", ".join(missing[:3]) + (", ..." if len(missing) > 3 else "")
-            print(f"groupdet eval: warning: {spec.path} holds {listed - len(missing)} of the {listed} sequences its "
-                  f"manifest.json lists (missing: {shown}); an interrupted generation? Rerun it to finish, or the "
-                  "scores cover only what is there", file=sys.stderr)
+            print(
+                f"groupdet eval: warning: {spec.path} holds {listed - len(missing)} of the {listed} sequences its "
+                f"manifest.json lists (missing: {shown}); an interrupted generation? Rerun it to finish, or the "
+                "scores cover only what is there",
+                file=sys.stderr,
+            )
     samples = load_samples(spec, box_source=args.boxes, progress=progress)
     adapted = None
     if args.spacing is not None:
         from ..spacing import adapt_spacing
 
-        adapted = adapt_spacing(samples, target)  # a windows file in pixels fails here, before any run
+        adapted = adapt_spacing(
+            samples, target
+        )  # a windows file in pixels fails here, before any run
         samples = adapted.samples
-        print(f"spacing: median nearest-neighbour distance {adapted.measured:.3f} m, scaled by {adapted.factor:.4f} "
-              f"to {adapted.target:.3f} m")
+        print(
+            f"spacing: median nearest-neighbour distance {adapted.measured:.3f} m, scaled by {adapted.factor:.4f} "
+            f"to {adapted.target:.3f} m"
+        )
     _one_thread_per_window()
-    report = evaluate(samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model)
+    report = evaluate(
+        samples, grouper, progress=progress, box_source=args.boxes, data=args.data, model=args.model
+    )
     print(report.format_table())
     seen = trained_on(args.model, spec)
     if seen:
-        print(f"in-sample: {args.model} was trained or validated on {', '.join(seen)} (its checkpoint's provenance); "
-              "figures on scenes a model never saw: docs/detector.md, benchmarks/sim_to_real.py")
+        print(
+            f"in-sample: {args.model} was trained or validated on {', '.join(seen)} (its checkpoint's provenance); "
+            "figures on scenes a model never saw: docs/detector.md, benchmarks/sim_to_real.py"
+        )
     if args.toolkit_dir:
-        gt_path, det_path = report.toolkit.write(args.toolkit_dir)  # the files the printed AP was computed on
+        gt_path, det_path = report.toolkit.write(
+            args.toolkit_dir
+        )  # the files the printed AP was computed on
         print(f"wrote {gt_path} and {det_path}", file=sys.stderr)
     if json_path is not None:
         record = report.as_dict()

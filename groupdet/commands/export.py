@@ -20,10 +20,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..export import export_onnx, require_onnx
-    from ..fileio import check_output_file
     from ..detector import ENSEMBLE_PREFIX, ensemble_members, load_detector
     from ..errors import GroupdetError
+    from ..export import export_onnx, require_onnx
+    from ..fileio import check_output_file
 
     require_onnx()
     if str(args.model).startswith(ENSEMBLE_PREFIX):
@@ -42,9 +42,13 @@ def run(args: argparse.Namespace) -> int:
     check_output_file(args.onnx, "--onnx")
     det = load_detector(args.model)
     path = export_onnx(det.net, args.onnx, opset=args.opset)
-    print(f"wrote {path} (inputs x[1,n,T,5], dist[1,n,n], mask[1,n]; outputs affinity[1,n,n], count[1])")
+    print(
+        f"wrote {path} (inputs x[1,n,T,5], dist[1,n,n], mask[1,n]; outputs affinity[1,n,n], count[1])"
+    )
     if det.symmetry == "ground":
-        print("note: the graph is one network pass; this checkpoint reads metric windows as the mean over their "
-              "eight images under turns by 90 degrees and mirrors (symmetry 'ground', groupdet.symmetry), "
-              "which the graph does not do: run it on the eight images and average to get the same affinity")
+        print(
+            "note: the graph is one network pass; this checkpoint reads metric windows as the mean over their "
+            "eight images under turns by 90 degrees and mirrors (symmetry 'ground', groupdet.symmetry), "
+            "which the graph does not do: run it on the eight images and average to get the same affinity"
+        )
     return 0

@@ -17,16 +17,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..blend import BLEND_PREFIX
     from ..checkpoint import load_checkpoint
     from ..detector import ENSEMBLE_PREFIX, checkpoint_for
     from ..errors import GroupdetError
 
-    from ..blend import BLEND_PREFIX
-
     if args.model.startswith((ENSEMBLE_PREFIX, BLEND_PREFIX)):
         kind = "an ensemble" if args.model.startswith(ENSEMBLE_PREFIX) else "a blend"
-        raise GroupdetError(f"--model {args.model!r}: {kind}; groupdet info reads one checkpoint, "
-                            "give it each member in turn")
+        raise GroupdetError(
+            f"--model {args.model!r}: {kind}; groupdet info reads one checkpoint, "
+            "give it each member in turn"
+        )
     path = checkpoint_for(args.model).path
     ckpt = load_checkpoint(path)
     net = ckpt.build()
@@ -47,8 +48,14 @@ def run(args: argparse.Namespace) -> int:
     print(f"model       {args.model} ({ckpt.path})")
     print(f"parameters  {params:,}")
     print(f"k from      {ckpt.k_mode}")
-    print(f"symmetry    {ckpt.symmetry}" + ("  (metric windows: mean over turns by 90 degrees and mirrors)"
-                                            if ckpt.symmetry == "ground" else ""))
+    print(
+        f"symmetry    {ckpt.symmetry}"
+        + (
+            "  (metric windows: mean over turns by 90 degrees and mirrors)"
+            if ckpt.symmetry == "ground"
+            else ""
+        )
+    )
     print(f"written by  groupdet {ckpt.groupdet_version}")
     print("config:")
     for k, v in ckpt.config.to_dict().items():

@@ -21,11 +21,23 @@ from ..metrics.jrdb import jrdb_group_ap
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--gt", required=True, type=Path, help="ground truth, toolkit format (gt_group.txt)")
-    parser.add_argument("--det", required=True, type=Path, help="predictions, toolkit format (det_group.txt)")
-    parser.add_argument("--json", type=Path, default=None, metavar="OUT", help="write the scores (fractions) as JSON")
     parser.add_argument(
-        "--single-bin", action="store_true", help="one bin for everyone (toolkit task_2) instead of G1..G5+ (task_3)"
+        "--gt", required=True, type=Path, help="ground truth, toolkit format (gt_group.txt)"
+    )
+    parser.add_argument(
+        "--det", required=True, type=Path, help="predictions, toolkit format (det_group.txt)"
+    )
+    parser.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        metavar="OUT",
+        help="write the scores (fractions) as JSON",
+    )
+    parser.add_argument(
+        "--single-bin",
+        action="store_true",
+        help="one bin for everyone (toolkit task_2) instead of G1..G5+ (task_3)",
     )
 
 

@@ -85,7 +85,9 @@ UCY_SCENES = ("zara01", "zara02", "students03")
 def ucy_scene_dir(scene: str) -> Path:
     """The folder of a bundled UCY scene (one of :data:`UCY_SCENES`)."""
     if scene not in UCY_SCENES:
-        raise SpecError(f"unknown UCY scene {scene!r}; {did_you_mean(scene, UCY_SCENES, 'bundled scenes:')}")
+        raise SpecError(
+            f"unknown UCY scene {scene!r}; {did_you_mean(scene, UCY_SCENES, 'bundled scenes:')}"
+        )
     path = UCY_DIR / scene
     if not (path / "obsmat.txt").is_file():
         raise DataError(f"{path}: bundled UCY scene missing (is the package data installed?)")
@@ -161,7 +163,9 @@ def read_obsmat(path: str | Path) -> ObsMat:
             continue
         if len(parts) != 8:
             raise _obsmat_error(
-                path, lineno, f"expected 8 whitespace-separated columns ({' '.join(_COLUMNS)}), got {len(parts)}"
+                path,
+                lineno,
+                f"expected 8 whitespace-separated columns ({' '.join(_COLUMNS)}), got {len(parts)}",
             )
         linenos.append(lineno)
         tokens.extend(parts)
@@ -176,13 +180,17 @@ def read_obsmat(path: str | Path) -> ObsMat:
             except ValueError:
                 row, col = divmod(k, 8)
                 raise _obsmat_error(
-                    path, linenos[row], f"column {col + 1} ({_COLUMNS[col]}): expected a number, got {tok!r}"
+                    path,
+                    linenos[row],
+                    f"column {col + 1} ({_COLUMNS[col]}): expected a number, got {tok!r}",
                 ) from None
         raise  # pragma: no cover - every token converted one by one
     return obsmat_from_rows(values, path, linenos)
 
 
-def obsmat_from_rows(values: np.ndarray, path: str | Path = "<memory>", linenos: list[int] | None = None) -> ObsMat:
+def obsmat_from_rows(
+    values: np.ndarray, path: str | Path = "<memory>", linenos: list[int] | None = None
+) -> ObsMat:
     """An :class:`ObsMat` from the rows of an ``obsmat.txt`` already in memory.
 
     :func:`read_obsmat` parses the file and calls this; a writer that holds the rows (the
@@ -200,7 +208,9 @@ def obsmat_from_rows(values: np.ndarray, path: str | Path = "<memory>", linenos:
     """
     values = np.asarray(values, np.float64)
     if values.ndim != 2 or values.shape[1] != 8:
-        raise DataError(f"{path}: expected rows of 8 columns ({' '.join(_COLUMNS)}), got an array of shape {values.shape}")
+        raise DataError(
+            f"{path}: expected rows of 8 columns ({' '.join(_COLUMNS)}), got an array of shape {values.shape}"
+        )
     if values.shape[0] == 0:
         raise DataError(f"{path}: no rows; expected lines of 8 columns ({' '.join(_COLUMNS)})")
     unit = "line" if linenos is not None else "row"
@@ -210,7 +220,10 @@ def obsmat_from_rows(values: np.ndarray, path: str | Path = "<memory>", linenos:
     if not finite.all():
         row, col = np.argwhere(~finite)[0]
         raise _obsmat_error(
-            path, linenos[row], f"column {col + 1} ({_COLUMNS[col]}): expected a finite number, got {values[row, col]}", unit
+            path,
+            linenos[row],
+            f"column {col + 1} ({_COLUMNS[col]}): expected a finite number, got {values[row, col]}",
+            unit,
         )
     for col in (0, 1):
         v = values[:, col]
@@ -218,7 +231,10 @@ def obsmat_from_rows(values: np.ndarray, path: str | Path = "<memory>", linenos:
         if bad.any():
             row = int(np.argmax(bad))
             raise _obsmat_error(
-                path, linenos[row], f"column {col + 1} ({_COLUMNS[col]}): expected a non-negative integer, got {v[row]}", unit
+                path,
+                linenos[row],
+                f"column {col + 1} ({_COLUMNS[col]}): expected a non-negative integer, got {v[row]}",
+                unit,
             )
     frames = values[:, 0].astype(np.int64)
     ids = values[:, 1].astype(np.int64)
@@ -292,7 +308,9 @@ def read_groups(path: str | Path, known_ids=None) -> list[list[int]]:
         ids: list[int] = []
         for tok in parts:
             if not tok.isdigit():
-                raise DataError(f"{path}: line {lineno}: expected person ids (non-negative integers), got {tok!r}")
+                raise DataError(
+                    f"{path}: line {lineno}: expected person ids (non-negative integers), got {tok!r}"
+                )
             ids.append(int(tok))
         lines.append((lineno, ids))
     if lines and len(lines[0][1]) == 1:
@@ -308,7 +326,9 @@ def merge_groups(lines, known_ids=None) -> list[list[int]]:
     add nobody to a group; with ``known_ids`` (``int[P]``) ids outside it are dropped.
     Returns groups sorted by their smallest id, members ascending.
     """
-    known = None if known_ids is None else {int(i) for i in np.asarray(known_ids).reshape(-1).tolist()}
+    known = (
+        None if known_ids is None else {int(i) for i in np.asarray(known_ids).reshape(-1).tolist()}
+    )
 
     parent: dict[int, int] = {}
 
@@ -346,7 +366,9 @@ def read_homography(path: str | Path) -> np.ndarray:
     except ValueError as exc:
         raise DataError(f"{path}: expected a 3x3 matrix of numbers: {exc}") from None
     if H.shape != (3, 3) or not np.isfinite(H).all():
-        raise DataError(f"{path}: expected a 3x3 matrix of finite numbers, got {len(rows)} rows {[len(r) for r in rows]}")
+        raise DataError(
+            f"{path}: expected a 3x3 matrix of finite numbers, got {len(rows)} rows {[len(r) for r in rows]}"
+        )
     if abs(np.linalg.det(H)) < 1e-15:
         raise DataError(f"{path}: the homography is singular (determinant {np.linalg.det(H):.3g})")
     return H
@@ -372,7 +394,9 @@ def world_to_image(H: np.ndarray, xy: np.ndarray) -> np.ndarray:
     return rc[..., ::-1].copy()
 
 
-def _footprint_boxes(positions: np.ndarray, mode: str, H: np.ndarray | None, body_height: float | None) -> np.ndarray:
+def _footprint_boxes(
+    positions: np.ndarray, mode: str, H: np.ndarray | None, body_height: float | None
+) -> np.ndarray:
     """``float64[N, 4]`` xyxy boxes (meters or pixels) of the 0.6 m footprints at ``positions``."""
     half = FOOTPRINT_M / 2
     if mode == "world":
@@ -391,11 +415,15 @@ def _footprint_boxes(positions: np.ndarray, mode: str, H: np.ndarray | None, bod
 
 def _scene_files(scene_dir: Path) -> tuple[Path, Path]:
     if not scene_dir.is_dir():
-        raise DataError(f"{scene_dir}: not a scene folder (expected a folder with obsmat.txt and groups.txt)")
+        raise DataError(
+            f"{scene_dir}: not a scene folder (expected a folder with obsmat.txt and groups.txt)"
+        )
     obsmat, groups = scene_dir / "obsmat.txt", scene_dir / "groups.txt"
     for f in (obsmat, groups):
         if not f.is_file():
-            raise DataError(f"{scene_dir}: missing {f.name} (a BIWI/UCY scene folder has obsmat.txt and groups.txt)")
+            raise DataError(
+                f"{scene_dir}: missing {f.name} (a BIWI/UCY scene folder has obsmat.txt and groups.txt)"
+            )
     return obsmat, groups
 
 
@@ -440,7 +468,12 @@ def load_biwi(
         name; ``gt`` = the key-frame boxes with the group labels.
     """
     check_params(
-        {"mode": mode, "window_steps": window_steps, "key_every": key_every, "body_height": body_height},
+        {
+            "mode": mode,
+            "window_steps": window_steps,
+            "key_every": key_every,
+            "body_height": body_height,
+        },
         LOAD_CONSTRAINTS,
     )
     if mode == "world" and (homography is not None or body_height is not None):
@@ -503,7 +536,12 @@ def scene_samples(
         Samples sorted by key frame (see :func:`load_biwi`), ``source="biwi"``.
     """
     check_params(
-        {"mode": mode, "window_steps": window_steps, "key_every": key_every, "body_height": body_height},
+        {
+            "mode": mode,
+            "window_steps": window_steps,
+            "key_every": key_every,
+            "body_height": body_height,
+        },
         LOAD_CONSTRAINTS,
     )
     if mode == "image" and homography is None:

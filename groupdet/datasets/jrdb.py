@@ -153,9 +153,17 @@ TEST_SEQUENCES = (
     "outdoor-coupa-cafe-2019-02-06_0", "quarry-road-2019-02-28_0", "serra-street-2019-01-30_0", "stlc-111-2019-04-19_1",
     "stlc-111-2019-04-19_2", "tressider-2019-03-16_2", "tressider-2019-04-26_0", "tressider-2019-04-26_1", "tressider-2019-04-26_3",
 )  # fmt: skip
-SPLITS: dict[str, tuple[str, ...]] = {"train": TRAIN_SEQUENCES, "val": VAL_SEQUENCES, "test": TEST_SEQUENCES}
+SPLITS: dict[str, tuple[str, ...]] = {
+    "train": TRAIN_SEQUENCES,
+    "val": VAL_SEQUENCES,
+    "test": TEST_SEQUENCES,
+}
 """Official sequence names per split; ``"all"`` (every sequence of a root) is also accepted."""
-SPLIT_DIRS = {"train": "train_dataset_with_activity", "val": "train_dataset_with_activity", "test": "test_dataset_without_labels"}
+SPLIT_DIRS = {
+    "train": "train_dataset_with_activity",
+    "val": "train_dataset_with_activity",
+    "test": "test_dataset_without_labels",
+}
 """The folder of a dataset root that holds each split's sequences."""
 
 LABEL_DIRS = ("labels/labels_2d_activity_social_stitched", "labels/labels_2d_stitched")
@@ -259,7 +267,9 @@ def _bool(entry: _Entry, fieldname: str, value) -> bool:
 
 
 def _int(entry: _Entry, fieldname: str, value) -> int:
-    if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, float) and value.is_integer())):
+    if isinstance(value, bool) or not (
+        isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+    ):
         raise entry.error(fieldname, "an integer", value)
     return int(value)
 
@@ -275,7 +285,11 @@ def _parse_person(entry: _Entry, raw) -> JRDBPerson:
         raise entry.error("(entry)", "an object with label_id, box, attributes, social_group", raw)
     for key in ("label_id", "box", "attributes", "social_group"):
         if key not in raw:
-            raise entry.error(key, "present (label entries have label_id, box, attributes, social_group)", "missing")
+            raise entry.error(
+                key,
+                "present (label entries have label_id, box, attributes, social_group)",
+                "missing",
+            )
     attrs = raw["attributes"]
     if not isinstance(attrs, dict) or "no_eval" not in attrs:
         raise entry.error("attributes", "an object with no_eval (and occlusion, truncated)", attrs)
@@ -284,7 +298,9 @@ def _parse_person(entry: _Entry, raw) -> JRDBPerson:
         raise entry.error("attributes.occlusion", f"one of {OCCLUSION_TAGS}", occlusion)
     group = raw["social_group"]
     if not isinstance(group, dict) or "cluster_ID" not in group:
-        raise entry.error("social_group", 'an object {"cluster_ID": int, "cluster_stat": int}', group)
+        raise entry.error(
+            "social_group", 'an object {"cluster_ID": int, "cluster_stat": int}', group
+        )
     return JRDBPerson(
         label_id=_label_id(entry, raw["label_id"], "pedestrian"),
         box_xywh=_box(entry, raw["box"]),
@@ -303,12 +319,16 @@ def _parse_detection(entry: _Entry, raw) -> JRDBDetection:
         raise entry.error("(entry)", "an object with box, score, label_id", raw)
     for key in ("box", "score", "label_id"):
         if key not in raw:
-            raise entry.error(key, "present (detection entries have box, score, label_id)", "missing")
+            raise entry.error(
+                key, "present (detection entries have box, score, label_id)", "missing"
+            )
     score = raw["score"]
     if not (_is_number(score) and 0.0 <= score <= 1.0):
         raise entry.error("score", "a number in [0, 1]", score)
     return JRDBDetection(
-        label_id=_label_id(entry, raw["label_id"], "person"), box_xywh=_box(entry, raw["box"]), score=float(score)
+        label_id=_label_id(entry, raw["label_id"], "person"),
+        box_xywh=_box(entry, raw["box"]),
+        score=float(score),
     )
 
 
@@ -317,31 +337,45 @@ def _read_frames(path: Path, top_key: str, parse, what: str) -> dict[int, list]:
         with open(path, encoding="utf-8") as fh:
             doc = json.load(fh)
     except json.JSONDecodeError as exc:
-        raise DataError(f"{path}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}") from None
+        raise DataError(
+            f"{path}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
+        ) from None
     except UnicodeDecodeError as exc:
         raise DataError(f"{path}: not UTF-8 text ({exc})") from None
     if not isinstance(doc, dict) or top_key not in doc:
-        raise DataError(f'{path}: expected a JSON object with a "{top_key}" key (frame name -> list of {what})')
+        raise DataError(
+            f'{path}: expected a JSON object with a "{top_key}" key (frame name -> list of {what})'
+        )
     frames_doc = doc[top_key]
     if not isinstance(frames_doc, dict):
-        raise DataError(f'{path}: "{top_key}": expected an object from frame name ("000000.jpg") to a list of {what}')
+        raise DataError(
+            f'{path}: "{top_key}": expected an object from frame name ("000000.jpg") to a list of {what}'
+        )
     out: dict[int, list] = {}
     for key, entries in frames_doc.items():
         m = _FRAME_KEY.match(key)
         if m is None:
-            raise DataError(f'{path}: "{top_key}": frame key {key!r}: expected a frame name like "000123.jpg"')
+            raise DataError(
+                f'{path}: "{top_key}": frame key {key!r}: expected a frame name like "000123.jpg"'
+            )
         frame = int(m.group(1))
         if frame in out:
             raise DataError(f'{path}: "{top_key}": frame {frame} appears twice (key {key!r})')
         if not isinstance(entries, list):
-            raise DataError(f"{path}: frame {key}: expected a list of {what}, got {type(entries).__name__}")
+            raise DataError(
+                f"{path}: frame {key}: expected a list of {what}, got {type(entries).__name__}"
+            )
         records = []
         seen: dict[int, int] = {}
         for index, raw in enumerate(entries):
             entry = _Entry(path, key, index)
             rec = parse(entry, raw)
             if rec.label_id in seen:
-                raise entry.error("label_id", f"a track id unique in the frame (also entry {seen[rec.label_id]})", raw["label_id"])
+                raise entry.error(
+                    "label_id",
+                    f"a track id unique in the frame (also entry {seen[rec.label_id]})",
+                    raw["label_id"],
+                )
             seen[rec.label_id] = index
             records.append(rec)
         out[frame] = records
@@ -363,7 +397,9 @@ def read_jrdb_detections(path: str | Path) -> dict[int, list[JRDBDetection]]:
 
 
 # ----------------------------------------------------------------------------- writing
-def _column(owner: str, name: str, value, dtype, m: int | None, tail: tuple[int, ...] = ()) -> np.ndarray:
+def _column(
+    owner: str, name: str, value, dtype, m: int | None, tail: tuple[int, ...] = ()
+) -> np.ndarray:
     """``value`` as a contiguous ``dtype`` array of shape ``[m, *tail]`` (``m`` None: any)."""
     arr = np.ascontiguousarray(np.asarray(value, dtype=dtype))
     if arr.size == 0:
@@ -374,27 +410,39 @@ def _column(owner: str, name: str, value, dtype, m: int | None, tail: tuple[int,
     return arr
 
 
-def _check_rows(owner: str, frames: np.ndarray, frame: np.ndarray, ids: np.ndarray, boxes: np.ndarray) -> None:
+def _check_rows(
+    owner: str, frames: np.ndarray, frame: np.ndarray, ids: np.ndarray, boxes: np.ndarray
+) -> None:
     """The checks a file's rows share: frames increasing, rows in frame order within
     ``frames``, ids non-negative and unique per frame, finite boxes."""
     if frames.size and (frames[0] < 0 or np.any(np.diff(frames) <= 0)):
-        raise ValueError(f"{owner}.frames: expected non-negative, strictly increasing frame indices")
+        raise ValueError(
+            f"{owner}.frames: expected non-negative, strictly increasing frame indices"
+        )
     if np.any(np.diff(frame) < 0):
         raise ValueError(f"{owner}.frame: rows must be sorted by frame")
     outside = ~np.isin(frame, frames)
     if outside.any():
-        raise ValueError(f"{owner}.frame: row {int(np.argmax(outside))} has frame {int(frame[outside][0])}, not in frames")
+        raise ValueError(
+            f"{owner}.frame: row {int(np.argmax(outside))} has frame {int(frame[outside][0])}, not in frames"
+        )
     if np.any(ids < 0):
-        raise ValueError(f"{owner}: row {int(np.argmax(ids < 0))}: track id {int(ids[ids < 0][0])} < 0")
+        raise ValueError(
+            f"{owner}: row {int(np.argmax(ids < 0))}: track id {int(ids[ids < 0][0])} < 0"
+        )
     bad = ~np.isfinite(boxes).all(axis=1)
     if bad.any():
         i = int(np.argmax(bad))
-        raise ValueError(f"{owner}.box_xywh: row {i} (frame {frame_name(frame[i])}): non-finite box {boxes[i].tolist()}")
+        raise ValueError(
+            f"{owner}.box_xywh: row {i} (frame {frame_name(frame[i])}): non-finite box {boxes[i].tolist()}"
+        )
     order = np.lexsort((ids, frame))
     dup = (np.diff(frame[order]) == 0) & (np.diff(ids[order]) == 0)
     if dup.any():
         i = order[int(np.argmax(dup))]
-        raise ValueError(f"{owner}: frame {frame_name(frame[i])}: track id {int(ids[i])} appears twice")
+        raise ValueError(
+            f"{owner}: frame {frame_name(frame[i])}: track id {int(ids[i])} appears twice"
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -451,20 +499,24 @@ class LabelTable:
         _check_rows("LabelTable", self.frames, frame, self.person_id, self.box_xywh)
         bad = (self.occlusion < 0) | (self.occlusion >= len(OCCLUSION_TAGS))
         if bad.any():
-            raise ValueError(f"LabelTable.occlusion: row {int(np.argmax(bad))}: expected an index into {OCCLUSION_TAGS}")
+            raise ValueError(
+                f"LabelTable.occlusion: row {int(np.argmax(bad))}: expected an index into {OCCLUSION_TAGS}"
+            )
 
     def __len__(self) -> int:
         return int(self.frame.shape[0])
 
     @classmethod
-    def from_people(cls, frames: Mapping[int, Sequence[JRDBPerson]]) -> "LabelTable":
+    def from_people(cls, frames: Mapping[int, Sequence[JRDBPerson]]) -> LabelTable:
         """The table of ``frames`` (frame index -> its people, in file order)."""
         keys = sorted(frames)
         people = [(f, p) for f in keys for p in frames[f]]
         tags = {t: i for i, t in enumerate(OCCLUSION_TAGS)}
         for f, p in people:
             if p.occlusion not in tags:
-                raise ValueError(f"frame {frame_name(f)}, person {p.label_id}: occlusion {p.occlusion!r}: expected one of {OCCLUSION_TAGS}")
+                raise ValueError(
+                    f"frame {frame_name(f)}, person {p.label_id}: occlusion {p.occlusion!r}: expected one of {OCCLUSION_TAGS}"
+                )
         return cls(
             frames=keys,
             frame=[f for f, _ in people],
@@ -505,18 +557,24 @@ class DetectionTable:
         set_(self, "frames", _column("DetectionTable", "frames", self.frames, np.int64, None))
         set_(self, "frame", frame)
         set_(self, "track_id", _column("DetectionTable", "track_id", self.track_id, np.int64, m))
-        set_(self, "box_xywh", _column("DetectionTable", "box_xywh", self.box_xywh, np.float64, m, (4,)))
+        set_(
+            self,
+            "box_xywh",
+            _column("DetectionTable", "box_xywh", self.box_xywh, np.float64, m, (4,)),
+        )
         set_(self, "score", _column("DetectionTable", "score", self.score, np.float64, m))
         _check_rows("DetectionTable", self.frames, frame, self.track_id, self.box_xywh)
         bad = ~((self.score >= 0) & (self.score <= 1))
         if bad.any():
-            raise ValueError(f"DetectionTable.score: row {int(np.argmax(bad))}: {float(self.score[bad][0])} is not in [0, 1]")
+            raise ValueError(
+                f"DetectionTable.score: row {int(np.argmax(bad))}: {float(self.score[bad][0])} is not in [0, 1]"
+            )
 
     def __len__(self) -> int:
         return int(self.frame.shape[0])
 
     @classmethod
-    def from_detections(cls, frames: Mapping[int, Sequence[JRDBDetection]]) -> "DetectionTable":
+    def from_detections(cls, frames: Mapping[int, Sequence[JRDBDetection]]) -> DetectionTable:
         """The table of ``frames`` (frame index -> its detections, in file order)."""
         keys = sorted(frames)
         dets = [(f, d) for f in keys for d in frames[f]]
@@ -554,15 +612,22 @@ def _json_objects(mappings: Sequence[Mapping[str, int]] | None, m: int) -> list[
     return out
 
 
-def _frames_json(top_key: str, frames: np.ndarray, row_frame: np.ndarray, entries: list[str]) -> str:
+def _frames_json(
+    top_key: str, frames: np.ndarray, row_frame: np.ndarray, entries: list[str]
+) -> str:
     """``{"<top_key>": {"000000.jpg": [entries of that frame], ...}}``, one frame per line."""
     starts = np.searchsorted(row_frame, frames, side="left").tolist()
     ends = np.searchsorted(row_frame, frames, side="right").tolist()
-    parts = [f'"{frame_name(f)}": [' + ", ".join(entries[a:b]) + "]" for f, a, b in zip(frames.tolist(), starts, ends)]
+    parts = [
+        f'"{frame_name(f)}": [' + ", ".join(entries[a:b]) + "]"
+        for f, a, b in zip(frames.tolist(), starts, ends)
+    ]
     return '{"' + top_key + '": {\n' + ",\n".join(parts) + "\n}}\n"
 
 
-def _frame_subset(owner: str, all_frames: np.ndarray, row_frame: np.ndarray, frames) -> tuple[np.ndarray, np.ndarray | None]:
+def _frame_subset(
+    owner: str, all_frames: np.ndarray, row_frame: np.ndarray, frames
+) -> tuple[np.ndarray, np.ndarray | None]:
     """``(the frames to write, the rows in them)``: ``frames`` None is every frame of the
     table (rows None: all); else a strictly increasing subset of ``all_frames``."""
     if frames is None:
@@ -572,7 +637,9 @@ def _frame_subset(owner: str, all_frames: np.ndarray, row_frame: np.ndarray, fra
         raise ValueError(f"{owner}: frames to write: expected strictly increasing frame indices")
     outside = ~np.isin(f, all_frames)
     if outside.any():
-        raise ValueError(f"{owner}: frames to write: frame {int(f[outside][0])} is not a frame of the table")
+        raise ValueError(
+            f"{owner}: frames to write: frame {int(f[outside][0])} is not a frame of the table"
+        )
     return f, np.flatnonzero(np.isin(row_frame, f))
 
 
@@ -597,7 +664,7 @@ def jrdb_labels_text(labels: LabelTable, box_decimals: int | None = None, frames
     b = _number_format(box_decimals)
     keys, rows = _frame_subset("LabelTable", labels.frames, labels.frame, frames)
     fmt = (
-        '{"label_id": "pedestrian:%d", "box": [' + ", ".join([b] * 4) + '], '
+        '{"label_id": "pedestrian:%d", "box": [' + ", ".join([b] * 4) + "], "
         '"attributes": {"occlusion": "%s", "truncated": "%s", "no_eval": %s}, '
         '"social_group": {"cluster_ID": %d, "cluster_stat": %d}, "action_label": %s, "social_activity": %s}'
     )
@@ -623,7 +690,10 @@ def jrdb_labels_text(labels: LabelTable, box_decimals: int | None = None, frames
 
 
 def jrdb_detections_text(
-    detections: DetectionTable, box_decimals: int | None = None, score_decimals: int | None = None, frames=None
+    detections: DetectionTable,
+    box_decimals: int | None = None,
+    score_decimals: int | None = None,
+    frames=None,
 ) -> str:
     """The text of a JRDB detection file ``{"detections": {"000000.jpg": [...]}}`` (what
     :func:`write_jrdb_detections` writes; arguments as :func:`jrdb_labels_text`,
@@ -631,7 +701,13 @@ def jrdb_detections_text(
     b = _number_format(box_decimals)
     keys, rows = _frame_subset("DetectionTable", detections.frames, detections.frame, frames)
     take = (lambda a: a) if rows is None else (lambda a: a[rows])
-    fmt = '{"box": [' + ", ".join([b] * 4) + '], "score": ' + _number_format(score_decimals) + ', "label_id": "person:%d"}'
+    fmt = (
+        '{"box": ['
+        + ", ".join([b] * 4)
+        + '], "score": '
+        + _number_format(score_decimals)
+        + ', "label_id": "person:%d"}'
+    )
     xywh = take(detections.box_xywh)
     rows_ = zip(
         xywh[:, 0].tolist(), xywh[:, 1].tolist(), xywh[:, 2].tolist(), xywh[:, 3].tolist(),
@@ -647,7 +723,9 @@ def _write(path: str | Path, text: str) -> None:
     atomic_write_text(path, text)
 
 
-def write_jrdb_labels(path: str | Path, labels: LabelTable, box_decimals: int | None = None, frames=None) -> None:
+def write_jrdb_labels(
+    path: str | Path, labels: LabelTable, box_decimals: int | None = None, frames=None
+) -> None:
     """Write a JRDB-Act label file ``{"labels": {"000000.jpg": [...]}}`` atomically.
 
     Args:
@@ -658,7 +736,11 @@ def write_jrdb_labels(path: str | Path, labels: LabelTable, box_decimals: int | 
 
 
 def write_jrdb_detections(
-    path: str | Path, detections: DetectionTable, box_decimals: int | None = None, score_decimals: int | None = None, frames=None
+    path: str | Path,
+    detections: DetectionTable,
+    box_decimals: int | None = None,
+    score_decimals: int | None = None,
+    frames=None,
 ) -> None:
     """Write a JRDB detection file ``{"detections": {"000000.jpg": [...]}}`` atomically
     (arguments as :func:`jrdb_detections_text`)."""
@@ -740,9 +822,16 @@ def _numbers(prefix: str, values: np.ndarray, decimals: int | None) -> dict[str,
     """The arrays of a column of numbers: fixed-point digits (``decimals`` an int) or the
     float64 values themselves (None)."""
     if decimals is None:
-        return {f"{prefix}": np.asarray(values, np.float64), f"{prefix}_decimals": np.array(-1, np.int64)}
+        return {
+            f"{prefix}": np.asarray(values, np.float64),
+            f"{prefix}_decimals": np.array(-1, np.int64),
+        }
     digits, neg_zero = _fixed_point(values, _check_decimals(decimals))
-    return {f"{prefix}": _small_int(digits), f"{prefix}_neg_zero": neg_zero, f"{prefix}_decimals": np.array(decimals, np.int64)}
+    return {
+        f"{prefix}": _small_int(digits),
+        f"{prefix}_neg_zero": neg_zero,
+        f"{prefix}_decimals": np.array(decimals, np.int64),
+    }
 
 
 def _check_decimals(decimals: int) -> int:
@@ -750,7 +839,9 @@ def _check_decimals(decimals: int) -> int:
     return decimals
 
 
-def _vocabulary(mappings: Sequence[Mapping[str, int]] | None, m: int) -> tuple[np.ndarray, np.ndarray]:
+def _vocabulary(
+    mappings: Sequence[Mapping[str, int]] | None, m: int
+) -> tuple[np.ndarray, np.ndarray]:
     """``(texts str[V], index int[m])``: the distinct JSON texts of ``mappings`` (as the
     label writer writes them) and each row's."""
     texts = _json_objects(mappings, m)
@@ -795,7 +886,10 @@ def write_jrdb_columns(
         "label_sha256": np.array(label_sha256),
         "detection_sha256": np.array(detection_sha256),
         "frames": _small_int(labels.frames),
-        "count": _small_int(np.searchsorted(labels.frame, labels.frames, "right") - np.searchsorted(labels.frame, labels.frames, "left")),
+        "count": _small_int(
+            np.searchsorted(labels.frame, labels.frames, "right")
+            - np.searchsorted(labels.frame, labels.frames, "left")
+        ),
         "person_id": _small_int(labels.person_id),
         **_numbers("box", labels.box_xywh, box_decimals),
         "occlusion": labels.occlusion,
@@ -853,10 +947,21 @@ class _ColumnsReader:
         """The array ``key`` of dtype kind ``kind`` (``"i"`` int, ``"b"`` bool, ``"f"``
         float, ``"U"`` str) and ``shape`` (None entries: any length)."""
         if key not in self.arrays:
-            raise DataError(f"{self.path}: key {key!r} missing (a {_COLUMNS_WHAT} of version {COLUMNS_VERSION})")
+            raise DataError(
+                f"{self.path}: key {key!r} missing (a {_COLUMNS_WHAT} of version {COLUMNS_VERSION})"
+            )
         a = self.arrays[key]
-        if a.dtype.kind != kind or a.ndim != len(shape) or any(w is not None and w != g for w, g in zip(shape, a.shape)):
-            want = _KIND_NAMES[kind] + "[" + ", ".join("*" if w is None else str(w) for w in shape) + "]"
+        if (
+            a.dtype.kind != kind
+            or a.ndim != len(shape)
+            or any(w is not None and w != g for w, g in zip(shape, a.shape))
+        ):
+            want = (
+                _KIND_NAMES[kind]
+                + "["
+                + ", ".join("*" if w is None else str(w) for w in shape)
+                + "]"
+            )
             raise self.error(key, want, f"{a.dtype}{list(a.shape)}")
         return a
 
@@ -870,7 +975,9 @@ class _ColumnsReader:
         digits = self.get(prefix, "i", shape)
         neg_zero = self.get(f"{prefix}_neg_zero", "i", (None,))
         if neg_zero.size and (neg_zero.min() < 0 or neg_zero.max() >= digits.size):
-            raise self.error(f"{prefix}_neg_zero", f"indices into {prefix}", "an index out of range")
+            raise self.error(
+                f"{prefix}_neg_zero", f"indices into {prefix}", "an index out of range"
+            )
         return _from_fixed(digits, neg_zero, decimals)
 
     def rows(self, frames_key: str, count_key: str) -> tuple[np.ndarray, np.ndarray]:
@@ -886,17 +993,25 @@ _KIND_NAMES = {"i": "int", "b": "bool", "f": "float", "U": "str"}
 _COLUMNS_HEADER = ("format", "version", "label_sha256", "detection_sha256", "has_detections")
 
 
-def _columns_reader(path: Path, header_only: bool = False, keys: tuple[str, ...] | None = None) -> _ColumnsReader:
+def _columns_reader(
+    path: Path, header_only: bool = False, keys: tuple[str, ...] | None = None
+) -> _ColumnsReader:
     """The arrays of a columns file (only its header keys with ``header_only``, only
     ``keys`` if given), its format and version checked."""
-    r = _ColumnsReader(path, read_npz(path, _COLUMNS_WHAT, _COLUMNS_HEADER if header_only else keys))
+    r = _ColumnsReader(
+        path, read_npz(path, _COLUMNS_WHAT, _COLUMNS_HEADER if header_only else keys)
+    )
     fmt = r.arrays.get("format")
     if fmt is None or fmt.shape != () or str(fmt) != COLUMNS_FORMAT:
         got = "no 'format' key" if fmt is None else f"format {str(fmt)!r}"
-        raise DataError(f"{path}: key 'format': expected {COLUMNS_FORMAT!r} (a JRDB columns file), got {got}")
+        raise DataError(
+            f"{path}: key 'format': expected {COLUMNS_FORMAT!r} (a JRDB columns file), got {got}"
+        )
     version = int(r.scalar("version", "i"))
     if version != COLUMNS_VERSION:
-        raise DataError(f"{path}: key 'version': this groupdet reads columns files of version {COLUMNS_VERSION}, got {version}")
+        raise DataError(
+            f"{path}: key 'version': this groupdet reads columns files of version {COLUMNS_VERSION}, got {version}"
+        )
     return r
 
 
@@ -918,7 +1033,10 @@ def read_jrdb_columns(path: str | Path) -> JRDBColumns:
     try:
         action_maps = [json.loads(t) for t in action.tolist()]
         activity_maps = [json.loads(t) for t in activity.tolist()]
-        for key, idx, vocab in (("action_index", action_index, action_maps), ("social_activity_index", activity_index, activity_maps)):
+        for key, idx, vocab in (
+            ("action_index", action_index, action_maps),
+            ("social_activity_index", activity_index, activity_maps),
+        ):
             if idx.size and (idx.min() < 0 or idx.max() >= len(vocab)):
                 raise r.error(key, f"indices into its {len(vocab)} texts", "an index out of range")
         labels = LabelTable(
@@ -946,16 +1064,44 @@ def read_jrdb_columns(path: str | Path) -> JRDBColumns:
                 score=r.numbers("det_score", (k,)),
             )
     except json.JSONDecodeError as exc:
-        raise DataError(f"{path}: action_label / social_activity: invalid JSON text ({exc})") from None
+        raise DataError(
+            f"{path}: action_label / social_activity: invalid JSON text ({exc})"
+        ) from None
     except ValueError as exc:  # a table's own checks (frame order, duplicate ids, ...)
         raise DataError(f"{path}: {exc}") from None
-    return JRDBColumns(labels, detections, str(r.scalar("label_sha256", "U")), str(r.scalar("detection_sha256", "U")))
+    return JRDBColumns(
+        labels,
+        detections,
+        str(r.scalar("label_sha256", "U")),
+        str(r.scalar("detection_sha256", "U")),
+    )
 
 
-_ROWS_KEYS = ("format", "version", "frames", "count", "person_id", "box", "box_neg_zero", "box_decimals", "no_eval",
-              "cluster_id", "cluster_stat", "has_detections")
-_DET_ROWS_KEYS = ("det_frames", "det_count", "det_track_id", "det_box", "det_box_neg_zero", "det_box_decimals",
-                  "det_score", "det_score_neg_zero", "det_score_decimals")
+_ROWS_KEYS = (
+    "format",
+    "version",
+    "frames",
+    "count",
+    "person_id",
+    "box",
+    "box_neg_zero",
+    "box_decimals",
+    "no_eval",
+    "cluster_id",
+    "cluster_stat",
+    "has_detections",
+)
+_DET_ROWS_KEYS = (
+    "det_frames",
+    "det_count",
+    "det_track_id",
+    "det_box",
+    "det_box_neg_zero",
+    "det_box_decimals",
+    "det_score",
+    "det_score_neg_zero",
+    "det_score_decimals",
+)
 
 
 def _read_columns_rows(path: Path, detections: bool) -> tuple[BoxRows, BoxRows | None, int]:
@@ -981,8 +1127,15 @@ def _read_columns_rows(path: Path, detections: bool) -> tuple[BoxRows, BoxRows |
         k = dframe.size
         score = r.numbers("det_score", (k,))
         if not ((score >= 0) & (score <= 1)).all():
-            raise r.error("det_score", "scores in [0, 1]", float(score[~((score >= 0) & (score <= 1))][0]))
-        dets = BoxRows(frame=dframe, ids=r.get("det_track_id", "i", (k,)), boxes=_xyxy(r.numbers("det_box", (k, 4))), scores=score)
+            raise r.error(
+                "det_score", "scores in [0, 1]", float(score[~((score >= 0) & (score <= 1))][0])
+            )
+        dets = BoxRows(
+            frame=dframe,
+            ids=r.get("det_track_id", "i", (k,)),
+            boxes=_xyxy(r.numbers("det_box", (k, 4))),
+            scores=score,
+        )
     for rows, key in ((labels, "box"), (dets, "det_box")):
         if rows is not None and not np.isfinite(rows.boxes).all():
             raise r.error(key, "finite numbers", "a non-finite box")
@@ -993,7 +1146,9 @@ def label_path(root: str | Path, sequence: str, layout: str = "labels_2d_stitche
     """``root/labels/<layout>/<sequence>.json``; ``layout`` is ``"labels_2d_stitched"`` or
     ``"labels_2d_activity_social_stitched"``."""
     if f"labels/{layout}" not in LABEL_DIRS:
-        raise ValueError(f"layout: expected one of {[d.split('/')[1] for d in LABEL_DIRS]}, got {layout!r}")
+        raise ValueError(
+            f"layout: expected one of {[d.split('/')[1] for d in LABEL_DIRS]}, got {layout!r}"
+        )
     return Path(root) / "labels" / layout / f"{sequence}.json"
 
 
@@ -1036,10 +1191,16 @@ def missing_sequences(root: str | Path) -> tuple[list[str], int]:
     listed = manifest.get("sequences") if isinstance(manifest, dict) else None
     if listed is None:
         return [], 0
-    if not isinstance(listed, list) or not all(isinstance(e, dict) and isinstance(e.get("name"), str) for e in listed):
-        raise DataError(f"{path}: sequences: expected a list of {{\"name\": ...}} entries")
-    have = {name for d in ([root] if (root / "labels").is_dir() else [root / n for n in SPLIT_DIRS.values()])
-            if d.is_dir() for name in _label_files(d)}
+    if not isinstance(listed, list) or not all(
+        isinstance(e, dict) and isinstance(e.get("name"), str) for e in listed
+    ):
+        raise DataError(f'{path}: sequences: expected a list of {{"name": ...}} entries')
+    have = {
+        name
+        for d in ([root] if (root / "labels").is_dir() else [root / n for n in SPLIT_DIRS.values()])
+        if d.is_dir()
+        for name in _label_files(d)
+    }
     return [e["name"] for e in listed if e["name"] not in have], len(listed)
 
 
@@ -1081,7 +1242,9 @@ def jrdb_sequences(root: str | Path, split: str = "all") -> list[tuple[str, Path
             )
         found = {s: found[s] for s in wanted}
     if not found:
-        raise DataError(f"{root}: no label files (expected <sequence>.json in {' or '.join(LABEL_DIRS)})")
+        raise DataError(
+            f"{root}: no label files (expected <sequence>.json in {' or '.join(LABEL_DIRS)})"
+        )
     return [(name, f, d) for name, (f, d) in sorted(found.items())]
 
 
@@ -1126,12 +1289,18 @@ class BoxRows:
             ("cluster_stat", np.int64, 0),
         ):
             value = getattr(self, name)
-            set_(self, name, np.full(m, default, dtype) if value is None else _column("BoxRows", name, value, dtype, m))
+            set_(
+                self,
+                name,
+                np.full(m, default, dtype)
+                if value is None
+                else _column("BoxRows", name, value, dtype, m),
+            )
 
     def __len__(self) -> int:
         return int(self.frame.shape[0])
 
-    def take(self, index: np.ndarray) -> "BoxRows":
+    def take(self, index: np.ndarray) -> BoxRows:
         """The rows at ``index`` (ints or a boolean mask), in that order."""
         return BoxRows(
             self.frame[index], self.ids[index], self.boxes[index], self.scores[index],
@@ -1144,10 +1313,21 @@ def inside_image(boxes: np.ndarray, image_size: tuple[float, float] = IMAGE_SIZE
     positive width and height (``x1 >= 0, y1 >= 0, x2 <= W, y2 <= H``)."""
     W, H = image_size
     b = np.asarray(boxes, np.float64).reshape(-1, 4)
-    return (b[:, 2] > b[:, 0]) & (b[:, 3] > b[:, 1]) & (b[:, 0] >= 0) & (b[:, 1] >= 0) & (b[:, 2] <= W) & (b[:, 3] <= H)
+    return (
+        (b[:, 2] > b[:, 0])
+        & (b[:, 3] > b[:, 1])
+        & (b[:, 0] >= 0)
+        & (b[:, 1] >= 0)
+        & (b[:, 2] <= W)
+        & (b[:, 3] <= H)
+    )
 
 
-def gt_mask(labels: BoxRows, image_size: tuple[float, float] = IMAGE_SIZE, max_cluster_stat: int | None = None) -> np.ndarray:
+def gt_mask(
+    labels: BoxRows,
+    image_size: tuple[float, float] = IMAGE_SIZE,
+    max_cluster_stat: int | None = None,
+) -> np.ndarray:
     """``bool[m]``: the labelled boxes that are ground truth: ``no_eval`` false, fully inside
     the image (:func:`inside_image`) and, unless ``max_cluster_stat`` is None,
     ``cluster_stat <= max_cluster_stat``."""
@@ -1170,7 +1350,9 @@ def _valid_sorted(rows: BoxRows, what: str) -> BoxRows:
     dup = (np.diff(rows.frame) == 0) & (np.diff(rows.ids) == 0)
     if dup.any():
         i = int(np.argmax(dup))
-        raise ValueError(f"{what}: id {int(rows.ids[i])} has two boxes in frame {int(rows.frame[i])}")
+        raise ValueError(
+            f"{what}: id {int(rows.ids[i])} has two boxes in frame {int(rows.frame[i])}"
+        )
     return rows
 
 
@@ -1257,7 +1439,9 @@ def window_samples(
     if box_source not in BOX_SOURCES:
         raise ValueError(f"box_source: expected one of {BOX_SOURCES}, got {box_source!r}")
     _check_window_params(window_frames=window_frames, stride=stride, key_every=key_every)
-    if max_cluster_stat is not None and (isinstance(max_cluster_stat, bool) or not isinstance(max_cluster_stat, int)):
+    if max_cluster_stat is not None and (
+        isinstance(max_cluster_stat, bool) or not isinstance(max_cluster_stat, int)
+    ):
         raise ValueError(f"max_cluster_stat: expected an int or None, got {max_cluster_stat!r}")
     if box_source == "detections" and detections is None:
         raise ValueError("detections: needed for box_source='detections'")
@@ -1265,7 +1449,9 @@ def window_samples(
     is_gt = gt_mask(labels, image_size, max_cluster_stat)
     keys = np.arange(key_every, int(last_frame) + 1, key_every, dtype=np.int64)
     offsets = stride * (np.arange(window_frames, dtype=np.int64) - (window_frames - 1))
-    common = dict(image_size=image_size, wrap=wrap, units="pixels", fps=fps, source=source, sequence=sequence)
+    common = dict(
+        image_size=image_size, wrap=wrap, units="pixels", fps=fps, source=source, sequence=sequence
+    )
     det_windows = None
     if box_source == "detections":
         detections = _valid_sorted(detections, f"{sequence}: detections")
@@ -1287,7 +1473,15 @@ def window_samples(
             cluster_ids=labels.groups[rows][sel],
         )
         if det_windows is None:
-            window = TrackWindow(boxes=B[sel], present=P[sel], person_ids=gids, frames=wf, groups=groups, scores=S[sel], **common)
+            window = TrackWindow(
+                boxes=B[sel],
+                present=P[sel],
+                person_ids=gids,
+                frames=wf,
+                groups=groups,
+                scores=S[sel],
+                **common,
+            )
         else:
             wf, ids, B, P, S, drows = next(det_windows)
             track_groups = None
@@ -1296,7 +1490,15 @@ def window_samples(
                 lone = track_groups < 0
                 track_groups[lone] = track_groups.max(initial=0) + 1 + np.arange(int(lone.sum()))
                 track_groups = canonical_labels(track_groups) if track_groups.size else track_groups
-            window = TrackWindow(boxes=B, present=P, person_ids=ids, frames=wf, groups=track_groups, scores=S, **common)
+            window = TrackWindow(
+                boxes=B,
+                present=P,
+                person_ids=ids,
+                frames=wf,
+                groups=track_groups,
+                scores=S,
+                **common,
+            )
         out.append(Sample(window=window, gt=gt))
     return out
 
@@ -1364,11 +1566,15 @@ class _SequenceSource:
                 detections = _detection_rows(read_jrdb_detections(self.detection_json))
             return labels, detections, last
         labels = read_jrdb_labels(self.label_json)
-        detections = _detection_rows(read_jrdb_detections(self.detection_json)) if want_det else None
+        detections = (
+            _detection_rows(read_jrdb_detections(self.detection_json)) if want_det else None
+        )
         return _label_rows(labels), detections, max(labels, default=-1)
 
 
-def _sources(root: str | Path, sequences: list[tuple[str, Path, Path]], box_source: str) -> list[_SequenceSource]:
+def _sources(
+    root: str | Path, sequences: list[tuple[str, Path, Path]], box_source: str
+) -> list[_SequenceSource]:
     """Each sequence's :class:`_SequenceSource`. A columns file next to the JSON files
     (``<split folder>/columns/<seq>.npz``) is read instead of them when the SHA-256 it
     stores of the label file (and, for ``box_source="detections"``, of the detection file)
@@ -1390,7 +1596,9 @@ def _sources(root: str | Path, sequences: list[tuple[str, Path, Path]], box_sour
                     "regenerate the sequence (simcrowd generate resumes an interrupted run)"
                 )
             if box_source == "detections" and det_json is None:
-                raise DataError(f"{det_candidates[0]}: detection file not found (needed for box_source='detections')")
+                raise DataError(
+                    f"{det_candidates[0]}: detection file not found (needed for box_source='detections')"
+                )
             out.append(_SequenceSource(name, lpath, None, det_json))
             continue
         head = _columns_reader(cpath, header_only=True)
@@ -1398,8 +1606,10 @@ def _sources(root: str | Path, sequences: list[tuple[str, Path, Path]], box_sour
         has_det = bool(head.scalar("has_detections", "b"))
         if box_source == "detections":
             if not has_det and det_json is None:
-                raise DataError(f"{det_candidates[0]}: detection file not found (needed for box_source='detections'; "
-                                f"the columns file {cpath} holds no detections)")
+                raise DataError(
+                    f"{det_candidates[0]}: detection file not found (needed for box_source='detections'; "
+                    f"the columns file {cpath} holds no detections)"
+                )
             if det_json is not None:
                 checks.append(("detection_sha256", det_json))
         for key, json_path in checks:
@@ -1446,9 +1656,13 @@ def load_jrdb(
     if box_source not in BOX_SOURCES:
         raise ValueError(f"box_source: expected one of {BOX_SOURCES}, got {box_source!r}")
     _check_window_params(window_frames=window_frames, stride=stride, key_every=key_every)
-    if max_cluster_stat is not None and (isinstance(max_cluster_stat, bool) or not isinstance(max_cluster_stat, int)):
+    if max_cluster_stat is not None and (
+        isinstance(max_cluster_stat, bool) or not isinstance(max_cluster_stat, int)
+    ):
         raise ValueError(f"max_cluster_stat: expected an int or None, got {max_cluster_stat!r}")
-    sources = _sources(root, jrdb_sequences(root, split), box_source)  # every file checked before any is read
+    sources = _sources(
+        root, jrdb_sequences(root, split), box_source
+    )  # every file checked before any is read
     iterator = sources
     if progress:
         from tqdm.auto import tqdm
@@ -1469,6 +1683,8 @@ def load_jrdb(
                 stride=stride,
                 key_every=key_every,
             )
-        except ValueError as exc:  # rows a columns file should not have (the JSON reader catches them itself)
+        except (
+            ValueError
+        ) as exc:  # rows a columns file should not have (the JSON reader catches them itself)
             raise DataError(f"{src.columns or src.label_json}: {exc}") from None
     return samples

@@ -39,7 +39,14 @@ from .biwi import UCY_SCENES, load_biwi, ucy_scene_dir
 from .jrdb import SPLITS, load_jrdb
 from .windows import load_windows_path
 
-__all__ = ["DataSpec", "WeightedSpec", "parse_data_spec", "parse_weighted_spec", "load_samples", "SPEC_FORMS"]
+__all__ = [
+    "DataSpec",
+    "WeightedSpec",
+    "parse_data_spec",
+    "parse_weighted_spec",
+    "load_samples",
+    "SPEC_FORMS",
+]
 
 SPEC_FORMS = (
     "jrdb:ROOT[:all|train|val|test]",
@@ -48,7 +55,9 @@ SPEC_FORMS = (
     "windows:FILE.npz or windows:FOLDER (its *.npz files)",
 )
 _JRDB_SPLITS = ("all", *SPLITS)
-_SCENE_OPTION = re.compile(r"^(?P<path>.+?)(?::(?P<mode>world|image)(?:=(?P<hfile>.+))?)?$", re.DOTALL)
+_SCENE_OPTION = re.compile(
+    r"^(?P<path>.+?)(?::(?P<mode>world|image)(?:=(?P<hfile>.+))?)?$", re.DOTALL
+)
 
 
 @dataclass(frozen=True)
@@ -99,7 +108,9 @@ def parse_data_spec(spec: str) -> DataSpec:
         raise SpecError(f"data spec {spec!r}: expected PREFIX:..., one of: {_choices()}")
     kind, rest = spec.split(":", 1)
     if not rest:
-        raise SpecError(f"data spec {spec!r}: nothing after {kind!r}:; expected one of: {_choices()}")
+        raise SpecError(
+            f"data spec {spec!r}: nothing after {kind!r}:; expected one of: {_choices()}"
+        )
     if kind == "jrdb":
         root, split = rest, "all"
         head, sep, tail = rest.rpartition(":")
@@ -110,16 +121,29 @@ def parse_data_spec(spec: str) -> DataSpec:
         m = _SCENE_OPTION.match(rest)
         target, mode, hfile = m.group("path"), m.group("mode") or "world", m.group("hfile")
         if mode == "world" and hfile is not None:
-            raise SpecError(f"data spec {spec!r}: a homography file (=HFILE) goes with image mode: ...:image={hfile}")
+            raise SpecError(
+                f"data spec {spec!r}: a homography file (=HFILE) goes with image mode: ...:image={hfile}"
+            )
         if kind == "biwi":
             return DataSpec(text=spec, kind="biwi", path=Path(target), mode=mode, homography=hfile)
         if target not in UCY_SCENES:
             scene, sep, option = target.partition(":")
             if sep and scene in UCY_SCENES:
-                raise SpecError(f"data spec {spec!r}: unknown mode {option!r}; expected ucy:{scene} (world, meters) "
-                                f"or ucy:{scene}:image[=HFILE] (pixels)")
-            raise SpecError(f"data spec {spec!r}: unknown UCY scene {target!r}; bundled scenes: {', '.join(UCY_SCENES)}")
-        return DataSpec(text=spec, kind="ucy", path=ucy_scene_dir(target), mode=mode, homography=hfile, scene=target)
+                raise SpecError(
+                    f"data spec {spec!r}: unknown mode {option!r}; expected ucy:{scene} (world, meters) "
+                    f"or ucy:{scene}:image[=HFILE] (pixels)"
+                )
+            raise SpecError(
+                f"data spec {spec!r}: unknown UCY scene {target!r}; bundled scenes: {', '.join(UCY_SCENES)}"
+            )
+        return DataSpec(
+            text=spec,
+            kind="ucy",
+            path=ucy_scene_dir(target),
+            mode=mode,
+            homography=hfile,
+            scene=target,
+        )
     if kind == "windows":
         return DataSpec(text=spec, kind="windows", path=Path(rest), mode="as written")
     raise SpecError(f"data spec {spec!r}: unknown prefix {kind!r}; expected one of: {_choices()}")
@@ -163,7 +187,10 @@ def parse_weighted_spec(text: str) -> WeightedSpec:
 
 
 def load_samples(
-    spec: str | DataSpec, box_source: str = "gt", progress: bool = False, key_every: int | None = None
+    spec: str | DataSpec,
+    box_source: str = "gt",
+    progress: bool = False,
+    key_every: int | None = None,
 ) -> list[Sample]:
     """Load the samples a data spec names.
 
@@ -203,4 +230,6 @@ def load_samples(
             "have none; use --boxes gt"
         )
     step = {} if key_every is None else {"key_every": key_every}
-    return load_biwi(parsed.path, mode=parsed.mode, homography=parsed.homography, progress=progress, **step)
+    return load_biwi(
+        parsed.path, mode=parsed.mode, homography=parsed.homography, progress=progress, **step
+    )

@@ -31,9 +31,9 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -97,7 +97,10 @@ def sequence_ids(names: Iterable[str]) -> dict[str, int]:
 
 
 def format_rows(
-    frames: Sequence[KeyFrameBoxes], seq_ids: dict[str, int], kind: str, image_width: float | None = None
+    frames: Sequence[KeyFrameBoxes],
+    seq_ids: dict[str, int],
+    kind: str,
+    image_width: float | None = None,
 ) -> list[str]:
     """The toolkit rows (without newline) of ``frames``, sorted by ``(seq_id, keyframe)``,
     boxes in their input order.
@@ -151,14 +154,16 @@ class ToolkitFiles:
     det: str
 
     @classmethod
-    def from_rows(cls, gt_rows: Sequence[str], det_rows: Sequence[str]) -> "ToolkitFiles":
+    def from_rows(cls, gt_rows: Sequence[str], det_rows: Sequence[str]) -> ToolkitFiles:
         """The files of :func:`format_rows` rows, one per line."""
         return cls(gt="".join(r + "\n" for r in gt_rows), det="".join(r + "\n" for r in det_rows))
 
     def frames(self) -> tuple[list[KeyFrameBoxes], list[KeyFrameBoxes]]:
         """Both texts read back as :func:`read_toolkit_file` reads the written files:
         ``(gt, det)``; an empty text gives no key frames."""
-        return parse_toolkit_text(self.gt, "gt", GT_FILE), parse_toolkit_text(self.det, "det", DET_FILE)
+        return parse_toolkit_text(self.gt, "gt", GT_FILE), parse_toolkit_text(
+            self.det, "det", DET_FILE
+        )
 
     def write(self, out_dir: str | os.PathLike) -> tuple[Path, Path]:
         """Write ``out_dir/gt_group.txt`` and ``out_dir/det_group.txt`` (``out_dir`` created
@@ -187,8 +192,12 @@ def toolkit_files(
             list. Default: the sorted names that occur in ``gt`` and ``det``.
         image_width: panorama width in pixels (3760 for JRDB) to clip x to, or None.
     """
-    seq_ids = sequence_ids(sequences if sequences is not None else (f.sequence for f in (*gt, *det)))
-    return ToolkitFiles.from_rows(format_rows(gt, seq_ids, "gt", image_width), format_rows(det, seq_ids, "det", image_width))
+    seq_ids = sequence_ids(
+        sequences if sequences is not None else (f.sequence for f in (*gt, *det))
+    )
+    return ToolkitFiles.from_rows(
+        format_rows(gt, seq_ids, "gt", image_width), format_rows(det, seq_ids, "det", image_width)
+    )
 
 
 def write_toolkit_files(
@@ -229,7 +238,9 @@ def read_toolkit_file(path: str | os.PathLike, kind: str = "gt") -> list[KeyFram
         raise DataError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
     frames = parse_toolkit_text(text, kind, str(path))
     if not frames:
-        raise DataError(f"{path}: empty file, expected rows of {len(COLUMNS)} space-separated columns ({' '.join(COLUMNS)})")
+        raise DataError(
+            f"{path}: empty file, expected rows of {len(COLUMNS)} space-separated columns ({' '.join(COLUMNS)})"
+        )
     return frames
 
 
@@ -271,7 +282,11 @@ def parse_toolkit_text(text: str, kind: str, source: str) -> list[KeyFrameBoxes]
     for (sid, kf), entries in frames.items():
         arr = np.asarray([e[:4] for e in entries], np.float32)
         groups = np.asarray([e[4] for e in entries], np.int64)
-        scores = np.asarray([e[5] for e in entries], np.float32) if kind == "det" else np.ones(len(entries), np.float32)
+        scores = (
+            np.asarray([e[5] for e in entries], np.float32)
+            if kind == "det"
+            else np.ones(len(entries), np.float32)
+        )
         out.append(
             KeyFrameBoxes(
                 sequence=str(sid),

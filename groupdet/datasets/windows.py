@@ -60,7 +60,16 @@ from ..errors import DataError
 from ..fileio import atomic_path, require_folder
 from ..tracks import KeyFrameBoxes, Sample, TrackWindow, WindowError
 
-__all__ = ["WINDOWS_FORMAT", "WINDOWS_VERSION", "save_windows", "load_windows", "windows_files", "load_windows_path", "write_npz", "read_npz"]
+__all__ = [
+    "WINDOWS_FORMAT",
+    "WINDOWS_VERSION",
+    "save_windows",
+    "load_windows",
+    "windows_files",
+    "load_windows_path",
+    "write_npz",
+    "read_npz",
+]
 
 WINDOWS_FORMAT = "groupdet-windows"
 """The ``format`` key of every windows file."""
@@ -116,7 +125,9 @@ def _arrays(samples: list[Sample]) -> dict[str, np.ndarray]:
         "n": np.array([w.n for w in ws], np.int64),
         "T": np.array([w.T for w in ws], np.int64),
         "m": np.array([len(g) for g in gts], np.int64),
-        "image_size": np.array([w.image_size if w.image_size is not None else (np.nan, np.nan) for w in ws], np.float64).reshape(-1, 2),
+        "image_size": np.array(
+            [w.image_size if w.image_size is not None else (np.nan, np.nan) for w in ws], np.float64
+        ).reshape(-1, 2),
         "wrap": np.array([w.wrap for w in ws], bool),
         "units": _strings([w.units for w in ws]),
         "fps": np.array([np.nan if w.fps is None else w.fps for w in ws], np.float64),
@@ -155,19 +166,26 @@ def save_windows(path: str | os.PathLike, samples: list[Sample], compress: bool 
     samples = list(samples)
     for k, s in enumerate(samples):
         if not isinstance(s, Sample):
-            raise TypeError(f"samples[{k}]: expected a groupdet.tracks.Sample, got {type(s).__name__}")
+            raise TypeError(
+                f"samples[{k}]: expected a groupdet.tracks.Sample, got {type(s).__name__}"
+            )
     write_npz(path, _arrays(samples), compress)
     return path
 
 
-def write_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray], compress: bool = True) -> None:
+def write_npz(
+    path: str | os.PathLike, arrays: dict[str, np.ndarray], compress: bool = True
+) -> None:
     """Write ``arrays`` as a NumPy ``.npz`` archive (one ``KEY.npy`` per entry, in the
     dict's order), atomically and deterministically: fixed zip timestamps and modes, so
     the same arrays give the same bytes. ``compress``: deflate (default) or store.
     No pickled objects: every array must have a plain dtype."""
     method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
     with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh, zipfile.ZipFile(fh, "w", compression=method, allowZip64=True) as zf:
+        with (
+            open(tmp, "wb") as fh,
+            zipfile.ZipFile(fh, "w", compression=method, allowZip64=True) as zf,
+        ):
             for key, arr in arrays.items():
                 buf = io.BytesIO()
                 np.lib.format.write_array(buf, np.asarray(arr), allow_pickle=False)
@@ -177,7 +195,9 @@ def write_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray], compress: 
                 zf.writestr(info, buf.getvalue())
 
 
-def read_npz(path: str | os.PathLike, what: str, keys: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+def read_npz(
+    path: str | os.PathLike, what: str, keys: tuple[str, ...] | None = None
+) -> dict[str, np.ndarray]:
     """Every array of the ``.npz`` archive ``path`` (no pickled objects); with ``keys``,
     only those of them that it has (the others are not decompressed).
 
@@ -206,19 +226,25 @@ def _read_arrays(path: Path) -> dict[str, np.ndarray]:
     fmt = arrays.get("format")
     if fmt is None or fmt.shape != () or str(fmt) != WINDOWS_FORMAT:
         got = "no 'format' key" if fmt is None else f"format {str(fmt)!r}"
-        raise DataError(f"{path}: key 'format': expected {WINDOWS_FORMAT!r} (a groupdet windows file), got {got}")
+        raise DataError(
+            f"{path}: key 'format': expected {WINDOWS_FORMAT!r} (a groupdet windows file), got {got}"
+        )
     version = arrays.get("version")
     if version is None or version.shape != () or version.dtype.kind not in "iu":
         raise DataError(f"{path}: key 'version': expected an integer scalar, got {version!r}")
     if int(version) != WINDOWS_VERSION:
-        raise DataError(f"{path}: key 'version': this groupdet reads windows files of version {WINDOWS_VERSION}, got {int(version)}")
+        raise DataError(
+            f"{path}: key 'version': this groupdet reads windows files of version {WINDOWS_VERSION}, got {int(version)}"
+        )
     return arrays
 
 
 def _check(path: Path, arrays: dict[str, np.ndarray], key: str, length: int) -> np.ndarray:
     """``arrays[key]``, checked to have the dtype of :data:`_LAYOUT` and ``length`` rows."""
     if key not in arrays:
-        raise DataError(f"{path}: key {key!r} missing; a windows file has {', '.join(sorted(_LAYOUT))}")
+        raise DataError(
+            f"{path}: key {key!r} missing; a windows file has {', '.join(sorted(_LAYOUT))}"
+        )
     arr = arrays[key]
     dtype, tail = _LAYOUT[key]
     ok_dtype = arr.dtype.kind == "U" if dtype == "str" else arr.dtype == np.dtype(dtype)
@@ -239,14 +265,28 @@ def load_windows(path: str | os.PathLike) -> list[Sample]:
     path = Path(path)
     a = _read_arrays(path)
     if "n" in a and a["n"].ndim != 1:
-        raise DataError(f"{path}: key 'n': expected int64[W] (people per window), got {a['n'].dtype}{list(a['n'].shape)}")
+        raise DataError(
+            f"{path}: key 'n': expected int64[W] (people per window), got {a['n'].dtype}{list(a['n'].shape)}"
+        )
     W = int(a["n"].shape[0]) if "n" in a else 0
     n = _check(path, a, "n", W)
     T, m = _check(path, a, "T", W), _check(path, a, "m", W)
     for key, counts in (("n", n), ("T", T), ("m", m)):
         if (counts < 0).any():
             raise DataError(f"{path}: key {key!r}: expected counts >= 0, got {int(counts.min())}")
-    per_window = {k: _check(path, a, k, W) for k in ("image_size", "wrap", "units", "fps", "source", "sequence", "gt_sequence", "gt_key_frame")}
+    per_window = {
+        k: _check(path, a, k, W)
+        for k in (
+            "image_size",
+            "wrap",
+            "units",
+            "fps",
+            "source",
+            "sequence",
+            "gt_sequence",
+            "gt_key_frame",
+        )
+    }
     nT = n * T
     frames = _check(path, a, "frames", int(T.sum()))
     ids = _check(path, a, "person_ids", int(n.sum()))
@@ -258,7 +298,14 @@ def load_windows(path: str | os.PathLike) -> list[Sample]:
     gt = {k: _check(path, a, k, M) for k in ("gt_boxes", "gt_groups", "gt_scores", "gt_person_ids")}
 
     o_n, o_T, o_nT, o_m = (np.concatenate([[0], np.cumsum(c)]) for c in (n, T, nT, m))
-    o_P = np.concatenate([[0], np.cumsum([int(present[o_nT[w] : o_nT[w + 1]].sum()) for w in range(W)], dtype=np.int64)])
+    o_P = np.concatenate(
+        [
+            [0],
+            np.cumsum(
+                [int(present[o_nT[w] : o_nT[w + 1]].sum()) for w in range(W)], dtype=np.int64
+            ),
+        ]
+    )
     samples: list[Sample] = []
     for w in range(W):
         nw, Tw = int(n[w]), int(T[w])
@@ -310,11 +357,17 @@ def windows_files(path: str | os.PathLike) -> list[Path]:
     if path.is_file():
         return [path]
     if not path.is_dir():
-        raise DataError(f"{path}: no such windows file or folder (expected a .npz file or a folder of them)")
+        raise DataError(
+            f"{path}: no such windows file or folder (expected a .npz file or a folder of them)"
+        )
     files = sorted(p for p in path.iterdir() if p.suffix == ".npz" and p.is_file())
     if not files:
         subs = sorted(p.name for p in path.iterdir() if p.is_dir() and any(p.glob("*.npz")))
-        hint = f"; its subfolders {', '.join(subs)} have some (windows:{path / subs[0]})" if subs else ""
+        hint = (
+            f"; its subfolders {', '.join(subs)} have some (windows:{path / subs[0]})"
+            if subs
+            else ""
+        )
         raise DataError(f"{path}: folder holds no *.npz windows files{hint}")
     return files
 

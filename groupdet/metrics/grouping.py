@@ -53,7 +53,9 @@ def _clean(groups: Grouping, side: str) -> list[frozenset]:
     return out
 
 
-def _complete(pred: list[frozenset], gt: list[frozenset]) -> tuple[list[frozenset], list[frozenset]]:
+def _complete(
+    pred: list[frozenset], gt: list[frozenset]
+) -> tuple[list[frozenset], list[frozenset]]:
     """Add the people missing on one side as singletons there."""
     p_all = frozenset().union(*pred)
     g_all = frozenset().union(*gt)
@@ -154,7 +156,9 @@ def pairwise_prf(pred: Grouping, gt: Grouping) -> tuple[float, float]:
     return both / len(pp), both / len(gp)
 
 
-def adjusted_rand_index(pred_labels: Sequence[int] | np.ndarray, gt_labels: Sequence[int] | np.ndarray) -> float:
+def adjusted_rand_index(
+    pred_labels: Sequence[int] | np.ndarray, gt_labels: Sequence[int] | np.ndarray
+) -> float:
     """Adjusted Rand index (Hubert & Arabie 1985) of two labelings ``int[n]`` of the same n
     people, from the contingency table. Labels are arbitrary ints (-1 is a label like any
     other; see :func:`labels_to_partition`). Identical partitions give 1.0, also for
@@ -229,7 +233,9 @@ class GroupingScores:
     def __len__(self) -> int:
         return len(self._ari)
 
-    def add(self, pred_labels: Sequence[int] | np.ndarray, gt_labels: Sequence[int] | np.ndarray) -> None:
+    def add(
+        self, pred_labels: Sequence[int] | np.ndarray, gt_labels: Sequence[int] | np.ndarray
+    ) -> None:
         """Score one window.
 
         Args:
@@ -240,7 +246,9 @@ class GroupingScores:
         pred = labels_to_partition(pred_labels)
         gt = labels_to_partition(gt_labels)
         if pred.shape != gt.shape:
-            raise DataError(f"labels: expected equal lengths, got {pred.shape[0]} predicted and {gt.shape[0]} GT")
+            raise DataError(
+                f"labels: expected equal lengths, got {pred.shape[0]} predicted and {gt.shape[0]} GT"
+            )
         pg = _label_groups(pred)
         gg = _label_groups(gt)
         self._rows["gm_23"].append(group_match(pg, gg, 2.0 / 3.0))

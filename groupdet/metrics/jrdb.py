@@ -58,8 +58,8 @@ Conventions where the toolkit is silent or accidental (documented choices):
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -68,7 +68,16 @@ from ..distance import iou
 from ..errors import DataError
 from ..tracks import KeyFrameBoxes
 
-__all__ = ["BINS", "SINGLE_BIN", "IOU_THRESHOLD", "RAW_MATRIX_LIMIT", "JRDBResult", "jrdb_group_ap", "box_iou", "voc_ap"]
+__all__ = [
+    "BINS",
+    "SINGLE_BIN",
+    "IOU_THRESHOLD",
+    "RAW_MATRIX_LIMIT",
+    "JRDBResult",
+    "jrdb_group_ap",
+    "box_iou",
+    "voc_ap",
+]
 
 BINS: tuple[str, ...] = ("G1", "G2", "G3", "G4", "G5+")
 """The size bins of toolkit task_3: GT group sizes 1, 2, 3, 4 and 5 or more."""
@@ -125,12 +134,24 @@ class JRDBResult:
             return "-" if math.isnan(v) else f"{100.0 * v:.1f}"
 
         head = " " * 10 + "".join(f"{n:>{width}}" for n in names + ["mAP"])
-        ap = f"{'AP (%)':<10}" + "".join(f"{pct(self.ap[n]):>{width}}" for n in names) + f"{pct(self.mAP):>{width}}"
+        ap = (
+            f"{'AP (%)':<10}"
+            + "".join(f"{pct(self.ap[n]):>{width}}" for n in names)
+            + f"{pct(self.mAP):>{width}}"
+        )
         gt = f"{'GT people':<10}" + "".join(f"{self.positives[n]:>{width}}" for n in names)
         pred = f"{'predicted':<10}" + "".join(f"{self.predictions[n]:>{width}}" for n in names)
-        lines = [head, ap, gt, pred, f"key frames: {self.frames}, dropped (matched, wrong group): {self.dropped}"]
+        lines = [
+            head,
+            ap,
+            gt,
+            pred,
+            f"key frames: {self.frames}, dropped (matched, wrong group): {self.dropped}",
+        ]
         if any(math.isnan(v) for v in self.ap.values()):
-            lines.append("-: no ground-truth person in a group of that size (the bin is left out of the mAP)")
+            lines.append(
+                "-: no ground-truth person in a group of that size (the bin is left out of the mAP)"
+            )
         return "\n".join(lines)
 
 
@@ -283,7 +304,9 @@ def _classify_frame(
     return scores, classes, tp
 
 
-def jrdb_group_ap(gt: Sequence[KeyFrameBoxes], det: Sequence[KeyFrameBoxes], single_bin: bool = False) -> JRDBResult:
+def jrdb_group_ap(
+    gt: Sequence[KeyFrameBoxes], det: Sequence[KeyFrameBoxes], single_bin: bool = False
+) -> JRDBResult:
     """JRDB-Act social-grouping AP per GT group-size bin (toolkit task_3) or over one bin
     (task_2, ``single_bin=True``); see the module docstring for the exact rules.
 
@@ -363,4 +386,6 @@ def jrdb_group_ap(gt: Sequence[KeyFrameBoxes], det: Sequence[KeyFrameBoxes], sin
 
 def _check_frame(frame: KeyFrameBoxes, side: str) -> None:
     if frame.groups.size and int(frame.groups.min()) < 0:
-        raise DataError(f"{side}: key frame {frame.key}: group ids must be non-negative, got {int(frame.groups.min())}")
+        raise DataError(
+            f"{side}: key frame {frame.key}: group ids must be non-negative, got {int(frame.groups.min())}"
+        )

@@ -112,7 +112,9 @@ class DetectorConfig(Validated):
     def check(self) -> None:
         super().check()
         if self.dim % self.heads:
-            raise ConfigError("DetectorConfig.heads", f"expected a divisor of dim={self.dim}, got {self.heads}")
+            raise ConfigError(
+                "DetectorConfig.heads", f"expected a divisor of dim={self.dim}, got {self.heads}"
+            )
 
     @property
     def ablation(self) -> str | None:
@@ -120,7 +122,7 @@ class DetectorConfig(Validated):
         on = [name for name, f in ABLATIONS.items() if getattr(self, f)]
         return "+".join(on) if on else None
 
-    def with_ablation(self, name: str | None) -> "DetectorConfig":
+    def with_ablation(self, name: str | None) -> DetectorConfig:
         """A copy with ablation ``name`` (one of :data:`ABLATIONS`, or None/"none") on."""
         if name is None or name == "none":
             return self

@@ -38,16 +38,15 @@ Two options make the input independent of where a scene lies and how it is turne
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Sequence
 
 import numpy as np
 import torch
 
-from ..tracks import canonical_labels
 from ..baselines import pair_stats
 from ..distance import pairwise_giou, track_distance
-from ..tracks import TrackWindow
+from ..tracks import TrackWindow, canonical_labels
 from .config import DetectorConfig
 
 __all__ = [
@@ -115,7 +114,9 @@ def motion_features(window: TrackWindow, boxes: np.ndarray) -> np.ndarray:
     if n == 0:
         return np.zeros((0, T, len(MOTION_FEATURES)), np.float32)
     b = boxes.astype(np.float64)
-    c = np.stack([(b[..., 0] + b[..., 2]) * 0.5, (b[..., 1] + b[..., 3]) * 0.5], axis=-1)  # [n, T, 2]
+    c = np.stack(
+        [(b[..., 0] + b[..., 2]) * 0.5, (b[..., 1] + b[..., 3]) * 0.5], axis=-1
+    )  # [n, T, 2]
     if window.wrap:  # unroll the panorama to the copy nearest each key-frame box
         w = float(window.image_size[0])
         c[..., 0] += np.round((c[:, -1:, 0] - c[..., 0]) / w) * w
@@ -168,7 +169,9 @@ def pair_features(window: TrackWindow) -> np.ndarray:
     return out.astype(np.float32)
 
 
-def window_features(window: TrackWindow, config: DetectorConfig, distance: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def window_features(
+    window: TrackWindow, config: DetectorConfig, distance: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Node and edge inputs of one window.
 
     Args:
@@ -189,14 +192,21 @@ def window_features(window: TrackWindow, config: DetectorConfig, distance: np.nd
     view = window
     if config.no_motion:  # the key frame only
         boxes, present = boxes[:, -1:], present[:, -1:]
-        view = replace(window, boxes=window.boxes[:, -1:], present=present, scores=window.scores[:, -1:],
-                       frames=window.frames[-1:])
+        view = replace(
+            window,
+            boxes=window.boxes[:, -1:],
+            present=present,
+            scores=window.scores[:, -1:],
+            frames=window.frames[-1:],
+        )
     if config.node_input == "motion":
         x = motion_features(view, boxes)
     else:
         x = _box_input(window, config, boxes, present)
     if config.pair_features:
-        d = np.ascontiguousarray(np.concatenate([d[..., None], pair_features(view)], axis=-1), np.float32)
+        d = np.ascontiguousarray(
+            np.concatenate([d[..., None], pair_features(view)], axis=-1), np.float32
+        )
     return np.ascontiguousarray(x, np.float32), d
 
 
@@ -206,11 +216,15 @@ def edge_distance(window: TrackWindow, config: DetectorConfig) -> np.ndarray:
     return track_distance(window, config.distance_frames)
 
 
-def _distance_input(window: TrackWindow, config: DetectorConfig, distance: np.ndarray | None) -> np.ndarray:
+def _distance_input(
+    window: TrackWindow, config: DetectorConfig, distance: np.ndarray | None
+) -> np.ndarray:
     """``float32[n, n]``: the track distance D, or with ``no_motion`` the key-frame distance
     ``(1 - GIoU) / 2``."""
     if not config.no_motion:
-        return edge_distance(window, config) if distance is None else np.asarray(distance, np.float32)
+        return (
+            edge_distance(window, config) if distance is None else np.asarray(distance, np.float32)
+        )
     if not window.n:
         return np.zeros((0, 0), np.float32)
     wrap_width = window.image_size[0] if window.wrap else None
@@ -220,7 +234,9 @@ def _distance_input(window: TrackWindow, config: DetectorConfig, distance: np.nd
     return d
 
 
-def _box_input(window: TrackWindow, config: DetectorConfig, boxes: np.ndarray, present: np.ndarray) -> np.ndarray:
+def _box_input(
+    window: TrackWindow, config: DetectorConfig, boxes: np.ndarray, present: np.ndarray
+) -> np.ndarray:
     """``float32[n, T', 5]`` (:data:`NODE_FEATURES`): the filled ``boxes`` normalized (see the
     module docstring) and the presence flag."""
     n = window.n
@@ -236,7 +252,9 @@ def _box_input(window: TrackWindow, config: DetectorConfig, boxes: np.ndarray, p
     else:
         if n:
             kb = window.key_boxes
-            c = np.array([(kb[:, 0] + kb[:, 2]).mean() / 2, (kb[:, 1] + kb[:, 3]).mean() / 2], np.float32)
+            c = np.array(
+                [(kb[:, 0] + kb[:, 2]).mean() / 2, (kb[:, 1] + kb[:, 3]).mean() / 2], np.float32
+            )
             boxes -= np.concatenate([c, c])
         boxes /= np.float32(config.meter_scale)
     return np.concatenate([boxes, present[..., None].astype(np.float32)], axis=-1)
@@ -289,7 +307,10 @@ def collate(
         distances: optional precomputed track distances, one per window (None entries are
             computed).
     """
-    feats = [window_features(w, config, None if distances is None else distances[b]) for b, w in enumerate(windows)]
+    feats = [
+        window_features(w, config, None if distances is None else distances[b])
+        for b, w in enumerate(windows)
+    ]
     B = len(windows)
     N = max((w.n for w in windows), default=0)
     N = max(N, 1)

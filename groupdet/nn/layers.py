@@ -9,11 +9,11 @@ from __future__ import annotations
 import functools
 import math
 import threading
-from typing import Sequence
+from collections.abc import Sequence
 
 import torch
-from torch import nn
 import torch.nn.functional as F
+from torch import nn
 
 __all__ = ["TrackEncoder", "GraphTransformerLayer", "GATLayer", "EdgeBlock", "edge_blocks"]
 
@@ -118,7 +118,15 @@ class TrackEncoder(nn.Module):
         lstm = self.lstm
         h0 = x.new_zeros(lstm.num_layers, B * N, self.hidden)
         _, h, _ = torch.lstm(
-            x.reshape(B * N, T, C), (h0, h0), lstm._flat_weights, lstm.bias, lstm.num_layers, 0.0, False, False, True
+            x.reshape(B * N, T, C),
+            (h0, h0),
+            lstm._flat_weights,
+            lstm.bias,
+            lstm.num_layers,
+            0.0,
+            False,
+            False,
+            True,
         )
         return h[-1].reshape(B, N, self.hidden)
 
@@ -163,7 +171,14 @@ class GraphTransformerLayer(nn.Module):
           ``update_edges=False``)
     """
 
-    def __init__(self, dim: int, heads: int, ffn_mult: int = 2, dropout: float = 0.0, update_edges: bool = True) -> None:
+    def __init__(
+        self,
+        dim: int,
+        heads: int,
+        ffn_mult: int = 2,
+        dropout: float = 0.0,
+        update_edges: bool = True,
+    ) -> None:
         super().__init__()
         if dim % heads:
             raise ValueError(f"GraphTransformerLayer: heads={heads} must divide dim={dim}")
@@ -173,12 +188,22 @@ class GraphTransformerLayer(nn.Module):
         self.edge_proj = nn.Linear(dim, dim)
         self.out_h = nn.Linear(dim, dim)
         self.norm_h1 = nn.LayerNorm(dim)
-        self.ffn_h = nn.Sequential(nn.Linear(dim, ffn_mult * dim), nn.ReLU(), nn.Dropout(dropout), nn.Linear(ffn_mult * dim, dim))
+        self.ffn_h = nn.Sequential(
+            nn.Linear(dim, ffn_mult * dim),
+            nn.ReLU(),
+            nn.Dropout(dropout),
+            nn.Linear(ffn_mult * dim, dim),
+        )
         self.norm_h2 = nn.LayerNorm(dim)
         if update_edges:
             self.out_e = nn.Linear(dim, dim)
             self.norm_e1 = nn.LayerNorm(dim)
-            self.ffn_e = nn.Sequential(nn.Linear(dim, ffn_mult * dim), nn.ReLU(), nn.Dropout(dropout), nn.Linear(ffn_mult * dim, dim))
+            self.ffn_e = nn.Sequential(
+                nn.Linear(dim, ffn_mult * dim),
+                nn.ReLU(),
+                nn.Dropout(dropout),
+                nn.Linear(ffn_mult * dim, dim),
+            )
             self.norm_e2 = nn.LayerNorm(dim)
         self._set_linears()
         self.reset_parameters()
@@ -186,7 +211,9 @@ class GraphTransformerLayer(nn.Module):
     def _set_linears(self) -> None:
         # The FFNs' linear layers as a plain tuple (not registered again: the state dict is
         # unchanged), so the inference path reaches them without Sequential indexing.
-        ffn = (self.ffn_h[0], self.ffn_h[3]) + ((self.ffn_e[0], self.ffn_e[3]) if self.update_edges else ())
+        ffn = (self.ffn_h[0], self.ffn_h[3]) + (
+            (self.ffn_e[0], self.ffn_e[3]) if self.update_edges else ()
+        )
         object.__setattr__(self, "_linears", ffn)
 
     def reset_parameters(self) -> None:
@@ -194,7 +221,9 @@ class GraphTransformerLayer(nn.Module):
             if isinstance(m, (nn.Linear, nn.LayerNorm)):
                 m.reset_parameters()
 
-    def forward(self, h: torch.Tensor, e: torch.Tensor, mask: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+    def forward(
+        self, h: torch.Tensor, e: torch.Tensor, mask: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
         B, N, D = h.shape
         H, dk = self.heads, D // self.heads
         q, k, v = self.qkv(h).chunk(3, dim=-1)
@@ -245,7 +274,9 @@ class GraphTransformerLayer(nn.Module):
             when ``update_edges=False``).
         """
         if (e_blocks is None) == (affine is None):
-            raise ValueError("GraphTransformerLayer.forward_blocks: give exactly one of e_blocks and affine")
+            raise ValueError(
+                "GraphTransformerLayer.forward_blocks: give exactly one of e_blocks and affine"
+            )
         B, N, D = h.shape
         H, dk = self.heads, D // self.heads
         scale = 1.0 / math.sqrt(dk)
@@ -254,7 +285,11 @@ class GraphTransformerLayer(nn.Module):
         k = k.unsqueeze(1)  # [B, 1, N, D]
         # Values with a column of ones (the attention's denominator comes out of the same
         # product), zeroed on padded people (the mask), laid out [B, H, N, dk + 1].
-        va = F.pad(v.reshape(B, N, H, dk), (0, 1), value=1.0).mul_(mask.to(h.dtype)[:, :, None, None]).transpose(1, 2)
+        va = (
+            F.pad(v.reshape(B, N, H, dk), (0, 1), value=1.0)
+            .mul_(mask.to(h.dtype)[:, :, None, None])
+            .transpose(1, 2)
+        )
         heads = _head_indicator(H, dk, h.dtype)  # [D, H]: sums channels per head
         wE, bE = self.edge_proj.weight, self.edge_proj.bias
         if affine is not None:
@@ -262,7 +297,10 @@ class GraphTransformerLayer(nn.Module):
             ea, ec = wE @ a, torch.addmv(bE, wE, c)
         out: list[torch.Tensor] | None = [] if self.update_edges else None
         if out is not None:
-            w_oe, b_oe = self.out_e.weight.t(), self.out_e.bias if affine is None else self.out_e.bias + c
+            w_oe, b_oe = (
+                self.out_e.weight.t(),
+                self.out_e.bias if affine is None else self.out_e.bias + c,
+            )
             fe1, fe2 = self._linears[2:]
             w_f1, w_f2 = fe1.weight.t(), fe2.weight.t()
             # FFN(e1) = W2 relu(W1 e1 + b1) + b2 with e1 + b2 in hand:
@@ -297,7 +335,9 @@ class GraphTransformerLayer(nn.Module):
             else:
                 score.view(nb, r, N, D).mul_(q[b0:b1, i0:i1]).mul_(k[b0:b1])
             w = torch.mm(score, heads, out=_head(w_buf, m)).clamp_(-5.0, 5.0).exp_()
-            att = torch.matmul(w.view(nb, r, N, H).permute(0, 3, 1, 2), va if single else va[b0:b1]).transpose(1, 2)
+            att = torch.matmul(
+                w.view(nb, r, N, H).permute(0, 3, 1, 2), va if single else va[b0:b1]
+            ).transpose(1, 2)
             if single:
                 num = att
             else:
@@ -315,9 +355,17 @@ class GraphTransformerLayer(nn.Module):
                 e1 = F.layer_norm(t, (D,), self.norm_e1.weight, b_n1, self.norm_e1.eps)
                 f = torch.addmm(b_f1, e1, w_f1, out=_head(f_buf, m)).relu_()
                 t = e1.addmm_(f, w_f2)
-                out.append(F.layer_norm(t, (D,), self.norm_e2.weight, self.norm_e2.bias, self.norm_e2.eps))
+                out.append(
+                    F.layer_norm(t, (D,), self.norm_e2.weight, self.norm_e2.bias, self.norm_e2.eps)
+                )
         h_att = (num[..., :dk] / num[..., dk:].clamp_min(1e-6)).reshape(B, N, D)
-        h = F.layer_norm(F.linear(h_att, self.out_h.weight, self.out_h.bias).add_(h), (D,), self.norm_h1.weight, self.norm_h1.bias, self.norm_h1.eps)
+        h = F.layer_norm(
+            F.linear(h_att, self.out_h.weight, self.out_h.bias).add_(h),
+            (D,),
+            self.norm_h1.weight,
+            self.norm_h1.bias,
+            self.norm_h1.eps,
+        )
         fh1, fh2 = self._linears[:2]
         f = F.linear(h, fh1.weight, fh1.bias).relu_()
         t = F.linear(f, fh2.weight, fh2.bias).add_(h)
@@ -365,7 +413,12 @@ class GATLayer(nn.Module):
         self.att_dst = nn.Parameter(torch.empty(heads, dim // heads))
         self.out = nn.Linear(dim, dim)
         self.norm1 = nn.LayerNorm(dim)
-        self.ffn = nn.Sequential(nn.Linear(dim, ffn_mult * dim), nn.ReLU(), nn.Dropout(dropout), nn.Linear(ffn_mult * dim, dim))
+        self.ffn = nn.Sequential(
+            nn.Linear(dim, ffn_mult * dim),
+            nn.ReLU(),
+            nn.Dropout(dropout),
+            nn.Linear(ffn_mult * dim, dim),
+        )
         self.norm2 = nn.LayerNorm(dim)
         self.reset_parameters()
 
@@ -376,7 +429,9 @@ class GATLayer(nn.Module):
         nn.init.xavier_uniform_(self.att_src)
         nn.init.xavier_uniform_(self.att_dst)
 
-    def forward(self, h: torch.Tensor, e: torch.Tensor | None, mask: torch.Tensor) -> tuple[torch.Tensor, None]:
+    def forward(
+        self, h: torch.Tensor, e: torch.Tensor | None, mask: torch.Tensor
+    ) -> tuple[torch.Tensor, None]:
         B, N, D = h.shape
         H, dk = self.heads, D // self.heads
         wh = self.lin(h).reshape(B, N, H, dk)

@@ -6,8 +6,8 @@ import math
 from dataclasses import dataclass
 
 import torch
-from torch import nn
 import torch.nn.functional as F
+from torch import nn
 
 from .config import DetectorConfig
 from .features import edge_channels, node_channels
@@ -82,19 +82,27 @@ class GroupDetectorNet(nn.Module):
         self.node_in = nn.Linear(c.lstm_hidden, c.dim) if c.lstm_hidden != c.dim else nn.Identity()
         if c.gat:
             self.edge_in = None
-            self.layers = nn.ModuleList(GATLayer(c.dim, c.heads, c.ffn_mult, c.dropout) for _ in range(c.layers))
+            self.layers = nn.ModuleList(
+                GATLayer(c.dim, c.heads, c.ffn_mult, c.dropout) for _ in range(c.layers)
+            )
         else:
             self.edge_in = nn.Linear(C, c.dim)
             self.layers = nn.ModuleList(
-                GraphTransformerLayer(c.dim, c.heads, c.ffn_mult, c.dropout, update_edges=i < c.layers - 1)
+                GraphTransformerLayer(
+                    c.dim, c.heads, c.ffn_mult, c.dropout, update_edges=i < c.layers - 1
+                )
                 for i in range(c.layers)
             )
         pair_in = 2 * c.dim + C if c.no_euclidean else 1 + C
-        self.affinity_mlp = nn.Sequential(nn.Linear(pair_in, c.affinity_hidden), nn.ReLU(), nn.Linear(c.affinity_hidden, 1))
+        self.affinity_mlp = nn.Sequential(
+            nn.Linear(pair_in, c.affinity_hidden), nn.ReLU(), nn.Linear(c.affinity_hidden, 1)
+        )
         # A linear path from the pair inputs straight to the logit, added to the MLP's; it
         # starts at zero (the initial output is the MLP's alone) and, having no ReLU, cannot
         # switch off: ``[D_E, D, ...]`` (``[D, ...]`` with ``no_euclidean``), no bias.
-        self.affinity_skip = nn.Linear(C if c.no_euclidean else 1 + C, 1, bias=False) if c.affinity_skip else None
+        self.affinity_skip = (
+            nn.Linear(C if c.no_euclidean else 1 + C, 1, bias=False) if c.affinity_skip else None
+        )
         if self.affinity_skip is not None:
             nn.init.zeros_(self.affinity_skip.weight)
         self.count_nodes = nn.Sequential(nn.Linear(c.dim, c.count_hidden), nn.ReLU())  # F_L2
@@ -111,7 +119,12 @@ class GroupDetectorNet(nn.Module):
         or ``torch.inference_mode``, not tracing) and the batch has more than
         :data:`SMALL_EDGES` edges, else :meth:`forward_reference`; both give the same
         outputs up to float rounding."""
-        fast = not (self.training or torch.is_grad_enabled() or torch.jit.is_tracing() or torch.jit.is_scripting())
+        fast = not (
+            self.training
+            or torch.is_grad_enabled()
+            or torch.jit.is_tracing()
+            or torch.jit.is_scripting()
+        )
         if fast and mask.shape[0] * mask.shape[1] ** 2 > SMALL_EDGES:
             return self.forward_inference(x, dist, mask)
         return self.forward_reference(x, dist, mask)
@@ -134,7 +147,9 @@ class GroupDetectorNet(nn.Module):
             logits = logits + (dist * w[0, 0] if dist.dim() == 3 else dist @ w[0])
         return 0.5 * (logits + logits.transpose(1, 2))
 
-    def forward_reference(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor) -> DetectorOutput:
+    def forward_reference(
+        self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor
+    ) -> DetectorOutput:
         """The straightforward dense implementation (training, autograd, ONNX export)."""
         c = self.config
         B, N = mask.shape
@@ -152,7 +167,9 @@ class GroupDetectorNet(nn.Module):
         if c.no_euclidean:
             logits = self._concat_affinity_logits(hn, dist)
         else:
-            diff = hn.unsqueeze(2) - hn.unsqueeze(1)  # exact differences (no |a|^2 + |b|^2 - 2ab cancellation)
+            diff = hn.unsqueeze(2) - hn.unsqueeze(
+                1
+            )  # exact differences (no |a|^2 + |b|^2 - 2ab cancellation)
             d2 = (diff * diff).sum(-1)
             de = 1.0 - torch.exp(-torch.sqrt(d2 + 1e-8) * (1.0 / math.sqrt(c.dim)))
             pairs = torch.cat([de.unsqueeze(-1), edges], dim=-1)
@@ -160,13 +177,21 @@ class GroupDetectorNet(nn.Module):
             if self.affinity_skip is not None:
                 logits = logits + self.affinity_skip(pairs)[..., 0]
 
-        pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1) * (1.0 - torch.eye(N, dtype=x.dtype, device=x.device))
+        pair_mask = (
+            maskf.unsqueeze(2)
+            * maskf.unsqueeze(1)
+            * (1.0 - torch.eye(N, dtype=x.dtype, device=x.device))
+        )
         mean_d = (d0 * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
-        pooled = torch.cat([self.count_nodes(hn.sum(1)), self.count_dist(mean_d.unsqueeze(-1))], dim=-1)
+        pooled = torch.cat(
+            [self.count_nodes(hn.sum(1)), self.count_dist(mean_d.unsqueeze(-1))], dim=-1
+        )
         count = self.count_out(pooled)[..., 0]
         return DetectorOutput(logits=logits, count=count)
 
-    def forward_inference(self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor) -> DetectorOutput:
+    def forward_inference(
+        self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor
+    ) -> DetectorOutput:
         """:meth:`forward_reference` without autograd (``torch.no_grad`` or
         ``torch.inference_mode``, eval mode): the same math and outputs up to float
         rounding, faster. :meth:`forward` picks it by itself when no gradient is recorded.
@@ -178,7 +203,9 @@ class GroupDetectorNet(nn.Module):
         The feature distance comes from ``torch.cdist`` on exact differences.
         """
         if self.training or torch.is_grad_enabled():
-            raise RuntimeError("GroupDetectorNet.forward_inference: call it in eval mode under torch.no_grad or torch.inference_mode")
+            raise RuntimeError(
+                "GroupDetectorNet.forward_inference: call it in eval mode under torch.no_grad or torch.inference_mode"
+            )
         c = self.config
         B, N = mask.shape
         maskf = mask.to(x.dtype)
@@ -204,16 +231,28 @@ class GroupDetectorNet(nn.Module):
                 affine = (dist, self.edge_in.weight[:, 0], self.edge_in.bias)
                 e_blocks = None
             for i, layer in enumerate(self.layers):
-                hn, e_blocks = layer.forward_blocks(hn, mask, blocks, e_blocks, affine if i == 0 else None)
+                hn, e_blocks = layer.forward_blocks(
+                    hn, mask, blocks, e_blocks, affine if i == 0 else None
+                )
         hn = hn if c.no_residual else h + hn
         hn = hn * maskf[..., None]
 
         if c.no_euclidean:
             logits = self._concat_affinity_logits(hn, edges if multi else dist)
         else:
-            dn = torch.cdist(hn, hn, compute_mode="donot_use_mm_for_euclid_dist")  # exact differences
+            dn = torch.cdist(
+                hn, hn, compute_mode="donot_use_mm_for_euclid_dist"
+            )  # exact differences
             # D_E = 1 - exp(-sqrt(d^2 + 1e-8) / sqrt(dim)), in place
-            de = dn.square_().add_(1e-8).sqrt_().mul_(-1.0 / math.sqrt(c.dim)).exp_().neg_().add_(1.0)
+            de = (
+                dn.square_()
+                .add_(1e-8)
+                .sqrt_()
+                .mul_(-1.0 / math.sqrt(c.dim))
+                .exp_()
+                .neg_()
+                .add_(1.0)
+            )
             first, second = self.affinity_mlp[0], self.affinity_mlp[2]
             # The pair MLP as two matrix products on [B * N * N, 2] (broadcasting
             # multiply-adds over the narrow hidden layer are slower), in kept scratch memory.
@@ -224,7 +263,9 @@ class GroupDetectorNet(nn.Module):
             else:
                 torch.stack([de, dist], dim=-1, out=pairs)
             hidden = _scratch("pair_hidden", B * N * N, first.out_features, de.dtype)
-            pre = torch.addmm(first.bias, pairs.view(B * N * N, width), first.weight.t(), out=hidden).relu_()
+            pre = torch.addmm(
+                first.bias, pairs.view(B * N * N, width), first.weight.t(), out=hidden
+            ).relu_()
             flat = torch.addmm(second.bias, pre, second.weight.t())
             if self.affinity_skip is not None:
                 flat = flat.addmm_(pairs.view(B * N * N, width), self.affinity_skip.weight.t())
@@ -235,7 +276,11 @@ class GroupDetectorNet(nn.Module):
         mean_d = (dist * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
         cn, cd, co = self.count_nodes[0], self.count_dist[0], self.count_out
         pooled = torch.cat(
-            [F.linear(hn.sum(1), cn.weight, cn.bias).relu_(), F.linear(mean_d.unsqueeze(-1), cd.weight, cd.bias).relu_()], dim=-1
+            [
+                F.linear(hn.sum(1), cn.weight, cn.bias).relu_(),
+                F.linear(mean_d.unsqueeze(-1), cd.weight, cd.bias).relu_(),
+            ],
+            dim=-1,
         )
         count = F.linear(pooled, co.weight, co.bias)[..., 0]
         return DetectorOutput(logits=logits, count=count)

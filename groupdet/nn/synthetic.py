@@ -74,7 +74,9 @@ def random_walk_window(
     )
 
 
-def random_walk_windows(rng: np.random.Generator, count: int, n: int | tuple[int, int], **kwargs) -> list[TrackWindow]:
+def random_walk_windows(
+    rng: np.random.Generator, count: int, n: int | tuple[int, int], **kwargs
+) -> list[TrackWindow]:
     """``count`` windows; ``n`` people each, or a number drawn from ``[lo, hi]``."""
     out = []
     for _ in range(count):

@@ -21,10 +21,21 @@ DEFAULT_MODEL = "pretrained"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("suite", help="check suite YAML file or shipped suite name (e.g. default)")
-    parser.add_argument("--model", action="append", default=None, metavar="MODEL",
-                        help=f"model spec, repeatable (default {DEFAULT_MODEL}): pretrained, a checkpoint, "
-                             "baseline:NAME[?KEY=VALUE&...] or MODULE:CLASS[?KEY=VALUE&...]")
-    parser.add_argument("--check", action="append", default=None, metavar="NAME", help="run only this check (repeatable)")
+    parser.add_argument(
+        "--model",
+        action="append",
+        default=None,
+        metavar="MODEL",
+        help=f"model spec, repeatable (default {DEFAULT_MODEL}): pretrained, a checkpoint, "
+        "baseline:NAME[?KEY=VALUE&...] or MODULE:CLASS[?KEY=VALUE&...]",
+    )
+    parser.add_argument(
+        "--check",
+        action="append",
+        default=None,
+        metavar="NAME",
+        help="run only this check (repeatable)",
+    )
 
 
 def _value(v: float, kind: str) -> str:
@@ -45,7 +56,9 @@ def run(args: argparse.Namespace) -> int:
     checks = suite.select(args.check) if args.check else list(suite.checks)
     specs = args.model or [DEFAULT_MODEL]
     if len(set(specs)) != len(specs):
-        raise SimcrowdError(f"--model: {next(s for s in specs if specs.count(s) > 1)!r} given twice")
+        raise SimcrowdError(
+            f"--model: {next(s for s in specs if specs.count(s) > 1)!r} given twice"
+        )
     models = {}
     for spec in specs:
         try:
@@ -57,12 +70,23 @@ def run(args: argparse.Namespace) -> int:
     for check in checks:
         for spec, grouper in models.items():
             r = run_check(check, grouper)
-            rows.append((check.name, spec, _value(r.value, check.criterion.kind), r.criterion, "PASS" if r.passed else "FAIL", r.message))
+            rows.append(
+                (
+                    check.name,
+                    spec,
+                    _value(r.value, check.criterion.kind),
+                    r.criterion,
+                    "PASS" if r.passed else "FAIL",
+                    r.message,
+                )
+            )
     head = ("check", "model", "value", "criterion", "result", "measured")
     widths = [max(len(h), *(len(row[i]) for row in rows)) for i, h in enumerate(head[:-1])]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)) + "  " + head[-1])
     for row in rows:
         print("  ".join(c.ljust(w) for c, w in zip(row, widths)) + "  " + row[-1])
     failed = sum(row[4] == "FAIL" for row in rows)
-    print(f"\n{len(rows) - failed} of {len(rows)} passed ({len(checks)} checks x {len(models)} models, suite {suite.path})")
+    print(
+        f"\n{len(rows) - failed} of {len(rows)} passed ({len(checks)} checks x {len(models)} models, suite {suite.path})"
+    )
     return 1 if failed else 0

@@ -23,13 +23,41 @@ DEFAULT_SCENARIO = "campus"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", nargs="?", default=None, help=f"scenario file or shipped scenario name (default {DEFAULT_SCENARIO}, the campus walkway)")
-    parser.add_argument("--scenario", dest="scenario_option", default=None, metavar="SCENARIO", help="the same, as an option")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the world and the sensor noise (default 0)")
-    parser.add_argument("--duration", type=float, default=40.0, help="seconds to simulate (default 40)")
-    parser.add_argument("--noise", choices=sorted(PRESETS), default="jrdb-like", help="noise preset (default jrdb-like)")
-    parser.add_argument("--out", default="simcrowd-demo.gif", help="camera view with predicted groups (.gif or .png)")
-    parser.add_argument("--model", default=MODEL, help=f"the model to compare with {BASELINE}: pretrained, a checkpoint, baseline:NAME or MODULE:CLASS of your own (default {MODEL})")
+    parser.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        help=f"scenario file or shipped scenario name (default {DEFAULT_SCENARIO}, the campus walkway)",
+    )
+    parser.add_argument(
+        "--scenario",
+        dest="scenario_option",
+        default=None,
+        metavar="SCENARIO",
+        help="the same, as an option",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of the world and the sensor noise (default 0)"
+    )
+    parser.add_argument(
+        "--duration", type=float, default=40.0, help="seconds to simulate (default 40)"
+    )
+    parser.add_argument(
+        "--noise",
+        choices=sorted(PRESETS),
+        default="jrdb-like",
+        help="noise preset (default jrdb-like)",
+    )
+    parser.add_argument(
+        "--out",
+        default="simcrowd-demo.gif",
+        help="camera view with predicted groups (.gif or .png)",
+    )
+    parser.add_argument(
+        "--model",
+        default=MODEL,
+        help=f"the model to compare with {BASELINE}: pretrained, a checkpoint, baseline:NAME or MODULE:CLASS of your own (default {MODEL})",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -67,15 +95,23 @@ def run(args: argparse.Namespace) -> int:
         raise SimcrowdError(f"--out {out}: expected a .gif or .png file name")
     check_output_file(out, "--out")
     if not args.duration >= 3:
-        raise SimcrowdError(f"--duration: expected at least 3 seconds (one key frame needs 2 s of tracks), got {args.duration}")
+        raise SimcrowdError(
+            f"--duration: expected at least 3 seconds (one key frame needs 2 s of tracks), got {args.duration}"
+        )
     if args.scenario is not None and args.scenario_option is not None:
-        raise SimcrowdError(f"two scenarios given ({args.scenario} and --scenario {args.scenario_option}); give one")
-    spec = next((s for s in (args.scenario, args.scenario_option) if s is not None), DEFAULT_SCENARIO)
+        raise SimcrowdError(
+            f"two scenarios given ({args.scenario} and --scenario {args.scenario_option}); give one"
+        )
+    spec = next(
+        (s for s in (args.scenario, args.scenario_option) if s is not None), DEFAULT_SCENARIO
+    )
     scenario = open_scenario(spec)
     progress = not args.no_progress
     models = _load_models(args.model)
 
-    sensed = simulate_and_sense(scenario, args.seed, args.duration, noise=args.noise, progress=progress)
+    sensed = simulate_and_sense(
+        scenario, args.seed, args.duration, noise=args.noise, progress=progress
+    )
     states, rec = sensed.states, sensed.recording
     name = rec.sequence
     samples = {b: recording_samples(rec, b) for b in ("gt", "detections")}
@@ -86,24 +122,41 @@ def run(args: argparse.Namespace) -> int:
     reports = {}
     for spec, grouper in models:
         for b, ss in samples.items():
-            reports[spec, b] = evaluate(ss, grouper, progress=False, box_source=b, data=name, model=spec)
+            reports[spec, b] = evaluate(
+                ss, grouper, progress=False, box_source=b, data=name, model=spec
+            )
     print()
     keys = ("G1", "G2", "G3", "G4", "G5+", "mAP")
     width = max(len(spec) for spec, _ in models)
-    rows = [(f"{spec:>{width}} / {what:<18}", reports[spec, b].jrdb)
-            for b, what in (("gt", "ground-truth boxes"), ("detections", "noisy tracks")) for spec, _ in models]
+    rows = [
+        (f"{spec:>{width}} / {what:<18}", reports[spec, b].jrdb)
+        for b, what in (("gt", "ground-truth boxes"), ("detections", "noisy tracks"))
+        for spec, _ in models
+    ]
     print(f"{'JRDB-Act AP (%)':<{len(rows[0][0])}} " + " ".join(f"{k:>5}" for k in keys))
     for head, j in rows:
         print(head + " " + " ".join(_fmt(j[k]) for k in keys))
-    if any(j[k] is None or (isinstance(j[k], float) and math.isnan(j[k])) for _, j in rows for k in keys):
+    if any(
+        j[k] is None or (isinstance(j[k], float) and math.isnan(j[k]))
+        for _, j in rows
+        for k in keys
+    ):
         print("-: no ground-truth person in a group of that size (the bin is left out of the mAP)")
     # The camera view at the key frames, with the first model's groups on the noisy tracks.
     spec = models[0][0]
-    predicted = {kf.key_frame: dict(zip(kf.person_ids.tolist(), kf.groups.tolist())) for kf in reports[spec, "detections"].detections}
+    predicted = {
+        kf.key_frame: dict(zip(kf.person_ids.tolist(), kf.groups.tolist()))
+        for kf in reports[spec, "detections"].detections
+    }
     frames = sorted(predicted)
     if out.suffix.lower() == ".png":
         frames = frames[len(frames) // 2 : len(frames) // 2 + 1]
-    images = iter_camera_frames(rec, frames, predicted=predicted, title=f"{scenario.name}: {spec} groups (bands), GT groups (outlines)")
+    images = iter_camera_frames(
+        rec,
+        frames,
+        predicted=predicted,
+        title=f"{scenario.name}: {spec} groups (bands), GT groups (outlines)",
+    )
     try:
         save_frames(images, out, fps=3.0)
     except OSError as exc:

@@ -19,15 +19,38 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--policy", action="append", required=True, metavar="P",
-                        help="straight, social-force, group-sf, mpc, MODULE:CLASS or sb3:PATH.zip; repeat for more")
-    parser.add_argument("--scenario", required=True, help="navigation scenario file or shipped name")
+    parser.add_argument(
+        "--policy",
+        action="append",
+        required=True,
+        metavar="P",
+        help="straight, social-force, group-sf, mpc, MODULE:CLASS or sb3:PATH.zip; repeat for more",
+    )
+    parser.add_argument(
+        "--scenario", required=True, help="navigation scenario file or shipped name"
+    )
     parser.add_argument("--episodes", type=int, required=True, help="episodes per policy")
-    parser.add_argument("--seed", type=int, default=0, help="first episode seed (default 0); episode i uses seed + i")
-    parser.add_argument("--robot", choices=("holonomic", "unicycle"), default="holonomic", help="robot kinematics (default holonomic)")
-    parser.add_argument("--observation", choices=("ground_truth", "perceived"), default="ground_truth",
-                        help="what the policies see (default ground_truth); metrics are always from ground truth")
-    parser.add_argument("--discrete", action="store_true", help="the 81 discrete actions instead of continuous ones")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="first episode seed (default 0); episode i uses seed + i",
+    )
+    parser.add_argument(
+        "--robot",
+        choices=("holonomic", "unicycle"),
+        default="holonomic",
+        help="robot kinematics (default holonomic)",
+    )
+    parser.add_argument(
+        "--observation",
+        choices=("ground_truth", "perceived"),
+        default="ground_truth",
+        help="what the policies see (default ground_truth); metrics are always from ground truth",
+    )
+    parser.add_argument(
+        "--discrete", action="store_true", help="the 81 discrete actions instead of continuous ones"
+    )
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     parser.add_argument("--json", required=True, metavar="OUT", help="output JSON file")
 
@@ -36,7 +59,15 @@ def run(args: argparse.Namespace) -> int:
     from groupdet.errors import GroupdetError
     from groupdet.fileio import atomic_write_text, require_folder
 
-    from ..nav.evaluate import aggregate, check_policy_spec, evaluate, load_policy, make_env, summary_table, to_jsonable
+    from ..nav.evaluate import (
+        aggregate,
+        check_policy_spec,
+        evaluate,
+        load_policy,
+        make_env,
+        summary_table,
+        to_jsonable,
+    )
     from ..nav.policies import PolicyError
 
     # Everything is checked before any episode runs.
@@ -58,7 +89,12 @@ def run(args: argparse.Namespace) -> int:
         raise PolicyError(str(exc)) from None
     for spec in args.policy:
         check_policy_spec(spec)
-    env_kwargs = {"scenario": args.scenario, "observation": args.observation, "robot": args.robot, "discrete": args.discrete}
+    env_kwargs = {
+        "scenario": args.scenario,
+        "observation": args.observation,
+        "robot": args.robot,
+        "discrete": args.discrete,
+    }
     env = make_env(env_kwargs)  # the scenario and the options, checked by the environment
     try:
         for spec in args.policy:
@@ -66,19 +102,34 @@ def run(args: argparse.Namespace) -> int:
     finally:
         env.close()
 
-    print(f"simcrowd nav-eval: {args.scenario}, {args.robot}, {args.observation}, {len(args.policy)} "
-          f"polic{'ies' if len(args.policy) != 1 else 'y'} x {args.episodes} episodes (seeds {args.seed}-{args.seed + args.episodes - 1}), "
-          f"{args.workers} worker{'s' if args.workers != 1 else ''}", file=sys.stderr)
+    print(
+        f"simcrowd nav-eval: {args.scenario}, {args.robot}, {args.observation}, {len(args.policy)} "
+        f"polic{'ies' if len(args.policy) != 1 else 'y'} x {args.episodes} episodes (seeds {args.seed}-{args.seed + args.episodes - 1}), "
+        f"{args.workers} worker{'s' if args.workers != 1 else ''}",
+        file=sys.stderr,
+    )
     start = time.perf_counter()
 
     def progress(spec, records):
-        print(f"  {spec}: {len(records)} episodes, {time.perf_counter() - start:.1f} s", file=sys.stderr)
+        print(
+            f"  {spec}: {len(records)} episodes, {time.perf_counter() - start:.1f} s",
+            file=sys.stderr,
+        )
 
-    results = evaluate(args.policy, env_kwargs, args.episodes, args.seed, workers=args.workers, progress=progress)
+    results = evaluate(
+        args.policy, env_kwargs, args.episodes, args.seed, workers=args.workers, progress=progress
+    )
     summaries = {spec: aggregate(records) for spec, records in results.items()}
-    doc = {"env": "simcrowd/GroupNav-v0", "options": env_kwargs, "episodes": args.episodes, "seed": args.seed,
-           "seeds": list(range(args.seed, args.seed + args.episodes)),
-           "policies": {spec: {"summary": summaries[spec], "episodes": results[spec]} for spec in args.policy}}
+    doc = {
+        "env": "simcrowd/GroupNav-v0",
+        "options": env_kwargs,
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "seeds": list(range(args.seed, args.seed + args.episodes)),
+        "policies": {
+            spec: {"summary": summaries[spec], "episodes": results[spec]} for spec in args.policy
+        },
+    }
     atomic_write_text(out, json.dumps(to_jsonable(doc), indent=1, allow_nan=False) + "\n")
     print(summary_table(summaries))
     print(f"\n{time.perf_counter() - start:.1f} s; results {out}", file=sys.stderr)

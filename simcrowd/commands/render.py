@@ -23,18 +23,53 @@ from ..sensors.config import PRESETS
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("source", help="scenario YAML file, shipped scenario name (campus, ...) or run folder")
+    parser.add_argument(
+        "source", help="scenario YAML file, shipped scenario name (campus, ...) or run folder"
+    )
     parser.add_argument("--out", required=True, help="output .gif or .png")
-    parser.add_argument("--seed", type=int, default=None, help="seed of the world (scenario) and of the sensor noise (default: the scenario's / the run's)")
-    parser.add_argument("--duration", type=float, default=20.0, help="seconds to simulate a scenario (default 20)")
-    parser.add_argument("--time", type=float, default=None, help="PNG: the time (s) to draw (default: the last frame)")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the world (scenario) and of the sensor noise (default: the scenario's / the run's)",
+    )
+    parser.add_argument(
+        "--duration", type=float, default=20.0, help="seconds to simulate a scenario (default 20)"
+    )
+    parser.add_argument(
+        "--time",
+        type=float,
+        default=None,
+        help="PNG: the time (s) to draw (default: the last frame)",
+    )
     parser.add_argument("--start", type=float, default=0.0, help="GIF: first time (s) to draw")
     parser.add_argument("--gif-fps", type=float, default=5.0, help="GIF frame rate (default 5)")
-    parser.add_argument("--width", type=int, default=900, help="top-down image width in pixels (default 900)")
-    parser.add_argument("--camera", action="store_true", help="draw the camera view with ground-truth and noisy boxes instead of the top-down view")
-    parser.add_argument("--noise", choices=sorted(PRESETS), default=None, help="--camera: noise preset (default: the scenario's sensor.noise, else clean)")
-    parser.add_argument("--scale", type=float, default=0.4, help="--camera: image scale (default 0.4: the 3760 x 480 panorama at 1504 x 192)")
-    parser.add_argument("--threads", type=int, default=None, help="GIF: threads computing the frames' palettes ahead of the writer (default: the CPU cores, at most 4; the file does not depend on it)")
+    parser.add_argument(
+        "--width", type=int, default=900, help="top-down image width in pixels (default 900)"
+    )
+    parser.add_argument(
+        "--camera",
+        action="store_true",
+        help="draw the camera view with ground-truth and noisy boxes instead of the top-down view",
+    )
+    parser.add_argument(
+        "--noise",
+        choices=sorted(PRESETS),
+        default=None,
+        help="--camera: noise preset (default: the scenario's sensor.noise, else clean)",
+    )
+    parser.add_argument(
+        "--scale",
+        type=float,
+        default=0.4,
+        help="--camera: image scale (default 0.4: the 3760 x 480 panorama at 1504 x 192)",
+    )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="GIF: threads computing the frames' palettes ahead of the writer (default: the CPU cores, at most 4; the file does not depend on it)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -45,7 +80,9 @@ def _pick(frames: list, args, fps: float) -> tuple[list[int], float]:
             return [len(frames) - 1], fps
         first, last = frames[0].time, frames[-1].time
         if not first - 0.5 / fps <= args.time <= last + 0.5 / fps:
-            raise SimcrowdError(f"--time {args.time:g}: outside the frames drawn ({first:g} to {last:g} s)")
+            raise SimcrowdError(
+                f"--time {args.time:g}: outside the frames drawn ({first:g} to {last:g} s)"
+            )
         return [min(range(len(frames)), key=lambda i: abs(frames[i].time - args.time))], fps
     step = max(1, int(round(fps / args.gif_fps)))
     chosen = [i for i, f in enumerate(frames) if f.time >= args.start - 1e-9][::step]
@@ -93,13 +130,19 @@ def run(args) -> int:
 
         scenario = open_scenario(args.source)
         if not args.duration > 0:
-            raise SimcrowdError(f"--duration: expected a positive number of seconds, got {args.duration}")
+            raise SimcrowdError(
+                f"--duration: expected a positive number of seconds, got {args.duration}"
+            )
         for name, t in (("--time", args.time), ("--start", args.start)):
             if t is not None and not 0 <= t <= args.duration:
-                raise SimcrowdError(f"{name} {t:g}: outside the {args.duration:g} s simulated (--duration)")
+                raise SimcrowdError(
+                    f"{name} {t:g}: outside the {args.duration:g} s simulated (--duration)"
+                )
         if args.camera:
             # Sense every frame (the tracker's ids and gaps depend on the history), draw the chosen.
-            sensed = simulate_and_sense(scenario, args.seed, args.duration, noise=args.noise, progress=progress)
+            sensed = simulate_and_sense(
+                scenario, args.seed, args.duration, noise=args.noise, progress=progress
+            )
             seed, frames, rec = sensed.seed, sensed.states, sensed.recording
         else:
             sim = Simulation(scenario, args.seed)
@@ -109,15 +152,27 @@ def run(args) -> int:
     chosen, gif_fps = _pick(frames, args, float(scenario.fps))
     if rec is not None:
         title = f"{scenario.name}, seed {seed}, {rec.config.noise.name} noise: ground-truth boxes by group (dashed: occluded), tracks white"
-        images = iter_camera_frames(rec, [frames[i].frame for i in chosen], scale=args.scale, title=title)
+        images = iter_camera_frames(
+            rec, [frames[i].frame for i in chosen], scale=args.scale, title=title
+        )
         try:
-            save_frames(images, out, fps=gif_fps, progress=progress, total=len(chosen), threads=args.threads)
+            save_frames(
+                images, out, fps=gif_fps, progress=progress, total=len(chosen), threads=args.threads
+            )
         except OSError as exc:
             raise SimcrowdError(f"--out {out}: {exc.strerror or exc}") from None
     elif out.suffix.lower() == ".png":
         # The top-down PNG draws the last frame given (earlier ones give the walkers' tails).
         render(frames[: chosen[0] + 1], scenario, out, width=args.width)
     else:
-        render([frames[i] for i in chosen], scenario, out, fps=gif_fps, width=args.width, progress=progress, threads=args.threads)
+        render(
+            [frames[i] for i in chosen],
+            scenario,
+            out,
+            fps=gif_fps,
+            width=args.width,
+            progress=progress,
+            threads=args.threads,
+        )
     print(f"simcrowd render: {out}")
     return 0

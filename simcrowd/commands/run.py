@@ -15,29 +15,43 @@ from ..errors import SimcrowdError
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("scenario", help="scenario YAML file, or the name of a shipped one (campus, plaza, ...)")
-    parser.add_argument("--seed", type=int, default=None, help="random seed (default: the scenario's)")
-    parser.add_argument("--duration", type=float, default=None, help="seconds to simulate (default: the scenario's)")
+    parser.add_argument(
+        "scenario", help="scenario YAML file, or the name of a shipped one (campus, plaza, ...)"
+    )
+    parser.add_argument(
+        "--seed", type=int, default=None, help="random seed (default: the scenario's)"
+    )
+    parser.add_argument(
+        "--duration", type=float, default=None, help="seconds to simulate (default: the scenario's)"
+    )
     parser.add_argument("--out", required=True, help="output folder (created if missing)")
-    parser.add_argument("--group-spacing-scale", type=float, default=1.0, metavar="X",
-                        help="multiply the scenario's group_spacing by X (simcrowd calibrate fits it; default 1)")
+    parser.add_argument(
+        "--group-spacing-scale",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="multiply the scenario's group_spacing by X (simcrowd calibrate fits it; default 1)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args) -> int:
     from groupdet.fileio import check_output_folder
 
+    from ..calibrate import scale_group_spacing
     from ..io import write_run
     from ..scenario import open_scenario
-
-    from ..calibrate import scale_group_spacing
 
     scenario = scale_group_spacing(open_scenario(args.scenario), args.group_spacing_scale)
     if args.seed is not None and args.seed < 0:
         raise SimcrowdError(f"--seed: expected a non-negative integer, got {args.seed}")
     if args.duration is not None and not args.duration > 0:
-        raise SimcrowdError(f"--duration: expected a positive number of seconds, got {args.duration}")
+        raise SimcrowdError(
+            f"--duration: expected a positive number of seconds, got {args.duration}"
+        )
     out = check_output_folder(args.out, "--out")
     meta = write_run(out, scenario, args.seed, args.duration, progress=not args.no_progress)
-    print(f"simcrowd run: {scenario.name}, seed {meta['seed']}: {meta['frames']} frames, {meta['people']} people -> {out}")
+    print(
+        f"simcrowd run: {scenario.name}, seed {meta['seed']}: {meta['frames']} frames, {meta['people']} people -> {out}"
+    )
     return 0

@@ -20,12 +20,23 @@ from pathlib import Path
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("plan", help="stress plan YAML file, or a shipped plan's name (default)")
-    parser.add_argument("--model", action="append", required=True, metavar="M",
-                        help="a model spec (pretrained, baseline:giou, a checkpoint, ...); repeat for more; the first is the reference")
-    parser.add_argument("--seeds", default=None, help="seeds in place of the plan's, e.g. 0-2 or 0,5")
-    parser.add_argument("--duration", type=float, default=None, help="seconds per cell in place of the plan's")
+    parser.add_argument(
+        "--model",
+        action="append",
+        required=True,
+        metavar="M",
+        help="a model spec (pretrained, baseline:giou, a checkpoint, ...); repeat for more; the first is the reference",
+    )
+    parser.add_argument(
+        "--seeds", default=None, help="seeds in place of the plan's, e.g. 0-2 or 0,5"
+    )
+    parser.add_argument(
+        "--duration", type=float, default=None, help="seconds per cell in place of the plan's"
+    )
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
-    parser.add_argument("--out", required=True, help="output folder (the cache, results, summary and plots)")
+    parser.add_argument(
+        "--out", required=True, help="output folder (the cache, results, summary and plots)"
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNGs")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -45,7 +56,9 @@ def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise StressError(f"--workers: expected an integer >= 1, got {args.workers}")
     if args.duration is not None and not args.duration >= MIN_DURATION:
-        raise StressError(f"--duration: expected at least {MIN_DURATION:g} seconds (one key frame needs 2 s of tracks), got {args.duration:g}")
+        raise StressError(
+            f"--duration: expected at least {MIN_DURATION:g} seconds (one key frame needs 2 s of tracks), got {args.duration:g}"
+        )
     seeds = None
     if args.seeds is not None:
         try:
@@ -69,14 +82,26 @@ def run(args: argparse.Namespace) -> int:
             raise StressError(f"--model {spec}: {exc}") from None
 
     cells = len(plan.cells())
-    print(f"simcrowd stress: plan {plan.name} ({plan.path}): {len(plan.axes)} axes, {cells} cells "
-          f"({plan.scenario.name}, {plan.duration:g} s, seeds {','.join(map(str, plan.seeds))}), "
-          f"{len(args.model)} model{'s' if len(args.model) != 1 else ''}, {args.workers} worker{'s' if args.workers != 1 else ''}",
-          file=sys.stderr)
+    print(
+        f"simcrowd stress: plan {plan.name} ({plan.path}): {len(plan.axes)} axes, {cells} cells "
+        f"({plan.scenario.name}, {plan.duration:g} s, seeds {','.join(map(str, plan.seeds))}), "
+        f"{len(args.model)} model{'s' if len(args.model) != 1 else ''}, {args.workers} worker{'s' if args.workers != 1 else ''}",
+        file=sys.stderr,
+    )
     try:
-        result = run_stress(plan, args.model, out, workers=args.workers, progress=not args.no_progress, groupers=groupers)
+        result = run_stress(
+            plan,
+            args.model,
+            out,
+            workers=args.workers,
+            progress=not args.no_progress,
+            groupers=groupers,
+        )
     except KeyboardInterrupt:
-        print(f"simcrowd stress: finished cells are kept in {out}/cells; run the same command again to resume", file=sys.stderr)
+        print(
+            f"simcrowd stress: finished cells are kept in {out}/cells; run the same command again to resume",
+            file=sys.stderr,
+        )
         raise
     csv_path, _ = write_results(out, plan, args.model, result.rows)
     summary = summarize(result.rows, args.model, [a.name for a in plan.axes], list(METRIC_LABELS))
@@ -89,5 +114,8 @@ def run(args: argparse.Namespace) -> int:
 
         plot_all(result.rows, plan.to_dict(), args.model, METRIC_LABELS, out / "plots")
     print(table)
-    print(f"\n{result.made} cells made, {result.reused} reused, {result.wall:.1f} s; results {csv_path}", file=sys.stderr)
+    print(
+        f"\n{result.made} cells made, {result.reused} reused, {result.wall:.1f} s; results {csv_path}",
+        file=sys.stderr,
+    )
     return 0

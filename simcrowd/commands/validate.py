@@ -11,7 +11,9 @@ import sys
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("scenario", nargs="+", help="scenario YAML file(s) or shipped scenario name(s)")
+    parser.add_argument(
+        "scenario", nargs="+", help="scenario YAML file(s) or shipped scenario name(s)"
+    )
 
 
 def _count(n: int, what: str) -> str:
@@ -31,11 +33,15 @@ def run(args) -> int:
             bad += 1
             continue
         camera = type(sc.sensor.camera).__name__.removesuffix("Camera").lower()
-        print(f"{path}: ok ({sc.name}: {sc.duration:g} s, {_count(len(sc.sources), 'source')}, "
-              f"{_count(len(sc.formations), 'standing group')}, {_count(len(sc.queues), 'queue')}"
-              f"{', robot' if sc.robot else ''}; sensor: {camera} camera, {sc.sensor.noise.name} noise)")
+        print(
+            f"{path}: ok ({sc.name}: {sc.duration:g} s, {_count(len(sc.sources), 'source')}, "
+            f"{_count(len(sc.formations), 'standing group')}, {_count(len(sc.queues), 'queue')}"
+            f"{', robot' if sc.robot else ''}; sensor: {camera} camera, {sc.sensor.noise.name} noise)"
+        )
     if bad:
         if len(args.scenario) > 1:
-            print(f"simcrowd validate: {bad} of {len(args.scenario)} files invalid", file=sys.stderr)
+            print(
+                f"simcrowd validate: {bad} of {len(args.scenario)} files invalid", file=sys.stderr
+            )
         return 2
     return 0

@@ -38,21 +38,40 @@ from gymnasium import spaces
 
 from ..agents import APPROACH, QUEUE, STAND, WALK
 from ..errors import ScenarioError
+from ..forces import clip_ufunc as _clip
 from ..scenario import SCENARIOS_DIR, RobotSpec, Scenario, open_scenario
 from ..simulation import Simulation
 from ..state import FrameState, RobotPose
-from ..forces import clip_ufunc as _clip
 from ..steering import Walls
 from .groupspace import DEFAULT_MARGIN, group_spaces, label_sizes, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
 from .rewards import REWARD_TERMS, RewardConfig, reward_terms
 
-__all__ = ["GroupNavEnv", "NAV_SCENARIOS_DIR", "load_nav_scenario", "discrete_actions", "HUMAN_FEATURES",
-           "GROUP_FEATURES", "ROBOT_FEATURES", "WALL_FEATURES", "wall_features"]
+__all__ = [
+    "GroupNavEnv",
+    "NAV_SCENARIOS_DIR",
+    "load_nav_scenario",
+    "discrete_actions",
+    "HUMAN_FEATURES",
+    "GROUP_FEATURES",
+    "ROBOT_FEATURES",
+    "WALL_FEATURES",
+    "wall_features",
+]
 
 #: Folder of the shipped navigation scenarios.
 NAV_SCENARIOS_DIR = SCENARIOS_DIR / "nav"
-ROBOT_FEATURES = ("goal_x", "goal_y", "goal_distance", "vx", "vy", "cos_heading", "sin_heading", "radius", "v_max")
+ROBOT_FEATURES = (
+    "goal_x",
+    "goal_y",
+    "goal_distance",
+    "vx",
+    "vy",
+    "cos_heading",
+    "sin_heading",
+    "radius",
+    "v_max",
+)
 HUMAN_FEATURES = ("px", "py", "vx", "vy", "radius", "distance", "group_size")
 GROUP_FEATURES = ("cx", "cy", "vx", "vy", "size", "extent", "walking", "confidence")
 WALL_FEATURES = ("ax", "ay", "bx", "by")
@@ -76,7 +95,9 @@ def load_nav_scenario(spec: str | Path) -> Scenario:
     name = text[4:] if text.startswith("nav-") and not Path(text).exists() else text
     sc = open_scenario(name, NAV_SCENARIOS_DIR)
     if sc.nav is None:
-        raise ScenarioError(sc.path, None, "nav", "a navigation scenario needs a nav: section (start, goal regions)")
+        raise ScenarioError(
+            sc.path, None, "nav", "a navigation scenario needs a nav: section (start, goal regions)"
+        )
     return sc
 
 
@@ -96,8 +117,9 @@ def discrete_actions(kind: str, v_max: float, w_max: float) -> np.ndarray:
     return np.array(out, np.float64)
 
 
-def wall_features(a: np.ndarray, b: np.ndarray, robot_xy, yaw: float, max_walls: int,
-                  wall_range: float) -> tuple[np.ndarray, np.ndarray]:
+def wall_features(
+    a: np.ndarray, b: np.ndarray, robot_xy, yaw: float, max_walls: int, wall_range: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The ``walls`` rows of an observation: the nearest wall segments, clipped to range.
 
     Each segment ``a[i] -> b[i]`` (world frame, m) is cut to its part within ``wall_range`` m
@@ -137,7 +159,7 @@ def wall_features(a: np.ndarray, b: np.ndarray, robot_xy, yaw: float, max_walls:
     keep = keep[dist[keep].argsort(kind="stable")][:max_walls]
     ra, d, dd, ad = ra[keep], d[keep], dd[keep], ad[keep]
     # |ra + t d|^2 = R^2: t = (-ad +- sqrt(ad^2 - dd (|ra|^2 - R^2))) / dd
-    disc = np.maximum(ad * ad - dd * (np.einsum("ij,ij->i", ra, ra) - wall_range ** 2), 0.0)
+    disc = np.maximum(ad * ad - dd * (np.einsum("ij,ij->i", ra, ra) - wall_range**2), 0.0)
     root = np.sqrt(disc)
     t0 = _clip((-ad - root) / dd, 0.0, 1.0)
     t1 = _clip((-ad + root) / dd, 0.0, 1.0)
@@ -175,14 +197,33 @@ class GroupNavEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
-    def __init__(self, scenario: str | Path = "nav-plaza", observation: str = "ground_truth", robot: str = "holonomic",
-                 max_humans: int = 20, max_groups: int = 8, render_mode: str | None = None, dt: float = 0.25,
-                 discrete: bool = False, robot_visible: bool = True, reward: RewardConfig | None = None,
-                 grouper="pretrained", time_limit: float | None = None, radius: float | None = None,
-                 v_max: float | None = None, w_max: float | None = None, substeps: int = 2, near: float = 3.0,
-                 margin: float = DEFAULT_MARGIN, max_walls: int = 8, wall_range: float = 5.0):
+    def __init__(
+        self,
+        scenario: str | Path = "nav-plaza",
+        observation: str = "ground_truth",
+        robot: str = "holonomic",
+        max_humans: int = 20,
+        max_groups: int = 8,
+        render_mode: str | None = None,
+        dt: float = 0.25,
+        discrete: bool = False,
+        robot_visible: bool = True,
+        reward: RewardConfig | None = None,
+        grouper="pretrained",
+        time_limit: float | None = None,
+        radius: float | None = None,
+        v_max: float | None = None,
+        w_max: float | None = None,
+        substeps: int = 2,
+        near: float = 3.0,
+        margin: float = DEFAULT_MARGIN,
+        max_walls: int = 8,
+        wall_range: float = 5.0,
+    ):
         if observation not in ("ground_truth", "perceived"):
-            raise ValueError(f"observation: expected 'ground_truth' or 'perceived', got {observation!r}")
+            raise ValueError(
+                f"observation: expected 'ground_truth' or 'perceived', got {observation!r}"
+            )
         if robot not in ("holonomic", "unicycle"):
             raise ValueError(f"robot: expected 'holonomic' or 'unicycle', got {robot!r}")
         if render_mode not in (None, "rgb_array"):
@@ -195,7 +236,9 @@ class GroupNavEnv(gym.Env):
             raise ValueError("dt must be > 0 and substeps >= 1")
         rate = substeps / dt
         if abs(rate - round(rate)) > 1e-6:
-            raise ValueError(f"substeps / dt must be a whole number of simulation steps per second, got {rate:g}")
+            raise ValueError(
+                f"substeps / dt must be a whole number of simulation steps per second, got {rate:g}"
+            )
         base = scenario if isinstance(scenario, Scenario) else load_nav_scenario(scenario)
         if base.nav is None:
             raise ValueError(f"{base.path}: the scenario has no nav: section")
@@ -227,8 +270,13 @@ class GroupNavEnv(gym.Env):
         if observation == "perceived":
             from ..sensors.config import PanoramaCamera
 
-            if not isinstance(base.sensor.camera, PanoramaCamera) or base.sensor.camera.mount != "robot":
-                raise ValueError("observation='perceived' needs a robot-mounted panorama camera (sensor.camera)")
+            if (
+                not isinstance(base.sensor.camera, PanoramaCamera)
+                or base.sensor.camera.mount != "robot"
+            ):
+                raise ValueError(
+                    "observation='perceived' needs a robot-mounted panorama camera (sensor.camera)"
+                )
             if isinstance(grouper, str):
                 from groupdet.registry import load_grouper
 
@@ -238,24 +286,36 @@ class GroupNavEnv(gym.Env):
 
         big = np.float32(_BIG)
         m, g = self.max_humans, self.max_groups
-        self.observation_space = spaces.Dict({
-            "robot": spaces.Box(-big, big, (9,), np.float32),
-            "humans": spaces.Box(-big, big, (m, 7), np.float32),
-            "humans_mask": spaces.MultiBinary(m),
-            "groups": spaces.Box(-big, big, (g, 8), np.float32),
-            "groups_mask": spaces.MultiBinary(g),
-            "human_group": spaces.Box(-1, g - 1, (m,), np.int64),
-            "walls": spaces.Box(np.float32(-self.wall_range), np.float32(self.wall_range), (self.max_walls, 4), np.float32),
-            "walls_mask": spaces.MultiBinary(self.max_walls),
-        })
+        self.observation_space = spaces.Dict(
+            {
+                "robot": spaces.Box(-big, big, (9,), np.float32),
+                "humans": spaces.Box(-big, big, (m, 7), np.float32),
+                "humans_mask": spaces.MultiBinary(m),
+                "groups": spaces.Box(-big, big, (g, 8), np.float32),
+                "groups_mask": spaces.MultiBinary(g),
+                "human_group": spaces.Box(-1, g - 1, (m,), np.int64),
+                "walls": spaces.Box(
+                    np.float32(-self.wall_range),
+                    np.float32(self.wall_range),
+                    (self.max_walls, 4),
+                    np.float32,
+                ),
+                "walls_mask": spaces.MultiBinary(self.max_walls),
+            }
+        )
         if self.discrete:
             self.action_space = spaces.Discrete(81)
             self._actions = discrete_actions(robot, self.v_max, self.w_max)
         elif robot == "holonomic":
-            self.action_space = spaces.Box(np.float32(-self.v_max), np.float32(self.v_max), (2,), np.float32)
+            self.action_space = spaces.Box(
+                np.float32(-self.v_max), np.float32(self.v_max), (2,), np.float32
+            )
         else:
-            self.action_space = spaces.Box(np.array([0.0, -self.w_max], np.float32),
-                                           np.array([self.v_max, self.w_max], np.float32), dtype=np.float32)
+            self.action_space = spaces.Box(
+                np.array([0.0, -self.w_max], np.float32),
+                np.array([self.v_max, self.w_max], np.float32),
+                dtype=np.float32,
+            )
         self.sim: Simulation | None = None
 
     # ------------------------------------------------------------------ episode
@@ -265,9 +325,12 @@ class GroupNavEnv(gym.Env):
         nav = self.nav
         self.sim = sim = None
         for _ in range(20):
-            sim_seed = int(rng.integers(0, 2 ** 31 - 1))
+            sim_seed = int(rng.integers(0, 2**31 - 1))
             start, goal = self._draw_start_goal(rng)
-            sc = replace(self._scenario, robot=RobotSpec((tuple(start), tuple(goal)), 0.0, self.radius, False))
+            sc = replace(
+                self._scenario,
+                robot=RobotSpec((tuple(start), tuple(goal)), 0.0, self.radius, False),
+            )
             sim = Simulation(sc, sim_seed)
             if self._clear(sim, start, nav.clearance):
                 break
@@ -280,14 +343,21 @@ class GroupNavEnv(gym.Env):
         sim.set_robot_velocity(0.0, 0.0, self.yaw)
         self.steps = 0
         self._cutting: set[int] = set()
-        self.recorder = EpisodeRecorder(self.start, self.goal, self.dt, self.reward_config.discomfort_distance)
-        self._sensor_rng = np.random.default_rng(int(rng.integers(0, 2 ** 63 - 1)))
+        self.recorder = EpisodeRecorder(
+            self.start, self.goal, self.dt, self.reward_config.discomfort_distance
+        )
+        self._sensor_rng = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
         self._frames: deque[FrameState] = deque(maxlen=WINDOW_STEPS)
         self._frame_index = 0
         self._record_frame()
         obs, truth = self._observe()
-        info = {"time": 0.0, "reward_terms": dict.fromkeys(REWARD_TERMS, 0.0),
-                "events": dict.fromkeys(("collision", "success", "timeout", "cut_through", "intrusion"), False)}
+        info = {
+            "time": 0.0,
+            "reward_terms": dict.fromkeys(REWARD_TERMS, 0.0),
+            "events": dict.fromkeys(
+                ("collision", "success", "timeout", "cut_through", "intrusion"), False
+            ),
+        }
         if truth is not None:
             info["truth"] = truth
         return obs, info
@@ -298,12 +368,19 @@ class GroupNavEnv(gym.Env):
         for _ in range(200):
             start = np.array([rng.uniform(s.x0, s.x1), rng.uniform(s.y0, s.y1)])
             goal = np.array([rng.uniform(g.x0, g.x1), rng.uniform(g.y0, g.y1)])
-            if np.hypot(*(goal - start)) >= nav.min_distance and self._wall_clear(start) and self._wall_clear(goal):
+            if (
+                np.hypot(*(goal - start)) >= nav.min_distance
+                and self._wall_clear(start)
+                and self._wall_clear(goal)
+            ):
                 return start, goal
         return start, goal
 
     def _wall_clear(self, p) -> bool:
-        return not len(self._walls) or float(self._walls.distance(np.asarray(p)[None])[0].min()) > self.radius + 0.05
+        return (
+            not len(self._walls)
+            or float(self._walls.distance(np.asarray(p)[None])[0].min()) > self.radius + 0.05
+        )
 
     def _clear(self, sim: Simulation, start, clearance: float) -> bool:
         if not sim.n:
@@ -326,7 +403,9 @@ class GroupNavEnv(gym.Env):
                 vf, vl = vf * self.v_max / sp, vl * self.v_max / sp
             c, s = math.cos(self.yaw), math.sin(self.yaw)
             vx, vy = c * vf - s * vl, s * vf + c * vl
-            if math.hypot(vx, vy) > 1e-6:  # the heading follows the motion (CrowdNav's holonomic robot)
+            if (
+                math.hypot(vx, vy) > 1e-6
+            ):  # the heading follows the motion (CrowdNav's holonomic robot)
                 self.yaw = math.atan2(vy, vx)
         else:
             v = min(max(float(a[0]), 0.0), self.v_max)
@@ -370,22 +449,44 @@ class GroupNavEnv(gym.Env):
                 cutting.add(gs.label)
         new_cuts = len(cutting - self._cutting)
         self._cutting = cutting
-        terms = reward_terms(self.reward_config, dt=self.dt, collision=collision, success=success, timeout=timeout,
-                             d_min=d_min, intrusions=inside, new_cut_throughs=new_cuts, goal_before=goal_before,
-                             goal_after=goal_after)
+        terms = reward_terms(
+            self.reward_config,
+            dt=self.dt,
+            collision=collision,
+            success=success,
+            timeout=timeout,
+            d_min=d_min,
+            intrusions=inside,
+            new_cut_throughs=new_cuts,
+            goal_before=goal_before,
+            goal_after=goal_after,
+        )
         reward = float(sum(terms.values()))
         walking = (p.mode == WALK) | (p.mode == APPROACH)
-        self.recorder.add_step(moved=float(np.hypot(*(after - before))), velocity=self.velocity, heading=self.yaw,
-                               d_min=d_min, intruding=inside > 0, new_cut_throughs=new_cuts,
-                               slowdown=people_slowdown(after, pos, p.velocity, p.v0, walking, self.near,
-                                                      centre_dist))
+        self.recorder.add_step(
+            moved=float(np.hypot(*(after - before))),
+            velocity=self.velocity,
+            heading=self.yaw,
+            d_min=d_min,
+            intruding=inside > 0,
+            new_cut_throughs=new_cuts,
+            slowdown=people_slowdown(after, pos, p.velocity, p.v0, walking, self.near, centre_dist),
+        )
         self._record_frame(after)
         obs, truth = self._observe(after, standing)
         terminated = bool(collision or success)
         truncated = bool(timeout)
-        info = {"time": round(self.steps * self.dt, 9), "reward_terms": terms,
-                "events": {"collision": bool(collision), "success": bool(success), "timeout": bool(timeout),
-                           "cut_through": new_cuts > 0, "intrusion": inside > 0}}
+        info = {
+            "time": round(self.steps * self.dt, 9),
+            "reward_terms": terms,
+            "events": {
+                "collision": bool(collision),
+                "success": bool(success),
+                "timeout": bool(timeout),
+                "cut_through": new_cuts > 0,
+                "intrusion": inside > 0,
+            },
+        }
         if truth is not None:
             info["truth"] = truth
         if terminated or truncated:
@@ -426,15 +527,23 @@ class GroupNavEnv(gym.Env):
     def _perceive(self):
         """Tracks at the current step: world positions, velocities, radii, predicted groups,
         standing flags and per-person grouping confidences."""
-        from ..sensors.pipeline import sense
         from groupdet.tracks import TrackWindow
+
+        from ..sensors.pipeline import sense
 
         frames = list(self._frames)
         cfg = self.base_scenario.sensor
         cam = cfg.camera
         rec = sense(frames, cfg, self._sensor_rng, sequence="nav", fps=1.0 / self.dt)
         det = rec.detections
-        empty = (np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64), np.zeros(0, bool), np.zeros(0))
+        empty = (
+            np.zeros((0, 2)),
+            np.zeros((0, 2)),
+            np.zeros(0),
+            np.zeros(0, np.int64),
+            np.zeros(0, bool),
+            np.zeros(0),
+        )
         last = frames[-1].frame
         cur = np.flatnonzero(det.frame == last)
         if not cur.size:
@@ -454,7 +563,12 @@ class GroupNavEnv(gym.Env):
             feet = b[:, 3] - cy
             rho_f = f * cam.mount_height / np.maximum(feet, 1e-6)
             rho = np.where((b[:, 3] < H - 1) & (feet > 1.0), rho_f, rho_w)
-            poses = np.array([[pose_of[int(k)].x, pose_of[int(k)].y, pose_of[int(k)].yaw] for k in det.frame[rows]])
+            poses = np.array(
+                [
+                    [pose_of[int(k)].x, pose_of[int(k)].y, pose_of[int(k)].yaw]
+                    for k in det.frame[rows]
+                ]
+            )
             az = poses[:, 2] + phi
             return poses[:, :2] + rho[:, None] * np.stack([np.cos(az), np.sin(az)], axis=1)
 
@@ -484,16 +598,32 @@ class GroupNavEnv(gym.Env):
         boxes[row, col] = det.boxes[keep]
         present[row, col] = True
         scores[row, col] = det.score[keep]
-        window = TrackWindow(boxes=boxes, present=present, person_ids=tid.astype(np.int64),
-                             frames=np.array([fr.frame for fr in frames], np.int64), scores=scores,
-                             image_size=(W, H), wrap=True, units="pixels", fps=1.0 / self.dt, source="simcrowd",
-                             sequence="nav")
+        window = TrackWindow(
+            boxes=boxes,
+            present=present,
+            person_ids=tid.astype(np.int64),
+            frames=np.array([fr.frame for fr in frames], np.int64),
+            scores=scores,
+            image_size=(W, H),
+            wrap=True,
+            units="pixels",
+            fps=1.0 / self.dt,
+            source="simcrowd",
+            sequence="nav",
+        )
         pred = self._grouper.predict(window)
         labels = np.asarray(pred.labels, np.int64)
         size = np.bincount(labels)[labels]
         group = np.where(size >= 2, labels, -1)
         standing = np.hypot(*vel.T) < 0.3
-        return pos, vel, np.full(len(tid), PERCEIVED_RADIUS), group, standing, np.asarray(pred.scores, np.float64)
+        return (
+            pos,
+            vel,
+            np.full(len(tid), PERCEIVED_RADIUS),
+            group,
+            standing,
+            np.asarray(pred.scores, np.float64),
+        )
 
     def _build(self, pos, vel, radius, group, standing, confidence, rxy):
         """The observation dict from people arrays in the world frame (vectorised); ``rxy``
@@ -503,7 +633,10 @@ class GroupNavEnv(gym.Env):
         rot = np.array([[c, s], [-s, c]])  # world -> robot frame
         gvec = rot @ (self.goal - rxy)
         vr = rot @ self.velocity
-        robot = np.array([gvec[0], gvec[1], math.hypot(*gvec), vr[0], vr[1], c, s, self.radius, self.v_max], np.float32)
+        robot = np.array(
+            [gvec[0], gvec[1], math.hypot(*gvec), vr[0], vr[1], c, s, self.radius, self.v_max],
+            np.float32,
+        )
         humans = np.zeros((m, 7), np.float32)
         hmask = np.zeros(m, np.int8)
         groups = np.zeros((G, 8), np.float32)
@@ -537,7 +670,11 @@ class GroupNavEnv(gym.Env):
                 ext = np.zeros(L)
                 np.maximum.at(ext, inv, reach)
                 stand = np.bincount(inv, standing.astype(np.float64), L) / counts > 0.5
-                conf = (np.bincount(inv, confidence, L) / counts) if confidence is not None else np.ones(L)
+                conf = (
+                    (np.bincount(inv, confidence, L) / counts)
+                    if confidence is not None
+                    else np.ones(L)
+                )
                 idx = real_idx[np.hypot(*cen[real_idx].T).argsort(kind="stable")][:G]
                 j = len(idx)
                 groups[:j, 0:2] = cen[idx]
@@ -552,9 +689,19 @@ class GroupNavEnv(gym.Env):
                 hgroup[:k] = row_of_label[inv[order]]
         _clip(humans, -_BIG, _BIG, out=humans)
         _clip(groups, -_BIG, _BIG, out=groups)
-        walls, wmask = wall_features(self._walls.a, self._walls.b, rxy, self.yaw, self.max_walls, self.wall_range)
-        return {"robot": _clip(robot, -_BIG, _BIG), "humans": humans, "humans_mask": hmask, "groups": groups,
-                "groups_mask": gmask, "human_group": hgroup, "walls": walls, "walls_mask": wmask}
+        walls, wmask = wall_features(
+            self._walls.a, self._walls.b, rxy, self.yaw, self.max_walls, self.wall_range
+        )
+        return {
+            "robot": _clip(robot, -_BIG, _BIG),
+            "humans": humans,
+            "humans_mask": hmask,
+            "groups": groups,
+            "groups_mask": gmask,
+            "human_group": hgroup,
+            "walls": walls,
+            "walls_mask": wmask,
+        }
 
     # ------------------------------------------------------------------ pictures
     def render(self):
@@ -565,20 +712,27 @@ class GroupNavEnv(gym.Env):
         from ..render.topdown import draw_frame, view_transform
 
         sim = self.sim
-        st = replace(sim.frame_state(self.steps), robot=RobotPose(*self._robot_xy(), self.yaw, *self.velocity))
+        st = replace(
+            sim.frame_state(self.steps),
+            robot=RobotPose(*self._robot_xy(), self.yaw, *self.velocity),
+        )
         width = 480
         img = draw_frame(st, self.base_scenario, width, label=f"t = {self.steps * self.dt:5.1f} s")
         view, scale, _ = view_transform(self.base_scenario, width)
         dr = ImageDraw.Draw(img)
         p = sim.people
-        for gs in group_spaces(p.position, p.radius, p.group, (p.mode == STAND) | (p.mode == QUEUE), self.margin):
+        for gs in group_spaces(
+            p.position, p.radius, p.group, (p.mode == STAND) | (p.mode == QUEUE), self.margin
+        ):
             if gs.standing:
                 cx_, cy_ = view(*gs.centre)
                 r = gs.radius * scale
                 dr.ellipse([cx_ - r, cy_ - r, cx_ + r, cy_ + r], outline=(200, 120, 0), width=2)
             else:
                 ang = np.linspace(0, 2 * np.pi, 12, endpoint=False)
-                ring = (gs.hull[:, None, :] + gs.inflate * np.stack([np.cos(ang), np.sin(ang)], 1)[None]).reshape(-1, 2)
+                ring = (
+                    gs.hull[:, None, :] + gs.inflate * np.stack([np.cos(ang), np.sin(ang)], 1)[None]
+                ).reshape(-1, 2)
                 from .groupspace import convex_hull
 
                 dr.polygon([view(*q) for q in convex_hull(ring)], outline=(200, 120, 0), width=2)

@@ -29,27 +29,58 @@ import importlib
 import importlib.util
 import math
 import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from .policies import POLICIES, PolicyError
 
-__all__ = ["ENV_ID", "METRICS", "RATES", "check_policy_spec", "load_policy", "vecnormalize_path", "run_episodes",
-           "evaluate", "aggregate", "summary_table", "to_jsonable"]
+__all__ = [
+    "ENV_ID",
+    "METRICS",
+    "RATES",
+    "check_policy_spec",
+    "load_policy",
+    "vecnormalize_path",
+    "run_episodes",
+    "evaluate",
+    "aggregate",
+    "summary_table",
+    "to_jsonable",
+]
 
 ENV_ID = "simcrowd/GroupNav-v0"
 
-METRICS = ("success", "collision", "timeout", "time_to_goal", "path_length", "path_ratio", "min_distance",
-           "discomfort_rate", "intrusion_rate", "cut_throughs", "jerk", "angular_jerk", "people_slowdown")
+METRICS = (
+    "success",
+    "collision",
+    "timeout",
+    "time_to_goal",
+    "path_length",
+    "path_ratio",
+    "min_distance",
+    "discomfort_rate",
+    "intrusion_rate",
+    "cut_throughs",
+    "jerk",
+    "angular_jerk",
+    "people_slowdown",
+)
 """The episode metrics in table order (the environment's ``info["episode_metrics"]``)."""
 
 RATES = ("success", "collision", "timeout")
 """Outcome metrics (booleans): reported as the share of episodes."""
 
-UNITS = {"time_to_goal": "s", "path_length": "m", "min_distance": "m", "jerk": "m/s^3", "angular_jerk": "rad/s^3"}
+UNITS = {
+    "time_to_goal": "s",
+    "path_length": "m",
+    "min_distance": "m",
+    "jerk": "m/s^3",
+    "angular_jerk": "rad/s^3",
+}
 
 SB3_ALGOS = ("ppo", "a2c", "sac", "td3", "ddpg", "dqn")
 
@@ -58,7 +89,7 @@ SB3_ALGOS = ("ppo", "a2c", "sac", "td3", "ddpg", "dqn")
 
 
 def _sb3_parts(spec: str) -> tuple[str, Path]:
-    rest = spec[len("sb3:"):]
+    rest = spec[len("sb3:") :]
     algo, sep, path = rest.partition(":")
     if sep and algo.lower() in SB3_ALGOS:
         return algo.lower(), Path(path)
@@ -79,11 +110,15 @@ def check_policy_spec(spec: str) -> None:
         if not path.is_file():
             raise PolicyError(f"--policy {spec}: no model file {path}")
         if importlib.util.find_spec("stable_baselines3") is None:
-            raise PolicyError(f"--policy {spec}: stable-baselines3 is not installed (pip install 'simcrowd-groupdet[rl]')")
+            raise PolicyError(
+                f"--policy {spec}: stable-baselines3 is not installed (pip install 'simcrowd-groupdet[rl]')"
+            )
         return
     module, sep, name = spec.partition(":")
     if not sep or not module or not name:
-        raise PolicyError(f"--policy {spec}: unknown policy; expected one of {', '.join(POLICIES)}, MODULE:CLASS or sb3:PATH.zip")
+        raise PolicyError(
+            f"--policy {spec}: unknown policy; expected one of {', '.join(POLICIES)}, MODULE:CLASS or sb3:PATH.zip"
+        )
     try:
         obj = getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError) as exc:
@@ -96,7 +131,7 @@ def vecnormalize_path(model_path: str | Path) -> Path:
     """The observation statistics file of a stable-baselines3 model: ``STEM.vecnormalize.pkl``
     beside ``STEM.zip``."""
     model_path = Path(model_path)
-    stem = model_path.name[:-len(".zip")] if model_path.name.endswith(".zip") else model_path.name
+    stem = model_path.name[: -len(".zip")] if model_path.name.endswith(".zip") else model_path.name
     return model_path.with_name(f"{stem}.vecnormalize.pkl")
 
 
@@ -131,8 +166,10 @@ def _load_sb3(spec: str, env: Any) -> _SB3Policy:
     model = getattr(stable_baselines3, algo.upper()).load(str(path), device="cpu")
     if model.action_space != env.action_space:
         hint = " (add --discrete)" if isinstance(model.action_space, spaces.Discrete) else ""
-        raise PolicyError(f"--policy {spec}: the model acts in {model.action_space}, the environment in "
-                          f"{env.action_space}{hint}")
+        raise PolicyError(
+            f"--policy {spec}: the model acts in {model.action_space}, the environment in "
+            f"{env.action_space}{hint}"
+        )
     normalizer = None
     stats = vecnormalize_path(path)
     if stats.is_file():
@@ -140,7 +177,9 @@ def _load_sb3(spec: str, env: Any) -> _SB3Policy:
             with open(stats, "rb") as fh:
                 normalizer = pickle.load(fh)
         except Exception as exc:  # a truncated or foreign file
-            raise PolicyError(f"--policy {spec}: cannot read the observation statistics {stats}: {exc}") from None
+            raise PolicyError(
+                f"--policy {spec}: cannot read the observation statistics {stats}: {exc}"
+            ) from None
         if not callable(getattr(normalizer, "normalize_obs", None)):
             raise PolicyError(f"--policy {spec}: {stats} holds no VecNormalize statistics")
     return _SB3Policy(model, isinstance(env.action_space, spaces.Discrete), normalizer)
@@ -178,8 +217,13 @@ def make_env(env_kwargs: Mapping[str, Any]) -> Any:
     return gymnasium.make(ENV_ID, **env_kwargs)
 
 
-def run_episodes(spec: str, env_kwargs: Mapping[str, Any], seeds: Sequence[int], env: Any = None,
-                 max_steps: int = 100_000) -> list[dict[str, Any]]:
+def run_episodes(
+    spec: str,
+    env_kwargs: Mapping[str, Any],
+    seeds: Sequence[int],
+    env: Any = None,
+    max_steps: int = 100_000,
+) -> list[dict[str, Any]]:
     """Run policy ``spec`` for one episode per seed; one record per episode:
     ``{"seed", "steps", "return", **episode_metrics}``.
 
@@ -205,10 +249,21 @@ def run_episodes(spec: str, env_kwargs: Mapping[str, Any], seeds: Sequence[int],
                 if terminated or truncated:
                     break
                 if steps >= max_steps:
-                    raise PolicyError(f"policy {spec}, seed {seed}: the episode did not end in {max_steps} steps")
+                    raise PolicyError(
+                        f"policy {spec}, seed {seed}: the episode did not end in {max_steps} steps"
+                    )
             if "episode_metrics" not in info:
-                raise PolicyError(f"policy {spec}, seed {seed}: the episode ended without info['episode_metrics']")
-            out.append({"seed": int(seed), "steps": steps, "return": total, **{k: _plain(v) for k, v in info["episode_metrics"].items()}})
+                raise PolicyError(
+                    f"policy {spec}, seed {seed}: the episode ended without info['episode_metrics']"
+                )
+            out.append(
+                {
+                    "seed": int(seed),
+                    "steps": steps,
+                    "return": total,
+                    **{k: _plain(v) for k, v in info["episode_metrics"].items()},
+                }
+            )
         return out
     finally:
         if own:
@@ -223,11 +278,17 @@ def _job(args: tuple[str, dict, list[int]]) -> list[dict[str, Any]]:
 def _chunks(seeds: Sequence[int], n: int) -> list[list[int]]:
     n = max(1, min(n, len(seeds)))
     size = math.ceil(len(seeds) / n)
-    return [list(seeds[i:i + size]) for i in range(0, len(seeds), size)]
+    return [list(seeds[i : i + size]) for i in range(0, len(seeds), size)]
 
 
-def evaluate(specs: Sequence[str], env_kwargs: Mapping[str, Any], episodes: int, seed: int, workers: int = 1,
-             progress: Callable[[str, list[dict]], None] | None = None) -> dict[str, list[dict[str, Any]]]:
+def evaluate(
+    specs: Sequence[str],
+    env_kwargs: Mapping[str, Any],
+    episodes: int,
+    seed: int,
+    workers: int = 1,
+    progress: Callable[[str, list[dict]], None] | None = None,
+) -> dict[str, list[dict[str, Any]]]:
     """``{spec: episode records}`` for every policy over seeds ``seed .. seed + episodes - 1``
     (records in seed order). With ``workers > 1`` the (policy, block of seeds) jobs run in
     that many processes, each making its own environment; results do not depend on it.
@@ -245,8 +306,12 @@ def evaluate(specs: Sequence[str], env_kwargs: Mapping[str, Any], episodes: int,
     from groupdet.workers import exit_with_parent
 
     jobs = [(spec, dict(env_kwargs), chunk) for spec in specs for chunk in _chunks(seeds, workers)]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=exit_with_parent, initargs=(os.getpid(),)) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=exit_with_parent,
+        initargs=(os.getpid(),),
+    ) as pool:
         done = list(pool.map(_job, jobs))
     for (spec, _, _), records in zip(jobs, done):
         results.setdefault(spec, []).extend(records)
@@ -279,7 +344,9 @@ def _defined(v: Any) -> bool:
         return False
 
 
-def aggregate(records: Iterable[Mapping[str, Any]], metrics: Sequence[str] = METRICS) -> dict[str, dict[str, Any]]:
+def aggregate(
+    records: Iterable[Mapping[str, Any]], metrics: Sequence[str] = METRICS
+) -> dict[str, dict[str, Any]]:
     """Condense episode records: per metric, for an outcome (:data:`RATES`)
     ``{"rate", "count", "n"}`` (the share and number of episodes where it is true), for the
     others ``{"mean", "std", "n"}`` (population std over the ``n`` episodes where the value
@@ -293,11 +360,18 @@ def aggregate(records: Iterable[Mapping[str, Any]], metrics: Sequence[str] = MET
         vals = [float(r[m]) for r in records if m in r and _defined(r[m])]
         if m in RATES:
             count = int(sum(v > 0.5 for v in vals))
-            out[m] = {"rate": count / len(vals) if vals else math.nan, "count": count, "n": len(vals)}
+            out[m] = {
+                "rate": count / len(vals) if vals else math.nan,
+                "count": count,
+                "n": len(vals),
+            }
         else:
             a = np.asarray(vals, dtype=np.float64)
-            out[m] = {"mean": float(a.mean()) if a.size else math.nan, "std": float(a.std()) if a.size else math.nan,
-                      "n": int(a.size)}
+            out[m] = {
+                "mean": float(a.mean()) if a.size else math.nan,
+                "std": float(a.std()) if a.size else math.nan,
+                "n": int(a.size),
+            }
     return out
 
 
@@ -314,7 +388,9 @@ def _cell(entry: Mapping[str, Any] | None, episodes: int) -> str:
     return text if entry["n"] == episodes else f"{text} (n={entry['n']})"
 
 
-def summary_table(summaries: Mapping[str, Mapping[str, Mapping[str, Any]]], metrics: Sequence[str] = METRICS) -> str:
+def summary_table(
+    summaries: Mapping[str, Mapping[str, Mapping[str, Any]]], metrics: Sequence[str] = METRICS
+) -> str:
     """A Markdown table, one row per metric and one column per policy: rates as
     ``share (count/n)``, the others as ``mean ± std`` over episodes, with ``(n=k)`` where
     only k of the episodes define the value; ``-`` where none does."""
@@ -325,7 +401,9 @@ def summary_table(summaries: Mapping[str, Mapping[str, Mapping[str, Any]]], metr
         label = f"{m} ({UNITS[m]})" if m in UNITS else m
         cells = [_cell(summaries[p].get(m), summaries[p]["episodes"]["n"]) for p in names]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    lines.append("| episodes | " + " | ".join(str(summaries[p]["episodes"]["n"]) for p in names) + " |")
+    lines.append(
+        "| episodes | " + " | ".join(str(summaries[p]["episodes"]["n"]) for p in names) + " |"
+    )
     return "\n".join(lines)
 
 

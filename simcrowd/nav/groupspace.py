@@ -24,8 +24,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["GroupSpace", "group_spaces", "nearby_group_spaces", "convex_hull", "point_segment_distance", "segments_intersect",
-           "segment_segment_distance", "label_index", "label_sizes", "DEFAULT_MARGIN"]
+__all__ = [
+    "GroupSpace",
+    "group_spaces",
+    "nearby_group_spaces",
+    "convex_hull",
+    "point_segment_distance",
+    "segments_intersect",
+    "segment_segment_distance",
+    "label_index",
+    "label_sizes",
+    "DEFAULT_MARGIN",
+]
 
 #: Margin (m) added to the body radius around a walking group's hull.
 DEFAULT_MARGIN = 0.3
@@ -41,8 +51,14 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     def half(seq):
         out: list = []
         for p in seq:
-            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
-                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+            while (
+                len(out) >= 2
+                and (
+                    (out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                    - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])
+                )
+                <= 0
+            ):
                 out.pop()
             out.append(p)
         return out
@@ -91,7 +107,11 @@ def _count_labels(labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     present = np.flatnonzero(c)
     slot = np.empty(c.shape[0], np.int64)
     slot[present] = np.arange(present.shape[0])
-    return (present - 1).astype(labels.dtype, copy=False), slot[shifted].reshape(labels.shape), c[present]
+    return (
+        (present - 1).astype(labels.dtype, copy=False),
+        slot[shifted].reshape(labels.shape),
+        c[present],
+    )
 
 
 def label_index(labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -139,7 +159,13 @@ def label_sizes(labels: np.ndarray):
     labels = np.asarray(labels)
 
     def sizes(lab, inv, counts):
-        return lab, inv, counts, np.where(labels >= 0, counts[inv], 1), ((lab >= 0) & (counts >= 2)).nonzero()[0]
+        return (
+            lab,
+            inv,
+            counts,
+            np.where(labels >= 0, counts[inv], 1),
+            ((lab >= 0) & (counts >= 2)).nonzero()[0],
+        )
 
     if labels.size == 0 or labels.dtype.kind not in "iu":
         return sizes(*np.unique(labels, return_inverse=True, return_counts=True))
@@ -154,7 +180,9 @@ def label_sizes(labels: np.ndarray):
 
 
 def _cross(o, p, q):
-    return (p[..., 0] - o[..., 0]) * (q[..., 1] - o[..., 1]) - (p[..., 1] - o[..., 1]) * (q[..., 0] - o[..., 0])
+    return (p[..., 0] - o[..., 0]) * (q[..., 1] - o[..., 1]) - (p[..., 1] - o[..., 1]) * (
+        q[..., 0] - o[..., 0]
+    )
 
 
 def segments_intersect(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -166,18 +194,22 @@ def segments_intersect(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarra
         return proper
     # touching / collinear overlaps: an end point lies on the other segment
     eps = 1e-12
-    touch = ((np.abs(d1) <= eps) & (point_segment_distance(a, c, d) <= 1e-9)) | \
-            ((np.abs(d2) <= eps) & (point_segment_distance(b, c, d) <= 1e-9)) | \
-            ((np.abs(d3) <= eps) & (point_segment_distance(c, a, b) <= 1e-9)) | \
-            ((np.abs(d4) <= eps) & (point_segment_distance(d, a, b) <= 1e-9))
+    touch = (
+        ((np.abs(d1) <= eps) & (point_segment_distance(a, c, d) <= 1e-9))
+        | ((np.abs(d2) <= eps) & (point_segment_distance(b, c, d) <= 1e-9))
+        | ((np.abs(d3) <= eps) & (point_segment_distance(c, a, b) <= 1e-9))
+        | ((np.abs(d4) <= eps) & (point_segment_distance(d, a, b) <= 1e-9))
+    )
     return proper | touch
 
 
 def segment_segment_distance(a, b, c, d) -> np.ndarray:
     """Distance between segments ``a``-``b`` and ``c``-``d`` (``[..., 2]``, broadcast)."""
     a, b, c, d = (np.asarray(x, np.float64) for x in (a, b, c, d))
-    dist = np.minimum(np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
-                      np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)))
+    dist = np.minimum(
+        np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
+        np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)),
+    )
     return np.where(segments_intersect(a, b, c, d), 0.0, dist)
 
 
@@ -210,14 +242,22 @@ class GroupSpace:
     radius: float
 
     @classmethod
-    def of(cls, label: int, members: np.ndarray, body_radius: np.ndarray, standing: bool,
-           margin: float = DEFAULT_MARGIN) -> "GroupSpace":
+    def of(
+        cls,
+        label: int,
+        members: np.ndarray,
+        body_radius: np.ndarray,
+        standing: bool,
+        margin: float = DEFAULT_MARGIN,
+    ) -> GroupSpace:
         """The space of a group with members at ``members`` ``float[k, 2]`` and body radii ``body_radius``."""
         members = np.asarray(members, np.float64).reshape(-1, 2)
         centre = members.mean(axis=0)
         radius = float(np.linalg.norm(members - centre, axis=1).mean()) if standing else 0.0
         inflate = float(np.max(body_radius, initial=0.0)) + float(margin)
-        return cls(int(label), members, bool(standing), centre, convex_hull(members), inflate, radius)
+        return cls(
+            int(label), members, bool(standing), centre, convex_hull(members), inflate, radius
+        )
 
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Distance ``float64[m]`` from ``points`` ``float[m, 2]`` to the group space (0 inside)."""
@@ -262,16 +302,27 @@ class GroupSpace:
         if k < 2:
             return False
         i, j = np.triu_indices(k, 1)
-        return bool(segments_intersect(np.asarray(a, np.float64), np.asarray(b, np.float64),
-                                       self.members[i], self.members[j]).any())
+        return bool(
+            segments_intersect(
+                np.asarray(a, np.float64),
+                np.asarray(b, np.float64),
+                self.members[i],
+                self.members[j],
+            ).any()
+        )
 
     def cut_through(self, a: np.ndarray, b: np.ndarray) -> bool:
         """The robot's step from ``a`` to ``b`` cuts through the group (see the module doc)."""
         return self.crosses_members(a, b) or self.segment_meets(a, b)
 
 
-def group_spaces(position: np.ndarray, radius: np.ndarray, group: np.ndarray, standing: np.ndarray,
-                 margin: float = DEFAULT_MARGIN) -> list[GroupSpace]:
+def group_spaces(
+    position: np.ndarray,
+    radius: np.ndarray,
+    group: np.ndarray,
+    standing: np.ndarray,
+    margin: float = DEFAULT_MARGIN,
+) -> list[GroupSpace]:
     """The spaces of every group of two or more in a scene.
 
     Args:
@@ -288,12 +339,23 @@ def group_spaces(position: np.ndarray, radius: np.ndarray, group: np.ndarray, st
     out = []
     for g in labels[counts >= 2]:
         idx = np.flatnonzero(group == g)
-        out.append(GroupSpace.of(int(g), position[idx], radius[idx], bool(np.mean(standing[idx]) > 0.5), margin))
+        out.append(
+            GroupSpace.of(
+                int(g), position[idx], radius[idx], bool(np.mean(standing[idx]) > 0.5), margin
+            )
+        )
     return out
 
 
-def nearby_group_spaces(position: np.ndarray, radius: np.ndarray, group: np.ndarray, standing: np.ndarray,
-                        a: np.ndarray, b: np.ndarray, margin: float = DEFAULT_MARGIN) -> list[GroupSpace]:
+def nearby_group_spaces(
+    position: np.ndarray,
+    radius: np.ndarray,
+    group: np.ndarray,
+    standing: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    margin: float = DEFAULT_MARGIN,
+) -> list[GroupSpace]:
     """:func:`group_spaces`, only of the groups whose space may reach the segment ``a``-``b``
     (a cheap vectorised cull: a group's space lies in the disc around its members' mean of
     radius farthest member + largest body radius + margin)."""
@@ -332,5 +394,9 @@ def nearby_group_spaces(position: np.ndarray, radius: np.ndarray, group: np.ndar
     out = []
     for g in labels[near]:
         idx = np.flatnonzero(group == g)
-        out.append(GroupSpace.of(int(g), position[idx], radius[idx], bool(np.mean(standing[idx]) > 0.5), margin))
+        out.append(
+            GroupSpace.of(
+                int(g), position[idx], radius[idx], bool(np.mean(standing[idx]) > 0.5), margin
+            )
+        )
     return out

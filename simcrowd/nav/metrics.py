@@ -29,12 +29,32 @@ import numpy as np
 __all__ = ["EpisodeRecorder", "METRIC_NAMES", "people_slowdown"]
 
 #: The keys of ``info["episode_metrics"]``.
-METRIC_NAMES = ("success", "collision", "timeout", "time_to_goal", "path_length", "path_ratio", "min_distance",
-                "discomfort_rate", "intrusion_rate", "cut_throughs", "jerk", "angular_jerk", "people_slowdown")
+METRIC_NAMES = (
+    "success",
+    "collision",
+    "timeout",
+    "time_to_goal",
+    "path_length",
+    "path_ratio",
+    "min_distance",
+    "discomfort_rate",
+    "intrusion_rate",
+    "cut_throughs",
+    "jerk",
+    "angular_jerk",
+    "people_slowdown",
+)
 
 
-def people_slowdown(robot_xy: np.ndarray, position: np.ndarray, velocity: np.ndarray, v0: np.ndarray,
-                    walking: np.ndarray, near: float, dist: np.ndarray | None = None) -> tuple[float, int]:
+def people_slowdown(
+    robot_xy: np.ndarray,
+    position: np.ndarray,
+    velocity: np.ndarray,
+    v0: np.ndarray,
+    walking: np.ndarray,
+    near: float,
+    dist: np.ndarray | None = None,
+) -> tuple[float, int]:
     """``(sum of max(0, 1 - speed / v0), count)`` over the walking people within ``near`` m of ``robot_xy``;
     ``dist`` ``float64[n]`` their centre distances from ``robot_xy`` (m,
     ``np.hypot(*(position - robot_xy).T)``) when the caller has them."""
@@ -75,8 +95,17 @@ class EpisodeRecorder:
         self.end: dict[str, bool] = {"success": False, "collision": False, "timeout": False}
         self.time = 0.0
 
-    def add_step(self, *, moved: float, velocity, heading: float, d_min: float, intruding: bool,
-                 new_cut_throughs: int, slowdown: tuple[float, int]) -> None:
+    def add_step(
+        self,
+        *,
+        moved: float,
+        velocity,
+        heading: float,
+        d_min: float,
+        intruding: bool,
+        new_cut_throughs: int,
+        slowdown: tuple[float, int],
+    ) -> None:
         """One step: ``moved`` m, the robot's ``velocity`` (m/s) and ``heading`` (rad) after
         it, the smallest distance to anybody, whether it ends inside a group space, the new
         cut-throughs and :func:`people_slowdown`'s pair."""
@@ -93,17 +122,21 @@ class EpisodeRecorder:
         self.slow_count += slowdown[1]
 
     def finish(self, success: bool, collision: bool, timeout: bool) -> None:
-        self.end = {"success": bool(success), "collision": bool(collision), "timeout": bool(timeout)}
+        self.end = {
+            "success": bool(success),
+            "collision": bool(collision),
+            "timeout": bool(timeout),
+        }
 
     def metrics(self) -> dict:
         """The episode's metrics (keys :data:`METRIC_NAMES`)."""
         dt, n = self.dt, max(self.steps, 1)
         straight = float(np.linalg.norm(self.goal - self.start))
         v = np.asarray(self.velocities, np.float64)
-        jerk = np.diff(v, n=2, axis=0) / dt ** 2 if len(v) >= 3 else np.zeros((0, 2))
+        jerk = np.diff(v, n=2, axis=0) / dt**2 if len(v) >= 3 else np.zeros((0, 2))
         h = np.asarray(self.headings, np.float64)
         w = (np.mod(np.diff(h) + np.pi, 2 * np.pi) - np.pi) / dt if len(h) >= 2 else np.zeros(0)
-        ajerk = np.diff(w, n=2) / dt ** 2 if len(w) >= 3 else np.zeros(0)
+        ajerk = np.diff(w, n=2) / dt**2 if len(w) >= 3 else np.zeros(0)
         return {
             **self.end,
             "time_to_goal": self.time if self.end["success"] else math.nan,

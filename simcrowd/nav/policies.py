@@ -34,17 +34,28 @@ discrete), or by name with :func:`make_policy`.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from ..errors import SimcrowdError
 
 __all__ = [
-    "PolicyError", "NavObservation", "parse_observation", "discrete_actions", "to_discrete",
-    "Policy", "StraightToGoal", "SocialForce", "GroupAwareSocialForce", "SamplingMPC",
-    "POLICIES", "make_policy", "RandomPolicy",
+    "PolicyError",
+    "NavObservation",
+    "parse_observation",
+    "discrete_actions",
+    "to_discrete",
+    "Policy",
+    "StraightToGoal",
+    "SocialForce",
+    "GroupAwareSocialForce",
+    "SamplingMPC",
+    "POLICIES",
+    "make_policy",
+    "RandomPolicy",
 ]
 
 ROBOT_KINDS = ("holonomic", "unicycle")
@@ -114,10 +125,14 @@ def closest_points(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> tuple[np.ndar
 
 def _array(obs: Mapping[str, Any], key: str, shape_tail: tuple[int, ...], ndim: int) -> np.ndarray:
     if key not in obs:
-        raise PolicyError(f"observation has no {key!r} (expected the GroupNav-v0 dict with keys robot, humans, humans_mask, groups, groups_mask, human_group)")
+        raise PolicyError(
+            f"observation has no {key!r} (expected the GroupNav-v0 dict with keys robot, humans, humans_mask, groups, groups_mask, human_group)"
+        )
     a = np.asarray(obs[key])
-    if a.ndim != ndim or a.shape[ndim - len(shape_tail):] != shape_tail:
-        raise PolicyError(f"observation[{key!r}]: expected shape (..., {', '.join(map(str, shape_tail))}) with {ndim} dimensions, got {a.shape}")
+    if a.ndim != ndim or a.shape[ndim - len(shape_tail) :] != shape_tail:
+        raise PolicyError(
+            f"observation[{key!r}]: expected shape (..., {', '.join(map(str, shape_tail))}) with {ndim} dimensions, got {a.shape}"
+        )
     return a
 
 
@@ -133,30 +148,52 @@ def parse_observation(obs: Mapping[str, Any]) -> NavObservation:
     hmask = _array(obs, "humans_mask", (), 1).astype(bool)
     gmask = _array(obs, "groups_mask", (), 1).astype(bool)
     hgroup = _array(obs, "human_group", (), 1).astype(np.int64)
-    if hmask.shape[0] != humans.shape[0] or hgroup.shape[0] != humans.shape[0] or gmask.shape[0] != groups.shape[0]:
-        raise PolicyError(f"observation: masks {hmask.shape}, {gmask.shape} and human_group {hgroup.shape} do not match "
-                          f"humans {humans.shape} and groups {groups.shape}")
+    if (
+        hmask.shape[0] != humans.shape[0]
+        or hgroup.shape[0] != humans.shape[0]
+        or gmask.shape[0] != groups.shape[0]
+    ):
+        raise PolicyError(
+            f"observation: masks {hmask.shape}, {gmask.shape} and human_group {hgroup.shape} do not match "
+            f"humans {humans.shape} and groups {groups.shape}"
+        )
     # Group rows are renumbered to the real ones; a human in a masked-out group has none.
     new_index = np.full(groups.shape[0] + 1, -1, dtype=np.int64)
     new_index[np.flatnonzero(gmask)] = np.arange(int(gmask.sum()))
     hg = hgroup[hmask]
-    hg = np.where((hg >= 0) & (hg < groups.shape[0]), new_index[np.clip(hg, 0, groups.shape[0])], -1)
+    hg = np.where(
+        (hg >= 0) & (hg < groups.shape[0]), new_index[np.clip(hg, 0, groups.shape[0])], -1
+    )
     h, g = humans[hmask], groups[gmask]
     if "walls" in obs or "walls_mask" in obs:
         walls = _array(obs, "walls", (4,), 2).astype(np.float64)
         wmask = _array(obs, "walls_mask", (), 1).astype(bool)
         if wmask.shape[0] != walls.shape[0]:
-            raise PolicyError(f"observation: walls_mask {wmask.shape} does not match walls {walls.shape}")
+            raise PolicyError(
+                f"observation: walls_mask {wmask.shape} does not match walls {walls.shape}"
+            )
         w = walls[wmask]
     else:  # an observation of an older environment: no walls known
         w = np.zeros((0, 4))
     return NavObservation(
-        goal=robot[0:2].copy(), goal_distance=float(robot[2]), velocity=robot[3:5].copy(),
-        heading=math.atan2(robot[6], robot[5]), radius=float(robot[7]), v_max=float(robot[8]),
-        human_pos=h[:, 0:2], human_vel=h[:, 2:4], human_radius=h[:, 4], human_group=hg,
-        group_centre=g[:, 0:2], group_vel=g[:, 2:4], group_size=g[:, 4], group_extent=g[:, 5],
-        group_walking=g[:, 6] > 0.5, group_confidence=np.clip(g[:, 7], 0.0, 1.0),
-        wall_a=w[:, 0:2], wall_b=w[:, 2:4],
+        goal=robot[0:2].copy(),
+        goal_distance=float(robot[2]),
+        velocity=robot[3:5].copy(),
+        heading=math.atan2(robot[6], robot[5]),
+        radius=float(robot[7]),
+        v_max=float(robot[8]),
+        human_pos=h[:, 0:2],
+        human_vel=h[:, 2:4],
+        human_radius=h[:, 4],
+        human_group=hg,
+        group_centre=g[:, 0:2],
+        group_vel=g[:, 2:4],
+        group_size=g[:, 4],
+        group_extent=g[:, 5],
+        group_walking=g[:, 6] > 0.5,
+        group_confidence=np.clip(g[:, 7], 0.0, 1.0),
+        wall_a=w[:, 0:2],
+        wall_b=w[:, 2:4],
     )
 
 
@@ -197,7 +234,11 @@ def to_discrete(action: np.ndarray, robot: str, v_max: float, w_max: float) -> i
     (holonomic: Euclidean in m/s; unicycle: with ``v / v_max`` and ``omega / w_max`` scaled
     to the same range)."""
     table = discrete_actions(robot, v_max, w_max)
-    scale = np.array([1.0, 1.0]) if robot == "holonomic" else np.array([1.0 / max(v_max, 1e-9), 1.0 / max(w_max, 1e-9)])
+    scale = (
+        np.array([1.0, 1.0])
+        if robot == "holonomic"
+        else np.array([1.0 / max(v_max, 1e-9), 1.0 / max(w_max, 1e-9)])
+    )
     d = (((table - np.asarray(action, dtype=np.float64)[None]) * scale) ** 2).sum(axis=1)
     return int(np.argmin(d))
 
@@ -233,8 +274,15 @@ class Policy:
 
     name = "policy"
 
-    def __init__(self, robot: str = "holonomic", v_max: float | None = None, w_max: float = 1.0,
-                 dt: float = 0.25, discrete: bool = False, seed: int | None = None):
+    def __init__(
+        self,
+        robot: str = "holonomic",
+        v_max: float | None = None,
+        w_max: float = 1.0,
+        dt: float = 0.25,
+        discrete: bool = False,
+        seed: int | None = None,
+    ):
         self.robot = _check_kind(robot)
         if v_max is not None and not v_max > 0:
             raise PolicyError(f"v_max: expected a speed > 0 m/s, got {v_max}")
@@ -242,18 +290,30 @@ class Policy:
             raise PolicyError(f"w_max: expected a turn rate > 0 rad/s, got {w_max}")
         if not dt > 0:
             raise PolicyError(f"dt: expected a step > 0 s, got {dt}")
-        self.v_max, self.w_max, self.dt, self.discrete = v_max, float(w_max), float(dt), bool(discrete)
+        self.v_max, self.w_max, self.dt, self.discrete = (
+            v_max,
+            float(w_max),
+            float(dt),
+            bool(discrete),
+        )
         self.reset(seed)
 
     @classmethod
-    def from_env(cls, env: Any, seed: int | None = None, **kwargs: Any) -> "Policy":
+    def from_env(cls, env: Any, seed: int | None = None, **kwargs: Any) -> Policy:
         """The policy for ``env`` (a GroupNav-v0 environment, wrapped or not): robot kind,
         speed and turn limits, dt and a discrete action space read from it."""
         from gymnasium import spaces
 
         base = env.unwrapped
-        return cls(robot=base.robot_kind, v_max=float(base.v_max), w_max=float(base.w_max), dt=float(base.dt),
-                   discrete=isinstance(env.action_space, spaces.Discrete), seed=seed, **kwargs)
+        return cls(
+            robot=base.robot_kind,
+            v_max=float(base.v_max),
+            w_max=float(base.w_max),
+            dt=float(base.dt),
+            discrete=isinstance(env.action_space, spaces.Discrete),
+            seed=seed,
+            **kwargs,
+        )
 
     def reset(self, seed: int | None = None) -> None:
         """Reseed the random generator (call at each episode's reset for reproducible runs)."""
@@ -262,7 +322,9 @@ class Policy:
     def _limits(self, o: NavObservation) -> float:
         v_max = self.v_max if self.v_max is not None else o.v_max
         if not v_max > 0:
-            raise PolicyError(f"observation robot[8] (v_max): expected a speed > 0 m/s, got {v_max}")
+            raise PolicyError(
+                f"observation robot[8] (v_max): expected a speed > 0 m/s, got {v_max}"
+            )
         return v_max
 
     def velocity(self, o: NavObservation, v_max: float) -> np.ndarray:
@@ -304,7 +366,9 @@ class Policy:
                 action = action * (v_max / speed)
             action = np.clip(action, -v_max, v_max)
         else:
-            action = np.array([np.clip(action[0], 0.0, v_max), np.clip(action[1], -self.w_max, self.w_max)])
+            action = np.array(
+                [np.clip(action[0], 0.0, v_max), np.clip(action[1], -self.w_max, self.w_max)]
+            )
         if self.discrete:
             return to_discrete(action, self.robot, v_max, self.w_max)
         return action.astype(np.float32)
@@ -373,14 +437,33 @@ class SocialForce(Policy):
 
     name = "social-force"
 
-    def __init__(self, *args: Any, A: float = 3.0, B: float = 0.5, tau: float = 0.5, lam: float = 0.35,
-                 side: float = 0.5, anticipation: float = 1.0, a_max: float = 8.0, A_w: float = 4.0,
-                 B_w: float = 0.25, side_w: float = 1.0, wall_cutoff: float = 1.0, wall_safety: float = 0.08,
-                 **kwargs: Any):
+    def __init__(
+        self,
+        *args: Any,
+        A: float = 3.0,
+        B: float = 0.5,
+        tau: float = 0.5,
+        lam: float = 0.35,
+        side: float = 0.5,
+        anticipation: float = 1.0,
+        a_max: float = 8.0,
+        A_w: float = 4.0,
+        B_w: float = 0.25,
+        side_w: float = 1.0,
+        wall_cutoff: float = 1.0,
+        wall_safety: float = 0.08,
+        **kwargs: Any,
+    ):
         super().__init__(*args, **kwargs)
         self.A, self.B, self.tau, self.lam, self.side = A, B, max(tau, self.dt), lam, side
         self.anticipation, self.a_max = anticipation, a_max
-        self.A_w, self.B_w, self.side_w, self.wall_cutoff, self.wall_safety = A_w, B_w, side_w, wall_cutoff, wall_safety
+        self.A_w, self.B_w, self.side_w, self.wall_cutoff, self.wall_safety = (
+            A_w,
+            B_w,
+            side_w,
+            wall_cutoff,
+            wall_safety,
+        )
 
     def _wall_geometry(self, o: NavObservation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Closest points (W, 2) m, unit vectors from them to the robot (W, 2) and body gaps (W,) m."""
@@ -474,7 +557,9 @@ class SocialForce(Policy):
     def velocity(self, o: NavObservation, v_max: float) -> np.ndarray:
         v_goal = _goal_velocity(o, v_max, self.dt)
         e_goal = _unit(o.goal)
-        f_rep = self._soften_toward_walls(o, self._people_force(o, e_goal) + self._extra_force(o, e_goal))
+        f_rep = self._soften_toward_walls(
+            o, self._people_force(o, e_goal) + self._extra_force(o, e_goal)
+        )
         f_rep = f_rep + self._wall_force(o, e_goal)
         norm = float(np.hypot(*f_rep))
         if norm > self.a_max:
@@ -499,20 +584,37 @@ class GroupAwareSocialForce(SocialForce):
 
     name = "group-sf"
 
-    def __init__(self, *args: Any, A_standing: float = 6.0, A_walking: float = 3.0, B_g: float = 0.5,
-                 group_side: float = 1.0, **kwargs: Any):
+    def __init__(
+        self,
+        *args: Any,
+        A_standing: float = 6.0,
+        A_walking: float = 3.0,
+        B_g: float = 0.5,
+        group_side: float = 1.0,
+        **kwargs: Any,
+    ):
         super().__init__(*args, **kwargs)
-        self.A_standing, self.A_walking, self.B_g, self.group_side = A_standing, A_walking, B_g, group_side
+        self.A_standing, self.A_walking, self.B_g, self.group_side = (
+            A_standing,
+            A_walking,
+            B_g,
+            group_side,
+        )
 
     def _extra_force(self, o: NavObservation, e_goal: np.ndarray) -> np.ndarray:
         if not len(o.group_centre):
             return np.zeros(2)
-        c = o.group_centre + np.where(o.group_walking[:, None], o.group_vel * self.anticipation, 0.0)
+        c = o.group_centre + np.where(
+            o.group_walking[:, None], o.group_vel * self.anticipation, 0.0
+        )
         keep = np.linalg.norm(o.goal[None] - c, axis=1) > o.group_extent
         if not keep.any():
             return np.zeros(2)
         c, extent = c[keep], o.group_extent[keep]
-        strength = np.where(o.group_walking[keep], self.A_walking, self.A_standing) * o.group_confidence[keep]
+        strength = (
+            np.where(o.group_walking[keep], self.A_walking, self.A_standing)
+            * o.group_confidence[keep]
+        )
         d = np.linalg.norm(c, axis=1)
         gap = d - extent - o.radius
         n = _unit(-c)
@@ -560,19 +662,51 @@ class SamplingMPC(Policy):
 
     name = "mpc"
 
-    def __init__(self, *args: Any, horizon: float = 1.0, substeps: int = 2, n_speeds: int = 4, n_headings: int = 16,
-                 n_random: int = 32, w_goal: float = 1.0, w_sight: float = 2.0, w_group: float = 2.0,
-                 w_personal: float = 0.5, w_collision: float = 100.0, sigma_group: float = 0.3,
-                 sigma_personal: float = 0.2, standing_weight: float = 2.0, w_wall: float = 2.0,
-                 sigma_wall: float = 0.25, w_wall_sight: float = 1.0, w_wall_collision: float = 1000.0,
-                 **kwargs: Any):
+    def __init__(
+        self,
+        *args: Any,
+        horizon: float = 1.0,
+        substeps: int = 2,
+        n_speeds: int = 4,
+        n_headings: int = 16,
+        n_random: int = 32,
+        w_goal: float = 1.0,
+        w_sight: float = 2.0,
+        w_group: float = 2.0,
+        w_personal: float = 0.5,
+        w_collision: float = 100.0,
+        sigma_group: float = 0.3,
+        sigma_personal: float = 0.2,
+        standing_weight: float = 2.0,
+        w_wall: float = 2.0,
+        sigma_wall: float = 0.25,
+        w_wall_sight: float = 1.0,
+        w_wall_collision: float = 1000.0,
+        **kwargs: Any,
+    ):
         super().__init__(*args, **kwargs)
         if not horizon > 0 or substeps < 1 or n_speeds < 1 or n_headings < 1 or n_random < 0:
-            raise PolicyError("SamplingMPC: expected horizon > 0 s, substeps, n_speeds, n_headings >= 1 and n_random >= 0")
+            raise PolicyError(
+                "SamplingMPC: expected horizon > 0 s, substeps, n_speeds, n_headings >= 1 and n_random >= 0"
+            )
         self.horizon, self.substeps = horizon, int(substeps)
-        self.n_speeds, self.n_headings, self.n_random = int(n_speeds), int(n_headings), int(n_random)
-        self.w_goal, self.w_sight, self.w_group, self.w_personal, self.w_collision = w_goal, w_sight, w_group, w_personal, w_collision
-        self.sigma_group, self.sigma_personal, self.standing_weight = sigma_group, sigma_personal, standing_weight
+        self.n_speeds, self.n_headings, self.n_random = (
+            int(n_speeds),
+            int(n_headings),
+            int(n_random),
+        )
+        self.w_goal, self.w_sight, self.w_group, self.w_personal, self.w_collision = (
+            w_goal,
+            w_sight,
+            w_group,
+            w_personal,
+            w_collision,
+        )
+        self.sigma_group, self.sigma_personal, self.standing_weight = (
+            sigma_group,
+            sigma_personal,
+            standing_weight,
+        )
         self.w_wall, self.sigma_wall, self.w_wall_sight = w_wall, sigma_wall, w_wall_sight
         self.w_wall_collision = w_wall_collision
 
@@ -583,7 +717,14 @@ class SamplingMPC(Policy):
         speeds = v_max * np.arange(1, self.n_speeds + 1) / self.n_speeds
         if self.robot == "holonomic":
             a = 2 * np.pi * np.arange(self.n_headings) / self.n_headings
-            lattice = np.concatenate([np.zeros((1, 2)), (speeds[:, None, None] * np.stack([np.cos(a), np.sin(a)], -1)[None]).reshape(-1, 2)])
+            lattice = np.concatenate(
+                [
+                    np.zeros((1, 2)),
+                    (speeds[:, None, None] * np.stack([np.cos(a), np.sin(a)], -1)[None]).reshape(
+                        -1, 2
+                    ),
+                ]
+            )
             r = v_max * np.sqrt(self.rng.random(self.n_random))
             th = self.rng.uniform(-np.pi, np.pi, self.n_random)
             rand = np.stack([r * np.cos(th), r * np.sin(th)], -1)
@@ -591,7 +732,13 @@ class SamplingMPC(Policy):
             rates = np.linspace(-self.w_max, self.w_max, max(self.n_headings // 2 + 1, 3))
             sp = np.concatenate([[0.0], speeds])
             lattice = np.stack(np.meshgrid(sp, rates, indexing="ij"), -1).reshape(-1, 2)
-            rand = np.stack([self.rng.uniform(0, v_max, self.n_random), self.rng.uniform(-self.w_max, self.w_max, self.n_random)], -1)
+            rand = np.stack(
+                [
+                    self.rng.uniform(0, v_max, self.n_random),
+                    self.rng.uniform(-self.w_max, self.w_max, self.n_random),
+                ],
+                -1,
+            )
         return np.concatenate([lattice, rand])
 
     def rollout(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -614,8 +761,13 @@ class SamplingMPC(Policy):
         cost = np.zeros(len(actions))
         if len(o.human_pos):
             q = o.human_pos[None] + o.human_vel[None] * t[:, None, None]  # (T, M, 2)
-            gap = np.linalg.norm(p[:, :, None, :] - q[None], axis=-1) - (o.radius + o.human_radius)[None, None]
-            cost += self.w_personal * np.exp(np.minimum(-gap / self.sigma_personal, 20.0)).mean(axis=1).sum(axis=1)
+            gap = (
+                np.linalg.norm(p[:, :, None, :] - q[None], axis=-1)
+                - (o.radius + o.human_radius)[None, None]
+            )
+            cost += self.w_personal * np.exp(np.minimum(-gap / self.sigma_personal, 20.0)).mean(
+                axis=1
+            ).sum(axis=1)
             cost += self.w_collision * (gap < 0).any(axis=(1, 2))
         if len(o.wall_a):
             cost += self._wall_costs(o, p)
@@ -625,18 +777,28 @@ class SamplingMPC(Policy):
             keep = np.linalg.norm(o.goal[None] - o.group_centre, axis=1) > o.group_extent
             if keep.any():
                 c0, vel, ext = o.group_centre[keep], o.group_vel[keep], o.group_extent[keep]
-                weight = o.group_confidence[keep] * np.where(o.group_walking[keep], 1.0, self.standing_weight)
+                weight = o.group_confidence[keep] * np.where(
+                    o.group_walking[keep], 1.0, self.standing_weight
+                )
                 c = c0[None] + vel[None] * t[:, None, None]  # (T, G, 2)
-                gap = np.linalg.norm(p[:, :, None, :] - c[None], axis=-1) - ext[None, None] - o.radius
-                cost += self.w_group * (np.exp(np.minimum(-gap / self.sigma_group, 20.0)).mean(axis=1) * weight[None]).sum(axis=1)
+                gap = (
+                    np.linalg.norm(p[:, :, None, :] - c[None], axis=-1) - ext[None, None] - o.radius
+                )
+                cost += self.w_group * (
+                    np.exp(np.minimum(-gap / self.sigma_group, 20.0)).mean(axis=1) * weight[None]
+                ).sum(axis=1)
                 # Cost-to-go: how deep the straight line end -> goal cuts each disc (at the end time).
                 a, b = p[:, -1, :], o.goal
                 ab = b[None] - a  # (K, 2)
                 ce = c[-1]  # (G, 2)
-                denom = np.maximum((ab ** 2).sum(-1), 1e-9)[:, None]
-                s = np.clip(((ce[None] - a[:, None]) * ab[:, None]).sum(-1) / denom, 0.0, 1.0)  # (K, G)
+                denom = np.maximum((ab**2).sum(-1), 1e-9)[:, None]
+                s = np.clip(
+                    ((ce[None] - a[:, None]) * ab[:, None]).sum(-1) / denom, 0.0, 1.0
+                )  # (K, G)
                 closest = a[:, None] + s[..., None] * ab[:, None]
-                depth = np.maximum(ext[None] + o.radius - np.linalg.norm(closest - ce[None], axis=-1), 0.0)
+                depth = np.maximum(
+                    ext[None] + o.radius - np.linalg.norm(closest - ce[None], axis=-1), 0.0
+                )
                 cost += self.w_sight * (depth * weight[None]).sum(axis=1)
         return cost
 
@@ -645,7 +807,9 @@ class SamplingMPC(Policy):
         a, b = o.wall_a, o.wall_b
         _, d = closest_points(a, b, p)  # (K, T, W)
         gap = d - o.radius
-        cost = self.w_wall * np.exp(np.minimum(-gap / self.sigma_wall, 20.0)).mean(axis=1).sum(axis=1)
+        cost = self.w_wall * np.exp(np.minimum(-gap / self.sigma_wall, 20.0)).mean(axis=1).sum(
+            axis=1
+        )
         cost += self.w_wall_collision * (gap < 0).any(axis=(1, 2))
         # detour: the line end -> goal crossing a wall (segment-segment intersection)
         e = p[:, -1, :]  # (K, 2)
@@ -689,5 +853,7 @@ def make_policy(name: str, env: Any, seed: int | None = None, **kwargs: Any) -> 
         PolicyError: an unknown name (the message lists the known ones).
     """
     if name not in POLICIES:
-        raise PolicyError(f"unknown policy {name!r}; known: {', '.join(POLICIES)} (or MODULE:CLASS, or sb3:PATH.zip)")
+        raise PolicyError(
+            f"unknown policy {name!r}; known: {', '.join(POLICIES)} (or MODULE:CLASS, or sb3:PATH.zip)"
+        )
     return POLICIES[name].from_env(env, seed=seed, **kwargs)

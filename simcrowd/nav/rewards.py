@@ -28,7 +28,15 @@ from groupdet.params import Interval, Validated
 __all__ = ["RewardConfig", "REWARD_TERMS", "reward_terms"]
 
 #: The names of the terms, in the order ``info["reward_terms"]`` lists them.
-REWARD_TERMS = ("goal", "collision", "discomfort", "timeout", "intrusion", "cut_through", "progress")
+REWARD_TERMS = (
+    "goal",
+    "collision",
+    "discomfort",
+    "timeout",
+    "intrusion",
+    "cut_through",
+    "progress",
+)
 
 
 @dataclass(frozen=True)
@@ -55,8 +63,19 @@ class RewardConfig(Validated):
     constraints: ClassVar = {"discomfort_distance": [Interval(float, 0, None)]}
 
 
-def reward_terms(cfg: RewardConfig, *, dt: float, collision: bool, success: bool, timeout: bool, d_min: float,
-                 intrusions: int, new_cut_throughs: int, goal_before: float, goal_after: float) -> dict[str, float]:
+def reward_terms(
+    cfg: RewardConfig,
+    *,
+    dt: float,
+    collision: bool,
+    success: bool,
+    timeout: bool,
+    d_min: float,
+    intrusions: int,
+    new_cut_throughs: int,
+    goal_before: float,
+    goal_after: float,
+) -> dict[str, float]:
     """The terms of one step (``{name: value}`` in :data:`REWARD_TERMS` order).
 
     Args:

@@ -5,4 +5,12 @@ animated GIFs are written one frame at a time (:mod:`.gif`)."""
 from .camera import iter_camera_frames, render_camera_frames, save_frames
 from .topdown import Painter, draw_frame, group_colour, render
 
-__all__ = ["group_colour", "draw_frame", "Painter", "render", "iter_camera_frames", "render_camera_frames", "save_frames"]
+__all__ = [
+    "group_colour",
+    "draw_frame",
+    "Painter",
+    "render",
+    "iter_camera_frames",
+    "render_camera_frames",
+    "save_frames",
+]

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import itertools
 from collections import Counter
-from typing import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -31,8 +31,16 @@ _DET = (255, 255, 255)
 _ALONE = (125, 125, 125)  # people alone (the top-down view's grey-blue is too close to white)
 _TITLE_BG = (20, 22, 28)
 _PRED_PALETTE = [
-    (255, 225, 25), (0, 200, 255), (255, 80, 200), (120, 255, 120), (255, 150, 40), (180, 130, 255),
-    (255, 255, 255), (0, 255, 190), (255, 100, 100), (160, 220, 40),
+    (255, 225, 25),
+    (0, 200, 255),
+    (255, 80, 200),
+    (120, 255, 120),
+    (255, 150, 40),
+    (180, 130, 255),
+    (255, 255, 255),
+    (0, 255, 190),
+    (255, 100, 100),
+    (160, 220, 40),
 ]
 
 
@@ -53,7 +61,12 @@ def _copies(box: np.ndarray, width: float, wrap: bool) -> list[np.ndarray]:
 def _dashed_rect(draw, xy, fill, dash: int = 4, gap: int | None = None) -> None:
     x1, y1, x2, y2 = xy
     gap = dash if gap is None else gap
-    for a, b, horizontal, at in ((x1, x2, True, y1), (x1, x2, True, y2), (y1, y2, False, x1), (y1, y2, False, x2)):
+    for a, b, horizontal, at in (
+        (x1, x2, True, y1),
+        (x1, x2, True, y2),
+        (y1, y2, False, x1),
+        (y1, y2, False, x2),
+    ):
         t = a
         while t < b:
             e = min(t + dash, b)
@@ -118,7 +131,10 @@ def _camera_frames(rec, frames, predicted, predicted_on, scale, show_detections,
         if pred is not None:
             sizes = Counter(pred.values())
             # A predicted group of one (a person alone) gets the grey of people alone.
-            band = {i: (_ALONE if sizes[lab] == 1 else _PRED_PALETTE[lab % len(_PRED_PALETTE)]) for i, lab in pred.items()}
+            band = {
+                i: (_ALONE if sizes[lab] == 1 else _PRED_PALETTE[lab % len(_PRED_PALETTE)])
+                for i, lab in pred.items()
+            }
         # Farthest first, so nearer people are drawn on top.
         for r in sorted(range(ga, gb), key=lambda r: -gt.range[r]):
             group = int(gt.group[r])
@@ -126,13 +142,17 @@ def _camera_frames(rec, frames, predicted, predicted_on, scale, show_detections,
             for b in _copies(gt.boxes[r], W, rec.wrap):
                 xy = (b * scale).tolist()
                 if gt.occlusion[r] >= 3:
-                    _dashed_rect(draw, xy, _dim(colour, _SKY if xy[1] < horizon else _GROUND), dash=1, gap=3)
+                    _dashed_rect(
+                        draw, xy, _dim(colour, _SKY if xy[1] < horizon else _GROUND), dash=1, gap=3
+                    )
                 elif gt.occlusion[r] == 2:
                     _dashed_rect(draw, xy, colour)
                 else:
                     draw.rectangle(xy, outline=colour, width=2)
                 if predicted_on == "gt" and int(gt.person_id[r]) in band:
-                    draw.rectangle([xy[0], xy[1], xy[2], xy[1] + 4], fill=band[int(gt.person_id[r])])
+                    draw.rectangle(
+                        [xy[0], xy[1], xy[2], xy[1] + 4], fill=band[int(gt.person_id[r])]
+                    )
         for r in range(da, db):
             tid = int(det.track_id[r])
             for b in _copies(det.boxes[r], W, rec.wrap):
@@ -159,11 +179,19 @@ def render_camera_frames(
     title: str | None = None,
 ) -> list:
     """:func:`iter_camera_frames` as a list of ``PIL.Image`` s (RGB), one per frame."""
-    return list(iter_camera_frames(rec, frames, predicted, predicted_on, scale, show_detections, title))
+    return list(
+        iter_camera_frames(rec, frames, predicted, predicted_on, scale, show_detections, title)
+    )
 
 
-def save_frames(images: Iterable, path, fps: float = 3.0, progress: bool = False, total: int | None = None,
-                threads: int | None = None) -> None:
+def save_frames(
+    images: Iterable,
+    path,
+    fps: float = 3.0,
+    progress: bool = False,
+    total: int | None = None,
+    threads: int | None = None,
+) -> None:
     """Write images as a PNG (the first) or an animated GIF (``.gif``), atomically.
 
     ``images`` may be any iterable (e.g. :func:`iter_camera_frames`): a GIF's frames are
@@ -187,8 +215,15 @@ def save_frames(images: Iterable, path, fps: float = 3.0, progress: bool = False
         raise ValueError("save_frames: no images")
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".gif":
-        write_gif(path, itertools.chain([first], images), duration=int(1000 / fps), total=total, progress=progress,
-                  desc="render camera", threads=threads)
+        write_gif(
+            path,
+            itertools.chain([first], images),
+            duration=int(1000 / fps),
+            total=total,
+            progress=progress,
+            desc="render camera",
+            threads=threads,
+        )
     else:
         with atomic_path(path) as tmp:
             first.save(tmp, format="PNG")

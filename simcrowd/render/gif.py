@@ -26,8 +26,9 @@ import functools
 import io
 import os
 from collections import deque
+from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any, BinaryIO, Iterable, Iterator, NamedTuple
+from typing import Any, BinaryIO, NamedTuple
 
 __all__ = ["GifWriter", "write_gif", "streams", "default_threads"]
 
@@ -60,7 +61,9 @@ class GifWriter:
 
     def __init__(self, fp: BinaryIO, duration: int, loop: int = 0, stream: bool | None = None):
         if not (isinstance(duration, int) and duration >= 0):
-            raise ValueError(f"duration: expected a non-negative integer of milliseconds, got {duration!r}")
+            raise ValueError(
+                f"duration: expected a non-negative integer of milliseconds, got {duration!r}"
+            )
         self._fp = fp
         self._duration = duration
         self._loop = loop
@@ -94,8 +97,10 @@ class GifWriter:
         if self._size is None:
             self._size = image.size
         elif image.size != self._size:
-            raise ValueError(f"GifWriter: frame of {image.size[0]} x {image.size[1]} pixels after frames of "
-                             f"{self._size[0]} x {self._size[1]}")
+            raise ValueError(
+                f"GifWriter: frame of {image.size[0]} x {image.size[1]} pixels after frames of "
+                f"{self._size[0]} x {self._size[1]}"
+            )
         self.frames += 1
         if not self._stream:
             self._kept.append(image)
@@ -134,7 +139,9 @@ class GifWriter:
 
                     if delta.mode == "RGBA":
                         r, g, b, a = delta.split()
-                        delta = ImageChops.lighter(ImageChops.lighter(r, g), ImageChops.lighter(b, a))
+                        delta = ImageChops.lighter(
+                            ImageChops.lighter(r, g), ImageChops.lighter(b, a)
+                        )
                     unchanged = delta.point([255, *(0,) * 255], "1")
                     diff_frame = im_frame.copy()
                     diff_frame.paste(encoderinfo["transparency"], mask=unchanged)
@@ -171,13 +178,25 @@ class GifWriter:
         if not self._stream:
             first, rest = self._kept[0], self._kept[1:]
             self._kept = []
-            first.save(self._fp, format="GIF", save_all=True, append_images=rest, duration=self._duration, loop=self._loop)
+            first.save(
+                self._fp,
+                format="GIF",
+                save_all=True,
+                append_images=rest,
+                duration=self._duration,
+                loop=self._loop,
+            )
             return
         if self._written == 0:
             # One distinct frame: Pillow writes a still image lasting all the frames' time.
             assert self._pending is not None
-            self._first.save(self._fp, format="GIF", save_all=True, duration=self._pending.encoderinfo["duration"],
-                             loop=self._loop)
+            self._first.save(
+                self._fp,
+                format="GIF",
+                save_all=True,
+                duration=self._pending.encoderinfo["duration"],
+                loop=self._loop,
+            )
         else:
             self._write(self._pending)
             self._fp.write(b";")
@@ -200,7 +219,9 @@ def _probe_frames() -> list:
     b[3:9, 5:15] = (230, 25, 75)
     c = b.copy()
     c[14:20, 22:30] = (60, 180, 75)
-    full = np.stack(np.meshgrid(np.arange(16) * 16, np.arange(16) * 16, indexing="ij"), -1).reshape(256, 2)
+    full = np.stack(np.meshgrid(np.arange(16) * 16, np.arange(16) * 16, indexing="ij"), -1).reshape(
+        256, 2
+    )
     d = np.zeros((16, 16, 3), np.uint8)
     d.reshape(256, 3)[:, :2] = full
     d.reshape(256, 3)[:, 2] = rng.integers(0, 256, 256)
@@ -257,8 +278,16 @@ def _with_conversions(images: Iterable, threads: int) -> Iterator[tuple[Any, Any
             yield image, job.result()
 
 
-def write_gif(path: str | Path, images: Iterable, duration: int, loop: int = 0, total: int | None = None,
-              progress: bool = False, desc: str = "render", threads: int | None = None) -> Path:
+def write_gif(
+    path: str | Path,
+    images: Iterable,
+    duration: int,
+    loop: int = 0,
+    total: int | None = None,
+    progress: bool = False,
+    desc: str = "render",
+    threads: int | None = None,
+) -> Path:
     """Write the RGB ``images`` (any iterable: each is drawn when asked for) as an animated GIF
     at ``path``, atomically: nothing is left at ``path`` when drawing fails part-way.
 
@@ -274,8 +303,9 @@ def write_gif(path: str | Path, images: Iterable, duration: int, loop: int = 0, 
     Raises:
         ValueError: no images.
     """
-    from groupdet.fileio import atomic_path
     from tqdm import tqdm
+
+    from groupdet.fileio import atomic_path
 
     path = Path(path)
     threads = default_threads() if threads is None else int(threads)

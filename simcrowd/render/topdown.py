@@ -12,8 +12,8 @@ Pillow is imported lazily (the simulator does not need it).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -25,9 +25,22 @@ from ..state import FrameState
 __all__ = ["group_colour", "draw_frame", "Painter", "render", "view_transform"]
 
 _PALETTE = [
-    (230, 25, 75), (60, 180, 75), (0, 130, 200), (245, 130, 48), (145, 30, 180), (70, 200, 200),
-    (240, 50, 230), (150, 170, 20), (170, 110, 40), (128, 0, 0), (0, 128, 128), (0, 0, 128),
-    (200, 150, 0), (100, 100, 255), (255, 90, 90), (30, 110, 30),
+    (230, 25, 75),
+    (60, 180, 75),
+    (0, 130, 200),
+    (245, 130, 48),
+    (145, 30, 180),
+    (70, 200, 200),
+    (240, 50, 230),
+    (150, 170, 20),
+    (170, 110, 40),
+    (128, 0, 0),
+    (0, 128, 128),
+    (0, 0, 128),
+    (200, 150, 0),
+    (100, 100, 255),
+    (255, 90, 90),
+    (30, 110, 30),
 ]
 _ALONE = (150, 165, 190)
 _STANDING_SPEED = 0.2  # m/s: slower counts as standing in the drawing
@@ -119,35 +132,62 @@ class Painter:
                 pid = int(state.ids[k])
                 standing = speed[k] < _STANDING_SPEED
                 if not standing and pid in prev:
-                    dr.line([view(*prev[pid]), (cx, cy)], fill=tuple(int(v * 0.5 + 127) for v in c), width=max(1, int(0.08 * s)))
+                    dr.line(
+                        [view(*prev[pid]), (cx, cy)],
+                        fill=tuple(int(v * 0.5 + 127) for v in c),
+                        width=max(1, int(0.08 * s)),
+                    )
                 box = [cx - r, cy - r, cx + r, cy + r]
                 if standing:
                     dr.ellipse(box, fill=c, outline=(40, 40, 40), width=max(1, int(0.03 * s)))
                 else:
                     dr.ellipse(box, fill=(255, 255, 255), outline=c, width=max(2, int(0.07 * s)))
                 h = state.heading[k]
-                dr.line([(cx, cy), (cx + 1.4 * r * math.cos(h), cy - 1.4 * r * math.sin(h))], fill=(30, 30, 30),
-                        width=max(1, int(0.04 * s)))
+                dr.line(
+                    [(cx, cy), (cx + 1.4 * r * math.cos(h), cy - 1.4 * r * math.sin(h))],
+                    fill=(30, 30, 30),
+                    width=max(1, int(0.04 * s)),
+                )
         if state.robot is not None:
             rb = state.robot
             cx, cy = view(rb.x, rb.y)
             L = 0.5 * s
-            pts = [(cx + L * math.cos(rb.yaw + a), cy - L * math.sin(rb.yaw + a)) for a in (0.0, 2.5, -2.5)]
+            pts = [
+                (cx + L * math.cos(rb.yaw + a), cy - L * math.sin(rb.yaw + a))
+                for a in (0.0, 2.5, -2.5)
+            ]
             dr.polygon(pts, fill=(20, 20, 20))
-        dr.text((12, 12), label if label is not None else f"{scenario.name}  t = {state.time:6.1f} s  n = {state.n}",
-                fill=(20, 20, 20))
+        dr.text(
+            (12, 12),
+            label
+            if label is not None
+            else f"{scenario.name}  t = {state.time:6.1f} s  n = {state.n}",
+            fill=(20, 20, 20),
+        )
         return img
 
 
-def draw_frame(state: FrameState, scenario: Scenario, width: int = 900,
-               past: FrameState | None = None, label: str | None = None):
+def draw_frame(
+    state: FrameState,
+    scenario: Scenario,
+    width: int = 900,
+    past: FrameState | None = None,
+    label: str | None = None,
+):
     """One top-down ``PIL.Image`` of ``state``; ``past`` (an earlier frame) gives the walkers' tails.
     (To draw many frames of one scenario, :class:`Painter` draws the static layers once.)"""
     return Painter(scenario, width).draw(state, past, label)
 
 
-def render(frames: Sequence[FrameState], scenario: Scenario, out: str | Path, fps: float | None = None,
-           width: int = 900, progress: bool = False, threads: int | None = None) -> Path:
+def render(
+    frames: Sequence[FrameState],
+    scenario: Scenario,
+    out: str | Path,
+    fps: float | None = None,
+    width: int = 900,
+    progress: bool = False,
+    threads: int | None = None,
+) -> Path:
     """Draw ``frames`` to ``out``: a ``.png`` gets the last frame, a ``.gif`` all of them.
 
     ``fps`` of the GIF (default: the frames' own rate). The GIF's frames are drawn and written
@@ -178,5 +218,12 @@ def render(frames: Sequence[FrameState], scenario: Scenario, out: str | Path, fp
             img.save(tmp, format="PNG")
         return out
     images = (painter.draw(f, frames[max(0, i - lag)]) for i, f in enumerate(frames))
-    return write_gif(out, images, duration=int(round(1000 / rate)), total=len(frames), progress=progress,
-                     desc=f"render {scenario.name}", threads=threads)
+    return write_gif(
+        out,
+        images,
+        duration=int(round(1000 / rate)),
+        total=len(frames),
+        progress=progress,
+        desc=f"render {scenario.name}",
+        threads=threads,
+    )

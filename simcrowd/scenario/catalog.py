@@ -53,7 +53,9 @@ def resolve_scenario(spec: str | Path, folder: str | Path | None = None) -> Path
     names = ", ".join(known) if known else "none found"
     hint = did_you_mean(Path(text).stem, known)
     hint = f"{hint} " if hint.startswith("did you mean") else ""
-    raise ScenarioNotFoundError(f"{text}: no such file or shipped scenario; {hint}shipped scenarios: {names}", text)
+    raise ScenarioNotFoundError(
+        f"{text}: no such file or shipped scenario; {hint}shipped scenarios: {names}", text
+    )
 
 
 def open_scenario(spec: str | Path, folder: str | Path | None = None) -> Scenario:
@@ -69,6 +71,8 @@ def open_scenario(spec: str | Path, folder: str | Path | None = None) -> Scenari
     try:
         return load_scenario(path)
     except IsADirectoryError:
-        raise ScenarioNotFoundError(f"{path}: is a folder, expected a scenario YAML file", str(path)) from None
+        raise ScenarioNotFoundError(
+            f"{path}: is a folder, expected a scenario YAML file", str(path)
+        ) from None
     except FileNotFoundError:
         raise ScenarioNotFoundError(f"{path}: no such file", str(path)) from None

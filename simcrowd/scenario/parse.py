@@ -15,9 +15,10 @@ All lengths are meters, times seconds, rates per second.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import fields, replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import yaml
 
@@ -72,7 +73,9 @@ class NodeParser:
             if key in out:
                 raise self.fail(knode, sub, "duplicate key")
             if key not in keys:
-                raise self.fail(knode, sub, f"unknown key '{key}'; {did_you_mean(key, keys, 'allowed keys:')}")
+                raise self.fail(
+                    knode, sub, f"unknown key '{key}'; {did_you_mean(key, keys, 'allowed keys:')}"
+                )
             out[key] = (knode, vnode)
         for key, required in keys.items():
             if required and key not in out:
@@ -84,8 +87,9 @@ class NodeParser:
             raise self.fail(node, path, f"expected a single value, got {_kind(node)}")
         return _SC.construct_object(node)
 
-    def number(self, node, path, lo: float | None = None, hi: float | None = None,
-               lo_open: bool = False) -> float:
+    def number(
+        self, node, path, lo: float | None = None, hi: float | None = None, lo_open: bool = False
+    ) -> float:
         v = self.scalar(node, path)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise self.fail(node, path, f"expected a finite number, got {v!r}")
@@ -123,7 +127,9 @@ class NodeParser:
         if not isinstance(node, yaml.SequenceNode):
             raise self.fail(node, path, f"expected a list, got {_kind(node)}")
         if len(node.value) < min_len:
-            raise self.fail(node, path, f"expected at least {min_len} entries, got {len(node.value)}")
+            raise self.fail(
+                node, path, f"expected at least {min_len} entries, got {len(node.value)}"
+            )
         return list(node.value)
 
     def point(self, node, path) -> tuple[float, float]:
@@ -133,15 +139,21 @@ class NodeParser:
         return (self.number(items[0], f"{path}[0]"), self.number(items[1], f"{path}[1]"))
 
     def points(self, node, path, min_len: int) -> tuple[tuple[float, float], ...]:
-        return tuple(self.point(n, f"{path}[{i}]") for i, n in enumerate(self.seq(node, path, min_len)))
+        return tuple(
+            self.point(n, f"{path}[{i}]") for i, n in enumerate(self.seq(node, path, min_len))
+        )
 
     def rect(self, node, path) -> Rect:
         items = self.seq(node, path)
         if len(items) != 4:
-            raise self.fail(node, path, f"expected a rectangle [x0, y0, x1, y1], got {len(items)} numbers")
+            raise self.fail(
+                node, path, f"expected a rectangle [x0, y0, x1, y1], got {len(items)} numbers"
+            )
         x0, y0, x1, y1 = (self.number(n, f"{path}[{i}]") for i, n in enumerate(items))
         if not (x0 < x1 and y0 < y1):
-            raise self.fail(node, path, f"expected x0 < x1 and y0 < y1, got [{x0:g}, {y0:g}, {x1:g}, {y1:g}]")
+            raise self.fail(
+                node, path, f"expected x0 < x1 and y0 < y1, got [{x0:g}, {y0:g}, {x1:g}, {y1:g}]"
+            )
         return Rect(x0, y0, x1, y1)
 
 
@@ -169,7 +181,9 @@ _DIST_DEFAULTS = {
 }
 
 
-def _distribution(p: NodeParser, node, path, default: Distribution, positive: bool = True) -> Distribution:
+def _distribution(
+    p: NodeParser, node, path, default: Distribution, positive: bool = True
+) -> Distribution:
     m = p.mapping(node, path, {"mean": False, "std": False, "min": False, "max": False})
     lo = 0.0 if positive else None
     mean = _get(m, "mean", lambda n, q: p.number(n, q, lo, lo_open=True), default.mean, path)
@@ -221,15 +235,28 @@ def _rect_crosses_segment(r: Rect, a, b) -> bool:
 
 
 _TOP_KEYS = {
-    "name": True, "description": False, "duration": True, "seed": False, "fps": False,
-    "steps_per_frame": False, "world": True, "people": False, "group_sizes": False,
-    "waypoints": False, "sinks": False, "sources": False, "formations": False,
-    "queues": False, "robot": False, "sensor": False, "group_spacing": False,
+    "name": True,
+    "description": False,
+    "duration": True,
+    "seed": False,
+    "fps": False,
+    "steps_per_frame": False,
+    "world": True,
+    "people": False,
+    "group_sizes": False,
+    "waypoints": False,
+    "sinks": False,
+    "sources": False,
+    "formations": False,
+    "queues": False,
+    "robot": False,
+    "sensor": False,
+    "group_spacing": False,
     "nav": False,
 }
 
 
-def _plain(p: "NodeParser", node, path: str, marks: dict) -> Any:
+def _plain(p: NodeParser, node, path: str, marks: dict) -> Any:
     """The Python value of a YAML node (mappings with string keys, no duplicates), recording
     ``marks[key path] = (key node, value node)`` for every mapping entry."""
     if isinstance(node, yaml.MappingNode):
@@ -249,7 +276,7 @@ def _plain(p: "NodeParser", node, path: str, marks: dict) -> Any:
     return _SC.construct_object(node)
 
 
-def _sensor_error(p: "NodeParser", exc: ConfigError, marks: dict, section) -> ScenarioError:
+def _sensor_error(p: NodeParser, exc: ConfigError, marks: dict, section) -> ScenarioError:
     """A :class:`ScenarioError` at the line of the entry ``exc.key`` names (its key's line for
     an unknown key, its value's otherwise; the nearest enclosing entry for a default)."""
     key = exc.key
@@ -274,7 +301,9 @@ def _place_camera(sensor: SensorConfig, bounds: Rect, robot: RobotSpec | None) -
     return replace(sensor, camera=replace(cam, pose=RobotPose(float(cx), float(cy), 0.0)))
 
 
-def compose_yaml(text: str, file: str, expected: str, error: type[ScenarioError] = ScenarioError) -> yaml.Node:
+def compose_yaml(
+    text: str, file: str, expected: str, error: type[ScenarioError] = ScenarioError
+) -> yaml.Node:
     """The YAML node tree of ``text`` (every value keeps its line), for the strictly validated
     files (scenarios, check suites, stress plans).
 
@@ -317,22 +346,50 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
     seed = _get(top, "seed", lambda n, q: p.integer(n, q, 0), 0, "")
     fps = _get(top, "fps", lambda n, q: p.integer(n, q, 1, 120), 15, "")
     if abs(fps * 0.4 - round(fps * 0.4)) > 1e-9:
-        raise p.fail(top["fps"][1], "fps", f"0.4 s (the ETH/UCY export step) must be a whole number of frames: use 5, 10, 15, 20, 25 or 30, got {fps}")
-    spf = _get(top, "steps_per_frame", lambda n, q: p.integer(n, q, 1, 100), max(1, math.ceil(30 / fps)), "")
+        raise p.fail(
+            top["fps"][1],
+            "fps",
+            f"0.4 s (the ETH/UCY export step) must be a whole number of frames: use 5, 10, 15, 20, 25 or 30, got {fps}",
+        )
+    spf = _get(
+        top,
+        "steps_per_frame",
+        lambda n, q: p.integer(n, q, 1, 100),
+        max(1, math.ceil(30 / fps)),
+        "",
+    )
     if 1.0 / (fps * spf) > 0.05 + 1e-12:
-        node = top["steps_per_frame"][1] if "steps_per_frame" in top else top.get("fps", (None, root))[1]
-        raise p.fail(node, "steps_per_frame", f"the simulation step 1 / (fps * steps_per_frame) must be <= 0.05 s, got {1.0 / (fps * spf):.4g} s")
+        node = (
+            top["steps_per_frame"][1]
+            if "steps_per_frame" in top
+            else top.get("fps", (None, root))[1]
+        )
+        raise p.fail(
+            node,
+            "steps_per_frame",
+            f"the simulation step 1 / (fps * steps_per_frame) must be <= 0.05 s, got {1.0 / (fps * spf):.4g} s",
+        )
 
     # world
     wnode = top["world"][1]
     w = p.mapping(wnode, "world", {"bounds": True, "walls": False, "obstacles": False})
     bounds = p.rect(w["bounds"][1], "world.bounds")
-    walls = tuple(p.points(n, f"world.walls[{i}]", 2) for i, n in enumerate(_get(w, "walls", p.seq, [], "world")))
-    obstacles = tuple(p.points(n, f"world.obstacles[{i}]", 3) for i, n in enumerate(_get(w, "obstacles", p.seq, [], "world")))
+    walls = tuple(
+        p.points(n, f"world.walls[{i}]", 2)
+        for i, n in enumerate(_get(w, "walls", p.seq, [], "world"))
+    )
+    obstacles = tuple(
+        p.points(n, f"world.obstacles[{i}]", 3)
+        for i, n in enumerate(_get(w, "obstacles", p.seq, [], "world"))
+    )
     for i, line in enumerate(walls):
         for j, (x, y) in enumerate(line):
             if not bounds.contains(x, y):
-                raise p.fail(w["walls"][1].value[i].value[j], f"world.walls[{i}][{j}]", f"point ({x:g}, {y:g}) lies outside world.bounds")
+                raise p.fail(
+                    w["walls"][1].value[i].value[j],
+                    f"world.walls[{i}][{j}]",
+                    f"point ({x:g}, {y:g}) lies outside world.bounds",
+                )
 
     segs: list = []
     for line in walls:
@@ -355,27 +412,49 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
                 raise p.fail(node, path, f"{what} lies inside world.obstacles[{k}]")
         for a, b in segs:
             if _rect_crosses_segment(r, a, b):
-                raise p.fail(node, path, f"{what} crosses the wall segment ({a[0]:g}, {a[1]:g})-({b[0]:g}, {b[1]:g})")
+                raise p.fail(
+                    node,
+                    path,
+                    f"{what} crosses the wall segment ({a[0]:g}, {a[1]:g})-({b[0]:g}, {b[1]:g})",
+                )
 
     # people
-    people_m = p.mapping(top["people"][1], "people", {k: False for k in _DIST_DEFAULTS}) if "people" in top else {}
-    dists = {k: (_distribution(p, people_m[k][1], f"people.{k}", d) if k in people_m else d) for k, d in _DIST_DEFAULTS.items()}
+    people_m = (
+        p.mapping(top["people"][1], "people", {k: False for k in _DIST_DEFAULTS})
+        if "people" in top
+        else {}
+    )
+    dists = {
+        k: (_distribution(p, people_m[k][1], f"people.{k}", d) if k in people_m else d)
+        for k, d in _DIST_DEFAULTS.items()
+    }
     people = PeopleSpec(**dists)
-    group_sizes = _get(top, "group_sizes", lambda n, q: _group_sizes(p, n, q), DEFAULT_GROUP_SIZES, "")
+    group_sizes = _get(
+        top, "group_sizes", lambda n, q: _group_sizes(p, n, q), DEFAULT_GROUP_SIZES, ""
+    )
 
     # waypoints
     waypoints: dict[str, Waypoint] = {}
     if "waypoints" in top:
         wn = top["waypoints"][1]
         if not isinstance(wn, yaml.MappingNode):
-            raise p.fail(wn, "waypoints", f"expected a mapping name: {{at: [x, y], radius: r}}, got {_kind(wn)}")
+            raise p.fail(
+                wn,
+                "waypoints",
+                f"expected a mapping name: {{at: [x, y], radius: r}}, got {_kind(wn)}",
+            )
         for knode, vnode in wn.value:
             wname = p.string(knode, "waypoints.<key>")
             path = f"waypoints.{wname}"
             m = p.mapping(vnode, path, {"at": True, "radius": False})
             x, y = p.point(m["at"][1], f"{path}.at")
             check_free(x, y, m["at"][1], f"{path}.at", "waypoint")
-            waypoints[wname] = Waypoint(wname, x, y, _get(m, "radius", lambda n, q: p.number(n, q, 0.0, lo_open=True), 1.0, path))
+            waypoints[wname] = Waypoint(
+                wname,
+                x,
+                y,
+                _get(m, "radius", lambda n, q: p.number(n, q, 0.0, lo_open=True), 1.0, path),
+            )
 
     sinks: dict[str, Sink] = {}
     if "sinks" in top:
@@ -392,7 +471,18 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
     queues: dict[str, Queue] = {}
     for i, qn in enumerate(_get(top, "queues", p.seq, [], "")):
         path = f"queues[{i}]"
-        m = p.mapping(qn, path, {"name": True, "head": True, "direction": True, "spacing": False, "service_time": True, "exit": True})
+        m = p.mapping(
+            qn,
+            path,
+            {
+                "name": True,
+                "head": True,
+                "direction": True,
+                "spacing": False,
+                "service_time": True,
+                "exit": True,
+            },
+        )
         qname = p.string(m["name"][1], f"{path}.name")
         head = p.point(m["head"][1], f"{path}.head")
         check_free(*head, m["head"][1], f"{path}.head", "queue head")
@@ -403,15 +493,32 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
         ext = p.string(m["exit"][1], f"{path}.exit")
         if ext not in sinks:
             raise p.fail(m["exit"][1], f"{path}.exit", _unknown_name(ext, sinks, "sink"))
-        queues[qname] = Queue(qname, head, (dx / norm, dy / norm),
-                              _get(m, "spacing", lambda n, q: p.number(n, q, 0.3, 3.0), 0.75, path),
-                              p.number(m["service_time"][1], f"{path}.service_time", 0.0, lo_open=True), ext)
+        queues[qname] = Queue(
+            qname,
+            head,
+            (dx / norm, dy / norm),
+            _get(m, "spacing", lambda n, q: p.number(n, q, 0.3, 3.0), 0.75, path),
+            p.number(m["service_time"][1], f"{path}.service_time", 0.0, lo_open=True),
+            ext,
+        )
 
     sources = []
     for i, sn in enumerate(_get(top, "sources", p.seq, [], "")):
         path = f"sources[{i}]"
-        m = p.mapping(sn, path, {"name": True, "area": True, "rate": False, "initial": False, "route": True,
-                                 "group_sizes": False, "start": False, "stop": False})
+        m = p.mapping(
+            sn,
+            path,
+            {
+                "name": True,
+                "area": True,
+                "rate": False,
+                "initial": False,
+                "route": True,
+                "group_sizes": False,
+                "start": False,
+                "stop": False,
+            },
+        )
         area = p.rect(m["area"][1], f"{path}.area")
         check_area(area, m["area"][1], f"{path}.area", "spawn area")
         route_nodes = p.seq(m["route"][1], f"{path}.route", 1)
@@ -419,54 +526,110 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
         for j, (rn, rname) in enumerate(zip(route_nodes, route)):
             last = j == len(route) - 1
             if last and rname not in sinks and rname not in queues:
-                raise p.fail(rn, f"{path}.route[{j}]", "a route must end with a sink or a queue: " + _unknown_name(rname, {**sinks, **queues}, "sink or queue"))
+                raise p.fail(
+                    rn,
+                    f"{path}.route[{j}]",
+                    "a route must end with a sink or a queue: "
+                    + _unknown_name(rname, {**sinks, **queues}, "sink or queue"),
+                )
             if not last and rname not in waypoints:
                 raise p.fail(rn, f"{path}.route[{j}]", _unknown_name(rname, waypoints, "waypoint"))
         start = _get(m, "start", lambda n, q: p.number(n, q, 0.0), 0.0, path)
         stop = _get(m, "stop", lambda n, q: p.number(n, q, 0.0), math.inf, path)
         if stop < start:
-            raise p.fail(m["stop"][1], f"{path}.stop", f"expected stop >= start ({start:g}), got {stop:g}")
-        sources.append(Source(
-            p.string(m["name"][1], f"{path}.name"), area,
-            _get(m, "rate", lambda n, q: p.number(n, q, 0.0, 50.0), 0.0, path),
-            _get(m, "initial", lambda n, q: p.integer(n, q, 0, 100000), 0, path),
-            route, _get(m, "group_sizes", lambda n, q: _group_sizes(p, n, q), group_sizes, path), start, stop))
+            raise p.fail(
+                m["stop"][1], f"{path}.stop", f"expected stop >= start ({start:g}), got {stop:g}"
+            )
+        sources.append(
+            Source(
+                p.string(m["name"][1], f"{path}.name"),
+                area,
+                _get(m, "rate", lambda n, q: p.number(n, q, 0.0, 50.0), 0.0, path),
+                _get(m, "initial", lambda n, q: p.integer(n, q, 0, 100000), 0, path),
+                route,
+                _get(m, "group_sizes", lambda n, q: _group_sizes(p, n, q), group_sizes, path),
+                start,
+                stop,
+            )
+        )
 
     formations = []
     for i, fn in enumerate(_get(top, "formations", p.seq, [], "")):
         path = f"formations[{i}]"
-        m = p.mapping(fn, path, {"name": False, "center": True, "size": True, "radius": False, "join_rate": False,
-                                 "leave_rate": False, "max_size": False, "exits": False, "idle": False})
+        m = p.mapping(
+            fn,
+            path,
+            {
+                "name": False,
+                "center": True,
+                "size": True,
+                "radius": False,
+                "join_rate": False,
+                "leave_rate": False,
+                "max_size": False,
+                "exits": False,
+                "idle": False,
+            },
+        )
         center = p.point(m["center"][1], f"{path}.center")
         if not bounds.contains(*center):  # the o-space may hold a table (an obstacle)
-            raise p.fail(m["center"][1], f"{path}.center", f"formation centre ({center[0]:g}, {center[1]:g}) lies outside world.bounds")
+            raise p.fail(
+                m["center"][1],
+                f"{path}.center",
+                f"formation centre ({center[0]:g}, {center[1]:g}) lies outside world.bounds",
+            )
         size = p.integer(m["size"][1], f"{path}.size", 1, 12)
-        exits = tuple(p.string(n, f"{path}.exits[{j}]") for j, n in enumerate(_get(m, "exits", p.seq, [], path)))
+        exits = tuple(
+            p.string(n, f"{path}.exits[{j}]")
+            for j, n in enumerate(_get(m, "exits", p.seq, [], path))
+        )
         for j, e in enumerate(exits):
             if e not in sinks:
-                raise p.fail(m["exits"][1].value[j], f"{path}.exits[{j}]", _unknown_name(e, sinks, "sink"))
+                raise p.fail(
+                    m["exits"][1].value[j], f"{path}.exits[{j}]", _unknown_name(e, sinks, "sink")
+                )
         leave_rate = _get(m, "leave_rate", lambda n, q: p.number(n, q, 0.0, 10.0), 0.0, path)
         if leave_rate > 0 and not exits:
-            raise p.fail(m["leave_rate"][1], f"{path}.leave_rate", "members who leave need somewhere to go: add exits: [SINK, ...]")
+            raise p.fail(
+                m["leave_rate"][1],
+                f"{path}.leave_rate",
+                "members who leave need somewhere to go: add exits: [SINK, ...]",
+            )
         max_size = _get(m, "max_size", lambda n, q: p.integer(n, q, 1, 12), max(size, 6), path)
         if max_size < size:
-            raise p.fail(m["max_size"][1], f"{path}.max_size", f"expected max_size >= size ({size}), got {max_size}")
-        formations.append(Formation(
-            _get(m, "name", p.string, f"formation{i}", path), center, size,
-            _get(m, "radius", lambda n, q: p.number(n, q, 0.2, 5.0), None, path),
-            _get(m, "join_rate", lambda n, q: p.number(n, q, 0.0, 10.0), 0.0, path),
-            leave_rate, max_size, exits,
-            _get(m, "idle", lambda n, q: p.number(n, q, 0.0, 0.5), 0.05, path)))
+            raise p.fail(
+                m["max_size"][1],
+                f"{path}.max_size",
+                f"expected max_size >= size ({size}), got {max_size}",
+            )
+        formations.append(
+            Formation(
+                _get(m, "name", p.string, f"formation{i}", path),
+                center,
+                size,
+                _get(m, "radius", lambda n, q: p.number(n, q, 0.2, 5.0), None, path),
+                _get(m, "join_rate", lambda n, q: p.number(n, q, 0.0, 10.0), 0.0, path),
+                leave_rate,
+                max_size,
+                exits,
+                _get(m, "idle", lambda n, q: p.number(n, q, 0.0, 0.5), 0.05, path),
+            )
+        )
 
     robot = None
     if "robot" in top:
-        m = p.mapping(top["robot"][1], "robot", {"path": True, "speed": False, "radius": False, "loop": False})
+        m = p.mapping(
+            top["robot"][1], "robot", {"path": True, "speed": False, "radius": False, "loop": False}
+        )
         rpath = p.points(m["path"][1], "robot.path", 2)
         for j, (x, y) in enumerate(rpath):
             check_free(x, y, m["path"][1].value[j], f"robot.path[{j}]", "robot path point")
-        robot = RobotSpec(rpath, _get(m, "speed", lambda n, q: p.number(n, q, 0.0, 5.0), 1.0, "robot"),
-                          _get(m, "radius", lambda n, q: p.number(n, q, 0.05, 2.0, lo_open=True), 0.35, "robot"),
-                          _get(m, "loop", p.boolean, False, "robot"))
+        robot = RobotSpec(
+            rpath,
+            _get(m, "speed", lambda n, q: p.number(n, q, 0.0, 5.0), 1.0, "robot"),
+            _get(m, "radius", lambda n, q: p.number(n, q, 0.05, 2.0, lo_open=True), 0.35, "robot"),
+            _get(m, "loop", p.boolean, False, "robot"),
+        )
 
     # sensor: validated by simcrowd.sensors.config; its errors come back with the entry's line.
     marks: dict = {}
@@ -479,8 +642,20 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
 
     nav = None
     if "nav" in top:
-        m = p.mapping(top["nav"][1], "nav", {"start": True, "goal": True, "min_distance": False, "time_limit": False,
-                                            "robot_radius": False, "v_max": False, "w_max": False, "clearance": False})
+        m = p.mapping(
+            top["nav"][1],
+            "nav",
+            {
+                "start": True,
+                "goal": True,
+                "min_distance": False,
+                "time_limit": False,
+                "robot_radius": False,
+                "v_max": False,
+                "w_max": False,
+                "clearance": False,
+            },
+        )
         regions = {}
         for key in ("start", "goal"):
             r = p.rect(m[key][1], f"nav.{key}")
@@ -489,20 +664,53 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
         min_distance = _get(m, "min_distance", lambda n, q: p.number(n, q, 0.0), 0.0, "nav")
         s_, g_ = regions["start"], regions["goal"]
         # the farthest pair of points of the two rectangles
-        far = math.hypot(max(abs(g_.x1 - s_.x0), abs(s_.x1 - g_.x0)), max(abs(g_.y1 - s_.y0), abs(s_.y1 - g_.y0)))
+        far = math.hypot(
+            max(abs(g_.x1 - s_.x0), abs(s_.x1 - g_.x0)), max(abs(g_.y1 - s_.y0), abs(s_.y1 - g_.y0))
+        )
         if min_distance > far:
-            raise p.fail(m["min_distance"][1], "nav.min_distance",
-                         f"no start and goal in the regions are {min_distance:g} m apart (at most {far:.3g} m)")
-        nav = NavSpec(s_, g_, min_distance,
-                      _get(m, "time_limit", lambda n, q: p.number(n, q, 0.0, 3600.0, lo_open=True), 30.0, "nav"),
-                      _get(m, "robot_radius", lambda n, q: p.number(n, q, 0.05, 2.0, lo_open=True), 0.3, "nav"),
-                      _get(m, "v_max", lambda n, q: p.number(n, q, 0.0, 5.0, lo_open=True), 1.0, "nav"),
-                      _get(m, "w_max", lambda n, q: p.number(n, q, 0.0, 10.0, lo_open=True), 1.0, "nav"),
-                      _get(m, "clearance", lambda n, q: p.number(n, q, 0.0, 5.0), 0.5, "nav"))
+            raise p.fail(
+                m["min_distance"][1],
+                "nav.min_distance",
+                f"no start and goal in the regions are {min_distance:g} m apart (at most {far:.3g} m)",
+            )
+        nav = NavSpec(
+            s_,
+            g_,
+            min_distance,
+            _get(
+                m, "time_limit", lambda n, q: p.number(n, q, 0.0, 3600.0, lo_open=True), 30.0, "nav"
+            ),
+            _get(
+                m, "robot_radius", lambda n, q: p.number(n, q, 0.05, 2.0, lo_open=True), 0.3, "nav"
+            ),
+            _get(m, "v_max", lambda n, q: p.number(n, q, 0.0, 5.0, lo_open=True), 1.0, "nav"),
+            _get(m, "w_max", lambda n, q: p.number(n, q, 0.0, 10.0, lo_open=True), 1.0, "nav"),
+            _get(m, "clearance", lambda n, q: p.number(n, q, 0.0, 5.0), 0.5, "nav"),
+        )
 
-    return Scenario(name, description, duration, seed, fps, spf, bounds, walls, obstacles, people, group_sizes,
-                    waypoints, sinks, tuple(sources), tuple(formations), queues, robot, sensor, file,
-                    _get(top, "group_spacing", lambda n, q: p.number(n, q, 0.5, 2.0), 1.0, ""), nav)
+    return Scenario(
+        name,
+        description,
+        duration,
+        seed,
+        fps,
+        spf,
+        bounds,
+        walls,
+        obstacles,
+        people,
+        group_sizes,
+        waypoints,
+        sinks,
+        tuple(sources),
+        tuple(formations),
+        queues,
+        robot,
+        sensor,
+        file,
+        _get(top, "group_spacing", lambda n, q: p.number(n, q, 0.5, 2.0), 1.0, ""),
+        nav,
+    )
 
 
 #: The plain value of a node with the position of every entry (for other strictly validated

@@ -34,9 +34,13 @@ __all__ = [
 # Weights of spawned units by size (1 = a person alone). About 40 % of people walk alone,
 # most groups are pairs, a few have 3-6 members: like the UCY scenes (31-45 % alone).
 DEFAULT_GROUP_SIZES: tuple[tuple[int, float], ...] = (
-    (1, 0.60), (2, 0.30), (3, 0.07), (4, 0.02), (5, 0.007), (6, 0.003),
+    (1, 0.60),
+    (2, 0.30),
+    (3, 0.07),
+    (4, 0.02),
+    (5, 0.007),
+    (6, 0.003),
 )
-
 
 
 @dataclass(frozen=True)

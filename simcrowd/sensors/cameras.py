@@ -99,7 +99,9 @@ def camera_pose(cam: Camera, robot: RobotPose | None) -> tuple[float, float, flo
     if cam.mount == "robot":
         if robot is None:
             if cam.pose is None:
-                raise ValueError(f"{who}: mounted on the robot but the frame has no robot and no fallback pose is set")
+                raise ValueError(
+                    f"{who}: mounted on the robot but the frame has no robot and no fallback pose is set"
+                )
             return cam.pose.x, cam.pose.y, cam.pose.yaw
         return robot.x, robot.y, robot.yaw
     if cam.pose is None:
@@ -107,7 +109,13 @@ def camera_pose(cam: Camera, robot: RobotPose | None) -> tuple[float, float, flo
     return cam.pose.x, cam.pose.y, cam.pose.yaw
 
 
-def project(cam: Camera, position: np.ndarray, radius: np.ndarray, height: np.ndarray, robot: RobotPose | None = None) -> Projection:
+def project(
+    cam: Camera,
+    position: np.ndarray,
+    radius: np.ndarray,
+    height: np.ndarray,
+    robot: RobotPose | None = None,
+) -> Projection:
     """Project bodies at ``position`` (``float[n, 2]`` m) with ``radius``, ``height``
     (``float[n]`` m) into ``cam``'s image at a frame with ``robot``."""
     return project_rows(cam, position, radius, height, *camera_pose(cam, robot))
@@ -158,7 +166,12 @@ def _panorama(cam: PanoramaCamera, position, radius, height, px, py, yaw) -> Pro
     half = f * np.arcsin(np.clip(radius / safe, 0.0, 1.0))
     x1 = np.mod(xc - half, cam.width)
     boxes = np.stack(
-        [x1, cy - f * (height - cam.mount_height) / safe, x1 + 2 * half, cy + f * cam.mount_height / safe],
+        [
+            x1,
+            cy - f * (height - cam.mount_height) / safe,
+            x1 + 2 * half,
+            cy + f * cam.mount_height / safe,
+        ],
         axis=1,
     )
     return Projection(boxes=boxes, depth=rho, range=rho, valid=valid)

@@ -20,8 +20,9 @@ mean" hint for a misspelt key). Lengths are meters, angles radians, image sizes 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, ClassVar, Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -51,7 +52,9 @@ __all__ = [
 MOUNTS = ("robot", "world")
 
 _NUMBER = Interval(float, None, None)
-_POSE = Satisfies(lambda v: isinstance(v, RobotPose), "a pose [x, y, yaw] (meters, meters, radians)")
+_POSE = Satisfies(
+    lambda v: isinstance(v, RobotPose), "a pose [x, y, yaw] (meters, meters, radians)"
+)
 
 
 def _is_matrix3(value: Any) -> bool:
@@ -180,7 +183,9 @@ class OverheadCamera(Validated):
     occludes: bool = field(default=False, init=False)
 
     constraints: ClassVar = {
-        "homography": [Satisfies(_is_matrix3, "a finite 3 x 3 matrix of numbers [[..], [..], [..]]")],
+        "homography": [
+            Satisfies(_is_matrix3, "a finite 3 x 3 matrix of numbers [[..], [..], [..]]")
+        ],
         "width": [Interval(int, 1, None)],
         "height": [Interval(int, 1, None)],
         "samples": [Interval(int, 4, None)],
@@ -193,7 +198,9 @@ class OverheadCamera(Validated):
             raise ConfigError("OverheadCamera.homography", "singular matrix")
 
     @classmethod
-    def from_image_to_world(cls, H_image_to_world: np.ndarray, width: int, height: int, order: str = "colrow") -> "OverheadCamera":
+    def from_image_to_world(
+        cls, H_image_to_world: np.ndarray, width: int, height: int, order: str = "colrow"
+    ) -> OverheadCamera:
         """Build from an image -> world homography as ETH/UCY ship it.
 
         ``order="rowcol"`` for matrices acting on ``[row, col, 1]`` (UCY's ``H.txt``),
@@ -213,7 +220,11 @@ class OverheadCamera(Validated):
 
 Camera = PanoramaCamera | PinholeCamera | OverheadCamera
 
-CAMERA_TYPES: dict[str, type] = {"panorama": PanoramaCamera, "pinhole": PinholeCamera, "overhead": OverheadCamera}
+CAMERA_TYPES: dict[str, type] = {
+    "panorama": PanoramaCamera,
+    "pinhole": PinholeCamera,
+    "overhead": OverheadCamera,
+}
 
 
 # ----------------------------------------------------------------------------- visibility
@@ -346,7 +357,7 @@ class NoiseConfig:
             "tracker": {f.name: getattr(self.tracker, f.name) for f in fields(TrackerNoise)},
         }
 
-    def with_preset(self, name: str) -> "NoiseConfig":
+    def with_preset(self, name: str) -> NoiseConfig:
         """The preset ``name`` with this configuration's single-parameter overrides on top
         (the command line's ``--noise PRESET``).
 
@@ -433,7 +444,9 @@ def _override(base: Any, values: Any, where: str) -> Any:
         raise ConfigError(key, exc.message, exc.unknown_key).within(where) from None
 
 
-def noise_from_dict(values: Mapping[str, Any] | None, base: NoiseConfig | str = "clean", where: str = "noise") -> NoiseConfig:
+def noise_from_dict(
+    values: Mapping[str, Any] | None, base: NoiseConfig | str = "clean", where: str = "noise"
+) -> NoiseConfig:
     """A :class:`NoiseConfig` from a mapping ``{preset?, detector?: {...}, tracker?: {...}}``.
 
     ``preset`` (a name from :data:`PRESETS`) replaces ``base``; the ``detector`` and
@@ -444,7 +457,10 @@ def noise_from_dict(values: Mapping[str, Any] | None, base: NoiseConfig | str = 
     if values is None:
         return cfg
     if not isinstance(values, Mapping):
-        raise ConfigError(where, f"expected a preset name or a mapping {{preset, detector, tracker}}, got {type(values).__name__}")
+        raise ConfigError(
+            where,
+            f"expected a preset name or a mapping {{preset, detector, tracker}}, got {type(values).__name__}",
+        )
     check_keys(values, ("preset", "detector", "tracker"), where)
     if "preset" in values:
         try:
@@ -456,7 +472,9 @@ def noise_from_dict(values: Mapping[str, Any] | None, base: NoiseConfig | str = 
     trk_values = values.get("tracker", {})
     det = _override(cfg.detector, det_values, f"{where}.detector")
     trk = _override(cfg.tracker, trk_values, f"{where}.tracker")
-    overrides = tuple(("detector", k, v) for k, v in det_values.items()) + tuple(("tracker", k, v) for k, v in trk_values.items())
+    overrides = tuple(("detector", k, v) for k, v in det_values.items()) + tuple(
+        ("tracker", k, v) for k, v in trk_values.items()
+    )
     return NoiseConfig(name=name, detector=det, tracker=trk, overrides=overrides)
 
 
@@ -471,7 +489,7 @@ class SensorConfig:
     visibility: VisibilityConfig = field(default_factory=VisibilityConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
 
-    def with_noise(self, name: str | None) -> "SensorConfig":
+    def with_noise(self, name: str | None) -> SensorConfig:
         """This sensor with the noise preset ``name`` (a command line's ``--noise``) in place
         of its own; the single-parameter overrides still apply. ``None``: unchanged.
 
@@ -492,14 +510,19 @@ class SensorConfig:
                 cam[f.name] = v
         return {
             "camera": cam,
-            "visibility": {f.name: getattr(self.visibility, f.name) for f in fields(VisibilityConfig)},
+            "visibility": {
+                f.name: getattr(self.visibility, f.name) for f in fields(VisibilityConfig)
+            },
             "noise": self.noise.to_dict(),
         }
 
 
 def _pose(value: Any, where: str) -> Any:
     if isinstance(value, (list, tuple)):
-        if len(value) == 3 and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+        if len(value) == 3 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value
+        ):
             return RobotPose(float(value[0]), float(value[1]), float(value[2]))
         raise ConfigError(where, f"expected [x, y, yaw] (meters, meters, radians), got {value!r}")
     return value
@@ -519,7 +542,10 @@ def _as_fields(cls: type, values: Mapping[str, Any], where: str) -> dict[str, An
             value = _pose(value, f"{where}.{key}")
         elif base == "np.ndarray" and isinstance(value, (list, tuple)):
             if not _is_matrix3_like(value):
-                raise ConfigError(f"{where}.{key}", f"expected a 3 x 3 matrix of numbers [[..], [..], [..]], got {value!r}")
+                raise ConfigError(
+                    f"{where}.{key}",
+                    f"expected a 3 x 3 matrix of numbers [[..], [..], [..]], got {value!r}",
+                )
             value = np.asarray(value, np.float64)
         out[key] = value
     return out
@@ -529,7 +555,10 @@ def _is_matrix3_like(value: Any) -> bool:
     def number(v: Any) -> bool:
         return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
-    return len(value) == 3 and all(isinstance(row, (list, tuple)) and len(row) == 3 and all(number(v) for v in row) for row in value)
+    return len(value) == 3 and all(
+        isinstance(row, (list, tuple)) and len(row) == 3 and all(number(v) for v in row)
+        for row in value
+    )
 
 
 def _record(cls: type, values: Any, where: str, extra: tuple[str, ...] = ()) -> Any:
@@ -550,14 +579,20 @@ def _camera_from_dict(values: Any, where: str) -> Camera:
         raise ConfigError(where, f"expected a mapping, got {type(values).__name__}")
     kind = values.get("type", "panorama")
     if not isinstance(kind, str) or kind not in CAMERA_TYPES:
-        raise ConfigError(f"{where}.type", f"unknown camera type {kind!r}; {did_you_mean(kind, CAMERA_TYPES)}")
+        raise ConfigError(
+            f"{where}.type", f"unknown camera type {kind!r}; {did_you_mean(kind, CAMERA_TYPES)}"
+        )
     if kind == "overhead" and "homography" not in values:
         check_keys(values, [*(f.name for f in fields(OverheadCamera) if f.init), "type"], where)
-        raise ConfigError(f"{where}.homography", "required for an overhead camera (3x3 world -> image)")
+        raise ConfigError(
+            f"{where}.homography", "required for an overhead camera (3x3 world -> image)"
+        )
     return _record(CAMERA_TYPES[kind], values, where, extra=("type",))
 
 
-def sensor_config_from_dict(values: Mapping[str, Any] | None, where: str = "sensor") -> SensorConfig:
+def sensor_config_from_dict(
+    values: Mapping[str, Any] | None, where: str = "sensor"
+) -> SensorConfig:
     """Validate a scenario's ``sensor:`` mapping into a :class:`SensorConfig`.
 
     Args:

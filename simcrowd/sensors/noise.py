@@ -70,7 +70,9 @@ def jitter_boxes(boxes: np.ndarray, det: DetectorNoise, rng: np.random.Generator
     return np.stack([cx - w2, cy - h2, cx + w2, cy + h2], axis=1)
 
 
-def miss_probability(visible: np.ndarray, in_image: np.ndarray, range_m: np.ndarray, det: DetectorNoise) -> np.ndarray:
+def miss_probability(
+    visible: np.ndarray, in_image: np.ndarray, range_m: np.ndarray, det: DetectorNoise
+) -> np.ndarray:
     """Miss probability ``float64[m]`` per person (see the module docstring)."""
     p = (
         det.miss_base
@@ -82,7 +84,13 @@ def miss_probability(visible: np.ndarray, in_image: np.ndarray, range_m: np.ndar
     return np.where(visible < det.min_visible, 1.0, p)
 
 
-def detection_scores(noisy: np.ndarray, true: np.ndarray, visible: np.ndarray, det: DetectorNoise, rng: np.random.Generator) -> np.ndarray:
+def detection_scores(
+    noisy: np.ndarray,
+    true: np.ndarray,
+    visible: np.ndarray,
+    det: DetectorNoise,
+    rng: np.random.Generator,
+) -> np.ndarray:
     """Confidence ``float64[m]`` in [0.01, 1] from IoU with the true box and visibility."""
     q = iou(noisy, true) * (det.score_floor + (1 - det.score_floor) * visible)
     return np.clip(q + det.score_sigma * rng.standard_normal(q.shape[0]), 0.01, 1.0)
@@ -91,7 +99,13 @@ def detection_scores(noisy: np.ndarray, true: np.ndarray, visible: np.ndarray, d
 # ----------------------------------------------------------------------------- tracker
 
 
-def track_rows(frame: np.ndarray, key: np.ndarray, boxes: np.ndarray, config: TrackerNoise, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def track_rows(
+    frame: np.ndarray,
+    key: np.ndarray,
+    boxes: np.ndarray,
+    config: TrackerNoise,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
     """Track ids for a sequence's detections of known identities, with tracker errors.
 
     Args:
@@ -167,6 +181,6 @@ def track_rows(frame: np.ndarray, key: np.ndarray, boxes: np.ndarray, config: Tr
                 for r, t_new in ((i, tj), (j, ti)):
                     s_ = seg[r]
                     a0, a1 = seg_start[s_], seg_end[s_]
-                    later = o[a0 + np.searchsorted(fk[a0:a1], f):a1]
+                    later = o[a0 + np.searchsorted(fk[a0:a1], f) : a1]
                     track[later] = t_new
     return confirmed, track

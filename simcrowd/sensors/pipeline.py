@@ -12,7 +12,7 @@ box) that the writers (:mod:`simcrowd.dataset`) and the window builder
 from __future__ import annotations
 
 import math
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -51,7 +51,14 @@ def _normalize_x(boxes: np.ndarray, width: float, wrap: bool, height: float) -> 
     return out
 
 
-def _ghost_rows(frames: np.ndarray, poses: np.ndarray, cam: Camera, vcfg: VisibilityConfig, det, rng: np.random.Generator):
+def _ghost_rows(
+    frames: np.ndarray,
+    poses: np.ndarray,
+    cam: Camera,
+    vcfg: VisibilityConfig,
+    det,
+    rng: np.random.Generator,
+):
     """False-positive phantoms: static person-sized bodies on the ground that live a few frames.
 
     Ghosts are born at ``det.fp_rate`` per frame (Poisson) within the camera's view and
@@ -105,7 +112,13 @@ def _ghost_rows(frames: np.ndarray, poses: np.ndarray, cam: Camera, vcfg: Visibi
     return frames[fi[keep]], ghost[keep], boxes
 
 
-def sense(states: Iterable[FrameState], config: SensorConfig, rng: np.random.Generator, sequence: str = "", fps: float | None = None) -> Recording:
+def sense(
+    states: Iterable[FrameState],
+    config: SensorConfig,
+    rng: np.random.Generator,
+    sequence: str = "",
+    fps: float | None = None,
+) -> Recording:
     """Run the sensor over a sequence of world states.
 
     All frames are processed at once (vectorized over people and frames). Random draws,
@@ -147,7 +160,11 @@ def sense(states: Iterable[FrameState], config: SensorConfig, rng: np.random.Gen
     order = np.lexsort((ids, fi))
     fi, ids = fi[order], ids[order]
     pos, vel = cat("position", (2,))[order], cat("velocity", (2,))[order]
-    radius, height, group = cat("radius")[order], cat("height")[order], cat("group").astype(np.int64)[order]
+    radius, height, group = (
+        cat("radius")[order],
+        cat("height")[order],
+        cat("group").astype(np.int64)[order],
+    )
 
     # Camera and visibility: every person of every frame at once.
     proj = project_rows(cam, pos, radius, height, *poses[fi].T)

@@ -25,7 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from groupdet.datasets.jrdb import OCCLUSION_TAGS  # indexed by the ``occlusion`` code (0 = least occluded)
+from groupdet.datasets.jrdb import (
+    OCCLUSION_TAGS,  # indexed by the ``occlusion`` code (0 = least occluded)
+)
 
 from .cameras import Projection
 from .config import VisibilityConfig
@@ -92,7 +94,9 @@ def frame_blocks(frame: np.ndarray, max_elements: int = 1 << 20):
         g0 = g1
 
 
-def _covered_fraction(boxes: np.ndarray, depth: np.ndarray, frame: np.ndarray, width: float, wrap: bool, grid: int) -> np.ndarray:
+def _covered_fraction(
+    boxes: np.ndarray, depth: np.ndarray, frame: np.ndarray, width: float, wrap: bool, grid: int
+) -> np.ndarray:
     """Fraction of each box ``float[m, 4]`` covered by the boxes of nearer people of its frame.
 
     ``frame`` (``int64[m]``, sorted) says which rows can occlude each other."""
@@ -112,7 +116,9 @@ def _covered_fraction(boxes: np.ndarray, depth: np.ndarray, frame: np.ndarray, w
         yo = (b1[:, None, :] < b2[:, :, None]) & (b1[:, :, None] < b2[:, None, :])
         xo = (a1[:, None, :] < a2[:, :, None]) & (a1[:, :, None] < a2[:, None, :])
         if wrap:
-            xo |= (a1[:, None, :] + width < a2[:, :, None]) | (a1[:, :, None] + width < a2[:, None, :])
+            xo |= (a1[:, None, :] + width < a2[:, :, None]) | (
+                a1[:, :, None] + width < a2[:, None, :]
+            )
         cand = yo & xo & (dd[:, None, :] < dd[:, :, None]) & ok[:, :, None] & ok[:, None, :]
         g, a, b = np.nonzero(cand)  # row-major: the occluded row idx[g, a] is non-decreasing
         if g.size == 0:
@@ -137,7 +143,12 @@ def _covered_fraction(boxes: np.ndarray, depth: np.ndarray, frame: np.ndarray, w
 
 
 def visibility(
-    proj: Projection, image_size: tuple[int, int], wrap: bool, occludes: bool, config: VisibilityConfig, frame: np.ndarray | None = None
+    proj: Projection,
+    image_size: tuple[int, int],
+    wrap: bool,
+    occludes: bool,
+    config: VisibilityConfig,
+    frame: np.ndarray | None = None,
 ) -> Visibility:
     """Range, truncation and occlusion of projected people (see the module docstring).
 
@@ -163,7 +174,9 @@ def visibility(
     if not wrap:
         clipped[:, 0] = np.clip(b[:, 0], 0, W)
         clipped[:, 2] = np.clip(b[:, 2], 0, W)
-    area = np.clip(clipped[:, 2] - clipped[:, 0], 0, None) * np.clip(clipped[:, 3] - clipped[:, 1], 0, None)
+    area = np.clip(clipped[:, 2] - clipped[:, 0], 0, None) * np.clip(
+        clipped[:, 3] - clipped[:, 1], 0, None
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
         in_image = np.where(full_area > 0, area / full_area, 0.0)
     keep = (
@@ -178,7 +191,9 @@ def visibility(
     if occludes and keep.sum() > 1:
         idx = np.flatnonzero(keep)
         fr = np.zeros(idx.size, np.int64) if frame is None else np.asarray(frame)[idx]
-        visible[idx] = 1.0 - _covered_fraction(clipped[idx], np.asarray(proj.depth)[idx], fr, W, wrap, config.grid)
+        visible[idx] = 1.0 - _covered_fraction(
+            clipped[idx], np.asarray(proj.depth)[idx], fr, W, wrap, config.grid
+        )
     return Visibility(
         keep=keep,
         boxes=clipped,

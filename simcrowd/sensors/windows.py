@@ -13,7 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from groupdet.datasets.jrdb import KEY_EVERY, OCCLUSION_TAGS, STRIDE, WINDOW_FRAMES, BoxRows, window_samples
+from groupdet.datasets.jrdb import (
+    KEY_EVERY,
+    OCCLUSION_TAGS,
+    STRIDE,
+    WINDOW_FRAMES,
+    BoxRows,
+    window_samples,
+)
 from groupdet.tracks import Sample
 
 from .records import GroundTruthBoxes, Recording
@@ -69,16 +76,25 @@ def recording_samples(
     """
     gt = rec.gt
     cid = cluster_ids(gt.group, gt.person_id, cluster_offset(gt))
-    labels = BoxRows(frame=gt.frame, ids=gt.person_id, boxes=gt.boxes, groups=cid, no_eval=no_eval(gt))
+    labels = BoxRows(
+        frame=gt.frame, ids=gt.person_id, boxes=gt.boxes, groups=cid, no_eval=no_eval(gt)
+    )
     detections = None
     if box_source == "detections":
         det = rec.detections
         det_cid = np.full(len(det), -1, np.int64)  # the cluster of the person behind each box
         if label_detections and len(det):
             real = det.person_id >= 0
-            lookup = {(f, p): c for f, p, c in zip(gt.frame.tolist(), gt.person_id.tolist(), cid.tolist())}
-            det_cid[real] = [lookup.get((f, p), -1) for f, p in zip(det.frame[real].tolist(), det.person_id[real].tolist())]
-        detections = BoxRows(frame=det.frame, ids=det.track_id, boxes=det.boxes, scores=det.score, groups=det_cid)
+            lookup = {
+                (f, p): c for f, p, c in zip(gt.frame.tolist(), gt.person_id.tolist(), cid.tolist())
+            }
+            det_cid[real] = [
+                lookup.get((f, p), -1)
+                for f, p in zip(det.frame[real].tolist(), det.person_id[real].tolist())
+            ]
+        detections = BoxRows(
+            frame=det.frame, ids=det.track_id, boxes=det.boxes, scores=det.score, groups=det_cid
+        )
     return window_samples(
         rec.sequence,
         labels,

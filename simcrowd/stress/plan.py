@@ -131,15 +131,30 @@ class Knob:
 
 #: ``scenario.*`` knobs: name -> (the :class:`~simcrowd.randomize.Variation` fields it sets, doc).
 SCENARIO_KNOBS: dict[str, tuple[tuple[str, ...], str]] = {
-    "density": (("density",), "factor on every source's rate and initial count (crowd density; occlusion follows)"),
-    "group_spacing": (("group_spacing",), "factor on the scenario's group_spacing (members' distance; result within [0.5, 2])"),
+    "density": (
+        ("density",),
+        "factor on every source's rate and initial count (crowd density; occlusion follows)",
+    ),
+    "group_spacing": (
+        ("group_spacing",),
+        "factor on the scenario's group_spacing (members' distance; result within [0.5, 2])",
+    ),
     "speed": (("speed_mean",), "factor on the walking speed's mean, min and max"),
-    "group_share": (("group_share",), "factor on the weights of group sizes >= 2 (share of people in groups)"),
-    "join_leave_rate": (("join_rate", "leave_rate"), "factor on every formation's join and leave rates (capped at 10 /s)"),
+    "group_share": (
+        ("group_share",),
+        "factor on the weights of group sizes >= 2 (share of people in groups)",
+    ),
+    "join_leave_rate": (
+        ("join_rate", "leave_rate"),
+        "factor on every formation's join and leave rates (capped at 10 /s)",
+    ),
     "join_rate": (("join_rate",), "factor on every formation's join rate"),
     "leave_rate": (("leave_rate",), "factor on every formation's leave rate"),
-    "standing_scale": (("formation_size",), "factor on every standing formation's size, rounded; a formation left "
-                       "with fewer than 1 member is dropped (0: no standing groups, only walking ones)"),
+    "standing_scale": (
+        ("formation_size",),
+        "factor on every standing formation's size, rounded; a formation left "
+        "with fewer than 1 member is dropped (0: no standing groups, only walking ones)",
+    ),
 }
 
 
@@ -156,11 +171,17 @@ def _knobs() -> dict[str, Knob]:
         ("sensor.visibility", VisibilityConfig, "visibility field (simcrowd.sensors.visibility)"),
     ):
         for f in fields(cls):
-            out[f"{prefix}.{f.name}"] = Knob(f"{prefix}.{f.name}", "sensor", _field_kind(cls, f.name), doc)
+            out[f"{prefix}.{f.name}"] = Knob(
+                f"{prefix}.{f.name}", "sensor", _field_kind(cls, f.name), doc
+            )
     for name, (_, doc) in SCENARIO_KNOBS.items():
         out[f"scenario.{name}"] = Knob(f"scenario.{name}", "scenario", "float", doc)
-    out["windows.length"] = Knob("windows.length", "windows", "int", "frames per evaluation window (JRDB-Act: 16)")
-    out["windows.stride"] = Knob("windows.stride", "windows", "int", "frames between a window's frames (JRDB-Act: 2)")
+    out["windows.length"] = Knob(
+        "windows.length", "windows", "int", "frames per evaluation window (JRDB-Act: 16)"
+    )
+    out["windows.stride"] = Knob(
+        "windows.stride", "windows", "int", "frames between a window's frames (JRDB-Act: 2)"
+    )
     return out
 
 
@@ -190,8 +211,13 @@ class Axis:
     levels: tuple[Any, ...]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "description": self.description, "unit": self.unit,
-                "parameter": self.parameter, "levels": list(self.levels)}
+        return {
+            "name": self.name,
+            "description": self.description,
+            "unit": self.unit,
+            "parameter": self.parameter,
+            "levels": list(self.levels),
+        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,7 +248,9 @@ class StressPlan:
     def axis(self, name: str) -> Axis:
         return next(a for a in self.axes if a.name == name)
 
-    def with_overrides(self, seeds: list[int] | None = None, duration: float | None = None) -> "StressPlan":
+    def with_overrides(
+        self, seeds: list[int] | None = None, duration: float | None = None
+    ) -> StressPlan:
         """The plan with ``--seeds`` / ``--duration`` in place of its own (None: kept)."""
         return replace(
             self,
@@ -235,9 +263,16 @@ class StressPlan:
         return [(a.name, i, s) for a in self.axes for i in range(len(a.levels)) for s in self.seeds]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "description": self.description, "scenario": self.scenario.name,
-                "scenario_file": str(self.scenario.path), "duration": self.duration, "seeds": list(self.seeds),
-                "noise": self.noise, "axes": [a.to_dict() for a in self.axes]}
+        return {
+            "name": self.name,
+            "description": self.description,
+            "scenario": self.scenario.name,
+            "scenario_file": str(self.scenario.path),
+            "duration": self.duration,
+            "seeds": list(self.seeds),
+            "noise": self.noise,
+            "axes": [a.to_dict() for a in self.axes],
+        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -259,14 +294,30 @@ class CellSetup:
 
     def scenario(self, base: Scenario) -> Scenario:
         """The base scenario with :attr:`variation` applied (the base itself for the identity)."""
-        return base if self.variation == identity_variation() else apply_variation(base, self.variation)
+        return (
+            base
+            if self.variation == identity_variation()
+            else apply_variation(base, self.variation)
+        )
 
 
 def identity_variation() -> Variation:
     """The variation that changes nothing (every factor 1, nothing dropped)."""
-    return Variation(strength=0.0, group_spacing=1.0, speed_mean=1.0, speed_std=1.0, density=1.0, group_share=1.0,
-                     group_growth=1.0, formation_size=1.0, join_rate=1.0, leave_rate=1.0, drop_probability=0.0,
-                     dropped=(), noise=None)
+    return Variation(
+        strength=0.0,
+        group_spacing=1.0,
+        speed_mean=1.0,
+        speed_std=1.0,
+        density=1.0,
+        group_share=1.0,
+        group_growth=1.0,
+        formation_size=1.0,
+        join_rate=1.0,
+        leave_rate=1.0,
+        drop_probability=0.0,
+        dropped=(),
+        noise=None,
+    )
 
 
 def _as_kind(value: Any, kind: str) -> Any:
@@ -275,7 +326,11 @@ def _as_kind(value: Any, kind: str) -> Any:
         return None
     if kind.startswith("int"):
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError("expected an integer" + (" or null" if kind == "int|None" else "") + f", got {value!r}")
+            raise ValueError(
+                "expected an integer"
+                + (" or null" if kind == "int|None" else "")
+                + f", got {value!r}"
+            )
         return int(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"expected a finite number, got {value!r}")
@@ -290,12 +345,17 @@ def base_value(parameter: str, sensor: SensorConfig) -> Any:
     if knob.kind == "windows":
         return WINDOW_FRAMES if parameter == "windows.length" else STRIDE
     part, _, name = parameter.removeprefix("sensor.").rpartition(".")
-    record = {"noise.detector": sensor.noise.detector, "noise.tracker": sensor.noise.tracker,
-              "visibility": sensor.visibility}[part]
+    record = {
+        "noise.detector": sensor.noise.detector,
+        "noise.tracker": sensor.noise.tracker,
+        "visibility": sensor.visibility,
+    }[part]
     return getattr(record, name)
 
 
-def cell_setup(plan_scenario: Scenario, sensor: SensorConfig, parameter: str, value: Any) -> CellSetup:
+def cell_setup(
+    plan_scenario: Scenario, sensor: SensorConfig, parameter: str, value: Any
+) -> CellSetup:
     """The set-up of a cell whose knob ``parameter`` is ``value`` (the rest at the base).
 
     Raises:
@@ -315,7 +375,9 @@ def cell_setup(plan_scenario: Scenario, sensor: SensorConfig, parameter: str, va
     if knob.kind == "sensor":
         part, _, name = parameter.removeprefix("sensor.").rpartition(".")
         if part == "visibility":
-            return CellSetup(base, replace(sensor, visibility=replace(sensor.visibility, **{name: value})))
+            return CellSetup(
+                base, replace(sensor, visibility=replace(sensor.visibility, **{name: value}))
+            )
         noise = sensor.noise
         which = part.removeprefix("noise.")
         record = replace(getattr(noise, which), **{name: value})
@@ -328,16 +390,22 @@ def cell_setup(plan_scenario: Scenario, sensor: SensorConfig, parameter: str, va
         raise ValueError(f"expected a factor > 0, got {value:g}")
     changes = {f: value for f in SCENARIO_KNOBS[name][0]}
     if name == "standing_scale":
-        changes["dropped"] = tuple(f.name for f in plan_scenario.formations if round(f.size * value) < 1)
+        changes["dropped"] = tuple(
+            f.name for f in plan_scenario.formations if round(f.size * value) < 1
+        )
     if name == "group_spacing":
         scaled_spacing(plan_scenario, value)
     variation = replace(base, **changes)
-    apply_variation(plan_scenario, variation)  # checks every changed value against the scenario file's ranges
+    apply_variation(
+        plan_scenario, variation
+    )  # checks every changed value against the scenario file's ranges
     return CellSetup(variation, sensor)
 
 
 def _digest(obj: Any) -> str:
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, separators=(",", ":")).encode("utf-8")).hexdigest()
+    return hashlib.sha256(
+        json.dumps(obj, sort_keys=True, separators=(",", ":")).encode("utf-8")
+    ).hexdigest()
 
 
 def _file_sha(path: str) -> str:
@@ -366,7 +434,12 @@ def cell_definition(plan: StressPlan, setup: CellSetup, seed: int) -> dict[str, 
         "world": world_definition(plan, setup, seed),
         "sensor_seed": int(seed),
         "sensor": setup.sensor.to_dict(),
-        "windows": {"length": setup.length, "stride": setup.stride, "step": setup.step, "box_source": "detections"},
+        "windows": {
+            "length": setup.length,
+            "stride": setup.stride,
+            "step": setup.step,
+            "box_source": "detections",
+        },
     }
 
 
@@ -382,8 +455,15 @@ def world_key(definition: dict[str, Any]) -> str:
 
 # ----------------------------------------------------------------------------- parsing
 
-_TOP_KEYS = {"name": True, "description": False, "scenario": True, "duration": True, "seeds": True,
-             "noise": False, "axes": True}
+_TOP_KEYS = {
+    "name": True,
+    "description": False,
+    "scenario": True,
+    "duration": True,
+    "seeds": True,
+    "noise": False,
+    "axes": True,
+}
 _AXIS_KEYS = {"name": True, "description": True, "unit": True, "parameter": True, "levels": True}
 _AXIS_NAME = re.compile(r"[A-Za-z0-9_-]+")
 
@@ -421,14 +501,24 @@ def _seeds(p: _PlanParser, node: yaml.Node) -> tuple[int, ...]:
     try:
         return tuple(parse_seeds(str(value)))
     except GenerateError:
-        raise p.fail(node, "seeds", f"expected a list of integers >= 0 or a range like \"0-2\" or \"0,3,5-7\", got {value!r}") from None
+        raise p.fail(
+            node,
+            "seeds",
+            f'expected a list of integers >= 0 or a range like "0-2" or "0,3,5-7", got {value!r}',
+        ) from None
 
 
-def _axis(p: _PlanParser, node: yaml.Node, path: str, scenario: Scenario, sensor: SensorConfig, noise: str) -> Axis:
+def _axis(
+    p: _PlanParser, node: yaml.Node, path: str, scenario: Scenario, sensor: SensorConfig, noise: str
+) -> Axis:
     m = p.mapping(node, path, _AXIS_KEYS)
     name = p.string(m["name"][1], f"{path}.name")
     if not _AXIS_NAME.fullmatch(name):
-        raise p.fail(m["name"][1], f"{path}.name", f"expected letters, digits, '_' and '-' only (a folder name), got {name!r}")
+        raise p.fail(
+            m["name"][1],
+            f"{path}.name",
+            f"expected letters, digits, '_' and '-' only (a folder name), got {name!r}",
+        )
     description = p.string(m["description"][1], f"{path}.description").strip()
     unit = p.string(m["unit"][1], f"{path}.unit").strip()
     for key, text in (("description", description), ("unit", unit)):
@@ -437,7 +527,11 @@ def _axis(p: _PlanParser, node: yaml.Node, path: str, scenario: Scenario, sensor
     pnode = m["parameter"][1]
     parameter = p.string(pnode, f"{path}.parameter")
     if parameter not in KNOBS:
-        raise p.fail(pnode, f"{path}.parameter", f"unknown parameter '{parameter}'; {did_you_mean(parameter, KNOBS, 'known parameters:')}")
+        raise p.fail(
+            pnode,
+            f"{path}.parameter",
+            f"unknown parameter '{parameter}'; {did_you_mean(parameter, KNOBS, 'known parameters:')}",
+        )
     level_nodes = p.seq(m["levels"][1], f"{path}.levels", 2)
     levels: list[Any] = []
     for i, ln in enumerate(level_nodes):
@@ -449,15 +543,25 @@ def _axis(p: _PlanParser, node: yaml.Node, path: str, scenario: Scenario, sensor
         except ConfigError as exc:
             raise p.fail(ln, where, f"{parameter} = {_fmt(value)}: {exc.message}") from None
         except (ValueError, ScenarioError) as exc:
-            raise p.fail(ln, where, f"{parameter} = {_fmt(value)}: {getattr(exc, 'message', exc)}") from None
+            raise p.fail(
+                ln, where, f"{parameter} = {_fmt(value)}: {getattr(exc, 'message', exc)}"
+            ) from None
         if value in levels:
             raise p.fail(ln, where, f"level {_fmt(value)} given twice; levels must be distinct")
         levels.append(value)
     clean = base_value(parameter, sensor)
     if levels[0] != clean:
-        base = f"noise preset '{noise}' of scenario {scenario.name}" if parameter.startswith("sensor.") else "the base set-up"
-        raise p.fail(level_nodes[0], f"{path}.levels[0]", f"the first level must be the clean (base) value of {parameter}, "
-                     f"{_fmt(clean)} under {base}; got {_fmt(levels[0])} (put the clean level first)")
+        base = (
+            f"noise preset '{noise}' of scenario {scenario.name}"
+            if parameter.startswith("sensor.")
+            else "the base set-up"
+        )
+        raise p.fail(
+            level_nodes[0],
+            f"{path}.levels[0]",
+            f"the first level must be the clean (base) value of {parameter}, "
+            f"{_fmt(clean)} under {base}; got {_fmt(levels[0])} (put the clean level first)",
+        )
     return Axis(name, description, unit, parameter, tuple(levels))
 
 
@@ -480,7 +584,11 @@ def parse_plan(text: str, file: str = "<string>") -> StressPlan:
     if "noise" in top:
         noise = p.string(top["noise"][1], "noise")
         if noise not in PRESETS:
-            raise p.fail(top["noise"][1], "noise", f"unknown noise preset '{noise}'; {did_you_mean(noise, PRESETS)}")
+            raise p.fail(
+                top["noise"][1],
+                "noise",
+                f"unknown noise preset '{noise}'; {did_you_mean(noise, PRESETS)}",
+            )
     sensor = scenario.sensor.with_noise(noise)
     axes: list[Axis] = []
     for i, an in enumerate(p.seq(top["axes"][1], "axes", 1)):
@@ -488,7 +596,9 @@ def parse_plan(text: str, file: str = "<string>") -> StressPlan:
         if any(a.name == axis.name for a in axes):
             raise p.fail(an, f"axes[{i}].name", f"axis name '{axis.name}' used twice")
         axes.append(axis)
-    return StressPlan(name, description, scenario, duration, seeds, noise, sensor, tuple(axes), file)
+    return StressPlan(
+        name, description, scenario, duration, seeds, noise, sensor, tuple(axes), file
+    )
 
 
 def load_plan(path: str | Path) -> StressPlan:
@@ -503,7 +613,9 @@ def load_plan(path: str | Path) -> StressPlan:
 def available_plans(folder: str | Path | None = None) -> dict[str, Path]:
     """``{name: file}`` of the shipped plans (``scenarios/stress/*.yaml``), by file stem."""
     folder = PLANS_DIR if folder is None else Path(folder)
-    return {p.stem: p for p in sorted(folder.glob("*.yaml")) if p.is_file()} if folder.is_dir() else {}
+    return (
+        {p.stem: p for p in sorted(folder.glob("*.yaml")) if p.is_file()} if folder.is_dir() else {}
+    )
 
 
 def open_plan(spec: str | Path) -> StressPlan:
@@ -524,4 +636,3 @@ def open_plan(spec: str | Path) -> StressPlan:
         return load_plan(known[stem])
     hint = did_you_mean(stem, known, "shipped plans:")
     raise StressError(f"plan {spec}: no such file or shipped plan; {hint}")
-

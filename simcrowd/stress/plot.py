@@ -14,8 +14,9 @@ from __future__ import annotations
 import math
 import os
 import textwrap
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +26,9 @@ BOOTSTRAP = 2000
 BAND_SEED = 20240610
 
 
-def bootstrap_band(values: Sequence[float], rng: np.random.Generator, n: int = BOOTSTRAP) -> tuple[float, float]:
+def bootstrap_band(
+    values: Sequence[float], rng: np.random.Generator, n: int = BOOTSTRAP
+) -> tuple[float, float]:
     """The 95 % bootstrap interval of the mean of ``values`` (undefined ones left out);
     ``(v, v)`` for a single value, ``(nan, nan)`` for none."""
     v = np.asarray([x for x in values if x is not None and not math.isnan(x)], np.float64)
@@ -84,7 +87,9 @@ def plot_metric(
     n = len(axes)
     cols = min(4, n + 1)  # one spare panel holds the legend
     nrows = math.ceil((n + 1) / cols)
-    fig, grid = plt.subplots(nrows, cols, figsize=(4.0 * cols, 3.3 * nrows + 0.9), squeeze=False, sharey=True)
+    fig, grid = plt.subplots(
+        nrows, cols, figsize=(4.0 * cols, 3.3 * nrows + 0.9), squeeze=False, sharey=True
+    )
     colours = plt.get_cmap("tab10").colors
     rng = np.random.default_rng(BAND_SEED)
     for k, ax in enumerate(grid.flat):
@@ -95,7 +100,14 @@ def plot_metric(
         x = np.arange(len(a["levels"]))
         for j, model in enumerate(models):
             seeds = [values.get((model, a["name"], i), []) for i in range(len(x))]
-            mean = np.array([np.nanmean([v for v in s if v is not None]) if any(v is not None for v in s) else np.nan for s in seeds])
+            mean = np.array(
+                [
+                    np.nanmean([v for v in s if v is not None])
+                    if any(v is not None for v in s)
+                    else np.nan
+                    for s in seeds
+                ]
+            )
             band = np.array([bootstrap_band(s, rng) for s in seeds])
             c = colours[j % len(colours)]
             ax.plot(x, 100 * mean, "-o", color=c, lw=1.8, ms=3.5, label=model)
@@ -109,8 +121,15 @@ def plot_metric(
         if k % cols == 0:
             ax.set_ylabel(f"{metric} (%)")
     handles, names = grid.flat[0].get_legend_handles_labels()
-    grid.flat[n].legend(handles, names, loc="center", title="model (line: mean over seeds,\nband: bootstrap 95 % of the mean)",
-                        fontsize=10, title_fontsize=9, frameon=False)
+    grid.flat[n].legend(
+        handles,
+        names,
+        loc="center",
+        title="model (line: mean over seeds,\nband: bootstrap 95 % of the mean)",
+        fontsize=10,
+        title_fontsize=9,
+        frameon=False,
+    )
     head = f"{label}: higher is better; severity grows to the right (clean level at the left)"
     fig.suptitle(head + (f"\n{title}" if title else ""), fontsize=12)
     fig.tight_layout(rect=(0, 0, 1, 0.97 if not title else 0.96))
@@ -121,7 +140,13 @@ def plot_metric(
     return path
 
 
-def plot_all(rows: Sequence[dict], plan: dict, models: Sequence[str], labels: dict[str, str], folder: str | os.PathLike) -> list[Path]:
+def plot_all(
+    rows: Sequence[dict],
+    plan: dict,
+    models: Sequence[str],
+    labels: dict[str, str],
+    folder: str | os.PathLike,
+) -> list[Path]:
     """One PNG per metric of ``labels`` into ``folder`` (created): ``<metric slug>.png``.
 
     Args:
@@ -131,6 +156,11 @@ def plot_all(rows: Sequence[dict], plan: dict, models: Sequence[str], labels: di
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     seeds = plan["seeds"]
-    title = (f"plan '{plan['name']}': scenario {plan['scenario']}, {plan['duration']:g} s per cell, "
-             f"{len(seeds)} seed{'s' if len(seeds) != 1 else ''}, base noise '{plan['noise']}'")
-    return [plot_metric(rows, plan["axes"], models, m, lab, folder / f"{metric_slug(m)}.png", title) for m, lab in labels.items()]
+    title = (
+        f"plan '{plan['name']}': scenario {plan['scenario']}, {plan['duration']:g} s per cell, "
+        f"{len(seeds)} seed{'s' if len(seeds) != 1 else ''}, base noise '{plan['noise']}'"
+    )
+    return [
+        plot_metric(rows, plan["axes"], models, m, lab, folder / f"{metric_slug(m)}.png", title)
+        for m, lab in labels.items()
+    ]

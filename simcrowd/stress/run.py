@@ -33,9 +33,10 @@ import json
 import math
 import os
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from .plan import CellSetup, StressPlan, cell_definition, cell_key, cell_setup, world_key
 
@@ -85,13 +86,20 @@ def metrics_of(report: dict) -> dict[str, float | None]:
         out[f"F1_T2/3{suffix}"] = d["group_match"]["2/3"]["f1"]
         out[f"F1_T1{suffix}"] = d["group_match"]["1"]["f1"]
         out[f"pairwise_F1{suffix}"] = d["pairwise"]["f1"]
-    return {k: (None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)) for k, v in out.items()}
+    return {
+        k: (None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v))
+        for k, v in out.items()
+    }
 
 
 def model_identity(spec: str, grouper: Any) -> dict[str, Any]:
     """What a model's scores depend on: its spec, its name, its parameters (a dataclass's
     ``repr``) and, for the learned detector, the SHA-256 of its checkpoint file."""
-    ident: dict[str, Any] = {"spec": spec, "name": str(getattr(grouper, "name", spec)), "repr": repr(grouper)}
+    ident: dict[str, Any] = {
+        "spec": spec,
+        "name": str(getattr(grouper, "name", spec)),
+        "repr": repr(grouper),
+    }
     base = spec.partition("#")[0]
     path = None
     if base == "pretrained":
@@ -147,7 +155,9 @@ def plan_jobs(plan: StressPlan) -> list[tuple[str, int, list[CellRef]]]:
             setup = cell_setup(plan.scenario, plan.sensor, axis.parameter, value)
             for seed in plan.seeds:
                 d = cell_definition(plan, setup, seed)
-                groups.setdefault(world_key(d), (seed, []))[1].append(CellRef(axis.name, i, seed, setup, cell_key(d), d))
+                groups.setdefault(world_key(d), (seed, []))[1].append(
+                    CellRef(axis.name, i, seed, setup, cell_key(d), d)
+                )
     jobs = [(w, s, cells) for w, (s, cells) in groups.items()]
     order = {w: k for k, (w, _, _) in enumerate(jobs)}
     return sorted(jobs, key=lambda j: (-len(j[2]), order[j[0]]))
@@ -189,7 +199,12 @@ def _run_job(job: _Job) -> dict:
     from ..simulation import Simulation
 
     out = Path(job.out)
-    seconds = {"simulate": 0.0, "sense": 0.0, "windows": 0.0, **{f"detect:{spec}": 0.0 for spec, _ in job.models}}
+    seconds = {
+        "simulate": 0.0,
+        "sense": 0.0,
+        "windows": 0.0,
+        **{f"detect:{spec}": 0.0 for spec, _ in job.models},
+    }
     states = None
     recordings: dict[str, Any] = {}
     samples: dict[str, list] = {}
@@ -217,7 +232,9 @@ def _run_job(job: _Job) -> dict:
             seconds["sense"] += time.perf_counter() - t
         t = time.perf_counter()
         s = cell.setup
-        samples[cell.key] = recording_samples(recordings[skey], "detections", length=s.length, stride=s.stride, step=s.step)
+        samples[cell.key] = recording_samples(
+            recordings[skey], "detections", length=s.length, stride=s.stride, step=s.step
+        )
         seconds["windows"] += time.perf_counter() - t
         return samples[cell.key]
 
@@ -226,11 +243,16 @@ def _run_job(job: _Job) -> dict:
     for cell in job.cells:
         base = out / "cells" / cell.rel()
         meta = _read_json(base.with_suffix(".json"))
-        if not (meta is not None and meta.get("key") == cell.key and base.with_suffix(".npz").is_file()):
+        if not (
+            meta is not None and meta.get("key") == cell.key and base.with_suffix(".npz").is_file()
+        ):
             ss = windows_of(cell)
             base.parent.mkdir(parents=True, exist_ok=True)
             save_windows(base.with_suffix(".npz"), ss)
-            _write_json(base.with_suffix(".json"), {"key": cell.key, "windows": len(ss), "definition": cell.definition})
+            _write_json(
+                base.with_suffix(".json"),
+                {"key": cell.key, "windows": len(ss), "definition": cell.definition},
+            )
             made += 1
         else:
             reused += 1
@@ -238,18 +260,30 @@ def _run_job(job: _Job) -> dict:
         for spec, mhash in job.models:
             spath = out / "scores" / mhash / cell.rel().with_suffix(".json")
             cached = _read_json(spath)
-            if cached is not None and cached.get("cell") == cell.key and cached.get("model") == spec:
+            if (
+                cached is not None
+                and cached.get("cell") == cell.key
+                and cached.get("model") == spec
+            ):
                 per_model[spec] = cached["metrics"]
                 continue
             if (spec, cell.key) not in computed:
                 ss = windows_of(cell)
                 t = time.perf_counter()
-                report = evaluate(ss, _grouper(spec), progress=False, box_source="detections", model=spec)
+                report = evaluate(
+                    ss, _grouper(spec), progress=False, box_source="detections", model=spec
+                )
                 seconds[f"detect:{spec}"] += time.perf_counter() - t
                 computed[spec, cell.key] = metrics_of(report.as_dict())
             per_model[spec] = computed[spec, cell.key]
             _write_json(spath, {"cell": cell.key, "model": spec, "metrics": per_model[spec]})
-    return {"scores": scores, "seconds": seconds, "made": made, "reused": reused, "cells": len(job.cells)}
+    return {
+        "scores": scores,
+        "seconds": seconds,
+        "made": made,
+        "reused": reused,
+        "cells": len(job.cells),
+    }
 
 
 @dataclass
@@ -281,8 +315,12 @@ def _pool(workers: int):
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
     ctx = mp.get_context(method)
     if method == "forkserver":
-        ctx.set_forkserver_preload(["simcrowd.stress.run", "simcrowd.simulation", "groupdet.evaluate"])
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),))
+        ctx.set_forkserver_preload(
+            ["simcrowd.stress.run", "simcrowd.simulation", "groupdet.evaluate"]
+        )
+    return ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),)
+    )
 
 
 def run_stress(
@@ -308,8 +346,9 @@ def run_stress(
     Returns:
         :class:`StressResult`; the files are written by :func:`write_results`.
     """
-    from groupdet.registry import load_grouper
     from tqdm.auto import tqdm
+
+    from groupdet.registry import load_grouper
 
     t0 = time.perf_counter()
     out = Path(out)
@@ -320,7 +359,9 @@ def run_stress(
         _write_json(out / "scores" / mhash / "model.json", model_identity(spec, loaded[spec]))
     jobs = [_Job(plan, w, s, tuple(cells), str(out), ident) for w, s, cells in plan_jobs(plan)]
     total = sum(len(j.cells) for j in jobs)
-    bar = tqdm(total=total, unit="cell", desc=f"stress {plan.name}", disable=None if progress else True)
+    bar = tqdm(
+        total=total, unit="cell", desc=f"stress {plan.name}", disable=None if progress else True
+    )
     done: list[dict] = []
 
     def finish(res: dict) -> None:
@@ -374,8 +415,17 @@ def result_rows(plan: StressPlan, models: list[str], scores: dict) -> list[dict]
                 for seed in plan.seeds:
                     m = scores[axis.name, i, seed][model]
                     for metric in METRICS:
-                        rows.append({"model": model, "axis": axis.name, "level": i, "severity": severity,
-                                     "seed": seed, "metric": metric, "value": m.get(metric)})
+                        rows.append(
+                            {
+                                "model": model,
+                                "axis": axis.name,
+                                "level": i,
+                                "severity": severity,
+                                "seed": seed,
+                                "metric": metric,
+                                "value": m.get(metric),
+                            }
+                        )
     return rows
 
 
@@ -387,7 +437,9 @@ def _csv_value(v: Any) -> str:
     return str(v)
 
 
-def write_results(out: str | os.PathLike, plan: StressPlan, models: Sequence[str], rows: list[dict]) -> tuple[Path, Path]:
+def write_results(
+    out: str | os.PathLike, plan: StressPlan, models: Sequence[str], rows: list[dict]
+) -> tuple[Path, Path]:
     """Write ``out/results.csv`` and ``out/results.json`` (atomically); returns their paths.
 
     The CSV has :data:`CSV_COLUMNS`; ``severity`` is the level's value (empty for null),
@@ -408,6 +460,12 @@ def write_results(out: str | os.PathLike, plan: StressPlan, models: Sequence[str
         w.writerow([_csv_value(r[c]) for c in CSV_COLUMNS])
     csv_path, json_path = out / "results.csv", out / "results.json"
     atomic_write_text(csv_path, buf.getvalue())
-    doc = {"plan": plan.to_dict(), "models": list(models), "metrics": METRIC_LABELS, "columns": list(CSV_COLUMNS), "rows": rows}
+    doc = {
+        "plan": plan.to_dict(),
+        "models": list(models),
+        "metrics": METRIC_LABELS,
+        "columns": list(CSV_COLUMNS),
+        "rows": rows,
+    }
     atomic_write_text(json_path, json.dumps(doc, indent=1) + "\n")
     return csv_path, json_path

@@ -21,9 +21,19 @@ the headline ones.
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable, Sequence
+from collections.abc import Iterable, Sequence
+from typing import Any
 
-__all__ = ["seed_means", "curve", "auc", "relative_drop", "summed_error", "relative_score", "summarize", "markdown_tables"]
+__all__ = [
+    "seed_means",
+    "curve",
+    "auc",
+    "relative_drop",
+    "summed_error",
+    "relative_score",
+    "summarize",
+    "markdown_tables",
+]
 
 HEADLINE = ("mAP", "F1_T2/3")
 """Metrics the printed table shows."""
@@ -43,14 +53,21 @@ def seed_means(rows: Iterable[dict]) -> dict[tuple[str, str, str], dict[int, flo
     (``model, axis, level, seed, metric, value``)."""
     acc: dict[tuple[str, str, str], dict[int, list]] = {}
     for r in rows:
-        acc.setdefault((r["model"], r["axis"], r["metric"]), {}).setdefault(int(r["level"]), []).append(r["value"])
+        acc.setdefault((r["model"], r["axis"], r["metric"]), {}).setdefault(
+            int(r["level"]), []
+        ).append(r["value"])
     return {k: {lvl: _mean(v) for lvl, v in sorted(levels.items())} for k, levels in acc.items()}
 
 
 def curve(rows: Iterable[dict], model: str, axis: str, metric: str) -> list[float]:
     """The curve (mean over seeds per level, in level order) of one model, axis and metric."""
-    return list(seed_means(r for r in rows if r["model"] == model and r["axis"] == axis and r["metric"] == metric)
-                .get((model, axis, metric), {}).values())
+    return list(
+        seed_means(
+            r for r in rows if r["model"] == model and r["axis"] == axis and r["metric"] == metric
+        )
+        .get((model, axis, metric), {})
+        .values()
+    )
 
 
 def auc(curve: Sequence[float]) -> float:
@@ -73,7 +90,9 @@ def summed_error(curve: Sequence[float]) -> float:
     return sum(1.0 - v for v in rest)
 
 
-def relative_score(curves: dict[str, Sequence[float]], reference: dict[str, Sequence[float]]) -> float:
+def relative_score(
+    curves: dict[str, Sequence[float]], reference: dict[str, Sequence[float]]
+) -> float:
     """100 x the mean over axes of ``summed_error(model) / summed_error(reference)``.
 
     Args:
@@ -94,7 +113,9 @@ def _json(v: float) -> float | None:
     return None if not _defined(v) else float(v)
 
 
-def summarize(rows: Sequence[dict], models: Sequence[str], axes: Sequence[str], metrics: Sequence[str]) -> dict:
+def summarize(
+    rows: Sequence[dict], models: Sequence[str], axes: Sequence[str], metrics: Sequence[str]
+) -> dict:
     """Every model's summary for every metric.
 
     Returns:
@@ -104,10 +125,16 @@ def summarize(rows: Sequence[dict], models: Sequence[str], axes: Sequence[str], 
         relative error score}}}}``; undefined numbers are None.
     """
     means = seed_means(rows)
-    out: dict[str, Any] = {"reference": models[0] if models else None, "axes": list(axes), "metrics": {}}
+    out: dict[str, Any] = {
+        "reference": models[0] if models else None,
+        "axes": list(axes),
+        "metrics": {},
+    }
     for metric in metrics:
         per_model: dict[str, Any] = {}
-        curves = {m: {a: list(means.get((m, a, metric), {}).values()) for a in axes} for m in models}
+        curves = {
+            m: {a: list(means.get((m, a, metric), {}).values()) for a in axes} for m in models
+        }
         for m in models:
             cs = curves[m]
             drops = {a: relative_drop(cs[a]) for a in axes}
@@ -128,7 +155,9 @@ def _pct(v: Any) -> str:
     return "-" if not _defined(v) else f"{100 * v:.1f}"
 
 
-def markdown_tables(summary: dict, metrics: Sequence[str] = HEADLINE, labels: dict[str, str] | None = None) -> str:
+def markdown_tables(
+    summary: dict, metrics: Sequence[str] = HEADLINE, labels: dict[str, str] | None = None
+) -> str:
     """Markdown tables: per model the clean score, the mean AUC and the relative error
     score of each headline metric; then, per headline metric, each model's relative drop per axis."""
     labels = labels or {}
@@ -139,21 +168,40 @@ def markdown_tables(summary: dict, metrics: Sequence[str] = HEADLINE, labels: di
     ref = summary["reference"]
     head = ["model"]
     for m in metrics:
-        head += [f"{m} clean (%)", f"{m} mean AUC (%)", f"{m} error vs ref (ref = 100, lower is better)"]
+        head += [
+            f"{m} clean (%)",
+            f"{m} mean AUC (%)",
+            f"{m} error vs ref (ref = 100, lower is better)",
+        ]
     head.append(f"worst axis ({metrics[0]})")
-    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * (len(head) - 2) + ["---"]) + "|"]
+    lines = [
+        "| " + " | ".join(head) + " |",
+        "|" + "|".join(["---"] + ["---:"] * (len(head) - 2) + ["---"]) + "|",
+    ]
     for model in models:
         cells = [f"`{model}`" + (" (ref)" if model == ref else "")]
         for m in metrics:
             s = summary["metrics"][m][model]
-            cells += [_pct(s["clean"]), _pct(s["mean_auc"]), "-" if s["score"] is None else f"{s['score']:.1f}"]
+            cells += [
+                _pct(s["clean"]),
+                _pct(s["mean_auc"]),
+                "-" if s["score"] is None else f"{s['score']:.1f}",
+            ]
         worst = summary["metrics"][metrics[0]][model]["worst_axis"]
         cells.append(worst or "-")
         lines.append("| " + " | ".join(cells) + " |")
     for metric in metrics:
-        lines += ["", f"Relative drop of {labels.get(metric, metric)} at the harshest level (% of the clean score lost):", ""]
+        lines += [
+            "",
+            f"Relative drop of {labels.get(metric, metric)} at the harshest level (% of the clean score lost):",
+            "",
+        ]
         lines.append("| axis | " + " | ".join(f"`{m}`" for m in models) + " |")
         lines.append("|---|" + "|".join("---:" for _ in models) + "|")
         for axis in summary["axes"]:
-            lines.append(f"| {axis} | " + " | ".join(_pct(summary["metrics"][metric][m]["drop"][axis]) for m in models) + " |")
+            lines.append(
+                f"| {axis} | "
+                + " | ".join(_pct(summary["metrics"][metric][m]["drop"][axis]) for m in models)
+                + " |"
+            )
     return "\n".join(lines)

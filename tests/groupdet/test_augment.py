@@ -4,7 +4,15 @@ circular shift against hand-computed boxes, their invariants, frame dropout, see
 import numpy as np
 import pytest
 
-from groupdet.augment import AugmentConfig, augment_window, circular_shift, crop_nearest, drop_frames, flip, rotate
+from groupdet.augment import (
+    AugmentConfig,
+    augment_window,
+    circular_shift,
+    crop_nearest,
+    drop_frames,
+    flip,
+    rotate,
+)
 from groupdet.distance import track_distance
 from groupdet.errors import ConfigError
 from groupdet.nn.synthetic import random_walk_window
@@ -15,10 +23,18 @@ def _line_window(xs, groups, wrap=False):
     """People standing still at x = xs (meters, 0.6 m boxes; pixels 30 px wide on a wrap)."""
     xs = np.asarray(xs, np.float64)[:, None].repeat(3, 1)
     half = 15.0 if wrap else 0.3
-    boxes = np.stack([xs - half, np.full_like(xs, 10.0), xs + half, np.full_like(xs, 10.0 + 2 * half)], -1)
+    boxes = np.stack(
+        [xs - half, np.full_like(xs, 10.0), xs + half, np.full_like(xs, 10.0 + 2 * half)], -1
+    )
     kw = dict(image_size=(1000, 100), wrap=True) if wrap else dict(units="meters")
-    return TrackWindow(boxes=boxes.astype(np.float32), present=np.ones(xs.shape, bool),
-                       person_ids=range(len(groups)), frames=range(3), groups=groups, **kw)
+    return TrackWindow(
+        boxes=boxes.astype(np.float32),
+        present=np.ones(xs.shape, bool),
+        person_ids=range(len(groups)),
+        frames=range(3),
+        groups=groups,
+        **kw,
+    )
 
 
 def test_crop_keeps_the_nearest_people_in_order_with_their_labels():
@@ -74,8 +90,15 @@ def _meters_window():
         [NAN4, _box(1, 3, 0.3, 0.3)],
     ]
     present = [[True, True], [True, True], [False, True]]
-    return TrackWindow(boxes=np.array(boxes, np.float32), present=present, person_ids=[4, 7, 9],
-                       frames=[10, 11], groups=[0, 0, 1], units="meters", fps=2.5)
+    return TrackWindow(
+        boxes=np.array(boxes, np.float32),
+        present=present,
+        person_ids=[4, 7, 9],
+        frames=[10, 11],
+        groups=[0, 0, 1],
+        units="meters",
+        fps=2.5,
+    )
 
 
 def _panorama_window():
@@ -88,8 +111,15 @@ def _panorama_window():
         [NAN4, [880, 0, 910, 50]],
     ]
     present = [[True, True], [True, True], [True, True], [False, True]]
-    return TrackWindow(boxes=np.array(boxes, np.float32), present=present, person_ids=[0, 1, 2, 3],
-                       frames=[0, 1], groups=[0, 0, 1, 2], image_size=(1000, 100), wrap=True)
+    return TrackWindow(
+        boxes=np.array(boxes, np.float32),
+        present=present,
+        person_ids=[0, 1, 2, 3],
+        frames=[0, 1],
+        groups=[0, 0, 1, 2],
+        image_size=(1000, 100),
+        wrap=True,
+    )
 
 
 def _same_people(a: TrackWindow, b: TrackWindow) -> None:
@@ -174,7 +204,9 @@ def test_flip_twice_rotate_full_turn_and_shift_by_the_width_are_identities():
     np.testing.assert_array_equal(flip(flip(p)).boxes, p.boxes)
     np.testing.assert_allclose(rotate(m, 2 * np.pi).boxes, m.boxes, atol=1e-5)
     np.testing.assert_allclose(circular_shift(p, 1000.0).boxes, p.boxes, atol=1e-4)
-    np.testing.assert_allclose(circular_shift(circular_shift(p, 317.0), 683.0).boxes, p.boxes, atol=1e-4)
+    np.testing.assert_allclose(
+        circular_shift(circular_shift(p, 317.0), 683.0).boxes, p.boxes, atol=1e-4
+    )
     for out in (flip(m), flip(p), rotate(m, 2 * np.pi), circular_shift(p, 1000.0)):
         _same_people(out, m if out.units == "meters" else p)
 
@@ -189,20 +221,35 @@ def test_random_windows_keep_distances_presence_and_groups():
         _same_people(out, w)
     rng = np.random.default_rng(4)
     x = rng.uniform(0, 1000, (5, 1))
-    boxes = np.stack([x, np.full_like(x, 10), x + 30, np.full_like(x, 60)], -1).repeat(3, 1).astype(np.float32)
-    pano = TrackWindow(boxes=boxes, present=np.ones((5, 3), bool), person_ids=range(5), frames=range(3),
-                       image_size=(1000, 100), wrap=True)
-    np.testing.assert_allclose(track_distance(circular_shift(pano, 517.0)), track_distance(pano), atol=1e-5)
+    boxes = (
+        np.stack([x, np.full_like(x, 10), x + 30, np.full_like(x, 60)], -1)
+        .repeat(3, 1)
+        .astype(np.float32)
+    )
+    pano = TrackWindow(
+        boxes=boxes,
+        present=np.ones((5, 3), bool),
+        person_ids=range(5),
+        frames=range(3),
+        image_size=(1000, 100),
+        wrap=True,
+    )
+    np.testing.assert_allclose(
+        track_distance(circular_shift(pano, 517.0)), track_distance(pano), atol=1e-5
+    )
 
 
 OFF = dict(flip=0.0, rotate=0.0, shift=0.0, jitter=0.0, dropout=0.0)
 
 
-@pytest.mark.parametrize("name, apply", [
-    ("flip", lambda w, angle, offset: flip(w)),
-    ("rotate", lambda w, angle, offset: rotate(w, angle)),
-    ("shift", lambda w, angle, offset: circular_shift(w, offset)),
-])
+@pytest.mark.parametrize(
+    "name, apply",
+    [
+        ("flip", lambda w, angle, offset: flip(w)),
+        ("rotate", lambda w, angle, offset: rotate(w, angle)),
+        ("shift", lambda w, angle, offset: circular_shift(w, offset)),
+    ],
+)
 @pytest.mark.parametrize("window", [_meters_window, _panorama_window])
 def test_augment_window_applies_each_switched_on_augmentation(name, apply, window):
     w = window()
@@ -213,7 +260,9 @@ def test_augment_window_applies_each_switched_on_augmentation(name, apply, windo
     angle = rng.uniform(0.0, 2.0 * np.pi)
     offset = rng.uniform(0.0, w.image_size[0]) if w.image_size is not None else 0.0
     np.testing.assert_array_equal(got.boxes, apply(w, angle, offset).boxes)
-    applies = name == "flip" or (name == "rotate" and w.units == "meters") or (name == "shift" and w.wrap)
+    applies = (
+        name == "flip" or (name == "rotate" and w.units == "meters") or (name == "shift" and w.wrap)
+    )
     assert np.array_equal(got.boxes[w.present], w.boxes[w.present]) != applies
     none = augment_window(w, np.random.default_rng(11), AugmentConfig(**OFF))
     np.testing.assert_array_equal(none.boxes, w.boxes)
@@ -239,11 +288,18 @@ def test_scale_moves_people_apart_by_one_factor_and_keeps_sizes():
     c0 = (w.boxes[..., :2] + w.boxes[..., 2:]) / 2
     c1 = (s.boxes[..., :2] + s.boxes[..., 2:]) / 2
     kc = np.nanmean(c0[:, -1], axis=0)
-    np.testing.assert_allclose(c1[w.present], (kc + 1.25 * (c0 - kc))[w.present], rtol=1e-5, atol=1e-5)
-    np.testing.assert_allclose((s.boxes[..., 2:] - s.boxes[..., :2])[w.present],
-                               (w.boxes[..., 2:] - w.boxes[..., :2])[w.present], rtol=1e-5)
+    np.testing.assert_allclose(
+        c1[w.present], (kc + 1.25 * (c0 - kc))[w.present], rtol=1e-5, atol=1e-5
+    )
+    np.testing.assert_allclose(
+        (s.boxes[..., 2:] - s.boxes[..., :2])[w.present],
+        (w.boxes[..., 2:] - w.boxes[..., :2])[w.present],
+        rtol=1e-5,
+    )
     assert scale_positions(_panorama_window(), 2.0) is not None
-    np.testing.assert_array_equal(scale_positions(_panorama_window(), 2.0).boxes, _panorama_window().boxes)
+    np.testing.assert_array_equal(
+        scale_positions(_panorama_window(), 2.0).boxes, _panorama_window().boxes
+    )
 
 
 def test_scale_augmentation_draws_a_factor_in_range_and_leaves_other_configs_alone():
@@ -252,10 +308,15 @@ def test_scale_augmentation_draws_a_factor_in_range_and_leaves_other_configs_alo
     w = _meters_window()
     off = AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0)
     on = AugmentConfig(flip=0, rotate=0, shift=0, jitter=0, dropout=0, scale=0.3)
-    key = lambda x: (x.boxes[:, -1, :2] + x.boxes[:, -1, 2:]) / 2  # noqa: E731
-    d = lambda x: np.linalg.norm(key(x)[0] - key(x)[1])  # noqa: E731
+    key = lambda x: (x.boxes[:, -1, :2] + x.boxes[:, -1, 2:]) / 2
+    d = lambda x: np.linalg.norm(key(x)[0] - key(x)[1])
     ratios = [d(augment_window(w, np.random.default_rng(i), on)) / d(w) for i in range(40)]
-    assert min(ratios) >= 1 / 1.3 - 1e-6 and max(ratios) <= 1.3 + 1e-6 and min(ratios) < 0.9 and max(ratios) > 1.1
+    assert (
+        min(ratios) >= 1 / 1.3 - 1e-6
+        and max(ratios) <= 1.3 + 1e-6
+        and min(ratios) < 0.9
+        and max(ratios) > 1.1
+    )
     # Off: no draw is taken for it, so the generator ends where it did before the option existed.
     a, b = np.random.default_rng(5), np.random.default_rng(5)
     augment_window(w, a, off)

@@ -25,7 +25,9 @@ def scene(tracks, T=15, fps=2.5, box=BOX, present=None, groups=None, **kw):
     box per annotation step (``fps`` steps per second), frames numbered as video frames
     10 apart (as the UCY loader does), so the window's fps is 10 x ``fps``."""
     t = np.arange(T) / fps
-    c = np.array([[np.add(p, np.multiply(v, tt)) for tt in t] for p, v in tracks], float)  # [n, T, 2]
+    c = np.array(
+        [[np.add(p, np.multiply(v, tt)) for tt in t] for p, v in tracks], float
+    )  # [n, T, 2]
     h = box / 2
     boxes = np.concatenate([c - h, c + h], axis=-1)
     n = len(tracks)
@@ -114,7 +116,9 @@ def test_panorama_seam(grouper):
     w = walking_scene()
     boxes = w.boxes * 40 + np.array([1400, 1000, 1400, 1000], np.float32)  # x in [1000, 3000]
     W = 3760.0
-    base = TrackWindow(boxes, w.present, w.person_ids, w.frames, image_size=(W, 2000), fps=w.fps, wrap=True)
+    base = TrackWindow(
+        boxes, w.present, w.person_ids, w.frames, image_size=(W, 2000), fps=w.fps, wrap=True
+    )
     # Shift so pair A's two boxes (x about 1376-2100) sit left and right of the seam... move
     # everything so that x of person 0 at the key frame maps near W - 10.
     shift = W - 10 - float(boxes[0, -1, 2])
@@ -123,7 +127,9 @@ def test_panorama_seam(grouper):
     new_cx = np.mod(cx + shift, W)
     rolled[..., 0] += new_cx - cx
     rolled[..., 2] += new_cx - cx
-    rw = TrackWindow(rolled, w.present, w.person_ids, w.frames, image_size=(W, 2000), fps=w.fps, wrap=True)
+    rw = TrackWindow(
+        rolled, w.present, w.person_ids, w.frames, image_size=(W, 2000), fps=w.fps, wrap=True
+    )
     ref = grouper.predict(base).labels
     np.testing.assert_array_equal(partition(grouper.predict(rw).labels), partition(ref))
     np.testing.assert_array_equal(partition(ref), partition(w.groups))
@@ -134,7 +140,9 @@ def test_pair_stats_hand_computed():
     # 1 m/s in y from 3.6 m away, absent in the first frame.
     present = np.ones((3, 4), bool)
     present[2, 0] = False
-    w = scene([((0, 0), (1, 0)), ((0, 1.2), (1, 0)), ((3.6, 0), (0, 1))], T=4, fps=2.0, present=present)
+    w = scene(
+        [((0, 0), (1, 0)), ((0, 1.2), (1, 0)), ((3.6, 0), (0, 1))], T=4, fps=2.0, present=present
+    )
     st = pair_stats(w)
     np.testing.assert_allclose(st.distance[0, 1], 2.0, rtol=1e-5)
     assert st.co_frames[0, 2] == 3 and st.co_frames[0, 1] == 4
@@ -169,7 +177,9 @@ def test_coherent_requires_invariant_neighbours():
     # Two pairs walking the same way, 2 m apart: all velocities correlate perfectly, so
     # only the neighbourhood decides. With k = 1 each person's neighbour is its partner;
     # with k = 2 person 0's second neighbour is person 2 (2.0 m, person 3 is 2.09 m away).
-    w = scene([((0, 0), (1, 0)), ((0, 0.7), (1, 0)), ((2.0, 0.0), (1, 0)), ((2.0, -0.6), (1, 0))], T=6)
+    w = scene(
+        [((0, 0), (1, 0)), ((0, 0.7), (1, 0)), ((2.0, 0.0), (1, 0)), ((2.0, -0.6), (1, 0))], T=6
+    )
     assert CoherentBaseline(k=1, max_distance=10.0).predict(w).labels.tolist() == [0, 0, 1, 1]
     assert CoherentBaseline(k=2, max_distance=10.0).predict(w).labels.tolist() == [0, 0, 0, 0]
     # the distance gate (bw) cuts the link again
@@ -180,8 +190,16 @@ def test_proximity_linkage_and_threshold():
     # A chain 0-1-2 with 1 m steps (1.67 bw): single linkage chains, average linkage of
     # the cluster {0, 1} to 2 is (2 + 1) m / 2 = 1.5 m = 2.5 bw.
     w = scene([((0, 0), (0, 0)), ((1, 0), (0, 0)), ((2, 0), (0, 0))], T=3)
-    assert ProximityBaseline(threshold=2.0, linkage="single").predict(w).labels.tolist() == [0, 0, 0]
-    assert ProximityBaseline(threshold=2.0, linkage="average").predict(w).labels.tolist() == [0, 0, 1]
+    assert ProximityBaseline(threshold=2.0, linkage="single").predict(w).labels.tolist() == [
+        0,
+        0,
+        0,
+    ]
+    assert ProximityBaseline(threshold=2.0, linkage="average").predict(w).labels.tolist() == [
+        0,
+        0,
+        1,
+    ]
     assert ProximityBaseline(threshold=1.5).predict(w).labels.tolist() == [0, 1, 2]
 
 
@@ -196,12 +214,16 @@ def test_giou_affinity_is_the_logistic_of_the_track_distance():
 
 def test_scores_follow_the_documented_confidence():
     a = np.array([[1, 0.8, 0.1], [0.8, 1, 0.3], [0.1, 0.3, 1.0]])
-    np.testing.assert_allclose(person_confidence(a, np.array([0, 0, 1])), [0.8, 0.8, 0.7], rtol=1e-6)
+    np.testing.assert_allclose(
+        person_confidence(a, np.array([0, 0, 1])), [0.8, 0.8, 0.7], rtol=1e-6
+    )
     # key-frame box scores multiply in
     w = walking_scene()
     scores = np.ones((w.n, w.T), np.float32)
     scores[:, -1] = 0.5
-    w2 = TrackWindow(w.boxes, w.present, w.person_ids, w.frames, scores=scores, units="meters", fps=w.fps)
+    w2 = TrackWindow(
+        w.boxes, w.present, w.person_ids, w.frames, scores=scores, units="meters", fps=w.fps
+    )
     g = ThresholdBaseline()
     np.testing.assert_allclose(g.predict(w2).scores, 0.5 * g.predict(w).scores, rtol=1e-6)
 
@@ -212,26 +234,46 @@ def test_make_baseline_parses_parameters_and_rejects_bad_ones():
     assert make_baseline("coherent", {"k": "3", "max_distance": "inf"}).k == 3
     assert make_baseline("giou", {"max_k": "4"}).max_k == 4
     assert set(BASELINES) == {"giou", "proximity", "coherent", "threshold"}
-    with pytest.raises(SpecError, match="unknown baseline 'nope'; valid baselines: 'coherent', 'giou', 'proximity', 'threshold'"):
+    with pytest.raises(
+        SpecError,
+        match="unknown baseline 'nope'; valid baselines: 'coherent', 'giou', 'proximity', 'threshold'",
+    ):
         make_baseline("nope")
     with pytest.raises(SpecError, match="unknown baseline 'proximty'; did you mean 'proximity'"):
         make_baseline("proximty")
-    with pytest.raises(SpecError, match="baseline:proximity.radius: unknown key 'radius'; expected one of 'linkage', 'threshold'"):
+    with pytest.raises(
+        SpecError,
+        match="baseline:proximity.radius: unknown key 'radius'; expected one of 'linkage', 'threshold'",
+    ):
         make_baseline("proximity", {"radius": "2"})
-    with pytest.raises(SpecError, match="baseline:proximity.treshold: unknown key 'treshold'; did you mean 'threshold'"):
+    with pytest.raises(
+        SpecError,
+        match="baseline:proximity.treshold: unknown key 'treshold'; did you mean 'threshold'",
+    ):
         make_baseline("proximity", {"treshold": "2"})
-    with pytest.raises(SpecError, match=r"baseline:coherent.k: expected an integer >= 1, got '2.5'"):
+    with pytest.raises(
+        SpecError, match=r"baseline:coherent.k: expected an integer >= 1, got '2.5'"
+    ):
         make_baseline("coherent", {"k": "2.5"})
     with pytest.raises(SpecError, match=r"baseline:coherent.k: expected an integer >= 1, got 0"):
         make_baseline("coherent", {"k": "0"})
-    with pytest.raises(SpecError, match=r"baseline:threshold.threshold: expected a number in \(0, inf\), got -1.0"):
+    with pytest.raises(
+        SpecError, match=r"baseline:threshold.threshold: expected a number in \(0, inf\), got -1.0"
+    ):
         make_baseline("threshold", {"threshold": "-1"})
-    with pytest.raises(SpecError, match=r"baseline:threshold.threshold: expected a number in \(0, inf\), got inf"):
+    with pytest.raises(
+        SpecError, match=r"baseline:threshold.threshold: expected a number in \(0, inf\), got inf"
+    ):
         make_baseline("threshold", {"threshold": "inf"})
-    with pytest.raises(SpecError, match=r"baseline:giou.max_k: expected None or an integer >= 1, got 0"):
+    with pytest.raises(
+        SpecError, match=r"baseline:giou.max_k: expected None or an integer >= 1, got 0"
+    ):
         make_baseline("giou", {"max_k": "0"})
     assert make_baseline("giou", {"max_k": "none"}).max_k is None
     assert make_baseline("threshold", {"threshold": "2"}).threshold == 2.0
     assert isinstance(make_baseline("threshold", {"threshold": "2"}).threshold, float)
-    with pytest.raises(SpecError, match="baseline:proximity.linkage: expected one of 'average', 'single', 'complete', got 'ward'"):
+    with pytest.raises(
+        SpecError,
+        match="baseline:proximity.linkage: expected one of 'average', 'single', 'complete', got 'ward'",
+    ):
         make_baseline("proximity", {"linkage": "ward"})

@@ -31,7 +31,9 @@ def _window(n=3):
     boxes[:, :, 2:] = 0.6
     boxes[:, :, 0] += np.arange(n)[:, None] * 2.0
     boxes[:, :, 2] += np.arange(n)[:, None] * 2.0
-    return TrackWindow(boxes, np.ones((n, 2), bool), np.arange(n), np.array([0, 10]), units="meters", fps=2.5)
+    return TrackWindow(
+        boxes, np.ones((n, 2), bool), np.arange(n), np.array([0, 10]), units="meters", fps=2.5
+    )
 
 
 A = [[1.0, 0.8, 0.1], [0.8, 1.0, 0.3], [0.1, 0.3, 1.0]]  # 0 and 1 together, 2 alone
@@ -46,7 +48,11 @@ def test_the_blend_is_the_weighted_mean_grouped_at_the_cut():
     assert equal.labels.tolist() == average_linkage(mean, 0.5).tolist() == [0, 1, 1]
     assert np.allclose(equal.scores, person_confidence(mean, equal.labels))
     # Weights move the answer toward the heavier member, the cut toward fewer merges.
-    assert Blend([Fixed("a", A), Fixed("b", B)], weights=[3, 1]).predict(w).labels.tolist() == [0, 0, 1]
+    assert Blend([Fixed("a", A), Fixed("b", B)], weights=[3, 1]).predict(w).labels.tolist() == [
+        0,
+        0,
+        1,
+    ]
     assert Blend([Fixed("a", A), Fixed("b", B)], cut=0.7).predict(w).labels.tolist() == [0, 1, 2]
     # predict_many gives what predict gives.
     many = Blend([Fixed("a", A), Fixed("b", B)]).predict_many([w, _window(2)])
@@ -71,12 +77,19 @@ def test_bad_blends_are_clear_errors():
 
 def test_blend_spec_builds_its_members():
     g = load_grouper("blend:baseline:proximity?threshold=2.5; baseline:threshold")
-    assert isinstance(g, Blend) and [m.name for m in g.members] == ["baseline:proximity", "baseline:threshold"]
+    assert isinstance(g, Blend) and [m.name for m in g.members] == [
+        "baseline:proximity",
+        "baseline:threshold",
+    ]
     assert g.members[0].threshold == 2.5 and np.allclose(g.weights, [0.5, 0.5]) and g.cut == 0.5
     w = _window()
     expected = (g.members[0].predict(w).affinity + g.members[1].predict(w).affinity) / 2
     assert np.allclose(g.predict(w).affinity, expected)
-    for bad in ("blend:baseline:proximity", "blend:baseline:proximity;", "blend:baseline:giou;blend:x;y"):
+    for bad in (
+        "blend:baseline:proximity",
+        "blend:baseline:proximity;",
+        "blend:baseline:giou;blend:x;y",
+    ):
         with pytest.raises(SpecError, match="blend"):
             load_grouper(bad)
     with pytest.raises(SpecError, match="unknown baseline|nope"):

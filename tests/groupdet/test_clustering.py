@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from groupdet.tracks import canonical_labels
 from groupdet.clustering import (
     eigengap_k,
     kmeans_deterministic,
     spectral_clustering,
     threshold_components,
 )
+from groupdet.tracks import canonical_labels
 
 
 def block_affinity(sizes, within=0.9, across=0.05, noise=0.05, seed=0):
@@ -81,7 +81,9 @@ def test_eigengap_respects_max_k():
     # normalized eigenvalues 1, 1, 0.806, 0.806, 0.032 x 8. The largest gap is after the
     # fourth (k = 4); with k capped below 4 the largest gap left is after the second.
     lab = np.repeat(np.arange(4), 3)
-    a = np.where(lab[:, None] == lab[None], 0.9, np.where(lab[:, None] // 2 == lab[None] // 2, 0.1, 0.0))
+    a = np.where(
+        lab[:, None] == lab[None], 0.9, np.where(lab[:, None] // 2 == lab[None] // 2, 0.1, 0.0)
+    )
     np.fill_diagonal(a, 1.0)
     assert eigengap_k(a) == 4
     assert [eigengap_k(a, max_k=m) for m in range(1, 13)] == [1, 2, 2] + [4] * 9
@@ -160,7 +162,9 @@ def reference_spectral(affinity, k):
 
 @pytest.mark.parametrize("kind", ["normal", "lattice_ties", "unit_rows", "near_duplicates"])
 def test_kmeans_matches_the_reference_exactly(kind):
-    rng = np.random.default_rng({"normal": 0, "lattice_ties": 1, "unit_rows": 2, "near_duplicates": 3}[kind])
+    rng = np.random.default_rng(
+        {"normal": 0, "lattice_ties": 1, "unit_rows": 2, "near_duplicates": 3}[kind]
+    )
     for _ in range(150):
         n = int(rng.integers(2, 60))
         k = int(rng.integers(1, n + 1))
@@ -207,7 +211,9 @@ def test_average_linkage_cuts_at_the_mean_affinity():
     a[1, 2] = a[2, 1] = 0.4  # now (0.7 + 0.4) / 2 = 0.55: joins
     np.testing.assert_array_equal(average_linkage(a), [0, 0, 0, 1, 1])
     np.testing.assert_array_equal(average_linkage(a, threshold=0.6), [0, 0, 1, 2, 3])
-    assert average_linkage(np.ones((1, 1))).tolist() == [0] and average_linkage(np.zeros((0, 0))).shape == (0,)
+    assert average_linkage(np.ones((1, 1))).tolist() == [0] and average_linkage(
+        np.zeros((0, 0))
+    ).shape == (0,)
 
 
 def test_average_linkage_does_not_collapse_a_dense_window():

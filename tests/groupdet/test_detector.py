@@ -5,12 +5,19 @@ import pytest
 import torch
 
 from groupdet.checkpoint import save_checkpoint
-from groupdet.errors import GroupdetError
 from groupdet.clustering import spectral_clustering, threshold_components
-from groupdet.detector import Detector, choose_k, count_components, load_detector, person_confidence, pretrained_path
+from groupdet.detector import (
+    Detector,
+    choose_k,
+    count_components,
+    load_detector,
+    person_confidence,
+    pretrained_path,
+)
+from groupdet.errors import GroupdetError
+from groupdet.grouper import Grouper
 from groupdet.nn import DetectorConfig, GroupDetectorNet, collate
 from groupdet.nn.synthetic import random_walk_windows
-from groupdet.grouper import Grouper
 
 TINY = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8)
 
@@ -29,7 +36,9 @@ def test_detector_is_a_grouper_and_batched_equals_single(detector):
         one = detector.predict(w)
         np.testing.assert_array_equal(one.labels, p.labels)
         np.testing.assert_allclose(one.affinity, p.affinity, atol=1e-5)
-        assert p.labels.shape == (w.n,) and p.scores.shape == (w.n,) and p.affinity.shape == (w.n, w.n)
+        assert (
+            p.labels.shape == (w.n,) and p.scores.shape == (w.n,) and p.affinity.shape == (w.n, w.n)
+        )
         assert np.all((p.scores >= 0) & (p.scores <= 1))
         np.testing.assert_allclose(np.diag(p.affinity), 1.0)
 
@@ -51,7 +60,9 @@ def test_person_confidence_hand_computed():
     a = np.array([[1, 0.9, 0.7, 0.1], [0.9, 1, 0.5, 0.2], [0.7, 0.5, 1, 0.3], [0.1, 0.2, 0.3, 1]])
     labels = np.array([0, 0, 0, 1])
     got = person_confidence(a, labels)
-    np.testing.assert_allclose(got, [(0.9 + 0.7) / 2, (0.9 + 0.5) / 2, (0.7 + 0.5) / 2, 1 - 0.3], rtol=1e-6)
+    np.testing.assert_allclose(
+        got, [(0.9 + 0.7) / 2, (0.9 + 0.5) / 2, (0.7 + 0.5) / 2, 1 - 0.3], rtol=1e-6
+    )
     np.testing.assert_array_equal(person_confidence(np.ones((1, 1)), np.zeros(1, np.int64)), [1.0])
 
 
@@ -66,8 +77,14 @@ def test_choose_k_modes():
     # Normalized eigenvalues 1, 0.864, 0.826, 0.024: the largest gap is after the third.
     assert choose_k(a, 0.0, "eigengap") == 3
     assert choose_k(a, 99.0, "eigengap") == 3  # the count is not read
-    assert choose_k(np.eye(5), 1.0, "eigengap") == 5 and choose_k(np.ones((5, 5)), 5.0, "eigengap") == 1
-    assert choose_k(np.ones((1, 1)), 3.0, "eigengap") == 1 and choose_k(np.ones((0, 0)), 3.0, "count") == 0
+    assert (
+        choose_k(np.eye(5), 1.0, "eigengap") == 5
+        and choose_k(np.ones((5, 5)), 5.0, "eigengap") == 1
+    )
+    assert (
+        choose_k(np.ones((1, 1)), 3.0, "eigengap") == 1
+        and choose_k(np.ones((0, 0)), 3.0, "count") == 0
+    )
 
 
 def test_load_detector_from_path_and_spec_suffix(tmp_path):
@@ -80,7 +97,9 @@ def test_load_detector_from_path_and_spec_suffix(tmp_path):
         load_detector(f"{path}#median")
     # #linkage@CUT: average linkage at that cut, the network unchanged.
     cut = load_detector(f"{path}#linkage@0.7")
-    assert cut.k_mode == "linkage" and cut.config.linkage_cut == 0.7 and det.config.linkage_cut == 0.5
+    assert (
+        cut.k_mode == "linkage" and cut.config.linkage_cut == 0.7 and det.config.linkage_cut == 0.5
+    )
     w = random_walk_windows(np.random.default_rng(6), 1, 9)[0]
     aff = det.predict(w).affinity
     np.testing.assert_array_equal(cut.predict(w).affinity, aff)
@@ -136,7 +155,9 @@ def test_detector_matches_the_reference_network(k_mode, one_thread):
     torch.manual_seed(1)
     net = GroupDetectorNet(DetectorConfig(dim=32, heads=4, layers=2))
     det = Detector(net, k_mode=k_mode)
-    ws = random_walk_windows(np.random.default_rng(3), 10, (2, 25)) + random_walk_windows(np.random.default_rng(4), 1, 120)
+    ws = random_walk_windows(np.random.default_rng(3), 10, (2, 25)) + random_walk_windows(
+        np.random.default_rng(4), 1, 120
+    )
     for w, p in zip(ws, det.predict_many(ws)):
         b = collate([w], net.config)
         with torch.no_grad():
@@ -156,7 +177,7 @@ def test_single_window_path_matches_the_reference_network(one_thread):
     net = GroupDetectorNet(DetectorConfig(dim=32, heads=4, layers=2))
     det = Detector(net, k_mode="count")
     for w in random_walk_windows(np.random.default_rng(5), 8, (1, 30)):
-        (aff, count), = det.forward_windows([w])
+        ((aff, count),) = det.forward_windows([w])
         b = collate([w], net.config)
         with torch.no_grad():
             ref = net.forward_reference(b.x, b.dist, b.mask)
@@ -166,13 +187,19 @@ def test_single_window_path_matches_the_reference_network(one_thread):
         assert aff.dtype == np.float32
         np.testing.assert_allclose(aff, a, atol=1e-5, rtol=0)
         assert abs(count - float(ref.count[0])) < 1e-4
-        np.testing.assert_array_equal(det.predict(w).labels, spectral_clustering(a, k=choose_k(a, float(ref.count[0]), "count")))
+        np.testing.assert_array_equal(
+            det.predict(w).labels,
+            spectral_clustering(a, k=choose_k(a, float(ref.count[0]), "count")),
+        )
 
 
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"k_mode": "spectral"}, "Detector.k_mode: expected one of 'count', 'eigengap', 'components', 'linkage', got 'spectral'"),
+        (
+            {"k_mode": "spectral"},
+            "Detector.k_mode: expected one of 'count', 'eigengap', 'components', 'linkage', got 'spectral'",
+        ),
         ({"batch_size": 0}, "Detector.batch_size: expected an integer >= 1, got 0"),
         ({"threads": 0}, "Detector.threads: expected None or an integer >= 1, got 0"),
     ],
@@ -202,7 +229,9 @@ def test_an_ensemble_averages_its_members_affinities_and_counts():
     for w, (aff, count), (aa, ca), (ab, cb) in zip(ws, raw, ra, rb):
         np.testing.assert_allclose(aff, (aa + ab) / 2, atol=1e-6)
         assert count == pytest.approx((ca + cb) / 2, abs=1e-6)
-        assert w.n == 1 or not np.allclose(aa, ab)  # the members differ, so the mean says something of both
+        assert w.n == 1 or not np.allclose(
+            aa, ab
+        )  # the members differ, so the mean says something of both
     # Batched and one-window paths agree; the members' order does not matter, bit for bit.
     for w, p in zip(ws, ens.predict_many(ws)):
         one = ens.predict(w)
@@ -239,7 +268,9 @@ def test_ensemble_spec_loads_members_and_picks_the_majority_k_rule(tmp_path):
     pb = save_checkpoint(tmp_path / "b.pt", b, k_mode="linkage", symmetry="ground")
     pc = save_checkpoint(tmp_path / "c.pt", c, k_mode="linkage")
     det = load_grouper(f"ensemble:{pa},{pb},{pc}")
-    assert len(det.nets) == 3 and det.k_mode == "linkage" and det.symmetry == "none"  # 2 of 3 votes; the first's symmetry
+    assert (
+        len(det.nets) == 3 and det.k_mode == "linkage" and det.symmetry == "none"
+    )  # 2 of 3 votes; the first's symmetry
     assert load_ensemble(f"ensemble:{pa},{pb}").k_mode == "count"  # a tie: the first member's
     opt = load_grouper(f"ensemble:{pb},{pa}#components#symmetry=none")
     assert opt.k_mode == "components" and opt.symmetry == "none"
@@ -253,7 +284,10 @@ def test_ensemble_spec_loads_members_and_picks_the_majority_k_rule(tmp_path):
         load_ensemble(f"ensemble:{pa},{tmp_path / 'missing.pt'}")
     with pytest.raises(GroupdetError, match="after '#'"):
         load_ensemble(f"ensemble:{pa},{pb}#median")
-    other = save_checkpoint(tmp_path / "wide.pt", _nets(3, config=DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8))[0])
+    other = save_checkpoint(
+        tmp_path / "wide.pt",
+        _nets(3, config=DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8))[0],
+    )
     with pytest.raises(GroupdetError, match="wide.pt.*another config"):
         load_ensemble(f"ensemble:{pa},{other}")
     with pytest.raises(Exception, match="share one architecture"):

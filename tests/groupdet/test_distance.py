@@ -69,7 +69,8 @@ def raw_tracks(draw, max_n=7, max_T=6, key_frame=True):
             x, y, w, h = draw(q), draw(q), draw(size), draw(size)
             boxes[i, t] = [x, y, x + w, y + h]
     present = np.array(
-        draw(st.lists(st.lists(st.booleans(), min_size=T, max_size=T), min_size=n, max_size=n)), bool
+        draw(st.lists(st.lists(st.booleans(), min_size=T, max_size=T), min_size=n, max_size=n)),
+        bool,
     ).reshape(n, T)
     if n and key_frame:
         present[:, -1] = True
@@ -82,7 +83,9 @@ def windows(draw, wrap=None):
     boxes, present = draw(raw_tracks())
     wrap = draw(st.booleans()) if wrap is None else wrap
     n, T = present.shape
-    return TrackWindow(boxes, present, np.arange(n), np.arange(T), image_size=(64.0, 64.0), wrap=wrap)
+    return TrackWindow(
+        boxes, present, np.arange(n), np.arange(T), image_size=(64.0, 64.0), wrap=wrap
+    )
 
 
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -124,7 +127,12 @@ def test_symmetric_zero_diagonal_in_unit_interval(window, frames):
 @given(windows(wrap=False))
 def test_wrap_never_increases_the_distance(window):
     wrapped = TrackWindow(
-        window.boxes, window.present, window.person_ids, window.frames, image_size=window.image_size, wrap=True
+        window.boxes,
+        window.present,
+        window.person_ids,
+        window.frames,
+        image_size=window.image_size,
+        wrap=True,
     )
     assert (track_distance(wrapped) <= track_distance(window) + 1e-6).all()
 
@@ -169,7 +177,10 @@ def test_raw_function_with_arbitrary_presence_matches_reference(tracks, wrap, fr
                     a, b = boxes[i, t].tolist(), boxes[j, t].tolist()
                     g = giou_py(a, b)
                     if wrap:
-                        g = max([g] + [giou_py(a, [b[0] + s, b[1], b[2] + s, b[3]]) for s in (-64.0, 64.0)])
+                        g = max(
+                            [g]
+                            + [giou_py(a, [b[0] + s, b[1], b[2] + s, b[3]]) for s in (-64.0, 64.0)]
+                        )
                     costs.append((1 - g) / 2)
                 else:
                     costs.append(1.0)
@@ -194,7 +205,9 @@ def test_hand_computed_seam():
     boxes = np.array([[a], [b]], np.float32)
     kw = dict(present=np.ones((2, 1), bool), person_ids=[0, 1], frames=[0], image_size=(100, 50))
     # wrapped: inter 0, union 180, hull 20 x 10 = 200 -> GIoU -0.1 -> d = 0.55
-    np.testing.assert_allclose(track_distance(TrackWindow(boxes, wrap=True, **kw))[0, 1], 0.55, atol=1e-6)
+    np.testing.assert_allclose(
+        track_distance(TrackWindow(boxes, wrap=True, **kw))[0, 1], 0.55, atol=1e-6
+    )
     # unwrapped: hull 98 x 10 = 980 -> GIoU = -800/980 -> d = (1 + 800/980) / 2
     np.testing.assert_allclose(
         track_distance(TrackWindow(boxes, wrap=False, **kw))[0, 1], (1 + 800 / 980) / 2, atol=1e-6

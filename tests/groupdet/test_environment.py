@@ -25,6 +25,12 @@ def test_checkpoints_record_the_software(tmp_path):
     from groupdet.train import TrainConfig, TrainingSet, train
 
     windows = random_walk_windows(np.random.default_rng(0), 4, (2, 4))
-    res = train(DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8), [TrainingSet("syn", windows)], windows,
-                TrainConfig(epochs=1, batch_size=4), tmp_path, progress=False)
+    res = train(
+        DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8),
+        [TrainingSet("syn", windows)],
+        windows,
+        TrainConfig(epochs=1, batch_size=4),
+        tmp_path,
+        progress=False,
+    )
     assert load_checkpoint(res.best_path).provenance["software"] == software("torch")

@@ -6,19 +6,31 @@ import types
 
 import numpy as np
 import pytest
+from pairs_scene import pairs_scene
 
 from groupdet.baselines import GIoUBaseline, ProximityBaseline
 from groupdet.cli import main
-from groupdet.tracks import KeyFrameBoxes, Sample, key_frame_boxes
 from groupdet.errors import GroupdetError, SpecError
 from groupdet.evaluate import evaluate, match_detections
-from groupdet.registry import load_grouper, parse_baseline_spec
 from groupdet.grouper import GroupPrediction
-from groupdet.tracks import TrackWindow
-from pairs_scene import pairs_scene
+from groupdet.registry import load_grouper, parse_baseline_spec
+from groupdet.tracks import KeyFrameBoxes, Sample, TrackWindow, key_frame_boxes
 
 PRF = {"precision", "recall", "f1"}
-KEYS = {"data", "model", "key_frames", "windows", "people", "group_match", "gmitre", "pairwise", "ari", "jrdb", "ms_per_window", "with_groups"}
+KEYS = {
+    "data",
+    "model",
+    "key_frames",
+    "windows",
+    "people",
+    "group_match",
+    "gmitre",
+    "pairwise",
+    "ari",
+    "jrdb",
+    "ms_per_window",
+    "with_groups",
+}
 
 
 def check_fraction(v):
@@ -27,14 +39,30 @@ def check_fraction(v):
 
 def test_eval_ucy_giou_writes_complete_json(tmp_path, capsys):
     out = tmp_path / "out.json"
-    rc = main(["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--json", str(out), "--no-progress"])
+    rc = main(
+        [
+            "eval",
+            "--data",
+            "ucy:zara01",
+            "--model",
+            "baseline:giou",
+            "--json",
+            str(out),
+            "--no-progress",
+        ]
+    )
     assert rc == 0
     doc = json.loads(out.read_text())
     assert set(doc) == KEYS
     assert doc["data"] == "ucy:zara01" and doc["model"] == "baseline:giou"
     assert doc["windows"] == 171 and doc["people"] > doc["windows"]
     assert set(doc["group_match"]) == {"2/3", "1"}
-    for block in (doc["group_match"]["2/3"], doc["group_match"]["1"], doc["gmitre"], doc["pairwise"]):
+    for block in (
+        doc["group_match"]["2/3"],
+        doc["group_match"]["1"],
+        doc["gmitre"],
+        doc["pairwise"],
+    ):
         assert set(block) == PRF
         for v in block.values():
             check_fraction(v)
@@ -53,7 +81,16 @@ def test_eval_ucy_giou_writes_complete_json(tmp_path, capsys):
 
 def test_eval_toolkit_dir(tmp_path):
     rc = main(
-        ["eval", "--data", "ucy:zara02", "--model", "baseline:proximity?threshold=1.8", "--toolkit-dir", str(tmp_path / "tk"), "--no-progress"]
+        [
+            "eval",
+            "--data",
+            "ucy:zara02",
+            "--model",
+            "baseline:proximity?threshold=1.8",
+            "--toolkit-dir",
+            str(tmp_path / "tk"),
+            "--no-progress",
+        ]
     )
     assert rc == 0
     gt = (tmp_path / "tk" / "gt_group.txt").read_text().splitlines()
@@ -65,10 +102,19 @@ def test_eval_toolkit_dir(tmp_path):
     "args, needle",
     [
         (["--data", "ucy:nowhere", "--model", "baseline:giou"], "unknown UCY scene"),
-        (["--data", "ucy:zara01", "--model", "baseline:nope"], "valid baselines: 'coherent', 'giou', 'proximity', 'threshold'"),
-        (["--data", "ucy:zara01", "--model", "no/such/model.pt"], "not a baseline, 'pretrained' or an existing checkpoint"),
+        (
+            ["--data", "ucy:zara01", "--model", "baseline:nope"],
+            "valid baselines: 'coherent', 'giou', 'proximity', 'threshold'",
+        ),
+        (
+            ["--data", "ucy:zara01", "--model", "no/such/model.pt"],
+            "not a baseline, 'pretrained' or an existing checkpoint",
+        ),
         (["--data", "ucy:zara01", "--model", "baseline:giou?slope=-1"], "slope"),
-        (["--data", "ucy:zara01", "--model", "baseline:giou", "--boxes", "detections"], "detection"),
+        (
+            ["--data", "ucy:zara01", "--model", "baseline:giou", "--boxes", "detections"],
+            "detection",
+        ),
         (["--data", "biwi:/no/such/scene", "--model", "baseline:giou"], "scene"),
     ],
 )
@@ -83,7 +129,18 @@ def test_bad_input_one_line_nonzero_no_json(tmp_path, capsys, args, needle):
 
 
 def test_json_into_missing_folder_fails_before_work(tmp_path, capsys):
-    rc = main(["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--json", str(tmp_path / "no" / "o.json"), "--no-progress"])
+    rc = main(
+        [
+            "eval",
+            "--data",
+            "ucy:zara01",
+            "--model",
+            "baseline:giou",
+            "--json",
+            str(tmp_path / "no" / "o.json"),
+            "--no-progress",
+        ]
+    )
     assert rc == 2 and "does not exist" in capsys.readouterr().err
 
 
@@ -92,8 +149,15 @@ def pixel_window(boxes_key, groups, sequence="s", key_frame=30, offset=0.0):
     """A one-frame pixel window with the given key-frame boxes."""
     b = np.asarray(boxes_key, np.float32)[:, None, :] + np.float32(offset)
     n = len(b)
-    return TrackWindow(b, np.ones((n, 1), bool), np.arange(n), [key_frame], groups=groups, image_size=(1000, 500),
-                       sequence=sequence)
+    return TrackWindow(
+        b,
+        np.ones((n, 1), bool),
+        np.arange(n),
+        [key_frame],
+        groups=groups,
+        image_size=(1000, 500),
+        sequence=sequence,
+    )
 
 
 class Oracle:
@@ -118,7 +182,9 @@ GROUPS = [0, 0, 1, 2, 2]
 
 def test_evaluate_perfect_prediction_on_gt_boxes():
     w = pixel_window(BOXES, GROUPS)
-    rep = evaluate([Sample(w, key_frame_boxes(w))], Oracle({30: GROUPS}), progress=False, data="toy")
+    rep = evaluate(
+        [Sample(w, key_frame_boxes(w))], Oracle({30: GROUPS}), progress=False, data="toy"
+    )
     d = rep.as_dict()
     assert d["group_match"]["2/3"]["f1"] == 1.0 and d["group_match"]["1"]["f1"] == 1.0
     assert d["pairwise"]["f1"] == 1.0 and d["ari"] == 1.0
@@ -143,13 +209,22 @@ def test_empty_key_frames_are_not_windows():
     ghost = pixel_window([[500, 0, 510, 20]], [0], key_frame=60)  # a detection, nobody annotated
     no_gt = KeyFrameBoxes("s", 60, np.zeros((0, 4)), np.zeros(0), np.zeros(0), np.zeros(0))
     wrong = Oracle({30: [0, 1, 2, 3, 3], 45: [], 60: [0]})
-    rep = evaluate([Sample(w, key_frame_boxes(w)), Sample(empty, key_frame_boxes(empty))], wrong, progress=False)
+    rep = evaluate(
+        [Sample(w, key_frame_boxes(w)), Sample(empty, key_frame_boxes(empty))],
+        wrong,
+        progress=False,
+    )
     alone = evaluate([Sample(w, key_frame_boxes(w))], wrong, progress=False)
     d, a = rep.as_dict(), alone.as_dict()
     assert d["key_frames"] == 2 and d["windows"] == 1
     # An empty key frame adds no free P = R = 1 window.
     assert d["group_match"] == a["group_match"] and d["with_groups"] == a["with_groups"]
-    det = evaluate([Sample(w, key_frame_boxes(w)), Sample(ghost, no_gt)], wrong, progress=False, box_source="detections")
+    det = evaluate(
+        [Sample(w, key_frame_boxes(w)), Sample(ghost, no_gt)],
+        wrong,
+        progress=False,
+        box_source="detections",
+    )
     assert det.windows == 1 and det.key_frames == 2
     assert det.as_dict()["group_match"] == a["group_match"]
     # ... but its predictions still count for the JRDB AP (a false positive).
@@ -159,8 +234,11 @@ def test_empty_key_frames_are_not_windows():
 def test_table_puts_windows_with_a_labelled_group_first():
     w = pixel_window(BOXES, GROUPS)
     single = pixel_window(BOXES[:2], [0, 1], key_frame=45)
-    rep = evaluate([Sample(w, key_frame_boxes(w)), Sample(single, key_frame_boxes(single))],
-                   Oracle({30: [0, 1, 2, 3, 3], 45: [0, 1]}), progress=False)
+    rep = evaluate(
+        [Sample(w, key_frame_boxes(w)), Sample(single, key_frame_boxes(single))],
+        Oracle({30: [0, 1, 2, 3, 3], 45: [0, 1]}),
+        progress=False,
+    )
     header, counts, _, row = rep.format_table().splitlines()[3:7]
     assert header.index("with a labelled group") < header.index("all windows")
     assert counts.index("(1 windows)") < counts.index("(2 windows)")
@@ -171,9 +249,15 @@ def test_table_puts_windows_with_a_labelled_group_first():
     assert (first_r, all_r) == (0.5, 0.75)
     assert list(d)[:6] == ["data", "model", "key_frames", "windows", "people", "with_groups"]
     # AP in percent as in every command, and the empty bins' dash explained
-    ap_line = next(line for line in rep.format_table().splitlines() if line.startswith("JRDB-Act AP (%)"))
+    ap_line = next(
+        line for line in rep.format_table().splitlines() if line.startswith("JRDB-Act AP (%)")
+    )
     assert f"mAP {100 * d['jrdb']['mAP']:.1f}" in ap_line and "G3 -" in ap_line
-    assert rep.format_table().splitlines()[-1].startswith("-: no ground-truth person in a group of that size")
+    assert (
+        rep.format_table()
+        .splitlines()[-1]
+        .startswith("-: no ground-truth person in a group of that size")
+    )
 
 
 def test_evaluate_detections_matches_people_first():
@@ -183,7 +267,9 @@ def test_evaluate_detections_matches_people_first():
     det_boxes = [BOXES[4], BOXES[0], [500, 0, 510, 20], BOXES[1], BOXES[3]]
     det_w = pixel_window(det_boxes, [-1] * 5, offset=1.0)
     # predicted: the two true pairs grouped, FP alone
-    rep = evaluate([Sample(det_w, gt)], Oracle({30: [0, 1, 2, 1, 0]}), progress=False, box_source="detections")
+    rep = evaluate(
+        [Sample(det_w, gt)], Oracle({30: [0, 1, 2, 1, 0]}), progress=False, box_source="detections"
+    )
     assert rep.scored_people == 4  # the false positive and the missed person are left out
     d = rep.as_dict()
     assert d["group_match"]["1"]["f1"] == 1.0 and d["pairwise"]["f1"] == 1.0
@@ -271,7 +357,10 @@ def _jrdb_root(root):
             {"box": [fn(f)[0] + 1, 201, 40, 100], "score": 0.9, "label_id": f"person:{40 + pid}"}
             for pid, (fn, _) in people.items()
         ]
-    for path, doc in ((label_path(root, "toy-0"), {"labels": labels}), (detection_path(root, "toy-0"), {"detections": dets})):
+    for path, doc in (
+        (label_path(root, "toy-0"), {"labels": labels}),
+        (detection_path(root, "toy-0"), {"detections": dets}),
+    ):
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(doc))
     return root
@@ -283,8 +372,20 @@ def test_eval_jrdb_root_with_seam_group(tmp_path, boxes):
     out = tmp_path / "o.json"
     tk = tmp_path / "tk"
     rc = main(
-        ["eval", "--data", f"jrdb:{root}", "--model", "baseline:proximity", "--boxes", boxes,
-         "--json", str(out), "--toolkit-dir", str(tk), "--no-progress"]
+        [
+            "eval",
+            "--data",
+            f"jrdb:{root}",
+            "--model",
+            "baseline:proximity",
+            "--boxes",
+            boxes,
+            "--json",
+            str(out),
+            "--toolkit-dir",
+            str(tk),
+            "--no-progress",
+        ]
     )
     assert rc == 0
     doc = json.loads(out.read_text())
@@ -308,49 +409,138 @@ def test_in_sample_scores_are_labelled(tmp_path, capsys, monkeypatch):
 
     torch.manual_seed(0)
     net = GroupDetectorNet(DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8))
-    seen = save_checkpoint(tmp_path / "seen.pt", net, provenance={"data": ["ucy:zara01@0.5", "biwi:sim/a"], "val": ["ucy:zara02"]})
+    seen = save_checkpoint(
+        tmp_path / "seen.pt",
+        net,
+        provenance={"data": ["ucy:zara01@0.5", "biwi:sim/a"], "val": ["ucy:zara02"]},
+    )
     other = save_checkpoint(tmp_path / "other.pt", net, provenance={"data": ["ucy:students03"]})
     monkeypatch.chdir(tmp_path)
     (tmp_path / "sim" / "a").mkdir(parents=True)
     assert trained_on(str(seen), parse_data_spec("ucy:zara01")) == ["ucy:zara01@0.5"]
     assert trained_on(str(seen), parse_data_spec("ucy:zara02")) == ["ucy:zara02"]
-    assert trained_on(str(seen), parse_data_spec(f"biwi:{tmp_path}/sim/a")) == ["biwi:sim/a"]  # same folder
+    assert trained_on(str(seen), parse_data_spec(f"biwi:{tmp_path}/sim/a")) == [
+        "biwi:sim/a"
+    ]  # same folder
     assert trained_on(str(other), parse_data_spec("ucy:zara01")) == []
     assert trained_on("baseline:giou", parse_data_spec("ucy:zara01")) == []
     # An ensemble is in-sample where any member is.
-    assert trained_on(f"ensemble:{other},{seen}#linkage", parse_data_spec("ucy:zara01")) == ["ucy:zara01@0.5"]
+    assert trained_on(f"ensemble:{other},{seen}#linkage", parse_data_spec("ucy:zara01")) == [
+        "ucy:zara01@0.5"
+    ]
     assert trained_on(f"ensemble:{other},{other}", parse_data_spec("ucy:zara01")) == []
     # So is a blend.
-    assert trained_on(f"blend:baseline:proximity;{seen}#symmetry=ground", parse_data_spec("ucy:zara01")) == ["ucy:zara01@0.5"]
+    assert trained_on(
+        f"blend:baseline:proximity;{seen}#symmetry=ground", parse_data_spec("ucy:zara01")
+    ) == ["ucy:zara01@0.5"]
     assert trained_on(f"blend:{other};baseline:proximity", parse_data_spec("ucy:zara01")) == []
     out = tmp_path / "out.json"
-    assert main(["eval", "--data", "ucy:zara01", "--model", str(seen), "--json", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                "--data",
+                "ucy:zara01",
+                "--model",
+                str(seen),
+                "--json",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     assert "in-sample: " in capsys.readouterr().out
     assert json.loads(out.read_text())["in_sample"] == ["ucy:zara01@0.5"]
-    assert main(["eval", "--data", "ucy:zara01", "--model", str(other), "--json", str(out), "--no-progress"]) == 0
-    assert "in-sample" not in capsys.readouterr().out and "in_sample" not in json.loads(out.read_text())
+    assert (
+        main(
+            [
+                "eval",
+                "--data",
+                "ucy:zara01",
+                "--model",
+                str(other),
+                "--json",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
+    assert "in-sample" not in capsys.readouterr().out and "in_sample" not in json.loads(
+        out.read_text()
+    )
 
 
 def test_eval_spacing_adapts_the_scene_before_the_detector_reads_it(tmp_path, capsys):
     scene = pairs_scene(tmp_path / "pairs", gap=1.0)
-    model = "baseline:proximity?threshold=1.5"  # 0.9 m reach at 0.6 m footprints: misses 1.0 m pairs
+    model = (
+        "baseline:proximity?threshold=1.5"  # 0.9 m reach at 0.6 m footprints: misses 1.0 m pairs
+    )
     plain, adapted = tmp_path / "plain.json", tmp_path / "adapted.json"
-    assert main(["eval", "--data", f"biwi:{scene}", "--model", model, "--json", str(plain), "--no-progress"]) == 0
-    assert main(["eval", "--data", f"biwi:{scene}", "--model", model, "--json", str(adapted), "--no-progress",
-                 "--spacing", "0.7"]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                "--data",
+                f"biwi:{scene}",
+                "--model",
+                model,
+                "--json",
+                str(plain),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "eval",
+                "--data",
+                f"biwi:{scene}",
+                "--model",
+                model,
+                "--json",
+                str(adapted),
+                "--no-progress",
+                "--spacing",
+                "0.7",
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
-    assert "spacing: median nearest-neighbour distance 1.000 m, scaled by 0.7000 to 0.700 m" in printed
+    assert (
+        "spacing: median nearest-neighbour distance 1.000 m, scaled by 0.7000 to 0.700 m" in printed
+    )
     a, p = json.loads(adapted.read_text()), json.loads(plain.read_text())
-    assert a["spacing"] == {"measured_m": pytest.approx(1.0), "target_m": 0.7, "factor": pytest.approx(0.7)}
+    assert a["spacing"] == {
+        "measured_m": pytest.approx(1.0),
+        "target_m": 0.7,
+        "factor": pytest.approx(0.7),
+    }
     assert "spacing" not in p
-    assert p["with_groups"]["group_match"]["2/3"]["f1"] == 0.0 and a["with_groups"]["group_match"]["2/3"]["f1"] == 1.0
+    assert (
+        p["with_groups"]["group_match"]["2/3"]["f1"] == 0.0
+        and a["with_groups"]["group_match"]["2/3"]["f1"] == 1.0
+    )
 
 
-@pytest.mark.parametrize("extra, message", [
-    (["--data", "ucy:zara02", "--spacing", "0"], "expected a positive number of meters or 'model', got '0'"),
-    (["--data", "ucy:zara02", "--spacing", "nan"], "expected a positive number of meters"),
-    (["--data", "ucy:zara02:image", "--spacing", "0.8"], "holds pixel boxes; the spacing is measured in meters"),
-])
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (
+            ["--data", "ucy:zara02", "--spacing", "0"],
+            "expected a positive number of meters or 'model', got '0'",
+        ),
+        (["--data", "ucy:zara02", "--spacing", "nan"], "expected a positive number of meters"),
+        (
+            ["--data", "ucy:zara02:image", "--spacing", "0.8"],
+            "holds pixel boxes; the spacing is measured in meters",
+        ),
+    ],
+)
 def test_eval_spacing_refuses_bad_input_before_any_work(tmp_path, capsys, extra, message):
     out = tmp_path / "out.json"
     with pytest.raises(SystemExit) as exc:
@@ -366,30 +556,85 @@ def test_eval_spacing_model_reads_the_spacing_the_checkpoint_was_trained_at(tmp_
     from groupdet.spacing import median_spacing
     from groupdet.train import TrainConfig, TrainingSet, train
 
-    train_scene, test_scene = pairs_scene(tmp_path / "train", gap=0.8), pairs_scene(tmp_path / "test", gap=1.2)
+    train_scene, test_scene = (
+        pairs_scene(tmp_path / "train", gap=0.8),
+        pairs_scene(tmp_path / "test", gap=1.2),
+    )
     windows = [s.window for s in load_samples(f"biwi:{train_scene}")]
     cfg = DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8)
-    run = train(cfg, [TrainingSet("pairs", windows)], [], TrainConfig(epochs=1, k_mode="linkage"), tmp_path / "run",
-                progress=False)
+    run = train(
+        cfg,
+        [TrainingSet("pairs", windows)],
+        [],
+        TrainConfig(epochs=1, k_mode="linkage"),
+        tmp_path / "run",
+        progress=False,
+    )
     from groupdet.checkpoint import load_checkpoint
 
     recorded = load_checkpoint(run.best_path).provenance["spacing_m"]
     assert recorded == median_spacing(windows) == pytest.approx(0.8, rel=1e-5)
     out = tmp_path / "out.json"
-    assert main(["eval", "--data", f"biwi:{test_scene}", "--model", str(run.best_path), "--spacing", "model",
-                 "--json", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                "--data",
+                f"biwi:{test_scene}",
+                "--model",
+                str(run.best_path),
+                "--spacing",
+                "model",
+                "--json",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     how = json.loads(out.read_text())["spacing"]
     assert how["target_m"] == recorded and how["measured_m"] == pytest.approx(1.2, rel=1e-5)
     ens = tmp_path / "ens.json"
-    assert main(["eval", "--data", f"biwi:{test_scene}", "--model", f"ensemble:{run.best_path},{run.last_path}",
-                 "--spacing", "model", "--json", str(ens), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                "--data",
+                f"biwi:{test_scene}",
+                "--model",
+                f"ensemble:{run.best_path},{run.last_path}",
+                "--spacing",
+                "model",
+                "--json",
+                str(ens),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     assert json.loads(ens.read_text())["spacing"]["target_m"] == pytest.approx(recorded)
     capsys.readouterr()
-    for model, message in (("baseline:giou", "is not a checkpoint and records no training spacing"),
-                           ("pretrained", "records no training spacing (provenance 'spacing_m'"),
-                           ("pretrained", "give METERS (the shipped model's metric training windows: 0.792 m")):
+    for model, message in (
+        ("baseline:giou", "is not a checkpoint and records no training spacing"),
+        ("pretrained", "records no training spacing (provenance 'spacing_m'"),
+        ("pretrained", "give METERS (the shipped model's metric training windows: 0.792 m"),
+    ):
         with pytest.raises(SystemExit) as exc:
-            raise SystemExit(main(["eval", "--data", f"biwi:{test_scene}", "--model", model, "--spacing", "model",
-                                   "--json", str(tmp_path / "no.json"), "--no-progress"]))
+            raise SystemExit(
+                main(
+                    [
+                        "eval",
+                        "--data",
+                        f"biwi:{test_scene}",
+                        "--model",
+                        model,
+                        "--spacing",
+                        "model",
+                        "--json",
+                        str(tmp_path / "no.json"),
+                        "--no-progress",
+                    ]
+                )
+            )
         assert exc.value.code == 2 and not (tmp_path / "no.json").exists()
         assert message in capsys.readouterr().err

@@ -22,7 +22,9 @@ def _threads(order: str, omp: str | None) -> list:
     env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
     if omp is not None:
         env["OMP_NUM_THREADS"] = omp
-    out = subprocess.run([sys.executable, "-c", CODE, order], env=env, capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", CODE, order], env=env, capture_output=True, text=True, check=True
+    ).stdout
     return json.loads(out)
 
 

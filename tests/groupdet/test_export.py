@@ -25,7 +25,9 @@ def test_onnx_matches_torch_for_other_sizes(tmp_path, ablation):
     for n, T in ((9, 12), (2, 15)):
         w = random_walk_window(np.random.default_rng(n), n, T=T)
         b = collate([w], net.config)
-        aff, count = sess.run(None, {"x": b.x.numpy(), "dist": b.dist.numpy(), "mask": b.mask.numpy()})
+        aff, count = sess.run(
+            None, {"x": b.x.numpy(), "dist": b.dist.numpy(), "mask": b.mask.numpy()}
+        )
         with torch.inference_mode():
             ref = net(b.x, b.dist, b.mask)
         np.testing.assert_allclose(aff, ref.affinity.numpy(), atol=1e-4)
@@ -41,14 +43,36 @@ def test_export_command(tmp_path, capsys):
     sym = save_checkpoint(tmp_path / "s.pt", GroupDetectorNet(TINY), symmetry="ground")
     assert main(["export", "--model", str(sym), "--onnx", str(tmp_path / "s.onnx")]) == 0
     assert "symmetry 'ground'" in capsys.readouterr().out
-    assert main(["export", "--model", str(tmp_path / "missing.pt"), "--onnx", str(tmp_path / "x.onnx")]) == 2
+    assert (
+        main(
+            ["export", "--model", str(tmp_path / "missing.pt"), "--onnx", str(tmp_path / "x.onnx")]
+        )
+        == 2
+    )
     assert not (tmp_path / "x.onnx").exists()
     capsys.readouterr()
     # an ensemble is several networks: refused with a message that says so, nothing written
-    assert main(["export", "--model", f"ensemble:{ckpt},{sym}", "--onnx", str(tmp_path / "e.onnx")]) == 2
+    assert (
+        main(["export", "--model", f"ensemble:{ckpt},{sym}", "--onnx", str(tmp_path / "e.onnx")])
+        == 2
+    )
     err = capsys.readouterr().err
     assert "ensemble is 2 networks" in err and "export each member" in err
     assert not (tmp_path / "e.onnx").exists()
     # so is a blend (a network and a baseline)
-    assert main(["export", "--model", f"blend:{ckpt};baseline:proximity", "--onnx", str(tmp_path / "b.onnx")]) == 2
-    assert "a blend averages the affinities" in capsys.readouterr().err and not (tmp_path / "b.onnx").exists()
+    assert (
+        main(
+            [
+                "export",
+                "--model",
+                f"blend:{ckpt};baseline:proximity",
+                "--onnx",
+                str(tmp_path / "b.onnx"),
+            ]
+        )
+        == 2
+    )
+    assert (
+        "a blend averages the affinities" in capsys.readouterr().err
+        and not (tmp_path / "b.onnx").exists()
+    )

@@ -40,7 +40,12 @@ def test_export_command_names_the_extra(tmp_path, capsys, no_onnx):
 
 def test_missing_onnx_is_reported_before_the_model_is_loaded(tmp_path, capsys, no_onnx):
     # a missing checkpoint would be an error too: the onnx one comes first, before any work
-    assert main(["export", "--model", str(tmp_path / "missing.pt"), "--onnx", str(tmp_path / "x.onnx")]) == 2
+    assert (
+        main(
+            ["export", "--model", str(tmp_path / "missing.pt"), "--onnx", str(tmp_path / "x.onnx")]
+        )
+        == 2
+    )
     assert ".[onnx]" in capsys.readouterr().err
 
 

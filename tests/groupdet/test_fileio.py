@@ -28,8 +28,8 @@ def _mode(path: Path) -> int:
 
 def test_text_is_written_as_utf8_with_newline_line_ends(tmp_path):
     target = tmp_path / "report.json"
-    atomic_write_text(target, "{\n \"name\": \"Zürich\"\n}\n")
-    assert target.read_bytes() == "{\n \"name\": \"Zürich\"\n}\n".encode("utf-8")
+    atomic_write_text(target, '{\n "name": "Zürich"\n}\n')
+    assert target.read_bytes() == '{\n "name": "Zürich"\n}\n'.encode()
     atomic_write_text(target, "second")  # replaces an existing file
     assert target.read_text(encoding="utf-8") == "second"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report.json"]
@@ -39,7 +39,9 @@ def test_a_callback_writes_the_temporary_path_beside_the_target(tmp_path):
     target = tmp_path / "picture.png"
     target.write_bytes(b"old picture")
     with atomic_path(target) as tmp:
-        assert tmp.parent == target.parent and tmp.name.startswith(".picture.png.") and tmp != target
+        assert (
+            tmp.parent == target.parent and tmp.name.startswith(".picture.png.") and tmp != target
+        )
         tmp.write_bytes(b"new picture, part 1")
         with open(tmp, "ab") as fh:
             fh.write(b" and part 2")
@@ -98,7 +100,12 @@ def test_results_get_ordinary_file_permissions(tmp_path, mask, expected):
         with atomic_path(tmp_path / "b.bin") as tmp:
             tmp.write_bytes(b"x")
         (tmp_path / "c.txt").write_text("x")  # what a plain write gives
-    assert _mode(tmp_path / "a.txt") == _mode(tmp_path / "b.bin") == _mode(tmp_path / "c.txt") == expected
+    assert (
+        _mode(tmp_path / "a.txt")
+        == _mode(tmp_path / "b.bin")
+        == _mode(tmp_path / "c.txt")
+        == expected
+    )
 
 
 def test_output_checks_say_what_is_in_the_way(tmp_path):
@@ -125,12 +132,21 @@ def test_output_checks_say_what_is_in_the_way(tmp_path):
 @pytest.mark.parametrize(
     "prog,argv",
     [
-        ("simcrowd", ["generate", "campus", "--seeds", "0", "--duration", "2", "--out", "{file}/x"]),
+        (
+            "simcrowd",
+            ["generate", "campus", "--seeds", "0", "--duration", "2", "--out", "{file}/x"],
+        ),
         ("simcrowd", ["run", "plaza", "--duration", "2", "--out", "{file}"]),
         ("simcrowd", ["render", "plaza", "--out", "{file}/x.gif"]),
         ("simcrowd", ["demo", "--out", "{file}/demo.gif"]),
-        ("groupdet", ["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--toolkit-dir", "{file}"]),
-        ("groupdet", ["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--json", "{dir}"]),
+        (
+            "groupdet",
+            ["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--toolkit-dir", "{file}"],
+        ),
+        (
+            "groupdet",
+            ["eval", "--data", "ucy:zara01", "--model", "baseline:giou", "--json", "{dir}"],
+        ),
     ],
 )
 def test_commands_check_output_paths_before_any_work(tmp_path, capsys, monkeypatch, prog, argv):

@@ -5,9 +5,16 @@ import numpy as np
 import pytest
 import torch
 
-from groupdet.losses import LossConfig, adjacency_bce, count_mse, detector_loss, eig_loss, indicator_basis
-from groupdet.nn import ABLATIONS, DetectorConfig, GroupDetectorNet, collate
 from groupdet.errors import ConfigError
+from groupdet.losses import (
+    LossConfig,
+    adjacency_bce,
+    count_mse,
+    detector_loss,
+    eig_loss,
+    indicator_basis,
+)
+from groupdet.nn import ABLATIONS, DetectorConfig, GroupDetectorNet, collate
 from groupdet.nn.synthetic import random_walk_windows
 
 
@@ -50,7 +57,9 @@ def test_padding_does_not_enter_the_losses():
     plabels = torch.tensor([[0, 0, 1, -1, -1]])
     assert eig_loss(padded, plabels).item() == pytest.approx(eig_loss(y, labels).item(), rel=1e-6)
     logits = torch.logit(padded)
-    assert adjacency_bce(logits, plabels).item() == pytest.approx(adjacency_bce(torch.logit(y), labels).item(), rel=1e-5)
+    assert adjacency_bce(logits, plabels).item() == pytest.approx(
+        adjacency_bce(torch.logit(y), labels).item(), rel=1e-5
+    )
     e = indicator_basis(plabels)
     np.testing.assert_allclose(e[0, :, 0].numpy(), [2**-0.5, 2**-0.5, 0, 0, 0], rtol=1e-6)
 
@@ -75,7 +84,9 @@ def test_one_step_gives_every_parameter_a_gradient(ablation):
     b = collate(ws, cfg, with_labels=True)
     out = net(b.x, b.dist, b.mask)
     detector_loss(out.logits, out.count, b.labels, LossConfig()).total.backward()
-    dead = [name for name, p in net.named_parameters() if p.grad is None or not torch.any(p.grad != 0)]
+    dead = [
+        name for name, p in net.named_parameters() if p.grad is None or not torch.any(p.grad != 0)
+    ]
     # With the key frame only the LSTM runs one step from a zero state: its recurrent
     # weights are unused by construction, not detached.
     expected = ["encoder.lstm.weight_hh_l0"] if cfg.no_motion else []
@@ -102,7 +113,9 @@ def test_positive_pair_weight_hand_computed():
     wrong = torch.full((1, 3, 3), -3.0)
     assert adjacency_bce(wrong, labels, 4.0) > adjacency_bce(wrong, labels, 1.0)
     alone = torch.tensor([[0, 1, 2]])
-    assert adjacency_bce(wrong, alone, 4.0).item() == pytest.approx(adjacency_bce(wrong, alone, 1.0).item())
+    assert adjacency_bce(wrong, alone, 4.0).item() == pytest.approx(
+        adjacency_bce(wrong, alone, 1.0).item()
+    )
 
 
 def test_pos_weight_must_be_positive():
@@ -121,7 +134,10 @@ def test_per_window_bce_weighs_every_window_the_same():
     logits[0] = 4.0  # the pair of window 0 is predicted together although apart
     same = (labels[1][:, None] == labels[1][None, :]).float()
     logits[1] = torch.where(same > 0, 4.0, -4.0)
-    bad, good = torch.nn.functional.softplus(torch.tensor(4.0)), torch.nn.functional.softplus(torch.tensor(-4.0))
+    bad, good = (
+        torch.nn.functional.softplus(torch.tensor(4.0)),
+        torch.nn.functional.softplus(torch.tensor(-4.0)),
+    )
     pooled = adjacency_bce(logits, labels)
     per_window = adjacency_bce(logits, labels, per_window=True)
     # 2 ordered pairs of window 0 (wrong) and 20 of window 1 (right)

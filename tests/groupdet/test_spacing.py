@@ -5,7 +5,14 @@ import pytest
 
 from groupdet.baselines import make_baseline
 from groupdet.errors import DataError
-from groupdet.spacing import adapt_spacing, co_moving_distances, median_spacing, nearest_distances, scale_sample, scale_window
+from groupdet.spacing import (
+    adapt_spacing,
+    co_moving_distances,
+    median_spacing,
+    nearest_distances,
+    scale_sample,
+    scale_window,
+)
 from groupdet.tracks import Sample, TrackWindow, key_frame_boxes
 
 NAN4 = [np.nan] * 4
@@ -23,8 +30,16 @@ def _window(centres, groups, key_frame=1, absent_first=()):
         first = NAN4 if i in absent_first else _box(x - 0.5, y)
         boxes.append([first, _box(x, y)])
         present.append([i not in absent_first, True])
-    return TrackWindow(boxes=np.array(boxes, np.float32), present=np.array(present), person_ids=range(len(centres)),
-                       frames=[key_frame - 1, key_frame], groups=groups, units="meters", fps=2.5, sequence="toy")
+    return TrackWindow(
+        boxes=np.array(boxes, np.float32),
+        present=np.array(present),
+        person_ids=range(len(centres)),
+        frames=[key_frame - 1, key_frame],
+        groups=groups,
+        units="meters",
+        fps=2.5,
+        sequence="toy",
+    )
 
 
 def test_nearest_distances_by_hand():
@@ -42,8 +57,11 @@ def test_scaling_moves_centres_and_keeps_box_sizes_and_gaps():
     c0 = (w.boxes[..., :2] + w.boxes[..., 2:]) / 2
     c1 = (s.boxes[..., :2] + s.boxes[..., 2:]) / 2
     np.testing.assert_allclose(c1[w.present], 1.5 * c0[w.present], rtol=1e-6)
-    np.testing.assert_allclose((s.boxes[..., 2:] - s.boxes[..., :2])[w.present],
-                               (w.boxes[..., 2:] - w.boxes[..., :2])[w.present], rtol=1e-5)
+    np.testing.assert_allclose(
+        (s.boxes[..., 2:] - s.boxes[..., :2])[w.present],
+        (w.boxes[..., 2:] - w.boxes[..., :2])[w.present],
+        rtol=1e-5,
+    )
     assert np.isnan(s.boxes[1, 0]).all() and s.present.tolist() == w.present.tolist()
     assert s.groups.tolist() == w.groups.tolist()
     assert median_spacing([s]) == pytest.approx(1.5 * median_spacing([w]), rel=1e-6)
@@ -75,9 +93,18 @@ def test_adaptation_changes_what_a_distance_rule_groups():
 
 
 def test_bad_input_is_refused_with_what_was_expected():
-    pixels = TrackWindow(boxes=np.array([[_box(10, 10, 5)], [_box(40, 10, 5)]], np.float32), present=np.ones((2, 1), bool),
-                         person_ids=[0, 1], frames=[3], groups=[0, 0], image_size=(100, 100), sequence="cam")
-    with pytest.raises(DataError, match=r"'cam', key frame 3: spacing needs windows in meters, got 'pixels'"):
+    pixels = TrackWindow(
+        boxes=np.array([[_box(10, 10, 5)], [_box(40, 10, 5)]], np.float32),
+        present=np.ones((2, 1), bool),
+        person_ids=[0, 1],
+        frames=[3],
+        groups=[0, 0],
+        image_size=(100, 100),
+        sequence="cam",
+    )
+    with pytest.raises(
+        DataError, match=r"'cam', key frame 3: spacing needs windows in meters, got 'pixels'"
+    ):
         median_spacing([pixels])
     with pytest.raises(DataError, match="no key frame with two people"):
         median_spacing([_window([(0, 0)], [0])])
@@ -96,8 +123,17 @@ def test_co_moving_distances_skip_a_nearer_person_walking_the_other_way():
 
     boxes = [person(0, 0, 0.5), person(1.0, 0, 0.5), person(0, 0.6, -0.5), [NAN4, _box(20, 20)]]
     present = np.array([[True, True], [True, True], [True, True], [False, True]])
-    w = TrackWindow(boxes=np.array(boxes, np.float32), present=present, person_ids=range(4), frames=[0, 1],
-                    groups=[0, 0, 1, 2], units="meters", fps=2.5)
-    np.testing.assert_allclose(co_moving_distances([w], 0.3), [1.0, 1.0], rtol=1e-6)  # the third has no partner
+    w = TrackWindow(
+        boxes=np.array(boxes, np.float32),
+        present=present,
+        person_ids=range(4),
+        frames=[0, 1],
+        groups=[0, 0, 1, 2],
+        units="meters",
+        fps=2.5,
+    )
+    np.testing.assert_allclose(
+        co_moving_distances([w], 0.3), [1.0, 1.0], rtol=1e-6
+    )  # the third has no partner
     np.testing.assert_allclose(nearest_distances([w]), [0.6, 1.0, 0.6, np.hypot(19, 20)], rtol=1e-6)
     np.testing.assert_allclose(sorted(co_moving_distances([w], 5.0)), [0.6, 0.6, 1.0], rtol=1e-6)

@@ -54,14 +54,16 @@ def test_transform_boxes_is_exact_and_a_group_action():
     np.testing.assert_array_equal(transform_boxes(transform_boxes(b, 0, True), 0, True), b)
     # a quarter turn is (x, y) -> (-y, x): the centre of a box moves as a point does
     t = transform_boxes(b[:1], 1, False)[0]
-    np.testing.assert_array_equal(((t[0] + t[2]) / 2, (t[1] + t[3]) / 2), (-(b[0, 1] + b[0, 3]) / 2, (b[0, 0] + b[0, 2]) / 2))
+    np.testing.assert_array_equal(
+        ((t[0] + t[2]) / 2, (t[1] + t[3]) / 2), (-(b[0, 1] + b[0, 3]) / 2, (b[0, 0] + b[0, 2]) / 2)
+    )
 
 
 def test_views_of_a_turned_window_are_the_views_of_the_window():
     w = _scene(count=1, n=9)[0]
     views = ground_views(w)
     assert len(views) == GROUND_ORDER and views[0] is w
-    key = lambda v: v.boxes.tobytes()  # noqa: E731
+    key = lambda v: v.boxes.tobytes()
     assert len({key(v) for v in views}) == GROUND_ORDER  # eight different images
     for turns, mirror in MAPS:
         turned = replace(w, boxes=transform_boxes(w.boxes, turns, mirror))
@@ -75,7 +77,9 @@ def test_combine_does_not_depend_on_the_order_of_the_views():
     affs = [rng.random((6, 6)).astype(np.float32) for _ in range(8)]
     counts = list(rng.uniform(1, 5, 8))
     mean, count = combine(affs, counts)
-    np.testing.assert_allclose(mean[~np.eye(6, dtype=bool)], np.mean(affs, axis=0)[~np.eye(6, dtype=bool)], atol=1e-6)
+    np.testing.assert_allclose(
+        mean[~np.eye(6, dtype=bool)], np.mean(affs, axis=0)[~np.eye(6, dtype=bool)], atol=1e-6
+    )
     assert np.diag(mean).tolist() == [1.0] * 6 and count == pytest.approx(np.mean(counts))
     for perm in (rng.permutation(8) for _ in range(5)):
         m2, c2 = combine([affs[i] for i in perm], [counts[i] for i in perm])
@@ -129,8 +133,10 @@ def test_shipped_model_reads_metric_scenes_symmetrically():
         assert abs(_f1(shipped, _turned(windows, turns, mirror)) - f1) < 0.002
     plain = load_detector("pretrained#symmetry=none")
     moved = max(
-        max(np.abs(p.affinity - q.affinity).max() for p, q in
-            zip(plain.predict_many(windows), plain.predict_many(_turned(windows, t, m))))
+        max(
+            np.abs(p.affinity - q.affinity).max()
+            for p, q in zip(plain.predict_many(windows), plain.predict_many(_turned(windows, t, m)))
+        )
         for t, m in MAPS
     )
     assert moved > 0.01  # the weights alone are not invariant: the symmetry is what makes it so
@@ -160,8 +166,15 @@ def test_checkpoint_keeps_the_symmetry_and_old_files_read_as_none(net, tmp_path)
 def test_model_spec_options():
     spec = checkpoint_for("x.pt#linkage#symmetry=ground")
     assert (spec.name, spec.k_mode, spec.symmetry) == ("detector:x.pt", "linkage", "ground")
-    assert checkpoint_for("x.pt").symmetry is None and checkpoint_for("x.pt#symmetry=none").k_mode is None
-    for bad, match in (("x.pt#symmetry=d4", "'none', 'ground'"), ("x.pt#k=count", "expected a k mode"),
-                       ("x.pt#count#linkage", "given twice"), ("x.pt#symmetry=none#symmetry=ground", "given twice")):
+    assert (
+        checkpoint_for("x.pt").symmetry is None
+        and checkpoint_for("x.pt#symmetry=none").k_mode is None
+    )
+    for bad, match in (
+        ("x.pt#symmetry=d4", "'none', 'ground'"),
+        ("x.pt#k=count", "expected a k mode"),
+        ("x.pt#count#linkage", "given twice"),
+        ("x.pt#symmetry=none#symmetry=ground", "given twice"),
+    ):
         with pytest.raises(GroupdetError, match=match):
             checkpoint_for(bad)

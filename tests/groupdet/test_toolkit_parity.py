@@ -43,21 +43,34 @@ SEQUENCES = {
         15: (
             # pair A, B (cluster 7) and C alone (cluster 3); B is missed by the detector, so
             # the predicted group {A, C} ties between clusters 7 and 3
-            [label_entry(1, (100, 100, 50, 150), 7), label_entry(2, (300, 100, 50, 150), 7),
-             label_entry(3, (500, 100, 50, 150), 3),
-             label_entry(4, (700, 100, 50, 150), 9, no_eval=True)],  # not ground truth
-            [det_entry(11, (100, 100, 50, 150), 0.5), det_entry(12, (500, 100, 50, 150), 0.6),
-             det_entry(20, (1500, 100, 50, 150), 0.91236)],  # a false positive
+            [
+                label_entry(1, (100, 100, 50, 150), 7),
+                label_entry(2, (300, 100, 50, 150), 7),
+                label_entry(3, (500, 100, 50, 150), 3),
+                label_entry(4, (700, 100, 50, 150), 9, no_eval=True),
+            ],  # not ground truth
+            [
+                det_entry(11, (100, 100, 50, 150), 0.5),
+                det_entry(12, (500, 100, 50, 150), 0.6),
+                det_entry(20, (1500, 100, 50, 150), 0.91236),
+            ],  # a false positive
         ),
         30: (
             # D alone (cluster 11) at the right border; G, H a pair (cluster 2); E across the
             # seam (not ground truth)
-            [label_entry(5, (3700, 100, 60, 150), 11), label_entry(6, (3750, 100, 40, 150), 12),
-             label_entry(8, (1200, 100, 50, 150), 2), label_entry(9, (1300, 100, 50, 150), 2)],
+            [
+                label_entry(5, (3700, 100, 60, 150), 11),
+                label_entry(6, (3750, 100, 40, 150), 12),
+                label_entry(8, (1200, 100, 50, 150), 2),
+                label_entry(9, (1300, 100, 50, 150), 2),
+            ],
             # D's detection crosses the seam: IoU 0.8 with D clipped to x <= 3760, 0.43 whole;
             # its score is the false positive's in 4 decimals (0.9124)
-            [det_entry(30, (3712, 100, 100, 150), 0.91244),
-             det_entry(41, (1200, 100, 50, 150), 0.3), det_entry(42, (1300, 100, 50, 150), 0.4)],
+            [
+                det_entry(30, (3712, 100, 100, 150), 0.91244),
+                det_entry(41, (1200, 100, 50, 150), 0.3),
+                det_entry(42, (1300, 100, 50, 150), 0.4),
+            ],
         ),
     },
     "atrium-a": {
@@ -75,8 +88,12 @@ def write_root(root: Path) -> Path:
     for seq, frames in SEQUENCES.items():
         labels = {f"{f:06d}.jpg": lab for f, (lab, _) in frames.items()}
         dets = {f"{f:06d}.jpg": det for f, (_, det) in frames.items()}
-        (root / "labels/labels_2d_stitched" / f"{seq}.json").write_text(json.dumps({"labels": labels}))
-        (root / "detections/detections_2d_stitched" / f"{seq}.json").write_text(json.dumps({"detections": dets}))
+        (root / "labels/labels_2d_stitched" / f"{seq}.json").write_text(
+            json.dumps({"labels": labels})
+        )
+        (root / "detections/detections_2d_stitched" / f"{seq}.json").write_text(
+            json.dumps({"detections": dets})
+        )
     return root
 
 
@@ -93,7 +110,9 @@ def conversion_script_gt(root: Path) -> list[tuple]:
         for kf in range(15, last + 1, 15):
             for p in labels.get(f"{kf:06d}.jpg", []):
                 x, y, w, h = p["box"]
-                if p["attributes"]["no_eval"] or not (x >= 0 and y >= 0 and x + w <= W and y + h <= H and w > 0 and h > 0):
+                if p["attributes"]["no_eval"] or not (
+                    x >= 0 and y >= 0 and x + w <= W and y + h <= H and w > 0 and h > 0
+                ):
                     continue
                 rows.append((seq_id, kf, x, y, x + w, y + h, p["social_group"]["cluster_ID"], 1, 0))
     return rows
@@ -114,7 +133,9 @@ def renumbered(rows) -> list[tuple]:
 
 
 def score(gt_text: str, det_text: str) -> dict:
-    return jrdb_group_ap(parse_toolkit_text(gt_text, "gt", "gt"), parse_toolkit_text(det_text, "det", "det")).as_dict()
+    return jrdb_group_ap(
+        parse_toolkit_text(gt_text, "gt", "gt"), parse_toolkit_text(det_text, "det", "det")
+    ).as_dict()
 
 
 def round_scores(det_text: str, decimals: int = 4) -> str:
@@ -148,7 +169,8 @@ def test_gt_file_is_the_conversion_scripts(run_eval):
         (r[0], r[1], r[6], r[7], r[8]) for r in expect
     ]  # same sequences, key frames, filters and ids (cluster_ID as it is)
     np.testing.assert_array_equal(
-        np.array([[float(v) for v in r[2:6]] for r in got], np.float32), np.array([r[2:6] for r in expect], np.float32)
+        np.array([[float(v) for v in r[2:6]] for r in got], np.float32),
+        np.array([r[2:6] for r in expect], np.float32),
     )
     assert {int(r[6]) for r in got} == {7, 3, 11, 2, 5}
 
@@ -171,13 +193,28 @@ def test_gt_boxes_carry_the_label_ids(run_eval):
     np.testing.assert_array_equal(hall.groups, [0, 0, 1])  # the window's labels stay 0, 1, ...
     gt = [line.split()[6] for line in (tk / "gt_group.txt").read_text().splitlines()]
     assert gt == [str(r[6]) for r in conversion_script_gt(root)]
-    assert printed_ap == score(rows_text(conversion_script_gt(root)), (tk / "det_group.txt").read_text())
+    assert printed_ap == score(
+        rows_text(conversion_script_gt(root)), (tk / "det_group.txt").read_text()
+    )
 
 
 def test_printed_figures_are_the_toolkit_scorers_on_the_written_files(run_eval, tmp_path, capsys):
     root, tk, printed_ap, printed = run_eval("detections")
     out = tmp_path / "files.json"
-    assert main(["jrdb-eval", "--gt", str(tk / "gt_group.txt"), "--det", str(tk / "det_group.txt"), "--json", str(out)]) == 0
+    assert (
+        main(
+            [
+                "jrdb-eval",
+                "--gt",
+                str(tk / "gt_group.txt"),
+                "--det",
+                str(tk / "det_group.txt"),
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     table = capsys.readouterr().out
     assert json.loads(out.read_text()) == printed_ap  # digit for digit
     ap_line = next(line for line in printed.splitlines() if line.startswith("JRDB-Act AP"))
@@ -240,10 +277,26 @@ def test_toolkit_files_read_back_the_written_scores_and_boxes(run_eval):
 def test_negative_cluster_id_fails_before_the_run(tmp_path, capsys):
     root = tmp_path / "root"
     (root / "labels/labels_2d_stitched").mkdir(parents=True)
-    labels = {"000015.jpg": [label_entry(1, (100, 100, 50, 150), -4), label_entry(2, (300, 100, 50, 150), 1)]}
+    labels = {
+        "000015.jpg": [
+            label_entry(1, (100, 100, 50, 150), -4),
+            label_entry(2, (300, 100, 50, 150), 1),
+        ]
+    }
     (root / "labels/labels_2d_stitched/s.json").write_text(json.dumps({"labels": labels}))
     out, tk = tmp_path / "out.json", tmp_path / "tk"
-    args = ["eval", "--data", f"jrdb:{root}", "--model", MODEL, "--json", str(out), "--toolkit-dir", str(tk), "--no-progress"]
+    args = [
+        "eval",
+        "--data",
+        f"jrdb:{root}",
+        "--model",
+        MODEL,
+        "--json",
+        str(out),
+        "--toolkit-dir",
+        str(tk),
+        "--no-progress",
+    ]
     assert main(args) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "sequence 's', key frame 15: cluster_ID -4" in err, err

@@ -39,7 +39,11 @@ def test_valid_window_and_views():
 
 def test_empty_and_single_person_windows_are_valid():
     w0 = TrackWindow(
-        boxes=np.zeros((0, 5, 4)), present=np.zeros((0, 5), bool), person_ids=[], frames=range(5), units="meters"
+        boxes=np.zeros((0, 5, 4)),
+        present=np.zeros((0, 5), bool),
+        person_ids=[],
+        frames=range(5),
+        units="meters",
     )
     assert w0.n == 0 and w0.T == 5 and w0.boxes.shape == (0, 5, 4)
     assert w0.group_lists() == []

@@ -36,7 +36,15 @@ def _weights(path):
 
 def test_training_writes_checkpoints_and_is_reproducible(tmp_path, data):
     tr, va = data
-    r1 = train(TINY, [TrainingSet("syn", tr)], va, FAST, tmp_path / "a", progress=False, provenance={"note": "t"})
+    r1 = train(
+        TINY,
+        [TrainingSet("syn", tr)],
+        va,
+        FAST,
+        tmp_path / "a",
+        progress=False,
+        provenance={"note": "t"},
+    )
     r2 = train(TINY, [TrainingSet("syn", tr)], va, FAST, tmp_path / "b", progress=False)
     assert r1.best_path.is_file() and r1.last_path.is_file()
     hist = json.loads((tmp_path / "a" / "history.json").read_text())
@@ -80,11 +88,19 @@ def test_training_learns_to_group_held_out_windows(tmp_path):
     cfg = TrainConfig(epochs=6, lr=1e-2, batch_size=8, loss=FAST.loss, k_mode="count")
     res = train(TINY, [TrainingSet("syn", tr)], va, cfg, tmp_path, progress=False)
     trained, untrained = load_checkpoint(res.best_path).build(), build_net(TINY, cfg.seed)
-    f1_trained, f1_untrained = _group_f1(trained, held_out, "count"), _group_f1(untrained, held_out, "count")
-    assert f1_untrained < 0.2 and f1_trained > 0.8 and f1_trained > f1_untrained + 0.6, (f1_trained, f1_untrained)
+    f1_trained, f1_untrained = (
+        _group_f1(trained, held_out, "count"),
+        _group_f1(untrained, held_out, "count"),
+    )
+    assert f1_untrained < 0.2 and f1_trained > 0.8 and f1_trained > f1_untrained + 0.6, (
+        f1_trained,
+        f1_untrained,
+    )
 
     def held_out_loss(net):
-        batch = collate(held_out, net.config, with_labels=True, distances=[track_distance(w) for w in held_out])
+        batch = collate(
+            held_out, net.config, with_labels=True, distances=[track_distance(w) for w in held_out]
+        )
         with torch.no_grad():
             out = net.eval()(batch.x, batch.dist, batch.mask)
             return float(detector_loss(out.logits, out.count, batch.labels, cfg.loss).total)
@@ -97,12 +113,22 @@ def test_resume_continues_bit_for_bit(tmp_path, data):
     full = train(TINY, [TrainingSet("syn", tr)], va, FAST, tmp_path / "full", progress=False)
     one = TrainConfig(**{**FAST.__dict__, "epochs": 1})
     train(TINY, [TrainingSet("syn", tr)], va, one, tmp_path / "part", progress=False)
-    resumed = train(TINY, [TrainingSet("syn", tr)], va, FAST, tmp_path / "part", resume=True, progress=False)
+    resumed = train(
+        TINY, [TrainingSet("syn", tr)], va, FAST, tmp_path / "part", resume=True, progress=False
+    )
     wf, wr = _weights(full.last_path), _weights(resumed.last_path)
     assert all(torch.equal(wf[k], wr[k]) for k in wf)
     assert len(resumed.history) == 2
     with pytest.raises(GroupdetError, match="different model config"):
-        train(DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8), [TrainingSet("syn", tr)], va, FAST, tmp_path / "part", resume=True, progress=False)
+        train(
+            DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8),
+            [TrainingSet("syn", tr)],
+            va,
+            FAST,
+            tmp_path / "part",
+            resume=True,
+            progress=False,
+        )
 
 
 def test_without_validation_the_last_epoch_is_kept_at_a_fixed_k_rule(tmp_path, data):
@@ -113,7 +139,10 @@ def test_without_validation_the_last_epoch_is_kept_at_a_fixed_k_rule(tmp_path, d
     res = train(TINY, [TrainingSet("syn", tr)], [], cfg, tmp_path / "b", progress=False)
     assert res.best_epoch == 2 and res.k_mode == "eigengap" and np.isnan(res.best_score)
     assert _weights(res.best_path).keys() == _weights(res.last_path).keys()
-    assert all(torch.equal(_weights(res.best_path)[k], _weights(res.last_path)[k]) for k in _weights(res.last_path))
+    assert all(
+        torch.equal(_weights(res.best_path)[k], _weights(res.last_path)[k])
+        for k in _weights(res.last_path)
+    )
     assert [h["lr"] for h in res.history] == [cfg.lr, cfg.lr] and res.history[0]["val_f1_23"] == {}
     assert load_checkpoint(res.best_path).k_mode == "eigengap"
 
@@ -205,7 +234,14 @@ def test_weight_ema_keeps_the_average_and_resumes_bit_for_bit(tmp_path, data):
     tr, va = data
     cfg = TrainConfig(epochs=1, lr=3e-3, batch_size=8, loss=FAST.loss, weight_ema=0.95)
     ema = train(TINY, [TrainingSet("syn", tr)], va, cfg, tmp_path / "ema", progress=False)
-    plain = train(TINY, [TrainingSet("syn", tr)], va, replace(cfg, weight_ema=0.0), tmp_path / "plain", progress=False)
+    plain = train(
+        TINY,
+        [TrainingSet("syn", tr)],
+        va,
+        replace(cfg, weight_ema=0.0),
+        tmp_path / "plain",
+        progress=False,
+    )
     # The same training steps (last.pt holds the trained weights) ...
     w_ema, w_plain = _weights(ema.last_path), _weights(plain.last_path)
     assert all(torch.equal(w_ema[k], w_plain[k]) for k in w_ema)
@@ -216,7 +252,9 @@ def test_weight_ema_keeps_the_average_and_resumes_bit_for_bit(tmp_path, data):
 
     three = replace(cfg, epochs=3)
     full = train(TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "full", progress=False)
-    resumed = train(TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "ema", resume=True, progress=False)
+    resumed = train(
+        TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "ema", resume=True, progress=False
+    )
 
     def scores(result):
         return [{k: v for k, v in row.items() if k != "seconds"} for row in result.history]
@@ -226,12 +264,35 @@ def test_weight_ema_keeps_the_average_and_resumes_bit_for_bit(tmp_path, data):
     assert all(torch.equal(b1[k], b2[k]) for k in b1)
     # A run trained without an average cannot resume with one.
     with pytest.raises(GroupdetError, match="weight average"):
-        train(TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "plain", resume=True, progress=False)
+        train(
+            TINY,
+            [TrainingSet("syn", tr)],
+            va,
+            three,
+            tmp_path / "plain",
+            resume=True,
+            progress=False,
+        )
 
 
 def test_train_command_checks_weight_ema_before_any_work(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--weight-ema", "1.0", "--out", str(out)]) == 2
+    assert (
+        main(
+            [
+                "train",
+                "--data",
+                "ucy:zara01",
+                "--val",
+                "ucy:zara02",
+                "--weight-ema",
+                "1.0",
+                "--out",
+                str(out),
+            ]
+        )
+        == 2
+    )
     assert "TrainConfig.weight_ema: expected a number in [0, 1), got 1.0" in capsys.readouterr().err
     assert not out.exists()
 
@@ -240,49 +301,138 @@ def test_init_starts_from_the_checkpoints_weights_and_records_it(tmp_path, data)
     import hashlib
 
     tr, va = data
-    first = train(TINY, [TrainingSet("syn", tr)], va, replace(FAST, seed=3), tmp_path / "first", progress=False)
+    first = train(
+        TINY,
+        [TrainingSet("syn", tr)],
+        va,
+        replace(FAST, seed=3),
+        tmp_path / "first",
+        progress=False,
+    )
     start = _weights(first.best_path)
     # A learning rate too small to move a float32 weight: what is kept is where it started.
     still = replace(FAST, epochs=1, lr=1e-20)
-    tuned = train(TINY, [TrainingSet("syn", tr)], va, still, tmp_path / "tuned", progress=False, init=first.best_path)
+    tuned = train(
+        TINY,
+        [TrainingSet("syn", tr)],
+        va,
+        still,
+        tmp_path / "tuned",
+        progress=False,
+        init=first.best_path,
+    )
     fresh = train(TINY, [TrainingSet("syn", tr)], va, still, tmp_path / "fresh", progress=False)
     w_tuned, w_fresh = _weights(tuned.best_path), _weights(fresh.best_path)
     assert all(torch.equal(w_tuned[k], start[k]) for k in start)
     assert any(not torch.equal(w_fresh[k], start[k]) for k in start)
     rec = load_checkpoint(tuned.best_path).provenance["init"]
-    assert rec == {"checkpoint": str(first.best_path),
-                   "sha256": hashlib.sha256(first.best_path.read_bytes()).hexdigest(),
-                   "epoch": load_checkpoint(first.best_path).provenance["epoch"]}
+    assert rec == {
+        "checkpoint": str(first.best_path),
+        "sha256": hashlib.sha256(first.best_path.read_bytes()).hexdigest(),
+        "epoch": load_checkpoint(first.best_path).provenance["epoch"],
+    }
     assert "init" not in load_checkpoint(fresh.best_path).provenance
     # Fine-tuning resumes bit for bit like any run.
     two = replace(FAST, seed=5)
-    full = train(TINY, [TrainingSet("syn", tr)], va, two, tmp_path / "ft-full", progress=False, init=first.best_path)
-    train(TINY, [TrainingSet("syn", tr)], va, replace(two, epochs=1), tmp_path / "ft-part", progress=False, init=first.best_path)
-    resumed = train(TINY, [TrainingSet("syn", tr)], va, two, tmp_path / "ft-part", resume=True, progress=False,
-                    init=first.best_path)
+    full = train(
+        TINY,
+        [TrainingSet("syn", tr)],
+        va,
+        two,
+        tmp_path / "ft-full",
+        progress=False,
+        init=first.best_path,
+    )
+    train(
+        TINY,
+        [TrainingSet("syn", tr)],
+        va,
+        replace(two, epochs=1),
+        tmp_path / "ft-part",
+        progress=False,
+        init=first.best_path,
+    )
+    resumed = train(
+        TINY,
+        [TrainingSet("syn", tr)],
+        va,
+        two,
+        tmp_path / "ft-part",
+        resume=True,
+        progress=False,
+        init=first.best_path,
+    )
     wf, wr = _weights(full.last_path), _weights(resumed.last_path)
     assert all(torch.equal(wf[k], wr[k]) for k in wf)
     # Resuming from another starting checkpoint than the run's is refused.
     three = replace(two, epochs=3)
     with pytest.raises(GroupdetError, match="started from .* is now another file"):
-        train(TINY, [TrainingSet("syn", tr)], va, three, tmp_path / "ft-part", resume=True, progress=False,
-              init=fresh.best_path)
+        train(
+            TINY,
+            [TrainingSet("syn", tr)],
+            va,
+            three,
+            tmp_path / "ft-part",
+            resume=True,
+            progress=False,
+            init=fresh.best_path,
+        )
 
 
 def test_init_refuses_another_architecture_and_an_affinity_prior(tmp_path, data):
     tr, va = data
-    first = train(TINY, [TrainingSet("syn", tr)], va, replace(FAST, epochs=1), tmp_path / "first", progress=False)
+    first = train(
+        TINY,
+        [TrainingSet("syn", tr)],
+        va,
+        replace(FAST, epochs=1),
+        tmp_path / "first",
+        progress=False,
+    )
     other = replace(TINY, layers=1)
-    with pytest.raises(GroupdetError, match=r"init .*best\.pt: the checkpoint's architecture differs .*layers: 2 there, 1 here"):
-        train(other, [TrainingSet("syn", tr)], va, FAST, tmp_path / "a", progress=False, init=first.best_path)
+    with pytest.raises(
+        GroupdetError,
+        match=r"init .*best\.pt: the checkpoint's architecture differs .*layers: 2 there, 1 here",
+    ):
+        train(
+            other,
+            [TrainingSet("syn", tr)],
+            va,
+            FAST,
+            tmp_path / "a",
+            progress=False,
+            init=first.best_path,
+        )
     with pytest.raises(GroupdetError, match="affinity_prior 0.05 initialises fresh weights only"):
-        train(TINY, [TrainingSet("syn", tr)], va, replace(FAST, affinity_prior=0.05), tmp_path / "b", progress=False,
-              init=first.best_path)
+        train(
+            TINY,
+            [TrainingSet("syn", tr)],
+            va,
+            replace(FAST, affinity_prior=0.05),
+            tmp_path / "b",
+            progress=False,
+            init=first.best_path,
+        )
     with pytest.raises(GroupdetError, match="no such file"):
-        train(TINY, [TrainingSet("syn", tr)], va, FAST, tmp_path / "c", progress=False, init=tmp_path / "missing.pt")
+        train(
+            TINY,
+            [TrainingSet("syn", tr)],
+            va,
+            FAST,
+            tmp_path / "c",
+            progress=False,
+            init=tmp_path / "missing.pt",
+        )
     # The linkage cut is an inference setting: a checkpoint with another one fine-tunes.
-    cut = train(replace(TINY, linkage_cut=0.4), [TrainingSet("syn", tr)], va, replace(FAST, epochs=1), tmp_path / "d",
-                progress=False, init=first.best_path)
+    cut = train(
+        replace(TINY, linkage_cut=0.4),
+        [TrainingSet("syn", tr)],
+        va,
+        replace(FAST, epochs=1),
+        tmp_path / "d",
+        progress=False,
+        init=first.best_path,
+    )
     assert load_checkpoint(cut.best_path).config.linkage_cut == 0.4
 
 
@@ -290,11 +440,24 @@ def test_train_command_init_takes_the_checkpoints_architecture(tmp_path, capsys)
     ckpt = tmp_path / "start.pt"
     save_checkpoint(ckpt, build_net(TINY, 0), k_mode="linkage", provenance={"epoch": 4})
     out = tmp_path / "run"
-    args = ["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--init", str(ckpt), "--out", str(out)]
+    args = [
+        "train",
+        "--data",
+        "ucy:zara01",
+        "--val",
+        "ucy:zara02",
+        "--init",
+        str(ckpt),
+        "--out",
+        str(out),
+    ]
     assert main(args + ["--dim", "16"]) == 2
     err = capsys.readouterr().err
     assert "--init" in err and "dim is 8 there, 16 asked" in err and not out.exists()
-    assert main(args + ["--dim", "8", "--epochs", "1", "--train-key-every", "40", "--no-progress"]) == 0
+    assert (
+        main(args + ["--dim", "8", "--epochs", "1", "--train-key-every", "40", "--no-progress"])
+        == 0
+    )
     best = load_checkpoint(out / "best.pt")
     assert best.config == TINY and best.provenance["init"]["checkpoint"] == str(ckpt)
 
@@ -304,9 +467,24 @@ def test_train_command_distance_frames_and_affinity_skip_reach_the_checkpoint(tm
     args = ["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--out", str(out)]
     with pytest.raises(SystemExit) as exc:
         main(args + ["--distance-frames", "both"])
-    assert exc.value.code == 2 and "--distance-frames" in capsys.readouterr().err and not out.exists()
-    tiny = ["--dim", "8", "--heads", "2", "--layers", "1", "--lstm-hidden", "8", "--epochs", "1",
-            "--train-key-every", "40", "--no-progress"]
+    assert (
+        exc.value.code == 2 and "--distance-frames" in capsys.readouterr().err and not out.exists()
+    )
+    tiny = [
+        "--dim",
+        "8",
+        "--heads",
+        "2",
+        "--layers",
+        "1",
+        "--lstm-hidden",
+        "8",
+        "--epochs",
+        "1",
+        "--train-key-every",
+        "40",
+        "--no-progress",
+    ]
     assert main(args + tiny + ["--distance-frames", "shared", "--affinity-skip"]) == 0
     config = load_checkpoint(out / "best.pt").config
     assert config.distance_frames == "shared" and config.affinity_skip
@@ -317,8 +495,21 @@ def test_train_command_augment_scale_is_checked_and_reaches_the_checkpoint(tmp_p
     args = ["train", "--data", "ucy:zara01", "--val", "ucy:zara02", "--out", str(out)]
     assert main(args + ["--augment-scale", "1.5"]) == 2
     assert "scale" in capsys.readouterr().err and not out.exists()
-    tiny = ["--dim", "8", "--heads", "2", "--layers", "1", "--lstm-hidden", "8", "--epochs", "1",
-            "--train-key-every", "40", "--no-progress"]
+    tiny = [
+        "--dim",
+        "8",
+        "--heads",
+        "2",
+        "--layers",
+        "1",
+        "--lstm-hidden",
+        "8",
+        "--epochs",
+        "1",
+        "--train-key-every",
+        "40",
+        "--no-progress",
+    ]
     assert main(args + tiny + ["--augment-scale", "0.3"]) == 0
     prov = load_checkpoint(out / "best.pt").provenance
     assert prov["train_config"]["augment"]["scale"] == 0.3 and prov["spacing_m"] > 0

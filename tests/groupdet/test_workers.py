@@ -29,8 +29,12 @@ time.sleep(120)
 def _worker_after_kill(method: str, watch: bool, wait_s: float) -> bool:
     """Start a pool in a script, kill -9 the script, and say whether its worker is alive
     ``wait_s`` seconds later (or as soon as it is gone)."""
-    script = subprocess.Popen([sys.executable, "-c", SCRIPT, method, "watch" if watch else "plain"],
-                              stdout=subprocess.PIPE, text=True, start_new_session=True)
+    script = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT, method, "watch" if watch else "plain"],
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     try:
         worker = int(script.stdout.readline())
         assert _alive(worker)
@@ -48,9 +52,13 @@ def _worker_after_kill(method: str, watch: bool, wait_s: float) -> bool:
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc")
-@pytest.mark.parametrize("method", [m for m in ("spawn", "forkserver") if m in multiprocessing.get_all_start_methods()])
+@pytest.mark.parametrize(
+    "method", [m for m in ("spawn", "forkserver") if m in multiprocessing.get_all_start_methods()]
+)
 def test_a_worker_exits_when_its_command_is_killed(method):
-    assert not _worker_after_kill(method, watch=True, wait_s=20), "the worker outlived the killed command"
+    assert not _worker_after_kill(method, watch=True, wait_s=20), (
+        "the worker outlived the killed command"
+    )
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc")

@@ -97,7 +97,16 @@ class ToyWorld:
             c = self.pos[idx].mean(0)
             v = self.vel[idx].mean(0)
             ext = max(np.linalg.norm(self.pos[i] - c) + self.people[i].radius for i in idx) + 0.3
-            out.append({"id": g, "members": idx, "c": c, "v": v, "extent": ext, "walking": float(np.hypot(*v) > 0.1)})
+            out.append(
+                {
+                    "id": g,
+                    "members": idx,
+                    "c": c,
+                    "v": v,
+                    "extent": ext,
+                    "walking": float(np.hypot(*v) > 0.1),
+                }
+            )
         return out
 
     def obs(self) -> dict:
@@ -116,20 +125,52 @@ class ToyWorld:
         for row, k in enumerate(gorder):
             g = groups[k]
             row_of[g["id"]] = row
-            grows[row] = [*self._to_robot(g["c"] - self.robot), *self._to_robot(g["v"]), len(g["members"]), g["extent"], g["walking"], 1.0]
+            grows[row] = [
+                *self._to_robot(g["c"] - self.robot),
+                *self._to_robot(g["v"]),
+                len(g["members"]),
+                g["extent"],
+                g["walking"],
+                1.0,
+            ]
             gmask[row] = 1
         sizes = {g["id"]: len(g["members"]) for g in groups}
         for row, i in enumerate(order):
             p = self.people[i]
-            humans[row] = [*self._to_robot(rel[i]), *self._to_robot(self.vel[i]), p.radius, d[i], sizes.get(p.group, 1)]
+            humans[row] = [
+                *self._to_robot(rel[i]),
+                *self._to_robot(self.vel[i]),
+                p.radius,
+                d[i],
+                sizes.get(p.group, 1),
+            ]
             hmask[row] = 1
             hgroup[row] = row_of.get(p.group, -1)
         gl = self._to_robot(self.goal - self.robot)
-        robot = np.array([gl[0], gl[1], np.hypot(*gl), *self._to_robot(self.velocity), math.cos(self.heading),
-                          math.sin(self.heading), self.radius, self.v_max], np.float32)
+        robot = np.array(
+            [
+                gl[0],
+                gl[1],
+                np.hypot(*gl),
+                *self._to_robot(self.velocity),
+                math.cos(self.heading),
+                math.sin(self.heading),
+                self.radius,
+                self.v_max,
+            ],
+            np.float32,
+        )
         walls, wmask = clipped_walls(self.walls, self.robot, self.heading)
-        return {"robot": robot, "humans": humans, "humans_mask": hmask, "groups": grows, "groups_mask": gmask,
-                "human_group": hgroup, "walls": walls, "walls_mask": wmask}
+        return {
+            "robot": robot,
+            "humans": humans,
+            "humans_mask": hmask,
+            "groups": grows,
+            "groups_mask": gmask,
+            "human_group": hgroup,
+            "walls": walls,
+            "walls_mask": wmask,
+        }
 
     def step(self, action) -> None:
         a = np.asarray(action, float)
@@ -160,10 +201,22 @@ def drive(world: ToyWorld, policy, steps: int = 80, tol: float = 0.2) -> dict:
         path.append(world.robot.copy())
         min_wall = min(min_wall, wall_gap(world.walls, world.robot, world.radius))
         if len(world.pos):
-            min_gap = min(min_gap, float((np.linalg.norm(world.pos - world.robot, axis=1) - world.radius - 0.3).min()))
+            min_gap = min(
+                min_gap,
+                float((np.linalg.norm(world.pos - world.robot, axis=1) - world.radius - 0.3).min()),
+            )
         for g in world.groups():
-            disc_gap[g["id"]] = min(disc_gap[g["id"]], float(np.linalg.norm(world.robot - g["c"]) - g["extent"] - world.radius))
+            disc_gap[g["id"]] = min(
+                disc_gap[g["id"]],
+                float(np.linalg.norm(world.robot - g["c"]) - g["extent"] - world.radius),
+            )
         if np.linalg.norm(world.goal - world.robot) < tol:
             break
-    return {"path": np.array(path), "actions": np.array(actions), "reached": bool(np.linalg.norm(world.goal - world.robot) < tol),
-            "min_gap": min_gap, "disc_gap": disc_gap, "min_wall": min_wall}
+    return {
+        "path": np.array(path),
+        "actions": np.array(actions),
+        "reached": bool(np.linalg.norm(world.goal - world.robot) < tol),
+        "min_gap": min_gap,
+        "disc_gap": disc_gap,
+        "min_wall": min_wall,
+    }

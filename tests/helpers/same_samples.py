@@ -20,5 +20,9 @@ def assert_same_samples(a: list[Sample], b: list[Sample]) -> None:
             assert getattr(x.window, f) == getattr(y.window, f), (k, f)
         for f in GT_FIELDS:
             u, v = getattr(x.gt, f), getattr(y.gt, f)
-            assert u.dtype == v.dtype and u.shape == v.shape and u.tobytes() == v.tobytes(), (k, "gt", f)
+            assert u.dtype == v.dtype and u.shape == v.shape and u.tobytes() == v.tobytes(), (
+                k,
+                "gt",
+                f,
+            )
         assert (x.gt.sequence, x.gt.key_frame) == (y.gt.sequence, y.gt.key_frame)

@@ -17,7 +17,9 @@ class TrackTens:
     name = "track-tens"
 
     def predict(self, window: TrackWindow) -> GroupPrediction:
-        _, first, inverse = np.unique(window.person_ids // 10, return_index=True, return_inverse=True)
+        _, first, inverse = np.unique(
+            window.person_ids // 10, return_index=True, return_inverse=True
+        )
         order = np.argsort(np.argsort(first))
         labels = order[inverse.reshape(-1)].astype(np.int64)
         return GroupPrediction(labels=labels, scores=np.asarray(window.key_scores, np.float32))

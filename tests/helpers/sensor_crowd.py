@@ -11,7 +11,9 @@ import numpy as np
 from simcrowd.state import FrameState, RobotPose
 
 
-def walking_crowd(n_frames: int = 61, seed: int = 0, units: int = 6, robot_speed: float = 0.3) -> list[FrameState]:
+def walking_crowd(
+    n_frames: int = 61, seed: int = 0, units: int = 6, robot_speed: float = 0.3
+) -> list[FrameState]:
     rng = np.random.default_rng(seed)
     ids, start, vel, group, radius, height = [], [], [], [], [], []
     pid = 0

@@ -18,7 +18,9 @@ def _prediction(labels: np.ndarray) -> GroupPrediction:
     """Labels renumbered 0..k-1 in order of first appearance, scores 1, no affinity."""
     _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
     order = np.argsort(np.argsort(first))
-    return GroupPrediction(labels=order[inverse].astype(np.int64), scores=np.ones(len(labels), np.float32))
+    return GroupPrediction(
+        labels=order[inverse].astype(np.int64), scores=np.ones(len(labels), np.float32)
+    )
 
 
 class EveryoneAlone:

@@ -5,11 +5,21 @@ from simcrowd.agents import QUEUE, STAND, WALK, People
 
 
 def _cols(store, k, group=-1, mode=WALK):
-    return {"pid": store.new_ids(k), "v0": np.full(k, 1.2), "radius": np.full(k, 0.2), "height": np.full(k, 1.7),
-            "mass": np.full(k, 70.0), "unit": np.arange(k), "group": np.broadcast_to(group, k),
-            "mode": np.broadcast_to(mode, k), "reach": np.full(k, 0.5), "heading": np.zeros(k),
-            "sink": np.full(k, -1), "position": np.arange(2 * k, dtype=float).reshape(k, 2),
-            "target": np.zeros((k, 2))}
+    return {
+        "pid": store.new_ids(k),
+        "v0": np.full(k, 1.2),
+        "radius": np.full(k, 0.2),
+        "height": np.full(k, 1.7),
+        "mass": np.full(k, 70.0),
+        "unit": np.arange(k),
+        "group": np.broadcast_to(group, k),
+        "mode": np.broadcast_to(mode, k),
+        "reach": np.full(k, 0.5),
+        "heading": np.zeros(k),
+        "sink": np.full(k, -1),
+        "position": np.arange(2 * k, dtype=float).reshape(k, 2),
+        "target": np.zeros((k, 2)),
+    }
 
 
 def test_append_delete_keep_rows_and_lookups_by_id():

@@ -11,7 +11,12 @@ import numpy as np
 import pytest
 
 from groupdet.tracks import TrackWindow
-from simcrowd.calibrate import fit_group_spacing, member_distances, scale_group_spacing, simulated_member_distances
+from simcrowd.calibrate import (
+    fit_group_spacing,
+    member_distances,
+    scale_group_spacing,
+    simulated_member_distances,
+)
 from simcrowd.cli import main
 from simcrowd.errors import SimcrowdError
 from simcrowd.io import read_run
@@ -36,8 +41,15 @@ def _window(centres, present, groups):
     boxes = np.concatenate([c - 0.3, c + 0.3], axis=-1)
     boxes[~np.asarray(present)] = np.nan
     n, T = c.shape[:2]
-    return TrackWindow(boxes.astype(np.float32), np.asarray(present), np.arange(n), np.arange(T) * 10,
-                       groups=np.asarray(groups), units="meters", fps=25.0)
+    return TrackWindow(
+        boxes.astype(np.float32),
+        np.asarray(present),
+        np.arange(n),
+        np.arange(T) * 10,
+        groups=np.asarray(groups),
+        units="meters",
+        fps=25.0,
+    )
 
 
 def test_member_distances_average_over_the_frames_both_are_present():
@@ -61,7 +73,11 @@ def test_scale_keeps_to_the_accepted_range_and_names_the_file():
     sc = parse_scenario(PAIRS, "pairs.yaml")
     assert scale_group_spacing(sc, 1.0) is sc
     assert scale_group_spacing(sc, 0.8).group_spacing == pytest.approx(0.8)
-    for bad, msg in ((0.3, "lies outside [0.5, 2.0]"), (-1.0, "positive"), (float("nan"), "positive")):
+    for bad, msg in (
+        (0.3, "lies outside [0.5, 2.0]"),
+        (-1.0, "positive"),
+        (float("nan"), "positive"),
+    ):
         with pytest.raises(SimcrowdError, match=msg.replace("[", r"\[").replace("]", r"\]")) as exc:
             scale_group_spacing(sc, bad)
         if bad == 0.3:
@@ -80,7 +96,9 @@ def test_a_fit_moves_the_simulated_median_to_the_target():
     start = float(np.median(simulated_member_distances([sc], [0], 1.0)))
     target = start - 0.12
     steps = []
-    fit = fit_group_spacing(target, [sc], [0], steps=4, tolerance=0.01, on_step=lambda *s: steps.append(s))
+    fit = fit_group_spacing(
+        target, [sc], [0], steps=4, tolerance=0.01, on_step=lambda *s: steps.append(s)
+    )
     assert len(steps) == len(fit.history) >= 2 and fit.history[0][0] == 1.0
     assert fit.history[0][1] == pytest.approx(start)
     assert fit.scale < 1.0 and abs(fit.median - target) < abs(start - target) / 2
@@ -102,45 +120,137 @@ def test_a_fit_to_an_unreachable_target_stops_at_the_smallest_accepted_scale():
 def test_run_with_a_scale_records_the_scaled_spacing(tmp_path):
     (tmp_path / "s.yaml").write_text(PAIRS)
     (tmp_path / "t.yaml").write_text(PAIRS + "group_spacing: 1.2\n")
-    assert main(["run", str(tmp_path / "s.yaml"), "--seed", "1", "--duration", "4", "--group-spacing-scale", "0.8",
-                 "--out", str(tmp_path / "a"), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(tmp_path / "s.yaml"),
+                "--seed",
+                "1",
+                "--duration",
+                "4",
+                "--group-spacing-scale",
+                "0.8",
+                "--out",
+                str(tmp_path / "a"),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     assert read_run(tmp_path / "a").scenario.group_spacing == pytest.approx(0.8)
-    assert main(["run", str(tmp_path / "t.yaml"), "--seed", "1", "--duration", "4", "--group-spacing-scale", "0.5",
-                 "--out", str(tmp_path / "b"), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(tmp_path / "t.yaml"),
+                "--seed",
+                "1",
+                "--duration",
+                "4",
+                "--group-spacing-scale",
+                "0.5",
+                "--out",
+                str(tmp_path / "b"),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     text = (tmp_path / "b" / "scenario.yaml").read_text()
-    assert text.count("group_spacing:") == 1 and read_run(tmp_path / "b").scenario.group_spacing == pytest.approx(0.6)
+    assert text.count("group_spacing:") == 1 and read_run(
+        tmp_path / "b"
+    ).scenario.group_spacing == pytest.approx(0.6)
     # Unscaled: the file as it is, byte for byte (Windows line ends included).
     (tmp_path / "u.yaml").write_bytes(PAIRS.replace("\n", "\r\n").encode())
-    assert main(["run", str(tmp_path / "u.yaml"), "--seed", "1", "--duration", "4", "--out", str(tmp_path / "c"),
-                 "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(tmp_path / "u.yaml"),
+                "--seed",
+                "1",
+                "--duration",
+                "4",
+                "--out",
+                str(tmp_path / "c"),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     assert (tmp_path / "c" / "scenario.yaml").read_bytes() == (tmp_path / "u.yaml").read_bytes()
     # Out of range: exit 2, nothing written.
-    assert main(["run", str(tmp_path / "s.yaml"), "--group-spacing-scale", "3", "--out", str(tmp_path / "d")]) == 2
+    assert (
+        main(
+            [
+                "run",
+                str(tmp_path / "s.yaml"),
+                "--group-spacing-scale",
+                "3",
+                "--out",
+                str(tmp_path / "d"),
+            ]
+        )
+        == 2
+    )
     assert not (tmp_path / "d").exists()
 
 
 def test_calibrate_command_fits_and_writes_json(tmp_path, capsys):
     # The "real" data: a simulated run at spacing 0.8, read as an ETH/UCY scene.
     (tmp_path / "s.yaml").write_text(PAIRS)
-    assert main(["run", str(tmp_path / "s.yaml"), "--seed", "5", "--group-spacing-scale", "0.8",
-                 "--out", str(tmp_path / "real"), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(tmp_path / "s.yaml"),
+                "--seed",
+                "5",
+                "--group-spacing-scale",
+                "0.8",
+                "--out",
+                str(tmp_path / "real"),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     out = tmp_path / "fit.json"
-    assert main(["calibrate", str(tmp_path / "s.yaml"), "--real", f"biwi:{tmp_path / 'real'}", "--seeds", "5",
-                 "--json", str(out)]) == 0
+    assert (
+        main(
+            [
+                "calibrate",
+                str(tmp_path / "s.yaml"),
+                "--real",
+                f"biwi:{tmp_path / 'real'}",
+                "--seeds",
+                "5",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     doc = json.loads(out.read_text())
     assert doc["scale"] < 0.95 and abs(doc["median_m"] - doc["target_m"]) <= 0.03
-    assert f"group spacing scale {doc['scale']:.4f}" in printed and doc["history"][0]["scale"] == 1.0
+    assert (
+        f"group spacing scale {doc['scale']:.4f}" in printed and doc["history"][0]["scale"] == 1.0
+    )
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["--real", "nope"], "expected PREFIX:"),
-    (["--real", "ucy:zara02", "--steps", "0"], "--steps"),
-    (["--real", "ucy:zara02", "--tolerance", "0"], "--tolerance"),
-    (["--real", "ucy:zara02", "--seeds", "x"], "seeds"),
-    (["--real", "ucy:zara02", "--json", "/nonexistent/dir/fit.json"], "--json"),
-    (["--real", "ucy:zara02:image"], "windows in pixels"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["--real", "nope"], "expected PREFIX:"),
+        (["--real", "ucy:zara02", "--steps", "0"], "--steps"),
+        (["--real", "ucy:zara02", "--tolerance", "0"], "--tolerance"),
+        (["--real", "ucy:zara02", "--seeds", "x"], "seeds"),
+        (["--real", "ucy:zara02", "--json", "/nonexistent/dir/fit.json"], "--json"),
+        (["--real", "ucy:zara02:image"], "windows in pixels"),
+    ],
+)
 def test_calibrate_arguments_are_checked_before_any_work(argv, msg, tmp_path, capsys):
     (tmp_path / "s.yaml").write_text(PAIRS)
     assert main(["calibrate", str(tmp_path / "s.yaml"), *argv]) == 2
@@ -162,11 +272,27 @@ def test_generate_with_a_scale_simulates_the_scaled_scenario(tmp_path, capsys):
     got = member_distances(s.window for s in load_samples(f"windows:{out}/windows/world"))
     sc = scale_group_spacing(open_scenario(tmp_path / "s.yaml"), 0.7)
     assert got.tolist() == simulated_member_distances([sc], [3], duration=8.0).tolist()
-    assert got.size and not np.array_equal(got, simulated_member_distances([sc], [3], 1 / 0.7, duration=8.0))
+    assert got.size and not np.array_equal(
+        got, simulated_member_distances([sc], [3], 1 / 0.7, duration=8.0)
+    )
     # Another scale is another dataset: refused in the same folder.
     with pytest.raises(GenerateError, match="other settings"):
         generate([tmp_path / "s.yaml"], [3], out, group_spacing_scale=0.8, **common)
     # Out of range: exit 2 before anything is written.
-    assert main(["generate", str(tmp_path / "s.yaml"), "--formats", "windows", "--group-spacing-scale", "9",
-                 "--out", str(tmp_path / "e"), "--no-progress"]) == 2
+    assert (
+        main(
+            [
+                "generate",
+                str(tmp_path / "s.yaml"),
+                "--formats",
+                "windows",
+                "--group-spacing-scale",
+                "9",
+                "--out",
+                str(tmp_path / "e"),
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     assert "--group-spacing-scale" in capsys.readouterr().err and not (tmp_path / "e").exists()

@@ -15,39 +15,85 @@ from simcrowd.cli import main
 
 SUITE = load_suite("default")
 CHECKS = [c.name for c in SUITE.checks]
-MODELS = ("pretrained", "baseline:giou", "baseline:proximity", "baseline:threshold", "baseline:coherent")
+MODELS = (
+    "pretrained",
+    "baseline:giou",
+    "baseline:proximity",
+    "baseline:threshold",
+    "baseline:coherent",
+)
 
 #: (check, model) pairs that fail today, with why (strict: the mark must go when one passes).
 EXPECTED_FAILURES = {
-    ("crossing-groups-stay-apart", "pretrained"): "joins a member of each group in 1 of 13 windows as they pass",
-    ("crossing-groups-stay-apart", "baseline:giou"): "puts all six in one group in the 2 windows where they pass",
-    ("pair-with-dropped-boxes", "pretrained"): "splits the pair seen by the fixed panorama in 5 of 7 windows",
-    ("standing-group-with-passers-by", "pretrained"): "joins a passer-by to the standing group in 1 of 15 windows",
+    (
+        "crossing-groups-stay-apart",
+        "pretrained",
+    ): "joins a member of each group in 1 of 13 windows as they pass",
+    (
+        "crossing-groups-stay-apart",
+        "baseline:giou",
+    ): "puts all six in one group in the 2 windows where they pass",
+    (
+        "pair-with-dropped-boxes",
+        "pretrained",
+    ): "splits the pair seen by the fixed panorama in 5 of 7 windows",
+    (
+        "standing-group-with-passers-by",
+        "pretrained",
+    ): "joins a passer-by to the standing group in 1 of 15 windows",
     ("leaver-relabelled", "pretrained"): "the leaver is predicted apart 4.7 s after leaving",
-    ("standing-group-with-passers-by", "baseline:giou"): "joins passers-by to the standing group while they pass behind it",
-    ("standing-group-with-passers-by", "baseline:proximity"): "joins passers-by within its distance threshold",
+    (
+        "standing-group-with-passers-by",
+        "baseline:giou",
+    ): "joins passers-by to the standing group while they pass behind it",
+    (
+        "standing-group-with-passers-by",
+        "baseline:proximity",
+    ): "joins passers-by within its distance threshold",
     ("leaver-relabelled", "baseline:giou"): "whole-track distance: the leaver stays joined 3.7 s",
-    ("leaver-relabelled", "baseline:proximity"): "whole-window distance: the leaver stays joined 3.7 s",
+    (
+        "leaver-relabelled",
+        "baseline:proximity",
+    ): "whole-window distance: the leaver stays joined 3.7 s",
     ("leaver-relabelled", "baseline:threshold"): "whole-window distance and velocity: joined 2.7 s",
     ("leaver-relabelled", "baseline:coherent"): "coherent motion over the window: joined 2.7 s",
     ("group-split-by-occluder", "pretrained"): "splits the standing group in 9 of 11 windows",
-    ("group-split-by-occluder", "baseline:giou"): "noisy, fragmented tracks of the occluded members break the group (passes clean)",
-    ("group-split-by-occluder", "baseline:proximity"): "the visible members 1.6 m apart are beyond its threshold",
-    ("group-split-by-occluder", "baseline:threshold"): "noisy, fragmented tracks of the occluded members break the group (passes clean)",
-    ("group-split-by-occluder", "baseline:coherent"): "noisy, fragmented tracks of the occluded members break the group (passes clean)",
+    (
+        "group-split-by-occluder",
+        "baseline:giou",
+    ): "noisy, fragmented tracks of the occluded members break the group (passes clean)",
+    (
+        "group-split-by-occluder",
+        "baseline:proximity",
+    ): "the visible members 1.6 m apart are beyond its threshold",
+    (
+        "group-split-by-occluder",
+        "baseline:threshold",
+    ): "noisy, fragmented tracks of the occluded members break the group (passes clean)",
+    (
+        "group-split-by-occluder",
+        "baseline:coherent",
+    ): "noisy, fragmented tracks of the occluded members break the group (passes clean)",
 }
 
 
 @pytest.fixture(scope="module")
 def groupers():
-    return {m: load_grouper(m) for m in MODELS} | {m: load_grouper(m) for m in ("toy_groupers:EveryoneAlone", "toy_groupers:EveryoneTogether")}
+    return {m: load_grouper(m) for m in MODELS} | {
+        m: load_grouper(m) for m in ("toy_groupers:EveryoneAlone", "toy_groupers:EveryoneTogether")
+    }
 
 
 def _cases():
     for c in CHECKS:
         for m in MODELS:
             why = EXPECTED_FAILURES.get((c, m))
-            yield pytest.param(c, m, marks=[pytest.mark.xfail(strict=True, reason=why)] if why else [], id=f"{c}-{m}")
+            yield pytest.param(
+                c,
+                m,
+                marks=[pytest.mark.xfail(strict=True, reason=why)] if why else [],
+                id=f"{c}-{m}",
+            )
 
 
 @pytest.mark.parametrize("check, model", list(_cases()))
@@ -59,7 +105,11 @@ def test_shipped_check(check, model, groupers):
 
 BROKEN = {
     "toy_groupers:EveryoneAlone": {"pair-with-dropped-boxes", "group-split-by-occluder"},
-    "toy_groupers:EveryoneTogether": {"crossing-groups-stay-apart", "standing-group-with-passers-by", "leaver-relabelled"},
+    "toy_groupers:EveryoneTogether": {
+        "crossing-groups-stay-apart",
+        "standing-group-with-passers-by",
+        "leaver-relabelled",
+    },
 }
 
 
@@ -107,22 +157,77 @@ def _error(text: str) -> CheckSuiteError:
 def test_good_suite_parses_and_runs():
     suite = parse_suite(GOOD, "suite.yaml")
     (c,) = suite.checks
-    assert (c.name, c.duration, c.seed, c.noise, c.boxes, c.line) == ("pair", 6.0, 0, "clean", "gt", 2)
+    assert (c.name, c.duration, c.seed, c.noise, c.boxes, c.line) == (
+        "pair",
+        6.0,
+        0,
+        "clean",
+        "gt",
+        2,
+    )
     r = run_check(c, load_grouper("baseline:threshold"))
     assert r.passed and r.windows >= 3
 
 
-@pytest.mark.parametrize("old, new, where, message", [
-    ("    duration: 6\n    criterion", "    duraton: 6\n    criterion", "suite.yaml:12: checks[0].duraton", "did you mean 'duration'"),
-    ("      duration: 6\n", "      duration: -6\n", "suite.yaml:6: checks[0].scenario.duration", "expected a number > 0"),
-    ("route: [east_exit]", "route: [east_exti]", "suite.yaml:10: checks[0].scenario.sources[0].route[0]", "did you mean 'east_exit'"),
-    ("kind: together", "kind: togther", "suite.yaml:13: checks[0].criterion.kind", "did you mean 'together'"),
-    ("people: {source: pair}", "people: {source: pairs}", "suite.yaml:13: checks[0].criterion.people", "no source named 'pairs'; did you mean 'pair'"),
-    ("people: {source: pair}", "people: grouped_people", "suite.yaml:13: checks[0].criterion.people", "unknown people 'grouped_people'; did you mean 'grouped'"),
-    ("min_share: 0.5", "min_share: 1.5", "suite.yaml:13: checks[0].criterion.min_share", "expected a number <= 1"),
-    ("min_share: 0.5", "max_delay: 2", "suite.yaml:13: checks[0].criterion.max_delay", "unknown key 'max_delay'"),
-    ("    duration: 6\n    criterion", "    noise: jrdb\n    criterion", "suite.yaml:12: checks[0].noise", "did you mean 'jrdb-like'"),
-])
+@pytest.mark.parametrize(
+    "old, new, where, message",
+    [
+        (
+            "    duration: 6\n    criterion",
+            "    duraton: 6\n    criterion",
+            "suite.yaml:12: checks[0].duraton",
+            "did you mean 'duration'",
+        ),
+        (
+            "      duration: 6\n",
+            "      duration: -6\n",
+            "suite.yaml:6: checks[0].scenario.duration",
+            "expected a number > 0",
+        ),
+        (
+            "route: [east_exit]",
+            "route: [east_exti]",
+            "suite.yaml:10: checks[0].scenario.sources[0].route[0]",
+            "did you mean 'east_exit'",
+        ),
+        (
+            "kind: together",
+            "kind: togther",
+            "suite.yaml:13: checks[0].criterion.kind",
+            "did you mean 'together'",
+        ),
+        (
+            "people: {source: pair}",
+            "people: {source: pairs}",
+            "suite.yaml:13: checks[0].criterion.people",
+            "no source named 'pairs'; did you mean 'pair'",
+        ),
+        (
+            "people: {source: pair}",
+            "people: grouped_people",
+            "suite.yaml:13: checks[0].criterion.people",
+            "unknown people 'grouped_people'; did you mean 'grouped'",
+        ),
+        (
+            "min_share: 0.5",
+            "min_share: 1.5",
+            "suite.yaml:13: checks[0].criterion.min_share",
+            "expected a number <= 1",
+        ),
+        (
+            "min_share: 0.5",
+            "max_delay: 2",
+            "suite.yaml:13: checks[0].criterion.max_delay",
+            "unknown key 'max_delay'",
+        ),
+        (
+            "    duration: 6\n    criterion",
+            "    noise: jrdb\n    criterion",
+            "suite.yaml:12: checks[0].noise",
+            "did you mean 'jrdb-like'",
+        ),
+    ],
+)
 def test_suite_errors_name_line_and_key(old, new, where, message):
     assert old in GOOD
     err = _error(GOOD.replace(old, new, 1))
@@ -132,7 +237,9 @@ def test_suite_errors_name_line_and_key(old, new, where, message):
 
 def test_duplicate_names_and_shipped_scenario_overrides(tmp_path):
     twice = GOOD + GOOD.split("checks:\n", 1)[1]
-    assert str(_error(twice)).startswith("suite.yaml:14: checks[1].name: duplicate check name 'pair'")
+    assert str(_error(twice)).startswith(
+        "suite.yaml:14: checks[1].name: duplicate check name 'pair'"
+    )
     text = textwrap.dedent("""\
         checks:
           - name: plaza-standing
@@ -145,7 +252,9 @@ def test_duplicate_names_and_shipped_scenario_overrides(tmp_path):
     (c,) = parse_suite(text, "suite.yaml").checks
     assert c.scenario.sources == () and c.duration == 5.0 and c.scenario.formations
     bad = text.replace("sources: []", "sources: [{name: x}]")
-    assert str(_error(bad)).startswith("suite.yaml:6: checks[0].overrides.sources[0].area: required key missing")
+    assert str(_error(bad)).startswith(
+        "suite.yaml:6: checks[0].overrides.sources[0].area: required key missing"
+    )
     assert "did you mean 'duration'" in str(_error(text.replace("duration: 5", "duratoin: 5")))
     with pytest.raises(CheckNotFoundError, match="did you mean 'default'"):
         load_suite("defualt")
@@ -153,13 +262,48 @@ def test_duplicate_names_and_shipped_scenario_overrides(tmp_path):
 
 # ----------------------------------------------------------------------------- the command
 def test_check_command_exit_codes(tmp_path, capsys):
-    assert main(["check", "default", "--check", "crossing-groups-stay-apart", "--model", "baseline:threshold"]) == 0
+    assert (
+        main(
+            [
+                "check",
+                "default",
+                "--check",
+                "crossing-groups-stay-apart",
+                "--model",
+                "baseline:threshold",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
-    assert "crossing-groups-stay-apart  baseline:threshold  1.000" in out and "PASS" in out and "1 of 1 passed" in out
-    assert main(["check", "default", "--check", "crossing-groups-stay-apart", "--check", "leaver-relabelled",
-                 "--model", "baseline:threshold", "--model", "toy_groupers:EveryoneTogether"]) == 1
+    assert (
+        "crossing-groups-stay-apart  baseline:threshold  1.000" in out
+        and "PASS" in out
+        and "1 of 1 passed" in out
+    )
+    assert (
+        main(
+            [
+                "check",
+                "default",
+                "--check",
+                "crossing-groups-stay-apart",
+                "--check",
+                "leaver-relabelled",
+                "--model",
+                "baseline:threshold",
+                "--model",
+                "toy_groupers:EveryoneTogether",
+            ]
+        )
+        == 1
+    )
     out = capsys.readouterr().out
-    assert "leaver-relabelled           toy_groupers:EveryoneTogether  never" in out and "FAIL" in out and "1 of 4 passed" in out
+    assert (
+        "leaver-relabelled           toy_groupers:EveryoneTogether  never" in out
+        and "FAIL" in out
+        and "1 of 4 passed" in out
+    )
     bad = tmp_path / "bad.yaml"
     bad.write_text(GOOD.replace("kind: together", "kind: togther"))
     for argv, message in [
@@ -168,7 +312,10 @@ def test_check_command_exit_codes(tmp_path, capsys):
         (["check", "default", "--check", "leaver-relabeled"], "did you mean 'leaver-relabelled'"),
         (["check", "default", "--model", "baseline:gio"], "--model baseline:gio: unknown baseline"),
         (["check", "default", "--model", "toy_groupers:Nope"], "has no class 'Nope'"),
-        (["check", "default", "--model", "baseline:giou", "--model", "baseline:giou"], "given twice"),
+        (
+            ["check", "default", "--model", "baseline:giou", "--model", "baseline:giou"],
+            "given twice",
+        ),
     ]:
         assert main(argv) == 2, argv
         assert message in capsys.readouterr().err, argv
@@ -177,5 +324,8 @@ def test_check_command_exit_codes(tmp_path, capsys):
 def test_demo_reports_a_bad_user_class_instead_of_skipping_it(tmp_path, capsys):
     out = tmp_path / "demo.gif"
     assert main(["demo", "--model", "toy_groupers:Nope", "--out", str(out), "--no-progress"]) == 2
-    assert "--model: model spec 'toy_groupers:Nope': module 'toy_groupers' has no class 'Nope'" in capsys.readouterr().err
+    assert (
+        "--model: model spec 'toy_groupers:Nope': module 'toy_groupers' has no class 'Nope'"
+        in capsys.readouterr().err
+    )
     assert not out.exists()

@@ -11,7 +11,12 @@ from PIL import Image
 
 from simcrowd.cli import main
 from simcrowd.render import group_colour
-from simcrowd.scenario import SCENARIOS_DIR, ScenarioNotFoundError, available_scenarios, resolve_scenario
+from simcrowd.scenario import (
+    SCENARIOS_DIR,
+    ScenarioNotFoundError,
+    available_scenarios,
+    resolve_scenario,
+)
 
 # A robot standing at (4, 5) facing +x, a standing pair 4 m ahead of it; no sinks at all.
 VIEW = """name: view
@@ -51,15 +56,54 @@ def test_render_camera_draws_the_pair_ahead_in_its_group_colour_with_detections(
     assert white.size and abs(white.min() - cols.min()) <= 2 and abs(white.max() - cols.max()) <= 2
     # A GIF has one image per drawn frame; --scale changes the size.
     gif = tmp_path / "v.gif"
-    assert main(["render", str(view), "--camera", "--duration", "2", "--gif-fps", "5", "--scale", "0.2", "--out", str(gif)]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(view),
+                "--camera",
+                "--duration",
+                "2",
+                "--gif-fps",
+                "5",
+                "--scale",
+                "0.2",
+                "--out",
+                str(gif),
+            ]
+        )
+        == 0
+    )
     im = Image.open(gif)
     assert im.size == (752, 96) and im.n_frames == 11  # frames 0, 3, ..., 30 of 0-2 s at 15 fps
 
 
 def test_render_camera_noise_option_and_errors(view, tmp_path, capsys):
     clean, harsh = tmp_path / "c.png", tmp_path / "h.png"
-    assert main(["render", str(view), "--camera", "--duration", "2", "--seed", "3", "--out", str(clean)]) == 0
-    assert main(["render", str(view), "--camera", "--duration", "2", "--seed", "3", "--noise", "harsh", "--out", str(harsh)]) == 0
+    assert (
+        main(
+            ["render", str(view), "--camera", "--duration", "2", "--seed", "3", "--out", str(clean)]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "render",
+                str(view),
+                "--camera",
+                "--duration",
+                "2",
+                "--seed",
+                "3",
+                "--noise",
+                "harsh",
+                "--out",
+                str(harsh),
+            ]
+        )
+        == 0
+    )
     assert not np.array_equal(np.asarray(Image.open(clean)), np.asarray(Image.open(harsh)))
     capsys.readouterr()
     bad = tmp_path / "bad"
@@ -74,28 +118,46 @@ def test_render_camera_noise_option_and_errors(view, tmp_path, capsys):
 def test_shipped_scenarios_are_found_by_name():
     known = available_scenarios()
     assert {"campus", "plaza", "corridor"} <= set(known)
-    assert resolve_scenario("campus") == SCENARIOS_DIR / "campus.yaml" == resolve_scenario("campus.yaml")
-    assert resolve_scenario(SCENARIOS_DIR / "plaza.yaml") == SCENARIOS_DIR / "plaza.yaml"  # a path as given
-    with pytest.raises(ScenarioNotFoundError, match=r"campsu: no such file or shipped scenario; did you mean 'campus'\? shipped scenarios: .*plaza"):
+    assert (
+        resolve_scenario("campus")
+        == SCENARIOS_DIR / "campus.yaml"
+        == resolve_scenario("campus.yaml")
+    )
+    assert (
+        resolve_scenario(SCENARIOS_DIR / "plaza.yaml") == SCENARIOS_DIR / "plaza.yaml"
+    )  # a path as given
+    with pytest.raises(
+        ScenarioNotFoundError,
+        match=r"campsu: no such file or shipped scenario; did you mean 'campus'\? shipped scenarios: .*plaza",
+    ):
         resolve_scenario("campsu")
     with pytest.raises(ScenarioNotFoundError, match=r"^nowhere/campus\.yaml: no such file$"):
         resolve_scenario("nowhere/campus.yaml")
 
 
-def test_commands_take_a_scenario_name_and_list_the_shipped_ones_for_an_unknown_one(tmp_path, capsys):
+def test_commands_take_a_scenario_name_and_list_the_shipped_ones_for_an_unknown_one(
+    tmp_path, capsys
+):
     assert main(["validate", "campus", "queue"]) == 0
     assert "campus: ok (campus:" in capsys.readouterr().out
     out = tmp_path / "run"
     assert main(["run", "corridor", "--duration", "0.4", "--out", str(out), "--no-progress"]) == 0
     assert (out / "scenario.yaml").read_bytes() == (SCENARIOS_DIR / "corridor.yaml").read_bytes()
     capsys.readouterr()
-    for argv in (["run", "campsu", "--out", str(tmp_path / "r2")], ["validate", "campsu"],
-                 ["render", "campsu", "--out", str(tmp_path / "x.png")],
-                 ["generate", "campsu", "--out", str(tmp_path / "g")],
-                 ["demo", "campsu", "--out", str(tmp_path / "d.png")]):
+    for argv in (
+        ["run", "campsu", "--out", str(tmp_path / "r2")],
+        ["validate", "campsu"],
+        ["render", "campsu", "--out", str(tmp_path / "x.png")],
+        ["generate", "campsu", "--out", str(tmp_path / "g")],
+        ["demo", "campsu", "--out", str(tmp_path / "d.png")],
+    ):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err.strip()
-        assert err.count("\n") == 0 and "did you mean 'campus'?" in err and "shipped scenarios: bottleneck, cafe, campus" in err
+        assert (
+            err.count("\n") == 0
+            and "did you mean 'campus'?" in err
+            and "shipped scenarios: bottleneck, cafe, campus" in err
+        )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 

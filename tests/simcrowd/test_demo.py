@@ -7,7 +7,6 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import pytest
 from PIL import Image
 
 from simcrowd.cli import main
@@ -32,7 +31,9 @@ def _demo(tmp_path: Path, capsys, *args: str) -> dict[tuple[str, str], dict[str,
         if " / " not in line:
             break
         model, rest = line.split(" / ", 1)
-        m = re.fullmatch(r"(ground-truth boxes|noisy tracks)\s+" + r"\s+".join([r"(\S+)"] * 6), rest.strip())
+        m = re.fullmatch(
+            r"(ground-truth boxes|noisy tracks)\s+" + r"\s+".join([r"(\S+)"] * 6), rest.strip()
+        )
         assert m, line
         values = [None if v == "-" else float(v) for v in m.groups()[1:]]
         assert all(v is None or 0.0 <= v <= 100.0 for v in values), line
@@ -43,9 +44,11 @@ def _demo(tmp_path: Path, capsys, *args: str) -> dict[tuple[str, str], dict[str,
 
 def test_demo_scores_mean_something(tmp_path: Path, capsys):
     shipped = _demo(tmp_path, capsys)
-    assert set(shipped) == {(m, b) for m in ("pretrained", "baseline:giou") for b in ("gt", "detections")}
+    assert set(shipped) == {
+        (m, b) for m in ("pretrained", "baseline:giou") for b in ("gt", "detections")
+    }
     broken = {spec: _demo(tmp_path, capsys, "--model", spec) for spec in (SINGLETONS, ONE_GROUP)}
-    for spec, table in broken.items():
+    for table in broken.values():
         # The baseline's figures do not depend on the model it is compared with.
         assert table["baseline:giou", "gt"] == shipped["baseline:giou", "gt"]
         assert table["baseline:giou", "detections"] == shipped["baseline:giou", "detections"]
@@ -64,7 +67,12 @@ def test_demo_scores_mean_something(tmp_path: Path, capsys):
 
 def test_demo_bad_arguments_exit_2_and_write_nothing(tmp_path: Path, capsys):
     assert main(["demo", "--out", str(tmp_path / "x.jpg")]) == 2
-    assert main(["demo", "--scenario", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "x.gif")]) == 2
+    assert (
+        main(
+            ["demo", "--scenario", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "x.gif")]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert re.search(r"missing\.yaml: no such file", err)
     assert not list(tmp_path.iterdir())

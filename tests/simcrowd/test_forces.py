@@ -39,7 +39,9 @@ def test_neighbour_pairs_only_within_cutoff():
 def test_wall_repulsion_points_away_and_decays():
     pos = np.array([[0.0, 0.5], [0.0, -0.3], [0.0, 3.0]])
     r = np.full(3, 0.25)
-    f = forces.wall_repulsion(pos, r, np.array([[-5.0, 0.0]]), np.array([[5.0, 0.0]]), 5.0, 0.1, 1.0)
+    f = forces.wall_repulsion(
+        pos, r, np.array([[-5.0, 0.0]]), np.array([[5.0, 0.0]]), 5.0, 0.1, 1.0
+    )
     assert np.isclose(f[0, 1], 5.0 * math.exp((0.25 - 0.5) / 0.1)) and f[0, 0] == 0
     assert f[1, 1] < 0 and np.all(f[2] == 0)
 
@@ -69,5 +71,7 @@ def test_group_attraction_and_gaze():
 def test_evasion_keeps_right_head_on():
     pos = np.array([[0.0, 0.0], [1.5, 0.0]])
     e = np.array([[1.0, 0.0], [-1.0, 0.0]])
-    f = forces.evasion(pos, e, e * 1.2, np.full(2, 0.25), np.array([[0, 1]]), np.full(2, 1.3), 1.0, 0.6)
+    f = forces.evasion(
+        pos, e, e * 1.2, np.full(2, 0.25), np.array([[0, 1]]), np.full(2, 1.3), 1.0, 0.6
+    )
     assert f[0, 1] < 0 and f[1, 1] > 0  # each to its own right: they separate

@@ -58,7 +58,9 @@ def scenario(tmp_path: Path) -> Path:
 
 
 def _tree(root: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()
+    }
 
 
 def test_parse_seeds():
@@ -78,7 +80,21 @@ def test_parse_seeds():
 def test_generate_refuses_a_huge_seed_range_with_exit_2(capsys):
     from simcrowd.cli import main
 
-    assert main(["generate", "campus", "--seeds", "0-99999999999", "--duration", "2", "--out", "/nonexistent-never-made"]) == 2
+    assert (
+        main(
+            [
+                "generate",
+                "campus",
+                "--seeds",
+                "0-99999999999",
+                "--duration",
+                "2",
+                "--out",
+                "/nonexistent-never-made",
+            ]
+        )
+        == 2
+    )
     assert "more than 100,000 sequences" in capsys.readouterr().err
 
 
@@ -91,7 +107,10 @@ def test_sensor_section_is_part_of_the_scenario_and_noise_replaces_its_preset(sc
     harsh = load_source(scenario, noise="harsh").sensor
     assert harsh.noise.detector.fp_rate == 0.3  # the section's override is kept
     assert harsh.noise.detector.miss_base == 0.2 and harsh.camera.mount_height == 1.2
-    with pytest.raises(GenerateError, match=r"--noise: unknown noise preset .nope.; expected one of .clean., .harsh., .jrdb-like."):
+    with pytest.raises(
+        GenerateError,
+        match=r"--noise: unknown noise preset .nope.; expected one of .clean., .harsh., .jrdb-like.",
+    ):
         load_source(scenario, noise="nope")
 
 
@@ -100,7 +119,11 @@ def test_bad_sensor_key_names_file_and_key(tmp_path, capsys):
     p.write_text(SCENARIO.replace("fp_rate: 0.3", "fp_rte: 0.3"))
     assert main(["generate", str(p), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and f"{p}:29: sensor.noise.detector.fp_rte: unknown key 'fp_rte'; did you mean 'fp_rate'?" in err
+    assert (
+        err.count("\n") == 0
+        and f"{p}:29: sensor.noise.detector.fp_rte: unknown key 'fp_rte'; did you mean 'fp_rate'?"
+        in err
+    )
     assert not (tmp_path / "o").exists()
 
 
@@ -121,12 +144,18 @@ def test_one_and_two_workers_give_identical_files_and_rerun_resumes(scenario, tm
     a = t1["labels/labels_2d_stitched/tiny-walkway_0000.json"]
     assert a != t1["labels/labels_2d_stitched/tiny-walkway_0001.json"]
     # The dataset reads back with the JRDB reader, both kinds of boxes.
-    assert len(load_jrdb(one, box_source="gt")) == len(load_jrdb(one, box_source="detections")) == 2 * 3
+    assert (
+        len(load_jrdb(one, box_source="gt"))
+        == len(load_jrdb(one, box_source="detections"))
+        == 2 * 3
+    )
     # An interrupted run: one sequence's label file missing and a stale temporary -> resume.
     (one / "labels/labels_2d_stitched/tiny-walkway_0001.json").unlink()
     (one / "labels/labels_2d_stitched/.x.json.abc.tmp").write_text("half")
     r3 = generate([scenario], [0, 1, 2], one, workers=1, progress=False)
-    assert r3["made"] == ["tiny-walkway_0001", "tiny-walkway_0002"] and r3["skipped"] == ["tiny-walkway_0000"]
+    assert r3["made"] == ["tiny-walkway_0001", "tiny-walkway_0002"] and r3["skipped"] == [
+        "tiny-walkway_0000"
+    ]
     t3 = _tree(one)
     for k, v in t1.items():
         if k != "manifest.json":
@@ -150,11 +179,18 @@ def test_jobs_carry_the_parsed_scenario_and_sensor_to_the_workers(scenario, tmp_
     import pickle
 
     src = load_source(scenario, noise="harsh")
-    job = Job(scenario=src.scenario, sensor=src.sensor, seed=2, sequence="tiny-walkway_0002", out=str(tmp_path / "o"),
-              formats=("mot",), duration=2.0)
+    job = Job(
+        scenario=src.scenario,
+        sensor=src.sensor,
+        seed=2,
+        sequence="tiny-walkway_0002",
+        out=str(tmp_path / "o"),
+        formats=("mot",),
+        duration=2.0,
+    )
     scenario.unlink()  # a worker neither reads nor parses the scenario file
     assert run_job(pickle.loads(pickle.dumps(job))) == "tiny-walkway_0002"
-    tracks = (tmp_path / "o" / "mot" / "tracks" / "tiny-walkway_0002.txt")
+    tracks = tmp_path / "o" / "mot" / "tracks" / "tiny-walkway_0002.txt"
     rec = simulate_and_sense(src.scenario, 2, 2.0, sensor=src.sensor).recording
     assert rec.config.noise.name == "harsh+custom" and rec.config.noise.detector.fp_rate == 0.3
     assert tracks.is_file() and len(tracks.read_text().splitlines()) == len(rec.detections)

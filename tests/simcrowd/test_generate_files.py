@@ -15,7 +15,12 @@ from simcrowd.sensors import sense, sensor_config_from_dict, sensor_rng
 
 @pytest.fixture(scope="module")
 def recording():
-    return sense(walking_crowd(91, seed=0, units=8), sensor_config_from_dict({"noise": "jrdb-like"}), sensor_rng(4), "walk_0001")
+    return sense(
+        walking_crowd(91, seed=0, units=8),
+        sensor_config_from_dict({"noise": "jrdb-like"}),
+        sensor_rng(4),
+        "walk_0001",
+    )
 
 
 def test_label_file_content(recording, tmp_path):
@@ -45,8 +50,16 @@ def test_label_file_content(recording, tmp_path):
 
 
 def test_mot_rows_hand_checked(tmp_path):
-    text = mot_rows(np.array([0, 4]), np.array([3, 7]), np.array([[10.0, 20.0, 30.5, 60.0], [0.0, 1.0, 2.0, 3.0]]), np.array([1.0, 0.25]))
-    assert text == "1,3,10.00,20.00,20.50,40.00,1.0000,-1,-1,-1\n5,7,0.00,1.00,2.00,2.00,0.2500,-1,-1,-1\n"
+    text = mot_rows(
+        np.array([0, 4]),
+        np.array([3, 7]),
+        np.array([[10.0, 20.0, 30.5, 60.0], [0.0, 1.0, 2.0, 3.0]]),
+        np.array([1.0, 0.25]),
+    )
+    assert (
+        text
+        == "1,3,10.00,20.00,20.50,40.00,1.0000,-1,-1,-1\n5,7,0.00,1.00,2.00,2.00,0.2500,-1,-1,-1\n"
+    )
 
 
 def test_write_sequence_files_and_determinism(recording, tmp_path):
@@ -66,14 +79,23 @@ def test_compact_default_gives_the_samples_of_the_json_of_every_frame(recording,
     every frame does, and its JSON files are the key-frame lines of those files."""
     from same_samples import assert_same_samples
 
-    from groupdet.datasets.jrdb import columns_path, detection_path, file_sha256, load_jrdb, read_jrdb_columns
+    from groupdet.datasets.jrdb import (
+        columns_path,
+        detection_path,
+        file_sha256,
+        load_jrdb,
+        read_jrdb_columns,
+    )
 
     full, compact, both = tmp_path / "full", tmp_path / "compact", tmp_path / "both"
     write_sequence(recording, full, formats=("jrdb",))
     paths = write_sequence(recording, compact, formats=("jrdb-keyframes", "columns"))
     write_sequence(recording, both, formats=("jrdb", "columns"))
     assert [p.relative_to(compact).as_posix() for p in paths] == [
-        "detections/detections_2d_stitched/walk_0001.json", "columns/walk_0001.npz", "labels/labels_2d_stitched/walk_0001.json"]
+        "detections/detections_2d_stitched/walk_0001.json",
+        "columns/walk_0001.npz",
+        "labels/labels_2d_stitched/walk_0001.json",
+    ]
     for box_source in ("gt", "detections"):
         ref = load_jrdb(full, box_source=box_source)
         assert len(ref) == 6 and sum(s.window.n for s in ref) > 10
@@ -84,13 +106,19 @@ def test_compact_default_gives_the_samples_of_the_json_of_every_frame(recording,
         key_lines = path(compact, "walk_0001").read_text().splitlines()
         keys = [f"{f:06d}.jpg" for f in range(15, 91, 15)]
         assert [line[1:11] for line in key_lines[1:-1]] == keys
-        assert [x.rstrip(",") for x in key_lines[1:-1]] == [x.rstrip(",") for x in full_lines[1:-1] if x[1:11] in keys]
+        assert [x.rstrip(",") for x in key_lines[1:-1]] == [
+            x.rstrip(",") for x in full_lines[1:-1] if x[1:11] in keys
+        ]
         assert path(both, "walk_0001").read_bytes() == path(full, "walk_0001").read_bytes()
     cols = read_jrdb_columns(columns_path(compact, "walk_0001"))
     assert cols.label_sha256 == file_sha256(label_path(compact, "walk_0001"))
     assert cols.detection_sha256 == file_sha256(detection_path(compact, "walk_0001"))
-    assert len(cols.labels) == len(recording.gt) and len(cols.detections) == len(recording.detections)
-    size = {d.name: sum(p.stat().st_size for p in d.rglob("*") if p.is_file()) for d in (full, compact)}
+    assert len(cols.labels) == len(recording.gt) and len(cols.detections) == len(
+        recording.detections
+    )
+    size = {
+        d.name: sum(p.stat().st_size for p in d.rglob("*") if p.is_file()) for d in (full, compact)
+    }
     assert size["compact"] < size["full"] / 4
 
 
@@ -110,7 +138,20 @@ def test_generate_refuses_key_frames_without_columns_before_any_work(tmp_path, c
     from simcrowd.cli import main
 
     out = tmp_path / "o"
-    assert main(["generate", "campus", "--formats", "jrdb-keyframes", "--out", str(out), "--no-progress"]) == 2
+    assert (
+        main(
+            [
+                "generate",
+                "campus",
+                "--formats",
+                "jrdb-keyframes",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "--formats jrdb-keyframes: jrdb-keyframes needs columns" in err
     assert not out.exists()

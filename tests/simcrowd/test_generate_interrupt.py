@@ -17,8 +17,22 @@ ARGS = ["campus", "--seeds", "0-3", "--duration", "6", "--formats", "jrdb", "--n
 
 def _generate(out: Path, workers: int) -> subprocess.Popen:
     code = "import sys; from simcrowd.cli import main; sys.exit(main(sys.argv[1:]))"
-    return subprocess.Popen([sys.executable, "-c", code, "generate", *ARGS, "--workers", str(workers), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            code,
+            "generate",
+            *ARGS,
+            "--workers",
+            str(workers),
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
 
 
 def _session(sid: int) -> list[str]:

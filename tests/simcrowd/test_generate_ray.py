@@ -28,7 +28,9 @@ FORMATS, WINDOWS = ("jrdb", "columns", "mot", "windows"), "both"
 
 
 def _tree(root: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()
+    }
 
 
 def _labels(out: Path) -> list[str]:
@@ -37,8 +39,17 @@ def _labels(out: Path) -> list[str]:
 
 
 def _generate(out: Path, seeds, backend: str, workers: int = 2) -> dict:
-    return generate(["campus"], seeds, out, workers=workers, formats=FORMATS, windows=WINDOWS, duration=DURATION,
-                    backend=backend, progress=False)
+    return generate(
+        ["campus"],
+        seeds,
+        out,
+        workers=workers,
+        formats=FORMATS,
+        windows=WINDOWS,
+        duration=DURATION,
+        backend=backend,
+        progress=False,
+    )
 
 
 def _idle(ray, cpus: float = 2.0, timeout: float = 30.0) -> bool:
@@ -83,7 +94,11 @@ def test_the_cluster_the_backend_starts_is_quiet_and_shut_down(tmp_path, monkeyp
         # The one line Ray's core may print is its one-time notice, on a machine where Ray
         # never ran, that it generated the cluster's authentication token (~/.ray/auth_token):
         # it comes before any log level applies, and it says a secret file was written.
-        assert out == "" and [ln for ln in err.splitlines() if "Generated new authentication token" not in ln] == []
+        assert (
+            out == ""
+            and [ln for ln in err.splitlines() if "Generated new authentication token" not in ln]
+            == []
+        )
         assert not ray.is_initialized()
         assert list(Path(ray_tmp).glob("ray/session_2*"))  # it did start its own cluster there
         assert _processes_naming(ray_tmp) == []
@@ -97,7 +112,9 @@ def test_the_cluster_the_backend_starts_is_quiet_and_shut_down(tmp_path, monkeyp
 def ray():
     """A local Ray cluster of 2 CPUs for the module; ``generate`` uses it (and leaves it running)."""
     ray = pytest.importorskip("ray", reason="the Ray backend needs Ray: pip install -e .[ray]")
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
+    ray.init(
+        num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING
+    )
     yield ray
     ray.shutdown()
 
@@ -120,7 +137,9 @@ def test_without_ray_the_message_names_the_install_and_nothing_is_written(tmp_pa
 def test_ray_gives_the_files_of_the_local_backend_byte_for_byte(ray, tmp_path, reference):
     out = tmp_path / "r"
     result = _generate(out, SEEDS, "ray")
-    assert result["made"] == ["campus_0000", "campus_0001", "campus_0002"] and result["skipped"] == []
+    assert (
+        result["made"] == ["campus_0000", "campus_0001", "campus_0002"] and result["skipped"] == []
+    )
     # manifest + 3 x (2 windows + 2 MOT + 2 JRDB + columns); the manifest records no backend, so it too is equal
     assert len(reference) == 22
     assert _tree(out) == reference
@@ -140,12 +159,24 @@ def test_a_ray_rerun_skips_the_finished_sequences_and_completes_the_rest(ray, tm
     assert _tree(out) == reference
 
 
-def _jobs(out: Path, formats: list[tuple[str, ...]], durations: list[float] | None = None) -> list[Job]:
+def _jobs(
+    out: Path, formats: list[tuple[str, ...]], durations: list[float] | None = None
+) -> list[Job]:
     """campus jobs of seeds 0, 1, ... (``durations`` in seconds, default 2 s each)."""
     src = load_source("campus")
     durations = durations or [2.0] * len(formats)
-    return [Job(scenario=src.scenario, sensor=src.sensor, seed=k, sequence=f"campus_{k:04d}", out=str(out),
-                formats=f, duration=d) for k, (f, d) in enumerate(zip(formats, durations))]
+    return [
+        Job(
+            scenario=src.scenario,
+            sensor=src.sensor,
+            seed=k,
+            sequence=f"campus_{k:04d}",
+            out=str(out),
+            formats=f,
+            duration=d,
+        )
+        for k, (f, d) in enumerate(zip(formats, durations))
+    ]
 
 
 def test_a_task_returns_the_files_in_write_order_and_writes_nothing_under_out(tmp_path):
@@ -159,23 +190,34 @@ def test_a_task_returns_the_files_in_write_order_and_writes_nothing_under_out(tm
     name, files = _ray_sequence(job, __version__)
     assert name == "campus_0000" and not (tmp_path / "never").exists()
     assert [rel for rel, _ in files] == [
-        "windows/world/campus_0000.npz", "windows/camera/campus_0000.npz", "mot/gt/campus_0000.txt",
-        "mot/tracks/campus_0000.txt", "detections/detections_2d_stitched/campus_0000.json",
-        "labels/labels_2d_stitched/campus_0000.json"]
+        "windows/world/campus_0000.npz",
+        "windows/camera/campus_0000.npz",
+        "mot/gt/campus_0000.txt",
+        "mot/tracks/campus_0000.txt",
+        "detections/detections_2d_stitched/campus_0000.json",
+        "labels/labels_2d_stitched/campus_0000.json",
+    ]
     run_job(replace(job, out=str(tmp_path / "local")))
     assert dict(files) == _tree(tmp_path / "local")
-    with pytest.raises(GenerateError, match=rf"a Ray worker has simcrowd {__version__}, the driver 0.0.0-other: "
-                                            "install the same version on every node"):
+    with pytest.raises(
+        GenerateError,
+        match=rf"a Ray worker has simcrowd {__version__}, the driver 0.0.0-other: "
+        "install the same version on every node",
+    ):
         _ray_sequence(job, "0.0.0-other")
 
 
-@pytest.mark.skipif(os.name != "posix", reason="the folders of dead tasks are found by their process ids")
+@pytest.mark.skipif(
+    os.name != "posix", reason="the folders of dead tasks are found by their process ids"
+)
 def test_a_task_removes_the_folders_that_killed_tasks_left_behind(tmp_path, monkeypatch):
     from simcrowd import __version__
     from simcrowd.generate import _ray_sequence
 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the node's temporary folder
-    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    gone = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    )
     dead = tmp_path / f"simcrowd-generate-{int(gone.stdout)}-abc"  # a task killed mid-way
     (dead / "mot" / "gt").mkdir(parents=True)
     (dead / "mot" / "gt" / ".campus_0000.txt.x.tmp").write_text("half")
@@ -184,7 +226,9 @@ def test_a_task_removes_the_folders_that_killed_tasks_left_behind(tmp_path, monk
     other = tmp_path / "simcrowd-generate-notapid"
     other.mkdir()
     _ray_sequence(_jobs(tmp_path / "o", [("mot",)])[0], __version__)
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, other.name])  # its own folder removed too
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [live.name, other.name]
+    )  # its own folder removed too
 
 
 def test_a_failed_task_raises_its_error_at_once_and_keeps_the_finished_sequences(ray, tmp_path):
@@ -200,7 +244,9 @@ def test_a_failed_task_raises_its_error_at_once_and_keeps_the_finished_sequences
     assert isinstance(info.value.__cause__, ray.exceptions.RayTaskError)  # the worker's traceback
     assert done == ["campus_0000"]
     assert sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()) == [
-        "mot/gt/campus_0000.txt", "mot/tracks/campus_0000.txt"]
+        "mot/gt/campus_0000.txt",
+        "mot/tracks/campus_0000.txt",
+    ]
     assert _idle(ray)
 
 
@@ -227,12 +273,32 @@ def test_an_interruption_cancels_the_tasks_in_flight_and_nothing_more_is_written
 def _cli(out: Path, seeds: str, env: dict[str, str]) -> subprocess.Popen:
     """``simcrowd generate campus --backend ray --workers 2`` in a process of environment ``env``."""
     code = "import sys; from simcrowd.cli import main; sys.exit(main(sys.argv[1:]))"
-    args = ["generate", "campus", "--seeds", seeds, "--duration", "4", "--formats", "jrdb", "--backend", "ray",
-            "--workers", "2", "--no-progress", "--out", str(out)]
+    args = [
+        "generate",
+        "campus",
+        "--seeds",
+        seeds,
+        "--duration",
+        "4",
+        "--formats",
+        "jrdb",
+        "--backend",
+        "ray",
+        "--workers",
+        "2",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
     # SIGINT as by default in the child even where this process was started ignoring it
     # (a background job of a shell): Python then raises KeyboardInterrupt on it.
-    return subprocess.Popen([sys.executable, "-c", code, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            env=env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
 
 
 def _ctrl_c_after_the_first(out: Path, proc: subprocess.Popen) -> list[str]:
@@ -262,5 +328,3 @@ def test_ctrl_c_on_a_cluster_given_by_ray_address(ray, tmp_path):
     proc = _cli(out, "0-3", env)
     assert proc.wait() == 0, proc.communicate()
     assert _tree(out) == _tree(whole)
-
-

@@ -3,15 +3,31 @@ import math
 import numpy as np
 import pytest
 
-from simcrowd.groups import (QueueLine, StandingGroup, abreast_offsets, formation_radius, formation_spots,
-                             group_speed_factor, sample_unit_size)
+from simcrowd.groups import (
+    QueueLine,
+    StandingGroup,
+    abreast_offsets,
+    formation_radius,
+    formation_spots,
+    group_speed_factor,
+    sample_unit_size,
+)
 from simcrowd.scenario import Formation, Queue, parse_scenario
 from simcrowd.simulation import STAND, Simulation
 
 
 def _formation(size=3, idle=0.0, radius=None, center=(2.0, 1.0)):
-    return Formation(name="f", center=center, size=size, radius=radius, join_rate=0.0, leave_rate=0.0,
-                     max_size=8, exits=("out",), idle=idle)
+    return Formation(
+        name="f",
+        center=center,
+        size=size,
+        radius=radius,
+        join_rate=0.0,
+        leave_rate=0.0,
+        max_size=8,
+        exits=("out",),
+        idle=idle,
+    )
 
 
 def test_abreast_offsets_side_by_side_and_symmetric():
@@ -31,8 +47,12 @@ def test_abreast_offsets_side_by_side_and_symmetric():
 def test_abreast_offsets_two_rows_beyond_three():
     off = abreast_offsets(5, np.array([1.0, 0.0]))
     front, back = off[:3], off[3:]
-    assert np.allclose(front[:, 0], 0.0) and np.allclose(back[:, 0], -0.75)  # second row one spacing behind
-    assert np.allclose(np.sort(front[:, 1]), [-0.75, 0, 0.75]) and np.allclose(np.sort(back[:, 1]), [-0.375, 0.375])
+    assert np.allclose(front[:, 0], 0.0) and np.allclose(
+        back[:, 0], -0.75
+    )  # second row one spacing behind
+    assert np.allclose(np.sort(front[:, 1]), [-0.75, 0, 0.75]) and np.allclose(
+        np.sort(back[:, 1]), [-0.375, 0.375]
+    )
 
 
 def test_formation_radius_keeps_neighbours_apart():
@@ -43,7 +63,9 @@ def test_formation_radius_keeps_neighbours_apart():
         gap = np.linalg.norm(spots[0] - spots[1])
         assert gap >= 0.75 - 1e-9 and (r == 0.45 or abs(gap - 0.75) < 1e-9)
     assert formation_radius(6) == pytest.approx(0.75)
-    assert formation_radius(3, minimum=1.2) == 1.2 and formation_radius(8, minimum=0.1) == formation_radius(8)
+    assert formation_radius(3, minimum=1.2) == 1.2 and formation_radius(
+        8, minimum=0.1
+    ) == formation_radius(8)
 
 
 def test_group_speed_factor_slower_as_groups_grow():
@@ -79,11 +101,15 @@ def test_standing_group_spots_on_circle_evenly_spaced():
 
 def test_standing_group_add_inserts_at_nearest_place_and_remove_keeps_spots():
     sg = StandingGroup(_formation(), members=[1, 2, 3], phase=0.0)  # spots at 0, 120, 240 degrees
-    newcomer_at = sg.center + 2.0 * np.array([math.cos(math.radians(170)), math.sin(math.radians(170))])
+    newcomer_at = sg.center + 2.0 * np.array(
+        [math.cos(math.radians(170)), math.sin(math.radians(170))]
+    )
     sg.add(9, newcomer_at)
     assert sg.members == [1, 2, 9, 3]  # between the members at 120 and 240 degrees
     spot = sg.spots()[9] - sg.center
-    assert math.degrees(math.atan2(spot[1], spot[0])) == pytest.approx(170)  # a spot where they arrived
+    assert math.degrees(math.atan2(spot[1], spot[0])) == pytest.approx(
+        170
+    )  # a spot where they arrived
     before = sg.spots()
     sg.remove(1)  # the first member: the others keep their angles (then re-spaced)
     assert sg.members == [2, 9, 3]
@@ -111,8 +137,17 @@ def test_standing_group_idle_motion_has_configured_spread():
 
 
 def test_queue_line_spots_one_spacing_apart_in_order():
-    q = QueueLine(Queue(name="q", head=(5.0, 5.0), direction=(0.0, -1.0), spacing=0.8, service_time=2.0,
-                        exit="out"), units=[[4], [7, 8]])
+    q = QueueLine(
+        Queue(
+            name="q",
+            head=(5.0, 5.0),
+            direction=(0.0, -1.0),
+            spacing=0.8,
+            service_time=2.0,
+            exit="out",
+        ),
+        units=[[4], [7, 8]],
+    )
     spots = q.spots()
     assert list(spots) == [4, 7, 8]
     assert np.allclose(np.array(list(spots.values())), [[5, 5], [5, 4.2], [5, 3.4]])

@@ -16,8 +16,22 @@ ROOT = Path(__file__).parents[2]
 
 def _run(tmp, name, seed, dur="8"):
     out = tmp / f"{name}_{seed}"
-    assert main(["run", str(ROOT / "scenarios" / f"{name}.yaml"), "--seed", str(seed), "--duration", dur,
-                 "--out", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(ROOT / "scenarios" / f"{name}.yaml"),
+                "--seed",
+                str(seed),
+                "--duration",
+                dur,
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -53,7 +67,7 @@ def test_states_read_back_and_render(tmp_path):
 def test_eth_ucy_export_round_trip(tmp_path):
     biwi = pytest.importorskip("groupdet.datasets.biwi")
     out = _run(tmp_path, "plaza", 2, "40")
-    obs = biwi.read_obsmat(out / "obsmat.txt")
+    biwi.read_obsmat(out / "obsmat.txt")
     groups = biwi.read_groups(out / "groups.txt")
     ids = np.loadtxt(out / "export_ids.csv", delimiter=",", skiprows=1, dtype=np.int64, ndmin=2)
     group_of = {int(e): int(g) for e, _, g, _, _ in ids}
@@ -75,12 +89,23 @@ def test_run_folder_write_and_read_round_trip(tmp_path):
     meta = write_run(tmp_path / "r", sc, seed=7, duration=2.0)
     assert meta["seed"] == 7 and meta["frames"] == 31 and meta["scenario"] == sc.name
     assert sorted(p.name for p in (tmp_path / "r").iterdir()) == [
-        "export_ids.csv", "groups.txt", "obsmat.txt", "robot.csv", "run.json", "scenario.yaml", "states.csv"]
+        "export_ids.csv",
+        "groups.txt",
+        "obsmat.txt",
+        "robot.csv",
+        "run.json",
+        "scenario.yaml",
+        "states.csv",
+    ]
     run = read_run(tmp_path / "r")
     assert run.seed == 7 and run.scenario.name == sc.name and len(run.frames) == 31
     want = list(simulate(sc, seed=7, duration=2.0))
     for got, ref in zip(run.frames, want):
-        assert got.frame == ref.frame and got.ids.tolist() == ref.ids.tolist() and got.group.tolist() == ref.group.tolist()
+        assert (
+            got.frame == ref.frame
+            and got.ids.tolist() == ref.ids.tolist()
+            and got.group.tolist() == ref.group.tolist()
+        )
         np.testing.assert_allclose(got.position, ref.position, atol=5e-5)
         assert got.robot is not None and abs(got.robot.x - ref.robot.x) < 5e-5
 

@@ -42,11 +42,15 @@ def test_reproducible_and_seeds_differ():
     sc = open_scenario("plaza")
     a = draw_variation(sc, randomize_rng(3, "plaza"), 1.0)
     b = draw_variation(sc, randomize_rng(3, "plaza"), 1.0)
-    assert a == b and randomize_scenario(sc, randomize_rng(3, "plaza"), 1.0) == randomize_scenario(sc, randomize_rng(3, "plaza"), 1.0)
+    assert a == b and randomize_scenario(sc, randomize_rng(3, "plaza"), 1.0) == randomize_scenario(
+        sc, randomize_rng(3, "plaza"), 1.0
+    )
     c = draw_variation(sc, randomize_rng(4, "plaza"), 1.0)
     d = draw_variation(sc, randomize_rng(3, "cafe"), 1.0)
     assert a != c and a != d
-    assert randomize_scenario(sc, randomize_rng(3, "plaza"), 1.0) != randomize_scenario(sc, randomize_rng(4, "plaza"), 1.0)
+    assert randomize_scenario(sc, randomize_rng(3, "plaza"), 1.0) != randomize_scenario(
+        sc, randomize_rng(4, "plaza"), 1.0
+    )
 
 
 @pytest.mark.parametrize("strength", [0.25, 1.0])
@@ -55,7 +59,7 @@ def test_values_stay_in_the_documented_ranges(strength):
     draws = [draw_variation(sc, randomize_rng(seed, "plaza"), strength) for seed in range(300)]
     for key, F in RANGES.items():
         values = np.array([getattr(v, key) for v in draws])
-        lo, hi = F ** -strength, F ** strength
+        lo, hi = F**-strength, F**strength
         assert values.min() >= lo - 1e-12 and values.max() <= hi + 1e-12, key
         # The draws fill the range (log-uniform): both ends are approached.
         assert values.min() < lo * (hi / lo) ** 0.1 and values.max() > hi * (lo / hi) ** 0.1, key
@@ -73,7 +77,9 @@ def test_values_stay_in_the_documented_ranges(strength):
         assert math.isclose(r.sources[0].rate, sc.sources[0].rate * v.density)
         assert r.sources[0].initial == round(sc.sources[0].initial * v.density)
         assert math.isclose(sum(w for _, w in r.sources[0].group_sizes), 1.0)
-        assert [f.name for f in r.formations] == [f.name for f in sc.formations if f.name not in v.dropped]
+        assert [f.name for f in r.formations] == [
+            f.name for f in sc.formations if f.name not in v.dropped
+        ]
         assert r.sensor.noise.name == (v.noise or sc.sensor.noise.name)
 
 
@@ -82,11 +88,18 @@ def test_group_share_and_noise_act_on_the_records():
     v = draw_variation(sc, randomize_rng(0, "campus"), 1.0)
     from dataclasses import replace
 
-    more = apply_variation(sc, replace(v, group_share=1.6, group_growth=1.0, noise="harsh", dropped=()))
+    more = apply_variation(
+        sc, replace(v, group_share=1.6, group_growth=1.0, noise="harsh", dropped=())
+    )
     alone = dict(sc.group_sizes)[1]
     assert dict(more.group_sizes)[1] < alone
-    assert more.sensor.noise.name == "harsh" and more.sensor.noise.detector.miss_base == PRESETS["harsh"].detector.miss_base
-    with pytest.raises(ScenarioError, match=r"randomize.strength: expected a number in \[0, 1\], got 2"):
+    assert (
+        more.sensor.noise.name == "harsh"
+        and more.sensor.noise.detector.miss_base == PRESETS["harsh"].detector.miss_base
+    )
+    with pytest.raises(
+        ScenarioError, match=r"randomize.strength: expected a number in \[0, 1\], got 2"
+    ):
         randomize_scenario(sc, randomize_rng(0), 2)
     with pytest.raises(ScenarioError, match=r"campus.yaml: sources\[0\].rate: randomized value -1"):
         check_scenario(replace(sc, sources=(replace(sc.sources[0], rate=-1.0),) + sc.sources[1:]))

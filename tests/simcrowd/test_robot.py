@@ -21,10 +21,16 @@ def test_path_follower_moves_on_within_a_step_and_does_not_overshoot():
     f = PathFollower([(0, 0), (1, 0), (1.02, 0), (1.02, 5)], speed=1.0)
     vx, vy, _ = f.command(0.85, 0.0, DT)  # 0.15 m short: full speed
     assert (vx, vy) == pytest.approx((1.0, 0.0)) and f.leg == 1
-    vx, vy, yaw = f.command(0.95, 0.0, DT)  # within one step's travel: on to the next point, 0.07 m away
-    assert f.leg == 2 and (vx, vy) == pytest.approx((0.7, 0.0)) and yaw == pytest.approx(0.0)  # lands on it
+    vx, vy, yaw = f.command(
+        0.95, 0.0, DT
+    )  # within one step's travel: on to the next point, 0.07 m away
+    assert (
+        f.leg == 2 and (vx, vy) == pytest.approx((0.7, 0.0)) and yaw == pytest.approx(0.0)
+    )  # lands on it
     vx, vy, yaw = f.command(1.02, 0.0, DT)
-    assert f.leg == 3 and (vx, vy) == pytest.approx((0.0, 1.0)) and yaw == pytest.approx(math.pi / 2)
+    assert (
+        f.leg == 3 and (vx, vy) == pytest.approx((0.0, 1.0)) and yaw == pytest.approx(math.pi / 2)
+    )
 
 
 def test_path_follower_stops_at_the_end_or_loops():
@@ -41,17 +47,27 @@ def test_path_follower_stops_at_the_end_or_loops():
 
 def test_robot_follows_its_path_in_the_world_until_driven_from_outside():
     world = World([])
-    robot = Robot(RobotSpec(path=((1.0, 1.0), (1.0, 4.0), (3.0, 4.0)), speed=1.0, radius=0.3, loop=False), world)
+    robot = Robot(
+        RobotSpec(path=((1.0, 1.0), (1.0, 4.0), (3.0, 4.0)), speed=1.0, radius=0.3, loop=False),
+        world,
+    )
     pose = robot.pose()
-    assert (pose.x, pose.y, pose.yaw) == pytest.approx((1.0, 1.0, math.pi / 2)) and robot.radius == 0.3
+    assert (pose.x, pose.y, pose.yaw) == pytest.approx(
+        (1.0, 1.0, math.pi / 2)
+    ) and robot.radius == 0.3
     for _ in range(60):  # 6 s at 1 m/s: 3 m up, 2 m right, then it waits at the end
         robot.control(DT)
         world.step(np.zeros((0, 2)), DT)
     pose = robot.pose()
-    assert (pose.x, pose.y) == pytest.approx((3.0, 4.0), abs=0.11) and (pose.vx, pose.vy) == (0.0, 0.0)
+    assert (pose.x, pose.y) == pytest.approx((3.0, 4.0), abs=0.11) and (pose.vx, pose.vy) == (
+        0.0,
+        0.0,
+    )
     robot.set_velocity(-0.5, 0.0, yaw=math.pi)
     for _ in range(10):
         robot.control(DT)  # the path no longer counts
         world.step(np.zeros((0, 2)), DT)
     pose = robot.pose()
-    assert (pose.vx, pose.vy, pose.yaw) == (-0.5, 0.0, math.pi) and pose.x == pytest.approx(2.5, abs=0.12)
+    assert (pose.vx, pose.vy, pose.yaw) == (-0.5, 0.0, math.pi) and pose.x == pytest.approx(
+        2.5, abs=0.12
+    )

@@ -1,6 +1,13 @@
 import numpy as np
 
-from simcrowd.realism import abreast_fraction, corridor_speed, max_overlap, member_distances, wall_crossings, weidmann_speed
+from simcrowd.realism import (
+    abreast_fraction,
+    corridor_speed,
+    max_overlap,
+    member_distances,
+    wall_crossings,
+    weidmann_speed,
+)
 from simcrowd.scenario import parse_scenario
 from simcrowd.simulation import STAND, Simulation
 
@@ -23,7 +30,12 @@ def _frames(text, seed, duration):
 
 
 def test_free_walkers_speed_follows_configured_distribution():
-    fr = _frames(OPEN.replace("GROUPS", "80").replace("SIZES", "{1: 1}") + "people:\n  speed: {mean: 1.2, std: 0.2, min: 0.6, max: 1.8}\n", 0, 6)
+    fr = _frames(
+        OPEN.replace("GROUPS", "80").replace("SIZES", "{1: 1}")
+        + "people:\n  speed: {mean: 1.2, std: 0.2, min: 0.6, max: 1.8}\n",
+        0,
+        6,
+    )
     v = np.linalg.norm(fr[-1].velocity, axis=1)
     assert abs(v.mean() - 1.2) < 0.08 and 0.12 < v.std() < 0.28
 
@@ -53,7 +65,9 @@ group_sizes: {1: 1}
     sc = parse_scenario(text)
     sim = Simulation(sc, 0)
     # 3 persons/m^2 on the west half, everyone pushing to the door
-    g = np.stack(np.meshgrid(np.arange(0.3, 3.8, 0.53), np.arange(0.3, 5.8, 0.53)), -1).reshape(-1, 2)
+    g = np.stack(np.meshgrid(np.arange(0.3, 3.8, 0.53), np.arange(0.3, 5.8, 0.53)), -1).reshape(
+        -1, 2
+    )
     for p in g:
         sim.add_unit(p[None], ("out",))
     assert sim.n / (4 * 6) >= 3.0

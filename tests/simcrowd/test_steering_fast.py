@@ -42,16 +42,30 @@ def reference_accelerations(people, walls, p, robot=None, robot_radius=0.0):
         weight = np.where((pairs[:, 1] == n), 2.0, weight)
     stand_x = np.append(mode == STAND, False) if robot is not None else mode == STAND
     weight = np.where(stand_x[pairs[:, 0]] & stand_x[pairs[:, 1]] & (gi == gj), 0.0, weight)
-    acc += forces.pair_repulsion(pos_x, look_x, rad_x, pairs, p.ped_strength, p.ped_range, p.anisotropy, weight)[:n]
-    acc += forces.evasion(pos_x, look_x, vel_x, rad_x, pairs, np.where(moving, v0, 0.0) if robot is None
-                          else np.append(np.where(moving, v0, 0.0), 0.0), p.evasion_strength, p.evasion_range)[:n]
-    acc += forces.wall_repulsion(pos, radius, walls.a, walls.b, p.wall_strength, p.wall_range, p.wall_cutoff)
+    acc += forces.pair_repulsion(
+        pos_x, look_x, rad_x, pairs, p.ped_strength, p.ped_range, p.anisotropy, weight
+    )[:n]
+    acc += forces.evasion(
+        pos_x,
+        look_x,
+        vel_x,
+        rad_x,
+        pairs,
+        np.where(moving, v0, 0.0) if robot is None else np.append(np.where(moving, v0, 0.0), 0.0),
+        p.evasion_strength,
+        p.evasion_range,
+    )[:n]
+    acc += forces.wall_repulsion(
+        pos, radius, walls.a, walls.b, p.wall_strength, p.wall_range, p.wall_cutoff
+    )
     wg = people.walking_groups()
     if (wg >= 0).any():
         acc += forces.group_gaze(pos, vel, e, wg, p.gaze, p.gaze_half_angle)
         acc += forces.group_attraction(pos, wg, p.attraction, p.attraction_reach)
         wg_x = np.append(wg, -1) if robot is not None else wg
-        acc += forces.group_repulsion(pos_x, rad_x, wg_x, pairs, p.member_repulsion, p.member_margin)[:n]
+        acc += forces.group_repulsion(
+            pos_x, rad_x, wg_x, pairs, p.member_repulsion, p.member_margin
+        )[:n]
     return acc
 
 
@@ -62,11 +76,24 @@ def random_crowd(rng, n, size=6.0):
     pos = rng.uniform(0, size, (n, 2))
     target = np.where(rng.random((n, 1)) < 0.1, pos, rng.uniform(0, size, (n, 2)))
     vel = rng.normal(0, 0.8, (n, 2)) * (rng.random((n, 1)) < 0.8)
-    store.append({"pid": store.new_ids(n), "v0": rng.uniform(0.5, 1.6, n), "radius": rng.uniform(0.15, 0.3, n),
-                  "height": np.full(n, 1.7), "mass": np.full(n, 70.0), "unit": np.full(n, -1),
-                  "group": rng.integers(-1, max(1, n // 3), n), "mode": rng.choice([WALK, APPROACH, STAND, QUEUE], n),
-                  "reach": np.full(n, 0.5), "heading": rng.uniform(-math.pi, math.pi, n), "sink": np.full(n, -1),
-                  "position": pos, "target": target, "velocity": vel})
+    store.append(
+        {
+            "pid": store.new_ids(n),
+            "v0": rng.uniform(0.5, 1.6, n),
+            "radius": rng.uniform(0.15, 0.3, n),
+            "height": np.full(n, 1.7),
+            "mass": np.full(n, 70.0),
+            "unit": np.full(n, -1),
+            "group": rng.integers(-1, max(1, n // 3), n),
+            "mode": rng.choice([WALK, APPROACH, STAND, QUEUE], n),
+            "reach": np.full(n, 0.5),
+            "heading": rng.uniform(-math.pi, math.pi, n),
+            "sink": np.full(n, -1),
+            "position": pos,
+            "target": target,
+            "velocity": vel,
+        }
+    )
     return store
 
 
@@ -78,13 +105,23 @@ def test_one_pass_accelerations_equal_the_composed_forces_bit_for_bit(seed):
     rng = np.random.default_rng(seed)
     n = int(rng.integers(0, 40)) if seed % 4 else int(rng.integers(0, 4))  # include tiny crowds
     people = random_crowd(rng, n, size=float(rng.uniform(2, 10)))
-    params = SteeringParams() if seed % 3 else SteeringParams(anisotropy=float(rng.uniform(0, 1)),
-                                                                member_margin=0.8, neighbour_cutoff=3.0)
+    params = (
+        SteeringParams()
+        if seed % 3
+        else SteeringParams(
+            anisotropy=float(rng.uniform(0, 1)), member_margin=0.8, neighbour_cutoff=3.0
+        )
+    )
     walls = WALLS if seed % 2 else Walls([])
-    robots = [None, RobotPose(*rng.uniform(0, 6, 2), float(rng.uniform(-3, 3)), *rng.normal(0, 1, 2))]
+    robots = [
+        None,
+        RobotPose(*rng.uniform(0, 6, 2), float(rng.uniform(-3, 3)), *rng.normal(0, 1, 2)),
+    ]
     for robot in robots:
         got = accelerations(people, walls, params, robot, 0.3 if robot is not None else 0.0)
-        want = reference_accelerations(people, walls, params, robot, 0.3 if robot is not None else 0.0)
+        want = reference_accelerations(
+            people, walls, params, robot, 0.3 if robot is not None else 0.0
+        )
         assert got.shape == want.shape == (n, 2)
         assert got.tobytes() == want.tobytes(), np.abs(got - want).max()
 
@@ -97,7 +134,10 @@ def test_a_crowd_with_pairs_groups_and_a_robot_is_exercised():
     assert forces.neighbour_pairs(people.position, 2.0).shape[0] > 50
     robot = RobotPose(2.0, 2.0, 0.5, 0.3, 0.1)
     acc = accelerations(people, WALLS, SteeringParams(), robot, 0.3)
-    assert acc.tobytes() == reference_accelerations(people, WALLS, SteeringParams(), robot, 0.3).tobytes()
+    assert (
+        acc.tobytes()
+        == reference_accelerations(people, WALLS, SteeringParams(), robot, 0.3).tobytes()
+    )
     assert not np.allclose(acc, accelerations(people, WALLS, SteeringParams(), None))
 
 
@@ -105,7 +145,9 @@ def reference_update_heading(people, face, dt):
     """update_heading as computed for everybody, then selected."""
     from simcrowd.steering import HEADING_MIN_SPEED, HEADING_SMOOTHING_TIME, TURN_TIME, wrap_angle
 
-    people.heading_velocity += (people.velocity - people.heading_velocity) * min(1.0, dt / HEADING_SMOOTHING_TIME)
+    people.heading_velocity += (people.velocity - people.heading_velocity) * min(
+        1.0, dt / HEADING_SMOOTHING_TIME
+    )
     hv = people.heading_velocity
     _, hs = forces.unit(hv)
     walk_h = np.arctan2(hv[:, 1], hv[:, 0])
@@ -136,8 +178,17 @@ def test_standing_spots_and_wander_equal_the_per_member_loop():
     from simcrowd.groups import StandingGroup, formation_spots
     from simcrowd.scenario import Formation
 
-    spec = Formation(name="f", center=(3.0, -1.5), size=4, radius=None, idle=0.05, leave_rate=0.0, join_rate=0.0,
-                     max_size=6, exits=())
+    spec = Formation(
+        name="f",
+        center=(3.0, -1.5),
+        size=4,
+        radius=None,
+        idle=0.05,
+        leave_rate=0.0,
+        join_rate=0.0,
+        max_size=6,
+        exits=(),
+    )
     sg = StandingGroup(spec, members=[4, 9, 2, 7], phase=0.7)
     ref_idle: dict = {}
     r1, r2 = np.random.default_rng(5), np.random.default_rng(5)
@@ -152,7 +203,9 @@ def test_standing_spots_and_wander_equal_the_per_member_loop():
         pts = formation_spots(sg.center, sg.phase + 2 * math.pi * np.arange(k) / k, sg.radius)
         want = np.array([pts[i] + ref_idle.get(pid, 0.0) for i, pid in enumerate(sg.members)])
         assert sg.spot_array().tobytes() == want.tobytes()
-        assert {p: v.tobytes() for p, v in sg.idle.items()} == {p: v.tobytes() for p, v in ref_idle.items()}
+        assert {p: v.tobytes() for p, v in sg.idle.items()} == {
+            p: v.tobytes() for p, v in ref_idle.items()
+        }
         if step == 1:  # the ring is recomputed when the group changes
             sg.remove(9)
             ref_idle.pop(9)
@@ -167,7 +220,10 @@ def test_wall_repulsion_over_all_segments_equals_the_loop(seed):
     rng = np.random.default_rng(seed)
     m = int(rng.integers(1, 15)) if seed else 1
     ends = rng.uniform(0, 8, (m, 2, 2))
-    ends[: m // 3, 1] = ends[: m // 3, 0] + rng.choice([0.0, 1.0], (m // 3, 1)) * [0.0, 2.0]  # points, verticals
+    ends[: m // 3, 1] = ends[: m // 3, 0] + rng.choice([0.0, 1.0], (m // 3, 1)) * [
+        0.0,
+        2.0,
+    ]  # points, verticals
     walls = Walls([(tuple(a), tuple(b)) for a, b in ends])
     n = int(rng.integers(0, 40))
     pos = rng.uniform(-1, 9, (n, 2))
@@ -177,7 +233,10 @@ def test_wall_repulsion_over_all_segments_equals_the_loop(seed):
         got = wall_repulsion(pos, radius, walls, 5.0, 0.1, cutoff)
         want = forces.wall_repulsion(pos, radius, walls.a, walls.b, 5.0, 0.1, cutoff)
         assert got.tobytes() == want.tobytes()
-    assert wall_repulsion(pos, radius, Walls([]), 5.0, 0.1, 1.0).tobytes() == np.zeros((n, 2)).tobytes()
+    assert (
+        wall_repulsion(pos, radius, Walls([]), 5.0, 0.1, 1.0).tobytes()
+        == np.zeros((n, 2)).tobytes()
+    )
 
 
 def reference_facing(behaviour):

@@ -9,7 +9,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-
 from same_samples import assert_same_samples
 
 from groupdet.datasets.biwi import load_biwi
@@ -26,7 +25,9 @@ from simcrowd.simulation import Simulation
 
 
 def _tree(root: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()
+    }
 
 
 @pytest.mark.parametrize("name, seed", [("plaza", 3), ("cafe", 11)])
@@ -42,18 +43,30 @@ def test_world_windows_are_what_load_biwi_reads_from_the_run_export(tmp_path, na
 
 def test_generate_writes_world_and_camera_windows(tmp_path):
     out = tmp_path / "d"
-    r = generate(["campus"], [4], out, formats=("windows", "jrdb"), windows="both", duration=20, progress=False)
+    r = generate(
+        ["campus"],
+        [4],
+        out,
+        formats=("windows", "jrdb"),
+        windows="both",
+        duration=20,
+        progress=False,
+    )
     assert r["made"] == ["campus_0004"]
     world = load_windows(out / "windows" / "world" / "campus_0004.npz")
     camera = load_windows(out / "windows" / "camera" / "campus_0004.npz")
     sc = open_scenario("campus")
     run = simulate_and_sense(sc, 4, 20)
     assert_same_samples(world, world_samples(run.states, sc.fps, "campus_0004"))
-    assert_same_samples(camera, recording_samples(run.recording, box_source="detections", label_detections=True))
+    assert_same_samples(
+        camera, recording_samples(run.recording, box_source="detections", label_detections=True)
+    )
     assert world[0].window.units == "meters" and camera[0].window.units == "pixels"
     assert camera[0].window.labelled  # training data: every track carries a group label
     # The same camera windows read from the JRDB files have the ground truth, not the labels.
-    assert [s.gt.key for s in load_samples(f"jrdb:{out}", box_source="detections")] == [s.gt.key for s in camera]
+    assert [s.gt.key for s in load_samples(f"jrdb:{out}", box_source="detections")] == [
+        s.gt.key for s in camera
+    ]
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["windows"] == ["world", "camera"] and "windows" in manifest["layout"]
     assert "randomize" not in manifest
@@ -90,21 +103,73 @@ def test_randomized_sequences_differ_from_plain_ones(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     generate(["plaza"], [2], a, formats=("windows",), duration=12, progress=False)
     generate(["plaza"], [2], b, formats=("windows",), duration=12, progress=False, randomize=1.0)
-    assert (a / "windows/world/plaza_0002.npz").read_bytes() != (b / "windows/world/plaza_0002.npz").read_bytes()
+    assert (a / "windows/world/plaza_0002.npz").read_bytes() != (
+        b / "windows/world/plaza_0002.npz"
+    ).read_bytes()
     # Strength 0 is the scenario itself: the same bytes as no randomisation.
     c = tmp_path / "c"
     generate(["plaza"], [2], c, formats=("windows",), duration=12, progress=False, randomize=0.0)
-    assert (a / "windows/world/plaza_0002.npz").read_bytes() == (c / "windows/world/plaza_0002.npz").read_bytes()
+    assert (a / "windows/world/plaza_0002.npz").read_bytes() == (
+        c / "windows/world/plaza_0002.npz"
+    ).read_bytes()
 
 
 def test_command_line_options_and_errors(tmp_path, capsys):
     out = tmp_path / "cli"
-    assert main(["generate", "queue", "--seeds", "1", "--duration", "8", "--formats", "windows", "--randomize",
-                 "--out", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "generate",
+                "queue",
+                "--seeds",
+                "1",
+                "--duration",
+                "8",
+                "--formats",
+                "windows",
+                "--randomize",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["randomize"] == 1.0 and (out / "windows/world/queue_0001.npz").is_file()
-    assert main(["generate", "queue", "--formats", "windows,json", "--out", str(tmp_path / "x"), "--no-progress"]) == 2
-    assert "--formats: expected some of ('jrdb', 'jrdb-keyframes', 'columns', 'mot', 'windows')" in capsys.readouterr().err
-    assert main(["generate", "queue", "--formats", "windows", "--randomize", "1.5", "--out", str(tmp_path / "y"), "--no-progress"]) == 2
+    assert (
+        main(
+            [
+                "generate",
+                "queue",
+                "--formats",
+                "windows,json",
+                "--out",
+                str(tmp_path / "x"),
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
+    assert (
+        "--formats: expected some of ('jrdb', 'jrdb-keyframes', 'columns', 'mot', 'windows')"
+        in capsys.readouterr().err
+    )
+    assert (
+        main(
+            [
+                "generate",
+                "queue",
+                "--formats",
+                "windows",
+                "--randomize",
+                "1.5",
+                "--out",
+                str(tmp_path / "y"),
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     assert "--randomize: expected a strength in [0, 1], got 1.5" in capsys.readouterr().err
     shutil.rmtree(out)

@@ -50,8 +50,12 @@ def test_walls_are_not_crossed():
     w.add(pos, np.full(n, 0.2), np.full(n, 70.0))
     for _ in range(90):  # everybody pushes east at 2 m/s into the wall at x = 0
         p, v = w.step(np.tile([2.0, 0.0], (n, 1)), DT)
-        assert (p[:, 0] < -0.1).all()  # the centres stay west, the discs at most pressed into the wall
-    assert np.allclose(p[:, 0], p[0, 0]) and np.allclose(p[:, 1], pos[:, 1])  # held at the wall, no sliding
+        assert (
+            p[:, 0] < -0.1
+        ).all()  # the centres stay west, the discs at most pressed into the wall
+    assert np.allclose(p[:, 0], p[0, 0]) and np.allclose(
+        p[:, 1], pos[:, 1]
+    )  # held at the wall, no sliding
     w.step(np.tile([-1.0, 0.0], (n, 1)), DT)
     p, v = w.step(np.tile([-1.0, 0.0], (n, 1)), DT)
     assert np.allclose(v, [-1.0, 0.0])  # free again once they turn back

@@ -8,10 +8,10 @@ import pytest
 from groupdet.datasets.biwi import (
     UCY_DIR,
     UCY_SCENES,
+    annotation_step,
     default_homography,
     load_biwi,
     read_groups,
-    annotation_step,
     read_obsmat,
     scene_statistics,
     ucy_scene_dir,
@@ -42,7 +42,11 @@ def test_statistics_table_of_the_readme(scene):
 def test_bundled_scenes_with_credit():
     assert "Crowds by Example" in (UCY_DIR / "README.md").read_text()
     for scene in UCY_SCENES:
-        assert {p.name for p in (UCY_DIR / scene).iterdir()} >= {"obsmat.txt", "groups.txt", "H.txt"}
+        assert {p.name for p in (UCY_DIR / scene).iterdir()} >= {
+            "obsmat.txt",
+            "groups.txt",
+            "H.txt",
+        }
     assert default_homography(UCY_DIR / "zara01").name == "H.txt"
     assert default_homography(UCY_DIR / "zara02").name == "H-old.txt"
     assert default_homography(UCY_DIR / "students03").name == "H-old.txt"

@@ -32,7 +32,21 @@ from groupdet.datasets.windows import write_npz
 from groupdet.errors import DataError
 
 #: Numbers whose 2-decimal text is a rounding tie or close to one, negative zeros, large ones.
-AWKWARD = [0.125, 0.375, 1.005, 2.675, 1.115, -0.001, -0.0, 0.0, 1234.565, 3759.995, 5e7 + 0.005, 123456.785, 0.004999999]
+AWKWARD = [
+    0.125,
+    0.375,
+    1.005,
+    2.675,
+    1.115,
+    -0.001,
+    -0.0,
+    0.0,
+    1234.565,
+    3759.995,
+    5e7 + 0.005,
+    123456.785,
+    0.004999999,
+]
 
 
 def _people(seed=3, n_frames=61, n=12):
@@ -40,8 +54,12 @@ def _people(seed=3, n_frames=61, n=12):
     frames = {}
     for f in range(n_frames):
         people = []
-        for i in rng.permutation(n)[: int(rng.integers(0, n + 1))].tolist():  # any order within a frame
-            box = rng.uniform([-20, 0, -2, -2], [3740, 250, 120, 220])  # a few sizes <= 0: read, then absent
+        for i in rng.permutation(n)[
+            : int(rng.integers(0, n + 1))
+        ].tolist():  # any order within a frame
+            box = rng.uniform(
+                [-20, 0, -2, -2], [3740, 250, 120, 220]
+            )  # a few sizes <= 0: read, then absent
             if rng.uniform() < 0.3:
                 box[int(rng.integers(0, 4))] = AWKWARD[int(rng.integers(0, len(AWKWARD)))]
             people.append(JRDBPerson(
@@ -73,16 +91,39 @@ def test_columns_hold_exactly_the_numbers_of_the_json(tmp_path, box_decimals, sc
     lp, dp, cp = tmp_path / "l.json", tmp_path / "d.json", tmp_path / "c.npz"
     write_jrdb_labels(lp, labels, box_decimals)
     write_jrdb_detections(dp, dets, box_decimals, score_decimals)
-    write_jrdb_columns(cp, labels, dets, box_decimals=box_decimals, score_decimals=score_decimals,
-                       label_sha256=file_sha256(lp), detection_sha256=file_sha256(dp))
+    write_jrdb_columns(
+        cp,
+        labels,
+        dets,
+        box_decimals=box_decimals,
+        score_decimals=score_decimals,
+        label_sha256=file_sha256(lp),
+        detection_sha256=file_sha256(dp),
+    )
     cols = read_jrdb_columns(cp)
     from_json = LabelTable.from_people(read_jrdb_labels(lp))
     det_json = DetectionTable.from_detections(read_jrdb_detections(dp))
-    for a, b in ((cols.labels.box_xywh, from_json.box_xywh), (cols.detections.box_xywh, det_json.box_xywh),
-                 (cols.detections.score, det_json.score)):
-        assert a.dtype == b.dtype == np.float64 and a.tobytes() == b.tobytes()  # bit for bit, -0.0 included
-    for name in ("frames", "frame", "person_id", "occlusion", "truncated", "no_eval", "cluster_id", "cluster_stat"):
-        np.testing.assert_array_equal(getattr(cols.labels, name), getattr(from_json, name), err_msg=name)
+    for a, b in (
+        (cols.labels.box_xywh, from_json.box_xywh),
+        (cols.detections.box_xywh, det_json.box_xywh),
+        (cols.detections.score, det_json.score),
+    ):
+        assert (
+            a.dtype == b.dtype == np.float64 and a.tobytes() == b.tobytes()
+        )  # bit for bit, -0.0 included
+    for name in (
+        "frames",
+        "frame",
+        "person_id",
+        "occlusion",
+        "truncated",
+        "no_eval",
+        "cluster_id",
+        "cluster_stat",
+    ):
+        np.testing.assert_array_equal(
+            getattr(cols.labels, name), getattr(from_json, name), err_msg=name
+        )
     assert list(cols.labels.action_label) == list(from_json.action_label)
     assert list(cols.labels.social_activity) == list(from_json.social_activity)
     # The JSON written from the columns is the JSON the columns were written next to.
@@ -115,8 +156,15 @@ def _root(tmp_path, name="root", box_decimals=2, score_decimals=4, columns=True,
         p.parent.mkdir(parents=True, exist_ok=True)
         p.write_text(t)
     if columns:
-        write_jrdb_columns(columns_path(root, "seq"), labels, dets, box_decimals=box_decimals, score_decimals=score_decimals,
-                           label_sha256=text_sha256(lt), detection_sha256=text_sha256(dt))
+        write_jrdb_columns(
+            columns_path(root, "seq"),
+            labels,
+            dets,
+            box_decimals=box_decimals,
+            score_decimals=score_decimals,
+            label_sha256=text_sha256(lt),
+            detection_sha256=text_sha256(dt),
+        )
     return root
 
 
@@ -124,8 +172,12 @@ def _root(tmp_path, name="root", box_decimals=2, score_decimals=4, columns=True,
 def test_columns_and_json_give_the_same_samples(tmp_path, box_decimals):
     with_cols = _root(tmp_path, "c", box_decimals)
     json_only = _root(tmp_path, "j", box_decimals, columns=False)
-    for kw in ({"box_source": "gt"}, {"box_source": "detections"}, {"box_source": "gt", "max_cluster_stat": 2},
-               {"box_source": "gt", "window_frames": 5, "stride": 3, "key_every": 7}):
+    for kw in (
+        {"box_source": "gt"},
+        {"box_source": "detections"},
+        {"box_source": "gt", "max_cluster_stat": 2},
+        {"box_source": "gt", "window_frames": 5, "stride": 3, "key_every": 7},
+    ):
         a, b = load_jrdb(with_cols, **kw), load_jrdb(json_only, **kw)
         assert len(a) > 3 and sum(s.window.n for s in a) > 6
         assert_same_samples(a, b)
@@ -140,7 +192,9 @@ def test_columns_are_preferred_even_next_to_key_frame_json(tmp_path):
     # Each key frame's line is the line of the file of every frame.
     full_lines = set(label_path(tmp_path / "full", "seq").read_text().splitlines()[1:-1])
     key_lines = label_path(keyed, "seq").read_text().splitlines()[1:-1]
-    assert len(key_lines) == 4 and all(line.rstrip(",") in {x.rstrip(",") for x in full_lines} for line in key_lines)
+    assert len(key_lines) == 4 and all(
+        line.rstrip(",") in {x.rstrip(",") for x in full_lines} for line in key_lines
+    )
 
 
 def test_key_frame_json_reads_as_the_toolkit_reads_it(tmp_path):
@@ -152,11 +206,15 @@ def test_key_frame_json_reads_as_the_toolkit_reads_it(tmp_path):
     people = read_jrdb_labels(label_path(root, "seq"))
     for key, entries in doc["labels"].items():
         for raw, rec in zip(entries, people[int(key[:6])]):
-            assert raw["label_id"] == f"pedestrian:{rec.label_id}" and raw["label_id"].startswith("pedestrian:")
+            assert raw["label_id"] == f"pedestrian:{rec.label_id}" and raw["label_id"].startswith(
+                "pedestrian:"
+            )
             x, y, w, h = raw["box"]
             assert (x, y, w, h) == rec.box_xywh
             assert int(raw["attributes"]["truncated"].lower() == "true") == rec.truncated
-            assert OCCLUSION_TAGS.index(raw["attributes"]["occlusion"]) == OCCLUSION_TAGS.index(rec.occlusion)
+            assert OCCLUSION_TAGS.index(raw["attributes"]["occlusion"]) == OCCLUSION_TAGS.index(
+                rec.occlusion
+            )
             assert raw["attributes"]["no_eval"] is rec.no_eval
             assert raw["social_group"]["cluster_ID"] == rec.cluster_id
 
@@ -171,7 +229,10 @@ def test_a_changed_label_file_is_detected_not_read_from_stale_columns(tmp_path):
     root = _root(tmp_path)
     load_jrdb(root)
     _rewrite_one_box(label_path(root, "seq"))
-    with pytest.raises(DataError, match=r"columns/seq\.npz: does not match .*labels_2d_stitched/seq\.json .*SHA-256"):
+    with pytest.raises(
+        DataError,
+        match=r"columns/seq\.npz: does not match .*labels_2d_stitched/seq\.json .*SHA-256",
+    ):
         load_jrdb(root)
     columns_path(root, "seq").unlink()  # the JSON of every frame is read instead
     assert len(load_jrdb(root)) == 4
@@ -197,7 +258,9 @@ def test_missing_columns_of_a_key_frame_dataset_is_an_error(tmp_path):
     root = _root(tmp_path, json_frames=[15, 30], columns=False)
     assert len(load_jrdb(root)) == 2  # a hand-made root of key frames is read as it is
     (root / "manifest.json").write_text(json.dumps({"formats": ["jrdb-keyframes", "columns"]}))
-    with pytest.raises(DataError, match=r"columns/seq\.npz: columns file not found: .*key frames only"):
+    with pytest.raises(
+        DataError, match=r"columns/seq\.npz: columns file not found: .*key frames only"
+    ):
         load_jrdb(root)
 
 
@@ -244,5 +307,8 @@ def test_load_names_the_columns_file_of_a_duplicated_id(tmp_path):
     start = int(arrays["count"][:first].sum())
     arrays["person_id"][start + 1] = arrays["person_id"][start]
     write_npz(path, arrays)
-    with pytest.raises(DataError, match=rf"{path}: seq: labels: id \d+ has two boxes in frame {int(arrays['frames'][first])}"):
+    with pytest.raises(
+        DataError,
+        match=rf"{path}: seq: labels: id \d+ has two boxes in frame {int(arrays['frames'][first])}",
+    ):
         load_jrdb(root)

@@ -5,7 +5,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from jrdb_entries import label_entry as person
 
 from groupdet.datasets.jrdb import (
@@ -24,7 +23,6 @@ from groupdet.datasets.jrdb import (
     window_samples,
 )
 from groupdet.errors import DataError
-
 
 
 def write_json(path: Path, doc) -> Path:
@@ -111,7 +109,9 @@ def test_detections_as_input(tmp_path):
             {"box": [3745, 200, 40, 100], "score": 0.3 + 0.01 * f, "label_id": "person:41"},
         ]
         if f % 2:
-            dets[f"{f:06d}.jpg"].append({"box": [500, 200, 40, 100], "score": 0.5, "label_id": "person:42"})
+            dets[f"{f:06d}.jpg"].append(
+                {"box": [500, 200, 40, 100], "score": 0.5, "label_id": "person:42"}
+            )
     write_json(detection_path(tmp_path, "hand-0"), {"detections": dets})
     (s,) = load_jrdb(tmp_path, box_source="detections")
     w = s.window
@@ -135,7 +135,11 @@ def test_both_label_layouts(tmp_path):
     write_json(old, hand_sequence(16))
     write_json(new, hand_sequence(31))
     samples = load_jrdb(tmp_path)
-    assert [(s.window.sequence, s.window.key_frame) for s in samples] == [("a-seq", 15), ("b-seq", 15), ("b-seq", 30)]
+    assert [(s.window.sequence, s.window.key_frame) for s in samples] == [
+        ("a-seq", 15),
+        ("b-seq", 15),
+        ("b-seq", 30),
+    ]
     # Both present for one sequence: the activity_social file is read.
     write_json(label_path(tmp_path, "b-seq"), hand_sequence(16))
     assert len(load_jrdb(tmp_path)) == 3
@@ -202,13 +206,25 @@ def test_malformed_files(tmp_path):
     with pytest.raises(DataError, match=r'expected a JSON object with a "labels" key'):
         load_jrdb(tmp_path)
     write_json(p, {"labels": {"frame12.png": []}})
-    with pytest.raises(DataError, match=r"frame key 'frame12.png': expected a frame name like \"000123.jpg\""):
+    with pytest.raises(
+        DataError, match=r"frame key 'frame12.png': expected a frame name like \"000123.jpg\""
+    ):
         read_jrdb_labels(p)
     write_json(p, {"labels": {"000001.jpg": {}}})
     with pytest.raises(DataError, match=r"frame 000001.jpg: expected a list of people"):
         read_jrdb_labels(p)
-    d = write_json(tmp_path / "det.json", {"detections": {"000003.jpg": [{"box": [1, 2, 3, 4], "score": 1.5, "label_id": "person:1"}]}})
-    with pytest.raises(DataError, match=r"frame 000003.jpg, entry 0: field 'score': expected a number in \[0, 1\], got 1.5"):
+    d = write_json(
+        tmp_path / "det.json",
+        {
+            "detections": {
+                "000003.jpg": [{"box": [1, 2, 3, 4], "score": 1.5, "label_id": "person:1"}]
+            }
+        },
+    )
+    with pytest.raises(
+        DataError,
+        match=r"frame 000003.jpg, entry 0: field 'score': expected a number in \[0, 1\], got 1.5",
+    ):
         read_jrdb_detections(d)
     write_json(d, {"detections": {"000003.jpg": [{"box": [1, 2, 3, 4], "score": 0.5}]}})
     with pytest.raises(DataError, match=r"field 'label_id': expected present"):
@@ -227,16 +243,28 @@ def _rows_of(doc, top_key, shuffle_seed):
                          e.get("social_group", {}).get("cluster_stat", 0)))  # fmt: skip
     rows = [rows[i] for i in np.random.default_rng(shuffle_seed).permutation(len(rows))]
     f, i, b, s, g, ne, cs = zip(*rows)
-    return BoxRows(frame=f, ids=i, boxes=np.array(b, np.float64), scores=s, groups=g, no_eval=ne, cluster_stat=cs)
+    return BoxRows(
+        frame=f,
+        ids=i,
+        boxes=np.array(b, np.float64),
+        scores=s,
+        groups=g,
+        no_eval=ne,
+        cluster_stat=cs,
+    )
 
 
 def _same_samples(a, b):
     assert [s.window.key_frame for s in a] == [s.window.key_frame for s in b] and a
     for x, y in zip(a, b):
         for name in ("person_ids", "frames", "present", "boxes", "scores", "groups"):
-            np.testing.assert_array_equal(getattr(x.window, name), getattr(y.window, name), err_msg=name)
+            np.testing.assert_array_equal(
+                getattr(x.window, name), getattr(y.window, name), err_msg=name
+            )
         for name in ("boxes", "groups", "person_ids", "scores"):
-            np.testing.assert_array_equal(getattr(x.gt, name), getattr(y.gt, name), err_msg=f"gt.{name}")
+            np.testing.assert_array_equal(
+                getattr(x.gt, name), getattr(y.gt, name), err_msg=f"gt.{name}"
+            )
         assert (x.window.image_size, x.window.wrap, x.window.fps, x.window.source, x.window.sequence) == (
             y.window.image_size, y.window.wrap, y.window.fps, y.window.source, y.window.sequence)  # fmt: skip
 
@@ -300,7 +328,12 @@ def test_gt_filters_each_drop_their_people():
     assert s.gt.person_ids.tolist() == s.window.person_ids.tolist() == [1, 8, 9]
     np.testing.assert_array_equal(s.gt.groups, [0, 1, 0])
     # With detections as input, the gt is filtered the same way.
-    dets = BoxRows(frame=[15, 15], ids=[30, 31], boxes=np.array([[5, 5, 50, 50], [3700, 5, 3800, 50]], float), scores=[0.5, 0.25])
+    dets = BoxRows(
+        frame=[15, 15],
+        ids=[30, 31],
+        boxes=np.array([[5, 5, 50, 50], [3700, 5, 3800, 50]], float),
+        scores=[0.5, 0.25],
+    )
     (d,) = window_samples("f", rows, dets, last_frame=15, box_source="detections")
     assert d.gt.person_ids.tolist() == [1, 7, 8, 9]
     assert d.window.person_ids.tolist() == [30, 31] and d.window.key_scores.tolist() == [0.5, 0.25]
@@ -313,7 +346,9 @@ def test_label_detections_and_builder_errors():
         frame=[14, 15, 15, 15, 15, 15], ids=[30, 30, 31, 32, 33, 34], boxes=np.array([[5, 5, 50, 50]] * 6, float),
         groups=[7, 7, -1, 4, -1, 4],
     )  # fmt: skip
-    (d,) = window_samples("f", rows, dets, last_frame=16, box_source="detections", label_detections=True)
+    (d,) = window_samples(
+        "f", rows, dets, last_frame=16, box_source="detections", label_detections=True
+    )
     # Tracks 31 and 33 have no person behind them: a group each; the others keep theirs, renumbered.
     assert d.window.groups.tolist() == [0, 1, 2, 3, 2]
     (u,) = window_samples("f", rows, dets, last_frame=16, box_source="detections")
@@ -335,13 +370,21 @@ def test_missing_sequences_of_an_interrupted_generation(tmp_path, capsys):
 
     labels = tmp_path / "labels" / "labels_2d_stitched"
     labels.mkdir(parents=True)
-    frames = {f"{f:06d}.jpg": [person(1, [10, 10, 20, 40], 1), person(2, [30, 10, 20, 40], 1)] for f in range(0, 31)}
+    frames = {
+        f"{f:06d}.jpg": [person(1, [10, 10, 20, 40], 1), person(2, [30, 10, 20, 40], 1)]
+        for f in range(0, 31)
+    }
     for name in ("a", "c"):
         (labels / f"{name}.json").write_text(json.dumps({"labels": frames}))
     assert missing_sequences(tmp_path) == ([], 0)  # no manifest: nothing to compare with
-    (tmp_path / "manifest.json").write_text(json.dumps({"sequences": [{"name": n} for n in ("a", "b", "c", "d")]}))
+    (tmp_path / "manifest.json").write_text(
+        json.dumps({"sequences": [{"name": n} for n in ("a", "b", "c", "d")]})
+    )
     assert missing_sequences(tmp_path) == (["b", "d"], 4)
-    assert main(["eval", "--data", f"jrdb:{tmp_path}", "--model", "baseline:giou", "--no-progress"]) == 0
+    assert (
+        main(["eval", "--data", f"jrdb:{tmp_path}", "--model", "baseline:giou", "--no-progress"])
+        == 0
+    )
     err = capsys.readouterr().err
     assert "holds 2 of the 4 sequences its manifest.json lists (missing: b, d)" in err
     (tmp_path / "manifest.json").write_text(json.dumps({"sequences": "a"}))

@@ -4,7 +4,6 @@ import json
 
 import numpy as np
 import pytest
-
 from jrdb_entries import label_entry as entry
 
 from groupdet.datasets.jrdb import (
@@ -28,7 +27,9 @@ def test_writer_writes_the_documented_layout(tmp_path):
         label_id=3, box_xywh=(1.5, 2, 30, 60), occlusion="Mostly_visible", truncated=False, no_eval=False,
         cluster_id=5, cluster_stat=1, action_label={"walking": 1}, social_activity={"walking": 1},
     )  # fmt: skip
-    b = JRDBPerson(4, (10, 20, 30, 40), "Mostly_visible", False, True, 2, 1, {"walking": 1}, {"walking": 1})
+    b = JRDBPerson(
+        4, (10, 20, 30, 40), "Mostly_visible", False, True, 2, 1, {"walking": 1}, {"walking": 1}
+    )
     frames = {7: [a], 0: [b], 3: []}
     write_jrdb_labels(p, LabelTable.from_people(frames))
     doc = json.loads(p.read_text())
@@ -38,7 +39,9 @@ def test_writer_writes_the_documented_layout(tmp_path):
     assert doc["labels"]["000003.jpg"] == []
     assert read_jrdb_labels(p) == frames
     d = tmp_path / "det.json"
-    write_jrdb_detections(d, DetectionTable.from_detections({15: [JRDBDetection(8, (1, 2, 3, 4), 0.75)]}))
+    write_jrdb_detections(
+        d, DetectionTable.from_detections({15: [JRDBDetection(8, (1, 2, 3, 4), 0.75)]})
+    )
     assert json.loads(d.read_text()) == {
         "detections": {"000015.jpg": [{"box": [1, 2, 3, 4], "score": 0.75, "label_id": "person:8"}]}
     }
@@ -80,7 +83,13 @@ def test_exact_bytes_with_fixed_decimals(tmp_path):
         "}}\n"
     )  # fmt: skip
     d = tmp_path / "d.json"
-    dets = DetectionTable(frames=[0, 1], frame=[1, 1], track_id=[4, 2], box_xywh=[[1, 2, 3, 4], [0.5, 0, 1, 1]], score=[0.12345, 1])
+    dets = DetectionTable(
+        frames=[0, 1],
+        frame=[1, 1],
+        track_id=[4, 2],
+        box_xywh=[[1, 2, 3, 4], [0.5, 0, 1, 1]],
+        score=[0.12345, 1],
+    )
     write_jrdb_detections(d, dets, box_decimals=2, score_decimals=4)
     assert d.read_text() == (
         '{"detections": {\n"000000.jpg": [],\n"000001.jpg": ['
@@ -122,7 +131,15 @@ def test_round_trip_of_records(tmp_path):
     x, y, w, h = frames[15][5].box_xywh
     np.testing.assert_allclose(samples[0].window.boxes[4, -1], [x, y, x + w, y + h], rtol=1e-6)
     rng = np.random.default_rng(5)
-    dets = {f: [JRDBDetection(int(i), tuple(float(v) for v in rng.uniform(0, 300, 4)), float(rng.uniform())) for i in range(4)] for f in range(20)}
+    dets = {
+        f: [
+            JRDBDetection(
+                int(i), tuple(float(v) for v in rng.uniform(0, 300, 4)), float(rng.uniform())
+            )
+            for i in range(4)
+        ]
+        for f in range(20)
+    }
     d = tmp_path / "det.json"
     write_jrdb_detections(d, DetectionTable.from_detections(dets))
     assert read_jrdb_detections(d) == dets
@@ -164,7 +181,9 @@ def test_bad_records_and_scores_are_rejected_and_the_old_file_kept(tmp_path):
     with pytest.raises(ValueError, match="non-finite box"):
         write_jrdb_labels(p, LabelTable.from_people({0: [JRDBPerson(1, (0, 0, float("nan"), 1))]}))
     with pytest.raises(ValueError, match="occlusion 'Hidden'"):
-        write_jrdb_labels(p, LabelTable.from_people({0: [JRDBPerson(1, (0, 0, 1, 1), occlusion="Hidden")]}))
+        write_jrdb_labels(
+            p, LabelTable.from_people({0: [JRDBPerson(1, (0, 0, 1, 1), occlusion="Hidden")]})
+        )
     assert p.read_text() == before
     with pytest.raises(ValueError, match=r"score: row 0: 1.5 is not in \[0, 1\]"):
         DetectionTable.from_detections({0: [JRDBDetection(1, (0, 0, 1, 1), 1.5)]})

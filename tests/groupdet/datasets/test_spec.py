@@ -8,7 +8,13 @@ import pytest
 
 from groupdet.datasets.biwi import UCY_DIR, load_biwi
 from groupdet.datasets.jrdb import label_path
-from groupdet.datasets.spec import DataSpec, WeightedSpec, load_samples, parse_data_spec, parse_weighted_spec
+from groupdet.datasets.spec import (
+    DataSpec,
+    WeightedSpec,
+    load_samples,
+    parse_data_spec,
+    parse_weighted_spec,
+)
 from groupdet.errors import ConfigError, SpecError
 
 
@@ -61,7 +67,9 @@ def test_load_bundled_ucy():
     assert image[7].window.image_size == (720.0, 576.0)
     with pytest.raises(SpecError, match="ETH/UCY scenes have none"):
         load_samples("ucy:zara01", box_source="detections")
-    with pytest.raises(ConfigError, match="box_source: expected one of 'gt', 'detections', got 'tracker'"):
+    with pytest.raises(
+        ConfigError, match="box_source: expected one of 'gt', 'detections', got 'tracker'"
+    ):
         load_samples("ucy:zara01", box_source="tracker")
     with pytest.raises(ConfigError, match="key_every: expected an integer >= 1, got 0"):
         load_samples("ucy:zara01", key_every=0)

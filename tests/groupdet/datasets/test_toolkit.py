@@ -8,16 +8,18 @@ import numpy as np
 import pytest
 
 from groupdet.cli import main
-from groupdet.tracks import KeyFrameBoxes
 from groupdet.datasets.toolkit import ACTION_ID, read_toolkit_file, write_toolkit_files
 from groupdet.errors import DataError
 from groupdet.metrics.jrdb import jrdb_group_ap
+from groupdet.tracks import KeyFrameBoxes
 
 
 def kfb(seq, kf, boxes, groups, scores=None) -> KeyFrameBoxes:
     boxes = np.asarray(boxes, np.float32)
     n = boxes.shape[0]
-    return KeyFrameBoxes(seq, kf, boxes, groups, np.ones(n) if scores is None else scores, np.full(n, -1))
+    return KeyFrameBoxes(
+        seq, kf, boxes, groups, np.ones(n) if scores is None else scores, np.full(n, -1)
+    )
 
 
 def example():
@@ -51,7 +53,9 @@ def test_write_read_round_trip(tmp_path):
 
 def test_sequences_argument_fixes_seq_ids_and_clipping(tmp_path):
     gt = [kfb("s2", 15, [[3700, 0, 3800, 100], [-20, 0, -5, 100]], [0, 1])]
-    gt_path, det_path = write_toolkit_files(tmp_path, gt, [], sequences=["s3", "s1", "s2"], image_width=3760)
+    gt_path, det_path = write_toolkit_files(
+        tmp_path, gt, [], sequences=["s3", "s1", "s2"], image_width=3760
+    )
     # x clipped to the panorama; the box fully left of x = 0 is dropped (x2 <= x1)
     assert gt_path.read_text() == f"1 15 3700 0 3760 100 1 {ACTION_ID} 0\n"
     assert det_path.read_text() == ""
@@ -65,7 +69,10 @@ def test_sequences_argument_fixes_seq_ids_and_clipping(tmp_path):
         ("", "empty file"),
         ("\n\n", "empty file"),
         ("0 15 1 2 3 4 1 1\n", "line 1: expected 9 space-separated columns"),
-        ("0 15 1 2 3 4 1 1 1\n0 15 1 2 x 4 1 1 1\n", "line 2, column 5 (x2): expected a number, got 'x'"),
+        (
+            "0 15 1 2 3 4 1 1 1\n0 15 1 2 x 4 1 1 1\n",
+            "line 2, column 5 (x2): expected a number, got 'x'",
+        ),
         ("0 15 1 2 3 4 1 1 nan\n", "line 1, column 9 (score): expected a finite number"),
         ("0 15.5 1 2 3 4 1 1 1\n", "line 1, column 2 (keyframe): expected an integer"),
         ("0 15 1 2 3 4 -2 1 1\n", "line 1, column 7 (group_id): expected a non-negative integer"),
@@ -97,10 +104,14 @@ def test_cli_good_files(tmp_path, capsys):
     gt, det = example()
     gt_path, det_path = write_toolkit_files(tmp_path, gt, det)
     out_json = tmp_path / "scores.json"
-    code, out, _ = run_cli(["--gt", str(gt_path), "--det", str(det_path), "--json", str(out_json)], capsys)
+    code, out, _ = run_cli(
+        ["--gt", str(gt_path), "--det", str(det_path), "--json", str(out_json)], capsys
+    )
     assert code == 0
     assert "G5+" in out and "mAP" in out
-    expect = jrdb_group_ap(read_toolkit_file(gt_path, "gt"), read_toolkit_file(det_path, "det")).as_dict()
+    expect = jrdb_group_ap(
+        read_toolkit_file(gt_path, "gt"), read_toolkit_file(det_path, "det")
+    ).as_dict()
     assert json.loads(out_json.read_text()) == expect
     # Frame 15: pair grouped with the singleton -> pair right, singleton dropped; frame 30:
     # two singletons right. G1 = 2 of 3, G2 = 2 of 2.
@@ -115,11 +126,16 @@ def test_cli_malformed_file_writes_nothing(tmp_path, capsys):
     gt_path, det_path = write_toolkit_files(tmp_path, gt, det)
     det_path.write_text(det_path.read_text() + "0 30 1 2 3\n")
     out_json = tmp_path / "scores.json"
-    code, _, err = run_cli(["--gt", str(gt_path), "--det", str(det_path), "--json", str(out_json)], capsys)
+    code, _, err = run_cli(
+        ["--gt", str(gt_path), "--det", str(det_path), "--json", str(out_json)], capsys
+    )
     assert code == 2
     assert "line 6, column" not in err and "line 6: expected 9" in err
     assert len(err.strip().splitlines()) == 1
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["det_group.txt", "gt_group.txt"]  # no JSON, no temp file
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "det_group.txt",
+        "gt_group.txt",
+    ]  # no JSON, no temp file
 
 
 def test_cli_all_fp_key_frame(tmp_path, capsys):
@@ -127,6 +143,23 @@ def test_cli_all_fp_key_frame(tmp_path, capsys):
     # key frame 15: nothing overlaps; key frame 30 has no GT at all
     (tmp_path / "det.txt").write_text("0 15 1000 0 1050 100 1 1 0.9\n0 30 0 0 50 100 1 1 0.8\n")
     out_json = tmp_path / "s.json"
-    code, out, _ = run_cli(["--gt", str(tmp_path / "gt.txt"), "--det", str(tmp_path / "det.txt"), "--json", str(out_json)], capsys)
+    code, out, _ = run_cli(
+        [
+            "--gt",
+            str(tmp_path / "gt.txt"),
+            "--det",
+            str(tmp_path / "det.txt"),
+            "--json",
+            str(out_json),
+        ],
+        capsys,
+    )
     assert code == 0
-    assert json.loads(out_json.read_text()) == {"G1": None, "G2": 0.0, "G3": None, "G4": None, "G5+": None, "mAP": 0.0}
+    assert json.loads(out_json.read_text()) == {
+        "G1": None,
+        "G2": 0.0,
+        "G3": None,
+        "G4": None,
+        "G5+": None,
+        "mAP": 0.0,
+    }

@@ -7,13 +7,14 @@ import zipfile
 
 import numpy as np
 import pytest
+from same_samples import assert_same_samples
 
 from groupdet.datasets.biwi import load_biwi, ucy_scene_dir
 from groupdet.datasets.spec import SPEC_FORMS, load_samples, parse_data_spec
 from groupdet.datasets.windows import WINDOWS_VERSION, load_windows, save_windows, windows_files
 from groupdet.errors import DataError, SpecError
 from groupdet.tracks import KeyFrameBoxes, Sample, TrackWindow, key_frame_boxes
-from same_samples import assert_same_samples
+
 
 def _pixel_samples() -> list[Sample]:
     """Panorama windows with gaps, odd scores, a box across the seam, unknown groups, a
@@ -30,11 +31,28 @@ def _pixel_samples() -> list[Sample]:
         present = rng.random((n, T)) < 0.7
         present[:, -1] = True
         scores = rng.random((n, T)).astype(np.float32)
-        w = TrackWindow(boxes=boxes, present=present, person_ids=np.arange(n) * 7 + k, frames=frames,
-                        groups=np.array([0, -1, 0, 1, 1][:n]), scores=scores, image_size=(3760, 480), wrap=True,
-                        units="pixels", fps=15.0, source="simcrowd", sequence=f"seq_{k}")
-        gt = KeyFrameBoxes(sequence=f"seq_{k}", key_frame=int(frames[-1]), boxes=rng.random((2, 4)) * 10,
-                           groups=[0, 0], scores=[1, 1], person_ids=[5, 6])
+        w = TrackWindow(
+            boxes=boxes,
+            present=present,
+            person_ids=np.arange(n) * 7 + k,
+            frames=frames,
+            groups=np.array([0, -1, 0, 1, 1][:n]),
+            scores=scores,
+            image_size=(3760, 480),
+            wrap=True,
+            units="pixels",
+            fps=15.0,
+            source="simcrowd",
+            sequence=f"seq_{k}",
+        )
+        gt = KeyFrameBoxes(
+            sequence=f"seq_{k}",
+            key_frame=int(frames[-1]),
+            boxes=rng.random((2, 4)) * 10,
+            groups=[0, 0],
+            scores=[1, 1],
+            person_ids=[5, 6],
+        )
         out.append(Sample(window=w, gt=gt))
     return out
 
@@ -49,7 +67,11 @@ def test_round_trip_is_exact_for_meters_and_pixels(tmp_path):
     # NaN marks absent boxes after the round trip, as in any window.
     back = load_windows(tmp_path / "pixels_True.npz")
     assert np.isnan(back[0].window.boxes[~back[0].window.present]).all()
-    assert back[1].window.n == 0 and back[0].window.image_size == (3760.0, 480.0) and back[0].window.wrap
+    assert (
+        back[1].window.n == 0
+        and back[0].window.image_size == (3760.0, 480.0)
+        and back[0].window.wrap
+    )
 
 
 def test_files_are_deterministic_small_and_atomic(tmp_path):
@@ -63,7 +85,9 @@ def test_files_are_deterministic_small_and_atomic(tmp_path):
     assert a.stat().st_size < raw.stat().st_size
     with zipfile.ZipFile(a) as zf:
         assert {i.compress_type for i in zf.infolist()} == {zipfile.ZIP_DEFLATED}
-        assert {i.date_time for i in zf.infolist()} == {(1980, 1, 1, 0, 0, 0)}  # not the clock's time
+        assert {i.date_time for i in zf.infolist()} == {
+            (1980, 1, 1, 0, 0, 0)
+        }  # not the clock's time
         assert "version.npy" in zf.namelist()
     assert not list(tmp_path.glob(".*.tmp"))
     # A failed write leaves the old file untouched.
@@ -89,14 +113,38 @@ def test_bad_files_are_data_errors_naming_file_and_key(tmp_path):
     with pytest.raises(DataError, match="windows file not found"):
         load_windows(tmp_path / "missing.npz")
     cases = [
-        ("format", lambda a: a.update(format=np.array("something-else")), r"key 'format': expected 'groupdet-windows'"),
-        ("noformat", lambda a: a.pop("format"), r"key 'format': expected 'groupdet-windows'.*no 'format' key"),
-        ("version", lambda a: a.update(version=np.array(WINDOWS_VERSION + 1)), rf"key 'version': .* version {WINDOWS_VERSION}, got {WINDOWS_VERSION + 1}"),
+        (
+            "format",
+            lambda a: a.update(format=np.array("something-else")),
+            r"key 'format': expected 'groupdet-windows'",
+        ),
+        (
+            "noformat",
+            lambda a: a.pop("format"),
+            r"key 'format': expected 'groupdet-windows'.*no 'format' key",
+        ),
+        (
+            "version",
+            lambda a: a.update(version=np.array(WINDOWS_VERSION + 1)),
+            rf"key 'version': .* version {WINDOWS_VERSION}, got {WINDOWS_VERSION + 1}",
+        ),
         ("missing", lambda a: a.pop("scores"), r"key 'scores' missing"),
-        ("short", lambda a: a.update(boxes=a["boxes"][:-1]), r"key 'boxes': expected float32\[\d+, 4\], got float32"),
-        ("dtype", lambda a: a.update(groups=a["groups"].astype(np.float64)), r"key 'groups': expected int64\[8\], got float64"),
+        (
+            "short",
+            lambda a: a.update(boxes=a["boxes"][:-1]),
+            r"key 'boxes': expected float32\[\d+, 4\], got float32",
+        ),
+        (
+            "dtype",
+            lambda a: a.update(groups=a["groups"].astype(np.float64)),
+            r"key 'groups': expected int64\[8\], got float64",
+        ),
         ("count", lambda a: a.update(T=a["T"] + 1), r"key 'frames': expected int64\[15\]"),
-        ("invalid", lambda a: a.update(frames=a["frames"][::-1].copy()), r"window 0 \(seq_0\): frames: must be strictly increasing"),
+        (
+            "invalid",
+            lambda a: a.update(frames=a["frames"][::-1].copy()),
+            r"window 0 \(seq_0\): frames: must be strictly increasing",
+        ),
     ]
     for name, change, match in cases:
         bad = tmp_path / f"{name}.npz"
@@ -125,7 +173,9 @@ def test_windows_data_spec_reads_a_file_or_a_folder_in_name_order(tmp_path):
     empty = tmp_path / "empty"
     (empty / "world").mkdir(parents=True)
     save_windows(empty / "world" / "s.npz", px)
-    with pytest.raises(DataError, match=r"holds no \*.npz windows files; its subfolders world have some"):
+    with pytest.raises(
+        DataError, match=r"holds no \*.npz windows files; its subfolders world have some"
+    ):
         load_samples(f"windows:{empty}")
     with pytest.raises(DataError, match="no such windows file or folder"):
         load_samples(f"windows:{tmp_path / 'nothing'}")
@@ -136,4 +186,7 @@ def test_key_frame_boxes_of_loaded_windows_match(tmp_path):
     save_windows(tmp_path / "z.npz", samples)
     for s in load_windows(tmp_path / "z.npz"):
         kb = key_frame_boxes(s.window)
-        assert kb.boxes.tobytes() == s.gt.boxes.tobytes() and kb.groups.tolist() == s.gt.groups.tolist()
+        assert (
+            kb.boxes.tobytes() == s.gt.boxes.tobytes()
+            and kb.groups.tolist() == s.gt.groups.tolist()
+        )

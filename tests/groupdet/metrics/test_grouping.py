@@ -95,7 +95,14 @@ def test_ari_hand_value_and_degenerate_cases():
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.integers(0, 12).flatmap(lambda n: st.tuples(st.lists(st.integers(0, 4), min_size=n, max_size=n), st.lists(st.integers(0, 4), min_size=n, max_size=n))))
+@given(
+    st.integers(0, 12).flatmap(
+        lambda n: st.tuples(
+            st.lists(st.integers(0, 4), min_size=n, max_size=n),
+            st.lists(st.integers(0, 4), min_size=n, max_size=n),
+        )
+    )
+)
 def test_ari_matches_sklearn(pair):
     metrics = pytest.importorskip("sklearn.metrics")
     a, b = pair
@@ -110,10 +117,22 @@ def groups_of(labels):
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.integers(1, 9).flatmap(lambda n: st.tuples(st.lists(st.integers(0, 3), min_size=n, max_size=n), st.lists(st.integers(0, 3), min_size=n, max_size=n))))
+@given(
+    st.integers(1, 9).flatmap(
+        lambda n: st.tuples(
+            st.lists(st.integers(0, 3), min_size=n, max_size=n),
+            st.lists(st.integers(0, 3), min_size=n, max_size=n),
+        )
+    )
+)
 def test_scores_in_range_and_perfect_on_identity(pair):
     a, b = groups_of(pair[0]), groups_of(pair[1])
-    for fn in (lambda p, g: group_match(p, g, 2 / 3), lambda p, g: group_match(p, g, 1.0), gmitre, pairwise_prf):
+    for fn in (
+        lambda p, g: group_match(p, g, 2 / 3),
+        lambda p, g: group_match(p, g, 1.0),
+        gmitre,
+        pairwise_prf,
+    ):
         p, r = fn(a, b)
         assert 0.0 <= p <= 1.0 and 0.0 <= r <= 1.0
         assert fn(b, b) == (1.0, 1.0)

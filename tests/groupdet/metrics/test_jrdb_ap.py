@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from groupdet.tracks import KeyFrameBoxes
 from groupdet.metrics.jrdb import BINS, box_iou, jrdb_group_ap, voc_ap
+from groupdet.tracks import KeyFrameBoxes
 
 
 def boxes_for(n: int, offset: float = 0.0) -> np.ndarray:
@@ -97,7 +97,9 @@ def test_fp_in_a_mapped_group_takes_the_gt_bin():
 def test_fp_without_mapped_group_takes_its_own_size():
     # Two FP boxes in their own predicted group (id 9, no GT group 9): size 2 -> G2, and
     # they outrank the correct pair.
-    boxes = np.concatenate([boxes_for(2), [[1000, 0, 1050, 100], [1100, 0, 1150, 100]]]).astype(np.float32)
+    boxes = np.concatenate([boxes_for(2), [[1000, 0, 1050, 100], [1100, 0, 1150, 100]]]).astype(
+        np.float32
+    )
     det = frame([3, 3, 9, 9], scores=np.array([0.5, 0.4, 0.9, 0.8]), boxes=boxes)
     res = jrdb_group_ap([frame([1, 1])], [det])
     # FP FP TP TP: precision at recall 1/2 is 1/3, at 1 is 1/2 -> AP = 1/2 * 1/2 + 1/2 * 1/2
@@ -178,7 +180,9 @@ def test_large_ids_give_the_same_result():
     det = frame([0, 0, 0, 1, 1, 2], scores=np.linspace(0.2, 0.7, 6))
     shifted_gt = frame(gt.groups + 10**7)
     shifted_det = frame(det.groups + 10**9, scores=det.scores)
-    assert jrdb_group_ap([shifted_gt], [shifted_det]).as_dict() == jrdb_group_ap([gt], [det]).as_dict()
+    assert (
+        jrdb_group_ap([shifted_gt], [shifted_det]).as_dict() == jrdb_group_ap([gt], [det]).as_dict()
+    )
 
 
 def test_bad_input():
@@ -200,7 +204,11 @@ def correct_counts_per_bin(gt_labels: list[int], pred_labels: list[int]) -> set[
     bin_of = {g: min(s, 5) - 1 for g, s in size.items()}
     preds = sorted(set(pred_labels))
     gts = sorted(set(gt_labels))
-    weight = {(p, g): sum(1 for a, b in zip(pred_labels, gt_labels) if a == p and b == g) for p in preds for g in gts}
+    weight = {
+        (p, g): sum(1 for a, b in zip(pred_labels, gt_labels) if a == p and b == g)
+        for p in preds
+        for g in gts
+    }
     best = -1
     outcomes: set[tuple[int, ...]] = set()
     options = gts + [None] * len(preds)
@@ -219,7 +227,10 @@ def correct_counts_per_bin(gt_labels: list[int], pred_labels: list[int]) -> set[
 
 
 partitions = st.integers(1, 7).flatmap(
-    lambda n: st.tuples(st.lists(st.integers(0, 3), min_size=n, max_size=n), st.lists(st.integers(0, 3), min_size=n, max_size=n))
+    lambda n: st.tuples(
+        st.lists(st.integers(0, 3), min_size=n, max_size=n),
+        st.lists(st.integers(0, 3), min_size=n, max_size=n),
+    )
 )
 
 

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import torch
 
-from groupdet.nn import ABLATIONS, DetectorConfig, GroupDetectorNet, collate, window_features
 from groupdet.errors import ConfigError
+from groupdet.nn import ABLATIONS, DetectorConfig, GroupDetectorNet, collate, window_features
 from groupdet.nn.features import group_targets
-from groupdet.params import from_mapping
 from groupdet.nn.synthetic import random_walk_window
+from groupdet.params import from_mapping
 from groupdet.tracks import TrackWindow
 
 TINY = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8)
@@ -70,7 +70,13 @@ def test_paper_config_has_about_700k_parameters():
 
 @pytest.mark.parametrize(
     "kwargs, field",
-    [({"heads": 3}, "heads"), ({"layers": 0}, "layers"), ({"dropout": 1.0}, "dropout"), ({"meter_scale": 0}, "meter_scale"), ({"gat": 1}, "gat")],
+    [
+        ({"heads": 3}, "heads"),
+        ({"layers": 0}, "layers"),
+        ({"dropout": 1.0}, "dropout"),
+        ({"meter_scale": 0}, "meter_scale"),
+        ({"gat": 1}, "gat"),
+    ],
 )
 def test_config_validation_names_the_field(kwargs, field):
     with pytest.raises(ConfigError, match=field):
@@ -85,7 +91,9 @@ def test_config_round_trip_and_unknown_keys():
         from_mapping(DetectorConfig, {"bogus": 1}, where="config")
     with pytest.raises(ConfigError, match="config.layers: expected an integer >= 1, got 0"):
         from_mapping(DetectorConfig, {"layers": 0}, where="config")
-    with pytest.raises(ConfigError, match="DetectorConfig.heads: expected a divisor of dim=16, got 3"):
+    with pytest.raises(
+        ConfigError, match="DetectorConfig.heads: expected a divisor of dim=16, got 3"
+    ):
         DetectorConfig(dim=16, heads=3)
     with pytest.raises(ConfigError, match="ablation: expected one of 'gat', .*'none', got 'nope'"):
         TINY.with_ablation("nope")
@@ -100,7 +108,14 @@ def _meter_window(offset=0.0):
         np.float32,
     ) + np.float32(offset)
     present = np.array([[True, False, True], [True, True, True]])
-    return TrackWindow(boxes=boxes, present=present, person_ids=[1, 2], frames=[0, 1, 2], units="meters", groups=[0, -1])
+    return TrackWindow(
+        boxes=boxes,
+        present=present,
+        person_ids=[1, 2],
+        frames=[0, 1, 2],
+        units="meters",
+        groups=[0, -1],
+    )
 
 
 def test_gaps_repeat_the_last_box_and_clear_the_presence_flag():
@@ -120,10 +135,19 @@ def test_meter_features_do_not_depend_on_the_world_origin():
 
 def test_pixels_are_divided_by_image_size_and_panorama_tracks_unwrap():
     boxes = np.array([[[990, 10, 1010, 50], [5, 10, 25, 50]]], np.float32)  # crosses the seam
-    w = TrackWindow(boxes=boxes, present=np.ones((1, 2), bool), person_ids=[0], frames=[0, 1], image_size=(1000, 100), wrap=True)
+    w = TrackWindow(
+        boxes=boxes,
+        present=np.ones((1, 2), bool),
+        person_ids=[0],
+        frames=[0, 1],
+        image_size=(1000, 100),
+        wrap=True,
+    )
     x, _ = window_features(w, TINY)
     np.testing.assert_allclose(x[0, 1, :4], [0.005, 0.1, 0.025, 0.5], atol=1e-6)
-    np.testing.assert_allclose(x[0, 0, :4], [-0.01, 0.1, 0.01, 0.5], atol=1e-6)  # moved next to the key frame
+    np.testing.assert_allclose(
+        x[0, 0, :4], [-0.01, 0.1, 0.01, 0.5], atol=1e-6
+    )  # moved next to the key frame
 
 
 def test_group_targets_make_unknown_people_singletons():
@@ -149,7 +173,10 @@ def test_inference_path_equals_reference(cfg):
     rng = np.random.default_rng(4)
     # a batch of small padded graphs (several graphs per edge block) and one graph large
     # enough to be split into row blocks
-    batches = [[random_walk_window(rng, n) for n in (5, 1, 23, 12, 2, 30)], [random_walk_window(rng, 130, area=25.0)]]
+    batches = [
+        [random_walk_window(rng, n) for n in (5, 1, 23, 12, 2, 30)],
+        [random_walk_window(rng, 130, area=25.0)],
+    ]
     for ws in batches:
         b = collate(ws, cfg)
         with torch.no_grad():
@@ -174,7 +201,9 @@ def test_forward_uses_the_reference_when_recording_gradients():
         net.forward_inference(b.x, b.dist, b.mask)
 
 
-@pytest.mark.parametrize("B, N, edges", [(1, 1, 8), (3, 4, 40), (2, 50, 400), (5, 7, 10), (0, 3, 10)])
+@pytest.mark.parametrize(
+    "B, N, edges", [(1, 1, 8), (3, 4, 40), (2, 50, 400), (5, 7, 10), (0, 3, 10)]
+)
 def test_edge_blocks_cover_every_row_once(B, N, edges):
     from groupdet.nn.layers import edge_blocks
 
@@ -235,7 +264,9 @@ def test_kept_scratch_works_across_grad_modes_and_threads():
 
 # --- the scene-invariant options (node_input="motion", pair_features) ----------------------
 
-INVARIANT = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, node_input="motion", pair_features=True)
+INVARIANT = DetectorConfig(
+    dim=16, heads=4, layers=2, lstm_hidden=8, node_input="motion", pair_features=True
+)
 
 
 def _turned(window, k: int, mirror: bool, shift=(0.0, 0.0)):
@@ -253,7 +284,9 @@ def _turned(window, k: int, mirror: bool, shift=(0.0, 0.0)):
     boxes = np.concatenate([c - half, c + half], -1).astype(np.float32)
     from dataclasses import replace
 
-    return replace(window, boxes=np.where(window.present[..., None], boxes, np.nan).astype(np.float32))
+    return replace(
+        window, boxes=np.where(window.present[..., None], boxes, np.nan).astype(np.float32)
+    )
 
 
 @pytest.mark.parametrize("k,mirror", [(1, False), (2, False), (3, True), (0, True)])
@@ -273,11 +306,15 @@ def test_motion_features_by_hand():
     # one person walking 1 m/s along x for three frames at 2 fps, 0.5 m boxes, absent in frame 1
     boxes = np.array([[[0, 0, 0.5, 0.5], [0.5, 0, 1.0, 0.5], [1.0, 0, 1.5, 0.5]]], np.float32)
     present = np.array([[True, False, True]])
-    w = TrackWindow(boxes=boxes, present=present, person_ids=[1], frames=[0, 1, 2], units="meters", fps=2.0)
+    w = TrackWindow(
+        boxes=boxes, present=present, person_ids=[1], frames=[0, 1, 2], units="meters", fps=2.0
+    )
     x, _ = window_features(w, DetectorConfig(node_input="motion"))
     # gaps repeat the last box: frame 1 = frame 0, then 1 m in 0.5 s = 2 m/s = 4 body widths/s
     np.testing.assert_allclose(x[0, :, 0], [0.0, 0.0, 4.0], atol=1e-6)
-    np.testing.assert_allclose(x[0, :, 1], [0.2, 0.2, 0.0], atol=1e-6)  # 2 bw from the key position / 10
+    np.testing.assert_allclose(
+        x[0, :, 1], [0.2, 0.2, 0.0], atol=1e-6
+    )  # 2 bw from the key position / 10
     np.testing.assert_allclose(x[0, :, 2], 1.0)
     np.testing.assert_array_equal(x[0, :, 3], [1, 0, 1])
 
@@ -291,10 +328,19 @@ def test_pair_features_by_hand():
             boxes[i, t] = [x - 0.3, y - 0.3, x + 0.3, y + 0.3]
     present = np.ones((3, T), bool)
     present[2, 0] = False
-    w = TrackWindow(boxes=boxes, present=present, person_ids=[1, 2, 3], frames=[0, 1, 2], units="meters", fps=1.0)
+    w = TrackWindow(
+        boxes=boxes,
+        present=present,
+        person_ids=[1, 2, 3],
+        frames=[0, 1, 2],
+        units="meters",
+        fps=1.0,
+    )
     _, d = window_features(w, DetectorConfig(pair_features=True))
     assert d.shape == (3, 3, 5)
-    np.testing.assert_allclose(d[0, 1, 1:], [1 - np.exp(-2 / 4), 1 - np.exp(-2 / 4), 0.0, 1.0], atol=1e-5)
+    np.testing.assert_allclose(
+        d[0, 1, 1:], [1 - np.exp(-2 / 4), 1 - np.exp(-2 / 4), 0.0, 1.0], atol=1e-5
+    )
     # person 3: mean distance over the two frames both are present; velocity difference 0.4 m/s
     mean_d = np.mean([np.hypot(6.0 - 0.4, 0.0), np.hypot(6.0 - 0.8, 0.0)]) / 0.6
     np.testing.assert_allclose(d[0, 2, 1], 1 - np.exp(-mean_d / 4), atol=1e-5)
@@ -306,15 +352,42 @@ def test_pair_features_by_hand():
 
 @pytest.mark.parametrize(
     "cfg",
-    [INVARIANT, DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, pair_features=True),
-     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, node_input="motion"),
-     INVARIANT.with_ablation("no_euclidean"), INVARIANT.with_ablation("gat"), INVARIANT.with_ablation("no_motion"),
-     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True),
-     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, pair_features=True),
-     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, no_euclidean=True),
-     DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, no_euclidean=True, pair_features=True)],
-    ids=["motion+pairs", "pairs", "motion", "pairs-no_euclidean", "pairs-gat", "pairs-no_motion",
-         "skip", "skip-pairs", "skip-no_euclidean", "skip-pairs-no_euclidean"],
+    [
+        INVARIANT,
+        DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, pair_features=True),
+        DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, node_input="motion"),
+        INVARIANT.with_ablation("no_euclidean"),
+        INVARIANT.with_ablation("gat"),
+        INVARIANT.with_ablation("no_motion"),
+        DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True),
+        DetectorConfig(
+            dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, pair_features=True
+        ),
+        DetectorConfig(
+            dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, no_euclidean=True
+        ),
+        DetectorConfig(
+            dim=16,
+            heads=4,
+            layers=2,
+            lstm_hidden=8,
+            affinity_skip=True,
+            no_euclidean=True,
+            pair_features=True,
+        ),
+    ],
+    ids=[
+        "motion+pairs",
+        "pairs",
+        "motion",
+        "pairs-no_euclidean",
+        "pairs-gat",
+        "pairs-no_motion",
+        "skip",
+        "skip-pairs",
+        "skip-no_euclidean",
+        "skip-pairs-no_euclidean",
+    ],
 )
 def test_options_inference_path_equals_reference(cfg):
     net = _net(cfg, seed=3)
@@ -322,7 +395,10 @@ def test_options_inference_path_equals_reference(cfg):
         with torch.no_grad():
             net.affinity_skip.weight.normal_(0.0, 1.0, generator=torch.Generator().manual_seed(1))
     rng = np.random.default_rng(4)
-    for ws in ([random_walk_window(rng, n) for n in (5, 1, 23, 12)], [random_walk_window(rng, 130, area=25.0)]):
+    for ws in (
+        [random_walk_window(rng, n) for n in (5, 1, 23, 12)],
+        [random_walk_window(rng, 130, area=25.0)],
+    ):
         b = collate(ws, cfg)
         assert b.x.shape[-1] == (4 if cfg.node_input == "motion" else 5)
         assert b.dist.dim() == (4 if cfg.pair_features else 3)
@@ -363,7 +439,13 @@ def test_shared_distance_frames_reach_the_network_in_every_path():
         w = random_walk_window(rng, n)
         present = w.present.copy()
         present[0, :6] = False  # person 0 is tracked from frame 6 on: the two D differ
-        ws.append(replace(w, present=present, boxes=np.where(present[..., None], w.boxes, np.nan).astype(np.float32)))
+        ws.append(
+            replace(
+                w,
+                present=present,
+                boxes=np.where(present[..., None], w.boxes, np.nan).astype(np.float32),
+            )
+        )
     for w in ws:
         _, d = window_features(w, SHARED)
         np.testing.assert_array_equal(d, track_distance(w, "shared"))
@@ -402,7 +484,9 @@ def test_distance_frames_is_checked_and_kept_by_a_checkpoint(tmp_path):
 @pytest.mark.parametrize("no_euclidean", [False, True])
 def test_affinity_skip_starts_at_zero_and_keeps_learning_where_the_mlp_is_dead(no_euclidean):
     plain_cfg = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, no_euclidean=no_euclidean)
-    skip_cfg = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, no_euclidean=no_euclidean, affinity_skip=True)
+    skip_cfg = DetectorConfig(
+        dim=16, heads=4, layers=2, lstm_hidden=8, no_euclidean=no_euclidean, affinity_skip=True
+    )
     plain, skip = _net(plain_cfg, seed=4), _net(skip_cfg, seed=4)
     assert not skip.affinity_skip.weight.any()
     missing, unexpected = skip.load_state_dict(plain.state_dict(), strict=False)
@@ -411,7 +495,9 @@ def test_affinity_skip_starts_at_zero_and_keeps_learning_where_the_mlp_is_dead(n
     ws = [random_walk_window(rng, n) for n in (5, 8)]
     b = collate(ws, plain_cfg, with_labels=True)
     with torch.no_grad():
-        np.testing.assert_array_equal(skip(b.x, b.dist, b.mask).logits.numpy(), plain(b.x, b.dist, b.mask).logits.numpy())
+        np.testing.assert_array_equal(
+            skip(b.x, b.dist, b.mask).logits.numpy(), plain(b.x, b.dist, b.mask).logits.numpy()
+        )
     # Every hidden unit of the affinity MLP switched off (the state of a run stuck on the
     # base-rate plateau): no gradient reaches the MLP, so without the skip nothing below the
     # output bias moves the affinity; the skip's weights still get a gradient.

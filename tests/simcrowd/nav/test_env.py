@@ -30,14 +30,22 @@ def _make(**kw):
 @pytest.mark.parametrize("robot", ["holonomic", "unicycle"])
 @pytest.mark.parametrize("discrete", [False, True])
 def test_check_env_passes(observation, robot, discrete):
-    env = _make(observation=observation, robot=robot, discrete=discrete, max_humans=10, max_groups=4)
+    env = _make(
+        observation=observation, robot=robot, discrete=discrete, max_humans=10, max_groups=4
+    )
     check_env(env, skip_render_check=True)
     obs, _ = env.reset(seed=1)
     assert env.observation_space.contains(obs)
     for _ in range(3):
         obs, r, te, tr, info = env.step(env.action_space.sample())
         assert env.observation_space.contains(obs)
-        assert set(info["events"]) == {"collision", "success", "timeout", "cut_through", "intrusion"}
+        assert set(info["events"]) == {
+            "collision",
+            "success",
+            "timeout",
+            "cut_through",
+            "intrusion",
+        }
         assert abs(sum(info["reward_terms"].values()) - r) < 1e-9
     if observation == "perceived":
         assert "truth" in info
@@ -85,7 +93,9 @@ def test_same_seed_same_actions_same_episode(observation):
     actions = [env.action_space.sample() for _ in range(30)]
     actions = [rng.uniform(-1, 1, 2).astype(np.float32) for _ in actions]
     a = _rollout(env, 7, actions)
-    b = _rollout(_make(observation=observation, scenario="nav-corridor", time_limit=5.0), 7, actions)
+    b = _rollout(
+        _make(observation=observation, scenario="nav-corridor", time_limit=5.0), 7, actions
+    )
     assert len(a) == len(b)
     for (oa, ra, ia), (ob, rb, ib) in zip(a, b):
         _same(oa, ob)
@@ -116,7 +126,9 @@ def test_masks_pad_and_truncate():
     big = _make(max_humans=60)
     obs, _ = big.reset(seed=0)
     k = int(obs["humans_mask"].sum())
-    assert k == big.sim.n and np.all(obs["humans"][k:] == 0) and np.all(obs["human_group"][k:] == -1)
+    assert (
+        k == big.sim.n and np.all(obs["humans"][k:] == 0) and np.all(obs["human_group"][k:] == -1)
+    )
 
 
 def test_discrete_actions_follow_crowdnav():
@@ -142,8 +154,13 @@ def test_check_env_passes_on_every_shipped_nav_scenario(name):
     nav = env.nav
     for seed in range(3):
         env.reset(seed=seed)
-        assert nav.start.x0 <= env.start[0] <= nav.start.x1 and nav.start.y0 <= env.start[1] <= nav.start.y1
-        assert nav.goal.x0 <= env.goal[0] <= nav.goal.x1 and nav.goal.y0 <= env.goal[1] <= nav.goal.y1
+        assert (
+            nav.start.x0 <= env.start[0] <= nav.start.x1
+            and nav.start.y0 <= env.start[1] <= nav.start.y1
+        )
+        assert (
+            nav.goal.x0 <= env.goal[0] <= nav.goal.x1 and nav.goal.y0 <= env.goal[1] <= nav.goal.y1
+        )
         assert np.hypot(*(env.goal - env.start)) >= nav.min_distance
 
 
@@ -159,17 +176,27 @@ def test_scenario_names_and_strict_nav_section(tmp_path):
     from simcrowd.errors import ScenarioError
     from simcrowd.scenario import parse_scenario
 
-    text = (ROOT / "scenarios/nav/plaza.yaml").read_text().replace("time_limit: 40", "time_limt: 40")
+    text = (
+        (ROOT / "scenarios/nav/plaza.yaml").read_text().replace("time_limit: 40", "time_limt: 40")
+    )
     with pytest.raises(ScenarioError, match="time_limt"):
         parse_scenario(text)
-    text = (ROOT / "scenarios/nav/plaza.yaml").read_text().replace("goal: [17, 2, 18.5, 12]", "goal: [17, 2, 25, 12]")
+    text = (
+        (ROOT / "scenarios/nav/plaza.yaml")
+        .read_text()
+        .replace("goal: [17, 2, 18.5, 12]", "goal: [17, 2, 25, 12]")
+    )
     with pytest.raises(ScenarioError, match="nav.goal"):
         parse_scenario(text)
 
 
 def test_async_vector_env_runs():
-    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("simcrowd/GroupNav-v0", scenario="crossing", max_humans=8)
-                                      for _ in range(2)])
+    envs = gym.vector.AsyncVectorEnv(
+        [
+            lambda: gym.make("simcrowd/GroupNav-v0", scenario="crossing", max_humans=8)
+            for _ in range(2)
+        ]
+    )
     try:
         obs, _ = envs.reset(seed=[0, 1])
         assert obs["humans"].shape == (2, 8, 7)
@@ -181,9 +208,11 @@ def test_async_vector_env_runs():
 
 
 def test_importing_simcrowd_stays_cheap():
-    code = ("import sys, json, gymnasium, simcrowd\n"
-            "print(json.dumps([m for m in sys.modules if m.split('.')[0] in ('pymunk', 'torch')]"
-            " + ['registered'] * ('simcrowd/GroupNav-v0' in gymnasium.registry)))")
+    code = (
+        "import sys, json, gymnasium, simcrowd\n"
+        "print(json.dumps([m for m in sys.modules if m.split('.')[0] in ('pymunk', 'torch')]"
+        " + ['registered'] * ('simcrowd/GroupNav-v0' in gymnasium.registry)))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout) == ["registered"]

@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 
 from simcrowd.nav.env import EXTENT_MARGIN, GroupNavEnv, wall_features
-from simcrowd.nav.groupspace import GroupSpace, label_index, label_sizes, nearby_group_spaces, point_segment_distance
+from simcrowd.nav.groupspace import (
+    GroupSpace,
+    label_index,
+    label_sizes,
+    nearby_group_spaces,
+    point_segment_distance,
+)
 from simcrowd.nav.metrics import people_slowdown
 from simcrowd.steering import Walls
 
@@ -25,15 +31,24 @@ def reference_nearby_group_spaces(position, radius, group, standing, a, b, margi
     labels, inv, counts = np.unique(group[sel], return_inverse=True, return_counts=True)
     L = len(labels)
     pos = position[sel]
-    cen = np.stack([np.bincount(inv, pos[:, 0], L), np.bincount(inv, pos[:, 1], L)], 1) / counts[:, None]
+    cen = (
+        np.stack([np.bincount(inv, pos[:, 0], L), np.bincount(inv, pos[:, 1], L)], 1)
+        / counts[:, None]
+    )
     reach = np.zeros(L)
     np.maximum.at(reach, inv, np.hypot(*(pos - cen[inv]).T) + radius[sel])
-    d = point_segment_distance(cen, np.asarray(a, np.float64)[None], np.asarray(b, np.float64)[None])
+    d = point_segment_distance(
+        cen, np.asarray(a, np.float64)[None], np.asarray(b, np.float64)[None]
+    )
     near = (counts >= 2) & (d <= reach + margin + 1e-9)
     out = []
     for g in labels[near]:
         idx = np.flatnonzero(group == g)
-        out.append(GroupSpace.of(int(g), position[idx], radius[idx], bool(np.mean(standing[idx]) > 0.5), margin))
+        out.append(
+            GroupSpace.of(
+                int(g), position[idx], radius[idx], bool(np.mean(standing[idx]) > 0.5), margin
+            )
+        )
     return out
 
 
@@ -45,7 +60,9 @@ def reference_build(env, pos, vel, radius, group, standing, confidence):
     rot = np.array([[c, s], [-s, c]])
     gvec = rot @ (env.goal - rxy)
     vr = rot @ env.velocity
-    robot = np.array([gvec[0], gvec[1], math.hypot(*gvec), vr[0], vr[1], c, s, env.radius, env.v_max], np.float32)
+    robot = np.array(
+        [gvec[0], gvec[1], math.hypot(*gvec), vr[0], vr[1], c, s, env.radius, env.v_max], np.float32
+    )
     humans = np.zeros((m, 7), np.float32)
     hmask = np.zeros(m, np.int8)
     groups = np.zeros((G, 8), np.float32)
@@ -69,13 +86,21 @@ def reference_build(env, pos, vel, radius, group, standing, confidence):
         real = (labels >= 0) & (counts >= 2)
         if real.any():
             L = len(labels)
-            cen = np.stack([np.bincount(inv, rel[:, 0], L), np.bincount(inv, rel[:, 1], L)], 1) / counts[:, None]
-            gv = np.stack([np.bincount(inv, vrel[:, 0], L), np.bincount(inv, vrel[:, 1], L)], 1) / counts[:, None]
+            cen = (
+                np.stack([np.bincount(inv, rel[:, 0], L), np.bincount(inv, rel[:, 1], L)], 1)
+                / counts[:, None]
+            )
+            gv = (
+                np.stack([np.bincount(inv, vrel[:, 0], L), np.bincount(inv, vrel[:, 1], L)], 1)
+                / counts[:, None]
+            )
             reach = np.hypot(*(rel - cen[inv]).T) + radius
             ext = np.zeros(L)
             np.maximum.at(ext, inv, reach)
             stand = np.bincount(inv, standing.astype(np.float64), L) / counts > 0.5
-            conf = (np.bincount(inv, confidence, L) / counts) if confidence is not None else np.ones(L)
+            conf = (
+                (np.bincount(inv, confidence, L) / counts) if confidence is not None else np.ones(L)
+            )
             idx = np.flatnonzero(real)
             idx = idx[np.argsort(np.hypot(*cen[idx].T), kind="stable")][:G]
             j = len(idx)
@@ -91,9 +116,19 @@ def reference_build(env, pos, vel, radius, group, standing, confidence):
             hgroup[:k] = row_of_label[inv[order]]
     np.clip(humans, -_BIG, _BIG, out=humans)
     np.clip(groups, -_BIG, _BIG, out=groups)
-    walls, wmask = wall_features(env._walls.a, env._walls.b, rxy, env.yaw, env.max_walls, env.wall_range)
-    return {"robot": np.clip(robot, -_BIG, _BIG), "humans": humans, "humans_mask": hmask, "groups": groups,
-            "groups_mask": gmask, "human_group": hgroup, "walls": walls, "walls_mask": wmask}
+    walls, wmask = wall_features(
+        env._walls.a, env._walls.b, rxy, env.yaw, env.max_walls, env.wall_range
+    )
+    return {
+        "robot": np.clip(robot, -_BIG, _BIG),
+        "humans": humans,
+        "humans_mask": hmask,
+        "groups": groups,
+        "groups_mask": gmask,
+        "human_group": hgroup,
+        "walls": walls,
+        "walls_mask": wmask,
+    }
 
 
 def random_people(rng, n, size=20.0):
@@ -110,8 +145,14 @@ def random_people(rng, n, size=20.0):
 def test_label_index_is_np_unique(seed):
     rng = np.random.default_rng(seed)
     n = int(rng.integers(0, 60))
-    cases = [rng.integers(-1, 8, n), rng.integers(-1, 10 ** 6, n), rng.integers(-5, 3, n),
-             rng.integers(0, 4, n).astype(np.uint8), np.full(n, -1), rng.integers(-1, 3, n).astype(np.int32)]
+    cases = [
+        rng.integers(-1, 8, n),
+        rng.integers(-1, 10**6, n),
+        rng.integers(-5, 3, n),
+        rng.integers(0, 4, n).astype(np.uint8),
+        np.full(n, -1),
+        rng.integers(-1, 3, n).astype(np.int32),
+    ]
     for labels in cases:
         got, want = label_index(labels), np.unique(labels, return_inverse=True, return_counts=True)
         for g, w in zip(got, want):
@@ -138,8 +179,14 @@ def test_nearby_group_spaces_equals_the_reference(seed):
 def test_the_cull_keeps_some_and_drops_some():
     rng = np.random.default_rng(4)
     pos, _, rad, group, standing = random_people(rng, 30)
-    kept = [len(nearby_group_spaces(pos, rad, group, standing, rng.uniform(0, 20, 2), rng.uniform(0, 20, 2), 0.3))
-            for _ in range(40)]
+    kept = [
+        len(
+            nearby_group_spaces(
+                pos, rad, group, standing, rng.uniform(0, 20, 2), rng.uniform(0, 20, 2), 0.3
+            )
+        )
+        for _ in range(40)
+    ]
     assert min(kept) == 0 and max(kept) >= 2
 
 
@@ -171,12 +218,16 @@ def test_observation_equals_the_reference(env, seed):
 @pytest.mark.parametrize("seed", range(10))
 def test_nearest_wall_is_the_distance_matrix_minimum(seed):
     rng = np.random.default_rng(seed)
-    segs = [((rng.uniform(-5, 5), rng.uniform(-5, 5)), (rng.uniform(-5, 5), rng.uniform(-5, 5)))
-            for _ in range(int(rng.integers(1, 12)))]
+    segs = [
+        ((rng.uniform(-5, 5), rng.uniform(-5, 5)), (rng.uniform(-5, 5), rng.uniform(-5, 5)))
+        for _ in range(int(rng.integers(1, 12)))
+    ]
     segs[0] = (segs[0][0], segs[0][0])  # a point
     walls = Walls(segs)
     for x, y in rng.uniform(-6, 6, (50, 2)):
-        assert walls.nearest(float(x), float(y)) == float(walls.distance(np.array([[x, y]]))[0].min())
+        assert walls.nearest(float(x), float(y)) == float(
+            walls.distance(np.array([[x, y]]))[0].min()
+        )
     assert Walls([]).nearest(0.0, 0.0) == math.inf
 
 
@@ -185,9 +236,18 @@ def test_action_clipping_is_np_clip(robot):
     e = GroupNavEnv(scenario="nav-plaza", robot=robot)
     e.reset(seed=1)
     rng = np.random.default_rng(0)
-    actions = list(rng.uniform(-3, 3, (200, 2))) + [np.array(v) for v in
-                                                   ([-0.0, 0.0], [0.0, -0.0], [1.0, -1.0], [e.v_max, -e.w_max],
-                                                    [np.nan, 0.2], [np.inf, -np.inf], [-np.inf, np.inf])]
+    actions = list(rng.uniform(-3, 3, (200, 2))) + [
+        np.array(v)
+        for v in (
+            [-0.0, 0.0],
+            [0.0, -0.0],
+            [1.0, -1.0],
+            [e.v_max, -e.w_max],
+            [np.nan, 0.2],
+            [np.inf, -np.inf],
+            [-np.inf, np.inf],
+        )
+    ]
     for a in actions:
         yaw = float(rng.uniform(-math.pi, math.pi))
         e.yaw = yaw
@@ -217,7 +277,6 @@ def reference_command(env, action):
     return vx, vy
 
 
-
 def test_label_index_kept_results_follow_the_labels():
     """A kept label index is only reused for equal labels (dtype, shape and values)."""
     labels = np.array([3, -1, 3, 0, 0, -1, 7])
@@ -238,8 +297,11 @@ def test_nearby_group_spaces_with_any_negative_labels(seed):
     """Labels below -1 count as alone too, as in the reference (``group >= 0``)."""
     rng = np.random.default_rng(100 + seed)
     pos, _, rad, _, standing = random_people(rng, int(rng.integers(1, 40)))
-    for group in (rng.integers(-4, 5, len(pos)), rng.integers(0, 5, len(pos)).astype(np.uint8),
-                  np.full(len(pos), -1)):
+    for group in (
+        rng.integers(-4, 5, len(pos)),
+        rng.integers(0, 5, len(pos)).astype(np.uint8),
+        np.full(len(pos), -1),
+    ):
         for _ in range(3):
             a, b = rng.uniform(0, 20, 2), rng.uniform(0, 20, 2)
             got = nearby_group_spaces(pos, rad, group, standing, a, b, 3.0)
@@ -253,15 +315,23 @@ def test_nearby_group_spaces_with_any_negative_labels(seed):
 def test_label_sizes_are_the_unique_counts(seed):
     rng = np.random.default_rng(200 + seed)
     n = int(rng.integers(0, 50))
-    for labels in (rng.integers(-1, 9, n), rng.integers(-3, 4, n), rng.integers(0, 3, n).astype(np.uint16),
-                   np.full(n, -1)):
+    for labels in (
+        rng.integers(-1, 9, n),
+        rng.integers(-3, 4, n),
+        rng.integers(0, 3, n).astype(np.uint16),
+        np.full(n, -1),
+    ):
         lab, inv, counts, size, real = label_sizes(labels)
         want = np.unique(labels, return_inverse=True, return_counts=True)
         assert all(np.array_equal(g, w) for g, w in zip((lab, inv, counts), want))
         assert size.dtype == np.int64 and size.tolist() == [
-            int((labels == v).sum()) if v >= 0 else 1 for v in labels.tolist()]
-        assert real.tolist() == [i for i, (v, c) in enumerate(zip(want[0].tolist(), want[2].tolist()))
-                                 if v >= 0 and c >= 2]
+            int((labels == v).sum()) if v >= 0 else 1 for v in labels.tolist()
+        ]
+        assert real.tolist() == [
+            i
+            for i, (v, c) in enumerate(zip(want[0].tolist(), want[2].tolist()))
+            if v >= 0 and c >= 2
+        ]
 
 
 @pytest.mark.parametrize("seed", range(10))

@@ -14,11 +14,23 @@ from simcrowd.nav.policies import PolicyError
 
 
 def rec(success, collision, ttg, cut, **kw):
-    return {"success": success, "collision": collision, "timeout": not (success or collision), "time_to_goal": ttg,
-            "cut_throughs": cut, "path_length": 8.0, **kw}
+    return {
+        "success": success,
+        "collision": collision,
+        "timeout": not (success or collision),
+        "time_to_goal": ttg,
+        "cut_throughs": cut,
+        "path_length": 8.0,
+        **kw,
+    }
 
 
-RECORDS = [rec(True, False, 10.0, 0), rec(True, False, 12.0, 2), rec(False, True, math.nan, 1), rec(False, False, None, 1)]
+RECORDS = [
+    rec(True, False, 10.0, 0),
+    rec(True, False, 12.0, 2),
+    rec(False, True, math.nan, 1),
+    rec(False, False, None, 1),
+]
 
 
 def test_aggregate_gives_rates_for_outcomes_and_mean_std_for_the_rest():
@@ -29,7 +41,9 @@ def test_aggregate_gives_rates_for_outcomes_and_mean_std_for_the_rest():
     assert s["timeout"]["count"] == 1
     # time to goal only where defined (NaN and None left out)
     assert s["time_to_goal"] == {"mean": 11.0, "std": 1.0, "n": 2}
-    assert s["cut_throughs"]["mean"] == 1.0 and s["cut_throughs"]["std"] == pytest.approx(math.sqrt(0.5))
+    assert s["cut_throughs"]["mean"] == 1.0 and s["cut_throughs"]["std"] == pytest.approx(
+        math.sqrt(0.5)
+    )
     assert "jerk" not in s  # absent from every record
 
 
@@ -42,7 +56,7 @@ def test_the_table_has_a_row_per_metric_and_a_column_per_policy():
     t = summary_table({"straight": aggregate(RECORDS), "mpc": aggregate(RECORDS[:2])})
     lines = t.splitlines()
     assert lines[0] == "| metric | straight | mpc |"
-    row = {l.split("|")[1].strip(): [c.strip() for c in l.split("|")[2:-1]] for l in lines[2:]}
+    row = {ln.split("|")[1].strip(): [c.strip() for c in ln.split("|")[2:-1]] for ln in lines[2:]}
     assert row["success"] == ["50% (2/4)", "100% (2/2)"]
     assert row["time_to_goal (s)"] == ["11 ± 1 (n=2)", "11 ± 1"]
     assert row["episodes"] == ["4", "2"]
@@ -59,7 +73,14 @@ def test_seed_chunks_cover_every_seed_once_in_order():
 
 
 def test_policy_specs_are_checked():
-    for good in ("random", "straight", "social-force", "group-sf", "mpc", "simcrowd.nav.policies:SamplingMPC"):
+    for good in (
+        "random",
+        "straight",
+        "social-force",
+        "group-sf",
+        "mpc",
+        "simcrowd.nav.policies:SamplingMPC",
+    ):
         check_policy_spec(good)
     with pytest.raises(PolicyError, match="unknown policy; expected one of random, straight"):
         check_policy_spec("greedy")
@@ -71,14 +92,20 @@ def test_policy_specs_are_checked():
         check_policy_spec("sb3:/nonexistent/model.zip")
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--policy", "greedy"], "unknown policy"),
-    (["--policy", "mpc", "--policy", "mpc"], "--policy mpc given twice"),
-    (["--policy", "mpc", "--episodes", "0"], "--episodes: expected an integer >= 1"),
-    (["--policy", "mpc", "--workers", "0"], "--workers: expected an integer >= 1"),
-    (["--policy", "mpc", "--seed", "-1"], "--seed: expected an integer >= 0"),
-    (["--policy", "mpc", "--json", "/nonexistent/x.json"], "folder /nonexistent does not exist"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--policy", "greedy"], "unknown policy"),
+        (["--policy", "mpc", "--policy", "mpc"], "--policy mpc given twice"),
+        (["--policy", "mpc", "--episodes", "0"], "--episodes: expected an integer >= 1"),
+        (["--policy", "mpc", "--workers", "0"], "--workers: expected an integer >= 1"),
+        (["--policy", "mpc", "--seed", "-1"], "--seed: expected an integer >= 0"),
+        (
+            ["--policy", "mpc", "--json", "/nonexistent/x.json"],
+            "folder /nonexistent does not exist",
+        ),
+    ],
+)
 def test_bad_arguments_exit_2_before_any_work(argv, message, tmp_path, capsys):
     base = {"--scenario": "nav-plaza", "--episodes": "1", "--json": str(tmp_path / "r.json")}
     for i in range(0, len(argv), 2):
@@ -94,8 +121,30 @@ def test_bad_arguments_exit_2_before_any_work(argv, message, tmp_path, capsys):
 
 def test_nav_eval_runs_the_policies_on_the_same_seeds_and_writes_json(tmp_path, capsys):
     out = tmp_path / "r.json"
-    assert main(["nav-eval", "--policy", "straight", "--policy", "group-sf", "--policy", "simcrowd.nav.policies:SamplingMPC",
-                 "--scenario", "plaza", "--episodes", "2", "--seed", "3", "--robot", "unicycle", "--json", str(out)]) == 0
+    assert (
+        main(
+            [
+                "nav-eval",
+                "--policy",
+                "straight",
+                "--policy",
+                "group-sf",
+                "--policy",
+                "simcrowd.nav.policies:SamplingMPC",
+                "--scenario",
+                "plaza",
+                "--episodes",
+                "2",
+                "--seed",
+                "3",
+                "--robot",
+                "unicycle",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     table = capsys.readouterr().out
     assert table.startswith("| metric | straight | group-sf | simcrowd.nav.policies:SamplingMPC |")
     doc = json.loads(out.read_text())
@@ -108,12 +157,32 @@ def test_nav_eval_runs_the_policies_on_the_same_seeds_and_writes_json(tmp_path, 
 def test_workers_do_not_change_the_results():
     from simcrowd.nav.evaluate import evaluate
 
-    kw = {"scenario": "plaza", "observation": "ground_truth", "robot": "holonomic", "discrete": True}
+    kw = {
+        "scenario": "plaza",
+        "observation": "ground_truth",
+        "robot": "holonomic",
+        "discrete": True,
+    }
     one = evaluate(["social-force"], kw, 2, 0, workers=1)
     two = evaluate(["social-force"], kw, 2, 0, workers=2)
     assert one == two
 
 
 def test_an_unknown_scenario_exits_2(tmp_path, capsys):
-    assert main(["nav-eval", "--policy", "straight", "--scenario", "nowhere", "--episodes", "1", "--json", str(tmp_path / "r.json")]) == 2
+    assert (
+        main(
+            [
+                "nav-eval",
+                "--policy",
+                "straight",
+                "--scenario",
+                "nowhere",
+                "--episodes",
+                "1",
+                "--json",
+                str(tmp_path / "r.json"),
+            ]
+        )
+        == 2
+    )
     assert "nowhere" in capsys.readouterr().err

@@ -10,8 +10,15 @@ import pytest
 from nav_world import Person, ToyWorld, drive
 
 from simcrowd.nav.policies import (
-    POLICIES, GroupAwareSocialForce, PolicyError, SamplingMPC, SocialForce, StraightToGoal, discrete_actions,
-    parse_observation, to_discrete,
+    POLICIES,
+    GroupAwareSocialForce,
+    PolicyError,
+    SamplingMPC,
+    SocialForce,
+    StraightToGoal,
+    discrete_actions,
+    parse_observation,
+    to_discrete,
 )
 
 KINDS = ("holonomic", "unicycle")
@@ -44,9 +51,13 @@ def test_straight_slows_down_in_the_last_step_instead_of_overshooting():
 @pytest.mark.parametrize("kind", KINDS)
 def test_social_force_steers_around_a_person_in_the_way(kind):
     people = [Person((3, 0.05))]
-    straight = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=people, kind=kind), StraightToGoal(robot=kind))
+    straight = drive(
+        ToyWorld(robot=(0, 0), goal=(8, 0), people=people, kind=kind), StraightToGoal(robot=kind)
+    )
     assert straight["min_gap"] < 0  # the floor walks into them
-    r = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=people, kind=kind), SocialForce(robot=kind))
+    r = drive(
+        ToyWorld(robot=(0, 0), goal=(8, 0), people=people, kind=kind), SocialForce(robot=kind)
+    )
     assert r["reached"] and r["min_gap"] > 0.1
     assert np.abs(r["path"][:, 1]).max() > 0.3  # it went round, not through
 
@@ -54,7 +65,9 @@ def test_social_force_steers_around_a_person_in_the_way(kind):
 @pytest.mark.parametrize("kind", KINDS)
 def test_social_force_passes_a_person_walking_head_on(kind):
     people = [Person((6, 0.0), vel=(-0.8, 0))]
-    r = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=people, kind=kind), SocialForce(robot=kind))
+    r = drive(
+        ToyWorld(robot=(0, 0), goal=(8, 0), people=people, kind=kind), SocialForce(robot=kind)
+    )
     assert r["reached"] and r["min_gap"] > 0.05
 
 
@@ -68,8 +81,14 @@ def test_social_force_is_stable_at_dt_025_in_free_space():
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_group_aware_goes_around_a_standing_group_the_plain_one_cuts_through(kind):
-    plain = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair(), kind=kind), SocialForce(robot=kind))
-    aware = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair(), kind=kind), GroupAwareSocialForce(robot=kind))
+    plain = drive(
+        ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair(), kind=kind),
+        SocialForce(robot=kind),
+    )
+    aware = drive(
+        ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair(), kind=kind),
+        GroupAwareSocialForce(robot=kind),
+    )
     assert plain["reached"] and plain["disc_gap"][0] < -1.0  # straight through the middle
     assert aware["reached"] and aware["disc_gap"][0] > 0.2
     assert len(aware["actions"]) < 1.5 * len(plain["actions"])  # a detour, not a wander
@@ -81,6 +100,7 @@ def test_group_aware_pushes_harder_from_a_standing_group_than_from_a_walking_one
         o = ToyWorld(robot=(0, 0), goal=(8, 0), people=people, velocity=np.array([1.0, 0])).obs()
         o["humans_mask"][:] = 0  # group-space force only
         return GroupAwareSocialForce().act(o)[1]
+
     # Both push right (the group is on the left); the standing one more. (The walking one
     # moves along +x, so its anticipated centre is as far as the standing one's.)
     standing, walking = lateral((0, 0)), lateral((0.0001, 0.2))
@@ -96,7 +116,10 @@ def test_a_group_around_the_goal_does_not_keep_the_robot_out():
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_mpc_avoids_a_group_between_robot_and_goal(kind):
-    r = drive(ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair(), kind=kind), SamplingMPC(robot=kind, seed=0))
+    r = drive(
+        ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair(), kind=kind),
+        SamplingMPC(robot=kind, seed=0),
+    )
     assert r["reached"] and r["disc_gap"][0] > 0.2 and r["min_gap"] > 0.5
 
 
@@ -110,9 +133,13 @@ def test_mpc_avoids_a_walking_group_crossing_its_path():
 
 def test_mpc_is_seeded():
     # (its speed, a few ms a step with 20 people, is measured by benchmarks/nav_env.py)
-    o = ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair() + [Person((2, -2), vel=(0.3, 0.5))] * 18).obs()
+    o = ToyWorld(
+        robot=(0, 0), goal=(8, 0), people=standing_pair() + [Person((2, -2), vel=(0.3, 0.5))] * 18
+    ).obs()
     a, b, c = SamplingMPC(seed=1), SamplingMPC(seed=1), SamplingMPC(seed=2)
-    assert np.array_equal(a.candidates(1.0), b.candidates(1.0)) and not np.array_equal(a.candidates(1.0), c.candidates(1.0))
+    assert np.array_equal(a.candidates(1.0), b.candidates(1.0)) and not np.array_equal(
+        a.candidates(1.0), c.candidates(1.0)
+    )
     a.reset(5), b.reset(5)
     assert np.array_equal(a.act(o), b.act(o))
 
@@ -135,10 +162,22 @@ def test_unicycle_actions_stay_in_range(name):
     rng = np.random.default_rng(0)
     policy = POLICIES[name](robot="unicycle", v_max=1.2, w_max=0.8, seed=0)
     for _ in range(30):
-        people = [Person(tuple(rng.uniform(-3, 3, 2)), vel=tuple(rng.uniform(-1, 1, 2)), group=int(rng.integers(-1, 3)))
-                  for _ in range(int(rng.integers(0, 8)))]
-        w = ToyWorld(robot=(0, 0), goal=tuple(rng.uniform(-8, 8, 2)), heading=float(rng.uniform(-3, 3)), people=people,
-                     velocity=rng.uniform(-1, 1, 2), v_max=1.2)
+        people = [
+            Person(
+                tuple(rng.uniform(-3, 3, 2)),
+                vel=tuple(rng.uniform(-1, 1, 2)),
+                group=int(rng.integers(-1, 3)),
+            )
+            for _ in range(int(rng.integers(0, 8)))
+        ]
+        w = ToyWorld(
+            robot=(0, 0),
+            goal=tuple(rng.uniform(-8, 8, 2)),
+            heading=float(rng.uniform(-3, 3)),
+            people=people,
+            velocity=rng.uniform(-1, 1, 2),
+            v_max=1.2,
+        )
         a = policy.act(w.obs())
         assert a.dtype == np.float32 and a.shape == (2,)
         assert 0 <= a[0] <= 1.2 + 1e-6 and -0.8 - 1e-6 <= a[1] <= 0.8 + 1e-6
@@ -149,8 +188,16 @@ def test_holonomic_actions_stay_within_the_speed_limit(name):
     rng = np.random.default_rng(1)
     policy = POLICIES[name](robot="holonomic", seed=0)
     for _ in range(30):
-        people = [Person(tuple(rng.uniform(-2, 2, 2)), group=int(rng.integers(-1, 2))) for _ in range(5)]
-        w = ToyWorld(robot=(0, 0), goal=tuple(rng.uniform(-8, 8, 2)), people=people, velocity=rng.uniform(-1, 1, 2), v_max=0.7)
+        people = [
+            Person(tuple(rng.uniform(-2, 2, 2)), group=int(rng.integers(-1, 2))) for _ in range(5)
+        ]
+        w = ToyWorld(
+            robot=(0, 0),
+            goal=tuple(rng.uniform(-8, 8, 2)),
+            people=people,
+            velocity=rng.uniform(-1, 1, 2),
+            v_max=0.7,
+        )
         a = policy.act(w.obs())
         assert a.dtype == np.float32 and np.hypot(*a) <= 0.7 + 1e-5
 
@@ -162,7 +209,11 @@ def test_the_discrete_table_has_81_actions_stop_first_speeds_up_to_v_max():
     assert np.allclose(speeds, speeds[:, :1]) and speeds[-1, 0] == pytest.approx(1.5)
     assert np.all(np.diff(speeds[:, 0]) > 0)
     u = discrete_actions("unicycle", 1.0, 0.5)
-    assert np.all(u[1:, 0] > 0) and u[1:, 1].min() == pytest.approx(-0.5) and u[1:, 1].max() == pytest.approx(0.5)
+    assert (
+        np.all(u[1:, 0] > 0)
+        and u[1:, 1].min() == pytest.approx(-0.5)
+        and u[1:, 1].max() == pytest.approx(0.5)
+    )
 
 
 def test_to_discrete_picks_the_nearest_entry():
@@ -183,7 +234,11 @@ def test_discrete_policies_return_an_index(name):
 def test_padding_rows_and_masked_groups_are_ignored():
     o = ToyWorld(robot=(0, 0), goal=(8, 0), people=standing_pair()).obs()
     p = parse_observation(o)
-    assert p.human_pos.shape == (2, 2) and p.group_centre.shape == (1, 2) and list(p.human_group) == [0, 0]
+    assert (
+        p.human_pos.shape == (2, 2)
+        and p.group_centre.shape == (1, 2)
+        and list(p.human_group) == [0, 0]
+    )
     o["groups_mask"][:] = 0
     p = parse_observation(o)
     assert p.group_centre.shape == (0, 2) and list(p.human_group) == [-1, -1]

@@ -12,13 +12,12 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from stable_baselines3 import PPO  # noqa: E402
-from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: E402
+from project_scripts import load_script
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from simcrowd.nav.evaluate import load_policy, make_env, vecnormalize_path  # noqa: E402
-from simcrowd.nav.policies import PolicyError  # noqa: E402
-from project_scripts import load_script  # noqa: E402
-
+from simcrowd.nav.evaluate import load_policy, make_env, vecnormalize_path
+from simcrowd.nav.policies import PolicyError
 
 
 def _example():
@@ -27,13 +26,29 @@ def _example():
 
 def test_the_ppo_example_trains_a_few_steps_and_evaluates_the_model(tmp_path):
     mod = _example()
-    assert mod.main(["--steps", "64", "--n-steps", "32", "--out", str(tmp_path), "--eval-episodes", "1"]) == 0
+    assert (
+        mod.main(
+            ["--steps", "64", "--n-steps", "32", "--out", str(tmp_path), "--eval-episodes", "1"]
+        )
+        == 0
+    )
     assert (tmp_path / "model.zip").is_file() and (tmp_path / "model.vecnormalize.pkl").is_file()
     train = json.loads((tmp_path / "train.json").read_text())
     assert train["scenario"] == "courtyard" and train["steps"] == 64 and train["seeds"] == [0, 1]
-    assert train["reward"]["goal"] == 10 and train["reward"]["collision"] == -5 and train["reward"]["progress"] == 2
+    assert (
+        train["reward"]["goal"] == 10
+        and train["reward"]["collision"] == -5
+        and train["reward"]["progress"] == 2
+    )
     doc = json.loads((tmp_path / "eval.json").read_text())
-    assert list(doc["policies"]) == ["random", "straight", "social-force", "group-sf", "mpc", f"sb3:{tmp_path / 'model.zip'}"]
+    assert list(doc["policies"]) == [
+        "random",
+        "straight",
+        "social-force",
+        "group-sf",
+        "mpc",
+        f"sb3:{tmp_path / 'model.zip'}",
+    ]
     assert doc["seeds"] == [1000] and doc["options"]["scenario"] == "courtyard"
     assert doc["policies"]["straight"]["summary"]["episodes"]["n"] == 1
 
@@ -60,7 +75,9 @@ def test_vecnormalize_statistics_beside_the_model_are_applied_to_the_observation
     assert vecnormalize_path("runs/a/model.zip") == Path("runs/a/model.vecnormalize.pkl")
     path = tmp_path / "m.zip"
     venv = _tiny_model(path)
-    norm = VecNormalize(venv, norm_obs_keys=["robot", "humans", "groups", "walls"], norm_reward=False)
+    norm = VecNormalize(
+        venv, norm_obs_keys=["robot", "humans", "groups", "walls"], norm_reward=False
+    )
     for key in norm.obs_rms:  # statistics far from the raw observations, so that scaling matters
         norm.obs_rms[key].mean[...] = 3.0
         norm.obs_rms[key].var[...] = 0.01
@@ -81,11 +98,15 @@ def test_an_unreadable_statistics_file_or_another_action_space_is_a_clear_error(
     _tiny_model(path)
     env = make_env({"scenario": "courtyard"})
     vecnormalize_path(path).write_bytes(b"not a pickle")
-    with pytest.raises(PolicyError, match="cannot read the observation statistics .*m.vecnormalize.pkl"):
+    with pytest.raises(
+        PolicyError, match="cannot read the observation statistics .*m.vecnormalize.pkl"
+    ):
         load_policy(f"sb3:{path}", env)
     vecnormalize_path(path).unlink()
     disc = tmp_path / "d.zip"
     _tiny_model(disc, discrete=True)
     with pytest.raises(PolicyError, match=r"acts in Discrete\(81\).*add --discrete"):
         load_policy(f"sb3:{disc}", env)
-    assert load_policy(f"sb3:{disc}", make_env({"scenario": "courtyard", "discrete": True})).act(env.reset(seed=0)[0]) in range(81)
+    assert load_policy(f"sb3:{disc}", make_env({"scenario": "courtyard", "discrete": True})).act(
+        env.reset(seed=0)[0]
+    ) in range(81)

@@ -15,7 +15,9 @@ from simcrowd.render.gif import GifWriter, _probe_frames, streams, write_gif
 
 def _pillow(frames, duration=200):
     buf = io.BytesIO()
-    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=duration, loop=0)
+    frames[0].save(
+        buf, format="GIF", save_all=True, append_images=frames[1:], duration=duration, loop=0
+    )
     return buf.getvalue()
 
 
@@ -37,8 +39,8 @@ def _large(n: int) -> list:
     for k in range(n):
         a = base.copy()
         x = 40 + 37 * k
-        a[200:230, x:x + 30] = (230, 25, 75)
-        a[300 + k:310 + k, 100:140] = rng.integers(0, 256, 3)
+        a[200:230, x : x + 30] = (230, 25, 75)
+        a[300 + k : 310 + k, 100:140] = rng.integers(0, 256, 3)
         out.append(Image.fromarray(a, "RGB"))
     return out
 

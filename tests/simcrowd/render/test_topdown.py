@@ -60,12 +60,16 @@ class _Tracked:
 
 def _topdown_peak(monkeypatch, scenario, frames, out) -> _Tracked:
     tracked = _Tracked()
-    monkeypatch.setattr(topdown.Painter, "draw", lambda self, *a, **k: tracked.watch(_DRAW(self, *a, **k)))
+    monkeypatch.setattr(
+        topdown.Painter, "draw", lambda self, *a, **k: tracked.watch(_DRAW(self, *a, **k))
+    )
     topdown.render(frames, scenario, out, width=160)
     return tracked
 
 
-def test_topdown_gif_frames_alive_do_not_grow_with_the_number_of_frames(tiny, tmp_path, monkeypatch):
+def test_topdown_gif_frames_alive_do_not_grow_with_the_number_of_frames(
+    tiny, tmp_path, monkeypatch
+):
     scenario = load_scenario(tiny)
     frames = list(simulate(scenario, 0, 4.0))  # 41 frames
     short = _topdown_peak(monkeypatch, scenario, frames[:20], tmp_path / "short.gif")
@@ -84,7 +88,10 @@ def test_camera_gif_frames_alive_do_not_grow_with_the_number_of_frames(tiny, tmp
     peaks = []
     for n in (12, 24):
         tracked = _Tracked()
-        images = (tracked.watch(img) for img in camera.iter_camera_frames(rec, rec.frames[:n].tolist(), scale=0.1))
+        images = (
+            tracked.watch(img)
+            for img in camera.iter_camera_frames(rec, rec.frames[:n].tolist(), scale=0.1)
+        )
         camera.save_frames(images, tmp_path / f"c{n}.gif", fps=5)
         assert tracked.drawn == n
         peaks.append(tracked.peak)
@@ -96,7 +103,9 @@ class _Terminal(io.StringIO):
         return True
 
 
-def test_render_shows_frames_written_on_a_terminal_and_not_with_no_progress(tiny, tmp_path, monkeypatch, capsys):
+def test_render_shows_frames_written_on_a_terminal_and_not_with_no_progress(
+    tiny, tmp_path, monkeypatch, capsys
+):
     run = tmp_path / "run"
     assert main(["run", str(tiny), "--out", str(run), "--no-progress"]) == 0
     err = _Terminal()

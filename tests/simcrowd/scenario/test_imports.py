@@ -11,7 +11,9 @@ ROOT = Path(__file__).parents[3]
 
 def _loaded(statement: str) -> set[str]:
     code = f"{statement}; import sys; print(' '.join(sorted(m for m in sys.modules if m.startswith(('simcrowd', 'groupdet')))))"
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    )
     return set(out.stdout.split())
 
 

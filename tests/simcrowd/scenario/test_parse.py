@@ -28,7 +28,16 @@ sources:
 def test_every_shipped_scenario_validates():
     assert len(SCENARIOS) >= 8
     names = {load_scenario(p).name for p in SCENARIOS}
-    assert {"corridor", "crossing", "plaza", "cafe", "bottleneck", "station", "campus", "queue"} <= names
+    assert {
+        "corridor",
+        "crossing",
+        "plaza",
+        "cafe",
+        "bottleneck",
+        "station",
+        "campus",
+        "queue",
+    } <= names
 
 
 def _err(text):
@@ -80,7 +89,11 @@ def test_cli_validate_reports_every_file(tmp_path, capsys):
     assert [line.split(":")[0] for line in cap.out.splitlines()] == ["plaza", "queue"]
     assert "1 queue;" in cap.out and "3 sources" in cap.out  # singular and plural
     err = cap.err.strip().splitlines()
-    assert len(err) == 3 and "bad.yaml:12" in err[0] and err[1].startswith("simcrowd validate: error: nope")
+    assert (
+        len(err) == 3
+        and "bad.yaml:12" in err[0]
+        and err[1].startswith("simcrowd validate: error: nope")
+    )
     assert err[2] == "simcrowd validate: 2 of 4 files invalid"
 
 
@@ -99,9 +112,15 @@ SENSOR = """sensor:
 def test_sensor_section_is_validated_at_load_time():
     sc = parse_scenario(BASE + SENSOR, "s.yaml")
     assert sc.sensor.camera.mount_height == 1.2 and sc.sensor.visibility.max_range == 20.0
-    assert sc.sensor.noise.detector.miss_base == 0.1 and sc.sensor.noise.detector.fp_rate == 0.1  # jrdb-like
+    assert (
+        sc.sensor.noise.detector.miss_base == 0.1 and sc.sensor.noise.detector.fp_rate == 0.1
+    )  # jrdb-like
     # No robot: the camera stands at the centre of the world, facing +x.
-    assert (sc.sensor.camera.pose.x, sc.sensor.camera.pose.y, sc.sensor.camera.pose.yaw) == (5.0, 5.0, 0.0)
+    assert (sc.sensor.camera.pose.x, sc.sensor.camera.pose.y, sc.sensor.camera.pose.yaw) == (
+        5.0,
+        5.0,
+        0.0,
+    )
     # --noise replaces the preset, the single override stays, the placed camera too.
     harsh = sc.sensor.with_noise("harsh")
     assert harsh.noise.detector.miss_base == 0.1 and harsh.noise.detector.fp_rate == 0.5
@@ -115,26 +134,49 @@ def test_sensor_errors_name_file_line_key_path_and_suggest():
     text = BASE + SENSOR  # BASE has 13 lines: sensor: is line 14
     e = _err(text.replace("      miss_base: 0.1", "      miss_bse: 0.1"))
     assert (e.line, e.path) == (22, "sensor.noise.detector.miss_bse")
-    assert str(e) == "s.yaml:22: sensor.noise.detector.miss_bse: unknown key 'miss_bse'; did you mean 'miss_base'?"
+    assert (
+        str(e)
+        == "s.yaml:22: sensor.noise.detector.miss_bse: unknown key 'miss_bse'; did you mean 'miss_base'?"
+    )
     e = _err(text.replace("    mount_height: 1.2", "    mount_hieght: 1.2"))
-    assert (e.line, e.path) == (17, "sensor.camera.mount_hieght") and "did you mean 'mount_height'" in e.message
+    assert (e.line, e.path) == (
+        17,
+        "sensor.camera.mount_hieght",
+    ) and "did you mean 'mount_height'" in e.message
     e = _err(text.replace("  visibility:", "  visibilty:"))
     assert (e.line, e.path) == (18, "sensor.visibilty") and "did you mean 'visibility'" in e.message
     # Wrong values point at the value's line.
     e = _err(text.replace("miss_base: 0.1", "miss_base: 2"))
-    assert (e.line, e.path) == (22, "sensor.noise.detector.miss_base") and "expected a number in [0, 1], got 2" in e.message
+    assert (e.line, e.path) == (
+        22,
+        "sensor.noise.detector.miss_base",
+    ) and "expected a number in [0, 1], got 2" in e.message
     e = _err(text.replace("mount_height: 1.2", "mount_height: high"))
-    assert (e.line, e.path) == (17, "sensor.camera.mount_height") and "expected a number >= 0, got 'high'" in e.message
+    assert (e.line, e.path) == (
+        17,
+        "sensor.camera.mount_height",
+    ) and "expected a number >= 0, got 'high'" in e.message
     e = _err(text.replace("mount_height: 1.2", "mount_height: -1"))
-    assert (e.line, e.path) == (17, "sensor.camera.mount_height") and "expected a number >= 0, got -1" in e.message
+    assert (e.line, e.path) == (
+        17,
+        "sensor.camera.mount_height",
+    ) and "expected a number >= 0, got -1" in e.message
     e = _err(text.replace("{max_range: 20}", "{max_range: 0}"))
-    assert (e.line, e.path) == (18, "sensor.visibility.max_range") and "expected a number > 0, got 0" in e.message
+    assert (e.line, e.path) == (
+        18,
+        "sensor.visibility.max_range",
+    ) and "expected a number > 0, got 0" in e.message
     e = _err(text.replace("preset: jrdb-like", "preset: jrdb"))
-    assert (e.line, e.path) == (20, "sensor.noise.preset") and "unknown noise preset 'jrdb'; did you mean 'jrdb-like'?" in e.message
+    assert (e.line, e.path) == (
+        20,
+        "sensor.noise.preset",
+    ) and "unknown noise preset 'jrdb'; did you mean 'jrdb-like'?" in e.message
     e = _err(text.replace("type: panorama", "type: fisheye"))
     assert (e.line, e.path) == (16, "sensor.camera.type")
     # A required entry that is missing points at its mapping.
-    e = _err(text.replace("type: panorama", "type: overhead").replace("    mount_height: 1.2\n", ""))
+    e = _err(
+        text.replace("type: panorama", "type: overhead").replace("    mount_height: 1.2\n", "")
+    )
     assert (e.line, e.path) == (16, "sensor.camera.homography") and "required" in e.message
     e = _err(BASE + "sensor: [1, 2]\n")
     assert (e.line, e.path) == (14, "sensor") and "expected a mapping" in e.message
@@ -143,11 +185,17 @@ def test_sensor_errors_name_file_line_key_path_and_suggest():
 def test_cli_rejects_a_sensor_typo_with_exit_2_and_writes_nothing(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text(BASE + SENSOR.replace("miss_base: 0.1", "miss_bse: 0.1"))
-    for argv in (["validate", str(bad)], ["run", str(bad), "--out", str(tmp_path / "run"), "--no-progress"],
-                 ["generate", str(bad), "--out", str(tmp_path / "gen"), "--no-progress"],
-                 ["render", str(bad), "--out", str(tmp_path / "view.png")]):
+    for argv in (
+        ["validate", str(bad)],
+        ["run", str(bad), "--out", str(tmp_path / "run"), "--no-progress"],
+        ["generate", str(bad), "--out", str(tmp_path / "gen"), "--no-progress"],
+        ["render", str(bad), "--out", str(tmp_path / "view.png")],
+    ):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip()
         assert err.count("\n") == 0, err
-        assert f"{bad}:22: sensor.noise.detector.miss_bse: unknown key 'miss_bse'; did you mean 'miss_base'?" in err
+        assert (
+            f"{bad}:22: sensor.noise.detector.miss_bse: unknown key 'miss_bse'; did you mean 'miss_base'?"
+            in err
+        )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]

@@ -22,11 +22,15 @@ def test_panorama_straight_ahead_hand_computed():
     cam = PanoramaCamera(mount_height=1.1)
     p = project(cam, *one((5.0, 0.0)), RobotPose(0, 0, 0))
     half = F * math.asin(0.25 / 5)
-    np.testing.assert_allclose(p.boxes[0], [1880 - half, 240 - F * 0.6 / 5, 1880 + half, 240 + F * 1.1 / 5], rtol=1e-12)
+    np.testing.assert_allclose(
+        p.boxes[0], [1880 - half, 240 - F * 0.6 / 5, 1880 + half, 240 + F * 1.1 / 5], rtol=1e-12
+    )
     assert p.depth[0] == pytest.approx(5.0) and p.valid[0]
 
 
-@pytest.mark.parametrize("pos,xc", [((0.0, 4.0), 940.0), ((0.0, -4.0), 2820.0), ((-4.0, 0.1), F * math.atan2(0.1, 4.0))])
+@pytest.mark.parametrize(
+    "pos,xc", [((0.0, 4.0), 940.0), ((0.0, -4.0), 2820.0), ((-4.0, 0.1), F * math.atan2(0.1, 4.0))]
+)
 def test_panorama_azimuth_left_is_smaller_x(pos, xc):
     p = project(PanoramaCamera(), *one(pos), RobotPose(0, 0, 0))
     b = p.boxes[0]
@@ -59,8 +63,17 @@ def test_panorama_without_robot_needs_a_pose():
 
 def test_pinhole_on_axis_hand_computed_and_behind_is_invalid():
     cam = PinholeCamera(width=1000, height=800, fx=500, fy=500, mount_height=1.0)
-    p = project(cam, np.array([[4.0, 0.0], [-4.0, 0.0]]), np.array([0.25, 0.25]), np.array([1.8, 1.8]), RobotPose(0, 0, 0))
-    np.testing.assert_allclose(p.boxes[0], [500 - 500 * 0.25 / 4, 400 - 500 * 0.8 / 4, 500 + 500 * 0.25 / 4, 400 + 500 * 1.0 / 4])
+    p = project(
+        cam,
+        np.array([[4.0, 0.0], [-4.0, 0.0]]),
+        np.array([0.25, 0.25]),
+        np.array([1.8, 1.8]),
+        RobotPose(0, 0, 0),
+    )
+    np.testing.assert_allclose(
+        p.boxes[0],
+        [500 - 500 * 0.25 / 4, 400 - 500 * 0.8 / 4, 500 + 500 * 0.25 / 4, 400 + 500 * 1.0 / 4],
+    )
     assert p.valid.tolist() == [True, False]
     # A person to the left of the optical axis appears left of the centre.
     q = project(cam, *one((4.0, 1.0)), RobotPose(0, 0, 0)).boxes[0]
@@ -69,7 +82,9 @@ def test_pinhole_on_axis_hand_computed_and_behind_is_invalid():
 
 def test_pinhole_pitch_down_moves_people_up():
     flat = project(PinholeCamera(mount_height=1.5), *one((6.0, 0.0)), RobotPose(0, 0, 0)).boxes[0]
-    tilted = project(PinholeCamera(mount_height=1.5, pitch=0.2), *one((6.0, 0.0)), RobotPose(0, 0, 0)).boxes[0]
+    tilted = project(
+        PinholeCamera(mount_height=1.5, pitch=0.2), *one((6.0, 0.0)), RobotPose(0, 0, 0)
+    ).boxes[0]
     assert tilted[1] < flat[1] and tilted[3] < flat[3]
 
 

@@ -8,6 +8,7 @@ import pytest
 from simcrowd.sensors.config import DetectorNoise, TrackerNoise, preset
 from simcrowd.sensors.noise import jitter_boxes, miss_probability, track_rows
 
+
 def test_jitter_is_proportional_to_box_size():
     det = DetectorNoise(center_sigma=0.05)
     rng = np.random.default_rng(1)
@@ -31,7 +32,13 @@ def test_tracker_birth_delay_fragmentation_and_switches():
     rng = np.random.default_rng(0)
     box = np.array([0, 0, 10, 10.0])
     frames = np.array([0, 1, 2, 3, 7, 12])  # gap of 3 frames (kept), then of 4 (> max_gap)
-    rep, ids = track_rows(frames, np.zeros(6, np.int64), np.tile(box, (6, 1)), TrackerNoise(birth_delay=2, max_gap=3), rng)
+    rep, ids = track_rows(
+        frames,
+        np.zeros(6, np.int64),
+        np.tile(box, (6, 1)),
+        TrackerNoise(birth_delay=2, max_gap=3),
+        rng,
+    )
     assert rep.tolist() == [False, False, True, True, True, False]
     assert ids.tolist() == [1, 1, 1, 1, 1, 2]
     # Two people side by side (keys 0, 2) and one far away (4); switches certain for the pair.

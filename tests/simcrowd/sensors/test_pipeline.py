@@ -8,6 +8,7 @@ from sensor_crowd import walking_crowd
 from simcrowd.sensors import sense, sensor_config_from_dict, sensor_rng
 from simcrowd.state import FrameState, RobotPose
 
+
 def test_clean_sensor_reports_true_boxes_of_visible_people():
     rec = sense(walking_crowd(31), sensor_config_from_dict({}), sensor_rng(0), "s")
     gt, d = rec.gt, rec.detections
@@ -30,9 +31,9 @@ def test_noise_is_reproducible_from_the_seed_and_harsher_loses_more():
     np.testing.assert_array_equal(a.detections.track_id, b.detections.track_id)
     assert not np.array_equal(a.detections.score, c.detections.score)
     harsh = sense(states, sensor_config_from_dict({"noise": "harsh"}), sensor_rng(5))
-    real = lambda r: int((r.detections.person_id >= 0).sum())  # noqa: E731
+    real = lambda r: int((r.detections.person_id >= 0).sum())
     assert real(harsh) < real(a) < len(a.gt)
-    fp = lambda r: float(np.mean(r.detections.person_id < 0))  # noqa: E731
+    fp = lambda r: float(np.mean(r.detections.person_id < 0))
     assert fp(harsh) > fp(a)
     # Scores track quality: false positives score lower than true detections on average.
     d = harsh.detections
@@ -42,11 +43,19 @@ def test_noise_is_reproducible_from_the_seed_and_harsher_loses_more():
 def test_false_positives_without_people():
     ids = np.zeros(0, np.int64)
     z2, z1 = np.zeros((0, 2)), np.zeros(0)
-    states = [FrameState(f, f / 15, ids, z2, z2, z1, z1, z1, ids, RobotPose(0, 0, 0)) for f in range(200)]
-    cfg = sensor_config_from_dict({"noise": {"preset": "clean", "detector": {"fp_rate": 0.2, "fp_length": 5.0, "fp_score_max": 0.4}}})
+    states = [
+        FrameState(f, f / 15, ids, z2, z2, z1, z1, z1, ids, RobotPose(0, 0, 0)) for f in range(200)
+    ]
+    cfg = sensor_config_from_dict(
+        {
+            "noise": {
+                "preset": "clean",
+                "detector": {"fp_rate": 0.2, "fp_length": 5.0, "fp_score_max": 0.4},
+            }
+        }
+    )
     rec = sense(states, cfg, sensor_rng(0))
     d = rec.detections
     assert len(rec.gt) == 0 and len(d) > 50
     assert np.all(d.person_id == -1) and np.all(d.score <= 0.4)
     assert np.all(d.boxes[:, 3] <= 480) and np.all(d.boxes[:, 0] < 3760)
-

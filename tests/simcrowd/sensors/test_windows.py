@@ -14,7 +14,12 @@ from simcrowd.sensors import recording_samples, sense, sensor_config_from_dict, 
 
 @pytest.fixture(scope="module")
 def recording():
-    return sense(walking_crowd(91, seed=0, units=8), sensor_config_from_dict({"noise": "jrdb-like"}), sensor_rng(4), "walk_0001")
+    return sense(
+        walking_crowd(91, seed=0, units=8),
+        sensor_config_from_dict({"noise": "jrdb-like"}),
+        sensor_rng(4),
+        "walk_0001",
+    )
 
 
 def _same_samples(a, b):
@@ -44,19 +49,30 @@ def test_jrdb_files_read_back_unchanged(recording, tmp_path, boxes):
 
 
 def test_recording_samples_shapes_and_labels():
-    rec = sense(walking_crowd(61), sensor_config_from_dict({"noise": "jrdb-like"}), sensor_rng(0), "s")
+    rec = sense(
+        walking_crowd(61), sensor_config_from_dict({"noise": "jrdb-like"}), sensor_rng(0), "s"
+    )
     gt = recording_samples(rec, "gt")
     assert [s.window.key_frame for s in gt] == [15, 30, 45, 60]
     w = gt[-1].window
     assert w.T == 16 and w.frames.tolist() == list(range(30, 61, 2)) and w.labelled and w.wrap
-    assert w.source == "simcrowd" and w.sequence == "s" and w.fps == rec.fps and w.image_size == tuple(map(float, rec.image_size))
+    assert (
+        w.source == "simcrowd"
+        and w.sequence == "s"
+        and w.fps == rec.fps
+        and w.image_size == tuple(map(float, rec.image_size))
+    )
     np.testing.assert_array_equal(w.key_boxes, gt[-1].gt.boxes)
     det = recording_samples(rec, "detections")
     assert all(not s.window.labelled for s in det)
     lab = recording_samples(rec, "detections", label_detections=True)
     assert all(s.window.labelled for s in lab)
     short = recording_samples(rec, "gt", length=4, stride=3, step=20)
-    assert [s.window.frames.tolist() for s in short] == [[11, 14, 17, 20], [31, 34, 37, 40], [51, 54, 57, 60]]
+    assert [s.window.frames.tolist() for s in short] == [
+        [11, 14, 17, 20],
+        [31, 34, 37, 40],
+        [51, 54, 57, 60],
+    ]
 
 
 def test_gt_is_the_evaluated_people_of_the_key_frame(recording):
@@ -66,7 +82,14 @@ def test_gt_is_the_evaluated_people_of_the_key_frame(recording):
     W, H = recording.image_size
     occluded = gt.occlusion == OCCLUSION_TAGS.index("Fully_occluded")
     b = gt.boxes
-    inside = (b[:, 0] >= 0) & (b[:, 1] >= 0) & (b[:, 2] <= W) & (b[:, 3] <= H) & (b[:, 2] > b[:, 0]) & (b[:, 3] > b[:, 1])
+    inside = (
+        (b[:, 0] >= 0)
+        & (b[:, 1] >= 0)
+        & (b[:, 2] <= W)
+        & (b[:, 3] <= H)
+        & (b[:, 2] > b[:, 0])
+        & (b[:, 3] > b[:, 1])
+    )
     dropped = {"occluded": 0, "outside": 0}
     for s in recording_samples(recording, "gt"):
         at = gt.frame == s.gt.key_frame
@@ -79,13 +102,18 @@ def test_gt_is_the_evaluated_people_of_the_key_frame(recording):
 
 def test_labelled_detections_carry_the_group_of_the_person_behind(recording):
     det, gt = recording.detections, recording.gt
-    group_of = {(f, p): g for f, p, g in zip(gt.frame.tolist(), gt.person_id.tolist(), gt.group.tolist())}
+    group_of = {
+        (f, p): g for f, p, g in zip(gt.frame.tolist(), gt.person_id.tolist(), gt.group.tolist())
+    }
     checked = 0
     for s in recording_samples(recording, "detections", label_detections=True):
         k = s.window.key_frame
         at = det.frame == k
         person = dict(zip(det.track_id[at].tolist(), det.person_id[at].tolist()))
-        sim_group = [group_of.get((k, person[t]), -1) if person[t] >= 0 else -1 for t in s.window.person_ids.tolist()]
+        sim_group = [
+            group_of.get((k, person[t]), -1) if person[t] >= 0 else -1
+            for t in s.window.person_ids.tolist()
+        ]
         labels = s.window.groups.tolist()
         for i in range(len(labels)):
             for j in range(i + 1, len(labels)):

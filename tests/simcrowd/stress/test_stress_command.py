@@ -35,7 +35,9 @@ def plan_file(tmp_path):
 )
 def test_bad_arguments_exit_2_before_any_work(plan_file, tmp_path, capsys, extra, message):
     out = tmp_path / "out"
-    assert main(["stress", str(plan_file), "--model", "baseline:giou", "--out", str(out), *extra]) == 2
+    assert (
+        main(["stress", str(plan_file), "--model", "baseline:giou", "--out", str(out), *extra]) == 2
+    )
     assert message in capsys.readouterr().err
     assert not out.exists()
 
@@ -45,7 +47,19 @@ def test_bad_plan_and_output_exit_2(plan_file, tmp_path, capsys):
     a_file.write_text("")
     assert main(["stress", str(plan_file), "--model", "baseline:giou", "--out", str(a_file)]) == 2
     assert "exists and is not a folder" in capsys.readouterr().err
-    assert main(["stress", str(plan_file), "--model", "baseline:giou", "--out", str(tmp_path / "no" / "out")]) == 2
+    assert (
+        main(
+            [
+                "stress",
+                str(plan_file),
+                "--model",
+                "baseline:giou",
+                "--out",
+                str(tmp_path / "no" / "out"),
+            ]
+        )
+        == 2
+    )
     assert "does not exist" in capsys.readouterr().err
     bad = tmp_path / "bad.yaml"
     bad.write_text(TINY.replace("seeds: [0]", "seed: [0]"))
@@ -56,8 +70,22 @@ def test_bad_plan_and_output_exit_2(plan_file, tmp_path, capsys):
 
 def test_a_tiny_run_writes_results_summary_and_plots(plan_file, tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["stress", str(plan_file), "--model", "baseline:giou", "--model", "baseline:proximity",
-                 "--out", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "stress",
+                str(plan_file),
+                "--model",
+                "baseline:giou",
+                "--model",
+                "baseline:proximity",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert "| `baseline:giou` (ref) |" in printed and "| jitter |" in printed
     summary = json.loads((out / "summary.json").read_text())

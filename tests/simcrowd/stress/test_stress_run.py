@@ -46,11 +46,24 @@ def test_end_to_end_results_and_order(plan, tmp_path):
         rows = list(csv.reader(fh))
     assert tuple(rows[0]) == CSV_COLUMNS
     assert len(rows) - 1 == len(MODELS) * 12 * len(METRICS)
-    keys = [(MODELS.index(r[0]), ["miss", "density", "window"].index(r[1]), int(r[2]), int(r[4]), METRICS.index(r[5])) for r in rows[1:]]
+    keys = [
+        (
+            MODELS.index(r[0]),
+            ["miss", "density", "window"].index(r[1]),
+            int(r[2]),
+            int(r[4]),
+            METRICS.index(r[5]),
+        )
+        for r in rows[1:]
+    ]
     assert keys == sorted(keys)
     doc = json.loads((tmp_path / "results.json").read_text())
     assert doc["models"] == MODELS and doc["plan"]["axes"][0]["levels"] == [0.0, 0.6]
-    vals = {(r["model"], r["axis"], r["level"], r["seed"]): r["value"] for r in doc["rows"] if r["metric"] == "mAP"}
+    vals = {
+        (r["model"], r["axis"], r["level"], r["seed"]): r["value"]
+        for r in doc["rows"]
+        if r["metric"] == "mAP"
+    }
     assert all(v is None or 0 <= v <= 1 for v in vals.values())
     # Every clean cell is the same cell: equal scores on every axis.
     for m in MODELS:
@@ -58,7 +71,9 @@ def test_end_to_end_results_and_order(plan, tmp_path):
             assert vals[m, "miss", 0, s] == vals[m, "density", 0, s] == vals[m, "window", 0, s]
     # 60 % of the boxes missed costs the JRDB AP.
     for m in MODELS:
-        assert sum(vals[m, "miss", 1, s] for s in (0, 1)) < sum(vals[m, "miss", 0, s] for s in (0, 1))
+        assert sum(vals[m, "miss", 1, s] for s in (0, 1)) < sum(
+            vals[m, "miss", 0, s] for s in (0, 1)
+        )
     assert (tmp_path / "cells" / "miss" / "1" / "0.npz").is_file()
 
 
@@ -67,10 +82,16 @@ def test_resume_stale_cells_and_a_second_model_reuse_the_cache(plan, tmp_path):
     csv1 = (tmp_path / "results.csv").read_bytes()
     again = _run(plan, tmp_path, models=MODELS[:1])
     assert (again.made, again.reused) == (0, 12) and (tmp_path / "results.csv").read_bytes() == csv1
-    assert again.seconds.get("detect:baseline:giou", 0.0) == 0.0 and again.seconds["simulate"] == 0.0
+    assert (
+        again.seconds.get("detect:baseline:giou", 0.0) == 0.0 and again.seconds["simulate"] == 0.0
+    )
     # A second model: no simulation, the first model's scores read back.
     both = _run(plan, tmp_path)
-    assert both.made == 0 and both.seconds["simulate"] == 0.0 and both.seconds["detect:baseline:giou"] == 0.0
+    assert (
+        both.made == 0
+        and both.seconds["simulate"] == 0.0
+        and both.seconds["detect:baseline:giou"] == 0.0
+    )
     assert both.seconds["detect:baseline:proximity"] > 0
     # A cell whose marker is gone (an interrupted write) is redone alone.
     (tmp_path / "cells" / "density" / "1" / "1.json").unlink()

@@ -6,20 +6,34 @@ import numpy as np
 import pytest
 
 from simcrowd.stress.plot import bootstrap_band, metric_slug
-from simcrowd.stress.summary import auc, curve, markdown_tables, relative_drop, relative_score, seed_means, summarize, summed_error
+from simcrowd.stress.summary import (
+    auc,
+    curve,
+    markdown_tables,
+    relative_drop,
+    relative_score,
+    seed_means,
+    summarize,
+    summed_error,
+)
 
 
 def _rows(model, axis, per_level, metric="mAP"):
     """per_level: [[value per seed], ...] in level order."""
-    return [{"model": model, "axis": axis, "level": i, "seed": s, "metric": metric, "value": v}
-            for i, vals in enumerate(per_level) for s, v in enumerate(vals)]
+    return [
+        {"model": model, "axis": axis, "level": i, "seed": s, "metric": metric, "value": v}
+        for i, vals in enumerate(per_level)
+        for s, v in enumerate(vals)
+    ]
 
 
 ROWS = (
-    _rows("ref", "a", [[0.8, 0.6], [0.6, 0.4], [0.4, 0.2]])      # curve 0.7, 0.5, 0.3
-    + _rows("ref", "b", [[0.9, 0.9], [0.8, 0.8], [0.7, 0.7]])    # curve 0.9, 0.8, 0.7
-    + _rows("new", "a", [[0.8, 0.8], [0.7, 0.7], [0.6, 0.6]])    # curve 0.8, 0.7, 0.6
-    + _rows("new", "b", [[0.9, None], [0.85, 0.85], [0.8, 0.8]])  # curve 0.9, 0.85, 0.8 (a seed undefined)
+    _rows("ref", "a", [[0.8, 0.6], [0.6, 0.4], [0.4, 0.2]])  # curve 0.7, 0.5, 0.3
+    + _rows("ref", "b", [[0.9, 0.9], [0.8, 0.8], [0.7, 0.7]])  # curve 0.9, 0.8, 0.7
+    + _rows("new", "a", [[0.8, 0.8], [0.7, 0.7], [0.6, 0.6]])  # curve 0.8, 0.7, 0.6
+    + _rows(
+        "new", "b", [[0.9, None], [0.85, 0.85], [0.8, 0.8]]
+    )  # curve 0.9, 0.85, 0.8 (a seed undefined)
 )
 
 
@@ -46,7 +60,9 @@ def test_relative_score_is_100_for_the_reference_and_averages_error_ratios_over_
     # a: (0.3 + 0.4) / (0.5 + 0.7) = 0.5833; b: (0.15 + 0.2) / (0.2 + 0.3) = 0.7
     assert relative_score(new, ref) == pytest.approx(100 * (0.7 / 1.2 + 0.35 / 0.5) / 2)
     # An axis the reference makes no error on is left out.
-    assert relative_score({"a": [1, 0.5], "c": [1, 0.5]}, {"a": [1, 0.75], "c": [1, 1.0]}) == pytest.approx(200.0)
+    assert relative_score(
+        {"a": [1, 0.5], "c": [1, 0.5]}, {"a": [1, 0.75], "c": [1, 1.0]}
+    ) == pytest.approx(200.0)
     assert math.isnan(relative_score({"c": [1, 0.5]}, {"c": [1, 1.0]}))
 
 
