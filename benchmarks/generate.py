@@ -66,10 +66,10 @@ sensor:
 
 
 def one_sequence(path: Path, out: Path, duration: float) -> dict:
-    from simcrowd.dataset import write_sequence
-    from simcrowd.record import sense_frames
+    from simcrowd.crowd.simulation import simulate
+    from simcrowd.datasets.dataset import write_sequence
+    from simcrowd.datasets.record import sense_frames
     from simcrowd.scenario import load_scenario
-    from simcrowd.simulation import simulate
 
     t0 = time.perf_counter()
     scenario = load_scenario(path)
@@ -92,7 +92,7 @@ def one_sequence(path: Path, out: Path, duration: float) -> dict:
 
 
 def scaling(path: Path, work: Path, duration: float, jobs: int = 2) -> dict:
-    from simcrowd.generate import generate
+    from simcrowd.datasets.generate import generate
 
     out = {}
     for workers in (1, 2):

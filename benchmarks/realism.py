@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from groupdet.fileio import atomic_write_text
-from simcrowd.realism import (
+from simcrowd.crowd.simulation import Simulation
+from simcrowd.datasets.realism import (
     abreast_fraction,
     corridor_speed,
     max_overlap,
@@ -28,7 +29,6 @@ from simcrowd.realism import (
     weidmann_speed,
 )
 from simcrowd.scenario import load_scenario, parse_scenario
-from simcrowd.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -27,8 +27,8 @@ import warnings
 import numpy as np
 
 from groupdet.fileio import atomic_write_text
+from simcrowd.crowd.simulation import Simulation
 from simcrowd.scenario import parse_scenario
-from simcrowd.simulation import Simulation
 
 PEER_MAX_N = 1000  # all-pairs PySocialForce beyond this takes minutes per step
 

@@ -4,7 +4,7 @@
     python benchmarks/spacing_statistics.py SIM_DIR [SIM_DIR ...] [--speeds 0.1,0.2,...] [--json OUT]
 
 For every simulated sequence given (an ETH/UCY-format folder written by ``simcrowd run``,
-world mode), the median member distance (``simcrowd.calibrate.member_distances``: same-group
+world mode), the median member distance (``simcrowd.datasets.calibrate.member_distances``: same-group
 pairs, labels known in simulation) and each label-free statistic of ``groupdet.spacing``:
 the nearest-neighbour median and the co-moving nearest-neighbour median at each speed
 difference of ``--speeds`` (m/s). A statistic that a scene's density does not sway keeps one
@@ -27,7 +27,7 @@ from groupdet.datasets.spec import load_samples
 from groupdet.errors import GroupdetError
 from groupdet.fileio import atomic_write_text, check_output_file
 from groupdet.spacing import co_moving_distances, nearest_distances
-from simcrowd.calibrate import member_distances
+from simcrowd.datasets.calibrate import member_distances
 
 
 def _speeds(text: str) -> list[float]:

@@ -21,8 +21,8 @@ import sys
 import tempfile
 
 from groupdet.fileio import atomic_write_text, require_folder
-from simcrowd.stress.plan import parse_plan
-from simcrowd.stress.run import plan_jobs, run_stress
+from simcrowd.robustness.plan import parse_plan
+from simcrowd.robustness.run import plan_jobs, run_stress
 
 PLAN = """name: bench
 scenario: campus

@@ -66,15 +66,26 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("commands", ["commands", "commands.*"]),
     ],
     "simcrowd": [
-        ("base", ["", "errors", "state"]),
+        ("base", ["", "errors", "crowd", "crowd.state", "datasets", "robustness"]),
         # The sensors package's __init__ loads only the configuration records (the models
         # are imported when first asked for), so it sits with them.
         ("sensor configuration", ["sensors.config", "sensors"]),
         ("scenario", ["scenario", "scenario.spec", "scenario.parse", "scenario.catalog"]),
         # Variations of a parsed scenario (domain randomisation): records in, records out.
-        ("scenario variations", ["randomize"]),
-        ("world", ["world", "forces", "groups", "agents", "steering", "robot", "behaviour"]),
-        ("simulation", ["simulation"]),
+        ("scenario variations", ["datasets.randomize"]),
+        (
+            "world",
+            [
+                "crowd.world",
+                "crowd.forces",
+                "crowd.groups",
+                "crowd.agents",
+                "crowd.steering",
+                "crowd.robot",
+                "crowd.behaviour",
+            ],
+        ),
+        ("simulation", ["crowd.simulation"]),
         (
             "sensors",
             [
@@ -86,12 +97,32 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "sensors.windows",
             ],
         ),
-        ("simulate and sense", ["record"]),
+        ("simulate and sense", ["datasets.record"]),
         # Outputs: run folders, datasets, pictures (the camera view draws sensor records).
-        ("outputs", ["io", "dataset", "render", "render.gif", "render.topdown", "render.camera"]),
-        ("pipelines", ["calibrate", "generate", "realism", "checks"]),
-        # Stress tests: plans (scenario + sensor knobs), cells, scores, summaries, plots.
-        ("stress", ["stress", "stress.plan", "stress.run", "stress.summary", "stress.plot"]),
+        (
+            "outputs",
+            [
+                "datasets.io",
+                "datasets.dataset",
+                "render",
+                "render.gif",
+                "render.topdown",
+                "render.camera",
+            ],
+        ),
+        ("pipelines", ["datasets.calibrate", "datasets.generate", "datasets.realism"]),
+        # Robustness tests: scenario checks, and stress plans (scenario + sensor knobs), cells,
+        # scores, summaries, plots.
+        (
+            "robustness",
+            [
+                "robustness.checks",
+                "robustness.plan",
+                "robustness.run",
+                "robustness.summary",
+                "robustness.plot",
+            ],
+        ),
         # Navigation: the environment (group spaces, rewards, metrics); policies read its
         # observations only; the evaluation runs them on it.
         (
@@ -303,7 +334,7 @@ def test_the_graph_sees_lazy_and_relative_imports():
     # The parser itself: a lazy import inside a function, ``from ..x import y``, ``from . import
     # x`` and an ``importlib.import_module`` literal are all edges.
     assert "groupdet.detector" in GRAPH["groupdet.registry"]  # import_module("groupdet.detector")
-    assert "simcrowd.record" in GRAPH["simcrowd.commands.demo"]  # lazy, inside run()
+    assert "simcrowd.datasets.record" in GRAPH["simcrowd.commands.demo"]  # lazy, inside run()
     assert "groupdet.nn.model" in GRAPH["groupdet.checkpoint"]
     assert "groupdet" in GRAPH["groupdet.checkpoint"]  # from . import __version__
     assert "groupdet.nn" in GRAPH["groupdet.checkpoint"]  # ..nn.config runs nn/__init__ first
@@ -333,7 +364,7 @@ SENSOR_MODULES = (
 
 def test_importing_the_scenario_loads_no_sensor_module():
     code = (
-        "import sys, json, simcrowd.scenario, simcrowd.groups\n"
+        "import sys, json, simcrowd.scenario, simcrowd.crowd.groups\n"
         f"print(json.dumps(sorted(m for m in sys.modules if m in {SENSOR_MODULES!r})))"
     )
     assert json.loads(_fresh(code)) == []

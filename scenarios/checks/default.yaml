@@ -1,5 +1,5 @@
 # The default scenario-check suite: `simcrowd check default --model pretrained`.
-# Schema: simcrowd/checks.py (and docs/checks.md). Times in seconds, lengths in meters.
+# Schema: simcrowd/robustness/checks.py (and docs/checks.md). Times in seconds, lengths in meters.
 # Every scene is seen by a fixed 360-degree panorama (the JRDB camera) standing at (12, 1)
 # and facing +y, so the situations play out 4-8 m in front of it.
 description: five small situations a social group detector should get right

@@ -4,7 +4,7 @@ Measures the median distance between members of a group on the real windows (a
 ``groupdet`` data spec with group labels and metric windows, as the simulated side is in
 meters: ``ucy:zara02``, ``biwi:DIR``, ``windows:DIR`` of world windows) and
 finds the factor on every scenario's ``group_spacing`` that gives the simulated windows of
-the scenarios at those seeds the same median (:mod:`simcrowd.calibrate`). Prints each step
+the scenarios at those seeds the same median (:mod:`simcrowd.datasets.calibrate`). Prints each step
 and the fitted scale, to pass to ``simcrowd run`` / ``simcrowd generate``
 ``--group-spacing-scale``; ``--json OUT`` also writes the fit. Every argument and the
 output path are checked before anything is loaded or simulated; a bad one exits with 2.
@@ -61,8 +61,8 @@ def run(args: argparse.Namespace) -> int:
     from groupdet.datasets.spec import load_samples, parse_data_spec
     from groupdet.fileio import atomic_write_text, check_output_file
 
-    from ..calibrate import fit_group_spacing, member_distances
-    from ..generate import parse_seeds
+    from ..datasets.calibrate import fit_group_spacing, member_distances
+    from ..datasets.generate import parse_seeds
     from ..scenario import open_scenario
 
     if args.steps < 1:

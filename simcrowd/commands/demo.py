@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     from groupdet.evaluate import evaluate
     from groupdet.fileio import check_output_file
 
-    from ..record import simulate_and_sense
+    from ..datasets.record import simulate_and_sense
     from ..render.camera import iter_camera_frames, save_frames
     from ..scenario import open_scenario
     from ..sensors import recording_samples

@@ -1,4 +1,4 @@
-"""``simcrowd generate``: JRDB-Act-format datasets from scenarios and seeds (see :mod:`simcrowd.generate`)."""
+"""``simcrowd generate``: JRDB-Act-format datasets from scenarios and seeds (see :mod:`simcrowd.datasets.generate`)."""
 
 from __future__ import annotations
 
@@ -72,8 +72,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from groupdet.fileio import check_output_folder
 
+    from ..datasets.generate import generate, parse_seeds
     from ..errors import GenerateError
-    from ..generate import generate, parse_seeds
 
     if args.duration is not None and not args.duration > 0:
         raise GenerateError(f"--duration: expected seconds > 0, got {args.duration}")

@@ -94,8 +94,8 @@ def _pick(frames: list, args, fps: float) -> tuple[list[int], float]:
 def run(args) -> int:
     from groupdet.fileio import check_output_file
 
-    from ..io import read_run
-    from ..record import sense_frames, simulate_and_sense
+    from ..datasets.io import read_run
+    from ..datasets.record import sense_frames, simulate_and_sense
     from ..render.camera import iter_camera_frames, save_frames
     from ..render.topdown import render
     from ..scenario import open_scenario
@@ -126,7 +126,7 @@ def run(args) -> int:
         if args.camera and frames:
             rec = sense_frames(frames, scenario, seed, scenario.sensor.with_noise(args.noise))
     else:
-        from ..simulation import Simulation
+        from ..crowd.simulation import Simulation
 
         scenario = open_scenario(args.source)
         if not args.duration > 0:

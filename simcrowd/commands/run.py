@@ -5,7 +5,7 @@
 
 Writes ``states.csv`` (+ ``robot.csv``), the ETH/UCY export (``obsmat.txt``, ``groups.txt``,
 ``export_ids.csv``), ``scenario.yaml`` (with ``--group-spacing-scale X`` its
-``group_spacing`` is the scaled one) and ``run.json`` (:func:`simcrowd.io.write_run`). The
+``group_spacing`` is the scaled one) and ``run.json`` (:func:`simcrowd.datasets.io.write_run`). The
 scenario is validated before anything is written; every file appears only when complete.
 """
 
@@ -38,8 +38,8 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from groupdet.fileio import check_output_folder
 
-    from ..calibrate import scale_group_spacing
-    from ..io import write_run
+    from ..datasets.calibrate import scale_group_spacing
+    from ..datasets.io import write_run
     from ..scenario import open_scenario
 
     scenario = scale_group_spacing(open_scenario(args.scenario), args.group_spacing_scale)

@@ -1,12 +1,12 @@
 """``simcrowd stress PLAN --model M [--model M2 ...] --out DIR``: degradation curves of group detectors.
 
 ``PLAN`` is a stress plan file or a shipped plan's name (``default`` is
-``scenarios/stress/default.yaml``; format: :mod:`simcrowd.stress.plan`). Every (axis, level,
+``scenarios/stress/default.yaml``; format: :mod:`simcrowd.robustness.plan`). Every (axis, level,
 seed) cell is simulated and sensed in process and cached under ``DIR/cells`` (a second run
 resumes; a second model reuses the simulation), every model is scored on the same windows
-(:mod:`simcrowd.stress.run`), and ``DIR`` gets ``results.csv`` / ``results.json`` (long
-format), ``summary.json`` / ``summary.md`` (:mod:`simcrowd.stress.summary`, the first
-``--model`` the reference) and ``plots/<metric>.png`` (:mod:`simcrowd.stress.plot`).
+(:mod:`simcrowd.robustness.run`), and ``DIR`` gets ``results.csv`` / ``results.json`` (long
+format), ``summary.json`` / ``summary.md`` (:mod:`simcrowd.robustness.summary`, the first
+``--model`` the reference) and ``plots/<metric>.png`` (:mod:`simcrowd.robustness.plot`).
 Every argument, the plan and the output folder are checked before any work (exit 2).
 """
 
@@ -46,11 +46,11 @@ def run(args: argparse.Namespace) -> int:
     from groupdet.fileio import atomic_write_text
     from groupdet.registry import load_grouper
 
+    from ..datasets.generate import parse_seeds
     from ..errors import GenerateError
-    from ..generate import parse_seeds
-    from ..stress.plan import MIN_DURATION, StressError, open_plan
-    from ..stress.run import METRIC_LABELS, run_stress, write_results
-    from ..stress.summary import markdown_tables, summarize
+    from ..robustness.plan import MIN_DURATION, StressError, open_plan
+    from ..robustness.run import METRIC_LABELS, run_stress, write_results
+    from ..robustness.summary import markdown_tables, summarize
 
     # Everything is checked before any work.
     if args.workers < 1:
@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     table = markdown_tables(summary, labels=METRIC_LABELS)
     atomic_write_text(out / "summary.md", table + "\n")
     if not args.no_plots:
-        from ..stress.plot import plot_all
+        from ..robustness.plot import plot_all
 
         plot_all(result.rows, plan.to_dict(), args.model, METRIC_LABELS, out / "plots")
     print(table)

@@ -1,6 +1,6 @@
 """``simcrowd/GroupNav-v0``: a gymnasium environment for group-aware robot navigation.
 
-A robot drives to a goal through a simulated crowd (:class:`~simcrowd.simulation.Simulation`)
+A robot drives to a goal through a simulated crowd (:class:`~simcrowd.crowd.simulation.Simulation`)
 whose people walk and stand in labelled social groups. Interface (``docs/navigation.md``):
 
 - ``reset(seed, options) -> (obs, info)``, ``step(action) -> (obs, reward, terminated,
@@ -36,13 +36,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..agents import APPROACH, QUEUE, STAND, WALK
+from ..crowd.agents import APPROACH, QUEUE, STAND, WALK
+from ..crowd.forces import clip_ufunc as _clip
+from ..crowd.simulation import Simulation
+from ..crowd.state import FrameState, RobotPose
+from ..crowd.steering import Walls
 from ..errors import ScenarioError
-from ..forces import clip_ufunc as _clip
 from ..scenario import SCENARIOS_DIR, RobotSpec, Scenario, open_scenario
-from ..simulation import Simulation
-from ..state import FrameState, RobotPose
-from ..steering import Walls
 from .groupspace import DEFAULT_MARGIN, group_spaces, label_sizes, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
 from .rewards import REWARD_TERMS, RewardConfig, reward_terms

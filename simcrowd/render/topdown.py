@@ -19,8 +19,8 @@ import numpy as np
 
 from groupdet.fileio import atomic_path
 
+from ..crowd.state import FrameState
 from ..scenario import Scenario
-from ..state import FrameState
 
 __all__ = ["group_colour", "draw_frame", "Painter", "render", "view_transform"]
 

@@ -24,9 +24,9 @@ import yaml
 
 from groupdet.errors import ConfigError, did_you_mean
 
+from ..crowd.state import RobotPose
 from ..errors import ScenarioError
 from ..sensors.config import SensorConfig, sensor_config_from_dict
-from ..state import RobotPose
 from .spec import (
     DEFAULT_GROUP_SIZES,
     Distribution,

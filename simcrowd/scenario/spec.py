@@ -226,7 +226,7 @@ class Scenario:
         path: the file it came from ("<string>" if parsed from text).
         group_spacing: scale of the distances within groups (> 0, default 1): walking
             groups' start spacing (0.75 m), member margin d0 and attraction reach, standing
-            groups' circle radius. ``simcrowd.randomize`` varies it.
+            groups' circle radius. ``simcrowd.datasets.randomize`` varies it.
         nav: the navigation task (``nav:`` section) or None; see
             :class:`~simcrowd.nav.env.GroupNavEnv`.
     """

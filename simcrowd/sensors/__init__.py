@@ -1,10 +1,10 @@
 """Sensors: cameras, visibility, detector and tracker noise, track windows.
 
-The data flow: world states (:class:`~simcrowd.state.FrameState`) -> a camera
+The data flow: world states (:class:`~simcrowd.crowd.state.FrameState`) -> a camera
 (:mod:`.cameras`) -> visibility (:mod:`.visibility`) -> detector and tracker models
 (:mod:`.noise`), run together by :func:`sense` (:mod:`.pipeline`) into a
 :class:`Recording` (:mod:`.records`); from there :func:`recording_samples` gives detector
-windows in-process and :mod:`simcrowd.dataset` writes JRDB-Act and MOTChallenge files.
+windows in-process and :mod:`simcrowd.datasets.dataset` writes JRDB-Act and MOTChallenge files.
 Every setting is a record of :mod:`.config`, the bottom of the package (a scenario holds
 a parsed :class:`SensorConfig`). See ``docs/sensors.md``.
 """

@@ -2,7 +2,7 @@
 
 Each person is an upright body standing on the ground: a vertical cylinder of radius
 ``r`` (shoulder half-width) and height ``h`` at ground position ``(x, y)``. A camera turns
-the bodies of a :class:`~simcrowd.state.FrameState` into axis-aligned image boxes, one
+the bodies of a :class:`~simcrowd.crowd.state.FrameState` into axis-aligned image boxes, one
 per person, with a depth for the occlusion order (:mod:`simcrowd.sensors.visibility`).
 Everything here is a pure, vectorized function of arrays; nothing is clipped yet.
 
@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..state import FrameState, RobotPose
+from ..crowd.state import FrameState, RobotPose
 from .config import Camera, OverheadCamera, PanoramaCamera, PinholeCamera
 
 __all__ = [

@@ -29,7 +29,7 @@ import numpy as np
 from groupdet.errors import ConfigError, did_you_mean
 from groupdet.params import Interval, Options, Satisfies, Validated, check_keys
 
-from ..state import RobotPose
+from ..crowd.state import RobotPose
 
 __all__ = [
     "MOUNTS",

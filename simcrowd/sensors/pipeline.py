@@ -2,9 +2,9 @@
 
 :func:`sense` runs a camera (:mod:`~simcrowd.sensors.cameras`), the visibility model
 (:mod:`~simcrowd.sensors.visibility`), the detector and the tracker
-(:mod:`~simcrowd.sensors.noise`) over a sequence of :class:`~simcrowd.state.FrameState` s
+(:mod:`~simcrowd.sensors.noise`) over a sequence of :class:`~simcrowd.crowd.state.FrameState` s
 and returns a :class:`~simcrowd.sensors.records.Recording`: two long tables (one row per
-box) that the writers (:mod:`simcrowd.dataset`) and the window builder
+box) that the writers (:mod:`simcrowd.datasets.dataset`) and the window builder
 (:mod:`~simcrowd.sensors.windows`) use. The sensor is configured by a
 :class:`~simcrowd.sensors.config.SensorConfig` (a scenario's ``sensor:`` section).
 """
@@ -16,7 +16,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from ..state import FrameState
+from ..crowd.state import FrameState
 from .cameras import camera_pose, project_rows
 from .config import Camera, OverheadCamera, PinholeCamera, SensorConfig, VisibilityConfig
 from .noise import detection_scores, jitter_boxes, miss_probability, track_rows

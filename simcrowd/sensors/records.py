@@ -1,7 +1,7 @@
 """What a sensor records: ground-truth boxes, the tracker's boxes, and the sequence.
 
 The two long tables (one row per box) that :func:`simcrowd.sensors.pipeline.sense`
-returns in a :class:`Recording` and that the writers (:mod:`simcrowd.dataset`) and the
+returns in a :class:`Recording` and that the writers (:mod:`simcrowd.datasets.dataset`) and the
 window builder (:mod:`simcrowd.sensors.windows`) read. Boxes are xyxy pixels.
 """
 

@@ -151,13 +151,13 @@ def test_output_checks_say_what_is_in_the_way(tmp_path):
 )
 def test_commands_check_output_paths_before_any_work(tmp_path, capsys, monkeypatch, prog, argv):
     import groupdet.evaluate
-    import simcrowd.record
+    import simcrowd.datasets.record
 
     def no_work(*a, **k):
         raise AssertionError("work started before the output path was checked")
 
     monkeypatch.setattr(groupdet.evaluate, "evaluate", no_work)
-    monkeypatch.setattr(simcrowd.record, "simulate_and_sense", no_work)
+    monkeypatch.setattr(simcrowd.datasets.record, "simulate_and_sense", no_work)
     a_file = tmp_path / "afile"
     a_file.write_text("x")
     argv = [a.format(file=a_file, dir=tmp_path) for a in argv]

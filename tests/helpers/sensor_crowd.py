@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from simcrowd.state import FrameState, RobotPose
+from simcrowd.crowd.state import FrameState, RobotPose
 
 
 def walking_crowd(

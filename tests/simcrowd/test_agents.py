@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from simcrowd.agents import QUEUE, STAND, WALK, People
+from simcrowd.crowd.agents import QUEUE, STAND, WALK, People
 
 
 def _cols(store, k, group=-1, mode=WALK):

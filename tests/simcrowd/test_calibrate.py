@@ -1,4 +1,4 @@
-"""simcrowd.calibrate and ``simcrowd calibrate`` / ``run --group-spacing-scale``: the
+"""simcrowd.datasets.calibrate and ``simcrowd calibrate`` / ``run --group-spacing-scale``: the
 member-distance statistic on hand-made windows, the scale's limits, the run folder that
 records the scaled spacing, a fit that moves the simulated spacing to the target, and
 argument errors before any work."""
@@ -11,15 +11,15 @@ import numpy as np
 import pytest
 
 from groupdet.tracks import TrackWindow
-from simcrowd.calibrate import (
+from simcrowd.cli import main
+from simcrowd.datasets.calibrate import (
     fit_group_spacing,
     member_distances,
     scale_group_spacing,
     simulated_member_distances,
 )
-from simcrowd.cli import main
+from simcrowd.datasets.io import read_run
 from simcrowd.errors import SimcrowdError
-from simcrowd.io import read_run
 from simcrowd.scenario import open_scenario, parse_scenario
 
 # Walking pairs crossing an open square for 24 s.
@@ -260,8 +260,8 @@ def test_calibrate_arguments_are_checked_before_any_work(argv, msg, tmp_path, ca
 
 def test_generate_with_a_scale_simulates_the_scaled_scenario(tmp_path, capsys):
     from groupdet.datasets.spec import load_samples
+    from simcrowd.datasets.generate import generate
     from simcrowd.errors import GenerateError
-    from simcrowd.generate import generate
 
     (tmp_path / "s.yaml").write_text(PAIRS)
     out = tmp_path / "d"

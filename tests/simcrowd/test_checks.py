@@ -1,4 +1,4 @@
-"""Scenario checks (:mod:`simcrowd.checks`, ``simcrowd check``): the suite format's errors, every
+"""Scenario checks (:mod:`simcrowd.robustness.checks`, ``simcrowd check``): the suite format's errors, every
 shipped check on the shipped model and the baselines, broken groupers failing them, and the
 command's exit codes."""
 
@@ -10,8 +10,14 @@ import textwrap
 import pytest
 
 from groupdet.registry import load_grouper
-from simcrowd.checks import CheckNotFoundError, CheckSuiteError, load_suite, parse_suite, run_check
 from simcrowd.cli import main
+from simcrowd.robustness.checks import (
+    CheckNotFoundError,
+    CheckSuiteError,
+    load_suite,
+    parse_suite,
+    run_check,
+)
 
 SUITE = load_suite("default")
 CHECKS = [c.name for c in SUITE.checks]
@@ -122,7 +128,7 @@ def test_broken_groupers_fail_the_relevant_checks(model, groupers):
 def test_results_are_reproducible(groupers):
     check = SUITE.select(["leaver-relabelled"])[0]
     a = run_check(check, groupers["baseline:threshold"])
-    from simcrowd import checks as mod
+    from simcrowd.robustness import checks as mod
 
     mod._CACHE.clear()
     b = run_check(check, groupers["baseline:threshold"])

@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from simcrowd import forces
+from simcrowd.crowd import forces
 
 
 @settings(max_examples=30, deadline=None)

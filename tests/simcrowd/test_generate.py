@@ -10,9 +10,9 @@ import pytest
 
 from groupdet.datasets.jrdb import load_jrdb
 from simcrowd.cli import main
+from simcrowd.datasets.generate import Job, generate, load_source, parse_seeds, run_job
+from simcrowd.datasets.record import simulate_and_sense
 from simcrowd.errors import GenerateError
-from simcrowd.generate import Job, generate, load_source, parse_seeds, run_job
-from simcrowd.record import simulate_and_sense
 from simcrowd.scenario import load_scenario
 
 SCENARIO = textwrap.dedent(

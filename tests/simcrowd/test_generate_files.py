@@ -9,7 +9,7 @@ import pytest
 from sensor_crowd import walking_crowd
 
 from groupdet.datasets.jrdb import label_path, read_jrdb_labels
-from simcrowd.dataset import mot_rows, sequence_files, write_sequence
+from simcrowd.datasets.dataset import mot_rows, sequence_files, write_sequence
 from simcrowd.sensors import sense, sensor_config_from_dict, sensor_rng
 
 

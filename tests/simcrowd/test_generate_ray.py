@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pytest
 
-from simcrowd.dataset import check_formats
+from simcrowd.datasets.dataset import check_formats
+from simcrowd.datasets.generate import Job, _run_ray, generate, load_source
 from simcrowd.errors import GenerateError
-from simcrowd.generate import Job, _run_ray, generate, load_source
 
 #: campus, 3 s: a small scene whose sequences take about a second each.
 SEEDS, DURATION = [0, 1, 2], 3.0
@@ -183,7 +183,7 @@ def test_a_task_returns_the_files_in_write_order_and_writes_nothing_under_out(tm
     # In this process, no Ray: the files come back as bytes (labels last), the output folder
     # stays untouched, so the nodes of a cluster need no shared file system.
     from simcrowd import __version__
-    from simcrowd.generate import _ray_sequence, run_job
+    from simcrowd.datasets.generate import _ray_sequence, run_job
 
     job = _jobs(tmp_path / "never", [("jrdb", "mot", "windows")])[0]
     job = replace(job, windows=("world", "camera"))
@@ -212,7 +212,7 @@ def test_a_task_returns_the_files_in_write_order_and_writes_nothing_under_out(tm
 )
 def test_a_task_removes_the_folders_that_killed_tasks_left_behind(tmp_path, monkeypatch):
     from simcrowd import __version__
-    from simcrowd.generate import _ray_sequence
+    from simcrowd.datasets.generate import _ray_sequence
 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the node's temporary folder
     gone = subprocess.run(

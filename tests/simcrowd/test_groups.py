@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from simcrowd.groups import (
+from simcrowd.crowd.groups import (
     QueueLine,
     StandingGroup,
     abreast_offsets,
@@ -12,8 +12,8 @@ from simcrowd.groups import (
     group_speed_factor,
     sample_unit_size,
 )
+from simcrowd.crowd.simulation import STAND, Simulation
 from simcrowd.scenario import Formation, Queue, parse_scenario
-from simcrowd.simulation import STAND, Simulation
 
 
 def _formation(size=3, idle=0.0, radius=None, center=(2.0, 1.0)):

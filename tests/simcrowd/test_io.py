@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from simcrowd.cli import main
+from simcrowd.crowd.simulation import simulate
+from simcrowd.datasets.io import read_run, read_states, write_run
 from simcrowd.errors import RunFolderError
-from simcrowd.io import read_run, read_states, write_run
 from simcrowd.render import render
 from simcrowd.scenario import load_scenario, open_scenario
-from simcrowd.simulation import simulate
 
 ROOT = Path(__file__).parents[2]
 

@@ -1,4 +1,4 @@
-"""Domain randomisation (simcrowd.randomize): reproducible, seed-dependent, valid, identity
+"""Domain randomisation (simcrowd.datasets.randomize): reproducible, seed-dependent, valid, identity
 at strength 0, values within the documented ranges; the group_spacing it varies acts."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from simcrowd.errors import ScenarioError
-from simcrowd.randomize import (
+from simcrowd.crowd.simulation import Simulation
+from simcrowd.datasets.randomize import (
     MAX_DROP,
     RANGES,
     SPACING_LIMITS,
@@ -20,9 +20,9 @@ from simcrowd.randomize import (
     randomize_rng,
     randomize_scenario,
 )
+from simcrowd.errors import ScenarioError
 from simcrowd.scenario import available_scenarios, open_scenario, parse_scenario
 from simcrowd.sensors.config import PRESETS
-from simcrowd.simulation import Simulation
 
 SHIPPED = sorted(available_scenarios())
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from simcrowd.crowd.simulation import simulate
+from simcrowd.datasets.record import sense_frames, sequence_name, simulate_and_sense
 from simcrowd.errors import ScenarioError
-from simcrowd.record import sense_frames, sequence_name, simulate_and_sense
 from simcrowd.scenario import open_scenario, parse_scenario
 from simcrowd.sensors import sense, sensor_rng
-from simcrowd.simulation import simulate
 
 
 def test_simulate_and_sense_is_simulate_then_sense_with_the_seed():

@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from simcrowd.robot import PathFollower, Robot
+from simcrowd.crowd.robot import PathFollower, Robot
+from simcrowd.crowd.world import World
 from simcrowd.scenario import RobotSpec
-from simcrowd.world import World
 
 DT = 0.1
 

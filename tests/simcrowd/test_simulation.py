@@ -1,6 +1,7 @@
 import numpy as np
 
-from simcrowd.realism import (
+from simcrowd.crowd.simulation import STAND, Simulation
+from simcrowd.datasets.realism import (
     abreast_fraction,
     corridor_speed,
     max_overlap,
@@ -9,7 +10,6 @@ from simcrowd.realism import (
     weidmann_speed,
 )
 from simcrowd.scenario import parse_scenario
-from simcrowd.simulation import STAND, Simulation
 
 OPEN = """name: open
 duration: 30

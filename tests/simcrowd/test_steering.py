@@ -5,9 +5,15 @@ import pytest
 
 from groupdet.errors import ConfigError
 from groupdet.params import from_mapping
-from simcrowd.agents import QUEUE, STAND, WALK, People
-from simcrowd.state import RobotPose
-from simcrowd.steering import SteeringParams, Walls, accelerations, capped_velocity, update_heading
+from simcrowd.crowd.agents import QUEUE, STAND, WALK, People
+from simcrowd.crowd.state import RobotPose
+from simcrowd.crowd.steering import (
+    SteeringParams,
+    Walls,
+    accelerations,
+    capped_velocity,
+    update_heading,
+)
 
 P = SteeringParams()
 NO_WALLS = Walls([])

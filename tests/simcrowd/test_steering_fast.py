@@ -1,5 +1,5 @@
-"""The one-pass :func:`simcrowd.steering.accelerations` equals, bit for bit, the composition of
-the :mod:`simcrowd.forces` functions it replaces (the reference below), on random crowds."""
+"""The one-pass :func:`simcrowd.crowd.steering.accelerations` equals, bit for bit, the composition of
+the :mod:`simcrowd.crowd.forces` functions it replaces (the reference below), on random crowds."""
 
 import copy
 import math
@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from simcrowd import forces
-from simcrowd.agents import APPROACH, QUEUE, STAND, WALK, People
-from simcrowd.state import RobotPose
-from simcrowd.steering import SteeringParams, Walls, accelerations
+from simcrowd.crowd import forces
+from simcrowd.crowd.agents import APPROACH, QUEUE, STAND, WALK, People
+from simcrowd.crowd.state import RobotPose
+from simcrowd.crowd.steering import SteeringParams, Walls, accelerations
 
 
 def reference_accelerations(people, walls, p, robot=None, robot_radius=0.0):
-    """The force model composed from :mod:`simcrowd.forces`, one function per force."""
+    """The force model composed from :mod:`simcrowd.crowd.forces`, one function per force."""
     pos, vel = people.position, people.velocity
     mode, radius = people.mode, people.radius
     e, dist = forces.unit(people.target - pos)
@@ -143,7 +143,12 @@ def test_a_crowd_with_pairs_groups_and_a_robot_is_exercised():
 
 def reference_update_heading(people, face, dt):
     """update_heading as computed for everybody, then selected."""
-    from simcrowd.steering import HEADING_MIN_SPEED, HEADING_SMOOTHING_TIME, TURN_TIME, wrap_angle
+    from simcrowd.crowd.steering import (
+        HEADING_MIN_SPEED,
+        HEADING_SMOOTHING_TIME,
+        TURN_TIME,
+        wrap_angle,
+    )
 
     people.heading_velocity += (people.velocity - people.heading_velocity) * min(
         1.0, dt / HEADING_SMOOTHING_TIME
@@ -159,7 +164,7 @@ def reference_update_heading(people, face, dt):
 
 @pytest.mark.parametrize("seed", range(10))
 def test_update_heading_equals_the_reference(seed):
-    from simcrowd.steering import update_heading
+    from simcrowd.crowd.steering import update_heading
 
     rng = np.random.default_rng(seed)
     n = int(rng.integers(0, 30))
@@ -175,7 +180,7 @@ def test_update_heading_equals_the_reference(seed):
 
 
 def test_standing_spots_and_wander_equal_the_per_member_loop():
-    from simcrowd.groups import StandingGroup, formation_spots
+    from simcrowd.crowd.groups import StandingGroup, formation_spots
     from simcrowd.scenario import Formation
 
     spec = Formation(
@@ -215,7 +220,7 @@ def test_standing_spots_and_wander_equal_the_per_member_loop():
 
 @pytest.mark.parametrize("seed", range(20))
 def test_wall_repulsion_over_all_segments_equals_the_loop(seed):
-    from simcrowd.steering import wall_repulsion
+    from simcrowd.crowd.steering import wall_repulsion
 
     rng = np.random.default_rng(seed)
     m = int(rng.integers(1, 15)) if seed else 1
@@ -256,8 +261,8 @@ def reference_facing(behaviour):
 
 
 def test_facing_and_spots_over_all_standing_groups_at_once_equal_the_per_group_loop():
+    from simcrowd.crowd.simulation import Simulation
     from simcrowd.scenario import parse_scenario
-    from simcrowd.simulation import Simulation
 
     sc = parse_scenario("""name: busy
 duration: 60

@@ -15,13 +15,13 @@ from groupdet.datasets.biwi import load_biwi
 from groupdet.datasets.spec import load_samples
 from groupdet.datasets.windows import load_windows
 from simcrowd.cli import main
+from simcrowd.crowd.simulation import Simulation
+from simcrowd.datasets.generate import generate
+from simcrowd.datasets.io import world_samples, write_run
+from simcrowd.datasets.record import simulate_and_sense
 from simcrowd.errors import GenerateError
-from simcrowd.generate import generate
-from simcrowd.io import world_samples, write_run
-from simcrowd.record import simulate_and_sense
 from simcrowd.scenario import open_scenario
 from simcrowd.sensors.windows import recording_samples
-from simcrowd.simulation import Simulation
 
 
 def _tree(root: Path) -> dict[str, bytes]:

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from simcrowd.world import World
+from simcrowd.crowd.world import World
 
 DT = 1 / 30
 

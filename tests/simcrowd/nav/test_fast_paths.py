@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from simcrowd.crowd.steering import Walls
 from simcrowd.nav.env import EXTENT_MARGIN, GroupNavEnv, wall_features
 from simcrowd.nav.groupspace import (
     GroupSpace,
@@ -18,7 +19,6 @@ from simcrowd.nav.groupspace import (
     point_segment_distance,
 )
 from simcrowd.nav.metrics import people_slowdown
-from simcrowd.steering import Walls
 
 _BIG = 1e3
 

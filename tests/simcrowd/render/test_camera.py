@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from sensor_crowd import walking_crowd
 
+from simcrowd.crowd.state import FrameState, RobotPose
 from simcrowd.render.camera import render_camera_frames
 from simcrowd.render.topdown import group_colour
 from simcrowd.sensors import sense, sensor_config_from_dict, sensor_rng
-from simcrowd.state import FrameState, RobotPose
 
 
 def test_camera_render_draws_group_colours_and_the_seam():

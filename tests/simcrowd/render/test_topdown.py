@@ -10,10 +10,10 @@ import weakref
 import pytest
 
 from simcrowd.cli import main
+from simcrowd.crowd.simulation import simulate
 from simcrowd.render import camera, topdown
 from simcrowd.render.gif import default_threads
 from simcrowd.scenario import load_scenario
-from simcrowd.simulation import simulate
 
 # Two walkers crossing a small square and a robot: every frame differs from the one before.
 TINY = """name: tiny
@@ -82,7 +82,7 @@ def test_topdown_gif_frames_alive_do_not_grow_with_the_number_of_frames(
 
 
 def test_camera_gif_frames_alive_do_not_grow_with_the_number_of_frames(tiny, tmp_path, monkeypatch):
-    from simcrowd.record import simulate_and_sense
+    from simcrowd.datasets.record import simulate_and_sense
 
     rec = simulate_and_sense(load_scenario(tiny), 0, 4.0).recording
     peaks = []

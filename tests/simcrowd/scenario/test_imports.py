@@ -22,7 +22,9 @@ def test_import_scenario_loads_only_configuration_records():
     assert "simcrowd.sensors.config" in loaded
     sensor_models = {"cameras", "visibility", "noise", "pipeline", "records", "windows"}
     assert not {m for m in loaded if m.rsplit(".", 1)[-1] in sensor_models}, loaded
-    assert not {"simcrowd.simulation", "simcrowd.world", "simcrowd.groups"} & loaded
+    assert (
+        not {"simcrowd.crowd.simulation", "simcrowd.crowd.world", "simcrowd.crowd.groups"} & loaded
+    )
 
 
 def test_loading_a_shipped_scenario_still_loads_no_sensor_model():

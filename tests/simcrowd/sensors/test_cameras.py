@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from simcrowd.crowd.state import RobotPose
 from simcrowd.sensors.cameras import project, to_image
 from simcrowd.sensors.config import OverheadCamera, PanoramaCamera, PinholeCamera
-from simcrowd.state import RobotPose
 
 F = 3760 / (2 * math.pi)
 

@@ -8,8 +8,8 @@ import json
 import pytest
 
 from groupdet.errors import ConfigError
+from simcrowd.crowd.state import RobotPose
 from simcrowd.sensors.config import PinholeCamera, noise_from_dict, preset, sensor_config_from_dict
-from simcrowd.state import RobotPose
 
 
 def test_presets_are_frozen_and_get_harsher():

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from sensor_crowd import walking_crowd
 
+from simcrowd.crowd.state import FrameState, RobotPose
 from simcrowd.sensors import sense, sensor_config_from_dict, sensor_rng
-from simcrowd.state import FrameState, RobotPose
 
 
 def test_clean_sensor_reports_true_boxes_of_visible_people():

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from simcrowd.crowd.state import RobotPose
 from simcrowd.sensors.cameras import Projection, project
 from simcrowd.sensors.config import PanoramaCamera, VisibilityConfig
 from simcrowd.sensors.visibility import occlusion_tags, visibility
-from simcrowd.state import RobotPose
 
 
 def _proj(boxes, depth, rng_=None):

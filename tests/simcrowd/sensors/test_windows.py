@@ -8,7 +8,7 @@ import pytest
 from sensor_crowd import walking_crowd
 
 from groupdet.datasets.jrdb import OCCLUSION_TAGS, load_jrdb
-from simcrowd.dataset import write_sequence
+from simcrowd.datasets.dataset import write_sequence
 from simcrowd.sensors import recording_samples, sense, sensor_config_from_dict, sensor_rng
 
 

@@ -3,7 +3,7 @@ first rule, the knobs and the cells' set-ups."""
 
 import pytest
 
-from simcrowd.stress.plan import (
+from simcrowd.robustness.plan import (
     KNOBS,
     PlanError,
     StressError,

@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from simcrowd.stress.plan import parse_plan
-from simcrowd.stress.run import CSV_COLUMNS, METRICS, plan_jobs, run_stress, write_results
+from simcrowd.robustness.plan import parse_plan
+from simcrowd.robustness.run import CSV_COLUMNS, METRICS, plan_jobs, run_stress, write_results
 
 TINY = """name: tiny
 scenario: campus

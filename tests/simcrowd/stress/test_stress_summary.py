@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from simcrowd.stress.plot import bootstrap_band, metric_slug
-from simcrowd.stress.summary import (
+from simcrowd.robustness.plot import bootstrap_band, metric_slug
+from simcrowd.robustness.summary import (
     auc,
     curve,
     markdown_tables,

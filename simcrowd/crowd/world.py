@@ -3,7 +3,7 @@
 The only module that imports pymunk. Pedestrians are dynamic discs (radius and mass per
 person, no rotation: headings are kept by the simulation), walls and obstacle edges are
 static segments, the robot is a kinematic disc driven by a pose/velocity setter. Steering
-is computed elsewhere, vectorised (:mod:`simcrowd.forces`); the world takes everybody's new
+is computed elsewhere, vectorised (:mod:`simcrowd.crowd.forces`); the world takes everybody's new
 velocity as one array, lets pymunk integrate and resolve contacts (so bodies do not
 interpenetrate and nobody walks through a wall), and hands back all positions and
 velocities as arrays. Both directions go through ``pymunk.batch`` in one call each: no

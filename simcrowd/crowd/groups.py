@@ -2,7 +2,7 @@
 
 - A **walking unit** is a person alone or a group spawned together: its members share a
   route (the same waypoints, the same goal point in each) and one desired speed (groups walk
-  slower as they grow, Moussaid et al. 2010); the group forces of :mod:`simcrowd.forces`
+  slower as they grow, Moussaid et al. 2010); the group forces of :mod:`simcrowd.crowd.forces`
   keep them together.
 - A **standing group** (F-formation, Kendon 1990) keeps its members on a circle around a
   shared o-space centre, facing it, with a small idle motion (an Ornstein-Uhlenbeck
@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .scenario import Formation as FormationSpec
-from .scenario import Queue as QueueSpec
+from ..scenario import Formation as FormationSpec
+from ..scenario import Queue as QueueSpec
 
 __all__ = [
     "group_speed_factor",

@@ -16,9 +16,9 @@ import math
 
 import numpy as np
 
-from .scenario import Scenario, parse_scenario
-from .simulation import Simulation
-from .state import FrameState
+from ..crowd.simulation import Simulation
+from ..crowd.state import FrameState
+from ..scenario import Scenario, parse_scenario
 
 __all__ = [
     "weidmann_speed",
@@ -153,7 +153,7 @@ def max_overlap(frame: FrameState) -> float:
 
 def wall_crossings(frames: list[FrameState], scenario: Scenario) -> int:
     """How many times anybody's path between consecutive frames crosses a wall or obstacle edge."""
-    from .scenario.parse import _segments_intersect
+    from ..scenario.parse import _segments_intersect
 
     segs = scenario.wall_segments()
     count = 0

@@ -1,7 +1,7 @@
 """Simulate, then sense: a scenario and a seed in, the world's frames and a
 :class:`~simcrowd.sensors.records.Recording` out.
 
-The one place that joins the world (:mod:`simcrowd.simulation`) and the sensor
+The one place that joins the world (:mod:`simcrowd.crowd.simulation`) and the sensor
 (:mod:`simcrowd.sensors`); ``simcrowd generate``, ``simcrowd demo`` and ``simcrowd render
 --camera`` all call it. The seed drives the world (``Simulation(scenario, seed)``) and,
 through :func:`~simcrowd.sensors.pipeline.sensor_rng`, the sensor noise (its draw order
@@ -14,12 +14,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .errors import ScenarioError
-from .scenario import Scenario
-from .sensors.config import SensorConfig
-from .sensors.pipeline import sense, sensor_rng
-from .sensors.records import Recording
-from .state import FrameState
+from ..crowd.state import FrameState
+from ..errors import ScenarioError
+from ..scenario import Scenario
+from ..sensors.config import SensorConfig
+from ..sensors.pipeline import sense, sensor_rng
+from ..sensors.records import Recording
 
 __all__ = ["SensedRun", "sequence_name", "sense_frames", "simulate_and_sense"]
 
@@ -97,7 +97,7 @@ def simulate_and_sense(
         groupdet.errors.ConfigError: ``noise`` is not a preset name.
         ScenarioError: see :func:`sense_frames`.
     """
-    from .simulation import Simulation
+    from ..crowd.simulation import Simulation
 
     sensor = (scenario.sensor if sensor is None else sensor).with_noise(noise)
     sim = Simulation(scenario, seed)

@@ -47,9 +47,9 @@ from groupdet.environment import software
 from groupdet.fileio import atomic_path, atomic_write_text
 from groupdet.tracks import Sample
 
-from .errors import RunFolderError
-from .scenario import Scenario, load_scenario
-from .state import FrameState, RobotPose
+from ..crowd.state import FrameState, RobotPose
+from ..errors import RunFolderError
+from ..scenario import Scenario, load_scenario
 
 __all__ = [
     "STATES_HEADER",
@@ -233,7 +233,7 @@ def scaled_scenario_text(scenario: Scenario) -> str | None:
     scenario's, when that differs from the file's (``simcrowd run --group-spacing-scale``), so
     that the ``scenario.yaml`` of a run parses to the scenario that ran; None when the file
     already says so (the run keeps a byte-for-byte copy)."""
-    from .scenario.parse import parse_scenario, read_text
+    from ..scenario.parse import parse_scenario, read_text
 
     text = read_text(scenario.path)
     if parse_scenario(text, str(scenario.path)).group_spacing == scenario.group_spacing:
@@ -263,7 +263,7 @@ def write_run(
     Returns:
         The content of ``run.json``.
     """
-    from .simulation import Simulation
+    from ..crowd.simulation import Simulation
 
     folder = Path(folder)
     sim = Simulation(scenario, seed)

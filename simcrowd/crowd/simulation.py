@@ -1,22 +1,22 @@
-"""The crowd simulation: scenario -> world -> one :class:`~simcrowd.state.FrameState` per output frame.
+"""The crowd simulation: scenario -> world -> one :class:`~simcrowd.crowd.state.FrameState` per output frame.
 
 A fixed simulation step ``dt = 1 / (fps * steps_per_frame)`` (1/30 s by default): fixed so
 that a run is reproducible bit for bit and the social forces stay stable; the output is
 every ``steps_per_frame``-th step (15 fps by default, like JRDB). Each step:
 
-1. events (:class:`~simcrowd.behaviour.Behaviour`): arrivals at the sources (Poisson),
+1. events (:class:`~simcrowd.crowd.behaviour.Behaviour`): arrivals at the sources (Poisson),
    joins and leaves of standing groups, queue service;
-2. the robot (:class:`~simcrowd.robot.Robot`) follows its path, unless driven from outside;
-3. steering, vectorised over everybody (:mod:`simcrowd.steering`, forces in
-   :mod:`simcrowd.forces`): desired velocity towards the current target (speed capped by
+2. the robot (:class:`~simcrowd.crowd.robot.Robot`) follows its path, unless driven from outside;
+3. steering, vectorised over everybody (:mod:`simcrowd.crowd.steering`, forces in
+   :mod:`simcrowd.crowd.forces`): desired velocity towards the current target (speed capped by
    the free space ahead), pedestrian, wall and robot repulsion, Moussaid group forces for
    walking groups; speeds capped;
-4. physics (:class:`~simcrowd.world.World`, pymunk): new velocities in, contacts resolved,
-   positions out; headings follow (:func:`simcrowd.steering.update_heading`);
+4. physics (:class:`~simcrowd.crowd.world.World`, pymunk): new velocities in, contacts resolved,
+   positions out; headings follow (:func:`simcrowd.crowd.steering.update_heading`);
 5. events after moving: joiners take their spots, people who reach a waypoint move on to
    the next, people in a sink leave.
 
-Everybody's state lives in one :class:`~simcrowd.agents.People` store (``sim.people``).
+Everybody's state lives in one :class:`~simcrowd.crowd.agents.People` store (``sim.people``).
 All randomness comes from one ``numpy.random.Generator`` seeded from the run's seed.
 """
 
@@ -28,11 +28,11 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..scenario import Scenario
 from .agents import APPROACH, QUEUE, STAND, WALK, People
 from .behaviour import Behaviour
 from .groups import QueueLine, StandingGroup
 from .robot import Robot
-from .scenario import Scenario
 from .state import FrameState, RobotPose
 from .steering import SteeringParams, Walls, accelerations, capped_velocity, update_heading
 from .world import World
@@ -56,7 +56,7 @@ class Simulation:
         world: the physics world.
         walls: the scenario's wall segments.
         people: the person store (row ``k`` = person ``k`` now; see
-            :class:`~simcrowd.agents.People` for its columns).
+            :class:`~simcrowd.crowd.agents.People` for its columns).
         behaviour: spawning, routes, standing groups, queues, sinks.
         robot: the robot, None when the scenario has none.
 

@@ -1,7 +1,7 @@
 """What the crowd does besides steering: who enters, where they go, who stands, queues and leaves.
 
-:class:`Behaviour` holds the people's plans over a :class:`~simcrowd.agents.People` store
-and the physics :class:`~simcrowd.world.World` (it adds and removes the bodies):
+:class:`Behaviour` holds the people's plans over a :class:`~simcrowd.crowd.agents.People` store
+and the physics :class:`~simcrowd.crowd.world.World` (it adds and removes the bodies):
 
 - **spawning**: each source's units (a person alone or a group, size drawn from the
   source's weights) arrive as a Poisson process and are placed abreast in the source area
@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..scenario import Distribution, Rect, Scenario
 from .agents import APPROACH, QUEUE, STAND, WALK, People
 from .groups import (
     QueueLine,
@@ -35,7 +36,6 @@ from .groups import (
     group_speed_factor,
     sample_unit_size,
 )
-from .scenario import Distribution, Rect, Scenario
 from .steering import Walls
 from .world import World
 

@@ -10,20 +10,20 @@ is complete and a rerun skips it (resume).
 
 The output folder holds ``manifest.json`` (the generator version, each scenario's path,
 name and SHA-256, the sensor and noise settings, the seeds and the sequence names) and the
-files of :func:`simcrowd.dataset.write_sequence`. A rerun into a folder made with other
+files of :func:`simcrowd.datasets.dataset.write_sequence`. A rerun into a folder made with other
 settings is refused rather than mixing two datasets.
 
-``formats`` are those of :data:`simcrowd.dataset.FORMATS` (default :data:`FORMATS`: the
+``formats`` are those of :data:`simcrowd.datasets.dataset.FORMATS` (default :data:`FORMATS`: the
 JRDB JSON files of the key frames and the columns file of every frame, about 3.5 MB per
 120 s campus sequence; ``jrdb`` writes the JSON of every frame instead, about 29 MB, and
 ``mot`` adds 7 MB of MOTChallenge rows) and may add ``"windows"``: each sequence's cut windows as one ``.npz``
 (:mod:`groupdet.datasets.windows`), of the kinds ``windows`` names
-(:data:`simcrowd.dataset.WINDOWS_KINDS`): ``world`` windows are made from the world alone
+(:data:`simcrowd.datasets.dataset.WINDOWS_KINDS`): ``world`` windows are made from the world alone
 (no sensing when no other output needs it), ``camera`` windows from the sensed tracks.
 
 With ``randomize`` (a strength in [0, 1]) every job runs a variation of its scenario
-(:func:`simcrowd.randomize.randomize_scenario`, drawn in the main process from
-:func:`simcrowd.randomize.randomize_rng` of the job's seed and scenario name, so a job still
+(:func:`simcrowd.datasets.randomize.randomize_scenario`, drawn in the main process from
+:func:`simcrowd.datasets.randomize.randomize_rng` of the job's seed and scenario name, so a job still
 depends on nothing but its scenario, seed and settings); the manifest records each
 sequence's drawn values under ``randomize``.
 
@@ -32,7 +32,7 @@ configures the camera, visibility and noise; ``noise`` (the command line's ``--n
 replaces its preset (:meth:`simcrowd.sensors.config.SensorConfig.with_noise`). Each
 scenario is read and parsed once; the jobs carry the parsed scenario and sensor
 configuration to the workers, which simulate and sense
-(:func:`simcrowd.record.simulate_and_sense`) and write.
+(:func:`simcrowd.datasets.record.simulate_and_sense`) and write.
 """
 
 from __future__ import annotations
@@ -50,13 +50,13 @@ from groupdet.environment import software
 from groupdet.errors import ConfigError
 from groupdet.fileio import atomic_write_text
 
-from . import __version__
+from .. import __version__
+from ..errors import GenerateError, ScenarioError, SimcrowdError
+from ..scenario import Scenario, open_scenario
+from ..sensors.config import SensorConfig
 from .dataset import FORMATS as FILE_FORMATS
 from .dataset import check_formats, sequence_files, windows_path, write_sequence
-from .errors import GenerateError, ScenarioError, SimcrowdError
 from .record import sequence_name, simulate_and_sense
-from .scenario import Scenario, open_scenario
-from .sensors.config import SensorConfig
 
 __all__ = [
     "ScenarioSource",
@@ -182,8 +182,8 @@ def run_job(job: Job) -> str:
     The windows files are written first, then the MOT and JRDB files (the labels file
     last). Without JRDB, MOT or camera windows the world is simulated but not sensed.
     """
+    from ..sensors.windows import recording_samples
     from .io import world_samples
-    from .sensors.windows import recording_samples
 
     kinds = job.windows if "windows" in job.formats else ()
     files = tuple(f for f in job.formats if f != "windows")
@@ -191,7 +191,7 @@ def run_job(job: Job) -> str:
         run = simulate_and_sense(job.scenario, job.seed, job.duration, sensor=job.sensor)
         states, rec = run.states, run.recording
     else:
-        from .simulation import Simulation
+        from ..crowd.simulation import Simulation
 
         states, rec = list(Simulation(job.scenario, job.seed).frames(job.duration)), None
     for kind in kinds:
@@ -231,7 +231,7 @@ def _run_local(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]
     ctx = mp.get_context(method)
     if method == "forkserver":
         # Workers fork from a server that has imported the simulator and sensors once.
-        ctx.set_forkserver_preload(["simcrowd.generate", "simcrowd.simulation"])
+        ctx.set_forkserver_preload(["simcrowd.datasets.generate", "simcrowd.crowd.simulation"])
     # The workers exit when the command is killed (groupdet.workers), not only on Ctrl-C.
     pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),)
@@ -281,7 +281,7 @@ def _ray_sequence(job: Job, version: str) -> tuple[str, list[tuple[str, bytes]]]
     """One Ray task: make ``job``'s sequence in a temporary folder of the worker's node
     (after removing those of dead tasks) and return its name and its files as ``(path
     relative to the output folder, bytes)``, in the order the driver writes them (any file
-    :func:`~simcrowd.dataset.sequence_files` does not list first, then those it lists, the
+    :func:`~simcrowd.datasets.dataset.sequence_files` does not list first, then those it lists, the
     labels file last).
 
     Raises:
@@ -489,7 +489,7 @@ def generate(
         workers: processes (local) or Ray tasks running at once.
         noise: a noise preset replacing each scenario's (None: the scenario's, else clean).
         formats: some of :data:`ALL_FORMATS` (``"jrdb"``, ``"jrdb-keyframes"``,
-            ``"columns"``, ``"mot"``, ``"windows"``; :func:`simcrowd.dataset.check_formats`
+            ``"columns"``, ``"mot"``, ``"windows"``; :func:`simcrowd.datasets.dataset.check_formats`
             says which go together).
         duration: seconds to simulate (None: each scenario's duration).
         backend: ``"local"`` (processes on this machine) or ``"ray"``.
@@ -497,7 +497,7 @@ def generate(
         windows: with ``"windows"`` in ``formats``, which windows files to write:
             ``"world"`` (default), ``"camera"`` or ``"both"`` (:data:`WINDOWS_CHOICES`).
         randomize: None (each scenario as it is) or a strength in [0, 1] of the domain
-            randomisation (:mod:`simcrowd.randomize`), drawn per sequence.
+            randomisation (:mod:`simcrowd.datasets.randomize`), drawn per sequence.
         group_spacing_scale: factor on every scenario's ``group_spacing`` (before any
             randomisation; ``simcrowd calibrate`` fits it), the product within the range a
             scenario accepts.

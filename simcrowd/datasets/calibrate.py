@@ -2,7 +2,7 @@
 
 A detector trained on simulated crowds learns how far apart the members of a group keep.
 The scenarios' ``group_spacing`` (:class:`~simcrowd.scenario.Scenario`) was set from the
-literature (walking members 0.78-0.99 m apart, :mod:`simcrowd.realism`); a real scene's
+literature (walking members 0.78-0.99 m apart, :mod:`simcrowd.datasets.realism`); a real scene's
 groups may keep closer or wider. This module measures the same statistic on real and on
 simulated windows and finds the factor on every scenario's ``group_spacing`` that makes
 them agree.
@@ -10,7 +10,7 @@ them agree.
 The statistic, :func:`member_distances`: for each window and each pair of people with the
 same ground-truth group label who are present together in at least one frame, the mean
 centre distance over the frames both are present (window units: meters in world mode).
-Windows are the ETH/UCY protocol's (:func:`simcrowd.io.world_samples` for a simulated run,
+Windows are the ETH/UCY protocol's (:func:`simcrowd.datasets.io.world_samples` for a simulated run,
 ``groupdet.datasets`` for real data), so both sides are cut and boxed the same way.
 
 :func:`fit_group_spacing` iterates ``scale <- scale x target / median(scale)``: the distance
@@ -30,9 +30,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .errors import SimcrowdError
+from ..errors import SimcrowdError
+from ..scenario import Scenario
 from .randomize import SPACING_LIMITS, scaled_spacing
-from .scenario import Scenario
 
 __all__ = [
     "member_distances",
@@ -84,7 +84,7 @@ def scale_group_spacing(scenario: Scenario, scale: float) -> Scenario:
 
     Raises:
         SimcrowdError: ``scale`` is not positive, or the product leaves the range a scenario
-            file accepts (:data:`simcrowd.randomize.SPACING_LIMITS`), naming the scenario.
+            file accepts (:data:`simcrowd.datasets.randomize.SPACING_LIMITS`), naming the scenario.
     """
     if not (isinstance(scale, (int, float)) and np.isfinite(scale) and scale > 0):
         raise SimcrowdError(f"group spacing scale: expected a positive number, got {scale!r}")
@@ -103,8 +103,8 @@ def simulated_member_distances(
 ) -> np.ndarray:
     """:func:`member_distances` of the ETH/UCY world windows of every scenario x seed run at
     ``scale`` (``float64[m]`` meters; nothing is written)."""
+    from ..crowd.simulation import Simulation
     from .io import world_samples
-    from .simulation import Simulation
 
     out = []
     for sc in scenarios:

@@ -18,7 +18,7 @@ costs O(n log n). The model:
   ``beta3 W_ik`` between members closer than ``r_i + r_k + d0``. These make pairs walk
   abreast, triples in a V or a line, and groups stretch when space is short.
 
-Contacts are not modelled here: the physics engine (:mod:`simcrowd.world`) resolves them.
+Contacts are not modelled here: the physics engine (:mod:`simcrowd.crowd.world`) resolves them.
 """
 
 from __future__ import annotations

@@ -72,11 +72,11 @@ import yaml
 
 from groupdet.errors import did_you_mean
 
-from .errors import ScenarioError, SimcrowdError
-from .scenario import Scenario, open_scenario, parse_scenario
-from .scenario.catalog import SCENARIOS_DIR
-from .scenario.parse import NodeParser, compose_yaml, plain_value, read_text
-from .sensors.config import PRESETS
+from ..errors import ScenarioError, SimcrowdError
+from ..scenario import Scenario, open_scenario, parse_scenario
+from ..scenario.catalog import SCENARIOS_DIR
+from ..scenario.parse import NodeParser, compose_yaml, plain_value, read_text
+from ..sensors.config import PRESETS
 
 __all__ = [
     "CHECKS_DIR",
@@ -330,7 +330,7 @@ def _shipped_scenario(p: _SuiteParser, node, path: str, overrides) -> Scenario:
     if overrides is None:
         return sc
     onode, opath = overrides
-    from .scenario.parse import SCENARIO_KEYS
+    from ..scenario.parse import SCENARIO_KEYS
 
     m = p.mapping(onode, opath, {k: False for k in SCENARIO_KEYS})
     data = yaml.safe_load(Path(sc.path).read_text(encoding="utf-8"))
@@ -585,8 +585,8 @@ def _situation(check: Check) -> _Situation:
     key = (id(check), check.name, check.seed)
     if key in _CACHE:
         return _CACHE[key]
-    from .record import simulate_and_sense
-    from .sensors.windows import recording_samples
+    from ..datasets.record import simulate_and_sense
+    from ..sensors.windows import recording_samples
 
     run = simulate_and_sense(check.scenario, check.seed, check.duration, noise=check.noise)
     rec = run.recording

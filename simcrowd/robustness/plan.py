@@ -26,7 +26,7 @@ Every axis sets one knob (:data:`KNOBS`) and leaves the rest of the base set-up 
 * ``sensor.visibility.FIELD``: a field of :class:`~simcrowd.sensors.config.VisibilityConfig`
   (``max_range``: camera range, meters);
 * ``scenario.KNOB``: a factor of the scenario through
-  :class:`simcrowd.randomize.Variation` / :func:`~simcrowd.randomize.apply_variation`
+  :class:`simcrowd.datasets.randomize.Variation` / :func:`~simcrowd.datasets.randomize.apply_variation`
   (:data:`SCENARIO_KNOBS`: ``density``, ``group_spacing``, ``speed``, ``group_share``,
   ``join_leave_rate``, ``join_rate``, ``leave_rate``, ``standing_scale``);
 * ``windows.length``, ``windows.stride``: frames per evaluation window and frames between
@@ -38,7 +38,7 @@ scenario's sensor with the plan's noise preset; factor 1 for ``scenario.*``; 16 
 something else is an error. Levels are distinct; at least two.
 
 **Cells and seeds.** A cell is (axis, level, seed). Its world is simulated with seed ``s``
-(the plan seed, :class:`simcrowd.simulation.Simulation`) and its sensor noise is drawn with
+(the plan seed, :class:`simcrowd.crowd.simulation.Simulation`) and its sensor noise is drawn with
 :func:`~simcrowd.sensors.pipeline.sensor_rng` of the same ``s``, whatever the axis and the
 level: common random numbers, so that two levels of an axis differ only in the knob (the same
 people walk the same paths, the same random draws decide jitter and misses) and a curve's
@@ -64,9 +64,9 @@ from groupdet.datasets.jrdb import KEY_EVERY, STRIDE, WINDOW_FRAMES
 from groupdet.errors import ConfigError, did_you_mean
 
 from .. import __version__
+from ..datasets.generate import parse_seeds
+from ..datasets.randomize import Variation, apply_variation, scaled_spacing
 from ..errors import GenerateError, ScenarioError, ScenarioNotFoundError, SimcrowdError
-from ..generate import parse_seeds
-from ..randomize import Variation, apply_variation, scaled_spacing
 from ..scenario import Scenario, open_scenario
 from ..scenario.parse import NodeParser, compose_yaml, read_text
 from ..sensors.config import PRESETS, DetectorNoise, SensorConfig, TrackerNoise, VisibilityConfig
@@ -129,7 +129,7 @@ class Knob:
     doc: str
 
 
-#: ``scenario.*`` knobs: name -> (the :class:`~simcrowd.randomize.Variation` fields it sets, doc).
+#: ``scenario.*`` knobs: name -> (the :class:`~simcrowd.datasets.randomize.Variation` fields it sets, doc).
 SCENARIO_KNOBS: dict[str, tuple[tuple[str, ...], str]] = {
     "density": (
         ("density",),

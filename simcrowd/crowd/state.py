@@ -1,6 +1,6 @@
 """Named records of the simulated world at one output frame.
 
-The world (:mod:`simcrowd.world`) emits one :class:`FrameState` per output frame; the
+The world (:mod:`simcrowd.crowd.world`) emits one :class:`FrameState` per output frame; the
 writers, the renderer and the sensors (:mod:`simcrowd.sensors`) consume them. All
 quantities are SI: meters, seconds, radians, in the world's ground-plane frame (x right,
 y up, heading measured counter-clockwise from +x).

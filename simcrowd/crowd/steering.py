@@ -1,11 +1,11 @@
 """Steering: where everybody wants to go, as accelerations, and where they face.
 
-Usable without a :class:`~simcrowd.simulation.Simulation` (a navigation environment calls
-the same functions): everything works on a :class:`~simcrowd.agents.People` store, the
+Usable without a :class:`~simcrowd.crowd.simulation.Simulation` (a navigation environment calls
+the same functions): everything works on a :class:`~simcrowd.crowd.agents.People` store, the
 walls as :class:`Walls` and the robot's pose.
 
 - :func:`accelerations`: the social force model of one step, vectorised over everybody
-  (:mod:`simcrowd.forces`): desired velocity towards each person's target (slowing down to
+  (:mod:`simcrowd.crowd.forces`): desired velocity towards each person's target (slowing down to
   stop on a spot, speed capped by the free space ahead), pedestrian repulsion (weaker among
   friends, none inside a standing group, stronger from the robot), evasion, wall
   repulsion, Moussaid et al. 2010's group forces for walking groups.

@@ -1,7 +1,7 @@
 """The person store: everybody in the world as one struct of arrays.
 
 :class:`People` keeps one array per column, row ``k`` being person ``k`` of the current
-state and the same row of the physics world (:class:`~simcrowd.world.World`); appending
+state and the same row of the physics world (:class:`~simcrowd.crowd.world.World`); appending
 adds rows at the end, deleting keeps the order of the rest. Person ids are handed out by
 the store (``0, 1, 2, ...`` over a run, never reused) and looked up with :meth:`People.row`.
 

@@ -1,8 +1,8 @@
 """Run a stress plan: simulate, sense and cache every cell, score every model on the same windows.
 
-A cell is (axis, level, seed) of a :class:`~simcrowd.stress.plan.StressPlan`. Its windows are
-made in process: :func:`simcrowd.record.sense_frames` of the world
-(:class:`simcrowd.simulation.Simulation` of the base scenario with the cell's variation, seed
+A cell is (axis, level, seed) of a :class:`~simcrowd.robustness.plan.StressPlan`. Its windows are
+made in process: :func:`simcrowd.datasets.record.sense_frames` of the world
+(:class:`simcrowd.crowd.simulation.Simulation` of the base scenario with the cell's variation, seed
 = the plan seed) with the cell's sensor, then :func:`simcrowd.sensors.windows.recording_samples`
 with ``box_source="detections"`` (the noisy tracker's boxes as the model's input, the ground
 truth for scoring). Every model is scored on them with :func:`groupdet.evaluate.evaluate`.
@@ -13,13 +13,13 @@ truth for scoring). Every model is scored on them with :func:`groupdet.evaluate.
     OUT/cells/<axis>/<level index>/<seed>.json    the cell's key and definition (written last)
     OUT/scores/<model hash>/<axis>/<level index>/<seed>.json   a model's metrics on the cell
 
-A cell is reused when its JSON holds the key (:func:`~simcrowd.stress.plan.cell_key`) of
+A cell is reused when its JSON holds the key (:func:`~simcrowd.robustness.plan.cell_key`) of
 what the plan now asks for, a model's scores when they name that same key; anything else is
 redone (a changed scenario file, plan level, duration or noise preset, or another version of
 the model's weights: :func:`model_identity`). Files are written atomically, so an interrupted
 run (Ctrl-C) keeps every finished cell and nothing half written.
 
-**Sharing.** Cells with the same world (:func:`~simcrowd.stress.plan.world_key`: all sensor
+**Sharing.** Cells with the same world (:func:`~simcrowd.robustness.plan.world_key`: all sensor
 and window axes of one seed, and every clean cell) form one job: the world is simulated once,
 each distinct sensor set-up sensed once, each distinct cell scored once per model. Jobs run
 in ``workers`` processes; the results do not depend on which or in what order
@@ -194,9 +194,9 @@ def _run_job(job: _Job) -> dict:
     from groupdet.datasets.windows import load_windows, save_windows
     from groupdet.evaluate import evaluate
 
-    from ..record import sense_frames
+    from ..crowd.simulation import Simulation
+    from ..datasets.record import sense_frames
     from ..sensors.windows import recording_samples
-    from ..simulation import Simulation
 
     out = Path(job.out)
     seconds = {
@@ -316,7 +316,7 @@ def _pool(workers: int):
     ctx = mp.get_context(method)
     if method == "forkserver":
         ctx.set_forkserver_preload(
-            ["simcrowd.stress.run", "simcrowd.simulation", "groupdet.evaluate"]
+            ["simcrowd.robustness.run", "simcrowd.crowd.simulation", "groupdet.evaluate"]
         )
     return ProcessPoolExecutor(
         max_workers=workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),)

@@ -69,8 +69,8 @@ from groupdet.datasets.jrdb import (
 )
 from groupdet.fileio import atomic_write_text
 
-from .sensors.records import Recording
-from .sensors.windows import cluster_ids, cluster_offset, no_eval
+from ..sensors.records import Recording
+from ..sensors.windows import cluster_ids, cluster_offset, no_eval
 
 __all__ = [
     "WALKING_SPEED",
@@ -129,7 +129,7 @@ def key_frames(frames: np.ndarray) -> np.ndarray:
 WINDOWS_KINDS = ("world", "camera")
 """Kinds of windows files (``simcrowd generate --formats windows --windows world|camera|both``):
 ``world``, the ETH/UCY protocol's windows in meters from the simulated ground truth
-(:func:`simcrowd.io.world_samples`); ``camera``, the JRDB protocol's windows on the noisy
+(:func:`simcrowd.datasets.io.world_samples`); ``camera``, the JRDB protocol's windows on the noisy
 tracks with the group of the person behind each track
 (:func:`simcrowd.sensors.windows.recording_samples` with ``box_source="detections"``,
 ``label_detections=True``)."""

@@ -49,9 +49,9 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from .errors import ScenarioError
-from .scenario import Distribution, Scenario
-from .sensors.config import PRESETS
+from ..errors import ScenarioError
+from ..scenario import Distribution, Scenario
+from ..sensors.config import PRESETS
 
 __all__ = [
     "RANGES",

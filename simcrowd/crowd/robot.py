@@ -3,7 +3,7 @@
 :class:`PathFollower` is the scripted controller alone (a pure function of the robot's
 position and the step, plus which path point it heads for): it turns a scenario's
 ``robot.path`` into velocity commands. :class:`Robot` is the robot in a
-:class:`~simcrowd.world.World`: each step, :meth:`Robot.control` applies the follower's
+:class:`~simcrowd.crowd.world.World`: each step, :meth:`Robot.control` applies the follower's
 command, until :meth:`Robot.set_velocity` hands control to an outside driver (a navigation
 policy) for good.
 
@@ -16,7 +16,7 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
-from .scenario import RobotSpec
+from ..scenario import RobotSpec
 from .state import RobotPose
 from .world import World
 

@@ -151,7 +151,7 @@ def plot_all(
 
     Args:
         plan: :meth:`StressPlan.to_dict` (axes, scenario, duration, seeds).
-        labels: ``{metric: long name}`` (:data:`simcrowd.stress.run.METRIC_LABELS`).
+        labels: ``{metric: long name}`` (:data:`simcrowd.robustness.run.METRIC_LABELS`).
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
