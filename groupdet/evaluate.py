@@ -20,7 +20,7 @@ scores the predictions two ways:
   on all windows comes second (``docs/metrics.md``).
 * **JRDB-Act AP** (:func:`groupdet.metrics.jrdb_group_ap`): the window's key-frame boxes
   with the predicted group ids and per-person scores as detections, against ``sample.gt``,
-  scored on the JRDB toolkit's files of the run (:mod:`groupdet.datasets.toolkit`): both
+  scored on the JRDB toolkit's files of the run (:mod:`groupdet.datasets.jrdb.toolkit`): both
   sides are formatted as ``gt_group.txt`` / ``det_group.txt`` rows and read back, and the
   AP is computed on what was read. It therefore sees what the toolkit sees: the labels'
   own group ids (``cluster_ids``, JRDB ``cluster_ID``; the group assignment breaks ties by
@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .datasets.toolkit import ToolkitFiles, format_rows, panorama_width, sequence_ids
+from .datasets.jrdb.toolkit import ToolkitFiles, format_rows, panorama_width, sequence_ids
 from .grouper import Grouper, GroupPrediction
 from .metrics import GroupingScores, box_iou, jrdb_group_ap
 from .params import Options, check_value

@@ -300,7 +300,7 @@ class KeyFrameBoxes:
         cluster_ids: ``int64[m]`` the group ids as the dataset's label files hold them
             (JRDB ``social_group.cluster_ID``), or None where there are none (predictions,
             datasets without such ids). The JRDB toolkit's files and AP use these ids when
-            given (:mod:`groupdet.datasets.toolkit`), ``groups + 1`` otherwise.
+            given (:mod:`groupdet.datasets.jrdb.toolkit`), ``groups + 1`` otherwise.
     """
 
     sequence: str

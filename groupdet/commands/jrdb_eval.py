@@ -15,7 +15,7 @@ import argparse
 import json
 from pathlib import Path
 
-from ..datasets.toolkit import read_toolkit_file
+from ..datasets.jrdb.toolkit import read_toolkit_file
 from ..fileio import atomic_write_text, check_output_file
 from ..metrics.jrdb import jrdb_group_ap
 

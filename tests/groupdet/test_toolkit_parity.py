@@ -26,7 +26,7 @@ from scipy.optimize import linear_sum_assignment
 
 from groupdet.cli import main
 from groupdet.datasets.jrdb import load_jrdb
-from groupdet.datasets.toolkit import parse_toolkit_text, read_toolkit_file
+from groupdet.datasets.jrdb.toolkit import parse_toolkit_text, read_toolkit_file
 from groupdet.metrics.jrdb import _map_groups, jrdb_group_ap
 
 W, H = 3760, 480

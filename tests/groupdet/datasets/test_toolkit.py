@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from groupdet.cli import main
-from groupdet.datasets.toolkit import ACTION_ID, read_toolkit_file, write_toolkit_files
+from groupdet.datasets.jrdb.toolkit import ACTION_ID, read_toolkit_file, write_toolkit_files
 from groupdet.errors import DataError
 from groupdet.metrics.jrdb import jrdb_group_ap
 from groupdet.tracks import KeyFrameBoxes

@@ -37,10 +37,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError
-from ..fileio import atomic_write_text
-from ..params import Options, check_value
-from ..tracks import KeyFrameBoxes, TrackWindow
+from ...errors import DataError
+from ...fileio import atomic_write_text
+from ...params import Options, check_value
+from ...tracks import KeyFrameBoxes, TrackWindow
 
 __all__ = [
     "COLUMNS",
