@@ -210,13 +210,13 @@ def run(args: argparse.Namespace) -> int:
             f"--spacing: --data {args.data!r} holds pixel boxes; the spacing is measured in meters "
             "(read an ETH/UCY scene in world mode)"
         )
-    grouper = load_grouper(args.model)
-    target = model_spacing(args.model) if args.spacing == "model" else args.spacing
     json_path = Path(args.json) if args.json else None
     if json_path is not None:
         check_output_file(json_path, "--json")
     if args.toolkit_dir:
         check_output_folder(args.toolkit_dir, "--toolkit-dir")
+    grouper = load_grouper(args.model)
+    target = model_spacing(args.model) if args.spacing == "model" else args.spacing
     if spec.kind == "jrdb":
         from ..datasets.jrdb import missing_sequences
 

@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from groupdet.errors import GroupdetError
-    from groupdet.fileio import atomic_write_text, require_folder
+    from groupdet.fileio import atomic_write_text, check_output_file
 
     from ..nav.evaluate import (
         aggregate,
@@ -81,10 +81,8 @@ def run(args: argparse.Namespace) -> int:
     if dupes:
         raise PolicyError(f"--policy {dupes[0]} given twice")
     out = Path(args.json)
-    if out.is_dir():
-        raise PolicyError(f"--json {out}: is a folder")
     try:
-        require_folder(out, "--json")
+        check_output_file(out, "--json")
     except GroupdetError as exc:
         raise PolicyError(str(exc)) from None
     for spec in args.policy:

@@ -7,7 +7,8 @@ resumes; a second model reuses the simulation), every model is scored on the sam
 (:mod:`simcrowd.robustness.run`), and ``DIR`` gets ``results.csv`` / ``results.json`` (long
 format), ``summary.json`` / ``summary.md`` (:mod:`simcrowd.robustness.summary`, the first
 ``--model`` the reference) and ``plots/<metric>.png`` (:mod:`simcrowd.robustness.plot`).
-Every argument, the plan and the output folder are checked before any work (exit 2).
+Every argument, the plan and the output folder are checked before any work (exit 2): a
+non-empty ``DIR`` that holds no earlier stress output is refused unless ``--force``.
 """
 
 from __future__ import annotations
@@ -37,13 +38,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", required=True, help="output folder (the cache, results, summary and plots)"
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a non-empty --out folder that holds no earlier stress output",
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNGs")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+#: What a folder holds after ``simcrowd stress`` wrote to it (its cache, or its results).
+STRESS_OUTPUT = ("cells", "scores", "results.csv", "results.json", "summary.json", "summary.md")
+
+
+def _stress_output(folder: Path) -> bool:
+    """Whether ``folder`` holds an earlier stress run's output (it is resumed, not refused)."""
+    return any((folder / name).exists() for name in STRESS_OUTPUT)
+
+
 def run(args: argparse.Namespace) -> int:
     from groupdet.errors import GroupdetError
-    from groupdet.fileio import atomic_write_text
+    from groupdet.fileio import atomic_write_text, check_output_folder, require_folder
     from groupdet.registry import load_grouper
 
     from ..datasets.generate import parse_seeds
@@ -68,11 +83,11 @@ def run(args: argparse.Namespace) -> int:
     dupes = sorted({m for m in args.model if args.model.count(m) > 1})
     if dupes:
         raise StressError(f"--model {dupes[0]} given twice")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise StressError(f"--out {out}: exists and is not a folder")
-    if not out.exists() and not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise StressError(f"--out {out}: folder {out.parent} does not exist")
+    try:
+        out = check_output_folder(args.out, "--out", ours=_stress_output, force=args.force)
+        require_folder(out, "--out")  # the folder above must exist: a typo is not made a tree
+    except GroupdetError as exc:
+        raise StressError(str(exc)) from None
     plan = open_plan(args.plan).with_overrides(seeds, args.duration)
     groupers = {}
     for spec in args.model:

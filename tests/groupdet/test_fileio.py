@@ -170,3 +170,84 @@ def test_commands_check_output_paths_before_any_work(tmp_path, capsys, monkeypat
     assert len(err.splitlines()) == 1, err
     assert f"{prog} {argv[0]}: error: --" in err and ("afile" in err or "is a folder" in err), err
     assert a_file.read_text() == "x" and sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+# --- output paths checked before any work ----------------------------------------------------
+
+
+@pytest.fixture
+def read_only_folder(tmp_path):
+    """A folder on a read-only tmpfs; skipped where mounting is not permitted."""
+    import subprocess
+
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    done = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(ro)], capture_output=True
+    )
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a read-only tmpfs here: {done.stderr.decode().strip()}")
+    try:
+        yield ro
+    finally:
+        subprocess.run(["umount", str(ro)], check=True)
+
+
+def test_a_write_on_a_read_only_file_system_names_the_target_not_a_temporary_file(
+    read_only_folder,
+):
+    target = read_only_folder / "x.json"
+    with pytest.raises(OSError) as info:
+        atomic_write_text(target, "{}")
+    assert info.value.filename == str(target) and ".tmp" not in str(info.value)
+
+
+def test_output_checks_try_a_file_in_the_folder(read_only_folder):
+    from groupdet.errors import GroupdetError
+    from groupdet.fileio import check_output_file, check_output_folder
+
+    for check, path in (
+        (check_output_file, read_only_folder / "x.json"),
+        (check_output_folder, read_only_folder / "out"),
+        (check_output_folder, read_only_folder / "out" / "deeper"),
+        (check_output_folder, read_only_folder),
+    ):
+        with pytest.raises(
+            GroupdetError, match=f"^--flag {path}: folder {read_only_folder} is not"
+        ):
+            check(path, "--flag")
+
+
+def test_output_checks_leave_nothing_behind_and_find_a_file_above(tmp_path):
+    from groupdet.errors import GroupdetError
+    from groupdet.fileio import check_output_file, check_output_folder
+
+    assert check_output_file(tmp_path / "x.json", "--json") == tmp_path / "x.json"
+    assert check_output_folder(tmp_path / "a" / "b", "--out") == tmp_path / "a" / "b"
+    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "f").write_text("keep")
+    for check, path in (
+        (check_output_file, tmp_path / "f" / "a" / "b" / "x.json"),
+        (check_output_folder, tmp_path / "f" / "a" / "b"),
+    ):
+        with pytest.raises(GroupdetError, match=f"--out {path}: {tmp_path / 'f'} is a file"):
+            check(path, "--out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
+
+
+def test_an_unrelated_non_empty_folder_is_refused_unless_forced(tmp_path):
+    from groupdet.errors import GroupdetError
+    from groupdet.fileio import check_output_folder
+
+    def ours(folder):
+        return (folder / "manifest.json").is_file()
+
+    (tmp_path / "empty").mkdir()
+    assert check_output_folder(tmp_path / "empty", "--out", ours=ours)
+    (tmp_path / "theirs").mkdir()
+    (tmp_path / "theirs" / "notes.txt").write_text("x")
+    with pytest.raises(GroupdetError, match="holds no earlier output.*--force"):
+        check_output_folder(tmp_path / "theirs", "--out", ours=ours)
+    assert check_output_folder(tmp_path / "theirs", "--out", ours=ours, force=True)
+    (tmp_path / "theirs" / "manifest.json").write_text("{}")
+    assert check_output_folder(tmp_path / "theirs", "--out", ours=ours)
