@@ -24,11 +24,10 @@ import numpy as np
 from .clustering import average_linkage
 from .errors import ConfigError, SpecError
 from .grouper import Grouper, GroupPrediction, person_confidence
+from .modelspec import BLEND_PREFIX, parse_model_spec
 from .tracks import TrackWindow
 
 __all__ = ["Blend", "BLEND_PREFIX", "blend_members"]
-
-BLEND_PREFIX = "blend:"
 
 
 def blend_members(spec: str) -> list[str]:
@@ -38,15 +37,15 @@ def blend_members(spec: str) -> list[str]:
         SpecError: ``spec`` is not a blend, has fewer than two members, an empty one, or a
             member that is itself a blend.
     """
-    text = str(spec).strip()
-    if not text.startswith(BLEND_PREFIX):
+    parsed = parse_model_spec(spec)
+    if parsed.kind != "blend":
         raise SpecError(f"model spec {spec!r}: a blend spec starts with {BLEND_PREFIX!r}")
-    parts = [p.strip() for p in text[len(BLEND_PREFIX) :].split(";")]
+    parts = list(parsed.members)
     if len(parts) < 2 or not all(parts):
         raise SpecError(
             f"model spec {spec!r}: expected blend:SPEC;SPEC[;...], two or more non-empty model specs"
         )
-    if any(p.startswith(BLEND_PREFIX) for p in parts):
+    if any(parse_model_spec(p).kind == "blend" for p in parts):
         raise SpecError(f"model spec {spec!r}: a blend's members cannot be blends")
     return parts
 

@@ -30,6 +30,7 @@ import torch
 from . import __version__
 from .errors import ConfigError, GroupdetError
 from .fileio import atomic_path
+from .modelspec import K_MODES
 from .nn.config import DetectorConfig
 from .nn.model import GroupDetectorNet
 from .params import Options, check_value, from_mapping
@@ -47,9 +48,8 @@ __all__ = [
 
 FORMAT = "groupdet-detector"
 FORMAT_VERSION = 1
-#: How the learned detector turns its affinity into groups (see :mod:`groupdet.detector`).
-K_MODES = ("count", "eigengap", "components", "linkage")
-#: The constraint of a k mode value.
+#: The constraint of a k mode value (:data:`groupdet.modelspec.K_MODES`: how the learned
+#: detector turns its affinity into groups, see :mod:`groupdet.detector`).
 K_MODE = Options(*K_MODES)
 
 

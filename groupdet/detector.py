@@ -36,11 +36,9 @@ one minus the largest affinity to anyone else; 1 for a window of one person.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import replace
-from importlib import resources
+from dataclasses import astuple, replace
 from pathlib import Path
 from typing import ClassVar, NamedTuple
 
@@ -51,9 +49,16 @@ from .checkpoint import K_MODE, Checkpoint, load_checkpoint
 from .clustering import average_linkage, eigengap_k, spectral_clustering
 from .errors import ConfigError, GroupdetError
 from .grouper import GroupPrediction, person_confidence
+from .modelspec import (
+    ENSEMBLE_PREFIX,
+    PRETRAINED,
+    parse_checkpoint_spec,
+    parse_model_spec,
+    pretrained_path,
+)
 from .nn.features import collate, edge_distance, window_features
 from .nn.model import GroupDetectorNet
-from .params import Interval, check_params, check_value
+from .params import Interval, check_params
 from .symmetry import SYMMETRY, combine, ground_views
 from .tracks import TrackWindow
 
@@ -71,16 +76,9 @@ __all__ = [
     "ENSEMBLE_PREFIX",
 ]
 
-#: Model spec prefix of an ensemble of checkpoints: ``ensemble:A.pt,B.pt[,...][#OPTION...]``.
-ENSEMBLE_PREFIX = "ensemble:"
 
 #: Upper bound of B * N * N per network call (memory of the dense edge tensors).
 EDGE_BUDGET = 1 << 17
-
-
-def pretrained_path() -> Path:
-    """Path of the checkpoint shipped in ``groupdet/weights/pretrained.pt``."""
-    return Path(str(resources.files("groupdet") / "weights" / "pretrained.pt"))
 
 
 def choose_k(affinity: np.ndarray, count: float, k_mode: str) -> int:
@@ -364,47 +362,16 @@ def checkpoint_for(spec: str) -> ModelSpec:
     Raises:
         GroupdetError: an unknown option, or one given twice, or the shipped checkpoint is missing.
     """
-    base, *options = str(spec).split("#")
-    mode = symmetry = cut = None
-    for opt in options:
-        key, eq, value = opt.partition("=")
-        try:
-            if opt.startswith("linkage@"):
-                try:
-                    cut = float(opt[len("linkage@") :])
-                except ValueError:
-                    cut = float("nan")
-                if not 0.0 < cut < 1.0:
-                    raise ConfigError(
-                        f"'#{opt}'", "expected linkage@CUT with CUT a number in (0, 1)"
-                    )
-                if mode is not None:
-                    raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
-                mode = "linkage"
-            elif eq and key == "symmetry":
-                check_value(value, [SYMMETRY], "symmetry")
-                if symmetry is not None:
-                    raise ConfigError("symmetry", "given twice")
-                symmetry = value
-            elif eq:
-                raise ConfigError(
-                    f"'#{opt}'", f"expected a k mode ({', '.join(K_MODE.values)}) or symmetry=VALUE"
-                )
-            else:
-                check_value(opt, [K_MODE], "k mode")
-                if mode is not None:
-                    raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
-                mode = opt
-        except ConfigError as exc:
-            raise GroupdetError(f"model spec {spec!r}: after '#': {exc.message}") from None
-    if base == "pretrained":
+    parsed = parse_checkpoint_spec(spec)
+    mode, symmetry, cut = astuple(parsed.inference())
+    if parsed.kind == "pretrained":
         path = pretrained_path()
         if not path.is_file():
             raise GroupdetError(
                 f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install"
             )
-        return ModelSpec(path, "pretrained", mode, symmetry, cut)
-    path = Path(os.path.expanduser(base))
+        return ModelSpec(path, PRETRAINED, mode, symmetry, cut)
+    path = parsed.checkpoint_path()
     return ModelSpec(path, f"detector:{path.name}", mode, symmetry, cut)
 
 
@@ -450,13 +417,12 @@ def ensemble_members(spec: str) -> tuple[list[str], str]:
     Raises:
         GroupdetError: ``spec`` does not start with :data:`ENSEMBLE_PREFIX`.
     """
-    text = str(spec)
-    if not text.startswith(ENSEMBLE_PREFIX):
+    parsed = parse_model_spec(spec)
+    if parsed.kind != "ensemble":
         raise GroupdetError(
             f"model spec {spec!r}: an ensemble spec starts with {ENSEMBLE_PREFIX!r}"
         )
-    body, hash_, options = text[len(ENSEMBLE_PREFIX) :].partition("#")
-    return [p.strip() for p in body.split(",")], hash_ + options
+    return list(parsed.members), "".join("#" + o for o in parsed.options)
 
 
 def load_ensemble(

@@ -24,6 +24,12 @@
 ``#linkage@CUT`` (how the learned detector picks k; CUT in (0, 1) replaces the checkpoint's linkage cut) and in ``#symmetry=none`` or ``#symmetry=ground`` (whether metric windows are read as
 the mean over their turned and mirrored images); see :func:`groupdet.detector.load_detector`.
 
+Every command and every caller that reads a spec as text goes through one parser,
+:func:`parse_model_spec` (of :mod:`groupdet.modelspec`, re-exported here with the shipped
+model's constants :data:`PRETRAINED`, :func:`pretrained_path` and
+:data:`PRETRAINED_SPACING_M`): it says the spec's kind, target, parameters, ``#`` options and
+members without loading anything; :func:`load_grouper` builds the detector.
+
 A user's class must build an object with a ``name`` (a string) and a ``predict(window) ->
 GroupPrediction`` method (the :class:`~groupdet.grouper.Grouper` protocol; ``predict_many``
 is supplied when missing). Parameters are read from text by the class's ``constraints``
@@ -37,31 +43,53 @@ from __future__ import annotations
 import importlib
 import inspect
 import os
-import re
 import sys
 import typing
 from collections.abc import Iterable
-from pathlib import Path
 from typing import Any
 
 from .baselines import BASELINES, make_baseline
-from .blend import BLEND_PREFIX, Blend, blend_members
+from .blend import Blend, blend_members
 from .errors import ConfigError, SpecError, did_you_mean
 from .grouper import Grouper, GroupPrediction
+from .modelspec import (
+    BASELINE_PREFIX,
+    BLEND_PREFIX,
+    ENSEMBLE_PREFIX,
+    KINDS,
+    PRETRAINED,
+    PRETRAINED_SPACING_M,
+    USER_SPEC,
+    InferenceOptions,
+    ParsedSpec,
+    parse_checkpoint_spec,
+    parse_inference_options,
+    parse_model_spec,
+    parse_params,
+    pretrained_path,
+)
 from .params import BOOLEAN, STRING, Interval, check_keys, value_from_text
 
 __all__ = [
+    "parse_model_spec",
+    "parse_checkpoint_spec",
+    "parse_inference_options",
+    "ParsedSpec",
+    "InferenceOptions",
+    "KINDS",
+    "PRETRAINED",
+    "PRETRAINED_SPACING_M",
+    "pretrained_path",
+    "BASELINE_PREFIX",
+    "ENSEMBLE_PREFIX",
+    "BLEND_PREFIX",
+    "USER_SPEC",
     "load_grouper",
     "load_user_grouper",
     "parse_baseline_spec",
     "parse_params",
     "MODEL_FORMS",
 ]
-
-#: ``module.path:ClassName`` with an optional ``?KEY=VALUE&...``.
-_USER_SPEC = re.compile(
-    r"^(?P<module>[A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)*):(?P<cls>[A-Za-z_][\w]*)(?:\?(?P<query>.*))?$"
-)
 
 MODEL_FORMS = (
     f"baseline:NAME[?KEY=VALUE&...] with NAME one of {', '.join(BASELINES)}",
@@ -73,35 +101,16 @@ MODEL_FORMS = (
 )
 
 
-def parse_params(spec: str, query: str) -> dict[str, str]:
-    """``"k=v&k2=v2"`` -> ``{"k": "v", "k2": "v2"}`` (the part of ``spec`` after ``?``).
-
-    Raises:
-        SpecError: an item without ``=``, an empty key or value, or a key given twice.
-    """
-    params: dict[str, str] = {}
-    for item in query.split("&"):
-        key, eq, value = item.partition("=")
-        key, value = key.strip(), value.strip()
-        if not eq or not key or not value:
-            raise SpecError(f"model spec {spec!r}: parameter {item!r}: expected KEY=VALUE")
-        if key in params:
-            raise SpecError(f"model spec {spec!r}: parameter {key!r} given twice")
-        params[key] = value
-    return params
-
-
 def parse_baseline_spec(spec: str) -> tuple[str, dict[str, str]]:
     """``"baseline:NAME?k=v&k2=v2"`` -> ``("NAME", {"k": "v", "k2": "v2"})``.
 
     Raises:
         SpecError: not a baseline spec, or a malformed parameter list.
     """
-    if not spec.startswith("baseline:"):
+    parsed = parse_model_spec(spec)
+    if parsed.kind != "baseline":
         raise SpecError(f"model spec {spec!r}: expected 'baseline:NAME'")
-    body = spec[len("baseline:") :]
-    name, sep, query = body.partition("?")
-    return name.strip(), (parse_params(spec, query) if sep else {})
+    return parsed.target, dict(parsed.params)
 
 
 class _WithPredictMany:
@@ -213,7 +222,7 @@ def load_user_grouper(spec: str) -> Grouper:
             ``predict``).
     """
     spec = str(spec).strip()
-    m = _USER_SPEC.match(spec)
+    m = USER_SPEC.match(spec)
     if m is None:
         raise SpecError(
             f"model spec {spec!r}: expected MODULE:CLASS[?KEY=VALUE&...], e.g. mypackage.groups:MyGrouper"
@@ -297,19 +306,15 @@ def load_grouper(spec: str) -> Grouper:
             lists the valid forms).
         GroupdetError: an invalid checkpoint (from :mod:`groupdet.detector`).
     """
-    spec = str(spec).strip()
-    if spec.startswith("baseline:"):
-        name, params = parse_baseline_spec(spec)
-        return make_baseline(name, params)
-    if spec.startswith(BLEND_PREFIX):
+    parsed = parse_model_spec(spec)
+    spec = parsed.text
+    if parsed.kind == "baseline":
+        return make_baseline(parsed.target, dict(parsed.params))
+    if parsed.kind == "blend":
         return Blend([load_grouper(p) for p in blend_members(spec)])
-    base = spec.partition("#")[0]
-    ensemble = spec.startswith(
-        "ensemble:"
-    )  # its members are checked by groupdet.detector.load_ensemble
-    if not ensemble and base != "pretrained" and not Path(os.path.expanduser(base)).is_file():
-        if _USER_SPEC.match(spec):
-            return load_user_grouper(spec)
+    if parsed.kind == "user":
+        return load_user_grouper(spec)
+    if parsed.kind == "checkpoint" and not parsed.checkpoint_path().is_file():
         raise SpecError(
             f"model spec {spec!r}: not a baseline, 'pretrained' or an existing checkpoint file; "
             f"expected one of: {'; '.join(MODEL_FORMS)}"
@@ -321,4 +326,6 @@ def load_grouper(spec: str) -> Grouper:
             f"model spec {spec!r}: the learned detector is not available ({exc}); "
             f"valid baselines: {', '.join(BASELINES)}"
         ) from None
-    return detector.load_ensemble(spec) if ensemble else detector.load_detector(spec)
+    if parsed.kind == "ensemble":  # its members are checked by groupdet.detector.load_ensemble
+        return detector.load_ensemble(spec)
+    return detector.load_detector(spec)

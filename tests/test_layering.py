@@ -44,6 +44,8 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "metrics.jrdb",
             ],
         ),
+        # Model specs read as text (kinds, parameters, options): before anything they name.
+        ("model specs", ["modelspec"]),
         (
             "datasets",
             [
@@ -393,6 +395,7 @@ NUMPY_ONLY = (
     "groupdet.augment",
     "groupdet.evaluate",
     "groupdet.registry",
+    "groupdet.modelspec",
     "groupdet.grouper",
     "groupdet.errors",
     "groupdet.params",

@@ -83,20 +83,17 @@ def _meters(text: str) -> float | str:
     return value
 
 
-#: Meters: the median nearest-neighbour spacing of the shipped checkpoint's metric training
-#: windows (``groupdet.train.training_spacing`` over the three UCY scenes and the 16 simulated
-#: sequences of its provenance, cut every 3 steps); the checkpoint predates the record.
-PRETRAINED_SPACING = 0.792
-
-
 def _checkpoint_paths(model: str) -> list[Path]:
     """The checkpoint files behind a learned model spec: the one of a checkpoint or
-    ``pretrained`` spec, each member's of an ensemble (the paths are not checked to exist;
-    a user's ``MODULE:CLASS`` gives one that does not)."""
-    from ..detector import ENSEMBLE_PREFIX, checkpoint_for, ensemble_members
+    ``pretrained`` spec, each member's of an ensemble (the paths are not checked to exist);
+    ``[]`` for any other kind."""
+    from ..registry import parse_checkpoint_spec, parse_model_spec
 
-    members = ensemble_members(model)[0] if model.startswith(ENSEMBLE_PREFIX) else [model]
-    return [checkpoint_for(m).path for m in members]
+    parsed = parse_model_spec(model)
+    if not parsed.learned:
+        return []
+    members = parsed.members if parsed.kind == "ensemble" else [parsed.text]
+    return [parse_checkpoint_spec(m).checkpoint_path() for m in members]
 
 
 def model_spacing(model: str) -> float:
@@ -107,28 +104,25 @@ def model_spacing(model: str) -> float:
         SpecError: the model is not a checkpoint or an ensemble of them, or a checkpoint does
             not record it (trained before groupdet recorded it, or on pixel data only).
     """
-    from ..blend import BLEND_PREFIX
     from ..checkpoint import load_checkpoint
-    from ..detector import pretrained_path
     from ..errors import SpecError
+    from ..registry import PRETRAINED_SPACING_M, pretrained_path
 
-    not_one = SpecError(
-        f"--spacing model: --model {model!r} is not a checkpoint and records no training spacing; "
-        "give METERS"
-    )
-    if model.startswith(("baseline:", BLEND_PREFIX)):
-        raise not_one
+    paths = _checkpoint_paths(model)
+    if not paths or not all(p.is_file() for p in paths):
+        raise SpecError(
+            f"--spacing model: --model {model!r} is not a checkpoint and records no training spacing; "
+            "give METERS"
+        )
     values = []
-    for path in _checkpoint_paths(model):
-        if not path.is_file():  # a user's MODULE:CLASS
-            raise not_one
+    for path in paths:
         value = load_checkpoint(path).provenance.get("spacing_m")
         if not isinstance(value, (int, float)) or not value > 0:
             raise SpecError(
                 f"--spacing model: checkpoint {path} records no training spacing (provenance 'spacing_m'; "
                 "trained before groupdet recorded it, or on pixel data only); give METERS"
                 + (
-                    f" (the shipped model's metric training windows: {PRETRAINED_SPACING} m, docs/detector.md)"
+                    f" (the shipped model's metric training windows: {PRETRAINED_SPACING_M} m, docs/detector.md)"
                     if path == pretrained_path()
                     else ""
                 )
@@ -160,18 +154,19 @@ def trained_on(model: str, data) -> list[str]:
 
     Two specs name the same data when they have the same kind and folder (relative folders
     resolved from the current directory; the provenance keeps them as they were given)."""
+    from ..blend import blend_members
     from ..datasets.spec import parse_data_spec, parse_weighted_spec
     from ..errors import GroupdetError
+    from ..registry import parse_model_spec
 
-    if model.startswith("baseline:"):
-        return []
-    from ..blend import BLEND_PREFIX, blend_members
-
-    if model.startswith(BLEND_PREFIX):
+    kind = parse_model_spec(model).kind
+    if kind == "blend":
         found: list[str] = []
         for member in blend_members(model):
             found += [t for t in trained_on(member, data) if t not in found]
         return found
+    if kind not in ("pretrained", "checkpoint", "ensemble"):
+        return []
     try:
         from ..checkpoint import load_checkpoint
 

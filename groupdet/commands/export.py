@@ -20,21 +20,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..detector import ENSEMBLE_PREFIX, ensemble_members, load_detector
+    from ..detector import load_detector
     from ..errors import GroupdetError
     from ..export import export_onnx, require_onnx
     from ..fileio import check_output_file
+    from ..registry import parse_model_spec
 
     require_onnx()
-    if str(args.model).startswith(ENSEMBLE_PREFIX):
-        members, _ = ensemble_members(args.model)
+    parsed = parse_model_spec(args.model)
+    if parsed.kind == "ensemble":
         raise GroupdetError(
-            f"--model {args.model!r}: an ensemble is {len(members)} networks whose affinities are averaged "
+            f"--model {args.model!r}: an ensemble is {len(parsed.members)} networks whose affinities are averaged "
             "outside any one graph; export each member checkpoint on its own and average their affinity outputs"
         )
-    from ..blend import BLEND_PREFIX
-
-    if str(args.model).startswith(BLEND_PREFIX):
+    if parsed.kind == "blend":
         raise GroupdetError(
             f"--model {args.model!r}: a blend averages the affinities of several detectors outside any one graph; "
             "export its network member on its own and average its affinity output with the others'"

@@ -17,13 +17,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..blend import BLEND_PREFIX
     from ..checkpoint import load_checkpoint
-    from ..detector import ENSEMBLE_PREFIX, checkpoint_for
+    from ..detector import checkpoint_for
     from ..errors import GroupdetError
+    from ..registry import parse_model_spec
 
-    if args.model.startswith((ENSEMBLE_PREFIX, BLEND_PREFIX)):
-        kind = "an ensemble" if args.model.startswith(ENSEMBLE_PREFIX) else "a blend"
+    parsed = parse_model_spec(args.model)
+    if parsed.kind in ("ensemble", "blend"):
+        kind = "an ensemble" if parsed.kind == "ensemble" else "a blend"
         raise GroupdetError(
             f"--model {args.model!r}: {kind}; groupdet info reads one checkpoint, "
             "give it each member in turn"

@@ -100,15 +100,11 @@ def model_identity(spec: str, grouper: Any) -> dict[str, Any]:
         "name": str(getattr(grouper, "name", spec)),
         "repr": repr(grouper),
     }
-    base = spec.partition("#")[0]
-    path = None
-    if base == "pretrained":
-        from groupdet.detector import pretrained_path
+    from groupdet.registry import parse_model_spec
 
-        path = pretrained_path()
-    elif Path(os.path.expanduser(base)).is_file():
-        path = Path(os.path.expanduser(base))
-    if path is not None:
+    parsed = parse_model_spec(spec)
+    path = parsed.checkpoint_path() if parsed.kind in ("pretrained", "checkpoint") else None
+    if path is not None and (parsed.kind == "pretrained" or path.is_file()):
         ident["repr"] = type(grouper).__name__  # the weights' hash stands for the network
         ident["weights_sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
     return ident

@@ -1,0 +1,234 @@
+"""Model specs as text: the one parser of the strings that name a group detector, and the
+shipped model's constants.
+
+:func:`parse_model_spec` splits a spec (the forms of :mod:`groupdet.registry`, which loads
+them and re-exports everything here) into a :class:`ParsedSpec`: its kind, its target, its
+``?KEY=VALUE&...`` parameters, its ``#OPTION`` suffixes and its members;
+:func:`parse_inference_options` reads the suffixes (``#count``, ``#eigengap``,
+``#components``, ``#linkage``, ``#linkage@CUT``, ``#symmetry=none|ground``). Nothing here
+imports torch or reads a checkpoint: a spec is checked as text before any work.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from .errors import ConfigError, SpecError
+from .params import Options, check_value
+from .symmetry import SYMMETRY
+
+__all__ = [
+    "PRETRAINED",
+    "PRETRAINED_SPACING_M",
+    "pretrained_path",
+    "BASELINE_PREFIX",
+    "ENSEMBLE_PREFIX",
+    "BLEND_PREFIX",
+    "K_MODES",
+    "USER_SPEC",
+    "KINDS",
+    "ParsedSpec",
+    "InferenceOptions",
+    "parse_model_spec",
+    "parse_checkpoint_spec",
+    "parse_params",
+    "parse_inference_options",
+]
+
+#: The spec of the learned detector shipped with the package.
+PRETRAINED = "pretrained"
+#: Meters: the median nearest-neighbour spacing of the shipped checkpoint's metric training
+#: windows (``groupdet.train.training_spacing`` over the three UCY scenes and the 16 simulated
+#: sequences of its provenance, cut every 3 steps); the checkpoint predates the record.
+PRETRAINED_SPACING_M = 0.792
+
+#: Prefix of a baseline: ``baseline:NAME[?KEY=VALUE&...]``.
+BASELINE_PREFIX = "baseline:"
+#: Prefix of an ensemble of checkpoints: ``ensemble:A.pt,B.pt[,...][#OPTION...]``.
+ENSEMBLE_PREFIX = "ensemble:"
+#: Prefix of a blend of detectors: ``blend:SPEC;SPEC[;...]``.
+BLEND_PREFIX = "blend:"
+
+#: How the learned detector turns its affinity into groups, i.e. picks k (``#MODE``; the
+#: checkpoint's own choice is one of these too).
+K_MODES = ("count", "eigengap", "components", "linkage")
+_K_MODE = Options(*K_MODES)
+
+#: ``module.path:ClassName`` with an optional ``?KEY=VALUE&...``.
+USER_SPEC = re.compile(
+    r"^(?P<module>[A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)*):(?P<cls>[A-Za-z_][\w]*)(?:\?(?P<query>.*))?$"
+)
+
+#: The kinds of :class:`ParsedSpec`.
+KINDS = ("baseline", "pretrained", "checkpoint", "ensemble", "blend", "user")
+
+
+def pretrained_path() -> Path:
+    """Path of the checkpoint shipped in ``groupdet/weights/pretrained.pt``."""
+    return Path(str(resources.files("groupdet") / "weights" / "pretrained.pt"))
+
+
+def parse_params(spec: str, query: str) -> dict[str, str]:
+    """``"k=v&k2=v2"`` -> ``{"k": "v", "k2": "v2"}`` (the part of ``spec`` after ``?``).
+
+    Raises:
+        SpecError: an item without ``=``, an empty key or value, or a key given twice.
+    """
+    params: dict[str, str] = {}
+    for item in query.split("&"):
+        key, eq, value = item.partition("=")
+        key, value = key.strip(), value.strip()
+        if not eq or not key or not value:
+            raise SpecError(f"model spec {spec!r}: parameter {item!r}: expected KEY=VALUE")
+        if key in params:
+            raise SpecError(f"model spec {spec!r}: parameter {key!r} given twice")
+        params[key] = value
+    return params
+
+
+@dataclass(frozen=True)
+class InferenceOptions:
+    """What a learned model spec's ``#`` suffixes set; None: the checkpoint's own choice.
+
+    Attributes:
+        k_mode: one of :data:`K_MODES`.
+        symmetry: ``"none"`` or ``"ground"`` (:mod:`groupdet.symmetry`).
+        linkage_cut: average linkage's cut in (0, 1) (``#linkage@CUT``; k_mode ``linkage``).
+    """
+
+    k_mode: str | None = None
+    symmetry: str | None = None
+    linkage_cut: float | None = None
+
+
+def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptions:
+    """The :class:`InferenceOptions` of ``options``, the ``#`` suffixes of ``spec`` (without
+    their ``#``), e.g. ``["linkage@0.6", "symmetry=none"]``.
+
+    Raises:
+        SpecError: an unknown option, a cut outside (0, 1), or a k mode or symmetry given twice
+            (``"model spec 'S': after '#': ..."``).
+    """
+    mode = symmetry = cut = None
+    for opt in options:
+        key, eq, value = opt.partition("=")
+        try:
+            if opt.startswith("linkage@"):
+                try:
+                    cut = float(opt[len("linkage@") :])
+                except ValueError:
+                    cut = float("nan")
+                if not 0.0 < cut < 1.0:
+                    raise ConfigError(
+                        f"'#{opt}'", "expected linkage@CUT with CUT a number in (0, 1)"
+                    )
+                if mode is not None:
+                    raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
+                mode = "linkage"
+            elif eq and key == "symmetry":
+                check_value(value, [SYMMETRY], "symmetry")
+                if symmetry is not None:
+                    raise ConfigError("symmetry", "given twice")
+                symmetry = value
+            elif eq:
+                raise ConfigError(
+                    f"'#{opt}'", f"expected a k mode ({', '.join(K_MODES)}) or symmetry=VALUE"
+                )
+            else:
+                check_value(opt, [_K_MODE], "k mode")
+                if mode is not None:
+                    raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
+                mode = opt
+        except ConfigError as exc:
+            raise SpecError(f"model spec {spec!r}: after '#': {exc.message}") from None
+    return InferenceOptions(mode, symmetry, cut)
+
+
+@dataclass(frozen=True)
+class ParsedSpec:
+    """A model spec split into its parts (:func:`parse_model_spec`).
+
+    Attributes:
+        text: the spec as given, stripped.
+        kind: one of :data:`KINDS`.
+        target: a baseline's NAME, ``"pretrained"``, a checkpoint's path as written (``~``
+            not expanded), a user's ``MODULE:CLASS``; ``""`` for an ensemble or a blend.
+        params: the ``?KEY=VALUE&...`` parameters of a baseline or a user's class.
+        options: the ``#`` suffixes of ``pretrained``, a checkpoint or an ensemble, without
+            their ``#`` (read by :meth:`inference`).
+        members: an ensemble's checkpoint specs, a blend's model specs (stripped; an empty
+            one stays empty: their owners say how many they need).
+    """
+
+    text: str
+    kind: str
+    target: str = ""
+    params: Mapping[str, str] = field(default_factory=dict)
+    options: tuple[str, ...] = ()
+    members: tuple[str, ...] = ()
+
+    @property
+    def learned(self) -> bool:
+        """Whether the spec names checkpoints (``pretrained``, a checkpoint, an ensemble)."""
+        return self.kind in ("pretrained", "checkpoint", "ensemble")
+
+    def inference(self) -> InferenceOptions:
+        """The inference options of its ``#`` suffixes (:func:`parse_inference_options`)."""
+        return parse_inference_options(self.text, self.options)
+
+    def checkpoint_path(self) -> Path:
+        """The checkpoint file of a ``pretrained`` or checkpoint spec (``~`` expanded; not
+        checked to exist)."""
+        if self.kind == "pretrained":
+            return pretrained_path()
+        if self.kind != "checkpoint":
+            raise SpecError(f"model spec {self.text!r}: a {self.kind} spec names no one checkpoint")
+        return Path(os.path.expanduser(self.target))
+
+
+def parse_model_spec(spec: str) -> ParsedSpec:
+    """Split a model spec into its parts; see :mod:`groupdet.registry` for the forms.
+
+    A spec without a prefix is ``pretrained``, a checkpoint (an existing file), a user's
+    ``MODULE:CLASS`` (the form matches and no such file exists), else a checkpoint whose
+    file is missing (the loader says so). Members and options are split, not loaded.
+
+    Raises:
+        SpecError: a malformed ``?KEY=VALUE&...`` list.
+    """
+    text = str(spec).strip()
+    if text.startswith(BASELINE_PREFIX):
+        name, sep, query = text[len(BASELINE_PREFIX) :].partition("?")
+        return ParsedSpec(text, "baseline", name.strip(), parse_params(text, query) if sep else {})
+    if text.startswith(BLEND_PREFIX):
+        members = tuple(p.strip() for p in text[len(BLEND_PREFIX) :].split(";"))
+        return ParsedSpec(text, "blend", members=members)
+    if text.startswith(ENSEMBLE_PREFIX):
+        body, hash_, options = text[len(ENSEMBLE_PREFIX) :].partition("#")
+        members = tuple(p.strip() for p in body.split(","))
+        return ParsedSpec(
+            text, "ensemble", options=tuple(options.split("#")) if hash_ else (), members=members
+        )
+    parsed = parse_checkpoint_spec(text)
+    if parsed.kind == "checkpoint" and not parsed.checkpoint_path().is_file():
+        m = USER_SPEC.match(text)
+        if m is not None:
+            query = m.group("query")
+            params = parse_params(text, query) if query is not None else {}
+            return ParsedSpec(text, "user", f"{m.group('module')}:{m.group('cls')}", params)
+    return parsed
+
+
+def parse_checkpoint_spec(spec: str) -> ParsedSpec:
+    """``pretrained`` or a checkpoint path, each with its ``#`` suffixes, as a
+    :class:`ParsedSpec` of kind ``"pretrained"`` or ``"checkpoint"`` (the file is not looked
+    at: any other text is a path)."""
+    text = str(spec).strip()
+    base, *options = text.split("#")
+    kind = "pretrained" if base == PRETRAINED else "checkpoint"
+    return ParsedSpec(text, kind, base, options=tuple(options))
