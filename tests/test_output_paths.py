@@ -31,6 +31,7 @@ COMMANDS = [
     ("eval-json", groupdet_main, ["eval", "--data", "ucy:zara01", "--model", "baseline:giou"], "--json", True),
     ("eval-toolkit", groupdet_main, ["eval", "--data", "ucy:zara01", "--model", "baseline:giou"], "--toolkit-dir", False),
     ("jrdb-eval", groupdet_main, ["jrdb-eval", "JRDB"], "--json", True),
+    ("export", groupdet_main, ["export", "--model", "pretrained"], "--onnx", True),
     ("run", simcrowd_main, ["run", "corridor", "--duration", "2", "--no-progress"], "--out", False),
     ("generate", simcrowd_main, ["generate", "corridor", "--seeds", "0", "--duration", "4", "--no-progress"], "--out", False),
     ("demo", simcrowd_main, ["demo", "--duration", "4", "--no-progress"], "--out", True),
@@ -46,7 +47,7 @@ def _name(flag: str, is_file: bool, argv: list[str]) -> str:
         return "out"
     if flag == "--out":
         return "x.gif" if argv[0] == "demo" else "x.png"
-    return "x.json"
+    return "x.onnx" if flag == "--onnx" else "x.json"
 
 
 @pytest.fixture
@@ -116,3 +117,22 @@ def test_stress_refuses_an_unrelated_non_empty_folder_unless_forced(tmp_path, ca
     err = capsys.readouterr().err
     assert f"--out {out}: exists, is not empty" in err and "--force" in err
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+def test_run_refuses_an_unrelated_non_empty_folder_unless_forced(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("a user's notes\n")
+    argv = ["run", "corridor", "--duration", "0.4", "--no-progress", "--out", str(out)]
+    assert simcrowd_main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and f"--out {out}: exists, is not empty" in captured.err
+    assert "--force" in captured.err
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+    assert simcrowd_main([*argv, "--force"]) == 0
+    assert (out / "run.json").is_file() and (out / "notes.txt").read_text() == "a user's notes\n"
+    assert simcrowd_main(argv) == 0  # a run folder now: a second run replaces it
+    leftover = tmp_path / "interrupted"
+    leftover.mkdir()
+    (leftover / ".states.csv.abc123.tmp").write_text("partial")
+    assert simcrowd_main([*argv[:-1], str(leftover)]) == 0

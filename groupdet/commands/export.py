@@ -26,6 +26,7 @@ def run(args: argparse.Namespace) -> int:
     from ..fileio import check_output_file
     from ..registry import parse_model_spec
 
+    check_output_file(args.onnx, "--onnx")
     require_onnx()
     parsed = parse_model_spec(args.model)
     if parsed.kind == "ensemble":
@@ -38,7 +39,6 @@ def run(args: argparse.Namespace) -> int:
             f"--model {args.model!r}: a blend averages the affinities of several detectors outside any one graph; "
             "export its network member on its own and average its affinity output with the others'"
         )
-    check_output_file(args.onnx, "--onnx")
     det = load_detector(args.model)
     path = export_onnx(det.net, args.onnx, opset=args.opset)
     print(

@@ -7,6 +7,8 @@ Writes ``states.csv`` (+ ``robot.csv``), the ETH/UCY export (``obsmat.txt``, ``g
 ``export_ids.csv``), ``scenario.yaml`` (with ``--group-spacing-scale X`` its
 ``group_spacing`` is the scaled one) and ``run.json`` (:func:`simcrowd.datasets.io.write_run`). The
 scenario is validated before anything is written; every file appears only when complete.
+A second run into the same ``--out`` replaces its files; a non-empty ``--out`` that holds no
+run folder's file is refused before any work unless ``--force``.
 """
 
 from __future__ import annotations
@@ -32,7 +34,31 @@ def add_arguments(parser) -> None:
         metavar="X",
         help="multiply the scenario's group_spacing by X (simcrowd calibrate fits it; default 1)",
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a non-empty --out folder that holds no earlier run",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+#: The files of a run folder (:func:`simcrowd.datasets.io.write_run`).
+RUN_FILES = (
+    "run.json",
+    "states.csv",
+    "robot.csv",
+    "scenario.yaml",
+    "obsmat.txt",
+    "groups.txt",
+    "export_ids.csv",
+)
+
+
+def _run_folder(folder) -> bool:
+    """Whether ``folder`` holds an earlier run (a file of one, or only the hidden temporary
+    files an interrupted run leaves): a second run replaces it."""
+    names = [p.name for p in folder.iterdir()]
+    return any(n in RUN_FILES for n in names) or all(n.startswith(".") for n in names)
 
 
 def run(args) -> int:
@@ -49,7 +75,7 @@ def run(args) -> int:
         raise SimcrowdError(
             f"--duration: expected a positive number of seconds, got {args.duration}"
         )
-    out = check_output_folder(args.out, "--out")
+    out = check_output_folder(args.out, "--out", ours=_run_folder, force=args.force)
     meta = write_run(out, scenario, args.seed, args.duration, progress=not args.no_progress)
     print(
         f"simcrowd run: {scenario.name}, seed {meta['seed']}: {meta['frames']} frames, {meta['people']} people -> {out}"
