@@ -81,7 +81,7 @@ def main(argv=None) -> int:
         )
     report["fundamental_diagram"] = rows
 
-    sc = load_scenario(ROOT / "scenarios" / "plaza.yaml")
+    sc = load_scenario(ROOT / "simcrowd" / "scenarios" / "plaza.yaml")
     frames = list(Simulation(sc, 1).frames(90))
     d = member_distances(frames)
     frac, n = abreast_fraction(frames)

@@ -9,7 +9,7 @@ Needs the ``rl`` extra (``pip install 'simcrowd-groupdet[rl]'``: stable-baseline
         --episodes 100 --seed 1000 --json runs/ppo_courtyard/eval.json
 
 What it does: makes ``--envs`` copies of the environment (``--scenario``, default
-``courtyard``, the learning scenario: ``scenarios/nav/courtyard.yaml``; ground-truth
+``courtyard``, the learning scenario: ``simcrowd/scenarios/nav/courtyard.yaml``; ground-truth
 observations, a holonomic robot, continuous actions or CrowdNav's 81 with ``--discrete``)
 with the reward of CrowdNav++'s scale (goal ``--goal``, collision ``--collision``,
 potential-based progress ``--progress`` per meter, the group terms ``--intrusion`` per

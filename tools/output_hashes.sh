@@ -11,7 +11,7 @@
 # the same checkout folder. About one minute on two cores.
 set -u
 OUT=$(realpath -m "$1"); rm -rf "$OUT"; mkdir -p "$OUT"
-for s in scenarios/*.yaml; do
+for s in simcrowd/scenarios/*.yaml; do
   n=$(basename "$s" .yaml)
   simcrowd run "$n" --out "$OUT/run_$n" --no-progress > "$OUT/run_$n.log" 2>&1; echo "run $n rc=$?" >> "$OUT/rc.txt"
   simcrowd generate "$n" --seeds 0-1 --duration 12 --noise jrdb-like --out "$OUT/gen_$n" --no-progress > "$OUT/gen_$n.log" 2>&1

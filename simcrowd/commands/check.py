@@ -1,7 +1,7 @@
 """``simcrowd check SUITE [--model M ...] [--check NAME ...]``: run scenario checks.
 
 ``SUITE`` is a check-suite file or a shipped suite's name (``default``:
-``scenarios/checks/default.yaml``; the format is :mod:`simcrowd.robustness.checks`). Every check (or
+``simcrowd/scenarios/checks/default.yaml``; the format is :mod:`simcrowd.robustness.checks`). Every check (or
 only those ``--check`` names) is simulated once and run for every ``--model`` (default
 ``pretrained``; any model spec of :mod:`groupdet.registry`, ``MODULE:CLASS`` included).
 Prints a table (check, model, measured value, criterion, PASS/FAIL, what was measured) and

@@ -1,7 +1,7 @@
 """``simcrowd run SCENARIO --seed S [--duration SEC] --out DIR``: simulate and write a run folder.
 
 ``SCENARIO`` is a YAML file or the name of a shipped scenario (``campus`` finds
-``scenarios/campus.yaml``).
+``simcrowd/scenarios/campus.yaml``).
 
 Writes ``states.csv`` (+ ``robot.csv``), the ETH/UCY export (``obsmat.txt``, ``groups.txt``,
 ``export_ids.csv``), ``scenario.yaml`` (with ``--group-spacing-scale X`` its

@@ -1,7 +1,7 @@
 """``simcrowd stress PLAN --model M [--model M2 ...] --out DIR``: degradation curves of group detectors.
 
 ``PLAN`` is a stress plan file or a shipped plan's name (``default`` is
-``scenarios/stress/default.yaml``; format: :mod:`simcrowd.robustness.plan`). Every (axis, level,
+``simcrowd/scenarios/stress/default.yaml``; format: :mod:`simcrowd.robustness.plan`). Every (axis, level,
 seed) cell is simulated and sensed in process and cached under ``DIR/cells`` (a second run
 resumes; a second model reuses the simulation), every model is scored on the same windows
 (:mod:`simcrowd.robustness.run`), and ``DIR`` gets ``results.csv`` / ``results.json`` (long

@@ -3,7 +3,8 @@
 A detector trained on one scenario's crowd learns its spacing, speeds and density.
 :func:`randomize_scenario` draws, from a random generator and a ``strength`` in [0, 1], a
 variation of a validated :class:`~simcrowd.scenario.Scenario` (a ``dataclasses.replace`` of
-its frozen records, checked by :func:`check_scenario`) in:
+its frozen records, which check themselves against the ranges a scenario file accepts,
+:data:`simcrowd.scenario.limits.LIMITS`) in:
 
 ========================  ==============================================  ====================
 what                      how (``u ~ U(-1, 1)``, s = strength)            range at s = 1
@@ -15,7 +16,8 @@ group spacing             ``group_spacing`` times ``1.3 ** (s u)``        x 0.77
 walking speed             ``people.speed`` mean, min, max times           x 0.89 - 1.12
                           ``1.12 ** (s u)``; std times ``1.5 ** (s u)``   std x 0.67 - 1.5
 crowd density             every source's ``rate`` (capped at 50 /s) and   x 0.5 - 2
-                          ``initial`` (rounded) times ``2 ** (s u)``
+                          ``initial`` (rounded, at most the units its
+                          spawn area fits) times ``2 ** (s u)``
 group sizes               weights of sizes >= 2 times ``1.6 ** (s u)``    groups x 0.63 - 1.6,
                           (share of people in groups); weight of size     large groups
                           k >= 3 also times ``g ** (k - 2)``,             x 0.63 - 1.6 per
@@ -49,8 +51,11 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from groupdet.errors import ConfigError
+
 from ..errors import ScenarioError
 from ..scenario import Distribution, Scenario
+from ..scenario.limits import LIMITS, area_capacity, mean_unit_size
 from ..sensors.config import PRESETS
 
 __all__ = [
@@ -81,9 +86,9 @@ MAX_DROP = 0.5
 """Probability of dropping each formation at strength 1 is drawn in [0, MAX_DROP]."""
 NOISE_SWITCH = 2.0 / 3.0
 """Probability (times the strength) of replacing the sensor's noise preset."""
-SPACING_LIMITS = (0.5, 2.0)
+SPACING_LIMITS = (LIMITS["Scenario.group_spacing"].low, LIMITS["Scenario.group_spacing"].high)
 """``Scenario.group_spacing`` stays within these (the scenario file's accepted range)."""
-MAX_RATE, MAX_EVENT_RATE = 50.0, 10.0
+MAX_RATE, MAX_EVENT_RATE = LIMITS["Source.rate"].high, LIMITS["Formation.join_rate"].high
 """Caps of source rates and of formation join / leave rates (per second), as the parser's."""
 
 
@@ -199,8 +204,35 @@ def _scaled(d: Distribution, mean: float, std: float) -> Distribution:
     return Distribution(d.mean * mean, d.std * std, d.min * mean, d.max * mean)
 
 
+def _vary_source(src, v: Variation, mean_radius: float):
+    """``src`` with ``v``'s density and group sizes; ``initial`` at most the units its spawn
+    area fits (:func:`simcrowd.scenario.limits.area_capacity`)."""
+    sizes = _sizes(src.group_sizes, v.group_share, v.group_growth)
+    initial = int(round(src.initial * v.density))
+    if initial > src.initial:
+        fits = int(area_capacity(src.area, mean_radius) // mean_unit_size(sizes))
+        initial = max(min(initial, fits), src.initial)
+    return replace(
+        src, rate=min(src.rate * v.density, MAX_RATE), initial=initial, group_sizes=sizes
+    )
+
+
 def apply_variation(scenario: Scenario, v: Variation) -> Scenario:
-    """``scenario`` with the variation ``v`` applied, checked by :func:`check_scenario`."""
+    """``scenario`` with the variation ``v`` applied; the records check themselves.
+
+    Raises:
+        ScenarioError: a varied value outside what a scenario file may hold, naming the
+            scenario's file and the key.
+    """
+    try:
+        return _apply(scenario, v)
+    except ConfigError as exc:
+        raise _fail(scenario, exc.key, exc.message) from None
+    except ScenarioError as exc:
+        raise _fail(scenario, exc.path, exc.message) from None
+
+
+def _apply(scenario: Scenario, v: Variation) -> Scenario:
     lo, hi = SPACING_LIMITS
     spacing = (
         min(max(scenario.group_spacing * v.group_spacing, lo), hi)
@@ -210,15 +242,7 @@ def apply_variation(scenario: Scenario, v: Variation) -> Scenario:
     people = replace(
         scenario.people, speed=_scaled(scenario.people.speed, v.speed_mean, v.speed_std)
     )
-    sources = tuple(
-        replace(
-            src,
-            rate=min(src.rate * v.density, MAX_RATE),
-            initial=int(round(src.initial * v.density)),
-            group_sizes=_sizes(src.group_sizes, v.group_share, v.group_growth),
-        )
-        for src in scenario.sources
-    )
+    sources = tuple(_vary_source(src, v, scenario.people.radius.mean) for src in scenario.sources)
     dropped = set(v.dropped)
     formations = tuple(
         replace(
@@ -231,7 +255,7 @@ def apply_variation(scenario: Scenario, v: Variation) -> Scenario:
         if f.name not in dropped
     )
     sensor = scenario.sensor if v.noise is None else scenario.sensor.with_noise(v.noise)
-    out = replace(
+    return replace(
         scenario,
         people=people,
         group_sizes=_sizes(scenario.group_sizes, v.group_share, v.group_growth),
@@ -240,8 +264,6 @@ def apply_variation(scenario: Scenario, v: Variation) -> Scenario:
         sensor=sensor,
         group_spacing=spacing,
     )
-    check_scenario(out)
-    return out
 
 
 def randomize_scenario(scenario: Scenario, rng: np.random.Generator, strength: float) -> Scenario:
@@ -262,71 +284,27 @@ def randomize_scenario(scenario: Scenario, rng: np.random.Generator, strength: f
 
 
 def _fail(scenario: Scenario, key: str, msg: str) -> ScenarioError:
-    return ScenarioError(scenario.path, None, key, f"randomized value {msg}")
+    return ScenarioError(scenario.path, None, key, f"randomized value: {msg}")
 
 
 def check_scenario(scenario: Scenario) -> None:
-    """Check the values randomisation changes against the ranges a scenario file accepts
-    (``simcrowd.scenario.parse``).
+    """Check ``scenario`` against the ranges a scenario file accepts
+    (:meth:`simcrowd.scenario.Scenario.check`, the table
+    :data:`simcrowd.scenario.limits.LIMITS`); the records check themselves when built, so
+    this repeats that check for a scenario whose parts were changed in place.
 
     Raises:
         ScenarioError: naming the scenario's file and the key path, e.g.
             ``sources[1].rate``, and what was expected.
     """
-    lo, hi = SPACING_LIMITS
-    if not lo <= scenario.group_spacing <= hi:
-        raise _fail(
-            scenario,
-            "group_spacing",
-            f"{scenario.group_spacing}: expected a number in [{lo}, {hi}]",
-        )
-    d = scenario.people.speed
-    if not (
-        d.min > 0
-        and d.min <= d.mean <= d.max
-        and d.std >= 0
-        and all(map(math.isfinite, (d.mean, d.std, d.min, d.max)))
-    ):
-        raise _fail(scenario, "people.speed", f"{d}: expected 0 < min <= mean <= max and std >= 0")
-
-    def sizes_ok(sizes, key):
-        ws = [w for _, w in sizes]
-        if (
-            not sizes
-            or any(not (isinstance(k, int) and 1 <= k <= 12) for k, _ in sizes)
-            or min(ws) < 0
-            or abs(sum(ws) - 1) > 1e-9
-        ):
-            raise _fail(
-                scenario, key, f"{sizes}: expected sizes 1-12 with weights >= 0 summing to 1"
-            )
-
-    sizes_ok(scenario.group_sizes, "group_sizes")
-    for i, src in enumerate(scenario.sources):
-        if not 0 <= src.rate <= MAX_RATE:
-            raise _fail(
-                scenario, f"sources[{i}].rate", f"{src.rate}: expected a number in [0, {MAX_RATE}]"
-            )
-        if not (isinstance(src.initial, int) and src.initial >= 0):
-            raise _fail(
-                scenario, f"sources[{i}].initial", f"{src.initial!r}: expected an integer >= 0"
-            )
-        sizes_ok(src.group_sizes, f"sources[{i}].group_sizes")
-    for i, f in enumerate(scenario.formations):
-        if not (isinstance(f.size, int) and 1 <= f.size <= f.max_size):
-            raise _fail(
-                scenario,
-                f"formations[{i}].size",
-                f"{f.size!r}: expected an integer in [1, max_size = {f.max_size}]",
-            )
-        for key in ("join_rate", "leave_rate"):
-            v = getattr(f, key)
-            if not 0 <= v <= MAX_EVENT_RATE:
-                raise _fail(
-                    scenario,
-                    f"formations[{i}].{key}",
-                    f"{v}: expected a number in [0, {MAX_EVENT_RATE}]",
-                )
+    try:
+        scenario.check()
+        for part in (*scenario.sources, *scenario.formations, scenario.people):
+            part.check()
+    except ConfigError as exc:
+        raise _fail(scenario, exc.key, exc.message) from None
+    except ScenarioError as exc:
+        raise _fail(scenario, exc.path, exc.message) from None
     if scenario.sensor.noise.name.removesuffix("+custom") not in PRESETS:
         raise _fail(
             scenario,

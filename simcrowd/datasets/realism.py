@@ -153,7 +153,7 @@ def max_overlap(frame: FrameState) -> float:
 
 def wall_crossings(frames: list[FrameState], scenario: Scenario) -> int:
     """How many times anybody's path between consecutive frames crosses a wall or obstacle edge."""
-    from ..scenario.parse import _segments_intersect
+    from ..scenario.geometry import segments_intersect as _segments_intersect
 
     segs = scenario.wall_segments()
     count = 0

@@ -20,8 +20,8 @@ whose people walk and stand in labelled social groups. Interface (``docs/navigat
 - Reward: :mod:`~simcrowd.nav.rewards`; metrics at the end: :mod:`~simcrowd.nav.metrics`;
   group spaces and cut-throughs: :mod:`~simcrowd.nav.groupspace`.
 
-Shipped scenarios live in ``scenarios/nav/``; ``scenario="plaza"`` or ``"nav-plaza"`` names
-``scenarios/nav/plaza.yaml``, anything else is a path to a scenario file with a ``nav:``
+Shipped scenarios live in ``simcrowd/scenarios/nav/``; ``scenario="plaza"`` or ``"nav-plaza"`` names
+``simcrowd/scenarios/nav/plaza.yaml``, anything else is a path to a scenario file with a ``nav:``
 section.
 """
 
@@ -85,7 +85,7 @@ _BIG = 1e3
 
 
 def load_nav_scenario(spec: str | Path) -> Scenario:
-    """A navigation scenario: ``"plaza"`` / ``"nav-plaza"`` (``scenarios/nav/plaza.yaml``) or a path.
+    """A navigation scenario: ``"plaza"`` / ``"nav-plaza"`` (``simcrowd/scenarios/nav/plaza.yaml``) or a path.
 
     Raises:
         ScenarioNotFoundError: no such file or shipped navigation scenario.

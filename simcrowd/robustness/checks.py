@@ -1,6 +1,6 @@
 """Scenario checks: small named situations with pass criteria written next to them.
 
-A check suite is a YAML file (shipped suites in ``scenarios/checks/``; the default one is
+A check suite is a YAML file (shipped suites in ``simcrowd/scenarios/checks/``; the default one is
 ``default.yaml``) with a list of checks. Each check names a tiny scenario, how long and
 with which seed to simulate it, the sensor noise, which key-frame windows and which people
 to look at, and a criterion with its threshold::
@@ -74,7 +74,7 @@ from groupdet.errors import did_you_mean
 
 from ..errors import ScenarioError, SimcrowdError
 from ..scenario import Scenario, open_scenario, parse_scenario
-from ..scenario.catalog import SCENARIOS_DIR
+from ..scenario.catalog import SCENARIOS_DIR, resolve_reference
 from ..scenario.parse import NodeParser, compose_yaml, plain_value, read_text
 from ..sensors.config import PRESETS
 
@@ -97,7 +97,7 @@ __all__ = [
     "run_suite",
 ]
 
-#: The shipped suites (``simcrowd check default`` finds ``scenarios/checks/default.yaml``).
+#: The shipped suites (``simcrowd check default`` finds ``simcrowd/scenarios/checks/default.yaml``).
 CHECKS_DIR = SCENARIOS_DIR / "checks"
 #: Criterion kinds and the keys each takes (True: required).
 CRITERIA: dict[str, dict[str, bool]] = {
@@ -322,9 +322,8 @@ def _inline_scenario(p: _SuiteParser, text: str, node, path: str) -> Scenario:
 
 def _shipped_scenario(p: _SuiteParser, node, path: str, overrides) -> Scenario:
     spec = p.string(node, path)
-    base = Path(p.file).parent / spec
     try:
-        sc = open_scenario(base if base.is_file() else spec)
+        sc = open_scenario(resolve_reference(spec, p.file))
     except SimcrowdError as exc:
         raise p.fail(node, path, str(exc)) from None
     if overrides is None:

@@ -68,6 +68,7 @@ from ..datasets.generate import parse_seeds
 from ..datasets.randomize import Variation, apply_variation, scaled_spacing
 from ..errors import GenerateError, ScenarioError, ScenarioNotFoundError, SimcrowdError
 from ..scenario import Scenario, open_scenario
+from ..scenario.catalog import SCENARIOS_DIR, resolve_reference
 from ..scenario.parse import NodeParser, compose_yaml, read_text
 from ..sensors.config import PRESETS, DetectorNoise, SensorConfig, TrackerNoise, VisibilityConfig
 
@@ -93,8 +94,8 @@ __all__ = [
     "MIN_DURATION",
 ]
 
-#: The shipped plans (``simcrowd stress default`` finds ``scenarios/stress/default.yaml``).
-PLANS_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "stress"
+#: The shipped plans (``simcrowd stress default`` finds ``simcrowd/scenarios/stress/default.yaml``).
+PLANS_DIR = SCENARIOS_DIR / "stress"
 #: Seconds a cell needs at least: one key frame (15 frames at 15 fps) after 2 s of tracks.
 MIN_DURATION = 3.0
 #: Bumped when the cache's cell content changes meaning.
@@ -480,9 +481,8 @@ def _fmt(v: Any) -> str:
 
 def _scenario(p: _PlanParser, node: yaml.Node, file: str) -> Scenario:
     spec = p.string(node, "scenario")
-    beside = Path(file).parent / spec
     try:
-        return open_scenario(beside if beside.is_file() else spec)
+        return open_scenario(resolve_reference(spec, file))
     except ScenarioNotFoundError as exc:
         raise p.fail(node, "scenario", str(exc)) from None
     except ScenarioError as exc:
@@ -611,7 +611,7 @@ def load_plan(path: str | Path) -> StressPlan:
 
 
 def available_plans(folder: str | Path | None = None) -> dict[str, Path]:
-    """``{name: file}`` of the shipped plans (``scenarios/stress/*.yaml``), by file stem."""
+    """``{name: file}`` of the shipped plans (``simcrowd/scenarios/stress/*.yaml``), by file stem."""
     folder = PLANS_DIR if folder is None else Path(folder)
     return (
         {p.stem: p for p in sorted(folder.glob("*.yaml")) if p.is_file()} if folder.is_dir() else {}

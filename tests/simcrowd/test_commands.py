@@ -118,11 +118,7 @@ def test_render_camera_noise_option_and_errors(view, tmp_path, capsys):
 def test_shipped_scenarios_are_found_by_name():
     known = available_scenarios()
     assert {"campus", "plaza", "corridor"} <= set(known)
-    assert (
-        resolve_scenario("campus")
-        == SCENARIOS_DIR / "campus.yaml"
-        == resolve_scenario("campus.yaml")
-    )
+    assert resolve_scenario("campus") == SCENARIOS_DIR / "campus.yaml"
     assert (
         resolve_scenario(SCENARIOS_DIR / "plaza.yaml") == SCENARIOS_DIR / "plaza.yaml"
     )  # a path as given

@@ -20,7 +20,7 @@ def _run(tmp, name, seed, dur="8"):
         main(
             [
                 "run",
-                str(ROOT / "scenarios" / f"{name}.yaml"),
+                str(ROOT / "simcrowd" / "scenarios" / f"{name}.yaml"),
                 "--seed",
                 str(seed),
                 "--duration",

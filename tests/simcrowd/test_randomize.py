@@ -9,6 +9,7 @@ import textwrap
 import numpy as np
 import pytest
 
+from groupdet.errors import ConfigError
 from simcrowd.crowd.simulation import Simulation
 from simcrowd.datasets.randomize import (
     MAX_DROP,
@@ -101,8 +102,18 @@ def test_group_share_and_noise_act_on_the_records():
         ScenarioError, match=r"randomize.strength: expected a number in \[0, 1\], got 2"
     ):
         randomize_scenario(sc, randomize_rng(0), 2)
-    with pytest.raises(ScenarioError, match=r"campus.yaml: sources\[0\].rate: randomized value -1"):
-        check_scenario(replace(sc, sources=(replace(sc.sources[0], rate=-1.0),) + sc.sources[1:]))
+    # the records check themselves: a rate out of range is refused where it is set
+    with pytest.raises(
+        ConfigError, match=r"^Source.rate: expected a number in \[0.0, 50.0\], got -1.0$"
+    ):
+        replace(sc.sources[0], rate=-1.0)
+    # a part changed in place (bypassing its check) is caught by check_scenario
+    bad = replace(sc.sources[0])
+    object.__setattr__(bad, "rate", -1.0)
+    with pytest.raises(
+        ScenarioError, match=r"campus.yaml: Source.rate: randomized value: expected a number"
+    ):
+        check_scenario(replace(sc, sources=(bad,) + sc.sources[1:]))
 
 
 SCENE = textwrap.dedent(

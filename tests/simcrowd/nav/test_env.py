@@ -139,12 +139,15 @@ def test_discrete_actions_follow_crowdnav():
     assert u[:, 1].min() == -0.5 and u[:, 1].max() == 0.5
 
 
-#: The shipped navigation scenarios (scenarios/nav/); courtyard is the learning scenario.
+#: The shipped navigation scenarios (simcrowd/scenarios/nav/); courtyard is the learning scenario.
 NAV_SCENARIOS = ("campus", "corridor", "courtyard", "crossing", "plaza")
 
 
 def test_the_shipped_nav_scenarios_are_the_listed_ones():
-    assert tuple(sorted(p.stem for p in (ROOT / "scenarios/nav").glob("*.yaml"))) == NAV_SCENARIOS
+    assert (
+        tuple(sorted(p.stem for p in (ROOT / "simcrowd/scenarios/nav").glob("*.yaml")))
+        == NAV_SCENARIOS
+    )
 
 
 @pytest.mark.parametrize("name", NAV_SCENARIOS)
@@ -177,12 +180,14 @@ def test_scenario_names_and_strict_nav_section(tmp_path):
     from simcrowd.scenario import parse_scenario
 
     text = (
-        (ROOT / "scenarios/nav/plaza.yaml").read_text().replace("time_limit: 40", "time_limt: 40")
+        (ROOT / "simcrowd/scenarios/nav/plaza.yaml")
+        .read_text()
+        .replace("time_limit: 40", "time_limt: 40")
     )
     with pytest.raises(ScenarioError, match="time_limt"):
         parse_scenario(text)
     text = (
-        (ROOT / "scenarios/nav/plaza.yaml")
+        (ROOT / "simcrowd/scenarios/nav/plaza.yaml")
         .read_text()
         .replace("goal: [17, 2, 18.5, 12]", "goal: [17, 2, 25, 12]")
     )

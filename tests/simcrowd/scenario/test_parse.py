@@ -7,7 +7,7 @@ import pytest
 from simcrowd.cli import main
 from simcrowd.scenario import ScenarioError, load_scenario, parse_scenario
 
-SCENARIOS = sorted((Path(__file__).parents[3] / "scenarios").glob("*.yaml"))
+SCENARIOS = sorted((Path(__file__).parents[3] / "simcrowd" / "scenarios").glob("*.yaml"))
 
 BASE = """name: t
 duration: 5

@@ -1,0 +1,160 @@
+"""What a scenario may hold, written once: the parser (:mod:`.parse`), the records' own
+checks (:mod:`.spec`) and domain randomisation (:mod:`simcrowd.datasets.randomize`) read
+these tables.
+
+- :data:`LIMITS`: the accepted range of every bounded field, ``"Record.field"`` ->
+  :class:`~groupdet.params.Interval`;
+- :func:`area_capacity`: how many people a random placement fits in a rectangle (a source's
+  ``initial`` units must fit in its spawn area);
+- :func:`run_bytes`: an upper bound of the bytes a run writes (people x frames), refused
+  above :data:`MAX_RUN_BYTES`; :func:`check_free_space` compares it with a disk's free space.
+
+All lengths are meters, times seconds, rates per second.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from groupdet.params import Interval
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .spec import Rect, Scenario
+
+__all__ = [
+    "LIMITS",
+    "GROUP_SIZE",
+    "MAX_DURATION",
+    "RSA_DENSITY",
+    "PLACEMENT_GAP",
+    "BYTES_PER_PERSON_FRAME",
+    "MAX_RUN_BYTES",
+    "mean_unit_size",
+    "area_capacity",
+    "peak_people",
+    "run_bytes",
+    "check_free_space",
+    "budget_problem",
+]
+
+#: Longest scenario (and ``--duration``) in seconds: one day of simulated time.
+MAX_DURATION = 86400.0
+
+#: Accepted values, by ``"Record.field"``. A bound the parser and the records check alike.
+LIMITS: dict[str, Interval] = {
+    "Scenario.duration": Interval(float, 0.0, MAX_DURATION, closed="right"),
+    "Scenario.seed": Interval(int, 0, None),
+    "Scenario.fps": Interval(int, 1, 120),
+    "Scenario.steps_per_frame": Interval(int, 1, 100),
+    "Scenario.group_spacing": Interval(float, 0.5, 2.0),
+    "Distribution.mean": Interval(float, 0.0, None, closed="neither"),
+    "Distribution.std": Interval(float, 0.0, None),
+    "Distribution.min": Interval(float, 0.0, None, closed="neither"),
+    "Distribution.max": Interval(float, 0.0, None, closed="neither"),
+    "Waypoint.radius": Interval(float, 0.0, None, closed="neither"),
+    "Queue.spacing": Interval(float, 0.3, 3.0),
+    "Queue.service_time": Interval(float, 0.0, None, closed="neither"),
+    "Source.rate": Interval(float, 0.0, 50.0),
+    "Source.initial": Interval(int, 0, None),
+    "Source.start": Interval(float, 0.0, None),
+    "Source.stop": Interval(float, 0.0, None),
+    "Formation.size": Interval(int, 1, 12),
+    "Formation.radius": Interval(float, 0.2, 5.0),
+    "Formation.join_rate": Interval(float, 0.0, 10.0),
+    "Formation.leave_rate": Interval(float, 0.0, 10.0),
+    "Formation.max_size": Interval(int, 1, 12),
+    "Formation.idle": Interval(float, 0.0, 0.5),
+    "RobotSpec.speed": Interval(float, 0.0, 5.0),
+    "RobotSpec.radius": Interval(float, 0.05, 2.0, closed="right"),
+    "NavSpec.min_distance": Interval(float, 0.0, None),
+    "NavSpec.time_limit": Interval(float, 0.0, 3600.0, closed="right"),
+    "NavSpec.robot_radius": Interval(float, 0.05, 2.0, closed="right"),
+    "NavSpec.v_max": Interval(float, 0.0, 5.0, closed="right"),
+    "NavSpec.w_max": Interval(float, 0.0, 10.0, closed="right"),
+    "NavSpec.clearance": Interval(float, 0.0, 5.0),
+}
+
+#: Sizes of a unit (people who enter together) in ``group_sizes``.
+GROUP_SIZE = Interval(int, 1, 12)
+
+#: Covered fraction at which random sequential placement of discs jams (about 0.547 in 2-D):
+#: :class:`~simcrowd.crowd.behaviour.Behaviour` places each unit at random spots until one
+#: is free, so a spawn area holds no more than this.
+RSA_DENSITY = 0.547
+#: Half the free gap (m) placement keeps between two people (0.05 m surface to surface).
+PLACEMENT_GAP = 0.025
+
+#: Bytes a run writes per person and output frame: ``states.csv`` (about 66), the ETH/UCY
+#: export and ``robot.csv``, rounded up.
+BYTES_PER_PERSON_FRAME = 120
+#: The most a run (or one generated sequence) may be estimated to write: 20 GB.
+MAX_RUN_BYTES = 20 * 10**9
+
+
+def mean_unit_size(group_sizes: tuple[tuple[int, float], ...]) -> float:
+    """Expected people per unit of ``group_sizes`` ``((size, weight), ...)``."""
+    total = sum(w for _, w in group_sizes)
+    return sum(k * w for k, w in group_sizes) / total if total > 0 else 1.0
+
+
+def area_capacity(area: Rect, mean_radius: float) -> int:
+    """People a random placement fits in ``area`` (their centres inside it), for people of
+    mean radius ``mean_radius`` m: ``RSA_DENSITY x area / (pi (r + PLACEMENT_GAP)^2)``.
+
+    The corridor's 2.2 m x 3.2 m spawn area gives 18; random placement there starts leaving
+    people for later steps at about 17 and fits at most about 23.
+    """
+    rho = mean_radius + PLACEMENT_GAP
+    return int(RSA_DENSITY * area.area / (math.pi * rho * rho))
+
+
+def peak_people(scenario: Scenario, duration: float | None = None) -> float:
+    """An upper bound of the people in the scene at once over ``duration`` s (default: the
+    scenario's): everybody placed at the start and every arrival (nobody leaving), at most
+    what the world's bounds can hold."""
+    duration = scenario.duration if duration is None else duration
+    n = sum(f.max_size for f in scenario.formations)
+    for src in scenario.sources:
+        size = mean_unit_size(src.group_sizes)
+        active = max(0.0, min(duration, src.stop) - src.start)
+        n += (src.initial + src.rate * active) * size
+    return min(n, float(area_capacity(scenario.bounds, scenario.people.radius.mean)))
+
+
+def run_bytes(scenario: Scenario, duration: float | None = None) -> int:
+    """An upper bound of the bytes a run of ``duration`` s (default: the scenario's) writes:
+    :func:`peak_people` x frames x :data:`BYTES_PER_PERSON_FRAME`."""
+    duration = scenario.duration if duration is None else duration
+    frames = duration * scenario.fps + 1
+    return int(math.ceil(peak_people(scenario, duration) * frames * BYTES_PER_PERSON_FRAME))
+
+
+def _gb(n: float) -> str:
+    return f"{n / 1e9:.3g} GB"
+
+
+def budget_problem(scenario: Scenario, duration: float | None = None) -> str | None:
+    """Why a run of ``scenario`` for ``duration`` s may not start, or None: its
+    :func:`run_bytes` estimate above :data:`MAX_RUN_BYTES`."""
+    need = run_bytes(scenario, duration)
+    if need > MAX_RUN_BYTES:
+        return (
+            f"a run would write up to {_gb(need)} (people x frames), more than the "
+            f"{_gb(MAX_RUN_BYTES)} a run may write: shorten duration or lower the sources' rates"
+        )
+    return None
+
+
+def check_free_space(folder: str | Path, need: int, what: str = "--out") -> str | None:
+    """Why ``need`` bytes do not fit on the disk of ``folder`` (its nearest existing parent),
+    or None."""
+    probe = Path(folder).resolve()
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    free = shutil.disk_usage(probe).free
+    if need > free:
+        return f"{what}: a run would write up to {_gb(need)}, {probe} has {_gb(free)} free"
+    return None
