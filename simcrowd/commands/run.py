@@ -41,6 +41,7 @@ def run(args) -> int:
     from ..datasets.calibrate import scale_group_spacing
     from ..datasets.io import write_run
     from ..scenario import open_scenario
+    from ..scenario.limits import output_budget
 
     scenario = scale_group_spacing(open_scenario(args.scenario), args.group_spacing_scale)
     if args.seed is not None and args.seed < 0:
@@ -49,6 +50,9 @@ def run(args) -> int:
         raise SimcrowdError(
             f"--duration: expected a positive number of seconds, got {args.duration}"
         )
+    problem = output_budget(scenario, args.duration, args.out)  # before any work
+    if problem:
+        raise SimcrowdError(problem)
     out = check_output_folder(args.out, "--out")
     meta = write_run(out, scenario, args.seed, args.duration, progress=not args.no_progress)
     print(

@@ -33,7 +33,6 @@ A run folder (``simcrowd run``) holds:
 from __future__ import annotations
 
 import json
-import re
 import shutil
 from collections.abc import Iterable
 from contextlib import ExitStack
@@ -233,16 +232,18 @@ def scaled_scenario_text(scenario: Scenario) -> str | None:
     scenario's, when that differs from the file's (``simcrowd run --group-spacing-scale``), so
     that the ``scenario.yaml`` of a run parses to the scenario that ran; None when the file
     already says so (the run keeps a byte-for-byte copy)."""
+    from ..scenario.nodes import compose_yaml
     from ..scenario.parse import parse_scenario, read_text
 
     text = read_text(scenario.path)
     if parse_scenario(text, str(scenario.path)).group_spacing == scenario.group_spacing:
         return None
-    line = f"group_spacing: {scenario.group_spacing!r}"
-    new, n = re.subn(r"^group_spacing:[^\n]*$", line, text, count=1, flags=re.M)
-    if n == 0:
-        new = text.rstrip("\n") + f"\n{line}  # set by --group-spacing-scale\n"
-    return new
+    value = repr(scenario.group_spacing)
+    root = compose_yaml(text, str(scenario.path), "a scenario mapping")
+    for knode, vnode in root.value:  # the file parsed: a mapping with string keys
+        if knode.value == "group_spacing":  # the value's own span, from the node's marks
+            return text[: vnode.start_mark.index] + value + text[vnode.end_mark.index :]
+    return text.rstrip("\n") + f"\ngroup_spacing: {value}  # set by --group-spacing-scale\n"
 
 
 def write_run(

@@ -38,6 +38,7 @@ __all__ = [
     "run_bytes",
     "check_free_space",
     "budget_problem",
+    "output_budget",
 ]
 
 #: Longest scenario (and ``--duration``) in seconds: one day of simulated time.
@@ -158,3 +159,18 @@ def check_free_space(folder: str | Path, need: int, what: str = "--out") -> str 
     if need > free:
         return f"{what}: a run would write up to {_gb(need)}, {probe} has {_gb(free)} free"
     return None
+
+
+def output_budget(
+    scenario: Scenario, duration: float | None, folder: str | Path, flag: str = "--duration"
+) -> str | None:
+    """What stops a run of ``scenario`` for ``duration`` s (None: the scenario's) into
+    ``folder`` before any work: a duration above :data:`MAX_DURATION`, an estimate above
+    :data:`MAX_RUN_BYTES`, or more than the disk's free space; None when it may run."""
+    if duration is not None and duration > MAX_DURATION:
+        return f"{flag}: expected at most {MAX_DURATION:g} seconds (one day), got {duration:g}"
+    if duration is not None:
+        problem = budget_problem(scenario, duration)
+        if problem:
+            return f"{flag}: {problem}"
+    return check_free_space(folder, run_bytes(scenario, duration))

@@ -18,7 +18,7 @@ from ..errors import ScenarioError
 from .limits import LIMITS
 from .spec import Rect
 
-__all__ = ["NodeParser", "compose_yaml", "read_text", "plain_value", "node_index", "get"]
+__all__ = ["NodeParser", "compose_yaml", "read_text", "plain_value", "node_index", "get", "shown"]
 
 _SC = yaml.constructor.SafeConstructor()
 #: A decimal number written as text (YAML 1.1 reads ``1e3`` and ``1.0e12`` as strings).
@@ -88,7 +88,7 @@ class NodeParser:
         if isinstance(v, str) and _NUMBER.fullmatch(v.strip()):
             v = float(v)  # 1e3, 1.0e12: numbers YAML 1.1 reads as text
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.fail(node, path, f"expected a finite number, got {v!r}")
+            raise self.fail(node, path, f"expected a finite number, got {shown(v)}")
         v = float(v)
         if lo is not None and (v < lo or (lo_open and v == lo)):
             op = ">" if lo_open else ">="
@@ -107,7 +107,7 @@ class NodeParser:
     def integer(self, node, path, lo: int | None = None, hi: int | None = None) -> int:
         v = self.scalar(node, path)
         if isinstance(v, bool) or not isinstance(v, int):
-            raise self.fail(node, path, f"expected an integer, got {v!r}")
+            raise self.fail(node, path, f"expected an integer, got {shown(v)}")
         if lo is not None and v < lo:
             raise self.fail(node, path, f"expected an integer >= {lo}, got {v}")
         if hi is not None and v > hi:
@@ -117,13 +117,13 @@ class NodeParser:
     def string(self, node, path) -> str:
         v = self.scalar(node, path)
         if not isinstance(v, str):
-            raise self.fail(node, path, f"expected a string, got {v!r}")
+            raise self.fail(node, path, f"expected a string, got {shown(v)}")
         return v
 
     def boolean(self, node, path) -> bool:
         v = self.scalar(node, path)
         if not isinstance(v, bool):
-            raise self.fail(node, path, f"expected true or false, got {v!r}")
+            raise self.fail(node, path, f"expected true or false, got {shown(v)}")
         return v
 
     def seq(self, node, path, min_len: int = 0) -> list[yaml.Node]:
@@ -165,7 +165,13 @@ def _kind(node) -> str:
         return "a mapping"
     if isinstance(node, yaml.SequenceNode):
         return "a list"
-    return repr(_SC.construct_object(node))
+    value = _SC.construct_object(node)
+    mark = node.start_mark
+    if isinstance(value, str) and node.end_mark.line > mark.line and mark.buffer:
+        # a value over several lines (a whole text that is no scenario): its first line only
+        first = mark.buffer[mark.pointer :].split("\n", 1)[0]
+        return shown(first) + " ..."
+    return shown(value)
 
 
 def _kind(node) -> str:
@@ -173,7 +179,13 @@ def _kind(node) -> str:
         return "a mapping"
     if isinstance(node, yaml.SequenceNode):
         return "a list"
-    return repr(_SC.construct_object(node))
+    value = _SC.construct_object(node)
+    mark = node.start_mark
+    if isinstance(value, str) and node.end_mark.line > mark.line and mark.buffer:
+        # a value over several lines (a whole text that is no scenario): its first line only
+        first = mark.buffer[mark.pointer :].split("\n", 1)[0]
+        return shown(first) + " ..."
+    return shown(value)
 
 
 def _plain(p: NodeParser, node, path: str, marks: dict) -> Any:
@@ -227,6 +239,18 @@ def read_text(path: str | Path, error: type[ScenarioError] = ScenarioError) -> s
         return Path(path).read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise error(str(path), None, "", f"not UTF-8 text ({exc.reason})") from None
+
+
+def shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` for a message, at most one line of ``limit`` characters: a file that
+    is no scenario (a whole text read as one value) is never echoed."""
+    text = repr(value)
+    if isinstance(value, str) and ("\n" in value or len(text) > limit):
+        first = value.strip().splitlines()[0] if value.strip() else ""
+        text = repr(first[:limit]) + (" ..." if len(first) > limit or "\n" in value.strip() else "")
+    elif len(text) > limit:
+        text = text[:limit] + " ..."
+    return text
 
 
 def get(m: dict, key: str, conv, default: Any, path: str) -> Any:
