@@ -70,7 +70,19 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         # The sensors package's __init__ loads only the configuration records (the models
         # are imported when first asked for), so it sits with them.
         ("sensor configuration", ["sensors.config", "sensors"]),
-        ("scenario", ["scenario", "scenario.spec", "scenario.parse", "scenario.catalog"]),
+        (
+            "scenario",
+            [
+                "scenario",
+                "scenario.limits",
+                "scenario.geometry",
+                "scenario.spec",
+                "scenario.nodes",
+                "scenario.sections",
+                "scenario.parse",
+                "scenario.catalog",
+            ],
+        ),
         # Variations of a parsed scenario (domain randomisation): records in, records out.
         ("scenario variations", ["datasets.randomize"]),
         (
