@@ -8,10 +8,22 @@ All lengths are meters.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .spec import Rect
+
+class Rect(Protocol):
+    """An axis-aligned rectangle (:class:`.spec.Rect`)."""
+
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+
+    @property
+    def center(self) -> tuple[float, float]: ...
+
+    def contains(self, x: float, y: float) -> bool: ...
+
 
 __all__ = ["WorldShape", "segments_intersect", "point_in_polygon", "rect_crosses_segment"]
 

@@ -17,12 +17,12 @@ from __future__ import annotations
 import math
 import shutil
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
 from groupdet.params import Interval
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .spec import Rect, Scenario
+Scenario = Any  # a simcrowd.scenario.spec.Scenario (this table sits below the records)
+Rect = Any  # a simcrowd.scenario.spec.Rect
 
 __all__ = [
     "LIMITS",
