@@ -205,13 +205,13 @@ def _scaled(d: Distribution, mean: float, std: float) -> Distribution:
 
 
 def _vary_source(src, v: Variation, mean_radius: float):
-    """``src`` with ``v``'s density and group sizes; ``initial`` at most the units its spawn
-    area fits (:func:`simcrowd.scenario.limits.area_capacity`)."""
+    """``src`` with ``v``'s density and group sizes; ``initial`` at most the units of the new
+    sizes its spawn area fits (:func:`simcrowd.scenario.limits.area_capacity`)."""
     sizes = _sizes(src.group_sizes, v.group_share, v.group_growth)
     initial = int(round(src.initial * v.density))
-    if initial > src.initial:
+    if initial != src.initial or sizes != src.group_sizes:
         fits = int(area_capacity(src.area, mean_radius) // mean_unit_size(sizes))
-        initial = max(min(initial, fits), src.initial)
+        initial = min(initial, fits)
     return replace(
         src, rate=min(src.rate * v.density, MAX_RATE), initial=initial, group_sizes=sizes
     )

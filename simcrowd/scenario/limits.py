@@ -28,7 +28,7 @@ __all__ = [
     "LIMITS",
     "GROUP_SIZE",
     "MAX_DURATION",
-    "RSA_DENSITY",
+    "PLACEMENT_DENSITY",
     "PLACEMENT_GAP",
     "BYTES_PER_PERSON_FRAME",
     "MAX_RUN_BYTES",
@@ -81,10 +81,13 @@ LIMITS: dict[str, Interval] = {
 #: Sizes of a unit (people who enter together) in ``group_sizes``.
 GROUP_SIZE = Interval(int, 1, 12)
 
-#: Covered fraction at which random sequential placement of discs jams (about 0.547 in 2-D):
-#: :class:`~simcrowd.crowd.behaviour.Behaviour` places each unit at random spots until one
-#: is free, so a spawn area holds no more than this.
-RSA_DENSITY = 0.547
+#: Covered fraction of a spawn area that placement reaches: :class:`~simcrowd.crowd.behaviour.Behaviour`
+#: tries each unit at 40 random spots, so it fills less than random sequential placement's
+#: jamming density (0.547 in 2-D). Measured, people alone in a 60 m x 60 m area: 6,000 asked
+#: (0.34 covered), all but 10 placed at once (those enter over the next steps); 9,639 asked
+#: (0.547), 8,128 placed, 50 waiting, the rest lost (at most 50 units of a source wait).
+#: 0.3 keeps every unit.
+PLACEMENT_DENSITY = 0.3
 #: Half the free gap (m) placement keeps between two people (0.05 m surface to surface).
 PLACEMENT_GAP = 0.025
 
@@ -103,13 +106,13 @@ def mean_unit_size(group_sizes: tuple[tuple[int, float], ...]) -> float:
 
 def area_capacity(area: Rect, mean_radius: float) -> int:
     """People a random placement fits in ``area`` (their centres inside it), for people of
-    mean radius ``mean_radius`` m: ``RSA_DENSITY x area / (pi (r + PLACEMENT_GAP)^2)``.
+    mean radius ``mean_radius`` m: ``PLACEMENT_DENSITY x area / (pi (r + PLACEMENT_GAP)^2)``.
 
-    The corridor's 2.2 m x 3.2 m spawn area gives 18; random placement there starts leaving
-    people for later steps at about 17 and fits at most about 23.
+    The corridor's 2.2 m x 3.2 m spawn area gives 10; placement there starts leaving people
+    for later steps at about 17 and fits at most about 23 at once.
     """
     rho = mean_radius + PLACEMENT_GAP
-    return int(RSA_DENSITY * area.area / (math.pi * rho * rho))
+    return int(PLACEMENT_DENSITY * area.area / (math.pi * rho * rho))
 
 
 def peak_people(scenario: Scenario, duration: float | None = None) -> float:
