@@ -6,7 +6,7 @@
 #
 # The fresh environment sees the current interpreter's installed dependencies (its
 # site-packages as a plain path, so an editable install of the project there is not
-# loaded); the project itself comes from the wheel. About a minute on two cores.
+# loaded); the project itself comes from the wheel. About 10 s on two cores.
 set -euo pipefail
 ROOT=$(pwd)
 WORK=$(realpath -m "$1"); rm -rf "$WORK"; mkdir -p "$WORK"
