@@ -1,7 +1,7 @@
 """``simcrowd run SCENARIO --seed S [--duration SEC] --out DIR``: simulate and write a run folder.
 
 ``SCENARIO`` is a YAML file or the name of a shipped scenario (``campus`` finds
-``scenarios/campus.yaml``).
+``simcrowd/scenarios/campus.yaml``).
 
 Writes ``states.csv`` (+ ``robot.csv``), the ETH/UCY export (``obsmat.txt``, ``groups.txt``,
 ``export_ids.csv``), ``scenario.yaml`` (with ``--group-spacing-scale X`` its
@@ -67,6 +67,7 @@ def run(args) -> int:
     from ..datasets.calibrate import scale_group_spacing
     from ..datasets.io import write_run
     from ..scenario import open_scenario
+    from ..scenario.limits import output_budget
 
     scenario = scale_group_spacing(open_scenario(args.scenario), args.group_spacing_scale)
     if args.seed is not None and args.seed < 0:
@@ -75,6 +76,9 @@ def run(args) -> int:
         raise SimcrowdError(
             f"--duration: expected a positive number of seconds, got {args.duration}"
         )
+    problem = output_budget(scenario, args.duration, args.out)  # before any work
+    if problem:
+        raise SimcrowdError(problem)
     out = check_output_folder(args.out, "--out", ours=_run_folder, force=args.force)
     meta = write_run(out, scenario, args.seed, args.duration, progress=not args.no_progress)
     print(
