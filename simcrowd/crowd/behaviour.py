@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scenario import Distribution, Rect, Scenario
+from ..scenario.limits import MAX_WAITING_UNITS
 from .agents import APPROACH, QUEUE, STAND, WALK, People
 from .groups import (
     QueueLine,
@@ -222,7 +223,7 @@ class Behaviour:
         for size in self._pending[si]:
             if not self._spawn_unit(src, size, tries):
                 still.append(size)
-        self._pending[si] = still[:50]
+        self._pending[si] = still[:MAX_WAITING_UNITS]
 
     def _spawn_unit(self, src, size: int, tries: int) -> bool:
         radius = draw(self.scenario.people.radius, size, self.rng)

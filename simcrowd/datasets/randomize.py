@@ -55,7 +55,7 @@ from groupdet.errors import ConfigError
 
 from ..errors import ScenarioError
 from ..scenario import Distribution, Scenario
-from ..scenario.limits import LIMITS, area_capacity, mean_unit_size
+from ..scenario.limits import LIMITS, initial_units_limit, mean_unit_size
 from ..sensors.config import PRESETS
 
 __all__ = [
@@ -206,12 +206,12 @@ def _scaled(d: Distribution, mean: float, std: float) -> Distribution:
 
 def _vary_source(src, v: Variation, mean_radius: float):
     """``src`` with ``v``'s density and group sizes; ``initial`` at most the units of the new
-    sizes its spawn area fits (:func:`simcrowd.scenario.limits.area_capacity`)."""
+    sizes its spawn area can hold (:func:`simcrowd.scenario.limits.initial_units_limit`:
+    those placed at once and those that wait to enter; more would be lost)."""
     sizes = _sizes(src.group_sizes, v.group_share, v.group_growth)
     initial = int(round(src.initial * v.density))
     if initial != src.initial or sizes != src.group_sizes:
-        fits = int(area_capacity(src.area, mean_radius) // mean_unit_size(sizes))
-        initial = min(initial, fits)
+        initial = min(initial, initial_units_limit(src.area, mean_radius, mean_unit_size(sizes)))
     return replace(
         src, rate=min(src.rate * v.density, MAX_RATE), initial=initial, group_sizes=sizes
     )

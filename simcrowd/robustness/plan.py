@@ -98,9 +98,8 @@ __all__ = [
 PLANS_DIR = SCENARIOS_DIR / "stress"
 #: Seconds a cell needs at least: one key frame (15 frames at 15 fps) after 2 s of tracks.
 MIN_DURATION = 3.0
-#: Bumped when the cache's cell content changes meaning (2: a density factor raises a
-#: source's initial units at most to what its spawn area fits).
-CACHE_VERSION = 2
+#: Bumped when the cache's cell content changes meaning.
+CACHE_VERSION = 1
 
 
 class PlanError(ScenarioError):

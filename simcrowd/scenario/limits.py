@@ -88,6 +88,10 @@ GROUP_SIZE = Interval(int, 1, 12)
 #: (0.547), 8,128 placed, 50 waiting, the rest lost (at most 50 units of a source wait).
 #: 0.3 keeps every unit.
 PLACEMENT_DENSITY = 0.3
+#: Units of one source that wait for room in its spawn area (tried again every step); a
+#: unit beyond them would be lost, so a source may ask for at most this many initial units
+#: more than its area fits at once (:func:`initial_units_limit`).
+MAX_WAITING_UNITS = 50
 #: Half the free gap (m) placement keeps between two people (0.05 m surface to surface).
 PLACEMENT_GAP = 0.025
 
@@ -113,6 +117,13 @@ def area_capacity(area: Rect, mean_radius: float) -> int:
     """
     rho = mean_radius + PLACEMENT_GAP
     return int(PLACEMENT_DENSITY * area.area / (math.pi * rho * rho))
+
+
+def initial_units_limit(area: Rect, mean_radius: float, unit_size: float) -> int:
+    """The most initial units of mean size ``unit_size`` people a source with spawn area
+    ``area`` can hold: those placed at once (:func:`area_capacity`) and
+    :data:`MAX_WAITING_UNITS` more that enter as room frees; any more would be lost."""
+    return int(area_capacity(area, mean_radius) // unit_size) + MAX_WAITING_UNITS
 
 
 def peak_people(scenario: Scenario, duration: float | None = None) -> float:

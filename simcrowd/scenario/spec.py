@@ -31,7 +31,15 @@ from groupdet.params import STRING, Interval, Satisfies, Validated, check_params
 from ..errors import ScenarioError
 from ..sensors.config import SensorConfig
 from .geometry import WorldShape
-from .limits import GROUP_SIZE, LIMITS, area_capacity, budget_problem, mean_unit_size
+from .limits import (
+    GROUP_SIZE,
+    LIMITS,
+    MAX_WAITING_UNITS,
+    area_capacity,
+    budget_problem,
+    initial_units_limit,
+    mean_unit_size,
+)
 
 __all__ = [
     "Distribution",
@@ -572,14 +580,14 @@ def initial_problem(src: Source, mean_radius: float) -> str | None:
     if src.initial == 0:
         return None
     size = mean_unit_size(src.group_sizes)
-    people = src.initial * size
-    fits = area_capacity(src.area, mean_radius)
-    if people <= fits:
+    limit = initial_units_limit(src.area, mean_radius, size)
+    if src.initial <= limit:
         return None
     a = src.area
-    units = int(fits // size)
+    fits = area_capacity(a, mean_radius)
     return (
-        f"{src.initial} units (about {people:.0f} people) do not fit in the spawn area "
-        f"({a.x1 - a.x0:g} m x {a.y1 - a.y0:g} m holds about {fits} people, {units} units "
-        "of this source's sizes): lower initial or enlarge area"
+        f"{src.initial} units (about {src.initial * size:.0f} people) do not fit in the spawn "
+        f"area ({a.x1 - a.x0:g} m x {a.y1 - a.y0:g} m holds about {fits} people at once, "
+        f"{int(fits // size)} units of this source's sizes, and {MAX_WAITING_UNITS} more units "
+        f"wait to enter: at most {limit}): lower initial or enlarge area"
     )

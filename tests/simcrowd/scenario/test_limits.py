@@ -93,6 +93,15 @@ def test_more_people_than_a_spawn_area_fits_are_refused_with_the_line(tmp_path, 
     placed = sim.behaviour.people.n
     pending = sum(len(v) for v in sim.behaviour._pending.values())
     assert placed + pending == units and placed >= 0.8 * units
+    # the most a source may ask for: placed at once or waiting, none lost
+    most = limits.initial_units_limit(src.area, sc.people.radius.mean, 1.0)
+    assert most == units + limits.MAX_WAITING_UNITS
+    full = replace(src, initial=most, group_sizes=((1, 1.0),))
+    sim = Simulation(replace(sc, sources=(full, replace(sc.sources[1], initial=0))), seed=0)
+    pending = sum(len(v) for v in sim.behaviour._pending.values())
+    assert sim.behaviour.people.n + pending == most
+    with pytest.raises(ScenarioError, match="do not fit"):
+        replace(sc, sources=(replace(full, initial=most + 1), sc.sources[1]))
 
 
 def test_a_run_that_would_write_too_much_is_refused_before_work(tmp_path, capsys, monkeypatch):
