@@ -10,6 +10,9 @@ A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
   "components" | "linkage", "symmetry": "none" | "ground"}``; a missing ``symmetry`` reads
   as ``"none"``, as checkpoints written before it existed behave);
 - ``provenance``: how it was made (command line, data specs, seed, epochs, scores);
+- ``recipe`` (optional): the complete training recipe as plain data
+  (:class:`groupdet.recipe.Recipe`, ``to_dict``): ``groupdet info`` prints it as YAML that
+  ``groupdet train --recipe`` reads back; checkpoints written before recipes have none;
 - ``training`` (optional): optimizer, scheduler, epoch and generator states for
   ``groupdet train --resume``; the shipped model leaves it out.
 
@@ -68,6 +71,8 @@ class Checkpoint:
         training: resume state or None.
         groupdet_version: version of the package that wrote it.
         path: where it was read from (None if built in memory).
+        recipe: the training recipe as plain data (:meth:`groupdet.recipe.Recipe.to_dict`),
+            or None (a checkpoint written before recipes); not validated here.
     """
 
     config: DetectorConfig
@@ -78,6 +83,7 @@ class Checkpoint:
     groupdet_version: str = __version__
     path: Path | None = None
     symmetry: str = "none"
+    recipe: dict[str, Any] | None = None
 
     def build(self) -> GroupDetectorNet:
         """The network with these weights, in eval mode."""
@@ -100,8 +106,10 @@ def save_checkpoint(
     provenance: dict[str, Any] | None = None,
     training: dict[str, Any] | None = None,
     symmetry: str = "none",
+    recipe: dict[str, Any] | None = None,
 ) -> Path:
-    """Write ``net`` (its config and weights) to ``path`` atomically; returns the path."""
+    """Write ``net`` (its config and weights) to ``path`` atomically; returns the path.
+    ``recipe``: the training recipe as plain data (stored as the ``recipe`` entry)."""
     check_value(k_mode, [K_MODE], "k_mode")
     check_value(symmetry, [SYMMETRY], "symmetry")
     path = Path(path)
@@ -115,6 +123,8 @@ def save_checkpoint(
         "inference": {"k": k_mode, "symmetry": symmetry},
         "provenance": dict(provenance or {}),
     }
+    if recipe is not None:
+        payload["recipe"] = recipe
     if training is not None:
         payload["training"] = training
     with atomic_path(path) as tmp:
@@ -159,6 +169,9 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     for key in ("config", "state_dict"):
         if not isinstance(payload.get(key), dict):
             raise GroupdetError(f"checkpoint {path}: entry {key!r} missing or not a mapping")
+    recipe = payload.get("recipe")
+    if recipe is not None and not isinstance(recipe, dict):
+        raise GroupdetError(f"checkpoint {path}: entry 'recipe' is not a mapping")
     inference = payload.get("inference", {})
     k_mode = inference.get("k", "count") if isinstance(inference, dict) else None
     symmetry = inference.get("symmetry", "none") if isinstance(inference, dict) else None
@@ -177,6 +190,7 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         groupdet_version=str(payload.get("groupdet_version", "?")),
         path=path,
         symmetry=symmetry,
+        recipe=recipe,
     )
     ckpt.build()  # validates that the weights fit the config
     return ckpt

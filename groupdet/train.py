@@ -295,6 +295,15 @@ def _epoch_plan(sets: Sequence[TrainingSet], rng: np.random.Generator) -> list[t
     return [plan[i] for i in order]
 
 
+def _optimiser(net: GroupDetectorNet, config: TrainConfig) -> tuple[Any, Any]:
+    """Adam (0.9, 0.999, 1e-8) on every parameter and its reduce-on-plateau schedule."""
+    opt = torch.optim.Adam(net.parameters(), config.lr, (0.9, 0.999), 1e-8, config.weight_decay)
+    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
+        opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
+    )
+    return opt, sched
+
+
 def _write_json(path: Path, data: Any) -> None:
     atomic_write_text(path, json.dumps(data, indent=1))
 
@@ -354,6 +363,7 @@ def train(
     provenance: dict[str, Any] | None = None,
     monitor: Mapping[str, Sequence[TrackWindow]] | None = None,
     init: str | os.PathLike | None = None,
+    checkpoint: Mapping[str, Any] | None = None,
 ) -> TrainResult:
     """Train a detector and keep its best checkpoint.
 
@@ -383,6 +393,8 @@ def train(
             On ``resume`` the weights come from ``last.pt``; the checkpoint is still read,
             and must be the file the run started from (same SHA-256). The provenance of every checkpoint written names it
             (``"init"``: path, SHA-256 of the file, its recorded epoch).
+        checkpoint: keyword arguments of every ``save_checkpoint`` call (``recipe``,
+            ``symmetry``; ``k_mode`` fixes the stored k rule instead of the one chosen).
 
     Returns:
         :class:`TrainResult`.
@@ -400,16 +412,7 @@ def train(
     init_record = None
     if init is not None:
         net, init_record = _initial_weights(init, model_config, config)
-    opt = torch.optim.Adam(
-        net.parameters(),
-        lr=config.lr,
-        betas=(0.9, 0.999),
-        eps=1e-8,
-        weight_decay=config.weight_decay,
-    )
-    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
-        opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
-    )
+    opt, sched = _optimiser(net, config)
     history: list[dict[str, Any]] = []
     best_score, best_epoch, best_k = -1.0, -1, "count"
     start_epoch = 0
@@ -436,17 +439,8 @@ def train(
             )
         net = ckpt.build()
         tr = ckpt.training
-        opt = torch.optim.Adam(
-            net.parameters(),
-            lr=config.lr,
-            betas=(0.9, 0.999),
-            eps=1e-8,
-            weight_decay=config.weight_decay,
-        )
+        opt, sched = _optimiser(net, config)
         opt.load_state_dict(tr["optimizer"])
-        sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
-            opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
-        )
         sched.load_state_dict(tr["scheduler"])
         rng.bit_generator.state = json.loads(tr["numpy_rng"])
         torch_state = tr["torch_rng"]
@@ -564,7 +558,7 @@ def train(
                     save_checkpoint(
                         best_path,
                         kept,
-                        k_mode=mode,
+                        **{"k_mode": mode, **(checkpoint or {})},
                         provenance={**prov, "epoch": epoch + 1, "val_f1_23": score, "val_k": mode},
                     )
                 training = {
@@ -583,7 +577,7 @@ def train(
                 save_checkpoint(
                     last_path,
                     net,
-                    k_mode=mode,
+                    **{"k_mode": mode, **(checkpoint or {})},
                     provenance={**prov, "epoch": epoch + 1},
                     training=training,
                 )

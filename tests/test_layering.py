@@ -30,7 +30,7 @@ PACKAGES = ("groupdet", "simcrowd")
 #: ``__init__``); a name ending in ``.*`` covers every module below that package.
 STAGES: dict[str, list[tuple[str, list[str]]]] = {
     "groupdet": [
-        ("base", ["errors", "params", "fileio", "workers", "environment"]),
+        ("base", ["errors", "params", "fileio", "workers", "environment", "yamlio"]),
         ("tracks", ["tracks", ""]),
         (
             "geometry and scores",
@@ -61,6 +61,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("training parts", ["losses", "augment"]),
         ("detector", ["checkpoint", "detector"]),
         ("pipelines", ["train", "export", "evaluate"]),
+        ("recipes", ["recipe"]),
         ("registry", ["registry"]),
         ("command line", ["commandline", "cli"]),
         ("commands", ["commands", "commands.*"]),

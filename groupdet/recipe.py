@@ -1,0 +1,523 @@
+"""Training recipes: everything a trained model depends on, in one validated record.
+
+A recipe is a YAML file (``recipes/shipped.yaml`` makes the shipped model) with these
+sections; every key may be left out and then takes its default, the paper's setting
+(``docs/recipes.md`` lists them all):
+
+- ``model``: the architecture, the fields of :class:`~groupdet.nn.DetectorConfig` (but its
+  ``linkage_cut``, an inference setting), plus ``ablation`` (``none`` or one of
+  :data:`~groupdet.nn.config.ABLATIONS`: switches that field on);
+- ``loss``: the fields of :class:`~groupdet.losses.LossConfig`;
+- ``optim``: the optimisation fields of :class:`~groupdet.train.TrainConfig` (epochs, lr and
+  its plateau schedule, batch size, gradient clip, weight decay, affinity prior, threads);
+- ``data``: ``train``, a list of ``{spec: SPEC, weight: W}`` (or ``"SPEC[@W]"``; the data specs
+  of :mod:`groupdet.datasets.spec`, in the order their windows are drawn), ``val``, a list of
+  specs, ``key_every`` (ETH/UCY training windows every K annotation steps; validation uses the
+  protocol's 5), ``augment`` (the fields of :class:`~groupdet.augment.AugmentConfig`) and
+  ``prepare`` (the command that makes the files the specs read, or null);
+- ``selection``: ``k``, how the epoch and the k rule are chosen: ``best`` (each epoch's best k
+  rule on ``data.val``, the best epoch kept) or one k rule fixed a priori;
+- ``inference``: what the checkpoint does with its affinity: ``k`` (``selected``: the rule the
+  selection chose, or one of :data:`~groupdet.checkpoint.K_MODES`), ``symmetry`` and
+  ``linkage_cut``;
+- ``seed``: seeds initialisation, sampling and augmentation.
+
+The keys of ``model``, ``loss``, ``optim`` and ``data.augment`` are those dataclasses' fields
+and are checked by their constraints (:mod:`groupdet.params`). A file's errors read
+``FILE:LINE: key.path: message`` (:class:`RecipeError`), with a "did you mean" for a misspelt
+key; ``--set key.path=VALUE`` overrides (:meth:`Recipe.with_overrides`) go through the same
+checks. :meth:`Recipe.to_yaml` writes a complete recipe that loads back equal, as the
+checkpoints of :func:`train_recipe` store it (``recipe`` entry) and ``groupdet info`` prints it.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from .augment import AugmentConfig
+from .checkpoint import K_MODES
+from .datasets.spec import load_samples, parse_data_spec, parse_weighted_spec
+from .errors import ConfigError, SpecError
+from .fileio import atomic_write_text
+from .losses import LossConfig
+from .nn.config import ABLATIONS, DetectorConfig
+from .params import STRING, Interval, Options, check_keys, check_value, value_from_text
+from .symmetry import SYMMETRY
+from .train import TrainConfig, TrainingSet, TrainResult, train
+from .yamlio import LocatedError, dump_yaml, load_yaml
+
+__all__ = [
+    "Recipe",
+    "RecipeError",
+    "SECTIONS",
+    "load_recipe",
+    "recipe_from_text",
+    "train_recipe",
+]
+
+#: The top-level keys of a recipe, in the order :meth:`Recipe.to_yaml` writes them.
+SECTIONS = ("model", "loss", "optim", "data", "selection", "inference", "seed")
+#: TrainConfig fields that live outside ``optim``.
+_NOT_OPTIM = ("seed", "loss", "augment", "k_mode")
+
+
+class RecipeError(LocatedError):
+    """A recipe value is invalid; ``str()`` is ``"FILE:LINE: key.path: message"`` for a
+    recipe read from a file (``where``), else ``"key.path: message"``."""
+
+
+@dataclass(frozen=True)
+class _Field:
+    """One scalar key: its constraints (:mod:`groupdet.params`) and default."""
+
+    constraints: tuple
+    default: Any
+
+
+class _TrainSources:
+    """``data.train``: a list of ``{spec, weight}``."""
+
+
+class _Specs:
+    """``data.val``: a list of data specs."""
+
+
+def _fields_of(cls: type, skip: Iterable[str] = ()) -> dict[str, _Field]:
+    default = cls()
+    return {
+        f.name: _Field(tuple(cls.constraints[f.name]), getattr(default, f.name))
+        for f in fields(cls)
+        if f.init and f.name not in skip
+    }
+
+
+def _schema() -> dict[str, Any]:
+    cut = DetectorConfig.constraints["linkage_cut"]
+    return {
+        "model": {
+            **_fields_of(DetectorConfig, ("linkage_cut",)),
+            "ablation": _Field((Options("none", *ABLATIONS),), "none"),
+        },
+        "loss": _fields_of(LossConfig),
+        "optim": _fields_of(TrainConfig, _NOT_OPTIM),
+        "data": {
+            "train": _TrainSources,
+            "val": _Specs,
+            "key_every": _Field((Interval(int, 1, None),), 1),
+            "augment": _fields_of(AugmentConfig),
+            "prepare": _Field((None, STRING), None),
+        },
+        "selection": {"k": _Field((Options("best", *K_MODES),), "best")},
+        "inference": {
+            "k": _Field((Options("selected", *K_MODES),), "selected"),
+            "symmetry": _Field((SYMMETRY,), "none"),
+            "linkage_cut": _Field(tuple(cut), DetectorConfig().linkage_cut),
+        },
+        "seed": _Field(tuple(TrainConfig.constraints["seed"]), TrainConfig().seed),
+    }
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _normal(value: Any, kind: _Field) -> Any:
+    """Integers given for a float field become floats (as the command line read them)."""
+    floats = any(isinstance(c, Interval) and c.kind is float for c in kind.constraints)
+    if floats and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def _train_sources(value: Any, path: str) -> list[dict[str, Any]]:
+    if value is None:
+        value = []
+    if not isinstance(value, list):
+        raise ConfigError(path, f"expected a list of {{spec, weight}}, got {value!r}")
+    out = []
+    for i, item in enumerate(value):
+        sub = f"{path}[{i}]"
+        if isinstance(item, str):
+            try:
+                w = parse_weighted_spec(item)
+            except SpecError as exc:
+                raise ConfigError(sub, str(exc)) from None
+            item = {"spec": w.spec, "weight": w.weight}
+        if not isinstance(item, Mapping):
+            raise ConfigError(
+                sub, f"expected {{spec: SPEC, weight: W}} or 'SPEC[@W]', got {item!r}"
+            )
+        check_keys(item, ("spec", "weight"), sub)
+        if "spec" not in item:
+            raise ConfigError(sub, "missing key 'spec' (a data spec, e.g. ucy:zara01)")
+        spec = _spec(item["spec"], f"{sub}.spec")
+        weight = item.get("weight", 1.0)
+        check_value(weight, [Interval(float, 0, None, closed="neither")], f"{sub}.weight")
+        out.append({"spec": spec, "weight": float(weight)})
+    return out
+
+
+def _spec(value: Any, path: str) -> str:
+    check_value(value, [STRING], path)
+    try:
+        parse_data_spec(value)
+    except SpecError as exc:
+        raise ConfigError(path, str(exc)) from None
+    return value
+
+
+def _resolve(schema: Mapping[str, Any], data: Any, path: str) -> dict[str, Any]:
+    """The complete, checked values of one mapping level of the schema."""
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        what = "a recipe: a mapping of " if not path else "a mapping of "
+        raise ConfigError(path, f"expected {what}{', '.join(schema)}, got {data!r}")
+    check_keys(data, schema, path)
+    out: dict[str, Any] = {}
+    for name, kind in schema.items():
+        sub, given = _join(path, name), name in data
+        value = data.get(name)
+        if isinstance(kind, dict):
+            out[name] = _resolve(kind, value, sub)
+        elif kind is _TrainSources:
+            out[name] = _train_sources(value, sub)
+        elif kind is _Specs:
+            value = [] if value is None else value
+            if not isinstance(value, list):
+                raise ConfigError(sub, f"expected a list of data specs, got {value!r}")
+            out[name] = [_spec(v, f"{sub}[{i}]") for i, v in enumerate(value)]
+        else:
+            value = value if given else copy.deepcopy(kind.default)
+            check_value(value, kind.constraints, sub)
+            out[name] = _normal(value, kind)
+    return out
+
+
+def _built(build: Any, prefixes: Mapping[str, str]) -> Any:
+    """``build()``, with a record's own key (``DetectorConfig.heads``) named as in a recipe."""
+    try:
+        return build()
+    except ConfigError as exc:
+        head, _, rest = exc.key.partition(".")
+        key = f"{prefixes[head]}.{rest}" if head in prefixes and rest else exc.key
+        raise ConfigError(key, exc.message) from None
+
+
+class Recipe:
+    """A complete, validated training recipe; immutable (:meth:`with_overrides` makes a new
+    one). Two recipes are equal when every value is.
+
+    Args:
+        data: a mapping of :data:`SECTIONS` (missing keys take their defaults).
+        source: the file it was read from, for messages.
+        marks: key path -> (line of the key, line of the value) in ``source``.
+
+    Raises:
+        RecipeError: at the first invalid key (``FILE:LINE:`` when ``marks`` know it).
+    """
+
+    __slots__ = ("_values", "source", "_marks")
+
+    def __init__(
+        self,
+        data: Mapping[str, Any] | None = None,
+        *,
+        source: str | None = None,
+        marks: Mapping[str, tuple[int, int]] | None = None,
+    ) -> None:
+        object.__setattr__(self, "source", source)
+        object.__setattr__(self, "_marks", dict(marks or {}))
+        try:
+            values = _resolve(_schema(), data, "")
+            object.__setattr__(self, "_values", values)
+            self.detector_config()
+            self.train_config()
+            if not values["data"]["train"]:
+                raise ConfigError(
+                    "data.train", "no training data; expected a list of {spec: SPEC, weight: W}"
+                )
+            if not values["data"]["val"] and values["selection"]["k"] == "best":
+                raise ConfigError(
+                    "data.val",
+                    "no validation data to choose the epoch and the k rule on; give data.val, "
+                    "or fix the k rule (selection.k: one of " + ", ".join(K_MODES) + ")",
+                )
+        except RecipeError:
+            raise
+        except ConfigError as exc:
+            raise self._error(exc.key, exc.message, exc.unknown_key) from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"Recipe is immutable; use with_overrides (setting {name})")
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Recipe) and self._values == other._values
+
+    def __hash__(self) -> int:
+        return hash(json.dumps(self._values, sort_keys=True))
+
+    def __repr__(self) -> str:
+        return f"Recipe({self._values!r})"
+
+    # -- reading -------------------------------------------------------------------------
+
+    def where(self, key: str) -> str:
+        """``"FILE:LINE"`` of ``key`` (or of the nearest enclosing key given) in the file
+        the recipe was read from; ``""`` when unknown."""
+        if not self.source:
+            return ""
+        probe = key
+        while probe:
+            if probe in self._marks:
+                return f"{self.source}:{self._marks[probe][1]}"
+            trimmed = re.sub(r"(\.[^.\[\]]+|\[\d+\])$", "", probe)
+            if trimmed == probe:
+                break
+            probe = trimmed
+        return f"{self.source}:1"
+
+    def _error(self, key: str, message: str, unknown_key: bool = False) -> RecipeError:
+        where = self.where(key)
+        if unknown_key and key in self._marks and self.source:
+            where = f"{self.source}:{self._marks[key][0]}"
+        return RecipeError(key, message, where, unknown_key)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every value, as plain data (what a checkpoint's ``recipe`` entry holds)."""
+        return copy.deepcopy(self._values)
+
+    def get(self, key: str) -> Any:
+        """The value at a dotted key path (``"optim.lr"``, ``"data.augment"``)."""
+        value: Any = self._values
+        for part in key.split("."):
+            if not isinstance(value, Mapping) or part not in value:
+                raise ConfigError(key, "no such key in a recipe")
+            value = value[part]
+        return copy.deepcopy(value)
+
+    model = property(lambda self: self.get("model"), doc="The ``model`` section (a copy).")
+    loss = property(lambda self: self.get("loss"), doc="The ``loss`` section (a copy).")
+    optim = property(lambda self: self.get("optim"), doc="The ``optim`` section (a copy).")
+    data = property(lambda self: self.get("data"), doc="The ``data`` section (a copy).")
+    selection = property(lambda self: self.get("selection"), doc="The ``selection`` section.")
+    inference = property(lambda self: self.get("inference"), doc="The ``inference`` section.")
+    seed = property(lambda self: self._values["seed"], doc="The seed (int).")
+
+    def detector_config(self) -> DetectorConfig:
+        """The architecture to train: ``model`` with its ablation, ``inference.linkage_cut``."""
+        model = dict(self._values["model"])
+        ablation = model.pop("ablation")
+        cut = self._values["inference"]["linkage_cut"]
+        return _built(
+            lambda: DetectorConfig(**model, linkage_cut=cut).with_ablation(ablation),
+            {"DetectorConfig": "model"},
+        )
+
+    def train_config(self) -> TrainConfig:
+        """The optimisation settings: ``optim``, ``loss``, ``data.augment``, ``selection.k``
+        (``best``: None) and ``seed``."""
+        v = self._values
+        k = v["selection"]["k"]
+        return _built(
+            lambda: TrainConfig(
+                **v["optim"],
+                seed=v["seed"],
+                loss=_built(lambda: LossConfig(**v["loss"]), {"LossConfig": "loss"}),
+                augment=_built(
+                    lambda: AugmentConfig(**v["data"]["augment"]),
+                    {"AugmentConfig": "data.augment"},
+                ),
+                k_mode=None if k == "best" else k,
+            ),
+            {"TrainConfig": "optim"},
+        )
+
+    # -- writing -------------------------------------------------------------------------
+
+    def to_yaml(self, header: str | None = None) -> str:
+        """The complete recipe as YAML (:func:`recipe_from_text` reads it back equal);
+        ``header`` lines become ``#`` comments above it."""
+        values = self.to_dict()
+        body = dump_yaml(values, inline=("data.train",))
+        lines = [f"# {line}".rstrip() for line in (header or "").splitlines()]
+        return "\n".join([*lines, body.rstrip("\n")]) + "\n"
+
+    def with_overrides(self, overrides: Sequence[str]) -> Recipe:
+        """A copy with ``key.path=VALUE`` overrides applied in order, each checked as a file's
+        value is: a scalar key reads VALUE by its constraints
+        (:func:`groupdet.params.value_from_text`: ``optim.lr=1e-3``, ``data.prepare=none``), a
+        list or section reads it as YAML flow text (``data.val=[ucy:zara02, ucy:students03]``).
+
+        Raises:
+            RecipeError: ``"--set TEXT: key.path: message"`` for the first bad override.
+        """
+        values, marks = self.to_dict(), dict(self._marks)
+        schema = _schema()
+        for text in overrides:
+            key, eq, raw = str(text).partition("=")
+            key = key.strip()
+            try:
+                if not eq or not key:
+                    raise ConfigError("", "expected KEY.PATH=VALUE, e.g. optim.lr=1e-3")
+                kind, parent, last = schema, values, ""
+                parts = key.split(".")
+                for i, part in enumerate(parts):
+                    where = ".".join(parts[:i])
+                    if not isinstance(kind, dict):
+                        raise ConfigError(key, f"{where} is a value, not a section")
+                    check_keys({part: None}, kind, where)
+                    kind, last = kind[part], part
+                    if i < len(parts) - 1:
+                        parent = parent[part]
+                if isinstance(kind, _Field):
+                    value = value_from_text(raw, kind.constraints, key)
+                else:
+                    value = _yaml_value(raw, key)
+                parent[last] = value
+                for m in [m for m in marks if m == key or m.startswith((key + ".", key + "["))]:
+                    del marks[m]
+                Recipe(values)
+            except ConfigError as exc:
+                k = exc.key or key
+                raise RecipeError(k, exc.message, f"--set {text}", exc.unknown_key) from None
+        return Recipe(values, source=self.source, marks=marks)
+
+    def check_data(self) -> None:
+        """Check, before any work, that every data spec's files are there.
+
+        Raises:
+            RecipeError: at the first spec whose file or folder is missing, quoting
+                ``data.prepare`` (the command that makes them) when the recipe has one.
+        """
+        d = self._values["data"]
+        keyed = [(f"data.train[{i}].spec", s["spec"]) for i, s in enumerate(d["train"])]
+        keyed += [(f"data.val[{i}]", s) for i, s in enumerate(d["val"])]
+        for key, spec in keyed:
+            path = parse_data_spec(spec).path
+            if not path.exists():
+                hint = f"; make it with: {d['prepare']}" if d["prepare"] else ""
+                raise self._error(key, f"{spec}: no such file or folder {path}{hint}")
+
+    def training_sets(self, progress: bool = False) -> list[TrainingSet]:
+        """The training windows of ``data.train``, one set per entry in order
+        (``data.key_every`` for ETH/UCY scenes)."""
+        d = self._values["data"]
+        return [
+            TrainingSet(
+                s["spec"],
+                [
+                    x.window
+                    for x in load_samples(s["spec"], progress=progress, key_every=d["key_every"])
+                ],
+                s["weight"],
+            )
+            for s in d["train"]
+        ]
+
+    def val_windows(self, progress: bool = False) -> list:
+        """The validation windows of ``data.val`` (the protocol's key frames), in order."""
+        return [
+            s.window
+            for spec in self._values["data"]["val"]
+            for s in load_samples(spec, progress=progress)
+        ]
+
+    def checkpoint_entries(self) -> dict[str, Any]:
+        """What every checkpoint trained from this recipe carries besides its weights
+        (keyword arguments of :func:`groupdet.checkpoint.save_checkpoint`): the recipe, its
+        symmetry and, when ``inference.k`` is fixed, its k rule."""
+        inf = self._values["inference"]
+        fixed = {} if inf["k"] == "selected" else {"k_mode": inf["k"]}
+        return {"recipe": self.to_dict(), "symmetry": inf["symmetry"], **fixed}
+
+
+def _yaml_value(text: str, key: str) -> Any:
+    try:
+        return load_yaml(text, "--set")[0]
+    except LocatedError as exc:
+        raise ConfigError(key, exc.message) from None
+
+
+def recipe_from_text(text: str, source: str = "<recipe>") -> Recipe:
+    """A recipe from YAML text; errors name ``source`` and the line."""
+    try:
+        data, marks = load_yaml(text, source)
+    except LocatedError as exc:
+        raise RecipeError(exc.key, exc.message, exc.where) from None
+    return Recipe(data, source=source, marks=marks)
+
+
+def load_recipe(path: str | os.PathLike) -> Recipe:
+    """Read a recipe file (safe YAML).
+
+    Raises:
+        RecipeError: the file is missing or unreadable, or a value is invalid
+            (``FILE:LINE: key.path: message``).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        why = "no such file" if isinstance(exc, FileNotFoundError) else type(exc).__name__
+        raise RecipeError("", why, str(p)) from None
+    return recipe_from_text(text, str(p))
+
+
+def train_recipe(
+    recipe: Recipe,
+    out_dir: str | os.PathLike,
+    *,
+    resume: bool = False,
+    progress: bool = True,
+    provenance: Mapping[str, Any] | None = None,
+    monitor: Mapping[str, Sequence] | None = None,
+    train_sets: Sequence[TrainingSet] | None = None,
+    val_windows: Sequence | None = None,
+) -> TrainResult:
+    """Train what ``recipe`` says into ``out_dir`` (:func:`groupdet.train.train`): its
+    ``recipe.yaml`` is written first, every checkpoint carries the recipe and its inference
+    settings (:meth:`Recipe.checkpoint_entries`). ``train_sets`` / ``val_windows``: the
+    windows already loaded from ``data`` (:meth:`Recipe.training_sets`,
+    :meth:`Recipe.val_windows`); loaded here when None. ``monitor``: as for ``train``."""
+    if train_sets is None:
+        recipe.check_data()
+        train_sets = recipe.training_sets(progress=progress)
+    if val_windows is None:
+        val_windows = recipe.val_windows(progress=progress)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "recipe.yaml", recipe.to_yaml())
+    return train(
+        recipe.detector_config(),
+        train_sets,
+        val_windows,
+        recipe.train_config(),
+        out,
+        resume=resume,
+        progress=progress,
+        provenance=dict(provenance or {}),
+        monitor=monitor,
+        checkpoint=recipe.checkpoint_entries(),
+    )
+
+
+def recipe_difference(a: Mapping[str, Any], b: Mapping[str, Any], path: str = "") -> str | None:
+    """The first key path at which two recipe mappings differ, with both values; None if equal."""
+    for key in list(a) + [k for k in b if k not in a]:
+        sub = _join(path, key)
+        x, y = a.get(key, "<missing>"), b.get(key, "<missing>")
+        if isinstance(x, Mapping) and isinstance(y, Mapping):
+            found = recipe_difference(x, y, sub)
+            if found:
+                return found
+        elif x != y:
+            return f"{sub}: {x!r} there, {y!r} here"
+    return None
