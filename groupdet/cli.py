@@ -20,14 +20,18 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "groupdet.commands.jrdb_eval",
         "score JRDB-Act toolkit files (gt_group.txt, det_group.txt)",
     ),
-    "train": ("groupdet.commands.train", "train the detector"),
-    "info": ("groupdet.commands.info", "print a model's configuration and parameter count"),
+    "train": ("groupdet.commands.train", "train the detector as a recipe says"),
+    "tune": (
+        "groupdet.commands.tune",
+        "copy a checkpoint with other inference settings (k rule, symmetry, linkage cut)",
+    ),
+    "info": ("groupdet.commands.info", "print a model's recipe, parameter count and provenance"),
     "export": ("groupdet.commands.export", "export a model to ONNX"),
 }
 
 
 #: One line for ``groupdet --help``.
-DESCRIPTION = "groupdet: trajectory-based social group detection (train, evaluate, export)"
+DESCRIPTION = "groupdet: trajectory-based social group detection (train, tune, evaluate, export)"
 
 #: Errors of the user's input or environment (not bugs): one line and exit code 2, as for
 #: argparse's own usage errors and as ``simcrowd`` does.

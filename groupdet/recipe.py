@@ -386,8 +386,7 @@ class Recipe:
                     del marks[m]
                 Recipe(values)
             except ConfigError as exc:
-                k = exc.key or key
-                raise RecipeError(k, exc.message, f"--set {text}", exc.unknown_key) from None
+                raise RecipeError(exc.key, exc.message, f"--set {text}", exc.unknown_key) from None
         return Recipe(values, source=self.source, marks=marks)
 
     def check_data(self) -> None:
@@ -521,3 +520,32 @@ def recipe_difference(a: Mapping[str, Any], b: Mapping[str, Any], path: str = ""
         elif x != y:
             return f"{sub}: {x!r} there, {y!r} here"
     return None
+
+
+def inference_overrides(overrides: Sequence[str], base: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``inference`` section ``base`` with ``--set inference.KEY=VALUE`` overrides applied,
+    each checked by its constraints; an override of any other key is refused (it would need
+    another training run).
+
+    Raises:
+        RecipeError: ``"--set TEXT: key.path: message"`` for the first bad override.
+    """
+    schema = _schema()["inference"]
+    out = dict(base)
+    for text in overrides:
+        key, eq, raw = str(text).partition("=")
+        key = key.strip()
+        try:
+            section, _, name = key.partition(".")
+            if not eq or section != "inference" or not name:
+                raise ConfigError(
+                    key,
+                    "expected inference.KEY=VALUE with KEY one of "
+                    + ", ".join(schema)
+                    + "; the other recipe values make the weights and need a new training run",
+                )
+            check_keys({name: None}, schema, "inference")
+            out[name] = _normal(value_from_text(raw, schema[name].constraints, key), schema[name])
+        except ConfigError as exc:
+            raise RecipeError(exc.key, exc.message, f"--set {text}", exc.unknown_key) from None
+    return out

@@ -1,8 +1,14 @@
-"""``groupdet info --model M``: a model's configuration, parameter count and provenance.
+"""``groupdet info --model M``: a model's recipe, parameter count and provenance.
 
 Example::
 
-    groupdet info --model pretrained
+    groupdet info --model pretrained > shipped.yaml
+    groupdet train --recipe shipped.yaml --out runs/again      # the checkpoint retrains itself
+
+The text output is YAML: the facts about the file (path, parameters, inference settings,
+provenance) as ``#`` comments, then the recipe the checkpoint was trained with
+(:mod:`groupdet.recipe`), which ``groupdet train --recipe`` reads back. A checkpoint written
+before recipes has none: its architecture and provenance are printed instead.
 """
 
 from __future__ import annotations
@@ -20,7 +26,9 @@ def run(args: argparse.Namespace) -> int:
     from ..blend import BLEND_PREFIX
     from ..checkpoint import load_checkpoint
     from ..detector import ENSEMBLE_PREFIX, checkpoint_for
-    from ..errors import GroupdetError
+    from ..errors import ConfigError, GroupdetError
+    from ..recipe import Recipe
+    from ..yamlio import dump_yaml
 
     if args.model.startswith((ENSEMBLE_PREFIX, BLEND_PREFIX)):
         kind = "an ensemble" if args.model.startswith(ENSEMBLE_PREFIX) else "a blend"
@@ -30,8 +38,7 @@ def run(args: argparse.Namespace) -> int:
         )
     path = checkpoint_for(args.model).path
     ckpt = load_checkpoint(path)
-    net = ckpt.build()
-    params = net.num_parameters()
+    params = ckpt.build().num_parameters()
     info = {
         "model": args.model,
         "path": str(ckpt.path),
@@ -41,27 +48,33 @@ def run(args: argparse.Namespace) -> int:
         "groupdet_version": ckpt.groupdet_version,
         "config": ckpt.config.to_dict(),
         "provenance": ckpt.provenance,
+        "recipe": ckpt.recipe,
     }
     if args.json:
         print(json.dumps(info, indent=1, default=str))
         return 0
-    print(f"model       {args.model} ({ckpt.path})")
-    print(f"parameters  {params:,}")
-    print(f"k from      {ckpt.k_mode}")
-    print(
-        f"symmetry    {ckpt.symmetry}"
-        + (
-            "  (metric windows: mean over turns by 90 degrees and mirrors)"
-            if ckpt.symmetry == "ground"
-            else ""
-        )
-    )
-    print(f"written by  groupdet {ckpt.groupdet_version}")
-    print("config:")
-    for k, v in ckpt.config.to_dict().items():
-        print(f"  {k:<17} {v}")
+    ground = "  (metric windows: mean over turns by 90 degrees and mirrors)"
+    print(f"# model       {args.model} ({ckpt.path})")
+    print(f"# parameters  {params:,}")
+    print(f"# k from      {ckpt.k_mode}")
+    print(f"# linkage cut {ckpt.config.linkage_cut:g}")
+    print(f"# symmetry    {ckpt.symmetry}" + (ground if ckpt.symmetry == "ground" else ""))
+    print(f"# written by  groupdet {ckpt.groupdet_version}")
     if ckpt.provenance:
-        print("provenance:")
+        print("# provenance:")
         for k, v in ckpt.provenance.items():
-            print(f"  {k:<17} {json.dumps(v, default=str)}")
+            print(f"#   {k:<17} {json.dumps(v, default=str)}")
+    if ckpt.recipe is None:
+        print("# recipe: none (a checkpoint written before recipes; its provenance says how it")
+        print("# was made); its architecture:")
+        for k, v in ckpt.config.to_dict().items():
+            print(f"#   {k:<17} {v}")
+        return 0
+    try:
+        text = Recipe(ckpt.recipe).to_yaml()
+        print("# the recipe it was trained with (groupdet train --recipe reads it back):")
+    except ConfigError as exc:
+        text = dump_yaml(ckpt.recipe)
+        print(f"# the recipe it was trained with; this groupdet does not read it ({exc}):")
+    print(text, end="")
     return 0

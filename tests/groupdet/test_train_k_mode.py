@@ -1,4 +1,4 @@
-"""Training with a fixed way of choosing k (``TrainConfig.k_mode``, ``groupdet train --k-mode``)
+"""Training with a fixed way of choosing k (``TrainConfig.k_mode``, a recipe's ``selection.k``)
 and a positive-pair weight: the fixed mode scores every epoch and is stored."""
 
 import json
