@@ -55,7 +55,7 @@ def check_out(out: str, resume: bool, force: bool, recipe) -> list:
     Raises:
         GroupdetError: OUT is not a folder that can be written; it holds an earlier run and
             neither ``--resume`` nor ``--force`` is given; ``--resume`` finds no ``last.pt``,
-            or one of another recipe.
+            or one of another recipe (``optim.epochs`` may differ: a run continues to more).
     """
     from pathlib import Path
 
@@ -76,7 +76,9 @@ def check_out(out: str, resume: bool, force: bool, recipe) -> list:
                 f"--resume: {last} holds no recipe (written before recipes); "
                 "train it anew in another folder"
             )
-        diff = recipe_difference(stored, recipe.to_dict())
+        ours = recipe.to_dict()  # more (or fewer) epochs continue the same run
+        stored = {**stored, "optim": {**stored.get("optim", {}), "epochs": ours["optim"]["epochs"]}}
+        diff = recipe_difference(stored, ours)
         if diff:
             raise GroupdetError(
                 f"--resume: {last} was trained with another recipe ({diff}); resume with "
