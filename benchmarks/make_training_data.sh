@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Regenerate the simulated training data of the detector (docs/training-data.md).
 #
-#   benchmarks/make_training_data.sh [OUT] [WORKERS]   (default OUT = runs/simdata, WORKERS = 2)
+#   benchmarks/make_training_data.sh [OUT] [WORKERS] [WHAT]
+#       (default OUT = runs/simdata, WORKERS = 2, WHAT = all; WHAT = shipped makes only what
+#       recipes/shipped.yaml reads: OUT/world/* and OUT/campus, OUT/campus_val)
 #
 # OUT/windows_train/windows/world/SCENARIO_SEED.npz
 #                           world windows (ETH/UCY protocol, meters, 2.5 Hz, 15-step windows,
@@ -27,6 +29,11 @@
 set -euo pipefail
 OUT=${1:-runs/simdata}
 WORKERS=${2:-2}
+WHAT=${3:-all}
+case "$WHAT" in
+  all|shipped) ;;
+  *) echo "make_training_data.sh: WHAT: expected all or shipped, got '$WHAT'" >&2; exit 2 ;;
+esac
 SCENARIOS="plaza crossing corridor campus station cafe queue bottleneck"
 SEEDS="100 101 102"
 TRAIN_SEEDS="100-139"
@@ -34,15 +41,17 @@ VAL_SEEDS="200-209"
 DR_SEEDS="110-117"
 CAMPUS_SEEDS="100-107"
 CAMPUS_VAL_SEEDS="108-109"
-# shellcheck disable=SC2086
-simcrowd generate $SCENARIOS --seeds "$TRAIN_SEEDS" --formats windows --windows world --randomize 1 \
-  --out "$OUT/windows_train" --workers "$WORKERS" --no-progress
-# shellcheck disable=SC2086
-simcrowd generate $SCENARIOS --seeds "$VAL_SEEDS" --formats windows --windows world --randomize 1 \
-  --out "$OUT/windows_val" --workers "$WORKERS" --no-progress
-# shellcheck disable=SC2086
-simcrowd generate $SCENARIOS --seeds "$DR_SEEDS" --formats windows --windows world --randomize 1 \
-  --out "$OUT/windows_dr" --workers "$WORKERS" --no-progress
+if [ "$WHAT" = all ]; then
+  # shellcheck disable=SC2086
+  simcrowd generate $SCENARIOS --seeds "$TRAIN_SEEDS" --formats windows --windows world --randomize 1 \
+    --out "$OUT/windows_train" --workers "$WORKERS" --no-progress
+  # shellcheck disable=SC2086
+  simcrowd generate $SCENARIOS --seeds "$VAL_SEEDS" --formats windows --windows world --randomize 1 \
+    --out "$OUT/windows_val" --workers "$WORKERS" --no-progress
+  # shellcheck disable=SC2086
+  simcrowd generate $SCENARIOS --seeds "$DR_SEEDS" --formats windows --windows world --randomize 1 \
+    --out "$OUT/windows_dr" --workers "$WORKERS" --no-progress
+fi
 mkdir -p "$OUT/world"
 for scenario in $SCENARIOS; do
   for seed in $SEEDS; do

@@ -218,7 +218,8 @@ class Recipe:
     Args:
         data: a mapping of :data:`SECTIONS` (missing keys take their defaults).
         source: the file it was read from, for messages.
-        marks: key path -> (line of the key, line of the value) in ``source``.
+        marks: key path -> (line of the key, line of the value) in ``source``, or the
+            ``"--set TEXT"`` that gave it.
 
     Raises:
         RecipeError: at the first invalid key (``FILE:LINE:`` when ``marks`` know it).
@@ -231,7 +232,7 @@ class Recipe:
         data: Mapping[str, Any] | None = None,
         *,
         source: str | None = None,
-        marks: Mapping[str, tuple[int, int]] | None = None,
+        marks: Mapping[str, tuple[int, int] | str] | None = None,
     ) -> None:
         object.__setattr__(self, "source", source)
         object.__setattr__(self, "_marks", dict(marks or {}))
@@ -270,23 +271,24 @@ class Recipe:
     # -- reading -------------------------------------------------------------------------
 
     def where(self, key: str) -> str:
-        """``"FILE:LINE"`` of ``key`` (or of the nearest enclosing key given) in the file
-        the recipe was read from; ``""`` when unknown."""
-        if not self.source:
-            return ""
+        """Where ``key`` (or the nearest enclosing key given) was set: ``"FILE:LINE"`` in the
+        file the recipe was read from, ``"--set TEXT"`` for an override; ``""`` when unknown."""
         probe = key
         while probe:
-            if probe in self._marks:
-                return f"{self.source}:{self._marks[probe][1]}"
+            mark = self._marks.get(probe)
+            if isinstance(mark, str):
+                return mark
+            if mark is not None and self.source:
+                return f"{self.source}:{mark[1]}"
             trimmed = re.sub(r"(\.[^.\[\]]+|\[\d+\])$", "", probe)
             if trimmed == probe:
                 break
             probe = trimmed
-        return f"{self.source}:1"
+        return f"{self.source}:1" if self.source else ""
 
     def _error(self, key: str, message: str, unknown_key: bool = False) -> RecipeError:
         where = self.where(key)
-        if unknown_key and key in self._marks and self.source:
+        if unknown_key and isinstance(self._marks.get(key), tuple) and self.source:
             where = f"{self.source}:{self._marks[key][0]}"
         return RecipeError(key, message, where, unknown_key)
 
@@ -384,6 +386,7 @@ class Recipe:
                 parent[last] = value
                 for m in [m for m in marks if m == key or m.startswith((key + ".", key + "["))]:
                     del marks[m]
+                marks[key] = f"--set {text}"
                 Recipe(values)
             except ConfigError as exc:
                 raise RecipeError(exc.key, exc.message, f"--set {text}", exc.unknown_key) from None

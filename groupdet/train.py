@@ -404,7 +404,7 @@ def train(
     if not val_windows and config.k_mode is None:
         raise GroupdetError(
             "validation: no windows to validate on; without validation data fix the k rule "
-            "(TrainConfig.k_mode, groupdet train --k-mode) and the last epoch is kept"
+            "(TrainConfig.k_mode, a recipe's selection.k) and the last epoch is kept"
         )
     last_path, best_path = out / "last.pt", out / "best.pt"
     rng = np.random.default_rng(config.seed)

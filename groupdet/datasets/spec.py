@@ -22,7 +22,7 @@
 Paths may contain ``:`` (POSIX): only a trailing ``:SPLIT`` / ``:world`` / ``:image[=HFILE]``
 that names a known choice is taken as an option, the rest is the path.
 
-A training source may carry a sampling weight, ``SPEC@WEIGHT`` (``groupdet train --data``):
+A training source may carry a sampling weight, ``SPEC@WEIGHT`` (a recipe's ``data.train``):
 :func:`parse_weighted_spec` splits it into a :class:`WeightedSpec`.
 """
 

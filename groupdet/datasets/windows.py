@@ -4,7 +4,7 @@ A training set of thousands of simulated sequences is too big as JRDB label JSON
 25 MB per 120 s sequence) and slow to cut into windows again at every run. A windows file
 holds the windows themselves, already cut: :func:`save_windows` writes a list of samples,
 :func:`load_windows` reads them back bit for bit (every array, NaN included, has the bytes
-it had). ``groupdet train --data windows:PATH`` and ``groupdet eval --data windows:PATH``
+it had). A recipe's ``data.train: [windows:PATH]`` and ``groupdet eval --data windows:PATH``
 read them (:mod:`groupdet.datasets.spec`); ``simcrowd generate --formats windows`` writes
 them.
 

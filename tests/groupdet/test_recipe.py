@@ -149,6 +149,12 @@ def test_overrides_go_through_the_same_checks():
     assert new.detector_config().gat and new.data["prepare"] == "make it"
     assert base.optim["lr"] == 1e-4 and base.data["augment"]["crop"] == 0  # unchanged
     assert new.with_overrides(["optim.epochs=3"]).optim["epochs"] == 3
+    # Errors about a value point at where it was given: the file's line, or the override.
+    assert base.where("data.val[0]") == "r.yaml:5" and base.where("optim.lr") == "r.yaml:1"
+    moved = base.with_overrides(["data.val=[biwi:/gone]"])
+    assert moved.where("data.val[0]") == "--set data.val=[biwi:/gone]"
+    with pytest.raises(RecipeError, match=r"^--set data.val=\[biwi:/gone\]: data.val\[0\]: "):
+        moved.check_data()
     assert (
         recipe_difference(base.to_dict(), new.to_dict())
         == "model.ablation: 'none' there, 'gat' here"
