@@ -11,7 +11,7 @@ import torch
 from groupdet.checkpoint import load_checkpoint, save_checkpoint
 from groupdet.cli import main
 from groupdet.nn.config import DetectorConfig
-from groupdet.recipe import Recipe, load_recipe
+from groupdet.recipe import Recipe, load_recipe, recipe_from_text
 from groupdet.train import LINKAGE_CUTS, best_linkage_cut, build_net
 
 SMOKE = Path(__file__).resolve().parents[2] / "recipes" / "smoke.yaml"
@@ -61,10 +61,7 @@ def test_the_shipped_checkpoint_prints_its_recipe(capsys):
     assert main(["info", "--model", "pretrained"]) == 0
     out = capsys.readouterr().out
     assert "symmetry: ground" in out and "prepare: benchmarks/make_training_data.sh" in out
-    body = out[out.index("\nmodel:") + 1 :]
-    assert Recipe(__import__("yaml").safe_load(body)) == load_recipe(
-        SMOKE.with_name("shipped.yaml")
-    )
+    assert recipe_from_text(out) == load_recipe(SMOKE.with_name("shipped.yaml"))
 
 
 def test_a_checkpoint_without_a_recipe_says_so(tmp_path, capsys):
