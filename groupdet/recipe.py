@@ -57,6 +57,7 @@ __all__ = [
     "Recipe",
     "RecipeError",
     "SECTIONS",
+    "RETIRED",
     "load_recipe",
     "recipe_from_text",
     "train_recipe",
@@ -64,6 +65,12 @@ __all__ = [
 
 #: The top-level keys of a recipe, in the order :meth:`Recipe.to_yaml` writes them.
 SECTIONS = ("model", "loss", "optim", "data", "selection", "inference", "seed")
+#: Key paths of options that were removed from the code, with the value that switched each
+#: off: a recipe written before the removal (a checkpoint's ``recipe`` entry) may still hold
+#: such a key at that value, and it is dropped; any other value is an error (the option is
+#: gone). A field removed from a config record leaves the recipe keys with it; a line here
+#: keeps the older checkpoints' recipes readable.
+RETIRED: dict[str, Any] = {}
 #: TrainConfig fields that live outside ``optim``.
 _NOT_OPTIM = ("seed", "loss", "augment", "k_mode")
 
@@ -180,6 +187,13 @@ def _resolve(schema: Mapping[str, Any], data: Any, path: str) -> dict[str, Any]:
     if not isinstance(data, Mapping):
         what = "a recipe: a mapping of " if not path else "a mapping of "
         raise ConfigError(path, f"expected {what}{', '.join(schema)}, got {data!r}")
+    data = dict(data)
+    for key in [k for k in data if k not in schema and _join(path, str(k)) in RETIRED]:
+        off = RETIRED[_join(path, key)]
+        if data.pop(key) != off:
+            raise ConfigError(
+                _join(path, key), f"a retired option; this groupdet reads it only as {off!r} (off)"
+            )
     check_keys(data, schema, path)
     out: dict[str, Any] = {}
     for name, kind in schema.items():

@@ -117,6 +117,16 @@ def test_file_errors_name_the_line_and_the_key(text, message):
     assert isinstance(exc.value, ConfigError) and "\n" not in str(exc.value)
 
 
+def test_a_retired_option_is_read_only_at_its_off_value(monkeypatch):
+    import groupdet.recipe as module
+
+    monkeypatch.setattr(module, "RETIRED", {"model.old_switch": False})
+    old = recipe_from_text("model:\n  old_switch: false\n" + MINIMAL, "r.yaml")
+    assert old == recipe_from_text(MINIMAL) and "old_switch" not in old.model
+    with pytest.raises(RecipeError, match=r"r.yaml:2: model.old_switch: a retired option"):
+        recipe_from_text("model:\n  old_switch: true\n" + MINIMAL, "r.yaml")
+
+
 def test_data_must_name_training_data_and_validation_for_a_chosen_k(tmp_path):
     with pytest.raises(RecipeError, match=r"r.yaml:1: data.train: no training data"):
         recipe_from_text("seed: 1\n", "r.yaml")
