@@ -118,7 +118,7 @@ _HAND_PARSING = re.compile(
 def test_no_module_but_the_parser_reads_spec_text_by_hand():
     """Every command and simcrowd's check, stress and nav code go through parse_model_spec.
     (groupdet/commands/train.py, being reworked around recipes, is left out.)"""
-    allowed = {ROOT / "groupdet" / "modelspec.py", ROOT / "groupdet" / "commands" / "train.py"}
+    allowed = {ROOT / "groupdet" / "modelspec.py"}
     found = []
     for package in ("groupdet", "simcrowd"):
         for path in sorted((ROOT / package).rglob("*.py")):
