@@ -1,12 +1,19 @@
 """Group-aware robot navigation: the ``simcrowd/GroupNav-v0`` gymnasium environment.
 
-:mod:`.env` (the environment), :mod:`.groupspace` (group spaces, intrusion and
-cut-through tests), :mod:`.rewards` (:class:`RewardConfig`), :mod:`.metrics` (episode
-metrics). Importing this package loads none of them; the names below load on first use.
+:mod:`.env` (the environment), :mod:`.config` (:class:`NavConfig`, its settings),
+:mod:`.features` and :mod:`.perception` (observations), :mod:`.actions`,
+:mod:`.groupspace` (group spaces, intrusion and cut-through tests), :mod:`.rewards`
+(:class:`RewardConfig`), :mod:`.metrics` (episode metrics); :mod:`.policies` (policies that
+need no learning) and :mod:`.evaluate`. Importing this package loads none of them; the
+names below load on first use.
 """
 
 _LAZY = {
     "GroupNavEnv": "env",
+    "NavConfig": "config",
+    "NavConfigError": "config",
+    "load_nav_config": "config",
+    "ActionError": "actions",
     "load_nav_scenario": "env",
     "discrete_actions": "env",
     "NAV_SCENARIOS_DIR": "env",

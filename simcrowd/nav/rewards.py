@@ -20,10 +20,11 @@ in ``info["reward_terms"]``; the reward is their sum.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from groupdet.params import Interval, Validated
+from groupdet.params import Interval, Satisfies, Validated
 
 __all__ = ["RewardConfig", "REWARD_TERMS", "reward_terms"]
 
@@ -36,6 +37,12 @@ REWARD_TERMS = (
     "intrusion",
     "cut_through",
     "progress",
+)
+
+#: Any finite number (a weight may be negative).
+_FINITE = Satisfies(
+    lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v),
+    "a finite number",
 )
 
 
@@ -60,7 +67,16 @@ class RewardConfig(Validated):
     cut_through: float = -0.25
     progress: float = 0.0
 
-    constraints: ClassVar = {"discomfort_distance": [Interval(float, 0, None)]}
+    constraints: ClassVar = {
+        "goal": [_FINITE],
+        "collision": [_FINITE],
+        "discomfort_distance": [Interval(float, 0, None)],
+        "discomfort_scale": [_FINITE],
+        "timeout": [_FINITE],
+        "intrusion": [_FINITE],
+        "cut_through": [_FINITE],
+        "progress": [_FINITE],
+    }
 
 
 def reward_terms(
