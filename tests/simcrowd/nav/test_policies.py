@@ -271,4 +271,4 @@ def test_a_unicycle_facing_away_from_the_goal_turns_on_the_spot_first():
 def test_the_discrete_table_is_the_environments(kind):
     from simcrowd.nav.env import discrete_actions as env_table
 
-    assert np.allclose(discrete_actions(kind, 1.3, 0.9), env_table(kind, 1.3, 0.9))
+    assert np.array_equal(discrete_actions(kind, 1.3, 0.9), env_table(kind, 1.3, 0.9))

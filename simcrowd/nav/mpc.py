@@ -1,0 +1,222 @@
+"""A sampling model-predictive navigation policy after G-MPC: :class:`SamplingMPC`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .actions import discrete_actions
+from .observation import NavObservation, PolicyError, closest_points, parse_observation
+from .policy import Policy
+
+__all__ = ["SamplingMPC"]
+
+
+class SamplingMPC(Policy):
+    """A sampling model-predictive controller with a group-space cost (after G-MPC).
+
+    Candidates: constant actions held over ``horizon`` s (a lattice of speeds x headings,
+    or of speeds x turn rates for a unicycle, plus ``n_random`` drawn uniformly from the
+    action space with the policy's seeded generator; the 81 discrete actions when the
+    action space is discrete). Each is rolled out with the robot's kinematics at
+    ``substeps`` points per dt (holonomic: ``p += v dt``; unicycle: heading then position),
+    people and groups moving at constant velocity. Cost, per candidate:
+
+    * ``w_group * sum_g weight_g * mean_t exp(-gap_g(t) / sigma_group)``: ``gap_g`` the
+      distance in m from the robot's body to group ``g``'s disc (negative inside);
+      ``weight_g`` = confidence, times ``standing_weight`` for a standing group; a group
+      whose disc holds the goal is left out;
+    * ``w_personal * sum_j mean_t exp(-gap_j(t) / sigma_personal)`` (distance between bodies);
+    * ``w_collision`` if the bodies touch at any point of the rollout;
+    * ``w_goal * min_t |goal - p(t)|`` plus ``w_sight`` times, for every group disc that the
+      line from the rollout's end to the goal crosses, how deep it crosses (m), a cheap
+      cost-to-go that makes the robot start going around a group before it is near it;
+    * walls (the observation's segments): ``w_wall * sum_w mean_t exp(-gap_w(t) / sigma_wall)``
+      with ``gap_w`` the distance in m from the robot's body to segment ``w``,
+      ``w_wall_collision`` if a rollout point touches a wall (``gap_w < 0``; larger than
+      ``w_collision``: when every candidate meets someone, hitting a wall is not the way
+      out, and stopping never hits one), and
+      ``w_wall_sight`` times, for each wall the line from the rollout's end to the goal
+      crosses, the shorter way (m) from the crossing to an end of the listed segment plus
+      the robot's radius (a detour cost-to-go: a wall across the way is gone round).
+
+    The cheapest candidate is returned. Everything is vectorised over candidates, rollout
+    points, people and groups (about 100 x 8 x 20: about 2 ms).
+    """
+
+    name = "mpc"
+
+    def __init__(
+        self,
+        *args: Any,
+        horizon: float = 1.0,
+        substeps: int = 2,
+        n_speeds: int = 4,
+        n_headings: int = 16,
+        n_random: int = 32,
+        w_goal: float = 1.0,
+        w_sight: float = 2.0,
+        w_group: float = 2.0,
+        w_personal: float = 0.5,
+        w_collision: float = 100.0,
+        sigma_group: float = 0.3,
+        sigma_personal: float = 0.2,
+        standing_weight: float = 2.0,
+        w_wall: float = 2.0,
+        sigma_wall: float = 0.25,
+        w_wall_sight: float = 1.0,
+        w_wall_collision: float = 1000.0,
+        **kwargs: Any,
+    ):
+        super().__init__(*args, **kwargs)
+        if not horizon > 0 or substeps < 1 or n_speeds < 1 or n_headings < 1 or n_random < 0:
+            raise PolicyError(
+                "SamplingMPC: expected horizon > 0 s, substeps, n_speeds, n_headings >= 1 and n_random >= 0"
+            )
+        self.horizon, self.substeps = horizon, int(substeps)
+        self.n_speeds, self.n_headings, self.n_random = (
+            int(n_speeds),
+            int(n_headings),
+            int(n_random),
+        )
+        self.w_goal, self.w_sight, self.w_group, self.w_personal, self.w_collision = (
+            w_goal,
+            w_sight,
+            w_group,
+            w_personal,
+            w_collision,
+        )
+        self.sigma_group, self.sigma_personal, self.standing_weight = (
+            sigma_group,
+            sigma_personal,
+            standing_weight,
+        )
+        self.w_wall, self.sigma_wall, self.w_wall_sight = w_wall, sigma_wall, w_wall_sight
+        self.w_wall_collision = w_wall_collision
+
+    def candidates(self, v_max: float) -> np.ndarray:
+        """(K, 2) candidate actions (the discrete table when discrete)."""
+        if self.discrete:
+            return discrete_actions(self.robot, v_max, self.w_max)
+        speeds = v_max * np.arange(1, self.n_speeds + 1) / self.n_speeds
+        if self.robot == "holonomic":
+            a = 2 * np.pi * np.arange(self.n_headings) / self.n_headings
+            lattice = np.concatenate(
+                [
+                    np.zeros((1, 2)),
+                    (speeds[:, None, None] * np.stack([np.cos(a), np.sin(a)], -1)[None]).reshape(
+                        -1, 2
+                    ),
+                ]
+            )
+            r = v_max * np.sqrt(self.rng.random(self.n_random))
+            th = self.rng.uniform(-np.pi, np.pi, self.n_random)
+            rand = np.stack([r * np.cos(th), r * np.sin(th)], -1)
+        else:
+            rates = np.linspace(-self.w_max, self.w_max, max(self.n_headings // 2 + 1, 3))
+            sp = np.concatenate([[0.0], speeds])
+            lattice = np.stack(np.meshgrid(sp, rates, indexing="ij"), -1).reshape(-1, 2)
+            rand = np.stack(
+                [
+                    self.rng.uniform(0, v_max, self.n_random),
+                    self.rng.uniform(-self.w_max, self.w_max, self.n_random),
+                ],
+                -1,
+            )
+        return np.concatenate([lattice, rand])
+
+    def rollout(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Robot positions (K, T, 2) in m (robot frame of now) at times (T,) s for constant actions."""
+        steps = max(1, int(round(self.horizon / self.dt)))
+        h = self.dt / self.substeps
+        t = h * np.arange(1, steps * self.substeps + 1)
+        if self.robot == "holonomic":
+            return actions[:, None, :] * t[None, :, None], t
+        v, w = actions[:, 0:1], actions[:, 1:2]
+        # The heading turns at omega throughout (an arc), sampled at the substeps.
+        theta = w * t[None]
+        dx = v * np.cos(theta) * h
+        dy = v * np.sin(theta) * h
+        return np.stack([np.cumsum(dx, 1), np.cumsum(dy, 1)], -1), t
+
+    def costs(self, o: NavObservation, actions: np.ndarray) -> np.ndarray:
+        """(K,) cost of each candidate action (see the class docstring)."""
+        p, t = self.rollout(actions)  # (K, T, 2)
+        cost = np.zeros(len(actions))
+        if len(o.human_pos):
+            q = o.human_pos[None] + o.human_vel[None] * t[:, None, None]  # (T, M, 2)
+            gap = (
+                np.linalg.norm(p[:, :, None, :] - q[None], axis=-1)
+                - (o.radius + o.human_radius)[None, None]
+            )
+            cost += self.w_personal * np.exp(np.minimum(-gap / self.sigma_personal, 20.0)).mean(
+                axis=1
+            ).sum(axis=1)
+            cost += self.w_collision * (gap < 0).any(axis=(1, 2))
+        if len(o.wall_a):
+            cost += self._wall_costs(o, p)
+        goal_d = np.linalg.norm(p - o.goal[None, None], axis=-1)  # (K, T)
+        cost += self.w_goal * np.minimum(goal_d.min(axis=1), float(np.hypot(*o.goal)))
+        if len(o.group_centre):
+            keep = np.linalg.norm(o.goal[None] - o.group_centre, axis=1) > o.group_extent
+            if keep.any():
+                c0, vel, ext = o.group_centre[keep], o.group_vel[keep], o.group_extent[keep]
+                weight = o.group_confidence[keep] * np.where(
+                    o.group_walking[keep], 1.0, self.standing_weight
+                )
+                c = c0[None] + vel[None] * t[:, None, None]  # (T, G, 2)
+                gap = (
+                    np.linalg.norm(p[:, :, None, :] - c[None], axis=-1) - ext[None, None] - o.radius
+                )
+                cost += self.w_group * (
+                    np.exp(np.minimum(-gap / self.sigma_group, 20.0)).mean(axis=1) * weight[None]
+                ).sum(axis=1)
+                # Cost-to-go: how deep the straight line end -> goal cuts each disc (at the end time).
+                a, b = p[:, -1, :], o.goal
+                ab = b[None] - a  # (K, 2)
+                ce = c[-1]  # (G, 2)
+                denom = np.maximum((ab**2).sum(-1), 1e-9)[:, None]
+                s = np.clip(
+                    ((ce[None] - a[:, None]) * ab[:, None]).sum(-1) / denom, 0.0, 1.0
+                )  # (K, G)
+                closest = a[:, None] + s[..., None] * ab[:, None]
+                depth = np.maximum(
+                    ext[None] + o.radius - np.linalg.norm(closest - ce[None], axis=-1), 0.0
+                )
+                cost += self.w_sight * (depth * weight[None]).sum(axis=1)
+        return cost
+
+    def _wall_costs(self, o: NavObservation, p: np.ndarray) -> np.ndarray:
+        """(K,) wall proximity, collision and detour costs of rollouts ``p`` (K, T, 2) m."""
+        a, b = o.wall_a, o.wall_b
+        _, d = closest_points(a, b, p)  # (K, T, W)
+        gap = d - o.radius
+        cost = self.w_wall * np.exp(np.minimum(-gap / self.sigma_wall, 20.0)).mean(axis=1).sum(
+            axis=1
+        )
+        cost += self.w_wall_collision * (gap < 0).any(axis=(1, 2))
+        # detour: the line end -> goal crossing a wall (segment-segment intersection)
+        e = p[:, -1, :]  # (K, 2)
+        r = o.goal[None] - e  # (K, 2)
+        sw = b - a  # (W, 2)
+        denom = r[:, None, 0] * sw[None, :, 1] - r[:, None, 1] * sw[None, :, 0]  # (K, W)
+        ae = a[None] - e[:, None]  # (K, W, 2)
+        safe = np.where(np.abs(denom) > 1e-12, denom, 1.0)
+        u = (ae[..., 0] * sw[None, :, 1] - ae[..., 1] * sw[None, :, 0]) / safe  # along end -> goal
+        v = (ae[..., 0] * r[:, None, 1] - ae[..., 1] * r[:, None, 0]) / safe  # along the wall
+        crosses = (np.abs(denom) > 1e-12) & (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
+        length = np.linalg.norm(sw, axis=1)[None]  # (1, W)
+        detour = np.minimum(v, 1 - v) * length + o.radius
+        cost += self.w_wall_sight * np.where(crosses, detour, 0.0).sum(axis=1)
+        return cost
+
+    def act(self, obs: Mapping[str, Any]) -> np.ndarray | int:
+        o = parse_observation(obs)
+        v_max = self._limits(o)
+        actions = self.candidates(v_max)
+        best = int(np.argmin(self.costs(o, actions)))
+        if self.discrete:
+            return best
+        return self._finish(actions[best], v_max)
