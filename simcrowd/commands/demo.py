@@ -90,6 +90,8 @@ def run(args: argparse.Namespace) -> int:
     from ..sensors import recording_samples
 
     t0 = time.perf_counter()
+    if args.seed < 0:
+        raise SimcrowdError(f"--seed: expected a non-negative integer, got {args.seed}")
     out = Path(args.out)
     if out.suffix.lower() not in (".gif", ".png"):
         raise SimcrowdError(f"--out {out}: expected a .gif or .png file name")

@@ -7,6 +7,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
 from PIL import Image
 
 from simcrowd.cli import main
@@ -75,4 +76,30 @@ def test_demo_bad_arguments_exit_2_and_write_nothing(tmp_path: Path, capsys):
     )
     err = capsys.readouterr().err
     assert re.search(r"missing\.yaml: no such file", err)
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("command", ["demo", "run", "render", "nav-eval"])
+def test_a_negative_seed_is_one_line_and_exit_2(tmp_path: Path, capsys, command):
+    args = {
+        "demo": ["demo", "--seed", "-1", "--out", str(tmp_path / "x.gif")],
+        "run": ["run", "corridor", "--seed", "-1", "--out", str(tmp_path / "run")],
+        "render": ["render", "corridor", "--seed", "-1", "--out", str(tmp_path / "x.gif")],
+        "nav-eval": [
+            "nav-eval",
+            "--policy",
+            "straight",
+            "--scenario",
+            "plaza",
+            "--episodes",
+            "1",
+            "--seed",
+            "-1",
+            "--json",
+            str(tmp_path / "x.json"),
+        ],
+    }[command]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.search(r"--seed: expected an? (non-negative )?integer", err[0]), err
     assert not list(tmp_path.iterdir())
