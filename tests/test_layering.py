@@ -142,6 +142,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "nav.social_force",
                 "nav.mpc",
                 "nav.policies",
+                "nav.sb3",
                 "nav.evaluate",
             ],
         ),

@@ -4,7 +4,10 @@ Runs ``N`` episodes of ``simcrowd/GroupNav-v0`` per policy, the same seeds (``S 
 for every policy, prints a table of the episode metrics (rates for success, collision and
 timeout; mean ± std over episodes for the others) and writes them, with every episode's
 record, to ``OUT`` as JSON (atomically). Policies: ``straight``, ``social-force``,
-``group-sf``, ``mpc``, ``MODULE:CLASS`` or ``sb3:PATH.zip`` (:mod:`simcrowd.nav.evaluate`).
+``group-sf``, ``mpc``, ``MODULE:CLASS`` or ``sb3:PATH.zip`` (:mod:`simcrowd.nav.evaluate`;
+an ``sb3:`` model is read without unpickling where it can be, and a note says to load only
+models you trust). ``--config FILE`` reads the environment's settings from a YAML file of
+:class:`~simcrowd.nav.config.NavConfig` fields; the flags given replace its values.
 Every argument, the policies, the scenario and the output path are checked before any
 episode runs (exit 2).
 """
@@ -24,10 +27,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         required=True,
         metavar="P",
-        help="straight, social-force, group-sf, mpc, MODULE:CLASS or sb3:PATH.zip; repeat for more",
+        help="straight, social-force, group-sf, mpc, MODULE:CLASS or sb3:PATH.zip (load only "
+        "models you trust); repeat for more",
     )
     parser.add_argument(
-        "--scenario", required=True, help="navigation scenario file or shipped name"
+        "--scenario",
+        default=None,
+        help="navigation scenario file or shipped name (required unless --config names one)",
+    )
+    parser.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE",
+        help="a YAML file of environment settings (NavConfig fields: scenario, observation, "
+        "robot, reward, ...); the flags given replace its values",
     )
     parser.add_argument("--episodes", type=int, required=True, help="episodes per policy")
     parser.add_argument(
@@ -39,20 +52,62 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--robot",
         choices=("holonomic", "unicycle"),
-        default="holonomic",
-        help="robot kinematics (default holonomic)",
+        default=None,
+        help="robot kinematics (default holonomic, or the config's)",
     )
     parser.add_argument(
         "--observation",
         choices=("ground_truth", "perceived"),
-        default="ground_truth",
-        help="what the policies see (default ground_truth); metrics are always from ground truth",
+        default=None,
+        help="what the policies see (default ground_truth, or the config's); metrics are always "
+        "from ground truth",
     )
     parser.add_argument(
         "--discrete", action="store_true", help="the 81 discrete actions instead of continuous ones"
     )
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
     parser.add_argument("--json", required=True, metavar="OUT", help="output JSON file")
+
+
+def _env_options(args: argparse.Namespace) -> dict:
+    """The environment's keywords: the flags, over the ``--config`` file's settings when one
+    is given (then every setting is listed, as a plain mapping).
+
+    Raises:
+        SimcrowdError: no scenario at all, or a bad config file (its line).
+    """
+    from ..errors import SimcrowdError
+
+    flags = {
+        "scenario": args.scenario,
+        "observation": args.observation,
+        "robot": args.robot,
+        "discrete": True if args.discrete else None,
+    }
+    given = {k: v for k, v in flags.items() if v is not None}
+    if args.config is None:
+        if args.scenario is None:
+            raise SimcrowdError("--scenario: required (or --config FILE naming a scenario)")
+        return {
+            "scenario": args.scenario,
+            "observation": args.observation or "ground_truth",
+            "robot": args.robot or "holonomic",
+            "discrete": args.discrete,
+        }
+    from groupdet.errors import ConfigError
+
+    from ..nav.config import load_nav_config
+
+    try:
+        cfg = load_nav_config(args.config)
+    except FileNotFoundError:
+        raise SimcrowdError(f"--config {args.config}: no such file") from None
+    except IsADirectoryError:
+        raise SimcrowdError(f"--config {args.config}: is a folder") from None
+    try:
+        return cfg.with_options(**given).to_dict()
+    except ConfigError as exc:
+        raise SimcrowdError(f"--config {args.config}: {exc}") from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -89,21 +144,27 @@ def run(args: argparse.Namespace) -> int:
         raise PolicyError(str(exc)) from None
     for spec in args.policy:
         check_policy_spec(spec)
-    env_kwargs = {
-        "scenario": args.scenario,
-        "observation": args.observation,
-        "robot": args.robot,
-        "discrete": args.discrete,
-    }
+    env_kwargs = _env_options(args)
     env = make_env(env_kwargs)  # the scenario and the options, checked by the environment
     try:
         for spec in args.policy:
-            load_policy(spec, env, seed=args.seed)
+            policy = load_policy(spec, env, seed=args.seed)
+            if spec.startswith("sb3:"):
+                from ..nav.sb3 import TRUST_NOTE
+
+                print(f"note: --policy {spec}: {TRUST_NOTE}", file=sys.stderr)
+                if getattr(policy, "unpickled", None):
+                    print(
+                        f"note: --policy {spec}: unpickled the model's "
+                        f"{', '.join(policy.unpickled)}",
+                        file=sys.stderr,
+                    )
     finally:
         env.close()
 
     print(
-        f"simcrowd nav-eval: {args.scenario}, {args.robot}, {args.observation}, {len(args.policy)} "
+        f"simcrowd nav-eval: {env_kwargs['scenario']}, {env_kwargs['robot']}, "
+        f"{env_kwargs['observation']}, {len(args.policy)} "
         f"polic{'ies' if len(args.policy) != 1 else 'y'} x {args.episodes} episodes (seeds {args.seed}-{args.seed + args.episodes - 1}), "
         f"{args.workers} worker{'s' if args.workers != 1 else ''}",
         file=sys.stderr,

@@ -16,11 +16,13 @@ Policy specs (:func:`load_policy`): a shipped name (``straight``, ``social-force
 user's class (built with ``CLASS.from_env(env, seed=seed)`` when it has one, else
 ``CLASS()``; it needs ``act(obs)``, and ``reset(seed)`` is called when present); or
 ``sb3:PATH.zip`` for a stable-baselines3 model (PPO; ``sb3:ALGO:PATH.zip`` for another
-algorithm, e.g. ``sb3:sac:model.zip``), acting deterministically. A model trained on
-``VecNormalize``-d observations has its statistics beside it, ``STEM.vecnormalize.pkl`` for
-``STEM.zip`` (a pickled ``VecNormalize``, as ``examples/ppo_groupnav.py`` writes it): when that
-file exists, each observation is normalised with them (not updated) before the model acts.
-The model's action space must be the environment's (``--discrete`` for a discrete model).
+algorithm, e.g. ``sb3:sac:model.zip``), acting deterministically (:mod:`.sb3`: the model's
+pickled entries are replaced without unpickling where they can be; load only models you
+trust). A model trained on ``VecNormalize``-d observations has its statistics beside it,
+``STEM.vecnormalize.pkl`` for ``STEM.zip`` (as ``examples/ppo_groupnav.py`` writes it): when
+that file exists, its arrays are read without unpickling any object and each observation is
+normalised with them (not updated) before the model acts. The model's action space must be
+the environment's (``--discrete`` for a discrete model).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from .policies import POLICIES, PolicyError
+from .sb3 import vecnormalize_path
 
 __all__ = [
     "ENV_ID",
@@ -127,64 +130,6 @@ def check_policy_spec(spec: str) -> None:
         raise PolicyError(f"--policy {spec}: {module}.{name} has no act(obs) method")
 
 
-def vecnormalize_path(model_path: str | Path) -> Path:
-    """The observation statistics file of a stable-baselines3 model: ``STEM.vecnormalize.pkl``
-    beside ``STEM.zip``."""
-    model_path = Path(model_path)
-    stem = model_path.name[: -len(".zip")] if model_path.name.endswith(".zip") else model_path.name
-    return model_path.with_name(f"{stem}.vecnormalize.pkl")
-
-
-class _SB3Policy:
-    """A stable-baselines3 model as a policy (deterministic actions); ``normalizer``: a
-    ``VecNormalize`` whose observation statistics scale each observation first, or None."""
-
-    def __init__(self, model: Any, discrete: bool, normalizer: Any = None):
-        self.model, self.discrete, self.normalizer = model, discrete, normalizer
-
-    def reset(self, seed: int | None = None) -> None:
-        pass
-
-    def act(self, obs: Mapping[str, Any]) -> Any:
-        if self.normalizer is not None:
-            obs = self.normalizer.normalize_obs(obs)
-        action, _ = self.model.predict(obs, deterministic=True)
-        return int(action) if self.discrete else np.asarray(action, dtype=np.float32)
-
-
-def _load_sb3(spec: str, env: Any) -> _SB3Policy:
-    import pickle
-
-    import stable_baselines3
-    import torch
-    from gymnasium import spaces
-
-    # One thread for the small networks of these models: on a busy CPU more threads mostly wait
-    # for each other (on the shared 2-core machine: 30-55 ms an action with 2 threads, 1.5 ms with 1).
-    torch.set_num_threads(1)
-    algo, path = _sb3_parts(spec)
-    model = getattr(stable_baselines3, algo.upper()).load(str(path), device="cpu")
-    if model.action_space != env.action_space:
-        hint = " (add --discrete)" if isinstance(model.action_space, spaces.Discrete) else ""
-        raise PolicyError(
-            f"--policy {spec}: the model acts in {model.action_space}, the environment in "
-            f"{env.action_space}{hint}"
-        )
-    normalizer = None
-    stats = vecnormalize_path(path)
-    if stats.is_file():
-        try:
-            with open(stats, "rb") as fh:
-                normalizer = pickle.load(fh)
-        except Exception as exc:  # a truncated or foreign file
-            raise PolicyError(
-                f"--policy {spec}: cannot read the observation statistics {stats}: {exc}"
-            ) from None
-        if not callable(getattr(normalizer, "normalize_obs", None)):
-            raise PolicyError(f"--policy {spec}: {stats} holds no VecNormalize statistics")
-    return _SB3Policy(model, isinstance(env.action_space, spaces.Discrete), normalizer)
-
-
 def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
     """The policy ``spec`` names (see the module docstring), built for ``env``: an object with
     ``act(obs)`` and ``reset(seed)``.
@@ -196,7 +141,10 @@ def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
     if spec in POLICIES:
         return POLICIES[spec].from_env(env, seed=seed)
     if spec.startswith("sb3:"):
-        return _load_sb3(spec, env)
+        from .sb3 import load_sb3_policy
+
+        algo, path = _sb3_parts(spec)
+        return load_sb3_policy(algo, path, env, spec)
     module, _, name = spec.partition(":")
     cls = getattr(importlib.import_module(module), name)
     policy = cls.from_env(env, seed=seed) if hasattr(cls, "from_env") else cls()

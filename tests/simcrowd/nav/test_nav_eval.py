@@ -186,3 +186,29 @@ def test_an_unknown_scenario_exits_2(tmp_path, capsys):
         == 2
     )
     assert "nowhere" in capsys.readouterr().err
+
+
+def test_a_config_file_sets_the_environment_and_flags_replace_its_values(tmp_path, capsys):
+    cfg = tmp_path / "nav.yaml"
+    cfg.write_text("scenario: crossing\nrobot: unicycle\nmax_humans: 6\nreward: {progress: 2.0}\n")
+    out = tmp_path / "r.json"
+    argv = ["nav-eval", "--policy", "straight", "--episodes", "1", "--config", str(cfg)]
+    assert main([*argv, "--observation", "ground_truth", "--json", str(out)]) == 0
+    opts = json.loads(out.read_text())["options"]
+    assert opts["scenario"] == "crossing" and opts["robot"] == "unicycle"
+    assert opts["max_humans"] == 6 and opts["reward"]["progress"] == 2.0
+    assert main([*argv, "--robot", "holonomic", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["options"]["robot"] == "holonomic"
+    capsys.readouterr()
+    cfg.write_text("scenario: crossing\nmax_humas: 6\n")
+    out.unlink()
+    assert main([*argv, "--json", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert (
+        len(err) == 1
+        and "nav.yaml:2: max_humas: unknown key 'max_humas'; did you mean 'max_humans'?" in err[0]
+    )
+    assert main([*argv[:-1], str(tmp_path / "none.yaml"), "--json", str(out)]) == 2
+    assert "--config " in capsys.readouterr().err and not out.exists()
+    assert main(["nav-eval", "--policy", "straight", "--episodes", "1", "--json", str(out)]) == 2
+    assert "--scenario: required" in capsys.readouterr().err

@@ -110,3 +110,88 @@ def test_an_unreadable_statistics_file_or_another_action_space_is_a_clear_error(
     assert load_policy(f"sb3:{disc}", make_env({"scenario": "courtyard", "discrete": True})).act(
         env.reset(seed=0)[0]
     ) in range(81)
+
+
+class _Payload:
+    """Unpickling this runs ``pathlib.Path(marker).touch()``: what a hostile file could do."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        import pathlib
+
+        return (pathlib.Path.touch, (pathlib.Path(self.marker),))
+
+
+def test_statistics_are_read_without_running_code_from_the_file(tmp_path):
+    import pickle
+
+    from simcrowd.nav.sb3 import read_vecnormalize
+
+    path = tmp_path / "m.zip"
+    venv = _tiny_model(path)
+    norm = VecNormalize(
+        venv, norm_obs_keys=["robot", "humans", "groups", "walls"], norm_reward=False
+    )
+    rng = np.random.default_rng(0)
+    for key in norm.obs_rms:
+        norm.obs_rms[key].mean[...] = rng.normal(size=norm.obs_rms[key].mean.shape)
+        norm.obs_rms[key].var[...] = rng.uniform(0.01, 4, size=norm.obs_rms[key].var.shape)
+    norm.save(str(vecnormalize_path(path)))
+    scaler = read_vecnormalize(vecnormalize_path(path))
+    env = make_env({"scenario": "courtyard"})
+    obs, _ = env.reset(seed=5)
+    for _ in range(3):
+        want, got = norm.normalize_obs(obs), scaler.normalize_obs(obs)
+        for key in want:  # bit for bit what VecNormalize gives
+            assert want[key].dtype == got[key].dtype and np.array_equal(want[key], got[key]), key
+        obs, *_ = env.step(env.action_space.sample())
+    # a file that runs code when unpickled is refused, and the code does not run
+    marker = tmp_path / "ran"
+    vecnormalize_path(path).write_bytes(pickle.dumps({"obs_rms": _Payload(marker)}))
+    with pytest.raises(PolicyError, match=r"cannot read the observation statistics .*pathlib"):
+        load_policy(f"sb3:{path}", env)
+    assert not marker.exists()
+
+
+def test_the_model_is_loaded_without_unpickling_its_entries(tmp_path, monkeypatch):
+    import base64
+    import pickle
+    import zipfile
+
+    import cloudpickle
+
+    path = tmp_path / "m.zip"
+    _tiny_model(path)
+    # a hostile entry in place of the pickled observation space
+    marker = tmp_path / "ran"
+    with zipfile.ZipFile(path) as z:
+        parts = {n: z.read(n) for n in z.namelist()}
+    data = json.loads(parts["data"])
+    data["observation_space"][":serialized:"] = base64.b64encode(
+        pickle.dumps(_Payload(marker))
+    ).decode()
+    parts["data"] = json.dumps(data).encode()
+    with zipfile.ZipFile(path, "w") as z:
+        for n, b in parts.items():
+            z.writestr(n, b)
+
+    def refuse(*a, **k):
+        raise AssertionError("cloudpickle.loads called")
+
+    monkeypatch.setattr(cloudpickle, "loads", refuse)
+    env = make_env({"scenario": "courtyard"})
+    policy = load_policy(f"sb3:{path}", env)
+    assert policy.unpickled == [] and not marker.exists()
+    assert env.action_space.contains(policy.act(env.reset(seed=0)[0]))
+
+
+def test_nav_eval_says_to_load_only_trusted_models(tmp_path, capsys):
+    from simcrowd.cli import main
+
+    path = tmp_path / "m.zip"
+    _tiny_model(path)
+    argv = ["nav-eval", "--policy", f"sb3:{path}", "--scenario", "courtyard", "--episodes", "1"]
+    assert main([*argv, "--json", str(tmp_path / "r.json")]) == 0
+    assert "load only models you trust" in capsys.readouterr().err
