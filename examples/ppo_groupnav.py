@@ -21,7 +21,9 @@ is a ``Dict``) on the CPU for ``--steps`` environment steps, and writes to ``--o
 - ``model.zip``: the model (``sb3:OUT/model.zip`` for ``simcrowd nav-eval``);
 - ``model.vecnormalize.pkl``: the observation statistics, which nav-eval loads with the
   model (the file beside ``STEM.zip`` named ``STEM.vecnormalize.pkl``);
-- ``train.json``: the options, seeds, stable-baselines3 version, training time (s) and the
+- ``train.json``: the options, seeds, stable-baselines3 version, training time (s), the
+  environment's settings (``nav``: a :class:`~simcrowd.nav.config.NavConfig` mapping, which
+  ``load_nav_config(train.json, section="nav")`` and ``nav-eval --config`` read) and the
   learning curve (success and collision rates of the last 100 training episodes, printed
   every twentieth of ``--steps``);
 - ``eval.json``: ``simcrowd nav-eval`` of the model and the baselines on ``--eval-episodes``
@@ -277,6 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     from groupdet.errors import GroupdetError
     from groupdet.fileio import atomic_path, atomic_write_text, check_output_folder
     from simcrowd.errors import SimcrowdError
+    from simcrowd.nav.config import NavConfig
     from simcrowd.nav.env import load_nav_scenario
     from simcrowd.nav.evaluate import vecnormalize_path
 
@@ -357,6 +360,9 @@ def main(argv: list[str] | None = None) -> int:
                 "progress",
             )
         },
+        # the environment's settings as a NavConfig mapping (what a training recipe's nav:
+        # section holds); load_nav_config(train.json, section="nav") reads it back
+        "nav": NavConfig.from_mapping(kwargs).to_dict(),
         "curve": callback.curve,
     }
     atomic_write_text(out / "train.json", json.dumps(doc, indent=1) + "\n")

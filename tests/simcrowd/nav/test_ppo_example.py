@@ -40,6 +40,10 @@ def test_the_ppo_example_trains_a_few_steps_and_evaluates_the_model(tmp_path):
         and train["reward"]["collision"] == -5
         and train["reward"]["progress"] == 2
     )
+    from simcrowd.nav.config import load_nav_config
+
+    nav = load_nav_config(tmp_path / "train.json", section="nav")
+    assert nav.scenario == "courtyard" and nav.reward.progress == 2 and nav.reward.goal == 10
     doc = json.loads((tmp_path / "eval.json").read_text())
     assert list(doc["policies"]) == [
         "random",
