@@ -267,3 +267,13 @@ def test_reward_weights_must_be_finite():
         ConfigError, match=r"RewardConfig.progress: expected a finite number, got inf"
     ):
         RewardConfig(progress=math.inf)
+
+
+def test_a_scenario_file_as_the_first_argument_is_the_scenario(tmp_path):
+    import simcrowd.nav.env as env_module
+
+    src = env_module.NAV_SCENARIOS_DIR / "crossing.yaml"
+    (tmp_path / "mine.yaml").write_text(src.read_text())
+    env = GroupNavEnv(str(tmp_path / "mine.yaml"), max_humans=6)
+    assert env.config.scenario == str(tmp_path / "mine.yaml") and env.max_humans == 6
+    _same(_episode(env), _episode(GroupNavEnv(scenario="crossing", max_humans=6)))
