@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from groupdet.errors import GroupdetError
     from groupdet.registry import load_grouper
 
-    from ..robustness.checks import load_suite, run_check
+    from ..robustness.checks import load_suite, run_suite
 
     suite = load_suite(args.suite)
     checks = suite.select(args.check) if args.check else list(suite.checks)
@@ -66,20 +66,18 @@ def run(args: argparse.Namespace) -> int:
         except (GroupdetError, FileNotFoundError, ImportError) as exc:
             raise SimcrowdError(f"--model {spec}: {exc}") from None
 
-    rows = []
-    for check in checks:
-        for spec, grouper in models.items():
-            r = run_check(check, grouper)
-            rows.append(
-                (
-                    check.name,
-                    spec,
-                    _value(r.value, check.criterion.kind),
-                    r.criterion,
-                    "PASS" if r.passed else "FAIL",
-                    r.message,
-                )
-            )
+    kinds = {c.name: c.criterion.kind for c in checks}
+    rows = [
+        (
+            r.check,
+            r.model,
+            _value(r.value, kinds[r.check]),
+            r.criterion,
+            "PASS" if r.passed else "FAIL",
+            r.message,
+        )
+        for r in run_suite(checks, models)
+    ]
     head = ("check", "model", "value", "criterion", "result", "measured")
     widths = [max(len(h), *(len(row[i]) for row in rows)) for i, h in enumerate(head[:-1])]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)) + "  " + head[-1])

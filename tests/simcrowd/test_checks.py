@@ -327,6 +327,24 @@ def test_check_command_exit_codes(tmp_path, capsys):
         assert message in capsys.readouterr().err, argv
 
 
+def test_check_command_runs_the_suite_through_run_suite(monkeypatch, capsys):
+    """The command has no loop of its own: its table is what run_suite returns."""
+    import simcrowd.robustness.checks as checks
+
+    calls = []
+    real = checks.run_suite
+
+    def spy(suite, groupers):
+        calls.append(([c.name for c in suite], list(groupers)))
+        return real(suite, groupers)
+
+    monkeypatch.setattr(checks, "run_suite", spy)
+    argv = ["check", "default", "--check", "crossing-groups-stay-apart"]
+    assert main([*argv, "--model", "baseline:threshold"]) == 0
+    assert calls == [(["crossing-groups-stay-apart"], ["baseline:threshold"])]
+    assert "1 of 1 passed" in capsys.readouterr().out
+
+
 def test_demo_reports_a_bad_user_class_instead_of_skipping_it(tmp_path, capsys):
     out = tmp_path / "demo.gif"
     assert main(["demo", "--model", "toy_groupers:Nope", "--out", str(out), "--no-progress"]) == 2
