@@ -110,7 +110,17 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "render.camera",
             ],
         ),
-        ("pipelines", ["datasets.calibrate", "datasets.generate", "datasets.realism"]),
+        (
+            "pipelines",
+            [
+                "datasets.calibrate",
+                "datasets.job",
+                "datasets.manifest",
+                "datasets.generate_ray",
+                "datasets.generate",
+                "datasets.realism",
+            ],
+        ),
         # Robustness tests: scenario checks, and stress plans (scenario + sensor knobs), cells,
         # scores, summaries, plots.
         (

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ..sensors.config import PRESETS
 
@@ -36,8 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--windows",
         choices=("world", "camera", "both"),
-        default="world",
-        help="with --formats windows: world (ETH/UCY-protocol windows in meters, OUT/windows/world/), "
+        default=None,
+        help="with --formats windows (refused without it): world (ETH/UCY-protocol windows in meters, OUT/windows/world/), "
         "camera (JRDB-protocol windows on the noisy tracks, OUT/windows/camera/) or both (default world)",
     )
     parser.add_argument(
@@ -71,6 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from groupdet.fileio import check_output_folder
+    from groupdet.workers import Interrupted
 
     from ..datasets.generate import generate, parse_seeds
     from ..errors import GenerateError
@@ -78,20 +80,28 @@ def run(args: argparse.Namespace) -> int:
     if args.duration is not None and not args.duration > 0:
         raise GenerateError(f"--duration: expected seconds > 0, got {args.duration}")
     check_output_folder(args.out, "--out")
-    result = generate(
-        args.scenarios,
-        parse_seeds(args.seeds),
-        args.out,
-        workers=args.workers,
-        noise=args.noise,
-        formats=tuple(f.strip() for f in args.formats.split(",") if f.strip()),
-        duration=args.duration,
-        backend=args.backend,
-        progress=not args.no_progress,
-        windows=args.windows,
-        randomize=args.randomize,
-        group_spacing_scale=args.group_spacing_scale,
-    )
+    try:
+        result = generate(
+            args.scenarios,
+            parse_seeds(args.seeds),
+            args.out,
+            workers=args.workers,
+            noise=args.noise,
+            formats=tuple(f.strip() for f in args.formats.split(",") if f.strip()),
+            duration=args.duration,
+            backend=args.backend,
+            progress=not args.no_progress,
+            windows=args.windows,
+            randomize=args.randomize,
+            group_spacing_scale=args.group_spacing_scale,
+        )
+    except Interrupted as stop:
+        print(
+            f"simcrowd generate: stopped after {stop.finished} of the {stop.total} sequences to "
+            f"make, kept in {args.out}; run the same command again to make the rest",
+            file=sys.stderr,
+        )
+        raise
     print(
         f"{len(result['made'])} sequences written, {len(result['skipped'])} already there; manifest {result['manifest']}"
     )

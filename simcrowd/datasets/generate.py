@@ -39,24 +39,23 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from groupdet.datasets.windows import save_windows
-from groupdet.environment import software
 from groupdet.errors import ConfigError
-from groupdet.fileio import atomic_write_text
+from groupdet.workers import remove_temporaries, run_pool
 
-from .. import __version__
 from ..errors import GenerateError, ScenarioError, SimcrowdError
 from ..scenario import Scenario, open_scenario
 from ..sensors.config import SensorConfig
 from .dataset import FORMATS as FILE_FORMATS
-from .dataset import check_formats, sequence_files, windows_path, write_sequence
-from .record import sequence_name, simulate_and_sense
+from .dataset import check_formats, sequence_files
+from .generate_ray import _ray_sequence, _run_ray  # noqa: F401 (the Ray backend)
+from .job import Job, run_job
+from .manifest import ManifestRecorder, build_manifest, resume_settings, verified
+from .record import sequence_name
 
 __all__ = [
     "ScenarioSource",
@@ -160,278 +159,24 @@ def load_source(path: str | Path, noise: str | None = None) -> ScenarioSource:
     )
 
 
-@dataclass(frozen=True)
-class Job:
-    """One sequence to make: a parsed (possibly randomized) scenario and sensor, a seed,
-    where and what to write (``windows``: the kinds of windows files, with ``"windows"`` in
-    ``formats``)."""
-
-    scenario: Scenario
-    sensor: SensorConfig
-    seed: int
-    sequence: str
-    out: str
-    formats: tuple[str, ...]
-    duration: float | None
-    windows: tuple[str, ...] = ()
-
-
-def run_job(job: Job) -> str:
-    """Make one sequence (in a worker process); returns its name.
-
-    The windows files are written first, then the MOT and JRDB files (the labels file
-    last). Without JRDB, MOT or camera windows the world is simulated but not sensed.
-    """
-    from ..sensors.windows import recording_samples
-    from .io import world_samples
-
-    kinds = job.windows if "windows" in job.formats else ()
-    files = tuple(f for f in job.formats if f != "windows")
-    if files or "camera" in kinds:
-        run = simulate_and_sense(job.scenario, job.seed, job.duration, sensor=job.sensor)
-        states, rec = run.states, run.recording
-    else:
-        from ..crowd.simulation import Simulation
-
-        states, rec = list(Simulation(job.scenario, job.seed).frames(job.duration)), None
-    for kind in kinds:
-        if kind == "world":
-            samples = world_samples(states, job.scenario.fps, job.sequence)
-        else:
-            samples = recording_samples(rec, box_source="detections", label_detections=True)
-        path = windows_path(job.out, kind, job.sequence)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        save_windows(path, samples)
-    if files:
-        write_sequence(rec, job.out, files)
-    return job.sequence
-
-
-def _done(job: Job) -> bool:
-    return all(p.is_file() for p in sequence_files(job.out, job.sequence, job.formats, job.windows))
-
-
-def _remove_stale_temporaries(out: Path) -> None:
-    for tmp in out.rglob(".*.tmp"):
-        if tmp.is_file():
-            tmp.unlink()
+def _files(job: Job) -> list[Path]:
+    return sequence_files(job.out, job.sequence, job.formats, job.windows)
 
 
 def _run_local(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) -> None:
-    if workers == 1:
-        for job in jobs:
-            on_done(run_job(job))
-        return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    from groupdet.workers import exit_with_parent
-
-    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-    ctx = mp.get_context(method)
-    if method == "forkserver":
+    """The jobs in this process (``workers`` 1) or a pool of ``workers`` processes
+    (:func:`groupdet.workers.run_pool`: Ctrl-C or SIGTERM stops it at once, the running
+    sequences abandoned and their temporary files removed; finished ones are on disk)."""
+    out = {Path(j.out) for j in jobs}
+    run_pool(
+        run_job,
+        jobs,
+        lambda job, name: on_done(name),
+        workers,
         # Workers fork from a server that has imported the simulator and sensors once.
-        ctx.set_forkserver_preload(["simcrowd.datasets.generate", "simcrowd.crowd.simulation"])
-    # The workers exit when the command is killed (groupdet.workers), not only on Ctrl-C.
-    pool = ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),)
+        preload=("simcrowd.datasets.generate", "simcrowd.crowd.simulation"),
+        cleanup=lambda: [remove_temporaries(o, recursive=True) for o in out],
     )
-    futures = [pool.submit(run_job, job) for job in jobs]
-    try:
-        for fut in as_completed(futures):
-            on_done(fut.result())
-    except BaseException:
-        # Ctrl-C (or a failed job): stop now. Finished sequences are on disk (each file is
-        # written atomically); the ones running are abandoned (their temporary files are
-        # removed by the next run, which redoes them); nothing else starts.
-        for fut in futures:
-            fut.cancel()
-        for proc in list(getattr(pool, "_processes", {}).values()):
-            proc.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
-
-
-#: The prefix of a Ray task's temporary folder, ``<prefix><pid of the worker>-<random>``.
-_TASK_FOLDER = "simcrowd-generate-"
-
-
-def _remove_folders_of_dead_tasks(tmp: Path) -> None:
-    """Remove the task folders under ``tmp`` whose worker process has gone (a task stopped
-    by Ctrl-C or a failure is killed and leaves its folder behind). POSIX only (elsewhere
-    ``os.kill`` would end the process it asks about)."""
-    import shutil
-
-    if os.name != "posix":
-        return
-    for folder in tmp.glob(f"{_TASK_FOLDER}*-*"):
-        pid = folder.name[len(_TASK_FOLDER) :].split("-", 1)[0]
-        if not pid.isdigit() or not folder.is_dir():
-            continue
-        try:
-            os.kill(int(pid), 0)
-        except ProcessLookupError:
-            shutil.rmtree(folder, ignore_errors=True)
-        except OSError:
-            pass  # a live process of another user
-
-
-def _ray_sequence(job: Job, version: str) -> tuple[str, list[tuple[str, bytes]]]:
-    """One Ray task: make ``job``'s sequence in a temporary folder of the worker's node
-    (after removing those of dead tasks) and return its name and its files as ``(path
-    relative to the output folder, bytes)``, in the order the driver writes them (any file
-    :func:`~simcrowd.datasets.dataset.sequence_files` does not list first, then those it lists, the
-    labels file last).
-
-    Raises:
-        GenerateError: the worker's simcrowd is not ``version``, the driver's (the files
-            would not be those of the driver's version).
-    """
-    import tempfile
-
-    if __version__ != version:
-        raise GenerateError(
-            f"a Ray worker has simcrowd {__version__}, the driver {version}: install the same version on every node"
-        )
-    _remove_folders_of_dead_tasks(Path(tempfile.gettempdir()))
-    with tempfile.TemporaryDirectory(prefix=f"{_TASK_FOLDER}{os.getpid()}-") as tmp:
-        run_job(replace(job, out=tmp))
-        listed = [
-            p.relative_to(tmp) for p in sequence_files(tmp, job.sequence, job.formats, job.windows)
-        ]
-        found = sorted(p.relative_to(tmp) for p in Path(tmp).rglob("*") if p.is_file())
-        order = [p for p in found if p not in listed] + listed
-        return job.sequence, [(p.as_posix(), (Path(tmp) / p).read_bytes()) for p in order]
-
-
-def _write_files(out: str | Path, files: Sequence[tuple[str, bytes]]) -> None:
-    """Write a sequence's files (:func:`_ray_sequence`'s list) under ``out``, one by one,
-    each atomically, in the list's order."""
-    from groupdet.fileio import atomic_path
-
-    for rel, data in files:
-        path = Path(out) / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_path(path) as tmp:
-            tmp.write_bytes(data)
-
-
-def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) -> None:
-    """The jobs as Ray tasks, at most ``workers`` at once; the driver writes the files.
-
-    Connects to the running Ray of this process, else to the cluster ``RAY_ADDRESS``
-    names, else starts a local one of ``workers`` CPUs (no dashboard, no log lines) and
-    shuts down what it started on the way out. A task returns its sequence's files as
-    bytes (:func:`_ray_sequence`), so the nodes need no shared file system: only the
-    driver's machine sees ``out``. A failed task, or Ctrl-C, stops the tasks in flight and
-    re-raises at once; the sequences written so far are complete (every file is written
-    atomically, the labels file last) and a rerun makes the rest.
-
-    Raises:
-        the exception a task raised (its worker's traceback chained), as
-        :func:`_run_local` does.
-    """
-    import logging
-
-    import ray
-    from ray.exceptions import RayTaskError
-
-    started = not ray.is_initialized()
-    if started:
-        local = os.environ.get("RAY_ADDRESS") is None
-        ray.init(
-            num_cpus=workers if local else None,
-            include_dashboard=False,
-            log_to_driver=False,
-            logging_level=logging.WARNING,
-        )
-    try:
-        task = ray.remote(num_cpus=1)(_ray_sequence)
-        queue = list(reversed(jobs))
-        out = {}
-        running: list = []
-        try:
-            while queue or running:
-                while queue and len(running) < workers:
-                    job = queue.pop()
-                    ref = task.remote(job, __version__)
-                    out[ref] = job.out
-                    running.append(ref)
-                done, running = ray.wait(running, num_returns=1)
-                for ref in done:
-                    try:
-                        name, files = ray.get(ref)
-                    except RayTaskError as exc:
-                        cause = getattr(exc, "cause", None)
-                        if isinstance(cause, BaseException):
-                            raise cause from exc
-                        raise
-                    _write_files(out.pop(ref), files)
-                    on_done(name)
-        except BaseException:
-            # Ctrl-C or a failed task: nothing more starts and nothing of the tasks in flight
-            # is written. They are stopped: by ray.shutdown below where this call began the
-            # Ray session (ending the job stops its tasks), else cancelled, those not yet
-            # finished only (ray.cancel racing a task's completion can abort the driver).
-            if not started and running:
-                _, unfinished = ray.wait(running, num_returns=len(running), timeout=0)
-                for ref in unfinished:
-                    ray.cancel(ref)
-            raise
-    finally:
-        if started:
-            ray.shutdown()
-
-
-def _manifest(
-    sources: Sequence[ScenarioSource],
-    seeds: Sequence[int],
-    noise: str | None,
-    formats,
-    duration,
-    jobs: Sequence[Job],
-    windows: tuple[str, ...] = (),
-    randomize: float | None = None,
-    variations: dict | None = None,
-    group_spacing_scale: float = 1.0,
-) -> dict:
-    """The manifest; the ``windows``, ``randomize`` and ``group_spacing_scale`` entries appear
-    only when used (a dataset made without them has the manifest it always had)."""
-    out = {
-        "generator": "simcrowd generate",
-        "version": __version__,
-        "software": software("pymunk", "pyyaml"),
-        "noise": noise,
-        "formats": list(formats),
-        "duration": duration,
-        "layout": {
-            "labels": "labels/labels_2d_stitched",
-            "detections": "detections/detections_2d_stitched",
-            "mot": "mot/{gt,tracks}",
-        },
-        "scenarios": [
-            {"path": s.path, "name": s.name, "sha256": s.sha256, "sensor": s.sensor.to_dict()}
-            for s in sources
-        ],
-        "seeds": list(seeds),
-        "sequences": [
-            {"name": j.sequence, "scenario": Path(j.scenario.path).name, "seed": j.seed}
-            for j in jobs
-        ],
-    }
-    if "columns" in formats:
-        out["layout"]["columns"] = "columns/<sequence>.npz"
-    if "windows" in formats:
-        out["windows"] = list(windows)
-        out["layout"]["windows"] = "windows/{" + ",".join(windows) + "}/<sequence>.npz"
-    if group_spacing_scale != 1.0:
-        out["group_spacing_scale"] = group_spacing_scale
-    if randomize is not None:
-        out["randomize"] = randomize
-        for entry in out["sequences"]:
-            entry["randomize"] = variations[entry["name"]]
-    return out
 
 
 def _randomized(source: ScenarioSource, seed: int, strength: float) -> tuple[Scenario, dict]:
@@ -447,25 +192,6 @@ def _randomized(source: ScenarioSource, seed: int, strength: float) -> tuple[Sce
         raise GenerateError(f"--randomize: {exc}") from None
 
 
-def _settings(manifest: dict) -> dict:
-    """The part of a manifest that must match for a rerun to resume (not the seeds)."""
-    keep = (
-        "version",
-        "noise",
-        "formats",
-        "duration",
-        "windows",
-        "randomize",
-        "group_spacing_scale",
-    )
-    out = {k: manifest.get(k) for k in keep}
-    out["scenarios"] = sorted(
-        (s["name"], s["sha256"], json.dumps(s["sensor"], sort_keys=True))
-        for s in manifest.get("scenarios", [])
-    )
-    return out
-
-
 def generate(
     scenarios: Sequence[str | Path],
     seeds: Sequence[int],
@@ -476,7 +202,7 @@ def generate(
     duration: float | None = None,
     backend: str = "local",
     progress: bool = True,
-    windows: str = "world",
+    windows: str | None = None,
     randomize: float | None = None,
     group_spacing_scale: float = 1.0,
 ) -> dict:
@@ -495,7 +221,9 @@ def generate(
         backend: ``"local"`` (processes on this machine) or ``"ray"``.
         progress: show a tqdm bar.
         windows: with ``"windows"`` in ``formats``, which windows files to write:
-            ``"world"`` (default), ``"camera"`` or ``"both"`` (:data:`WINDOWS_CHOICES`).
+            ``"world"`` (None: the default), ``"camera"`` or ``"both"``
+            (:data:`WINDOWS_CHOICES`); given without ``"windows"`` in ``formats`` it is
+            refused.
         randomize: None (each scenario as it is) or a strength in [0, 1] of the domain
             randomisation (:mod:`simcrowd.datasets.randomize`), drawn per sequence.
         group_spacing_scale: factor on every scenario's ``group_spacing`` (before any
@@ -515,11 +243,16 @@ def generate(
     why = check_formats(files) if files else None
     if why is not None:
         raise GenerateError(f"--formats {','.join(formats)}: {why}")
-    if windows not in WINDOWS_CHOICES:
+    if windows is not None and windows not in WINDOWS_CHOICES:
         raise GenerateError(
             f"--windows: expected one of {', '.join(WINDOWS_CHOICES)}, got {windows!r}"
         )
-    kinds = WINDOWS_CHOICES[windows] if "windows" in formats else ()
+    if windows is not None and "windows" not in formats:
+        raise GenerateError(
+            f"--windows {windows}: writes windows files only with --formats ...,windows "
+            f"(--formats is {','.join(formats)})"
+        )
+    kinds = WINDOWS_CHOICES[windows or "world"] if "windows" in formats else ()
     if randomize is not None and (
         isinstance(randomize, bool)
         or not isinstance(randomize, (int, float))
@@ -577,7 +310,7 @@ def generate(
                     windows=kinds,
                 )
             )
-    manifest = _manifest(
+    manifest = build_manifest(
         sources,
         seeds,
         noise,
@@ -590,6 +323,7 @@ def generate(
         float(group_spacing_scale),
     )
     mpath = out / "manifest.json"
+    records: dict[str, dict | None] = {}
     if mpath.is_file():
         try:
             old = json.loads(mpath.read_text(encoding="utf-8"))
@@ -597,10 +331,11 @@ def generate(
             raise GenerateError(
                 f"{mpath}: not a readable manifest; remove it or choose another --out"
             ) from None
-        if _settings(old) != _settings(manifest):
+        if resume_settings(old) != resume_settings(manifest):
             raise GenerateError(
                 f"{out}: holds a dataset made with other settings (scenarios, noise, formats or version); choose another --out"
             )
+        records = {s["name"]: s.get("files") for s in old.get("sequences", [])}
         known = {s["name"]: s for s in old.get("sequences", [])}
         known.update({s["name"]: s for s in manifest["sequences"]})
         manifest["sequences"] = sorted(known.values(), key=lambda s: s["name"])
@@ -610,10 +345,18 @@ def generate(
             f"{out}: exists, is not empty and has no manifest.json; choose another --out"
         )
     out.mkdir(parents=True, exist_ok=True)
-    _remove_stale_temporaries(out)
-    atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True) + "\n")
-    todo = [j for j in jobs if not _done(j)]
-    skipped = [j.sequence for j in jobs if _done(j)]
+    remove_temporaries(out, recursive=True)  # what a killed run left
+    entries = {e["name"]: e for e in manifest["sequences"]}
+    skipped, todo = [], []
+    for j in jobs:
+        if verified(out, _files(j), records.get(j.sequence)):
+            entries[j.sequence]["files"] = records[j.sequence]
+            skipped.append(j.sequence)
+        else:
+            entries[j.sequence].pop("files", None)
+            todo.append(j)
+    recorder = ManifestRecorder(mpath, manifest)
+    by_name = {j.sequence: j for j in todo}
     made: list[str] = []
     bar = None
     if progress:
@@ -622,6 +365,7 @@ def generate(
         bar = tqdm(total=len(jobs), initial=len(skipped), unit="seq", desc="generate", disable=None)
 
     def on_done(name: str) -> None:
+        recorder.record(name, out, _files(by_name[name]))
         made.append(name)
         if bar is not None:
             bar.update(1)
@@ -632,6 +376,7 @@ def generate(
         else:
             _run_local(todo, workers, on_done)
     finally:
+        recorder.flush()
         if bar is not None:
             bar.close()
     return {"made": sorted(made), "skipped": skipped, "manifest": str(mpath)}

@@ -164,6 +164,37 @@ def test_one_and_two_workers_give_identical_files_and_rerun_resumes(scenario, tm
     assert json.loads(t3["manifest.json"])["seeds"] == [0, 1, 2]
 
 
+def test_a_resumed_run_redoes_a_file_cut_short_or_changed(scenario, tmp_path):
+    """A sequence is skipped only when its files have the size and SHA-256 the manifest
+    recorded; a truncated columns file, or one changed in place, is made again."""
+    out = tmp_path / "d"
+    generate([scenario], [0, 1], out, workers=1, progress=False)
+    whole = _tree(out)
+    entry = json.loads(whole["manifest.json"])["sequences"][0]
+    cols = "columns/tiny-walkway_0000.npz"
+    assert entry["files"][cols]["bytes"] == len(whole[cols])
+    (out / cols).write_bytes(whole[cols][: len(whole[cols]) // 2])  # cut short
+    label = "labels/labels_2d_stitched/tiny-walkway_0001.json"
+    (out / label).write_bytes(whole[label].replace(b"pedestrian", b"pedestrain"))  # same size
+    r = generate([scenario], [0, 1], out, workers=1, progress=False)
+    assert r["made"] == ["tiny-walkway_0000", "tiny-walkway_0001"] and r["skipped"] == []
+    assert _tree(out) == whole
+    r = generate([scenario], [0, 1], out, workers=1, progress=False)
+    assert r["made"] == [] and len(r["skipped"]) == 2
+
+
+def test_windows_without_the_windows_format_is_refused(scenario, tmp_path, capsys):
+    out = tmp_path / "d"
+    argv = ["generate", str(scenario), "--windows", "camera", "--out", str(out), "--no-progress"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--windows camera" in err[0] and "--formats" in err[0]
+    assert not out.exists()
+    argv[argv.index("camera")] = "both"
+    assert main([*argv, "--formats", "windows"]) == 0
+    assert sorted(p.name for p in (out / "windows").iterdir()) == ["camera", "world"]
+
+
 def test_other_settings_are_refused(scenario, tmp_path):
     out = tmp_path / "d"
     generate([scenario], [0], out, progress=False, formats=("mot",))
