@@ -120,12 +120,13 @@ def _worker_start(command: int) -> None:
     exit_with_parent(command)
 
 
-def _stop(pool: Any, futures: Iterable[Any], wait_s: float = 2.0) -> None:
-    """Cancel ``futures`` not yet started, terminate the pool's worker processes and wait up
-    to ``wait_s`` seconds for them to end (then kill them)."""
-    for fut in futures:
-        fut.cancel()
+def _stop(pool: Any, wait_s: float = 2.0) -> None:
+    """Cancel the pool's queued jobs, terminate its worker processes and wait up to
+    ``wait_s`` seconds for them to end (then kill them)."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
+    # The pool's own thread cancels what has not started (a future cancelled here as well
+    # would make that thread fail on it).
+    pool.shutdown(wait=False, cancel_futures=True)
     for proc in procs:
         if proc.is_alive():
             proc.terminate()
@@ -135,7 +136,26 @@ def _stop(pool: Any, futures: Iterable[Any], wait_s: float = 2.0) -> None:
         if proc.is_alive():
             proc.kill()
             proc.join(1.0)
-    pool.shutdown(wait=False, cancel_futures=True)
+    # The pool's thread then sees its workers gone, fails what was running and releases
+    # the pool's queues (else the resource tracker warns of leaked semaphores at exit).
+    thread = getattr(pool, "_executor_manager_thread", None)
+    if thread is not None:
+        thread.join(max(0.5, deadline - time.monotonic()))
+
+
+@contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """Within the block, ``SIGINT`` waits (it is delivered when the block ends): processes
+    started in it (the fork server, the workers) inherit the blocked signal, so Ctrl-C, which
+    the terminal sends to the whole process group, reaches only the command."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def run_pool(
@@ -151,7 +171,8 @@ def run_pool(
 
     The pool's processes fork from a server that has imported the modules ``preload``
     names (``forkserver``, else ``spawn``), ignore Ctrl-C and exit with the command
-    (:func:`exit_with_parent`). Ctrl-C or ``SIGTERM`` (:func:`sigterm_as_interrupt`), or a
+    (:func:`exit_with_parent`); they start with ``SIGINT`` blocked, so Ctrl-C in a terminal
+    reaches the command alone. Ctrl-C or ``SIGTERM`` (:func:`sigterm_as_interrupt`), or a
     job's exception, stops the pool at once: queued jobs are cancelled, running workers
     terminated, then ``cleanup()`` runs (remove the temporary files they left:
     :func:`remove_temporaries`).
@@ -180,20 +201,22 @@ def run_pool(
         ctx = mp.get_context(method)
         if method == "forkserver" and preload:
             ctx.set_forkserver_preload(list(preload))
-        pool = ProcessPoolExecutor(
-            max_workers=workers,
-            mp_context=ctx,
-            initializer=_worker_start,
-            initargs=(os.getpid(),),
-        )
-        futures: dict = {}
+        pool = None
         try:
-            futures = {pool.submit(fn, job): job for job in jobs}
+            with _sigint_blocked():  # the pool starts its processes as jobs are submitted
+                pool = ProcessPoolExecutor(
+                    max_workers=workers,
+                    mp_context=ctx,
+                    initializer=_worker_start,
+                    initargs=(os.getpid(),),
+                )
+                futures = {pool.submit(fn, job): job for job in jobs}
             for fut in as_completed(futures):
                 on_result(futures[fut], fut.result())
                 finished += 1
         except BaseException as exc:
-            _stop(pool, futures)
+            if pool is not None:
+                _stop(pool)
             if cleanup is not None:
                 cleanup()
             if isinstance(exc, KeyboardInterrupt):

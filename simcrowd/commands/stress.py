@@ -7,7 +7,9 @@ resumes; a second model reuses the simulation), every model is scored on the sam
 (:mod:`simcrowd.robustness.run`), and ``DIR`` gets ``results.csv`` / ``results.json`` (long
 format), ``summary.json`` / ``summary.md`` (:mod:`simcrowd.robustness.summary`, the first
 ``--model`` the reference) and ``plots/<metric>.png`` (:mod:`simcrowd.robustness.plot`).
-Every argument, the plan and the output folder are checked before any work (exit 2).
+Every argument, the plan and the output folder are checked before any work (exit 2): ``DIR``
+must be new, empty or an earlier run of the same plan (resumed). Ctrl-C stops at once,
+keeping the finished cells.
 """
 
 from __future__ import annotations
@@ -15,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -45,11 +46,12 @@ def run(args: argparse.Namespace) -> int:
     from groupdet.errors import GroupdetError
     from groupdet.fileio import atomic_write_text
     from groupdet.registry import load_grouper
+    from groupdet.workers import Interrupted
 
     from ..datasets.generate import parse_seeds
     from ..errors import GenerateError
     from ..robustness.plan import MIN_DURATION, StressError, open_plan
-    from ..robustness.run import METRIC_LABELS, run_stress, write_results
+    from ..robustness.run import METRIC_LABELS, check_output_folder, run_stress, write_results
     from ..robustness.summary import markdown_tables, summarize
 
     # Everything is checked before any work.
@@ -68,12 +70,8 @@ def run(args: argparse.Namespace) -> int:
     dupes = sorted({m for m in args.model if args.model.count(m) > 1})
     if dupes:
         raise StressError(f"--model {dupes[0]} given twice")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise StressError(f"--out {out}: exists and is not a folder")
-    if not out.exists() and not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise StressError(f"--out {out}: folder {out.parent} does not exist")
     plan = open_plan(args.plan).with_overrides(seeds, args.duration)
+    out = check_output_folder(args.out, plan, "--out")
     groupers = {}
     for spec in args.model:
         try:
@@ -97,9 +95,10 @@ def run(args: argparse.Namespace) -> int:
             progress=not args.no_progress,
             groupers=groupers,
         )
-    except KeyboardInterrupt:
+    except Interrupted as stop:
         print(
-            f"simcrowd stress: finished cells are kept in {out}/cells; run the same command again to resume",
+            f"simcrowd stress: stopped with {stop.finished} of {stop.total} cells finished, kept "
+            f"in {out}/cells; run the same command again to resume",
             file=sys.stderr,
         )
         raise

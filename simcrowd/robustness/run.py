@@ -13,11 +13,16 @@ truth for scoring). Every model is scored on them with :func:`groupdet.evaluate.
     OUT/cells/<axis>/<level index>/<seed>.json    the cell's key and definition (written last)
     OUT/scores/<model hash>/<axis>/<level index>/<seed>.json   a model's metrics on the cell
 
+``OUT/stress.json`` (written first) says the folder holds a stress run and of which plan
+(:func:`check_output_folder` refuses any other non-empty folder). A run first removes the
+temporary files a killed run left (:func:`remove_leftovers`).
+
 A cell is reused when its JSON holds the key (:func:`~simcrowd.robustness.plan.cell_key`) of
 what the plan now asks for, a model's scores when they name that same key; anything else is
 redone (a changed scenario file, plan level, duration or noise preset, or another version of
 the model's weights: :func:`model_identity`). Files are written atomically, so an interrupted
-run (Ctrl-C) keeps every finished cell and nothing half written.
+run (Ctrl-C, ``SIGTERM``: :func:`groupdet.workers.run_pool` stops the workers at once)
+keeps every finished cell and nothing half written.
 
 **Sharing.** Cells with the same world (:func:`~simcrowd.robustness.plan.world_key`: all sensor
 and window axes of one seed, and every clean cell) form one job: the world is simulated once,
@@ -52,6 +57,10 @@ __all__ = [
     "result_rows",
     "write_results",
     "CSV_COLUMNS",
+    "MARKER",
+    "earlier_run",
+    "check_output_folder",
+    "remove_leftovers",
 ]
 
 #: The metrics of every (model, cell), in output order, with their long names. ``AP_*`` and
@@ -305,22 +314,69 @@ class StressResult:
     wall: float = 0.0
 
 
-def _pool(workers: int):
-    """A pool of ``workers`` processes that exit when the command is killed (groupdet.workers)."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
+#: The file that marks a folder as a stress run's: ``{"generator": "simcrowd stress",
+#: "plan": <plan name>}``.
+MARKER = "stress.json"
+#: What a stress run writes at the top of its folder (besides :data:`MARKER`).
+_OUTPUTS = ("results.csv", "results.json", "summary.json", "summary.md")
 
-    from groupdet.workers import exit_with_parent
 
-    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-    ctx = mp.get_context(method)
-    if method == "forkserver":
-        ctx.set_forkserver_preload(
-            ["simcrowd.robustness.run", "simcrowd.crowd.simulation", "groupdet.evaluate"]
+def earlier_run(out: str | os.PathLike) -> str | None:
+    """The plan name of the stress run folder ``out`` holds, ``""`` for one of an unknown
+    plan (made before :data:`MARKER` existed: it has ``scores/*/model.json``), None when
+    ``out`` holds no stress run."""
+    out = Path(out)
+    for doc in (_read_json(out / MARKER), _read_json(out / "results.json")):
+        if isinstance(doc, dict):
+            plan = doc.get("plan")
+            name = plan.get("name") if isinstance(plan, dict) else plan
+            if isinstance(name, str):
+                return name
+    if any((out / "scores").glob("*/model.json")):
+        return ""
+    return None
+
+
+def check_output_folder(out: str | os.PathLike, plan: StressPlan, what: str = "--out") -> Path:
+    """Check, before any work, that ``out`` may receive ``plan``'s run: it is missing, empty
+    or holds an earlier run of the same plan (which is then resumed).
+
+    Raises:
+        StressError: ``"<what> <out>: ..."`` naming what is in the way.
+    """
+    from .plan import StressError
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise StressError(f"{what} {out}: exists and is not a folder")
+    if not out.exists():
+        parent = out.parent if str(out.parent) else Path(".")
+        if not parent.is_dir():
+            raise StressError(f"{what} {out}: folder {parent} does not exist")
+        return out
+    if not any(out.iterdir()):
+        return out
+    name = earlier_run(out)
+    if name is None:
+        raise StressError(
+            f"{what} {out}: is not empty and holds no stress run; choose a new or empty folder"
         )
-    return ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=exit_with_parent, initargs=(os.getpid(),)
-    )
+    if name and name != plan.name:
+        raise StressError(
+            f"{what} {out}: holds a stress run of plan {name!r}, not {plan.name!r}; choose another folder"
+        )
+    return out
+
+
+def remove_leftovers(out: str | os.PathLike) -> None:
+    """Remove the temporary files (``groupdet.fileio.atomic_path``'s ``.<name>.*.tmp``) that
+    a killed stress run left in ``out``: its cells, scores and plots, and beside its results."""
+    from groupdet.workers import remove_temporaries
+
+    out = Path(out)
+    for sub in ("cells", "scores", "plots"):
+        remove_temporaries(out / sub, recursive=True)
+    remove_temporaries(out, (MARKER, *_OUTPUTS))
 
 
 def run_stress(
@@ -345,14 +401,22 @@ def run_stress(
 
     Returns:
         :class:`StressResult`; the files are written by :func:`write_results`.
+
+    Raises:
+        groupdet.workers.Interrupted: Ctrl-C or ``SIGTERM``; ``finished`` counts the cells
+            in the cache (those of the plan made, now or before), ``total`` the plan's; the
+            others were abandoned and their temporary files removed.
     """
     from tqdm.auto import tqdm
 
     from groupdet.registry import load_grouper
+    from groupdet.workers import Interrupted, run_pool
 
     t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    remove_leftovers(out)
+    _write_json(out / MARKER, {"generator": "simcrowd stress", "plan": plan.name})
     loaded = {spec: (groupers or {}).get(spec) or load_grouper(spec) for spec in models}
     ident = tuple((spec, _model_hash(model_identity(spec, g))) for spec, g in loaded.items())
     for spec, mhash in ident:
@@ -370,23 +434,25 @@ def run_stress(
         if on_job is not None:
             on_job(res)
 
+    if workers <= 1:
+        _MODELS.update(loaded)
     try:
-        if workers <= 1:
-            _MODELS.update(loaded)
-            for job in jobs:
-                finish(_run_job(job))
-        else:
-            from concurrent.futures import as_completed
-
-            pool = _pool(workers)
-            futures = [pool.submit(_run_job, job) for job in jobs]
-            try:
-                for fut in as_completed(futures):
-                    finish(fut.result())
-            except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
-            pool.shutdown()
+        # Workers fork from a server that has imported the simulator and the evaluation once.
+        run_pool(
+            _run_job,
+            jobs,
+            lambda job, res: finish(res),
+            workers,
+            preload=("simcrowd.robustness.run", "simcrowd.crowd.simulation", "groupdet.evaluate"),
+            cleanup=lambda: remove_leftovers(out),
+        )
+    except Interrupted:
+        kept = sum(
+            (_read_json(out / "cells" / c.rel().with_suffix(".json")) or {}).get("key") == c.key
+            for j in jobs
+            for c in j.cells
+        )
+        raise Interrupted(kept, total) from None
     finally:
         bar.close()
     scores: dict = {}
