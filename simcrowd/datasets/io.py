@@ -56,6 +56,7 @@ __all__ = [
     "ROBOT_HEADER",
     "ETH_UCY_STEP_S",
     "VIDEO_FPS",
+    "RUN_FILES",
     "StatesWriter",
     "EthUcyWriter",
     "world_samples",
@@ -70,6 +71,16 @@ STATES_HEADER = "time,frame,person_id,x,y,vx,vy,heading,group_id,radius,height"
 ROBOT_HEADER = "time,frame,x,y,yaw,vx,vy"
 ETH_UCY_STEP_S = 0.4  # annotation step of the ETH/UCY scenes
 VIDEO_FPS = 25  # the frame column of obsmat.txt counts frames of a 25 fps video
+#: The files :func:`write_run` writes.
+RUN_FILES = (
+    "states.csv",
+    "robot.csv",
+    "obsmat.txt",
+    "groups.txt",
+    "export_ids.csv",
+    "scenario.yaml",
+    "run.json",
+)
 
 
 class StatesWriter:
@@ -253,7 +264,8 @@ def write_run(
     progress: bool = False,
 ) -> dict[str, Any]:
     """Simulate ``scenario`` and write the run folder ``folder`` (created if missing; see
-    the module docstring). Each file appears only when complete.
+    the module docstring). Each file appears only when complete; the temporary files of
+    these names that a killed run left in ``folder`` are removed first.
 
     Args:
         seed: the world's seed (default: the scenario's).
@@ -263,11 +275,14 @@ def write_run(
     Returns:
         The content of ``run.json``.
     """
+    from groupdet.workers import remove_temporaries
+
     from ..crowd.simulation import Simulation
 
     folder = Path(folder)
     sim = Simulation(scenario, seed)
     folder.mkdir(parents=True, exist_ok=True)
+    remove_temporaries(folder, RUN_FILES)
     eth = EthUcyWriter(folder, scenario.fps)
     n_frames = 0
     with ExitStack() as stack:

@@ -117,3 +117,34 @@ def test_read_run_names_what_is_wrong(tmp_path):
     (tmp_path / "r" / "states.csv").write_text("time,frame\n")
     with pytest.raises(RunFolderError, match=r"states\.csv:1: expected the header"):
         read_run(tmp_path / "r")
+
+
+def test_a_rerun_removes_the_temporary_files_a_killed_run_left(tmp_path):
+    """kill -9 in the middle of writing states.csv leaves its temporary file; a rerun into
+    the same --out removes it (and only the temporary files of the run's own names)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    code = "import sys; from simcrowd.cli import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, "run", "campus", "--out", str(out), "--no-progress"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    t0 = time.monotonic()
+    while not [p for p in out.glob(".states.csv.*.tmp") if p.stat().st_size > 0]:
+        assert proc.poll() is None and time.monotonic() - t0 < 60
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    left = list(out.glob(".states.csv.*.tmp"))
+    assert left
+    mine = out / ".notes.txt.abcd1234.tmp"  # not a name the run writes: kept
+    mine.write_text("mine")
+    assert main(["run", "campus", "--duration", "2", "--out", str(out), "--no-progress"]) == 0
+    assert sorted(p.name for p in out.glob(".*")) == [mine.name]
+    assert (out / "states.csv").is_file()
