@@ -362,14 +362,37 @@ def windows_files(path: str | os.PathLike) -> list[Path]:
         )
     files = sorted(p for p in path.iterdir() if p.suffix == ".npz" and p.is_file())
     if not files:
-        subs = sorted(p.name for p in path.iterdir() if p.is_dir() and any(p.glob("*.npz")))
+        subs = _windows_folders(path)
         hint = (
-            f"; its subfolders {', '.join(subs)} have some (windows:{path / subs[0]})"
+            f"; its subfolders {', '.join(str(s.relative_to(path)) for s in subs)} have some "
+            f"(windows:{subs[0]})"
             if subs
             else ""
         )
         raise DataError(f"{path}: folder holds no *.npz windows files{hint}")
     return files
+
+
+def _is_windows_file(path: Path) -> bool:
+    """Whether ``path`` is a windows file (its ``format`` key says so; nothing else read)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return "format" in z.files and str(z["format"]) == WINDOWS_FORMAT
+    except (OSError, ValueError, KeyError, EOFError):
+        return False
+
+
+def _windows_folders(path: Path, depth: int = 2) -> list[Path]:
+    """The subfolders of ``path`` (``depth`` levels down, sorted) whose first ``*.npz`` file is
+    a windows file (a generated dataset's ``columns/`` holds other ``.npz`` files)."""
+    found = []
+    for sub in sorted(p for p in path.iterdir() if p.is_dir()):
+        first = next(iter(sorted(sub.glob("*.npz"))), None)
+        if first is not None and _is_windows_file(first):
+            found.append(sub)
+        elif depth > 1:
+            found += _windows_folders(sub, depth - 1)
+    return found
 
 
 def load_windows_path(path: str | os.PathLike) -> list[Sample]:

@@ -173,3 +173,29 @@ def test_command_line_options_and_errors(tmp_path, capsys):
     )
     assert "--randomize: expected a strength in [0, 1], got 1.5" in capsys.readouterr().err
     shutil.rmtree(out)
+
+
+def test_the_windows_hint_for_a_dataset_root_names_a_spec_that_loads(tmp_path):
+    """``--data windows:ROOT`` of a generated dataset fails with a hint; the spec it prints
+    loads (the dataset's columns/*.npz files are not windows files and are not suggested)."""
+    import re
+
+    from groupdet.errors import DataError
+
+    out = tmp_path / "d"
+    generate(
+        ["campus"],
+        [0],
+        out,
+        formats=("jrdb-keyframes", "columns", "windows"),
+        windows="both",
+        duration=6.0,
+        progress=False,
+    )
+    for spec in (f"windows:{out}", f"windows:{out / 'windows'}"):
+        with pytest.raises(DataError) as err:
+            load_samples(spec)
+        hint = re.search(r"\((windows:[^)]*)\)$", str(err.value))
+        assert hint, str(err.value)
+        assert "columns" not in str(err.value)
+        assert len(load_samples(hint.group(1))) > 0, hint.group(1)
