@@ -28,9 +28,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import math
-import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -301,18 +299,13 @@ def evaluate(
             if progress:
                 progress(spec, results[spec])
         return results
-    import multiprocessing
-
-    from groupdet.workers import exit_with_parent
+    from groupdet.workers import run_pool
 
     jobs = [(spec, dict(env_kwargs), chunk) for spec in specs for chunk in _chunks(seeds, workers)]
-    with ProcessPoolExecutor(
-        max_workers=workers,
-        mp_context=multiprocessing.get_context("spawn"),
-        initializer=exit_with_parent,
-        initargs=(os.getpid(),),
-    ) as pool:
-        done = list(pool.map(_job, jobs))
+    finished: dict[int, list] = {}
+    # Ctrl-C or SIGTERM stops the workers at once (groupdet.workers.run_pool).
+    run_pool(_job, jobs, lambda job, records: finished.__setitem__(id(job), records), workers)
+    done = [finished[id(job)] for job in jobs]
     for (spec, _, _), records in zip(jobs, done):
         results.setdefault(spec, []).extend(records)
     for spec in specs:

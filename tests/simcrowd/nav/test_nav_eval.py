@@ -186,3 +186,47 @@ def test_an_unknown_scenario_exits_2(tmp_path, capsys):
         == 2
     )
     assert "nowhere" in capsys.readouterr().err
+
+
+def test_ctrl_c_stops_nav_eval_with_two_workers_at_once(tmp_path):
+    """SIGINT to the command while two workers run episodes: it returns within seconds
+    (the workers are terminated, not waited for), writes no JSON and leaves no process."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "nav.json"
+    code = "import sys; from simcrowd.cli import main; sys.exit(main(sys.argv[1:]))"
+    argv = ["nav-eval", "--policy", "mpc", "--scenario", "plaza", "--episodes", "400"]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, *argv, "--workers", "2", "--json", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    time.sleep(6.0)  # the workers are in their episodes
+    assert proc.poll() is None, proc.communicate()
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        raise AssertionError("still running 30 s after Ctrl-C") from None
+    took = time.monotonic() - t0
+    assert proc.returncode == 130, err
+    assert took < 5.0, f"stopped {took:.1f} s after Ctrl-C"
+    assert not out.exists() and not list(tmp_path.glob(".*.tmp"))
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.killpg(proc.pid, signal.SIGKILL)
+        raise AssertionError("processes of the command still running")
