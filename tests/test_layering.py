@@ -69,7 +69,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("base", ["", "errors", "crowd", "crowd.state", "datasets", "robustness"]),
         # The sensors package's __init__ loads only the configuration records (the models
         # are imported when first asked for), so it sits with them.
-        ("sensor configuration", ["sensors.config", "sensors"]),
+        ("sensor configuration", ["sensors.noise_config", "sensors.config", "sensors"]),
         ("scenario", ["scenario", "scenario.spec", "scenario.parse", "scenario.catalog"]),
         # Variations of a parsed scenario (domain randomisation): records in, records out.
         ("scenario variations", ["datasets.randomize"]),
@@ -126,7 +126,10 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         (
             "robustness",
             [
+                "robustness.check_records",
+                "robustness.check_run",
                 "robustness.checks",
+                "robustness.knobs",
                 "robustness.plan",
                 "robustness.run",
                 "robustness.summary",

@@ -128,7 +128,7 @@ def test_broken_groupers_fail_the_relevant_checks(model, groupers):
 def test_results_are_reproducible(groupers):
     check = SUITE.select(["leaver-relabelled"])[0]
     a = run_check(check, groupers["baseline:threshold"])
-    from simcrowd.robustness import checks as mod
+    from simcrowd.robustness import check_run as mod
 
     mod._CACHE.clear()
     b = run_check(check, groupers["baseline:threshold"])
