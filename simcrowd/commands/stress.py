@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from ..datasets.generate import parse_seeds
     from ..errors import GenerateError
     from ..robustness.plan import MIN_DURATION, StressError, open_plan
-    from ..robustness.run import METRIC_LABELS, check_output_folder, run_stress, write_results
+    from ..robustness.run import METRIC_LABELS, check_stress_folder, run_stress, write_results
     from ..robustness.summary import markdown_tables, summarize
 
     # Everything is checked before any work.
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     if dupes:
         raise StressError(f"--model {dupes[0]} given twice")
     plan = open_plan(args.plan).with_overrides(seeds, args.duration)
-    out = check_output_folder(args.out, plan, "--out")
+    out = check_stress_folder(args.out, plan, "--out")
     groupers = {}
     for spec in args.model:
         try:

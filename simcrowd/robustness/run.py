@@ -14,7 +14,7 @@ truth for scoring). Every model is scored on them with :func:`groupdet.evaluate.
     OUT/scores/<model hash>/<axis>/<level index>/<seed>.json   a model's metrics on the cell
 
 ``OUT/stress.json`` (written first) says the folder holds a stress run and of which plan
-(:func:`check_output_folder` refuses any other non-empty folder). A run first removes the
+(:func:`check_stress_folder` refuses any other non-empty folder). A run first removes the
 temporary files a killed run left (:func:`remove_leftovers`).
 
 A cell is reused when its JSON holds the key (:func:`~simcrowd.robustness.plan.cell_key`) of
@@ -59,7 +59,7 @@ __all__ = [
     "CSV_COLUMNS",
     "MARKER",
     "earlier_run",
-    "check_output_folder",
+    "check_stress_folder",
     "remove_leftovers",
 ]
 
@@ -337,7 +337,7 @@ def earlier_run(out: str | os.PathLike) -> str | None:
     return None
 
 
-def check_output_folder(out: str | os.PathLike, plan: StressPlan, what: str = "--out") -> Path:
+def check_stress_folder(out: str | os.PathLike, plan: StressPlan, what: str = "--out") -> Path:
     """Check, before any work, that ``out`` may receive ``plan``'s run: it is missing, empty
     or holds an earlier run of the same plan (which is then resumed).
 
