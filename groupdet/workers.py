@@ -189,10 +189,12 @@ def run_pool(
                 for job in jobs:
                     on_result(job, fn(job))
                     finished += 1
-            except KeyboardInterrupt:
+            except BaseException as exc:
                 if cleanup is not None:
                     cleanup()
-                raise Interrupted(finished, len(jobs)) from None
+                if isinstance(exc, KeyboardInterrupt):
+                    raise Interrupted(finished, len(jobs)) from None
+                raise
             return
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed

@@ -76,3 +76,87 @@ def test_process_alive():
     assert not _alive(child.pid)
     child.wait()
     assert not _alive(child.pid)
+
+
+# ----------------------------------------------------------------------------- run_pool
+def _square(x: int) -> int:
+    if x < 0:
+        raise ValueError(f"negative: {x}")
+    return x * x
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_run_pool_hands_every_result_on_and_reraises_a_failed_job(workers):
+    from groupdet.workers import run_pool
+
+    got = {}
+    run_pool(_square, [1, 2, 3, 4], got.__setitem__, workers)
+    assert got == {1: 1, 2: 4, 3: 9, 4: 16}
+    cleaned = []
+    with pytest.raises(ValueError, match="negative: -1"):
+        run_pool(_square, [1, -1, 2], lambda j, r: None, workers, cleanup=lambda: cleaned.append(1))
+    assert cleaned == [1]
+
+
+POOL_SCRIPT = """
+import sys, time
+from pathlib import Path
+from groupdet.workers import Interrupted, run_pool
+
+def job(i):
+    time.sleep(0.2 if i == 0 else 60)
+    return i
+
+if __name__ == "__main__":
+    try:
+        run_pool(job, range(6), lambda j, r: print("done", j, flush=True), 2,
+                 cleanup=lambda: print("cleanup", flush=True))
+    except Interrupted as stop:
+        print(f"stopped {stop.finished} of {stop.total}", flush=True)
+        sys.exit(130)
+"""
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc")
+@pytest.mark.parametrize("sig, group", [(signal.SIGINT, True), (signal.SIGTERM, False)])
+def test_run_pool_stops_at_once_on_ctrl_c_or_sigterm(tmp_path, sig, group):
+    """Ctrl-C (to the process group, as a terminal sends it) or SIGTERM (to the command):
+    the 60 s jobs are not waited for, cleanup runs, the count of finished jobs is told."""
+    script = tmp_path / "pool.py"
+    script.write_text(POOL_SCRIPT)
+    proc = subprocess.Popen(
+        [sys.executable, str(script)], stdout=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        assert proc.stdout.readline().strip() == "done 0"
+        time.sleep(0.3)
+        t0 = time.monotonic()
+        if group:
+            os.killpg(proc.pid, sig)
+        else:
+            proc.send_signal(sig)
+        out, _ = proc.communicate(timeout=20)
+        assert time.monotonic() - t0 < 5.0
+        assert proc.returncode == 130
+        assert out.split("\n")[:2] == ["cleanup", "stopped 1 of 6"]
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def test_remove_temporaries_removes_only_the_names_asked_for(tmp_path):
+    from groupdet.fileio import atomic_path
+    from groupdet.workers import remove_temporaries
+
+    (tmp_path / "sub").mkdir()
+    writers = [atomic_path(tmp_path / "states.csv"), atomic_path(tmp_path / "sub" / "a.png")]
+    left = [w.__enter__() for w in writers]  # what a killed writer leaves: never renamed
+    keep = [tmp_path / ".notes.txt.abcd1234.tmp", tmp_path / "x.tmp", tmp_path / "states.csv"]
+    for p in keep:
+        p.write_text("mine")
+    assert remove_temporaries(tmp_path, ["states.csv", "robot.csv"]) == [left[0]]
+    assert left[1].exists()
+    assert remove_temporaries(tmp_path / "sub", recursive=True) == [left[1]]
+    assert all(p.read_text() == "mine" for p in keep)

@@ -110,3 +110,17 @@ def test_kill_9_then_rerun_gives_the_bytes_of_an_uninterrupted_run(tmp_path, ref
     assert not left, f"processes of the killed command still running: {left}"
     assert _generate(out, 2).wait() == 0
     assert _tree(out) == reference
+
+
+def test_sigterm_stops_like_ctrl_c_and_leaves_no_temporary_file(tmp_path, reference):
+    out = tmp_path / "terminated"
+    proc = _generate(out, 2)
+    _wait_for_first(out, proc)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert b"run the same command again" in err
+    assert not list(out.rglob("*.tmp"))
+    for name in _labels(out):
+        rel = f"labels/labels_2d_stitched/{name}"
+        assert (out / rel).read_bytes() == reference[rel]
