@@ -5,13 +5,17 @@ One *job* is one sequence: a scenario file and a seed. The seed drives the world
 (``simulate(scenario, seed)``) and, through :func:`~simcrowd.sensors.pipeline.sensor_rng`, the
 sensor noise, so a sequence depends on nothing but its job: the output is byte-identical
 whatever the number of workers or the order jobs finish in. Each file is written through a
-temporary file and a rename, the JRDB label file last, so a sequence whose files all exist
-is complete and a rerun skips it (resume).
+temporary file and a rename, the JRDB label file last (:mod:`.job`), and the manifest
+records each finished sequence's files (sizes and SHA-256, :mod:`.manifest`): a rerun
+skips the sequences whose files match the record and makes the others (resume), after
+removing the temporary files a killed run left. Jobs run in a pool of
+:func:`groupdet.workers.run_pool` (Ctrl-C or SIGTERM stop it at once) or as Ray tasks
+(:mod:`.generate_ray`).
 
 The output folder holds ``manifest.json`` (the generator version, each scenario's path,
-name and SHA-256, the sensor and noise settings, the seeds and the sequence names) and the
-files of :func:`simcrowd.datasets.dataset.write_sequence`. A rerun into a folder made with other
-settings is refused rather than mixing two datasets.
+name and SHA-256, the sensor and noise settings, the seeds and the sequences, with their
+files once finished) and the files of :func:`simcrowd.datasets.dataset.write_sequence`. A
+rerun into a folder made with other settings is refused rather than mixing two datasets.
 
 ``formats`` are those of :data:`simcrowd.datasets.dataset.FORMATS` (default :data:`FORMATS`: the
 JRDB JSON files of the key frames and the columns file of every frame, about 3.5 MB per
