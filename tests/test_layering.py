@@ -80,7 +80,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("base", ["", "errors", "crowd", "crowd.state", "datasets", "robustness"]),
         # The sensors package's __init__ loads only the configuration records (the models
         # are imported when first asked for), so it sits with them.
-        ("sensor configuration", ["sensors.config", "sensors"]),
+        ("sensor configuration", ["sensors.noise_config", "sensors.config", "sensors"]),
         (
             "scenario",
             [
@@ -133,13 +133,26 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "render.camera",
             ],
         ),
-        ("pipelines", ["datasets.calibrate", "datasets.generate", "datasets.realism"]),
+        (
+            "pipelines",
+            [
+                "datasets.calibrate",
+                "datasets.job",
+                "datasets.manifest",
+                "datasets.generate_ray",
+                "datasets.generate",
+                "datasets.realism",
+            ],
+        ),
         # Robustness tests: scenario checks, and stress plans (scenario + sensor knobs), cells,
         # scores, summaries, plots.
         (
             "robustness",
             [
+                "robustness.check_records",
+                "robustness.check_run",
                 "robustness.checks",
+                "robustness.knobs",
                 "robustness.plan",
                 "robustness.run",
                 "robustness.summary",

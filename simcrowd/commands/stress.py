@@ -7,8 +7,9 @@ resumes; a second model reuses the simulation), every model is scored on the sam
 (:mod:`simcrowd.robustness.run`), and ``DIR`` gets ``results.csv`` / ``results.json`` (long
 format), ``summary.json`` / ``summary.md`` (:mod:`simcrowd.robustness.summary`, the first
 ``--model`` the reference) and ``plots/<metric>.png`` (:mod:`simcrowd.robustness.plot`).
-Every argument, the plan and the output folder are checked before any work (exit 2): a
-non-empty ``DIR`` that holds no earlier stress output is refused unless ``--force``.
+Every argument, the plan and the output folder are checked before any work (exit 2): ``DIR``
+must be new, empty or an earlier run of the same plan (resumed), unless ``--force``. Ctrl-C
+stops at once, keeping the finished cells.
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -47,24 +47,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-#: What a folder holds after ``simcrowd stress`` wrote to it (its cache, or its results).
-STRESS_OUTPUT = ("cells", "scores", "results.csv", "results.json", "summary.json", "summary.md")
-
-
-def _stress_output(folder: Path) -> bool:
-    """Whether ``folder`` holds an earlier stress run's output (it is resumed, not refused)."""
-    return any((folder / name).exists() for name in STRESS_OUTPUT)
-
-
 def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from groupdet.errors import GroupdetError
     from groupdet.fileio import atomic_write_text, check_output_folder, require_folder
     from groupdet.registry import load_grouper
+    from groupdet.workers import Interrupted
 
     from ..datasets.generate import parse_seeds
     from ..errors import GenerateError
     from ..robustness.plan import MIN_DURATION, StressError, open_plan
-    from ..robustness.run import METRIC_LABELS, run_stress, write_results
+    from ..robustness.run import METRIC_LABELS, check_stress_folder, run_stress, write_results
     from ..robustness.summary import markdown_tables, summarize
 
     # Everything is checked before any work.
@@ -83,12 +77,12 @@ def run(args: argparse.Namespace) -> int:
     dupes = sorted({m for m in args.model if args.model.count(m) > 1})
     if dupes:
         raise StressError(f"--model {dupes[0]} given twice")
-    try:
-        out = check_output_folder(args.out, "--out", ours=_stress_output, force=args.force)
-        require_folder(out, "--out")  # the folder above must exist: a typo is not made a tree
+    try:  # writable, not under a file; the folder above must exist (a typo is not made a tree)
+        require_folder(check_output_folder(args.out, "--out"), "--out")
     except GroupdetError as exc:
         raise StressError(str(exc)) from None
     plan = open_plan(args.plan).with_overrides(seeds, args.duration)
+    out = Path(args.out) if args.force else check_stress_folder(args.out, plan, "--out")
     groupers = {}
     for spec in args.model:
         try:
@@ -112,9 +106,10 @@ def run(args: argparse.Namespace) -> int:
             progress=not args.no_progress,
             groupers=groupers,
         )
-    except KeyboardInterrupt:
+    except Interrupted as stop:
         print(
-            f"simcrowd stress: finished cells are kept in {out}/cells; run the same command again to resume",
+            f"simcrowd stress: stopped with {stop.finished} of {stop.total} cells finished, kept "
+            f"in {out}/cells; run the same command again to resume",
             file=sys.stderr,
         )
         raise
