@@ -11,10 +11,6 @@ none of these changes who walks with whom:
   ``exp(N(0, jitter))``;
 - frame dropout: every non-key-frame box is dropped with probability ``dropout`` (a track
   gap, as a tracker would leave);
-- scale (``scale`` = s > 0, meters only): every box centre moved away from (or towards) the
-  key-frame centroid by one factor drawn log-uniformly in [1 / (1 + s), 1 + s], box sizes
-  kept: the same crowd with its people standing further apart or closer, so that a model
-  does not learn one scene's spacing (scenes differ: ``groupdet.spacing``);
 - crop (``crop`` = m > 0): a window of more than m people keeps the m people whose
   key-frame centres are nearest to a randomly chosen person's (around the panorama for
   ``wrap``), i.e. a local view of a dense crowd. A subset of a group is still a group, so
@@ -24,14 +20,12 @@ none of these changes who walks with whom:
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
 
 from .params import Interval, Validated
-from .spacing import scale_window
 from .tracks import TrackWindow
 
 __all__ = [
@@ -39,7 +33,6 @@ __all__ = [
     "augment_window",
     "flip",
     "rotate",
-    "scale_positions",
     "circular_shift",
     "jitter_boxes",
     "drop_frames",
@@ -59,9 +52,6 @@ class AugmentConfig(Validated):
         dropout: per-box probability of dropping a non-key frame.
         crop: most people per window (0 = no crop): larger windows keep the ``crop`` people
             nearest to a random one at the key frame.
-        scale: largest relative change of the distances between people (meters only; 0 =
-            off): centres scaled about the key-frame centroid by a factor log-uniform in
-            ``[1 / (1 + scale), 1 + scale]``, box sizes kept.
     """
 
     flip: float = 0.5
@@ -70,7 +60,6 @@ class AugmentConfig(Validated):
     jitter: float = 0.03
     dropout: float = 0.1
     crop: int = 0
-    scale: float = 0.0
 
     constraints: ClassVar = {
         "flip": [Interval(float, 0, 1)],
@@ -79,7 +68,6 @@ class AugmentConfig(Validated):
         "jitter": [Interval(float, 0, 1)],
         "dropout": [Interval(float, 0, 1)],
         "crop": [Interval(int, 0, None)],
-        "scale": [Interval(float, 0, 1)],
     }
 
     @classmethod
@@ -124,15 +112,6 @@ def rotate(window: TrackWindow, angle: float) -> TrackWindow:
     rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
     c = (c - kc) @ rot.T + kc
     return _with_boxes(window, np.concatenate([c - half, c + half], axis=-1))
-
-
-def scale_positions(window: TrackWindow, factor: float) -> TrackWindow:
-    """Box centres scaled by ``factor`` about the key-frame centroid, sizes kept
-    (:func:`groupdet.spacing.scale_window`; meters only: a pixel window is returned as it is)."""
-    if window.units != "meters" or window.n == 0:
-        return window
-    kb = window.key_boxes.astype(np.float64)
-    return scale_window(window, factor, about=((kb[:, :2] + kb[:, 2:]) / 2).mean(axis=0))
 
 
 def circular_shift(window: TrackWindow, offset: float) -> TrackWindow:
@@ -214,10 +193,6 @@ def augment_window(
         window = rotate(window, angle)
     if u[2] < config.shift:
         window = circular_shift(window, offset)
-    if config.scale > 0:  # drawn only when on, so every other config keeps its stream
-        window = scale_positions(
-            window, math.exp(rng.uniform(-1.0, 1.0) * math.log1p(config.scale))
-        )
     if config.jitter > 0:
         window = jitter_boxes(window, rng, config.jitter)
     if config.dropout > 0:

@@ -5,7 +5,10 @@ A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
 
 - ``format`` = ``"groupdet-detector"``, ``format_version`` (this module's
   :data:`FORMAT_VERSION`), ``groupdet_version`` (the package version that wrote it);
-- ``config``: the :class:`~groupdet.nn.DetectorConfig` fields; ``state_dict``: the weights;
+- ``config``: the :class:`~groupdet.nn.DetectorConfig` fields; ``state_dict``: the weights.
+  A stored key of a retired option (``groupdet.nn.config.RETIRED``) at the value that
+  behaved as today's model is dropped; at any other value the checkpoint is refused, naming
+  the key and the commit whose code has the option;
 - ``inference``: how to turn the affinity into groups (``{"k": "count" | "eigengap" |
   "components" | "linkage", "symmetry": "none" | "ground"}``; a missing ``symmetry`` reads
   as ``"none"``, as checkpoints written before it existed behave);
@@ -30,7 +33,7 @@ import torch
 from . import __version__
 from .errors import ConfigError, GroupdetError
 from .fileio import atomic_path
-from .nn.config import DetectorConfig
+from .nn.config import DetectorConfig, drop_retired
 from .nn.model import GroupDetectorNet
 from .params import Options, check_value, from_mapping
 from .symmetry import SYMMETRY
@@ -163,7 +166,7 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     k_mode = inference.get("k", "count") if isinstance(inference, dict) else None
     symmetry = inference.get("symmetry", "none") if isinstance(inference, dict) else None
     try:
-        config = from_mapping(DetectorConfig, payload["config"], where="config")
+        config = from_mapping(DetectorConfig, drop_retired(payload["config"]), where="config")
         check_value(k_mode, [K_MODE], "inference.k")
         check_value(symmetry, [SYMMETRY], "inference.symmetry")
     except ConfigError as exc:

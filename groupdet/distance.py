@@ -13,12 +13,6 @@ tracks of persons i and j, with cut-off 1 and the normalized GIoU distance
 where ``F_i`` is the set of frames in which person i has a box. ``d`` lies in [0, 1], is
 symmetric and 0 on identical tracks; it is exactly 1 for tracks that never coexist.
 
-``frames="shared"`` averages the same base distance over the frames both are seen,
-``F_i \\cap F_j``, instead of their union: a frame in which only one of the two has a box is
-no evidence either way, rather than maximal distance (OSPA's cut-off). Two people who walk
-in together but whose tracks start a few frames apart are then as close as their boxes are.
-Tracks that never coexist stay at exactly 1.
-
 On a 360-degree panorama (``window.wrap``) the GIoU is also computed with one box shifted by
 one image width and the larger GIoU (smaller distance) is kept, so people on either side
 of the seam are neighbours.
@@ -30,12 +24,7 @@ import numpy as np
 
 from .tracks import TrackWindow, WindowError
 
-__all__ = ["iou", "giou", "pairwise_giou", "track_distance", "box_track_distance", "FRAMES"]
-
-#: Which frames a track distance averages over: ``"union"`` (the paper's OSPA(2), a frame in
-#: which only one of the two is seen counts as the cut-off 1) or ``"shared"`` (only the
-#: frames both are seen).
-FRAMES = ("union", "shared")
+__all__ = ["iou", "giou", "pairwise_giou", "track_distance", "box_track_distance"]
 
 
 def iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -113,13 +102,11 @@ def pairwise_giou(boxes: np.ndarray, wrap_width: float | None = None) -> np.ndar
 _BLOCK_ELEMENTS = 1 << 16
 
 
-def track_distance(window: TrackWindow, frames: str = "union") -> np.ndarray:
+def track_distance(window: TrackWindow) -> np.ndarray:
     """Time-averaged OSPA(2)-GIoU distance between every pair of tracks in ``window``.
 
     Args:
         window: a :class:`~groupdet.tracks.TrackWindow` with n people over T frames.
-        frames: one of :data:`FRAMES`: average over the frames either person is seen (the
-            paper's) or over those both are.
 
     Returns:
         ``float32[n, n]`` in [0, 1]: symmetric, zero diagonal, 1 for tracks that never
@@ -127,11 +114,11 @@ def track_distance(window: TrackWindow, frames: str = "union") -> np.ndarray:
         :func:`box_track_distance`).
     """
     wrap_width = window.image_size[0] if window.wrap else None
-    return box_track_distance(window.boxes, window.present, wrap_width, frames)
+    return box_track_distance(window.boxes, window.present, wrap_width)
 
 
 def box_track_distance(
-    boxes: np.ndarray, present: np.ndarray, wrap_width: float | None = None, frames: str = "union"
+    boxes: np.ndarray, present: np.ndarray, wrap_width: float | None = None
 ) -> np.ndarray:
     """The track distance of :func:`track_distance` on raw arrays.
 
@@ -140,8 +127,6 @@ def box_track_distance(
             positive width and height where present.
         present: ``bool[n, T]``.
         wrap_width: the image width (boxes' units) if x wraps around, else None.
-        frames: one of :data:`FRAMES` (the denominator below: ``|F_i | F_j|`` or
-            ``|F_i & F_j|``).
 
     Returns:
         ``float32[n, n]`` in [0, 1], symmetric, zero diagonal; exactly 1 for tracks that
@@ -161,8 +146,6 @@ def box_track_distance(
     best of the shifts ``{-W, 0, +W}`` is the one with the smallest ``|dx + kW|``, i.e.
     ``min(|dx|, ||dx| - W|)``: the y terms are computed once, the x terms once.
     """
-    if frames not in FRAMES:
-        raise ValueError(f"frames: expected one of {', '.join(FRAMES)}, got {frames!r}")
     boxes = np.asarray(boxes, np.float32)
     present_nt = np.asarray(present, bool)
     if boxes.ndim != 3 or boxes.shape[2] != 4 or present_nt.shape != boxes.shape[:2]:
@@ -245,9 +228,9 @@ def box_track_distance(
     pf = present_nt.astype(f32)
     both = pf @ pf.T
     count = pf.sum(axis=1)
-    # S = 0 where the frames averaged over are none, so d = 1 there (no evidence).
-    frames_of_pair = both if frames == "shared" else count[:, None] + count[None, :] - both
-    d = f32(1.0) - S / (f32(2.0) * np.maximum(frames_of_pair, f32(1.0)))
+    # S = 0 where the two share no frame, so d = 1 there (no evidence).
+    union_frames = count[:, None] + count[None, :] - both
+    d = f32(1.0) - S / (f32(2.0) * np.maximum(union_frames, f32(1.0)))
     d = np.triu(np.clip(d, f32(0.0), f32(1.0)), 1)
     d = d + d.T
     return d.astype(f32, copy=False)

@@ -36,10 +36,6 @@ class LossConfig(Validated):
     The defaults are the released code's weights (BCE 0.1, eig 5e-4, MSE 5e-4); the paper's
     text gives 5e-4 / 0.1 / 5e-4. Both are just configurations.
 
-    ``pos_weight`` multiplies the BCE of the same-group pairs (positives): 1 (the default)
-    is the plain mean BCE; values above 1 counter dense windows, where only a few percent
-    of the pairs share a group and the loss otherwise starts at "everyone alone".
-
     ``per_window``: average the BCE over each window's pairs first, then over the windows,
     so that every window weighs the same (the plain mean over all pairs of a batch lets a
     dense window of 40 people outweigh twenty windows of 5).
@@ -50,7 +46,6 @@ class LossConfig(Validated):
     count: float = 5e-4
     alpha: float = 1.0
     beta: float = 1.0
-    pos_weight: float = 1.0
     per_window: bool = False
 
     constraints: ClassVar = {
@@ -59,7 +54,6 @@ class LossConfig(Validated):
         "count": [Interval(float, 0, None)],
         "alpha": [Interval(float, 0, None)],
         "beta": [Interval(float, 0, None)],
-        "pos_weight": [Interval(float, 0, None, closed="neither")],
         "per_window": [BOOLEAN],
     }
 
@@ -93,18 +87,17 @@ def same_group(labels: torch.Tensor) -> torch.Tensor:
 
 
 def adjacency_bce(
-    logits: torch.Tensor, labels: torch.Tensor, pos_weight: float = 1.0, per_window: bool = False
+    logits: torch.Tensor, labels: torch.Tensor, per_window: bool = False
 ) -> torch.Tensor:
     """Mean binary cross-entropy of the adjacency over the real off-diagonal pairs.
 
     .. math::
-        -\\operatorname{mean}_{ij} \\big[ w\\, y_{ij} \\log \\sigma(z_{ij})
+        -\\operatorname{mean}_{ij} \\big[ y_{ij} \\log \\sigma(z_{ij})
             + (1 - y_{ij}) \\log (1 - \\sigma(z_{ij})) \\big]
 
     Args:
         logits: ``float[B, N, N]``.
         labels: ``int64[B, N]`` group labels, -1 for padding.
-        pos_weight: w, the weight of the same-group pairs (1 = plain BCE).
         per_window: the mean over each window's pairs, then over the windows that have a
             pair (every window weighs the same), instead of the mean over all pairs.
     """
@@ -112,22 +105,12 @@ def adjacency_bce(
     if not bool(m.any()):  # only one-person graphs: nothing to classify
         return logits.sum() * 0.0
     if per_window:
-        w = (
-            None
-            if pos_weight == 1.0
-            else torch.tensor(pos_weight, dtype=logits.dtype, device=logits.device)
-        )
-        each = F.binary_cross_entropy_with_logits(
-            logits, same_group(labels), pos_weight=w, reduction="none"
-        )
+        each = F.binary_cross_entropy_with_logits(logits, same_group(labels), reduction="none")
         mf = m.to(logits.dtype)
         pairs = mf.sum((1, 2))
         has = pairs > 0
         return ((each * mf).sum((1, 2))[has] / pairs[has]).mean()
-    if pos_weight == 1.0:
-        return F.binary_cross_entropy_with_logits(logits[m], same_group(labels)[m])
-    w = torch.tensor(pos_weight, dtype=logits.dtype, device=logits.device)
-    return F.binary_cross_entropy_with_logits(logits[m], same_group(labels)[m], pos_weight=w)
+    return F.binary_cross_entropy_with_logits(logits[m], same_group(labels)[m])
 
 
 def indicator_basis(labels: torch.Tensor) -> torch.Tensor:
@@ -190,7 +173,7 @@ def detector_loss(
     logits: torch.Tensor, count: torch.Tensor, labels: torch.Tensor, config: LossConfig
 ) -> LossTerms:
     """The weighted sum of the three losses for one padded batch."""
-    bce = adjacency_bce(logits, labels, config.pos_weight, config.per_window)
+    bce = adjacency_bce(logits, labels, config.per_window)
     eig = eig_loss(torch.sigmoid(logits), labels, config.alpha, config.beta)
     mse = count_mse(count, labels)
     total = config.bce * bce + config.eig * eig + config.count * mse

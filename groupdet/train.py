@@ -14,10 +14,6 @@ when the validation score has not improved for ``lr_patience`` epochs.
 Without validation windows (and with a fixed ``TrainConfig.k_mode``) nothing is chosen on
 data: the learning rate stays constant and the last epoch is the best checkpoint.
 
-With ``TrainConfig.weight_ema`` (an option beyond the paper) the network that is validated,
-kept and written to ``best.pt`` is an exponential moving average of the trained weights
-(:class:`WeightAverage`); training itself is unchanged.
-
 Files in the output folder: ``best.pt`` (best validation score), ``last.pt`` (with the
 optimizer, scheduler and generator states for ``resume``), ``history.json`` (per epoch:
 losses, validation scores, learning rate, seconds). All written atomically.
@@ -25,8 +21,6 @@ losses, validation scores, learning rate, seconds). All written atomically.
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import json
 import math
 import os
@@ -66,7 +60,6 @@ __all__ = [
     "LINKAGE_CUTS",
     "linkage_cut_f1",
     "best_linkage_cut",
-    "WeightAverage",
 ]
 
 
@@ -82,7 +75,6 @@ class TrainConfig(Validated):
         lr_factor: learning-rate multiplier on a plateau.
         lr_patience: epochs without improvement before the rate drops.
         grad_clip: gradient norm clip (0 = off).
-        weight_decay: L2 penalty of Adam on every parameter (0 = off, the paper's).
         affinity_prior: the affinity every pair starts at: the affinity MLP's output bias
             is initialised to ``log(p / (1 - p))`` (the prior initialisation of Lin et al.
             2017, "Focal loss for dense object detection"); 0 = off (PyTorch's default
@@ -97,12 +89,6 @@ class TrainConfig(Validated):
         k_mode: a fixed way of choosing k (one of :data:`groupdet.checkpoint.K_MODES`): the
             best epoch is the best validation score with that mode and the checkpoint
             stores it. ``None`` (the default): each epoch's best mode on validation.
-        weight_ema: decay per optimizer step of an exponential moving average of the
-            weights (:class:`WeightAverage`), in [0, 1); 0 = off (the paper's). When on, the
-            average is what is validated, selected and kept in ``best.pt``, so an epoch's
-            network is the mean of the last ``1 / (1 - weight_ema)`` steps or so rather than
-            the last step's weights (weight averaging along the trajectory, as in SWA and
-            SWAD, which find flatter minima that transfer better to unseen domains).
     """
 
     epochs: int = 50
@@ -111,14 +97,12 @@ class TrainConfig(Validated):
     lr_factor: float = 0.1
     lr_patience: int = 5
     grad_clip: float = 5.0
-    weight_decay: float = 0.0
     affinity_prior: float = 0.0
     seed: int = 0
     threads: int = 1
     loss: LossConfig = field(default_factory=LossConfig)
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     k_mode: str | None = None
-    weight_ema: float = 0.0
 
     constraints: ClassVar = {
         "epochs": [Interval(int, 1, None)],
@@ -128,13 +112,11 @@ class TrainConfig(Validated):
         "lr_patience": [Interval(int, 1, None)],
         "affinity_prior": [Interval(float, 0, 1, closed="left")],
         "grad_clip": [Interval(float, 0, None)],
-        "weight_decay": [Interval(float, 0, None)],
         "seed": [Interval(int, 0, None)],
         "threads": [Interval(int, 1, None)],
         "loss": [Satisfies(lambda v: isinstance(v, LossConfig), "a LossConfig")],
         "augment": [Satisfies(lambda v: isinstance(v, AugmentConfig), "an AugmentConfig")],
         "k_mode": [None, K_MODE],
-        "weight_ema": [Interval(float, 0, 1, closed="left")],
     }
 
     def to_dict(self) -> dict[str, Any]:
@@ -202,34 +184,6 @@ def build_net(config: DetectorConfig, seed: int, affinity_prior: float = 0.0) ->
     return net
 
 
-def _initial_weights(
-    path: str | os.PathLike, model_config: DetectorConfig, config: TrainConfig
-) -> tuple[GroupDetectorNet, dict[str, Any]]:
-    """The network of ``train(init=path)`` and the provenance entry that names it."""
-    if config.affinity_prior > 0:
-        raise GroupdetError(
-            f"init {path}: affinity_prior {config.affinity_prior:g} initialises fresh weights only; "
-            "with init the weights are the checkpoint's (set affinity_prior to 0)"
-        )
-    ckpt = load_checkpoint(path)
-    if dataclasses.replace(ckpt.config, linkage_cut=model_config.linkage_cut) != model_config:
-        ours, theirs = model_config.to_dict(), ckpt.config.to_dict()
-        diff = ", ".join(
-            f"{k}: {theirs[k]!r} there, {ours[k]!r} here"
-            for k in ours
-            if k != "linkage_cut" and ours[k] != theirs.get(k)
-        )
-        raise GroupdetError(
-            f"init {path}: the checkpoint's architecture differs from the one to train ({diff})"
-        )
-    net = dataclasses.replace(
-        ckpt, config=model_config
-    ).build()  # the cut asked for, the checkpoint's weights
-    net.train()
-    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    return net, {"checkpoint": str(path), "sha256": digest, "epoch": ckpt.provenance.get("epoch")}
-
-
 def validate(
     net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequence[float] = ()
 ) -> dict[str, dict[str, Any]]:
@@ -253,8 +207,8 @@ def validate(
     return out
 
 
-#: The linkage cuts (``DetectorConfig.linkage_cut``) a monitored set is also scored with,
-#: as k modes ``"linkage@CUT"`` (:func:`train`'s ``monitor``).
+#: The linkage cuts (``DetectorConfig.linkage_cut``) :func:`linkage_cut_f1` scores, as k
+#: modes ``"linkage@CUT"`` of :func:`validate`.
 LINKAGE_CUTS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 
 
@@ -299,50 +253,6 @@ def _write_json(path: Path, data: Any) -> None:
     atomic_write_text(path, json.dumps(data, indent=1))
 
 
-class WeightAverage:
-    """An exponential moving average of a network's parameters and buffers.
-
-    After optimizer step t (counted from 1) every averaged tensor moves by
-    ``a <- d_t a + (1 - d_t) w`` with ``d_t = min(decay, (1 + t) / (10 + t))``: the warm-up
-    keeps the first epochs' average from being dominated by the initial weights (at
-    ``decay=0.998`` and about 100 steps an epoch, the plain decay would still give the
-    initialisation 80 % of the weight after one epoch). Deterministic: no random numbers.
-
-    Args:
-        net: the trained network; the average starts as a copy of it.
-        decay: the largest per-step decay, in (0, 1).
-    """
-
-    def __init__(self, net: GroupDetectorNet, decay: float) -> None:
-        self.decay = float(decay)
-        self.steps = 0
-        self.net = GroupDetectorNet(net.config)
-        self.net.load_state_dict(net.state_dict())
-        self.net.requires_grad_(False)
-
-    @torch.no_grad()
-    def update(self, net: GroupDetectorNet) -> None:
-        """Fold in ``net``'s current weights (call after each optimizer step)."""
-        self.steps += 1
-        d = min(self.decay, (1.0 + self.steps) / (10.0 + self.steps))
-        for a, w in zip(self.net.state_dict().values(), net.state_dict().values()):
-            if a.dtype.is_floating_point:
-                a.mul_(d).add_(w, alpha=1.0 - d)
-            else:
-                a.copy_(w)
-
-    def state(self) -> dict[str, Any]:
-        """What :meth:`restore` needs to continue the average (for ``last.pt``)."""
-        return {
-            "steps": self.steps,
-            "weights": {k: v.clone() for k, v in self.net.state_dict().items()},
-        }
-
-    def restore(self, state: Mapping[str, Any]) -> None:
-        self.steps = int(state["steps"])
-        self.net.load_state_dict(state["weights"])
-
-
 def train(
     model_config: DetectorConfig,
     train_sets: Sequence[TrainingSet],
@@ -352,8 +262,6 @@ def train(
     resume: bool = False,
     progress: bool = True,
     provenance: dict[str, Any] | None = None,
-    monitor: Mapping[str, Sequence[TrackWindow]] | None = None,
-    init: str | os.PathLike | None = None,
 ) -> TrainResult:
     """Train a detector and keep its best checkpoint.
 
@@ -368,21 +276,6 @@ def train(
         resume: continue from ``out_dir/last.pt``.
         progress: show tqdm bars.
         provenance: extra facts to store in the checkpoints (command line, data specs).
-        monitor: named window sets scored after every epoch with each k mode and recorded
-            in the history (``history[e]["monitor"][name][k_mode]``, F1@2/3; the k modes
-            and ``"linkage@CUT"`` for each of :data:`LINKAGE_CUTS`) without
-            influencing training, the learning rate or the kept checkpoints: model
-            selection outside this function (e.g. an inner leave-one-scene-out) reads
-            them. Labelled windows; empty sets are skipped.
-        init: fine-tuning: a checkpoint whose weights the network starts from instead of a
-            fresh initialisation (e.g. a run on simulated crowds, then trained here on real
-            scenes). Its architecture must be ``model_config``'s (``linkage_cut``, an
-            inference setting, may differ); the optimiser, the learning-rate schedule, the
-            sampling and the augmentations start afresh from ``config``, and
-            ``config.affinity_prior`` must be 0 (the weights replace any initialisation).
-            On ``resume`` the weights come from ``last.pt``; the checkpoint is still read,
-            and must be the file the run started from (same SHA-256). The provenance of every checkpoint written names it
-            (``"init"``: path, SHA-256 of the file, its recorded epoch).
 
     Returns:
         :class:`TrainResult`.
@@ -397,16 +290,7 @@ def train(
     last_path, best_path = out / "last.pt", out / "best.pt"
     rng = np.random.default_rng(config.seed)
     net = build_net(model_config, config.seed, config.affinity_prior)
-    init_record = None
-    if init is not None:
-        net, init_record = _initial_weights(init, model_config, config)
-    opt = torch.optim.Adam(
-        net.parameters(),
-        lr=config.lr,
-        betas=(0.9, 0.999),
-        eps=1e-8,
-        weight_decay=config.weight_decay,
-    )
+    opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
         opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
     )
@@ -423,26 +307,9 @@ def train(
                 f"--resume: {last_path} was trained with a different model config ({ckpt.config}); "
                 "resume with the same options or use another --out"
             )
-        started = ckpt.provenance.get("init")
-        if (
-            init_record is not None
-            and started is not None
-            and started.get("sha256") != init_record["sha256"]
-        ):
-            raise GroupdetError(
-                f"--resume: {last_path} started from {started.get('checkpoint')} (SHA-256 {started.get('sha256', '?')[:12]}...), "
-                f"but {init} is now another file (SHA-256 {init_record['sha256'][:12]}...); resume with the checkpoint "
-                "it started from or use another --out"
-            )
         net = ckpt.build()
         tr = ckpt.training
-        opt = torch.optim.Adam(
-            net.parameters(),
-            lr=config.lr,
-            betas=(0.9, 0.999),
-            eps=1e-8,
-            weight_decay=config.weight_decay,
-        )
+        opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
         opt.load_state_dict(tr["optimizer"])
         sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
             opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
@@ -457,14 +324,6 @@ def train(
             str(tr["best_k"]),
         )
         history = json.loads(tr["history"])
-    average = WeightAverage(net, config.weight_ema) if config.weight_ema > 0 else None
-    if average is not None and resume:
-        if "weight_average" not in ckpt.training:
-            raise GroupdetError(
-                f"checkpoint {last_path}: has no weight average to resume (trained without weight_ema)"
-            )
-        average.restore(ckpt.training["weight_average"])
-    kept = net if average is None else average.net  # what is validated and saved as best
     prov = {
         "groupdet_version": __version__,
         "software": software("torch"),
@@ -474,7 +333,6 @@ def train(
         ],
         "val_windows": len(val_windows),
         **({"spacing_m": spacing} if (spacing := training_spacing(train_sets)) is not None else {}),
-        **({"init": init_record} if init_record is not None else {}),
         **(provenance or {}),
     }
     old_threads = torch.get_num_threads()
@@ -525,15 +383,13 @@ def train(
                     if config.grad_clip > 0:
                         torch.nn.utils.clip_grad_norm_(net.parameters(), config.grad_clip)
                     opt.step()
-                    if average is not None:
-                        average.update(net)
                     for k in sums:
                         sums[k] += float(getattr(terms, k).detach())
                     steps += 1
                     inner.set_postfix(loss=f"{sums['total'] / steps:.4f}")
                 if val_windows:
-                    kept.eval()
-                    val = validate(kept, val_windows)
+                    net.eval()
+                    val = validate(net, val_windows)
                     if config.k_mode is None:
                         mode = max(K_MODES, key=lambda m: np.nan_to_num(_val_f1(val[m]), nan=-1.0))
                     else:
@@ -549,13 +405,6 @@ def train(
                     "val_f1_1": {m: v["group_match"]["1"]["f1"] for m, v in val.items()},
                     "lr": opt.param_groups[0]["lr"],
                 }
-                if monitor:
-                    kept.eval()
-                    row["monitor"] = {
-                        name: {m: _val_f1(v) for m, v in validate(kept, ws, LINKAGE_CUTS).items()}
-                        for name, ws in monitor.items()
-                        if ws
-                    }
                 row["seconds"] = time.perf_counter() - t0
                 history.append(row)
                 improved = score > best_score or not val_windows
@@ -563,7 +412,7 @@ def train(
                     best_score, best_epoch, best_k = score, epoch + 1, mode
                     save_checkpoint(
                         best_path,
-                        kept,
+                        net,
                         k_mode=mode,
                         provenance={**prov, "epoch": epoch + 1, "val_f1_23": score, "val_k": mode},
                     )
@@ -578,8 +427,6 @@ def train(
                     "best_k": best_k,
                     "history": json.dumps(history),
                 }
-                if average is not None:
-                    training["weight_average"] = average.state()
                 save_checkpoint(
                     last_path,
                     net,

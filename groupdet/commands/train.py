@@ -19,9 +19,8 @@ import sys
 from ..augment import AugmentConfig
 from ..checkpoint import K_MODES
 from ..datasets.spec import load_samples, parse_weighted_spec
-from ..distance import FRAMES
 from ..losses import LossConfig
-from ..nn.config import ABLATIONS, NODE_INPUTS, DetectorConfig
+from ..nn.config import ABLATIONS, DetectorConfig
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,13 +39,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", required=True, help="output folder (best.pt, last.pt, history.json)"
     )
     parser.add_argument("--resume", action="store_true", help="continue from OUT/last.pt")
-    parser.add_argument(
-        "--init",
-        default=None,
-        metavar="CKPT",
-        help="fine-tune: start from CKPT's weights and architecture (e.g. a run on simulated crowds); "
-        "the optimiser and learning-rate schedule start afresh",
-    )
     parser.add_argument(
         "--seed", type=int, default=0, help="seed of initialisation, sampling and augmentation"
     )
@@ -82,47 +74,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--dropout", type=float, default=d.dropout, help="dropout inside the layers"
     )
-    parser.add_argument(
-        "--node-input",
-        choices=NODE_INPUTS,
-        default=d.node_input,
-        help="what the LSTM reads: the paper's boxes, or each person's own motion "
-        "(speed, offset, size: unchanged by moving or turning a scene)",
-    )
-    parser.add_argument(
-        "--pair-features",
-        action="store_true",
-        help="join the track distance with per-pair distance, velocity difference and time together",
-    )
-    parser.add_argument(
-        "--distance-frames",
-        choices=FRAMES,
-        default=d.distance_frames,
-        help="the frames the track distance averages over: either person seen (the paper's "
-        "OSPA) or both seen (a frame with one of the two missing is no evidence)",
-    )
-    parser.add_argument(
-        "--affinity-skip",
-        action="store_true",
-        help="add a linear map of the affinity MLP's input to its logit (starts at zero; "
-        "cannot switch off the way the MLP's ReLU units can)",
-    )
     lw = LossConfig()
     parser.add_argument("--w-bce", type=float, default=lw.bce, help="BCE weight")
     parser.add_argument("--w-eig", type=float, default=lw.eig, help="eig loss weight")
     parser.add_argument("--w-count", type=float, default=lw.count, help="count MSE weight")
     parser.add_argument(
-        "--pos-weight",
-        type=float,
-        default=lw.pos_weight,
-        help="BCE weight of same-group pairs (1 = plain BCE; > 1 for dense windows)",
-    )
-    parser.add_argument(
         "--per-window-bce",
         action="store_true",
         help="average the BCE per window, then over windows (every window weighs the same)",
     )
-    parser.add_argument("--weight-decay", type=float, default=0.0, help="Adam L2 penalty")
     parser.add_argument(
         "--affinity-prior",
         type=float,
@@ -133,27 +93,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "affinity MLP's units on a few-percent positive rate",
     )
     parser.add_argument(
-        "--weight-ema",
-        type=float,
-        default=0.0,
-        metavar="D",
-        help="validate and keep an exponential moving average of the weights, decay D per step "
-        "(0 = off; e.g. 0.998)",
-    )
-    parser.add_argument(
         "--k-mode",
         choices=K_MODES,
         default=None,
         help="fix how k is chosen (scores validation and is stored); default: best on validation",
     )
     parser.add_argument("--no-augment", action="store_true", help="switch all augmentations off")
-    parser.add_argument(
-        "--augment-scale",
-        type=float,
-        default=0.0,
-        metavar="S",
-        help="scale the distances between people by up to 1 + S either way (metric windows; 0 = off)",
-    )
     parser.add_argument(
         "--crop",
         type=int,
@@ -180,13 +125,7 @@ def run(args: argparse.Namespace) -> int:
         heads=args.heads,
         meter_scale=args.meter_scale,
         dropout=args.dropout,
-        node_input=args.node_input,
-        pair_features=args.pair_features,
-        distance_frames=args.distance_frames,
-        affinity_skip=args.affinity_skip,
     ).with_ablation(args.ablation)
-    if args.init is not None:
-        model = _init_architecture(args.init, model)
     cfg = TrainConfig(
         epochs=args.epochs,
         lr=args.lr,
@@ -197,16 +136,13 @@ def run(args: argparse.Namespace) -> int:
             bce=args.w_bce,
             eig=args.w_eig,
             count=args.w_count,
-            pos_weight=args.pos_weight,
             per_window=args.per_window_bce,
         ),
-        weight_decay=args.weight_decay,
         affinity_prior=args.affinity_prior,
-        weight_ema=args.weight_ema,
         k_mode=args.k_mode,
         augment=AugmentConfig.disabled(crop=args.crop)
         if args.no_augment
-        else AugmentConfig(crop=args.crop, scale=args.augment_scale),
+        else AugmentConfig(crop=args.crop),
     )
     sets = []
     for text in args.data:
@@ -221,7 +157,6 @@ def run(args: argparse.Namespace) -> int:
         cfg,
         args.out,
         resume=args.resume,
-        init=args.init,
         progress=not args.no_progress,
         provenance={
             "command": "groupdet train "
@@ -236,27 +171,3 @@ def run(args: argparse.Namespace) -> int:
         f"checkpoint {result.best_path}"
     )
     return 0
-
-
-def _init_architecture(path: str, given: DetectorConfig) -> DetectorConfig:
-    """The architecture of ``--init CKPT``: the checkpoint's. Architecture options left at
-    their defaults take it; options set to something else are an error (a fine-tuned
-    network has the architecture of the one it starts from)."""
-    from ..checkpoint import load_checkpoint
-    from ..errors import GroupdetError
-
-    ckpt = load_checkpoint(path)
-    default = DetectorConfig()
-    theirs = ckpt.config.to_dict()
-    clash = [
-        k
-        for k, v in given.to_dict().items()
-        if k != "linkage_cut" and v != default.to_dict()[k] and v != theirs[k]
-    ]
-    if clash:
-        raise GroupdetError(
-            f"--init {path}: the architecture comes from the checkpoint; "
-            + ", ".join(f"{k} is {theirs[k]!r} there, {given.to_dict()[k]!r} asked" for k in clash)
-            + " (drop those options)"
-        )
-    return ckpt.config

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
 
-from ..distance import FRAMES
 from ..errors import ConfigError
 from ..params import BOOLEAN, Interval, Options, Validated, check_value
 
-__all__ = ["DetectorConfig", "ABLATIONS", "NODE_INPUTS"]
+__all__ = ["DetectorConfig", "ABLATIONS", "RETIRED", "RETIRED_IN", "drop_retired"]
 
 #: Ablation name -> the config field it switches on (the ablations the paper reports;
 #: ``docs/detector.md``, "Ablations").
@@ -22,8 +22,39 @@ ABLATIONS: dict[str, str] = {
 
 _POSITIVE_INT = [Interval(int, 1, None)]
 
-#: What the LSTM reads per person and frame (``DetectorConfig.node_input``).
-NODE_INPUTS = ("boxes", "motion")
+#: The commit whose code still has the retired options below (``docs/results.md``,
+#: "Retired options").
+RETIRED_IN = "182d829"
+
+#: Options the experiments measured and did not keep, removed from the architecture, with
+#: the value at which each behaved as the model without it: a checkpoint that stores one at
+#: that value loads (the key is dropped), one that set it to anything else is refused.
+RETIRED: dict[str, Any] = {
+    "node_input": "boxes",
+    "pair_features": False,
+    "distance_frames": "union",
+    "affinity_skip": False,
+}
+
+
+def drop_retired(config: Mapping[str, Any], where: str = "config") -> dict[str, Any]:
+    """``config`` (a stored :class:`DetectorConfig` mapping) without the :data:`RETIRED` keys.
+
+    Raises:
+        ConfigError: a retired key holds another value than the one that behaved as today's
+            model (``where.KEY``, naming the commit whose code has the option).
+    """
+    out = dict(config)
+    for key, neutral in RETIRED.items():
+        if key in out:
+            value = out.pop(key)
+            if value != neutral:
+                raise ConfigError(
+                    f"{where}.{key}",
+                    f"the option was retired (its code is in commit {RETIRED_IN}); this groupdet "
+                    f"reads only {neutral!r}, got {value!r}",
+                )
+    return out
 
 
 @dataclass(frozen=True)
@@ -52,21 +83,6 @@ class DetectorConfig(Validated):
         no_motion: ablation, only the key-frame box: the LSTM sees one step and D is the
             key-frame GIoU distance.
         no_residual: ablation, ``H_N = H'`` instead of ``H + H'``.
-        node_input: ``"boxes"`` (the paper's: normalized boxes and presence) or ``"motion"``
-            (each person's speed, distance from their own key-frame position and relative
-            size, in box sizes and seconds: unchanged by translating, turning or mirroring a
-            scene; :mod:`groupdet.nn.features`).
-        pair_features: join the track distance D with per-pair mean and key-frame centre
-            distance, velocity difference and time together (in box sizes and seconds) as
-            the edge input and the affinity MLP's input.
-        distance_frames: the frames the track distance D averages over (one of
-            ``groupdet.distance.FRAMES``): ``"union"`` (the paper's OSPA(2): a frame in which
-            only one of the two is seen counts as maximal distance) or ``"shared"`` (only
-            the frames both are seen; no effect with ``no_motion``).
-        affinity_skip: add a linear map of the affinity MLP's input (``[D_E, D]`` and the pair
-            channels) to its output logit, starting at zero. The MLP's ReLU units see
-            non-negative inputs, so a unit whose weights and bias turn negative never fires
-            again; a linear path cannot switch off.
         linkage_cut: with ``k_mode="linkage"``, the mean affinity a merge of average
             linkage needs (the cut of ``1 - Y'`` is ``1 - linkage_cut``); an inference
             setting, no effect on the network or its training (default 0.5).
@@ -85,10 +101,6 @@ class DetectorConfig(Validated):
     no_euclidean: bool = False
     no_motion: bool = False
     no_residual: bool = False
-    node_input: str = "boxes"
-    pair_features: bool = False
-    distance_frames: str = "union"
-    affinity_skip: bool = False
     linkage_cut: float = 0.5
 
     constraints: ClassVar = {
@@ -102,10 +114,6 @@ class DetectorConfig(Validated):
         "dropout": [Interval(float, 0, 1, closed="left")],
         "meter_scale": [Interval(float, 0, None, closed="neither")],
         **{name: [BOOLEAN] for name in ABLATIONS.values()},
-        "node_input": [Options(*NODE_INPUTS)],
-        "pair_features": [BOOLEAN],
-        "distance_frames": [Options(*FRAMES)],
-        "affinity_skip": [BOOLEAN],
         "linkage_cut": [Interval(float, 0, 1, closed="neither")],
     }
 

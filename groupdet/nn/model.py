@@ -10,7 +10,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from .config import DetectorConfig
-from .features import edge_channels, node_channels
+from .features import NODE_FEATURES
 from .layers import EDGE_BLOCK, GATLayer, GraphTransformerLayer, TrackEncoder, _scratch, edge_blocks
 
 __all__ = ["DetectorOutput", "GroupDetectorNet"]
@@ -53,9 +53,6 @@ class GroupDetectorNet(nn.Module):
     .. math::
         \hat{c} = W\,[F_{L2}(\textstyle\sum_i H_{N,i}) \,\Vert\, F_{L3}(\operatorname{mean}_{i \ne j} D_{ij})] + b
 
-    With ``config.affinity_skip`` the logit is ``MLP(p) + w . p`` for the MLP's input
-    ``p = [D_E, D, ...]`` (a linear path with no bias, starting at zero).
-
     ``GT`` is a stack of :class:`~groupdet.nn.layers.GraphTransformerLayer` with edge
     features initialised from D (or :class:`~groupdet.nn.layers.GATLayer` with
     ``config.gat``). The paper normalizes D_E "to [0, 1]"; here the map
@@ -68,17 +65,15 @@ class GroupDetectorNet(nn.Module):
         config (DetectorConfig): architecture and ablation switches.
 
     Shapes:
-        - **input:** ``x`` float32 ``[B, N, T, C]`` (C = 5, or 4 with
-          ``node_input="motion"``; see :mod:`groupdet.nn.features`), ``dist`` float32
-          ``[B, N, N]`` (``[B, N, N, 5]`` with ``pair_features``: D first), ``mask`` bool ``[B, N]``
+        - **input:** ``x`` float32 ``[B, N, T, 5]`` (:data:`groupdet.nn.features.NODE_FEATURES`),
+          ``dist`` float32 ``[B, N, N]`` (the track distance D), ``mask`` bool ``[B, N]``
         - **output:** :class:`DetectorOutput` with ``logits [B, N, N]``, ``count [B]``
     """
 
     def __init__(self, config: DetectorConfig) -> None:
         super().__init__()
         self.config = c = config
-        self.encoder = TrackEncoder(node_channels(c), c.lstm_hidden)
-        self.edge_channels = C = edge_channels(c)
+        self.encoder = TrackEncoder(len(NODE_FEATURES), c.lstm_hidden)
         self.node_in = nn.Linear(c.lstm_hidden, c.dim) if c.lstm_hidden != c.dim else nn.Identity()
         if c.gat:
             self.edge_in = None
@@ -86,25 +81,17 @@ class GroupDetectorNet(nn.Module):
                 GATLayer(c.dim, c.heads, c.ffn_mult, c.dropout) for _ in range(c.layers)
             )
         else:
-            self.edge_in = nn.Linear(C, c.dim)
+            self.edge_in = nn.Linear(1, c.dim)
             self.layers = nn.ModuleList(
                 GraphTransformerLayer(
                     c.dim, c.heads, c.ffn_mult, c.dropout, update_edges=i < c.layers - 1
                 )
                 for i in range(c.layers)
             )
-        pair_in = 2 * c.dim + C if c.no_euclidean else 1 + C
+        pair_in = 2 * c.dim + 1 if c.no_euclidean else 2
         self.affinity_mlp = nn.Sequential(
             nn.Linear(pair_in, c.affinity_hidden), nn.ReLU(), nn.Linear(c.affinity_hidden, 1)
         )
-        # A linear path from the pair inputs straight to the logit, added to the MLP's; it
-        # starts at zero (the initial output is the MLP's alone) and, having no ReLU, cannot
-        # switch off: ``[D_E, D, ...]`` (``[D, ...]`` with ``no_euclidean``), no bias.
-        self.affinity_skip = (
-            nn.Linear(C if c.no_euclidean else 1 + C, 1, bias=False) if c.affinity_skip else None
-        )
-        if self.affinity_skip is not None:
-            nn.init.zeros_(self.affinity_skip.weight)
         self.count_nodes = nn.Sequential(nn.Linear(c.dim, c.count_hidden), nn.ReLU())  # F_L2
         self.count_dist = nn.Sequential(nn.Linear(1, c.count_hidden), nn.ReLU())  # F_L3
         self.count_out = nn.Linear(2 * c.count_hidden, 1)
@@ -132,19 +119,16 @@ class GroupDetectorNet(nn.Module):
     def _concat_affinity_logits(self, hn: torch.Tensor, dist: torch.Tensor) -> torch.Tensor:
         """Affinity logits of the ``no_euclidean`` ablation: the MLP on ``[H_N,i, H_N,j, D_ij]``.
 
-        The first linear layer is split by blocks so that no ``[B, N, N, 2 dim + C]`` tensor
+        The first linear layer is split by blocks so that no ``[B, N, N, 2 dim + 1]`` tensor
         is built; the result is symmetrized. Shapes: ``hn`` ``[B, N, dim]``, ``dist``
-        ``[B, N, N]`` (or ``[B, N, N, C]`` with pair features) -> ``[B, N, N]``.
+        ``[B, N, N]`` -> ``[B, N, N]``.
         """
         dim = self.config.dim
         first, rest = self.affinity_mlp[0], self.affinity_mlp[1:]
-        w_i, w_j, w_d = first.weight.split([dim, dim, self.edge_channels], dim=1)
-        edge_term = dist.unsqueeze(-1) * w_d[:, 0] if dist.dim() == 3 else dist @ w_d.T
+        w_i, w_j, w_d = first.weight.split([dim, dim, 1], dim=1)
+        edge_term = dist.unsqueeze(-1) * w_d[:, 0]
         pre = (hn @ w_i.T).unsqueeze(2) + (hn @ w_j.T).unsqueeze(1) + edge_term + first.bias
         logits = rest(pre)[..., 0]
-        if self.affinity_skip is not None:  # symmetric already: D is
-            w = self.affinity_skip.weight
-            logits = logits + (dist * w[0, 0] if dist.dim() == 3 else dist @ w[0])
         return 0.5 * (logits + logits.transpose(1, 2))
 
     def forward_reference(
@@ -154,8 +138,7 @@ class GroupDetectorNet(nn.Module):
         c = self.config
         B, N = mask.shape
         maskf = mask.to(x.dtype)
-        edges = dist.unsqueeze(-1) if dist.dim() == 3 else dist  # [B, N, N, C]
-        d0 = edges[..., 0]  # the track distance D
+        edges = dist.unsqueeze(-1)  # [B, N, N, 1]
         h = self.node_in(self.encoder(x)) * maskf[..., None]
         e = None if self.edge_in is None else self.edge_in(edges)
         hn = h
@@ -174,15 +157,13 @@ class GroupDetectorNet(nn.Module):
             de = 1.0 - torch.exp(-torch.sqrt(d2 + 1e-8) * (1.0 / math.sqrt(c.dim)))
             pairs = torch.cat([de.unsqueeze(-1), edges], dim=-1)
             logits = self.affinity_mlp(pairs)[..., 0]
-            if self.affinity_skip is not None:
-                logits = logits + self.affinity_skip(pairs)[..., 0]
 
         pair_mask = (
             maskf.unsqueeze(2)
             * maskf.unsqueeze(1)
             * (1.0 - torch.eye(N, dtype=x.dtype, device=x.device))
         )
-        mean_d = (d0 * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
+        mean_d = (dist * pair_mask).sum((1, 2)) / pair_mask.sum((1, 2)).clamp_min(1.0)
         pooled = torch.cat(
             [self.count_nodes(hn.sum(1)), self.count_dist(mean_d.unsqueeze(-1))], dim=-1
         )
@@ -209,8 +190,6 @@ class GroupDetectorNet(nn.Module):
         c = self.config
         B, N = mask.shape
         maskf = mask.to(x.dtype)
-        multi = dist.dim() == 4  # pair features: [B, N, N, C]
-        edges, dist = (dist, dist[..., 0]) if multi else (None, dist)
         h = self.encoder.forward_inference(x)
         node_in = self.node_in
         if not isinstance(node_in, nn.Identity):
@@ -222,14 +201,8 @@ class GroupDetectorNet(nn.Module):
                 hn, _ = layer(hn, None, mask)
         else:
             blocks = edge_blocks(B, N, max(1, EDGE_BLOCK // c.ffn_mult * 2))
-            if multi:
-                # Several edge channels: the first layer reads edge_in(edges) block by block.
-                e0 = F.linear(edges, self.edge_in.weight, self.edge_in.bias)
-                e_blocks = [e0[b0:b1, i0:i1].reshape(-1, c.dim) for b0, b1, i0, i1 in blocks]
-                affine = None
-            else:
-                affine = (dist, self.edge_in.weight[:, 0], self.edge_in.bias)
-                e_blocks = None
+            affine = (dist, self.edge_in.weight[:, 0], self.edge_in.bias)
+            e_blocks = None
             for i, layer in enumerate(self.layers):
                 hn, e_blocks = layer.forward_blocks(
                     hn, mask, blocks, e_blocks, affine if i == 0 else None
@@ -238,7 +211,7 @@ class GroupDetectorNet(nn.Module):
         hn = hn * maskf[..., None]
 
         if c.no_euclidean:
-            logits = self._concat_affinity_logits(hn, edges if multi else dist)
+            logits = self._concat_affinity_logits(hn, dist)
         else:
             dn = torch.cdist(
                 hn, hn, compute_mode="donot_use_mm_for_euclid_dist"
@@ -256,19 +229,14 @@ class GroupDetectorNet(nn.Module):
             first, second = self.affinity_mlp[0], self.affinity_mlp[2]
             # The pair MLP as two matrix products on [B * N * N, 2] (broadcasting
             # multiply-adds over the narrow hidden layer are slower), in kept scratch memory.
-            width = 1 + self.edge_channels
+            width = 2
             pairs = _scratch("pairs", B * N * N, width, de.dtype).view(B, N, N, width)
-            if multi:
-                torch.cat([de.unsqueeze(-1), edges], dim=-1, out=pairs)
-            else:
-                torch.stack([de, dist], dim=-1, out=pairs)
+            torch.stack([de, dist], dim=-1, out=pairs)
             hidden = _scratch("pair_hidden", B * N * N, first.out_features, de.dtype)
             pre = torch.addmm(
                 first.bias, pairs.view(B * N * N, width), first.weight.t(), out=hidden
             ).relu_()
             flat = torch.addmm(second.bias, pre, second.weight.t())
-            if self.affinity_skip is not None:
-                flat = flat.addmm_(pairs.view(B * N * N, width), self.affinity_skip.weight.t())
             logits = flat.view(B, N, N)
 
         pair_mask = maskf.unsqueeze(2) * maskf.unsqueeze(1)

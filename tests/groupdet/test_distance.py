@@ -21,10 +21,8 @@ def giou_py(a, b):
     return inter / union - (hull - union) / hull
 
 
-def distance_py(window, frames="union"):
-    """The OSPA(2)-GIoU formula of docs/detector.md, one pair and one frame at a time
-    (``frames="shared"``: averaged over the frames both are seen; 1 if there are none)."""
-    frames_kind = frames
+def distance_py(window):
+    """The OSPA(2)-GIoU formula of docs/detector.md, one pair and one frame at a time."""
     n, T = window.n, window.T
     W = window.image_size[0] if window.wrap else None
     boxes = window.boxes.astype(float).tolist()
@@ -37,7 +35,7 @@ def distance_py(window, frames="union"):
             total, frames = 0.0, 0
             for t in range(T):
                 pi, pj = present[i][t], present[j][t]
-                if not (pi and pj if frames_kind == "shared" else pi or pj):
+                if not (pi or pj):
                     continue
                 frames += 1
                 if pi and pj:
@@ -91,33 +89,18 @@ def windows(draw, wrap=None):
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-FRAME_KINDS = st.sampled_from(["union", "shared"])
-
-
 @SETTINGS
-@given(windows(), FRAME_KINDS)
-def test_matches_plain_python_reference(window, frames):
-    d = track_distance(window, frames)
+@given(windows())
+def test_matches_plain_python_reference(window):
+    d = track_distance(window)
     assert d.shape == (window.n, window.n) and d.dtype == np.float32
-    np.testing.assert_allclose(d, distance_py(window, frames), atol=2e-6, rtol=0)
+    np.testing.assert_allclose(d, distance_py(window), atol=2e-6, rtol=0)
 
 
 @SETTINGS
 @given(windows())
-def test_shared_frames_never_farther_and_equal_when_always_together(window):
-    union, shared = track_distance(window), track_distance(window, "shared")
-    # A frame with one of the two missing costs 1, the most any frame can, so leaving it
-    # out never increases the mean; with no such frame the two are the same average.
-    assert (shared <= union + 1e-6).all()
-    together = window.present[:, None, :] == window.present[None, :, :]
-    alike = together.all(axis=2)
-    np.testing.assert_allclose(shared[alike], union[alike], atol=1e-6)
-
-
-@SETTINGS
-@given(windows(), FRAME_KINDS)
-def test_symmetric_zero_diagonal_in_unit_interval(window, frames):
-    d = track_distance(window, frames)
+def test_symmetric_zero_diagonal_in_unit_interval(window):
+    d = track_distance(window)
     np.testing.assert_array_equal(d, d.T)
     np.testing.assert_array_equal(np.diag(d), 0)
     assert ((d >= 0) & (d <= 1)).all()
@@ -149,25 +132,24 @@ def test_tracks_that_never_coexist_are_exactly_one_apart(ta, tb, gap, wrap, data
     present[0, :ta] = True
     present[1, ta + gap :] = True  # person 2 has no box at all
     boxes[~present] = np.nan
-    for frames in ("union", "shared"):
-        d = box_track_distance(boxes, present, 64.0 if wrap else None, frames)
-        assert d[0, 1] == 1.0 and d[1, 0] == 1.0
-        assert d[0, 2] == 1.0 and d[1, 2] == 1.0
-        assert (np.diag(d) == 0).all()
+    d = box_track_distance(boxes, present, 64.0 if wrap else None)
+    assert d[0, 1] == 1.0 and d[1, 0] == 1.0
+    assert d[0, 2] == 1.0 and d[1, 2] == 1.0
+    assert (np.diag(d) == 0).all()
 
 
 @SETTINGS
-@given(raw_tracks(key_frame=False), st.booleans(), FRAME_KINDS)
-def test_raw_function_with_arbitrary_presence_matches_reference(tracks, wrap, frames):
+@given(raw_tracks(key_frame=False), st.booleans())
+def test_raw_function_with_arbitrary_presence_matches_reference(tracks, wrap):
     boxes, present = tracks
     n = present.shape[0]
-    d = box_track_distance(boxes, present, 64.0 if wrap else None, frames)
+    d = box_track_distance(boxes, present, 64.0 if wrap else None)
     for i in range(n):
         for j in range(n):
             if i == j:
                 assert d[i, j] == 0
                 continue
-            either = present[i] & present[j] if frames == "shared" else present[i] | present[j]
+            either = present[i] | present[j]
             if not either.any():
                 assert d[i, j] == 1.0
                 continue
@@ -193,10 +175,6 @@ def test_hand_computed_half_overlap_with_a_gap():
     w = TrackWindow(boxes, present, [7, 8], [10, 12], units="meters")
     # frame 12: IoU = 0.5 / 1.5, hull = union = 1.5 -> GIoU = 1/3, cost = 1/3; frame 10: 1.
     np.testing.assert_allclose(track_distance(w), [[0, 2 / 3], [2 / 3, 0]], atol=1e-6)
-    # Over the shared frame 12 alone: 1/3.
-    np.testing.assert_allclose(track_distance(w, "shared"), [[0, 1 / 3], [1 / 3, 0]], atol=1e-6)
-    with pytest.raises(ValueError, match="frames: expected one of union, shared, got 'both'"):
-        track_distance(w, "both")
 
 
 def test_hand_computed_seam():
@@ -235,7 +213,6 @@ def test_large_window_matches_reference_across_blocks(wrap):
     present[:, -1] = True
     w = TrackWindow(boxes, present, np.arange(n), np.arange(T), image_size=(W, 480), wrap=wrap)
     np.testing.assert_allclose(track_distance(w), distance_py(w), atol=2e-5)
-    np.testing.assert_allclose(track_distance(w, "shared"), distance_py(w, "shared"), atol=2e-5)
 
 
 def test_giou_and_pairwise_giou():

@@ -93,36 +93,17 @@ def test_one_step_gives_every_parameter_a_gradient(ablation):
     assert dead == expected
 
 
-def test_positive_pair_weight_hand_computed():
+def test_adjacency_bce_hand_computed():
     # people 0, 1 together, 2 alone: 2 positive and 4 negative ordered pairs
     labels = torch.tensor([[0, 0, 1]])
     z = torch.tensor([[[0.0, 0.4, -1.0], [0.2, 0.0, 0.5], [-0.3, 1.5, 0.0]]])
     sp = torch.nn.functional.softplus
     pos = sp(-z[0, 0, 1]) + sp(-z[0, 1, 0])
     neg = sp(z[0, 0, 2]) + sp(z[0, 2, 0]) + sp(z[0, 1, 2]) + sp(z[0, 2, 1])
-    for w in (1.0, 4.0):
-        want = (w * pos + neg) / 6
-        assert adjacency_bce(z, labels, pos_weight=w).item() == pytest.approx(want.item(), rel=1e-6)
-    # the default is the plain BCE, and detector_loss passes the configured weight on
-    assert LossConfig().pos_weight == 1.0
     assert adjacency_bce(z, labels).item() == pytest.approx(((pos + neg) / 6).item(), rel=1e-6)
     count = torch.tensor([2.0])
-    got = detector_loss(z, count, labels, LossConfig(bce=1.0, eig=0.0, count=0.0, pos_weight=4.0))
-    assert got.bce.item() == pytest.approx(((4 * pos + neg) / 6).item(), rel=1e-6)
-    # a larger weight raises the loss of missed positives only
-    wrong = torch.full((1, 3, 3), -3.0)
-    assert adjacency_bce(wrong, labels, 4.0) > adjacency_bce(wrong, labels, 1.0)
-    alone = torch.tensor([[0, 1, 2]])
-    assert adjacency_bce(wrong, alone, 4.0).item() == pytest.approx(
-        adjacency_bce(wrong, alone, 1.0).item()
-    )
-
-
-def test_pos_weight_must_be_positive():
-    with pytest.raises(ConfigError, match="pos_weight"):
-        LossConfig(pos_weight=0.0)
-    with pytest.raises(ConfigError, match="pos_weight"):
-        LossConfig(pos_weight=-2.0)
+    got = detector_loss(z, count, labels, LossConfig(bce=1.0, eig=0.0, count=0.0))
+    assert got.bce.item() == pytest.approx(((pos + neg) / 6).item(), rel=1e-6)
 
 
 def test_per_window_bce_weighs_every_window_the_same():

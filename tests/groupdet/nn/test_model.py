@@ -262,255 +262,59 @@ def test_kept_scratch_works_across_grad_modes_and_threads():
     assert all(other["buffers"][key].data_ptr() != buf.data_ptr() for key, buf in mine.items())
 
 
-# --- the scene-invariant options (node_input="motion", pair_features) ----------------------
-
-INVARIANT = DetectorConfig(
-    dim=16, heads=4, layers=2, lstm_hidden=8, node_input="motion", pair_features=True
-)
+# --- retired options: a checkpoint that stored one at its neutral value still loads ----------
 
 
-def _turned(window, k: int, mirror: bool, shift=(0.0, 0.0)):
-    """The window turned by k * 90 degrees about the origin, optionally mirrored (x -> -x)
-    first, then shifted: symmetries that map axis-aligned square footprints onto themselves."""
-    b = window.boxes.astype(np.float64)
-    c = np.stack([(b[..., 0] + b[..., 2]) / 2, (b[..., 1] + b[..., 3]) / 2], -1)
-    half = np.stack([(b[..., 2] - b[..., 0]) / 2, (b[..., 3] - b[..., 1]) / 2], -1)
-    if mirror:
-        c[..., 0] = -c[..., 0]
-    for _ in range(k % 4):
-        c = np.stack([-c[..., 1], c[..., 0]], -1)
-        half = half[..., ::-1]
-    c = c + np.asarray(shift)
-    boxes = np.concatenate([c - half, c + half], -1).astype(np.float32)
-    from dataclasses import replace
+def _stored_with(tmp_path, **extra):
+    """A checkpoint of TINY whose stored config also holds ``extra`` (as one written before
+    those options were retired would)."""
+    from groupdet.checkpoint import save_checkpoint
 
-    return replace(
-        window, boxes=np.where(window.present[..., None], boxes, np.nan).astype(np.float32)
-    )
+    path = save_checkpoint(tmp_path / "a.pt", _net(), k_mode="linkage")
+    payload = torch.load(path, weights_only=True)
+    payload["config"].update(extra)
+    torch.save(payload, path)
+    return path
 
 
-@pytest.mark.parametrize("k,mirror", [(1, False), (2, False), (3, True), (0, True)])
-def test_invariant_inputs_do_not_change_when_a_scene_is_turned_mirrored_or_moved(k, mirror):
-    w = random_walk_window(np.random.default_rng(11), 9)
-    x0, d0 = window_features(w, INVARIANT)
-    x1, d1 = window_features(_turned(w, k, mirror, shift=(37.0, -12.5)), INVARIANT)
-    np.testing.assert_allclose(x1, x0, atol=2e-4)
-    np.testing.assert_allclose(d1, d0, atol=2e-4)
-    # the paper's box input does change (the model could learn where groups stand)
-    xb0, _ = window_features(w, TINY)
-    xb1, _ = window_features(_turned(w, k, mirror), TINY)
-    assert not np.allclose(xb0, xb1, atol=1e-3)
+def test_a_retired_key_at_its_neutral_value_is_dropped(tmp_path):
+    from groupdet.checkpoint import load_checkpoint
+    from groupdet.nn.config import RETIRED
 
-
-def test_motion_features_by_hand():
-    # one person walking 1 m/s along x for three frames at 2 fps, 0.5 m boxes, absent in frame 1
-    boxes = np.array([[[0, 0, 0.5, 0.5], [0.5, 0, 1.0, 0.5], [1.0, 0, 1.5, 0.5]]], np.float32)
-    present = np.array([[True, False, True]])
-    w = TrackWindow(
-        boxes=boxes, present=present, person_ids=[1], frames=[0, 1, 2], units="meters", fps=2.0
-    )
-    x, _ = window_features(w, DetectorConfig(node_input="motion"))
-    # gaps repeat the last box: frame 1 = frame 0, then 1 m in 0.5 s = 2 m/s = 4 body widths/s
-    np.testing.assert_allclose(x[0, :, 0], [0.0, 0.0, 4.0], atol=1e-6)
-    np.testing.assert_allclose(
-        x[0, :, 1], [0.2, 0.2, 0.0], atol=1e-6
-    )  # 2 bw from the key position / 10
-    np.testing.assert_allclose(x[0, :, 2], 1.0)
-    np.testing.assert_array_equal(x[0, :, 3], [1, 0, 1])
-
-
-def test_pair_features_by_hand():
-    # two people 1.2 m apart (2 body widths of 0.6 m) walking side by side, a third standing 6 m off
-    T = 3
-    boxes = np.zeros((3, T, 4), np.float32)
-    for t in range(T):
-        for i, (x, y) in enumerate([(t * 0.4, 0.0), (t * 0.4, 1.2), (6.0, 0.0)]):
-            boxes[i, t] = [x - 0.3, y - 0.3, x + 0.3, y + 0.3]
-    present = np.ones((3, T), bool)
-    present[2, 0] = False
-    w = TrackWindow(
-        boxes=boxes,
-        present=present,
-        person_ids=[1, 2, 3],
-        frames=[0, 1, 2],
-        units="meters",
-        fps=1.0,
-    )
-    _, d = window_features(w, DetectorConfig(pair_features=True))
-    assert d.shape == (3, 3, 5)
-    np.testing.assert_allclose(
-        d[0, 1, 1:], [1 - np.exp(-2 / 4), 1 - np.exp(-2 / 4), 0.0, 1.0], atol=1e-5
-    )
-    # person 3: mean distance over the two frames both are present; velocity difference 0.4 m/s
-    mean_d = np.mean([np.hypot(6.0 - 0.4, 0.0), np.hypot(6.0 - 0.8, 0.0)]) / 0.6
-    np.testing.assert_allclose(d[0, 2, 1], 1 - np.exp(-mean_d / 4), atol=1e-5)
-    np.testing.assert_allclose(d[0, 2, 3], 1 - np.exp(-(0.4 / 0.6) / 2), atol=1e-5)
-    np.testing.assert_allclose(d[0, 2, 4], 2 / 3, atol=1e-6)
-    np.testing.assert_array_equal(np.diagonal(d[..., 1:], axis1=0, axis2=1), 0.0)
-    np.testing.assert_allclose(d, d.transpose(1, 0, 2), atol=1e-6)
+    path = _stored_with(tmp_path, **RETIRED)
+    ckpt = load_checkpoint(path)
+    assert ckpt.config == TINY
+    assert not set(RETIRED) & set(ckpt.config.to_dict())
 
 
 @pytest.mark.parametrize(
-    "cfg",
+    "key,value",
     [
-        INVARIANT,
-        DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, pair_features=True),
-        DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, node_input="motion"),
-        INVARIANT.with_ablation("no_euclidean"),
-        INVARIANT.with_ablation("gat"),
-        INVARIANT.with_ablation("no_motion"),
-        DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True),
-        DetectorConfig(
-            dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, pair_features=True
-        ),
-        DetectorConfig(
-            dim=16, heads=4, layers=2, lstm_hidden=8, affinity_skip=True, no_euclidean=True
-        ),
-        DetectorConfig(
-            dim=16,
-            heads=4,
-            layers=2,
-            lstm_hidden=8,
-            affinity_skip=True,
-            no_euclidean=True,
-            pair_features=True,
-        ),
-    ],
-    ids=[
-        "motion+pairs",
-        "pairs",
-        "motion",
-        "pairs-no_euclidean",
-        "pairs-gat",
-        "pairs-no_motion",
-        "skip",
-        "skip-pairs",
-        "skip-no_euclidean",
-        "skip-pairs-no_euclidean",
+        ("node_input", "motion"),
+        ("pair_features", True),
+        ("distance_frames", "shared"),
+        ("affinity_skip", True),
     ],
 )
-def test_options_inference_path_equals_reference(cfg):
-    net = _net(cfg, seed=3)
-    if net.affinity_skip is not None:  # a trained skip, not the zero it starts at
-        with torch.no_grad():
-            net.affinity_skip.weight.normal_(0.0, 1.0, generator=torch.Generator().manual_seed(1))
-    rng = np.random.default_rng(4)
-    for ws in (
-        [random_walk_window(rng, n) for n in (5, 1, 23, 12)],
-        [random_walk_window(rng, 130, area=25.0)],
-    ):
-        b = collate(ws, cfg)
-        assert b.x.shape[-1] == (4 if cfg.node_input == "motion" else 5)
-        assert b.dist.dim() == (4 if cfg.pair_features else 3)
-        with torch.no_grad():
-            ref = net.forward_reference(b.x, b.dist, b.mask)
-            fast = net(b.x, b.dist, b.mask)
-        real = b.mask[:, :, None] & b.mask[:, None, :]
-        assert torch.allclose(fast.affinity[real], ref.affinity[real], atol=1e-5, rtol=0)
-        assert torch.allclose(fast.count, ref.count, atol=1e-4, rtol=0)
+def test_a_checkpoint_that_used_a_retired_option_is_refused_naming_key_and_commit(
+    tmp_path, key, value
+):
+    from groupdet.checkpoint import load_checkpoint
+    from groupdet.errors import GroupdetError
+    from groupdet.nn.config import RETIRED_IN
+
+    path = _stored_with(tmp_path, **{key: value})
+    with pytest.raises(GroupdetError) as err:
+        load_checkpoint(path)
+    text = str(err.value)
+    assert f"config.{key}" in text and RETIRED_IN in text and repr(value) in text
 
 
-def test_invariant_model_groups_a_turned_scene_exactly_the_same():
-    from groupdet.detector import Detector
+def test_the_shipped_checkpoint_loads_without_its_retired_keys():
+    from groupdet.checkpoint import load_checkpoint
+    from groupdet.detector import pretrained_path
 
-    det = Detector(_net(INVARIANT, seed=7), k_mode="linkage")
-    rng = np.random.default_rng(12)
-    for w in (random_walk_window(rng, n) for n in (4, 11, 25)):
-        a0, _ = det.forward_windows([w])[0]
-        for k, mirror in ((1, False), (2, True), (3, False)):
-            a1, _ = det.forward_windows([_turned(w, k, mirror, shift=(5.0, 8.0))])[0]
-            np.testing.assert_allclose(a1, a0, atol=1e-4)
-
-
-# --- distance_frames: the track distance over the frames both people are seen ---------------
-
-SHARED = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, distance_frames="shared")
-
-
-def test_shared_distance_frames_reach_the_network_in_every_path():
-    from dataclasses import replace
-
-    from groupdet.detector import Detector
-    from groupdet.distance import track_distance
-
-    rng = np.random.default_rng(5)
-    ws = []
-    for n in (6, 9):
-        w = random_walk_window(rng, n)
-        present = w.present.copy()
-        present[0, :6] = False  # person 0 is tracked from frame 6 on: the two D differ
-        ws.append(
-            replace(
-                w,
-                present=present,
-                boxes=np.where(present[..., None], w.boxes, np.nan).astype(np.float32),
-            )
-        )
-    for w in ws:
-        _, d = window_features(w, SHARED)
-        np.testing.assert_array_equal(d, track_distance(w, "shared"))
-        assert not np.allclose(d, window_features(w, TINY)[1])
-    net = _net(SHARED, seed=2)
-    union_net = _net(replace(SHARED, distance_frames="union"), seed=2)  # the same weights
-    for mode in ("none", "ground"):
-        det = Detector(net, k_mode="linkage", symmetry=mode)
-        one = det.forward_windows(ws[:1])[0][0]
-        both = det.forward_windows(ws)  # the batched path
-        np.testing.assert_allclose(both[0][0], one, atol=1e-5)
-        b = collate(ws[:1], SHARED)
-        with torch.no_grad():
-            ref = net(b.x, b.dist, b.mask).affinity[0].numpy()
-        if mode == "none":  # the detector's affinity is the network's off the diagonal
-            off = ~np.eye(len(one), dtype=bool)
-            np.testing.assert_allclose(one[off], ref[off], atol=1e-5)
-        other = Detector(union_net, k_mode="linkage", symmetry=mode).forward_windows(ws[:1])[0][0]
-        assert np.abs(other - one).max() > 1e-4
-
-
-def test_distance_frames_is_checked_and_kept_by_a_checkpoint(tmp_path):
-    from groupdet.checkpoint import load_checkpoint, save_checkpoint
-
-    with pytest.raises(ConfigError, match="distance_frames"):
-        DetectorConfig(distance_frames="intersection")
-    net = _net(SHARED)
-    path = tmp_path / "shared.pt"
-    save_checkpoint(path, net)
-    assert load_checkpoint(path).config.distance_frames == "shared"
-
-
-# --- affinity_skip: a linear path that cannot switch off ------------------------------------
-
-
-@pytest.mark.parametrize("no_euclidean", [False, True])
-def test_affinity_skip_starts_at_zero_and_keeps_learning_where_the_mlp_is_dead(no_euclidean):
-    plain_cfg = DetectorConfig(dim=16, heads=4, layers=2, lstm_hidden=8, no_euclidean=no_euclidean)
-    skip_cfg = DetectorConfig(
-        dim=16, heads=4, layers=2, lstm_hidden=8, no_euclidean=no_euclidean, affinity_skip=True
-    )
-    plain, skip = _net(plain_cfg, seed=4), _net(skip_cfg, seed=4)
-    assert not skip.affinity_skip.weight.any()
-    missing, unexpected = skip.load_state_dict(plain.state_dict(), strict=False)
-    assert missing == ["affinity_skip.weight"] and not unexpected
-    rng = np.random.default_rng(6)
-    ws = [random_walk_window(rng, n) for n in (5, 8)]
-    b = collate(ws, plain_cfg, with_labels=True)
-    with torch.no_grad():
-        np.testing.assert_array_equal(
-            skip(b.x, b.dist, b.mask).logits.numpy(), plain(b.x, b.dist, b.mask).logits.numpy()
-        )
-    # Every hidden unit of the affinity MLP switched off (the state of a run stuck on the
-    # base-rate plateau): no gradient reaches the MLP, so without the skip nothing below the
-    # output bias moves the affinity; the skip's weights still get a gradient.
-    for net in (plain, skip):
-        with torch.no_grad():
-            net.affinity_mlp[0].weight.clamp_(max=0.0)
-            net.affinity_mlp[0].bias.fill_(-1.0)
-        net.train()
-        out = net(b.x, b.dist, b.mask)
-        real = (b.mask[:, :, None] & b.mask[:, None, :]).float()
-        same = (b.labels[:, :, None] == b.labels[:, None, :]).float()
-        loss = torch.nn.functional.binary_cross_entropy_with_logits(out.logits, same, weight=real)
-        net.zero_grad()
-        loss.backward()
-        assert net.affinity_mlp[0].weight.grad.abs().max() == 0
-    assert skip.affinity_skip.weight.grad.abs().max() > 0
+    stored = torch.load(pretrained_path(), weights_only=True)["config"]
+    assert stored["node_input"] == "boxes" and stored["pair_features"] is False
+    ckpt = load_checkpoint(pretrained_path())
+    assert "node_input" not in ckpt.config.to_dict()
