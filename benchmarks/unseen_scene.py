@@ -2,7 +2,7 @@
 project has never seen: the test that the leave-one-scene-out benchmark cannot give any more,
 since its three UCY scenes have each been a test scene of every experiment.
 
-    python benchmarks/unseen_scene.py biwi:PATH/seq_eth biwi:PATH/seq_hotel --json out.json
+    python -m benchmarks.unseen_scene biwi:PATH/seq_eth biwi:PATH/seq_hotel --json out.json
 
 Each SCENE is a ``biwi:SCENE_DIR`` spec in world mode (an ETH/UCY scene folder with
 ``obsmat.txt`` and ``groups.txt``, positions in meters; ``groupdet/data/ucy/README.md``).
@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import importlib.util
 import json
 import sys
 from collections.abc import Sequence
@@ -39,6 +38,7 @@ from groupdet.datasets.biwi import UCY_SCENES, ucy_scene_dir
 from groupdet.datasets.spec import SpecError, load_samples, parse_data_spec
 from groupdet.evaluate import evaluate
 from groupdet.fileio import atomic_write_text
+from groupdet.loso import beats_every_baseline, fmt
 from groupdet.registry import load_grouper
 
 #: The models scored, fixed before any scene is read; the first is the learned detector the
@@ -50,18 +50,6 @@ MODELS: tuple[str, ...] = (
     "blend:pretrained;baseline:proximity",
     *(f"baseline:{b}" for b in BASELINES),
 )
-
-
-def _sim_to_real():
-    """``benchmarks/sim_to_real.py`` as a module (loaded once), for its checks."""
-    if "sim_to_real" not in sys.modules:
-        spec = importlib.util.spec_from_file_location(
-            "sim_to_real", Path(__file__).resolve().parent / "sim_to_real.py"
-        )
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules["sim_to_real"] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules["sim_to_real"]
 
 
 def _fail(msg: str) -> None:
@@ -148,12 +136,11 @@ def check(table: dict[str, dict[str, Any]], models: Sequence[str] = MODELS) -> d
         for m in models
     }
     rivals = [m for m in models if m.startswith("baseline:")]
-    return _sim_to_real().beats_every_baseline(means, rivals, DETECTOR, list(table))
+    return beats_every_baseline(means, rivals, DETECTOR, list(table))
 
 
 def markdown(result: dict[str, Any], models: Sequence[str] = MODELS) -> str:
     scenes = list(result["scenes"])
-    fmt = _sim_to_real()._fmt
     lines = [
         "| model | " + " | ".join(f"{s} (labelled groups / all)" for s in scenes) + " |",
         "|---|" + "---|" * len(scenes),

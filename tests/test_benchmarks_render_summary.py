@@ -1,15 +1,13 @@
-"""The README's sim-to-real summary (benchmarks/results/render_summary.py): every figure read
+"""The README's sim-to-real summary (benchmarks.results.render_summary): every figure read
 from a kept JSON, changes set against their references, each family's checks."""
 
 from __future__ import annotations
 
+import importlib
 import json
-import sys
 from pathlib import Path
 
 import pytest
-
-from tests.helpers.project_scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ("zara01", "zara02", "students03")
@@ -17,8 +15,7 @@ SCENES = ("zara01", "zara02", "students03")
 
 @pytest.fixture(scope="module")
 def summ():
-    yield load_script("benchmarks/results/render_summary.py", register=True)
-    sys.modules.pop("render_summary", None)
+    return importlib.import_module("benchmarks.results.render_summary")
 
 
 def _report(rows: dict[str, tuple[float, float, float]], seeds=(0, 1, 2), runs=()) -> dict:
@@ -27,8 +24,10 @@ def _report(rows: dict[str, tuple[float, float, float]], seeds=(0, 1, 2), runs=(
         row: {s: {"f1_23": {"mean": v, "std": 0.0, "n": len(seeds)}} for s, v in zip(SCENES, vals)}
         for row, vals in rows.items()
     }
-    return {
-        "protocol": {"seeds": list(seeds)},
+    from benchmarks.sim_to_real import CHECK_FAMILIES
+
+    return {  # the families as the benchmark records them with its runs
+        "protocol": {"seeds": list(seeds), "chosen_where": {"check_families": CHECK_FAMILIES}},
         "summary": {"with_groups": summary},
         "runs": list(runs),
     }
@@ -41,8 +40,9 @@ def _write(folder: Path, name: str, report: dict) -> None:
 def _run(summ, row: str, scene: str, seed: int, f1: float, ground: float) -> dict:
     """A run record as sim_to_real writes it: every metric of both window sets (the value ``f1``
     as trained, ``ground`` read with the symmetry)."""
-    bench = summ._bench()
-    scores = lambda v: {ws: {m: v for m in bench.METRICS} for ws in bench.WINDOW_SETS}
+    from groupdet.loso import METRICS, WINDOW_SETS
+
+    scores = lambda v: {ws: {m: v for m in METRICS} for ws in WINDOW_SETS}
     return {
         "row": row,
         "scene": scene,
@@ -165,7 +165,7 @@ def test_the_readme_summary_and_the_full_table_are_the_kept_jsons(summ):
     readme = (ROOT / "README.md").read_text()
     block = readme[readme.index(summ.BEGIN) + len(summ.BEGIN) : readme.index(summ.END)]
     assert block.strip() == summ.render(summ.Results()).strip()
-    table = load_script("benchmarks/results/render_table.py")
+    table = importlib.import_module("benchmarks.results.render_table")
     doc = (ROOT / "docs" / "results.md").read_text()
     full = doc[doc.index(table.BEGIN) + len(table.BEGIN) : doc.index(table.END)]
     kept = json.loads((ROOT / "benchmarks" / "results" / "sim_to_real_3seeds.json").read_text())

@@ -1,4 +1,4 @@
-"""benchmarks/sim_to_real.py: the "Done when" checks on hand-made tables, the baselines'
+"""benchmarks.sim_to_real: the "Done when" checks on hand-made tables, the baselines'
 tuning never reading the held-out scene, argument checks, and a --quick run end to end
 (JSON structure, resumption)."""
 
@@ -12,18 +12,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from project_scripts import load_script
+
+from groupdet.checkpoint import K_MODES
+from groupdet.datasets.biwi import ucy_scene_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def bench():
-    mod = load_script(
-        "benchmarks/sim_to_real.py", register=True
-    )  # dataclasses look their module up
-    yield mod
-    del sys.modules["sim_to_real"]
+    import benchmarks.sim_to_real
+
+    return benchmarks.sim_to_real
 
 
 def _toy_sim_scene(d: Path, seed: int = 0) -> Path:
@@ -60,6 +60,13 @@ def _toy_sim_scene(d: Path, seed: int = 0) -> Path:
 
 
 SCENES = ("zara01", "zara02", "students03")
+
+
+def _held(bench, model, scene="zara02"):
+    """The scores of model spec ``model`` on ``scene`` as a --quick cell reads them."""
+    from groupdet.loso import evaluate_held_out, scores_of
+
+    return scores_of(evaluate_held_out(model, scene, bench.QUICK_DATA.max_eval_windows)[0])
 
 
 def _table(**rows):
@@ -117,27 +124,37 @@ def test_baseline_choice_never_reads_the_held_out_scene(bench):
     assert bench.pick_params(grid, "zara02") == 0
 
 
-def test_settings_resolve_bare_qualified_and_cli_keys(bench):
-    assert bench.resolve_key("dim") == ("model", "dim")
-    assert bench.resolve_key("--pos-weight") == ("loss", "pos_weight")
-    assert bench.resolve_key("w_bce") == ("loss", "bce")
-    assert bench.resolve_key("crop") == ("augment", "crop")
-    assert bench.resolve_key("train_key_every") == ("data", "train_key_every")
+def test_a_row_is_a_recipe_plus_overrides(bench):
+    from benchmarks.recipes import row_recipe
+
+    shipped = row_recipe("shipped")
+    assert (shipped.model.dim, shipped.model.layers, shipped.model.heads) == (32, 2, 4)
+    assert shipped.train.affinity_prior == 0.05 and shipped.train.loss.per_window
+    assert shipped.train.augment.crop == 24 and shipped.key_every == 3
+    assert shipped.train.k_mode is None and shipped.train.threads == 1
+    r = row_recipe("shipped", ["model.ablation=gat", "optim.epochs=50", "selection.k=linkage"])
+    assert r.model.gat and r.train.epochs == 50 and r.train.k_mode == "linkage"
     for bad, hint in (
-        ("dimm", "did you mean 'dim'"),
-        ("seed", "--seeds"),
-        ("model.lr", "model fields"),
+        (["model.dimm=8"], "did you mean 'model.dim'"),
+        (["model.dim"], "key.path=value"),
+        (["model.dim=30", "model.heads=4"], "heads"),
+        (["model.ablation=gatt"], "did you mean 'gat'"),
+        (["seed=3"], "--seeds"),
+        (["data.val=biwi:x"], "--val"),
     ):
         with pytest.raises(ValueError, match=hint):
-            bench.resolve_key(bad)
-    r = bench.make_recipe([bench.BASE, {"gat": True}], val=False)
-    assert r.model.gat and r.train.k_mode == bench.A_PRIORI_K_MODE and r.train.threads == 1
-    assert bench.make_recipe([bench.BASE], val=True).train.k_mode is None
-    with pytest.raises(ValueError, match="heads"):
-        bench.make_recipe([bench.BASE, {"dim": 30, "heads": 4}], val=True)
+            row_recipe("shipped", bad)
+    with pytest.raises(ValueError, match="did you mean 'shipped'"):
+        row_recipe("shiped")
+    # Without validation data a row that chooses k on validation fixes it a priori.
+    row = next(r for r in bench.ROWS if r.name == "sim+real")
+    assert bench.resolve_row(row, None, False, val=False).train.k_mode == bench.A_PRIORI_K_MODE
+    assert bench.resolve_row(row, None, False, val=True).train.k_mode is None
     names = [row.name for row in bench.ROWS]
     assert names[:4] == ["sim+real", "real", "sim", "paper-size"]
     assert {"gat", "no_euclidean", "no_motion", "no_residual"} <= set(names)
+    # The shipped recipe is a row, with nothing overridden.
+    assert next(r for r in bench.ROWS if r.name == "prior per-window").overrides == ()
 
 
 def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
@@ -149,7 +166,7 @@ def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
         (["--json", str(tmp_path / "o.json"), "--seeds", "0,x"], "--seeds"),
         (["--json", str(tmp_path / "o.json"), "--workers", "0"], "--workers"),
         (["--json", str(tmp_path / "o.json"), "--epochs", "0"], "--epochs"),
-        (["--json", str(tmp_path / "o.json"), "--select", "outer"], "invalid choice"),
+        (["--json", str(tmp_path / "o.json"), "--select", "inner"], "unrecognized arguments"),
         (["--json", str(tmp_path / "o.json")], "--sim SPEC"),
         (
             ["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{sim}", "--val", "ucy:zara01"],
@@ -160,26 +177,12 @@ def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
             "does not exist",
         ),
         (
-            [
-                "--json",
-                str(tmp_path / "o.json"),
-                "--rows",
-                "dr prior per-window",
-                "--sim",
-                f"biwi:{sim}",
-            ],
-            "--sim-dr SPEC",
+            ["--json", str(tmp_path / "o.json"), "--sim", "ucy:zara02"],
+            "test scenes",
         ),
         (
-            [
-                "--json",
-                str(tmp_path / "o.json"),
-                "--rows",
-                "dr prior per-window",
-                "--sim-dr",
-                "ucy:zara02",
-            ],
-            "test scenes",
+            ["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{ucy_scene_dir('zara02')}"],
+            "a bundled UCY scene",
         ),
         (
             ["--json", str(tmp_path / "o.json"), "--sim", f"biwi:{tmp_path}/{{held_out}}"],
@@ -194,7 +197,7 @@ def test_arguments_are_checked_before_any_work(bench, tmp_path, capsys):
                 "--val",
                 f"biwi:{tmp_path}/{{held_out}}",
             ],
-            "--sim and --sim-dr only",
+            "is for --sim only",
         ),
     ]
     for argv, msg in cases:
@@ -213,8 +216,6 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
         "--json",
         str(out),
         "--quick",
-        "--select",
-        "inner",
         "--rows",
         "sim+real,real,sim",
         "--sim",
@@ -238,28 +239,15 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
             "with_groups",
             "all",
         }  # the same checkpoint, symmetric reading
-        assert r["chosen"]["epoch"] == 1 and r["chosen"]["k_mode"] in bench.K_MODES
-        assert (
-            r["chosen"]["k_rule"] == "best mean F1@2/3 of the inner folds"
-            and r["chosen"]["selection"] == "inner"
-        )
-        inner = r["chosen"]["inner"]
-        scored = {f["scored_on"] for f in inner["folds"]}
-        trained = {t for f in inner["folds"] for t in f["train"]}
-        # The inner folds never see the held-out scene; each fold is scored on a training scene
-        # it was not trained on.
-        assert f"ucy:{r['scene']}" not in scored | trained
-        assert scored == {f"ucy:{s}" for s in SCENES if s != r["scene"]}
-        assert all(f["scored_on"] not in f["train"] for f in inner["folds"])
-        assert inner["comparison"] is not None
-        for f in inner["folds"]:
-            assert (Path(f["run"]) / "history.json").is_file()
+        assert r["chosen"]["epoch"] == 1 and r["chosen"]["k_mode"] in K_MODES
+        assert r["chosen"]["k_rule"] == "best on --val" and r["chosen"]["selection"] == "sim-val"
         names = [s["name"] for s in r["train_sets"]]
         assert f"ucy:{r['scene']}" not in names  # never trained on the held-out scene
         assert (f"biwi:{sim}" in names) == (r["row"] != "real")
-    # The cells of a row share the inner runs: 3 per row with real data, 1 for sim only.
-    assert len(list((tmp_path / "runs" / "real" / "inner" / "seed0").iterdir())) == 3
-    assert len(list((tmp_path / "runs" / "sim" / "inner" / "seed0").iterdir())) == 1
+        assert r["val"]["specs"] == [f"biwi:{val}"]  # chosen on --val, not on a UCY scene
+    # The simulated-only row trains one run and scores it on each held-out scene.
+    sim_runs = [r for r in d["runs"] if r["row"] == "sim"]
+    assert sum("trained_in" in r for r in sim_runs) == 2
     assert {b["baseline"] for b in d["baselines"]} == {"giou", "proximity", "coherent", "threshold"}
     for b in d["baselines"]:
         for scene, fold in b["folds"].items():
@@ -271,7 +259,8 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     assert "| sim+real +ground |" in printed
     assert [c["passed"] in (True, False) for c in d["checks"]] == [True] * 3
     # The README block comes from the JSON: every row and the checks, between the markers only.
-    render = load_script("benchmarks/results/render_table.py")
+    from benchmarks.results import render_table as render
+
     readme = tmp_path / "README.md"
     readme.write_text(f"intro\n{render.BEGIN}\nold table\n{render.END}\nrest\n")
     assert render.main([str(out), "--write", str(readme)]) == 0
@@ -284,7 +273,7 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
     cell = d["summary"]["with_groups"]["real"]["students03"]["f1_23"]["mean"]
     assert (
         "| real | " in text
-        and bench._fmt(cell) in text
+        and bench.fmt(cell) in text
         and text.count("**PASS**") + text.count("**FAIL**") == 3
     )
     readme.write_text("no markers\n")
@@ -311,7 +300,7 @@ def test_quick_run_end_to_end_and_resume(bench, tmp_path, capsys):
 
 
 def test_family_checks_read_each_familys_own_rows(bench):
-    fam = bench.CHECK_FAMILIES["prior per-window, randomised sim"]
+    fam = bench.CHECK_FAMILIES["prior per-window"]
     t = {
         fam["detector"]: dict(zip(SCENES, (0.95, 0.95, 0.95))),
         fam["sim+real"]: dict(zip(SCENES, (0.9, 0.9, 0.9))),
@@ -322,18 +311,17 @@ def test_family_checks_read_each_familys_own_rows(bench):
     checks = bench.family_checks(t, ["baseline:a"], [fam["sim+real"], fam["real"], fam["sim"]])
     # The default recipe's checks always (SKIP: its rows are missing), then the family's.
     assert [(c["family"], c["passed"]) for c in checks] == [("default recipe", None)] * 3 + [
-        ("prior per-window, randomised sim", True),
-        ("prior per-window, randomised sim", True),
-        ("prior per-window, randomised sim", False),
+        ("prior per-window", True),
+        ("prior per-window", True),
+        ("prior per-window", False),
     ]  # zara01: .7 < .95 x .8
-    assert "dr prior per-window reaches 95%" in checks[5]["name"]
+    assert "sim prior per-window reaches 95%" in checks[5]["name"]
     # A family with a row not run is left out.
     assert len(bench.family_checks(t, ["baseline:a"], [fam["sim+real"], fam["real"]])) == 3
 
 
 def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
     sim = _toy_sim_scene(tmp_path / "sim")
-    dr = _toy_sim_scene(tmp_path / "dr", seed=2)
     val = _toy_sim_scene(tmp_path / "val", seed=1)
     out = tmp_path / "out.json"
     argv = [
@@ -341,11 +329,9 @@ def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
         str(out),
         "--quick",
         "--rows",
-        "dr+real prior per-window,real prior per-window,dr prior per-window",
+        "prior per-window,real prior per-window,sim prior per-window",
         "--sim",
-        f"biwi:{sim}",
-        "--sim-dr",
-        f"biwi:{dr}@0.5",
+        f"biwi:{sim}@0.5",
         "--val",
         f"biwi:{val}",
         "--runs",
@@ -355,20 +341,19 @@ def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
     assert bench.main(argv) == 0
     printed = capsys.readouterr().out
     d = json.loads(out.read_text())
-    assert d["protocol"]["sim_dr"] == [{"spec": f"biwi:{dr}", "weight": 0.5}]
+    assert d["protocol"]["sim"] == [{"spec": f"biwi:{sim}", "weight": 0.5}]
     by = {(r["row"], r["scene"]): r for r in d["runs"]}
     for (row, scene), r in by.items():
         names = [s["name"] for s in r["train_sets"]]
-        assert f"biwi:{dr}" in names if row.startswith("dr") else f"biwi:{dr}" not in names
-        assert f"biwi:{sim}" not in names  # the dr rows train on --sim-dr, not --sim
+        assert (f"biwi:{sim}" in names) == (not row.startswith("real"))
         assert (f"ucy:{scene}" not in names) and (
-            ("ucy:zara01" in names or "ucy:zara02" in names) == ("real" in row)
+            ("ucy:zara01" in names or "ucy:zara02" in names) == (not row.startswith("sim"))
         )
-    # dr only: one run (the first scene's), scored by the other cells on their own scenes.
-    owner = by[("dr prior per-window", "zara01")]
+    # sim only: one run (the first scene's), scored by the other cells on their own scenes.
+    owner = by[("sim prior per-window", "zara01")]
     assert owner["status"] == "trained" and "trained_in" not in owner
     for scene in ("zara02", "students03"):
-        r = by[("dr prior per-window", scene)]
+        r = by[("sim prior per-window", scene)]
         assert (
             r["status"] == "shared"
             and r["trained_in"] == owner["run_dir"]
@@ -380,26 +365,24 @@ def test_rows_without_real_data_train_once_per_seed(bench, tmp_path, capsys):
             and (Path(r["run_dir"]) / "done.json").is_file()
         )
     # ... and the scores are its own scene's: the same checkpoint scored directly.
-    r = by[("dr prior per-window", "zara02")]
-    cell = {"scene": "zara02", "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True)}
-    again = bench._scores(bench._held_out_report(str(Path(owner["run_dir"]) / "best.pt"), cell))
-    assert again == r["scores"]
+    from groupdet.loso import evaluate_held_out, scores_of
+
+    r = by[("sim prior per-window", "zara02")]
+    best = str(Path(owner["run_dir"]) / "best.pt")
+    report, _ = evaluate_held_out(best, "zara02", bench.QUICK_DATA.max_eval_windows)
+    assert scores_of(report) == r["scores"]
     assert (
         sum(
-            line.startswith(
-                (
-                    "PASS  [prior per-window, randomised sim]",
-                    "FAIL  [prior per-window, randomised sim]",
-                )
-            )
+            line.startswith(("PASS  [prior per-window]", "FAIL  [prior per-window]"))
             for line in printed.splitlines()
         )
         == 3
     )
     # The README's provenance line counts the data arguments and hides this machine's paths.
-    render = load_script("benchmarks/results/render_table.py")
+    from benchmarks.results import render_table as render
+
     short = render.short_command(d["command"])
-    assert "1 x --sim SPEC 1 x --sim-dr SPEC 1 x --val SPEC" in short and str(tmp_path) not in short
+    assert "1 x --sim SPEC 1 x --val SPEC" in short and str(tmp_path) not in short
     # Rerun: all skipped.
     assert bench.main(argv) == 0
     assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
@@ -446,156 +429,6 @@ def test_simulated_data_made_per_fold_trains_per_fold(bench, tmp_path):
         )
 
 
-def test_inner_selection_picks_the_best_epoch_and_rule_of_the_fold_mean(bench):
-    folds = [
-        {"run": "students03", "scored_on": "ucy:zara02"},
-        {"run": "zara02", "scored_on": "ucy:students03"},
-    ]
-
-    def hist(own, vals, sim):
-        return [
-            {
-                "monitor": {
-                    own: {"count": a, "linkage@0.4": b},
-                    "sim-val": {"count": c, "linkage@0.4": d},
-                }
-            }
-            for (a, b), (c, d) in zip(vals, sim)
-        ]
-
-    h0 = hist("ucy:zara02", [(0.5, 0.6), (0.7, 0.9)], [(0.9, 0.1), (0.1, 0.1)])
-    h1 = hist("ucy:students03", [(0.6, float("nan")), (0.8, 0.6)], [(0.1, 0.1), (0.1, 0.2)])
-    curve = bench.inner_curve([h0, h1], folds, ["count", "linkage@0.4"])
-    assert curve["count"] == pytest.approx([0.55, 0.75]) and curve["linkage@0.4"] == pytest.approx(
-        [0.3, 0.75]
-    )
-    assert bench.pick_epoch_k(curve) == (2, "count", pytest.approx(0.75))  # a tie: the first rule
-    assert bench.pick_epoch_k({"a": [0.5, 0.7, 0.7]}) == (2, "a", 0.7)  # a tie: the earliest epoch
-    cmp = bench.selection_comparison([h0, h1], folds, ["count", "linkage@0.4"])
-    # fold zara02 judged by students03's pick (epoch 2, count) and by sim-val's (epoch 1, count);
-    # fold students03 by zara02's pick (epoch 2, linkage@0.4) and by sim-val's (the same)
-    assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["inner"]] == [
-        (2, "count", 0.7),
-        (2, "linkage@0.4", 0.6),
-    ]
-    assert [x["fold"] for x in cmp["inner"]] == ["ucy:zara02", "ucy:students03"]
-    # A run's scores on other scenes (e.g. the test scene, monitored by a shared run) are never read.
-    for h in (h0, h1):
-        for row in h:
-            row["monitor"]["ucy:zara01"] = {"count": 1.0, "linkage@0.4": 1.0}
-    assert bench.inner_curve([h0, h1], folds, ["count", "linkage@0.4"]) == curve
-    assert [(x["epoch"], x["k_mode"], x["f1_23"]) for x in cmp["sim-val"]] == [
-        (1, "count", 0.5),
-        (2, "linkage@0.4", 0.6),
-    ]
-    assert cmp["inner_mean"] == pytest.approx(0.65) and cmp["sim-val_mean"] == pytest.approx(0.55)
-    assert bench.split_k_mode("linkage@0.4") == ("linkage", 0.4) and bench.split_k_mode(
-        "count"
-    ) == ("count", None)
-    assert "linkage" not in bench.inner_k_modes(None) and "linkage@0.5" in bench.inner_k_modes(None)
-    assert bench.inner_k_modes("eigengap") == ["eigengap"]
-    assert all(m.startswith("linkage@") for m in bench.inner_k_modes("linkage"))
-    runs = {}
-    for held_out in SCENES:
-        sets = [(f"ucy:{s}", 1.0) for s in SCENES if s != held_out] + [("biwi:/sim", 0.25)]
-        folds = bench.inner_folds(sets, held_out)
-        assert sorted(f["scored_on"] for f in folds) == sorted(
-            f"ucy:{s}" for s in SCENES if s != held_out
-        )
-        for f in folds + bench.inner_folds(sets[-1:], held_out):
-            assert (
-                f["scored_on"] != f"ucy:{held_out}" and (f"ucy:{held_out}", 1.0) not in f["train"]
-            )
-            assert f["scored_on"] not in [t[0] for t in f["train"]]
-        for f in folds:
-            runs.setdefault(f["run"], f["train"])
-            assert runs[f["run"]] == f["train"]  # a run's name says its training data
-    assert sorted(runs) == sorted(SCENES)
-
-
-def test_real_validation_blocks_share_no_frame_with_training(bench):
-    train = bench._windows("ucy:students03", 3, 0)
-    protocol = bench._windows("ucy:students03", None, 0)
-    kept, block, cut = bench.block_split(train, protocol, 0.2)
-    assert kept and block
-    assert max(int(w.frames[-1]) for w in kept) < cut <= min(int(w.frames[0]) for w in block)
-    keys = sorted(int(w.key_frame) for w in protocol)
-    assert sum(k >= cut for k in keys) == pytest.approx(
-        0.2 * len(keys), abs=1
-    )  # the last fifth of the key frames
-    # Everything before the block is trained on; only the windows straddling it are dropped.
-    assert kept == [w for w in train if int(w.key_frame) < cut]
-    assert set(int(w.key_frame) for w in block) == {k for k in keys if k >= cut} - {
-        int(w.key_frame) for w in protocol if int(w.frames[0]) < cut
-    }
-    assert bench.block_split(train, [], 0.2) == (train, [], 0)
-
-
-def test_real_validation_rows_validate_on_their_training_scenes_only(bench, tmp_path):
-    sim = _toy_sim_scene(tmp_path / "sim")
-    val = _toy_sim_scene(tmp_path / "val", seed=1)
-    out = tmp_path / "out.json"
-    argv = [
-        "--json",
-        str(out),
-        "--quick",
-        "--rows",
-        "prior per-window real-val,real prior per-window real-val,sim prior per-window",
-        "--sim",
-        f"biwi:{sim}",
-        "--val",
-        f"biwi:{val}",
-        "--runs",
-        str(tmp_path / "runs"),
-        "--no-baselines",
-        "--scenes",
-        "zara01",
-    ]
-    assert bench.main(argv) == 0
-    d = json.loads(out.read_text())
-    by = {r["row"]: r for r in d["runs"]}
-    for row in ("prior per-window real-val", "real prior per-window real-val"):
-        r = by[row]
-        blocks = r["val"]["real_blocks"]
-        assert [b["scene"] for b in blocks] == [
-            "ucy:zara02",
-            "ucy:students03",
-        ]  # never the held-out zara01
-        assert (
-            r["val"]["specs"] == []
-            and r["val"]["windows"] == sum(b["val_windows"] for b in blocks) > 0
-        )
-        assert r["chosen"]["epoch_rule"] == "best on the real validation blocks"
-        assert r["chosen"]["k_rule"] == "best on the real validation blocks"
-    # The simulated-only row may not see a real scene: it keeps --val, even with val_block.
-    assert by["sim prior per-window"]["val"]["specs"] == [f"biwi:{val}"]
-    recipe = bench.make_recipe([bench.BASE, bench.QUICK, {"val_block": 0.2}], val=True)
-    sets, windows, blocks = bench.cell_data(
-        {"recipe": recipe, "train_sets": [(f"biwi:{sim}", 1.0)], "val": [f"biwi:{val}"]}
-    )
-    assert blocks == [] and windows == bench._windows(
-        f"biwi:{val}", None, bench.QUICK["max_eval_windows"]
-    )
-    sets, windows, blocks = bench.cell_data(
-        {
-            "recipe": recipe,
-            "train_sets": [("ucy:zara02", 1.0), (f"biwi:{sim}", 1.0)],
-            "val": [f"biwi:{val}"],
-        }
-    )
-    assert [b["scene"] for b in blocks] == ["ucy:zara02"] and all(
-        w.sequence != "sim" for w in windows
-    )
-    assert (
-        len(sets[0].windows) == bench.QUICK["max_windows"]
-        and len(windows) == bench.QUICK["max_eval_windows"]
-    )
-    assert "prior per-window, real validation blocks" in {c.get("family") for c in d["checks"]}
-    with pytest.raises(SystemExit) as exc:
-        bench.main(argv + ["--select", "inner"])
-    assert exc.value.code == 2
-
-
 def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_path, monkeypatch):
     sim = _toy_sim_scene(tmp_path / "sim")
     val = _toy_sim_scene(tmp_path / "val", seed=1)
@@ -632,20 +465,14 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     from groupdet.detector import load_ensemble
 
     spec = "ensemble:" + ",".join(str(Path(m["run_dir"]) / "best.pt") for m in ens["members"])
-    cell = {"scene": "zara02", "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True)}
-    assert bench._scores(bench._held_out_report(spec, cell)) == ens["scores"]
-    assert (
-        bench._scores(bench._held_out_report(spec + "#symmetry=ground", cell))
-        == ens["scores_ground"]
-    )
+    cell = {"scene": "zara02", "data": bench.QUICK_DATA}
+    assert _held(bench, spec) == ens["scores"]
+    assert _held(bench, spec + "#symmetry=ground") == ens["scores_ground"]
     assert ens["chosen"]["k_mode"] == load_ensemble(spec).k_mode
     assert "prior per-window x3 +ground" in d["summary"]["with_groups"]
     # Rerun: nothing trained again; a member trained earlier is read, not retrained.
     assert bench.main(argv) == 0
     assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
-    with pytest.raises(SystemExit) as exc:
-        bench.main(argv + ["--select", "inner"])
-    assert exc.value.code == 2
     # The cut row: the base row's run of the same seed, read by linkage at the cut best on --val.
     argv_cut = [
         a if a != "prior per-window,prior per-window x3" else "prior per-window cut" for a in argv
@@ -655,14 +482,10 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
     by_cut = r["chosen"]["val_f1_23_by_cut"]
     cut = r["chosen"]["linkage_cut"]
     assert r["members"][0]["seed"] == 1 and by_cut[f"{cut:g}"] == max(by_cut.values())
-    cell = {
-        "scene": "zara02",
-        "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True),
-        "val": [f"biwi:{val}"],
-    }
+    cell = {"scene": "zara02", "data": bench.QUICK_DATA, "val": [f"biwi:{val}"]}
     best = Path(r["members"][0]["run_dir"]) / "best.pt"
     assert bench.choose_cut(best, cell) == (cut, by_cut)
-    assert bench._scores(bench._held_out_report(f"{best}#linkage@{cut:g}", cell)) == r["scores"]
+    assert _held(bench, f"{best}#linkage@{cut:g}") == r["scores"]
     with pytest.raises(SystemExit) as exc:  # the cut is chosen on --val: without it, refused
         bench.main([a for a in argv_cut if a not in ("--val", f"biwi:{val}")])
     assert exc.value.code == 2
@@ -697,73 +520,13 @@ def test_an_ensemble_row_averages_its_base_rows_runs_of_three_seeds(bench, tmp_p
         "as_trained": f"blend:{best};{partner}",
         "ground": f"blend:{best}#symmetry=ground;{partner}",
     }
-    assert bench._scores(bench._held_out_report(models["as_trained"], cell)) == r["scores"]
-    assert bench._scores(bench._held_out_report(models["ground"], cell)) == r["scores_ground"]
+    assert _held(bench, models["as_trained"]) == r["scores"]
+    assert _held(bench, models["ground"]) == r["scores_ground"]
     # The symmetric reading is the ground spec's, not the as-trained spec's (two baselines that differ).
     tight, loose = "baseline:proximity?threshold=1.0", "baseline:proximity?threshold=5.0"
     held, _ = bench._held_out_scores(tight, cell, loose)
-    assert held["scores"] == bench._scores(bench._held_out_report(tight, cell))
-    assert (
-        held["scores_ground"]
-        == bench._scores(bench._held_out_report(loose, cell))
-        != held["scores"]
-    )
-
-
-def test_a_fine_tuned_row_starts_from_the_simulated_run_of_its_seed(bench, tmp_path):
-    import hashlib
-
-    sim = _toy_sim_scene(tmp_path / "sim")
-    val = _toy_sim_scene(tmp_path / "val", seed=1)
-    out, runs = tmp_path / "out.json", tmp_path / "runs"
-    argv = [
-        "--json",
-        str(out),
-        "--quick",
-        "--rows",
-        "prior per-window finetune,sim prior per-window",
-        "--seeds",
-        "2",
-        "--sim",
-        f"biwi:{sim}",
-        "--val",
-        f"biwi:{val}",
-        "--runs",
-        str(runs),
-        "--no-baselines",
-        "--scenes",
-        "zara02,students03",
-    ]
-    assert bench.main(argv) == 0
-    d = json.loads(out.read_text())
-    by = {(r["row"], r["scene"]): r for r in d["runs"]}
-    owner = by[("sim prior per-window", "zara02")]  # the one simulated run of seed 2
-    start = Path(owner["run_dir"]) / "best.pt"
-    for scene in ("zara02", "students03"):
-        r = by[("prior per-window finetune", scene)]
-        assert r["init"]["checkpoint"] == str(start)
-        assert r["init"]["sha256"] == hashlib.sha256(start.read_bytes()).hexdigest()
-        # Trained on the two real training scenes only, without validation: the last epoch, linkage.
-        assert sorted(t["name"] for t in r["train_sets"]) == sorted(
-            f"ucy:{s}" for s in SCENES if s != scene
-        )
-        assert r["val"]["windows"] == 0 and r["chosen"]["epoch"] == r["chosen"]["epochs"]
-        assert r["chosen"]["k_mode"] == "linkage" and r["chosen"]["linkage_cut"] == 0.5
-    assert "prior per-window finetune +ground" in d["summary"]["with_groups"]
-    # Rerun: nothing trained again.
-    assert bench.main(argv) == 0
-    assert all(r["status"] == "skipped (done)" for r in json.loads(out.read_text())["runs"])
-    # The row it starts from must be in the run.
-    with pytest.raises(SystemExit) as exc:
-        bench.main(
-            [
-                a
-                if a != "prior per-window finetune,sim prior per-window"
-                else "prior per-window finetune"
-                for a in argv
-            ]
-        )
-    assert exc.value.code == 2
+    assert held["scores"] == _held(bench, tight)
+    assert held["scores_ground"] == _held(bench, loose) != held["scores"]
 
 
 def test_runs_best_at_their_first_epoch_are_flagged(bench):
@@ -782,7 +545,6 @@ def test_runs_best_at_their_first_epoch_are_flagged(bench):
         run("sim", 1, 1, trained_in="x"),  # a shared cell: its owner is listed
         run("sim", 2, 1, epochs=1),  # one epoch only: nothing to say
         {**run("x3", 0, 1), "members": []},  # an ensemble: its members are runs of their own
-        {**run("inner", 0, 1), "chosen": {"epoch": 1, "epochs": 25, "selection": "inner"}},
     ]
     assert bench.stuck_runs(runs) == ["sim/zara01/seed1"]
 
@@ -814,8 +576,7 @@ def test_a_worker_exits_when_the_script_is_killed():
     # left training would share its run folder with the rerun.
     code = (
         "import concurrent.futures as cf, multiprocessing, os, sys, time\n"
-        f"sys.path.insert(0, {str(ROOT / 'benchmarks')!r})\n"
-        "import sim_to_real as bench\n"
+        "import benchmarks.sim_to_real as bench\n"
         "pool = cf.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context('spawn'),\n"
         "                              initializer=bench._init_worker, initargs=(True,))\n"
         "print(pool.submit(os.getpid).result(), flush=True)\n"
@@ -823,7 +584,11 @@ def test_a_worker_exits_when_the_script_is_killed():
         "time.sleep(120)\n"
     )
     script = subprocess.Popen(
-        [sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, start_new_session=True
+        [sys.executable, "-c", code],
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        cwd=ROOT,
     )
     try:
         worker = int(script.stdout.readline())
@@ -845,6 +610,8 @@ def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_
     """A row with adapt_spacing reads its base row's run of the seed (simulated-only ones
     shared across scenes) on the held-out scene scaled to the training windows' spacing; the
     baselines are read adapted too, with the parameters tuned on the unadapted scenes."""
+    from groupdet.loso import evaluate_held_out, scores_of
+    from groupdet.loso import samples as cut
     from groupdet.spacing import median_spacing
 
     sim = _toy_sim_scene(tmp_path / "sim")
@@ -874,7 +641,8 @@ def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_
     assert bench.main(argv) == 0
     d = json.loads(out.read_text())
     by = {(r["row"], r["scene"]): r for r in d["runs"]}
-    limit = bench.QUICK["max_eval_windows"]
+    row_of = {r.name: r for r in bench.ROWS}
+    limit = bench.QUICK_DATA.max_eval_windows
     for base in ("prior per-window", "real prior per-window", "sim prior per-window"):
         for scene in ("zara01", "zara02"):
             plain, adapted = by[(base, scene)], by[(base + " spacing", scene)]
@@ -885,19 +653,21 @@ def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_
             )
             # The target is the training windows' spacing; the held-out scene's own is measured unlabelled.
             cell = {
-                "recipe": bench.make_recipe([bench.BASE, bench.QUICK], val=True),
+                "row": base,
+                "recipe": bench.resolve_row(row_of[base], None, True, val=True),
+                "data": bench.QUICK_DATA,
                 "train_sets": [(s["name"], s["weight"]) for s in plain["train_sets"]],
                 "val": [f"biwi:{val}"],
             }
             target = bench.training_spacing(cell)
-            samples = bench._samples(f"ucy:{scene}", None, limit)
+            samples = cut(f"ucy:{scene}", None, limit)
             how = adapted["spacing"]
             assert how["target_m"] == target and how["measured_m"] == median_spacing(
                 s.window for s in samples
             )
             assert how["factor"] == pytest.approx(target / how["measured_m"])
-            scaled, _ = bench.held_out_samples(scene, limit, target)
-            again = bench._scores(bench._evaluate_on(str(trained / "best.pt"), scene, scaled))
+            report, _ = evaluate_held_out(str(trained / "best.pt"), scene, limit, target)
+            again = scores_of(report)
             assert again == adapted["scores"]
     # Simulated-only: the base run trained once (zara01's), the spacing rows read that run.
     assert (
@@ -908,7 +678,7 @@ def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_
     # Baselines: an adapted reading per fold, target the two training scenes' spacing.
     prox = next(b for b in d["baselines"] if b["baseline"] == "proximity")
     fold = prox["folds"]["zara01"]
-    others = [bench._samples(f"ucy:{s}", None, limit) for s in ("zara02", "students03")]
+    others = [cut(f"ucy:{s}", None, limit) for s in ("zara02", "students03")]
     assert fold["spacing"]["target_m"] == median_spacing(s.window for o in others for s in o)
     assert "baseline:proximity spacing" in d["summary"]["with_groups"]
     family = [
@@ -933,23 +703,23 @@ def test_spacing_rows_read_their_base_rows_runs_on_the_adapted_scene(bench, tmp_
     assert exc.value.code == 2
 
 
-def test_settings_added_later_keep_earlier_runs_fingerprints_at_their_defaults(bench):
-    """A run folder made before a setting existed stays valid while that setting is at its
-    default; a run with it switched on gets a fingerprint of its own."""
-    recipe = bench.make_recipe([bench.BASE, bench._PRIOR_PER_WINDOW], val=True).as_dict()
-    assert recipe["train"]["augment"]["scale"] == 0.0 and recipe["model"]["affinity_skip"] is False
-    before = json.loads(
-        json.dumps(recipe)
-    )  # as an earlier version wrote it: without the later keys
-    del (
-        before["train"]["augment"]["scale"],
-        before["model"]["affinity_skip"],
-        before["train"]["weight_ema"],
-    )
+def test_settings_added_or_retired_later_keep_earlier_runs_fingerprints(bench):
+    """A run folder made before a setting existed, or while a since retired option was still
+    there, stays valid while that setting is at the value that behaves as today; a run with a
+    retired option switched on keeps a fingerprint of its own."""
+    row = next(r for r in bench.ROWS if r.name == "prior per-window")
+    recipe = bench._recipe_record(bench.resolve_row(row, None, False, True), bench.DataSettings())
+    assert "affinity_skip" not in recipe["model"] and "scale" not in recipe["train"]["augment"]
+    before = json.loads(json.dumps(recipe))  # as an earlier version wrote it
+    before["model"].update(affinity_skip=False, node_input="boxes", pair_features=False)
+    before["train"].update(weight_ema=0.0, weight_decay=0.0)
+    before["train"]["augment"]["scale"] = 0.0
+    before["train"]["loss"]["pos_weight"] = 1.0
+    before["data"]["val_block"] = 0.0
     settings = {"row": "r", "seed": 0}
     fp = bench._fingerprint({**settings, "recipe": recipe})
     assert fp == bench._fingerprint({**settings, "recipe": before})
-    scaled = json.loads(json.dumps(recipe))
+    scaled = json.loads(json.dumps(before))
     scaled["train"]["augment"]["scale"] = 0.3
     assert bench._fingerprint({**settings, "recipe": scaled}) != fp
-    assert recipe["train"]["augment"]["scale"] == 0.0  # the caller's dict is not changed
+    assert before["train"]["augment"]["scale"] == 0.0  # the caller's dict is not changed

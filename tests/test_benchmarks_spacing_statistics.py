@@ -1,16 +1,16 @@
 """benchmarks/spacing_statistics.py: label-free spacing statistics against the members'
 distance, on ETH/UCY-format sequences with group labels."""
 
+import importlib
 import json
 
 import numpy as np
 import pytest
 from pairs_scene import pairs_scene
-from project_scripts import load_script
 
 
 def test_statistics_against_the_members_distance(tmp_path, capsys):
-    bench = load_script("benchmarks/spacing_statistics.py")
+    bench = importlib.import_module("benchmarks.spacing_statistics")
     scenes = [
         pairs_scene(tmp_path / f"s{i}", gap, density, stranger=True)
         for i, (gap, density) in enumerate([(0.8, 6.0), (1.2, 6.0), (0.8, 3.0)])
@@ -28,7 +28,7 @@ def test_statistics_against_the_members_distance(tmp_path, capsys):
 
 
 def test_bad_arguments_exit_2_and_write_nothing(tmp_path):
-    bench = load_script("benchmarks/spacing_statistics.py")
+    bench = importlib.import_module("benchmarks.spacing_statistics")
     good = pairs_scene(tmp_path / "s", 0.8)
     for argv in (
         [str(tmp_path / "nowhere")],

@@ -3,6 +3,7 @@ labelled ETH/UCY-format scenes never trained on, the bundled UCY scenes refused.
 
 from __future__ import annotations
 
+import importlib
 import json
 import shutil
 
@@ -10,12 +11,11 @@ import pytest
 
 from groupdet.datasets.biwi import ucy_scene_dir
 from tests.helpers.pairs_scene import pairs_scene
-from tests.helpers.project_scripts import load_script
 
 
 @pytest.fixture(scope="module")
 def unseen():
-    return load_script("benchmarks/unseen_scene.py")
+    return importlib.import_module("benchmarks.unseen_scene")
 
 
 def test_every_model_is_scored_on_every_scene_and_the_json_says_so(unseen, tmp_path, capsys):

@@ -62,6 +62,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("detector", ["checkpoint", "detector"]),
         ("pipelines", ["train", "export", "evaluate"]),
         ("registry", ["registry"]),
+        ("protocols", ["loso"]),
         ("command line", ["commandline", "cli"]),
         ("commands", ["commands", "commands.*"]),
     ],

@@ -2,8 +2,8 @@
 and the "Done when" checks of every recipe family, rendered from the ``benchmarks/sim_to_real.py
 --json`` outputs kept in this folder (nothing typed by hand).
 
-    python benchmarks/results/render_summary.py                    # print the three tables
-    python benchmarks/results/render_summary.py --write README.md --plot docs/images/sim_to_real.png
+    python -m benchmarks.results.render_summary                    # print the three tables
+    python -m benchmarks.results.render_summary --write README.md --plot docs/images/sim_to_real.png
 
 ``--write`` replaces the text between the lines ``<!-- sim_to_real summary: begin -->`` and
 ``<!-- sim_to_real summary: end -->`` of the file (atomically; both markers must be there);
@@ -21,7 +21,6 @@ E18 on with the simulated sequences generated again; the same recipe scores .850
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import sys
 from collections.abc import Mapping, Sequence
@@ -31,27 +30,16 @@ from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
+from groupdet.fileio import atomic_write_text
+from groupdet.loso import REFERENCE, fmt, mean_table, summarize
+
+from ..sim_to_real import done_checks
+from . import render_table
+
 HERE = Path(__file__).resolve().parent
 BEGIN, END = "<!-- sim_to_real summary: begin -->", "<!-- sim_to_real summary: end -->"
 SCENES = ("zara01", "zara02", "students03")
 GROUND = " +ground"
-
-
-def _script(path: str, name: str):
-    """The project script ``benchmarks/results/PATH`` (or ``benchmarks/PATH``) as module ``name``,
-    loaded once."""
-    if name not in sys.modules:
-        where = HERE / path if (HERE / path).is_file() else ROOT / "benchmarks" / path
-        spec = importlib.util.spec_from_file_location(name, where)
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-def _bench():
-    return _script("sim_to_real.py", "sim_to_real")
 
 
 @dataclass(frozen=True)
@@ -448,9 +436,7 @@ class Results:
         if r.seeds is None:
             summary, n = report["summary"], None
         else:  # the benchmark's own summary of the picked seeds' runs; every seed must be there
-            summary = _bench().summarize(
-                [run for run in report["runs"] if run["seed"] in r.seeds], []
-            )
+            summary = summarize([run for run in report["runs"] if run["seed"] in r.seeds], [])
             n = len(r.seeds)
         per = summary["with_groups"].get(r.row)
         if per is None and r.seeds is None:
@@ -586,7 +572,7 @@ def plot_standing(
 
 
 def _f(v: float) -> str:
-    return _bench()._fmt(v)
+    return fmt(v)
 
 
 def _d(v: float) -> str:
@@ -634,23 +620,24 @@ def changes_table(res: Results, changes: Sequence[Change] = CHANGES) -> str:
 
 
 def family_table(res: Results, families: Sequence[Family] = FAMILIES) -> str:
-    """Each family's three checks (``sim_to_real.done_checks``), with the figures they turn on."""
-    bench = _bench()
+    """Each family's three checks (``benchmarks.sim_to_real.done_checks``), with the figures they turn on."""
     base_report = res.report(BASELINES_FROM)
-    base_table = bench.mean_table(base_report["summary"])
+    base_table = mean_table(base_report["summary"])
     out = [
         "| family | log | 1. beats every baseline (+ground) | 2. sim + real > real only | 3. sim only ≥ 95 % of real only |",
         "|---|---|---|---|---|",
     ]
     for fam in families:
-        rows = bench.CHECK_FAMILIES[fam.family]
-        table = dict(bench.mean_table(res.report(fam.file)["summary"]))
+        report = res.report(fam.file)
+        # The family's rows as the JSON recorded them (retired families included).
+        rows = report["protocol"]["chosen_where"]["check_families"][fam.family]
+        table = dict(mean_table(report["summary"]))
         names = [f"baseline:{b}" for b in BASELINES] + (
             [f"baseline:{b}{SPACING}" for b in BASELINES] if fam.adapted else []
         )
         for name in names:
             table[name] = base_table[name]
-        rivals = names + list(bench.REFERENCE)
+        rivals = names + list(REFERENCE)
         missing = [
             r
             for r in (rows["detector"], rows["sim+real"], rows["real"], rows["sim"])
@@ -658,7 +645,7 @@ def family_table(res: Results, families: Sequence[Family] = FAMILIES) -> str:
         ]
         if missing:
             raise ValueError(f"{res.folder / fam.file}: family {fam.family!r} lacks rows {missing}")
-        checks = bench.done_checks(table, rivals, rows=rows)
+        checks = done_checks(table, rivals, rows=rows)
         word = ["PASS" if c["passed"] else "FAIL" for c in checks]
         det = table[rows["detector"]]
         worst = []
@@ -706,7 +693,7 @@ def render(res: Results) -> str:
 def replace_block(text: str, block: str, where: str) -> str:
     """``text`` with the lines between this block's markers replaced by ``block``
     (``render_table.replace_block``)."""
-    return _script("render_table.py", "render_table").replace_block(text, block, where, BEGIN, END)
+    return render_table.replace_block(text, block, where, BEGIN, END)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -726,8 +713,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="also draw the standing table (e.g. docs/images/sim_to_real.png)",
     )
     args = ap.parse_args(argv)
-    sys.path.insert(0, str(ROOT))
-    from groupdet.fileio import atomic_write_text
 
     if not Path(args.results).is_dir():
         print(f"render_summary.py: error: --results {args.results}: not a folder", file=sys.stderr)

@@ -1,8 +1,8 @@
-"""The full sim-to-real results table (``docs/results.md``), rendered from a ``benchmarks/sim_to_real.py --json``
+"""The full sim-to-real results table (``docs/results.md``), rendered from a ``python -m benchmarks.sim_to_real --json``
 output (nothing typed by hand).
 
-    python benchmarks/results/render_table.py JSON            # print the table
-    python benchmarks/results/render_table.py JSON --write docs/results.md
+    python -m benchmarks.results.render_table JSON            # print the table
+    python -m benchmarks.results.render_table JSON --write docs/results.md
 
 ``--write`` replaces the text between the lines ``<!-- sim_to_real table: begin -->`` and
 ``<!-- sim_to_real table: end -->`` of the file (atomically; both markers must be there).
@@ -15,7 +15,6 @@ published reference, then the JSON's three "Done when" checks as PASS / FAIL / S
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import shlex
 import sys
@@ -23,18 +22,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[2]
+from groupdet.fileio import atomic_write_text
+from groupdet.loso import learned_rows, markdown_table
+
 BEGIN, END = "<!-- sim_to_real table: begin -->", "<!-- sim_to_real table: end -->"
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location(
-        "sim_to_real", ROOT / "benchmarks" / "sim_to_real.py"
-    )
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("sim_to_real", mod)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def short_command(command: str) -> str:
@@ -61,8 +52,7 @@ def short_command(command: str) -> str:
 
 def render(report: Mapping[str, Any]) -> str:
     """The markdown block (table, provenance line and checks) of one sim_to_real report."""
-    bench = _bench()
-    rows = bench.learned_rows([r["name"] for r in report["rows"]], report["summary"])
+    rows = learned_rows([r["name"] for r in report["rows"]], report["summary"])
     rows += [f"baseline:{b['baseline']}" for b in report["baselines"]]
     seeds = report["protocol"]["seeds"]
     select = report["protocol"]["chosen_where"].get("selection", "sim-val")
@@ -74,7 +64,7 @@ def render(report: Mapping[str, Any]) -> str:
         + (" (--quick: plumbing only, the numbers mean nothing)" if report.get("quick") else "")
         + "."
     )
-    lines = [head, "", bench.markdown_table(report["summary"], "with_groups", rows), ""]
+    lines = [head, "", markdown_table(report["summary"], "with_groups", rows), ""]
     for c in report["checks"]:
         word = {True: "PASS", False: "FAIL", None: "SKIP"}[c["passed"]]
         family = f"[{c['family']}] " if c.get("family") else ""
@@ -102,8 +92,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--write", metavar="FILE", help="replace the marked block of FILE (e.g. docs/results.md)"
     )
     args = ap.parse_args(argv)
-    sys.path.insert(0, str(ROOT))
-    from groupdet.fileio import atomic_write_text
 
     try:
         report = json.loads(Path(args.json).read_text())

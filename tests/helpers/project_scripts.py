@@ -1,5 +1,6 @@
-"""The project's scripts (``tools/``, ``benchmarks/``, ``examples/``), which are files, not
-package modules, loaded as modules from their path for the tests."""
+"""The project's stand-alone scripts (``tools/``, ``examples/``), which are files, not
+package modules, loaded as modules from their path for the tests. (The benchmarks are the
+package ``benchmarks``: tests import them.)"""
 
 from __future__ import annotations
 
