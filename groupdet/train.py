@@ -249,6 +249,15 @@ def _epoch_plan(sets: Sequence[TrainingSet], rng: np.random.Generator) -> list[t
     return [plan[i] for i in order]
 
 
+def _optimiser(net: GroupDetectorNet, config: TrainConfig) -> tuple[Any, Any]:
+    """Adam (0.9, 0.999, 1e-8) on every parameter and its reduce-on-plateau schedule."""
+    opt = torch.optim.Adam(net.parameters(), config.lr, (0.9, 0.999), 1e-8)
+    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
+        opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
+    )
+    return opt, sched
+
+
 def _write_json(path: Path, data: Any) -> None:
     atomic_write_text(path, json.dumps(data, indent=1))
 
@@ -262,6 +271,7 @@ def train(
     resume: bool = False,
     progress: bool = True,
     provenance: dict[str, Any] | None = None,
+    checkpoint: Mapping[str, Any] | None = None,
 ) -> TrainResult:
     """Train a detector and keep its best checkpoint.
 
@@ -276,6 +286,8 @@ def train(
         resume: continue from ``out_dir/last.pt``.
         progress: show tqdm bars.
         provenance: extra facts to store in the checkpoints (command line, data specs).
+        checkpoint: keyword arguments of every ``save_checkpoint`` call (``recipe``,
+            ``symmetry``; ``k_mode`` fixes the stored k rule instead of the one chosen).
 
     Returns:
         :class:`TrainResult`.
@@ -285,15 +297,12 @@ def train(
     if not val_windows and config.k_mode is None:
         raise GroupdetError(
             "validation: no windows to validate on; without validation data fix the k rule "
-            "(TrainConfig.k_mode, groupdet train --k-mode) and the last epoch is kept"
+            "(TrainConfig.k_mode, a recipe's selection.k) and the last epoch is kept"
         )
     last_path, best_path = out / "last.pt", out / "best.pt"
     rng = np.random.default_rng(config.seed)
     net = build_net(model_config, config.seed, config.affinity_prior)
-    opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
-    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
-        opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
-    )
+    opt, sched = _optimiser(net, config)
     history: list[dict[str, Any]] = []
     best_score, best_epoch, best_k = -1.0, -1, "count"
     start_epoch = 0
@@ -309,11 +318,8 @@ def train(
             )
         net = ckpt.build()
         tr = ckpt.training
-        opt = torch.optim.Adam(net.parameters(), lr=config.lr, betas=(0.9, 0.999), eps=1e-8)
+        opt, sched = _optimiser(net, config)
         opt.load_state_dict(tr["optimizer"])
-        sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
-            opt, mode="max", factor=config.lr_factor, patience=config.lr_patience
-        )
         sched.load_state_dict(tr["scheduler"])
         rng.bit_generator.state = json.loads(tr["numpy_rng"])
         torch_state = tr["torch_rng"]
@@ -413,7 +419,7 @@ def train(
                     save_checkpoint(
                         best_path,
                         net,
-                        k_mode=mode,
+                        **{"k_mode": mode, **(checkpoint or {})},
                         provenance={**prov, "epoch": epoch + 1, "val_f1_23": score, "val_k": mode},
                     )
                 training = {
@@ -430,7 +436,7 @@ def train(
                 save_checkpoint(
                     last_path,
                     net,
-                    k_mode=mode,
+                    **{"k_mode": mode, **(checkpoint or {})},
                     provenance={**prov, "epoch": epoch + 1},
                     training=training,
                 )
