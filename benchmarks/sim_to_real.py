@@ -21,9 +21,9 @@ fixed before any run (the row's ``selection.k``, else :data:`A_PRIORI_K_MODE`). 
 setting is the row's recipe, fixed in this file before the runs.
 
 **Rows** (:data:`ROWS`): a row is a recipe plus overrides, ``(name, recipe, overrides,
-data)``: ``recipe`` names a recipe (:data:`RECIPES`), ``overrides`` are ``key.path=value``
-strings in the recipe's own keys (``model.*``, ``loss.*``, ``optim.*``, ``data.key_every``,
-``data.augment.*``, ``selection.k``, ``inference.linkage_cut``), ``data`` is one of
+data)``: ``recipe`` names a recipe file (``benchmarks.recipes.RECIPES``: ``recipes/shipped.yaml``,
+``recipes/paper.yaml``), ``overrides`` are ``key.path=value`` strings as ``groupdet train
+--set`` reads them (``docs/recipes.md``), ``data`` is one of
 :data:`DATA_KINDS`; the benchmark supplies the data sources of each fold and the seed.
 Rows of :data:`READINGS` train nothing: they read a row's runs as an ensemble of seeds, at
 a linkage cut chosen on ``--val``, blended with a tuned baseline, or with the held-out
@@ -112,7 +112,7 @@ from groupdet.loso import (  # noqa: E402
 from groupdet.metrics import GroupingScores  # noqa: E402
 from groupdet.params import Interval, Validated  # noqa: E402
 
-from .recipes import RECIPES, RowRecipe, row_recipe  # noqa: E402
+from .recipes import RowRecipe, base_recipe, row_recipe  # noqa: E402
 
 __all__ = [  # the protocol's names, re-exported for the scripts that read this benchmark
     "GROUND_SUFFIX",
@@ -158,7 +158,7 @@ A_PRIORI_K_MODE = "components"
 
 @dataclass(frozen=True)
 class Row:
-    """One row of the table: recipe ``recipe`` (a name of :data:`RECIPES`) with
+    """One row of the table: recipe ``recipe`` (a name of ``benchmarks.recipes.RECIPES``) with
     ``overrides`` (``key.path=value``), trained on ``data`` (one of :data:`DATA_KINDS`)."""
 
     name: str
@@ -1471,7 +1471,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "seeds": p["seeds"],
         },
         "rows": [_row_record(r, p["recipes"], p["data"]) for r in p["rows"]],
-        "recipes": {name: dict(RECIPES[name]) for name in sorted({r.recipe for r in ROWS})},
+        "recipes": {name: base_recipe(name).to_dict() for name in sorted({r.recipe for r in ROWS})},
         "runs": runs,
         "baselines": baselines,
         "reference": REFERENCE,

@@ -135,10 +135,10 @@ def test_a_row_is_a_recipe_plus_overrides(bench):
     r = row_recipe("shipped", ["model.ablation=gat", "optim.epochs=50", "selection.k=linkage"])
     assert r.model.gat and r.train.epochs == 50 and r.train.k_mode == "linkage"
     for bad, hint in (
-        (["model.dimm=8"], "did you mean 'model.dim'"),
-        (["model.dim"], "key.path=value"),
+        (["model.dimm=8"], "model.dimm: unknown key 'dimm'; did you mean 'dim'"),
+        (["model.dim"], "expected KEY.PATH=VALUE"),
         (["model.dim=30", "model.heads=4"], "heads"),
-        (["model.ablation=gatt"], "did you mean 'gat'"),
+        (["model.ablation=gatt"], "model.ablation: expected one of 'none', 'gat'"),
         (["seed=3"], "--seeds"),
         (["data.val=biwi:x"], "--val"),
     ):
@@ -723,3 +723,27 @@ def test_settings_added_or_retired_later_keep_earlier_runs_fingerprints(bench):
     scaled["train"]["augment"]["scale"] = 0.3
     assert bench._fingerprint({**settings, "recipe": scaled}) != fp
     assert before["train"]["augment"]["scale"] == 0.0  # the caller's dict is not changed
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["sim_to_real_3seeds.json", "sim_to_real_constant_rate.json", "sim_to_real_spacing.json"],
+)
+def test_the_rows_recipes_are_those_of_the_recorded_runs(bench, name):
+    """Every row a kept JSON recorded and the table still has resolves to the settings those
+    runs were made with (the same run-folder fingerprint), so the recorded runs are this
+    table's rows and a rerun finds their folders."""
+    report = json.loads((ROOT / "benchmarks" / "results" / name).read_text())
+    rows = {r.name: r for r in bench.ROWS}
+    compared = 0
+    for recorded in report["rows"]:
+        if recorded["name"] not in rows:
+            continue
+        row = rows[recorded["name"]]
+        recipe = bench.resolve_row(row, None, False, bool(report["protocol"]["val"]))
+        new = bench._recipe_record(recipe, bench.DataSettings())
+        assert bench._fingerprint({"recipe": recorded["recipe"]}) == bench._fingerprint(
+            {"recipe": new}
+        ), row.name
+        compared += 1
+    assert compared >= 1
