@@ -16,7 +16,7 @@ median time from a track window to its groups:
 Then batched throughput (``predict_many`` over 1,000 windows of ~20 people) and, unless
 ``--no-train``, one training epoch over 1,400 windows of ~20 people.
 
-Run: ``python benchmarks/detector_latency.py [--model pretrained] [--json OUT]``. BLAS and
+Run: ``python -m benchmarks.detector_latency [--model pretrained] [--json OUT]``. BLAS and
 OpenMP are limited to one thread before numpy loads (on a shared 2-core machine several
 BLAS threads make a 200 x 200 eigendecomposition slower, not faster).
 """

@@ -5,7 +5,7 @@ Train first (one run per variant and held-out scene; see ``docs/detector.md`` fo
 exact command), with the layout ``RUNS/VARIANT/SCENE/best.pt`` (VARIANT = ``none`` for
 the full model, or an ablation name). Then::
 
-    python benchmarks/detector_loso.py --runs RUNS [--json OUT] [--markdown]
+    python -m benchmarks.detector_loso --runs RUNS [--json OUT] [--markdown]
 
 prints, per scene and model, group-match F1 at T = 2/3 and T = 1, G-MITRE F1 and pairwise
 F1 over all windows and over the windows with a labelled group. Baselines run with their
@@ -16,7 +16,7 @@ goes into the model names, e.g. ``detector[sim+ucy]``), and ``--checkpoint LABEL
 (repeatable) for one checkpoint scored on every scene, e.g. a model trained on simulated
 crowds only (zero-shot on each UCY scene) or the shipped one (in-sample)::
 
-    python benchmarks/detector_loso.py --runs ucy=runs/loso --runs sim+ucy=runs/loso_mix \
+    python -m benchmarks.detector_loso --runs ucy=runs/loso --runs sim+ucy=runs/loso_mix \
         --checkpoint sim-only=runs/sim_only/best.pt --markdown
 
 ``--k-val SPEC`` (repeatable) adds, for every checkpoint, a row ``...#k-val`` whose way of
@@ -43,11 +43,11 @@ from groupdet.checkpoint import K_MODES, load_checkpoint  # noqa: E402
 from groupdet.datasets.spec import load_samples  # noqa: E402
 from groupdet.evaluate import evaluate  # noqa: E402
 from groupdet.fileio import atomic_write_text  # noqa: E402
+from groupdet.loso import SCENES  # noqa: E402
 from groupdet.nn.config import ABLATIONS  # noqa: E402
 from groupdet.registry import load_grouper  # noqa: E402
 from groupdet.train import validate  # noqa: E402
 
-SCENES = ("zara01", "zara02", "students03")
 BASELINES = ("baseline:threshold", "baseline:proximity", "baseline:coherent", "baseline:giou")
 
 

@@ -10,7 +10,7 @@ sequences); the target is >= 1.6x the throughput with 2 workers.
 
 Usage::
 
-    python benchmarks/generate.py [--json OUT] [--duration 600] [--scaling-duration 120]
+    python -m benchmarks.generate [--json OUT] [--duration 600] [--scaling-duration 120]
 """
 
 from __future__ import annotations

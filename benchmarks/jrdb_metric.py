@@ -5,7 +5,7 @@ A JRDB-Act validation-sized split, 411 key frames of 20 people each (random grou
 pixels as detections and a random 70 % of the people grouped correctly. The target is
 scoring the whole split in <= 1 s.
 
-    python benchmarks/jrdb_metric.py [--json OUT] [--repeats 7]
+    python -m benchmarks.jrdb_metric [--json OUT] [--repeats 7]
 
 Prints the median seconds of ``jrdb_group_ap`` over the repeats, the target and their
 ratio (target / ours, > 1 means faster than the target), and the mAP as a sanity figure.

@@ -15,8 +15,8 @@
 #                           --val windows:OUT/windows_val/windows/world
 # OUT/windows_dr/windows/world/
 #                           the same for seeds 110-117 (64 sequences, randomised): the
-#                           sim-to-real benchmark's --sim-dr data (its dr rows):
-#                           --sim-dr windows:OUT/windows_dr/windows/world@0.1
+#                           randomised simulated crowds (log E10's dr rows; now a
+#                           --sim spec: --sim windows:OUT/windows_dr/windows/world@0.1)
 # OUT/world/SCENARIO_SEED/  ETH/UCY exports (obsmat.txt at 2.5 Hz + groups.txt), seeds
 #                           100-102, unrandomised (the shipped model's recipe): --data biwi:DIR
 # OUT/campus/               JRDB-Act layout, campus panorama with jrdb-like noise, seeds

@@ -1,7 +1,7 @@
 """GroupNav-v0 environment steps per second: 20 people, dt 0.25 s, ground truth and
 perceived, one process and 2 vector workers; peers in the same run.
 
-    python benchmarks/nav_env.py --json OUT [--steps N] [--grouper SPEC] [--socnavgym-python PATH]
+    python -m benchmarks.nav_env --json OUT [--steps N] [--grouper SPEC] [--socnavgym-python PATH]
                                  [--no-peers]
 
 Rows ``{"observation", "humans", "workers", "steps_per_s"}`` (workers: 1 = the env in this

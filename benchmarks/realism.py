@@ -1,6 +1,6 @@
 """Realism report: simulated crowds against published pedestrian facts, one table per check.
 
-    python benchmarks/realism.py [--json OUT]
+    python -m benchmarks.realism [--json OUT]
 
 1. free walkers' speeds vs the configured N(1.34, 0.26) m/s (clipped to [0.5, 2.2]);
 2. mean speed vs density in a uniform corridor vs Weidmann's fundamental diagram;

@@ -6,7 +6,7 @@ script times ``Simulation.step`` (events + steering + pymunk) and, where feasibl
 PySocialForce 1.1.2 (``pip install pysocialforce==1.1.2``, the ``bench`` extra) started from
 the same positions, goals, groups and walls. Medians over repeated steps.
 
-    python benchmarks/sim_step.py [--sizes 100 400 1000 10000] [--json OUT]
+    python -m benchmarks.sim_step [--sizes 100 400 1000 10000] [--json OUT]
 
 JSON: a list of rows ``{"n", "ms_per_step", "peer_ms_per_step", "ratio"}`` (peer fields null
 where the peer was not run; ratio = peer / ours).

@@ -1,7 +1,7 @@
 """Which label-free spacing statistic follows the distance between group members?
 (groupdet.spacing; log E29)
 
-    python benchmarks/spacing_statistics.py SIM_DIR [SIM_DIR ...] [--speeds 0.1,0.2,...] [--json OUT]
+    python -m benchmarks.spacing_statistics SIM_DIR [SIM_DIR ...] [--speeds 0.1,0.2,...] [--json OUT]
 
 For every simulated sequence given (an ETH/UCY-format folder written by ``simcrowd run``,
 world mode), the median member distance (``simcrowd.datasets.calibrate.member_distances``: same-group

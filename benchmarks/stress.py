@@ -7,7 +7,7 @@ with the shipped model and ``baseline:giou`` (``--model`` for others), and repor
 per second and the share of the run's time spent in each part. "detect" is
 :func:`groupdet.evaluate.evaluate` on a cell (prediction and scoring), per model.
 
-    python benchmarks/stress.py [--duration 60] [--model pretrained --model baseline:giou] [--json OUT]
+    python -m benchmarks.stress [--duration 60] [--model pretrained --model baseline:giou] [--json OUT]
 
 JSON: ``{"cells", "distinct_worlds", "wall_s", "cells_per_s", "seconds": {part: s},
 "share": {part: fraction of wall}, "duration", "models"}``.

@@ -1,6 +1,6 @@
 """Does turning a scene by 90 degrees or mirroring it change a detector's groups?
 
-    python benchmarks/symmetry.py [--model SPEC] [--data SPEC ...] [--json OUT]
+    python -m benchmarks.symmetry [--model SPEC] [--data SPEC ...] [--json OUT]
 
 For each metric data set (default: the three bundled UCY scenes) and each of the eight
 exact symmetries of the ground plane (groupdet.symmetry: turns by 0/90/180/270 degrees,

@@ -4,7 +4,7 @@ Compares the project's kernel with the straightforward broadcast implementation 
 n x n x T pairs, GIoU recomputed for each of the three panorama shifts) in the same run,
 on random JRDB-like panorama windows (3760 x 480 pixels, 80 % presence).
 
-    python benchmarks/track_distance.py [--json OUT] [--repeats 30]
+    python -m benchmarks.track_distance [--json OUT] [--repeats 30]
 
 Prints one row per (n, wrap): median milliseconds of ours and the reference, and their
 ratio (reference / ours, > 1 means ours is faster), and checks the two agree.

@@ -8,7 +8,7 @@ leave-one-scene-out figure (for each scene, the grid point best on the other two
 on it), an estimate free of tuning on the test scene. ``benchmarks/sim_to_real.py`` tunes
 the same grids leave-one-scene-out on the windows with a labelled group (the headline).
 
-    python benchmarks/tune_baselines.py [--baselines giou,proximity,...] [--json OUT]
+    python -m benchmarks.tune_baselines [--baselines giou,proximity,...] [--json OUT]
 
 Prints, per baseline, the best grid point, its per-scene F1 and the leave-one-scene-out
 F1s; ``--json`` writes every grid point's scores.
