@@ -5,16 +5,16 @@ field accepts, once, next to the fields::
 
     @dataclass(frozen=True)
     class LossConfig(Validated):
-        w_bce: float = 1.0
-        pos_weight: float = 1.0
+        bce: float = 0.1
+        alpha: float = 1.0
 
         constraints: ClassVar = {
-            "w_bce": [Interval(float, 0, None)],
-            "pos_weight": [Interval(float, 0, None, closed="neither")],
+            "bce": [Interval(float, 0, None)],
+            "alpha": [Interval(float, 0, None)],
         }
 
 and :class:`Validated` checks them after construction, raising :class:`ConfigError`
-(``"LossConfig.pos_weight: expected a number > 0, got -1"``). :func:`check_keys` rejects
+(``"LossConfig.bce: expected a number >= 0, got -1"``). :func:`check_keys` rejects
 unknown keys of a mapping with a "did you mean" hint, and :func:`from_mapping` builds a
 record from a mapping (a scenario section, a checkpoint's stored config) with both checks;
 :func:`value_from_text` reads a value written as text (``baseline:proximity?threshold=1.8``)
