@@ -6,7 +6,7 @@ A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
 - ``format`` = ``"groupdet-detector"``, ``format_version`` (this module's
   :data:`FORMAT_VERSION`), ``groupdet_version`` (the package version that wrote it);
 - ``config``: the :class:`~groupdet.nn.DetectorConfig` fields; ``state_dict``: the weights.
-  A stored key of a retired option (``groupdet.nn.config.RETIRED``) at the value that
+  A stored key of a retired option (``groupdet.retired.RETIRED``) at the value that
   behaved as today's model is dropped; at any other value the checkpoint is refused, naming
   the key and the commit whose code has the option;
 - ``inference``: how to turn the affinity into groups (``{"k": "count" | "eigengap" |
@@ -36,9 +36,10 @@ import torch
 from . import __version__
 from .errors import ConfigError, GroupdetError
 from .fileio import atomic_path
-from .nn.config import DetectorConfig, drop_retired
+from .nn.config import DetectorConfig
 from .nn.model import GroupDetectorNet
 from .params import Options, check_value, from_mapping
+from .retired import drop_retired
 from .symmetry import SYMMETRY
 
 __all__ = [

@@ -47,8 +47,9 @@ from .datasets.spec import load_samples, parse_data_spec, parse_weighted_spec
 from .errors import ConfigError, SpecError
 from .fileio import atomic_write_text
 from .losses import LossConfig
-from .nn.config import ABLATIONS, RETIRED, RETIRED_IN, DetectorConfig
+from .nn.config import ABLATIONS, DetectorConfig
 from .params import STRING, Interval, Options, check_keys, check_value, value_from_text
+from .retired import without_retired
 from .symmetry import SYMMETRY
 from .train import TrainConfig, TrainingSet, TrainResult, train
 from .yamlio import LocatedError, dump_yaml, load_yaml
@@ -173,52 +174,6 @@ def _spec(value: Any, path: str) -> str:
     return value
 
 
-#: Keys of options the experiments measured and did not keep, with the value at which each
-#: behaved as today's code (``docs/results.md``, "Retired options"): a recipe (a checkpoint's
-#: included) that holds one at that value reads as if it did not; any other value is refused.
-RETIRED_KEYS: dict[str, Any] = {
-    **{f"model.{k}": v for k, v in RETIRED.items()},
-    "loss.pos_weight": 1.0,
-    "optim.weight_decay": 0.0,
-    "optim.weight_ema": 0.0,
-    "data.augment.scale": 0.0,
-}
-
-
-def _without_retired(data: Any) -> Any:
-    """``data`` (a recipe mapping) without the :data:`RETIRED_KEYS` it holds at their
-    neutral values; a copy where one was dropped.
-
-    Raises:
-        ConfigError: a retired key at another value (naming the key and the commit whose
-            code has the option).
-    """
-    if not isinstance(data, Mapping):
-        return data
-    out = None
-    for key, neutral in RETIRED_KEYS.items():
-        *outer, last = key.split(".")
-        holder = data
-        for part in outer:
-            holder = holder.get(part) if isinstance(holder, Mapping) else None
-        if not isinstance(holder, Mapping) or last not in holder:
-            continue
-        value = holder[last]
-        if value != neutral or isinstance(value, bool) != isinstance(neutral, bool):
-            raise ConfigError(
-                key,
-                f"the option was retired (its code is in commit {RETIRED_IN}); only "
-                f"{neutral!r}, which behaves as today's code, is read, got {value!r}",
-            )
-        out = copy.deepcopy(dict(data)) if out is None else out
-        target = out
-        for part in outer:
-            target[part] = dict(target[part])
-            target = target[part]
-        del target[last]
-    return data if out is None else out
-
-
 def _resolve(schema: Mapping[str, Any], data: Any, path: str) -> dict[str, Any]:
     """The complete, checked values of one mapping level of the schema."""
     if data is None:
@@ -283,7 +238,7 @@ class Recipe:
         object.__setattr__(self, "source", source)
         object.__setattr__(self, "_marks", dict(marks or {}))
         try:
-            values = _resolve(_schema(), _without_retired(data), "")
+            values = _resolve(_schema(), without_retired(data), "")
             object.__setattr__(self, "_values", values)
             self.detector_config()
             self.train_config()

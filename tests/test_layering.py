@@ -30,7 +30,7 @@ PACKAGES = ("groupdet", "simcrowd")
 #: ``__init__``); a name ending in ``.*`` covers every module below that package.
 STAGES: dict[str, list[tuple[str, list[str]]]] = {
     "groupdet": [
-        ("base", ["errors", "params", "fileio", "workers", "environment", "yamlio"]),
+        ("base", ["errors", "params", "fileio", "workers", "environment", "yamlio", "retired"]),
         ("tracks", ["tracks", ""]),
         (
             "geometry and scores",

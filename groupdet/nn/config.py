@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
 
 from ..errors import ConfigError
 from ..params import BOOLEAN, Interval, Options, Validated, check_value
 
-__all__ = ["DetectorConfig", "ABLATIONS", "RETIRED", "RETIRED_IN", "drop_retired"]
+__all__ = ["DetectorConfig", "ABLATIONS"]
 
 #: Ablation name -> the config field it switches on (the ablations the paper reports;
 #: ``docs/detector.md``, "Ablations").
@@ -21,40 +20,6 @@ ABLATIONS: dict[str, str] = {
 }
 
 _POSITIVE_INT = [Interval(int, 1, None)]
-
-#: The commit whose code still has the retired options below (``docs/results.md``,
-#: "Retired options").
-RETIRED_IN = "182d829"
-
-#: Options the experiments measured and did not keep, removed from the architecture, with
-#: the value at which each behaved as the model without it: a checkpoint that stores one at
-#: that value loads (the key is dropped), one that set it to anything else is refused.
-RETIRED: dict[str, Any] = {
-    "node_input": "boxes",
-    "pair_features": False,
-    "distance_frames": "union",
-    "affinity_skip": False,
-}
-
-
-def drop_retired(config: Mapping[str, Any], where: str = "config") -> dict[str, Any]:
-    """``config`` (a stored :class:`DetectorConfig` mapping) without the :data:`RETIRED` keys.
-
-    Raises:
-        ConfigError: a retired key holds another value than the one that behaved as today's
-            model (``where.KEY``, naming the commit whose code has the option).
-    """
-    out = dict(config)
-    for key, neutral in RETIRED.items():
-        if key in out:
-            value = out.pop(key)
-            if value != neutral:
-                raise ConfigError(
-                    f"{where}.{key}",
-                    f"the option was retired (its code is in commit {RETIRED_IN}); this groupdet "
-                    f"reads only {neutral!r}, got {value!r}",
-                )
-    return out
 
 
 @dataclass(frozen=True)

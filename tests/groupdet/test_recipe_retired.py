@@ -3,8 +3,8 @@ today's code, refused at any other, naming the key and the commit that has the o
 
 import pytest
 
-from groupdet.nn.config import RETIRED_IN
-from groupdet.recipe import RETIRED_KEYS, RecipeError, recipe_from_text
+from groupdet.recipe import RecipeError, recipe_from_text
+from groupdet.retired import RETIRED_IN, RETIRED_KEYS
 
 SMALL = """
 data:

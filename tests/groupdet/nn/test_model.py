@@ -279,7 +279,7 @@ def _stored_with(tmp_path, **extra):
 
 def test_a_retired_key_at_its_neutral_value_is_dropped(tmp_path):
     from groupdet.checkpoint import load_checkpoint
-    from groupdet.nn.config import RETIRED
+    from groupdet.retired import RETIRED
 
     path = _stored_with(tmp_path, **RETIRED)
     ckpt = load_checkpoint(path)
@@ -301,7 +301,7 @@ def test_a_checkpoint_that_used_a_retired_option_is_refused_naming_key_and_commi
 ):
     from groupdet.checkpoint import load_checkpoint
     from groupdet.errors import GroupdetError
-    from groupdet.nn.config import RETIRED_IN
+    from groupdet.retired import RETIRED_IN
 
     path = _stored_with(tmp_path, **{key: value})
     with pytest.raises(GroupdetError) as err:
