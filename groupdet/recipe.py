@@ -49,7 +49,7 @@ from .fileio import atomic_write_text
 from .losses import LossConfig
 from .nn.config import ABLATIONS, DetectorConfig
 from .params import STRING, Interval, Options, check_keys, check_value, value_from_text
-from .retired import without_retired
+from .retired import RETIRED_IN, RETIRED_KEYS
 from .symmetry import SYMMETRY
 from .train import TrainConfig, TrainingSet, TrainResult, train
 from .yamlio import LocatedError, dump_yaml, load_yaml
@@ -71,7 +71,7 @@ SECTIONS = ("model", "loss", "optim", "data", "selection", "inference", "seed")
 #: such a key at that value, and it is dropped; any other value is an error (the option is
 #: gone). A field removed from a config record leaves the recipe keys with it; a line here
 #: keeps the older checkpoints' recipes readable.
-RETIRED: dict[str, Any] = {}
+RETIRED: dict[str, Any] = dict(RETIRED_KEYS)  # groupdet.retired; docs/results.md
 #: TrainConfig fields that live outside ``optim``.
 _NOT_OPTIM = ("seed", "loss", "augment", "k_mode")
 
@@ -190,10 +190,12 @@ def _resolve(schema: Mapping[str, Any], data: Any, path: str) -> dict[str, Any]:
         raise ConfigError(path, f"expected {what}{', '.join(schema)}, got {data!r}")
     data = dict(data)
     for key in [k for k in data if k not in schema and _join(path, str(k)) in RETIRED]:
-        off = RETIRED[_join(path, key)]
-        if data.pop(key) != off:
+        off, value = RETIRED[_join(path, key)], data.pop(key)
+        if value != off or isinstance(value, bool) != isinstance(off, bool):
             raise ConfigError(
-                _join(path, key), f"a retired option; this groupdet reads it only as {off!r} (off)"
+                _join(path, key),
+                f"a retired option (its code is in commit {RETIRED_IN}); this groupdet reads it "
+                f"only as {off!r} (off)",
             )
     check_keys(data, schema, path)
     out: dict[str, Any] = {}
@@ -252,7 +254,7 @@ class Recipe:
         object.__setattr__(self, "source", source)
         object.__setattr__(self, "_marks", dict(marks or {}))
         try:
-            values = _resolve(_schema(), without_retired(data), "")
+            values = _resolve(_schema(), data, "")
             object.__setattr__(self, "_values", values)
             self.detector_config()
             self.train_config()

@@ -4,19 +4,18 @@ code still has them.
 
 A stored architecture (a checkpoint's ``config``) or a recipe (a file, or a checkpoint's
 ``recipe`` entry) that holds a retired key at that value reads as if it did not hold it
-(:func:`drop_retired`, :func:`without_retired`); one that switched the option on is refused,
-naming the key and :data:`RETIRED_IN`. This module imports nothing beyond ``groupdet.errors``.
+(:func:`drop_retired`; recipes: ``groupdet.recipe.RETIRED``, which is :data:`RETIRED_KEYS`);
+one that switched the option on is refused, naming the key and :data:`RETIRED_IN`. This module imports nothing beyond ``groupdet.errors``.
 """
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Mapping
 from typing import Any
 
 from .errors import ConfigError
 
-__all__ = ["RETIRED_IN", "RETIRED", "RETIRED_KEYS", "drop_retired", "without_retired"]
+__all__ = ["RETIRED_IN", "RETIRED", "RETIRED_KEYS", "drop_retired"]
 
 #: The commit whose code still has the retired options.
 RETIRED_IN = "182d829"
@@ -64,31 +63,3 @@ def drop_retired(config: Mapping[str, Any], where: str = "config") -> dict[str, 
             if not _neutral(value, neutral):
                 raise _refused(f"{where}.{key}", neutral, value)
     return out
-
-
-def without_retired(data: Any) -> Any:
-    """``data`` (a recipe mapping) without the :data:`RETIRED_KEYS` it holds at their
-    neutral values (a copy when one was dropped; ``data`` itself otherwise).
-
-    Raises:
-        ConfigError: a retired key at another value (naming the key and the commit).
-    """
-    if not isinstance(data, Mapping):
-        return data
-    out = None
-    for key, neutral in RETIRED_KEYS.items():
-        *outer, last = key.split(".")
-        holder = data
-        for part in outer:
-            holder = holder.get(part) if isinstance(holder, Mapping) else None
-        if not isinstance(holder, Mapping) or last not in holder:
-            continue
-        if not _neutral(holder[last], neutral):
-            raise _refused(key, neutral, holder[last])
-        out = copy.deepcopy(dict(data)) if out is None else out
-        target = out
-        for part in outer:
-            target[part] = dict(target[part])
-            target = target[part]
-        del target[last]
-    return data if out is None else out

@@ -41,6 +41,7 @@ def test_a_retired_augmentation_inside_data_reads_too():
         ("model.pair_features", "true"),
         ("model.node_input", "motion"),
         ("loss.pos_weight", "4"),
+        ("loss.pos_weight", "true"),  # True == 1.0 in Python, but not the neutral value
         ("optim.weight_ema", "0.998"),
         ("optim.weight_decay", "1e-4"),
     ],
