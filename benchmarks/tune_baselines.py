@@ -5,7 +5,7 @@ on ``ucy:zara01``, ``ucy:zara02`` and ``ucy:students03`` (ground-truth boxes, al
 by group-match F1 at T = 2/3; the defaults of :mod:`groupdet.baselines` are the grid point
 with the best mean F1 over the three scenes. The script also reports the
 leave-one-scene-out figure (for each scene, the grid point best on the other two, scored
-on it), an estimate free of tuning on the test scene. ``benchmarks/sim_to_real.py`` tunes
+on it), an estimate free of tuning on the test scene. ``python -m benchmarks.sim_to_real`` tunes
 the same grids leave-one-scene-out on the windows with a labelled group (the headline).
 
     python -m benchmarks.tune_baselines [--baselines giou,proximity,...] [--json OUT]
@@ -26,9 +26,8 @@ from tqdm.auto import tqdm
 from groupdet.baselines import BASELINES, TUNING_GRIDS
 from groupdet.datasets.spec import load_samples
 from groupdet.fileio import atomic_write_text
+from groupdet.loso import SCENES
 from groupdet.metrics import GroupingScores
-
-SCENES = ("zara01", "zara02", "students03")
 
 
 def f1_at_two_thirds(grouper, samples) -> float:

@@ -160,13 +160,12 @@ def test_family_checks_use_the_tuned_baselines_and_the_adapted_ones_where_asked(
 
 
 def test_the_readme_summary_and_the_full_table_are_the_kept_jsons(summ):
-    """The figures in README.md and docs/results.md are the renderers' output of the kept
-    JSONs, not typed by hand."""
-    readme = (ROOT / "README.md").read_text()
-    block = readme[readme.index(summ.BEGIN) + len(summ.BEGIN) : readme.index(summ.END)]
+    """The figures of docs/results.md are the renderers' output of the kept JSONs, not
+    typed by hand."""
+    doc = (ROOT / "docs" / "results.md").read_text()
+    block = doc[doc.index(summ.BEGIN) + len(summ.BEGIN) : doc.index(summ.END)]
     assert block.strip() == summ.render(summ.Results()).strip()
     table = importlib.import_module("benchmarks.results.render_table")
-    doc = (ROOT / "docs" / "results.md").read_text()
     full = doc[doc.index(table.BEGIN) + len(table.BEGIN) : doc.index(table.END)]
     kept = json.loads((ROOT / "benchmarks" / "results" / "sim_to_real_3seeds.json").read_text())
     assert full.strip() == table.render(kept).strip()

@@ -1,9 +1,9 @@
-"""The README's sim-to-real summary: where the detector stands, what each change contributed
+"""The sim-to-real summary (``docs/results.md``): where the detector stands, what each change contributed
 and the "Done when" checks of every recipe family, rendered from the ``benchmarks/sim_to_real.py
 --json`` outputs kept in this folder (nothing typed by hand).
 
     python -m benchmarks.results.render_summary                    # print the three tables
-    python -m benchmarks.results.render_summary --write README.md --plot docs/images/sim_to_real.png
+    python -m benchmarks.results.render_summary --write docs/results.md --plot docs/images/sim_to_real.png
 
 ``--write`` replaces the text between the lines ``<!-- sim_to_real summary: begin -->`` and
 ``<!-- sim_to_real summary: end -->`` of the file (atomically; both markers must be there);
@@ -137,7 +137,7 @@ STANDING: tuple[Line, ...] = (
         Reading("sim_to_real_spacing_fitted.json", "prior per-window spacing" + GROUND),
     ),
     Line(
-        "distances scaled in training (`--augment-scale 0.3`)",
+        "distances scaled in training (`data.augment.scale` 0.3)",
         "E30",
         Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND),
     ),
@@ -161,25 +161,26 @@ STANDING: tuple[Line, ...] = (
 
 _PPW6 = Reading(E6, "prior per-window" + GROUND)
 _DEFAULT6 = Reading(E6, "sim+real" + GROUND)
-_KEPT, _OPTION, _ABLATION, _NOT = (
+_KEPT, _OPTION, _ABLATION, _NOT, _RETIRED = (
     "in the shipped recipe",
     "option, off by default",
     "paper's ablation",
     "not kept",
+    "retired (code: 182d829)",
 )
 
 #: What each change contributed: the change's row against the row it changes, both read with
 #: the ground-plane symmetry (the way the shipped model reads metric scenes) unless said.
 CHANGES: tuple[Change, ...] = (
     Change(
-        "affinity prior 0.05 (`--affinity-prior`)",
+        "affinity prior 0.05 (`optim.affinity_prior`)",
         "E8",
         Reading(E6, "prior" + GROUND),
         _DEFAULT6,
         _KEPT,
     ),
     Change(
-        "per-window BCE (`--per-window-bce`)",
+        "per-window BCE (`loss.per_window`)",
         "E6",
         Reading(E6, "per-window" + GROUND),
         _DEFAULT6,
@@ -229,25 +230,25 @@ CHANGES: tuple[Change, ...] = (
         _ABLATION,
     ),
     Change(
-        "pair statistics as edge inputs (`--pair-features`)",
+        "pair statistics as edge inputs (`model.pair_features`)",
         "E13",
         Reading(E6, "prior per-window pairs" + GROUND),
         _PPW6,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
-        "scene-invariant motion node input (`--node-input motion`)",
+        "scene-invariant motion node input (`model.node_input`)",
         "E13",
         Reading(E6, "prior per-window motion" + GROUND),
         _PPW6,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
         "64 domain-randomised simulated sequences instead of 16",
         "E10",
         Reading(E6, "dr+real prior per-window" + GROUND),
         _PPW6,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
         "the paper's 50 epochs instead of 25",
@@ -268,7 +269,7 @@ CHANGES: tuple[Change, ...] = (
         "E16",
         Reading(E6, "prior per-window real-val" + GROUND),
         _PPW6,
-        _NOT,
+        _RETIRED,
     ),
     Change(
         "deep ensemble of three seeds (against its nine members)",
@@ -285,18 +286,18 @@ CHANGES: tuple[Change, ...] = (
         _OPTION,
     ),
     Change(
-        "weight averaging (`--weight-ema 0.998`)",
+        "weight averaging (`optim.weight_ema` 0.998)",
         "E19",
         Reading("sim_to_real_ema.json", "prior per-window ema" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
-        "simulated pretraining, then real fine-tuning (`--init`)",
+        "simulated pretraining, then real fine-tuning",
         "E20",
         Reading("sim_to_real_finetune.json", "prior per-window finetune" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
         "blend with `baseline:proximity`",
@@ -317,17 +318,17 @@ CHANGES: tuple[Change, ...] = (
         "E22",
         Reading("sim_to_real_pairs_linkage.json", "prior per-window pairs linkage" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
-        "track distance over shared frames (`--distance-frames shared`)",
+        "track distance over shared frames (`model.distance_frames`)",
         "E23",
         Reading("sim_to_real_shared_frames.json", "prior per-window shared" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
-        "constant learning rate (`--lr-patience 1000`)",
+        "constant learning rate (`optim.lr_patience` 1000)",
         "E26",
         Reading("sim_to_real_constant_rate.json", "prior per-window constant" + GROUND),
         E19,
@@ -355,11 +356,11 @@ CHANGES: tuple[Change, ...] = (
         _OPTION,
     ),
     Change(
-        "distances scaled in training (`--augment-scale 0.3`)",
+        "distances scaled in training (`data.augment.scale` 0.3)",
         "E30",
         Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
 )
 
@@ -681,7 +682,7 @@ def render(res: Results) -> str:
             "",
             changes_table(res),
             "",
-            'The "Done when" checks of issue 9 for every recipe family run (check 1 against the four tuned '
+            'The sim-to-real "Done when" checks for every recipe family run (check 1 against the four tuned '
             "baselines, their spacing-adapted readings for the adapted families, and the published threshold "
             "reference; checks 2 and 3 as trained, per scene zara01 / zara02 / students03):",
             "",
@@ -705,7 +706,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="the folder of sim_to_real JSONs (default: this script's)",
     )
     ap.add_argument(
-        "--write", metavar="FILE", help="replace the marked block of FILE (e.g. README.md)"
+        "--write", metavar="FILE", help="replace the marked block of FILE (e.g. docs/results.md)"
     )
     ap.add_argument(
         "--plot",
