@@ -49,6 +49,7 @@ from .fileio import atomic_write_text
 from .losses import LossConfig
 from .nn.config import ABLATIONS, DetectorConfig
 from .params import STRING, Interval, Options, check_keys, check_value, value_from_text
+from .retired import RETIRED_IN, RETIRED_KEYS
 from .symmetry import SYMMETRY
 from .train import TrainConfig, TrainingSet, TrainResult, train
 from .yamlio import LocatedError, dump_yaml, load_yaml
@@ -70,7 +71,7 @@ SECTIONS = ("model", "loss", "optim", "data", "selection", "inference", "seed")
 #: such a key at that value, and it is dropped; any other value is an error (the option is
 #: gone). A field removed from a config record leaves the recipe keys with it; a line here
 #: keeps the older checkpoints' recipes readable.
-RETIRED: dict[str, Any] = {}
+RETIRED: dict[str, Any] = dict(RETIRED_KEYS)  # groupdet.retired; docs/results.md
 #: TrainConfig fields that live outside ``optim``.
 _NOT_OPTIM = ("seed", "loss", "augment", "k_mode")
 
@@ -189,10 +190,12 @@ def _resolve(schema: Mapping[str, Any], data: Any, path: str) -> dict[str, Any]:
         raise ConfigError(path, f"expected {what}{', '.join(schema)}, got {data!r}")
     data = dict(data)
     for key in [k for k in data if k not in schema and _join(path, str(k)) in RETIRED]:
-        off = RETIRED[_join(path, key)]
-        if data.pop(key) != off:
+        off, value = RETIRED[_join(path, key)], data.pop(key)
+        if value != off or isinstance(value, bool) != isinstance(off, bool):
             raise ConfigError(
-                _join(path, key), f"a retired option; this groupdet reads it only as {off!r} (off)"
+                _join(path, key),
+                f"a retired option (its code is in commit {RETIRED_IN}); this groupdet reads it "
+                f"only as {off!r} (off)",
             )
     check_keys(data, schema, path)
     out: dict[str, Any] = {}
@@ -494,7 +497,6 @@ def train_recipe(
     resume: bool = False,
     progress: bool = True,
     provenance: Mapping[str, Any] | None = None,
-    monitor: Mapping[str, Sequence] | None = None,
     train_sets: Sequence[TrainingSet] | None = None,
     val_windows: Sequence | None = None,
 ) -> TrainResult:
@@ -502,7 +504,7 @@ def train_recipe(
     ``recipe.yaml`` is written first, every checkpoint carries the recipe and its inference
     settings (:meth:`Recipe.checkpoint_entries`). ``train_sets`` / ``val_windows``: the
     windows already loaded from ``data`` (:meth:`Recipe.training_sets`,
-    :meth:`Recipe.val_windows`); loaded here when None. ``monitor``: as for ``train``."""
+    :meth:`Recipe.val_windows`); loaded here when None."""
     if train_sets is None:
         recipe.check_data()
         train_sets = recipe.training_sets(progress=progress)
@@ -520,7 +522,6 @@ def train_recipe(
         resume=resume,
         progress=progress,
         provenance=dict(provenance or {}),
-        monitor=monitor,
         checkpoint=recipe.checkpoint_entries(),
     )
 

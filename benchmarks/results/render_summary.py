@@ -1,9 +1,9 @@
-"""The README's sim-to-real summary: where the detector stands, what each change contributed
+"""The sim-to-real summary (``docs/results.md``): where the detector stands, what each change contributed
 and the "Done when" checks of every recipe family, rendered from the ``benchmarks/sim_to_real.py
 --json`` outputs kept in this folder (nothing typed by hand).
 
-    python benchmarks/results/render_summary.py                    # print the three tables
-    python benchmarks/results/render_summary.py --write README.md --plot docs/images/sim_to_real.png
+    python -m benchmarks.results.render_summary                    # print the three tables
+    python -m benchmarks.results.render_summary --write docs/results.md --plot docs/images/sim_to_real.png
 
 ``--write`` replaces the text between the lines ``<!-- sim_to_real summary: begin -->`` and
 ``<!-- sim_to_real summary: end -->`` of the file (atomically; both markers must be there);
@@ -21,7 +21,6 @@ E18 on with the simulated sequences generated again; the same recipe scores .850
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import sys
 from collections.abc import Mapping, Sequence
@@ -31,27 +30,16 @@ from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
+from groupdet.fileio import atomic_write_text
+from groupdet.loso import REFERENCE, fmt, mean_table, summarize
+
+from ..sim_to_real import done_checks
+from . import render_table
+
 HERE = Path(__file__).resolve().parent
 BEGIN, END = "<!-- sim_to_real summary: begin -->", "<!-- sim_to_real summary: end -->"
 SCENES = ("zara01", "zara02", "students03")
 GROUND = " +ground"
-
-
-def _script(path: str, name: str):
-    """The project script ``benchmarks/results/PATH`` (or ``benchmarks/PATH``) as module ``name``,
-    loaded once."""
-    if name not in sys.modules:
-        where = HERE / path if (HERE / path).is_file() else ROOT / "benchmarks" / path
-        spec = importlib.util.spec_from_file_location(name, where)
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[name]
-
-
-def _bench():
-    return _script("sim_to_real.py", "sim_to_real")
 
 
 @dataclass(frozen=True)
@@ -149,7 +137,7 @@ STANDING: tuple[Line, ...] = (
         Reading("sim_to_real_spacing_fitted.json", "prior per-window spacing" + GROUND),
     ),
     Line(
-        "distances scaled in training (`--augment-scale 0.3`)",
+        "distances scaled in training (`data.augment.scale` 0.3)",
         "E30",
         Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND),
     ),
@@ -173,25 +161,26 @@ STANDING: tuple[Line, ...] = (
 
 _PPW6 = Reading(E6, "prior per-window" + GROUND)
 _DEFAULT6 = Reading(E6, "sim+real" + GROUND)
-_KEPT, _OPTION, _ABLATION, _NOT = (
+_KEPT, _OPTION, _ABLATION, _NOT, _RETIRED = (
     "in the shipped recipe",
     "option, off by default",
     "paper's ablation",
     "not kept",
+    "retired (code: 182d829)",
 )
 
 #: What each change contributed: the change's row against the row it changes, both read with
 #: the ground-plane symmetry (the way the shipped model reads metric scenes) unless said.
 CHANGES: tuple[Change, ...] = (
     Change(
-        "affinity prior 0.05 (`--affinity-prior`)",
+        "affinity prior 0.05 (`optim.affinity_prior`)",
         "E8",
         Reading(E6, "prior" + GROUND),
         _DEFAULT6,
         _KEPT,
     ),
     Change(
-        "per-window BCE (`--per-window-bce`)",
+        "per-window BCE (`loss.per_window`)",
         "E6",
         Reading(E6, "per-window" + GROUND),
         _DEFAULT6,
@@ -241,25 +230,25 @@ CHANGES: tuple[Change, ...] = (
         _ABLATION,
     ),
     Change(
-        "pair statistics as edge inputs (`--pair-features`)",
+        "pair statistics as edge inputs (`model.pair_features`)",
         "E13",
         Reading(E6, "prior per-window pairs" + GROUND),
         _PPW6,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
-        "scene-invariant motion node input (`--node-input motion`)",
+        "scene-invariant motion node input (`model.node_input`)",
         "E13",
         Reading(E6, "prior per-window motion" + GROUND),
         _PPW6,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
         "64 domain-randomised simulated sequences instead of 16",
         "E10",
         Reading(E6, "dr+real prior per-window" + GROUND),
         _PPW6,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
         "the paper's 50 epochs instead of 25",
@@ -280,7 +269,7 @@ CHANGES: tuple[Change, ...] = (
         "E16",
         Reading(E6, "prior per-window real-val" + GROUND),
         _PPW6,
-        _NOT,
+        _RETIRED,
     ),
     Change(
         "deep ensemble of three seeds (against its nine members)",
@@ -297,18 +286,18 @@ CHANGES: tuple[Change, ...] = (
         _OPTION,
     ),
     Change(
-        "weight averaging (`--weight-ema 0.998`)",
+        "weight averaging (`optim.weight_ema` 0.998)",
         "E19",
         Reading("sim_to_real_ema.json", "prior per-window ema" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
-        "simulated pretraining, then real fine-tuning (`--init`)",
+        "simulated pretraining, then real fine-tuning",
         "E20",
         Reading("sim_to_real_finetune.json", "prior per-window finetune" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
         "blend with `baseline:proximity`",
@@ -329,17 +318,17 @@ CHANGES: tuple[Change, ...] = (
         "E22",
         Reading("sim_to_real_pairs_linkage.json", "prior per-window pairs linkage" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
-        "track distance over shared frames (`--distance-frames shared`)",
+        "track distance over shared frames (`model.distance_frames`)",
         "E23",
         Reading("sim_to_real_shared_frames.json", "prior per-window shared" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
     Change(
-        "constant learning rate (`--lr-patience 1000`)",
+        "constant learning rate (`optim.lr_patience` 1000)",
         "E26",
         Reading("sim_to_real_constant_rate.json", "prior per-window constant" + GROUND),
         E19,
@@ -367,11 +356,11 @@ CHANGES: tuple[Change, ...] = (
         _OPTION,
     ),
     Change(
-        "distances scaled in training (`--augment-scale 0.3`)",
+        "distances scaled in training (`data.augment.scale` 0.3)",
         "E30",
         Reading("sim_to_real_scale_augment.json", "prior per-window scaled" + GROUND),
         E19,
-        _OPTION,
+        _RETIRED,
     ),
 )
 
@@ -448,9 +437,7 @@ class Results:
         if r.seeds is None:
             summary, n = report["summary"], None
         else:  # the benchmark's own summary of the picked seeds' runs; every seed must be there
-            summary = _bench().summarize(
-                [run for run in report["runs"] if run["seed"] in r.seeds], []
-            )
+            summary = summarize([run for run in report["runs"] if run["seed"] in r.seeds], [])
             n = len(r.seeds)
         per = summary["with_groups"].get(r.row)
         if per is None and r.seeds is None:
@@ -586,7 +573,7 @@ def plot_standing(
 
 
 def _f(v: float) -> str:
-    return _bench()._fmt(v)
+    return fmt(v)
 
 
 def _d(v: float) -> str:
@@ -634,23 +621,24 @@ def changes_table(res: Results, changes: Sequence[Change] = CHANGES) -> str:
 
 
 def family_table(res: Results, families: Sequence[Family] = FAMILIES) -> str:
-    """Each family's three checks (``sim_to_real.done_checks``), with the figures they turn on."""
-    bench = _bench()
+    """Each family's three checks (``benchmarks.sim_to_real.done_checks``), with the figures they turn on."""
     base_report = res.report(BASELINES_FROM)
-    base_table = bench.mean_table(base_report["summary"])
+    base_table = mean_table(base_report["summary"])
     out = [
         "| family | log | 1. beats every baseline (+ground) | 2. sim + real > real only | 3. sim only ≥ 95 % of real only |",
         "|---|---|---|---|---|",
     ]
     for fam in families:
-        rows = bench.CHECK_FAMILIES[fam.family]
-        table = dict(bench.mean_table(res.report(fam.file)["summary"]))
+        report = res.report(fam.file)
+        # The family's rows as the JSON recorded them (retired families included).
+        rows = report["protocol"]["chosen_where"]["check_families"][fam.family]
+        table = dict(mean_table(report["summary"]))
         names = [f"baseline:{b}" for b in BASELINES] + (
             [f"baseline:{b}{SPACING}" for b in BASELINES] if fam.adapted else []
         )
         for name in names:
             table[name] = base_table[name]
-        rivals = names + list(bench.REFERENCE)
+        rivals = names + list(REFERENCE)
         missing = [
             r
             for r in (rows["detector"], rows["sim+real"], rows["real"], rows["sim"])
@@ -658,7 +646,7 @@ def family_table(res: Results, families: Sequence[Family] = FAMILIES) -> str:
         ]
         if missing:
             raise ValueError(f"{res.folder / fam.file}: family {fam.family!r} lacks rows {missing}")
-        checks = bench.done_checks(table, rivals, rows=rows)
+        checks = done_checks(table, rivals, rows=rows)
         word = ["PASS" if c["passed"] else "FAIL" for c in checks]
         det = table[rows["detector"]]
         worst = []
@@ -694,7 +682,7 @@ def render(res: Results) -> str:
             "",
             changes_table(res),
             "",
-            'The "Done when" checks of issue 9 for every recipe family run (check 1 against the four tuned '
+            'The sim-to-real "Done when" checks for every recipe family run (check 1 against the four tuned '
             "baselines, their spacing-adapted readings for the adapted families, and the published threshold "
             "reference; checks 2 and 3 as trained, per scene zara01 / zara02 / students03):",
             "",
@@ -706,7 +694,7 @@ def render(res: Results) -> str:
 def replace_block(text: str, block: str, where: str) -> str:
     """``text`` with the lines between this block's markers replaced by ``block``
     (``render_table.replace_block``)."""
-    return _script("render_table.py", "render_table").replace_block(text, block, where, BEGIN, END)
+    return render_table.replace_block(text, block, where, BEGIN, END)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -718,7 +706,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="the folder of sim_to_real JSONs (default: this script's)",
     )
     ap.add_argument(
-        "--write", metavar="FILE", help="replace the marked block of FILE (e.g. README.md)"
+        "--write", metavar="FILE", help="replace the marked block of FILE (e.g. docs/results.md)"
     )
     ap.add_argument(
         "--plot",
@@ -726,8 +714,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="also draw the standing table (e.g. docs/images/sim_to_real.png)",
     )
     args = ap.parse_args(argv)
-    sys.path.insert(0, str(ROOT))
-    from groupdet.fileio import atomic_write_text
 
     if not Path(args.results).is_dir():
         print(f"render_summary.py: error: --results {args.results}: not a folder", file=sys.stderr)

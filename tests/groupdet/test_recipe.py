@@ -85,7 +85,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
         ("optim:\n  lr: 5e-3\n  lr: 1\n", "r.yaml:3: optim.lr: given twice"),
         ("model:\n  dim: 10\n", "r.yaml:2: model.heads: expected a divisor of dim=10, got 8"),
         ("model:\n  ablation: gatt\n", "r.yaml:2: model.ablation: expected one of 'none', 'gat'"),
-        ("loss:\n  pos_weight: 0\n", "r.yaml:2: loss.pos_weight: expected a number > 0, got 0"),
+        ("loss:\n  bce: -1\n", "r.yaml:2: loss.bce: expected a number >= 0, got -1"),
         (
             "data:\n  val: [ucy:zara02]\n  train: [ucy:zara01]\n  augment:\n    crop: -1\n",
             "r.yaml:5: data.augment.crop: expected an integer >= 0, got -1",
