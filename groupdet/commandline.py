@@ -67,6 +67,21 @@ def dispatch(
         error_code: maps an exception raised by a command to its exit code, or returns
             None for exceptions that are bugs (re-raised with their traceback).
     """
+    try:
+        return _dispatch(prog, description, version, commands, argv, error_code)
+    except KeyboardInterrupt:  # while the command's modules load, before it runs
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _dispatch(
+    prog: str,
+    description: str,
+    version: str,
+    commands: Mapping[str, tuple[str, str]],
+    argv: Sequence[str] | None,
+    error_code: Callable[[BaseException], int | None],
+) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(prog=prog, description=description)
     parser.add_argument("--version", action="version", version=f"{prog} {version}")
