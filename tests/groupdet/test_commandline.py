@@ -3,6 +3,8 @@ exit code 130, as it is while the command runs."""
 
 from __future__ import annotations
 
+import pytest
+
 from groupdet.commandline import dispatch
 
 
@@ -10,11 +12,18 @@ def _never(exc: BaseException) -> int | None:
     return None
 
 
+def _dispatch(commands, argv):
+    try:
+        return dispatch("prog", "test", "0", commands, argv, _never)
+    except KeyboardInterrupt:
+        pytest.fail("the interrupt escaped dispatch")
+
+
 def test_ctrl_c_while_a_command_loads_is_one_line_and_130(tmp_path, monkeypatch, capsys):
     (tmp_path / "slow_to_load.py").write_text("raise KeyboardInterrupt\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     commands = {"go": ("slow_to_load", "a command whose import is interrupted")}
-    assert dispatch("prog", "test", "0", commands, ["go"], _never) == 130
+    assert _dispatch(commands, ["go"]) == 130
     err = capsys.readouterr().err
     assert err.strip().splitlines() == ["prog: interrupted"]
 
@@ -25,5 +34,5 @@ def test_ctrl_c_while_a_command_runs_is_one_line_and_130(tmp_path, monkeypatch, 
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     commands = {"go": ("interrupted_run", "a command interrupted while it runs")}
-    assert dispatch("prog", "test", "0", commands, ["go"], _never) == 130
+    assert _dispatch(commands, ["go"]) == 130
     assert capsys.readouterr().err.strip().splitlines() == ["prog go: interrupted"]

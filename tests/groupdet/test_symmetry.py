@@ -123,7 +123,7 @@ def test_pixel_windows_keep_their_single_view(net):
 
 @pytest.mark.skipif(not pretrained_path().is_file(), reason="shipped checkpoint not built yet")
 def test_shipped_model_reads_metric_scenes_symmetrically():
-    """Issue 9's bound: turning a scene by 90 degrees or mirroring it changes the shipped
+    """The symmetry's promise: turning a scene by 90 degrees or mirroring it changes the shipped
     model's F1 by less than .002 (here: not at all). Without the symmetry it does change."""
     windows = _scene(seed=5, count=30, n=(4, 16))
     shipped = load_detector("pretrained")
