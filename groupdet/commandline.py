@@ -67,37 +67,28 @@ def dispatch(
         error_code: maps an exception raised by a command to its exit code, or returns
             None for exceptions that are bugs (re-raised with their traceback).
     """
-    try:
-        return _dispatch(prog, description, version, commands, argv, error_code)
-    except KeyboardInterrupt:  # while the command's modules load, before it runs
+    try:  # a Ctrl-C while the command's modules load, before it runs
+        argv = sys.argv[1:] if argv is None else list(argv)
+        parser = argparse.ArgumentParser(prog=prog, description=description)
+        parser.add_argument("--version", action="version", version=f"{prog} {version}")
+        parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+        sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+        chosen = next((a for a in argv if not a.startswith("-")), None)
+        module = None
+        for name, (modname, help_) in commands.items():
+            p = sub.add_parser(
+                name, help=help_, description=help_, formatter_class=_DefaultsFormatter
+            )
+            if name == chosen:
+                module = importlib.import_module(modname)
+                module.add_arguments(p)
+        args = parser.parse_args(argv)
+        if module is None:
+            parser.print_help()
+            return 2
+    except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
-
-
-def _dispatch(
-    prog: str,
-    description: str,
-    version: str,
-    commands: Mapping[str, tuple[str, str]],
-    argv: Sequence[str] | None,
-    error_code: Callable[[BaseException], int | None],
-) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(prog=prog, description=description)
-    parser.add_argument("--version", action="version", version=f"{prog} {version}")
-    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    chosen = next((a for a in argv if not a.startswith("-")), None)
-    module = None
-    for name, (modname, help_) in commands.items():
-        p = sub.add_parser(name, help=help_, description=help_, formatter_class=_DefaultsFormatter)
-        if name == chosen:
-            module = importlib.import_module(modname)
-            module.add_arguments(p)
-    args = parser.parse_args(argv)
-    if module is None:
-        parser.print_help()
-        return 2
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
     try:
         return int(module.run(args) or 0)
