@@ -95,8 +95,9 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "scenario.catalog",
             ],
         ),
-        # Variations of a parsed scenario (domain randomisation): records in, records out.
-        ("scenario variations", ["datasets.randomize"]),
+        # Variations of a parsed scenario (domain randomisation) and randomised scenarios drawn
+        # from families: records in or drawn, records out.
+        ("scenario variations", ["datasets.randomize", "datasets.families"]),
         (
             "world",
             [

@@ -11,6 +11,9 @@ and the physics :class:`~simcrowd.crowd.world.World` (it adds and removes the bo
   queue) together; reaching a leg's point within its reach moves the whole unit on;
 - **standing groups**: members leave at ``leave_rate`` (walking off to one of the exits),
   a passer-by alone within 10 m joins at ``join_rate`` (walks to a free spot, then stands);
+- **walking groups**: with a source's ``leave_rate``, members of its groups leave them
+  mid-walk (alone, at their own speed, to one of the source's exits); a group left with one
+  member is dissolved (the label of the one left is -1);
 - **queues**: units line up behind the head; the head unit, once all there, is served for
   an exponential time, then walks to the queue's exit;
 - **sinks**: people inside the sink their route ends in, or outside the map, leave.
@@ -69,12 +72,17 @@ class WalkingUnit:
         legs: the shared route, one goal point per leg for everybody.
         leg: index of the current leg.
         group_id: the group label, -1 for a person alone.
+        leave_rate: per member, per second: a member of a group leaves it mid-walk, alone
+            to one of ``exits`` (its source's ``leave_rate``; 0 for none).
+        exits: sink names leavers walk to.
     """
 
     members: list[int]
     legs: list[Leg]
     leg: int
     group_id: int
+    leave_rate: float = 0.0
+    exits: tuple[str, ...] = ()
 
 
 def draw(d: Distribution, k: int, rng: np.random.Generator) -> np.ndarray:
@@ -126,6 +134,8 @@ class Behaviour:
         self._queue_of: dict[int, QueueLine] = {}
         self._rows_of: dict[int, tuple] = {}
         self._standing_cache: tuple | None = None
+        # walking groups whose members may leave (no draws at all when none may)
+        self._walk_leaving = any(src.leave_rate > 0 for src in scenario.sources)
 
     # ------------------------------------------------------------------ bookkeeping
     def _new_group(self) -> int:
@@ -237,7 +247,11 @@ class Behaviour:
                 break
         else:
             return False
+        uid = self._next_unit
         self._add_unit(pts, legs, radius)
+        if src.leave_rate > 0:
+            self.units[uid].leave_rate = src.leave_rate
+            self.units[uid].exits = src.exits
         return True
 
     def add_unit(self, position: np.ndarray, route: tuple[str, ...]) -> np.ndarray:
@@ -320,6 +334,8 @@ class Behaviour:
         self._arrivals(time)
         self._standing_events()
         self._queue_events()
+        if self._walk_leaving:
+            self._walking_events()
 
     def after_move(self) -> None:
         """Events after the people moved: joiners take their spots, routes advance, people leave."""
@@ -448,6 +464,35 @@ class Behaviour:
         people.sink[row] = self._sink_of(legs[0])
         people.target[row] = legs[0].point
         people.walking_groups_changed()
+
+    def _walking_events(self) -> None:
+        """Members of walking groups with a ``leave_rate`` leave them (all members walking,
+        not queueing); drawn unit by unit in the order the units were made."""
+        people = self.people
+        for uid in list(self.units):
+            unit = self.units.get(uid)
+            if unit is None or unit.leave_rate <= 0 or unit.group_id < 0:
+                continue
+            rows = [people.row(p) for p in unit.members]
+            if len(rows) < 2 or (people.mode[rows] != WALK).any():
+                continue
+            leave = self.rng.random(len(rows)) < unit.leave_rate * self.dt
+            if not leave.any():
+                continue
+            # back to the members' own mean speed: the group walked at a factor of it
+            own = people.v0[rows[0]] / group_speed_factor(len(rows))
+            for row, lv in zip(rows, leave):
+                if lv and len(unit.members) > 1:
+                    unit.members.remove(int(people.pid[row]))
+                    exit_ = unit.exits[int(self.rng.integers(len(unit.exits)))]
+                    self._start_walk(row, [Leg(self._sink_point(exit_), 0.5, "sink", exit_)])
+                    people.v0[row] = max(own, 0.8)
+            if len(unit.members) == 1:  # one left: no group any more
+                unit.group_id = -1
+                row = people.row(unit.members[0])
+                people.group[row] = -1
+                people.v0[row] = own
+                people.walking_groups_changed()
 
     def _join_arrivals(self) -> None:
         people = self.people

@@ -62,6 +62,7 @@ LIMITS: dict[str, Interval] = {
     "Source.initial": Interval(int, 0, None),
     "Source.start": Interval(float, 0.0, None),
     "Source.stop": Interval(float, 0.0, None),
+    "Source.leave_rate": Interval(float, 0.0, 10.0),
     "Formation.size": Interval(int, 1, 12),
     "Formation.radius": Interval(float, 0.2, 5.0),
     "Formation.join_rate": Interval(float, 0.0, 10.0),

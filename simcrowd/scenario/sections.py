@@ -162,6 +162,8 @@ _SOURCE_KEYS = {
     "group_sizes": False,
     "start": False,
     "stop": False,
+    "leave_rate": False,
+    "exits": False,
 }
 
 
@@ -183,6 +185,11 @@ def sources(p: NodeParser, nodes: list, default_sizes) -> tuple[Source, ...]:
             sizes,
             get(m, "start", _lim(p, "Source.start"), 0.0, path),
             get(m, "stop", _lim(p, "Source.stop"), math.inf, path),
+            get(m, "leave_rate", _lim(p, "Source.leave_rate"), 0.0, path),
+            tuple(
+                p.string(n, f"{path}.exits[{j}]")
+                for j, n in enumerate(get(m, "exits", p.seq, [], path))
+            ),
         )
         out.append(build(p, Source, path, *args))
     return tuple(out)

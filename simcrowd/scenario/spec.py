@@ -202,6 +202,9 @@ class Source(Validated):
         route: waypoint names, ending with a sink or a queue name.
         group_sizes: ``((size, weight), ...)``, weights summing to 1.
         start, stop: arrivals only within ``[start, stop)`` seconds.
+        leave_rate: per member of a walking group, per second: a member leaves the group
+            mid-walk, walking alone to one of ``exits`` (0: groups stay together).
+        exits: sink names leavers walk to.
     """
 
     name: str
@@ -212,6 +215,8 @@ class Source(Validated):
     group_sizes: tuple[tuple[int, float], ...]
     start: float
     stop: float
+    leave_rate: float = 0.0
+    exits: tuple[str, ...] = ()
 
     constraints: ClassVar = {
         "name": [STRING],
@@ -219,7 +224,8 @@ class Source(Validated):
         "route": [
             Satisfies(lambda v: _NAMES.is_satisfied_by(v) and len(v) > 0, "a route of names")
         ],
-        **_limits("Source", "rate", "initial", "start", "stop"),
+        "exits": [_NAMES],
+        **_limits("Source", "rate", "initial", "start", "stop", "leave_rate"),
     }
 
     def check(self) -> None:
@@ -230,6 +236,11 @@ class Source(Validated):
         if self.stop < self.start:
             raise ConfigError(
                 "Source.stop", f"expected stop >= start ({self.start:g}), got {self.stop:g}"
+            )
+        if self.leave_rate > 0 and not self.exits:
+            raise ConfigError(
+                "Source.leave_rate",
+                "members who leave need somewhere to go: add exits: [SINK, ...]",
             )
 
 
@@ -548,6 +559,9 @@ def _scenario_problem(sc: Scenario) -> tuple[str, str] | None:
                     )
             elif name not in sc.waypoints:
                 return f"{path}.route[{j}]", _unknown(name, sc.waypoints, "waypoint")
+        for j, e in enumerate(src.exits):
+            if e not in sc.sinks:
+                return f"{path}.exits[{j}]", _unknown(e, sc.sinks, "sink")
         problem = initial_problem(src, radius)
         if problem:
             return f"{path}.initial", problem

@@ -1,6 +1,6 @@
 import numpy as np
 
-from simcrowd.crowd.simulation import STAND, Simulation
+from simcrowd.crowd.simulation import STAND, WALK, Simulation
 from simcrowd.datasets.realism import (
     abreast_fraction,
     corridor_speed,
@@ -127,3 +127,52 @@ robot: {path: [[5, 5], [18, 5]], speed: 1.0}
         sim.step()
     pose = sim.robot_pose()
     assert (pose.x, pose.vy, pose.yaw) == (5.0, 0.5, 1.0) and abs(pose.y - 5.5) < 1e-9
+
+
+_WALKING_LEAVERS = """name: walking-leavers
+duration: 12
+world: {{bounds: [0, 0, 30, 12]}}
+sinks: {{east: [29, 3, 30, 9], north: [12, 11, 18, 12]}}
+sources:
+  - {{name: trio, area: [1, 4, 4, 8], initial: 1, route: [east], group_sizes: {{3: 1}}{extra}}}
+"""
+
+
+def test_walking_group_members_leave_mid_walk_and_are_alone_at_once():
+    sc = parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: 0.25, exits: [north]"))
+    sim = Simulation(sc, 1)
+    gid = int(sim.groups[0])
+    assert gid >= 0 and (sim.groups == gid).all()
+    leavers: dict[int, int] = {}  # person id -> 1 when walking to the exit
+    for _ in sim.frames():
+        p = sim.people
+        for row in range(p.n):
+            pid = int(p.pid[row])
+            if p.group[row] == -1 and pid not in leavers:
+                assert sim.modes[row] == WALK  # alone, still walking
+                leavers[pid] = int(p.target[row][1] > 11)  # to the exit, not the group's sink
+    assert leavers, "nobody left the walking group"
+    # a group left with one member is dissolved: its last member is alone too, and walks on
+    # to the group's sink
+    assert len(leavers) in (1, 3)
+    assert sum(leavers.values()) == (1 if len(leavers) == 1 else 2)
+
+
+def test_walking_groups_without_a_leave_rate_stay_together():
+    sim = Simulation(parse_scenario(_WALKING_LEAVERS.format(extra="")), 1)
+    gid = int(sim.groups[0])
+    for _ in sim.frames():
+        assert (sim.groups == gid).all()
+
+
+def test_walking_leave_rate_needs_exits_that_are_sinks():
+    import pytest
+
+    from simcrowd.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"sources\[0\]\.leave_rate: .*exits"):
+        parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: 0.25"))
+    with pytest.raises(ScenarioError, match=r"sources\[0\]\.exits\[0\]: no sink named 'nort'"):
+        parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: 0.25, exits: [nort]"))
+    with pytest.raises(ScenarioError, match=r"sources\[0\]\.leave_rate"):
+        parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: -1, exits: [north]"))
