@@ -1,12 +1,18 @@
 """Realism report: simulated crowds against published pedestrian facts, one table per check.
 
-    python -m benchmarks.realism [--json OUT]
+    python -m benchmarks.realism [--part all|physics|hard] [--per-family N] [--json OUT]
 
 1. free walkers' speeds vs the configured N(1.34, 0.26) m/s (clipped to [0.5, 2.2]);
 2. mean speed vs density in a uniform corridor vs Weidmann's fundamental diagram;
 3. walking groups in the plaza scenario: median distance between members (real scenes
    0.78-0.99 m) and the fraction of pairs walking abreast;
-4. 3 persons/m^2 pushing through a door: largest body overlap and wall crossings.
+4. 3 persons/m^2 pushing through a door: largest body overlap and wall crossings;
+5. hard cases of a group detector at the key frames of ETH/UCY-protocol world windows
+   (:func:`simcrowd.datasets.realism.hard_pairs`: pairs closer / farther than 1.5 m, moving
+   = at least 0.3 m/s over the last 0.8 s, the same way = both moving and under 45 degrees
+   apart), on the three UCY scenes, on ``--per-family`` samples of every scenario family
+   (:mod:`simcrowd.datasets.families`, a generator of its own) and on the shipped
+   scenarios (seed 100, the first 60 s).
 """
 
 from __future__ import annotations
@@ -21,8 +27,10 @@ import numpy as np
 from groupdet.fileio import atomic_write_text
 from simcrowd.crowd.simulation import Simulation
 from simcrowd.datasets.realism import (
+    HardPairs,
     abreast_fraction,
     corridor_speed,
+    hard_pairs,
     max_overlap,
     member_distances,
     wall_crossings,
@@ -54,11 +62,107 @@ sources: [{name: w, area: [1, 1, 60, 59], initial: 300, route: [east]}]
     }
 
 
+UCY_SCENES = ("ucy:zara01", "ucy:zara02", "ucy:students03")
+#: The families' samples come from a generator of their own (no training or check seed).
+FAMILY_STREAM = 20261224
+SHIPPED_SEED, SHIPPED_SECONDS = 100, 60.0
+
+
+def _sim_hard(sc, seed=None, duration=None) -> HardPairs:
+    from simcrowd.datasets.io import world_samples
+
+    frames = Simulation(sc, seed).frames(duration)
+    return hard_pairs(s.window for s in world_samples(frames, sc.fps, sc.name))
+
+
+def hard_case_rows(per_family: int) -> list[dict]:
+    """One row per UCY scene, scenario family and shipped scenario, and pooled rows."""
+    from groupdet.datasets.spec import load_samples
+    from simcrowd.datasets.families import FAMILY_NAMES, sample_family
+    from simcrowd.scenario import available_scenarios, resolve_scenario
+
+    rows: list[tuple[str, str, HardPairs]] = []
+    for spec in UCY_SCENES:
+        rows.append(("real", spec, hard_pairs(s.window for s in load_samples(spec))))
+    for k, name in enumerate(FAMILY_NAMES):
+        rng = np.random.default_rng([FAMILY_STREAM, k])
+        total = HardPairs(0, 0, 0, 0, 0, 0, 0)
+        for _ in range(per_family):
+            total = total + _sim_hard(sample_family(name, rng))
+        rows.append(("family", name, total))
+    for name in available_scenarios():
+        sc = load_scenario(resolve_scenario(name))
+        rows.append(("shipped", name, _sim_hard(sc, SHIPPED_SEED, SHIPPED_SECONDS)))
+    pooled = {}
+    for kind, _, h in rows:
+        pooled[kind] = pooled.get(kind, HardPairs(0, 0, 0, 0, 0, 0, 0)) + h
+    rows += [(kind, "(pooled)", h) for kind, h in pooled.items()]
+    out = []
+    for kind, name, h in rows:
+        out.append(
+            {
+                "kind": kind,
+                "name": name,
+                "key_frames": h.key_frames,
+                "people_per_key_frame": h.people / max(h.key_frames, 1),
+                "out_pairs": h.out_pairs,
+                "out_hard": h.out_hard,
+                "out_hard_share": h.out_hard_share,
+                "out_hard_of_close": h.out_hard_of_close,
+                "out_hard_per_person": h.out_hard_per_person,
+                "in_pairs": h.in_pairs,
+                "in_far": h.in_far,
+                "in_far_share": h.in_far_share,
+            }
+        )
+    return out
+
+
+def print_hard_cases(rows: list[dict]) -> None:
+    print(
+        "5. hard cases at key frames (world windows)   key   people  | strangers < 1.5 m, same way:"
+        "       | members > 1.5 m"
+    )
+    print(
+        "   kind     name                            frames  /frame | of pairs  of close  per person"
+        " | of pairs"
+    )
+    for r in rows:
+        print(
+            f"   {r['kind']:8s} {r['name']:30s} {r['key_frames']:6d} {r['people_per_key_frame']:7.1f}"
+            f"  | {r['out_hard_share']:.4f}    {r['out_hard_of_close']:.3f}     {r['out_hard_per_person']:.3f}"
+            f"      | {r['in_far_share']:.3f}"
+        )
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=None)
+    ap.add_argument("--part", choices=("all", "physics", "hard"), default="all")
+    ap.add_argument("--per-family", type=int, default=6, help="samples of each family (default 6)")
     args = ap.parse_args(argv)
+    if args.per_family < 1:
+        ap.error(f"--per-family: expected a whole number >= 1, got {args.per_family}")
+    if args.json:
+        from groupdet.errors import GroupdetError
+        from groupdet.fileio import check_output_file
+
+        try:
+            check_output_file(args.json, "--json")
+        except GroupdetError as exc:
+            ap.error(str(exc))
     report = {}
+    if args.part in ("all", "physics"):
+        physics(report)
+    if args.part in ("all", "hard"):
+        report["hard_cases"] = rows = hard_case_rows(args.per_family)
+        print_hard_cases(rows)
+    if args.json:
+        atomic_write_text(args.json, json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+def physics(report: dict) -> None:
 
     fs = free_speeds()
     report["free_speed"] = fs
@@ -118,9 +222,6 @@ group_sizes: {1: 1}
     print(
         f"4. {density:.1f} persons/m^2 through a door: max overlap {ov * 100:.1f} cm (limit 5), wall crossings {cr}"
     )
-    if args.json:
-        atomic_write_text(args.json, json.dumps(report, indent=2) + "\n")
-    return 0
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@
   median distance between group members 0.78-0.99 m; pairs walk abreast at low density,
   Moussaid et al. 2010).
 - :func:`max_overlap`, :func:`wall_crossings`: physical consistency.
+- :func:`hard_pairs`: how often a protocol window's key frame holds the hard cases of a
+  group detector (strangers close and walking the same way, group members far apart).
 
 Used by ``benchmarks/realism.py`` (which prints the figures) and the tests.
 """
@@ -13,6 +15,8 @@ Used by ``benchmarks/realism.py`` (which prints the figures) and the tests.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,6 +32,8 @@ __all__ = [
     "abreast_fraction",
     "max_overlap",
     "wall_crossings",
+    "HardPairs",
+    "hard_pairs",
 ]
 
 
@@ -164,3 +170,119 @@ def wall_crossings(frames: list[FrameState], scenario: Scenario) -> int:
                 p0, p1 = tuple(pa[int(p)]), tuple(b.position[k])
                 count += sum(bool(_segments_intersect(p0, p1, s0, s1)) for s0, s1 in segs)
     return count
+
+
+@dataclass(frozen=True)
+class HardPairs:
+    """Pair counts at the key frames of protocol windows (:func:`hard_pairs`).
+
+    Attributes:
+        key_frames: windows counted.
+        people: people at those key frames (summed over windows).
+        out_pairs: pairs with different ground-truth labels (both labelled).
+        out_close: of those, closer than ``near`` m.
+        out_hard: of those, both moving and moving the same way.
+        in_pairs: pairs with the same label.
+        in_far: of those, farther than ``near`` m apart.
+    """
+
+    key_frames: int
+    people: int
+    out_pairs: int
+    out_close: int
+    out_hard: int
+    in_pairs: int
+    in_far: int
+
+    @property
+    def out_hard_share(self) -> float:
+        """Share of out-of-group pairs that are close and move the same way."""
+        return self.out_hard / self.out_pairs if self.out_pairs else float("nan")
+
+    @property
+    def out_hard_of_close(self) -> float:
+        """Share of close out-of-group pairs that move the same way."""
+        return self.out_hard / self.out_close if self.out_close else float("nan")
+
+    @property
+    def out_hard_per_person(self) -> float:
+        """Close same-way out-of-group pairs per person at a key frame."""
+        return self.out_hard / self.people if self.people else float("nan")
+
+    @property
+    def in_far_share(self) -> float:
+        """Share of in-group pairs farther than ``near`` m apart."""
+        return self.in_far / self.in_pairs if self.in_pairs else float("nan")
+
+    def __add__(self, other: HardPairs) -> HardPairs:
+        return HardPairs(*(a + b for a, b in zip(_counts(self), _counts(other))))
+
+
+def _counts(h: HardPairs) -> tuple[int, ...]:
+    return (h.key_frames, h.people, h.out_pairs, h.out_close, h.out_hard, h.in_pairs, h.in_far)
+
+
+def hard_pairs(
+    windows: Iterable,
+    near: float = 1.5,
+    max_angle_deg: float = 45.0,
+    min_speed: float = 0.3,
+    history: float = 0.8,
+) -> HardPairs:
+    """Count the hard pairs at the key frame (the last column) of world windows.
+
+    A pair is both people present at the key frame with labels >= 0 (``-1``, unknown, is
+    never paired); its distance is that of their box centres at the key frame. A person's
+    velocity is their centre's displacement from the earliest frame they are present at
+    within ``history`` s before the key frame, over that time; a person present at no such
+    frame has no velocity. **Moving**: speed >= ``min_speed`` m/s. **The same way**: both
+    moving and the angle between their velocities below ``max_angle_deg``.
+
+    Args:
+        windows: ``groupdet.tracks.TrackWindow`` objects in meters with ``groups`` and
+            ``fps`` (the ETH/UCY protocol's: frames of 25 fps video, a step 0.4 s).
+        near: meters.
+
+    Returns:
+        :class:`HardPairs` (out-of-group close same-way pairs, in-group far pairs, and
+        their totals).
+    """
+    cos_max = math.cos(math.radians(max_angle_deg))
+    total = HardPairs(0, 0, 0, 0, 0, 0, 0)
+    for w in windows:
+        g = w.groups
+        if g is None or w.n == 0:
+            continue
+        b = w.boxes.astype(np.float64)
+        c = np.stack([(b[..., 0] + b[..., 2]) / 2, (b[..., 1] + b[..., 3]) / 2], axis=-1)
+        t = (w.frames - w.frames[-1]) / float(w.fps)  # seconds, <= 0
+        cols = np.flatnonzero(t >= -history - 1e-9)[:-1]  # the earlier frames within history
+        vel = np.full((w.n, 2), np.nan)
+        for i in range(w.n):
+            have = cols[w.present[i, cols]]
+            if have.size:
+                j = have[0]
+                vel[i] = (c[i, -1] - c[i, j]) / (-t[j])
+        speed = np.linalg.norm(vel, axis=1)
+        moving = speed >= min_speed  # False where NaN
+        labelled = g >= 0
+        iu, ju = np.triu_indices(w.n, 1)
+        keep = labelled[iu] & labelled[ju]
+        iu, ju = iu[keep], ju[keep]
+        d = np.linalg.norm(c[iu, -1] - c[ju, -1], axis=1)
+        same = g[iu] == g[ju]
+        both = moving[iu] & moving[ju]
+        cos = np.einsum("ij,ij->i", np.nan_to_num(vel[iu]), np.nan_to_num(vel[ju])) / np.maximum(
+            np.nan_to_num(speed[iu]) * np.nan_to_num(speed[ju]), 1e-12
+        )
+        hard = ~same & (d < near) & both & (cos > cos_max)
+        total = total + HardPairs(
+            1,
+            int(w.n),
+            int((~same).sum()),
+            int((~same & (d < near)).sum()),
+            int(hard.sum()),
+            int(same.sum()),
+            int((same & (d > near)).sum()),
+        )
+    return total

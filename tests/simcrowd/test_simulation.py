@@ -176,3 +176,41 @@ def test_walking_leave_rate_needs_exits_that_are_sinks():
         parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: 0.25, exits: [nort]"))
     with pytest.raises(ScenarioError, match=r"sources\[0\]\.leave_rate"):
         parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: -1, exits: [north]"))
+
+
+def test_hard_pairs_counts_close_same_way_strangers_and_far_members():
+    from groupdet.tracks import TrackWindow
+    from simcrowd.datasets.realism import hard_pairs
+
+    frames = np.arange(0, 150, 10)  # 15 steps of 0.4 s at 25 fps
+    t = frames / 25.0
+
+    def track(x, y, vx, vy):  # at (x, y) at the key frame, at (vx, vy) m/s
+        c = np.stack([x + vx * (t - t[-1]), y + vy * (t - t[-1])], 1)
+        return np.concatenate([c - 0.3, c + 0.3], 1)
+
+    boxes = np.stack(
+        [
+            track(0, 0, 1.0, 0.0),  # a: stranger to b, 1 m from it, the same way
+            track(0, 1.0, 1.0, 0.2),  # b
+            track(0, 5, 1.0, 0.0),  # c and d: one group, 2 m apart
+            track(0, 7, 1.0, 0.0),
+            track(0, -1.2, -1.0, 0.0),  # e: close to a, the other way
+            track(1, 6, 0.1, 0.0),  # f: close to c and d, standing
+        ]
+    ).astype(np.float32)
+    w = TrackWindow(
+        boxes=boxes,
+        present=np.ones(boxes.shape[:2], bool),
+        person_ids=np.arange(6),
+        frames=frames,
+        groups=np.array([0, 1, 2, 2, 3, 4]),
+        units="meters",
+        fps=25.0,
+    )
+    h = hard_pairs([w])
+    assert (h.key_frames, h.people, h.in_pairs, h.in_far) == (1, 6, 1, 1)
+    assert h.out_pairs == 14 and h.out_hard == 1  # a-b only
+    # a-b, a-e, f-c and f-d at 1.41 m; e-b at 2.2 m does not count
+    assert h.out_close == 4
+    assert h.out_hard_share == 1 / 14 and h.in_far_share == 1.0
