@@ -107,6 +107,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "crowd.agents",
                 "crowd.steering",
                 "crowd.robot",
+                "crowd.walking",
                 "crowd.behaviour",
             ],
         ),

@@ -13,7 +13,9 @@ and the physics :class:`~simcrowd.crowd.world.World` (it adds and removes the bo
   a passer-by alone within 10 m joins at ``join_rate`` (walks to a free spot, then stands);
 - **walking groups**: with a source's ``leave_rate``, members of its groups leave them
   mid-walk (alone, at their own speed, to one of the source's exits); a group left with one
-  member is dissolved (the label of the one left is -1);
+  member is dissolved (the label of the one left is -1); with its ``join_rate``, the
+  nearest person walking alone within 3 m joins a group (takes its route, label and speed
+  at once, and the group forces draw them in);
 - **queues**: units line up behind the head; the head unit, once all there, is served for
   an exponential time, then walks to the queue's exit;
 - **sinks**: people inside the sink their route ends in, or outside the map, leave.
@@ -25,7 +27,6 @@ methods below within a step).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -41,48 +42,10 @@ from .groups import (
     sample_unit_size,
 )
 from .steering import Walls
+from .walking import Leg, WalkingGroups, WalkingUnit
 from .world import World
 
 __all__ = ["Leg", "WalkingUnit", "Behaviour", "draw"]
-
-
-@dataclass(frozen=True, eq=False)
-class Leg:
-    """One leg of a route: walk to ``point`` until within ``reach``.
-
-    Attributes:
-        point: ``float64[2]`` the goal point, meters.
-        reach: distance (m) at which the point counts as reached.
-        kind: ``"waypoint"``, ``"sink"`` or ``"queue"``: what the leg ends in.
-        name: the scenario's name of that waypoint, sink or queue.
-    """
-
-    point: np.ndarray
-    reach: float
-    kind: str
-    name: str
-
-
-@dataclass
-class WalkingUnit:
-    """People who walk together (one person alone, or a group spawned together).
-
-    Attributes:
-        members: person ids.
-        legs: the shared route, one goal point per leg for everybody.
-        leg: index of the current leg.
-        group_id: the group label, -1 for a person alone.
-        leave_rate: per member, per second: a member of a group leaves it mid-walk, alone
-            to one of ``exits`` (its source's ``leave_rate``; 0 for none).
-        exits: sink names leavers walk to.
-    """
-
-    members: list[int]
-    legs: list[Leg]
-    leg: int
-    group_id: int
-    leave_rate: float = 0.0
-    exits: tuple[str, ...] = ()
 
 
 def draw(d: Distribution, k: int, rng: np.random.Generator) -> np.ndarray:
@@ -90,7 +53,7 @@ def draw(d: Distribution, k: int, rng: np.random.Generator) -> np.ndarray:
     return np.clip(rng.normal(d.mean, d.std, k), d.min, d.max)
 
 
-class Behaviour:
+class Behaviour(WalkingGroups):
     """The people's plans and the events that change them.
 
     Args:
@@ -134,8 +97,8 @@ class Behaviour:
         self._queue_of: dict[int, QueueLine] = {}
         self._rows_of: dict[int, tuple] = {}
         self._standing_cache: tuple | None = None
-        # walking groups whose members may leave (no draws at all when none may)
-        self._walk_leaving = any(src.leave_rate > 0 for src in scenario.sources)
+        # walking groups whose members may leave or be joined (no draws at all when none)
+        self._walk_events = any(src.leave_rate > 0 or src.join_rate > 0 for src in scenario.sources)
 
     # ------------------------------------------------------------------ bookkeeping
     def _new_group(self) -> int:
@@ -249,9 +212,9 @@ class Behaviour:
             return False
         uid = self._next_unit
         self._add_unit(pts, legs, radius)
-        if src.leave_rate > 0:
-            self.units[uid].leave_rate = src.leave_rate
-            self.units[uid].exits = src.exits
+        if src.leave_rate > 0 or src.join_rate > 0:
+            unit = self.units[uid]
+            unit.leave_rate, unit.exits, unit.join_rate = src.leave_rate, src.exits, src.join_rate
         return True
 
     def add_unit(self, position: np.ndarray, route: tuple[str, ...]) -> np.ndarray:
@@ -334,7 +297,7 @@ class Behaviour:
         self._arrivals(time)
         self._standing_events()
         self._queue_events()
-        if self._walk_leaving:
+        if self._walk_events:
             self._walking_events()
 
     def after_move(self) -> None:
@@ -464,35 +427,6 @@ class Behaviour:
         people.sink[row] = self._sink_of(legs[0])
         people.target[row] = legs[0].point
         people.walking_groups_changed()
-
-    def _walking_events(self) -> None:
-        """Members of walking groups with a ``leave_rate`` leave them (all members walking,
-        not queueing); drawn unit by unit in the order the units were made."""
-        people = self.people
-        for uid in list(self.units):
-            unit = self.units.get(uid)
-            if unit is None or unit.leave_rate <= 0 or unit.group_id < 0:
-                continue
-            rows = [people.row(p) for p in unit.members]
-            if len(rows) < 2 or (people.mode[rows] != WALK).any():
-                continue
-            leave = self.rng.random(len(rows)) < unit.leave_rate * self.dt
-            if not leave.any():
-                continue
-            # back to the members' own mean speed: the group walked at a factor of it
-            own = people.v0[rows[0]] / group_speed_factor(len(rows))
-            for row, lv in zip(rows, leave):
-                if lv and len(unit.members) > 1:
-                    unit.members.remove(int(people.pid[row]))
-                    exit_ = unit.exits[int(self.rng.integers(len(unit.exits)))]
-                    self._start_walk(row, [Leg(self._sink_point(exit_), 0.5, "sink", exit_)])
-                    people.v0[row] = max(own, 0.8)
-            if len(unit.members) == 1:  # one left: no group any more
-                unit.group_id = -1
-                row = people.row(unit.members[0])
-                people.group[row] = -1
-                people.v0[row] = own
-                people.walking_groups_changed()
 
     def _join_arrivals(self) -> None:
         people = self.people

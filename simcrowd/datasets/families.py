@@ -21,9 +21,12 @@ Families (:data:`FAMILY_NAMES`):
 - ``passers_by``: 1-2 standing groups of 2-6, strangers (alone, sometimes in pairs)
   passing 0.5-3 m from their nearest member;
 - ``join_leave``: standing groups that people join and leave (join rates 0.05-0.3 /s,
-  leave rates 0.02-0.08 /s per member) and walking groups whose members leave mid-walk
-  (:attr:`~simcrowd.scenario.Source.leave_rate`); labels follow the ground truth at every
-  frame (a leaver is alone from the step they leave);
+  leave rates 0.02-0.08 /s per member) and walking groups of 2-5 whose members leave
+  mid-walk (a source's ``leave_rate``, 0.03-0.12 /s per member) and whom people walking
+  alone 1.2-2.5 m beside them join (``join_rate``, 0.1-0.5 /s per group); labels follow the
+  ground truth at every frame (a leaver is alone from the step they leave, a joiner of a
+  walking group in the group from the step they join, of a standing group from when they
+  reach their spot);
 - ``occluded``: a standing group of 3-6, 5-10 m from the camera, with 1-3 people standing
   and a stream of people walking between it and the camera (the visibility model lets
   people, not obstacles, hide people, ``docs/sensors.md``);
@@ -133,12 +136,17 @@ class _Layout:
         half: float | None = None,
         leave_rate: float = 0.0,
         exits: tuple[str, ...] = (),
+        join_rate: float = 0.0,
     ) -> str:
         biggest = max(k for k, _ in sizes)
         if half is None:
             half = 1.0 + 0.4 * min(biggest, 3) * self.spacing
         name = f"src{len(self.sources)}"
-        extra = {"leave_rate": leave_rate, "exits": exits} if leave_rate > 0 else {}
+        extra = (
+            {"leave_rate": round(float(leave_rate), 4), "exits": exits} if leave_rate > 0 else {}
+        )
+        if join_rate > 0:
+            extra["join_rate"] = round(float(join_rate), 4)
         self.sources.append(
             Source(
                 name,
@@ -439,20 +447,34 @@ def _join_leave(rng: np.random.Generator) -> Scenario:
             max_size=min(6, size + int(rng.integers(1, 3))),
             exits=exits,
         )
-    # people alone walking by (the joiners), and walking groups whose members may leave
+    # people alone walking by (who may join the standing groups), and walking groups whose
+    # members may leave and whom people walking alone beside them may join
     _strangers(L, int(rng.integers(1, 3)), (0.15, 0.4), reach=3.0)
     for _ in range(int(rng.integers(1, 3))):
         d = _unit(rng.uniform(-math.pi, math.pi))
         k = _group_size(rng, 2, 5)
+        line = L.focus + _normal(d) * rng.uniform(-3.0, 3.0)
+        back, ahead = rng.uniform(5.0, 8.0), rng.uniform(8.0, 11.0)
         L.walk(
             d,
-            L.focus + _normal(d) * rng.uniform(-3.0, 3.0),
-            rng.uniform(5.0, 8.0),
-            rng.uniform(8.0, 11.0),
+            line,
+            back,
+            ahead,
             ((k, 1.0),),
             rate=rng.uniform(0.0, 0.1),
             leave_rate=rng.uniform(0.03, 0.12),
             exits=exits,
+            join_rate=rng.uniform(0.1, 0.5),
+        )
+        L.walk(
+            d,
+            line + _normal(d) * rng.choice([-1, 1]) * rng.uniform(1.2, 2.5),
+            back + rng.uniform(0.0, 3.0),
+            ahead,
+            ((1, 1.0),),
+            rate=rng.uniform(0.1, 0.3),
+            initial=int(rng.integers(0, 2)),
+            half=0.8,
         )
     return L.build()
 

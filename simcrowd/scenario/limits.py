@@ -39,6 +39,9 @@ __all__ = [
     "check_free_space",
     "budget_problem",
     "output_budget",
+    "initial_problem",
+    "WALK_JOIN_REACH",
+    "WALK_JOIN_MAX",
 ]
 
 #: Longest scenario (and ``--duration``) in seconds: one day of simulated time.
@@ -63,6 +66,7 @@ LIMITS: dict[str, Interval] = {
     "Source.start": Interval(float, 0.0, None),
     "Source.stop": Interval(float, 0.0, None),
     "Source.leave_rate": Interval(float, 0.0, 10.0),
+    "Source.join_rate": Interval(float, 0.0, 10.0),
     "Formation.size": Interval(int, 1, 12),
     "Formation.radius": Interval(float, 0.2, 5.0),
     "Formation.join_rate": Interval(float, 0.0, 10.0),
@@ -78,6 +82,12 @@ LIMITS: dict[str, Interval] = {
     "NavSpec.w_max": Interval(float, 0.0, 10.0, closed="right"),
     "NavSpec.clearance": Interval(float, 0.0, 5.0),
 }
+
+#: Meters: a person walking alone this close to a walking group (its nearest member) may join
+#: it (a source's ``join_rate``).
+WALK_JOIN_REACH = 3.0
+#: The largest walking group people join.
+WALK_JOIN_MAX = 6
 
 #: Sizes of a unit (people who enter together) in ``group_sizes``.
 GROUP_SIZE = Interval(int, 1, 12)
@@ -189,3 +199,22 @@ def output_budget(
         if problem:
             return f"{flag}: {problem}"
     return check_free_space(folder, run_bytes(scenario, duration))
+
+
+def initial_problem(src: Any, mean_radius: float) -> str | None:
+    """Why ``src.initial`` units (``src`` a :class:`~simcrowd.scenario.spec.Source`) do not
+    fit in its spawn area (see :func:`area_capacity`), or None."""
+    if src.initial == 0:
+        return None
+    size = mean_unit_size(src.group_sizes)
+    limit = initial_units_limit(src.area, mean_radius, size)
+    if src.initial <= limit:
+        return None
+    a = src.area
+    fits = area_capacity(a, mean_radius)
+    return (
+        f"{src.initial} units (about {src.initial * size:.0f} people) do not fit in the spawn "
+        f"area ({a.x1 - a.x0:g} m x {a.y1 - a.y0:g} m holds about {fits} people at once, "
+        f"{int(fits // size)} units of this source's sizes, and {MAX_WAITING_UNITS} more units "
+        f"wait to enter: at most {limit}): lower initial or enlarge area"
+    )

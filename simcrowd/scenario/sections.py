@@ -164,6 +164,7 @@ _SOURCE_KEYS = {
     "stop": False,
     "leave_rate": False,
     "exits": False,
+    "join_rate": False,
 }
 
 
@@ -190,6 +191,7 @@ def sources(p: NodeParser, nodes: list, default_sizes) -> tuple[Source, ...]:
                 p.string(n, f"{path}.exits[{j}]")
                 for j, n in enumerate(get(m, "exits", p.seq, [], path))
             ),
+            get(m, "join_rate", _lim(p, "Source.join_rate"), 0.0, path),
         )
         out.append(build(p, Source, path, *args))
     return tuple(out)

@@ -31,15 +31,7 @@ from groupdet.params import STRING, Interval, Satisfies, Validated, check_params
 from ..errors import ScenarioError
 from ..sensors.config import SensorConfig
 from .geometry import WorldShape
-from .limits import (
-    GROUP_SIZE,
-    LIMITS,
-    MAX_WAITING_UNITS,
-    area_capacity,
-    budget_problem,
-    initial_units_limit,
-    mean_unit_size,
-)
+from .limits import GROUP_SIZE, LIMITS, budget_problem, initial_problem
 
 __all__ = [
     "Distribution",
@@ -205,6 +197,8 @@ class Source(Validated):
         leave_rate: per member of a walking group, per second: a member leaves the group
             mid-walk, walking alone to one of ``exits`` (0: groups stay together).
         exits: sink names leavers walk to.
+        join_rate: per walking group of this source, per second: the nearest person walking
+            alone within :data:`.limits.WALK_JOIN_REACH` m joins it (takes its route); 0 for none.
     """
 
     name: str
@@ -217,6 +211,7 @@ class Source(Validated):
     stop: float
     leave_rate: float = 0.0
     exits: tuple[str, ...] = ()
+    join_rate: float = 0.0
 
     constraints: ClassVar = {
         "name": [STRING],
@@ -225,7 +220,7 @@ class Source(Validated):
             Satisfies(lambda v: _NAMES.is_satisfied_by(v) and len(v) > 0, "a route of names")
         ],
         "exits": [_NAMES],
-        **_limits("Source", "rate", "initial", "start", "stop", "leave_rate"),
+        **_limits("Source", "rate", "initial", "start", "stop", "leave_rate", "join_rate"),
     }
 
     def check(self) -> None:
@@ -586,22 +581,3 @@ def _scenario_problem(sc: Scenario) -> tuple[str, str] | None:
     if problem:
         return "duration", problem
     return None
-
-
-def initial_problem(src: Source, mean_radius: float) -> str | None:
-    """Why ``src.initial`` units do not fit in its spawn area (see
-    :func:`.limits.area_capacity`), or None."""
-    if src.initial == 0:
-        return None
-    size = mean_unit_size(src.group_sizes)
-    limit = initial_units_limit(src.area, mean_radius, size)
-    if src.initial <= limit:
-        return None
-    a = src.area
-    fits = area_capacity(a, mean_radius)
-    return (
-        f"{src.initial} units (about {src.initial * size:.0f} people) do not fit in the spawn "
-        f"area ({a.x1 - a.x0:g} m x {a.y1 - a.y0:g} m holds about {fits} people at once, "
-        f"{int(fits // size)} units of this source's sizes, and {MAX_WAITING_UNITS} more units "
-        f"wait to enter: at most {limit}): lower initial or enlarge area"
-    )

@@ -91,21 +91,23 @@ def test_join_leave_labels_change_when_a_member_leaves():
     assert len(leaves) >= 3 and len(joins) >= 1
 
 
-def test_join_leave_walking_members_leave_mid_walk():
-    """A walking group's leaver is alone from the frame they leave, while still walking."""
+def test_join_leave_walking_groups_lose_and_gain_members_mid_walk():
+    """A walking group's leaver is alone from the step they leave, a joiner in the group
+    from the step they join, both while walking."""
     from simcrowd.crowd.agents import WALK
 
-    sc = sample_family("join_leave", np.random.default_rng(0))
-    walking = {src.name for src in sc.sources if src.leave_rate > 0}
-    assert walking
-    sim = Simulation(sc)
-    label: dict[int, int] = {}
-    left = 0
-    for _ in sim.frames():
-        p = sim.people
-        for row in range(p.n):
-            pid, g = int(p.pid[row]), int(p.group[row])
-            if label.get(pid, -1) >= 0 and g == -1 and p.mode[row] == WALK:
-                left += 1
-            label[pid] = g
-    assert left >= 1
+    left = joined = 0
+    for seed in range(3):
+        sc = sample_family("join_leave", np.random.default_rng(seed))
+        assert any(src.leave_rate > 0 and src.join_rate > 0 for src in sc.sources)
+        sim = Simulation(sc)
+        label: dict[int, int] = {}
+        for _ in sim.frames():
+            p = sim.people
+            for row in range(p.n):
+                pid, g = int(p.pid[row]), int(p.group[row])
+                if pid in label and p.mode[row] == WALK:
+                    left += label[pid] >= 0 and g == -1
+                    joined += label[pid] == -1 and g >= 0
+                label[pid] = g
+    assert left >= 1 and joined >= 1

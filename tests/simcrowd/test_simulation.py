@@ -214,3 +214,34 @@ def test_hard_pairs_counts_close_same_way_strangers_and_far_members():
     # a-b, a-e, f-c and f-d at 1.41 m; e-b at 2.2 m does not count
     assert h.out_close == 4
     assert h.out_hard_share == 1 / 14 and h.in_far_share == 1.0
+
+
+def test_a_person_walking_alone_near_a_walking_group_joins_it():
+    text = """name: walking-joiner
+duration: 10
+world: {bounds: [0, 0, 30, 12]}
+sinks: {east: [29, 3, 30, 9], north: [12, 11, 18, 12]}
+sources:
+  - {name: pair, area: [1, 4, 4, 6], initial: 1, route: [east], group_sizes: {2: 1}, join_rate: 2.0}
+  - {name: friend, area: [1, 6.6, 3, 7.6], initial: 1, route: [east], group_sizes: {1: 1}}
+  - {name: far, area: [20, 0.5, 22, 2], initial: 1, route: [north], group_sizes: {1: 1}}
+"""
+    sim = Simulation(parse_scenario(text), 2)
+    p = sim.people
+    gid = int(p.group[0])
+    friend, far = int(p.pid[2]), int(p.pid[3])
+    assert p.group[2] == -1
+    joined_at = None
+    for f, _ in enumerate(sim.frames()):
+        if joined_at is None and p.group[p.row(friend)] == gid:
+            joined_at = f
+            row = p.row(friend)
+            # takes the group's route and speed at once
+            assert (p.target[row] == p.target[p.row(int(p.pid[0]))]).all()
+            assert p.v0[row] == p.v0[p.row(int(p.pid[0]))]
+        if far in p:
+            assert p.group[p.row(far)] == -1  # too far to join
+    assert joined_at is not None and joined_at < 30
+    # drawn in: walking with the group at the end
+    d = np.linalg.norm(p.position[p.row(friend)] - p.position[p.group == gid].mean(axis=0))
+    assert (p.group == gid).sum() == 3 and d < 1.5
