@@ -27,7 +27,7 @@ Families (:data:`FAMILY_NAMES`):
   ground truth at every frame (a leaver is alone from the step they leave, a joiner of a
   walking group in the group from the step they join, of a standing group from when they
   reach their spot);
-- ``occluded``: a standing group of 3-6, 5-10 m from the camera, with 1-3 people standing
+- ``occluded``: a standing group of 3-6, 5-10 m from the camera, with 1-2 people standing
   and a stream of people walking between it and the camera (the visibility model lets
   people, not obstacles, hide people, ``docs/sensors.md``);
 - ``dense`` and ``sparse``: flows at random angles through one area with standing groups:
@@ -487,9 +487,10 @@ def _occluded(rng: np.random.Generator) -> Scenario:
     dist = float(rng.uniform(5.0, 10.0))
     camera = L.focus + toward * dist
     across = _normal(toward)
-    for _ in range(int(rng.integers(1, 4))):
-        at = L.focus + toward * dist * rng.uniform(0.3, 0.7)
-        at = at + across * rng.uniform(-1.0, 1.0) * f.radius
+    # 1-2 people standing alone in front of it, each hiding about one member
+    for _ in range(int(rng.integers(1, 3))):
+        at = L.focus + toward * dist * rng.uniform(0.4, 0.8)
+        at = at + across * rng.uniform(-1.2, 1.2) * f.radius
         L.formation(at, 1, radius=0.3, idle=0.0)
     # a stream walking across the line of sight, between the group and the camera
     through = L.focus + toward * dist * rng.uniform(0.25, 0.6)
@@ -521,7 +522,7 @@ def _crowd(rng: np.random.Generator, dense: bool) -> Scenario:
             rng.uniform(8.0, 12.0),
             _mixed_sizes(rng),
             rate=rng.uniform(*rate),
-            initial=int(rng.integers(3, 7) if dense else rng.integers(0, 2)),
+            initial=int(rng.integers(3, 7) if dense else rng.integers(1, 3)),
             half=2.0,
         )
     for _ in range(int(rng.integers(0, 3) if dense else rng.integers(0, 2))):

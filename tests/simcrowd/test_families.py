@@ -10,7 +10,6 @@ import pytest
 from simcrowd.crowd.simulation import Simulation
 from simcrowd.datasets.families import DURATION, FAMILY_NAMES, SEED_RANGE, sample_family
 from simcrowd.scenario import Scenario
-from simcrowd.scenario.catalog import resolve_scenario  # noqa: F401 (the package loads)
 from simcrowd.sensors.config import PanoramaCamera
 
 SEEDS = range(20)
@@ -55,18 +54,36 @@ def test_unknown_family_names_the_families():
 
 
 @pytest.mark.parametrize("name", FAMILY_NAMES)
-def test_each_family_runs_and_shows_people_to_its_camera(name):
-    from simcrowd.sensors.pipeline import camera_pose  # noqa: F401
+def test_each_family_shows_people_to_its_camera(name):
+    from simcrowd.datasets.record import simulate_and_sense
 
     sc = sample_family(name, np.random.default_rng(3))
-    sim = Simulation(sc)
-    counts = [len(st.ids) for st in sim.frames(duration=6.0)]
-    assert max(counts) >= 2
-    # somebody within 10 m of the camera's pose (the panorama sees 25 m)
-    cam = sc.sensor.camera
-    x, y = (cam.pose.x, cam.pose.y) if sc.robot is None else sc.robot.path[0]
-    d = np.linalg.norm(sim.positions - np.array([x, y]), axis=1)
-    assert (d < 12.0).any()
+    rec = simulate_and_sense(sc, duration=6.0).recording
+    per_frame = np.bincount(np.searchsorted(rec.frames, rec.gt.frame), minlength=rec.frames.size)
+    assert (per_frame >= 2).mean() >= 0.5  # the panorama reports two people or more
+
+
+def test_occluded_groups_are_partly_hidden_from_the_camera():
+    from simcrowd.datasets.record import simulate_and_sense
+    from simcrowd.sensors.visibility import OCCLUSION_TAGS
+
+    partly = []
+    for seed in range(4):
+        sc = sample_family("occluded", np.random.default_rng(seed))
+        members = list(Simulation(sc).standing[0].members)  # the group, before any step
+        gt = simulate_and_sense(sc, duration=6.0).recording.gt
+        mine = np.isin(gt.person_id, members)
+        hidden = gt.occlusion[mine] == OCCLUSION_TAGS.index("Fully_occluded")
+        frames = gt.frame[mine]
+        partly.append(
+            np.mean(
+                [
+                    hidden[frames == f].any() and not hidden[frames == f].all()
+                    for f in np.unique(frames)
+                ]
+            )
+        )
+    assert np.mean(partly) >= 0.3
 
 
 def _label_changes(sc: Scenario) -> list[tuple[int, int, int]]:
