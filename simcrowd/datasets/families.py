@@ -34,10 +34,14 @@ Families (:data:`FAMILY_NAMES`):
   3-5 flows at 0.5-1.5 units /s each and 0-2 standing groups (dense), or 2-4 flows at
   0.02-0.08 units /s and 0-1 standing group (sparse).
 
-Every sample also draws the crowd's ``people.speed`` (mean 1.0-1.45 m/s, std 0.1-0.3 m/s:
-Weidmann's 1.34 +- 0.26 and the slower UCY scenes) and ``group_spacing`` (0.72-1.15: median
-distance between walking members about .72-1.0 m, the UCY scenes' .78-.99,
-``docs/training-data.md``); standing groups' circle radius is drawn per group. Seeds are
+Every sample also draws the crowd's desired ``people.speed`` (mean 0.85-1.4 m/s, std
+0.15-0.3 m/s; groups walk slower as they grow: the UCY scenes' walkers move at 1.16-1.20
+m/s in the zara scenes and 0.84 in students03, std 0.29-0.30, Weidmann's free speed is 1.34
++- 0.26) and ``group_spacing`` (0.72-1.15: median distance between walking members about
+.72-1.0 m, the UCY scenes' .78-.99, ``docs/training-data.md``); the circle of each standing
+group is drawn per group (neighbours 0.6-1.0 m apart). Walking speed varies per group
+through its members' draws and its size; the spacing of walking groups is one per sample
+(the simulator's group forces take one spacing per scenario). Seeds are
 drawn in ``[10**6, 2**31)``, never the small seeds of the check suites; worlds are centred
 near (40, 40), not the check suites' 24 m x 14 m room with its camera at (12, 1).
 
@@ -248,12 +252,12 @@ class _Layout:
         people_speed: tuple[float, float] | None = None,
         camera_at: np.ndarray | None = None,
     ) -> Scenario:
-        """The scenario; ``people_speed`` ``(mean, std)`` m/s (default drawn: mean 1.0-1.45,
-        std 0.1-0.3); ``camera_at``: a fixed panorama there (default: :meth:`sensor`'s)."""
+        """The scenario; ``people_speed`` ``(mean, std)`` m/s (default drawn: mean 0.85-1.4,
+        std 0.15-0.3); ``camera_at``: a fixed panorama there (default: :meth:`sensor`'s)."""
         rng = self.rng
         sensor, robot = self.sensor(camera_at)
         if people_speed is None:
-            people_speed = (rng.uniform(1.0, 1.45), rng.uniform(0.1, 0.3))
+            people_speed = (rng.uniform(0.85, 1.4), rng.uniform(0.15, 0.3))
         mean, std = (round(float(v), 3) for v in people_speed)
         speed = Distribution(mean, std, min(0.5, mean), max(2.2, mean))
         people = PeopleSpec(
@@ -287,6 +291,14 @@ class _Layout:
             path=f"<family {self.family}>",
             group_spacing=round(self.spacing, 4),
         )
+
+
+def _standing_radius(f: Formation, spacing: float) -> float:
+    """The circle (m) ``f``'s members stand on at the start in a scenario of ``spacing``:
+    :func:`simcrowd.crowd.groups.formation_radius`, which this stage may not import."""
+    k = f.size
+    r = 0.45 if k < 3 else max(0.45, 0.75 / (2 * math.sin(math.pi / k)))
+    return max(r * spacing, f.radius if f.radius is not None else 0.0)
 
 
 def _group_size(rng: np.random.Generator, lo: int = 2, hi: int = 6) -> int:
@@ -414,7 +426,7 @@ def _passers_by(rng: np.random.Generator) -> Scenario:
             pairs = float(rng.uniform(0.0, 0.25))
             L.walk(
                 tangent,
-                c + out * (f.radius + gap),
+                c + out * (_standing_radius(f, L.spacing) + gap),
                 rng.uniform(6.0, 9.0),
                 rng.uniform(6.0, 9.0),
                 ((1, 1.0 - pairs), (2, pairs)),
@@ -490,7 +502,7 @@ def _occluded(rng: np.random.Generator) -> Scenario:
     # 1-2 people standing alone in front of it, each hiding about one member
     for _ in range(int(rng.integers(1, 3))):
         at = L.focus + toward * dist * rng.uniform(0.4, 0.8)
-        at = at + across * rng.uniform(-1.2, 1.2) * f.radius
+        at = at + across * rng.uniform(-1.2, 1.2) * _standing_radius(f, L.spacing)
         L.formation(at, 1, radius=0.3, idle=0.0)
     # a stream walking across the line of sight, between the group and the camera
     through = L.focus + toward * dist * rng.uniform(0.25, 0.6)

@@ -128,3 +128,14 @@ def test_join_leave_walking_groups_lose_and_gain_members_mid_walk():
                     joined += label[pid] == -1 and g >= 0
                 label[pid] = g
     assert left >= 1 and joined >= 1
+
+
+def test_standing_radius_is_the_simulators():
+    from simcrowd.crowd.groups import formation_radius
+    from simcrowd.datasets.families import _standing_radius
+
+    for seed in range(10):
+        sc = sample_family("passers_by", np.random.default_rng(seed))
+        for f in sc.formations:
+            want = formation_radius(f.size, f.radius, sc.group_spacing)
+            assert _standing_radius(f, sc.group_spacing) == want
