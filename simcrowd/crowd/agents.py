@@ -38,10 +38,13 @@ _COLUMNS: dict[str, tuple[type, tuple[int, ...], str]] = {
     "velocity": (np.float64, (2,), "velocity, m/s"),
     "target": (np.float64, (2,), "point the person steers to, m"),
     "heading_velocity": (np.float64, (2,), "smoothed velocity the walking heading follows, m/s"),
+    "spacing": (np.float64, (), "factor on the walking group's spacing (its source's), 1 default"),
 }
 
 # Filled with zeros when :meth:`People.append` is not given them.
 _ZERO_ON_APPEND = ("velocity", "heading_velocity")
+# Filled with ones when :meth:`People.append` is not given them.
+_ONE_ON_APPEND = ("spacing",)
 
 
 class People:
@@ -64,6 +67,8 @@ class People:
       ``target`` ``float64[n, 2]`` m (the point the person steers to),
       ``heading_velocity`` ``float64[n, 2]`` m/s (the smoothed velocity a walking person's
       heading follows).
+    - ``spacing`` ``float64[n]``: factor on the member margin and attraction reach of the
+      person's walking group (its source's ``spacing``; 1 for everybody else).
 
     Columns may be replaced by arrays of the same shape and dtype (the simulation does so
     with positions and velocities after each physics step) or changed in place.
@@ -98,13 +103,16 @@ class People:
 
     def append(self, columns: Mapping[str, np.ndarray]) -> None:
         """Add people at the end: ``columns`` maps every column name to ``k`` rows (cast to
-        the column's dtype); ``velocity`` and ``heading_velocity`` may be left out (zeros)."""
+        the column's dtype); ``velocity`` and ``heading_velocity`` may be left out (zeros),
+        and ``spacing`` (ones)."""
         k = int(np.asarray(columns["pid"]).shape[0])
         for name, (dtype, shape, _) in _COLUMNS.items():
             if name in columns:
                 rows = np.asarray(columns[name], dtype)
             elif name in _ZERO_ON_APPEND:
                 rows = np.zeros((k, *shape), dtype)
+            elif name in _ONE_ON_APPEND:
+                rows = np.ones((k, *shape), dtype)
             else:
                 raise KeyError(f"People.append: column '{name}' missing")
             setattr(self, name, np.concatenate([getattr(self, name), rows]))

@@ -205,13 +205,15 @@ class Behaviour(WalkingGroups):
         r = src.area
         for _ in range(tries):
             c = np.array([self.rng.uniform(r.x0, r.x1), self.rng.uniform(r.y0, r.y1)])
-            pts = c + abreast_offsets(size, legs[0].point - c, 0.75 * self.scenario.group_spacing)
+            pts = c + abreast_offsets(
+                size, legs[0].point - c, 0.75 * self.scenario.group_spacing * src.spacing
+            )
             if self._is_free(pts, radius, r):
                 break
         else:
             return False
         uid = self._next_unit
-        self._add_unit(pts, legs, radius)
+        self._add_unit(pts, legs, radius, src.spacing)
         if src.leave_rate > 0 or src.join_rate > 0:
             unit = self.units[uid]
             unit.leave_rate, unit.exits, unit.join_rate = src.leave_rate, src.exits, src.join_rate
@@ -233,7 +235,9 @@ class Behaviour(WalkingGroups):
         legs = self._route_legs(tuple(route), self.rng.uniform(-1, 1, 2))
         return self._add_unit(position, legs, draw(sc.people.radius, position.shape[0], self.rng))
 
-    def _add_unit(self, pts: np.ndarray, legs: list[Leg], radius: np.ndarray) -> np.ndarray:
+    def _add_unit(
+        self, pts: np.ndarray, legs: list[Leg], radius: np.ndarray, spacing: float = 1.0
+    ) -> np.ndarray:
         size = pts.shape[0]
         people = self._new_people(size)
         people["radius"] = radius
@@ -258,6 +262,7 @@ class Behaviour(WalkingGroups):
             "reach": np.full(size, first.reach),
             "heading": np.full(size, heading),
             "sink": np.full(size, self._sink_of(first)),
+            "spacing": np.full(size, spacing),
         }
         self._append(pts, np.repeat(first.point[None], size, 0), cols)
         if first.kind == "queue":

@@ -370,7 +370,8 @@ def accelerations(
             gsame = ((wg_x[i0] >= 0) & (wg_x[i0] == wg_x[j0])).nonzero()[0]
             if gsame.size:
                 gi_, gj_ = i0[gsame], j0[gsame]
-                on = dpair[gsame] < rsum[gsame] + p.member_margin
+                # d0 times the group's spacing factor (x 1.0 leaves the value as it is)
+                on = dpair[gsame] < rsum[gsame] + p.member_margin * people.spacing[gi_]
                 fx = p.member_repulsion * on * nx[gsame]
                 fy = p.member_repulsion * on * ny[gsame]
                 grep[:, 0] = np.bincount(gi_, fx, m) - np.bincount(gj_, fx, m)
@@ -417,7 +418,7 @@ def _group_gaze_attraction(
     # attraction to the group's centre of mass beyond (N - 1) reach
     attraction = np.zeros((n, 2))
     u, dist = _unit((total / np.maximum(count, 1)[:, None])[gi] - mpos)
-    on = dist > others * p.attraction_reach  # others: count[gi] - 1
+    on = dist > others * p.attraction_reach * people.spacing[rows]  # others: count[gi] - 1
     attraction[rows] = p.attraction * on[:, None] * u
     return gaze, attraction
 

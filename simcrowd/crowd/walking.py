@@ -116,6 +116,7 @@ class WalkingGroups:
         people.unit[row] = uid
         people.group[row] = unit.group_id
         people.v0[row] = people.v0[rows[0]]
+        people.spacing[row] = people.spacing[rows[0]]
         people.target[row] = people.target[rows[0]]
         people.reach[row] = leg.reach
         people.sink[row] = self._sink_of(leg)

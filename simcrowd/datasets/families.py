@@ -37,11 +37,12 @@ Families (:data:`FAMILY_NAMES`):
 Every sample also draws the crowd's desired ``people.speed`` (mean 0.85-1.4 m/s, std
 0.15-0.3 m/s; groups walk slower as they grow: the UCY scenes' walkers move at 1.16-1.20
 m/s in the zara scenes and 0.84 in students03, std 0.29-0.30, Weidmann's free speed is 1.34
-+- 0.26) and ``group_spacing`` (0.72-1.15: median distance between walking members about
-.72-1.0 m, the UCY scenes' .78-.99, ``docs/training-data.md``); the circle of each standing
-group is drawn per group (neighbours 0.6-1.0 m apart). Walking speed varies per group
-through its members' draws and its size; the spacing of walking groups is one per sample
-(the simulator's group forces take one spacing per scenario). Seeds are
++- 0.26), the scene's ``group_spacing`` (0.75-1.1) and, per source, a factor on it for its
+walking groups (``Source.spacing``, 0.85-1.15: walking groups keep 0.64-1.27 times the
+default spacing, median distance between members about .65-1.1 m around the UCY scenes'
+.78-.99, ``docs/training-data.md``); the circle of each standing group is drawn per group
+(neighbours 0.6-1.0 m apart). Walking speed varies per group through its members' draws
+and its size. Seeds are
 drawn in ``[10**6, 2**31)``, never the small seeds of the check suites; worlds are centred
 near (40, 40), not the check suites' 24 m x 14 m room with its camera at (12, 1).
 
@@ -100,7 +101,7 @@ class _Layout:
         # the situation plays out around here (away from the origin, so all coordinates
         # are positive)
         self.focus = np.array([40.0, 40.0]) + rng.uniform(-3, 3, 2)
-        self.spacing = float(math.exp(rng.uniform(math.log(0.72), math.log(1.15))))
+        self.spacing = float(math.exp(rng.uniform(math.log(0.75), math.log(1.1))))
         self.waypoints: dict[str, Waypoint] = {}
         self.sinks: dict[str, Sink] = {}
         self.sources: list[Source] = []
@@ -146,6 +147,8 @@ class _Layout:
         if half is None:
             half = 1.0 + 0.4 * min(biggest, 3) * self.spacing
         name = f"src{len(self.sources)}"
+        # each source's groups keep their own spacing around the scene's
+        factor = math.exp(self.rng.uniform(math.log(0.85), math.log(1.15)))
         extra = (
             {"leave_rate": round(float(leave_rate), 4), "exits": exits} if leave_rate > 0 else {}
         )
@@ -161,6 +164,7 @@ class _Layout:
                 sizes,
                 round(float(start), 3),
                 math.inf,
+                spacing=round(float(factor), 4),
                 **extra,
             )
         )

@@ -67,6 +67,7 @@ LIMITS: dict[str, Interval] = {
     "Source.stop": Interval(float, 0.0, None),
     "Source.leave_rate": Interval(float, 0.0, 10.0),
     "Source.join_rate": Interval(float, 0.0, 10.0),
+    "Source.spacing": Interval(float, 0.5, 2.0),
     "Formation.size": Interval(int, 1, 12),
     "Formation.radius": Interval(float, 0.2, 5.0),
     "Formation.join_rate": Interval(float, 0.0, 10.0),

@@ -165,6 +165,7 @@ _SOURCE_KEYS = {
     "leave_rate": False,
     "exits": False,
     "join_rate": False,
+    "spacing": False,
 }
 
 
@@ -192,6 +193,7 @@ def sources(p: NodeParser, nodes: list, default_sizes) -> tuple[Source, ...]:
                 for j, n in enumerate(get(m, "exits", p.seq, [], path))
             ),
             get(m, "join_rate", _lim(p, "Source.join_rate"), 0.0, path),
+            get(m, "spacing", _lim(p, "Source.spacing"), 1.0, path),
         )
         out.append(build(p, Source, path, *args))
     return tuple(out)

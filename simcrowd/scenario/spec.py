@@ -199,6 +199,8 @@ class Source(Validated):
         exits: sink names leavers walk to.
         join_rate: per walking group of this source, per second: the nearest person walking
             alone within :data:`.limits.WALK_JOIN_REACH` m joins it (takes its route); 0 for none.
+        spacing: factor on the scenario's ``group_spacing`` for this source's walking groups
+            (their start spacing, member margin and attraction reach); default 1.
     """
 
     name: str
@@ -212,6 +214,7 @@ class Source(Validated):
     leave_rate: float = 0.0
     exits: tuple[str, ...] = ()
     join_rate: float = 0.0
+    spacing: float = 1.0
 
     constraints: ClassVar = {
         "name": [STRING],
@@ -220,7 +223,9 @@ class Source(Validated):
             Satisfies(lambda v: _NAMES.is_satisfied_by(v) and len(v) > 0, "a route of names")
         ],
         "exits": [_NAMES],
-        **_limits("Source", "rate", "initial", "start", "stop", "leave_rate", "join_rate"),
+        **_limits(
+            "Source", "rate", "initial", "start", "stop", "leave_rate", "join_rate", "spacing"
+        ),
     }
 
     def check(self) -> None:

@@ -245,3 +245,26 @@ sources:
     # drawn in: walking with the group at the end
     d = np.linalg.norm(p.position[p.row(friend)] - p.position[p.group == gid].mean(axis=0))
     assert (p.group == gid).sum() == 3 and d < 1.5
+
+
+def test_a_sources_spacing_widens_its_walking_groups_only():
+    text = """name: spacing
+duration: 14
+world: {{bounds: [0, 0, 40, 16]}}
+sinks: {{east: [39, 0, 40, 16]}}
+sources:
+  - {{name: tight, area: [1, 2, 4, 6], initial: 1, route: [east], group_sizes: {{3: 1}}}}
+  - {{name: loose, area: [1, 9, 4, 14], initial: 1, route: [east], group_sizes: {{3: 1}}, spacing: {s}}}
+"""
+    spread = {}
+    for s in (1.0, 1.8):
+        sim = Simulation(parse_scenario(text.format(s=s)), 4)
+        frames = list(sim.frames())[-60:]  # the last 4 s, after the start
+        for name, rows in (("tight", [0, 1, 2]), ("loose", [3, 4, 5])):
+            d = [
+                np.linalg.norm(f.position[rows][:, None] - f.position[rows][None], axis=2).max()
+                for f in frames
+            ]
+            spread[name, s] = float(np.mean(d))
+    assert abs(spread["tight", 1.0] - spread["tight", 1.8]) < 0.1  # the other group: as it was
+    assert spread["loose", 1.8] > spread["loose", 1.0] + 0.3
