@@ -139,7 +139,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=None)
     ap.add_argument("--part", choices=("all", "physics", "hard"), default="all")
-    ap.add_argument("--per-family", type=int, default=6, help="samples of each family (default 6)")
+    ap.add_argument(
+        "--per-family", type=int, default=10, help="samples of each family (default 10)"
+    )
     args = ap.parse_args(argv)
     if args.per_family < 1:
         ap.error(f"--per-family: expected a whole number >= 1, got {args.per_family}")

@@ -38,13 +38,13 @@ Every sample also draws the crowd's desired ``people.speed`` (mean 0.85-1.4 m/s,
 0.15-0.3 m/s; groups walk slower as they grow: the UCY scenes' walkers move at 1.16-1.20
 m/s in the zara scenes and 0.84 in students03, std 0.29-0.30, Weidmann's free speed is 1.34
 +- 0.26), the scene's ``group_spacing`` (0.75-1.1) and, per source, a factor on it for its
-walking groups (``Source.spacing``, 0.85-1.15: walking groups keep 0.64-1.27 times the
-default spacing, median distance between members about .65-1.1 m around the UCY scenes'
-.78-.99, ``docs/training-data.md``); the circle of each standing group is drawn per group
-(neighbours 0.6-1.0 m apart). Walking speed varies per group through its members' draws
-and its size. Seeds are
-drawn in ``[10**6, 2**31)``, never the small seeds of the check suites; worlds are centred
-near (40, 40), not the check suites' 24 m x 14 m room with its camera at (12, 1).
+walking groups (``Source.spacing``, 0.85-1.15), so walking groups keep 0.64-1.27 times the
+default spacing (at 1 the shipped scenarios' members keep a median .903 m, at .7526 .753 m;
+the UCY scenes' .78-.99, ``docs/training-data.md``); the circle of each standing group is
+drawn per group (neighbours 0.6-1.2 m apart, personal distance). Walking speed varies per
+group through its members' draws and its size. Seeds are drawn in ``[10**6, 2**31)``,
+never the small seeds of the check suites; worlds are centred near (40, 40), not the check
+suites' 24 m x 14 m room with its camera at (12, 1).
 
 All lengths are meters, times seconds, rates per second, angles radians.
 """
@@ -197,8 +197,8 @@ class _Layout:
         exits: tuple[str, ...] = (),
         idle: float | None = None,
     ) -> Formation:
-        if radius is None:  # neighbours 0.6-1.0 m apart, drawn per group
-            gap = float(self.rng.uniform(0.6, 1.0))
+        if radius is None:  # neighbours 0.6-1.2 m apart (personal distance), drawn per group
+            gap = float(self.rng.uniform(0.6, 1.2))
             radius = max(0.3, gap / (2 * math.sin(math.pi / size))) if size >= 2 else 0.3
             radius = min(radius, 5.0)
         idle = float(self.rng.uniform(0.0, 0.08)) if idle is None else idle
