@@ -139,3 +139,17 @@ def test_standing_radius_is_the_simulators():
         for f in sc.formations:
             want = formation_radius(f.size, f.radius, sc.group_spacing)
             assert _standing_radius(f, sc.group_spacing) == want
+
+
+def test_some_samples_carry_the_camera_on_a_robot_that_sees_people():
+    from simcrowd.datasets.families import ROBOT_SHARE
+    from simcrowd.datasets.record import simulate_and_sense
+
+    samples = [sample_family("join_leave", np.random.default_rng(s)) for s in range(40)]
+    on_robot = [sc for sc in samples if sc.robot is not None]
+    assert 0.1 < len(on_robot) / len(samples) < 2 * ROBOT_SHARE
+    rec = simulate_and_sense(on_robot[0], duration=6.0).recording
+    per_frame = np.bincount(np.searchsorted(rec.frames, rec.gt.frame), minlength=rec.frames.size)
+    assert (per_frame >= 2).mean() >= 0.5
+    # the occluded family keeps its camera where the group is hidden from
+    assert all(sample_family("occluded", np.random.default_rng(s)).robot is None for s in range(20))
