@@ -71,7 +71,7 @@ from ..scenario import (
 from ..scenario.sections import DIST_DEFAULTS
 from ..sensors.config import PanoramaCamera, SensorConfig
 
-__all__ = ["FAMILY_NAMES", "DURATION", "ROBOT_SHARE", "sample_family"]
+__all__ = ["FAMILY_NAMES", "DURATION", "ROBOT_SHARE", "SEED_RANGE", "sample_family"]
 
 #: Simulated seconds of a sampled scenario, drawn uniformly in this range.
 DURATION = (20.0, 30.0)
