@@ -20,7 +20,9 @@ DEFAULT_MODEL = "pretrained"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("suite", help="check suite YAML file or shipped suite name (e.g. default)")
+    parser.add_argument(
+        "suite", help="check suite YAML file or shipped suite name (default, extended)"
+    )
     parser.add_argument(
         "--model",
         action="append",

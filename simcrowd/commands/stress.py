@@ -1,7 +1,7 @@
 """``simcrowd stress PLAN --model M [--model M2 ...] --out DIR``: degradation curves of group detectors.
 
 ``PLAN`` is a stress plan file or a shipped plan's name (``default`` is
-``simcrowd/scenarios/stress/default.yaml``; format: :mod:`simcrowd.robustness.plan`). Every (axis, level,
+``simcrowd/scenarios/stress/default.yaml``, ``jrdb-like`` its axes on the jrdb-like noise; format: :mod:`simcrowd.robustness.plan`). Every (axis, level,
 seed) cell is simulated and sensed in process and cached under ``DIR/cells`` (a second run
 resumes; a second model reuses the simulation), every model is scored on the same windows
 (:mod:`simcrowd.robustness.run`), and ``DIR`` gets ``results.csv`` / ``results.json`` (long
@@ -20,7 +20,9 @@ import sys
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("plan", help="stress plan YAML file, or a shipped plan's name (default)")
+    parser.add_argument(
+        "plan", help="stress plan YAML file, or a shipped plan's name (default, jrdb-like)"
+    )
     parser.add_argument(
         "--model",
         action="append",
