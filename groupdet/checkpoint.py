@@ -10,8 +10,9 @@ A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
   behaved as today's model is dropped; at any other value the checkpoint is refused, naming
   the key and the commit whose code has the option;
 - ``inference``: how to turn the affinity into groups (``{"k": "count" | "eigengap" |
-  "components" | "linkage", "symmetry": "none" | "ground"}``; a missing ``symmetry`` reads
-  as ``"none"``, as checkpoints written before it existed behave);
+  "components" | "linkage", "symmetry": "none" | "ground", "score": "product" | "group" |
+  "odds" | "box"}``; a missing ``symmetry`` reads as ``"none"`` and a missing ``score`` as
+  ``"product"``, as checkpoints written before they existed behave);
 - ``provenance``: how it was made (command line, data specs, seed, epochs, scores);
 - ``recipe`` (optional): the complete training recipe as plain data
   (:class:`groupdet.recipe.Recipe`, ``to_dict``): ``groupdet info`` prints it as YAML that
@@ -41,6 +42,7 @@ from .nn.config import DetectorConfig
 from .nn.model import GroupDetectorNet
 from .params import Options, check_value, from_mapping
 from .retired import drop_retired
+from .scoring import SCORE_RULES
 from .symmetry import SYMMETRY
 
 __all__ = [
@@ -48,6 +50,7 @@ __all__ = [
     "FORMAT_VERSION",
     "K_MODES",
     "K_MODE",
+    "SCORE_RULE",
     "Checkpoint",
     "save_checkpoint",
     "load_checkpoint",
@@ -58,6 +61,8 @@ FORMAT_VERSION = 1
 #: The constraint of a k mode value (:data:`groupdet.modelspec.K_MODES`: how the learned
 #: detector turns its affinity into groups, see :mod:`groupdet.detector`).
 K_MODE = Options(*K_MODES)
+#: The accepted ``inference.score`` values.
+SCORE_RULE = Options(*SCORE_RULES)
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +76,8 @@ class Checkpoint:
             ``"components"`` or ``"linkage"`` (see :mod:`groupdet.detector`).
         symmetry: ``"none"`` or ``"ground"`` (metric windows averaged over their eight
             images under turns by 90 degrees and mirrors; :mod:`groupdet.symmetry`).
+        score: the score rule per person, one of :data:`groupdet.scoring.SCORE_RULES`
+            (``"product"`` for a checkpoint that does not say).
         provenance: how the checkpoint was made (free-form, JSON-like).
         training: resume state or None.
         groupdet_version: version of the package that wrote it.
@@ -88,6 +95,7 @@ class Checkpoint:
     path: Path | None = None
     symmetry: str = "none"
     recipe: dict[str, Any] | None = None
+    score: str = "product"
 
     def build(self) -> GroupDetectorNet:
         """The network with these weights, in eval mode."""
@@ -111,11 +119,13 @@ def save_checkpoint(
     training: dict[str, Any] | None = None,
     symmetry: str = "none",
     recipe: dict[str, Any] | None = None,
+    score: str = "product",
 ) -> Path:
     """Write ``net`` (its config and weights) to ``path`` atomically; returns the path.
     ``recipe``: the training recipe as plain data (stored as the ``recipe`` entry)."""
     check_value(k_mode, [K_MODE], "k_mode")
     check_value(symmetry, [SYMMETRY], "symmetry")
+    check_value(score, [SCORE_RULE], "score")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {
@@ -124,7 +134,7 @@ def save_checkpoint(
         "groupdet_version": __version__,
         "config": net.config.to_dict(),
         "state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()},
-        "inference": {"k": k_mode, "symmetry": symmetry},
+        "inference": {"k": k_mode, "symmetry": symmetry, "score": score},
         "provenance": dict(provenance or {}),
     }
     if recipe is not None:
@@ -179,10 +189,12 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     inference = payload.get("inference", {})
     k_mode = inference.get("k", "count") if isinstance(inference, dict) else None
     symmetry = inference.get("symmetry", "none") if isinstance(inference, dict) else None
+    score = inference.get("score", "product") if isinstance(inference, dict) else None
     try:
         config = from_mapping(DetectorConfig, drop_retired(payload["config"]), where="config")
         check_value(k_mode, [K_MODE], "inference.k")
         check_value(symmetry, [SYMMETRY], "inference.symmetry")
+        check_value(score, [SCORE_RULE], "inference.score")
     except ConfigError as exc:
         raise GroupdetError(f"checkpoint {path}: {exc}") from None
     ckpt = Checkpoint(
@@ -195,6 +207,7 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         path=path,
         symmetry=symmetry,
         recipe=recipe,
+        score=score,
     )
     ckpt.build()  # validates that the weights fit the config
     return ckpt

@@ -27,11 +27,16 @@ image), then grouped once. Networks trained from different seeds make different 
 and averaging their affinities removes part of them (a deep ensemble, Lakshminarayanan et
 al. 2017); it costs one network pass per member.
 
-**Confidence per person** (``GroupPrediction.scores``, the det file's box score): the
-key-frame box score times :func:`groupdet.grouper.person_confidence` of the predicted
-affinity (the baselines' definition too): for a member of a predicted group of two or
-more, the mean affinity to the other members of its group; for a person predicted alone,
-one minus the largest affinity to anyone else; 1 for a window of one person.
+**Confidence per person** (``GroupPrediction.scores``, the det file's box score that the
+JRDB-Act AP ranks by): the inference setting ``score`` (:data:`groupdet.scoring.SCORE_RULES`,
+:func:`groupdet.scoring.person_scores`). The default, ``product``, is the key-frame box
+score times :func:`groupdet.grouper.person_confidence` of the predicted affinity (the
+baselines' definition too): for a member of a predicted group of two or more, the mean
+affinity to the other members of its group; for a person predicted alone, one minus the
+largest affinity to anyone else; 1 for a window of one person. ``group`` uses
+:func:`groupdet.scoring.group_confidence` instead (the affinity inside the predicted group
+against the largest across it, the same for every member), ``odds`` combines that with the
+box score as the probability of a true positive, ``box`` is the box score alone.
 """
 
 from __future__ import annotations
@@ -58,7 +63,8 @@ from .modelspec import (
 )
 from .nn.features import collate, edge_distance, window_features
 from .nn.model import GroupDetectorNet
-from .params import Interval, check_params
+from .params import Interval, Options, check_params
+from .scoring import SCORE_RULES, person_scores
 from .symmetry import SYMMETRY, combine, ground_views
 from .tracks import TrackWindow
 
@@ -148,6 +154,8 @@ class Detector:
         symmetry: ``"none"`` or ``"ground"``: metric windows are read as the mean over their
             eight images under turns by 90 degrees and mirrors (:mod:`groupdet.symmetry`;
             eight times the network's work for them), so those maps cannot change the groups.
+        score: the score per person, one of :data:`groupdet.scoring.SCORE_RULES` (see the
+            module docstring; ``"product"`` by default).
 
     Raises:
         ConfigError: an option outside :attr:`constraints` (``"Detector.k_mode: ..."``).
@@ -159,6 +167,7 @@ class Detector:
         "batch_size": [Interval(int, 1, None)],
         "threads": [None, Interval(int, 1, None)],
         "symmetry": [SYMMETRY],
+        "score": [Options(*SCORE_RULES)],
     }
 
     def __init__(
@@ -169,9 +178,16 @@ class Detector:
         threads: int | None = 1,
         name: str = "detector",
         symmetry: str = "none",
+        score: str = "product",
     ) -> None:
         check_params(
-            {"k_mode": k_mode, "batch_size": batch_size, "threads": threads, "symmetry": symmetry},
+            {
+                "k_mode": k_mode,
+                "batch_size": batch_size,
+                "threads": threads,
+                "symmetry": symmetry,
+                "score": score,
+            },
             self.constraints,
             "Detector",
         )
@@ -193,12 +209,19 @@ class Detector:
         self.threads = threads
         self.name = name
         self.symmetry = symmetry
+        self.score = score
 
     @classmethod
     def from_checkpoint(
-        cls, ckpt: Checkpoint, k_mode: str | None = None, symmetry: str | None = None, **kwargs
+        cls,
+        ckpt: Checkpoint,
+        k_mode: str | None = None,
+        symmetry: str | None = None,
+        score: str | None = None,
+        **kwargs,
     ) -> Detector:
-        """The detector of a checkpoint, with its own k rule and symmetry unless overridden."""
+        """The detector of a checkpoint, with its own k rule, symmetry and score rule unless
+        overridden."""
         name = kwargs.pop("name", None)
         if name is None:
             name = "detector" if ckpt.path is None else f"detector:{ckpt.path.name}"
@@ -207,6 +230,7 @@ class Detector:
             k_mode=ckpt.k_mode if k_mode is None else k_mode,
             name=name,
             symmetry=ckpt.symmetry if symmetry is None else symmetry,
+            score=ckpt.score if score is None else score,
             **kwargs,
         )
 
@@ -300,16 +324,15 @@ class Detector:
     ) -> GroupPrediction:
         """Groups from one window's affinity ``float32[n, n]`` and predicted count.
 
-        ``box_scores`` (``float32[n]``, the key-frame detection confidences) multiply the
-        grouping confidence, so that in the toolkit's det file a doubtful box ranks low.
+        ``box_scores`` (``float32[n]``, the key-frame detection confidences) enter the score
+        per person as the ``score`` rule says (``product``: they multiply the grouping
+        confidence, so that in the toolkit's det file a doubtful box ranks low).
         """
         if self.k_mode == "linkage":
             labels = average_linkage(affinity, self.config.linkage_cut)
         else:
             labels = spectral_clustering(affinity, k=choose_k(affinity, count, self.k_mode))
-        scores = person_confidence(affinity, labels)
-        if box_scores is not None:
-            scores = scores * np.asarray(box_scores, np.float32)
+        scores = person_scores(self.score, affinity, labels, box_scores)
         return GroupPrediction(labels=labels, scores=scores, affinity=affinity)
 
     def predict(self, window: TrackWindow) -> GroupPrediction:
@@ -326,6 +349,7 @@ class Detector:
 
     def __repr__(self) -> str:
         members = f", members={len(self.nets)}" if len(self.nets) > 1 else ""
+        members += f", score={self.score!r}" if self.score != "product" else ""
         return (
             f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, symmetry={self.symmetry!r}{members}, "
             f"config={self.config})"
@@ -340,6 +364,7 @@ class ModelSpec(NamedTuple):
     k_mode: str | None
     symmetry: str | None
     linkage_cut: float | None = None
+    score: str | None = None
 
 
 def checkpoint_for(spec: str) -> ModelSpec:
@@ -350,12 +375,14 @@ def checkpoint_for(spec: str) -> ModelSpec:
             either optionally followed by inference options, each after a ``#``: a k mode
             (``#count``, ``#eigengap``, ``#components``, ``#linkage``, or ``#linkage@CUT``:
             average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1)) and
-            ``#symmetry=none`` or ``#symmetry=ground`` (:mod:`groupdet.symmetry`), e.g.
+            ``#symmetry=none`` or ``#symmetry=ground`` (:mod:`groupdet.symmetry`) and
+            ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`), e.g.
             ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:
-        ``(path, name, k_mode, symmetry, linkage_cut)``: ``name`` is ``"pretrained"`` or
-        ``"detector:FILE"``; ``k_mode``, ``symmetry`` and ``linkage_cut`` are None where the
+        ``(path, name, k_mode, symmetry, linkage_cut, score)``: ``name`` is ``"pretrained"``
+        or ``"detector:FILE"``; ``k_mode``, ``symmetry``, ``linkage_cut`` and ``score`` are
+        None where the
         spec does not set them (the checkpoint's own choice). The path is not checked to
         exist, except the shipped one.
 
@@ -363,16 +390,16 @@ def checkpoint_for(spec: str) -> ModelSpec:
         GroupdetError: an unknown option, or one given twice, or the shipped checkpoint is missing.
     """
     parsed = parse_checkpoint_spec(spec)
-    mode, symmetry, cut = astuple(parsed.inference())
+    mode, symmetry, cut, score = astuple(parsed.inference())
     if parsed.kind == "pretrained":
         path = pretrained_path()
         if not path.is_file():
             raise GroupdetError(
                 f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install"
             )
-        return ModelSpec(path, PRETRAINED, mode, symmetry, cut)
+        return ModelSpec(path, PRETRAINED, mode, symmetry, cut, score)
     path = parsed.checkpoint_path()
-    return ModelSpec(path, f"detector:{path.name}", mode, symmetry, cut)
+    return ModelSpec(path, f"detector:{path.name}", mode, symmetry, cut, score)
 
 
 def load_detector(
@@ -392,12 +419,13 @@ def load_detector(
     Raises:
         GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
-    path, name, mode, sym, cut = checkpoint_for(spec)
+    path, name, mode, sym, cut, score = checkpoint_for(spec)
     ckpt = _with_cut(load_checkpoint(path), cut)
     return Detector.from_checkpoint(
         ckpt,
         k_mode=k_mode if k_mode is not None else mode,
         symmetry=symmetry if symmetry is not None else sym,
+        score=kwargs.pop("score", None) or score,
         name=name,
         **kwargs,
     )
@@ -452,13 +480,13 @@ def load_ensemble(
         raise GroupdetError(
             f"model spec {spec!r}: expected {ENSEMBLE_PREFIX}A.pt,B.pt[,...] (two or more checkpoint paths)"
         )
-    mode = sym = None
+    mode = sym = score = None
     ckpts = []
     cut = None
     for i, p in enumerate(paths):
-        path, _, m, s, c = checkpoint_for(p + (options if i == 0 else ""))
+        path, _, m, s, c, r = checkpoint_for(p + (options if i == 0 else ""))
         if i == 0:
-            mode, sym, cut = m, s, c
+            mode, sym, cut, score = m, s, c, r
         ckpts.append(_with_cut(load_checkpoint(path), cut))
     for i, c in enumerate(ckpts[1:], start=1):
         if c.config != ckpts[0].config:
@@ -470,5 +498,8 @@ def load_ensemble(
     majority = max(votes, key=lambda v: (votes.count(v), -votes.index(v)))
     k = k_mode if k_mode is not None else mode if mode is not None else majority
     sy = symmetry if symmetry is not None else sym if sym is not None else ckpts[0].symmetry
+    sc = kwargs.pop("score", None) or score or ckpts[0].score
     name = kwargs.pop("name", f"ensemble:{len(ckpts)}x{ckpts[0].path.name}")
-    return Detector([c.build() for c in ckpts], k_mode=k, symmetry=sy, name=name, **kwargs)
+    return Detector(
+        [c.build() for c in ckpts], k_mode=k, symmetry=sy, score=sc, name=name, **kwargs
+    )

@@ -13,9 +13,17 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .scoring import SCORE_RULES, group_confidence, person_confidence, person_scores
 from .tracks import TrackWindow
 
-__all__ = ["GroupPrediction", "Grouper", "person_confidence"]
+__all__ = [
+    "GroupPrediction",
+    "Grouper",
+    "SCORE_RULES",
+    "person_confidence",
+    "group_confidence",
+    "person_scores",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,31 +59,3 @@ class Grouper(Protocol):
     def predict_many(self, windows: Iterable[TrackWindow]) -> list[GroupPrediction]:
         """Groups for many windows (may batch internally); same results as ``predict``."""
         ...
-
-
-def person_confidence(affinity: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """Grouping confidence per person, the score every detector writes to the toolkit files.
-
-    For a member of a predicted group of two or more: the mean affinity to the other members
-    of its group; for a person predicted alone: one minus its largest affinity to anyone
-    else; 1 in a window of one person. It reads "how sure is the detector that this person
-    belongs exactly where it was put".
-
-    Args:
-        affinity: ``float[n, n]`` same-group affinity in [0, 1].
-        labels: ``int64[n]`` predicted groups.
-
-    Returns:
-        ``float32[n]`` in [0, 1].
-    """
-    n = len(labels)
-    if n <= 1:
-        return np.ones(n, np.float32)
-    a = np.asarray(affinity, np.float64).copy()
-    np.fill_diagonal(a, 0.0)
-    same = labels[:, None] == labels[None, :]
-    np.fill_diagonal(same, False)
-    mates = same.sum(1)
-    cohesion = (a * same).sum(1) / np.maximum(mates, 1)
-    alone = 1.0 - a.max(1)
-    return np.clip(np.where(mates > 0, cohesion, alone), 0.0, 1.0).astype(np.float32)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from .errors import ConfigError, SpecError
 from .params import Options, check_value
+from .scoring import SCORE_RULES
 from .symmetry import SYMMETRY
 
 __all__ = [
@@ -99,11 +100,14 @@ class InferenceOptions:
         k_mode: one of :data:`K_MODES`.
         symmetry: ``"none"`` or ``"ground"`` (:mod:`groupdet.symmetry`).
         linkage_cut: average linkage's cut in (0, 1) (``#linkage@CUT``; k_mode ``linkage``).
+        score: the score rule per person, one of :data:`groupdet.grouper.SCORE_RULES`
+            (``#score=RULE``).
     """
 
     k_mode: str | None = None
     symmetry: str | None = None
     linkage_cut: float | None = None
+    score: str | None = None
 
 
 def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptions:
@@ -114,7 +118,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         SpecError: an unknown option, a cut outside (0, 1), or a k mode or symmetry given twice
             (``"model spec 'S': after '#': ..."``).
     """
-    mode = symmetry = cut = None
+    mode = symmetry = cut = score = None
     for opt in options:
         key, eq, value = opt.partition("=")
         try:
@@ -135,9 +139,15 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 if symmetry is not None:
                     raise ConfigError("symmetry", "given twice")
                 symmetry = value
+            elif eq and key == "score":
+                check_value(value, [Options(*SCORE_RULES)], "score")
+                if score is not None:
+                    raise ConfigError("score", "given twice")
+                score = value
             elif eq:
                 raise ConfigError(
-                    f"'#{opt}'", f"expected a k mode ({', '.join(K_MODES)}) or symmetry=VALUE"
+                    f"'#{opt}'",
+                    f"expected a k mode ({', '.join(K_MODES)}), symmetry=VALUE or score=RULE",
                 )
             else:
                 check_value(opt, [_K_MODE], "k mode")
@@ -146,7 +156,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 mode = opt
         except ConfigError as exc:
             raise SpecError(f"model spec {spec!r}: after '#': {exc.message}") from None
-    return InferenceOptions(mode, symmetry, cut)
+    return InferenceOptions(mode, symmetry, cut, score)
 
 
 @dataclass(frozen=True)

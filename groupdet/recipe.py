@@ -18,8 +18,8 @@ sections; every key may be left out and then takes its default, the paper's sett
 - ``selection``: ``k``, how the epoch and the k rule are chosen: ``best`` (each epoch's best k
   rule on ``data.val``, the best epoch kept) or one k rule fixed a priori;
 - ``inference``: what the checkpoint does with its affinity: ``k`` (``selected``: the rule the
-  selection chose, or one of :data:`~groupdet.checkpoint.K_MODES`), ``symmetry`` and
-  ``linkage_cut``;
+  selection chose, or one of :data:`~groupdet.checkpoint.K_MODES`), ``symmetry``,
+  ``linkage_cut`` and ``score`` (the score per person, :data:`groupdet.scoring.SCORE_RULES`);
 - ``seed``: seeds initialisation, sampling and augmentation.
 
 The keys of ``model``, ``loss``, ``optim`` and ``data.augment`` are those dataclasses' fields
@@ -50,6 +50,7 @@ from .losses import LossConfig
 from .nn.config import ABLATIONS, DetectorConfig
 from .params import STRING, Interval, Options, check_keys, check_value, value_from_text
 from .retired import RETIRED_IN, RETIRED_KEYS
+from .scoring import SCORE_RULES
 from .symmetry import SYMMETRY
 from .train import TrainConfig, TrainingSet, TrainResult, train
 from .yamlio import LocatedError, dump_yaml, load_yaml
@@ -127,6 +128,7 @@ def _schema() -> dict[str, Any]:
             "k": _Field((Options("selected", *K_MODES),), "selected"),
             "symmetry": _Field((SYMMETRY,), "none"),
             "linkage_cut": _Field(tuple(cut), DetectorConfig().linkage_cut),
+            "score": _Field((Options(*SCORE_RULES),), "product"),
         },
         "seed": _Field(tuple(TrainConfig.constraints["seed"]), TrainConfig().seed),
     }
@@ -452,10 +454,15 @@ class Recipe:
     def checkpoint_entries(self) -> dict[str, Any]:
         """What every checkpoint trained from this recipe carries besides its weights
         (keyword arguments of :func:`groupdet.checkpoint.save_checkpoint`): the recipe, its
-        symmetry and, when ``inference.k`` is fixed, its k rule."""
+        symmetry, its score rule and, when ``inference.k`` is fixed, its k rule."""
         inf = self._values["inference"]
         fixed = {} if inf["k"] == "selected" else {"k_mode": inf["k"]}
-        return {"recipe": self.to_dict(), "symmetry": inf["symmetry"], **fixed}
+        return {
+            "recipe": self.to_dict(),
+            "symmetry": inf["symmetry"],
+            "score": inf["score"],
+            **fixed,
+        }
 
 
 def _yaml_value(text: str, key: str) -> Any:

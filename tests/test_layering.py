@@ -36,6 +36,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
             "geometry and scores",
             [
                 "distance",
+                "scoring",
                 "symmetry",
                 "spacing",
                 "clustering",

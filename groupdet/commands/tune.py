@@ -6,8 +6,8 @@ Examples::
     groupdet tune pretrained --choose-cut                      # report only
     groupdet tune runs/shipped/best.pt --choose-cut --out cut.pt
 
-``--set inference.KEY=VALUE`` (``k``, ``symmetry``, ``linkage_cut``; docs/recipes.md) changes
-how the checkpoint turns its affinity into groups; the weights and the architecture are
+``--set inference.KEY=VALUE`` (``k``, ``symmetry``, ``linkage_cut``, ``score``;
+docs/recipes.md) changes how the checkpoint turns its affinity into groups and scores; the weights and the architecture are
 copied unchanged. ``inference.k=selected`` is the k rule the training's selection chose
 (``provenance["val_k"]``). ``--choose-cut`` scores the checkpoint as trained (one view) on
 its recipe's validation data (``data.val``; ``--val SPEC`` instead), grouping with average
@@ -31,8 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="inference.KEY=VALUE",
-        help="an inference setting: inference.k, inference.symmetry or inference.linkage_cut "
-        "(repeatable)",
+        help="an inference setting: inference.k, inference.symmetry, inference.linkage_cut or "
+        "inference.score (repeatable)",
     )
     parser.add_argument(
         "--choose-cut",
@@ -68,7 +68,12 @@ def run(args: argparse.Namespace) -> int:
             f"CKPT {args.ckpt!r}: give inference settings with --set inference.KEY=VALUE, not '#'"
         )
     ckpt = load_checkpoint(checkpoint_for(args.ckpt).path)
-    before = {"k": ckpt.k_mode, "symmetry": ckpt.symmetry, "linkage_cut": ckpt.config.linkage_cut}
+    before = {
+        "k": ckpt.k_mode,
+        "symmetry": ckpt.symmetry,
+        "linkage_cut": ckpt.config.linkage_cut,
+        "score": ckpt.score,
+    }
     recipe_inf = (ckpt.recipe or {}).get("inference") or before
     asked = inference_overrides(args.set, {})
     if args.val is not None and not args.choose_cut:
@@ -136,6 +141,7 @@ def run(args: argparse.Namespace) -> int:
         net,
         k_mode=after["k"],
         symmetry=after["symmetry"],
+        score=after["score"],
         provenance=provenance,
         recipe=recipe,
     )

@@ -68,7 +68,12 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
     assert recipe.train_config() == TrainConfig()
     paper = load_recipe(RECIPES / "paper.yaml")
     assert paper.detector_config() == DetectorConfig() and paper.train_config() == TrainConfig()
-    assert paper.inference == {"k": "selected", "symmetry": "none", "linkage_cut": 0.5}
+    assert paper.inference == {
+        "k": "selected",
+        "symmetry": "none",
+        "linkage_cut": 0.5,
+        "score": "product",
+    }
     # A recipe is immutable; its sections are copies.
     with pytest.raises(AttributeError):
         recipe.seed = 3

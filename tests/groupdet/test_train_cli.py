@@ -133,16 +133,24 @@ def test_an_earlier_run_is_kept_unless_resumed_or_replaced(run, tmp_path, capsys
 def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp_path, capsys):
     src, dst = run / "best.pt", tmp_path / "tuned.pt"
     argv = ["tune", str(src), "--set", "inference.symmetry=ground", "--set", "inference.k=linkage"]
+    argv += ["--set", "inference.score=odds"]
     assert main(argv + ["--why", "read it so", "--out", str(dst)]) == 0
     a, b = load_checkpoint(src), load_checkpoint(dst)
-    assert (b.symmetry, b.k_mode) == ("ground", "linkage") and _same_weights(src, dst)
+    assert (b.symmetry, b.k_mode, b.score) == ("ground", "linkage", "odds")
+    assert a.score == "product" and _same_weights(src, dst)
     assert b.config == a.config and Recipe(b.recipe).inference == {
         "k": "linkage",
         "symmetry": "ground",
         "linkage_cut": 0.5,
+        "score": "odds",
     }
     record = b.provenance["inference_set"][-1]
-    assert record["from"] == {"k": a.k_mode, "symmetry": "none", "linkage_cut": 0.5}
+    assert record["from"] == {
+        "k": a.k_mode,
+        "symmetry": "none",
+        "linkage_cut": 0.5,
+        "score": "product",
+    }
     assert record["to"]["symmetry"] == "ground" and record["why"] == "read it so"
     # In place; inference.k=selected is the rule the selection chose.
     assert main(["tune", str(dst), "--set", "inference.k=selected", "--out", str(dst)]) == 0
