@@ -46,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
         "parameters": params,
         "k_mode": ckpt.k_mode,
         "symmetry": ckpt.symmetry,
+        "score": ckpt.score,
         "groupdet_version": ckpt.groupdet_version,
         "config": ckpt.config.to_dict(),
         "provenance": ckpt.provenance,
@@ -60,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"# k from      {ckpt.k_mode}")
     print(f"# linkage cut {ckpt.config.linkage_cut:g}")
     print(f"# symmetry    {ckpt.symmetry}" + (ground if ckpt.symmetry == "ground" else ""))
+    print(f"# score       {ckpt.score}  (per person; docs/detector.md)")
     print(f"# written by  groupdet {ckpt.groupdet_version}")
     if ckpt.provenance:
         print("# provenance:")

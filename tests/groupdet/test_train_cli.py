@@ -61,6 +61,7 @@ def test_the_shipped_checkpoint_prints_its_recipe(capsys):
     assert main(["info", "--model", "pretrained"]) == 0
     out = capsys.readouterr().out
     assert "symmetry: ground" in out and "prepare: benchmarks/make_training_data.sh" in out
+    assert "# score       product" in out
     assert recipe_from_text(out) == load_recipe(SMOKE.with_name("shipped.yaml"))
 
 
