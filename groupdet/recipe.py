@@ -51,7 +51,7 @@ from .nn.config import ABLATIONS, DetectorConfig
 from .params import STRING, Interval, Options, check_keys, check_value, value_from_text
 from .retired import RETIRED_IN, RETIRED_KEYS
 from .symmetry import SYMMETRY
-from .train import TrainConfig, TrainingSet, TrainResult, train
+from .train import StreamingSet, TrainConfig, TrainingSet, TrainResult, train
 from .yamlio import LocatedError, dump_yaml, load_yaml
 
 __all__ = [
@@ -420,29 +420,35 @@ class Recipe:
         keyed = [(f"data.train[{i}].spec", s["spec"]) for i, s in enumerate(d["train"])]
         keyed += [(f"data.val[{i}]", s) for i, s in enumerate(d["val"])]
         for key, spec in keyed:
-            path = parse_data_spec(spec).path
+            parsed = parse_data_spec(spec)
+            if parsed.source is not None:  # made on the fly: no files
+                continue
+            path = parsed.path
             if not path.exists():
                 hint = f"; make it with: {d['prepare']}" if d["prepare"] else ""
                 raise self._error(key, f"{spec}: no such file or folder {path}{hint}")
 
-    def training_sets(self, progress: bool = False) -> list[TrainingSet]:
+    def training_sets(self, progress: bool = False) -> list[TrainingSet | StreamingSet]:
         """The training windows of ``data.train``, one set per entry in order
-        (``data.key_every`` for ETH/UCY scenes)."""
+        (``data.key_every`` for ETH/UCY scenes); a plugin's source (``sim:``) becomes a
+        :class:`~groupdet.train.StreamingSet` drawing new windows every epoch from the
+        recipe's seed and the entry's index."""
         d = self._values["data"]
-        return [
-            TrainingSet(
-                s["spec"],
-                [
-                    x.window
-                    for x in load_samples(s["spec"], progress=progress, key_every=d["key_every"])
-                ],
-                s["weight"],
-            )
-            for s in d["train"]
-        ]
+        out: list[TrainingSet | StreamingSet] = []
+        for index, s in enumerate(d["train"]):
+            parsed = parse_data_spec(s["spec"])
+            if parsed.source is not None:
+                out.append(
+                    StreamingSet(s["spec"], _draw(parsed.source, self.seed, index), s["weight"])
+                )
+                continue
+            samples = load_samples(parsed, progress=progress, key_every=d["key_every"])
+            out.append(TrainingSet(s["spec"], [x.window for x in samples], s["weight"]))
+        return out
 
     def val_windows(self, progress: bool = False) -> list:
-        """The validation windows of ``data.val`` (the protocol's key frames), in order."""
+        """The validation windows of ``data.val`` (the protocol's key frames; a plugin's
+        source: its fixed windows, the same every epoch and every seed), in order."""
         return [
             s.window
             for spec in self._values["data"]["val"]
@@ -456,6 +462,16 @@ class Recipe:
         inf = self._values["inference"]
         fixed = {} if inf["k"] == "selected" else {"k_mode": inf["k"]}
         return {"recipe": self.to_dict(), "symmetry": inf["symmetry"], **fixed}
+
+
+def _draw(source: Any, seed: int, index: int):
+    """``epoch -> windows`` of a plugin's source for training set ``index`` of a run seeded
+    ``seed``."""
+
+    def draw(epoch: int) -> list:
+        return [x.window for x in source.samples("train", seed=seed, stream=index, epoch=epoch)]
+
+    return draw
 
 
 def _yaml_value(text: str, key: str) -> Any:

@@ -25,7 +25,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
@@ -53,6 +53,7 @@ from .tracks import TrackWindow
 __all__ = [
     "TrainConfig",
     "TrainingSet",
+    "StreamingSet",
     "TrainResult",
     "train",
     "validate",
@@ -148,6 +149,50 @@ class TrainingSet(Validated):
             raise GroupdetError(f"training set {self.name}: no windows")
 
 
+class StreamingSet:
+    """A training source whose windows are made anew for every epoch (a plugin's data
+    source, e.g. simcrowd's ``sim:``; :mod:`groupdet.datasets.sources`).
+
+    An epoch draws from it as from a :class:`TrainingSet` holding that epoch's windows;
+    the windows depend only on the epoch (and on what ``draw`` closes over, the run's
+    seed), not on the training generator, so a resumed run sees the windows an unbroken
+    one would.
+
+    Args:
+        name: the source's name in messages and the history (its data spec).
+        draw: ``draw(epoch) -> windows`` (0-based epoch; at least one window, in a fixed
+            order).
+        weight: windows drawn per epoch as a multiple of the epoch's windows (> 0).
+    """
+
+    def __init__(
+        self, name: str, draw: Callable[[int], Sequence[TrackWindow]], weight: float = 1.0
+    ) -> None:
+        if not (isinstance(weight, (int, float)) and not isinstance(weight, bool) and weight > 0):
+            raise ConfigError(
+                "weight", f"expected a number > 0, got {weight!r} (training set {name})"
+            )
+        self.name, self.weight, self._draw = name, float(weight), draw
+        self._cache: tuple[int, list[TrackWindow]] | None = None
+
+    def epoch(self, epoch: int) -> TrainingSet:
+        """The windows of ``epoch`` as a :class:`TrainingSet` (the last epoch's are kept)."""
+        if self._cache is None or self._cache[0] != epoch:
+            self._cache = (epoch, list(self._draw(epoch)))
+        return TrainingSet(self.name, self._cache[1], self.weight)
+
+    @property
+    def windows(self) -> list[TrackWindow]:
+        """The first epoch's windows (what the provenance counts and measures)."""
+        return list(self.epoch(0).windows)
+
+
+def _epoch_sets(sets: Sequence[TrainingSet | StreamingSet], epoch: int) -> Sequence[TrainingSet]:
+    if not any(isinstance(s, StreamingSet) for s in sets):
+        return sets
+    return [s.epoch(epoch) if isinstance(s, StreamingSet) else s for s in sets]
+
+
 @dataclass(frozen=True)
 class TrainResult:
     """Outcome: checkpoint paths, the best validation score and its epoch, the history."""
@@ -160,9 +205,10 @@ class TrainResult:
     history: list[dict[str, Any]]
 
 
-def training_spacing(sets: Sequence[TrainingSet]) -> float | None:
+def training_spacing(sets: Sequence[TrainingSet | StreamingSet]) -> float | None:
     """Meters: the median nearest-neighbour key-frame distance over every metric window of
-    ``sets`` (their weights ignored; :func:`groupdet.spacing.median_spacing`), or None when
+    ``sets`` (their weights ignored; a streaming set's first epoch;
+    :func:`groupdet.spacing.median_spacing`), or None when
     no metric window holds two people. Checkpoints record it (``provenance["spacing_m"]``)
     for ``groupdet eval --spacing model``."""
     from .spacing import median_spacing
@@ -264,7 +310,7 @@ def _write_json(path: Path, data: Any) -> None:
 
 def train(
     model_config: DetectorConfig,
-    train_sets: Sequence[TrainingSet],
+    train_sets: Sequence[TrainingSet | StreamingSet],
     val_windows: Sequence[TrackWindow],
     config: TrainConfig,
     out_dir: str | os.PathLike,
@@ -278,7 +324,8 @@ def train(
     Args:
         model_config: the architecture (ignored on ``resume``: the checkpoint's is used,
             and a different one is an error).
-        train_sets: training windows with weights.
+        train_sets: training windows with weights (:class:`TrainingSet`), or sources drawn
+            anew every epoch (:class:`StreamingSet`).
         val_windows: validation windows (labelled); empty: no validation, the last epoch is
             kept (``config.k_mode`` must then be set, the k rule being fixed a priori).
         config: optimisation settings.
@@ -335,7 +382,13 @@ def train(
         "software": software("torch"),
         "train_config": config.to_dict(),
         "train_sets": [
-            {"name": s.name, "windows": len(s.windows), "weight": s.weight} for s in train_sets
+            {
+                "name": s.name,
+                "windows": len(s.windows),
+                "weight": s.weight,
+                **({"new_every_epoch": True} if isinstance(s, StreamingSet) else {}),
+            }
+            for s in train_sets
         ],
         "val_windows": len(val_windows),
         **({"spacing_m": spacing} if (spacing := training_spacing(train_sets)) is not None else {}),
@@ -361,7 +414,8 @@ def train(
             for epoch in bar:
                 t0 = time.perf_counter()
                 net.train()
-                plan = _epoch_plan(train_sets, rng)
+                sets = _epoch_sets(train_sets, epoch)
+                plan = _epoch_plan(sets, rng)
                 sums = {"total": 0.0, "bce": 0.0, "eig": 0.0, "count": 0.0}
                 steps = 0
                 inner = tqdm(
@@ -373,8 +427,7 @@ def train(
                 for start in inner:
                     items = plan[start : start + config.batch_size]
                     windows = [
-                        augment_window(train_sets[s].windows[i], rng, config.augment)
-                        for s, i in items
+                        augment_window(sets[s].windows[i], rng, config.augment) for s, i in items
                     ]
                     dists = (
                         None

@@ -11,6 +11,10 @@
                                                         ``H-old.txt`` if present, else ``H.txt``)
 ``ucy:SCENE[:world|image[=HFILE]]``                     a bundled UCY scene: ``zara01``,
                                                         ``zara02``, ``students03``
+``PREFIX:...``                                          a data source of a plugin
+                                                        (:mod:`groupdet.datasets.sources`), e.g.
+                                                        ``sim:`` of simcrowd: windows simulated
+                                                        on the fly, new ones every epoch
 ``windows:PATH``                                        a windows file (``.npz``,
                                                         :mod:`groupdet.datasets.windows`) or a
                                                         folder whose ``*.npz`` files are read in
@@ -37,6 +41,7 @@ from ..params import Interval, Options, check_value
 from ..tracks import BOX_SOURCES, Sample
 from .biwi import UCY_SCENES, load_biwi, ucy_scene_dir
 from .jrdb import SPLITS, load_jrdb
+from .sources import DataSource, parse_plugin_spec
 from .windows import load_windows_path
 
 __all__ = [
@@ -75,6 +80,8 @@ class DataSpec:
             boxes are pixels).
         homography: ETH/UCY image mode: the homography file given, or None (the default rule).
         scene: the bundled scene name for ``ucy``, else None.
+        source: a plugin's parsed source (:class:`~groupdet.datasets.sources.DataSource`),
+            else None; ``path`` is then empty.
     """
 
     text: str
@@ -84,6 +91,7 @@ class DataSpec:
     mode: str = "world"
     homography: str | None = None
     scene: str | None = None
+    source: DataSource | None = None
 
     @property
     def name(self) -> str:
@@ -94,6 +102,8 @@ class DataSpec:
             return f"jrdb:{self.path.name}:{self.split}"
         if self.kind == "windows":
             return f"windows:{self.path.name}"
+        if self.source is not None:
+            return self.source.name
         return f"biwi:{self.path.name}"
 
 
@@ -146,7 +156,8 @@ def parse_data_spec(spec: str) -> DataSpec:
         )
     if kind == "windows":
         return DataSpec(text=spec, kind="windows", path=Path(rest), mode="as written")
-    raise SpecError(f"data spec {spec!r}: unknown prefix {kind!r}; expected one of: {_choices()}")
+    source = parse_plugin_spec(spec, kind, rest, SPEC_FORMS)
+    return DataSpec(text=spec, kind=kind, path=Path(), mode="as written", source=source)
 
 
 @dataclass(frozen=True)
@@ -209,12 +220,20 @@ def load_samples(
     Returns:
         The samples of :func:`groupdet.datasets.jrdb.load_jrdb`,
         :func:`groupdet.datasets.biwi.load_biwi` (sorted by (sequence, key frame)) or
-        :func:`groupdet.datasets.windows.load_windows` (in file order, file after file).
+        :func:`groupdet.datasets.windows.load_windows` (in file order, file after file); for
+        a plugin's source, its fixed (validation) samples.
     """
     parsed = spec if isinstance(spec, DataSpec) else parse_data_spec(spec)
     check_value(box_source, [Options(*BOX_SOURCES)], "box_source")
     if key_every is not None:
         check_value(key_every, [Interval(int, 1, None)], "key_every")
+    if parsed.source is not None:
+        if box_source == "detections":
+            raise SpecError(
+                f"data spec {parsed.text!r}: its windows hold the boxes the source makes; "
+                "use --boxes gt to read them as they are"
+            )
+        return parsed.source.samples("val")
     if parsed.kind == "jrdb":
         return load_jrdb(parsed.path, split=parsed.split, box_source=box_source, progress=progress)
     if parsed.kind == "windows":

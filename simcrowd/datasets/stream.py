@@ -1,0 +1,338 @@
+"""Simulated windows on the fly: the ``sim:`` data source of groupdet (no files).
+
+groupdet finds it through the entry point ``sim`` of the group ``groupdet.data_sources``
+(``pyproject.toml``; :mod:`groupdet.datasets.sources`): :func:`parse_source` parses the spec
+(:mod:`.stream_spec`) into a :class:`SimSource`, whose :meth:`SimSource.samples` makes the
+windows of one draw as jobs, one per scene, in worker processes or Ray tasks.
+
+**A scene job** (:func:`run_scene`): from its scene seed alone, it draws a scenario (a
+shipped one, randomised by :func:`simcrowd.datasets.randomize.randomize_scenario`, or one
+of a procedural family), a view and the sensor's faults, simulates only as long as its
+``per_scene`` key frames need (``warmup`` + the window's history + ``per_scene x every``
+seconds), senses only the frames from the first window's start (camera view), cuts the
+windows (:func:`simcrowd.sensors.windows.recording_samples` of the tracker's boxes
+labelled by the true people, or :func:`simcrowd.datasets.io.world_samples` in meters)
+and applies each window's faults (:mod:`simcrowd.sensors.window_faults`: in the world
+view all of them; in the camera view the sensor models misses, jitter, false positives,
+switches and fragmentation, and the window adds the bursts).
+
+**Seeds.** A draw's scene seeds come from their own :class:`numpy.random.SeedSequence`
+streams: training from ``(run seed, training set index, epoch, job)`` and validation from
+the spec's data options (the same windows every epoch and every run seed). Training scene
+seeds lie in ``[2**62, 2**62 + 2**61)``, validation ones in ``[2**62 + 2**61, 2**63)``:
+the two never meet, and neither meets the seeds of the shipped check suites and stress
+plans, all far below (``tests/simcrowd/stream`` checks every shipped file). The results of the
+jobs are put in job order, so the windows do not depend on ``workers`` or ``backend``.
+"""
+
+from __future__ import annotations
+
+import atexit
+import functools
+import math
+import os
+import zlib
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from groupdet.tracks import Sample
+
+from .stream_spec import SimOptions, parse_sim_options
+
+__all__ = [
+    "SimSource",
+    "SceneJob",
+    "parse_source",
+    "scene_seeds",
+    "run_scene",
+    "TRAIN_SEEDS",
+    "VAL_SEEDS",
+]
+
+#: ``[low, high)`` of the training and validation scene seeds.
+TRAIN_SEEDS = (2**62, 2**62 + 2**61)
+VAL_SEEDS = (2**62 + 2**61, 2**63)
+_TAG = 0x51D57AE  # the stream's own entropy word: no other stream of the project uses it
+_ROLE = {"train": 1, "val": 2}
+#: Window history: 16 frames 2 apart at 15 fps (camera), 15 steps of 0.4 s (world).
+_CAMERA_HISTORY_S, _WORLD_HISTORY_S, _WORLD_STEP_S = 30 / 15, 14 * 0.4, 0.4
+
+
+def scene_seeds(
+    role: str, count: int, seed: int = 0, stream: int = 0, epoch: int = 0, key: str = ""
+) -> list[int]:
+    """The scene seeds of one draw (see the module doc).
+
+    Args:
+        role: ``"train"`` or ``"val"``.
+        count: scenes.
+        seed, stream, epoch: the training run's seed, the set's index, the epoch (train).
+        key: the spec's data options (val; :meth:`~.stream_spec.SimOptions.data_key`).
+
+    Returns:
+        ``count`` ints in :data:`TRAIN_SEEDS` or :data:`VAL_SEEDS`.
+    """
+    if role == "train":
+        ss = np.random.SeedSequence([_TAG, _ROLE[role], int(seed), int(stream), int(epoch)])
+        low = TRAIN_SEEDS[0]
+    elif role == "val":
+        ss = np.random.SeedSequence([_TAG, _ROLE[role], zlib.crc32(key.encode("utf-8"))])
+        low = VAL_SEEDS[0]
+    else:
+        raise ValueError(f"role: expected 'train' or 'val', got {role!r}")
+    words = ss.generate_state(max(count, 1), np.uint64)[:count] >> np.uint64(3)  # < 2**61
+    return [low + int(w) for w in words]
+
+
+@dataclass(frozen=True)
+class SceneJob:
+    """One scene of a draw: its index in the draw, its seed and the spec's options."""
+
+    index: int
+    seed: int
+    options: SimOptions
+
+
+@functools.lru_cache(maxsize=64)
+def _shipped(name: str):
+    from ..scenario import open_scenario
+
+    return open_scenario(name)
+
+
+def _scenario(name: str, rng: np.random.Generator, strength: float):
+    from .stream_spec import family_names
+
+    if name in family_names():
+        from . import families  # type: ignore[attr-defined]
+
+        return families.sample_family(name, rng)
+    base = _shipped(name)
+    if strength <= 0:
+        return base
+    from .randomize import randomize_scenario
+
+    return randomize_scenario(base, rng, strength)
+
+
+def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
+    lo, hi = bounds
+    return float(lo + (hi - lo) * rng.random())
+
+
+def _faults(opts: SimOptions, choice: str, rng: np.random.Generator, world: bool):
+    """The window faults of one window: drawn from the ranges (``random``) or a preset's
+    values; the camera view keeps only the bursts (the sensor models the rest)."""
+    from ..sensors.config import PRESETS
+    from ..sensors.window_faults import WindowFaults
+
+    burst = _uniform(rng, opts.range("burst"))
+    if not world:
+        return WindowFaults(burst=burst)
+    if choice == "random":
+        gap_on = rng.random() < opts.fragment
+        lo, hi = opts.range("gap")
+        gap = int(rng.integers(math.ceil(lo), math.floor(hi) + 1)) if gap_on else None
+        return WindowFaults(
+            miss=_uniform(rng, opts.range("miss")),
+            burst=burst,
+            jitter=_uniform(rng, opts.range("jitter")),
+            fp=_uniform(rng, opts.range("fp")),
+            switch=_uniform(rng, opts.range("switch")),
+            gap=gap,
+            score_sigma=0.1,
+        )
+    det, trk = PRESETS[choice].detector, PRESETS[choice].tracker
+    return WindowFaults(
+        miss=det.miss_base,
+        burst=burst if choice != "clean" else 0.0,
+        jitter=det.center_sigma,
+        fp=det.fp_rate,
+        fp_length=det.fp_length,
+        fp_score_max=det.fp_score_max,
+        switch=trk.switch_prob,
+        switch_iou=trk.switch_iou,
+        gap=trk.max_gap,
+        score_sigma=det.score_sigma,
+    )
+
+
+def _camera_sensor(scenario, opts: SimOptions, choice: str, rng: np.random.Generator):
+    """The scene's sensor: the scenario's camera with a preset, or faults from the ranges."""
+    sensor = scenario.sensor.with_noise("clean" if choice == "random" else choice)
+    if choice != "random":
+        return sensor
+    noise = sensor.noise
+    gap_on = rng.random() < opts.fragment
+    lo, hi = opts.range("gap")
+    gap = int(rng.integers(math.ceil(lo), math.floor(hi) + 1)) if gap_on else None
+    det = replace(
+        noise.detector,
+        miss_base=_uniform(rng, opts.range("miss")),
+        center_sigma=_uniform(rng, opts.range("jitter")),
+        fp_rate=_uniform(rng, opts.range("fp")),
+        score_sigma=0.08,
+        score_floor=0.5,
+    )
+    trk = replace(noise.tracker, switch_prob=_uniform(rng, opts.range("switch")), max_gap=gap)
+    return replace(sensor, noise=replace(noise, name="random", detector=det, tracker=trk))
+
+
+def run_scene(job: SceneJob) -> list[Sample]:
+    """Make one scene's windows (in whichever process runs it); see the module doc.
+
+    Returns:
+        Up to ``per_scene`` samples in key-frame order (fewer when the world is empty at
+        some key frames).
+    """
+    from ..crowd.simulation import Simulation
+    from .record import sense_frames, sequence_name
+
+    opts = job.options
+    rng = np.random.default_rng(np.random.SeedSequence([job.seed, _TAG]))
+    name = opts.names[int(rng.integers(len(opts.names)))]
+    scenario = _scenario(name, rng, opts.randomize)
+    view = opts.view if opts.view != "both" else ("world", "camera")[int(rng.integers(2))]
+    choice = opts.noise[int(rng.integers(len(opts.noise)))]
+    world = view == "world"
+    fps = float(scenario.fps)
+    seq = sequence_name(scenario.name, job.seed)
+    history = _WORLD_HISTORY_S if world else _CAMERA_HISTORY_S
+    first = opts.warmup + history
+    keys_s = [first + i * opts.every for i in range(opts.per_scene)]
+    duration = keys_s[-1] + 1.0 / fps
+    states = list(Simulation(scenario, job.seed).frames(duration))
+    if world:
+        step = max(1, round(opts.every / _WORLD_STEP_S))
+        samples = world_view(states, scenario.fps, seq, step)
+        start_s = opts.warmup + _WORLD_HISTORY_S - 1e-6
+    else:
+        from ..sensors.windows import recording_samples
+
+        sensor = _camera_sensor(scenario, opts, choice, rng)
+        start = int(round(opts.warmup * fps))
+        rec = sense_frames(states[start:], scenario, job.seed, sensor)
+        samples = recording_samples(
+            rec, "detections", True, step=max(1, int(round(opts.every * fps)))
+        )
+        start_s = first - 1e-6
+    samples = [s for s in samples if s.window.key_frame / _frame_rate(s, fps) >= start_s]
+    samples = samples[: opts.per_scene]
+    from ..sensors.window_faults import apply_faults_sample
+
+    return [apply_faults_sample(s, _faults(opts, choice, rng, world), rng) for s in samples]
+
+
+def _frame_rate(sample: Sample, fps: float) -> float:
+    return float(sample.window.fps or fps)
+
+
+def world_view(states, fps: int, sequence: str, key_every: int) -> list[Sample]:
+    """:func:`simcrowd.datasets.io.world_samples` of the run (meters)."""
+    from .io import world_samples
+
+    return world_samples(states, fps, sequence, key_every=key_every)
+
+
+def _run_local(jobs: Sequence[SceneJob], workers: int) -> list[list[Sample]]:
+    from groupdet.workers import run_pool
+
+    out: dict[int, list[Sample]] = {}
+    run_pool(
+        run_scene,
+        jobs,
+        lambda job, res: out.__setitem__(job.index, res),
+        min(workers, max(len(jobs), 1)),
+        preload=("simcrowd.datasets.stream", "simcrowd.crowd.simulation"),
+    )
+    return [out[j.index] for j in jobs]
+
+
+def _run_ray(jobs: Sequence[SceneJob], workers: int) -> list[list[Sample]]:
+    """The jobs as Ray tasks, at most ``workers`` at once, results in job order. Connects to
+    the running Ray, else the cluster ``RAY_ADDRESS`` names, else starts a local one of
+    ``workers`` CPUs that lives as long as this process (one start for every epoch)."""
+    import logging
+
+    import ray
+
+    if not ray.is_initialized():
+        local = os.environ.get("RAY_ADDRESS") is None
+        ray.init(
+            num_cpus=workers if local else None,
+            include_dashboard=False,
+            log_to_driver=False,
+            logging_level=logging.WARNING,
+        )
+        atexit.register(ray.shutdown)
+    task = ray.remote(num_cpus=1)(run_scene)
+    refs, results = [], {}
+    queue = list(jobs)
+    pending: dict = {}
+    while queue or pending:
+        while queue and len(pending) < workers:
+            job = queue.pop(0)
+            pending[task.remote(job)] = job.index
+        done, _ = ray.wait(list(pending), num_returns=1)
+        for ref in done:
+            results[pending.pop(ref)] = ray.get(ref)
+    del refs
+    return [results[j.index] for j in jobs]
+
+
+@dataclass(frozen=True)
+class SimSource:
+    """A parsed ``sim:`` spec: a :class:`groupdet.datasets.sources.DataSource`.
+
+    Attributes:
+        text: the spec as given.
+        options: its options (:class:`~.stream_spec.SimOptions`).
+    """
+
+    text: str
+    options: SimOptions
+
+    @property
+    def name(self) -> str:
+        return f"sim:{','.join(self.options.names)}"
+
+    @property
+    def windows_per_epoch(self) -> int:
+        return self.options.windows
+
+    def jobs(self, role: str, seed: int = 0, stream: int = 0, epoch: int = 0) -> list[SceneJob]:
+        """The scene jobs of one draw, in order."""
+        o = self.options
+        count = math.ceil(o.windows / o.per_scene)
+        seeds = scene_seeds(role, count, seed, stream, epoch, o.data_key())
+        return [SceneJob(i, s, o) for i, s in enumerate(seeds)]
+
+    def samples(self, role: str, seed: int = 0, stream: int = 0, epoch: int = 0) -> list[Sample]:
+        """The samples of one draw: new ones for every training ``(seed, stream, epoch)``,
+        the same ones for every validation draw; at most ``windows``, in job order."""
+        if role == "val":
+            return list(_val_samples(self.options))
+        return self._make(self.jobs(role, seed, stream, epoch))
+
+    def _make(self, jobs: Sequence[SceneJob]) -> list[Sample]:
+        o = self.options
+        run = _run_ray if o.backend == "ray" else _run_local
+        out = [s for part in run(jobs, o.workers) for s in part]
+        return out[: o.windows]
+
+
+@functools.lru_cache(maxsize=8)
+def _val_samples(options: SimOptions) -> tuple[Sample, ...]:
+    src = SimSource("", options)
+    return tuple(src._make(src.jobs("val")))
+
+
+def parse_source(spec: str, rest: str) -> SimSource:
+    """The entry point groupdet calls for ``sim:`` specs (:mod:`.stream_spec` describes them).
+
+    Raises:
+        groupdet.errors.SpecError: a bad spec, naming the key.
+    """
+    return SimSource(spec, parse_sim_options(spec, rest))
