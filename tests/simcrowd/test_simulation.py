@@ -1,6 +1,6 @@
 import numpy as np
 
-from simcrowd.crowd.simulation import STAND, Simulation
+from simcrowd.crowd.simulation import STAND, WALK, Simulation
 from simcrowd.datasets.realism import (
     abreast_fraction,
     corridor_speed,
@@ -127,3 +127,90 @@ robot: {path: [[5, 5], [18, 5]], speed: 1.0}
         sim.step()
     pose = sim.robot_pose()
     assert (pose.x, pose.vy, pose.yaw) == (5.0, 0.5, 1.0) and abs(pose.y - 5.5) < 1e-9
+
+
+_WALKING_LEAVERS = """name: walking-leavers
+duration: 12
+world: {{bounds: [0, 0, 30, 12]}}
+sinks: {{east: [29, 3, 30, 9], north: [12, 11, 18, 12]}}
+sources:
+  - {{name: trio, area: [1, 4, 4, 8], initial: 1, route: [east], group_sizes: {{3: 1}}{extra}}}
+"""
+
+
+def test_walking_group_members_leave_mid_walk_and_are_alone_at_once():
+    sc = parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: 0.25, exits: [north]"))
+    sim = Simulation(sc, 1)
+    gid = int(sim.groups[0])
+    assert gid >= 0 and (sim.groups == gid).all()
+    leavers: dict[int, int] = {}  # person id -> 1 when walking to the exit
+    for _ in sim.frames():
+        p = sim.people
+        for row in range(p.n):
+            pid = int(p.pid[row])
+            if p.group[row] == -1 and pid not in leavers:
+                assert sim.modes[row] == WALK  # alone, still walking
+                leavers[pid] = int(p.target[row][1] > 11)  # to the exit, not the group's sink
+    assert leavers, "nobody left the walking group"
+    # a group left with one member is dissolved: its last member is alone too, and walks on
+    # to the group's sink
+    assert len(leavers) in (1, 3)
+    assert sum(leavers.values()) == (1 if len(leavers) == 1 else 2)
+
+
+def test_walking_groups_without_a_leave_rate_stay_together():
+    sim = Simulation(parse_scenario(_WALKING_LEAVERS.format(extra="")), 1)
+    gid = int(sim.groups[0])
+    for _ in sim.frames():
+        assert (sim.groups == gid).all()
+
+
+def test_walking_leave_rate_needs_exits_that_are_sinks():
+    import pytest
+
+    from simcrowd.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"sources\[0\]\.leave_rate: .*exits"):
+        parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: 0.25"))
+    with pytest.raises(ScenarioError, match=r"sources\[0\]\.exits\[0\]: no sink named 'nort'"):
+        parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: 0.25, exits: [nort]"))
+    with pytest.raises(ScenarioError, match=r"sources\[0\]\.leave_rate"):
+        parse_scenario(_WALKING_LEAVERS.format(extra=", leave_rate: -1, exits: [north]"))
+
+
+def test_hard_pairs_counts_close_same_way_strangers_and_far_members():
+    from groupdet.tracks import TrackWindow
+    from simcrowd.datasets.realism import hard_pairs
+
+    frames = np.arange(0, 150, 10)  # 15 steps of 0.4 s at 25 fps
+    t = frames / 25.0
+
+    def track(x, y, vx, vy):  # at (x, y) at the key frame, at (vx, vy) m/s
+        c = np.stack([x + vx * (t - t[-1]), y + vy * (t - t[-1])], 1)
+        return np.concatenate([c - 0.3, c + 0.3], 1)
+
+    boxes = np.stack(
+        [
+            track(0, 0, 1.0, 0.0),  # a: stranger to b, 1 m from it, the same way
+            track(0, 1.0, 1.0, 0.2),  # b
+            track(0, 5, 1.0, 0.0),  # c and d: one group, 2 m apart
+            track(0, 7, 1.0, 0.0),
+            track(0, -1.2, -1.0, 0.0),  # e: close to a, the other way
+            track(1, 6, 0.1, 0.0),  # f: close to c and d, standing
+        ]
+    ).astype(np.float32)
+    w = TrackWindow(
+        boxes=boxes,
+        present=np.ones(boxes.shape[:2], bool),
+        person_ids=np.arange(6),
+        frames=frames,
+        groups=np.array([0, 1, 2, 2, 3, 4]),
+        units="meters",
+        fps=25.0,
+    )
+    h = hard_pairs([w])
+    assert (h.key_frames, h.people, h.in_pairs, h.in_far) == (1, 6, 1, 1)
+    assert h.out_pairs == 14 and h.out_hard == 1  # a-b only
+    # a-b, a-e, f-c and f-d at 1.41 m; e-b at 2.2 m does not count
+    assert h.out_close == 4
+    assert h.out_hard_share == 1 / 14 and h.in_far_share == 1.0
