@@ -103,12 +103,10 @@ def _shipped(name: str):
 
 
 def _scenario(name: str, rng: np.random.Generator, strength: float):
-    from .stream_spec import family_names
+    if name.startswith("family:"):
+        from .families import sample_family
 
-    if name in family_names():
-        from . import families  # type: ignore[attr-defined]
-
-        return families.sample_family(name, rng)
+        return sample_family(name.removeprefix("family:"), rng)
     base = _shipped(name)
     if strength <= 0:
         return base

@@ -5,8 +5,12 @@ A recipe's ``data.train`` or ``data.val`` entry (or ``groupdet eval --data``)::
     sim:NAMES[?KEY=VALUE&KEY=VALUE...]
 
 ``NAMES`` is a comma-separated list of shipped scenarios (``campus,plaza``; ``shipped``
-stands for all of them) and, where :mod:`simcrowd.datasets.families` is installed, of
-procedural scenario families; each scene draws one of them uniformly. The options (every
+stands for all of them) and of procedural scenario families
+(:mod:`simcrowd.datasets.families`: ``family:crossing``, or the bare name where no shipped
+scenario has it, ``passers_by``; ``families`` stands for all of them; a name that is both,
+``crossing``, is refused: write ``scenario:crossing`` or ``family:crossing``); each scene draws
+one of them uniformly. A shipped scenario is randomised (``randomize``); a family's
+sample is drawn from the scene's generator (:func:`~simcrowd.datasets.families.sample_family`). The options (every
 one may be left out):
 
 ==================  =========================  ===============================================
@@ -93,13 +97,10 @@ EXECUTION_KEYS = ("workers", "backend")
 
 
 def family_names() -> tuple[str, ...]:
-    """The procedural scenario families installed (:mod:`simcrowd.datasets.families`), or
-    none."""
-    try:
-        from . import families  # type: ignore[attr-defined]
-    except ImportError:
-        return ()
-    return tuple(families.FAMILY_NAMES)
+    """The procedural scenario families (:data:`simcrowd.datasets.families.FAMILY_NAMES`)."""
+    from .families import FAMILY_NAMES
+
+    return tuple(FAMILY_NAMES)
 
 
 @dataclass(frozen=True)
@@ -107,7 +108,7 @@ class SimOptions:
     """A parsed ``sim:`` spec (see the module table).
 
     Attributes:
-        names: scenario and family names, in the spec's order.
+        names: shipped scenario names and ``family:NAME`` s, in the spec's order.
         view: ``world``, ``camera`` or ``both``.
         windows, per_scene: windows per epoch, windows per scene.
         every, warmup: seconds between key frames, seconds before the first window.
@@ -182,16 +183,37 @@ def parse_sim_options(spec: str, rest: str) -> SimOptions:
     shipped = sorted(available_scenarios())
     families = family_names()
     names: list[str] = []
+
+    def add(*more: str) -> None:
+        names.extend(n for n in more if n not in names)
+
     for name in (n.strip() for n in head.split(",")):
+        fam = name.removeprefix("family:")
         if name == "shipped":
-            names += [n for n in shipped if n not in names]
-        elif name in shipped or name in families:
-            if name not in names:
-                names.append(name)
-        else:
-            known = ", ".join(["shipped", *shipped, *families])
+            add(*shipped)
+        elif name == "families" and families:
+            add(*(f"family:{f}" for f in families))
+        elif name.startswith("family:") and fam in families:
+            add(name)
+        elif name.startswith("scenario:") and name.removeprefix("scenario:") in shipped:
+            add(name.removeprefix("scenario:"))
+        elif name in shipped and name in families:
             raise _fail(
-                spec, "scenarios", f"unknown scenario or family {name!r}; expected some of {known}"
+                spec,
+                "scenarios",
+                f"{name!r} is a shipped scenario and a scenario family; write "
+                f"scenario:{name} for the scenario as shipped or family:{name} for the family",
+            )
+        elif name in shipped:
+            add(name)
+        elif name in families:
+            add(f"family:{name}")
+        else:
+            groups = ["shipped", *shipped] + (["families", *families] if families else [])
+            raise _fail(
+                spec,
+                "scenarios",
+                f"unknown scenario or family {name!r}; expected some of {', '.join(groups)}",
             )
     values = dict(DEFAULTS)
     seen: set[str] = set()

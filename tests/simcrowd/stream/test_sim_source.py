@@ -106,6 +106,17 @@ def test_training_and_validation_seeds_never_meet_each_other_nor_a_check_or_a_st
         assert max(seeds) < TRAIN_SEEDS[0], name
 
 
+def test_scenario_families_are_sources_beside_shipped_scenarios():
+    from simcrowd.datasets.families import FAMILY_NAMES
+
+    src = parse_data_spec("sim:families,scenario:crossing?windows=6&per_scene=2").source
+    assert src.options.names == (*(f"family:{f}" for f in FAMILY_NAMES), "crossing")
+    assert parse_data_spec("sim:passers_by").source.options.names == ("family:passers_by",)
+    made = {s.window.sequence.rsplit("_", 1)[0] for s in src.samples("train", seed=2)}
+    assert made and all(m.startswith("family-") or m == "crossing" for m in made)
+    assert window_bytes(src.samples("train", seed=2)) == window_bytes(src.samples("train", seed=2))
+
+
 def test_the_scenes_seeds_are_the_simulations_and_the_windows_name_them():
     src = parse_data_spec("sim:campus?windows=4&per_scene=4").source
     (job,) = src.jobs("train", seed=0)
@@ -118,6 +129,8 @@ def test_the_scenes_seeds_are_the_simulations_and_the_windows_name_them():
     [
         ("nowhere", "unknown scenario or family 'nowhere'"),
         ("campus?view=top", "view: expected one of world, camera, both"),
+        ("crossing", "'crossing' is a shipped scenario and a scenario family; write scenario:"),
+        ("family:campus", "unknown scenario or family 'family:campus'"),
         ("campus?windows=0", "windows: expected a value in [1"),
         ("campus?miss=0.5-0.1", "miss: range '0.5-0.1' ends before it starts"),
         ("campus?miss=2", "miss: expected a value in [0, 1]"),
