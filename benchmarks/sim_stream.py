@@ -10,7 +10,9 @@ Measures, on the same number of windows:
   them (the generation is timed too, with 2 workers, as the file route's cost).
 
 The goal: at least 28 simulated windows per second on 2 cores (200,000 windows in 2 hours).
-Figures are wall-clock on this machine; other processes running at the same time slow them.
+Rates are wall-clock on this machine, and other processes running at the same time slow
+them; the 1-worker run (in this process) also reports windows per CPU second, which load
+does not change as much.
 
 Usage::
 
@@ -45,10 +47,13 @@ def sim_rate(spec: str, workers: int) -> dict:
     from groupdet.datasets.spec import parse_data_spec
 
     src = parse_data_spec(f"{spec}&workers={workers}").source
-    t = time.perf_counter()
+    c, t = time.process_time(), time.perf_counter()
     samples = src.samples("train", seed=0, epoch=0)
-    s = time.perf_counter() - t
-    return {"windows": len(samples), "seconds": s, "per_s": len(samples) / s}
+    s, cpu = time.perf_counter() - t, time.process_time() - c
+    out = {"windows": len(samples), "seconds": s, "per_s": len(samples) / s}
+    if workers == 1:  # made in this process: its CPU time is the work's
+        out.update(cpu_seconds=cpu, per_cpu_s=len(samples) / cpu)
+    return out
 
 
 def file_rate(windows: int, work: Path, duration: float) -> dict:
@@ -146,8 +151,12 @@ def main(argv: list[str] | None = None) -> int:
         ratio = rate / files["read_per_s"]
         print(f"| {name:<38} | {n:7d} | {s:7.2f} | {rate:9.1f} | {ratio:7.3f} |")
     print(
-        f"goal: >= {GOAL:g} simulated windows/s on 2 cores: {two['per_s']:.1f} "
-        f"({'met' if two['per_s'] >= GOAL else 'not met'}); "
+        f"1 worker: {one['per_cpu_s']:.1f} windows per CPU second ({one['cpu_seconds']:.2f} CPU s), "
+        f"{2 * one['per_cpu_s']:.1f} windows/s on 2 idle cores at that rate"
+    )
+    print(
+        f"goal: >= {GOAL:g} simulated windows/s on 2 cores: {two['per_s']:.1f} wall-clock with 2 "
+        f"workers ({'met' if two['per_s'] >= GOAL else 'not met'} on this machine now); "
         f"2-worker speed-up {two['per_s'] / one['per_s']:.2f}x; "
         f"{math.floor(two['per_s'] * 7200):,} windows in 2 hours at this rate"
     )

@@ -266,7 +266,7 @@ def _run_ray(jobs: Sequence[SceneJob], workers: int) -> list[list[Sample]]:
         )
         atexit.register(ray.shutdown)
     task = ray.remote(num_cpus=1)(run_scene)
-    refs, results = [], {}
+    results: dict[int, list[Sample]] = {}
     queue = list(jobs)
     pending: dict = {}
     while queue or pending:
@@ -276,7 +276,6 @@ def _run_ray(jobs: Sequence[SceneJob], workers: int) -> list[list[Sample]]:
         done, _ = ray.wait(list(pending), num_returns=1)
         for ref in done:
             results[pending.pop(ref)] = ray.get(ref)
-    del refs
     return [results[j.index] for j in jobs]
 
 

@@ -62,11 +62,15 @@ def test_one_and_two_workers_give_the_same_windows(view):
 
 
 def test_the_ray_backend_gives_the_same_windows():
-    pytest.importorskip("ray")
+    ray = pytest.importorskip("ray")
     spec = "sim:campus?windows=6&per_scene=3&view=both"
-    assert window_bytes(draw(spec + "&backend=ray&workers=2", seed=1)) == window_bytes(
-        draw(spec, seed=1)
-    )
+    started = not ray.is_initialized()
+    try:
+        on_ray = window_bytes(draw(spec + "&backend=ray&workers=2", seed=1))
+    finally:
+        if started:
+            ray.shutdown()  # the source keeps the Ray it started for the next epochs
+    assert on_ray == window_bytes(draw(spec, seed=1))
 
 
 def test_validation_windows_are_fixed_whatever_the_seed_and_epoch():
