@@ -21,25 +21,26 @@ Usage::
 
 from __future__ import annotations
 
+import argparse
+import json
+import math
 import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
 
-for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_v, "1")
-
-import argparse  # noqa: E402
-import json  # noqa: E402
-import math  # noqa: E402
-import shutil  # noqa: E402
-import sys  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-from groupdet.errors import GroupdetError  # noqa: E402
-from groupdet.fileio import atomic_write_text, check_output_file  # noqa: E402
+from groupdet.errors import GroupdetError
+from groupdet.fileio import atomic_write_text, check_output_file
 
 SCENARIOS = "shipped"
-GOAL = 28.0  # simulated windows per second on 2 cores
+GOAL = 28.0
+THREAD_VARIABLES = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+)  # simulated windows per second on 2 cores
 
 
 def sim_rate(spec: str, workers: int) -> dict:
@@ -126,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
     except GroupdetError as exc:
         print(f"benchmarks.sim_stream: error: {exc}", file=sys.stderr)
         return 2
+    for var in THREAD_VARIABLES:  # one thread per worker process (they inherit it)
+        os.environ.setdefault(var, "1")
     work = Path(tempfile.mkdtemp(prefix="sim-stream-bench-"))
     try:
         sim_rate(spec.replace(f"windows={args.windows}", "windows=8"), 2)  # start-up, imports

@@ -14,7 +14,9 @@ def test_bad_arguments_exit_2_before_any_work(tmp_path, capsys):
     assert sim_stream.main(["--json", str(tmp_path / "no" / "such" / "out.json")]) == 2
 
 
-def test_a_tiny_run_prints_the_table_and_writes_json(tmp_path, capsys):
+def test_a_tiny_run_prints_the_table_and_writes_json(tmp_path, capsys, monkeypatch):
+    for var in sim_stream.THREAD_VARIABLES:  # main sets them: restored after the test
+        monkeypatch.setenv(var, "1")
     out = tmp_path / "bench.json"
     assert sim_stream.main(["--windows", "4", "--file-duration", "8", "--json", str(out)]) == 0
     printed = capsys.readouterr().out
