@@ -118,7 +118,11 @@ _HAND_PARSING = re.compile(
 def test_no_module_but_the_parser_reads_spec_text_by_hand():
     """Every command and simcrowd's check, stress and nav code go through parse_model_spec.
     (groupdet/commands/train.py, being reworked around recipes, is left out.)"""
-    allowed = {ROOT / "groupdet" / "modelspec.py"}
+    # stream_spec.py parses the sim: data spec (NAMES?KEY=VALUE&...), not a model spec
+    allowed = {
+        ROOT / "groupdet" / "modelspec.py",
+        ROOT / "simcrowd" / "datasets" / "stream_spec.py",
+    }
     found = []
     for package in ("groupdet", "simcrowd"):
         for path in sorted((ROOT / package).rglob("*.py")):

@@ -125,3 +125,12 @@ def test_the_same_recipe_trains_the_same_weights_with_one_or_two_workers(tmp_pat
     prov = load_checkpoint(one.last_path).provenance
     assert prov["train_sets"][0]["new_every_epoch"] is True
     assert torch.isfinite(torch.tensor(one.history[-1]["loss"]["total"]))
+
+
+def test_a_resumed_run_draws_the_windows_an_unbroken_one_would(tmp_path):
+    recipe = load_recipe(SMOKE)
+    whole = train_recipe(recipe, tmp_path / "whole", progress=False)
+    first = recipe.with_overrides(["optim.epochs=1"])
+    train_recipe(first, tmp_path / "parts", progress=False)
+    resumed = train_recipe(recipe, tmp_path / "parts", resume=True, progress=False)
+    assert _weights(whole.last_path) == _weights(resumed.last_path)
