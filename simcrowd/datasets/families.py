@@ -21,22 +21,30 @@ Families (:data:`FAMILY_NAMES`):
 - ``passers_by``: 1-2 standing groups of 2-6, strangers (alone, sometimes in pairs)
   passing 0.5-3 m from their nearest member;
 - ``join_leave``: standing groups that people join and leave (join rates 0.05-0.3 /s,
-  leave rates 0.02-0.08 /s per member) and walking groups whose members leave mid-walk
-  (:attr:`~simcrowd.scenario.Source.leave_rate`); labels follow the ground truth at every
-  frame (a leaver is alone from the step they leave);
-- ``occluded``: a standing group of 3-6, 5-10 m from the camera, with 1-3 people standing
+  leave rates 0.02-0.08 /s per member) and walking groups of 2-5 whose members leave
+  mid-walk (a source's ``leave_rate``, 0.03-0.12 /s per member) and whom people walking
+  alone 1.2-2.5 m beside them join (``join_rate``, 0.1-0.5 /s per group); labels follow the
+  ground truth at every frame (a leaver is alone from the step they leave, a joiner of a
+  walking group in the group from the step they join, of a standing group from when they
+  reach their spot);
+- ``occluded``: a standing group of 3-6, 5-10 m from the camera, with 1-2 people standing
   and a stream of people walking between it and the camera (the visibility model lets
   people, not obstacles, hide people, ``docs/sensors.md``);
 - ``dense`` and ``sparse``: flows at random angles through one area with standing groups:
   3-5 flows at 0.5-1.5 units /s each and 0-2 standing groups (dense), or 2-4 flows at
   0.02-0.08 units /s and 0-1 standing group (sparse).
 
-Every sample also draws the crowd's ``people.speed`` (mean 1.0-1.45 m/s, std 0.1-0.3 m/s:
-Weidmann's 1.34 +- 0.26 and the slower UCY scenes) and ``group_spacing`` (0.72-1.15: median
-distance between walking members about .72-1.0 m, the UCY scenes' .78-.99,
-``docs/training-data.md``); standing groups' circle radius is drawn per group. Seeds are
-drawn in ``[10**6, 2**31)``, never the small seeds of the check suites; worlds are centred
-near (40, 40), not the check suites' 24 m x 14 m room with its camera at (12, 1).
+Every sample also draws the crowd's desired ``people.speed`` (mean 0.85-1.4 m/s, std
+0.15-0.3 m/s; groups walk slower as they grow: the UCY scenes' walkers move at 1.16-1.20
+m/s in the zara scenes and 0.84 in students03, std 0.29-0.30, Weidmann's free speed is 1.34
++- 0.26), the scene's ``group_spacing`` (0.75-1.1) and, per source, a factor on it for its
+walking groups (``Source.spacing``, 0.85-1.15), so walking groups keep 0.64-1.27 times the
+default spacing (at 1 the shipped scenarios' members keep a median .903 m, at .7526 .753 m;
+the UCY scenes' .78-.99, ``docs/training-data.md``); the circle of each standing group is
+drawn per group (neighbours 0.6-1.2 m apart, personal distance). Walking speed varies per
+group through its members' draws and its size. Seeds are drawn in ``[10**6, 2**31)``,
+never the small seeds of the check suites; worlds are centred near (40, 40), not the check
+suites' 24 m x 14 m room with its camera at (12, 1).
 
 All lengths are meters, times seconds, rates per second, angles radians.
 """
@@ -63,7 +71,7 @@ from ..scenario import (
 from ..scenario.sections import DIST_DEFAULTS
 from ..sensors.config import PanoramaCamera, SensorConfig
 
-__all__ = ["FAMILY_NAMES", "DURATION", "ROBOT_SHARE", "sample_family"]
+__all__ = ["FAMILY_NAMES", "DURATION", "ROBOT_SHARE", "SEED_RANGE", "sample_family"]
 
 #: Simulated seconds of a sampled scenario, drawn uniformly in this range.
 DURATION = (20.0, 30.0)
@@ -93,7 +101,7 @@ class _Layout:
         # the situation plays out around here (away from the origin, so all coordinates
         # are positive)
         self.focus = np.array([40.0, 40.0]) + rng.uniform(-3, 3, 2)
-        self.spacing = float(math.exp(rng.uniform(math.log(0.72), math.log(1.15))))
+        self.spacing = float(math.exp(rng.uniform(math.log(0.75), math.log(1.1))))
         self.waypoints: dict[str, Waypoint] = {}
         self.sinks: dict[str, Sink] = {}
         self.sources: list[Source] = []
@@ -133,12 +141,19 @@ class _Layout:
         half: float | None = None,
         leave_rate: float = 0.0,
         exits: tuple[str, ...] = (),
+        join_rate: float = 0.0,
     ) -> str:
         biggest = max(k for k, _ in sizes)
         if half is None:
             half = 1.0 + 0.4 * min(biggest, 3) * self.spacing
         name = f"src{len(self.sources)}"
-        extra = {"leave_rate": leave_rate, "exits": exits} if leave_rate > 0 else {}
+        # each source's groups keep their own spacing around the scene's
+        factor = math.exp(self.rng.uniform(math.log(0.85), math.log(1.15)))
+        extra = (
+            {"leave_rate": round(float(leave_rate), 4), "exits": exits} if leave_rate > 0 else {}
+        )
+        if join_rate > 0:
+            extra["join_rate"] = round(float(join_rate), 4)
         self.sources.append(
             Source(
                 name,
@@ -149,6 +164,7 @@ class _Layout:
                 sizes,
                 round(float(start), 3),
                 math.inf,
+                spacing=round(float(factor), 4),
                 **extra,
             )
         )
@@ -181,8 +197,8 @@ class _Layout:
         exits: tuple[str, ...] = (),
         idle: float | None = None,
     ) -> Formation:
-        if radius is None:  # neighbours 0.6-1.0 m apart, drawn per group
-            gap = float(self.rng.uniform(0.6, 1.0))
+        if radius is None:  # neighbours 0.6-1.2 m apart (personal distance), drawn per group
+            gap = float(self.rng.uniform(0.6, 1.2))
             radius = max(0.3, gap / (2 * math.sin(math.pi / size))) if size >= 2 else 0.3
             radius = min(radius, 5.0)
         idle = float(self.rng.uniform(0.0, 0.08)) if idle is None else idle
@@ -240,12 +256,12 @@ class _Layout:
         people_speed: tuple[float, float] | None = None,
         camera_at: np.ndarray | None = None,
     ) -> Scenario:
-        """The scenario; ``people_speed`` ``(mean, std)`` m/s (default drawn: mean 1.0-1.45,
-        std 0.1-0.3); ``camera_at``: a fixed panorama there (default: :meth:`sensor`'s)."""
+        """The scenario; ``people_speed`` ``(mean, std)`` m/s (default drawn: mean 0.85-1.4,
+        std 0.15-0.3); ``camera_at``: a fixed panorama there (default: :meth:`sensor`'s)."""
         rng = self.rng
         sensor, robot = self.sensor(camera_at)
         if people_speed is None:
-            people_speed = (rng.uniform(1.0, 1.45), rng.uniform(0.1, 0.3))
+            people_speed = (rng.uniform(0.85, 1.4), rng.uniform(0.15, 0.3))
         mean, std = (round(float(v), 3) for v in people_speed)
         speed = Distribution(mean, std, min(0.5, mean), max(2.2, mean))
         people = PeopleSpec(
@@ -279,6 +295,14 @@ class _Layout:
             path=f"<family {self.family}>",
             group_spacing=round(self.spacing, 4),
         )
+
+
+def _standing_radius(f: Formation, spacing: float) -> float:
+    """The circle (m) ``f``'s members stand on at the start in a scenario of ``spacing``:
+    :func:`simcrowd.crowd.groups.formation_radius`, which this stage may not import."""
+    k = f.size
+    r = 0.45 if k < 3 else max(0.45, 0.75 / (2 * math.sin(math.pi / k)))
+    return max(r * spacing, f.radius if f.radius is not None else 0.0)
 
 
 def _group_size(rng: np.random.Generator, lo: int = 2, hi: int = 6) -> int:
@@ -406,7 +430,7 @@ def _passers_by(rng: np.random.Generator) -> Scenario:
             pairs = float(rng.uniform(0.0, 0.25))
             L.walk(
                 tangent,
-                c + out * (f.radius + gap),
+                c + out * (_standing_radius(f, L.spacing) + gap),
                 rng.uniform(6.0, 9.0),
                 rng.uniform(6.0, 9.0),
                 ((1, 1.0 - pairs), (2, pairs)),
@@ -439,20 +463,34 @@ def _join_leave(rng: np.random.Generator) -> Scenario:
             max_size=min(6, size + int(rng.integers(1, 3))),
             exits=exits,
         )
-    # people alone walking by (the joiners), and walking groups whose members may leave
+    # people alone walking by (who may join the standing groups), and walking groups whose
+    # members may leave and whom people walking alone beside them may join
     _strangers(L, int(rng.integers(1, 3)), (0.15, 0.4), reach=3.0)
     for _ in range(int(rng.integers(1, 3))):
         d = _unit(rng.uniform(-math.pi, math.pi))
         k = _group_size(rng, 2, 5)
+        line = L.focus + _normal(d) * rng.uniform(-3.0, 3.0)
+        back, ahead = rng.uniform(5.0, 8.0), rng.uniform(8.0, 11.0)
         L.walk(
             d,
-            L.focus + _normal(d) * rng.uniform(-3.0, 3.0),
-            rng.uniform(5.0, 8.0),
-            rng.uniform(8.0, 11.0),
+            line,
+            back,
+            ahead,
             ((k, 1.0),),
             rate=rng.uniform(0.0, 0.1),
             leave_rate=rng.uniform(0.03, 0.12),
             exits=exits,
+            join_rate=rng.uniform(0.1, 0.5),
+        )
+        L.walk(
+            d,
+            line + _normal(d) * rng.choice([-1, 1]) * rng.uniform(1.2, 2.5),
+            back + rng.uniform(0.0, 3.0),
+            ahead,
+            ((1, 1.0),),
+            rate=rng.uniform(0.1, 0.3),
+            initial=int(rng.integers(0, 2)),
+            half=0.8,
         )
     return L.build()
 
@@ -465,9 +503,10 @@ def _occluded(rng: np.random.Generator) -> Scenario:
     dist = float(rng.uniform(5.0, 10.0))
     camera = L.focus + toward * dist
     across = _normal(toward)
-    for _ in range(int(rng.integers(1, 4))):
-        at = L.focus + toward * dist * rng.uniform(0.3, 0.7)
-        at = at + across * rng.uniform(-1.0, 1.0) * f.radius
+    # 1-2 people standing alone in front of it, each hiding about one member
+    for _ in range(int(rng.integers(1, 3))):
+        at = L.focus + toward * dist * rng.uniform(0.4, 0.8)
+        at = at + across * rng.uniform(-1.2, 1.2) * _standing_radius(f, L.spacing)
         L.formation(at, 1, radius=0.3, idle=0.0)
     # a stream walking across the line of sight, between the group and the camera
     through = L.focus + toward * dist * rng.uniform(0.25, 0.6)
@@ -499,7 +538,7 @@ def _crowd(rng: np.random.Generator, dense: bool) -> Scenario:
             rng.uniform(8.0, 12.0),
             _mixed_sizes(rng),
             rate=rng.uniform(*rate),
-            initial=int(rng.integers(3, 7) if dense else rng.integers(0, 2)),
+            initial=int(rng.integers(3, 7) if dense else rng.integers(1, 3)),
             half=2.0,
         )
     for _ in range(int(rng.integers(0, 3) if dense else rng.integers(0, 2))):

@@ -10,7 +10,6 @@ import pytest
 from simcrowd.crowd.simulation import Simulation
 from simcrowd.datasets.families import DURATION, FAMILY_NAMES, SEED_RANGE, sample_family
 from simcrowd.scenario import Scenario
-from simcrowd.scenario.catalog import resolve_scenario  # noqa: F401 (the package loads)
 from simcrowd.sensors.config import PanoramaCamera
 
 SEEDS = range(20)
@@ -55,18 +54,36 @@ def test_unknown_family_names_the_families():
 
 
 @pytest.mark.parametrize("name", FAMILY_NAMES)
-def test_each_family_runs_and_shows_people_to_its_camera(name):
-    from simcrowd.sensors.pipeline import camera_pose  # noqa: F401
+def test_each_family_shows_people_to_its_camera(name):
+    from simcrowd.datasets.record import simulate_and_sense
 
     sc = sample_family(name, np.random.default_rng(3))
-    sim = Simulation(sc)
-    counts = [len(st.ids) for st in sim.frames(duration=6.0)]
-    assert max(counts) >= 2
-    # somebody within 10 m of the camera's pose (the panorama sees 25 m)
-    cam = sc.sensor.camera
-    x, y = (cam.pose.x, cam.pose.y) if sc.robot is None else sc.robot.path[0]
-    d = np.linalg.norm(sim.positions - np.array([x, y]), axis=1)
-    assert (d < 12.0).any()
+    rec = simulate_and_sense(sc, duration=6.0).recording
+    per_frame = np.bincount(np.searchsorted(rec.frames, rec.gt.frame), minlength=rec.frames.size)
+    assert (per_frame >= 2).mean() >= 0.5  # the panorama reports two people or more
+
+
+def test_occluded_groups_are_partly_hidden_from_the_camera():
+    from simcrowd.datasets.record import simulate_and_sense
+    from simcrowd.sensors.visibility import OCCLUSION_TAGS
+
+    partly = []
+    for seed in range(4):
+        sc = sample_family("occluded", np.random.default_rng(seed))
+        members = list(Simulation(sc).standing[0].members)  # the group, before any step
+        gt = simulate_and_sense(sc, duration=6.0).recording.gt
+        mine = np.isin(gt.person_id, members)
+        hidden = gt.occlusion[mine] == OCCLUSION_TAGS.index("Fully_occluded")
+        frames = gt.frame[mine]
+        partly.append(
+            np.mean(
+                [
+                    hidden[frames == f].any() and not hidden[frames == f].all()
+                    for f in np.unique(frames)
+                ]
+            )
+        )
+    assert np.mean(partly) >= 0.3
 
 
 def _label_changes(sc: Scenario) -> list[tuple[int, int, int]]:
@@ -91,21 +108,48 @@ def test_join_leave_labels_change_when_a_member_leaves():
     assert len(leaves) >= 3 and len(joins) >= 1
 
 
-def test_join_leave_walking_members_leave_mid_walk():
-    """A walking group's leaver is alone from the frame they leave, while still walking."""
+def test_join_leave_walking_groups_lose_and_gain_members_mid_walk():
+    """A walking group's leaver is alone from the step they leave, a joiner in the group
+    from the step they join, both while walking."""
     from simcrowd.crowd.agents import WALK
 
-    sc = sample_family("join_leave", np.random.default_rng(0))
-    walking = {src.name for src in sc.sources if src.leave_rate > 0}
-    assert walking
-    sim = Simulation(sc)
-    label: dict[int, int] = {}
-    left = 0
-    for _ in sim.frames():
-        p = sim.people
-        for row in range(p.n):
-            pid, g = int(p.pid[row]), int(p.group[row])
-            if label.get(pid, -1) >= 0 and g == -1 and p.mode[row] == WALK:
-                left += 1
-            label[pid] = g
-    assert left >= 1
+    left = joined = 0
+    for seed in range(3):
+        sc = sample_family("join_leave", np.random.default_rng(seed))
+        assert any(src.leave_rate > 0 and src.join_rate > 0 for src in sc.sources)
+        sim = Simulation(sc)
+        label: dict[int, int] = {}
+        for _ in sim.frames():
+            p = sim.people
+            for row in range(p.n):
+                pid, g = int(p.pid[row]), int(p.group[row])
+                if pid in label and p.mode[row] == WALK:
+                    left += label[pid] >= 0 and g == -1
+                    joined += label[pid] == -1 and g >= 0
+                label[pid] = g
+    assert left >= 1 and joined >= 1
+
+
+def test_standing_radius_is_the_simulators():
+    from simcrowd.crowd.groups import formation_radius
+    from simcrowd.datasets.families import _standing_radius
+
+    for seed in range(10):
+        sc = sample_family("passers_by", np.random.default_rng(seed))
+        for f in sc.formations:
+            want = formation_radius(f.size, f.radius, sc.group_spacing)
+            assert _standing_radius(f, sc.group_spacing) == want
+
+
+def test_some_samples_carry_the_camera_on_a_robot_that_sees_people():
+    from simcrowd.datasets.families import ROBOT_SHARE
+    from simcrowd.datasets.record import simulate_and_sense
+
+    samples = [sample_family("join_leave", np.random.default_rng(s)) for s in range(40)]
+    on_robot = [sc for sc in samples if sc.robot is not None]
+    assert 0.1 < len(on_robot) / len(samples) < 2 * ROBOT_SHARE
+    rec = simulate_and_sense(on_robot[0], duration=6.0).recording
+    per_frame = np.bincount(np.searchsorted(rec.frames, rec.gt.frame), minlength=rec.frames.size)
+    assert (per_frame >= 2).mean() >= 0.5
+    # the occluded family keeps its camera where the group is hidden from
+    assert all(sample_family("occluded", np.random.default_rng(s)).robot is None for s in range(20))
