@@ -43,7 +43,11 @@ def _register() -> None:
     except ImportError:  # pragma: no cover - gymnasium is a dependency
         return
     if "simcrowd/GroupNav-v0" not in gymnasium.registry:
-        gymnasium.register(id="simcrowd/GroupNav-v0", entry_point="simcrowd.nav.env:GroupNavEnv")
+        gymnasium.register(
+            id="simcrowd/GroupNav-v0",
+            entry_point="simcrowd.nav.env:GroupNavEnv",
+            vector_entry_point="simcrowd.nav.vector:GroupNavVectorEnv",
+        )
 
 
 _register()

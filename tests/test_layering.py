@@ -109,7 +109,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "crowd.behaviour",
             ],
         ),
-        ("simulation", ["crowd.simulation"]),
+        ("simulation", ["crowd.simulation", "crowd.batch"]),
         (
             "sensors",
             [
@@ -174,6 +174,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "nav.features",
                 "nav.perception",
                 "nav.env",
+                "nav.vector",
                 "nav.observation",
                 "nav.policy",
                 "nav.social_force",

@@ -163,12 +163,23 @@ class Simulation:
 
     def step(self) -> None:
         """Advance the simulation by one step of ``dt`` seconds."""
+        self.begin_step()
+        self.finish_step(self.steering() if self.n else None)
+
+    def begin_step(self) -> None:
+        """The first part of :meth:`step`: the events before moving and the robot's command;
+        :meth:`steering` then gives the accelerations that :meth:`finish_step` takes
+        (:func:`simcrowd.crowd.batch.step_many` steps several simulations so)."""
         self.behaviour.before_move(self.time)
         if self.robot is not None:
             self.robot.control(self.dt)
+
+    def finish_step(self, acc: np.ndarray | None) -> None:
+        """The rest of :meth:`step` after :meth:`begin_step`, with ``acc`` the
+        accelerations ``float64[n, 2]`` m/s^2 of :meth:`steering` (None with nobody)."""
         dt, people = self.dt, self.people
         if self.n:
-            vel = capped_velocity(people.velocity + self.steering() * dt, people.v0, self.params)
+            vel = capped_velocity(people.velocity + acc * dt, people.v0, self.params)
             people.position, people.velocity = self.world.step(vel, dt)
             update_heading(people, self.behaviour.facing(), dt)
             self.behaviour.after_move()

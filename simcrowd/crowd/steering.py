@@ -256,49 +256,82 @@ def accelerations(
             keep clear of; people give it a wider berth).
         robot_radius: the robot's radius, meters.
     """
+    n = people.n
+    pos, vel = people.position, people.velocity
+    look = _look(people, *_unit(people.target - pos))
+    cols = _columns(people)
+    if robot is not None:
+        cat = np.concatenate
+        ext = (
+            cat((pos, ((robot.x, robot.y),))),
+            cat((people.radius, (robot_radius,)), dtype=np.float64),
+            cat((look[0], ((math.cos(robot.yaw), math.sin(robot.yaw)),))),
+            cat((vel, ((robot.vx, robot.vy),))),
+            cat((people.group, (-2,)), dtype=np.int64),
+            cat((cols[0], (False,))),
+            cat((cols[1], (0.0,))),
+        )
+    else:
+        ext = (pos, people.radius, look[0], vel, people.group, cols[0], cols[1])
+    pairs = forces.neighbour_pairs(ext[0], params.neighbour_cutoff)
+    wg = people.walking_groups()
+    grouped = bool((wg >= 0).any())
+    if grouped and robot is not None:
+        wg = np.concatenate((wg, (-1,)))
+    robot_rows = None if robot is None else np.array([n])
+    return _accelerations(
+        people, walls, params, look, ext, pairs, robot_rows, None, wg if grouped else None, None
+    )
+
+
+def _look(people, e: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(look, e, dist)``: where everybody looks (``float64[n, 2]``: the unit direction to the
+    target ``e`` when moving, else the heading), ``e`` and the distance to the target."""
+    n = people.n
+    moving = (people.mode == WALK) | (people.mode == APPROACH)
+    look = np.empty((n, 2))
+    look[:, 0] = np.cos(people.heading)
+    look[:, 1] = np.sin(people.heading)
+    np.copyto(look, e, where=moving[:, None])
+    return look, e, dist
+
+
+def _columns(people) -> tuple[np.ndarray, np.ndarray]:
+    """``(stand bool[n], walk_v0 float64[n])``: who stands, the desired speed of the moving."""
+    moving = (people.mode == WALK) | (people.mode == APPROACH)
+    return people.mode == STAND, np.where(moving, people.v0, 0.0)
+
+
+def _accelerations(
+    people,
+    walls: Walls,
+    params: SteeringParams,
+    look3: tuple[np.ndarray, np.ndarray, np.ndarray],
+    ext: tuple[np.ndarray, ...],
+    pairs: np.ndarray,
+    robot_rows: np.ndarray | None,
+    prow: np.ndarray | None,
+    wg_x: np.ndarray | None,
+    grouped_rows: np.ndarray | None,
+) -> np.ndarray:
+    """The sum of :func:`accelerations` over rows ``ext`` (people and robots: positions,
+    radii, look directions, velocities, group labels, standing, moving desired speeds),
+    ``pairs`` of those rows; ``robot_rows`` the robots' rows (None: none), ``prow`` the
+    people's rows (None: the first ``people.n``), ``wg_x`` the walking-group labels of the
+    rows (None: no walking group anywhere), ``grouped_rows`` the people whose world has a
+    walking group (None: all)."""
     p = params
     n = people.n
     pos, vel = people.position, people.velocity
     mode, radius = people.mode, people.radius
-    e, dist = _unit(people.target - pos)
-    heading = people.heading
+    look, e, dist = look3
     walk = mode == WALK
-    moving = walk | (mode == APPROACH)
-    look = np.empty((n, 2))
-    look[:, 0] = np.cos(heading)
-    look[:, 1] = np.sin(heading)
-    np.copyto(look, e, where=moving[:, None])
     v0 = people.v0
-    walk_v0 = np.where(moving, v0, 0.0)
-    stand = mode == STAND
-    group = people.group
-    # the robot is one more body (row n) to keep clear of
-    if robot is not None:
-        m = n + 1
-        cat = np.concatenate
-        pos_x = cat((pos, ((robot.x, robot.y),)))
-        rad_x = cat((radius, (robot_radius,)), dtype=np.float64)
-        look_x = cat((look, ((math.cos(robot.yaw), math.sin(robot.yaw)),)))
-        vel_x = cat((vel, ((robot.vx, robot.vy),)))
-        group_x = cat((group, (-2,)), dtype=np.int64)
-        stand_x = cat((stand, (False,)))
-        walk_v0_x = cat((walk_v0, (0.0,)))
-    else:
-        m = n
-        pos_x, rad_x, look_x, vel_x, group_x, stand_x, walk_v0_x = (
-            pos,
-            radius,
-            look,
-            vel,
-            group,
-            stand,
-            walk_v0,
-        )
-    pairs = forces.neighbour_pairs(pos_x, p.neighbour_cutoff)
+    pos_x, rad_x, look_x, vel_x, group_x, stand_x, walk_v0_x = ext
+    m = pos_x.shape[0]
     # desired speed: free speed, slowing down to stop on a spot; capped by the space ahead
     speed = np.where(walk, v0, np.minimum(v0, np.maximum(dist - 0.03, 0.0) / p.arrive_time))
-    wg = people.walking_groups()
-    grouped = bool((wg >= 0).any())
+    grouped = wg_x is not None
     rep = np.zeros((m, 2))
     eva = np.zeros((m, 2))
     grep = np.zeros((m, 2)) if grouped else None
@@ -329,13 +362,16 @@ def accelerations(
             gap = np.full(m, np.inf)
             edge = np.maximum(dpair - rsum, 0.0)
             np.minimum.at(gap, a[hit], np.concatenate([edge, edge])[hit])
-            speed = np.minimum(speed, gap[:n] / p.headway_time)
+            speed = np.minimum(speed, (gap[:n] if prow is None else gap[prow]) / p.headway_time)
         # pedestrian repulsion, weaker among friends, none inside a standing group, stronger from the robot
         gi, gj = group_x[i0], group_x[j0]
         same = gi == gj
         weight = np.where((gi >= 0) & same, p.same_group_weight, 1.0)
-        if robot is not None:
-            weight = np.where((j0 == n), 2.0, weight)
+        if robot_rows is not None:
+            if robot_rows.shape[0] == 1:
+                weight = np.where((j0 == robot_rows[0]), 2.0, weight)
+            else:
+                weight = np.where(np.isin(j0, robot_rows), 2.0, weight)
         weight = np.where(stand_x[i0] & stand_x[j0] & same, 0.0, weight)
         den = np.maximum(dpair, 1e-9)
         nx = -dx / den  # unit vector from j to i (forces.unit(pos[i] - pos[j]))
@@ -366,7 +402,6 @@ def accelerations(
                 eva[:, 0] += np.bincount(ih, -emag * ey[h], m)
                 eva[:, 1] += np.bincount(ih, emag * ex[h], m)
         if grouped:
-            wg_x = wg if robot is None else np.concatenate((wg, (-1,)))
             gsame = ((wg_x[i0] >= 0) & (wg_x[i0] == wg_x[j0])).nonzero()[0]
             if gsame.size:
                 gi_, gj_ = i0[gsame], j0[gsame]
@@ -376,14 +411,20 @@ def accelerations(
                 grep[:, 0] = np.bincount(gi_, fx, m) - np.bincount(gj_, fx, m)
                 grep[:, 1] = np.bincount(gi_, fy, m) - np.bincount(gj_, fy, m)
     acc = forces.driving(vel, e * speed[:, None], p.tau)
-    acc += rep[:n]
-    acc += eva[:n]
+    acc += rep[:n] if prow is None else rep[prow]
+    acc += eva[:n] if prow is None else eva[prow]
     acc += wall_repulsion(pos, radius, walls, p.wall_strength, p.wall_range, p.wall_cutoff)
     if grouped:
         gaze, attraction = _group_gaze_attraction(people, pos, vel, e, p)
-        acc += gaze
-        acc += attraction
-        acc += grep[:n]
+        if grouped_rows is None:
+            acc += gaze
+            acc += attraction
+            acc += grep[:n] if prow is None else grep[prow]
+        else:  # only where that world has walking groups (elsewhere: nothing, not + 0.0)
+            g = grouped_rows
+            acc[g] += gaze[g]
+            acc[g] += attraction[g]
+            acc[g] += grep[prow[g]]
     return acc
 
 

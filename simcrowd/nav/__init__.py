@@ -42,7 +42,11 @@ def register() -> None:
     import gymnasium
 
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="simcrowd.nav.env:GroupNavEnv")
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="simcrowd.nav.env:GroupNavEnv",
+            vector_entry_point="simcrowd.nav.vector:GroupNavVectorEnv",
+        )
 
 
 __all__ = ["ENV_ID", "register", *_LAZY]

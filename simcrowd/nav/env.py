@@ -374,9 +374,21 @@ class GroupNavEnv(gym.Env):
         return vx, vy
 
     def step(self, action):
+        self.begin_step(action)
+        for _ in range(self.substeps):
+            self.sim.step()
+        return self.finish_step()
+
+    def begin_step(self, action) -> None:
+        """The first part of :meth:`step`: check ``action`` and drive the robot with it; the
+        caller then runs ``substeps`` simulation steps and :meth:`finish_step` (the batched
+        environment, :mod:`simcrowd.nav.vector`, runs those of many environments together).
+
+        Raises:
+            RuntimeError: before :meth:`reset`. ActionError: a bad action.
+        """
         if self.sim is None:
             raise RuntimeError("call reset() before step()")
-        sim = self.sim
         before = self._robot_xy()
         goal_before = float(np.hypot(*(self.goal - before)))
         if self.discrete:
@@ -384,9 +396,14 @@ class GroupNavEnv(gym.Env):
         else:
             check_box_action(action, self.action_space)
         vx, vy = self._command(action)
-        sim.set_robot_velocity(vx, vy, self.yaw)
-        for _ in range(self.substeps):
-            sim.step()
+        self.sim.set_robot_velocity(vx, vy, self.yaw)
+        self._pending = (before, goal_before, vx, vy)
+
+    def finish_step(self):
+        """The rest of :meth:`step` once the simulation steps have run: ``(obs, reward,
+        terminated, truncated, info)``."""
+        sim = self.sim
+        before, goal_before, vx, vy = self._pending
         self.steps += 1
         self.velocity = np.array([vx, vy])
         after = self._robot_xy()

@@ -1,0 +1,240 @@
+"""Several independent simulations stepped together: the steering of all of them in one set
+of array operations.
+
+:func:`step_many` advances a list of :class:`~simcrowd.crowd.simulation.Simulation`\\ s of
+one scenario (the same walls and steering parameters) by one step each. What is per world
+stays per world: the events before and after moving (:class:`~simcrowd.crowd.behaviour.Behaviour`),
+the neighbour search (its pair order fixes the order of the force sums) and pymunk's contact
+resolution (one space per world); the forces, the largest part of a step of a small crowd,
+are computed by :func:`accelerations_many` over the stacked rows of every world. Each
+simulation ends bit for bit where :meth:`Simulation.step` would have taken it.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from collections.abc import Sequence
+from types import SimpleNamespace
+
+import numpy as np
+
+from . import forces
+from .agents import People
+from .state import RobotPose
+from .steering import (
+    SteeringParams,
+    Walls,
+    _accelerations,
+    _columns,
+    _look,
+    _unit,
+    accelerations,
+    capped_velocity,
+    update_heading,
+)
+
+__all__ = ["accelerations_many", "step_many"]
+
+
+def accelerations_many(
+    worlds: Sequence[tuple[People, RobotPose | None, float]],
+    walls: Walls,
+    params: SteeringParams,
+) -> list[np.ndarray]:
+    """:func:`accelerations` of several independent worlds at once: ``worlds`` is a list of
+    ``(people, robot, robot_radius)`` (as that function's arguments) that share ``walls`` and
+    ``params``; returns each world's ``float64[n_w, 2]`` m/s^2, bit for bit what
+    :func:`accelerations` gives for it alone.
+
+    The worlds' rows are stacked (each world's people, then its robot) and every array
+    operation runs once over all of them; the neighbour pairs are searched per world (their
+    order decides the order of the force sums) and never join two worlds. Group labels are
+    compared only within a pair, so they need no offset.
+    """
+    sizes = [pe.n for pe, _, _ in worlds]
+    if not worlds:
+        return []
+    if len(worlds) == 1 or sum(sizes) == 0:
+        return [
+            accelerations(pe, walls, params, rb, rr) if pe.n else np.zeros((0, 2))
+            for pe, rb, rr in worlds
+        ]
+    cat = np.concatenate
+    stacked = _Stacked([pe for pe, _, _ in worlds])
+    pos, vel = stacked.position, stacked.velocity
+    look = _look(stacked, *_unit(stacked.target - pos))
+    stand, walk_v0 = _columns(stacked)
+    # per world: its people's rows in the stacked arrays and its robot's row
+    parts = {k: [] for k in ("pos", "rad", "look", "vel", "group", "stand", "wv0", "wg")}
+    prow, robot_rows, pairs, members = [], [], [], ([], [], [])
+    grouped_rows = []
+    at = row = g_at = 0
+    for (pe, rb, rr), n in zip(worlds, sizes):
+        sl = slice(at, at + n)
+        wg = pe.walking_groups()
+        grouped = bool((wg >= 0).any())
+        blocks = [
+            ("pos", pos[sl]),
+            ("rad", pe.radius.astype(np.float64, copy=False)),
+            ("look", look[0][sl]),
+            ("vel", vel[sl]),
+            ("group", pe.group.astype(np.int64, copy=False)),
+            ("stand", stand[sl]),
+            ("wv0", walk_v0[sl]),
+            ("wg", wg),
+        ]
+        for key, v in blocks:
+            parts[key].append(v)
+        m = n
+        if rb is not None:
+            for key, v in (
+                ("pos", ((rb.x, rb.y),)),
+                ("rad", np.array((rr,), np.float64)),
+                ("look", ((math.cos(rb.yaw), math.sin(rb.yaw)),)),
+                ("vel", ((rb.vx, rb.vy),)),
+                ("group", np.array((-2,), np.int64)),
+                ("stand", np.zeros(1, bool)),
+                ("wv0", np.zeros(1)),
+                ("wg", np.array((-1,), np.int64)),
+            ):
+                parts[key].append(v)
+            robot_rows.append(row + n)
+            m = n + 1
+        ext_w = cat(parts["pos"][-2:]) if rb is not None else pos[sl]
+        pairs.append(forces.neighbour_pairs(ext_w, params.neighbour_cutoff) + row)
+        prow.append(np.arange(row, row + n))
+        if grouped:
+            rows, gi, count = pe.walking_group_members()
+            members[0].append(rows + at)
+            members[1].append(gi + g_at)
+            members[2].append(count)
+            g_at += count.shape[0]
+            grouped_rows.append(np.arange(at, at + n))
+        at += n
+        row += m
+    ext = (
+        cat(parts["pos"]).astype(np.float64, copy=False),
+        cat(parts["rad"]),
+        cat(parts["look"]).astype(np.float64, copy=False),
+        cat(parts["vel"]).astype(np.float64, copy=False),
+        cat(parts["group"]),
+        cat(parts["stand"]),
+        cat(parts["wv0"]),
+    )
+    grouped = bool(grouped_rows)
+    if grouped:
+        stacked.members = tuple(cat(x) for x in members)
+    acc = _accelerations(
+        stacked,
+        walls,
+        params,
+        look,
+        ext,
+        cat(pairs),
+        np.array(robot_rows, np.int64) if robot_rows else None,
+        cat(prow),
+        cat(parts["wg"]) if grouped else None,
+        cat(grouped_rows) if grouped else None,
+    )
+    return np.split(acc, np.cumsum(sizes)[:-1])
+
+
+class _Stacked:
+    """The columns of several :class:`People` stores stacked (what :func:`_accelerations`
+    reads of a store); ``members``: the stacked :meth:`People.walking_group_members`."""
+
+    def __init__(self, stores: Sequence[People]):
+        cat = np.concatenate
+        for key in ("position", "velocity", "target", "heading", "mode", "radius", "v0"):
+            setattr(self, key, cat([getattr(pe, key) for pe in stores]))
+        self.n = int(self.position.shape[0])
+        self.members: tuple | None = None
+
+    def walking_group_members(self):
+        return self.members
+
+
+#: walls found equal to another world's (a Walls' arrays are not changed once made)
+_EQUAL_WALLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _same_walls(a: Walls, b: Walls) -> bool:
+    if a is b or _EQUAL_WALLS.get(a) is b:
+        return True
+    same = a.a.shape == b.a.shape and np.array_equal(a.a, b.a) and np.array_equal(a.b, b.b)
+    if same:
+        _EQUAL_WALLS[a] = b
+    return same
+
+
+def step_many(sims: Sequence) -> None:
+    """Advance every simulation of ``sims`` by one step (each exactly as its own
+    :meth:`~simcrowd.crowd.simulation.Simulation.step` would); simulations whose time step,
+    walls or steering parameters differ from the first's are stepped on their own.
+
+    The phases of :meth:`Simulation.step`, each for every simulation before the next:
+    events before moving and the robots' commands (per world); the accelerations
+    (:func:`accelerations_many`), the capped velocities (stacked); pymunk (per world); the
+    headings (stacked, :func:`~simcrowd.crowd.steering.update_heading`'s operations); events
+    after moving (per world).
+    """
+    if not sims:
+        return
+    first = sims[0]
+    together, alone = [], []
+    for s in sims:
+        same = s.dt == first.dt and s.params == first.params and _same_walls(s.walls, first.walls)
+        (together if same else alone).append(s)
+    for s in alone:
+        s.step()
+    if not together:
+        return
+    for s in together:
+        s.begin_step()
+    worlds = []
+    for s in together:
+        robot = s.world.robot_pose() if s.robot_visible else None
+        worlds.append((s.people, robot, s.world.robot_radius if robot is not None else 0.0))
+    accs = accelerations_many(worlds, first.walls, first.params)
+    moving = [s for s in together if s.n]
+    dt = first.dt
+    if moving:
+        cat = np.concatenate
+        acc = cat([a for s, a in zip(together, accs) if s.n])
+        vel = cat([s.people.velocity for s in moving])
+        v0 = cat([s.people.v0 for s in moving])
+        vel = capped_velocity(vel + acc * dt, v0, first.params)
+        at, faces = 0, []
+        for s in moving:
+            n = s.n
+            s.people.position, s.people.velocity = s.world.step(vel[at : at + n], dt)
+            faces.append(s.behaviour.facing())
+            at += n
+        _update_headings(moving, cat(faces), dt)
+        for s in moving:
+            s.behaviour.after_move()
+    for s in together:
+        if not s.n:
+            s.world.step(np.zeros((0, 2)), dt)
+        s.step_index += 1
+        s.time = s.step_index * dt
+
+
+def _update_headings(sims: Sequence, face: np.ndarray, dt: float) -> None:
+    """:func:`~simcrowd.crowd.steering.update_heading` of every simulation's people at once
+    (the same element-wise operations on their stacked rows)."""
+    cat = np.concatenate
+
+    rows = SimpleNamespace(  # the columns update_heading reads and writes, stacked
+        heading_velocity=cat([s.people.heading_velocity for s in sims]),
+        velocity=cat([s.people.velocity for s in sims]),
+        heading=cat([s.people.heading for s in sims]),
+    )
+    update_heading(rows, face, dt)
+    at = 0
+    for s in sims:
+        n = s.n
+        s.people.heading_velocity[...] = rows.heading_velocity[at : at + n]
+        s.people.heading = rows.heading[at : at + n].copy()
+        at += n

@@ -1,0 +1,374 @@
+"""Many ``simcrowd/GroupNav-v0`` episodes stepped together: :class:`GroupNavVectorEnv`.
+
+``gym.make_vec("simcrowd/GroupNav-v0", num_envs=N, **options)`` gives one (the id's
+``vector_entry_point``; ``vectorization_mode="vector_entry_point"`` names it, ``"sync"`` and
+``"async"`` give gymnasium's own vector envs of single environments). The options are
+:class:`~simcrowd.nav.env.GroupNavEnv`'s, plus ``workers``.
+
+- Each of the ``N`` episodes is a :class:`~simcrowd.nav.env.GroupNavEnv` (its own pymunk
+  world, people, behaviour and random generators). One step checks every action, drives
+  each robot, then runs the ``substeps`` simulation steps of all episodes together
+  (:func:`simcrowd.crowd.batch.step_many`: the crowd's forces in one set of array operations
+  over every world; events, neighbour search and pymunk's contacts per world), then builds
+  each episode's observation, reward and info with the single environment's own code
+  (:mod:`~simcrowd.nav.features`, :mod:`~simcrowd.nav.perception`,
+  :mod:`~simcrowd.nav.rewards`, :mod:`~simcrowd.nav.metrics`). Every episode's observations,
+  rewards, flags and infos are bit for bit those of a single environment reset with the
+  same seed and given the same actions.
+- ``workers=W`` (0, the default: everything in this process) splits the episodes into ``W``
+  contiguous blocks, each stepped as above in its own worker process (they ignore Ctrl-C
+  and exit with this process); the results are gathered in episode order.
+- Autoreset as gymnasium >= 1.0's ``AutoresetMode.NEXT_STEP`` (the default): the step after
+  an episode ended resets it (its action is ignored; reward 0, not terminated, not
+  truncated, the reset's observation and info). ``autoreset_mode="SameStep"`` resets in the
+  step that ended it (its last observation and info in ``info["final_obs"]`` /
+  ``info["final_info"]``, as gymnasium's ``SAME_STEP``); :class:`~simcrowd.nav.sb3vec.GroupNavVecEnv`
+  (stable-baselines3's ``VecEnv``) uses that.
+- ``reset(seed=s)``: episode ``i`` is reset with seed ``s + i``; a list gives one seed per
+  episode (None: unseeded), as gymnasium's vector envs.
+- Observations: the single space batched (``Dict`` of arrays with a leading ``N`` axis);
+  infos gathered per key with ``_key`` masks (gymnasium's vector infos).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space, concatenate, create_empty_array
+
+from ..crowd.batch import step_many
+from .actions import check_box_action, check_discrete_action
+from .env import GroupNavEnv
+
+__all__ = ["GroupNavVectorEnv", "EpisodeBatch"]
+
+
+class EpisodeBatch:
+    """``GroupNavEnv``\\ s stepped together in this process (see the module doc); a worker
+    process of :class:`GroupNavVectorEnv` holds one.
+
+    Args:
+        n: episodes. config, options: as :class:`GroupNavEnv`'s (``options`` may hold a
+            parsed Scenario and a Grouper object). same_step: autoreset in the step that
+            ended an episode (else in the next step). render_mode: each env's.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        config: Any = None,
+        options: Mapping[str, Any] | None = None,
+        same_step: bool = False,
+        render_mode: str | None = None,
+    ):
+        options = dict(options or {})
+        first = GroupNavEnv(config, render_mode=render_mode, **options)
+        if first._grouper is not None and "grouper" not in options:
+            options["grouper"] = first._grouper  # one grouper (loaded once) for all
+        self.envs = [first]
+        for _ in range(n - 1):
+            self.envs.append(GroupNavEnv(config, render_mode=render_mode, **options))
+        self.same_step = same_step
+        self.ended = np.zeros(n, bool)
+
+    def reset(self, seeds: Sequence[int | None], options: dict | None = None):
+        """Reset every episode (``seeds[i]`` for episode ``i``): ``(obs list, info list)``."""
+        out = [env.reset(seed=s, options=options) for env, s in zip(self.envs, seeds)]
+        self.ended[:] = False
+        return [o for o, _ in out], [i for _, i in out]
+
+    def step(self, actions: Sequence[Any]):
+        """One step of every episode: ``(obs list, rewards float64[n], terminated bool[n],
+        truncated bool[n], info list)``.
+
+        Raises:
+            ActionError: a bad action of an episode that steps (before anything moves).
+        """
+        envs = self.envs
+        n = len(envs)
+        live = [i for i in range(n) if not self.ended[i]]
+        for i in live:  # every action checked before any robot moves
+            env = envs[i]
+            if env.discrete:
+                check_discrete_action(actions[i], env.action_space)
+            else:
+                check_box_action(actions[i], env.action_space)
+        for i in live:
+            envs[i].begin_step(actions[i])
+        sims = [envs[i].sim for i in live]
+        for _ in range(envs[0].substeps):
+            step_many(sims)
+        obs: list = [None] * n
+        infos: list = [None] * n
+        rewards = np.zeros(n)
+        terminated = np.zeros(n, bool)
+        truncated = np.zeros(n, bool)
+        for i in live:
+            obs[i], rewards[i], terminated[i], truncated[i], infos[i] = envs[i].finish_step()
+        for i in range(n):
+            if self.ended[i]:
+                obs[i], infos[i] = envs[i].reset()
+        ended = terminated | truncated
+        if self.same_step:
+            for i in ended.nonzero()[0]:
+                last_obs, last_info = obs[i], infos[i]
+                obs[i], info = envs[i].reset()
+                infos[i] = {**info, "final_obs": last_obs, "final_info": last_info}
+            self.ended[:] = False
+        else:
+            self.ended = ended
+        return obs, rewards, terminated, truncated, infos
+
+    def call(self, name: str, args: tuple = ()) -> list:
+        """``getattr(env, name)`` of every episode, called with ``args`` when callable."""
+        out = []
+        for env in self.envs:
+            v = getattr(env, name)
+            out.append(v(*args) if callable(v) else v)
+        return out
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+def _worker(conn, parent: int, n: int, config, options, same_step, render_mode) -> None:
+    """A worker process: one :class:`EpisodeBatch`, commands from ``conn`` until ``close``."""
+    from groupdet.workers import exit_with_parent
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent(parent)
+    try:
+        batch = EpisodeBatch(n, config, options, same_step, render_mode)
+    except Exception as exc:  # reported to the parent, which raises it
+        conn.send(("error", exc))
+        return
+    conn.send(("ok", None))
+    while True:
+        try:
+            cmd, args = conn.recv()
+        except EOFError:
+            return
+        if cmd == "close":
+            batch.close()
+            conn.send(("ok", None))
+            return
+        try:
+            conn.send(("ok", getattr(batch, cmd)(*args)))
+        except Exception as exc:
+            conn.send(("error", exc))
+
+
+class GroupNavVectorEnv(gym.vector.VectorEnv):
+    """``num_envs`` GroupNav episodes stepped together (see the module doc).
+
+    Args:
+        num_envs: episodes, >= 1.
+        config: as :class:`~simcrowd.nav.env.GroupNavEnv`'s (a NavConfig, a mapping, a YAML
+            file, None).
+        workers: worker processes (0: all in this process); at most ``num_envs``.
+        autoreset_mode: ``AutoresetMode.NEXT_STEP`` (or ``"NextStep"``) or ``SAME_STEP``.
+        render_mode: None or ``"rgb_array"`` (:meth:`render` gives one picture per episode).
+        **options: :class:`GroupNavEnv`'s options (fields of NavConfig).
+
+    Raises:
+        ConfigError: a bad option or ``num_envs`` / ``workers``; the errors of
+            :class:`GroupNavEnv`.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        config: Any = None,
+        *,
+        workers: int = 0,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        render_mode: str | None = None,
+        **options: Any,
+    ):
+        from groupdet.errors import ConfigError
+
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+            raise ConfigError("num_envs", f"expected an integer >= 1, got {num_envs!r}")
+        if num_envs < 1:
+            raise ConfigError("num_envs", f"expected an integer >= 1, got {num_envs}")
+        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)):
+            raise ConfigError("workers", f"expected an integer >= 0, got {workers!r}")
+        if not 0 <= workers <= num_envs:
+            raise ConfigError(
+                "workers", f"expected an integer in [0, num_envs = {num_envs}], got {workers}"
+            )
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ConfigError(
+                "autoreset_mode", f"expected 'NextStep' or 'SameStep', got {autoreset_mode!r}"
+            ) from None
+        if mode == AutoresetMode.DISABLED:
+            raise ConfigError("autoreset_mode", "expected 'NextStep' or 'SameStep', got 'Disabled'")
+        self.num_envs = int(num_envs)
+        self.workers = int(workers)
+        self._same_step = mode == AutoresetMode.SAME_STEP
+        if workers == 0:
+            self._batch = EpisodeBatch(num_envs, config, options, self._same_step, render_mode)
+            probe = self._batch.envs[0]
+        else:  # one env here for the spaces and settings (no simulation before reset)
+            self._batch = None
+            probe = GroupNavEnv(config, **options)
+        self.single_observation_space = probe.observation_space
+        self.single_action_space = probe.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.render_mode = render_mode
+        self.metadata = {**probe.metadata, "autoreset_mode": mode}
+        self.config = probe.config
+        self._obs = create_empty_array(self.single_observation_space, self.num_envs)
+        self._procs: list = []
+        self._conns: list = []
+        self.closed = False
+        if self._batch is None:
+            self._start_workers(config, options)
+
+    # ------------------------------------------------------------------ workers
+    def _start_workers(self, config, options) -> None:
+        ctx = mp.get_context(
+            "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+        )
+        sizes = [len(b) for b in np.array_split(np.arange(self.num_envs), self.workers)]
+        self._sizes = sizes
+        try:
+            for size in sizes:
+                here, there = ctx.Pipe()
+                proc = ctx.Process(
+                    target=_worker,
+                    args=(
+                        there,
+                        os.getpid(),
+                        size,
+                        config,
+                        dict(options),
+                        self._same_step,
+                        self.render_mode,
+                    ),
+                    daemon=True,
+                )
+                proc.start()
+                there.close()
+                self._procs.append(proc)
+                self._conns.append(here)
+            self._gather()
+        except BaseException:
+            self.close()
+            raise
+
+    def _gather(self) -> list:
+        results, error = [], None
+        for conn in self._conns:
+            try:
+                status, value = conn.recv()
+            except EOFError:
+                status, value = "error", RuntimeError("a GroupNavVectorEnv worker process died")
+            if status == "error" and error is None:
+                error = value
+            results.append(value)
+        if error is not None:
+            raise error
+        return results
+
+    def _run(self, cmd: str, per_worker_args: list) -> list:
+        for conn, args in zip(self._conns, per_worker_args):
+            conn.send((cmd, args))
+        return self._gather()
+
+    def _split(self, items: Sequence) -> list:
+        out, at = [], 0
+        for size in self._sizes:
+            out.append(items[at : at + size])
+            at += size
+        return out
+
+    # ------------------------------------------------------------------ the vector API
+    def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(
+                    f"seed: expected {self.num_envs} seeds (one per episode), got {len(seeds)}"
+                )
+        if self._batch is not None:
+            obs, infos = self._batch.reset(seeds, options)
+        else:
+            parts = self._run("reset", [(s, options) for s in self._split(seeds)])
+            obs = [o for p in parts for o in p[0]]
+            infos = [i for p in parts for i in p[1]]
+        return self._batched(obs), self._infos(infos)
+
+    def step(self, actions):
+        actions = list(actions) if not isinstance(actions, np.ndarray) else actions
+        if len(actions) != self.num_envs:
+            raise ValueError(f"actions: expected {self.num_envs} actions, got {len(actions)}")
+        if self._batch is not None:
+            obs, rew, term, trunc, infos = self._batch.step(actions)
+        else:
+            parts = self._run("step", [(a,) for a in self._split(actions)])
+            obs = [o for p in parts for o in p[0]]
+            rew = np.concatenate([p[1] for p in parts])
+            term = np.concatenate([p[2] for p in parts])
+            trunc = np.concatenate([p[3] for p in parts])
+            infos = [i for p in parts for i in p[4]]
+        self.last_infos = infos
+        return self._batched(obs), rew, term, trunc, self._infos(infos)
+
+    def _batched(self, obs: list):
+        self._obs = concatenate(self.single_observation_space, obs, self._obs)
+        self.last_obs = obs
+        return {k: v.copy() for k, v in self._obs.items()}
+
+    def _infos(self, infos: list) -> dict:
+        self.last_infos = infos
+        out: dict = {}
+        for i, info in enumerate(infos):
+            out = self._add_info(out, info, i)
+        return out
+
+    def call(self, name: str, *args: Any) -> tuple:
+        """``getattr(env, name)`` of every episode (called with ``args`` when callable)."""
+        if self._batch is not None:
+            return tuple(self._batch.call(name, args))
+        return tuple(v for part in self._run("call", [(name, args)] * self.workers) for v in part)
+
+    def render(self):
+        """One ``uint8[H, W, 3]`` picture per episode (``render_mode="rgb_array"``), else None."""
+        if self.render_mode != "rgb_array":
+            return None
+        return self.call("render")
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._batch is not None:
+            self._batch.close()
+        for conn in self._conns:
+            try:
+                conn.send(("close", ()))
+                conn.recv()
+            except (OSError, EOFError, BrokenPipeError):
+                pass
+        for proc in self._procs:
+            proc.join(timeout=2.0)
+            if proc.is_alive():
+                proc.terminate()
+                proc.join(timeout=1.0)
+        for conn in self._conns:
+            conn.close()
+        self._procs, self._conns = [], []
