@@ -181,6 +181,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "nav.mpc",
                 "nav.policies",
                 "nav.sb3",
+                "nav.sb3vec",
                 "nav.evaluate",
             ],
         ),

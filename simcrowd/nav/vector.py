@@ -126,10 +126,11 @@ class EpisodeBatch:
             self.ended = ended
         return obs, rewards, terminated, truncated, infos
 
-    def call(self, name: str, args: tuple = ()) -> list:
-        """``getattr(env, name)`` of every episode, called with ``args`` when callable."""
+    def call(self, name: str, args: tuple = (), indices: Sequence[int] | None = None) -> list:
+        """``getattr(env, name)`` of every episode (or of those ``indices`` name), called
+        with ``args`` when callable."""
         out = []
-        for env in self.envs:
+        for env in self.envs if indices is None else [self.envs[i] for i in indices]:
             v = getattr(env, name)
             out.append(v(*args) if callable(v) else v)
         return out
@@ -296,7 +297,8 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
 
     # ------------------------------------------------------------------ the vector API
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        if seed is None or isinstance(seed, (int, np.integer)):
+            super().reset(seed=None if seed is None else int(seed))  # the vector's np_random
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, (int, np.integer)):
@@ -307,37 +309,45 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
                 raise ValueError(
                     f"seed: expected {self.num_envs} seeds (one per episode), got {len(seeds)}"
                 )
-        if self._batch is not None:
-            obs, infos = self._batch.reset(seeds, options)
-        else:
-            parts = self._run("reset", [(s, options) for s in self._split(seeds)])
-            obs = [o for p in parts for o in p[0]]
-            infos = [i for p in parts for i in p[1]]
+        obs, infos = self.reset_lists(seeds, options)
         return self._batched(obs), self._infos(infos)
 
+    def reset_lists(self, seeds: Sequence[int | None], options: dict | None = None):
+        """Reset episode ``i`` with ``seeds[i]``: ``(obs list, info list)``, one per episode."""
+        if self._batch is not None:
+            return self._batch.reset(seeds, options)
+        parts = self._run("reset", [(s, options) for s in self._split(seeds)])
+        return [o for p in parts for o in p[0]], [i for p in parts for i in p[1]]
+
     def step(self, actions):
+        obs, rew, term, trunc, infos = self.step_lists(actions)
+        return self._batched(obs), rew, term, trunc, self._infos(infos)
+
+    def step_lists(self, actions):
+        """:meth:`step` with the observations and infos as lists, one per episode:
+        ``(obs list, rewards float64[N], terminated bool[N], truncated bool[N], info list)``."""
         actions = list(actions) if not isinstance(actions, np.ndarray) else actions
         if len(actions) != self.num_envs:
             raise ValueError(f"actions: expected {self.num_envs} actions, got {len(actions)}")
         if self._batch is not None:
-            obs, rew, term, trunc, infos = self._batch.step(actions)
-        else:
-            parts = self._run("step", [(a,) for a in self._split(actions)])
-            obs = [o for p in parts for o in p[0]]
-            rew = np.concatenate([p[1] for p in parts])
-            term = np.concatenate([p[2] for p in parts])
-            trunc = np.concatenate([p[3] for p in parts])
-            infos = [i for p in parts for i in p[4]]
-        self.last_infos = infos
-        return self._batched(obs), rew, term, trunc, self._infos(infos)
+            return self._batch.step(actions)
+        parts = self._run("step", [(a,) for a in self._split(actions)])
+        return (
+            [o for p in parts for o in p[0]],
+            np.concatenate([p[1] for p in parts]),
+            np.concatenate([p[2] for p in parts]),
+            np.concatenate([p[3] for p in parts]),
+            [i for p in parts for i in p[4]],
+        )
 
-    def _batched(self, obs: list):
+    def stack(self, obs: list) -> dict:
+        """Observations of the episodes (a list) as one batched observation (new arrays)."""
         self._obs = concatenate(self.single_observation_space, obs, self._obs)
-        self.last_obs = obs
         return {k: v.copy() for k, v in self._obs.items()}
 
+    _batched = stack
+
     def _infos(self, infos: list) -> dict:
-        self.last_infos = infos
         out: dict = {}
         for i, info in enumerate(infos):
             out = self._add_info(out, info, i)
@@ -345,9 +355,24 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
 
     def call(self, name: str, *args: Any) -> tuple:
         """``getattr(env, name)`` of every episode (called with ``args`` when callable)."""
+        return tuple(self.call_at(None, name, args))
+
+    def call_at(self, indices: Sequence[int] | None, name: str, args: tuple = ()) -> list:
+        """:meth:`call` for the episodes ``indices`` names (None: all), in that order."""
         if self._batch is not None:
-            return tuple(self._batch.call(name, args))
-        return tuple(v for part in self._run("call", [(name, args)] * self.workers) for v in part)
+            return self._batch.call(name, args, indices)
+        if indices is None:
+            return [v for part in self._run("call", [(name, args)] * self.workers) for v in part]
+        starts = np.cumsum([0, *self._sizes])
+        out = []
+        for i in indices:
+            w = int(np.searchsorted(starts, i, side="right")) - 1
+            self._conns[w].send(("call", (name, args, [int(i - starts[w])])))
+            status, value = self._conns[w].recv()
+            if status == "error":
+                raise value
+            out += value
+        return out
 
     def render(self):
         """One ``uint8[H, W, 3]`` picture per episode (``render_mode="rgb_array"``), else None."""
