@@ -1,8 +1,17 @@
 """GroupNav-v0 environment steps per second: 20 people, dt 0.25 s, ground truth and
-perceived, one process and 2 vector workers; peers in the same run.
+perceived, one process and 2 vector workers, the batched env with 1, 8 and 32 episodes;
+peers in the same run.
 
     python -m benchmarks.nav_env --json OUT [--steps N] [--grouper SPEC] [--socnavgym-python PATH]
-                                 [--no-peers]
+                                 [--no-peers] [--envs 1,8,32] [--batch-workers 0,2]
+
+Batched rows (``"batched": true``): ``gym.make_vec("simcrowd/GroupNav-v0", num_envs=envs,
+workers=W)`` (:class:`simcrowd.nav.vector.GroupNavVectorEnv`; ``workers`` 0: every episode in
+this process, else that many worker processes), random actions from its action space,
+``steps_per_s`` counting the env steps of all episodes, ``vs_single`` the ratio to the
+one-process row of the same observation measured just before in the same run (wall clock),
+and for ``workers`` 0 ``cpu_steps_per_s`` and ``cpu_vs_single`` from this process's CPU time.
+At the end a table of the ratios is printed.
 
 Rows ``{"observation", "humans", "workers", "steps_per_s"}`` (workers: 1 = the env in this
 process; 2 = ``gymnasium.vector.AsyncVectorEnv``, steps/s counts env steps of all workers);
@@ -94,6 +103,38 @@ def vector(observation: str, steps: int, grouper: str, workers: int = 2) -> floa
         return n * workers / (time.perf_counter() - t)
     finally:
         envs.close()
+
+
+def batched(observation: str, steps: int, grouper: str, envs: int, workers: int) -> tuple:
+    """Env steps per second (all episodes) of the batched env, wall clock and (workers 0)
+    this process's CPU time (None with workers)."""
+    vec = gym.make_vec(
+        "simcrowd/GroupNav-v0", num_envs=envs, workers=workers, **_kwargs(observation, grouper)
+    )
+    try:
+        vec.reset(seed=0)
+        vec.action_space.seed(0)
+        for _ in range(3):
+            vec.step(vec.action_space.sample())
+        n = max(5, steps // envs)
+        acts = [vec.action_space.sample() for _ in range(n)]
+        t, c = time.perf_counter(), time.process_time()
+        for a in acts:
+            vec.step(a)
+        wall, cpu = time.perf_counter() - t, time.process_time() - c
+        return n * envs / wall, (n * envs / cpu if workers == 0 else None)
+    finally:
+        vec.close()
+
+
+def _int_list(text: str, flag: str, least: int) -> list[int]:
+    try:
+        out = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        out = []
+    if not out or min(out) < least:
+        raise ValueError(f"{flag}: expected comma-separated integers >= {least}, got {text!r}")
+    return out
 
 
 # ---------------------------------------------------------------------------------- peers
@@ -431,7 +472,17 @@ def main(argv=None) -> int:
         "--socnavgym-python", default="", help="an interpreter with socnavgym 0.1.1 installed"
     )
     ap.add_argument("--no-peers", action="store_true", help="only our rows")
+    ap.add_argument("--envs", default="1,8,32", help="episodes of the batched rows")
+    ap.add_argument(
+        "--batch-workers", default="0,2", help="worker processes of the batched rows (0: none)"
+    )
     args = ap.parse_args(argv)
+    try:
+        env_counts = _int_list(args.envs, "--envs", 1)
+        batch_workers = _int_list(args.batch_workers, "--batch-workers", 0)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if args.steps < 1:
         print(
             f"error: --steps: expected a positive number of steps, got {args.steps}",
@@ -454,6 +505,7 @@ def main(argv=None) -> int:
         rows.append(row)
         print(json.dumps(row), flush=True)
 
+    ratios = []
     for obs in ("ground_truth", "perceived"):
         steps = args.steps if obs == "ground_truth" else max(50, args.steps // 4)
         sps, cpu = one_process(obs, steps, args.grouper)
@@ -466,6 +518,25 @@ def main(argv=None) -> int:
                 "cpu_steps_per_s": round(cpu, 1),
             }
         )
+        for workers in batch_workers:
+            for envs in env_counts:
+                if workers > envs:
+                    continue
+                b_sps, b_cpu = batched(obs, steps, args.grouper, envs, workers)
+                row = {
+                    "observation": obs,
+                    "humans": HUMANS,
+                    "batched": True,
+                    "envs": envs,
+                    "workers": workers,
+                    "steps_per_s": round(b_sps, 1),
+                    "vs_single": round(b_sps / sps, 2),
+                }
+                if b_cpu is not None:
+                    row["cpu_steps_per_s"] = round(b_cpu, 1)
+                    row["cpu_vs_single"] = round(b_cpu / cpu, 2)
+                emit(row)
+                ratios.append(row)
         emit(
             {
                 "observation": obs,
@@ -509,6 +580,19 @@ def main(argv=None) -> int:
         if why:
             row["note"] = why
         emit(row)
+    if ratios:
+        print("\nbatched env against the single env of the same run (steps/s, ratio):")
+        print(
+            f"{'observation':<13} {'envs':>4} {'workers':>7} {'steps/s':>9} {'x single':>8}"
+            f" {'cpu steps/s':>11} {'x single':>8}"
+        )
+        for r in ratios:
+            cpu = r.get("cpu_steps_per_s")
+            tail = f" {cpu:>11.0f} {r['cpu_vs_single']:>8.2f}" if cpu is not None else ""
+            print(
+                f"{r['observation']:<13} {r['envs']:>4} {r['workers']:>7} "
+                f"{r['steps_per_s']:>9.0f} {r['vs_single']:>8.2f}{tail}"
+            )
     from groupdet.fileio import atomic_write_text
 
     atomic_write_text(args.json, json.dumps(rows, indent=1))

@@ -15,9 +15,10 @@
   :mod:`~simcrowd.nav.rewards`, :mod:`~simcrowd.nav.metrics`). Every episode's observations,
   rewards, flags and infos are bit for bit those of a single environment reset with the
   same seed and given the same actions.
-- ``workers=W`` (0, the default: everything in this process) splits the episodes into ``W``
-  contiguous blocks, each stepped as above in its own worker process (they ignore Ctrl-C
-  and exit with this process); the results are gathered in episode order.
+- ``workers=W`` (0 or 1, the default 0: everything in this process) splits the episodes into
+  ``W`` contiguous blocks, each stepped as above: the first in this process while ``W - 1``
+  worker processes step the others (they ignore Ctrl-C and exit with this process); the
+  results are gathered in episode order. On two cores, ``workers=2`` keeps both busy.
 - Autoreset as gymnasium >= 1.0's ``AutoresetMode.NEXT_STEP`` (the default): the step after
   an episode ended resets it (its action is ignored; reward 0, not terminated, not
   truncated, the reset's observation and info). ``autoreset_mode="SameStep"`` resets in the
@@ -174,7 +175,9 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         num_envs: episodes, >= 1.
         config: as :class:`~simcrowd.nav.env.GroupNavEnv`'s (a NavConfig, a mapping, a YAML
             file, None).
-        workers: worker processes (0: all in this process); at most ``num_envs``.
+        workers: processes that step episodes, this one included (0 or 1: this one alone;
+            ``W``: ``W`` blocks of episodes, the first stepped here while ``W - 1`` worker
+            processes step the others); at most ``num_envs``.
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (or ``"NextStep"``) or ``SAME_STEP``.
         render_mode: None or ``"rgb_array"`` (:meth:`render` gives one picture per episode).
         **options: :class:`GroupNavEnv`'s options (fields of NavConfig).
@@ -215,14 +218,15 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         if mode == AutoresetMode.DISABLED:
             raise ConfigError("autoreset_mode", "expected 'NextStep' or 'SameStep', got 'Disabled'")
         self.num_envs = int(num_envs)
-        self.workers = int(workers)
+        self.workers = max(1, int(workers))
         self._same_step = mode == AutoresetMode.SAME_STEP
-        if workers == 0:
-            self._batch = EpisodeBatch(num_envs, config, options, self._same_step, render_mode)
-            probe = self._batch.envs[0]
-        else:  # one env here for the spaces and settings (no simulation before reset)
-            self._batch = None
-            probe = GroupNavEnv(config, **options)
+        self._sizes = [len(b) for b in np.array_split(np.arange(self.num_envs), self.workers)]
+        self._procs: list = []
+        self._conns: list = []
+        self.closed = False
+        # block 0 here (its first env gives the spaces and settings)
+        self._batch = EpisodeBatch(self._sizes[0], config, options, self._same_step, render_mode)
+        probe = self._batch.envs[0]
         self.single_observation_space = probe.observation_space
         self.single_action_space = probe.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -231,10 +235,7 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         self.metadata = {**probe.metadata, "autoreset_mode": mode}
         self.config = probe.config
         self._obs = create_empty_array(self.single_observation_space, self.num_envs)
-        self._procs: list = []
-        self._conns: list = []
-        self.closed = False
-        if self._batch is None:
+        if self.workers > 1:
             self._start_workers(config, options)
 
     # ------------------------------------------------------------------ workers
@@ -242,10 +243,8 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         ctx = mp.get_context(
             "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
         )
-        sizes = [len(b) for b in np.array_split(np.arange(self.num_envs), self.workers)]
-        self._sizes = sizes
         try:
-            for size in sizes:
+            for size in self._sizes[1:]:
                 here, there = ctx.Pipe()
                 proc = ctx.Process(
                     target=_worker,
@@ -283,10 +282,15 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
             raise error
         return results
 
-    def _run(self, cmd: str, per_worker_args: list) -> list:
-        for conn, args in zip(self._conns, per_worker_args):
+    def _run(self, cmd: str, per_block_args: list) -> list:
+        """``cmd`` on every block: sent to the workers, run here on block 0, gathered."""
+        for conn, args in zip(self._conns, per_block_args[1:]):
             conn.send((cmd, args))
-        return self._gather()
+        try:
+            mine = getattr(self._batch, cmd)(*per_block_args[0])
+        finally:
+            others = self._gather()  # (every worker answers before anything is raised)
+        return [mine, *others]
 
     def _split(self, items: Sequence) -> list:
         out, at = [], 0
@@ -310,28 +314,30 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
                     f"seed: expected {self.num_envs} seeds (one per episode), got {len(seeds)}"
                 )
         obs, infos = self.reset_lists(seeds, options)
-        return self._batched(obs), self._infos(infos)
+        return self.stack(obs), self._infos(infos)
 
     def reset_lists(self, seeds: Sequence[int | None], options: dict | None = None):
         """Reset episode ``i`` with ``seeds[i]``: ``(obs list, info list)``, one per episode."""
-        if self._batch is not None:
-            return self._batch.reset(seeds, options)
-        parts = self._run("reset", [(s, options) for s in self._split(seeds)])
+        parts = self._run("reset", [(s, options) for s in self._split(list(seeds))])
         return [o for p in parts for o in p[0]], [i for p in parts for i in p[1]]
 
     def step(self, actions):
         obs, rew, term, trunc, infos = self.step_lists(actions)
-        return self._batched(obs), rew, term, trunc, self._infos(infos)
+        return self.stack(obs), rew, term, trunc, self._infos(infos)
 
     def step_lists(self, actions):
         """:meth:`step` with the observations and infos as lists, one per episode:
-        ``(obs list, rewards float64[N], terminated bool[N], truncated bool[N], info list)``."""
+        ``(obs list, rewards float64[N], terminated bool[N], truncated bool[N], info list)``.
+
+        Raises:
+            ActionError: a bad action (nothing moved in that block of episodes).
+        """
         actions = list(actions) if not isinstance(actions, np.ndarray) else actions
         if len(actions) != self.num_envs:
             raise ValueError(f"actions: expected {self.num_envs} actions, got {len(actions)}")
-        if self._batch is not None:
-            return self._batch.step(actions)
         parts = self._run("step", [(a,) for a in self._split(actions)])
+        if len(parts) == 1:
+            return parts[0]
         return (
             [o for p in parts for o in p[0]],
             np.concatenate([p[1] for p in parts]),
@@ -345,8 +351,6 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         self._obs = concatenate(self.single_observation_space, obs, self._obs)
         return {k: v.copy() for k, v in self._obs.items()}
 
-    _batched = stack
-
     def _infos(self, infos: list) -> dict:
         out: dict = {}
         for i, info in enumerate(infos):
@@ -359,16 +363,20 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
 
     def call_at(self, indices: Sequence[int] | None, name: str, args: tuple = ()) -> list:
         """:meth:`call` for the episodes ``indices`` names (None: all), in that order."""
-        if self._batch is not None:
-            return self._batch.call(name, args, indices)
         if indices is None:
             return [v for part in self._run("call", [(name, args)] * self.workers) for v in part]
         starts = np.cumsum([0, *self._sizes])
         out = []
         for i in indices:
+            if not 0 <= i < self.num_envs:
+                raise IndexError(f"episode {i}: expected an index in [0, {self.num_envs})")
             w = int(np.searchsorted(starts, i, side="right")) - 1
-            self._conns[w].send(("call", (name, args, [int(i - starts[w])])))
-            status, value = self._conns[w].recv()
+            local = [int(i - starts[w])]
+            if w == 0:
+                out += self._batch.call(name, args, local)
+                continue
+            self._conns[w - 1].send(("call", (name, args, local)))
+            status, value = self._conns[w - 1].recv()
             if status == "error":
                 raise value
             out += value
@@ -381,8 +389,7 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         return self.call("render")
 
     def close_extras(self, **kwargs: Any) -> None:
-        if self._batch is not None:
-            self._batch.close()
+        self._batch.close()
         for conn in self._conns:
             try:
                 conn.send(("close", ()))

@@ -90,10 +90,11 @@ def test_each_episode_is_a_single_env_bit_for_bit_across_autoresets(kw):
     singles.close()
 
 
-def test_worker_processes_give_the_same_episodes():
+@pytest.mark.parametrize("workers", [2, 3])
+def test_worker_processes_give_the_same_episodes(workers):
     kw = dict(scenario="nav-crossing", time_limit=4.0)
     here = GroupNavVectorEnv(5, **kw)
-    there = GroupNavVectorEnv(5, workers=2, **kw)
+    there = GroupNavVectorEnv(5, workers=workers, **kw)
     try:
         rng = np.random.default_rng(2)
         o1, i1 = here.reset(seed=[3, 4, 5, 8, 13])
@@ -101,7 +102,8 @@ def test_worker_processes_give_the_same_episodes():
         _same((o1, i1), (o2, i2))
         for a in _actions(here.single_action_space, rng, 30, 5):
             _same(here.step(a), there.step(a))
-        assert len(there.call("steps")) == 5
+        assert there.call("steps") == here.call("steps")
+        assert there.call_at([4, 0], "steps") == here.call_at([4, 0], "steps")
     finally:
         here.close()
         there.close()
