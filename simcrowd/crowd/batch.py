@@ -65,63 +65,54 @@ def accelerations_many(
     pos, vel = stacked.position, stacked.velocity
     look = _look(stacked, *_unit(stacked.target - pos))
     stand, walk_v0 = _columns(stacked)
-    # per world: its people's rows in the stacked arrays and its robot's row
-    parts = {k: [] for k in ("pos", "rad", "look", "vel", "group", "stand", "wv0", "wg")}
-    prow, robot_rows, pairs, members = [], [], [], ([], [], [])
-    grouped_rows = []
-    at = row = g_at = 0
-    for (pe, rb, rr), n in zip(worlds, sizes):
-        sl = slice(at, at + n)
+    # the extended rows: each world's people, then its robot (if it has one)
+    n_w = np.array(sizes, np.int64)
+    robots = [(k, rb, rr) for k, (_, rb, rr) in enumerate(worlds) if rb is not None]
+    m_w = n_w.copy()
+    m_w[[k for k, _, _ in robots]] += 1
+    start = np.concatenate(([0], np.cumsum(m_w)[:-1]))
+    p_start = np.concatenate(([0], np.cumsum(n_w)[:-1]))
+    prow = np.arange(stacked.n) + np.repeat(start - p_start, n_w)
+    robot_rows = (start + n_w)[[k for k, _, _ in robots]]
+    M = int(m_w.sum())
+
+    def rows(people_values, robot_values, fill, dtype=np.float64):
+        out = np.full((M, *people_values.shape[1:]), fill, dtype)
+        out[prow] = people_values
+        if robots:
+            out[robot_rows] = robot_values
+        return out
+
+    rb_pose = np.array([(rb.x, rb.y, rb.yaw, rb.vx, rb.vy, rr) for _, rb, rr in robots]).reshape(
+        -1, 6
+    )
+    yaw = rb_pose[:, 2].tolist()
+    ext = (
+        rows(pos, rb_pose[:, 0:2], 0.0),
+        rows(stacked.radius, rb_pose[:, 5], 0.0),
+        rows(look[0], [(math.cos(y), math.sin(y)) for y in yaw] if robots else 0.0, 0.0),
+        rows(vel, rb_pose[:, 3:5], 0.0),
+        rows(cat([pe.group for pe, _, _ in worlds]), -2, -2, np.int64),
+        rows(stand, False, False, bool),
+        rows(walk_v0, 0.0, 0.0),
+    )
+    pos_x = ext[0]
+    pairs, members, grouped_rows, wgs = [], ([], [], []), [], []
+    g_at = 0
+    for k, (pe, _, _) in enumerate(worlds):
+        s0, n, p0 = int(start[k]), sizes[k], int(p_start[k])
+        pairs.append(
+            forces.neighbour_pairs(pos_x[s0 : s0 + int(m_w[k])], params.neighbour_cutoff) + s0
+        )
         wg = pe.walking_groups()
-        grouped = bool((wg >= 0).any())
-        blocks = [
-            ("pos", pos[sl]),
-            ("rad", pe.radius.astype(np.float64, copy=False)),
-            ("look", look[0][sl]),
-            ("vel", vel[sl]),
-            ("group", pe.group.astype(np.int64, copy=False)),
-            ("stand", stand[sl]),
-            ("wv0", walk_v0[sl]),
-            ("wg", wg),
-        ]
-        for key, v in blocks:
-            parts[key].append(v)
-        m = n
-        if rb is not None:
-            for key, v in (
-                ("pos", ((rb.x, rb.y),)),
-                ("rad", np.array((rr,), np.float64)),
-                ("look", ((math.cos(rb.yaw), math.sin(rb.yaw)),)),
-                ("vel", ((rb.vx, rb.vy),)),
-                ("group", np.array((-2,), np.int64)),
-                ("stand", np.zeros(1, bool)),
-                ("wv0", np.zeros(1)),
-                ("wg", np.array((-1,), np.int64)),
-            ):
-                parts[key].append(v)
-            robot_rows.append(row + n)
-            m = n + 1
-        ext_w = cat(parts["pos"][-2:]) if rb is not None else pos[sl]
-        pairs.append(forces.neighbour_pairs(ext_w, params.neighbour_cutoff) + row)
-        prow.append(np.arange(row, row + n))
-        if grouped:
-            rows, gi, count = pe.walking_group_members()
-            members[0].append(rows + at)
+        wgs.append(wg)
+        if n and (wg >= 0).any():
+            mrows, gi, count = pe.walking_group_members()
+            members[0].append(mrows + p0)
             members[1].append(gi + g_at)
             members[2].append(count)
             g_at += count.shape[0]
-            grouped_rows.append(np.arange(at, at + n))
-        at += n
-        row += m
-    ext = (
-        cat(parts["pos"]).astype(np.float64, copy=False),
-        cat(parts["rad"]),
-        cat(parts["look"]).astype(np.float64, copy=False),
-        cat(parts["vel"]).astype(np.float64, copy=False),
-        cat(parts["group"]),
-        cat(parts["stand"]),
-        cat(parts["wv0"]),
-    )
+            grouped_rows.append(np.arange(p0, p0 + n))
     grouped = bool(grouped_rows)
     if grouped:
         stacked.members = tuple(cat(x) for x in members)
@@ -132,9 +123,9 @@ def accelerations_many(
         look,
         ext,
         cat(pairs),
-        np.array(robot_rows, np.int64) if robot_rows else None,
-        cat(prow),
-        cat(parts["wg"]) if grouped else None,
+        robot_rows if robots else None,
+        prow,
+        rows(cat(wgs), -1, -1, np.int64) if grouped else None,
         cat(grouped_rows) if grouped else None,
     )
     return np.split(acc, np.cumsum(sizes)[:-1])
