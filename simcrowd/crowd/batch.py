@@ -97,7 +97,7 @@ def accelerations_many(
         rows(walk_v0, 0.0, 0.0),
     )
     pos_x = ext[0]
-    pairs, members, grouped_rows, wgs = [], ([], [], []), [], []
+    pairs, members, wgs = [], ([], [], []), []
     g_at = 0
     for k, (pe, _, _) in enumerate(worlds):
         s0, n, p0 = int(start[k]), sizes[k], int(p_start[k])
@@ -112,8 +112,7 @@ def accelerations_many(
             members[1].append(gi + g_at)
             members[2].append(count)
             g_at += count.shape[0]
-            grouped_rows.append(np.arange(p0, p0 + n))
-    grouped = bool(grouped_rows)
+    grouped = g_at > 0
     if grouped:
         stacked.members = tuple(cat(x) for x in members)
     acc = _accelerations(
@@ -126,7 +125,6 @@ def accelerations_many(
         robot_rows if robots else None,
         prow,
         rows(cat(wgs), -1, -1, np.int64) if grouped else None,
-        cat(grouped_rows) if grouped else None,
     )
     return np.split(acc, np.cumsum(sizes)[:-1])
 

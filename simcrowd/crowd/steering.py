@@ -280,7 +280,7 @@ def accelerations(
         wg = np.concatenate((wg, (-1,)))
     robot_rows = None if robot is None else np.array([n])
     return _accelerations(
-        people, walls, params, look, ext, pairs, robot_rows, None, wg if grouped else None, None
+        people, walls, params, look, ext, pairs, robot_rows, None, wg if grouped else None
     )
 
 
@@ -312,14 +312,12 @@ def _accelerations(
     robot_rows: np.ndarray | None,
     prow: np.ndarray | None,
     wg_x: np.ndarray | None,
-    grouped_rows: np.ndarray | None,
 ) -> np.ndarray:
     """The sum of :func:`accelerations` over rows ``ext`` (people and robots: positions,
     radii, look directions, velocities, group labels, standing, moving desired speeds),
     ``pairs`` of those rows; ``robot_rows`` the robots' rows (None: none), ``prow`` the
     people's rows (None: the first ``people.n``), ``wg_x`` the walking-group labels of the
-    rows (None: no walking group anywhere), ``grouped_rows`` the people whose world has a
-    walking group (None: all)."""
+    rows (None: no walking group anywhere)."""
     p = params
     n = people.n
     pos, vel = people.position, people.velocity
@@ -416,15 +414,11 @@ def _accelerations(
     acc += wall_repulsion(pos, radius, walls, p.wall_strength, p.wall_range, p.wall_cutoff)
     if grouped:
         gaze, attraction = _group_gaze_attraction(people, pos, vel, e, p)
-        if grouped_rows is None:
-            acc += gaze
-            acc += attraction
-            acc += grep[:n] if prow is None else grep[prow]
-        else:  # only where that world has walking groups (elsewhere: nothing, not + 0.0)
-            g = grouped_rows
-            acc[g] += gaze[g]
-            acc[g] += attraction[g]
-            acc[g] += grep[prow[g]]
+        # (in a world without walking groups these rows are +0.0 and change nothing: after
+        # the repulsion's sums are added, no acceleration is -0.0)
+        acc += gaze
+        acc += attraction
+        acc += grep[:n] if prow is None else grep[prow]
     return acc
 
 
