@@ -18,7 +18,8 @@
 - ``workers=W`` (0 or 1, the default 0: everything in this process) splits the episodes into
   ``W`` contiguous blocks, each stepped as above: the first in this process while ``W - 1``
   worker processes step the others (they ignore Ctrl-C and exit with this process); the
-  results are gathered in episode order. On two cores, ``workers=2`` keeps both busy.
+  results are gathered in episode order. On two cores, ``workers=2`` keeps both busy. With
+  perceived observations a worker process runs its grouper's torch on one thread.
 - Autoreset as gymnasium >= 1.0's ``AutoresetMode.NEXT_STEP`` (the default): the step after
   an episode ended resets it (its action is ignored; reward 0, not terminated, not
   truncated, the reset's observation and info). ``autoreset_mode="SameStep"`` resets in the
@@ -36,6 +37,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
+import sys
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -152,6 +154,10 @@ def _worker(conn, parent: int, n: int, config, options, same_step, render_mode) 
     except Exception as exc:  # reported to the parent, which raises it
         conn.send(("error", exc))
         return
+    if batch.envs[0]._grouper is not None and "torch" in sys.modules:
+        # the worker processes are the parallelism: one torch thread each (more only wait
+        # for each other when every core steps episodes)
+        sys.modules["torch"].set_num_threads(1)
     conn.send(("ok", None))
     while True:
         try:
