@@ -7,11 +7,14 @@ peers in the same run.
 
 Batched rows (``"batched": true``): ``gym.make_vec("simcrowd/GroupNav-v0", num_envs=envs,
 workers=W)`` (:class:`simcrowd.nav.vector.GroupNavVectorEnv`; ``workers`` 0: every episode in
-this process, else that many worker processes), random actions from its action space,
-``steps_per_s`` counting the env steps of all episodes, ``vs_single`` the ratio to the
-one-process row of the same observation measured just before in the same run (wall clock),
-and for ``workers`` 0 ``cpu_steps_per_s`` and ``cpu_vs_single`` from this process's CPU time.
-At the end a table of the ratios is printed.
+this process, else that many processes, this one included), random actions from its action
+space after 10 steps, ``steps_per_s`` counting the env steps of all episodes per second of
+wall-clock time, ``vs_single`` its ratio to the one-process row of the same observation
+measured just before in the same run; ``cpu_steps_per_s`` per second of CPU time of all the
+env's processes together (``time.process_time`` of each) and ``cpu_vs_single`` its ratio to
+the single env's ``cpu_steps_per_s``; ``busiest_cpu_steps_per_s`` per CPU second of its
+busiest process (what the processes would give with a core each and no waiting). At the end
+a table of the ratios is printed.
 
 Rows ``{"observation", "humans", "workers", "steps_per_s"}`` (workers: 1 = the env in this
 process; 2 = ``gymnasium.vector.AsyncVectorEnv``, steps/s counts env steps of all workers);
@@ -106,23 +109,25 @@ def vector(observation: str, steps: int, grouper: str, workers: int = 2) -> floa
 
 
 def batched(observation: str, steps: int, grouper: str, envs: int, workers: int) -> tuple:
-    """Env steps per second (all episodes) of the batched env, wall clock and (workers 0)
-    this process's CPU time (None with workers)."""
+    """Env steps per second (all episodes) of the batched env: of wall-clock time, of the CPU
+    time of all its processes together, and of the busiest process's CPU time."""
     vec = gym.make_vec(
         "simcrowd/GroupNav-v0", num_envs=envs, workers=workers, **_kwargs(observation, grouper)
     )
     try:
         vec.reset(seed=0)
         vec.action_space.seed(0)
-        for _ in range(3):
+        for _ in range(10):  # as the single env's rows: a full perceived window (8 steps)
             vec.step(vec.action_space.sample())
         n = max(5, steps // envs)
         acts = [vec.action_space.sample() for _ in range(n)]
-        t, c = time.perf_counter(), time.process_time()
+        c0 = vec.unwrapped.process_times()
+        t = time.perf_counter()
         for a in acts:
             vec.step(a)
-        wall, cpu = time.perf_counter() - t, time.process_time() - c
-        return n * envs / wall, (n * envs / cpu if workers == 0 else None)
+        wall = time.perf_counter() - t
+        cpu = [b - a for a, b in zip(c0, vec.unwrapped.process_times())]
+        return n * envs / wall, n * envs / sum(cpu), n * envs / max(cpu)
     finally:
         vec.close()
 
@@ -522,7 +527,7 @@ def main(argv=None) -> int:
             for envs in env_counts:
                 if workers > envs:
                     continue
-                b_sps, b_cpu = batched(obs, steps, args.grouper, envs, workers)
+                b_sps, b_cpu, b_busiest = batched(obs, steps, args.grouper, envs, workers)
                 row = {
                     "observation": obs,
                     "humans": HUMANS,
@@ -531,10 +536,10 @@ def main(argv=None) -> int:
                     "workers": workers,
                     "steps_per_s": round(b_sps, 1),
                     "vs_single": round(b_sps / sps, 2),
+                    "cpu_steps_per_s": round(b_cpu, 1),
+                    "cpu_vs_single": round(b_cpu / cpu, 2),
+                    "busiest_cpu_steps_per_s": round(b_busiest, 1),
                 }
-                if b_cpu is not None:
-                    row["cpu_steps_per_s"] = round(b_cpu, 1)
-                    row["cpu_vs_single"] = round(b_cpu / cpu, 2)
                 emit(row)
                 ratios.append(row)
         emit(
@@ -584,14 +589,13 @@ def main(argv=None) -> int:
         print("\nbatched env against the single env of the same run (steps/s, ratio):")
         print(
             f"{'observation':<13} {'envs':>4} {'workers':>7} {'steps/s':>9} {'x single':>8}"
-            f" {'cpu steps/s':>11} {'x single':>8}"
+            f" {'cpu steps/s':>11} {'x single':>8} {'busiest':>8}"
         )
         for r in ratios:
-            cpu = r.get("cpu_steps_per_s")
-            tail = f" {cpu:>11.0f} {r['cpu_vs_single']:>8.2f}" if cpu is not None else ""
             print(
                 f"{r['observation']:<13} {r['envs']:>4} {r['workers']:>7} "
-                f"{r['steps_per_s']:>9.0f} {r['vs_single']:>8.2f}{tail}"
+                f"{r['steps_per_s']:>9.0f} {r['vs_single']:>8.2f} {r['cpu_steps_per_s']:>11.0f}"
+                f" {r['cpu_vs_single']:>8.2f} {r['busiest_cpu_steps_per_s']:>8.0f}"
             )
     from groupdet.fileio import atomic_write_text
 

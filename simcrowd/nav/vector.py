@@ -38,6 +38,7 @@ import multiprocessing as mp
 import os
 import signal
 import sys
+import time
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -137,6 +138,10 @@ class EpisodeBatch:
             v = getattr(env, name)
             out.append(v(*args) if callable(v) else v)
         return out
+
+    def cpu_time(self) -> float:
+        """This process's CPU time so far, s (``time.process_time``)."""
+        return time.process_time()
 
     def close(self) -> None:
         for env in self.envs:
@@ -387,6 +392,10 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
                 raise value
             out += value
         return out
+
+    def process_times(self) -> list[float]:
+        """CPU time so far (s) of each process that steps episodes: this one, then the workers."""
+        return [float(t) for t in self._run("cpu_time", [()] * self.workers)]
 
     def render(self):
         """One ``uint8[H, W, 3]`` picture per episode (``render_mode="rgb_array"``), else None."""

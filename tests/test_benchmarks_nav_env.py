@@ -1,0 +1,31 @@
+"""``python -m benchmarks.nav_env``: its batched rows and ratio table, and its argument checks."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from benchmarks import nav_env
+
+
+def test_batched_rows_carry_ratios_to_the_single_env(tmp_path, capsys):
+    out = tmp_path / "nav.json"
+    argv = ["--json", str(out), "--steps", "8", "--envs", "1,2", "--batch-workers", "0,2"]
+    assert nav_env.main([*argv, "--no-peers", "--grouper", "baseline:proximity"]) == 0
+    rows = json.loads(out.read_text())
+    batched = [r for r in rows if r.get("batched")]
+    assert {(r["observation"], r["envs"], r["workers"]) for r in batched} == {
+        (o, e, w) for o in ("ground_truth", "perceived") for e in (1, 2) for w in (0, 2) if w <= e
+    }
+    for r in batched:
+        assert r["steps_per_s"] > 0 and r["vs_single"] > 0 and r["cpu_vs_single"] > 0
+        assert r["busiest_cpu_steps_per_s"] >= r["cpu_steps_per_s"]
+    assert "batched env against the single env" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("flag", ["--envs", "--batch-workers"])
+def test_bad_lists_exit_2_writing_nothing(tmp_path, capsys, flag):
+    out = tmp_path / "nav.json"
+    assert nav_env.main(["--json", str(out), flag, "1,x"]) == 2
+    assert flag in capsys.readouterr().err and not out.exists()
