@@ -45,7 +45,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
-from gymnasium.vector.utils import batch_space, concatenate, create_empty_array
+from gymnasium.vector.utils import batch_space, create_empty_array
 
 from ..crowd.batch import step_many
 from .actions import check_box_action, check_discrete_action
@@ -359,8 +359,12 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
 
     def stack(self, obs: list) -> dict:
         """Observations of the episodes (a list) as one batched observation (new arrays)."""
-        self._obs = concatenate(self.single_observation_space, obs, self._obs)
-        return {k: v.copy() for k, v in self._obs.items()}
+        out = {}
+        for key, buf in self._obs.items():  # (row by row: np.stack is slow on small arrays)
+            for i, o in enumerate(obs):
+                buf[i] = o[key]
+            out[key] = buf.copy()
+        return out
 
     def _infos(self, infos: list) -> dict:
         out: dict = {}
