@@ -70,16 +70,16 @@ class GroupNavVecEnv(VecEnv):
         options = [o or None for o in self._options]
         if any(o != options[0] for o in options):
             raise ValueError("GroupNavVecEnv: one reset option dict for all episodes")
-        obs, self.reset_infos = self.venv.reset_lists(list(self._seeds), options[0])
+        obs, self.reset_infos = self.venv.reset_arrays(list(self._seeds), options[0])
         self._reset_seeds()
         self._reset_options()
-        return self.venv.stack(obs)
+        return obs
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = actions
 
     def step_wait(self):
-        obs, rewards, terminated, truncated, infos = self.venv.step_lists(self._actions)
+        obs, rewards, terminated, truncated, infos = self.venv.step_arrays(self._actions)
         out = []
         for i, info in enumerate(infos):
             if "final_info" in info:  # ended: the episode's last info, the next one's reset
@@ -92,7 +92,7 @@ class GroupNavVecEnv(VecEnv):
                 last["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             out.append(last)
         dones = terminated | truncated
-        return self.venv.stack(obs), rewards.astype(np.float32), dones, out
+        return obs, rewards.astype(np.float32), dones, out
 
     def close(self) -> None:
         self.venv.close()

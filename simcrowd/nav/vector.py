@@ -29,7 +29,9 @@
 - ``reset(seed=s)``: episode ``i`` is reset with seed ``s + i``; a list gives one seed per
   episode (None: unseeded), as gymnasium's vector envs.
 - Observations: the single space batched (``Dict`` of arrays with a leading ``N`` axis);
-  infos gathered per key with ``_key`` masks (gymnasium's vector infos).
+  infos gathered per key with ``_key`` masks (gymnasium's vector infos); ``step_arrays`` /
+  ``reset_arrays`` give one info dict per episode instead. A worker process sends its
+  block's observations batched.
 """
 
 from __future__ import annotations
@@ -81,6 +83,27 @@ class EpisodeBatch:
             self.envs.append(GroupNavEnv(config, render_mode=render_mode, **options))
         self.same_step = same_step
         self.ended = np.zeros(n, bool)
+        self._buf = create_empty_array(first.observation_space, n)
+
+    def stacked(self, obs: Sequence[dict]) -> dict:
+        """The episodes' observations as one batched observation (new arrays)."""
+        out = {}
+        for key, buf in self._buf.items():  # (row by row: np.stack is slow on small arrays)
+            for i, o in enumerate(obs):
+                buf[i] = o[key]
+            out[key] = buf.copy()
+        return out
+
+    def reset_arrays(self, seeds: Sequence[int | None], options: dict | None = None):
+        """:meth:`reset` with the observations batched: ``(obs dict, info list)``."""
+        obs, infos = self.reset(seeds, options)
+        return self.stacked(obs), infos
+
+    def step_arrays(self, actions: Sequence[Any]):
+        """:meth:`step` with the observations batched: ``(obs dict, rewards, terminated,
+        truncated, info list)``."""
+        obs, rew, term, trunc, infos = self.step(actions)
+        return self.stacked(obs), rew, term, trunc, infos
 
     def reset(self, seeds: Sequence[int | None], options: dict | None = None):
         """Reset every episode (``seeds[i]`` for episode ``i``): ``(obs list, info list)``."""
@@ -179,6 +202,13 @@ def _worker(conn, parent: int, n: int, config, options, same_step, render_mode) 
             conn.send(("error", exc))
 
 
+def _joined(blocks: Sequence[dict]) -> dict:
+    """Batched observations of consecutive blocks of episodes as one."""
+    if len(blocks) == 1:
+        return blocks[0]
+    return {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
+
+
 class GroupNavVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` GroupNav episodes stepped together (see the module doc).
 
@@ -245,7 +275,6 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         self.render_mode = render_mode
         self.metadata = {**probe.metadata, "autoreset_mode": mode}
         self.config = probe.config
-        self._obs = create_empty_array(self.single_observation_space, self.num_envs)
         if self.workers > 1:
             self._start_workers(config, options)
 
@@ -324,21 +353,22 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
                 raise ValueError(
                     f"seed: expected {self.num_envs} seeds (one per episode), got {len(seeds)}"
                 )
-        obs, infos = self.reset_lists(seeds, options)
-        return self.stack(obs), self._infos(infos)
+        obs, infos = self.reset_arrays(seeds, options)
+        return obs, self._infos(infos)
 
-    def reset_lists(self, seeds: Sequence[int | None], options: dict | None = None):
-        """Reset episode ``i`` with ``seeds[i]``: ``(obs list, info list)``, one per episode."""
-        parts = self._run("reset", [(s, options) for s in self._split(list(seeds))])
-        return [o for p in parts for o in p[0]], [i for p in parts for i in p[1]]
+    def reset_arrays(self, seeds: Sequence[int | None], options: dict | None = None):
+        """Reset episode ``i`` with ``seeds[i]``: ``(obs, info list)``, the observation
+        batched, one info per episode."""
+        parts = self._run("reset_arrays", [(s, options) for s in self._split(list(seeds))])
+        return _joined([p[0] for p in parts]), [i for p in parts for i in p[1]]
 
     def step(self, actions):
-        obs, rew, term, trunc, infos = self.step_lists(actions)
-        return self.stack(obs), rew, term, trunc, self._infos(infos)
+        obs, rew, term, trunc, infos = self.step_arrays(actions)
+        return obs, rew, term, trunc, self._infos(infos)
 
-    def step_lists(self, actions):
-        """:meth:`step` with the observations and infos as lists, one per episode:
-        ``(obs list, rewards float64[N], terminated bool[N], truncated bool[N], info list)``.
+    def step_arrays(self, actions):
+        """:meth:`step` with one info per episode: ``(obs, rewards float64[N], terminated
+        bool[N], truncated bool[N], info list)``.
 
         Raises:
             ActionError: a bad action (nothing moved in that block of episodes).
@@ -346,25 +376,16 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         actions = list(actions) if not isinstance(actions, np.ndarray) else actions
         if len(actions) != self.num_envs:
             raise ValueError(f"actions: expected {self.num_envs} actions, got {len(actions)}")
-        parts = self._run("step", [(a,) for a in self._split(actions)])
+        parts = self._run("step_arrays", [(a,) for a in self._split(actions)])
         if len(parts) == 1:
             return parts[0]
         return (
-            [o for p in parts for o in p[0]],
+            _joined([p[0] for p in parts]),
             np.concatenate([p[1] for p in parts]),
             np.concatenate([p[2] for p in parts]),
             np.concatenate([p[3] for p in parts]),
             [i for p in parts for i in p[4]],
         )
-
-    def stack(self, obs: list) -> dict:
-        """Observations of the episodes (a list) as one batched observation (new arrays)."""
-        out = {}
-        for key, buf in self._obs.items():  # (row by row: np.stack is slow on small arrays)
-            for i, o in enumerate(obs):
-                buf[i] = o[key]
-            out[key] = buf.copy()
-        return out
 
     def _infos(self, infos: list) -> dict:
         out: dict = {}
