@@ -26,7 +26,6 @@ from .steering import (
     SteeringParams,
     Walls,
     _accelerations,
-    _columns,
     _look,
     _unit,
     accelerations,
@@ -64,7 +63,7 @@ def accelerations_many(
     stacked = _Stacked([pe for pe, _, _ in worlds])
     pos, vel = stacked.position, stacked.velocity
     look = _look(stacked, *_unit(stacked.target - pos))
-    stand, walk_v0 = _columns(stacked)
+    stand, walk_v0 = look[3:]
     # the extended rows: each world's people, then its robot (if it has one)
     n_w = np.array(sizes, np.int64)
     robots = [(k, rb, rr) for k, (_, rb, rr) in enumerate(worlds) if rb is not None]

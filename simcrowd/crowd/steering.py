@@ -259,7 +259,7 @@ def accelerations(
     n = people.n
     pos, vel = people.position, people.velocity
     look = _look(people, *_unit(people.target - pos))
-    cols = _columns(people)
+    cols = look[3:]
     if robot is not None:
         cat = np.concatenate
         ext = (
@@ -284,29 +284,26 @@ def accelerations(
     )
 
 
-def _look(people, e: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(look, e, dist)``: where everybody looks (``float64[n, 2]``: the unit direction to the
-    target ``e`` when moving, else the heading), ``e`` and the distance to the target."""
+def _look(people, e: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``(look, e, dist, stand, walk_v0)``: where everybody looks (``float64[n, 2]``: the
+    unit direction to the target ``e`` when moving, else the heading), ``e``, the distance to
+    the target, who stands (``bool[n]``) and the desired speed of the moving (``float64[n]``,
+    0 for the others)."""
     n = people.n
-    moving = (people.mode == WALK) | (people.mode == APPROACH)
+    mode = people.mode
+    moving = (mode == WALK) | (mode == APPROACH)
     look = np.empty((n, 2))
     look[:, 0] = np.cos(people.heading)
     look[:, 1] = np.sin(people.heading)
     np.copyto(look, e, where=moving[:, None])
-    return look, e, dist
-
-
-def _columns(people) -> tuple[np.ndarray, np.ndarray]:
-    """``(stand bool[n], walk_v0 float64[n])``: who stands, the desired speed of the moving."""
-    moving = (people.mode == WALK) | (people.mode == APPROACH)
-    return people.mode == STAND, np.where(moving, people.v0, 0.0)
+    return look, e, dist, mode == STAND, np.where(moving, people.v0, 0.0)
 
 
 def _accelerations(
     people,
     walls: Walls,
     params: SteeringParams,
-    look3: tuple[np.ndarray, np.ndarray, np.ndarray],
+    look3: tuple[np.ndarray, ...],
     ext: tuple[np.ndarray, ...],
     pairs: np.ndarray,
     robot_rows: np.ndarray | None,
@@ -322,7 +319,7 @@ def _accelerations(
     n = people.n
     pos, vel = people.position, people.velocity
     mode, radius = people.mode, people.radius
-    look, e, dist = look3
+    look, e, dist = look3[:3]
     walk = mode == WALK
     v0 = people.v0
     pos_x, rad_x, look_x, vel_x, group_x, stand_x, walk_v0_x = ext
