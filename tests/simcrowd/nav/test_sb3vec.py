@@ -71,3 +71,20 @@ def test_ppo_learns_on_it():
     model.learn(32)
     assert model.num_timesteps == 32
     env.close()
+
+
+def test_sb3_wrappers_run_on_it_and_the_single_env_passes_check_env():
+    from stable_baselines3.common.env_checker import check_env
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    check_env(GroupNavEnv(**KW), warn=False)
+    keys = ["robot", "humans", "groups", "walls"]
+    env = VecMonitor(VecNormalize(GroupNavVecEnv(2, **KW), norm_obs_keys=keys))
+    env.seed(0)
+    env.reset()
+    episodes = []
+    for _ in range(9):
+        _, _, _, infos = env.step(np.zeros((2, 2), np.float32))
+        episodes += [i["episode"] for i in infos if "episode" in i]
+    assert len(episodes) == 2 and episodes[0]["l"] == 8
+    env.close()
