@@ -1,6 +1,7 @@
 """Group-aware robot navigation: the ``simcrowd/GroupNav-v0`` gymnasium environment.
 
-:mod:`.env` (the environment), :mod:`.config` (:class:`NavConfig`, its settings),
+:mod:`.env` (the environment), :mod:`.vector` (many episodes stepped together, the id's
+vector entry point; :mod:`.sb3vec` as a stable-baselines3 ``VecEnv``), :mod:`.config` (:class:`NavConfig`, its settings),
 :mod:`.features` and :mod:`.perception` (observations), :mod:`.actions`,
 :mod:`.groupspace` (group spaces, intrusion and cut-through tests), :mod:`.rewards`
 (:class:`RewardConfig`), :mod:`.metrics` (episode metrics); :mod:`.policies` (policies that
@@ -10,6 +11,7 @@ names below load on first use.
 
 _LAZY = {
     "GroupNavEnv": "env",
+    "GroupNavVectorEnv": "vector",
     "NavConfig": "config",
     "NavConfigError": "config",
     "load_nav_config": "config",
