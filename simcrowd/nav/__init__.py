@@ -3,10 +3,10 @@
 :mod:`.env` (the environment), :mod:`.vector` (many episodes stepped together, the id's
 vector entry point; :mod:`.sb3vec` as a stable-baselines3 ``VecEnv``), :mod:`.config`
 (:class:`NavConfig`, its settings), :mod:`.features` and :mod:`.perception`
-(observations), :mod:`.actions`, :mod:`.groupspace` (group spaces, intrusion and cut-through tests), :mod:`.rewards`
-(:class:`RewardConfig`), :mod:`.metrics` (episode metrics); :mod:`.policies` (policies that
-need no learning) and :mod:`.evaluate`. Importing this package loads none of them; the
-names below load on first use.
+(observations), :mod:`.actions`, :mod:`.groupspace` (group spaces, intrusion and
+cut-through tests), :mod:`.rewards` (:class:`RewardConfig`), :mod:`.metrics` (episode
+metrics); :mod:`.policies` (policies that need no learning) and :mod:`.evaluate`. Importing
+this package loads none of them; the names below load on first use.
 """
 
 _LAZY = {
