@@ -24,8 +24,8 @@
   an episode ended resets it (its action is ignored; reward 0, not terminated, not
   truncated, the reset's observation and info). ``autoreset_mode="SameStep"`` resets in the
   step that ended it (its last observation and info in ``info["final_obs"]`` /
-  ``info["final_info"]``, as gymnasium's ``SAME_STEP``); :class:`~simcrowd.nav.sb3vec.GroupNavVecEnv`
-  (stable-baselines3's ``VecEnv``) uses that.
+  ``info["final_info"]``, as gymnasium's ``SAME_STEP``);
+  :class:`~simcrowd.nav.sb3vec.GroupNavVecEnv` (stable-baselines3's ``VecEnv``) uses that.
 - ``reset(seed=s)``: episode ``i`` is reset with seed ``s + i``; a list gives one seed per
   episode (None: unseeded), as gymnasium's vector envs.
 - Observations: the single space batched (``Dict`` of arrays with a leading ``N`` axis);
