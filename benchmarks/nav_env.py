@@ -1,8 +1,20 @@
 """GroupNav-v0 environment steps per second: 20 people, dt 0.25 s, ground truth and
-perceived, one process and 2 vector workers; peers in the same run.
+perceived, one process and 2 vector workers, the batched env with 1, 8 and 32 episodes;
+peers in the same run.
 
     python -m benchmarks.nav_env --json OUT [--steps N] [--grouper SPEC] [--socnavgym-python PATH]
-                                 [--no-peers]
+                                 [--no-peers] [--envs 1,8,32] [--batch-workers 0,2]
+
+Batched rows (``"batched": true``): ``gym.make_vec("simcrowd/GroupNav-v0", num_envs=envs,
+workers=W)`` (:class:`simcrowd.nav.vector.GroupNavVectorEnv`; ``workers`` 0: every episode in
+this process, else that many processes, this one included), random actions from its action
+space after 10 steps, ``steps_per_s`` counting the env steps of all episodes per second of
+wall-clock time, ``vs_single`` its ratio to the one-process row of the same observation
+measured just before in the same run; ``cpu_steps_per_s`` per second of CPU time of all the
+env's processes together (``time.process_time`` of each) and ``cpu_vs_single`` its ratio to
+the single env's ``cpu_steps_per_s``; ``busiest_cpu_steps_per_s`` per CPU second of its
+busiest process (what the processes would give with a core each and no waiting). At the end
+a table of the ratios is printed.
 
 Rows ``{"observation", "humans", "workers", "steps_per_s"}`` (workers: 1 = the env in this
 process; 2 = ``gymnasium.vector.AsyncVectorEnv``, steps/s counts env steps of all workers);
@@ -94,6 +106,40 @@ def vector(observation: str, steps: int, grouper: str, workers: int = 2) -> floa
         return n * workers / (time.perf_counter() - t)
     finally:
         envs.close()
+
+
+def batched(observation: str, steps: int, grouper: str, envs: int, workers: int) -> tuple:
+    """Env steps per second (all episodes) of the batched env: of wall-clock time, of the CPU
+    time of all its processes together, and of the busiest process's CPU time."""
+    vec = gym.make_vec(
+        "simcrowd/GroupNav-v0", num_envs=envs, workers=workers, **_kwargs(observation, grouper)
+    )
+    try:
+        vec.reset(seed=0)
+        vec.action_space.seed(0)
+        for _ in range(10):  # as the single env's rows: a full perceived window (8 steps)
+            vec.step(vec.action_space.sample())
+        n = max(5, steps // envs)
+        acts = [vec.action_space.sample() for _ in range(n)]
+        c0 = vec.unwrapped.process_times()
+        t = time.perf_counter()
+        for a in acts:
+            vec.step(a)
+        wall = time.perf_counter() - t
+        cpu = [b - a for a, b in zip(c0, vec.unwrapped.process_times())]
+        return n * envs / wall, n * envs / sum(cpu), n * envs / max(cpu)
+    finally:
+        vec.close()
+
+
+def _int_list(text: str, flag: str, least: int) -> list[int]:
+    try:
+        out = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        out = []
+    if not out or min(out) < least:
+        raise ValueError(f"{flag}: expected comma-separated integers >= {least}, got {text!r}")
+    return out
 
 
 # ---------------------------------------------------------------------------------- peers
@@ -431,7 +477,17 @@ def main(argv=None) -> int:
         "--socnavgym-python", default="", help="an interpreter with socnavgym 0.1.1 installed"
     )
     ap.add_argument("--no-peers", action="store_true", help="only our rows")
+    ap.add_argument("--envs", default="1,8,32", help="episodes of the batched rows")
+    ap.add_argument(
+        "--batch-workers", default="0,2", help="worker processes of the batched rows (0: none)"
+    )
     args = ap.parse_args(argv)
+    try:
+        env_counts = _int_list(args.envs, "--envs", 1)
+        batch_workers = _int_list(args.batch_workers, "--batch-workers", 0)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if args.steps < 1:
         print(
             f"error: --steps: expected a positive number of steps, got {args.steps}",
@@ -454,6 +510,7 @@ def main(argv=None) -> int:
         rows.append(row)
         print(json.dumps(row), flush=True)
 
+    ratios = []
     for obs in ("ground_truth", "perceived"):
         steps = args.steps if obs == "ground_truth" else max(50, args.steps // 4)
         sps, cpu = one_process(obs, steps, args.grouper)
@@ -466,6 +523,25 @@ def main(argv=None) -> int:
                 "cpu_steps_per_s": round(cpu, 1),
             }
         )
+        for workers in batch_workers:
+            for envs in env_counts:
+                if workers > envs:
+                    continue
+                b_sps, b_cpu, b_busiest = batched(obs, steps, args.grouper, envs, workers)
+                row = {
+                    "observation": obs,
+                    "humans": HUMANS,
+                    "batched": True,
+                    "envs": envs,
+                    "workers": workers,
+                    "steps_per_s": round(b_sps, 1),
+                    "vs_single": round(b_sps / sps, 2),
+                    "cpu_steps_per_s": round(b_cpu, 1),
+                    "cpu_vs_single": round(b_cpu / cpu, 2),
+                    "busiest_cpu_steps_per_s": round(b_busiest, 1),
+                }
+                emit(row)
+                ratios.append(row)
         emit(
             {
                 "observation": obs,
@@ -509,6 +585,18 @@ def main(argv=None) -> int:
         if why:
             row["note"] = why
         emit(row)
+    if ratios:
+        print("\nbatched env against the single env of the same run (steps/s, ratio):")
+        print(
+            f"{'observation':<13} {'envs':>4} {'workers':>7} {'steps/s':>9} {'x single':>8}"
+            f" {'cpu steps/s':>11} {'x single':>8} {'busiest':>8}"
+        )
+        for r in ratios:
+            print(
+                f"{r['observation']:<13} {r['envs']:>4} {r['workers']:>7} "
+                f"{r['steps_per_s']:>9.0f} {r['vs_single']:>8.2f} {r['cpu_steps_per_s']:>11.0f}"
+                f" {r['cpu_vs_single']:>8.2f} {r['busiest_cpu_steps_per_s']:>8.0f}"
+            )
     from groupdet.fileio import atomic_write_text
 
     atomic_write_text(args.json, json.dumps(rows, indent=1))

@@ -113,7 +113,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "crowd.behaviour",
             ],
         ),
-        ("simulation", ["crowd.simulation"]),
+        ("simulation", ["crowd.simulation", "crowd.batch"]),
         (
             "sensors",
             [
@@ -181,12 +181,14 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "nav.features",
                 "nav.perception",
                 "nav.env",
+                "nav.vector",
                 "nav.observation",
                 "nav.policy",
                 "nav.social_force",
                 "nav.mpc",
                 "nav.policies",
                 "nav.sb3",
+                "nav.sb3vec",
                 "nav.evaluate",
             ],
         ),

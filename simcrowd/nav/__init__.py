@@ -1,15 +1,17 @@
 """Group-aware robot navigation: the ``simcrowd/GroupNav-v0`` gymnasium environment.
 
-:mod:`.env` (the environment), :mod:`.config` (:class:`NavConfig`, its settings),
-:mod:`.features` and :mod:`.perception` (observations), :mod:`.actions`,
-:mod:`.groupspace` (group spaces, intrusion and cut-through tests), :mod:`.rewards`
-(:class:`RewardConfig`), :mod:`.metrics` (episode metrics); :mod:`.policies` (policies that
-need no learning) and :mod:`.evaluate`. Importing this package loads none of them; the
-names below load on first use.
+:mod:`.env` (the environment), :mod:`.vector` (many episodes stepped together, the id's
+vector entry point; :mod:`.sb3vec` as a stable-baselines3 ``VecEnv``), :mod:`.config`
+(:class:`NavConfig`, its settings), :mod:`.features` and :mod:`.perception`
+(observations), :mod:`.actions`, :mod:`.groupspace` (group spaces, intrusion and
+cut-through tests), :mod:`.rewards` (:class:`RewardConfig`), :mod:`.metrics` (episode
+metrics); :mod:`.policies` (policies that need no learning) and :mod:`.evaluate`. Importing
+this package loads none of them; the names below load on first use.
 """
 
 _LAZY = {
     "GroupNavEnv": "env",
+    "GroupNavVectorEnv": "vector",
     "NavConfig": "config",
     "NavConfigError": "config",
     "load_nav_config": "config",
@@ -42,7 +44,11 @@ def register() -> None:
     import gymnasium
 
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="simcrowd.nav.env:GroupNavEnv")
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="simcrowd.nav.env:GroupNavEnv",
+            vector_entry_point="simcrowd.nav.vector:GroupNavVectorEnv",
+        )
 
 
 __all__ = ["ENV_ID", "register", *_LAZY]
