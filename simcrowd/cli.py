@@ -49,6 +49,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "simcrowd.commands.nav_eval",
         "evaluate navigation policies on simcrowd/GroupNav-v0 episodes",
     ),
+    "nav-train": (
+        "simcrowd.commands.nav_train",
+        "train the learned navigation policy from a recipe (behaviour cloning, then PPO)",
+    ),
 }
 
 

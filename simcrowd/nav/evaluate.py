@@ -12,7 +12,10 @@ NaN: e.g. ``time_to_goal`` of an episode that did not reach the goal) and saying
 episodes a figure rests on.
 
 Policy specs (:func:`load_policy`): a shipped name (``straight``, ``social-force``,
-``group-sf``, ``mpc``: :data:`simcrowd.nav.policies.POLICIES`); ``MODULE:CLASS`` for a
+``group-sf``, ``mpc``: :data:`simcrowd.nav.policies.POLICIES`); ``learned`` for the shipped
+learned policy (:mod:`.learned`, its weights in the package) or ``learned:PATH`` for a
+checkpoint of ``simcrowd nav-train`` (read with ``torch.load(weights_only=True)``);
+``MODULE:CLASS`` for a
 user's class (built with ``CLASS.from_env(env, seed=seed)`` when it has one, else
 ``CLASS()``; it needs ``act(obs)``, and ``reset(seed)`` is called when present); or
 ``sb3:PATH.zip`` for a stable-baselines3 model (PPO; ``sb3:ALGO:PATH.zip`` for another
@@ -44,6 +47,7 @@ __all__ = [
     "METRICS",
     "RATES",
     "check_policy_spec",
+    "learned_path",
     "load_policy",
     "vecnormalize_path",
     "run_episodes",
@@ -97,6 +101,18 @@ def _sb3_parts(spec: str) -> tuple[str, Path]:
     return "ppo", Path(rest)
 
 
+def learned_path(spec: str) -> Path | None:
+    """The checkpoint a ``learned`` or ``learned:PATH`` spec names (the shipped weights for
+    ``learned``), or None for another spec."""
+    if spec == "learned":
+        from .learned import SHIPPED_WEIGHTS
+
+        return SHIPPED_WEIGHTS
+    if spec.startswith("learned:"):
+        return Path(spec[len("learned:") :])
+    return None
+
+
 def check_policy_spec(spec: str) -> None:
     """Check a policy spec without building anything that needs an environment.
 
@@ -105,6 +121,15 @@ def check_policy_spec(spec: str) -> None:
             without ``act``, a missing model file, or stable-baselines3 not installed.
     """
     if spec in POLICIES:
+        return
+    path = learned_path(spec)
+    if path is not None:
+        from .learned import load_checkpoint
+
+        try:
+            load_checkpoint(path)
+        except PolicyError as exc:
+            raise PolicyError(f"--policy {spec}: {exc}") from None
         return
     if spec.startswith("sb3:"):
         algo, path = _sb3_parts(spec)
@@ -118,7 +143,7 @@ def check_policy_spec(spec: str) -> None:
     module, sep, name = spec.partition(":")
     if not sep or not module or not name:
         raise PolicyError(
-            f"--policy {spec}: unknown policy; expected one of {', '.join(POLICIES)}, MODULE:CLASS or sb3:PATH.zip"
+            f"--policy {spec}: unknown policy; expected one of {', '.join(POLICIES)}, learned, learned:PATH, MODULE:CLASS or sb3:PATH.zip"
         )
     try:
         obj = getattr(importlib.import_module(module), name)
@@ -138,6 +163,11 @@ def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
     check_policy_spec(spec)
     if spec in POLICIES:
         return POLICIES[spec].from_env(env, seed=seed)
+    path = learned_path(spec)
+    if path is not None:
+        from .learned import LearnedPolicy
+
+        return LearnedPolicy.from_checkpoint(path, env, spec)
     if spec.startswith("sb3:"):
         from .sb3 import load_sb3_policy
 
