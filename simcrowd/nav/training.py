@@ -456,10 +456,14 @@ def _ppo(recipe, net, run, curve, last, say, wall0, text) -> None:
         }
         curve["ppo"].append(entry)
         _log(run, entry)
+        rates = (
+            f"success {entry['success']:.2f}, collision {entry['collision']:.2f}"
+            if episodes
+            else "no episode ended"
+        )
         say(
             f"nav-train: PPO iteration {it + 1}/{ppo['iterations']}: {entry['timesteps']} steps, "
-            f"{entry['episodes']} episodes, success {entry['success']}, collision "
-            f"{entry['collision']}, {entry['seconds']:.0f} s"
+            f"{entry['episodes']} training episodes, {rates}, {entry['seconds']:.0f} s"
         )
         extra = {
             "curve": curve,

@@ -76,6 +76,20 @@ def test_a_masked_token_changes_nothing():
         assert not torch.allclose(net(obs_to_tensors(changed)), base)
 
 
+def test_masked_rows_count_as_absent():
+    """The output with padding rows equals the output with the padding cut off (the network
+    takes any number of rows): masked tokens are not attended."""
+    obs = _obs("plaza")
+    net = _net()
+    cut = dict(obs)
+    for key in ("humans", "groups", "walls"):
+        keep = max(1, int(obs[f"{key}_mask"].sum()))
+        cut[key], cut[f"{key}_mask"] = obs[key][:keep], obs[f"{key}_mask"][:keep]
+        assert keep < len(obs[key]), key
+    with torch.no_grad():
+        assert torch.allclose(net(obs_to_tensors(obs)), net(obs_to_tensors(cut)), atol=1e-6)
+
+
 def test_masked_batches_equal_their_single_rows():
     """Rows with different numbers of real tokens in one batch give what each gives alone."""
     a, b = _obs("plaza"), _obs("courtyard", 5)
@@ -227,3 +241,27 @@ def test_nav_train_smoke_runs_end_to_end_and_resumes(tmp_path, capsys):
     assert main([*argv, "--json", str(js)]) == 0
     assert json.loads(js.read_text())["policies"][spec]["summary"]["episodes"]["n"] == 1
     shutil.rmtree(out)
+
+
+@pytest.mark.parametrize("robot", ["holonomic", "unicycle"])
+def test_the_env_passes_stable_baselines3_check_env(robot):
+    env_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env_checker.check_env(GroupNavEnv(scenario="courtyard", robot=robot), warn=False)
+
+
+def test_the_sb3_extractor_is_the_policy_encoder():
+    pytest.importorskip("stable_baselines3")
+    from simcrowd.nav import training
+
+    recipe = load_nav_recipe(SMOKE)
+    venv = training._vec_env(recipe, 0)
+    model = training._ppo_model(recipe, venv)
+    net = _net(d_model=16, heads=2, layers=1)
+    training._to_sb3(net, model.policy)
+    obs = _obs("courtyard", 2)
+    with torch.no_grad():
+        sb3_mean = model.policy.get_distribution(
+            {k: v for k, v in obs_to_tensors(obs).items()}
+        ).distribution.mean
+        assert torch.allclose(sb3_mean, net(obs_to_tensors(obs)), atol=1e-6)
+    venv.close()
