@@ -11,7 +11,7 @@ __all__ = ["plot_curve"]
 def plot_curve(curve: dict[str, list[dict[str, Any]]], path: str | Path, title: str = "") -> None:
     """Write the learning curve as a PNG: left, the imitation loss over the behaviour-cloning
     epochs (one line per DAgger round); right, the success and collision rates of the training
-    episodes against environment steps of PPO, with the wall-clock minutes on top, and the
+    episodes against environment steps of PPO, annotated with the wall-clock minutes since the start, and the
     success of whoever drove each BC round at step 0.
 
     Args:
@@ -40,14 +40,15 @@ def plot_curve(curve: dict[str, list[dict[str, Any]]], path: str | Path, title: 
         steps = [e["timesteps"] for e in ppo]
         ax2.plot(steps, [e["success"] for e in ppo], "o-", label="success (training episodes)")
         ax2.plot(steps, [e["collision"] for e in ppo], "s-", label="collision")
-        top = ax2.secondary_xaxis(
-            "top",
-            functions=(
-                lambda x, s=steps, m=[e["seconds"] / 60 for e in ppo]: _interp(x, s, m),
-                lambda y, s=steps, m=[e["seconds"] / 60 for e in ppo]: _interp(y, m, s),
-            ),
-        )
-        top.set_xlabel("wall-clock minutes since the start", fontsize=8)
+        for e in ppo[:: max(1, len(ppo) // 4)] + ppo[-1:]:
+            ax2.annotate(
+                f"{e['seconds'] / 60:.0f} min",
+                (e["timesteps"], e["success"]),
+                textcoords="offset points",
+                xytext=(0, 8),
+                ha="center",
+                fontsize=7,
+            )
     for entry in curve.get("bc", []):
         ax2.plot([0], [entry["driver_success"]], "k^", ms=5)
     ax2.set_xlabel("PPO environment steps (triangles: BC rounds' drivers)")
@@ -58,11 +59,3 @@ def plot_curve(curve: dict[str, list[dict[str, Any]]], path: str | Path, title: 
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def _interp(x, xs, ys):
-    import numpy as np
-
-    if len(xs) < 2:
-        return np.asarray(x, dtype=float) * 0 + (ys[0] if ys else 0)
-    return np.interp(x, xs, ys)
