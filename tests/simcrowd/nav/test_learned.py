@@ -265,3 +265,36 @@ def test_the_sb3_extractor_is_the_policy_encoder():
         ).distribution.mean
         assert torch.allclose(sb3_mean, net(obs_to_tensors(obs)), atol=1e-6)
     venv.close()
+
+
+def test_the_shipped_weights_carry_the_shipped_recipe():
+    check_policy_spec("learned")
+    env = GroupNavEnv(scenario="courtyard")
+    policy = load_policy("learned", env)
+    assert isinstance(policy, LearnedPolicy)
+    _, doc = load_checkpoint(ROOT / "simcrowd" / "nav" / "weights" / "learned.pt")
+    assert nav_recipe_from_text(doc["recipe"]) == load_nav_recipe(SHIPPED)
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.contains(policy.act(obs))
+
+
+def test_ctrl_c_keeps_the_last_checkpoint_and_resume_finishes(tmp_path, monkeypatch, capsys):
+    from simcrowd.nav import training
+
+    log = training._log
+
+    def interrupted(run, entry):
+        if entry["stage"] == "ppo" and entry["iteration"] == 1:
+            raise KeyboardInterrupt
+        log(run, entry)
+
+    monkeypatch.setattr(training, "_log", interrupted)
+    out = tmp_path / "run"
+    argv = ["nav-train", "--recipe", str(SMOKE), "--out", str(out), "--no-progress"]
+    assert main(argv) == 130
+    assert "the last checkpoint is kept" in capsys.readouterr().err
+    assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["bc.pt", "ppo-000.pt"]
+    assert not (out / "policy.pt").exists()
+    monkeypatch.setattr(training, "_log", log)
+    assert main([*argv, "--resume"]) == 0
+    assert (out / "policy.pt").is_file() and (out / "checkpoints" / "ppo-001.pt").is_file()
