@@ -207,6 +207,7 @@ def fit_bc(
 
 
 # --------------------------------------------------------------------- PPO
+@functools.cache
 def _extractor_class():
     from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
