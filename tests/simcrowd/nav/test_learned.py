@@ -190,7 +190,7 @@ def test_nav_train_refuses_a_bad_recipe_before_work(tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"{bad}:3: bc.dagger_round: unknown key" in err and "did you mean 'dagger_rounds'" in err
     assert not out.exists()
-    bad.write_text("scenes: [no-such-scene]\n")
+    bad.write_text("scenes: [no-such-scene]\nppo:\n  timesteps: 0\n")
     assert main(["nav-train", "--recipe", str(bad), "--out", str(out)]) == 2
     assert "no-such-scene" in capsys.readouterr().err and not out.exists()
     assert main(["nav-train", "--recipe", str(tmp_path / "none.yaml"), "--out", str(out)]) == 2
@@ -204,6 +204,7 @@ def test_nav_train_refuses_a_bad_recipe_before_work(tmp_path, capsys):
 
 
 def test_nav_train_smoke_runs_end_to_end_and_resumes(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")  # the smoke recipe's PPO stage (the rl extra)
     out = tmp_path / "run"
     assert main(["nav-train", "--recipe", str(SMOKE), "--out", str(out), "--no-progress"]) == 0
     for name in ("policy.pt", "curve.png", "eval.json", "log.jsonl", "recipe.yaml"):
@@ -279,6 +280,7 @@ def test_the_shipped_weights_carry_the_shipped_recipe():
 
 
 def test_ctrl_c_keeps_the_last_checkpoint_and_resume_finishes(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("stable_baselines3")  # the smoke recipe's PPO stage (the rl extra)
     from simcrowd.nav import training
 
     log = training._log
