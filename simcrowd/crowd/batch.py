@@ -134,7 +134,7 @@ class _Stacked:
 
     def __init__(self, stores: Sequence[People]):
         cat = np.concatenate
-        for key in ("position", "velocity", "target", "heading", "mode", "radius", "v0"):
+        for key in ("position", "velocity", "target", "heading", "mode", "radius", "v0", "spacing"):
             setattr(self, key, cat([getattr(pe, key) for pe in stores]))
         self.n = int(self.position.shape[0])
         self.members: tuple | None = None

@@ -400,8 +400,11 @@ def _accelerations(
             gsame = ((wg_x[i0] >= 0) & (wg_x[i0] == wg_x[j0])).nonzero()[0]
             if gsame.size:
                 gi_, gj_ = i0[gsame], j0[gsame]
-                # d0 times the group's spacing factor (x 1.0 leaves the value as it is)
-                on = dpair[gsame] < rsum[gsame] + p.member_margin * people.spacing[gi_]
+                # d0 times the group's spacing factor (x 1.0 leaves the value as it is), read
+                # by row: stacked worlds interleave people and robots
+                spacing_x = np.ones(m)
+                spacing_x[slice(n) if prow is None else prow] = people.spacing
+                on = dpair[gsame] < rsum[gsame] + p.member_margin * spacing_x[gi_]
                 fx = p.member_repulsion * on * nx[gsame]
                 fy = p.member_repulsion * on * ny[gsame]
                 grep[:, 0] = np.bincount(gi_, fx, m) - np.bincount(gj_, fx, m)

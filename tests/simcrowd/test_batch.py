@@ -47,21 +47,27 @@ def test_stacked_accelerations_equal_each_world_alone(seed):
         assert acc.tobytes() == want.tobytes()
 
 
-def _sims(name, seeds):
+def _sims(name, seeds, spacing=None):
     sc = load_nav_scenario(name)
     sc = replace(
         sc, fps=8, steps_per_frame=1, robot=RobotSpec(((1.0, 1.0), (5.0, 5.0)), 0.0, 0.3, False)
     )
+    if spacing is not None:  # walking groups keeping their own spacing, source by source
+        sc = replace(sc, sources=tuple(replace(s, spacing=spacing) for s in sc.sources))
     sims = [Simulation(sc, s) for s in seeds]
     if len(sims) > 1:
         sims[1].set_robot_visible(False)
     return sims
 
 
-@pytest.mark.parametrize("name", ["plaza", "courtyard", "campus", "corridor", "crossing"])
-def test_step_many_equals_stepping_each_simulation(name):
+@pytest.mark.parametrize(
+    "name,spacing",
+    [(n, None) for n in ("plaza", "courtyard", "campus", "corridor", "crossing")]
+    + [("campus", 1.4), ("plaza", 0.8)],
+)
+def test_step_many_equals_stepping_each_simulation(name, spacing):
     seeds = range(5)
-    together, alone = _sims(name, seeds), _sims(name, seeds)
+    together, alone = _sims(name, seeds, spacing), _sims(name, seeds, spacing)
     rng = np.random.default_rng(0)
     for _ in range(160):
         v = rng.uniform(-1.0, 1.0, (len(seeds), 2))
