@@ -172,6 +172,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "nav.actions",
                 "nav.config",
                 "nav.features",
+                "nav.tracker",
                 "nav.perception",
                 "nav.env",
                 "nav.observation",

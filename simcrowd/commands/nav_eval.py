@@ -1,8 +1,8 @@
 """``simcrowd nav-eval --policy P [--policy P2 ...] --scenario S --episodes N --seed S --json OUT``.
 
 Runs ``N`` episodes of ``simcrowd/GroupNav-v0`` per policy, the same seeds (``S .. S+N-1``)
-for every policy, prints a table of the episode metrics (rates for success, collision and
-timeout; mean ± std over episodes for the others) and writes them, with every episode's
+for every policy, prints a table of the episode metrics (rates for success, collision,
+timeout and out_of_bounds; mean ± std over episodes for the others) and writes them, with every episode's
 record, to ``OUT`` as JSON (atomically). Policies: ``straight``, ``social-force``,
 ``group-sf``, ``mpc``, ``MODULE:CLASS`` or ``sb3:PATH.zip`` (:mod:`simcrowd.nav.evaluate`;
 an ``sb3:`` model is read without unpickling where it can be, and a note says to load only

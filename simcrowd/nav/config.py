@@ -64,6 +64,10 @@ _INT_FIELDS = ("max_humans", "max_groups", "max_walls", "substeps")
 _FLOAT_FIELDS = ("wall_range", "dt", "time_limit", "radius", "v_max", "w_max", "near", "margin")
 
 
+#: :data:`simcrowd.nav.perception.TRUTH_PARTS` (kept here so the config needs no sensors).
+_TRUTH_PARTS = ("missed", "false", "position", "velocity", "grouping")
+
+
 class NavConfigError(ScenarioError):
     """A navigation config file is invalid: ``FILE:LINE: key.path: message`` (the attributes
     of :class:`~simcrowd.errors.ScenarioError`)."""
@@ -96,6 +100,10 @@ class NavConfig(Validated):
             scenario's ``nav:`` values.
         near: m, the radius around the robot in which the people's slowdown is measured.
         margin: m, the group-space margin around walking groups.
+        perceived_truth: perceived only: parts of the perception replaced by the truth
+            (names from :data:`simcrowd.nav.perception.TRUTH_PARTS`: ``missed``, ``false``,
+            ``position``, ``velocity``, ``grouping``; empty: none), to measure what each
+            costs a policy.
     """
 
     scenario: str = "nav-plaza"
@@ -117,6 +125,7 @@ class NavConfig(Validated):
     w_max: float | None = None
     near: float = 3.0
     margin: float = DEFAULT_MARGIN
+    perceived_truth: tuple[str, ...] = ()
 
     constraints: ClassVar = {
         "scenario": [STRING],
@@ -138,6 +147,12 @@ class NavConfig(Validated):
         "w_max": [None, _POSITIVE],
         "near": [_DISTANCE],
         "margin": [_DISTANCE],
+        "perceived_truth": [
+            Satisfies(
+                lambda v: isinstance(v, tuple) and all(p in _TRUTH_PARTS for p in v),
+                "a list of " + ", ".join(_TRUTH_PARTS),
+            )
+        ],
     }
 
     def __post_init__(self) -> None:
@@ -154,6 +169,10 @@ class NavConfig(Validated):
         for name in ("discrete", "robot_visible"):
             if isinstance(getattr(self, name), np.bool_):
                 object.__setattr__(self, name, bool(getattr(self, name)))
+        if isinstance(self.perceived_truth, (list, str)):
+            parts = self.perceived_truth
+            parts = [parts] if isinstance(parts, str) else parts
+            object.__setattr__(self, "perceived_truth", tuple(parts))
         if isinstance(self.scenario, Path):
             object.__setattr__(self, "scenario", str(self.scenario))
         if isinstance(self.reward, Mapping):
@@ -202,7 +221,9 @@ class NavConfig(Validated):
     def to_dict(self) -> dict[str, Any]:
         """The config as a plain mapping (``reward`` a mapping too) that
         :meth:`from_mapping` reads back to an equal config."""
-        return asdict(self)
+        out = asdict(self)
+        out["perceived_truth"] = list(self.perceived_truth)
+        return out
 
     def with_options(self, **options: Any) -> NavConfig:
         """This config with some fields replaced (checked as :meth:`from_mapping` checks)."""

@@ -14,15 +14,19 @@ whose people walk and stand in labelled social groups. Interface (``docs/nav.md`
   (max_humans x 7) with ``humans_mask``, ``groups`` (max_groups x 8) with ``groups_mask`` and
   ``human_group``, all in the robot frame (x forward, y left), and ``walls`` (max_walls x 4:
   the nearest wall and obstacle segments clipped to ``wall_range`` m) with ``walls_mask``; the
-  walls come from the scenario's map in both observation kinds. ``ground_truth`` fills them
-  from the world; ``perceived`` (:mod:`~simcrowd.nav.perception`) from the sensor model's
-  tracks at the current step grouped by a :class:`groupdet.grouper.Grouper`; what is true is
-  then in ``info["truth"]``.
+  walls come from the scenario's map in both observation kinds; ``humans_age`` (max_humans)
+  gives each human row's time since its last detection (s). ``ground_truth`` fills them
+  from the world; ``perceived`` (:mod:`~simcrowd.nav.perception`) from one camera image per
+  step through the sensor model's detector, box ranges and a Kalman tracker, grouped by a
+  :class:`groupdet.grouper.Grouper`; what is true is then in ``info["truth"]``.
 - Actions (:mod:`~simcrowd.nav.actions`): holonomic ``(v_forward, v_left)`` or unicycle
   ``(v, omega)``, a ``Box`` or ``Discrete(81)``. A continuous action must be two numbers, not
   NaN (values beyond the box, infinities included, are clipped to it), a discrete one an
   integer in ``[0, 81)``; anything else is an :class:`~simcrowd.nav.actions.ActionError`.
 - Each step of ``dt`` s runs ``substeps`` simulation steps of ``dt / substeps`` s.
+- An episode ends (``terminated``) on a collision, at the goal, or when the robot's centre
+  leaves the world's ``bounds`` (``out_of_bounds``: a failure, rewarded as a collision);
+  it is truncated at the time limit.
 - Reward: :mod:`~simcrowd.nav.rewards`; metrics at the end: :mod:`~simcrowd.nav.metrics`;
   group spaces and cut-throughs: :mod:`~simcrowd.nav.groupspace`.
 
@@ -65,7 +69,7 @@ from .features import (
 )
 from .groupspace import group_spaces, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
-from .perception import PERCEIVED_RADIUS, WINDOW_STEPS, perceive
+from .perception import PERCEIVED_RADIUS, WINDOW_STEPS, Perception, with_truth
 from .rewards import REWARD_TERMS, reward_terms
 
 __all__ = [
@@ -80,10 +84,14 @@ __all__ = [
     "ROBOT_FEATURES",
     "WALL_FEATURES",
     "EXTENT_MARGIN",
+    "EVENTS",
     "PERCEIVED_RADIUS",
     "WINDOW_STEPS",
     "wall_features",
 ]
+
+#: The keys of ``info["events"]``.
+EVENTS = ("collision", "success", "timeout", "out_of_bounds", "cut_through", "intrusion")
 
 #: Folder of the shipped navigation scenarios.
 NAV_SCENARIOS_DIR = SCENARIOS_DIR / "nav"
@@ -256,6 +264,10 @@ class GroupNavEnv(gym.Env):
 
                 grouper = load_grouper(cfg.grouper)
             self._grouper = grouper
+            self._perception = Perception(base.sensor, self.dt, grouper)
+        self.perceived_truth = cfg.perceived_truth
+        b = base.bounds
+        self._bounds = (float(b.x0), float(b.y0), float(b.x1), float(b.y1))
         self.grouper_name = getattr(self._grouper, "name", None)
 
         self._layout = ObservationLayout(
@@ -308,14 +320,14 @@ class GroupNavEnv(gym.Env):
         self._sensor_rng = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
         self._frames: deque[FrameState] = deque(maxlen=WINDOW_STEPS)
         self._frame_index = 0
+        if self._grouper is not None:
+            self._perception.reset()
         self._record_frame()
         obs, truth = self._observe()
         info = {
             "time": 0.0,
             "reward_terms": dict.fromkeys(REWARD_TERMS, 0.0),
-            "events": dict.fromkeys(
-                ("collision", "success", "timeout", "cut_through", "intrusion"), False
-            ),
+            "events": dict.fromkeys(EVENTS, False),
         }
         if truth is not None:
             info["truth"] = truth
@@ -398,8 +410,11 @@ class GroupNavEnv(gym.Env):
         d_min = float(d_people.min()) if sim.n else math.inf
         hit_wall = not self._wall_clear_strict(after)
         collision = (d_min < 0.0) or hit_wall
-        success = (not collision) and goal_after < self.radius
-        timeout = (not collision) and (not success) and self.steps >= self._max_steps
+        x0, y0, x1, y1 = self._bounds
+        outside = (not collision) and not (x0 <= after[0] <= x1 and y0 <= after[1] <= y1)
+        success = (not collision) and (not outside) and goal_after < self.radius
+        ended = collision or outside or success
+        timeout = (not ended) and self.steps >= self._max_steps
         # group spaces (ground truth)
         standing = (p.mode == STAND) | (p.mode == QUEUE)
         gspaces = nearby_group_spaces(pos, rad, p.group, standing, before, after, self.margin)
@@ -415,7 +430,7 @@ class GroupNavEnv(gym.Env):
         terms = reward_terms(
             self.reward_config,
             dt=self.dt,
-            collision=collision,
+            collision=collision or outside,
             success=success,
             timeout=timeout,
             d_min=d_min,
@@ -437,7 +452,7 @@ class GroupNavEnv(gym.Env):
         )
         self._record_frame(after)
         obs, truth = self._observe(after, standing)
-        terminated = bool(collision or success)
+        terminated = bool(collision or success or outside)
         truncated = bool(timeout)
         info = {
             "time": round(self.steps * self.dt, 9),
@@ -446,6 +461,7 @@ class GroupNavEnv(gym.Env):
                 "collision": bool(collision),
                 "success": bool(success),
                 "timeout": bool(timeout),
+                "out_of_bounds": bool(outside),
                 "cut_through": new_cuts > 0,
                 "intrusion": inside > 0,
             },
@@ -453,7 +469,7 @@ class GroupNavEnv(gym.Env):
         if truth is not None:
             info["truth"] = truth
         if terminated or truncated:
-            self.recorder.finish(success, collision, timeout)
+            self.recorder.finish(success, collision, timeout, outside)
             info["episode_metrics"] = self.recorder.metrics()
         return obs, reward, terminated, truncated, info
 
@@ -486,12 +502,24 @@ class GroupNavEnv(gym.Env):
             people = (p.position, p.velocity, p.radius, p.group, standing, None)
             return self._build(*people, rxy), None
         truth = {"n_humans": int(sim.n), "n_groups": int(len(np.unique(p.group[p.group >= 0])))}
-        seen = perceive(
-            self._frames, self.base_scenario.sensor, self._sensor_rng, self.dt, self._grouper
-        )
-        return self._build(*seen, rxy), truth
+        seen = self._perception.observe(self._frames[-1], self._sensor_rng)
+        if self.perceived_truth:
+            if standing is None:
+                standing = (p.mode == STAND) | (p.mode == QUEUE)
+            seen = with_truth(
+                seen,
+                self.perceived_truth,
+                p.pid,
+                p.position,
+                p.velocity,
+                p.group,
+                standing,
+                rxy,
+                self.base_scenario.sensor.visibility.max_range,
+            )
+        return self._build(*seen.people(), rxy, age=seen.age), truth
 
-    def _build(self, pos, vel, radius, group, standing, confidence, rxy):
+    def _build(self, pos, vel, radius, group, standing, confidence, rxy, age=None):
         return self._layout.build(
             pos,
             vel,
@@ -506,6 +534,7 @@ class GroupNavEnv(gym.Env):
             robot_radius=self.radius,
             v_max=self.v_max,
             walls=self._walls,
+            age=age,
         )
 
     # ------------------------------------------------------------------ pictures

@@ -6,7 +6,7 @@ and the same start and goal. Each episode's ``info["episode_metrics"]`` (from gr
 truth, see the environment) is kept with its seed, steps and return.
 
 Pure functions condense them (:func:`aggregate`, :func:`summary_table`): rates for the
-outcome metrics (success, collision, timeout: the share of episodes, and their count), mean
+outcome metrics (success, collision, timeout, out_of_bounds: the share of episodes, and their count), mean
 and standard deviation over episodes for the others, leaving out undefined values (None or
 NaN: e.g. ``time_to_goal`` of an episode that did not reach the goal) and saying how many
 episodes a figure rests on.
@@ -59,6 +59,7 @@ METRICS = (
     "success",
     "collision",
     "timeout",
+    "out_of_bounds",
     "time_to_goal",
     "path_length",
     "path_ratio",
@@ -72,7 +73,7 @@ METRICS = (
 )
 """The episode metrics in table order (the environment's ``info["episode_metrics"]``)."""
 
-RATES = ("success", "collision", "timeout")
+RATES = ("success", "collision", "timeout", "out_of_bounds")
 """Outcome metrics (booleans): reported as the share of episodes."""
 
 UNITS = {

@@ -6,6 +6,14 @@ An observation is a ``Dict`` of ``robot`` (9 features, :data:`ROBOT_FEATURES`), 
 x 8, :data:`GROUP_FEATURES`) with ``groups_mask`` and ``human_group`` (each human's row in
 ``groups``, -1 for none), and ``walls`` (``max_walls`` x 4, :data:`WALL_FEATURES`) with
 ``walls_mask``; everything in the robot frame (x forward, y left), meters and m/s.
+
+Keys added since (later additions go at the end, so that readers of the older keys keep
+working; :data:`OBSERVATION_KEYS` lists them all in order):
+
+- ``humans_age`` (``max_humans``, float32, s, in ``[0, BIG]``): per row of ``humans``, the
+  time since that person was last detected: 0 with ground truth and for anybody detected
+  at this step; above 0 for a tracked person kept through a miss at the tracker's
+  predicted position (:mod:`~simcrowd.nav.perception`), padding rows 0.
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ __all__ = [
     "GROUP_FEATURES",
     "WALL_FEATURES",
     "EXTENT_MARGIN",
+    "OBSERVATION_KEYS",
     "ObservationLayout",
     "wall_features",
 ]
@@ -44,6 +53,18 @@ ROBOT_FEATURES = (
 HUMAN_FEATURES = ("px", "py", "vx", "vy", "radius", "distance", "group_size")
 GROUP_FEATURES = ("cx", "cy", "vx", "vy", "size", "extent", "walking", "confidence")
 WALL_FEATURES = ("ax", "ay", "bx", "by")
+#: The keys of an observation, in order (added keys last).
+OBSERVATION_KEYS = (
+    "robot",
+    "humans",
+    "humans_mask",
+    "groups",
+    "groups_mask",
+    "human_group",
+    "walls",
+    "walls_mask",
+    "humans_age",
+)
 #: Group extent margin (m) beyond the farthest member's body.
 EXTENT_MARGIN = 0.3
 #: Every feature is clipped to +-this.
@@ -134,6 +155,7 @@ class ObservationLayout:
                     np.float32,
                 ),
                 "walls_mask": spaces.MultiBinary(self.max_walls),
+                "humans_age": spaces.Box(np.float32(0), big, (m,), np.float32),
             }
         )
 
@@ -153,6 +175,7 @@ class ObservationLayout:
         robot_radius: float,
         v_max: float,
         walls: Walls,
+        age=None,
     ) -> dict[str, np.ndarray]:
         """The observation dict (vectorised).
 
@@ -164,6 +187,7 @@ class ObservationLayout:
             rxy: ``float64[2]`` the robot's position, m. yaw: its heading, rad. goal: the goal
                 (world, m). velocity: the robot's world velocity, m/s. robot_radius: m.
                 v_max: m/s. walls: the world's wall segments.
+            age: ``float[n]`` s since each person was last detected, or None (all 0).
         """
         m, G = self.max_humans, self.max_groups
         c, s = math.cos(yaw), math.sin(yaw)
@@ -179,6 +203,7 @@ class ObservationLayout:
         groups = np.zeros((G, 8), np.float32)
         gmask = np.zeros(G, np.int8)
         hgroup = np.full(m, -1, np.int64)
+        hage = np.zeros(m, np.float32)
         n = len(pos)
         if n:
             rel = (pos - rxy) @ rot.T
@@ -193,6 +218,8 @@ class ObservationLayout:
             humans[:k, 5] = dist[order]
             humans[:k, 6] = gsize[order]
             hmask[:k] = 1
+            if age is not None:
+                hage[:k] = np.minimum(np.asarray(age, np.float64)[order], BIG)
             if real_idx.size:
                 L = len(labels)
                 cen = np.empty((L, 2))
@@ -238,4 +265,5 @@ class ObservationLayout:
             "human_group": hgroup,
             "walls": wall_rows,
             "walls_mask": wmask,
+            "humans_age": hage,
         }

@@ -4,7 +4,8 @@
 step; :meth:`EpisodeRecorder.metrics` gives the dict that the environment puts in
 ``info["episode_metrics"]`` at the end of an episode:
 
-- ``success``, ``collision``, ``timeout`` (bools);
+- ``success``, ``collision``, ``timeout``, ``out_of_bounds`` (bools: how it ended; at most
+  one is true; ``out_of_bounds``: the robot's centre left the world's bounds);
 - ``time_to_goal``: s, NaN unless it succeeded;
 - ``path_length``: m travelled; ``path_ratio``: path length over the straight start-goal
   distance;
@@ -33,6 +34,7 @@ METRIC_NAMES = (
     "success",
     "collision",
     "timeout",
+    "out_of_bounds",
     "time_to_goal",
     "path_length",
     "path_ratio",
@@ -92,7 +94,12 @@ class EpisodeRecorder:
         self.headings: list[float] = []
         self.slow_sum = 0.0
         self.slow_count = 0
-        self.end: dict[str, bool] = {"success": False, "collision": False, "timeout": False}
+        self.end: dict[str, bool] = {
+            "success": False,
+            "collision": False,
+            "timeout": False,
+            "out_of_bounds": False,
+        }
         self.time = 0.0
 
     def add_step(
@@ -121,11 +128,14 @@ class EpisodeRecorder:
         self.slow_sum += slowdown[0]
         self.slow_count += slowdown[1]
 
-    def finish(self, success: bool, collision: bool, timeout: bool) -> None:
+    def finish(
+        self, success: bool, collision: bool, timeout: bool, out_of_bounds: bool = False
+    ) -> None:
         self.end = {
             "success": bool(success),
             "collision": bool(collision),
             "timeout": bool(timeout),
+            "out_of_bounds": bool(out_of_bounds),
         }
 
     def metrics(self) -> dict:

@@ -1,136 +1,325 @@
 """Perceived observations of ``simcrowd/GroupNav-v0``: the people as a robot-mounted panorama
-camera and a tracker see them, grouped by a :class:`groupdet.grouper.Grouper`.
+camera, a detector and a ground-plane tracker see them, grouped by a
+:class:`groupdet.grouper.Grouper`.
 
-The sensor model (:func:`simcrowd.sensors.pipeline.sense`) turns the last
-:data:`WINDOW_STEPS` frames into tracked boxes; each box of the current frame is
-back-projected to the ground (from the feet where they are in the picture, else from the
-box's width and :data:`PERCEIVED_RADIUS`), velocities come from the same track one step
-before, and the grouper labels the window of tracks present now.
+Each environment step :class:`Perception` does what a robot would do with one new image:
+
+1. **Detect.** The sensor model (:func:`simcrowd.sensors.pipeline.sense`) turns the current
+   frame into noisy boxes (misses, jitter, false positives of the scenario's noise preset;
+   its tracker model is left out: the tracking is step 3).
+2. **Range.** Each box is back-projected to the ground along its centre column's bearing,
+   at the range :func:`box_ranges` fuses from what the box can tell: its width (the body
+   radius :data:`PERCEIVED_RADIUS`), its height (both edges inside the image: the body
+   height :data:`PERCEIVED_HEIGHT`) and its bottom row, the feet, only when that edge lies
+   visibly inside the image (farther than the detector's jitter from the bottom edge: a box
+   of someone nearer than about 2.7 m is cut off there and its bottom row says nothing).
+   Each estimate carries its spread, so the position measurement has a covariance (range
+   less sure than bearing).
+3. **Track.** A constant-velocity Kalman tracker (:class:`~simcrowd.nav.tracker.PeopleTracker`)
+   filters positions and velocities, reports a track once seen over its birth delay
+   (seconds), and keeps it through misses of up to ``max_coast`` s at its predicted position
+   with its age (s since its last detection).
+4. **Group.** The grouper labels the window of the last :data:`WINDOW_STEPS` steps of the
+   reported tracks' boxes.
+
+:func:`with_truth` swaps parts of a perceived observation for the truth (missed people,
+false people, positions, velocities, grouping): what each part costs a policy
+(``benchmarks/nav_perception.py``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections import deque
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..crowd.state import FrameState
+from .tracker import PeopleTracker, TrackerSettings
 
-__all__ = ["PERCEIVED_RADIUS", "WINDOW_STEPS", "perceive"]
+__all__ = [
+    "PERCEIVED_RADIUS",
+    "PERCEIVED_HEIGHT",
+    "WINDOW_STEPS",
+    "TRUTH_PARTS",
+    "Perceived",
+    "Perception",
+    "box_ranges",
+    "with_truth",
+]
 
-#: The body radius (m) assumed for perceived people.
+#: The body radius (m) assumed for perceived people (the simulator's mean) and its spread.
 PERCEIVED_RADIUS = 0.23
-#: Frames (one per step) of the track window given to the grouper.
+RADIUS_SPREAD = 0.02
+#: The body height (m) assumed for perceived people (the simulator's mean) and its spread.
+PERCEIVED_HEIGHT = 1.70
+HEIGHT_SPREAD = 0.09
+#: Steps of the track window given to the grouper.
 WINDOW_STEPS = 8
+#: Parts of a perceived observation :func:`with_truth` can replace by the truth.
+TRUTH_PARTS = ("missed", "false", "position", "velocity", "grouping")
+#: An edge nearer than this many of the detector's edge jitters (sd) to the image border
+#: counts as cut off.
+EDGE_SIGMAS = 3.0
 
 
-def perceive(frames: Sequence[FrameState], sensor, rng: np.random.Generator, dt: float, grouper):
-    """The people as perceived at the last of ``frames`` (one per environment step, the
-    robot's pose in each).
+@dataclass(frozen=True)
+class Perceived:
+    """The people as perceived at one step (world frame; ``k`` reported tracks).
+
+    Attributes:
+        pos: ``float64[k, 2]`` m. vel: ``float64[k, 2]`` m/s. radius: ``float64[k]`` m.
+        group: ``int64[k]`` group labels (-1 alone). standing: ``bool[k]``.
+        confidence: ``float64[k]`` grouping confidences in [0, 1].
+        age: ``float64[k]`` s since the track's last detection (0: detected now).
+        person: ``int64[k]`` the identity behind each track (-1 a false positive), for
+            evaluation only.
+    """
+
+    pos: np.ndarray
+    vel: np.ndarray
+    radius: np.ndarray
+    group: np.ndarray
+    standing: np.ndarray
+    confidence: np.ndarray
+    age: np.ndarray
+    person: np.ndarray
+
+    @classmethod
+    def empty(cls) -> Perceived:
+        z = np.zeros(0)
+        return cls(np.zeros((0, 2)), np.zeros((0, 2)), z, np.zeros(0, np.int64),
+                   np.zeros(0, bool), z, z, np.zeros(0, np.int64))  # fmt: skip
+
+    def people(self) -> tuple:
+        """``(pos, vel, radius, group, standing, confidence)``, as the layout builds them."""
+        return self.pos, self.vel, self.radius, self.group, self.standing, self.confidence
+
+
+def box_ranges(boxes: np.ndarray, cam, det) -> tuple[np.ndarray, np.ndarray]:
+    """Ground range of each panorama box, fused from its width, height and feet row.
 
     Args:
-        frames: the last frames, oldest first (at most :data:`WINDOW_STEPS`).
-        sensor: the scenario's :class:`~simcrowd.sensors.config.SensorConfig` (a
-            robot-mounted panorama camera). rng: the sensor noise's generator.
-        dt: s, the environment step. grouper: a :class:`groupdet.grouper.Grouper`.
+        boxes: ``float[k, 4]`` xyxy pixels (a panorama's, ``x2`` may pass the width).
+        cam: the :class:`~simcrowd.sensors.config.PanoramaCamera`.
+        det: the detector's noise model (:class:`~simcrowd.sensors.config.DetectorNoise`):
+            its jitter sets how far an edge must be from the border to count as inside,
+            and the spread of each estimate.
 
     Returns:
-        ``(pos float[k, 2] m, vel float[k, 2] m/s, radius float[k] m, group int64[k] (-1
-        alone), standing bool[k], confidence float[k])`` for the ``k`` tracks seen now,
-        world frame.
+        ``(rho float64[k] m, sigma float64[k])``: the range and its relative spread (sd of
+        ``log rho``). The estimates, each ``log``-averaged with weight ``1 / sd^2``:
+
+        - width: ``PERCEIVED_RADIUS / sin(w / 2f)``, always;
+        - height: ``f * PERCEIVED_HEIGHT / h``, when top and bottom edges are both inside;
+        - feet: ``f * mount_height / (y2 - cy)``, when the bottom edge is inside.
     """
-    from groupdet.tracks import TrackWindow
-
-    from ..sensors.pipeline import sense
-
-    frames = list(frames)
-    cfg = sensor
-    cam = cfg.camera
-    rec = sense(frames, cfg, rng, sequence="nav", fps=1.0 / dt)
-    det = rec.detections
-    empty = (
-        np.zeros((0, 2)),
-        np.zeros((0, 2)),
-        np.zeros(0),
-        np.zeros(0, np.int64),
-        np.zeros(0, bool),
-        np.zeros(0),
-    )
-    last = frames[-1].frame
-    cur = np.flatnonzero(det.frame == last)
-    if not cur.size:
-        return empty
+    b = np.asarray(boxes, np.float64).reshape(-1, 4)
     W, H = cam.image_size
     f = W / (2 * math.pi)
-    cx = W / 2 if cam.cx is None else cam.cx
     cy = H / 2 if cam.cy is None else cam.cy
-    pose_of = {fr.frame: fr.robot for fr in frames}
+    w = np.maximum(b[:, 2] - b[:, 0], 1e-3)
+    h = np.maximum(b[:, 3] - b[:, 1], 1e-3)
+    size_sd = math.hypot(det.scale_sigma, det.aspect_sigma / 2)
+    edge_sd = math.hypot(det.center_sigma, det.scale_sigma / 2) * h + 0.5  # px
+    inside_bottom = b[:, 3] < H - 1.0 - EDGE_SIGMAS * edge_sd
+    inside_top = b[:, 1] > 1.0 + EDGE_SIGMAS * edge_sd
+    feet = b[:, 3] - cy
+    est, var = [], []
+    est.append(np.log(PERCEIVED_RADIUS / np.maximum(np.sin(np.minimum(w / (2 * f), 1.5)), 1e-6)))
+    var.append(np.full(len(b), size_sd**2 + (RADIUS_SPREAD / PERCEIVED_RADIUS) ** 2))
+    ok_h = inside_top & inside_bottom
+    est.append(np.log(f * PERCEIVED_HEIGHT / h))
+    var.append(np.where(ok_h, size_sd**2 + (HEIGHT_SPREAD / PERCEIVED_HEIGHT) ** 2, np.inf))
+    ok_f = inside_bottom & (feet > 1.0)
+    est.append(np.log(f * cam.mount_height / np.maximum(feet, 1.0)))
+    var.append(np.where(ok_f, (edge_sd / np.maximum(feet, 1.0)) ** 2 + 1e-6, np.inf))
+    est, wgt = np.stack(est), 1.0 / np.stack(var)
+    total = wgt.sum(0)
+    return np.exp((est * wgt).sum(0) / total), np.sqrt(1.0 / total)
 
-    def world(rows):
-        b = det.boxes[rows]
-        xc = 0.5 * (b[:, 0] + b[:, 2])
-        phi = (cx - xc) / f
-        width = np.maximum(b[:, 2] - b[:, 0], 1e-3)
-        rho_w = PERCEIVED_RADIUS / np.maximum(np.sin(np.minimum(width / (2 * f), 1.5)), 1e-6)
-        feet = b[:, 3] - cy
-        rho_f = f * cam.mount_height / np.maximum(feet, 1e-6)
-        rho = np.where((b[:, 3] < H - 1) & (feet > 1.0), rho_f, rho_w)
-        poses = np.array(
-            [[pose_of[int(k)].x, pose_of[int(k)].y, pose_of[int(k)].yaw] for k in det.frame[rows]]
+
+class Perception:
+    """The perceived people of one episode, step by step (see the module doc).
+
+    Args:
+        sensor: the scenario's :class:`~simcrowd.sensors.config.SensorConfig` (a
+            robot-mounted panorama camera). dt: s, the environment step. grouper: a
+            :class:`groupdet.grouper.Grouper`. settings: the tracker's.
+    """
+
+    def __init__(self, sensor, dt: float, grouper, settings: TrackerSettings | None = None):
+        from ..sensors.config import TrackerNoise
+
+        self.sensor = replace(sensor, noise=replace(sensor.noise, tracker=TrackerNoise()))
+        self.dt = float(dt)
+        self.grouper = grouper
+        self.tracker = PeopleTracker(settings)
+        self.reset()
+
+    def reset(self) -> None:
+        self.tracker.reset()
+        self._boxes: dict[int, deque] = {}
+        self._frames: deque[int] = deque(maxlen=WINDOW_STEPS)
+        self._steps = 0
+
+    def observe(self, frame: FrameState, rng: np.random.Generator) -> Perceived:
+        """Take the image of ``frame`` (the robot's pose in ``frame.robot``) and report the
+        tracked people. ``rng`` draws the sensor's noise."""
+        from ..sensors.pipeline import sense
+
+        cam = self.sensor.camera
+        rec = sense([frame], self.sensor, rng, sequence="nav", fps=1.0 / self.dt)
+        det = rec.detections
+        time = self._steps * self.dt
+        self._steps += 1
+        self._frames.append(frame.frame)
+        robot = frame.robot
+        W, _ = cam.image_size
+        f = W / (2 * math.pi)
+        cx = W / 2 if cam.cx is None else cam.cx
+        b = det.boxes
+        rho, sig = box_ranges(b, cam, self.sensor.noise.detector)
+        az = robot.yaw + (cx - 0.5 * (b[:, 0] + b[:, 2])) / f
+        u = np.stack([np.cos(az), np.sin(az)], axis=1)
+        z = np.array([robot.x, robot.y]) + rho[:, None] * u
+        sd_r = sig * rho + 0.02
+        sd_t = 0.05 + 0.0 * rho
+        n_ = np.stack([-u[:, 1], u[:, 0]], axis=1)
+        R = (sd_r**2)[:, None, None] * u[:, :, None] * u[:, None, :]
+        R += (sd_t**2)[:, None, None] * n_[:, :, None] * n_[:, None, :]
+        rows = self.tracker.step(time, z, R, det.person_id)
+        trk = self.tracker
+        for r, box, score in zip(rows.tolist(), b, det.score):
+            self._boxes.setdefault(int(trk.ids[r]), deque(maxlen=WINDOW_STEPS)).append(
+                (frame.frame, box, float(score))
+            )
+        live = set(trk.ids.tolist())
+        for tid in [t for t in self._boxes if t not in live]:
+            del self._boxes[tid]
+        rep = np.flatnonzero(trk.confirmed())
+        if not rep.size:
+            return Perceived.empty()
+        pos, vel = trk.x[rep, :2].copy(), trk.x[rep, 2:].copy()
+        group, conf = self._group(trk.ids[rep], pos, frame)
+        return Perceived(
+            pos=pos,
+            vel=vel,
+            radius=np.full(rep.size, PERCEIVED_RADIUS),
+            group=group,
+            standing=np.hypot(*vel.T) < 0.3,
+            confidence=conf,
+            age=trk.age()[rep],
+            person=trk.person[rep].copy(),
         )
-        az = poses[:, 2] + phi
-        return poses[:, :2] + rho[:, None] * np.stack([np.cos(az), np.sin(az)], axis=1)
 
-    tid = det.track_id[cur]
-    pos = world(cur)
-    vel = np.zeros_like(pos)
-    if len(frames) >= 2:
-        prev_f = frames[-2].frame
-        prev = np.flatnonzero(det.frame == prev_f)
-        if prev.size:
-            prev_pos = world(prev)
-            lookup = {int(t): k for k, t in enumerate(det.track_id[prev])}
-            has = np.array([int(t) in lookup for t in tid])
-            if has.any():
-                rows = np.array([lookup[int(t)] for t in tid[has]])
-                vel[has] = (pos[has] - prev_pos[rows]) / dt
-    # the grouper on the window of tracks present now
-    fr_idx = {fr.frame: i for i, fr in enumerate(frames)}
-    T = len(frames)
-    keep = np.isin(det.track_id, tid)
-    col = np.array([fr_idx[int(k)] for k in det.frame[keep]], np.int64)
-    row_of = {int(t): i for i, t in enumerate(tid)}
-    row = np.array([row_of[int(t)] for t in det.track_id[keep]], np.int64)
-    boxes = np.full((len(tid), T, 4), np.nan, np.float32)
-    present = np.zeros((len(tid), T), bool)
-    scores = np.full((len(tid), T), np.nan, np.float32)
-    boxes[row, col] = det.boxes[keep]
-    present[row, col] = True
-    scores[row, col] = det.score[keep]
-    window = TrackWindow(
-        boxes=boxes,
-        present=present,
-        person_ids=tid.astype(np.int64),
-        frames=np.array([fr.frame for fr in frames], np.int64),
-        scores=scores,
-        image_size=(W, H),
-        wrap=True,
-        units="pixels",
-        fps=1.0 / dt,
-        source="simcrowd",
-        sequence="nav",
-    )
-    pred = grouper.predict(window)
-    labels = np.asarray(pred.labels, np.int64)
-    size = np.bincount(labels)[labels]
-    group = np.where(size >= 2, labels, -1)
-    standing = np.hypot(*vel.T) < 0.3
-    return (
-        pos,
-        vel,
-        np.full(len(tid), PERCEIVED_RADIUS),
-        group,
-        standing,
-        np.asarray(pred.scores, np.float64),
-    )
+    def _group(self, tids: np.ndarray, pos: np.ndarray, frame: FrameState):
+        """Group labels ``int64[k]`` (-1 alone) and confidences ``float64[k]`` of the
+        reported tracks ``tids`` (at ``pos``, m); a track missed now enters the window with
+        the box of its predicted position at the current frame."""
+        from groupdet.tracks import TrackWindow
+
+        from ..sensors.cameras import project_rows
+        from ..sensors.pipeline import _normalize_x
+
+        cam = self.sensor.camera
+        frames = list(self._frames)
+        col_of = {fr: i for i, fr in enumerate(frames)}
+        T, k = len(frames), len(tids)
+        boxes = np.full((k, T, 4), np.nan, np.float32)
+        present = np.zeros((k, T), bool)
+        scores = np.full((k, T), np.nan, np.float32)
+        for i, tid in enumerate(tids.tolist()):
+            for fr, box, score in self._boxes.get(tid, ()):
+                j = col_of.get(fr)
+                if j is not None:
+                    boxes[i, j], present[i, j], scores[i, j] = box, True, score
+        coast = np.flatnonzero(~present[:, -1])
+        if coast.size:
+            r = frame.robot
+            proj = project_rows(
+                cam, pos[coast], np.full(coast.size, PERCEIVED_RADIUS),
+                np.full(coast.size, PERCEIVED_HEIGHT), r.x, r.y, r.yaw,
+            )  # fmt: skip
+            W, H = cam.image_size
+            boxes[coast, -1] = _normalize_x(proj.boxes, W, True, H)
+            present[coast, -1] = True
+            last = np.nanmax(np.where(present[coast], scores[coast], -np.inf), axis=1)
+            scores[coast, -1] = np.where(np.isfinite(last), last, 0.5)
+        window = TrackWindow(
+            boxes=boxes,
+            present=present,
+            person_ids=tids.astype(np.int64),
+            frames=np.array(frames, np.int64),
+            scores=scores,
+            image_size=tuple(int(v) for v in cam.image_size),
+            wrap=True,
+            units="pixels",
+            fps=1.0 / self.dt,
+            source="simcrowd",
+            sequence="nav",
+        )
+        pred = self.grouper.predict(window)
+        labels = np.asarray(pred.labels, np.int64)
+        size = np.bincount(labels)[labels]
+        return np.where(size >= 2, labels, -1), np.asarray(pred.scores, np.float64)
+
+
+def with_truth(
+    seen: Perceived, parts, ids, pos, vel, group, standing, robot_xy, max_range: float
+) -> Perceived:
+    """``seen`` with some parts replaced by the truth (the cost of each part of perception).
+
+    Args:
+        seen: the perceived people. parts: names from :data:`TRUTH_PARTS`:
+
+            - ``missed``: everybody within ``max_range`` m of ``robot_xy`` whom no track
+              reports is added at their true position and velocity (alone, unless
+              ``grouping`` too; age 0);
+            - ``false``: tracks of false positives are dropped;
+            - ``position`` / ``velocity``: each track of a real person gets that person's
+              true position / velocity (``velocity`` also their true standing);
+            - ``grouping``: the true groups (false positives alone), confidence 1.
+        ids, pos, vel, group, standing: the world's people now (``int[n]`` person ids, m,
+            m/s, labels -1 alone, ``bool[n]``). robot_xy: m. max_range: m.
+    """
+    parts = set(parts)
+    if not parts:
+        return seen
+    ids = np.asarray(ids, np.int64)
+    row_of = {int(p): i for i, p in enumerate(ids.tolist())}
+    d = {k: np.array(getattr(seen, k)) for k in seen.__dataclass_fields__}
+    if "false" in parts:
+        real = d["person"] >= 0
+        d = {k: v[real] for k, v in d.items()}
+    if "missed" in parts:
+        near = np.hypot(*(pos - np.asarray(robot_xy)).T) <= max_range if len(ids) else []
+        add = [i for i in np.flatnonzero(near) if int(ids[i]) not in set(d["person"].tolist())]
+        add = np.asarray(add, np.int64)
+        m = add.size
+        if m:
+            d["pos"] = np.concatenate([d["pos"], pos[add]])
+            d["vel"] = np.concatenate([d["vel"], vel[add]])
+            d["radius"] = np.concatenate([d["radius"], np.full(m, PERCEIVED_RADIUS)])
+            d["group"] = np.concatenate([d["group"], np.full(m, -1, np.int64)])
+            d["standing"] = np.concatenate([d["standing"], standing[add]])
+            d["confidence"] = np.concatenate([d["confidence"], np.ones(m)])
+            d["age"] = np.concatenate([d["age"], np.zeros(m)])
+            d["person"] = np.concatenate([d["person"], ids[add]])
+    rows = np.array([row_of.get(int(p), -1) for p in d["person"]], np.int64)
+    real = rows >= 0
+    if "position" in parts:
+        d["pos"][real] = pos[rows[real]]
+    if "velocity" in parts:
+        d["vel"][real] = vel[rows[real]]
+        d["standing"][real] = standing[rows[real]]
+    if "grouping" in parts:
+        g = np.full(len(rows), -1, np.int64)
+        g[real] = group[rows[real]]
+        # labels are per person group; a label seen on one row only is somebody alone here
+        if g.size:
+            lab, inv, cnt = np.unique(g, return_inverse=True, return_counts=True)
+            g = np.where((g >= 0) & (cnt[inv] >= 2), g, -1)
+        d["group"], d["confidence"] = g, np.ones(len(rows))
+    return Perceived(**d)

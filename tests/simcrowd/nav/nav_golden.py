@@ -56,9 +56,25 @@ CASES = [
 ]
 
 
-def _digest(obs: dict) -> str:
+#: The observation keys the ``digests`` hash (those recorded first); keys added to the
+#: observation later are hashed apart, in ``added_digests``, so that an addition leaves the
+#: recorded digests of the older keys as they were.
+DIGEST_KEYS = (
+    "groups",
+    "groups_mask",
+    "human_group",
+    "humans",
+    "humans_mask",
+    "robot",
+    "walls",
+    "walls_mask",
+)
+
+
+def _digest(obs: dict, keys=None) -> str:
     h = hashlib.sha256()
-    for key in sorted(obs):
+    keys = DIGEST_KEYS if keys is None else keys
+    for key in sorted(keys):
         a = np.ascontiguousarray(obs[key])
         h.update(key.encode())
         h.update(str(a.dtype).encode())
@@ -73,7 +89,9 @@ def run_case(make, kwargs: dict, seed: int, steps: int) -> dict:
     env = make(**kwargs)
     rng = np.random.default_rng(seed + 100)
     obs, _ = env.reset(seed=seed)
+    added = sorted(set(obs) - set(DIGEST_KEYS))
     digests, rewards, terms, metrics = [_digest(obs)], [], [], None
+    added_digests = [_digest(obs, added)]
     low, high = None, None
     if not kwargs.get("discrete"):
         low, high = env.action_space.low, env.action_space.high
@@ -84,13 +102,20 @@ def run_case(make, kwargs: dict, seed: int, steps: int) -> dict:
             action = rng.uniform(low, high).astype(np.float32)
         obs, r, te, tr, info = env.step(action)
         digests.append(_digest(obs))
+        added_digests.append(_digest(obs, added))
         rewards.append(repr(float(r)))
         terms.append([repr(float(v)) for v in info["reward_terms"].values()])
         if te or tr:
             metrics = {k: repr(v) for k, v in sorted(info["episode_metrics"].items())}
             break
     env.close()
-    return {"digests": digests, "rewards": rewards, "terms": terms, "metrics": metrics}
+    return {
+        "digests": digests,
+        "added_digests": added_digests,
+        "rewards": rewards,
+        "terms": terms,
+        "metrics": metrics,
+    }
 
 
 #: (policy, environment keywords, seed): one whole episode of each shipped policy.

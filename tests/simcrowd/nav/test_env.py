@@ -43,6 +43,7 @@ def test_check_env_passes(observation, robot, discrete):
             "collision",
             "success",
             "timeout",
+            "out_of_bounds",
             "cut_through",
             "intrusion",
         }

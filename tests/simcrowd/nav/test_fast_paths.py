@@ -128,6 +128,7 @@ def reference_build(env, pos, vel, radius, group, standing, confidence):
         "human_group": hgroup,
         "walls": walls,
         "walls_mask": wmask,
+        "humans_age": np.zeros(m, np.float32),  # no ages given: everybody seen now
     }
 
 

@@ -19,6 +19,7 @@ def test_episode_as_recorded(case):
     got = run_case(GroupNavEnv, kwargs, seed, steps)
     want = RECORDED[name]
     assert got["digests"] == want["digests"]
+    assert got["added_digests"] == want["added_digests"]
     assert got["rewards"] == want["rewards"]
     assert got["terms"] == want["terms"]
     assert got["metrics"] == want["metrics"]
