@@ -69,7 +69,7 @@ from .features import (
 )
 from .groupspace import group_spaces, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
-from .perception import PERCEIVED_RADIUS, WINDOW_STEPS, Perception, with_truth
+from .perception import PERCEIVED_RADIUS, WINDOW_STEPS, BodyPrior, Perception, with_truth
 from .rewards import REWARD_TERMS, reward_terms
 
 __all__ = [
@@ -234,7 +234,8 @@ class GroupNavEnv(gym.Env):
         self.dt = cfg.dt
         self.substeps = cfg.substeps
         self.discrete = cfg.discrete
-        self.robot_visible = cfg.robot_visible
+        # people see the robot unless the config or the scene (nav.robot_visible) says not
+        self.robot_visible = bool(cfg.robot_visible and nav.robot_visible)
         self.reward_config = cfg.reward
         self.time_limit = float(nav.time_limit if cfg.time_limit is None else cfg.time_limit)
         self.radius = float(nav.robot_radius if cfg.radius is None else cfg.radius)
@@ -264,7 +265,9 @@ class GroupNavEnv(gym.Env):
 
                 grouper = load_grouper(cfg.grouper)
             self._grouper = grouper
-            self._perception = Perception(base.sensor, self.dt, grouper)
+            self._perception = Perception(
+                base.sensor, self.dt, grouper, body=BodyPrior.of(base.people)
+            )
         self.perceived_truth = cfg.perceived_truth
         b = base.bounds
         self._bounds = (float(b.x0), float(b.y0), float(b.x1), float(b.y1))

@@ -9,8 +9,8 @@ Each environment step :class:`Perception` does what a robot would do with one ne
    its tracker model is left out: the tracking is step 3).
 2. **Range.** Each box is back-projected to the ground along its centre column's bearing,
    at the range :func:`box_ranges` fuses from what the box can tell: its width (the body
-   radius :data:`PERCEIVED_RADIUS`), its height (both edges inside the image: the body
-   height :data:`PERCEIVED_HEIGHT`) and its bottom row, the feet, only when that edge lies
+   radius, :class:`BodyPrior`: the scenario's mean), its height (both edges inside the
+   image: the mean body height) and its bottom row, the feet, only when that edge lies
    visibly inside the image (farther than the detector's jitter from the bottom edge: a box
    of someone nearer than about 2.7 m is cut off there and its bottom row says nothing).
    Each estimate carries its spread, so the position measurement has a covariance (range
@@ -43,6 +43,7 @@ __all__ = [
     "PERCEIVED_HEIGHT",
     "WINDOW_STEPS",
     "TRUTH_PARTS",
+    "BodyPrior",
     "Perceived",
     "Perception",
     "box_ranges",
@@ -97,7 +98,26 @@ class Perceived:
         return self.pos, self.vel, self.radius, self.group, self.standing, self.confidence
 
 
-def box_ranges(boxes: np.ndarray, cam, det) -> tuple[np.ndarray, np.ndarray]:
+@dataclass(frozen=True)
+class BodyPrior:
+    """What the robot assumes of people's bodies: radius and height, m, mean and sd (the
+    simulator's defaults; :meth:`of` reads a scenario's ``people`` distributions)."""
+
+    radius: float = PERCEIVED_RADIUS
+    radius_sd: float = RADIUS_SPREAD
+    height: float = PERCEIVED_HEIGHT
+    height_sd: float = HEIGHT_SPREAD
+
+    @classmethod
+    def of(cls, people) -> BodyPrior:
+        """From a :class:`~simcrowd.scenario.spec.PeopleSpec`."""
+        r, h = people.radius, people.height
+        return cls(float(r.mean), float(r.std), float(h.mean), float(h.std))
+
+
+def box_ranges(
+    boxes: np.ndarray, cam, det, body: BodyPrior | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Ground range of each panorama box, fused from its width, height and feet row.
 
     Args:
@@ -105,17 +125,19 @@ def box_ranges(boxes: np.ndarray, cam, det) -> tuple[np.ndarray, np.ndarray]:
         cam: the :class:`~simcrowd.sensors.config.PanoramaCamera`.
         det: the detector's noise model (:class:`~simcrowd.sensors.config.DetectorNoise`):
             its jitter sets how far an edge must be from the border to count as inside,
-            and the spread of each estimate.
+            and the spread of each estimate. body: the body sizes assumed (default
+            :class:`BodyPrior`: :data:`PERCEIVED_RADIUS`, :data:`PERCEIVED_HEIGHT`).
 
     Returns:
         ``(rho float64[k] m, sigma float64[k])``: the range and its relative spread (sd of
         ``log rho``). The estimates, each ``log``-averaged with weight ``1 / sd^2``:
 
-        - width: ``PERCEIVED_RADIUS / sin(w / 2f)``, always;
-        - height: ``f * PERCEIVED_HEIGHT / h``, when top and bottom edges are both inside;
+        - width: ``radius / sin(w / 2f)``, always;
+        - height: ``f * height / h``, when top and bottom edges are both inside;
         - feet: ``f * mount_height / (y2 - cy)``, when the bottom edge is inside.
     """
     b = np.asarray(boxes, np.float64).reshape(-1, 4)
+    body = body or BodyPrior()
     W, H = cam.image_size
     f = W / (2 * math.pi)
     cy = H / 2 if cam.cy is None else cam.cy
@@ -127,11 +149,11 @@ def box_ranges(boxes: np.ndarray, cam, det) -> tuple[np.ndarray, np.ndarray]:
     inside_top = b[:, 1] > 1.0 + EDGE_SIGMAS * edge_sd
     feet = b[:, 3] - cy
     est, var = [], []
-    est.append(np.log(PERCEIVED_RADIUS / np.maximum(np.sin(np.minimum(w / (2 * f), 1.5)), 1e-6)))
-    var.append(np.full(len(b), size_sd**2 + (RADIUS_SPREAD / PERCEIVED_RADIUS) ** 2))
+    est.append(np.log(body.radius / np.maximum(np.sin(np.minimum(w / (2 * f), 1.5)), 1e-6)))
+    var.append(np.full(len(b), size_sd**2 + (body.radius_sd / body.radius) ** 2))
     ok_h = inside_top & inside_bottom
-    est.append(np.log(f * PERCEIVED_HEIGHT / h))
-    var.append(np.where(ok_h, size_sd**2 + (HEIGHT_SPREAD / PERCEIVED_HEIGHT) ** 2, np.inf))
+    est.append(np.log(f * body.height / h))
+    var.append(np.where(ok_h, size_sd**2 + (body.height_sd / body.height) ** 2, np.inf))
     ok_f = inside_bottom & (feet > 1.0)
     est.append(np.log(f * cam.mount_height / np.maximum(feet, 1.0)))
     var.append(np.where(ok_f, (edge_sd / np.maximum(feet, 1.0)) ** 2 + 1e-6, np.inf))
@@ -146,14 +168,23 @@ class Perception:
     Args:
         sensor: the scenario's :class:`~simcrowd.sensors.config.SensorConfig` (a
             robot-mounted panorama camera). dt: s, the environment step. grouper: a
-            :class:`groupdet.grouper.Grouper`. settings: the tracker's.
+            :class:`groupdet.grouper.Grouper`. settings: the tracker's. body: the body
+            sizes assumed (default :class:`BodyPrior`; the env passes its scenario's).
     """
 
-    def __init__(self, sensor, dt: float, grouper, settings: TrackerSettings | None = None):
+    def __init__(
+        self,
+        sensor,
+        dt: float,
+        grouper,
+        settings: TrackerSettings | None = None,
+        body: BodyPrior | None = None,
+    ):
         from ..sensors.config import TrackerNoise
 
         self.sensor = replace(sensor, noise=replace(sensor.noise, tracker=TrackerNoise()))
         self.dt = float(dt)
+        self.body = body or BodyPrior()
         self.grouper = grouper
         self.tracker = PeopleTracker(settings)
         self.reset()
@@ -180,7 +211,7 @@ class Perception:
         f = W / (2 * math.pi)
         cx = W / 2 if cam.cx is None else cam.cx
         b = det.boxes
-        rho, sig = box_ranges(b, cam, self.sensor.noise.detector)
+        rho, sig = box_ranges(b, cam, self.sensor.noise.detector, self.body)
         az = robot.yaw + (cx - 0.5 * (b[:, 0] + b[:, 2])) / f
         u = np.stack([np.cos(az), np.sin(az)], axis=1)
         z = np.array([robot.x, robot.y]) + rho[:, None] * u
@@ -206,7 +237,7 @@ class Perception:
         return Perceived(
             pos=pos,
             vel=vel,
-            radius=np.full(rep.size, PERCEIVED_RADIUS),
+            radius=np.full(rep.size, self.body.radius),
             group=group,
             standing=np.hypot(*vel.T) < 0.3,
             confidence=conf,
@@ -239,8 +270,8 @@ class Perception:
         if coast.size:
             r = frame.robot
             proj = project_rows(
-                cam, pos[coast], np.full(coast.size, PERCEIVED_RADIUS),
-                np.full(coast.size, PERCEIVED_HEIGHT), r.x, r.y, r.yaw,
+                cam, pos[coast], np.full(coast.size, self.body.radius),
+                np.full(coast.size, self.body.height), r.x, r.y, r.yaw,
             )  # fmt: skip
             W, H = cam.image_size
             boxes[coast, -1] = _normalize_x(proj.boxes, W, True, H)

@@ -251,7 +251,9 @@ _NAV_DEFAULTS = {
 
 
 def nav(p: NodeParser, node) -> NavSpec:
-    m = p.mapping(node, "nav", {"start": True, "goal": True, **{k: False for k in _NAV_DEFAULTS}})
+    keys = {"start": True, "goal": True, **{k: False for k in _NAV_DEFAULTS}}
+    m = p.mapping(node, "nav", {**keys, "robot_visible": False})
     regions = [p.rect(m[k][1], f"nav.{k}") for k in ("start", "goal")]
     values = [get(m, k, _lim(p, f"NavSpec.{k}"), d, "nav") for k, d in _NAV_DEFAULTS.items()]
-    return build(p, NavSpec, "nav", *regions, *values)
+    visible = get(m, "robot_visible", p.boolean, True, "nav")
+    return build(p, NavSpec, "nav", *regions, *values, visible)

@@ -351,6 +351,9 @@ class NavSpec(Validated):
         time_limit: episode length in seconds (the episode is truncated after it).
         robot_radius, v_max, w_max: robot defaults (m, m/s, rad/s) an environment may override.
         clearance: the robot starts at least this far (m, surface to surface) from everybody.
+        robot_visible: whether people see and avoid the robot (false: it is invisible to
+            them, as in CrowdNav's benchmark; an environment's ``robot_visible=False`` makes
+            it invisible in any scene).
     """
 
     start: Rect
@@ -361,9 +364,11 @@ class NavSpec(Validated):
     v_max: float = 1.0
     w_max: float = 1.0
     clearance: float = 0.5
+    robot_visible: bool = True
 
     constraints: ClassVar = {
         "start": [_instance(Rect, "a Rect")],
+        "robot_visible": [Satisfies(lambda v: isinstance(v, bool), "true or false")],
         "goal": [_instance(Rect, "a Rect")],
         **_limits(
             "NavSpec",

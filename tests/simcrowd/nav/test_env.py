@@ -141,7 +141,16 @@ def test_discrete_actions_follow_crowdnav():
 
 
 #: The shipped navigation scenarios (simcrowd/scenarios/nav/); courtyard is the learning scenario.
-NAV_SCENARIOS = ("campus", "corridor", "courtyard", "crossing", "plaza")
+NAV_SCENARIOS = (
+    "campus",
+    "circle-crossing",
+    "circle-crossing-20",
+    "circle-crossing-groups",
+    "corridor",
+    "courtyard",
+    "crossing",
+    "plaza",
+)
 
 
 def test_the_shipped_nav_scenarios_are_the_listed_ones():

@@ -181,3 +181,37 @@ def test_leaving_the_bounds_ends_the_episode_as_a_failure():
     m = info["episode_metrics"]
     assert m["out_of_bounds"] and not (m["success"] or m["collision"] or m["timeout"])
     assert info["reward_terms"]["collision"] == env.reward_config.collision
+
+
+@pytest.mark.parametrize(
+    "scene, people, groups",
+    [("circle-crossing", 5, False), ("circle-crossing-20", 20, False),
+     ("circle-crossing-groups", 5, True)],
+)  # fmt: skip
+def test_circle_crossing_scenes(scene, people, groups):
+    sc = load_nav_scenario(scene)
+    assert not sc.nav.robot_visible
+    assert len(sc.sources) == people
+    assert all(s.initial == 1 and s.rate == 0 for s in sc.sources)
+    env = GroupNavEnv(scenario=scene)
+    env.reset(seed=0)
+    assert not env.robot_visible and not env.sim.robot_visible
+    assert np.allclose(env.start, [0, -4], atol=0.02) and np.allclose(env.goal, [0, 4], atol=0.02)
+    assert (env.sim.people.group >= 0).any() == groups
+    # everybody starts about 4 m from the centre and walks towards the far side
+    r = np.hypot(*env.sim.positions.T)
+    assert (np.abs(r - 4.0) < 0.8).all()
+
+
+def test_nav_robot_visible_is_read_and_checked(tmp_path):
+    from pathlib import Path
+
+    from simcrowd.errors import ScenarioError
+
+    text = Path(load_nav_scenario("circle-crossing").path).read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("robot_visible: false", "robot_visible: maybe"))
+    with pytest.raises(ScenarioError, match="robot_visible"):
+        load_nav_scenario(bad)
+    assert load_nav_scenario("plaza").nav.robot_visible  # the default: people see it
+    assert not GroupNavEnv(scenario="plaza", robot_visible=False).robot_visible
