@@ -1,8 +1,8 @@
 """What perception costs the hand-made navigation policies, part by part.
 
     python -m benchmarks.nav_perception [--episodes N] [--seed S] [--scenario NAME ...]
-                                        [--policy P ...] [--grouper SPEC] [--workers W]
-                                        [--json OUT]
+                                        [--policy P ...] [--cell C ...] [--grouper SPEC]
+                                        [--workers W] [--json OUT]
 
 On every shipped navigation scene (``simcrowd/scenarios/nav/``, or the ``--scenario`` s
 given) and for every policy (``group-sf`` and ``mpc`` by default), the same ``N`` episodes
@@ -16,7 +16,8 @@ cell: positive where the part's error hurts). Rows of ``--json``:
 ``{"scenario", "policy", "cell", "episodes", "success", "collision", "timeout",
 "out_of_bounds"}``.
 
-On code without ``perceived_truth`` (before the tracker) only the ground-truth and the
+``--cell`` runs only the cells named (``ground_truth``, ``perceived``, ``"true missed"``,
+...). On code without ``perceived_truth`` (before the tracker) only the ground-truth and the
 perceived cells run.
 """
 
@@ -59,6 +60,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1000)
     ap.add_argument("--scenario", action="append", default=None)
     ap.add_argument("--policy", action="append", default=None)
+    ap.add_argument("--cell", action="append", default=None)
     ap.add_argument("--grouper", default="pretrained")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--json", default=None)
@@ -91,32 +93,43 @@ def main(argv=None) -> int:
         except GroupdetError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
+    known = [name for name, _ in cells(args.grouper)]
+    for c in args.cell or []:
+        if c not in known:
+            print(f"error: --cell {c}: expected one of {', '.join(known)}", file=sys.stderr)
+            return 2
+    chosen = [(n, kw) for n, kw in cells(args.grouper) if not args.cell or n in args.cell]
     rows = []
-    names = [name for name, _ in cells(args.grouper)]
+    names = [name for name, _ in chosen]
     print(f"{args.episodes} episodes per cell, seeds {args.seed}..{args.seed + args.episodes - 1}")
-    head = f"{'scene':<10} {'policy':<9}" + "".join(f" {n:>14}" for n in names)
+    w = max(len(s) for s in scenes)
+    head = f"{'scene':<{w}} {'policy':<9}" + "".join(f" {n:>14}" for n in names)
     print(head, flush=True)
     for scene in scenes:
         for pol in policies:
             got = {}
-            for name, kw in cells(args.grouper):
+            for name, kw in chosen:
                 res = evaluate([pol], {"scenario": scene, **kw}, args.episodes, args.seed,
                                workers=args.workers)[pol]  # fmt: skip
                 got[name] = rates(res)
                 rows.append({"scenario": scene, "policy": pol, "cell": name,
                              "episodes": len(res), **got[name]})  # fmt: skip
-            line = f"{scene:<10} {pol:<9}"
+            line = f"{scene:<{w}} {pol:<9}"
             for name in names:
                 line += f" {got[name]['success']:>14.2f}"
             print(line, flush=True)
+            if "perceived" not in got:
+                continue
             base = got["perceived"]["success"]
             cost = "  ".join(
                 f"{n[5:]} {100 * (got[n]['success'] - base):+.0f}"
                 for n in names
                 if n.startswith("true ")
             )
-            gt = 100 * (got["ground_truth"]["success"] - base)
-            print(f"{'':<20} perception costs {gt:+.0f} points; per part: {cost}", flush=True)
+            line = f"{'':<{w + 10}} perception costs "
+            if "ground_truth" in got:
+                line += f"{100 * (got['ground_truth']['success'] - base):+.0f} points"
+            print(f"{line}; per part: {cost}", flush=True)
     if args.json:
         from groupdet.fileio import atomic_write_text
 

@@ -25,6 +25,7 @@ def test_cells_swap_one_part_at_a_time():
         (["--scenario", "nowhere"], "--scenario nowhere"),
         (["--policy", "teleport"], "--policy teleport"),
         (["--workers", "0"], "--workers"),
+        (["--cell", "true colour"], "--cell true colour"),
     ],
 )
 def test_bad_arguments_exit_2(argv, msg, capsys):
