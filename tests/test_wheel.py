@@ -28,4 +28,4 @@ def test_the_wheel_ships_the_scenarios_and_runs_outside_the_tree(tmp_path):
     )
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert f"simcrowd from {tmp_path / 'smoke' / 'venv'}" in done.stdout
-    assert "15 shipped files load" in done.stdout and "wheel: ok" in done.stdout
+    assert "18 shipped files load" in done.stdout and "wheel: ok" in done.stdout
