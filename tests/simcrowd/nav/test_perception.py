@@ -215,3 +215,39 @@ def test_nav_robot_visible_is_read_and_checked(tmp_path):
         load_nav_scenario(bad)
     assert load_nav_scenario("plaza").nav.robot_visible  # the default: people see it
     assert not GroupNavEnv(scenario="plaza", robot_visible=False).robot_visible
+
+
+def test_with_truth_swaps_each_part_alone():
+    from simcrowd.nav.perception import Perceived, with_truth
+
+    # world: persons 10, 11 (a pair), 12 (alone, missed), 13 (far, out of range)
+    ids = np.array([10, 11, 12, 13])
+    pos = np.array([[1.0, 0.0], [1.0, 0.8], [3.0, 0.0], [40.0, 0.0]])
+    vel = np.array([[1.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    group = np.array([5, 5, -1, -1])
+    standing = np.array([False, False, True, True])
+    seen = Perceived(
+        pos=np.array([[1.2, 0.1], [1.1, 0.9], [6.0, 6.0]]),  # 10, 11 and a false positive
+        vel=np.zeros((3, 2)),
+        radius=np.full(3, 0.23),
+        group=np.array([-1, -1, -1]),
+        standing=np.ones(3, bool),
+        confidence=np.full(3, 0.5),
+        age=np.array([0.0, 0.5, 0.0]),
+        person=np.array([10, 11, -1]),
+    )
+    args = (ids, pos, vel, group, standing, np.zeros(2), 15.0)
+    assert with_truth(seen, (), *args) is seen
+    got = with_truth(seen, ("missed",), *args)
+    assert got.person.tolist() == [10, 11, -1, 12] and got.group[-1] == -1
+    assert np.allclose(got.pos[-1], [3, 0]) and got.age[-1] == 0
+    got = with_truth(seen, ("false",), *args)
+    assert got.person.tolist() == [10, 11]
+    got = with_truth(seen, ("position",), *args)
+    assert np.allclose(got.pos[:2], pos[:2]) and np.allclose(got.pos[2], [6, 6])
+    assert np.allclose(got.vel, 0)  # velocities stay perceived
+    got = with_truth(seen, ("velocity",), *args)
+    assert np.allclose(got.vel[:2], vel[:2]) and not got.standing[:2].any()
+    got = with_truth(seen, ("grouping",), *args)
+    assert got.group.tolist() == [5, 5, -1] and np.allclose(got.confidence, 1)
+    assert np.allclose(got.pos, seen.pos)
