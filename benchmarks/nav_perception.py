@@ -126,10 +126,13 @@ def main(argv=None) -> int:
                 for n in names
                 if n.startswith("true ")
             )
-            line = f"{'':<{w + 10}} perception costs "
+            line = f"{'':<{w + 10}}"
             if "ground_truth" in got:
-                line += f"{100 * (got['ground_truth']['success'] - base):+.0f} points"
-            print(f"{line}; per part: {cost}", flush=True)
+                gt = 100 * (got["ground_truth"]["success"] - base)
+                line += f" perception costs {gt:+.0f} points;"
+            if cost:
+                line += f" per part: {cost}"
+            print(line, flush=True)
     if args.json:
         from groupdet.fileio import atomic_write_text
 

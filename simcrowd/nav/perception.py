@@ -5,8 +5,9 @@ camera, a detector and a ground-plane tracker see them, grouped by a
 Each environment step :class:`Perception` does what a robot would do with one new image:
 
 1. **Detect.** The sensor model (:func:`simcrowd.sensors.pipeline.sense`) turns the current
-   frame into noisy boxes (misses, jitter, false positives of the scenario's noise preset;
-   its tracker model is left out: the tracking is step 3).
+   frame into noisy boxes (misses, jitter of the scenario's noise preset; its tracker model
+   is left out: the tracking is step 3), and its false positives, static phantoms that live
+   a few steps, are kept from step to step here (:meth:`Perception._phantoms`).
 2. **Range.** Each box is back-projected to the ground along its centre column's bearing,
    at the range :func:`box_ranges` fuses from what the box can tell: its width (the body
    radius, :class:`BodyPrior`: the scenario's mean), its height (both edges inside the
@@ -182,7 +183,13 @@ class Perception:
     ):
         from ..sensors.config import TrackerNoise
 
-        self.sensor = replace(sensor, noise=replace(sensor.noise, tracker=TrackerNoise()))
+        # the detector model without its tracker (ours is step 3) and without its phantoms,
+        # which live within one call: they are kept here, from step to step (_phantoms)
+        self.phantom_model = sensor.noise.detector
+        det = replace(sensor.noise.detector, fp_rate=0.0)
+        self.sensor = replace(
+            sensor, noise=replace(sensor.noise, detector=det, tracker=TrackerNoise())
+        )
         self.dt = float(dt)
         self.body = body or BodyPrior()
         self.grouper = grouper
@@ -194,6 +201,49 @@ class Perception:
         self._boxes: dict[int, deque] = {}
         self._frames: deque[int] = deque(maxlen=WINDOW_STEPS)
         self._steps = 0
+        # phantoms: ground position (m), radius, height (m), steps left
+        self._ph = (np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0, np.int64))
+
+    def _phantoms(self, robot, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """This step's false positives: ``(boxes float64[g, 4] px, scores float64[g])``.
+
+        As the sensor model's (:mod:`simcrowd.sensors.noise`), but alive from step to step:
+        ``Poisson(fp_rate)`` new static person-sized phantoms a step, 2 m to the camera's
+        range away in any direction, each living ``Geometric(1 / fp_length)`` steps,
+        projected through the moving camera and jittered like people."""
+        from ..sensors.cameras import project_rows
+        from ..sensors.noise import jitter_boxes
+        from ..sensors.pipeline import BOX_DECIMALS, _normalize_x
+        from ..sensors.visibility import visibility
+
+        det, cam, vcfg = self.phantom_model, self.sensor.camera, self.sensor.visibility
+        pos, rad, hgt, left = self._ph
+        k = int(rng.poisson(det.fp_rate)) if det.fp_rate > 0 else 0
+        if k:
+            u = rng.random((k, 4))
+            az = robot.yaw + (2 * u[:, 0] - 1) * math.pi
+            rho = 2.0 + u[:, 1] * max(vcfg.max_range - 2.0, 0.5)
+            new = np.array([robot.x, robot.y]) + rho[:, None] * np.stack(
+                [np.cos(az), np.sin(az)], 1
+            )
+            pos = np.concatenate([pos, new])
+            rad = np.concatenate([rad, 0.2 + 0.1 * u[:, 2]])
+            hgt = np.concatenate([hgt, 1.5 + 0.4 * u[:, 3]])
+            left = np.concatenate([left, rng.geometric(1.0 / det.fp_length, size=k)])
+        live = left > 0
+        pos, rad, hgt, left = pos[live], rad[live], hgt[live], left[live]
+        self._ph = (pos, rad, hgt, left - 1)
+        if not len(pos):
+            return np.zeros((0, 4)), np.zeros(0)
+        proj = project_rows(cam, pos, rad, hgt, robot.x, robot.y, robot.yaw)
+        vis = visibility(proj, cam.image_size, cam.wrap, False, vcfg)
+        keep = vis.keep & (np.asarray(proj.range) <= vcfg.max_range)
+        W, H = cam.image_size
+        boxes = _normalize_x(np.round(vis.boxes[keep], BOX_DECIMALS), W, cam.wrap, H)
+        noisy = _normalize_x(np.round(jitter_boxes(boxes, det, rng), BOX_DECIMALS), W, True, H)
+        score = 0.05 + (det.fp_score_max - 0.05) * rng.random(len(noisy))
+        ok = (noisy[:, 2] - noisy[:, 0] > 1.0) & (noisy[:, 3] - noisy[:, 1] > 1.0)
+        return noisy[ok], score[ok]
 
     def observe(self, frame: FrameState, rng: np.random.Generator) -> Perceived:
         """Take the image of ``frame`` (the robot's pose in ``frame.robot``) and report the
@@ -210,7 +260,10 @@ class Perception:
         W, _ = cam.image_size
         f = W / (2 * math.pi)
         cx = W / 2 if cam.cx is None else cam.cx
-        b = det.boxes
+        ph_boxes, ph_scores = self._phantoms(robot, rng)
+        b = np.concatenate([det.boxes, ph_boxes])
+        scores = np.concatenate([det.score, ph_scores])
+        person = np.concatenate([det.person_id, np.full(len(ph_boxes), -1, np.int64)])
         rho, sig = box_ranges(b, cam, self.sensor.noise.detector, self.body)
         az = robot.yaw + (cx - 0.5 * (b[:, 0] + b[:, 2])) / f
         u = np.stack([np.cos(az), np.sin(az)], axis=1)
@@ -220,9 +273,9 @@ class Perception:
         n_ = np.stack([-u[:, 1], u[:, 0]], axis=1)
         R = (sd_r**2)[:, None, None] * u[:, :, None] * u[:, None, :]
         R += (sd_t**2)[:, None, None] * n_[:, :, None] * n_[:, None, :]
-        rows = self.tracker.step(time, z, R, det.person_id)
+        rows = self.tracker.step(time, z, R, person)
         trk = self.tracker
-        for r, box, score in zip(rows.tolist(), b, det.score):
+        for r, box, score in zip(rows.tolist(), b, scores):
             self._boxes.setdefault(int(trk.ids[r]), deque(maxlen=WINDOW_STEPS)).append(
                 (frame.frame, box, float(score))
             )

@@ -251,3 +251,22 @@ def test_with_truth_swaps_each_part_alone():
     got = with_truth(seen, ("grouping",), *args)
     assert got.group.tolist() == [5, 5, -1] and np.allclose(got.confidence, 1)
     assert np.allclose(got.pos, seen.pos)
+
+
+def test_phantoms_live_from_step_to_step():
+    # the noise model's false positives are static phantoms living fp_length frames on
+    # average; sensed one image a step, they must persist across steps (and so be tracked)
+    from simcrowd.sensors.config import DetectorNoise
+
+    sc = load_nav_scenario("crossing")
+    noise = replace(sc.sensor.noise, detector=DetectorNoise(fp_rate=0.5, fp_length=8.0))
+    perc = Perception(replace(sc.sensor, noise=noise), 0.25, _Alone())
+    rng = np.random.default_rng(1)
+    nobody = replace(_still(5.0, 0), position=np.array([[400.0, 0.0]]))  # out of range
+    confirmed = 0
+    for k in range(40):
+        seen = perc.observe(replace(nobody, frame=k, time=0.25 * k), rng)
+        confirmed += int((seen.person == -1).sum())
+        assert (seen.person == -1).all()
+    assert confirmed >= 10
+    assert perc.tracker.hits.max() >= 4  # one phantom seen at least four steps running
