@@ -13,6 +13,19 @@ tracks of persons i and j, with cut-off 1 and the normalized GIoU distance
 where ``F_i`` is the set of frames in which person i has a box. ``d`` lies in [0, 1], is
 symmetric and 0 on identical tracks; it is exactly 1 for tracks that never coexist.
 
+**Recency weighting** (``recency_halflife`` h > 0 window frames, off by default): each frame
+t of a T-frame window counts with the weight ``w_t = 2 ** (-(T - 1 - t) / h)`` (1 at the key
+frame, halving every h frames back) in both sums,
+
+.. math::
+
+    d_{ij} = \\frac{\\sum_{t \\in F_i \\cup F_j} w_t c_t}{\\sum_{t \\in F_i \\cup F_j} w_t},
+
+so two people who walked together and then apart read as apart once the recent frames
+outweigh the old ones, where the uniform mean (the paper's, h = 0) still reads them as
+close. The weights depend on the frame's place in the window only, so D stays invariant
+under any map of the boxes that preserves GIoU.
+
 On a 360-degree panorama (``window.wrap``) the GIoU is also computed with one box shifted by
 one image width and the larger GIoU (smaller distance) is kept, so people on either side
 of the seam are neighbours.
@@ -24,7 +37,14 @@ import numpy as np
 
 from .tracks import TrackWindow, WindowError
 
-__all__ = ["iou", "giou", "pairwise_giou", "track_distance", "box_track_distance"]
+__all__ = [
+    "iou",
+    "giou",
+    "pairwise_giou",
+    "recency_weights",
+    "track_distance",
+    "box_track_distance",
+]
 
 
 def iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -102,11 +122,28 @@ def pairwise_giou(boxes: np.ndarray, wrap_width: float | None = None) -> np.ndar
 _BLOCK_ELEMENTS = 1 << 16
 
 
-def track_distance(window: TrackWindow) -> np.ndarray:
+def recency_weights(T: int, halflife: float) -> np.ndarray | None:
+    """``float32[T]`` frame weights ``2 ** (-(T - 1 - t) / halflife)`` (1 at the key frame, the
+    last), or None for ``halflife`` 0 (uniform: the paper's mean over frames).
+
+    Raises:
+        ValueError: a negative or non-finite ``halflife``.
+    """
+    if not (np.isfinite(halflife) and halflife >= 0):
+        raise ValueError(f"recency_weights: halflife must be >= 0 frames, got {halflife!r}")
+    if halflife == 0:
+        return None
+    age = np.arange(T - 1, -1, -1, dtype=np.float64)  # frames before the key frame
+    return np.exp2(-age / float(halflife)).astype(np.float32)
+
+
+def track_distance(window: TrackWindow, recency_halflife: float = 0.0) -> np.ndarray:
     """Time-averaged OSPA(2)-GIoU distance between every pair of tracks in ``window``.
 
     Args:
         window: a :class:`~groupdet.tracks.TrackWindow` with n people over T frames.
+        recency_halflife: 0 (the paper's uniform mean over frames) or h > 0 window frames:
+            the frames weighted by :func:`recency_weights` (see the module docstring).
 
     Returns:
         ``float32[n, n]`` in [0, 1]: symmetric, zero diagonal, 1 for tracks that never
@@ -114,11 +151,15 @@ def track_distance(window: TrackWindow) -> np.ndarray:
         :func:`box_track_distance`).
     """
     wrap_width = window.image_size[0] if window.wrap else None
-    return box_track_distance(window.boxes, window.present, wrap_width)
+    weights = recency_weights(window.T, recency_halflife)
+    return box_track_distance(window.boxes, window.present, wrap_width, weights)
 
 
 def box_track_distance(
-    boxes: np.ndarray, present: np.ndarray, wrap_width: float | None = None
+    boxes: np.ndarray,
+    present: np.ndarray,
+    wrap_width: float | None = None,
+    weights: np.ndarray | None = None,
 ) -> np.ndarray:
     """The track distance of :func:`track_distance` on raw arrays.
 
@@ -127,6 +168,8 @@ def box_track_distance(
             positive width and height where present.
         present: ``bool[n, T]``.
         wrap_width: the image width (boxes' units) if x wraps around, else None.
+        weights: ``float[T]`` positive frame weights (:func:`recency_weights`), or None for
+            the uniform mean (the paper's; bit for bit what it was before weights existed).
 
     Returns:
         ``float32[n, n]`` in [0, 1], symmetric, zero diagonal; exactly 1 for tracks that
@@ -153,6 +196,12 @@ def box_track_distance(
             f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present_nt.shape}"
         )
     n, T = present_nt.shape
+    if weights is not None:
+        weights = np.asarray(weights, np.float32)
+        if weights.shape != (T,) or not (np.isfinite(weights).all() and (weights > 0).all()):
+            raise WindowError(
+                f"weights: expected {T} positive finite frame weights, got {weights!r}"
+            )
     if n <= 1:
         return np.zeros((n, n), np.float32)
     f32 = np.float32
@@ -223,14 +272,23 @@ def box_track_distance(
         np.divide(inter, union, out=inter)  # IoU
         np.divide(union, hull, out=hull)  # union / hull
         np.add(inter, hull, out=inter)
+        if weights is not None:
+            np.multiply(inter, weights[:, None, None], out=inter)
         np.add.reduce(inter, axis=0, out=S[r0:r1, r0:])
 
     pf = present_nt.astype(f32)
-    both = pf @ pf.T
-    count = pf.sum(axis=1)
+    if weights is None:
+        both = pf @ pf.T
+        count = pf.sum(axis=1)
+        floor = f32(1.0)  # a frame count: at least 1 where it matters
+    else:  # the weighted size of F_i | F_j
+        pw = pf * weights[None, :]
+        both = pw @ pf.T
+        count = pw.sum(axis=1)
+        floor = f32(np.finfo(np.float32).tiny)
     # S = 0 where the two share no frame, so d = 1 there (no evidence).
     union_frames = count[:, None] + count[None, :] - both
-    d = f32(1.0) - S / (f32(2.0) * np.maximum(union_frames, f32(1.0)))
+    d = f32(1.0) - S / (f32(2.0) * np.maximum(union_frames, floor))
     d = np.triu(np.clip(d, f32(0.0), f32(1.0)), 1)
     d = d + d.T
     return d.astype(f32, copy=False)

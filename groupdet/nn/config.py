@@ -48,6 +48,11 @@ class DetectorConfig(Validated):
         no_motion: ablation, only the key-frame box: the LSTM sees one step and D is the
             key-frame GIoU distance.
         no_residual: ablation, ``H_N = H'`` instead of ``H + H'``.
+        recency_halflife: the track distance D's weighting of the window's frames: 0 (the
+            paper's uniform mean over frames, the default) or h > 0 window frames: frame
+            weights ``2 ** (-age / h)``, 1 at the key frame, halving every h frames back
+            (:func:`groupdet.distance.recency_weights`), so that what people did last
+            counts most and a person who walked away reads as apart sooner.
         linkage_cut: with ``k_mode="linkage"``, the mean affinity a merge of average
             linkage needs (the cut of ``1 - Y'`` is ``1 - linkage_cut``); an inference
             setting, no effect on the network or its training (default 0.5).
@@ -66,6 +71,7 @@ class DetectorConfig(Validated):
     no_euclidean: bool = False
     no_motion: bool = False
     no_residual: bool = False
+    recency_halflife: float = 0.0
     linkage_cut: float = 0.5
 
     constraints: ClassVar = {
@@ -79,6 +85,7 @@ class DetectorConfig(Validated):
         "dropout": [Interval(float, 0, 1, closed="left")],
         "meter_scale": [Interval(float, 0, None, closed="neither")],
         **{name: [BOOLEAN] for name in ABLATIONS.values()},
+        "recency_halflife": [Interval(float, 0, None)],
         "linkage_cut": [Interval(float, 0, 1, closed="neither")],
     }
 

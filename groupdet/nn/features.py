@@ -41,6 +41,7 @@ __all__ = [
     "edge_distance",
     "group_targets",
     "collate",
+    "pad_features",
 ]
 
 #: Channels of the node input, in order (the paper's).
@@ -84,9 +85,9 @@ def window_features(
 
 def edge_distance(window: TrackWindow, config: DetectorConfig) -> np.ndarray:
     """``float32[n, n]`` in [0, 1]: the track distance D the network of ``config`` reads
-    (:func:`groupdet.distance.track_distance`; ``config`` is not read: every architecture
-    reads the same D)."""
-    return track_distance(window)
+    (:func:`groupdet.distance.track_distance`, its frames weighted by
+    ``config.recency_halflife``: uniform, the paper's, by default)."""
+    return track_distance(window, config.recency_halflife)
 
 
 def _distance_input(
@@ -182,27 +183,38 @@ def collate(
         window_features(w, config, None if distances is None else distances[b])
         for b, w in enumerate(windows)
     ]
-    B = len(windows)
-    N = max((w.n for w in windows), default=0)
-    N = max(N, 1)
+    x, dist, mask = pad_features(feats)
+    labels = None
+    if with_labels:
+        labels = np.full(tuple(mask.shape), -1, np.int64)
+        for b, w in enumerate(windows):
+            labels[b, : w.n] = group_targets(w)
+    return GraphBatch(
+        x=x,
+        dist=dist,
+        mask=mask,
+        labels=None if labels is None else torch.from_numpy(labels),
+        sizes=tuple(w.n for w in windows),
+    )
+
+
+def pad_features(
+    feats: Sequence[tuple[np.ndarray, np.ndarray]],
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """B windows' inputs ``(x float32[n, T', 5], d float32[n, n])`` (:func:`window_features`)
+    padded into ``x [B, N, T, 5]``, ``dist [B, N, N]`` (1 off the real graph) and
+    ``mask bool[B, N]`` as :class:`GraphBatch` describes them (N at least 1)."""
+    B = len(feats)
+    N = max(max((f[0].shape[0] for f in feats), default=0), 1)
     T = max((f[0].shape[1] for f in feats), default=1)
     x = np.zeros((B, N, T, len(NODE_FEATURES)), np.float32)
     dist = np.ones((B, N, N), np.float32)
     mask = np.zeros((B, N), bool)
-    labels = np.full((B, N), -1, np.int64) if with_labels else None
-    for b, (w, (xb, db)) in enumerate(zip(windows, feats)):
+    for b, (xb, db) in enumerate(feats):
         n, t = xb.shape[0], xb.shape[1]
         x[b, :n, T - t :] = xb
         if t < T:  # leading absent frames repeat the first frame's input, like any gap
             x[b, :n, : T - t, :-1] = xb[:, :1, :-1]
         dist[b, :n, :n] = db
         mask[b, :n] = True
-        if labels is not None:
-            labels[b, :n] = group_targets(w)
-    return GraphBatch(
-        x=torch.from_numpy(x),
-        dist=torch.from_numpy(dist),
-        mask=torch.from_numpy(mask),
-        labels=None if labels is None else torch.from_numpy(labels),
-        sizes=tuple(w.n for w in windows),
-    )
+    return torch.from_numpy(x), torch.from_numpy(dist), torch.from_numpy(mask)

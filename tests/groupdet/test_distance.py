@@ -6,7 +6,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from groupdet.distance import box_track_distance, giou, pairwise_giou, track_distance
+from groupdet.distance import (
+    box_track_distance,
+    giou,
+    pairwise_giou,
+    track_distance,
+)
 from groupdet.tracks import TrackWindow
 
 
@@ -21,9 +26,11 @@ def giou_py(a, b):
     return inter / union - (hull - union) / hull
 
 
-def distance_py(window):
-    """The OSPA(2)-GIoU formula of docs/detector.md, one pair and one frame at a time."""
+def distance_py(window, halflife=0.0):
+    """The OSPA(2)-GIoU formula of docs/detector.md, one pair and one frame at a time (frame
+    t weighted by 2 ** (-(T - 1 - t) / halflife) for halflife > 0)."""
     n, T = window.n, window.T
+    weight = [2.0 ** (-(T - 1 - t) / halflife) if halflife else 1.0 for t in range(T)]
     W = window.image_size[0] if window.wrap else None
     boxes = window.boxes.astype(float).tolist()
     present = window.present.tolist()
@@ -37,16 +44,16 @@ def distance_py(window):
                 pi, pj = present[i][t], present[j][t]
                 if not (pi or pj):
                     continue
-                frames += 1
+                frames += weight[t]
                 if pi and pj:
                     a, b = boxes[i][t], boxes[j][t]
                     g = giou_py(a, b)
                     if W is not None:
                         for s in (-W, W):
                             g = max(g, giou_py(a, [b[0] + s, b[1], b[2] + s, b[3]]))
-                    total += (1.0 - g) / 2.0
+                    total += weight[t] * (1.0 - g) / 2.0
                 else:
-                    total += 1.0
+                    total += weight[t]
             d[i][j] = total / frames if frames else 1.0
     return np.array(d).reshape(n, n)
 
