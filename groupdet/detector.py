@@ -56,10 +56,10 @@ from .modelspec import (
     parse_model_spec,
     pretrained_path,
 )
-from .nn.features import collate, edge_distance, window_features
+from .nn.features import pad_features, window_features
 from .nn.model import GroupDetectorNet
 from .params import Interval, check_params
-from .symmetry import SYMMETRY, combine, ground_views
+from .symmetry import GROUND_MAPS, SYMMETRY, canonical_maps, combine, view_features
 from .tracks import TrackWindow
 
 __all__ = [
@@ -213,57 +213,62 @@ class Detector:
     # ------------------------------------------------------------------ inference
     def forward_windows(self, windows: Sequence[TrackWindow]) -> list[tuple[np.ndarray, float]]:
         """Affinity ``float32[n, n]`` (diagonal 1) and predicted count per window (with
-        ``symmetry="ground"``, of a metric window: the mean over its eight images)."""
+        ``symmetry="ground"``, of a metric window: the mean over its eight images; with
+        ``"canonical"``, its canonical image's, :func:`groupdet.symmetry.canonical_maps`)."""
         windows = list(windows)
         if self.symmetry == "none" or all(w.units != "meters" or w.n == 0 for w in windows):
             return self._forward(windows)
-        views, owner, distances = [], [], []
+        feats, owner = [], []
         for i, w in enumerate(windows):
-            vs = ground_views(w)
-            # D depends on the boxes' sizes and overlaps only, the same for all eight images.
-            d = None if self.config.no_motion or w.n == 0 else edge_distance(w, self.config)
-            views += vs
-            owner += [i] * len(vs)
-            distances += [d] * len(vs)
-        raw = self._forward(views, distances)
+            if w.units != "meters" or w.n == 0:
+                maps = [(0, False)]
+            elif self.symmetry == "ground":
+                maps = GROUND_MAPS
+            else:
+                maps = canonical_maps(w)
+            # D depends on the boxes' sizes and overlaps only, the same for every image; the
+            # node input of an image is the image of the node input (see view_features).
+            x, d = window_features(w, self.config)
+            views = [x] if list(maps) == [(0, False)] else view_features(x, maps)
+            feats += [(v, d) for v in views]
+            owner += [i] * len(views)
+        raw = self._run(feats)
         parts: list[list[tuple[np.ndarray, float]]] = [[] for _ in windows]
         for i, r in zip(owner, raw):
             parts[i].append(r)
         return [_mean_of(p) for p in parts]
 
-    def _forward(
-        self, windows: list[TrackWindow], distances: list | None = None
-    ) -> list[tuple[np.ndarray, float]]:
-        """One view per window: the network's affinity and count (``distances``: the windows'
-        precomputed track distances, or None to compute them)."""
+    def _forward(self, windows: list[TrackWindow]) -> list[tuple[np.ndarray, float]]:
+        """One view per window: the network's affinity and count."""
         if len(windows) == 1 and windows[0].n > 0:
-            return [self._forward_one(windows[0], None if distances is None else distances[0])]
-        out: list[tuple[np.ndarray, float] | None] = [None] * len(windows)
-        if distances is None:
-            distances = [
-                None if self.config.no_motion else edge_distance(w, self.config) for w in windows
-            ]
-        order = sorted(range(len(windows)), key=lambda i: windows[i].n)
+            return [self._forward_one(windows[0])]
+        return self._run([window_features(w, self.config) for w in windows])
+
+    def _run(self, feats: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[np.ndarray, float]]:
+        """The network's affinity and count for each input ``(x float32[n, T, 5], d float32[n,
+        n])`` (:func:`groupdet.nn.features.window_features`), batched by size: windows sorted
+        by n, at most ``batch_size`` per call and :data:`EDGE_BUDGET` padded edges."""
+        out: list[tuple[np.ndarray, float] | None] = [None] * len(feats)
+        sizes = [x.shape[0] for x, _ in feats]
+        order = sorted(range(len(feats)), key=lambda i: sizes[i])
         with _threads(self.threads), torch.inference_mode():
             start = 0
             while start < len(order):
-                nmax = max(windows[order[start]].n, 1)
+                nmax = max(sizes[order[start]], 1)
                 stop = start + 1
                 while stop < len(order) and stop - start < self.batch_size:
-                    nmax = max(nmax, windows[order[stop]].n)
+                    nmax = max(nmax, sizes[order[stop]])
                     if (stop - start + 1) * nmax * nmax > EDGE_BUDGET:
                         break
                     stop += 1
                 idx = order[start:stop]
-                batch = collate(
-                    [windows[i] for i in idx], self.config, distances=[distances[i] for i in idx]
-                )
+                x, dist, mask = pad_features([feats[i] for i in idx])
                 per_net = []
                 for net in self.nets:
-                    res = net(batch.x, batch.dist, batch.mask)
+                    res = net(x, dist, mask)
                     per_net.append((res.affinity.numpy(), res.count.numpy()))
                 for b, i in enumerate(idx):
-                    n = windows[i].n
+                    n = sizes[i]
                     members = []
                     for aff, count in per_net:
                         a = aff[b, :n, :n]
@@ -274,13 +279,11 @@ class Detector:
                 start = stop
         return out  # type: ignore[return-value]
 
-    def _forward_one(
-        self, window: TrackWindow, distance: np.ndarray | None = None
-    ) -> tuple[np.ndarray, float]:
+    def _forward_one(self, window: TrackWindow) -> tuple[np.ndarray, float]:
         """:meth:`_forward` of one window with n >= 1 people: the batch of one is the
         window itself (no padding, no collate), everything else as in the batched path."""
         n = window.n
-        x, d = window_features(window, self.config, distance)
+        x, d = window_features(window, self.config)
         members = []
         with _threads(self.threads), torch.inference_mode():
             for net in self.nets:

@@ -13,11 +13,22 @@ detector that does both (``Detector(symmetry="ground")``) gives exactly the same
 and so the same groups, for a scene and for any of its eight images, whatever its weights:
 the set of eight views of a turned scene is the set of eight views of the scene.
 
+``symmetry="canonical"`` is exact too at an eighth of the cost: the network reads only the
+image (:func:`canonical_maps`) in which the window's net motion (:func:`net_motion`, the sum
+over people of their displacement over the window) points most along +x, then most along
++y. The net motion of a turned or mirrored window is the turned or mirrored net motion, bit
+for bit, so a scene and each of its images pick the same image of it. Where the choice ties
+(no net motion, or motion along an axis or a diagonal) the tied images are averaged, as
+``"ground"`` averages all eight; for a scene in motion there is one. It reads one view,
+not the mean of eight, so its affinities are those of the plain network on that view (the
+averaging's gain in F1 is not there; ``docs/detector.md``, "Latency").
+
 An image (``units="pixels"``) has an up and a down, so it keeps its single view.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -26,15 +37,31 @@ import numpy as np
 from .params import Options
 from .tracks import TrackWindow
 
-__all__ = ["SYMMETRIES", "SYMMETRY", "GROUND_ORDER", "ground_views", "transform_boxes", "combine"]
+__all__ = [
+    "SYMMETRIES",
+    "SYMMETRY",
+    "GROUND_ORDER",
+    "GROUND_MAPS",
+    "ground_views",
+    "view_features",
+    "transform_boxes",
+    "transform_points",
+    "net_motion",
+    "canonical_maps",
+    "combine",
+]
 
-#: ``Detector.symmetry`` values: ``"none"`` (one view) or ``"ground"`` (the eight exact
-#: symmetries of a metric window; one view for pixel windows).
-SYMMETRIES = ("none", "ground")
+#: ``Detector.symmetry`` values: ``"none"`` (one view), ``"ground"`` (the mean over the eight
+#: exact symmetries of a metric window) or ``"canonical"`` (the one canonical image of a
+#: metric window; :func:`canonical_maps`); pixel windows keep one view.
+SYMMETRIES = ("none", "ground", "canonical")
 #: The constraint of a symmetry value.
 SYMMETRY = Options(*SYMMETRIES)
 #: Number of views of a metric window under ``"ground"``.
 GROUND_ORDER = 8
+#: The eight maps ``(quarter_turns, mirror)`` in the order of :func:`ground_views`
+#: (identity first).
+GROUND_MAPS = tuple((turns, mirror) for mirror in (False, True) for turns in range(4))
 
 
 def transform_boxes(boxes: np.ndarray, quarter_turns: int, mirror: bool) -> np.ndarray:
@@ -52,6 +79,77 @@ def transform_boxes(boxes: np.ndarray, quarter_turns: int, mirror: bool) -> np.n
     for _ in range(quarter_turns % 4):
         x1, y1, x2, y2 = -y2, x1, -y1, x2
     return np.stack([x1, y1, x2, y2], axis=-1).astype(b.dtype, copy=False)
+
+
+def transform_points(points: np.ndarray, quarter_turns: int, mirror: bool) -> np.ndarray:
+    """Points ``float[..., 2]`` (``x, y``) under the map of :func:`transform_boxes`: mirrored
+    in x (``(x, y) -> (-x, y)``) if ``mirror``, then turned by ``quarter_turns`` x 90 degrees
+    (``(x, y) -> (-y, x)``); exact in floating point."""
+    p = np.asarray(points)
+    x, y = p[..., 0], p[..., 1]
+    if mirror:
+        x = -x
+    for _ in range(quarter_turns % 4):
+        x, y = -y, x
+    return np.stack([x, y], axis=-1).astype(p.dtype, copy=False)
+
+
+def net_motion(window: TrackWindow) -> np.ndarray:
+    """``float64[2]`` (meters for a metric window): the sum over people of the displacement of
+    their box centre from their first frame in the window to the key frame.
+
+    Computed so that it moves with the boxes bit for bit: a centre is ``(x1 + x2) / 2`` (a
+    mirror or a turn negates or swaps the two terms, which changes no rounding) and the sum
+    runs over people in their order, so ``net_motion`` of a window's image under a map of
+    :data:`GROUND_MAPS` is :func:`transform_points` of its ``net_motion``, exactly.
+    """
+    if window.n == 0:
+        return np.zeros(2)
+    first = np.argmax(window.present, axis=1)
+    start = window.boxes[np.arange(window.n), first].astype(np.float64)
+    end = window.boxes[:, -1].astype(np.float64)
+    centre = lambda b: np.stack([(b[:, 0] + b[:, 2]) * 0.5, (b[:, 1] + b[:, 3]) * 0.5], axis=1)
+    shift = centre(end) - centre(start)
+    return np.array([math.fsum(shift[:, 0].tolist()), math.fsum(shift[:, 1].tolist())])
+
+
+def canonical_maps(window: TrackWindow) -> list[tuple[int, bool]]:
+    """The maps of :data:`GROUND_MAPS` that put the window's :func:`net_motion` at its
+    lexicographic largest ``(x, y)`` (most along +x, then most along +y): one map for a
+    window in motion off the axes and diagonals, two or more where the choice ties (all
+    eight with no net motion). ``[(0, False)]`` (the window as it is) for a pixel window or
+    one of nobody.
+
+    Exactly invariant: for a window's image under any map of :data:`GROUND_MAPS`, the images
+    these maps make are the images the window's own maps make, bit for bit.
+    """
+    if window.units != "meters" or window.n == 0:
+        return [(0, False)]
+    m = net_motion(window)
+    images = [tuple(transform_points(m, t, f).tolist()) for t, f in GROUND_MAPS]
+    best = max(images)
+    return [g for g, v in zip(GROUND_MAPS, images) if v == best]
+
+
+def view_features(x: np.ndarray, maps: Sequence[tuple[int, bool]]) -> list[np.ndarray]:
+    """The detector's node input of a metric window's images, from the window's own.
+
+    Args:
+        x: ``float32[n, T, 5]`` (:func:`groupdet.nn.features.window_features` of a
+            ``units="meters"`` window: boxes relative to the key-frame centroid, over
+            ``meter_scale``, and the presence flag).
+        maps: ``(quarter_turns, mirror)`` pairs (:data:`GROUND_MAPS`).
+
+    Returns:
+        One ``float32[n, T, 5]`` per map: bit for bit the node input of the window's image
+        under it (the centroid of the image is the image of the centroid, and negating or
+        swapping coordinates before or after subtracting it and dividing by the scale gives
+        the same floats), without building the image window.
+    """
+    x = np.asarray(x, np.float32)
+    return [
+        np.concatenate([transform_boxes(x[..., :4], t, m), x[..., 4:]], axis=-1) for t, m in maps
+    ]
 
 
 def ground_views(window: TrackWindow) -> list[TrackWindow]:

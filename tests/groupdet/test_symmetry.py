@@ -13,8 +13,19 @@ from groupdet.detector import Detector, checkpoint_for, load_detector, pretraine
 from groupdet.errors import ConfigError, GroupdetError
 from groupdet.metrics import GroupingScores
 from groupdet.nn import DetectorConfig, GroupDetectorNet
+from groupdet.nn.features import window_features
 from groupdet.nn.synthetic import random_walk_windows
-from groupdet.symmetry import GROUND_ORDER, combine, ground_views, transform_boxes
+from groupdet.symmetry import (
+    GROUND_MAPS,
+    GROUND_ORDER,
+    canonical_maps,
+    combine,
+    ground_views,
+    net_motion,
+    transform_boxes,
+    transform_points,
+    view_features,
+)
 
 MAPS = [(t, m) for m in (False, True) for t in range(4) if (t, m) != (0, False)]
 
@@ -117,8 +128,76 @@ def test_symmetric_affinity_is_the_mean_over_the_eight_images(net):
 def test_pixel_windows_keep_their_single_view(net):
     windows = _scene(units="pixels")
     a = Detector(net, symmetry="none").predict_many(windows)
-    b = Detector(net, symmetry="ground").predict_many(windows)
-    assert [p.affinity.tobytes() for p in a] == [q.affinity.tobytes() for q in b]
+    for symmetry in ("ground", "canonical"):
+        b = Detector(net, symmetry=symmetry).predict_many(windows)
+        assert [p.affinity.tobytes() for p in a] == [q.affinity.tobytes() for q in b]
+
+
+def test_view_features_are_the_features_of_the_views():
+    """The images' node inputs come from the window's own, bit for bit (gaps included)."""
+    config = DetectorConfig(dim=16, heads=2, layers=1, lstm_hidden=8, meter_scale=3.0)
+    for w in _scene(seed=2, count=6, n=(1, 12)):
+        present = w.present.copy()
+        present[::2, :3] = False  # gaps before the key frame
+        boxes = w.boxes.copy()
+        boxes[~present] = np.nan
+        w = replace(w, boxes=boxes, present=present)
+        x, _ = window_features(w, config)
+        for v, got in zip(ground_views(w), view_features(x, GROUND_MAPS)):
+            want, _ = window_features(v, config)
+            assert got.dtype == np.float32 and got.tobytes() == want.tobytes()
+
+
+def test_net_motion_moves_with_the_boxes_exactly():
+    for w in _scene(seed=3, count=5):
+        m = net_motion(w)
+        for (turns, mirror), v in zip(GROUND_MAPS, ground_views(w)):
+            assert net_motion(v).tobytes() == transform_points(m, turns, mirror).tobytes()
+
+
+def test_canonical_picks_one_image_and_the_same_one_for_every_image():
+    for w in _scene(seed=4, count=8):
+        maps = canonical_maps(w)
+        assert len(maps) == 1  # walking people: no tie
+        # bit for bit where a box is present (an absent box is NaN of either sign)
+        image = lambda b, t, m: np.nan_to_num(transform_boxes(b, t, m), nan=0.0).tobytes()
+        ((t, m),) = maps
+        chosen = image(w.boxes, t, m)
+        for turns, mirror in MAPS:
+            turned = replace(w, boxes=transform_boxes(w.boxes, turns, mirror))
+            ((t2, m2),) = canonical_maps(turned)
+            assert image(turned.boxes, t2, m2) == chosen
+    pix = _scene(count=1, units="pixels")[0]
+    assert canonical_maps(pix) == [(0, False)]
+
+
+def test_canonical_with_no_net_motion_averages_all_eight_like_ground(net):
+    """A window whose net motion is zero ties all eight images: canonical is ground there."""
+    w = _scene(seed=6, count=1, n=6)[0]
+    boxes = w.boxes.copy()
+    boxes[:] = boxes[:, -1:]  # everyone standing still at their key-frame box
+    still = replace(w, boxes=boxes)
+    assert canonical_maps(still) == list(GROUND_MAPS)
+    a = Detector(net, symmetry="canonical").predict(still).affinity
+    assert a.tobytes() == Detector(net, symmetry="ground").predict(still).affinity.tobytes()
+
+
+@pytest.mark.parametrize("k_mode", ["linkage", "count"])
+def test_canonical_detector_is_exactly_invariant_at_one_view(net, k_mode):
+    windows = _scene(seed=7)
+    det = Detector(net, k_mode=k_mode, symmetry="canonical")
+    base = det.predict_many(windows)
+    for turns, mirror in MAPS:
+        for p, q in zip(base, det.predict_many(_turned(windows, turns, mirror))):
+            assert q.affinity.tobytes() == p.affinity.tobytes()
+            np.testing.assert_array_equal(q.labels, p.labels)
+    plain = Detector(net, symmetry="none")
+    for w, p in zip(windows[:4], base[:4]):
+        # alone, a small window may take the network's reference path: float rounding
+        np.testing.assert_allclose(det.predict(w).affinity, p.affinity, atol=1e-6)
+        ((t, m),) = canonical_maps(w)  # the plain network on the canonical image
+        view = replace(w, boxes=transform_boxes(w.boxes, t, m))
+        np.testing.assert_allclose(plain.predict(view).affinity, p.affinity, atol=1e-6)
 
 
 @pytest.mark.skipif(not pretrained_path().is_file(), reason="shipped checkpoint not built yet")
@@ -140,6 +219,10 @@ def test_shipped_model_reads_metric_scenes_symmetrically():
         for t, m in MAPS
     )
     assert moved > 0.01  # the weights alone are not invariant: the symmetry is what makes it so
+    canonical = load_detector("pretrained#symmetry=canonical")
+    f1 = _f1(canonical, windows)
+    for turns, mirror in MAPS:
+        assert abs(_f1(canonical, _turned(windows, turns, mirror)) - f1) < 0.002
 
 
 def test_checkpoint_keeps_the_symmetry_and_old_files_read_as_none(net, tmp_path):
@@ -166,12 +249,13 @@ def test_checkpoint_keeps_the_symmetry_and_old_files_read_as_none(net, tmp_path)
 def test_model_spec_options():
     spec = checkpoint_for("x.pt#linkage#symmetry=ground")
     assert (spec.name, spec.k_mode, spec.symmetry) == ("detector:x.pt", "linkage", "ground")
+    assert checkpoint_for("x.pt#symmetry=canonical").symmetry == "canonical"
     assert (
         checkpoint_for("x.pt").symmetry is None
         and checkpoint_for("x.pt#symmetry=none").k_mode is None
     )
     for bad, match in (
-        ("x.pt#symmetry=d4", "'none', 'ground'"),
+        ("x.pt#symmetry=d4", "'none', 'ground', 'canonical'"),
         ("x.pt#k=count", "expected a k mode"),
         ("x.pt#count#linkage", "given twice"),
         ("x.pt#symmetry=none#symmetry=ground", "given twice"),
