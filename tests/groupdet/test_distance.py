@@ -10,9 +10,13 @@ from groupdet.distance import (
     box_track_distance,
     giou,
     pairwise_giou,
+    recency_weights,
     track_distance,
 )
-from groupdet.tracks import TrackWindow
+from groupdet.errors import ConfigError
+from groupdet.nn import DetectorConfig
+from groupdet.nn.features import edge_distance
+from groupdet.tracks import TrackWindow, WindowError
 
 
 # ----------------------------------------------------------------- reference
@@ -231,3 +235,62 @@ def test_giou_and_pairwise_giou():
     assert g.shape == (1, 3, 3)
     # Box 2 shifted by -10 is [-1, 0, 0, 2]: hull [-1, 2] x 2 = 6, union 6 -> GIoU 0.
     np.testing.assert_allclose(g[0, 0, 2], 0.0, atol=1e-6)
+
+
+# ----------------------------------------------------------------- recency weighting
+@SETTINGS
+@given(windows(), st.sampled_from([0.5, 1.0, 2.0, 7.5]))
+def test_recency_weighted_matches_plain_python_reference(window, halflife):
+    d = track_distance(window, recency_halflife=halflife)
+    assert d.dtype == np.float32
+    np.testing.assert_allclose(d, distance_py(window, halflife), atol=3e-6, rtol=0)
+    assert np.array_equal(d, d.T) and (np.diag(d) == 0).all()
+
+
+def _walkers(T=15, split=10):
+    """Six people in meters over T frames, walking along x at 1 m per frame, 0.5 m boxes:
+    0 and 1 side by side all along (0.7 m apart), 2 and 3 side by side until frame ``split``
+    and then 3 walking off sideways at 1.5 m per frame, 4 and 5 ten meters apart all along."""
+    t = np.arange(T, dtype=np.float32)
+    y = np.zeros((6, T), np.float32)
+    y[1], y[2], y[3] = 0.7, 20.0, 20.7
+    y[3] += np.float32(1.5) * np.clip(t - split + 1, 0, None)
+    y[4], y[5] = 40.0, 50.0
+    cx = np.broadcast_to(t, (6, T))
+    boxes = np.stack([cx - 0.25, y - 0.25, cx + 0.25, y + 0.25], axis=-1).astype(np.float32)
+    return TrackWindow(
+        boxes, np.ones((6, T), bool), np.arange(6), np.arange(T), units="meters", fps=2.5
+    )
+
+
+def test_recency_weighting_sees_a_leaver_apart_where_the_uniform_mean_does_not():
+    """Together for 10 frames, then apart for the last 5: the uniform mean (the paper's)
+    puts the pair nearer to a pair that stayed together than to one that was always apart;
+    weighted towards the key frame it puts them nearer to the one always apart."""
+    w = _walkers()
+
+    def verdict(d):
+        together, apart, leaver = d[0, 1], d[4, 5], d[2, 3]
+        return "apart" if leaver > (together + apart) / 2 else "together"
+
+    assert verdict(track_distance(w)) == "together"
+    assert verdict(track_distance(w, recency_halflife=2.0)) == "apart"
+    # what the network reads follows the config
+    d = edge_distance(w, DetectorConfig(recency_halflife=2.0))
+    assert np.array_equal(d, track_distance(w, recency_halflife=2.0))
+    assert np.array_equal(edge_distance(w, DetectorConfig()), track_distance(w))
+
+
+def test_recency_weights_and_their_checks():
+    assert recency_weights(4, 0.0) is None
+    np.testing.assert_array_equal(recency_weights(4, 1.0), np.float32([0.125, 0.25, 0.5, 1.0]))
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="halflife"):
+            recency_weights(4, bad)
+    w = _walkers()
+    with pytest.raises(WindowError, match="weights"):
+        box_track_distance(w.boxes, w.present, weights=np.ones(3, np.float32))
+    with pytest.raises(WindowError, match="weights"):
+        box_track_distance(w.boxes, w.present, weights=np.zeros(w.T, np.float32))
+    with pytest.raises(ConfigError, match="recency_halflife"):
+        DetectorConfig(recency_halflife=-1.0)
