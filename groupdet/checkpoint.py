@@ -10,7 +10,7 @@ A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
   behaved as today's model is dropped; at any other value the checkpoint is refused, naming
   the key and the commit whose code has the option;
 - ``inference``: how to turn the affinity into groups (``{"k": "count" | "eigengap" |
-  "components" | "linkage", "symmetry": "none" | "ground"}``; a missing ``symmetry`` reads
+  "components" | "linkage", "symmetry": "none" | "ground" | "canonical"}``; a missing ``symmetry`` reads
   as ``"none"``, as checkpoints written before it existed behave);
 - ``provenance``: how it was made (command line, data specs, seed, epochs, scores);
 - ``recipe`` (optional): the complete training recipe as plain data
@@ -69,8 +69,9 @@ class Checkpoint:
         state_dict: the network weights.
         k_mode: ``"count"`` (k from the cardinality head), ``"eigengap"``,
             ``"components"`` or ``"linkage"`` (see :mod:`groupdet.detector`).
-        symmetry: ``"none"`` or ``"ground"`` (metric windows averaged over their eight
-            images under turns by 90 degrees and mirrors; :mod:`groupdet.symmetry`).
+        symmetry: ``"none"``, ``"ground"`` (metric windows averaged over their eight
+            images under turns by 90 degrees and mirrors) or ``"canonical"`` (read as their
+            one canonical image); :mod:`groupdet.symmetry`.
         provenance: how the checkpoint was made (free-form, JSON-like).
         training: resume state or None.
         groupdet_version: version of the package that wrote it.

@@ -18,7 +18,12 @@
 With ``symmetry="ground"`` a metric window goes through the network as its eight images
 under the exact symmetries of the ground plane (:mod:`groupdet.symmetry`: turns by 90
 degrees and mirrors) and their affinities and counts are averaged, so that turning or
-mirroring a scene cannot change its groups; pixel windows keep their single view.
+mirroring a scene cannot change its groups; pixel windows keep their single view. The
+images' node inputs are the window's own, turned and mirrored (the track distance D is the
+same for all eight), and all eight go through the network in one batched call (several
+where they exceed :data:`EDGE_BUDGET`). With ``symmetry="canonical"`` a metric window goes
+through as the one image its net motion picks (:func:`groupdet.symmetry.canonical_maps`),
+which is as exact and costs one pass.
 
 **Ensembles.** A detector may hold several networks of one architecture (``Detector(nets)``,
 model spec ``ensemble:A.pt,B.pt,...``, :func:`load_ensemble`): each window's affinity and
@@ -145,9 +150,12 @@ class Detector:
         threads: torch intra-op threads during a call (restored afterwards); None leaves
             torch's setting. One thread is fastest for the small graphs of a key frame.
         name: the name reported in evaluations.
-        symmetry: ``"none"`` or ``"ground"``: metric windows are read as the mean over their
+        symmetry: ``"none"``, ``"ground"``: metric windows are read as the mean over their
             eight images under turns by 90 degrees and mirrors (:mod:`groupdet.symmetry`;
-            eight times the network's work for them), so those maps cannot change the groups.
+            eight times the network's work for them), so those maps cannot change the
+            groups; or ``"canonical"``: as their one image that the window's net motion
+            picks (:func:`groupdet.symmetry.canonical_maps`; exactly invariant too, one
+            network pass, the tied images averaged where the choice ties).
 
     Raises:
         ConfigError: an option outside :attr:`constraints` (``"Detector.k_mode: ..."``).
@@ -353,7 +361,8 @@ def checkpoint_for(spec: str) -> ModelSpec:
             either optionally followed by inference options, each after a ``#``: a k mode
             (``#count``, ``#eigengap``, ``#components``, ``#linkage``, or ``#linkage@CUT``:
             average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1)) and
-            ``#symmetry=none`` or ``#symmetry=ground`` (:mod:`groupdet.symmetry`), e.g.
+            ``#symmetry=none``, ``#symmetry=ground`` or ``#symmetry=canonical``
+            (:mod:`groupdet.symmetry`), e.g.
             ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:
@@ -386,7 +395,7 @@ def load_detector(
     Args:
         spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path; either may end
             in ``#count``, ``#eigengap``, ``#components`` or ``#linkage`` to choose how k is
-            picked and ``#symmetry=none|ground`` (default: the checkpoint's own choices, made
+            picked and ``#symmetry=none|ground|canonical`` (default: the checkpoint's own choices, made
             when it was written); see :func:`checkpoint_for`.
         k_mode: overrides the spec's choice.
         symmetry: overrides the spec's choice.

@@ -5,7 +5,7 @@ shipped model's constants.
 them and re-exports everything here) into a :class:`ParsedSpec`: its kind, its target, its
 ``?KEY=VALUE&...`` parameters, its ``#OPTION`` suffixes and its members;
 :func:`parse_inference_options` reads the suffixes (``#count``, ``#eigengap``,
-``#components``, ``#linkage``, ``#linkage@CUT``, ``#symmetry=none|ground``). Nothing here
+``#components``, ``#linkage``, ``#linkage@CUT``, ``#symmetry=none|ground|canonical``). Nothing here
 imports torch or reads a checkpoint: a spec is checked as text before any work.
 """
 
@@ -97,7 +97,7 @@ class InferenceOptions:
 
     Attributes:
         k_mode: one of :data:`K_MODES`.
-        symmetry: ``"none"`` or ``"ground"`` (:mod:`groupdet.symmetry`).
+        symmetry: ``"none"``, ``"ground"`` or ``"canonical"`` (:mod:`groupdet.symmetry`).
         linkage_cut: average linkage's cut in (0, 1) (``#linkage@CUT``; k_mode ``linkage``).
     """
 
