@@ -16,7 +16,10 @@ median time from a track window to its groups:
 Then batched throughput (``predict_many`` over 1,000 windows of ~20 people) and, unless
 ``--no-train``, one training epoch over 1,400 windows of ~20 people.
 
-Run: ``python -m benchmarks.detector_latency [--model pretrained] [--json OUT]``. BLAS and
+Run: ``python -m benchmarks.detector_latency [--model pretrained] [--json OUT]``; any model
+spec works, e.g. ``--model "pretrained#symmetry=canonical"`` times the shipped checkpoint
+read as its one canonical image instead of the mean of eight (``docs/detector.md``, "Latency
+with the symmetry"). BLAS and
 OpenMP are limited to one thread before numpy loads (on a shared 2-core machine several
 BLAS threads make a 200 x 200 eigendecomposition slower, not faster).
 """
@@ -58,7 +61,11 @@ def _median_ms(fn, repeats: int) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--model", default="pretrained", help="'pretrained' or a checkpoint path")
+    ap.add_argument(
+        "--model",
+        default="pretrained",
+        help="a model spec: 'pretrained', a checkpoint path, options after '#' (e.g. pretrained#symmetry=canonical)",
+    )
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--json", default=None, metavar="OUT")
     ap.add_argument("--no-train", action="store_true", help="skip the training-epoch check")
