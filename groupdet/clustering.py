@@ -15,7 +15,7 @@ eigenvalue's eigenspace.
 from __future__ import annotations
 
 import numpy as np
-from scipy.cluster.hierarchy import fcluster, linkage
+from scipy.cluster.hierarchy import linkage
 from scipy.sparse.csgraph import connected_components
 
 from .params import Interval, check_value
@@ -285,5 +285,28 @@ def average_linkage(affinity: np.ndarray, threshold: float = 0.5) -> np.ndarray:
     d = 1.0 - np.clip((a + a.T) * 0.5, 0.0, 1.0)
     iu = np.triu_indices(n, 1)
     z = linkage(d[iu], method="average")
-    labels = fcluster(z, t=1.0 - threshold, criterion="distance") - 1
-    return canonical_labels(labels)
+    return canonical_labels(cut_tree_at(z, n, 1.0 - threshold))
+
+
+def cut_tree_at(z: np.ndarray, n: int, t: float) -> np.ndarray:
+    """``int64[n]`` flat clusters of a linkage matrix ``z`` (``float64[n - 1, 4]``, scipy's
+    format) cut at height ``t``: what ``scipy.cluster.hierarchy.fcluster(z, t,
+    criterion="distance")`` gives (up to the labels' numbering), without its validation of
+    ``z``, which costs more than the cut on the small trees of a key frame.
+
+    A merge joins its two clusters when no merge inside it, itself included, is higher than
+    ``t`` (fcluster's rule, which also holds where float rounding makes a merge lower than
+    one below it). Labels are the root node ids, any order.
+    """
+    parent = np.arange(2 * n - 1)
+    highest = np.zeros(2 * n - 1)  # the highest merge at or below each node (0 for a person)
+    for i, (a, b, h, _) in enumerate(z.tolist()):
+        a, b, node = int(a), int(b), n + i
+        highest[node] = top = max(h, highest[a], highest[b])
+        if top <= t:
+            parent[a] = parent[b] = node
+    # every person's root: follow merged links upwards (each link goes to a higher node id,
+    # so one pass from the top down resolves all of them)
+    for node in range(2 * n - 2, -1, -1):
+        parent[node] = parent[parent[node]]
+    return parent[:n].astype(np.int64)

@@ -225,3 +225,46 @@ def test_average_linkage_does_not_collapse_a_dense_window():
     got = average_linkage(a)
     assert len(set(got.tolist())) == 20
     assert all(len(set(got[labels == g].tolist())) == 1 for g in range(20))
+
+
+def test_tree_cut_matches_scipys_fcluster():
+    """The cut of the linkage tree gives scipy's fcluster clusters, ties and all."""
+    from scipy.cluster.hierarchy import fcluster, linkage
+
+    from groupdet.clustering import average_linkage, cut_tree_at
+    from groupdet.tracks import canonical_labels
+
+    rng = np.random.default_rng(0)
+    for trial in range(300):
+        n = int(rng.integers(2, 40))
+        a = rng.random((n, n))
+        if trial % 3 == 0:
+            a = np.round(a * 4) / 4  # many equal affinities: tied merges
+        a = (a + a.T) / 2
+        np.fill_diagonal(a, 1.0)
+        d = 1.0 - np.clip(a, 0.0, 1.0)
+        z = linkage(d[np.triu_indices(n, 1)], method="average")
+        for t in (0.0, 0.25, 0.5, float(rng.random()), 1.0):
+            want = canonical_labels(fcluster(z, t=t, criterion="distance") - 1)
+            np.testing.assert_array_equal(canonical_labels(cut_tree_at(z, n, t)), want)
+        want = canonical_labels(fcluster(z, t=0.5, criterion="distance") - 1)
+        np.testing.assert_array_equal(average_linkage(a, 0.5), want)
+
+
+def test_tree_cut_matches_fcluster_on_trees_with_inversions():
+    """Centroid linkage makes merges lower than merges below them: the cut still agrees."""
+    from scipy.cluster.hierarchy import fcluster, linkage
+
+    from groupdet.clustering import cut_tree_at
+    from groupdet.tracks import canonical_labels
+
+    rng = np.random.default_rng(1)
+    inversions = 0
+    for _ in range(200):
+        n = int(rng.integers(3, 30))
+        z = linkage(rng.random((n, 2)), method="centroid")
+        inversions += int((np.diff(z[:, 2]) < 0).any())
+        for t in np.quantile(z[:, 2], [0.1, 0.3, 0.5, 0.7, 0.9]):
+            want = canonical_labels(fcluster(z, t=t, criterion="distance") - 1)
+            np.testing.assert_array_equal(canonical_labels(cut_tree_at(z, n, float(t))), want)
+    assert inversions > 0
