@@ -10,9 +10,9 @@ A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
   behaved as today's model is dropped; at any other value the checkpoint is refused, naming
   the key and the commit whose code has the option;
 - ``inference``: how to turn the affinity into groups (``{"k": "count" | "eigengap" |
-  "components" | "linkage", "symmetry": "none" | "ground", "score": "product" | "group" |
-  "odds" | "box"}``; a missing ``symmetry`` reads as ``"none"`` and a missing ``score`` as
-  ``"product"``, as checkpoints written before they existed behave);
+  "components" | "linkage", "symmetry": "none" | "ground" | "canonical", "score": "product" |
+  "group" | "odds" | "box"}``; a missing ``symmetry`` reads as ``"none"`` and a missing
+  ``score`` as ``"product"``, as checkpoints written before they existed behave);
 - ``provenance``: how it was made (command line, data specs, seed, epochs, scores);
 - ``recipe`` (optional): the complete training recipe as plain data
   (:class:`groupdet.recipe.Recipe`, ``to_dict``): ``groupdet info`` prints it as YAML that
@@ -74,8 +74,9 @@ class Checkpoint:
         state_dict: the network weights.
         k_mode: ``"count"`` (k from the cardinality head), ``"eigengap"``,
             ``"components"`` or ``"linkage"`` (see :mod:`groupdet.detector`).
-        symmetry: ``"none"`` or ``"ground"`` (metric windows averaged over their eight
-            images under turns by 90 degrees and mirrors; :mod:`groupdet.symmetry`).
+        symmetry: ``"none"``, ``"ground"`` (metric windows averaged over their eight
+            images under turns by 90 degrees and mirrors) or ``"canonical"`` (read as their
+            one canonical image); :mod:`groupdet.symmetry`.
         score: the score rule per person, one of :data:`groupdet.scoring.SCORE_RULES`
             (``"product"`` for a checkpoint that does not say).
         provenance: how the checkpoint was made (free-form, JSON-like).
