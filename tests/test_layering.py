@@ -173,6 +173,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
             "navigation",
             [
                 "nav",
+                "nav.scenes",
                 "nav.groupspace",
                 "nav.rewards",
                 "nav.metrics",

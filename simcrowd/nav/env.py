@@ -54,8 +54,7 @@ from ..crowd.agents import APPROACH, QUEUE, STAND, WALK
 from ..crowd.simulation import Simulation
 from ..crowd.state import FrameState, RobotPose
 from ..crowd.steering import Walls
-from ..errors import ScenarioError
-from ..scenario import SCENARIOS_DIR, RobotSpec, Scenario, open_scenario
+from ..scenario import RobotSpec, Scenario
 from .actions import ActionError, check_box_action, check_discrete_action, discrete_actions
 from .config import NavConfig, load_nav_config
 from .features import (
@@ -71,6 +70,7 @@ from .groupspace import group_spaces, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
 from .perception import PERCEIVED_RADIUS, WINDOW_STEPS, BodyPrior, Perception, with_truth
 from .rewards import REWARD_TERMS, reward_terms
+from .scenes import NAV_SCENARIOS_DIR, _names_a_scenario, load_nav_scenario
 
 __all__ = [
     "GroupNavEnv",
@@ -94,44 +94,6 @@ __all__ = [
 EVENTS = ("collision", "success", "timeout", "out_of_bounds", "cut_through", "intrusion")
 
 #: Folder of the shipped navigation scenarios.
-NAV_SCENARIOS_DIR = SCENARIOS_DIR / "nav"
-
-
-def load_nav_scenario(spec: str | Path) -> Scenario:
-    """A navigation scenario: ``"plaza"`` / ``"nav-plaza"`` (``simcrowd/scenarios/nav/plaza.yaml``) or a path.
-
-    Raises:
-        ScenarioNotFoundError: no such file or shipped navigation scenario.
-        ScenarioError: not valid, or without a ``nav:`` section.
-    """
-    text = str(spec)
-    name = text[4:] if text.startswith("nav-") and not Path(text).exists() else text
-    sc = open_scenario(name, NAV_SCENARIOS_DIR)
-    if sc.nav is None:
-        raise ScenarioError(
-            sc.path, None, "nav", "a navigation scenario needs a nav: section (start, goal regions)"
-        )
-    return sc
-
-
-def _names_a_scenario(spec: str | Path) -> bool:
-    """Whether ``spec``, given as the environment's config, names a scenario instead (the
-    environment's first argument used to be the scenario): a shipped name (no YAML suffix,
-    no such file) or a scenario file (a mapping with a ``world`` key)."""
-    path = Path(spec)
-    if not path.exists():
-        return path.suffix not in (".yaml", ".yml")
-    if not path.is_file():
-        return False
-    import yaml
-
-    try:
-        root = yaml.compose(path.read_text(encoding="utf-8"), Loader=yaml.SafeLoader)
-    except (yaml.YAMLError, UnicodeDecodeError):
-        return False
-    return isinstance(root, yaml.MappingNode) and any(
-        isinstance(k, yaml.ScalarNode) and k.value == "world" for k, _ in root.value
-    )
 
 
 def resolve_config(config: Any = None, options: Mapping[str, Any] | None = None):
