@@ -36,7 +36,13 @@ def _names(cls, skip=()):
     return {f.name for f in fields(cls)} - set(skip)
 
 
-@pytest.mark.parametrize("name", ["paper", "shipped", "smoke"])
+def test_every_detector_recipe_is_one_of_the_tested_ones():
+    # the policy's recipes (nav-*.yaml) have their own loader, simcrowd.nav.recipe
+    found = {p.stem for p in RECIPES.glob("*.yaml") if not p.stem.startswith("nav-")}
+    assert found == {"paper", "shipped", "smoke", "sim-smoke", "robust"}
+
+
+@pytest.mark.parametrize("name", ["paper", "shipped", "smoke", "sim-smoke", "robust"])
 def test_shipped_recipes_load_and_write_back_equal(name):
     recipe = load_recipe(RECIPES / f"{name}.yaml")
     text = recipe.to_yaml()
