@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from .metrics import METRIC_NAMES
 from .policies import POLICIES, PolicyError
 from .sb3 import vecnormalize_path
 
@@ -59,22 +60,7 @@ __all__ = [
 
 ENV_ID = "simcrowd/GroupNav-v0"
 
-METRICS = (
-    "success",
-    "collision",
-    "timeout",
-    "out_of_bounds",
-    "time_to_goal",
-    "path_length",
-    "path_ratio",
-    "min_distance",
-    "discomfort_rate",
-    "intrusion_rate",
-    "cut_throughs",
-    "jerk",
-    "angular_jerk",
-    "people_slowdown",
-)
+METRICS = METRIC_NAMES
 """The episode metrics in table order (the environment's ``info["episode_metrics"]``)."""
 
 RATES = ("success", "collision", "timeout", "out_of_bounds")
