@@ -8,7 +8,6 @@ exit 2 with one line that names the flag, print nothing of its work, and write n
 
 from __future__ import annotations
 
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -48,22 +47,6 @@ def _name(flag: str, is_file: bool, argv: list[str]) -> str:
     if flag == "--out":
         return "x.gif" if argv[0] == "demo" else "x.png"
     return "x.onnx" if flag == "--onnx" else "x.json"
-
-
-@pytest.fixture
-def read_only_folder(tmp_path):
-    """A folder on a read-only tmpfs; skipped where mounting is not permitted."""
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    done = subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(ro)], capture_output=True
-    )
-    if done.returncode != 0:
-        pytest.skip(f"cannot mount a read-only tmpfs here: {done.stderr.decode().strip()}")
-    try:
-        yield ro
-    finally:
-        subprocess.run(["umount", str(ro)], check=True)
 
 
 def _run_bad(main, argv, flag, bad: Path, work: Path, monkeypatch, capsys):

@@ -175,24 +175,6 @@ def test_commands_check_output_paths_before_any_work(tmp_path, capsys, monkeypat
 # --- output paths checked before any work ----------------------------------------------------
 
 
-@pytest.fixture
-def read_only_folder(tmp_path):
-    """A folder on a read-only tmpfs; skipped where mounting is not permitted."""
-    import subprocess
-
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    done = subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(ro)], capture_output=True
-    )
-    if done.returncode != 0:
-        pytest.skip(f"cannot mount a read-only tmpfs here: {done.stderr.decode().strip()}")
-    try:
-        yield ro
-    finally:
-        subprocess.run(["umount", str(ro)], check=True)
-
-
 def test_a_write_on_a_read_only_file_system_names_the_target_not_a_temporary_file(
     read_only_folder,
 ):
