@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import weakref
 from collections.abc import Sequence
+from dataclasses import fields
 from types import SimpleNamespace
 
 import numpy as np
@@ -33,32 +34,44 @@ from .steering import (
     update_heading,
 )
 
-__all__ = ["accelerations_many", "step_many"]
+__all__ = ["accelerations_many", "step_many", "same_but_spacing"]
 
 
 def accelerations_many(
     worlds: Sequence[tuple[People, RobotPose | None, float]],
-    walls: Walls,
-    params: SteeringParams,
+    walls: Walls | Sequence[Walls],
+    params: SteeringParams | Sequence[SteeringParams],
 ) -> list[np.ndarray]:
     """:func:`accelerations` of several independent worlds at once: ``worlds`` is a list of
-    ``(people, robot, robot_radius)`` (as that function's arguments) that share ``walls`` and
-    ``params``; returns each world's ``float64[n_w, 2]`` m/s^2, bit for bit what
-    :func:`accelerations` gives for it alone.
+    ``(people, robot, robot_radius)`` (as that function's arguments); ``walls`` and
+    ``params`` are the worlds' shared ones or one per world (parameters that differ only in
+    ``member_margin`` and ``attraction_reach``, as a scenario's ``group_spacing`` makes
+    them: :func:`same_but_spacing`). Returns each world's ``float64[n_w, 2]`` m/s^2, bit for
+    bit what :func:`accelerations` gives for it alone.
 
     The worlds' rows are stacked (each world's people, then its robot) and every array
     operation runs once over all of them; the neighbour pairs are searched per world (their
     order decides the order of the force sums) and never join two worlds. Group labels are
-    compared only within a pair, so they need no offset.
+    compared only within a pair, so they need no offset. Worlds of other walls get each
+    person's own world's segments, in their order, in rows padded with segments out of
+    everybody's reach (their terms are +0.0: the sequential sums keep their values); the
+    spacing parameters become one value per row.
     """
     sizes = [pe.n for pe, _, _ in worlds]
     if not worlds:
         return []
+    walls_w = [walls] * len(worlds) if isinstance(walls, Walls) else list(walls)
+    params_w = [params] * len(worlds) if isinstance(params, SteeringParams) else list(params)
     if len(worlds) == 1 or sum(sizes) == 0:
         return [
-            accelerations(pe, walls, params, rb, rr) if pe.n else np.zeros((0, 2))
-            for pe, rb, rr in worlds
+            accelerations(pe, wl, pa, rb, rr) if pe.n else np.zeros((0, 2))
+            for (pe, rb, rr), wl, pa in zip(worlds, walls_w, params_w)
         ]
+    params = params_w[0]
+    if any(not same_but_spacing(pa, params) for pa in params_w):
+        raise ValueError(
+            "accelerations_many: the worlds' steering parameters differ beyond spacing"
+        )
     cat = np.concatenate
     stacked = _Stacked([pe for pe, _, _ in worlds])
     pos, vel = stacked.position, stacked.velocity
@@ -114,10 +127,18 @@ def accelerations_many(
     grouped = g_at > 0
     if grouped:
         stacked.members = tuple(cat(x) for x in members)
+    walls_x = walls_w[0]
+    if any(not _same_walls(wl, walls_x) for wl in walls_w):
+        walls_x = _RowWalls(walls_w, n_w, params.wall_cutoff)
+    params_x = params
+    if any(pa != params for pa in params_w):
+        params_x = SimpleNamespace(**{f.name: getattr(params, f.name) for f in fields(params)})
+        params_x.member_margin = np.repeat([pa.member_margin for pa in params_w], m_w)
+        params_x.attraction_reach = np.repeat([pa.attraction_reach for pa in params_w], n_w)
     acc = _accelerations(
         stacked,
-        walls,
-        params,
+        walls_x,
+        params_x,
         look,
         ext,
         cat(pairs),
@@ -126,6 +147,57 @@ def accelerations_many(
         rows(cat(wgs), -1, -1, np.int64) if grouped else None,
     )
     return np.split(acc, np.cumsum(sizes)[:-1])
+
+
+def same_but_spacing(a: SteeringParams, b: SteeringParams) -> bool:
+    """Whether ``a`` and ``b`` are equal but for ``member_margin`` and ``attraction_reach``
+    (the two that a scenario's ``group_spacing`` scales): such worlds step together."""
+    if a is b:
+        return True
+    da, db = dict(vars(a)), dict(vars(b))
+    for key in _SPACING:
+        da.pop(key, None)
+        db.pop(key, None)
+    return type(a) is type(b) and da == db
+
+
+_SPACING = ("member_margin", "attraction_reach")
+
+
+class _RowWalls:
+    """The walls of stacked worlds as :func:`~simcrowd.crowd.steering.wall_repulsion` reads
+    them: :meth:`repulsion_terms` gives every person's row of its own world's
+    :meth:`Walls.repulsion_terms` (``float64[n, m]``, ``m`` the most segments of any world),
+    padded with segments no one is near (an empty bounding box)."""
+
+    _PAD = (0.0, 0.0, 0.0, 0.0, 1.0, np.inf, -np.inf, np.inf, -np.inf)
+    _cache: tuple | None = None  # (walls, cutoff, padded terms [w, 9, m]) of the last worlds
+
+    def __init__(self, walls: Sequence[Walls], n_w: np.ndarray, cutoff: float) -> None:
+        self.m = max(len(wl) for wl in walls)
+        self._cutoff = cutoff
+        key = (tuple(walls), cutoff)
+        c = _RowWalls._cache
+        if (
+            c is None
+            or c[1] != cutoff
+            or len(c[0]) != len(walls)
+            or any(a is not b for a, b in zip(c[0], walls))
+        ):
+            padded = np.empty((len(walls), 9, self.m))
+            padded[:] = np.array(self._PAD)[None, :, None]
+            for k, wl in enumerate(walls):
+                if len(wl):
+                    padded[k, :, : len(wl)] = np.concatenate(wl.repulsion_terms(cutoff))
+            _RowWalls._cache = c = (key[0], cutoff, padded)
+        self._rows = c[2][np.repeat(np.arange(len(walls)), n_w)]
+
+    def __len__(self) -> int:
+        return self.m
+
+    def repulsion_terms(self, cutoff: float) -> tuple[np.ndarray, ...]:
+        assert cutoff == self._cutoff
+        return tuple(self._rows[:, k, :] for k in range(9))
 
 
 class _Stacked:
@@ -158,8 +230,9 @@ def _same_walls(a: Walls, b: Walls) -> bool:
 
 def step_many(sims: Sequence) -> None:
     """Advance every simulation of ``sims`` by one step (each exactly as its own
-    :meth:`~simcrowd.crowd.simulation.Simulation.step` would); simulations whose time step,
-    walls or steering parameters differ from the first's are stepped on their own.
+    :meth:`~simcrowd.crowd.simulation.Simulation.step` would); simulations whose time step
+    or steering parameters (but for the spacing ones, :func:`same_but_spacing`) differ from
+    the first's are stepped on their own. Walls may differ.
 
     The phases of :meth:`Simulation.step`, each for every simulation before the next:
     events before moving and the robots' commands (per world); the accelerations
@@ -172,7 +245,7 @@ def step_many(sims: Sequence) -> None:
     first = sims[0]
     together, alone = [], []
     for s in sims:
-        same = s.dt == first.dt and s.params == first.params and _same_walls(s.walls, first.walls)
+        same = s.dt == first.dt and same_but_spacing(s.params, first.params)
         (together if same else alone).append(s)
     for s in alone:
         s.step()
@@ -184,7 +257,7 @@ def step_many(sims: Sequence) -> None:
     for s in together:
         robot = s.world.robot_pose() if s.robot_visible else None
         worlds.append((s.people, robot, s.world.robot_radius if robot is not None else 0.0))
-    accs = accelerations_many(worlds, first.walls, first.params)
+    accs = accelerations_many(worlds, [s.walls for s in together], [s.params for s in together])
     moving = [s for s in together if s.n]
     dt = first.dt
     if moving:

@@ -314,7 +314,11 @@ def _accelerations(
     radii, look directions, velocities, group labels, standing, moving desired speeds),
     ``pairs`` of those rows; ``robot_rows`` the robots' rows (None: none), ``prow`` the
     people's rows (None: the first ``people.n``), ``wg_x`` the walking-group labels of the
-    rows (None: no walking group anywhere)."""
+    rows (None: no walking group anywhere). ``params.member_margin`` may be a
+    ``float64[m]`` per row and ``params.attraction_reach`` a ``float64[n]`` per person, and
+    ``walls`` anything with ``len`` and :meth:`Walls.repulsion_terms` (rows of
+    ``[1, segments]`` or ``[n, segments]``): stacked worlds of their own spacing and walls
+    (:func:`simcrowd.crowd.batch.accelerations_many`)."""
     p = params
     n = people.n
     pos, vel = people.position, people.velocity
@@ -404,7 +408,10 @@ def _accelerations(
                 # by row: stacked worlds interleave people and robots
                 spacing_x = np.ones(m)
                 spacing_x[slice(n) if prow is None else prow] = people.spacing
-                on = dpair[gsame] < rsum[gsame] + p.member_margin * spacing_x[gi_]
+                margin = p.member_margin  # a float, or one per row (stacked worlds)
+                if isinstance(margin, np.ndarray):
+                    margin = margin[gi_]
+                on = dpair[gsame] < rsum[gsame] + margin * spacing_x[gi_]
                 fx = p.member_repulsion * on * nx[gsame]
                 fy = p.member_repulsion * on * ny[gsame]
                 grep[:, 0] = np.bincount(gi_, fx, m) - np.bincount(gj_, fx, m)
@@ -453,7 +460,10 @@ def _group_gaze_attraction(
     # attraction to the group's centre of mass beyond (N - 1) reach
     attraction = np.zeros((n, 2))
     u, dist = _unit((total / np.maximum(count, 1)[:, None])[gi] - mpos)
-    on = dist > others * p.attraction_reach * people.spacing[rows]  # others: count[gi] - 1
+    reach = p.attraction_reach  # a float, or one per person (stacked worlds)
+    if isinstance(reach, np.ndarray):
+        reach = reach[rows]
+    on = dist > others * reach * people.spacing[rows]  # others: count[gi] - 1
     attraction[rows] = p.attraction * on[:, None] * u
     return gaze, attraction
 

@@ -178,16 +178,21 @@ def _camera_sensor(scenario, opts: SimOptions, choice: str, rng: np.random.Gener
     return replace(sensor, noise=replace(noise, name="random", detector=det, tracker=trk))
 
 
-def run_scene(job: SceneJob) -> list[Sample]:
-    """Make one scene's windows (in whichever process runs it); see the module doc.
+@dataclass
+class _Scene:
+    """One scene job between its draws and its windows: what :func:`run_scene` drew before
+    simulating (the scene's generator goes on drawing the sensor's and windows' faults)."""
 
-    Returns:
-        Up to ``per_scene`` samples in key-frame order (fewer when the world is empty at
-        some key frames).
-    """
-    from ..crowd.simulation import Simulation
-    from .record import sense_frames, sequence_name
+    job: SceneJob
+    rng: np.random.Generator
+    scenario: object
+    choice: str
+    world: bool
+    duration: float
 
+
+def _draw_scene(job: SceneJob) -> _Scene:
+    """The scenario, view and noise choice of a scene, and how long to simulate it."""
     opts = job.options
     rng = np.random.default_rng(np.random.SeedSequence([job.seed, _TAG]))
     name = opts.names[int(rng.integers(len(opts.names)))]
@@ -195,13 +200,28 @@ def run_scene(job: SceneJob) -> list[Sample]:
     view = opts.view if opts.view != "both" else ("world", "camera")[int(rng.integers(2))]
     choice = opts.noise[int(rng.integers(len(opts.noise)))]
     world = view == "world"
-    fps = float(scenario.fps)
-    seq = sequence_name(scenario.name, job.seed)
     history = _WORLD_HISTORY_S if world else _CAMERA_HISTORY_S
     first = opts.warmup + history
     keys_s = [first + i * opts.every for i in range(opts.per_scene)]
-    duration = keys_s[-1] + 1.0 / fps
-    states = list(Simulation(scenario, job.seed).frames(duration))
+    duration = keys_s[-1] + 1.0 / float(scenario.fps)
+    return _Scene(job, rng, scenario, choice, world, duration)
+
+
+def _scene_windows(scene: _Scene, states) -> list[Sample]:
+    """The windows of a scene from its simulated frames ``states`` (frame 0 on)."""
+    from .record import sense_frames, sequence_name
+
+    job, rng, scenario, choice, world = (
+        scene.job,
+        scene.rng,
+        scene.scenario,
+        scene.choice,
+        scene.world,
+    )
+    opts = job.options
+    fps = float(scenario.fps)
+    seq = sequence_name(scenario.name, job.seed)
+    first = opts.warmup + (_WORLD_HISTORY_S if world else _CAMERA_HISTORY_S)
     if world:
         step = max(1, round(opts.every / _WORLD_STEP_S))
         samples = world_view(states, scenario.fps, seq, step)
@@ -223,6 +243,44 @@ def run_scene(job: SceneJob) -> list[Sample]:
     return [apply_faults_sample(s, _faults(opts, choice, rng, world), rng) for s in samples]
 
 
+def run_scene(job: SceneJob) -> list[Sample]:
+    """Make one scene's windows (in whichever process runs it); see the module doc.
+
+    Returns:
+        Up to ``per_scene`` samples in key-frame order (fewer when the world is empty at
+        some key frames).
+    """
+    from ..crowd.simulation import Simulation
+
+    scene = _draw_scene(job)
+    states = list(Simulation(scene.scenario, job.seed).frames(scene.duration))
+    return _scene_windows(scene, states)
+
+
+def run_scenes(jobs: Sequence[SceneJob]) -> list[list[Sample]]:
+    """:func:`run_scene` of every job, their worlds simulated together
+    (:func:`simcrowd.crowd.batch.step_many`: the forces of all of them in one set of array
+    operations, each world bit for bit as alone), so each job's windows are the same as
+    :func:`run_scene` makes of it alone."""
+    from ..crowd.batch import step_many
+    from ..crowd.simulation import Simulation
+
+    scenes = [_draw_scene(job) for job in jobs]
+    sims = [Simulation(sc.scenario, sc.job.seed) for sc in scenes]
+    # Simulation.frames of each: frame 0, then a frame every steps_per_frame steps
+    spf = [sc.scenario.steps_per_frame for sc in scenes]
+    ends = [int(math.floor(sc.duration * sc.scenario.fps + 1e-9)) * k for sc, k in zip(scenes, spf)]
+    states = [[sim.frame_state(0)] for sim in sims]
+    live = [k for k in range(len(sims)) if ends[k] > 0]
+    while live:
+        step_many([sims[k] for k in live])
+        for k in live:
+            if sims[k].step_index % spf[k] == 0:
+                states[k].append(sims[k].frame_state(sims[k].step_index // spf[k]))
+        live = [k for k in live if sims[k].step_index < ends[k]]
+    return [_scene_windows(sc, st) for sc, st in zip(scenes, states)]
+
+
 def _frame_rate(sample: Sample, fps: float) -> float:
     return float(sample.window.fps or fps)
 
@@ -234,24 +292,37 @@ def world_view(states, fps: int, sequence: str, key_every: int) -> list[Sample]:
     return world_samples(states, fps, sequence, key_every=key_every)
 
 
+#: Scenes a worker simulates together at most (:func:`run_scenes`).
+SCENES_TOGETHER = 8
+
+
+def _chunks(jobs: Sequence[SceneJob], workers: int) -> list[tuple[SceneJob, ...]]:
+    """The jobs in consecutive runs of at most :data:`SCENES_TOGETHER`, at least two runs
+    per worker where there are enough jobs (so that no worker waits long for the last)."""
+    size = max(1, min(SCENES_TOGETHER, math.ceil(len(jobs) / (2 * max(workers, 1)))))
+    return [tuple(jobs[i : i + size]) for i in range(0, len(jobs), size)]
+
+
 def _run_local(jobs: Sequence[SceneJob], workers: int) -> list[list[Sample]]:
     from groupdet.workers import run_pool
 
-    out: dict[int, list[Sample]] = {}
+    chunks = _chunks(jobs, workers)
+    out: dict[int, list[list[Sample]]] = {}
     run_pool(
-        run_scene,
-        jobs,
-        lambda job, res: out.__setitem__(job.index, res),
-        min(workers, max(len(jobs), 1)),
-        preload=("simcrowd.datasets.stream", "simcrowd.crowd.simulation"),
+        run_scenes,
+        chunks,
+        lambda chunk, res: out.__setitem__(chunk[0].index, res),
+        min(workers, max(len(chunks), 1)),
+        preload=("simcrowd.datasets.stream", "simcrowd.crowd.simulation", "simcrowd.crowd.batch"),
     )
-    return [out[j.index] for j in jobs]
+    return [part for c in chunks for part in out[c[0].index]]
 
 
 def _run_ray(jobs: Sequence[SceneJob], workers: int) -> list[list[Sample]]:
-    """The jobs as Ray tasks, at most ``workers`` at once, results in job order. Connects to
-    the running Ray, else the cluster ``RAY_ADDRESS`` names, else starts a local one of
-    ``workers`` CPUs that lives as long as this process (one start for every epoch)."""
+    """The jobs as Ray tasks (a run of :func:`_chunks` each), at most ``workers`` at once,
+    results in job order. Connects to the running Ray, else the cluster ``RAY_ADDRESS``
+    names, else starts a local one of ``workers`` CPUs that lives as long as this process
+    (one start for every epoch)."""
     import logging
 
     import ray
@@ -265,18 +336,19 @@ def _run_ray(jobs: Sequence[SceneJob], workers: int) -> list[list[Sample]]:
             logging_level=logging.WARNING,
         )
         atexit.register(ray.shutdown)
-    task = ray.remote(num_cpus=1)(run_scene)
-    results: dict[int, list[Sample]] = {}
-    queue = list(jobs)
+    task = ray.remote(num_cpus=1)(run_scenes)
+    chunks = _chunks(jobs, workers)
+    results: dict[int, list[list[Sample]]] = {}
+    queue = list(chunks)
     pending: dict = {}
     while queue or pending:
         while queue and len(pending) < workers:
-            job = queue.pop(0)
-            pending[task.remote(job)] = job.index
+            chunk = queue.pop(0)
+            pending[task.remote(chunk)] = chunk[0].index
         done, _ = ray.wait(list(pending), num_returns=1)
         for ref in done:
             results[pending.pop(ref)] = ray.get(ref)
-    return [results[j.index] for j in jobs]
+    return [part for c in chunks for part in results[c[0].index]]
 
 
 @dataclass(frozen=True)

@@ -86,10 +86,7 @@ def _feed(h, value) -> None:
 def draw_digest(spec: str, role: str = "train", seed: int = 0, epoch: int = 0) -> str:
     """The digest of one draw: its length and every field of every sample, in order."""
     samples = parse_data_spec(spec).source.samples(role, seed=seed, epoch=epoch)
-    h = hashlib.sha256(str(len(samples)).encode())
-    for s in samples:
-        _feed(h, s)
-    return h.hexdigest()[:20]
+    return _digest(samples)[:20]
 
 
 @pytest.mark.parametrize("key", list(PINNED), ids=lambda k: f"{k[0]}|{k[1]}|{k[2]}|{k[3]}")
@@ -102,6 +99,25 @@ def test_the_stream_makes_the_pinned_windows(key):
 def test_two_workers_make_the_pinned_windows(key):
     spec, role, seed, epoch = key
     assert draw_digest(spec + "&workers=2", role, seed, epoch) == PINNED[key]
+
+
+def test_scenes_simulated_together_make_each_scenes_windows_alone():
+    from simcrowd.datasets.stream import run_scene, run_scenes
+
+    src = parse_data_spec("sim:shipped,families?windows=14&per_scene=2&view=both").source
+    jobs = src.jobs("train", seed=5)
+    together = run_scenes(jobs)
+    assert len(together) == len(jobs) == 7
+    for job, got in zip(jobs, together):
+        alone = run_scene(job)
+        assert _digest(got) == _digest(alone)
+
+
+def _digest(samples) -> str:
+    h = hashlib.sha256(str(len(samples)).encode())
+    for s in samples:
+        _feed(h, s)
+    return h.hexdigest()
 
 
 if __name__ == "__main__":
