@@ -22,6 +22,7 @@ import numpy as np
 
 from . import forces
 from .agents import People
+from .forces import clip_ufunc
 from .state import RobotPose
 from .steering import (
     SteeringParams,
@@ -77,45 +78,41 @@ def accelerations_many(
     pos, vel = stacked.position, stacked.velocity
     look = _look(stacked, *_unit(stacked.target - pos))
     stand, walk_v0 = look[3:]
-    # the extended rows: each world's people, then its robot (if it has one)
+    # the extended rows: every world's people (in world order), then the robots
+    N = stacked.n
     n_w = np.array(sizes, np.int64)
+    p_start = np.concatenate(([0], np.cumsum(n_w)[:-1])).tolist()
     robots = [(k, rb, rr) for k, (_, rb, rr) in enumerate(worlds) if rb is not None]
-    m_w = n_w.copy()
-    m_w[[k for k, _, _ in robots]] += 1
-    start = np.concatenate(([0], np.cumsum(m_w)[:-1]))
-    p_start = np.concatenate(([0], np.cumsum(n_w)[:-1]))
-    prow = np.arange(stacked.n) + np.repeat(start - p_start, n_w)
-    robot_rows = (start + n_w)[[k for k, _, _ in robots]]
-    M = int(m_w.sum())
-
-    def rows(people_values, robot_values, fill, dtype=np.float64):
-        out = np.full((M, *people_values.shape[1:]), fill, dtype)
-        out[prow] = people_values
-        if robots:
-            out[robot_rows] = robot_values
-        return out
-
+    R = len(robots)
     rb_pose = np.array([(rb.x, rb.y, rb.yaw, rb.vx, rb.vy, rr) for _, rb, rr in robots]).reshape(
         -1, 6
     )
-    yaw = rb_pose[:, 2].tolist()
-    ext = (
-        rows(pos, rb_pose[:, 0:2], 0.0),
-        rows(stacked.radius, rb_pose[:, 5], 0.0),
-        rows(look[0], [(math.cos(y), math.sin(y)) for y in yaw] if robots else 0.0, 0.0),
-        rows(vel, rb_pose[:, 3:5], 0.0),
-        rows(cat([pe.group for pe, _, _ in worlds]), -2, -2, np.int64),
-        rows(stand, False, False, bool),
-        rows(walk_v0, 0.0, 0.0),
-    )
-    pos_x = ext[0]
+    groups = cat([pe.group for pe, _, _ in worlds])
+    if R:
+        yaw = rb_pose[:, 2].tolist()
+        ext = (
+            cat((pos, rb_pose[:, 0:2])),
+            cat((stacked.radius, rb_pose[:, 5])),
+            cat((look[0], [(math.cos(y), math.sin(y)) for y in yaw])),
+            cat((vel, rb_pose[:, 3:5])),
+            cat((groups, np.full(R, -2, np.int64))),
+            cat((stand, np.zeros(R, bool))),
+            cat((walk_v0, np.zeros(R))),
+        )
+    else:
+        ext = (pos, stacked.radius, look[0], vel, groups, stand, walk_v0)
+    robot_row = {k: N + r for r, (k, _, _) in enumerate(robots)}
     pairs, members, wgs = [], ([], [], []), []
     g_at = 0
-    for k, (pe, _, _) in enumerate(worlds):
-        s0, n, p0 = int(start[k]), sizes[k], int(p_start[k])
-        pairs.append(
-            forces.neighbour_pairs(pos_x[s0 : s0 + int(m_w[k])], params.neighbour_cutoff) + s0
-        )
+    for k, (pe, rb, _) in enumerate(worlds):
+        n, p0 = sizes[k], p_start[k]
+        # the neighbour search on the rows accelerations() gives it: the people, the robot
+        own = pe.position if rb is None else cat((pe.position, ((rb.x, rb.y),)))
+        local = forces.neighbour_pairs(own, params.neighbour_cutoff)
+        rows_k = local + p0
+        if rb is not None:
+            rows_k[local == n] = robot_row[k]
+        pairs.append(rows_k)
         wg = pe.walking_groups()
         wgs.append(wg)
         if n and (wg >= 0).any():
@@ -133,8 +130,12 @@ def accelerations_many(
     params_x = params
     if any(pa != params for pa in params_w):
         params_x = SimpleNamespace(**{f.name: getattr(params, f.name) for f in fields(params)})
-        params_x.member_margin = np.repeat([pa.member_margin for pa in params_w], m_w)
+        margin = [pa.member_margin for pa in params_w]
+        params_x.member_margin = cat((np.repeat(margin, n_w), [margin[k] for k, _, _ in robots]))
         params_x.attraction_reach = np.repeat([pa.attraction_reach for pa in params_w], n_w)
+    wg_x = None
+    if grouped:
+        wg_x = cat(wgs) if not R else cat((*wgs, np.full(R, -1, np.int64)))
     acc = _accelerations(
         stacked,
         walls_x,
@@ -142,9 +143,9 @@ def accelerations_many(
         look,
         ext,
         cat(pairs),
-        robot_rows if robots else None,
-        prow,
-        rows(cat(wgs), -1, -1, np.int64) if grouped else None,
+        N + np.arange(R) if R else None,
+        None,
+        wg_x,
     )
     return np.split(acc, np.cumsum(sizes)[:-1])
 
@@ -165,18 +166,14 @@ _SPACING = ("member_margin", "attraction_reach")
 
 
 class _RowWalls:
-    """The walls of stacked worlds as :func:`~simcrowd.crowd.steering.wall_repulsion` reads
-    them: :meth:`repulsion_terms` gives every person's row of its own world's
-    :meth:`Walls.repulsion_terms` (``float64[n, m]``, ``m`` the most segments of any world),
-    padded with segments no one is near (an empty bounding box)."""
+    """The walls of stacked worlds, each person near its own world's segments only:
+    :meth:`repulsion` is :func:`~simcrowd.crowd.steering.wall_repulsion` of every world on
+    its own people, computed over the (person, segment) pairs within a segment's bounding
+    box (every other term is +0.0), summed per person in segment order."""
 
-    _PAD = (0.0, 0.0, 0.0, 0.0, 1.0, np.inf, -np.inf, np.inf, -np.inf)
-    _cache: tuple | None = None  # (walls, cutoff, padded terms [w, 9, m]) of the last worlds
+    _cache: tuple | None = None  # (walls, cutoff, terms [9, S], world of each segment)
 
     def __init__(self, walls: Sequence[Walls], n_w: np.ndarray, cutoff: float) -> None:
-        self.m = max(len(wl) for wl in walls)
-        self._cutoff = cutoff
-        key = (tuple(walls), cutoff)
         c = _RowWalls._cache
         if (
             c is None
@@ -184,20 +181,61 @@ class _RowWalls:
             or len(c[0]) != len(walls)
             or any(a is not b for a, b in zip(c[0], walls))
         ):
-            padded = np.empty((len(walls), 9, self.m))
-            padded[:] = np.array(self._PAD)[None, :, None]
-            for k, wl in enumerate(walls):
-                if len(wl):
-                    padded[k, :, : len(wl)] = np.concatenate(wl.repulsion_terms(cutoff))
-            _RowWalls._cache = c = (key[0], cutoff, padded)
-        self._rows = c[2][np.repeat(np.arange(len(walls)), n_w)]
+            own = [wl for wl in walls if len(wl)]
+            terms = (
+                np.concatenate([np.concatenate(wl.repulsion_terms(cutoff)) for wl in own], axis=1)
+                if own
+                else np.zeros((9, 0))
+            )
+            seg_world = np.repeat(np.arange(len(walls)), [len(wl) for wl in walls])
+            _RowWalls._cache = c = (tuple(walls), cutoff, terms, seg_world)
+        self._cutoff = cutoff
+        self._terms, self._seg_world = c[2], c[3]
+        self._row_world = np.repeat(np.arange(len(walls)), n_w)
 
-    def __len__(self) -> int:
-        return self.m
-
-    def repulsion_terms(self, cutoff: float) -> tuple[np.ndarray, ...]:
-        assert cutoff == self._cutoff
-        return tuple(self._rows[:, k, :] for k in range(9))
+    def repulsion(
+        self,
+        position: np.ndarray,
+        radius: np.ndarray,
+        strength: float,
+        range_: float,
+        cutoff: float,
+    ) -> np.ndarray:
+        """``float64[n, 2]`` m/s^2, bit for bit each world's own
+        :func:`~simcrowd.crowd.steering.wall_repulsion` (the same operations on each term;
+        the sums from +0.0 in segment order, then + 0.0, as there)."""
+        if cutoff != self._cutoff:
+            raise ValueError(f"_RowWalls: made for cutoff {self._cutoff}, asked for {cutoff}")
+        n = position.shape[0]
+        force = np.zeros((n, 2))
+        ax, ay, ux, uy, ll, x0, x1, y0, y1 = self._terms
+        if n == 0 or ax.shape[0] == 0:
+            return force
+        px, py = position[:, 0:1], position[:, 1:2]
+        near = (
+            (self._row_world[:, None] == self._seg_world[None, :])
+            & (px > x0)
+            & (px < x1)
+            & (py > y0)
+            & (py < y1)
+        )
+        r, k = near.nonzero()  # by person, then segment
+        if not r.size:
+            return force
+        qx = position[r, 0] - ax[k]
+        qy = position[r, 1] - ay[k]
+        ux, uy = ux[k], uy[k]
+        t = clip_ufunc((qx * ux + qy * uy) / ll[k], 0.0, 1.0)
+        dx = qx - t * ux
+        dy = qy - t * uy
+        dist = np.sqrt(dx * dx + dy * dy)
+        mag = np.where(
+            dist < cutoff, strength * np.exp((radius[r] - dist) / range_), 0.0
+        ) / np.maximum(dist, 1e-9)
+        force[:, 0] = np.bincount(r, mag * dx, n)
+        force[:, 1] = np.bincount(r, mag * dy, n)
+        force += 0.0
+        return force
 
 
 class _Stacked:

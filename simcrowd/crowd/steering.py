@@ -316,9 +316,9 @@ def _accelerations(
     people's rows (None: the first ``people.n``), ``wg_x`` the walking-group labels of the
     rows (None: no walking group anywhere). ``params.member_margin`` may be a
     ``float64[m]`` per row and ``params.attraction_reach`` a ``float64[n]`` per person, and
-    ``walls`` anything with ``len`` and :meth:`Walls.repulsion_terms` (rows of
-    ``[1, segments]`` or ``[n, segments]``): stacked worlds of their own spacing and walls
-    (:func:`simcrowd.crowd.batch.accelerations_many`)."""
+    ``walls`` a :class:`Walls` or an object whose ``repulsion(position, radius, strength,
+    range_, cutoff)`` gives what :func:`wall_repulsion` would: stacked worlds of their own
+    spacing and walls (:func:`simcrowd.crowd.batch.accelerations_many`)."""
     p = params
     n = people.n
     pos, vel = people.position, people.velocity
@@ -419,7 +419,10 @@ def _accelerations(
     acc = forces.driving(vel, e * speed[:, None], p.tau)
     acc += rep[:n] if prow is None else rep[prow]
     acc += eva[:n] if prow is None else eva[prow]
-    acc += wall_repulsion(pos, radius, walls, p.wall_strength, p.wall_range, p.wall_cutoff)
+    if isinstance(walls, Walls):
+        acc += wall_repulsion(pos, radius, walls, p.wall_strength, p.wall_range, p.wall_cutoff)
+    else:
+        acc += walls.repulsion(pos, radius, p.wall_strength, p.wall_range, p.wall_cutoff)
     if grouped:
         gaze, attraction = _group_gaze_attraction(people, pos, vel, e, p)
         # (in a world without walking groups these rows are +0.0 and change nothing: after
