@@ -145,18 +145,18 @@ class EthUcyWriter:
         if s.frame % self.every:
             return
         video = int(round(s.time * VIDEO_FPS))
-        for k in range(s.n):
-            pid, g = int(s.ids[k]), int(s.group[k])
-            cur = self._current.get(pid)
+        current, segments, rows = self._current, self._segments, self._rows
+        for pid, g, (x, y), (vx, vy) in zip(
+            s.ids.tolist(), s.group.tolist(), s.position.tolist(), s.velocity.tolist()
+        ):
+            cur = current.get(pid)
             if cur is None or cur[1] != g:
                 cur = (self._next, g)
                 self._next += 1
-                self._current[pid] = cur
-                self._segments[cur[0]] = [pid, g, video, video]
-            self._segments[cur[0]][3] = video
-            x, y = s.position[k]
-            vx, vy = s.velocity[k]
-            self._rows.append((video, cur[0], float(x), float(y), float(vx), float(vy)))
+                current[pid] = cur
+                segments[cur[0]] = [pid, g, video, video]
+            segments[cur[0]][3] = video
+            rows.append((video, cur[0], x, y, vx, vy))
 
     def obsmat_lines(self) -> list[str]:
         """The lines of ``obsmat.txt`` so far (``frame id pos_x pos_z pos_y v_x v_z v_y``)."""
@@ -177,8 +177,19 @@ class EthUcyWriter:
     def obsmat_rows(self) -> np.ndarray:
         """``float64[N, 8]``: the rows of ``obsmat.txt`` as reading the file back gives them
         (the numbers parsed from their 7-digit text, so not the simulator's full precision)."""
-        text = "".join(self.obsmat_lines())
-        return np.array(text.split(), dtype=np.float64).reshape(-1, 8)
+
+        # each number as its "%.6e" text reads back (an integer below 10**7 as it is: its
+        # text has every digit); the same values as parsing obsmat_lines()
+        def back(v):
+            return v if type(v) is int and -(10**7) < v < 10**7 else float(f"{v:.6e}")
+
+        return np.array(
+            [
+                (back(f), back(i), back(x), 0.0, back(y), back(vx), 0.0, back(vy))
+                for f, i, x, y, vx, vy in self._rows
+            ],
+            dtype=np.float64,
+        ).reshape(-1, 8)
 
     def commit(self) -> None:
         """Write ``obsmat.txt``, ``groups.txt`` and ``export_ids.csv`` into the folder."""

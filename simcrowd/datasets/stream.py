@@ -270,15 +270,28 @@ def run_scenes(jobs: Sequence[SceneJob]) -> list[list[Sample]]:
     # Simulation.frames of each: frame 0, then a frame every steps_per_frame steps
     spf = [sc.scenario.steps_per_frame for sc in scenes]
     ends = [int(math.floor(sc.duration * sc.scenario.fps + 1e-9)) * k for sc, k in zip(scenes, spf)]
+    # the frames each view reads: the world view's export every 0.4 s alone (it skips the
+    # others), the camera view every frame (its tracker reads them all)
+    keep = [_world_frames(sc.scenario.fps) if sc.world else 1 for sc in scenes]
     states = [[sim.frame_state(0)] for sim in sims]
     live = [k for k in range(len(sims)) if ends[k] > 0]
     while live:
         step_many([sims[k] for k in live])
         for k in live:
-            if sims[k].step_index % spf[k] == 0:
-                states[k].append(sims[k].frame_state(sims[k].step_index // spf[k]))
+            step = sims[k].step_index
+            if step % (spf[k] * keep[k]) == 0:
+                states[k].append(sims[k].frame_state(step // spf[k]))
         live = [k for k in live if sims[k].step_index < ends[k]]
     return [_scene_windows(sc, st) for sc, st in zip(scenes, states)]
+
+
+def _world_frames(fps: int) -> int:
+    """Output frames between two rows of the ETH/UCY export (0.4 s), which alone
+    :func:`world_view` reads; 1 where 0.4 s is not whole frames (the export refuses it)."""
+    from .io import ETH_UCY_STEP_S
+
+    step = ETH_UCY_STEP_S * fps
+    return int(round(step)) if abs(step - round(step)) <= 1e-9 and round(step) >= 1 else 1
 
 
 def _frame_rate(sample: Sample, fps: float) -> float:

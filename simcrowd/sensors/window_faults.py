@@ -89,16 +89,21 @@ def _switch(boxes, present, scores, f: WindowFaults, rng) -> None:
     if n < 2 or f.switch <= 0:
         return
     i, j = np.triu_indices(n, 1)
-    for t in range(T - 1):
-        both = present[i, t] & present[j, t]
-        pi, pj = i[both], j[both]
-        if pi.size == 0:
-            continue
-        near = _iou(boxes[pi, t], boxes[pj, t]) > f.switch_iou
-        hit = rng.random(pi.size) < f.switch
-        for a, b in zip(pi[near & hit].tolist(), pj[near & hit].tolist()):
-            for arr in (boxes, present, scores):
-                arr[[a, b], : t + 1] = arr[[b, a], : t + 1]
+    # Frame by frame, the pairs present at t, in pair order, each with one draw. A swap at t
+    # rewrites frames up to t only, so frame t is as given when its turn comes: the pairs,
+    # overlaps and draws of every frame are found at once (one draw of all of them is the
+    # frames' draws one after the other), then the swaps run in the same order.
+    both = present[i, : T - 1] & present[j, : T - 1]  # [pairs, T - 1]
+    t_at, p_at = both.T.nonzero()  # by frame, then pair
+    if t_at.size == 0:
+        return
+    pi, pj = i[p_at], j[p_at]
+    near = _iou(boxes[pi, t_at], boxes[pj, t_at]) > f.switch_iou
+    hit = rng.random(t_at.size) < f.switch
+    on = near & hit
+    for a, b, t in zip(pi[on].tolist(), pj[on].tolist(), t_at[on].tolist()):
+        for arr in (boxes, present, scores):
+            arr[[a, b], : t + 1] = arr[[b, a], : t + 1]
 
 
 def _fragment(present: np.ndarray, frames: np.ndarray, gap: int) -> None:
