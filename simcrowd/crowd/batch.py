@@ -171,7 +171,7 @@ class _RowWalls:
     its own people, computed over the (person, segment) pairs within a segment's bounding
     box (every other term is +0.0), summed per person in segment order."""
 
-    _cache: tuple | None = None  # (walls, cutoff, terms [9, S], world of each segment)
+    _cache: tuple | None = None  # (walls, cutoff, terms [9, S], segments and first of each)
 
     def __init__(self, walls: Sequence[Walls], n_w: np.ndarray, cutoff: float) -> None:
         c = _RowWalls._cache
@@ -187,11 +187,17 @@ class _RowWalls:
                 if own
                 else np.zeros((9, 0))
             )
-            seg_world = np.repeat(np.arange(len(walls)), [len(wl) for wl in walls])
-            _RowWalls._cache = c = (tuple(walls), cutoff, terms, seg_world)
+            m_w = np.array([len(wl) for wl in walls], np.int64)
+            seg_start = np.concatenate(([0], np.cumsum(m_w)[:-1]))
+            _RowWalls._cache = c = (tuple(walls), cutoff, terms, m_w, seg_start)
         self._cutoff = cutoff
-        self._terms, self._seg_world = c[2], c[3]
-        self._row_world = np.repeat(np.arange(len(walls)), n_w)
+        self._terms = c[2]
+        # every (person, segment of the person's world) pair: by person, then segment
+        row_world = np.repeat(np.arange(len(walls)), n_w)
+        per_row = c[3][row_world]
+        self._r = np.repeat(np.arange(row_world.shape[0]), per_row)
+        first = np.cumsum(per_row) - per_row  # each row's first pair
+        self._k = np.arange(self._r.shape[0]) - first[self._r] + c[4][row_world][self._r]
 
     def repulsion(
         self,
@@ -211,17 +217,12 @@ class _RowWalls:
         ax, ay, ux, uy, ll, x0, x1, y0, y1 = self._terms
         if n == 0 or ax.shape[0] == 0:
             return force
-        px, py = position[:, 0:1], position[:, 1:2]
-        near = (
-            (self._row_world[:, None] == self._seg_world[None, :])
-            & (px > x0)
-            & (px < x1)
-            & (py > y0)
-            & (py < y1)
-        )
-        r, k = near.nonzero()  # by person, then segment
-        if not r.size:
+        r, k = self._r, self._k
+        px, py = position[r, 0], position[r, 1]
+        near = ((px > x0[k]) & (px < x1[k]) & (py > y0[k]) & (py < y1[k])).nonzero()[0]
+        if not near.size:
             return force
+        r, k = r[near], k[near]
         qx = position[r, 0] - ax[k]
         qy = position[r, 1] - ay[k]
         ux, uy = ux[k], uy[k]
