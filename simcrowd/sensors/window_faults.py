@@ -97,10 +97,9 @@ def _switch(boxes, present, scores, f: WindowFaults, rng) -> None:
     t_at, p_at = both.T.nonzero()  # by frame, then pair
     if t_at.size == 0:
         return
-    pi, pj = i[p_at], j[p_at]
-    near = _iou(boxes[pi, t_at], boxes[pj, t_at]) > f.switch_iou
-    hit = rng.random(t_at.size) < f.switch
-    on = near & hit
+    hit = (rng.random(t_at.size) < f.switch).nonzero()[0]
+    t_at, pi, pj = t_at[hit], i[p_at[hit]], j[p_at[hit]]  # the overlap asked of these alone
+    on = _iou(boxes[pi, t_at], boxes[pj, t_at]) > f.switch_iou
     for a, b, t in zip(pi[on].tolist(), pj[on].tolist(), t_at[on].tolist()):
         for arr in (boxes, present, scores):
             arr[[a, b], : t + 1] = arr[[b, a], : t + 1]
@@ -108,14 +107,13 @@ def _switch(boxes, present, scores, f: WindowFaults, rng) -> None:
 
 def _fragment(present: np.ndarray, frames: np.ndarray, gap: int) -> None:
     """Cut every track's history before its last gap longer than ``gap`` source frames."""
-    for p in range(present.shape[0]):
-        seen = np.flatnonzero(present[p])
-        if seen.size < 2:
-            continue
-        steps = np.diff(frames[seen]) - 1  # source frames missing between two boxes
-        long = np.flatnonzero(steps > gap)
-        if long.size:
-            present[p, : seen[long[-1] + 1]] = False
+    rows, cols = present.nonzero()  # by person, then frame
+    frames = np.asarray(frames)[cols]
+    # source frames missing between a person's two boxes in a row, where too many
+    long = ((rows[1:] == rows[:-1]) & (frames[1:] - frames[:-1] - 1 > gap)).nonzero()[0]
+    cut = dict(zip(rows[long].tolist(), cols[long + 1].tolist()))  # each person's last
+    for p, end in cut.items():
+        present[p, :end] = False
 
 
 def apply_faults(
