@@ -57,6 +57,7 @@ class World:
         self._slots = np.zeros(0, np.int64)
         self._robot_slot = -1
         self._n_batch = 0
+        self._in_order = False
         self._dirty = True
 
     # ------------------------------------------------------------------ people
@@ -97,6 +98,10 @@ class World:
         row_of = {int(b): k for k, b in enumerate(ids)}
         self._slots = np.array([row_of[b.id] for b in self._bodies], np.int64)
         self._robot_slot = row_of[self._robot.id] if self._robot is not None else -1
+        # pymunk's first bodies are ours in our order (no robot): slices, no reordering
+        self._in_order = self._robot is None and bool(
+            (self._slots == np.arange(self._slots.shape[0])).all()
+        )
         self._dirty = False
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -105,7 +110,8 @@ class World:
             self._sync_slots()
         self._buf.clear()
         pb.get_space_bodies(self.space, _PV, self._buf)
-        data = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(-1, 4)[self._slots]
+        data = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(-1, 4)
+        data = data[: self._slots.shape[0]] if self._in_order else data[self._slots]
         return data[:, 0:2].copy(), data[:, 2:4].copy()
 
     def step(self, velocity: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -117,10 +123,13 @@ class World:
         if self._dirty:
             self._sync_slots()
         full = np.zeros((self._n_batch, 2))
-        full[self._slots] = velocity
+        if self._in_order:
+            full[: self._slots.shape[0]] = velocity
+        else:
+            full[self._slots] = velocity
         if self._robot is not None:
             full[self._robot_slot] = tuple(self._robot.velocity)
-        flat = np.ascontiguousarray(full.reshape(-1))
+        flat = full.reshape(-1)
         buf = pb.Buffer()
         buf.set_float_buf(flat)
         pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, buf)
