@@ -3,7 +3,8 @@
 groupdet finds it through the entry point ``sim`` of the group ``groupdet.data_sources``
 (``pyproject.toml``; :mod:`groupdet.datasets.sources`): :func:`parse_source` parses the spec
 (:mod:`.stream_spec`) into a :class:`SimSource`, whose :meth:`SimSource.samples` makes the
-windows of one draw as jobs, one per scene, in worker processes or Ray tasks.
+windows of one draw as jobs, one per scene, in worker processes or Ray tasks; each process
+or task runs consecutive jobs, up to :data:`SCENES_TOGETHER`, at once (:func:`run_scenes`).
 
 **A scene job** (:func:`run_scene`): from its scene seed alone, it draws a scenario (a
 shipped one, randomised by :func:`simcrowd.datasets.randomize.randomize_scenario`, or one
@@ -14,7 +15,11 @@ windows (:func:`simcrowd.sensors.windows.recording_samples` of the tracker's box
 labelled by the true people, or :func:`simcrowd.datasets.io.world_samples` in meters)
 and applies each window's faults (:mod:`simcrowd.sensors.window_faults`: in the world
 view all of them; in the camera view the sensor models misses, jitter, false positives,
-switches and fragmentation, and the window adds the bursts).
+switches and fragmentation, and the window adds the bursts). The scenes a process runs
+together are simulated in lockstep (:func:`simcrowd.crowd.batch.step_many`: the forces of
+all their people in one set of array operations; events, neighbour search and contacts per
+world), each bit for bit as alone, so a job's windows do not depend on which jobs share
+its process; the world view keeps only the frames its export reads (every 0.4 s).
 
 **Seeds.** A draw's scene seeds come from their own :class:`numpy.random.SeedSequence`
 streams: training from ``(run seed, training set index, epoch, job)`` and validation from
@@ -22,7 +27,8 @@ the spec's data options (the same windows every epoch and every run seed). Train
 seeds lie in ``[2**62, 2**62 + 2**61)``, validation ones in ``[2**62 + 2**61, 2**63)``:
 the two never meet, and neither meets the seeds of the shipped check suites and stress
 plans, all far below (``tests/simcrowd/stream`` checks every shipped file). The results of the
-jobs are put in job order, so the windows do not depend on ``workers`` or ``backend``.
+jobs are put in job order, so the windows do not depend on ``workers`` or ``backend``
+(``tests/simcrowd/stream/test_stream_hashes.py`` pins the windows of small specs bit for bit).
 """
 
 from __future__ import annotations
