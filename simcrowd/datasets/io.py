@@ -177,19 +177,20 @@ class EthUcyWriter:
     def obsmat_rows(self) -> np.ndarray:
         """``float64[N, 8]``: the rows of ``obsmat.txt`` as reading the file back gives them
         (the numbers parsed from their 7-digit text, so not the simulator's full precision)."""
-
-        # each number as its "%.6e" text reads back (an integer below 10**7 as it is: its
-        # text has every digit); the same values as parsing obsmat_lines()
-        def back(v):
-            return v if type(v) is int and -(10**7) < v < 10**7 else float(f"{v:.6e}")
-
-        return np.array(
-            [
-                (back(f), back(i), back(x), 0.0, back(y), back(vx), 0.0, back(vy))
-                for f, i, x, y, vx, vy in self._rows
-            ],
-            dtype=np.float64,
-        ).reshape(-1, 8)
+        # the numbers of obsmat_lines() parsed back: the positions' and velocities' texts
+        # (one split and parse of them all), the frame and id columns as they are where their
+        # text has every digit (an integer below 10**7), the zero columns zero
+        rows = self._rows
+        out = np.zeros((len(rows), 8))
+        if not rows:
+            return out
+        text = " ".join([f"{x:.6e} {y:.6e} {vx:.6e} {vy:.6e}" for _, _, x, y, vx, vy in rows])
+        out[:, [2, 4, 5, 7]] = np.array(text.split(), dtype=np.float64).reshape(-1, 4)
+        out[:, 0:2] = [(f, i) for f, i, *_ in rows]
+        if np.abs(out[:, 0:2]).max() >= 1e7:
+            text = " ".join([f"{f:.6e} {i:.6e}" for f, i, *_ in rows])
+            out[:, 0:2] = np.array(text.split(), dtype=np.float64).reshape(-1, 2)
+        return out
 
     def commit(self) -> None:
         """Write ``obsmat.txt``, ``groups.txt`` and ``export_ids.csv`` into the folder."""

@@ -148,3 +148,32 @@ def test_a_rerun_removes_the_temporary_files_a_killed_run_left(tmp_path):
     assert main(["run", "campus", "--duration", "2", "--out", str(out), "--no-progress"]) == 0
     assert sorted(p.name for p in out.glob(".*")) == [mine.name]
     assert (out / "states.csv").is_file()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_in_memory_export_rows_are_its_text_parsed_back(seed):
+    from simcrowd.crowd.state import FrameState
+    from simcrowd.datasets.io import EthUcyWriter
+
+    rng = np.random.default_rng(seed)
+    writer = EthUcyWriter(None, 15)
+    if seed == 3:
+        writer._next = 10**7 - 2  # export ids past 7 digits: their text rounds them
+    for f in range(0, 60, 6):
+        n = int(rng.integers(0, 12))
+        scale = 10.0 ** rng.integers(-9, 9, (n, 1))
+        writer.write(
+            FrameState(
+                frame=f,
+                time=f / 15,
+                ids=rng.choice(20, n, replace=False),
+                position=rng.normal(0, 1, (n, 2)) * scale,
+                velocity=np.where(rng.random((n, 2)) < 0.2, -0.0, rng.normal(0, 1, (n, 2))),
+                heading=np.zeros(n),
+                radius=np.full(n, 0.25),
+                height=np.full(n, 1.7),
+                group=rng.integers(-1, 3, n),
+            )
+        )
+    want = np.array("".join(writer.obsmat_lines()).split(), dtype=np.float64).reshape(-1, 8)
+    assert writer.obsmat_rows().tobytes() == want.tobytes()
