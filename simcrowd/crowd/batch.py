@@ -21,7 +21,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from . import forces
-from .agents import People
+from .agents import WALK, People
 from .forces import clip_ufunc
 from .state import RobotPose
 from .steering import (
@@ -312,8 +312,7 @@ def step_many(sims: Sequence) -> None:
             faces.append(s.behaviour.facing())
             at += n
         _update_headings(moving, cat(faces), dt)
-        for s in moving:
-            s.behaviour.after_move()
+        _after_moves(moving)
     for s in together:
         if not s.n:
             s.world.step(np.zeros((0, 2)), dt)
@@ -338,3 +337,40 @@ def _update_headings(sims: Sequence, face: np.ndarray, dt: float) -> None:
         s.people.heading_velocity[...] = rows.heading_velocity[at : at + n]
         s.people.heading = rows.heading[at : at + n].copy()
         at += n
+
+
+def _after_moves(sims: Sequence) -> None:
+    """:meth:`~simcrowd.crowd.behaviour.Behaviour.after_move` of every simulation: the
+    joiners world by world, then the routes of the worlds where they have anything to do.
+    Someone walking within reach of their target, outside the map or inside their sink
+    (the tests of ``Behaviour._advance_routes``, the same operations, over every world's
+    people at once): a world with none of these leaves that step unchanged, so it is not
+    called."""
+    for s in sims:
+        s.behaviour._join_arrivals()
+    people = [s.people for s in sims]
+    n_w = [p.n for p in people]
+    cat = np.concatenate
+    pos = cat([p.position for p in people])
+    walking = cat([p.mode for p in people]) == WALK
+    to = pos - cat([p.target for p in people])
+    d = np.sqrt(to[:, 0] * to[:, 0] + to[:, 1] * to[:, 1])
+    event = walking & (d < cat([p.reach for p in people]))
+    b = np.repeat(
+        [(r.x0, r.x1, r.y0, r.y1) for r in (s.scenario.bounds for s in sims)], n_w, axis=0
+    ).reshape(-1, 4)
+    x, y = pos[:, 0], pos[:, 1]
+    event |= (x < b[:, 0]) | (x > b[:, 1]) | (y < b[:, 2]) | (y > b[:, 3])
+    boxes = [s.behaviour._sink_boxes for s in sims]
+    if any(len(bx) for bx in boxes):
+        table = cat(boxes)
+        first = np.repeat(np.cumsum([len(bx) for bx in boxes]) - [len(bx) for bx in boxes], n_w)
+        sink = cat([p.sink for p in people])
+        at = walking & (sink >= 0) & np.repeat([len(bx) > 0 for bx in boxes], n_w)
+        box = table[np.minimum(first + np.maximum(sink, 0), table.shape[0] - 1)]
+        event |= at & (x >= box[:, 0]) & (x <= box[:, 2]) & (y >= box[:, 1]) & (y <= box[:, 3])
+    world = np.repeat(np.arange(len(sims)), n_w)
+    busy = np.bincount(world[event], minlength=len(sims))
+    for s, k in zip(sims, busy.tolist()):
+        if k:
+            s.behaviour._advance_routes()

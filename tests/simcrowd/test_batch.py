@@ -150,3 +150,67 @@ def test_step_many_steps_simulations_of_other_walls_and_group_spacing_together()
         assert a.n == b.n and a.step_index == b.step_index
         for col in ("pid", "position", "velocity", "heading", "heading_velocity", "target", "mode"):
             assert getattr(a.people, col).tobytes() == getattr(b.people, col).tobytes(), col
+
+
+def test_step_many_of_randomised_shipped_scenarios_and_families_equals_each_alone():
+    """The sim: stream's mix (other walls, spacing, sinks or none, robots or none), long
+    enough that people reach waypoints, enter sinks and leave."""
+    from groupdet.datasets.spec import parse_data_spec
+    from simcrowd.datasets.stream import _draw_scene
+
+    jobs = parse_data_spec("sim:shipped,families?windows=10&per_scene=1").source.jobs("train")
+    scenes = [_draw_scene(job).scenario for job in jobs]
+    together = [Simulation(sc, 7) for sc in scenes]
+    alone = [Simulation(sc, 7) for sc in scenes]
+    for _ in range(300):
+        step_many(together)
+        for s in alone:
+            s.step()
+    left = 0
+    for a, b in zip(together, alone):
+        assert a.n == b.n and a.people.issued == b.people.issued
+        left += a.people.issued - a.n
+        for col in ("pid", "position", "velocity", "heading", "target", "mode", "group"):
+            assert getattr(a.people, col).tobytes() == getattr(b.people, col).tobytes(), col
+    assert left > 0  # some people left the worlds
+
+
+def test_the_routes_events_of_worlds_together_are_each_worlds_own():
+    """People put in their sink, out of the map and on their target: the worlds where one
+    of these happens do what their own after_move does, the others nothing."""
+    from simcrowd.crowd.agents import WALK
+    from simcrowd.crowd.batch import _after_moves
+    from simcrowd.scenario import open_scenario
+
+    def sims():
+        out = [Simulation(open_scenario(n), 2) for n in ("corridor", "station", "plaza", "cafe")]
+        for s in out:
+            for _ in range(40):
+                s.step()
+        return out
+
+    def nudge(sims):
+        for k, s in enumerate(sims[:3]):
+            p, b = s.people, s.behaviour
+            heading = (p.sink >= 0, p.sink > -2, p.sink < 0)[k]  # sink, any, a waypoint
+            walking = np.flatnonzero((p.mode == WALK) & heading)
+            row = walking[0]
+            if k == 0:  # into its sink's box, away from the sink point
+                x0, y0, x1, y1 = b._sink_boxes[p.sink[row]]
+                p.position[row] = (x0 + 0.01, y0 + 0.01)
+            elif k == 1:  # off the map
+                p.position[row] = (s.scenario.bounds.x1 + 1.0, p.position[row, 1])
+            else:  # on its target
+                p.position[row] = p.target[row]
+
+    together, alone = sims(), sims()
+    nudge(together)
+    nudge(alone)
+    _after_moves(together)
+    for s in alone:
+        s.behaviour.after_move()
+    for a, b in zip(together, alone):
+        assert a.n == b.n
+        for col in ("pid", "position", "target", "mode", "reach", "sink"):
+            assert getattr(a.people, col).tobytes() == getattr(b.people, col).tobytes(), col
+    assert sum(a.n for a in together) < sum(s.n for s in sims())  # somebody left
