@@ -128,7 +128,7 @@ def accelerations_many(
     if any(not _same_walls(wl, walls_x) for wl in walls_w):
         walls_x = _RowWalls(walls_w, n_w, params.wall_cutoff)
     params_x = params
-    if any(pa != params for pa in params_w):
+    if any(pa is not params for pa in params_w):  # (equal ones give the same rows)
         params_x = SimpleNamespace(**{f.name: getattr(params, f.name) for f in fields(params)})
         margin = [pa.member_margin for pa in params_w]
         params_x.member_margin = cat((np.repeat(margin, n_w), [margin[k] for k, _, _ in robots]))
@@ -155,14 +155,22 @@ def same_but_spacing(a: SteeringParams, b: SteeringParams) -> bool:
     (the two that a scenario's ``group_spacing`` scales): such worlds step together."""
     if a is b:
         return True
+    hit = _SAME.get((id(a), id(b)))
+    if hit is not None and hit[0] is a and hit[1] is b:
+        return hit[2]
     da, db = dict(vars(a)), dict(vars(b))
     for key in _SPACING:
         da.pop(key, None)
         db.pop(key, None)
-    return type(a) is type(b) and da == db
+    same = type(a) is type(b) and da == db
+    if len(_SAME) >= 256:
+        _SAME.clear()
+    _SAME[(id(a), id(b))] = (a, b, same)  # (the pair kept alive: its ids stay theirs)
+    return same
 
 
 _SPACING = ("member_margin", "attraction_reach")
+_SAME: dict[tuple[int, int], tuple] = {}
 
 
 class _RowWalls:
