@@ -180,6 +180,7 @@ class _RowWalls:
     box (every other term is +0.0), summed per person in segment order."""
 
     _cache: tuple | None = None  # (walls, cutoff, terms [9, S], segments and first of each)
+    _pairs: tuple | None = None  # (the _cache entry, head counts, pair rows, pair segments)
 
     def __init__(self, walls: Sequence[Walls], n_w: np.ndarray, cutoff: float) -> None:
         c = _RowWalls._cache
@@ -200,12 +201,18 @@ class _RowWalls:
             _RowWalls._cache = c = (tuple(walls), cutoff, terms, m_w, seg_start)
         self._cutoff = cutoff
         self._terms = c[2]
-        # every (person, segment of the person's world) pair: by person, then segment
-        row_world = np.repeat(np.arange(len(walls)), n_w)
-        per_row = c[3][row_world]
-        self._r = np.repeat(np.arange(row_world.shape[0]), per_row)
-        first = np.cumsum(per_row) - per_row  # each row's first pair
-        self._k = np.arange(self._r.shape[0]) - first[self._r] + c[4][row_world][self._r]
+        # every (person, segment of the person's world) pair: by person, then segment (kept
+        # while the walls and the worlds' head counts stay)
+        key = tuple(n_w.tolist())
+        p = _RowWalls._pairs
+        if p is None or p[0] is not c or p[1] != key:
+            row_world = np.repeat(np.arange(len(walls)), n_w)
+            per_row = c[3][row_world]
+            r = np.repeat(np.arange(row_world.shape[0]), per_row)
+            first = np.cumsum(per_row) - per_row  # each row's first pair
+            k = np.arange(r.shape[0]) - first[r] + c[4][row_world][r]
+            _RowWalls._pairs = p = (c, key, r, k)
+        self._r, self._k = p[2], p[3]
 
     def repulsion(
         self,
