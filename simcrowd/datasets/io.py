@@ -145,18 +145,18 @@ class EthUcyWriter:
         if s.frame % self.every:
             return
         video = int(round(s.time * VIDEO_FPS))
-        for k in range(s.n):
-            pid, g = int(s.ids[k]), int(s.group[k])
-            cur = self._current.get(pid)
+        current, segments, rows = self._current, self._segments, self._rows
+        for pid, g, (x, y), (vx, vy) in zip(
+            s.ids.tolist(), s.group.tolist(), s.position.tolist(), s.velocity.tolist()
+        ):
+            cur = current.get(pid)
             if cur is None or cur[1] != g:
                 cur = (self._next, g)
                 self._next += 1
-                self._current[pid] = cur
-                self._segments[cur[0]] = [pid, g, video, video]
-            self._segments[cur[0]][3] = video
-            x, y = s.position[k]
-            vx, vy = s.velocity[k]
-            self._rows.append((video, cur[0], float(x), float(y), float(vx), float(vy)))
+                current[pid] = cur
+                segments[cur[0]] = [pid, g, video, video]
+            segments[cur[0]][3] = video
+            rows.append((video, cur[0], x, y, vx, vy))
 
     def obsmat_lines(self) -> list[str]:
         """The lines of ``obsmat.txt`` so far (``frame id pos_x pos_z pos_y v_x v_z v_y``)."""
@@ -177,8 +177,20 @@ class EthUcyWriter:
     def obsmat_rows(self) -> np.ndarray:
         """``float64[N, 8]``: the rows of ``obsmat.txt`` as reading the file back gives them
         (the numbers parsed from their 7-digit text, so not the simulator's full precision)."""
-        text = "".join(self.obsmat_lines())
-        return np.array(text.split(), dtype=np.float64).reshape(-1, 8)
+        # the numbers of obsmat_lines() parsed back: the positions' and velocities' texts
+        # (one split and parse of them all), the frame and id columns as they are where their
+        # text has every digit (an integer below 10**7), the zero columns zero
+        rows = self._rows
+        out = np.zeros((len(rows), 8))
+        if not rows:
+            return out
+        text = " ".join([f"{x:.6e} {y:.6e} {vx:.6e} {vy:.6e}" for _, _, x, y, vx, vy in rows])
+        out[:, [2, 4, 5, 7]] = np.array(text.split(), dtype=np.float64).reshape(-1, 4)
+        out[:, 0:2] = [(f, i) for f, i, *_ in rows]
+        if np.abs(out[:, 0:2]).max() >= 1e7:
+            text = " ".join([f"{f:.6e} {i:.6e}" for f, i, *_ in rows])
+            out[:, 0:2] = np.array(text.split(), dtype=np.float64).reshape(-1, 2)
+        return out
 
     def commit(self) -> None:
         """Write ``obsmat.txt``, ``groups.txt`` and ``export_ids.csv`` into the folder."""
