@@ -183,6 +183,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "nav.tracker",
                 "nav.perception",
                 "nav.env",
+                "nav.stacked",
                 "nav.vector",
                 "nav.observation",
                 "nav.policy",

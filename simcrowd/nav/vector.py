@@ -52,6 +52,7 @@ from gymnasium.vector.utils import batch_space, create_empty_array
 from ..crowd.batch import step_many
 from .actions import check_box_action, check_discrete_action
 from .env import GroupNavEnv
+from .stacked import finish_many, stackable
 
 __all__ = ["GroupNavVectorEnv", "EpisodeBatch"]
 
@@ -84,6 +85,8 @@ class EpisodeBatch:
         self.same_step = same_step
         self.ended = np.zeros(n, bool)
         self._buf = create_empty_array(first.observation_space, n)
+        # the ends of steps run stacked over the episodes (simcrowd.nav.stacked)
+        self._stackable = stackable(self.envs)
 
     def stacked(self, obs: Sequence[dict]) -> dict:
         """The episodes' observations as one batched observation (new arrays)."""
@@ -99,11 +102,16 @@ class EpisodeBatch:
         obs, infos = self.reset(seeds, options)
         return self.stacked(obs), infos
 
-    def step_arrays(self, actions: Sequence[Any]):
-        """:meth:`step` with the observations batched: ``(obs dict, rewards, terminated,
-        truncated, info list)``."""
-        obs, rew, term, trunc, infos = self.step(actions)
-        return self.stacked(obs), rew, term, trunc, infos
+    def step(self, actions: Sequence[Any]):
+        """One step of every episode: ``(obs list, rewards float64[n], terminated bool[n],
+        truncated bool[n], info list)``.
+
+        Raises:
+            ActionError: a bad action of an episode that steps (before anything moves).
+        """
+        obs, rew, term, trunc, infos = self.step_arrays(actions)
+        rows = [{k: v[i] for k, v in obs.items()} for i in range(len(self.envs))]
+        return rows, rew, term, trunc, infos
 
     def reset(self, seeds: Sequence[int | None], options: dict | None = None):
         """Reset every episode (``seeds[i]`` for episode ``i``): ``(obs list, info list)``."""
@@ -111,9 +119,9 @@ class EpisodeBatch:
         self.ended[:] = False
         return [o for o, _ in out], [i for _, i in out]
 
-    def step(self, actions: Sequence[Any]):
-        """One step of every episode: ``(obs list, rewards float64[n], terminated bool[n],
-        truncated bool[n], info list)``.
+    def step_arrays(self, actions: Sequence[Any]):
+        """:meth:`step` with the observations batched: ``(obs dict, rewards float64[n],
+        terminated bool[n], truncated bool[n], info list)``.
 
         Raises:
             ActionError: a bad action of an episode that steps (before anything moves).
@@ -132,21 +140,40 @@ class EpisodeBatch:
         sims = [envs[i].sim for i in live]
         for _ in range(envs[0].substeps):
             step_many(sims)
-        obs: list = [None] * n
         infos: list = [None] * n
         rewards = np.zeros(n)
         terminated = np.zeros(n, bool)
         truncated = np.zeros(n, bool)
-        for i in live:
-            obs[i], rewards[i], terminated[i], truncated[i], infos[i] = envs[i].finish_step()
+        if live and self._stackable:
+            got, rw, te, tr, inf = finish_many([envs[i] for i in live])
+            if len(live) == n:
+                obs = got
+            else:
+                obs = {k: np.zeros_like(v) for k, v in self._buf.items()}
+                for k, v in got.items():
+                    obs[k][live] = v
+            rewards[live], terminated[live], truncated[live] = rw, te, tr
+            for j, i in enumerate(live):
+                infos[i] = inf[j]
+        else:
+            obs = {k: np.zeros_like(v) for k, v in self._buf.items()}
+            for i in live:
+                o, rewards[i], terminated[i], truncated[i], infos[i] = envs[i].finish_step()
+                for k, v in o.items():
+                    obs[k][i] = v
         for i in range(n):
             if self.ended[i]:
-                obs[i], infos[i] = envs[i].reset()
+                o, infos[i] = envs[i].reset()
+                for k, v in o.items():
+                    obs[k][i] = v
         ended = terminated | truncated
         if self.same_step:
             for i in ended.nonzero()[0]:
-                last_obs, last_info = obs[i], infos[i]
-                obs[i], info = envs[i].reset()
+                last_obs = {k: v[i].copy() for k, v in obs.items()}
+                last_info = infos[i]
+                o, info = envs[i].reset()
+                for k, v in o.items():
+                    obs[k][i] = v
                 infos[i] = {**info, "final_obs": last_obs, "final_info": last_info}
             self.ended[:] = False
         else:
