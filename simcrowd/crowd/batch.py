@@ -20,7 +20,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from . import forces
-from .agents import People
+from .agents import WALK, People
 from .state import RobotPose
 from .steering import (
     SteeringParams,
@@ -200,13 +200,55 @@ def step_many(sims: Sequence) -> None:
             faces.append(s.behaviour.facing())
             at += n
         _update_headings(moving, cat(faces), dt)
-        for s in moving:
-            s.behaviour.after_move()
+        _after_moves(moving)
     for s in together:
         if not s.n:
             s.world.step(np.zeros((0, 2)), dt)
         s.step_index += 1
         s.time = s.step_index * dt
+
+
+def _after_moves(sims: Sequence) -> None:
+    """:meth:`Behaviour.after_move` of every simulation: each world's joiners, then the
+    routes of the worlds where somebody reached a leg's end, left the map or stands in their
+    sink area (those tests, from :meth:`Behaviour._advance_routes`, over the stacked rows;
+    a world where none holds would not change there, so it is not visited)."""
+    for s in sims:
+        s.behaviour._join_arrivals()
+    stores = [s.people for s in sims]
+    cat = np.concatenate
+    mode = cat([p.mode for p in stores])
+    pos = cat([p.position for p in stores])
+    target = cat([p.target for p in stores])
+    reach = cat([p.reach for p in stores])
+    sink = cat([p.sink for p in stores])
+    n = np.array([p.n for p in stores], np.int64)
+    world = np.repeat(np.arange(len(sims)), n)
+    walking = mode == WALK
+    to = pos - target
+    d = np.sqrt(to[:, 0] * to[:, 0] + to[:, 1] * to[:, 1])
+    act = walking & (d < reach)
+    bounds = np.array([[b.x0, b.y0, b.x1, b.y1] for b in (s.scenario.bounds for s in sims)])
+    bx = bounds[world]
+    x, y = pos[:, 0], pos[:, 1]
+    act |= (x < bx[:, 0]) | (x > bx[:, 2]) | (y < bx[:, 1]) | (y > bx[:, 3])
+    boxes = [s.behaviour._sink_boxes for s in sims]
+    sizes = np.array([len(b) for b in boxes], np.int64)
+    if sizes.any():
+        first = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+        at = np.minimum(np.maximum(sink, 0) + first[world], int(sizes.sum()) - 1)
+        box = cat(boxes)[at]
+        act |= (
+            walking
+            & (sink >= 0)
+            & (sizes[world] > 0)
+            & (x >= box[:, 0])
+            & (x <= box[:, 2])
+            & (y >= box[:, 1])
+            & (y <= box[:, 3])
+        )
+    for k in np.unique(world[act]).tolist():
+        sims[k].behaviour._advance_routes()
 
 
 def _update_headings(sims: Sequence, face: np.ndarray, dt: float) -> None:

@@ -40,6 +40,7 @@ from .groups import (
     formation_radius,
     group_speed_factor,
     sample_unit_size,
+    wander_all,
 )
 from .steering import Walls
 from .walking import Leg, WalkingGroups, WalkingUnit
@@ -321,7 +322,10 @@ class Behaviour(WalkingGroups):
     def _standing_events(self) -> None:
         people = self.people
         mode, group = people.mode, people.group
-        for sg in self.standing:
+        quiet = all(sg.spec.leave_rate <= 0 and sg.spec.join_rate <= 0 for sg in self.standing)
+        if quiet:  # nobody leaves or joins: the idle motions are all that is drawn, in one call
+            wander_all(self.standing, self.dt, self.rng)
+        for sg in () if quiet else self.standing:
             spec = sg.spec
             sg.wander(self.dt, self.rng)
             # a member leaves

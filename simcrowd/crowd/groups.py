@@ -19,6 +19,7 @@ that shrinks to one person loses its id, and if it grows again it gets a new one
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -179,6 +180,33 @@ class StandingGroup:
         after = a * rows + s * noise
         self.idle.update(zip(key, after))
         self._idle_cache = (key, after)
+
+
+def wander_all(groups: Sequence[StandingGroup], dt: float, rng: np.random.Generator) -> None:
+    """:meth:`StandingGroup.wander` of each of ``groups`` in turn, with nothing else drawn
+    from ``rng`` between them: their normal draws taken in one call (consecutive draws, the
+    same numbers) and the offsets of all groups advanced by one set of array operations."""
+    moving = [g for g in groups if g.spec.idle > 0]
+    if not moving:
+        return
+    a = math.exp(-dt / 2.0)  # (wander's default timescale)
+    root = math.sqrt(1 - a * a)
+    keys, rows, scale = [], [], []
+    for g in moving:
+        key = tuple(g.members)
+        hit = g._idle_cache
+        rows.append(hit[1] if hit is not None and hit[0] == key else g._idle_rows())
+        keys.append(key)
+        scale.append(g.spec.idle * root)
+    sizes = [len(k) for k in keys]
+    noise = rng.normal(size=(sum(sizes), 2))
+    after = a * np.concatenate(rows) + np.repeat(scale, sizes)[:, None] * noise
+    at = 0
+    for g, key, k in zip(moving, keys, sizes):
+        part = after[at : at + k]
+        g.idle.update(zip(key, part))
+        g._idle_cache = (key, part)
+        at += k
 
 
 @dataclass
