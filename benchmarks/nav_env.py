@@ -13,8 +13,10 @@ wall-clock time, ``vs_single`` its ratio to the one-process row of the same obse
 measured just before in the same run; ``cpu_steps_per_s`` per second of CPU time of all the
 env's processes together (``time.process_time`` of each) and ``cpu_vs_single`` its ratio to
 the single env's ``cpu_steps_per_s``; ``busiest_cpu_steps_per_s`` per CPU second of its
-busiest process (what the processes would give with a core each and no waiting). At the end
-a table of the ratios is printed.
+busiest process (what the processes would give with a core each and no waiting). With the
+``crowdnav-orca`` peer measured, every row of ours with a CPU rate also carries
+``vs_crowdnav`` and ``cpu_vs_crowdnav``: its wall-clock and CPU rates over the peer's of the
+same run. At the end a table of the ratios is printed.
 
 Rows ``{"observation", "humans", "workers", "steps_per_s"}`` (workers: 1 = the env in this
 process; 2 = ``gymnasium.vector.AsyncVectorEnv``, steps/s counts env steps of all workers);
@@ -41,7 +43,7 @@ Peer rows carry ``"peer"`` (one process, the same number of steps, in the same r
   set each step, others' preferred velocity 0), the robot visible to them, CrowdNav's
   per-human collision check along the step, then the observation as CrowdNav builds it: a
   list of observable states per human, turned into the robot-centred rows of SARL's
-  ``rotate`` (13 features per human). Skipped, with a note, without ``pyrvo``
+  ``rotate`` (13 features per human); its row carries ``cpu_steps_per_s`` too. Skipped, with a note, without ``pyrvo``
   (``pip install .[bench]``).
 """
 
@@ -241,8 +243,9 @@ def _sarl_rows(robot: _CrowdNavAgent, obs: list) -> np.ndarray:
     return np.array(rows, np.float32)
 
 
-def crowdnav_orca(steps: int, humans: int = HUMANS, dt: float = DT) -> float:
-    """Env steps per second of the CrowdNav-like ORCA crowd (see the module doc)."""
+def crowdnav_orca(steps: int, humans: int = HUMANS, dt: float = DT) -> tuple[float, float]:
+    """Env steps per second of the CrowdNav-like ORCA crowd (see the module doc): of
+    wall-clock time and of this process's CPU time."""
     import pyrvo
 
     rng = np.random.default_rng(0)
@@ -261,10 +264,10 @@ def crowdnav_orca(steps: int, humans: int = HUMANS, dt: float = DT) -> float:
 
     people, robot = crowd()
     acts = rng.uniform(-0.5, 1.0, (steps + 10, 2))
-    t = None
+    t = c = None
     for k, (ax, ay) in enumerate(acts):
         if k == 10:
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
         # CrowdSim.step: every human acts on the observable states of the others and the robot
         actions = []
         for h in people:
@@ -298,7 +301,7 @@ def crowdnav_orca(steps: int, humans: int = HUMANS, dt: float = DT) -> float:
         _sarl_rows(robot, [h.observable() for h in people])
         if collision or reached:
             people, robot = crowd()
-    return steps / (time.perf_counter() - t)
+    return steps / (time.perf_counter() - t), steps / (time.process_time() - c)
 
 
 #: Run by ``--socnavgym-python`` as ``python -c SOCNAVGYM_SCRIPT HUMANS DT STEPS``; prints one JSON line.
@@ -505,6 +508,7 @@ def main(argv=None) -> int:
         )
         return 2
     rows = []
+    peer: dict = {}
 
     def emit(row):
         rows.append(row)
@@ -555,15 +559,16 @@ def main(argv=None) -> int:
         try:
             import pyrvo  # noqa: F401
 
-            emit(
-                {
-                    "peer": "crowdnav-orca",
-                    "observation": "ground_truth",
-                    "humans": HUMANS,
-                    "workers": 1,
-                    "steps_per_s": round(crowdnav_orca(peer_steps), 1),
-                }
-            )
+            p_sps, p_cpu = crowdnav_orca(peer_steps)
+            peer = {
+                "peer": "crowdnav-orca",
+                "observation": "ground_truth",
+                "humans": HUMANS,
+                "workers": 1,
+                "steps_per_s": round(p_sps, 1),
+                "cpu_steps_per_s": round(p_cpu, 1),
+            }
+            emit(peer)
         except ImportError:
             emit(
                 {
@@ -585,17 +590,25 @@ def main(argv=None) -> int:
         if why:
             row["note"] = why
         emit(row)
+    if peer:  # every row of ours against the CrowdNav-like peer of the same run
+        for r in rows:
+            if "peer" not in r and r.get("cpu_steps_per_s"):
+                r["vs_crowdnav"] = round(r["steps_per_s"] / peer["steps_per_s"], 2)
+                r["cpu_vs_crowdnav"] = round(r["cpu_steps_per_s"] / peer["cpu_steps_per_s"], 2)
     if ratios:
         print("\nbatched env against the single env of the same run (steps/s, ratio):")
         print(
             f"{'observation':<13} {'envs':>4} {'workers':>7} {'steps/s':>9} {'x single':>8}"
-            f" {'cpu steps/s':>11} {'x single':>8} {'busiest':>8}"
+            f" {'cpu steps/s':>11} {'x single':>8} {'busiest':>8} {'x crowdnav':>10}"
+            f" {'cpu x crowdnav':>14}"
         )
         for r in ratios:
             print(
                 f"{r['observation']:<13} {r['envs']:>4} {r['workers']:>7} "
                 f"{r['steps_per_s']:>9.0f} {r['vs_single']:>8.2f} {r['cpu_steps_per_s']:>11.0f}"
                 f" {r['cpu_vs_single']:>8.2f} {r['busiest_cpu_steps_per_s']:>8.0f}"
+                f" {r.get('vs_crowdnav', float('nan')):>10.2f}"
+                f" {r.get('cpu_vs_crowdnav', float('nan')):>14.2f}"
             )
     from groupdet.fileio import atomic_write_text
 

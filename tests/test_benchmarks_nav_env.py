@@ -24,6 +24,22 @@ def test_batched_rows_carry_ratios_to_the_single_env(tmp_path, capsys):
     assert "batched env against the single env" in capsys.readouterr().out
 
 
+def test_rows_carry_ratios_to_the_crowdnav_peer(tmp_path, capsys):
+    pytest.importorskip("pyrvo")
+    out = tmp_path / "nav.json"
+    argv = ["--json", str(out), "--steps", "8", "--envs", "2", "--batch-workers", "0"]
+    assert nav_env.main([*argv, "--grouper", "baseline:proximity"]) == 0
+    rows = json.loads(out.read_text())
+    peer = [r for r in rows if r.get("peer") == "crowdnav-orca"][0]
+    assert peer["steps_per_s"] > 0 and peer["cpu_steps_per_s"] > 0
+    ours = [r for r in rows if "peer" not in r and "cpu_steps_per_s" in r]
+    assert len(ours) == 4  # the single env and the batched row, both observations
+    for r in ours:
+        assert r["cpu_vs_crowdnav"] == round(r["cpu_steps_per_s"] / peer["cpu_steps_per_s"], 2)
+        assert r["vs_crowdnav"] > 0
+    assert "cpu x crowdnav" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize("flag", ["--envs", "--batch-workers"])
 def test_bad_lists_exit_2_writing_nothing(tmp_path, capsys, flag):
     out = tmp_path / "nav.json"
