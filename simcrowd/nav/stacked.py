@@ -26,7 +26,7 @@ from .groupspace import GroupSpace
 from .perception import with_truth
 from .rewards import reward_terms
 
-__all__ = ["finish_many", "build_many", "stackable"]
+__all__ = ["begin_many", "finish_many", "build_many", "stackable"]
 
 
 def stackable(envs: Sequence) -> bool:
@@ -51,6 +51,23 @@ def _segments(counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     starts = np.zeros(len(counts), np.int64)
     np.cumsum(counts[:-1], out=starts[1:])
     return starts, np.repeat(np.arange(len(counts)), counts)
+
+
+def begin_many(envs: Sequence, actions: Sequence) -> None:
+    """:meth:`GroupNavEnv.begin_step` of every env of ``envs`` with its action of
+    ``actions``, already checked (:func:`~simcrowd.nav.actions.check_box_action` or the index
+    :func:`~simcrowd.nav.actions.check_discrete_action` gave): the robots driven, the goal
+    distances before the step taken over the stacked positions."""
+    for e in envs:
+        if e.sim is None:
+            raise RuntimeError("call reset() before step()")
+    before = np.array([e.sim.world._robot.position for e in envs], np.float64).reshape(-1, 2)
+    goal = np.array([e.goal for e in envs]).reshape(-1, 2) - before
+    goal_before = np.hypot(goal[:, 0], goal[:, 1]).tolist()
+    for k, e in enumerate(envs):
+        vx, vy = e._command(actions[k])
+        e.sim.set_robot_velocity(vx, vy, e.yaw)
+        e._pending = (before[k].copy(), goal_before[k], vx, vy)
 
 
 def finish_many(envs: Sequence) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, list]:

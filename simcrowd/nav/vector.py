@@ -52,7 +52,7 @@ from gymnasium.vector.utils import batch_space, create_empty_array
 from ..crowd.batch import step_many
 from .actions import check_box_action, check_discrete_action
 from .env import GroupNavEnv
-from .stacked import finish_many, stackable
+from .stacked import begin_many, finish_many, stackable
 
 __all__ = ["GroupNavVectorEnv", "EpisodeBatch"]
 
@@ -129,14 +129,18 @@ class EpisodeBatch:
         envs = self.envs
         n = len(envs)
         live = [i for i in range(n) if not self.ended[i]]
+        checked = []
         for i in live:  # every action checked before any robot moves
             env = envs[i]
             if env.discrete:
-                check_discrete_action(actions[i], env.action_space)
+                checked.append(check_discrete_action(actions[i], env.action_space))
             else:
-                check_box_action(actions[i], env.action_space)
-        for i in live:
-            envs[i].begin_step(actions[i])
+                checked.append(check_box_action(actions[i], env.action_space))
+        if live and self._stackable:
+            begin_many([envs[i] for i in live], checked)
+        else:
+            for i in live:
+                envs[i].begin_step(actions[i])
         sims = [envs[i].sim for i in live]
         for _ in range(envs[0].substeps):
             step_many(sims)
@@ -234,6 +238,49 @@ def _joined(blocks: Sequence[dict]) -> dict:
     if len(blocks) == 1:
         return blocks[0]
     return {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
+
+
+def _vector_infos(infos: Sequence[dict], n: int, where: list[int]) -> dict | None:
+    """gymnasium's vector infos (``VectorEnv._add_info`` of each info in turn, info ``k``
+    at episode ``where[k]``) built key by key: the same keys in the same order, arrays of
+    the same dtypes and values, and masks. None where a key starts with ``_`` or a key's
+    values are dicts in some infos only (then ``_add_info`` itself decides)."""
+    out: dict = {}
+    for key in dict.fromkeys(k for info in infos for k in info):
+        if key.startswith("_"):
+            return None
+        at = [w for w, info in zip(where, infos) if key in info]
+        vals = [info[key] for info in infos if key in info]
+        first = vals[0]
+        if key == "final_obs":
+            arr = np.full(n, None, dtype=object)
+            for w, v in zip(at, vals):
+                arr[w] = v
+        elif isinstance(first, dict):
+            if not all(isinstance(v, dict) for v in vals):
+                return None
+            arr = _vector_infos(vals, n, at)
+            if arr is None:
+                return None
+        else:
+            t = type(first)
+            if any(isinstance(v, dict) for v in vals):
+                return None
+            if t in (int, float, bool) or issubclass(t, np.number):
+                arr = np.zeros(n, dtype=t)
+            elif isinstance(first, np.ndarray):
+                arr = np.zeros((n, *first.shape), dtype=first.dtype)
+            else:
+                arr = np.full(n, None, dtype=object)
+            if t in (int, float, bool) and all(type(v) is t for v in vals):
+                arr[at] = vals  # (Python scalars of the array's own type: the same values)
+            else:
+                for w, v in zip(at, vals):
+                    arr[w] = v
+        mask = np.zeros(n, dtype=np.bool_)
+        mask[at] = True
+        out[key], out[f"_{key}"] = arr, mask
+    return out
 
 
 class GroupNavVectorEnv(gym.vector.VectorEnv):
@@ -415,6 +462,9 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         )
 
     def _infos(self, infos: list) -> dict:
+        got = _vector_infos(infos, self.num_envs, list(range(len(infos))))
+        if got is not None:
+            return got
         out: dict = {}
         for i, info in enumerate(infos):
             out = self._add_info(out, info, i)

@@ -191,3 +191,31 @@ def test_wander_all_draws_and_moves_as_each_group_in_turn():
             }
     assert ra.random() == rb.random()  # the same number of draws
     copy.deepcopy(b)  # (the groups stay plain data)
+
+
+def _keys_and_dtypes(d):
+    out = []
+    for k, v in d.items():
+        out.append(k)
+        out.append(_keys_and_dtypes(v) if isinstance(v, dict) else (v.dtype.str, v.shape))
+    return out
+
+
+def test_vector_infos_are_gymnasiums_add_info():
+    env = GroupNavVectorEnv(4, scenario="nav-courtyard", time_limit=1.0, autoreset_mode="SameStep")
+    env.reset(seed=[0, 1, 2, 3])
+    rng = np.random.default_rng(0)
+    ended = 0
+    for step in range(6):
+        a = rng.uniform(-1, 1, (4, 2)).astype(np.float32)
+        *_, infos = env.step_arrays(a)
+        infos[step % 4] = {**infos[step % 4], "note": "text", "extra": np.arange(3)}
+        slow: dict = {}
+        for i, info in enumerate(infos):
+            slow = env._add_info(slow, info, i)
+        fast = env._infos(infos)
+        assert _keys_and_dtypes(fast) == _keys_and_dtypes(slow)
+        _same(fast, slow)
+        ended += int(fast["_final_obs"].sum()) if "final_obs" in fast else 0
+    assert ended == 4  # every episode ended once (4 steps each), with its metrics
+    env.close()
