@@ -193,19 +193,49 @@ def step_many(sims: Sequence) -> None:
         vel = cat([s.people.velocity for s in moving])
         v0 = cat([s.people.v0 for s in moving])
         vel = capped_velocity(vel + acc * dt, v0, first.params)
-        at, faces = 0, []
+        at = 0
         for s in moving:
             n = s.n
             s.people.position, s.people.velocity = s.world.step(vel[at : at + n], dt)
-            faces.append(s.behaviour.facing())
             at += n
-        _update_headings(moving, cat(faces), dt)
+        _update_headings(moving, _facing(moving), dt)
         _after_moves(moving)
     for s in together:
         if not s.n:
             s.world.step(np.zeros((0, 2)), dt)
         s.step_index += 1
         s.time = s.step_index * dt
+
+
+def _facing(sims: Sequence) -> np.ndarray:
+    """:meth:`Behaviour.facing` of every simulation, stacked (``float64[sum n]`` rad, NaN for
+    those without a fixed direction): the standing people's directions to their group's
+    centre in one pass over all worlds, then each world's queues."""
+    n = [s.n for s in sims]
+    face = np.full(sum(n), np.nan)
+    rows, centre, pos = [], [], []
+    at = 0
+    for s, k in zip(sims, n):
+        r, c = s.behaviour._standing_rows()
+        if r.size:
+            rows.append(r + at)
+            centre.append(c)
+            pos.append(s.people.position[r])
+        at += k
+    if rows:
+        d = np.concatenate(centre) - np.concatenate(pos)
+        face[np.concatenate(rows)] = [math.atan2(dy, dx) for dx, dy in d.tolist()]
+    at = 0
+    for s, k in zip(sims, n):
+        people = s.people
+        for q in s.behaviour.queues.values():
+            for unit in q.units:
+                for pid in unit:
+                    face[at + people.row(pid)] = math.atan2(
+                        -q.spec.direction[1], -q.spec.direction[0]
+                    )
+        at += k
+    return face
 
 
 def _after_moves(sims: Sequence) -> None:

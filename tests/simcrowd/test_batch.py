@@ -93,3 +93,27 @@ def test_step_many_steps_a_simulation_with_other_walls_on_its_own():
             s.step()
     for a, b in zip((*plaza, *corridor), (*ref_p, *ref_c)):
         assert a.people.position.tobytes() == b.people.position.tobytes()
+
+
+@pytest.mark.parametrize("name", ["queue", "cafe", "station", "bottleneck"])
+def test_step_many_equals_stepping_each_simulation_with_queues_joins_and_leaves(name):
+    """The shipped crowd scenarios without a robot: queues (their people's facing), standing
+    groups that people join and leave (their draws in turn), exits and sinks."""
+    from simcrowd.scenario import load_scenario, resolve_scenario
+
+    sc = load_scenario(resolve_scenario(name))
+    together = [Simulation(sc, s) for s in range(3)]
+    alone = [Simulation(sc, s) for s in range(3)]
+    queued = 0
+    for _ in range(400):
+        step_many(together)
+        for s in alone:
+            s.step()
+        queued += sum(len(q.units) for s in together for q in s.behaviour.queues.values())
+    for a, b in zip(together, alone):
+        assert a.n == b.n and a.step_index == b.step_index
+        for col in ("pid", "position", "velocity", "heading", "heading_velocity", "target", "mode"):
+            assert getattr(a.people, col).tobytes() == getattr(b.people, col).tobytes(), col
+        assert a.behaviour.rng.random() == b.behaviour.rng.random()
+    if name == "queue":
+        assert queued  # somebody queued
