@@ -40,6 +40,7 @@ from .groups import (
     formation_radius,
     group_speed_factor,
     sample_unit_size,
+    standing_spots,
     wander_all,
 )
 from .steering import Walls
@@ -98,6 +99,8 @@ class Behaviour(WalkingGroups):
         self._queue_of: dict[int, QueueLine] = {}
         self._rows_of: dict[int, tuple] = {}
         self._standing_cache: tuple | None = None
+        # (standing groups, whether none of them lets anybody join or leave)
+        self._quiet: tuple[int, bool] = (-1, True)
         # walking groups whose members may leave or be joined (no draws at all when none)
         self._walk_events = any(src.leave_rate > 0 or src.join_rate > 0 for src in scenario.sources)
 
@@ -322,7 +325,10 @@ class Behaviour(WalkingGroups):
     def _standing_events(self) -> None:
         people = self.people
         mode, group = people.mode, people.group
-        quiet = all(sg.spec.leave_rate <= 0 and sg.spec.join_rate <= 0 for sg in self.standing)
+        if self._quiet[0] != len(self.standing):  # (groups are only ever added)
+            specs = [sg.spec for sg in self.standing]
+            self._quiet = (len(specs), all(s.leave_rate <= 0 and s.join_rate <= 0 for s in specs))
+        quiet = self._quiet[1]
         if quiet:  # nobody leaves or joins: the idle motions are all that is drawn, in one call
             wander_all(self.standing, self.dt, self.rng)
         for sg in () if quiet else self.standing:
@@ -355,9 +361,7 @@ class Behaviour(WalkingGroups):
         # group are no member of any)
         rows, _ = self._standing_rows()
         if rows.size:
-            people.target[rows] = np.concatenate(
-                [sg.spot_array() for sg in self.standing if sg.members]
-            )
+            people.target[rows] = standing_spots([sg for sg in self.standing if sg.members])
         for sg in self.standing:
             for pid in sg.incoming:
                 row = people.row(pid)

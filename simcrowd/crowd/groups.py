@@ -123,15 +123,19 @@ class StandingGroup:
 
     def spot_array(self) -> np.ndarray:
         """The spots of :attr:`members`, in that order, ``float64[k, 2]`` m, idle offsets included."""
-        k = len(self.members)
-        if k == 0:
+        if not self.members:
             return np.zeros((0, 2))
-        # the circle's spots change only with the phase, the size and the scale
+        return self._ring_rows() + self._idle_rows()
+
+    def _ring_rows(self) -> np.ndarray:
+        """The spots of :attr:`members` (at least one) on the circle, without the idle
+        offsets, ``float64[k, 2]`` m; kept while the phase, the size and the scale stay."""
+        k = len(self.members)
         key = (self.phase, k, self.scale, self.spec.center, self.spec.radius)
         if self._ring is None or self._ring[0] != key:
             angles = self.phase + 2 * math.pi * np.arange(k) / k
             self._ring = (key, formation_spots(self.center, angles, self.radius))
-        return self._ring[1] + self._idle_rows()
+        return self._ring[1]
 
     def _idle_rows(self) -> np.ndarray:
         """The idle offsets of :attr:`members` as rows ``float64[k, 2]`` (0 where none yet);
@@ -207,6 +211,13 @@ def wander_all(groups: Sequence[StandingGroup], dt: float, rng: np.random.Genera
         g.idle.update(zip(key, part))
         g._idle_cache = (key, part)
         at += k
+
+
+def standing_spots(groups: Sequence[StandingGroup]) -> np.ndarray:
+    """``np.concatenate([g.spot_array() for g in groups])`` for groups with members: their
+    circles' spots and their idle offsets each stacked, then added once (the same sums)."""
+    rings = np.concatenate([g._ring_rows() for g in groups])
+    return rings + np.concatenate([g._idle_rows() for g in groups])
 
 
 @dataclass
