@@ -314,11 +314,25 @@ class Perception:
         boxes = np.full((k, T, 4), np.nan, np.float32)
         present = np.zeros((k, T), bool)
         scores = np.full((k, T), np.nan, np.float32)
+        at_i, at_j, got_box, got_score = [], [], [], []
         for i, tid in enumerate(tids.tolist()):
             for fr, box, score in self._boxes.get(tid, ()):
                 j = col_of.get(fr)
                 if j is not None:
-                    boxes[i, j], present[i, j], scores[i, j] = box, True, score
+                    at_i.append(i)
+                    at_j.append(j)
+                    got_box.append(box)
+                    got_score.append(score)
+        if len(set(zip(at_i, at_j))) == len(at_i):  # (each cell once: filled in one go)
+            if at_i:
+                boxes[at_i, at_j], present[at_i, at_j], scores[at_i, at_j] = (
+                    got_box,
+                    True,
+                    got_score,
+                )
+        else:  # a cell twice: the last one stays, as filled one by one
+            for i, j, box, score in zip(at_i, at_j, got_box, got_score):
+                boxes[i, j], present[i, j], scores[i, j] = box, True, score
         coast = np.flatnonzero(~present[:, -1])
         if coast.size:
             r = frame.robot

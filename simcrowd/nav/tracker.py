@@ -70,6 +70,7 @@ class PeopleTracker:
 
     def __init__(self, settings: TrackerSettings | None = None):
         self.settings = settings or TrackerSettings()
+        self._fq: tuple | None = None
         self.reset()
 
     def reset(self) -> None:
@@ -90,15 +91,26 @@ class PeopleTracker:
     def _predict(self, dt: float) -> None:
         if not len(self) or dt <= 0:
             return
-        F = np.eye(4)
-        F[0, 2] = F[1, 3] = dt
-        q = self.settings.accel_sigma**2
-        g = np.array([[dt**4 / 4, dt**3 / 2], [dt**3 / 2, dt**2]]) * q
-        Q = np.zeros((4, 4))
-        Q[np.ix_([0, 2], [0, 2])] = g
-        Q[np.ix_([1, 3], [1, 3])] = g
+        F, Q = self._motion(dt)
         self.x = self.x @ F.T
         self.P = F @ self.P @ F.T + Q
+
+    def _motion(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """The constant-velocity transition ``F`` and process noise ``Q`` (``float64[4, 4]``)
+        over ``dt`` s; the last ones kept (the env steps at one ``dt``)."""
+        key = (dt, self.settings.accel_sigma)
+        if self._fq is None or self._fq[0] != key:
+            F = np.eye(4)
+            F[0, 2] = F[1, 3] = dt
+            q = self.settings.accel_sigma**2
+            g = np.array([[dt**4 / 4, dt**3 / 2], [dt**3 / 2, dt**2]]) * q
+            Q = np.zeros((4, 4))
+            Q[np.ix_([0, 2], [0, 2])] = g
+            Q[np.ix_([1, 3], [1, 3])] = g
+            F.setflags(write=False)
+            Q.setflags(write=False)
+            self._fq = (key, F, Q)
+        return self._fq[1], self._fq[2]
 
     def step(
         self, time: float, z: np.ndarray, R: np.ndarray, person: np.ndarray | None = None
