@@ -204,7 +204,10 @@ def wander_all(groups: Sequence[StandingGroup], dt: float, rng: np.random.Genera
         scale.append(g.spec.idle * root)
     sizes = [len(k) for k in keys]
     noise = rng.normal(size=(sum(sizes), 2))
-    after = a * np.concatenate(rows) + np.repeat(scale, sizes)[:, None] * noise
+    if all(v == scale[0] for v in scale):  # (one amplitude: the same products)
+        after = a * np.concatenate(rows) + scale[0] * noise
+    else:
+        after = a * np.concatenate(rows) + np.repeat(scale, sizes)[:, None] * noise
     at = 0
     for g, key, k in zip(moving, keys, sizes):
         part = after[at : at + k]

@@ -157,10 +157,11 @@ def test_build_many_rows_equal_the_single_build(seed):
         _same({key: v[k] for key, v in got.items()}, want, f"episode {k}")
 
 
-def test_wander_all_draws_and_moves_as_each_group_in_turn():
+@pytest.mark.parametrize("idles", [(0.05, 0.05, 0.0, 0.2, 0.1), (0.05,) * 5])
+def test_wander_all_draws_and_moves_as_each_group_in_turn(idles):
     def groups():
         out = []
-        for k, (size, idle) in enumerate([(3, 0.05), (0, 0.05), (4, 0.0), (2, 0.2), (1, 0.1)]):
+        for k, (size, idle) in enumerate(zip((3, 0, 4, 2, 1), idles)):
             spec = Formation(
                 name=f"f{k}",
                 center=(k, 0.0),
