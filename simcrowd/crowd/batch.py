@@ -33,7 +33,11 @@ from .steering import (
     update_heading,
 )
 
-__all__ = ["accelerations_many", "step_many"]
+__all__ = ["accelerations_many", "step_many", "STACK_MIN"]
+
+#: Fewest worlds whose facing directions and route checks :func:`step_many` stacks (with
+#: fewer, each world's own methods are cheaper than the stacked passes).
+STACK_MIN = 3
 
 
 def accelerations_many(
@@ -198,8 +202,14 @@ def step_many(sims: Sequence) -> None:
             n = s.n
             s.people.position, s.people.velocity = s.world.step(vel[at : at + n], dt)
             at += n
-        _update_headings(moving, _facing(moving), dt)
-        _after_moves(moving)
+        few = len(moving) < STACK_MIN  # (the stacked passes cost more than they save)
+        face = cat([s.behaviour.facing() for s in moving]) if few else _facing(moving)
+        _update_headings(moving, face, dt)
+        if few:
+            for s in moving:
+                s.behaviour.after_move()
+        else:
+            _after_moves(moving)
     for s in together:
         if not s.n:
             s.world.step(np.zeros((0, 2)), dt)

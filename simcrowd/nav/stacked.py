@@ -26,7 +26,12 @@ from .groupspace import GroupSpace
 from .perception import with_truth
 from .rewards import reward_terms
 
-__all__ = ["begin_many", "finish_many", "build_many", "stackable"]
+__all__ = ["begin_many", "finish_many", "build_many", "stackable", "STACK_MIN"]
+
+#: Fewest episodes :mod:`simcrowd.nav.vector` steps through :func:`begin_many` and
+#: :func:`finish_many` (with fewer, each env's own methods are cheaper than the stacked
+#: passes).
+STACK_MIN = 3
 
 
 def stackable(envs: Sequence) -> bool:

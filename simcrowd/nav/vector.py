@@ -50,6 +50,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space, create_empty_array
 
 from ..crowd.batch import step_many
+from . import stacked as _stacked
 from .actions import check_box_action, check_discrete_action
 from .env import GroupNavEnv
 from .stacked import begin_many, finish_many, stackable
@@ -136,7 +137,8 @@ class EpisodeBatch:
                 checked.append(check_discrete_action(actions[i], env.action_space))
             else:
                 checked.append(check_box_action(actions[i], env.action_space))
-        if live and self._stackable:
+        together = self._stackable and len(live) >= _stacked.STACK_MIN
+        if together:
             begin_many([envs[i] for i in live], checked)
         else:
             for i in live:
@@ -148,7 +150,7 @@ class EpisodeBatch:
         rewards = np.zeros(n)
         terminated = np.zeros(n, bool)
         truncated = np.zeros(n, bool)
-        if live and self._stackable:
+        if together:
             got, rw, te, tr, inf = finish_many([envs[i] for i in live])
             if len(live) == n:
                 obs = got
