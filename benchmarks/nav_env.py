@@ -3,7 +3,7 @@ perceived, one process and 2 vector workers, the batched env with 1, 8 and 32 ep
 peers in the same run.
 
     python -m benchmarks.nav_env --json OUT [--steps N] [--grouper SPEC] [--socnavgym-python PATH]
-                                 [--no-peers] [--envs 1,8,32] [--batch-workers 0,2]
+                                 [--no-peers] [--envs 1,8,32] [--batch-workers 0,2] [--repeat R]
 
 Batched rows (``"batched": true``): ``gym.make_vec("simcrowd/GroupNav-v0", num_envs=envs,
 workers=W)`` (:class:`simcrowd.nav.vector.GroupNavVectorEnv`; ``workers`` 0: every episode in
@@ -16,7 +16,9 @@ the single env's ``cpu_steps_per_s``; ``busiest_cpu_steps_per_s`` per CPU second
 busiest process (what the processes would give with a core each and no waiting). With the
 ``crowdnav-orca`` peer measured, every row of ours with a CPU rate also carries
 ``vs_crowdnav`` and ``cpu_vs_crowdnav``: its wall-clock and CPU rates over the peer's of the
-same run. At the end a table of the ratios is printed.
+same run. ``--repeat R`` measures each row of ours (and the ``crowdnav-orca`` peer) R times
+and keeps the run with the most steps per CPU second (on a shared machine, the least
+disturbed). At the end a table of the ratios is printed.
 
 Rows ``{"observation", "humans", "workers", "steps_per_s"}`` (workers: 1 = the env in this
 process; 2 = ``gymnasium.vector.AsyncVectorEnv``, steps/s counts env steps of all workers);
@@ -132,6 +134,12 @@ def batched(observation: str, steps: int, grouper: str, envs: int, workers: int)
         return n * envs / wall, n * envs / sum(cpu), n * envs / max(cpu)
     finally:
         vec.close()
+
+
+def _best(repeat: int, fn, *args) -> tuple:
+    """``fn(*args)`` run ``repeat`` times: the run with the most steps per CPU second (its
+    second value), the one least disturbed by other jobs on a shared machine."""
+    return max((fn(*args) for _ in range(repeat)), key=lambda r: r[1])
 
 
 def _int_list(text: str, flag: str, least: int) -> list[int]:
@@ -475,6 +483,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", required=True)
     ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="runs of each row; the one with the most steps per CPU second is kept",
+    )
     ap.add_argument("--grouper", default="pretrained")
     ap.add_argument(
         "--socnavgym-python", default="", help="an interpreter with socnavgym 0.1.1 installed"
@@ -497,6 +511,9 @@ def main(argv=None) -> int:
             file=sys.stderr,
         )
         return 2
+    if args.repeat < 1:
+        print(f"error: --repeat: expected an integer >= 1, got {args.repeat}", file=sys.stderr)
+        return 2
     out_dir = os.path.dirname(os.path.abspath(args.json))
     if not os.path.isdir(out_dir):
         print(f"error: --json: no such folder: {out_dir}", file=sys.stderr)
@@ -517,7 +534,7 @@ def main(argv=None) -> int:
     ratios = []
     for obs in ("ground_truth", "perceived"):
         steps = args.steps if obs == "ground_truth" else max(50, args.steps // 4)
-        sps, cpu = one_process(obs, steps, args.grouper)
+        sps, cpu = _best(args.repeat, one_process, obs, steps, args.grouper)
         emit(
             {
                 "observation": obs,
@@ -531,7 +548,9 @@ def main(argv=None) -> int:
             for envs in env_counts:
                 if workers > envs:
                     continue
-                b_sps, b_cpu, b_busiest = batched(obs, steps, args.grouper, envs, workers)
+                b_sps, b_cpu, b_busiest = _best(
+                    args.repeat, batched, obs, steps, args.grouper, envs, workers
+                )
                 row = {
                     "observation": obs,
                     "humans": HUMANS,
@@ -559,7 +578,7 @@ def main(argv=None) -> int:
         try:
             import pyrvo  # noqa: F401
 
-            p_sps, p_cpu = crowdnav_orca(peer_steps)
+            p_sps, p_cpu = _best(args.repeat, crowdnav_orca, peer_steps)
             peer = {
                 "peer": "crowdnav-orca",
                 "observation": "ground_truth",

@@ -45,3 +45,14 @@ def test_bad_lists_exit_2_writing_nothing(tmp_path, capsys, flag):
     out = tmp_path / "nav.json"
     assert nav_env.main(["--json", str(out), flag, "1,x"]) == 2
     assert flag in capsys.readouterr().err and not out.exists()
+
+
+def test_bad_repeat_exits_2_writing_nothing(tmp_path, capsys):
+    out = tmp_path / "nav.json"
+    assert nav_env.main(["--json", str(out), "--repeat", "0"]) == 2
+    assert "--repeat" in capsys.readouterr().err and not out.exists()
+
+
+def test_repeat_keeps_the_run_with_the_most_cpu_steps():
+    runs = iter([(5.0, 10.0), (9.0, 30.0), (7.0, 20.0)])
+    assert nav_env._best(3, lambda: next(runs)) == (9.0, 30.0)
