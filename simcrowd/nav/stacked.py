@@ -334,19 +334,19 @@ def build_many(layout: ObservationLayout, envs: Sequence, inputs: Sequence) -> d
     }
 
 
-def _rotated(blocks: list, counts: np.ndarray, rot_t: np.ndarray) -> np.ndarray:
-    """``blocks[k] @ rot_t[k]`` for every episode (``float[n_k, 2]`` each), stacked: one
-    stacked product per row count, so that each episode's product has its own shape."""
-    out = np.empty((int(counts.sum()), 2))
-    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+def _rotated(rows: np.ndarray, counts: np.ndarray, starts: np.ndarray, rot_t) -> np.ndarray:
+    """Each episode's block of the stacked ``rows`` (``float64[N, 2]``, ``counts[k]`` rows
+    from ``starts[k]``) times its ``rot_t[k]``: one stacked product per row count, so that
+    each episode's product has the shape of its own (``float64[n_k, 2] @ [2, 2]``)."""
+    out = np.empty_like(rows)
     by_n: dict[int, list[int]] = {}
     for k, n in enumerate(counts.tolist()):
         if n:
             by_n.setdefault(n, []).append(k)
     for n, ks in by_n.items():
-        got = np.stack([blocks[k] for k in ks]) @ rot_t[ks]
-        for j, k in enumerate(ks):
-            out[starts[k] : starts[k] + n] = got[j]
+        idx = (starts[ks][:, None] + np.arange(n)).ravel()
+        got = rows[idx].reshape(len(ks), n, 2) @ rot_t[ks]
+        out[idx] = got.reshape(-1, 2)
     return out
 
 
@@ -354,8 +354,11 @@ def _people_rows(inputs, counts, rot_t, m, G, humans, hmask, groups, gmask, hgro
     E = len(inputs)
     starts, env_of = _segments(counts)
     cat = np.concatenate
-    rel = _rotated([np.asarray(x[0]) - x[6] for x in inputs], counts, rot_t)
-    vrel = _rotated([np.asarray(x[1]) for x in inputs], counts, rot_t)
+    rxy = np.array([x[6] for x in inputs], np.float64).reshape(-1, 2)
+    pos = cat([np.asarray(x[0], np.float64).reshape(-1, 2) for x in inputs])
+    vel = cat([np.asarray(x[1], np.float64).reshape(-1, 2) for x in inputs])
+    rel = _rotated(pos - rxy[env_of], counts, starts, rot_t)
+    vrel = _rotated(vel, counts, starts, rot_t)
     radius = cat([np.asarray(x[2], np.float64) for x in inputs])
     group = cat([np.asarray(x[3]).astype(np.int64, copy=False) for x in inputs])
     standing = cat([np.asarray(x[4]) for x in inputs])

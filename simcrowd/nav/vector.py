@@ -248,17 +248,24 @@ def _vector_infos(infos: Sequence[dict], n: int, where: list[int]) -> dict | Non
     the same dtypes and values, and masks. None where a key starts with ``_`` or a key's
     values are dicts in some infos only (then ``_add_info`` itself decides)."""
     out: dict = {}
-    for key in dict.fromkeys(k for info in infos for k in info):
+    keys = dict.fromkeys(k for info in infos for k in info)
+    every = all(len(info) == len(keys) for info in infos)  # (each info has every key)
+    whole = every and len(where) == n  # (and the infos are all the episodes, in order)
+    for key in keys:
         if key.startswith("_"):
             return None
-        at = [w for w, info in zip(where, infos) if key in info]
-        vals = [info[key] for info in infos if key in info]
+        if every:
+            at, vals = where, [info[key] for info in infos]
+        else:
+            at = [w for w, info in zip(where, infos) if key in info]
+            vals = [info[key] for info in infos if key in info]
         first = vals[0]
+        types = set(map(type, vals))
         if key == "final_obs":
             arr = np.full(n, None, dtype=object)
             for w, v in zip(at, vals):
                 arr[w] = v
-        elif isinstance(first, dict):
+        elif dict in types or any(issubclass(t, dict) for t in types):
             if not all(isinstance(v, dict) for v in vals):
                 return None
             arr = _vector_infos(vals, n, at)
@@ -266,21 +273,22 @@ def _vector_infos(infos: Sequence[dict], n: int, where: list[int]) -> dict | Non
                 return None
         else:
             t = type(first)
-            if any(isinstance(v, dict) for v in vals):
-                return None
             if t in (int, float, bool) or issubclass(t, np.number):
                 arr = np.zeros(n, dtype=t)
             elif isinstance(first, np.ndarray):
                 arr = np.zeros((n, *first.shape), dtype=first.dtype)
             else:
                 arr = np.full(n, None, dtype=object)
-            if t in (int, float, bool) and all(type(v) is t for v in vals):
+            if t in (int, float, bool) and len(types) == 1:
                 arr[at] = vals  # (Python scalars of the array's own type: the same values)
             else:
                 for w, v in zip(at, vals):
                     arr[w] = v
-        mask = np.zeros(n, dtype=np.bool_)
-        mask[at] = True
+        if whole:
+            mask = np.ones(n, dtype=np.bool_)
+        else:
+            mask = np.zeros(n, dtype=np.bool_)
+            mask[at] = True
         out[key], out[f"_{key}"] = arr, mask
     return out
 
