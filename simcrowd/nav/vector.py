@@ -9,12 +9,13 @@
   world, people, behaviour and random generators). One step checks every action, drives
   each robot, then runs the ``substeps`` simulation steps of all episodes together
   (:func:`simcrowd.crowd.batch.step_many`: the crowd's forces in one set of array operations
-  over every world; events, neighbour search and pymunk's contacts per world), then builds
-  each episode's observation, reward and info with the single environment's own code
-  (:mod:`~simcrowd.nav.features`, :mod:`~simcrowd.nav.perception`,
-  :mod:`~simcrowd.nav.rewards`, :mod:`~simcrowd.nav.metrics`). Every episode's observations,
-  rewards, flags and infos are bit for bit those of a single environment reset with the
-  same seed and given the same actions.
+  over every world; events, neighbour search and pymunk's contacts per world), then ends
+  the step of every episode at once (:func:`simcrowd.nav.stacked.finish_many`: collisions,
+  group spaces, reward, metrics and observation rows over the stacked rows of all episodes;
+  perception per episode); with fewer than :data:`~simcrowd.nav.stacked.STACK_MIN` episodes
+  stepping, each env's own methods. Every episode's observations, rewards, flags and infos
+  are bit for bit those of a single environment reset with the same seed and given the same
+  actions.
 - ``workers=W`` (0 or 1, the default 0: everything in this process) splits the episodes into
   ``W`` contiguous blocks, each stepped as above: the first in this process while ``W - 1``
   worker processes step the others (they ignore Ctrl-C and exit with this process); the
