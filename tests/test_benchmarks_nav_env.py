@@ -24,8 +24,35 @@ def test_batched_rows_carry_ratios_to_the_single_env(tmp_path, capsys):
     assert "batched env against the single env" in capsys.readouterr().out
 
 
+def test_rows_carry_ratios_to_the_crowdnav_peer(tmp_path, capsys):
+    pytest.importorskip("pyrvo")
+    out = tmp_path / "nav.json"
+    argv = ["--json", str(out), "--steps", "8", "--envs", "2", "--batch-workers", "0"]
+    assert nav_env.main([*argv, "--grouper", "baseline:proximity"]) == 0
+    rows = json.loads(out.read_text())
+    peer = [r for r in rows if r.get("peer") == "crowdnav-orca"][0]
+    assert peer["steps_per_s"] > 0 and peer["cpu_steps_per_s"] > 0
+    ours = [r for r in rows if "peer" not in r and "cpu_steps_per_s" in r]
+    assert len(ours) == 4  # the single env and the batched row, both observations
+    for r in ours:
+        assert r["cpu_vs_crowdnav"] == round(r["cpu_steps_per_s"] / peer["cpu_steps_per_s"], 2)
+        assert r["vs_crowdnav"] > 0
+    assert "cpu x crowdnav" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize("flag", ["--envs", "--batch-workers"])
 def test_bad_lists_exit_2_writing_nothing(tmp_path, capsys, flag):
     out = tmp_path / "nav.json"
     assert nav_env.main(["--json", str(out), flag, "1,x"]) == 2
     assert flag in capsys.readouterr().err and not out.exists()
+
+
+def test_bad_repeat_exits_2_writing_nothing(tmp_path, capsys):
+    out = tmp_path / "nav.json"
+    assert nav_env.main(["--json", str(out), "--repeat", "0"]) == 2
+    assert "--repeat" in capsys.readouterr().err and not out.exists()
+
+
+def test_repeat_keeps_the_run_with_the_most_cpu_steps():
+    runs = iter([(5.0, 10.0), (9.0, 30.0), (7.0, 20.0)])
+    assert nav_env._best(3, lambda: next(runs)) == (9.0, 30.0)

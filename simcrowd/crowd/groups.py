@@ -19,6 +19,7 @@ that shrinks to one person loses its id, and if it grows again it gets a new one
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -122,15 +123,19 @@ class StandingGroup:
 
     def spot_array(self) -> np.ndarray:
         """The spots of :attr:`members`, in that order, ``float64[k, 2]`` m, idle offsets included."""
-        k = len(self.members)
-        if k == 0:
+        if not self.members:
             return np.zeros((0, 2))
-        # the circle's spots change only with the phase, the size and the scale
+        return self._ring_rows() + self._idle_rows()
+
+    def _ring_rows(self) -> np.ndarray:
+        """The spots of :attr:`members` (at least one) on the circle, without the idle
+        offsets, ``float64[k, 2]`` m; kept while the phase, the size and the scale stay."""
+        k = len(self.members)
         key = (self.phase, k, self.scale, self.spec.center, self.spec.radius)
         if self._ring is None or self._ring[0] != key:
             angles = self.phase + 2 * math.pi * np.arange(k) / k
             self._ring = (key, formation_spots(self.center, angles, self.radius))
-        return self._ring[1] + self._idle_rows()
+        return self._ring[1]
 
     def _idle_rows(self) -> np.ndarray:
         """The idle offsets of :attr:`members` as rows ``float64[k, 2]`` (0 where none yet);
@@ -179,6 +184,43 @@ class StandingGroup:
         after = a * rows + s * noise
         self.idle.update(zip(key, after))
         self._idle_cache = (key, after)
+
+
+def wander_all(groups: Sequence[StandingGroup], dt: float, rng: np.random.Generator) -> None:
+    """:meth:`StandingGroup.wander` of each of ``groups`` in turn, with nothing else drawn
+    from ``rng`` between them: their normal draws taken in one call (consecutive draws, the
+    same numbers) and the offsets of all groups advanced by one set of array operations."""
+    moving = [g for g in groups if g.spec.idle > 0]
+    if not moving:
+        return
+    a = math.exp(-dt / 2.0)  # (wander's default timescale)
+    root = math.sqrt(1 - a * a)
+    keys, rows, scale = [], [], []
+    for g in moving:
+        key = tuple(g.members)
+        hit = g._idle_cache
+        rows.append(hit[1] if hit is not None and hit[0] == key else g._idle_rows())
+        keys.append(key)
+        scale.append(g.spec.idle * root)
+    sizes = [len(k) for k in keys]
+    noise = rng.normal(size=(sum(sizes), 2))
+    if all(v == scale[0] for v in scale):  # (one amplitude: the same products)
+        after = a * np.concatenate(rows) + scale[0] * noise
+    else:
+        after = a * np.concatenate(rows) + np.repeat(scale, sizes)[:, None] * noise
+    at = 0
+    for g, key, k in zip(moving, keys, sizes):
+        part = after[at : at + k]
+        g.idle.update(zip(key, part))
+        g._idle_cache = (key, part)
+        at += k
+
+
+def standing_spots(groups: Sequence[StandingGroup]) -> np.ndarray:
+    """``np.concatenate([g.spot_array() for g in groups])`` for groups with members: their
+    circles' spots and their idle offsets each stacked, then added once (the same sums)."""
+    rings = np.concatenate([g._ring_rows() for g in groups])
+    return rings + np.concatenate([g._idle_rows() for g in groups])
 
 
 @dataclass

@@ -9,12 +9,13 @@
   world, people, behaviour and random generators). One step checks every action, drives
   each robot, then runs the ``substeps`` simulation steps of all episodes together
   (:func:`simcrowd.crowd.batch.step_many`: the crowd's forces in one set of array operations
-  over every world; events, neighbour search and pymunk's contacts per world), then builds
-  each episode's observation, reward and info with the single environment's own code
-  (:mod:`~simcrowd.nav.features`, :mod:`~simcrowd.nav.perception`,
-  :mod:`~simcrowd.nav.rewards`, :mod:`~simcrowd.nav.metrics`). Every episode's observations,
-  rewards, flags and infos are bit for bit those of a single environment reset with the
-  same seed and given the same actions.
+  over every world; events, neighbour search and pymunk's contacts per world), then ends
+  the step of every episode at once (:func:`simcrowd.nav.stacked.finish_many`: collisions,
+  group spaces, reward, metrics and observation rows over the stacked rows of all episodes;
+  perception per episode); with fewer than :data:`~simcrowd.nav.stacked.STACK_MIN` episodes
+  stepping, each env's own methods. Every episode's observations, rewards, flags and infos
+  are bit for bit those of a single environment reset with the same seed and given the same
+  actions.
 - ``workers=W`` (0 or 1, the default 0: everything in this process) splits the episodes into
   ``W`` contiguous blocks, each stepped as above: the first in this process while ``W - 1``
   worker processes step the others (they ignore Ctrl-C and exit with this process); the
@@ -50,8 +51,10 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space, create_empty_array
 
 from ..crowd.batch import step_many
+from . import stacked as _stacked
 from .actions import check_box_action, check_discrete_action
 from .env import GroupNavEnv
+from .stacked import begin_many, finish_many, stackable
 
 __all__ = ["GroupNavVectorEnv", "EpisodeBatch"]
 
@@ -84,6 +87,8 @@ class EpisodeBatch:
         self.same_step = same_step
         self.ended = np.zeros(n, bool)
         self._buf = create_empty_array(first.observation_space, n)
+        # the ends of steps run stacked over the episodes (simcrowd.nav.stacked)
+        self._stackable = stackable(self.envs)
 
     def stacked(self, obs: Sequence[dict]) -> dict:
         """The episodes' observations as one batched observation (new arrays)."""
@@ -99,18 +104,6 @@ class EpisodeBatch:
         obs, infos = self.reset(seeds, options)
         return self.stacked(obs), infos
 
-    def step_arrays(self, actions: Sequence[Any]):
-        """:meth:`step` with the observations batched: ``(obs dict, rewards, terminated,
-        truncated, info list)``."""
-        obs, rew, term, trunc, infos = self.step(actions)
-        return self.stacked(obs), rew, term, trunc, infos
-
-    def reset(self, seeds: Sequence[int | None], options: dict | None = None):
-        """Reset every episode (``seeds[i]`` for episode ``i``): ``(obs list, info list)``."""
-        out = [env.reset(seed=s, options=options) for env, s in zip(self.envs, seeds)]
-        self.ended[:] = False
-        return [o for o, _ in out], [i for _, i in out]
-
     def step(self, actions: Sequence[Any]):
         """One step of every episode: ``(obs list, rewards float64[n], terminated bool[n],
         truncated bool[n], info list)``.
@@ -118,35 +111,76 @@ class EpisodeBatch:
         Raises:
             ActionError: a bad action of an episode that steps (before anything moves).
         """
+        obs, rew, term, trunc, infos = self.step_arrays(actions)
+        rows = [{k: v[i] for k, v in obs.items()} for i in range(len(self.envs))]
+        return rows, rew, term, trunc, infos
+
+    def reset(self, seeds: Sequence[int | None], options: dict | None = None):
+        """Reset every episode (``seeds[i]`` for episode ``i``): ``(obs list, info list)``."""
+        out = [env.reset(seed=s, options=options) for env, s in zip(self.envs, seeds)]
+        self.ended[:] = False
+        return [o for o, _ in out], [i for _, i in out]
+
+    def step_arrays(self, actions: Sequence[Any]):
+        """:meth:`step` with the observations batched: ``(obs dict, rewards float64[n],
+        terminated bool[n], truncated bool[n], info list)``.
+
+        Raises:
+            ActionError: a bad action of an episode that steps (before anything moves).
+        """
         envs = self.envs
         n = len(envs)
         live = [i for i in range(n) if not self.ended[i]]
+        checked = []
         for i in live:  # every action checked before any robot moves
             env = envs[i]
             if env.discrete:
-                check_discrete_action(actions[i], env.action_space)
+                checked.append(check_discrete_action(actions[i], env.action_space))
             else:
-                check_box_action(actions[i], env.action_space)
-        for i in live:
-            envs[i].begin_step(actions[i])
+                checked.append(check_box_action(actions[i], env.action_space))
+        together = self._stackable and len(live) >= _stacked.STACK_MIN
+        if together:
+            begin_many([envs[i] for i in live], checked)
+        else:
+            for i in live:
+                envs[i].begin_step(actions[i])
         sims = [envs[i].sim for i in live]
         for _ in range(envs[0].substeps):
             step_many(sims)
-        obs: list = [None] * n
         infos: list = [None] * n
         rewards = np.zeros(n)
         terminated = np.zeros(n, bool)
         truncated = np.zeros(n, bool)
-        for i in live:
-            obs[i], rewards[i], terminated[i], truncated[i], infos[i] = envs[i].finish_step()
+        if together:
+            got, rw, te, tr, inf = finish_many([envs[i] for i in live])
+            if len(live) == n:
+                obs = got
+            else:
+                obs = {k: np.zeros_like(v) for k, v in self._buf.items()}
+                for k, v in got.items():
+                    obs[k][live] = v
+            rewards[live], terminated[live], truncated[live] = rw, te, tr
+            for j, i in enumerate(live):
+                infos[i] = inf[j]
+        else:
+            obs = {k: np.zeros_like(v) for k, v in self._buf.items()}
+            for i in live:
+                o, rewards[i], terminated[i], truncated[i], infos[i] = envs[i].finish_step()
+                for k, v in o.items():
+                    obs[k][i] = v
         for i in range(n):
             if self.ended[i]:
-                obs[i], infos[i] = envs[i].reset()
+                o, infos[i] = envs[i].reset()
+                for k, v in o.items():
+                    obs[k][i] = v
         ended = terminated | truncated
         if self.same_step:
             for i in ended.nonzero()[0]:
-                last_obs, last_info = obs[i], infos[i]
-                obs[i], info = envs[i].reset()
+                last_obs = {k: v[i].copy() for k, v in obs.items()}
+                last_info = infos[i]
+                o, info = envs[i].reset()
+                for k, v in o.items():
+                    obs[k][i] = v
                 infos[i] = {**info, "final_obs": last_obs, "final_info": last_info}
             self.ended[:] = False
         else:
@@ -207,6 +241,57 @@ def _joined(blocks: Sequence[dict]) -> dict:
     if len(blocks) == 1:
         return blocks[0]
     return {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
+
+
+def _vector_infos(infos: Sequence[dict], n: int, where: list[int]) -> dict | None:
+    """gymnasium's vector infos (``VectorEnv._add_info`` of each info in turn, info ``k``
+    at episode ``where[k]``) built key by key: the same keys in the same order, arrays of
+    the same dtypes and values, and masks. None where a key starts with ``_`` or a key's
+    values are dicts in some infos only (then ``_add_info`` itself decides)."""
+    out: dict = {}
+    keys = dict.fromkeys(k for info in infos for k in info)
+    every = all(len(info) == len(keys) for info in infos)  # (each info has every key)
+    whole = every and len(where) == n  # (and the infos are all the episodes, in order)
+    for key in keys:
+        if key.startswith("_"):
+            return None
+        if every:
+            at, vals = where, [info[key] for info in infos]
+        else:
+            at = [w for w, info in zip(where, infos) if key in info]
+            vals = [info[key] for info in infos if key in info]
+        first = vals[0]
+        types = set(map(type, vals))
+        if key == "final_obs":
+            arr = np.full(n, None, dtype=object)
+            for w, v in zip(at, vals):
+                arr[w] = v
+        elif dict in types or any(issubclass(t, dict) for t in types):
+            if not all(isinstance(v, dict) for v in vals):
+                return None
+            arr = _vector_infos(vals, n, at)
+            if arr is None:
+                return None
+        else:
+            t = type(first)
+            if t in (int, float, bool) or issubclass(t, np.number):
+                arr = np.zeros(n, dtype=t)
+            elif isinstance(first, np.ndarray):
+                arr = np.zeros((n, *first.shape), dtype=first.dtype)
+            else:
+                arr = np.full(n, None, dtype=object)
+            if t in (int, float, bool) and len(types) == 1:
+                arr[at] = vals  # (Python scalars of the array's own type: the same values)
+            else:
+                for w, v in zip(at, vals):
+                    arr[w] = v
+        if whole:
+            mask = np.ones(n, dtype=np.bool_)
+        else:
+            mask = np.zeros(n, dtype=np.bool_)
+            mask[at] = True
+        out[key], out[f"_{key}"] = arr, mask
+    return out
 
 
 class GroupNavVectorEnv(gym.vector.VectorEnv):
@@ -388,6 +473,9 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         )
 
     def _infos(self, infos: list) -> dict:
+        got = _vector_infos(infos, self.num_envs, list(range(len(infos))))
+        if got is not None:
+            return got
         out: dict = {}
         for i, info in enumerate(infos):
             out = self._add_info(out, info, i)
