@@ -279,16 +279,24 @@ class Detector:
     def _run(self, feats: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[np.ndarray, float]]:
         """The network's affinity and count for each input ``(x float32[n, T, 5], d float32[n,
         n])`` (:func:`groupdet.nn.features.window_features`), batched by size: windows sorted
-        by n, at most ``batch_size`` per call and :data:`EDGE_BUDGET` padded edges."""
+        by n, at most ``batch_size`` per call and :data:`EDGE_BUDGET` padded edges. Only
+        windows of the same length T share a call: padding a shorter one in time would give
+        its people leading absent frames, and the network's result would differ from the
+        window's own (affinities up to 0.5 apart on camera windows of 3-16 frames)."""
         out: list[tuple[np.ndarray, float] | None] = [None] * len(feats)
         sizes = [x.shape[0] for x, _ in feats]
-        order = sorted(range(len(feats)), key=lambda i: sizes[i])
+        lengths = [x.shape[1] for x, _ in feats]
+        order = sorted(range(len(feats)), key=lambda i: (lengths[i], sizes[i]))
         with _threads(self.threads), torch.inference_mode():
             start = 0
             while start < len(order):
                 nmax = max(sizes[order[start]], 1)
                 stop = start + 1
-                while stop < len(order) and stop - start < self.batch_size:
+                while (
+                    stop < len(order)
+                    and stop - start < self.batch_size
+                    and lengths[order[stop]] == lengths[order[start]]
+                ):
                     nmax = max(nmax, sizes[order[stop]])
                     if (stop - start + 1) * nmax * nmax > EDGE_BUDGET:
                         break

@@ -43,6 +43,19 @@ def test_detector_is_a_grouper_and_batched_equals_single(detector):
         np.testing.assert_allclose(np.diag(p.affinity), 1.0)
 
 
+def test_batched_equals_single_for_windows_of_other_lengths(detector):
+    """Windows of 3-16 frames in one batch (a sequence's or an episode's first windows are
+    shorter): each is grouped as if alone, not as a longer window with leading gaps."""
+    rng = np.random.default_rng(5)
+    ws = [random_walk_windows(rng, 1, (2, 9), T=int(T))[0] for T in rng.integers(3, 17, 14)]
+    assert len({w.T for w in ws}) > 3
+    for w, p in zip(ws, detector.predict_many(ws)):
+        one = detector.predict(w)
+        np.testing.assert_allclose(one.affinity, p.affinity, atol=1e-5)
+        np.testing.assert_allclose(one.scores, p.scores, atol=1e-5)
+        np.testing.assert_array_equal(one.labels, p.labels)
+
+
 def test_predictions_are_deterministic(detector):
     w = random_walk_windows(np.random.default_rng(1), 1, 9)[0]
     a, b = detector.predict(w), detector.predict(w)
