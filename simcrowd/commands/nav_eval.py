@@ -4,7 +4,8 @@ Runs ``N`` episodes of ``simcrowd/GroupNav-v0`` per policy, the same seeds (``S 
 for every policy, prints a table of the episode metrics (rates for success, collision,
 timeout and out_of_bounds; mean ± std over episodes for the others) and writes them, with every episode's
 record, to ``OUT`` as JSON (atomically). Policies: ``straight``, ``social-force``,
-``group-sf``, ``mpc``, ``MODULE:CLASS`` or ``sb3:PATH.zip`` (:mod:`simcrowd.nav.evaluate`;
+``group-sf``, ``mpc``, ``oracle`` (knows the crowd's future: :mod:`simcrowd.nav.oracle`),
+``learned``, ``learned:PATH``, ``MODULE:CLASS`` or ``sb3:PATH.zip`` (:mod:`simcrowd.nav.evaluate`;
 an ``sb3:`` model is read without unpickling where it can be, and a note says to load only
 models you trust). ``--config FILE`` reads the environment's settings from a YAML file of
 :class:`~simcrowd.nav.config.NavConfig` fields; the flags given replace its values.
@@ -27,7 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         required=True,
         metavar="P",
-        help="straight, social-force, group-sf, mpc, MODULE:CLASS or sb3:PATH.zip (load only "
+        help="straight, social-force, group-sf, mpc, oracle, learned, learned:PATH, MODULE:CLASS "
+        "or sb3:PATH.zip (load only "
         "models you trust); repeat for more",
     )
     parser.add_argument(

@@ -12,7 +12,8 @@ NaN: e.g. ``time_to_goal`` of an episode that did not reach the goal) and saying
 episodes a figure rests on.
 
 Policy specs (:func:`load_policy`): a shipped name (``straight``, ``social-force``,
-``group-sf``, ``mpc``: :data:`simcrowd.nav.policies.POLICIES`); ``learned`` for the shipped
+``group-sf``, ``mpc``: :data:`simcrowd.nav.policies.POLICIES`); ``oracle`` for the planner that
+knows the crowd's future (:mod:`.oracle`, evaluation only: it reads the simulation); ``learned`` for the shipped
 learned policy (:mod:`.learned`, its weights in the package) or ``learned:PATH`` for a
 checkpoint of ``simcrowd nav-train`` (read with ``torch.load(weights_only=True)``);
 ``MODULE:CLASS`` for a
@@ -74,6 +75,9 @@ UNITS = {
     "angular_jerk": "rad/s^3",
 }
 
+#: The oracle planner (:mod:`.oracle`): it reads the simulation, so it is not a shipped policy.
+ORACLE = "oracle"
+
 SB3_ALGOS = ("ppo", "a2c", "sac", "td3", "ddpg", "dqn")
 
 
@@ -107,7 +111,7 @@ def check_policy_spec(spec: str) -> None:
         PolicyError: an unknown name, a module or class that cannot be imported, a class
             without ``act``, a missing model file, or stable-baselines3 not installed.
     """
-    if spec in POLICIES:
+    if spec in POLICIES or spec == ORACLE:
         return
     path = learned_path(spec)
     if path is not None:
@@ -130,7 +134,7 @@ def check_policy_spec(spec: str) -> None:
     module, sep, name = spec.partition(":")
     if not sep or not module or not name:
         raise PolicyError(
-            f"--policy {spec}: unknown policy; expected one of {', '.join(POLICIES)}, learned, learned:PATH, MODULE:CLASS or sb3:PATH.zip"
+            f"--policy {spec}: unknown policy; expected one of {', '.join(POLICIES)}, oracle, learned, learned:PATH, MODULE:CLASS or sb3:PATH.zip"
         )
     try:
         obj = getattr(importlib.import_module(module), name)
@@ -150,6 +154,10 @@ def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
     check_policy_spec(spec)
     if spec in POLICIES:
         return POLICIES[spec].from_env(env, seed=seed)
+    if spec == ORACLE:
+        from .oracle import OraclePlanner
+
+        return OraclePlanner.from_env(env, seed=seed)
     path = learned_path(spec)
     if path is not None:
         from .learned import LearnedPolicy

@@ -51,6 +51,9 @@ __all__ = [
     "save_checkpoint",
     "load_checkpoint",
     "obs_to_tensors",
+    "BASE_KEY",
+    "RESIDUAL_BASES",
+    "base_policy",
 ]
 
 #: m: positions and distances are divided by this.
@@ -67,14 +70,24 @@ FORMAT = "simcrowd-nav-learned-1"
 OBS_KEYS = ("robot", "humans", "humans_mask", "groups", "groups_mask", "walls", "walls_mask")
 
 
+#: The observation key of a residual network's base action (m/s, rad/s; the base policy's).
+BASE_KEY = "base_action"
+#: Hand-made policies a residual network may correct (``NetConfig.residual``).
+RESIDUAL_BASES = ("mpc", "group-sf")
+
+
 @dataclass(frozen=True)
 class NetConfig:
     """The network's sizes: ``d_model`` (token width), ``heads`` (attention heads, dividing
-    ``d_model``), ``layers`` (attention blocks)."""
+    ``d_model``), ``layers`` (attention blocks); ``residual``: None, or the hand-made policy
+    (:data:`RESIDUAL_BASES`) whose action the network corrects: its output is added to that
+    policy's action, which the robot token also reads (observation key :data:`BASE_KEY`), and
+    its action head starts at zero, so the untrained network is exactly the base policy."""
 
     d_model: int = 64
     heads: int = 4
     layers: int = 2
+    residual: str | None = None
 
     @property
     def features_dim(self) -> int:
@@ -95,23 +108,24 @@ def _gap_to_segments(a: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, to
     return q, q.norm(dim=-1)
 
 
-def robot_tokens(robot: torch.Tensor) -> torch.Tensor:
-    """``(B, 11)`` robot token features from ``robot`` ``(B, 9)``."""
+def robot_tokens(robot: torch.Tensor, base: torch.Tensor | None = None) -> torch.Tensor:
+    """``(B, 11)`` robot token features from ``robot`` ``(B, 9)``; ``(B, 13)`` with a base
+    action ``(B, 2)`` (a residual network's)."""
     goal = robot[:, 0:2]
     dist = robot[:, 2:3]
     unit = goal / dist.clamp_min(1e-6)
-    return torch.cat(
-        [
-            goal / LENGTH_SCALE,
-            dist / LENGTH_SCALE,
-            unit,
-            robot[:, 3:5] / SPEED_SCALE,
-            robot[:, 5:7],
-            robot[:, 7:8] / LENGTH_SCALE,
-            robot[:, 8:9] / SPEED_SCALE,
-        ],
-        dim=-1,
-    ).clamp(-CLIP, CLIP)
+    parts = [
+        goal / LENGTH_SCALE,
+        dist / LENGTH_SCALE,
+        unit,
+        robot[:, 3:5] / SPEED_SCALE,
+        robot[:, 5:7],
+        robot[:, 7:8] / LENGTH_SCALE,
+        robot[:, 8:9] / SPEED_SCALE,
+    ]
+    if base is not None:
+        parts.append(base / SPEED_SCALE)
+    return torch.cat(parts, dim=-1).clamp(-CLIP, CLIP)
 
 
 def human_tokens(humans: torch.Tensor, robot: torch.Tensor) -> torch.Tensor:
@@ -186,8 +200,12 @@ class TokenEncoder(nn.Module):
         d = config.d_model
         if d % config.heads:
             raise PolicyError(f"d_model {d} is not a multiple of heads {config.heads}")
+        if config.residual is not None and config.residual not in RESIDUAL_BASES:
+            raise PolicyError(
+                f"residual: expected one of {', '.join(RESIDUAL_BASES)} or None, got {config.residual!r}"
+            )
         self.config = config
-        self.robot = _mlp(11, d)
+        self.robot = _mlp(13 if config.residual else 11, d)
         self.human = _mlp(8, d)
         self.group = _mlp(9, d)
         self.wall = _mlp(7, d)
@@ -208,7 +226,8 @@ class TokenEncoder(nn.Module):
         humans = humans * hmask[..., None]
         groups = groups * gmask[..., None]
         walls = walls * wmask[..., None]
-        r = self.robot(robot_tokens(robot)) + self.kind[0]
+        base = obs[BASE_KEY].float() if self.config.residual else None
+        r = self.robot(robot_tokens(robot, base)) + self.kind[0]
         tokens = torch.cat(
             [
                 r[:, None],
@@ -235,6 +254,9 @@ class TokenPolicyNet(nn.Module):
         self.encoder = TokenEncoder(config)
         self.action = nn.Linear(config.features_dim, 2)
         self.value_head = nn.Linear(config.features_dim, 1)
+        if config.residual:  # a correction that starts at zero: the base policy itself
+            nn.init.zeros_(self.action.weight)
+            nn.init.zeros_(self.action.bias)
 
     def action_and_value(self, obs: Mapping[str, torch.Tensor]):
         """``((B, 2) action means, (B,) values)`` from one pass of the encoder."""
@@ -245,14 +267,17 @@ class TokenPolicyNet(nn.Module):
         return self.action(self.encoder(obs))
 
 
-def obs_to_tensors(obs: Mapping[str, Any], batched: bool = False) -> dict[str, torch.Tensor]:
-    """The observation's arrays as float32 tensors (a batch of one unless ``batched``).
+def obs_to_tensors(
+    obs: Mapping[str, Any], batched: bool = False, keys: tuple[str, ...] = OBS_KEYS
+) -> dict[str, torch.Tensor]:
+    """The observation's arrays (``keys``) as float32 tensors (a batch of one unless
+    ``batched``).
 
     Raises:
         PolicyError: a key the network reads is missing.
     """
     out = {}
-    for key in OBS_KEYS:
+    for key in keys:
         if key not in obs:
             raise PolicyError(f"observation has no {key!r} (expected a GroupNav-v0 observation)")
         t = torch.as_tensor(np.asarray(obs[key], np.float32))
@@ -321,9 +346,20 @@ class LearnedPolicy:
 
     name = "learned"
 
-    def __init__(self, net: TokenPolicyNet, robot: str, v_max: float, w_max: float):
+    def __init__(
+        self,
+        net: TokenPolicyNet,
+        robot: str,
+        v_max: float,
+        w_max: float,
+        dt: float = 0.25,
+        seed: int | None = None,
+    ):
         self.net, self.robot = net.eval(), robot
         self.low, self.high = action_bounds(robot, v_max, w_max)
+        self.base = None
+        if net.encoder.config.residual:
+            self.base = base_policy(net.encoder.config.residual, robot, v_max, w_max, dt, seed)
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, env: Any, spec: str = "learned") -> LearnedPolicy:
@@ -345,17 +381,33 @@ class LearnedPolicy:
                 f"--policy {spec}: trained for a {doc['robot']} robot, the environment's is {kind}"
             )
         torch.set_num_threads(1)  # small network: one thread is fastest on a busy CPU
-        return cls(net, kind, float(base.v_max), float(base.w_max))
+        return cls(net, kind, float(base.v_max), float(base.w_max), float(base.dt))
 
     def reset(self, seed: int | None = None) -> None:
-        pass
+        """Reseed the base policy of a residual network (nothing else is random)."""
+        if self.base is not None:
+            self.base.reset(seed)
 
     def act(self, obs: Mapping[str, Any]) -> np.ndarray:
-        with torch.no_grad():
-            a = self.net(obs_to_tensors(obs))[0].numpy().astype(np.float64)
+        if self.base is None:
+            with torch.no_grad():
+                a = self.net(obs_to_tensors(obs))[0].numpy().astype(np.float64)
+        else:
+            b = np.asarray(self.base.act(obs), np.float64)
+            t = obs_to_tensors({**obs, BASE_KEY: b}, keys=OBS_KEYS + (BASE_KEY,))
+            with torch.no_grad():
+                a = b + self.net(t)[0].numpy().astype(np.float64)
         if not np.all(np.isfinite(a)):
             a = np.zeros(2)
         return np.clip(a, self.low, self.high).astype(np.float32)
+
+
+def base_policy(name: str, robot: str, v_max: float, w_max: float, dt: float, seed=None):
+    """The hand-made policy ``name`` a residual network corrects, for a robot of these limits
+    (m/s, rad/s, s)."""
+    from .policies import POLICIES
+
+    return POLICIES[name](robot=robot, v_max=v_max, w_max=w_max, dt=dt, seed=seed)
 
 
 def action_bounds(robot: str, v_max: float, w_max: float) -> tuple[np.ndarray, np.ndarray]:

@@ -12,7 +12,8 @@ def plot_curve(curve: dict[str, list[dict[str, Any]]], path: str | Path, title: 
     """Write the learning curve as a PNG: left, the imitation loss over the behaviour-cloning
     epochs (one line per DAgger round); right, the success and collision rates of the training
     episodes against environment steps of PPO, annotated with the wall-clock minutes since the start, and the
-    success of whoever drove each BC round at step 0.
+    success of whoever drove each BC round at step 0, and the validated checkpoints' mean success
+    on the validation seeds (``curve["validate"]``, the warm start at step 0).
 
     Args:
         curve: ``{"bc": [round entries], "ppo": [iteration entries]}`` as
@@ -31,7 +32,8 @@ def plot_curve(curve: dict[str, list[dict[str, Any]]], path: str | Path, title: 
             )
     ax1.set_xlabel("BC epoch")
     ax1.set_ylabel("imitation loss (scaled MSE)")
-    ax1.set_yscale("log")
+    if any(v > 0 for e in curve.get("bc", []) for v in e["loss"]):
+        ax1.set_yscale("log")
     if curve.get("bc"):
         ax1.legend(fontsize=8)
     ax1.set_title("behaviour cloning (DAgger rounds)")
@@ -49,6 +51,14 @@ def plot_curve(curve: dict[str, list[dict[str, Any]]], path: str | Path, title: 
                 ha="center",
                 fontsize=7,
             )
+    val = curve.get("validate", [])
+    if val:
+        ax2.plot(
+            [e["timesteps"] for e in val],
+            [e["success"] for e in val],
+            "D--",
+            label="success (validation seeds)",
+        )
     for entry in curve.get("bc", []):
         ax2.plot([0], [entry["driver_success"]], "k^", ms=5)
     ax2.set_xlabel("PPO environment steps (triangles: BC rounds' drivers)")

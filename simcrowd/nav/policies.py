@@ -84,6 +84,6 @@ def make_policy(name: str, env: Any, seed: int | None = None, **kwargs: Any) -> 
     """
     if name not in POLICIES:
         raise PolicyError(
-            f"unknown policy {name!r}; known: {', '.join(POLICIES)} (or learned, learned:PATH, MODULE:CLASS, or sb3:PATH.zip)"
+            f"unknown policy {name!r}; known: {', '.join(POLICIES)} (or oracle in nav-eval, learned, learned:PATH, MODULE:CLASS, or sb3:PATH.zip)"
         )
     return POLICIES[name].from_env(env, seed=seed, **kwargs)

@@ -8,7 +8,9 @@ be left out and then takes its default (:data:`SCHEMA`, ``docs/navigation-polici
 - ``scenes``: the navigation scenes trained on (shipped names or files), in the order the
   vectorised environments take them (env ``i`` runs ``scenes[i % len(scenes)]``);
 - ``model``: the network's sizes (:class:`~simcrowd.nav.learned.NetConfig`) and
-  ``log_std_init``, the log of PPO's initial action standard deviation (m/s);
+  ``log_std_init``, the log of PPO's initial action standard deviation (m/s), and
+  ``residual`` (``none``, ``mpc`` or ``group-sf``: the network corrects that policy's action,
+  starting from zero, :class:`~simcrowd.nav.learned.NetConfig`);
 - ``bc``: behaviour cloning: the ``expert`` (``mpc`` or ``group-sf``), ``episodes`` per scene
   and round, ``dagger_rounds`` (after the expert's own episodes, rounds in which the network
   drives and the expert labels every step), ``epochs``, ``lr``, ``batch_size``,
@@ -19,6 +21,10 @@ be left out and then takes its default (:data:`SCHEMA`, ``docs/navigation-polici
   ``ent_coef``, ``vf_coef``, ``max_grad_norm``;
 - ``eval``: ``episodes`` per scene on the evaluation seeds ``seed .. seed + episodes - 1``
   (``seed`` 0: the seeds ``simcrowd nav-eval`` uses by default);
+- ``validate``: model selection on validation seeds (``seed`` >= :data:`VALIDATION_SEED_FLOOR`,
+  apart from the eval seeds): with ``episodes`` > 0, the warm start and every ``every``-th PPO
+  iteration (and the last) drive ``episodes`` per scene, and the policy is the one with the
+  highest mean success over the scenes (then the fewest collisions, then the later);
 - ``seed``: seeds the network's initialisation and the training seeds.
 
 Seeds: training episodes use seeds of their own streams, all >= :data:`TRAIN_SEED_FLOOR`
@@ -46,6 +52,7 @@ __all__ = [
     "NavRecipeError",
     "SCHEMA",
     "TRAIN_SEED_FLOOR",
+    "VALIDATION_SEED_FLOOR",
     "bc_seed",
     "ppo_seed",
     "load_nav_recipe",
@@ -54,6 +61,8 @@ __all__ = [
 
 #: Every training seed is at least this; evaluation seeds lie below it.
 TRAIN_SEED_FLOOR = 1_000_000
+#: Validation seeds are at least this (above nav-eval's evaluation seeds 0 ..).
+VALIDATION_SEED_FLOOR = 100_000
 _POS = Interval(float, 0, None, closed="neither")
 _COUNT = Interval(int, 1, None)
 _FRACTION = Interval(float, 0, 1)
@@ -65,6 +74,7 @@ SCHEMA: dict[str, dict[str, tuple[tuple, Any]]] = {
         "heads": ((Interval(int, 1, 64),), 4),
         "layers": ((Interval(int, 1, 8),), 2),
         "log_std_init": ((Interval(float, -5, 1),), -1.0),
+        "residual": ((Options("none", "mpc", "group-sf"),), "none"),
     },
     "bc": {
         "expert": ((Options("mpc", "group-sf"),), "mpc"),
@@ -95,9 +105,14 @@ SCHEMA: dict[str, dict[str, tuple[tuple, Any]]] = {
         "episodes": ((Interval(int, 0, None),), 20),
         "seed": ((Interval(int, 0, TRAIN_SEED_FLOOR - 1),), 0),
     },
+    "validate": {
+        "episodes": ((Interval(int, 0, None),), 0),
+        "seed": ((Interval(int, VALIDATION_SEED_FLOOR, TRAIN_SEED_FLOOR - 1),), 500_000),
+        "every": ((_COUNT,), 1),
+    },
 }
 #: The top-level keys, in the order :meth:`NavRecipe.to_yaml` writes them.
-SECTIONS = ("nav", "scenes", "model", "bc", "ppo", "eval", "seed")
+SECTIONS = ("nav", "scenes", "model", "bc", "ppo", "eval", "validate", "seed")
 _SEED = (Interval(int, 0, 999),)
 _NAV_DEFAULT = {"scenario": "nav-courtyard"}
 
@@ -168,6 +183,17 @@ def _resolve(data: Any) -> dict[str, Any]:
         )
     if out["eval"]["seed"] + out["eval"]["episodes"] > TRAIN_SEED_FLOOR:
         raise ConfigError("eval.episodes", f"evaluation seeds must stay below {TRAIN_SEED_FLOOR}")
+    ev, va = out["eval"], out["validate"]
+    if va["seed"] + va["episodes"] > TRAIN_SEED_FLOOR:
+        raise ConfigError(
+            "validate.episodes", f"validation seeds must stay below {TRAIN_SEED_FLOOR}"
+        )
+    if (
+        va["episodes"]
+        and ev["episodes"]
+        and (va["seed"] < ev["seed"] + ev["episodes"] and ev["seed"] < va["seed"] + va["episodes"])
+    ):
+        raise ConfigError("validate.seed", "expected validation seeds apart from the eval seeds")
     return out
 
 

@@ -39,8 +39,18 @@ import torch
 
 from groupdet.fileio import atomic_write_text
 
-from .learned import OBS_KEYS, NetConfig, TokenEncoder, TokenPolicyNet, save_checkpoint
+from .learned import (
+    BASE_KEY,
+    OBS_KEYS,
+    LearnedPolicy,
+    NetConfig,
+    TokenEncoder,
+    TokenPolicyNet,
+    base_policy,
+    save_checkpoint,
+)
 from .recipe import NavRecipe, bc_seed, ppo_seed
+from .validation import select_checkpoint, validate_checkpoint
 
 __all__ = [
     "collect",
@@ -83,6 +93,18 @@ def _make_env(cfg: dict, first_seed: int | None = None):
     return SeededEpisodes(env)
 
 
+def net_config(recipe: NavRecipe) -> NetConfig:
+    """The network's config of a recipe's ``model`` section."""
+    m = recipe["model"]
+    residual = None if m["residual"] == "none" else m["residual"]
+    return NetConfig(m["d_model"], m["heads"], m["layers"], residual)
+
+
+def _keys(net: TokenPolicyNet | NetConfig) -> tuple[str, ...]:
+    cfg = net if isinstance(net, NetConfig) else net.encoder.config
+    return OBS_KEYS + ((BASE_KEY,) if cfg.residual else ())
+
+
 # --------------------------------------------------------------------- behaviour cloning
 def _returns(rewards: list[float], gamma: float) -> list[float]:
     out, g = [0.0] * len(rewards), 0.0
@@ -100,32 +122,44 @@ def collect(
 
     Returns:
         ``(obs, actions, returns, stats)``: ``obs`` ``{key: (N, ...)}`` arrays, ``actions``
-        ``float32 (N, 2)`` the expert's, ``returns`` ``float32 (N,)`` discounted returns from
-        each step, ``stats`` the round's success and collision rates (of whoever drove).
+        ``float32 (N, 2)`` the expert's (for a residual network, the expert's less the base
+        policy's, which ``obs`` holds as :data:`~simcrowd.nav.learned.BASE_KEY`), ``returns``
+        ``float32 (N,)`` discounted returns from each step, ``stats`` the round's success and
+        collision rates (of whoever drove).
     """
-    from .learned import LearnedPolicy
     from .policies import make_policy
 
     bc, gamma = recipe["bc"], recipe["ppo"]["gamma"]
-    obs_rows: dict[str, list] = {k: [] for k in OBS_KEYS}
+    cfg = net_config(recipe)
+    keys = _keys(cfg)
+    obs_rows: dict[str, list] = {k: [] for k in keys}
     acts, rets, outcomes = [], [], []
     for s, scene in enumerate(recipe["scenes"]):
         env = _make_env(recipe.nav_config(scene).to_dict())
         expert = make_policy(bc["expert"], env, seed=0)
+        base = None
+        if cfg.residual:
+            base = base_policy(cfg.residual, env.robot_kind, env.v_max, env.w_max, env.dt)
         driver = None
         if net is not None:
-            driver = LearnedPolicy(net, env.robot_kind, env.v_max, env.w_max)
+            driver = LearnedPolicy(net, env.robot_kind, env.v_max, env.w_max, env.dt)
         for e in range(bc["episodes"]):
             seed = bc_seed(recipe["seed"], round_, s, e)
             obs, _ = env.reset(seed=seed)
-            expert.reset(seed)
+            for policy in (expert, base, driver):
+                if policy is not None:
+                    policy.reset(seed)
             rewards = []
             while True:
-                label = np.asarray(expert.act(obs), np.float32)
+                label = expert_action = np.asarray(expert.act(obs), np.float32)
+                if base is not None:
+                    b = np.asarray(base.act(obs), np.float32)
+                    obs_rows[BASE_KEY].append(b)
+                    label = expert_action - b
                 for k in OBS_KEYS:
                     obs_rows[k].append(np.asarray(obs[k], np.float32))
                 acts.append(label)
-                action = label if driver is None else driver.act(obs)
+                action = expert_action if driver is None else driver.act(obs)
                 obs, reward, terminated, truncated, info = env.step(action)
                 rewards.append(float(reward))
                 if terminated or truncated:
@@ -244,14 +278,22 @@ def _vec_env(recipe: NavRecipe, iteration: int):
         )
         for i in range(ppo["n_envs"])
     ]
-    return SubprocVecEnv(fns) if ppo["vec"] == "subproc" else DummyVecEnv(fns)
+    venv = SubprocVecEnv(fns) if ppo["vec"] == "subproc" else DummyVecEnv(fns)
+    residual = recipe["model"]["residual"]
+    if residual != "none":
+        from .residual import residual_vec_env
+
+        venv = residual_vec_env(venv, residual, recipe["seed"], iteration)
+    return venv
 
 
 def _ppo_model(recipe: NavRecipe, venv):
+    from dataclasses import asdict
+
     from stable_baselines3 import PPO
 
     ppo, model = recipe["ppo"], recipe["model"]
-    net = {k: model[k] for k in ("d_model", "heads", "layers")}
+    net = asdict(net_config(recipe))
     return PPO(
         "MultiInputPolicy",
         venv,
@@ -343,8 +385,7 @@ def train_policy(
     torch.manual_seed(recipe["seed"])
     np.random.seed(recipe["seed"])
     torch.set_num_threads(1)
-    model_cfg = recipe["model"]
-    net = TokenPolicyNet(NetConfig(**{k: model_cfg[k] for k in ("d_model", "heads", "layers")}))
+    net = TokenPolicyNet(net_config(recipe))
     robot = recipe["nav"]["robot"]
     start = time.perf_counter()
     curve: dict[str, list] = {"bc": [], "ppo": []}
@@ -359,11 +400,19 @@ def train_policy(
     else:
         curve = _behaviour_cloning(recipe, net, run, say, start)
         save_checkpoint(bc_path, net, robot=robot, recipe=text, extra={"curve": curve})
+        validate_checkpoint(recipe, bc_path, 0, curve, say)
     wall0 = curve["ppo"][-1]["seconds"] if curve["ppo"] else time.perf_counter() - start
     if recipe["ppo"]["timesteps"]:
         _ppo(recipe, net, run, curve, ppo_done[-1] if ppo_done else None, say, wall0, text)
+    extra: dict[str, Any] = {"curve": curve}
+    if recipe["validate"]["episodes"]:
+        best = select_checkpoint(recipe, run.ckpt, curve, say)
+        net.load_state_dict(
+            torch.load(run.ckpt / best["checkpoint"], weights_only=True)["state_dict"]
+        )
+        extra["selected"] = best
     policy_path = out / "policy.pt"
-    save_checkpoint(policy_path, net, robot=robot, recipe=text, extra={"curve": curve})
+    save_checkpoint(policy_path, net, robot=robot, recipe=text, extra=extra)
     from .plots import plot_curve
 
     curve_path = out / "curve.png"
@@ -390,7 +439,7 @@ def _behaviour_cloning(recipe, net, run, say, start) -> dict[str, list]:
         say(f"nav-train: BC round {round_}: {who} drives {bc['episodes']} episodes per scene")
         obs, acts, rets, stats = collect(recipe, round_, None if round_ == 0 else net)
         data.append((obs, acts, rets))
-        all_obs = {k: np.concatenate([d[0][k] for d in data]) for k in OBS_KEYS}
+        all_obs = {k: np.concatenate([d[0][k] for d in data]) for k in _keys(net)}
         all_acts = np.concatenate([d[1] for d in data])
         all_rets = np.concatenate([d[2] for d in data])
         say(
@@ -473,13 +522,11 @@ def _ppo(recipe, net, run, curve, last, say, wall0, text) -> None:
             "sb3_policy": model.policy.state_dict(),
             "sb3_optimizer": model.policy.optimizer.state_dict(),
         }
-        save_checkpoint(
-            run.ckpt / f"ppo-{it:03d}.pt",
-            net,
-            robot=recipe["nav"]["robot"],
-            recipe=text,
-            extra=extra,
-        )
+        path = run.ckpt / f"ppo-{it:03d}.pt"
+        save_checkpoint(path, net, robot=recipe["nav"]["robot"], recipe=text, extra=extra)
+        if (it + 1) % recipe["validate"]["every"] == 0 or it + 1 == ppo["iterations"]:
+            if validate_checkpoint(recipe, path, entry["timesteps"], curve, say):
+                save_checkpoint(path, net, robot=recipe["nav"]["robot"], recipe=text, extra=extra)
     venv.close()
 
 
