@@ -11,16 +11,20 @@ route choices and every force come out exactly as they will) and stepped ``horiz
 ahead with the robot driving a plan. People react to the robot, so the future depends on
 the plan. The approximation made: one *nominal* copy is rolled out with the robot holding
 the action chosen at the previous step, every candidate is costed against the people of
-that future; then the ``verify`` cheapest candidates are each rolled out in a copy of their
-own (the people reacting to that very candidate) and costed against it, and the cheapest of
-those is taken. So the chosen action's personal-space and collision terms are exact over the
-horizon (as long as the robot held it); the unverified candidates' are those of the nominal
-future. Group, wall and goal terms are the MPC's (groups move at their observed velocity).
+that future (the held action's cost is then exact); then the cheapest candidate not yet
+verified is rolled out in a copy of its own (the people reacting to that very candidate) and
+costed against it, again while an unverified candidate's nominal cost is below the best
+verified one, at most ``verify`` times; the cheapest verified candidate is taken. So the
+chosen action's personal-space and collision terms are exact over the horizon (as long as
+the robot held it); the unverified candidates' are those of the nominal future. Group, wall and goal terms are the MPC's (groups move at their observed velocity).
 The world's bounds are known too: a rollout point outside them costs as a wall hit.
+
+When every verified candidate meets somebody, up to ``verify_collision`` candidates are
+verified before giving up (people who cannot avoid the robot in time remain collisions).
 
 Cost per step: ``1 + verify`` copies of the simulation (about 4 ms each on the shipped
 scenes) and ``(1 + verify) * horizon / dt * substeps`` simulation steps (about 0.5 ms each):
-with the defaults about 40-60 ms a step, twenty times ``mpc``.
+20-70 ms a step measured on the project's shared 2-core machine, 10-30 times ``mpc``.
 """
 
 from __future__ import annotations
