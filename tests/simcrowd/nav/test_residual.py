@@ -34,18 +34,19 @@ seed: 0
 """
 
 
-def test_an_untrained_residual_network_drives_exactly_as_mpc(tmp_path):
+@pytest.mark.parametrize("robot", ["holonomic", "unicycle"])
+def test_an_untrained_residual_network_drives_exactly_as_mpc(tmp_path, robot):
     torch.manual_seed(0)
     net = TokenPolicyNet(NetConfig(16, 2, 1, residual="mpc"))
     assert not net.action.weight.any() and not net.action.bias.any()
     path = tmp_path / "res.pt"
-    save_checkpoint(path, net, robot="holonomic", recipe="")
-    kwargs = {"scenario": "crossing", "time_limit": 8.0}
+    save_checkpoint(path, net, robot=robot, recipe="")
+    kwargs = {"scenario": "crossing", "time_limit": 8.0, "robot": robot}
     assert run_episodes(f"learned:{path}", kwargs, [1, 2]) == run_episodes("mpc", kwargs, [1, 2])
     # a trained correction changes the action
     with torch.no_grad():
         net.action.bias.fill_(0.3)
-    save_checkpoint(path, net, robot="holonomic", recipe="")
+    save_checkpoint(path, net, robot=robot, recipe="")
     assert run_episodes(f"learned:{path}", kwargs, [1]) != run_episodes("mpc", kwargs, [1])
     assert load_checkpoint(path)[0].encoder.config.residual == "mpc"
     with pytest.raises(PolicyError, match="residual"):
