@@ -5,7 +5,9 @@ vector entry point; :mod:`.sb3vec` as a stable-baselines3 ``VecEnv``), :mod:`.co
 (:class:`NavConfig`, its settings), :mod:`.features` and :mod:`.perception`
 (observations), :mod:`.actions`, :mod:`.groupspace` (group spaces, intrusion and
 cut-through tests), :mod:`.rewards` (:class:`RewardConfig`), :mod:`.metrics` (episode
-metrics); :mod:`.policies` (policies that need no learning) and :mod:`.evaluate`. Importing
+metrics); :mod:`.policies` (policies that need no learning), :mod:`.oracle` (a planner that
+knows the crowd's future, for evaluation), the learned policy (:mod:`.learned`,
+:mod:`.training`, :mod:`.residual`) and :mod:`.evaluate`. Importing
 this package loads none of them; the names below load on first use.
 """
 
