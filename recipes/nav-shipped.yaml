@@ -6,10 +6,11 @@
 # nav scenes, holonomic robot, ground-truth observations. Model selection on validation seeds
 # 500000-500019 (the warm start and every second PPO iteration); evaluation on 50 episodes per
 # scene, seeds 0-49, the seeds nav-eval uses by default (training seeds are all >= 1,000,000).
+# The collision weight -5 was chosen over -1 on the validation seeds (docs/navigation-policies.md).
 nav:
   robot: holonomic
   observation: ground_truth
-  reward: {progress: 0.1, collision: -1.0}
+  reward: {progress: 0.1, collision: -5.0}
 scenes: [campus, corridor, courtyard, crossing, plaza]
 model: {d_model: 64, heads: 4, layers: 2, log_std_init: -2.0, residual: mpc}
 bc:
