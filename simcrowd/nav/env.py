@@ -66,7 +66,7 @@ from .features import (
     ObservationLayout,
     wall_features,
 )
-from .groupspace import group_spaces, nearby_group_spaces
+from .groupspace import group_spaces, nearby_group_spaces, space_events
 from .metrics import EpisodeRecorder, people_slowdown
 from .perception import PERCEIVED_RADIUS, WINDOW_STEPS, BodyPrior, Perception, with_truth
 from .rewards import REWARD_TERMS, reward_terms
@@ -400,13 +400,7 @@ class GroupNavEnv(gym.Env):
         # group spaces (ground truth)
         standing = (p.mode == STAND) | (p.mode == QUEUE)
         gspaces = nearby_group_spaces(pos, rad, p.group, standing, before, after, self.margin)
-        inside = 0
-        cutting = set()
-        for gs in gspaces:
-            if gs.contains(after[None])[0]:
-                inside += 1
-            if gs.cut_through(before, after):
-                cutting.add(gs.label)
+        inside, cutting = space_events(gspaces, before, after)
         new_cuts = len(cutting - self._cutting)
         self._cutting = cutting
         terms = reward_terms(

@@ -20,6 +20,7 @@ Everything is numpy on ``float64`` arrays; lengths in meters.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +29,7 @@ __all__ = [
     "GroupSpace",
     "group_spaces",
     "nearby_group_spaces",
+    "space_events",
     "convex_hull",
     "point_segment_distance",
     "segments_intersect",
@@ -345,6 +347,29 @@ def group_spaces(
             )
         )
     return out
+
+
+def space_events(
+    spaces: Iterable[GroupSpace], before: np.ndarray, after: np.ndarray
+) -> tuple[int, set]:
+    """The robot's group-space events of one step.
+
+    Args:
+        spaces: the group spaces to test (e.g. :func:`nearby_group_spaces`).
+        before, after: ``float[2]`` robot centre before and after the step, meters.
+
+    Returns:
+        ``(intrusions, cutting)``: how many spaces hold ``after``, and the labels of the
+        spaces the step's segment cuts through (:meth:`GroupSpace.cut_through`).
+    """
+    inside = 0
+    cutting = set()
+    for gs in spaces:
+        if gs.contains(after[None])[0]:
+            inside += 1
+        if gs.cut_through(before, after):
+            cutting.add(gs.label)
+    return inside, cutting
 
 
 def nearby_group_spaces(

@@ -22,7 +22,7 @@ import numpy as np
 from ..crowd.agents import APPROACH, QUEUE, STAND, WALK
 from ..crowd.forces import clip_ufunc as _clip
 from .features import BIG, EXTENT_MARGIN, ObservationLayout
-from .groupspace import GroupSpace
+from .groupspace import GroupSpace, space_events
 from .perception import with_truth
 from .rewards import reward_terms
 
@@ -145,20 +145,19 @@ def finish_many(envs: Sequence) -> tuple[dict, np.ndarray, np.ndarray, np.ndarra
         success = (not collision) and (not outside) and goal_after[k] < e.radius
         ended = collision or outside or success
         timeout = (not ended) and e.steps >= e._max_steps
-        inside = 0
-        cutting = set()
-        if near_groups[k]:
-            p = stores[k]
-            st = standing[a:b]
-            for g in near_groups[k]:
-                idx = np.flatnonzero(p.group == g)
-                gs = GroupSpace.of(
-                    int(g), p.position[idx], p.radius[idx], bool(np.mean(st[idx]) > 0.5), e.margin
-                )
-                if gs.contains(after[k][None])[0]:
-                    inside += 1
-                if gs.cut_through(before[k], after[k]):
-                    cutting.add(gs.label)
+        p, st = stores[k], standing[a:b]
+        spaces = (
+            GroupSpace.of(
+                int(g),
+                p.position[idx],
+                p.radius[idx],
+                bool(np.mean(st[idx]) > 0.5),
+                e.margin,
+            )
+            for g in near_groups[k]
+            for idx in (np.flatnonzero(p.group == g),)
+        )
+        inside, cutting = space_events(spaces, before[k], after[k])
         new_cuts = len(cutting - e._cutting)
         e._cutting = cutting
         terms = reward_terms(
