@@ -62,7 +62,9 @@ class Interval:
     Args:
         kind: ``int`` (integers only) or ``float`` (any real number, ints included; NaN is
             never accepted).
-        low, high: bounds, ``None`` for unbounded.
+        low, high: bounds, ``None`` for unbounded. With neither bound the interval holds the
+            finite numbers only; with one, the infinity on its open side belongs to it
+            (``Interval(float, 0, None)`` admits ``inf``).
         closed: which bounds belong to the interval: ``"both"``, ``"left"``, ``"right"``
             or ``"neither"``.
     """
@@ -81,6 +83,8 @@ class Interval:
             return False
         if isinstance(value, float) and math.isnan(value):
             return False
+        if self.low is None and self.high is None and not math.isfinite(value):
+            return False  # unbounded: any finite number (a bound admits the infinity beyond it)
         lo_in = self.closed in ("both", "left")
         hi_in = self.closed in ("both", "right")
         if self.low is not None and (value < self.low or (value == self.low and not lo_in)):

@@ -117,3 +117,10 @@ def test_with_noise_is_a_replace_that_keeps_camera_and_overrides():
     assert cfg.with_noise(None) is cfg
     with pytest.raises(ConfigError, match="unknown noise preset 'nope'"):
         cfg.with_noise("nope")
+
+
+def test_a_pinhole_camera_refuses_an_infinite_pitch():
+    with pytest.raises(ConfigError, match="pitch.*finite number"):
+        sensor_config_from_dict({"camera": {"type": "pinhole", "pitch": float("inf")}})
+    cfg = sensor_config_from_dict({"camera": {"type": "pinhole", "pitch": 0.1}})
+    assert cfg.camera.pitch == 0.1
