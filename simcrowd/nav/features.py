@@ -71,6 +71,44 @@ EXTENT_MARGIN = 0.3
 BIG = 1e3
 
 
+def group_rows(
+    inv: np.ndarray,
+    counts: np.ndarray,
+    rel: np.ndarray,
+    vrel: np.ndarray,
+    radius: np.ndarray,
+    standing: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each label's group summary from its members' rows (shared by the single and the
+    stacked observation builds, so that the two agree bit for bit).
+
+    Args:
+        inv: ``int[n]`` each person's label index; counts: ``float|int[L]`` members per label.
+        rel, vrel: ``float[n, 2]`` positions (m) and velocities (m/s) in the robot frame.
+        radius: ``float[n]`` body radii, m. standing: ``bool[n]``.
+
+    Returns:
+        ``(centre float[L, 2] m, velocity float[L, 2] m/s, extent float[L] m, standing bool[L])``:
+        the members' mean position and velocity, the farthest member's reach from the centre
+        (its distance plus its radius), and whether most members stand.
+    """
+    L = len(counts)
+    cen = np.empty((L, 2))
+    cen[:, 0] = np.bincount(inv, rel[:, 0], L)
+    cen[:, 1] = np.bincount(inv, rel[:, 1], L)
+    cen /= counts[:, None]
+    gv = np.empty((L, 2))
+    gv[:, 0] = np.bincount(inv, vrel[:, 0], L)
+    gv[:, 1] = np.bincount(inv, vrel[:, 1], L)
+    gv /= counts[:, None]
+    d = rel - cen[inv]
+    reach = np.hypot(d[:, 0], d[:, 1]) + radius
+    ext = np.zeros(L)
+    np.maximum.at(ext, inv, reach)
+    stand = np.bincount(inv, standing.astype(np.float64), L) / counts > 0.5
+    return cen, gv, ext, stand
+
+
 def wall_features(
     a: np.ndarray, b: np.ndarray, robot_xy, yaw: float, max_walls: int, wall_range: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -222,18 +260,7 @@ class ObservationLayout:
                 hage[:k] = np.minimum(np.asarray(age, np.float64)[order], BIG)
             if real_idx.size:
                 L = len(labels)
-                cen = np.empty((L, 2))
-                cen[:, 0] = np.bincount(inv, rel[:, 0], L)
-                cen[:, 1] = np.bincount(inv, rel[:, 1], L)
-                cen /= counts[:, None]
-                gv = np.empty((L, 2))
-                gv[:, 0] = np.bincount(inv, vrel[:, 0], L)
-                gv[:, 1] = np.bincount(inv, vrel[:, 1], L)
-                gv /= counts[:, None]
-                reach = np.hypot(*(rel - cen[inv]).T) + radius
-                ext = np.zeros(L)
-                np.maximum.at(ext, inv, reach)
-                stand = np.bincount(inv, standing.astype(np.float64), L) / counts > 0.5
+                cen, gv, ext, stand = group_rows(inv, counts, rel, vrel, radius, standing)
                 conf = (
                     (np.bincount(inv, confidence, L) / counts)
                     if confidence is not None

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..crowd.agents import APPROACH, QUEUE, STAND, WALK
 from ..crowd.forces import clip_ufunc as _clip
-from .features import BIG, EXTENT_MARGIN, ObservationLayout
+from .features import BIG, EXTENT_MARGIN, ObservationLayout, group_rows
 from .groupspace import GroupSpace, space_events
 from .perception import with_truth
 from .rewards import reward_terms
@@ -391,19 +391,7 @@ def _people_rows(inputs, counts, rot_t, m, G, humans, hmask, groups, gmask, hgro
     if not real.size:
         return
     L = len(keys)
-    cen = np.empty((L, 2))
-    cen[:, 0] = np.bincount(inv, rel[:, 0], L)
-    cen[:, 1] = np.bincount(inv, rel[:, 1], L)
-    cen /= gcount[:, None]
-    gv = np.empty((L, 2))
-    gv[:, 0] = np.bincount(inv, vrel[:, 0], L)
-    gv[:, 1] = np.bincount(inv, vrel[:, 1], L)
-    gv /= gcount[:, None]
-    d = rel - cen[inv]
-    reach = np.hypot(d[:, 0], d[:, 1]) + radius
-    ext = np.zeros(L)
-    np.maximum.at(ext, inv, reach)
-    stand = np.bincount(inv, standing.astype(np.float64), L) / gcount > 0.5
+    cen, gv, ext, stand = group_rows(inv, gcount, rel, vrel, radius, standing)
     # confidences (an episode without any: all 1, which the mean of ones is exactly)
     conf_in = cat([np.ones(len(x[0])) if x[5] is None else np.asarray(x[5]) for x in inputs])
     conf = np.bincount(inv, conf_in.astype(np.float64, copy=False), L) / gcount
