@@ -477,7 +477,17 @@ class GroupNavEnv(gym.Env):
                 standing = (p.mode == STAND) | (p.mode == QUEUE)
             people = (p.position, p.velocity, p.radius, p.group, standing, None)
             return self._build(*people, rxy), None
-        truth = {"n_humans": int(sim.n), "n_groups": int(len(np.unique(p.group[p.group >= 0])))}
+        seen, truth = self._perceive(rxy, standing)
+        return self._build(*seen.people(), rxy, age=seen.age), truth
+
+    def _perceive(self, rxy: np.ndarray, standing: np.ndarray | None = None):
+        """The perceived part of :meth:`_observe`: ``(Perceived, truth dict)``, the sensor
+        model's view of the latest frame with the parts of ``perceived_truth`` made true."""
+        p = self.sim.people
+        truth = {
+            "n_humans": int(self.sim.n),
+            "n_groups": int(len(np.unique(p.group[p.group >= 0]))),
+        }
         seen = self._perception.observe(self._frames[-1], self._sensor_rng)
         if self.perceived_truth:
             if standing is None:
@@ -493,7 +503,7 @@ class GroupNavEnv(gym.Env):
                 rxy,
                 self.base_scenario.sensor.visibility.max_range,
             )
-        return self._build(*seen.people(), rxy, age=seen.age), truth
+        return seen, truth
 
     def _build(self, pos, vel, radius, group, standing, confidence, rxy, age=None):
         return self._layout.build(

@@ -23,7 +23,6 @@ from ..crowd.agents import APPROACH, QUEUE, STAND, WALK
 from ..crowd.forces import clip_ufunc as _clip
 from .features import BIG, EXTENT_MARGIN, ObservationLayout, group_rows
 from .groupspace import GroupSpace, space_events
-from .perception import with_truth
 from .rewards import reward_terms
 
 __all__ = ["begin_many", "finish_many", "build_many", "stackable", "STACK_MIN"]
@@ -204,7 +203,7 @@ def finish_many(envs: Sequence) -> tuple[dict, np.ndarray, np.ndarray, np.ndarra
             )
         else:
             e._record_frame(rxy)
-            seen, truth = _perceive(e, rxy, standing[a:b])
+            seen, truth = e._perceive(rxy, standing[a:b])
             inputs.append((*seen.people(), rxy, seen.age))
             info["truth"] = truth
         terminated[k] = bool(collision or success or outside)
@@ -215,26 +214,6 @@ def finish_many(envs: Sequence) -> tuple[dict, np.ndarray, np.ndarray, np.ndarra
         infos.append(info)
     obs = build_many(first._layout, envs, inputs)
     return obs, rewards, terminated, truncated, infos
-
-
-def _perceive(env, rxy: np.ndarray, standing: np.ndarray):
-    """:meth:`GroupNavEnv._observe`'s perceived part: ``(Perceived, truth dict)``."""
-    p = env.sim.people
-    truth = {"n_humans": int(env.sim.n), "n_groups": int(len(np.unique(p.group[p.group >= 0])))}
-    seen = env._perception.observe(env._frames[-1], env._sensor_rng)
-    if env.perceived_truth:
-        seen = with_truth(
-            seen,
-            env.perceived_truth,
-            p.pid,
-            p.position,
-            p.velocity,
-            p.group,
-            standing,
-            rxy,
-            env.base_scenario.sensor.visibility.max_range,
-        )
-    return seen, truth
 
 
 def _walls_hit(walls, after: np.ndarray, radius: np.ndarray) -> np.ndarray:
