@@ -17,7 +17,7 @@ from ..errors import GenerateError
 from .dataset import sequence_files
 from .job import Job, run_job
 
-__all__ = ["_run_ray", "_ray_sequence", "_write_files", "_remove_folders_of_dead_tasks"]
+__all__ = ["init_ray", "_run_ray", "_ray_sequence", "_write_files", "_remove_folders_of_dead_tasks"]
 
 
 #: The prefix of a Ray task's temporary folder, ``<prefix><pid of the worker>-<random>``.
@@ -84,6 +84,29 @@ def _write_files(out: str | Path, files: Sequence[tuple[str, bytes]]) -> None:
             tmp.write_bytes(data)
 
 
+def init_ray(workers: int) -> bool:
+    """Connect to the running Ray of this process, else to the cluster ``RAY_ADDRESS``
+    names, else start a local one of ``workers`` CPUs (no dashboard, no log lines).
+
+    Returns:
+        True when this call started Ray (the caller shuts down what it started).
+    """
+    import logging
+
+    import ray
+
+    if ray.is_initialized():
+        return False
+    local = os.environ.get("RAY_ADDRESS") is None
+    ray.init(
+        num_cpus=workers if local else None,
+        include_dashboard=False,
+        log_to_driver=False,
+        logging_level=logging.WARNING,
+    )
+    return True
+
+
 def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) -> None:
     """The jobs as Ray tasks, at most ``workers`` at once; the driver writes the files.
 
@@ -99,20 +122,10 @@ def _run_ray(jobs: Sequence[Job], workers: int, on_done: Callable[[str], None]) 
         the exception a task raised (its worker's traceback chained), as
         :func:`_run_local` does.
     """
-    import logging
-
     import ray
     from ray.exceptions import RayTaskError
 
-    started = not ray.is_initialized()
-    if started:
-        local = os.environ.get("RAY_ADDRESS") is None
-        ray.init(
-            num_cpus=workers if local else None,
-            include_dashboard=False,
-            log_to_driver=False,
-            logging_level=logging.WARNING,
-        )
+    started = init_ray(workers)
     try:
         task = ray.remote(num_cpus=1)(_ray_sequence)
         queue = list(reversed(jobs))

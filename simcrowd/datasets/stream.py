@@ -36,7 +36,6 @@ from __future__ import annotations
 import atexit
 import functools
 import math
-import os
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -342,18 +341,11 @@ def _run_ray(jobs: Sequence[SceneJob], workers: int) -> list[list[Sample]]:
     results in job order. Connects to the running Ray, else the cluster ``RAY_ADDRESS``
     names, else starts a local one of ``workers`` CPUs that lives as long as this process
     (one start for every epoch)."""
-    import logging
-
     import ray
 
-    if not ray.is_initialized():
-        local = os.environ.get("RAY_ADDRESS") is None
-        ray.init(
-            num_cpus=workers if local else None,
-            include_dashboard=False,
-            log_to_driver=False,
-            logging_level=logging.WARNING,
-        )
+    from .generate_ray import init_ray
+
+    if init_ray(workers):
         atexit.register(ray.shutdown)
     task = ray.remote(num_cpus=1)(run_scenes)
     chunks = _chunks(jobs, workers)
