@@ -39,6 +39,7 @@ import numpy as np
 
 from .mpc import SamplingMPC
 from .observation import PolicyError, parse_observation
+from .policy import env_settings
 
 __all__ = ["OraclePlanner", "clone_simulation"]
 
@@ -94,20 +95,9 @@ class OraclePlanner(SamplingMPC):
 
     @classmethod
     def from_env(cls, env: Any, seed: int | None = None, **kwargs: Any) -> OraclePlanner:
-        from gymnasium import spaces
-
-        base = env.unwrapped
-        return cls(
-            env,
-            robot=base.robot_kind,
-            v_max=float(base.v_max),
-            w_max=float(base.w_max),
-            dt=float(base.dt),
-            discrete=isinstance(env.action_space, spaces.Discrete),
-            seed=seed,
-            substeps=int(base.substeps),
-            **kwargs,
-        )
+        """:meth:`Policy.from_env` that also hands the planner ``env`` and its substeps."""
+        settings = env_settings(env)
+        return cls(env, **settings, seed=seed, substeps=int(env.unwrapped.substeps), **kwargs)
 
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)

@@ -14,7 +14,7 @@ import numpy as np
 from .actions import ROBOT_KINDS, to_discrete
 from .observation import NavObservation, PolicyError, parse_observation
 
-__all__ = ["Policy", "StraightToGoal", "RandomPolicy"]
+__all__ = ["Policy", "StraightToGoal", "RandomPolicy", "env_settings"]
 
 
 def _check_kind(robot: str) -> str:
@@ -31,6 +31,22 @@ def _unit(v: np.ndarray, eps: float = 1e-9) -> np.ndarray:
 def _rot90(v: np.ndarray) -> np.ndarray:
     """``v`` turned 90 degrees to the left (counter-clockwise)."""
     return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def env_settings(env: Any) -> dict[str, Any]:
+    """What a policy reads from a GroupNav-v0 environment (wrapped or not): ``robot`` kind,
+    ``v_max`` (m/s), ``w_max`` (rad/s), ``dt`` (s) and whether its action space is
+    ``discrete``, as :class:`Policy`'s keyword arguments."""
+    from gymnasium import spaces
+
+    base = env.unwrapped
+    return {
+        "robot": base.robot_kind,
+        "v_max": float(base.v_max),
+        "w_max": float(base.w_max),
+        "dt": float(base.dt),
+        "discrete": isinstance(env.action_space, spaces.Discrete),
+    }
 
 
 class Policy:
@@ -79,18 +95,7 @@ class Policy:
     def from_env(cls, env: Any, seed: int | None = None, **kwargs: Any) -> Policy:
         """The policy for ``env`` (a GroupNav-v0 environment, wrapped or not): robot kind,
         speed and turn limits, dt and a discrete action space read from it."""
-        from gymnasium import spaces
-
-        base = env.unwrapped
-        return cls(
-            robot=base.robot_kind,
-            v_max=float(base.v_max),
-            w_max=float(base.w_max),
-            dt=float(base.dt),
-            discrete=isinstance(env.action_space, spaces.Discrete),
-            seed=seed,
-            **kwargs,
-        )
+        return cls(**env_settings(env), seed=seed, **kwargs)
 
     def reset(self, seed: int | None = None) -> None:
         """Reseed the random generator (call at each episode's reset for reproducible runs)."""
