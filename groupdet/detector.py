@@ -2,6 +2,11 @@
 
 :class:`Detector` implements :class:`groupdet.grouper.Grouper`. Per window:
 
+0. with ``DetectorConfig.fill_gaps`` > 0 (an inference setting, 0 by default), each track's
+   missed boxes between two sightings at most that many seconds apart are filled in
+   (:func:`groupdet.tracks.fill_gaps`, linear in time, causal), so that a detector's misses
+   do not read as the person being away: the track distance counts a frame where only one
+   of two people has a box as far apart as they can be;
 1. the track distance D (:func:`groupdet.distance.track_distance`) and the node inputs
    (:mod:`groupdet.nn.features`);
 2. the network (:class:`groupdet.nn.GroupDetectorNet`) under ``torch.inference_mode``,
@@ -71,7 +76,7 @@ from .nn.model import GroupDetectorNet
 from .params import Interval, Options, check_params
 from .scoring import SCORE_RULES, person_scores
 from .symmetry import GROUND_MAPS, SYMMETRY, canonical_maps, combine, view_features
-from .tracks import TrackWindow
+from .tracks import TrackWindow, fill_gaps
 
 __all__ = [
     "Detector",
@@ -248,6 +253,8 @@ class Detector:
         ``symmetry="ground"``, of a metric window: the mean over its eight images; with
         ``"canonical"``, its canonical image's, :func:`groupdet.symmetry.canonical_maps`)."""
         windows = list(windows)
+        if self.config.fill_gaps > 0:
+            windows = [fill_gaps(w, self.config.fill_gaps) for w in windows]
         if self.symmetry == "none" or all(w.units != "meters" or w.n == 0 for w in windows):
             return self._forward(windows)
         feats, owner = [], []
@@ -384,6 +391,7 @@ class ModelSpec(NamedTuple):
     symmetry: str | None
     linkage_cut: float | None = None
     score: str | None = None
+    fill_gaps: float | None = None
 
 
 def checkpoint_for(spec: str) -> ModelSpec:
@@ -395,14 +403,13 @@ def checkpoint_for(spec: str) -> ModelSpec:
             (``#count``, ``#eigengap``, ``#components``, ``#linkage``, or ``#linkage@CUT``:
             average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1)) and
             ``#symmetry=none``, ``#symmetry=ground`` or ``#symmetry=canonical``
-            (:mod:`groupdet.symmetry`) and ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`),
-            e.g.
-            ``pretrained#linkage@0.6#symmetry=none``.
+            (:mod:`groupdet.symmetry`), ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`)
+            and ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap),
+            e.g. ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:
-        ``(path, name, k_mode, symmetry, linkage_cut, score)``: ``name`` is ``"pretrained"``
-        or ``"detector:FILE"``; ``k_mode``, ``symmetry``, ``linkage_cut`` and ``score`` are
-        None where the
+        ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps)``: ``name`` is
+        ``"pretrained"`` or ``"detector:FILE"``; the inference options are None where the
         spec does not set them (the checkpoint's own choice). The path is not checked to
         exist, except the shipped one.
 
@@ -410,16 +417,16 @@ def checkpoint_for(spec: str) -> ModelSpec:
         GroupdetError: an unknown option, or one given twice, or the shipped checkpoint is missing.
     """
     parsed = parse_checkpoint_spec(spec)
-    mode, symmetry, cut, score = astuple(parsed.inference())
+    options = astuple(parsed.inference())
     if parsed.kind == "pretrained":
         path = pretrained_path()
         if not path.is_file():
             raise GroupdetError(
                 f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install"
             )
-        return ModelSpec(path, PRETRAINED, mode, symmetry, cut, score)
+        return ModelSpec(path, PRETRAINED, *options)
     path = parsed.checkpoint_path()
-    return ModelSpec(path, f"detector:{path.name}", mode, symmetry, cut, score)
+    return ModelSpec(path, f"detector:{path.name}", *options)
 
 
 def load_detector(
@@ -439,8 +446,8 @@ def load_detector(
     Raises:
         GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
-    path, name, mode, sym, cut, score = checkpoint_for(spec)
-    ckpt = _with_cut(load_checkpoint(path), cut)
+    path, name, mode, sym, cut, score, gaps = checkpoint_for(spec)
+    ckpt = _with_inference(load_checkpoint(path), cut, gaps)
     return Detector.from_checkpoint(
         ckpt,
         k_mode=k_mode if k_mode is not None else mode,
@@ -451,10 +458,15 @@ def load_detector(
     )
 
 
-def _with_cut(ckpt: Checkpoint, cut: float | None) -> Checkpoint:
-    """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut`` (an inference setting:
-    the network is the same); unchanged for None."""
-    return ckpt if cut is None else replace(ckpt, config=replace(ckpt.config, linkage_cut=cut))
+def _with_inference(ckpt: Checkpoint, cut: float | None, gaps: float | None) -> Checkpoint:
+    """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut`` and ``fill_gaps`` =
+    ``gaps`` (inference settings: the network is the same); those given as None unchanged."""
+    config = ckpt.config
+    if cut is not None:
+        config = replace(config, linkage_cut=cut)
+    if gaps is not None:
+        config = replace(config, fill_gaps=gaps)
+    return ckpt if config is ckpt.config else replace(ckpt, config=config)
 
 
 def ensemble_members(spec: str) -> tuple[list[str], str]:
@@ -502,12 +514,12 @@ def load_ensemble(
         )
     mode = sym = score = None
     ckpts = []
-    cut = None
+    cut = gaps = None
     for i, p in enumerate(paths):
-        path, _, m, s, c, r = checkpoint_for(p + (options if i == 0 else ""))
+        path, _, m, s, c, r, g = checkpoint_for(p + (options if i == 0 else ""))
         if i == 0:
-            mode, sym, cut, score = m, s, c, r
-        ckpts.append(_with_cut(load_checkpoint(path), cut))
+            mode, sym, cut, score, gaps = m, s, c, r, g
+        ckpts.append(_with_inference(load_checkpoint(path), cut, gaps))
     for i, c in enumerate(ckpts[1:], start=1):
         if c.config != ckpts[0].config:
             raise GroupdetError(

@@ -102,12 +102,16 @@ class InferenceOptions:
         linkage_cut: average linkage's cut in (0, 1) (``#linkage@CUT``; k_mode ``linkage``).
         score: the score rule per person, one of :data:`groupdet.grouper.SCORE_RULES`
             (``#score=RULE``).
+        fill_gaps: seconds of missed boxes inside a track filled in before the network reads
+            it, >= 0, ``inf`` for every gap (``#fill_gaps=SECONDS``;
+            ``groupdet.nn.DetectorConfig.fill_gaps``).
     """
 
     k_mode: str | None = None
     symmetry: str | None = None
     linkage_cut: float | None = None
     score: str | None = None
+    fill_gaps: float | None = None
 
 
 def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptions:
@@ -118,7 +122,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         SpecError: an unknown option, a cut outside (0, 1), or a k mode or symmetry given twice
             (``"model spec 'S': after '#': ..."``).
     """
-    mode = symmetry = cut = score = None
+    mode = symmetry = cut = score = gaps = None
     for opt in options:
         key, eq, value = opt.partition("=")
         try:
@@ -144,10 +148,21 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 if score is not None:
                     raise ConfigError("score", "given twice")
                 score = value
+            elif eq and key == "fill_gaps":
+                try:
+                    seconds = float(value)
+                except ValueError:
+                    seconds = float("nan")
+                if not seconds >= 0:
+                    raise ConfigError("fill_gaps", f"expected seconds >= 0 (or inf), got {value!r}")
+                if gaps is not None:
+                    raise ConfigError("fill_gaps", "given twice")
+                gaps = seconds
             elif eq:
                 raise ConfigError(
                     f"'#{opt}'",
-                    f"expected a k mode ({', '.join(K_MODES)}), symmetry=VALUE or score=RULE",
+                    f"expected a k mode ({', '.join(K_MODES)}), symmetry=VALUE, score=RULE "
+                    "or fill_gaps=SECONDS",
                 )
             else:
                 check_value(opt, [_K_MODE], "k mode")
@@ -156,7 +171,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 mode = opt
         except ConfigError as exc:
             raise SpecError(f"model spec {spec!r}: after '#': {exc.message}") from None
-    return InferenceOptions(mode, symmetry, cut, score)
+    return InferenceOptions(mode, symmetry, cut, score, gaps)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ sections; every key may be left out and then takes its default, the paper's sett
 (``docs/recipes.md`` lists them all):
 
 - ``model``: the architecture, the fields of :class:`~groupdet.nn.DetectorConfig` (but its
-  ``linkage_cut``, an inference setting), plus ``ablation`` (``none`` or one of
+  ``linkage_cut`` and ``fill_gaps``, inference settings), plus ``ablation`` (``none`` or one of
   :data:`~groupdet.nn.config.ABLATIONS`: switches that field on);
 - ``loss``: the fields of :class:`~groupdet.losses.LossConfig`;
 - ``optim``: the optimisation fields of :class:`~groupdet.train.TrainConfig` (epochs, lr and
@@ -19,7 +19,9 @@ sections; every key may be left out and then takes its default, the paper's sett
   rule on ``data.val``, the best epoch kept) or one k rule fixed a priori;
 - ``inference``: what the checkpoint does with its affinity: ``k`` (``selected``: the rule the
   selection chose, or one of :data:`~groupdet.checkpoint.K_MODES`), ``symmetry``,
-  ``linkage_cut`` and ``score`` (the score per person, :data:`groupdet.scoring.SCORE_RULES`);
+  ``linkage_cut``, ``fill_gaps`` (seconds of missed boxes inside a track filled in before the
+  network reads it, :func:`groupdet.tracks.fill_gaps`) and ``score`` (the score per person,
+  :data:`groupdet.scoring.SCORE_RULES`);
 - ``seed``: seeds initialisation, sampling and augmentation.
 
 The keys of ``model``, ``loss``, ``optim`` and ``data.augment`` are those dataclasses' fields
@@ -107,11 +109,15 @@ def _fields_of(cls: type, skip: Iterable[str] = ()) -> dict[str, _Field]:
     }
 
 
+#: DetectorConfig fields that a recipe sets in its ``inference`` section, not in ``model``.
+_INFERENCE_FIELDS = ("linkage_cut", "fill_gaps")
+
+
 def _schema() -> dict[str, Any]:
     cut = DetectorConfig.constraints["linkage_cut"]
     return {
         "model": {
-            **_fields_of(DetectorConfig, ("linkage_cut",)),
+            **_fields_of(DetectorConfig, _INFERENCE_FIELDS),
             "ablation": _Field((Options("none", *ABLATIONS),), "none"),
         },
         "loss": _fields_of(LossConfig),
@@ -128,6 +134,9 @@ def _schema() -> dict[str, Any]:
             "k": _Field((Options("selected", *K_MODES),), "selected"),
             "symmetry": _Field((SYMMETRY,), "none"),
             "linkage_cut": _Field(tuple(cut), DetectorConfig().linkage_cut),
+            "fill_gaps": _Field(
+                tuple(DetectorConfig.constraints["fill_gaps"]), DetectorConfig().fill_gaps
+            ),
             "score": _Field((Options(*SCORE_RULES),), "product"),
         },
         "seed": _Field(tuple(TrainConfig.constraints["seed"]), TrainConfig().seed),
@@ -333,12 +342,13 @@ class Recipe:
     seed = property(lambda self: self._values["seed"], doc="The seed (int).")
 
     def detector_config(self) -> DetectorConfig:
-        """The architecture to train: ``model`` with its ablation, ``inference.linkage_cut``."""
+        """The architecture to train: ``model`` with its ablation, ``inference.linkage_cut``
+        and ``inference.fill_gaps``."""
         model = dict(self._values["model"])
         ablation = model.pop("ablation")
-        cut = self._values["inference"]["linkage_cut"]
+        inf = {k: self._values["inference"][k] for k in _INFERENCE_FIELDS}
         return _built(
-            lambda: DetectorConfig(**model, linkage_cut=cut).with_ablation(ablation),
+            lambda: DetectorConfig(**model, **inf).with_ablation(ablation),
             {"DetectorConfig": "model"},
         )
 

@@ -29,6 +29,7 @@ __all__ = [
     "key_frame_boxes",
     "Sample",
     "BOX_SOURCES",
+    "fill_gaps",
 ]
 
 UNITS = ("pixels", "meters")
@@ -369,3 +370,70 @@ class Sample:
 
     window: TrackWindow
     gt: KeyFrameBoxes
+
+
+def fill_gaps(window: TrackWindow, max_seconds: float = float("inf")) -> TrackWindow:
+    """``window`` with each track's missed frames between two of its sightings filled in, as a
+    tracker's interpolation does: the box and score are interpolated linearly in time between
+    the sightings before and after, and the frame is marked present.
+
+    Only gaps inside a track are filled: frames before a person's first sighting in the
+    window stay absent (they may not have been there), and every person is seen at the key
+    frame, so the filling is causal (it uses no frame after the key frame). A gap is filled
+    when the time between the two sightings that bracket it is at most ``max_seconds``
+    (``frames`` difference over ``window.fps``). On a panorama (``window.wrap``) the later box
+    is first moved by a multiple of the image width to the copy nearest the earlier one, so a
+    person crossing the seam is interpolated the short way round.
+
+    Args:
+        window: any window.
+        max_seconds: the longest gap to fill, in seconds; 0 fills nothing, ``inf`` every gap
+            (the only positive value a window without ``fps`` accepts).
+
+    Returns:
+        A new window (``window`` itself when nothing is filled).
+
+    Raises:
+        WindowError: a negative or NaN ``max_seconds``, or a finite positive one for a window
+            without ``fps``.
+    """
+    if not max_seconds >= 0:
+        raise WindowError(f"fill_gaps: max_seconds must be >= 0 seconds, got {max_seconds!r}")
+    present = window.present
+    if max_seconds == 0 or window.n == 0 or present.all():
+        return window
+    if np.isfinite(max_seconds) and window.fps is None:
+        raise WindowError(
+            f"fill_gaps: window {window.sequence!r} at frame {window.key_frame} has no fps, so a "
+            f"gap of at most {max_seconds} s cannot be measured; fill every gap (inf) or none (0)"
+        )
+    T = window.T
+    t = np.arange(T)
+    before = np.maximum.accumulate(np.where(present, t, -1), axis=1)  # last sighting <= t
+    after = np.minimum.accumulate(np.where(present, t, T)[:, ::-1], axis=1)[:, ::-1]  # >= t
+    gap = ~present & (before >= 0) & (after < T)
+    if np.isfinite(max_seconds):
+        frames = window.frames.astype(np.float64)
+        span = (frames[np.minimum(after, T - 1)] - frames[np.maximum(before, 0)]) / window.fps
+        gap &= span <= max_seconds
+    if not gap.any():
+        return window
+    i, f = np.nonzero(gap)
+    a, c = before[i, f], after[i, f]
+    frames = window.frames.astype(np.float64)
+    w = ((frames[f] - frames[a]) / (frames[c] - frames[a]))[:, None]
+    box_a = window.boxes[i, a].astype(np.float64)
+    box_c = window.boxes[i, c].astype(np.float64)
+    if window.wrap:
+        width = window.image_size[0]
+        mid = lambda b: (b[:, 0] + b[:, 2]) * 0.5
+        shift = np.round((mid(box_a) - mid(box_c)) / width) * width
+        box_c[:, 0] += shift
+        box_c[:, 2] += shift
+    boxes = window.boxes.copy()
+    boxes[i, f] = (box_a * (1 - w) + box_c * w).astype(np.float32)
+    scores = window.scores.copy()
+    scores[i, f] = (window.scores[i, a] * (1 - w[:, 0]) + window.scores[i, c] * w[:, 0]).astype(
+        np.float32
+    )
+    return replace(window, boxes=boxes, present=present | gap, scores=scores)

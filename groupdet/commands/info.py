@@ -60,6 +60,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"# parameters  {params:,}")
     print(f"# k from      {ckpt.k_mode}")
     print(f"# linkage cut {ckpt.config.linkage_cut:g}")
+    gaps = ckpt.config.fill_gaps
+    print(
+        f"# fill gaps   {gaps:g} s" + ("  (none filled)" if gaps == 0 else "  (longest gap filled)")
+    )
     print(f"# symmetry    {ckpt.symmetry}" + (ground if ckpt.symmetry == "ground" else ""))
     print(f"# score       {ckpt.score}  (per person; docs/detector.md)")
     print(f"# written by  groupdet {ckpt.groupdet_version}")

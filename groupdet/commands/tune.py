@@ -6,7 +6,7 @@ Examples::
     groupdet tune pretrained --choose-cut                      # report only
     groupdet tune runs/shipped/best.pt --choose-cut --out cut.pt
 
-``--set inference.KEY=VALUE`` (``k``, ``symmetry``, ``linkage_cut``, ``score``;
+``--set inference.KEY=VALUE`` (``k``, ``symmetry``, ``linkage_cut``, ``fill_gaps``, ``score``;
 docs/recipes.md) changes how the checkpoint turns its affinity into groups and scores; the weights and the architecture are
 copied unchanged. ``inference.k=selected`` is the k rule the training's selection chose
 (``provenance["val_k"]``). ``--choose-cut`` scores the checkpoint as trained (one view) on
@@ -31,8 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="inference.KEY=VALUE",
-        help="an inference setting: inference.k, inference.symmetry, inference.linkage_cut or "
-        "inference.score (repeatable)",
+        help="an inference setting: inference.k, inference.symmetry, inference.linkage_cut, "
+        "inference.fill_gaps or inference.score (repeatable)",
     )
     parser.add_argument(
         "--choose-cut",
@@ -72,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         "k": ckpt.k_mode,
         "symmetry": ckpt.symmetry,
         "linkage_cut": ckpt.config.linkage_cut,
+        "fill_gaps": ckpt.config.fill_gaps,
         "score": ckpt.score,
     }
     recipe_inf = (ckpt.recipe or {}).get("inference") or before
@@ -135,7 +136,8 @@ def run(args: argparse.Namespace) -> int:
         recipe = {**ckpt.recipe, "inference": {**recipe_inf, **asked}}
         if args.choose_cut:
             recipe["inference"]["linkage_cut"] = after["linkage_cut"]
-    net = replace(ckpt, config=replace(ckpt.config, linkage_cut=after["linkage_cut"])).build()
+    config = replace(ckpt.config, linkage_cut=after["linkage_cut"], fill_gaps=after["fill_gaps"])
+    net = replace(ckpt, config=config).build()
     save_checkpoint(
         out,
         net,

@@ -56,6 +56,12 @@ class DetectorConfig(Validated):
         linkage_cut: with ``k_mode="linkage"``, the mean affinity a merge of average
             linkage needs (the cut of ``1 - Y'`` is ``1 - linkage_cut``); an inference
             setting, no effect on the network or its training (default 0.5).
+        fill_gaps: the longest gap inside a track, in seconds, that the detector fills in
+            before reading a window (:func:`groupdet.tracks.fill_gaps`: the box interpolated
+            between the sightings either side, as a tracker's interpolation does), so that a
+            missed box does not read as the person being elsewhere; 0 fills nothing (the
+            paper's input, the default), ``inf`` every gap. An inference setting, no effect on
+            the network or its training.
     """
 
     lstm_hidden: int = 32
@@ -73,6 +79,7 @@ class DetectorConfig(Validated):
     no_residual: bool = False
     recency_halflife: float = 0.0
     linkage_cut: float = 0.5
+    fill_gaps: float = 0.0
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -87,6 +94,7 @@ class DetectorConfig(Validated):
         **{name: [BOOLEAN] for name in ABLATIONS.values()},
         "recency_halflife": [Interval(float, 0, None)],
         "linkage_cut": [Interval(float, 0, 1, closed="neither")],
+        "fill_gaps": [Interval(float, 0, None)],
     }
 
     def check(self) -> None:

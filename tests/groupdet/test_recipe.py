@@ -62,7 +62,7 @@ def test_shipped_recipes_load_and_write_back_equal(name):
 
 def test_sections_are_the_config_records_fields_and_default_to_the_paper():
     recipe = recipe_from_text(MINIMAL)
-    assert set(recipe.model) == _names(DetectorConfig, ["linkage_cut"]) | {"ablation"}
+    assert set(recipe.model) == _names(DetectorConfig, ["linkage_cut", "fill_gaps"]) | {"ablation"}
     assert set(recipe.loss) == _names(LossConfig)
     assert set(recipe.optim) == _names(TrainConfig, ["seed", "loss", "augment", "k_mode"])
     assert set(recipe.data["augment"]) == _names(AugmentConfig)
@@ -78,6 +78,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
         "k": "selected",
         "symmetry": "none",
         "linkage_cut": 0.5,
+        "fill_gaps": 0.0,
         "score": "product",
     }
     # A recipe is immutable; its sections are copies.

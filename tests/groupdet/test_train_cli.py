@@ -3,6 +3,7 @@
 bit for bit, every bad input is refused before any work (exit 2, one line), and ``tune``
 copies a checkpoint with other inference settings and the same weights."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -134,15 +135,17 @@ def test_an_earlier_run_is_kept_unless_resumed_or_replaced(run, tmp_path, capsys
 def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp_path, capsys):
     src, dst = run / "best.pt", tmp_path / "tuned.pt"
     argv = ["tune", str(src), "--set", "inference.symmetry=ground", "--set", "inference.k=linkage"]
-    argv += ["--set", "inference.score=odds"]
+    argv += ["--set", "inference.score=odds", "--set", "inference.fill_gaps=1.5"]
     assert main(argv + ["--why", "read it so", "--out", str(dst)]) == 0
     a, b = load_checkpoint(src), load_checkpoint(dst)
     assert (b.symmetry, b.k_mode, b.score) == ("ground", "linkage", "odds")
+    assert (a.config.fill_gaps, b.config.fill_gaps) == (0.0, 1.5)
     assert a.score == "product" and _same_weights(src, dst)
-    assert b.config == a.config and Recipe(b.recipe).inference == {
+    assert replace(b.config, fill_gaps=0.0) == a.config and Recipe(b.recipe).inference == {
         "k": "linkage",
         "symmetry": "ground",
         "linkage_cut": 0.5,
+        "fill_gaps": 1.5,
         "score": "odds",
     }
     record = b.provenance["inference_set"][-1]
@@ -150,6 +153,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "k": a.k_mode,
         "symmetry": "none",
         "linkage_cut": 0.5,
+        "fill_gaps": 0.0,
         "score": "product",
     }
     assert record["to"]["symmetry"] == "ground" and record["why"] == "read it so"
