@@ -23,9 +23,11 @@ __all__ = ["RECIPES", "RowRecipe", "base_recipe", "row_recipe"]
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Recipe name -> its file: ``shipped`` is how ``groupdet/weights/pretrained.pt`` is made,
-#: ``paper`` the paper's settings.
+#: ``prior-per-window`` the shipped recipe before recency weighting (log E35; most rows start
+#: from it), ``paper`` the paper's settings.
 RECIPES: dict[str, Path] = {
     "shipped": ROOT / "recipes" / "shipped.yaml",
+    "prior-per-window": ROOT / "recipes" / "prior-per-window.yaml",
     "paper": ROOT / "recipes" / "paper.yaml",
 }
 

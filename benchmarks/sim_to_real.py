@@ -22,7 +22,7 @@ setting is the row's recipe, fixed in this file before the runs.
 
 **Rows** (:data:`ROWS`): a row is a recipe plus overrides, ``(name, recipe, overrides,
 data)``: ``recipe`` names a recipe file (``benchmarks.recipes.RECIPES``: ``recipes/shipped.yaml``,
-``recipes/paper.yaml``), ``overrides`` are ``key.path=value`` strings as ``groupdet train
+``recipes/prior-per-window.yaml``, ``recipes/paper.yaml``), ``overrides`` are ``key.path=value`` strings as ``groupdet train
 --set`` reads them (``docs/recipes.md``), ``data`` is one of
 :data:`DATA_KINDS`; the benchmark supplies the data sources of each fold and the seed.
 Rows of :data:`READINGS` train nothing: they read a row's runs as an ensemble of seeds, at
@@ -187,76 +187,80 @@ def _rows() -> tuple[Row, ...]:
     rows = [
         Row(
             "sim+real",
-            "shipped",
+            "prior-per-window",
             _DEFAULT,
             "sim+real",
             "simulated crowds + the two training scenes",
         ),
-        Row("real", "shipped", _DEFAULT, "real", "the two training scenes only"),
+        Row("real", "prior-per-window", _DEFAULT, "real", "the two training scenes only"),
         Row(
             "sim",
-            "shipped",
+            "prior-per-window",
             _DEFAULT,
             "sim",
             "simulated crowds only (zero-shot on every real scene)",
         ),
         Row(
             "paper-size",
-            "shipped",
+            "prior-per-window",
             _DEFAULT + _PAPER_SIZE,
             "sim+real",
             "the paper's size: 5 layers x 8 heads, width 104",
         ),
     ]
     rows += [
-        Row(a, "shipped", (*_DEFAULT, f"model.ablation={a}"), "sim+real", f"ablation: {t}")
+        Row(a, "prior-per-window", (*_DEFAULT, f"model.ablation={a}"), "sim+real", f"ablation: {t}")
         for a, t in _ABLATION_TEXT.items()
     ]
     rows += [
         Row(
             "per-window",
-            "shipped",
+            "prior-per-window",
             ("optim.affinity_prior=0",),
             "sim+real",
             "BCE averaged per window, then over windows",
         ),
         Row(
             "prior",
-            "shipped",
+            "prior-per-window",
             ("loss.per_window=false",),
             "sim+real",
             "affinity output bias initialised at the prior 0.05",
         ),
         Row(
             "real prior",
-            "shipped",
+            "prior-per-window",
             ("loss.per_window=false",),
             "real",
             "the two training scenes only, affinity prior 0.05",
         ),
         Row(
             "sim prior",
-            "shipped",
+            "prior-per-window",
             ("loss.per_window=false",),
             "sim",
             "simulated crowds only, affinity prior 0.05",
         ),
     ]
-    # The shipped recipe: the affinity prior and the per-window BCE together (log E10).
+    # The shipped recipe until log E35: the affinity prior and the per-window BCE together
+    # (log E10).
     for prefix, data in (("", "sim+real"), ("real ", "real"), ("sim ", "sim")):
         rows.append(
             Row(
                 f"{prefix}prior per-window",
-                "shipped",
+                "prior-per-window",
                 (),
                 data,
-                f"{prefix or 'sim + real, '}the shipped recipe",
+                f"{prefix or 'sim + real, '}the shipped recipe before log E35",
             )
         )
+    # The shipped recipe since log E35: prior per-window with recency weighting (half-life 3)
+    # and the missed boxes filled in at inference.
+    rows.append(Row("shipped", "shipped", (), "sim+real", "the shipped recipe (log E35)"))
     rows += [
         Row(
             f"prior per-window {a}",
-            "shipped",
+            "prior-per-window",
             (f"model.ablation={a}",),
             "sim+real",
             f"ablation of the shipped recipe: {t}",
@@ -268,7 +272,7 @@ def _rows() -> tuple[Row, ...]:
         rows.append(
             Row(
                 f"{prefix}prior per-window 50",
-                "shipped",
+                "prior-per-window",
                 _FIFTY,
                 data,
                 f"{prefix}shipped recipe, 50 epochs",
@@ -277,7 +281,7 @@ def _rows() -> tuple[Row, ...]:
     rows.append(
         Row(
             "prior per-window paper-size",
-            "shipped",
+            "prior-per-window",
             _PAPER_SIZE,
             "sim+real",
             "the shipped recipe at the paper's size",
@@ -287,7 +291,7 @@ def _rows() -> tuple[Row, ...]:
         rows.append(
             Row(
                 f"{prefix}prior per-window constant",
-                "shipped",
+                "prior-per-window",
                 _CONSTANT,
                 data,
                 f"{prefix}shipped recipe, a constant learning rate",
@@ -296,7 +300,7 @@ def _rows() -> tuple[Row, ...]:
     rows.append(
         Row(
             "linkage",
-            "shipped",
+            "prior-per-window",
             (*_DEFAULT, "selection.k=linkage"),
             "sim+real",
             "average linkage at 0.5 fixed as the k rule",

@@ -1,9 +1,13 @@
 # How groupdet/weights/pretrained.pt was made (docs/detector.md, "The shipped model"): the
-# paper's model at a smaller size (width 32, 2 layers, 4 heads), trained on the three bundled
-# UCY scenes mixed with simulated crowds (16 ETH/UCY-format sequences at a quarter of their
-# windows each, and the JRDB-like campus panorama at half), the epoch and k rule chosen on
+# paper's model at a smaller size (width 32, 2 layers, 4 heads), its track distance weighted
+# towards the key frame (half-life 3 window frames, so that a person who walks away reads as
+# apart within the window), trained on the three bundled UCY scenes mixed with simulated
+# crowds (16 ETH/UCY-format sequences at a quarter of their windows each, and the JRDB-like
+# campus panorama at half), the epoch and k rule chosen on
 # held-out simulated sequences (seed 102 of the 8 scenarios, two campus sequences), never on
-# a UCY scene; read with average linkage and the ground-plane symmetry. Keys left out take
+# a UCY scene; read with average linkage and the ground-plane symmetry, each track's missed
+# boxes between two sightings filled in first (fill_gaps, chosen on simulated validation
+# streams; benchmarks/results/sim_to_real_log.md, E35). Keys left out take
 # their defaults (the paper's; docs/recipes.md).
 #
 #   benchmarks/make_training_data.sh runs/simdata 2 shipped    # the simulated data
@@ -12,6 +16,7 @@ model:
   dim: 32
   layers: 2
   heads: 4
+  recency_halflife: 3.0
 loss:
   bce: 1.0
   eig: 0.01
@@ -64,4 +69,5 @@ inference:
   k: linkage
   symmetry: ground
   linkage_cut: 0.5
+  fill_gaps: .inf
 seed: 0

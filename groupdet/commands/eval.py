@@ -106,7 +106,6 @@ def model_spacing(model: str) -> float:
     """
     from ..checkpoint import load_checkpoint
     from ..errors import SpecError
-    from ..registry import PRETRAINED_SPACING_M, pretrained_path
 
     paths = _checkpoint_paths(model)
     if not paths or not all(p.is_file() for p in paths):
@@ -121,11 +120,6 @@ def model_spacing(model: str) -> float:
             raise SpecError(
                 f"--spacing model: checkpoint {path} records no training spacing (provenance 'spacing_m'; "
                 "trained before groupdet recorded it, or on pixel data only); give METERS"
-                + (
-                    f" (the shipped model's metric training windows: {PRETRAINED_SPACING_M} m, docs/detector.md)"
-                    if path == pretrained_path()
-                    else ""
-                )
             )
         values.append(float(value))
     return sum(values) / len(values)

@@ -614,10 +614,15 @@ def test_eval_spacing_model_reads_the_spacing_the_checkpoint_was_trained_at(tmp_
     )
     assert json.loads(ens.read_text())["spacing"]["target_m"] == pytest.approx(recorded)
     capsys.readouterr()
+    import torch
+
+    payload = torch.load(run.best_path, weights_only=True)
+    del payload["provenance"]["spacing_m"]  # as checkpoints written before it was recorded
+    older = tmp_path / "older.pt"
+    torch.save(payload, older)
     for model, message in (
         ("baseline:giou", "is not a checkpoint and records no training spacing"),
-        ("pretrained", "records no training spacing (provenance 'spacing_m'"),
-        ("pretrained", "give METERS (the shipped model's metric training windows: 0.792 m"),
+        (str(older), "records no training spacing (provenance 'spacing_m'"),
     ):
         with pytest.raises(SystemExit) as exc:
             raise SystemExit(
@@ -638,3 +643,8 @@ def test_eval_spacing_model_reads_the_spacing_the_checkpoint_was_trained_at(tmp_
             )
         assert exc.value.code == 2 and not (tmp_path / "no.json").exists()
         assert message in capsys.readouterr().err
+    # The shipped model records the spacing of its metric training windows.
+    args = ["eval", "--data", f"biwi:{test_scene}", "--model", "pretrained", "--spacing", "model"]
+    assert main(args + ["--json", str(tmp_path / "shipped.json"), "--no-progress"]) == 0
+    shipped = json.loads((tmp_path / "shipped.json").read_text())["spacing"]
+    assert shipped["target_m"] == pytest.approx(0.7926, abs=1e-4)

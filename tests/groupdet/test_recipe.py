@@ -39,10 +39,12 @@ def _names(cls, skip=()):
 def test_every_detector_recipe_is_one_of_the_tested_ones():
     # the policy's recipes (nav-*.yaml) have their own loader, simcrowd.nav.recipe
     found = {p.stem for p in RECIPES.glob("*.yaml") if not p.stem.startswith("nav-")}
-    assert found == {"paper", "shipped", "smoke", "sim-smoke", "robust"}
+    assert found == {"paper", "shipped", "prior-per-window", "smoke", "sim-smoke", "robust"}
 
 
-@pytest.mark.parametrize("name", ["paper", "shipped", "smoke", "sim-smoke", "robust"])
+@pytest.mark.parametrize(
+    "name", ["paper", "shipped", "prior-per-window", "smoke", "sim-smoke", "robust"]
+)
 def test_shipped_recipes_load_and_write_back_equal(name):
     recipe = load_recipe(RECIPES / f"{name}.yaml")
     text = recipe.to_yaml()
@@ -215,10 +217,14 @@ def test_the_shipped_recipe_is_how_the_shipped_checkpoint_was_made():
     assert [(s["spec"], s["weight"]) for s in recipe.data["train"]] == [
         (s["name"], s["weight"]) for s in prov["train_sets"]
     ]
-    assert recipe.data["val"] == prov["val"] and "--train-key-every 3" in prov["command"]
+    assert prov["command"].startswith("groupdet train --recipe ")  # trained from a recipe
     assert recipe.data["key_every"] == 3
     assert (ckpt.k_mode, ckpt.symmetry) == (recipe.inference["k"], recipe.inference["symmetry"])
+    assert ckpt.config.fill_gaps == recipe.inference["fill_gaps"] == float("inf")
     assert Recipe(ckpt.recipe) == recipe  # the checkpoint carries it
+    # Set after training by `groupdet tune`, which records what it changed and why.
+    (tuned,) = prov["inference_set"]
+    assert tuned["from"]["fill_gaps"] == 0.0 and tuned["to"]["fill_gaps"] == float("inf")
 
 
 def test_training_from_a_recipe_is_bit_for_bit_the_train_call(tmp_path):

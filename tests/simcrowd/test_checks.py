@@ -42,12 +42,11 @@ EXPECTED_FAILURES = {
     (
         "pair-with-dropped-boxes",
         "pretrained",
-    ): "splits the pair seen by the fixed panorama in 5 of 7 windows",
+    ): "splits the pair seen by the fixed panorama in 2 of 7 windows",
     (
         "standing-group-with-passers-by",
         "pretrained",
     ): "joins a passer-by to the standing group in 1 of 15 windows",
-    ("leaver-relabelled", "pretrained"): "the leaver is predicted apart 4.7 s after leaving",
     (
         "standing-group-with-passers-by",
         "baseline:giou",

@@ -310,11 +310,15 @@ def test_a_checkpoint_that_used_a_retired_option_is_refused_naming_key_and_commi
     assert f"config.{key}" in text and RETIRED_IN in text and repr(value) in text
 
 
-def test_the_shipped_checkpoint_loads_without_its_retired_keys():
+def test_the_shipped_checkpoint_is_written_by_this_code_and_holds_no_retired_key():
+    """The shipped checkpoint was trained from a recipe after the options of
+    :mod:`groupdet.retired` left; older checkpoints that hold them at their neutral values
+    still load (test above)."""
     from groupdet.checkpoint import load_checkpoint
     from groupdet.detector import pretrained_path
+    from groupdet.retired import RETIRED
 
     stored = torch.load(pretrained_path(), weights_only=True)["config"]
-    assert stored["node_input"] == "boxes" and stored["pair_features"] is False
+    assert not set(RETIRED) & set(stored)
     ckpt = load_checkpoint(pretrained_path())
-    assert "node_input" not in ckpt.config.to_dict()
+    assert ckpt.config.to_dict() == stored

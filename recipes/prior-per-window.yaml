@@ -1,0 +1,70 @@
+# The shipped recipe until log E35 (benchmarks/results/sim_to_real_log.md), kept because the
+# rows of benchmarks/sim_to_real.py start from it (docs/detector.md, "The previous shipped
+# model"); recipes/shipped.yaml is this recipe with recency weighting and fill_gaps. It made
+# the previous groupdet/weights/pretrained.pt (in the git history before E35): the
+# paper's model at a smaller size (width 32, 2 layers, 4 heads), trained on the three bundled
+# UCY scenes mixed with simulated crowds (16 ETH/UCY-format sequences at a quarter of their
+# windows each, and the JRDB-like campus panorama at half), the epoch and k rule chosen on
+# held-out simulated sequences (seed 102 of the 8 scenarios, two campus sequences), never on
+# a UCY scene; read with average linkage and the ground-plane symmetry. Keys left out take
+# their defaults (the paper's; docs/recipes.md).
+#
+#   benchmarks/make_training_data.sh runs/simdata 2 shipped    # the simulated data
+#   groupdet train --recipe recipes/prior-per-window.yaml --out runs/prior-per-window
+model:
+  dim: 32
+  layers: 2
+  heads: 4
+loss:
+  bce: 1.0
+  eig: 0.01
+  count: 0.01
+  per_window: true
+optim:
+  epochs: 25
+  lr: 5.0e-3
+  batch_size: 8
+  affinity_prior: 0.05
+data:
+  train:
+  - {spec: ucy:zara01, weight: 1.0}
+  - {spec: ucy:zara02, weight: 1.0}
+  - {spec: ucy:students03, weight: 1.0}
+  - {spec: biwi:runs/simdata/world/plaza_100, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/plaza_101, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/crossing_100, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/crossing_101, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/corridor_100, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/corridor_101, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/campus_100, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/campus_101, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/station_100, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/station_101, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/cafe_100, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/cafe_101, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/queue_100, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/queue_101, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/bottleneck_100, weight: 0.25}
+  - {spec: biwi:runs/simdata/world/bottleneck_101, weight: 0.25}
+  - {spec: jrdb:runs/simdata/campus, weight: 0.5}
+  val:
+  - biwi:runs/simdata/world/plaza_102
+  - biwi:runs/simdata/world/crossing_102
+  - biwi:runs/simdata/world/corridor_102
+  - biwi:runs/simdata/world/campus_102
+  - biwi:runs/simdata/world/station_102
+  - biwi:runs/simdata/world/cafe_102
+  - biwi:runs/simdata/world/queue_102
+  - biwi:runs/simdata/world/bottleneck_102
+  - jrdb:runs/simdata/campus_val
+  key_every: 3
+  augment:
+    crop: 24
+  prepare: benchmarks/make_training_data.sh runs/simdata 2 shipped
+selection:
+  k: best
+inference:
+  k: linkage
+  symmetry: ground
+  linkage_cut: 0.5
+seed: 0
