@@ -23,6 +23,7 @@ import numpy as np
 from . import forces
 from .agents import WALK, People
 from .forces import clip_ufunc
+from .groups import wander_all
 from .state import RobotPose
 from .steering import (
     SteeringParams,
@@ -309,8 +310,11 @@ def step_many(sims: Sequence) -> None:
         s.step()
     if not together:
         return
-    for s in together:
-        s.begin_step()
+    if len(together) < STACK_MIN:
+        for s in together:
+            s.begin_step()
+    else:
+        _begin_steps(together)
     worlds = []
     for s in together:
         robot = s.world.robot_pose() if s.robot_visible else None
@@ -342,6 +346,88 @@ def step_many(sims: Sequence) -> None:
             s.world.step(np.zeros((0, 2)), dt)
         s.step_index += 1
         s.time = s.step_index * dt
+
+
+def _begin_steps(sims: Sequence) -> None:
+    """:meth:`~simcrowd.crowd.simulation.Simulation.begin_step` of every simulation, each
+    world's events in their order (arrivals, standing groups, queues, walking groups, then the
+    robot's command), phase by phase over the worlds: the standing groups' idle motions of the
+    worlds where nobody joins or leaves them (:func:`_wander_many`, each world's normal draws
+    from its own generator) and the standing members' targets (their spots) of all worlds
+    each in one set of array operations."""
+    quiet = []
+    for s in sims:
+        b = s.behaviour
+        b._arrivals(s.time)
+        if b._standing_quiet():
+            quiet.append(b)
+        else:
+            b._standing_draws()
+    _wander_many(quiet)
+    at_rows, rings, idles = [], [], []
+    for s in sims:
+        b = s.behaviour
+        rows, _ = b._standing_rows()
+        if rows.size:
+            with_members = [sg for sg in b.standing if sg.members]
+            rings += [sg._ring_rows() for sg in with_members]
+            idles += [sg._idle_rows() for sg in with_members]
+            at_rows.append((s.people, rows))
+    if at_rows:  # (groups.standing_spots of every world: the same sums)
+        spots = np.concatenate(rings) + np.concatenate(idles)
+        at = 0
+        for people, rows in at_rows:
+            k = rows.shape[0]
+            people.target[rows] = spots[at : at + k]
+            at += k
+    for s in sims:
+        b = s.behaviour
+        b._incoming_targets()
+        b._queue_events()
+        if b._walk_events:
+            b._walking_events()
+        if s.robot is not None:
+            s.robot.control(s.dt)
+
+
+def _wander_many(behaviours: Sequence) -> None:
+    """:func:`~simcrowd.crowd.groups.wander_all` of every behaviour's standing groups: each
+    world's normal draws in one call to its own generator (as there), the offsets of every
+    world advanced by one set of array operations (the same products and sums per row)."""
+    a = None
+    rows, keys, groups, scale, noise = [], [], [], [], []
+    for b in behaviours:
+        moving = [g for g in b.standing if g.spec.idle > 0]
+        if not moving:
+            continue
+        a_w = math.exp(-b.dt / 2.0)  # (wander's default timescale)
+        if a is None:
+            a = a_w
+        elif a_w != a:  # (another time step: on its own)
+            wander_all(b.standing, b.dt, b.rng)
+            continue
+        root = math.sqrt(1 - a * a)
+        k_w = 0
+        for g in moving:
+            key = tuple(g.members)
+            hit = g._idle_cache
+            rows.append(hit[1] if hit is not None and hit[0] == key else g._idle_rows())
+            keys.append(key)
+            groups.append(g)
+            scale.append(g.spec.idle * root)
+            k_w += len(key)
+        noise.append(b.rng.normal(size=(k_w, 2)))
+    if not groups:
+        return
+    sizes = [len(k) for k in keys]
+    cat = np.concatenate
+    after = a * cat(rows) + np.repeat(scale, sizes)[:, None] * cat(noise)
+    at = 0
+    for g, key, k in zip(groups, keys, sizes):
+        part = after[at : at + k]
+        g.idle.update(zip(key, part))
+        g._idle_cache = (key, part)
+        at += k
 
 
 def _facing(sims: Sequence) -> np.ndarray:

@@ -323,15 +323,30 @@ class Behaviour(WalkingGroups):
                 self._place_pending(si)
 
     def _standing_events(self) -> None:
-        people = self.people
-        mode, group = people.mode, people.group
+        if self._standing_quiet():  # the idle motions are all that is drawn, in one call
+            wander_all(self.standing, self.dt, self.rng)
+        else:
+            self._standing_draws()
+        # spots -> targets (the members' rows of all groups at once; those walking up to a
+        # group are no member of any)
+        rows, _ = self._standing_rows()
+        if rows.size:
+            self.people.target[rows] = standing_spots([sg for sg in self.standing if sg.members])
+        self._incoming_targets()
+
+    def _standing_quiet(self) -> bool:
+        """Whether no standing group lets anybody join or leave (their idle motions are then
+        all that a step draws for them)."""
         if self._quiet[0] != len(self.standing):  # (groups are only ever added)
             specs = [sg.spec for sg in self.standing]
             self._quiet = (len(specs), all(s.leave_rate <= 0 and s.join_rate <= 0 for s in specs))
-        quiet = self._quiet[1]
-        if quiet:  # nobody leaves or joins: the idle motions are all that is drawn, in one call
-            wander_all(self.standing, self.dt, self.rng)
-        for sg in () if quiet else self.standing:
+        return self._quiet[1]
+
+    def _standing_draws(self) -> None:
+        """Each standing group in turn: its idle motion, a member leaving, a passer-by joining."""
+        people = self.people
+        mode, group = people.mode, people.group
+        for sg in self.standing:
             spec = sg.spec
             sg.wander(self.dt, self.rng)
             # a member leaves
@@ -357,11 +372,10 @@ class Behaviour(WalkingGroups):
                         people.mode[row] = APPROACH
                         sg.incoming.add(pid)
                         self._standing_of[pid] = sg
-        # spots -> targets (the members' rows of all groups at once; those walking up to a
-        # group are no member of any)
-        rows, _ = self._standing_rows()
-        if rows.size:
-            people.target[rows] = standing_spots([sg for sg in self.standing if sg.members])
+
+    def _incoming_targets(self) -> None:
+        """The targets of those walking up to a standing group: their spot on its circle."""
+        people = self.people
         for sg in self.standing:
             for pid in sg.incoming:
                 row = people.row(pid)

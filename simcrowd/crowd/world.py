@@ -58,6 +58,10 @@ class World:
         self._robot_slot = -1
         self._n_batch = 0
         self._in_order = False
+        # the velocities pymunk takes, one row per body in its order (kept while the bodies
+        # stay: rows nobody writes stay 0), and the batch buffer that exports them
+        self._vel = np.zeros((0, 2))
+        self._vel_buf: pb.Buffer | None = None
         self._dirty = True
 
     # ------------------------------------------------------------------ people
@@ -95,6 +99,9 @@ class World:
         pb.get_space_bodies(self.space, pb.BodyFields.BODY_ID, self._buf)
         ids = np.frombuffer(self._buf.int_buf(), dtype=np.uintp).copy()
         self._n_batch = ids.shape[0]
+        self._vel = np.zeros((self._n_batch, 2))
+        self._vel_buf = pb.Buffer()
+        self._vel_buf.set_float_buf(self._vel.reshape(-1))
         row_of = {int(b): k for k, b in enumerate(ids)}
         self._slots = np.array([row_of[b.id] for b in self._bodies], np.int64)
         self._robot_slot = row_of[self._robot.id] if self._robot is not None else -1
@@ -122,17 +129,14 @@ class World:
         """
         if self._dirty:
             self._sync_slots()
-        full = np.zeros((self._n_batch, 2))
+        full = self._vel
         if self._in_order:
             full[: self._slots.shape[0]] = velocity
         else:
             full[self._slots] = velocity
         if self._robot is not None:
             full[self._robot_slot] = tuple(self._robot.velocity)
-        flat = full.reshape(-1)
-        buf = pb.Buffer()
-        buf.set_float_buf(flat)
-        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, buf)
+        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._vel_buf)
         self.space.step(dt)
         return self.state()
 

@@ -480,15 +480,17 @@ class GroupNavEnv(gym.Env):
         seen, truth = self._perceive(rxy, standing)
         return self._build(*seen.people(), rxy, age=seen.age), truth
 
-    def _perceive(self, rxy: np.ndarray, standing: np.ndarray | None = None):
+    def _perceive(self, rxy: np.ndarray, standing: np.ndarray | None = None, seen=None):
         """The perceived part of :meth:`_observe`: ``(Perceived, truth dict)``, the sensor
-        model's view of the latest frame with the parts of ``perceived_truth`` made true."""
+        model's view of the latest frame (``seen``, when the caller has it from the
+        perception of that frame) with the parts of ``perceived_truth`` made true."""
         p = self.sim.people
         truth = {
             "n_humans": int(self.sim.n),
             "n_groups": int(len(np.unique(p.group[p.group >= 0]))),
         }
-        seen = self._perception.observe(self._frames[-1], self._sensor_rng)
+        if seen is None:
+            seen = self._perception.observe(self._frames[-1], self._sensor_rng)
         if self.perceived_truth:
             if standing is None:
                 standing = (p.mode == STAND) | (p.mode == QUEUE)

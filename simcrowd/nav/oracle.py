@@ -50,8 +50,9 @@ def clone_simulation(sim: Any) -> Any:
     import pymunk.batch as pb
 
     world = sim.world
-    # pymunk.batch's buffer is a C object that cannot be copied; the copy gets a fresh one
-    memo = {id(world._buf): pb.Buffer()}
+    # pymunk.batch's buffers are C objects that cannot be copied; the copy gets a fresh one
+    # (and its velocity buffer anew when it maps its rows)
+    memo = {id(world._buf): pb.Buffer(), id(world._vel_buf): None}
     out = copy.deepcopy(sim, memo)
     out.world._dirty = True  # body ids differ in the copy: map rows again
     return out

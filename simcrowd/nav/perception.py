@@ -248,6 +248,33 @@ class Perception:
     def observe(self, frame: FrameState, rng: np.random.Generator) -> Perceived:
         """Take the image of ``frame`` (the robot's pose in ``frame.robot``) and report the
         tracked people. ``rng`` draws the sensor's noise."""
+        seen = self.observe_tracks(frame, rng)
+        if isinstance(seen, Perceived):
+            return seen
+        return self.grouped(seen, self.grouper.predict(seen[0]))
+
+    def grouped(self, pending: tuple, pred) -> Perceived:
+        """The people :meth:`observe_tracks` left to group (``pending``), with ``pred`` the
+        grouper's prediction of its window."""
+        _, pos, vel, age, person = pending
+        labels = np.asarray(pred.labels, np.int64)
+        size = np.bincount(labels)[labels]
+        return Perceived(
+            pos=pos,
+            vel=vel,
+            radius=np.full(len(pos), self.body.radius),
+            group=np.where(size >= 2, labels, -1),
+            standing=np.hypot(*vel.T) < 0.3,
+            confidence=np.asarray(pred.scores, np.float64),
+            age=age,
+            person=person,
+        )
+
+    def observe_tracks(self, frame: FrameState, rng: np.random.Generator):
+        """:meth:`observe` up to the grouper: the Perceived when nobody is reported, else
+        ``(window, pos, vel, age, person)``: the window of the reported tracks' boxes for the
+        grouper and what :meth:`grouped` needs (the tracks' positions ``float64[k, 2]`` m,
+        velocities m/s, ages s and person ids)."""
         from ..sensors.pipeline import sense
 
         cam = self.sensor.camera
@@ -286,22 +313,13 @@ class Perception:
         if not rep.size:
             return Perceived.empty()
         pos, vel = trk.x[rep, :2].copy(), trk.x[rep, 2:].copy()
-        group, conf = self._group(trk.ids[rep], pos, frame)
-        return Perceived(
-            pos=pos,
-            vel=vel,
-            radius=np.full(rep.size, self.body.radius),
-            group=group,
-            standing=np.hypot(*vel.T) < 0.3,
-            confidence=conf,
-            age=trk.age()[rep],
-            person=trk.person[rep].copy(),
-        )
+        window = self._window(trk.ids[rep], pos, frame)
+        return window, pos, vel, trk.age()[rep], trk.person[rep].copy()
 
-    def _group(self, tids: np.ndarray, pos: np.ndarray, frame: FrameState):
-        """Group labels ``int64[k]`` (-1 alone) and confidences ``float64[k]`` of the
-        reported tracks ``tids`` (at ``pos``, m); a track missed now enters the window with
-        the box of its predicted position at the current frame."""
+    def _window(self, tids: np.ndarray, pos: np.ndarray, frame: FrameState):
+        """The grouper's window (a TrackWindow) of the reported tracks ``tids`` (at ``pos``,
+        m); a track missed now enters it with the box of its predicted position at the
+        current frame."""
         from groupdet.tracks import TrackWindow
 
         from ..sensors.cameras import project_rows
@@ -358,10 +376,7 @@ class Perception:
             source="simcrowd",
             sequence="nav",
         )
-        pred = self.grouper.predict(window)
-        labels = np.asarray(pred.labels, np.int64)
-        size = np.bincount(labels)[labels]
-        return np.where(size >= 2, labels, -1), np.asarray(pred.scores, np.float64)
+        return window
 
 
 def with_truth(

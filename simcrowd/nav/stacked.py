@@ -74,12 +74,20 @@ def begin_many(envs: Sequence, actions: Sequence) -> None:
         e._pending = (before[k].copy(), goal_before[k], vx, vy)
 
 
-def finish_many(envs: Sequence) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, list]:
+def finish_many(
+    envs: Sequence, group_batch: bool = False
+) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, list]:
     """:meth:`GroupNavEnv.finish_step` of every env of ``envs`` (each after its
     :meth:`~GroupNavEnv.begin_step` and its simulation steps; they must be
     :func:`stackable`): ``(obs, rewards float64[E], terminated bool[E], truncated bool[E],
     infos)``, ``obs`` the observations batched (a leading ``E`` axis), each row bit for bit
-    the env's own."""
+    the env's own.
+
+    ``group_batch`` (perceived observations): the grouper reads the windows of all
+    episodes in one ``predict_many`` call instead of one ``predict`` per episode; faster, but
+    a learned grouper's batched forward pass is not bit for bit its per-window one (BLAS
+    rounding depends on the batch; affinities about 1e-6 apart), so a group label or
+    confidence may differ from the single env's."""
     E = len(envs)
     first = envs[0]
     pend = [e._pending for e in envs]
@@ -133,6 +141,7 @@ def finish_many(envs: Sequence) -> tuple[dict, np.ndarray, np.ndarray, np.ndarra
     truncated = np.zeros(E, bool)
     infos: list = []
     inputs: list = []
+    later: list = []  # (perceived, group_batch) episodes whose grouping waits
     for k, e in enumerate(envs):
         n = int(counts[k])
         a, b = int(starts[k]), int(starts[k]) + n
@@ -201,6 +210,12 @@ def finish_many(envs: Sequence) -> tuple[dict, np.ndarray, np.ndarray, np.ndarra
             inputs.append(
                 (p.position, p.velocity, p.radius, p.group, standing[a:b], None, rxy, None)
             )
+        elif group_batch:  # (grouped below, every episode's window in one call)
+            e._record_frame(rxy)
+            tracks = e._perception.observe_tracks(e._frames[-1], e._sensor_rng)
+            later.append((k, rxy, standing[a:b], tracks, info))
+            inputs.append(None)
+            info["truth"] = None  # (its place among the keys)
         else:
             e._record_frame(rxy)
             seen, truth = e._perceive(rxy, standing[a:b])
@@ -212,8 +227,35 @@ def finish_many(envs: Sequence) -> tuple[dict, np.ndarray, np.ndarray, np.ndarra
             e.recorder.finish(success, collision, timeout, outside)
             info["episode_metrics"] = e.recorder.metrics()
         infos.append(info)
+    if later:
+        _group_together(envs, later, inputs)
     obs = build_many(first._layout, envs, inputs)
     return obs, rewards, terminated, truncated, infos
+
+
+def _group_together(envs: Sequence, later: Sequence, inputs: list) -> None:
+    """The grouping and the rest of the perception of the episodes ``later`` holds
+    (``(episode, robot xy, standing, tracks, info)``, ``tracks`` what
+    :meth:`~simcrowd.nav.perception.Perception.observe_tracks` gave): the windows of the
+    episodes of one grouper in one ``predict_many`` call; their inputs and truths filled in."""
+    from .perception import Perceived
+
+    waiting: dict[int, list] = {}
+    for j, (k, _, _, tracks, _) in enumerate(later):
+        if not isinstance(tracks, Perceived):
+            waiting.setdefault(id(envs[k]._perception.grouper), []).append(j)
+    preds: dict[int, object] = {}
+    for js in waiting.values():
+        grouper = envs[later[js[0]][0]]._perception.grouper
+        got = grouper.predict_many([later[j][3][0] for j in js])
+        preds.update(zip(js, got))
+    for j, (k, rxy, st, tracks, info) in enumerate(later):
+        e = envs[k]
+        if j in preds:
+            tracks = e._perception.grouped(tracks, preds[j])
+        seen, truth = e._perceive(rxy, st, seen=tracks)
+        inputs[k] = (*seen.people(), rxy, seen.age)
+        info["truth"] = truth
 
 
 def _walls_hit(walls, after: np.ndarray, radius: np.ndarray) -> np.ndarray:

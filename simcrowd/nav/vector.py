@@ -21,6 +21,11 @@
   worker processes step the others (they ignore Ctrl-C and exit with this process); the
   results are gathered in episode order. On two cores, ``workers=2`` keeps both busy. With
   perceived observations a worker process runs its grouper's torch on one thread.
+- ``group_batch=True`` (off by default; perceived observations): the grouper reads the
+  windows of all the episodes a process steps together in one ``predict_many`` call instead
+  of one ``predict`` each. Faster with a learned grouper, but not bit for bit: its batched
+  forward pass rounds differently (affinities about 1e-6 apart), so a group label or
+  confidence of an episode may differ from the single env's.
 - Autoreset as gymnasium >= 1.0's ``AutoresetMode.NEXT_STEP`` (the default): the step after
   an episode ended resets it (its action is ignored; reward 0, not terminated, not
   truncated, the reset's observation and info). ``autoreset_mode="SameStep"`` resets in the
@@ -67,6 +72,8 @@ class EpisodeBatch:
         n: episodes. config, options: as :class:`GroupNavEnv`'s (``options`` may hold a
             parsed Scenario and a Grouper object). same_step: autoreset in the step that
             ended an episode (else in the next step). render_mode: each env's.
+        group_batch: perceived observations: the grouper reads every episode's window in
+            one batched call (:func:`~simcrowd.nav.stacked.finish_many`; not bit for bit).
     """
 
     def __init__(
@@ -76,15 +83,18 @@ class EpisodeBatch:
         options: Mapping[str, Any] | None = None,
         same_step: bool = False,
         render_mode: str | None = None,
+        group_batch: bool = False,
     ):
         options = dict(options or {})
         first = GroupNavEnv(config, render_mode=render_mode, **options)
-        if first._grouper is not None and "grouper" not in options:
-            options["grouper"] = first._grouper  # one grouper (loaded once) for all
+        if first._grouper is not None and isinstance(options.get("grouper", ""), str):
+            # one grouper (loaded once, from the config's or the option's model spec) for all
+            options["grouper"] = first._grouper
         self.envs = [first]
         for _ in range(n - 1):
             self.envs.append(GroupNavEnv(config, render_mode=render_mode, **options))
         self.same_step = same_step
+        self.group_batch = bool(group_batch)
         self.ended = np.zeros(n, bool)
         self._buf = create_empty_array(first.observation_space, n)
         # the ends of steps run stacked over the episodes (simcrowd.nav.stacked)
@@ -152,7 +162,7 @@ class EpisodeBatch:
         terminated = np.zeros(n, bool)
         truncated = np.zeros(n, bool)
         if together:
-            got, rw, te, tr, inf = finish_many([envs[i] for i in live])
+            got, rw, te, tr, inf = finish_many([envs[i] for i in live], self.group_batch)
             if len(live) == n:
                 obs = got
             else:
@@ -205,14 +215,16 @@ class EpisodeBatch:
             env.close()
 
 
-def _worker(conn, parent: int, n: int, config, options, same_step, render_mode) -> None:
+def _worker(
+    conn, parent: int, n: int, config, options, same_step, render_mode, group_batch
+) -> None:
     """A worker process: one :class:`EpisodeBatch`, commands from ``conn`` until ``close``."""
     from groupdet.workers import exit_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     exit_with_parent(parent)
     try:
-        batch = EpisodeBatch(n, config, options, same_step, render_mode)
+        batch = EpisodeBatch(n, config, options, same_step, render_mode, group_batch)
     except Exception as exc:  # reported to the parent, which raises it
         conn.send(("error", exc))
         return
@@ -305,6 +317,10 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
             ``W``: ``W`` blocks of episodes, the first stepped here while ``W - 1`` worker
             processes step the others); at most ``num_envs``.
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (or ``"NextStep"``) or ``SAME_STEP``.
+        group_batch: perceived observations: each process's grouper reads the windows of
+            all its episodes in one ``predict_many`` call (off by default: with a learned
+            grouper the batched forward pass is not bit for bit the per-window one, so an
+            episode's group labels and confidences may differ from the single env's).
         render_mode: None or ``"rgb_array"`` (:meth:`render` gives one picture per episode).
         **options: :class:`GroupNavEnv`'s options (fields of NavConfig).
 
@@ -321,6 +337,7 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         workers: int = 0,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
+        group_batch: bool = False,
         **options: Any,
     ):
         from groupdet.errors import ConfigError
@@ -335,6 +352,9 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
             raise ConfigError(
                 "workers", f"expected an integer in [0, num_envs = {num_envs}], got {workers}"
             )
+        if not isinstance(group_batch, (bool, np.bool_)):
+            raise ConfigError("group_batch", f"expected true or false, got {group_batch!r}")
+        self._group_batch = bool(group_batch)
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError:
@@ -351,7 +371,9 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
         self._conns: list = []
         self.closed = False
         # block 0 here (its first env gives the spaces and settings)
-        self._batch = EpisodeBatch(self._sizes[0], config, options, self._same_step, render_mode)
+        self._batch = EpisodeBatch(
+            self._sizes[0], config, options, self._same_step, render_mode, self._group_batch
+        )
         probe = self._batch.envs[0]
         self.single_observation_space = probe.observation_space
         self.single_action_space = probe.action_space
@@ -381,6 +403,7 @@ class GroupNavVectorEnv(gym.vector.VectorEnv):
                         dict(options),
                         self._same_step,
                         self.render_mode,
+                        self._group_batch,
                     ),
                     daemon=True,
                 )

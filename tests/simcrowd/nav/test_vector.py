@@ -119,6 +119,64 @@ def test_perceived_episodes_equal_single_envs():
     batched.close()
 
 
+class _CountingGrouper:
+    """A grouper (the proximity baseline) that counts its calls and their windows."""
+
+    def __init__(self):
+        from groupdet.registry import load_grouper
+
+        self.inner = load_grouper("baseline:proximity")
+        self.name = "counting"
+        self.calls: list[tuple[str, int]] = []
+
+    def predict(self, window):
+        self.calls.append(("predict", 1))
+        return self.inner.predict(window)
+
+    def predict_many(self, windows):
+        windows = list(windows)
+        self.calls.append(("predict_many", len(windows)))
+        return [self.inner.predict(w) for w in windows]
+
+
+def test_group_batch_groups_every_episode_in_one_call_and_is_off_by_default():
+    kw = dict(scenario="nav-plaza", observation="perceived", time_limit=3.0)
+    runs = {}
+    for batch in (False, True):
+        grouper = _CountingGrouper()
+        env = GroupNavVectorEnv(4, group_batch=batch, grouper=grouper, **kw)
+        rng = np.random.default_rng(5)
+        out = [env.reset(seed=3)]
+        grouper.calls.clear()
+        for a in _actions(env.single_action_space, rng, 14, 4):  # (an autoreset in it)
+            out.append(env.step(a))
+        env.close()
+        runs[batch] = out
+        kinds = {k for k, _ in grouper.calls}
+        if batch:  # one call a step for the episodes with people reported
+            assert kinds == {"predict_many"} and len(grouper.calls) <= 14
+            assert max(n for _, n in grouper.calls) == 4
+        else:
+            assert kinds == {"predict"}
+    # a grouper whose batched call is its per-window one: the same episodes either way
+    _same(runs[True], runs[False])
+
+
+def test_a_grouper_named_by_its_spec_is_loaded_once_for_all_episodes():
+    env = GroupNavVectorEnv(
+        3, scenario="nav-courtyard", observation="perceived", grouper="baseline:proximity"
+    )
+    first = env._batch.envs[0]._grouper
+    assert all(e._grouper is first for e in env._batch.envs)
+    assert all(e._perception.grouper is first for e in env._batch.envs)
+    env.close()
+
+
+def test_group_batch_must_be_a_boolean():
+    with pytest.raises(ConfigError, match="group_batch"):
+        GroupNavVectorEnv(2, scenario="nav-courtyard", group_batch="yes")
+
+
 def test_same_step_autoreset_keeps_the_last_observation_and_info():
     kw = dict(scenario="nav-courtyard", time_limit=1.0)  # 4 steps an episode
     env = GroupNavVectorEnv(2, autoreset_mode="SameStep", **kw)
