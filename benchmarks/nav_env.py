@@ -4,6 +4,7 @@ peers in the same run.
 
     python -m benchmarks.nav_env --json OUT [--steps N] [--grouper SPEC] [--socnavgym-python PATH]
                                  [--no-peers] [--envs 1,8,32] [--batch-workers 0,2] [--repeat R]
+                                 [--group-batch]
 
 Batched rows (``"batched": true``): ``gym.make_vec("simcrowd/GroupNav-v0", num_envs=envs,
 workers=W)`` (:class:`simcrowd.nav.vector.GroupNavVectorEnv`; ``workers`` 0: every episode in
@@ -18,7 +19,10 @@ busiest process (what the processes would give with a core each and no waiting).
 ``vs_crowdnav`` and ``cpu_vs_crowdnav``: its wall-clock and CPU rates over the peer's of the
 same run. ``--repeat R`` measures each row of ours (and the ``crowdnav-orca`` peer) R times
 and keeps the run with the most steps per CPU second (on a shared machine, the least
-disturbed). At the end a table of the ratios is printed.
+disturbed). ``--group-batch`` adds the perceived batched rows again with the vector env's
+``group_batch=True`` (``"group_batch": true``: the grouper reads the windows of all the
+episodes of a process in one call; not bit for bit the single env's with a learned grouper).
+At the end a table of the ratios is printed.
 
 Rows ``{"observation", "humans", "workers", "steps_per_s"}`` (workers: 1 = the env in this
 process; 2 = ``gymnasium.vector.AsyncVectorEnv``, steps/s counts env steps of all workers);
@@ -112,11 +116,19 @@ def vector(observation: str, steps: int, grouper: str, workers: int = 2) -> floa
         envs.close()
 
 
-def batched(observation: str, steps: int, grouper: str, envs: int, workers: int) -> tuple:
+def batched(
+    observation: str, steps: int, grouper: str, envs: int, workers: int, group_batch: bool = False
+) -> tuple:
     """Env steps per second (all episodes) of the batched env: of wall-clock time, of the CPU
-    time of all its processes together, and of the busiest process's CPU time."""
+    time of all its processes together, and of the busiest process's CPU time.
+    ``group_batch``: the vector env's option (the grouper reads every episode's window of a
+    process in one call)."""
     vec = gym.make_vec(
-        "simcrowd/GroupNav-v0", num_envs=envs, workers=workers, **_kwargs(observation, grouper)
+        "simcrowd/GroupNav-v0",
+        num_envs=envs,
+        workers=workers,
+        group_batch=group_batch,
+        **_kwargs(observation, grouper),
     )
     try:
         vec.reset(seed=0)
@@ -498,6 +510,11 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--batch-workers", default="0,2", help="worker processes of the batched rows (0: none)"
     )
+    ap.add_argument(
+        "--group-batch",
+        action="store_true",
+        help="also the perceived batched rows with group_batch=True (one grouper call a step)",
+    )
     args = ap.parse_args(argv)
     try:
         env_counts = _int_list(args.envs, "--envs", 1)
@@ -544,27 +561,30 @@ def main(argv=None) -> int:
                 "cpu_steps_per_s": round(cpu, 1),
             }
         )
-        for workers in batch_workers:
-            for envs in env_counts:
-                if workers > envs:
-                    continue
-                b_sps, b_cpu, b_busiest = _best(
-                    args.repeat, batched, obs, steps, args.grouper, envs, workers
-                )
-                row = {
-                    "observation": obs,
-                    "humans": HUMANS,
-                    "batched": True,
-                    "envs": envs,
-                    "workers": workers,
-                    "steps_per_s": round(b_sps, 1),
-                    "vs_single": round(b_sps / sps, 2),
-                    "cpu_steps_per_s": round(b_cpu, 1),
-                    "cpu_vs_single": round(b_cpu / cpu, 2),
-                    "busiest_cpu_steps_per_s": round(b_busiest, 1),
-                }
-                emit(row)
-                ratios.append(row)
+        together = (False, True) if obs == "perceived" and args.group_batch else (False,)
+        for gb, workers, envs in (
+            (g, w, e) for g in together for w in batch_workers for e in env_counts
+        ):
+            if workers > envs:
+                continue
+            b_sps, b_cpu, b_busiest = _best(
+                args.repeat, batched, obs, steps, args.grouper, envs, workers, gb
+            )
+            row = {
+                "observation": obs,
+                "humans": HUMANS,
+                "batched": True,
+                "envs": envs,
+                "workers": workers,
+                **({"group_batch": True} if gb else {}),
+                "steps_per_s": round(b_sps, 1),
+                "vs_single": round(b_sps / sps, 2),
+                "cpu_steps_per_s": round(b_cpu, 1),
+                "cpu_vs_single": round(b_cpu / cpu, 2),
+                "busiest_cpu_steps_per_s": round(b_busiest, 1),
+            }
+            emit(row)
+            ratios.append(row)
         emit(
             {
                 "observation": obs,
@@ -617,13 +637,13 @@ def main(argv=None) -> int:
     if ratios:
         print("\nbatched env against the single env of the same run (steps/s, ratio):")
         print(
-            f"{'observation':<13} {'envs':>4} {'workers':>7} {'steps/s':>9} {'x single':>8}"
+            f"{'observation':<19} {'envs':>4} {'workers':>7} {'steps/s':>9} {'x single':>8}"
             f" {'cpu steps/s':>11} {'x single':>8} {'busiest':>8} {'x crowdnav':>10}"
             f" {'cpu x crowdnav':>14}"
         )
         for r in ratios:
             print(
-                f"{r['observation']:<13} {r['envs']:>4} {r['workers']:>7} "
+                f"{r['observation'] + (' (gb)' if r.get('group_batch') else ''):<19} {r['envs']:>4} {r['workers']:>7} "
                 f"{r['steps_per_s']:>9.0f} {r['vs_single']:>8.2f} {r['cpu_steps_per_s']:>11.0f}"
                 f" {r['cpu_vs_single']:>8.2f} {r['busiest_cpu_steps_per_s']:>8.0f}"
                 f" {r.get('vs_crowdnav', float('nan')):>10.2f}"

@@ -24,6 +24,21 @@ def test_batched_rows_carry_ratios_to_the_single_env(tmp_path, capsys):
     assert "batched env against the single env" in capsys.readouterr().out
 
 
+def test_group_batch_adds_the_perceived_batched_rows_with_the_option(tmp_path, capsys):
+    out = tmp_path / "nav.json"
+    argv = ["--json", str(out), "--steps", "8", "--envs", "3", "--batch-workers", "0"]
+    assert (
+        nav_env.main([*argv, "--no-peers", "--grouper", "baseline:proximity", "--group-batch"]) == 0
+    )
+    rows = [r for r in json.loads(out.read_text()) if r.get("batched")]
+    assert [(r["observation"], r.get("group_batch", False)) for r in rows] == [
+        ("ground_truth", False),
+        ("perceived", False),
+        ("perceived", True),
+    ]
+    assert "perceived (gb)" in capsys.readouterr().out
+
+
 def test_rows_carry_ratios_to_the_crowdnav_peer(tmp_path, capsys):
     pytest.importorskip("pyrvo")
     out = tmp_path / "nav.json"
