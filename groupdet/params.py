@@ -67,9 +67,18 @@ class Interval:
             (``Interval(float, 0, None)`` admits ``inf``).
         closed: which bounds belong to the interval: ``"both"``, ``"left"``, ``"right"``
             or ``"neither"``.
+        finite: refuse the infinities whatever the bounds (a physical quantity such as a
+            focal length or a height, where ``inf`` would only break the arithmetic).
     """
 
-    def __init__(self, kind: type, low: float | None, high: float | None, closed: str = "both"):
+    def __init__(
+        self,
+        kind: type,
+        low: float | None,
+        high: float | None,
+        closed: str = "both",
+        finite: bool = False,
+    ):
         if kind not in (int, float):
             raise TypeError(f"Interval kind: expected int or float, got {kind!r}")
         if closed not in ("both", "left", "right", "neither"):
@@ -77,13 +86,14 @@ class Interval:
                 f"Interval closed: expected both, left, right or neither, got {closed!r}"
             )
         self.kind, self.low, self.high, self.closed = kind, low, high, closed
+        self.finite = bool(finite)
 
     def is_satisfied_by(self, value: Any) -> bool:
         if not (_is_int(value) if self.kind is int else _is_real(value)):
             return False
         if isinstance(value, float) and math.isnan(value):
             return False
-        if self.low is None and self.high is None and not math.isfinite(value):
+        if (self.finite or (self.low is None and self.high is None)) and not math.isfinite(value):
             return False  # unbounded: any finite number (a bound admits the infinity beyond it)
         lo_in = self.closed in ("both", "left")
         hi_in = self.closed in ("both", "right")
@@ -94,7 +104,9 @@ class Interval:
         return True
 
     def __str__(self) -> str:
-        what = "an integer" if self.kind is int else "a number"
+        what = (
+            "an integer" if self.kind is int else "a finite number" if self.finite else "a number"
+        )
         lo_in = self.closed in ("both", "left")
         hi_in = self.closed in ("both", "right")
         if self.low is not None and self.high is not None:

@@ -105,10 +105,10 @@ class PanoramaCamera(Validated):
     constraints: ClassVar = {
         "width": [Interval(int, 1, None)],
         "height": [Interval(int, 1, None)],
-        "mount_height": [Interval(float, 0, None)],
+        "mount_height": [Interval(float, 0, None, finite=True)],
         "cx": [_NUMBER, None],
         "cy": [_NUMBER, None],
-        "min_range": [Interval(float, 0, None, closed="neither")],
+        "min_range": [Interval(float, 0, None, closed="neither", finite=True)],
         "mount": [Options(*MOUNTS)],
         "pose": [_POSE, None],
     }
@@ -156,14 +156,14 @@ class PinholeCamera(Validated):
     constraints: ClassVar = {
         "width": [Interval(int, 1, None)],
         "height": [Interval(int, 1, None)],
-        "fx": [Interval(float, 0, None, closed="neither")],
-        "fy": [Interval(float, 0, None, closed="neither")],
+        "fx": [Interval(float, 0, None, closed="neither", finite=True)],
+        "fy": [Interval(float, 0, None, closed="neither", finite=True)],
         "cx": [_NUMBER, None],
         "cy": [_NUMBER, None],
         "mount_height": [_NUMBER],
         "pitch": [_NUMBER],
         "yaw_offset": [_NUMBER],
-        "near": [Interval(float, 0, None, closed="neither")],
+        "near": [Interval(float, 0, None, closed="neither", finite=True)],
         "mount": [Options(*MOUNTS)],
         "pose": [_POSE, None],
     }

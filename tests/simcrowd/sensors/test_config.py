@@ -74,7 +74,7 @@ def test_camera_fields_are_checked_and_whole_numbers_become_floats():
     cfg = sensor_config_from_dict({"camera": {"mount_height": 2}, "visibility": {"max_range": 20}})
     assert type(cfg.camera.mount_height) is float and type(cfg.visibility.max_range) is float
     with pytest.raises(
-        ConfigError, match=r"sensor\.camera\.mount_height: expected a number >= 0, got -1"
+        ConfigError, match=r"sensor\.camera\.mount_height: expected a finite number >= 0, got -1"
     ):
         sensor_config_from_dict({"camera": {"mount_height": -1}})
     with pytest.raises(ConfigError, match=r"sensor\.camera\.pose: expected \[x, y, yaw\]"):
@@ -124,3 +124,19 @@ def test_a_pinhole_camera_refuses_an_infinite_pitch():
         sensor_config_from_dict({"camera": {"type": "pinhole", "pitch": float("inf")}})
     cfg = sensor_config_from_dict({"camera": {"type": "pinhole", "pitch": 0.1}})
     assert cfg.camera.pitch == 0.1
+
+
+@pytest.mark.parametrize(
+    "camera,key",
+    [
+        ({"type": "pinhole", "fx": float("inf")}, "fx"),
+        ({"type": "pinhole", "fy": float("inf")}, "fy"),
+        ({"type": "pinhole", "near": float("inf")}, "near"),
+        ({"type": "panorama", "mount_height": float("inf")}, "mount_height"),
+        ({"type": "panorama", "min_range": float("inf")}, "min_range"),
+    ],
+)
+def test_camera_lengths_refuse_infinity(camera, key):
+    """A focal length, a height or a range of inf would only give NaN projections."""
+    with pytest.raises(ConfigError, match=f"{key}.*finite number"):
+        sensor_config_from_dict({"camera": camera})
