@@ -155,12 +155,12 @@ def test_sensor_errors_name_file_line_key_path_and_suggest():
     assert (e.line, e.path) == (
         17,
         "sensor.camera.mount_height",
-    ) and "expected a number >= 0, got 'high'" in e.message
+    ) and "expected a finite number >= 0, got 'high'" in e.message
     e = _err(text.replace("mount_height: 1.2", "mount_height: -1"))
     assert (e.line, e.path) == (
         17,
         "sensor.camera.mount_height",
-    ) and "expected a number >= 0, got -1" in e.message
+    ) and "expected a finite number >= 0, got -1" in e.message
     e = _err(text.replace("{max_range: 20}", "{max_range: 0}"))
     assert (e.line, e.path) == (
         18,
