@@ -11,7 +11,8 @@ be left out and then takes its default (:data:`SCHEMA`, ``docs/navigation-polici
   ``log_std_init``, the log of PPO's initial action standard deviation (m/s), and
   ``residual`` (``none``, ``mpc`` or ``group-sf``: the network corrects that policy's action,
   starting from zero, :class:`~simcrowd.nav.learned.NetConfig`);
-- ``bc``: behaviour cloning: the ``expert`` (``mpc`` or ``group-sf``), ``episodes`` per scene
+- ``bc``: behaviour cloning: the ``expert`` (``mpc``, ``group-sf`` or ``oracle``, the planner
+  that reads the simulator's future, :mod:`simcrowd.nav.oracle`), ``episodes`` per scene
   and round, ``dagger_rounds`` (after the expert's own episodes, rounds in which the network
   drives and the expert labels every step), ``epochs``, ``lr``, ``batch_size``,
   ``value_weight`` (the critic is fitted to the discounted returns too);
@@ -77,7 +78,7 @@ SCHEMA: dict[str, dict[str, tuple[tuple, Any]]] = {
         "residual": ((Options("none", "mpc", "group-sf"),), "none"),
     },
     "bc": {
-        "expert": ((Options("mpc", "group-sf"),), "mpc"),
+        "expert": ((Options("mpc", "group-sf", "oracle"),), "mpc"),
         "episodes": ((Interval(int, 0, None),), 20),
         "dagger_rounds": ((Interval(int, 0, 20),), 2),
         "epochs": ((Interval(int, 0, None),), 20),

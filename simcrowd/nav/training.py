@@ -2,9 +2,9 @@
 
 Stages (:func:`train_policy`), each ending in a checkpoint in ``OUT/checkpoints/``:
 
-1. Behaviour cloning (``bc``): the expert (``mpc`` or ``group-sf``) drives ``bc.episodes``
-   episodes per scene on training seeds (:func:`~simcrowd.nav.recipe.bc_seed`); then, for
-   ``bc.dagger_rounds`` rounds, the network drives and the expert labels every step it saw
+1. Behaviour cloning (``bc``): the expert (``mpc``, ``group-sf`` or the ``oracle``) drives
+   ``bc.episodes`` episodes per scene on training seeds (:func:`~simcrowd.nav.recipe.bc_seed`);
+   then, for ``bc.dagger_rounds`` rounds, the network drives and the expert labels every step it saw
    (DAgger). After each round the network is fitted to all labels so far: mean squared error
    of the action (divided by the speed and turn-rate limits) plus ``value_weight`` times that
    of the critic against the discounted return of the episode from that step. Checkpoint
@@ -114,6 +114,18 @@ def _returns(rewards: list[float], gamma: float) -> list[float]:
     return out
 
 
+def _expert(name: str, env: Any) -> Any:
+    """The expert policy ``name`` for ``env``: a shipped policy, or the oracle planner, which
+    reads the simulator of ``env`` itself (:class:`~simcrowd.nav.oracle.OraclePlanner`)."""
+    if name == "oracle":
+        from .oracle import OraclePlanner
+
+        return OraclePlanner.from_env(env, seed=0)
+    from .policies import make_policy
+
+    return make_policy(name, env, seed=0)
+
+
 def collect(
     recipe: NavRecipe, round_: int, net: TokenPolicyNet | None
 ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, dict[str, float]]:
@@ -127,7 +139,6 @@ def collect(
         ``float32 (N,)`` discounted returns from each step, ``stats`` the round's success and
         collision rates (of whoever drove).
     """
-    from .policies import make_policy
 
     bc, gamma = recipe["bc"], recipe["ppo"]["gamma"]
     cfg = net_config(recipe)
@@ -136,7 +147,7 @@ def collect(
     acts, rets, outcomes = [], [], []
     for s, scene in enumerate(recipe["scenes"]):
         env = _make_env(recipe.nav_config(scene).to_dict())
-        expert = make_policy(bc["expert"], env, seed=0)
+        expert = _expert(bc["expert"], env)
         base = None
         if cfg.residual:
             base = base_policy(cfg.residual, env.robot_kind, env.v_max, env.w_max, env.dt)
