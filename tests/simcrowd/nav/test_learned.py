@@ -123,6 +123,32 @@ def test_behaviour_cloning_reduces_the_imitation_loss():
     assert len(losses) == 25 and after < 0.7 * before
 
 
+def test_the_oracle_teaches_a_residual_its_action_less_the_base_policys():
+    """With ``bc.expert: oracle`` and a residual on mpc, the labels are the oracle's action
+    less mpc's on the same observation, and the oracle drives the episode."""
+    from simcrowd.nav.oracle import OraclePlanner
+    from simcrowd.nav.training import _make_env, base_policy, net_config
+
+    text = SMOKE.read_text().replace("bc: {expert: mpc,", "bc: {expert: oracle,")
+    text = text.replace(
+        "model: {d_model: 16, heads: 2, layers: 1}",
+        "model: {d_model: 16, heads: 2, layers: 1, residual: mpc}",
+    )
+    recipe = nav_recipe_from_text(text)
+    assert recipe["bc"]["expert"] == "oracle" and net_config(recipe).residual == "mpc"
+    obs, acts, _, stats = collect(recipe, 0, None)
+    assert stats["episodes"] == 2 and np.abs(acts).max() > 0.05  # not mpc's own zero labels
+    # the first step, again by hand
+    env = _make_env(recipe.nav_config("courtyard").to_dict())
+    first, _ = env.reset(seed=bc_seed(recipe["seed"], 0, 0, 0))
+    oracle = OraclePlanner.from_env(env, seed=0)
+    oracle.reset(bc_seed(recipe["seed"], 0, 0, 0))
+    base = base_policy("mpc", env.robot_kind, env.v_max, env.w_max, env.dt)
+    base.reset(bc_seed(recipe["seed"], 0, 0, 0))
+    np.testing.assert_allclose(acts[0], oracle.act(first) - base.act(first), atol=1e-6)
+    env.close()
+
+
 def test_checkpoint_round_trip_and_the_policy_acts_in_the_box(tmp_path):
     net = _net(d_model=16, heads=2, layers=1)
     path = tmp_path / "p.pt"
