@@ -23,7 +23,7 @@ import numpy as np
 from . import forces
 from .agents import WALK, People
 from .forces import clip_ufunc
-from .groups import wander_all
+from .groups import store_idle, wander_all
 from .state import RobotPose
 from .steering import (
     SteeringParams,
@@ -409,25 +409,18 @@ def _wander_many(behaviours: Sequence) -> None:
         root = math.sqrt(1 - a * a)
         k_w = 0
         for g in moving:
-            key = tuple(g.members)
-            hit = g._idle_cache
-            rows.append(hit[1] if hit is not None and hit[0] == key else g._idle_rows())
-            keys.append(key)
+            keys.append(tuple(g.members))
+            rows.append(g._idle_rows())
             groups.append(g)
             scale.append(g.spec.idle * root)
-            k_w += len(key)
+            k_w += len(g.members)
         noise.append(b.rng.normal(size=(k_w, 2)))
     if not groups:
         return
     sizes = [len(k) for k in keys]
     cat = np.concatenate
     after = a * cat(rows) + np.repeat(scale, sizes)[:, None] * cat(noise)
-    at = 0
-    for g, key, k in zip(groups, keys, sizes):
-        part = after[at : at + k]
-        g.idle.update(zip(key, part))
-        g._idle_cache = (key, part)
-        at += k
+    store_idle(groups, keys, after)
 
 
 def _facing(sims: Sequence) -> np.ndarray:

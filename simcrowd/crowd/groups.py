@@ -178,8 +178,7 @@ class StandingGroup:
         a = math.exp(-dt / timescale)
         s = self.spec.idle * math.sqrt(1 - a * a)
         key = tuple(self.members)
-        hit = self._idle_cache
-        rows = hit[1] if hit is not None and hit[0] == key else self._idle_rows()
+        rows = self._idle_rows()
         noise = rng.normal(size=(len(key), 2))
         after = a * rows + s * noise
         self.idle.update(zip(key, after))
@@ -197,10 +196,8 @@ def wander_all(groups: Sequence[StandingGroup], dt: float, rng: np.random.Genera
     root = math.sqrt(1 - a * a)
     keys, rows, scale = [], [], []
     for g in moving:
-        key = tuple(g.members)
-        hit = g._idle_cache
-        rows.append(hit[1] if hit is not None and hit[0] == key else g._idle_rows())
-        keys.append(key)
+        keys.append(tuple(g.members))
+        rows.append(g._idle_rows())
         scale.append(g.spec.idle * root)
     sizes = [len(k) for k in keys]
     noise = rng.normal(size=(sum(sizes), 2))
@@ -208,12 +205,19 @@ def wander_all(groups: Sequence[StandingGroup], dt: float, rng: np.random.Genera
         after = a * np.concatenate(rows) + scale[0] * noise
     else:
         after = a * np.concatenate(rows) + np.repeat(scale, sizes)[:, None] * noise
+    store_idle(moving, keys, after)
+
+
+def store_idle(groups: Sequence[StandingGroup], keys: Sequence[tuple], after: np.ndarray) -> None:
+    """Give each of ``groups`` its rows of ``after`` (``float64[sum k, 2]`` m, the groups'
+    idle offsets in order, ``keys`` their members as they were read) as its idle offsets, and
+    keep them as its :meth:`StandingGroup._idle_rows` for the next step."""
     at = 0
-    for g, key, k in zip(moving, keys, sizes):
-        part = after[at : at + k]
+    for g, key in zip(groups, keys):
+        part = after[at : at + len(key)]
         g.idle.update(zip(key, part))
         g._idle_cache = (key, part)
-        at += k
+        at += len(key)
 
 
 def standing_spots(groups: Sequence[StandingGroup]) -> np.ndarray:
