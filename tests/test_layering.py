@@ -177,6 +177,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "nav.groupspace",
                 "nav.rewards",
                 "nav.metrics",
+                "nav.outcome",
                 "nav.actions",
                 "nav.config",
                 "nav.features",

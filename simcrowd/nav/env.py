@@ -66,10 +66,11 @@ from .features import (
     ObservationLayout,
     wall_features,
 )
-from .groupspace import group_spaces, nearby_group_spaces, space_events
+from .groupspace import group_spaces, nearby_group_spaces
 from .metrics import EpisodeRecorder, people_slowdown
+from .outcome import step_outcome
 from .perception import PERCEIVED_RADIUS, WINDOW_STEPS, BodyPrior, Perception, with_truth
-from .rewards import REWARD_TERMS, reward_terms
+from .rewards import REWARD_TERMS
 from .scenes import NAV_SCENARIOS_DIR, _names_a_scenario, load_nav_scenario
 
 __all__ = [
@@ -400,48 +401,26 @@ class GroupNavEnv(gym.Env):
         # group spaces (ground truth)
         standing = (p.mode == STAND) | (p.mode == QUEUE)
         gspaces = nearby_group_spaces(pos, rad, p.group, standing, before, after, self.margin)
-        inside, cutting = space_events(gspaces, before, after)
-        new_cuts = len(cutting - self._cutting)
-        self._cutting = cutting
-        terms = reward_terms(
-            self.reward_config,
-            dt=self.dt,
-            collision=collision or outside,
+        walking = (p.mode == WALK) | (p.mode == APPROACH)
+        reward, info = step_outcome(
+            self,
+            gspaces,
+            before,
+            after,
+            collision=collision,
+            outside=outside,
             success=success,
             timeout=timeout,
             d_min=d_min,
-            intrusions=inside,
-            new_cut_throughs=new_cuts,
             goal_before=goal_before,
             goal_after=goal_after,
-        )
-        reward = float(sum(terms.values()))
-        walking = (p.mode == WALK) | (p.mode == APPROACH)
-        self.recorder.add_step(
             moved=float(np.hypot(*(after - before))),
-            velocity=self.velocity,
-            heading=self.yaw,
-            d_min=d_min,
-            intruding=inside > 0,
-            new_cut_throughs=new_cuts,
             slowdown=people_slowdown(after, pos, p.velocity, p.v0, walking, self.near, centre_dist),
         )
         self._record_frame(after)
         obs, truth = self._observe(after, standing)
         terminated = bool(collision or success or outside)
         truncated = bool(timeout)
-        info = {
-            "time": round(self.steps * self.dt, 9),
-            "reward_terms": terms,
-            "events": {
-                "collision": bool(collision),
-                "success": bool(success),
-                "timeout": bool(timeout),
-                "out_of_bounds": bool(outside),
-                "cut_through": new_cuts > 0,
-                "intrusion": inside > 0,
-            },
-        }
         if truth is not None:
             info["truth"] = truth
         if terminated or truncated:

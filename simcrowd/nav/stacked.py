@@ -22,8 +22,8 @@ import numpy as np
 from ..crowd.agents import APPROACH, QUEUE, STAND, WALK
 from ..crowd.forces import clip_ufunc as _clip
 from .features import BIG, EXTENT_MARGIN, ObservationLayout, group_rows
-from .groupspace import GroupSpace, space_events
-from .rewards import reward_terms
+from .groupspace import GroupSpace
+from .outcome import step_outcome
 
 __all__ = ["begin_many", "finish_many", "build_many", "stackable", "STACK_MIN"]
 
@@ -165,46 +165,24 @@ def finish_many(
             for g in near_groups[k]
             for idx in (np.flatnonzero(p.group == g),)
         )
-        inside, cutting = space_events(spaces, before[k], after[k])
-        new_cuts = len(cutting - e._cutting)
-        e._cutting = cutting
-        terms = reward_terms(
-            e.reward_config,
-            dt=e.dt,
-            collision=collision or outside,
+        s0, s1 = int(slow_at[k]), int(slow_at[k + 1])
+        slowdown = (float(slow_v[s0:s1].sum()), s1 - s0) if s1 > s0 else (0.0, 0)
+        rewards[k], info = step_outcome(
+            e,
+            spaces,
+            before[k],
+            after[k],
+            collision=collision,
+            outside=outside,
             success=success,
             timeout=timeout,
             d_min=dmin,
-            intrusions=inside,
-            new_cut_throughs=new_cuts,
             goal_before=goal_before[k],
             goal_after=goal_after[k],
-        )
-        rewards[k] = float(sum(terms.values()))
-        s0, s1 = int(slow_at[k]), int(slow_at[k + 1])
-        slowdown = (float(slow_v[s0:s1].sum()), s1 - s0) if s1 > s0 else (0.0, 0)
-        e.recorder.add_step(
             moved=moved[k],
-            velocity=e.velocity,
-            heading=e.yaw,
-            d_min=dmin,
-            intruding=inside > 0,
-            new_cut_throughs=new_cuts,
             slowdown=slowdown,
         )
         rxy = after[k].copy()
-        info = {
-            "time": round(e.steps * e.dt, 9),
-            "reward_terms": terms,
-            "events": {
-                "collision": bool(collision),
-                "success": bool(success),
-                "timeout": bool(timeout),
-                "out_of_bounds": bool(outside),
-                "cut_through": new_cuts > 0,
-                "intrusion": inside > 0,
-            },
-        }
         if e.observation_kind == "ground_truth":
             p = stores[k]
             inputs.append(
