@@ -45,7 +45,9 @@ __all__ = [
 PRETRAINED = "pretrained"
 #: Meters: the median nearest-neighbour spacing of the shipped checkpoint's metric training
 #: windows (``groupdet.train.training_spacing`` over the three UCY scenes and the 16 simulated
-#: sequences of its provenance, cut every 3 steps); the checkpoint predates the record.
+#: sequences of its provenance, cut every 3 steps), as measured for the checkpoint shipped
+#: before log E35; the one shipped now records its own, 0.7926 m (``provenance["spacing_m"]``,
+#: what ``groupdet eval --spacing model`` reads), within a millimetre of it.
 PRETRAINED_SPACING_M = 0.792
 
 #: Prefix of a baseline: ``baseline:NAME[?KEY=VALUE&...]``.

@@ -104,6 +104,10 @@ def test_the_shipped_model_constants():
     assert pretrained_path() == parse_model_spec("pretrained#count").checkpoint_path()
     assert pretrained_path().name == "pretrained.pt" and pretrained_path().is_file()
     assert PRETRAINED_SPACING_M == 0.792
+    from groupdet.checkpoint import load_checkpoint
+
+    recorded = load_checkpoint(pretrained_path()).provenance["spacing_m"]
+    assert abs(recorded - PRETRAINED_SPACING_M) < 1e-3
     with pytest.raises(SpecError, match="names no one checkpoint"):
         parse_model_spec("ensemble:a.pt,b.pt").checkpoint_path()
 
