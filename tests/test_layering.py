@@ -189,6 +189,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "nav.observation",
                 "nav.policy",
                 "nav.social_force",
+                "nav.detour",
                 "nav.mpc",
                 "nav.oracle",
                 "nav.policies",

@@ -90,6 +90,10 @@ class NavConfig(Validated):
         max_humans, max_groups, max_walls: rows of ``humans``, ``groups`` and ``walls`` in
             an observation (the nearest kept, the rest masked).
         wall_range: m; walls farther than this are not listed, listed ones are clipped to it.
+        bounds_in_walls: the edges of the world's ``bounds`` are listed among the
+            observation's walls (those that are not a wall already): a robot knows where its
+            map ends. Leaving the bounds stays an ``out_of_bounds`` failure, and touching an
+            edge is no collision; False lists the scenario's walls and obstacles only.
         dt: s, one environment step; substeps: simulation steps per environment step
             (``substeps / dt`` must be a whole number of simulation steps per second).
         robot_visible: people see and avoid the robot (else they walk through it).
@@ -114,6 +118,7 @@ class NavConfig(Validated):
     max_groups: int = 8
     max_walls: int = 8
     wall_range: float = 5.0
+    bounds_in_walls: bool = True
     dt: float = 0.25
     substeps: int = 2
     robot_visible: bool = True
@@ -136,6 +141,7 @@ class NavConfig(Validated):
         "max_groups": [_COUNT],
         "max_walls": [_COUNT],
         "wall_range": [_POSITIVE],
+        "bounds_in_walls": [BOOLEAN],
         "dt": [_POSITIVE],
         "substeps": [_COUNT],
         "robot_visible": [BOOLEAN],
@@ -166,7 +172,7 @@ class NavConfig(Validated):
                 object.__setattr__(self, name, int(v))
             elif name in _FLOAT_FIELDS and isinstance(v, numbers.Real):
                 object.__setattr__(self, name, float(v))
-        for name in ("discrete", "robot_visible"):
+        for name in ("discrete", "robot_visible", "bounds_in_walls"):
             if isinstance(getattr(self, name), np.bool_):
                 object.__setattr__(self, name, bool(getattr(self, name)))
         if isinstance(self.perceived_truth, (list, str)):

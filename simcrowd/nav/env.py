@@ -14,7 +14,8 @@ whose people walk and stand in labelled social groups. Interface (``docs/nav.md`
   (max_humans x 7) with ``humans_mask``, ``groups`` (max_groups x 8) with ``groups_mask`` and
   ``human_group``, all in the robot frame (x forward, y left), and ``walls`` (max_walls x 4:
   the nearest wall and obstacle segments clipped to ``wall_range`` m) with ``walls_mask``; the
-  walls come from the scenario's map in both observation kinds; ``humans_age`` (max_humans)
+  walls come from the scenario's map in both observation kinds, with the edges of the world's
+  bounds unless ``bounds_in_walls`` is off; ``humans_age`` (max_humans)
   gives each human row's time since its last detection (s). ``ground_truth`` fills them
   from the world; ``perceived`` (:mod:`~simcrowd.nav.perception`) from one camera image per
   step through the sensor model's detector, box ranges and a Kalman tracker, grouped by a
@@ -64,6 +65,7 @@ from .features import (
     ROBOT_FEATURES,
     WALL_FEATURES,
     ObservationLayout,
+    listed_segments,
     wall_features,
 )
 from .groupspace import group_spaces, nearby_group_spaces
@@ -211,7 +213,9 @@ class GroupNavEnv(gym.Env):
         # the simulation runs at dt / substeps; the people's arrivals follow the same rates
         rate = self.substeps / self.dt
         self._scenario = replace(base, fps=int(round(rate)), steps_per_frame=1)
+        # _walls: what the robot collides with; _seen_walls: what the observation lists
         self._walls = Walls(base.wall_segments())
+        self._seen_walls = Walls(listed_segments(base, cfg.bounds_in_walls))
         self._grouper = None
         if cfg.observation == "perceived":
             from ..sensors.config import PanoramaCamera
@@ -500,7 +504,7 @@ class GroupNavEnv(gym.Env):
             velocity=self.velocity,
             robot_radius=self.radius,
             v_max=self.v_max,
-            walls=self._walls,
+            walls=self._seen_walls,
             age=age,
         )
 

@@ -36,6 +36,7 @@ __all__ = [
     "EXTENT_MARGIN",
     "OBSERVATION_KEYS",
     "ObservationLayout",
+    "listed_segments",
     "wall_features",
 ]
 
@@ -107,6 +108,25 @@ def group_rows(
     np.maximum.at(ext, inv, reach)
     stand = np.bincount(inv, standing.astype(np.float64), L) / counts > 0.5
     return cen, gv, ext, stand
+
+
+def listed_segments(scenario, with_bounds: bool = True) -> list:
+    """The segments an observation's ``walls`` rows are drawn from, world frame, m: the
+    scenario's walls and obstacle edges (``Scenario.wall_segments()``), then, with
+    ``with_bounds``, each edge of ``scenario.bounds`` (south, east, north, west) that is not
+    already one of them (either direction), so that a corridor's walls on its bounds are not
+    listed twice."""
+    segs = [tuple(map(tuple, ab)) for ab in scenario.wall_segments()]
+    if not with_bounds:
+        return segs
+    b = scenario.bounds
+    x0, y0, x1, y1 = float(b.x0), float(b.y0), float(b.x1), float(b.y1)
+    corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+    have = {(tuple(map(float, a)), tuple(map(float, c))) for a, c in segs}
+    for a, c in zip(corners, corners[1:] + corners[:1]):
+        if (a, c) not in have and (c, a) not in have:
+            segs.append((a, c))
+    return segs
 
 
 def wall_features(

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from .actions import discrete_actions
+from .detour import path_lengths
 from .observation import NavObservation, PolicyError, closest_points, parse_observation
 from .policy import Policy
 
@@ -29,10 +30,20 @@ class SamplingMPC(Policy):
       ``weight_g`` = confidence, times ``standing_weight`` for a standing group; a group
       whose disc holds the goal is left out;
     * ``w_personal * sum_j mean_t exp(-gap_j(t) / sigma_personal)`` (distance between bodies);
-    * ``w_collision`` if the bodies touch at any point of the rollout;
-    * ``w_goal * min_t |goal - p(t)|`` plus ``w_sight`` times, for every group disc that the
-      line from the rollout's end to the goal crosses, how deep it crosses (m), a cheap
-      cost-to-go that makes the robot start going around a group before it is near it;
+    * ``w_collision`` if the bodies touch at a point of the rollout, counting as touching
+      within ``uncertainty * t`` m of a walking person at look-ahead ``t`` s (0.3 m/s: a
+      walker's predicted place is less sure the further ahead; scaled by ``|v_j| / 0.3``
+      below 0.3 m/s, so that a standing person's stays sure), times ``1 - i / T`` for the first such point ``i`` of
+      ``T`` with ``graded`` (a later contact costs less, so that when every candidate meets
+      somebody the one that meets them last is taken), else times 1;
+    * ``w_goal * min_t |goal - p(t)|`` plus a cost-to-go that makes the robot start going
+      around a group before it is near it: with ``cost_to_go="path"`` (the default)
+      ``w_detour`` times the detour (m) of the shortest path from the rollout's end to the
+      goal round the group discs of confidence >= 0.5 (at the end time, grown by the robot's
+      radius; :func:`~simcrowd.nav.detour.path_lengths`) over the straight line; with
+      ``"depth"`` ``w_sight`` times, for every group disc that the straight line crosses,
+      how deep it crosses (m), which leaves a local minimum in front of a group whose gaps
+      lie to the side (the robot stops there until the time limit);
     * walls (the observation's segments): ``w_wall * sum_w mean_t exp(-gap_w(t) / sigma_wall)``
       with ``gap_w`` the distance in m from the robot's body to segment ``w``,
       ``w_wall_collision`` if a rollout point touches a wall (``gap_w < 0``; larger than
@@ -68,6 +79,11 @@ class SamplingMPC(Policy):
         sigma_wall: float = 0.25,
         w_wall_sight: float = 1.0,
         w_wall_collision: float = 1000.0,
+        cost_to_go: str = "path",
+        uncertainty: float = 0.3,
+        graded: bool = True,
+        w_detour: float = 1.0,
+        detour_clearance: float = 0.3,
         **kwargs: Any,
     ):
         super().__init__(*args, **kwargs)
@@ -95,6 +111,15 @@ class SamplingMPC(Policy):
         )
         self.w_wall, self.sigma_wall, self.w_wall_sight = w_wall, sigma_wall, w_wall_sight
         self.w_wall_collision = w_wall_collision
+        if cost_to_go not in ("path", "depth"):
+            raise PolicyError(
+                f"SamplingMPC: cost_to_go must be 'path' or 'depth', not {cost_to_go!r}"
+            )
+        self.cost_to_go, self.w_detour = cost_to_go, float(w_detour)
+        self.detour_clearance = float(detour_clearance)
+        if not uncertainty >= 0:
+            raise PolicyError(f"SamplingMPC: uncertainty must be >= 0 m/s, not {uncertainty!r}")
+        self.uncertainty, self.graded = float(uncertainty), bool(graded)
 
     def candidates(self, v_max: float) -> np.ndarray:
         """(K, 2) candidate actions (the discrete table when discrete)."""
@@ -154,9 +179,17 @@ class SamplingMPC(Policy):
             cost += self.w_personal * np.exp(np.minimum(-gap / self.sigma_personal, 20.0)).mean(
                 axis=1
             ).sum(axis=1)
-            cost += self.w_collision * (gap < 0).any(axis=(1, 2))
+            # a walker's predicted place is less sure the further ahead: the bodies count as
+            # touching within uncertainty * t m at look-ahead t s (scaled down below 0.3 m/s)
+            moving = np.minimum(np.linalg.norm(o.human_vel, axis=1) / 0.3, 1.0)  # (M,)
+            hit = (gap < self.uncertainty * t[None, :, None] * moving[None, None]).any(axis=2)
+            if self.graded:  # a later contact costs less: 1 at the first point, 1/T at the last
+                first = np.where(hit.any(axis=1), hit.argmax(axis=1), hit.shape[1])
+                cost += self.w_collision * (1.0 - first / hit.shape[1])
+            else:
+                cost += self.w_collision * hit.any(axis=1)
         if len(o.wall_a):
-            cost += self._wall_costs(o, p)
+            cost += self._wall_costs(o, p, sight=self.cost_to_go == "depth")
         goal_d = np.linalg.norm(p - o.goal[None, None], axis=-1)  # (K, T)
         cost += self.w_goal * np.minimum(goal_d.min(axis=1), float(np.hypot(*o.goal)))
         if len(o.group_centre):
@@ -173,6 +206,10 @@ class SamplingMPC(Policy):
                 cost += self.w_group * (
                     np.exp(np.minimum(-gap / self.sigma_group, 20.0)).mean(axis=1) * weight[None]
                 ).sum(axis=1)
+                if self.cost_to_go == "path":
+                    sure = o.group_confidence[keep] >= 0.5
+                    discs = (c[-1][sure], ext[sure] + o.radius + self.detour_clearance)
+                    return cost + self._detour_cost(o, p[:, -1, :], discs)
                 # Cost-to-go: how deep the straight line end -> goal cuts each disc (at the end time).
                 a, b = p[:, -1, :], o.goal
                 ab = b[None] - a  # (K, 2)
@@ -186,10 +223,24 @@ class SamplingMPC(Policy):
                     ext[None] + o.radius - np.linalg.norm(closest - ce[None], axis=-1), 0.0
                 )
                 cost += self.w_sight * (depth * weight[None]).sum(axis=1)
+                return cost
+        if self.cost_to_go == "path" and len(o.wall_a):
+            cost += self._detour_cost(o, p[:, -1, :], (np.zeros((0, 2)), np.zeros(0)))
         return cost
 
-    def _wall_costs(self, o: NavObservation, p: np.ndarray) -> np.ndarray:
-        """(K,) wall proximity, collision and detour costs of rollouts ``p`` (K, T, 2) m."""
+    def _detour_cost(self, o: NavObservation, end: np.ndarray, discs: tuple) -> np.ndarray:
+        """(K,) ``w_detour`` times the detour (m) of the shortest path from each rollout's
+        end ``end`` (K, 2) to the goal round ``discs`` (centres (D, 2), radii (D,), m) and the
+        walls (turning round a wall's end ``radius + detour_clearance`` m from it) over the
+        straight line."""
+        length = path_lengths(
+            end, o.goal, *discs, o.wall_a, o.wall_b, o.radius + self.detour_clearance
+        )
+        return self.w_detour * (length - np.linalg.norm(end - o.goal, axis=1))
+
+    def _wall_costs(self, o: NavObservation, p: np.ndarray, sight: bool = True) -> np.ndarray:
+        """(K,) wall proximity, collision and (with ``sight``) detour costs of rollouts
+        ``p`` (K, T, 2) m."""
         a, b = o.wall_a, o.wall_b
         _, d = closest_points(a, b, p)  # (K, T, W)
         gap = d - o.radius
@@ -197,6 +248,8 @@ class SamplingMPC(Policy):
             axis=1
         )
         cost += self.w_wall_collision * (gap < 0).any(axis=(1, 2))
+        if not sight:
+            return cost
         # detour: the line end -> goal crossing a wall (segment-segment intersection)
         e = p[:, -1, :]  # (K, 2)
         r = o.goal[None] - e  # (K, 2)

@@ -45,6 +45,9 @@ def stackable(envs: Sequence) -> bool:
             or e._walls.a.shape != first._walls.a.shape
             or not np.array_equal(e._walls.a, first._walls.a)
             or not np.array_equal(e._walls.b, first._walls.b)
+            or e._seen_walls.a.shape != first._seen_walls.a.shape
+            or not np.array_equal(e._seen_walls.a, first._seen_walls.a)
+            or not np.array_equal(e._seen_walls.b, first._seen_walls.b)
         ):
             return False
     return True
@@ -318,7 +321,7 @@ def build_many(layout: ObservationLayout, envs: Sequence, inputs: Sequence) -> d
         _people_rows(inputs, counts, rot_t, m, G, humans, hmask, groups, gmask, hgroup, hage)
     _clip(humans, -BIG, BIG, out=humans)
     _clip(groups, -BIG, BIG, out=groups)
-    walls, wmask = _wall_rows(envs[0]._walls, np.array([x[6] for x in inputs]), cs, layout)
+    walls, wmask = _wall_rows(envs[0]._seen_walls, np.array([x[6] for x in inputs]), cs, layout)
     return {
         "robot": _clip(robot, -BIG, BIG),
         "humans": humans,

@@ -117,7 +117,7 @@ def reference_build(env, pos, vel, radius, group, standing, confidence):
     np.clip(humans, -_BIG, _BIG, out=humans)
     np.clip(groups, -_BIG, _BIG, out=groups)
     walls, wmask = wall_features(
-        env._walls.a, env._walls.b, rxy, env.yaw, env.max_walls, env.wall_range
+        env._seen_walls.a, env._seen_walls.b, rxy, env.yaw, env.max_walls, env.wall_range
     )
     return {
         "robot": np.clip(robot, -_BIG, _BIG),

@@ -62,10 +62,11 @@ def test_nav_eval_runs_the_oracle_and_it_is_deterministic(tmp_path):
 
 
 def test_the_oracle_avoids_a_collision_that_mpc_does_not_see_coming():
-    # campus, validation seed 5007: mpc (people at constant velocity) collides after 37 steps
-    kwargs = {"scenario": "campus", "time_limit": 12.0}
-    assert run_episodes("mpc", kwargs, [5007])[0]["collision"]
-    assert not run_episodes("oracle", kwargs, [5007])[0]["collision"]
+    # corridor, seed 5038 (the first of 5000 .. on which mpc collides within 12 s): mpc, which
+    # takes people at constant velocity, collides; the oracle does not
+    kwargs = {"scenario": "corridor", "time_limit": 12.0}
+    assert run_episodes("mpc", kwargs, [5038])[0]["collision"]
+    assert not run_episodes("oracle", kwargs, [5038])[0]["collision"]
 
 
 def test_the_oracle_refuses_a_discrete_action_space():

@@ -124,7 +124,7 @@ def _people(rng, n, labels):
 def test_build_many_rows_equal_the_single_build(seed):
     rng = np.random.default_rng(seed)
     layout = ObservationLayout(max_humans=6, max_groups=2, max_walls=3, wall_range=4.0)
-    walls = GroupNavEnv(scenario="nav-corridor")._walls
+    walls = GroupNavEnv(scenario="nav-corridor")._seen_walls
     envs, inputs = [], []
     for k in range(7):
         n = [0, 1, 3, 9, 9, 14, 5][k]
@@ -138,7 +138,7 @@ def test_build_many_rows_equal_the_single_build(seed):
             velocity=rng.normal(0, 1, 2),
             radius=0.3,
             v_max=1.0,
-            _walls=walls,
+            _seen_walls=walls,
         )
         envs.append(env)
         inputs.append((pos, vel, radius, group, standing, conf, rxy, age))

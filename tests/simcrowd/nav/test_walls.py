@@ -62,18 +62,31 @@ def test_a_long_wall_is_its_chord_in_range_and_a_far_one_is_left_out():
 
 
 def test_the_corridor_env_lists_both_walls_in_its_space():
-    env = GroupNavEnv(scenario="nav-corridor", max_walls=3, wall_range=4.0)
+    env = GroupNavEnv(scenario="nav-corridor", max_walls=2, wall_range=4.0)
     obs, _ = env.reset(seed=0)
-    assert env.observation_space["walls"].shape == (3, 4) and obs["walls_mask"].tolist() == [
-        1,
-        1,
-        0,
-    ]
+    assert env.observation_space["walls"].shape == (2, 4) and obs["walls_mask"].tolist() == [1, 1]
     assert env.observation_space.contains(obs)
     o = parse_observation(obs)
     q, d = o.wall_closest()
     x, y = env._robot_xy()
     assert sorted(np.round(d, 4)) == pytest.approx(sorted([y, 5 - y]), abs=1e-3)
+
+
+def test_the_bounds_are_listed_with_the_walls_once_each():
+    # The corridor's walls lie on its bounds (y = 0 and y = 5): only its open ends (x = 0,
+    # x = 24) are added. The robot starts at x 3-4, so the west end is within 4.5 m.
+    env = GroupNavEnv(scenario="nav-corridor", wall_range=4.5)
+    assert len(env._walls) == 2 and len(env._seen_walls) == 4
+    obs, _ = env.reset(seed=0)
+    x, y = env._robot_xy()
+    d = np.sort(parse_observation(obs).wall_closest()[1])
+    assert obs["walls_mask"].sum() == 3
+    np.testing.assert_allclose(d, np.sort([y, 5 - y, x]), atol=1e-3)
+    off = GroupNavEnv(scenario="nav-corridor", wall_range=4.5, bounds_in_walls=False)
+    obs_off, _ = off.reset(seed=0)
+    assert obs_off["walls_mask"].sum() == 2 and len(off._seen_walls) == 2
+    # crossing has no walls: its four bounds edges are all it lists
+    assert len(GroupNavEnv(scenario="crossing")._seen_walls) == 4
 
 
 @pytest.mark.parametrize("kind", KINDS)
