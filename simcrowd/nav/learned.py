@@ -354,12 +354,15 @@ class LearnedPolicy:
         w_max: float,
         dt: float = 0.25,
         seed: int | None = None,
+        robot_visible: bool = False,
     ):
         self.net, self.robot = net.eval(), robot
         self.low, self.high = action_bounds(robot, v_max, w_max)
         self.base = None
         if net.encoder.config.residual:
-            self.base = base_policy(net.encoder.config.residual, robot, v_max, w_max, dt, seed)
+            self.base = base_policy(
+                net.encoder.config.residual, robot, v_max, w_max, dt, seed, robot_visible
+            )
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, env: Any, spec: str = "learned") -> LearnedPolicy:
@@ -381,7 +384,14 @@ class LearnedPolicy:
                 f"--policy {spec}: trained for a {doc['robot']} robot, the environment's is {kind}"
             )
         torch.set_num_threads(1)  # small network: one thread is fastest on a busy CPU
-        return cls(net, kind, float(base.v_max), float(base.w_max), float(base.dt))
+        return cls(
+            net,
+            kind,
+            float(base.v_max),
+            float(base.w_max),
+            float(base.dt),
+            robot_visible=bool(getattr(base, "robot_visible", False)),
+        )
 
     def reset(self, seed: int | None = None) -> None:
         """Reseed the base policy of a residual network (nothing else is random)."""
@@ -402,12 +412,23 @@ class LearnedPolicy:
         return np.clip(a, self.low, self.high).astype(np.float32)
 
 
-def base_policy(name: str, robot: str, v_max: float, w_max: float, dt: float, seed=None):
+def base_policy(
+    name: str,
+    robot: str,
+    v_max: float,
+    w_max: float,
+    dt: float,
+    seed=None,
+    robot_visible: bool = False,
+):
     """The hand-made policy ``name`` a residual network corrects, for a robot of these limits
-    (m/s, rad/s, s)."""
-    from .policies import POLICIES
+    (m/s, rad/s, s) in an environment whose people see the robot or not (``robot_visible``:
+    ``mpc``'s ``people_see_robot``)."""
+    from .policies import POLICIES, SamplingMPC
 
-    return POLICIES[name](robot=robot, v_max=v_max, w_max=w_max, dt=dt, seed=seed)
+    cls = POLICIES[name]
+    extra = {"people_see_robot": robot_visible} if issubclass(cls, SamplingMPC) else {}
+    return cls(robot=robot, v_max=v_max, w_max=w_max, dt=dt, seed=seed, **extra)
 
 
 def action_bounds(robot: str, v_max: float, w_max: float) -> tuple[np.ndarray, np.ndarray]:

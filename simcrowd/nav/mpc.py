@@ -33,7 +33,10 @@ class SamplingMPC(Policy):
     * ``w_collision`` if the bodies touch at a point of the rollout, counting as touching
       within ``uncertainty * t`` m of a walking person at look-ahead ``t`` s (0.3 m/s: a
       walker's predicted place is less sure the further ahead; scaled by ``|v_j| / 0.3``
-      below 0.3 m/s, so that a standing person's stays sure), times ``1 - i / T`` for the first such point ``i`` of
+      below 0.3 m/s, so that a standing person's stays sure; none with
+      ``people_see_robot``, the environment's ``robot_visible`` under :meth:`from_env`:
+      people who see the robot step aside, and a margin round them made the robot wait in
+      the corridor until the time ran out), times ``1 - i / T`` for the first such point ``i`` of
       ``T`` with ``graded`` (a later contact costs less, so that when every candidate meets
       somebody the one that meets them last is taken), else times 1;
     * ``w_goal * min_t |goal - p(t)|`` plus a cost-to-go that makes the robot start going
@@ -82,6 +85,7 @@ class SamplingMPC(Policy):
         cost_to_go: str = "path",
         uncertainty: float = 0.3,
         graded: bool = True,
+        people_see_robot: bool = False,
         w_detour: float = 1.0,
         detour_clearance: float = 0.3,
         **kwargs: Any,
@@ -120,6 +124,14 @@ class SamplingMPC(Policy):
         if not uncertainty >= 0:
             raise PolicyError(f"SamplingMPC: uncertainty must be >= 0 m/s, not {uncertainty!r}")
         self.uncertainty, self.graded = float(uncertainty), bool(graded)
+        self.people_see_robot = bool(people_see_robot)
+
+    @classmethod
+    def from_env(cls, env: Any, seed: int | None = None, **kwargs: Any) -> SamplingMPC:
+        """:meth:`Policy.from_env`, with ``people_see_robot`` from the environment's
+        ``robot_visible`` unless given."""
+        kwargs.setdefault("people_see_robot", bool(getattr(env.unwrapped, "robot_visible", False)))
+        return super().from_env(env, seed=seed, **kwargs)
 
     def candidates(self, v_max: float) -> np.ndarray:
         """(K, 2) candidate actions (the discrete table when discrete)."""
@@ -182,7 +194,8 @@ class SamplingMPC(Policy):
             # a walker's predicted place is less sure the further ahead: the bodies count as
             # touching within uncertainty * t m at look-ahead t s (scaled down below 0.3 m/s)
             moving = np.minimum(np.linalg.norm(o.human_vel, axis=1) / 0.3, 1.0)  # (M,)
-            hit = (gap < self.uncertainty * t[None, :, None] * moving[None, None]).any(axis=2)
+            rate = 0.0 if self.people_see_robot else self.uncertainty
+            hit = (gap < rate * t[None, :, None] * moving[None, None]).any(axis=2)
             if self.graded:  # a later contact costs less: 1 at the first point, 1/T at the last
                 first = np.where(hit.any(axis=1), hit.argmax(axis=1), hit.shape[1])
                 cost += self.w_collision * (1.0 - first / hit.shape[1])

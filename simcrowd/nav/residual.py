@@ -57,7 +57,11 @@ def _wrapper_class():
                 observation_space=obs_space,
                 action_space=spaces.Box(-span, span, dtype=np.float32),
             )
-            self.bases = [base_policy(base, robot, v_max, w_max, dt) for _ in range(venv.num_envs)]
+            seen = venv.get_attr("robot_visible")
+            self.bases = [
+                base_policy(base, robot, v_max, w_max, dt, robot_visible=bool(seen[i]))
+                for i in range(venv.num_envs)
+            ]
             self.recipe_seed, self.iteration = recipe_seed, iteration
             self.episode = [0] * venv.num_envs
             self.last = np.zeros((venv.num_envs, 2), np.float32)

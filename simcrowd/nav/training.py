@@ -150,10 +150,19 @@ def collect(
         expert = _expert(bc["expert"], env)
         base = None
         if cfg.residual:
-            base = base_policy(cfg.residual, env.robot_kind, env.v_max, env.w_max, env.dt)
+            base = base_policy(
+                cfg.residual,
+                env.robot_kind,
+                env.v_max,
+                env.w_max,
+                env.dt,
+                robot_visible=env.robot_visible,
+            )
         driver = None
         if net is not None:
-            driver = LearnedPolicy(net, env.robot_kind, env.v_max, env.w_max, env.dt)
+            driver = LearnedPolicy(
+                net, env.robot_kind, env.v_max, env.w_max, env.dt, robot_visible=env.robot_visible
+            )
         for e in range(bc["episodes"]):
             seed = bc_seed(recipe["seed"], round_, s, e)
             obs, _ = env.reset(seed=seed)

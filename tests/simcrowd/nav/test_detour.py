@@ -111,3 +111,21 @@ def test_mpc_keeps_a_wider_berth_from_a_walker_than_from_a_standing_person(offse
     standing, standing_sure = gap((0, 0), (4, offset)), gap((0, 0), (4, offset), 0.0)
     assert walking > walking_sure + 0.08
     assert standing == pytest.approx(standing_sure)
+
+
+def test_the_walker_margin_is_off_where_people_see_the_robot():
+    # People who see the robot step aside: the margin is for those who do not (the circle
+    # crossings); from_env reads it from the environment, and so does a residual's base.
+    from simcrowd.nav.env import GroupNavEnv
+    from simcrowd.nav.learned import base_policy
+
+    assert SamplingMPC.from_env(GroupNavEnv(scenario="corridor")).people_see_robot
+    assert not SamplingMPC.from_env(GroupNavEnv(scenario="circle-crossing")).people_see_robot
+    assert base_policy("mpc", "holonomic", 1.0, 1.0, 0.25, robot_visible=True).people_see_robot
+
+    def gap(**kw):
+        world = ToyWorld(robot=(0, 0), goal=(8, 0), people=[Person((6, 0.3), vel=(-1.0, 0))])
+        return drive(world, SamplingMPC(seed=0, **kw), 80)["min_gap"]
+
+    assert gap(people_see_robot=True) == pytest.approx(gap(uncertainty=0.0))
+    assert gap() > gap(people_see_robot=True) + 0.08

@@ -62,11 +62,11 @@ def test_nav_eval_runs_the_oracle_and_it_is_deterministic(tmp_path):
 
 
 def test_the_oracle_avoids_a_collision_that_mpc_does_not_see_coming():
-    # corridor, seed 5038 (the first of 5000 .. on which mpc collides within 12 s): mpc, which
+    # corridor, seed 5119 (the first of 5000 .. on which mpc collides within 12 s): mpc, which
     # takes people at constant velocity, collides; the oracle does not
     kwargs = {"scenario": "corridor", "time_limit": 12.0}
-    assert run_episodes("mpc", kwargs, [5038])[0]["collision"]
-    assert not run_episodes("oracle", kwargs, [5038])[0]["collision"]
+    assert run_episodes("mpc", kwargs, [5119])[0]["collision"]
+    assert not run_episodes("oracle", kwargs, [5119])[0]["collision"]
 
 
 def test_the_oracle_refuses_a_discrete_action_space():
