@@ -205,6 +205,7 @@ class SamplingMPC(Policy):
             cost += self._wall_costs(o, p, sight=self.cost_to_go == "depth")
         goal_d = np.linalg.norm(p - o.goal[None, None], axis=-1)  # (K, T)
         cost += self.w_goal * np.minimum(goal_d.min(axis=1), float(np.hypot(*o.goal)))
+        discs = (np.zeros((0, 2)), np.zeros(0))  # the path cost-to-go's group discs
         if len(o.group_centre):
             keep = np.linalg.norm(o.goal[None] - o.group_centre, axis=1) > o.group_extent
             if keep.any():
@@ -222,23 +223,23 @@ class SamplingMPC(Policy):
                 if self.cost_to_go == "path":
                     sure = o.group_confidence[keep] >= 0.5
                     discs = (c[-1][sure], ext[sure] + o.radius + self.detour_clearance)
-                    return cost + self._detour_cost(o, p[:, -1, :], discs)
-                # Cost-to-go: how deep the straight line end -> goal cuts each disc (at the end time).
-                a, b = p[:, -1, :], o.goal
-                ab = b[None] - a  # (K, 2)
-                ce = c[-1]  # (G, 2)
-                denom = np.maximum((ab**2).sum(-1), 1e-9)[:, None]
-                s = np.clip(
-                    ((ce[None] - a[:, None]) * ab[:, None]).sum(-1) / denom, 0.0, 1.0
-                )  # (K, G)
-                closest = a[:, None] + s[..., None] * ab[:, None]
-                depth = np.maximum(
-                    ext[None] + o.radius - np.linalg.norm(closest - ce[None], axis=-1), 0.0
-                )
-                cost += self.w_sight * (depth * weight[None]).sum(axis=1)
-                return cost
-        if self.cost_to_go == "path" and len(o.wall_a):
-            cost += self._detour_cost(o, p[:, -1, :], (np.zeros((0, 2)), np.zeros(0)))
+                else:
+                    # Cost-to-go: how deep the straight line end -> goal cuts each disc (at
+                    # the end time).
+                    a, b = p[:, -1, :], o.goal
+                    ab = b[None] - a  # (K, 2)
+                    ce = c[-1]  # (G, 2)
+                    denom = np.maximum((ab**2).sum(-1), 1e-9)[:, None]
+                    s = np.clip(
+                        ((ce[None] - a[:, None]) * ab[:, None]).sum(-1) / denom, 0.0, 1.0
+                    )  # (K, G)
+                    closest = a[:, None] + s[..., None] * ab[:, None]
+                    depth = np.maximum(
+                        ext[None] + o.radius - np.linalg.norm(closest - ce[None], axis=-1), 0.0
+                    )
+                    cost += self.w_sight * (depth * weight[None]).sum(axis=1)
+        if self.cost_to_go == "path" and (len(discs[1]) or len(o.wall_a)):
+            cost += self._detour_cost(o, p[:, -1, :], discs)
         return cost
 
     def _detour_cost(self, o: NavObservation, end: np.ndarray, discs: tuple) -> np.ndarray:

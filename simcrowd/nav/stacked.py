@@ -42,12 +42,11 @@ def stackable(envs: Sequence) -> bool:
             e._layout != first._layout
             or e.margin != first.margin
             or e.observation_kind != first.observation_kind
-            or e._walls.a.shape != first._walls.a.shape
-            or not np.array_equal(e._walls.a, first._walls.a)
-            or not np.array_equal(e._walls.b, first._walls.b)
-            or e._seen_walls.a.shape != first._seen_walls.a.shape
-            or not np.array_equal(e._seen_walls.a, first._seen_walls.a)
-            or not np.array_equal(e._seen_walls.b, first._seen_walls.b)
+            or not all(
+                np.array_equal(getattr(e, w).a, getattr(first, w).a)
+                and np.array_equal(getattr(e, w).b, getattr(first, w).b)
+                for w in ("_walls", "_seen_walls")
+            )
         ):
             return False
     return True

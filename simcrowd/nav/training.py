@@ -114,18 +114,6 @@ def _returns(rewards: list[float], gamma: float) -> list[float]:
     return out
 
 
-def _expert(name: str, env: Any) -> Any:
-    """The expert policy ``name`` for ``env``: a shipped policy, or the oracle planner, which
-    reads the simulator of ``env`` itself (:class:`~simcrowd.nav.oracle.OraclePlanner`)."""
-    if name == "oracle":
-        from .oracle import OraclePlanner
-
-        return OraclePlanner.from_env(env, seed=0)
-    from .policies import make_policy
-
-    return make_policy(name, env, seed=0)
-
-
 def collect(
     recipe: NavRecipe, round_: int, net: TokenPolicyNet | None
 ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, dict[str, float]]:
@@ -139,6 +127,7 @@ def collect(
         ``float32 (N,)`` discounted returns from each step, ``stats`` the round's success and
         collision rates (of whoever drove).
     """
+    from .evaluate import load_policy
 
     bc, gamma = recipe["bc"], recipe["ppo"]["gamma"]
     cfg = net_config(recipe)
@@ -147,7 +136,7 @@ def collect(
     acts, rets, outcomes = [], [], []
     for s, scene in enumerate(recipe["scenes"]):
         env = _make_env(recipe.nav_config(scene).to_dict())
-        expert = _expert(bc["expert"], env)
+        expert = load_policy(bc["expert"], env, seed=0)  # oracle: reads env's simulation
         base = None
         if cfg.residual:
             base = base_policy(

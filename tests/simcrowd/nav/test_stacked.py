@@ -120,6 +120,16 @@ def _people(rng, n, labels):
     return pos, vel, radius, group, standing
 
 
+def test_envs_with_other_walls_or_listed_walls_are_not_stacked():
+    # finish_many takes the walls (collisions) and the listed walls (observation rows) from
+    # the first env: envs that differ in either must step one by one.
+    corridor = GroupNavEnv(scenario="nav-corridor")
+    assert stackable([corridor, GroupNavEnv(scenario="nav-corridor")])
+    assert not stackable([corridor, GroupNavEnv(scenario="nav-campus", max_walls=8)])
+    # same collision walls, other listed walls
+    assert not stackable([corridor, GroupNavEnv(scenario="nav-corridor", bounds_in_walls=False)])
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_build_many_rows_equal_the_single_build(seed):
     rng = np.random.default_rng(seed)
