@@ -42,6 +42,13 @@ class DetectorConfig(Validated):
         count_hidden: hidden width of each cardinality branch (paper: 16).
         meter_scale: meters per unit of the normalized coordinates of ``units="meters"``
             windows (coordinates are relative to the window's key-frame centroid).
+        pixel_frame: how ``units="pixels"`` boxes are normalized: ``"image"`` (the paper's:
+            x by the image width, y by its height) or ``"local"`` (relative to the window's
+            key-frame centroid, in pseudo-meters at the median key-frame box height, read as
+            a person of :data:`groupdet.nn.features.PERSON_HEIGHT` meters, divided by
+            ``meter_scale``), so that a camera window's coordinates have the scale of a
+            metric one whatever the people's distance to the camera
+            (:mod:`groupdet.nn.features`).
         gat: ablation, GAT layers (Velickovic et al. 2018) instead of the graph transformer.
         no_euclidean: ablation, no feature distance D_E: the affinity MLP sees
             ``[H_N,i, H_N,j, D_ij]`` (symmetrized) instead of ``[D_E,ij, D_ij]``.
@@ -73,6 +80,7 @@ class DetectorConfig(Validated):
     affinity_hidden: int = 16
     count_hidden: int = 16
     meter_scale: float = 5.0
+    pixel_frame: str = "image"
     gat: bool = False
     no_euclidean: bool = False
     no_motion: bool = False
@@ -91,6 +99,7 @@ class DetectorConfig(Validated):
         "count_hidden": _POSITIVE_INT,
         "dropout": [Interval(float, 0, 1, closed="left")],
         "meter_scale": [Interval(float, 0, None, closed="neither")],
+        "pixel_frame": [Options("image", "local")],
         **{name: [BOOLEAN] for name in ABLATIONS.values()},
         "recency_halflife": [Interval(float, 0, None)],
         "linkage_cut": [Interval(float, 0, 1, closed="neither")],

@@ -6,7 +6,12 @@ flag. Normalization:
 - ``units="pixels"``: x divided by the image width, y by the image height (the paper's
   choice), so coordinates lie in about [0, 1]. On a panorama (``wrap``) each box is first
   moved by a multiple of the image width to the copy nearest the person's key-frame box,
-  so a track that crosses the seam stays continuous.
+  so a track that crosses the seam stays continuous. With ``config.pixel_frame="local"``
+  the boxes are instead taken relative to the window's key-frame centroid and scaled to
+  pseudo-meters by the median key-frame box height (a box as tall as a person,
+  :data:`PERSON_HEIGHT`), then divided by ``config.meter_scale`` as metric windows are:
+  in a 3760-pixel panorama two people a meter apart 7 m away are 0.02 image widths apart,
+  and about 0.2 units in the local frame, whatever their distance.
 - ``units="meters"``: the window's key-frame centroid (mean of the key-frame box centres
   of everyone present) is subtracted and the result divided by ``config.meter_scale``
   meters, so the network sees positions relative to the scene, independent of where the
@@ -46,6 +51,10 @@ __all__ = [
 
 #: Channels of the node input, in order (the paper's).
 NODE_FEATURES = ("x1", "y1", "x2", "y2", "present")
+
+#: Meters a box's height stands for in the ``pixel_frame="local"`` normalization (a standing
+#: adult); only the scale of the local frame depends on it.
+PERSON_HEIGHT = 1.7
 
 
 def _filled_boxes(window: TrackWindow) -> np.ndarray:
@@ -122,7 +131,10 @@ def _box_input(
             shift = np.round((cx[:, -1:] - cx) / w) * w
             boxes[..., 0] += shift
             boxes[..., 2] += shift
-        boxes /= np.array([w, h, w, h], np.float32)
+        if config.pixel_frame == "local":
+            boxes = _local_pixel_boxes(window, boxes, config.meter_scale)
+        else:
+            boxes /= np.array([w, h, w, h], np.float32)
     else:
         if n:
             kb = window.key_boxes
@@ -132,6 +144,39 @@ def _box_input(
             boxes -= np.concatenate([c, c])
         boxes /= np.float32(config.meter_scale)
     return np.concatenate([boxes, present[..., None].astype(np.float32)], axis=-1)
+
+
+def _local_pixel_boxes(window: TrackWindow, boxes: np.ndarray, meter_scale: float) -> np.ndarray:
+    """``float32[n, T', 4]``: pixel ``boxes`` (each track already continuous across a
+    panorama's seam) in the ``pixel_frame="local"`` frame: relative to the key-frame centroid
+    (on a panorama the circular mean of the key-frame centres, each track moved to its copy
+    nearest it), in pseudo-meters (:data:`PERSON_HEIGHT` over the median key-frame box
+    height, in pixels) divided by ``meter_scale``. Moving every box by the same pixels (a
+    panorama turned by any angle) or scaling the image leaves the result unchanged up to
+    rounding."""
+    n = window.n
+    if not n:
+        return boxes
+    kb = window.key_boxes.astype(np.float64)
+    kcx = (kb[:, 0] + kb[:, 2]) * 0.5
+    kcy = (kb[:, 1] + kb[:, 3]) * 0.5
+    if window.wrap:
+        W = float(window.image_size[0])
+        ang = kcx * (2.0 * np.pi / W)
+        ref = float(np.arctan2(np.sin(ang).mean(), np.cos(ang).mean())) * W / (2.0 * np.pi)
+        # each track to the copy whose key-frame centre is nearest the reference
+        shift = -np.round((kcx - ref) / W) * W
+        boxes = boxes + np.stack([shift, np.zeros(n), shift, np.zeros(n)], -1)[:, None].astype(
+            np.float32
+        )
+        cx0 = ref
+    else:
+        cx0 = float(kcx.mean())
+    cy0 = float(kcy.mean())
+    height = float(np.median(np.maximum(kb[:, 3] - kb[:, 1], 1e-6)))
+    scale = np.float32(PERSON_HEIGHT / (height * meter_scale))
+    origin = np.array([cx0, cy0, cx0, cy0], np.float32)
+    return ((boxes - origin) * scale).astype(np.float32)
 
 
 def group_targets(window: TrackWindow) -> np.ndarray:

@@ -1,5 +1,7 @@
 """The detector network: shapes, ablations, padding and permutation invariance, features."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -148,6 +150,60 @@ def test_pixels_are_divided_by_image_size_and_panorama_tracks_unwrap():
     np.testing.assert_allclose(
         x[0, 0, :4], [-0.01, 0.1, 0.01, 0.5], atol=1e-6
     )  # moved next to the key frame
+
+
+def _panorama_window(turn=0.0, scale=1.0):
+    """Three people, one of them across the seam of a 1000-pixel panorama, ``turn`` pixels
+    round the panorama and the image ``scale`` times larger."""
+    boxes = np.array(
+        [
+            [[980, 20, 1000, 60], [985, 20, 1005, 60]],  # walks across the seam
+            [[10, 30, 20, 50], [12, 30, 22, 50]],  # farther away: half as tall
+            [[500, 0, 540, 80], [500, 0, 540, 80]],  # nearer, on the far side
+        ],
+        np.float64,
+    )
+    boxes[..., [0, 2]] = (boxes[..., [0, 2]] + turn) % 1000.0
+    right = boxes[..., 2] < boxes[..., 0]  # a box that the turn cut at the seam
+    boxes[..., 2][right] += 1000.0
+    return TrackWindow(
+        boxes=(boxes * scale).astype(np.float32),
+        present=np.ones((3, 2), bool),
+        person_ids=[0, 1, 2],
+        frames=[0, 1],
+        image_size=(1000.0 * scale, 100.0 * scale),
+        wrap=True,
+    )
+
+
+def test_local_pixel_frame_is_centred_scaled_and_unchanged_by_turning_or_zooming():
+    cfg = DetectorConfig(dim=8, layers=1, heads=2, meter_scale=1.0, pixel_frame="local")
+    x, _ = window_features(_panorama_window(), cfg)
+    # key-frame box heights 40, 20, 80 px: median 40 px for 1.7 m
+    per_px = 1.7 / 40.0
+    # the two people near the seam sit 5 + 17 = 22 px apart (centres 995 and 1017)
+    centre_x = (x[:, -1, 0] + x[:, -1, 2]) / 2
+    assert abs((centre_x[1] - centre_x[0]) - 22 * per_px) < 1e-5
+    np.testing.assert_allclose(x[0, 0, 2] - x[0, 0, 0], 20 * per_px, rtol=1e-6)  # widths kept
+    key_cy = (x[:, -1, 1] + x[:, -1, 3]) / 2
+    assert abs(key_cy.mean()) < 1e-6  # centred on the key-frame centroid
+    for turn, scale in [(250.0, 1.0), (517.0, 1.0), (0.0, 3.0), (333.0, 0.5)]:
+        xt, _ = window_features(_panorama_window(turn, scale), cfg)
+        np.testing.assert_allclose(xt, x, atol=1e-4)
+    image, _ = window_features(_panorama_window(), DetectorConfig(dim=8, layers=1, heads=2))
+    assert not np.allclose(image[..., :4], x[..., :4], atol=1e-3)  # the paper's frame differs
+    xs, _ = window_features(_panorama_window(250.0), DetectorConfig(dim=8, layers=1, heads=2))
+    assert not np.allclose(xs, image, atol=1e-3)  # and moves with the turn
+
+
+def test_local_pixel_frame_leaves_metric_windows_alone():
+    local = DetectorConfig(dim=8, layers=1, heads=2, pixel_frame="local")
+    x0, _ = window_features(_meter_window(), TINY)
+    x1, _ = window_features(_meter_window(), replace(TINY, pixel_frame="local"))
+    np.testing.assert_array_equal(x0, x1)
+    with pytest.raises(ConfigError, match="pixel_frame"):
+        DetectorConfig(pixel_frame="camera")
+    assert local.pixel_frame == "local"
 
 
 def test_group_targets_make_unknown_people_singletons():
@@ -321,4 +377,10 @@ def test_the_shipped_checkpoint_is_written_by_this_code_and_holds_no_retired_key
     stored = torch.load(pretrained_path(), weights_only=True)["config"]
     assert not set(RETIRED) & set(stored)
     ckpt = load_checkpoint(pretrained_path())
-    assert ckpt.config.to_dict() == stored
+    loaded = ckpt.config.to_dict()
+    assert {k: v for k, v in loaded.items() if k in stored} == stored
+    # fields added after it was written load at their defaults
+    defaults = DetectorConfig().to_dict()
+    assert {k: v for k, v in loaded.items() if k not in stored} == {
+        k: defaults[k] for k in loaded if k not in stored
+    }
