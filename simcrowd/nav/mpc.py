@@ -56,6 +56,12 @@ class SamplingMPC(Policy):
       crosses, the shorter way (m) from the crossing to an end of the listed segment plus
       the robot's radius (a detour cost-to-go: a wall across the way is gone round).
 
+    With ``goal_ends`` (the default) a rollout ends where the episode would: the points after
+    the end of the first step within the robot's radius of the goal cost nothing (personal
+    space, collision, group space, walls), and such a rollout has no cost-to-go, so that the
+    robot drives onto a goal that people are about to walk across instead of turning away
+    from what it would meet after arriving (``docs/logs/nav-goal-ends-rule.md``).
+
     The cheapest candidate is returned. Everything is vectorised over candidates, rollout
     points, people and groups (about 100 x 8 x 20: about 2 ms).
     """
@@ -88,6 +94,7 @@ class SamplingMPC(Policy):
         people_see_robot: bool = False,
         w_detour: float = 1.0,
         detour_clearance: float = 0.3,
+        goal_ends: bool = True,
         **kwargs: Any,
     ):
         super().__init__(*args, **kwargs)
@@ -125,6 +132,7 @@ class SamplingMPC(Policy):
             raise PolicyError(f"SamplingMPC: uncertainty must be >= 0 m/s, not {uncertainty!r}")
         self.uncertainty, self.graded = float(uncertainty), bool(graded)
         self.people_see_robot = bool(people_see_robot)
+        self.goal_ends = bool(goal_ends)
 
     @classmethod
     def from_env(cls, env: Any, seed: int | None = None, **kwargs: Any) -> SamplingMPC:
@@ -182,28 +190,29 @@ class SamplingMPC(Policy):
         """(K,) cost of each candidate action (see the class docstring)."""
         p, t = self.rollout(actions)  # (K, T, 2)
         cost = np.zeros(len(actions))
+        goal_d = np.linalg.norm(p - o.goal[None, None], axis=-1)  # (K, T)
+        alive, arrived = self._until_arrival(goal_d, o.radius)
         if len(o.human_pos):
             q = o.human_pos[None] + o.human_vel[None] * t[:, None, None]  # (T, M, 2)
             gap = (
                 np.linalg.norm(p[:, :, None, :] - q[None], axis=-1)
                 - (o.radius + o.human_radius)[None, None]
             )
-            cost += self.w_personal * np.exp(np.minimum(-gap / self.sigma_personal, 20.0)).mean(
-                axis=1
-            ).sum(axis=1)
+            near = np.exp(np.minimum(-gap / self.sigma_personal, 20.0)) * alive[:, :, None]
+            cost += self.w_personal * near.mean(axis=1).sum(axis=1)
             # a walker's predicted place is less sure the further ahead: the bodies count as
             # touching within uncertainty * t m at look-ahead t s (scaled down below 0.3 m/s)
             moving = np.minimum(np.linalg.norm(o.human_vel, axis=1) / 0.3, 1.0)  # (M,)
             rate = 0.0 if self.people_see_robot else self.uncertainty
-            hit = (gap < rate * t[None, :, None] * moving[None, None]).any(axis=2)
+            hit = (gap < rate * t[None, :, None] * moving[None, None]).any(axis=2) & (alive > 0)
             if self.graded:  # a later contact costs less: 1 at the first point, 1/T at the last
                 first = np.where(hit.any(axis=1), hit.argmax(axis=1), hit.shape[1])
                 cost += self.w_collision * (1.0 - first / hit.shape[1])
             else:
                 cost += self.w_collision * hit.any(axis=1)
         if len(o.wall_a):
-            cost += self._wall_costs(o, p, sight=self.cost_to_go == "depth")
-        goal_d = np.linalg.norm(p - o.goal[None, None], axis=-1)  # (K, T)
+            sight = self.cost_to_go == "depth"
+            cost += self._wall_costs(o, p, sight=sight, alive=alive, arrived=arrived)
         cost += self.w_goal * np.minimum(goal_d.min(axis=1), float(np.hypot(*o.goal)))
         discs = (np.zeros((0, 2)), np.zeros(0))  # the path cost-to-go's group discs
         if len(o.group_centre):
@@ -217,9 +226,8 @@ class SamplingMPC(Policy):
                 gap = (
                     np.linalg.norm(p[:, :, None, :] - c[None], axis=-1) - ext[None, None] - o.radius
                 )
-                cost += self.w_group * (
-                    np.exp(np.minimum(-gap / self.sigma_group, 20.0)).mean(axis=1) * weight[None]
-                ).sum(axis=1)
+                inside = np.exp(np.minimum(-gap / self.sigma_group, 20.0)) * alive[:, :, None]
+                cost += self.w_group * (inside.mean(axis=1) * weight[None]).sum(axis=1)
                 if self.cost_to_go == "path":
                     sure = o.group_confidence[keep] >= 0.5
                     discs = (c[-1][sure], ext[sure] + o.radius + self.detour_clearance)
@@ -237,10 +245,23 @@ class SamplingMPC(Policy):
                     depth = np.maximum(
                         ext[None] + o.radius - np.linalg.norm(closest - ce[None], axis=-1), 0.0
                     )
-                    cost += self.w_sight * (depth * weight[None]).sum(axis=1)
+                    cost += self.w_sight * (depth * weight[None]).sum(axis=1) * ~arrived
         if self.cost_to_go == "path" and (len(discs[1]) or len(o.wall_a)):
-            cost += self._detour_cost(o, p[:, -1, :], discs)
+            cost += self._detour_cost(o, p[:, -1, :], discs) * ~arrived
         return cost
+
+    def _until_arrival(self, goal_d: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(alive float[K, T], arrived bool[K])``: with ``goal_ends``, 1 at the rollout
+        points up to the end of the first step whose end lies within ``radius`` m of the goal
+        (where the environment ends the episode as a success: nothing after it can cost),
+        0 after; without it, 1 everywhere and nobody arrives."""
+        K, T = goal_d.shape
+        if not self.goal_ends:
+            return np.ones((K, T)), np.zeros(K, bool)
+        ends = goal_d[:, self.substeps - 1 :: self.substeps] < radius  # (K, steps)
+        arrived = ends.any(axis=1)
+        last = np.where(arrived, (ends.argmax(axis=1) + 1) * self.substeps, T)
+        return (np.arange(T)[None] < last[:, None]).astype(float), arrived
 
     def _detour_cost(self, o: NavObservation, end: np.ndarray, discs: tuple) -> np.ndarray:
         """(K,) ``w_detour`` times the detour (m) of the shortest path from each rollout's
@@ -252,16 +273,24 @@ class SamplingMPC(Policy):
         )
         return self.w_detour * (length - np.linalg.norm(end - o.goal, axis=1))
 
-    def _wall_costs(self, o: NavObservation, p: np.ndarray, sight: bool = True) -> np.ndarray:
+    def _wall_costs(
+        self,
+        o: NavObservation,
+        p: np.ndarray,
+        sight: bool = True,
+        alive: np.ndarray | None = None,
+        arrived: np.ndarray | None = None,
+    ) -> np.ndarray:
         """(K,) wall proximity, collision and (with ``sight``) detour costs of rollouts
-        ``p`` (K, T, 2) m."""
+        ``p`` (K, T, 2) m, counting the points where ``alive`` (K, T) is 1 (None: all) and no
+        detour for the rollouts that ``arrived`` (K,) at the goal (None: none)."""
         a, b = o.wall_a, o.wall_b
         _, d = closest_points(a, b, p)  # (K, T, W)
         gap = d - o.radius
-        cost = self.w_wall * np.exp(np.minimum(-gap / self.sigma_wall, 20.0)).mean(axis=1).sum(
-            axis=1
-        )
-        cost += self.w_wall_collision * (gap < 0).any(axis=(1, 2))
+        live = np.ones(p.shape[:2]) if alive is None else alive
+        near = np.exp(np.minimum(-gap / self.sigma_wall, 20.0)) * live[:, :, None]
+        cost = self.w_wall * near.mean(axis=1).sum(axis=1)
+        cost += self.w_wall_collision * ((gap < 0) & (live[:, :, None] > 0)).any(axis=(1, 2))
         if not sight:
             return cost
         # detour: the line end -> goal crossing a wall (segment-segment intersection)
@@ -276,8 +305,8 @@ class SamplingMPC(Policy):
         crosses = (np.abs(denom) > 1e-12) & (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
         length = np.linalg.norm(sw, axis=1)[None]  # (1, W)
         detour = np.minimum(v, 1 - v) * length + o.radius
-        cost += self.w_wall_sight * np.where(crosses, detour, 0.0).sum(axis=1)
-        return cost
+        sight_cost = self.w_wall_sight * np.where(crosses, detour, 0.0).sum(axis=1)
+        return cost + (sight_cost if arrived is None else sight_cost * ~arrived)
 
     def act(self, obs: Mapping[str, Any]) -> np.ndarray | int:
         o = parse_observation(obs)

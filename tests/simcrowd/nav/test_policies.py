@@ -131,6 +131,25 @@ def test_mpc_avoids_a_walking_group_crossing_its_path():
     assert mpc["reached"] and mpc["disc_gap"][0] > 0
 
 
+def test_mpc_drives_onto_the_goal_before_an_oncoming_walker_arrives():
+    """The episode ends on arrival, so what the rollout meets after it costs nothing: with
+    the goal 0.6 m ahead and a walker 2 m ahead coming at 1 m/s, mpc drives straight on
+    (arriving at 0.5 s, the walker still 1.2 m off); costing the points after arrival,
+    as ``goal_ends=False`` does, it turns away."""
+
+    def world():
+        return ToyWorld(robot=(0, 0), goal=(0.6, 0), people=[Person((2.0, 0.0), vel=(-1.0, 0))])
+
+    o = parse_observation(world().obs())
+    on = np.array([[1.0, 0.0]])
+    assert SamplingMPC(seed=0).costs(o, on)[0] < 0.1
+    assert SamplingMPC(seed=0, goal_ends=False).costs(o, on)[0] > 25  # a contact after arrival
+    assert SamplingMPC(seed=0).act(world().obs()) == pytest.approx([1.0, 0.0])
+    assert SamplingMPC(seed=0, goal_ends=False).act(world().obs()) != pytest.approx([1.0, 0.0])
+    r = drive(world(), SamplingMPC(seed=0), steps=4, tol=0.3)
+    assert r["reached"] and r["min_gap"] > 0.5
+
+
 def test_mpc_is_seeded():
     # (its speed, a few ms a step with 20 people, is measured by benchmarks/nav_env.py)
     o = ToyWorld(
