@@ -1,7 +1,7 @@
 """Exporting the detector network to ONNX, so a robot can run it without torch.
 
 The ONNX graph is the network only (:class:`groupdet.nn.GroupDetectorNet`) for one window:
-inputs ``x`` float32 ``[1, n, T, 5]``, ``dist`` float32 ``[1, n, n]``, ``mask`` bool
+inputs ``x`` float32 ``[1, n, T, C]`` (C = 5, or 9 with ``pixel_frame="both"``), ``dist`` float32 ``[1, n, n]``, ``mask`` bool
 ``[1, n]`` (see :mod:`groupdet.nn.features` to build them from a track window), outputs
 ``affinity`` float32 ``[1, n, n]`` (the sigmoid is included) and ``count`` float32 ``[1]``;
 n and T are dynamic. Spectral clustering stays outside (numpy:
@@ -75,8 +75,10 @@ def export_onnx(
     path.parent.mkdir(parents=True, exist_ok=True)
     net = net.eval()
     T = 1 if net.config.no_motion else T
-    x = torch.zeros(1, n, T, 5)
-    x[..., 4] = 1.0
+    from .nn.features import node_channels
+
+    x = torch.zeros(1, n, T, node_channels(net.config))
+    x[..., -1] = 1.0
     dist = torch.full((1, n, n), 0.5)
     mask = torch.ones(1, n, dtype=torch.bool)
     try:

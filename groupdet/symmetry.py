@@ -135,20 +135,26 @@ def view_features(x: np.ndarray, maps: Sequence[tuple[int, bool]]) -> list[np.nd
     """The detector's node input of a metric window's images, from the window's own.
 
     Args:
-        x: ``float32[n, T, 5]`` (:func:`groupdet.nn.features.window_features` of a
+        x: ``float32[n, T, C]`` (:func:`groupdet.nn.features.window_features` of a
             ``units="meters"`` window: boxes relative to the key-frame centroid, over
-            ``meter_scale``, and the presence flag).
+            ``meter_scale``, once or twice (``pixel_frame="both"``), and the presence flag).
         maps: ``(quarter_turns, mirror)`` pairs (:data:`GROUND_MAPS`).
 
     Returns:
-        One ``float32[n, T, 5]`` per map: bit for bit the node input of the window's image
+        One ``float32[n, T, C]`` per map: bit for bit the node input of the window's image
         under it (the centroid of the image is the image of the centroid, and negating or
         swapping coordinates before or after subtracting it and dividing by the scale gives
         the same floats), without building the image window.
     """
     x = np.asarray(x, np.float32)
+    c = x.shape[-1]  # blocks of four coordinates, then the presence flag
     return [
-        np.concatenate([transform_boxes(x[..., :4], t, m), x[..., 4:]], axis=-1) for t, m in maps
+        np.concatenate(
+            [transform_boxes(x[..., k : k + 4], t, m) for k in range(0, c - 1, 4)]
+            + [x[..., c - 1 :]],
+            axis=-1,
+        )
+        for t, m in maps
     ]
 
 

@@ -47,8 +47,9 @@ class DetectorConfig(Validated):
             key-frame centroid, in pseudo-meters at the median key-frame box height, read as
             a person of :data:`groupdet.nn.features.PERSON_HEIGHT` meters, divided by
             ``meter_scale``), so that a camera window's coordinates have the scale of a
-            metric one whatever the people's distance to the camera
-            (:mod:`groupdet.nn.features`).
+            metric one whatever the people's distance to the camera, or ``"both"`` (the
+            paper's four coordinates and the local frame's four, nine input channels; a
+            metric window's second four repeat its first: :mod:`groupdet.nn.features`).
         gat: ablation, GAT layers (Velickovic et al. 2018) instead of the graph transformer.
         no_euclidean: ablation, no feature distance D_E: the affinity MLP sees
             ``[H_N,i, H_N,j, D_ij]`` (symmetrized) instead of ``[D_E,ij, D_ij]``.
@@ -99,7 +100,7 @@ class DetectorConfig(Validated):
         "count_hidden": _POSITIVE_INT,
         "dropout": [Interval(float, 0, 1, closed="left")],
         "meter_scale": [Interval(float, 0, None, closed="neither")],
-        "pixel_frame": [Options("image", "local")],
+        "pixel_frame": [Options("image", "local", "both")],
         **{name: [BOOLEAN] for name in ABLATIONS.values()},
         "recency_halflife": [Interval(float, 0, None)],
         "linkage_cut": [Interval(float, 0, 1, closed="neither")],

@@ -41,6 +41,7 @@ from .config import DetectorConfig
 
 __all__ = [
     "NODE_FEATURES",
+    "node_channels",
     "GraphBatch",
     "window_features",
     "edge_distance",
@@ -51,6 +52,14 @@ __all__ = [
 
 #: Channels of the node input, in order (the paper's).
 NODE_FEATURES = ("x1", "y1", "x2", "y2", "present")
+
+
+def node_channels(config: DetectorConfig) -> int:
+    """Channels of the node input of ``config``'s network: the paper's five
+    (:data:`NODE_FEATURES`), or nine with ``pixel_frame="both"`` (the four coordinates
+    again in the local frame, before the presence flag, which stays last)."""
+    return len(NODE_FEATURES) + (4 if config.pixel_frame == "both" else 0)
+
 
 #: Meters a box's height stands for in the ``pixel_frame="local"`` normalization (a standing
 #: adult); only the scale of the local frame depends on it.
@@ -120,8 +129,9 @@ def _distance_input(
 def _box_input(
     window: TrackWindow, config: DetectorConfig, boxes: np.ndarray, present: np.ndarray
 ) -> np.ndarray:
-    """``float32[n, T', 5]`` (:data:`NODE_FEATURES`): the filled ``boxes`` normalized (see the
-    module docstring) and the presence flag."""
+    """``float32[n, T', C]`` (:func:`node_channels`): the filled ``boxes`` normalized (see the
+    module docstring; with ``pixel_frame="both"`` then again in the local frame) and the
+    presence flag, last."""
     n = window.n
     boxes = boxes.astype(np.float32, copy=True)
     if window.units == "pixels":
@@ -131,6 +141,8 @@ def _box_input(
             shift = np.round((cx[:, -1:] - cx) / w) * w
             boxes[..., 0] += shift
             boxes[..., 2] += shift
+        if config.pixel_frame == "both":
+            local = _local_pixel_boxes(window, boxes, config.meter_scale)
         if config.pixel_frame == "local":
             boxes = _local_pixel_boxes(window, boxes, config.meter_scale)
         else:
@@ -143,7 +155,12 @@ def _box_input(
             )
             boxes -= np.concatenate([c, c])
         boxes /= np.float32(config.meter_scale)
-    return np.concatenate([boxes, present[..., None].astype(np.float32)], axis=-1)
+        if config.pixel_frame == "both":
+            local = boxes  # a metric window is in its local frame already
+    flag = present[..., None].astype(np.float32)
+    if config.pixel_frame == "both":
+        return np.concatenate([boxes, local, flag], axis=-1)
+    return np.concatenate([boxes, flag], axis=-1)
 
 
 def _local_pixel_boxes(window: TrackWindow, boxes: np.ndarray, meter_scale: float) -> np.ndarray:
@@ -252,7 +269,8 @@ def pad_features(
     B = len(feats)
     N = max(max((f[0].shape[0] for f in feats), default=0), 1)
     T = max((f[0].shape[1] for f in feats), default=1)
-    x = np.zeros((B, N, T, len(NODE_FEATURES)), np.float32)
+    C = feats[0][0].shape[-1] if B else len(NODE_FEATURES)
+    x = np.zeros((B, N, T, C), np.float32)
     dist = np.ones((B, N, N), np.float32)
     mask = np.zeros((B, N), bool)
     for b, (xb, db) in enumerate(feats):

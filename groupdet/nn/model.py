@@ -10,7 +10,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from .config import DetectorConfig
-from .features import NODE_FEATURES
+from .features import node_channels
 from .layers import EDGE_BLOCK, GATLayer, GraphTransformerLayer, TrackEncoder, _scratch, edge_blocks
 
 __all__ = ["DetectorOutput", "GroupDetectorNet"]
@@ -65,7 +65,7 @@ class GroupDetectorNet(nn.Module):
         config (DetectorConfig): architecture and ablation switches.
 
     Shapes:
-        - **input:** ``x`` float32 ``[B, N, T, 5]`` (:data:`groupdet.nn.features.NODE_FEATURES`),
+        - **input:** ``x`` float32 ``[B, N, T, C]`` (C = :func:`groupdet.nn.features.node_channels`: 5, the paper's),
           ``dist`` float32 ``[B, N, N]`` (the track distance D), ``mask`` bool ``[B, N]``
         - **output:** :class:`DetectorOutput` with ``logits [B, N, N]``, ``count [B]``
     """
@@ -73,7 +73,7 @@ class GroupDetectorNet(nn.Module):
     def __init__(self, config: DetectorConfig) -> None:
         super().__init__()
         self.config = c = config
-        self.encoder = TrackEncoder(len(NODE_FEATURES), c.lstm_hidden)
+        self.encoder = TrackEncoder(node_channels(c), c.lstm_hidden)
         self.node_in = nn.Linear(c.lstm_hidden, c.dim) if c.lstm_hidden != c.dim else nn.Identity()
         if c.gat:
             self.edge_in = None

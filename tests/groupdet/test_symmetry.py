@@ -117,6 +117,21 @@ def test_symmetric_detector_is_exactly_invariant(net, k_mode):
         assert det.predict(w).affinity.tobytes() == p.affinity.tobytes()
 
 
+def test_a_network_reading_both_frames_is_exactly_invariant_too():
+    """With ``pixel_frame="both"`` a metric window's nine input channels hold its coordinates
+    twice; the ground symmetry maps both copies, so the reading stays exact."""
+    torch.manual_seed(1)
+    both = GroupDetectorNet(
+        DetectorConfig(dim=16, heads=2, layers=1, lstm_hidden=8, pixel_frame="both")
+    )
+    windows = _scene(count=4)
+    det = Detector(both, symmetry="ground")
+    base = det.predict_many(windows)
+    for turns, mirror in MAPS:
+        for p, q in zip(base, det.predict_many(_turned(windows, turns, mirror))):
+            assert q.affinity.tobytes() == p.affinity.tobytes()
+
+
 def test_symmetric_affinity_is_the_mean_over_the_eight_images(net):
     w = _scene(count=1, n=7)[0]
     plain = Detector(net, symmetry="none")
@@ -135,7 +150,11 @@ def test_pixel_windows_keep_their_single_view(net):
 
 def test_view_features_are_the_features_of_the_views():
     """The images' node inputs come from the window's own, bit for bit (gaps included)."""
-    config = DetectorConfig(dim=16, heads=2, layers=1, lstm_hidden=8, meter_scale=3.0)
+    for frame in ("image", "both"):
+        _view_features_match(DetectorConfig(lstm_hidden=8, meter_scale=3.0, pixel_frame=frame))
+
+
+def _view_features_match(config):
     for w in _scene(seed=2, count=6, n=(1, 12)):
         present = w.present.copy()
         present[::2, :3] = False  # gaps before the key frame

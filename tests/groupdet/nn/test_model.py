@@ -196,6 +196,26 @@ def test_local_pixel_frame_is_centred_scaled_and_unchanged_by_turning_or_zooming
     assert not np.allclose(xs, image, atol=1e-3)  # and moves with the turn
 
 
+def test_both_frames_give_nine_channels_the_presence_flag_last():
+    both = DetectorConfig(dim=8, layers=1, heads=2, meter_scale=1.0, pixel_frame="both")
+    x, _ = window_features(_panorama_window(), both)
+    image, _ = window_features(_panorama_window(), replace(both, pixel_frame="image"))
+    local, _ = window_features(_panorama_window(), replace(both, pixel_frame="local"))
+    assert x.shape == (3, 2, 9)
+    np.testing.assert_array_equal(x[..., :4], image[..., :4])
+    np.testing.assert_array_equal(x[..., 4:8], local[..., :4])
+    np.testing.assert_array_equal(x[..., 8], image[..., 4])
+    m, _ = window_features(_meter_window(), replace(both, meter_scale=5.0))
+    plain, _ = window_features(_meter_window(), DetectorConfig(meter_scale=5.0))
+    np.testing.assert_array_equal(m[..., :4], plain[..., :4])
+    np.testing.assert_array_equal(m[..., 4:8], plain[..., :4])  # a metric window, twice
+    # the network takes nine channels, padding keeps the flag last, and it runs batched
+    net = GroupDetectorNet(both)
+    batch = collate([_panorama_window(), _meter_window()], both)
+    assert batch.x.shape[-1] == 9 and net(batch.x, batch.dist, batch.mask).logits.shape == (2, 3, 3)
+    assert batch.x[1, :2, :, 8].tolist() == [[1, 0, 1], [1, 1, 1]]
+
+
 def test_local_pixel_frame_leaves_metric_windows_alone():
     local = DetectorConfig(dim=8, layers=1, heads=2, pixel_frame="local")
     x0, _ = window_features(_meter_window(), TINY)
