@@ -95,6 +95,7 @@ class SamplingMPC(Policy):
         w_detour: float = 1.0,
         detour_clearance: float = 0.3,
         goal_ends: bool = True,
+        standing_margin: float = 0.0,
         **kwargs: Any,
     ):
         super().__init__(*args, **kwargs)
@@ -133,6 +134,11 @@ class SamplingMPC(Policy):
         self.uncertainty, self.graded = float(uncertainty), bool(graded)
         self.people_see_robot = bool(people_see_robot)
         self.goal_ends = bool(goal_ends)
+        if not 0.0 <= standing_margin <= 1.0:
+            raise PolicyError(
+                f"SamplingMPC: standing_margin must be in [0, 1], not {standing_margin!r}"
+            )
+        self.standing_margin = float(standing_margin)
 
     @classmethod
     def from_env(cls, env: Any, seed: int | None = None, **kwargs: Any) -> SamplingMPC:
@@ -203,6 +209,7 @@ class SamplingMPC(Policy):
             # a walker's predicted place is less sure the further ahead: the bodies count as
             # touching within uncertainty * t m at look-ahead t s (scaled down below 0.3 m/s)
             moving = np.minimum(np.linalg.norm(o.human_vel, axis=1) / 0.3, 1.0)  # (M,)
+            moving = np.maximum(moving, self.standing_margin)
             rate = 0.0 if self.people_see_robot else self.uncertainty
             hit = (gap < rate * t[None, :, None] * moving[None, None]).any(axis=2) & (alive > 0)
             if self.graded:  # a later contact costs less: 1 at the first point, 1/T at the last
