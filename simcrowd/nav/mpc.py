@@ -33,7 +33,8 @@ class SamplingMPC(Policy):
     * ``w_collision`` if the bodies touch at a point of the rollout, counting as touching
       within ``uncertainty * t`` m of a walking person at look-ahead ``t`` s (0.3 m/s: a
       walker's predicted place is less sure the further ahead; scaled by ``|v_j| / 0.3``
-      below 0.3 m/s, so that a standing person's stays sure; none with
+      below 0.3 m/s, down to ``standing_margin`` of it (0 by default: a standing person's
+      place stays sure; ``docs/logs/nav-standing-margin-rule.md``); none with
       ``people_see_robot``, the environment's ``robot_visible`` under :meth:`from_env`:
       people who see the robot step aside, and a margin round them made the robot wait in
       the corridor until the time ran out), times ``1 - i / T`` for the first such point ``i`` of

@@ -97,13 +97,16 @@ def test_mpc_refuses_an_unknown_cost_to_go():
 
 
 @pytest.mark.parametrize("offset", [0.3, 0.5])
-def test_mpc_keeps_a_wider_berth_from_a_walker_than_from_a_standing_person(offset):
+def test_mpc_keeps_a_berth_from_a_walker_and_half_a_margin_from_a_standing_person(offset):
     # A walker's predicted place grows less sure with look-ahead (``uncertainty``, 0.3 m/s);
-    # a standing person's does not: the same person passed standing or walking head-on.
-    def gap(vel, start, uncertainty=0.3):
+    # with ``standing_margin=0`` a standing person's does not: the same person passed
+    # standing or walking head-on.
+    # With ``standing_margin=0.5`` a standing person keeps half a walker's margin.
+    def gap(vel, start, uncertainty=0.3, standing_margin=0.0):
         people = [Person(start, vel=vel)]
         world = ToyWorld(robot=(0, 0), goal=(8, 0), people=people)
-        r = drive(world, SamplingMPC(seed=0, uncertainty=uncertainty), 80)
+        policy = SamplingMPC(seed=0, uncertainty=uncertainty, standing_margin=standing_margin)
+        r = drive(world, policy, 80)
         assert r["reached"]
         return r["min_gap"]
 
@@ -111,6 +114,8 @@ def test_mpc_keeps_a_wider_berth_from_a_walker_than_from_a_standing_person(offse
     standing, standing_sure = gap((0, 0), (4, offset)), gap((0, 0), (4, offset), 0.0)
     assert walking > walking_sure + 0.08
     assert standing == pytest.approx(standing_sure)
+    half = gap((0, 0), (4, offset), standing_margin=0.5)
+    assert half > standing_sure + 0.03
 
 
 def test_the_walker_margin_is_off_where_people_see_the_robot():

@@ -150,6 +150,21 @@ def test_mpc_drives_onto_the_goal_before_an_oncoming_walker_arrives():
     assert r["reached"] and r["min_gap"] > 0.5
 
 
+def test_mpc_standing_margin_widens_the_margin_round_a_standing_person_blind_to_it():
+    """A standing person whom the robot would pass 0.1 m off at the horizon's end: within
+    half a walker's margin (0.5 x 0.3 m/s x 1 s) with ``standing_margin=0.5`` when they do
+    not see the robot, so the pass costs a (late, graded) collision; none by default or
+    when people see the robot."""
+    o = parse_observation(ToyWorld(robot=(0, 0), goal=(3, 0), people=[Person((1.0, 0.7))]).obs())
+    on = np.array([[1.0, 0.0]])
+    half = SamplingMPC(seed=0, standing_margin=0.5).costs(o, on)[0]
+    assert half - SamplingMPC(seed=0).costs(o, on)[0] > 10
+    see = SamplingMPC(seed=0, standing_margin=0.5, people_see_robot=True)
+    assert half - see.costs(o, on)[0] > 10
+    with pytest.raises(PolicyError, match="standing_margin"):
+        SamplingMPC(standing_margin=1.5)
+
+
 def test_mpc_is_seeded():
     # (its speed, a few ms a step with 20 people, is measured by benchmarks/nav_env.py)
     o = ToyWorld(
