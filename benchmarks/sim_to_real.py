@@ -444,6 +444,7 @@ LATER_DEFAULTS: dict[str, dict[str, Any]] = {
         "pair_features": False,
         "recency_halflife": 0.0,
         "fill_gaps": 0.0,
+        "pixel_frame": "image",
     },
     "train": {"affinity_prior": 0.0, "weight_ema": 0.0, "weight_decay": 0.0},
     "train.loss": {"pos_weight": 1.0},
