@@ -29,8 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         required=True,
         metavar="P",
         help="straight, social-force, group-sf, mpc, oracle, learned, learned:PATH, MODULE:CLASS "
-        "or sb3:PATH.zip (load only "
-        "models you trust); repeat for more",
+        "or sb3:PATH.zip (load only models you trust); a name, oracle or MODULE:CLASS takes "
+        "constructor parameters, e.g. 'mpc?horizon=1.5&goal_ends=false'; repeat for more",
     )
     parser.add_argument(
         "--scenario",

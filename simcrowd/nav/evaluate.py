@@ -27,6 +27,11 @@ trust). A model trained on ``VecNormalize``-d observations has its statistics be
 that file exists, its arrays are read without unpickling any object and each observation is
 normalised with them (not updated) before the model acts. The model's action space must be
 the environment's (``--discrete`` for a discrete model).
+
+A shipped name, ``oracle`` or ``MODULE:CLASS`` takes constructor parameters after ``?``:
+``mpc?goal_ends=false&horizon=1.5`` (values read as true/false, none, an int, a float or the
+text; keys checked against the class's keyword parameters, and the class built once with
+them when the spec is checked, so a bad key or value is reported before any episode runs).
 """
 
 from __future__ import annotations
@@ -104,13 +109,100 @@ def learned_path(spec: str) -> Path | None:
     return None
 
 
+def _param_value(text: str) -> Any:
+    """A parameter value: true/false, none, an int, a float, else the text."""
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low == "none":
+        return None
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def split_policy_params(spec: str) -> tuple[str, dict[str, Any]]:
+    """``"mpc?goal_ends=false&horizon=1.5"`` -> ``("mpc", {"goal_ends": False, "horizon": 1.5})``.
+
+    Raises:
+        PolicyError: an item without ``=``, an empty key or value, or a key given twice.
+    """
+    base, sep, query = spec.partition("?")
+    if not sep:
+        return spec, {}
+    params: dict[str, Any] = {}
+    for item in query.split("&"):
+        key, eq, value = (part.strip() for part in item.partition("="))
+        if not eq or not key or not value:
+            raise PolicyError(f"--policy {spec}: parameter {item!r}: expected KEY=VALUE")
+        if key in params:
+            raise PolicyError(f"--policy {spec}: parameter {key!r} given twice")
+        params[key] = _param_value(value)
+    return base, params
+
+
+def _policy_class(base: str) -> Any:
+    """The class of a shipped name, ``oracle`` or ``MODULE:CLASS`` (already checked)."""
+    if base in POLICIES:
+        return POLICIES[base]
+    if base == ORACLE:
+        from .oracle import OraclePlanner
+
+        return OraclePlanner
+    module, _, name = base.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def _check_params(spec: str, cls: Any, params: Mapping[str, Any]) -> None:
+    """Every key a keyword parameter of ``cls`` (or of a class it derives from), and ``cls``
+    built with them."""
+    import inspect
+
+    from groupdet.errors import did_you_mean
+
+    accepted: set[str] = set()
+    for klass in getattr(cls, "__mro__", (cls,)):
+        init = vars(klass).get("__init__")
+        if init is None:
+            continue
+        for k, p in inspect.signature(init).parameters.items():
+            if k != "self" and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY):
+                accepted.add(k)
+    for key in params:
+        if key not in accepted:
+            raise PolicyError(
+                f"--policy {spec}: unknown parameter {key!r}; "
+                f"{did_you_mean(key, sorted(accepted), 'its parameters:')}"
+            )
+    try:
+        cls(**params)
+    except Exception as exc:  # the class's own check of its values
+        raise PolicyError(f"--policy {spec}: {type(exc).__name__}: {exc}") from None
+
+
 def check_policy_spec(spec: str) -> None:
     """Check a policy spec without building anything that needs an environment.
 
     Raises:
         PolicyError: an unknown name, a module or class that cannot be imported, a class
-            without ``act``, a missing model file, or stable-baselines3 not installed.
+            without ``act``, a missing model file, stable-baselines3 not installed, or
+            parameters (``?KEY=VALUE``) that the policy's class does not take.
     """
+    base, params = split_policy_params(spec)
+    if params:
+        if not (base in POLICIES or base == ORACLE or ":" in base) or base.startswith(
+            ("learned:", "sb3:")
+        ):
+            raise PolicyError(
+                f"--policy {spec}: parameters (?KEY=VALUE) are for a shipped name, oracle or "
+                "MODULE:CLASS, not a trained model"
+            )
+        check_policy_spec(base)
+        _check_params(spec, _policy_class(base), params)
+        return
     if spec in POLICIES or spec == ORACLE:
         return
     path = learned_path(spec)
@@ -152,6 +244,15 @@ def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
         PolicyError: see :func:`check_policy_spec`.
     """
     check_policy_spec(spec)
+    base, params = split_policy_params(spec)
+    if params:
+        cls = _policy_class(base)
+        policy = (
+            cls.from_env(env, seed=seed, **params) if hasattr(cls, "from_env") else cls(**params)
+        )
+        if not hasattr(policy, "reset"):
+            policy.reset = lambda seed=None: None
+        return policy
     if spec in POLICIES:
         return POLICIES[spec].from_env(env, seed=seed)
     if spec == ORACLE:

@@ -92,10 +92,36 @@ def test_policy_specs_are_checked():
         check_policy_spec("sb3:/nonexistent/model.zip")
 
 
+def test_policy_specs_take_constructor_parameters():
+    from simcrowd.nav.env import GroupNavEnv
+    from simcrowd.nav.evaluate import load_policy, split_policy_params
+
+    assert split_policy_params("mpc?goal_ends=false&horizon=1.5&cost_to_go=depth") == (
+        "mpc",
+        {"goal_ends": False, "horizon": 1.5, "cost_to_go": "depth"},
+    )
+    env = GroupNavEnv(scenario="circle-crossing")
+    p = load_policy("mpc?goal_ends=false&horizon=1.5", env, seed=0)
+    assert (p.goal_ends, p.horizon, p.people_see_robot) == (False, 1.5, False)  # env still read
+    q = load_policy("simcrowd.nav.policies:SamplingMPC?standing_margin=0.5", env, seed=0)
+    assert q.standing_margin == 0.5 and load_policy("mpc", env, seed=0).goal_ends
+    with pytest.raises(PolicyError, match="unknown parameter 'goal_end'; did you mean 'goal_ends'"):
+        check_policy_spec("mpc?goal_end=false")
+    with pytest.raises(PolicyError, match="standing_margin must be in"):
+        check_policy_spec("mpc?standing_margin=2")
+    with pytest.raises(PolicyError, match="expected KEY=VALUE"):
+        check_policy_spec("mpc?horizon")
+    with pytest.raises(PolicyError, match="given twice"):
+        check_policy_spec("mpc?horizon=1&horizon=2")
+    with pytest.raises(PolicyError, match="not a trained model"):
+        check_policy_spec("learned?seed=1")
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
         (["--policy", "greedy"], "unknown policy"),
+        (["--policy", "mpc?horizn=2"], "unknown parameter 'horizn'; did you mean 'horizon'"),
         (["--policy", "mpc", "--policy", "mpc"], "--policy mpc given twice"),
         (["--policy", "mpc", "--episodes", "0"], "--episodes: expected an integer >= 1"),
         (["--policy", "mpc", "--workers", "0"], "--workers: expected an integer >= 1"),
