@@ -122,10 +122,12 @@ _HAND_PARSING = re.compile(
 def test_no_module_but_the_parser_reads_spec_text_by_hand():
     """Every command and simcrowd's check, stress and nav code go through parse_model_spec.
     (groupdet/commands/train.py, being reworked around recipes, is left out.)"""
-    # stream_spec.py parses the sim: data spec (NAMES?KEY=VALUE&...), not a model spec
+    # stream_spec.py parses the sim: data spec (NAMES?KEY=VALUE&...), nav/evaluate.py a
+    # navigation policy spec (NAME?KEY=VALUE&...): neither is a model spec
     allowed = {
         ROOT / "groupdet" / "modelspec.py",
         ROOT / "simcrowd" / "datasets" / "stream_spec.py",
+        ROOT / "simcrowd" / "nav" / "evaluate.py",
     }
     found = []
     for package in ("groupdet", "simcrowd"):
