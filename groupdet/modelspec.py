@@ -76,8 +76,11 @@ def pretrained_path() -> Path:
     return Path(str(resources.files("groupdet") / "weights" / "pretrained.pt"))
 
 
-def parse_params(spec: str, query: str) -> dict[str, str]:
+def parse_params(spec: str, query: str, label: str = "model spec") -> dict[str, str]:
     """``"k=v&k2=v2"`` -> ``{"k": "v", "k2": "v2"}`` (the part of ``spec`` after ``?``).
+
+    ``label`` opens the error messages (``"model spec"``; simcrowd's navigation policy specs
+    pass ``"--policy"``).
 
     Raises:
         SpecError: an item without ``=``, an empty key or value, or a key given twice.
@@ -87,9 +90,9 @@ def parse_params(spec: str, query: str) -> dict[str, str]:
         key, eq, value = item.partition("=")
         key, value = key.strip(), value.strip()
         if not eq or not key or not value:
-            raise SpecError(f"model spec {spec!r}: parameter {item!r}: expected KEY=VALUE")
+            raise SpecError(f"{label} {spec!r}: parameter {item!r}: expected KEY=VALUE")
         if key in params:
-            raise SpecError(f"model spec {spec!r}: parameter {key!r} given twice")
+            raise SpecError(f"{label} {spec!r}: parameter {key!r} given twice")
         params[key] = value
     return params
 

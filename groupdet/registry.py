@@ -88,6 +88,7 @@ __all__ = [
     "load_user_grouper",
     "parse_baseline_spec",
     "parse_params",
+    "read_plain",
     "MODEL_FORMS",
 ]
 
@@ -196,8 +197,9 @@ def _text_constraints(cls: type, param: inspect.Parameter) -> list | None:
     return None
 
 
-def _read_plain(text: str) -> Any:
-    """A value without a stated type: an int, a float, true/false, none, or the text."""
+def read_plain(text: str) -> Any:
+    """A ``?KEY=VALUE`` value without a stated type: true/false, none, an int, a float, or
+    the text (also read so by simcrowd's navigation policy specs)."""
     low = text.lower()
     if low in ("true", "false"):
         return low == "true"
@@ -261,7 +263,7 @@ def load_user_grouper(spec: str) -> Grouper:
             for key, text in params.items():
                 cs = _text_constraints(cls, accepted[key])
                 kwargs[key] = (
-                    _read_plain(text)
+                    read_plain(text)
                     if cs is None
                     else value_from_text(text, cs, f"{cls_name}.{key}")
                 )

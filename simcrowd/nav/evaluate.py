@@ -109,21 +109,6 @@ def learned_path(spec: str) -> Path | None:
     return None
 
 
-def _param_value(text: str) -> Any:
-    """A parameter value: true/false, none, an int, a float, else the text."""
-    low = text.lower()
-    if low in ("true", "false"):
-        return low == "true"
-    if low == "none":
-        return None
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text
-
-
 def split_policy_params(spec: str) -> tuple[str, dict[str, Any]]:
     """``"mpc?goal_ends=false&horizon=1.5"`` -> ``("mpc", {"goal_ends": False, "horizon": 1.5})``.
 
@@ -133,15 +118,14 @@ def split_policy_params(spec: str) -> tuple[str, dict[str, Any]]:
     base, sep, query = spec.partition("?")
     if not sep:
         return spec, {}
-    params: dict[str, Any] = {}
-    for item in query.split("&"):
-        key, eq, value = (part.strip() for part in item.partition("="))
-        if not eq or not key or not value:
-            raise PolicyError(f"--policy {spec}: parameter {item!r}: expected KEY=VALUE")
-        if key in params:
-            raise PolicyError(f"--policy {spec}: parameter {key!r} given twice")
-        params[key] = _param_value(value)
-    return base, params
+    from groupdet.errors import SpecError
+    from groupdet.registry import parse_params, read_plain
+
+    try:
+        texts = parse_params(spec, query, label="--policy")
+    except SpecError as exc:
+        raise PolicyError(str(exc)) from None
+    return base, {key: read_plain(text) for key, text in texts.items()}
 
 
 def _policy_class(base: str) -> Any:
@@ -193,9 +177,7 @@ def check_policy_spec(spec: str) -> None:
     """
     base, params = split_policy_params(spec)
     if params:
-        if not (base in POLICIES or base == ORACLE or ":" in base) or base.startswith(
-            ("learned:", "sb3:")
-        ):
+        if learned_path(base) is not None or base.startswith("sb3:"):
             raise PolicyError(
                 f"--policy {spec}: parameters (?KEY=VALUE) are for a shipped name, oracle or "
                 "MODULE:CLASS, not a trained model"
