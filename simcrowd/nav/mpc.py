@@ -282,23 +282,17 @@ class SamplingMPC(Policy):
         return self.w_detour * (length - np.linalg.norm(end - o.goal, axis=1))
 
     def _wall_costs(
-        self,
-        o: NavObservation,
-        p: np.ndarray,
-        sight: bool = True,
-        alive: np.ndarray | None = None,
-        arrived: np.ndarray | None = None,
+        self, o: NavObservation, p: np.ndarray, sight: bool, alive: np.ndarray, arrived: np.ndarray
     ) -> np.ndarray:
         """(K,) wall proximity, collision and (with ``sight``) detour costs of rollouts
-        ``p`` (K, T, 2) m, counting the points where ``alive`` (K, T) is 1 (None: all) and no
-        detour for the rollouts that ``arrived`` (K,) at the goal (None: none)."""
+        ``p`` (K, T, 2) m, counting the points where ``alive`` (K, T) is 1, and no detour for
+        the rollouts that ``arrived`` (K,) at the goal (:meth:`_until_arrival`)."""
         a, b = o.wall_a, o.wall_b
         _, d = closest_points(a, b, p)  # (K, T, W)
         gap = d - o.radius
-        live = np.ones(p.shape[:2]) if alive is None else alive
-        near = np.exp(np.minimum(-gap / self.sigma_wall, 20.0)) * live[:, :, None]
+        near = np.exp(np.minimum(-gap / self.sigma_wall, 20.0)) * alive[:, :, None]
         cost = self.w_wall * near.mean(axis=1).sum(axis=1)
-        cost += self.w_wall_collision * ((gap < 0) & (live[:, :, None] > 0)).any(axis=(1, 2))
+        cost += self.w_wall_collision * ((gap < 0) & (alive[:, :, None] > 0)).any(axis=(1, 2))
         if not sight:
             return cost
         # detour: the line end -> goal crossing a wall (segment-segment intersection)
@@ -314,7 +308,7 @@ class SamplingMPC(Policy):
         length = np.linalg.norm(sw, axis=1)[None]  # (1, W)
         detour = np.minimum(v, 1 - v) * length + o.radius
         sight_cost = self.w_wall_sight * np.where(crosses, detour, 0.0).sum(axis=1)
-        return cost + (sight_cost if arrived is None else sight_cost * ~arrived)
+        return cost + sight_cost * ~arrived
 
     def act(self, obs: Mapping[str, Any]) -> np.ndarray | int:
         o = parse_observation(obs)
