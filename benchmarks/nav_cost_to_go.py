@@ -25,6 +25,7 @@ from simcrowd.nav.evaluate import evaluate
 from simcrowd.nav.mpc import SamplingMPC
 
 from .nav_perception import OUTCOMES, shipped_scenes
+from .outputs import json_path_ok
 
 
 class BeforeMPC(SamplingMPC):
@@ -71,15 +72,8 @@ def main(argv=None) -> int:
     if args.episodes < 1 or args.workers < 1 or not 0 <= args.seed < 1_000_000:
         print("--episodes and --workers must be >= 1, --seed in [0, 1000000)", file=sys.stderr)
         return 2
-    if args.json:
-        from groupdet.errors import GroupdetError
-        from groupdet.fileio import check_output_file
-
-        try:
-            check_output_file(args.json, "--json")
-        except GroupdetError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+    if not json_path_ok(args.json):
+        return 2
     scenes = args.scenario or shipped_scenes()
     rows = []
     print("| scene | setting | success | collision | timeout | out of bounds |")

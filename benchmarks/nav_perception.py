@@ -31,6 +31,8 @@ from simcrowd.nav.config import NAV_KEYS
 from simcrowd.nav.env import NAV_SCENARIOS_DIR
 from simcrowd.nav.evaluate import evaluate
 
+from .outputs import json_path_ok
+
 PARTS = ("missed", "false", "position", "velocity", "grouping")
 OUTCOMES = ("success", "collision", "timeout", "out_of_bounds")
 
@@ -84,15 +86,8 @@ def main(argv=None) -> int:
         if p not in POLICIES:
             print(f"error: --policy {p}: expected one of {', '.join(POLICIES)}", file=sys.stderr)
             return 2
-    if args.json:
-        from groupdet.errors import GroupdetError
-        from groupdet.fileio import check_output_file
-
-        try:
-            check_output_file(args.json, "--json")
-        except GroupdetError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+    if not json_path_ok(args.json):
+        return 2
     known = [name for name, _ in cells(args.grouper)]
     for c in args.cell or []:
         if c not in known:
