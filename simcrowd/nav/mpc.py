@@ -23,7 +23,9 @@ class SamplingMPC(Policy):
     action space with the policy's seeded generator; the 81 discrete actions when the
     action space is discrete). Each is rolled out with the robot's kinematics at
     ``substeps`` points per dt (holonomic: ``p += v dt``; unicycle: heading then position),
-    people and groups moving at constant velocity. Cost, per candidate:
+    people and groups moving at constant velocity, except that people who do not see the
+    robot are foreseen pushed apart by each other (``predict``, :meth:`predict_people`).
+    Cost, per candidate:
 
     * ``w_group * sum_g weight_g * mean_t exp(-gap_g(t) / sigma_group)``: ``gap_g`` the
       distance in m from the robot's body to group ``g``'s disc (negative inside);
@@ -97,6 +99,9 @@ class SamplingMPC(Policy):
         detour_clearance: float = 0.3,
         goal_ends: bool = True,
         standing_margin: float = 0.0,
+        predict: str = "social",
+        push_strength: float = 2.0,
+        push_range: float = 0.15,
         **kwargs: Any,
     ):
         super().__init__(*args, **kwargs)
@@ -140,6 +145,17 @@ class SamplingMPC(Policy):
                 f"SamplingMPC: standing_margin must be in [0, 1], not {standing_margin!r}"
             )
         self.standing_margin = float(standing_margin)
+        if predict not in ("constant", "social"):
+            raise PolicyError(
+                f"SamplingMPC: predict must be 'constant' or 'social', not {predict!r}"
+            )
+        if not (push_strength >= 0 and push_range > 0):
+            raise PolicyError(
+                "SamplingMPC: expected push_strength >= 0 m/s^2 and push_range > 0 m, "
+                f"not {push_strength!r} and {push_range!r}"
+            )
+        self.predict = predict
+        self.push_strength, self.push_range = float(push_strength), float(push_range)
 
     @classmethod
     def from_env(cls, env: Any, seed: int | None = None, **kwargs: Any) -> SamplingMPC:
@@ -200,7 +216,7 @@ class SamplingMPC(Policy):
         goal_d = np.linalg.norm(p - o.goal[None, None], axis=-1)  # (K, T)
         alive, arrived = self._until_arrival(goal_d, o.radius)
         if len(o.human_pos):
-            q = o.human_pos[None] + o.human_vel[None] * t[:, None, None]  # (T, M, 2)
+            q = self.predict_people(o, t)  # (T, M, 2)
             gap = (
                 np.linalg.norm(p[:, :, None, :] - q[None], axis=-1)
                 - (o.radius + o.human_radius)[None, None]
@@ -257,6 +273,41 @@ class SamplingMPC(Policy):
         if self.cost_to_go == "path" and (len(discs[1]) or len(o.wall_a)):
             cost += self._detour_cost(o, p[:, -1, :], discs) * ~arrived
         return cost
+
+    def predict_people(self, o: NavObservation, t: np.ndarray) -> np.ndarray:
+        """People's positions ``(T, M, 2)`` m (robot frame) at the rollout times ``t``
+        ``(T,)`` s. ``predict="constant"``, or people who see the robot
+        (``people_see_robot``): at their present velocity. ``"social"`` (the default) for
+        people who do not see the robot: they also push each other apart (a social-force
+        repulsion of ``push_strength * exp(-gap / push_range)`` m/s^2 between two people
+        ``gap`` m apart, none between members of one group, relaxing to their present
+        velocity in 0.5 s; semi-implicit Euler steps at the rollout points), so that people
+        jammed where they cross are foreseen pushed out of the jam, into a robot they do not
+        see (``docs/logs/nav-social-predict-rule.md``). People who see the robot step aside
+        for it, which a push among themselves does not foresee: applied to them too, it cost
+        the corridor 7 of 60 validation episodes."""
+        pos, vel = o.human_pos, o.human_vel
+        if (
+            self.predict == "constant"
+            or self.people_see_robot
+            or len(pos) < 2
+            or self.push_strength == 0
+        ):
+            return pos[None] + vel[None] * t[:, None, None]
+        r = o.human_radius[:, None] + o.human_radius[None]
+        g = o.human_group
+        other = ~np.eye(len(pos), dtype=bool) & ~((g[:, None] == g[None]) & (g[:, None] >= 0))
+        x, v, out, last = pos.copy(), vel.copy(), np.empty((len(t), *pos.shape)), 0.0
+        for i, ti in enumerate(t):
+            h = ti - last
+            d = x[:, None] - x[None]  # (M, M, 2) from k to j
+            dist = np.maximum(np.linalg.norm(d, axis=-1), 1e-6)
+            push = self.push_strength * np.exp(np.minimum(-(dist - r) / self.push_range, 20.0))
+            a = ((push * other / dist)[..., None] * d).sum(axis=1) + (vel - v) / 0.5
+            v = v + a * h
+            x = x + v * h
+            out[i], last = x, ti
+        return out
 
     def _until_arrival(self, goal_d: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """``(alive float[K, T], arrived bool[K])``: with ``goal_ends``, 1 at the rollout

@@ -165,6 +165,29 @@ def test_mpc_standing_margin_widens_the_margin_round_a_standing_person_blind_to_
         SamplingMPC(standing_margin=1.5)
 
 
+def test_mpc_social_prediction_pushes_jammed_strangers_apart_and_leaves_groups_together():
+    """Two strangers standing 0.5 m apart (bodies overlapping 0.1 m) who do not see the
+    robot are foreseen pushed apart along the line between them (``predict="social"``, the
+    default), symmetric; not moved with the constant-velocity prediction or when they see
+    the robot; the same two as one group are not pushed."""
+    people = [Person((2.0, 0.25)), Person((2.0, -0.25))]
+    o = parse_observation(ToyWorld(robot=(0, 0), goal=(8, 0), people=people).obs())
+    t = 0.125 * np.arange(1, 9)
+    for still in (SamplingMPC(predict="constant"), SamplingMPC(people_see_robot=True)):
+        assert np.allclose(still.predict_people(o, t), o.human_pos[None])
+    q = SamplingMPC(seed=0).predict_people(o, t)
+    spread = q[:, 0, 1] - q[:, 1, 1]
+    assert np.all(np.diff(spread) > 0) and spread[-1] > 0.7  # 0.5 m at the start
+    assert np.allclose(q[:, 0, 1], -q[:, 1, 1]) and np.allclose(q[..., 0], o.human_pos[0, 0])
+    pair = [Person((2.0, 0.25), group=0), Person((2.0, -0.25), group=0)]
+    og = parse_observation(ToyWorld(robot=(0, 0), goal=(8, 0), people=pair).obs())
+    assert np.allclose(SamplingMPC(seed=0).predict_people(og, t), og.human_pos)
+    with pytest.raises(PolicyError, match="predict"):
+        SamplingMPC(predict="ballistic")
+    with pytest.raises(PolicyError, match="push_range"):
+        SamplingMPC(predict="social", push_range=0)
+
+
 def test_mpc_is_seeded():
     # (its speed, a few ms a step with 20 people, is measured by benchmarks/nav_env.py)
     o = ToyWorld(
