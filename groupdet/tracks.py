@@ -12,6 +12,7 @@ footprints (ETH/UCY world coordinates, the simulator's ground truth).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
@@ -436,4 +437,16 @@ def fill_gaps(window: TrackWindow, max_seconds: float = float("inf")) -> TrackWi
     scores[i, f] = (window.scores[i, a] * (1 - w[:, 0]) + window.scores[i, c] * w[:, 0]).astype(
         np.float32
     )
-    return replace(window, boxes=boxes, present=present | gap, scores=scores)
+    return _derived(window, boxes=boxes, present=present | gap, scores=scores)
+
+
+def _derived(window: TrackWindow, **arrays: np.ndarray) -> TrackWindow:
+    """``window`` with some of its arrays replaced by ones that keep every invariant that
+    construction checks (same shapes and dtypes; boxes finite and positive and scores in
+    [0, 1] where present; NaN where absent), without checking them again: for hot paths
+    (:func:`fill_gaps`) whose arrays are derived from a valid window's."""
+    new = copy.copy(window)
+    for name, arr in arrays.items():
+        arr.flags.writeable = False
+        object.__setattr__(new, name, arr)
+    return new

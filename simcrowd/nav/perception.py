@@ -198,8 +198,9 @@ class Perception:
 
     def reset(self) -> None:
         self.tracker.reset()
-        self._boxes: dict[int, deque] = {}
-        self._frames: deque[int] = deque(maxlen=WINDOW_STEPS)
+        # the last WINDOW_STEPS steps: (frame, track ids int64[k], boxes float64[k, 4] px,
+        # scores float64[k]) of the detections that went to a track
+        self._seen: deque[tuple] = deque(maxlen=WINDOW_STEPS)
         self._steps = 0
         # phantoms: ground position (m), radius, height (m), steps left
         self._ph = (np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0, np.int64))
@@ -282,7 +283,6 @@ class Perception:
         det = rec.detections
         time = self._steps * self.dt
         self._steps += 1
-        self._frames.append(frame.frame)
         robot = frame.robot
         W, _ = cam.image_size
         f = W / (2 * math.pi)
@@ -302,13 +302,9 @@ class Perception:
         R += (sd_t**2)[:, None, None] * n_[:, :, None] * n_[:, None, :]
         rows = self.tracker.step(time, z, R, person)
         trk = self.tracker
-        for r, box, score in zip(rows.tolist(), b, scores):
-            self._boxes.setdefault(int(trk.ids[r]), deque(maxlen=WINDOW_STEPS)).append(
-                (frame.frame, box, float(score))
-            )
-        live = set(trk.ids.tolist())
-        for tid in [t for t in self._boxes if t not in live]:
-            del self._boxes[tid]
+        # (a detection whose track was merged into another in this step, row -1, has none)
+        went = rows >= 0
+        self._seen.append((frame.frame, trk.ids[rows[went]], b[went], scores[went]))
         rep = np.flatnonzero(trk.confirmed())
         if not rep.size:
             return Perceived.empty()
@@ -326,31 +322,19 @@ class Perception:
         from ..sensors.pipeline import _normalize_x
 
         cam = self.sensor.camera
-        frames = list(self._frames)
-        col_of = {fr: i for i, fr in enumerate(frames)}
+        frames = [step[0] for step in self._seen]
         T, k = len(frames), len(tids)
         boxes = np.full((k, T, 4), np.nan, np.float32)
         present = np.zeros((k, T), bool)
         scores = np.full((k, T), np.nan, np.float32)
-        at_i, at_j, got_box, got_score = [], [], [], []
-        for i, tid in enumerate(tids.tolist()):
-            for fr, box, score in self._boxes.get(tid, ()):
-                j = col_of.get(fr)
-                if j is not None:
-                    at_i.append(i)
-                    at_j.append(j)
-                    got_box.append(box)
-                    got_score.append(score)
-        if len(set(zip(at_i, at_j))) == len(at_i):  # (each cell once: filled in one go)
-            if at_i:
-                boxes[at_i, at_j], present[at_i, at_j], scores[at_i, at_j] = (
-                    got_box,
-                    True,
-                    got_score,
-                )
-        else:  # a cell twice: the last one stays, as filled one by one
-            for i, j, box, score in zip(at_i, at_j, got_box, got_score):
-                boxes[i, j], present[i, j], scores[i, j] = box, True, score
+        for j, (_, ids, b, sc) in enumerate(self._seen):
+            if not len(ids):
+                continue
+            order = np.argsort(ids)
+            at = np.minimum(np.searchsorted(ids[order], tids), len(ids) - 1)
+            row = order[at]
+            hit = ids[row] == tids
+            boxes[hit, j], present[hit, j], scores[hit, j] = b[row[hit]], True, sc[row[hit]]
         coast = np.flatnonzero(~present[:, -1])
         if coast.size:
             r = frame.robot

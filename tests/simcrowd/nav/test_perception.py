@@ -13,7 +13,7 @@ from simcrowd.nav.config import NavConfig
 from simcrowd.nav.env import GroupNavEnv, load_nav_scenario
 from simcrowd.nav.perception import Perception, box_ranges
 from simcrowd.nav.tracker import PeopleTracker, TrackerSettings
-from simcrowd.sensors.config import TrackerNoise
+from simcrowd.sensors.config import PRESETS, TrackerNoise
 from simcrowd.sensors.pipeline import sense
 
 FAST = "baseline:proximity"
@@ -129,6 +129,46 @@ class _Alone:
 
         n = len(window.person_ids)
         return SimpleNamespace(labels=np.arange(n), scores=np.ones(n))
+
+
+def test_a_detection_whose_track_merged_away_gives_no_other_track_its_box():
+    """Two people 0.25 m apart (nearer than the tracker's merge distance) make a track that
+    is merged away every few steps; its detection must not be credited to another track (it
+    went to the tracker's last row, here the still person's at (1.5, 0), whose window then
+    lost frames): with a clean sensor the still person keeps a box at every frame of every
+    window, all of one place."""
+    sc = load_nav_scenario("crossing")
+    sensor = replace(sc.sensor, noise=PRESETS["clean"])
+    windows, rows = [], []
+
+    class Keep(_Alone):
+        def predict(self, window):
+            windows.append(window)
+            return super().predict(window)
+
+    perc = Perception(sensor, 0.25, Keep())
+    step = perc.tracker.step
+    perc.tracker.step = lambda *a, **k: rows.append(step(*a, **k)) or rows[-1]
+    for k in range(30):
+        f = replace(
+            _still(1.5, k),
+            ids=np.array([1, 2, 3]),
+            position=np.array([[3.0, 1.0], [3.0, 1.25], [1.5, 0.0]]),
+            velocity=np.zeros((3, 2)),
+            heading=np.zeros(3),
+            radius=np.full(3, 0.23),
+            height=np.full(3, 1.7),
+            group=np.full(3, -1),
+        )
+        seen = perc.observe(f, np.random.default_rng(k))
+        if not len(seen.pos):
+            continue
+        w = windows[-1]
+        mid = 0.5 * (w.boxes[..., 0] + w.boxes[..., 2])  # px
+        for row in np.flatnonzero(seen.person == 3):
+            assert w.present[row].all(), (k, w.present[row])
+            assert np.ptp(mid[row]) < 20, (k, mid[row])
+    assert any((r < 0).any() for r in rows)  # tracks did merge away
 
 
 def _true_rows(env):
