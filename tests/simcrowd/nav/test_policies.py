@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from nav_world import Person, ToyWorld, drive
 
+from simcrowd.nav.evaluate import run_episodes
 from simcrowd.nav.policies import (
     POLICIES,
     GroupAwareSocialForce,
@@ -329,3 +330,13 @@ def test_the_discrete_table_is_the_environments(kind):
     from simcrowd.nav.env import discrete_actions as env_table
 
     assert np.array_equal(discrete_actions(kind, 1.3, 0.9), env_table(kind, 1.3, 0.9))
+
+
+def test_mpc_foresees_the_jam_at_the_circle_crossings_centre():
+    # circle-crossing, seed 500022 (the first validation seed on which mpc collided when it
+    # took people at constant velocity): a person jostled out of the jam at the centre walks
+    # into the robot they do not see; with the push among people foreseen (the default) the
+    # robot keeps clear and reaches the goal
+    kwargs = {"scenario": "circle-crossing"}
+    assert run_episodes("mpc?predict=constant", kwargs, [500022])[0]["collision"]
+    assert run_episodes("mpc", kwargs, [500022])[0]["success"]
