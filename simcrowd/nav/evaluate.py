@@ -227,33 +227,19 @@ def load_policy(spec: str, env: Any, seed: int | None = None) -> Any:
     """
     check_policy_spec(spec)
     base, params = split_policy_params(spec)
-    if params:
-        cls = _policy_class(base)
-        policy = (
-            cls.from_env(env, seed=seed, **params) if hasattr(cls, "from_env") else cls(**params)
-        )
-        if not hasattr(policy, "reset"):
-            policy.reset = lambda seed=None: None
-        return policy
-    if spec in POLICIES:
-        return POLICIES[spec].from_env(env, seed=seed)
-    if spec == ORACLE:
-        from .oracle import OraclePlanner
+    if not params and spec not in POLICIES and spec != ORACLE:
+        path = learned_path(spec)
+        if path is not None:
+            from .learned import LearnedPolicy
 
-        return OraclePlanner.from_env(env, seed=seed)
-    path = learned_path(spec)
-    if path is not None:
-        from .learned import LearnedPolicy
+            return LearnedPolicy.from_checkpoint(path, env, spec)
+        if spec.startswith("sb3:"):
+            from .sb3 import load_sb3_policy
 
-        return LearnedPolicy.from_checkpoint(path, env, spec)
-    if spec.startswith("sb3:"):
-        from .sb3 import load_sb3_policy
-
-        algo, path = _sb3_parts(spec)
-        return load_sb3_policy(algo, path, env, spec)
-    module, _, name = spec.partition(":")
-    cls = getattr(importlib.import_module(module), name)
-    policy = cls.from_env(env, seed=seed) if hasattr(cls, "from_env") else cls()
+            algo, path = _sb3_parts(spec)
+            return load_sb3_policy(algo, path, env, spec)
+    cls = _policy_class(base)  # a shipped name, oracle or MODULE:CLASS
+    policy = cls.from_env(env, seed=seed, **params) if hasattr(cls, "from_env") else cls(**params)
     if not hasattr(policy, "reset"):
         policy.reset = lambda seed=None: None
     return policy
