@@ -198,8 +198,8 @@ class Perception:
 
     def reset(self) -> None:
         self.tracker.reset()
-        # the last WINDOW_STEPS steps: (frame, track ids int64[k], boxes float64[k, 4] px,
-        # scores float64[k]) of the detections that went to a track
+        # the last WINDOW_STEPS steps: (frame, track ids int64[k] in increasing order, their
+        # boxes float64[k, 4] px and scores float64[k]) of the detections that went to a track
         self._seen: deque[tuple] = deque(maxlen=WINDOW_STEPS)
         self._steps = 0
         # phantoms: ground position (m), radius, height (m), steps left
@@ -303,7 +303,8 @@ class Perception:
         rows = self.tracker.step(time, z, R, person)
         trk = self.tracker
         # (a detection whose track was merged into another in this step, row -1, has none)
-        went = rows >= 0
+        went = np.flatnonzero(rows >= 0)
+        went = went[np.argsort(trk.ids[rows[went]])]  # (ids sorted once, searched per window)
         self._seen.append((frame.frame, trk.ids[rows[went]], b[went], scores[went]))
         rep = np.flatnonzero(trk.confirmed())
         if not rep.size:
@@ -330,9 +331,7 @@ class Perception:
         for j, (_, ids, b, sc) in enumerate(self._seen):
             if not len(ids):
                 continue
-            order = np.argsort(ids)
-            at = np.minimum(np.searchsorted(ids[order], tids), len(ids) - 1)
-            row = order[at]
+            row = np.minimum(np.searchsorted(ids, tids), len(ids) - 1)
             hit = ids[row] == tids
             boxes[hit, j], present[hit, j], scores[hit, j] = b[row[hit]], True, sc[row[hit]]
         coast = np.flatnonzero(~present[:, -1])
