@@ -273,6 +273,16 @@ class Recipe:
                 raise ConfigError(
                     "data.train", "no training data; expected a list of {spec: SPEC, weight: W}"
                 )
+            if (
+                values["optim"]["symmetry"] == "canonical"
+                and values["inference"]["symmetry"] != "canonical"
+            ):
+                raise ConfigError(
+                    "inference.symmetry",
+                    f"{values['inference']['symmetry']!r} for a network trained on canonical "
+                    "images (optim.symmetry: canonical), which must read them: expected "
+                    "'canonical'",
+                )
             if not values["data"]["val"] and values["selection"]["k"] == "best":
                 raise ConfigError(
                     "data.val",

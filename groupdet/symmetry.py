@@ -48,6 +48,7 @@ __all__ = [
     "transform_points",
     "net_motion",
     "canonical_maps",
+    "canonical_image",
     "combine",
 ]
 
@@ -129,6 +130,17 @@ def canonical_maps(window: TrackWindow) -> list[tuple[int, bool]]:
     images = [tuple(transform_points(m, t, f).tolist()) for t, f in GROUND_MAPS]
     best = max(images)
     return [g for g, v in zip(GROUND_MAPS, images) if v == best]
+
+
+def canonical_image(window: TrackWindow) -> TrackWindow:
+    """The window's image under the first of its :func:`canonical_maps` (the window itself
+    for a pixel window, one of nobody, or one already canonical): what a network trained
+    on canonical images (``TrainConfig.symmetry="canonical"``) is given. Boxes only change
+    (:func:`transform_boxes`, exact); ids, presence, scores and labels are kept."""
+    turns, mirror = canonical_maps(window)[0]
+    if not turns and not mirror:
+        return window
+    return replace(window, boxes=transform_boxes(window.boxes, turns, mirror))
 
 
 def view_features(x: np.ndarray, maps: Sequence[tuple[int, bool]]) -> list[np.ndarray]:

@@ -47,7 +47,8 @@ from .metrics import GroupingScores
 from .nn.config import DetectorConfig
 from .nn.features import collate, edge_distance
 from .nn.model import GroupDetectorNet
-from .params import Interval, Satisfies, Validated
+from .params import Interval, Options, Satisfies, Validated
+from .symmetry import canonical_image
 from .tracks import TrackWindow
 
 __all__ = [
@@ -90,6 +91,13 @@ class TrainConfig(Validated):
         k_mode: a fixed way of choosing k (one of :data:`groupdet.checkpoint.K_MODES`): the
             best epoch is the best validation score with that mode and the checkpoint
             stores it. ``None`` (the default): each epoch's best mode on validation.
+        symmetry: the image of a metric window the network is trained and validated on:
+            ``"none"`` (the augmented window as it is; the default) or ``"canonical"`` (its
+            canonical image, :func:`groupdet.symmetry.canonical_image`: the network only
+            ever sees windows whose net motion points between +x and the diagonal, and is
+            read that way, ``inference.symmetry: canonical``, exactly invariant under the
+            eight turns and mirrors of the ground at one network pass). Pixel windows are
+            unchanged.
     """
 
     epochs: int = 50
@@ -104,6 +112,7 @@ class TrainConfig(Validated):
     loss: LossConfig = field(default_factory=LossConfig)
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     k_mode: str | None = None
+    symmetry: str = "none"
 
     constraints: ClassVar = {
         "epochs": [Interval(int, 1, None)],
@@ -118,6 +127,7 @@ class TrainConfig(Validated):
         "loss": [Satisfies(lambda v: isinstance(v, LossConfig), "a LossConfig")],
         "augment": [Satisfies(lambda v: isinstance(v, AugmentConfig), "an AugmentConfig")],
         "k_mode": [None, K_MODE],
+        "symmetry": [Options("none", "canonical")],
     }
 
     def to_dict(self) -> dict[str, Any]:
@@ -231,13 +241,18 @@ def build_net(config: DetectorConfig, seed: int, affinity_prior: float = 0.0) ->
 
 
 def validate(
-    net: GroupDetectorNet, windows: Sequence[TrackWindow], cuts: Sequence[float] = ()
+    net: GroupDetectorNet,
+    windows: Sequence[TrackWindow],
+    cuts: Sequence[float] = (),
+    symmetry: str = "none",
 ) -> dict[str, dict[str, Any]]:
     """Group-match scores on ``windows`` for each k mode: ``{k_mode: GroupingScores.summary()}``,
     and for each of ``cuts`` average linkage cut there (``"linkage@CUT"``, the
-    ``DetectorConfig.linkage_cut`` it stands for); one network pass."""
+    ``DetectorConfig.linkage_cut`` it stands for); one network pass, reading the windows with
+    ``symmetry`` (:class:`~groupdet.detector.Detector`'s; a network trained on canonical
+    images is validated on them, ``TrainConfig.symmetry``)."""
     out = {}
-    det_by_mode = {m: Detector(net, k_mode=m, threads=None) for m in K_MODES}
+    det_by_mode = {m: Detector(net, k_mode=m, threads=None, symmetry=symmetry) for m in K_MODES}
     raw = det_by_mode["count"].forward_windows(windows)
     for mode, det in det_by_mode.items():
         scores = GroupingScores()
@@ -429,6 +444,8 @@ def train(
                     windows = [
                         augment_window(sets[s].windows[i], rng, config.augment) for s, i in items
                     ]
+                    if config.symmetry == "canonical":
+                        windows = [canonical_image(w) for w in windows]
                     dists = (
                         None
                         if model_config.no_motion
@@ -448,7 +465,7 @@ def train(
                     inner.set_postfix(loss=f"{sums['total'] / steps:.4f}")
                 if val_windows:
                     net.eval()
-                    val = validate(net, val_windows)
+                    val = validate(net, val_windows, symmetry=config.symmetry)
                     if config.k_mode is None:
                         mode = max(K_MODES, key=lambda m: np.nan_to_num(_val_f1(val[m]), nan=-1.0))
                     else:

@@ -119,6 +119,11 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
         ("seed: -1\n", "r.yaml:1: seed: expected an integer >= 0, got -1"),
         ("selection:\n  k: sometimes\n", "r.yaml:2: selection.k: expected one of 'best'"),
         ("inference:\n  linkage_cut: 1.0\n", "r.yaml:2: inference.linkage_cut: expected a number"),
+        (
+            "optim:\n  symmetry: canonical\ninference:\n  symmetry: ground\n",
+            "r.yaml:4: inference.symmetry: 'ground' for a network trained on canonical images",
+        ),
+        ("optim:\n  symmetry: ground\n", "r.yaml:2: optim.symmetry: expected one of 'none'"),
         ("optim: [1, 2\n", "r.yaml:2: not valid YAML"),
         ("- a\n- b\n", "r.yaml:1: expected a recipe: a mapping of model, loss, optim"),
     ],

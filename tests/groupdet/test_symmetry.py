@@ -18,6 +18,7 @@ from groupdet.nn.synthetic import random_walk_windows
 from groupdet.symmetry import (
     GROUND_MAPS,
     GROUND_ORDER,
+    canonical_image,
     canonical_maps,
     combine,
     ground_views,
@@ -188,6 +189,22 @@ def test_canonical_picks_one_image_and_the_same_one_for_every_image():
             assert image(turned.boxes, t2, m2) == chosen
     pix = _scene(count=1, units="pixels")[0]
     assert canonical_maps(pix) == [(0, False)]
+
+
+def test_canonical_image_is_the_same_for_every_image_and_points_between_x_and_the_diagonal():
+    """What a network trained on canonical images sees: one image per scene, whichever of its
+    eight images it came as, with its net motion at x >= y >= 0; pixel windows untouched."""
+    for w in _scene(seed=5, count=8):
+        c = canonical_image(w)
+        x, y = net_motion(c)
+        assert x >= y >= 0
+        assert c.person_ids is w.person_ids and c.present is w.present
+        for turns, mirror in MAPS:
+            other = canonical_image(replace(w, boxes=transform_boxes(w.boxes, turns, mirror)))
+            np.testing.assert_array_equal(other.boxes, c.boxes)
+        assert canonical_image(c) is c  # already canonical: the window itself
+    pix = _scene(count=1, units="pixels")[0]
+    assert canonical_image(pix) is pix
 
 
 def test_canonical_with_no_net_motion_averages_all_eight_like_ground(net):

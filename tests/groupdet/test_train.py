@@ -3,6 +3,7 @@ on a fixed batch and a trained net groups held-out windows far better than the u
 checkpoints fail loudly."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -57,6 +58,41 @@ def test_training_writes_checkpoints_and_is_reproducible(tmp_path, data):
 
 
 NO_AUGMENT = AugmentConfig(flip=0.0, rotate=0.0, shift=0.0, jitter=0.0, dropout=0.0)
+
+
+def test_a_canonical_network_is_trained_and_validated_on_canonical_images(
+    tmp_path, data, monkeypatch
+):
+    """``TrainConfig.symmetry="canonical"``: every training batch holds canonical images only
+    (net motion at x >= y >= 0, after the random turns and mirrors of the augmentation),
+    and validation reads the windows canonically; the default trains on the turned ones."""
+    import groupdet.train as train_module
+    from groupdet.symmetry import net_motion
+
+    tr, va = data
+    seen, readings = [], []
+    real_collate, real_validate = train_module.collate, train_module.validate
+
+    def spy_collate(windows, *args, **kwargs):
+        if kwargs.get("with_labels"):
+            seen.extend(net_motion(w) for w in windows)
+        return real_collate(windows, *args, **kwargs)
+
+    def spy_validate(net, windows, *args, **kwargs):
+        readings.append(kwargs.get("symmetry", "none"))
+        return real_validate(net, windows, *args, **kwargs)
+
+    monkeypatch.setattr(train_module, "collate", spy_collate)
+    monkeypatch.setattr(train_module, "validate", spy_validate)
+    canonical = replace(FAST, symmetry="canonical", epochs=1)
+    train(TINY, [TrainingSet("syn", tr)], va, canonical, tmp_path / "c", progress=False)
+    assert len(seen) == len(tr) and readings == ["canonical"]
+    assert all(x >= y >= 0 for x, y in seen)
+    seen.clear()
+    train(
+        TINY, [TrainingSet("syn", tr)], va, replace(FAST, epochs=1), tmp_path / "p", progress=False
+    )
+    assert not all(x >= y >= 0 for x, y in seen)  # the turned windows as they are
 
 
 def test_the_loss_falls_on_a_fixed_batch(tmp_path):
