@@ -11,6 +11,12 @@ none of these changes who walks with whom:
   ``exp(N(0, jitter))``;
 - frame dropout: every non-key-frame box is dropped with probability ``dropout`` (a track
   gap, as a tracker would leave);
+- identity switch (``switch``: probability per window): a person and their nearest
+  neighbour at the key frame swap their tracks' frames before a random frame, as a tracker
+  that confused the two there would report them; the key-frame person, and so the label,
+  of each track is kept;
+- truncation (``truncate``: probability per window): only the last L frames are kept, L
+  uniform in 2..T, as a shorter window (or a track born late) gives them;
 - crop (``crop`` = m > 0): a window of more than m people keeps the m people whose
   key-frame centres are nearest to a randomly chosen person's (around the panorama for
   ``wrap``), i.e. a local view of a dense crowd. A subset of a group is still a group, so
@@ -37,6 +43,8 @@ __all__ = [
     "jitter_boxes",
     "drop_frames",
     "crop_nearest",
+    "switch_identities",
+    "truncate",
 ]
 
 
@@ -52,6 +60,12 @@ class AugmentConfig(Validated):
         dropout: per-box probability of dropping a non-key frame.
         crop: most people per window (0 = no crop): larger windows keep the ``crop`` people
             nearest to a random one at the key frame.
+        switch: probability of one identity switch in a window (:func:`switch_identities`).
+        truncate: probability of keeping only the window's last L frames, L uniform in
+            2..T (:func:`truncate`).
+
+    ``switch`` and ``truncate`` draw from the generator only when above 0, so a recipe
+    without them trains bit for bit as before they existed.
     """
 
     flip: float = 0.5
@@ -60,6 +74,8 @@ class AugmentConfig(Validated):
     jitter: float = 0.03
     dropout: float = 0.1
     crop: int = 0
+    switch: float = 0.0
+    truncate: float = 0.0
 
     constraints: ClassVar = {
         "flip": [Interval(float, 0, 1)],
@@ -68,12 +84,14 @@ class AugmentConfig(Validated):
         "jitter": [Interval(float, 0, 1)],
         "dropout": [Interval(float, 0, 1)],
         "crop": [Interval(int, 0, None)],
+        "switch": [Interval(float, 0, 1)],
+        "truncate": [Interval(float, 0, 1)],
     }
 
     @classmethod
     def disabled(cls, crop: int = 0) -> AugmentConfig:
         """Every augmentation off; ``crop`` (most people per window, 0 = no crop) kept."""
-        return cls(flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=crop)
+        return cls(flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=crop, switch=0, truncate=0)
 
     def to_dict(self) -> dict[str, Any]:
         """The fields as a plain mapping (read back with :func:`groupdet.params.from_mapping`)."""
@@ -142,6 +160,45 @@ def drop_frames(window: TrackWindow, rng: np.random.Generator, rate: float) -> T
     return _with_boxes(window, window.boxes, window.present & keep)
 
 
+def truncate(window: TrackWindow, length: int) -> TrackWindow:
+    """The window's last ``length`` frames (``length >= 1``; the window itself if it has no
+    more): every person is present at the key frame, so everyone stays."""
+    if length >= window.T:
+        return window
+    if length < 1:
+        raise ValueError(f"truncate: length must be >= 1, got {length}")
+    cut = slice(window.T - length, None)
+    return replace(
+        window,
+        boxes=window.boxes[:, cut],
+        present=window.present[:, cut],
+        frames=window.frames[cut],
+        scores=None if window.scores is None else window.scores[:, cut],
+    )
+
+
+def switch_identities(window: TrackWindow, i: int, j: int, frame: int) -> TrackWindow:
+    """Persons ``i`` and ``j`` swap their tracks' frames before window frame ``frame`` (boxes,
+    presence, scores; ``1 <= frame <= T - 1``), as a tracker that switched their ids there
+    would report them: each track ends on its own key-frame person, so the labels stand."""
+    if i == j or not 1 <= frame < window.T:
+        raise ValueError(
+            f"switch_identities: expected two people and 1 <= frame < T, got {i}, {j}, {frame}"
+        )
+
+    def swap(a: np.ndarray) -> np.ndarray:
+        out = a.copy()
+        out[i, :frame], out[j, :frame] = a[j, :frame], a[i, :frame]
+        return out
+
+    return replace(
+        window,
+        boxes=swap(window.boxes),
+        present=swap(window.present),
+        scores=None if window.scores is None else swap(window.scores),
+    )
+
+
 def _key_centres(window: TrackWindow) -> np.ndarray:
     """``float64[n, 2]``: each person's centre at their last present frame."""
     c = window.centers.astype(np.float64)
@@ -152,6 +209,18 @@ def _key_centres(window: TrackWindow) -> np.ndarray:
     )
     out = c[np.arange(window.n), last]
     return np.nan_to_num(out, nan=0.0)
+
+
+def _nearest(window: TrackWindow, i: int) -> int:
+    """The person nearest to ``i`` at the key frame (around the panorama for ``wrap``)."""
+    c = _key_centres(window)
+    d = c - c[i]
+    if window.wrap:
+        W = float(window.image_size[0])
+        d[:, 0] = (d[:, 0] + W / 2) % W - W / 2
+    dist = np.hypot(d[:, 0], d[:, 1])
+    dist[i] = np.inf
+    return int(np.argmin(dist))
 
 
 def crop_nearest(window: TrackWindow, anchor: int, size: int) -> TrackWindow:
@@ -197,4 +266,15 @@ def augment_window(
         window = jitter_boxes(window, rng, config.jitter)
     if config.dropout > 0:
         window = drop_frames(window, rng, config.dropout)
+    if config.switch > 0:
+        u, who, when = rng.random(3)
+        if u < config.switch and window.n >= 2 and window.T >= 2:
+            i = min(int(who * window.n), window.n - 1)
+            window = switch_identities(
+                window, i, _nearest(window, i), 1 + int(when * (window.T - 1))
+            )
+    if config.truncate > 0:
+        u, size = rng.random(2)
+        if u < config.truncate and window.T > 2:
+            window = truncate(window, 2 + min(int(size * (window.T - 1)), window.T - 2))
     return window

@@ -1,5 +1,6 @@
 """Training augmentations: the crop (the m people nearest to an anchor), flip, rotation and
-circular shift against hand-computed boxes, their invariants, frame dropout, seeding."""
+circular shift against hand-computed boxes, their invariants, frame dropout, identity
+switches, truncation, seeding."""
 
 import numpy as np
 import pytest
@@ -12,6 +13,8 @@ from groupdet.augment import (
     drop_frames,
     flip,
     rotate,
+    switch_identities,
+    truncate,
 )
 from groupdet.distance import track_distance
 from groupdet.errors import ConfigError
@@ -278,3 +281,65 @@ def test_frame_dropout_keeps_the_key_frame_and_augment_is_seeded():
     b = augment_window(w, np.random.default_rng(7), AugmentConfig())
     np.testing.assert_array_equal(a.boxes, b.boxes)
     np.testing.assert_array_equal(a.groups, w.groups)
+
+
+def test_truncate_keeps_the_last_frames_and_everyone():
+    w = random_walk_window(np.random.default_rng(3), 8, gap_rate=0.2)
+    t = truncate(w, 3)
+    assert t.T == 3 and t.n == w.n and t.key_frame == w.key_frame
+    np.testing.assert_array_equal(t.frames, w.frames[-3:])
+    np.testing.assert_array_equal(t.boxes, w.boxes[:, -3:])
+    np.testing.assert_array_equal(t.present, w.present[:, -3:])
+    np.testing.assert_array_equal(t.groups, w.groups)
+    assert truncate(w, w.T) is w
+
+
+def test_an_identity_switch_swaps_the_history_and_keeps_each_key_frame_person():
+    w = _line_window([0.0, 1.0, 5.0], [0, 0, 1])  # 3 frames
+    s = switch_identities(w, 0, 2, 2)  # tracks 0 and 2 swap frames 0 and 1
+    np.testing.assert_array_equal(s.boxes[0, :2], w.boxes[2, :2])
+    np.testing.assert_array_equal(s.boxes[2, :2], w.boxes[0, :2])
+    np.testing.assert_array_equal(s.boxes[:, 2], w.boxes[:, 2])  # the key frame stays
+    np.testing.assert_array_equal(s.boxes[1], w.boxes[1])
+    np.testing.assert_array_equal(s.groups, w.groups)
+    with pytest.raises(ValueError, match="1 <= frame < T"):
+        switch_identities(w, 0, 2, 3)
+
+
+def test_augment_switches_with_the_nearest_neighbour_and_truncates_to_two_or_more_frames():
+    w = _line_window([0.0, 1.0, 5.0, 5.5], [0, 0, 1, 1])
+    moved = []
+    for seed in range(40):
+        a = augment_window(w, np.random.default_rng(seed), AugmentConfig(**OFF, switch=1.0))
+        changed = np.flatnonzero((a.boxes != w.boxes).any(axis=(1, 2)))
+        moved.append(tuple(changed))
+        np.testing.assert_array_equal(a.boxes[:, -1], w.boxes[:, -1])
+    assert set(moved) == {(0, 1), (2, 3)}  # only nearest neighbours swap, both pairs drawn
+    long = random_walk_window(np.random.default_rng(5), 8, gap_rate=0.0)
+    lengths = {
+        augment_window(long, np.random.default_rng(seed), AugmentConfig(**OFF, truncate=1.0)).T
+        for seed in range(200)
+    }
+    assert lengths == set(range(2, long.T + 1))
+
+
+def test_switch_and_truncate_off_draw_nothing():
+    """A recipe without them trains bit for bit as before they existed: at 0 they take no
+    draws from the generator; switched on they take theirs after every other augmentation."""
+    w = random_walk_window(np.random.default_rng(5), 8, gap_rate=0.0)
+    r1 = np.random.default_rng(9)
+    augment_window(w, r1, AugmentConfig())
+    r2 = np.random.default_rng(9)  # the draws of the augmentations that existed before
+    r2.random(3)
+    r2.uniform(0.0, 2.0 * np.pi)
+    if w.image_size is not None:
+        r2.uniform(0.0, w.image_size[0])
+    r2.normal(0.0, 1.0, (w.n, w.T, 2))
+    r2.normal(0.0, 1.0, (w.n, w.T, 2))
+    r2.random(w.present.shape)
+    assert r1.bit_generator.state == r2.bit_generator.state
+    r3 = np.random.default_rng(9)
+    on = augment_window(w, r3, AugmentConfig(switch=1e-9, truncate=1e-9))
+    assert r3.bit_generator.state != r1.bit_generator.state
+    plain = augment_window(w, np.random.default_rng(9), AugmentConfig())
+    np.testing.assert_array_equal(on.boxes, plain.boxes)
