@@ -211,14 +211,20 @@ def _key_centres(window: TrackWindow) -> np.ndarray:
     return np.nan_to_num(out, nan=0.0)
 
 
-def _nearest(window: TrackWindow, i: int) -> int:
-    """The person nearest to ``i`` at the key frame (around the panorama for ``wrap``)."""
+def _distances_from(window: TrackWindow, anchor: int) -> np.ndarray:
+    """``float64[n]``: each person's distance from person ``anchor`` at their last sighting
+    (``units``; along the panorama's circle for ``wrap``)."""
     c = _key_centres(window)
-    d = c - c[i]
+    d = c - c[anchor]
     if window.wrap:
         W = float(window.image_size[0])
         d[:, 0] = (d[:, 0] + W / 2) % W - W / 2
-    dist = np.hypot(d[:, 0], d[:, 1])
+    return np.hypot(d[:, 0], d[:, 1])
+
+
+def _nearest(window: TrackWindow, i: int) -> int:
+    """The person nearest to ``i`` at the key frame (around the panorama for ``wrap``)."""
+    dist = _distances_from(window, i)
     dist[i] = np.inf
     return int(np.argmin(dist))
 
@@ -229,12 +235,7 @@ def crop_nearest(window: TrackWindow, anchor: int, size: int) -> TrackWindow:
     People keep their original order."""
     if window.n <= size:
         return window
-    c = _key_centres(window)
-    d = c - c[anchor]
-    if window.wrap:
-        W = float(window.image_size[0])
-        d[:, 0] = (d[:, 0] + W / 2) % W - W / 2
-    dist = np.hypot(d[:, 0], d[:, 1])
+    dist = _distances_from(window, anchor)
     dist[anchor] = -1.0
     keep = np.sort(np.argsort(dist, kind="stable")[:size])
     return window.subset(keep)
