@@ -714,6 +714,9 @@ def test_settings_added_or_retired_later_keep_earlier_runs_fingerprints(bench):
     before["model"].update(affinity_skip=False, node_input="boxes", pair_features=False)
     before["train"].update(weight_ema=0.0, weight_decay=0.0)
     before["train"]["augment"]["scale"] = 0.0
+    for added in ("switch", "truncate"):  # added after the runs: an earlier record lacks them
+        del before["train"]["augment"][added]
+    del before["train"]["symmetry"]
     before["train"]["loss"]["pos_weight"] = 1.0
     before["data"]["val_block"] = 0.0
     settings = {"row": "r", "seed": 0}
