@@ -32,8 +32,9 @@ from groupdet.augment import AugmentConfig, augment_window, truncate
 from groupdet.datasets.spec import load_samples
 from groupdet.errors import GroupdetError
 from groupdet.fileio import atomic_write_text, check_output_file
-from groupdet.metrics import GroupingScores
 from groupdet.registry import load_grouper
+
+from .grouping import f1_with_groups
 
 DEFAULT_DATA = tuple(
     f"sim:shipped,families?view={view}&windows=300&workers=2" for view in ("world", "camera")
@@ -41,11 +42,14 @@ DEFAULT_DATA = tuple(
 READINGS = ("full", "short", "switched")
 
 
+#: Every augmentation off but one identity switch.
+SWITCH_ONLY = AugmentConfig(**{**AugmentConfig.disabled().to_dict(), "switch": 1.0})
+
+
 def switched(window, rng: np.random.Generator, switches: int):
     """``window`` after ``switches`` identity switches drawn from ``rng``."""
-    config = AugmentConfig(**{**AugmentConfig.disabled().to_dict(), "switch": 1.0})
     for _ in range(switches):
-        window = augment_window(window, rng, config)
+        window = augment_window(window, rng, SWITCH_ONLY)
     return window
 
 
@@ -58,14 +62,6 @@ def readings(windows: list, frames: int, switches: int, seed: int) -> dict[str, 
             switched(w, np.random.default_rng([seed, i]), switches) for i, w in enumerate(windows)
         ],
     }
-
-
-def f1_with_groups(grouper, windows: list) -> float:
-    """Group match F1 at T = 2/3 on the windows with a labelled group."""
-    scores = GroupingScores()
-    for w, p in zip(windows, grouper.predict_many(windows)):
-        scores.add(p.labels, w.groups)
-    return float(scores.summary(labelled_groups_only=True)["group_match"]["2/3"]["f1"])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -33,22 +33,16 @@ from pathlib import Path  # noqa: E402
 from groupdet.datasets.spec import load_samples  # noqa: E402
 from groupdet.errors import GroupdetError  # noqa: E402
 from groupdet.fileio import atomic_write_text, require_folder  # noqa: E402
-from groupdet.metrics import GroupingScores  # noqa: E402
 from groupdet.registry import load_grouper  # noqa: E402
 from groupdet.symmetry import transform_boxes  # noqa: E402
+
+from .grouping import f1_with_groups  # noqa: E402
 
 MAPS = [(t, m) for m in (False, True) for t in range(4)]
 
 
 def _name(turns: int, mirror: bool) -> str:
     return ("mirror+" if mirror else "") + f"turn{90 * turns}"
-
-
-def f1_with_groups(grouper, windows) -> float:
-    scores = GroupingScores()
-    for w, p in zip(windows, grouper.predict_many(windows)):
-        scores.add(p.labels, w.groups)
-    return float(scores.summary(labelled_groups_only=True)["group_match"]["2/3"]["f1"])
 
 
 def main(argv=None) -> int:
