@@ -445,6 +445,7 @@ LATER_DEFAULTS: dict[str, dict[str, Any]] = {
         "recency_halflife": 0.0,
         "fill_gaps": 0.0,
         "pixel_frame": "image",
+        "pixel_linkage_cut": None,
     },
     "train": {"affinity_prior": 0.0, "weight_ema": 0.0, "weight_decay": 0.0, "symmetry": "none"},
     "train.loss": {"pos_weight": 1.0},

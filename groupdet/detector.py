@@ -17,7 +17,8 @@
    the number of connected components of the graph of pairs with ``Y' > 0.5``
    (``k_mode="components"``: the number of groups the pairwise decisions imply); or,
    instead of spectral clustering, average-linkage clustering of ``1 - Y'`` cut at ``1 - DetectorConfig.linkage_cut`` (0.5)
-   (``k_mode="linkage"``, :func:`groupdet.clustering.average_linkage`: no k to choose).
+   (``k_mode="linkage"``, :func:`groupdet.clustering.average_linkage`: no k to choose;
+   a pixel window at ``DetectorConfig.pixel_linkage_cut`` where it is set).
    Deterministic: the same window always gives the same groups.
 
 With ``symmetry="ground"`` a metric window goes through the network as its eight images
@@ -346,16 +347,25 @@ class Detector:
         return _mean_of(members)
 
     def groups_from(
-        self, affinity: np.ndarray, count: float, box_scores: np.ndarray | None = None
+        self,
+        affinity: np.ndarray,
+        count: float,
+        box_scores: np.ndarray | None = None,
+        units: str | None = None,
     ) -> GroupPrediction:
         """Groups from one window's affinity ``float32[n, n]`` and predicted count.
 
         ``box_scores`` (``float32[n]``, the key-frame detection confidences) enter the score
         per person as the ``score`` rule says (``product``: they multiply the grouping
-        confidence, so that in the toolkit's det file a doubtful box ranks low).
+        confidence, so that in the toolkit's det file a doubtful box ranks low). ``units``:
+        the window's (``"pixels"`` groups at ``DetectorConfig.pixel_linkage_cut`` where it
+        is set); None groups at ``linkage_cut``.
         """
         if self.k_mode == "linkage":
-            labels = average_linkage(affinity, self.config.linkage_cut)
+            cut = self.config.linkage_cut
+            if units == "pixels" and self.config.pixel_linkage_cut is not None:
+                cut = self.config.pixel_linkage_cut
+            labels = average_linkage(affinity, cut)
         else:
             labels = spectral_clustering(affinity, k=choose_k(affinity, count, self.k_mode))
         scores = person_scores(self.score, affinity, labels, box_scores)
@@ -369,7 +379,7 @@ class Detector:
         """Groups of many windows, batched through the network; same results as :meth:`predict`."""
         windows = list(windows)
         return [
-            self.groups_from(a, c, w.key_scores)
+            self.groups_from(a, c, w.key_scores, w.units)
             for w, (a, c) in zip(windows, self.forward_windows(windows))
         ]
 
@@ -392,6 +402,7 @@ class ModelSpec(NamedTuple):
     linkage_cut: float | None = None
     score: str | None = None
     fill_gaps: float | None = None
+    pixel_linkage_cut: float | None = None
 
 
 def checkpoint_for(spec: str) -> ModelSpec:
@@ -401,14 +412,15 @@ def checkpoint_for(spec: str) -> ModelSpec:
         spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path (``~`` expanded),
             either optionally followed by inference options, each after a ``#``: a k mode
             (``#count``, ``#eigengap``, ``#components``, ``#linkage``, or ``#linkage@CUT``:
-            average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1)) and
+            average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1), for every
+            window unless ``#pixel_linkage@CUT`` sets the pixel windows' cut too) and
             ``#symmetry=none``, ``#symmetry=ground`` or ``#symmetry=canonical``
             (:mod:`groupdet.symmetry`), ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`)
             and ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap),
             e.g. ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:
-        ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps)``: ``name`` is
+        ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps, pixel_linkage_cut)``: ``name`` is
         ``"pretrained"`` or ``"detector:FILE"``; the inference options are None where the
         spec does not set them (the checkpoint's own choice). The path is not checked to
         exist, except the shipped one.
@@ -446,8 +458,8 @@ def load_detector(
     Raises:
         GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
-    path, name, mode, sym, cut, score, gaps = checkpoint_for(spec)
-    ckpt = _with_inference(load_checkpoint(path), cut, gaps)
+    path, name, mode, sym, cut, score, gaps, pixel_cut = checkpoint_for(spec)
+    ckpt = _with_inference(load_checkpoint(path), cut, gaps, pixel_cut)
     return Detector.from_checkpoint(
         ckpt,
         k_mode=k_mode if k_mode is not None else mode,
@@ -458,12 +470,18 @@ def load_detector(
     )
 
 
-def _with_inference(ckpt: Checkpoint, cut: float | None, gaps: float | None) -> Checkpoint:
-    """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut`` and ``fill_gaps`` =
-    ``gaps`` (inference settings: the network is the same); those given as None unchanged."""
+def _with_inference(
+    ckpt: Checkpoint, cut: float | None, gaps: float | None, pixel_cut: float | None = None
+) -> Checkpoint:
+    """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut``, ``fill_gaps`` = ``gaps``
+    and ``pixel_linkage_cut`` = ``pixel_cut`` (inference settings: the network is the same);
+    those given as None unchanged, except that a ``cut`` given alone is every window's
+    (``pixel_linkage_cut`` None)."""
     config = ckpt.config
     if cut is not None:
-        config = replace(config, linkage_cut=cut)
+        config = replace(config, linkage_cut=cut, pixel_linkage_cut=pixel_cut)
+    elif pixel_cut is not None:
+        config = replace(config, pixel_linkage_cut=pixel_cut)
     if gaps is not None:
         config = replace(config, fill_gaps=gaps)
     return ckpt if config is ckpt.config else replace(ckpt, config=config)
@@ -516,10 +534,10 @@ def load_ensemble(
     ckpts = []
     cut = gaps = None
     for i, p in enumerate(paths):
-        path, _, m, s, c, r, g = checkpoint_for(p + (options if i == 0 else ""))
+        path, _, m, s, c, r, g, pc = checkpoint_for(p + (options if i == 0 else ""))
         if i == 0:
-            mode, sym, cut, score, gaps = m, s, c, r, g
-        ckpts.append(_with_inference(load_checkpoint(path), cut, gaps))
+            mode, sym, cut, score, gaps, pixel_cut = m, s, c, r, g, pc
+        ckpts.append(_with_inference(load_checkpoint(path), cut, gaps, pixel_cut))
     for i, c in enumerate(ckpts[1:], start=1):
         if c.config != ckpts[0].config:
             raise GroupdetError(

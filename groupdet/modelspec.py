@@ -5,7 +5,8 @@ shipped model's constants.
 them and re-exports everything here) into a :class:`ParsedSpec`: its kind, its target, its
 ``?KEY=VALUE&...`` parameters, its ``#OPTION`` suffixes and its members;
 :func:`parse_inference_options` reads the suffixes (``#count``, ``#eigengap``,
-``#components``, ``#linkage``, ``#linkage@CUT``, ``#symmetry=none|ground|canonical``). Nothing here
+``#components``, ``#linkage``, ``#linkage@CUT``, ``#pixel_linkage@CUT``,
+``#symmetry=none|ground|canonical``, ``#score=RULE``, ``#fill_gaps=SECONDS``). Nothing here
 imports torch or reads a checkpoint: a spec is checked as text before any work.
 """
 
@@ -110,6 +111,8 @@ class InferenceOptions:
         fill_gaps: seconds of missed boxes inside a track filled in before the network reads
             it, >= 0, ``inf`` for every gap (``#fill_gaps=SECONDS``;
             ``groupdet.nn.DetectorConfig.fill_gaps``).
+        pixel_linkage_cut: average linkage's cut for pixel windows, in (0, 1)
+            (``#pixel_linkage@CUT``; ``DetectorConfig.pixel_linkage_cut``).
     """
 
     k_mode: str | None = None
@@ -117,6 +120,7 @@ class InferenceOptions:
     linkage_cut: float | None = None
     score: str | None = None
     fill_gaps: float | None = None
+    pixel_linkage_cut: float | None = None
 
 
 def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptions:
@@ -127,11 +131,22 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         SpecError: an unknown option, a cut outside (0, 1), or a k mode or symmetry given twice
             (``"model spec 'S': after '#': ..."``).
     """
-    mode = symmetry = cut = score = gaps = None
+    mode = symmetry = cut = score = gaps = pixel_cut = None
     for opt in options:
         key, eq, value = opt.partition("=")
         try:
-            if opt.startswith("linkage@"):
+            if opt.startswith("pixel_linkage@"):
+                try:
+                    pixel_cut = float(opt[len("pixel_linkage@") :])
+                except ValueError:
+                    pixel_cut = float("nan")
+                if not 0.0 < pixel_cut < 1.0:
+                    raise ConfigError(
+                        f"'#{opt}'", "expected pixel_linkage@CUT with CUT a number in (0, 1)"
+                    )
+                if any(o.startswith("pixel_linkage@") for o in options[: options.index(opt)]):
+                    raise ConfigError("pixel_linkage", "given twice")
+            elif opt.startswith("linkage@"):
                 try:
                     cut = float(opt[len("linkage@") :])
                 except ValueError:
@@ -176,7 +191,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 mode = opt
         except ConfigError as exc:
             raise SpecError(f"model spec {spec!r}: after '#': {exc.message}") from None
-    return InferenceOptions(mode, symmetry, cut, score, gaps)
+    return InferenceOptions(mode, symmetry, cut, score, gaps, pixel_cut)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ sections; every key may be left out and then takes its default, the paper's sett
 (``docs/recipes.md`` lists them all):
 
 - ``model``: the architecture, the fields of :class:`~groupdet.nn.DetectorConfig` (but its
-  ``linkage_cut`` and ``fill_gaps``, inference settings), plus ``ablation`` (``none`` or one of
+  ``linkage_cut``, ``fill_gaps`` and ``pixel_linkage_cut``, inference settings), plus ``ablation`` (``none`` or one of
   :data:`~groupdet.nn.config.ABLATIONS`: switches that field on);
 - ``loss``: the fields of :class:`~groupdet.losses.LossConfig`;
 - ``optim``: the optimisation fields of :class:`~groupdet.train.TrainConfig` (epochs, lr and
@@ -19,7 +19,8 @@ sections; every key may be left out and then takes its default, the paper's sett
   rule on ``data.val``, the best epoch kept) or one k rule fixed a priori;
 - ``inference``: what the checkpoint does with its affinity: ``k`` (``selected``: the rule the
   selection chose, or one of :data:`~groupdet.checkpoint.K_MODES`), ``symmetry``,
-  ``linkage_cut``, ``fill_gaps`` (seconds of missed boxes inside a track filled in before the
+  ``linkage_cut``, ``pixel_linkage_cut`` (the cut for pixel windows; null: ``linkage_cut``),
+  ``fill_gaps`` (seconds of missed boxes inside a track filled in before the
   network reads it, :func:`groupdet.tracks.fill_gaps`) and ``score`` (the score per person,
   :data:`groupdet.scoring.SCORE_RULES`);
 - ``seed``: seeds initialisation, sampling and augmentation.
@@ -110,7 +111,7 @@ def _fields_of(cls: type, skip: Iterable[str] = ()) -> dict[str, _Field]:
 
 
 #: DetectorConfig fields that a recipe sets in its ``inference`` section, not in ``model``.
-_INFERENCE_FIELDS = ("linkage_cut", "fill_gaps")
+_INFERENCE_FIELDS = ("linkage_cut", "fill_gaps", "pixel_linkage_cut")
 
 
 def _schema() -> dict[str, Any]:
@@ -134,6 +135,9 @@ def _schema() -> dict[str, Any]:
             "k": _Field((Options("selected", *K_MODES),), "selected"),
             "symmetry": _Field((SYMMETRY,), "none"),
             "linkage_cut": _Field(tuple(cut), DetectorConfig().linkage_cut),
+            "pixel_linkage_cut": _Field(
+                tuple(DetectorConfig.constraints["pixel_linkage_cut"]), None
+            ),
             "fill_gaps": _Field(
                 tuple(DetectorConfig.constraints["fill_gaps"]), DetectorConfig().fill_gaps
             ),

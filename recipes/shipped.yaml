@@ -7,8 +7,10 @@
 # held-out simulated sequences (seed 102 of the 8 scenarios, two campus sequences), never on
 # a UCY scene; read with average linkage and the ground-plane symmetry, each track's missed
 # boxes between two sightings filled in first (fill_gaps, chosen on simulated validation
-# streams; benchmarks/results/sim_to_real_log.md, E35). Keys left out take
-# their defaults (the paper's; docs/recipes.md).
+# streams; benchmarks/results/sim_to_real_log.md, E35), pixel (camera) windows grouped at
+# the linkage cut 0.45 (chosen on the camera validation stream and campus_val, log E50; the
+# shipped run had it set afterwards by groupdet tune, which changes no weight). Keys left
+# out take their defaults (the paper's; docs/recipes.md).
 #
 #   benchmarks/make_training_data.sh runs/simdata 2 shipped    # the simulated data
 #   groupdet train --recipe recipes/shipped.yaml --out runs/shipped
@@ -69,5 +71,6 @@ inference:
   k: linkage
   symmetry: ground
   linkage_cut: 0.5
+  pixel_linkage_cut: 0.45
   fill_gaps: .inf
 seed: 0

@@ -60,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"# parameters  {params:,}")
     print(f"# k from      {ckpt.k_mode}")
     print(f"# linkage cut {ckpt.config.linkage_cut:g}")
+    if ckpt.config.pixel_linkage_cut is not None:
+        print(f"#   pixels    {ckpt.config.pixel_linkage_cut:g}  (the cut of pixel windows)")
     gaps = ckpt.config.fill_gaps
     print(
         f"# fill gaps   {gaps:g} s" + ("  (none filled)" if gaps == 0 else "  (longest gap filled)")

@@ -6,7 +6,8 @@ Examples::
     groupdet tune pretrained --choose-cut                      # report only
     groupdet tune runs/shipped/best.pt --choose-cut --out cut.pt
 
-``--set inference.KEY=VALUE`` (``k``, ``symmetry``, ``linkage_cut``, ``fill_gaps``, ``score``;
+``--set inference.KEY=VALUE`` (``k``, ``symmetry``, ``linkage_cut``, ``pixel_linkage_cut``,
+``fill_gaps``, ``score``;
 docs/recipes.md) changes how the checkpoint turns its affinity into groups and scores; the weights and the architecture are
 copied unchanged. ``inference.k=selected`` is the k rule the training's selection chose
 (``provenance["val_k"]``). ``--choose-cut`` scores the checkpoint as trained (one view) on
@@ -32,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=[],
         metavar="inference.KEY=VALUE",
         help="an inference setting: inference.k, inference.symmetry, inference.linkage_cut, "
-        "inference.fill_gaps or inference.score (repeatable)",
+        "inference.pixel_linkage_cut, inference.fill_gaps or inference.score (repeatable)",
     )
     parser.add_argument(
         "--choose-cut",
@@ -73,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
         "symmetry": ckpt.symmetry,
         "linkage_cut": ckpt.config.linkage_cut,
         "fill_gaps": ckpt.config.fill_gaps,
+        "pixel_linkage_cut": ckpt.config.pixel_linkage_cut,
         "score": ckpt.score,
     }
     recipe_inf = (ckpt.recipe or {}).get("inference") or before
@@ -136,7 +138,12 @@ def run(args: argparse.Namespace) -> int:
         recipe = {**ckpt.recipe, "inference": {**recipe_inf, **asked}}
         if args.choose_cut:
             recipe["inference"]["linkage_cut"] = after["linkage_cut"]
-    config = replace(ckpt.config, linkage_cut=after["linkage_cut"], fill_gaps=after["fill_gaps"])
+    config = replace(
+        ckpt.config,
+        linkage_cut=after["linkage_cut"],
+        fill_gaps=after["fill_gaps"],
+        pixel_linkage_cut=after["pixel_linkage_cut"],
+    )
     net = replace(ckpt, config=config).build()
     save_checkpoint(
         out,

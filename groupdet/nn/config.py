@@ -64,6 +64,9 @@ class DetectorConfig(Validated):
         linkage_cut: with ``k_mode="linkage"``, the mean affinity a merge of average
             linkage needs (the cut of ``1 - Y'`` is ``1 - linkage_cut``); an inference
             setting, no effect on the network or its training (default 0.5).
+        pixel_linkage_cut: the same cut for pixel windows (``units="pixels"``), or None
+            (the default): ``linkage_cut`` for every window. An inference setting: the
+            validation during training groups every window at ``linkage_cut``.
         fill_gaps: the longest gap inside a track, in seconds, that the detector fills in
             before reading a window (:func:`groupdet.tracks.fill_gaps`: the box interpolated
             between the sightings either side, as a tracker's interpolation does), so that a
@@ -89,6 +92,7 @@ class DetectorConfig(Validated):
     recency_halflife: float = 0.0
     linkage_cut: float = 0.5
     fill_gaps: float = 0.0
+    pixel_linkage_cut: float | None = None
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -105,6 +109,7 @@ class DetectorConfig(Validated):
         "recency_halflife": [Interval(float, 0, None)],
         "linkage_cut": [Interval(float, 0, 1, closed="neither")],
         "fill_gaps": [Interval(float, 0, None)],
+        "pixel_linkage_cut": [None, Interval(float, 0, 1, closed="neither")],
     }
 
     def check(self) -> None:

@@ -64,7 +64,7 @@ def test_shipped_recipes_load_and_write_back_equal(name):
 
 def test_sections_are_the_config_records_fields_and_default_to_the_paper():
     recipe = recipe_from_text(MINIMAL)
-    assert set(recipe.model) == _names(DetectorConfig, ["linkage_cut", "fill_gaps"]) | {"ablation"}
+    assert set(recipe.model) == _names(DetectorConfig, ["linkage_cut", "fill_gaps", "pixel_linkage_cut"]) | {"ablation"}
     assert set(recipe.loss) == _names(LossConfig)
     assert set(recipe.optim) == _names(TrainConfig, ["seed", "loss", "augment", "k_mode"])
     assert set(recipe.data["augment"]) == _names(AugmentConfig)
@@ -80,6 +80,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
         "k": "selected",
         "symmetry": "none",
         "linkage_cut": 0.5,
+        "pixel_linkage_cut": None,
         "fill_gaps": 0.0,
         "score": "product",
     }
@@ -227,9 +228,11 @@ def test_the_shipped_recipe_is_how_the_shipped_checkpoint_was_made():
     assert (ckpt.k_mode, ckpt.symmetry) == (recipe.inference["k"], recipe.inference["symmetry"])
     assert ckpt.config.fill_gaps == recipe.inference["fill_gaps"] == float("inf")
     assert Recipe(ckpt.recipe) == recipe  # the checkpoint carries it
+    assert ckpt.config.pixel_linkage_cut == recipe.inference["pixel_linkage_cut"] == 0.45
     # Set after training by `groupdet tune`, which records what it changed and why.
-    (tuned,) = prov["inference_set"]
-    assert tuned["from"]["fill_gaps"] == 0.0 and tuned["to"]["fill_gaps"] == float("inf")
+    gaps, cut = prov["inference_set"]
+    assert gaps["from"]["fill_gaps"] == 0.0 and gaps["to"]["fill_gaps"] == float("inf")
+    assert cut["to"]["pixel_linkage_cut"] == 0.45 and "E50" in cut["why"]
 
 
 def test_training_from_a_recipe_is_bit_for_bit_the_train_call(tmp_path):

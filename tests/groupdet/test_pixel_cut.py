@@ -1,0 +1,61 @@
+"""``DetectorConfig.pixel_linkage_cut`` (recipe ``inference.pixel_linkage_cut``, model spec
+``#pixel_linkage@CUT``): pixel windows are grouped by average linkage at their own cut,
+metric windows at ``linkage_cut``; ``#linkage@CUT`` alone is every window's cut."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from groupdet.checkpoint import save_checkpoint
+from groupdet.clustering import average_linkage
+from groupdet.detector import Detector, checkpoint_for, load_detector
+from groupdet.errors import SpecError
+from groupdet.nn import DetectorConfig, GroupDetectorNet
+from groupdet.nn.synthetic import random_walk_windows
+
+TINY = DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8)
+
+
+def _windows(units):
+    rng = np.random.default_rng(4)
+    return random_walk_windows(rng, 12, (4, 9), units=units)
+
+
+def _grouped_at(det, windows, cut):
+    aff = [a for a, _ in det.forward_windows(windows)]
+    return [average_linkage(a, cut).tolist() for a in aff]
+
+
+def test_pixel_windows_are_grouped_at_their_own_cut():
+    torch.manual_seed(0)
+    config = replace(TINY, linkage_cut=0.5, pixel_linkage_cut=0.2)
+    det = Detector(GroupDetectorNet(config), k_mode="linkage")
+    pix, met = _windows("pixels"), _windows("meters")
+    got_pix = [p.labels.tolist() for p in det.predict_many(pix)]
+    got_met = [p.labels.tolist() for p in det.predict_many(met)]
+    assert got_pix == _grouped_at(det, pix, 0.2) and got_met == _grouped_at(det, met, 0.5)
+    # The two cuts group these windows differently, so the test tells them apart.
+    assert got_pix != _grouped_at(det, pix, 0.5)
+    assert [det.predict(w).labels.tolist() for w in pix] == got_pix
+
+
+def test_the_spec_sets_the_pixel_cut_and_linkage_alone_sets_every_cut(tmp_path):
+    torch.manual_seed(0)
+    net = GroupDetectorNet(replace(TINY, pixel_linkage_cut=0.3))
+    path = save_checkpoint(tmp_path / "c.pt", net, k_mode="linkage")
+    assert load_detector(str(path)).config.pixel_linkage_cut == 0.3
+    assert load_detector(f"{path}#pixel_linkage@0.45").config.pixel_linkage_cut == 0.45
+    both = load_detector(f"{path}#linkage@0.6").config
+    assert (both.linkage_cut, both.pixel_linkage_cut) == (0.6, None)
+    both = load_detector(f"{path}#linkage@0.6#pixel_linkage@0.4").config
+    assert (both.linkage_cut, both.pixel_linkage_cut) == (0.6, 0.4)
+    assert checkpoint_for(f"{path}#pixel_linkage@0.4").pixel_linkage_cut == 0.4
+    for bad, message in [
+        ("#pixel_linkage@1.5", "CUT a number in"),
+        ("#pixel_linkage@x", "CUT a number in"),
+        ("#pixel_linkage@0.4#pixel_linkage@0.3", "given twice"),
+    ]:
+        with pytest.raises(SpecError, match=message):
+            checkpoint_for(f"{path}{bad}")
