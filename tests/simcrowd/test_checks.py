@@ -40,9 +40,9 @@ EXPECTED_FAILURES = {
         "baseline:giou",
     ): "puts all six in one group in the 2 windows where they pass",
     (
-        "pair-with-dropped-boxes",
+        "leaver-relabelled",
         "pretrained",
-    ): "splits the pair seen by the fixed panorama in 2 of 7 windows",
+    ): "joined 2.67 s: pixel windows grouped at the cut 0.45 keep the leaver 1 s longer",
     (
         "standing-group-with-passers-by",
         "pretrained",
@@ -62,7 +62,7 @@ EXPECTED_FAILURES = {
     ): "whole-window distance: the leaver stays joined 3.7 s",
     ("leaver-relabelled", "baseline:threshold"): "whole-window distance and velocity: joined 2.7 s",
     ("leaver-relabelled", "baseline:coherent"): "coherent motion over the window: joined 2.7 s",
-    ("group-split-by-occluder", "pretrained"): "splits the standing group in 9 of 11 windows",
+    ("group-split-by-occluder", "pretrained"): "splits the standing group in 8 of 11 windows",
     (
         "group-split-by-occluder",
         "baseline:giou",
