@@ -446,6 +446,8 @@ LATER_DEFAULTS: dict[str, dict[str, Any]] = {
         "fill_gaps": 0.0,
         "pixel_frame": "image",
         "pixel_linkage_cut": None,
+        "pixel_cut_per_halving": 0.0,
+        "pixel_window_frames": 16,
     },
     "train": {"affinity_prior": 0.0, "weight_ema": 0.0, "weight_decay": 0.0, "symmetry": "none"},
     "train.loss": {"pos_weight": 1.0},

@@ -18,7 +18,9 @@
    (``k_mode="components"``: the number of groups the pairwise decisions imply); or,
    instead of spectral clustering, average-linkage clustering of ``1 - Y'`` cut at ``1 - DetectorConfig.linkage_cut`` (0.5)
    (``k_mode="linkage"``, :func:`groupdet.clustering.average_linkage`: no k to choose;
-   a pixel window at ``DetectorConfig.pixel_linkage_cut`` where it is set).
+   a pixel window at ``DetectorConfig.pixel_linkage_cut`` where it is set, higher for a
+   pixel window shorter than the network's where ``pixel_cut_per_halving`` is set:
+   :meth:`Detector.cut_for`).
    Deterministic: the same window always gives the same groups.
 
 With ``symmetry="ground"`` a metric window goes through the network as its eight images
@@ -52,6 +54,7 @@ box score as the probability of a true positive, ``box`` is the box score alone.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import astuple, replace
@@ -346,26 +349,38 @@ class Detector:
                 members.append((a, float(res.count[0])))
         return _mean_of(members)
 
+    def cut_for(self, units: str | None = None, frames: int | None = None) -> float:
+        """The linkage cut of a window of ``units`` with ``frames`` frames (None: either
+        unknown): ``linkage_cut``; for ``"pixels"``, ``pixel_linkage_cut`` where it is set,
+        raised by ``pixel_cut_per_halving`` for each halving of ``frames`` below
+        ``pixel_window_frames`` (at most 0.95)."""
+        config = self.config
+        if units != "pixels":
+            return config.linkage_cut
+        cut = config.linkage_cut if config.pixel_linkage_cut is None else config.pixel_linkage_cut
+        full = config.pixel_window_frames
+        if config.pixel_cut_per_halving > 0 and frames is not None and 0 < frames < full:
+            cut = min(0.95, cut + config.pixel_cut_per_halving * math.log2(full / frames))
+        return cut
+
     def groups_from(
         self,
         affinity: np.ndarray,
         count: float,
         box_scores: np.ndarray | None = None,
         units: str | None = None,
+        frames: int | None = None,
     ) -> GroupPrediction:
         """Groups from one window's affinity ``float32[n, n]`` and predicted count.
 
         ``box_scores`` (``float32[n]``, the key-frame detection confidences) enter the score
         per person as the ``score`` rule says (``product``: they multiply the grouping
-        confidence, so that in the toolkit's det file a doubtful box ranks low). ``units``:
-        the window's (``"pixels"`` groups at ``DetectorConfig.pixel_linkage_cut`` where it
-        is set); None groups at ``linkage_cut``.
+        confidence, so that in the toolkit's det file a doubtful box ranks low). ``units``
+        and ``frames`` (the window's units and length T): average linkage cuts at
+        :meth:`cut_for` of them; None for both groups at ``linkage_cut``.
         """
         if self.k_mode == "linkage":
-            cut = self.config.linkage_cut
-            if units == "pixels" and self.config.pixel_linkage_cut is not None:
-                cut = self.config.pixel_linkage_cut
-            labels = average_linkage(affinity, cut)
+            labels = average_linkage(affinity, self.cut_for(units, frames))
         else:
             labels = spectral_clustering(affinity, k=choose_k(affinity, count, self.k_mode))
         scores = person_scores(self.score, affinity, labels, box_scores)
@@ -379,7 +394,7 @@ class Detector:
         """Groups of many windows, batched through the network; same results as :meth:`predict`."""
         windows = list(windows)
         return [
-            self.groups_from(a, c, w.key_scores, w.units)
+            self.groups_from(a, c, w.key_scores, w.units, w.T)
             for w, (a, c) in zip(windows, self.forward_windows(windows))
         ]
 
@@ -403,6 +418,7 @@ class ModelSpec(NamedTuple):
     score: str | None = None
     fill_gaps: float | None = None
     pixel_linkage_cut: float | None = None
+    pixel_cut_per_halving: float | None = None
 
 
 def checkpoint_for(spec: str) -> ModelSpec:
@@ -413,14 +429,16 @@ def checkpoint_for(spec: str) -> ModelSpec:
             either optionally followed by inference options, each after a ``#``: a k mode
             (``#count``, ``#eigengap``, ``#components``, ``#linkage``, or ``#linkage@CUT``:
             average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1), for every
-            window unless ``#pixel_linkage@CUT`` sets the pixel windows' cut too) and
+            window, whatever its length, unless ``#pixel_linkage@CUT`` sets the pixel windows'
+            cut and ``#pixel_halving@S`` its rise per halving of a short pixel window) and
             ``#symmetry=none``, ``#symmetry=ground`` or ``#symmetry=canonical``
             (:mod:`groupdet.symmetry`), ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`)
             and ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap),
             e.g. ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:
-        ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps, pixel_linkage_cut)``: ``name`` is
+        ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps, pixel_linkage_cut,
+        pixel_cut_per_halving)``: ``name`` is
         ``"pretrained"`` or ``"detector:FILE"``; the inference options are None where the
         spec does not set them (the checkpoint's own choice). The path is not checked to
         exist, except the shipped one.
@@ -458,8 +476,8 @@ def load_detector(
     Raises:
         GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
-    path, name, mode, sym, cut, score, gaps, pixel_cut = checkpoint_for(spec)
-    ckpt = _with_inference(load_checkpoint(path), cut, gaps, pixel_cut)
+    path, name, mode, sym, cut, score, gaps, pixel_cut, halving = checkpoint_for(spec)
+    ckpt = _with_inference(load_checkpoint(path), cut, gaps, pixel_cut, halving)
     return Detector.from_checkpoint(
         ckpt,
         k_mode=k_mode if k_mode is not None else mode,
@@ -471,20 +489,33 @@ def load_detector(
 
 
 def _with_inference(
-    ckpt: Checkpoint, cut: float | None, gaps: float | None, pixel_cut: float | None = None
+    ckpt: Checkpoint,
+    cut: float | None,
+    gaps: float | None,
+    pixel_cut: float | None = None,
+    halving: float | None = None,
 ) -> Checkpoint:
-    """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut``, ``fill_gaps`` = ``gaps``
-    and ``pixel_linkage_cut`` = ``pixel_cut`` (inference settings: the network is the same);
-    those given as None unchanged, except that a ``cut`` given alone is every window's
-    (``pixel_linkage_cut`` None)."""
+    """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut``, ``fill_gaps`` = ``gaps``,
+    ``pixel_linkage_cut`` = ``pixel_cut`` and ``pixel_cut_per_halving`` = ``halving``
+    (inference settings: the network is the same); those given as None unchanged, except
+    that a ``cut`` given alone is every window's, whatever its length (``pixel_linkage_cut``
+    None, ``pixel_cut_per_halving`` 0)."""
     config = ckpt.config
     if cut is not None:
-        config = replace(config, linkage_cut=cut, pixel_linkage_cut=pixel_cut)
-    elif pixel_cut is not None:
-        config = replace(config, pixel_linkage_cut=pixel_cut)
+        config = replace(
+            config,
+            linkage_cut=cut,
+            pixel_linkage_cut=pixel_cut,
+            pixel_cut_per_halving=0.0 if halving is None else halving,
+        )
+    else:
+        if pixel_cut is not None:
+            config = replace(config, pixel_linkage_cut=pixel_cut)
+        if halving is not None:
+            config = replace(config, pixel_cut_per_halving=halving)
     if gaps is not None:
         config = replace(config, fill_gaps=gaps)
-    return ckpt if config is ckpt.config else replace(ckpt, config=config)
+    return ckpt if config == ckpt.config else replace(ckpt, config=config)
 
 
 def ensemble_members(spec: str) -> tuple[list[str], str]:
@@ -532,12 +563,12 @@ def load_ensemble(
         )
     mode = sym = score = None
     ckpts = []
-    cut = gaps = None
+    cut = gaps = pixel_cut = halving = None
     for i, p in enumerate(paths):
-        path, _, m, s, c, r, g, pc = checkpoint_for(p + (options if i == 0 else ""))
+        path, _, m, s, c, r, g, pc, h = checkpoint_for(p + (options if i == 0 else ""))
         if i == 0:
-            mode, sym, cut, score, gaps, pixel_cut = m, s, c, r, g, pc
-        ckpts.append(_with_inference(load_checkpoint(path), cut, gaps, pixel_cut))
+            mode, sym, cut, score, gaps, pixel_cut, halving = m, s, c, r, g, pc, h
+        ckpts.append(_with_inference(load_checkpoint(path), cut, gaps, pixel_cut, halving))
     for i, c in enumerate(ckpts[1:], start=1):
         if c.config != ckpts[0].config:
             raise GroupdetError(

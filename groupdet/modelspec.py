@@ -5,7 +5,7 @@ shipped model's constants.
 them and re-exports everything here) into a :class:`ParsedSpec`: its kind, its target, its
 ``?KEY=VALUE&...`` parameters, its ``#OPTION`` suffixes and its members;
 :func:`parse_inference_options` reads the suffixes (``#count``, ``#eigengap``,
-``#components``, ``#linkage``, ``#linkage@CUT``, ``#pixel_linkage@CUT``,
+``#components``, ``#linkage``, ``#linkage@CUT``, ``#pixel_linkage@CUT``, ``#pixel_halving@S``,
 ``#symmetry=none|ground|canonical``, ``#score=RULE``, ``#fill_gaps=SECONDS``). Nothing here
 imports torch or reads a checkpoint: a spec is checked as text before any work.
 """
@@ -113,6 +113,9 @@ class InferenceOptions:
             ``groupdet.nn.DetectorConfig.fill_gaps``).
         pixel_linkage_cut: average linkage's cut for pixel windows, in (0, 1)
             (``#pixel_linkage@CUT``; ``DetectorConfig.pixel_linkage_cut``).
+        pixel_cut_per_halving: the pixel cut's rise per halving of a pixel window shorter
+            than the network's, in [0, 1] (``#pixel_halving@S``;
+            ``DetectorConfig.pixel_cut_per_halving``).
     """
 
     k_mode: str | None = None
@@ -121,6 +124,7 @@ class InferenceOptions:
     score: str | None = None
     fill_gaps: float | None = None
     pixel_linkage_cut: float | None = None
+    pixel_cut_per_halving: float | None = None
 
 
 def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptions:
@@ -131,11 +135,22 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         SpecError: an unknown option, a cut outside (0, 1), or a k mode or symmetry given twice
             (``"model spec 'S': after '#': ..."``).
     """
-    mode = symmetry = cut = score = gaps = pixel_cut = None
+    mode = symmetry = cut = score = gaps = pixel_cut = halving = None
     for opt in options:
         key, eq, value = opt.partition("=")
         try:
-            if opt.startswith("pixel_linkage@"):
+            if opt.startswith("pixel_halving@"):
+                try:
+                    halving = float(opt[len("pixel_halving@") :])
+                except ValueError:
+                    halving = float("nan")
+                if not 0.0 <= halving <= 1.0:
+                    raise ConfigError(
+                        f"'#{opt}'", "expected pixel_halving@S with S a number in [0, 1]"
+                    )
+                if any(o.startswith("pixel_halving@") for o in options[: options.index(opt)]):
+                    raise ConfigError("pixel_halving", "given twice")
+            elif opt.startswith("pixel_linkage@"):
                 try:
                     pixel_cut = float(opt[len("pixel_linkage@") :])
                 except ValueError:
@@ -191,7 +206,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 mode = opt
         except ConfigError as exc:
             raise SpecError(f"model spec {spec!r}: after '#': {exc.message}") from None
-    return InferenceOptions(mode, symmetry, cut, score, gaps, pixel_cut)
+    return InferenceOptions(mode, symmetry, cut, score, gaps, pixel_cut, halving)
 
 
 @dataclass(frozen=True)

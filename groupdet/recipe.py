@@ -5,7 +5,8 @@ sections; every key may be left out and then takes its default, the paper's sett
 (``docs/recipes.md`` lists them all):
 
 - ``model``: the architecture, the fields of :class:`~groupdet.nn.DetectorConfig` (but its
-  ``linkage_cut``, ``fill_gaps`` and ``pixel_linkage_cut``, inference settings), plus ``ablation`` (``none`` or one of
+  ``linkage_cut``, ``fill_gaps``, ``pixel_linkage_cut``, ``pixel_cut_per_halving`` and
+  ``pixel_window_frames``, inference settings), plus ``ablation`` (``none`` or one of
   :data:`~groupdet.nn.config.ABLATIONS`: switches that field on);
 - ``loss``: the fields of :class:`~groupdet.losses.LossConfig`;
 - ``optim``: the optimisation fields of :class:`~groupdet.train.TrainConfig` (epochs, lr and
@@ -20,6 +21,8 @@ sections; every key may be left out and then takes its default, the paper's sett
 - ``inference``: what the checkpoint does with its affinity: ``k`` (``selected``: the rule the
   selection chose, or one of :data:`~groupdet.checkpoint.K_MODES`), ``symmetry``,
   ``linkage_cut``, ``pixel_linkage_cut`` (the cut for pixel windows; null: ``linkage_cut``),
+  ``pixel_cut_per_halving`` and ``pixel_window_frames`` (the pixel cut's rise per halving of
+  a pixel window shorter than ``pixel_window_frames`` frames),
   ``fill_gaps`` (seconds of missed boxes inside a track filled in before the
   network reads it, :func:`groupdet.tracks.fill_gaps`) and ``score`` (the score per person,
   :data:`groupdet.scoring.SCORE_RULES`);
@@ -111,7 +114,13 @@ def _fields_of(cls: type, skip: Iterable[str] = ()) -> dict[str, _Field]:
 
 
 #: DetectorConfig fields that a recipe sets in its ``inference`` section, not in ``model``.
-_INFERENCE_FIELDS = ("linkage_cut", "fill_gaps", "pixel_linkage_cut")
+_INFERENCE_FIELDS = (
+    "linkage_cut",
+    "fill_gaps",
+    "pixel_linkage_cut",
+    "pixel_cut_per_halving",
+    "pixel_window_frames",
+)
 
 
 def _schema() -> dict[str, Any]:
@@ -137,6 +146,13 @@ def _schema() -> dict[str, Any]:
             "linkage_cut": _Field(tuple(cut), DetectorConfig().linkage_cut),
             "pixel_linkage_cut": _Field(
                 tuple(DetectorConfig.constraints["pixel_linkage_cut"]), None
+            ),
+            "pixel_cut_per_halving": _Field(
+                tuple(DetectorConfig.constraints["pixel_cut_per_halving"]), 0.0
+            ),
+            "pixel_window_frames": _Field(
+                tuple(DetectorConfig.constraints["pixel_window_frames"]),
+                DetectorConfig().pixel_window_frames,
             ),
             "fill_gaps": _Field(
                 tuple(DetectorConfig.constraints["fill_gaps"]), DetectorConfig().fill_gaps

@@ -72,5 +72,6 @@ inference:
   symmetry: ground
   linkage_cut: 0.5
   pixel_linkage_cut: 0.45
+  pixel_cut_per_halving: 0.1
   fill_gaps: .inf
 seed: 0

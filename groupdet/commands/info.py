@@ -62,6 +62,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"# linkage cut {ckpt.config.linkage_cut:g}")
     if ckpt.config.pixel_linkage_cut is not None:
         print(f"#   pixels    {ckpt.config.pixel_linkage_cut:g}  (the cut of pixel windows)")
+    if ckpt.config.pixel_cut_per_halving > 0:
+        print(
+            f"#   short     +{ckpt.config.pixel_cut_per_halving:g} per halving of a pixel window "
+            f"below {ckpt.config.pixel_window_frames} frames"
+        )
     gaps = ckpt.config.fill_gaps
     print(
         f"# fill gaps   {gaps:g} s" + ("  (none filled)" if gaps == 0 else "  (longest gap filled)")

@@ -7,6 +7,7 @@ Examples::
     groupdet tune runs/shipped/best.pt --choose-cut --out cut.pt
 
 ``--set inference.KEY=VALUE`` (``k``, ``symmetry``, ``linkage_cut``, ``pixel_linkage_cut``,
+``pixel_cut_per_halving``, ``pixel_window_frames``,
 ``fill_gaps``, ``score``;
 docs/recipes.md) changes how the checkpoint turns its affinity into groups and scores; the weights and the architecture are
 copied unchanged. ``inference.k=selected`` is the k rule the training's selection chose
@@ -33,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=[],
         metavar="inference.KEY=VALUE",
         help="an inference setting: inference.k, inference.symmetry, inference.linkage_cut, "
-        "inference.pixel_linkage_cut, inference.fill_gaps or inference.score (repeatable)",
+        "inference.pixel_linkage_cut, inference.pixel_cut_per_halving, "
+        "inference.pixel_window_frames, inference.fill_gaps or inference.score (repeatable)",
     )
     parser.add_argument(
         "--choose-cut",
@@ -75,6 +77,8 @@ def run(args: argparse.Namespace) -> int:
         "linkage_cut": ckpt.config.linkage_cut,
         "fill_gaps": ckpt.config.fill_gaps,
         "pixel_linkage_cut": ckpt.config.pixel_linkage_cut,
+        "pixel_cut_per_halving": ckpt.config.pixel_cut_per_halving,
+        "pixel_window_frames": ckpt.config.pixel_window_frames,
         "score": ckpt.score,
     }
     recipe_inf = (ckpt.recipe or {}).get("inference") or before
@@ -143,6 +147,8 @@ def run(args: argparse.Namespace) -> int:
         linkage_cut=after["linkage_cut"],
         fill_gaps=after["fill_gaps"],
         pixel_linkage_cut=after["pixel_linkage_cut"],
+        pixel_cut_per_halving=after["pixel_cut_per_halving"],
+        pixel_window_frames=after["pixel_window_frames"],
     )
     net = replace(ckpt, config=config).build()
     save_checkpoint(

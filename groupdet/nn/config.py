@@ -67,6 +67,14 @@ class DetectorConfig(Validated):
         pixel_linkage_cut: the same cut for pixel windows (``units="pixels"``), or None
             (the default): ``linkage_cut`` for every window. An inference setting: the
             validation during training groups every window at ``linkage_cut``.
+        pixel_cut_per_halving: how much a pixel window's cut rises for each halving of its
+            length below ``pixel_window_frames``: a window of T < F frames groups at
+            ``min(0.95, cut + s * log2(F / T))``, ``cut`` the pixel cut above (0, the
+            default: every length at ``cut``). The network joins more in short pixel
+            windows (log E52); an inference setting like the cut.
+        pixel_window_frames: F above, frames: the length of the pixel windows the network
+            was trained on, at and above which the pixel cut applies as it is (default 16,
+            2 s at the simulator's 8 Hz).
         fill_gaps: the longest gap inside a track, in seconds, that the detector fills in
             before reading a window (:func:`groupdet.tracks.fill_gaps`: the box interpolated
             between the sightings either side, as a tracker's interpolation does), so that a
@@ -93,6 +101,8 @@ class DetectorConfig(Validated):
     linkage_cut: float = 0.5
     fill_gaps: float = 0.0
     pixel_linkage_cut: float | None = None
+    pixel_cut_per_halving: float = 0.0
+    pixel_window_frames: int = 16
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -110,6 +120,8 @@ class DetectorConfig(Validated):
         "linkage_cut": [Interval(float, 0, 1, closed="neither")],
         "fill_gaps": [Interval(float, 0, None)],
         "pixel_linkage_cut": [None, Interval(float, 0, 1, closed="neither")],
+        "pixel_cut_per_halving": [Interval(float, 0, 1)],
+        "pixel_window_frames": [Interval(int, 2, None)],
     }
 
     def check(self) -> None:

@@ -1,6 +1,8 @@
 """``DetectorConfig.pixel_linkage_cut`` (recipe ``inference.pixel_linkage_cut``, model spec
 ``#pixel_linkage@CUT``): pixel windows are grouped by average linkage at their own cut,
-metric windows at ``linkage_cut``; ``#linkage@CUT`` alone is every window's cut."""
+metric windows at ``linkage_cut``; ``#linkage@CUT`` alone is every window's cut. A pixel
+window shorter than ``pixel_window_frames`` is cut higher by ``pixel_cut_per_halving`` per
+halving (``#pixel_halving@S``)."""
 
 from dataclasses import replace
 
@@ -8,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 
+from groupdet.augment import truncate
 from groupdet.checkpoint import save_checkpoint
 from groupdet.clustering import average_linkage
 from groupdet.detector import Detector, checkpoint_for, load_detector
@@ -56,6 +59,47 @@ def test_the_spec_sets_the_pixel_cut_and_linkage_alone_sets_every_cut(tmp_path):
         ("#pixel_linkage@1.5", "CUT a number in"),
         ("#pixel_linkage@x", "CUT a number in"),
         ("#pixel_linkage@0.4#pixel_linkage@0.3", "given twice"),
+    ]:
+        with pytest.raises(SpecError, match=message):
+            checkpoint_for(f"{path}{bad}")
+
+
+def test_short_pixel_windows_are_grouped_at_a_higher_cut():
+    torch.manual_seed(0)
+    config = replace(TINY, pixel_linkage_cut=0.3, pixel_cut_per_halving=0.1, pixel_window_frames=8)
+    det = Detector(GroupDetectorNet(config), k_mode="linkage")
+    # 8 frames and more: the pixel cut; 4: one halving, 2: two; metric windows: linkage_cut.
+    assert det.cut_for("pixels", 8) == det.cut_for("pixels", 20) == 0.3
+    assert det.cut_for("pixels", 4) == pytest.approx(0.4)
+    assert det.cut_for("pixels", 2) == pytest.approx(0.5)
+    assert det.cut_for("meters", 2) == det.cut_for(None, None) == 0.5
+    assert det.cut_for("pixels", None) == 0.3
+    flat = Detector(GroupDetectorNet(replace(config, pixel_cut_per_halving=0.9)), k_mode="linkage")
+    assert flat.cut_for("pixels", 1) == 0.95  # at most 0.95
+    short = [truncate(w, 2) for w in _windows("pixels")]
+    assert all(w.T == 2 for w in short)
+    got = [p.labels.tolist() for p in det.predict_many(short)]
+    assert got == _grouped_at(det, short, 0.5)
+    assert got != _grouped_at(det, short, 0.3)  # the cuts tell these windows apart
+    long = _windows("pixels")
+    assert [p.labels.tolist() for p in det.predict_many(long)] == _grouped_at(det, long, 0.3)
+
+
+def test_the_spec_sets_the_rise_and_linkage_alone_resets_it(tmp_path):
+    torch.manual_seed(0)
+    net = GroupDetectorNet(replace(TINY, pixel_linkage_cut=0.4, pixel_cut_per_halving=0.1))
+    path = save_checkpoint(tmp_path / "c.pt", net, k_mode="linkage")
+    assert load_detector(str(path)).config.pixel_cut_per_halving == 0.1
+    assert load_detector(f"{path}#pixel_halving@0").config.pixel_cut_per_halving == 0.0
+    assert load_detector(f"{path}#pixel_halving@0.2").config.pixel_linkage_cut == 0.4
+    every = load_detector(f"{path}#linkage@0.5").config
+    assert (every.pixel_linkage_cut, every.pixel_cut_per_halving) == (None, 0.0)
+    both = load_detector(f"{path}#linkage@0.5#pixel_halving@0.05").config
+    assert (both.pixel_linkage_cut, both.pixel_cut_per_halving) == (None, 0.05)
+    for bad, message in [
+        ("#pixel_halving@1.5", "S a number in"),
+        ("#pixel_halving@-1", "S a number in"),
+        ("#pixel_halving@0.1#pixel_halving@0.2", "given twice"),
     ]:
         with pytest.raises(SpecError, match=message):
             checkpoint_for(f"{path}{bad}")

@@ -136,19 +136,28 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
     src, dst = run / "best.pt", tmp_path / "tuned.pt"
     argv = ["tune", str(src), "--set", "inference.symmetry=ground", "--set", "inference.k=linkage"]
     argv += ["--set", "inference.score=odds", "--set", "inference.fill_gaps=1.5"]
-    argv += ["--set", "inference.pixel_linkage_cut=0.45"]
+    argv += [
+        "--set",
+        "inference.pixel_linkage_cut=0.45",
+        "--set",
+        "inference.pixel_cut_per_halving=0.2",
+    ]
     assert main(argv + ["--why", "read it so", "--out", str(dst)]) == 0
     a, b = load_checkpoint(src), load_checkpoint(dst)
     assert (b.symmetry, b.k_mode, b.score) == ("ground", "linkage", "odds")
     assert (a.config.fill_gaps, b.config.fill_gaps) == (0.0, 1.5)
     assert (a.config.pixel_linkage_cut, b.config.pixel_linkage_cut) == (None, 0.45)
+    assert (a.config.pixel_cut_per_halving, b.config.pixel_cut_per_halving) == (0.0, 0.2)
     assert a.score == "product" and _same_weights(src, dst)
-    assert replace(b.config, fill_gaps=0.0, pixel_linkage_cut=None) == a.config
+    untuned = replace(b.config, fill_gaps=0.0, pixel_linkage_cut=None, pixel_cut_per_halving=0.0)
+    assert untuned == a.config
     assert Recipe(b.recipe).inference == {
         "k": "linkage",
         "symmetry": "ground",
         "linkage_cut": 0.5,
         "pixel_linkage_cut": 0.45,
+        "pixel_cut_per_halving": 0.2,
+        "pixel_window_frames": 16,
         "fill_gaps": 1.5,
         "score": "odds",
     }
@@ -159,6 +168,8 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "linkage_cut": 0.5,
         "fill_gaps": 0.0,
         "pixel_linkage_cut": None,
+        "pixel_cut_per_halving": 0.0,
+        "pixel_window_frames": 16,
         "score": "product",
     }
     assert record["to"]["symmetry"] == "ground" and record["why"] == "read it so"
