@@ -85,6 +85,7 @@ from .tracks import TrackWindow, fill_gaps
 __all__ = [
     "Detector",
     "ModelSpec",
+    "frame_step",
     "load_detector",
     "load_ensemble",
     "ensemble_members",
@@ -349,18 +350,27 @@ class Detector:
                 members.append((a, float(res.count[0])))
         return _mean_of(members)
 
-    def cut_for(self, units: str | None = None, frames: int | None = None) -> float:
-        """The linkage cut of a window of ``units`` with ``frames`` frames (None: either
-        unknown): ``linkage_cut``; for ``"pixels"``, ``pixel_linkage_cut`` where it is set,
-        raised by ``pixel_cut_per_halving`` for each halving of ``frames`` below
-        ``pixel_window_frames`` (at most 0.95)."""
+    def cut_for(
+        self, units: str | None = None, frames: int | None = None, step: float | None = None
+    ) -> float:
+        """The linkage cut of a window of ``units`` with ``frames`` frames ``step`` seconds
+        apart (None: unknown): ``linkage_cut``; for ``"pixels"``, ``pixel_linkage_cut`` where
+        it is set, raised by ``pixel_cut_per_halving`` for each halving of the window's
+        length below the network's (at most 0.95). The length is ``frames`` against
+        ``pixel_window_frames``, or, with ``pixel_window_seconds`` set, ``frames * step``
+        seconds against it (``step`` None: ``pixel_window_seconds / pixel_window_frames``)."""
         config = self.config
         if units != "pixels":
             return config.linkage_cut
         cut = config.linkage_cut if config.pixel_linkage_cut is None else config.pixel_linkage_cut
-        full = config.pixel_window_frames
-        if config.pixel_cut_per_halving > 0 and frames is not None and 0 < frames < full:
-            cut = min(0.95, cut + config.pixel_cut_per_halving * math.log2(full / frames))
+        if config.pixel_cut_per_halving <= 0 or frames is None or frames <= 0:
+            return cut
+        full, length = float(config.pixel_window_frames), float(frames)
+        if config.pixel_window_seconds is not None:
+            full = config.pixel_window_seconds
+            length *= full / config.pixel_window_frames if step is None else step
+        if length < full:
+            cut = min(0.95, cut + config.pixel_cut_per_halving * math.log2(full / length))
         return cut
 
     def groups_from(
@@ -370,17 +380,19 @@ class Detector:
         box_scores: np.ndarray | None = None,
         units: str | None = None,
         frames: int | None = None,
+        step: float | None = None,
     ) -> GroupPrediction:
         """Groups from one window's affinity ``float32[n, n]`` and predicted count.
 
         ``box_scores`` (``float32[n]``, the key-frame detection confidences) enter the score
         per person as the ``score`` rule says (``product``: they multiply the grouping
-        confidence, so that in the toolkit's det file a doubtful box ranks low). ``units``
-        and ``frames`` (the window's units and length T): average linkage cuts at
-        :meth:`cut_for` of them; None for both groups at ``linkage_cut``.
+        confidence, so that in the toolkit's det file a doubtful box ranks low). ``units``,
+        ``frames`` and ``step`` (the window's units, length T and frame step in seconds,
+        :func:`frame_step`): average linkage cuts at :meth:`cut_for` of them; None for all
+        groups at ``linkage_cut``.
         """
         if self.k_mode == "linkage":
-            labels = average_linkage(affinity, self.cut_for(units, frames))
+            labels = average_linkage(affinity, self.cut_for(units, frames, step))
         else:
             labels = spectral_clustering(affinity, k=choose_k(affinity, count, self.k_mode))
         scores = person_scores(self.score, affinity, labels, box_scores)
@@ -394,7 +406,7 @@ class Detector:
         """Groups of many windows, batched through the network; same results as :meth:`predict`."""
         windows = list(windows)
         return [
-            self.groups_from(a, c, w.key_scores, w.units, w.T)
+            self.groups_from(a, c, w.key_scores, w.units, w.T, frame_step(w))
             for w, (a, c) in zip(windows, self.forward_windows(windows))
         ]
 
@@ -405,6 +417,14 @@ class Detector:
             f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, symmetry={self.symmetry!r}{members}, "
             f"config={self.config})"
         )
+
+
+def frame_step(window: TrackWindow) -> float | None:
+    """Seconds between a window's frames: the median step of ``frames`` over ``fps``; None
+    for a window of one frame or without ``fps``."""
+    if window.fps is None or window.T < 2:
+        return None
+    return float(np.median(np.diff(window.frames))) / float(window.fps)
 
 
 class ModelSpec(NamedTuple):

@@ -5,8 +5,8 @@ sections; every key may be left out and then takes its default, the paper's sett
 (``docs/recipes.md`` lists them all):
 
 - ``model``: the architecture, the fields of :class:`~groupdet.nn.DetectorConfig` (but its
-  ``linkage_cut``, ``fill_gaps``, ``pixel_linkage_cut``, ``pixel_cut_per_halving`` and
-  ``pixel_window_frames``, inference settings), plus ``ablation`` (``none`` or one of
+  ``linkage_cut``, ``fill_gaps``, ``pixel_linkage_cut``, ``pixel_cut_per_halving``,
+  ``pixel_window_frames`` and ``pixel_window_seconds``, inference settings), plus ``ablation`` (``none`` or one of
   :data:`~groupdet.nn.config.ABLATIONS`: switches that field on);
 - ``loss``: the fields of :class:`~groupdet.losses.LossConfig`;
 - ``optim``: the optimisation fields of :class:`~groupdet.train.TrainConfig` (epochs, lr and
@@ -21,8 +21,8 @@ sections; every key may be left out and then takes its default, the paper's sett
 - ``inference``: what the checkpoint does with its affinity: ``k`` (``selected``: the rule the
   selection chose, or one of :data:`~groupdet.checkpoint.K_MODES`), ``symmetry``,
   ``linkage_cut``, ``pixel_linkage_cut`` (the cut for pixel windows; null: ``linkage_cut``),
-  ``pixel_cut_per_halving`` and ``pixel_window_frames`` (the pixel cut's rise per halving of
-  a pixel window shorter than ``pixel_window_frames`` frames),
+  ``pixel_cut_per_halving``, ``pixel_window_frames`` and ``pixel_window_seconds`` (the pixel
+  cut's rise per halving of a pixel window shorter than the network's, in frames or seconds),
   ``fill_gaps`` (seconds of missed boxes inside a track filled in before the
   network reads it, :func:`groupdet.tracks.fill_gaps`) and ``score`` (the score per person,
   :data:`groupdet.scoring.SCORE_RULES`);
@@ -120,6 +120,7 @@ _INFERENCE_FIELDS = (
     "pixel_linkage_cut",
     "pixel_cut_per_halving",
     "pixel_window_frames",
+    "pixel_window_seconds",
 )
 
 
@@ -153,6 +154,9 @@ def _schema() -> dict[str, Any]:
             "pixel_window_frames": _Field(
                 tuple(DetectorConfig.constraints["pixel_window_frames"]),
                 DetectorConfig().pixel_window_frames,
+            ),
+            "pixel_window_seconds": _Field(
+                tuple(DetectorConfig.constraints["pixel_window_seconds"]), None
             ),
             "fill_gaps": _Field(
                 tuple(DetectorConfig.constraints["fill_gaps"]), DetectorConfig().fill_gaps

@@ -8,8 +8,10 @@
 # a UCY scene; read with average linkage and the ground-plane symmetry, each track's missed
 # boxes between two sightings filled in first (fill_gaps, chosen on simulated validation
 # streams; benchmarks/results/sim_to_real_log.md, E35), pixel (camera) windows grouped at
-# the linkage cut 0.45 (chosen on the camera validation stream and campus_val, log E50; the
-# shipped run had it set afterwards by groupdet tune, which changes no weight). Keys left
+# the linkage cut 0.45 (chosen on the camera validation stream and campus_val, log E50) and
+# 0.1 higher for each halving of a pixel window's history below the network's 2.13 s (16
+# frames at 7.5 Hz; log E52-E53: the network joins more in short pixel windows); the shipped
+# run had both set afterwards by groupdet tune, which changes no weight. Keys left
 # out take their defaults (the paper's; docs/recipes.md).
 #
 #   benchmarks/make_training_data.sh runs/simdata 2 shipped    # the simulated data
@@ -73,5 +75,6 @@ inference:
   linkage_cut: 0.5
   pixel_linkage_cut: 0.45
   pixel_cut_per_halving: 0.1
+  pixel_window_seconds: 2.1333333333333333
   fill_gaps: .inf
 seed: 0

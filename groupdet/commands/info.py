@@ -65,7 +65,11 @@ def run(args: argparse.Namespace) -> int:
     if ckpt.config.pixel_cut_per_halving > 0:
         print(
             f"#   short     +{ckpt.config.pixel_cut_per_halving:g} per halving of a pixel window "
-            f"below {ckpt.config.pixel_window_frames} frames"
+            + (
+                f"below {ckpt.config.pixel_window_frames} frames"
+                if ckpt.config.pixel_window_seconds is None
+                else f"below {ckpt.config.pixel_window_seconds:g} s of history"
+            )
         )
     gaps = ckpt.config.fill_gaps
     print(

@@ -74,7 +74,13 @@ class DetectorConfig(Validated):
             windows (log E52); an inference setting like the cut.
         pixel_window_frames: F above, frames: the length of the pixel windows the network
             was trained on, at and above which the pixel cut applies as it is (default 16,
-            2 s at the simulator's 8 Hz).
+            the simulated pixel windows: every 2nd frame of 15 fps).
+        pixel_window_seconds: None (the default): a window's length is its frame count T;
+            a number: its length is read in seconds of history, T times its median frame
+            step (``frames`` over ``fps``; one frame, or no ``fps``: T frames at
+            ``pixel_window_frames / pixel_window_seconds`` Hz), and the halvings are counted
+            against this many seconds, so that a window of another frame rate that spans
+            the network's time is not read as short (log E53).
         fill_gaps: the longest gap inside a track, in seconds, that the detector fills in
             before reading a window (:func:`groupdet.tracks.fill_gaps`: the box interpolated
             between the sightings either side, as a tracker's interpolation does), so that a
@@ -103,6 +109,7 @@ class DetectorConfig(Validated):
     pixel_linkage_cut: float | None = None
     pixel_cut_per_halving: float = 0.0
     pixel_window_frames: int = 16
+    pixel_window_seconds: float | None = None
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -122,6 +129,7 @@ class DetectorConfig(Validated):
         "pixel_linkage_cut": [None, Interval(float, 0, 1, closed="neither")],
         "pixel_cut_per_halving": [Interval(float, 0, 1)],
         "pixel_window_frames": [Interval(int, 2, None)],
+        "pixel_window_seconds": [None, Interval(float, 0, None, closed="neither")],
     }
 
     def check(self) -> None:

@@ -2,7 +2,8 @@
 ``#pixel_linkage@CUT``): pixel windows are grouped by average linkage at their own cut,
 metric windows at ``linkage_cut``; ``#linkage@CUT`` alone is every window's cut. A pixel
 window shorter than ``pixel_window_frames`` is cut higher by ``pixel_cut_per_halving`` per
-halving (``#pixel_halving@S``)."""
+halving (``#pixel_halving@S``), its length counted in frames or, with
+``pixel_window_seconds``, in seconds of history."""
 
 from dataclasses import replace
 
@@ -13,7 +14,7 @@ import torch
 from groupdet.augment import truncate
 from groupdet.checkpoint import save_checkpoint
 from groupdet.clustering import average_linkage
-from groupdet.detector import Detector, checkpoint_for, load_detector
+from groupdet.detector import Detector, checkpoint_for, frame_step, load_detector
 from groupdet.errors import SpecError
 from groupdet.nn import DetectorConfig, GroupDetectorNet
 from groupdet.nn.synthetic import random_walk_windows
@@ -103,3 +104,30 @@ def test_the_spec_sets_the_rise_and_linkage_alone_resets_it(tmp_path):
     ]:
         with pytest.raises(SpecError, match=message):
             checkpoint_for(f"{path}{bad}")
+
+
+def test_with_seconds_a_window_of_another_frame_rate_is_as_long_as_its_history():
+    torch.manual_seed(0)
+    frames = replace(TINY, pixel_linkage_cut=0.3, pixel_cut_per_halving=0.1)
+    seconds = replace(frames, pixel_window_seconds=2.0)  # 16 frames at 8 Hz
+    by_frames = Detector(GroupDetectorNet(frames), k_mode="linkage")
+    by_seconds = Detector(GroupDetectorNet(seconds), k_mode="linkage")
+    # 8 frames 0.25 s apart span the network's 2 s: one halving short in frames, none in time.
+    assert by_frames.cut_for("pixels", 8, 0.25) == pytest.approx(0.4)
+    assert by_seconds.cut_for("pixels", 8, 0.25) == 0.3
+    # At the network's own rate the two agree; without a step, T frames at 8 Hz.
+    for T in (2, 4, 8, 12, 16):
+        assert by_seconds.cut_for("pixels", T, 0.125) == pytest.approx(
+            by_frames.cut_for("pixels", T)
+        )
+        assert by_seconds.cut_for("pixels", T, None) == pytest.approx(
+            by_frames.cut_for("pixels", T)
+        )
+    assert by_seconds.cut_for("pixels", 2, 0.25) == pytest.approx(0.5)  # 0.5 s: two halvings
+    # The step the detector reads off a window: frames over fps.
+    w = _windows("pixels")[0]
+    assert frame_step(replace(w, fps=4.0)) == 0.25 and frame_step(replace(w, fps=None)) is None
+    slow = [replace(truncate(w, 8), fps=4.0) for w in _windows("pixels")]
+    assert all(frame_step(w) == 0.25 for w in slow)
+    got = [p.labels.tolist() for p in by_seconds.predict_many(slow)]
+    assert got == _grouped_at(by_seconds, slow, 0.3)

@@ -158,6 +158,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "pixel_linkage_cut": 0.45,
         "pixel_cut_per_halving": 0.2,
         "pixel_window_frames": 16,
+        "pixel_window_seconds": None,
         "fill_gaps": 1.5,
         "score": "odds",
     }
@@ -170,6 +171,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "pixel_linkage_cut": None,
         "pixel_cut_per_halving": 0.0,
         "pixel_window_frames": 16,
+        "pixel_window_seconds": None,
         "score": "product",
     }
     assert record["to"]["symmetry"] == "ground" and record["why"] == "read it so"
