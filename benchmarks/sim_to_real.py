@@ -449,6 +449,7 @@ LATER_DEFAULTS: dict[str, dict[str, Any]] = {
         "pixel_cut_per_halving": 0.0,
         "pixel_window_frames": 16,
         "pixel_window_seconds": None,
+        "pixel_distance_frames": "union",
     },
     "train": {"affinity_prior": 0.0, "weight_ema": 0.0, "weight_decay": 0.0, "symmetry": "none"},
     "train.loss": {"pos_weight": 1.0},

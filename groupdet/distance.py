@@ -42,6 +42,7 @@ __all__ = [
     "giou",
     "pairwise_giou",
     "recency_weights",
+    "shared_track_distance",
     "track_distance",
     "box_track_distance",
 ]
@@ -137,13 +138,18 @@ def recency_weights(T: int, halflife: float) -> np.ndarray | None:
     return np.exp2(-age / float(halflife)).astype(np.float32)
 
 
-def track_distance(window: TrackWindow, recency_halflife: float = 0.0) -> np.ndarray:
+def track_distance(
+    window: TrackWindow, recency_halflife: float = 0.0, frames: str = "union"
+) -> np.ndarray:
     """Time-averaged OSPA(2)-GIoU distance between every pair of tracks in ``window``.
 
     Args:
         window: a :class:`~groupdet.tracks.TrackWindow` with n people over T frames.
         recency_halflife: 0 (the paper's uniform mean over frames) or h > 0 window frames:
             the frames weighted by :func:`recency_weights` (see the module docstring).
+        frames: ``"union"`` (OSPA's, the paper's: a frame where only one of the two has a
+            box counts as the cut-off 1) or ``"shared"``: the mean over the frames both are
+            seen (:func:`shared_track_distance`).
 
     Returns:
         ``float32[n, n]`` in [0, 1]: symmetric, zero diagonal, 1 for tracks that never
@@ -152,7 +158,49 @@ def track_distance(window: TrackWindow, recency_halflife: float = 0.0) -> np.nda
     """
     wrap_width = window.image_size[0] if window.wrap else None
     weights = recency_weights(window.T, recency_halflife)
+    if frames == "shared":
+        return shared_track_distance(window.boxes, window.present, wrap_width, weights)
+    if frames != "union":
+        raise ValueError(f"track_distance: frames must be 'union' or 'shared', got {frames!r}")
     return box_track_distance(window.boxes, window.present, wrap_width, weights)
+
+
+def shared_track_distance(
+    boxes: np.ndarray,
+    present: np.ndarray,
+    wrap_width: float | None = None,
+    weights: np.ndarray | None = None,
+) -> np.ndarray:
+    """The track distance over the frames both tracks are seen:
+    ``d_ij = sum_{t in F_i & F_j} w_t c_t / sum_{t in F_i & F_j} w_t`` with ``c_t`` the
+    normalized GIoU distance, 1 for tracks that share no frame.
+
+    A track that begins inside the window (a person entering the view, or a track the
+    tracker restarted) is then read by where it is, not as far from everyone in the frames
+    before it began; where both tracks have a box in every frame it is
+    :func:`box_track_distance` (to float rounding). Arguments and result as there;
+    ``float32[T, n, n]`` of working memory.
+    """
+    boxes = np.asarray(boxes, np.float32)
+    present = np.asarray(present, bool)
+    if boxes.ndim != 3 or boxes.shape[2] != 4 or present.shape != boxes.shape[:2]:
+        raise WindowError(
+            f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present.shape}"
+        )
+    n, T = present.shape
+    if n <= 1:
+        return np.zeros((n, n), np.float32)
+    w = np.ones(T, np.float32) if weights is None else np.asarray(weights, np.float32)
+    masked = np.where(present[..., None], boxes, np.float32(np.nan))
+    c = (np.float32(1.0) - pairwise_giou(masked, wrap_width)) * np.float32(0.5)  # [T, n, n]
+    both = present.T[:, :, None] & present.T[:, None, :]
+    num = np.einsum("t,tij->ij", w, np.where(both, c, np.float32(0.0)))
+    den = np.einsum("t,tij->ij", w, both.astype(np.float32))
+    d = np.where(den > 0, num / np.where(den > 0, den, np.float32(1.0)), np.float32(1.0))
+    d = np.clip(d, 0.0, 1.0).astype(np.float32)
+    d = np.minimum(d, d.T)  # exact symmetry
+    np.fill_diagonal(d, 0.0)
+    return d
 
 
 def box_track_distance(

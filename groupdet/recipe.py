@@ -6,7 +6,8 @@ sections; every key may be left out and then takes its default, the paper's sett
 
 - ``model``: the architecture, the fields of :class:`~groupdet.nn.DetectorConfig` (but its
   ``linkage_cut``, ``fill_gaps``, ``pixel_linkage_cut``, ``pixel_cut_per_halving``,
-  ``pixel_window_frames`` and ``pixel_window_seconds``, inference settings), plus ``ablation`` (``none`` or one of
+  ``pixel_window_frames``, ``pixel_window_seconds`` and ``pixel_distance_frames``, inference
+  settings), plus ``ablation`` (``none`` or one of
   :data:`~groupdet.nn.config.ABLATIONS`: switches that field on);
 - ``loss``: the fields of :class:`~groupdet.losses.LossConfig`;
 - ``optim``: the optimisation fields of :class:`~groupdet.train.TrainConfig` (epochs, lr and
@@ -23,6 +24,8 @@ sections; every key may be left out and then takes its default, the paper's sett
   ``linkage_cut``, ``pixel_linkage_cut`` (the cut for pixel windows; null: ``linkage_cut``),
   ``pixel_cut_per_halving``, ``pixel_window_frames`` and ``pixel_window_seconds`` (the pixel
   cut's rise per halving of a pixel window shorter than the network's, in frames or seconds),
+  ``pixel_distance_frames`` (``union`` or ``shared``: the frames a pixel window's track
+  distance averages over; training reads it too),
   ``fill_gaps`` (seconds of missed boxes inside a track filled in before the
   network reads it, :func:`groupdet.tracks.fill_gaps`) and ``score`` (the score per person,
   :data:`groupdet.scoring.SCORE_RULES`);
@@ -121,6 +124,7 @@ _INFERENCE_FIELDS = (
     "pixel_cut_per_halving",
     "pixel_window_frames",
     "pixel_window_seconds",
+    "pixel_distance_frames",
 )
 
 
@@ -157,6 +161,9 @@ def _schema() -> dict[str, Any]:
             ),
             "pixel_window_seconds": _Field(
                 tuple(DetectorConfig.constraints["pixel_window_seconds"]), None
+            ),
+            "pixel_distance_frames": _Field(
+                tuple(DetectorConfig.constraints["pixel_distance_frames"]), "union"
             ),
             "fill_gaps": _Field(
                 tuple(DetectorConfig.constraints["fill_gaps"]), DetectorConfig().fill_gaps

@@ -71,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
                 else f"below {ckpt.config.pixel_window_seconds:g} s of history"
             )
         )
+    if ckpt.config.pixel_distance_frames != "union":
+        print("#   pixels    D over the frames both are seen")
     gaps = ckpt.config.fill_gaps
     print(
         f"# fill gaps   {gaps:g} s" + ("  (none filled)" if gaps == 0 else "  (longest gap filled)")

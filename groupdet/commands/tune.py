@@ -8,6 +8,7 @@ Examples::
 
 ``--set inference.KEY=VALUE`` (``k``, ``symmetry``, ``linkage_cut``, ``pixel_linkage_cut``,
 ``pixel_cut_per_halving``, ``pixel_window_frames``, ``pixel_window_seconds``,
+``pixel_distance_frames``,
 ``fill_gaps``, ``score``;
 docs/recipes.md) changes how the checkpoint turns its affinity into groups and scores; the weights and the architecture are
 copied unchanged. ``inference.k=selected`` is the k rule the training's selection chose
@@ -35,8 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="inference.KEY=VALUE",
         help="an inference setting: inference.k, inference.symmetry, inference.linkage_cut, "
         "inference.pixel_linkage_cut, inference.pixel_cut_per_halving, "
-        "inference.pixel_window_frames, inference.pixel_window_seconds, inference.fill_gaps "
-        "or inference.score (repeatable)",
+        "inference.pixel_window_frames, inference.pixel_window_seconds, "
+        "inference.pixel_distance_frames, inference.fill_gaps or inference.score (repeatable)",
     )
     parser.add_argument(
         "--choose-cut",
@@ -81,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
         "pixel_cut_per_halving": ckpt.config.pixel_cut_per_halving,
         "pixel_window_frames": ckpt.config.pixel_window_frames,
         "pixel_window_seconds": ckpt.config.pixel_window_seconds,
+        "pixel_distance_frames": ckpt.config.pixel_distance_frames,
         "score": ckpt.score,
     }
     recipe_inf = (ckpt.recipe or {}).get("inference") or before
@@ -152,6 +154,7 @@ def run(args: argparse.Namespace) -> int:
         pixel_cut_per_halving=after["pixel_cut_per_halving"],
         pixel_window_frames=after["pixel_window_frames"],
         pixel_window_seconds=after["pixel_window_seconds"],
+        pixel_distance_frames=after["pixel_distance_frames"],
     )
     net = replace(ckpt, config=config).build()
     save_checkpoint(

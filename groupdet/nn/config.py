@@ -81,6 +81,12 @@ class DetectorConfig(Validated):
             ``pixel_window_frames / pixel_window_seconds`` Hz), and the halvings are counted
             against this many seconds, so that a window of another frame rate that spans
             the network's time is not read as short (log E53).
+        pixel_distance_frames: the frames a pixel window's track distance D averages over:
+            ``"union"`` (OSPA's, the paper's, the default: a frame where only one of the pair
+            has a box counts as the cut-off 1) or ``"shared"`` (the frames both are seen,
+            :func:`groupdet.distance.shared_track_distance`), so that a track that begins
+            inside the window is read by where it is (log E54). Changes what the network
+            reads, training included; set by ``groupdet tune`` like the inference settings.
         fill_gaps: the longest gap inside a track, in seconds, that the detector fills in
             before reading a window (:func:`groupdet.tracks.fill_gaps`: the box interpolated
             between the sightings either side, as a tracker's interpolation does), so that a
@@ -110,6 +116,7 @@ class DetectorConfig(Validated):
     pixel_cut_per_halving: float = 0.0
     pixel_window_frames: int = 16
     pixel_window_seconds: float | None = None
+    pixel_distance_frames: str = "union"
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -130,6 +137,7 @@ class DetectorConfig(Validated):
         "pixel_cut_per_halving": [Interval(float, 0, 1)],
         "pixel_window_frames": [Interval(int, 2, None)],
         "pixel_window_seconds": [None, Interval(float, 0, None, closed="neither")],
+        "pixel_distance_frames": [Options("union", "shared")],
     }
 
     def check(self) -> None:

@@ -104,8 +104,10 @@ def window_features(
 def edge_distance(window: TrackWindow, config: DetectorConfig) -> np.ndarray:
     """``float32[n, n]`` in [0, 1]: the track distance D the network of ``config`` reads
     (:func:`groupdet.distance.track_distance`, its frames weighted by
-    ``config.recency_halflife``: uniform, the paper's, by default)."""
-    return track_distance(window, config.recency_halflife)
+    ``config.recency_halflife``: uniform, the paper's, by default; a pixel window's over the
+    frames both are seen where ``config.pixel_distance_frames`` is ``"shared"``)."""
+    shared = window.units == "pixels" and config.pixel_distance_frames == "shared"
+    return track_distance(window, config.recency_halflife, "shared" if shared else "union")
 
 
 def _distance_input(

@@ -11,6 +11,7 @@ from groupdet.distance import (
     giou,
     pairwise_giou,
     recency_weights,
+    shared_track_distance,
     track_distance,
 )
 from groupdet.errors import ConfigError
@@ -294,3 +295,62 @@ def test_recency_weights_and_their_checks():
         box_track_distance(w.boxes, w.present, weights=np.zeros(w.T, np.float32))
     with pytest.raises(ConfigError, match="recency_halflife"):
         DetectorConfig(recency_halflife=-1.0)
+
+
+# ------------------------------------------------------------ shared frames
+def test_shared_frames_read_a_late_track_by_where_it_is():
+    """``frames="shared"``: the hand case above, the late person read over frame 12 only."""
+    boxes = np.array([[[0, 0, 1, 1], [0, 0, 1, 1]], [[0, 0, 1, 1], [0.5, 0, 1.5, 1]]], np.float32)
+    present = np.array([[True, True], [False, True]])
+    w = TrackWindow(boxes, present, [7, 8], [10, 12], units="meters")
+    np.testing.assert_allclose(
+        track_distance(w, frames="shared"), [[0, 1 / 3], [1 / 3, 0]], atol=1e-6
+    )
+    # Recency weights do not matter with one shared frame; tracks sharing none stay 1 apart.
+    np.testing.assert_allclose(track_distance(w, 2.0, "shared")[0, 1], 1 / 3, atol=1e-6)
+    # Tracks that share no frame stay 1 apart.
+    apart = track_distance(w.subset([0]), frames="shared")
+    assert apart.shape == (1, 1)
+    no_overlap = shared_track_distance(boxes, np.array([[True, False], [False, True]]))
+    assert no_overlap[0, 1] == no_overlap[1, 0] == 1.0
+    with pytest.raises(ValueError, match="'union' or 'shared'"):
+        track_distance(w, frames="both")
+
+
+@pytest.mark.parametrize("wrap", [False, True])
+@pytest.mark.parametrize("halflife", [0.0, 3.0])
+def test_shared_frames_equal_the_union_where_everyone_is_seen_throughout(wrap, halflife):
+    rng = np.random.default_rng(5)
+    n, T = 7, 9
+    xy = rng.uniform(0, 90, (n, T, 2)).astype(np.float32)
+    boxes = np.concatenate([xy, xy + rng.uniform(5, 20, (n, T, 2)).astype(np.float32)], -1)
+    w = TrackWindow(
+        boxes, np.ones((n, T), bool), range(n), range(T), image_size=(100, 100), wrap=wrap
+    )
+    np.testing.assert_allclose(
+        track_distance(w, halflife, "shared"), track_distance(w, halflife), atol=2e-6
+    )
+    # With a late start the shared reading is the union reading of the frames both are seen.
+    present = np.ones((n, T), bool)
+    present[0, :4] = False
+    late = TrackWindow(boxes, present, range(n), range(T), image_size=(100, 100), wrap=wrap)
+    got = track_distance(late, halflife, "shared")
+    tail = TrackWindow(
+        boxes[:, 4:], present[:, 4:], range(n), range(4, T), image_size=(100, 100), wrap=wrap
+    )
+    ref = track_distance(tail, halflife)  # same weights: the last frames' weights are the same
+    np.testing.assert_allclose(got[0], ref[0], atol=2e-6)
+    assert (got[0, 1:] <= track_distance(late, halflife)[0, 1:] + 1e-6).all()
+
+
+def test_the_network_reads_shared_frames_for_pixel_windows_only():
+    boxes = np.array([[[0, 0, 1, 1], [0, 0, 1, 1]], [[0, 0, 1, 1], [0.5, 0, 1.5, 1]]], np.float32)
+    present = np.array([[True, True], [False, True]])
+    config = DetectorConfig(pixel_distance_frames="shared")
+    pix = TrackWindow(boxes, present, [7, 8], [10, 12], image_size=(10, 10))
+    met = TrackWindow(boxes, present, [7, 8], [10, 12], units="meters")
+    np.testing.assert_allclose(edge_distance(pix, config)[0, 1], 1 / 3, atol=1e-6)
+    np.testing.assert_allclose(edge_distance(met, config)[0, 1], 2 / 3, atol=1e-6)
+    np.testing.assert_allclose(edge_distance(pix, DetectorConfig())[0, 1], 2 / 3, atol=1e-6)
+    with pytest.raises(ConfigError):
+        DetectorConfig(pixel_distance_frames="both")

@@ -65,7 +65,7 @@ def test_shipped_recipes_load_and_write_back_equal(name):
 def test_sections_are_the_config_records_fields_and_default_to_the_paper():
     recipe = recipe_from_text(MINIMAL)
     inference = ["linkage_cut", "fill_gaps", "pixel_linkage_cut", "pixel_cut_per_halving"]
-    inference += ["pixel_window_frames", "pixel_window_seconds"]
+    inference += ["pixel_window_frames", "pixel_window_seconds", "pixel_distance_frames"]
     assert set(recipe.model) == _names(DetectorConfig, inference) | {"ablation"}
     assert set(recipe.loss) == _names(LossConfig)
     assert set(recipe.optim) == _names(TrainConfig, ["seed", "loss", "augment", "k_mode"])
@@ -86,6 +86,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
         "pixel_cut_per_halving": 0.0,
         "pixel_window_frames": 16,
         "pixel_window_seconds": None,
+        "pixel_distance_frames": "union",
         "fill_gaps": 0.0,
         "score": "product",
     }

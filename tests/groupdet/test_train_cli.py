@@ -159,6 +159,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "pixel_cut_per_halving": 0.2,
         "pixel_window_frames": 16,
         "pixel_window_seconds": None,
+        "pixel_distance_frames": "union",
         "fill_gaps": 1.5,
         "score": "odds",
     }
@@ -172,6 +173,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "pixel_cut_per_halving": 0.0,
         "pixel_window_frames": 16,
         "pixel_window_seconds": None,
+        "pixel_distance_frames": "union",
         "score": "product",
     }
     assert record["to"]["symmetry"] == "ground" and record["why"] == "read it so"
