@@ -68,6 +68,7 @@ import gymnasium as gym
 import numpy as np
 
 import simcrowd  # noqa: F401  (registers simcrowd/GroupNav-v0)
+from simcrowd.nav.config import NAV_GROUPER
 
 HUMANS = 20
 DT = 0.25
@@ -501,7 +502,7 @@ def main(argv=None) -> int:
         default=1,
         help="runs of each row; the one with the most steps per CPU second is kept",
     )
-    ap.add_argument("--grouper", default="pretrained")
+    ap.add_argument("--grouper", default=NAV_GROUPER)
     ap.add_argument(
         "--socnavgym-python", default="", help="an interpreter with socnavgym 0.1.1 installed"
     )

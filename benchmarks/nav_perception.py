@@ -27,7 +27,7 @@ import argparse
 import json
 import sys
 
-from simcrowd.nav.config import NAV_KEYS
+from simcrowd.nav.config import NAV_GROUPER, NAV_KEYS
 from simcrowd.nav.env import NAV_SCENARIOS_DIR
 from simcrowd.nav.evaluate import evaluate
 
@@ -63,7 +63,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scenario", action="append", default=None)
     ap.add_argument("--policy", action="append", default=None)
     ap.add_argument("--cell", action="append", default=None)
-    ap.add_argument("--grouper", default="pretrained")
+    ap.add_argument("--grouper", default=NAV_GROUPER)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)

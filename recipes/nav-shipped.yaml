@@ -10,6 +10,7 @@
 nav:
   robot: holonomic
   observation: ground_truth
+  grouper: pretrained  # unused with ground-truth observations; as the shipped weights recorded it
   reward: {progress: 0.1, collision: -5.0}
 scenes: [campus, corridor, courtyard, crossing, plaza]
 model: {d_model: 64, heads: 4, layers: 2, log_std_init: -2.0, residual: mpc}

@@ -50,7 +50,22 @@ from ..errors import ScenarioError
 from .groupspace import DEFAULT_MARGIN
 from .rewards import RewardConfig
 
-__all__ = ["NavConfig", "NavConfigError", "load_nav_config", "parse_nav_config", "NAV_KEYS"]
+__all__ = [
+    "NavConfig",
+    "NavConfigError",
+    "load_nav_config",
+    "parse_nav_config",
+    "NAV_KEYS",
+    "NAV_GROUPER",
+]
+
+#: The grouper of perceived observations: the shipped detector without its higher cut for
+#: short pixel windows (``#pixel_halving@0``). The robot's track windows start empty at every
+#: episode and are 8 steps (2 s) long; on the navigation validation seeds (``mpc``, 60
+#: episodes a scene from seed 500000) the shipped network groups them best for the planner
+#: that way: 261 successes of 300 and 30 collisions, against 255 and 41 with the rise
+#: (benchmarks/results/sim_to_real_log.md, E55).
+NAV_GROUPER = "pretrained#pixel_halving@0"
 
 
 def _real(v: Any) -> bool:
@@ -99,7 +114,8 @@ class NavConfig(Validated):
         robot_visible: people see and avoid the robot (else they walk through it).
         reward: the reward weights (:class:`~simcrowd.nav.rewards.RewardConfig`); a mapping
             of its fields is read into one.
-        grouper: perceived only: a model spec for :func:`groupdet.registry.load_grouper`.
+        grouper: perceived only: a model spec for :func:`groupdet.registry.load_grouper`
+            (default :data:`NAV_GROUPER`).
         time_limit: s; radius: m; v_max: m/s; w_max: rad/s: the robot's, None for the
             scenario's ``nav:`` values.
         near: m, the radius around the robot in which the people's slowdown is measured.
@@ -123,7 +139,7 @@ class NavConfig(Validated):
     substeps: int = 2
     robot_visible: bool = True
     reward: RewardConfig = field(default_factory=RewardConfig)
-    grouper: str = "pretrained"
+    grouper: str = NAV_GROUPER
     time_limit: float | None = None
     radius: float | None = None
     v_max: float | None = None
