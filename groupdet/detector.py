@@ -80,12 +80,11 @@ from .nn.model import GroupDetectorNet
 from .params import Interval, Options, check_params
 from .scoring import SCORE_RULES, person_scores
 from .symmetry import GROUND_MAPS, SYMMETRY, canonical_maps, combine, view_features
-from .tracks import TrackWindow, fill_gaps
+from .tracks import TrackWindow, fill_gaps, frame_seconds
 
 __all__ = [
     "Detector",
     "ModelSpec",
-    "frame_step",
     "load_detector",
     "load_ensemble",
     "ensemble_members",
@@ -388,7 +387,7 @@ class Detector:
         per person as the ``score`` rule says (``product``: they multiply the grouping
         confidence, so that in the toolkit's det file a doubtful box ranks low). ``units``,
         ``frames`` and ``step`` (the window's units, length T and frame step in seconds,
-        :func:`frame_step`): average linkage cuts at :meth:`cut_for` of them; None for all
+        :func:`groupdet.tracks.frame_seconds`): average linkage cuts at :meth:`cut_for` of them; None for all
         groups at ``linkage_cut``.
         """
         if self.k_mode == "linkage":
@@ -406,7 +405,7 @@ class Detector:
         """Groups of many windows, batched through the network; same results as :meth:`predict`."""
         windows = list(windows)
         return [
-            self.groups_from(a, c, w.key_scores, w.units, w.T, frame_step(w))
+            self.groups_from(a, c, w.key_scores, w.units, w.T, frame_seconds(w))
             for w, (a, c) in zip(windows, self.forward_windows(windows))
         ]
 
@@ -417,14 +416,6 @@ class Detector:
             f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, symmetry={self.symmetry!r}{members}, "
             f"config={self.config})"
         )
-
-
-def frame_step(window: TrackWindow) -> float | None:
-    """Seconds between a window's frames: the median step of ``frames`` over ``fps``; None
-    for a window of one frame or without ``fps``."""
-    if window.fps is None or window.T < 2:
-        return None
-    return float(np.median(np.diff(window.frames))) / float(window.fps)
 
 
 class ModelSpec(NamedTuple):

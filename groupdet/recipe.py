@@ -119,17 +119,17 @@ def _fields_of(cls: type, skip: Iterable[str] = ()) -> dict[str, _Field]:
 #: DetectorConfig fields that a recipe sets in its ``inference`` section, not in ``model``.
 _INFERENCE_FIELDS = (
     "linkage_cut",
-    "fill_gaps",
     "pixel_linkage_cut",
     "pixel_cut_per_halving",
     "pixel_window_frames",
     "pixel_window_seconds",
     "pixel_distance_frames",
+    "fill_gaps",
 )
 
 
 def _schema() -> dict[str, Any]:
-    cut = DetectorConfig.constraints["linkage_cut"]
+    default = DetectorConfig()
     return {
         "model": {
             **_fields_of(DetectorConfig, _INFERENCE_FIELDS),
@@ -148,26 +148,10 @@ def _schema() -> dict[str, Any]:
         "inference": {
             "k": _Field((Options("selected", *K_MODES),), "selected"),
             "symmetry": _Field((SYMMETRY,), "none"),
-            "linkage_cut": _Field(tuple(cut), DetectorConfig().linkage_cut),
-            "pixel_linkage_cut": _Field(
-                tuple(DetectorConfig.constraints["pixel_linkage_cut"]), None
-            ),
-            "pixel_cut_per_halving": _Field(
-                tuple(DetectorConfig.constraints["pixel_cut_per_halving"]), 0.0
-            ),
-            "pixel_window_frames": _Field(
-                tuple(DetectorConfig.constraints["pixel_window_frames"]),
-                DetectorConfig().pixel_window_frames,
-            ),
-            "pixel_window_seconds": _Field(
-                tuple(DetectorConfig.constraints["pixel_window_seconds"]), None
-            ),
-            "pixel_distance_frames": _Field(
-                tuple(DetectorConfig.constraints["pixel_distance_frames"]), "union"
-            ),
-            "fill_gaps": _Field(
-                tuple(DetectorConfig.constraints["fill_gaps"]), DetectorConfig().fill_gaps
-            ),
+            **{
+                name: _Field(tuple(DetectorConfig.constraints[name]), getattr(default, name))
+                for name in _INFERENCE_FIELDS
+            },
             "score": _Field((Options(*SCORE_RULES),), "product"),
         },
         "seed": _Field(tuple(TrainConfig.constraints["seed"]), TrainConfig().seed),

@@ -31,6 +31,7 @@ __all__ = [
     "Sample",
     "BOX_SOURCES",
     "fill_gaps",
+    "frame_seconds",
 ]
 
 UNITS = ("pixels", "meters")
@@ -450,3 +451,11 @@ def _derived(window: TrackWindow, **arrays: np.ndarray) -> TrackWindow:
         arr.flags.writeable = False
         object.__setattr__(new, name, arr)
     return new
+
+
+def frame_seconds(window: TrackWindow) -> float | None:
+    """Seconds between a window's frames: the median step of ``frames`` over ``fps``; None
+    for a window of one frame or without ``fps``."""
+    if window.fps is None or window.T < 2:
+        return None
+    return float(np.median(np.diff(window.frames))) / float(window.fps)

@@ -14,10 +14,11 @@ import torch
 from groupdet.augment import truncate
 from groupdet.checkpoint import save_checkpoint
 from groupdet.clustering import average_linkage
-from groupdet.detector import Detector, checkpoint_for, frame_step, load_detector
+from groupdet.detector import Detector, checkpoint_for, load_detector
 from groupdet.errors import SpecError
 from groupdet.nn import DetectorConfig, GroupDetectorNet
 from groupdet.nn.synthetic import random_walk_windows
+from groupdet.tracks import frame_seconds
 
 TINY = DetectorConfig(dim=8, heads=2, layers=1, lstm_hidden=8)
 
@@ -126,8 +127,10 @@ def test_with_seconds_a_window_of_another_frame_rate_is_as_long_as_its_history()
     assert by_seconds.cut_for("pixels", 2, 0.25) == pytest.approx(0.5)  # 0.5 s: two halvings
     # The step the detector reads off a window: frames over fps.
     w = _windows("pixels")[0]
-    assert frame_step(replace(w, fps=4.0)) == 0.25 and frame_step(replace(w, fps=None)) is None
+    assert (
+        frame_seconds(replace(w, fps=4.0)) == 0.25 and frame_seconds(replace(w, fps=None)) is None
+    )
     slow = [replace(truncate(w, 8), fps=4.0) for w in _windows("pixels")]
-    assert all(frame_step(w) == 0.25 for w in slow)
+    assert all(frame_seconds(w) == 0.25 for w in slow)
     got = [p.labels.tolist() for p in by_seconds.predict_many(slow)]
     assert got == _grouped_at(by_seconds, slow, 0.3)
