@@ -165,6 +165,31 @@ def track_distance(
     return box_track_distance(window.boxes, window.present, wrap_width, weights)
 
 
+def _checked(
+    boxes: np.ndarray, present: np.ndarray, weights: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """``boxes`` as ``float32[n, T, 4]``, ``present`` as ``bool[n, T]`` and ``weights`` as
+    ``float32[T]`` (or None), checked.
+
+    Raises:
+        WindowError: shapes that do not match, or weights not positive and finite.
+    """
+    boxes = np.asarray(boxes, np.float32)
+    present = np.asarray(present, bool)
+    if boxes.ndim != 3 or boxes.shape[2] != 4 or present.shape != boxes.shape[:2]:
+        raise WindowError(
+            f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present.shape}"
+        )
+    if weights is not None:
+        T = present.shape[1]
+        weights = np.asarray(weights, np.float32)
+        if weights.shape != (T,) or not (np.isfinite(weights).all() and (weights > 0).all()):
+            raise WindowError(
+                f"weights: expected {T} positive finite frame weights, got {weights!r}"
+            )
+    return boxes, present, weights
+
+
 def shared_track_distance(
     boxes: np.ndarray,
     present: np.ndarray,
@@ -181,16 +206,11 @@ def shared_track_distance(
     :func:`box_track_distance` (to float rounding). Arguments and result as there;
     ``float32[T, n, n]`` of working memory.
     """
-    boxes = np.asarray(boxes, np.float32)
-    present = np.asarray(present, bool)
-    if boxes.ndim != 3 or boxes.shape[2] != 4 or present.shape != boxes.shape[:2]:
-        raise WindowError(
-            f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present.shape}"
-        )
+    boxes, present, weights = _checked(boxes, present, weights)
     n, T = present.shape
     if n <= 1:
         return np.zeros((n, n), np.float32)
-    w = np.ones(T, np.float32) if weights is None else np.asarray(weights, np.float32)
+    w = np.ones(T, np.float32) if weights is None else weights
     masked = np.where(present[..., None], boxes, np.float32(np.nan))
     c = (np.float32(1.0) - pairwise_giou(masked, wrap_width)) * np.float32(0.5)  # [T, n, n]
     both = present.T[:, :, None] & present.T[:, None, :]
@@ -237,19 +257,8 @@ def box_track_distance(
     best of the shifts ``{-W, 0, +W}`` is the one with the smallest ``|dx + kW|``, i.e.
     ``min(|dx|, ||dx| - W|)``: the y terms are computed once, the x terms once.
     """
-    boxes = np.asarray(boxes, np.float32)
-    present_nt = np.asarray(present, bool)
-    if boxes.ndim != 3 or boxes.shape[2] != 4 or present_nt.shape != boxes.shape[:2]:
-        raise WindowError(
-            f"boxes [n, T, 4] and present [n, T] expected, got {boxes.shape} and {present_nt.shape}"
-        )
+    boxes, present_nt, weights = _checked(boxes, present, weights)
     n, T = present_nt.shape
-    if weights is not None:
-        weights = np.asarray(weights, np.float32)
-        if weights.shape != (T,) or not (np.isfinite(weights).all() and (weights > 0).all()):
-            raise WindowError(
-                f"weights: expected {T} positive finite frame weights, got {weights!r}"
-            )
     if n <= 1:
         return np.zeros((n, n), np.float32)
     f32 = np.float32
