@@ -387,8 +387,8 @@ class Detector:
         per person as the ``score`` rule says (``product``: they multiply the grouping
         confidence, so that in the toolkit's det file a doubtful box ranks low). ``units``,
         ``frames`` and ``step`` (the window's units, length T and frame step in seconds,
-        :func:`groupdet.tracks.frame_seconds`): average linkage cuts at :meth:`cut_for` of them; None for all
-        groups at ``linkage_cut``.
+        :func:`groupdet.tracks.frame_seconds`): average linkage cuts at :meth:`cut_for` of
+        them; None for all groups at ``linkage_cut``.
         """
         if self.k_mode == "linkage":
             labels = average_linkage(affinity, self.cut_for(units, frames, step))
