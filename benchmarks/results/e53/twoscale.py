@@ -8,7 +8,7 @@ from benchmarks.grouping import f1_with_groups
 from groupdet.augment import truncate
 from groupdet.clustering import average_linkage
 from groupdet.datasets.spec import load_samples
-from groupdet.detector import frame_step
+from groupdet.tracks import frame_seconds as frame_step
 from groupdet.registry import load_grouper
 
 DATA = ("sim:shipped,families?view=camera&windows=300&workers=2", "jrdb:runs/simdata/campus_val")
