@@ -10,9 +10,9 @@ import numpy as np
 from benchmarks.grouping import f1_with_groups
 from groupdet.clustering import average_linkage
 from groupdet.datasets.spec import load_samples
-from groupdet.tracks import frame_seconds as frame_step
 from groupdet.registry import load_grouper
 from groupdet.tracks import fill_gaps
+from groupdet.tracks import frame_seconds as frame_step
 
 DATA = ("sim:shipped,families?view=camera&windows=300&workers=2", "jrdb:runs/simdata/campus_val")
 
