@@ -13,6 +13,7 @@ import torch
 
 from groupdet.augment import truncate
 from groupdet.checkpoint import save_checkpoint
+from groupdet.cli import main
 from groupdet.clustering import average_linkage
 from groupdet.detector import Detector, checkpoint_for, load_detector
 from groupdet.errors import SpecError
@@ -134,3 +135,20 @@ def test_with_seconds_a_window_of_another_frame_rate_is_as_long_as_its_history()
     assert all(frame_seconds(w) == 0.25 for w in slow)
     got = [p.labels.tolist() for p in by_seconds.predict_many(slow)]
     assert got == _grouped_at(by_seconds, slow, 0.3)
+
+
+def test_info_names_the_rise_in_seconds(tmp_path, capsys):
+    torch.manual_seed(0)
+    config = replace(TINY, pixel_cut_per_halving=0.1, pixel_window_seconds=2.0)
+    path = save_checkpoint(tmp_path / "c.pt", GroupDetectorNet(config), k_mode="linkage")
+    assert main(["info", "--model", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "+0.1 per halving of a pixel window below 2 s of history" in out
+    shared = save_checkpoint(
+        tmp_path / "s.pt",
+        GroupDetectorNet(replace(TINY, pixel_distance_frames="shared")),
+        k_mode="linkage",
+    )
+    assert main(["info", "--model", str(shared)]) == 0
+    out = capsys.readouterr().out
+    assert "D over the frames both are seen" in out and "per halving" not in out

@@ -14,8 +14,15 @@ from gymnasium.utils.env_checker import check_env
 
 import simcrowd  # noqa: F401  (registers the environment)
 from groupdet.errors import ConfigError
+from groupdet.registry import load_grouper
 from simcrowd.nav.actions import ActionError
-from simcrowd.nav.config import NavConfig, NavConfigError, load_nav_config, parse_nav_config
+from simcrowd.nav.config import (
+    NAV_GROUPER,
+    NavConfig,
+    NavConfigError,
+    load_nav_config,
+    parse_nav_config,
+)
 from simcrowd.nav.env import GroupNavEnv
 from simcrowd.nav.rewards import RewardConfig
 
@@ -277,3 +284,14 @@ def test_a_scenario_file_as_the_first_argument_is_the_scenario(tmp_path):
     env = GroupNavEnv(str(tmp_path / "mine.yaml"), max_humans=6)
     assert env.config.scenario == str(tmp_path / "mine.yaml") and env.max_humans == 6
     _same(_episode(env), _episode(GroupNavEnv(scenario="crossing", max_humans=6)))
+
+
+def test_perceived_observations_group_without_the_short_window_rise():
+    """The robot's windows start empty at every episode; the navigation's grouper is the
+    shipped network without the detector's higher cut for short pixel windows (log E55)."""
+    assert NavConfig().grouper == NAV_GROUPER
+    nav, shipped = load_grouper(NAV_GROUPER), load_grouper("pretrained")
+    assert shipped.config.pixel_cut_per_halving > 0 and nav.config.pixel_cut_per_halving == 0
+    assert nav.cut_for("pixels", 1, 0.25) == nav.cut_for("pixels", 8, 0.25) == 0.45
+    assert shipped.cut_for("pixels", 1, 0.25) > shipped.cut_for("pixels", 8, 0.25) > 0.45
+    assert nav.net is not shipped.net and nav.config.linkage_cut == shipped.config.linkage_cut
