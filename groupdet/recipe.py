@@ -69,6 +69,7 @@ __all__ = [
     "RecipeError",
     "SECTIONS",
     "RETIRED",
+    "INFERENCE_FIELDS",
     "load_recipe",
     "recipe_from_text",
     "train_recipe",
@@ -117,7 +118,7 @@ def _fields_of(cls: type, skip: Iterable[str] = ()) -> dict[str, _Field]:
 
 
 #: DetectorConfig fields that a recipe sets in its ``inference`` section, not in ``model``.
-_INFERENCE_FIELDS = (
+INFERENCE_FIELDS = (
     "linkage_cut",
     "pixel_linkage_cut",
     "pixel_cut_per_halving",
@@ -132,7 +133,7 @@ def _schema() -> dict[str, Any]:
     default = DetectorConfig()
     return {
         "model": {
-            **_fields_of(DetectorConfig, _INFERENCE_FIELDS),
+            **_fields_of(DetectorConfig, INFERENCE_FIELDS),
             "ablation": _Field((Options("none", *ABLATIONS),), "none"),
         },
         "loss": _fields_of(LossConfig),
@@ -150,7 +151,7 @@ def _schema() -> dict[str, Any]:
             "symmetry": _Field((SYMMETRY,), "none"),
             **{
                 name: _Field(tuple(DetectorConfig.constraints[name]), getattr(default, name))
-                for name in _INFERENCE_FIELDS
+                for name in INFERENCE_FIELDS
             },
             "score": _Field((Options(*SCORE_RULES),), "product"),
         },
@@ -371,7 +372,7 @@ class Recipe:
         and ``inference.fill_gaps``."""
         model = dict(self._values["model"])
         ablation = model.pop("ablation")
-        inf = {k: self._values["inference"][k] for k in _INFERENCE_FIELDS}
+        inf = {k: self._values["inference"][k] for k in INFERENCE_FIELDS}
         return _built(
             lambda: DetectorConfig(**model, **inf).with_ablation(ablation),
             {"DetectorConfig": "model"},

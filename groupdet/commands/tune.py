@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     from ..detector import checkpoint_for
     from ..errors import GroupdetError
     from ..fileio import check_output_file
-    from ..recipe import inference_overrides
+    from ..recipe import INFERENCE_FIELDS, inference_overrides
     from ..train import LINKAGE_CUTS, best_linkage_cut, linkage_cut_f1
 
     if "#" in args.ckpt:
@@ -76,13 +76,7 @@ def run(args: argparse.Namespace) -> int:
     before = {
         "k": ckpt.k_mode,
         "symmetry": ckpt.symmetry,
-        "linkage_cut": ckpt.config.linkage_cut,
-        "fill_gaps": ckpt.config.fill_gaps,
-        "pixel_linkage_cut": ckpt.config.pixel_linkage_cut,
-        "pixel_cut_per_halving": ckpt.config.pixel_cut_per_halving,
-        "pixel_window_frames": ckpt.config.pixel_window_frames,
-        "pixel_window_seconds": ckpt.config.pixel_window_seconds,
-        "pixel_distance_frames": ckpt.config.pixel_distance_frames,
+        **{name: getattr(ckpt.config, name) for name in INFERENCE_FIELDS},
         "score": ckpt.score,
     }
     recipe_inf = (ckpt.recipe or {}).get("inference") or before
@@ -146,16 +140,7 @@ def run(args: argparse.Namespace) -> int:
         recipe = {**ckpt.recipe, "inference": {**recipe_inf, **asked}}
         if args.choose_cut:
             recipe["inference"]["linkage_cut"] = after["linkage_cut"]
-    config = replace(
-        ckpt.config,
-        linkage_cut=after["linkage_cut"],
-        fill_gaps=after["fill_gaps"],
-        pixel_linkage_cut=after["pixel_linkage_cut"],
-        pixel_cut_per_halving=after["pixel_cut_per_halving"],
-        pixel_window_frames=after["pixel_window_frames"],
-        pixel_window_seconds=after["pixel_window_seconds"],
-        pixel_distance_frames=after["pixel_distance_frames"],
-    )
+    config = replace(ckpt.config, **{name: after[name] for name in INFERENCE_FIELDS})
     net = replace(ckpt, config=config).build()
     save_checkpoint(
         out,
