@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -127,6 +127,29 @@ class InferenceOptions:
     pixel_cut_per_halving: float | None = None
 
 
+def _in_open_unit(v: float) -> bool:
+    return 0.0 < v < 1.0
+
+
+#: What a cut option expects after its ``NAME@``.
+_CUT = "CUT with CUT a number in (0, 1)"
+
+
+def _number_after(opt: str, prefix: str, ok: Callable[[float], bool], what: str) -> float:
+    """The number after ``prefix`` in the option ``opt`` (``NAME@NUMBER``), checked by ``ok``.
+
+    Raises:
+        ConfigError: not a number, or ``ok`` refuses it (``"expected {prefix}{what}"``).
+    """
+    try:
+        value = float(opt[len(prefix) :])
+    except ValueError:
+        value = float("nan")
+    if not ok(value):
+        raise ConfigError(f"'#{opt}'", f"expected {prefix}{what}")
+    return value
+
+
 def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptions:
     """The :class:`InferenceOptions` of ``options``, the ``#`` suffixes of ``spec`` (without
     their ``#``), e.g. ``["linkage@0.6", "symmetry=none"]``.
@@ -140,36 +163,19 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         key, eq, value = opt.partition("=")
         try:
             if opt.startswith("pixel_halving@"):
-                try:
-                    halving = float(opt[len("pixel_halving@") :])
-                except ValueError:
-                    halving = float("nan")
-                if not 0.0 <= halving <= 1.0:
-                    raise ConfigError(
-                        f"'#{opt}'", "expected pixel_halving@S with S a number in [0, 1]"
-                    )
-                if any(o.startswith("pixel_halving@") for o in options[: options.index(opt)]):
+                number = _number_after(
+                    opt, "pixel_halving@", lambda v: 0.0 <= v <= 1.0, "S with S a number in [0, 1]"
+                )
+                if halving is not None:
                     raise ConfigError("pixel_halving", "given twice")
+                halving = number
             elif opt.startswith("pixel_linkage@"):
-                try:
-                    pixel_cut = float(opt[len("pixel_linkage@") :])
-                except ValueError:
-                    pixel_cut = float("nan")
-                if not 0.0 < pixel_cut < 1.0:
-                    raise ConfigError(
-                        f"'#{opt}'", "expected pixel_linkage@CUT with CUT a number in (0, 1)"
-                    )
-                if any(o.startswith("pixel_linkage@") for o in options[: options.index(opt)]):
+                number = _number_after(opt, "pixel_linkage@", _in_open_unit, _CUT)
+                if pixel_cut is not None:
                     raise ConfigError("pixel_linkage", "given twice")
+                pixel_cut = number
             elif opt.startswith("linkage@"):
-                try:
-                    cut = float(opt[len("linkage@") :])
-                except ValueError:
-                    cut = float("nan")
-                if not 0.0 < cut < 1.0:
-                    raise ConfigError(
-                        f"'#{opt}'", "expected linkage@CUT with CUT a number in (0, 1)"
-                    )
+                cut = _number_after(opt, "linkage@", _in_open_unit, _CUT)
                 if mode is not None:
                     raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
                 mode = "linkage"

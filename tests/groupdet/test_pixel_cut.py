@@ -62,6 +62,7 @@ def test_the_spec_sets_the_pixel_cut_and_linkage_alone_sets_every_cut(tmp_path):
         ("#pixel_linkage@1.5", "CUT a number in"),
         ("#pixel_linkage@x", "CUT a number in"),
         ("#pixel_linkage@0.4#pixel_linkage@0.3", "given twice"),
+        ("#pixel_linkage@0.4#pixel_linkage@0.4", "given twice"),
     ]:
         with pytest.raises(SpecError, match=message):
             checkpoint_for(f"{path}{bad}")
@@ -103,6 +104,7 @@ def test_the_spec_sets_the_rise_and_linkage_alone_resets_it(tmp_path):
         ("#pixel_halving@1.5", "S a number in"),
         ("#pixel_halving@-1", "S a number in"),
         ("#pixel_halving@0.1#pixel_halving@0.2", "given twice"),
+        ("#pixel_halving@0.1#pixel_halving@0.1", "given twice"),
     ]:
         with pytest.raises(SpecError, match=message):
             checkpoint_for(f"{path}{bad}")
