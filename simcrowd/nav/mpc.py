@@ -31,7 +31,10 @@ class SamplingMPC(Policy):
       distance in m from the robot's body to group ``g``'s disc (negative inside);
       ``weight_g`` = confidence, times ``standing_weight`` for a standing group; a group
       whose disc holds the goal is left out;
-    * ``w_personal * sum_j mean_t exp(-gap_j(t) / sigma_personal)`` (distance between bodies);
+    * ``w_personal * sum_j mean_t exp(-gap_j(t) / sigma_personal)`` (distance between bodies;
+      ``w_personal_unseen`` instead where people do not see the robot, ``people_see_robot``
+      false: they will not widen a near pass; 2.0 by default, None takes ``w_personal``;
+      ``docs/logs/nav-unseen-personal-rule.md``);
     * ``w_collision`` if the bodies touch at a point of the rollout, counting as touching
       within ``uncertainty * t`` m of a walking person at look-ahead ``t`` s (0.3 m/s: a
       walker's predicted place is less sure the further ahead; scaled by ``|v_j| / 0.3``
@@ -102,6 +105,7 @@ class SamplingMPC(Policy):
         predict: str = "social",
         push_strength: float = 2.0,
         push_range: float = 0.15,
+        w_personal_unseen: float | None = 2.0,
         **kwargs: Any,
     ):
         super().__init__(*args, **kwargs)
@@ -156,6 +160,13 @@ class SamplingMPC(Policy):
             )
         self.predict = predict
         self.push_strength, self.push_range = float(push_strength), float(push_range)
+        if w_personal_unseen is not None and not w_personal_unseen >= 0:
+            raise PolicyError(
+                f"SamplingMPC: w_personal_unseen must be >= 0 or None, not {w_personal_unseen!r}"
+            )
+        self.w_personal_unseen = (
+            float(w_personal) if w_personal_unseen is None else float(w_personal_unseen)
+        )
 
     @classmethod
     def from_env(cls, env: Any, seed: int | None = None, **kwargs: Any) -> SamplingMPC:
@@ -222,7 +233,8 @@ class SamplingMPC(Policy):
                 - (o.radius + o.human_radius)[None, None]
             )
             near = np.exp(np.minimum(-gap / self.sigma_personal, 20.0)) * alive[:, :, None]
-            cost += self.w_personal * near.mean(axis=1).sum(axis=1)
+            w_personal = self.w_personal if self.people_see_robot else self.w_personal_unseen
+            cost += w_personal * near.mean(axis=1).sum(axis=1)
             # a walker's predicted place is less sure the further ahead: the bodies count as
             # touching within uncertainty * t m at look-ahead t s (scaled down below 0.3 m/s)
             moving = np.minimum(np.linalg.norm(o.human_vel, axis=1) / 0.3, 1.0)  # (M,)

@@ -101,11 +101,18 @@ def test_mpc_keeps_a_berth_from_a_walker_and_half_a_margin_from_a_standing_perso
     # A walker's predicted place grows less sure with look-ahead (``uncertainty``, 0.3 m/s);
     # with ``standing_margin=0`` a standing person's does not: the same person passed
     # standing or walking head-on.
-    # With ``standing_margin=0.5`` a standing person keeps half a walker's margin.
+    # With ``standing_margin=0.5`` a standing person keeps half a walker's margin. (The toy
+    # world's people do not see the robot; the personal-space weight is the one for people
+    # who do, so that the berth measured is the margin's.)
     def gap(vel, start, uncertainty=0.3, standing_margin=0.0):
         people = [Person(start, vel=vel)]
         world = ToyWorld(robot=(0, 0), goal=(8, 0), people=people)
-        policy = SamplingMPC(seed=0, uncertainty=uncertainty, standing_margin=standing_margin)
+        policy = SamplingMPC(
+            seed=0,
+            uncertainty=uncertainty,
+            standing_margin=standing_margin,
+            w_personal_unseen=None,
+        )
         r = drive(world, policy, 80)
         assert r["reached"]
         return r["min_gap"]
@@ -128,9 +135,9 @@ def test_the_walker_margin_is_off_where_people_see_the_robot():
     assert not SamplingMPC.from_env(GroupNavEnv(scenario="circle-crossing")).people_see_robot
     assert base_policy("mpc", "holonomic", 1.0, 1.0, 0.25, robot_visible=True).people_see_robot
 
-    def gap(**kw):
+    def gap(**kw):  # (the personal-space weight of people who see it, as in test above)
         world = ToyWorld(robot=(0, 0), goal=(8, 0), people=[Person((6, 0.3), vel=(-1.0, 0))])
-        return drive(world, SamplingMPC(seed=0, **kw), 80)["min_gap"]
+        return drive(world, SamplingMPC(seed=0, w_personal_unseen=None, **kw), 80)["min_gap"]
 
     assert gap(people_see_robot=True) == pytest.approx(gap(uncertainty=0.0))
     assert gap() > gap(people_see_robot=True) + 0.08

@@ -109,10 +109,16 @@ def test_group_aware_pushes_harder_from_a_standing_group_than_from_a_walking_one
 
 
 def test_a_group_around_the_goal_does_not_keep_the_robot_out():
+    # The goal lies 0.1 m from both bodies. The toy world's people do not see the robot, and
+    # mpc's default personal-space weight for such people (w_personal_unseen, 2.0) holds it
+    # off a pass that close; with the weight of people who see it the group's space does
+    # not keep it out.
     people = [Person((7, 0.7), group=0), Person((7, -0.7), group=0)]
-    for policy in (GroupAwareSocialForce(), SamplingMPC(seed=0)):
+    for policy in (GroupAwareSocialForce(), SamplingMPC(seed=0, w_personal_unseen=None)):
         r = drive(ToyWorld(robot=(0, 0), goal=(7.2, 0), people=people), policy, steps=60)
         assert r["reached"], type(policy).__name__
+    r = drive(ToyWorld(robot=(0, 0), goal=(7.2, 0), people=people), SamplingMPC(seed=0), 60)
+    assert not r["reached"]
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -141,13 +147,16 @@ def test_mpc_drives_onto_the_goal_before_an_oncoming_walker_arrives():
     def world():
         return ToyWorld(robot=(0, 0), goal=(0.6, 0), people=[Person((2.0, 0.0), vel=(-1.0, 0))])
 
+    def mpc(**kw):  # (the personal-space weight of people who see the robot)
+        return SamplingMPC(seed=0, w_personal_unseen=None, **kw)
+
     o = parse_observation(world().obs())
     on = np.array([[1.0, 0.0]])
-    assert SamplingMPC(seed=0).costs(o, on)[0] < 0.1
-    assert SamplingMPC(seed=0, goal_ends=False).costs(o, on)[0] > 25  # a contact after arrival
-    assert SamplingMPC(seed=0).act(world().obs()) == pytest.approx([1.0, 0.0])
-    assert SamplingMPC(seed=0, goal_ends=False).act(world().obs()) != pytest.approx([1.0, 0.0])
-    r = drive(world(), SamplingMPC(seed=0), steps=4, tol=0.3)
+    assert mpc().costs(o, on)[0] < 0.1
+    assert mpc(goal_ends=False).costs(o, on)[0] > 25  # a contact after arrival
+    assert mpc().act(world().obs()) == pytest.approx([1.0, 0.0])
+    assert mpc(goal_ends=False).act(world().obs()) != pytest.approx([1.0, 0.0])
+    r = drive(world(), mpc(), steps=4, tol=0.3)
     assert r["reached"] and r["min_gap"] > 0.5
 
 
@@ -187,6 +196,34 @@ def test_mpc_social_prediction_pushes_jammed_strangers_apart_and_leaves_groups_t
         SamplingMPC(predict="ballistic")
     with pytest.raises(PolicyError, match="push_range"):
         SamplingMPC(predict="social", push_range=0)
+
+
+def test_mpc_prices_near_passes_by_w_personal_unseen_only_where_people_do_not_see_it():
+    """A person standing 0.45 m beside the line to the goal: the personal-space cost of the
+    straight candidate scales with ``w_personal_unseen`` where people do not see the robot
+    and with ``w_personal`` where they do (``w_personal_unseen`` then changes nothing);
+    None takes ``w_personal``; a negative weight is refused."""
+    o = parse_observation(
+        ToyWorld(robot=(0, 0), goal=(8, 0), people=[Person((1.0, 0.45), vel=(0.0, 0.0))]).obs()
+    )
+    straight = np.array([[1.0, 0.0]])
+
+    def cost(**kw):
+        return float(SamplingMPC(seed=0, **kw).costs(o, straight)[0])
+
+    base = cost(w_personal_unseen=0.0)
+    near = cost(w_personal_unseen=1.0) - base  # one unit of the personal-space term
+    assert near > 0.05
+    assert cost(w_personal_unseen=4.0) - base == pytest.approx(4 * near)
+    assert cost() - base == pytest.approx(2 * near)  # the default, 2.0
+    assert cost(w_personal=1.0, w_personal_unseen=None) - base == pytest.approx(near)
+    seen = dict(people_see_robot=True)
+    assert cost(w_personal=1.0, w_personal_unseen=4.0, **seen) == cost(
+        w_personal=1.0, w_personal_unseen=0.0, **seen
+    )
+    assert SamplingMPC(w_personal_unseen=None).w_personal_unseen == SamplingMPC().w_personal
+    with pytest.raises(PolicyError, match="w_personal_unseen"):
+        SamplingMPC(w_personal_unseen=-1.0)
 
 
 def test_mpc_is_seeded():
@@ -337,6 +374,9 @@ def test_mpc_foresees_the_jam_at_the_circle_crossings_centre():
     # took people at constant velocity): a person jostled out of the jam at the centre walks
     # into the robot they do not see; with the push among people foreseen (the default) the
     # robot keeps clear and reaches the goal
+    # (at the personal-space weight it was found with: the default 2.0 for people who do not
+    # see the robot keeps it clear of that person either way)
     kwargs = {"scenario": "circle-crossing"}
-    assert run_episodes("mpc?predict=constant", kwargs, [500022])[0]["collision"]
-    assert run_episodes("mpc", kwargs, [500022])[0]["success"]
+    old = "w_personal_unseen=0.5"
+    assert run_episodes(f"mpc?predict=constant&{old}", kwargs, [500022])[0]["collision"]
+    assert run_episodes(f"mpc?{old}", kwargs, [500022])[0]["success"]
