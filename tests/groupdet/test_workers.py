@@ -11,6 +11,7 @@ import sys
 import time
 
 import pytest
+from interruptible import SIGINT_DEFAULT
 
 from groupdet.workers import process_alive as _alive
 
@@ -125,7 +126,11 @@ def test_run_pool_stops_at_once_on_ctrl_c_or_sigterm(tmp_path, sig, group):
     script = tmp_path / "pool.py"
     script.write_text(POOL_SCRIPT)
     proc = subprocess.Popen(
-        [sys.executable, str(script)], stdout=subprocess.PIPE, text=True, start_new_session=True
+        [sys.executable, str(script)],
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        **SIGINT_DEFAULT,
     )
     try:
         assert proc.stdout.readline().strip() == "done 0"

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+from interruptible import SIGINT_DEFAULT
 
 ARGS = ["campus", "--seeds", "0-3", "--duration", "6", "--formats", "jrdb", "--no-progress"]
 
@@ -32,6 +33,7 @@ def _generate(out: Path, workers: int) -> subprocess.Popen:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         start_new_session=True,
+        **SIGINT_DEFAULT,
     )
 
 

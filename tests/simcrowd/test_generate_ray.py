@@ -16,6 +16,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from interruptible import SIGINT_DEFAULT
 
 from simcrowd.datasets.dataset import check_formats
 from simcrowd.datasets.generate import Job, _run_ray, generate, load_source
@@ -290,14 +291,12 @@ def _cli(out: Path, seeds: str, env: dict[str, str]) -> subprocess.Popen:
         "--out",
         str(out),
     ]
-    # SIGINT as by default in the child even where this process was started ignoring it
-    # (a background job of a shell): Python then raises KeyboardInterrupt on it.
     return subprocess.Popen(
         [sys.executable, "-c", code, *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         env=env,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+        **SIGINT_DEFAULT,
     )
 
 

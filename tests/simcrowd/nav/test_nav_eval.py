@@ -7,6 +7,7 @@ import json
 import math
 
 import pytest
+from interruptible import SIGINT_DEFAULT
 
 from simcrowd.cli import main
 from simcrowd.nav.evaluate import _chunks, aggregate, check_policy_spec, summary_table, to_jsonable
@@ -258,6 +259,7 @@ def test_ctrl_c_stops_nav_eval_with_two_workers_at_once(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        **SIGINT_DEFAULT,
     )
     time.sleep(6.0)  # the workers are in their episodes
     assert proc.poll() is None, proc.communicate()

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
+from interruptible import SIGINT_DEFAULT
 
 from simcrowd.cli import main
 
@@ -48,6 +49,7 @@ def _stress(plan: Path, out: Path, workers: int = 2) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        **SIGINT_DEFAULT,
     )
 
 
