@@ -144,7 +144,7 @@ def test_file_errors_name_the_line_and_the_key(text, message):
 
 
 def test_a_retired_option_is_read_only_at_its_off_value(monkeypatch):
-    import groupdet.recipe as module
+    import groupdet.recipe_schema as module  # (where a recipe is checked against its keys)
 
     monkeypatch.setattr(module, "RETIRED", {"model.old_switch": False})
     old = recipe_from_text("model:\n  old_switch: false\n" + MINIMAL, "r.yaml")
