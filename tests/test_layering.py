@@ -73,7 +73,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
         ("training parts", ["losses", "augment"]),
         ("detector", ["checkpoint", "detector"]),
         ("pipelines", ["train", "export", "evaluate"]),
-        ("recipes", ["recipe"]),
+        ("recipes", ["recipe_schema", "recipe"]),
         ("registry", ["registry"]),
         ("protocols", ["loso"]),
         ("command line", ["commandline", "cli"]),
