@@ -61,10 +61,11 @@ __all__ = [
 
 #: The grouper of perceived observations: the shipped detector without its higher cut for
 #: short pixel windows (``#pixel_halving@0``). The robot's track windows start empty at every
-#: episode and are 8 steps (2 s) long; on the navigation validation seeds (``mpc``, 60
-#: episodes a scene from seed 500000) the shipped network groups them best for the planner
-#: that way: 261 successes of 300 and 30 collisions, against 255 and 41 with the rise
-#: (benchmarks/results/sim_to_real_log.md, E55).
+#: episode and are 8 steps (2 s) long. On the navigation validation seeds (``mpc``, 60
+#: episodes a scene from seed 500000) it gave 261 successes of 300 and 30 collisions, against
+#: 255 and 41 with the rise (benchmarks/results/sim_to_real_log.md, E55). Those are the seeds
+#: it was chosen on. On fresh seeds 610000-610059 the two are level: 254 against 251, with
+#: 40 collisions each (docs/logs/nav-grouper-fresh-rule.md).
 NAV_GROUPER = "pretrained#pixel_halving@0"
 
 
