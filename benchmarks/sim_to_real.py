@@ -450,6 +450,7 @@ LATER_DEFAULTS: dict[str, dict[str, Any]] = {
         "pixel_window_frames": 16,
         "pixel_window_seconds": None,
         "pixel_distance_frames": "union",
+        "panorama_lift": "none",
     },
     "train": {"affinity_prior": 0.0, "weight_ema": 0.0, "weight_decay": 0.0, "symmetry": "none"},
     "train.loss": {"pos_weight": 1.0},

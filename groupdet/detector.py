@@ -68,6 +68,7 @@ from .checkpoint import K_MODE, Checkpoint, load_checkpoint
 from .clustering import average_linkage, eigengap_k, spectral_clustering
 from .errors import ConfigError, GroupdetError
 from .grouper import GroupPrediction, person_confidence
+from .lift import lift_panorama
 from .modelspec import (
     ENSEMBLE_PREFIX,
     PRETRAINED,
@@ -256,9 +257,22 @@ class Detector:
         """Affinity ``float32[n, n]`` (diagonal 1) and predicted count per window (with
         ``symmetry="ground"``, of a metric window: the mean over its eight images; with
         ``"canonical"``, its canonical image's, :func:`groupdet.symmetry.canonical_maps`)."""
+        return self._forward_read(self.read_as(windows))
+
+    def read_as(self, windows: Sequence[TrackWindow]) -> list[TrackWindow]:
+        """The windows as the network reads them: missed boxes filled in
+        (``DetectorConfig.fill_gaps``), then panoramas lifted to the ground plane where
+        ``DetectorConfig.panorama_lift`` is ``"ground"`` (:func:`groupdet.lift.lift_panorama`);
+        the same people in the same order."""
         windows = list(windows)
         if self.config.fill_gaps > 0:
             windows = [fill_gaps(w, self.config.fill_gaps) for w in windows]
+        if self.config.panorama_lift == "ground":
+            windows = [lift_panorama(w) for w in windows]
+        return windows
+
+    def _forward_read(self, windows: list[TrackWindow]) -> list[tuple[np.ndarray, float]]:
+        """:meth:`forward_windows` of windows already read (:meth:`read_as`)."""
         if self.symmetry == "none" or all(w.units != "meters" or w.n == 0 for w in windows):
             return self._forward(windows)
         feats, owner = [], []
@@ -403,10 +417,10 @@ class Detector:
 
     def predict_many(self, windows: Iterable[TrackWindow]) -> list[GroupPrediction]:
         """Groups of many windows, batched through the network; same results as :meth:`predict`."""
-        windows = list(windows)
+        windows = self.read_as(windows)
         return [
             self.groups_from(a, c, w.key_scores, w.units, w.T, frame_seconds(w))
-            for w, (a, c) in zip(windows, self.forward_windows(windows))
+            for w, (a, c) in zip(windows, self._forward_read(windows))
         ]
 
     def __repr__(self) -> str:
@@ -430,6 +444,7 @@ class ModelSpec(NamedTuple):
     fill_gaps: float | None = None
     pixel_linkage_cut: float | None = None
     pixel_cut_per_halving: float | None = None
+    panorama_lift: str | None = None
 
 
 def checkpoint_for(spec: str) -> ModelSpec:
@@ -444,12 +459,13 @@ def checkpoint_for(spec: str) -> ModelSpec:
             cut and ``#pixel_halving@S`` its rise per halving of a short pixel window) and
             ``#symmetry=none``, ``#symmetry=ground`` or ``#symmetry=canonical``
             (:mod:`groupdet.symmetry`), ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`)
-            and ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap),
+            ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap) and
+            ``#lift=none|ground`` (``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`),
             e.g. ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:
         ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps, pixel_linkage_cut,
-        pixel_cut_per_halving)``: ``name`` is
+        pixel_cut_per_halving, panorama_lift)``: ``name`` is
         ``"pretrained"`` or ``"detector:FILE"``; the inference options are None where the
         spec does not set them (the checkpoint's own choice). The path is not checked to
         exist, except the shipped one.
@@ -487,8 +503,8 @@ def load_detector(
     Raises:
         GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
-    path, name, mode, sym, cut, score, gaps, pixel_cut, halving = checkpoint_for(spec)
-    ckpt = _with_inference(load_checkpoint(path), cut, gaps, pixel_cut, halving)
+    path, name, mode, sym, cut, score, gaps, pixel_cut, halving, lift = checkpoint_for(spec)
+    ckpt = _with_inference(load_checkpoint(path), cut, gaps, pixel_cut, halving, lift)
     return Detector.from_checkpoint(
         ckpt,
         k_mode=k_mode if k_mode is not None else mode,
@@ -505,10 +521,11 @@ def _with_inference(
     gaps: float | None,
     pixel_cut: float | None = None,
     halving: float | None = None,
+    lift: str | None = None,
 ) -> Checkpoint:
     """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut``, ``fill_gaps`` = ``gaps``,
-    ``pixel_linkage_cut`` = ``pixel_cut`` and ``pixel_cut_per_halving`` = ``halving``
-    (inference settings: the network is the same); those given as None unchanged, except
+    ``pixel_linkage_cut`` = ``pixel_cut``, ``pixel_cut_per_halving`` = ``halving`` and
+    ``panorama_lift`` = ``lift`` (inference settings: the network is the same); those given as None unchanged, except
     that a ``cut`` given alone is every window's, whatever its length (``pixel_linkage_cut``
     None, ``pixel_cut_per_halving`` 0)."""
     config = ckpt.config
@@ -526,6 +543,8 @@ def _with_inference(
             config = replace(config, pixel_cut_per_halving=halving)
     if gaps is not None:
         config = replace(config, fill_gaps=gaps)
+    if lift is not None:
+        config = replace(config, panorama_lift=lift)
     return ckpt if config == ckpt.config else replace(ckpt, config=config)
 
 
@@ -574,12 +593,13 @@ def load_ensemble(
         )
     mode = sym = score = None
     ckpts = []
-    cut = gaps = pixel_cut = halving = None
+    cut = gaps = pixel_cut = halving = lift = None
     for i, p in enumerate(paths):
-        path, _, m, s, c, r, g, pc, h = checkpoint_for(p + (options if i == 0 else ""))
+        path, _, m, s, c, r, g, pc, h, lf = checkpoint_for(p + (options if i == 0 else ""))
         if i == 0:
-            mode, sym, cut, score, gaps, pixel_cut, halving = m, s, c, r, g, pc, h
-        ckpts.append(_with_inference(load_checkpoint(path), cut, gaps, pixel_cut, halving))
+            mode, sym, cut, score, gaps, pixel_cut, halving, lift = m, s, c, r, g, pc, h, lf
+        ckpt = load_checkpoint(path)
+        ckpts.append(_with_inference(ckpt, cut, gaps, pixel_cut, halving, lift))
     for i, c in enumerate(ckpts[1:], start=1):
         if c.config != ckpts[0].config:
             raise GroupdetError(

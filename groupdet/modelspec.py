@@ -6,7 +6,8 @@ them and re-exports everything here) into a :class:`ParsedSpec`: its kind, its t
 ``?KEY=VALUE&...`` parameters, its ``#OPTION`` suffixes and its members;
 :func:`parse_inference_options` reads the suffixes (``#count``, ``#eigengap``,
 ``#components``, ``#linkage``, ``#linkage@CUT``, ``#pixel_linkage@CUT``, ``#pixel_halving@S``,
-``#symmetry=none|ground|canonical``, ``#score=RULE``, ``#fill_gaps=SECONDS``). Nothing here
+``#symmetry=none|ground|canonical``, ``#score=RULE``, ``#fill_gaps=SECONDS``,
+``#lift=none|ground``). Nothing here
 imports torch or reads a checkpoint: a spec is checked as text before any work.
 """
 
@@ -20,6 +21,7 @@ from importlib import resources
 from pathlib import Path
 
 from .errors import ConfigError, SpecError
+from .lift import PANORAMA_LIFTS
 from .params import Options, check_value
 from .scoring import SCORE_RULES
 from .symmetry import SYMMETRY
@@ -116,6 +118,8 @@ class InferenceOptions:
         pixel_cut_per_halving: the pixel cut's rise per halving of a pixel window shorter
             than the network's, in [0, 1] (``#pixel_halving@S``;
             ``DetectorConfig.pixel_cut_per_halving``).
+        panorama_lift: ``"none"`` or ``"ground"`` (``#lift=VALUE``;
+            ``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`).
     """
 
     k_mode: str | None = None
@@ -125,6 +129,7 @@ class InferenceOptions:
     fill_gaps: float | None = None
     pixel_linkage_cut: float | None = None
     pixel_cut_per_halving: float | None = None
+    panorama_lift: str | None = None
 
 
 def _in_open_unit(v: float) -> bool:
@@ -158,7 +163,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         SpecError: an unknown option, a cut outside (0, 1), or a k mode or symmetry given twice
             (``"model spec 'S': after '#': ..."``).
     """
-    mode = symmetry = cut = score = gaps = pixel_cut = halving = None
+    mode = symmetry = cut = score = gaps = pixel_cut = halving = lift = None
     for opt in options:
         key, eq, value = opt.partition("=")
         try:
@@ -199,11 +204,16 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 if gaps is not None:
                     raise ConfigError("fill_gaps", "given twice")
                 gaps = seconds
+            elif eq and key == "lift":
+                check_value(value, [Options(*PANORAMA_LIFTS)], "lift")
+                if lift is not None:
+                    raise ConfigError("lift", "given twice")
+                lift = value
             elif eq:
                 raise ConfigError(
                     f"'#{opt}'",
-                    f"expected a k mode ({', '.join(K_MODES)}), symmetry=VALUE, score=RULE "
-                    "or fill_gaps=SECONDS",
+                    f"expected a k mode ({', '.join(K_MODES)}), symmetry=VALUE, score=RULE, "
+                    "fill_gaps=SECONDS or lift=none|ground",
                 )
             else:
                 check_value(opt, [_K_MODE], "k mode")
@@ -212,7 +222,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 mode = opt
         except ConfigError as exc:
             raise SpecError(f"model spec {spec!r}: after '#': {exc.message}") from None
-    return InferenceOptions(mode, symmetry, cut, score, gaps, pixel_cut, halving)
+    return InferenceOptions(mode, symmetry, cut, score, gaps, pixel_cut, halving, lift)
 
 
 @dataclass(frozen=True)

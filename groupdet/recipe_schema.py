@@ -94,6 +94,7 @@ INFERENCE_FIELDS = (
     "pixel_window_seconds",
     "pixel_distance_frames",
     "fill_gaps",
+    "panorama_lift",
 )
 
 

@@ -26,7 +26,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -253,6 +253,9 @@ def validate(
     images is validated on them, ``TrainConfig.symmetry``)."""
     out = {}
     det_by_mode = {m: Detector(net, k_mode=m, threads=None, symmetry=symmetry) for m in K_MODES}
+    for det in det_by_mode.values():
+        # Selection reads the windows as the network learns them: panoramas as pixels.
+        det.config = replace(det.config, panorama_lift="none")
     raw = det_by_mode["count"].forward_windows(windows)
     for mode, det in det_by_mode.items():
         scores = GroupingScores()

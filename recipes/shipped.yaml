@@ -11,7 +11,10 @@
 # the linkage cut 0.45 (chosen on the camera validation stream and campus_val, log E50) and
 # 0.1 higher for each halving of a pixel window's history below the network's 2.13 s (16
 # frames at 7.5 Hz; log E52-E53: the network joins more in short pixel windows); the shipped
-# run had both set afterwards by groupdet tune, which changes no weight. Keys left
+# run had both set afterwards by groupdet tune, which changes no weight; 360-degree
+# panorama windows are read on the ground plane (panorama_lift, log E58: lifted to 0.6 m
+# footprints every 0.4 s and read as the metric windows are; training and its selection
+# read them as pixels, so the weights are those the recipe trains). Keys left
 # out take their defaults (the paper's; docs/recipes.md).
 #
 #   benchmarks/make_training_data.sh runs/simdata 2 shipped    # the simulated data
@@ -77,4 +80,5 @@ inference:
   pixel_cut_per_halving: 0.1
   pixel_window_seconds: 2.1333333333333333
   fill_gaps: .inf
+  panorama_lift: ground
 seed: 0

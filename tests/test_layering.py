@@ -38,6 +38,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
                 "distance",
                 "scoring",
                 "symmetry",
+                "lift",
                 "spacing",
                 "clustering",
                 "metrics",

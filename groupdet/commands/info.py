@@ -73,6 +73,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if ckpt.config.pixel_distance_frames != "union":
         print("#   pixels    D over the frames both are seen")
+    if ckpt.config.panorama_lift == "ground":
+        print("#   panoramas read on the ground plane (groupdet.lift)")
     gaps = ckpt.config.fill_gaps
     print(
         f"# fill gaps   {gaps:g} s" + ("  (none filled)" if gaps == 0 else "  (longest gap filled)")

@@ -93,6 +93,12 @@ class DetectorConfig(Validated):
             missed box does not read as the person being elsewhere; 0 fills nothing (the
             paper's input, the default), ``inf`` every gap. An inference setting, no effect on
             the network or its training.
+        panorama_lift: how the detector reads a 360-degree panorama window: ``"none"`` (its
+            pixels, the paper's, the default) or ``"ground"`` (lifted to the ground plane
+            first, a metric window of 0.6 m footprints every 0.4 s: :mod:`groupdet.lift`;
+            after ``fill_gaps``, and read with the metric windows' symmetry and cut; log
+            E58). An inference setting: the network's training and its validation read
+            panoramas as pixels.
     """
 
     lstm_hidden: int = 32
@@ -117,6 +123,7 @@ class DetectorConfig(Validated):
     pixel_window_frames: int = 16
     pixel_window_seconds: float | None = None
     pixel_distance_frames: str = "union"
+    panorama_lift: str = "none"
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -138,6 +145,7 @@ class DetectorConfig(Validated):
         "pixel_window_frames": [Interval(int, 2, None)],
         "pixel_window_seconds": [None, Interval(float, 0, None, closed="neither")],
         "pixel_distance_frames": [Options("union", "shared")],
+        "panorama_lift": [Options("none", "ground")],
     }
 
     def check(self) -> None:

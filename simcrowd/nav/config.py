@@ -65,8 +65,12 @@ __all__ = [
 #: episodes a scene from seed 500000) it gave 261 successes of 300 and 30 collisions, against
 #: 255 and 41 with the rise (benchmarks/results/sim_to_real_log.md, E55). Those are the seeds
 #: it was chosen on. On fresh seeds 610000-610059 the two are level: 254 against 251, with
-#: 40 collisions each (docs/logs/nav-grouper-fresh-rule.md).
-NAV_GROUPER = "pretrained#pixel_halving@0"
+#: 40 collisions each (docs/logs/nav-grouper-fresh-rule.md). It reads the robot's panorama
+#: in pixels (``#lift=none``): the shipped detector reads panoramas on the ground plane since
+#: log E58, which on fresh navigation seeds 620000-620059 gave 247 successes against 258 in
+#: pixels; the robot's own motion moves every lifted track, and the network learnt the ground
+#: plane from still cameras.
+NAV_GROUPER = "pretrained#pixel_halving@0#lift=none"
 
 
 def _real(v: Any) -> bool:

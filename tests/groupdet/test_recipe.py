@@ -66,6 +66,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
     recipe = recipe_from_text(MINIMAL)
     inference = ["linkage_cut", "fill_gaps", "pixel_linkage_cut", "pixel_cut_per_halving"]
     inference += ["pixel_window_frames", "pixel_window_seconds", "pixel_distance_frames"]
+    inference += ["panorama_lift"]
     assert set(recipe.model) == _names(DetectorConfig, inference) | {"ablation"}
     assert set(recipe.loss) == _names(LossConfig)
     assert set(recipe.optim) == _names(TrainConfig, ["seed", "loss", "augment", "k_mode"])
@@ -88,6 +89,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
         "pixel_window_seconds": None,
         "pixel_distance_frames": "union",
         "fill_gaps": 0.0,
+        "panorama_lift": "none",
         "score": "product",
     }
     # A recipe is immutable; its sections are copies.
@@ -237,13 +239,15 @@ def test_the_shipped_recipe_is_how_the_shipped_checkpoint_was_made():
     assert ckpt.config.pixel_linkage_cut == recipe.inference["pixel_linkage_cut"] == 0.45
     # Set after training by `groupdet tune`, which records what it changed and why.
     assert ckpt.config.pixel_cut_per_halving == recipe.inference["pixel_cut_per_halving"] == 0.1
-    gaps, cut, short, seconds = prov["inference_set"]
+    assert ckpt.config.panorama_lift == recipe.inference["panorama_lift"] == "ground"
+    gaps, cut, short, seconds, lift = prov["inference_set"]
     assert gaps["from"]["fill_gaps"] == 0.0 and gaps["to"]["fill_gaps"] == float("inf")
     assert cut["to"]["pixel_linkage_cut"] == 0.45 and "E50" in cut["why"]
     assert short["to"]["pixel_cut_per_halving"] == 0.1 and "E52" in short["why"]
     assert ckpt.config.pixel_window_seconds == pytest.approx(16 / 7.5)
     assert seconds["to"]["pixel_window_seconds"] == ckpt.config.pixel_window_seconds
     assert "E53" in seconds["why"]
+    assert lift["to"]["panorama_lift"] == "ground" and "E58" in lift["why"]
 
 
 def test_training_from_a_recipe_is_bit_for_bit_the_train_call(tmp_path):

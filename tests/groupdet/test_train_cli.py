@@ -141,6 +141,8 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "inference.pixel_linkage_cut=0.45",
         "--set",
         "inference.pixel_cut_per_halving=0.2",
+        "--set",
+        "inference.panorama_lift=ground",
     ]
     assert main(argv + ["--why", "read it so", "--out", str(dst)]) == 0
     a, b = load_checkpoint(src), load_checkpoint(dst)
@@ -148,8 +150,15 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
     assert (a.config.fill_gaps, b.config.fill_gaps) == (0.0, 1.5)
     assert (a.config.pixel_linkage_cut, b.config.pixel_linkage_cut) == (None, 0.45)
     assert (a.config.pixel_cut_per_halving, b.config.pixel_cut_per_halving) == (0.0, 0.2)
+    assert (a.config.panorama_lift, b.config.panorama_lift) == ("none", "ground")
     assert a.score == "product" and _same_weights(src, dst)
-    untuned = replace(b.config, fill_gaps=0.0, pixel_linkage_cut=None, pixel_cut_per_halving=0.0)
+    untuned = replace(
+        b.config,
+        fill_gaps=0.0,
+        pixel_linkage_cut=None,
+        pixel_cut_per_halving=0.0,
+        panorama_lift="none",
+    )
     assert untuned == a.config
     assert Recipe(b.recipe).inference == {
         "k": "linkage",
@@ -161,6 +170,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "pixel_window_seconds": None,
         "pixel_distance_frames": "union",
         "fill_gaps": 1.5,
+        "panorama_lift": "ground",
         "score": "odds",
     }
     record = b.provenance["inference_set"][-1]
@@ -174,6 +184,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "pixel_window_frames": 16,
         "pixel_window_seconds": None,
         "pixel_distance_frames": "union",
+        "panorama_lift": "none",
         "score": "product",
     }
     assert record["to"]["symmetry"] == "ground" and record["why"] == "read it so"

@@ -33,20 +33,8 @@ MODELS = (
 EXPECTED_FAILURES = {
     (
         "crossing-groups-stay-apart",
-        "pretrained",
-    ): "joins a member of each group in 1 of 13 windows as they pass",
-    (
-        "crossing-groups-stay-apart",
         "baseline:giou",
     ): "puts all six in one group in the 2 windows where they pass",
-    (
-        "leaver-relabelled",
-        "pretrained",
-    ): "joined 2.67 s: pixel windows grouped at the cut 0.45 keep the leaver 1 s longer",
-    (
-        "standing-group-with-passers-by",
-        "pretrained",
-    ): "joins a passer-by to the standing group in 1 of 15 windows",
     (
         "standing-group-with-passers-by",
         "baseline:giou",
@@ -62,7 +50,14 @@ EXPECTED_FAILURES = {
     ): "whole-window distance: the leaver stays joined 3.7 s",
     ("leaver-relabelled", "baseline:threshold"): "whole-window distance and velocity: joined 2.7 s",
     ("leaver-relabelled", "baseline:coherent"): "coherent motion over the window: joined 2.7 s",
-    ("group-split-by-occluder", "pretrained"): "splits the standing group in 8 of 11 windows",
+    (
+        "pair-with-dropped-boxes",
+        "pretrained",
+    ): "read on the ground plane the pair walks 1.3 m apart: together in 3 of 7 windows",
+    (
+        "group-split-by-occluder",
+        "pretrained",
+    ): "on the ground plane the visible members stand 1.1-1.6 m apart and are never joined",
     (
         "group-split-by-occluder",
         "baseline:giou",

@@ -20,9 +20,9 @@ COLUMNS = ("G1", "G2", "G3", "G4", "G5+", "mAP")
 
 
 def _demo(tmp_path: Path, capsys, *args: str) -> dict[tuple[str, str], dict[str, float | None]]:
-    """Run a short campus demo; its score table as ``{(model, box source): {column: AP %}}``."""
+    """Run a short campus demo (8 s: 8 key frames); its score table as ``{(model, box source): {column: AP %}}``."""
     out = tmp_path / f"demo{len(list(tmp_path.iterdir()))}.png"
-    assert main(["demo", "--duration", "4", "--out", str(out), "--no-progress", *args]) == 0
+    assert main(["demo", "--duration", "8", "--out", str(out), "--no-progress", *args]) == 0
     text = capsys.readouterr().out
     lines = text.splitlines()
     head = next(i for i, line in enumerate(lines) if line.startswith("JRDB-Act AP (%)"))

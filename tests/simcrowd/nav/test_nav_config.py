@@ -295,3 +295,5 @@ def test_perceived_observations_group_without_the_short_window_rise():
     assert nav.cut_for("pixels", 1, 0.25) == nav.cut_for("pixels", 8, 0.25) == 0.45
     assert shipped.cut_for("pixels", 1, 0.25) > shipped.cut_for("pixels", 8, 0.25) > 0.45
     assert nav.net is not shipped.net and nav.config.linkage_cut == shipped.config.linkage_cut
+    # It reads the robot's panorama in pixels; the shipped detector on the ground (log E58).
+    assert (nav.config.panorama_lift, shipped.config.panorama_lift) == ("none", "ground")

@@ -1,0 +1,213 @@
+"""Panorama windows lifted to the ground plane: a 360-degree image read as a top view.
+
+In a 360-degree cylindrical panorama (JRDB's stitched image; ``simcrowd``'s
+``PanoramaCamera``) the geometry follows from the image width W alone: ``f = W / (2 pi)``
+pixels per radian, a box centred at column u is at bearing ``phi = (W / 2 - u) / f`` from the
+camera's forward direction, and an upright person of height H at ground distance rho has a
+box ``f H / rho`` pixels tall, whatever the camera's height and the horizon row (the top is
+at ``cy - f (H - h_cam) / rho``, the feet at ``cy + f h_cam / rho``). So a person's place on the
+ground, in the camera's frame, is ``(rho cos phi, rho sin phi)`` meters with
+``rho = f H / h``, H read as :data:`PERSON_HEIGHT_M`.
+
+Read in the image, a stranger at the same bearing 1.5-2.5 m deeper is a small box inside a
+nearer one, and a neighbour at the same depth is a box beside it: the image makes depth
+neighbours of strangers. Read on the ground, the window is what a top view (the ETH/UCY
+scenes, the simulator's world view) shows, with the range's error: a person 10 % taller or
+shorter than H reads 10 % farther or nearer, and box jitter moves the range by its relative
+size (6 % a frame on the ``jrdb-like`` preset: 0.5 m at 8 m, which from frame to frame reads
+as walking), which :func:`lift_panorama` removes by reading each kept frame's range from a
+least-squares line of the person's log box height against time over the window.
+
+:func:`lift_panorama` returns a metric window, as the ETH/UCY world mode gives it: 0.6 m
+footprints (:data:`FOOTPRINT_M`) centred on the lifted positions, its frames every
+``step_seconds`` back from the key frame (the metric windows' 0.4 s) and padded with leading
+frames in which nobody is seen to ``frames`` (their 15), so that a network trained on top
+views reads it as one. The detector applies it where its inference setting
+``DetectorConfig.panorama_lift`` is ``"ground"`` (``groupdet.detector``). Pinhole and other
+non-wrapping pixel windows are returned unchanged: their focal length is not in a window.
+A robot-mounted camera's motion is not removed: positions are in the camera's frame at each
+frame, as its pixels were.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from .tracks import TrackWindow
+
+__all__ = [
+    "FOOTPRINT_M",
+    "PERSON_HEIGHT_M",
+    "PANORAMA_LIFTS",
+    "lift_panorama",
+    "ground_positions",
+]
+
+#: The side of the square footprint a lifted box gets, meters (the ETH/UCY world mode's).
+FOOTPRINT_M = 0.6
+#: The height a person is read as, meters.
+PERSON_HEIGHT_M = 1.7
+#: Height over width of a person's box where a window has no box uncut by the image edge.
+DEFAULT_HEIGHT_RATIO = 3.4
+#: How a kept frame's range is read (:func:`lift_panorama`).
+RANGE_FITS = ("line", "mean")
+#: ``DetectorConfig.panorama_lift`` values: ``none`` (read the image) or ``ground``.
+PANORAMA_LIFTS = ("none", "ground")
+
+
+def ground_positions(window: TrackWindow, person_height: float = PERSON_HEIGHT_M) -> np.ndarray:
+    """``float64[n, T, 2]`` ground positions (meters, camera frame: x forward, y to the left)
+    of a panorama window's boxes, NaN where absent.
+
+    A box cut by the image's top or bottom edge (a person near the camera) takes its height
+    from its width times the window's median height-to-width ratio of its uncut boxes.
+
+    Raises:
+        ValueError: ``window`` is not a wrapping pixel window.
+    """
+    return _positions_and_log_heights(window, person_height)[0]
+
+
+def _positions_and_log_heights(window: TrackWindow, person_height: float):
+    if window.units != "pixels" or not window.wrap or window.image_size is None:
+        raise ValueError("lift: expected a wrapping (360-degree panorama) pixel window")
+    W, H = (float(v) for v in window.image_size)
+    f = W / (2 * math.pi)
+    b = window.boxes.astype(np.float64)
+    p = window.present
+    width = b[..., 2] - b[..., 0]
+    height = b[..., 3] - b[..., 1]
+    cut = p & ((b[..., 1] <= 0.5) | (b[..., 3] >= H - 1.0))
+    uncut = p & ~cut & (width > 0) & (height > 0)
+    ratio = float(np.median(height[uncut] / width[uncut])) if uncut.any() else DEFAULT_HEIGHT_RATIO
+    h = np.where(cut, np.maximum(height, width * ratio), height)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_h = np.where(p & (h > 0), np.log(np.where(h > 0, h, 1.0)), np.nan)
+        phi = (W / 2 - (b[..., 0] + b[..., 2]) / 2) / f
+        rho = f * person_height / np.exp(log_h)
+    pos = np.stack([rho * np.cos(phi), rho * np.sin(phi)], axis=-1)
+    return pos, log_h, phi, f
+
+
+def _kept_frames(window: TrackWindow, step_seconds: float) -> np.ndarray:
+    """Indices of the key frame and of the frames ``step_seconds``, 2 ``step_seconds``, ...
+    before it (each the nearest within half a frame step); every frame without ``fps``."""
+    T = window.T
+    if window.fps is None or T < 2:
+        return np.arange(T)
+    times = (window.frames - window.frames[-1]) / float(window.fps)
+    half = float(np.median(np.diff(times))) / 2 + 1e-9
+    kept: list[int] = []
+    j = 0
+    while True:
+        target = -j * step_seconds
+        k = int(np.argmin(np.abs(times - target)))
+        if abs(times[k] - target) > half or (kept and k >= kept[-1]):
+            break
+        kept.append(k)
+        j += 1
+    return np.array(kept[::-1], dtype=np.int64)
+
+
+def _line_log_heights(log_h: np.ndarray, p: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``float64[n, T]``: per person, the least-squares line of ``log_h`` against ``times``
+    over the frames ``p`` marks, evaluated at every frame (the mean under 3 frames)."""
+    w = p.astype(np.float64)
+    y = np.where(p, log_h, 0.0)
+    count = w.sum(axis=1)
+    safe = np.maximum(count, 1.0)
+    t_mean = (w * times).sum(axis=1) / safe
+    y_mean = y.sum(axis=1) / safe
+    dt = np.where(p, times - t_mean[:, None], 0.0)
+    var = (dt * dt).sum(axis=1)
+    cov = (dt * (y - y_mean[:, None] * w)).sum(axis=1)
+    slope = np.where((count >= 3) & (var > 0), cov / np.where(var > 0, var, 1.0), 0.0)
+    return y_mean[:, None] + slope[:, None] * (times[None, :] - t_mean[:, None])
+
+
+def lift_panorama(
+    window: TrackWindow,
+    *,
+    person_height: float = PERSON_HEIGHT_M,
+    step_seconds: float = 0.4,
+    frames: int = 15,
+    range_seconds: float = 0.2,
+    range_fit: str = "line",
+) -> TrackWindow:
+    """A 360-degree panorama window as a metric one (the module docstring); any other window
+    unchanged.
+
+    Args:
+        window: n people over T frames; lifted if ``units == "pixels"`` and ``wrap``.
+        person_height: meters a box's height is read as.
+        step_seconds: seconds between the lifted window's frames, back from the key frame
+            (nearest frames within half a frame step; every frame if the window has no fps).
+        frames: the lifted window's length: padded at the front with frames in which nobody
+            is seen (frame indices continuing the step backwards), never cut.
+        range_fit: ``"line"`` (the default; log E59): a kept frame's range is read from a
+            least-squares line of log box height against time over every frame of the window
+            the person is seen in (their mean where fewer than 3 are); ``"mean"``: from the
+            mean log box height over the frames within ``range_seconds`` of it (log E58).
+        range_seconds: see ``range_fit="mean"`` (0: the kept frame's own box).
+
+    Returns:
+        A ``units="meters"`` window with the same people, ids, groups and key-frame scores:
+        boxes ``float32[n, T', 4]`` (0.6 m footprints), ``T' = max(frames, kept frames)``.
+    """
+    if window.units != "pixels" or not window.wrap or window.n == 0:
+        return window
+    pos, log_h, phi, f = _positions_and_log_heights(window, person_height)
+    kept = _kept_frames(window, step_seconds)
+    p = window.present
+    if range_fit not in RANGE_FITS:
+        raise ValueError(
+            f"lift_panorama: range_fit: expected one of {RANGE_FITS}, got {range_fit!r}"
+        )
+    if range_fit == "line" and window.fps is not None and window.T > 1:
+        times = (window.frames - window.frames[-1]) / float(window.fps)
+        rho = f * person_height / np.exp(_line_log_heights(log_h, p, times)[:, kept])
+        ph = phi[:, kept]
+        xy = np.stack([rho * np.cos(ph), rho * np.sin(ph)], axis=-1)
+    elif range_seconds > 0 and window.fps is not None and window.T > 1:
+        times = (window.frames - window.frames[-1]) / float(window.fps)
+        rows = []
+        for k in kept:
+            near = np.abs(times - times[k]) <= range_seconds + 1e-9
+            v = np.where(p[:, near], log_h[:, near], 0.0)
+            count = p[:, near].sum(axis=1)
+            rows.append(np.where(count > 0, v.sum(axis=1) / np.maximum(count, 1), np.nan))
+        rho = f * person_height / np.exp(np.stack(rows, axis=1))
+        ph = phi[:, kept]
+        xy = np.stack([rho * np.cos(ph), rho * np.sin(ph)], axis=-1)
+    else:
+        xy = pos[:, kept]
+    present = p[:, kept]
+    half = FOOTPRINT_M / 2
+    boxes = np.concatenate([xy - half, xy + half], axis=-1)
+    boxes[~present] = np.nan
+    out_frames = window.frames[kept]
+    scores = None if window.scores is None else window.scores[:, kept]
+    extra = frames - len(kept)
+    if extra > 0:
+        stride = int(np.median(np.diff(out_frames))) if len(out_frames) > 1 else 1
+        lead = out_frames[0] - stride * np.arange(extra, 0, -1)
+        out_frames = np.concatenate([lead, out_frames])
+        boxes = np.concatenate([np.full((window.n, extra, 4), np.nan), boxes], axis=1)
+        present = np.concatenate([np.zeros((window.n, extra), bool), present], axis=1)
+        if scores is not None:
+            pad = np.full((window.n, extra), np.nan, np.float32)
+            scores = np.concatenate([pad, scores], axis=1)
+    return replace(
+        window,
+        boxes=boxes.astype(np.float32),
+        present=present,
+        frames=out_frames,
+        scores=scores,
+        image_size=None,
+        wrap=False,
+        units="meters",
+        key_frame=int(out_frames[-1]),
+    )
