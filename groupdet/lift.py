@@ -12,11 +12,16 @@ ground, in the camera's frame, is ``(rho cos phi, rho sin phi)`` meters with
 Read in the image, a stranger at the same bearing 1.5-2.5 m deeper is a small box inside a
 nearer one, and a neighbour at the same depth is a box beside it: the image makes depth
 neighbours of strangers. Read on the ground, the window is what a top view (the ETH/UCY
-scenes, the simulator's world view) shows, with the range's error: a person 10 % taller or
-shorter than H reads 10 % farther or nearer, and box jitter moves the range by its relative
-size (6 % a frame on the ``jrdb-like`` preset: 0.5 m at 8 m, which from frame to frame reads
-as walking), which :func:`lift_panorama` removes by reading each kept frame's range from a
-least-squares line of the person's log box height against time over the window.
+scenes, the simulator's world view) shows, with the range's two errors:
+
+- a person 10 % taller or shorter than H reads 10 % farther or nearer. The feet row tells a
+  person's height: in a level panorama ``(y2 - cy) / h = h_cam / H`` whatever the range, so
+  :func:`height_ratios` reads each person's height against the window's average person from
+  the frames whose feet are in the image (log E60);
+- box jitter moves the range by its relative size (6 % a frame on the ``jrdb-like`` preset:
+  0.5 m at 8 m, which from frame to frame reads as walking), which :func:`lift_panorama`
+  removes by reading each kept frame's range from a least-squares line of the person's log
+  box height against time over the window (log E59).
 
 :func:`lift_panorama` returns a metric window, as the ETH/UCY world mode gives it: 0.6 m
 footprints (:data:`FOOTPRINT_M`) centred on the lifted positions, its frames every
@@ -44,6 +49,7 @@ __all__ = [
     "PANORAMA_LIFTS",
     "lift_panorama",
     "ground_positions",
+    "height_ratios",
 ]
 
 #: The side of the square footprint a lifted box gets, meters (the ETH/UCY world mode's).
@@ -54,6 +60,12 @@ PERSON_HEIGHT_M = 1.7
 DEFAULT_HEIGHT_RATIO = 3.4
 #: How a kept frame's range is read (:func:`lift_panorama`).
 RANGE_FITS = ("line", "mean")
+#: How a person's height is read (:func:`lift_panorama`).
+HEIGHTS = ("prior", "calibrated", "calibrated-mid")
+#: The spread of adults' log height about its mean (0.09 m sd at 1.7 m).
+LOG_HEIGHT_SD = 0.053
+#: Calibrated heights are kept in this range, meters.
+HEIGHT_RANGE_M = (1.45, 2.0)
 #: ``DetectorConfig.panorama_lift`` values: ``none`` (read the image) or ``ground``.
 PANORAMA_LIFTS = ("none", "ground")
 
@@ -90,6 +102,61 @@ def _positions_and_log_heights(window: TrackWindow, person_height: float):
         rho = f * person_height / np.exp(log_h)
     pos = np.stack([rho * np.cos(phi), rho * np.sin(phi)], axis=-1)
     return pos, log_h, phi, f
+
+
+def height_ratios(
+    window: TrackWindow, person_height: float = PERSON_HEIGHT_M, fit_horizon: bool = True
+) -> np.ndarray:
+    """``float64[n]``: each person's log height over ``person_height``, from the feet row.
+
+    In a level cylindrical panorama a box's feet row is ``y2 = cy + f h_cam / rho`` and its
+    height ``h = f H / rho``, so ``(y2 - cy) / h = h_cam / H``. The window's boxes whose feet
+    are in the image give ``y2 = cy + s h`` by least squares (cy the horizon row, s for the
+    average person), or, where their heights span less than a ratio 1.3 or they are fewer
+    than 8 (or ``fit_horizon`` is false), cy the image's middle row and s the median of
+    ``(y2 - cy) / h``. A person's ratio
+    ``log(s h / (y2 - cy))`` over the frames its feet are more than a fifth of its box height
+    below cy: their median, shrunk towards 0 by its precision against the spread of adults'
+    heights (:data:`LOG_HEIGHT_SD`), and kept within :data:`HEIGHT_RANGE_M`; 0 for a person
+    with no such frame.
+    """
+    n = window.n
+    out = np.zeros(n)
+    if n == 0:
+        return out
+    H_img = float(window.image_size[1])
+    b = window.boxes.astype(np.float64)
+    p = window.present
+    h = b[..., 3] - b[..., 1]
+    y2 = b[..., 3]
+    uncut = p & (b[..., 1] > 0.5) & (y2 < H_img - 1.0) & (h > 0)
+    if not uncut.any():
+        return out
+    hs, ys = h[uncut], y2[uncut]
+    cy, slope = H_img / 2, None
+    if fit_horizon and hs.size >= 8 and hs.max() >= 1.3 * hs.min():
+        a, c = np.polyfit(hs, ys, 1)
+        if a > 0:
+            slope, cy = float(a), float(c)
+    if slope is None:
+        ratio = (ys - cy) / hs
+        slope = float(np.median(ratio))
+        if not slope > 0:
+            return out
+    feet = uncut & (y2 - cy > 0.2 * h)
+    lo, hi = (math.log(v / person_height) for v in HEIGHT_RANGE_M)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.log(slope * h / (y2 - cy))
+    for i in range(n):
+        v = r[i, feet[i]]
+        if v.size == 0:
+            continue
+        med = float(np.median(v))
+        sd = 1.4826 * float(np.median(np.abs(v - med))) if v.size >= 3 else 0.2
+        var = (math.pi / 2) * sd * sd / v.size
+        w = LOG_HEIGHT_SD**2 / (LOG_HEIGHT_SD**2 + var)
+        out[i] = min(hi, max(lo, w * med))
+    return out
 
 
 def _kept_frames(window: TrackWindow, step_seconds: float) -> np.ndarray:
@@ -136,6 +203,7 @@ def lift_panorama(
     frames: int = 15,
     range_seconds: float = 0.2,
     range_fit: str = "line",
+    height: str = "calibrated-mid",
 ) -> TrackWindow:
     """A 360-degree panorama window as a metric one (the module docstring); any other window
     unchanged.
@@ -152,6 +220,11 @@ def lift_panorama(
             the person is seen in (their mean where fewer than 3 are); ``"mean"``: from the
             mean log box height over the frames within ``range_seconds`` of it (log E58).
         range_seconds: see ``range_fit="mean"`` (0: the kept frame's own box).
+        height: ``"calibrated-mid"`` (the default; log E60): each person's height from the
+            feet row (:func:`height_ratios`) with the horizon at the image's middle row, as a
+            level panorama has it; ``"calibrated"``: the same with the horizon row fitted to
+            the window's boxes (for a panorama whose horizon is elsewhere); ``"prior"``: every
+            person ``person_height`` tall.
 
     Returns:
         A ``units="meters"`` window with the same people, ids, groups and key-frame scores:
@@ -159,7 +232,15 @@ def lift_panorama(
     """
     if window.units != "pixels" or not window.wrap or window.n == 0:
         return window
+    if height not in HEIGHTS:
+        raise ValueError(f"lift_panorama: height: expected one of {HEIGHTS}, got {height!r}")
     pos, log_h, phi, f = _positions_and_log_heights(window, person_height)
+    if height != "prior":
+        # rho = f H_i / h = f H exp(r_i) / h: the person's box reads as exp(-r_i) times as tall.
+        ratios = height_ratios(window, person_height, fit_horizon=height == "calibrated")
+        log_h = log_h - ratios[:, None]
+        rho_all = f * person_height / np.exp(log_h)
+        pos = np.stack([rho_all * np.cos(phi), rho_all * np.sin(phi)], axis=-1)
     kept = _kept_frames(window, step_seconds)
     p = window.present
     if range_fit not in RANGE_FITS:

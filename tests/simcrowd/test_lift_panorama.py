@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from groupdet.lift import FOOTPRINT_M, ground_positions, lift_panorama
+from groupdet.lift import FOOTPRINT_M, ground_positions, height_ratios, lift_panorama
 from groupdet.tracks import TrackWindow
 from simcrowd.sensors.cameras import project_rows
 from simcrowd.sensors.config import PanoramaCamera, RobotPose
@@ -176,3 +176,59 @@ def test_other_windows_are_not_lifted():
         wrap=False,
     )
     assert lift_panorama(flat) is flat
+
+
+def _heights_scene(cam):
+    """Seven still people of 1.5-1.9 m (median 1.7) at 3.5-9 m around ``cam``'s pose."""
+    rng = np.random.default_rng(21)
+    angles = rng.uniform(-math.pi, math.pi, 7)
+    ranges = np.array([3.5, 4.5, 5.5, 6.0, 7.0, 8.0, 9.0])
+    pos = [2.0, -1.0] + ranges[:, None] * np.stack([np.cos(angles), np.sin(angles)], 1)
+    heights = np.array([1.5, 1.6, 1.7, 1.7, 1.7, 1.8, 1.9])
+    proj = project_rows(cam, pos, np.full(7, 0.25), heights, 2.0, -1.0, 0.7)
+    w = TrackWindow(
+        boxes=np.repeat(proj.boxes[:, None], 3, axis=1).astype(np.float32),
+        present=np.ones((7, 3), bool),
+        person_ids=np.arange(7),
+        frames=np.array([0, 2, 4]),
+        fps=15.0,
+        image_size=cam.image_size,
+        wrap=True,
+    )
+    return w, pos, heights
+
+
+def _key_centres(w):
+    return (w.boxes[:, -1, :2] + w.boxes[:, -1, 2:]) / 2
+
+
+def test_each_persons_height_is_read_from_the_feet_row():
+    w, pos, heights = _heights_scene(CAM)
+    np.testing.assert_allclose(
+        1.7 * np.exp(height_ratios(w, fit_horizon=False)), heights, atol=2e-3
+    )
+    truth = _camera_frame(pos)
+    err_cal = np.linalg.norm(_key_centres(lift_panorama(w)) - truth, axis=1)
+    err_prior = np.linalg.norm(_key_centres(lift_panorama(w, height="prior")) - truth, axis=1)
+    assert err_cal.max() < 0.03
+    # Read as 1.7 m tall, the 1.5 m person is placed 13 % too far.
+    assert err_prior[0] > 0.1 * np.linalg.norm(truth[0])
+
+
+def test_the_fitted_horizon_does_not_depend_on_where_the_horizon_is():
+    """``calibrated`` fits the horizon row to the window's boxes, so moving the horizon moves
+    nothing; ``calibrated-mid`` (the default) assumes the middle row and is exact there, and
+    off by the horizon's offset elsewhere."""
+
+    def errors(cy):
+        cam = PanoramaCamera(mount="world", pose=RobotPose(2.0, -1.0, 0.7), cy=cy)
+        w, pos, _ = _heights_scene(cam)
+        truth = _camera_frame(pos)
+        return {
+            mode: np.linalg.norm(_key_centres(lift_panorama(w, height=mode)) - truth, axis=1)
+            for mode in ("calibrated", "calibrated-mid")
+        }
+
+    middle, off = errors(240.0), errors(200.0)
+    np.testing.assert_allclose(middle["calibrated"], off["calibrated"], atol=1e-3)
+    assert middle["calibrated-mid"].max() < 0.03 < off["calibrated-mid"].mean()
