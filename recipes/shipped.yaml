@@ -12,9 +12,10 @@
 # 0.1 higher for each halving of a pixel window's history below the network's 2.13 s (16
 # frames at 7.5 Hz; log E52-E53: the network joins more in short pixel windows); the shipped
 # run had both set afterwards by groupdet tune, which changes no weight; 360-degree
-# panorama windows are read on the ground plane (panorama_lift, log E58: lifted to 0.6 m
-# footprints every 0.4 s and read as the metric windows are; training and its selection
-# read them as pixels, so the weights are those the recipe trains). Keys left
+# panorama windows are read on the ground plane (panorama_lift, log E58-E60: each person's
+# height from the feet row, lifted to 0.6 m footprints every 0.4 s and read as the metric
+# windows are; training and its selection read them as pixels, so the weights are those the
+# recipe trains). Keys left
 # out take their defaults (the paper's; docs/recipes.md).
 #
 #   benchmarks/make_training_data.sh runs/simdata 2 shipped    # the simulated data

@@ -67,9 +67,10 @@ __all__ = [
 #: it was chosen on. On fresh seeds 610000-610059 the two are level: 254 against 251, with
 #: 40 collisions each (docs/logs/nav-grouper-fresh-rule.md). It reads the robot's panorama
 #: in pixels (``#lift=none``): the shipped detector reads panoramas on the ground plane since
-#: log E58, which on fresh navigation seeds 620000-620059 gave 247 successes against 258 in
-#: pixels; the robot's own motion moves every lifted track, and the network learnt the ground
-#: plane from still cameras.
+#: log E58. On fresh navigation seeds each lift lost: 247 successes against 258 (E58, seeds
+#: 620000-620059), 242 against 250 (E59, 630000-), 241 against 249 (E60, 640000-;
+#: docs/logs/nav-grouper-lift-heights-rule.md). The robot's own motion moves every lifted
+#: track.
 NAV_GROUPER = "pretrained#pixel_halving@0#lift=none"
 
 

@@ -51,9 +51,9 @@ EXPECTED_FAILURES = {
     ("leaver-relabelled", "baseline:threshold"): "whole-window distance and velocity: joined 2.7 s",
     ("leaver-relabelled", "baseline:coherent"): "coherent motion over the window: joined 2.7 s",
     (
-        "pair-with-dropped-boxes",
+        "leaver-relabelled",
         "pretrained",
-    ): "read on the ground plane the pair walks 1.3 m apart: together in 3 of 7 windows",
+    ): "joined 2.67 s, as threshold and coherent: the window still holds the walk together",
     (
         "group-split-by-occluder",
         "pretrained",
