@@ -5,7 +5,10 @@ inputs ``x`` float32 ``[1, n, T, C]`` (C = 5, or 9 with ``pixel_frame="both"``),
 ``[1, n]`` (see :mod:`groupdet.nn.features` to build them from a track window), outputs
 ``affinity`` float32 ``[1, n, n]`` (the sigmoid is included) and ``count`` float32 ``[1]``;
 n and T are dynamic. Spectral clustering stays outside (numpy:
-:func:`groupdet.clustering.spectral_clustering`).
+:func:`groupdet.clustering.spectral_clustering`), and so does the detector's reading of a
+window before the network (missed boxes filled in, a panorama lifted to the ground plane,
+the ground symmetry's images: :meth:`groupdet.detector.Detector.read_as`, then
+:func:`groupdet.symmetry.view_features`).
 
 Exporting needs the ``onnx`` package, an optional dependency: ``pip install -e ".[onnx]"``
 (the ``onnx`` extra, which also brings ``onnxruntime`` to run the graph).

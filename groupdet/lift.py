@@ -147,15 +147,17 @@ def height_ratios(
     lo, hi = (math.log(v / person_height) for v in HEIGHT_RANGE_M)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.log(slope * h / (y2 - cy))
-    for i in range(n):
-        v = r[i, feet[i]]
-        if v.size == 0:
-            continue
-        med = float(np.median(v))
-        sd = 1.4826 * float(np.median(np.abs(v - med))) if v.size >= 3 else 0.2
-        var = (math.pi / 2) * sd * sd / v.size
-        w = LOG_HEIGHT_SD**2 / (LOG_HEIGHT_SD**2 + var)
-        out[i] = min(hi, max(lo, w * med))
+    count = feet.sum(axis=1)
+    seen = count > 0
+    if not seen.any():
+        return out
+    v = np.where(feet, r, np.nan)[seen]
+    med = np.nanmedian(v, axis=1)
+    mad = np.nanmedian(np.abs(v - med[:, None]), axis=1)
+    sd = np.where(count[seen] >= 3, 1.4826 * mad, 0.2)
+    var = (math.pi / 2) * sd * sd / count[seen]
+    w = LOG_HEIGHT_SD**2 / (LOG_HEIGHT_SD**2 + var)
+    out[seen] = np.clip(w * med, lo, hi)
     return out
 
 

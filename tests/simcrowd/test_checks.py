@@ -53,7 +53,7 @@ EXPECTED_FAILURES = {
     (
         "leaver-relabelled",
         "pretrained",
-    ): "joined 2.67 s, as threshold and coherent: the window still holds the walk together",
+    ): "1.7 s after leaving its affinity to one mate is still .58: joined 2.67 s, as threshold",
     (
         "group-split-by-occluder",
         "pretrained",
