@@ -221,7 +221,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                     raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
                 mode = opt
         except ConfigError as exc:
-            raise SpecError(f"model spec {spec!r}: after '#': {exc.message}") from None
+            raise SpecError(f"model spec {spec!r}: after '#': {exc}") from None
     return InferenceOptions(mode, symmetry, cut, score, gaps, pixel_cut, halving, lift)
 
 

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
 
 from ..errors import ConfigError
+from ..lift import PANORAMA_LIFTS
 from ..params import BOOLEAN, Interval, Options, Validated, check_value
 
 __all__ = ["DetectorConfig", "ABLATIONS"]
@@ -145,7 +146,7 @@ class DetectorConfig(Validated):
         "pixel_window_frames": [Interval(int, 2, None)],
         "pixel_window_seconds": [None, Interval(float, 0, None, closed="neither")],
         "pixel_distance_frames": [Options("union", "shared")],
-        "panorama_lift": [Options("none", "ground")],
+        "panorama_lift": [Options(*PANORAMA_LIFTS)],
     }
 
     def check(self) -> None:

@@ -83,7 +83,7 @@ def test_options_are_read_once_for_every_learned_spec():
     )
     assert parse_checkpoint_spec("x.pt").inference() == InferenceOptions()
     for bad, message in (
-        ("pretrained#fast", "after '#': expected one of 'count'"),
+        ("pretrained#fast", "after '#': k mode: expected one of 'count'"),
         ("pretrained#count#eigengap", "given twice ('count' and 'eigengap')"),
         ("pretrained#linkage@1.5", "CUT a number in (0, 1)"),
         ("pretrained#symmetry=odd", "symmetry"),
