@@ -1,9 +1,13 @@
 """Data specs: one string naming a dataset, as the command line takes it (``--data SPEC``).
 
 =====================================================  ==========================================
-``jrdb:ROOT[:SPLIT]``                                   a JRDB-Act root (or a folder with
+``jrdb:ROOT[:SPLIT][:ground]``                          a JRDB-Act root (or a folder with
                                                         ``labels/``); SPLIT ``all`` (default),
-                                                        ``train``, ``val`` or ``test``
+                                                        ``train``, ``val`` or ``test``;
+                                                        ``ground``: every panorama window
+                                                        read on the ground plane (missed
+                                                        boxes filled in, then
+                                                        :func:`groupdet.lift.lift_panorama`)
 ``biwi:SCENE_DIR[:world|image[=HFILE]]``                an ETH/UCY scene folder; ``world``
                                                         (default, meters) or ``image`` boxes
                                                         through the homography HFILE (a name in
@@ -33,12 +37,13 @@ A training source may carry a sampling weight, ``SPEC@WEIGHT`` (a recipe's ``dat
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import ConfigError, SpecError
 from ..params import Interval, Options, check_value
-from ..tracks import BOX_SOURCES, Sample
+from ..lift import lift_panorama
+from ..tracks import BOX_SOURCES, Sample, fill_gaps
 from .biwi import UCY_SCENES, load_biwi, ucy_scene_dir
 from .jrdb import SPLITS, load_jrdb
 from .sources import DataSource, parse_plugin_spec
@@ -54,7 +59,7 @@ __all__ = [
 ]
 
 SPEC_FORMS = (
-    "jrdb:ROOT[:all|train|val|test]",
+    "jrdb:ROOT[:all|train|val|test][:ground]",
     "biwi:SCENE_DIR[:world|image[=HFILE]]",
     f"ucy:SCENE[:world|image[=HFILE]] with SCENE one of {', '.join(UCY_SCENES)}",
     "windows:FILE.npz or windows:FOLDER (its *.npz files)",
@@ -77,7 +82,7 @@ class DataSpec:
         split: JRDB split (``"all"`` for the other kinds).
         mode: ETH/UCY box mode, ``"world"`` or ``"image"`` (``"as written"`` for windows
             files, whose windows carry their units; ``"image"`` for JRDB, whose
-            boxes are pixels).
+            boxes are pixels, or ``"ground"`` for JRDB panoramas lifted to the ground plane).
         homography: ETH/UCY image mode: the homography file given, or None (the default rule).
         scene: the bundled scene name for ``ucy``, else None.
         source: a plugin's parsed source (:class:`~groupdet.datasets.sources.DataSource`),
@@ -99,7 +104,8 @@ class DataSpec:
         if self.kind == "ucy":
             return f"ucy:{self.scene}"
         if self.kind == "jrdb":
-            return f"jrdb:{self.path.name}:{self.split}"
+            lifted = ":ground" if self.mode == "ground" else ""
+            return f"jrdb:{self.path.name}:{self.split}{lifted}"
         if self.kind == "windows":
             return f"windows:{self.path.name}"
         if self.source is not None:
@@ -122,11 +128,15 @@ def parse_data_spec(spec: str) -> DataSpec:
             f"data spec {spec!r}: nothing after {kind!r}:; expected one of: {_choices()}"
         )
     if kind == "jrdb":
+        mode = "image"
+        head, sep, tail = rest.rpartition(":")
+        if sep and head and tail == "ground":
+            rest, mode = head, "ground"
         root, split = rest, "all"
         head, sep, tail = rest.rpartition(":")
         if sep and head and tail in _JRDB_SPLITS:
             root, split = head, tail
-        return DataSpec(text=spec, kind="jrdb", path=Path(root), split=split, mode="image")
+        return DataSpec(text=spec, kind="jrdb", path=Path(root), split=split, mode=mode)
     if kind in ("biwi", "ucy"):
         m = _SCENE_OPTION.match(rest)
         target, mode, hfile = m.group("path"), m.group("mode") or "world", m.group("hfile")
@@ -197,6 +207,25 @@ def parse_weighted_spec(text: str) -> WeightedSpec:
     return WeightedSpec(head, weight)
 
 
+def _lifted(sample: Sample) -> Sample:
+    """A JRDB sample with its window on the ground plane and its ground-truth boxes the
+    lifted window's key-frame boxes (matched by person id; the window's people are the
+    ground truth's with ``--boxes gt``)."""
+    window = lift_panorama(fill_gaps(sample.window))
+    if window is sample.window:
+        return sample
+    row = {int(pid): i for i, pid in enumerate(window.person_ids)}
+    try:
+        rows = [row[int(pid)] for pid in sample.gt.person_ids]
+    except KeyError as exc:
+        raise SpecError(
+            f"{sample.gt.sequence}, key frame {sample.gt.key_frame}: ground-truth person {exc} "
+            "has no track in the window, so it cannot be placed on the ground plane"
+        ) from None
+    gt = replace(sample.gt, boxes=window.boxes[rows, -1])
+    return replace(sample, window=window, gt=gt)
+
+
 def load_samples(
     spec: str | DataSpec,
     box_source: str = "gt",
@@ -235,7 +264,14 @@ def load_samples(
             )
         return parsed.source.samples("val")
     if parsed.kind == "jrdb":
-        return load_jrdb(parsed.path, split=parsed.split, box_source=box_source, progress=progress)
+        if parsed.mode == "ground" and box_source != "gt":
+            raise SpecError(
+                f"data spec {parsed.text!r}: the ground-plane reading needs --boxes gt (the key "
+                "frame's boxes are then the ground truth's); read detections with a detector's "
+                "#lift=ground instead"
+            )
+        samples = load_jrdb(parsed.path, split=parsed.split, box_source=box_source, progress=progress)
+        return [_lifted(s) for s in samples] if parsed.mode == "ground" else samples
     if parsed.kind == "windows":
         if box_source == "detections":
             raise SpecError(

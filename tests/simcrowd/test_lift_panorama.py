@@ -6,6 +6,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from groupdet.lift import FOOTPRINT_M, ground_positions, height_ratios, lift_panorama
 from groupdet.tracks import TrackWindow
@@ -232,3 +233,31 @@ def test_the_fitted_horizon_does_not_depend_on_where_the_horizon_is():
     middle, off = errors(240.0), errors(200.0)
     np.testing.assert_allclose(middle["calibrated"], off["calibrated"], atol=1e-3)
     assert middle["calibrated-mid"].max() < 0.03 < off["calibrated-mid"].mean()
+
+
+def test_a_jrdb_spec_read_on_the_ground_plane_is_the_lifting_detectors_input(tmp_path):
+    """``jrdb:ROOT:ground`` (for training and selection on lifted panoramas) gives the
+    windows a lifting detector reads, with the ground truth's key-frame boxes moved with
+    them; detections are refused (their boxes are not the ground truth's)."""
+    from groupdet.datasets.spec import load_samples
+    from groupdet.errors import SpecError
+    from groupdet.tracks import fill_gaps
+    from simcrowd.cli import main
+
+    out = tmp_path / "campus"
+    argv = ["generate", "campus", "--seeds", "3", "--duration", "6", "--formats", "jrdb"]
+    assert main(argv + ["--noise", "jrdb-like", "--out", str(out), "--no-progress"]) == 0
+    pixels = load_samples(f"jrdb:{out}")
+    lifted = load_samples(f"jrdb:{out}:ground")
+    assert pixels and len(lifted) == len(pixels)
+    for p, g in zip(pixels, lifted):
+        want = lift_panorama(fill_gaps(p.window))
+        assert g.window.units == "meters" and np.array_equal(
+            g.window.boxes, want.boxes, equal_nan=True
+        )
+        np.testing.assert_array_equal(g.gt.person_ids, p.gt.person_ids)
+        rows = [list(g.window.person_ids).index(i) for i in g.gt.person_ids]
+        np.testing.assert_array_equal(g.gt.boxes, g.window.boxes[rows, -1])
+        np.testing.assert_array_equal(g.gt.groups, p.gt.groups)
+    with pytest.raises(SpecError, match="needs --boxes gt"):
+        load_samples(f"jrdb:{out}:ground", box_source="detections")

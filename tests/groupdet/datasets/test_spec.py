@@ -26,6 +26,8 @@ from groupdet.errors import ConfigError, SpecError
         ("jrdb:/mnt/a:b/jrdb:test", "jrdb", "/mnt/a:b/jrdb", "test", "image", None),
         ("jrdb:/mnt/a:b/jrdb", "jrdb", "/mnt/a:b/jrdb", "all", "image", None),
         ("jrdb:runs/sim:train", "jrdb", "runs/sim", "train", "image", None),
+        ("jrdb:runs/sim:ground", "jrdb", "runs/sim", "all", "ground", None),
+        ("jrdb:/mnt/a:b/jrdb:val:ground", "jrdb", "/mnt/a:b/jrdb", "val", "ground", None),
         ("biwi:/d/eth", "biwi", "/d/eth", "all", "world", None),
         ("biwi:/d/eth:world", "biwi", "/d/eth", "all", "world", None),
         ("biwi:/d/x:y/hotel:image", "biwi", "/d/x:y/hotel", "all", "image", None),
