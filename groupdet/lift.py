@@ -152,13 +152,22 @@ def height_ratios(
     if not seen.any():
         return out
     v = np.where(feet, r, np.nan)[seen]
-    med = np.nanmedian(v, axis=1)
-    mad = np.nanmedian(np.abs(v - med[:, None]), axis=1)
+    c = count[seen]
+    med = _row_medians(v, c)
+    mad = _row_medians(np.abs(v - med[:, None]), c)
     sd = np.where(count[seen] >= 3, 1.4826 * mad, 0.2)
     var = (math.pi / 2) * sd * sd / count[seen]
     w = LOG_HEIGHT_SD**2 / (LOG_HEIGHT_SD**2 + var)
     out[seen] = np.clip(w * med, lo, hi)
     return out
+
+
+def _row_medians(v: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """The median of each row's ``count`` finite values (NaN elsewhere, ``count`` >= 1):
+    ``np.nanmedian(v, axis=1)``, without its masked arrays."""
+    s = np.sort(v, axis=1)  # NaN last
+    rows = np.arange(len(s))
+    return (s[rows, (count - 1) // 2] + s[rows, count // 2]) / 2
 
 
 def _kept_frames(window: TrackWindow, step_seconds: float) -> np.ndarray:
