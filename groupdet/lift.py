@@ -70,17 +70,27 @@ HEIGHT_RANGE_M = (1.45, 2.0)
 PANORAMA_LIFTS = ("none", "ground")
 
 
-def ground_positions(window: TrackWindow, person_height: float = PERSON_HEIGHT_M) -> np.ndarray:
+def ground_positions(
+    window: TrackWindow, person_height: float = PERSON_HEIGHT_M, height: str = "calibrated-mid"
+) -> np.ndarray:
     """``float64[n, T, 2]`` ground positions (meters, camera frame: x forward, y to the left)
-    of a panorama window's boxes, NaN where absent.
+    of a panorama window's boxes, frame by frame (no smoothing), NaN where absent.
 
     A box cut by the image's top or bottom edge (a person near the camera) takes its height
     from its width times the window's median height-to-width ratio of its uncut boxes.
+    ``height`` as in :func:`lift_panorama`.
 
     Raises:
-        ValueError: ``window`` is not a wrapping pixel window.
+        ValueError: ``window`` is not a wrapping pixel window, or ``height`` is unknown.
     """
-    return _positions_and_log_heights(window, person_height)[0]
+    if height not in HEIGHTS:
+        raise ValueError(f"ground_positions: height: expected one of {HEIGHTS}, got {height!r}")
+    pos, log_h, phi, f = _positions_and_log_heights(window, person_height)
+    if height == "prior":
+        return pos
+    ratios = height_ratios(window, person_height, fit_horizon=height == "calibrated")
+    rho = f * person_height * np.exp(ratios[:, None]) / np.exp(log_h)
+    return np.stack([rho * np.cos(phi), rho * np.sin(phi)], axis=-1)
 
 
 def _positions_and_log_heights(window: TrackWindow, person_height: float):
