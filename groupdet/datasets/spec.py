@@ -41,8 +41,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import ConfigError, SpecError
-from ..params import Interval, Options, check_value
 from ..lift import lift_panorama
+from ..params import Interval, Options, check_value
 from ..tracks import BOX_SOURCES, Sample, fill_gaps
 from .biwi import UCY_SCENES, load_biwi, ucy_scene_dir
 from .jrdb import SPLITS, load_jrdb
