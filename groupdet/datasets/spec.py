@@ -270,7 +270,9 @@ def load_samples(
                 "frame's boxes are then the ground truth's); read detections with a detector's "
                 "#lift=ground instead"
             )
-        samples = load_jrdb(parsed.path, split=parsed.split, box_source=box_source, progress=progress)
+        samples = load_jrdb(
+            parsed.path, split=parsed.split, box_source=box_source, progress=progress
+        )
         return [_lifted(s) for s in samples] if parsed.mode == "ground" else samples
     if parsed.kind == "windows":
         if box_source == "detections":
