@@ -83,17 +83,28 @@ def ground_positions(
     Raises:
         ValueError: ``window`` is not a wrapping pixel window, or ``height`` is unknown.
     """
-    if height not in HEIGHTS:
-        raise ValueError(f"ground_positions: height: expected one of {HEIGHTS}, got {height!r}")
-    pos, log_h, phi, f = _positions_and_log_heights(window, person_height)
-    if height == "prior":
-        return pos
-    ratios = height_ratios(window, person_height, fit_horizon=height == "calibrated")
-    rho = f * person_height * np.exp(ratios[:, None]) / np.exp(log_h)
+    _check_option("ground_positions", "height", height, HEIGHTS)
+    log_h, phi, f = _log_heights(window, person_height, height)
+    return _ground_xy(f * person_height, log_h, phi)
+
+
+def _check_option(who: str, name: str, value: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ValueError(f"{who}: {name}: expected one of {choices}, got {value!r}")
+
+
+def _ground_xy(fh: float, log_h: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """``float64[..., 2]``: the ground places of boxes ``exp(log_h)`` pixels tall at bearings
+    ``phi`` (radians), ``fh`` the focal length times the height they are read as."""
+    rho = fh / np.exp(log_h)
     return np.stack([rho * np.cos(phi), rho * np.sin(phi)], axis=-1)
 
 
-def _positions_and_log_heights(window: TrackWindow, person_height: float):
+def _log_heights(window: TrackWindow, person_height: float, height: str):
+    """``(log_h float64[n, T], phi float64[n, T], f)``: each box's log height (NaN where
+    absent; a box cut by the image's edge from its width, see :func:`ground_positions`),
+    less the person's log height ratio unless ``height`` is ``"prior"`` (so that
+    ``f person_height / exp(log_h)`` is the range), its bearing and the focal length."""
     if window.units != "pixels" or not window.wrap or window.image_size is None:
         raise ValueError("lift: expected a wrapping (360-degree panorama) pixel window")
     W, H = (float(v) for v in window.image_size)
@@ -101,17 +112,18 @@ def _positions_and_log_heights(window: TrackWindow, person_height: float):
     b = window.boxes.astype(np.float64)
     p = window.present
     width = b[..., 2] - b[..., 0]
-    height = b[..., 3] - b[..., 1]
+    box_h = b[..., 3] - b[..., 1]
     cut = p & ((b[..., 1] <= 0.5) | (b[..., 3] >= H - 1.0))
-    uncut = p & ~cut & (width > 0) & (height > 0)
-    ratio = float(np.median(height[uncut] / width[uncut])) if uncut.any() else DEFAULT_HEIGHT_RATIO
-    h = np.where(cut, np.maximum(height, width * ratio), height)
+    uncut = p & ~cut & (width > 0) & (box_h > 0)
+    ratio = float(np.median(box_h[uncut] / width[uncut])) if uncut.any() else DEFAULT_HEIGHT_RATIO
+    h = np.where(cut, np.maximum(box_h, width * ratio), box_h)
     with np.errstate(divide="ignore", invalid="ignore"):
         log_h = np.where(p & (h > 0), np.log(np.where(h > 0, h, 1.0)), np.nan)
-        phi = (W / 2 - (b[..., 0] + b[..., 2]) / 2) / f
-        rho = f * person_height / np.exp(log_h)
-    pos = np.stack([rho * np.cos(phi), rho * np.sin(phi)], axis=-1)
-    return pos, log_h, phi, f
+    phi = (W / 2 - (b[..., 0] + b[..., 2]) / 2) / f
+    if height != "prior":
+        # rho = f H_i / h = f H exp(r_i) / h: the person's box reads as exp(-r_i) times as tall.
+        log_h = log_h - height_ratios(window, person_height, height == "calibrated")[:, None]
+    return log_h, phi, f
 
 
 def height_ratios(
@@ -165,8 +177,8 @@ def height_ratios(
     c = count[seen]
     med = _row_medians(v, c)
     mad = _row_medians(np.abs(v - med[:, None]), c)
-    sd = np.where(count[seen] >= 3, 1.4826 * mad, 0.2)
-    var = (math.pi / 2) * sd * sd / count[seen]
+    sd = np.where(c >= 3, 1.4826 * mad, 0.2)
+    var = (math.pi / 2) * sd * sd / c
     w = LOG_HEIGHT_SD**2 / (LOG_HEIGHT_SD**2 + var)
     out[seen] = np.clip(w * med, lo, hi)
     return out
@@ -216,6 +228,17 @@ def _line_log_heights(log_h: np.ndarray, p: np.ndarray, times: np.ndarray) -> np
     return y_mean[:, None] + slope[:, None] * (times[None, :] - t_mean[:, None])
 
 
+def _mean_near(
+    log_h: np.ndarray, p: np.ndarray, times: np.ndarray, t: float, seconds: float
+) -> np.ndarray:
+    """``float64[n]``: each person's mean ``log_h`` over the frames within ``seconds`` of
+    ``t`` they are seen in (NaN where none)."""
+    near = np.abs(times - t) <= seconds + 1e-9
+    count = p[:, near].sum(axis=1)
+    total = np.where(p[:, near], log_h[:, near], 0.0).sum(axis=1)
+    return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
 def lift_panorama(
     window: TrackWindow,
     *,
@@ -253,39 +276,22 @@ def lift_panorama(
     """
     if window.units != "pixels" or not window.wrap or window.n == 0:
         return window
-    if height not in HEIGHTS:
-        raise ValueError(f"lift_panorama: height: expected one of {HEIGHTS}, got {height!r}")
-    pos, log_h, phi, f = _positions_and_log_heights(window, person_height)
-    if height != "prior":
-        # rho = f H_i / h = f H exp(r_i) / h: the person's box reads as exp(-r_i) times as tall.
-        ratios = height_ratios(window, person_height, fit_horizon=height == "calibrated")
-        log_h = log_h - ratios[:, None]
-        rho_all = f * person_height / np.exp(log_h)
-        pos = np.stack([rho_all * np.cos(phi), rho_all * np.sin(phi)], axis=-1)
+    _check_option("lift_panorama", "height", height, HEIGHTS)
+    _check_option("lift_panorama", "range_fit", range_fit, RANGE_FITS)
+    log_h, phi, f = _log_heights(window, person_height, height)
     kept = _kept_frames(window, step_seconds)
     p = window.present
-    if range_fit not in RANGE_FITS:
-        raise ValueError(
-            f"lift_panorama: range_fit: expected one of {RANGE_FITS}, got {range_fit!r}"
+    timed = window.fps is not None and window.T > 1
+    times = (window.frames - window.frames[-1]) / float(window.fps) if timed else None
+    if range_fit == "line" and timed:
+        kept_log_h = _line_log_heights(log_h, p, times)[:, kept]
+    elif range_seconds > 0 and timed:
+        kept_log_h = np.stack(
+            [_mean_near(log_h, p, times, times[k], range_seconds) for k in kept], 1
         )
-    if range_fit == "line" and window.fps is not None and window.T > 1:
-        times = (window.frames - window.frames[-1]) / float(window.fps)
-        rho = f * person_height / np.exp(_line_log_heights(log_h, p, times)[:, kept])
-        ph = phi[:, kept]
-        xy = np.stack([rho * np.cos(ph), rho * np.sin(ph)], axis=-1)
-    elif range_seconds > 0 and window.fps is not None and window.T > 1:
-        times = (window.frames - window.frames[-1]) / float(window.fps)
-        rows = []
-        for k in kept:
-            near = np.abs(times - times[k]) <= range_seconds + 1e-9
-            v = np.where(p[:, near], log_h[:, near], 0.0)
-            count = p[:, near].sum(axis=1)
-            rows.append(np.where(count > 0, v.sum(axis=1) / np.maximum(count, 1), np.nan))
-        rho = f * person_height / np.exp(np.stack(rows, axis=1))
-        ph = phi[:, kept]
-        xy = np.stack([rho * np.cos(ph), rho * np.sin(ph)], axis=-1)
     else:
-        xy = pos[:, kept]
+        kept_log_h = log_h[:, kept]
+    xy = _ground_xy(f * person_height, kept_log_h, phi[:, kept])
     present = p[:, kept]
     half = FOOTPRINT_M / 2
     boxes = np.concatenate([xy - half, xy + half], axis=-1)
