@@ -16,21 +16,22 @@ from simcrowd.sensors.config import PanoramaCamera, RobotPose
 CAM = PanoramaCamera(mount="world", pose=RobotPose(2.0, -1.0, 0.7))
 
 
-def _window(positions, heights=None, T=1, fps=15.0, step=2):
-    """A window of still people seen by CAM; positions ``float[n, 2]`` world meters."""
+def _window(positions, heights=None, T=1, fps=15.0, step=2, cam=CAM):
+    """A window of still people seen by ``cam`` (at CAM's pose); positions ``float[n, 2]``
+    world meters."""
     n = len(positions)
     heights = np.full(n, 1.7) if heights is None else np.asarray(heights, float)
-    proj = project_rows(CAM, positions, np.full(n, 0.25), heights, 2.0, -1.0, 0.7)
+    proj = project_rows(cam, positions, np.full(n, 0.25), heights, 2.0, -1.0, 0.7)
     boxes = proj.boxes.copy()
     boxes[:, 1] = np.maximum(boxes[:, 1], 0.0)  # the image's edges cut a near person's box
-    boxes[:, 3] = np.minimum(boxes[:, 3], CAM.height - 1.0)
+    boxes[:, 3] = np.minimum(boxes[:, 3], cam.height - 1.0)
     return TrackWindow(
         boxes=np.repeat(boxes[:, None], T, axis=1).astype(np.float32),
         present=np.ones((n, T), bool),
         person_ids=np.arange(n),
         frames=np.arange(T) * step,
         fps=fps,
-        image_size=CAM.image_size,
+        image_size=cam.image_size,
         wrap=True,
     )
 
@@ -90,15 +91,7 @@ def test_turning_the_panorama_turns_the_lifted_scene_and_keeps_its_distances():
     over = boxes[..., 0] >= CAM.width
     boxes[..., 0] -= np.where(over, CAM.width, 0)
     boxes[..., 2] -= np.where(over, CAM.width, 0)
-    turned = TrackWindow(
-        boxes=boxes,
-        present=w.present,
-        person_ids=w.person_ids,
-        frames=w.frames,
-        fps=w.fps,
-        image_size=w.image_size,
-        wrap=True,
-    )
+    turned = replace(w, boxes=boxes)
     a, b = ground_positions(w)[:, 0], ground_positions(turned)[:, 0]
     da = np.linalg.norm(a[:, None] - a[None], axis=-1)
     db = np.linalg.norm(b[:, None] - b[None], axis=-1)
@@ -135,15 +128,7 @@ def test_box_jitter_is_smoothed_by_a_line_through_the_track():
     cy = (noisy[..., 1] + noisy[..., 3]) / 2
     h = (noisy[..., 3] - noisy[..., 1]) * scale
     noisy[..., 1], noisy[..., 3] = cy - h / 2, cy + h / 2
-    jittered = TrackWindow(
-        boxes=noisy,
-        present=w.present,
-        person_ids=w.person_ids,
-        frames=w.frames,
-        fps=w.fps,
-        image_size=w.image_size,
-        wrap=True,
-    )
+    jittered = replace(w, boxes=noisy)
     true = np.linalg.norm(_camera_frame(pos)[0])
 
     def spread(lifted):
@@ -167,15 +152,7 @@ def test_box_jitter_is_smoothed_by_a_line_through_the_track():
 
 def test_other_windows_are_not_lifted():
     w = _window([[6.0, 2.0], [7.0, 3.0]])
-    flat = TrackWindow(
-        boxes=w.boxes,
-        present=w.present,
-        person_ids=w.person_ids,
-        frames=w.frames,
-        fps=w.fps,
-        image_size=w.image_size,
-        wrap=False,
-    )
+    flat = replace(w, wrap=False)
     assert lift_panorama(flat) is flat
 
 
@@ -186,17 +163,7 @@ def _heights_scene(cam):
     ranges = np.array([3.5, 4.5, 5.5, 6.0, 7.0, 8.0, 9.0])
     pos = [2.0, -1.0] + ranges[:, None] * np.stack([np.cos(angles), np.sin(angles)], 1)
     heights = np.array([1.5, 1.6, 1.7, 1.7, 1.7, 1.8, 1.9])
-    proj = project_rows(cam, pos, np.full(7, 0.25), heights, 2.0, -1.0, 0.7)
-    w = TrackWindow(
-        boxes=np.repeat(proj.boxes[:, None], 3, axis=1).astype(np.float32),
-        present=np.ones((7, 3), bool),
-        person_ids=np.arange(7),
-        frames=np.array([0, 2, 4]),
-        fps=15.0,
-        image_size=cam.image_size,
-        wrap=True,
-    )
-    return w, pos, heights
+    return _window(pos, heights, T=3, cam=cam), pos, heights
 
 
 def _key_centres(w):
