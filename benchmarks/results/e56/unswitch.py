@@ -1,4 +1,5 @@
-"""E56 prototype: undo identity switches in a window before the network reads it."""
+"""E56 prototype: undo identity switches in a window before the network reads it (read with
+the panoramas in pixels, as the shipped model read them then: `pretrained#lift=none`)."""
 
 from dataclasses import replace
 
@@ -82,8 +83,8 @@ def main():
     for spec in data:
         ws = [s.window for s in load_samples(spec)]
         cells = readings(ws, 4, 3, 0)
-        for name, g in [("shipped", load_grouper("pretrained"))] + [
-            (f"m={m}", Unswitched("pretrained", m)) for m in (0.25, 0.5, 1.0)
+        for name, g in [("shipped", load_grouper("pretrained#lift=none"))] + [
+            (f"m={m}", Unswitched("pretrained#lift=none", m)) for m in (0.25, 0.5, 1.0)
         ]:
             print(
                 spec[:16],
