@@ -276,11 +276,10 @@ class Perception:
         ``(window, pos, vel, age, person)``: the window of the reported tracks' boxes for the
         grouper and what :meth:`grouped` needs (the tracks' positions ``float64[k, 2]`` m,
         velocities m/s, ages s and person ids)."""
-        from ..sensors.pipeline import sense
+        from ..sensors.pipeline import detect_frame
 
         cam = self.sensor.camera
-        rec = sense([frame], self.sensor, rng, sequence="nav", fps=1.0 / self.dt)
-        det = rec.detections
+        det_boxes, det_score, det_person = detect_frame(frame, self.sensor, rng)
         time = self._steps * self.dt
         self._steps += 1
         robot = frame.robot
@@ -288,9 +287,9 @@ class Perception:
         f = W / (2 * math.pi)
         cx = W / 2 if cam.cx is None else cam.cx
         ph_boxes, ph_scores = self._phantoms(robot, rng)
-        b = np.concatenate([det.boxes, ph_boxes])
-        scores = np.concatenate([det.score, ph_scores])
-        person = np.concatenate([det.person_id, np.full(len(ph_boxes), -1, np.int64)])
+        b = np.concatenate([det_boxes, ph_boxes])
+        scores = np.concatenate([det_score, ph_scores])
+        person = np.concatenate([det_person, np.full(len(ph_boxes), -1, np.int64)])
         rho, sig = box_ranges(b, cam, self.sensor.noise.detector, self.body)
         az = robot.yaw + (cx - 0.5 * (b[:, 0] + b[:, 2])) / f
         u = np.stack([np.cos(az), np.sin(az)], axis=1)
@@ -328,12 +327,20 @@ class Perception:
         boxes = np.full((k, T, 4), np.nan, np.float32)
         present = np.zeros((k, T), bool)
         scores = np.full((k, T), np.nan, np.float32)
-        for j, (_, ids, b, sc) in enumerate(self._seen):
-            if not len(ids):
-                continue
-            row = np.minimum(np.searchsorted(ids, tids), len(ids) - 1)
-            hit = ids[row] == tids
-            boxes[hit, j], present[hit, j], scores[hit, j] = b[row[hit]], True, sc[row[hit]]
+        # every step's (step, track id) keys are sorted (ids increase within a step): one
+        # search finds each reported track's row in every step
+        counts = [len(step[1]) for step in self._seen]
+        if k and sum(counts):
+            ids = np.concatenate([step[1] for step in self._seen])
+            span = int(max(ids.max(), tids.max())) + 1
+            keys = np.repeat(np.arange(T, dtype=np.int64) * span, counts) + ids
+            want = (np.arange(T, dtype=np.int64) * span)[None, :] + tids[:, None]  # [k, T]
+            row = np.minimum(np.searchsorted(keys, want), keys.size - 1)
+            hit = keys[row] == want
+            at = row[hit]
+            boxes[hit] = np.concatenate([step[2] for step in self._seen])[at]
+            scores[hit] = np.concatenate([step[3] for step in self._seen])[at]
+            present[hit] = True
         coast = np.flatnonzero(~present[:, -1])
         if coast.size:
             r = frame.robot

@@ -42,12 +42,14 @@
 
 from __future__ import annotations
 
+import gc
 import multiprocessing as mp
 import os
 import signal
 import sys
 import time
 from collections.abc import Mapping, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 import gymnasium as gym
@@ -62,6 +64,24 @@ from .env import GroupNavEnv
 from .stacked import begin_many, finish_many, stackable
 
 __all__ = ["GroupNavVectorEnv", "EpisodeBatch"]
+
+
+@contextmanager
+def _cyclic_gc_paused():
+    """Python's cyclic garbage collector held off for the duration (as :mod:`timeit` does),
+    then back as it was. A step of many episodes makes tens of thousands of short-lived
+    containers; collected in the middle of the step, they live through two young
+    collections and count towards a full collection of every object of the process (torch's
+    and scipy's included, some 200,000), several times a second. Held off, they are freed by
+    their reference counts before any collection sees them. Cyclic garbage made in a step is
+    collected after it."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 class EpisodeBatch:
@@ -138,6 +158,10 @@ class EpisodeBatch:
         Raises:
             ActionError: a bad action of an episode that steps (before anything moves).
         """
+        with _cyclic_gc_paused():
+            return self._step_arrays(actions)
+
+    def _step_arrays(self, actions: Sequence[Any]):
         envs = self.envs
         n = len(envs)
         live = [i for i in range(n) if not self.ended[i]]

@@ -23,7 +23,7 @@ from .noise import detection_scores, jitter_boxes, miss_probability, track_rows
 from .records import DetectionBoxes, GroundTruthBoxes, Recording
 from .visibility import visibility
 
-__all__ = ["sense", "sensor_rng", "BOX_DECIMALS", "SCORE_DECIMALS"]
+__all__ = ["sense", "detect_frame", "sensor_rng", "BOX_DECIMALS", "SCORE_DECIMALS"]
 
 #: Decimals kept for box coordinates (pixels) and scores, so in-process windows equal
 #: the ones read back from the written files.
@@ -229,3 +229,54 @@ def sense(
         detections=dets,
         config=config,
     )
+
+
+def detect_frame(
+    state: FrameState, config: SensorConfig, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The detections of one frame: :func:`sense` of ``[state]`` less what one frame does
+    not need (the ground-truth table, the tracker, the recording), for a sensor whose
+    detector makes no false positives and whose tracker makes no errors (the robot's
+    perception, :mod:`simcrowd.nav.perception`, which adds both itself).
+
+    The same draws from ``rng`` as :func:`sense` and the same detections bit for bit.
+
+    Returns:
+        ``(boxes float64[m, 4] px, score float64[m], person_id int64[m])``, the rows of
+        ``sense([state], config, rng).detections`` (people in increasing id order).
+
+    Raises:
+        ValueError: if the detector has ``fp_rate > 0`` or the tracker any error.
+    """
+    det = config.noise.detector
+    trk = config.noise.tracker
+    if det.fp_rate > 0 or trk.switch_prob > 0 or trk.max_gap is not None or trk.birth_delay:
+        raise ValueError(
+            "detect_frame: needs a detector without false positives and an error-free "
+            "tracker (use sense)"
+        )
+    cam, vcfg = config.camera, config.visibility
+    W, H = cam.image_size
+    ids = np.asarray(state.ids).astype(np.int64).reshape(-1)
+    order = np.argsort(ids, kind="stable")
+    ids = ids[order]
+    pos = np.asarray(state.position).reshape(-1, 2)[order]
+    radius = np.asarray(state.radius).reshape(-1)[order]
+    height = np.asarray(state.height).reshape(-1)[order]
+    px, py, yaw = np.asarray(camera_pose(cam, state.robot), np.float64).reshape(3)
+    n = ids.size
+    proj = project_rows(cam, pos, radius, height, np.full(n, px), np.full(n, py), np.full(n, yaw))
+    vis = visibility(
+        proj, cam.image_size, cam.wrap, cam.occludes, vcfg, frame=np.zeros(n, np.int64)
+    )
+    k = np.flatnonzero(vis.keep)
+    boxes = _normalize_x(np.round(vis.boxes[k], BOX_DECIMALS), W, cam.wrap, H)
+    visible = vis.visible[k]
+    p_miss = miss_probability(visible, vis.in_image[k], np.asarray(proj.range)[k], det)
+    hit = np.flatnonzero(rng.random(k.size) >= p_miss)
+    true = boxes[hit]
+    noisy = jitter_boxes(true, det, rng)
+    score = detection_scores(noisy, true, visible[hit], det, rng)
+    noisy = _normalize_x(np.round(noisy, BOX_DECIMALS), W, cam.wrap, H)
+    ok = (noisy[:, 2] - noisy[:, 0] > 1.0) & (noisy[:, 3] - noisy[:, 1] > 1.0)
+    return noisy[ok], np.round(score[ok], SCORE_DECIMALS), ids[k[hit[ok]]]

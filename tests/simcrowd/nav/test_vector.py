@@ -243,3 +243,35 @@ def test_gymnasium_vector_wrappers_run_on_it():
         seen += [i for i in infos if "episode" in i]
     assert len(seen) == 2 and seen[0]["episode"]["l"] == 4
     env.close()
+
+
+def test_a_step_holds_the_cyclic_collector_off_and_gives_it_back(monkeypatch):
+    import gc
+
+    import simcrowd.nav.vector as vector
+
+    during = []
+    real = vector.step_many
+
+    def spy(sims):
+        during.append(gc.isenabled())
+        return real(sims)
+
+    monkeypatch.setattr(vector, "step_many", spy)
+    env = GroupNavVectorEnv(3, scenario="nav-plaza")
+    env.reset(seed=0)
+    a = np.zeros((3, 2), np.float32)
+    assert gc.isenabled()
+    env.step(a)
+    assert during and not any(during)  # off while the episodes step
+    assert gc.isenabled()  # and back on after
+    with pytest.raises(ActionError):
+        env.step(np.array([[0.5, 0.0], [np.nan, 0.0], [0.0, 0.0]], np.float32))
+    assert gc.isenabled()  # also after a refused step
+    gc.disable()
+    try:
+        env.step(a)
+        assert not gc.isenabled()  # a collector the caller turned off stays off
+    finally:
+        gc.enable()
+    env.close()
