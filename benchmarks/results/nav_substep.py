@@ -1,0 +1,106 @@
+"""An experiment, not a feature: perceived navigation with the camera sensed at every
+simulation substep (8 images a second with the env's dt 0.25 s and 2 substeps) instead of
+once an env step, every image going to the people tracker; the grouper's window keeps one
+frame an env step. ``docs/logs/nav-substep-sensing.md`` has the question and the readings.
+
+    python -m benchmarks.results.nav_substep START EPISODES SCENE[,SCENE...] OUT.json
+
+``mpc`` on perceived observations, seeds START .. START + EPISODES - 1 of each scene, once as
+the environment is and once with the substep images, in two processes (one job a process,
+so that a patched process never runs an unpatched job).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing as mp
+import sys
+from dataclasses import replace
+
+import numpy as np
+
+
+def _track_only(per, frame, rng, t: float) -> None:
+    """One image between env steps: detections (with the kept phantoms) to the tracker at
+    time ``t`` s, as :meth:`simcrowd.nav.perception.Perception.observe_tracks` does, without
+    a window row."""
+    from simcrowd.nav.perception import box_ranges
+    from simcrowd.sensors.pipeline import detect_frame
+
+    cam = per.sensor.camera
+    b0, _, p0 = detect_frame(frame, per.sensor, rng)
+    robot = frame.robot
+    f = cam.image_size[0] / (2 * math.pi)
+    cx = cam.image_size[0] / 2 if cam.cx is None else cam.cx
+    ph_boxes, _ = per._phantoms(robot, rng)
+    b = np.concatenate([b0, ph_boxes])
+    person = np.concatenate([p0, np.full(len(ph_boxes), -1, np.int64)])
+    rho, sig = box_ranges(b, cam, per.sensor.noise.detector, per.body)
+    az = robot.yaw + (cx - 0.5 * (b[:, 0] + b[:, 2])) / f
+    u = np.stack([np.cos(az), np.sin(az)], axis=1)
+    z = np.array([robot.x, robot.y]) + rho[:, None] * u
+    sd_r, sd_t = sig * rho + 0.02, 0.05
+    n_ = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    R = (sd_r**2)[:, None, None] * u[:, :, None] * u[:, None, :]
+    R += sd_t**2 * n_[:, :, None] * n_[:, None, :]
+    per.tracker.step(t, z, R, person)
+
+
+def _patch() -> None:
+    from simcrowd.crowd.state import RobotPose
+    from simcrowd.nav.env import GroupNavEnv
+
+    def step(self, action):
+        self.begin_step(action)
+        per = self._perception
+        for i in range(self.substeps):
+            self.sim.step()
+            if per is not None and i < self.substeps - 1:
+                _, _, vx, vy = self._pending
+                st = self.sim.frame_state(10_000_000 + 10 * self._frame_index + i)
+                frame = replace(st, robot=RobotPose(*self._robot_xy(), self.yaw, vx, vy))
+                t = (per._steps - 1 + (i + 1) / self.substeps) * per.dt
+                _track_only(per, frame, self._sensor_rng, t)
+        return self.finish_step()
+
+    GroupNavEnv.step = step
+
+
+def _job(args):
+    scene, seeds, mode = args
+    if mode == "substeps":
+        _patch()
+    from simcrowd.nav.evaluate import run_episodes
+
+    return run_episodes("mpc", dict(scenario=scene, observation="perceived"), seeds)
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 4:
+        print(__doc__, file=sys.stderr)
+        return 2
+    start, n, scenes, out = int(argv[0]), int(argv[1]), argv[2].split(","), argv[3]
+    seeds = list(range(start, start + n))
+    jobs = [
+        (scene, part, mode)
+        for scene in scenes
+        for mode in ("step", "substeps")
+        for part in (seeds[: n // 2], seeds[n // 2 :])
+    ]
+    with mp.get_context("fork").Pool(2, maxtasksperchild=1) as pool:
+        done = pool.map(_job, jobs, chunksize=1)
+    table: dict[str, list] = {}
+    for (scene, _, mode), records in zip(jobs, done):
+        table.setdefault(f"{scene}/{mode}", []).extend(records)
+    for key, records in table.items():
+        ok = sum(bool(r["success"]) for r in records)
+        hit = sum(bool(r["collision"]) for r in records)
+        print(f"{key}: success {ok} / {len(records)}, collision {hit}", flush=True)
+    with open(out, "w") as fh:
+        json.dump(table, fh, default=float)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
