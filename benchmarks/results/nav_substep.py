@@ -76,11 +76,40 @@ def _job(args):
     return run_episodes("mpc", dict(scenario=scene, observation="perceived"), seeds)
 
 
-def main(argv: list[str]) -> int:
+def _arguments(argv: list[str]) -> tuple[int, int, list[str], str]:
+    """``(start, episodes, scenes, out)``, every one checked before any work.
+
+    Raises:
+        SimcrowdError: a bad argument, named."""
+    from groupdet.fileio import check_output_file
+    from simcrowd.errors import SimcrowdError
+    from simcrowd.nav.scenes import load_nav_scenario
+
     if len(argv) != 4:
-        print(__doc__, file=sys.stderr)
+        raise SimcrowdError("expected START EPISODES SCENE[,SCENE...] OUT.json")
+    try:
+        start, n = int(argv[0]), int(argv[1])
+    except ValueError:
+        raise SimcrowdError(f"START and EPISODES: expected integers, got {argv[:2]}") from None
+    if start < 0 or n < 2:
+        raise SimcrowdError(f"START >= 0 and EPISODES >= 2 expected, got {start} and {n}")
+    scenes = argv[2].split(",")
+    for scene in scenes:
+        load_nav_scenario(scene)  # an unknown scene is named here
+    check_output_file(argv[3], "OUT")
+    return start, n, scenes, argv[3]
+
+
+def main(argv: list[str]) -> int:
+    from groupdet.errors import GroupdetError
+    from simcrowd.errors import SimcrowdError
+
+    try:
+        start, n, scenes, out = _arguments(argv)
+    except (SimcrowdError, GroupdetError) as exc:
+        print(f"nav_substep: {exc}", file=sys.stderr)
+        print(__doc__.split("\n\n")[1], file=sys.stderr)
         return 2
-    start, n, scenes, out = int(argv[0]), int(argv[1]), argv[2].split(","), argv[3]
     seeds = list(range(start, start + n))
     jobs = [
         (scene, part, mode)
@@ -97,8 +126,9 @@ def main(argv: list[str]) -> int:
         ok = sum(bool(r["success"]) for r in records)
         hit = sum(bool(r["collision"]) for r in records)
         print(f"{key}: success {ok} / {len(records)}, collision {hit}", flush=True)
-    with open(out, "w") as fh:
-        json.dump(table, fh, default=float)
+    from groupdet.fileio import atomic_write_text
+
+    atomic_write_text(out, json.dumps(table, default=float))
     return 0
 
 
