@@ -143,9 +143,11 @@ class OraclePlanner(SamplingMPC):
             out.append((local, p.radius.copy()))
         return out
 
-    def _people_costs(self, p: np.ndarray, radius: float, future) -> np.ndarray:
+    def _people_costs(self, p: np.ndarray, radius: float, future, alive: np.ndarray) -> np.ndarray:
         """(K,) personal-space and collision costs of rollouts ``p`` (K, T, 2) against a
-        future of :meth:`future` (the MPC's terms, the people where they will be)."""
+        future of :meth:`future` (the MPC's terms, the people where they will be), counting
+        the points where ``alive`` (K, T) is 1 (with ``goal_ends``, none after a rollout
+        reaches the goal, as the MPC's)."""
         k = p.shape[0]
         personal = np.zeros(k)
         hit = np.zeros(k, bool)
@@ -153,19 +155,21 @@ class OraclePlanner(SamplingMPC):
             if not len(q):
                 continue
             gap = np.linalg.norm(p[:, i, None, :] - q[None], axis=-1) - (radius + r)[None]
-            personal += np.exp(np.minimum(-gap / self.sigma_personal, 20.0)).sum(axis=1)
-            hit |= (gap < 0).any(axis=1)
+            near = np.exp(np.minimum(-gap / self.sigma_personal, 20.0)).sum(axis=1)
+            personal += near * alive[:, i]
+            hit |= (gap < 0).any(axis=1) & (alive[:, i] > 0)
         return self.w_personal * personal / max(len(future), 1) + self.w_collision * hit
 
-    def _outside(self, p: np.ndarray) -> np.ndarray:
-        """(K,) whether a rollout point leaves the world's bounds."""
+    def _outside(self, p: np.ndarray, alive: np.ndarray) -> np.ndarray:
+        """(K,) whether a rollout point where ``alive`` (K, T) is 1 leaves the world's bounds."""
         env = self.base
         x, y = env.sim.world._robot.position
         c, s = math.cos(env.yaw), math.sin(env.yaw)
         wx = x + c * p[..., 0] - s * p[..., 1]
         wy = y + s * p[..., 0] + c * p[..., 1]
         x0, y0, x1, y1 = env._bounds
-        return ((wx < x0) | (wx > x1) | (wy < y0) | (wy > y1)).any(axis=1)
+        out = (wx < x0) | (wx > x1) | (wy < y0) | (wy > y1)
+        return (out & (alive > 0)).any(axis=1)
 
     # ------------------------------------------------------------------ acting
     def act(self, obs: Mapping[str, Any]) -> np.ndarray:
@@ -184,8 +188,9 @@ class OraclePlanner(SamplingMPC):
         )
         base = self.costs(blind, actions)
         p, _ = self.rollout(actions)
-        base = base + self.w_wall_collision * self._outside(p)
-        total = base + self._people_costs(p, o.radius, self.future(self.previous))
+        alive, _ = self._until_arrival(np.linalg.norm(p - o.goal[None, None], axis=-1), o.radius)
+        base = base + self.w_wall_collision * self._outside(p, alive)
+        total = base + self._people_costs(p, o.radius, self.future(self.previous), alive)
         # verify the cheapest unverified candidate while it may beat the best verified one:
         # at most `verify` rollouts, or `verify_collision` while every verified one meets someone
         verified = np.zeros(len(actions), bool)
@@ -200,7 +205,9 @@ class OraclePlanner(SamplingMPC):
             ):
                 break
             future = self.future(actions[i])
-            total[i] = base[i] + self._people_costs(p[i : i + 1], o.radius, future)[0]
+            total[i] = (
+                base[i] + self._people_costs(p[i : i + 1], o.radius, future, alive[i : i + 1])[0]
+            )
             verified[i] = True
         best = int(np.argmin(np.where(verified, total, np.inf)))
         self.previous = np.asarray(actions[best], float)

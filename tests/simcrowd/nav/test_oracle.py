@@ -75,3 +75,19 @@ def test_the_oracle_refuses_a_discrete_action_space():
         load_policy("oracle", env)
     with pytest.raises(PolicyError, match="verify"):
         OraclePlanner(env, verify=0)
+
+
+def test_nothing_after_a_rollout_reaches_the_goal_costs_as_for_mpc():
+    # goal_ends (mpc's, and so the oracle's): a person standing where a rollout passes after
+    # the robot reached the goal costs nothing, and the bounds there are no wall
+    env, obs = _env()
+    oracle = OraclePlanner.from_env(env, seed=0, horizon=1.0)
+    p = np.array([[[0.1 * (k + 1), 0.0] for k in range(8)]])  # one rollout, 8 points
+    person = [(np.array([[0.8, 0.0]]), np.array([0.25]))] * 8  # on the rollout's 8th point
+    alive = np.ones((1, 8))
+    assert oracle._people_costs(p, 0.3, person, alive)[0] >= oracle.w_collision
+    alive[0, 2:] = 0.0  # arrived at the goal at the 2nd point: the episode ends there
+    assert oracle._people_costs(p, 0.3, person, alive)[0] < oracle.w_collision
+    far = np.array([[[1e4, 0.0]] * 8])
+    assert oracle._outside(far, np.ones((1, 8)))[0]
+    assert not oracle._outside(far, np.zeros((1, 8)))[0]
