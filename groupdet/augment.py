@@ -17,6 +17,10 @@ none of these changes who walks with whom:
   of each track is kept;
 - truncation (``truncate``: probability per window): only the last L frames are kept, L
   uniform in 2..T, as a shorter window (or a track born late) gives them;
+- hiding (``hide``: probability per window): each person is left out of the window with
+  probability :data:`HIDE_SHARE` (at least one kept), as people hidden behind others for
+  the whole window are; a subset of a group is still a group, so the labels stay exact,
+  and two members whose mates between them are hidden stay together;
 - crop (``crop`` = m > 0): a window of more than m people keeps the m people whose
   key-frame centres are nearest to a randomly chosen person's (around the panorama for
   ``wrap``), i.e. a local view of a dense crowd. A subset of a group is still a group, so
@@ -45,7 +49,12 @@ __all__ = [
     "crop_nearest",
     "switch_identities",
     "truncate",
+    "hide_people",
+    "HIDE_SHARE",
 ]
+
+#: The share of a window's people that ``hide`` leaves out (each one independently).
+HIDE_SHARE = 0.3
 
 
 @dataclass(frozen=True)
@@ -63,6 +72,8 @@ class AugmentConfig(Validated):
         switch: probability of one identity switch in a window (:func:`switch_identities`).
         truncate: probability of keeping only the window's last L frames, L uniform in
             2..T (:func:`truncate`).
+        hide: probability of leaving each person out with probability :data:`HIDE_SHARE`
+            (:func:`hide_people`).
 
     ``switch`` and ``truncate`` draw from the generator only when above 0, so a recipe
     without them trains bit for bit as before they existed.
@@ -76,6 +87,7 @@ class AugmentConfig(Validated):
     crop: int = 0
     switch: float = 0.0
     truncate: float = 0.0
+    hide: float = 0.0
 
     constraints: ClassVar = {
         "flip": [Interval(float, 0, 1)],
@@ -86,12 +98,15 @@ class AugmentConfig(Validated):
         "crop": [Interval(int, 0, None)],
         "switch": [Interval(float, 0, 1)],
         "truncate": [Interval(float, 0, 1)],
+        "hide": [Interval(float, 0, 1)],
     }
 
     @classmethod
     def disabled(cls, crop: int = 0) -> AugmentConfig:
         """Every augmentation off; ``crop`` (most people per window, 0 = no crop) kept."""
-        return cls(flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=crop, switch=0, truncate=0)
+        return cls(
+            flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=crop, switch=0, truncate=0, hide=0
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The fields as a plain mapping (read back with :func:`groupdet.params.from_mapping`)."""
@@ -241,6 +256,16 @@ def crop_nearest(window: TrackWindow, anchor: int, size: int) -> TrackWindow:
     return window.subset(keep)
 
 
+def hide_people(window: TrackWindow, u: np.ndarray) -> TrackWindow:
+    """``window`` without the people ``i`` whose ``u[i]`` (``float[n]`` uniforms in [0, 1)) is
+    below :data:`HIDE_SHARE`; the one with the largest ``u`` is kept if all would go. People
+    keep their order and labels."""
+    keep = np.asarray(u) >= HIDE_SHARE
+    if not keep.any():
+        keep[int(np.argmax(u))] = True
+    return window if keep.all() else window.subset(np.flatnonzero(keep))
+
+
 def augment_window(
     window: TrackWindow, rng: np.random.Generator, config: AugmentConfig
 ) -> TrackWindow:
@@ -254,6 +279,10 @@ def augment_window(
         return window
     if config.crop > 0:
         window = crop_nearest(window, min(int(rng.random() * window.n), window.n - 1), config.crop)
+    if config.hide > 0:
+        u, who = rng.random(), rng.random(window.n)
+        if u < config.hide:
+            window = hide_people(window, who)
     u = rng.random(3)
     angle = rng.uniform(0.0, 2.0 * np.pi)
     offset = rng.uniform(0.0, window.image_size[0]) if window.image_size is not None else 0.0

@@ -1,6 +1,6 @@
 """Training augmentations: the crop (the m people nearest to an anchor), flip, rotation and
 circular shift against hand-computed boxes, their invariants, frame dropout, identity
-switches, truncation, seeding."""
+switches, truncation, hiding people, seeding."""
 
 import numpy as np
 import pytest
@@ -12,6 +12,7 @@ from groupdet.augment import (
     crop_nearest,
     drop_frames,
     flip,
+    hide_people,
     rotate,
     switch_identities,
     truncate,
@@ -343,3 +344,32 @@ def test_switch_and_truncate_off_draw_nothing():
     assert r3.bit_generator.state != r1.bit_generator.state
     plain = augment_window(w, np.random.default_rng(9), AugmentConfig())
     np.testing.assert_array_equal(on.boxes, plain.boxes)
+
+
+def test_hide_people_leaves_people_out_with_their_labels_and_keeps_one():
+    w = _line_window([0.0, 1.6, 5.0, 5.5], [0, 0, 1, -1])
+    h = hide_people(w, np.array([0.9, 0.1, 0.5, 0.2]))  # below 0.3: hidden
+    assert h.person_ids.tolist() == [0, 2]
+    assert h.groups.tolist() == [0, 1]
+    np.testing.assert_array_equal(h.boxes, w.boxes[[0, 2]])
+    assert hide_people(w, np.full(4, 0.5)) is w  # nobody hidden
+    one = hide_people(w, np.array([0.1, 0.25, 0.05, 0.2]))  # all would go: the largest stays
+    assert one.person_ids.tolist() == [1]
+
+
+def test_augment_hides_about_a_share_of_people_and_off_draws_nothing():
+    w = _line_window(np.arange(10.0), [0] * 5 + [1] * 5)
+    sizes = [
+        augment_window(w, np.random.default_rng(s), AugmentConfig(**OFF, hide=1.0)).n
+        for s in range(300)
+    ]
+    assert 6.5 < np.mean(sizes) < 7.5  # 30 % of 10 hidden on average
+    again = augment_window(w, np.random.default_rng(4), AugmentConfig(**OFF, hide=1.0))
+    first = augment_window(w, np.random.default_rng(4), AugmentConfig(**OFF, hide=1.0))
+    np.testing.assert_array_equal(again.person_ids, first.person_ids)  # seeded
+    r1, r2 = np.random.default_rng(9), np.random.default_rng(9)
+    augment_window(w, r1, AugmentConfig())
+    augment_window(w, r2, AugmentConfig(hide=0.0))
+    assert r1.bit_generator.state == r2.bit_generator.state
+    with pytest.raises(ConfigError, match="hide"):
+        AugmentConfig(hide=1.5)
