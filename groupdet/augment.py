@@ -21,6 +21,9 @@ none of these changes who walks with whom:
   probability :data:`HIDE_SHARE` (at least one kept), as people hidden behind others for
   the whole window are; a subset of a group is still a group, so the labels stay exact,
   and two members whose mates between them are hidden stay together;
+- hiding members (``hide_members``: probability per window): as ``hide``, but only members
+  of the window's groups of three or more, each such group keeping at least two; pairs and
+  people alone are never hidden, so a window loses no pair's label;
 - crop (``crop`` = m > 0): a window of more than m people keeps the m people whose
   key-frame centres are nearest to a randomly chosen person's (around the panorama for
   ``wrap``), i.e. a local view of a dense crowd. A subset of a group is still a group, so
@@ -50,6 +53,7 @@ __all__ = [
     "switch_identities",
     "truncate",
     "hide_people",
+    "hide_members",
     "HIDE_SHARE",
 ]
 
@@ -74,6 +78,8 @@ class AugmentConfig(Validated):
             2..T (:func:`truncate`).
         hide: probability of leaving each person out with probability :data:`HIDE_SHARE`
             (:func:`hide_people`).
+        hide_members: probability of leaving members of groups of three or more out
+            (:func:`hide_members`).
 
     ``switch`` and ``truncate`` draw from the generator only when above 0, so a recipe
     without them trains bit for bit as before they existed.
@@ -88,6 +94,7 @@ class AugmentConfig(Validated):
     switch: float = 0.0
     truncate: float = 0.0
     hide: float = 0.0
+    hide_members: float = 0.0
 
     constraints: ClassVar = {
         "flip": [Interval(float, 0, 1)],
@@ -99,13 +106,23 @@ class AugmentConfig(Validated):
         "switch": [Interval(float, 0, 1)],
         "truncate": [Interval(float, 0, 1)],
         "hide": [Interval(float, 0, 1)],
+        "hide_members": [Interval(float, 0, 1)],
     }
 
     @classmethod
     def disabled(cls, crop: int = 0) -> AugmentConfig:
         """Every augmentation off; ``crop`` (most people per window, 0 = no crop) kept."""
         return cls(
-            flip=0, rotate=0, shift=0, jitter=0, dropout=0, crop=crop, switch=0, truncate=0, hide=0
+            flip=0,
+            rotate=0,
+            shift=0,
+            jitter=0,
+            dropout=0,
+            crop=crop,
+            switch=0,
+            truncate=0,
+            hide=0,
+            hide_members=0,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -266,6 +283,25 @@ def hide_people(window: TrackWindow, u: np.ndarray) -> TrackWindow:
     return window if keep.all() else window.subset(np.flatnonzero(keep))
 
 
+def hide_members(window: TrackWindow, u: np.ndarray) -> TrackWindow:
+    """``window`` without the members ``i`` of groups of three or more (labels >= 0) whose
+    ``u[i]`` (``float[n]`` uniforms in [0, 1)) is below :data:`HIDE_SHARE`, each group keeping
+    at least two (its two largest ``u`` where fewer would stay). Pairs, people alone and
+    unknown labels are never hidden; people keep their order and labels."""
+    u = np.asarray(u)
+    g = window.groups
+    keep = np.ones(window.n, bool)
+    for label in np.unique(g[g >= 0]):
+        members = np.flatnonzero(g == label)
+        if members.size < 3:
+            continue
+        stay = u[members] >= HIDE_SHARE
+        if stay.sum() < 2:
+            stay[np.argsort(-u[members], kind="stable")[:2]] = True
+        keep[members[~stay]] = False
+    return window if keep.all() else window.subset(np.flatnonzero(keep))
+
+
 def augment_window(
     window: TrackWindow, rng: np.random.Generator, config: AugmentConfig
 ) -> TrackWindow:
@@ -283,6 +319,10 @@ def augment_window(
         u, who = rng.random(), rng.random(window.n)
         if u < config.hide:
             window = hide_people(window, who)
+    if config.hide_members > 0:
+        u, who = rng.random(), rng.random(window.n)
+        if u < config.hide_members:
+            window = hide_members(window, who)
     u = rng.random(3)
     angle = rng.uniform(0.0, 2.0 * np.pi)
     offset = rng.uniform(0.0, window.image_size[0]) if window.image_size is not None else 0.0

@@ -12,6 +12,7 @@ from groupdet.augment import (
     crop_nearest,
     drop_frames,
     flip,
+    hide_members,
     hide_people,
     rotate,
     switch_identities,
@@ -373,3 +374,17 @@ def test_augment_hides_about_a_share_of_people_and_off_draws_nothing():
     assert r1.bit_generator.state == r2.bit_generator.state
     with pytest.raises(ConfigError, match="hide"):
         AugmentConfig(hide=1.5)
+
+
+def test_hide_members_hides_only_larger_groups_and_keeps_two_of_each():
+    w = _line_window(np.arange(9.0), [0, 0, 0, 0, 1, 1, -1, 2, 2])
+    u = np.array([0.1, 0.2, 0.9, 0.05, 0.0, 0.0, 0.0, 0.1, 0.1])
+    h = hide_members(w, u)
+    assert h.person_ids.tolist() == [1, 2, 4, 5, 6, 7, 8]  # the four keep their two largest u
+    assert h.groups.tolist() == [0, 0, 1, 1, -1, 2, 2]
+    assert hide_members(w, np.full(9, 0.5)) is w
+    assert hide_members(w, np.array([0.1, 0.5, 0.6, 0.7, 0, 0, 0, 0, 0])).n == 8  # one hidden
+    r1, r2 = np.random.default_rng(3), np.random.default_rng(3)
+    augment_window(w, r1, AugmentConfig())
+    augment_window(w, r2, AugmentConfig(hide_members=0.0))
+    assert r1.bit_generator.state == r2.bit_generator.state  # off: no draws

@@ -39,23 +39,20 @@ def hidden(windows: list) -> list:
     ]
 
 
-def main(argv: list[str]) -> int:
-    h_runs, r_runs, out_path = Path(argv[0]), Path(argv[1]), argv[2]
-    models = {
-        f"{v}-{s}": str(d / f"{v}-{s}" / "best.pt")
-        for v, d in (("H", h_runs), ("R", r_runs))
-        for s in SCENES
-    }
-    models["H-full"] = str(h_runs / "H-full" / "best.pt")
+def read(prefix: str, h_runs: Path, r_runs: Path, sets: dict, out_path: str) -> dict:
+    """Every reading of the ``prefix`` models in ``h_runs`` and R's (see the module doc)."""
+    models = {f"{prefix}-{s}": str(h_runs / f"{prefix}-{s}" / "best.pt") for s in SCENES}
+    models.update({f"R-{s}": str(r_runs / f"R-{s}" / "best.pt") for s in SCENES})
+    models[f"{prefix}-full"] = str(h_runs / f"{prefix}-full" / "best.pt")
     models["R-full"] = str(pretrained_path())
     out: dict = {name: {} for name in models}
     for scene in SCENES:
         ws = [s.window for s in load_samples(f"ucy:{scene}")]
-        for v in "HR":
+        for v in (prefix, "R"):
             name = f"{v}-{scene}"
             out[name]["ucy"] = f1_with_groups(load_grouper(models[name]), ws)
             print(name, "held out", f"{out[name]['ucy']:.4f}", flush=True)
-    for key, spec in SETS.items():
+    for key, spec in sets.items():
         ws = [s.window for s in load_samples(spec)]
         hw = hidden(ws)
         for name, path in models.items():
@@ -66,6 +63,11 @@ def main(argv: list[str]) -> int:
                 name, key, f"{out[name][key]:.4f}", f"{out[name][key + '_hidden']:.4f}", flush=True
             )
     atomic_write_text(out_path, json.dumps(out, indent=2) + "\n")
+    return out
+
+
+def main(argv: list[str]) -> int:
+    read("H", Path(argv[0]), Path(argv[1]), SETS, argv[2])
     return 0
 
 
