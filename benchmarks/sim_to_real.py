@@ -454,7 +454,13 @@ LATER_DEFAULTS: dict[str, dict[str, Any]] = {
     },
     "train": {"affinity_prior": 0.0, "weight_ema": 0.0, "weight_decay": 0.0, "symmetry": "none"},
     "train.loss": {"pos_weight": 1.0},
-    "train.augment": {"scale": 0.0, "switch": 0.0, "truncate": 0.0},
+    "train.augment": {
+        "scale": 0.0,
+        "switch": 0.0,
+        "truncate": 0.0,
+        "hide": 0.0,
+        "hide_members": 0.0,
+    },
     "data": {"val_block": 0.0},
 }
 
