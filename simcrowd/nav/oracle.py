@@ -17,7 +17,9 @@ costed against it, again while an unverified candidate's nominal cost is below t
 verified one, at most ``verify`` times; the cheapest verified candidate is taken. So the
 chosen action's personal-space and collision terms are exact over the horizon (as long as
 the robot held it); the unverified candidates' are those of the nominal future. Group, wall and goal terms are the MPC's (groups move at their observed velocity).
-The world's bounds are known too: a rollout point outside them costs as a wall hit.
+The world's bounds are known too: a rollout point outside them costs as a wall hit. With
+``goal_ends`` (the MPC's default) the people and bounds terms, as the MPC's own terms, count
+only the rollout points before the goal is reached, where the episode would end.
 
 When every verified candidate meets somebody, up to ``verify_collision`` candidates are
 verified before giving up (people who cannot avoid the robot in time remain collisions).
