@@ -13,37 +13,16 @@ so that a patched process never runs an unpatched job).
 from __future__ import annotations
 
 import json
-import math
 import multiprocessing as mp
 import sys
 from dataclasses import replace
 
-import numpy as np
-
 
 def _track_only(per, frame, rng, t: float) -> None:
-    """One image between env steps: detections (with the kept phantoms) to the tracker at
-    time ``t`` s, as :meth:`simcrowd.nav.perception.Perception.observe_tracks` does, without
-    a window row."""
-    from simcrowd.nav.perception import box_ranges
-    from simcrowd.sensors.pipeline import detect_frame
-
-    cam = per.sensor.camera
-    b0, _, p0 = detect_frame(frame, per.sensor, rng)
-    robot = frame.robot
-    f = cam.image_size[0] / (2 * math.pi)
-    cx = cam.image_size[0] / 2 if cam.cx is None else cam.cx
-    ph_boxes, _ = per._phantoms(robot, rng)
-    b = np.concatenate([b0, ph_boxes])
-    person = np.concatenate([p0, np.full(len(ph_boxes), -1, np.int64)])
-    rho, sig = box_ranges(b, cam, per.sensor.noise.detector, per.body)
-    az = robot.yaw + (cx - 0.5 * (b[:, 0] + b[:, 2])) / f
-    u = np.stack([np.cos(az), np.sin(az)], axis=1)
-    z = np.array([robot.x, robot.y]) + rho[:, None] * u
-    sd_r, sd_t = sig * rho + 0.02, 0.05
-    n_ = np.stack([-u[:, 1], u[:, 0]], axis=1)
-    R = (sd_r**2)[:, None, None] * u[:, :, None] * u[:, None, :]
-    R += sd_t**2 * n_[:, :, None] * n_[:, None, :]
+    """One image between env steps: its measurements (:meth:`Perception.measure
+    <simcrowd.nav.perception.Perception.measure>`) to the tracker at time ``t`` s, without a
+    window row."""
+    _, _, person, z, R = per.measure(frame, rng)
     per.tracker.step(t, z, R, person)
 
 

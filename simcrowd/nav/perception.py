@@ -271,17 +271,16 @@ class Perception:
             person=person,
         )
 
-    def observe_tracks(self, frame: FrameState, rng: np.random.Generator):
-        """:meth:`observe` up to the grouper: the Perceived when nobody is reported, else
-        ``(window, pos, vel, age, person)``: the window of the reported tracks' boxes for the
-        grouper and what :meth:`grouped` needs (the tracks' positions ``float64[k, 2]`` m,
-        velocities m/s, ages s and person ids)."""
+    def measure(self, frame: FrameState, rng: np.random.Generator) -> tuple:
+        """The image of ``frame`` as the tracker takes it: this step's detections and kept
+        phantoms, ``(boxes float64[k, 4] px, scores float64[k], person int64[k] (-1 for a
+        phantom), z float64[k, 2] m, R float64[k, 2, 2] m^2)``, each box placed on the ground
+        at its bearing and :func:`box_ranges` range, with that range's spread along the
+        bearing and 5 cm across it. ``rng`` draws the sensor's noise."""
         from ..sensors.pipeline import detect_frame
 
         cam = self.sensor.camera
         det_boxes, det_score, det_person = detect_frame(frame, self.sensor, rng)
-        time = self._steps * self.dt
-        self._steps += 1
         robot = frame.robot
         W, _ = cam.image_size
         f = W / (2 * math.pi)
@@ -299,6 +298,16 @@ class Perception:
         n_ = np.stack([-u[:, 1], u[:, 0]], axis=1)
         R = (sd_r**2)[:, None, None] * u[:, :, None] * u[:, None, :]
         R += (sd_t**2)[:, None, None] * n_[:, :, None] * n_[:, None, :]
+        return b, scores, person, z, R
+
+    def observe_tracks(self, frame: FrameState, rng: np.random.Generator):
+        """:meth:`observe` up to the grouper: the Perceived when nobody is reported, else
+        ``(window, pos, vel, age, person)``: the window of the reported tracks' boxes for the
+        grouper and what :meth:`grouped` needs (the tracks' positions ``float64[k, 2]`` m,
+        velocities m/s, ages s and person ids)."""
+        time = self._steps * self.dt
+        self._steps += 1
+        b, scores, person, z, R = self.measure(frame, rng)
         rows = self.tracker.step(time, z, R, person)
         trk = self.tracker
         # (a detection whose track was merged into another in this step, row -1, has none)
