@@ -33,7 +33,7 @@ none of these changes who walks with whom:
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -112,18 +112,7 @@ class AugmentConfig(Validated):
     @classmethod
     def disabled(cls, crop: int = 0) -> AugmentConfig:
         """Every augmentation off; ``crop`` (most people per window, 0 = no crop) kept."""
-        return cls(
-            flip=0,
-            rotate=0,
-            shift=0,
-            jitter=0,
-            dropout=0,
-            crop=crop,
-            switch=0,
-            truncate=0,
-            hide=0,
-            hide_members=0,
-        )
+        return cls(**{**{f.name: 0 for f in fields(cls)}, "crop": crop})
 
     def to_dict(self) -> dict[str, Any]:
         """The fields as a plain mapping (read back with :func:`groupdet.params.from_mapping`)."""
