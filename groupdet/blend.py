@@ -13,6 +13,12 @@ mistakes gain where the other is unsure. Row ``prior per-window + proximity`` of
 Model spec (``groupdet.registry.load_grouper``): ``blend:SPEC;SPEC[;...]``, members with
 equal weights, grouped at 0.5, e.g.
 ``blend:pretrained#symmetry=ground;baseline:proximity?threshold=2.25``.
+
+:func:`top_view_affinity` is the same mean inside the learned detector, for the windows
+given in meters only (``DetectorConfig.top_view_blend``, log E69-E70): blended with
+``baseline:proximity`` the shipped recipe's network scores .850 on the real scenes held out
+(nine fold models) against .829 alone, and on the campus panoramas .715 against .795,
+where the rule's body widths are read in pixels; so pixel windows are left to the network.
 """
 
 from __future__ import annotations
@@ -21,13 +27,14 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from .baselines import ProximityBaseline
 from .clustering import average_linkage
 from .errors import ConfigError, SpecError
 from .grouper import Grouper, GroupPrediction, person_confidence
 from .modelspec import BLEND_PREFIX, parse_model_spec
 from .tracks import TrackWindow
 
-__all__ = ["Blend", "BLEND_PREFIX", "blend_members"]
+__all__ = ["Blend", "BLEND_PREFIX", "blend_members", "top_view_affinity"]
 
 
 def blend_members(spec: str) -> list[str]:
@@ -115,3 +122,25 @@ class Blend:
 
     def __repr__(self) -> str:
         return self.name
+
+
+def top_view_affinity(window: TrackWindow, affinity: np.ndarray, weight: float) -> np.ndarray:
+    """A detector's affinity ``float[n, n]`` for ``window`` averaged with
+    ``baseline:proximity``'s (its defaults) where the window is given in meters.
+
+    The mean is :class:`Blend`'s, members weighted ``1 - weight`` and ``weight``:
+    ``(1 - weight) A + weight P``, made symmetric and clipped to [0, 1] (``float64[n, n]``).
+    A window in pixels, one of fewer than two people or ``weight`` 0 gives ``affinity``
+    back unchanged (the same array). ``window`` is the window as given (the rule reads its
+    boxes, gaps and all, as it would alone).
+    """
+    if weight <= 0 or window.units != "meters" or window.n < 2:
+        return affinity
+    members = (
+        (1.0 - weight, np.asarray(affinity, np.float64)),
+        (weight, np.asarray(ProximityBaseline().predict(window).affinity, np.float64)),
+    )
+    total = np.zeros((window.n, window.n), np.float64)
+    for w, a in members:
+        total += w * a
+    return np.clip((total + total.T) / 2.0, 0.0, 1.0)

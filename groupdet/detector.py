@@ -64,6 +64,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 import torch
 
+from .blend import top_view_affinity
 from .checkpoint import K_MODE, Checkpoint, load_checkpoint
 from .clustering import average_linkage, eigengap_k, spectral_clustering
 from .errors import ConfigError, GroupdetError
@@ -416,12 +417,23 @@ class Detector:
         return self.predict_many([window])[0]
 
     def predict_many(self, windows: Iterable[TrackWindow]) -> list[GroupPrediction]:
-        """Groups of many windows, batched through the network; same results as :meth:`predict`."""
-        windows = self.read_as(windows)
-        return [
-            self.groups_from(a, c, w.key_scores, w.units, w.T, frame_seconds(w))
-            for w, (a, c) in zip(windows, self._forward_read(windows))
-        ]
+        """Groups of many windows, batched through the network; same results as :meth:`predict`.
+
+        With ``DetectorConfig.top_view_blend`` > 0 a window given in meters is grouped by the
+        network's affinity averaged with ``baseline:proximity``'s
+        (:func:`groupdet.blend.top_view_affinity`)."""
+        given = list(windows)
+        windows = self.read_as(given)
+        weight = self.config.top_view_blend
+        out = []
+        for w0, w, (a, c) in zip(given, windows, self._forward_read(windows)):
+            if weight > 0:
+                a = top_view_affinity(w0, a, weight)
+            p = self.groups_from(a, c, w.key_scores, w.units, w.T, frame_seconds(w))
+            if p.affinity.dtype != np.float32:  # blended: float64
+                p = replace(p, affinity=p.affinity.astype(np.float32))
+            out.append(p)
+        return out
 
     def __repr__(self) -> str:
         members = f", members={len(self.nets)}" if len(self.nets) > 1 else ""
@@ -445,6 +457,7 @@ class ModelSpec(NamedTuple):
     pixel_linkage_cut: float | None = None
     pixel_cut_per_halving: float | None = None
     panorama_lift: str | None = None
+    top_view_blend: float | None = None
 
 
 def checkpoint_for(spec: str) -> ModelSpec:
@@ -459,13 +472,14 @@ def checkpoint_for(spec: str) -> ModelSpec:
             cut and ``#pixel_halving@S`` its rise per halving of a short pixel window) and
             ``#symmetry=none``, ``#symmetry=ground`` or ``#symmetry=canonical``
             (:mod:`groupdet.symmetry`), ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`)
-            ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap) and
-            ``#lift=none|ground`` (``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`),
+            ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap),
+            ``#lift=none|ground`` (``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`) and
+            ``#top_view_blend=W`` (``DetectorConfig.top_view_blend``, in [0, 1]),
             e.g. ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:
         ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps, pixel_linkage_cut,
-        pixel_cut_per_halving, panorama_lift)``: ``name`` is
+        pixel_cut_per_halving, panorama_lift, top_view_blend)``: ``name`` is
         ``"pretrained"`` or ``"detector:FILE"``; the inference options are None where the
         spec does not set them (the checkpoint's own choice). The path is not checked to
         exist, except the shipped one.
@@ -503,8 +517,8 @@ def load_detector(
     Raises:
         GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
-    path, name, mode, sym, cut, score, gaps, pixel_cut, halving, lift = checkpoint_for(spec)
-    ckpt = _with_inference(load_checkpoint(path), cut, gaps, pixel_cut, halving, lift)
+    path, name, mode, sym, cut, score, gaps, pixel_cut, halving, lift, blend = checkpoint_for(spec)
+    ckpt = _with_inference(load_checkpoint(path), cut, gaps, pixel_cut, halving, lift, blend)
     return Detector.from_checkpoint(
         ckpt,
         k_mode=k_mode if k_mode is not None else mode,
@@ -522,10 +536,12 @@ def _with_inference(
     pixel_cut: float | None = None,
     halving: float | None = None,
     lift: str | None = None,
+    blend: float | None = None,
 ) -> Checkpoint:
     """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut``, ``fill_gaps`` = ``gaps``,
-    ``pixel_linkage_cut`` = ``pixel_cut``, ``pixel_cut_per_halving`` = ``halving`` and
-    ``panorama_lift`` = ``lift`` (inference settings: the network is the same); those given as None unchanged, except
+    ``pixel_linkage_cut`` = ``pixel_cut``, ``pixel_cut_per_halving`` = ``halving``,
+    ``panorama_lift`` = ``lift`` and ``top_view_blend`` = ``blend`` (inference settings: the
+    network is the same); those given as None unchanged, except
     that a ``cut`` given alone is every window's, whatever its length (``pixel_linkage_cut``
     None, ``pixel_cut_per_halving`` 0)."""
     config = ckpt.config
@@ -545,6 +561,8 @@ def _with_inference(
         config = replace(config, fill_gaps=gaps)
     if lift is not None:
         config = replace(config, panorama_lift=lift)
+    if blend is not None:
+        config = replace(config, top_view_blend=blend)
     return ckpt if config == ckpt.config else replace(ckpt, config=config)
 
 
@@ -593,13 +611,23 @@ def load_ensemble(
         )
     mode = sym = score = None
     ckpts = []
-    cut = gaps = pixel_cut = halving = lift = None
+    cut = gaps = pixel_cut = halving = lift = blend = None
     for i, p in enumerate(paths):
-        path, _, m, s, c, r, g, pc, h, lf = checkpoint_for(p + (options if i == 0 else ""))
+        path, _, m, s, c, r, g, pc, h, lf, b = checkpoint_for(p + (options if i == 0 else ""))
         if i == 0:
-            mode, sym, cut, score, gaps, pixel_cut, halving, lift = m, s, c, r, g, pc, h, lf
+            mode, sym, cut, score, gaps, pixel_cut, halving, lift, blend = (
+                m,
+                s,
+                c,
+                r,
+                g,
+                pc,
+                h,
+                lf,
+                b,
+            )
         ckpt = load_checkpoint(path)
-        ckpts.append(_with_inference(ckpt, cut, gaps, pixel_cut, halving, lift))
+        ckpts.append(_with_inference(ckpt, cut, gaps, pixel_cut, halving, lift, blend))
     for i, c in enumerate(ckpts[1:], start=1):
         if c.config != ckpts[0].config:
             raise GroupdetError(

@@ -7,7 +7,7 @@ them and re-exports everything here) into a :class:`ParsedSpec`: its kind, its t
 :func:`parse_inference_options` reads the suffixes (``#count``, ``#eigengap``,
 ``#components``, ``#linkage``, ``#linkage@CUT``, ``#pixel_linkage@CUT``, ``#pixel_halving@S``,
 ``#symmetry=none|ground|canonical``, ``#score=RULE``, ``#fill_gaps=SECONDS``,
-``#lift=none|ground``). Nothing here
+``#lift=none|ground``, ``#top_view_blend=W``). Nothing here
 imports torch or reads a checkpoint: a spec is checked as text before any work.
 """
 
@@ -120,6 +120,8 @@ class InferenceOptions:
             ``DetectorConfig.pixel_cut_per_halving``).
         panorama_lift: ``"none"`` or ``"ground"`` (``#lift=VALUE``;
             ``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`).
+        top_view_blend: the weight in [0, 1] of ``baseline:proximity``'s affinity in windows
+            given in meters (``#top_view_blend=W``; ``DetectorConfig.top_view_blend``).
     """
 
     k_mode: str | None = None
@@ -130,6 +132,7 @@ class InferenceOptions:
     pixel_linkage_cut: float | None = None
     pixel_cut_per_halving: float | None = None
     panorama_lift: str | None = None
+    top_view_blend: float | None = None
 
 
 def _in_open_unit(v: float) -> bool:
@@ -163,7 +166,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         SpecError: an unknown option, a cut outside (0, 1), or a k mode or symmetry given twice
             (``"model spec 'S': after '#': ..."``).
     """
-    mode = symmetry = cut = score = gaps = pixel_cut = halving = lift = None
+    mode = symmetry = cut = score = gaps = pixel_cut = halving = lift = blend = None
     for opt in options:
         key, eq, value = opt.partition("=")
         try:
@@ -209,11 +212,23 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 if lift is not None:
                     raise ConfigError("lift", "given twice")
                 lift = value
+            elif eq and key == "top_view_blend":
+                try:
+                    weight = float(value)
+                except ValueError:
+                    weight = float("nan")
+                if not 0.0 <= weight <= 1.0:
+                    raise ConfigError(
+                        "top_view_blend", f"expected a weight in [0, 1], got {value!r}"
+                    )
+                if blend is not None:
+                    raise ConfigError("top_view_blend", "given twice")
+                blend = weight
             elif eq:
                 raise ConfigError(
                     f"'#{opt}'",
                     f"expected a k mode ({', '.join(K_MODES)}), symmetry=VALUE, score=RULE, "
-                    "fill_gaps=SECONDS or lift=none|ground",
+                    "fill_gaps=SECONDS, lift=none|ground or top_view_blend=W",
                 )
             else:
                 check_value(opt, [_K_MODE], "k mode")
@@ -222,7 +237,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 mode = opt
         except ConfigError as exc:
             raise SpecError(f"model spec {spec!r}: after '#': {exc}") from None
-    return InferenceOptions(mode, symmetry, cut, score, gaps, pixel_cut, halving, lift)
+    return InferenceOptions(mode, symmetry, cut, score, gaps, pixel_cut, halving, lift, blend)
 
 
 @dataclass(frozen=True)

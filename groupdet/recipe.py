@@ -6,8 +6,8 @@ sections; every key may be left out and then takes its default, the paper's sett
 
 - ``model``: the architecture, the fields of :class:`~groupdet.nn.DetectorConfig` (but its
   ``linkage_cut``, ``fill_gaps``, ``pixel_linkage_cut``, ``pixel_cut_per_halving``,
-  ``pixel_window_frames``, ``pixel_window_seconds``, ``pixel_distance_frames`` and
-  ``panorama_lift``, inference settings), plus ``ablation`` (``none`` or one of
+  ``pixel_window_frames``, ``pixel_window_seconds``, ``pixel_distance_frames``,
+  ``panorama_lift`` and ``top_view_blend``, inference settings), plus ``ablation`` (``none`` or one of
   :data:`~groupdet.nn.config.ABLATIONS`: switches that field on);
 - ``loss``: the fields of :class:`~groupdet.losses.LossConfig`;
 - ``optim``: the optimisation fields of :class:`~groupdet.train.TrainConfig` (epochs, lr and
@@ -29,7 +29,9 @@ sections; every key may be left out and then takes its default, the paper's sett
   ``fill_gaps`` (seconds of missed boxes inside a track filled in before the
   network reads it, :func:`groupdet.tracks.fill_gaps`), ``panorama_lift`` (``none`` or
   ``ground``: 360-degree panorama windows read on the ground plane, :mod:`groupdet.lift`;
-  training and its selection read them as pixels) and ``score`` (the score per person,
+  training and its selection read them as pixels), ``top_view_blend`` (the weight in [0, 1]
+  of ``baseline:proximity``'s affinity averaged with the network's in windows given in
+  meters; training and its selection read the network alone) and ``score`` (the score per person,
   :data:`groupdet.scoring.SCORE_RULES`);
 - ``seed``: seeds initialisation, sampling and augmentation.
 

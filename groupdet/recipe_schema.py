@@ -95,6 +95,7 @@ INFERENCE_FIELDS = (
     "pixel_distance_frames",
     "fill_gaps",
     "panorama_lift",
+    "top_view_blend",
 )
 
 

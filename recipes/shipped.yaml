@@ -15,7 +15,10 @@
 # panorama windows are read on the ground plane (panorama_lift, log E58-E60: each person's
 # height from the feet row, lifted to 0.6 m footprints every 0.4 s and read as the metric
 # windows are; training and its selection read them as pixels, so the weights are those the
-# recipe trains). Keys left
+# recipe trains); windows given in meters (top views) are grouped by the network's affinity
+# averaged with baseline:proximity's (top_view_blend 0.5, log E69-E70: chosen on the
+# leave-one-scene-out folds and the simulated world streams; set by groupdet tune like the
+# cuts, training and its selection read the network alone). Keys left
 # out take their defaults (the paper's; docs/recipes.md).
 #
 #   benchmarks/make_training_data.sh runs/simdata 2 shipped    # the simulated data
@@ -82,4 +85,5 @@ inference:
   pixel_window_seconds: 2.1333333333333333
   fill_gaps: .inf
   panorama_lift: ground
+  top_view_blend: 0.5
 seed: 0

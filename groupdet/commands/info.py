@@ -75,6 +75,11 @@ def run(args: argparse.Namespace) -> int:
         print("#   pixels    D over the frames both are seen")
     if ckpt.config.panorama_lift == "ground":
         print("#   panoramas read on the ground plane (groupdet.lift)")
+    if ckpt.config.top_view_blend > 0:
+        print(
+            f"#   top views blended with baseline:proximity, weight {ckpt.config.top_view_blend:g}"
+            " (windows in meters)"
+        )
     gaps = ckpt.config.fill_gaps
     print(
         f"# fill gaps   {gaps:g} s" + ("  (none filled)" if gaps == 0 else "  (longest gap filled)")

@@ -100,6 +100,13 @@ class DetectorConfig(Validated):
             after ``fill_gaps``, and read with the metric windows' symmetry and cut; log
             E58). An inference setting: the network's training and its validation read
             panoramas as pixels.
+        top_view_blend: the weight, in [0, 1], of ``baseline:proximity``'s affinity (at its
+            defaults, tuned on the bundled UCY scenes) averaged with the network's in windows
+            given in meters (top views: ETH/UCY-style files, the world view), before they are
+            grouped; 0 (the default) reads every window by the network alone, and windows in
+            pixels (cameras, panoramas, lifted or not) always are (log E69-E70:
+            :func:`groupdet.blend.top_view_affinity`). An inference setting: the network's
+            training and its validation read the network alone.
     """
 
     lstm_hidden: int = 32
@@ -125,6 +132,7 @@ class DetectorConfig(Validated):
     pixel_window_seconds: float | None = None
     pixel_distance_frames: str = "union"
     panorama_lift: str = "none"
+    top_view_blend: float = 0.0
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -147,6 +155,7 @@ class DetectorConfig(Validated):
         "pixel_window_seconds": [None, Interval(float, 0, None, closed="neither")],
         "pixel_distance_frames": [Options("union", "shared")],
         "panorama_lift": [Options(*PANORAMA_LIFTS)],
+        "top_view_blend": [Interval(float, 0, 1)],
     }
 
     def check(self) -> None:

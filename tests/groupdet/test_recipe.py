@@ -66,7 +66,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
     recipe = recipe_from_text(MINIMAL)
     inference = ["linkage_cut", "fill_gaps", "pixel_linkage_cut", "pixel_cut_per_halving"]
     inference += ["pixel_window_frames", "pixel_window_seconds", "pixel_distance_frames"]
-    inference += ["panorama_lift"]
+    inference += ["panorama_lift", "top_view_blend"]
     assert set(recipe.model) == _names(DetectorConfig, inference) | {"ablation"}
     assert set(recipe.loss) == _names(LossConfig)
     assert set(recipe.optim) == _names(TrainConfig, ["seed", "loss", "augment", "k_mode"])
@@ -90,6 +90,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
         "pixel_distance_frames": "union",
         "fill_gaps": 0.0,
         "panorama_lift": "none",
+        "top_view_blend": 0.0,
         "score": "product",
     }
     # A recipe is immutable; its sections are copies.
@@ -240,7 +241,8 @@ def test_the_shipped_recipe_is_how_the_shipped_checkpoint_was_made():
     # Set after training by `groupdet tune`, which records what it changed and why.
     assert ckpt.config.pixel_cut_per_halving == recipe.inference["pixel_cut_per_halving"] == 0.1
     assert ckpt.config.panorama_lift == recipe.inference["panorama_lift"] == "ground"
-    gaps, cut, short, seconds, lift = prov["inference_set"]
+    assert ckpt.config.top_view_blend == recipe.inference["top_view_blend"] == 0.5
+    gaps, cut, short, seconds, lift, blend = prov["inference_set"]
     assert gaps["from"]["fill_gaps"] == 0.0 and gaps["to"]["fill_gaps"] == float("inf")
     assert cut["to"]["pixel_linkage_cut"] == 0.45 and "E50" in cut["why"]
     assert short["to"]["pixel_cut_per_halving"] == 0.1 and "E52" in short["why"]
@@ -248,6 +250,7 @@ def test_the_shipped_recipe_is_how_the_shipped_checkpoint_was_made():
     assert seconds["to"]["pixel_window_seconds"] == ckpt.config.pixel_window_seconds
     assert "E53" in seconds["why"]
     assert lift["to"]["panorama_lift"] == "ground" and "E58" in lift["why"]
+    assert blend["to"]["top_view_blend"] == 0.5 and "E70" in blend["why"]
 
 
 def test_training_from_a_recipe_is_bit_for_bit_the_train_call(tmp_path):

@@ -143,6 +143,8 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "inference.pixel_cut_per_halving=0.2",
         "--set",
         "inference.panorama_lift=ground",
+        "--set",
+        "inference.top_view_blend=0.5",
     ]
     assert main(argv + ["--why", "read it so", "--out", str(dst)]) == 0
     a, b = load_checkpoint(src), load_checkpoint(dst)
@@ -151,6 +153,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
     assert (a.config.pixel_linkage_cut, b.config.pixel_linkage_cut) == (None, 0.45)
     assert (a.config.pixel_cut_per_halving, b.config.pixel_cut_per_halving) == (0.0, 0.2)
     assert (a.config.panorama_lift, b.config.panorama_lift) == ("none", "ground")
+    assert (a.config.top_view_blend, b.config.top_view_blend) == (0.0, 0.5)
     assert a.score == "product" and _same_weights(src, dst)
     untuned = replace(
         b.config,
@@ -158,6 +161,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         pixel_linkage_cut=None,
         pixel_cut_per_halving=0.0,
         panorama_lift="none",
+        top_view_blend=0.0,
     )
     assert untuned == a.config
     assert Recipe(b.recipe).inference == {
@@ -171,6 +175,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "pixel_distance_frames": "union",
         "fill_gaps": 1.5,
         "panorama_lift": "ground",
+        "top_view_blend": 0.5,
         "score": "odds",
     }
     record = b.provenance["inference_set"][-1]
@@ -185,6 +190,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "pixel_window_seconds": None,
         "pixel_distance_frames": "union",
         "panorama_lift": "none",
+        "top_view_blend": 0.0,
         "score": "product",
     }
     assert record["to"]["symmetry"] == "ground" and record["why"] == "read it so"
