@@ -10,6 +10,7 @@ import sys
 from benchmarks.grouping import f1_with_groups
 from groupdet.blend import top_view_affinity
 from groupdet.datasets.spec import load_samples
+from groupdet.fileio import atomic_write_text
 from groupdet.registry import load_grouper
 from groupdet.tracks import frame_seconds
 
@@ -46,8 +47,8 @@ def main():
         a = f1_with_groups(det, ws)
         b = f1_with_groups(LiftedBlend(det), ws)
         res[key] = {"shipped": a, "lifted_blend": b, "kinds": sorted(map(str, kinds))}
-        print(key, kinds, "shipped %.4f lifted-blend %.4f" % (a, b), flush=True)
-    json.dump(res, open(sys.argv[1], "w"), indent=1)
+        print(key, kinds, f"shipped {a:.4f} lifted-blend {b:.4f}", flush=True)
+    atomic_write_text(sys.argv[1], json.dumps(res, indent=1) + "\n")
 
 
 if __name__ == "__main__":
