@@ -57,9 +57,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import astuple, replace
-from pathlib import Path
-from typing import ClassVar, NamedTuple
+from dataclasses import replace
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -70,10 +69,10 @@ from .clustering import average_linkage, eigengap_k, spectral_clustering
 from .errors import ConfigError, GroupdetError
 from .grouper import GroupPrediction, person_confidence
 from .lift import lift_panorama
-from .modelspec import (
+from .modelspec import (  # ModelSpec and checkpoint_for: this module's API, kept here too
     ENSEMBLE_PREFIX,
-    PRETRAINED,
-    parse_checkpoint_spec,
+    ModelSpec,
+    checkpoint_for,
     parse_model_spec,
     pretrained_path,
 )
@@ -442,62 +441,6 @@ class Detector:
             f"Detector(name={self.name!r}, k_mode={self.k_mode!r}, symmetry={self.symmetry!r}{members}, "
             f"config={self.config})"
         )
-
-
-class ModelSpec(NamedTuple):
-    """A learned detector's model spec, parsed (:func:`checkpoint_for`)."""
-
-    path: Path
-    name: str
-    k_mode: str | None
-    symmetry: str | None
-    linkage_cut: float | None = None
-    score: str | None = None
-    fill_gaps: float | None = None
-    pixel_linkage_cut: float | None = None
-    pixel_cut_per_halving: float | None = None
-    panorama_lift: str | None = None
-    top_view_blend: float | None = None
-
-
-def checkpoint_for(spec: str) -> ModelSpec:
-    """The checkpoint file a model spec names, its display name and its inference options.
-
-    Args:
-        spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path (``~`` expanded),
-            either optionally followed by inference options, each after a ``#``: a k mode
-            (``#count``, ``#eigengap``, ``#components``, ``#linkage``, or ``#linkage@CUT``:
-            average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1), for every
-            window, whatever its length, unless ``#pixel_linkage@CUT`` sets the pixel windows'
-            cut and ``#pixel_halving@S`` its rise per halving of a short pixel window) and
-            ``#symmetry=none``, ``#symmetry=ground`` or ``#symmetry=canonical``
-            (:mod:`groupdet.symmetry`), ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`)
-            ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap),
-            ``#lift=none|ground`` (``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`) and
-            ``#top_view_blend=W`` (``DetectorConfig.top_view_blend``, in [0, 1]),
-            e.g. ``pretrained#linkage@0.6#symmetry=none``.
-
-    Returns:
-        ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps, pixel_linkage_cut,
-        pixel_cut_per_halving, panorama_lift, top_view_blend)``: ``name`` is
-        ``"pretrained"`` or ``"detector:FILE"``; the inference options are None where the
-        spec does not set them (the checkpoint's own choice). The path is not checked to
-        exist, except the shipped one.
-
-    Raises:
-        GroupdetError: an unknown option, or one given twice, or the shipped checkpoint is missing.
-    """
-    parsed = parse_checkpoint_spec(spec)
-    options = astuple(parsed.inference())
-    if parsed.kind == "pretrained":
-        path = pretrained_path()
-        if not path.is_file():
-            raise GroupdetError(
-                f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install"
-            )
-        return ModelSpec(path, PRETRAINED, *options)
-    path = parsed.checkpoint_path()
-    return ModelSpec(path, f"detector:{path.name}", *options)
 
 
 def load_detector(

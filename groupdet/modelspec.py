@@ -7,8 +7,10 @@ them and re-exports everything here) into a :class:`ParsedSpec`: its kind, its t
 :func:`parse_inference_options` reads the suffixes (``#count``, ``#eigengap``,
 ``#components``, ``#linkage``, ``#linkage@CUT``, ``#pixel_linkage@CUT``, ``#pixel_halving@S``,
 ``#symmetry=none|ground|canonical``, ``#score=RULE``, ``#fill_gaps=SECONDS``,
-``#lift=none|ground``, ``#top_view_blend=W``). Nothing here
-imports torch or reads a checkpoint: a spec is checked as text before any work.
+``#lift=none|ground``, ``#top_view_blend=W``); :func:`checkpoint_for` resolves a learned
+model's spec to its checkpoint file, display name and those options (a :class:`ModelSpec`;
+:mod:`groupdet.detector` loads it). Nothing here imports torch or reads a checkpoint: a
+spec is checked as text before any work.
 """
 
 from __future__ import annotations
@@ -16,11 +18,12 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import astuple, dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import NamedTuple
 
-from .errors import ConfigError, SpecError
+from .errors import ConfigError, GroupdetError, SpecError
 from .lift import PANORAMA_LIFTS
 from .params import Options, check_value
 from .scoring import SCORE_RULES
@@ -42,6 +45,8 @@ __all__ = [
     "parse_checkpoint_spec",
     "parse_params",
     "parse_inference_options",
+    "ModelSpec",
+    "checkpoint_for",
 ]
 
 #: The spec of the learned detector shipped with the package.
@@ -323,3 +328,59 @@ def parse_checkpoint_spec(spec: str) -> ParsedSpec:
     base, *options = text.split("#")
     kind = "pretrained" if base == PRETRAINED else "checkpoint"
     return ParsedSpec(text, kind, base, options=tuple(options))
+
+
+class ModelSpec(NamedTuple):
+    """A learned detector's model spec, parsed (:func:`checkpoint_for`)."""
+
+    path: Path
+    name: str
+    k_mode: str | None
+    symmetry: str | None
+    linkage_cut: float | None = None
+    score: str | None = None
+    fill_gaps: float | None = None
+    pixel_linkage_cut: float | None = None
+    pixel_cut_per_halving: float | None = None
+    panorama_lift: str | None = None
+    top_view_blend: float | None = None
+
+
+def checkpoint_for(spec: str) -> ModelSpec:
+    """The checkpoint file a model spec names, its display name and its inference options.
+
+    Args:
+        spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path (``~`` expanded),
+            either optionally followed by inference options, each after a ``#``: a k mode
+            (``#count``, ``#eigengap``, ``#components``, ``#linkage``, or ``#linkage@CUT``:
+            average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1), for every
+            window, whatever its length, unless ``#pixel_linkage@CUT`` sets the pixel windows'
+            cut and ``#pixel_halving@S`` its rise per halving of a short pixel window) and
+            ``#symmetry=none``, ``#symmetry=ground`` or ``#symmetry=canonical``
+            (:mod:`groupdet.symmetry`), ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`)
+            ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap),
+            ``#lift=none|ground`` (``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`) and
+            ``#top_view_blend=W`` (``DetectorConfig.top_view_blend``, in [0, 1]),
+            e.g. ``pretrained#linkage@0.6#symmetry=none``.
+
+    Returns:
+        ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps, pixel_linkage_cut,
+        pixel_cut_per_halving, panorama_lift, top_view_blend)``: ``name`` is
+        ``"pretrained"`` or ``"detector:FILE"``; the inference options are None where the
+        spec does not set them (the checkpoint's own choice). The path is not checked to
+        exist, except the shipped one.
+
+    Raises:
+        GroupdetError: an unknown option, or one given twice, or the shipped checkpoint is missing.
+    """
+    parsed = parse_checkpoint_spec(spec)
+    options = astuple(parsed.inference())
+    if parsed.kind == "pretrained":
+        path = pretrained_path()
+        if not path.is_file():
+            raise GroupdetError(
+                f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install"
+            )
+        return ModelSpec(path, PRETRAINED, *options)
+    path = parsed.checkpoint_path()
+    return ModelSpec(path, f"detector:{path.name}", *options)
