@@ -18,8 +18,9 @@ from groupdet.tracks import frame_seconds
 class LiftedBlend:
     name = "lifted-blend"
 
-    def __init__(self, det):
+    def __init__(self, det, weight=0.5):
         self.det = det
+        self.weight = weight
 
     def predict_many(self, windows):
         given = list(windows)
@@ -27,7 +28,7 @@ class LiftedBlend:
         out = []
         for w0, w, (a, c) in zip(given, read, self.det._forward_read(read)):
             if w0.wrap and w.units == "meters":
-                a = top_view_affinity(w, a, 0.5)
+                a = top_view_affinity(w, a, self.weight)
             out.append(self.det.groups_from(a, c, w.key_scores, w.units, w.T, frame_seconds(w)))
         return out
 
