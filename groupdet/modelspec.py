@@ -163,6 +163,34 @@ def _number_after(opt: str, prefix: str, ok: Callable[[float], bool], what: str)
     return value
 
 
+def _checked(value: str, allowed: list, key: str) -> str:
+    check_value(value, allowed, key)
+    return value
+
+
+def _number(value: str, ok: Callable[[float], bool], key: str, expected: str) -> float:
+    """``value`` as a number that ``ok`` accepts (ConfigError ``key``: ``expected ...``)."""
+    try:
+        number = float(value)
+    except ValueError:
+        number = float("nan")
+    if not ok(number):
+        raise ConfigError(key, f"expected {expected}, got {value!r}")
+    return number
+
+
+#: The ``#KEY=VALUE`` options: each one's parser of its value (raising ConfigError).
+_KEYED: dict[str, Callable[[str], object]] = {
+    "symmetry": lambda v: _checked(v, [SYMMETRY], "symmetry"),
+    "score": lambda v: _checked(v, [Options(*SCORE_RULES)], "score"),
+    "fill_gaps": lambda v: _number(v, lambda x: x >= 0, "fill_gaps", "seconds >= 0 (or inf)"),
+    "lift": lambda v: _checked(v, [Options(*PANORAMA_LIFTS)], "lift"),
+    "top_view_blend": lambda v: _number(
+        v, lambda x: 0.0 <= x <= 1.0, "top_view_blend", "a weight in [0, 1]"
+    ),
+}
+
+
 def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptions:
     """The :class:`InferenceOptions` of ``options``, the ``#`` suffixes of ``spec`` (without
     their ``#``), e.g. ``["linkage@0.6", "symmetry=none"]``.
@@ -171,7 +199,8 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         SpecError: an unknown option, a cut outside (0, 1), or a k mode or symmetry given twice
             (``"model spec 'S': after '#': ..."``).
     """
-    mode = symmetry = cut = score = gaps = pixel_cut = halving = lift = blend = None
+    mode = cut = pixel_cut = halving = None
+    keyed: dict[str, object] = {}
     for opt in options:
         key, eq, value = opt.partition("=")
         try:
@@ -192,43 +221,10 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 if mode is not None:
                     raise ConfigError("k mode", f"given twice ({mode!r} and {opt!r})")
                 mode = "linkage"
-            elif eq and key == "symmetry":
-                check_value(value, [SYMMETRY], "symmetry")
-                if symmetry is not None:
-                    raise ConfigError("symmetry", "given twice")
-                symmetry = value
-            elif eq and key == "score":
-                check_value(value, [Options(*SCORE_RULES)], "score")
-                if score is not None:
-                    raise ConfigError("score", "given twice")
-                score = value
-            elif eq and key == "fill_gaps":
-                try:
-                    seconds = float(value)
-                except ValueError:
-                    seconds = float("nan")
-                if not seconds >= 0:
-                    raise ConfigError("fill_gaps", f"expected seconds >= 0 (or inf), got {value!r}")
-                if gaps is not None:
-                    raise ConfigError("fill_gaps", "given twice")
-                gaps = seconds
-            elif eq and key == "lift":
-                check_value(value, [Options(*PANORAMA_LIFTS)], "lift")
-                if lift is not None:
-                    raise ConfigError("lift", "given twice")
-                lift = value
-            elif eq and key == "top_view_blend":
-                try:
-                    weight = float(value)
-                except ValueError:
-                    weight = float("nan")
-                if not 0.0 <= weight <= 1.0:
-                    raise ConfigError(
-                        "top_view_blend", f"expected a weight in [0, 1], got {value!r}"
-                    )
-                if blend is not None:
-                    raise ConfigError("top_view_blend", "given twice")
-                blend = weight
+            elif eq and key in _KEYED:
+                if keyed.get(key) is not None:
+                    raise ConfigError(key, "given twice")
+                keyed[key] = _KEYED[key](value)
             elif eq:
                 raise ConfigError(
                     f"'#{opt}'",
@@ -242,7 +238,17 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 mode = opt
         except ConfigError as exc:
             raise SpecError(f"model spec {spec!r}: after '#': {exc}") from None
-    return InferenceOptions(mode, symmetry, cut, score, gaps, pixel_cut, halving, lift, blend)
+    return InferenceOptions(
+        mode,
+        keyed.get("symmetry"),
+        cut,
+        keyed.get("score"),
+        keyed.get("fill_gaps"),
+        pixel_cut,
+        halving,
+        keyed.get("lift"),
+        keyed.get("top_view_blend"),
+    )
 
 
 @dataclass(frozen=True)
