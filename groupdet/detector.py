@@ -460,34 +460,31 @@ def load_detector(
     Raises:
         GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
-    path, name, mode, sym, cut, score, gaps, pixel_cut, halving, lift, blend = checkpoint_for(spec)
-    ckpt = _with_inference(load_checkpoint(path), cut, gaps, pixel_cut, halving, lift, blend)
+    parsed = checkpoint_for(spec)
+    ckpt = _with_inference(load_checkpoint(parsed.path), parsed)
     return Detector.from_checkpoint(
         ckpt,
-        k_mode=k_mode if k_mode is not None else mode,
-        symmetry=symmetry if symmetry is not None else sym,
-        score=kwargs.pop("score", None) or score,
-        name=name,
+        k_mode=k_mode if k_mode is not None else parsed.k_mode,
+        symmetry=symmetry if symmetry is not None else parsed.symmetry,
+        score=kwargs.pop("score", None) or parsed.score,
+        name=parsed.name,
         **kwargs,
     )
 
 
-def _with_inference(
-    ckpt: Checkpoint,
-    cut: float | None,
-    gaps: float | None,
-    pixel_cut: float | None = None,
-    halving: float | None = None,
-    lift: str | None = None,
-    blend: float | None = None,
-) -> Checkpoint:
-    """The checkpoint with ``DetectorConfig.linkage_cut`` = ``cut``, ``fill_gaps`` = ``gaps``,
-    ``pixel_linkage_cut`` = ``pixel_cut``, ``pixel_cut_per_halving`` = ``halving``,
-    ``panorama_lift`` = ``lift`` and ``top_view_blend`` = ``blend`` (inference settings: the
-    network is the same); those given as None unchanged, except
-    that a ``cut`` given alone is every window's, whatever its length (``pixel_linkage_cut``
-    None, ``pixel_cut_per_halving`` 0)."""
+#: The :class:`ModelSpec` options that set the :class:`~groupdet.nn.DetectorConfig` field of
+#: their name as they are (the cuts are set together, :func:`_with_inference`).
+_CONFIG_OPTIONS = ("fill_gaps", "panorama_lift", "top_view_blend")
+
+
+def _with_inference(ckpt: Checkpoint, spec: ModelSpec) -> Checkpoint:
+    """The checkpoint with the inference settings ``spec`` gives (the network is the same):
+    ``DetectorConfig.linkage_cut``, ``pixel_linkage_cut``, ``pixel_cut_per_halving`` and the
+    fields of :data:`_CONFIG_OPTIONS`; those the spec leaves None unchanged, except that a
+    ``linkage_cut`` given alone is every window's, whatever its length
+    (``pixel_linkage_cut`` None, ``pixel_cut_per_halving`` 0)."""
     config = ckpt.config
+    cut, pixel_cut, halving = spec.linkage_cut, spec.pixel_linkage_cut, spec.pixel_cut_per_halving
     if cut is not None:
         config = replace(
             config,
@@ -500,12 +497,9 @@ def _with_inference(
             config = replace(config, pixel_linkage_cut=pixel_cut)
         if halving is not None:
             config = replace(config, pixel_cut_per_halving=halving)
-    if gaps is not None:
-        config = replace(config, fill_gaps=gaps)
-    if lift is not None:
-        config = replace(config, panorama_lift=lift)
-    if blend is not None:
-        config = replace(config, top_view_blend=blend)
+    given = {k: getattr(spec, k) for k in _CONFIG_OPTIONS if getattr(spec, k) is not None}
+    if given:
+        config = replace(config, **given)
     return ckpt if config == ckpt.config else replace(ckpt, config=config)
 
 
@@ -552,25 +546,11 @@ def load_ensemble(
         raise GroupdetError(
             f"model spec {spec!r}: expected {ENSEMBLE_PREFIX}A.pt,B.pt[,...] (two or more checkpoint paths)"
         )
-    mode = sym = score = None
-    ckpts = []
-    cut = gaps = pixel_cut = halving = lift = blend = None
-    for i, p in enumerate(paths):
-        path, _, m, s, c, r, g, pc, h, lf, b = checkpoint_for(p + (options if i == 0 else ""))
-        if i == 0:
-            mode, sym, cut, score, gaps, pixel_cut, halving, lift, blend = (
-                m,
-                s,
-                c,
-                r,
-                g,
-                pc,
-                h,
-                lf,
-                b,
-            )
-        ckpt = load_checkpoint(path)
-        ckpts.append(_with_inference(ckpt, cut, gaps, pixel_cut, halving, lift, blend))
+    # the spec's options are the first member's, and apply to every member
+    specs = [checkpoint_for(p + (options if i == 0 else "")) for i, p in enumerate(paths)]
+    first = specs[0]
+    mode, sym, score = first.k_mode, first.symmetry, first.score
+    ckpts = [_with_inference(load_checkpoint(s.path), first) for s in specs]
     for i, c in enumerate(ckpts[1:], start=1):
         if c.config != ckpts[0].config:
             raise GroupdetError(
