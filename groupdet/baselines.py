@@ -105,6 +105,37 @@ class PairStats:
     width: np.ndarray
 
 
+def pair_distance(window: TrackWindow) -> np.ndarray:
+    """``float64[n, n]``: :attr:`PairStats.distance` alone (the mean centre distance over the
+    frames both people are present, in body widths; inf where none, 0 on the diagonal), bit
+    for bit, without the velocities :func:`pair_stats` also computes."""
+    dist, co = _frame_distances(window)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_dist = np.where(co > 0, dist.sum(axis=0) / np.maximum(co, 1), np.inf)
+    np.fill_diagonal(mean_dist, 0.0)
+    return mean_dist
+
+
+def _frame_distances(window: TrackWindow) -> tuple[np.ndarray, np.ndarray]:
+    """Per frame, the centre distance of every pair in body widths (``float64[T, n, n]``, 0
+    unless both are present) and the number of frames both are (``int[n, n]``)."""
+    b = window.boxes.astype(np.float64)
+    present = window.present.T  # [T, n]
+    cx = ((b[..., 0] + b[..., 2]) / 2).T  # [T, n]
+    cy = ((b[..., 1] + b[..., 3]) / 2).T
+    wt = (b[..., 2] - b[..., 0]).T
+    dx = _dx_wrapped(cx[:, :, None] - cx[:, None, :], window)
+    dy = cy[:, :, None] - cy[:, None, :]
+    scale = np.add(wt[:, :, None], wt[:, None, :])
+    scale *= 0.5  # exactly the sum / 2
+    with np.errstate(invalid="ignore"):
+        dist = np.hypot(dx, dy, out=dy)
+        dist /= scale
+    both = present[:, :, None] & present[:, None, :]
+    dist[~both] = 0.0
+    return dist, both.sum(axis=0)
+
+
 def pair_stats(window: TrackWindow) -> PairStats:
     """Centre distances and velocity differences between every pair of people.
 
@@ -133,15 +164,7 @@ def pair_stats(window: TrackWindow) -> PairStats:
     with np.errstate(invalid="ignore", divide="ignore"):
         v = np.where(has_v[..., None], dpos / np.where(has_v, dt, 1.0)[..., None], np.nan)
 
-    ct = np.transpose(c, (1, 0, 2))  # [T, n, 2]
-    dx = _dx_wrapped(ct[:, :, None, 0] - ct[:, None, :, 0], window)
-    dy = ct[:, :, None, 1] - ct[:, None, :, 1]
-    wt = width.T
-    scale = (wt[:, :, None] + wt[:, None, :]) / 2  # [T, n, n]
-    both = present.T[:, :, None] & present.T[:, None, :]
-    with np.errstate(invalid="ignore"):
-        dist = np.where(both, np.hypot(dx, dy) / np.where(both, scale, 1.0), 0.0)
-    co = both.sum(axis=0)
+    dist, co = _frame_distances(window)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean_dist = np.where(co > 0, dist.sum(axis=0) / np.maximum(co, 1), np.inf)
 
@@ -268,14 +291,25 @@ class ProximityBaseline(_Base):
         n = window.n
         if n <= 1:
             return _prediction(window, np.zeros(n, np.int64), np.ones((n, n)))
-        d = pair_stats(window).distance
-        # Pairs never present together can't be linked: a distance far above any cut.
-        big = 1e6 * self.threshold
-        d = np.minimum(d, big)
+        d = self._distance(window)
         iu = np.triu_indices(n, 1)
         z = linkage(d[iu], method=self.linkage)
         labels = fcluster(z, t=self.threshold, criterion="distance") - 1
         return _prediction(window, labels, 0.5 ** (d / self.threshold))
+
+    def affinity(self, window: TrackWindow) -> np.ndarray:
+        """``float32[n, n]``: :meth:`predict`'s ``affinity``, bit for bit, without the
+        clustering (what a blend reads; :func:`groupdet.blend.top_view_affinity`)."""
+        n = window.n
+        if n <= 1:
+            return np.ones((n, n), np.float32)
+        a = np.clip(0.5 ** (self._distance(window) / self.threshold), 0.0, 1.0)
+        np.fill_diagonal(a, 1.0)
+        return a.astype(np.float32)
+
+    def _distance(self, window: TrackWindow) -> np.ndarray:
+        # Pairs never present together can't be linked: a distance far above any cut.
+        return np.minimum(pair_distance(window), 1e6 * self.threshold)
 
 
 # ----------------------------------------------------------------------------- coherent

@@ -136,6 +136,6 @@ def top_view_affinity(window: TrackWindow, affinity: np.ndarray, weight: float) 
     """
     if weight <= 0 or window.units != "meters" or window.n < 2:
         return affinity
-    rule = np.asarray(ProximityBaseline().predict(window).affinity, np.float64)
+    rule = ProximityBaseline().affinity(window).astype(np.float64)
     total = (1.0 - weight) * np.asarray(affinity, np.float64) + weight * rule
     return np.clip((total + total.T) / 2.0, 0.0, 1.0)

@@ -10,7 +10,7 @@ A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
   behaved as today's model is dropped; at any other value the checkpoint is refused, naming
   the key and the commit whose code has the option;
 - ``inference``: how to turn the affinity into groups (``{"k": "count" | "eigengap" |
-  "components" | "linkage", "symmetry": "none" | "ground" | "canonical", "score": "product" |
+  "components" | "linkage", "symmetry": "none" | "ground" | "canonical" | "canonical2", "score": "product" |
   "group" | "odds" | "box"}``; a missing ``symmetry`` reads as ``"none"`` and a missing
   ``score`` as ``"product"``, as checkpoints written before they existed behave);
 - ``provenance``: how it was made (command line, data specs, seed, epochs, scores);
@@ -75,8 +75,9 @@ class Checkpoint:
         k_mode: ``"count"`` (k from the cardinality head), ``"eigengap"``,
             ``"components"`` or ``"linkage"`` (see :mod:`groupdet.detector`).
         symmetry: ``"none"``, ``"ground"`` (metric windows averaged over their eight
-            images under turns by 90 degrees and mirrors) or ``"canonical"`` (read as their
-            one canonical image); :mod:`groupdet.symmetry`.
+            images under turns by 90 degrees and mirrors), ``"canonical"`` (read as their
+            one canonical image) or ``"canonical2"`` (that image and its mirror across the
+            motion axis, averaged); :mod:`groupdet.symmetry`.
         score: the score rule per person, one of :data:`groupdet.scoring.SCORE_RULES`
             (``"product"`` for a checkpoint that does not say).
         provenance: how the checkpoint was made (free-form, JSON-like).

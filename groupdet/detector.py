@@ -80,7 +80,14 @@ from .nn.features import pad_features, window_features
 from .nn.model import GroupDetectorNet
 from .params import Interval, Options, check_params
 from .scoring import SCORE_RULES, person_scores
-from .symmetry import GROUND_MAPS, SYMMETRY, canonical_maps, combine, view_features
+from .symmetry import (
+    GROUND_MAPS,
+    SYMMETRY,
+    canonical_maps,
+    canonical_pair_maps,
+    combine,
+    view_features,
+)
 from .tracks import TrackWindow, fill_gaps, frame_seconds
 
 __all__ = [
@@ -171,7 +178,9 @@ class Detector:
             eight times the network's work for them), so those maps cannot change the
             groups; or ``"canonical"``: as their one image that the window's net motion
             picks (:func:`groupdet.symmetry.canonical_maps`; exactly invariant too, one
-            network pass, the tied images averaged where the choice ties).
+            network pass, the tied images averaged where the choice ties); or
+            ``"canonical2"``: the mean over that image and its mirror across the motion
+            axis (:func:`groupdet.symmetry.canonical_pair_maps`; two passes).
         score: the score per person, one of :data:`groupdet.scoring.SCORE_RULES` (see the
             module docstring; ``"product"`` by default).
 
@@ -256,7 +265,8 @@ class Detector:
     def forward_windows(self, windows: Sequence[TrackWindow]) -> list[tuple[np.ndarray, float]]:
         """Affinity ``float32[n, n]`` (diagonal 1) and predicted count per window (with
         ``symmetry="ground"``, of a metric window: the mean over its eight images; with
-        ``"canonical"``, its canonical image's, :func:`groupdet.symmetry.canonical_maps`)."""
+        ``"canonical"``, its canonical image's, :func:`groupdet.symmetry.canonical_maps`; with
+        ``"canonical2"``, the mean over that image and its mirror across the motion axis)."""
         return self._forward_read(self.read_as(windows))
 
     def read_as(self, windows: Sequence[TrackWindow]) -> list[TrackWindow]:
@@ -281,6 +291,8 @@ class Detector:
                 maps = [(0, False)]
             elif self.symmetry == "ground":
                 maps = GROUND_MAPS
+            elif self.symmetry == "canonical2":
+                maps = canonical_pair_maps(w)
             else:
                 maps = canonical_maps(w)
             # D depends on the boxes' sizes and overlaps only, the same for every image; the
@@ -451,7 +463,7 @@ def load_detector(
     Args:
         spec: ``"pretrained"`` (the shipped checkpoint) or a checkpoint path; either may end
             in ``#count``, ``#eigengap``, ``#components`` or ``#linkage`` to choose how k is
-            picked and ``#symmetry=none|ground|canonical`` (default: the checkpoint's own choices, made
+            picked and ``#symmetry=none|ground|canonical|canonical2`` (default: the checkpoint's own choices, made
             when it was written); see :func:`checkpoint_for`.
         k_mode: overrides the spec's choice.
         symmetry: overrides the spec's choice.

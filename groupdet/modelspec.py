@@ -6,7 +6,7 @@ them and re-exports everything here) into a :class:`ParsedSpec`: its kind, its t
 ``?KEY=VALUE&...`` parameters, its ``#OPTION`` suffixes and its members;
 :func:`parse_inference_options` reads the suffixes (``#count``, ``#eigengap``,
 ``#components``, ``#linkage``, ``#linkage@CUT``, ``#pixel_linkage@CUT``, ``#pixel_halving@S``,
-``#symmetry=none|ground|canonical``, ``#score=RULE``, ``#fill_gaps=SECONDS``,
+``#symmetry=none|ground|canonical|canonical2``, ``#score=RULE``, ``#fill_gaps=SECONDS``,
 ``#lift=none|ground``, ``#top_view_blend=W``); :func:`checkpoint_for` resolves a learned
 model's spec to its checkpoint file, display name and those options (a :class:`ModelSpec`;
 :mod:`groupdet.detector` loads it). Nothing here imports torch or reads a checkpoint: a
@@ -111,7 +111,7 @@ class InferenceOptions:
 
     Attributes:
         k_mode: one of :data:`K_MODES`.
-        symmetry: ``"none"``, ``"ground"`` or ``"canonical"`` (:mod:`groupdet.symmetry`).
+        symmetry: ``"none"``, ``"ground"``, ``"canonical"`` or ``"canonical2"`` (:mod:`groupdet.symmetry`).
         linkage_cut: average linkage's cut in (0, 1) (``#linkage@CUT``; k_mode ``linkage``).
         score: the score rule per person, one of :data:`groupdet.grouper.SCORE_RULES`
             (``#score=RULE``).
@@ -362,7 +362,7 @@ def checkpoint_for(spec: str) -> ModelSpec:
             average linkage with ``DetectorConfig.linkage_cut`` = CUT, in (0, 1), for every
             window, whatever its length, unless ``#pixel_linkage@CUT`` sets the pixel windows'
             cut and ``#pixel_halving@S`` its rise per halving of a short pixel window) and
-            ``#symmetry=none``, ``#symmetry=ground`` or ``#symmetry=canonical``
+            ``#symmetry=none``, ``#symmetry=ground``, ``#symmetry=canonical`` or ``#symmetry=canonical2``
             (:mod:`groupdet.symmetry`), ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`)
             ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap),
             ``#lift=none|ground`` (``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`) and

@@ -94,8 +94,8 @@ __all__ = [
 
 MODEL_FORMS = (
     f"baseline:NAME[?KEY=VALUE&...] with NAME one of {', '.join(BASELINES)}",
-    "pretrained[#count|#eigengap|#components|#linkage[@CUT]][#symmetry=none|ground|canonical]",
-    "a checkpoint path[#count|#eigengap|#components|#linkage[@CUT]][#symmetry=none|ground|canonical]",
+    "pretrained[#count|#eigengap|#components|#linkage[@CUT]][#symmetry=none|ground|canonical|canonical2]",
+    "a checkpoint path[#count|#eigengap|#components|#linkage[@CUT]][#symmetry=none|ground|canonical|canonical2]",
     "ensemble:PATH,PATH[,...][#OPTION...], checkpoints of one architecture averaged",
     "MODULE:CLASS[?KEY=VALUE&...], a class of your own (importable module path)",
     "blend:SPEC;SPEC[;...], detectors whose affinities are averaged and grouped at 0.5",

@@ -22,6 +22,8 @@ for bit, so a scene and each of its images pick the same image of it. Where the 
 ``"ground"`` averages all eight; for a scene in motion there is one. It reads one view,
 not the mean of eight, so its affinities are those of the plain network on that view (the
 averaging's gain in F1 is not there; ``docs/detector.md``, "Latency").
+``symmetry="canonical2"`` (:func:`canonical_pair_maps`) averages two images, the canonical
+one and its mirror across the motion axis: exact as well, at a quarter of the cost.
 
 An image (``units="pixels"``) has an up and a down, so it keeps its single view.
 """
@@ -48,14 +50,17 @@ __all__ = [
     "transform_points",
     "net_motion",
     "canonical_maps",
+    "canonical_pair_maps",
+    "compose_maps",
     "canonical_image",
     "combine",
 ]
 
 #: ``Detector.symmetry`` values: ``"none"`` (one view), ``"ground"`` (the mean over the eight
 #: exact symmetries of a metric window) or ``"canonical"`` (the one canonical image of a
-#: metric window; :func:`canonical_maps`); pixel windows keep one view.
-SYMMETRIES = ("none", "ground", "canonical")
+#: metric window; :func:`canonical_maps`) or ``"canonical2"`` (that image and its mirror across
+#: the motion axis; :func:`canonical_pair_maps`); pixel windows keep one view.
+SYMMETRIES = ("none", "ground", "canonical", "canonical2")
 #: The constraint of a symmetry value.
 SYMMETRY = Options(*SYMMETRIES)
 #: Number of views of a metric window under ``"ground"``.
@@ -130,6 +135,35 @@ def canonical_maps(window: TrackWindow) -> list[tuple[int, bool]]:
     images = [tuple(transform_points(m, t, f).tolist()) for t, f in GROUND_MAPS]
     best = max(images)
     return [g for g, v in zip(GROUND_MAPS, images) if v == best]
+
+
+def compose_maps(first: tuple[int, bool], then: tuple[int, bool]) -> tuple[int, bool]:
+    """The map of :data:`GROUND_MAPS` that does ``first``, then ``then``: bit for bit, since
+    each is a negation or a swap of coordinates (a mirror after a turn is the turn the other
+    way after the mirror)."""
+    t1, m1 = first
+    t2, m2 = then
+    return ((t2 + (-t1 if m2 else t1)) % 4, m1 != m2)
+
+
+#: ``(x, y) -> (x, -y)``: the mirror across the x axis, along which a canonical image's net
+#: motion points.
+MOTION_MIRROR = (2, True)
+
+
+def canonical_pair_maps(window: TrackWindow) -> list[tuple[int, bool]]:
+    """:func:`canonical_maps` and, after each, the mirror across the motion axis
+    (:data:`MOTION_MIRROR`), without repeats: two maps for a window in motion off the axes
+    and diagonals. Exactly invariant, as :func:`canonical_maps` is: a window's image picks the
+    same canonical images, and so the same mirrors of them."""
+    maps = canonical_maps(window)
+    if maps == [(0, False)] and (window.units != "meters" or window.n == 0):
+        return maps
+    out: list[tuple[int, bool]] = []
+    for g in maps + [compose_maps(g, MOTION_MIRROR) for g in maps]:
+        if g not in out:
+            out.append(g)
+    return out
 
 
 def canonical_image(window: TrackWindow) -> TrackWindow:

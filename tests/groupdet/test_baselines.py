@@ -10,6 +10,7 @@ from groupdet.baselines import (
     ProximityBaseline,
     ThresholdBaseline,
     make_baseline,
+    pair_distance,
     pair_stats,
     person_confidence,
 )
@@ -154,6 +155,62 @@ def test_pair_stats_hand_computed():
     d02 = np.mean([np.hypot(3.6 - t / 2, t / 2) for t in (1, 2, 3)]) / 0.6
     np.testing.assert_allclose(st.distance[0, 2], d02, rtol=1e-5)
     np.testing.assert_array_equal(st.distance, st.distance.T)
+
+
+def _reference_distance(w):
+    """The mean centre distance in body widths, written out plainly (every frame and pair,
+    NaN-free where both are present)."""
+    b = w.boxes.astype(np.float64)
+    ct = np.transpose(
+        np.stack([(b[..., 0] + b[..., 2]) / 2, (b[..., 1] + b[..., 3]) / 2], -1), (1, 0, 2)
+    )
+    dx = ct[:, :, None, 0] - ct[:, None, :, 0]
+    if w.wrap:
+        dx = dx - w.image_size[0] * np.round(dx / w.image_size[0])
+    dy = ct[:, :, None, 1] - ct[:, None, :, 1]
+    wt = (b[..., 2] - b[..., 0]).T
+    scale = (wt[:, :, None] + wt[:, None, :]) / 2
+    both = w.present.T[:, :, None] & w.present.T[:, None, :]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dist = np.where(both, np.hypot(dx, dy) / np.where(both, scale, 1.0), 0.0)
+        co = both.sum(axis=0)
+        mean = np.where(co > 0, dist.sum(axis=0) / np.maximum(co, 1), np.inf)
+    np.fill_diagonal(mean, 0.0)
+    return mean
+
+
+def test_pair_distance_and_proximity_affinity_are_the_full_readings_bit_for_bit():
+    """The blend's fast path (distances only, no clustering) gives the same bits as the
+    plain formula and as :meth:`ProximityBaseline.predict`, gaps and panoramas included."""
+    from groupdet.nn.synthetic import random_walk_window
+
+    rng = np.random.default_rng(3)
+    windows = [random_walk_window(rng, n, gap_rate=0.3) for n in (0, 1, 2, 7, 30)]
+    present = np.ones((3, 6), bool)
+    present[0, 1:3] = False
+    present[1, :4] = False  # 0 and 1 seen together in the last two frames only
+    windows.append(
+        scene([((0, 0), (1, 0)), ((0, 1), (1, 0)), ((3, 0), (0, 1))], T=6, present=present)
+    )
+    pano = random_walk_window(rng, 9, units="pixels", gap_rate=0.2)
+    W = 3760
+    pano = TrackWindow(
+        pano.boxes * 40.0 + [W - 300, 0, W - 300, 0],
+        pano.present,
+        pano.person_ids,
+        pano.frames,
+        image_size=(W, 480),
+        fps=pano.fps,
+        wrap=True,
+    )
+    windows.append(pano)
+    rule = ProximityBaseline(threshold=2.25)
+    for w in windows:
+        d = pair_distance(w)
+        assert d.tobytes() == _reference_distance(w).tobytes()
+        assert d.tobytes() == pair_stats(w).distance.tobytes()
+        assert rule.affinity(w).tobytes() == rule.predict(w).affinity.tobytes()
+    assert pair_stats(windows[5]).co_frames[0, 1] == 2
 
 
 def test_velocity_across_a_gap_uses_the_previous_box():

@@ -18,9 +18,12 @@ from groupdet.nn.synthetic import random_walk_windows
 from groupdet.symmetry import (
     GROUND_MAPS,
     GROUND_ORDER,
+    MOTION_MIRROR,
     canonical_image,
     canonical_maps,
+    canonical_pair_maps,
     combine,
+    compose_maps,
     ground_views,
     net_motion,
     transform_boxes,
@@ -234,6 +237,47 @@ def test_canonical_detector_is_exactly_invariant_at_one_view(net, k_mode):
         ((t, m),) = canonical_maps(w)  # the plain network on the canonical image
         view = replace(w, boxes=transform_boxes(w.boxes, t, m))
         np.testing.assert_allclose(plain.predict(view).affinity, p.affinity, atol=1e-6)
+
+
+def test_compose_maps_is_doing_one_map_then_the_other():
+    p = np.random.default_rng(0).normal(size=(6, 2))
+    for a in GROUND_MAPS:
+        for b in GROUND_MAPS:
+            once = transform_points(p, *compose_maps(a, b))
+            assert once.tobytes() == transform_points(transform_points(p, *a), *b).tobytes()
+    # the motion mirror keeps x and negates y
+    np.testing.assert_array_equal(transform_points(p, *MOTION_MIRROR), p * [1, -1])
+
+
+def test_canonical_pair_is_the_canonical_image_and_its_mirror_across_the_motion():
+    for w in _scene(seed=8, count=6):
+        ((t, m),) = canonical_maps(w)
+        pair = canonical_pair_maps(w)
+        assert pair == [(t, m), compose_maps((t, m), MOTION_MIRROR)]
+        x, y = net_motion(replace(w, boxes=transform_boxes(w.boxes, *pair[1])))
+        assert x >= -y >= 0  # the same motion along x, mirrored in y
+    still = _scene(seed=6, count=1, n=6)[0]
+    still = replace(still, boxes=np.repeat(still.boxes[:, -1:], still.T, axis=1))
+    assert sorted(canonical_pair_maps(still)) == sorted(GROUND_MAPS)  # ties: all eight, once
+    assert canonical_pair_maps(_scene(count=1, units="pixels")[0]) == [(0, False)]
+
+
+@pytest.mark.parametrize("k_mode", ["linkage", "count"])
+def test_canonical_pair_detector_is_exactly_invariant_at_two_views(net, k_mode):
+    windows = _scene(seed=9)
+    det = Detector(net, k_mode=k_mode, symmetry="canonical2")
+    base = det.predict_many(windows)
+    for turns, mirror in MAPS:
+        for p, q in zip(base, det.predict_many(_turned(windows, turns, mirror))):
+            assert q.affinity.tobytes() == p.affinity.tobytes()
+            np.testing.assert_array_equal(q.labels, p.labels)
+    plain = Detector(net, symmetry="none")
+    for w, p in zip(windows[:4], base[:4]):
+        # the mean of the plain network on the two images
+        views = [replace(w, boxes=transform_boxes(w.boxes, *g)) for g in canonical_pair_maps(w)]
+        mean = np.mean([plain.predict(v).affinity for v in views], axis=0)
+        np.fill_diagonal(mean, 1.0)
+        np.testing.assert_allclose(mean, p.affinity, atol=1e-6)
 
 
 @pytest.mark.skipif(not pretrained_path().is_file(), reason="shipped checkpoint not built yet")
