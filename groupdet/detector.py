@@ -71,6 +71,7 @@ from .grouper import GroupPrediction, person_confidence
 from .lift import lift_panorama
 from .modelspec import (  # ModelSpec and checkpoint_for: this module's API, kept here too
     ENSEMBLE_PREFIX,
+    InferenceOptions,
     ModelSpec,
     checkpoint_for,
     parse_model_spec,
@@ -473,23 +474,25 @@ def load_detector(
         GroupdetError: unknown k mode or symmetry, missing or invalid checkpoint.
     """
     parsed = checkpoint_for(spec)
-    ckpt = _with_inference(load_checkpoint(parsed.path), parsed)
+    opts = parsed.options
+    ckpt = _with_inference(load_checkpoint(parsed.path), opts)
     return Detector.from_checkpoint(
         ckpt,
-        k_mode=k_mode if k_mode is not None else parsed.k_mode,
-        symmetry=symmetry if symmetry is not None else parsed.symmetry,
-        score=kwargs.pop("score", None) or parsed.score,
+        k_mode=k_mode if k_mode is not None else opts.k_mode,
+        symmetry=symmetry if symmetry is not None else opts.symmetry,
+        score=kwargs.pop("score", None) or opts.score,
         name=parsed.name,
         **kwargs,
     )
 
 
-#: The :class:`ModelSpec` options that set the :class:`~groupdet.nn.DetectorConfig` field of
-#: their name as they are (the cuts are set together, :func:`_with_inference`).
+#: The :class:`~groupdet.modelspec.InferenceOptions` that set the
+#: :class:`~groupdet.nn.DetectorConfig` field of their name as they are (the cuts are set
+#: together, :func:`_with_inference`).
 _CONFIG_OPTIONS = ("fill_gaps", "panorama_lift", "top_view_blend")
 
 
-def _with_inference(ckpt: Checkpoint, spec: ModelSpec) -> Checkpoint:
+def _with_inference(ckpt: Checkpoint, spec: InferenceOptions) -> Checkpoint:
     """The checkpoint with the inference settings ``spec`` gives (the network is the same):
     ``DetectorConfig.linkage_cut``, ``pixel_linkage_cut``, ``pixel_cut_per_halving`` and the
     fields of :data:`_CONFIG_OPTIONS`; those the spec leaves None unchanged, except that a
@@ -560,7 +563,7 @@ def load_ensemble(
         )
     # the spec's options are the first member's, and apply to every member
     specs = [checkpoint_for(p + (options if i == 0 else "")) for i, p in enumerate(paths)]
-    first = specs[0]
+    first = specs[0].options
     mode, sym, score = first.k_mode, first.symmetry, first.score
     ckpts = [_with_inference(load_checkpoint(s.path), first) for s in specs]
     for i, c in enumerate(ckpts[1:], start=1):

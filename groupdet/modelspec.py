@@ -18,10 +18,9 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import astuple, dataclass, field
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import NamedTuple
 
 from .errors import ConfigError, GroupdetError, SpecError
 from .lift import PANORAMA_LIFTS
@@ -336,20 +335,19 @@ def parse_checkpoint_spec(spec: str) -> ParsedSpec:
     return ParsedSpec(text, kind, base, options=tuple(options))
 
 
-class ModelSpec(NamedTuple):
-    """A learned detector's model spec, parsed (:func:`checkpoint_for`)."""
+@dataclass(frozen=True)
+class ModelSpec:
+    """A learned detector's model spec, parsed (:func:`checkpoint_for`).
+
+    Attributes:
+        path: the checkpoint file.
+        name: ``"pretrained"`` or ``"detector:FILE"``.
+        options: the inference options its ``#`` suffixes set (None: the checkpoint's own).
+    """
 
     path: Path
     name: str
-    k_mode: str | None
-    symmetry: str | None
-    linkage_cut: float | None = None
-    score: str | None = None
-    fill_gaps: float | None = None
-    pixel_linkage_cut: float | None = None
-    pixel_cut_per_halving: float | None = None
-    panorama_lift: str | None = None
-    top_view_blend: float | None = None
+    options: InferenceOptions = field(default_factory=InferenceOptions)
 
 
 def checkpoint_for(spec: str) -> ModelSpec:
@@ -370,23 +368,21 @@ def checkpoint_for(spec: str) -> ModelSpec:
             e.g. ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:
-        ``(path, name, k_mode, symmetry, linkage_cut, score, fill_gaps, pixel_linkage_cut,
-        pixel_cut_per_halving, panorama_lift, top_view_blend)``: ``name`` is
-        ``"pretrained"`` or ``"detector:FILE"``; the inference options are None where the
-        spec does not set them (the checkpoint's own choice). The path is not checked to
-        exist, except the shipped one.
+        A :class:`ModelSpec`: ``name`` is ``"pretrained"`` or ``"detector:FILE"``; its
+        ``options`` are None where the spec does not set them (the checkpoint's own choice).
+        The path is not checked to exist, except the shipped one.
 
     Raises:
         GroupdetError: an unknown option, or one given twice, or the shipped checkpoint is missing.
     """
     parsed = parse_checkpoint_spec(spec)
-    options = astuple(parsed.inference())
+    options = parsed.inference()
     if parsed.kind == "pretrained":
         path = pretrained_path()
         if not path.is_file():
             raise GroupdetError(
                 f"model spec 'pretrained': the shipped checkpoint {path} is missing from this install"
             )
-        return ModelSpec(path, PRETRAINED, *options)
+        return ModelSpec(path, PRETRAINED, options)
     path = parsed.checkpoint_path()
-    return ModelSpec(path, f"detector:{path.name}", *options)
+    return ModelSpec(path, f"detector:{path.name}", options)

@@ -57,7 +57,7 @@ def test_the_spec_sets_the_pixel_cut_and_linkage_alone_sets_every_cut(tmp_path):
     assert (both.linkage_cut, both.pixel_linkage_cut) == (0.6, None)
     both = load_detector(f"{path}#linkage@0.6#pixel_linkage@0.4").config
     assert (both.linkage_cut, both.pixel_linkage_cut) == (0.6, 0.4)
-    assert checkpoint_for(f"{path}#pixel_linkage@0.4").pixel_linkage_cut == 0.4
+    assert checkpoint_for(f"{path}#pixel_linkage@0.4").options.pixel_linkage_cut == 0.4
     for bad, message in [
         ("#pixel_linkage@1.5", "CUT a number in"),
         ("#pixel_linkage@x", "CUT a number in"),

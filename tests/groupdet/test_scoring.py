@@ -124,8 +124,8 @@ def test_rules_that_weigh_the_box_raise_the_ap_where_a_ghost_outranks_a_real_per
 
 def test_the_rule_is_a_model_spec_option_a_checkpoint_entry_and_a_recipe_key(tmp_path):
     assert parse_model_spec("pretrained#score=odds").inference().score == "odds"
-    assert checkpoint_for("x.pt#linkage#score=box").score == "box"
-    assert checkpoint_for("x.pt").score is None
+    assert checkpoint_for("x.pt#linkage#score=box").options.score == "box"
+    assert checkpoint_for("x.pt").options.score is None
     for bad, msg in [
         ("x.pt#score=best", "score"),
         ("x.pt#score=box#score=odds", "given twice"),

@@ -328,11 +328,15 @@ def test_checkpoint_keeps_the_symmetry_and_old_files_read_as_none(net, tmp_path)
 
 def test_model_spec_options():
     spec = checkpoint_for("x.pt#linkage#symmetry=ground")
-    assert (spec.name, spec.k_mode, spec.symmetry) == ("detector:x.pt", "linkage", "ground")
-    assert checkpoint_for("x.pt#symmetry=canonical").symmetry == "canonical"
+    assert (spec.name, spec.options.k_mode, spec.options.symmetry) == (
+        "detector:x.pt",
+        "linkage",
+        "ground",
+    )
+    assert checkpoint_for("x.pt#symmetry=canonical").options.symmetry == "canonical"
     assert (
-        checkpoint_for("x.pt").symmetry is None
-        and checkpoint_for("x.pt#symmetry=none").k_mode is None
+        checkpoint_for("x.pt").options.symmetry is None
+        and checkpoint_for("x.pt#symmetry=none").options.k_mode is None
     )
     for bad, match in (
         ("x.pt#symmetry=d4", "'none', 'ground', 'canonical'"),
