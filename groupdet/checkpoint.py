@@ -18,7 +18,11 @@ A checkpoint is a ``torch.save`` d dict of plain data and tensors (loaded with
   (:class:`groupdet.recipe.Recipe`, ``to_dict``): ``groupdet info`` prints it as YAML that
   ``groupdet train --recipe`` reads back; checkpoints written before recipes have none;
 - ``training`` (optional): optimizer, scheduler, epoch and generator states for
-  ``groupdet train --resume``; the shipped model leaves it out.
+  ``groupdet train --resume``; the shipped model leaves it out;
+- ``members`` (optional): the weights of more networks of the same config, trained from
+  other seeds (a recipe's ``members``, :func:`groupdet.recipe.train_recipe`): the detector
+  reads every window with all of them and averages their affinities and counts
+  (``Detector([net, ...])``); a file without it holds one network.
 
 Writing goes to a temporary file in the same folder, then a rename, so a crash never leaves
 a half-written checkpoint. A missing, corrupt or incompatible file raises
@@ -86,6 +90,8 @@ class Checkpoint:
         path: where it was read from (None if built in memory).
         recipe: the training recipe as plain data (:meth:`groupdet.recipe.Recipe.to_dict`),
             or None (a checkpoint written before recipes); not validated here.
+        members: the weights of the further networks the file holds (same config), in
+            order; empty for one network.
     """
 
     config: DetectorConfig
@@ -98,16 +104,31 @@ class Checkpoint:
     symmetry: str = "none"
     recipe: dict[str, Any] | None = None
     score: str = "product"
+    members: tuple[dict[str, torch.Tensor], ...] = ()
+
+    @property
+    def networks(self) -> int:
+        """How many networks the checkpoint holds (1 + ``len(members)``)."""
+        return 1 + len(self.members)
 
     def build(self) -> GroupDetectorNet:
-        """The network with these weights, in eval mode."""
+        """The (first) network with these weights, in eval mode."""
+        return self._build(self.state_dict, "weights")
+
+    def build_all(self) -> list[GroupDetectorNet]:
+        """Every network the checkpoint holds, the first one first, in eval mode."""
+        return [self.build()] + [
+            self._build(sd, f"members[{i}]") for i, sd in enumerate(self.members)
+        ]
+
+    def _build(self, state_dict: dict[str, torch.Tensor], what: str) -> GroupDetectorNet:
         net = GroupDetectorNet(self.config)
         try:
-            net.load_state_dict(self.state_dict, strict=True)
+            net.load_state_dict(state_dict, strict=True)
         except RuntimeError as exc:
             first = str(exc).strip().splitlines()
             raise GroupdetError(
-                f"checkpoint {self.path or '<memory>'}: weights do not fit its config: {' '.join(first[:3])}"
+                f"checkpoint {self.path or '<memory>'}: {what} do not fit its config: {' '.join(first[:3])}"
             ) from None
         return net.eval()
 
@@ -122,9 +143,21 @@ def save_checkpoint(
     symmetry: str = "none",
     recipe: dict[str, Any] | None = None,
     score: str = "product",
+    members: list[GroupDetectorNet] | tuple[GroupDetectorNet, ...] = (),
 ) -> Path:
     """Write ``net`` (its config and weights) to ``path`` atomically; returns the path.
-    ``recipe``: the training recipe as plain data (stored as the ``recipe`` entry)."""
+    ``recipe``: the training recipe as plain data (stored as the ``recipe`` entry);
+    ``members``: further networks of the same config, stored with it (the ``members`` entry).
+
+    Raises:
+        GroupdetError: a member's config is not ``net``'s.
+    """
+    for i, other in enumerate(members):
+        if other.config != net.config:
+            raise GroupdetError(
+                f"save_checkpoint {path}: members[{i}] has another config than the first network "
+                f"({other.config} against {net.config}); the networks of a checkpoint share one"
+            )
     check_value(k_mode, [K_MODE], "k_mode")
     check_value(symmetry, [SYMMETRY], "symmetry")
     check_value(score, [SCORE_RULE], "score")
@@ -141,6 +174,10 @@ def save_checkpoint(
     }
     if recipe is not None:
         payload["recipe"] = recipe
+    if members:
+        payload["members"] = [
+            {k: v.detach().clone() for k, v in m.state_dict().items()} for m in members
+        ]
     if training is not None:
         payload["training"] = training
     with atomic_path(path) as tmp:
@@ -188,6 +225,9 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     recipe = payload.get("recipe")
     if recipe is not None and not isinstance(recipe, dict):
         raise GroupdetError(f"checkpoint {path}: entry 'recipe' is not a mapping")
+    members = payload.get("members", [])
+    if not isinstance(members, list) or not all(isinstance(m, dict) for m in members):
+        raise GroupdetError(f"checkpoint {path}: entry 'members' is not a list of weight mappings")
     inference = payload.get("inference", {})
     k_mode = inference.get("k", "count") if isinstance(inference, dict) else None
     symmetry = inference.get("symmetry", "none") if isinstance(inference, dict) else None
@@ -210,6 +250,7 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         symmetry=symmetry,
         recipe=recipe,
         score=score,
+        members=tuple(members),
     )
-    ckpt.build()  # validates that the weights fit the config
+    ckpt.build_all()  # validates that the weights fit the config
     return ckpt

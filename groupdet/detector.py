@@ -254,7 +254,7 @@ class Detector:
         if name is None:
             name = "detector" if ckpt.path is None else f"detector:{ckpt.path.name}"
         return cls(
-            ckpt.build(),
+            ckpt.build_all(),
             k_mode=ckpt.k_mode if k_mode is None else k_mode,
             name=name,
             symmetry=ckpt.symmetry if symmetry is None else symmetry,
@@ -476,6 +476,8 @@ def load_detector(
     parsed = checkpoint_for(spec)
     opts = parsed.options
     ckpt = _with_inference(load_checkpoint(parsed.path), opts)
+    if opts.network is not None:
+        ckpt = _one_network(ckpt, opts.network, spec)
     return Detector.from_checkpoint(
         ckpt,
         k_mode=k_mode if k_mode is not None else opts.k_mode,
@@ -516,6 +518,17 @@ def _with_inference(ckpt: Checkpoint, spec: InferenceOptions) -> Checkpoint:
     if given:
         config = replace(config, **given)
     return ckpt if config == ckpt.config else replace(ckpt, config=config)
+
+
+def _one_network(ckpt: Checkpoint, k: int, spec: str) -> Checkpoint:
+    """The checkpoint with its ``k``-th network only (``#network=K``)."""
+    if k >= ckpt.networks:
+        raise GroupdetError(
+            f"model spec {spec!r}: '#network={k}': {ckpt.path} holds {ckpt.networks} "
+            f"network(s), numbered from 0"
+        )
+    weights = (ckpt.state_dict, *ckpt.members)[k]
+    return replace(ckpt, state_dict=weights, members=())
 
 
 def ensemble_members(spec: str) -> tuple[list[str], str]:
@@ -564,6 +577,11 @@ def load_ensemble(
     # the spec's options are the first member's, and apply to every member
     specs = [checkpoint_for(p + (options if i == 0 else "")) for i, p in enumerate(paths)]
     first = specs[0].options
+    if first.network is not None:
+        raise GroupdetError(
+            f"model spec {spec!r}: '#network=K' picks one network of a checkpoint; an "
+            "ensemble reads every network of every member"
+        )
     mode, sym, score = first.k_mode, first.symmetry, first.score
     ckpts = [_with_inference(load_checkpoint(s.path), first) for s in specs]
     for i, c in enumerate(ckpts[1:], start=1):
@@ -579,5 +597,10 @@ def load_ensemble(
     sc = kwargs.pop("score", None) or score or ckpts[0].score
     name = kwargs.pop("name", f"ensemble:{len(ckpts)}x{ckpts[0].path.name}")
     return Detector(
-        [c.build() for c in ckpts], k_mode=k, symmetry=sy, score=sc, name=name, **kwargs
+        [n for c in ckpts for n in c.build_all()],
+        k_mode=k,
+        symmetry=sy,
+        score=sc,
+        name=name,
+        **kwargs,
     )

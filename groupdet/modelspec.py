@@ -126,6 +126,9 @@ class InferenceOptions:
             ``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`).
         top_view_blend: the weight in [0, 1] of ``baseline:proximity``'s affinity in windows
             given in meters (``#top_view_blend=W``; ``DetectorConfig.top_view_blend``).
+        network: read only this one of the checkpoint's networks (``#network=K``, from 0;
+            a checkpoint of several networks, :class:`groupdet.checkpoint.Checkpoint`'s
+            ``members``, is otherwise read with all of them).
     """
 
     k_mode: str | None = None
@@ -137,6 +140,7 @@ class InferenceOptions:
     pixel_cut_per_halving: float | None = None
     panorama_lift: str | None = None
     top_view_blend: float | None = None
+    network: int | None = None
 
 
 def _in_open_unit(v: float) -> bool:
@@ -187,6 +191,9 @@ _KEYED: dict[str, Callable[[str], object]] = {
     "top_view_blend": lambda v: _number(
         v, lambda x: 0.0 <= x <= 1.0, "top_view_blend", "a weight in [0, 1]"
     ),
+    "network": lambda v: int(
+        _number(v, lambda x: x >= 0 and x == int(x), "network", "an integer >= 0")
+    ),
 }
 
 
@@ -228,7 +235,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 raise ConfigError(
                     f"'#{opt}'",
                     f"expected a k mode ({', '.join(K_MODES)}), symmetry=VALUE, score=RULE, "
-                    "fill_gaps=SECONDS, lift=none|ground or top_view_blend=W",
+                    "fill_gaps=SECONDS, lift=none|ground, top_view_blend=W or network=K",
                 )
             else:
                 check_value(opt, [_K_MODE], "k mode")
@@ -247,6 +254,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         halving,
         keyed.get("lift"),
         keyed.get("top_view_blend"),
+        keyed.get("network"),
     )
 
 
@@ -364,7 +372,8 @@ def checkpoint_for(spec: str) -> ModelSpec:
             (:mod:`groupdet.symmetry`), ``#score=RULE`` (:data:`groupdet.scoring.SCORE_RULES`)
             ``#fill_gaps=SECONDS`` (``DetectorConfig.fill_gaps``; ``inf`` for every gap),
             ``#lift=none|ground`` (``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`) and
-            ``#top_view_blend=W`` (``DetectorConfig.top_view_blend``, in [0, 1]),
+            ``#top_view_blend=W`` (``DetectorConfig.top_view_blend``, in [0, 1]) and
+            ``#network=K`` (only the K-th of a checkpoint's networks, from 0),
             e.g. ``pretrained#linkage@0.6#symmetry=none``.
 
     Returns:

@@ -33,7 +33,10 @@ sections; every key may be left out and then takes its default, the paper's sett
   of ``baseline:proximity``'s affinity averaged with the network's in windows given in
   meters; training and its selection read the network alone) and ``score`` (the score per person,
   :data:`groupdet.scoring.SCORE_RULES`);
-- ``seed``: seeds initialisation, sampling and augmentation.
+- ``seed``: seeds initialisation, sampling and augmentation;
+- ``members`` (1 by default): how many networks are trained, the k-th with seed
+  ``seed + k`` and everything else the same; the checkpoint holds them all and the detector
+  averages their affinities (a deep ensemble; :func:`train_recipe`).
 
 The keys of ``model``, ``loss``, ``optim`` and ``data.augment`` are those dataclasses' fields
 and are checked by their constraints (:mod:`groupdet.params`). A file's errors read
@@ -199,6 +202,14 @@ class Recipe:
     selection = property(lambda self: self.get("selection"), doc="The ``selection`` section.")
     inference = property(lambda self: self.get("inference"), doc="The ``inference`` section.")
     seed = property(lambda self: self._values["seed"], doc="The seed (int).")
+    members = property(
+        lambda self: self._values["members"], doc="How many networks are trained (int)."
+    )
+
+    def member(self, k: int) -> Recipe:
+        """The recipe of the ``k``-th network of a ``members`` recipe: one network, seeded
+        ``seed + k``."""
+        return self.with_overrides([f"seed={self.seed + k}", "members=1"])
 
     def detector_config(self) -> DetectorConfig:
         """The architecture to train: ``model`` with its ablation, ``inference.linkage_cut``
@@ -397,6 +408,16 @@ def train_recipe(
     settings (:meth:`Recipe.checkpoint_entries`). ``train_sets`` / ``val_windows``: the
     windows already loaded from ``data`` (:meth:`Recipe.training_sets`,
     :meth:`Recipe.val_windows`); loaded here when None."""
+    if recipe.members > 1:
+        return _train_members(
+            recipe,
+            Path(out_dir),
+            resume=resume,
+            progress=progress,
+            provenance=provenance,
+            train_sets=train_sets,
+            val_windows=val_windows,
+        )
     if train_sets is None:
         recipe.check_data()
         train_sets = recipe.training_sets(progress=progress)
@@ -415,6 +436,95 @@ def train_recipe(
         progress=progress,
         provenance=dict(provenance or {}),
         checkpoint=recipe.checkpoint_entries(),
+    )
+
+
+#: The folder of a ``members`` recipe's k-th network inside the run's output folder.
+MEMBER_FOLDER = "member-{k}"
+
+
+def _train_members(
+    recipe: Recipe,
+    out: Path,
+    *,
+    resume: bool,
+    progress: bool,
+    provenance: Mapping[str, Any] | None,
+    train_sets: Sequence[TrainingSet] | None,
+    val_windows: Sequence | None,
+) -> TrainResult:
+    """:func:`train_recipe` of a recipe with ``members`` > 1: each network trained in
+    ``out/member-K`` by :meth:`Recipe.member` (``--resume`` continues the unfinished ones
+    and reads the finished ones back), then ``out/best.pt``: the networks' best checkpoints
+    in one file, the first member's settings, the whole recipe and every member's
+    provenance. ``train_sets`` are the first member's (a streaming set draws by the seed, so
+    the others load their own)."""
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "recipe.yaml", recipe.to_yaml())
+    if val_windows is None:
+        val_windows = recipe.val_windows(progress=progress)
+    results = []
+    for k in range(recipe.members):
+        member = recipe.member(k)
+        folder = out / MEMBER_FOLDER.format(k=k)
+        sets = train_sets if k == 0 and train_sets is not None else None
+        if progress:
+            print(f"member {k + 1} of {recipe.members} (seed {member.seed}) -> {folder}")
+        results.append(
+            train_recipe(
+                member,
+                folder,
+                resume=resume and (folder / "last.pt").is_file(),
+                progress=progress,
+                provenance={**(provenance or {}), "member": k, "of": recipe.members},
+                train_sets=sets,
+                val_windows=val_windows,
+            )
+        )
+    return _pack_members(recipe, out, results)
+
+
+def _pack_members(recipe: Recipe, out: Path, results: Sequence[TrainResult]) -> TrainResult:
+    best = pack_members(recipe, [r.best_path for r in results], out / "best.pt")
+    r0 = results[0]
+    return TrainResult(best, r0.last_path, r0.best_score, r0.best_epoch, r0.k_mode, r0.history)
+
+
+def pack_members(
+    recipe: Recipe, checkpoints: Sequence[str | os.PathLike], out: str | os.PathLike
+) -> Path:
+    """One checkpoint holding the networks of ``checkpoints`` (the same config; trained by
+    :meth:`Recipe.member` of ``recipe``, the k-th with seed ``recipe.seed + k``), written
+    atomically to ``out``: the first one's inference settings and provenance, ``recipe`` as
+    its recipe, and each member's seed, best epoch and validation score under
+    ``provenance["members"]``. What :func:`train_recipe` writes for ``members`` > 1.
+
+    Raises:
+        GroupdetError: a checkpoint is missing or invalid, or the configs differ.
+    """
+    from .checkpoint import load_checkpoint, save_checkpoint
+
+    ckpts = [load_checkpoint(p) for p in checkpoints]
+    first = ckpts[0]
+    keep = ("command", "epoch", "val_f1_23", "val_k")
+    info = [
+        {"seed": recipe.seed + k, "checkpoint": str(c.path)}
+        | {key: c.provenance[key] for key in keep if key in c.provenance}
+        for k, c in enumerate(ckpts)
+    ]
+    provenance = {
+        **{k: v for k, v in first.provenance.items() if k not in ("member", "of")},
+        "members": info,
+    }
+    return save_checkpoint(
+        out,
+        first.build(),
+        members=[c.build() for c in ckpts[1:]],
+        k_mode=first.k_mode,
+        symmetry=first.symmetry,
+        score=first.score,
+        provenance=provenance,
+        recipe=recipe.to_dict(),
     )
 
 

@@ -126,6 +126,7 @@ def schema() -> dict[str, Any]:
             "score": Field((Options(*SCORE_RULES),), "product"),
         },
         "seed": Field(tuple(TrainConfig.constraints["seed"]), TrainConfig().seed),
+        "members": Field((Interval(int, 1, 16),), 1),
     }
 
 

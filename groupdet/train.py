@@ -241,7 +241,7 @@ def build_net(config: DetectorConfig, seed: int, affinity_prior: float = 0.0) ->
 
 
 def validate(
-    net: GroupDetectorNet,
+    net: GroupDetectorNet | Sequence[GroupDetectorNet],
     windows: Sequence[TrackWindow],
     cuts: Sequence[float] = (),
     symmetry: str = "none",
@@ -267,7 +267,8 @@ def validate(
         for w, (aff, _count) in zip(windows, raw):
             scores.add(average_linkage(aff, cut), w.groups)
         out[f"linkage@{cut:g}"] = scores.summary()
-    net.train()
+    for n in [net] if isinstance(net, GroupDetectorNet) else net:
+        n.train()
     return out
 
 
@@ -277,10 +278,11 @@ LINKAGE_CUTS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 
 
 def linkage_cut_f1(
-    net: GroupDetectorNet, windows: Sequence[TrackWindow]
+    net: GroupDetectorNet | Sequence[GroupDetectorNet], windows: Sequence[TrackWindow]
 ) -> dict[float, float | None]:
     """Group match F1@2/3 on ``windows`` of average linkage at each cut of
-    :data:`LINKAGE_CUTS` (``None`` where undefined); one network pass (:func:`validate`)."""
+    :data:`LINKAGE_CUTS` (``None`` where undefined); one pass of the network (or of each of
+    several, their affinities averaged; :func:`validate`)."""
     scores = validate(net, windows, LINKAGE_CUTS)
     return {c: scores[f"linkage@{c:g}"]["group_match"]["2/3"]["f1"] for c in LINKAGE_CUTS}
 

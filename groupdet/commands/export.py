@@ -40,6 +40,12 @@ def run(args: argparse.Namespace) -> int:
             "export its network member on its own and average its affinity output with the others'"
         )
     det = load_detector(args.model)
+    if len(det.nets) > 1:
+        raise GroupdetError(
+            f"--model {args.model!r}: the checkpoint holds {len(det.nets)} networks whose affinities "
+            "are averaged outside any one graph; export each with '#network=K' (K from 0) and "
+            "average their affinity outputs"
+        )
     path = export_onnx(det.net, args.onnx, opset=args.opset)
     print(
         f"wrote {path} (inputs x[1,n,T,5], dist[1,n,n], mask[1,n]; outputs affinity[1,n,n], count[1])"

@@ -44,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
         "model": args.model,
         "path": str(ckpt.path),
         "parameters": params,
+        "networks": ckpt.networks,
         "k_mode": ckpt.k_mode,
         "symmetry": ckpt.symmetry,
         "score": ckpt.score,
@@ -57,7 +58,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     ground = "  (metric windows: mean over turns by 90 degrees and mirrors)"
     print(f"# model       {args.model} ({ckpt.path})")
-    print(f"# parameters  {params:,}")
+    print(f"# parameters  {params:,}" + (" per network" if ckpt.networks > 1 else ""))
+    if ckpt.networks > 1:
+        print(f"# networks    {ckpt.networks}  (their affinities averaged; '#network=K' reads one)")
     print(f"# k from      {ckpt.k_mode}")
     print(f"# linkage cut {ckpt.config.linkage_cut:g}")
     if ckpt.config.pixel_linkage_cut is not None:
@@ -84,7 +87,9 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"# fill gaps   {gaps:g} s" + ("  (none filled)" if gaps == 0 else "  (longest gap filled)")
     )
-    print(f"# symmetry    {ckpt.symmetry}" + (ground if ckpt.symmetry == "ground" else ""))
+    pair = "  (metric windows: mean over their canonical image and its mirror)"
+    note = ground if ckpt.symmetry == "ground" else pair if ckpt.symmetry == "canonical2" else ""
+    print(f"# symmetry    {ckpt.symmetry}" + note)
     print(f"# score       {ckpt.score}  (per person; docs/detector.md)")
     print(f"# written by  groupdet {ckpt.groupdet_version}")
     if ckpt.provenance:

@@ -12,12 +12,15 @@ where and how the run goes, not what is trained. Everything is checked before an
 recipe, the overrides, the data files (the error quotes the recipe's ``data.prepare``) and
 ``--out``, which must not hold an earlier run unless ``--resume`` (continue it, with the same
 recipe) or ``--force`` (replace it). ``OUT/best.pt`` is the checkpoint to use; every
-checkpoint carries the resolved recipe, and ``OUT/recipe.yaml`` holds it too.
+checkpoint carries the resolved recipe, and ``OUT/recipe.yaml`` holds it too. A recipe with
+``members: N`` trains N networks in ``OUT/member-0`` ... and packs their best checkpoints
+into ``OUT/best.pt``.
 """
 
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 
 #: The files of a run in its output folder; any of them there is an earlier run.
@@ -62,27 +65,40 @@ def check_out(out: str, resume: bool, force: bool, recipe) -> list:
     from ..checkpoint import load_checkpoint
     from ..errors import GroupdetError
     from ..fileio import check_output_folder
-    from ..recipe import recipe_difference
+    from ..recipe import MEMBER_FOLDER, Recipe, RecipeError, load_recipe, recipe_difference
 
     folder = check_output_folder(out, "--out")
     found = [Path(folder, name) for name in RUN_FILES if Path(folder, name).exists()]
-    if resume:
+    found += sorted(p for p in Path(folder).glob(MEMBER_FOLDER.format(k="*")) if p.is_dir())
+    if resume and recipe.members > 1:
+        # a run of several networks: its recipe.yaml, written first, says what it trains
+        written = Path(folder, "recipe.yaml")
+        if not written.is_file():
+            raise GroupdetError(f"--resume: {written}: no such file (no run to continue in {out})")
+        stored = load_recipe(written).to_dict()
+    elif resume:
         last = Path(folder, "last.pt")
         if not last.is_file():
             raise GroupdetError(f"--resume: {last}: no such file (no run to continue in {out})")
         stored = load_checkpoint(last).recipe
+    if resume:
         if stored is None:
             raise GroupdetError(
-                f"--resume: {last} holds no recipe (written before recipes); "
+                f"--resume: {Path(folder, 'last.pt')} holds no recipe (written before recipes); "
                 "train it anew in another folder"
             )
+        try:  # keys added since the run take their defaults, as the run had them
+            stored = Recipe(stored).to_dict()
+        except RecipeError:
+            pass  # the difference below names what changed
         ours = recipe.to_dict()  # more (or fewer) epochs continue the same run
         stored = {**stored, "optim": {**stored.get("optim", {}), "epochs": ours["optim"]["epochs"]}}
         diff = recipe_difference(stored, ours)
         if diff:
+            where = "recipe.yaml" if recipe.members > 1 else "last.pt"
             raise GroupdetError(
-                f"--resume: {last} was trained with another recipe ({diff}); resume with "
-                "the same recipe, or use another --out"
+                f"--resume: {Path(folder, where)} was trained with another recipe ({diff}); "
+                "resume with the same recipe, or use another --out"
             )
         return []
     if found and not force:
@@ -103,7 +119,10 @@ def run(args: argparse.Namespace) -> int:
     sets = recipe.training_sets(progress=progress)
     val = recipe.val_windows(progress=progress)
     for path in stale:
-        path.unlink()
+        if path.is_dir():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
     argv = sys.argv[2:] if sys.argv[1:2] == ["train"] else sys.argv[1:]
     result = train_recipe(
         recipe,

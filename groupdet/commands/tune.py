@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
                 hint = f"; make it with: {prepare}" if prepare else ""
                 raise GroupdetError(f"--choose-cut: {spec}: no such file or folder {path}{hint}")
         windows = [s.window for spec in specs for s in load_samples(spec)]
-        f1 = linkage_cut_f1(ckpt.build(), windows)
+        f1 = linkage_cut_f1(ckpt.build_all(), windows)
         after["linkage_cut"] = best_linkage_cut(f1)
         print(
             f"{len(windows)} validation windows of {len(specs)} spec(s); "
@@ -142,10 +142,11 @@ def run(args: argparse.Namespace) -> int:
         if args.choose_cut:
             recipe["inference"]["linkage_cut"] = after["linkage_cut"]
     config = replace(ckpt.config, **{name: after[name] for name in INFERENCE_FIELDS})
-    net = replace(ckpt, config=config).build()
+    net, *members = replace(ckpt, config=config).build_all()
     save_checkpoint(
         out,
         net,
+        members=members,
         k_mode=after["k"],
         symmetry=after["symmetry"],
         score=after["score"],

@@ -59,6 +59,7 @@ def test_shipped_recipes_load_and_write_back_equal(name):
         "selection",
         "inference",
         "seed",
+        "members",
     }
 
 
