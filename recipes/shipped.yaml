@@ -18,11 +18,17 @@
 # recipe trains); windows given in meters (top views) are grouped by the network's affinity
 # averaged with baseline:proximity's (top_view_blend 0.5, log E69-E70: chosen on the
 # leave-one-scene-out folds and the simulated world streams; set by groupdet tune like the
-# cuts, training and its selection read the network alone). Keys left
-# out take their defaults (the paper's; docs/recipes.md).
+# cuts, training and its selection read the network alone). Three networks are trained,
+# seeds 0, 1 and 2 (members: 3), and the checkpoint averages their affinities, each network
+# reading a metric window as its canonical image and that image's mirror across the motion
+# axis (symmetry canonical2: six network passes against the eight of one network read with
+# the ground symmetry; log E74-E76). The shipped file's first network is the earlier
+# shipped run of seed 0, the two others were trained with --set members=1 --set seed=S and
+# packed with it (groupdet.recipe.pack_members), the symmetry then set by groupdet tune.
+# Keys left out take their defaults (the paper's; docs/recipes.md).
 #
 #   benchmarks/make_training_data.sh runs/simdata 2 shipped    # the simulated data
-#   groupdet train --recipe recipes/shipped.yaml --out runs/shipped
+#   groupdet train --recipe recipes/shipped.yaml --out runs/shipped   # 3 networks, ~15 min
 model:
   dim: 32
   layers: 2
@@ -78,7 +84,7 @@ selection:
   k: best
 inference:
   k: linkage
-  symmetry: ground
+  symmetry: canonical2
   linkage_cut: 0.5
   pixel_linkage_cut: 0.45
   pixel_cut_per_halving: 0.1
@@ -87,3 +93,4 @@ inference:
   panorama_lift: ground
   top_view_blend: 0.5
 seed: 0
+members: 3

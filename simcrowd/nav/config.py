@@ -70,8 +70,9 @@ __all__ = [
 #: log E58. On fresh navigation seeds each lift lost: 247 successes against 258 (E58, seeds
 #: 620000-620059), 242 against 250 (E59, 630000-), 241 against 249 (E60, 640000-;
 #: docs/logs/nav-grouper-lift-heights-rule.md). The robot's own motion moves every lifted
-#: track.
-NAV_GROUPER = "pretrained#pixel_halving@0#lift=none"
+#: track. Since log E76 the shipped checkpoint holds three networks; the grouper reads the
+#: first alone (``#network=0``, the network it read before), as it runs at every env step.
+NAV_GROUPER = "pretrained#network=0#pixel_halving@0#lift=none"
 
 
 def _real(v: Any) -> bool:

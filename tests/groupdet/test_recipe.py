@@ -243,7 +243,7 @@ def test_the_shipped_recipe_is_how_the_shipped_checkpoint_was_made():
     assert ckpt.config.pixel_cut_per_halving == recipe.inference["pixel_cut_per_halving"] == 0.1
     assert ckpt.config.panorama_lift == recipe.inference["panorama_lift"] == "ground"
     assert ckpt.config.top_view_blend == recipe.inference["top_view_blend"] == 0.5
-    gaps, cut, short, seconds, lift, blend = prov["inference_set"]
+    gaps, cut, short, seconds, lift, blend, pair = prov["inference_set"]
     assert gaps["from"]["fill_gaps"] == 0.0 and gaps["to"]["fill_gaps"] == float("inf")
     assert cut["to"]["pixel_linkage_cut"] == 0.45 and "E50" in cut["why"]
     assert short["to"]["pixel_cut_per_halving"] == 0.1 and "E52" in short["why"]
@@ -252,6 +252,17 @@ def test_the_shipped_recipe_is_how_the_shipped_checkpoint_was_made():
     assert "E53" in seconds["why"]
     assert lift["to"]["panorama_lift"] == "ground" and "E58" in lift["why"]
     assert blend["to"]["top_view_blend"] == 0.5 and "E70" in blend["why"]
+    assert pair["to"]["symmetry"] == "canonical2" and "E76" in pair["why"]
+    # Three networks, seeds 0-2, packed (log E76): the recipe's members, each its own seed.
+    assert ckpt.networks == recipe.members == 3
+    assert [m["seed"] for m in prov["members"]] == [0, 1, 2]
+    assert all(m["command"].startswith("groupdet train --recipe ") for m in prov["members"])
+    first, *others = ckpt.build_all()
+    assert all(
+        not torch.equal(first.state_dict()[k], o.state_dict()[k])
+        for o in others
+        for k in ["affinity_mlp.0.weight"]
+    )
 
 
 def test_training_from_a_recipe_is_bit_for_bit_the_train_call(tmp_path):

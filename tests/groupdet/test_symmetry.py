@@ -286,10 +286,12 @@ def test_shipped_model_reads_metric_scenes_symmetrically():
     model's F1 by less than .002 (here: not at all). Without the symmetry it does change."""
     windows = _scene(seed=5, count=30, n=(4, 16))
     shipped = load_detector("pretrained")
-    assert shipped.symmetry == "ground"
-    f1 = _f1(shipped, windows)
-    for turns, mirror in MAPS:
-        assert abs(_f1(shipped, _turned(windows, turns, mirror)) - f1) < 0.002
+    assert shipped.symmetry == "canonical2" and len(shipped.nets) == 3
+    for spec in ("pretrained", "pretrained#symmetry=ground"):
+        det = load_detector(spec)
+        f1 = _f1(det, windows)
+        for turns, mirror in MAPS:
+            assert abs(_f1(det, _turned(windows, turns, mirror)) - f1) < 0.002
     plain = load_detector("pretrained#symmetry=none")
     moved = max(
         max(

@@ -61,7 +61,8 @@ def test_a_smoke_run_carries_its_recipe_and_info_retrains_it(run, tmp_path, caps
 def test_the_shipped_checkpoint_prints_its_recipe(capsys):
     assert main(["info", "--model", "pretrained"]) == 0
     out = capsys.readouterr().out
-    assert "symmetry: ground" in out and "prepare: benchmarks/make_training_data.sh" in out
+    assert "symmetry: canonical2" in out and "prepare: benchmarks/make_training_data.sh" in out
+    assert "# networks    3" in out and "members: 3" in out
     assert "# score       product" in out
     assert recipe_from_text(out) == load_recipe(SMOKE.with_name("shipped.yaml"))
 
