@@ -95,7 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     torch.manual_seed(0)
     paper = GroupDetectorNet(DetectorConfig()).eval()  # the paper's size, as released (timing only)
     print(
-        f"model: {args.model} ({det.net.num_parameters():,} parameters, k from {det.k_mode}); "
+        f"model: {args.model} ({len(det.nets)} x {det.net.num_parameters():,} parameters, "
+        f"symmetry {det.symmetry}, k from {det.k_mode}); "
         f"authors' pipeline: paper-size network ({paper.num_parameters():,} parameters) + scikit-learn n_init=100"
     )
     print(
