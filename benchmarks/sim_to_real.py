@@ -760,12 +760,12 @@ def run_reading(cell: dict[str, Any]) -> dict[str, Any]:
 def choose_cut(best: Path, cell: Mapping[str, Any]) -> tuple[float, dict[str, float]]:
     """The average-linkage cut of ``groupdet.train.LINKAGE_CUTS`` with the best F1@2/3 of
     checkpoint ``best`` on the cell's ``--val`` windows (a tie: the cut nearest 0.5, then
-    the lower), and every cut's score (``{"0.5": F1, ...}``). One network pass."""
+    the lower), and every cut's score (``{"0.5": F1, ...}``). One pass of each of its networks."""
     from groupdet.checkpoint import load_checkpoint
     from groupdet.train import LINKAGE_CUTS, best_linkage_cut, linkage_cut_f1
 
     f1 = linkage_cut_f1(
-        load_checkpoint(best).build(),
+        load_checkpoint(best).build_all(),
         validation_windows(cell["val"], cell["data"].max_eval_windows),
     )
     f1 = {c: -1.0 if v is None else float(v) for c, v in f1.items()}
