@@ -496,8 +496,8 @@ def pack_members(
     """One checkpoint holding the networks of ``checkpoints`` (the same config; trained by
     :meth:`Recipe.member` of ``recipe``, the k-th with seed ``recipe.seed + k``), written
     atomically to ``out``: the first one's inference settings and provenance, ``recipe`` as
-    its recipe, and each member's seed, best epoch and validation score under
-    ``provenance["members"]``. What :func:`train_recipe` writes for ``members`` > 1.
+    its recipe, and each member's seed (its own recipe's), best epoch and validation score
+    under ``provenance["members"]``. What :func:`train_recipe` writes for ``members`` > 1.
 
     Raises:
         GroupdetError: a checkpoint is missing or invalid, or the configs differ.
@@ -508,7 +508,7 @@ def pack_members(
     first = ckpts[0]
     keep = ("command", "epoch", "val_f1_23", "val_k")
     info = [
-        {"seed": recipe.seed + k, "checkpoint": str(c.path)}
+        {"seed": (c.recipe or {}).get("seed", recipe.seed + k), "checkpoint": str(c.path)}
         | {key: c.provenance[key] for key in keep if key in c.provenance}
         for k, c in enumerate(ckpts)
     ]

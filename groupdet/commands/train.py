@@ -113,6 +113,8 @@ def run(args: argparse.Namespace) -> int:
     from ..recipe import load_recipe, train_recipe
 
     recipe = load_recipe(args.recipe).with_overrides(args.set)
+    for k in range(recipe.members):  # every member's recipe checks before any work
+        recipe.member(k)
     stale = check_out(args.out, args.resume, args.force, recipe)
     recipe.check_data()
     progress = not args.no_progress
