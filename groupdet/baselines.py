@@ -109,16 +109,13 @@ def pair_distance(window: TrackWindow) -> np.ndarray:
     """``float64[n, n]``: :attr:`PairStats.distance` alone (the mean centre distance over the
     frames both people are present, in body widths; inf where none, 0 on the diagonal), bit
     for bit, without the velocities :func:`pair_stats` also computes."""
-    dist, co = _frame_distances(window)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean_dist = np.where(co > 0, dist.sum(axis=0) / np.maximum(co, 1), np.inf)
-    np.fill_diagonal(mean_dist, 0.0)
-    return mean_dist
+    return _mean_distance(window)[0]
 
 
-def _frame_distances(window: TrackWindow) -> tuple[np.ndarray, np.ndarray]:
-    """Per frame, the centre distance of every pair in body widths (``float64[T, n, n]``, 0
-    unless both are present) and the number of frames both are (``int[n, n]``)."""
+def _mean_distance(window: TrackWindow) -> tuple[np.ndarray, np.ndarray]:
+    """``(distance float64[n, n], co_frames int[n, n])`` of :class:`PairStats`: every frame's
+    centre distance of each pair in body widths (0 unless both are present), averaged over
+    the frames both are present."""
     b = window.boxes.astype(np.float64)
     present = window.present.T  # [T, n]
     cx = ((b[..., 0] + b[..., 2]) / 2).T  # [T, n]
@@ -133,7 +130,11 @@ def _frame_distances(window: TrackWindow) -> tuple[np.ndarray, np.ndarray]:
         dist /= scale
     both = present[:, :, None] & present[:, None, :]
     dist[~both] = 0.0
-    return dist, both.sum(axis=0)
+    co = both.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_dist = np.where(co > 0, dist.sum(axis=0) / np.maximum(co, 1), np.inf)
+    np.fill_diagonal(mean_dist, 0.0)
+    return mean_dist, co
 
 
 def pair_stats(window: TrackWindow) -> PairStats:
@@ -164,9 +165,7 @@ def pair_stats(window: TrackWindow) -> PairStats:
     with np.errstate(invalid="ignore", divide="ignore"):
         v = np.where(has_v[..., None], dpos / np.where(has_v, dt, 1.0)[..., None], np.nan)
 
-    dist, co = _frame_distances(window)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean_dist = np.where(co > 0, dist.sum(axis=0) / np.maximum(co, 1), np.inf)
+    mean_dist, co = _mean_distance(window)
 
     vt = np.transpose(v, (1, 0, 2))  # [T, n, 2]
     vboth = has_v.T[:, :, None] & has_v.T[:, None, :]
@@ -180,7 +179,6 @@ def pair_stats(window: TrackWindow) -> PairStats:
     pair_w = (mean_w[:, None] + mean_w[None, :]) / 2
     with np.errstate(invalid="ignore", divide="ignore"):
         mean_dv = np.where(vco > 0, dv.sum(axis=0) / np.maximum(vco, 1) / pair_w, np.nan)
-    np.fill_diagonal(mean_dist, 0.0)
     np.fill_diagonal(mean_dv, 0.0)
     return PairStats(
         co_frames=co.astype(np.int64),
@@ -193,11 +191,18 @@ def pair_stats(window: TrackWindow) -> PairStats:
     )
 
 
-def _prediction(window: TrackWindow, labels: np.ndarray, affinity: np.ndarray) -> GroupPrediction:
-    labels = canonical_labels(labels) if labels.size else labels.astype(np.int64)
+def _affinity(affinity: np.ndarray) -> np.ndarray:
+    """A baseline's affinity as its predictions carry it: ``float64[n, n]`` clipped to [0, 1],
+    1 on the diagonal."""
     affinity = np.clip(np.asarray(affinity, np.float64), 0.0, 1.0)
     if affinity.size:
         np.fill_diagonal(affinity, 1.0)
+    return affinity
+
+
+def _prediction(window: TrackWindow, labels: np.ndarray, affinity: np.ndarray) -> GroupPrediction:
+    labels = canonical_labels(labels) if labels.size else labels.astype(np.int64)
+    affinity = _affinity(affinity)
     scores = person_confidence(affinity, labels) * window.key_scores.astype(np.float32)
     return GroupPrediction(
         labels=labels.astype(np.int64),
@@ -301,11 +306,8 @@ class ProximityBaseline(_Base):
         """``float32[n, n]``: :meth:`predict`'s ``affinity``, bit for bit, without the
         clustering (what a blend reads; :func:`groupdet.blend.top_view_affinity`)."""
         n = window.n
-        if n <= 1:
-            return np.ones((n, n), np.float32)
-        a = np.clip(0.5 ** (self._distance(window) / self.threshold), 0.0, 1.0)
-        np.fill_diagonal(a, 1.0)
-        return a.astype(np.float32)
+        a = np.ones((n, n)) if n <= 1 else 0.5 ** (self._distance(window) / self.threshold)
+        return _affinity(a).astype(np.float32)
 
     def _distance(self, window: TrackWindow) -> np.ndarray:
         # Pairs never present together can't be linked: a distance far above any cut.

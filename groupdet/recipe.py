@@ -481,10 +481,6 @@ def _train_members(
                 val_windows=val_windows,
             )
         )
-    return _pack_members(recipe, out, results)
-
-
-def _pack_members(recipe: Recipe, out: Path, results: Sequence[TrainResult]) -> TrainResult:
     best = pack_members(recipe, [r.best_path for r in results], out / "best.pt")
     r0 = results[0]
     return TrainResult(best, r0.last_path, r0.best_score, r0.best_epoch, r0.k_mode, r0.history)

@@ -156,9 +156,9 @@ def canonical_pair_maps(window: TrackWindow) -> list[tuple[int, bool]]:
     (:data:`MOTION_MIRROR`), without repeats: two maps for a window in motion off the axes
     and diagonals. Exactly invariant, as :func:`canonical_maps` is: a window's image picks the
     same canonical images, and so the same mirrors of them."""
+    if window.units != "meters" or window.n == 0:
+        return [(0, False)]
     maps = canonical_maps(window)
-    if maps == [(0, False)] and (window.units != "meters" or window.n == 0):
-        return maps
     out: list[tuple[int, bool]] = []
     for g in maps + [compose_maps(g, MOTION_MIRROR) for g in maps]:
         if g not in out:

@@ -50,6 +50,18 @@ def _f1(detector, windows):
     return scores.summary(labelled_groups_only=True)["group_match"]["2/3"]["f1"]
 
 
+def _predict_exactly_invariant(det, windows, labels=True):
+    """``det``'s predictions of ``windows``, after asserting that every turned or mirrored
+    copy of them gives the same affinities bit for bit (and the same labels)."""
+    base = det.predict_many(windows)
+    for turns, mirror in MAPS:
+        for p, q in zip(base, det.predict_many(_turned(windows, turns, mirror))):
+            assert q.affinity.tobytes() == p.affinity.tobytes()
+            if labels:
+                np.testing.assert_array_equal(q.labels, p.labels)
+    return base
+
+
 def test_transform_boxes_is_exact_and_a_group_action():
     rng = np.random.default_rng(0)
     c = rng.normal(0, 7, (50, 2)).astype(np.float32)
@@ -111,11 +123,7 @@ def net():
 def test_symmetric_detector_is_exactly_invariant(net, k_mode):
     windows = _scene()
     det = Detector(net, k_mode=k_mode, symmetry="ground")
-    base = det.predict_many(windows)
-    for turns, mirror in MAPS:
-        for p, q in zip(base, det.predict_many(_turned(windows, turns, mirror))):
-            assert q.affinity.tobytes() == p.affinity.tobytes()
-            np.testing.assert_array_equal(q.labels, p.labels)
+    base = _predict_exactly_invariant(det, windows)
     # one window at a time (the unbatched path) gives the same as the batch
     for w, p in zip(windows[:3], base[:3]):
         assert det.predict(w).affinity.tobytes() == p.affinity.tobytes()
@@ -130,10 +138,7 @@ def test_a_network_reading_both_frames_is_exactly_invariant_too():
     )
     windows = _scene(count=4)
     det = Detector(both, symmetry="ground")
-    base = det.predict_many(windows)
-    for turns, mirror in MAPS:
-        for p, q in zip(base, det.predict_many(_turned(windows, turns, mirror))):
-            assert q.affinity.tobytes() == p.affinity.tobytes()
+    _predict_exactly_invariant(det, windows, labels=False)
 
 
 def test_symmetric_affinity_is_the_mean_over_the_eight_images(net):
@@ -225,11 +230,7 @@ def test_canonical_with_no_net_motion_averages_all_eight_like_ground(net):
 def test_canonical_detector_is_exactly_invariant_at_one_view(net, k_mode):
     windows = _scene(seed=7)
     det = Detector(net, k_mode=k_mode, symmetry="canonical")
-    base = det.predict_many(windows)
-    for turns, mirror in MAPS:
-        for p, q in zip(base, det.predict_many(_turned(windows, turns, mirror))):
-            assert q.affinity.tobytes() == p.affinity.tobytes()
-            np.testing.assert_array_equal(q.labels, p.labels)
+    base = _predict_exactly_invariant(det, windows)
     plain = Detector(net, symmetry="none")
     for w, p in zip(windows[:4], base[:4]):
         # alone, a small window may take the network's reference path: float rounding
@@ -266,11 +267,7 @@ def test_canonical_pair_is_the_canonical_image_and_its_mirror_across_the_motion(
 def test_canonical_pair_detector_is_exactly_invariant_at_two_views(net, k_mode):
     windows = _scene(seed=9)
     det = Detector(net, k_mode=k_mode, symmetry="canonical2")
-    base = det.predict_many(windows)
-    for turns, mirror in MAPS:
-        for p, q in zip(base, det.predict_many(_turned(windows, turns, mirror))):
-            assert q.affinity.tobytes() == p.affinity.tobytes()
-            np.testing.assert_array_equal(q.labels, p.labels)
+    base = _predict_exactly_invariant(det, windows)
     plain = Detector(net, symmetry="none")
     for w, p in zip(windows[:4], base[:4]):
         # the mean of the plain network on the two images

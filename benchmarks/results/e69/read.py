@@ -37,6 +37,12 @@ def fold_model(runs: Path, scene: str, seed: int) -> Path:
     return runs / "e68" / f"R-{scene}-s{seed}" / "best.pt"
 
 
+def missing_fold_models(runs: Path) -> list[str]:
+    """The paths of R's nine fold models (:func:`fold_model`) that ``runs`` lacks."""
+    paths = [fold_model(runs, s, k) for s in SCENES for k in (0, 1, 2)]
+    return [str(p) for p in paths if not p.is_file()]
+
+
 def blend(model: str, threshold: float | None) -> str:
     """The model spec of ``model`` blended with proximity (its defaults when ``threshold``
     is None)."""
@@ -49,12 +55,7 @@ def main(argv: list[str]) -> int:
         print("usage: python -m benchmarks.results.e69.read RUNS OUT.json", file=sys.stderr)
         return 2
     runs, out_path = Path(argv[0]), argv[1]
-    missing = [
-        str(fold_model(runs, s, k))
-        for s in SCENES
-        for k in (0, 1, 2)
-        if not fold_model(runs, s, k).is_file()
-    ]
+    missing = missing_fold_models(runs)
     if missing:
         print(f"e69.read: missing fold models: {', '.join(missing)}", file=sys.stderr)
         return 2

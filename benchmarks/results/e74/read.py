@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from benchmarks.grouping import f1_with_groups
-from benchmarks.results.e69.read import SCENES, fold_model
+from benchmarks.results.e69.read import SCENES, fold_model, missing_fold_models
 from groupdet.datasets.spec import load_samples
 from groupdet.fileio import atomic_write_text
 from groupdet.registry import load_grouper
@@ -34,12 +34,7 @@ def main(argv: list[str]) -> int:
         print("usage: python -m benchmarks.results.e74.read RUNS OUT.json", file=sys.stderr)
         return 2
     runs, out_path = Path(argv[0]), argv[1]
-    missing = [
-        str(fold_model(runs, s, k))
-        for s in SCENES
-        for k in (0, 1, 2)
-        if not fold_model(runs, s, k).is_file()
-    ]
+    missing = missing_fold_models(runs)
     if missing:
         print(f"e74.read: missing fold models: {', '.join(missing)}", file=sys.stderr)
         return 2

@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from benchmarks.grouping import f1_with_groups
-from benchmarks.results.e69.read import SCENES, fold_model
+from benchmarks.results.e69.read import SCENES, fold_model, missing_fold_models
 from groupdet.datasets.spec import load_samples
 from groupdet.fileio import atomic_write_text
 from groupdet.modelspec import pretrained_path
@@ -39,8 +39,7 @@ def main(argv: list[str]) -> int:
         return 2
     runs, out_path = Path(argv[0]), argv[3]
     full = [str(pretrained_path())] + [str(Path(a) / "best.pt") for a in argv[1:3]]
-    needed = [fold_model(runs, s, k) for s in SCENES for k in (0, 1, 2)] + [Path(p) for p in full]
-    missing = [str(p) for p in needed if not p.is_file()]
+    missing = missing_fold_models(runs) + [p for p in full if not Path(p).is_file()]
     if missing:
         print(f"e75.read: missing checkpoints: {', '.join(missing)}", file=sys.stderr)
         return 2
