@@ -491,7 +491,7 @@ def load_detector(
 #: The :class:`~groupdet.modelspec.InferenceOptions` that set the
 #: :class:`~groupdet.nn.DetectorConfig` field of their name as they are (the cuts are set
 #: together, :func:`_with_inference`).
-_CONFIG_OPTIONS = ("fill_gaps", "panorama_lift", "top_view_blend")
+_CONFIG_OPTIONS = ("fill_gaps", "panorama_lift", "top_view_blend", "attention_neighbours")
 
 
 def _with_inference(ckpt: Checkpoint, spec: InferenceOptions) -> Checkpoint:

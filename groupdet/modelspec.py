@@ -126,6 +126,9 @@ class InferenceOptions:
             ``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`).
         top_view_blend: the weight in [0, 1] of ``baseline:proximity``'s affinity in windows
             given in meters (``#top_view_blend=W``; ``DetectorConfig.top_view_blend``).
+        attention_neighbours: K > 0: each person attends to the K people nearest by the
+            track distance only (``#attention_neighbours=K``, 0 for everyone;
+            ``DetectorConfig.attention_neighbours``).
         network: read only this one of the checkpoint's networks (``#network=K``, from 0;
             a checkpoint of several networks, :class:`groupdet.checkpoint.Checkpoint`'s
             ``members``, is otherwise read with all of them).
@@ -141,6 +144,7 @@ class InferenceOptions:
     panorama_lift: str | None = None
     top_view_blend: float | None = None
     network: int | None = None
+    attention_neighbours: int | None = None
 
 
 def _in_open_unit(v: float) -> bool:
@@ -194,6 +198,9 @@ _KEYED: dict[str, Callable[[str], object]] = {
     "network": lambda v: int(
         _number(v, lambda x: x >= 0 and x == int(x), "network", "an integer >= 0")
     ),
+    "attention_neighbours": lambda v: int(
+        _number(v, lambda x: x >= 0 and x == int(x), "attention_neighbours", "an integer >= 0")
+    ),
 }
 
 
@@ -235,7 +242,8 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 raise ConfigError(
                     f"'#{opt}'",
                     f"expected a k mode ({', '.join(K_MODES)}), symmetry=VALUE, score=RULE, "
-                    "fill_gaps=SECONDS, lift=none|ground, top_view_blend=W or network=K",
+                    "fill_gaps=SECONDS, lift=none|ground, top_view_blend=W, "
+                    "attention_neighbours=K or network=K",
                 )
             else:
                 check_value(opt, [_K_MODE], "k mode")
@@ -255,6 +263,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         keyed.get("lift"),
         keyed.get("top_view_blend"),
         keyed.get("network"),
+        keyed.get("attention_neighbours"),
     )
 
 

@@ -96,6 +96,7 @@ INFERENCE_FIELDS = (
     "fill_gaps",
     "panorama_lift",
     "top_view_blend",
+    "attention_neighbours",
 )
 
 

@@ -83,6 +83,11 @@ def run(args: argparse.Namespace) -> int:
             f"#   top views blended with baseline:proximity, weight {ckpt.config.top_view_blend:g}"
             " (windows in meters)"
         )
+    if ckpt.config.attention_neighbours > 0:
+        print(
+            f"#   attention each person's {ckpt.config.attention_neighbours} nearest "
+            "(by track distance) and themselves"
+        )
     gaps = ckpt.config.fill_gaps
     print(
         f"# fill gaps   {gaps:g} s" + ("  (none filled)" if gaps == 0 else "  (longest gap filled)")

@@ -107,6 +107,16 @@ class DetectorConfig(Validated):
             pixels (cameras, panoramas, lifted or not) always are (log E69-E70:
             :func:`groupdet.blend.top_view_affinity`). An inference setting: the network's
             training and its validation read the network alone.
+        attention_neighbours: K > 0: in every graph-transformer (or GAT) layer each person
+            attends to the K people nearest by the track distance D, and to themselves, and
+            the edge stream is computed for those edges only
+            (:func:`groupdet.nn.layers.nearest_people`), so that a crowd of n people costs
+            n (K + 1) edges instead of n^2; windows of K + 1 people or fewer are read
+            exactly as with 0, everyone attending to everyone (the paper's, the default).
+            The affinity and count heads read every pair as before. Training reads it too;
+            set on a trained checkpoint by ``groupdet tune`` it changes what the network
+            computes on crowds (log E78: on the one real crowd, -.003 to -.007 with K = 48
+            and 32, so the shipped checkpoint keeps 0).
     """
 
     lstm_hidden: int = 32
@@ -133,6 +143,7 @@ class DetectorConfig(Validated):
     pixel_distance_frames: str = "union"
     panorama_lift: str = "none"
     top_view_blend: float = 0.0
+    attention_neighbours: int = 0
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -156,6 +167,7 @@ class DetectorConfig(Validated):
         "pixel_distance_frames": [Options("union", "shared")],
         "panorama_lift": [Options(*PANORAMA_LIFTS)],
         "top_view_blend": [Interval(float, 0, 1)],
+        "attention_neighbours": [Interval(int, 0, None)],
     }
 
     def check(self) -> None:

@@ -15,7 +15,15 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-__all__ = ["TrackEncoder", "GraphTransformerLayer", "GATLayer", "EdgeBlock", "edge_blocks"]
+__all__ = [
+    "TrackEncoder",
+    "GraphTransformerLayer",
+    "GATLayer",
+    "EdgeBlock",
+    "edge_blocks",
+    "nearest_people",
+    "neighbour_mask",
+]
 
 #: One block of the edge stream: graphs ``b0:b1``, rows (people i) ``i0:i1``, all columns j.
 EdgeBlock = tuple[int, int, int, int]
@@ -36,6 +44,40 @@ def edge_blocks(B: int, N: int, edges: int = EDGE_BLOCK) -> list[EdgeBlock]:
         return [(b0, min(b0 + g, B), 0, N) for b0 in range(0, B, g)]
     rows = max(1, edges // N)
     return [(b, b + 1, i0, min(i0 + rows, N)) for b in range(B) for i0 in range(0, N, rows)]
+
+
+def nearest_people(dist: torch.Tensor, mask: torch.Tensor, k: int) -> torch.Tensor | None:
+    """Whom each person attends to when attention is restricted to the ``k`` nearest.
+
+    Args:
+        dist: the track distance D, ``float32[B, N, N]``.
+        mask: ``bool[B, N]``, True for real people.
+        k: people per person besides themselves (``DetectorConfig.attention_neighbours``);
+            0 for everyone.
+
+    Returns:
+        ``int64[B, N, k + 1]``: per person i, i first, then the ``k`` real people with the
+        smallest D to i, nearest first (padded people only where a window has fewer than
+        ``k + 1``, and they are masked wherever they are read; ties at the k-th distance
+        are settled by ``torch.topk``, the same way on every run). None when ``k`` is 0
+        or ``N <= k + 1`` (everyone attends to everyone, exactly as without it).
+    """
+    B, N = mask.shape
+    if k <= 0 or N <= k + 1:
+        return None
+    key = dist.masked_fill(~mask[:, None, :], float("inf"))
+    key = key.masked_fill(torch.eye(N, dtype=torch.bool, device=dist.device), -1.0)
+    return torch.topk(key, k + 1, dim=-1, largest=False, sorted=True).indices
+
+
+def neighbour_mask(nearest: torch.Tensor | None, N: int) -> torch.Tensor | None:
+    """``bool[B, N, N]``: True where person i attends to person j (:func:`nearest_people`'s
+    ``int64[B, N, K]``); None (everyone) for None."""
+    if nearest is None:
+        return None
+    B = nearest.shape[0]
+    adj = torch.zeros(B, N, N, dtype=torch.bool, device=nearest.device)
+    return adj.scatter_(2, nearest, True)
 
 
 def _dropout(x: torch.Tensor, p: float, training: bool) -> torch.Tensor:
@@ -222,15 +264,22 @@ class GraphTransformerLayer(nn.Module):
                 m.reset_parameters()
 
     def forward(
-        self, h: torch.Tensor, e: torch.Tensor, mask: torch.Tensor
+        self,
+        h: torch.Tensor,
+        e: torch.Tensor,
+        mask: torch.Tensor,
+        adj: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """``adj``: ``bool[B, N, N]``, whom each person attends to (:func:`neighbour_mask`);
+        None for everyone."""
         B, N, D = h.shape
         H, dk = self.heads, D // self.heads
         q, k, v = self.qkv(h).chunk(3, dim=-1)
         # [B, N, N, D]: (Q_i * K_j / sqrt(dk)) * E_ij, all heads at once
         score = (q.unsqueeze(2) * k.unsqueeze(1)) * (self.edge_proj(e) * (1.0 / math.sqrt(dk)))
         w = torch.exp(score.reshape(B, N, N, H, dk).sum(-1).clamp(-5.0, 5.0))  # [B, N, N, H]
-        w = w * mask[:, None, :, None].to(w.dtype)
+        seen = mask[:, None, :] if adj is None else mask[:, None, :] & adj
+        w = w * seen[..., None].to(w.dtype)
         num = torch.einsum("bijh,bjhd->bihd", w, v.reshape(B, N, H, dk))
         h_att = (num / w.sum(2).unsqueeze(-1).clamp_min(1e-6)).reshape(B, N, D)
         h = self.norm_h1(h + self._drop(self.out_h(h_att)))
@@ -297,16 +346,8 @@ class GraphTransformerLayer(nn.Module):
             ea, ec = wE @ a, torch.addmv(bE, wE, c)
         out: list[torch.Tensor] | None = [] if self.update_edges else None
         if out is not None:
-            w_oe, b_oe = (
-                self.out_e.weight.t(),
-                self.out_e.bias if affine is None else self.out_e.bias + c,
-            )
-            fe1, fe2 = self._linears[2:]
-            w_f1, w_f2 = fe1.weight.t(), fe2.weight.t()
-            # FFN(e1) = W2 relu(W1 e1 + b1) + b2 with e1 + b2 in hand:
-            # W1 e1 + b1 = W1 (e1 + b2) + (b1 - W1 b2).
-            b_n1 = self.norm_e1.bias + fe2.bias
-            b_f1 = fe1.bias - fe1.weight @ fe2.bias
+            w_oe, b_oe, w_f1, b_f1, w_f2, b_n1 = self._edge_weights(None if affine is None else c)
+            fe1 = self._linears[2]
         single = len(blocks) == 1
         if single:  # one block: no scratch, no slicing (small graphs: few ops matter most)
             score_buf = w_buf = t_buf = f_buf = None
@@ -349,15 +390,46 @@ class GraphTransformerLayer(nn.Module):
                     t = torch.addcmul(b_oe, d, a, out=_head(t_buf, m))
                 else:
                     t = torch.add(eb, b_oe, out=_head(t_buf, m))
-                t.addmm_(score, w_oe)
-                # e1 + b_f2 (the second FFN layer's bias, folded into the norm's shift; the
-                # first FFN layer's bias is corrected for it), then e1 + b_f2 + FFN(e1) in place.
-                e1 = F.layer_norm(t, (D,), self.norm_e1.weight, b_n1, self.norm_e1.eps)
-                f = torch.addmm(b_f1, e1, w_f1, out=_head(f_buf, m)).relu_()
-                t = e1.addmm_(f, w_f2)
                 out.append(
-                    F.layer_norm(t, (D,), self.norm_e2.weight, self.norm_e2.bias, self.norm_e2.eps)
+                    self._edge_out(t, score, (w_oe, w_f1, b_f1, w_f2, b_n1), _head(f_buf, m))
                 )
+        return self._node_update(h, num, dk), out
+
+    def _edge_weights(self, c: torch.Tensor | None) -> tuple[torch.Tensor, ...]:
+        """The edge update's weights as the inference paths use them: ``(W_Oe^T, b_Oe
+        (+ c, the first layer's edge shift, when given), W_1^T, b_1 - W_1 b_2, W_2^T,
+        LN1 shift + b_2)``."""
+        w_oe, b_oe = self.out_e.weight.t(), self.out_e.bias if c is None else self.out_e.bias + c
+        fe1, fe2 = self._linears[2:]
+        # FFN(e1) = W2 relu(W1 e1 + b1) + b2 with e1 + b2 in hand:
+        # W1 e1 + b1 = W1 (e1 + b2) + (b1 - W1 b2).
+        b_n1 = self.norm_e1.bias + fe2.bias
+        b_f1 = fe1.bias - fe1.weight @ fe2.bias
+        return w_oe, b_oe, fe1.weight.t(), b_f1, fe2.weight.t(), b_n1
+
+    def _edge_out(
+        self,
+        t: torch.Tensor,
+        score: torch.Tensor,
+        weights: tuple[torch.Tensor, ...],
+        f_buf: torch.Tensor | None,
+    ) -> torch.Tensor:
+        """The edge output ``float32[m, dim]`` of ``m`` edges from the residual ``t`` (the
+        edge input plus ``b_Oe``, overwritten) and their scores ``float32[m, dim]``."""
+        D = self.dim
+        w_oe, w_f1, b_f1, w_f2, b_n1 = weights
+        t.addmm_(score, w_oe)
+        # e1 + b_f2 (the second FFN layer's bias, folded into the norm's shift; the
+        # first FFN layer's bias is corrected for it), then e1 + b_f2 + FFN(e1) in place.
+        e1 = F.layer_norm(t, (D,), self.norm_e1.weight, b_n1, self.norm_e1.eps)
+        f = torch.addmm(b_f1, e1, w_f1, out=f_buf).relu_()
+        t = e1.addmm_(f, w_f2)
+        return F.layer_norm(t, (D,), self.norm_e2.weight, self.norm_e2.bias, self.norm_e2.eps)
+
+    def _node_update(self, h: torch.Tensor, num: torch.Tensor, dk: int) -> torch.Tensor:
+        """The node update from the attention's sums ``num float32[B, N, H, dk + 1]`` (the
+        weighted values and, last, the weights' sum)."""
+        B, N, D = h.shape
         h_att = (num[..., :dk] / num[..., dk:].clamp_min(1e-6)).reshape(B, N, D)
         h = F.layer_norm(
             F.linear(h_att, self.out_h.weight, self.out_h.bias).add_(h),
@@ -369,8 +441,78 @@ class GraphTransformerLayer(nn.Module):
         fh1, fh2 = self._linears[:2]
         f = F.linear(h, fh1.weight, fh1.bias).relu_()
         t = F.linear(f, fh2.weight, fh2.bias).add_(h)
-        h = F.layer_norm(t, (D,), self.norm_h2.weight, self.norm_h2.bias, self.norm_h2.eps)
-        return h, out
+        return F.layer_norm(t, (D,), self.norm_h2.weight, self.norm_h2.bias, self.norm_h2.eps)
+
+    def forward_neighbours(
+        self,
+        h: torch.Tensor,
+        mask: torch.Tensor,
+        cols: torch.Tensor,
+        e_rows: torch.Tensor | None = None,
+        affine: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        r""":meth:`forward` with ``adj`` for inference (eval mode, no autograd), computing only
+        the edges a person attends over: the same math as the dense forward masked to
+        :func:`nearest_people`, with ``K`` edges a person instead of ``N``.
+
+        Args:
+            h: nodes ``float32[B, N, dim]``.
+            mask: ``bool[B, N]``.
+            cols: ``int64[B * N, K]``: the people (flat index ``b * N + j``) each of the
+                ``B * N`` people attends to.
+            e_rows: the edge input ``float32[B * N * K, dim]`` in ``cols``' order (what the
+                previous layer's ``forward_neighbours`` returned), or None with ``affine``.
+            affine: ``(dist float32[B * N, K], a float32[dim], c float32[dim])``: the edge
+                input ``e = dist * a + c`` (the first layer; :meth:`forward_blocks`).
+
+        Returns:
+            ``(h', e')``: nodes ``float32[B, N, dim]`` and the edge output
+            ``float32[B * N * K, dim]`` (None when ``update_edges=False``).
+        """
+        if (e_rows is None) == (affine is None):
+            raise ValueError(
+                "GraphTransformerLayer.forward_neighbours: give exactly one of e_rows and affine"
+            )
+        B, N, D = h.shape
+        H, dk = self.heads, D // self.heads
+        R, K = cols.shape
+        q, k, v = F.linear(h, self.qkv.weight, self.qkv.bias).split(D, dim=-1)
+        q = (q * (1.0 / math.sqrt(dk))).reshape(R, 1, D)
+        k = k.reshape(R, D)
+        va = (
+            F.pad(v.reshape(B, N, H, dk), (0, 1), value=1.0)
+            .mul_(mask.to(h.dtype)[:, :, None, None])
+            .reshape(R, H, dk + 1)
+        )
+        heads = _head_indicator(H, dk, h.dtype)
+        wE, bE = self.edge_proj.weight, self.edge_proj.bias
+        if affine is not None:
+            dist, a, c = affine
+            ea, ec = wE @ a, torch.addmv(bE, wE, c)
+        weights = self._edge_weights(None if affine is None else c) if self.update_edges else None
+        num = torch.empty(R, H, dk + 1, dtype=h.dtype)
+        out = torch.empty(R * K, D, dtype=h.dtype) if self.update_edges else None
+        rows = max(1, EDGE_BLOCK // K)
+        for r0 in range(0, R, rows):
+            r1 = min(r0 + rows, R)
+            m = (r1 - r0) * K
+            if affine is not None:
+                d = dist[r0:r1].reshape(m, 1)
+                score = torch.addcmul(ec, d, ea)
+            else:
+                eb = e_rows[r0 * K : r1 * K]  # type: ignore[index]
+                score = torch.addmm(bE, eb, wE.t())
+            at = cols[r0:r1].reshape(m)
+            score.view(r1 - r0, K, D).mul_(q[r0:r1]).mul_(k.index_select(0, at).view(-1, K, D))
+            w = torch.mm(score, heads).clamp_(-5.0, 5.0).exp_()
+            # sum over the K people attended to, per head: [rows, K, H, dk + 1] -> [rows, H, dk + 1]
+            vals = va.index_select(0, at).view(r1 - r0, K, H, dk + 1)
+            torch.sum(vals.mul_(w.view(r1 - r0, K, H, 1)), dim=1, out=num[r0:r1])
+            if out is not None:
+                w_oe, b_oe, *rest = weights  # type: ignore[misc]
+                t = torch.addcmul(b_oe, d, a) if affine is not None else torch.add(eb, b_oe)
+                out[r0 * K : r1 * K] = self._edge_out(t, score, (w_oe, *rest), None)
+        return self._node_update(h, num.view(B, N, H, dk + 1), dk), out
 
     def __repr__(self) -> str:
         return (
@@ -430,15 +572,22 @@ class GATLayer(nn.Module):
         nn.init.xavier_uniform_(self.att_dst)
 
     def forward(
-        self, h: torch.Tensor, e: torch.Tensor | None, mask: torch.Tensor
+        self,
+        h: torch.Tensor,
+        e: torch.Tensor | None,
+        mask: torch.Tensor,
+        adj: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, None]:
+        """``adj``: ``bool[B, N, N]``, whom each person attends to (:func:`neighbour_mask`);
+        None for everyone."""
         B, N, D = h.shape
         H, dk = self.heads, D // self.heads
         wh = self.lin(h).reshape(B, N, H, dk)
         src = (wh * self.att_src).sum(-1)  # [B, N, H]
         dst = (wh * self.att_dst).sum(-1)
         logits = F.leaky_relu(src.unsqueeze(2) + dst.unsqueeze(1), 0.2)  # [B, N(i), N(j), H]
-        logits = logits.masked_fill(~mask[:, None, :, None], float("-inf"))
+        seen = mask[:, None, :] if adj is None else mask[:, None, :] & adj
+        logits = logits.masked_fill(~seen[..., None], float("-inf"))
         alpha = torch.softmax(logits, dim=2)
         alpha = torch.nan_to_num(alpha)  # fully padded rows
         h_att = torch.einsum("bijh,bjhd->bihd", alpha, wh).reshape(B, N, D)

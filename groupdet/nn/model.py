@@ -11,7 +11,16 @@ from torch import nn
 
 from .config import DetectorConfig
 from .features import node_channels
-from .layers import EDGE_BLOCK, GATLayer, GraphTransformerLayer, TrackEncoder, _scratch, edge_blocks
+from .layers import (
+    EDGE_BLOCK,
+    GATLayer,
+    GraphTransformerLayer,
+    TrackEncoder,
+    _scratch,
+    edge_blocks,
+    nearest_people,
+    neighbour_mask,
+)
 
 __all__ = ["DetectorOutput", "GroupDetectorNet"]
 
@@ -141,9 +150,10 @@ class GroupDetectorNet(nn.Module):
         edges = dist.unsqueeze(-1)  # [B, N, N, 1]
         h = self.node_in(self.encoder(x)) * maskf[..., None]
         e = None if self.edge_in is None else self.edge_in(edges)
+        adj = neighbour_mask(nearest_people(dist, mask, c.attention_neighbours), N)
         hn = h
         for layer in self.layers:
-            hn, e = layer(hn, e, mask)
+            hn, e = layer(hn, e, mask, adj)
         hn = hn if c.no_residual else h + hn
         hn = hn * maskf[..., None]
 
@@ -181,7 +191,10 @@ class GroupDetectorNet(nn.Module):
         (:meth:`~groupdet.nn.layers.GraphTransformerLayer.forward_blocks`): the first layer
         reads its edges as the affine map ``edge_in(D)`` of the track distance, later layers
         read the previous layer's blocks, and no ``[B, N, N, dim]`` tensor is built whole.
-        The feature distance comes from ``torch.cdist`` on exact differences.
+        The feature distance comes from ``torch.cdist`` on exact differences. With
+        ``config.attention_neighbours`` = K and more than K + 1 people, the edge stream holds
+        each person's K + 1 edges only
+        (:meth:`~groupdet.nn.layers.GraphTransformerLayer.forward_neighbours`).
         """
         if self.training or torch.is_grad_enabled():
             raise RuntimeError(
@@ -196,9 +209,25 @@ class GroupDetectorNet(nn.Module):
             h = F.linear(h, node_in.weight, node_in.bias)
         h = h.mul_(maskf[..., None])
         hn = h
+        nearest = nearest_people(dist, mask, c.attention_neighbours)
         if self.edge_in is None:
+            adj = neighbour_mask(nearest, N)
             for layer in self.layers:
-                hn, _ = layer(hn, None, mask)
+                hn, _ = layer(hn, None, mask, adj)
+        elif nearest is not None:
+            # Each person's edges to the people they attend to only, [B * N, K] of them.
+            K = nearest.shape[-1]
+            cols = (nearest + (torch.arange(B) * N)[:, None, None]).view(B * N, K)
+            affine = (
+                torch.gather(dist, 2, nearest).view(B * N, K),
+                self.edge_in.weight[:, 0],
+                self.edge_in.bias,
+            )
+            e_rows = None
+            for i, layer in enumerate(self.layers):
+                hn, e_rows = layer.forward_neighbours(
+                    hn, mask, cols, e_rows, affine if i == 0 else None
+                )
         else:
             blocks = edge_blocks(B, N, max(1, EDGE_BLOCK // c.ffn_mult * 2))
             affine = (dist, self.edge_in.weight[:, 0], self.edge_in.bias)

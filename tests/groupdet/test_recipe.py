@@ -67,7 +67,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
     recipe = recipe_from_text(MINIMAL)
     inference = ["linkage_cut", "fill_gaps", "pixel_linkage_cut", "pixel_cut_per_halving"]
     inference += ["pixel_window_frames", "pixel_window_seconds", "pixel_distance_frames"]
-    inference += ["panorama_lift", "top_view_blend"]
+    inference += ["panorama_lift", "top_view_blend", "attention_neighbours"]
     assert set(recipe.model) == _names(DetectorConfig, inference) | {"ablation"}
     assert set(recipe.loss) == _names(LossConfig)
     assert set(recipe.optim) == _names(TrainConfig, ["seed", "loss", "augment", "k_mode"])
@@ -92,6 +92,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
         "fill_gaps": 0.0,
         "panorama_lift": "none",
         "top_view_blend": 0.0,
+        "attention_neighbours": 0,
         "score": "product",
     }
     # A recipe is immutable; its sections are copies.

@@ -146,6 +146,8 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "inference.panorama_lift=ground",
         "--set",
         "inference.top_view_blend=0.5",
+        "--set",
+        "inference.attention_neighbours=12",
     ]
     assert main(argv + ["--why", "read it so", "--out", str(dst)]) == 0
     a, b = load_checkpoint(src), load_checkpoint(dst)
@@ -155,6 +157,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
     assert (a.config.pixel_cut_per_halving, b.config.pixel_cut_per_halving) == (0.0, 0.2)
     assert (a.config.panorama_lift, b.config.panorama_lift) == ("none", "ground")
     assert (a.config.top_view_blend, b.config.top_view_blend) == (0.0, 0.5)
+    assert (a.config.attention_neighbours, b.config.attention_neighbours) == (0, 12)
     assert a.score == "product" and _same_weights(src, dst)
     untuned = replace(
         b.config,
@@ -163,6 +166,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         pixel_cut_per_halving=0.0,
         panorama_lift="none",
         top_view_blend=0.0,
+        attention_neighbours=0,
     )
     assert untuned == a.config
     assert Recipe(b.recipe).inference == {
@@ -177,6 +181,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "fill_gaps": 1.5,
         "panorama_lift": "ground",
         "top_view_blend": 0.5,
+        "attention_neighbours": 12,
         "score": "odds",
     }
     record = b.provenance["inference_set"][-1]
@@ -192,6 +197,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "pixel_distance_frames": "union",
         "panorama_lift": "none",
         "top_view_blend": 0.0,
+        "attention_neighbours": 0,
         "score": "product",
     }
     assert record["to"]["symmetry"] == "ground" and record["why"] == "read it so"
