@@ -78,7 +78,8 @@ from .modelspec import (  # ModelSpec and checkpoint_for: this module's API, kep
     pretrained_path,
 )
 from .nn.features import pad_features, window_features
-from .nn.model import GroupDetectorNet
+from .nn.model import DetectorOutput, GroupDetectorNet
+from .nn.stacked import StackedNets
 from .params import Interval, Options, check_params
 from .scoring import SCORE_RULES, person_scores
 from .symmetry import (
@@ -238,6 +239,7 @@ class Detector:
         self.name = name
         self.symmetry = symmetry
         self.score = score
+        self._stacked: StackedNets | None = None  # built on first use (_outputs)
 
     @classmethod
     def from_checkpoint(
@@ -341,10 +343,10 @@ class Detector:
                     stop += 1
                 idx = order[start:stop]
                 x, dist, mask = pad_features([feats[i] for i in idx])
-                per_net = []
-                for net in self.nets:
-                    res = net(x, dist, mask)
-                    per_net.append((res.affinity.numpy(), res.count.numpy()))
+                per_net = [
+                    (res.affinity.numpy(), res.count.numpy())
+                    for res in self._outputs(x, dist, mask)
+                ]
                 for b, i in enumerate(idx):
                     n = sizes[i]
                     members = []
@@ -364,17 +366,33 @@ class Detector:
         x, d = window_features(window, self.config)
         members = []
         with _threads(self.threads), torch.inference_mode():
-            for net in self.nets:
-                res = net(
-                    torch.from_numpy(x)[None],
-                    torch.from_numpy(d)[None],
-                    torch.ones(1, n, dtype=torch.bool),
-                )
+            outputs = self._outputs(
+                torch.from_numpy(x)[None],
+                torch.from_numpy(d)[None],
+                torch.ones(1, n, dtype=torch.bool),
+            )
+            for res in outputs:
                 a = torch.sigmoid(res.logits[0]).numpy()
                 a = (a + a.T) * np.float32(0.5)
                 np.fill_diagonal(a, 1.0)
                 members.append((a, float(res.count[0])))
         return _mean_of(members)
+
+    def _outputs(
+        self, x: torch.Tensor, dist: torch.Tensor, mask: torch.Tensor
+    ) -> list[DetectorOutput]:
+        """Every network's output of one padded batch (under ``torch.inference_mode``): in
+        one stacked pass where :class:`~groupdet.nn.stacked.StackedNets` covers the batch
+        (several networks, small graphs), else network by network."""
+        if len(self.nets) > 1:
+            stacked = self._stacked
+            if stacked is None or not stacked.is_current():
+                stacked = self._stacked = (
+                    StackedNets(self.nets) if StackedNets.supports(self.nets) else None
+                )
+            if stacked is not None and stacked.covers(mask):
+                return stacked(x, dist, mask)
+        return [net(x, dist, mask) for net in self.nets]
 
     def cut_for(
         self, units: str | None = None, frames: int | None = None, step: float | None = None

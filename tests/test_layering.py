@@ -70,7 +70,7 @@ STAGES: dict[str, list[tuple[str, list[str]]]] = {
             ],
         ),
         ("groupers", ["grouper", "baselines", "blend"]),
-        ("network", ["nn", "nn.config", "nn.features", "nn.layers", "nn.model"]),
+        ("network", ["nn", "nn.config", "nn.features", "nn.layers", "nn.model", "nn.stacked"]),
         ("training parts", ["losses", "augment"]),
         ("detector", ["checkpoint", "detector"]),
         ("pipelines", ["train", "export", "evaluate"]),
