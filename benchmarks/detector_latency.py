@@ -11,7 +11,10 @@ median time from a track window to its groups:
   clustering call; k at least 2, which scikit-learn requires);
 - alt, a fast off-the-shelf alternative: our pipeline with scikit-learn's spectral clustering
   (``n_init=1``) in place of ours, on the same affinity and k;
-- ratio = ref / ours (how many times faster ours is), alt_ratio = alt / ours.
+- ratio = ref / ours (how many times faster ours is), alt_ratio = alt / ours;
+- for a model of several networks, ``one by one``: ours with its networks run one after the
+  other instead of in one stacked pass (``groupdet.nn.stacked``, small windows only), and
+  its ratio to ours.
 
 Then batched throughput (``predict_many`` over 1,000 windows of ~20 people) and, unless
 ``--no-train``, one training epoch over 1,400 windows of ~20 people.
@@ -99,8 +102,13 @@ def main(argv: list[str] | None = None) -> int:
         f"symmetry {det.symmetry}, k from {det.k_mode}); "
         f"authors' pipeline: paper-size network ({paper.num_parameters():,} parameters) + scikit-learn n_init=100"
     )
+    one_by_one = None  # the same model with its networks run one after the other
+    if len(det.nets) > 1:
+        one_by_one = load_detector(args.model)
+        one_by_one._outputs = lambda x, d, m: [net(x, d, m) for net in one_by_one.nets]
     print(
         f"{'n':>5} {'ours ms':>10} {'authors ms':>11} {'ratio':>7} {'sklearn n_init=1 ms':>20} {'ratio':>7}"
+        + (f" {'one by one ms':>14} {'ratio':>7}" if one_by_one is not None else "")
     )
     for n in SIZES:
         window = random_walk_window(rng, n, area=max(20.0, 2.0 * np.sqrt(n)))
@@ -135,6 +143,7 @@ def main(argv: list[str] | None = None) -> int:
             alt = _median_ms(off_the_shelf, reps)
         ratio = None if ref is None else ref / ours
         alt_ratio = None if alt is None else alt / ours
+        apart = None if one_by_one is None else _median_ms(lambda: one_by_one.predict(window), reps)
         rows.append(
             {
                 "n": n,
@@ -143,11 +152,13 @@ def main(argv: list[str] | None = None) -> int:
                 "ratio": ratio,
                 "alt_ms_median": alt,
                 "alt_ratio": alt_ratio,
+                "one_by_one_ms_median": apart,
             }
         )
         fmt = lambda v, suffix="": "-" if v is None else f"{v:.2f}{suffix}"
         print(
             f"{n:>5} {ours:>10.2f} {fmt(ref):>11} {fmt(ratio, 'x'):>7} {fmt(alt):>20} {fmt(alt_ratio, 'x'):>7}"
+            + ("" if apart is None else f" {apart:>14.2f} {apart / ours:>6.2f}x")
         )
     windows = random_walk_windows(np.random.default_rng(1), 1000, (15, 25))
     det.predict_many(windows[:50])
