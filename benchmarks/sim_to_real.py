@@ -453,6 +453,7 @@ LATER_DEFAULTS: dict[str, dict[str, Any]] = {
         "panorama_lift": "none",
         "top_view_blend": 0.0,
         "attention_neighbours": 0,
+        "pinhole_lift": "none",
     },
     "train": {"affinity_prior": 0.0, "weight_ema": 0.0, "weight_decay": 0.0, "symmetry": "none"},
     "train.loss": {"pos_weight": 1.0},

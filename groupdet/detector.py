@@ -275,13 +275,21 @@ class Detector:
     def read_as(self, windows: Sequence[TrackWindow]) -> list[TrackWindow]:
         """The windows as the network reads them: missed boxes filled in
         (``DetectorConfig.fill_gaps``), then panoramas lifted to the ground plane where
-        ``DetectorConfig.panorama_lift`` is ``"ground"`` (:func:`groupdet.lift.lift_panorama`);
+        ``DetectorConfig.panorama_lift`` is ``"ground"`` (:func:`groupdet.lift.lift_panorama`),
+        and pinhole windows with their intrinsics where ``DetectorConfig.pinhole_lift`` is;
         the same people in the same order."""
         windows = list(windows)
         if self.config.fill_gaps > 0:
             windows = [fill_gaps(w, self.config.fill_gaps) for w in windows]
-        if self.config.panorama_lift == "ground":
-            windows = [lift_panorama(w) for w in windows]
+        panoramas = self.config.panorama_lift == "ground"
+        pinholes = self.config.pinhole_lift == "ground"
+        if panoramas or pinholes:
+            windows = [
+                lift_panorama(w, pinhole=True)
+                if (w.wrap and panoramas) or (w.intrinsics is not None and pinholes)
+                else w
+                for w in windows
+            ]
         return windows
 
     def _forward_read(self, windows: list[TrackWindow]) -> list[tuple[np.ndarray, float]]:
@@ -509,7 +517,13 @@ def load_detector(
 #: The :class:`~groupdet.modelspec.InferenceOptions` that set the
 #: :class:`~groupdet.nn.DetectorConfig` field of their name as they are (the cuts are set
 #: together, :func:`_with_inference`).
-_CONFIG_OPTIONS = ("fill_gaps", "panorama_lift", "top_view_blend", "attention_neighbours")
+_CONFIG_OPTIONS = (
+    "fill_gaps",
+    "panorama_lift",
+    "pinhole_lift",
+    "top_view_blend",
+    "attention_neighbours",
+)
 
 
 def _with_inference(ckpt: Checkpoint, spec: InferenceOptions) -> Checkpoint:

@@ -28,8 +28,10 @@ footprints (:data:`FOOTPRINT_M`) centred on the lifted positions, its frames eve
 ``step_seconds`` back from the key frame (the metric windows' 0.4 s) and padded with leading
 frames in which nobody is seen to ``frames`` (their 15), so that a network trained on top
 views reads it as one. The detector applies it where its inference setting
-``DetectorConfig.panorama_lift`` is ``"ground"`` (``groupdet.detector``). Pinhole and other
-non-wrapping pixel windows are returned unchanged: their focal length is not in a window.
+``DetectorConfig.panorama_lift`` is ``"ground"`` (``groupdet.detector``). Other pixel windows
+are returned unchanged, except, with ``pinhole=True`` (``DetectorConfig.pinhole_lift``), those
+that carry their pinhole camera's intrinsics (``TrackWindow.intrinsics``: a level camera's
+focal lengths and principal point), read the same way with the pinhole's geometry.
 A robot-mounted camera's motion is not removed: positions are in the camera's frame at each
 frame, as its pixels were.
 """
@@ -81,11 +83,20 @@ def ground_positions(
     ``height`` as in :func:`lift_panorama`.
 
     Raises:
-        ValueError: ``window`` is not a wrapping pixel window, or ``height`` is unknown.
+        ValueError: ``window`` is neither a wrapping pixel window nor one with its pinhole
+            intrinsics, or ``height`` is unknown.
     """
     _check_option("ground_positions", "height", height, HEIGHTS)
     log_h, phi, f = _log_heights(window, person_height, height)
-    return _ground_xy(f * person_height, log_h, phi)
+    return _ground_xy(f * person_height, log_h, phi, pinhole=not window.wrap)
+
+
+def _liftable(window: TrackWindow, pinhole: bool) -> bool:
+    """Whether :func:`lift_panorama` lifts ``window``: a panorama's pixel window, or with
+    ``pinhole`` one that carries its pinhole camera's intrinsics."""
+    if window.units != "pixels":
+        return False
+    return window.wrap or (pinhole and window.intrinsics is not None)
 
 
 def _check_option(who: str, name: str, value: str, choices: tuple[str, ...]) -> None:
@@ -93,10 +104,14 @@ def _check_option(who: str, name: str, value: str, choices: tuple[str, ...]) -> 
         raise ValueError(f"{who}: {name}: expected one of {choices}, got {value!r}")
 
 
-def _ground_xy(fh: float, log_h: np.ndarray, phi: np.ndarray) -> np.ndarray:
+def _ground_xy(fh: float, log_h: np.ndarray, phi: np.ndarray, pinhole: bool = False) -> np.ndarray:
     """``float64[..., 2]``: the ground places of boxes ``exp(log_h)`` pixels tall at bearings
-    ``phi`` (radians), ``fh`` the focal length times the height they are read as."""
+    ``phi`` (radians), ``fh`` the focal length times the height they are read as. In a
+    pinhole image (``pinhole``) a box's height gives the depth along the optical axis, not
+    the range, and ``phi`` holds the bearing's tangent ``(cx - u) / fx``."""
     rho = fh / np.exp(log_h)
+    if pinhole:
+        return np.stack([rho, rho * phi], axis=-1)
     return np.stack([rho * np.cos(phi), rho * np.sin(phi)], axis=-1)
 
 
@@ -104,11 +119,16 @@ def _log_heights(window: TrackWindow, person_height: float, height: str):
     """``(log_h float64[n, T], phi float64[n, T], f)``: each box's log height (NaN where
     absent; a box cut by the image's edge from its width, see :func:`ground_positions`),
     less the person's log height ratio unless ``height`` is ``"prior"`` (so that
-    ``f person_height / exp(log_h)`` is the range), its bearing and the focal length."""
-    if window.units != "pixels" or not window.wrap or window.image_size is None:
-        raise ValueError("lift: expected a wrapping (360-degree panorama) pixel window")
+    ``f person_height / exp(log_h)`` is the range), its bearing and the focal length; for a
+    pinhole window (``intrinsics``), the bearing's tangent and the vertical focal length
+    ``fy`` (``f person_height / exp(log_h)`` is then the depth)."""
+    if not _liftable(window, pinhole=True) or window.image_size is None:
+        raise ValueError(
+            "lift: expected a wrapping (360-degree panorama) pixel window or a pixel window "
+            "with its pinhole camera's intrinsics"
+        )
     W, H = (float(v) for v in window.image_size)
-    f = W / (2 * math.pi)
+    f = W / (2 * math.pi) if window.wrap else window.intrinsics[1]
     b = window.boxes.astype(np.float64)
     p = window.present
     width = b[..., 2] - b[..., 0]
@@ -119,7 +139,12 @@ def _log_heights(window: TrackWindow, person_height: float, height: str):
     h = np.where(cut, np.maximum(box_h, width * ratio), box_h)
     with np.errstate(divide="ignore", invalid="ignore"):
         log_h = np.where(p & (h > 0), np.log(np.where(h > 0, h, 1.0)), np.nan)
-    phi = (W / 2 - (b[..., 0] + b[..., 2]) / 2) / f
+    u = (b[..., 0] + b[..., 2]) / 2
+    if window.wrap:
+        phi = (W / 2 - u) / f
+    else:
+        fx, _, cx, _ = window.intrinsics
+        phi = (cx - u) / fx
     if height != "prior":
         # rho = f H_i / h = f H exp(r_i) / h: the person's box reads as exp(-r_i) times as tall.
         log_h = log_h - height_ratios(window, person_height, height == "calibrated")[:, None]
@@ -132,10 +157,12 @@ def height_ratios(
     """``float64[n]``: each person's log height over ``person_height``, from the feet row.
 
     In a level cylindrical panorama a box's feet row is ``y2 = cy + f h_cam / rho`` and its
-    height ``h = f H / rho``, so ``(y2 - cy) / h = h_cam / H``. The window's boxes whose feet
+    height ``h = f H / rho``, so ``(y2 - cy) / h = h_cam / H`` (in a level pinhole image the
+    same with the depth for rho and its principal point's row for cy). The window's boxes whose feet
     are in the image give ``y2 = cy + s h`` by least squares (cy the horizon row, s for the
     average person), or, where their heights span less than a ratio 1.3 or they are fewer
-    than 8 (or ``fit_horizon`` is false), cy the image's middle row and s the median of
+    than 8 (or ``fit_horizon`` is false), cy the image's middle row (a pinhole window's
+    principal point row) and s the median of
     ``(y2 - cy) / h``. A person's ratio
     ``log(s h / (y2 - cy))`` over the frames its feet are more than a fifth of its box height
     below cy: their median, shrunk towards 0 by its precision against the spread of adults'
@@ -155,7 +182,9 @@ def height_ratios(
     if not uncut.any():
         return out
     hs, ys = h[uncut], y2[uncut]
-    cy, slope = H_img / 2, None
+    # the horizon row of a level camera: a panorama's middle row, a pinhole's principal point
+    cy = H_img / 2 if window.intrinsics is None else float(window.intrinsics[3])
+    slope = None
     if fit_horizon and hs.size >= 8 and hs.max() >= 1.3 * hs.min():
         a, c = np.polyfit(hs, ys, 1)
         if a > 0:
@@ -248,12 +277,17 @@ def lift_panorama(
     range_seconds: float = 0.2,
     range_fit: str = "line",
     height: str = "calibrated-mid",
+    pinhole: bool = False,
 ) -> TrackWindow:
-    """A 360-degree panorama window as a metric one (the module docstring); any other window
-    unchanged.
+    """A 360-degree panorama window as a metric one (the module docstring); with ``pinhole``
+    also a pinhole camera's window that carries its intrinsics; any other window unchanged.
 
     Args:
-        window: n people over T frames; lifted if ``units == "pixels"`` and ``wrap``.
+        window: n people over T frames; lifted if ``units == "pixels"`` and ``wrap``, or,
+            with ``pinhole``, ``intrinsics`` are given (a level pinhole camera's: a box's
+            height ``fy H / Z`` gives the depth Z along the optical axis, its centre column
+            u the lateral offset ``Z (cx - u) / fx``; the feet row calibrates heights
+            against the principal point's row as a panorama's against its middle row).
         person_height: meters a box's height is read as.
         step_seconds: seconds between the lifted window's frames, back from the key frame
             (nearest frames within half a frame step; every frame if the window has no fps).
@@ -274,7 +308,7 @@ def lift_panorama(
         A ``units="meters"`` window with the same people, ids, groups and key-frame scores:
         boxes ``float32[n, T', 4]`` (0.6 m footprints), ``T' = max(frames, kept frames)``.
     """
-    if window.units != "pixels" or not window.wrap or window.n == 0:
+    if window.n == 0 or not _liftable(window, pinhole):
         return window
     _check_option("lift_panorama", "height", height, HEIGHTS)
     _check_option("lift_panorama", "range_fit", range_fit, RANGE_FITS)
@@ -291,7 +325,7 @@ def lift_panorama(
         )
     else:
         kept_log_h = log_h[:, kept]
-    xy = _ground_xy(f * person_height, kept_log_h, phi[:, kept])
+    xy = _ground_xy(f * person_height, kept_log_h, phi[:, kept], pinhole=not window.wrap)
     present = p[:, kept]
     half = FOOTPRINT_M / 2
     boxes = np.concatenate([xy - half, xy + half], axis=-1)
@@ -316,6 +350,7 @@ def lift_panorama(
         scores=scores,
         image_size=None,
         wrap=False,
+        intrinsics=None,
         units="meters",
         key_frame=int(out_frames[-1]),
     )

@@ -126,6 +126,8 @@ class InferenceOptions:
             ``DetectorConfig.panorama_lift``, :mod:`groupdet.lift`).
         top_view_blend: the weight in [0, 1] of ``baseline:proximity``'s affinity in windows
             given in meters (``#top_view_blend=W``; ``DetectorConfig.top_view_blend``).
+        pinhole_lift: ``"none"`` or ``"ground"`` (``#pinhole_lift=VALUE``;
+            ``DetectorConfig.pinhole_lift``): pinhole windows with intrinsics read on the ground.
         attention_neighbours: K > 0: each person attends to the K people nearest by the
             track distance only (``#attention_neighbours=K``, 0 for everyone;
             ``DetectorConfig.attention_neighbours``).
@@ -145,6 +147,7 @@ class InferenceOptions:
     top_view_blend: float | None = None
     network: int | None = None
     attention_neighbours: int | None = None
+    pinhole_lift: str | None = None
 
 
 def _in_open_unit(v: float) -> bool:
@@ -192,6 +195,7 @@ _KEYED: dict[str, Callable[[str], object]] = {
     "score": lambda v: _checked(v, [Options(*SCORE_RULES)], "score"),
     "fill_gaps": lambda v: _number(v, lambda x: x >= 0, "fill_gaps", "seconds >= 0 (or inf)"),
     "lift": lambda v: _checked(v, [Options(*PANORAMA_LIFTS)], "lift"),
+    "pinhole_lift": lambda v: _checked(v, [Options(*PANORAMA_LIFTS)], "pinhole_lift"),
     "top_view_blend": lambda v: _number(
         v, lambda x: 0.0 <= x <= 1.0, "top_view_blend", "a weight in [0, 1]"
     ),
@@ -242,8 +246,8 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
                 raise ConfigError(
                     f"'#{opt}'",
                     f"expected a k mode ({', '.join(K_MODES)}), symmetry=VALUE, score=RULE, "
-                    "fill_gaps=SECONDS, lift=none|ground, top_view_blend=W, "
-                    "attention_neighbours=K or network=K",
+                    "fill_gaps=SECONDS, lift=none|ground, pinhole_lift=none|ground, "
+                    "top_view_blend=W, attention_neighbours=K or network=K",
                 )
             else:
                 check_value(opt, [_K_MODE], "k mode")
@@ -264,6 +268,7 @@ def parse_inference_options(spec: str, options: Sequence[str]) -> InferenceOptio
         keyed.get("top_view_blend"),
         keyed.get("network"),
         keyed.get("attention_neighbours"),
+        keyed.get("pinhole_lift"),
     )
 
 

@@ -97,6 +97,7 @@ INFERENCE_FIELDS = (
     "panorama_lift",
     "top_view_blend",
     "attention_neighbours",
+    "pinhole_lift",
 )
 
 

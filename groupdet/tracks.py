@@ -13,6 +13,7 @@ footprints (ETH/UCY world coordinates, the simulator's ground truth).
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
@@ -79,6 +80,12 @@ class TrackWindow:
         source: provenance, e.g. ``"jrdb"``, ``"biwi"``, ``"simcrowd"``.
         sequence: sequence or scene name.
         key_frame: the key frame index; equals ``frames[-1]``.
+        intrinsics: ``(fx, fy, cx, cy)`` pixels, the focal lengths and principal point of
+            the level pinhole camera whose image the boxes are in (a pixel window that does
+            not wrap), so that the window can be read on the ground plane
+            (:func:`groupdet.lift.lift_panorama` with ``pinhole=True``); None where unknown
+            (every file format: only windows made in memory, as ``simcrowd``'s sensor
+            makes them, carry it).
 
     Construction validates everything; an error names the person id and the frame.
     """
@@ -96,6 +103,7 @@ class TrackWindow:
     source: str = ""
     sequence: str = ""
     key_frame: int | None = field(default=None)
+    intrinsics: tuple[float, float, float, float] | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -183,6 +191,21 @@ class TrackWindow:
             raise WindowError("image_size: required for units='pixels'")
         if self.wrap and self.image_size is None:
             raise WindowError("wrap: a wrapping (panoramic) window needs image_size")
+        if self.intrinsics is not None:
+            try:
+                k = tuple(float(v) for v in self.intrinsics)
+            except (TypeError, ValueError):
+                k = ()
+            if len(k) != 4 or not all(math.isfinite(v) for v in k) or not (k[0] > 0 and k[1] > 0):
+                raise WindowError(
+                    "intrinsics: expected (fx, fy, cx, cy) pixels, finite, fx and fy > 0, "
+                    f"got {self.intrinsics!r}"
+                )
+            if self.units != "pixels" or self.wrap:
+                raise WindowError(
+                    "intrinsics: a pinhole camera's, for a pixel window that does not wrap"
+                )
+            set_(self, "intrinsics", k)
         if self.fps is not None and not self.fps > 0:
             raise WindowError(f"fps: expected a positive frame rate, got {self.fps}")
         if self.key_frame is not None and int(self.key_frame) != int(frames[-1]):

@@ -25,6 +25,9 @@
 # the ground symmetry; log E74-E76). The shipped file's first network is the earlier
 # shipped run of seed 0, the two others were trained with --set members=1 --set seed=S and
 # packed with it (groupdet.recipe.pack_members), the symmetry then set by groupdet tune.
+# Pinhole camera windows that carry their intrinsics are read on the ground plane as the
+# panoramas are (pinhole_lift, log E79: a fresh pinhole camera stream .608 against .403 in
+# pixels), set by groupdet tune like the cuts.
 # Keys left out take their defaults (the paper's; docs/recipes.md).
 #
 #   benchmarks/make_training_data.sh runs/simdata 2 shipped    # the simulated data
@@ -91,6 +94,7 @@ inference:
   pixel_window_seconds: 2.1333333333333333
   fill_gaps: .inf
   panorama_lift: ground
+  pinhole_lift: ground
   top_view_blend: 0.5
 seed: 0
 members: 3

@@ -78,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
         print("#   pixels    D over the frames both are seen")
     if ckpt.config.panorama_lift == "ground":
         print("#   panoramas read on the ground plane (groupdet.lift)")
+    if ckpt.config.pinhole_lift == "ground":
+        print("#   pinhole windows with intrinsics read on the ground plane (groupdet.lift)")
     if ckpt.config.top_view_blend > 0:
         print(
             f"#   top views blended with baseline:proximity, weight {ckpt.config.top_view_blend:g}"

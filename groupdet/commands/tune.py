@@ -9,7 +9,8 @@ Examples::
 ``--set inference.KEY=VALUE`` (``k``, ``symmetry``, ``linkage_cut``, ``pixel_linkage_cut``,
 ``pixel_cut_per_halving``, ``pixel_window_frames``, ``pixel_window_seconds``,
 ``pixel_distance_frames``,
-``fill_gaps``, ``panorama_lift``, ``top_view_blend``, ``attention_neighbours``, ``score``;
+``fill_gaps``, ``panorama_lift``, ``pinhole_lift``, ``top_view_blend``,
+``attention_neighbours``, ``score``;
 docs/recipes.md) changes how the checkpoint turns its affinity into groups and scores; the weights and the architecture are
 copied unchanged. ``inference.k=selected`` is the k rule the training's selection chose
 (``provenance["val_k"]``). ``--choose-cut`` scores the checkpoint as trained (one view) on
@@ -38,7 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "inference.pixel_linkage_cut, inference.pixel_cut_per_halving, "
         "inference.pixel_window_frames, inference.pixel_window_seconds, "
         "inference.pixel_distance_frames, inference.fill_gaps, inference.panorama_lift, "
-        "inference.top_view_blend, inference.attention_neighbours or inference.score "
+        "inference.pinhole_lift, inference.top_view_blend, inference.attention_neighbours "
+        "or inference.score "
         "(repeatable)",
     )
     parser.add_argument(

@@ -107,6 +107,12 @@ class DetectorConfig(Validated):
             pixels (cameras, panoramas, lifted or not) always are (log E69-E70:
             :func:`groupdet.blend.top_view_affinity`). An inference setting: the network's
             training and its validation read the network alone.
+        pinhole_lift: how the detector reads a pixel window of a pinhole camera that carries
+            its intrinsics (``TrackWindow.intrinsics``): ``"none"`` (its pixels, the default)
+            or ``"ground"`` (lifted to the ground plane first, as ``panorama_lift`` lifts a
+            panorama: :func:`groupdet.lift.lift_panorama` with ``pinhole=True``). Windows
+            without intrinsics (every file format) are read in pixels either way. An
+            inference setting like ``panorama_lift``.
         attention_neighbours: K > 0: in every graph-transformer (or GAT) layer each person
             attends to the K people nearest by the track distance D, and to themselves, and
             the edge stream is computed for those edges only
@@ -144,6 +150,7 @@ class DetectorConfig(Validated):
     panorama_lift: str = "none"
     top_view_blend: float = 0.0
     attention_neighbours: int = 0
+    pinhole_lift: str = "none"
 
     constraints: ClassVar = {
         "lstm_hidden": _POSITIVE_INT,
@@ -168,6 +175,7 @@ class DetectorConfig(Validated):
         "panorama_lift": [Options(*PANORAMA_LIFTS)],
         "top_view_blend": [Interval(float, 0, 1)],
         "attention_neighbours": [Interval(int, 0, None)],
+        "pinhole_lift": [Options(*PANORAMA_LIFTS)],
     }
 
     def check(self) -> None:

@@ -163,8 +163,11 @@ def _faults(opts: SimOptions, choice: str, rng: np.random.Generator, world: bool
 
 
 def _camera_sensor(scenario, opts: SimOptions, choice: str, rng: np.random.Generator):
-    """The scene's sensor: the scenario's camera with a preset, or faults from the ranges."""
+    """The scene's sensor: the scenario's camera (with ``camera=pinhole``, a pinhole camera
+    in its place: :func:`_pinhole_like`) with a preset, or faults from the ranges."""
     sensor = scenario.sensor.with_noise("clean" if choice == "random" else choice)
+    if opts.camera == "pinhole":
+        sensor = replace(sensor, camera=_pinhole_like(sensor.camera, scenario))
     if choice != "random":
         return sensor
     noise = sensor.noise
@@ -181,6 +184,26 @@ def _camera_sensor(scenario, opts: SimOptions, choice: str, rng: np.random.Gener
     )
     trk = replace(noise.tracker, switch_prob=_uniform(rng, opts.range("switch")), max_gap=gap)
     return replace(sensor, noise=replace(noise, name="random", detector=det, tracker=trk))
+
+
+def _pinhole_like(camera, scenario):
+    """A level pinhole camera (:class:`~simcrowd.sensors.config.PinholeCamera`'s defaults:
+    1280 x 720 pixels, fx = fy = 900, a 70-degree view) where ``camera`` stands, at its
+    height: on the robot facing its heading, or fixed at its pose facing the centre of the
+    world's bounds (a scene's situation plays out around it; a pose at the centre keeps its
+    yaw). Nothing is drawn, so a stream's scenes are the same with either camera."""
+    from ..crowd.state import RobotPose
+    from ..sensors.config import PinholeCamera
+
+    if isinstance(camera, PinholeCamera):
+        return camera
+    pose = camera.pose
+    if pose is not None and camera.mount == "world":
+        b = scenario.bounds
+        dx, dy = (b.x0 + b.x1) / 2 - pose.x, (b.y0 + b.y1) / 2 - pose.y
+        if math.hypot(dx, dy) > 1.0:
+            pose = RobotPose(pose.x, pose.y, math.atan2(dy, dx))
+    return PinholeCamera(mount=camera.mount, pose=pose, mount_height=camera.mount_height)
 
 
 @dataclass

@@ -42,6 +42,11 @@ key                 default                    meaning
 ``gap``             ``0-15``                   the longest gap a track survives, frames
 ``fragment``        0.5                        probability that a ``random`` scene's tracker
                                                fragments at all (else ``gap`` is off)
+``camera``          ``scenario``               the camera view's camera: ``scenario`` (the
+                                               scenario's or family's, a 360-degree
+                                               panorama) or ``pinhole`` (a level 70-degree
+                                               pinhole camera in its place, where it stands;
+                                               its windows carry its intrinsics)
 ``workers``         1                          processes (or Ray tasks) making the windows
 ``backend``         ``local``                  ``local`` or ``ray``
 ==================  =========================  ===============================================
@@ -62,6 +67,7 @@ from groupdet.errors import SpecError
 __all__ = ["SimOptions", "parse_sim_options", "DEFAULTS", "RANGE_KEYS", "family_names"]
 
 VIEWS = ("world", "camera", "both")
+CAMERAS = ("scenario", "pinhole")
 BACKENDS = ("local", "ray")
 NOISE_CHOICES = ("random", "clean", "jrdb-like", "harsh")
 #: The range options and the bounds each accepts.
@@ -89,6 +95,7 @@ DEFAULTS: dict[str, str] = {
     "switch": "0-1",
     "gap": "0-15",
     "fragment": "0.5",
+    "camera": "scenario",
     "workers": "1",
     "backend": "local",
 }
@@ -117,6 +124,7 @@ class SimOptions:
         ranges: ``{key: (low, high)}`` of :data:`RANGE_KEYS`.
         fragment: probability a ``random`` scene fragments tracks.
         workers, backend: where the windows are made.
+        camera: ``scenario`` or ``pinhole`` (the camera view's camera).
     """
 
     names: tuple[str, ...]
@@ -131,6 +139,7 @@ class SimOptions:
     fragment: float
     workers: int
     backend: str
+    camera: str = "scenario"
 
     def range(self, key: str) -> tuple[float, float]:
         return dict(self.ranges)[key]
@@ -140,6 +149,8 @@ class SimOptions:
         parts = [",".join(self.names), self.view, str(self.windows), str(self.per_scene)]
         parts += [repr(self.every), repr(self.warmup), repr(self.randomize), "+".join(self.noise)]
         parts += [f"{k}={lo!r}-{hi!r}" for k, (lo, hi) in self.ranges] + [repr(self.fragment)]
+        if self.camera != "scenario":  # (keys from before the option read as they did)
+            parts.append(f"camera={self.camera}")
         return "|".join(parts)
 
 
@@ -231,6 +242,10 @@ def parse_sim_options(spec: str, rest: str) -> SimOptions:
         values[key] = value
     if values["view"] not in VIEWS:
         raise _fail(spec, "view", f"expected one of {', '.join(VIEWS)}, got {values['view']!r}")
+    if values["camera"] not in CAMERAS:
+        raise _fail(
+            spec, "camera", f"expected one of {', '.join(CAMERAS)}, got {values['camera']!r}"
+        )
     if values["backend"] not in BACKENDS:
         raise _fail(
             spec, "backend", f"expected one of {', '.join(BACKENDS)}, got {values['backend']!r}"
@@ -256,6 +271,7 @@ def parse_sim_options(spec: str, rest: str) -> SimOptions:
         fragment=_number(spec, "fragment", values["fragment"], 0, 1),
         workers=int(_number(spec, "workers", values["workers"], 1, 4096, int)),
         backend=values["backend"],
+        camera=values["camera"],
     )
     if opts.backend == "ray":
         try:

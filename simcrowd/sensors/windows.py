@@ -23,9 +23,10 @@ from groupdet.datasets.jrdb import (
 )
 from groupdet.tracks import Sample
 
+from .config import PinholeCamera
 from .records import GroundTruthBoxes, Recording
 
-__all__ = ["cluster_ids", "cluster_offset", "no_eval", "recording_samples"]
+__all__ = ["camera_intrinsics", "cluster_ids", "cluster_offset", "no_eval", "recording_samples"]
 
 FULLY_OCCLUDED = OCCLUSION_TAGS.index("Fully_occluded")
 
@@ -72,7 +73,8 @@ def recording_samples(
     Returns:
         Samples in key-frame order (key frames ``step, 2 step, ...`` up to the last frame,
         empty ones included), as :func:`groupdet.datasets.jrdb.window_samples` describes;
-        windows with ``source="simcrowd"`` and the recording's image size, wrap and fps.
+        windows with ``source="simcrowd"`` and the recording's image size, wrap and fps, and
+        a level pinhole camera's intrinsics (:func:`camera_intrinsics`).
     """
     gt = rec.gt
     cid = cluster_ids(gt.group, gt.person_id, cluster_offset(gt))
@@ -109,4 +111,17 @@ def recording_samples(
         window_frames=length,
         stride=stride,
         key_every=step,
+        intrinsics=camera_intrinsics(rec.config.camera),
     )
+
+
+def camera_intrinsics(camera) -> tuple[float, float, float, float] | None:
+    """``(fx, fy, cx, cy)`` pixels of a level pinhole camera (the windows' ``intrinsics``, so
+    that the detector can read them on the ground plane); None for any other camera
+    (panoramas carry their geometry in their width, an overhead camera's windows are not a
+    person's view, and a tilted pinhole's boxes do not follow the level camera's rule)."""
+    if not isinstance(camera, PinholeCamera) or camera.pitch != 0:
+        return None
+    cx = camera.width / 2 if camera.cx is None else float(camera.cx)
+    cy = camera.height / 2 if camera.cy is None else float(camera.cy)
+    return (float(camera.fx), float(camera.fy), float(cx), float(cy))

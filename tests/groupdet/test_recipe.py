@@ -67,7 +67,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
     recipe = recipe_from_text(MINIMAL)
     inference = ["linkage_cut", "fill_gaps", "pixel_linkage_cut", "pixel_cut_per_halving"]
     inference += ["pixel_window_frames", "pixel_window_seconds", "pixel_distance_frames"]
-    inference += ["panorama_lift", "top_view_blend", "attention_neighbours"]
+    inference += ["panorama_lift", "top_view_blend", "attention_neighbours", "pinhole_lift"]
     assert set(recipe.model) == _names(DetectorConfig, inference) | {"ablation"}
     assert set(recipe.loss) == _names(LossConfig)
     assert set(recipe.optim) == _names(TrainConfig, ["seed", "loss", "augment", "k_mode"])
@@ -93,6 +93,7 @@ def test_sections_are_the_config_records_fields_and_default_to_the_paper():
         "panorama_lift": "none",
         "top_view_blend": 0.0,
         "attention_neighbours": 0,
+        "pinhole_lift": "none",
         "score": "product",
     }
     # A recipe is immutable; its sections are copies.
@@ -244,7 +245,8 @@ def test_the_shipped_recipe_is_how_the_shipped_checkpoint_was_made():
     assert ckpt.config.pixel_cut_per_halving == recipe.inference["pixel_cut_per_halving"] == 0.1
     assert ckpt.config.panorama_lift == recipe.inference["panorama_lift"] == "ground"
     assert ckpt.config.top_view_blend == recipe.inference["top_view_blend"] == 0.5
-    gaps, cut, short, seconds, lift, blend, pair = prov["inference_set"]
+    assert ckpt.config.pinhole_lift == recipe.inference["pinhole_lift"] == "ground"
+    gaps, cut, short, seconds, lift, blend, pair, pinhole = prov["inference_set"]
     assert gaps["from"]["fill_gaps"] == 0.0 and gaps["to"]["fill_gaps"] == float("inf")
     assert cut["to"]["pixel_linkage_cut"] == 0.45 and "E50" in cut["why"]
     assert short["to"]["pixel_cut_per_halving"] == 0.1 and "E52" in short["why"]
@@ -254,6 +256,7 @@ def test_the_shipped_recipe_is_how_the_shipped_checkpoint_was_made():
     assert lift["to"]["panorama_lift"] == "ground" and "E58" in lift["why"]
     assert blend["to"]["top_view_blend"] == 0.5 and "E70" in blend["why"]
     assert pair["to"]["symmetry"] == "canonical2" and "E76" in pair["why"]
+    assert pinhole["to"]["pinhole_lift"] == "ground" and "E79" in pinhole["why"]
     # Three networks, seeds 0-2, packed (log E76): the recipe's members, each its own seed.
     assert ckpt.networks == recipe.members == 3
     assert [m["seed"] for m in prov["members"]] == [0, 1, 2]

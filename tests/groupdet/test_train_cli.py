@@ -182,6 +182,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "panorama_lift": "ground",
         "top_view_blend": 0.5,
         "attention_neighbours": 12,
+        "pinhole_lift": "none",
         "score": "odds",
     }
     record = b.provenance["inference_set"][-1]
@@ -198,6 +199,7 @@ def test_tune_copies_with_other_inference_settings_and_the_same_weights(run, tmp
         "panorama_lift": "none",
         "top_view_blend": 0.0,
         "attention_neighbours": 0,
+        "pinhole_lift": "none",
         "score": "product",
     }
     assert record["to"]["symmetry"] == "ground" and record["why"] == "read it so"

@@ -173,9 +173,12 @@ def window_samples(
     window_frames: int = WINDOW_FRAMES,
     stride: int = STRIDE,
     key_every: int = KEY_EVERY,
+    intrinsics: tuple[float, float, float, float] | None = None,
 ) -> list[Sample]:
     """The samples of one sequence, one per key frame (see the module doc), from its boxes
-    in memory; :func:`load_jrdb` calls it after reading the files.
+    in memory; :func:`load_jrdb` calls it after reading the files. ``intrinsics``: the
+    windows' ``TrackWindow.intrinsics`` (a level pinhole camera's ``(fx, fy, cx, cy)``
+    pixels; None where unknown, as for every file read).
 
     Args:
         sequence: the sequence name.
@@ -214,7 +217,13 @@ def window_samples(
     keys = np.arange(key_every, int(last_frame) + 1, key_every, dtype=np.int64)
     offsets = stride * (np.arange(window_frames, dtype=np.int64) - (window_frames - 1))
     common = dict(
-        image_size=image_size, wrap=wrap, units="pixels", fps=fps, source=source, sequence=sequence
+        image_size=image_size,
+        wrap=wrap,
+        units="pixels",
+        fps=fps,
+        source=source,
+        sequence=sequence,
+        intrinsics=intrinsics,
     )
     det_windows = None
     if box_source == "detections":

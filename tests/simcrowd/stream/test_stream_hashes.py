@@ -60,7 +60,18 @@ PINNED: dict[tuple[str, str, int, int], str] = {
         0,
         0,
     ): "c629adb5ef9d92748f0b",
+    # the pinhole camera in the panoramas' place (log E79; pinned when the option was added)
+    (
+        "sim:families?windows=8&per_scene=2&view=camera&camera=pinhole",
+        "train",
+        0,
+        0,
+    ): "b0b9736b4d6495902a05",
 }
+
+#: Window fields added after the digests were pinned; left out of a digest where unset, so
+#: the pinned digests still say the windows are bit for bit those of ``cddcd00``.
+LATER_FIELDS = ("intrinsics",)
 
 #: Specs that run with ``workers=2`` too (the same digest expected).
 TWO_WORKERS = (
@@ -77,6 +88,8 @@ def _feed(h, value) -> None:
     elif dataclasses.is_dataclass(value) and not isinstance(value, type):
         h.update(type(value).__name__.encode())
         for f in dataclasses.fields(value):
+            if f.name in LATER_FIELDS and getattr(value, f.name) is None:
+                continue  # a field added after the digests were pinned, unset: as before it
             h.update(f.name.encode())
             _feed(h, getattr(value, f.name))
     else:
