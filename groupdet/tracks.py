@@ -84,8 +84,8 @@ class TrackWindow:
             the level pinhole camera whose image the boxes are in (a pixel window that does
             not wrap), so that the window can be read on the ground plane
             (:func:`groupdet.lift.lift_panorama` with ``pinhole=True``); None where unknown
-            (every file format: only windows made in memory, as ``simcrowd``'s sensor
-            makes them, carry it).
+            (windows made in memory, as ``simcrowd``'s sensor makes them, carry it, and
+            windows files keep it; the JRDB and ETH/UCY layouts have no place for it).
 
     Construction validates everything; an error names the person id and the frame.
     """

@@ -40,6 +40,10 @@ key                 dtype, shape           content
 ``gt_groups``       int64[sum m]           their group ids
 ``gt_scores``       float32[sum m]         their scores
 ``gt_person_ids``   int64[sum m]           their track ids
+``intrinsics``      float64[W, 4]          optional: a level pinhole camera's ``(fx, fy,
+                                           cx, cy)`` px (``TrackWindow.intrinsics``), NaN
+                                           for None; written only where a window has them,
+                                           so other files are byte for byte as before
 ==================  =====================  =================================================
 
 A file that is not such an archive, lacks a key, has another version or inconsistent
@@ -101,7 +105,10 @@ _LAYOUT: dict[str, tuple[str, tuple[int, ...]]] = {
     "gt_groups": ("int64", ()),
     "gt_scores": ("float32", ()),
     "gt_person_ids": ("int64", ()),
+    "intrinsics": ("float64", (4,)),
 }
+#: Keys a file may leave out (then every window's value is None).
+_OPTIONAL = ("intrinsics",)
 
 
 def _strings(values: list[str]) -> np.ndarray:
@@ -145,7 +152,15 @@ def _arrays(samples: list[Sample]) -> dict[str, np.ndarray]:
         "gt_groups": _concat([g.groups for g in gts], np.int64),
         "gt_scores": _concat([g.scores for g in gts], np.float32),
         "gt_person_ids": _concat([g.person_ids for g in gts], np.int64),
-    }
+    } | (
+        {
+            "intrinsics": np.array(
+                [(np.nan,) * 4 if w.intrinsics is None else w.intrinsics for w in ws], np.float64
+            ).reshape(-1, 4)
+        }
+        if any(w.intrinsics is not None for w in ws)
+        else {}
+    )
 
 
 def save_windows(path: str | os.PathLike, samples: list[Sample], compress: bool = True) -> Path:
@@ -243,7 +258,8 @@ def _check(path: Path, arrays: dict[str, np.ndarray], key: str, length: int) -> 
     """``arrays[key]``, checked to have the dtype of :data:`_LAYOUT` and ``length`` rows."""
     if key not in arrays:
         raise DataError(
-            f"{path}: key {key!r} missing; a windows file has {', '.join(sorted(_LAYOUT))}"
+            f"{path}: key {key!r} missing; a windows file has "
+            f"{', '.join(sorted(set(_LAYOUT) - set(_OPTIONAL)))}"
         )
     arr = arrays[key]
     dtype, tail = _LAYOUT[key]
@@ -287,6 +303,7 @@ def load_windows(path: str | os.PathLike) -> list[Sample]:
             "gt_key_frame",
         )
     }
+    intrinsics = _check(path, a, "intrinsics", W) if "intrinsics" in a else None
     nT = n * T
     frames = _check(path, a, "frames", int(T.sum()))
     ids = _check(path, a, "person_ids", int(n.sum()))
@@ -316,6 +333,7 @@ def load_windows(path: str | os.PathLike) -> list[Sample]:
         sc[pres] = scores[o_P[w] : o_P[w + 1]]
         size = per_window["image_size"][w]
         fps = float(per_window["fps"][w])
+        k = None if intrinsics is None or np.isnan(intrinsics[w]).any() else intrinsics[w]
         try:
             window = TrackWindow(
                 boxes=bx,
@@ -330,6 +348,7 @@ def load_windows(path: str | os.PathLike) -> list[Sample]:
                 fps=None if np.isnan(fps) else fps,
                 source=str(per_window["source"][w]),
                 sequence=str(per_window["sequence"][w]),
+                intrinsics=None if k is None else tuple(float(v) for v in k),
             )
             s = slice(o_m[w], o_m[w + 1])
             key = KeyFrameBoxes(

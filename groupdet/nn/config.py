@@ -111,7 +111,7 @@ class DetectorConfig(Validated):
             its intrinsics (``TrackWindow.intrinsics``): ``"none"`` (its pixels, the default)
             or ``"ground"`` (lifted to the ground plane first, as ``panorama_lift`` lifts a
             panorama: :func:`groupdet.lift.lift_panorama` with ``pinhole=True``). Windows
-            without intrinsics (every file format) are read in pixels either way. An
+            without intrinsics (the JRDB and ETH/UCY layouts carry none) are read in pixels either way. An
             inference setting like ``panorama_lift``.
         attention_neighbours: K > 0: in every graph-transformer (or GAT) layer each person
             attends to the K people nearest by the track distance D, and to themselves, and

@@ -5,7 +5,16 @@ from __future__ import annotations
 from groupdet.tracks import Sample
 
 WINDOW_FIELDS = ("boxes", "present", "person_ids", "frames", "groups", "scores")
-SCALAR_FIELDS = ("image_size", "wrap", "units", "fps", "source", "sequence", "key_frame")
+SCALAR_FIELDS = (
+    "image_size",
+    "wrap",
+    "units",
+    "fps",
+    "source",
+    "sequence",
+    "key_frame",
+    "intrinsics",
+)
 GT_FIELDS = ("boxes", "groups", "scores", "person_ids")
 
 

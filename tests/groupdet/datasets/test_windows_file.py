@@ -74,6 +74,36 @@ def test_round_trip_is_exact_for_meters_and_pixels(tmp_path):
     )
 
 
+def test_a_pinhole_cameras_intrinsics_survive_the_round_trip(tmp_path):
+    """Written only where a window has them: a file without any is as before (no key)."""
+    pinhole = []
+    for k, s in enumerate(_pixel_samples()):
+        w = s.window
+        w = TrackWindow(
+            boxes=w.boxes,
+            present=w.present,
+            person_ids=w.person_ids,
+            frames=w.frames,
+            groups=w.groups,
+            scores=w.scores,
+            image_size=(1280, 720),
+            fps=w.fps,
+            intrinsics=None if k == 1 else (900.0, 880.0 + k, 640.0, 360.5),
+        )
+        pinhole.append(Sample(window=w, gt=s.gt))
+    save_windows(tmp_path / "pinhole.npz", pinhole)
+    back = load_windows(tmp_path / "pinhole.npz")
+    assert_same_samples(pinhole, back)
+    assert [s.window.intrinsics for s in back] == [
+        (900.0, 880.0, 640.0, 360.5),
+        None,
+        (900.0, 882.0, 640.0, 360.5),
+    ]
+    save_windows(tmp_path / "panorama.npz", _pixel_samples())
+    with zipfile.ZipFile(tmp_path / "panorama.npz") as zf:
+        assert "intrinsics.npy" not in zf.namelist()
+
+
 def test_files_are_deterministic_small_and_atomic(tmp_path):
     samples = load_biwi(ucy_scene_dir("zara01"))
     a, b = tmp_path / "a.npz", tmp_path / "b.npz"
