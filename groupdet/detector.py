@@ -239,6 +239,7 @@ class Detector:
         self.name = name
         self.symmetry = symmetry
         self.score = score
+        self._stackable = StackedNets.supports(self.nets)
         self._stacked: StackedNets | None = None  # built on first use (_outputs)
 
     @classmethod
@@ -392,13 +393,11 @@ class Detector:
         """Every network's output of one padded batch (under ``torch.inference_mode``): in
         one stacked pass where :class:`~groupdet.nn.stacked.StackedNets` covers the batch
         (several networks, small graphs), else network by network."""
-        if len(self.nets) > 1:
+        if self._stackable:
             stacked = self._stacked
             if stacked is None or not stacked.is_current():
-                stacked = self._stacked = (
-                    StackedNets(self.nets) if StackedNets.supports(self.nets) else None
-                )
-            if stacked is not None and stacked.covers(mask):
+                stacked = self._stacked = StackedNets(self.nets)
+            if stacked.covers(mask):
                 return stacked(x, dist, mask)
         return [net(x, dist, mask) for net in self.nets]
 

@@ -189,6 +189,11 @@ def _number(value: str, ok: Callable[[float], bool], key: str, expected: str) ->
     return number
 
 
+def _whole(value: str, key: str) -> int:
+    """``value`` as an integer >= 0 (ConfigError ``key`` otherwise)."""
+    return int(_number(value, lambda x: x >= 0 and x == int(x), key, "an integer >= 0"))
+
+
 #: The ``#KEY=VALUE`` options: each one's parser of its value (raising ConfigError).
 _KEYED: dict[str, Callable[[str], object]] = {
     "symmetry": lambda v: _checked(v, [SYMMETRY], "symmetry"),
@@ -199,12 +204,8 @@ _KEYED: dict[str, Callable[[str], object]] = {
     "top_view_blend": lambda v: _number(
         v, lambda x: 0.0 <= x <= 1.0, "top_view_blend", "a weight in [0, 1]"
     ),
-    "network": lambda v: int(
-        _number(v, lambda x: x >= 0 and x == int(x), "network", "an integer >= 0")
-    ),
-    "attention_neighbours": lambda v: int(
-        _number(v, lambda x: x >= 0 and x == int(x), "attention_neighbours", "an integer >= 0")
-    ),
+    "network": lambda v: _whole(v, "network"),
+    "attention_neighbours": lambda v: _whole(v, "attention_neighbours"),
 }
 
 

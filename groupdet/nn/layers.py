@@ -346,7 +346,7 @@ class GraphTransformerLayer(nn.Module):
             ea, ec = wE @ a, torch.addmv(bE, wE, c)
         out: list[torch.Tensor] | None = [] if self.update_edges else None
         if out is not None:
-            w_oe, b_oe, w_f1, b_f1, w_f2, b_n1 = self._edge_weights(None if affine is None else c)
+            b_oe, edge_w = self._edge_weights(None if affine is None else c)
             fe1 = self._linears[2]
         single = len(blocks) == 1
         if single:  # one block: no scratch, no slicing (small graphs: few ops matter most)
@@ -390,22 +390,23 @@ class GraphTransformerLayer(nn.Module):
                     t = torch.addcmul(b_oe, d, a, out=_head(t_buf, m))
                 else:
                     t = torch.add(eb, b_oe, out=_head(t_buf, m))
-                out.append(
-                    self._edge_out(t, score, (w_oe, w_f1, b_f1, w_f2, b_n1), _head(f_buf, m))
-                )
+                out.append(self._edge_out(t, score, edge_w, _head(f_buf, m)))
         return self._node_update(h, num, dk), out
 
-    def _edge_weights(self, c: torch.Tensor | None) -> tuple[torch.Tensor, ...]:
-        """The edge update's weights as the inference paths use them: ``(W_Oe^T, b_Oe
-        (+ c, the first layer's edge shift, when given), W_1^T, b_1 - W_1 b_2, W_2^T,
-        LN1 shift + b_2)``."""
-        w_oe, b_oe = self.out_e.weight.t(), self.out_e.bias if c is None else self.out_e.bias + c
+    def _edge_weights(
+        self, c: torch.Tensor | None
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+        """The edge update's weights as the inference paths use them: ``b_Oe`` (+ ``c``, the
+        first layer's edge shift, when given), the bias the residual starts from, and the
+        weights :meth:`_edge_out` takes, ``(W_Oe^T, W_1^T, b_1 - W_1 b_2, W_2^T, LN1 shift +
+        b_2)``."""
+        b_oe = self.out_e.bias if c is None else self.out_e.bias + c
         fe1, fe2 = self._linears[2:]
         # FFN(e1) = W2 relu(W1 e1 + b1) + b2 with e1 + b2 in hand:
         # W1 e1 + b1 = W1 (e1 + b2) + (b1 - W1 b2).
         b_n1 = self.norm_e1.bias + fe2.bias
         b_f1 = fe1.bias - fe1.weight @ fe2.bias
-        return w_oe, b_oe, fe1.weight.t(), b_f1, fe2.weight.t(), b_n1
+        return b_oe, (self.out_e.weight.t(), fe1.weight.t(), b_f1, fe2.weight.t(), b_n1)
 
     def _edge_out(
         self,
@@ -415,7 +416,8 @@ class GraphTransformerLayer(nn.Module):
         f_buf: torch.Tensor | None,
     ) -> torch.Tensor:
         """The edge output ``float32[m, dim]`` of ``m`` edges from the residual ``t`` (the
-        edge input plus ``b_Oe``, overwritten) and their scores ``float32[m, dim]``."""
+        edge input plus ``b_Oe``, overwritten), their scores ``float32[m, dim]`` and the
+        second part of :meth:`_edge_weights`."""
         D = self.dim
         w_oe, w_f1, b_f1, w_f2, b_n1 = weights
         t.addmm_(score, w_oe)
@@ -489,7 +491,8 @@ class GraphTransformerLayer(nn.Module):
         if affine is not None:
             dist, a, c = affine
             ea, ec = wE @ a, torch.addmv(bE, wE, c)
-        weights = self._edge_weights(None if affine is None else c) if self.update_edges else None
+        if self.update_edges:
+            b_oe, edge_w = self._edge_weights(None if affine is None else c)
         num = torch.empty(R, H, dk + 1, dtype=h.dtype)
         out = torch.empty(R * K, D, dtype=h.dtype) if self.update_edges else None
         rows = max(1, EDGE_BLOCK // K)
@@ -509,9 +512,8 @@ class GraphTransformerLayer(nn.Module):
             vals = va.index_select(0, at).view(r1 - r0, K, H, dk + 1)
             torch.sum(vals.mul_(w.view(r1 - r0, K, H, 1)), dim=1, out=num[r0:r1])
             if out is not None:
-                w_oe, b_oe, *rest = weights  # type: ignore[misc]
                 t = torch.addcmul(b_oe, d, a) if affine is not None else torch.add(eb, b_oe)
-                out[r0 * K : r1 * K] = self._edge_out(t, score, (w_oe, *rest), None)
+                out[r0 * K : r1 * K] = self._edge_out(t, score, edge_w, None)
         return self._node_update(h, num.view(B, N, H, dk + 1), dk), out
 
     def __repr__(self) -> str:

@@ -154,8 +154,7 @@ def _panorama(cam: PanoramaCamera, position, radius, height, px, py, yaw) -> Pro
     radius = np.asarray(radius, np.float64)
     height = np.asarray(height, np.float64)
     f = cam.focal
-    cx = cam.width / 2 if cam.cx is None else float(cam.cx)
-    cy = cam.height / 2 if cam.cy is None else float(cam.cy)
+    cx, cy = cam.principal_point
     dx = position[:, 0] - px
     dy = position[:, 1] - py
     rho = np.hypot(dx, dy)
@@ -182,8 +181,7 @@ def _pinhole(cam: PinholeCamera, position, radius, height, px, py, yaw) -> Proje
     position = np.asarray(position, np.float64).reshape(-1, 2)
     radius = np.asarray(radius, np.float64)
     height = np.asarray(height, np.float64)
-    cx = cam.width / 2 if cam.cx is None else float(cam.cx)
-    cy = cam.height / 2 if cam.cy is None else float(cam.cy)
+    cx, cy = cam.principal_point
     dx = position[:, 0] - px
     dy = position[:, 1] - py
     rho = np.hypot(dx, dy)

@@ -122,6 +122,13 @@ class PanoramaCamera(Validated):
         """Pixels per radian, ``W / (2 pi)``."""
         return self.width / (2 * math.pi)
 
+    @property
+    def principal_point(self) -> tuple[float, float]:
+        """``(cx, cy)`` pixels: as given, else the image's centre."""
+        cx = self.width / 2 if self.cx is None else float(self.cx)
+        cy = self.height / 2 if self.cy is None else float(self.cy)
+        return cx, cy
+
 
 @dataclass(frozen=True)
 class PinholeCamera(Validated):
@@ -171,6 +178,13 @@ class PinholeCamera(Validated):
     @property
     def image_size(self) -> tuple[int, int]:
         return (int(self.width), int(self.height))
+
+    @property
+    def principal_point(self) -> tuple[float, float]:
+        """``(cx, cy)`` pixels: as given, else the image's centre."""
+        cx = self.width / 2 if self.cx is None else float(self.cx)
+        cy = self.height / 2 if self.cy is None else float(self.cy)
+        return cx, cy
 
 
 @dataclass(frozen=True, eq=False)

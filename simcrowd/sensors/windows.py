@@ -122,6 +122,4 @@ def camera_intrinsics(camera) -> tuple[float, float, float, float] | None:
     person's view, and a tilted pinhole's boxes do not follow the level camera's rule)."""
     if not isinstance(camera, PinholeCamera) or camera.pitch != 0:
         return None
-    cx = camera.width / 2 if camera.cx is None else float(camera.cx)
-    cy = camera.height / 2 if camera.cy is None else float(camera.cy)
-    return (float(camera.fx), float(camera.fy), float(cx), float(cy))
+    return (float(camera.fx), float(camera.fy), *camera.principal_point)

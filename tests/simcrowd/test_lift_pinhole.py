@@ -4,6 +4,7 @@ camera (the projection is ``simcrowd.sensors.cameras``', the inverse ``groupdet.
 and only windows that carry intrinsics are lifted."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -83,13 +84,7 @@ def test_only_windows_with_intrinsics_and_the_flag_are_lifted():
     pos = _in_view(np.random.default_rng(5), 6)
     w = _window(pos)
     assert lift_panorama(w) is w  # the panorama lift alone leaves pinhole windows alone
-    bare = TrackWindow(
-        boxes=w.boxes,
-        present=w.present,
-        person_ids=w.person_ids,
-        frames=w.frames,
-        image_size=w.image_size,
-    )
+    bare = replace(w, intrinsics=None)
     assert lift_panorama(bare, pinhole=True) is bare
     det = load_detector("pretrained")  # shipped with pinhole_lift: ground (log E79)
     assert [v.units for v in det.read_as([w, bare])] == ["meters", "pixels"]
@@ -115,24 +110,9 @@ def test_the_cameras_that_give_intrinsics():
 def test_bad_intrinsics_are_refused(bad, message):
     w = _window(_in_view(np.random.default_rng(6), 2))
     with pytest.raises(WindowError, match=message):
-        TrackWindow(
-            boxes=w.boxes,
-            present=w.present,
-            person_ids=w.person_ids,
-            frames=w.frames,
-            image_size=w.image_size,
-            intrinsics=bad,
-        )
+        replace(w, intrinsics=bad)
     with pytest.raises(WindowError, match="does not wrap"):
-        TrackWindow(
-            boxes=w.boxes,
-            present=w.present,
-            person_ids=w.person_ids,
-            frames=w.frames,
-            image_size=w.image_size,
-            wrap=True,
-            intrinsics=w.intrinsics,
-        )
+        replace(w, wrap=True)
 
 
 def test_the_stream_option_puts_a_pinhole_camera_in_the_panoramas_place():

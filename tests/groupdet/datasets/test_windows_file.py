@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import zipfile
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -78,16 +79,10 @@ def test_a_pinhole_cameras_intrinsics_survive_the_round_trip(tmp_path):
     """Written only where a window has them: a file without any is as before (no key)."""
     pinhole = []
     for k, s in enumerate(_pixel_samples()):
-        w = s.window
-        w = TrackWindow(
-            boxes=w.boxes,
-            present=w.present,
-            person_ids=w.person_ids,
-            frames=w.frames,
-            groups=w.groups,
-            scores=w.scores,
+        w = replace(
+            s.window,
             image_size=(1280, 720),
-            fps=w.fps,
+            wrap=False,
             intrinsics=None if k == 1 else (900.0, 880.0 + k, 640.0, 360.5),
         )
         pinhole.append(Sample(window=w, gt=s.gt))
